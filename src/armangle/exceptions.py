@@ -1,0 +1,123 @@
+"""Every exception armangle raises; all derive from :class:`ArmAngleError`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+__all__ = [
+    "ArmAngleError",
+    "EmptyFeasibleSetError",
+    "InvalidArmError",
+    "InvalidRotationError",
+    "NonFiniteInputError",
+    "ShapeError",
+    "UnreachablePoseError",
+]
+
+
+class ArmAngleError(Exception):
+    """Root of armangle's exception hierarchy."""
+
+
+class ShapeError(ArmAngleError, ValueError):
+    """An array has the wrong shape.
+
+    Attributes:
+        name: Name of the argument.
+        shape: Shape that was passed.
+        expected: Human-readable description of the accepted shapes.
+    """
+
+    def __init__(self, name: str, shape: tuple[int, ...], expected: str) -> None:
+        self.name = name
+        self.shape = tuple(shape)
+        self.expected = expected
+        super().__init__(f"{name} has shape {self.shape}; expected {expected}")
+
+
+class NonFiniteInputError(ArmAngleError, ValueError):
+    """An input holds NaN or infinity.
+
+    Attributes:
+        name: Name of the argument.
+        count: Number of non-finite entries.
+    """
+
+    def __init__(self, name: str, count: int) -> None:
+        self.name = name
+        self.count = int(count)
+        super().__init__(f"{name} contains {self.count} NaN or infinite value(s)")
+
+
+class InvalidRotationError(ArmAngleError, ValueError):
+    """A rotation block is not a proper orthonormal matrix.
+
+    Attributes:
+        deviation: max |R^T R - I| of the offending matrix.
+        determinant: det(R).
+        tolerance: The tolerance that was exceeded.
+    """
+
+    def __init__(self, name: str, deviation: float, determinant: float, tolerance: float) -> None:
+        self.name = name
+        self.deviation = float(deviation)
+        self.determinant = float(determinant)
+        self.tolerance = float(tolerance)
+        super().__init__(
+            f"{name}: rotation block is not orthonormal (max |R^T R - I| = {self.deviation:.3g}, "
+            f"det = {self.determinant:.6g}, tolerance {self.tolerance:.0e}); "
+            "use armangle.rotation_from_matrix() to project it onto SO(3) if that is intended"
+        )
+
+
+class UnreachablePoseError(ArmAngleError):
+    """The wrist centre of the target lies outside the arm's reach.
+
+    Attributes:
+        distance: Shoulder-to-wrist distance demanded by the pose [m].
+        reach: (min, max) reachable shoulder-to-wrist distance [m].
+    """
+
+    def __init__(self, distance: float, reach: tuple[float, float]) -> None:
+        self.distance = float(distance)
+        self.reach = (float(reach[0]), float(reach[1]))
+        super().__init__(
+            f"pose is unreachable: shoulder-to-wrist distance {self.distance:.6g} m is outside "
+            f"the reachable range [{self.reach[0]:.6g}, {self.reach[1]:.6g}] m"
+        )
+
+
+class EmptyFeasibleSetError(ArmAngleError):
+    """No arm angle satisfies the joint limits (or the constraint asked for).
+
+    Attributes:
+        gcs: The global configurations that were searched.
+        blocking: For each GC, the 1-based joints whose limits block it.
+        detail: Free-text explanation.
+    """
+
+    def __init__(
+        self,
+        gcs: Sequence[tuple[int, int, int]],
+        blocking: Sequence[Sequence[int]],
+        detail: str = "",
+    ) -> None:
+        self.gcs = [tuple(g) for g in gcs]
+        self.blocking = [tuple(b) for b in blocking]
+        parts = [
+            f"GC {_gc_str(g)}: joints {', '.join(map(str, b)) or '?'}"
+            for g, b in zip(self.gcs, self.blocking)
+        ]
+        msg = "no feasible arm angle; blocking " + "; ".join(parts)
+        if detail:
+            msg += f" ({detail})"
+        self.detail = detail
+        super().__init__(msg)
+
+
+class InvalidArmError(ArmAngleError, ValueError):
+    """Arm or robot parameters that cannot describe a physical arm."""
+
+
+def _gc_str(gc: Sequence[int]) -> str:
+    return "(" + ",".join("+" if s > 0 else "-" for s in gc) + ")"

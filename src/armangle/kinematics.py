@@ -1,0 +1,445 @@
+r"""Forward and closed-form inverse kinematics of the SRS arm, parameterized by the arm angle.
+
+Conventions (DESIGN.md section 1). Every joint but the elbow is, as a function of the
+arm angle :math:`\psi`, either
+
+* tan type: :math:`\theta = \mathrm{atan2}(a_n s + b_n c + c_n,\; a_d s + b_d c + c_d)`, or
+* cos type: :math:`\theta = g\,\arccos(a s + b c + c)`,
+
+with :math:`s = \sin\psi, c = \cos\psi`. :func:`joint_coefficients` returns those
+coefficients for all 8 global configurations at once; IK and the exact feasible sets
+(:mod:`armangle.feasible`) both evaluate them, so the two can never disagree.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import ShapeError, UnreachablePoseError
+from .robots import DH_ALPHA, GCS, SRSArm
+from .validation import check_joints, check_pose, pose_defects, raise_for_pose
+
+__all__ = [
+    "COS_TYPE",
+    "PSI_JOINTS",
+    "ArmPlane",
+    "IKSolutions",
+    "IKStatus",
+    "arm_plane",
+    "evaluate_joints",
+    "fk",
+    "gc_index",
+    "ik",
+    "ik_all",
+    "joint_coefficients",
+]
+
+#: The joints (0-based) that depend on psi, in the order of the coefficient arrays.
+PSI_JOINTS = (0, 1, 2, 4, 5, 6)
+#: Which of PSI_JOINTS are cos type (theta_2 and theta_6); the rest are tan type.
+COS_TYPE = np.array([False, True, False, False, True, False])
+
+#: Relative distance tolerance at the edge of the workspace: a wrist this close to
+#: full stretch (or full fold) is treated as on the edge, not beyond it. Float64
+#: round-off in |x_sw|^2 is ~1e-16 relative; 1e-12 leaves room for poses that were
+#: themselves produced by FK.
+REACH_TOL = 1e-12
+#: Below this |(N, D)| a tan-type joint is taken as undefined (algorithmic singularity).
+SINGULAR_TOL = 1e-12
+
+
+class IKStatus(IntEnum):
+    """Per-pose outcome codes of the batched IK and feasible-set calls."""
+
+    OK = 0
+    UNREACHABLE = 1
+    NONFINITE = 2
+    INVALID_ROTATION = 3
+
+    @property
+    def reason(self) -> str:
+        """A human-readable explanation."""
+        return _REASONS[self]
+
+
+_REASONS = {
+    IKStatus.OK: "ok",
+    IKStatus.UNREACHABLE: "wrist centre outside the reachable shoulder-to-wrist range",
+    IKStatus.NONFINITE: "pose contains NaN or inf",
+    IKStatus.INVALID_ROTATION: "rotation block is not proper orthonormal",
+}
+
+
+class IKSolutions(NamedTuple):
+    """Joint solutions with their validity.
+
+    Attributes:
+        q: Joint vectors in the arm's coordinates [rad], shape (..., 7) or (..., 8, 7);
+            NaN where not valid.
+        valid: The pose was solvable (reachable, well formed), shape (...) or (..., 8).
+        within_limits: Valid and every joint inside its limits.
+        status: :class:`IKStatus` code per pose, shape (...) (broadcast over GCs).
+    """
+
+    q: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+    within_limits: NDArray[np.bool_]
+    status: NDArray[np.int8]
+
+    def reasons(self) -> NDArray[np.str_]:
+        """The status codes as text, same shape as ``status``."""
+        table = np.array([_REASONS[s] for s in IKStatus])
+        return table[self.status]
+
+
+class ArmPlane(NamedTuple):
+    """Per-pose quantities of the arm-angle parameterization (DH frame 0).
+
+    Attributes:
+        x_sw: Shoulder-to-wrist vector [m], shape (..., 3).
+        distance: |x_sw| [m], shape (...).
+        theta4: Elbow angle for GC4 = +1 and -1 [rad], shape (..., 2).
+        shoulder: (A_s, B_s, C_s) for GC4 = +1, -1, shape (..., 2, 3, 3, 3):
+            axis -3 picks A, B, C; R_s(psi) = A sin + B cos + C.
+        wrist: (A_w, B_w, C_w) likewise, R_w(psi) = A sin + B cos + C.
+        status: :class:`IKStatus` code per pose, shape (...).
+    """
+
+    x_sw: NDArray[np.float64]
+    distance: NDArray[np.float64]
+    theta4: NDArray[np.float64]
+    shoulder: NDArray[np.float64]
+    wrist: NDArray[np.float64]
+    status: NDArray[np.int8]
+
+
+def gc_index(gc: tuple[int, int, int]) -> int:
+    """Index of a global configuration in :data:`armangle.robots.GCS`."""
+    key = tuple(int(np.sign(v)) for v in gc)
+    if len(gc) != 3 or key not in GCS:
+        raise ValueError(f"gc must be a triple of +1/-1 (GC2, GC4, GC6); got {gc!r}; choices: {GCS}")
+    return GCS.index(key)  # type: ignore[arg-type]
+
+
+def _dh_rotations(theta: NDArray[np.float64], alpha: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rz(theta_i) Rx(alpha_i), shape (..., k, 3, 3) for theta (..., k), alpha (k,)."""
+    c, s = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    zero = np.zeros_like(c)
+    rows = [
+        [c, -s * ca, s * sa],
+        [s, c * ca, -c * sa],
+        [zero, zero + sa, zero + ca],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def fk_dh(theta: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Pose of DH frame 7 in frame 0 for DH angles theta (..., 7): shape (..., 4, 4).
+
+    The chain is unrolled on the columns (x, y, z) of the running rotation: with
+    alpha = +-pi/2, ``R Rz(theta) Rx(alpha)`` has columns ``c x + s y``,
+    ``sin(alpha) z`` and ``sin(alpha) (s x - c y)``; no 4x4 products are formed.
+    """
+    shape = theta.shape[:-1]
+    c, s = np.cos(theta), np.sin(theta)
+    x = np.zeros(shape + (3,))
+    y = np.zeros(shape + (3,))
+    z = np.zeros(shape + (3,))
+    x[..., 0] = 1.0
+    y[..., 1] = 1.0
+    z[..., 2] = 1.0
+    p = np.zeros(shape + (3,))
+    for i in range(7):
+        ci, si = c[..., i, None], s[..., i, None]
+        if d[i] != 0.0:
+            p = p + d[i] * z
+        if i == 6:
+            x, y = ci * x + si * y, ci * y - si * x
+        else:
+            sa = 1.0 if DH_ALPHA[i] > 0 else -1.0
+            x, y, z = ci * x + si * y, sa * z, sa * (si * x - ci * y)
+    out = np.zeros(shape + (4, 4))
+    out[..., :3, 0] = x
+    out[..., :3, 1] = y
+    out[..., :3, 2] = z
+    out[..., :3, 3] = p
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
+    """Forward kinematics.
+
+    Args:
+        arm: The arm.
+        q: Joint coordinates [rad], shape (..., 7).
+
+    Returns:
+        Tool pose in the world frame, shape (..., 4, 4).
+    """
+    q = check_joints(q)
+    out = fk_dh(arm.dh_from_joints(q), arm.dh_d)
+    if not arm._tool_is_identity:  # type: ignore[attr-defined]
+        out = out @ arm.tool_transform
+    if not arm._base_is_identity:  # type: ignore[attr-defined]
+        out = arm.base_transform @ out
+    return out
+
+
+def _skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    zero = np.zeros(v.shape[:-1])
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
+    )
+
+
+def _to_dh_frame(arm: SRSArm, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Pose of DH frame 7 in DH frame 0 for a tool pose in the world frame."""
+    out = pose
+    if not arm._base_is_identity:  # type: ignore[attr-defined]
+        base_inv = np.linalg.inv(arm.base_transform)
+        out = base_inv @ out
+    if not arm._tool_is_identity:  # type: ignore[attr-defined]
+        out = out @ np.linalg.inv(arm.tool_transform)
+    return out
+
+
+def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
+    """The arm-angle parameterization of a batch of (checked-shape) poses.
+
+    Invalid poses (non-finite, non-orthonormal, unreachable) get a status code and
+    finite placeholder values, so that downstream vectorized code needs no branches.
+
+    Args:
+        arm: The arm.
+        pose: Tool poses in the world frame, shape (..., 4, 4).
+    """
+    nonfinite, bad_rot, _ = pose_defects(pose)
+    status = np.zeros(pose.shape[:-2], dtype=np.int8)
+    status[bad_rot] = IKStatus.INVALID_ROTATION
+    status[nonfinite] = IKStatus.NONFINITE
+    safe = np.where((status != 0)[..., None, None], np.eye(4), pose)
+    t07 = _to_dh_frame(arm, safe)
+    rot_tip = t07[..., :3, :3]
+    wrist = t07[..., :3, 3] - arm.d_wt * rot_tip[..., :, 2]
+    x_sw = wrist - np.array([0.0, 0.0, arm.d_bs])
+    dist = np.linalg.norm(x_sw, axis=-1)
+    dse, dew = arm.d_se, arm.d_ew
+    cos4 = (dist**2 - dse**2 - dew**2) / (2.0 * dse * dew)  # Eqn. 2.3 (acos of this).
+    lo_reach, hi_reach = arm.reach
+    unreachable = (dist > hi_reach * (1 + REACH_TOL)) | (dist < lo_reach * (1 - REACH_TOL)) | (dist < 1e-9)
+    status[(status == 0) & unreachable] = IKStatus.UNREACHABLE
+    ok = status == 0
+    cos4 = np.where(ok, np.clip(cos4, -1.0, 1.0), 0.0)
+    x_sw = np.where(ok[..., None], x_sw, (0.0, 0.0, 1.0))
+    dist = np.where(ok, dist, 1.0)
+    theta4 = np.arccos(cos4)[..., None] * np.array([1.0, -1.0])  # (..., 2)
+
+    # Reference plane: theta_3 = 0, theta_1 = atan2(y_sw, x_sw) (0 on the joint-1 axis).
+    rho = np.hypot(x_sw[..., 0], x_sw[..., 1])
+    theta1 = np.arctan2(x_sw[..., 1], x_sw[..., 0])
+    # In frame 1 the wrist is at (rho, -z, 0); the elbow chain puts it at Rz(theta2) v.
+    vx = dew * np.sin(theta4)
+    vy = -dse - dew * np.cos(theta4)
+    theta2 = np.arctan2(-x_sw[..., 2], rho)[..., None] - np.arctan2(vy, vx)
+    theta2 = np.mod(theta2 + np.pi, 2 * np.pi) - np.pi
+    zero = np.zeros_like(theta2)
+    ref = np.stack([np.broadcast_to(theta1[..., None], theta2.shape), theta2, zero], axis=-1)
+    r123 = _dh_rotations(ref, DH_ALPHA[:3])
+    rs0 = r123[..., 0, :, :] @ r123[..., 1, :, :] @ r123[..., 2, :, :]  # (..., 2, 3, 3)
+
+    u = (x_sw / dist[..., None])[..., None, :]
+    ux = _skew(u)
+    a_s = ux @ rs0
+    b_s = -(ux @ ux) @ rs0
+    c_s = (u[..., :, None] * u[..., None, :]) @ rs0
+    r34 = _dh_rotations(theta4, DH_ALPHA[3:4].repeat(2))  # (..., 2, 3, 3)
+    r34t = np.swapaxes(r34, -1, -2)
+    rt = rot_tip[..., None, :, :]
+    shoulder = np.stack([a_s, b_s, c_s], axis=-3)
+    wrist_m = r34t[..., None, :, :] @ np.swapaxes(shoulder, -1, -2) @ rt[..., None, :, :]
+    return ArmPlane(x_sw, dist, theta4, shoulder, wrist_m, status)
+
+
+def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
+    """Coefficients of the psi-dependent joints for all 8 GCs.
+
+    Returns:
+        Shape (..., 8, 6, 2, 3): GC (order of GCS), joint (PSI_JOINTS), numerator or
+        denominator, and (a, b, c) of ``a sin(psi) + b cos(psi) + c``. For the cos-type
+        joints the numerator holds the argument of acos and the denominator is zero.
+        The sign of the GC is folded in (Eqns. 2.4, 2.5).
+    """
+    sh = np.moveaxis(plane.shoulder, -3, -1)  # (..., 2, 3, 3, 3[abc])
+    wr = np.moveaxis(plane.wrist, -3, -1)
+    shape = sh.shape[:-4]
+    out = np.zeros(shape + (8, 6, 2, 3))
+    for k, (g2, g4, g6) in enumerate(GCS):
+        i4 = 0 if g4 > 0 else 1
+        rs, rw = sh[..., i4, :, :, :], wr[..., i4, :, :, :]
+        out[..., k, 0, 0, :] = -g2 * rs[..., 1, 1, :]
+        out[..., k, 0, 1, :] = -g2 * rs[..., 0, 1, :]
+        out[..., k, 1, 0, :] = -rs[..., 2, 1, :]
+        out[..., k, 2, 0, :] = g2 * rs[..., 2, 2, :]
+        out[..., k, 2, 1, :] = -g2 * rs[..., 2, 0, :]
+        out[..., k, 3, 0, :] = g6 * rw[..., 1, 2, :]
+        out[..., k, 3, 1, :] = g6 * rw[..., 0, 2, :]
+        out[..., k, 4, 0, :] = rw[..., 2, 2, :]
+        out[..., k, 5, 0, :] = g6 * rw[..., 2, 1, :]
+        out[..., k, 5, 1, :] = -g6 * rw[..., 2, 0, :]
+    return out
+
+
+#: Sign of the cos-type joints per GC: GC2 for theta_2, GC6 for theta_6. Shape (8, 6).
+_COS_SIGN = np.array([[1.0, g2, 1.0, 1.0, g6, 1.0] for g2, _, g6 in GCS])
+
+
+def evaluate_joints(coef: NDArray[np.float64], arm_angle: ArrayLike, cos_sign: NDArray[np.float64]) -> NDArray[np.float64]:
+    """DH angles of the psi-dependent joints.
+
+    Args:
+        coef: Shape (..., 6, 2, 3) (from :func:`joint_coefficients`, one GC or all).
+        arm_angle: psi [rad], broadcastable against coef's leading axes.
+        cos_sign: Sign of the cos-type joints, broadcastable to (..., 6).
+
+    Returns:
+        theta of the joints in PSI_JOINTS, shape (..., 6).
+    """
+    return joints_from_values(evaluate_values(coef, arm_angle), cos_sign)
+
+
+def evaluate_values(coef: NDArray[np.float64], arm_angle: ArrayLike) -> NDArray[np.float64]:
+    """``a sin(psi) + b cos(psi) + c`` for coefficients (..., 6, 2, 3): shape (..., 6, 2)."""
+    psi = np.asarray(arm_angle, dtype=float)[..., None, None]
+    return coef[..., 0] * np.sin(psi) + coef[..., 1] * np.cos(psi) + coef[..., 2]
+
+
+def joints_from_values(val: NDArray[np.float64], cos_sign: NDArray[np.float64]) -> NDArray[np.float64]:
+    """DH angles of PSI_JOINTS from the evaluated numerators/denominators (..., 6, 2)."""
+    tan = np.arctan2(val[..., 0], val[..., 1])
+    cos = cos_sign * np.arccos(np.clip(val[..., 0], -1.0, 1.0))
+    return np.where(COS_TYPE, cos, tan)
+
+
+def _fix_singular(theta: NDArray[np.float64], plane_rs: NDArray[np.float64], plane_rw: NDArray[np.float64],
+                  mask_s: NDArray[np.bool_], mask_w: NDArray[np.bool_]) -> None:
+    """At an algorithmic singularity (sin theta_2 = 0 or sin theta_6 = 0) theta_1 and
+    theta_3 (theta_5 and theta_7) are not separately defined: set theta_1 = 0
+    (theta_5 = 0) and give the whole rotation to theta_3 (theta_7). In place."""
+    if mask_s.any():
+        rs = plane_rs[mask_s]
+        th = theta[mask_s]
+        r12 = _dh_rotations(np.stack([np.zeros(len(th)), th[:, 1]], -1), DH_ALPHA[:2])
+        r3 = np.swapaxes(r12[:, 0] @ r12[:, 1], -1, -2) @ rs
+        th[:, 0] = 0.0
+        th[:, 2] = np.arctan2(r3[:, 1, 0], r3[:, 0, 0])
+        theta[mask_s] = th
+    if mask_w.any():
+        rw = plane_rw[mask_w]
+        th = theta[mask_w]
+        r56 = _dh_rotations(np.stack([np.zeros(len(th)), th[:, 5]], -1), DH_ALPHA[4:6])
+        r7 = np.swapaxes(r56[:, 0] @ r56[:, 1], -1, -2) @ rw
+        th[:, 4] = 0.0
+        th[:, 6] = np.arctan2(r7[:, 1, 0], r7[:, 0, 0])
+        theta[mask_w] = th
+
+
+def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int]) -> IKSolutions:
+    pose_arr = check_pose(pose)
+    psi = np.asarray(arm_angle, dtype=float)
+    single = pose_arr.ndim == 2 and psi.ndim == 0
+    if single:
+        raise_for_pose(pose_arr)
+    if not np.isfinite(psi).all():
+        from .exceptions import NonFiniteInputError
+
+        raise NonFiniteInputError("arm_angle", int((~np.isfinite(psi)).sum()))
+    plane = arm_plane(arm, pose_arr)
+    if single and plane.status != IKStatus.OK:
+        raise UnreachablePoseError(float(np.linalg.norm(_wrist_vector(arm, pose_arr))), arm.reach)
+    try:
+        batch = np.broadcast_shapes(pose_arr.shape[:-2], psi.shape)
+    except ValueError:
+        raise ShapeError("arm_angle", psi.shape, f"broadcastable against the pose batch {pose_arr.shape[:-2]}") from None
+    coef = joint_coefficients(plane)[..., gcs, :, :, :]  # (P..., G, 6, 2, 3)
+    cos_sign = _COS_SIGN[gcs]
+    psi_b = psi[..., None]  # broadcast over the GC axis
+    val = evaluate_values(coef, psi_b)  # (B..., G, 6, 2)
+    theta6 = joints_from_values(val, cos_sign)
+    theta6 = np.broadcast_to(theta6, batch + theta6.shape[-2:]).copy()
+    i4 = np.array([0 if GCS[k][1] > 0 else 1 for k in gcs])
+    theta4 = np.broadcast_to(plane.theta4[..., i4], batch + (len(gcs),))
+    theta = np.concatenate([theta6[..., :3], theta4[..., None], theta6[..., 3:]], axis=-1)
+
+    # Algorithmic singularities: where both N and D of theta_1 (theta_5) vanish.
+    val = np.broadcast_to(val, batch + val.shape[-3:])
+    mask_s = np.hypot(val[..., 0, 0], val[..., 0, 1]) < SINGULAR_TOL
+    mask_w = np.hypot(val[..., 3, 0], val[..., 3, 1]) < SINGULAR_TOL
+    if mask_s.any() or mask_w.any():
+        rs_all, rw_all = _rotations_at(plane, psi_b, gcs, batch)
+        _fix_singular(theta, rs_all, rw_all, mask_s, mask_w)
+
+    status = np.broadcast_to(plane.status, batch)
+    valid = np.broadcast_to((status == IKStatus.OK)[..., None], theta.shape[:-1])
+    q = arm.joints_from_dh(theta)
+    q = np.where(valid[..., None], q, np.nan)
+    within = valid & arm.within_limits(np.where(valid[..., None], q, 0.0), tol=LIMIT_TOL)
+    return IKSolutions(q, valid, within, status.astype(np.int8))
+
+
+#: Tolerance of the limit check on returned joints [rad]: a joint computed exactly at
+#: a limit (an interval endpoint) lands within a few ulps of it.
+LIMIT_TOL = 1e-10
+
+
+def _rotations_at(plane: ArmPlane, psi_b: NDArray[np.float64], gcs: list[int],
+                  batch: tuple[int, ...]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    i4 = [0 if GCS[k][1] > 0 else 1 for k in gcs]
+    sc = np.stack([np.sin(psi_b), np.cos(psi_b), np.ones_like(psi_b)], -1)[..., None, None]
+    rs = (plane.shoulder[..., i4, :, :, :] * sc).sum(axis=-3)
+    rw = (plane.wrist[..., i4, :, :, :] * sc).sum(axis=-3)
+    shape = batch + (len(gcs), 3, 3)
+    return np.broadcast_to(rs, shape), np.broadcast_to(rw, shape)
+
+
+def _wrist_vector(arm: SRSArm, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    t07 = _to_dh_frame(arm, pose)
+    return t07[..., :3, 3] - arm.d_wt * t07[..., :3, 2] - np.array([0.0, 0.0, arm.d_bs])
+
+
+def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: tuple[int, int, int] = (1, 1, 1)) -> IKSolutions:
+    """Closed-form IK of one global configuration at given arm angle(s).
+
+    Args:
+        arm: The arm.
+        pose: Tool pose(s) in the world frame, shape (..., 4, 4).
+        arm_angle: psi [rad]; its shape broadcasts against the pose batch
+            (numpy rules), e.g. pose (4, 4) with psi (1000,), or pose (N, 1, 4, 4)
+            with psi (M,) for N x M solutions.
+        gc: (GC2, GC4, GC6), the signs of theta_2, theta_4, theta_6.
+
+    Returns:
+        :class:`IKSolutions` with ``q`` of shape (batch..., 7).
+
+    Raises:
+        ShapeError: Wrong shapes.
+        NonFiniteInputError, InvalidRotationError, UnreachablePoseError: Only for a
+            single pose with a scalar arm angle; a batch reports these per pose in
+            ``status``.
+    """
+    res = _solve(arm, pose, arm_angle, [gc_index(gc)])
+    return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
+
+
+def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike) -> IKSolutions:
+    """Closed-form IK of all 8 global configurations (order of GCS).
+
+    Same arguments as :func:`ik`; ``q`` has shape (batch..., 8, 7).
+    """
+    return _solve(arm, pose, arm_angle, list(range(8)))
