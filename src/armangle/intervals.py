@@ -1,0 +1,261 @@
+"""Sets of arm angles: finite unions of closed intervals on the circle (-pi, pi].
+
+An :class:`IntervalSet` holds sorted, disjoint closed intervals ``[lo, hi]`` with
+``-pi <= lo <= hi <= pi``, less a finite set of isolated excluded points. The angles
+-pi and pi are the same point: an arc that passes through pi is stored as the two
+pieces ``[lo, pi]`` and ``[-pi, hi]``, and :meth:`IntervalSet.arcs` joins them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["IntervalSet", "wrap_angle"]
+
+TWO_PI = 2.0 * np.pi
+#: Default tolerance of membership tests [rad]: interval endpoints are roots of
+#: a sin + b cos = k computed to a few ulps; 1e-9 rad is far above that and far
+#: below anything a joint could resolve.
+MEMBER_TOL = 1e-9
+
+
+def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
+    """Angles moved by multiples of 2 pi into (-pi, pi]."""
+    a = np.asarray(angle, dtype=float)
+    out = np.mod(a + np.pi, TWO_PI) - np.pi
+    return np.where(out == -np.pi, np.pi, out)
+
+
+def _circ_dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.abs(wrap_angle(a - b))
+
+
+class IntervalSet:
+    """A union of closed intervals of arm angles in (-pi, pi], less isolated points.
+
+    Iterating gives the sorted ``(lo, hi)`` pairs in radians.
+
+    Args:
+        intervals: Pairs (lo, hi) with -pi <= lo <= hi <= pi, in any order; they are
+            sorted and overlapping or touching ones are merged.
+        excluded: Isolated points removed from the set [rad].
+    """
+
+    __slots__ = ("_iv", "_ex")
+
+    def __init__(self, intervals: ArrayLike | Iterable[tuple[float, float]] = (), excluded: ArrayLike = ()) -> None:
+        iv = np.asarray(list(intervals) if not isinstance(intervals, np.ndarray) else intervals, dtype=float)
+        iv = iv.reshape(-1, 2)
+        if iv.size:
+            if not np.isfinite(iv).all():
+                raise ValueError("interval endpoints must be finite")
+            if (iv[:, 0] > iv[:, 1]).any():
+                raise ValueError(f"each interval needs lo <= hi; got {iv[iv[:, 0] > iv[:, 1]].tolist()}")
+            if (iv < -np.pi - 1e-12).any() or (iv > np.pi + 1e-12).any():
+                raise ValueError("interval endpoints must lie in [-pi, pi]; use IntervalSet.from_arcs for wrapped arcs")
+            iv = np.clip(iv, -np.pi, np.pi)
+            iv = _merge(iv[np.argsort(iv[:, 0], kind="stable")])
+        ex = np.unique(wrap_angle(np.asarray(excluded, dtype=float).ravel()))
+        self._iv = iv
+        self._iv.setflags(write=False)
+        # Only points inside the intervals matter.
+        self._ex = ex[_member(iv, ex, 0.0)] if ex.size else ex
+        self._ex.setflags(write=False)
+
+    @classmethod
+    def _trusted(cls, intervals: NDArray[np.float64], excluded: NDArray[np.float64]) -> IntervalSet:
+        """Build from already sorted, merged, in-range arrays (no checks)."""
+        obj = cls.__new__(cls)
+        obj._iv = intervals
+        obj._ex = excluded
+        return obj
+
+    @classmethod
+    def full(cls) -> IntervalSet:
+        """The whole circle."""
+        return cls([(-np.pi, np.pi)])
+
+    @classmethod
+    def empty(cls) -> IntervalSet:
+        """The empty set."""
+        return cls()
+
+    @classmethod
+    def from_arcs(cls, arcs: Iterable[tuple[float, float]]) -> IntervalSet:
+        """Build from arcs (start, end) traversed counter-clockwise, so that
+        ``start > end`` (after wrapping) means an arc through pi."""
+        pieces = []
+        for start, end in arcs:
+            s, e = float(wrap_angle(start)), float(wrap_angle(end))
+            if s <= e:
+                pieces.append((s, e))
+            else:
+                pieces += [(s, np.pi), (-np.pi, e)]
+        return cls(pieces)
+
+    # -- views -----------------------------------------------------------
+    @property
+    def intervals(self) -> NDArray[np.float64]:
+        """The intervals, shape (k, 2) [rad] (read-only)."""
+        return self._iv
+
+    @property
+    def excluded(self) -> NDArray[np.float64]:
+        """Isolated excluded points inside the intervals [rad] (read-only)."""
+        return self._ex
+
+    def __iter__(self) -> Iterator[tuple[float, float]]:
+        return ((float(lo), float(hi)) for lo, hi in self._iv)
+
+    def __len__(self) -> int:
+        return len(self._iv)
+
+    def __bool__(self) -> bool:
+        return self.measure > 0.0 or len(self._iv) > 0
+
+    @property
+    def is_empty(self) -> bool:
+        """True when the set has no member."""
+        return len(self._iv) == 0
+
+    @property
+    def is_full(self) -> bool:
+        """True when the set is the whole circle (excluded points aside)."""
+        return len(self._iv) == 1 and self._iv[0, 0] == -np.pi and self._iv[0, 1] == np.pi
+
+    @property
+    def measure(self) -> float:
+        """Total length [rad]."""
+        return float((self._iv[:, 1] - self._iv[:, 0]).sum())
+
+    def arcs(self) -> list[tuple[float, float]]:
+        """The set as maximal arcs on the circle: like iteration, but an arc through
+        pi is one pair (start, end) with start > end."""
+        pieces = [tuple(p) for p in self]
+        if len(pieces) >= 2 and pieces[0][0] == -np.pi and pieces[-1][1] == np.pi:
+            return [(pieces[-1][0], pieces[0][1])] + pieces[1:-1]
+        return pieces
+
+    def degrees(self) -> list[tuple[float, float]]:
+        """The intervals in degrees."""
+        return [(float(np.degrees(lo)), float(np.degrees(hi))) for lo, hi in self]
+
+    # -- membership --------------------------------------------------------
+    def contains(self, arm_angle: ArrayLike, tol: float = MEMBER_TOL) -> NDArray[np.bool_]:
+        """Vectorized membership of angles (any real values; wrapped first)."""
+        psi = wrap_angle(arm_angle)
+        inside = _member(self._iv, psi, tol)
+        if self._ex.size:
+            near_ex = (_circ_dist(psi[..., None], self._ex) <= tol).any(axis=-1)
+            inside &= ~near_ex
+        return inside
+
+    def __contains__(self, arm_angle: object) -> bool:
+        return bool(self.contains(float(arm_angle)))  # type: ignore[arg-type]
+
+    def nearest(self, arm_angle: float) -> float:
+        """The member nearest to ``arm_angle`` along the circle.
+
+        An excluded point is never returned: at one, the nearest member is taken
+        1e-6 rad to its side (the infimum itself is not a member).
+
+        Raises:
+            ValueError: The set is empty.
+        """
+        if self.is_empty:
+            raise ValueError("nearest() of an empty IntervalSet")
+        psi = float(wrap_angle(arm_angle))
+        if _member(self._iv, np.array(psi), 0.0):
+            best = psi
+        else:
+            ends = self._iv.ravel()
+            best = float(ends[np.argmin(_circ_dist(ends, psi))])
+        if self._ex.size and (_circ_dist(self._ex, best) < 1e-6).any():
+            for cand in (best + 1e-6, best - 1e-6):
+                if self.contains(cand, tol=0.0):
+                    return float(wrap_angle(cand))
+        return best
+
+    # -- algebra -------------------------------------------------------------
+    def union(self, other: IntervalSet) -> IntervalSet:
+        """Union; a point excluded from one set stays out only if the other lacks it."""
+        iv = np.concatenate([self._iv, other._iv])
+        ex = [p for p in self._ex if not other.contains(p, tol=0.0)]
+        ex += [p for p in other._ex if not self.contains(p, tol=0.0)]
+        return IntervalSet(iv, ex)
+
+    def intersection(self, other: IntervalSet) -> IntervalSet:
+        """Intersection; excluded points of either set stay excluded."""
+        a, b = self._iv, other._iv
+        if not len(a) or not len(b):
+            return IntervalSet()
+        lo = np.maximum(a[:, None, 0], b[None, :, 0])
+        hi = np.minimum(a[:, None, 1], b[None, :, 1])
+        keep = lo <= hi
+        return IntervalSet(np.stack([lo[keep], hi[keep]], -1), np.concatenate([self._ex, other._ex]))
+
+    def complement(self) -> IntervalSet:
+        """Closure of the complement on the circle (excluded points are ignored)."""
+        if self.is_empty:
+            return IntervalSet.full()
+        ends = np.concatenate([[-np.pi], self._iv.ravel(), [np.pi]]).reshape(-1, 2)
+        return IntervalSet(ends[ends[:, 0] < ends[:, 1]])
+
+    __or__ = union
+    __and__ = intersection
+
+    def isclose(self, other: IntervalSet, tol: float = MEMBER_TOL) -> bool:
+        """Same intervals (endpoints within ``tol``) and same excluded points."""
+        return (
+            self._iv.shape == other._iv.shape
+            and bool(np.allclose(self._iv, other._iv, rtol=0.0, atol=tol))
+            and self._ex.shape == other._ex.shape
+            and bool(np.allclose(self._ex, other._ex, rtol=0.0, atol=tol))
+        )
+
+    def grid(self, step: float) -> NDArray[np.float64]:
+        """Points in the set spaced at most ``step`` apart, endpoints included."""
+        pts = []
+        for lo, hi in self._iv:
+            n = max(int(np.ceil((hi - lo) / step)), 1)
+            pts.append(np.linspace(lo, hi, n + 1))
+        if not pts:
+            return np.empty(0)
+        out = np.concatenate(pts)
+        return out[self.contains(out, tol=0.0)] if self._ex.size else out
+
+    def __repr__(self) -> str:
+        if self.is_empty:
+            return f"{type(self).__name__}(empty)"
+        body = " U ".join(f"[{np.degrees(lo):.3f}, {np.degrees(hi):.3f}]" for lo, hi in self._iv)
+        ex = ""
+        if self._ex.size:
+            ex = ", excluding " + ", ".join(f"{np.degrees(p):.3f}" for p in self._ex)
+        return f"{type(self).__name__}(deg {body}{ex}; measure {np.degrees(self.measure):.3f} deg)"
+
+
+def _merge(iv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Merge sorted intervals that overlap or touch."""
+    out = [list(iv[0])]
+    for lo, hi in iv[1:]:
+        if lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return np.array(out, dtype=float)
+
+
+def _member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
+    """psi (wrapped) in any interval of iv, with -pi and pi identified."""
+    psi = np.asarray(psi, dtype=float)
+    if not len(iv):
+        return np.zeros(psi.shape, dtype=bool)
+    p = psi[..., None]
+    inside = ((p >= iv[:, 0] - tol) & (p <= iv[:, 1] + tol)).any(axis=-1)
+    # The same point seen from the other end of (-pi, pi].
+    alt = np.where(psi > 0, psi - TWO_PI, psi + TWO_PI)[..., None]
+    inside |= ((alt >= iv[:, 0] - tol) & (alt <= iv[:, 1] + tol)).any(axis=-1)
+    return inside
