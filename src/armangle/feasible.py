@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from .exceptions import EmptyFeasibleSetError, UnreachablePoseError
 from .intervals import TWO_PI, IntervalSet
 from .kinematics import (
-    _COS_SIGN,
+    _GC4_INDEX,
     COS_TYPE,
     PSI_JOINTS,
     IKStatus,
@@ -39,7 +39,7 @@ from .kinematics import (
     _wrist_vector,
     arm_plane,
     gc_index,
-    joint_coefficients,
+    base_coefficients,
 )
 from .robots import DH_ALPHA, GCS, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -65,33 +65,48 @@ SINGULAR_REL_TOL = 1e-9
 class FeasibleBatch(NamedTuple):
     """Feasible arm angles of a batch of poses, all 8 GCs (order of ``armangle.GCS``).
 
-    Interval arrays are NaN-padded along the interval axis.
+    Interval arrays are NaN-padded along the interval axis. The per-joint sets are
+    kept in raw form (sorted boundary candidates and piece flags) and expanded by
+    :meth:`select`, which is what a caller inspecting one pose needs.
 
     Attributes:
         intervals: Total feasible set per GC [rad], shape (..., 8, K, 2).
         count: Number of intervals, shape (..., 8).
         binding: 1-based joint whose limit makes each endpoint, 0 where the endpoint
-            is +-pi with the set continuing through the wrap, shape (..., 8, K, 2).
-        joint_intervals: Per-joint sets [rad], shape (..., 8, 7, 3, 2).
-        joint_count: Shape (..., 8, 7).
-        excluded: Singular points inside the total set [rad], NaN-padded, (..., 8, 8).
+            is +-pi (the set continues through the wrap), shape (..., 8, K, 2).
         status: :class:`armangle.IKStatus` per pose, shape (...).
         theta4_ok: Whether the elbow angle of each GC is within its limits, (..., 8).
+        joint_roots: Sorted boundary candidates per GC4 and psi-dependent joint
+            [rad], padded with pi, shape (..., 2, 6, 4).
+        joint_ok_bits: Bit p set when piece p (between consecutive candidates,
+            from -pi) is within the limits, for sign +1 / -1 of the joint's GC
+            entry, shape (..., 2, 2, 6).
+        singular: Algorithmic singular points per GC4 (N = D = 0 of a tan-type
+            joint) [rad], NaN-padded, shape (..., 2, 8).
     """
 
     intervals: NDArray[np.float64]
     count: NDArray[np.int64]
     binding: NDArray[np.int64]
-    joint_intervals: NDArray[np.float64]
-    joint_count: NDArray[np.int64]
-    excluded: NDArray[np.float64]
     status: NDArray[np.int8]
     theta4_ok: NDArray[np.bool_]
+    joint_roots: NDArray[np.float64]
+    joint_ok_bits: NDArray[np.int64]
+    singular: NDArray[np.float64]
 
     @property
     def measure(self) -> NDArray[np.float64]:
         """Total length of each feasible set [rad], shape (..., 8)."""
         return np.nansum(self.intervals[..., 1] - self.intervals[..., 0], axis=-1)
+
+    @property
+    def excluded(self) -> NDArray[np.float64]:
+        """Singular points that lie inside each GC's set [rad], NaN-padded, (..., 8, 8)."""
+        pts = self.singular[..., _GC4_INDEX, :]
+        p = pts[..., None]
+        iv = self.intervals[..., None, :, :]
+        inside = ((p >= iv[..., 0] - 1e-12) & (p <= iv[..., 1] + 1e-12)).any(axis=-1)
+        return np.where(inside, pts, np.nan)
 
     def contains(self, arm_angle: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Membership of psi (shape broadcastable to (..., 8)) in each GC's set."""
@@ -100,29 +115,39 @@ class FeasibleBatch(NamedTuple):
         inside = ((psi >= iv[..., 0] - tol) & (psi <= iv[..., 1] + tol)).any(axis=-1)
         alt = np.where(psi > 0, psi - TWO_PI, psi + TWO_PI)
         inside |= ((alt >= iv[..., 0] - tol) & (alt <= iv[..., 1] + tol)).any(axis=-1)
-        near_ex = (np.abs(psi - self.excluded) <= tol).any(axis=-1)
+        near_ex = (np.abs(psi - self.singular[..., _GC4_INDEX, :]) <= tol).any(axis=-1)
         return inside & ~near_ex
+
+    def joint_sets(self, index: tuple[int, ...] | int, gc: tuple[int, int, int]) -> tuple[IntervalSet, ...]:
+        """The seven per-joint feasible sets of one pose and GC."""
+        idx = index if isinstance(index, tuple) else (index,)
+        k = gc_index(gc)
+        g2, g4, g6 = GCS[k]
+        i4 = 0 if g4 > 0 else 1
+        roots = self.joint_roots[idx][i4]
+        bits = self.joint_ok_bits[idx][i4]
+        out: list[IntervalSet] = []
+        for j in range(6):
+            sign = g2 if j < 3 else g6
+            mask = int(bits[0 if sign > 0 else 1, j])
+            edges = np.concatenate([[-np.pi], roots[j], [np.pi]])
+            pieces = [(edges[p], edges[p + 1]) for p in range(5) if mask >> p & 1 and edges[p + 1] > edges[p]]
+            out.append(IntervalSet(pieces))
+        full = IntervalSet.full() if self.theta4_ok[idx][k] else IntervalSet.empty()
+        return tuple(out[:3]) + (full,) + tuple(out[3:])
 
     def select(self, index: tuple[int, ...] | int = (), gc: tuple[int, int, int] = (1, 1, 1)) -> FeasibleArmAngles:
         """The :class:`FeasibleArmAngles` of one pose of the batch and one GC."""
         idx = (index if isinstance(index, tuple) else (index,)) + (gc_index(gc),)
         n = int(self.count[idx])
-        per_joint = tuple(
-            IntervalSet._trusted(_frozen(self.joint_intervals[idx][j, : self.joint_count[idx][j]]), _EMPTY)
-            for j in range(7)
-        )
         ex = self.excluded[idx]
         return FeasibleArmAngles._build(
             _frozen(self.intervals[idx][:n]),
-            _frozen(ex[np.isfinite(ex)]),
+            _frozen(np.unique(ex[np.isfinite(ex)])),
             tuple(GCS[idx[-1]]),  # type: ignore[arg-type]
-            per_joint,
+            self.joint_sets(idx[:-1], gc),
             self.binding[idx][:n].copy(),
         )
-
-
-_EMPTY = np.empty(0)
-_EMPTY.setflags(write=False)
 
 
 def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -185,26 +210,42 @@ def _in_arc(theta: NDArray[np.float64], start: NDArray[np.float64], width: NDArr
 
 
 def _roots(a: NDArray[np.float64], b: NDArray[np.float64], k: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Both roots of a sin(psi) + b cos(psi) = k in (-pi, pi], NaN where none; shape (..., 2)."""
+    """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none; shape (..., 2)."""
     r = np.hypot(a, b)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = k / r
     ratio = np.where(np.abs(ratio) <= 1.0 + TANGENT_TOL, np.clip(ratio, -1.0, 1.0), np.nan)
-    phi = np.arctan2(a, b)
-    delta = np.arccos(ratio)
-    roots = np.stack([phi + delta, phi - delta], axis=-1)
-    return np.mod(roots + np.pi, TWO_PI) - np.pi
+    phi = np.arctan2(a, b)[..., None]
+    delta = np.arccos(ratio)[..., None]
+    roots = phi + np.array([1.0, -1.0]) * delta
+    # atan2 and acos put phi +- delta in [-2 pi, 2 pi]: one shift wraps it.
+    return np.where(roots > np.pi, roots - TWO_PI, np.where(roots < -np.pi, roots + TWO_PI, roots))
 
 
-def _values_at(coef: NDArray[np.float64], psi: NDArray[np.float64]) -> NDArray[np.float64]:
-    """coef (..., J, 2, 3) at psi (..., J, P): (..., J, P, 2)."""
-    s, c = np.sin(psi)[..., None], np.cos(psi)[..., None]
-    cf = coef[..., None, :, :]
-    return cf[..., 0] * s + cf[..., 1] * c + cf[..., 2]
+def _sort4(r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Sort along a last axis of length 4 with a 5-comparator network."""
+    a, b, c, d = r[..., 0], r[..., 1], r[..., 2], r[..., 3]
+    a, b = np.minimum(a, b), np.maximum(a, b)
+    c, d = np.minimum(c, d), np.maximum(c, d)
+    a, c = np.minimum(a, c), np.maximum(a, c)
+    b, d = np.minimum(b, d), np.maximum(b, d)
+    b, c = np.minimum(b, c), np.maximum(b, c)
+    return np.stack([a, b, c, d], axis=-1)
+
+
+_PIECE_BITS = 1 << np.arange(5)
+#: 1-based joint number of each boundary candidate in the merged (2, 24) layout.
+_ROOT_JOINT = np.repeat(np.array(PSI_JOINTS) + 1, 4)
+_PIECE_BITS = _PIECE_BITS.astype(np.int64)
 
 
 def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
     """Exact feasible arm-angle sets of a batch of poses for all 8 GCs.
+
+    The boundary equations of a tan-type joint do not change when GC2 (GC6) flips
+    the signs of its numerator and denominator, nor do those of a cos-type joint
+    when its sign flips; so roots and midpoint values are computed once per GC4 and
+    shared by the four GCs that have it, and only the limit tests differ.
 
     Args:
         arm: The arm.
@@ -215,7 +256,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
     """
     pose = check_pose(pose)
     plane = arm_plane(arm, pose)
-    coef = joint_coefficients(plane)  # (..., 8, 6, 2, 3)
+    coef = base_coefficients(plane)  # (..., 2, 6, 2, 3)
     batch = coef.shape[:-4]
     start, width = _dh_arcs(arm)
     js, jw = start[list(PSI_JOINTS)], width[list(PSI_JOINTS)]
@@ -224,101 +265,113 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
     # Boundary equations a s + b c = k for L = start and L = start + width.
     lim = np.stack([js, js + jw], axis=-1)  # (6, 2)
     cl, sl = np.cos(lim), np.sin(lim)
-    num, den = coef[..., 0, :], coef[..., 1, :]  # (..., 8, 6, 3)
-    tan_eq = num[..., None, :] * cl[..., None] - den[..., None, :] * sl[..., None]  # (..., 8, 6, 2, 3)
-    cos_eq = num[..., None, :] - np.stack([np.zeros_like(cl), np.zeros_like(cl), cl], axis=-1)
+    num, den = coef[..., 0, None, :], coef[..., 1, None, :]  # (..., 2, 6, 1, 3)
+    tan_eq = num * cl[..., None] - den * sl[..., None]  # (..., 2, 6, 2, 3)
+    cos_eq = num - np.stack([np.zeros_like(cl), np.zeros_like(cl), cl], axis=-1)
     eq = np.where(COS_TYPE[:, None, None], cos_eq, tan_eq)
-    roots = _roots(eq[..., 0], eq[..., 1], -eq[..., 2]).reshape(batch + (8, 6, 4))
-    roots = np.where(full[:, None], np.nan, roots)
+    roots = _roots(eq[..., 0], eq[..., 1], -eq[..., 2]).reshape(batch + (2, 6, 4))
+    roots = _sort4(np.where(np.isnan(roots) | full[:, None], np.pi, roots))
 
-    # Pieces between sorted boundaries; membership at each piece's midpoint.
-    b = np.sort(np.nan_to_num(roots, nan=np.pi), axis=-1)
-    edge = np.broadcast_to(np.pi, b.shape[:-1] + (1,))
-    b = np.concatenate([-edge, b, edge], axis=-1)  # (..., 8, 6, 6)
-    mid = 0.5 * (b[..., 1:] + b[..., :-1])  # (..., 8, 6, 5)
-    val = _values_at(coef, mid)  # (..., 8, 6, 5, 2)
-    cos_sign = _COS_SIGN[:, :, None]  # (8, 6, 1)
-    theta = np.where(
-        COS_TYPE[:, None],
-        cos_sign * np.arccos(np.clip(val[..., 0], -1.0, 1.0)),
-        np.arctan2(val[..., 0], val[..., 1]),
-    )
-    ok = _in_arc(theta, js[:, None], jw[:, None], MIDPOINT_TOL)  # (..., 8, 6, 5)
-    # Zero-width pieces (double roots, coincident roots, padding at pi) do not split
-    # a run of feasible pieces and never form one of their own.
-    nz = b[..., 1:] > b[..., :-1]
-    idx = np.arange(5)
-    prev_nz = np.maximum.accumulate(np.where(nz, idx, -1), axis=-1)
-    next_nz = 4 - np.maximum.accumulate(np.where(nz, 4 - idx, -1)[..., ::-1], axis=-1)[..., ::-1]
-    okp = np.take_along_axis(ok, np.clip(prev_nz, 0, 4), -1) & (prev_nz >= 0)
-    okn = np.take_along_axis(ok, np.clip(next_nz, 0, 4), -1) & (next_nz <= 4)
-    ok = np.where(nz, ok, okp & okn & (prev_nz >= 0) & (next_nz <= 4))
-    before = np.concatenate([np.zeros_like(ok[..., :1]), ok[..., :-1]], axis=-1)
-    after = np.concatenate([ok[..., 1:], np.zeros_like(ok[..., :1])], axis=-1)
-    starts = np.sort(np.where(ok & ~before, b[..., :-1], np.inf), axis=-1)[..., :3]  # (..., 8, 6, 3)
-    ends = np.sort(np.where(ok & ~after, b[..., 1:], np.inf), axis=-1)[..., :3]
-    jcount = np.isfinite(starts).sum(axis=-1)
+    # Each joint's own pieces: theta at the midpoints, for both signs of its GC entry.
+    edges = np.concatenate([np.full(batch + (2, 6, 1), -np.pi), roots, np.full(batch + (2, 6, 1), np.pi)], -1)
+    mid = 0.5 * (edges[..., 1:] + edges[..., :-1])  # (..., 2, 6, 5)
+    sm, cm = np.sin(mid)[..., None], np.cos(mid)[..., None]
+    ca, cb, cc = (np.ascontiguousarray(coef[..., None, :, i]) for i in range(3))
+    val = ca * sm + cb * cm + cc  # (..., 2, 6, 5, 2)
+    cos_t = np.arccos(np.clip(val[..., 0], -1.0, 1.0))
+    tan_t = np.arctan2(val[..., 0], val[..., 1])
+    th_plus = np.where(COS_TYPE[:, None], cos_t, tan_t)
+    th_minus = np.where(COS_TYPE[:, None], -cos_t, np.where(tan_t > 0, tan_t - np.pi, tan_t + np.pi))
+    both = np.stack([th_plus, th_minus], -3)  # (..., 2[GC4], 2[sign], 6, 5)
+    if ((js >= -np.pi) & (js + jw <= np.pi)).all():
+        # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
+        ok = (both >= js[:, None] - MIDPOINT_TOL) & (both <= (js + jw)[:, None] + MIDPOINT_TOL)
+    else:
+        ok = _in_arc(both, js[:, None], jw[:, None], MIDPOINT_TOL)
+    ok = ok.view(np.int8)
+    bits = (ok * _PIECE_BITS).sum(axis=-1)  # (..., 2[GC4], 2[sign], 6)
 
-    # Elbow and pose validity gate whole GCs.
-    i4 = np.array([0 if g4 > 0 else 1 for _, g4, _ in GCS])
-    theta4 = plane.theta4[..., i4]  # (..., 8)
-    ok4 = _in_arc(theta4, start[3], width[3], 0.0) & (plane.status == IKStatus.OK)[..., None]
+    # Sweep over all boundaries of one GC4 in order: the number of shoulder (wrist)
+    # joints within limits changes by ok[k+1] - ok[k] at each joint's k-th boundary.
+    flat = roots.reshape(batch + (2, 24))
+    order = np.argsort(flat, axis=-1)
+    merged = np.take_along_axis(flat, order, -1)
+    label = _ROOT_JOINT[order]
+    step = (ok[..., 1:] - ok[..., :-1]).reshape(batch + (2, 2, 24))
+    step = np.take_along_axis(step, order[..., None, :], -1)  # (..., 2, 2[sign], 24)
+    is_sh = label[..., None, :] <= 3
+    start_sh = ok[..., :3, 0].sum(-1)[..., None]  # (..., 2, 2, 1)
+    start_wr = ok[..., 3:, 0].sum(-1)[..., None]
+    cnt_sh = np.concatenate([start_sh, start_sh + np.cumsum(np.where(is_sh, step, 0), -1)], -1)
+    cnt_wr = np.concatenate([start_wr, start_wr + np.cumsum(np.where(is_sh, 0, step), -1)], -1)
+    sh, wr = cnt_sh == 3, cnt_wr == 3  # (..., 2[GC4], 2[g], 25)
+    total = sh[..., :, :, None, :] & wr[..., :, None, :, :]  # (..., GC4, g2, g6, 25)
+    edge2 = np.full(batch + (2, 1), np.pi)
+    merged = np.concatenate([-edge2, merged, edge2], axis=-1)  # (..., 2, 26)
+    i4 = _GC4_INDEX
+    theta4 = plane.theta4[..., i4]
+    ok4 = _in_arc(theta4, start[3], width[3], 0.0) & (plane.status == IKStatus.OK)[..., None]  # (..., 8)
+    total = np.moveaxis(total, -4, -3).reshape(batch + (8, 25)) & ok4[..., None]  # GCS order (g2, g4, g6)
 
-    # Intersection of the six joint sets: sweep over start (+1) and end (-1) events.
-    pos = np.concatenate([starts.reshape(batch + (8, 18)), ends.reshape(batch + (8, 18))], axis=-1)
-    delta = np.concatenate([np.ones(18), -np.ones(18)])
-    joint_of = np.tile(np.repeat(np.array(PSI_JOINTS) + 1, 3), 2)
-    order = np.argsort(pos, axis=-1, kind="stable")
-    pos_s = np.take_along_axis(pos, order, -1)
-    cnt = np.cumsum(np.where(np.isfinite(pos_s), delta[order], 0.0), axis=-1)
-    inside = (cnt == 6) & ok4[..., None]
-    nxt = np.concatenate([pos_s[..., 1:], np.full(pos_s.shape[:-1] + (1,), np.inf)], axis=-1)
-    inside &= nxt > pos_s  # drop degenerate single-point intersections
-    count = inside.sum(axis=-1)
+    # Zero-width pieces never stand alone but do not split a run either.
+    nz = (merged[..., 1:] > merged[..., :-1])[..., i4, :]  # (..., 8, 25)
+    tot = total & nz
+    pad = np.zeros(batch + (8, 1), dtype=bool)
+    tot |= ~nz & np.concatenate([pad, tot[..., :-1]], -1) & np.concatenate([tot[..., 1:], pad], -1)
+    prev = np.concatenate([pad, tot[..., :-1]], -1)
+    nxt = np.concatenate([tot[..., 1:], pad], -1)
+    is_start = tot & ~prev
+    is_end = tot & ~nxt
+    count = is_start.sum(axis=-1)
     kmax = max(int(count.max(initial=0)), 1)
-    sel = np.argsort(~inside, axis=-1, kind="stable")[..., :kmax]
-    valid_k = np.arange(kmax) < count[..., None]
-    lo = np.where(valid_k, np.take_along_axis(pos_s, sel, -1), np.nan)
-    hi = np.where(valid_k, np.take_along_axis(nxt, sel, -1), np.nan)
-    jo = joint_of[order]
-    nxt_j = np.concatenate([jo[..., 1:], np.zeros(jo.shape[:-1] + (1,), dtype=jo.dtype)], axis=-1)
-    b_lo = np.where(valid_k, np.take_along_axis(jo, sel, -1), 0)
-    b_hi = np.where(valid_k, np.take_along_axis(nxt_j, sel, -1), 0)
-    b_lo = np.where(lo == -np.pi, 0, b_lo)
-    b_hi = np.where(hi == np.pi, 0, b_hi)
-    intervals = np.stack([lo, hi], axis=-1)
-    binding = np.stack([b_lo, b_hi], axis=-1)
+    lo, b_lo = _gather_endpoints(is_start, merged, label, kmax, 0, np.nan)
+    hi, b_hi = _gather_endpoints(is_end, merged, label, kmax, 1, np.nan)
+    b_lo[lo == -np.pi] = 0
+    b_hi[hi == np.pi] = 0
 
-    # Per-joint sets in 7-joint layout; theta_4 full or empty.
-    jiv = np.full(batch + (8, 7, 3, 2), np.nan)
-    st = np.where(np.isfinite(starts), starts, np.nan)
-    en = np.where(np.isfinite(ends), ends, np.nan)
-    jiv[..., list(PSI_JOINTS), :, :] = np.stack([st, en], axis=-1)
-    jiv[..., 3, 0, :] = np.where(ok4[..., None], [-np.pi, np.pi], np.nan)
-    jc = np.zeros(batch + (8, 7), dtype=np.int64)
-    jc[..., list(PSI_JOINTS)] = jcount
-    jc[..., 3] = ok4
-    bad_pose = plane.status != IKStatus.OK
-    jiv[bad_pose] = np.nan
-    jc[bad_pose] = 0
-
-    excluded = _singular_points(coef, intervals)
-    return FeasibleBatch(intervals, count, binding, jiv, jc, excluded, plane.status, ok4)
+    singular = _singular_points(coef)
+    return FeasibleBatch(
+        np.stack([lo, hi], -1), count, np.stack([b_lo, b_hi], -1), plane.status, ok4, roots, bits, singular
+    )
 
 
-def _singular_points(coef: NDArray[np.float64], intervals: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Arm angles where a tan-type joint has N = D = 0, inside the total set."""
-    tan = ~COS_TYPE
-    c = coef[..., tan, :, :]  # (..., 8, 4, 2, 3)
-    r = _roots(c[..., 0, 0], c[..., 0, 1], -c[..., 0, 2])  # (..., 8, 4, 2)
-    s, co = np.sin(r), np.cos(r)
-    d = c[..., 1, 0, None] * s + c[..., 1, 1, None] * co + c[..., 1, 2, None]
+def _gather_endpoints(mask: NDArray[np.bool_], merged: NDArray[np.float64], label: NDArray[np.int64],
+                      k: int, shift: int, fill: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Interval endpoints and their joints from piece flags.
+
+    Args:
+        mask: Start (or end) flags, shape (..., 8, 25).
+        merged: Boundaries per GC4 with -pi and pi added, shape (..., 2, 26).
+        label: Joint of each inner boundary, shape (..., 2, 24).
+        k: Length of the output interval axis.
+        shift: 0 to take a piece's lower boundary, 1 its upper one.
+
+    Returns:
+        Endpoints (..., 8, k) padded with ``fill``, and their joints (0 for +-pi).
+    """
+    batch = mask.shape[:-2]
+    flat = mask.reshape(-1, 25)
+    hit = np.flatnonzero(flat)
+    row, piece = np.divmod(hit, 25)
+    slot = (np.cumsum(flat, axis=1) - 1).ravel()[hit]
+    pose, gc = np.divmod(row, 8)
+    src = (pose * 2 + _GC4_INDEX[gc]) * 26 + piece + shift
+    out = np.full((flat.shape[0], k), fill)
+    out[row, slot] = merged.reshape(-1)[src]
+    lab = np.concatenate([np.zeros(batch + (2, 1), np.int64), label, np.zeros(batch + (2, 1), np.int64)], -1)
+    joint = np.zeros((flat.shape[0], k), dtype=np.int64)
+    joint[row, slot] = lab.reshape(-1)[src]
+    return out.reshape(batch + (8, k)), joint.reshape(batch + (8, k))
+
+
+def _singular_points(coef: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arm angles where a tan-type joint has N = D = 0, per GC4: (..., 2, 8), NaN-padded."""
+    c = coef[..., ~COS_TYPE, :, :]  # (..., 2, 4, 2, 3)
+    r = _roots(c[..., 0, 0], c[..., 0, 1], -c[..., 0, 2])  # (..., 2, 4, 2)
+    d = c[..., 1, 0, None] * np.sin(r) + c[..., 1, 1, None] * np.cos(r) + c[..., 1, 2, None]
     scale = np.abs(c[..., 1, :]).sum(axis=-1)[..., None]
     sing = np.abs(d) <= SINGULAR_REL_TOL * np.maximum(scale, 1e-300)
-    pts = np.where(sing, r, np.nan).reshape(r.shape[:-2] + (8,))
-    p = pts[..., None]
-    inside = ((p >= intervals[..., None, :, 0] - 1e-12) & (p <= intervals[..., None, :, 1] + 1e-12)).any(-1)
-    return np.sort(np.where(inside, pts, np.nan), axis=-1)
+    return np.where(sing, r, np.nan).reshape(r.shape[:-2] + (8,))
 
 
 def feasible_arm_angles(

@@ -29,6 +29,7 @@ __all__ = [
     "ArmPlane",
     "IKSolutions",
     "IKStatus",
+    "arm_angles_from_joints",
     "arm_plane",
     "evaluate_joints",
     "fk",
@@ -267,37 +268,47 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     return ArmPlane(x_sw, dist, theta4, shoulder, wrist_m, status)
 
 
+#: Where each psi-dependent joint's numerator and denominator come from, for
+#: GC2 = GC6 = +1 (Eqns. 2.4, 2.5): matrix (0 = R_s, 1 = R_w), row, column, sign.
+#: Sign 0 marks the unused denominator of a cos-type joint.
+_SRC = np.array([[0, 0], [0, 0], [0, 0], [1, 1], [1, 1], [1, 1]])
+_ROW = np.array([[1, 0], [2, 0], [2, 2], [1, 0], [2, 0], [2, 2]])
+_COL = np.array([[1, 1], [1, 0], [2, 0], [2, 2], [2, 0], [1, 0]])
+_SGN = np.array([[-1.0, -1.0], [-1.0, 0.0], [1.0, -1.0], [1.0, 1.0], [1.0, 0.0], [1.0, -1.0]])
+
+
+def base_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
+    """Coefficients of the psi-dependent joints for GC2 = GC6 = +1 and both GC4.
+
+    Returns:
+        Shape (..., 2, 6, 2, 3): GC4 (+1, -1), joint (PSI_JOINTS), numerator or
+        denominator, and (a, b, c) of ``a sin(psi) + b cos(psi) + c``. For the
+        cos-type joints the numerator holds the argument of acos and the
+        denominator is zero. GC2 = -1 (GC6 = -1) negates numerator and denominator
+        of theta_1, theta_3 (theta_5, theta_7) and the sign of theta_2 (theta_6).
+    """
+    mats = np.stack([plane.shoulder, plane.wrist], axis=-4)  # (..., 2[GC4], 2[s/w], 3[ABC], 3, 3)
+    picked = np.moveaxis(mats, -3, -1)[..., _SRC, _ROW, _COL, :]  # (..., 2[GC4], 6, 2, 3[ABC])
+    return picked * _SGN[:, :, None]
+
+
 def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
     """Coefficients of the psi-dependent joints for all 8 GCs.
 
     Returns:
-        Shape (..., 8, 6, 2, 3): GC (order of GCS), joint (PSI_JOINTS), numerator or
-        denominator, and (a, b, c) of ``a sin(psi) + b cos(psi) + c``. For the cos-type
-        joints the numerator holds the argument of acos and the denominator is zero.
-        The sign of the GC is folded in (Eqns. 2.4, 2.5).
+        Shape (..., 8, 6, 2, 3): GC (order of GCS), then as :func:`base_coefficients`,
+        with the GC's signs folded in.
     """
-    sh = np.moveaxis(plane.shoulder, -3, -1)  # (..., 2, 3, 3, 3[abc])
-    wr = np.moveaxis(plane.wrist, -3, -1)
-    shape = sh.shape[:-4]
-    out = np.zeros(shape + (8, 6, 2, 3))
-    for k, (g2, g4, g6) in enumerate(GCS):
-        i4 = 0 if g4 > 0 else 1
-        rs, rw = sh[..., i4, :, :, :], wr[..., i4, :, :, :]
-        out[..., k, 0, 0, :] = -g2 * rs[..., 1, 1, :]
-        out[..., k, 0, 1, :] = -g2 * rs[..., 0, 1, :]
-        out[..., k, 1, 0, :] = -rs[..., 2, 1, :]
-        out[..., k, 2, 0, :] = g2 * rs[..., 2, 2, :]
-        out[..., k, 2, 1, :] = -g2 * rs[..., 2, 0, :]
-        out[..., k, 3, 0, :] = g6 * rw[..., 1, 2, :]
-        out[..., k, 3, 1, :] = g6 * rw[..., 0, 2, :]
-        out[..., k, 4, 0, :] = rw[..., 2, 2, :]
-        out[..., k, 5, 0, :] = g6 * rw[..., 2, 1, :]
-        out[..., k, 5, 1, :] = -g6 * rw[..., 2, 0, :]
-    return out
+    base = base_coefficients(plane)
+    return base[..., _GC4_INDEX, :, :, :] * _TAN_FLIP[:, :, None, None]
 
 
 #: Sign of the cos-type joints per GC: GC2 for theta_2, GC6 for theta_6. Shape (8, 6).
 _COS_SIGN = np.array([[1.0, g2, 1.0, 1.0, g6, 1.0] for g2, _, g6 in GCS])
+#: Sign applied to numerator and denominator of the tan-type joints per GC, (8, 6).
+_TAN_FLIP = np.array([[g2, 1.0, g2, g6, 1.0, g6] for g2, _, g6 in GCS])
+#: GC4 index (0: +1, 1: -1) of each GC.
+_GC4_INDEX = np.array([0 if g4 > 0 else 1 for _, g4, _ in GCS])
 
 
 def evaluate_joints(coef: NDArray[np.float64], arm_angle: ArrayLike, cos_sign: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -443,3 +454,37 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike) -> IKSolutions:
     Same arguments as :func:`ik`; ``q`` has shape (batch..., 8, 7).
     """
     return _solve(arm, pose, arm_angle, list(range(8)))
+
+
+def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The arm angle and global configuration of joint vectors (inverse of :func:`ik`).
+
+    psi is the rotation about the shoulder-wrist axis u that takes the reference
+    shoulder rotation R_s0 of the pose to the joints' own R_s = R1 R2 R3:
+    ``R(u, psi) = R_s R_s0^T``.
+
+    Args:
+        arm: The arm.
+        q: Joint vectors [rad], shape (..., 7).
+
+    Returns:
+        (arm_angle, gc): psi [rad] of shape (...), and the GC as signs of
+        (theta_2, theta_4, theta_6), shape (..., 3) (a zero angle counts as +).
+    """
+    q = check_joints(q)
+    theta = arm.dh_from_joints(q)
+    pose = fk(arm, q)
+    plane = arm_plane(arm, pose)
+    wrapped = np.mod(theta + np.pi, 2 * np.pi) - np.pi
+    gc = np.where(wrapped[..., [1, 3, 5]] < 0, -1, 1)
+    r = _dh_rotations(theta[..., :3], DH_ALPHA[:3])
+    rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
+    i4 = (gc[..., 1] < 0).astype(int)
+    rs0 = np.take_along_axis(plane.shoulder[..., 1, :, :] + plane.shoulder[..., 2, :, :],
+                             i4[..., None, None, None], axis=-3)[..., 0, :, :]
+    m = rs @ np.swapaxes(rs0, -1, -2)
+    u = plane.x_sw / plane.distance[..., None]
+    vee = np.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)
+    sin_psi = 0.5 * (vee * u).sum(axis=-1)
+    cos_psi = 0.5 * (np.trace(m, axis1=-2, axis2=-1) - 1.0)
+    return np.arctan2(sin_psi, cos_psi), gc
