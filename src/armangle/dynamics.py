@@ -88,11 +88,13 @@ __all__ = [
     "symbolic_model",
 ]
 
-#: Magnus steps in the path parameter of the objective. Halving the step from here
-#: changes |delta_q| by < 1e-9 on the paper's example and on random motions across
-#: the joint ranges (measured: see tests/test_dynamics.py::test_disturbance_converges
-#: and benchmarks/results/dynamics.md).
-DEFAULT_STEPS = 24
+#: Sixth-order Magnus steps in the path parameter of the objective (3 base-rate
+#: evaluations each). Halving the step from here changes |delta_q| by ~1e-11 on the
+#: paper's example and by < 1e-9 for moves from the mid-range start to random targets
+#: within the limits (tests/test_dynamics.py::test_disturbance_converges). Moves
+#: from one joint limit to the other (up to 340 deg per joint) need about twice as
+#: many steps for the same accuracy: pass ``n_steps``.
+DEFAULT_STEPS = 12
 #: Magnus steps in time of :func:`attitude_history` (over the whole profile).
 DEFAULT_HISTORY_STEPS = 200
 #: Threads of the mapped objective (casadi ``map(..., "thread", n)``).
@@ -214,7 +216,9 @@ class _Velocities(NamedTuple):
     ee_twist: ca.SX  # [v_e; w_e] of the tool point
 
 
-def _velocities(robot: SpaceRobot, ch: _Chain, dq: ca.SX, v_b: ca.SX | None, w_b: ca.SX | None) -> _Velocities:
+def _velocities(
+    robot: SpaceRobot, ch: _Chain, dq: ca.SX, v_b: ca.SX | None, w_b: ca.SX | None
+) -> _Velocities:
     """Forward velocity recursion; ``v_b = w_b = None`` means a base at rest."""
     w = ca.SX.zeros(3) if w_b is None else w_b
     v = ca.SX.zeros(3) if v_b is None else v_b
@@ -308,7 +312,9 @@ def _zero_momentum_twist(robot: SpaceRobot, q: ca.SX, dq: ca.SX) -> tuple[ca.SX,
         th = arm.joint_sign[j] * q[j] + arm.joint_offset[j]
         c, s = ca.cos(th), ca.sin(th)
         cal, sal = _snap(np.cos(DH_ALPHA[j])), _snap(np.sin(DH_ALPHA[j]))
-        rot = ca.vertcat(ca.horzcat(c, -s * cal, s * sal), ca.horzcat(s, c * cal, -c * sal), ca.horzcat(0, sal, cal))
+        rot = ca.vertcat(
+            ca.horzcat(c, -s * cal, s * sal), ca.horzcat(s, c * cal, -c * sal), ca.horzcat(0, sal, cal)
+        )
         h = ca.mtimes(rot, h)
         io = ca.mtimes([rot, io, rot.T])
         pm = ca.mtimes(rot, pm)
@@ -352,8 +358,14 @@ def make_kinematics_function(robot: SpaceRobot) -> ca.Function:
         cache["kinematics"] = ca.Function(
             "space_kinematics",
             [q, dq, tw],
-            [ca.horzcat(*ch.org), ca.horzcat(*ch.com), ca.horzcat(*vel.omega), ca.horzcat(*vel.com_vel),
-             ch.ee, vel.ee_twist],
+            [
+                ca.horzcat(*ch.org),
+                ca.horzcat(*ch.com),
+                ca.horzcat(*vel.omega),
+                ca.horzcat(*vel.com_vel),
+                ch.ee,
+                vel.ee_twist,
+            ],
             ["q", "dq", "base_twist"],
             ["frame_origins", "com", "omega", "com_velocity", "ee_pose", "ee_twist"],
         )
@@ -372,8 +384,11 @@ def make_momentum_function(robot: SpaceRobot) -> ca.Function:
         ch = _chain(robot, q)
         vel = _velocities(robot, ch, dq, tw[:3], tw[3:])
         cache["momentum"] = ca.Function(
-            "space_momentum", [q, dq, tw], [_momentum(robot, ch, vel, tw[:3], tw[3:])],
-            ["q", "dq", "base_twist"], ["momentum"],
+            "space_momentum",
+            [q, dq, tw],
+            [_momentum(robot, ch, vel, tw[:3], tw[3:])],
+            ["q", "dq", "base_twist"],
+            ["momentum"],
         )
     return cache["momentum"]  # type: ignore[no-any-return]
 
@@ -416,7 +431,11 @@ def make_generalized_jacobian_function(robot: SpaceRobot) -> ca.Function:
         v_b, w_b = _zero_momentum_twist(robot, q, dq)
         gb = ca.jacobian(ca.vertcat(v_b, w_b), dq)
         cache["generalized_jacobian"] = ca.Function(
-            "space_generalized_jacobian", [q], [jm + ca.mtimes(jb, gb), jm, jb], ["q"], ["J_star", "J_m", "J_b"]
+            "space_generalized_jacobian",
+            [q],
+            [jm + ca.mtimes(jb, gb), jm, jb],
+            ["q"],
+            ["J_star", "J_m", "J_b"],
         )
     return cache["generalized_jacobian"]  # type: ignore[no-any-return]
 
@@ -510,14 +529,19 @@ def make_disturbance_function(robot: SpaceRobot, n_steps: int = DEFAULT_STEPS) -
             quat = _quat_mul_sx(quat, _quat_exp_sx(magnus_generic(w1, w2, w3, h, ca.cross)))
         dvec = quat[1:]  # Eqn. 4.4 with Q0 = identity: delta_q = q_f.
         fun = ca.Function(
-            "base_disturbance", [q0, qf], [ca.norm_2(dvec), dvec, quat],
-            ["q0", "qf"], ["delta_q_norm", "delta_q", "quat"],
+            "base_disturbance",
+            [q0, qf],
+            [ca.norm_2(dvec), dvec, quat],
+            ["q0", "qf"],
+            ["delta_q_norm", "delta_q", "quat"],
         )
         cache[key] = fun.expand()
     return cache[key]  # type: ignore[no-any-return]
 
 
-def make_disturbance_map(robot: SpaceRobot, n: int, n_steps: int = DEFAULT_STEPS, threads: int = MAP_THREADS) -> ca.Function:
+def make_disturbance_map(
+    robot: SpaceRobot, n: int, n_steps: int = DEFAULT_STEPS, threads: int = MAP_THREADS
+) -> ca.Function:
     """:func:`make_disturbance_function` mapped over ``n`` columns of ``qf`` (and ``q0``).
 
     Inputs ``q0`` (7xn or 7x1, broadcast), ``qf`` (7xn); outputs as the single
@@ -564,8 +588,9 @@ def base_disturbance(
     if history:
         if qf.shape != (7,):
             raise ValueError(f"history=True takes a single qf of shape (7,), got {qf.shape}")
-        return attitude_history(robot, q0, qf, profile=profile,
-                                n_steps=DEFAULT_HISTORY_STEPS if n_steps is None else n_steps)
+        return attitude_history(
+            robot, q0, qf, profile=profile, n_steps=DEFAULT_HISTORY_STEPS if n_steps is None else n_steps
+        )
     steps = DEFAULT_STEPS if n_steps is None else int(n_steps)
     batch = qf.shape[:-1]
     flat = qf.reshape(-1, 7)

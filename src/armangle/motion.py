@@ -34,8 +34,8 @@ checked in tests/test_motion.py).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -153,7 +153,9 @@ def trapezoid_scaling(
     return s, np.where(outside, 0.0, ds), np.where(outside | (t == T), 0.0, dds)
 
 
-def joint_trajectory(q0: ArrayLike, qf: ArrayLike, t: ArrayLike, profile: TrapezoidalProfile | None = None) -> JointTrajectory:
+def joint_trajectory(
+    q0: ArrayLike, qf: ArrayLike, t: ArrayLike, profile: TrapezoidalProfile | None = None
+) -> JointTrajectory:
     """Joints on the straight line q0 -> qf under the synchronized profile.
 
     Args:
@@ -195,7 +197,9 @@ def time_grid(profile: TrapezoidalProfile, n_steps: int) -> NDArray[np.float64]:
     while counts.sum() > n_steps:
         share = np.where(counts > 1, lengths / counts, np.inf)
         counts[int(np.argmin(share))] -= 1
-    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(edges[:-1], edges[1:], counts) if k > 0]
+    pieces = [
+        np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(edges[:-1], edges[1:], counts, strict=True) if k > 0
+    ]
     return np.concatenate(pieces + [edges[-1:]])
 
 

@@ -141,9 +141,11 @@ def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
 def _dh_frames(arm: SRSArm, theta: NDArray[np.float64]) -> NDArray[np.float64]:
     """Poses of DH frames 0..7 in DH frame 0, shape (8, 4, 4), for one theta (7,)."""
     frames = [np.eye(4)]
-    for th, d, al in zip(theta, arm.dh_d, DH_ALPHA):
+    for th, d, al in zip(theta, arm.dh_d, DH_ALPHA, strict=True):
         c, s, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
-        step = np.array([[c, -s * ca, s * sa, 0.0], [s, c * ca, -c * sa, 0.0], [0.0, sa, ca, d], [0, 0, 0, 1]])
+        step = np.array(
+            [[c, -s * ca, s * sa, 0.0], [s, c * ca, -c * sa, 0.0], [0.0, sa, ca, d], [0, 0, 0, 1]]
+        )
         frames.append(frames[-1] @ step)
     return np.stack(frames)
 
@@ -173,19 +175,28 @@ def coms_from_chain_lengths(arm: SRSArm, lengths: ArrayLike) -> NDArray[np.float
         raise InvalidArmError(f"lengths must be 7 finite non-negative numbers, got {lengths}")
     segments = (arm.d_bs, arm.d_se, arm.d_ew, arm.d_wt)
     sums = (lengths[0], lengths[1] + lengths[2], lengths[3] + lengths[4], lengths[5] + lengths[6])
-    for name, seg, tot in zip(("l1", "l2 + l3", "l4 + l5", "l6 + l7"), segments, sums):
+    for name, seg, tot in zip(("l1", "l2 + l3", "l4 + l5", "l6 + l7"), segments, sums, strict=True):
         if abs(seg - tot) > CHAIN_LENGTH_TOL:
             raise InvalidArmError(f"{name} = {tot} m must equal the DH distance {seg} m it splits")
     frames = _dh_frames(arm, np.zeros(7))
     # (start frame whose origin begins the segment, frame whose z is the segment axis,
     #  offset of the piece's start along the segment) for links 1..7.
-    pieces = [(0, 0, 0.0), (1, 2, 0.0), (1, 2, lengths[1]), (3, 4, 0.0), (3, 4, lengths[3]),
-              (5, 6, 0.0), (5, 6, lengths[5])]
+    pieces = [
+        (0, 0, 0.0),
+        (1, 2, 0.0),
+        (1, 2, lengths[1]),
+        (3, 4, 0.0),
+        (3, 4, lengths[3]),
+        (5, 6, 0.0),
+        (5, 6, lengths[5]),
+    ]
     coms = np.empty((7, 3))
     for i, (origin, axis, start) in enumerate(pieces):
         point = frames[origin][:3, 3] + (start + 0.5 * lengths[i]) * frames[axis][:3, 2]
         link = frames[i + 1]
         coms[i] = link[:3, :3].T @ (point - link[:3, 3])
+    # Round-off of cos(+-pi/2) leaves ~1e-18 m where the centre lies exactly on an axis.
+    coms[np.abs(coms) < 1e-15 * max(arm.d_se, arm.d_ew)] = 0.0
     return coms
 
 
@@ -237,7 +248,9 @@ class SpaceRobot:
         if inertia.shape != (7, 3, 3):
             raise InvalidArmError(f"link_inertia must have shape (7, 3, 3), got {inertia.shape}")
         object.__setattr__(
-            self, "link_inertia", _frozen(np.stack([check_inertia(inertia[i], f"link {i + 1}") for i in range(7)]))
+            self,
+            "link_inertia",
+            _frozen(np.stack([check_inertia(inertia[i], f"link {i + 1}") for i in range(7)])),
         )
         object.__setattr__(self, "base_inertia", _frozen(check_inertia(self.base_inertia, "base")))
         mount = np.array(self.mount, dtype=float)
@@ -271,18 +284,33 @@ class SpaceRobot:
 
     @overload
     def base_disturbance(
-        self, q0: ArrayLike, qf: ArrayLike, *, n_steps: int | None = ..., history: Literal[False] = ...,
+        self,
+        q0: ArrayLike,
+        qf: ArrayLike,
+        *,
+        n_steps: int | None = ...,
+        history: Literal[False] = ...,
         profile: TrapezoidalProfile | None = ...,
     ) -> NDArray[np.float64]: ...
 
     @overload
     def base_disturbance(
-        self, q0: ArrayLike, qf: ArrayLike, *, n_steps: int | None = ..., history: Literal[True],
+        self,
+        q0: ArrayLike,
+        qf: ArrayLike,
+        *,
+        n_steps: int | None = ...,
+        history: Literal[True],
         profile: TrapezoidalProfile | None = ...,
     ) -> AttitudeHistory: ...
 
     def base_disturbance(
-        self, q0: ArrayLike, qf: ArrayLike, *, n_steps: int | None = None, history: bool = False,
+        self,
+        q0: ArrayLike,
+        qf: ArrayLike,
+        *,
+        n_steps: int | None = None,
+        history: bool = False,
         profile: TrapezoidalProfile | None = None,
     ) -> NDArray[np.float64] | AttitudeHistory:
         """|delta_q| of the base after a straight joint-space move q0 -> qf.
@@ -294,7 +322,11 @@ class SpaceRobot:
         return base_disturbance(self, q0, qf, n_steps=n_steps, history=history, profile=profile)  # type: ignore[call-overload, no-any-return]
 
     def disturbance_curve(
-        self, pose: ArrayLike, q0: ArrayLike, arm_angles: ArrayLike, gc: tuple[int, int, int] = (1, 1, 1),
+        self,
+        pose: ArrayLike,
+        q0: ArrayLike,
+        arm_angles: ArrayLike,
+        gc: tuple[int, int, int] = (1, 1, 1),
         n_steps: int | None = None,
     ) -> DisturbanceCurve:
         """|delta_q| as a function of the arm angle; see :func:`armangle.dynamics.disturbance_curve`."""
@@ -352,7 +384,7 @@ def zhou2015_space() -> SpaceRobot:
 
     arm = models.zhou2015()
     mass = np.array(_ZHOU_MASS)
-    inertia = np.stack([np.diag(d) for d in zip(_ZHOU_IXX, _ZHOU_IYY, _ZHOU_IZZ)])
+    inertia = np.stack([np.diag(d) for d in zip(_ZHOU_IXX, _ZHOU_IYY, _ZHOU_IZZ, strict=True)])
     base_inertia = np.array([[291.1, 10.16, -25.15], [10.16, 536.3, -4.55], [-25.15, -4.55, 669.6]])
     mount = np.eye(4)
     mount[:3, 3] = models.ZHOU2015_MOUNT

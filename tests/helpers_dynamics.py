@@ -1,0 +1,94 @@
+"""An independent Pinocchio model of a SpaceRobot, for the dynamics tests.
+
+Built from the same parameters but not from armangle's kinematics: a free-flyer root
+whose body is the base (its frame at the base's centre of mass), then seven revolute
+joints placed by the DH chain. Pinocchio joint i's frame is DH frame i-1 turned by
+``Rz(joint_offset_i)``; it turns about ``joint_sign_i * z``, so its motion is
+``Rz(theta_i)`` with theta = sign q + offset. Link i (in DH frame i) sits at
+``Tz(d_i) Rx(alpha_i)`` in joint i's frame. Pinocchio's free-flyer configuration is
+``[x, y, z, qx, qy, qz, qw]`` and its velocity ``[v; w]`` in the base (LOCAL) frame,
+which is armangle's base twist.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from armangle.robots import DH_ALPHA
+from armangle.space_robot import SpaceRobot
+
+
+class PinModel(NamedTuple):
+    model: pin.Model
+    data: pin.Data
+    ee_frame: int
+    link_joints: list[int]
+
+
+def _rz(a: float) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rx(a: float) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def pinocchio_model(robot: SpaceRobot) -> PinModel:
+    arm = robot.arm
+    model = pin.Model()
+    base = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.appendBodyToJoint(
+        base, pin.Inertia(robot.base_mass, np.zeros(3), robot.base_inertia), pin.SE3.Identity()
+    )
+    dh0 = robot.mount @ arm.base_transform
+    placement = pin.SE3(dh0[:3, :3] @ _rz(arm.joint_offset[0]), dh0[:3, 3])
+    parent = base
+    joints = []
+    for i in range(7):
+        axis = np.array([0.0, 0.0, arm.joint_sign[i]])
+        jid = model.addJoint(parent, pin.JointModelRevoluteUnaligned(axis), placement, f"joint{i + 1}")
+        link_in_joint = pin.SE3(_rx(DH_ALPHA[i]), np.array([0.0, 0.0, arm.dh_d[i]]))
+        inertia = pin.Inertia(robot.link_mass[i], robot.link_com[i], robot.link_inertia[i])
+        model.appendBodyToJoint(jid, link_in_joint.act(inertia), pin.SE3.Identity())
+        if i < 6:
+            placement = link_in_joint * pin.SE3(_rz(arm.joint_offset[i + 1]), np.zeros(3))
+        joints.append(jid)
+        parent = jid
+    tool = pin.SE3(arm.tool_transform[:3, :3], arm.tool_transform[:3, 3])
+    ee = model.addFrame(pin.Frame("ee", parent, link_in_joint * tool, pin.FrameType.OP_FRAME))
+    return PinModel(model, model.createData(), ee, joints)
+
+
+def pin_configuration(
+    q: NDArray[np.float64], base_pose: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """Pinocchio configuration for arm joints q and a base pose (4x4, identity by default)."""
+    pose = np.eye(4) if base_pose is None else base_pose
+    quat = pin.Quaternion(pose[:3, :3])
+    return np.concatenate([pose[:3, 3], [quat.x, quat.y, quat.z, quat.w], q])
+
+
+def mass_matrix(pm: PinModel, q_pin: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The full joint-space inertia matrix (Pinocchio fills only the upper triangle)."""
+    m = pin.crba(pm.model, pm.data, q_pin)
+    return np.triu(m) + np.triu(m, 1).T
+
+
+def pin_base_twist(pm: PinModel, q_pin: NDArray[np.float64], dq: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Zero-momentum base twist from Pinocchio's mass matrix: -M_bb^{-1} M_bm dq."""
+    m = mass_matrix(pm, q_pin)
+    return -np.linalg.solve(m[:6, :6], m[:6, 6:] @ dq)
+
+
+def centroidal_momentum(
+    pm: PinModel, q_pin: NDArray[np.float64], v_pin: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Pinocchio's total momentum at the system's centre of mass, world axes, [linear; angular]."""
+    h = pin.computeCentroidalMomentum(pm.model, pm.data, q_pin, v_pin)
+    return np.concatenate([h.linear, h.angular])
