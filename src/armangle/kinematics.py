@@ -305,6 +305,9 @@ def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
 
 #: Sign of the cos-type joints per GC: GC2 for theta_2, GC6 for theta_6. Shape (8, 6).
 _COS_SIGN = np.array([[1.0, g2, 1.0, 1.0, g6, 1.0] for g2, _, g6 in GCS])
+#: Tan- and cos-type entries of PSI_JOINTS, and their places among the 7 joints.
+_TAN_J, _TAN_OUT = np.array([0, 2, 3, 5]), np.array([0, 2, 4, 6])
+_COS_J, _COS_OUT = np.array([1, 4]), np.array([1, 5])
 #: Sign applied to numerator and denominator of the tan-type joints per GC, (8, 6).
 _TAN_FLIP = np.array([[g2, 1.0, g2, g6, 1.0, g6] for g2, _, g6 in GCS])
 #: GC4 index (0: +1, 1: -1) of each GC.
@@ -323,6 +326,20 @@ def evaluate_joints(coef: NDArray[np.float64], arm_angle: ArrayLike, cos_sign: N
         theta of the joints in PSI_JOINTS, shape (..., 6).
     """
     return joints_from_values(evaluate_values(coef, arm_angle), cos_sign)
+
+
+def _values_matmul(coef: NDArray[np.float64], psi: NDArray[np.float64], batch: tuple[int, ...]) -> NDArray[np.float64]:
+    """evaluate_values for many psi per pose as one (batched) matrix product
+    [sin, cos, 1] @ coefficients: shape batch + coef.shape[-4:-1]."""
+    tail = coef.shape[-4:-1]
+    n = int(np.prod(tail))
+    sc1 = np.stack([np.sin(psi), np.cos(psi), np.ones_like(psi)], axis=-1)  # (A..., 3)
+    ct = np.swapaxes(coef.reshape(coef.shape[:-4] + (n, 3)), -1, -2)  # (P..., 3, n)
+    if ct.ndim == 2:
+        out = sc1.reshape(-1, 3) @ ct
+    else:
+        out = sc1[..., None, :] @ ct
+    return np.broadcast_to(out.reshape(psi.shape + tail if ct.ndim == 2 else out.shape[:-2] + tail), batch + tail)
 
 
 def evaluate_values(coef: NDArray[np.float64], arm_angle: ArrayLike) -> NDArray[np.float64]:
@@ -381,12 +398,13 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int]) -
     coef = joint_coefficients(plane)[..., gcs, :, :, :]  # (P..., G, 6, 2, 3)
     cos_sign = _COS_SIGN[gcs]
     psi_b = psi[..., None]  # broadcast over the GC axis
-    val = evaluate_values(coef, psi_b)  # (B..., G, 6, 2)
-    theta6 = joints_from_values(val, cos_sign)
-    theta6 = np.broadcast_to(theta6, batch + theta6.shape[-2:]).copy()
+    val = _values_matmul(coef, psi, batch)  # (B..., G, 6, 2)
     i4 = np.array([0 if GCS[k][1] > 0 else 1 for k in gcs])
-    theta4 = np.broadcast_to(plane.theta4[..., i4], batch + (len(gcs),))
-    theta = np.concatenate([theta6[..., :3], theta4[..., None], theta6[..., 3:]], axis=-1)
+    theta = np.empty(batch + (len(gcs), 7))
+    tv = val[..., _TAN_J, :]
+    theta[..., _TAN_OUT] = np.arctan2(tv[..., 0], tv[..., 1])
+    theta[..., _COS_OUT] = cos_sign[:, _COS_J] * np.arccos(np.clip(val[..., _COS_J, 0], -1.0, 1.0))
+    theta[..., 3] = plane.theta4[..., i4]
 
     # Algorithmic singularities: where both N and D of theta_1 (theta_5) vanish.
     val = np.broadcast_to(val, batch + val.shape[-3:])
@@ -398,9 +416,10 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int]) -
 
     status = np.broadcast_to(plane.status, batch)
     valid = np.broadcast_to((status == IKStatus.OK)[..., None], theta.shape[:-1])
-    q = arm.joints_from_dh(theta)
-    q = np.where(valid[..., None], q, np.nan)
-    within = valid & arm.within_limits(np.where(valid[..., None], q, 0.0), tol=LIMIT_TOL)
+    q = arm.joints_from_dh(theta, wrapped=True)
+    if not valid.all():
+        q = np.where(valid[..., None], q, np.nan)
+    within = valid & arm.within_limits(q if valid.all() else np.where(valid[..., None], q, 0.0), tol=LIMIT_TOL)
     return IKSolutions(q, valid, within, status.astype(np.int8))
 
 

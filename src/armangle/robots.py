@@ -109,6 +109,9 @@ class SRSArm:
         _check_rigid(self.tool_transform, "tool_transform")
         object.__setattr__(self, "_base_is_identity", bool((self.base_transform == np.eye(4)).all()))
         object.__setattr__(self, "_tool_is_identity", bool((self.tool_transform == np.eye(4)).all()))
+        plain = (self.joint_sign == 1).all() and (self.joint_offset == 0).all()
+        plain = plain and (self.lower >= -np.pi).all() and (self.upper <= np.pi).all()
+        object.__setattr__(self, "_plain", bool(plain))
 
     # -- derived parameters -------------------------------------------------
     @property
@@ -135,10 +138,13 @@ class SRSArm:
         """DH angles theta = joint_sign * q + joint_offset, shape (..., 7)."""
         return self.joint_sign * np.asarray(q, dtype=float) + self.joint_offset
 
-    def joints_from_dh(self, theta: ArrayLike) -> NDArray[np.float64]:
+    def joints_from_dh(self, theta: ArrayLike, wrapped: bool = False) -> NDArray[np.float64]:
         """Joint coordinates q for DH angles, each moved by a multiple of 2 pi into
         [lower, lower + 2 pi) so that it lies within the limits whenever some
         equivalent angle does. Shape (..., 7)."""
+        if self._plain:  # type: ignore[attr-defined]
+            # theta from atan2/acos lies in [-pi, pi], and so do the limits.
+            return np.asarray(theta, dtype=float)
         q = self.joint_sign * (np.asarray(theta, dtype=float) - self.joint_offset)
         two_pi = 2.0 * np.pi
         shifted = self.lower + np.mod(q - self.lower, two_pi)

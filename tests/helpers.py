@@ -1,0 +1,35 @@
+"""Shared test helpers: random joint and pose generators, named tolerances."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armangle import SRSArm
+
+#: FK(IK(T)) agreement on pose entries [m or 1]: closed-form IK is exact up to
+#: round-off, which for lengths of a few metres is ~1e-15 per operation; 1e-10 leaves
+#: room for the ~1e5 amplification of a near-singular shoulder or wrist.
+POSE_TOL = 1e-10
+#: Joint-limit check of joints computed at an interval endpoint [rad].
+LIMIT_TOL = 1e-9
+
+
+def random_joints(arm: SRSArm, rng: np.random.Generator, n: int, near_limit_fraction: float = 0.3) -> NDArray[np.float64]:
+    """Uniform joints within the limits; a fraction has one to three joints put
+    within 1e-3 rad of a limit (inside), so that the feasible sets have endpoints
+    near the sampled psi."""
+    q = rng.uniform(arm.lower, arm.upper, size=(n, 7))
+    m = int(n * near_limit_fraction)
+    for i in range(m):
+        joints = rng.choice([0, 1, 2, 4, 5, 6], size=rng.integers(1, 4), replace=False)
+        at_upper = rng.random(len(joints)) < 0.5
+        eps = rng.uniform(0.0, 1e-3, len(joints))
+        q[i, joints] = np.where(at_upper, arm.upper[joints] - eps, arm.lower[joints] + eps)
+    return q
+
+
+def assert_poses_close(a: NDArray[np.float64], b: NDArray[np.float64], tol: float = POSE_TOL) -> None:
+    """Max-norm agreement of (batches of) 4x4 poses."""
+    err = np.abs(np.asarray(a) - np.asarray(b)).max()
+    assert err <= tol, f"poses differ by {err:.3g} > {tol:.0e}"

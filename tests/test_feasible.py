@@ -1,0 +1,220 @@
+"""Exact feasible arm-angle sets against dense sampling through the IK formulas,
+special cases, and the limit-avoiding arm angle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import GCS, models
+from armangle.feasible import (
+    FeasibleArmAngles,
+    feasible_arm_angles,
+    feasible_batch,
+    limit_avoiding_arm_angle,
+    limit_avoiding_arm_angles,
+)
+from armangle.kinematics import _dh_rotations, arm_angles_from_joints, ik, ik_all
+from armangle.robots import DH_ALPHA
+
+from .helpers import LIMIT_TOL, random_joints
+
+N_SAMPLES = 100_000
+STEP = 2 * np.pi / N_SAMPLES
+
+
+def _sample_check(arm, pose, gc, psi):
+    """Compare one exact set with the sampled in-limit mask; return the set."""
+    fs = feasible_arm_angles(arm, pose, gc)
+    sampled = ik(arm, pose, psi, gc).within_limits
+    inside = fs.contains(psi)
+    # Every sampled feasible psi lies in the set.
+    missed = sampled & ~inside
+    assert not missed.any(), f"GC {gc}: sampled-feasible psi {np.degrees(psi[missed][:5])} deg not in {fs}"
+    # A psi in the set that sampling calls infeasible is within a step of an endpoint.
+    extra = inside & ~sampled
+    if extra.any():
+        ends = fs.intervals.ravel()
+        dist = np.abs(np.mod(psi[extra][:, None] - ends + np.pi, 2 * np.pi) - np.pi).min(axis=1)
+        assert dist.max() <= STEP, f"GC {gc}: {fs} holds infeasible psi {np.degrees(psi[extra][dist > STEP][:5])}"
+    # Every reported member, endpoints included, gives joints inside the limits.
+    members = fs.grid(0.02)
+    if members.size:
+        q = ik(arm, pose, members, gc).q
+        ok = ((q >= arm.lower - LIMIT_TOL) & (q <= arm.upper + LIMIT_TOL)).all(axis=-1)
+        assert ok.all(), f"members {np.degrees(members[~ok])} deg give joints outside the limits"
+    return fs
+
+
+def test_dense_sampling_agrees(arm):
+    """200 random reachable poses (30% with joints within 1e-3 rad of a limit); the
+    GC cycles through all 8; 1e5 arm angles through the IK formulas per pose."""
+    rng = np.random.default_rng(10)
+    q = random_joints(arm, rng, 200)
+    poses = arm.fk(q)
+    psi = np.linspace(-np.pi, np.pi, N_SAMPLES, endpoint=False)
+    nonempty = 0
+    for i in range(200):
+        fs = _sample_check(arm, poses[i], GCS[i % 8], psi)
+        nonempty += not fs.is_empty
+    assert nonempty > 50  # the check did look at real sets
+
+
+def test_all_gcs_of_few_poses(arm):
+    rng = np.random.default_rng(11)
+    poses = arm.fk(random_joints(arm, rng, 12))
+    psi = np.linspace(-np.pi, np.pi, 20_000, endpoint=False)
+    for pose in poses:
+        for gc in GCS:
+            _sample_check(arm, pose, gc, psi)
+
+
+def test_generating_configuration_is_feasible(arm):
+    """The joints a pose was made from are in limits, so their own arm angle must
+    lie in the exact set of their own GC."""
+    rng = np.random.default_rng(12)
+    q = random_joints(arm, rng, 2000)
+    psi, gc = arm_angles_from_joints(arm, q)
+    batch = feasible_batch(arm, arm.fk(q))
+    k = np.array([GCS.index(tuple(g)) for g in gc])
+    inside = batch.contains(psi[:, None], tol=1e-7)[np.arange(2000), k]
+    assert inside.all(), np.flatnonzero(~inside)[:10]
+
+
+def test_batch_equals_single_calls():
+    arm = models.iiwa14()
+    rng = np.random.default_rng(13)
+    poses = arm.fk(random_joints(arm, rng, 30)).reshape(5, 6, 4, 4)
+    batch = feasible_batch(arm, poses)
+    assert batch.intervals.shape[:3] == (5, 6, 8)
+    for i in range(5):
+        for j in range(6):
+            single = feasible_arm_angles(arm, poses[i, j])
+            for gc in GCS:
+                assert batch.select((i, j), gc).isclose(single[gc], tol=0.0)
+
+
+def test_per_joint_sets_intersect_to_total(arm):
+    rng = np.random.default_rng(14)
+    for pose in arm.fk(random_joints(arm, rng, 20)):
+        for fs in feasible_arm_angles(arm, pose).values():
+            inter = armangle.intervals.IntervalSet.full()
+            for s in fs.per_joint:
+                inter = inter & s
+            assert inter.isclose(armangle.intervals.IntervalSet(fs.intervals), tol=1e-12)
+
+
+def test_binding_joints_are_at_their_limits(arm):
+    """At an endpoint, the joint named as binding sits at one of its limits."""
+    rng = np.random.default_rng(15)
+    checked = 0
+    for pose in arm.fk(random_joints(arm, rng, 40)):
+        for gc, fs in feasible_arm_angles(arm, pose).items():
+            for (lo, hi), (jl, jh) in zip(fs, fs.binding):
+                for psi, j in ((lo, jl), (hi, jh)):
+                    if j == 0:
+                        assert abs(abs(psi) - np.pi) < 1e-15
+                        continue
+                    qj = ik(arm, pose, psi, gc).q[j - 1]
+                    gap = min(abs(qj - arm.lower[j - 1]), abs(qj - arm.upper[j - 1]))
+                    assert gap < 1e-7, (gc, j, np.degrees(psi), qj)
+                    checked += 1
+    assert checked > 50
+
+
+def test_algorithmic_singular_point_is_excluded():
+    arm = models.iiwa14()
+    q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
+    psi_s, _ = arm_angles_from_joints(arm, q)
+    fs = feasible_arm_angles(arm, arm.fk(q), (1, 1, 1))
+    assert fs.excluded.size >= 1 and np.abs(fs.excluded - psi_s).min() < 1e-6
+    assert psi_s not in fs
+    assert (psi_s + 1e-4) in fs or (psi_s - 1e-4) in fs
+    assert abs(fs.nearest(psi_s) - psi_s) == pytest.approx(1e-6, abs=1e-9)
+
+
+def test_elbow_limits_empty_a_whole_family():
+    arm = models.zhou2015()  # theta_4 in [30, 150] deg: GC4 = -1 is never feasible
+    sets = feasible_arm_angles(arm, models.zhou2015_target())
+    for gc, fs in sets.items():
+        if gc[1] < 0:
+            assert fs.is_empty and fs.blocking_joints() == (4,)
+            with pytest.raises(armangle.EmptyFeasibleSetError, match="joints 4"):
+                limit_avoiding_arm_angle(arm, models.zhou2015_target(), gc)
+
+
+def test_empty_by_combination_names_the_joints():
+    """Narrow limits on joints 1 and 7, each satisfiable, that no psi meets together."""
+    base = models.iiwa14()
+    q = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
+    pose = base.fk(q)
+    psi = np.linspace(-np.pi, np.pi, 3601)
+    sol = ik(base, pose, psi)
+    a, b = np.searchsorted(psi, [0.0, 0.2])
+    found = False
+    for start in np.arange(-3.0, 3.0, 0.25):  # windows of joint 7's values elsewhere
+        c, d = np.searchsorted(psi, [start, start + 0.2])
+        lo, hi = base.lower.copy(), base.upper.copy()
+        lo[0], hi[0] = sol.q[a:b, 0].min(), sol.q[a:b, 0].max()
+        lo[6], hi[6] = sol.q[c:d, 6].min(), sol.q[c:d, 6].max()
+        arm = base.replace(lower=lo, upper=hi)
+        fs = feasible_arm_angles(arm, pose, (1, 1, 1))
+        assert not fs.per_joint[0].is_empty and not fs.per_joint[6].is_empty
+        if fs.is_empty:
+            found = True
+            assert set(fs.blocking_joints()) >= {1, 7}
+            with pytest.raises(armangle.EmptyFeasibleSetError, match=r"joints 1, .*7"):
+                limit_avoiding_arm_angle(arm, pose, (1, 1, 1))
+    assert found
+
+
+def test_unreachable_and_batch_status():
+    arm = models.zhou2015()
+    far = np.eye(4)
+    far[:3, 3] = (5.0, 0.0, 0.0)
+    with pytest.raises(armangle.UnreachablePoseError):
+        feasible_arm_angles(arm, far)
+    batch = feasible_batch(arm, np.stack([far, models.zhou2015_target()]))
+    assert batch.status.tolist() == [1, 0]
+    assert (batch.count[0] == 0).all() and batch.count[1, 0] > 0
+
+
+def _avoidance_objective(arm, pose, psi, gc):
+    """trace(R_s R_s^dT) + trace(R_w R_w^dT) from the IK joints themselves."""
+    q = ik(arm, pose, psi, gc).q
+    r = _dh_rotations(arm.dh_from_joints(q), DH_ALPHA)
+    rd = _dh_rotations(arm.dh_from_joints(arm.mid_range), DH_ALPHA)
+    rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
+    rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
+    rsd, rwd = rd[0] @ rd[1] @ rd[2], rd[4] @ rd[5] @ rd[6]
+    return (rs * rsd).sum(axis=(-1, -2)) + (rw * rwd).sum(axis=(-1, -2))
+
+
+def test_limit_avoiding_psi_maximizes_the_trace_objective(arm):
+    rng = np.random.default_rng(16)
+    psi = np.linspace(-np.pi, np.pi, 20_001)
+    for pose in arm.fk(random_joints(arm, rng, 10, 0.0)):
+        star, feas = limit_avoiding_arm_angles(arm, pose)
+        for k, gc in enumerate(GCS):
+            f = _avoidance_objective(arm, pose, psi, gc)
+            best = psi[np.argmax(f)]
+            assert abs(np.mod(best - star[k] + np.pi, 2 * np.pi) - np.pi) < 2 * (psi[1] - psi[0])
+            fs = feasible_arm_angles(arm, pose, gc)
+            if fs.is_empty:
+                assert np.isnan(feas[k])
+            else:
+                assert feas[k] in fs
+                if star[k] in fs:
+                    assert feas[k] == pytest.approx(star[k])
+
+
+def test_feasible_arm_angles_type_and_repr():
+    arm = models.zhou2015()
+    fs = feasible_arm_angles(arm, models.zhou2015_target(), (1, 1, 1))
+    assert isinstance(fs, FeasibleArmAngles) and fs.gc == (1, 1, 1)
+    assert len(fs.per_joint) == 7 and fs.binding.shape == (len(fs), 2)
+    text = repr(fs)
+    assert "gc (+,+,+)" in text and "deg [" in text
+    pairs = list(fs)
+    assert all(lo <= hi for lo, hi in pairs) and pairs == sorted(pairs)

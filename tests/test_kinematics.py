@@ -1,0 +1,218 @@
+"""Forward and inverse kinematics: FK(IK(T)) = T across GCs and arm angles, batch
+shapes, special cases and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import GCS, models
+from armangle.kinematics import IKStatus, arm_angles_from_joints, ik, ik_all
+
+from .helpers import POSE_TOL, assert_poses_close, random_joints
+
+
+def test_fk_shapes_and_single_equals_batch(arm):
+    rng = np.random.default_rng(0)
+    q = rng.uniform(arm.lower, arm.upper, size=(3, 5, 7))
+    batch = arm.fk(q)
+    assert batch.shape == (3, 5, 4, 4)
+    assert arm.fk(q[0, 0]).shape == (4, 4)
+    assert_poses_close(batch[1, 2], arm.fk(q[1, 2]), 1e-15)
+
+
+def test_fk_matches_dh_product(arm):
+    """The unrolled chain equals the textbook product of 4x4 DH transforms."""
+    rng = np.random.default_rng(1)
+    q = rng.uniform(-np.pi, np.pi, size=7)
+    t = np.eye(4)
+    for theta, d, alpha in zip(q, arm.dh_d, armangle.robots.DH_ALPHA):
+        c, s, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+        t = t @ np.array([[c, -s * ca, s * sa, 0], [s, c * ca, -c * sa, 0], [0, sa, ca, d], [0, 0, 0, 1]])
+    assert_poses_close(arm.fk(q), t, 1e-14)
+
+
+def test_fk_of_ik_all_configurations(arm):
+    """Thousands of random reachable poses, all 8 GCs, a random psi each."""
+    rng = np.random.default_rng(2)
+    q = random_joints(arm, rng, 3000)
+    pose = arm.fk(q)
+    psi = rng.uniform(-np.pi, np.pi, size=3000)
+    sol = ik_all(arm, pose, psi)
+    assert sol.q.shape == (3000, 8, 7)
+    assert sol.valid.all()
+    assert_poses_close(arm.fk(sol.q), pose[:, None], POSE_TOL)
+    # Each family really has the signs of its GC.
+    theta = arm.dh_from_joints(sol.q)
+    wrapped = np.mod(theta + np.pi, 2 * np.pi) - np.pi
+    signs = np.sign(wrapped[..., [1, 3, 5]])
+    assert (signs == np.array(GCS)).all()
+
+
+def test_ik_broadcasts_poses_against_arm_angles(arm):
+    rng = np.random.default_rng(3)
+    pose = arm.fk(rng.uniform(arm.lower, arm.upper, size=(4, 7)))
+    psi = np.linspace(-3, 3, 6)
+    sol = ik(arm, pose[:, None], psi, gc=(1, -1, 1))
+    assert sol.q.shape == (4, 6, 7)
+    for i in range(4):
+        for k in range(6):
+            single = ik(arm, pose[i], psi[k], gc=(1, -1, 1))
+            np.testing.assert_allclose(sol.q[i, k], single.q, rtol=0, atol=1e-13)
+    assert ik(arm, pose[0], psi).q.shape == (6, 7)
+
+
+def test_ik_recovers_the_joints_it_came_from(arm):
+    """arm_angles_from_joints inverts ik: joints -> (psi, GC) -> the same joints."""
+    rng = np.random.default_rng(4)
+    q = rng.uniform(arm.lower, arm.upper, size=(500, 7))
+    psi, gc = arm_angles_from_joints(arm, q)
+    sol = ik_all(arm, arm.fk(q), psi)
+    k = np.array([GCS.index(tuple(g)) for g in gc])
+    got = sol.q[np.arange(500), k]
+    # Differences may be 2 pi multiples only where a limit spans more than 2 pi (never here).
+    np.testing.assert_allclose(got, q, rtol=0, atol=1e-8)
+
+
+def test_joint_sign_offset_base_and_tool():
+    """A remapped arm reaches the same poses in its own coordinates."""
+    core = models.iiwa14()
+    rng = np.random.default_rng(5)
+    base = np.eye(4)
+    base[:3, :3] = armangle.rotation_from_matrix(rng.normal(size=(3, 3)))
+    base[:3, 3] = (0.3, -0.2, 0.5)
+    tool = np.eye(4)
+    tool[:3, 3] = (0.0, 0.02, 0.1)
+    sign = np.array([1, -1, 1, -1, 1, 1, -1.0])
+    offset = np.array([0.1, 0.0, -0.2, 0.0, 0.3, 0.0, 0.5])
+    arm = armangle.SRSArm("remapped", core.d_bs, core.d_se, core.d_ew, core.d_wt, core.lower, core.upper,
+                          sign, offset, base, tool)
+    q = rng.uniform(arm.lower, arm.upper, size=(200, 7))
+    pose = arm.fk(q)
+    theta = sign * q + offset
+    expected = base @ core.replace(lower=np.full(7, -10.0), upper=np.full(7, 10.0)).fk(theta) @ tool
+    assert_poses_close(pose, expected, 1e-13)
+    sol = ik_all(arm, pose, rng.uniform(-np.pi, np.pi, 200))
+    assert_poses_close(arm.fk(sol.q), pose[:, None], POSE_TOL)
+    psi, gc = arm_angles_from_joints(arm, q)
+    back = np.array([ik(arm, pose[i], psi[i], tuple(gc[i])).q for i in range(200)])
+    np.testing.assert_allclose(back, q, atol=1e-8)
+
+
+# -- special cases ---------------------------------------------------------------
+
+def test_shoulder_singularity_reference_theta1_zero():
+    """Wrist on the joint-1 axis: the reference plane takes theta_1 = 0, and every
+    arm angle still solves the pose."""
+    arm = models.zhou2015()
+    pose = np.eye(4)
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    pose[:3, 3] = (0.0, 0.0, arm.d_bs + 2.2 - arm.d_wt)
+    # The reference solution (theta_3 = 0) is the psi = 0 member of the GC2 branch
+    # that has the sign of its theta_2.
+    sol0 = ik_all(arm, pose, 0.0)
+    ref = np.abs(sol0.q[[0, 4], 0]).min(), np.abs(sol0.q[[0, 4], 2]).min()
+    assert ref[0] < 1e-12 and ref[1] < 1e-12
+    psi = np.linspace(-np.pi, np.pi, 721)
+    sol = ik_all(arm, pose, psi)
+    assert_poses_close(arm.fk(sol.q), pose, POSE_TOL)
+
+
+def test_stretched_elbow_families_coincide():
+    """theta_4 = 0: the arm plane is undefined; psi turns the whole arm about the
+    shoulder-wrist line, and the GC4 = +1 and -1 families are the same."""
+    arm = models.iiwa14()
+    q = np.array([0.3, 0.7, -0.4, 0.0, 0.5, 0.9, 0.1])
+    pose = arm.fk(q)
+    psi = np.linspace(-np.pi, np.pi, 361)
+    up, down = ik(arm, pose, psi, (1, 1, 1)), ik(arm, pose, psi, (1, -1, 1))
+    assert np.abs(up.q[:, 3]).max() < 1e-6
+    np.testing.assert_allclose(up.q, down.q, atol=1e-6)
+    assert_poses_close(arm.fk(up.q), pose, 1e-9)
+
+
+def test_algorithmic_singularity_gives_valid_joints():
+    """At the arm angle where theta_2 = 0, theta_1 and theta_3 are not separately
+    defined: IK returns theta_1 = 0 and a theta_3 that reaches the pose, and theta_1
+    flips by pi across that arm angle."""
+    arm = models.iiwa14()
+    q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
+    pose = arm.fk(q)
+    psi_s, gc = arm_angles_from_joints(arm, q)
+    sol = ik(arm, pose, psi_s, (1, 1, 1))
+    assert abs(sol.q[0]) < 1e-9 and abs(sol.q[1]) < 1e-6
+    assert_poses_close(arm.fk(sol.q), pose, 1e-9)
+    side = ik(arm, pose, psi_s + np.array([-1e-4, 1e-4]), (1, 1, 1)).q[:, 0]
+    jump = abs(np.mod(side[1] - side[0] + np.pi, 2 * np.pi) - np.pi)
+    assert abs(jump - np.pi) < 1e-2
+
+
+# -- bad input ---------------------------------------------------------------------
+
+def test_unreachable_single_raises_with_distance():
+    arm = models.iiwa14()
+    pose = np.eye(4)
+    pose[:3, 3] = (2.0, 0.0, 0.5)
+    with pytest.raises(armangle.UnreachablePoseError, match=r"distance .* outside .*\[0\.02, 0\.82\]") as err:
+        ik(arm, pose, 0.0)
+    assert err.value.distance > 1.5 and err.value.reach == pytest.approx((0.02, 0.82))
+
+
+def test_unreachable_too_close():
+    arm = models.iiwa14()
+    pose = np.eye(4)
+    pose[:3, 3] = (0.005, 0.0, arm.d_bs - arm.d_wt)  # z points down: wrist at z = d_bs
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    with pytest.raises(armangle.UnreachablePoseError):
+        ik(arm, pose, 0.0)
+
+
+def test_batch_reports_status_per_pose():
+    arm = models.iiwa14()
+    rng = np.random.default_rng(6)
+    pose = arm.fk(rng.uniform(arm.lower, arm.upper, size=(4, 7)))
+    pose[1, :3, 3] = (3.0, 0.0, 0.0)
+    pose[2, 0, 0] = np.nan
+    pose[3, :3, :3] *= 1.01
+    sol = ik_all(arm, pose, 0.3)
+    assert sol.status.tolist() == [IKStatus.OK, IKStatus.UNREACHABLE, IKStatus.NONFINITE, IKStatus.INVALID_ROTATION]
+    assert sol.valid[0].all() and not sol.valid[1:].any()
+    assert np.isnan(sol.q[1:]).all() and np.isfinite(sol.q[0]).all()
+    assert "reachable" in sol.reasons()[1] and "NaN" in sol.reasons()[2]
+
+
+@pytest.mark.parametrize(
+    ("mutate", "error", "match"),
+    [
+        (lambda p: p.__setitem__((0, 3), np.nan), armangle.NonFiniteInputError, "NaN"),
+        (lambda p: p.__setitem__((0, 0), 1.2), armangle.InvalidRotationError, "not orthonormal"),
+        (lambda p: p.__setitem__((slice(None), 0), -p[:, 0]), armangle.InvalidRotationError, "det"),
+    ],
+)
+def test_bad_single_pose(mutate, error, match):
+    arm = models.zhou2015()
+    pose = arm.fk(arm.mid_range)
+    mutate(pose)
+    with pytest.raises(error, match=match):
+        ik(arm, pose, 0.0)
+
+
+def test_shape_errors():
+    arm = models.zhou2015()
+    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 4, 4\)"):
+        ik(arm, np.eye(3), 0.0)
+    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 7\)"):
+        arm.fk(np.zeros(6))
+    with pytest.raises(armangle.ShapeError, match="broadcastable"):
+        ik(arm, np.broadcast_to(arm.fk(arm.mid_range), (3, 4, 4)), np.zeros(4))
+    with pytest.raises(ValueError, match="gc must be"):
+        ik(arm, arm.fk(arm.mid_range), 0.0, gc=(1, 0, 1))
+    with pytest.raises(armangle.NonFiniteInputError, match="arm_angle"):
+        ik(arm, arm.fk(arm.mid_range), np.nan)
+
+
+def test_rotation_projection():
+    printed = models.zhou2015_target("satellite")
+    assert np.abs(printed[:3, :3].T @ printed[:3, :3] - np.eye(3)).max() < 1e-14
+    assert np.linalg.det(printed[:3, :3]) == pytest.approx(1.0)
