@@ -92,3 +92,50 @@ def centroidal_momentum(
     """Pinocchio's total momentum at the system's centre of mass, world axes, [linear; angular]."""
     h = pin.computeCentroidalMomentum(pm.model, pm.data, q_pin, v_pin)
     return np.concatenate([h.linear, h.angular])
+
+
+def random_rotation(rng: np.random.Generator) -> NDArray[np.float64]:
+    """A uniformly random rotation matrix (QR of a Gaussian matrix, sign-fixed)."""
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def random_inertia(rng: np.random.Generator, scale: float) -> NDArray[np.float64]:
+    """A physical inertia tensor with random principal axes (moments from point masses)."""
+    pts = rng.normal(size=(4, 3)) * np.sqrt(scale)
+    w = rng.uniform(0.5, 1.5, 4)
+    return sum(wi * (p @ p * np.eye(3) - np.outer(p, p)) for wi, p in zip(w, pts, strict=True))
+
+
+def twisted_space_robot(rng: np.random.Generator) -> SpaceRobot:
+    """A robot that exercises every frame option: joint signs and offsets, base and tool
+    transforms, a rotated mount, off-centre link masses and full inertia tensors."""
+    from armangle import models
+
+    arm = models.iiwa14()
+    base_tf = np.eye(4)
+    base_tf[:3, :3] = random_rotation(rng)
+    base_tf[:3, 3] = rng.normal(size=3) * 0.1
+    tool_tf = np.eye(4)
+    tool_tf[:3, :3] = random_rotation(rng)
+    tool_tf[:3, 3] = (0.01, -0.02, 0.05)
+    arm = arm.replace(
+        joint_sign=np.where(rng.random(7) < 0.5, -1.0, 1.0),
+        joint_offset=rng.uniform(-1, 1, 7),
+        base_transform=base_tf,
+        tool_transform=tool_tf,
+    )
+    mount = np.eye(4)
+    mount[:3, :3] = random_rotation(rng)
+    mount[:3, 3] = (0.3, -0.5, 0.8)
+    return SpaceRobot(
+        arm=arm,
+        link_mass=rng.uniform(1.0, 8.0, 7),
+        link_com=rng.normal(size=(7, 3)) * 0.05,
+        link_inertia=np.stack([random_inertia(rng, 0.01) for _ in range(7)]),
+        base_mass=150.0,
+        base_inertia=random_inertia(rng, 5.0),
+        mount=mount,
+        name="twisted",
+    )

@@ -129,7 +129,9 @@ def trapezoid_scaling(
 
     Returns:
         ``(s, ds/dt, d2s/dt2)``, each of t's shape. At the two switching times the
-        acceleration takes its value on the later phase.
+        acceleration takes its value on the later phase. With a zero acceleration
+        (deceleration) time the rate jumps at t = 0 (t = T); it is the cruise rate
+        there, the rate of the motion on [0, T].
     """
     t = np.asarray(t, dtype=float)
     T, ta, td = profile.duration, profile.accel_time, profile.decel_time
