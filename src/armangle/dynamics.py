@@ -250,14 +250,6 @@ def _momentum(robot: SpaceRobot, ch: _Chain, vel: _Velocities, v_b: ca.SX | None
     return ca.vertcat(p, ang)
 
 
-def _skew(v: ca.SX) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -v[2], v[1]),
-        ca.horzcat(v[2], 0, -v[0]),
-        ca.horzcat(-v[1], v[0], 0),
-    )
-
-
 def _solve_spd3(a: ca.SX, b: ca.SX) -> ca.SX:
     """a^{-1} b for a symmetric 3x3 a, by the adjugate (a is an inertia: well conditioned)."""
     c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[1, 2]
