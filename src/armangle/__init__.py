@@ -1,23 +1,39 @@
 """armangle: exact arm-angle inverse kinematics of 7-DOF SRS arms."""
 
-from . import models
+from . import dynamics, models, motion
+from .dynamics import AttitudeHistory, DisturbanceCurve, base_disturbance, disturbance_curve
 from .exceptions import (
     ArmAngleError,
     EmptyFeasibleSetError,
     InvalidArmError,
+    InvalidInertiaError,
+    InvalidMassError,
     InvalidRotationError,
     NonFiniteInputError,
     ShapeError,
     UnreachablePoseError,
 )
 from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
+from .motion import TrapezoidalProfile, error_quaternion
 from .robots import GCS, SRSArm
+from .space_robot import SpaceRobot
 from .validation import rotation_from_matrix
 
 __version__ = "0.1.0"
 
 __all__ = [
     "GCS",
+    "AttitudeHistory",
+    "DisturbanceCurve",
+    "InvalidInertiaError",
+    "InvalidMassError",
+    "SpaceRobot",
+    "TrapezoidalProfile",
+    "base_disturbance",
+    "disturbance_curve",
+    "dynamics",
+    "error_quaternion",
+    "motion",
     "ArmAngleError",
     "EmptyFeasibleSetError",
     "IKSolutions",

@@ -4,10 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+from numpy.typing import NDArray
+
 __all__ = [
     "ArmAngleError",
     "EmptyFeasibleSetError",
     "InvalidArmError",
+    "InvalidInertiaError",
+    "InvalidMassError",
     "InvalidRotationError",
     "NonFiniteInputError",
     "ShapeError",
@@ -117,6 +122,36 @@ class EmptyFeasibleSetError(ArmAngleError):
 
 class InvalidArmError(ArmAngleError, ValueError):
     """Arm or robot parameters that cannot describe a physical arm."""
+
+
+class InvalidMassError(InvalidArmError):
+    """A body mass that is not a positive finite number.
+
+    Attributes:
+        body: Which body ("base" or "link i").
+        mass: The value that was passed [kg].
+    """
+
+    def __init__(self, body: str, mass: float) -> None:
+        self.body = body
+        self.mass = float(mass)
+        super().__init__(f"{body}: mass must be positive and finite, got {self.mass!r} kg")
+
+
+class InvalidInertiaError(InvalidArmError):
+    """An inertia tensor that no rigid body can have.
+
+    Attributes:
+        body: Which body ("base" or "link i").
+        inertia: The 3x3 tensor that was passed [kg m^2].
+        reason: What is wrong (not symmetric, not positive definite, triangle inequality).
+    """
+
+    def __init__(self, body: str, inertia: NDArray[np.float64], reason: str) -> None:
+        self.body = body
+        self.inertia = np.array(inertia, dtype=float)
+        self.reason = reason
+        super().__init__(f"{body}: invalid inertia tensor: {reason}; got {self.inertia.tolist()}")
 
 
 def _gc_str(gc: Sequence[int]) -> str:

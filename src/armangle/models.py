@@ -6,9 +6,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .robots import SRSArm
+from .space_robot import zhou2015_space
 from .validation import rotation_from_matrix
 
-__all__ = ["iiwa14", "zhou2015", "zhou2015_q0", "zhou2015_target"]
+__all__ = ["iiwa14", "zhou2015", "zhou2015_q0", "zhou2015_space", "zhou2015_target"]
 
 
 def zhou2015() -> SRSArm:
@@ -72,3 +73,4 @@ def iiwa14() -> SRSArm:
     """
     lim = np.radians([170, 120, 170, 120, 170, 120, 175])
     return SRSArm("iiwa14", 0.360, 0.420, 0.400, 0.126, -lim, lim)
+

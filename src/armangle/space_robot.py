@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidArmError
+from .exceptions import InvalidArmError, InvalidInertiaError, InvalidMassError
 from .robots import DH_ALPHA, SRSArm
 
 if TYPE_CHECKING:
@@ -50,36 +50,6 @@ __all__ = [
 INERTIA_TOL = 1e-9
 #: How far the paper-style piece lengths may miss the DH distances they split [m].
 CHAIN_LENGTH_TOL = 1e-9
-
-
-class InvalidMassError(InvalidArmError):
-    """A body mass that is not a positive finite number.
-
-    Attributes:
-        body: Which body ("base" or "link i").
-        mass: The value that was passed [kg].
-    """
-
-    def __init__(self, body: str, mass: float) -> None:
-        self.body = body
-        self.mass = float(mass)
-        super().__init__(f"{body}: mass must be positive and finite, got {self.mass!r} kg")
-
-
-class InvalidInertiaError(InvalidArmError):
-    """An inertia tensor that no rigid body can have.
-
-    Attributes:
-        body: Which body ("base" or "link i").
-        inertia: The 3x3 tensor that was passed [kg m^2].
-        reason: What is wrong (not symmetric, not positive definite, triangle inequality).
-    """
-
-    def __init__(self, body: str, inertia: NDArray[np.float64], reason: str) -> None:
-        self.body = body
-        self.inertia = np.array(inertia, dtype=float)
-        self.reason = reason
-        super().__init__(f"{body}: invalid inertia tensor: {reason}; got {self.inertia.tolist()}")
 
 
 def check_inertia(inertia: ArrayLike, body: str = "body") -> NDArray[np.float64]:

@@ -1,0 +1,75 @@
+"""Shared benchmark plumbing: repeated timing with medians, machine description,
+and writing results as JSON and Markdown under benchmarks/results/."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def machine() -> dict[str, Any]:
+    """Where and with what the numbers were measured."""
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import casadi
+    import numpy
+    import scipy
+
+    import armangle
+
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "casadi": casadi.__version__,
+        "armangle": armangle.__version__,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
+
+
+def timeit(fn: Callable[[], Any], repeats: int, warmup: int = 2, inner: int = 1) -> dict[str, float]:
+    """Median, quartiles and min of ``repeats`` timings of ``inner`` calls each [s per call]."""
+    for _ in range(warmup):
+        fn()
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        samples.append((time.perf_counter() - t0) / inner)
+    q = statistics.quantiles(samples, n=4) if len(samples) >= 2 else [samples[0]] * 3
+    return {
+        "median": statistics.median(samples),
+        "q1": q[0],
+        "q3": q[2],
+        "min": min(samples),
+        "runs": repeats,
+    }
+
+
+def write(name: str, payload: dict[str, Any], markdown: str) -> None:
+    """Save ``payload`` (with the machine) as results/<name>.json and the table as .md."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    payload = {"machine": machine(), **payload}
+    (RESULTS / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")
+    m = payload["machine"]
+    head = f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, numpy {m['numpy']}, casadi {m['casadi']}.\n\n"
+    (RESULTS / f"{name}.md").write_text(head + markdown + "\n")
