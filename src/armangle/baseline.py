@@ -1,0 +1,265 @@
+r"""The full 7-joint nonlinear program that the arm-angle method is measured against.
+
+DESIGN.md section 6: variables :math:`q_f` within the joint limits, the end-effector
+pose constraint :math:`FK(q_f) = T_d`, and the same objective through the same
+integrator as :mod:`armangle.optimize` (:func:`armangle.dynamics.make_disturbance_function`),
+minimized as :math:`|\delta q|^2` (smooth) and reported as :math:`|\delta q|`.
+
+The pose constraint is 6 equalities and one inequality:
+
+* position: :math:`p(q_f) - p_d = 0` (3) [m];
+* orientation: the skew part of :math:`E = R_d^T R(q_f)`,
+  :math:`(E_{32} - E_{23}, E_{13} - E_{31}, E_{21} - E_{12}) / 2 = 0` (3), which
+  vanishes at zero error and at every 180-degree error, so
+* :math:`\mathrm{tr}(E) \ge 1` removes the 180-degree roots (the trace is 3 at zero
+  error, -1 at 180 degrees, and 1 at 90 degrees).
+
+The problem is built once per robot, Hessian mode and integrator steps, with the
+target pose and the start joints as NLP parameters (:func:`build_nlp`), so that
+timing a solve (:func:`solve_nlp`) measures IPOPT, not graph construction. The CasADi
+graph is expanded to SX (``expand=True``). Two Hessian modes: ``"exact"`` (CasADi's
+exact Hessian of the Lagrangian) and ``"limited-memory"`` (IPOPT's L-BFGS).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .dynamics import DEFAULT_STEPS, _cache, make_disturbance_function, make_kinematics_function
+from .space_robot import SpaceRobot
+from .validation import check_joints, check_pose, raise_for_pose
+
+__all__ = [
+    "HESSIAN_MODES",
+    "BaselineNLP",
+    "BaselineResult",
+    "StartResult",
+    "build_nlp",
+    "constraint_violation",
+    "ipopt_full",
+    "solve_nlp",
+]
+
+HESSIAN_MODES = ("exact", "limited-memory")
+#: IPOPT's tolerances: the pose constraints are met to 1e-10 (m, and sine of the
+#: angle error), the KKT conditions to 1e-10 of the objective's scale.
+IPOPT_TOL = 1e-10
+IPOPT_MAX_ITER = 500
+
+
+class BaselineNLP(NamedTuple):
+    """A built NLP: the CasADi solver and its bounds.
+
+    Attributes:
+        solver: ``casadi.nlpsol`` with IPOPT; parameters p = (vec(T_d) [16], q0 [7]).
+        lbx, ubx: Joint limits [rad].
+        lbg, ubg: Constraint bounds (6 equalities, trace >= 1).
+        hessian: The Hessian mode.
+        build_time: Seconds to build [s].
+        constraints: casadi.Function q_f, p -> g, for checking a solution.
+    """
+
+    solver: ca.Function
+    lbx: NDArray[np.float64]
+    ubx: NDArray[np.float64]
+    lbg: NDArray[np.float64]
+    ubg: NDArray[np.float64]
+    hessian: str
+    build_time: float
+    constraints: ca.Function
+
+
+class StartResult(NamedTuple):
+    """One IPOPT run.
+
+    Attributes:
+        start: Initial joints [rad], shape (7,).
+        q: Final joints [rad], shape (7,).
+        objective: |delta_q| at ``q`` (full integrator).
+        constraint_violation: Max violation of the pose constraints and the joint
+            limits at ``q`` (see :func:`constraint_violation`).
+        iterations: IPOPT iterations.
+        status: IPOPT's return status.
+        success: IPOPT reported success and the violation is below 1e-8.
+        wall_time: Seconds spent in the solve [s].
+    """
+
+    start: NDArray[np.float64]
+    q: NDArray[np.float64]
+    objective: float
+    constraint_violation: float
+    iterations: int
+    status: str
+    success: bool
+    wall_time: float
+
+
+class BaselineResult(NamedTuple):
+    """All starts of :func:`ipopt_full`, in the order they ran (q0 first).
+
+    Attributes:
+        runs: One :class:`StartResult` per start.
+        best: Index of the best successful run (lowest objective), or -1.
+        hessian: The Hessian mode.
+    """
+
+    runs: tuple[StartResult, ...]
+    best: int
+    hessian: str
+
+    @property
+    def best_run(self) -> StartResult | None:
+        """The best successful run, or None when no run succeeded."""
+        return self.runs[self.best] if self.best >= 0 else None
+
+
+def _pose_residual(robot: SpaceRobot, q: ca.SX, target: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(6 equality residuals, trace(R_d^T R)) for the tool pose in the base frame."""
+    kin = make_kinematics_function(robot)
+    ee = kin(q, ca.SX.zeros(7), ca.SX.zeros(6))[4]
+    rd, pd = target[:3, :3], target[:3, 3]
+    e = ca.mtimes(rd.T, ee[:3, :3])
+    skew = 0.5 * ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1])
+    return ca.vertcat(ee[:3, 3] - pd, skew), ca.trace(e)
+
+
+def build_nlp(robot: SpaceRobot, hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineNLP:
+    """Build (once per robot, Hessian mode and steps; cached) the full-joint NLP.
+
+    Args:
+        robot: The space robot.
+        hessian: "exact" or "limited-memory".
+        n_steps: Integrator steps of the objective (same default as the arm-angle method).
+    """
+    if hessian not in HESSIAN_MODES:
+        raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {hessian!r}")
+    cache = _cache(robot)
+    key = ("baseline_nlp", hessian, int(n_steps))
+    if key in cache:
+        return cache[key]  # type: ignore[no-any-return]
+    t0 = time.perf_counter()
+    qf = ca.SX.sym("qf", 7)
+    p = ca.SX.sym("p", 23)
+    target = ca.reshape(p[:16], 4, 4)
+    q0 = p[16:]
+    dist = make_disturbance_function(robot, n_steps)
+    f = ca.sumsqr(dist(q0, qf)[1])
+    eq, tr = _pose_residual(robot, qf, target)
+    g = ca.vertcat(eq, tr)
+    opts = {
+        "expand": True,
+        "print_time": False,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.tol": IPOPT_TOL,
+        "ipopt.constr_viol_tol": IPOPT_TOL,
+        "ipopt.max_iter": IPOPT_MAX_ITER,
+    }
+    if hessian == "limited-memory":
+        opts["ipopt.hessian_approximation"] = "limited-memory"
+    solver = ca.nlpsol(f"armangle_baseline_{hessian.replace('-', '_')}", "ipopt", {"x": qf, "p": p, "f": f, "g": g}, opts)
+    arm = robot.arm
+    nlp = BaselineNLP(
+        solver,
+        arm.lower.copy(),
+        arm.upper.copy(),
+        np.r_[np.zeros(6), 1.0],
+        np.r_[np.zeros(6), np.inf],
+        hessian,
+        time.perf_counter() - t0,
+        ca.Function("baseline_constraints", [qf, p], [g], ["qf", "p"], ["g"]),
+    )
+    cache[key] = nlp
+    return nlp
+
+
+def _params(robot: SpaceRobot, pose: NDArray[np.float64], q0: NDArray[np.float64]) -> NDArray[np.float64]:
+    target_base = robot.mount @ pose  # the pose is given in the arm's world frame
+    return np.r_[target_base.ravel(order="F"), q0]
+
+
+def constraint_violation(robot: SpaceRobot, pose: ArrayLike, q: ArrayLike) -> float:
+    """Max violation at q of the pose equalities [m, sine of angle], the trace
+    inequality and the joint limits [rad]."""
+    pose = check_pose(pose)
+    q = check_joints(q)
+    nlp = build_nlp(robot, "limited-memory")
+    g = np.asarray(nlp.constraints(q, _params(robot, pose, np.zeros(7)))).ravel()
+    viol = max(np.abs(g[:6]).max(), max(0.0, 1.0 - g[6]))
+    lim = max(0.0, float((robot.arm.lower - q).max()), float((q - robot.arm.upper).max()))
+    return float(max(viol, lim))
+
+
+def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q0: NDArray[np.float64],
+              start: NDArray[np.float64]) -> StartResult:
+    """One IPOPT solve from ``start``; the objective is recomputed with the full
+    integrator and the constraint violation checked independently of IPOPT's report."""
+    p = _params(robot, pose, q0)
+    t0 = time.perf_counter()
+    sol = nlp.solver(x0=start, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+    wall = time.perf_counter() - t0
+    stats = nlp.solver.stats()
+    q = np.asarray(sol["x"]).ravel()
+    g = np.asarray(sol["g"]).ravel()
+    viol = max(np.abs(g[:6]).max(), max(0.0, 1.0 - g[6]))
+    viol = max(viol, float(np.maximum(nlp.lbx - q, 0).max()), float(np.maximum(q - nlp.ubx, 0).max()))
+    objective = float(np.sqrt(float(sol["f"])))
+    status = str(stats.get("return_status", "unknown"))
+    success = bool(stats.get("success", False)) and viol <= 1e-8
+    return StartResult(start.copy(), q, objective, float(viol), int(stats.get("iter_count", -1)), status, success, wall)
+
+
+def ipopt_full(
+    robot: SpaceRobot,
+    pose: ArrayLike,
+    q_start: ArrayLike,
+    starts: int | ArrayLike = 0,
+    *,
+    rng: np.random.Generator | None = None,
+    hessian: str = "exact",
+    n_steps: int = DEFAULT_STEPS,
+    stop_at: float | None = None,
+) -> BaselineResult:
+    """The full 7-joint IPOPT baseline from q_start and from random starts.
+
+    Args:
+        robot: The space robot.
+        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        q_start: Start joints of the motion [rad], shape (7,); also the first
+            initial guess.
+        starts: Number of further random initial guesses, uniform within the limits
+            (drawn from ``rng``), or an array (n, 7) of initial guesses.
+        rng: Generator for random starts (required when ``starts`` is a positive int).
+        hessian: "exact" or "limited-memory".
+        n_steps: Integrator steps of the objective.
+        stop_at: Stop after the first successful run whose objective is at or below
+            this value (the benchmark's time-to-target).
+    """
+    pose = check_pose(pose)
+    if pose.shape != (4, 4):
+        raise ValueError(f"pose must have shape (4, 4), got {pose.shape}")
+    raise_for_pose(pose)
+    q0 = check_joints(q_start, "q_start")
+    arm = robot.arm
+    if isinstance(starts, (int, np.integer)):
+        if starts > 0 and rng is None:
+            raise ValueError("random starts need rng=np.random.default_rng(seed)")
+        guesses = rng.uniform(arm.lower, arm.upper, size=(int(starts), 7)) if starts > 0 else np.empty((0, 7))
+    else:
+        guesses = check_joints(starts, "starts").reshape(-1, 7)
+    nlp = build_nlp(robot, hessian, n_steps)
+    runs: list[StartResult] = []
+    best, best_f = -1, np.inf
+    for x0 in np.vstack([q0[None, :], guesses]):
+        run = solve_nlp(nlp, robot, pose, q0, np.clip(x0, arm.lower, arm.upper))
+        runs.append(run)
+        if run.success and run.objective < best_f:
+            best, best_f = len(runs) - 1, run.objective
+        if stop_at is not None and run.success and run.objective <= stop_at:
+            break
+    return BaselineResult(tuple(runs), best, hessian)
