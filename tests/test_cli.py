@@ -50,3 +50,22 @@ def test_errors_are_one_line(capsys):
     assert main(["ik", "--pose", *rounded]) == 2
     assert "not orthonormal" in capsys.readouterr().err
     assert main(["ik", "--pose", *rounded, "--project", "--gc", "+++"]) == 0
+
+
+def test_paper_json(capsys):
+    assert main(["paper", "--starts", "0", "--repeats", "1", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["paper"]["psi_opt_deg"] == -96.452
+    assert abs(rep["psi0"]["joints_deg"][0] - 15.479) < 0.25
+    opt = rep["optimum"]
+    assert opt["within_limits"] and opt["delta_q"] <= rep["optimum_gc_ppp"]["delta_q"] + 1e-12
+    assert set(rep["ipopt"]) == {"exact", "limited-memory"}
+    for r in rep["ipopt"].values():
+        # The arm-angle optimum is never worse than what IPOPT found.
+        assert r["best_objective"] is None or opt["delta_q"] <= r["best_objective"] + 1e-9
+
+
+def test_paper_text(capsys):
+    assert main(["paper", "--starts", "0", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "psi_opt [deg]" in out and "-96.452" in out and "IPOPT exact" in out

@@ -1,4 +1,4 @@
-"""Command-line interface: ``armangle ik``.
+"""Command-line interface: ``armangle ik``, ``armangle paper``, ``armangle bench``.
 
 Every subcommand parses its arguments, calls the public API and prints. Errors of
 the library's own hierarchy are printed as one line and give exit status 2.
@@ -139,6 +139,150 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+#: What Zhou et al. 2015 print for their example (section 6), for comparison only.
+PAPER = {
+    "per_joint_deg": [[(-180.0, 180.0)], [(-180.0, 180.0)], [(-159.454, 159.454)], [(-180.0, 180.0)],
+                      [(-180.0, 116.769)], [(-180.0, 180.0)], [(-180.0, -38.236), (32.140, 180.0)]],
+    "feasible_deg": [(-159.454, -38.216), (32.143, 116.769)],
+    "psi_opt_deg": -96.452,
+    "q_psi0_deg": [15.479, 29.437, 0.0, 121.282, -95.001, 52.2726, 175.764],
+    "q_opt_deg": [70.389, 92.328, -97.949, 121.281, 89.096, 38.009, 28.5831],
+    "delta_q": 0.1556,
+    "attitude_deg": [17.029, 5.658, 1.632],
+    "time": "a few seconds; 100 times or more faster than earlier planning methods",
+}
+
+
+def _fmt_set(pairs: Any) -> str:
+    return " U ".join(f"[{lo:.3f}, {hi:.3f}]" for lo, hi in pairs) or "empty"
+
+
+def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
+    """Everything ``armangle paper`` prints, as data."""
+    import statistics
+    import time
+
+    from .baseline import HESSIAN_MODES, build_nlp, ipopt_full
+    from .motion import rpy_from_quaternion
+    from .optimize import solve
+
+    robot = models.zhou2015_space()
+    arm, pose, q0 = robot.arm, models.zhou2015_target(), models.zhou2015_q0()
+    fs = feasible_arm_angles(arm, pose, (1, 1, 1))
+    assert isinstance(fs, FeasibleArmAngles)
+    best = solve(robot, pose, q0)
+    best_ppp = solve(robot, pose, q0, gcs=[(1, 1, 1)])
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        solve(robot, pose, q0)
+        times.append(time.perf_counter() - t0)
+    psi_paper = np.radians(PAPER["psi_opt_deg"])
+
+    def at(psi: float, gc: tuple[int, int, int]) -> dict[str, Any]:
+        q = ik(arm, pose, psi, gc).q
+        hist = robot.base_disturbance(q0, q, history=True)
+        return {
+            "arm_angle_deg": float(np.degrees(psi)),
+            "gc": list(gc),
+            "joints_deg": np.degrees(q).tolist(),
+            "within_limits": bool(arm.within_limits(q, tol=1e-9)),
+            "delta_q": float(hist.delta_q_norm),
+            "attitude_rpy_deg": np.degrees(rpy_from_quaternion(hist.quaternions[-1])).tolist(),
+            "rotation_deg": float(np.degrees(2 * np.arcsin(min(1.0, hist.delta_q_norm)))),
+        }
+
+    ipopt: dict[str, Any] = {}
+    rng = np.random.default_rng(2015)
+    guesses = rng.uniform(arm.lower, arm.upper, size=(starts, 7))
+    for mode in HESSIAN_MODES:
+        build_nlp(robot, mode)
+        res = ipopt_full(robot, pose, q0, guesses, hessian=mode)
+        first = res.runs[0]
+        elapsed = np.cumsum([r.wall_time for r in res.runs])
+        hit = [i for i, r in enumerate(res.runs) if r.success and r.objective <= best.objective + 1e-6]
+        b = res.best_run
+        ipopt[mode] = {
+            "single_start": {"objective": first.objective, "status": first.status, "time_s": first.wall_time,
+                             "iterations": first.iterations, "violation": first.constraint_violation},
+            "starts": len(res.runs),
+            "successes": sum(r.success for r in res.runs),
+            "best_objective": b.objective if b else None,
+            "time_to_arm_angle_objective_s": float(elapsed[hit[0]]) if hit else None,
+            "time_all_starts_s": float(elapsed[-1]),
+        }
+    return {
+        "model": robot.name,
+        "pose_arm_frame": pose.tolist(),
+        "q0_deg": np.degrees(q0).tolist(),
+        "per_joint_deg": [s.degrees() for s in fs.per_joint],
+        "feasible_deg": fs.degrees(),
+        "binding": fs.binding.tolist(),
+        "psi0": at(0.0, (1, 1, 1)),
+        "optimum": at(best.arm_angle, best.gc),
+        "optimum_gc_ppp": at(best_ppp.arm_angle, (1, 1, 1)),
+        "at_paper_psi": at(psi_paper, (1, 1, 1)),
+        "arm_angle_time_s": statistics.median(times),
+        "arm_angle_stats": best.stats._asdict(),
+        "ipopt": ipopt,
+        "paper": PAPER,
+    }
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    rep = _paper_report(args.starts, args.repeats)
+    if args.json:
+        print(json.dumps({"armangle_version": __version__, **rep}, indent=2))
+        return 0
+    pap = rep["paper"]
+    w = 64
+    print(f"The paper's example (Zhou et al. 2015, section 6): {rep['model']}, start q0 = mid-range.")
+    print("Ours is computed from the printed T_d projected onto SO(3); the paper's values are as printed.\n")
+    print(f"{'':24}{'ours':{w}}paper")
+    for j in range(7):
+        print(f"{'psi set, joint ' + str(j + 1):24}{_fmt_set(rep['per_joint_deg'][j]):{w}}{_fmt_set(pap['per_joint_deg'][j])}")
+    print(f"{'feasible psi, GC +++':24}{_fmt_set(rep['feasible_deg']):{w}}{_fmt_set(pap['feasible_deg'])}")
+    o, o3, p0, pp = rep["optimum"], rep["optimum_gc_ppp"], rep["psi0"], rep["at_paper_psi"]
+    gc = _gc_text(o["gc"])
+    opt_txt = f"{o['arm_angle_deg']:.3f} (GC {gc}, all 8 GCs searched)"
+    print(f"{'psi_opt [deg]':24}{opt_txt:{w}}{pap['psi_opt_deg']:.3f} (GC +++)")
+    print(f"{'psi_opt, GC +++ [deg]':24}{o3['arm_angle_deg']:<{w}.3f}{pap['psi_opt_deg']:.3f}")
+    fmt = lambda v: "(" + ", ".join(f"{x:.3f}" for x in v) + ")"  # noqa: E731
+    print(f"{'joints, psi = 0 [deg]':24}{fmt(p0['joints_deg']):{w}}{fmt(pap['q_psi0_deg'])}")
+    print(f"{'joints, psi_opt [deg]':24}{fmt(o['joints_deg']):{w}}{fmt(pap['q_opt_deg'])}")
+    print(f"{'joints, psi = -96.452':24}{fmt(pp['joints_deg']):{w}}{fmt(pap['q_opt_deg'])}")
+    print(f"{'|delta_q| at psi_opt':24}{o['delta_q']:<{w}.4f}{pap['delta_q']}")
+    print(f"{'|delta_q|, GC +++ opt':24}{o3['delta_q']:<{w}.4f}{pap['delta_q']}")
+    print(f"{'|delta_q| at -96.452':24}{pp['delta_q']:<{w}.4f}{pap['delta_q']}")
+    print(f"{'base attitude [deg]':24}{fmt(o['attitude_rpy_deg']) + ' rpy':{w}}{fmt(pap['attitude_deg'])} (convention unstated)")
+    t = rep["arm_angle_time_s"]
+    t_txt = f"{1e3 * t:.1f} ms (median of {args.repeats})"
+    print(f"{'time, arm-angle method':24}{t_txt:{w}}{pap['time']}")
+    for mode, r in rep["ipopt"].items():
+        s = r["single_start"]
+        reach = r["time_to_arm_angle_objective_s"]
+        reach_txt = f"reached ours after {reach:.2f} s" if reach is not None else f"never reached ours in {r['time_all_starts_s']:.2f} s"
+        print(f"{'IPOPT ' + mode:24}single start: {s['objective']:.4f} ({s['status']}) in {1e3 * s['time_s']:.0f} ms "
+              f"({1e3 * s['time_s'] / (1e3 * t):.1f}x ours); {r['starts']} starts: best "
+              f"{r['best_objective']:.4f}, {reach_txt}")
+    print("\nWhy ours differs: the paper's joint-5 set misses [131.075, 180] deg (dense sampling confirms joint 5 "
+          "is within its limits there), the rounded T_d shifts every endpoint by ~0.1-0.5 deg, and |delta_q| "
+          "depends on centres of mass, inertia axes and the start pose that the paper does not give (README).")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import runpy
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
+    if not script.exists():
+        print("error: armangle bench runs benchmarks/run.py from a source checkout; it is not installed", file=sys.stderr)
+        return 2
+    module = runpy.run_path(str(script))
+    return int(module["main"](args.rest))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armangle`` command."""
     parser = argparse.ArgumentParser(prog="armangle", description=__doc__.splitlines()[0])
@@ -157,6 +301,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gc", type=_parse_gc, help="one global configuration, e.g. +++ (default: all 8)")
     p.add_argument("--json", action="store_true", help="machine-readable output (see README)")
     p.set_defaults(func=_cmd_ik)
+    pp = sub.add_parser("paper", help="the paper's example end to end, beside the paper's numbers")
+    pp.add_argument("--starts", type=int, default=10, help="random IPOPT starts besides q0 (default 10)")
+    pp.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle method")
+    pp.add_argument("--json", action="store_true", help="machine-readable output")
+    pp.set_defaults(func=_cmd_paper)
+    pb = sub.add_parser("bench", help="benchmarks/run.py: arm-angle method against IPOPT")
+    pb.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of benchmarks/run.py (e.g. --tasks 50)")
+    pb.set_defaults(func=_cmd_bench)
     return parser
 
 
