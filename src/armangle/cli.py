@@ -153,6 +153,13 @@ PAPER = {
 }
 
 
+def _json_scalar(value: Any) -> Any:
+    """numpy scalars as Python numbers in JSON output."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serializable: {type(value).__name__}")
+
+
 def _fmt_set(pairs: Any) -> str:
     return " U ".join(f"[{lo:.3f}, {hi:.3f}]" for lo, hi in pairs) or "empty"
 
@@ -232,7 +239,7 @@ def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
 def _cmd_paper(args: argparse.Namespace) -> int:
     rep = _paper_report(args.starts, args.repeats)
     if args.json:
-        print(json.dumps({"armangle_version": __version__, **rep}, indent=2))
+        print(json.dumps({"armangle_version": __version__, **rep}, indent=2, default=_json_scalar))
         return 0
     pap = rep["paper"]
     w = 64
