@@ -65,11 +65,13 @@ def timeit(fn: Callable[[], Any], repeats: int, warmup: int = 2, inner: int = 1)
     }
 
 
-def write(name: str, payload: dict[str, Any], markdown: str) -> None:
-    """Save ``payload`` (with the machine) as results/<name>.json and the table as .md."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
+def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = None) -> None:
+    """Save ``payload`` (with the machine) as <out>/<name>.json and the table as .md
+    (``out`` defaults to benchmarks/results)."""
+    out = RESULTS if out is None else Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     payload = {"machine": machine(), **payload}
-    (RESULTS / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")
+    (out / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")
     m = payload["machine"]
     head = f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, numpy {m['numpy']}, casadi {m['casadi']}.\n\n"
-    (RESULTS / f"{name}.md").write_text(head + markdown + "\n")
+    (out / f"{name}.md").write_text(head + markdown + "\n")

@@ -170,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--starts", type=int, default=50, help="cap of IPOPT starts (default 50)")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle solve")
     parser.add_argument("--seed", type=int, default=2015)
-    parser.add_argument("--quick", action="store_true", help="3 tasks, 5 starts: a smoke run, not saved")
+    parser.add_argument("--quick", action="store_true", help="3 tasks, 5 starts: a smoke run (saved only with --out)")
+    parser.add_argument("--out", type=Path, help="directory for the results (default benchmarks/results)")
     args = parser.parse_args(argv)
     if args.quick:
         args.tasks, args.starts, args.repeats = 3, 5, 2
@@ -191,8 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarize(rows)
     md = markdown(summary, rows, build)
     print(md)
-    if not args.quick:
-        write("benchmark", {"config": vars(args), "nlp_build_s": build, "summary": summary, "tasks": rows}, md)
+    if not args.quick or args.out:
+        config = {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
+        write("benchmark", {"config": config, "nlp_build_s": build, "summary": summary, "tasks": rows}, md, args.out)
     return 0
 
 
