@@ -1,0 +1,289 @@
+r"""Following a sequence of poses with one global configuration and a bounded joint step.
+
+:func:`track` walks a path of tool poses. At pose k it admits only the arm angles whose
+joints lie within the limits **and** within ``max_step`` of the previous joints. Both
+are joint-interval constraints, so the admissible set is computed exactly by the same
+closed form as the feasible set (:mod:`armangle.feasible`), with each joint's limits
+narrowed to ``[q_prev - max_step, q_prev + max_step]``. Within it the arm angle is
+chosen by a cost:
+
+* ``"nearest"``: the smallest joint change :math:`\|q(\psi) - q_{prev}\|^2`;
+* ``"limits"``: the closed-form limit-avoiding arm angle of DESIGN.md section 3,
+  moved to the nearest admissible psi;
+* ``"disturbance"``: the smallest base disturbance of the step q_prev -> q(psi)
+  (needs a :class:`~armangle.space_robot.SpaceRobot`).
+
+Where the admissible set is empty the walk stops and says why: which joints leave
+their limits (and which limit), or which joints cannot follow within the step bound,
+and what would let it go on: the other GCs that are feasible at that pose, and the
+smallest step bound that would admit the pose in the current GC.
+
+:func:`interpolate_poses` makes straight-line Cartesian paths for examples and tests.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize_scalar
+
+from .exceptions import ShapeError
+from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_batch, limit_avoiding_arm_angles
+from .intervals import IntervalSet
+from .kinematics import IKStatus, arm_angles_from_joints, gc_index, ik
+from .robots import GCS, SRSArm
+from .space_robot import SpaceRobot
+from .validation import check_joints, check_pose, rotation_from_matrix
+
+__all__ = ["COSTS", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
+
+COSTS = ("nearest", "limits", "disturbance")
+#: Default bound on any joint's change between consecutive poses [rad].
+MAX_STEP = 0.1
+#: Grid spacing inside an admissible set before the bounded refinement [rad].
+_CHOICE_GRID = np.radians(0.5)
+
+
+class TrackBreak(NamedTuple):
+    """Why and where a tracked path stops.
+
+    Attributes:
+        index: The first pose that could not be reached.
+        kind: "unreachable", "joint_limits" or "step_bound".
+        joints: The 1-based joints that block.
+        limits: For "joint_limits", "lower"/"upper" per blocking joint (the limit its
+            values lie beyond); empty otherwise.
+        message: The reason as text.
+        other_gcs: GCs whose feasible set at this pose is not empty (switching GC
+            means a jump in joint space).
+        min_step: The smallest step bound [rad] with which this pose is admissible in
+            the current GC (inf where the joint limits alone exclude it).
+    """
+
+    index: int
+    kind: str
+    joints: tuple[int, ...]
+    limits: tuple[str, ...]
+    message: str
+    other_gcs: tuple[tuple[int, int, int], ...]
+    min_step: float
+
+
+class TrackResult(NamedTuple):
+    """Result of :func:`track`.
+
+    Attributes:
+        q: Joints for the poses reached [rad], shape (n_reached, 7).
+        arm_angle: psi per pose reached [rad], shape (n_reached,).
+        gc: The global configuration kept.
+        complete: Whether every pose was reached.
+        stop: Where and why the path stopped (None when complete).
+        max_joint_step: Largest joint change between consecutive reached poses
+            (including from q_start) [rad].
+    """
+
+    q: NDArray[np.float64]
+    arm_angle: NDArray[np.float64]
+    gc: tuple[int, int, int]
+    complete: bool
+    stop: TrackBreak | None
+    max_joint_step: float
+
+
+def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.float64]:
+    """Poses along the geodesic from ``start`` to ``end`` (positions on the straight
+    line, rotations on the shortest great arc of SO(3)), endpoints included.
+
+    Args:
+        start, end: Poses, shape (4, 4).
+        n: Number of poses (>= 2).
+
+    Returns:
+        Shape (n, 4, 4).
+    """
+    a, b = check_pose(start, "start"), check_pose(end, "end")
+    if a.shape != (4, 4) or b.shape != (4, 4):
+        raise ShapeError("start/end", a.shape if a.shape != (4, 4) else b.shape, "(4, 4)")
+    if int(n) < 2:
+        raise ValueError(f"n must be at least 2, got {n}")
+    s = np.linspace(0.0, 1.0, int(n))
+    rel = a[:3, :3].T @ b[:3, :3]
+    angle = np.arccos(np.clip(0.5 * (np.trace(rel) - 1.0), -1.0, 1.0))
+    if angle < 1e-12:
+        axis = np.zeros(3)
+    elif np.pi - angle < 1e-6:
+        # Near a half turn the skew part vanishes: take the axis from R + I.
+        m = rel + np.eye(3)
+        axis = m[:, np.argmax(np.linalg.norm(m, axis=0))]
+        axis /= np.linalg.norm(axis)
+    else:
+        axis = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]]) / (2 * np.sin(angle))
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    th = (angle * s)[:, None, None]
+    rot = np.eye(3) + np.sin(th) * k + (1 - np.cos(th)) * (k @ k)  # Rodrigues
+    out = np.zeros((int(n), 4, 4))
+    out[:, :3, :3] = rotation_from_matrix(a[:3, :3] @ rot)
+    out[:, :3, 3] = a[:3, 3] + s[:, None] * (b[:3, 3] - a[:3, 3])
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def _narrowed(arm: SRSArm, q_prev: NDArray[np.float64], step: float) -> SRSArm | None:
+    lo = np.maximum(arm.lower, q_prev - step)
+    hi = np.minimum(arm.upper, q_prev + step)
+    if not (lo < hi).all():
+        return None
+    return arm.replace(lower=lo, upper=hi)
+
+
+def _choose(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], admissible: IntervalSet,
+            q_prev: NDArray[np.float64], cost: str, robot: SpaceRobot | None) -> float:
+    """The admissible arm angle that the cost prefers."""
+    if cost == "limits":
+        star, _ = limit_avoiding_arm_angles(arm, pose)
+        return admissible.nearest(float(star[gc_index(gc)]))
+    if cost == "disturbance":
+        from .optimize import _Evaluator, _minimize_disturbance
+
+        assert robot is not None
+        ev = _Evaluator(robot, pose, q_prev)
+        best, *_ = _minimize_disturbance(ev, {gc: admissible}, np.radians(2.0), 1e-8, 12)
+        return min(best, key=lambda b: b.objective).arm_angle
+
+    def dist(psi: float) -> float:
+        return float(((ik(arm, pose, psi, gc).q - q_prev) ** 2).sum())
+
+    grid = admissible.grid(_CHOICE_GRID)
+    values = ((ik(arm, pose, grid, gc).q - q_prev) ** 2).sum(axis=-1)
+    i = int(np.argmin(values))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    best = float(grid[i])
+    if hi > lo:
+        res = minimize_scalar(dist, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        if res.fun < values[i] and admissible.contains(res.x, tol=0.0):
+            best = float(res.x)
+    return best
+
+
+def _min_step(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], fs: IntervalSet,
+              q_prev: NDArray[np.float64]) -> float:
+    """Smallest max-joint change from q_prev over the feasible set (sampled at 0.05 deg
+    and refined), i.e. the step bound that would admit this pose."""
+    if fs.is_empty:
+        return float("inf")
+    grid = fs.grid(np.radians(0.05))
+    q = ik(arm, pose, grid, gc).q
+    worst = np.abs(q - q_prev).max(axis=-1)
+    i = int(np.argmin(worst))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    if hi > lo:
+        res = minimize_scalar(lambda p: float(np.abs(ik(arm, pose, p, gc).q - q_prev).max()),
+                              bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        return float(min(worst[i], res.fun))
+    return float(worst[i])
+
+
+def _limit_sides(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int],
+                 joints: tuple[int, ...]) -> tuple[str, ...]:
+    """For each blocking joint, the limit its values lie beyond (sampled over psi)."""
+    q = ik(arm, pose, np.linspace(-np.pi, np.pi, 721), gc).q
+    sides = []
+    for j in joints:
+        v = q[:, j - 1]
+        above = np.mean(v > arm.upper[j - 1])
+        below = np.mean(v < arm.lower[j - 1])
+        sides.append("upper" if above >= below else "lower")
+    return tuple(sides)
+
+
+def track(
+    robot: SRSArm | SpaceRobot,
+    poses: ArrayLike,
+    q_start: ArrayLike,
+    *,
+    cost: str = "nearest",
+    max_step: float = MAX_STEP,
+    gc: tuple[int, int, int] | None = None,
+) -> TrackResult:
+    """Follow ``poses`` from ``q_start`` in one GC with joint steps of at most ``max_step``.
+
+    Args:
+        robot: The arm, or a SpaceRobot (needed for ``cost="disturbance"``).
+        poses: Tool poses in the arm's world frame, shape (N, 4, 4).
+        q_start: Current joints [rad], shape (7,); the first step goes from here to
+            ``poses[0]``.
+        cost: "nearest", "limits" or "disturbance" (module docstring).
+        max_step: Bound on every joint's change between consecutive poses [rad].
+        gc: The GC to keep; by default the GC of ``q_start``.
+
+    Returns:
+        A :class:`TrackResult`; where the path cannot continue, ``stop`` says where,
+        why, and what would let it continue.
+    """
+    if cost not in COSTS:
+        raise ValueError(f"cost must be one of {COSTS}, got {cost!r}")
+    space = robot if isinstance(robot, SpaceRobot) else None
+    if cost == "disturbance" and space is None:
+        raise TypeError("cost 'disturbance' needs a SpaceRobot")
+    arm = robot.arm if isinstance(robot, SpaceRobot) else robot
+    p = check_pose(poses, "poses")
+    if p.ndim != 3:
+        raise ShapeError("poses", p.shape, "(N, 4, 4)")
+    q_prev = check_joints(q_start, "q_start")
+    if q_prev.shape != (7,):
+        raise ShapeError("q_start", q_prev.shape, "(7,)")
+    if not (max_step > 0):
+        raise ValueError(f"max_step must be positive, got {max_step}")
+    if gc is None:
+        _, g = arm_angles_from_joints(arm, q_prev)
+        gc = tuple(int(v) for v in g)  # type: ignore[assignment]
+    gc = GCS[gc_index(gc)]
+    batch = feasible_batch(arm, p)  # every pose's feasible sets (all GCs) in one call
+    qs, psis = [], []
+    stop: TrackBreak | None = None
+    for k in range(p.shape[0]):
+        if batch.status[k] != IKStatus.OK:
+            stop = TrackBreak(k, "unreachable", (), (), f"pose {k}: {IKStatus(batch.status[k]).reason}", (), float("inf"))
+            break
+        narrowed = _narrowed(arm, q_prev, max_step)
+        admissible: IntervalSet = IntervalSet()
+        if narrowed is not None:
+            adm = feasible_arm_angles(narrowed, p[k], gc)
+            assert isinstance(adm, FeasibleArmAngles)
+            admissible = adm
+        if admissible.is_empty:
+            fs = batch.select(k, gc)
+            others = tuple(g for g in GCS if g != gc and batch.count[k, gc_index(g)] > 0)
+            if fs.is_empty:
+                joints = fs.blocking_joints()
+                sides = _limit_sides(arm, p[k], gc, joints)
+                desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides))
+                stop = TrackBreak(k, "joint_limits", joints, sides,
+                                  f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others, float("inf"))
+            else:
+                need = _min_step(arm, p[k], gc, fs, q_prev)
+                blocking = tuple(j + 1 for j in range(7) if _joint_blocks(arm, p[k], gc, fs, q_prev, max_step, j))
+                stop = TrackBreak(k, "step_bound", blocking, (),
+                                  f"pose {k}: the joints cannot follow within {max_step:.4g} rad "
+                                  f"(joints {', '.join(map(str, blocking)) or 'together'}); "
+                                  f"a step bound of {need:.4g} rad would admit it", others, need)
+            break
+        psi = _choose(arm, p[k], gc, admissible, q_prev, cost, space)
+        q = ik(arm, p[k], psi, gc).q
+        qs.append(q)
+        psis.append(psi)
+        q_prev = q
+    q_arr = np.array(qs).reshape(-1, 7)
+    start = check_joints(q_start, "q_start")
+    steps = np.abs(np.diff(np.vstack([start[None], q_arr]), axis=0)) if len(qs) else np.zeros((0, 7))
+    return TrackResult(q_arr, np.array(psis), gc, stop is None, stop, float(steps.max(initial=0.0)))
+
+
+def _joint_blocks(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], fs: IntervalSet,
+                  q_prev: NDArray[np.float64], max_step: float, j: int) -> bool:
+    """Whether joint j (0-based) alone cannot stay within max_step anywhere in fs."""
+    grid = fs.grid(np.radians(0.05))
+    q = ik(arm, pose, grid, gc).q
+    return bool((np.abs(q[:, j] - q_prev[j]) > max_step).all())
