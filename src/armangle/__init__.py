@@ -4,6 +4,7 @@ from . import dynamics, models, motion
 from .dynamics import AttitudeHistory, DisturbanceCurve, base_disturbance, disturbance_curve
 from .exceptions import (
     ArmAngleError,
+    AttitudeBoundError,
     EmptyFeasibleSetError,
     InvalidArmError,
     InvalidInertiaError,
@@ -14,15 +15,28 @@ from .exceptions import (
     UnreachablePoseError,
 )
 from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
+from .feasible import FeasibleArmAngles, feasible_arm_angles
+from .intervals import IntervalSet
 from .motion import TrapezoidalProfile, error_quaternion
+from .optimize import ArmAngleSolution, solve
 from .robots import GCS, SRSArm
 from .space_robot import SpaceRobot
+from .tracking import TrackResult, interpolate_poses, track
 from .validation import rotation_from_matrix
 
 __version__ = "0.1.0"
 
 __all__ = [
     "GCS",
+    "ArmAngleSolution",
+    "AttitudeBoundError",
+    "FeasibleArmAngles",
+    "IntervalSet",
+    "TrackResult",
+    "feasible_arm_angles",
+    "interpolate_poses",
+    "solve",
+    "track",
     "AttitudeHistory",
     "DisturbanceCurve",
     "InvalidInertiaError",

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "ArmAngleError",
+    "AttitudeBoundError",
     "EmptyFeasibleSetError",
     "InvalidArmError",
     "InvalidInertiaError",
@@ -152,6 +153,24 @@ class InvalidInertiaError(InvalidArmError):
         self.inertia = np.array(inertia, dtype=float)
         self.reason = reason
         super().__init__(f"{body}: invalid inertia tensor: {reason}; got {self.inertia.tolist()}")
+
+
+class AttitudeBoundError(ArmAngleError):
+    """No feasible arm angle keeps |delta_q| within the bound.
+
+    Attributes:
+        bound: The bound that was asked for.
+        smallest: The smallest |delta_q| over the feasible arm angles.
+        arm_angle: Where that smallest value is reached [rad].
+        gc: In which GC.
+    """
+
+    def __init__(self, bound: float, smallest: float, arm_angle: float, gc: tuple[int, int, int]) -> None:
+        self.bound, self.smallest, self.arm_angle, self.gc = float(bound), float(smallest), float(arm_angle), gc
+        super().__init__(
+            f"no feasible arm angle keeps |delta_q| <= {bound:.6g}; the smallest reachable is "
+            f"{smallest:.6g} at psi = {np.degrees(arm_angle):.4f} deg, GC {gc}"
+        )
 
 
 def _gc_str(gc: Sequence[int]) -> str:

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .dynamics import DEFAULT_STEPS, _cache, make_disturbance_function
-from .exceptions import ArmAngleError, EmptyFeasibleSetError
+from .exceptions import AttitudeBoundError, EmptyFeasibleSetError
 from .feasible import FeasibleArmAngles, feasible_arm_angles
 from .intervals import IntervalSet
 from .kinematics import _COS_SIGN, _dh_rotations, arm_plane, gc_index, ik, joint_coefficients
@@ -70,24 +70,6 @@ GRID_STEP = np.radians(5.0)
 #: Default tolerance on the refined arm angle [rad].
 XTOL = 1e-8
 _MAX_ITER = 80
-
-
-class AttitudeBoundError(ArmAngleError):
-    """No feasible arm angle keeps |delta_q| within the bound.
-
-    Attributes:
-        bound: The bound that was asked for.
-        smallest: The smallest |delta_q| over the feasible arm angles.
-        arm_angle: Where that smallest value is reached [rad].
-        gc: In which GC.
-    """
-
-    def __init__(self, bound: float, smallest: float, arm_angle: float, gc: tuple[int, int, int]) -> None:
-        self.bound, self.smallest, self.arm_angle, self.gc = float(bound), float(smallest), float(arm_angle), gc
-        super().__init__(
-            f"no feasible arm angle keeps |delta_q| <= {bound:.6g}; the smallest reachable is "
-            f"{smallest:.6g} at psi = {np.degrees(arm_angle):.4f} deg, GC {gc}"
-        )
 
 
 class IntervalBest(NamedTuple):
