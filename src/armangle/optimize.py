@@ -38,6 +38,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._compile import compiled, compiling_enabled
 from .dynamics import DEFAULT_STEPS, _cache, make_disturbance_function
 from .exceptions import AttitudeBoundError, EmptyFeasibleSetError
 from .feasible import FeasibleArmAngles, feasible_arm_angles
@@ -259,11 +260,18 @@ class _Evaluator:
 
 
 def _mapped(robot: SpaceRobot, n_steps: int, derivative: bool, size: int) -> ca.Function:
+    """The objective mapped over ``size`` columns, from the compiled function when
+    compiling is enabled (:mod:`armangle._compile`; same results, 3-5x faster)."""
     cache = _cache(robot)
-    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size))
+    on = compiling_enabled()
+    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size), on)
     if key not in cache:
-        base = make_arm_angle_objective(robot, n_steps, derivative)
-        cache[key] = base.map(size, "thread", 2) if size > 2 else base.map(size)
+        ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
+        if ckey not in cache:
+            base = make_arm_angle_objective(robot, n_steps, derivative)
+            cache[ckey] = compiled(base) if on else base
+        base = cache[ckey]
+        cache[key] = base.map(size, "thread", 2) if size >= 64 else base.map(size)
     return cache[key]  # type: ignore[no-any-return]
 
 
