@@ -1,6 +1,6 @@
 """armangle: exact arm-angle inverse kinematics of 7-DOF SRS arms."""
 
-from . import dynamics, models, motion
+from . import dynamics, models, motion, urdf
 from .dynamics import AttitudeHistory, DisturbanceCurve, base_disturbance, disturbance_curve
 from .exceptions import (
     ArmAngleError,
@@ -11,8 +11,10 @@ from .exceptions import (
     InvalidMassError,
     InvalidRotationError,
     NonFiniteInputError,
+    NotSRSError,
     ShapeError,
     UnreachablePoseError,
+    URDFError,
 )
 from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
 from .feasible import FeasibleArmAngles, feasible_arm_angles
@@ -22,6 +24,7 @@ from .optimize import ArmAngleSolution, solve
 from .robots import GCS, SRSArm
 from .space_robot import SpaceRobot
 from .tracking import TrackResult, interpolate_poses, track
+from .urdf import space_robot_from_urdf
 from .validation import rotation_from_matrix
 
 __version__ = "0.1.0"
@@ -64,4 +67,8 @@ __all__ = [
     "ik_all",
     "models",
     "rotation_from_matrix",
+    "NotSRSError",
+    "URDFError",
+    "space_robot_from_urdf",
+    "urdf",
 ]

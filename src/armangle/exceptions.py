@@ -18,6 +18,8 @@ __all__ = [
     "NonFiniteInputError",
     "ShapeError",
     "UnreachablePoseError",
+    "URDFError",
+    "NotSRSError",
 ]
 
 
@@ -170,6 +172,37 @@ class AttitudeBoundError(ArmAngleError):
         super().__init__(
             f"no feasible arm angle keeps |delta_q| <= {bound:.6g}; the smallest reachable is "
             f"{smallest:.6g} at psi = {np.degrees(arm_angle):.4f} deg, GC {gc}"
+        )
+
+
+class URDFError(ArmAngleError, ValueError):
+    """A URDF that cannot be read, or whose base-to-tip chain is not a chain of 7
+    revolute joints (missing link, no path, wrong joint count or type)."""
+
+
+class NotSRSError(ArmAngleError, ValueError):
+    """A 7R chain whose axes do not have the spherical-revolute-spherical geometry.
+
+    Attributes:
+        misses: One ``(what, axes, value, unit)`` per failed check: a description,
+            the 1-based axes involved, the miss and its unit ("m" or "rad").
+        length_tolerance: The distance tolerance that was exceeded [m].
+        angle_tolerance: The angle tolerance that was exceeded [rad].
+    """
+
+    def __init__(
+        self,
+        misses: Sequence[tuple[str, tuple[int, ...], float, str]],
+        length_tolerance: float,
+        angle_tolerance: float,
+    ) -> None:
+        self.misses = [(str(w), tuple(a), float(v), str(u)) for w, a, v, u in misses]
+        self.length_tolerance = float(length_tolerance)
+        self.angle_tolerance = float(angle_tolerance)
+        parts = [f"{w} by {v:.3g} {u}" for w, _, v, u in self.misses]
+        super().__init__(
+            "not an SRS arm (tolerances "
+            f"{self.length_tolerance:.3g} m, {self.angle_tolerance:.3g} rad): " + "; ".join(parts)
         )
 
 

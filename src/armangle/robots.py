@@ -12,6 +12,8 @@ from .exceptions import InvalidArmError
 from .validation import ORTHONORMAL_TOL
 
 if TYPE_CHECKING:
+    import os
+
     from .feasible import FeasibleArmAngles
     from .kinematics import IKSolutions
 
@@ -112,6 +114,30 @@ class SRSArm:
         plain = (self.joint_sign == 1).all() and (self.joint_offset == 0).all()
         plain = plain and (self.lower >= -np.pi).all() and (self.upper <= np.pi).all()
         object.__setattr__(self, "_plain", bool(plain))
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike[str],
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        tol: float | None = None,
+        name: str | None = None,
+    ) -> SRSArm:
+        """The SRS arm of a URDF's chain from ``base_link`` to ``tip_link``.
+
+        Checks that the 7 revolute axes have the SRS structure (within ``tol``, default
+        :data:`armangle.urdf.SRS_TOL`) and maps them onto the DH core, so that
+        ``fk(q)`` is the URDF's pose of ``tip_link`` in ``base_link`` for the URDF's own
+        joint values q. Needs the extra ``armangle[urdf]``; see :mod:`armangle.urdf`.
+
+        Raises:
+            URDFError: Unreadable file, unknown link, or a chain that is not 7R.
+            NotSRSError: Which axes miss the SRS structure, and by how much.
+        """
+        from .urdf import SRS_TOL, arm_from_urdf
+
+        return arm_from_urdf(path, base_link, tip_link, SRS_TOL if tol is None else tol, name)
 
     # -- derived parameters -------------------------------------------------
     @property
