@@ -1,0 +1,455 @@
+"""The numbers every figure plots, gathered from armangle's public functions only.
+
+Each ``*_data`` function returns a NamedTuple of plain arrays (radians and SI, as the
+library returns them; the figure modules convert to degrees for display) and is
+cached, so that ``regenerate.py`` computes each quantity once. Nothing here
+re-implements the library's math: IK, feasible sets, the disturbance objective, the
+attitude history, the optimizer and the IPOPT baseline are all called as they are.
+The one piece of logic of its own is :func:`profile_type`, which names the shape of
+a joint's theta(psi) from the library's own coefficients (for the Fig. 3 search).
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cache, lru_cache
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armangle import GCS, ik, models
+from armangle.baseline import ipopt_full
+from armangle.cli import PAPER
+from armangle.dynamics import attitude_history, disturbance_curve, make_kinematics_function
+from armangle.feasible import FeasibleArmAngles, feasible_arm_angles
+from armangle.kinematics import COS_TYPE, PSI_JOINTS, arm_angles_from_joints, arm_plane, joint_coefficients
+from armangle.motion import TrapezoidalProfile, rpy_from_quaternion
+from armangle.optimize import ArmAngleSolution, solve
+from armangle.space_robot import SpaceRobot
+
+#: The paper's global configuration (Zhou et al. 2015 use GC = (+,+,+) only).
+PAPER_GC = (1, 1, 1)
+#: psi grid step of the theta(psi) and |delta_q|(psi) curves [deg].
+CURVE_STEP_DEG = 0.1
+DISTURBANCE_STEP_DEG = 0.25
+#: Seed of the Fig. 3 pose search.
+PROFILE_SEED = 3
+#: Default location of the benchmark results (written by benchmarks/run.py).
+BENCHMARK_JSON = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "benchmark.json"
+
+
+def gc_text(gc: tuple[int, int, int]) -> str:
+    """(1, -1, 1) -> '(+,-,+)'."""
+    return "(" + ",".join("+" if g > 0 else "-" for g in gc) + ")"
+
+
+def psi_grid(step_deg: float) -> NDArray[np.float64]:
+    """psi from -180 to 180 deg in steps of ``step_deg`` [rad], both ends included."""
+    n = int(round(360.0 / step_deg))
+    return np.radians(np.linspace(-180.0, 180.0, n + 1))
+
+
+# -- the paper's example --------------------------------------------------------------
+
+
+class Example(NamedTuple):
+    """The paper's space robot, target (arm frame) and start joints."""
+
+    robot: SpaceRobot
+    pose: NDArray[np.float64]
+    q0: NDArray[np.float64]
+
+
+@lru_cache(maxsize=1)
+def example() -> Example:
+    """One robot instance for all figures, so its CasADi functions are built once."""
+    return Example(models.zhou2015_space(), models.zhou2015_target(), models.zhou2015_q0())
+
+
+@cache
+def feasible(gc: tuple[int, int, int] = PAPER_GC) -> FeasibleArmAngles:
+    """Exact feasible arm angles of the paper's target in one GC."""
+    ex = example()
+    fs = feasible_arm_angles(ex.robot.arm, ex.pose, gc)
+    assert isinstance(fs, FeasibleArmAngles)
+    return fs
+
+
+class Solutions(NamedTuple):
+    """The arm-angle optima of the paper's example.
+
+    Attributes:
+        best: Global optimum of |delta_q| over all 8 GCs.
+        best_paper_gc: Optimum within the paper's GC (+,+,+).
+        limits: The joint-limit-avoiding arm angle (objective "joint_limits", all GCs).
+    """
+
+    best: ArmAngleSolution
+    best_paper_gc: ArmAngleSolution
+    limits: ArmAngleSolution
+
+
+@lru_cache(maxsize=1)
+def solutions() -> Solutions:
+    ex = example()
+    return Solutions(
+        solve(ex.robot, ex.pose, ex.q0),
+        solve(ex.robot, ex.pose, ex.q0, gcs=[PAPER_GC]),
+        solve(ex.robot, ex.pose, ex.q0, "joint_limits"),
+    )
+
+
+class JointCurves(NamedTuple):
+    """theta_i(psi) of one GC (Fig. 5a).
+
+    Attributes:
+        arm_angle: psi [rad], shape (n,).
+        q: IK joints [rad], shape (n, 7).
+        lower, upper: Joint limits [rad], shape (7,).
+        feasible: The exact feasible set of the GC.
+        gc: The GC.
+    """
+
+    arm_angle: NDArray[np.float64]
+    q: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    feasible: FeasibleArmAngles
+    gc: tuple[int, int, int]
+
+
+def joint_curves(gc: tuple[int, int, int] = PAPER_GC) -> JointCurves:
+    ex = example()
+    psi = psi_grid(CURVE_STEP_DEG)
+    q = ik(ex.robot.arm, ex.pose, psi, gc).q
+    return JointCurves(psi, q, ex.robot.arm.lower, ex.robot.arm.upper, feasible(gc), gc)
+
+
+class FeasibleBars(NamedTuple):
+    """Per-joint feasible sets and their intersection, ours and the paper's [deg] (Fig. 5b).
+
+    Attributes:
+        ours: Eight lists of (lo, hi) [deg]: joints 1..7, then the intersection.
+        paper: The same as printed in the paper (cli.PAPER).
+        gc: The GC.
+    """
+
+    ours: list[list[tuple[float, float]]]
+    paper: list[list[tuple[float, float]]]
+    gc: tuple[int, int, int]
+
+
+def feasible_bars(gc: tuple[int, int, int] = PAPER_GC) -> FeasibleBars:
+    fs = feasible(gc)
+    ours = [s.degrees() for s in fs.per_joint] + [fs.degrees()]
+    paper = [list(map(tuple, s)) for s in PAPER["per_joint_deg"]] + [list(map(tuple, PAPER["feasible_deg"]))]
+    return FeasibleBars(ours, paper, gc)
+
+
+class Disturbance(NamedTuple):
+    """|delta_q|(psi) over the feasible set (Fig. 5c).
+
+    Attributes:
+        paper_gc: ``disturbance_curve`` in the paper's GC (+,+,+) (NaN where infeasible).
+        best_gc: The same in the GC of the global optimum.
+        at_paper_psi: ``disturbance_curve`` at the paper's psi_opt in GC (+,+,+), one point.
+        solutions: The optima (:func:`solutions`).
+        paper_psi: The paper's psi_opt [rad]; paper_delta_q its printed |delta_q|.
+    """
+
+    paper_gc: Any
+    best_gc: Any
+    at_paper_psi: Any
+    solutions: Solutions
+    paper_psi: float
+    paper_delta_q: float
+
+
+@lru_cache(maxsize=1)
+def disturbance() -> Disturbance:
+    ex = example()
+    sol = solutions()
+    psi = psi_grid(DISTURBANCE_STEP_DEG)
+    paper_psi = float(np.radians(PAPER["psi_opt_deg"]))
+    return Disturbance(
+        disturbance_curve(ex.robot, ex.pose, ex.q0, psi, PAPER_GC),
+        disturbance_curve(ex.robot, ex.pose, ex.q0, psi, sol.best.gc),
+        disturbance_curve(ex.robot, ex.pose, ex.q0, [paper_psi], PAPER_GC),
+        sol,
+        paper_psi,
+        float(PAPER["delta_q"]),
+    )
+
+
+# -- base attitude along the motion ---------------------------------------------------
+
+
+class AttitudeRun(NamedTuple):
+    """One motion q0 -> q_f and its base attitude history.
+
+    Attributes:
+        label: Legend text.
+        q_final: Final joints [rad], shape (7,).
+        arm_angle: psi of q_final [rad] and gc its GC (``arm_angles_from_joints``).
+        times: [s], shape (n,); rpy: roll, pitch, yaw of the base [rad], shape (n, 3).
+        delta_q_norm: |delta_q| at the end of the motion.
+    """
+
+    label: str
+    q_final: NDArray[np.float64]
+    arm_angle: float
+    gc: tuple[int, int, int]
+    times: NDArray[np.float64]
+    rpy: NDArray[np.float64]
+    delta_q_norm: float
+
+
+class Attitude(NamedTuple):
+    runs: tuple[AttitudeRun, ...]
+    profile: TrapezoidalProfile
+    ipopt_status: str
+    ipopt_time: float
+
+
+def _attitude_run(label: str, q_final: NDArray[np.float64]) -> AttitudeRun:
+    ex = example()
+    hist = attitude_history(ex.robot, ex.q0, q_final)
+    psi, gc = arm_angles_from_joints(ex.robot.arm, q_final)
+    return AttitudeRun(
+        label,
+        q_final,
+        float(psi),
+        tuple(int(g) for g in gc),
+        hist.times,
+        rpy_from_quaternion(hist.quaternions),
+        hist.delta_q_norm,
+    )
+
+
+@lru_cache(maxsize=1)
+def attitude() -> Attitude:
+    """Attitude histories for the optimal, the limit-avoiding and the IPOPT final joints.
+
+    IPOPT is the full 7-joint problem from q0 alone (``ipopt_full(..., 0, hessian="exact")``).
+    """
+    ex = example()
+    sol = solutions()
+    res = ipopt_full(ex.robot, ex.pose, ex.q0, 0, hessian="exact")
+    run = res.runs[0]
+    runs = (
+        _attitude_run("minimal disturbance (arm angle, all GCs)", sol.best.q),
+        _attitude_run("joint-limit avoiding (arm angle)", sol.limits.q),
+        _attitude_run(f"IPOPT, 7 joints, single start ({run.status})", run.q),
+    )
+    return Attitude(runs, TrapezoidalProfile(), run.status, run.wall_time)
+
+
+# -- the arm in 3-D -------------------------------------------------------------------
+
+
+class ArmDrawing(NamedTuple):
+    """Joint positions in the satellite (base) frame for two arm angles, and the elbow circle.
+
+    Attributes:
+        arm_angles: The two psi [rad] (the optimum, 0); gc the GC of both.
+        within_limits: IK within the joint limits at each.
+        q: IK joints [rad], shape (2, 7).
+        origins: Origins of DH frames 0..7 [m], shape (2, 8, 3): mount, shoulder
+            (1, 2), elbow (3, 4), wrist (5, 6), tip (7).
+        circle_psi: psi around the self-motion [rad], shape (m,).
+        circle: Elbow positions over circle_psi [m], shape (m, 3).
+        circle_feasible: Whether circle_psi is in the GC's feasible set, shape (m,).
+        box_size: Edge lengths of the uniform box with the base's mass and inertia [m].
+        box_axes: Its axes (columns) in the base frame, the base inertia's principal axes.
+        target: Target pose in the base frame, shape (4, 4).
+    """
+
+    arm_angles: NDArray[np.float64]
+    gc: tuple[int, int, int]
+    within_limits: NDArray[np.bool_]
+    q: NDArray[np.float64]
+    origins: NDArray[np.float64]
+    circle_psi: NDArray[np.float64]
+    circle: NDArray[np.float64]
+    circle_feasible: NDArray[np.bool_]
+    box_size: NDArray[np.float64]
+    box_axes: NDArray[np.float64]
+    target: NDArray[np.float64]
+
+
+def _frame_origins(robot: SpaceRobot, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Origins of DH frames 0..7 in the base frame for joints (n, 7): shape (n, 8, 3)."""
+    fun = make_kinematics_function(robot).map(q.shape[0])
+    out = fun(q.T, np.zeros((7, q.shape[0])), np.zeros((6, q.shape[0])))[0]
+    return np.asarray(out).reshape(3, q.shape[0], 8).transpose(1, 2, 0)
+
+
+@lru_cache(maxsize=1)
+def arm_drawing() -> ArmDrawing:
+    ex = example()
+    arm = ex.robot.arm
+    best = solutions().best
+    psi = np.array([best.arm_angle, 0.0])
+    sol = ik(arm, ex.pose, psi, best.gc)
+    circle_psi = psi_grid(0.5)
+    circle_q = ik(arm, ex.pose, circle_psi, best.gc).q
+    # A uniform box of edges a, b, c has I_x = m (b^2 + c^2) / 12 and so on.
+    moments, axes = np.linalg.eigh(ex.robot.base_inertia)
+    edges = np.sqrt(6.0 / ex.robot.base_mass * (moments.sum() - 2.0 * moments))
+    return ArmDrawing(
+        psi,
+        best.gc,
+        np.asarray(sol.within_limits),
+        sol.q,
+        _frame_origins(ex.robot, sol.q),
+        circle_psi,
+        _frame_origins(ex.robot, circle_q)[:, 3],
+        feasible(best.gc).contains(circle_psi),
+        edges,
+        axes,
+        ex.robot.mount @ ex.pose,
+    )
+
+
+# -- Fig. 3: profile types ------------------------------------------------------------
+
+
+#: Names of the profile types (paper, Fig. 3).
+MONOTONIC, CYCLIC, TAN_SINGULAR, COS_SINGULAR = "monotonic", "cyclic", "tan singular", "cos singular"
+#: A profile counts as singular when its defining quantity comes this close to the
+#: singular value (relative): exactly constructed poses reach ~1e-16.
+SINGULAR_RTOL = 1e-9
+
+
+def profile_type(coef: NDArray[np.float64], cos_type: bool) -> tuple[str, float]:
+    """The type of one joint's theta(psi), from its coefficients (one GC, shape (2, 3)).
+
+    Tan type, theta = atan2(N, D): (N, D)(psi) traces an ellipse; theta is monotonic
+    (covers the circle once) when the origin lies inside it, cyclic when outside, and
+    singular (a jump by pi where N = D = 0) when on it. Cos type, theta = g acos(f):
+    singular when the range of f touches +-1 (|theta| touches 0 or pi, a corner),
+    cyclic otherwise. Returns the type and a clearance in [0, 1] (how far from the
+    boundary between types, relative), which the search uses to pick clear examples.
+    """
+    if cos_type:
+        a, b, c = coef[0]
+        r = np.hypot(a, b)
+        gap = min(1.0 - (c + r), (c - r) + 1.0)
+        return (COS_SINGULAR if gap < SINGULAR_RTOL else CYCLIC), float(gap)
+    # N = D = 0 somewhere: at one of the (closed-form) roots of N = a s + b c + c0 = 0.
+    (an, bn, cn), (ad, bd, cd) = coef
+    rn, scale = np.hypot(an, bn), np.abs(coef).sum()
+    if rn > 0 and abs(cn) <= rn * (1 + SINGULAR_RTOL):
+        roots = np.arctan2(an, bn) + np.array([1.0, -1.0]) * np.arccos(np.clip(-cn / rn, -1.0, 1.0))
+        if np.abs(ad * np.sin(roots) + bd * np.cos(roots) + cd).min() < SINGULAR_RTOL * scale:
+            return TAN_SINGULAR, 0.0
+    psi = psi_grid(0.5)
+    sc1 = np.stack([np.sin(psi), np.cos(psi), np.ones_like(psi)], -1)
+    n, d = sc1 @ coef[0], sc1 @ coef[1]
+    radius = np.hypot(n, d)
+    clear = float(radius.min() / radius.max())
+    turn = np.unwrap(np.arctan2(n, d))
+    winding = (turn[-1] - turn[0]) / (2 * np.pi)  # the grid's ends are the same psi
+    return (MONOTONIC if abs(round(winding)) == 1 else CYCLIC), clear
+
+
+class ProfilePanel(NamedTuple):
+    """One panel of Fig. 3: a pose, a GC and a joint whose theta(psi) has the named type.
+
+    Attributes:
+        letter: Panel letter of the paper's Fig. 3; name: its caption there.
+        kind: The type (:func:`profile_type`); joint: 0-based joint index.
+        q_source: The joint vector whose FK is the pose [rad], shape (7,).
+        pose: The pose, shape (4, 4); gc: the GC of q_source.
+        singular_psi: psi of q_source [rad] (the singular point for the singular types).
+        arm_angle, theta: The curve, psi [rad] and theta_joint [rad], shape (n,).
+    """
+
+    letter: str
+    name: str
+    kind: str
+    joint: int
+    q_source: NDArray[np.float64]
+    pose: NDArray[np.float64]
+    gc: tuple[int, int, int]
+    singular_psi: float
+    arm_angle: NDArray[np.float64]
+    theta: NDArray[np.float64]
+
+
+#: The panels of the paper's Fig. 3: letter, caption, type, joints (0-based) to take
+#: it from, and which joint to set to 0 (making theta_2 or theta_6 touch 0) or None.
+PROFILE_SPECS = (
+    ("a", "monotonic-1", MONOTONIC, (4, 6), None),
+    ("b", "monotonic-2", MONOTONIC, (0, 2), None),
+    ("c", "tan singular-1", TAN_SINGULAR, (0, 2), 1),
+    ("d", "tan singular-2", TAN_SINGULAR, (4, 6), 5),
+    ("e", "tan cyclic-1", CYCLIC, (0, 2, 4, 6), None),
+    ("f", "cos cyclic-1", CYCLIC, (1, 5), None),
+    ("g", "cos singular-1", COS_SINGULAR, (1,), 1),
+    ("h", "cos singular-2", COS_SINGULAR, (5,), 5),
+)
+
+
+@lru_cache(maxsize=1)
+def profile_panels(seed: int = PROFILE_SEED, candidates: int = 200) -> tuple[ProfilePanel, ...]:
+    """Find, for each panel of the paper's Fig. 3, a pose of the zhou2015 arm that shows it.
+
+    Seeded random joint vectors within the limits; the singular panels set theta_2
+    (theta_6) of the joint vector to 0 first, so that at its own arm angle N = D = 0
+    for theta_1, theta_3 (theta_5, theta_7). Each candidate's pose is FK(q); the
+    coefficients of q's GC (``arm_plane``, ``joint_coefficients``) classify every joint,
+    and the candidate with the clearest example (largest clearance, or for singular
+    types the largest clearance of the joint away from its singular point: the curve
+    stays readable) is kept.
+    """
+    arm = models.zhou2015()
+    rng = np.random.default_rng(seed)
+    qs = rng.uniform(arm.lower, arm.upper, size=(candidates, 7))
+    psi = psi_grid(CURVE_STEP_DEG)
+    panels = []
+    for letter, name, kind, joints, zero in PROFILE_SPECS:
+        q = qs.copy()
+        if zero is not None:
+            q[:, zero] = 0.0
+        poses = arm.fk(q)
+        psi0, gcs = arm_angles_from_joints(arm, q)
+        coef = joint_coefficients(arm_plane(arm, poses))  # (n, 8, 6, 2, 3)
+        best, best_score = None, -np.inf
+        for i in range(candidates):
+            gc = tuple(int(g) for g in gcs[i])
+            k = GCS.index(gc)
+            for j in joints:
+                col = PSI_JOINTS.index(j)
+                got, clear = profile_type(coef[i, k, col], bool(COS_TYPE[col]))
+                if got != kind:
+                    continue
+                # Singular types all have clearance ~0: prefer the joint that moves most.
+                score = clear if zero is None else _spread(coef[i, k, col])
+                if score > best_score:
+                    best, best_score = (i, j, gc), score
+        if best is None:
+            raise RuntimeError(f"no pose of {candidates} shows {kind} for joints {joints}; raise candidates")
+        i, j, gc = best
+        theta = ik(arm, poses[i], psi, gc).q[:, j]
+        panels.append(ProfilePanel(letter, name, kind, j, q[i], poses[i], gc, float(psi0[i]), psi, theta))
+    return tuple(panels)
+
+
+def _spread(coef: NDArray[np.float64]) -> float:
+    """How much a joint varies with psi (sqrt(a^2 + b^2) of its first row, normalized)."""
+    a, b, c = coef[0]
+    return float(np.hypot(a, b) / (np.abs(coef).sum() + 1e-12))
+
+
+# -- benchmark ------------------------------------------------------------------------
+
+
+def benchmark(path: Path | None = None) -> dict[str, Any] | None:
+    """benchmarks/results/benchmark.json (or ``path``), or None when it is not there."""
+    path = BENCHMARK_JSON if path is None else Path(path)
+    if not path.exists():
+        return None
+    return json.loads(path.read_text())  # type: ignore[no-any-return]

@@ -1,0 +1,129 @@
+"""Shared look of the figures and the save helper (headless: the Agg backend)."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless, whatever MPLBACKEND says
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+#: Where ``regenerate.py`` writes by default (gitignored).
+DEFAULT_OUT = Path(__file__).resolve().parent / "out"
+FORMATS = ("png", "svg")
+DPI = 100
+
+#: One colour per role, used the same way in every figure.
+FEASIBLE = "#2ca02c"
+LIMIT = "#7f7f7f"
+OURS = "#1f77b4"
+OTHER_GC = "#ff7f0e"
+PAPER = "#d62728"
+IPOPT = "#9467bd"
+LIMIT_AVOID = "#8c564b"
+
+plt.rcParams.update(
+    {
+        "font.size": 10,
+        "axes.titlesize": 11,
+        "axes.labelsize": 10,
+        "legend.fontsize": 9,
+        "figure.titlesize": 13,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "savefig.dpi": DPI,
+        "svg.hashsalt": "armangle",
+        "svg.fonttype": "none",
+    }
+)
+
+
+def deg(x: NDArray[np.float64] | float) -> NDArray[np.float64]:
+    """Radians to degrees."""
+    return np.degrees(x)
+
+
+def break_jumps(
+    x: NDArray[np.float64], y: NDArray[np.float64], jump: float, alone: Sequence[int] = ()
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Insert a NaN between consecutive points whose y differs by more than ``jump``, so
+    that a line plot does not draw the wrap at +-180 deg (or a singular flip) as a
+    vertical stroke; the points at indices ``alone`` are cut off on both sides. The
+    original points are all kept, in order."""
+    cuts = set((np.flatnonzero(np.abs(np.diff(y)) > jump) + 1).tolist())
+    for i in alone:
+        cuts.update((int(i), int(i) + 1))
+    cut = np.array(sorted(c for c in cuts if 0 < c < len(y)), dtype=int)
+    return np.insert(x.astype(float), cut, np.nan), np.insert(y.astype(float), cut, np.nan)
+
+
+def psi_axis(ax: plt.Axes, label: str = r"arm angle $\psi$ [deg]") -> None:
+    """x axis over (-180, 180] deg with ticks every 60 deg."""
+    ax.set_xlim(-180, 180)
+    ax.set_xticks(np.arange(-180, 181, 60))
+    ax.set_xlabel(label)
+
+
+def shade_intervals(
+    ax: plt.Axes,
+    intervals_deg: Sequence[tuple[float, float]],
+    label: str | None = None,
+    color: str = FEASIBLE,
+    alpha: float = 0.15,
+    gid: str = "feasible",
+) -> None:
+    """Vertical spans over the given psi intervals [deg], one legend entry."""
+    for n, (lo, hi) in enumerate(intervals_deg):
+        span = ax.axvspan(lo, hi, color=color, alpha=alpha, lw=0, label=label if n == 0 else None)
+        span.set_gid(f"{gid}-{n}")
+
+
+def save(fig: Figure, out: Path, name: str, formats: Sequence[str] = FORMATS) -> list[Path]:
+    """Write ``out/name.<fmt>`` for each format; returns the paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fmt in formats:
+        path = out / f"{name}.{fmt}"
+        fig.savefig(path, format=fmt, metadata={"Date": None} if fmt == "svg" else None)
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+def parse_gc(text: str) -> tuple[int, int, int]:
+    """'+-+' -> (1, -1, 1), for ``--gc``."""
+    if len(text) != 3 or set(text) - {"+", "-"}:
+        raise argparse.ArgumentTypeError(f"GC must be three signs such as +++ or +-+, got {text!r}")
+    return tuple(1 if ch == "+" else -1 for ch in text)  # type: ignore[return-value]
+
+
+def cli(
+    name: str,
+    doc: str | None,
+    build: Callable[[argparse.Namespace], Figure | None],
+    argv: Sequence[str] | None = None,
+    extra: Callable[[argparse.ArgumentParser], None] | None = None,
+) -> int:
+    """The ``main()`` of one figure script: ``--out DIR``, ``--formats`` and the
+    script's own options (``extra``); ``build(args)`` makes the figure."""
+    parser = argparse.ArgumentParser(description=(doc or name).strip().splitlines()[0])
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})"
+    )
+    parser.add_argument("--formats", nargs="+", default=list(FORMATS), choices=FORMATS)
+    if extra is not None:
+        extra(parser)
+    args = parser.parse_args(argv)
+    fig = build(args)
+    if fig is None:
+        return 0
+    for path in save(fig, args.out, name, args.formats):
+        print(path)
+    return 0

@@ -1,0 +1,85 @@
+"""The satellite's attitude during the 20 s trapezoidal joint motion (3 s accelerating,
+3 s decelerating) from the mid-range start q0 to the paper's target, for three final
+joint vectors: the minimal-disturbance arm angle (``optimize.solve`` over all 8 GCs),
+the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), and the full
+7-joint IPOPT solution from q0 alone (``baseline.ipopt_full(..., 0, hessian="exact")``).
+Roll, pitch and yaw (R = Rz(yaw) Ry(pitch) Rx(roll), ``motion.rpy_from_quaternion``) of
+``dynamics.attitude_history``, in degrees; the legend gives each final |delta_q|, and
+the x marks at t = 20 s are the paper's printed final attitude (17.029, 5.658, 1.632)
+deg, whose angle convention the paper does not state.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _data  # noqa: E402
+import _style as st  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from armangle.cli import PAPER  # noqa: E402
+
+NAME = "base_attitude"
+COLORS = (st.OTHER_GC, st.LIMIT_AVOID, st.IPOPT)
+STYLES = ("-", "--", "-.")
+
+
+def make() -> Figure:
+    """Roll, pitch, yaw of the base over time for the three final joint vectors."""
+    d = _data.attitude()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True, layout="constrained")
+    names = ("roll", "pitch", "yaw")
+    paper_label = (
+        f"paper's final attitude, at its own $\\psi_{{opt}}$ = {PAPER['psi_opt_deg']} deg "
+        "(angle convention unstated)"
+    )
+    for k, ax in enumerate(axes):
+        for n, run in enumerate(d.runs):
+            label = (
+                f"{run.label}: GC {_data.gc_text(run.gc)}, $\\psi$ = {st.deg(run.arm_angle):.1f} deg, "
+                f"|$\\delta q$| = {run.delta_q_norm:.4f}"
+            )
+            ax.plot(
+                run.times,
+                st.deg(run.rpy[:, k]),
+                color=COLORS[n],
+                ls=STYLES[n],
+                lw=2,
+                label=label if k == 0 else None,
+                gid=f"run{n}-{names[k]}",
+            )
+        ax.plot(
+            d.profile.duration,
+            PAPER["attitude_deg"][k],
+            "x",
+            color=st.PAPER,
+            ms=10,
+            mew=2,
+            label=paper_label if k == 0 else None,
+            gid=f"paper-{names[k]}",
+        )
+        for t in d.profile.phase_times[1:-1]:
+            ax.axvline(t, color="0.5", lw=0.8, ls=":")
+        ax.axhline(0, color="0.3", lw=0.6)
+        ax.set_xlim(0, d.profile.duration + 0.8)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(f"base {names[k]} [deg]")
+        ax.set_title(f"{names[k]}", loc="left")
+    fig.legend(loc="outside lower center", ncol=2, frameon=False)
+    fig.suptitle(
+        "Base attitude during the 20 s trapezoidal motion (dotted: end of acceleration, "
+        "start of deceleration), paper's target"
+    )
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    return st.cli(NAME, __doc__, lambda args: make(), argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

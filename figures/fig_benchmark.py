@@ -1,0 +1,177 @@
+"""The benchmark, pictured from benchmarks/results/benchmark.json (``benchmarks/run.py``;
+this script never re-times anything). Left: wall-clock time per task (log scale) of
+the arm-angle method (``solve`` over all 8 GCs), of single-start IPOPT from q0 in
+both Hessian modes (x: IPOPT did not succeed), and of multi-start IPOPT until it first reaches the arm-angle
+objective (hollow markers: it never did; the time of all its starts is shown, a lower
+bound). Right: the objective gap |delta_q|_IPOPT - |delta_q|_arm-angle of IPOPT's
+single start and of its best start (log scale; failed runs are left out, and gaps
+below 1e-10 are drawn at 1e-10: IPOPT reached the same optimum). Task 0 is the
+paper's case. Without the JSON file the figure is skipped, with a message.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _data  # noqa: E402
+import _style as st  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+NAME = "benchmark"
+MODES = ("exact", "limited-memory")
+MODE_COLORS = {"exact": st.IPOPT, "limited-memory": st.OTHER_GC}
+#: Gaps below this are drawn at it (IPOPT found the same optimum to its tolerance).
+GAP_FLOOR = 1e-10
+
+
+def _series(tasks: list[dict], section: str, key: str) -> np.ndarray:
+    """One field of every task as floats, NaN where it is null."""
+    return np.array([np.nan if t[section][key] is None else float(t[section][key]) for t in tasks])
+
+
+def make(results: dict | None = None, path: Path | None = None) -> Figure | None:
+    """Times per task and objective gaps; None (with a printed reason) without results."""
+    data = results if results is not None else _data.benchmark(path)
+    if data is None:
+        where = path if path is not None else _data.BENCHMARK_JSON
+        print(
+            f"benchmark figure skipped: {where} not found (run `armangle bench` or benchmarks/run.py first)"
+        )
+        return None
+    tasks = data["tasks"]
+    x = np.arange(len(tasks))
+    fig, (ax_t, ax_g) = plt.subplots(1, 2, figsize=(13, 6.4), layout="constrained")
+    ax_t.plot(
+        x,
+        _series(tasks, "arm_angle", "time_s"),
+        "o",
+        color=st.OURS,
+        ms=7,
+        label="arm angle (all 8 GCs)",
+        gid="time-arm-angle",
+    )
+    for k, mode in enumerate(MODES):
+        c = MODE_COLORS[mode]
+        dx = (k - 0.5) * 0.18
+        ok = np.array([bool(t[mode]["single_success"]) for t in tasks])
+        single = _series(tasks, mode, "single_time_s")
+        ax_t.plot(
+            x + dx,
+            np.where(ok, single, np.nan),
+            "s",
+            color=c,
+            ms=6,
+            alpha=0.8,
+            label=f"IPOPT {mode}, single start",
+            gid=f"time-single-{mode}",
+        )
+        ax_t.plot(
+            x + dx,
+            np.where(~ok, single, np.nan),
+            "x",
+            color=c,
+            ms=7,
+            mew=1.5,
+            label=f"IPOPT {mode}, single start failed",
+            gid=f"time-single-failed-{mode}",
+        )
+        reached = np.array([bool(t[mode]["reached"]) for t in tasks])
+        to_target = np.where(reached, _series(tasks, mode, "time_to_target_s"), np.nan)
+        all_starts = np.where(~reached, _series(tasks, mode, "time_all_starts_s"), np.nan)
+        ax_t.plot(
+            x + dx,
+            to_target,
+            "^",
+            color=c,
+            ms=8,
+            label=f"IPOPT {mode}, multi-start to our objective",
+            gid=f"time-target-{mode}",
+        )
+        ax_t.plot(
+            x + dx,
+            all_starts,
+            "^",
+            color=c,
+            mfc="none",
+            mew=1.5,
+            ms=8,
+            label=f"IPOPT {mode}, multi-start never reached it (all starts)",
+            gid=f"time-all-{mode}",
+        )
+        gap_single = _series(tasks, mode, "single_gap")
+        gap_best = _series(tasks, mode, "best_gap")
+        ax_g.plot(
+            x + dx,
+            np.maximum(gap_single, GAP_FLOOR),
+            "s",
+            color=c,
+            ms=6,
+            alpha=0.8,
+            label=f"IPOPT {mode}, single start",
+            gid=f"gap-single-{mode}",
+        )
+        ax_g.plot(
+            x + dx,
+            np.maximum(gap_best, GAP_FLOOR),
+            "D",
+            color=c,
+            mfc="none",
+            mew=1.5,
+            ms=7,
+            label=f"IPOPT {mode}, best of its starts",
+            gid=f"gap-best-{mode}",
+        )
+    ax_t.set_yscale("log")
+    ax_t.set_ylabel("wall-clock time per task [s]")
+    ax_t.set_title("time per task (log scale)", loc="left")
+    ax_g.set_yscale("log")
+    ax_g.axhline(GAP_FLOOR, color="0.4", lw=0.8, ls=":")
+    ax_g.set_ylabel(r"objective gap |$\delta q$|$_{IPOPT}$ - |$\delta q$|$_{arm\ angle}$ [-]")
+    ax_g.set_title(f"objective gap of IPOPT to ours (log scale; {GAP_FLOOR:g}: the same optimum)", loc="left")
+    step = max(1, len(tasks) // 12)
+    for ax in (ax_t, ax_g):
+        ax.set_xlabel("task (0 = the paper's case, then seeded random targets)")
+        ax.set_xticks(x[::step])
+        ax.set_xlim(-0.6, len(tasks) - 0.4)
+    handles, labels = ax_t.get_legend_handles_labels()
+    more = [(h, lab) for h, lab in zip(*ax_g.get_legend_handles_labels(), strict=True) if lab not in labels]
+    fig.legend(
+        handles + [h for h, _ in more],
+        labels + [lab for _, lab in more],
+        loc="outside lower center",
+        ncol=3,
+        fontsize=9,
+        frameon=False,
+    )
+    s = data.get("summary", {})
+    fig.suptitle(
+        f"Benchmark: arm-angle method vs. full 7-joint IPOPT, {len(tasks)} tasks"
+        + (
+            f"; median speed-up to the same objective {s['headline_speedup_vs_multistart']:.0f}x "
+            f"({s['stronger_mode']} Hessian)"
+            if "headline_speedup_vs_multistart" in s
+            else ""
+        )
+    )
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    def extra(parser):
+        parser.add_argument(
+            "--results",
+            type=Path,
+            default=None,
+            help="benchmark JSON (default benchmarks/results/benchmark.json)",
+        )
+
+    return st.cli(NAME, __doc__, lambda args: make(path=args.results), argv, extra)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
