@@ -1,4 +1,4 @@
-"""Command-line interface: ``armangle ik``, ``armangle paper``, ``armangle bench``.
+"""Command-line interface: ``armangle ik``, ``armangle paper``, ``armangle bench``, ``armangle figures``.
 
 Every subcommand parses its arguments, calls the public API and prints. Errors of
 the library's own hierarchy are printed as one line and give exit status 2.
@@ -290,6 +290,22 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return int(module["main"](args.rest))
 
 
+def _cmd_figures(args: argparse.Namespace) -> int:
+    import runpy
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "figures" / "regenerate.py"
+    if not script.exists():
+        print("error: armangle figures runs figures/regenerate.py from a source checkout", file=sys.stderr)
+        return 2
+    module = runpy.run_path(str(script))
+    argv = ["--out", args.out] if args.out else []
+    argv += ["--formats", *args.formats] if args.formats else []
+    argv += ["--gc", args.gc] if args.gc else []
+    argv += ["--results", args.results] if args.results else []
+    return int(module["main"](argv))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armangle`` command."""
     parser = argparse.ArgumentParser(prog="armangle", description=__doc__.splitlines()[0])
@@ -316,6 +332,12 @@ def build_parser() -> argparse.ArgumentParser:
     pb = sub.add_parser("bench", help="benchmarks/run.py: arm-angle method against IPOPT")
     pb.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of benchmarks/run.py (e.g. --tasks 50)")
     pb.set_defaults(func=_cmd_bench)
+    pf = sub.add_parser("figures", help="figures/regenerate.py: the paper's figures and ours, PNG and SVG")
+    pf.add_argument("--out", help="output directory (default figures/out/)")
+    pf.add_argument("--formats", nargs="+", help="png and/or svg (default both)")
+    pf.add_argument("--gc", help="GC of Fig. 5a/5b, e.g. +++ (default)")
+    pf.add_argument("--results", help="benchmark JSON (default benchmarks/results/benchmark.json)")
+    pf.set_defaults(func=_cmd_figures)
     return parser
 
 
