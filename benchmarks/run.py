@@ -64,7 +64,7 @@ def _task(robot, pose, q0, rng, max_starts, repeats):
             "single_time_s": single.wall_time,
             "single_objective": single.objective,
             "single_status": single.status,
-            "single_success": single.success,
+            "single_success": bool(single.success),
             "single_violation": single.constraint_violation,
             "single_iterations": single.iterations,
             "single_gap": single.objective - sol.objective if single.success else None,
@@ -74,8 +74,8 @@ def _task(robot, pose, q0, rng, max_starts, repeats):
             "time_all_starts_s": float(elapsed[-1]),
             "best_objective": best.objective if best else None,
             "best_gap": best.objective - sol.objective if best else None,
-            "successes": sum(r.success for r in res.runs),
-            "infeasible": sum("Infeasible" in r.status for r in res.runs),
+            "successes": int(sum(bool(r.success) for r in res.runs)),
+            "infeasible": int(sum("Infeasible" in r.status for r in res.runs)),
         }
     return row
 

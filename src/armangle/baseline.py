@@ -210,7 +210,7 @@ def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q0
     viol = max(viol, float(np.maximum(nlp.lbx - q, 0).max()), float(np.maximum(q - nlp.ubx, 0).max()))
     objective = float(np.sqrt(float(sol["f"])))
     status = str(stats.get("return_status", "unknown"))
-    success = bool(stats.get("success", False)) and viol <= 1e-8
+    success = bool(stats.get("success", False)) and bool(viol <= 1e-8)
     return StartResult(start.copy(), q, objective, float(viol), int(stats.get("iter_count", -1)), status, success, wall)
 
 

@@ -330,8 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--json", action="store_true", help="machine-readable output")
     pp.set_defaults(func=_cmd_paper)
     pb = sub.add_parser("bench", help="benchmarks/run.py: arm-angle method against IPOPT")
-    pb.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of benchmarks/run.py (e.g. --tasks 50)")
-    pb.set_defaults(func=_cmd_bench)
+    pb.set_defaults(func=_cmd_bench, rest=[])  # every further argument goes to benchmarks/run.py
     pf = sub.add_parser("figures", help="figures/regenerate.py: the paper's figures and ours, PNG and SVG")
     pf.add_argument("--out", help="output directory (default figures/out/)")
     pf.add_argument("--formats", nargs="+", help="png and/or svg (default both)")
@@ -343,7 +342,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``armangle`` console script."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        if args.command != "bench":
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        args.rest = extra
     try:
         return int(args.func(args))
     except ArmAngleError as err:
