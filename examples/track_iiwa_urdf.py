@@ -84,7 +84,7 @@ def main() -> None:
             limit = arm.upper[j - 1] if side == "upper" else arm.lower[j - 1]
             ax_q.axhline(np.degrees(limit), color="0.3", ls=":", label=f"$q_{j}$ {side} limit")
     ax_q.set(xlabel="pose index along the path", ylabel="joint [deg]")
-    ax_q.legend(ncol=4, fontsize=9, loc="lower left", framealpha=0.95)
+    ax_q.legend(ncol=4, fontsize=9, loc="center right", framealpha=0.95)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "track_iiwa_urdf.png"
     fig.savefig(path, dpi=100)
