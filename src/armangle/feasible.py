@@ -17,17 +17,22 @@ sign and offset) need no special case. A tan-type joint is undefined where N = D
 (an algorithmic singularity: it flips by pi across that psi); that psi is a root of
 both limit equations, hence a piece boundary, and is reported as an excluded point.
 
-Everything is computed for a batch of poses and all 8 global configurations in one
-pass of array operations.
+Everything is computed for a batch of poses and all 8 global configurations by a
+compiled loop over the poses (:mod:`armangle._kernels`), which also does the validation
+and arm-plane work of :func:`armangle.kinematics.arm_plane` with the same code.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import weakref
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels
 from .exceptions import EmptyFeasibleSetError, UnreachablePoseError
 from .intervals import TWO_PI, IntervalSet
 from .kinematics import (
@@ -36,10 +41,11 @@ from .kinematics import (
     PSI_JOINTS,
     IKStatus,
     _dh_rotations,
-    _wrist_vector,
+    _plane_args,
+    _pose_stack,
+    _wrist_distance,
     arm_plane,
     gc_index,
-    base_coefficients,
 )
 from .robots import DH_ALPHA, GCS, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -204,39 +210,32 @@ def _dh_arcs(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     return np.minimum(a, b), arm.upper - arm.lower
 
 
-def _in_arc(theta: NDArray[np.float64], start: NDArray[np.float64], width: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
-    d = np.mod(theta - start, TWO_PI)
-    return (d <= width + tol) | (d >= TWO_PI - tol) | (width >= TWO_PI)
+#: Poses per thread, at least, when a batch is split over threads (a thread costs
+#: ~0.1 ms to start, 500 poses take ~5 ms).
+PARALLEL_MIN_POSES = 500
+#: Threads for a large batch: numba's thread count (the NUMBA_NUM_THREADS environment
+#: variable, by default the number of CPUs). Plain threads rather than numba's
+#: parallel=True: its OpenMP layer here (GNU libgomp) is not fork-safe.
+_THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)
+_GC_SIGNS = np.array(GCS, dtype=np.int64)
+_PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
+_SWEEP_ARGS: weakref.WeakKeyDictionary[SRSArm, tuple[Any, ...]] = weakref.WeakKeyDictionary()
 
 
-def _roots(a: NDArray[np.float64], b: NDArray[np.float64], k: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none; shape (..., 2)."""
-    r = np.hypot(a, b)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = k / r
-    ratio = np.where(np.abs(ratio) <= 1.0 + TANGENT_TOL, np.clip(ratio, -1.0, 1.0), np.nan)
-    phi = np.arctan2(a, b)[..., None]
-    delta = np.arccos(ratio)[..., None]
-    roots = phi + np.array([1.0, -1.0]) * delta
-    # atan2 and acos put phi +- delta in [-2 pi, 2 pi]: one shift wraps it.
-    return np.where(roots > np.pi, roots - TWO_PI, np.where(roots < -np.pi, roots + TWO_PI, roots))
-
-
-def _sort4(r: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Sort along a last axis of length 4 with a 5-comparator network."""
-    a, b, c, d = r[..., 0], r[..., 1], r[..., 2], r[..., 3]
-    a, b = np.minimum(a, b), np.maximum(a, b)
-    c, d = np.minimum(c, d), np.maximum(c, d)
-    a, c = np.minimum(a, c), np.maximum(a, c)
-    b, d = np.minimum(b, d), np.maximum(b, d)
-    b, c = np.minimum(b, c), np.maximum(b, c)
-    return np.stack([a, b, c, d], axis=-1)
-
-
-_PIECE_BITS = 1 << np.arange(5)
-#: 1-based joint number of each boundary candidate in the merged (2, 24) layout.
-_ROOT_JOINT = np.repeat(np.array(PSI_JOINTS) + 1, 4)
-_PIECE_BITS = _PIECE_BITS.astype(np.int64)
+def _sweep_args(arm: SRSArm) -> tuple[Any, ...]:
+    """The arm's arguments of the feasible-set kernel after those of the arm plane
+    (cached per arm): limit arcs of the psi joints and of theta_4, joint tables, tolerances."""
+    args = _SWEEP_ARGS.get(arm)
+    if args is None:
+        start, width = _dh_arcs(arm)
+        js, jw = start[_PSI_JOINTS], width[_PSI_JOINTS]
+        # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
+        plain = bool(((js >= -np.pi) & (js + jw <= np.pi)).all())
+        ends = np.stack([js, js + jw], axis=-1)  # (6, 2)
+        args = (js, jw, np.cos(ends), np.sin(ends), plain, float(start[3]), float(width[3]), COS_TYPE,
+                _GC_SIGNS, MIDPOINT_TOL, TANGENT_TOL, SINGULAR_REL_TOL)
+        _SWEEP_ARGS[arm] = args
+    return args
 
 
 def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
@@ -245,7 +244,14 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
     The boundary equations of a tan-type joint do not change when GC2 (GC6) flips
     the signs of its numerator and denominator, nor do those of a cos-type joint
     when its sign flips; so roots and midpoint values are computed once per GC4 and
-    shared by the four GCs that have it, and only the limit tests differ.
+    shared by the four GCs that have it, and only the limit tests differ. The
+    boundaries of one GC4 are then swept in order, counting the shoulder (wrist)
+    joints within limits; a piece is feasible for a GC when all three of each are.
+
+    A batch of at least ``2 * PARALLEL_MIN_POSES`` poses is split into contiguous
+    parts computed in threads (up to NUMBA_NUM_THREADS, read at import; the compiled
+    loop releases the GIL). Each pose is computed on its own, so the result is the
+    same, bit for bit, for any split.
 
     Args:
         arm: The arm.
@@ -255,123 +261,35 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
     """
     pose = check_pose(pose)
-    plane = arm_plane(arm, pose)
-    coef = base_coefficients(plane)  # (..., 2, 6, 2, 3)
-    batch = coef.shape[:-4]
-    start, width = _dh_arcs(arm)
-    js, jw = start[list(PSI_JOINTS)], width[list(PSI_JOINTS)]
-    full = jw >= TWO_PI
-
-    # Boundary equations a s + b c = k for L = start and L = start + width.
-    lim = np.stack([js, js + jw], axis=-1)  # (6, 2)
-    cl, sl = np.cos(lim), np.sin(lim)
-    num, den = coef[..., 0, None, :], coef[..., 1, None, :]  # (..., 2, 6, 1, 3)
-    tan_eq = num * cl[..., None] - den * sl[..., None]  # (..., 2, 6, 2, 3)
-    cos_eq = num - np.stack([np.zeros_like(cl), np.zeros_like(cl), cl], axis=-1)
-    eq = np.where(COS_TYPE[:, None, None], cos_eq, tan_eq)
-    roots = _roots(eq[..., 0], eq[..., 1], -eq[..., 2]).reshape(batch + (2, 6, 4))
-    roots = _sort4(np.where(np.isnan(roots) | full[:, None], np.pi, roots))
-
-    # Each joint's own pieces: theta at the midpoints, for both signs of its GC entry.
-    edges = np.concatenate([np.full(batch + (2, 6, 1), -np.pi), roots, np.full(batch + (2, 6, 1), np.pi)], -1)
-    mid = 0.5 * (edges[..., 1:] + edges[..., :-1])  # (..., 2, 6, 5)
-    sm, cm = np.sin(mid)[..., None], np.cos(mid)[..., None]
-    ca, cb, cc = (np.ascontiguousarray(coef[..., None, :, i]) for i in range(3))
-    val = ca * sm + cb * cm + cc  # (..., 2, 6, 5, 2)
-    cos_t = np.arccos(np.clip(val[..., 0], -1.0, 1.0))
-    tan_t = np.arctan2(val[..., 0], val[..., 1])
-    th_plus = np.where(COS_TYPE[:, None], cos_t, tan_t)
-    th_minus = np.where(COS_TYPE[:, None], -cos_t, np.where(tan_t > 0, tan_t - np.pi, tan_t + np.pi))
-    both = np.stack([th_plus, th_minus], -3)  # (..., 2[GC4], 2[sign], 6, 5)
-    if ((js >= -np.pi) & (js + jw <= np.pi)).all():
-        # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
-        ok = (both >= js[:, None] - MIDPOINT_TOL) & (both <= (js + jw)[:, None] + MIDPOINT_TOL)
+    batch = pose.shape[:-2]
+    stack = _pose_stack(pose)
+    n = len(stack)
+    workers = min(_THREADS, n // PARALLEL_MIN_POSES)
+    if workers <= 1:
+        res = _kernels.feasible_sets(stack, *_plane_args(arm), *_sweep_args(arm), _PSI_JOINTS)
+        iv, count, binding, status, ok4, roots, bits, singular = res
     else:
-        ok = _in_arc(both, js[:, None], jw[:, None], MIDPOINT_TOL)
-    ok = ok.view(np.int8)
-    bits = (ok * _PIECE_BITS).sum(axis=-1)  # (..., 2[GC4], 2[sign], 6)
-
-    # Sweep over all boundaries of one GC4 in order: the number of shoulder (wrist)
-    # joints within limits changes by ok[k+1] - ok[k] at each joint's k-th boundary.
-    flat = roots.reshape(batch + (2, 24))
-    order = np.argsort(flat, axis=-1)
-    merged = np.take_along_axis(flat, order, -1)
-    label = _ROOT_JOINT[order]
-    step = (ok[..., 1:] - ok[..., :-1]).reshape(batch + (2, 2, 24))
-    step = np.take_along_axis(step, order[..., None, :], -1)  # (..., 2, 2[sign], 24)
-    is_sh = label[..., None, :] <= 3
-    start_sh = ok[..., :3, 0].sum(-1)[..., None]  # (..., 2, 2, 1)
-    start_wr = ok[..., 3:, 0].sum(-1)[..., None]
-    cnt_sh = np.concatenate([start_sh, start_sh + np.cumsum(np.where(is_sh, step, 0), -1)], -1)
-    cnt_wr = np.concatenate([start_wr, start_wr + np.cumsum(np.where(is_sh, 0, step), -1)], -1)
-    sh, wr = cnt_sh == 3, cnt_wr == 3  # (..., 2[GC4], 2[g], 25)
-    total = sh[..., :, :, None, :] & wr[..., :, None, :, :]  # (..., GC4, g2, g6, 25)
-    edge2 = np.full(batch + (2, 1), np.pi)
-    merged = np.concatenate([-edge2, merged, edge2], axis=-1)  # (..., 2, 26)
-    i4 = _GC4_INDEX
-    theta4 = plane.theta4[..., i4]
-    ok4 = _in_arc(theta4, start[3], width[3], 0.0) & (plane.status == IKStatus.OK)[..., None]  # (..., 8)
-    total = np.moveaxis(total, -4, -3).reshape(batch + (8, 25)) & ok4[..., None]  # GCS order (g2, g4, g6)
-
-    # Zero-width pieces never stand alone but do not split a run either.
-    nz = (merged[..., 1:] > merged[..., :-1])[..., i4, :]  # (..., 8, 25)
-    tot = total & nz
-    pad = np.zeros(batch + (8, 1), dtype=bool)
-    tot |= ~nz & np.concatenate([pad, tot[..., :-1]], -1) & np.concatenate([tot[..., 1:], pad], -1)
-    prev = np.concatenate([pad, tot[..., :-1]], -1)
-    nxt = np.concatenate([tot[..., 1:], pad], -1)
-    is_start = tot & ~prev
-    is_end = tot & ~nxt
-    count = is_start.sum(axis=-1)
-    kmax = max(int(count.max(initial=0)), 1)
-    lo, b_lo = _gather_endpoints(is_start, merged, label, kmax, 0, np.nan)
-    hi, b_hi = _gather_endpoints(is_end, merged, label, kmax, 1, np.nan)
-    b_lo[lo == -np.pi] = 0
-    b_hi[hi == np.pi] = 0
-
-    singular = _singular_points(coef)
+        out = _kernels.feasible_arrays(n)
+        status, roots, bits, singular, ok4, order, starts, ends, count = out
+        args = (stack, *_plane_args(arm), *_sweep_args(arm), *out)
+        cuts = [n * w // workers for w in range(workers + 1)]
+        with ThreadPoolExecutor(workers) as pool:
+            done = [pool.submit(_kernels.feasible_range, *args, a, b)
+                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+        for d in done:
+            d.result()  # re-raises a worker's exception
+        iv, binding = _kernels.feasible_intervals(roots, order, starts, ends, count, _GC_SIGNS, _PSI_JOINTS)
+    k = iv.shape[2]
     return FeasibleBatch(
-        np.stack([lo, hi], -1), count, np.stack([b_lo, b_hi], -1), plane.status, ok4, roots, bits, singular
+        iv.reshape(batch + (8, k, 2)),
+        count.reshape(batch + (8,)),
+        binding.reshape(batch + (8, k, 2)),
+        status.reshape(batch),
+        ok4.reshape(batch + (8,)),
+        roots.reshape(batch + (2, 6, 4)),
+        bits.reshape(batch + (2, 2, 6)),
+        singular.reshape(batch + (2, 8)),
     )
-
-
-def _gather_endpoints(mask: NDArray[np.bool_], merged: NDArray[np.float64], label: NDArray[np.int64],
-                      k: int, shift: int, fill: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Interval endpoints and their joints from piece flags.
-
-    Args:
-        mask: Start (or end) flags, shape (..., 8, 25).
-        merged: Boundaries per GC4 with -pi and pi added, shape (..., 2, 26).
-        label: Joint of each inner boundary, shape (..., 2, 24).
-        k: Length of the output interval axis.
-        shift: 0 to take a piece's lower boundary, 1 its upper one.
-
-    Returns:
-        Endpoints (..., 8, k) padded with ``fill``, and their joints (0 for +-pi).
-    """
-    batch = mask.shape[:-2]
-    flat = mask.reshape(-1, 25)
-    hit = np.flatnonzero(flat)
-    row, piece = np.divmod(hit, 25)
-    slot = (np.cumsum(flat, axis=1) - 1).ravel()[hit]
-    pose, gc = np.divmod(row, 8)
-    src = (pose * 2 + _GC4_INDEX[gc]) * 26 + piece + shift
-    out = np.full((flat.shape[0], k), fill)
-    out[row, slot] = merged.reshape(-1)[src]
-    lab = np.concatenate([np.zeros(batch + (2, 1), np.int64), label, np.zeros(batch + (2, 1), np.int64)], -1)
-    joint = np.zeros((flat.shape[0], k), dtype=np.int64)
-    joint[row, slot] = lab.reshape(-1)[src]
-    return out.reshape(batch + (8, k)), joint.reshape(batch + (8, k))
-
-
-def _singular_points(coef: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Arm angles where a tan-type joint has N = D = 0, per GC4: (..., 2, 8), NaN-padded."""
-    c = coef[..., ~COS_TYPE, :, :]  # (..., 2, 4, 2, 3)
-    r = _roots(c[..., 0, 0], c[..., 0, 1], -c[..., 0, 2])  # (..., 2, 4, 2)
-    d = c[..., 1, 0, None] * np.sin(r) + c[..., 1, 1, None] * np.cos(r) + c[..., 1, 2, None]
-    scale = np.abs(c[..., 1, :]).sum(axis=-1)[..., None]
-    sing = np.abs(d) <= SINGULAR_REL_TOL * np.maximum(scale, 1e-300)
-    return np.where(sing, r, np.nan).reshape(r.shape[:-2] + (8,))
 
 
 def feasible_arm_angles(
@@ -394,12 +312,12 @@ def feasible_arm_angles(
         ShapeError: Wrong shape.
     """
     pose_arr = check_pose(pose)
-    if pose_arr.ndim > 2:
-        return feasible_batch(arm, pose_arr)
-    raise_for_pose(pose_arr)
     res = feasible_batch(arm, pose_arr)
+    if pose_arr.ndim > 2:
+        return res
     if res.status != IKStatus.OK:
-        raise UnreachablePoseError(float(np.linalg.norm(_wrist_vector(arm, pose_arr))), arm.reach)
+        raise_for_pose(pose_arr)
+        raise UnreachablePoseError(_wrist_distance(arm, pose_arr), arm.reach)
     if gc is not None:
         return res.select((), gc)
     return {g: res.select((), g) for g in GCS}

@@ -13,15 +13,17 @@ coefficients for all 8 global configurations at once; IK and the exact feasible 
 
 from __future__ import annotations
 
+import weakref
 from enum import IntEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels
 from .exceptions import ShapeError, UnreachablePoseError
 from .robots import DH_ALPHA, GCS, SRSArm
-from .validation import check_joints, check_pose, pose_defects, raise_for_pose
+from .validation import ORTHONORMAL_TOL, check_joints, check_pose, raise_for_pose
 
 __all__ = [
     "COS_TYPE",
@@ -192,27 +194,44 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
-def _skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    zero = np.zeros(v.shape[:-1])
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    return np.stack(
-        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
-    )
+#: cos and sin of the DH twists, as :func:`_dh_rotations` computes them.
+_ALPHA_COS, _ALPHA_SIN = np.cos(DH_ALPHA), np.sin(DH_ALPHA)
+_PLANE_ARGS: weakref.WeakKeyDictionary[SRSArm, tuple[Any, ...]] = weakref.WeakKeyDictionary()
 
 
-def _to_dh_frame(arm: SRSArm, pose: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Pose of DH frame 7 in DH frame 0 for a tool pose in the world frame."""
-    out = pose
-    if not arm._base_is_identity:  # type: ignore[attr-defined]
-        base_inv = np.linalg.inv(arm.base_transform)
-        out = base_inv @ out
-    if not arm._tool_is_identity:  # type: ignore[attr-defined]
-        out = out @ np.linalg.inv(arm.tool_transform)
-    return out
+def _plane_args(arm: SRSArm) -> tuple[Any, ...]:
+    """The arm's arguments of the arm-plane kernels after the poses (cached per arm):
+    inverse base and tool transforms and whether to apply them, the lengths and reach,
+    the DH twists, and the tolerances."""
+    args = _PLANE_ARGS.get(arm)
+    if args is None:
+        use_base = not arm._base_is_identity  # type: ignore[attr-defined]
+        use_tool = not arm._tool_is_identity  # type: ignore[attr-defined]
+        base_inv = np.linalg.inv(arm.base_transform) if use_base else np.eye(4)
+        tool_inv = np.linalg.inv(arm.tool_transform) if use_tool else np.eye(4)
+        geom = np.array([arm.d_bs, arm.d_se, arm.d_ew, arm.d_wt, *arm.reach])
+        args = (base_inv, tool_inv, use_base, use_tool, geom, _ALPHA_COS, _ALPHA_SIN,
+                ORTHONORMAL_TOL, REACH_TOL)
+        _PLANE_ARGS[arm] = args
+    return args
+
+
+def _pose_stack(pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Poses (..., 4, 4) as a C-contiguous float stack (n, 4, 4) for the kernels."""
+    return np.ascontiguousarray(pose, dtype=float).reshape(-1, 4, 4)
 
 
 def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     """The arm-angle parameterization of a batch of (checked-shape) poses.
+
+    The pose is taken into DH frame 7 in DH frame 0 (``base^-1 @ pose @ tool^-1``); the
+    wrist is ``p - d_wt z``, ``x_sw`` runs from the shoulder (0, 0, d_bs) to it and
+    ``cos(theta_4)`` follows from ``|x_sw|`` (Eqn. 2.3). The reference plane has
+    theta_3 = 0 and theta_1 = atan2(y_sw, x_sw) (0 on the joint-1 axis), which makes
+    theta_2 a planar two-link angle; ``R_s0 = R1 R2 R3``. With ``u = x_sw / |x_sw|``,
+    ``A_s = [u]x R_s0``, ``B_s = -[u]x^2 R_s0``, ``C_s = u u^T R_s0`` and
+    ``(A_w, B_w, C_w) = R34^T (A_s, B_s, C_s)^T R_tip``. The computation is a compiled
+    per-pose loop (:func:`armangle._kernels.arm_plane`).
 
     Invalid poses (non-finite, non-orthonormal, unreachable) get a status code and
     finite placeholder values, so that downstream vectorized code needs no branches.
@@ -221,60 +240,21 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
         arm: The arm.
         pose: Tool poses in the world frame, shape (..., 4, 4).
     """
-    nonfinite, bad_rot, _ = pose_defects(pose)
-    status = np.zeros(pose.shape[:-2], dtype=np.int8)
-    status[bad_rot] = IKStatus.INVALID_ROTATION
-    status[nonfinite] = IKStatus.NONFINITE
-    safe = np.where((status != 0)[..., None, None], np.eye(4), pose)
-    t07 = _to_dh_frame(arm, safe)
-    rot_tip = t07[..., :3, :3]
-    wrist = t07[..., :3, 3] - arm.d_wt * rot_tip[..., :, 2]
-    x_sw = wrist - np.array([0.0, 0.0, arm.d_bs])
-    dist = np.linalg.norm(x_sw, axis=-1)
-    dse, dew = arm.d_se, arm.d_ew
-    cos4 = (dist**2 - dse**2 - dew**2) / (2.0 * dse * dew)  # Eqn. 2.3 (acos of this).
-    lo_reach, hi_reach = arm.reach
-    unreachable = (dist > hi_reach * (1 + REACH_TOL)) | (dist < lo_reach * (1 - REACH_TOL)) | (dist < 1e-9)
-    status[(status == 0) & unreachable] = IKStatus.UNREACHABLE
-    ok = status == 0
-    cos4 = np.where(ok, np.clip(cos4, -1.0, 1.0), 0.0)
-    x_sw = np.where(ok[..., None], x_sw, (0.0, 0.0, 1.0))
-    dist = np.where(ok, dist, 1.0)
-    theta4 = np.arccos(cos4)[..., None] * np.array([1.0, -1.0])  # (..., 2)
-
-    # Reference plane: theta_3 = 0, theta_1 = atan2(y_sw, x_sw) (0 on the joint-1 axis).
-    rho = np.hypot(x_sw[..., 0], x_sw[..., 1])
-    theta1 = np.arctan2(x_sw[..., 1], x_sw[..., 0])
-    # In frame 1 the wrist is at (rho, -z, 0); the elbow chain puts it at Rz(theta2) v.
-    vx = dew * np.sin(theta4)
-    vy = -dse - dew * np.cos(theta4)
-    theta2 = np.arctan2(-x_sw[..., 2], rho)[..., None] - np.arctan2(vy, vx)
-    theta2 = np.mod(theta2 + np.pi, 2 * np.pi) - np.pi
-    zero = np.zeros_like(theta2)
-    ref = np.stack([np.broadcast_to(theta1[..., None], theta2.shape), theta2, zero], axis=-1)
-    r123 = _dh_rotations(ref, DH_ALPHA[:3])
-    rs0 = r123[..., 0, :, :] @ r123[..., 1, :, :] @ r123[..., 2, :, :]  # (..., 2, 3, 3)
-
-    u = (x_sw / dist[..., None])[..., None, :]
-    ux = _skew(u)
-    a_s = ux @ rs0
-    b_s = -(ux @ ux) @ rs0
-    c_s = (u[..., :, None] * u[..., None, :]) @ rs0
-    r34 = _dh_rotations(theta4, DH_ALPHA[3:4].repeat(2))  # (..., 2, 3, 3)
-    r34t = np.swapaxes(r34, -1, -2)
-    rt = rot_tip[..., None, :, :]
-    shoulder = np.stack([a_s, b_s, c_s], axis=-3)
-    wrist_m = r34t[..., None, :, :] @ np.swapaxes(shoulder, -1, -2) @ rt[..., None, :, :]
-    return ArmPlane(x_sw, dist, theta4, shoulder, wrist_m, status)
+    batch = pose.shape[:-2]
+    x_sw, dist, theta4, shoulder, wrist, status = _kernels.arm_plane(_pose_stack(pose), *_plane_args(arm))
+    return ArmPlane(
+        x_sw.reshape(batch + (3,)),
+        dist.reshape(batch),
+        theta4.reshape(batch + (2,)),
+        shoulder.reshape(batch + (2, 3, 3, 3)),
+        wrist.reshape(batch + (2, 3, 3, 3)),
+        status.reshape(batch),
+    )
 
 
-#: Where each psi-dependent joint's numerator and denominator come from, for
-#: GC2 = GC6 = +1 (Eqns. 2.4, 2.5): matrix (0 = R_s, 1 = R_w), row, column, sign.
-#: Sign 0 marks the unused denominator of a cos-type joint.
-_SRC = np.array([[0, 0], [0, 0], [0, 0], [1, 1], [1, 1], [1, 1]])
-_ROW = np.array([[1, 0], [2, 0], [2, 2], [1, 0], [2, 0], [2, 2]])
-_COL = np.array([[1, 1], [1, 0], [2, 0], [2, 2], [2, 0], [1, 0]])
-_SGN = np.array([[-1.0, -1.0], [-1.0, 0.0], [1.0, -1.0], [1.0, 1.0], [1.0, 0.0], [1.0, -1.0]])
+def _wrist_distance(arm: SRSArm, pose: NDArray[np.float64]) -> float:
+    """|x_sw| [m] of one pose, also when it is out of reach (for error messages)."""
+    return float(_kernels.wrist_distance(_pose_stack(pose), *_plane_args(arm)[:5])[0])
 
 
 def base_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
@@ -286,10 +266,13 @@ def base_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
         cos-type joints the numerator holds the argument of acos and the
         denominator is zero. GC2 = -1 (GC6 = -1) negates numerator and denominator
         of theta_1, theta_3 (theta_5, theta_7) and the sign of theta_2 (theta_6).
+        Each entry is one element of A, B, C of R_s or R_w (Eqns. 2.4, 2.5); the
+        table of which is ``_kernels._SRC/_ROW/_COL/_SGN``.
     """
-    mats = np.stack([plane.shoulder, plane.wrist], axis=-4)  # (..., 2[GC4], 2[s/w], 3[ABC], 3, 3)
-    picked = np.moveaxis(mats, -3, -1)[..., _SRC, _ROW, _COL, :]  # (..., 2[GC4], 6, 2, 3[ABC])
-    return picked * _SGN[:, :, None]
+    batch = plane.shoulder.shape[:-4]
+    sh = np.ascontiguousarray(plane.shoulder).reshape(-1, 2, 3, 3, 3)
+    wr = np.ascontiguousarray(plane.wrist).reshape(-1, 2, 3, 3, 3)
+    return _kernels.base_coefficients(sh, wr).reshape(batch + (2, 6, 2, 3))
 
 
 def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
@@ -390,7 +373,7 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int]) -
         raise NonFiniteInputError("arm_angle", int((~np.isfinite(psi)).sum()))
     plane = arm_plane(arm, pose_arr)
     if single and plane.status != IKStatus.OK:
-        raise UnreachablePoseError(float(np.linalg.norm(_wrist_vector(arm, pose_arr))), arm.reach)
+        raise UnreachablePoseError(_wrist_distance(arm, pose_arr), arm.reach)
     try:
         batch = np.broadcast_shapes(pose_arr.shape[:-2], psi.shape)
     except ValueError:
@@ -436,11 +419,6 @@ def _rotations_at(plane: ArmPlane, psi_b: NDArray[np.float64], gcs: list[int],
     rw = (plane.wrist[..., i4, :, :, :] * sc).sum(axis=-3)
     shape = batch + (len(gcs), 3, 3)
     return np.broadcast_to(rs, shape), np.broadcast_to(rw, shape)
-
-
-def _wrist_vector(arm: SRSArm, pose: NDArray[np.float64]) -> NDArray[np.float64]:
-    t07 = _to_dh_frame(arm, pose)
-    return t07[..., :3, 3] - arm.d_wt * t07[..., :3, 2] - np.array([0.0, 0.0, arm.d_bs])
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: tuple[int, int, int] = (1, 1, 1)) -> IKSolutions:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels
 from .exceptions import InvalidRotationError, NonFiniteInputError, ShapeError
 
 __all__ = [
@@ -45,25 +46,23 @@ def check_joints(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
 
 
 def pose_defects(pose: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.float64]]:
-    """Per-pose content checks.
+    """Per-pose content checks (a compiled loop, :func:`armangle._kernels.pose_defects`,
+    which :func:`armangle.kinematics.arm_plane` runs as its first step).
 
     Args:
         pose: Poses, shape (..., 4, 4).
 
     Returns:
         ``(nonfinite, bad_rotation, deviation)``, each of shape (...): whether the pose
-        holds NaN/inf, whether its rotation is not proper orthonormal or its last row is
-        not (0, 0, 0, 1), and max |R^T R - I|.
+        holds NaN/inf, whether its rotation is not proper orthonormal (max |R^T R - I|
+        above ORTHONORMAL_TOL, or det <= 0) or its last row is not (0, 0, 0, 1) within
+        ORTHONORMAL_TOL, and max |R^T R - I| (0 for a non-finite pose). bad_rotation is
+        False where nonfinite is True.
     """
-    nonfinite = ~np.isfinite(pose).all(axis=(-2, -1))
-    safe = np.where(nonfinite[..., None, None], np.eye(4), pose)
-    rot = safe[..., :3, :3]
-    gram = np.swapaxes(rot, -1, -2) @ rot
-    deviation = np.abs(gram - np.eye(3)).max(axis=(-2, -1))
-    det = np.linalg.det(rot)
-    bottom = np.abs(safe[..., 3, :] - (0.0, 0.0, 0.0, 1.0)).max(axis=-1)
-    bad = (deviation > ORTHONORMAL_TOL) | (det <= 0.0) | (bottom > ORTHONORMAL_TOL)
-    return nonfinite, bad & ~nonfinite, deviation
+    batch = np.shape(pose)[:-2]
+    stack = np.ascontiguousarray(pose, dtype=float).reshape(-1, 4, 4)
+    nonfinite, bad, deviation = _kernels.pose_defects(stack, ORTHONORMAL_TOL)
+    return nonfinite.reshape(batch), bad.reshape(batch), deviation.reshape(batch)
 
 
 def raise_for_pose(pose: NDArray[np.float64], name: str = "pose") -> None:
