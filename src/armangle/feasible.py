@@ -128,31 +128,35 @@ class FeasibleBatch(NamedTuple):
         """The seven per-joint feasible sets of one pose and GC."""
         idx = index if isinstance(index, tuple) else (index,)
         k = gc_index(gc)
-        g2, g4, g6 = GCS[k]
-        i4 = 0 if g4 > 0 else 1
-        roots = self.joint_roots[idx][i4]
-        bits = self.joint_ok_bits[idx][i4]
-        out: list[IntervalSet] = []
-        for j in range(6):
-            sign = g2 if j < 3 else g6
-            mask = int(bits[0 if sign > 0 else 1, j])
-            edges = np.concatenate([[-np.pi], roots[j], [np.pi]])
-            pieces = [(edges[p], edges[p + 1]) for p in range(5) if mask >> p & 1 and edges[p + 1] > edges[p]]
-            out.append(IntervalSet(pieces))
-        full = IntervalSet.full() if self.theta4_ok[idx][k] else IntervalSet.empty()
-        return tuple(out[:3]) + (full,) + tuple(out[3:])
+        i4 = _GC4_INDEX[k]
+        ok4 = bool(self.theta4_ok[idx][k])
+        return _joint_sets(self.joint_roots[idx][i4], self.joint_ok_bits[idx][i4], ok4, GCS[k])
 
-    def select(self, index: tuple[int, ...] | int = (), gc: tuple[int, int, int] = (1, 1, 1)) -> FeasibleArmAngles:
+    def select(self, index: tuple[int, ...] | int = (),
+               gc: tuple[int, int, int] = (1, 1, 1)) -> FeasibleArmAngles:
         """The :class:`FeasibleArmAngles` of one pose of the batch and one GC."""
-        idx = (index if isinstance(index, tuple) else (index,)) + (gc_index(gc),)
-        n = int(self.count[idx])
-        ex = self.excluded[idx]
+        idx = index if isinstance(index, tuple) else (index,)
+        k = gc_index(gc)
+        return self._select(idx, k, self.excluded[idx + (k,)])
+
+    def _select(self, idx: tuple[int, ...], k: int,
+                excluded: NDArray[np.float64] | None) -> FeasibleArmAngles:
+        """select() for GC index k, given the pose's ``excluded`` row of that GC (None:
+        the pose has no singular point)."""
+        at = idx + (k,)
+        n = int(self.count[at])
+        i4 = _GC4_INDEX[k]
+        points = _NO_POINTS
+        if excluded is not None and np.isfinite(excluded).any():
+            points = _frozen(np.unique(excluded[np.isfinite(excluded)]))
+        source = (self.joint_roots[idx][i4].copy(), self.joint_ok_bits[idx][i4].copy(),
+                  bool(self.theta4_ok[at]))
         return FeasibleArmAngles._build(
-            _frozen(self.intervals[idx][:n]),
-            _frozen(np.unique(ex[np.isfinite(ex)])),
-            tuple(GCS[idx[-1]]),  # type: ignore[arg-type]
-            self.joint_sets(idx[:-1], gc),
-            self.binding[idx][:n].copy(),
+            _frozen(self.intervals[at][:n]),
+            points,
+            GCS[k],
+            source,
+            self.binding[at][:n].copy(),
         )
 
 
@@ -160,6 +164,35 @@ def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
     return a
+
+
+_NO_POINTS = _frozen(np.empty(0))
+_EMPTY_SET = IntervalSet._trusted(_frozen(np.empty((0, 2))), _NO_POINTS)
+_FULL_SET = IntervalSet._trusted(_frozen(np.array([[-np.pi, np.pi]])), _NO_POINTS)
+
+
+def _joint_sets(roots: NDArray[np.float64], bits: NDArray[np.int64], theta4_ok: bool,
+                gc: tuple[int, int, int]) -> tuple[IntervalSet, ...]:
+    """The seven per-joint sets of one GC from its GC4's boundaries (6, 4) and piece
+    bits (2, 6): the pieces whose bit is set, touching ones merged (as IntervalSet
+    would), built without IntervalSet's checks."""
+    g2, _, g6 = gc
+    out: list[IntervalSet] = []
+    for j in range(6):
+        sign = g2 if j < 3 else g6
+        mask = int(bits[0 if sign > 0 else 1, j])
+        edges = [-np.pi, *roots[j].tolist(), np.pi]
+        pieces: list[list[float]] = []
+        for p in range(5):
+            lo, hi = edges[p], edges[p + 1]
+            if mask >> p & 1 and hi > lo:
+                if pieces and lo <= pieces[-1][1]:
+                    pieces[-1][1] = max(pieces[-1][1], hi)
+                else:
+                    pieces.append([lo, hi])
+        out.append(IntervalSet._trusted(_frozen(np.array(pieces)), _NO_POINTS) if pieces else _EMPTY_SET)
+    elbow = _FULL_SET if theta4_ok else _EMPTY_SET
+    return tuple(out[:3]) + (elbow,) + tuple(out[3:])
 
 
 class FeasibleArmAngles(IntervalSet):
@@ -174,20 +207,32 @@ class FeasibleArmAngles(IntervalSet):
             (0: the endpoint is +-pi and the set continues through the wrap).
     """
 
-    __slots__ = ("gc", "per_joint", "binding")
+    __slots__ = ("gc", "binding", "_per_joint", "_joint_source")
 
     gc: tuple[int, int, int]
-    per_joint: tuple[IntervalSet, ...]
     binding: NDArray[np.int64]
+    _per_joint: tuple[IntervalSet, ...] | None
+    _joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool]
 
     @classmethod
     def _build(cls, iv: NDArray[np.float64], ex: NDArray[np.float64], gc: tuple[int, int, int],
-               per_joint: tuple[IntervalSet, ...], binding: NDArray[np.int64]) -> FeasibleArmAngles:
+               joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool],
+               binding: NDArray[np.int64]) -> FeasibleArmAngles:
+        """From trusted arrays; ``joint_source`` (boundaries (6, 4), piece bits (2, 6),
+        theta_4 within limits) builds :attr:`per_joint` when it is first read."""
         obj = cls._trusted(iv, ex)
         obj.gc = gc
-        obj.per_joint = per_joint
         obj.binding = binding
+        obj._per_joint = None
+        obj._joint_source = joint_source
         return obj
+
+    @property
+    def per_joint(self) -> tuple[IntervalSet, ...]:
+        """Seven IntervalSets, the psi for which joint i alone is in limits."""
+        if self._per_joint is None:
+            self._per_joint = _joint_sets(*self._joint_source, self.gc)
+        return self._per_joint
 
     def blocking_joints(self) -> tuple[int, ...]:
         """1-based joints whose own set is empty, or, when each is non-empty but
@@ -318,9 +363,14 @@ def feasible_arm_angles(
     if res.status != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(_wrist_distance(arm, pose_arr), arm.reach)
+    # Singular points are rare: without any, skip the per-GC membership tests.
+    excluded: list[NDArray[np.float64] | None] = [None] * 8
+    if np.isfinite(res.singular).any():
+        excluded = list(res.excluded)
     if gc is not None:
-        return res.select((), gc)
-    return {g: res.select((), g) for g in GCS}
+        k = gc_index(gc)
+        return res._select((), k, excluded[k])
+    return {g: res._select((), k, excluded[k]) for k, g in enumerate(GCS)}
 
 
 def _nearest_in(intervals: NDArray[np.float64], psi: NDArray[np.float64]) -> NDArray[np.float64]:
