@@ -12,54 +12,23 @@ with the machine, CPU and library versions. The issue's budgets: 1 ms, 100 ms, 2
 
 from __future__ import annotations
 
-import json
-import os
-import platform
+import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-import armangle
-from armangle import dynamics as dyn
-from armangle import models
-from armangle.space_robot import zhou2015_space
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine, stats, timeit, write  # noqa: E402
 
-RESULTS = Path(__file__).parent / "results"
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from armangle import dynamics as dyn  # noqa: E402
+from armangle import models  # noqa: E402
+from armangle.space_robot import zhou2015_space  # noqa: E402
 
 
-def _stats(samples: list[float]) -> dict[str, float]:
-    arr = np.array(samples)
-    return {
-        "median": float(np.median(arr)),
-        "min": float(arr.min()),
-        "max": float(arr.max()),
-        "runs": len(samples),
-    }
-
-
-def _time(fn: Callable[[], object], repeat: int, inner: int, warmup: int = 3) -> dict[str, float]:
-    for _ in range(warmup):
-        fn()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        samples.append((time.perf_counter() - start) / inner)
-    return _stats(samples)
+def _time(fn, repeat: int, inner: int) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    return timeit(fn, repeats=repeat, inner=inner, warmup=3)
 
 
 def _build_once() -> float:
@@ -78,7 +47,7 @@ def main() -> None:
     qf = robot.arm.ik(pose, psi_paper).q
 
     _build_once()
-    build = _stats([_build_once() for _ in range(5)])
+    build = stats([_build_once() for _ in range(5)])
 
     f = dyn.make_disturbance_function(robot)
     a, b = ca.DM(q0), ca.DM(qf)
@@ -108,17 +77,6 @@ def main() -> None:
         }
 
     result = {
-        "machine": {
-            "platform": platform.platform(),
-            "cpu": _cpu(),
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-        },
-        "versions": {
-            "armangle": armangle.__version__,
-            "numpy": np.__version__,
-            "casadi": ca.__version__,
-        },
         "settings": {
             "default_steps": dyn.DEFAULT_STEPS,
             "rate_evaluations_per_objective": 3 * dyn.DEFAULT_STEPS,
@@ -141,8 +99,7 @@ def main() -> None:
         "step_study": steps,
         "budgets_s": {"single_eval": 1e-3, "batch_1000": 0.1, "build": 2.0},
     }
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "dynamics.json").write_text(json.dumps(result, indent=2) + "\n")
+    mach = machine()
 
     def ms(d: dict[str, float]) -> str:
         spread = f"min {1e3 * d['min']:.3f}, max {1e3 * d['max']:.3f}, {d['runs']} runs"
@@ -151,9 +108,8 @@ def main() -> None:
     lines = [
         "# Free-floating dynamics benchmark",
         "",
-        f"Machine: {result['machine']['platform']}, {result['machine']['cpu']}, "
-        f"{result['machine']['cpus']} CPUs, Python {result['machine']['python']}; "
-        f"numpy {np.__version__}, casadi {ca.__version__}.",
+        f"Machine: {mach['platform']}, {mach['cpu']}, {mach['cores']} CPUs, Python {mach['python']}; "
+        f"numpy {np.__version__}, casadi {ca.__version__}; measured {mach['date']}.",
         "",
         f"Objective: {dyn.DEFAULT_STEPS} sixth-order Magnus steps in the path parameter "
         f"({3 * dyn.DEFAULT_STEPS} base-rate evaluations, {f.n_instructions()} SX instructions); "
@@ -182,7 +138,7 @@ def main() -> None:
             f"| {n} | {row['delta_q_norm']:.12f} | {row['halving_change']:.2e} | {row['instructions']} | "
             f"{1e6 * row['eval_s']:.1f} us |"
         )
-    (RESULTS / "dynamics.md").write_text("\n".join(lines) + "\n")
+    write("dynamics", result, "\n".join(lines), header=False)
     print("\n".join(lines))
 
 

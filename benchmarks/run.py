@@ -14,6 +14,7 @@ benchmarks/results/benchmark.{json,md}. Run ``python benchmarks/run.py [--tasks 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -41,10 +42,17 @@ def _progress(i: int, n: int, t0: float, label: str) -> None:
 
 def _task(robot, pose, q0, rng, max_starts, repeats):
     t = timeit(lambda: solve(robot, pose, q0), repeats=repeats, warmup=1)
+    # The same search on CasADi's interpreter, the evaluation engine IPOPT uses here.
+    os.environ["ARMANGLE_COMPILE"] = "0"
+    try:
+        t_vm = timeit(lambda: solve(robot, pose, q0), repeats=repeats, warmup=1)
+    finally:
+        del os.environ["ARMANGLE_COMPILE"]
     sol = solve(robot, pose, q0)
     row = {
         "arm_angle": {
             "time_s": t["median"],
+            "time_interpreted_s": t_vm["median"],
             "objective": sol.objective,
             "psi_deg": float(np.degrees(sol.arm_angle)),
             "gc": list(sol.gc),
@@ -87,7 +95,12 @@ def _median(values):
 
 def summarize(rows):
     arm_t = [r["arm_angle"]["time_s"] for r in rows]
-    summary = {"tasks": len(rows), "arm_angle_median_time_s": statistics.median(arm_t)}
+    arm_vm = [r["arm_angle"]["time_interpreted_s"] for r in rows]
+    summary = {
+        "tasks": len(rows),
+        "arm_angle_median_time_s": statistics.median(arm_t),
+        "arm_angle_interpreted_median_time_s": statistics.median(arm_vm),
+    }
     for mode in HESSIAN_MODES:
         s = [r[mode] for r in rows]
         reached = [x["time_to_target_s"] for x in s]
@@ -111,6 +124,13 @@ def summarize(rows):
                 [
                     (x["time_to_target_s"] if x["reached"] else x["time_all_starts_s"]) / a
                     for x, a in zip(s, arm_t)
+                ]
+            ),
+            "single_speedup_interpreted_median": _median([x["single_time_s"] / a for x, a in zip(s, arm_vm)]),
+            "multistart_speedup_interpreted_median": _median(
+                [
+                    (x["time_to_target_s"] if x["reached"] else x["time_all_starts_s"]) / a
+                    for x, a in zip(s, arm_vm)
                 ]
             ),
             "best_gap_median": _median([x["best_gap"] for x in s]),
@@ -137,12 +157,15 @@ def markdown(summary, rows, build):
         "| quantity | arm angle | IPOPT exact | IPOPT limited-memory |",
         "|---|---|---|---|",
         f"| median time per task, single start [ms] | {ms(summary['arm_angle_median_time_s'])} | {ms(e['single_median_time_s'])} | {ms(lm['single_median_time_s'])} |",
+        f"| median time per task, arm angle on CasADi's interpreter (IPOPT's engine) [ms] | {ms(summary['arm_angle_interpreted_median_time_s'])} | | |",
         f"| median speed-up over single start | - | {e['single_speedup_median']:.1f}x | {lm['single_speedup_median']:.1f}x |",
+        f"| same, arm angle interpreted | - | {e['single_speedup_interpreted_median']:.1f}x | {lm['single_speedup_interpreted_median']:.1f}x |",
         f"| single start: succeeded / worse local optimum / failed | - | {e['single_success']} / {e['single_worse_local_optimum']} / {e['single_infeasible_or_failed']} | {lm['single_success']} / {lm['single_worse_local_optimum']} / {lm['single_infeasible_or_failed']} |",
         f"| multi-start (<= 50) reached the arm-angle objective (1e-6) | - | {e['multistart_reached']} / {summary['tasks']} | {lm['multistart_reached']} / {summary['tasks']} |",
         f"| median time to target where reached [ms] | - | {ms(e['multistart_median_time_to_target_s'])} | {ms(lm['multistart_median_time_to_target_s'])} |",
         f"| median time to target, all tasks (failures: time of all starts, a lower bound) [ms] | - | {ms(e['multistart_median_time_lower_bound_s'])} | {ms(lm['multistart_median_time_lower_bound_s'])} |",
         f"| median speed-up to the same objective | - | {e['multistart_speedup_median']:.0f}x | {lm['multistart_speedup_median']:.0f}x |",
+        f"| same, arm angle interpreted | - | {e['multistart_speedup_interpreted_median']:.0f}x | {lm['multistart_speedup_interpreted_median']:.0f}x |",
         f"| median (min) gap of IPOPT's best over the arm angle's | - | {e['best_gap_median']:.2e} ({e['best_gap_min']:.1e}) | {lm['best_gap_median']:.2e} ({lm['best_gap_min']:.1e}) |",
         "",
         f"Headline (against the stronger mode, {summary['stronger_mode']}): the arm-angle method reaches the same "

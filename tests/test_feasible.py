@@ -15,7 +15,7 @@ from armangle.feasible import (
     limit_avoiding_arm_angle,
     limit_avoiding_arm_angles,
 )
-from armangle.kinematics import _dh_rotations, arm_angles_from_joints, ik, ik_all
+from armangle.kinematics import _dh_rotations, arm_angles_from_joints, ik
 from armangle.robots import DH_ALPHA
 
 from .helpers import LIMIT_TOL, random_joints

@@ -278,32 +278,29 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bench(args: argparse.Namespace) -> int:
+def _run_checkout_script(relpath: str, argv: list[str]) -> int:
+    """Run ``main(argv)`` of a script of the source checkout (benchmarks/, figures/),
+    which are not installed with the package."""
     import runpy
     from pathlib import Path
 
-    script = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
+    script = Path(__file__).resolve().parents[2] / relpath
     if not script.exists():
-        print("error: armangle bench runs benchmarks/run.py from a source checkout; it is not installed", file=sys.stderr)
+        print(f"error: this command runs {relpath} from a source checkout; it is not installed", file=sys.stderr)
         return 2
-    module = runpy.run_path(str(script))
-    return int(module["main"](args.rest))
+    return int(runpy.run_path(str(script))["main"](argv))
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    return _run_checkout_script("benchmarks/run.py", list(args.rest))
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
-    import runpy
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[2] / "figures" / "regenerate.py"
-    if not script.exists():
-        print("error: armangle figures runs figures/regenerate.py from a source checkout", file=sys.stderr)
-        return 2
-    module = runpy.run_path(str(script))
     argv = ["--out", args.out] if args.out else []
     argv += ["--formats", *args.formats] if args.formats else []
     argv += ["--gc", args.gc] if args.gc else []
     argv += ["--results", args.results] if args.results else []
-    return int(module["main"](argv))
+    return _run_checkout_script("figures/regenerate.py", argv)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -288,14 +288,17 @@ def _refine_roots(fun: _Subset, a: NDArray[np.float64], b: NDArray[np.float64], 
                   xtol: float) -> tuple[NDArray[np.float64], int]:
     """Roots of a function with da < 0 < db on [a, b], all brackets at once.
 
-    Dekker-style: secant steps from the last two iterates, replaced by bisection when
-    they leave the bracket or the bracket fails to halve in two rounds. ``x, dx`` is
-    a first iterate inside the bracket. ``fun(points, which)`` is one batched call.
-    Returns the roots and the number of rounds.
+    Brent-style: inverse quadratic interpolation through the last three iterates
+    (secant where two values coincide), replaced by bisection when the step leaves the
+    bracket or the bracket fails to halve in two rounds. ``x, dx`` is a first iterate
+    inside the bracket; the bracket ends are the two before it. ``fun(points, which)``
+    is one batched call. Returns the roots and the number of rounds.
     """
     a, b, da, db = a.copy(), b.copy(), da.copy(), db.copy()
     x_prev = np.where(dx < 0, b, a)
     d_prev = np.where(dx < 0, db, da)
+    x_prev2 = np.where(dx < 0, a, b)
+    d_prev2 = np.where(dx < 0, da, db)
     active = np.abs(b - a) > xtol
     width_ref = b - a
     rounds = 0
@@ -312,6 +315,11 @@ def _refine_roots(fun: _Subset, a: NDArray[np.float64], b: NDArray[np.float64], 
             break
         with np.errstate(divide="ignore", invalid="ignore"):
             sec = x - dx * (x - x_prev) / (dx - d_prev)
+            iqi = (x * d_prev * d_prev2 / ((dx - d_prev) * (dx - d_prev2))
+                   + x_prev * dx * d_prev2 / ((d_prev - dx) * (d_prev - d_prev2))
+                   + x_prev2 * dx * d_prev / ((d_prev2 - dx) * (d_prev2 - d_prev)))
+        distinct = (dx != d_prev) & (dx != d_prev2) & (d_prev != d_prev2)
+        sec = np.where(distinct & np.isfinite(iqi), iqi, sec)
         mid = 0.5 * (a + b)
         slow = (it % 2 == 1) & (b - a > 0.5 * width_ref)
         ok = np.isfinite(sec) & (sec > a) & (sec < b) & ~slow
@@ -324,6 +332,7 @@ def _refine_roots(fun: _Subset, a: NDArray[np.float64], b: NDArray[np.float64], 
         d_new = dx.copy()
         d_new[idx] = fun(new[idx], idx)
         rounds += 1
+        x_prev2, d_prev2 = x_prev, d_prev
         x_prev, d_prev, x, dx = x, dx, np.where(active, new, x), np.where(active, d_new, dx)
         active &= ~tiny
         if not active.any():
