@@ -45,8 +45,21 @@ def machine() -> dict[str, Any]:
     }
 
 
+def stats(samples: list[float]) -> dict[str, float]:
+    """Median, quartiles, min and max of timing samples [s]."""
+    q = statistics.quantiles(samples, n=4) if len(samples) >= 2 else [samples[0]] * 3
+    return {
+        "median": statistics.median(samples),
+        "q1": q[0],
+        "q3": q[2],
+        "min": min(samples),
+        "max": max(samples),
+        "runs": len(samples),
+    }
+
+
 def timeit(fn: Callable[[], Any], repeats: int, warmup: int = 2, inner: int = 1) -> dict[str, float]:
-    """Median, quartiles and min of ``repeats`` timings of ``inner`` calls each [s per call]."""
+    """:func:`stats` of ``repeats`` timings of ``inner`` calls each [s per call], after warm-up."""
     for _ in range(warmup):
         fn()
     samples = []
@@ -55,14 +68,7 @@ def timeit(fn: Callable[[], Any], repeats: int, warmup: int = 2, inner: int = 1)
         for _ in range(inner):
             fn()
         samples.append((time.perf_counter() - t0) / inner)
-    q = statistics.quantiles(samples, n=4) if len(samples) >= 2 else [samples[0]] * 3
-    return {
-        "median": statistics.median(samples),
-        "q1": q[0],
-        "q3": q[2],
-        "min": min(samples),
-        "runs": repeats,
-    }
+    return stats(samples)
 
 
 def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = None, header: bool = True) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from armangle import models
 from armangle.cli import main
@@ -69,3 +70,12 @@ def test_paper_text(capsys):
     assert main(["paper", "--starts", "0", "--repeats", "1"]) == 0
     out = capsys.readouterr().out
     assert "psi_opt [deg]" in out and "-96.452" in out and "IPOPT exact" in out
+
+
+@pytest.mark.slow
+def test_bench_quick_writes_results(tmp_path, capsys):
+    """armangle bench passes its options through to benchmarks/run.py."""
+    assert main(["bench", "--quick", "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "benchmark.json").read_text())
+    assert data["summary"]["tasks"] == 4 and data["summary"]["arm_angle_never_worse"]
+    assert "| quantity |" in (tmp_path / "benchmark.md").read_text()

@@ -14,7 +14,6 @@ from .validation import ORTHONORMAL_TOL
 if TYPE_CHECKING:
     import os
 
-    from .feasible import FeasibleArmAngles
     from .kinematics import IKSolutions
 
 __all__ = ["DH_ALPHA", "GCS", "SRSArm"]
