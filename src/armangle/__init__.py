@@ -16,9 +16,9 @@ from .exceptions import (
     UnreachablePoseError,
     URDFError,
 )
-from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
 from .feasible import FeasibleArmAngles, feasible_arm_angles
 from .intervals import IntervalSet
+from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
 from .motion import TrapezoidalProfile, error_quaternion
 from .optimize import ArmAngleSolution, solve
 from .robots import GCS, SRSArm

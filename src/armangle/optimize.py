@@ -416,14 +416,19 @@ def _minimize_disturbance(ev: _Evaluator, sets: dict[tuple[int, int, int], Inter
 
 
 class _Subset:
-    """d f / d psi at points of a fixed list of brackets: ``(points, which)`` with
-    ``which`` the indices of the brackets the points belong to."""
+    """One scalar function per bracket, for :func:`_refine_roots`: ``scale * (v - shift)``
+    with v the objective (``derivative=False``) or its derivative in psi, evaluated
+    at ``(points, which)``, ``which`` being the brackets the points belong to."""
 
-    def __init__(self, ev: _Evaluator, gci: NDArray[np.int64], n_steps: int) -> None:
-        self.ev, self.gci, self.n_steps = ev, gci, n_steps
+    def __init__(self, ev: _Evaluator, gci: NDArray[np.int64], n_steps: int, derivative: bool = True,
+                 scale: float | NDArray[np.float64] = 1.0, shift: float = 0.0) -> None:
+        self.ev, self.gci, self.n_steps, self.derivative = ev, gci, n_steps, derivative
+        self.scale = np.broadcast_to(np.asarray(scale, dtype=float), gci.shape)
+        self.shift = shift
 
     def __call__(self, points: NDArray[np.float64], which: NDArray[np.intp]) -> NDArray[np.float64]:
-        return self.ev(points, self.gci[which], self.n_steps, True)[1]
+        out = self.ev(points, self.gci[which], self.n_steps, self.derivative)
+        return self.scale[which] * (out[-1] - self.shift)
 
 
 def _limit_objective(arm: SRSArm, pose: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -544,23 +549,15 @@ def _value_roots(ev: _Evaluator, k: int, a: NDArray[np.float64], b: NDArray[np.f
     lo, hi = np.where(flip, b, a), np.where(flip, a, b)
     glo, ghi = np.where(flip, gb, ga), np.where(flip, ga, gb)
 
-    class _G(_Subset):
-        def __call__(self, points: NDArray[np.float64], which: NDArray[np.intp]) -> NDArray[np.float64]:
-            return self.ev(points, self.gci[which], self.n_steps, False)[0] - b2
-
-    fun = _G(ev, np.full(a.size, k), n_steps)
     x0 = lo - glo * (hi - lo) / (ghi - glo)
-    g0 = fun(x0, np.arange(a.size))
-    # _refine_roots expects a < b with g(a) < 0 < g(b); sort each bracket's ends.
+    g0 = _Subset(ev, np.full(a.size, k), n_steps, derivative=False, shift=b2)(x0, np.arange(a.size))
+    # _refine_roots expects a < b with g(a) < 0 < g(b): sort each bracket's ends and
+    # flip the sign where the value falls from left to right.
     left, right = np.minimum(lo, hi), np.maximum(lo, hi)
     gl, gr = np.where(lo < hi, glo, ghi), np.where(lo < hi, ghi, glo)
-    sign = np.where(gl < 0, 1.0, -1.0)  # make the function rise on every bracket
-
-    class _S(_G):
-        def __call__(self, points: NDArray[np.float64], which: NDArray[np.intp]) -> NDArray[np.float64]:
-            return sign[which] * _G.__call__(self, points, which)
-
-    roots, _ = _refine_roots(_S(ev, np.full(a.size, k), n_steps), left, right, sign * gl, sign * gr, x0, sign * g0, xtol)
+    sign = np.where(gl < 0, 1.0, -1.0)
+    fun = _Subset(ev, np.full(a.size, k), n_steps, derivative=False, scale=sign, shift=b2)
+    roots, _ = _refine_roots(fun, left, right, sign * gl, sign * gr, x0, sign * g0, xtol)
     return roots
 
 
@@ -586,14 +583,10 @@ def _extrema(ev: _Evaluator, sets: dict[tuple[int, int, int], IntervalSet], grid
             x = g[i].astype(float)
             if ok.any():
                 sel = np.flatnonzero(ok)
-
-                class _D(_Subset):
-                    def __call__(self, points: NDArray[np.float64], which: NDArray[np.intp]) -> NDArray[np.float64]:
-                        return sgn * self.ev(points, self.gci[which], self.n_steps, True)[1]
-
+                fun = _Subset(ev, np.full(sel.size, k), REFINE_STEPS, scale=sgn)
                 mid = 0.5 * (a[sel] + b[sel])
-                dm = _D(ev, np.full(sel.size, k), REFINE_STEPS)(mid, np.arange(sel.size))
-                x[sel], _ = _refine_roots(_D(ev, np.full(sel.size, k), REFINE_STEPS), a[sel], b[sel], da[sel], db[sel], mid, dm, xtol)
+                dm = fun(mid, np.arange(sel.size))
+                x[sel], _ = _refine_roots(fun, a[sel], b[sel], da[sel], db[sel], mid, dm, xtol)
             out += [(gc, float(v_)) for v_ in x]
     return out
 
