@@ -167,3 +167,21 @@ def test_empty_feasible_set_names_joints(robot):
         solve(robot, models.zhou2015_target(), gcs=[(1, -1, 1), (1, -1, -1)])
     with pytest.raises(ValueError, match="objective"):
         solve(robot, models.zhou2015_target(), objective="fastest")
+
+
+@pytest.mark.slow
+def test_remapped_joint_coordinates_give_the_same_optimum(robot):
+    """The same physical robot with joint signs and offsets (as a URDF import makes):
+    the optimum is the same arm angle and objective, in the remapped coordinates."""
+    arm = robot.arm
+    sign = np.array([1.0, -1.0, 1.0, 1.0, -1.0, 1.0, 1.0])
+    off = np.array([0.3, 0.0, 0.0, 0.0, -0.5, 0.0, 0.2])
+    lo = np.where(sign > 0, arm.lower - off, off - arm.upper)
+    hi = np.where(sign > 0, arm.upper - off, off - arm.lower)
+    remapped = robot.replace(arm=arm.replace(lower=lo, upper=hi, joint_sign=sign, joint_offset=off))
+    pose, q0 = models.zhou2015_target(), models.zhou2015_q0()
+    q0r = sign * (q0 - off)
+    a, b = solve(robot, pose, q0), solve(remapped, pose, q0r)
+    assert b.gc == a.gc and b.arm_angle == pytest.approx(a.arm_angle, abs=1e-9)
+    assert b.objective == pytest.approx(a.objective, abs=1e-12)
+    np.testing.assert_allclose(sign * b.q + off, a.q, atol=1e-9)

@@ -248,9 +248,12 @@ class _Evaluator:
         pad = size - n
         psi_p = np.concatenate([psi, np.full(pad, psi[0])])
         gci_p = np.concatenate([gci, np.full(pad, gci[0])])
-        th = self.theta(psi_p, gci_p)
         arm = self.robot.arm
-        qoff = arm.joints_from_dh(th, wrapped=True) - arm.joint_sign * th
+        if arm._plain:  # type: ignore[attr-defined]  # DH and joint coordinates agree
+            qoff = np.zeros((size, 7))
+        else:
+            th = self.theta(psi_p, gci_p)
+            qoff = arm.joints_from_dh(th, wrapped=True) - arm.joint_sign * th
         fun = _mapped(self.robot, n_steps, derivative, size)
         out = fun(psi_p[None, :], self.coef_flat[gci_p].T, _COS_SIGN[gci_p][:, [1, 4]].T,
                   self.theta4[gci_p][None, :], qoff.T, self.q0)
@@ -271,7 +274,9 @@ def _mapped(robot: SpaceRobot, n_steps: int, derivative: bool, size: int) -> ca.
             base = make_arm_angle_objective(robot, n_steps, derivative)
             cache[ckey] = compiled(base) if on else base
         base = cache[ckey]
-        cache[key] = base.map(size, "thread", 2) if size >= 64 else base.map(size)
+        # Serial: on this 2-core machine CasADi's "thread" map of these small functions
+        # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
+        cache[key] = base.map(size)
     return cache[key]  # type: ignore[no-any-return]
 
 
