@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import GCS, ik, models
+from armangle import GCS, gc_label, ik, models
 from armangle.baseline import ipopt_full
 from armangle.cli import PAPER
 from armangle.dynamics import attitude_history, disturbance_curve, make_kinematics_function
@@ -42,7 +42,7 @@ BENCHMARK_JSON = Path(__file__).resolve().parents[1] / "benchmarks" / "results" 
 
 def gc_text(gc: tuple[int, int, int]) -> str:
     """(1, -1, 1) -> '(+,-,+)'."""
-    return "(" + ",".join("+" if g > 0 else "-" for g in gc) + ")"
+    return gc_label(gc)
 
 
 def psi_grid(step_deg: float) -> NDArray[np.float64]:

@@ -15,6 +15,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
+import armangle  # noqa: E402
+
 #: Where ``regenerate.py`` writes by default (gitignored).
 DEFAULT_OUT = Path(__file__).resolve().parent / "out"
 FORMATS = ("png", "svg")
@@ -99,9 +101,10 @@ def save(fig: Figure, out: Path, name: str, formats: Sequence[str] = FORMATS) ->
 
 def parse_gc(text: str) -> tuple[int, int, int]:
     """'+-+' -> (1, -1, 1), for ``--gc``."""
-    if len(text) != 3 or set(text) - {"+", "-"}:
-        raise argparse.ArgumentTypeError(f"GC must be three signs such as +++ or +-+, got {text!r}")
-    return tuple(1 if ch == "+" else -1 for ch in text)  # type: ignore[return-value]
+    try:
+        return armangle.parse_gc(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def cli(

@@ -64,3 +64,12 @@ def test_joints_from_dh_picks_the_in_limit_representative():
 def test_public_api_names_exist():
     for name in armangle.__all__:
         assert hasattr(armangle, name), name
+
+
+def test_gc_labels_round_trip():
+    for gc in armangle.GCS:
+        assert armangle.parse_gc(armangle.gc_label(gc)) == gc
+        assert armangle.parse_gc(armangle.gc_label(gc, compact=True)) == gc
+    assert armangle.gc_label((1, -1, 1)) == "(+,-,+)"
+    with pytest.raises(ValueError, match="three signs"):
+        armangle.parse_gc("++")

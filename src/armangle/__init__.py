@@ -21,7 +21,7 @@ from .intervals import IntervalSet
 from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
 from .motion import TrapezoidalProfile, error_quaternion
 from .optimize import ArmAngleSolution, solve
-from .robots import GCS, SRSArm
+from .robots import GCS, SRSArm, gc_label, parse_gc
 from .space_robot import SpaceRobot
 from .tracking import TrackResult, interpolate_poses, track
 from .urdf import space_robot_from_urdf
@@ -51,6 +51,7 @@ __all__ = [
     "dynamics",
     "error_quaternion",
     "motion",
+    "parse_gc",
     "ArmAngleError",
     "EmptyFeasibleSetError",
     "IKSolutions",
@@ -63,6 +64,7 @@ __all__ = [
     "UnreachablePoseError",
     "__version__",
     "fk",
+    "gc_label",
     "ik",
     "ik_all",
     "models",

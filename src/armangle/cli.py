@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import __version__, models
+from ._gc import gc_label, parse_gc
 from .exceptions import ArmAngleError
 from .feasible import FeasibleArmAngles, feasible_arm_angles, limit_avoiding_arm_angles
 from .kinematics import ik
@@ -28,13 +29,14 @@ MODELS = {"zhou2015": models.zhou2015, "iiwa14": models.iiwa14}
 
 
 def _gc_text(gc: Sequence[int]) -> str:
-    return "".join("+" if g > 0 else "-" for g in gc)
+    return gc_label(gc, compact=True)
 
 
 def _parse_gc(text: str) -> tuple[int, int, int]:
-    if len(text) != 3 or set(text) - {"+", "-"}:
-        raise argparse.ArgumentTypeError(f"GC must be three signs such as +++ or +-+, got {text!r}")
-    return tuple(1 if ch == "+" else -1 for ch in text)  # type: ignore[return-value]
+    try:
+        return parse_gc(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def _rotation_from_args(args: argparse.Namespace) -> NDArray[np.float64]:

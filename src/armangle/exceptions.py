@@ -7,6 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ._gc import gc_label
+
 __all__ = [
     "ArmAngleError",
     "AttitudeBoundError",
@@ -113,7 +115,7 @@ class EmptyFeasibleSetError(ArmAngleError):
         self.gcs = [tuple(g) for g in gcs]
         self.blocking = [tuple(b) for b in blocking]
         parts = [
-            f"GC {_gc_str(g)}: joints {', '.join(map(str, b)) or '?'}"
+            f"GC {gc_label(g)}: joints {', '.join(map(str, b)) or '?'}"
             for g, b in zip(self.gcs, self.blocking)
         ]
         msg = "no feasible arm angle; blocking " + "; ".join(parts)
@@ -206,5 +208,3 @@ class NotSRSError(ArmAngleError, ValueError):
         )
 
 
-def _gc_str(gc: Sequence[int]) -> str:
-    return "(" + ",".join("+" if s > 0 else "-" for s in gc) + ")"

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
+from ._gc import gc_label
 from .exceptions import EmptyFeasibleSetError, UnreachablePoseError
 from .intervals import TWO_PI, IntervalSet
 from .kinematics import (
@@ -243,7 +244,7 @@ class FeasibleArmAngles(IntervalSet):
         return tuple(j + 1 for j, s in enumerate(self.per_joint) if not s.is_full)
 
     def __repr__(self) -> str:
-        gc = "(" + ",".join("+" if g > 0 else "-" for g in self.gc) + ")"
+        gc = gc_label(self.gc)
         base = IntervalSet.__repr__(self)
         return base.replace(type(self).__name__ + "(", f"{type(self).__name__}(gc {gc}, ", 1)
 

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._gc import gc_label, parse_gc
 from .exceptions import InvalidArmError
 from .validation import ORTHONORMAL_TOL
 
@@ -16,7 +17,7 @@ if TYPE_CHECKING:
 
     from .kinematics import IKSolutions
 
-__all__ = ["DH_ALPHA", "GCS", "SRSArm"]
+__all__ = ["DH_ALPHA", "GCS", "SRSArm", "gc_label", "parse_gc"]
 
 #: Standard-DH twist angles alpha_i of the SRS core (DESIGN.md section 1).
 DH_ALPHA = np.array([-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0])
