@@ -218,3 +218,12 @@ def test_feasible_arm_angles_type_and_repr():
     assert "gc (+,+,+)" in text and "deg [" in text
     pairs = list(fs)
     assert all(lo <= hi for lo, hi in pairs) and pairs == sorted(pairs)
+
+
+def test_round_off_splits_at_a_singular_point_are_merged():
+    """The mid-range pose of zhou2015 is singular in both shoulder and wrist at psi = 0:
+    many boundaries coincide there, and the set is one interval less that point."""
+    arm = models.zhou2015()
+    fs = feasible_arm_angles(arm, arm.fk(arm.mid_range), (1, 1, 1))
+    assert len(fs) == 1 and fs.excluded.size >= 1 and np.abs(fs.excluded).max() < 1e-12
+    assert 0.0 not in fs and 1e-3 in fs and -1e-3 in fs

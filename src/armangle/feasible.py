@@ -325,6 +325,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
         for d in done:
             d.result()  # re-raises a worker's exception
         iv, binding = _kernels.feasible_intervals(roots, order, starts, ends, count, _GC_SIGNS, _PSI_JOINTS)
+    iv, count, binding = _merge_round_off_gaps(iv, count, binding)
     k = iv.shape[2]
     return FeasibleBatch(
         iv.reshape(batch + (8, k, 2)),
@@ -336,6 +337,44 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
         bits.reshape(batch + (2, 2, 6)),
         singular.reshape(batch + (2, 8)),
     )
+
+
+#: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
+#: between boundaries that coincide exactly (e.g. the roots of several equations at
+#: an algorithmic singular point, which stays an excluded point).
+GAP_TOL = 1e-12
+
+
+def _merge_round_off_gaps(iv: NDArray[np.float64], count: NDArray[np.int64],
+                          binding: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """Join consecutive intervals (N, 8, K, 2) separated by at most GAP_TOL; the rare
+    rows that need it are merged one by one."""
+    if iv.shape[2] < 2:
+        return iv, count, binding
+    gap = iv[:, :, 1:, 0] - iv[:, :, :-1, 1]
+    hit = (gap <= GAP_TOL) & (np.arange(1, iv.shape[2]) < count[:, :, None])
+    if not hit.any():
+        return iv, count, binding
+    iv, count, binding = iv.copy(), count.copy(), binding.copy()
+    for n, g in zip(*np.nonzero(hit.any(axis=-1)), strict=True):
+        c = int(count[n, g])
+        lo, hi, bl, bh = [iv[n, g, 0, 0]], [iv[n, g, 0, 1]], [binding[n, g, 0, 0]], [binding[n, g, 0, 1]]
+        for j in range(1, c):
+            if iv[n, g, j, 0] - hi[-1] <= GAP_TOL:
+                hi[-1], bh[-1] = max(hi[-1], iv[n, g, j, 1]), binding[n, g, j, 1]
+            else:
+                lo.append(iv[n, g, j, 0])
+                hi.append(iv[n, g, j, 1])
+                bl.append(binding[n, g, j, 0])
+                bh.append(binding[n, g, j, 1])
+        m = len(lo)
+        iv[n, g, :m, 0], iv[n, g, :m, 1] = lo, hi
+        iv[n, g, m:c] = np.nan
+        binding[n, g, :m, 0], binding[n, g, :m, 1] = bl, bh
+        binding[n, g, m:c] = 0
+        count[n, g] = m
+    k = max(int(count.max(initial=0)), 1)
+    return iv[:, :, :k], count, binding[:, :, :k]
 
 
 def feasible_arm_angles(
