@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from . import __version__, models
 from ._gc import gc_label, parse_gc
 from .exceptions import ArmAngleError
-from .feasible import FeasibleArmAngles, feasible_arm_angles, limit_avoiding_arm_angles
+from .feasible import FeasibleArmAngles, feasible_arm_angles, limit_avoidance_coefficients
 from .kinematics import ik
 from .robots import GCS, SRSArm
 from .validation import rotation_from_matrix
@@ -96,7 +96,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     pose = _pose_from_args(args)
     sets = feasible_arm_angles(arm, pose)
     assert isinstance(sets, dict)
-    _, psi_avoid = limit_avoiding_arm_angles(arm, pose)
+    coef = limit_avoidance_coefficients(arm, pose)
+    psi_avoid = np.arctan2(coef[:, 0], coef[:, 1])
     gcs = [args.gc] if args.gc else list(GCS)
     rows = []
     for gc in gcs:

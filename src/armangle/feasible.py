@@ -56,6 +56,7 @@ __all__ = [
     "FeasibleBatch",
     "feasible_arm_angles",
     "feasible_batch",
+    "limit_avoidance_coefficients",
     "limit_avoiding_arm_angle",
     "limit_avoiding_arm_angles",
 ]
@@ -425,35 +426,41 @@ def _nearest_in(intervals: NDArray[np.float64], psi: NDArray[np.float64]) -> NDA
     return np.where(inside, psi, best)
 
 
-def limit_avoiding_arm_angles(arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Closed-form joint-limit-avoiding arm angle of every pose and GC (Eqns. 3.5-3.7).
+def limit_avoidance_coefficients(arm: SRSArm, pose: ArrayLike) -> NDArray[np.float64]:
+    r"""The mean of the shoulder's and wrist's trace objectives as a sinusoid in psi.
 
     With the mid-range joints' shoulder and wrist rotations :math:`R_s^d, R_w^d`,
     :math:`\mathrm{tr}(R_s(\psi) R_s^{dT}) = a_s \sin\psi + b_s \cos\psi + c_s` (Eqn. 3.5)
-    and the same for the wrist; their mean is largest at
-    :math:`\psi^* = \mathrm{atan2}(a, b)`, :math:`a = (a_s + a_w)/2, b = (b_s + b_w)/2`
-    (Eqn. 3.7, whose half-angle form 3.6 has the same maximizer). When psi* is not
-    feasible, the nearest feasible arm angle (along the circle) is taken.
+    and the same for the wrist; their mean is :math:`a \sin\psi + b \cos\psi + c` with
+    :math:`a = (a_s + a_w)/2` etc. (Eqn. 3.7). It is at most 3, reached when both are
+    at mid-range, and largest over psi at :math:`\psi^* = \mathrm{atan2}(a, b)` (the
+    half-angle form 3.6 has the same maximizer).
+
+    Returns:
+        (a, b, c) per pose and GC, shape (..., 8, 3).
+    """
+    plane = arm_plane(arm, check_pose(pose))
+    r = _dh_rotations(arm.dh_from_joints(arm.mid_range), DH_ALPHA)
+    rs_d, rw_d = r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
+    # trace(X Y^T) = sum(X * Y); shoulder/wrist arrays (..., 2[GC4], 3[ABC], 3, 3).
+    t = 0.5 * ((plane.shoulder * rs_d).sum(axis=(-1, -2)) + (plane.wrist * rw_d).sum(axis=(-1, -2)))
+    return t[..., _GC4_INDEX, :]
+
+
+def limit_avoiding_arm_angles(arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    r"""Closed-form joint-limit-avoiding arm angle of every pose and GC (Eqns. 3.5-3.7):
+    :math:`\psi^*` of :func:`limit_avoidance_coefficients`, and, when it is not feasible,
+    the nearest feasible arm angle (along the circle).
 
     Returns:
         (psi_star, psi_feasible), each of shape (..., 8) [rad]; psi_feasible is NaN
         where the GC has no feasible arm angle.
     """
     pose_arr = check_pose(pose)
-    plane = arm_plane(arm, pose_arr)
     if feasible is None:
         feasible = feasible_batch(arm, pose_arr)
-    theta_d = arm.dh_from_joints(arm.mid_range)
-    r = _dh_rotations(theta_d, DH_ALPHA)
-    rs_d = r[0] @ r[1] @ r[2]
-    rw_d = r[4] @ r[5] @ r[6]
-    # trace(X Y^T) = sum(X * Y); shoulder/wrist arrays (..., 2[GC4], 3[ABC], 3, 3).
-    ts = (plane.shoulder * rs_d).sum(axis=(-1, -2))
-    tw = (plane.wrist * rw_d).sum(axis=(-1, -2))
-    a = 0.5 * (ts[..., 0] + tw[..., 0])
-    b = 0.5 * (ts[..., 1] + tw[..., 1])
-    i4 = np.array([0 if g4 > 0 else 1 for _, g4, _ in GCS])
-    psi_star = np.arctan2(a, b)[..., i4]  # (..., 8)
+    coef = limit_avoidance_coefficients(arm, pose_arr)
+    psi_star = np.arctan2(coef[..., 0], coef[..., 1])
     psi_feas = _nearest_in(feasible.intervals, psi_star)
     psi_feas = np.where(feasible.count > 0, psi_feas, np.nan)
     return psi_star, psi_feas
@@ -470,6 +477,5 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: tuple[int, int, i
     assert isinstance(fs, FeasibleArmAngles)
     if fs.is_empty:
         raise EmptyFeasibleSetError([gc], [fs.blocking_joints()])
-    _, psi = limit_avoiding_arm_angles(arm, np.asarray(pose, dtype=float))
-    value = float(psi[gc_index(gc)])
-    return fs.nearest(value)
+    a, b, _ = limit_avoidance_coefficients(arm, pose)[gc_index(gc)]
+    return fs.nearest(float(np.arctan2(a, b)))

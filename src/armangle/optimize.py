@@ -41,10 +41,10 @@ from numpy.typing import ArrayLike, NDArray
 from ._compile import compiled, compiling_enabled
 from .dynamics import DEFAULT_STEPS, _cache, make_disturbance_function
 from .exceptions import AttitudeBoundError, EmptyFeasibleSetError
-from .feasible import FeasibleArmAngles, feasible_arm_angles
+from .feasible import FeasibleArmAngles, feasible_arm_angles, limit_avoidance_coefficients
 from .intervals import IntervalSet
-from .kinematics import _COS_SIGN, _dh_rotations, arm_plane, gc_index, ik, joint_coefficients
-from .robots import DH_ALPHA, GCS, SRSArm
+from .kinematics import _COS_SIGN, arm_plane, gc_index, ik, joint_coefficients
+from .robots import GCS, SRSArm
 from .space_robot import SpaceRobot
 from .validation import check_joints, check_pose, raise_for_pose
 
@@ -436,18 +436,6 @@ class _Subset:
         return self.scale[which] * (out[-1] - self.shift)
 
 
-def _limit_objective(arm: SRSArm, pose: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Coefficients (a, b, c) per GC of the mean trace (f_s + f_w) / 2 (Eqns. 3.5, 3.7)
-    and the unconstrained maximizer psi* per GC."""
-    plane = arm_plane(arm, pose)
-    r = _dh_rotations(arm.dh_from_joints(arm.mid_range), DH_ALPHA)
-    rs_d, rw_d = r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
-    t = 0.5 * ((plane.shoulder * rs_d).sum(axis=(-1, -2)) + (plane.wrist * rw_d).sum(axis=(-1, -2)))  # (2, 3)
-    i4 = [0 if g4 > 0 else 1 for _, g4, _ in GCS]
-    coef = t[i4]  # (8, 3)
-    return coef, np.arctan2(coef[:, 0], coef[:, 1])
-
-
 def attitude_feasible_arm_angles(
     robot: SpaceRobot,
     pose: ArrayLike,
@@ -653,7 +641,8 @@ def solve(
         cands, n_grid, n_br, n_it = _minimize_disturbance(ctx.evaluator, live, grid_step, xtol, n_steps)
         win = min(cands, key=lambda b: b.objective)
     else:
-        coef, star = _limit_objective(ctx.arm, ctx.pose)
+        coef = limit_avoidance_coefficients(ctx.arm, ctx.pose)
+        star = np.arctan2(coef[:, 0], coef[:, 1])
         cands = []
         for gc, s in live.items():
             k = gc_index(gc)

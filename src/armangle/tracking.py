@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
 from .exceptions import ShapeError
-from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_batch, limit_avoiding_arm_angles
+from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_batch, limit_avoidance_coefficients
 from .intervals import IntervalSet
 from .kinematics import IKStatus, arm_angles_from_joints, gc_index, ik
 from .robots import GCS, SRSArm
@@ -142,8 +142,8 @@ def _choose(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], ad
             q_prev: NDArray[np.float64], cost: str, robot: SpaceRobot | None) -> float:
     """The admissible arm angle that the cost prefers."""
     if cost == "limits":
-        star, _ = limit_avoiding_arm_angles(arm, pose)
-        return admissible.nearest(float(star[gc_index(gc)]))
+        a, b, _ = limit_avoidance_coefficients(arm, pose)[gc_index(gc)]
+        return admissible.nearest(float(np.arctan2(a, b)))
     if cost == "disturbance":
         from .optimize import _Evaluator, _minimize_disturbance
 
@@ -167,22 +167,24 @@ def _choose(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], ad
     return best
 
 
-def _min_step(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], fs: IntervalSet,
-              q_prev: NDArray[np.float64]) -> float:
-    """Smallest max-joint change from q_prev over the feasible set (sampled at 0.05 deg
-    and refined), i.e. the step bound that would admit this pose."""
-    if fs.is_empty:
-        return float("inf")
+def _step_diagnosis(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], fs: IntervalSet,
+                    q_prev: NDArray[np.float64], max_step: float) -> tuple[float, tuple[int, ...]]:
+    """For a pose whose feasible set ``fs`` is not empty but not admissible within
+    ``max_step``: the smallest max-joint change from q_prev over fs (sampled at
+    0.05 deg and refined), i.e. the step bound that would admit the pose, and the
+    1-based joints that alone cannot stay within max_step anywhere in fs."""
     grid = fs.grid(np.radians(0.05))
-    q = ik(arm, pose, grid, gc).q
-    worst = np.abs(q - q_prev).max(axis=-1)
+    change = np.abs(ik(arm, pose, grid, gc).q - q_prev)
+    blocking = tuple(int(j) + 1 for j in np.flatnonzero((change > max_step).all(axis=0)))
+    worst = change.max(axis=-1)
     i = int(np.argmin(worst))
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    need = float(worst[i])
     if hi > lo:
         res = minimize_scalar(lambda p: float(np.abs(ik(arm, pose, p, gc).q - q_prev).max()),
                               bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
-        return float(min(worst[i], res.fun))
-    return float(worst[i])
+        need = min(need, float(res.fun))
+    return need, blocking
 
 
 def _limit_sides(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int],
@@ -263,8 +265,7 @@ def track(
                 stop = TrackBreak(k, "joint_limits", joints, sides,
                                   f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others, float("inf"))
             else:
-                need = _min_step(arm, p[k], gc, fs, q_prev)
-                blocking = tuple(j + 1 for j in range(7) if _joint_blocks(arm, p[k], gc, fs, q_prev, max_step, j))
+                need, blocking = _step_diagnosis(arm, p[k], gc, fs, q_prev, max_step)
                 stop = TrackBreak(k, "step_bound", blocking, (),
                                   f"pose {k}: the joints cannot follow within {max_step:.4g} rad "
                                   f"(joints {', '.join(map(str, blocking)) or 'together'}); "
@@ -280,10 +281,3 @@ def track(
     steps = np.abs(np.diff(np.vstack([start[None], q_arr]), axis=0)) if len(qs) else np.zeros((0, 7))
     return TrackResult(q_arr, np.array(psis), gc, stop is None, stop, float(steps.max(initial=0.0)))
 
-
-def _joint_blocks(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], fs: IntervalSet,
-                  q_prev: NDArray[np.float64], max_step: float, j: int) -> bool:
-    """Whether joint j (0-based) alone cannot stay within max_step anywhere in fs."""
-    grid = fs.grid(np.radians(0.05))
-    q = ik(arm, pose, grid, gc).q
-    return bool((np.abs(q[:, j] - q_prev[j]) > max_step).all())
