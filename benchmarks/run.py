@@ -65,8 +65,7 @@ def _task(robot, pose, q0, rng, max_starts, repeats):
     for mode in HESSIAN_MODES:
         res = ipopt_full(robot, pose, q0, starts, hessian=mode, stop_at=sol.objective + TARGET_GAP)
         single = res.runs[0]
-        elapsed = np.cumsum([r.wall_time for r in res.runs])
-        hit = [i for i, r in enumerate(res.runs) if r.success and r.objective <= sol.objective + TARGET_GAP]
+        reach = res.time_to(sol.objective + TARGET_GAP)
         best = res.best_run
         row[mode] = {
             "single_time_s": single.wall_time,
@@ -76,10 +75,10 @@ def _task(robot, pose, q0, rng, max_starts, repeats):
             "single_violation": single.constraint_violation,
             "single_iterations": single.iterations,
             "single_gap": single.objective - sol.objective if single.success else None,
-            "reached": bool(hit),
+            "reached": reach is not None,
             "starts_used": len(res.runs),
-            "time_to_target_s": float(elapsed[hit[0]]) if hit else None,
-            "time_all_starts_s": float(elapsed[-1]),
+            "time_to_target_s": reach,
+            "time_all_starts_s": res.total_time,
             "best_objective": best.objective if best else None,
             "best_gap": best.objective - sol.objective if best else None,
             "successes": int(sum(bool(r.success) for r in res.runs)),

@@ -51,3 +51,15 @@ def test_build_is_cached_and_validates(robot):
         build_nlp(robot, "newton")
     with pytest.raises(ValueError, match="rng"):
         ipopt_full(robot, models.zhou2015_target(), models.zhou2015_q0(), 3)
+
+
+def test_time_to_an_objective():
+    from armangle.baseline import BaselineResult, StartResult
+
+    def run(obj, ok, t):
+        return StartResult(np.zeros(7), np.zeros(7), obj, 0.0, 1, "s", ok, t)
+
+    res = BaselineResult((run(0.3, True, 1.0), run(0.1, False, 2.0), run(0.2, True, 4.0)), 2, "exact")
+    assert res.total_time == 7.0
+    assert res.time_to(0.25) == 7.0 and res.time_to(0.3) == 1.0
+    assert res.time_to(0.15) is None  # the 0.1 run failed

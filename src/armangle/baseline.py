@@ -117,6 +117,21 @@ class BaselineResult(NamedTuple):
         """The best successful run, or None when no run succeeded."""
         return self.runs[self.best] if self.best >= 0 else None
 
+    @property
+    def total_time(self) -> float:
+        """Wall time of all runs [s]."""
+        return float(sum(r.wall_time for r in self.runs))
+
+    def time_to(self, objective: float) -> float | None:
+        """Wall time [s] of the runs up to and including the first successful one whose
+        objective is at or below ``objective``; None when no run reaches it."""
+        elapsed = 0.0
+        for run in self.runs:
+            elapsed += run.wall_time
+            if run.success and run.objective <= objective:
+                return elapsed
+        return None
+
 
 def _pose_residual(robot: SpaceRobot, q: ca.SX, target: ca.SX) -> tuple[ca.SX, ca.SX]:
     """(6 equality residuals, trace(R_d^T R)) for the tool pose in the base frame."""

@@ -209,8 +209,7 @@ def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
         build_nlp(robot, mode)
         res = ipopt_full(robot, pose, q0, guesses, hessian=mode)
         first = res.runs[0]
-        elapsed = np.cumsum([r.wall_time for r in res.runs])
-        hit = [i for i, r in enumerate(res.runs) if r.success and r.objective <= best.objective + 1e-6]
+        reach = res.time_to(best.objective + 1e-6)
         b = res.best_run
         ipopt[mode] = {
             "single_start": {"objective": first.objective, "status": first.status, "time_s": first.wall_time,
@@ -218,8 +217,8 @@ def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
             "starts": len(res.runs),
             "successes": sum(r.success for r in res.runs),
             "best_objective": b.objective if b else None,
-            "time_to_arm_angle_objective_s": float(elapsed[hit[0]]) if hit else None,
-            "time_all_starts_s": float(elapsed[-1]),
+            "time_to_arm_angle_objective_s": reach,
+            "time_all_starts_s": res.total_time,
         }
     return {
         "model": robot.name,
