@@ -345,9 +345,29 @@ def _refine_roots(fun: _Subset, a: NDArray[np.float64], b: NDArray[np.float64], 
     return x, rounds
 
 
-def _minimize_disturbance(ev: _Evaluator, sets: dict[tuple[int, int, int], IntervalSet], grid_step: float,
-                          xtol: float, n_steps: int) -> tuple[list[IntervalBest], int, int, int]:
-    """Best point of every interval of every GC's set (module docstring)."""
+class _Grid(NamedTuple):
+    """Samples of the grid objective over every interval of every GC's set."""
+
+    psi: NDArray[np.float64]  # sample points [rad]
+    gci: NDArray[np.int64]  # GC index of each sample
+    ivi: NDArray[np.int64]  # interval index of each sample
+    f: NDArray[np.float64]  # |delta_q|^2 with GRID_STEPS steps
+    intervals: list[tuple[tuple[int, int, int], float, float]]  # (gc, lo, hi) per interval
+
+    @property
+    def first(self) -> NDArray[np.bool_]:
+        """Whether each sample is the first of its interval."""
+        return np.r_[True, self.ivi[1:] != self.ivi[:-1]]
+
+    @property
+    def last(self) -> NDArray[np.bool_]:
+        """Whether each sample is the last of its interval."""
+        return np.r_[self.ivi[:-1] != self.ivi[1:], True]
+
+
+def _sample(ev: _Evaluator, sets: dict[tuple[int, int, int], IntervalSet], grid_step: float) -> _Grid:
+    """Every interval sampled no coarser than ``grid_step``, endpoints included, in one
+    batched call of the grid objective."""
     pts, gcs_col, iv_col = [], [], []
     intervals: list[tuple[tuple[int, int, int], float, float]] = []
     for gc, s in sets.items():
@@ -362,62 +382,84 @@ def _minimize_disturbance(ev: _Evaluator, sets: dict[tuple[int, int, int], Inter
             gcs_col.append(np.full(g.size, k))
             iv_col.append(np.full(g.size, len(intervals)))
             intervals.append((gc, lo, hi))
-    psi = np.concatenate(pts)
-    gci = np.concatenate(gcs_col)
-    ivi = np.concatenate(iv_col)
+    psi, gci = np.concatenate(pts), np.concatenate(gcs_col)
     (f,) = ev(psi, gci, GRID_STEPS, False)
-    n_grid = psi.size
+    return _Grid(psi, gci, np.concatenate(iv_col), f, intervals)
 
-    # Interior local minima of the samples, per interval.
-    same_l = np.r_[False, ivi[1:] == ivi[:-1]]
-    same_r = np.r_[ivi[:-1] == ivi[1:], False]
+
+def _local_extrema(ev: _Evaluator, grid: _Grid, xtol: float,
+                   sign: float = 1.0) -> tuple[NDArray[np.intp], NDArray[np.float64], int]:
+    """Interior local minima (``sign`` = 1) or maxima (-1) of the samples, refined as
+    roots of the derivative to ``xtol``.
+
+    Returns:
+        The indices of the samples that bracket them, the refined arm angles, and the
+        rounds of the refinement.
+    """
+    f = sign * grid.f
+    inner = ~grid.first & ~grid.last
     left = np.r_[np.inf, f[:-1]]
     right = np.r_[f[1:], np.inf]
-    interior = same_l & same_r & (f < left) & (f <= right)
-    i = np.flatnonzero(interior)
-    roots = np.empty(0)
+    i = np.flatnonzero(inner & (f < left) & (f <= right))
+    if not i.size:
+        return i, np.empty(0), 0
+    psi = grid.psi
+    a, b, m = psi[i - 1], psi[i + 1], psi[i]
+    # Vertex of the parabola through the three samples: the first iterate.
+    fa, fm, fb = f[i - 1], f[i], f[i + 1]
+    den = fa - 2 * fm + fb
+    h = m - a
+    shift = np.where(den > 0, 0.5 * h * (fa - fb) / np.where(den > 0, den, 1.0), 0.0)
+    x0 = np.clip(m + shift, a + 0.25 * h, b - 0.25 * h)
+    k = grid.gci[i]
+    first = sign * ev(np.concatenate([a, b, x0]), np.concatenate([k, k, k]), REFINE_STEPS, True)[1]
+    da, db, dx = np.split(first, 3)
+    bracketed = (da < 0) & (db > 0)
+    # Without a sign change the extremum sits at a grid sample: keep the sample.
+    roots = np.where(bracketed, x0, m)
     rounds = 0
-    if i.size:
-        a, b, m = psi[i - 1], psi[i + 1], psi[i]
-        # Vertex of the parabola through the three samples: the first iterate.
-        fa, fm, fb = f[i - 1], f[i], f[i + 1]
-        den = (fa - 2 * fm + fb)
-        h = m - a
-        shift = np.where(den > 0, 0.5 * h * (fa - fb) / np.where(den > 0, den, 1.0), 0.0)
-        x0 = np.clip(m + shift, a + 0.25 * h, b - 0.25 * h)
-        k = gci[i]
-        first = ev(np.concatenate([a, b, x0]), np.concatenate([k, k, k]), REFINE_STEPS, True)[1]
-        da, db, dx = np.split(first, 3)
-        bracketed = (da < 0) & (db > 0)
-        roots = x0.copy()
-        if bracketed.any():
-            sel = np.flatnonzero(bracketed)
-            roots[sel], rounds = _refine_roots(
-                _Subset(ev, k[sel], REFINE_STEPS), a[sel], b[sel], da[sel], db[sel], x0[sel], dx[sel], xtol
-            )
-        # Without a sign change the minimum sits at a grid sample: keep the sample.
-        roots[~bracketed] = m[~bracketed]
+    if bracketed.any():
+        sel = np.flatnonzero(bracketed)
+        fun = _Subset(ev, k[sel], REFINE_STEPS, scale=sign)
+        roots[sel], rounds = _refine_roots(fun, a[sel], b[sel], da[sel], db[sel], x0[sel], dx[sel], xtol)
+    return i, roots, rounds
+
+
+def _best_points(ev: _Evaluator, grid: _Grid, minima: tuple[NDArray[np.intp], NDArray[np.float64]],
+                 n_steps: int) -> list[IntervalBest]:
+    """Best point of every sampled interval (module docstring), from the refined
+    interior minima of :func:`_local_extrema`."""
+    i, roots = minima
     # Candidates: refined minima and every interval's endpoints. Each interval's
     # candidates within CANDIDATE_RTOL of its best grid estimate (the estimates err by
     # < 1e-6 relative) are evaluated with the full integrator.
-    first_i = np.flatnonzero(~same_l)
-    last_i = np.flatnonzero(~same_r)
-    cand_psi = np.concatenate([roots, psi[first_i], psi[last_i]])
-    cand_k = np.concatenate([gci[i], gci[first_i], gci[last_i]])
-    cand_iv = np.concatenate([ivi[i], ivi[first_i], ivi[last_i]])
-    cand_est = np.concatenate([f[i], f[first_i], f[last_i]])
+    first_i = np.flatnonzero(grid.first)
+    last_i = np.flatnonzero(grid.last)
+    cand_psi = np.concatenate([roots, grid.psi[first_i], grid.psi[last_i]])
+    cand_k = np.concatenate([grid.gci[i], grid.gci[first_i], grid.gci[last_i]])
+    cand_iv = np.concatenate([grid.ivi[i], grid.ivi[first_i], grid.ivi[last_i]])
+    cand_est = np.concatenate([grid.f[i], grid.f[first_i], grid.f[last_i]])
     cand_end = np.r_[np.zeros(roots.size, bool), np.ones(2 * first_i.size, bool)]
-    iv_best = np.full(len(intervals), np.inf)
+    iv_best = np.full(len(grid.intervals), np.inf)
     np.minimum.at(iv_best, cand_iv, cand_est)
     keep = cand_est <= iv_best[cand_iv] * (1 + CANDIDATE_RTOL) + 1e-300
     cand_psi, cand_k, cand_iv, cand_end = cand_psi[keep], cand_k[keep], cand_iv[keep], cand_end[keep]
     (cand_f,) = ev(cand_psi, cand_k, n_steps, False)
     best: list[IntervalBest] = []
-    for j, (gc, lo, hi) in enumerate(intervals):
+    for j, (gc, lo, hi) in enumerate(grid.intervals):
         sel = np.flatnonzero(cand_iv == j)
         w = sel[np.argmin(cand_f[sel])]
         best.append(IntervalBest(gc, (lo, hi), float(cand_psi[w]), float(np.sqrt(cand_f[w])), bool(cand_end[w])))
-    return best, n_grid, int(i.size), rounds
+    return best
+
+
+def _minimize_disturbance(ev: _Evaluator, sets: dict[tuple[int, int, int], IntervalSet], grid_step: float,
+                          xtol: float, n_steps: int) -> tuple[list[IntervalBest], int, int, int]:
+    """Best point of every interval of every GC's set, with the grid size, the number
+    of refined brackets and the refinement rounds."""
+    grid = _sample(ev, sets, grid_step)
+    i, roots, rounds = _local_extrema(ev, grid, xtol)
+    return _best_points(ev, grid, (i, roots), n_steps), grid.psi.size, int(i.size), rounds
 
 
 class _Subset:
@@ -503,33 +545,30 @@ def _attitude_sets(ctx: _Context, bound: float, grid_step: float, xtol: float,
         raise ValueError(f"attitude bound must be a non-negative number, got {bound}")
     ev = ctx.evaluator
     sets = {g: s for g, s in ctx.feasible.items() if not s.is_empty}
-    best, _, _, _ = _minimize_disturbance(ev, sets, grid_step, xtol, n_steps)
-    maxima = _extrema(ev, sets, grid_step, xtol, maximum=True)
+    grid = _sample(ev, sets, grid_step)
+    i_min, minima, _ = _local_extrema(ev, grid, xtol)
+    i_max, maxima, _ = _local_extrema(ev, grid, xtol, sign=-1.0)
+    best = _best_points(ev, grid, (i_min, minima), n_steps)
+    # Between consecutive samples, refined extrema and interval ends |delta_q| is monotonic.
+    points = np.concatenate([grid.psi, minima, maxima])
+    owner = np.concatenate([grid.ivi, grid.ivi[i_min], grid.ivi[i_max]])
     out: dict[tuple[int, int, int], IntervalSet] = {g: IntervalSet() for g in ctx.feasible}
     b2 = bound**2
-    for gc, s in sets.items():
+    pieces: dict[tuple[int, int, int], list[tuple[float, float]]] = {g: [] for g in sets}
+    for j, (gc, _, _) in enumerate(grid.intervals):
         k = gc_index(gc)
-        pieces = []
-        for lo, hi in s:
-            n = max(int(np.ceil((hi - lo) / grid_step)), 2)
-            pts = np.concatenate([
-                np.linspace(lo, hi, n + 1),
-                [b.arm_angle for b in best if b.gc == gc and lo <= b.arm_angle <= hi],
-                [m for g, m in maxima if g == gc and lo <= m <= hi],
-            ])
-            pts = np.unique(pts)
-            (f,) = ev(pts, np.full(pts.size, k), n_steps, False)
-            g = f - b2
-            cross = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)
-            roots = _value_roots(ev, k, pts[cross], pts[cross + 1], g[cross], g[cross + 1], b2, xtol, n_steps)
-            # Walk the pieces: inside where g <= 0.
-            edges = np.sort(np.concatenate([pts, roots]))
-            (fe,) = ev(0.5 * (edges[1:] + edges[:-1]), np.full(edges.size - 1, k), n_steps, False)
-            inside = fe <= b2
-            for j in np.flatnonzero(inside):
-                pieces.append((edges[j], edges[j + 1]))
-            # Isolated touching points (a minimum exactly at the bound) are dropped.
-        out[gc] = IntervalSet(pieces, excluded=s.excluded) if pieces else IntervalSet()
+        pts = np.unique(points[owner == j])
+        (f,) = ev(pts, np.full(pts.size, k), n_steps, False)
+        g = f - b2
+        cross = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)
+        roots = _value_roots(ev, k, pts[cross], pts[cross + 1], g[cross], g[cross + 1], b2, xtol, n_steps)
+        # Walk the pieces: inside where g <= 0.
+        edges = np.sort(np.concatenate([pts, roots]))
+        (fe,) = ev(0.5 * (edges[1:] + edges[:-1]), np.full(edges.size - 1, k), n_steps, False)
+        # Isolated touching points (a minimum exactly at the bound) are dropped.
+        pieces[gc] += [(edges[m], edges[m + 1]) for m in np.flatnonzero(fe <= b2)]
+    for gc, s in sets.items():
+        out[gc] = IntervalSet(pieces[gc], excluded=s.excluded) if pieces[gc] else IntervalSet()
     return out, best
 
 
@@ -552,36 +591,6 @@ def _value_roots(ev: _Evaluator, k: int, a: NDArray[np.float64], b: NDArray[np.f
     fun = _Subset(ev, np.full(a.size, k), n_steps, derivative=False, scale=sign, shift=b2)
     roots, _ = _refine_roots(fun, left, right, sign * gl, sign * gr, x0, sign * g0, xtol)
     return roots
-
-
-def _extrema(ev: _Evaluator, sets: dict[tuple[int, int, int], IntervalSet], grid_step: float, xtol: float,
-             maximum: bool) -> list[tuple[tuple[int, int, int], float]]:
-    """Refined interior local maxima (or minima) of |delta_q| on the grid of each set."""
-    out = []
-    for gc, s in sets.items():
-        k = gc_index(gc)
-        for lo, hi in s:
-            n = max(int(np.ceil((hi - lo) / grid_step)), 2)
-            g = np.linspace(lo, hi, n + 1)
-            (f,) = ev(g, np.full(g.size, k), GRID_STEPS, False)
-            v = -f if maximum else f
-            i = np.flatnonzero((v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])) + 1
-            if not i.size:
-                continue
-            sgn = -1.0 if maximum else 1.0
-            a, b = g[i - 1], g[i + 1]
-            d = ev(np.concatenate([a, b]), np.full(2 * i.size, k), REFINE_STEPS, True)[1] * sgn
-            da, db = np.split(d, 2)
-            ok = (da < 0) & (db > 0)
-            x = g[i].astype(float)
-            if ok.any():
-                sel = np.flatnonzero(ok)
-                fun = _Subset(ev, np.full(sel.size, k), REFINE_STEPS, scale=sgn)
-                mid = 0.5 * (a[sel] + b[sel])
-                dm = fun(mid, np.arange(sel.size))
-                x[sel], _ = _refine_roots(fun, a[sel], b[sel], da[sel], db[sel], mid, dm, xtol)
-            out += [(gc, float(v_)) for v_ in x]
-    return out
 
 
 def solve(
