@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _kernels
 from ._gc import gc_label
 from .exceptions import EmptyFeasibleSetError, UnreachablePoseError
-from .intervals import TWO_PI, IntervalSet
+from .intervals import TWO_PI, IntervalSet, _member
 from .kinematics import (
     _GC4_INDEX,
     COS_TYPE,
@@ -118,12 +118,9 @@ class FeasibleBatch(NamedTuple):
 
     def contains(self, arm_angle: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Membership of psi (shape broadcastable to (..., 8)) in each GC's set."""
-        psi = np.asarray(arm_angle, dtype=float)[..., None]
-        iv = self.intervals
-        inside = ((psi >= iv[..., 0] - tol) & (psi <= iv[..., 1] + tol)).any(axis=-1)
-        alt = np.where(psi > 0, psi - TWO_PI, psi + TWO_PI)
-        inside |= ((alt >= iv[..., 0] - tol) & (alt <= iv[..., 1] + tol)).any(axis=-1)
-        near_ex = (np.abs(psi - self.singular[..., _GC4_INDEX, :]) <= tol).any(axis=-1)
+        psi = np.asarray(arm_angle, dtype=float)
+        inside = _member(self.intervals, psi, tol)
+        near_ex = (np.abs(psi[..., None] - self.singular[..., _GC4_INDEX, :]) <= tol).any(axis=-1)
         return inside & ~near_ex
 
     def joint_sets(self, index: tuple[int, ...] | int, gc: tuple[int, int, int]) -> tuple[IntervalSet, ...]:

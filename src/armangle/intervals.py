@@ -249,13 +249,17 @@ def _merge(iv: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
-    """psi (wrapped) in any interval of iv, with -pi and pi identified."""
+    """psi (in [-pi, pi]) in any interval of iv, with -pi and pi identified.
+
+    ``iv`` has shape (..., K, 2), NaN-padded rows never match; its leading axes
+    broadcast against psi's.
+    """
     psi = np.asarray(psi, dtype=float)
-    if not len(iv):
-        return np.zeros(psi.shape, dtype=bool)
+    if iv.shape[-2] == 0:
+        return np.zeros(np.broadcast_shapes(psi.shape, iv.shape[:-2]), dtype=bool)
     p = psi[..., None]
-    inside = ((p >= iv[:, 0] - tol) & (p <= iv[:, 1] + tol)).any(axis=-1)
+    inside = ((p >= iv[..., 0] - tol) & (p <= iv[..., 1] + tol)).any(axis=-1)
     # The same point seen from the other end of (-pi, pi].
     alt = np.where(psi > 0, psi - TWO_PI, psi + TWO_PI)[..., None]
-    inside |= ((alt >= iv[:, 0] - tol) & (alt <= iv[:, 1] + tol)).any(axis=-1)
+    inside |= ((alt >= iv[..., 0] - tol) & (alt <= iv[..., 1] + tol)).any(axis=-1)
     return inside
