@@ -1,15 +1,19 @@
-"""Every exception armangle raises; all derive from :class:`ArmAngleError`."""
+"""Every exception armangle raises (all derive from :class:`ArmAngleError`), and the
+per-pose status codes that batched calls report instead of raising."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from enum import IntEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ._gc import gc_label
+from .configurations import gc_label
 
 __all__ = [
+    "IKStatus",
+    "STATUS_REASONS",
     "ArmAngleError",
     "AttitudeBoundError",
     "EmptyFeasibleSetError",
@@ -23,6 +27,30 @@ __all__ = [
     "URDFError",
     "NotSRSError",
 ]
+
+
+class IKStatus(IntEnum):
+    """Per-pose outcome codes of the batched IK and feasible-set calls (the compiled
+    kernels write these values)."""
+
+    OK = 0
+    UNREACHABLE = 1
+    NONFINITE = 2
+    INVALID_ROTATION = 3
+
+    @property
+    def reason(self) -> str:
+        """A human-readable explanation."""
+        return STATUS_REASONS[int(self)]
+
+
+#: Text of each :class:`IKStatus` code, indexed by the code.
+STATUS_REASONS: tuple[str, ...] = (
+    "ok",
+    "wrist centre outside the reachable shoulder-to-wrist range",
+    "pose contains NaN or inf",
+    "rotation block is not proper orthonormal",
+)
 
 
 class ArmAngleError(Exception):
@@ -133,7 +161,7 @@ class InvalidMassError(InvalidArmError):
     """A body mass that is not a positive finite number.
 
     Attributes:
-        body: Which body ("base" or "link i").
+        body: Which body ("satellite" or "link i").
         mass: The value that was passed [kg].
     """
 
@@ -147,7 +175,7 @@ class InvalidInertiaError(InvalidArmError):
     """An inertia tensor that no rigid body can have.
 
     Attributes:
-        body: Which body ("base" or "link i").
+        body: Which body ("satellite" or "link i").
         inertia: The 3x3 tensor that was passed [kg m^2].
         reason: What is wrong (not symmetric, not positive definite, triangle inequality).
     """
@@ -178,7 +206,7 @@ class AttitudeBoundError(ArmAngleError):
 
 
 class URDFError(ArmAngleError, ValueError):
-    """A URDF that cannot be read, or whose base-to-tip chain is not a chain of 7
+    """A URDF that cannot be read, or whose root-to-tip chain is not a chain of 7
     revolute joints (missing link, no path, wrong joint count or type)."""
 
 

@@ -1,5 +1,4 @@
-r"""Exact feasible arm angles under joint limits (DESIGN.md section 2) and the
-closed-form limit-avoiding arm angle (section 3).
+r"""Exact feasible arm angles under joint limits (DESIGN.md section 2).
 
 For each psi-dependent joint and each of its two limits L, the boundary of the joint's
 feasible set is a root of one equation :math:`a \sin\psi + b \cos\psi = k`:
@@ -18,57 +17,47 @@ sign and offset) need no special case. A tan-type joint is undefined where N = D
 both limit equations, hence a piece boundary, and is reported as an excluded point.
 
 Everything is computed for a batch of poses and all 8 global configurations by a
-compiled loop over the poses (:mod:`armangle._kernels`), which also does the validation
-and arm-plane work of :func:`armangle.kinematics.arm_plane` with the same code.
+compiled loop over the poses (:mod:`armangle.kernels.sweep`), which also does the
+validation and arm-plane work of :func:`armangle.arm_plane.arm_plane` with the same
+code; :func:`feasible_from_plane` runs the sweep alone on planes already computed, so
+that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane work.
 """
 
 from __future__ import annotations
 
 import weakref
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _kernels
-from ._gc import gc_label
-from .exceptions import EmptyFeasibleSetError, UnreachablePoseError
-from .intervals import TWO_PI, IntervalSet, _member
-from .kinematics import (
-    _GC4_INDEX,
-    COS_TYPE,
-    PSI_JOINTS,
-    IKStatus,
-    _dh_rotations,
-    _plane_args,
-    _pose_stack,
-    _wrist_distance,
-    arm_plane,
-    gc_index,
+from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
+from .configurations import GC4_INDEX, GCS, PSI_JOINTS, GC, gc_index, gc_label
+from .exceptions import IKStatus, ShapeError, UnreachablePoseError
+from .intervals import IntervalSet, member
+from .kernels.sweep import (
+    FeasibleArrays,
+    LimitArgs,
+    feasible_arrays,
+    feasible_intervals,
+    feasible_range,
+    feasible_sets,
+    sweep_range,
 )
-from .robots import DH_ALPHA, GCS, SRSArm
+from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
 
 __all__ = [
     "FeasibleArmAngles",
     "FeasibleBatch",
     "feasible_arm_angles",
+    "feasible_arm_angles_all",
     "feasible_batch",
-    "limit_avoidance_coefficients",
-    "limit_avoiding_arm_angle",
-    "limit_avoiding_arm_angles",
+    "feasible_from_plane",
+    "limit_args",
 ]
-
-#: Slack of the midpoint membership test [rad]. Midpoints sit half a piece away from
-#: any boundary, so only pieces narrower than ~2e-10 rad are affected.
-MIDPOINT_TOL = 1e-10
-#: A tangent root (k = +-sqrt(a^2 + b^2)) perturbed by round-off is still a root.
-TANGENT_TOL = 1e-12
-#: |D| / (|a_d| + |b_d| + |c_d|) below this at a root of N marks a singular point.
-SINGULAR_REL_TOL = 1e-9
-
 
 class FeasibleBatch(NamedTuple):
     """Feasible arm angles of a batch of poses, all 8 GCs (order of ``armangle.GCS``).
@@ -110,7 +99,7 @@ class FeasibleBatch(NamedTuple):
     @property
     def excluded(self) -> NDArray[np.float64]:
         """Singular points that lie inside each GC's set [rad], NaN-padded, (..., 8, 8)."""
-        pts = self.singular[..., _GC4_INDEX, :]
+        pts = self.singular[..., GC4_INDEX, :]
         p = pts[..., None]
         iv = self.intervals[..., None, :, :]
         inside = ((p >= iv[..., 0] - 1e-12) & (p <= iv[..., 1] + 1e-12)).any(axis=-1)
@@ -119,20 +108,20 @@ class FeasibleBatch(NamedTuple):
     def contains(self, arm_angle: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Membership of psi (shape broadcastable to (..., 8)) in each GC's set."""
         psi = np.asarray(arm_angle, dtype=float)
-        inside = _member(self.intervals, psi, tol)
-        near_ex = (np.abs(psi[..., None] - self.singular[..., _GC4_INDEX, :]) <= tol).any(axis=-1)
+        inside = member(self.intervals, psi, tol)
+        near_ex = (np.abs(psi[..., None] - self.singular[..., GC4_INDEX, :]) <= tol).any(axis=-1)
         return inside & ~near_ex
 
-    def joint_sets(self, index: tuple[int, ...] | int, gc: tuple[int, int, int]) -> tuple[IntervalSet, ...]:
+    def joint_sets(self, index: tuple[int, ...] | int, gc: GC) -> tuple[IntervalSet, ...]:
         """The seven per-joint feasible sets of one pose and GC."""
         idx = index if isinstance(index, tuple) else (index,)
         k = gc_index(gc)
-        i4 = _GC4_INDEX[k]
+        i4 = GC4_INDEX[k]
         ok4 = bool(self.theta4_ok[idx][k])
         return _joint_sets(self.joint_roots[idx][i4], self.joint_ok_bits[idx][i4], ok4, GCS[k])
 
     def select(self, index: tuple[int, ...] | int = (),
-               gc: tuple[int, int, int] = (1, 1, 1)) -> FeasibleArmAngles:
+               gc: GC = (1, 1, 1)) -> FeasibleArmAngles:
         """The :class:`FeasibleArmAngles` of one pose of the batch and one GC."""
         idx = index if isinstance(index, tuple) else (index,)
         k = gc_index(gc)
@@ -144,7 +133,7 @@ class FeasibleBatch(NamedTuple):
         the pose has no singular point)."""
         at = idx + (k,)
         n = int(self.count[at])
-        i4 = _GC4_INDEX[k]
+        i4 = GC4_INDEX[k]
         points = _NO_POINTS
         if excluded is not None and np.isfinite(excluded).any():
             points = _frozen(np.unique(excluded[np.isfinite(excluded)]))
@@ -166,12 +155,12 @@ def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 _NO_POINTS = _frozen(np.empty(0))
-_EMPTY_SET = IntervalSet._trusted(_frozen(np.empty((0, 2))), _NO_POINTS)
-_FULL_SET = IntervalSet._trusted(_frozen(np.array([[-np.pi, np.pi]])), _NO_POINTS)
+_EMPTY_SET = IntervalSet.from_sorted(_frozen(np.empty((0, 2))), _NO_POINTS)
+_FULL_SET = IntervalSet.from_sorted(_frozen(np.array([[-np.pi, np.pi]])), _NO_POINTS)
 
 
 def _joint_sets(roots: NDArray[np.float64], bits: NDArray[np.int64], theta4_ok: bool,
-                gc: tuple[int, int, int]) -> tuple[IntervalSet, ...]:
+                gc: GC) -> tuple[IntervalSet, ...]:
     """The seven per-joint sets of one GC from its GC4's boundaries (6, 4) and piece
     bits (2, 6): the pieces whose bit is set, touching ones merged (as IntervalSet
     would), built without IntervalSet's checks."""
@@ -189,7 +178,7 @@ def _joint_sets(roots: NDArray[np.float64], bits: NDArray[np.int64], theta4_ok: 
                     pieces[-1][1] = max(pieces[-1][1], hi)
                 else:
                     pieces.append([lo, hi])
-        out.append(IntervalSet._trusted(_frozen(np.array(pieces)), _NO_POINTS) if pieces else _EMPTY_SET)
+        out.append(IntervalSet.from_sorted(_frozen(np.array(pieces)), _NO_POINTS) if pieces else _EMPTY_SET)
     elbow = _FULL_SET if theta4_ok else _EMPTY_SET
     return tuple(out[:3]) + (elbow,) + tuple(out[3:])
 
@@ -208,18 +197,18 @@ class FeasibleArmAngles(IntervalSet):
 
     __slots__ = ("gc", "binding", "_per_joint", "_joint_source")
 
-    gc: tuple[int, int, int]
+    gc: GC
     binding: NDArray[np.int64]
     _per_joint: tuple[IntervalSet, ...] | None
     _joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool]
 
     @classmethod
-    def _build(cls, iv: NDArray[np.float64], ex: NDArray[np.float64], gc: tuple[int, int, int],
+    def _build(cls, iv: NDArray[np.float64], ex: NDArray[np.float64], gc: GC,
                joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool],
                binding: NDArray[np.int64]) -> FeasibleArmAngles:
         """From trusted arrays; ``joint_source`` (boundaries (6, 4), piece bits (2, 6),
         theta_4 within limits) builds :attr:`per_joint` when it is first read."""
-        obj = cls._trusted(iv, ex)
+        obj = cls.from_sorted(iv, ex)
         obj.gc = gc
         obj.binding = binding
         obj._per_joint = None
@@ -247,11 +236,24 @@ class FeasibleArmAngles(IntervalSet):
         return base.replace(type(self).__name__ + "(", f"{type(self).__name__}(gc {gc}, ", 1)
 
 
-def _dh_arcs(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Joint limits as arcs of DH angle: start [rad] and width [rad], shape (7,)."""
-    a = arm.joint_sign * arm.lower + arm.joint_offset
-    b = arm.joint_sign * arm.upper + arm.joint_offset
-    return np.minimum(a, b), arm.upper - arm.lower
+def limit_args(arm: SRSArm, limits: JointLimits | None = None) -> LimitArgs:
+    """Joint limits (default the arm's, cached per arm) as arcs of DH angle for the
+    feasible-set kernels: each joint's arc starts at the smaller of ``joint_sign * lower
+    + joint_offset`` and ``joint_sign * upper + joint_offset`` and is ``upper - lower`` wide."""
+    if limits is None:
+        args = _LIMIT_ARGS.get(arm)
+        if args is None:
+            args = _LIMIT_ARGS[arm] = limit_args(arm, arm.joint_limits)
+        return args
+    a = arm.joint_sign * limits.lower + arm.joint_offset
+    b = arm.joint_sign * limits.upper + arm.joint_offset
+    start, width = np.minimum(a, b), np.asarray(limits.upper - limits.lower, dtype=float)
+    js, jw = start[_PSI_JOINTS], width[_PSI_JOINTS]
+    # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
+    plain = bool(((js >= -np.pi) & (js + jw <= np.pi)).all())
+    ends = np.stack([js, js + jw], axis=-1)  # (6, 2)
+    return LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
+                     float(start[3]), float(width[3]))
 
 
 #: Poses per thread, at least, when a batch is split over threads (a thread costs
@@ -261,28 +263,37 @@ PARALLEL_MIN_POSES = 500
 #: variable, by default the number of CPUs). Plain threads rather than numba's
 #: parallel=True: its OpenMP layer here (GNU libgomp) is not fork-safe.
 _THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)
-_GC_SIGNS = np.array(GCS, dtype=np.int64)
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
-_SWEEP_ARGS: weakref.WeakKeyDictionary[SRSArm, tuple[Any, ...]] = weakref.WeakKeyDictionary()
+_LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDictionary()
 
 
-def _sweep_args(arm: SRSArm) -> tuple[Any, ...]:
-    """The arm's arguments of the feasible-set kernel after those of the arm plane
-    (cached per arm): limit arcs of the psi joints and of theta_4, joint tables, tolerances."""
-    args = _SWEEP_ARGS.get(arm)
-    if args is None:
-        start, width = _dh_arcs(arm)
-        js, jw = start[_PSI_JOINTS], width[_PSI_JOINTS]
-        # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
-        plain = bool(((js >= -np.pi) & (js + jw <= np.pi)).all())
-        ends = np.stack([js, js + jw], axis=-1)  # (6, 2)
-        args = (js, jw, np.cos(ends), np.sin(ends), plain, float(start[3]), float(width[3]), COS_TYPE,
-                _GC_SIGNS, MIDPOINT_TOL, TANGENT_TOL, SINGULAR_REL_TOL)
-        _SWEEP_ARGS[arm] = args
-    return args
+def _in_threads(n: int, run: object, out: FeasibleArrays) -> None:
+    """Run ``run(first, stop)`` over contiguous parts of n poses in threads."""
+    workers = min(_THREADS, n // PARALLEL_MIN_POSES)
+    cuts = [n * w // workers for w in range(workers + 1)]
+    with ThreadPoolExecutor(workers) as pool:
+        done = [pool.submit(run, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]  # type: ignore[arg-type]
+    for d in done:
+        d.result()  # re-raises a worker's exception
 
 
-def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
+def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[np.int64],
+                batch: tuple[int, ...]) -> FeasibleBatch:
+    iv, count, binding = _merge_round_off_gaps(iv, out.count, binding)
+    k = iv.shape[2]
+    return FeasibleBatch(
+        iv.reshape(batch + (8, k, 2)),
+        count.reshape(batch + (8,)),
+        binding.reshape(batch + (8, k, 2)),
+        out.status.reshape(batch),
+        out.theta4_ok.reshape(batch + (8,)),
+        out.roots.reshape(batch + (2, 6, 4)),
+        out.bits.reshape(batch + (2, 2, 6)),
+        out.singular.reshape(batch + (2, 8)),
+    )
+
+
+def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None) -> FeasibleBatch:
     """Exact feasible arm-angle sets of a batch of poses for all 8 GCs.
 
     The boundary equations of a tan-type joint do not change when GC2 (GC6) flips
@@ -299,42 +310,47 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike) -> FeasibleBatch:
 
     Args:
         arm: The arm.
-        pose: Tool poses in the world frame, shape (..., 4, 4).
+        pose: Tool poses in the arm's world frame, shape (..., 4, 4).
+        limits: Joint limits (default the arm's).
 
     Returns:
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
     """
     pose = check_pose(pose)
-    batch = pose.shape[:-2]
-    stack = _pose_stack(pose)
+    stack = pose_stack(pose)
     n = len(stack)
-    workers = min(_THREADS, n // PARALLEL_MIN_POSES)
-    if workers <= 1:
-        res = _kernels.feasible_sets(stack, *_plane_args(arm), *_sweep_args(arm), _PSI_JOINTS)
-        iv, count, binding, status, ok4, roots, bits, singular = res
+    pargs, largs = plane_args(arm), limit_args(arm, limits)
+    if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
+        iv, binding, out = feasible_sets(stack, pargs, largs)
     else:
-        out = _kernels.feasible_arrays(n)
-        status, roots, bits, singular, ok4, order, starts, ends, count = out
-        args = (stack, *_plane_args(arm), *_sweep_args(arm), *out)
-        cuts = [n * w // workers for w in range(workers + 1)]
-        with ThreadPoolExecutor(workers) as pool:
-            done = [pool.submit(_kernels.feasible_range, *args, a, b)
-                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-        for d in done:
-            d.result()  # re-raises a worker's exception
-        iv, binding = _kernels.feasible_intervals(roots, order, starts, ends, count, _GC_SIGNS, _PSI_JOINTS)
-    iv, count, binding = _merge_round_off_gaps(iv, count, binding)
-    k = iv.shape[2]
-    return FeasibleBatch(
-        iv.reshape(batch + (8, k, 2)),
-        count.reshape(batch + (8,)),
-        binding.reshape(batch + (8, k, 2)),
-        status.reshape(batch),
-        ok4.reshape(batch + (8,)),
-        roots.reshape(batch + (2, 6, 4)),
-        bits.reshape(batch + (2, 2, 6)),
-        singular.reshape(batch + (2, 8)),
-    )
+        out = feasible_arrays(n)
+        _in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b), out)
+        iv, binding = feasible_intervals(out)
+    return _batch_from(out, iv, binding, pose.shape[:-2])
+
+
+def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None = None) -> FeasibleBatch:
+    """:func:`feasible_batch` from already computed arm planes: only the sweep runs, so
+    asking about other limits (a margin, a step bound) costs no arm-plane work.
+
+    Args:
+        arm: The arm the plane was computed for.
+        plane: :func:`armangle.arm_plane.arm_plane` of the poses.
+        limits: Joint limits (default the arm's).
+    """
+    batch = plane.status.shape
+    coef = np.ascontiguousarray(plane.coefficients).reshape(-1, 2, 6, 2, 3)
+    theta4 = np.ascontiguousarray(plane.theta4).reshape(-1, 2)
+    status = np.ascontiguousarray(plane.status).reshape(-1)
+    n = len(status)
+    largs = limit_args(arm, limits)
+    out = feasible_arrays(n)
+    if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
+        sweep_range(coef, theta4, status, largs, out, 0, n)
+    else:
+        _in_threads(n, lambda a, b: sweep_range(coef, theta4, status, largs, out, a, b), out)
+    iv, binding = feasible_intervals(out)
+    return _batch_from(out, iv, binding, batch)
 
 
 #: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
@@ -375,104 +391,42 @@ def _merge_round_off_gaps(iv: NDArray[np.float64], count: NDArray[np.int64],
     return iv[:, :, :k], count, binding[:, :, :k]
 
 
-def feasible_arm_angles(
-    arm: SRSArm, pose: ArrayLike, gc: tuple[int, int, int] | None = None
-) -> FeasibleArmAngles | dict[tuple[int, int, int], FeasibleArmAngles] | FeasibleBatch:
-    """Exact feasible arm angles of a pose.
+def _one_pose(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None) -> FeasibleBatch:
+    pose_arr = check_pose(pose)
+    if pose_arr.shape != (4, 4):
+        raise ShapeError("pose", pose_arr.shape, "(4, 4); use feasible_batch for a batch of poses")
+    res = feasible_batch(arm, pose_arr, limits)
+    if res.status != IKStatus.OK:
+        raise_for_pose(pose_arr)
+        raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
+    return res
+
+
+def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC = (1, 1, 1),
+                        limits: JointLimits | None = None) -> FeasibleArmAngles:
+    """Exact feasible arm angles of one pose and one GC.
 
     Args:
         arm: The arm.
-        pose: One tool pose (4, 4), or a batch (..., 4, 4).
-        gc: For one pose: a GC gives its :class:`FeasibleArmAngles`; None gives a
-            dict of all 8 (order of ``armangle.GCS``). Ignored for a batch.
-
-    Returns:
-        For one pose, :class:`FeasibleArmAngles` (or a dict of them); for a batch, a
-        :class:`FeasibleBatch` of arrays with a status per pose.
+        pose: One tool pose in the arm's world frame, shape (4, 4).
+        gc: The global configuration (GC2, GC4, GC6).
+        limits: Joint limits (default the arm's).
 
     Raises:
-        UnreachablePoseError, InvalidRotationError, NonFiniteInputError: One pose only.
-        ShapeError: Wrong shape.
+        UnreachablePoseError, InvalidRotationError, NonFiniteInputError: A pose IK
+            cannot take.
+        ShapeError: Not one (4, 4) pose (use :func:`feasible_batch` for many).
     """
-    pose_arr = check_pose(pose)
-    res = feasible_batch(arm, pose_arr)
-    if pose_arr.ndim > 2:
-        return res
-    if res.status != IKStatus.OK:
-        raise_for_pose(pose_arr)
-        raise UnreachablePoseError(_wrist_distance(arm, pose_arr), arm.reach)
+    return _one_pose(arm, pose, limits).select((), gc)
+
+
+def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike,
+                            limits: JointLimits | None = None) -> dict[GC, FeasibleArmAngles]:
+    """Exact feasible arm angles of one pose for all 8 GCs, keyed by GC (order of
+    :data:`~armangle.configurations.GCS`); arguments and errors as :func:`feasible_arm_angles`."""
+    res = _one_pose(arm, pose, limits)
     # Singular points are rare: without any, skip the per-GC membership tests.
     excluded: list[NDArray[np.float64] | None] = [None] * 8
     if np.isfinite(res.singular).any():
         excluded = list(res.excluded)
-    if gc is not None:
-        k = gc_index(gc)
-        return res._select((), k, excluded[k])
     return {g: res._select((), k, excluded[k]) for k, g in enumerate(GCS)}
-
-
-def _nearest_in(intervals: NDArray[np.float64], psi: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Nearest member (circular distance) of NaN-padded intervals (..., K, 2); NaN if empty."""
-    p = psi[..., None]
-    inside = ((p >= intervals[..., 0]) & (p <= intervals[..., 1])).any(axis=-1)
-    ends = intervals.reshape(intervals.shape[:-2] + (-1,))
-    dist = np.abs(np.mod(ends - p + np.pi, TWO_PI) - np.pi)
-    dist = np.where(np.isnan(dist), np.inf, dist)
-    k = np.argmin(dist, axis=-1)
-    best = np.take_along_axis(ends, k[..., None], -1)[..., 0]
-    return np.where(inside, psi, best)
-
-
-def limit_avoidance_coefficients(arm: SRSArm, pose: ArrayLike) -> NDArray[np.float64]:
-    r"""The mean of the shoulder's and wrist's trace objectives as a sinusoid in psi.
-
-    With the mid-range joints' shoulder and wrist rotations :math:`R_s^d, R_w^d`,
-    :math:`\mathrm{tr}(R_s(\psi) R_s^{dT}) = a_s \sin\psi + b_s \cos\psi + c_s` (Eqn. 3.5)
-    and the same for the wrist; their mean is :math:`a \sin\psi + b \cos\psi + c` with
-    :math:`a = (a_s + a_w)/2` etc. (Eqn. 3.7). It is at most 3, reached when both are
-    at mid-range, and largest over psi at :math:`\psi^* = \mathrm{atan2}(a, b)` (the
-    half-angle form 3.6 has the same maximizer).
-
-    Returns:
-        (a, b, c) per pose and GC, shape (..., 8, 3).
-    """
-    plane = arm_plane(arm, check_pose(pose))
-    r = _dh_rotations(arm.dh_from_joints(arm.mid_range), DH_ALPHA)
-    rs_d, rw_d = r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
-    # trace(X Y^T) = sum(X * Y); shoulder/wrist arrays (..., 2[GC4], 3[ABC], 3, 3).
-    t = 0.5 * ((plane.shoulder * rs_d).sum(axis=(-1, -2)) + (plane.wrist * rw_d).sum(axis=(-1, -2)))
-    return t[..., _GC4_INDEX, :]
-
-
-def limit_avoiding_arm_angles(arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Closed-form joint-limit-avoiding arm angle of every pose and GC (Eqns. 3.5-3.7):
-    :math:`\psi^*` of :func:`limit_avoidance_coefficients`, and, when it is not feasible,
-    the nearest feasible arm angle (along the circle).
-
-    Returns:
-        (psi_star, psi_feasible), each of shape (..., 8) [rad]; psi_feasible is NaN
-        where the GC has no feasible arm angle.
-    """
-    pose_arr = check_pose(pose)
-    if feasible is None:
-        feasible = feasible_batch(arm, pose_arr)
-    coef = limit_avoidance_coefficients(arm, pose_arr)
-    psi_star = np.arctan2(coef[..., 0], coef[..., 1])
-    psi_feas = _nearest_in(feasible.intervals, psi_star)
-    psi_feas = np.where(feasible.count > 0, psi_feas, np.nan)
-    return psi_star, psi_feas
-
-
-def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: tuple[int, int, int] = (1, 1, 1)) -> float:
-    """The limit-avoiding arm angle of one pose and GC, moved to the nearest feasible
-    psi when needed (see :func:`limit_avoiding_arm_angles`).
-
-    Raises:
-        EmptyFeasibleSetError: The GC has no feasible arm angle (names the joints).
-    """
-    fs = feasible_arm_angles(arm, pose, gc)
-    assert isinstance(fs, FeasibleArmAngles)
-    if fs.is_empty:
-        raise EmptyFeasibleSetError([gc], [fs.blocking_joints()])
-    a, b, _ = limit_avoidance_coefficients(arm, pose)[gc_index(gc)]
-    return fs.nearest(float(np.arctan2(a, b)))

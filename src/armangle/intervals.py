@@ -13,7 +13,7 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["IntervalSet", "wrap_angle"]
+__all__ = ["MEMBER_TOL", "TWO_PI", "IntervalSet", "member", "wrap_angle"]
 
 TWO_PI = 2.0 * np.pi
 #: Default tolerance of membership tests [rad]: interval endpoints are roots of
@@ -62,12 +62,13 @@ class IntervalSet:
         self._iv = iv
         self._iv.setflags(write=False)
         # Only points inside the intervals matter.
-        self._ex = ex[_member(iv, ex, 0.0)] if ex.size else ex
+        self._ex = ex[member(iv, ex, 0.0)] if ex.size else ex
         self._ex.setflags(write=False)
 
     @classmethod
-    def _trusted(cls, intervals: NDArray[np.float64], excluded: NDArray[np.float64]) -> IntervalSet:
-        """Build from already sorted, merged, in-range arrays (no checks)."""
+    def from_sorted(cls, intervals: NDArray[np.float64], excluded: NDArray[np.float64]) -> IntervalSet:
+        """Build from already sorted, merged, in-range arrays, taking them as they are
+        (no checks, no copies: for the library's own exact results)."""
         obj = cls.__new__(cls)
         obj._iv = intervals
         obj._ex = excluded
@@ -147,7 +148,7 @@ class IntervalSet:
     def contains(self, arm_angle: ArrayLike, tol: float = MEMBER_TOL) -> NDArray[np.bool_]:
         """Vectorized membership of angles (any real values; wrapped first)."""
         psi = wrap_angle(arm_angle)
-        inside = _member(self._iv, psi, tol)
+        inside = member(self._iv, psi, tol)
         if self._ex.size:
             near_ex = (_circ_dist(psi[..., None], self._ex) <= tol).any(axis=-1)
             inside &= ~near_ex
@@ -168,7 +169,7 @@ class IntervalSet:
         if self.is_empty:
             raise ValueError("nearest() of an empty IntervalSet")
         psi = float(wrap_angle(arm_angle))
-        if _member(self._iv, np.array(psi), 0.0):
+        if member(self._iv, np.array(psi), 0.0):
             best = psi
         else:
             ends = self._iv.ravel()
@@ -248,7 +249,7 @@ def _merge(iv: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array(out, dtype=float)
 
 
-def _member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
+def member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
     """psi (in [-pi, pi]) in any interval of iv, with -pi and pi identified.
 
     ``iv`` has shape (..., K, 2), NaN-padded rows never match; its leading axes

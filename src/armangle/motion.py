@@ -6,7 +6,7 @@ base (body) coordinates, so the attitude obeys the body form of eq. 4.3,
 :math:`\dot Q = \tfrac12\, Q \otimes (0, \omega_b)` (the paper's eq. 4.3 prints the
 body form on its left and the world form on its right; DESIGN.md section 4).
 
-The joints move on the straight line ``q(t) = q0 + s(t) (qf - q0)`` where ``s`` rises
+The joints move on the straight line ``q(t) = q_start + s(t) (q_end - q_start)`` where ``s`` rises
 from 0 to 1 with a synchronized trapezoidal velocity profile: every joint accelerates,
 cruises and decelerates at the same times, so the path is the same line for every
 timing and only its speed changes.
@@ -42,7 +42,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "EXP_SERIES_BELOW",
     "GAUSS_NODES",
+    "NUMPY_OPS",
+    "ArrayOps",
     "JointTrajectory",
     "TrapezoidalProfile",
     "error_quaternion",
@@ -51,8 +54,10 @@ __all__ = [
     "magnus_step_vector",
     "matrix_from_quaternion",
     "quaternion_conjugate",
+    "quaternion_exp",
     "quaternion_from_rotation_vector",
     "quaternion_multiply",
+    "quaternion_product",
     "rotation_vector_from_quaternion",
     "rpy_from_quaternion",
     "time_grid",
@@ -156,13 +161,13 @@ def trapezoid_scaling(
 
 
 def joint_trajectory(
-    q0: ArrayLike, qf: ArrayLike, t: ArrayLike, profile: TrapezoidalProfile | None = None
+    q_start: ArrayLike, q_end: ArrayLike, t: ArrayLike, profile: TrapezoidalProfile | None = None
 ) -> JointTrajectory:
-    """Joints on the straight line q0 -> qf under the synchronized profile.
+    """Joints on the straight line q_start -> q_end under the synchronized profile.
 
     Args:
-        q0: Start joints [rad], shape (7,).
-        qf: End joints [rad], shape (7,).
+        q_start: Start joints [rad], shape (7,).
+        q_end: End joints [rad], shape (7,).
         t: Times [s], shape (n,) or scalar.
         profile: Timing; the paper's 20/3/3 s by default.
 
@@ -170,10 +175,10 @@ def joint_trajectory(
         :class:`JointTrajectory` with arrays of shape t.shape + (7,).
     """
     profile = TrapezoidalProfile() if profile is None else profile
-    q0 = np.asarray(q0, dtype=float)
-    dq = np.asarray(qf, dtype=float) - q0
+    q_start = np.asarray(q_start, dtype=float)
+    dq = np.asarray(q_end, dtype=float) - q_start
     s, ds, dds = trapezoid_scaling(profile, t)
-    return JointTrajectory(q0 + s[..., None] * dq, ds[..., None] * dq, dds[..., None] * dq)
+    return JointTrajectory(q_start + s[..., None] * dq, ds[..., None] * dq, dds[..., None] * dq)
 
 
 def time_grid(profile: TrapezoidalProfile, n_steps: int) -> NDArray[np.float64]:
@@ -205,14 +210,58 @@ def time_grid(profile: TrapezoidalProfile, n_steps: int) -> NDArray[np.float64]:
     return np.concatenate(pieces + [edges[-1:]])
 
 
+class ArrayOps(NamedTuple):
+    """The operations that the array-generic formulas of this module use, for one array
+    library: numpy (:data:`NUMPY_OPS`) or CasADi (``armangle.disturbance.CASADI_OPS``).
+
+    Vectors are the last axis for numpy (shape (..., 3)) and column 3-vectors for CasADi.
+
+    Attributes:
+        dot: Dot product of two vectors, keeping a trailing axis of length 1 for numpy.
+        cross: Cross product.
+        sqrt, sin, cos: Elementwise functions.
+        where: ``where(condition, a, b)`` elementwise (``np.where``, ``casadi.if_else``).
+    """
+
+    dot: Callable[[Any, Any], Any]
+    cross: Callable[[Any, Any], Any]
+    sqrt: Callable[[Any], Any]
+    sin: Callable[[Any], Any]
+    cos: Callable[[Any], Any]
+    where: Callable[[Any, Any, Any], Any]
+
+
+#: :class:`ArrayOps` of numpy, on vectors along the last axis.
+NUMPY_OPS = ArrayOps(lambda a, b: (a * b).sum(-1, keepdims=True), np.cross, np.sqrt, np.sin, np.cos, np.where)
+
+#: Below this squared rotation angle [rad^2] the quaternion exponential uses its Taylor
+#: series (relative truncation error < 1e-18), avoiding 0/0 and keeping derivatives finite.
+EXP_SERIES_BELOW = 1e-6
+
+
+def quaternion_product(wa: Any, va: Any, wb: Any, vb: Any, ops: ArrayOps) -> tuple[Any, Any]:
+    """Hamilton product of quaternions given as (scalar, vector) parts, for any
+    :class:`ArrayOps`: returns the parts ``(w, v)`` of ``(wa, va) (x) (wb, vb)``."""
+    return wa * wb - ops.dot(va, vb), wa * vb + wb * va + ops.cross(va, vb)
+
+
+def quaternion_exp(phi: Any, ops: ArrayOps) -> tuple[Any, Any]:
+    """exp of a rotation vector phi [rad] as quaternion parts ``(w, v)``, for any
+    :class:`ArrayOps`; the Taylor series of cos(x/2) and sin(x/2)/x below
+    :data:`EXP_SERIES_BELOW` (in x^2) keeps it finite and smooth at phi = 0."""
+    th2 = ops.dot(phi, phi)
+    small = th2 < EXP_SERIES_BELOW
+    th = ops.sqrt(ops.where(small, EXP_SERIES_BELOW, th2))
+    cos_half = ops.where(small, 1 - th2 / 8 + th2**2 / 384, ops.cos(th / 2))
+    sinc_half = ops.where(small, 0.5 - th2 / 48 + th2**2 / 3840, ops.sin(th / 2) / th)
+    return cos_half, sinc_half * phi
+
+
 def quaternion_multiply(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     """Hamilton product a (x) b of wxyz quaternions, shape (..., 4)."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    wa, va = a[..., :1], a[..., 1:]
-    wb, vb = b[..., :1], b[..., 1:]
-    w = wa * wb - (va * vb).sum(-1, keepdims=True)
-    v = wa * vb + wb * va + np.cross(va, vb)
+    w, v = quaternion_product(a[..., :1], a[..., 1:], b[..., :1], b[..., 1:], NUMPY_OPS)
     return np.concatenate([w, v], axis=-1)
 
 
@@ -241,14 +290,8 @@ def error_quaternion(q_start: ArrayLike, q_end: ArrayLike) -> NDArray[np.float64
 
 def quaternion_from_rotation_vector(phi: ArrayLike) -> NDArray[np.float64]:
     """exp of a rotation vector phi [rad] as a wxyz quaternion, shape (..., 4)."""
-    phi = np.asarray(phi, dtype=float)
-    angle = np.linalg.norm(phi, axis=-1, keepdims=True)
-    half = 0.5 * angle
-    # sin(x/2)/x, with its Taylor series near 0 (relative error < 1e-17 below 1e-4).
-    small = angle < 1e-4
-    safe = np.where(small, 1.0, angle)
-    k = np.where(small, 0.5 - angle**2 / 48.0, np.sin(half) / safe)
-    return np.concatenate([np.cos(half), k * phi], axis=-1)
+    w, v = quaternion_exp(np.asarray(phi, dtype=float), NUMPY_OPS)
+    return np.concatenate([w, v], axis=-1)
 
 
 def rotation_vector_from_quaternion(q: ArrayLike) -> NDArray[np.float64]:
@@ -293,10 +336,10 @@ def _magnus_left(a1: Any, a2: Any, a3: Any, cross: Callable[[Any, Any], Any]) ->
     return al1 + al3 / 12.0 + (1.0 / 240.0) * cross(-20.0 * al1 - al3 + c1, al2 + c2)
 
 
-def magnus_generic(w1: Any, w2: Any, w3: Any, h: Any, cross: Callable[[Any, Any], Any]) -> Any:
-    """Rotation vector of one body-frame Magnus step for any array type with a ``cross``
-    (numpy arrays of shape (..., 3) with ``np.cross``, CasADi 3-vectors with ``ca.cross``)."""
-    return -_magnus_left(-h * w1, -h * w2, -h * w3, cross)
+def magnus_generic(w1: Any, w2: Any, w3: Any, h: Any, ops: ArrayOps) -> Any:
+    """Rotation vector of one body-frame Magnus step for any :class:`ArrayOps` (numpy
+    arrays of shape (..., 3), CasADi 3-vectors), from the body rates at the three nodes."""
+    return -_magnus_left(-h * w1, -h * w2, -h * w3, ops.cross)
 
 
 def magnus_step_vector(w: ArrayLike, h: ArrayLike) -> NDArray[np.float64]:
@@ -311,4 +354,4 @@ def magnus_step_vector(w: ArrayLike, h: ArrayLike) -> NDArray[np.float64]:
     """
     w = np.asarray(w, dtype=float)
     h = np.asarray(h, dtype=float)[..., None]
-    return np.asarray(magnus_generic(w[..., 0, :], w[..., 1, :], w[..., 2, :], h, np.cross))
+    return np.asarray(magnus_generic(w[..., 0, :], w[..., 1, :], w[..., 2, :], h, NUMPY_OPS))

@@ -1,65 +1,82 @@
-"""The SRS arm description: lengths, limits, joint-frame mapping, base and tool."""
+"""The robots as data: an SRS arm (:class:`SRSArm`) and a free-floating space robot
+(:class:`SpaceRobot`), with their joint limits (:class:`JointLimits`).
+
+These classes hold geometry, limits and masses, check them once at construction, and
+compute nothing else: kinematics, feasible sets and dynamics are functions of the
+modules above (``armangle.fk(arm, q)``, ``armangle.feasible_arm_angles(arm, pose)``,
+``armangle.dynamics``), which take the data as their first argument.
+
+Frames of a space robot (DESIGN.md section 4):
+
+* The **satellite frame** S has its origin at the satellite's centre of mass and is
+  fixed to the satellite. Every vector of the dynamic model is in S's axes.
+* ``mount`` is the pose, in S, of the arm's world frame (the frame of ``fk``/``ik``).
+  DH frame 0 is at ``mount @ arm.dh0_transform`` in S, and a target given relative to
+  the satellite's centre of mass is ``inv(mount) @ target`` for the arm.
+* Link i (i = 1..7) is rigidly attached to DH frame i: it moves with joints 1..i. Its
+  centre of mass ``link_com[i-1]`` is given in frame i, its inertia tensor
+  ``link_inertia[i-1]`` about that centre of mass in frame i's axes.
+* The satellite has mass ``satellite_mass`` and inertia ``satellite_inertia`` about its
+  centre of mass, in S's axes. A payload beyond link 7 belongs in link 7's inertials.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._gc import gc_label, parse_gc
 from .exceptions import InvalidArmError
-from .validation import ORTHONORMAL_TOL
+from .validation import check_inertia, check_mass, check_rigid, frozen_array
 
-if TYPE_CHECKING:
-    import os
-
-    from .kinematics import IKSolutions
-
-__all__ = ["DH_ALPHA", "GCS", "SRSArm", "gc_label", "parse_gc"]
-
-#: Standard-DH twist angles alpha_i of the SRS core (DESIGN.md section 1).
-DH_ALPHA = np.array([-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0])
-
-#: The 8 global configurations (GC2, GC4, GC6), in the order used by every
-#: batched result's GC axis.
-GCS: tuple[tuple[int, int, int], ...] = tuple(
-    (g2, g4, g6) for g2 in (1, -1) for g4 in (1, -1) for g6 in (1, -1)
-)
+__all__ = ["JointLimits", "SRSArm", "SpaceRobot"]
 
 
-def _frozen_array(value: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    arr = np.array(value, dtype=float)
-    if arr.shape != shape:
-        raise InvalidArmError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise InvalidArmError(f"{name} must be finite")
-    arr.setflags(write=False)
-    return arr
+class JointLimits(NamedTuple):
+    """Lower and upper limits of the 7 joints [rad], each shape (7,).
 
+    Feasible sets, IK limit checks and the search take limits separately from the arm
+    (default: the arm's own), so that a margin or a tracker's step bound changes only
+    these arrays and never the arm or its compiled models.
+    """
 
-def _check_rigid(transform: NDArray[np.float64], name: str) -> None:
-    rot = transform[:3, :3]
-    dev = np.abs(rot.T @ rot - np.eye(3)).max()
-    if dev > ORTHONORMAL_TOL or np.linalg.det(rot) <= 0 or np.abs(transform[3] - (0, 0, 0, 1)).max() > 0:
-        raise InvalidArmError(f"{name} is not a rigid transform (max |R^T R - I| = {dev:.3g})")
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+
+    def inward(self, margin: float) -> JointLimits:
+        """The limits moved inward by ``margin`` [rad] on both sides.
+
+        Raises:
+            InvalidArmError: The margin leaves no range for some joint.
+        """
+        lower, upper = self.lower + margin, self.upper - margin
+        if not (lower < upper).all():
+            raise InvalidArmError(f"a margin of {margin} rad leaves no range for some joints")
+        return JointLimits(lower, upper)
+
+    def around(self, q: NDArray[np.float64], step: float) -> JointLimits | None:
+        """The limits intersected with ``[q - step, q + step]`` per joint, or None when
+        some joint's intersection is empty (``q`` [rad] shape (7,), ``step`` [rad])."""
+        lower, upper = np.maximum(self.lower, q - step), np.minimum(self.upper, q + step)
+        return JointLimits(lower, upper) if (lower < upper).all() else None
 
 
 @dataclass(frozen=True, eq=False)
 class SRSArm:
     """A 7-DOF spherical-revolute-spherical arm.
 
-    The kinematic core is the standard-DH chain of DESIGN.md section 1,
-    ``T_i = Rz(theta_i) Tz(d_i) Rx(alpha_i)`` with ``d = (d_bs, 0, d_se, 0, d_ew, 0, d_wt)``.
-    A real arm's joint coordinates ``q`` map onto the DH angles by
-    ``theta = joint_sign * q + joint_offset``, and its world pose of the tool is
-    ``base_transform @ T_dh(theta) @ tool_transform``. Joint limits, feasible
-    arm-angle sets and every returned joint vector are in the arm's own ``q``.
+    The kinematic core is the standard-DH chain of :mod:`armangle.dh`. A real arm's joint
+    coordinates ``q`` map onto the DH angles by ``theta = joint_sign * q + joint_offset``,
+    and its tool pose in its world frame is ``dh0_transform @ T_dh(theta) @ tool_transform``.
+    Joint limits, feasible arm-angle sets and every returned joint vector are in the
+    arm's own ``q``. Instances hash by identity.
 
     Attributes:
         name: A label.
-        d_bs: Base-to-shoulder distance [m].
+        d_bs: Base-to-shoulder distance (DH frame 0 to the shoulder) [m].
         d_se: Shoulder-to-elbow distance [m].
         d_ew: Elbow-to-wrist distance [m].
         d_wt: Wrist-to-tip (flange) distance [m].
@@ -67,7 +84,7 @@ class SRSArm:
         upper: Upper joint limits [rad], shape (7,).
         joint_sign: +1 or -1 per joint, shape (7,).
         joint_offset: DH angle at q = 0 [rad], shape (7,).
-        base_transform: Pose of DH frame 0 in the world frame, shape (4, 4).
+        dh0_transform: Pose of DH frame 0 in the arm's world frame, shape (4, 4).
         tool_transform: Pose of the tool in DH frame 7, shape (4, 4).
     """
 
@@ -80,7 +97,7 @@ class SRSArm:
     upper: NDArray[np.float64]
     joint_sign: NDArray[np.float64] = field(default_factory=lambda: np.ones(7))
     joint_offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(7))
-    base_transform: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
+    dh0_transform: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
     tool_transform: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
 
     def __post_init__(self) -> None:
@@ -98,52 +115,27 @@ class SRSArm:
             ("upper", (7,)),
             ("joint_sign", (7,)),
             ("joint_offset", (7,)),
-            ("base_transform", (4, 4)),
+            ("dh0_transform", (4, 4)),
             ("tool_transform", (4, 4)),
         ):
-            object.__setattr__(self, attr, _frozen_array(getattr(self, attr), shape, attr))
+            object.__setattr__(self, attr, frozen_array(getattr(self, attr), shape, attr))
         if not (self.lower < self.upper).all():
             bad = [i + 1 for i in np.flatnonzero(~(self.lower < self.upper))]
             raise InvalidArmError(f"lower < upper must hold for every joint; fails for joints {bad}")
         if not np.isin(self.joint_sign, (-1.0, 1.0)).all():
             raise InvalidArmError(f"joint_sign entries must be +1 or -1, got {self.joint_sign}")
-        _check_rigid(self.base_transform, "base_transform")
-        _check_rigid(self.tool_transform, "tool_transform")
-        object.__setattr__(self, "_base_is_identity", bool((self.base_transform == np.eye(4)).all()))
-        object.__setattr__(self, "_tool_is_identity", bool((self.tool_transform == np.eye(4)).all()))
-        plain = (self.joint_sign == 1).all() and (self.joint_offset == 0).all()
-        plain = plain and (self.lower >= -np.pi).all() and (self.upper <= np.pi).all()
-        object.__setattr__(self, "_plain", bool(plain))
+        check_rigid(self.dh0_transform, "dh0_transform")
+        check_rigid(self.tool_transform, "tool_transform")
 
-    @classmethod
-    def from_urdf(
-        cls,
-        path: str | os.PathLike[str],
-        base_link: str | None = None,
-        tip_link: str | None = None,
-        tol: float | None = None,
-        name: str | None = None,
-    ) -> SRSArm:
-        """The SRS arm of a URDF's chain from ``base_link`` to ``tip_link``.
-
-        Checks that the 7 revolute axes have the SRS structure (within ``tol``, default
-        :data:`armangle.urdf.SRS_TOL`) and maps them onto the DH core, so that
-        ``fk(q)`` is the URDF's pose of ``tip_link`` in ``base_link`` for the URDF's own
-        joint values q. Needs the extra ``armangle[urdf]``; see :mod:`armangle.urdf`.
-
-        Raises:
-            URDFError: Unreadable file, unknown link, or a chain that is not 7R.
-            NotSRSError: Which axes miss the SRS structure, and by how much.
-        """
-        from .urdf import SRS_TOL, arm_from_urdf
-
-        return arm_from_urdf(path, base_link, tip_link, SRS_TOL if tol is None else tol, name)
-
-    # -- derived parameters -------------------------------------------------
     @property
     def limits(self) -> NDArray[np.float64]:
         """Joint limits [rad], shape (7, 2): rows (lower, upper)."""
         return np.stack([self.lower, self.upper], axis=-1)
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """The arm's own limits as :class:`JointLimits`."""
+        return JointLimits(self.lower, self.upper)
 
     @property
     def mid_range(self) -> NDArray[np.float64]:
@@ -160,77 +152,119 @@ class SRSArm:
         """(min, max) shoulder-to-wrist distance [m]."""
         return abs(self.d_se - self.d_ew), self.d_se + self.d_ew
 
+    @property
+    def is_plain(self) -> bool:
+        """Whether joint and DH coordinates agree (signs +1, offsets 0) and every limit
+        lies within [-pi, pi], so that DH angles from atan2/acos need no 2 pi shift."""
+        plain = (self.joint_sign == 1).all() and (self.joint_offset == 0).all()
+        return bool(plain and (self.lower >= -np.pi).all() and (self.upper <= np.pi).all())
+
     def dh_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
-        """DH angles theta = joint_sign * q + joint_offset, shape (..., 7)."""
+        """DH angles theta = joint_sign * q + joint_offset [rad], shape (..., 7)."""
         return self.joint_sign * np.asarray(q, dtype=float) + self.joint_offset
 
-    def joints_from_dh(self, theta: ArrayLike, wrapped: bool = False) -> NDArray[np.float64]:
-        """Joint coordinates q for DH angles, each moved by a multiple of 2 pi into
-        [lower, lower + 2 pi) so that it lies within the limits whenever some
-        equivalent angle does. Shape (..., 7)."""
-        if self._plain:  # type: ignore[attr-defined]
-            # theta from atan2/acos lies in [-pi, pi], and so do the limits.
-            return np.asarray(theta, dtype=float)
-        q = self.joint_sign * (np.asarray(theta, dtype=float) - self.joint_offset)
+    def joints_from_dh(self, theta: ArrayLike, limits: JointLimits | None = None) -> NDArray[np.float64]:
+        """Joint coordinates q [rad] for DH angles theta, shape (..., 7).
+
+        Each joint is moved by a multiple of 2 pi into [lower, lower + 2 pi) of
+        ``limits`` (default the arm's), so that it lies within the limits whenever some
+        equivalent angle does; outside them even then, the representative nearest the
+        range is taken.
+        """
+        theta = np.asarray(theta, dtype=float)
+        lim = self.joint_limits if limits is None else limits
+        q = self.joint_sign * (theta - self.joint_offset)
+        if self.is_plain and (lim.lower >= -np.pi).all() and (lim.upper <= np.pi).all():
+            return q  # theta from atan2/acos lies in [-pi, pi], and so do the limits
         two_pi = 2.0 * np.pi
-        shifted = self.lower + np.mod(q - self.lower, two_pi)
-        # Outside the limits even after the shift: take the representative nearest the range.
+        shifted = lim.lower + np.mod(q - lim.lower, two_pi)
         below = shifted - two_pi
-        use_below = (shifted > self.upper) & ((self.lower - below) < (shifted - self.upper))
+        use_below = (shifted > lim.upper) & ((lim.lower - below) < (shifted - lim.upper))
         return np.where(use_below, below, shifted)
 
     def within_limits(self, q: ArrayLike, tol: float = 1e-12) -> NDArray[np.bool_]:
-        """Whether every joint of q lies in [lower - tol, upper + tol], shape (...)."""
+        """Whether every joint of q [rad] lies in [lower - tol, upper + tol], shape (...)."""
         q = np.asarray(q, dtype=float)
         return ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
 
-    def replace(self, **changes: Any) -> SRSArm:
-        """A copy with some fields changed (e.g. limits moved inward by a margin)."""
-        import dataclasses
-
-        return dataclasses.replace(self, **changes)
-
-    def with_margin(self, margin: float) -> SRSArm:
-        """A copy whose every joint limit is moved inward by ``margin`` [rad]."""
-        lower, upper = self.lower + margin, self.upper - margin
-        if not (lower < upper).all():
-            raise InvalidArmError(f"a margin of {margin} rad leaves no range for some joints")
-        return self.replace(lower=lower, upper=upper, name=f"{self.name} (margin {margin:.4g} rad)")
-
-    # -- kinematics (thin wrappers over armangle.kinematics / armangle.feasible) --
-    def fk(self, q: ArrayLike) -> NDArray[np.float64]:
-        """Tool pose in the world frame, shape (..., 4, 4), for joints q of shape (..., 7)."""
-        from .kinematics import fk
-
-        return fk(self, q)
-
-    def ik(self, pose: ArrayLike, arm_angle: ArrayLike, gc: tuple[int, int, int] = (1, 1, 1)) -> IKSolutions:
-        """Closed-form IK at given arm angle(s); see :func:`armangle.kinematics.ik`."""
-        from .kinematics import ik
-
-        return ik(self, pose, arm_angle, gc)
-
-    def ik_all(self, pose: ArrayLike, arm_angle: ArrayLike) -> IKSolutions:
-        """IK for all 8 global configurations; see :func:`armangle.kinematics.ik_all`."""
-        from .kinematics import ik_all
-
-        return ik_all(self, pose, arm_angle)
-
-    def feasible_arm_angles(self, pose: ArrayLike, gc: tuple[int, int, int] | None = None) -> Any:
-        """Exact feasible arm angles; see :func:`armangle.feasible.feasible_arm_angles`."""
-        from .feasible import feasible_arm_angles
-
-        return feasible_arm_angles(self, pose, gc)
-
-    def limit_avoiding_arm_angle(self, pose: ArrayLike, gc: tuple[int, int, int] = (1, 1, 1)) -> float:
-        """Closed-form joint-limit-avoiding arm angle; see
-        :func:`armangle.feasible.limit_avoiding_arm_angle`."""
-        from .feasible import limit_avoiding_arm_angle
-
-        return limit_avoiding_arm_angle(self, pose, gc)
+    def replace(self, **changes: object) -> SRSArm:
+        """A copy with some fields changed (a new identity)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
 
     def __repr__(self) -> str:
         return (
             f"SRSArm(name={self.name!r}, d_bs={self.d_bs}, d_se={self.d_se}, d_ew={self.d_ew}, "
             f"d_wt={self.d_wt}, limits_deg={np.round(np.degrees(self.limits), 3).tolist()})"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class SpaceRobot:
+    """An SRS arm on a free-floating satellite, with the inertial parameters of every body.
+
+    See the module docstring for frames. Every :class:`SpaceRobot` of any geometry and
+    masses shares the same compiled CasADi functions: its numbers are inputs of those
+    functions (:func:`armangle.dynamics.model_parameters`), not constants of them.
+
+    Attributes:
+        arm: Kinematics and joint limits.
+        link_mass: Masses of links 1..7 [kg], shape (7,).
+        link_com: Centre of mass of link i in DH frame i [m], shape (7, 3).
+        link_inertia: Inertia of link i about its centre of mass, in frame i's axes
+            [kg m^2], shape (7, 3, 3).
+        satellite_mass: Mass of the satellite [kg].
+        satellite_inertia: Inertia of the satellite about its centre of mass, in
+            satellite axes [kg m^2], shape (3, 3).
+        mount: Pose of the arm's world frame in the satellite frame, shape (4, 4).
+        name: A label.
+    """
+
+    arm: SRSArm
+    link_mass: NDArray[np.float64]
+    link_com: NDArray[np.float64]
+    link_inertia: NDArray[np.float64]
+    satellite_mass: float
+    satellite_inertia: NDArray[np.float64]
+    mount: NDArray[np.float64]
+    name: str = "space robot"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.arm, SRSArm):
+            raise InvalidArmError(f"arm must be an SRSArm, got {type(self.arm).__name__}")
+        masses = np.array(self.link_mass, dtype=float).reshape(-1)
+        if masses.shape != (7,):
+            raise InvalidArmError(f"link_mass must have 7 entries, got shape {masses.shape}")
+        object.__setattr__(self, "link_mass", frozen_array([check_mass(m, f"link {i + 1}")
+                                                           for i, m in enumerate(masses)], (7,), "link_mass"))
+        object.__setattr__(self, "satellite_mass", check_mass(self.satellite_mass, "satellite"))
+        object.__setattr__(self, "link_com", frozen_array(self.link_com, (7, 3), "link_com"))
+        inertia = np.array(self.link_inertia, dtype=float)
+        if inertia.shape != (7, 3, 3):
+            raise InvalidArmError(f"link_inertia must have shape (7, 3, 3), got {inertia.shape}")
+        checked = np.stack([check_inertia(inertia[i], f"link {i + 1}") for i in range(7)])
+        object.__setattr__(self, "link_inertia", frozen_array(checked, (7, 3, 3), "link_inertia"))
+        sat = check_inertia(self.satellite_inertia, "satellite")
+        object.__setattr__(self, "satellite_inertia", frozen_array(sat, (3, 3), "satellite_inertia"))
+        mount = frozen_array(self.mount, (4, 4), "mount")
+        check_rigid(mount, "mount")
+        object.__setattr__(self, "mount", mount)
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of satellite and arm [kg]."""
+        return float(self.satellite_mass + self.link_mass.sum())
+
+    @property
+    def dh0_in_satellite(self) -> NDArray[np.float64]:
+        """Pose of DH frame 0 in the satellite frame, ``mount @ arm.dh0_transform``, shape (4, 4)."""
+        return self.mount @ self.arm.dh0_transform
+
+    def replace(self, **changes: object) -> SpaceRobot:
+        """A copy with some fields changed (e.g. a new payload in link 7)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+
+    def __repr__(self) -> str:
+        return (
+            f"SpaceRobot(name={self.name!r}, arm={self.arm.name!r}, satellite_mass={self.satellite_mass}, "
+            f"arm_mass={float(self.link_mass.sum()):.6g}, mount_xyz={self.mount[:3, 3].tolist()})"
         )

@@ -2,9 +2,9 @@ r"""Import an SRS arm from a URDF and map it onto the DH core of DESIGN.md secti
 
 The steps, each a function of its own:
 
-1. :func:`chain_from_urdf` reads the file (with ``yourdfpy``, the optional extra
+1. :func:`~armangle.urdf_chain.chain_from_urdf` reads the file (with ``yourdfpy``, the optional extra
    ``armangle[urdf]``) and walks the kinematic tree from ``tip_link`` up to
-   ``base_link``. Fixed joints are folded into the next joint's placement; the chain
+   ``root_link``. Fixed joints are folded into the next joint's placement; the chain
    must hold exactly 7 revolute (or continuous) joints and nothing that moves
    otherwise. :func:`chain_fk` is that chain's own forward kinematics.
 2. :func:`srs_geometry` takes every joint axis as a line in the zero configuration and
@@ -21,17 +21,17 @@ The steps, each a function of its own:
    one link), so checking them at q = 0 checks them for every q. The shoulder, elbow
    and wrist points are then the least-squares common points of axes (1, 2, 3),
    (3, 4, 5) and (5, 6, 7).
-3. :func:`arm_from_urdf` (also :meth:`armangle.SRSArm.from_urdf`) builds the DH frames
+3. :func:`arm_from_urdf` builds the DH frames
    from those points and axes, reads off the lengths, the per-joint sign and zero
-   offset (``theta = joint_sign * q + joint_offset``), the base transform (DH frame 0 in
-   ``base_link``) and the tool transform (``tip_link`` in DH frame 7), and verifies that
+   offset (``theta = joint_sign * q + joint_offset``), the DH frame 0 transform (DH frame 0 in
+   ``root_link``) and the tool transform (``tip_link`` in DH frame 7), and verifies that
    the result reproduces :func:`chain_fk`.
 4. :func:`link_inertials_from_urdf` and :func:`space_robot_from_urdf` re-express the
    links' inertials in the DH frames, so that a :class:`~armangle.SpaceRobot` can be built
-   from a URDF plus a base body.
+   from a URDF plus a satellite.
 
 Choices where the geometry leaves freedom: DH frame 0 sits on axis 1 at the foot of the
-perpendicular from ``base_link``'s origin, with its x axis as close to ``base_link``'s as
+perpendicular from ``root_link``'s origin, with its x axis as close to ``root_link``'s as
 possible; the even joints 2, 4, 6 keep the URDF's axis direction (sign +1); joints 1, 3,
 5, 7 take the direction that makes d_bs, d_se, d_ew, d_wt non-negative; the flange (DH
 frame 7's origin) is the foot of ``tip_link``'s origin on axis 7, and its x axis is as
@@ -42,18 +42,16 @@ tool transform.
 from __future__ import annotations
 
 import os
-from collections import defaultdict, deque
-from typing import TYPE_CHECKING, Any, NamedTuple
-from xml.etree import ElementTree
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .dh import DH_ALPHA
 from .exceptions import NotSRSError, URDFError
-from .robots import DH_ALPHA, SRSArm
-
-if TYPE_CHECKING:
-    from .space_robot import SpaceRobot
+from .kinematics import fk
+from .robots import SpaceRobot, SRSArm
+from .urdf_chain import URDFChain, chain_fk, chain_from_urdf
 
 __all__ = [
     "SRS_TOL",
@@ -81,52 +79,8 @@ SRS_TOL = 1e-6
 #: The mapped arm's FK must reproduce the chain's within this many times the accepted
 #: miss (a guard against a wrong mapping; ~6 joints each add about one miss).
 _FK_GUARD = 20.0
-_MOVING = ("revolute", "continuous")
-
-
-class URDFChain(NamedTuple):
-    """The 7R chain from ``base_link`` to ``tip_link``, fixed joints folded in.
-
-    Its FK (:func:`chain_fk`) is ``P_1 R(a_1, q_1) P_2 R(a_2, q_2) ... P_7 R(a_7, q_7) P_tip``
-    with ``R(a, q)`` the rotation by q about the unit axis a.
-
-    Attributes:
-        name: The robot's name in the URDF.
-        base_link: Name of the base link.
-        tip_link: Name of the tip link.
-        joint_names: The 7 moving joints, base to tip.
-        link_names: The child link of each moving joint.
-        placements: ``P_i``: pose of joint i's frame in joint i-1's child frame
-            (``base_link`` for i = 1), shape (7, 4, 4).
-        axes: Unit axis of each joint in its own frame, shape (7, 3).
-        tip_placement: Pose of ``tip_link`` in joint 7's child frame, shape (4, 4).
-        lower: Lower joint limits [rad], shape (7,) (-pi for a continuous joint).
-        upper: Upper joint limits [rad], shape (7,) (pi for a continuous joint).
-        link_mass: Mass of each moving body [kg], shape (7,): the child link of joint i
-            and every link attached to it through fixed joints (0 where none has an
-            inertial).
-        link_com: Its centre of mass in joint i's child frame [m], shape (7, 3).
-        link_inertia: Its inertia about that centre of mass, in joint i's child frame
-            axes [kg m^2], shape (7, 3, 3).
-    """
-
-    name: str
-    base_link: str
-    tip_link: str
-    joint_names: tuple[str, ...]
-    link_names: tuple[str, ...]
-    placements: NDArray[np.float64]
-    axes: NDArray[np.float64]
-    tip_placement: NDArray[np.float64]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    link_mass: NDArray[np.float64]
-    link_com: NDArray[np.float64]
-    link_inertia: NDArray[np.float64]
-
-
 class SRSGeometry(NamedTuple):
-    """The SRS structure of a chain in its zero configuration, in ``base_link`` coordinates.
+    """The SRS structure of a chain in its zero configuration, in ``root_link`` coordinates.
 
     Attributes:
         axis_points: A point on each joint axis (the joint frame's origin) [m], shape (7, 3).
@@ -162,198 +116,6 @@ class LinkInertials(NamedTuple):
 
 
 # -- reading ------------------------------------------------------------------------
-
-
-def _load(path: str | os.PathLike[str]) -> Any:
-    try:
-        import yourdfpy
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("reading a URDF needs yourdfpy: pip install 'armangle[urdf]'") from exc
-    try:
-        # yourdfpy silently recovers from malformed XML; a strict parse first refuses it.
-        ElementTree.parse(os.fspath(path))
-        return yourdfpy.URDF.load(
-            os.fspath(path),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except (OSError, ValueError, SyntaxError, KeyError, AttributeError, TypeError) as exc:
-        raise URDFError(f"cannot read URDF {os.fspath(path)!r}: {exc}") from exc
-
-
-def _transform(origin: Any) -> NDArray[np.float64]:
-    return np.eye(4) if origin is None else np.array(origin, dtype=float)
-
-
-def _lumped_inertial(
-    start: str, links: dict[str, Any], children: dict[str, list[Any]]
-) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
-    """Mass, CoM and inertia about the CoM (in ``start``'s frame) of ``start`` and every
-    link attached to it through fixed joints."""
-    parts = []
-    queue: deque[tuple[str, NDArray[np.float64]]] = deque([(start, np.eye(4))])
-    while queue:
-        name, pose = queue.popleft()
-        inertial = links[name].inertial
-        if inertial is not None and inertial.mass is not None and float(inertial.mass) > 0.0:
-            frame = pose @ _transform(inertial.origin)
-            inertia = (
-                np.zeros((3, 3)) if inertial.inertia is None else np.array(inertial.inertia, dtype=float)
-            )
-            rot = frame[:3, :3]
-            parts.append((float(inertial.mass), frame[:3, 3], rot @ inertia @ rot.T))
-        for joint in children[name]:
-            if joint.type == "fixed":
-                queue.append((joint.child, pose @ _transform(joint.origin)))
-    if not parts:
-        return 0.0, np.zeros(3), np.zeros((3, 3))
-    mass = sum(m for m, _, _ in parts)
-    com = sum(m * c for m, c, _ in parts) / mass
-    inertia = np.zeros((3, 3))
-    for m, c, i_c in parts:
-        r = c - com
-        inertia += i_c + m * (r @ r * np.eye(3) - np.outer(r, r))  # parallel-axis theorem
-    return mass, com, inertia
-
-
-def chain_from_urdf(
-    path: str | os.PathLike[str], base_link: str | None = None, tip_link: str | None = None
-) -> URDFChain:
-    """Read the 7R chain between two links of a URDF.
-
-    Args:
-        path: The URDF file.
-        base_link: Where the chain starts; default the tree's root.
-        tip_link: Where it ends; default the only leaf below ``base_link``.
-
-    Raises:
-        URDFError: The file cannot be read, a link does not exist, ``tip_link`` is not
-            below ``base_link``, or the chain does not hold exactly 7 revolute or
-            continuous joints (a prismatic, planar or floating joint, or a mimic joint,
-            in the chain is an error too).
-    """
-    robot = _load(path).robot
-    links = {link.name: link for link in robot.links}
-    parent_joint = {joint.child: joint for joint in robot.joints}
-    children: dict[str, list[Any]] = defaultdict(list)
-    for joint in robot.joints:
-        children[joint.parent].append(joint)
-    known = ", ".join(sorted(links))
-    roots = [name for name in links if name not in parent_joint]
-    if base_link is None:
-        if len(roots) != 1:
-            raise URDFError(f"the URDF has roots {roots}; name base_link (one of: {known})")
-        base_link = roots[0]
-    for role, name in (("base_link", base_link), ("tip_link", tip_link)):
-        if name is not None and name not in links:
-            raise URDFError(f"{role} {name!r} is not a link of the URDF; its links are: {known}")
-    if tip_link is None:
-        leaves, stack = [], [base_link]
-        while stack:
-            name = stack.pop()
-            below = [j.child for j in children[name]]
-            leaves += [] if below else [name]
-            stack += below
-        if len(leaves) != 1:
-            raise URDFError(f"links {sorted(leaves)} are leaves below {base_link!r}; name tip_link")
-        tip_link = leaves[0]
-
-    path_joints: list[Any] = []
-    link = tip_link
-    while link != base_link:
-        joint = parent_joint.get(link)
-        if joint is None:
-            up = " <- ".join([tip_link] + [j.parent for j in path_joints])
-            raise URDFError(f"tip_link {tip_link!r} is not below base_link {base_link!r} (chain {up})")
-        path_joints.append(joint)
-        link = joint.parent
-    path_joints.reverse()
-
-    bad = [f"{j.name} ({j.type})" for j in path_joints if j.type not in (*_MOVING, "fixed")]
-    moving = [j for j in path_joints if j.type in _MOVING]
-    if bad or len(moving) != 7:
-        problem = f"joints of unsupported type {bad}" if bad else f"{len(moving)} moving joints"
-        raise URDFError(
-            f"the chain {base_link!r} -> {tip_link!r} must have exactly 7 revolute or continuous "
-            f"joints and no other moving ones; it has {problem}: {[j.name for j in moving]}"
-        )
-    mimic = [j.name for j in moving if j.mimic is not None]
-    if mimic:
-        raise URDFError(f"joints {mimic} of the chain are mimic joints; the 7 joints must be independent")
-
-    placements, axes, lower, upper = [], [], [], []
-    acc = np.eye(4)
-    for joint in path_joints:
-        acc = acc @ _transform(joint.origin)
-        if joint.type == "fixed":
-            continue
-        axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, dtype=float)
-        norm = np.linalg.norm(axis)
-        if not np.isfinite(norm) or norm == 0.0:
-            raise URDFError(f"joint {joint.name!r} has the axis {axis.tolist()}")
-        placements.append(acc)
-        axes.append(axis / norm)
-        acc = np.eye(4)
-        if joint.type == "continuous":
-            lower.append(-np.pi)
-            upper.append(np.pi)
-        elif joint.limit is None or joint.limit.lower is None or joint.limit.upper is None:
-            raise URDFError(f"revolute joint {joint.name!r} has no <limit lower upper>")
-        else:
-            lower.append(float(joint.limit.lower))
-            upper.append(float(joint.limit.upper))
-
-    inertials = [_lumped_inertial(j.child, links, children) for j in moving]
-    return URDFChain(
-        name=str(robot.name),
-        base_link=base_link,
-        tip_link=tip_link,
-        joint_names=tuple(j.name for j in moving),
-        link_names=tuple(j.child for j in moving),
-        placements=np.stack(placements),
-        axes=np.stack(axes),
-        tip_placement=acc,
-        lower=np.array(lower),
-        upper=np.array(upper),
-        link_mass=np.array([m for m, _, _ in inertials]),
-        link_com=np.stack([c for _, c, _ in inertials]),
-        link_inertia=np.stack([i for _, _, i in inertials]),
-    )
-
-
-def _axis_rotations(axes: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rodrigues: rotations by q (..., 7) about the unit axes (7, 3), shape (..., 7, 3, 3)."""
-    k = np.zeros((7, 3, 3))
-    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
-    k -= np.swapaxes(k, -1, -2)
-    s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
-
-
-def chain_fk(chain: URDFChain, q: ArrayLike) -> NDArray[np.float64]:
-    """Pose of ``tip_link`` in ``base_link`` for joints q (the URDF's own FK).
-
-    Args:
-        chain: From :func:`chain_from_urdf`.
-        q: Joint values [rad], shape (..., 7).
-
-    Returns:
-        Poses, shape (..., 4, 4).
-    """
-    q = np.asarray(q, dtype=float)
-    rot = _axis_rotations(chain.axes, q)
-    pose = np.broadcast_to(np.eye(4), (*q.shape[:-1], 4, 4)).copy()
-    step = np.zeros((*q.shape[:-1], 4, 4))
-    step[..., 3, 3] = 1.0
-    for i in range(7):
-        step[..., :3, :3] = rot[..., i, :, :]
-        pose = pose @ chain.placements[i] @ step
-    return pose @ chain.tip_placement
-
-
-# -- the SRS check ------------------------------------------------------------------
 
 
 def _common_point(points: NDArray[np.float64], dirs: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -464,7 +226,7 @@ def _rigid_inverse(pose: NDArray[np.float64]) -> NDArray[np.float64]:
 def _dh_frames_at_zero(
     chain: URDFChain, geom: SRSGeometry
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """DH frames 0..7 at q = 0 in ``base_link``, (8, 4, 4); joint signs (7,); d (7,);
+    """DH frames 0..7 at q = 0 in ``root_link``, (8, 4, 4); joint signs (7,); d (7,);
     zero offsets (7,)."""
     p, a = geom.axis_points, geom.axis_directions
     tip = chain_fk(chain, np.zeros(7))
@@ -503,20 +265,20 @@ def _dh_frames_at_zero(
 
 def arm_from_urdf(
     path: str | os.PathLike[str],
-    base_link: str | None = None,
+    root_link: str | None = None,
     tip_link: str | None = None,
     tol: float = SRS_TOL,
     name: str | None = None,
 ) -> SRSArm:
-    """An :class:`SRSArm` whose FK equals the URDF's pose of ``tip_link`` in ``base_link``.
+    """An :class:`SRSArm` whose FK equals the URDF's pose of ``tip_link`` in ``root_link``.
 
-    The arm's world frame is ``base_link``, its joints are the URDF's joints (same zero,
-    same direction, same limits): ``arm.fk(q)`` is the URDF's FK of q.
+    The arm's world frame is ``root_link``, its joints are the URDF's joints (same zero,
+    same direction, same limits): ``fk(arm, q)`` is the URDF's FK of q.
 
     Args:
         path: The URDF file.
-        base_link: First link of the chain (the arm's world frame); default the root.
-        tip_link: Last link (the tool); default the only leaf below ``base_link``.
+        root_link: First link of the chain (the arm's world frame); default the root.
+        tip_link: Last link (the tool); default the only leaf below ``root_link``.
         tol: Tolerance of the SRS check, see :data:`SRS_TOL`.
         name: The arm's label; default the URDF's robot name.
 
@@ -525,12 +287,12 @@ def arm_from_urdf(
         NotSRSError: The axes miss the SRS structure by more than ``tol``
             (see :func:`srs_geometry`).
     """
-    chain = chain_from_urdf(path, base_link, tip_link)
+    chain = chain_from_urdf(path, root_link, tip_link)
     return _arm_from_chain(chain, tol, name)[0]
 
 
 def _arm_from_chain(chain: URDFChain, tol: float, name: str | None) -> tuple[SRSArm, NDArray[np.float64]]:
-    """The arm and its DH frames 0..7 at q = 0 in ``base_link``, shape (8, 4, 4)."""
+    """The arm and its DH frames 0..7 at q = 0 in ``root_link``, shape (8, 4, 4)."""
     geom = srs_geometry(chain, tol)
     frames, sign, d, offsets = _dh_frames_at_zero(chain, geom)
     tool = _rigid_inverse(frames[7]) @ chain_fk(chain, np.zeros(7))
@@ -545,11 +307,11 @@ def _arm_from_chain(chain: URDFChain, tol: float, name: str | None) -> tuple[SRS
         chain.upper,
         joint_sign=sign,
         joint_offset=offsets,
-        base_transform=frames[0],
+        dh0_transform=frames[0],
         tool_transform=tool,
     )
     q = np.random.default_rng(0).uniform(chain.lower, chain.upper, size=(32, 7))
-    miss = float(np.abs(arm.fk(q) - chain_fk(chain, q)).max())
+    miss = float(np.abs(fk(arm, q) - chain_fk(chain, q)).max())
     bound = _FK_GUARD * tol * max(1.0, geom.size)
     if miss > bound:
         raise NotSRSError([("the DH model's FK misses the URDF's", (), miss, "m")], tol * geom.size, tol)
@@ -561,7 +323,7 @@ def _arm_from_chain(chain: URDFChain, tol: float, name: str | None) -> tuple[SRS
 
 def link_inertials_from_urdf(
     path: str | os.PathLike[str],
-    base_link: str | None = None,
+    root_link: str | None = None,
     tip_link: str | None = None,
     tol: float = SRS_TOL,
 ) -> tuple[SRSArm, LinkInertials]:
@@ -570,13 +332,13 @@ def link_inertials_from_urdf(
     Body i is joint i's child link together with every link attached to it through
     fixed joints (for body 7 that includes ``tip_link`` and whatever is fixed to it),
     lumped by the parallel-axis theorem. Links behind a moving joint that is not in
-    the chain (a gripper's fingers) and the links before joint 1 (the base) are left out.
+    the chain (a gripper's fingers) and the links before joint 1 (the arm's mounting base) are left out.
 
     Raises:
         URDFError, NotSRSError: As :func:`arm_from_urdf`; URDFError also if a body has
             no mass.
     """
-    chain = chain_from_urdf(path, base_link, tip_link)
+    chain = chain_from_urdf(path, root_link, tip_link)
     arm, frames = _arm_from_chain(chain, tol, None)
     massless = [chain.link_names[i] for i in range(7) if chain.link_mass[i] <= 0.0]
     if massless:
@@ -597,24 +359,25 @@ def link_inertials_from_urdf(
 def space_robot_from_urdf(
     path: str | os.PathLike[str],
     *,
-    base_mass: float,
-    base_inertia: ArrayLike,
+    satellite_mass: float,
+    satellite_inertia: ArrayLike,
     mount: ArrayLike,
-    base_link: str | None = None,
+    root_link: str | None = None,
     tip_link: str | None = None,
     tol: float = SRS_TOL,
     name: str | None = None,
 ) -> SpaceRobot:
-    """A :class:`SpaceRobot` from a URDF arm plus a base body.
+    """A :class:`~armangle.robots.SpaceRobot` from a URDF arm plus a satellite.
 
     Args:
         path: The URDF file.
-        base_mass: Mass of the base body (satellite) [kg].
-        base_inertia: Its inertia about its centre of mass, in base axes [kg m^2], shape (3, 3).
-        mount: Pose of ``base_link`` in the base frame (origin at the base's centre of
+        satellite_mass: Mass of the satellite [kg].
+        satellite_inertia: Its inertia about its centre of mass, in satellite axes [kg m^2],
+            shape (3, 3).
+        mount: Pose of ``root_link`` in the satellite frame (origin at the satellite's centre of
             mass), shape (4, 4).
-        base_link: First link of the chain; default the root.
-        tip_link: Last link; default the only leaf below ``base_link``.
+        root_link: First link of the chain; default the root.
+        tip_link: Last link; default the only leaf below ``root_link``.
         tol: Tolerance of the SRS check, see :data:`SRS_TOL`.
         name: A label; default the URDF's robot name.
 
@@ -622,16 +385,14 @@ def space_robot_from_urdf(
         URDFError, NotSRSError: See :func:`link_inertials_from_urdf`.
         InvalidInertiaError, InvalidMassError: A body no rigid body can be.
     """
-    from .space_robot import SpaceRobot
-
-    arm, inertials = link_inertials_from_urdf(path, base_link, tip_link, tol)
+    arm, inertials = link_inertials_from_urdf(path, root_link, tip_link, tol)
     return SpaceRobot(
         arm=arm,
         link_mass=inertials.mass,
         link_com=inertials.com,
         link_inertia=inertials.inertia,
-        base_mass=base_mass,
-        base_inertia=base_inertia,
+        satellite_mass=satellite_mass,
+        satellite_inertia=satellite_inertia,
         mount=mount,
         name=name or arm.name,
     )

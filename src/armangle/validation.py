@@ -1,18 +1,32 @@
-"""Input checks at the library's edge: shapes, finiteness, rotations."""
+"""Input checks at the library's edge: shapes, finiteness, rotations, rigid
+transforms, masses and inertia tensors."""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _kernels
-from .exceptions import InvalidRotationError, NonFiniteInputError, ShapeError
+from .exceptions import (
+    InvalidArmError,
+    InvalidInertiaError,
+    InvalidMassError,
+    InvalidRotationError,
+    NonFiniteInputError,
+    ShapeError,
+)
+from .kernels.plane import pose_defects as _pose_defects_kernel
 
 __all__ = [
+    "INERTIA_TOL",
     "ORTHONORMAL_TOL",
+    "check_inertia",
     "check_joints",
+    "check_mass",
     "check_pose",
+    "check_rigid",
+    "frozen_array",
     "pose_defects",
+    "raise_for_pose",
     "rotation_from_matrix",
 ]
 
@@ -46,8 +60,8 @@ def check_joints(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
 
 
 def pose_defects(pose: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.float64]]:
-    """Per-pose content checks (a compiled loop, :func:`armangle._kernels.pose_defects`,
-    which :func:`armangle.kinematics.arm_plane` runs as its first step).
+    """Per-pose content checks (a compiled loop, :func:`armangle.kernels.plane.pose_defects`,
+    which :func:`armangle.arm_plane.arm_plane` runs as its first step).
 
     Args:
         pose: Poses, shape (..., 4, 4).
@@ -61,7 +75,7 @@ def pose_defects(pose: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[
     """
     batch = np.shape(pose)[:-2]
     stack = np.ascontiguousarray(pose, dtype=float).reshape(-1, 4, 4)
-    nonfinite, bad, deviation = _kernels.pose_defects(stack, ORTHONORMAL_TOL)
+    nonfinite, bad, deviation = _pose_defects_kernel(stack, ORTHONORMAL_TOL)
     return nonfinite.reshape(batch), bad.reshape(batch), deviation.reshape(batch)
 
 
@@ -101,3 +115,94 @@ def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
         arr[..., 3, :] = (0.0, 0.0, 0.0, 1.0)
         return arr
     return proj
+
+
+#: Relative tolerance of the inertia checks, as a fraction of trace(I). Symmetry and
+#: the triangle inequality are exact identities of a physical body; a tensor typed
+#: from a table or rotated in float64 deviates by ~1e-16 relative, and a body that is
+#: exactly a rod or a plate sits on the triangle-inequality boundary, so the checks
+#: allow 1e-9 of the trace and no more.
+INERTIA_TOL = 1e-9
+
+
+def frozen_array(value: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
+    """``value`` as a read-only finite float array of the given shape.
+
+    Raises:
+        InvalidArmError: Wrong shape or non-finite entries (``name`` says which field).
+    """
+    arr = np.array(value, dtype=float)
+    if arr.shape != shape:
+        raise InvalidArmError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InvalidArmError(f"{name} must be finite")
+    arr.setflags(write=False)
+    return arr
+
+
+def check_rigid(transform: NDArray[np.float64], name: str) -> None:
+    """Raise unless ``transform`` (4, 4) is a rigid transform (orthonormal to
+    :data:`ORTHONORMAL_TOL`, det > 0, last row exactly (0, 0, 0, 1)).
+
+    Raises:
+        InvalidArmError: Names the field and the deviation.
+    """
+    rot = transform[:3, :3]
+    dev = np.abs(rot.T @ rot - np.eye(3)).max()
+    if dev > ORTHONORMAL_TOL or np.linalg.det(rot) <= 0 or np.abs(transform[3] - (0, 0, 0, 1)).max() > 0:
+        raise InvalidArmError(f"{name} is not a rigid transform (max |R^T R - I| = {dev:.3g})")
+
+
+def check_mass(mass: object, body: str) -> float:
+    """``mass`` [kg] as a float if it is positive and finite.
+
+    Raises:
+        InvalidMassError: Otherwise (names the body).
+    """
+    try:
+        value = float(mass)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidMassError(body, float("nan")) from None
+    if not np.isfinite(value) or value <= 0.0:
+        raise InvalidMassError(body, value)
+    return value
+
+
+def check_inertia(inertia: ArrayLike, body: str = "body") -> NDArray[np.float64]:
+    """Return ``inertia`` as a (3, 3) float array if a rigid body can have it, else raise.
+
+    A physical inertia tensor about the centre of mass is symmetric, positive definite
+    and its principal moments satisfy the triangle inequality
+    ``I_a <= I_b + I_c`` (equality for a body with no extent along one axis).
+
+    Args:
+        inertia: Tensor [kg m^2], shape (3, 3).
+        body: Name used in the error message.
+
+    Raises:
+        InvalidInertiaError: Wrong shape, non-finite, not symmetric, not positive
+            definite or violating the triangle inequality (tolerance
+            :data:`INERTIA_TOL` times the trace).
+    """
+    arr = np.array(inertia, dtype=float)
+    if arr.shape != (3, 3):
+        raise InvalidInertiaError(body, np.full((3, 3), np.nan), f"shape must be (3, 3), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InvalidInertiaError(body, arr, "entries must be finite")
+    scale = abs(np.trace(arr))
+    tol = INERTIA_TOL * max(scale, np.finfo(float).tiny)
+    asym = np.abs(arr - arr.T).max()
+    if asym > tol:
+        raise InvalidInertiaError(body, arr, f"not symmetric (max |I - I^T| = {asym:.3g})")
+    moments = np.linalg.eigvalsh(0.5 * (arr + arr.T))
+    if moments[0] <= 0.0 or scale == 0.0:
+        raise InvalidInertiaError(body, arr, f"not positive definite (principal moments {moments.tolist()})")
+    excess = moments[2] - moments[0] - moments[1]
+    if excess > tol:
+        raise InvalidInertiaError(
+            body,
+            arr,
+            f"principal moments {moments.tolist()} violate the triangle inequality "
+            f"I_max <= I_a + I_b by {excess:.3g}",
+        )
+    return arr

@@ -1,0 +1,37 @@
+"""The standard-DH chain of the SRS core (DESIGN.md section 1), as one formula.
+
+``T_i = Rz(theta_i) Tz(d_i) Rx(alpha_i)`` with ``d = (d_bs, 0, d_se, 0, d_ew, 0, d_wt)``
+and the twists :data:`DH_ALPHA`. :func:`dh_rotation` is the rotation part of one step
+written on scalars of any array library: numpy (elementwise over batches), CasADi
+(symbolic) and numba (compiled into the kernels of :mod:`armangle.kernels`) all evaluate
+this one function, so the numeric and the symbolic chains cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["DH_ALPHA", "DH_COS_ALPHA", "DH_SIN_ALPHA", "dh_rotation"]
+
+#: Standard-DH twist angles alpha_i of the SRS core [rad], shape (7,).
+DH_ALPHA: NDArray[np.float64] = np.array([-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0])
+#: cos(alpha_i), rounded to the exact 0 and +-1 they are (so that CasADi's graphs drop
+#: the terms they multiply and numpy's products carry no 6e-17 residue), shape (7,).
+DH_COS_ALPHA: NDArray[np.float64] = np.round(np.cos(DH_ALPHA))
+#: sin(alpha_i), exactly +-1 or 0, shape (7,).
+DH_SIN_ALPHA: NDArray[np.float64] = np.round(np.sin(DH_ALPHA))
+
+
+def dh_rotation(c: Any, s: Any, cos_alpha: Any, sin_alpha: Any) -> tuple[tuple[Any, Any, Any], ...]:
+    """Rows of ``Rz(theta) Rx(alpha)`` from ``c = cos(theta)``, ``s = sin(theta)`` and the
+    twist's cosine and sine: a 3-tuple of 3-tuples of the argument's type (numpy arrays
+    broadcast, CasADi expressions, or floats in compiled code)."""
+    zero = 0.0 * c
+    return (
+        (c, -s * cos_alpha, s * sin_alpha),
+        (s, c * cos_alpha, -c * sin_alpha),
+        (zero, zero + sin_alpha, zero + cos_alpha),
+    )

@@ -1,0 +1,321 @@
+"""Compiled per-pose kernels of the arm plane: pose checks, the DH chain and the
+arm-angle parameterization (see :mod:`armangle.kernels`)."""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from ..dh import dh_rotation
+from ..exceptions import IKStatus
+
+__all__ = [
+    "PlaneArgs",
+    "arm_plane",
+    "coefficients_one",
+    "dh_frames",
+    "fk",
+    "jit",
+    "plane_one",
+    "plane_work",
+    "pose_check",
+    "pose_defects",
+    "wrap_mod",
+]
+
+_OK, _UNREACHABLE = int(IKStatus.OK), int(IKStatus.UNREACHABLE)
+_NONFINITE, _INVALID_ROTATION = int(IKStatus.NONFINITE), int(IKStatus.INVALID_ROTATION)
+_TWO_PI = 2.0 * math.pi
+
+
+class PlaneArgs(NamedTuple):
+    """An arm's constants for :func:`arm_plane` (see ``armangle.arm_plane.plane_args``).
+
+    Attributes:
+        dh0_inv: Inverse of the pose of DH frame 0 in the arm's world frame, (4, 4).
+        tool_inv: Inverse of the tool transform, (4, 4).
+        use_dh0, use_tool: Whether to apply them (False for identities).
+        geom: (d_bs, d_se, d_ew, d_wt, min reach, max reach) [m], (6,).
+        cos_alpha, sin_alpha: The DH twists' cosines and sines, (7,).
+        orth_tol: Orthonormality tolerance of the pose check.
+        reach_tol: Relative tolerance at the edge of the workspace.
+    """
+
+    dh0_inv: NDArray[np.float64]
+    tool_inv: NDArray[np.float64]
+    use_dh0: bool
+    use_tool: bool
+    geom: NDArray[np.float64]
+    cos_alpha: NDArray[np.float64]
+    sin_alpha: NDArray[np.float64]
+    orth_tol: float
+    reach_tol: float
+
+
+#: Where each psi-dependent joint's numerator and denominator come from, for
+#: GC2 = GC6 = +1 (Eqns. 2.4, 2.5): matrix (0 = R_s, 1 = R_w), row, column, sign.
+#: Sign 0 marks the unused denominator of a cos-type joint.
+_SRC = np.array([[0, 0], [0, 0], [0, 0], [1, 1], [1, 1], [1, 1]])
+_ROW = np.array([[1, 0], [2, 0], [2, 2], [1, 0], [2, 0], [2, 2]])
+_COL = np.array([[1, 1], [1, 0], [2, 0], [2, 2], [2, 0], [1, 0]])
+_SGN = np.array([[-1.0, -1.0], [-1.0, 0.0], [1.0, -1.0], [1.0, 1.0], [1.0, 0.0], [1.0, -1.0]])
+
+#: error_model="numpy": a float division by zero gives inf/NaN instead of raising (none
+#: is expected; the kernels guard their divisions), and the zero checks are not compiled in.
+jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@jit
+def wrap_mod(x, m):
+    """x mod m (m > 0) with numpy's sign convention, in [0, m]."""
+    r = np.fmod(x, m)
+    if r < 0.0:
+        r += m
+    elif r == 0.0:
+        r = 0.0
+    return r
+
+
+@jit
+def pose_check(p, tol):
+    """(nonfinite, bad, deviation) of one 4x4 pose; see validation.pose_defects."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(p[i, j]):
+                return True, False, 0.0
+    dev = 0.0
+    for i in range(3):
+        for j in range(3):
+            g = abs(p[0, i] * p[0, j] + p[1, i] * p[1, j] + p[2, i] * p[2, j] - (1.0 if i == j else 0.0))
+            if g > dev or math.isnan(g):  # NaN (overflowing entries) sticks, as in numpy's max
+                dev = g
+    det = (p[0, 0] * (p[1, 1] * p[2, 2] - p[1, 2] * p[2, 1])
+           - p[0, 1] * (p[1, 0] * p[2, 2] - p[1, 2] * p[2, 0])
+           + p[0, 2] * (p[1, 0] * p[2, 1] - p[1, 1] * p[2, 0]))
+    bottom = max(abs(p[3, 0]), abs(p[3, 1]), abs(p[3, 2]), abs(p[3, 3] - 1.0))
+    bad = dev > tol or det <= 0.0 or bottom > tol or math.isnan(dev)
+    return False, bad, dev
+
+
+@jit
+def pose_defects(pose, tol):
+    """Per-pose (nonfinite, bad_rotation, deviation) of poses (n, 4, 4)."""
+    n = pose.shape[0]
+    nonfinite = np.zeros(n, dtype=np.bool_)
+    bad = np.zeros(n, dtype=np.bool_)
+    dev = np.zeros(n)
+    for i in range(n):
+        nonfinite[i], bad[i], dev[i] = pose_check(pose[i], tol)
+    return nonfinite, bad, dev
+
+
+@jit
+def _mm3(a, b, out):
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+
+
+_dh_rotation = jit(dh_rotation)
+
+
+@jit
+def _dh_rot(theta, ca, sa, out):
+    """Rz(theta) Rx(alpha) from cos/sin of alpha into out (3, 3): :func:`armangle.dh.dh_rotation`."""
+    r = _dh_rotation(math.cos(theta), math.sin(theta), ca, sa)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = r[i][j]
+
+
+@jit
+def _chain(theta, d, ca, sa, frames):
+    """Poses of DH frames 0..7 in frame 0 for one theta (7,) into frames (8, 4, 4)."""
+    rot = np.empty((3, 3))
+    frames[0, :, :] = 0.0
+    for i in range(4):
+        frames[0, i, i] = 1.0
+    for k in range(7):
+        _dh_rot(theta[k], ca[k], sa[k], rot)
+        prev, new = frames[k], frames[k + 1]
+        for i in range(3):
+            for j in range(3):
+                new[i, j] = prev[i, 0] * rot[0, j] + prev[i, 1] * rot[1, j] + prev[i, 2] * rot[2, j]
+            new[i, 3] = prev[i, 3] + d[k] * prev[i, 2]
+            new[3, i] = 0.0
+        new[3, 3] = 1.0
+
+
+@jit
+def dh_frames(theta, d, ca, sa):
+    """Poses of DH frames 0..7 in DH frame 0 for DH angles theta (n, 7): (n, 8, 4, 4)."""
+    n = theta.shape[0]
+    out = np.empty((n, 8, 4, 4))
+    for i in range(n):
+        _chain(theta[i], d, ca, sa, out[i])
+    return out
+
+
+@jit
+def fk(theta, d, ca, sa, dh0, tool, use_dh0, use_tool):
+    """Tool poses ``dh0 @ T_07(theta) @ tool`` for DH angles theta (n, 7): (n, 4, 4)."""
+    n = theta.shape[0]
+    out = np.empty((n, 4, 4))
+    frames = np.empty((8, 4, 4))
+    tmp = np.empty((4, 4))
+    for i in range(n):
+        _chain(theta[i], d, ca, sa, frames)
+        o = out[i]
+        o[:, :] = frames[7]
+        if use_tool:
+            _mm4(o, tool, tmp)
+            o[:, :] = tmp
+        if use_dh0:
+            _mm4(dh0, o, tmp)
+            o[:, :] = tmp
+    return out
+
+
+@jit
+def _mm4(a, b, out):
+    for i in range(4):
+        for j in range(4):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j] + a[i, 3] * b[3, j]
+
+
+@jit
+def _dh_pose(p, args, out, tmp):
+    """DH frame 7 in DH frame 0: dh0^-1 @ p @ tool^-1 (either factor skipped)."""
+    out[:, :] = p
+    if args.use_dh0:
+        _mm4(args.dh0_inv, out, tmp)
+        out[:, :] = tmp
+    if args.use_tool:
+        _mm4(out, args.tool_inv, tmp)
+        out[:, :] = tmp
+
+
+@jit
+def _wrist(t07, d_bs, d_wt, x_sw):
+    """Shoulder-to-wrist vector (into x_sw) and its length."""
+    for i in range(3):
+        x_sw[i] = t07[i, 3] - d_wt * t07[i, 2]
+    x_sw[2] -= d_bs
+    return math.sqrt((x_sw[0] * x_sw[0] + x_sw[1] * x_sw[1]) + x_sw[2] * x_sw[2])
+
+
+@jit
+def plane_work():
+    """Work arrays of _plane: two 4x4, seven 3x3."""
+    return (np.empty((4, 4)), np.empty((4, 4)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)),
+            np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)))
+
+
+@jit
+def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
+    """The arm plane of one pose into x_sw (3), theta4 (2), shoulder and wrist
+    (2, 3, 3, 3); returns the status and the pose's shoulder-to-wrist distance (NaN for
+    a malformed pose; the plane itself is then a finite placeholder).
+    See armangle.arm_plane.arm_plane."""
+    t07, tmp, rs0, r1, r2, m, ux, uu, m2 = work
+    geom, ca, sa = args.geom, args.cos_alpha, args.sin_alpha
+    d_bs, d_se, d_ew, d_wt, lo_reach, hi_reach = geom[0], geom[1], geom[2], geom[3], geom[4], geom[5]
+    nonfinite, bad, _ = pose_check(p, args.orth_tol)
+    status = _NONFINITE if nonfinite else (_INVALID_ROTATION if bad else _OK)
+    if status == _OK:
+        _dh_pose(p, args, t07, tmp)
+    else:  # a finite placeholder: the identity pose
+        t07[:, :] = 0.0
+        for i in range(4):
+            t07[i, i] = 1.0
+        _dh_pose(t07, args, t07, tmp)
+    dist = _wrist(t07, d_bs, d_wt, x_sw)
+    measured = dist if status == _OK else math.nan
+    cos4 = (dist * dist - d_se * d_se - d_ew * d_ew) / (2.0 * d_se * d_ew)  # Eqn. 2.3 (acos of this).
+    if status == _OK and (dist > hi_reach * (1 + args.reach_tol) or dist < lo_reach * (1 - args.reach_tol)
+                          or dist < 1e-9):
+        status = _UNREACHABLE
+    if status == _OK:
+        cos4 = min(max(cos4, -1.0), 1.0)
+    else:
+        cos4 = 0.0
+        x_sw[0], x_sw[1], x_sw[2] = 0.0, 0.0, 1.0
+        dist = 1.0
+    t4 = math.acos(cos4)
+    theta4[0], theta4[1] = t4, -t4
+
+    rho = math.hypot(x_sw[0], x_sw[1])
+    theta1 = math.atan2(x_sw[1], x_sw[0])
+    elev = math.atan2(-x_sw[2], rho)
+    ux[:, :] = 0.0
+    u0, u1, u2 = x_sw[0] / dist, x_sw[1] / dist, x_sw[2] / dist
+    ux[0, 1], ux[0, 2], ux[1, 0], ux[1, 2], ux[2, 0], ux[2, 1] = -u2, u1, u2, -u0, -u1, u0
+    for i in range(3):
+        for j in range(3):
+            uu[i, j] = x_sw[i] / dist * (x_sw[j] / dist)
+    _mm3(ux, ux, m2)
+    for g in range(2):
+        th4 = theta4[g]
+        # Reference plane: theta_3 = 0, theta_1 = atan2(y_sw, x_sw); in frame 1 the
+        # wrist is at (rho, -z, 0) and the elbow chain puts it at Rz(theta2) v.
+        vx = d_ew * math.sin(th4)
+        vy = -d_se - d_ew * math.cos(th4)
+        theta2 = wrap_mod(elev - math.atan2(vy, vx) + math.pi, _TWO_PI) - math.pi
+        _dh_rot(theta1, ca[0], sa[0], r1)
+        _dh_rot(theta2, ca[1], sa[1], r2)
+        _mm3(r1, r2, m)
+        _dh_rot(0.0, ca[2], sa[2], r1)
+        _mm3(m, r1, rs0)
+        sh = shoulder[g]
+        _mm3(ux, rs0, sh[0])
+        _mm3(m2, rs0, sh[1])
+        _mm3(uu, rs0, sh[2])
+        for i in range(3):
+            for j in range(3):
+                sh[1, i, j] = -sh[1, i, j]
+        _dh_rot(th4, ca[3], sa[3], r2)  # R34; R_w = R34^T R_s^T R_tip
+        for k in range(3):
+            for i in range(3):
+                for j in range(3):
+                    m[i, j] = r2[0, i] * sh[k, j, 0] + r2[1, i] * sh[k, j, 1] + r2[2, i] * sh[k, j, 2]
+            for i in range(3):
+                for j in range(3):
+                    wrist[g, k, i, j] = m[i, 0] * t07[0, j] + m[i, 1] * t07[1, j] + m[i, 2] * t07[2, j]
+    return status, measured
+
+
+@jit
+def arm_plane(pose, args):
+    """The arm plane of poses (n, 4, 4): (x_sw, distance, theta4, shoulder, wrist,
+    coefficients, status); see armangle.arm_plane.arm_plane."""
+    n = pose.shape[0]
+    x_sw = np.empty((n, 3))
+    dist = np.empty(n)
+    theta4 = np.empty((n, 2))
+    shoulder = np.empty((n, 2, 3, 3, 3))
+    wrist = np.empty((n, 2, 3, 3, 3))
+    coef = np.empty((n, 2, 6, 2, 3))
+    status = np.empty(n, dtype=np.int8)
+    work = plane_work()
+    for i in range(n):
+        status[i], dist[i] = plane_one(pose[i], args, x_sw[i], theta4[i], shoulder[i], wrist[i], work)
+        coefficients_one(shoulder[i], wrist[i], coef[i])
+    return x_sw, dist, theta4, shoulder, wrist, coef, status
+
+
+@jit
+def coefficients_one(shoulder, wrist, out):
+    """Joint coefficients of one pose: (2, 6, 2, 3) from shoulder/wrist (2, 3, 3, 3)."""
+    for g in range(2):
+        for j in range(6):
+            for e in range(2):
+                mat = shoulder[g] if _SRC[j, e] == 0 else wrist[g]
+                r, c, sg = _ROW[j, e], _COL[j, e], _SGN[j, e]
+                for k in range(3):
+                    out[g, j, e, k] = mat[k, r, c] * sg
+
+
