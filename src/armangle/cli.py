@@ -280,29 +280,20 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_checkout_script(relpath: str, argv: list[str]) -> int:
-    """Run ``main(argv)`` of a script of the source checkout (benchmarks/, figures/),
-    which are not installed with the package."""
-    import runpy
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[2] / relpath
-    if not script.exists():
-        print(f"error: this command runs {relpath} from a source checkout; it is not installed", file=sys.stderr)
-        return 2
-    return int(runpy.run_path(str(script))["main"](argv))
-
-
 def _cmd_bench(args: argparse.Namespace) -> int:
-    return _run_checkout_script("benchmarks/run.py", list(args.rest))
+    # Imported here, not at the top: the benchmark loads IPOPT's baseline (and, with the
+    # figures, matplotlib), which the other commands do not need.
+    from .bench.run import main as bench_main
+
+    return int(bench_main(list(args.rest)))
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
-    argv = ["--out", args.out] if args.out else []
-    argv += ["--formats", *args.formats] if args.formats else []
-    argv += ["--gc", args.gc] if args.gc else []
-    argv += ["--results", args.results] if args.results else []
-    return _run_checkout_script("figures/regenerate.py", argv)
+    # Imported here: the figure code loads matplotlib, and it reads PAPER from this module.
+    from .plots.regenerate import regenerate
+
+    regenerate(args.out, args.formats, args.gc, args.results)
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -328,13 +319,17 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle method")
     pp.add_argument("--json", action="store_true", help="machine-readable output")
     pp.set_defaults(func=_cmd_paper)
-    pb = sub.add_parser("bench", help="benchmarks/run.py: arm-angle method against IPOPT")
-    pb.set_defaults(func=_cmd_bench, rest=[])  # every further argument goes to benchmarks/run.py
-    pf = sub.add_parser("figures", help="figures/regenerate.py: the paper's figures and ours, PNG and SVG")
-    pf.add_argument("--out", help="output directory (default figures/out/)")
-    pf.add_argument("--formats", nargs="+", help="png and/or svg (default both)")
-    pf.add_argument("--gc", help="GC of Fig. 5a/5b, e.g. +++ (default)")
-    pf.add_argument("--results", help="benchmark JSON (default benchmarks/results/benchmark.json)")
+    # add_help=False: --help, like every further argument, goes to armangle.bench.run.
+    pb = sub.add_parser("bench", add_help=False,
+                        help="arm-angle method against IPOPT (armangle.bench.run; --help for its options)")
+    pb.set_defaults(func=_cmd_bench, rest=[])
+    pf = sub.add_parser("figures", help="the paper's figures and ours, PNG and SVG (armangle.plots)")
+    pf.add_argument("--out", help="output directory (default figures/out/ in a source checkout, "
+                                  "else ./armangle-figures/)")
+    pf.add_argument("--formats", nargs="+", choices=("png", "svg"), help="png and/or svg (default both)")
+    pf.add_argument("--gc", type=_parse_gc, help="GC of Fig. 5a/5b, e.g. +++ (default)")
+    pf.add_argument("--results", help="benchmark JSON (default benchmark.json where armangle bench writes: "
+                                      "benchmarks/results/ in a checkout, else ./armangle-bench/)")
     pf.set_defaults(func=_cmd_figures)
     return parser
 

@@ -3,29 +3,32 @@
 Zhou et al. 2015, Section 6, as fixed by DESIGN.md sections 4-5: the robot of
 :func:`armangle.space_robot.zhou2015_space`, start q0 = mid-range (0, 0, 0, 90, 0, 0, 0)
 deg, target T_d in the arm's frame, straight joint-space motion. The feasible set comes
-from :meth:`SRSArm.feasible_arm_angles` (exact; a psi grid masked by the IK's joint-limit
-check if that module is missing). Each feasible interval is sampled densely (endpoints
+from :meth:`SRSArm.feasible_arm_angles` (exact). Each feasible interval is sampled densely (endpoints
 included, 1e-9 rad inside), the minimum is refined with a bounded scalar search when it
 is interior, and the result is printed beside the paper's (0.1556 at -96.452 deg) with
 the reasons they differ. A sensitivity run repeats the search under a second reading of
-Table 3's inertia axes. Writes benchmarks/results/paper_disturbance.{json,md} and the
-curve as paper_disturbance_curve.csv.
+Table 3's inertia axes. Writes <out>/paper_disturbance.{json,md} and the curve as
+paper_disturbance_curve.csv (default ``common.results_dir``). Run
+``python -m armangle.bench.paper_disturbance [--out DIR]`` or, in a checkout,
+``python benchmarks/paper_disturbance.py``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from armangle import models
-from armangle.dynamics import DisturbanceCurve, base_disturbance
+from armangle import DisturbanceCurve, SpaceRobot, base_disturbance, models
 from armangle.motion import rpy_from_quaternion
-from armangle.space_robot import SpaceRobot, zhou2015_space
 
-RESULTS = Path(__file__).parent / "results"
+from .common import results_dir
+
 PAPER = {
     "arm_angle_deg": -96.452,
     "delta_q_norm": 0.1556,
@@ -42,15 +45,6 @@ GC = (1, 1, 1)
 
 def feasible_intervals(robot: SpaceRobot, pose: np.ndarray) -> tuple[list[tuple[float, float]], str]:
     """Sorted (lo, hi) feasible arm angles [rad] and how they were found."""
-    try:
-        from armangle.feasible import feasible_arm_angles  # noqa: F401
-    except ImportError:
-        psi = np.linspace(-np.pi, np.pi, 100001)
-        ok = robot.arm.ik(pose, psi, GC).within_limits
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
-        return [
-            (psi[a], psi[b - 1]) for a, b in zip(edges[::2], edges[1::2], strict=True)
-        ], "grid (1e5 points)"
     return [
         (float(lo), float(hi)) for lo, hi in robot.arm.feasible_arm_angles(pose, GC)
     ], "exact (armangle.feasible)"
@@ -150,9 +144,14 @@ REASONS = [
 ]
 
 
-def main() -> None:
-    """Compute, print and write the comparison."""
-    robot = zhou2015_space()
+def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
+    """Compute, print and write the comparison to ``--out`` (default ``default_out``,
+    else ``common.results_dir``)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    args = parser.parse_args(argv)
+    results = args.out or results_dir()
+    robot = models.zhou2015_space()
     pose, q0 = models.zhou2015_target(), models.zhou2015_q0()
     intervals, how = feasible_intervals(robot, pose)
     best = minimize_over(robot, pose, q0, intervals)
@@ -162,12 +161,12 @@ def main() -> None:
     alt_best = minimize_over(alt, pose, q0, intervals)
     alt_at_paper = describe(alt, pose, q0, np.radians(PAPER["arm_angle_deg"]))
 
-    RESULTS.mkdir(exist_ok=True)
+    results.mkdir(parents=True, exist_ok=True)
     rows = np.concatenate(
         [np.column_stack([np.degrees(c.arm_angle), c.delta_q_norm]) for c in best["curves"]], axis=0
     )
     np.savetxt(
-        RESULTS / "paper_disturbance_curve.csv",
+        results / "paper_disturbance_curve.csv",
         rows,
         delimiter=",",
         header="arm_angle_deg,delta_q_norm",
@@ -187,7 +186,7 @@ def main() -> None:
         "paper": PAPER,
         "reasons": REASONS,
     }
-    (RESULTS / "paper_disturbance.json").write_text(json.dumps(out, indent=2) + "\n")
+    (results / "paper_disturbance.json").write_text(json.dumps(out, indent=2) + "\n")
 
     fmt = ", ".join
     lines = [
@@ -223,9 +222,10 @@ def main() -> None:
         "",
         *[f"{i + 1}. {r}" for i, r in enumerate(REASONS)],
     ]
-    (RESULTS / "paper_disturbance.md").write_text("\n".join(lines) + "\n")
+    (results / "paper_disturbance.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -16,16 +16,15 @@ import sys
 from itertools import product
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+from armangle import SRSArm
 
-from armangle.robots import SRSArm  # noqa: E402
+from . import data
+from . import style as st
 
 NAME = "arm_3d"
 #: The joints' points along the chain: indices into the DH frame origins 0..7.
@@ -52,8 +51,8 @@ def _limits_text(arm: SRSArm, q: np.ndarray) -> str:
 
 def make() -> Figure:
     """Stick drawings at the optimum and at psi = 0, with the elbow circle and the base box."""
-    d = _data.arm_drawing()
-    arm = _data.example().robot.arm
+    d = data.arm_drawing()
+    arm = data.example().robot.arm
     fig = plt.figure(figsize=(13, 6.4), layout="constrained")
     pts_all = np.vstack([d.origins.reshape(-1, 3), d.circle, d.box_size * 0.5, -d.box_size * 0.5])
     centre = 0.5 * (pts_all.max(0) + pts_all.min(0))
@@ -116,7 +115,7 @@ def make() -> Figure:
         ax.set_zlabel("z [m]")
         which = "optimal arm angle" if n == 0 else "arm angle 0"
         ax.set_title(
-            f"{which}: $\\psi$ = {st.deg(d.arm_angles[n]):.2f} deg, GC {_data.gc_text(d.gc)}\n"
+            f"{which}: $\\psi$ = {st.deg(d.arm_angles[n]):.2f} deg, GC {data.gc_text(d.gc)}\n"
             f"{_limits_text(arm, d.q[n])}"
         )
         if n == 0:
@@ -129,8 +128,10 @@ def make() -> Figure:
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
-    return st.cli(NAME, __doc__, lambda args: make(), argv)
+def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out)."""
+    return st.cli(NAME, __doc__, lambda args: make(), argv, default=default_out)
 
 
 if __name__ == "__main__":

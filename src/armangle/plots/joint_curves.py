@@ -12,21 +12,20 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
+from . import data
+from . import style as st
 
 NAME = "fig5a_joint_curves"
 
 
-def make(gc: tuple[int, int, int] = _data.PAPER_GC) -> Figure:
+def make(gc: tuple[int, int, int] = data.PAPER_GC) -> Figure:
     """theta_i(psi) for the seven joints, limits as bands, feasible psi shaded."""
-    d = _data.joint_curves(gc)
+    d = data.joint_curves(gc)
     x = st.deg(d.arm_angle)
     spans = d.feasible.degrees()
     fig, axes = plt.subplots(4, 2, figsize=(10, 11), sharex=True, layout="constrained")
@@ -60,21 +59,23 @@ def make(gc: tuple[int, int, int] = _data.PAPER_GC) -> Figure:
     key.text(
         0.02,
         0.45,
-        f"feasible $\\psi$, GC {_data.gc_text(gc)} [deg]:\n{text}",
+        f"feasible $\\psi$, GC {data.gc_text(gc)} [deg]:\n{text}",
         transform=key.transAxes,
         va="top",
         family="monospace",
         fontsize=10,
     )
-    fig.suptitle(f"Fig. 5a: joint angles vs. arm angle, paper's target, GC {_data.gc_text(gc)}")
+    fig.suptitle(f"Fig. 5a: joint angles vs. arm angle, paper's target, GC {data.gc_text(gc)}")
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out)."""
     def extra(parser):
-        parser.add_argument("--gc", type=st.parse_gc, default=_data.PAPER_GC, help="GC, e.g. +++ (default)")
+        parser.add_argument("--gc", type=st.parse_gc, default=data.PAPER_GC, help="GC, e.g. +++ (default)")
 
-    return st.cli(NAME, __doc__, lambda args: make(args.gc), argv, extra)
+    return st.cli(NAME, __doc__, lambda args: make(args.gc), argv, extra, default=default_out)
 
 
 if __name__ == "__main__":

@@ -14,12 +14,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from . import data
+from . import style as st
 
 NAME = "fig5c_disturbance"
 
@@ -35,19 +34,19 @@ def _endpoint_text(fs, psi: float) -> str:
 
 def make() -> Figure:
     """|delta_q| over the feasible psi, with the optima and the paper's psi marked."""
-    d = _data.disturbance()
+    d = data.disturbance()
     best, best3 = d.solutions.best, d.solutions.best_paper_gc
-    where = _endpoint_text(_data.feasible(_data.PAPER_GC), best3.arm_angle)
+    where = _endpoint_text(data.feasible(data.PAPER_GC), best3.arm_angle)
     fig, ax = plt.subplots(figsize=(10, 5.2), layout="constrained")
     st.shade_intervals(
-        ax, _data.feasible(_data.PAPER_GC).degrees(), "feasible $\\psi$, GC (+,+,+)", alpha=0.12
+        ax, data.feasible(data.PAPER_GC).degrees(), "feasible $\\psi$, GC (+,+,+)", alpha=0.12
     )
     ax.plot(
         st.deg(d.paper_gc.arm_angle),
         d.paper_gc.delta_q_norm,
         color=st.OURS,
         lw=2,
-        label=f"GC {_data.gc_text(_data.PAPER_GC)} (the paper's)",
+        label=f"GC {data.gc_text(data.PAPER_GC)} (the paper's)",
         gid="curve-paper-gc",
     )
     ax.plot(
@@ -56,7 +55,7 @@ def make() -> Figure:
         color=st.OTHER_GC,
         lw=1.6,
         ls="--",
-        label=f"GC {_data.gc_text(best.gc)} (our global optimum's)",
+        label=f"GC {data.gc_text(best.gc)} (our global optimum's)",
         gid="curve-best-gc",
     )
     ax.plot(
@@ -78,7 +77,7 @@ def make() -> Figure:
         color=st.OTHER_GC,
         mec="black",
         gid="opt-global",
-        label=f"global optimum, GC {_data.gc_text(best.gc)}: $\\psi$ = {st.deg(best.arm_angle):.2f} deg, "
+        label=f"global optimum, GC {data.gc_text(best.gc)}: $\\psi$ = {st.deg(best.arm_angle):.2f} deg, "
         f"|$\\delta q$| = {best.objective:.4f}",
     )
     x_paper = st.deg(d.paper_psi)
@@ -116,8 +115,10 @@ def make() -> Figure:
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
-    return st.cli(NAME, __doc__, lambda args: make(), argv)
+def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out)."""
+    return st.cli(NAME, __doc__, lambda args: make(), argv, default=default_out)
 
 
 if __name__ == "__main__":

@@ -6,25 +6,27 @@ evaluation at the default (converged) step count, through the public API and as 
 ``casadi.Function`` call; |delta_q| for 1,000 arm angles at once (closed-form IK over
 the batch, then one mapped call); and the integrator's convergence (change of
 |delta_q| when the step is halved). Every timing is warmed up, repeated, and reported
-as median with min and max. Results go to benchmarks/results/dynamics.json and .md,
-with the machine, CPU and library versions. The issue's budgets: 1 ms, 100 ms, 2 s.
+as median with min and max. Results go to <out>/dynamics.json and .md (default
+``common.results_dir``), with the machine, CPU and library versions. The issue's
+budgets: 1 ms, 100 ms, 2 s. Run ``python -m armangle.bench.dynamics [--out DIR]`` or,
+in a checkout, ``python benchmarks/bench_dynamics.py``.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, stats, timeit, write  # noqa: E402
+from armangle import dynamics as dyn
+from armangle import models
 
-from armangle import dynamics as dyn  # noqa: E402
-from armangle import models  # noqa: E402
-from armangle.space_robot import zhou2015_space  # noqa: E402
+from .common import machine, stats, timeit, write
 
 
 def _time(fn, repeat: int, inner: int) -> dict[str, float]:  # type: ignore[no-untyped-def]
@@ -32,16 +34,20 @@ def _time(fn, repeat: int, inner: int) -> dict[str, float]:  # type: ignore[no-u
 
 
 def _build_once() -> float:
-    robot = zhou2015_space()
+    robot = models.zhou2015_space()
     start = time.perf_counter()
     dyn.symbolic_model(robot)
     dyn.make_disturbance_function(robot)
     return time.perf_counter() - start
 
 
-def main() -> None:
-    """Run the benchmarks and write the results."""
-    robot = zhou2015_space()
+def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
+    """Run the benchmarks and write the results to ``--out`` (default ``default_out``,
+    else ``common.results_dir``)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    args = parser.parse_args(argv)
+    robot = models.zhou2015_space()
     pose, q0 = models.zhou2015_target(), models.zhou2015_q0()
     psi_paper = np.radians(-96.452)
     qf = robot.arm.ik(pose, psi_paper).q
@@ -138,9 +144,10 @@ def main() -> None:
             f"| {n} | {row['delta_q_norm']:.12f} | {row['halving_change']:.2e} | {row['instructions']} | "
             f"{1e6 * row['eval_s']:.1f} us |"
         )
-    write("dynamics", result, "\n".join(lines), header=False)
+    write("dynamics", result, "\n".join(lines), args.out, header=False)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -7,8 +7,9 @@ single-start IPOPT from q0 in both Hessian modes; and multi-start IPOPT (q0, the
 seeded uniform random starts) run until it first reaches the arm-angle objective
 within 1e-6, capped at 50 starts, counted as a failure where it never does. All
 times are wall-clock medians or sums measured in this same run. Results go to
-benchmarks/results/benchmark.{json,md}. Run ``python benchmarks/run.py [--tasks N]
-[--starts N] [--quick]`` or ``armangle bench``.
+<out>/benchmark.{json,md}, by default benchmarks/results/ in a source checkout and
+./armangle-bench/ otherwise (``common.results_dir``). Run ``armangle bench [--tasks N]
+[--starts N] [--quick] [--out DIR]`` or, in a checkout, ``python benchmarks/run.py``.
 """
 
 from __future__ import annotations
@@ -18,16 +19,15 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import timeit, write  # noqa: E402
+from armangle import models, solve
+from armangle.baseline import HESSIAN_MODES, build_nlp, ipopt_full
 
-from armangle import models  # noqa: E402
-from armangle.baseline import HESSIAN_MODES, build_nlp, ipopt_full  # noqa: E402
-from armangle.optimize import solve  # noqa: E402
+from .common import results_dir, timeit, write
 
 #: Multi-start IPOPT counts as having reached the arm-angle objective within this.
 TARGET_GAP = 1e-6
@@ -186,14 +186,20 @@ def markdown(summary, rows, build):
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
+    """``armangle bench``: parse ``argv``, run, print the table and write the results
+    to ``--out`` (default ``default_out``, else :func:`common.results_dir`)."""
+    parser = argparse.ArgumentParser(prog="armangle bench", description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", type=int, default=50, help="random tasks besides the paper's (default 50)")
     parser.add_argument("--starts", type=int, default=50, help="cap of IPOPT starts (default 50)")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle solve")
     parser.add_argument("--seed", type=int, default=2015)
     parser.add_argument("--quick", action="store_true", help="3 tasks, 5 starts: a smoke run (saved only with --out)")
-    parser.add_argument("--out", type=Path, help="directory for the results (default benchmarks/results)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        help="directory for the results (default benchmarks/results/ in a checkout, else ./armangle-bench/)",
+    )
     args = parser.parse_args(argv)
     if args.quick:
         args.tasks, args.starts, args.repeats = 3, 5, 2
@@ -216,7 +222,9 @@ def main(argv: list[str] | None = None) -> int:
     print(md)
     if not args.quick or args.out:
         config = {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
-        write("benchmark", {"config": config, "nlp_build_s": build, "summary": summary, "tasks": rows}, md, args.out)
+        out = args.out or default_out or results_dir()
+        write("benchmark", {"config": config, "nlp_build_s": build, "summary": summary, "tasks": rows}, md, out)
+        print(f"results in {out}", file=sys.stderr)
     return 0
 
 

@@ -13,13 +13,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
+from . import data
+from . import style as st
 
 NAME = "fig5b_feasible_sets"
 BAR = 0.34
@@ -77,9 +76,9 @@ def _endpoints(ax, row: float, pairs, color, solid: bool) -> None:
             )
 
 
-def make(gc: tuple[int, int, int] = _data.PAPER_GC) -> Figure:
+def make(gc: tuple[int, int, int] = data.PAPER_GC) -> Figure:
     """Per-joint feasible psi sets and their intersection, ours against the paper's."""
-    d = _data.feasible_bars(gc)
+    d = data.feasible_bars(gc)
     labels = [f"joint {j + 1}" for j in range(7)] + ["feasible set\n(intersection)"]
     fig, ax = plt.subplots(figsize=(13, 6.2), layout="constrained")
     for k in range(8):
@@ -109,16 +108,18 @@ def make(gc: tuple[int, int, int] = _data.PAPER_GC) -> Figure:
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, frameon=False)
     ax.set_title(
         f"Fig. 5b: feasible arm angles of each joint and their intersection, "
-        f"paper's target, GC {_data.gc_text(gc)}"
+        f"paper's target, GC {data.gc_text(gc)}"
     )
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out)."""
     def extra(parser):
-        parser.add_argument("--gc", type=st.parse_gc, default=_data.PAPER_GC, help="GC, e.g. +++ (default)")
+        parser.add_argument("--gc", type=st.parse_gc, default=data.PAPER_GC, help="GC, e.g. +++ (default)")
 
-    return st.cli(NAME, __doc__, lambda args: make(args.gc), argv, extra)
+    return st.cli(NAME, __doc__, lambda args: make(args.gc), argv, extra, default=default_out)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,7 @@
 """Shared benchmark plumbing: repeated timing with medians, machine description,
-and writing results as JSON and Markdown under benchmarks/results/."""
+writing results as JSON and Markdown, and where results go by default:
+benchmarks/results/ of the source checkout when armangle is imported from one (an
+editable install), else ./armangle-bench/ in the current directory."""
 
 from __future__ import annotations
 
@@ -13,7 +15,29 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-RESULTS = Path(__file__).resolve().parent / "results"
+import casadi
+import numpy
+import scipy
+
+import armangle
+
+#: Default results directory outside a source checkout (relative to the current directory).
+INSTALLED_RESULTS = Path("armangle-bench")
+
+
+def checkout_root() -> Path | None:
+    """The source checkout this package is imported from (src/armangle of an editable
+    install), or None for an installed wheel."""
+    root = Path(__file__).resolve().parents[3]
+    marks = (root / "pyproject.toml", root / "src" / "armangle", root / "benchmarks")
+    return root if all(p.exists() for p in marks) else None
+
+
+def results_dir() -> Path:
+    """Where benchmark results go (and the benchmark figure reads them) by default:
+    the checkout's benchmarks/results/, else ./armangle-bench/."""
+    root = checkout_root()
+    return root / "benchmarks" / "results" if root is not None else Path.cwd() / INSTALLED_RESULTS
 
 
 def machine() -> dict[str, Any]:
@@ -26,12 +50,6 @@ def machine() -> dict[str, Any]:
                 break
     except OSError:
         pass
-    import casadi
-    import numpy
-    import scipy
-
-    import armangle
-
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
@@ -73,8 +91,8 @@ def timeit(fn: Callable[[], Any], repeats: int, warmup: int = 2, inner: int = 1)
 
 def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = None, header: bool = True) -> None:
     """Save ``payload`` (with the machine) as <out>/<name>.json and the table as .md
-    (``out`` defaults to benchmarks/results; ``header`` puts the machine line first)."""
-    out = RESULTS if out is None else Path(out)
+    (``out`` defaults to :func:`results_dir`; ``header`` puts the machine line first)."""
+    out = results_dir() if out is None else Path(out)
     out.mkdir(parents=True, exist_ok=True)
     payload = {"machine": machine(), **payload}
     (out / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")

@@ -1,4 +1,6 @@
-"""Shared look of the figures and the save helper (headless: the Agg backend)."""
+"""Shared look of the figures, the save helper (headless: the Agg backend), and where
+figures go by default: figures/out/ of the source checkout when armangle is imported
+from one (an editable install), else ./armangle-figures/ in the current directory."""
 
 from __future__ import annotations
 
@@ -17,8 +19,10 @@ from numpy.typing import NDArray  # noqa: E402
 
 import armangle  # noqa: E402
 
-#: Where ``regenerate.py`` writes by default (gitignored).
-DEFAULT_OUT = Path(__file__).resolve().parent / "out"
+from ..bench import common as bench_common  # noqa: E402
+
+#: Default output directory outside a source checkout (relative to the current directory).
+INSTALLED_OUT = Path("armangle-figures")
 FORMATS = ("png", "svg")
 DPI = 100
 
@@ -45,6 +49,13 @@ plt.rcParams.update(
         "svg.fonttype": "none",
     }
 )
+
+
+def default_out() -> Path:
+    """Where the figures go by default: the checkout's figures/out/ (gitignored), else
+    ./armangle-figures/."""
+    root = bench_common.checkout_root()
+    return root / "figures" / "out" if root is not None else Path.cwd() / INSTALLED_OUT
 
 
 def deg(x: NDArray[np.float64] | float) -> NDArray[np.float64]:
@@ -113,13 +124,14 @@ def cli(
     build: Callable[[argparse.Namespace], Figure | None],
     argv: Sequence[str] | None = None,
     extra: Callable[[argparse.ArgumentParser], None] | None = None,
+    default: Path | None = None,
 ) -> int:
-    """The ``main()`` of one figure script: ``--out DIR``, ``--formats`` and the
-    script's own options (``extra``); ``build(args)`` makes the figure."""
+    """The ``main()`` of one figure module: ``--out DIR`` (default ``default``, else
+    :func:`default_out`), ``--formats`` and the module's own options (``extra``);
+    ``build(args)`` makes the figure."""
     parser = argparse.ArgumentParser(description=(doc or name).strip().splitlines()[0])
-    parser.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})"
-    )
+    out = default if default is not None else default_out()
+    parser.add_argument("--out", type=Path, default=out, help=f"output directory (default {out})")
     parser.add_argument("--formats", nargs="+", default=list(FORMATS), choices=FORMATS)
     if extra is not None:
         extra(parser)

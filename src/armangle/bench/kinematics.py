@@ -2,21 +2,24 @@
 arm-angle sets for one pose and for a batch, on the zhou2015 and iiwa14 arms.
 
 Each figure is the median of several timed runs after warm-up; results go to
-benchmarks/results/kinematics.{json,md}. Run: ``python benchmarks/bench_kinematics.py``.
+<out>/kinematics.{json,md} (default ``common.results_dir``). Run
+``python -m armangle.bench.kinematics [--quick] [--out DIR]`` or, in a checkout,
+``python benchmarks/bench_kinematics.py``.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
+from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from _common import timeit, write  # noqa: E402
+from armangle import feasible_arm_angles, fk, ik_all, models
+from armangle.feasible import feasible_batch
 
-from armangle import models  # noqa: E402
-from armangle.feasible import feasible_arm_angles, feasible_batch  # noqa: E402
-from armangle.kinematics import fk, ik_all  # noqa: E402
+from .common import timeit, write
 
 TARGETS = {
     "feasible_one_pose_us": 100.0,
@@ -52,8 +55,14 @@ def run(quick: bool = False) -> dict:
     return out
 
 
-def main() -> None:
-    res = run(quick="--quick" in sys.argv)
+def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
+    """Run, print the table and write it to ``--out`` (default ``default_out``, else
+    ``common.results_dir``)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    args = parser.parse_args(argv)
+    res = run(quick=args.quick)
     rows = [
         ("feasible set, one pose, 8 GCs (arrays) [us]", "feasible_one_pose_arrays_us", "< 100"),
         (
@@ -68,9 +77,10 @@ def main() -> None:
     md = "| quantity (median) | zhou2015 | iiwa14 | target |\n|---|---|---|---|\n"
     for label, key, target in rows:
         md += f"| {label} | {res['zhou2015'][key]:.4g} | {res['iiwa14'][key]:.4g} | {target} |\n"
-    write("kinematics", {"results": res, "targets": TARGETS}, md)
+    write("kinematics", {"results": res, "targets": TARGETS}, md, args.out)
     print(md)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

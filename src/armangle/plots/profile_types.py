@@ -3,7 +3,7 @@ self-motion, one panel per type as the paper's caption lists them (a-h): monoton
 (tan type, covering the circle once), tan singular (a jump by 180 deg where numerator
 and denominator vanish together), cyclic (tan or cos type, oscillating), and cos
 singular (|theta| touching 0, a corner). Each panel is a pose of the zhou2015 arm
-found by a seeded search (``_data.profile_panels``): FK of random joint vectors, with
+found by a seeded search (``profile_search.profile_panels``): FK of random joint vectors, with
 theta_2 or theta_6 set to 0 for the singular types, classified from the library's own
 coefficients (``kinematics.joint_coefficients``); the curve is ``armangle.ik`` of that
 pose in its own GC. The dotted line marks the arm angle of the joint vector the pose
@@ -16,13 +16,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from . import data, profile_search
+from . import style as st
 
 NAME = "fig3_profile_types"
 
@@ -37,16 +36,16 @@ def _lone(y: np.ndarray) -> list[int]:
 
 def make() -> Figure:
     """Eight panels, one per profile type of the paper's Fig. 3."""
-    panels = _data.profile_panels()
+    panels = profile_search.profile_panels()
     fig, axes = plt.subplots(2, 4, figsize=(13, 7.6), sharex=True, layout="constrained")
     for p, ax in zip(panels, axes.flat, strict=True):
         x, y = st.deg(p.arm_angle), st.deg(p.theta)
-        singular = p.kind in (_data.TAN_SINGULAR, _data.COS_SINGULAR)
+        singular = p.kind in (profile_search.TAN_SINGULAR, profile_search.COS_SINGULAR)
         # At the singular point itself ik returns theta_1 = 0 (theta_5 = 0) and gives
         # the rotation to theta_3 (theta_7): drawn as a lone dot, not joined to the curve.
         alone = (
             np.flatnonzero(np.abs(p.arm_angle - p.singular_psi) < 1e-12)
-            if p.kind == _data.TAN_SINGULAR
+            if p.kind == profile_search.TAN_SINGULAR
             else []
         )
         xs, ys = st.break_jumps(x, y, 90.0, alone=alone)
@@ -60,7 +59,7 @@ def make() -> Figure:
         ax.set_xticks(np.arange(-180, 181, 90))
         ax.tick_params(labelbottom=True)
         ax.set_title(
-            f"({p.letter}) {p.name}\n" + rf"$\theta_{p.joint + 1}$, GC {_data.gc_text(p.gc)}", loc="left"
+            f"({p.letter}) {p.name}\n" + rf"$\theta_{p.joint + 1}$, GC {data.gc_text(p.gc)}", loc="left"
         )
     handles = [
         plt.Line2D(
@@ -88,8 +87,10 @@ def make() -> Figure:
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
-    return st.cli(NAME, __doc__, lambda args: make(), argv)
+def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out)."""
+    return st.cli(NAME, __doc__, lambda args: make(), argv, default=default_out)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
-"""The benchmark, pictured from benchmarks/results/benchmark.json (``benchmarks/run.py``;
-this script never re-times anything). Left: wall-clock time per task (log scale) of
+"""The benchmark, pictured from the benchmark.json that ``armangle bench`` writes
+(``data.benchmark_json``: benchmarks/results/ in a checkout, else ./armangle-bench/;
+this module never re-times anything). Left: wall-clock time per task (log scale) of
 the arm-angle method (``solve`` over all 8 GCs), of single-start IPOPT from q0 in
 both Hessian modes (x: IPOPT did not succeed), and of multi-start IPOPT until it first reaches the arm-angle
 objective (hollow markers: it never did; the time of all its starts is shown, a lower
@@ -14,13 +15,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from . import data
+from . import style as st
 
 NAME = "benchmark"
 MODES = ("exact", "limited-memory")
@@ -36,14 +36,12 @@ def _series(tasks: list[dict], section: str, key: str) -> np.ndarray:
 
 def make(results: dict | None = None, path: Path | None = None) -> Figure | None:
     """Times per task and objective gaps; None (with a printed reason) without results."""
-    data = results if results is not None else _data.benchmark(path)
-    if data is None:
-        where = path if path is not None else _data.BENCHMARK_JSON
-        print(
-            f"benchmark figure skipped: {where} not found (run `armangle bench` or benchmarks/run.py first)"
-        )
+    res = results if results is not None else data.benchmark(path)
+    if res is None:
+        where = path if path is not None else data.benchmark_json()
+        print(f"benchmark figure skipped: {where} not found (run `armangle bench` first)")
         return None
-    tasks = data["tasks"]
+    tasks = res["tasks"]
     x = np.arange(len(tasks))
     fig, (ax_t, ax_g) = plt.subplots(1, 2, figsize=(13, 6.4), layout="constrained")
     ax_t.plot(
@@ -148,7 +146,7 @@ def make(results: dict | None = None, path: Path | None = None) -> Figure | None
         fontsize=9,
         frameon=False,
     )
-    s = data.get("summary", {})
+    s = res.get("summary", {})
     fig.suptitle(
         f"Benchmark: arm-angle method vs. full 7-joint IPOPT, {len(tasks)} tasks"
         + (
@@ -161,16 +159,22 @@ def make(results: dict | None = None, path: Path | None = None) -> Figure | None
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(
+    argv: list[str] | None = None, default_out: Path | None = None, default_results: Path | None = None
+) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out), from ``--results`` (default ``default_results``, else
+    data.benchmark_json)."""
+
     def extra(parser):
         parser.add_argument(
             "--results",
             type=Path,
-            default=None,
-            help="benchmark JSON (default benchmarks/results/benchmark.json)",
+            default=default_results,
+            help="benchmark JSON (default: benchmark.json where `armangle bench` writes it)",
         )
 
-    return st.cli(NAME, __doc__, lambda args: make(path=args.results), argv, extra)
+    return st.cli(NAME, __doc__, lambda args: make(path=args.results), argv, extra, default=default_out)
 
 
 if __name__ == "__main__":

@@ -15,32 +15,37 @@ iterative call returns one solution of some unknown family; armangle returns all
 global-configuration (GC) families of a pose, each a 1-D continuum in the arm angle:
 it is timed per solution in a batched ``ik_all`` at 8 arm angles, per single call, and
 as exact feasible sets plus one solution inside each non-empty family. Install the peers
-with ``pip install -e ".[peers]"``; they are not test dependencies. Writes
-benchmarks/results/peers.{json,md}.
+with ``pip install "armangle[peers]"`` (``-e ".[peers]"`` in a checkout); they are not
+dependencies of armangle nor of its tests, and each is imported only when it runs: a
+missing one is skipped with a message, and a missing pybullet (whose iiwa URDF every
+solver uses) stops the run with one. Writes <out>/peers.{json,md} (default
+``common.results_dir``). One thread: the BLAS thread variables must be 1 before Python
+starts (``benchmarks/peers.py`` sets them), e.g.
+``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 python -m armangle.bench.peers``.
 """
 
 from __future__ import annotations
 
-import os
+import argparse
+import statistics
+import sys
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+import numpy as np
 
-import argparse  # noqa: E402
-import statistics  # noqa: E402
-import time  # noqa: E402
-import warnings  # noqa: E402
-from collections.abc import Callable  # noqa: E402
-from importlib.metadata import version  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import armangle
+from armangle import SRSArm, urdf
+from armangle.kinematics import arm_angles_from_joints
 
-import numpy as np  # noqa: E402
-from _common import timeit, write  # noqa: E402
+from .common import timeit, write
 
-import armangle  # noqa: E402
-from armangle import SRSArm, urdf  # noqa: E402
-from armangle.kinematics import arm_angles_from_joints  # noqa: E402
+#: How to install the optional peers.
+INSTALL_HINT = "pip install 'armangle[peers]'"
 
 SEED = 2024
 N_POSES = 1000
@@ -50,9 +55,16 @@ TIP = "lbr_iiwa_link_7"
 
 
 def iiwa_urdf() -> Path:
-    import pybullet_data
-
+    """pybullet's kuka_iiwa/model.urdf (pybullet is an optional peer)."""
+    try:
+        import pybullet_data
+    except ImportError as exc:
+        raise PeerMissingError(f"the peers benchmark reads pybullet's iiwa URDF: {INSTALL_HINT}") from exc
     return Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
+
+
+class PeerMissingError(ImportError):
+    """An optional peer that the benchmark cannot run without is not installed."""
 
 
 def pose_errors(chain: urdf.URDFChain, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -269,15 +281,21 @@ def fmt_t(seconds: float) -> str:
     return f"{seconds * 1e6:.3g} us" if seconds < 1e-3 else f"{seconds * 1e3:.3g} ms"
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
+    """Run, print the table and write it to ``--out`` (default ``default_out``, else
+    ``common.results_dir``); exit status 2 with a message when pybullet is missing."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--poses", type=int, default=N_POSES)
     parser.add_argument("--repeats", type=int, default=15)
-    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
     parser.add_argument("--only", nargs="*", default=None, help="peers to run (rtb ikpy ipopt pybullet)")
     args = parser.parse_args(argv)
 
-    path = iiwa_urdf()
+    try:
+        path = iiwa_urdf()
+    except PeerMissingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     arm = SRSArm.from_urdf(path, tip_link=TIP)
     chain = urdf.chain_from_urdf(path, tip_link=TIP)
     rng = np.random.default_rng(SEED)
@@ -299,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             solve, version = make()
         except ImportError as exc:
-            print(f"skipping {name}: {exc}")
+            print(f"skipping {name}, not installed ({INSTALL_HINT}): {exc}")
             continue
         print(f"running {version} ...", flush=True)
         results[name] = run_peer(solve, arm, chain, targets, starts)

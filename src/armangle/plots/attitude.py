@@ -14,14 +14,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
-import _data  # noqa: E402
-import _style as st  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from armangle.cli import PAPER
 
-from armangle.cli import PAPER  # noqa: E402
+from . import data
+from . import style as st
 
 NAME = "base_attitude"
 COLORS = (st.OTHER_GC, st.LIMIT_AVOID, st.IPOPT)
@@ -30,7 +29,7 @@ STYLES = ("-", "--", "-.")
 
 def make() -> Figure:
     """Roll, pitch, yaw of the base over time for the three final joint vectors."""
-    d = _data.attitude()
+    d = data.attitude()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True, layout="constrained")
     names = ("roll", "pitch", "yaw")
     paper_label = (
@@ -40,7 +39,7 @@ def make() -> Figure:
     for k, ax in enumerate(axes):
         for n, run in enumerate(d.runs):
             label = (
-                f"{run.label}: GC {_data.gc_text(run.gc)}, $\\psi$ = {st.deg(run.arm_angle):.1f} deg, "
+                f"{run.label}: GC {data.gc_text(run.gc)}, $\\psi$ = {st.deg(run.arm_angle):.1f} deg, "
                 f"|$\\delta q$| = {run.delta_q_norm:.4f}"
             )
             ax.plot(
@@ -77,8 +76,10 @@ def make() -> Figure:
     return fig
 
 
-def main(argv: list[str] | None = None) -> int:
-    return st.cli(NAME, __doc__, lambda args: make(), argv)
+def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
+    """Make this figure alone and save it to ``--out`` (default ``default_out``, else
+    style.default_out)."""
+    return st.cli(NAME, __doc__, lambda args: make(), argv, default=default_out)
 
 
 if __name__ == "__main__":
