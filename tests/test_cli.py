@@ -72,9 +72,18 @@ def test_paper_text(capsys):
     assert "psi_opt [deg]" in out and "-96.452" in out and "IPOPT exact" in out
 
 
+def test_bench_help_is_the_benchmarks(capsys):
+    """armangle bench hands every argument, --help too, to armangle.bench.run."""
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "--quick" in out and "--out" in out and "--tasks" in out
+
+
 @pytest.mark.slow
 def test_bench_quick_writes_results(tmp_path, capsys):
-    """armangle bench passes its options through to benchmarks/run.py."""
+    """armangle bench passes its options through to armangle.bench.run (smoke mode)."""
     assert main(["bench", "--quick", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "benchmark.json").read_text())
     assert data["summary"]["tasks"] == 4 and data["summary"]["arm_angle_never_worse"]

@@ -1,7 +1,7 @@
-"""figures/: every file is written, headless, and what each figure plots is the library's
-output. The plotted arrays are read back from the matplotlib artists (tagged with a
-gid) of each module's ``make()`` and compared with fresh library calls made here, on a
-robot instance of the test's own."""
+"""armangle.plots (``armangle figures``, the scripts in figures/): every file is written,
+headless, and what each figure plots is the library's output. The plotted arrays are
+read back from the matplotlib artists (tagged with a gid) of each module's ``make()``
+and compared with fresh library calls made here, on a robot instance of the test's own."""
 
 from __future__ import annotations
 
@@ -17,27 +17,25 @@ import pytest
 
 from armangle import fk, ik, models
 from armangle.baseline import ipopt_full
+from armangle.bench import common as bench_common
 from armangle.cli import PAPER
 from armangle.cli import main as cli_main
 from armangle.dynamics import attitude_history, disturbance_curve, make_kinematics_function
 from armangle.feasible import feasible_arm_angles
 from armangle.motion import rpy_from_quaternion
 from armangle.optimize import solve
+from armangle.plots import arm_3d as fig_arm_3d
+from armangle.plots import attitude as fig_attitude
+from armangle.plots import benchmark as fig_benchmark
+from armangle.plots import data as plot_data
+from armangle.plots import disturbance as fig_disturbance
+from armangle.plots import feasible_sets as fig_feasible_sets
+from armangle.plots import joint_curves as fig_joint_curves
+from armangle.plots import profile_search, regenerate, style
+from armangle.plots import profile_types as fig_profile_types
 
-os.environ.setdefault("MPLBACKEND", "Agg")
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "figures"
-sys.path.insert(0, str(FIGURES))
-
-import _data  # noqa: E402
-import fig_arm_3d  # noqa: E402
-import fig_attitude  # noqa: E402
-import fig_benchmark  # noqa: E402
-import fig_disturbance  # noqa: E402
-import fig_feasible_sets  # noqa: E402
-import fig_joint_curves  # noqa: E402
-import fig_profile_types  # noqa: E402
-import regenerate  # noqa: E402
 
 #: Plotted values against fresh library values [deg or 1]: the same computation, so
 #: only round-off differs (degrees conversion, float64 through matplotlib).
@@ -135,12 +133,32 @@ def test_armangle_figures_writes_every_file(tmp_path):
     assert len(list(out.iterdir())) == 2 * len(EVERY_FIGURE)
 
 
+def test_regenerate_lists_every_figure():
+    assert regenerate.FIGURES == EVERY_FIGURE
+
+
 def test_script_runs_headless(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"MPLBACKEND": "Agg"}
+    """The checkout's figures/fig_*.py calls its module of armangle.plots, with no display
+    (and a GUI backend asked for: the figures select Agg themselves)."""
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"MPLBACKEND": "TkAgg"}
     cmd = [sys.executable, str(FIGURES / "fig_feasible_sets.py"), "--out", str(tmp_path), "--formats", "png"]
     run = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "fig5b_feasible_sets.png").stat().st_size > 10_000
+
+
+def test_default_directories(tmp_path, monkeypatch):
+    """In the source checkout the defaults are figures/out/ and benchmarks/results/;
+    installed (no checkout) they are ./armangle-figures/ and ./armangle-bench/."""
+    if bench_common.checkout_root() is not None:
+        assert bench_common.checkout_root() == ROOT
+        assert style.default_out() == ROOT / "figures" / "out"
+        assert plot_data.benchmark_json() == ROOT / "benchmarks" / "results" / "benchmark.json"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(bench_common, "checkout_root", lambda: None)
+    assert style.default_out() == tmp_path / "armangle-figures"
+    assert bench_common.results_dir() == tmp_path / "armangle-bench"
+    assert plot_data.benchmark_json() == tmp_path / "armangle-bench" / "benchmark.json"
 
 
 def test_benchmark_figure_skipped_without_results(tmp_path, capsys):
@@ -152,14 +170,15 @@ def test_benchmark_figure_skipped_without_results(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_benchmark_figure_from_a_real_quick_run(tmp_path):
+    """The checkout's benchmarks/run.py (armangle.bench.run) in its smoke mode, pictured."""
     run = subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick", "--out", str(tmp_path)],
         capture_output=True,
         text=True,
         timeout=600,
     )
-    if run.returncode != 0:
-        pytest.skip(f"benchmarks/run.py --quick failed: {run.stderr.strip().splitlines()[-1]}")
+    assert run.returncode == 0, run.stderr
+    assert "| quantity |" in run.stdout
     data = json.loads((tmp_path / "benchmark.json").read_text())
     fig = fig_benchmark.make(data)
     _, y = finite(artist(fig, "time-arm-angle"))
@@ -230,7 +249,7 @@ def test_profile_panels_show_their_types():
     arm = models.zhou2015()
     fig = fig_profile_types.make()
     psi = grid_deg(0.1)
-    panels = _data.profile_panels()
+    panels = profile_search.profile_panels()
     assert [p.letter for p in panels] == list("abcdefgh")
     for p in panels:
         pose = fk(arm, p.q_source)
