@@ -1,11 +1,27 @@
-"""armangle: exact arm-angle inverse kinematics of 7-DOF SRS arms."""
+"""armangle: exact arm-angle inverse kinematics of 7-DOF SRS arms, and the arm angle that
+disturbs a free-floating satellite least.
 
-from . import dynamics, models, motion, urdf
-from .dynamics import AttitudeHistory, DisturbanceCurve, base_disturbance, disturbance_curve
+The package is layered; each module imports only modules below it (README, Layout):
+
+1. ``configurations``, ``exceptions``, ``intervals``, ``dh``, ``motion``, ``kernels``, ``native``
+2. ``validation``
+3. ``robots`` (the data: :class:`SRSArm`, :class:`SpaceRobot`, :class:`JointLimits`)
+4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``urdf_chain``, ``urdf``, ``presets``
+5. ``dynamics`` (the momentum model), ``disturbance`` (the objective in every form)
+6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solve``, ``tracking``
+7. ``cli``, ``plots``, ``bench``
+"""
+
+from . import arm_plane, configurations, disturbance, dynamics, motion, presets, urdf
+from .arm_plane import ArmPlane
+from .baseline import ipopt_full
+from .configurations import GCS, gc_index, gc_label, parse_gc
+from .disturbance import AttitudeHistory, DisturbanceCurve, attitude_disturbance, attitude_history, disturbance_curve
 from .exceptions import (
     ArmAngleError,
     AttitudeBoundError,
     EmptyFeasibleSetError,
+    IKStatus,
     InvalidArmError,
     InvalidInertiaError,
     InvalidMassError,
@@ -16,61 +32,77 @@ from .exceptions import (
     UnreachablePoseError,
     URDFError,
 )
-from .feasible import FeasibleArmAngles, feasible_arm_angles
+from .feasible import FeasibleArmAngles, FeasibleBatch, feasible_arm_angles, feasible_arm_angles_all, feasible_batch
 from .intervals import IntervalSet
-from .kinematics import IKSolutions, IKStatus, fk, ik, ik_all
+from .kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, ik_all
+from .limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles
 from .motion import TrapezoidalProfile, error_quaternion
-from .optimize import ArmAngleSolution, solve
-from .robots import GCS, SRSArm, gc_label, parse_gc
-from .space_robot import SpaceRobot
+from .robots import JointLimits, SpaceRobot, SRSArm
+from .solve import ArmAngleSolution, solve
 from .tracking import TrackResult, interpolate_poses, track
-from .urdf import space_robot_from_urdf
+from .urdf import arm_from_urdf, space_robot_from_urdf
 from .validation import rotation_from_matrix
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "GCS",
+    "ArmAngleError",
     "ArmAngleSolution",
+    "ArmPlane",
     "AttitudeBoundError",
-    "FeasibleArmAngles",
-    "IntervalSet",
-    "TrackResult",
-    "feasible_arm_angles",
-    "interpolate_poses",
-    "solve",
-    "track",
     "AttitudeHistory",
     "DisturbanceCurve",
+    "EmptyFeasibleSetError",
+    "FeasibleArmAngles",
+    "FeasibleBatch",
+    "IKSolutions",
+    "IKStatus",
+    "IntervalSet",
+    "InvalidArmError",
     "InvalidInertiaError",
     "InvalidMassError",
+    "InvalidRotationError",
+    "JointLimits",
+    "NonFiniteInputError",
+    "NotSRSError",
+    "SRSArm",
+    "ShapeError",
     "SpaceRobot",
+    "TrackResult",
     "TrapezoidalProfile",
-    "base_disturbance",
+    "URDFError",
+    "UnreachablePoseError",
+    "__version__",
+    "arm_angles_from_joints",
+    "arm_from_urdf",
+    "arm_plane",
+    "attitude_disturbance",
+    "attitude_history",
+    "configurations",
+    "dh_frames",
+    "disturbance",
     "disturbance_curve",
     "dynamics",
     "error_quaternion",
-    "motion",
-    "parse_gc",
-    "ArmAngleError",
-    "EmptyFeasibleSetError",
-    "IKSolutions",
-    "IKStatus",
-    "InvalidArmError",
-    "InvalidRotationError",
-    "NonFiniteInputError",
-    "SRSArm",
-    "ShapeError",
-    "UnreachablePoseError",
-    "__version__",
+    "feasible_arm_angles",
+    "feasible_arm_angles_all",
+    "feasible_batch",
     "fk",
+    "gc_index",
     "gc_label",
     "ik",
     "ik_all",
-    "models",
+    "interpolate_poses",
+    "ipopt_full",
+    "limit_avoiding_arm_angle",
+    "limit_avoiding_arm_angles",
+    "motion",
+    "parse_gc",
+    "presets",
     "rotation_from_matrix",
-    "NotSRSError",
-    "URDFError",
+    "solve",
     "space_robot_from_urdf",
+    "track",
     "urdf",
 ]

@@ -2,7 +2,7 @@ r"""The full 7-joint nonlinear program that the arm-angle method is measured aga
 
 DESIGN.md section 6: variables :math:`q_f` within the joint limits, the end-effector
 pose constraint :math:`FK(q_f) = T_d`, and the same objective through the same
-integrator as :mod:`armangle.optimize` (:func:`armangle.dynamics.make_disturbance_function`),
+integrator as :func:`armangle.solve` (:func:`armangle.disturbance.make_disturbance_function`),
 minimized as :math:`|\delta q|^2` (smooth) and reported as :math:`|\delta q|`.
 
 The pose constraint is 6 equalities and one inequality:
@@ -14,9 +14,10 @@ The pose constraint is 6 equalities and one inequality:
 * :math:`\mathrm{tr}(E) \ge 1` removes the 180-degree roots (the trace is 3 at zero
   error, -1 at 180 degrees, and 1 at 90 degrees).
 
-The problem is built once per robot, Hessian mode and integrator steps, with the
-target pose and the start joints as NLP parameters (:func:`build_nlp`), so that
-timing a solve (:func:`solve_nlp`) measures IPOPT, not graph construction. The CasADi
+The problem is built once per Hessian mode and integrator steps for every robot, with
+the target pose, the start joints and the robot's numbers
+(:func:`armangle.dynamics.model_parameters`) as NLP parameters (:func:`build_nlp`), so
+that timing a solve (:func:`solve_nlp`) measures IPOPT, not graph construction. The CasADi
 graph is expanded to SX (``expand=True``). Two Hessian modes: ``"exact"`` (CasADi's
 exact Hessian of the Lagrangian) and ``"limited-memory"`` (IPOPT's L-BFGS).
 """
@@ -30,8 +31,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .dynamics import DEFAULT_STEPS, _cache, make_disturbance_function, make_kinematics_function
-from .space_robot import SpaceRobot
+from .disturbance import DEFAULT_STEPS, make_disturbance_function
+from .dynamics import N_PARAMETERS, make_kinematics_function, model_parameters
+from .robots import JointLimits, SpaceRobot
 from .validation import check_joints, check_pose, raise_for_pose
 
 __all__ = [
@@ -53,11 +55,11 @@ IPOPT_MAX_ITER = 500
 
 
 class BaselineNLP(NamedTuple):
-    """A built NLP: the CasADi solver and its bounds.
+    """A built NLP: the CasADi solver and its constraint bounds.
 
     Attributes:
-        solver: ``casadi.nlpsol`` with IPOPT; parameters p = (vec(T_d) [16], q0 [7]).
-        lbx, ubx: Joint limits [rad].
+        solver: ``casadi.nlpsol`` with IPOPT; parameters p = (vec(T_d) in the satellite
+            frame [16], q_start [7], the robot's model parameters).
         lbg, ubg: Constraint bounds (6 equalities, trace >= 1).
         hessian: The Hessian mode.
         build_time: Seconds to build [s].
@@ -65,8 +67,6 @@ class BaselineNLP(NamedTuple):
     """
 
     solver: ca.Function
-    lbx: NDArray[np.float64]
-    ubx: NDArray[np.float64]
     lbg: NDArray[np.float64]
     ubg: NDArray[np.float64]
     hessian: str
@@ -75,10 +75,10 @@ class BaselineNLP(NamedTuple):
 
 
 class StartResult(NamedTuple):
-    """One IPOPT run.
+    """One IPOPT run from one initial guess.
 
     Attributes:
-        start: Initial joints [rad], shape (7,).
+        initial_guess: IPOPT's initial joints [rad], shape (7,).
         q: Final joints [rad], shape (7,).
         objective: |delta_q| at ``q`` (full integrator).
         constraint_violation: Max violation of the pose constraints and the joint
@@ -89,7 +89,7 @@ class StartResult(NamedTuple):
         wall_time: Seconds spent in the solve [s].
     """
 
-    start: NDArray[np.float64]
+    initial_guess: NDArray[np.float64]
     q: NDArray[np.float64]
     objective: float
     constraint_violation: float
@@ -100,10 +100,10 @@ class StartResult(NamedTuple):
 
 
 class BaselineResult(NamedTuple):
-    """All starts of :func:`ipopt_full`, in the order they ran (q0 first).
+    """All runs of :func:`ipopt_full`, in the order they ran (from q_start first).
 
     Attributes:
-        runs: One :class:`StartResult` per start.
+        runs: One :class:`StartResult` per initial guess.
         best: Index of the best successful run (lowest objective), or -1.
         hessian: The Hessian mode.
     """
@@ -133,38 +133,36 @@ class BaselineResult(NamedTuple):
         return None
 
 
-def _pose_residual(robot: SpaceRobot, q: ca.SX, target: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(6 equality residuals, trace(R_d^T R)) for the tool pose in the base frame."""
-    kin = make_kinematics_function(robot)
-    ee = kin(q, ca.SX.zeros(7), ca.SX.zeros(6))[4]
+def _pose_residual(q: ca.SX, target: ca.SX, params: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(6 equality residuals, trace(R_d^T R)) for the tool pose in the satellite frame."""
+    ee = make_kinematics_function()(q, ca.SX.zeros(7), ca.SX.zeros(6), params)[4]
     rd, pd = target[:3, :3], target[:3, 3]
     e = ca.mtimes(rd.T, ee[:3, :3])
     skew = 0.5 * ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1])
     return ca.vertcat(ee[:3, 3] - pd, skew), ca.trace(e)
 
 
-def build_nlp(robot: SpaceRobot, hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineNLP:
-    """Build (once per robot, Hessian mode and steps; cached) the full-joint NLP.
+_NLPS: dict[tuple[str, int], BaselineNLP] = {}
+
+
+def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineNLP:
+    """Build (once per Hessian mode and steps, for every robot; cached) the full-joint NLP.
 
     Args:
-        robot: The space robot.
         hessian: "exact" or "limited-memory".
         n_steps: Integrator steps of the objective (same default as the arm-angle method).
     """
     if hessian not in HESSIAN_MODES:
         raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {hessian!r}")
-    cache = _cache(robot)
-    key = ("baseline_nlp", hessian, int(n_steps))
-    if key in cache:
-        return cache[key]  # type: ignore[no-any-return]
+    key = (hessian, int(n_steps))
+    if key in _NLPS:
+        return _NLPS[key]
     t0 = time.perf_counter()
-    qf = ca.SX.sym("qf", 7)
-    p = ca.SX.sym("p", 23)
-    target = ca.reshape(p[:16], 4, 4)
-    q0 = p[16:]
-    dist = make_disturbance_function(robot, n_steps)
-    f = ca.sumsqr(dist(q0, qf)[1])
-    eq, tr = _pose_residual(robot, qf, target)
+    qf = ca.SX.sym("q_end", 7)
+    p = ca.SX.sym("p", 23 + N_PARAMETERS)
+    target, q0, params = ca.reshape(p[:16], 4, 4), p[16:23], p[23:]
+    f = ca.sumsqr(make_disturbance_function(n_steps)(q0, qf, params)[1])
+    eq, tr = _pose_residual(qf, target, params)
     g = ca.vertcat(eq, tr)
     opts = {
         "expand": True,
@@ -178,24 +176,21 @@ def build_nlp(robot: SpaceRobot, hessian: str = "exact", n_steps: int = DEFAULT_
     if hessian == "limited-memory":
         opts["ipopt.hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol(f"armangle_baseline_{hessian.replace('-', '_')}", "ipopt", {"x": qf, "p": p, "f": f, "g": g}, opts)
-    arm = robot.arm
     nlp = BaselineNLP(
         solver,
-        arm.lower.copy(),
-        arm.upper.copy(),
         np.r_[np.zeros(6), 1.0],
         np.r_[np.zeros(6), np.inf],
         hessian,
         time.perf_counter() - t0,
-        ca.Function("baseline_constraints", [qf, p], [g], ["qf", "p"], ["g"]),
+        ca.Function("baseline_constraints", [qf, p], [g], ["q_end", "p"], ["g"]),
     )
-    cache[key] = nlp
+    _NLPS[key] = nlp
     return nlp
 
 
-def _params(robot: SpaceRobot, pose: NDArray[np.float64], q0: NDArray[np.float64]) -> NDArray[np.float64]:
-    target_base = robot.mount @ pose  # the pose is given in the arm's world frame
-    return np.r_[target_base.ravel(order="F"), q0]
+def _params(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64]) -> NDArray[np.float64]:
+    target = robot.mount @ pose  # the pose is given in the arm's world frame
+    return np.r_[target.ravel(order="F"), q_start, model_parameters(robot)]
 
 
 def constraint_violation(robot: SpaceRobot, pose: ArrayLike, q: ArrayLike) -> float:
@@ -203,53 +198,54 @@ def constraint_violation(robot: SpaceRobot, pose: ArrayLike, q: ArrayLike) -> fl
     inequality and the joint limits [rad]."""
     pose = check_pose(pose)
     q = check_joints(q)
-    nlp = build_nlp(robot, "limited-memory")
+    nlp = build_nlp("limited-memory")
     g = np.asarray(nlp.constraints(q, _params(robot, pose, np.zeros(7)))).ravel()
     viol = max(np.abs(g[:6]).max(), max(0.0, 1.0 - g[6]))
     lim = max(0.0, float((robot.arm.lower - q).max()), float((q - robot.arm.upper).max()))
     return float(max(viol, lim))
 
 
-def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q0: NDArray[np.float64],
-              start: NDArray[np.float64]) -> StartResult:
-    """One IPOPT solve from ``start``; the objective is recomputed with the full
-    integrator and the constraint violation checked independently of IPOPT's report."""
-    p = _params(robot, pose, q0)
+def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+              initial_guess: NDArray[np.float64], limits: JointLimits | None = None) -> StartResult:
+    """One IPOPT solve from ``initial_guess`` within ``limits`` (default the arm's); the
+    constraint violation is checked independently of IPOPT's report."""
+    p = _params(robot, pose, q_start)
+    lim = robot.arm.joint_limits if limits is None else limits
     t0 = time.perf_counter()
-    sol = nlp.solver(x0=start, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+    sol = nlp.solver(x0=initial_guess, p=p, lbx=lim.lower, ubx=lim.upper, lbg=nlp.lbg, ubg=nlp.ubg)
     wall = time.perf_counter() - t0
     stats = nlp.solver.stats()
     q = np.asarray(sol["x"]).ravel()
     g = np.asarray(sol["g"]).ravel()
     viol = max(np.abs(g[:6]).max(), max(0.0, 1.0 - g[6]))
-    viol = max(viol, float(np.maximum(nlp.lbx - q, 0).max()), float(np.maximum(q - nlp.ubx, 0).max()))
+    viol = max(viol, float(np.maximum(lim.lower - q, 0).max()), float(np.maximum(q - lim.upper, 0).max()))
     objective = float(np.sqrt(float(sol["f"])))
     status = str(stats.get("return_status", "unknown"))
     success = bool(stats.get("success", False)) and bool(viol <= 1e-8)
-    return StartResult(start.copy(), q, objective, float(viol), int(stats.get("iter_count", -1)), status, success, wall)
+    return StartResult(initial_guess.copy(), q, objective, float(viol), int(stats.get("iter_count", -1)), status, success, wall)
 
 
 def ipopt_full(
     robot: SpaceRobot,
     pose: ArrayLike,
     q_start: ArrayLike,
-    starts: int | ArrayLike = 0,
+    initial_guesses: int | ArrayLike = 0,
     *,
     rng: np.random.Generator | None = None,
     hessian: str = "exact",
     n_steps: int = DEFAULT_STEPS,
     stop_at: float | None = None,
 ) -> BaselineResult:
-    """The full 7-joint IPOPT baseline from q_start and from random starts.
+    """The full 7-joint IPOPT baseline from q_start and from further initial guesses.
 
     Args:
         robot: The space robot.
         pose: Target tool pose in the arm's world frame, shape (4, 4).
         q_start: Start joints of the motion [rad], shape (7,); also the first
             initial guess.
-        starts: Number of further random initial guesses, uniform within the limits
-            (drawn from ``rng``), or an array (n, 7) of initial guesses.
-        rng: Generator for random starts (required when ``starts`` is a positive int).
+        initial_guesses: Number of further random initial guesses, uniform within the
+            limits (drawn from ``rng``), or an array (n, 7) of them.
+        rng: Generator for random guesses (required when ``initial_guesses`` is a positive int).
         hessian: "exact" or "limited-memory".
         n_steps: Integrator steps of the objective.
         stop_at: Stop after the first successful run whose objective is at or below
@@ -261,13 +257,14 @@ def ipopt_full(
     raise_for_pose(pose)
     q0 = check_joints(q_start, "q_start")
     arm = robot.arm
-    if isinstance(starts, (int, np.integer)):
-        if starts > 0 and rng is None:
-            raise ValueError("random starts need rng=np.random.default_rng(seed)")
-        guesses = rng.uniform(arm.lower, arm.upper, size=(int(starts), 7)) if starts > 0 else np.empty((0, 7))
+    if isinstance(initial_guesses, (int, np.integer)):
+        n = int(initial_guesses)
+        if n > 0 and rng is None:
+            raise ValueError("random initial guesses need rng=np.random.default_rng(seed)")
+        guesses = rng.uniform(arm.lower, arm.upper, size=(n, 7)) if n > 0 and rng is not None else np.empty((0, 7))
     else:
-        guesses = check_joints(starts, "starts").reshape(-1, 7)
-    nlp = build_nlp(robot, hessian, n_steps)
+        guesses = check_joints(initial_guesses, "initial_guesses").reshape(-1, 7)
+    nlp = build_nlp(hessian, n_steps)
     runs: list[StartResult] = []
     best, best_f = -1, np.inf
     for x0 in np.vstack([q0[None, :], guesses]):

@@ -1,212 +1,176 @@
-r"""CasADi model of a free-floating space robot and the base-disturbance objective.
+r"""CasADi momentum model of a free-floating space robot: an SRS arm on a satellite.
 
-Everything here is built from a :class:`~armangle.space_robot.SpaceRobot` as CasADi SX
-expressions, wrapped in named ``casadi.Function`` objects, and cached per robot
-instance (the cache holds the robot weakly). Conventions:
+Every function here is built once for the SRS structure and takes the robot's numbers
+as an input ``params`` (:func:`model_parameters`: DH lengths, joint signs and offsets,
+mount, tool, link masses, centres of mass and inertias, satellite mass and inertia), so
+one compiled function serves every :class:`~armangle.robots.SpaceRobot`: a new payload
+or a URDF-loaded robot needs no new graph and no new compilation. Passing a robot to a
+``make_*`` factory instead binds its parameters (a thin wrapper that calls the shared
+function).
 
-* All vectors are in **base coordinates** (axes of the base frame B, origin at the
-  base's centre of mass; see :mod:`armangle.space_robot`).
-* The base twist is ``[v_b; w_b]``: the velocity of the base's centre of mass and the
-  base's angular velocity, both in base coordinates (the body twist of B, which is
-  also Pinocchio's ``LOCAL`` free-flyer velocity).
-* Momentum is ``[P; L]``: linear momentum and angular momentum about the base's
-  centre of mass, in base coordinates. With the base twist as above,
-  ``[P; L] = H_b [v_b; w_b] + H_bm dq`` (Umetani & Yoshida 1989), H_b (6x6) the
-  spatial inertia of the locked system about B's origin, H_bm (6x7) the coupling.
-  The momentum about the inertial origin is zero exactly when ``[P; L]`` is (it is
-  ``[P; L + x_b x P]``), so the zero-momentum base twist is
-  ``-H_b^{-1} H_bm dq`` (DESIGN.md section 4).
+Conventions (frames in :mod:`armangle.robots`):
+
+* All vectors are in **satellite coordinates** (axes of the satellite frame S, origin at
+  the satellite's centre of mass).
+* The satellite twist is ``[v_s; w_s]``: the velocity of the satellite's centre of mass
+  and its angular velocity, both in satellite coordinates (the body twist of S, which
+  is Pinocchio's ``LOCAL`` free-flyer velocity).
+* Momentum is ``[P; L]``: linear momentum and angular momentum about the satellite's
+  centre of mass, in satellite coordinates. With the twist as above,
+  ``[P; L] = H_s [v_s; w_s] + H_sm dq`` (Umetani & Yoshida 1989 write H_b, H_bm), H_s
+  (6x6) the spatial inertia of the locked system about S's origin, H_sm (6x7) the
+  coupling. The momentum about the inertial origin is zero exactly when ``[P; L]`` is,
+  so the zero-momentum satellite twist is ``-H_s^{-1} H_sm dq`` (DESIGN.md section 4).
 * The generalized Jacobian J* (6x7) maps joint rates to the end-effector twist
-  ``[v_e; w_e]`` (velocity of the tool point relative to the inertial frame and the
-  tool's angular velocity) under zero momentum, in base coordinates:
-  ``J* = J_m - J_b H_b^{-1} H_bm``. Multiply by ``blockdiag(R_b, R_b)`` for inertial
-  coordinates.
+  ``[v_e; w_e]`` under zero momentum, in satellite coordinates:
+  ``J* = J_m - J_s H_s^{-1} H_sm``.
 
-The zero-momentum base twist is solved through the Schur complement of H_b rather
-than a 6x6 solve: with ``M`` the total mass, ``c`` the system's centre of mass,
-``P_m``, ``L_m`` the momentum of the joint motion with the base held still,
+The zero-momentum twist is solved through the Schur complement of H_s rather than a 6x6
+solve: with ``M`` the total mass, ``c`` the system's centre of mass, ``P_m``, ``L_m`` the
+momentum of the joint motion with the satellite held still,
 
-.. math:: I_c\, w_b = -(L_m - c \times P_m), \qquad v_b = c \times w_b - P_m / M,
+.. math:: I_c\, w_s = -(L_m - c \times P_m), \qquad v_s = c \times w_s - P_m / M,
 
-where ``I_c`` is the locked system's inertia about ``c`` (symmetric positive
-definite, solved by its adjugate).
-
-**The objective.** The joints move on the line ``q(s) = q0 + s (qf - q0)``; since the
-zero-momentum relation is linear and homogeneous in the rates, the base attitude
-depends on the path only, not on the timing, and it obeys
-``dQ/ds = 1/2 Q (x) (0, w_b(s))`` with ``w_b(s) = -[I_c^{-1} (L_m - c x P_m)](q(s), qf - q0)``.
-:func:`make_disturbance_function` integrates this from ``Q = 1`` with ``n_steps``
-sixth-order Magnus steps in s (:mod:`armangle.motion`), unrolled into one SX graph,
-and returns ``|delta_q|``, the vector part of the error quaternion of eq. 4.4 between
-the start and end attitudes. :func:`attitude_history` integrates in time instead,
-along the trapezoidal profile, for the history; the two agree to integrator
-tolerance (tested).
+where ``I_c`` is the locked system's inertia about ``c`` (symmetric positive definite,
+solved by its adjugate).
 """
 
 from __future__ import annotations
 
-import weakref
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from .kinematics import ik
-from .motion import (
-    GAUSS_NODES,
-    TrapezoidalProfile,
-    error_quaternion,
-    joint_trajectory,
-    magnus_generic,
-    magnus_step_vector,
-    quaternion_from_rotation_vector,
-    quaternion_multiply,
-    time_grid,
-)
-from .robots import DH_ALPHA
-from .space_robot import SpaceRobot
-from .validation import check_joints, check_pose
+from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
+from .robots import SpaceRobot
 
 __all__ = [
-    "DEFAULT_HISTORY_STEPS",
-    "DEFAULT_STEPS",
-    "AttitudeHistory",
-    "DisturbanceCurve",
-    "SpaceRobotModel",
-    "attitude_history",
-    "base_disturbance",
-    "disturbance_curve",
-    "make_base_rate_function",
-    "make_base_twist_function",
-    "make_disturbance_function",
-    "make_disturbance_map",
+    "PARAMETER_LAYOUT",
+    "N_PARAMETERS",
+    "SpaceModel",
+    "bind",
     "make_generalized_jacobian_function",
     "make_inertia_function",
     "make_kinematics_function",
     "make_momentum_function",
+    "make_satellite_rate_function",
+    "make_satellite_twist_function",
+    "model_parameters",
+    "satellite_rate",
     "symbolic_model",
 ]
 
-#: Sixth-order Magnus steps in the path parameter of the objective (3 base-rate
-#: evaluations each). Halving the step from here changes |delta_q| by ~1e-11 on the
-#: paper's example and by < 1e-9 for moves from the mid-range start to random targets
-#: within the limits (tests/test_dynamics.py::test_disturbance_converges). Moves
-#: from one joint limit to the other (up to 340 deg per joint) need about twice as
-#: many steps for the same accuracy: pass ``n_steps``.
-DEFAULT_STEPS = 12
-#: Magnus steps in time of :func:`attitude_history` (over the whole profile).
-DEFAULT_HISTORY_STEPS = 200
-#: Threads of the mapped objective (casadi ``map(..., "thread", n)``).
-MAP_THREADS = 2
-#: Below this squared step angle [rad^2] the quaternion exponential uses its Taylor
-#: series (relative truncation error < 1e-18), avoiding 0/0 and keeping derivatives finite.
-_EXP_SERIES_BELOW = 1e-6
+#: Layout of :func:`model_parameters`: (name, length) in order. Rotations are stored
+#: column-major (CasADi's order), inertias as (xx, yy, zz, xy, xz, yz).
+PARAMETER_LAYOUT: tuple[tuple[str, int], ...] = (
+    ("dh_lengths", 4),  # d_bs, d_se, d_ew, d_wt [m]
+    ("joint_sign", 7),
+    ("joint_offset", 7),  # [rad]
+    ("dh0_rotation", 9),  # DH frame 0 in the satellite frame
+    ("dh0_position", 3),  # [m]
+    ("tool_rotation", 9),  # tool in DH frame 7
+    ("tool_position", 3),  # [m]
+    ("link_mass", 7),  # [kg]
+    ("link_com", 21),  # link i's centre of mass in frame i [m], row i
+    ("link_inertia", 42),  # about the centre of mass, frame i's axes [kg m^2]
+    ("satellite_mass", 1),  # [kg]
+    ("satellite_inertia", 6),  # about its centre of mass, satellite axes [kg m^2]
+)
+#: Length of the parameter vector.
+N_PARAMETERS = sum(n for _, n in PARAMETER_LAYOUT)
+_SYM = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 
 
-class SpaceRobotModel(NamedTuple):
-    """The cached CasADi functions of one robot (see the ``make_*`` factories)."""
-
-    kinematics: ca.Function
-    momentum: ca.Function
-    inertia: ca.Function
-    generalized_jacobian: ca.Function
-    base_twist: ca.Function
-    base_rate: ca.Function
+def _sym6(m: NDArray[np.float64]) -> list[float]:
+    return [float(m[i, j]) for i, j in _SYM]
 
 
-class AttitudeHistory(NamedTuple):
-    """Base attitude along a timed joint motion.
-
-    Attributes:
-        delta_q_norm: |delta_q| between start and end attitude (eq. 4.4), float.
-        delta_q: Vector part of the error quaternion, shape (3,).
-        times: Step boundaries [s], shape (n + 1,).
-        quaternions: Base attitude (wxyz, base to inertial) at ``times``, shape (n + 1, 4).
-        joints: Joint positions at ``times`` [rad], shape (n + 1, 7).
-    """
-
-    delta_q_norm: float
-    delta_q: NDArray[np.float64]
-    times: NDArray[np.float64]
-    quaternions: NDArray[np.float64]
-    joints: NDArray[np.float64]
+def model_parameters(robot: SpaceRobot) -> NDArray[np.float64]:
+    """The robot's numbers as the ``params`` input of every function here, shape
+    (:data:`N_PARAMETERS`,), in the order of :data:`PARAMETER_LAYOUT`."""
+    arm = robot.arm
+    dh0, tool = robot.dh0_in_satellite, arm.tool_transform
+    parts = [
+        [arm.d_bs, arm.d_se, arm.d_ew, arm.d_wt],
+        arm.joint_sign, arm.joint_offset,
+        dh0[:3, :3].ravel(order="F"), dh0[:3, 3], tool[:3, :3].ravel(order="F"), tool[:3, 3],
+        robot.link_mass, robot.link_com.ravel(),
+        np.concatenate([_sym6(i) for i in robot.link_inertia]),
+        [robot.satellite_mass], _sym6(robot.satellite_inertia),
+    ]
+    return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
 
 
-class DisturbanceCurve(NamedTuple):
-    """|delta_q| over arm angles for one pose and GC.
+class _Params(NamedTuple):
+    """The parameter vector unpacked into CasADi expressions."""
 
-    Attributes:
-        arm_angle: psi [rad], shape (n,).
-        delta_q_norm: |delta_q|, NaN where the IK has no solution within the limits, shape (n,).
-        q: IK joints [rad] (NaN where invalid), shape (n, 7).
-        within_limits: IK valid and within the joint limits, shape (n,).
-    """
-
-    arm_angle: NDArray[np.float64]
-    delta_q_norm: NDArray[np.float64]
-    q: NDArray[np.float64]
-    within_limits: NDArray[np.bool_]
-
-
-_CACHE: weakref.WeakKeyDictionary[SpaceRobot, dict[Any, Any]] = weakref.WeakKeyDictionary()
+    d: list[ca.SX]  # DH offsets d_1..d_7 (zeros where the SRS structure has none)
+    sign: ca.SX
+    offset: ca.SX
+    dh0_rot: ca.SX
+    dh0_pos: ca.SX
+    tool_rot: ca.SX
+    tool_pos: ca.SX
+    mass: ca.SX
+    com: list[ca.SX]
+    inertia: list[ca.SX]
+    sat_mass: ca.SX
+    sat_inertia: ca.SX
 
 
-def _cache(robot: SpaceRobot) -> dict[Any, Any]:
-    if not isinstance(robot, SpaceRobot):
-        raise TypeError(f"robot must be a SpaceRobot, got {type(robot).__name__}")
-    entry = _CACHE.get(robot)
-    if entry is None:
-        entry = {}
-        _CACHE[robot] = entry
-    return entry
+def _symmetric(v: ca.SX) -> ca.SX:
+    return ca.vertcat(ca.horzcat(v[0], v[3], v[4]), ca.horzcat(v[3], v[1], v[5]), ca.horzcat(v[4], v[5], v[2]))
 
 
-def _snap(x: float) -> float:
-    """Round cos/sin of the DH twists to the exact 0 and +-1 they are, so that the SX
-    graph simplifies multiplications by them away."""
-    r = round(x)
-    return float(r) if abs(x - r) < 1e-14 else float(x)
+def _unpack(p: ca.SX) -> _Params:
+    at, parts = 0, {}
+    for name, n in PARAMETER_LAYOUT:
+        parts[name] = p[at:at + n]
+        at += n
+    dl = parts["dh_lengths"]
+    zero = ca.SX(0)
+    return _Params(
+        [dl[0], zero, dl[1], zero, dl[2], zero, dl[3]],
+        parts["joint_sign"], parts["joint_offset"],
+        ca.reshape(parts["dh0_rotation"], 3, 3), parts["dh0_position"],
+        ca.reshape(parts["tool_rotation"], 3, 3), parts["tool_position"],
+        parts["link_mass"],
+        [parts["link_com"][3 * i:3 * i + 3] for i in range(7)],
+        [_symmetric(parts["link_inertia"][6 * i:6 * i + 6]) for i in range(7)],
+        parts["satellite_mass"], _symmetric(parts["satellite_inertia"]),
+    )
+
+
+def joint_rotation(theta: ca.SX, i: int) -> ca.SX:
+    """``Rz(theta) Rx(alpha_i)`` of joint i (0-based) as a CasADi matrix: the formula of
+    :func:`armangle.dh.dh_rotation` with the exact twist constants."""
+    rows = dh_rotation(ca.cos(theta), ca.sin(theta), float(DH_COS_ALPHA[i]), float(DH_SIN_ALPHA[i]))
+    return ca.vertcat(*(ca.horzcat(*r) for r in rows))
 
 
 class _Chain(NamedTuple):
-    rot: list[ca.SX]  # R_0..R_7, base coordinates
+    rot: list[ca.SX]  # R_0..R_7, satellite coordinates
     org: list[ca.SX]  # origins o_0..o_7
     axis: list[ca.SX]  # k_1..k_7: joint axis (with joint_sign) through o_{i-1}
     com: list[ca.SX]  # r_1..r_7
-    inertia: list[ca.SX]  # link inertia about its CoM, base axes
-    ee: ca.SX  # 4x4 tool pose in base frame
+    inertia: list[ca.SX]  # link inertia about its CoM, satellite axes
+    ee: ca.SX  # 4x4 tool pose in the satellite frame
 
 
-def _chain(robot: SpaceRobot, q: ca.SX) -> _Chain:
-    arm = robot.arm
-    t0 = robot.dh0_in_base
-    rot = [ca.SX(ca.DM(t0[:3, :3]))]
-    org = [ca.SX(ca.DM(t0[:3, 3]))]
-    axis: list[ca.SX] = []
+def _chain(par: _Params, q: ca.SX) -> _Chain:
+    rot, org, axis = [par.dh0_rot], [par.dh0_pos], []
     for i in range(7):
-        th = arm.joint_sign[i] * q[i] + arm.joint_offset[i]
-        c, s = ca.cos(th), ca.sin(th)
-        ca_, sa = _snap(np.cos(DH_ALPHA[i])), _snap(np.sin(DH_ALPHA[i]))
-        r = rot[-1]
-        x, y, z = r[:, 0], r[:, 1], r[:, 2]
-        # Columns of R Rz(theta) Rx(alpha).
-        cx = c * x + s * y
-        cy = -s * x + c * y
-        new = ca.horzcat(cx, ca_ * cy + sa * z, -sa * cy + ca_ * z)
-        axis.append(arm.joint_sign[i] * z)
-        org.append(org[-1] + arm.dh_d[i] * z)
-        rot.append(new)
-    com, inertia = [], []
-    for i in range(7):
-        r = rot[i + 1]
-        com.append(org[i + 1] + ca.mtimes(r, ca.DM(robot.link_com[i])))
-        inertia.append(ca.mtimes([r, ca.DM(robot.link_inertia[i]), r.T]))
-    tool = arm.tool_transform
-    ee = ca.vertcat(
-        ca.horzcat(ca.mtimes(rot[7], ca.DM(tool[:3, :3])), org[7] + ca.mtimes(rot[7], ca.DM(tool[:3, 3]))),
-        ca.DM([[0.0, 0.0, 0.0, 1.0]]),
-    )
+        r = ca.mtimes(rot[-1], joint_rotation(par.sign[i] * q[i] + par.offset[i], i))
+        z = rot[-1][:, 2]
+        axis.append(par.sign[i] * z)
+        org.append(org[-1] + par.d[i] * z)
+        rot.append(r)
+    com = [org[i + 1] + ca.mtimes(rot[i + 1], par.com[i]) for i in range(7)]
+    inertia = [ca.mtimes([rot[i + 1], par.inertia[i], rot[i + 1].T]) for i in range(7)]
+    ee = ca.vertcat(ca.horzcat(ca.mtimes(rot[7], par.tool_rot), org[7] + ca.mtimes(rot[7], par.tool_pos)),
+                    ca.DM([[0.0, 0.0, 0.0, 1.0]]))
     return _Chain(rot, org, axis, com, inertia, ee)
 
 
@@ -216,13 +180,10 @@ class _Velocities(NamedTuple):
     ee_twist: ca.SX  # [v_e; w_e] of the tool point
 
 
-def _velocities(
-    robot: SpaceRobot, ch: _Chain, dq: ca.SX, v_b: ca.SX | None, w_b: ca.SX | None
-) -> _Velocities:
-    """Forward velocity recursion; ``v_b = w_b = None`` means a base at rest."""
-    w = ca.SX.zeros(3) if w_b is None else w_b
-    v = ca.SX.zeros(3) if v_b is None else v_b
-    v_org = v + ca.cross(w, ch.org[0]) if w_b is not None else v
+def _velocities(ch: _Chain, dq: ca.SX, v_s: ca.SX, w_s: ca.SX) -> _Velocities:
+    """Forward velocity recursion from the satellite twist."""
+    w = w_s
+    v_org = v_s + ca.cross(w_s, ch.org[0])
     omega, com_vel = [], []
     for i in range(7):
         w = w + ch.axis[i] * dq[i]
@@ -230,21 +191,16 @@ def _velocities(
         v_org = v_org + ca.cross(w, ch.org[i + 1] - ch.org[i])
         omega.append(w)
         com_vel.append(v_org + ca.cross(w, ch.com[i] - ch.org[i + 1]))
-    p_ee = ch.ee[:3, 3]
-    v_ee = v_org + ca.cross(w, p_ee - ch.org[7])
+    v_ee = v_org + ca.cross(w, ch.ee[:3, 3] - ch.org[7])
     return _Velocities(omega, com_vel, ca.vertcat(v_ee, w))
 
 
-def _momentum(robot: SpaceRobot, ch: _Chain, vel: _Velocities, v_b: ca.SX | None, w_b: ca.SX | None) -> ca.SX:
-    """[P; L about the base CoM] in base coordinates."""
-    p = ca.SX.zeros(3)
-    ang = ca.SX.zeros(3)
-    if v_b is not None:
-        p = p + robot.base_mass * v_b
-    if w_b is not None:
-        ang = ang + ca.mtimes(ca.DM(robot.base_inertia), w_b)
+def _momentum(par: _Params, ch: _Chain, vel: _Velocities, v_s: ca.SX, w_s: ca.SX) -> ca.SX:
+    """[P; L about the satellite's CoM] in satellite coordinates, as a direct sum over bodies."""
+    p = par.sat_mass * v_s
+    ang = ca.mtimes(par.sat_inertia, w_s)
     for i in range(7):
-        mv = robot.link_mass[i] * vel.com_vel[i]
+        mv = par.mass[i] * vel.com_vel[i]
         p = p + mv
         ang = ang + ca.mtimes(ch.inertia[i], vel.omega[i]) + ca.cross(ch.com[i], mv)
     return ca.vertcat(p, ang)
@@ -265,407 +221,199 @@ def _solve_spd3(a: ca.SX, b: ca.SX) -> ca.SX:
     return ca.vertcat(x0, x1, x2) / det
 
 
-def _spread(c: Any) -> Any:
+def _spread(c: ca.SX) -> ca.SX:
     """|c|^2 E - c c^T: the parallel-axis term of a unit point mass at c."""
     return ca.dot(c, c) * ca.DM.eye(3) - ca.mtimes(c, c.T)
 
 
-def _shift_composite(io: Any, h: Any, mass: float, p: Any) -> tuple[Any, Any]:
+def _shift_composite(io: ca.SX, h: ca.SX, mass: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
     """Inertia about the origin and first moment of a composite moved by p (a translation)."""
     io = io + mass * _spread(p) + 2 * ca.dot(p, h) * ca.DM.eye(3) - ca.mtimes(p, h.T) - ca.mtimes(h, p.T)
     return io, h + mass * p
 
 
-def _zero_momentum_twist(robot: SpaceRobot, q: ca.SX, dq: ca.SX) -> tuple[ca.SX, ca.SX]:
-    r"""(v_b, w_b) under zero momentum, by a composite-rigid-body recursion.
+def _zero_momentum_twist(par: _Params, q: ca.SX, dq: ca.SX) -> tuple[ca.SX, ca.SX]:
+    r"""(v_s, w_s) under zero momentum, by a composite-rigid-body recursion.
 
     A backward pass over j = 7..1 carries, in DH frame j-1 and about its origin, the
     composite of links j..7 (mass, first moment ``h``, inertia about the origin
-    ``I_o``) and the momentum ``[P_m; L_m]`` of joints j..7 with the base at rest.
+    ``I_o``) and the momentum ``[P_m; L_m]`` of joints j..7 with the satellite at rest.
     Joint j turns the composite rigidly about z_{j-1}, adding
     ``sigma_j dq_j [e_z x h; I_o e_z]``. Moving a frame back is the rotation
-    ``Rz(theta_j) Rx(alpha_j)`` (with constant 0/+-1 entries that the SX graph
-    simplifies) and a shift by d_j along z. About half the operations of the
-    direct sum over links (:func:`_momentum`, which is kept for H_b and H_bm, so the
-    two cross-check each other in the tests). Then the Schur complement of the
+    :func:`joint_rotation` and a shift by d_j along z. About half the operations of the
+    direct sum over links (:func:`_momentum`, which is kept for H_s and H_sm, so that
+    the two cross-check each other in the tests). Then the Schur complement of the
     module docstring.
     """
-    arm = robot.arm
-    mass = 0.0
-    h = ca.SX.zeros(3)
-    io = ca.SX.zeros(3, 3)
-    pm = ca.SX.zeros(3)
-    lm = ca.SX.zeros(3)
+    mass: ca.SX = ca.SX(0)
+    h, io = ca.SX.zeros(3), ca.SX.zeros(3, 3)
+    pm, lm = ca.SX.zeros(3), ca.SX.zeros(3)
     for j in range(6, -1, -1):
-        cj = robot.link_com[j]
-        mass += robot.link_mass[j]
-        h = h + robot.link_mass[j] * ca.DM(cj)
-        io = io + ca.DM(robot.link_inertia[j] + robot.link_mass[j] * (cj @ cj * np.eye(3) - np.outer(cj, cj)))
-        th = arm.joint_sign[j] * q[j] + arm.joint_offset[j]
-        c, s = ca.cos(th), ca.sin(th)
-        cal, sal = _snap(np.cos(DH_ALPHA[j])), _snap(np.sin(DH_ALPHA[j]))
-        rot = ca.vertcat(
-            ca.horzcat(c, -s * cal, s * sal), ca.horzcat(s, c * cal, -c * sal), ca.horzcat(0, sal, cal)
-        )
-        h = ca.mtimes(rot, h)
+        cj, mj = par.com[j], par.mass[j]
+        mass = mass + mj
+        h = h + mj * cj
+        io = io + par.inertia[j] + mj * _spread(cj)
+        rot = joint_rotation(par.sign[j] * q[j] + par.offset[j], j)
+        h, pm, lm = ca.mtimes(rot, h), ca.mtimes(rot, pm), ca.mtimes(rot, lm)
         io = ca.mtimes([rot, io, rot.T])
-        pm = ca.mtimes(rot, pm)
-        lm = ca.mtimes(rot, lm)
-        d = arm.dh_d[j]
-        if d != 0.0:
-            p = ca.DM([0.0, 0.0, d])
+        if j % 2 == 0:  # d_j is zero on joints 2, 4, 6 (the SRS structure)
+            p = ca.vertcat(0, 0, par.d[j])
             io, h = _shift_composite(io, h, mass, p)
             lm = lm + ca.cross(p, pm)
-        rate = arm.joint_sign[j] * dq[j]
+        rate = par.sign[j] * dq[j]
         pm = pm + rate * ca.vertcat(-h[1], h[0], 0)
         lm = lm + rate * io[:, 2]
-    t0 = robot.dh0_in_base
-    r0, o0 = ca.DM(t0[:3, :3]), ca.DM(t0[:3, 3])
+    r0, o0 = par.dh0_rot, par.dh0_pos
     io, h = _shift_composite(ca.mtimes([r0, io, r0.T]), ca.mtimes(r0, h), mass, o0)
     pm = ca.mtimes(r0, pm)
     lm = ca.mtimes(r0, lm) + ca.cross(o0, pm)
-    total = robot.total_mass
+    total = par.sat_mass + mass
     c_sys = h / total
-    # Locked inertia about the base CoM, shifted to the system CoM.
-    i_c = ca.DM(robot.base_inertia) + io - total * _spread(c_sys)
-    w_b = -_solve_spd3(i_c, lm - ca.cross(c_sys, pm))
-    v_b = ca.cross(c_sys, w_b) - pm / total
-    return v_b, w_b
+    # Locked inertia about the satellite's CoM, shifted to the system CoM.
+    i_c = par.sat_inertia + io - total * _spread(c_sys)
+    w_s = -_solve_spd3(i_c, lm - ca.cross(c_sys, pm))
+    v_s = ca.cross(c_sys, w_s) - pm / total
+    return v_s, w_s
 
 
-def make_kinematics_function(robot: SpaceRobot) -> ca.Function:
-    """Link kinematics in base coordinates, as ``casadi.Function`` "space_kinematics".
+_FUNCTIONS: dict[str, ca.Function] = {}
 
-    Inputs: ``q`` (7), ``dq`` (7) [rad/s], ``base_twist`` (6) = [v_b; w_b].
+
+def _symbols() -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    return ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("satellite_twist", 6), ca.SX.sym("params", N_PARAMETERS)
+
+
+def _build(name: str) -> ca.Function:
+    q, dq, tw, p = _symbols()
+    par = _unpack(p)
+    if name == "space_satellite_twist":
+        v_s, w_s = _zero_momentum_twist(par, q, dq)
+        return ca.Function(name, [q, dq, p], [ca.vertcat(v_s, w_s)], ["q", "dq", "params"], ["satellite_twist"])
+    if name == "space_satellite_rate":
+        _, w_s = _zero_momentum_twist(par, q, dq)
+        return ca.Function(name, [q, dq, p], [w_s], ["q", "dq", "params"], ["w_s"])
+    ch = _chain(par, q)
+    vel = _velocities(ch, dq, tw[:3], tw[3:])
+    zero = (ca.vertcat(dq, tw), ca.SX.zeros(13))
+    if name == "space_kinematics":
+        outs = [ca.horzcat(*ch.org), ca.horzcat(*ch.com), ca.horzcat(*vel.omega), ca.horzcat(*vel.com_vel),
+                ch.ee, vel.ee_twist]
+        return ca.Function(name, [q, dq, tw, p], outs, ["q", "dq", "satellite_twist", "params"],
+                           ["frame_origins", "com", "omega", "com_velocity", "ee_pose", "ee_twist"])
+    mom = _momentum(par, ch, vel, tw[:3], tw[3:])
+    if name == "space_momentum":
+        return ca.Function(name, [q, dq, tw, p], [mom], ["q", "dq", "satellite_twist", "params"], ["momentum"])
+    if name == "space_inertia":
+        hs = ca.substitute(ca.jacobian(mom, tw), *zero)
+        hsm = ca.substitute(ca.jacobian(mom, dq), *zero)
+        return ca.Function(name, [q, p], [hs, hsm], ["q", "params"], ["H_s", "H_sm"])
+    if name == "space_generalized_jacobian":
+        jm = ca.substitute(ca.jacobian(vel.ee_twist, dq), *zero)
+        js = ca.substitute(ca.jacobian(vel.ee_twist, tw), *zero)
+        # Column j of -H_s^{-1} H_sm is the zero-momentum satellite twist for dq = e_j.
+        v_s, w_s = _zero_momentum_twist(par, q, dq)
+        gs = ca.jacobian(ca.vertcat(v_s, w_s), dq)
+        return ca.Function(name, [q, p], [jm + ca.mtimes(js, gs), jm, js], ["q", "params"],
+                           ["J_star", "J_m", "J_s"])
+    raise KeyError(name)
+
+
+def _shared(name: str) -> ca.Function:
+    fun = _FUNCTIONS.get(name)
+    if fun is None:
+        fun = _FUNCTIONS[name] = _build(name)
+    return fun
+
+
+def bind(fun: ca.Function, robot: SpaceRobot) -> ca.Function:
+    """``fun`` with its last input ``params`` fixed to the robot's: same name, the other
+    inputs and all outputs unchanged (a wrapper that calls the shared function)."""
+    if not isinstance(robot, SpaceRobot):
+        raise TypeError(f"robot must be a SpaceRobot, got {type(robot).__name__}")
+    names = fun.name_in()[:-1]
+    args = [ca.MX.sym(n, fun.sparsity_in(i)) for i, n in enumerate(names)]
+    outs = fun.call([*args, ca.DM(model_parameters(robot))])
+    return ca.Function(fun.name(), args, outs, names, fun.name_out())
+
+
+def _factory(name: str, robot: SpaceRobot | None) -> ca.Function:
+    fun = _shared(name)
+    return fun if robot is None else bind(fun, robot)
+
+
+def make_kinematics_function(robot: SpaceRobot | None = None) -> ca.Function:
+    """Link kinematics in satellite coordinates, ``casadi.Function`` "space_kinematics".
+
+    Inputs: ``q`` (7), ``dq`` (7) [rad/s], ``satellite_twist`` (6) = [v_s; w_s],
+    ``params`` (:func:`model_parameters`; absent when ``robot`` is given).
     Outputs: ``frame_origins`` (3x8) origins of DH frames 0..7 [m]; ``com`` (3x7)
     link centres of mass [m]; ``omega`` (3x7) link angular velocities [rad/s];
-    ``com_velocity`` (3x7) [m/s]; ``ee_pose`` (4x4) tool pose in the base frame;
+    ``com_velocity`` (3x7) [m/s]; ``ee_pose`` (4x4) tool pose in the satellite frame;
     ``ee_twist`` (6) [v_e; w_e] of the tool point.
     """
-    cache = _cache(robot)
-    if "kinematics" not in cache:
-        q, dq, tw = ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("base_twist", 6)
-        ch = _chain(robot, q)
-        vel = _velocities(robot, ch, dq, tw[:3], tw[3:])
-        cache["kinematics"] = ca.Function(
-            "space_kinematics",
-            [q, dq, tw],
-            [
-                ca.horzcat(*ch.org),
-                ca.horzcat(*ch.com),
-                ca.horzcat(*vel.omega),
-                ca.horzcat(*vel.com_vel),
-                ch.ee,
-                vel.ee_twist,
-            ],
-            ["q", "dq", "base_twist"],
-            ["frame_origins", "com", "omega", "com_velocity", "ee_pose", "ee_twist"],
-        )
-    return cache["kinematics"]  # type: ignore[no-any-return]
+    return _factory("space_kinematics", robot)
 
 
-def make_momentum_function(robot: SpaceRobot) -> ca.Function:
-    """Total momentum ``[P; L]`` (6) about the base CoM in base coordinates, "space_momentum".
-
-    Inputs: ``q`` (7), ``dq`` (7), ``base_twist`` (6). Output: ``momentum`` (6)
-    [kg m/s; kg m^2/s].
-    """
-    cache = _cache(robot)
-    if "momentum" not in cache:
-        q, dq, tw = ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("base_twist", 6)
-        ch = _chain(robot, q)
-        vel = _velocities(robot, ch, dq, tw[:3], tw[3:])
-        cache["momentum"] = ca.Function(
-            "space_momentum",
-            [q, dq, tw],
-            [_momentum(robot, ch, vel, tw[:3], tw[3:])],
-            ["q", "dq", "base_twist"],
-            ["momentum"],
-        )
-    return cache["momentum"]  # type: ignore[no-any-return]
+def make_momentum_function(robot: SpaceRobot | None = None) -> ca.Function:
+    """Total momentum ``[P; L]`` (6) about the satellite's CoM in satellite coordinates,
+    "space_momentum". Inputs: ``q``, ``dq``, ``satellite_twist``, ``params``. Output:
+    ``momentum`` (6) [kg m/s; kg m^2/s]."""
+    return _factory("space_momentum", robot)
 
 
-def make_inertia_function(robot: SpaceRobot) -> ca.Function:
-    """The inertia matrices ``H_b`` (6x6) and ``H_bm`` (6x7), "space_inertia".
-
-    ``[P; L] = H_b [v_b; w_b] + H_bm dq``; they are the exact Jacobians of the
-    (linear) momentum with respect to the base twist and the joint rates.
-    Input: ``q`` (7). Outputs: ``H_b``, ``H_bm``.
-    """
-    cache = _cache(robot)
-    if "inertia" not in cache:
-        q, dq, tw = ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("base_twist", 6)
-        ch = _chain(robot, q)
-        vel = _velocities(robot, ch, dq, tw[:3], tw[3:])
-        h = _momentum(robot, ch, vel, tw[:3], tw[3:])
-        hb = ca.substitute(ca.jacobian(h, tw), ca.vertcat(dq, tw), ca.SX.zeros(13))
-        hbm = ca.substitute(ca.jacobian(h, dq), ca.vertcat(dq, tw), ca.SX.zeros(13))
-        cache["inertia"] = ca.Function("space_inertia", [q], [hb, hbm], ["q"], ["H_b", "H_bm"])
-    return cache["inertia"]  # type: ignore[no-any-return]
+def make_inertia_function(robot: SpaceRobot | None = None) -> ca.Function:
+    """The inertia matrices ``H_s`` (6x6) and ``H_sm`` (6x7), "space_inertia":
+    ``[P; L] = H_s [v_s; w_s] + H_sm dq``, the exact Jacobians of the (linear) momentum.
+    Inputs: ``q`` (7), ``params``."""
+    return _factory("space_inertia", robot)
 
 
-def make_generalized_jacobian_function(robot: SpaceRobot) -> ca.Function:
+def make_generalized_jacobian_function(robot: SpaceRobot | None = None) -> ca.Function:
     """Generalized Jacobian of the tool, "space_generalized_jacobian".
 
-    Input: ``q`` (7). Outputs: ``J_star`` (6x7) = J_m - J_b H_b^{-1} H_bm; ``J_m``
-    (6x7) and ``J_b`` (6x6), the tool twist's Jacobians with respect to the joint
-    rates and the base twist. All in base coordinates (module docstring).
+    Inputs: ``q`` (7), ``params``. Outputs: ``J_star`` (6x7) = J_m - J_s H_s^{-1} H_sm;
+    ``J_m`` (6x7) and ``J_s`` (6x6), the tool twist's Jacobians with respect to the
+    joint rates and the satellite twist (satellite coordinates).
     """
-    cache = _cache(robot)
-    if "generalized_jacobian" not in cache:
-        q, dq, tw = ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("base_twist", 6)
-        ch = _chain(robot, q)
-        vel = _velocities(robot, ch, dq, tw[:3], tw[3:])
-        zero = (ca.vertcat(dq, tw), ca.SX.zeros(13))
-        jm = ca.substitute(ca.jacobian(vel.ee_twist, dq), *zero)
-        jb = ca.substitute(ca.jacobian(vel.ee_twist, tw), *zero)
-        # Column j of -H_b^{-1} H_bm is the zero-momentum base twist for dq = e_j.
-        v_b, w_b = _zero_momentum_twist(robot, q, dq)
-        gb = ca.jacobian(ca.vertcat(v_b, w_b), dq)
-        cache["generalized_jacobian"] = ca.Function(
-            "space_generalized_jacobian",
-            [q],
-            [jm + ca.mtimes(jb, gb), jm, jb],
-            ["q"],
-            ["J_star", "J_m", "J_b"],
-        )
-    return cache["generalized_jacobian"]  # type: ignore[no-any-return]
+    return _factory("space_generalized_jacobian", robot)
 
 
-def make_base_twist_function(robot: SpaceRobot) -> ca.Function:
-    """Zero-momentum base twist ``[v_b; w_b] = -H_b^{-1} H_bm dq``, "space_base_twist".
-
-    Inputs: ``q`` (7), ``dq`` (7). Output: ``base_twist`` (6), base coordinates.
-    """
-    cache = _cache(robot)
-    if "base_twist" not in cache:
-        q, dq = ca.SX.sym("q", 7), ca.SX.sym("dq", 7)
-        v_b, w_b = _zero_momentum_twist(robot, q, dq)
-        cache["base_twist"] = ca.Function(
-            "space_base_twist", [q, dq], [ca.vertcat(v_b, w_b)], ["q", "dq"], ["base_twist"]
-        )
-    return cache["base_twist"]  # type: ignore[no-any-return]
+def make_satellite_twist_function(robot: SpaceRobot | None = None) -> ca.Function:
+    """Zero-momentum satellite twist ``[v_s; w_s] = -H_s^{-1} H_sm dq``,
+    "space_satellite_twist". Inputs: ``q`` (7), ``dq`` (7), ``params``."""
+    return _factory("space_satellite_twist", robot)
 
 
-def make_base_rate_function(robot: SpaceRobot) -> ca.Function:
-    """Zero-momentum base angular velocity only, "space_base_rate": ``q``, ``dq`` -> ``w_b`` (3).
-
-    The part of :func:`make_base_twist_function` that the attitude needs (fewer
-    operations: the base velocity is not formed).
-    """
-    cache = _cache(robot)
-    if "base_rate" not in cache:
-        q, dq = ca.SX.sym("q", 7), ca.SX.sym("dq", 7)
-        _, w_b = _zero_momentum_twist(robot, q, dq)
-        cache["base_rate"] = ca.Function("space_base_rate", [q, dq], [w_b], ["q", "dq"], ["w_b"])
-    return cache["base_rate"]  # type: ignore[no-any-return]
+def make_satellite_rate_function(robot: SpaceRobot | None = None) -> ca.Function:
+    """Zero-momentum satellite angular velocity only, "space_satellite_rate": ``q``,
+    ``dq``, ``params`` -> ``w_s`` (3); the part of the twist that the attitude needs."""
+    return _factory("space_satellite_rate", robot)
 
 
-def symbolic_model(robot: SpaceRobot) -> SpaceRobotModel:
-    """All model functions of ``robot``, built on first use and cached."""
-    return SpaceRobotModel(
+def satellite_rate(q: ca.SX, dq: ca.SX, params: ca.SX) -> ca.SX:
+    """The zero-momentum satellite rate as an expression of CasADi symbols (for building
+    larger graphs such as the disturbance objective)."""
+    return _shared("space_satellite_rate")(q, dq, params)
+
+
+class SpaceModel(NamedTuple):
+    """The model functions of :func:`symbolic_model`."""
+
+    kinematics: ca.Function
+    momentum: ca.Function
+    inertia: ca.Function
+    generalized_jacobian: ca.Function
+    satellite_twist: ca.Function
+    satellite_rate: ca.Function
+
+
+def symbolic_model(robot: SpaceRobot | None = None) -> SpaceModel:
+    """All model functions, shared (``robot`` None, with the ``params`` input) or bound to a robot."""
+    return SpaceModel(
         make_kinematics_function(robot),
         make_momentum_function(robot),
         make_inertia_function(robot),
         make_generalized_jacobian_function(robot),
-        make_base_twist_function(robot),
-        make_base_rate_function(robot),
+        make_satellite_twist_function(robot),
+        make_satellite_rate_function(robot),
     )
-
-
-def _quat_mul_sx(a: ca.SX, b: ca.SX) -> ca.SX:
-    wa, va, wb, vb = a[0], a[1:], b[0], b[1:]
-    return ca.vertcat(wa * wb - ca.dot(va, vb), wa * vb + wb * va + ca.cross(va, vb))
-
-
-def _quat_exp_sx(phi: ca.SX) -> ca.SX:
-    th2 = ca.dot(phi, phi)
-    small = th2 < _EXP_SERIES_BELOW
-    th = ca.sqrt(ca.if_else(small, _EXP_SERIES_BELOW, th2))
-    # cos(th/2) and sin(th/2)/th, with series below the threshold.
-    cos_half = ca.if_else(small, 1 - th2 / 8 + th2**2 / 384, ca.cos(th / 2))
-    sinc_half = ca.if_else(small, 0.5 - th2 / 48 + th2**2 / 3840, ca.sin(th / 2) / th)
-    return ca.vertcat(cos_half, sinc_half * phi)
-
-
-def make_disturbance_function(robot: SpaceRobot, n_steps: int = DEFAULT_STEPS) -> ca.Function:
-    r"""The base-disturbance objective as a differentiable function, "base_disturbance".
-
-    Inputs: ``q0`` (7) start joints, ``qf`` (7) end joints [rad]. Outputs:
-    ``delta_q_norm`` (1) = |delta_q|; ``delta_q`` (3), the vector part of the error
-    quaternion of eq. 4.4 (start attitude identity, so it is the final attitude's
-    vector part); ``quat`` (4), the final base attitude (wxyz). One SX graph of
-    ``n_steps`` Magnus steps in the path parameter (module docstring); smooth in both
-    inputs except |delta_q| at delta_q = 0 (use ``delta_q`` squared there).
-
-    Args:
-        robot: The robot.
-        n_steps: Magnus steps over s in [0, 1].
-    """
-    n_steps = int(n_steps)
-    if n_steps < 1:
-        raise ValueError(f"n_steps must be at least 1, got {n_steps}")
-    cache = _cache(robot)
-    key = ("disturbance", n_steps)
-    if key not in cache:
-        rate = make_base_rate_function(robot)
-        q0, qf = ca.SX.sym("q0", 7), ca.SX.sym("qf", 7)
-        dq = qf - q0
-        h = 1.0 / n_steps
-        nodes = (np.arange(n_steps)[:, None] + GAUSS_NODES[None, :]).ravel() * h
-        q_nodes = ca.repmat(q0, 1, nodes.size) + ca.mtimes(dq, ca.DM(nodes).T)
-        w_nodes = rate.map(nodes.size)(q_nodes, ca.repmat(dq, 1, nodes.size))
-        quat = ca.SX(ca.DM([1.0, 0.0, 0.0, 0.0]))
-        for k in range(n_steps):
-            w1, w2, w3 = (w_nodes[:, 3 * k + i] for i in range(3))
-            quat = _quat_mul_sx(quat, _quat_exp_sx(magnus_generic(w1, w2, w3, h, ca.cross)))
-        dvec = quat[1:]  # Eqn. 4.4 with Q0 = identity: delta_q = q_f.
-        fun = ca.Function(
-            "base_disturbance",
-            [q0, qf],
-            [ca.norm_2(dvec), dvec, quat],
-            ["q0", "qf"],
-            ["delta_q_norm", "delta_q", "quat"],
-        )
-        cache[key] = fun.expand()
-    return cache[key]  # type: ignore[no-any-return]
-
-
-def make_disturbance_map(
-    robot: SpaceRobot, n: int, n_steps: int = DEFAULT_STEPS, threads: int = MAP_THREADS
-) -> ca.Function:
-    """:func:`make_disturbance_function` mapped over ``n`` columns of ``qf`` (and ``q0``).
-
-    Inputs ``q0`` (7xn or 7x1, broadcast), ``qf`` (7xn); outputs as the single
-    function with n columns. Evaluated on ``threads`` threads.
-    """
-    cache = _cache(robot)
-    key = ("disturbance_map", int(n), int(n_steps), int(threads))
-    if key not in cache:
-        base = make_disturbance_function(robot, n_steps)
-        cache[key] = base.map(int(n), "thread", int(threads)) if threads > 1 else base.map(int(n))
-    return cache[key]  # type: ignore[no-any-return]
-
-
-def base_disturbance(
-    robot: SpaceRobot,
-    q0: ArrayLike,
-    qf: ArrayLike,
-    *,
-    n_steps: int | None = None,
-    history: bool = False,
-    profile: TrapezoidalProfile | None = None,
-) -> Any:
-    """|delta_q| of the base after the straight joint-space move q0 -> qf.
-
-    Args:
-        robot: The robot.
-        q0: Start joints [rad], shape (7,).
-        qf: End joints [rad], shape (..., 7); a batch is evaluated in one mapped call.
-        n_steps: Integrator steps: in the path parameter (default
-            :data:`DEFAULT_STEPS`), or with ``history`` in time (default
-            :data:`DEFAULT_HISTORY_STEPS`).
-        history: Also integrate in time along ``profile`` and return the history.
-        profile: Timing for ``history`` (the paper's 20/3/3 s by default); the final
-            attitude does not depend on it.
-
-    Returns:
-        |delta_q| of shape qf.shape[:-1] (a float array; 0-d for one qf), or with
-        ``history`` an :class:`AttitudeHistory` (single qf only).
-    """
-    q0 = check_joints(q0, "q0")
-    qf = check_joints(qf, "qf")
-    if q0.shape != (7,):
-        raise ValueError(f"q0 must have shape (7,), got {q0.shape}")
-    if history:
-        if qf.shape != (7,):
-            raise ValueError(f"history=True takes a single qf of shape (7,), got {qf.shape}")
-        return attitude_history(
-            robot, q0, qf, profile=profile, n_steps=DEFAULT_HISTORY_STEPS if n_steps is None else n_steps
-        )
-    steps = DEFAULT_STEPS if n_steps is None else int(n_steps)
-    batch = qf.shape[:-1]
-    flat = qf.reshape(-1, 7)
-    if flat.shape[0] == 1:
-        out = make_disturbance_function(robot, steps)(q0, flat[0])[0]
-        return np.asarray(float(out)).reshape(batch)
-    fun = make_disturbance_map(robot, flat.shape[0], steps)
-    return np.asarray(fun(q0, flat.T)[0]).reshape(batch)
-
-
-def attitude_history(
-    robot: SpaceRobot,
-    q0: ArrayLike,
-    qf: ArrayLike,
-    *,
-    profile: TrapezoidalProfile | None = None,
-    n_steps: int = DEFAULT_HISTORY_STEPS,
-) -> AttitudeHistory:
-    r"""Integrate the base attitude in time along the trapezoidal joint motion.
-
-    ``dQ/dt = 1/2 Q (x) (0, w_b(t))`` (eq. 4.3, body form) with
-    ``w_b(t)`` the zero-momentum base rate at ``q(t), dq(t)`` of
-    :func:`armangle.motion.joint_trajectory`, from ``Q(0) = 1``, by ``n_steps``
-    sixth-order Magnus steps on :func:`armangle.motion.time_grid` (equal within each
-    profile phase). The base rates at all Gauss nodes come from one mapped CasADi call.
-
-    Args:
-        robot: The robot.
-        q0: Start joints [rad], shape (7,).
-        qf: End joints [rad], shape (7,).
-        profile: Timing; the paper's 20/3/3 s by default.
-        n_steps: Number of time steps.
-    """
-    profile = TrapezoidalProfile() if profile is None else profile
-    q0 = check_joints(q0, "q0")
-    qf = check_joints(qf, "qf")
-    grid = time_grid(profile, int(n_steps))
-    h = np.diff(grid)
-    t_nodes = (grid[:-1, None] + h[:, None] * GAUSS_NODES[None, :]).ravel()
-    traj = joint_trajectory(q0, qf, t_nodes, profile)
-    rate = make_base_rate_function(robot)
-    w = np.asarray(rate.map(t_nodes.size)(traj.q.T, traj.dq.T)).T.reshape(-1, GAUSS_NODES.size, 3)
-    steps = quaternion_from_rotation_vector(magnus_step_vector(w, h))
-    quats = np.empty((grid.size, 4))
-    quats[0] = (1.0, 0.0, 0.0, 0.0)
-    for k in range(h.size):
-        quats[k + 1] = quaternion_multiply(quats[k], steps[k])
-    err = error_quaternion(quats[0], quats[-1])  # Eqn. 4.4.
-    joints = joint_trajectory(q0, qf, grid, profile).q
-    return AttitudeHistory(float(np.linalg.norm(err[1:])), err[1:], grid, quats, joints)
-
-
-def disturbance_curve(
-    robot: SpaceRobot,
-    pose: ArrayLike,
-    q0: ArrayLike,
-    arm_angles: ArrayLike,
-    gc: tuple[int, int, int] = (1, 1, 1),
-    *,
-    n_steps: int | None = None,
-) -> DisturbanceCurve:
-    """|delta_q| as a function of the arm angle for one target pose and GC.
-
-    The closed-form IK (numpy, batched over psi) gives q_f(psi); the mapped
-    objective evaluates all valid ones in one call. Arm angles whose IK fails or
-    leaves the joint limits get NaN.
-
-    Args:
-        robot: The robot.
-        pose: Target tool pose in the arm's world frame (``arm.fk``'s frame), shape (4, 4).
-        q0: Start joints [rad], shape (7,).
-        arm_angles: psi [rad], shape (n,).
-        gc: Global configuration (GC2, GC4, GC6).
-        n_steps: Magnus steps of the objective (default :data:`DEFAULT_STEPS`).
-    """
-    pose = check_pose(pose)
-    if pose.shape != (4, 4):
-        raise ValueError(f"pose must have shape (4, 4), got {pose.shape}")
-    psi = np.atleast_1d(np.asarray(arm_angles, dtype=float)).reshape(-1)
-    sol = ik(robot.arm, pose, psi, gc)
-    ok = np.asarray(sol.within_limits, dtype=bool).reshape(-1)
-    q = np.asarray(sol.q).reshape(-1, 7)
-    values = np.full(psi.shape, np.nan)
-    if ok.any():
-        values[ok] = base_disturbance(robot, q0, q[ok], n_steps=n_steps).reshape(-1)
-    return DisturbanceCurve(psi, values, q, ok)

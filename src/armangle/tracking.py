@@ -11,7 +11,7 @@ chosen by a cost:
 * ``"limits"``: the closed-form limit-avoiding arm angle of DESIGN.md section 3,
   moved to the nearest admissible psi;
 * ``"disturbance"``: the smallest base disturbance of the step q_prev -> q(psi)
-  (needs a :class:`~armangle.space_robot.SpaceRobot`).
+  (needs a :class:`~armangle.robots.SpaceRobot`).
 
 Where the admissible set is empty the walk stops and says why: which joints leave
 their limits (and which limit), or which joints cannot follow within the step bound,
@@ -23,18 +23,22 @@ smallest step bound that would admit the pose in the current GC.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize_scalar
 
-from .exceptions import ShapeError
-from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_batch, limit_avoidance_coefficients
+from .arm_plane import ArmPlane, arm_plane
+from .configurations import GCS, GC, gc_index
+from .disturbance import ArmAngleObjective
+from .exceptions import IKStatus, ShapeError
+from .feasible import FeasibleBatch, feasible_from_plane
 from .intervals import IntervalSet
-from .kinematics import IKStatus, arm_angles_from_joints, gc_index, ik
-from .robots import GCS, SRSArm
-from .space_robot import SpaceRobot
+from .kinematics import arm_angles_from_joints, ik_from_plane
+from .limit_avoidance import limit_avoidance_from_plane
+from .robots import JointLimits, SpaceRobot, SRSArm
+from .search import grid_minimize, minimize_over_sets
 from .validation import check_joints, check_pose, rotation_from_matrix
 
 __all__ = ["COSTS", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
@@ -67,7 +71,7 @@ class TrackBreak(NamedTuple):
     joints: tuple[int, ...]
     limits: tuple[str, ...]
     message: str
-    other_gcs: tuple[tuple[int, int, int], ...]
+    other_gcs: tuple[GC, ...]
     min_step: float
 
 
@@ -86,7 +90,7 @@ class TrackResult(NamedTuple):
 
     q: NDArray[np.float64]
     arm_angle: NDArray[np.float64]
-    gc: tuple[int, int, int]
+    gc: GC
     complete: bool
     stop: TrackBreak | None
     max_joint_step: float
@@ -130,67 +134,46 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
     return out
 
 
-def _narrowed(arm: SRSArm, q_prev: NDArray[np.float64], step: float) -> SRSArm | None:
-    lo = np.maximum(arm.lower, q_prev - step)
-    hi = np.minimum(arm.upper, q_prev + step)
-    if not (lo < hi).all():
-        return None
-    return arm.replace(lower=lo, upper=hi)
+def _joints(arm: SRSArm, plane: ArmPlane, psi: ArrayLike, gc: GC,
+            limits: JointLimits | None = None) -> NDArray[np.float64]:
+    """IK joints of one pose's plane at psi (scalar or (n,)) in one GC, shape (..., 7)."""
+    return ik_from_plane(arm, plane, psi, [gc_index(gc)], limits).q[..., 0, :]
 
 
-def _choose(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], admissible: IntervalSet,
-            q_prev: NDArray[np.float64], cost: str, robot: SpaceRobot | None) -> float:
+def _choose(arm: SRSArm, plane: ArmPlane, gc: GC, admissible: IntervalSet, q_prev: NDArray[np.float64],
+            cost: str, robot: SpaceRobot | None, limits: JointLimits) -> float:
     """The admissible arm angle that the cost prefers."""
     if cost == "limits":
-        a, b, _ = limit_avoidance_coefficients(arm, pose)[gc_index(gc)]
+        a, b, _ = limit_avoidance_from_plane(arm, plane)[gc_index(gc)]
         return admissible.nearest(float(np.arctan2(a, b)))
     if cost == "disturbance":
-        from .optimize import _Evaluator, _minimize_disturbance
-
         assert robot is not None
-        ev = _Evaluator(robot, pose, q_prev)
-        best, *_ = _minimize_disturbance(ev, {gc: admissible}, np.radians(2.0), 1e-8, 12)
+        objective = ArmAngleObjective(robot, plane, q_prev, limits)
+        best, *_ = minimize_over_sets(objective, {gc: admissible}, np.radians(2.0), 1e-8, 12)
         return min(best, key=lambda b: b.objective).arm_angle
-
-    def dist(psi: float) -> float:
-        return float(((ik(arm, pose, psi, gc).q - q_prev) ** 2).sum())
-
-    grid = admissible.grid(_CHOICE_GRID)
-    values = ((ik(arm, pose, grid, gc).q - q_prev) ** 2).sum(axis=-1)
-    i = int(np.argmin(values))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    best = float(grid[i])
-    if hi > lo:
-        res = minimize_scalar(dist, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
-        if res.fun < values[i] and admissible.contains(res.x, tol=0.0):
-            best = float(res.x)
-    return best
+    psi, _ = grid_minimize(lambda p: ((_joints(arm, plane, p, gc, limits) - q_prev) ** 2).sum(axis=-1),
+                           admissible, _CHOICE_GRID)
+    return psi
 
 
-def _step_diagnosis(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int], fs: IntervalSet,
-                    q_prev: NDArray[np.float64], max_step: float) -> tuple[float, tuple[int, ...]]:
+def _step_diagnosis(arm: SRSArm, plane: ArmPlane, gc: GC, fs: IntervalSet, q_prev: NDArray[np.float64],
+                    max_step: float) -> tuple[float, tuple[int, ...]]:
     """For a pose whose feasible set ``fs`` is not empty but not admissible within
     ``max_step``: the smallest max-joint change from q_prev over fs (sampled at
     0.05 deg and refined), i.e. the step bound that would admit the pose, and the
     1-based joints that alone cannot stay within max_step anywhere in fs."""
-    grid = fs.grid(np.radians(0.05))
-    change = np.abs(ik(arm, pose, grid, gc).q - q_prev)
+    def worst(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.abs(_joints(arm, plane, p, gc) - q_prev).max(axis=-1)
+
+    change = np.abs(_joints(arm, plane, fs.grid(np.radians(0.05)), gc) - q_prev)
     blocking = tuple(int(j) + 1 for j in np.flatnonzero((change > max_step).all(axis=0)))
-    worst = change.max(axis=-1)
-    i = int(np.argmin(worst))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    need = float(worst[i])
-    if hi > lo:
-        res = minimize_scalar(lambda p: float(np.abs(ik(arm, pose, p, gc).q - q_prev).max()),
-                              bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
-        need = min(need, float(res.fun))
+    _, need = grid_minimize(worst, fs, np.radians(0.05))
     return need, blocking
 
 
-def _limit_sides(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int],
-                 joints: tuple[int, ...]) -> tuple[str, ...]:
+def _limit_sides(arm: SRSArm, plane: ArmPlane, gc: GC, joints: tuple[int, ...]) -> tuple[str, ...]:
     """For each blocking joint, the limit its values lie beyond (sampled over psi)."""
-    q = ik(arm, pose, np.linspace(-np.pi, np.pi, 721), gc).q
+    q = _joints(arm, plane, np.linspace(-np.pi, np.pi, 721), gc)
     sides = []
     for j in joints:
         v = q[:, j - 1]
@@ -200,6 +183,24 @@ def _limit_sides(arm: SRSArm, pose: NDArray[np.float64], gc: tuple[int, int, int
     return tuple(sides)
 
 
+def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC, q_prev: NDArray[np.float64],
+          max_step: float) -> TrackBreak:
+    """Why pose k admits no arm angle, and what would let the path go on."""
+    fs = batch.select(k, gc)
+    others = tuple(g for g in GCS if g != gc and batch.count[k, gc_index(g)] > 0)
+    if fs.is_empty:
+        joints = fs.blocking_joints()
+        sides = _limit_sides(arm, plane, gc, joints)
+        desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides, strict=True))
+        return TrackBreak(k, "joint_limits", joints, sides,
+                          f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others, float("inf"))
+    need, blocking = _step_diagnosis(arm, plane, gc, fs, q_prev, max_step)
+    return TrackBreak(k, "step_bound", blocking, (),
+                      f"pose {k}: the joints cannot follow within {max_step:.4g} rad "
+                      f"(joints {', '.join(map(str, blocking)) or 'together'}); "
+                      f"a step bound of {need:.4g} rad would admit it", others, need)
+
+
 def track(
     robot: SRSArm | SpaceRobot,
     poses: ArrayLike,
@@ -207,7 +208,7 @@ def track(
     *,
     cost: str = "nearest",
     max_step: float = MAX_STEP,
-    gc: tuple[int, int, int] | None = None,
+    gc: Sequence[int] | None = None,
 ) -> TrackResult:
     """Follow ``poses`` from ``q_start`` in one GC with joint steps of at most ``max_step``.
 
@@ -240,39 +241,28 @@ def track(
         raise ValueError(f"max_step must be positive, got {max_step}")
     if gc is None:
         _, g = arm_angles_from_joints(arm, q_prev)
-        gc = tuple(int(v) for v in g)  # type: ignore[assignment]
+        gc = tuple(int(v) for v in g)
     gc = GCS[gc_index(gc)]
-    batch = feasible_batch(arm, p)  # every pose's feasible sets (all GCs) in one call
+    planes = arm_plane(arm, p)  # every pose's arm plane, once
+    batch = feasible_from_plane(arm, planes)  # and its feasible sets (all GCs)
+    limits = arm.joint_limits
     qs, psis = [], []
     stop: TrackBreak | None = None
     for k in range(p.shape[0]):
         if batch.status[k] != IKStatus.OK:
-            stop = TrackBreak(k, "unreachable", (), (), f"pose {k}: {IKStatus(batch.status[k]).reason}", (), float("inf"))
+            stop = TrackBreak(k, "unreachable", (), (), f"pose {k}: {IKStatus(batch.status[k]).reason}", (),
+                              float("inf"))
             break
-        narrowed = _narrowed(arm, q_prev, max_step)
+        plane = planes.at(k)
+        narrowed = limits.around(q_prev, max_step)
         admissible: IntervalSet = IntervalSet()
         if narrowed is not None:
-            adm = feasible_arm_angles(narrowed, p[k], gc)
-            assert isinstance(adm, FeasibleArmAngles)
-            admissible = adm
+            admissible = feasible_from_plane(arm, plane, narrowed).select((), gc)
         if admissible.is_empty:
-            fs = batch.select(k, gc)
-            others = tuple(g for g in GCS if g != gc and batch.count[k, gc_index(g)] > 0)
-            if fs.is_empty:
-                joints = fs.blocking_joints()
-                sides = _limit_sides(arm, p[k], gc, joints)
-                desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides))
-                stop = TrackBreak(k, "joint_limits", joints, sides,
-                                  f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others, float("inf"))
-            else:
-                need, blocking = _step_diagnosis(arm, p[k], gc, fs, q_prev, max_step)
-                stop = TrackBreak(k, "step_bound", blocking, (),
-                                  f"pose {k}: the joints cannot follow within {max_step:.4g} rad "
-                                  f"(joints {', '.join(map(str, blocking)) or 'together'}); "
-                                  f"a step bound of {need:.4g} rad would admit it", others, need)
+            stop = _stop(k, arm, plane, batch, gc, q_prev, max_step)
             break
-        psi = _choose(arm, p[k], gc, admissible, q_prev, cost, space)
-        q = ik(arm, p[k], psi, gc).q
+        psi = _choose(arm, plane, gc, admissible, q_prev, cost, space, limits)
+        q = _joints(arm, plane, psi, gc)
         qs.append(q)
         psis.append(psi)
         q_prev = q
@@ -280,4 +270,3 @@ def track(
     start = check_joints(q_start, "q_start")
     steps = np.abs(np.diff(np.vstack([start[None], q_arr]), axis=0)) if len(qs) else np.zeros((0, 7))
     return TrackResult(q_arr, np.array(psis), gc, stop is None, stop, float(steps.max(initial=0.0)))
-

@@ -4,7 +4,8 @@ The arm-angle search evaluates a few small CasADi graphs a few hundred times per
 task. CasADi's SX virtual machine interprets them; the same graph generated as C
 and compiled runs 3-5x faster. :func:`compiled` writes the C code, compiles it with
 the system C compiler into a shared library named by the hash of the code (so a
-changed robot or graph never reuses a stale library), caches it on disk, and loads it
+changed graph never reuses a stale library; robots are inputs of the graphs, so every
+robot shares one library), caches it on disk, and loads it
 with ``casadi.external``. Where no compiler works, or ``ARMANGLE_COMPILE=0``, the
 interpreted function is returned unchanged: the results are the same either way.
 
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["cache_dir", "compiled", "compiling_enabled"]
+__all__ = ["CFLAGS", "cache_dir", "compiled", "compiling_enabled", "find_compiler"]
 
 #: -O1 compiles the ~30k-instruction graphs in seconds; -O2/-O3 take minutes for a
 #: few percent more speed.
@@ -44,7 +45,8 @@ def cache_dir() -> Path:
     return Path(base) / "armangle"
 
 
-def _compiler() -> str | None:
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC``, else the first of cc, gcc, clang on the PATH."""
     for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
         if cc and shutil.which(cc):
             return cc
@@ -56,7 +58,7 @@ def compiled(fun: ca.Function) -> ca.Function:
     disabled or fails (with a warning naming the reason)."""
     if not compiling_enabled():
         return fun
-    cc = _compiler()
+    cc = find_compiler()
     if cc is None:
         warnings.warn("no C compiler found: armangle uses interpreted CasADi functions", stacklevel=2)
         return fun

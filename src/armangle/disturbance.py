@@ -1,0 +1,386 @@
+r"""The attitude disturbance of the satellite, in every form the library uses it.
+
+**The objective.** The joints move on the line ``q(s) = q_start + s (q_end - q_start)``;
+since the zero-momentum relation is linear and homogeneous in the rates, the
+satellite's attitude depends on the path only, not on the timing, and it obeys
+``dQ/ds = 1/2 Q (x) (0, w_s(s))`` with ``w_s`` the zero-momentum satellite rate of
+:mod:`armangle.dynamics` at ``q(s)`` and ``dq = q_end - q_start``.
+:func:`make_disturbance_function` integrates this from ``Q = 1`` with ``n_steps``
+sixth-order Magnus steps in s (:mod:`armangle.motion`), unrolled into one SX graph, and
+returns ``|delta_q|``, the vector part of the error quaternion of eq. 4.4 between the
+start and end attitudes. :func:`attitude_history` integrates in time instead, along the
+trapezoidal profile; the two agree to integrator tolerance (tested).
+
+The forms:
+
+* :func:`make_disturbance_function` / :func:`make_disturbance_map`: CasADi functions of
+  (q_start, q_end, params), shared by every robot;
+* :func:`attitude_disturbance`: numbers for one robot, batched over end joints;
+* :func:`make_arm_angle_objective`: ``|delta_q|^2`` as a function of the arm angle, the
+  closed-form IK written in CasADi in front of the integrator;
+* :class:`ArmAngleObjective`: that function evaluated in batches at (psi, GC) columns of
+  one target pose, compiled to native code (:mod:`armangle.native`);
+* :func:`disturbance_curve` and :func:`attitude_history` for figures and checks.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm_plane import ArmPlane, joint_angles, joint_coefficients
+from .configurations import COS_SIGN, GC4_INDEX, GC
+from .dynamics import N_PARAMETERS, make_satellite_rate_function, model_parameters, satellite_rate
+from .kinematics import ik
+from .motion import (
+    GAUSS_NODES,
+    ArrayOps,
+    TrapezoidalProfile,
+    error_quaternion,
+    joint_trajectory,
+    magnus_generic,
+    magnus_step_vector,
+    quaternion_exp,
+    quaternion_from_rotation_vector,
+    quaternion_multiply,
+    quaternion_product,
+    time_grid,
+)
+from .native import compiled, compiling_enabled
+from .robots import JointLimits, SpaceRobot
+from .validation import check_joints, check_pose
+
+__all__ = [
+    "CASADI_OPS",
+    "DEFAULT_HISTORY_STEPS",
+    "DEFAULT_STEPS",
+    "ArmAngleObjective",
+    "AttitudeHistory",
+    "DisturbanceCurve",
+    "attitude_history",
+    "attitude_disturbance",
+    "disturbance_curve",
+    "make_arm_angle_objective",
+    "make_disturbance_function",
+    "make_disturbance_map",
+]
+
+#: Sixth-order Magnus steps in the path parameter of the objective (3 rate evaluations
+#: each). Halving the step from here changes |delta_q| by ~1e-11 on the paper's example
+#: and by < 1e-9 for moves from the mid-range start to random targets within the limits
+#: (tests/test_disturbance.py::test_disturbance_converges). Moves from one joint limit to
+#: the other (up to 340 deg per joint) need about twice as many steps: pass ``n_steps``.
+DEFAULT_STEPS = 12
+#: Magnus steps in time of :func:`attitude_history` (over the whole profile).
+DEFAULT_HISTORY_STEPS = 200
+#: :class:`~armangle.motion.ArrayOps` of CasADi (column 3-vectors).
+CASADI_OPS = ArrayOps(ca.dot, ca.cross, ca.sqrt, ca.sin, ca.cos, ca.if_else)
+
+_FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
+
+
+class AttitudeHistory(NamedTuple):
+    """Satellite attitude along a timed joint motion.
+
+    Attributes:
+        delta_q_norm: |delta_q| between start and end attitude (eq. 4.4), float.
+        delta_q: Vector part of the error quaternion, shape (3,).
+        times: Step boundaries [s], shape (n + 1,).
+        quaternions: Satellite attitude (wxyz, satellite to inertial) at ``times``, shape (n + 1, 4).
+        joints: Joint positions at ``times`` [rad], shape (n + 1, 7).
+    """
+
+    delta_q_norm: float
+    delta_q: NDArray[np.float64]
+    times: NDArray[np.float64]
+    quaternions: NDArray[np.float64]
+    joints: NDArray[np.float64]
+
+
+class DisturbanceCurve(NamedTuple):
+    """|delta_q| over arm angles for one pose and GC.
+
+    Attributes:
+        arm_angle: psi [rad], shape (n,).
+        delta_q_norm: |delta_q|, NaN where the IK has no solution within the limits, shape (n,).
+        q: IK joints [rad] (NaN where invalid), shape (n, 7).
+        within_limits: IK valid and within the joint limits, shape (n,).
+    """
+
+    arm_angle: NDArray[np.float64]
+    delta_q_norm: NDArray[np.float64]
+    q: NDArray[np.float64]
+    within_limits: NDArray[np.bool_]
+
+
+def _check_steps(n_steps: int) -> int:
+    n = int(n_steps)
+    if n < 1:
+        raise ValueError(f"n_steps must be at least 1, got {n_steps}")
+    return n
+
+
+def make_disturbance_function(n_steps: int = DEFAULT_STEPS) -> ca.Function:
+    r"""The disturbance objective as a differentiable function, "attitude_disturbance".
+
+    Inputs: ``q_start`` (7), ``q_end`` (7) [rad], ``params`` (the robot,
+    :func:`armangle.dynamics.model_parameters`). Outputs: ``delta_q_norm`` (1) =
+    |delta_q|; ``delta_q`` (3), the vector part of the error quaternion of eq. 4.4
+    (start attitude identity, so it is the final attitude's vector part); ``quat`` (4),
+    the final attitude (wxyz). One SX graph of ``n_steps`` Magnus steps in the path
+    parameter (module docstring); smooth in its inputs except |delta_q| at delta_q = 0
+    (use ``delta_q`` squared there). Built once per ``n_steps`` for every robot.
+    """
+    n_steps = _check_steps(n_steps)
+    key = ("disturbance", n_steps)
+    if key not in _FUNCTIONS:
+        q0, qf, p = ca.SX.sym("q_start", 7), ca.SX.sym("q_end", 7), ca.SX.sym("params", N_PARAMETERS)
+        dq = qf - q0
+        h = 1.0 / n_steps
+        nodes = (np.arange(n_steps)[:, None] + GAUSS_NODES[None, :]).ravel() * h
+        q_nodes = ca.repmat(q0, 1, nodes.size) + ca.mtimes(dq, ca.DM(nodes).T)
+        rate = make_satellite_rate_function().map(nodes.size)
+        w_nodes = rate(q_nodes, ca.repmat(dq, 1, nodes.size), p)
+        w, v = ca.SX(1.0), ca.SX.zeros(3)
+        for k in range(n_steps):
+            w1, w2, w3 = (w_nodes[:, 3 * k + i] for i in range(3))
+            ew, ev = quaternion_exp(magnus_generic(w1, w2, w3, h, CASADI_OPS), CASADI_OPS)
+            w, v = quaternion_product(w, v, ew, ev, CASADI_OPS)
+        fun = ca.Function("attitude_disturbance", [q0, qf, p], [ca.norm_2(v), v, ca.vertcat(w, v)],
+                          ["q_start", "q_end", "params"], ["delta_q_norm", "delta_q", "quat"])
+        _FUNCTIONS[key] = fun.expand()
+    return _FUNCTIONS[key]
+
+
+def make_disturbance_map(n: int, n_steps: int = DEFAULT_STEPS) -> ca.Function:
+    """:func:`make_disturbance_function` mapped over ``n`` columns of ``q_end`` (and
+    ``q_start``; a single column broadcasts, as does ``params``)."""
+    key = ("disturbance_map", int(n), _check_steps(n_steps))
+    if key not in _FUNCTIONS:
+        _FUNCTIONS[key] = make_disturbance_function(n_steps).map(int(n))
+    return _FUNCTIONS[key]
+
+
+def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, *,
+                n_steps: int | None = None) -> NDArray[np.float64]:
+    """|delta_q| of the satellite after the straight joint-space move q_start -> q_end.
+
+    Args:
+        robot: The robot.
+        q_start: Start joints [rad], shape (7,).
+        q_end: End joints [rad], shape (..., 7); a batch is evaluated in one mapped call.
+        n_steps: Integrator steps in the path parameter (default :data:`DEFAULT_STEPS`).
+
+    Returns:
+        |delta_q| of shape q_end.shape[:-1] (a float array; 0-d for one q_end).
+    """
+    q0 = check_joints(q_start, "q_start")
+    qf = check_joints(q_end, "q_end")
+    if q0.shape != (7,):
+        raise ValueError(f"q_start must have shape (7,), got {q0.shape}")
+    steps = DEFAULT_STEPS if n_steps is None else int(n_steps)
+    params = model_parameters(robot)
+    flat = qf.reshape(-1, 7)
+    if flat.shape[0] == 1:
+        return np.asarray(float(make_disturbance_function(steps)(q0, flat[0], params)[0])).reshape(qf.shape[:-1])
+    out = make_disturbance_map(flat.shape[0], steps)(q0, flat.T, params)[0]
+    return np.asarray(out).reshape(qf.shape[:-1])
+
+
+def attitude_history(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, *,
+                     profile: TrapezoidalProfile | None = None,
+                     n_steps: int = DEFAULT_HISTORY_STEPS) -> AttitudeHistory:
+    r"""Integrate the satellite's attitude in time along the trapezoidal joint motion.
+
+    ``dQ/dt = 1/2 Q (x) (0, w_s(t))`` (eq. 4.3, body form) with ``w_s(t)`` the
+    zero-momentum rate at ``q(t), dq(t)`` of :func:`armangle.motion.joint_trajectory`,
+    from ``Q(0) = 1``, by ``n_steps`` sixth-order Magnus steps on
+    :func:`armangle.motion.time_grid` (equal within each profile phase). The rates at all
+    Gauss nodes come from one mapped CasADi call.
+
+    Args:
+        robot: The robot.
+        q_start: Start joints [rad], shape (7,).
+        q_end: End joints [rad], shape (7,).
+        profile: Timing; the paper's 20/3/3 s by default.
+        n_steps: Number of time steps.
+    """
+    profile = TrapezoidalProfile() if profile is None else profile
+    q0 = check_joints(q_start, "q_start")
+    qf = check_joints(q_end, "q_end")
+    if q0.shape != (7,) or qf.shape != (7,):
+        raise ValueError(f"q_start and q_end must have shape (7,), got {q0.shape} and {qf.shape}")
+    grid = time_grid(profile, int(n_steps))
+    h = np.diff(grid)
+    t_nodes = (grid[:-1, None] + h[:, None] * GAUSS_NODES[None, :]).ravel()
+    traj = joint_trajectory(q0, qf, t_nodes, profile)
+    rate = make_satellite_rate_function().map(t_nodes.size)
+    w = np.asarray(rate(traj.q.T, traj.dq.T, model_parameters(robot))).T.reshape(-1, GAUSS_NODES.size, 3)
+    steps = quaternion_from_rotation_vector(magnus_step_vector(w, h))
+    quats = np.empty((grid.size, 4))
+    quats[0] = (1.0, 0.0, 0.0, 0.0)
+    for k in range(h.size):
+        quats[k + 1] = quaternion_multiply(quats[k], steps[k])
+    err = error_quaternion(quats[0], quats[-1])  # Eqn. 4.4.
+    joints = joint_trajectory(q0, qf, grid, profile).q
+    return AttitudeHistory(float(np.linalg.norm(err[1:])), err[1:], grid, quats, joints)
+
+
+def disturbance_curve(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, arm_angles: ArrayLike,
+                      gc: GC = (1, 1, 1), *, n_steps: int | None = None) -> DisturbanceCurve:
+    """|delta_q| as a function of the arm angle for one target pose and GC.
+
+    The closed-form IK (numpy, batched over psi) gives q_end(psi); the mapped objective
+    evaluates all valid ones in one call. Arm angles whose IK fails or leaves the joint
+    limits get NaN.
+
+    Args:
+        robot: The robot.
+        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        q_start: Start joints [rad], shape (7,).
+        arm_angles: psi [rad], shape (n,).
+        gc: Global configuration (GC2, GC4, GC6).
+        n_steps: Magnus steps of the objective (default :data:`DEFAULT_STEPS`).
+    """
+    pose = check_pose(pose)
+    if pose.shape != (4, 4):
+        raise ValueError(f"pose must have shape (4, 4), got {pose.shape}")
+    psi = np.atleast_1d(np.asarray(arm_angles, dtype=float)).reshape(-1)
+    sol = ik(robot.arm, pose, psi, gc)
+    ok = np.asarray(sol.within_limits, dtype=bool).reshape(-1)
+    q = np.asarray(sol.q).reshape(-1, 7)
+    values = np.full(psi.shape, np.nan)
+    if ok.any():
+        values[ok] = attitude_disturbance(robot, q_start, q[ok], n_steps=n_steps).reshape(-1)
+    return DisturbanceCurve(psi, values, q, ok)
+
+
+def _acos(x: ca.SX) -> ca.SX:
+    return ca.acos(ca.fmin(ca.fmax(x, -1.0), 1.0))
+
+
+def make_arm_angle_objective(n_steps: int = DEFAULT_STEPS, derivative: bool = True) -> ca.Function:
+    r"""|delta_q|^2 as a function of the arm angle, "arm_angle_objective".
+
+    The closed-form IK is written in CasADi from a pose's joint coefficients
+    (:func:`armangle.arm_plane.joint_coefficients`) with the same formula as the numeric
+    IK (:func:`armangle.arm_plane.joint_angles`), so that psi -> q_end -> |delta_q|^2 is
+    one expression graph.
+
+    Inputs: ``psi`` (1) [rad]; ``coef`` (36), one GC's coefficients flattened from
+    shape (6, 2, 3) column-major; ``cos_sign`` (2), the signs of theta_2 and theta_6;
+    ``theta4`` (1) [rad]; ``q_offset`` (7), q = joint_sign * theta + q_offset (the joint
+    offset and the 2 pi shift of each joint's representative); ``q_start`` (7);
+    ``params`` (the robot). Outputs: ``f`` = |delta_q|^2 and, with ``derivative``,
+    ``df`` = d f / d psi (forward mode).
+    """
+    key = ("arm_angle_objective", _check_steps(n_steps), bool(derivative))
+    if key not in _FUNCTIONS:
+        dist = make_disturbance_function(n_steps)
+        psi, coef, cs = ca.SX.sym("psi"), ca.SX.sym("coef", 36), ca.SX.sym("cos_sign", 2)
+        th4, qoff, q0 = ca.SX.sym("theta4"), ca.SX.sym("q_offset", 7), ca.SX.sym("q_start", 7)
+        p = ca.SX.sym("params", N_PARAMETERS)
+        c = ca.reshape(coef, 6, 6)  # column j: (a_n, b_n, c_n, a_d, b_d, c_d) of joint j
+        s, co = ca.sin(psi), ca.cos(psi)
+        num = c[0, :] * s + c[1, :] * co + c[2, :]
+        den = c[3, :] * s + c[4, :] * co + c[5, :]
+        theta = ca.vertcat(*joint_angles(num, den, cs[0], cs[1], th4, ca.atan2, _acos))
+        sign = p[4:11]  # joint_sign in armangle.dynamics.PARAMETER_LAYOUT
+        f = ca.sumsqr(dist(q0, sign * theta + qoff, p)[1])
+        outs, names = [f], ["f"]
+        if derivative:
+            outs.append(ca.jtimes(f, psi, ca.SX(1.0)))
+            names.append("df")
+        _FUNCTIONS[key] = ca.Function("arm_angle_objective", [psi, coef, cs, th4, qoff, q0, p], outs,
+                                      ["psi", "coef", "cos_sign", "theta4", "q_offset", "q_start", "params"],
+                                      names)
+    return _FUNCTIONS[key]
+
+
+def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
+    """The objective mapped over ``size`` columns, from the compiled function when
+    compiling is enabled (:mod:`armangle.native`; same results, 3-5x faster)."""
+    on = compiling_enabled()
+    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size), on)
+    if key not in _FUNCTIONS:
+        ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
+        if ckey not in _FUNCTIONS:
+            base = make_arm_angle_objective(n_steps, derivative)
+            _FUNCTIONS[ckey] = compiled(base) if on else base
+        # Serial: on this 2-core machine CasADi's "thread" map of these small functions
+        # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
+        _FUNCTIONS[key] = _FUNCTIONS[ckey].map(size)
+    return _FUNCTIONS[key]
+
+
+class ArmAngleObjective:
+    """Batched evaluation of |delta_q|^2 (and its derivative in psi) at columns
+    (psi, GC index) of one target pose, from the pose's :class:`~armangle.arm_plane.ArmPlane`.
+
+    The per-column parameters are the pose's joint coefficients of that GC and the offset
+    ``q_offset = q - joint_sign * theta``, where theta is the raw atan2/acos value that
+    the CasADi graph computes and q the in-limit representative that
+    :meth:`~armangle.robots.SRSArm.joints_from_dh` picks (zero for a plain arm).
+
+    Args:
+        robot: The robot.
+        plane: The arm plane of one pose (batch shape ()).
+        q_start: Start joints [rad], shape (7,).
+        limits: The limits whose 2 pi representatives are used (default the arm's).
+
+    Attributes:
+        count: Number of columns evaluated so far.
+    """
+
+    def __init__(self, robot: SpaceRobot, plane: ArmPlane, q_start: NDArray[np.float64],
+                 limits: JointLimits | None = None) -> None:
+        self.robot, self.q_start, self.limits = robot, q_start, limits
+        self.params = model_parameters(robot)
+        self.coef = joint_coefficients(plane)  # (8, 6, 2, 3)
+        # Column-major flattening of (6, 6): column j of reshape(coef, 6, 6) is joint j.
+        self.coef_flat = self.coef.reshape(8, 6, 6).transpose(0, 2, 1).reshape(8, 36, order="F")
+        self.theta4 = plane.theta4[GC4_INDEX]
+        self.count = 0
+
+    def theta(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Raw DH angles at (psi, GC) columns [rad], shape (n, 7)."""
+        c = self.coef[gci]  # (n, 6, 2, 3)
+        s, co = np.sin(psi)[:, None, None], np.cos(psi)[:, None, None]
+        val = c[..., 0] * s + c[..., 1] * co + c[..., 2]
+        sign = COS_SIGN[gci]
+        th = joint_angles(val[:, :, 0].T, val[:, :, 1].T, sign[:, 1], sign[:, 4], self.theta4[gci],
+                          np.arctan2, lambda x: np.arccos(np.clip(x, -1.0, 1.0)))
+        return np.stack(th, axis=-1)
+
+    def joints(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Joint vectors at (psi, GC) columns [rad], shape (n, 7)."""
+        return self.robot.arm.joints_from_dh(self.theta(psi, gci), self.limits)
+
+    def __call__(self, psi: ArrayLike, gci: ArrayLike, n_steps: int,
+                 derivative: bool) -> tuple[NDArray[np.float64], ...]:
+        """(f,) or (f, df/dpsi) at the columns, each shape (n,)."""
+        psi = np.asarray(psi, dtype=float).ravel()
+        gci = np.asarray(gci, dtype=np.int64).ravel()
+        n = len(psi)
+        if n == 0:
+            return (np.empty(0), np.empty(0)) if derivative else (np.empty(0),)
+        self.count += n
+        # Map sizes: powers of two up to 32, then multiples of 32 (few distinct, each cached).
+        size = int(2 ** np.ceil(np.log2(n))) if n <= 32 else 32 * int(np.ceil(n / 32))
+        psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
+        gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
+        arm = self.robot.arm
+        if arm.is_plain:
+            qoff = np.zeros((size, 7))
+        else:
+            th = self.theta(psi_p, gci_p)
+            qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th
+        out = _mapped(n_steps, derivative, size)(
+            psi_p[None, :], self.coef_flat[gci_p].T, COS_SIGN[gci_p][:, [1, 4]].T, self.theta4[gci_p][None, :],
+            qoff.T, self.q_start, self.params)
+        if derivative:
+            return np.asarray(out[0]).ravel()[:n], np.asarray(out[1]).ravel()[:n]
+        return (np.asarray(out).ravel()[:n],)

@@ -1,0 +1,372 @@
+r"""The 1-D search over exact feasible sets: bracketing on a grid, batched
+safeguarded root refinement, and the sets where an objective stays under a bound.
+
+The disturbance search is global over a union of intervals (per GC):
+
+1. every interval is sampled on a grid no coarser than ``grid_step``, endpoints
+   included, all GCs in one mapped CasADi call of a cheap (``GRID_STEPS``-step)
+   integrator; the grid only brackets, it decides nothing final;
+2. every interior local minimum of the samples is refined as a root of
+   :math:`d|\delta q|^2/d\psi`, with the derivative taken by CasADi's forward mode
+   through the closed-form IK and the integrator, by :func:`refine_roots` (inverse
+   quadratic interpolation safeguarded by bisection) run on all brackets at once;
+3. the interval endpoints are candidates too (the minimum often sits on a joint
+   limit), and each interval's best candidate is evaluated with the full integrator.
+
+A minimum narrower than the grid step can be missed; the grid step is a parameter
+(default 5 deg, so at most 73 samples per GC).
+
+:func:`grid_minimize` is the same grid-argmin-refine for a plain numpy objective of
+psi (the tracker's joint-change costs).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize_scalar
+
+from .configurations import GC, gc_index
+from .disturbance import ArmAngleObjective
+from .feasible import FeasibleArmAngles
+from .intervals import IntervalSet
+
+__all__ = [
+    "CANDIDATE_RTOL",
+    "GRID_STEP",
+    "GRID_STEPS",
+    "REFINE_STEPS",
+    "XTOL",
+    "BracketFunction",
+    "Grid",
+    "IntervalBest",
+    "attitude_sets",
+    "best_points",
+    "grid_minimize",
+    "local_extrema",
+    "minimize_over_sets",
+    "refine_roots",
+    "sample_sets",
+    "value_roots",
+]
+
+#: Magnus steps of the grid objective. Its |delta_q|^2 differs from the full one by
+#: < 1e-6 relative (sixth order: (12/2)^6 times the full integrator's ~1e-11), far
+#: below the ~1e-2 relative differences between grid neighbours 5 deg apart that it
+#: compares; every final value comes from the full integrator.
+GRID_STEPS = 2
+#: Default grid spacing [rad].
+GRID_STEP = np.radians(5.0)
+#: Default tolerance on the refined arm angle [rad].
+XTOL = 1e-8
+_MAX_ITER = 80
+
+
+class IntervalBest(NamedTuple):
+    """The best point of one feasible interval.
+
+    Attributes:
+        gc: Global configuration.
+        interval: (lo, hi) [rad].
+        arm_angle: Best psi in the interval [rad].
+        objective: Objective value there.
+        at_endpoint: Whether the best point is an endpoint of the interval.
+    """
+
+    gc: GC
+    interval: tuple[float, float]
+    arm_angle: float
+    objective: float
+    at_endpoint: bool
+
+
+#: Magnus steps of the derivative used in the refinement. The argmin of the
+#: 6-step and the full objective differ by (change in f') / f'' ~ 1e-12 rad; every
+#: reported value comes from the full integrator.
+REFINE_STEPS = 6
+#: See the candidate selection in :func:`_minimize_disturbance`.
+CANDIDATE_RTOL = 1e-4
+
+
+def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.float64], da: NDArray[np.float64],
+                  db: NDArray[np.float64], x: NDArray[np.float64], dx: NDArray[np.float64],
+                  xtol: float) -> tuple[NDArray[np.float64], int]:
+    """Roots of a function with da < 0 < db on [a, b], all brackets at once.
+
+    Brent-style: inverse quadratic interpolation through the last three iterates
+    (secant where two values coincide), replaced by bisection when the step leaves the
+    bracket or the bracket fails to halve in two rounds. ``x, dx`` is a first iterate
+    inside the bracket; the bracket ends are the two before it. ``fun(points, which)``
+    is one batched call. Returns the roots and the number of rounds.
+    """
+    a, b, da, db = a.copy(), b.copy(), da.copy(), db.copy()
+    x_prev = np.where(dx < 0, b, a)
+    d_prev = np.where(dx < 0, db, da)
+    x_prev2 = np.where(dx < 0, a, b)
+    d_prev2 = np.where(dx < 0, da, db)
+    active = np.abs(b - a) > xtol
+    width_ref = b - a
+    rounds = 0
+    for it in range(_MAX_ITER):
+        # Shrink the bracket with the current iterate.
+        neg = dx < 0
+        a = np.where(neg, x, a)
+        da = np.where(neg, dx, da)
+        b = np.where(neg, b, x)
+        db = np.where(neg, db, dx)
+        done = (np.abs(b - a) <= xtol) | (dx == 0)
+        active &= ~done
+        if not active.any():
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sec = x - dx * (x - x_prev) / (dx - d_prev)
+            iqi = (x * d_prev * d_prev2 / ((dx - d_prev) * (dx - d_prev2))
+                   + x_prev * dx * d_prev2 / ((d_prev - dx) * (d_prev - d_prev2))
+                   + x_prev2 * dx * d_prev / ((d_prev2 - dx) * (d_prev2 - d_prev)))
+        distinct = (dx != d_prev) & (dx != d_prev2) & (d_prev != d_prev2)
+        sec = np.where(distinct & np.isfinite(iqi), iqi, sec)
+        mid = 0.5 * (a + b)
+        slow = (it % 2 == 1) & (b - a > 0.5 * width_ref)
+        ok = np.isfinite(sec) & (sec > a) & (sec < b) & ~slow
+        new = np.where(ok, sec, mid)
+        if it % 2 == 1:
+            width_ref = b - a
+        # A secant step below xtol has converged: take it and stop.
+        tiny = ok & (np.abs(new - x) < xtol)
+        idx = np.flatnonzero(active)
+        d_new = dx.copy()
+        d_new[idx] = fun(new[idx], idx)
+        rounds += 1
+        x_prev2, d_prev2 = x_prev, d_prev
+        x_prev, d_prev, x, dx = x, dx, np.where(active, new, x), np.where(active, d_new, dx)
+        active &= ~tiny
+        if not active.any():
+            break
+    return x, rounds
+
+
+class Grid(NamedTuple):
+    """Samples of the grid objective over every interval of every GC's set."""
+
+    psi: NDArray[np.float64]  # sample points [rad]
+    gci: NDArray[np.int64]  # GC index of each sample
+    ivi: NDArray[np.int64]  # interval index of each sample
+    f: NDArray[np.float64]  # |delta_q|^2 with GRID_STEPS steps
+    intervals: list[tuple[GC, float, float]]  # (gc, lo, hi) per interval
+
+    @property
+    def first(self) -> NDArray[np.bool_]:
+        """Whether each sample is the first of its interval."""
+        return np.r_[True, self.ivi[1:] != self.ivi[:-1]]
+
+    @property
+    def last(self) -> NDArray[np.bool_]:
+        """Whether each sample is the last of its interval."""
+        return np.r_[self.ivi[:-1] != self.ivi[1:], True]
+
+
+def sample_sets(ev: ArmAngleObjective, sets: dict[GC, IntervalSet], grid_step: float) -> Grid:
+    """Every interval sampled no coarser than ``grid_step``, endpoints included, in one
+    batched call of the grid objective."""
+    pts, gcs_col, iv_col = [], [], []
+    intervals: list[tuple[GC, float, float]] = []
+    for gc, s in sets.items():
+        k = gc_index(gc)
+        for lo, hi in s:
+            n = max(int(np.ceil((hi - lo) / grid_step)), 2)
+            g = np.linspace(lo, hi, n + 1)
+            if s.excluded.size:  # step just off a singular point
+                near = np.abs(g[:, None] - s.excluded).min(axis=1) < 1e-9
+                g[near] += np.where(g[near] < hi, 1e-7, -1e-7)
+            pts.append(g)
+            gcs_col.append(np.full(g.size, k))
+            iv_col.append(np.full(g.size, len(intervals)))
+            intervals.append((gc, lo, hi))
+    psi, gci = np.concatenate(pts), np.concatenate(gcs_col)
+    (f,) = ev(psi, gci, GRID_STEPS, False)
+    return Grid(psi, gci, np.concatenate(iv_col), f, intervals)
+
+
+def local_extrema(ev: ArmAngleObjective, grid: Grid, xtol: float,
+                   sign: float = 1.0) -> tuple[NDArray[np.intp], NDArray[np.float64], int]:
+    """Interior local minima (``sign`` = 1) or maxima (-1) of the samples, refined as
+    roots of the derivative to ``xtol``.
+
+    Returns:
+        The indices of the samples that bracket them, the refined arm angles, and the
+        rounds of the refinement.
+    """
+    f = sign * grid.f
+    inner = ~grid.first & ~grid.last
+    left = np.r_[np.inf, f[:-1]]
+    right = np.r_[f[1:], np.inf]
+    i = np.flatnonzero(inner & (f < left) & (f <= right))
+    if not i.size:
+        return i, np.empty(0), 0
+    psi = grid.psi
+    a, b, m = psi[i - 1], psi[i + 1], psi[i]
+    # Vertex of the parabola through the three samples: the first iterate.
+    fa, fm, fb = f[i - 1], f[i], f[i + 1]
+    den = fa - 2 * fm + fb
+    h = m - a
+    shift = np.where(den > 0, 0.5 * h * (fa - fb) / np.where(den > 0, den, 1.0), 0.0)
+    x0 = np.clip(m + shift, a + 0.25 * h, b - 0.25 * h)
+    k = grid.gci[i]
+    first = sign * ev(np.concatenate([a, b, x0]), np.concatenate([k, k, k]), REFINE_STEPS, True)[1]
+    da, db, dx = np.split(first, 3)
+    bracketed = (da < 0) & (db > 0)
+    # Without a sign change the extremum sits at a grid sample: keep the sample.
+    roots = np.where(bracketed, x0, m)
+    rounds = 0
+    if bracketed.any():
+        sel = np.flatnonzero(bracketed)
+        fun = BracketFunction(ev, k[sel], REFINE_STEPS, scale=sign)
+        roots[sel], rounds = refine_roots(fun, a[sel], b[sel], da[sel], db[sel], x0[sel], dx[sel], xtol)
+    return i, roots, rounds
+
+
+def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp], NDArray[np.float64]],
+                 n_steps: int) -> list[IntervalBest]:
+    """Best point of every sampled interval (module docstring), from the refined
+    interior minima of :func:`_local_extrema`."""
+    i, roots = minima
+    # Candidates: refined minima and every interval's endpoints. Each interval's
+    # candidates within CANDIDATE_RTOL of its best grid estimate (the estimates err by
+    # < 1e-6 relative) are evaluated with the full integrator.
+    first_i = np.flatnonzero(grid.first)
+    last_i = np.flatnonzero(grid.last)
+    cand_psi = np.concatenate([roots, grid.psi[first_i], grid.psi[last_i]])
+    cand_k = np.concatenate([grid.gci[i], grid.gci[first_i], grid.gci[last_i]])
+    cand_iv = np.concatenate([grid.ivi[i], grid.ivi[first_i], grid.ivi[last_i]])
+    cand_est = np.concatenate([grid.f[i], grid.f[first_i], grid.f[last_i]])
+    cand_end = np.r_[np.zeros(roots.size, bool), np.ones(2 * first_i.size, bool)]
+    iv_best = np.full(len(grid.intervals), np.inf)
+    np.minimum.at(iv_best, cand_iv, cand_est)
+    keep = cand_est <= iv_best[cand_iv] * (1 + CANDIDATE_RTOL) + 1e-300
+    cand_psi, cand_k, cand_iv, cand_end = cand_psi[keep], cand_k[keep], cand_iv[keep], cand_end[keep]
+    (cand_f,) = ev(cand_psi, cand_k, n_steps, False)
+    best: list[IntervalBest] = []
+    for j, (gc, lo, hi) in enumerate(grid.intervals):
+        sel = np.flatnonzero(cand_iv == j)
+        w = sel[np.argmin(cand_f[sel])]
+        best.append(IntervalBest(gc, (lo, hi), float(cand_psi[w]), float(np.sqrt(cand_f[w])), bool(cand_end[w])))
+    return best
+
+
+def minimize_over_sets(ev: ArmAngleObjective, sets: dict[GC, IntervalSet], grid_step: float,
+                          xtol: float, n_steps: int) -> tuple[list[IntervalBest], int, int, int]:
+    """Best point of every interval of every GC's set, with the grid size, the number
+    of refined brackets and the refinement rounds."""
+    grid = sample_sets(ev, sets, grid_step)
+    i, roots, rounds = local_extrema(ev, grid, xtol)
+    return best_points(ev, grid, (i, roots), n_steps), grid.psi.size, int(i.size), rounds
+
+
+class BracketFunction:
+    """One scalar function per bracket, for :func:`_refine_roots`: ``scale * (v - shift)``
+    with v the objective (``derivative=False``) or its derivative in psi, evaluated
+    at ``(points, which)``, ``which`` being the brackets the points belong to."""
+
+    def __init__(self, ev: ArmAngleObjective, gci: NDArray[np.int64], n_steps: int, derivative: bool = True,
+                 scale: float | NDArray[np.float64] = 1.0, shift: float = 0.0) -> None:
+        self.ev, self.gci, self.n_steps, self.derivative = ev, gci, n_steps, derivative
+        self.scale = np.broadcast_to(np.asarray(scale, dtype=float), gci.shape)
+        self.shift = shift
+
+    def __call__(self, points: NDArray[np.float64], which: NDArray[np.intp]) -> NDArray[np.float64]:
+        out = self.ev(points, self.gci[which], self.n_steps, self.derivative)
+        return self.scale[which] * (out[-1] - self.shift)
+
+
+def attitude_sets(ev: ArmAngleObjective, feasible: dict[GC, FeasibleArmAngles], bound: float,
+                  grid_step: float, xtol: float, n_steps: int) -> tuple[dict[GC, IntervalSet], list[IntervalBest]]:
+    """The feasible arm angles whose |delta_q| stays within ``bound``, per GC, and the best
+    point of every feasible interval.
+
+    On every feasible interval, the samples of the grid and the refined local minima
+    and maxima (:func:`local_extrema`) split it into pieces on which |delta_q| is
+    monotonic; a piece whose ends lie on opposite sides of the bound holds one root of
+    ``|delta_q|^2 - bound^2``, refined to ``xtol`` by :func:`refine_roots`. Roots, the
+    kept pieces and the interval ends give a union of closed intervals per GC.
+    """
+    if not np.isfinite(bound) or bound < 0:
+        raise ValueError(f"attitude bound must be a non-negative number, got {bound}")
+    sets = {g: s for g, s in feasible.items() if not s.is_empty}
+    grid = sample_sets(ev, sets, grid_step)
+    i_min, minima, _ = local_extrema(ev, grid, xtol)
+    i_max, maxima, _ = local_extrema(ev, grid, xtol, sign=-1.0)
+    best = best_points(ev, grid, (i_min, minima), n_steps)
+    # Between consecutive samples, refined extrema and interval ends |delta_q| is monotonic.
+    points = np.concatenate([grid.psi, minima, maxima])
+    owner = np.concatenate([grid.ivi, grid.ivi[i_min], grid.ivi[i_max]])
+    out: dict[GC, IntervalSet] = {g: IntervalSet() for g in feasible}
+    b2 = bound**2
+    pieces: dict[GC, list[tuple[float, float]]] = {g: [] for g in sets}
+    for j, (gc, _, _) in enumerate(grid.intervals):
+        k = gc_index(gc)
+        pts = np.unique(points[owner == j])
+        (f,) = ev(pts, np.full(pts.size, k), n_steps, False)
+        g = f - b2
+        cross = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)
+        roots = value_roots(ev, k, pts[cross], pts[cross + 1], g[cross], g[cross + 1], b2, xtol, n_steps)
+        # Walk the pieces: inside where g <= 0.
+        edges = np.sort(np.concatenate([pts, roots]))
+        (fe,) = ev(0.5 * (edges[1:] + edges[:-1]), np.full(edges.size - 1, k), n_steps, False)
+        # Isolated touching points (a minimum exactly at the bound) are dropped.
+        pieces[gc] += [(edges[m], edges[m + 1]) for m in np.flatnonzero(fe <= b2)]
+    for gc, s in sets.items():
+        out[gc] = IntervalSet(pieces[gc], excluded=s.excluded) if pieces[gc] else IntervalSet()
+    return out, best
+
+
+def value_roots(ev: ArmAngleObjective, k: int, a: NDArray[np.float64], b: NDArray[np.float64], ga: NDArray[np.float64],
+                 gb: NDArray[np.float64], b2: float, xtol: float, n_steps: int) -> NDArray[np.float64]:
+    """Roots of |delta_q|^2 - bound^2 on monotonic pieces [a, b] with a sign change."""
+    if a.size == 0:
+        return np.empty(0)
+    flip = ga > 0  # orient every bracket so that the value rises from a to b
+    lo, hi = np.where(flip, b, a), np.where(flip, a, b)
+    glo, ghi = np.where(flip, gb, ga), np.where(flip, ga, gb)
+
+    x0 = lo - glo * (hi - lo) / (ghi - glo)
+    g0 = BracketFunction(ev, np.full(a.size, k), n_steps, derivative=False, shift=b2)(x0, np.arange(a.size))
+    # _refine_roots expects a < b with g(a) < 0 < g(b): sort each bracket's ends and
+    # flip the sign where the value falls from left to right.
+    left, right = np.minimum(lo, hi), np.maximum(lo, hi)
+    gl, gr = np.where(lo < hi, glo, ghi), np.where(lo < hi, ghi, glo)
+    sign = np.where(gl < 0, 1.0, -1.0)
+    fun = BracketFunction(ev, np.full(a.size, k), n_steps, derivative=False, scale=sign, shift=b2)
+    roots, _ = refine_roots(fun, left, right, sign * gl, sign * gr, x0, sign * g0, xtol)
+    return roots
+
+
+def grid_minimize(cost: Callable[[NDArray[np.float64]], NDArray[np.float64]], admissible: IntervalSet,
+                  step: float, xtol: float = 1e-10) -> tuple[float, float]:
+    """The minimum over ``admissible`` of a vectorized cost of psi: the best point of a
+    grid no coarser than ``step`` (endpoints included), refined by a bounded scalar
+    search between its grid neighbours; a refined point is kept only when it is better
+    and a member of the set.
+
+    Args:
+        cost: psi (n,) [rad] -> cost (n,).
+        admissible: A non-empty set of arm angles.
+        step: Grid spacing [rad].
+        xtol: Tolerance of the refinement [rad].
+
+    Returns:
+        (psi, cost) of the best point found.
+    """
+    grid = admissible.grid(step)
+    values = cost(grid)
+    i = int(np.argmin(values))
+    best, best_f = float(grid[i]), float(values[i])
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    if hi > lo:
+        res = minimize_scalar(lambda p: float(cost(np.array([p]))[0]), bounds=(lo, hi), method="bounded",
+                              options={"xatol": xtol})
+        if res.fun < best_f and admissible.contains(res.x, tol=0.0):
+            best, best_f = float(res.x), float(res.fun)
+    return best, best_f

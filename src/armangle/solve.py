@@ -1,0 +1,235 @@
+r"""The arm angle that disturbs the satellite least, found over the exact feasible sets.
+
+:func:`solve` searches every global configuration's exact feasible set (a union of
+intervals, :mod:`armangle.feasible`) for the arm angle that minimizes an objective:
+
+* ``"disturbance"``: :math:`|\delta q|` of the satellite after the straight joint
+  motion from ``q_start`` to the IK joints at psi (:mod:`armangle.disturbance`), by the
+  global 1-D search of :mod:`armangle.search`;
+* ``"joint_limits"``: the closed-form limit-avoiding arm angle of DESIGN.md section 3
+  (its objective value is :math:`3 - (f_s + f_w)/2 \ge 0`, the mean of the shoulder's
+  and wrist's :math:`3 - \mathrm{tr}(R R^{dT})`; 0 means both at mid-range).
+
+The pose's arm plane is computed once; a ``margin`` or an ``attitude_bound`` changes
+only the joint limits or the searched sets, never the robot or its compiled functions.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm_plane import ArmPlane, arm_plane
+from .configurations import GCS, GC, gc_index
+from .disturbance import DEFAULT_STEPS, ArmAngleObjective
+from .exceptions import AttitudeBoundError, EmptyFeasibleSetError, IKStatus, UnreachablePoseError
+from .feasible import FeasibleArmAngles, feasible_from_plane
+from .intervals import IntervalSet
+from .kinematics import ik_from_plane
+from .limit_avoidance import limit_avoidance_from_plane
+from .robots import JointLimits, SpaceRobot, SRSArm
+from .search import GRID_STEP, XTOL, IntervalBest, attitude_sets, minimize_over_sets
+from .validation import check_joints, check_pose, raise_for_pose
+
+__all__ = [
+    "OBJECTIVES",
+    "ArmAngleSolution",
+    "SolveStats",
+    "attitude_feasible_arm_angles",
+    "solve",
+]
+
+OBJECTIVES = ("disturbance", "joint_limits")
+
+
+class SolveStats(NamedTuple):
+    """Work and time of one :func:`solve` call (times in seconds).
+
+    Attributes:
+        grid_points: Objective samples on the bracketing grid.
+        brackets: Interior minima refined.
+        refine_iterations: Rounds of the batched root refinement.
+        evaluations: All objective (and derivative) evaluations.
+        time_feasible: Arm plane and exact feasible sets.
+        time_search: Grid, refinement and final evaluations.
+        time_total: The whole call.
+    """
+
+    grid_points: int
+    brackets: int
+    refine_iterations: int
+    evaluations: int
+    time_feasible: float
+    time_search: float
+    time_total: float
+
+
+class ArmAngleSolution(NamedTuple):
+    """Result of :func:`solve`.
+
+    Attributes:
+        arm_angle: Best psi [rad].
+        gc: Its global configuration.
+        q: Joints at the optimum [rad], shape (7,).
+        objective: Objective value (|delta_q| for "disturbance").
+        objective_name: Which objective.
+        feasible: The exact feasible set of each GC searched (joint limits, with the
+            margin applied).
+        searched: The sets actually searched (feasible, and attitude-feasible when a
+            bound was given).
+        candidates: The best point of every searched interval.
+        stats: Work and timings.
+    """
+
+    arm_angle: float
+    gc: GC
+    q: NDArray[np.float64]
+    objective: float
+    objective_name: str
+    feasible: dict[GC, FeasibleArmAngles]
+    searched: dict[GC, IntervalSet]
+    candidates: tuple[IntervalBest, ...]
+    stats: SolveStats
+
+
+class _Problem:
+    """Validated inputs, the arm plane and the exact feasible sets of one solve."""
+
+    def __init__(self, robot: SpaceRobot | SRSArm, pose: ArrayLike, q_start: ArrayLike | None,
+                 gcs: Sequence[GC] | None, margin: float) -> None:
+        self.t0 = time.perf_counter()
+        arm = robot.arm if isinstance(robot, SpaceRobot) else robot
+        if not isinstance(arm, SRSArm):
+            raise TypeError(f"robot must be a SpaceRobot or an SRSArm, got {type(robot).__name__}")
+        self.robot, self.arm = robot, arm
+        self.limits: JointLimits = arm.joint_limits.inward(margin) if margin else arm.joint_limits
+        pose_arr = check_pose(pose)
+        if pose_arr.shape != (4, 4):
+            raise ValueError(f"pose must be one (4, 4) pose, got {pose_arr.shape}")
+        raise_for_pose(pose_arr)
+        self.plane: ArmPlane = arm_plane(arm, pose_arr)
+        if self.plane.status != IKStatus.OK:
+            raise UnreachablePoseError(float(self.plane.distance), arm.reach)
+        self.q_start = arm.mid_range.copy() if q_start is None else check_joints(q_start, "q_start")
+        if self.q_start.shape != (7,):
+            raise ValueError(f"q_start must have shape (7,), got {self.q_start.shape}")
+        self.gcs = list(GCS) if gcs is None else [GCS[gc_index(g)] for g in gcs]
+        sets = feasible_from_plane(arm, self.plane, self.limits)
+        self.feasible = {g: sets.select((), g) for g in self.gcs}
+        self.time_feasible = time.perf_counter() - self.t0
+        if all(s.is_empty for s in self.feasible.values()):
+            raise EmptyFeasibleSetError(self.gcs, [self.feasible[g].blocking_joints() for g in self.gcs],
+                                        f"limits moved inward by {margin} rad" if margin else "")
+        self.objective = (ArmAngleObjective(robot, self.plane, self.q_start, self.limits)
+                          if isinstance(robot, SpaceRobot) else None)
+
+
+def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, bound: float, *,
+                                 gcs: Sequence[GC] | None = None, margin: float = 0.0,
+                                 grid_step: float = GRID_STEP, xtol: float = XTOL,
+                                 n_steps: int = DEFAULT_STEPS) -> dict[GC, IntervalSet]:
+    """The feasible arm angles whose |delta_q| stays within ``bound``, per GC
+    (see :func:`armangle.search.attitude_sets`).
+
+    Args:
+        robot: The robot.
+        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        q_start: Start joints [rad], shape (7,).
+        bound: Largest admitted |delta_q|.
+        gcs: The GCs (default all 8).
+        margin: Joint-limit margin [rad].
+        grid_step: Bracketing grid spacing [rad].
+        xtol: Tolerance of the refined boundaries [rad].
+        n_steps: Integrator steps of the objective.
+    """
+    if not isinstance(robot, SpaceRobot):
+        raise TypeError("an attitude bound needs a SpaceRobot")
+    prob = _Problem(robot, pose, q_start, gcs, margin)
+    assert prob.objective is not None
+    return attitude_sets(prob.objective, prob.feasible, float(bound), grid_step, xtol, n_steps)[0]
+
+
+def _joint_limit_candidates(prob: _Problem, live: dict[GC, IntervalSet]) -> list[IntervalBest]:
+    """The limit-avoiding arm angle of every interval (the nearest member to psi*)."""
+    coef = limit_avoidance_from_plane(prob.arm, prob.plane)
+    star = np.arctan2(coef[:, 0], coef[:, 1])
+    cands = []
+    for gc, s in live.items():
+        k = gc_index(gc)
+        a, b, c = coef[k]
+        for lo, hi in s:
+            psi = IntervalSet([(lo, hi)], excluded=s.excluded).nearest(float(star[k]))
+            value = 3.0 - (a * np.sin(psi) + b * np.cos(psi) + c)
+            cands.append(IntervalBest(gc, (lo, hi), psi, float(value), psi in (lo, hi)))
+    return cands
+
+
+def solve(
+    robot: SpaceRobot | SRSArm,
+    pose: ArrayLike,
+    q_start: ArrayLike | None = None,
+    objective: str = "disturbance",
+    *,
+    gcs: Sequence[GC] | None = None,
+    margin: float = 0.0,
+    attitude_bound: float | None = None,
+    grid_step: float = GRID_STEP,
+    xtol: float = XTOL,
+    n_steps: int = DEFAULT_STEPS,
+) -> ArmAngleSolution:
+    """The best arm angle over the exact feasible sets of the chosen GCs.
+
+    Args:
+        robot: A :class:`~armangle.robots.SpaceRobot` (any objective) or an
+            :class:`~armangle.robots.SRSArm` ("joint_limits" only).
+        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        q_start: Joints at the start of the motion [rad], shape (7,); mid-range by default.
+        objective: "disturbance" or "joint_limits" (module docstring).
+        gcs: The GCs to search (default all 8).
+        margin: Move every joint limit inward by this much [rad] before computing
+            the feasible sets (the optimum often sits exactly on a limit).
+        attitude_bound: Only arm angles with |delta_q| <= this bound are admitted
+            (needs a SpaceRobot); with "joint_limits" the limit-avoiding psi is taken
+            among them.
+        grid_step: Bracketing grid spacing [rad].
+        xtol: Tolerance of the refined arm angle [rad].
+        n_steps: Integrator steps of the objective.
+
+    Raises:
+        EmptyFeasibleSetError: No GC has a feasible arm angle (names the blocking joints).
+        AttitudeBoundError: No feasible arm angle meets the bound (reports the smallest
+            reachable |delta_q|).
+        UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    if (objective == "disturbance" or attitude_bound is not None) and not isinstance(robot, SpaceRobot):
+        raise TypeError("objective 'disturbance' and an attitude bound need a SpaceRobot")
+    prob = _Problem(robot, pose, q_start, gcs, margin)
+    t1 = time.perf_counter()
+    searched: dict[GC, IntervalSet] = dict(prob.feasible)
+    n_grid = n_br = n_it = 0
+    if attitude_bound is not None:
+        assert prob.objective is not None
+        searched, best_all = attitude_sets(prob.objective, prob.feasible, float(attitude_bound), grid_step,
+                                           xtol, n_steps)
+        if all(s.is_empty for s in searched.values()):
+            w = min(best_all, key=lambda b: b.objective)
+            raise AttitudeBoundError(float(attitude_bound), w.objective, w.arm_angle, w.gc)
+    live = {g: s for g, s in searched.items() if not s.is_empty}
+    if objective == "disturbance":
+        assert prob.objective is not None
+        cands, n_grid, n_br, n_it = minimize_over_sets(prob.objective, live, grid_step, xtol, n_steps)
+    else:
+        cands = _joint_limit_candidates(prob, live)
+    win = min(cands, key=lambda b: b.objective)
+    q = ik_from_plane(prob.arm, prob.plane, win.arm_angle, [gc_index(win.gc)], prob.limits).q[0]
+    t2 = time.perf_counter()
+    evals = prob.objective.count if prob.objective is not None else 0
+    stats = SolveStats(n_grid, n_br, n_it, evals, prob.time_feasible, t2 - t1, t2 - prob.t0)
+    return ArmAngleSolution(win.arm_angle, win.gc, q, win.objective, objective, prob.feasible, searched,
+                            tuple(cands), stats)
