@@ -1,8 +1,8 @@
 import pytest
 
-from armangle import models
+from armangle import presets
 
 
 @pytest.fixture(params=["zhou2015", "iiwa14"])
 def arm(request):
-    return getattr(models, request.param)()
+    return getattr(presets, request.param)()

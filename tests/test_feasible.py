@@ -1,22 +1,25 @@
-"""Exact feasible arm-angle sets against dense sampling through the IK formulas,
-special cases, and the limit-avoiding arm angle."""
+"""Exact feasible arm-angle sets against dense sampling through the IK formulas, and
+special cases."""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
 
 import armangle
-from armangle import GCS, models
+from armangle import GCS, presets
+from armangle.arm_plane import arm_plane
 from armangle.feasible import (
     FeasibleArmAngles,
     feasible_arm_angles,
+    feasible_arm_angles_all,
     feasible_batch,
-    limit_avoiding_arm_angle,
-    limit_avoiding_arm_angles,
+    feasible_from_plane,
 )
-from armangle.kinematics import _dh_rotations, arm_angles_from_joints, ik
-from armangle.robots import DH_ALPHA
+from armangle.kinematics import arm_angles_from_joints, ik
+from armangle.limit_avoidance import limit_avoiding_arm_angle
 
 from .helpers import LIMIT_TOL, random_joints
 
@@ -52,7 +55,7 @@ def test_dense_sampling_agrees(arm):
     GC cycles through all 8; 1e5 arm angles through the IK formulas per pose."""
     rng = np.random.default_rng(10)
     q = random_joints(arm, rng, 200)
-    poses = arm.fk(q)
+    poses = armangle.fk(arm, q)
     psi = np.linspace(-np.pi, np.pi, N_SAMPLES, endpoint=False)
     nonempty = 0
     for i in range(200):
@@ -63,7 +66,7 @@ def test_dense_sampling_agrees(arm):
 
 def test_all_gcs_of_few_poses(arm):
     rng = np.random.default_rng(11)
-    poses = arm.fk(random_joints(arm, rng, 12))
+    poses = armangle.fk(arm, random_joints(arm, rng, 12))
     psi = np.linspace(-np.pi, np.pi, 20_000, endpoint=False)
     for pose in poses:
         for gc in GCS:
@@ -76,29 +79,29 @@ def test_generating_configuration_is_feasible(arm):
     rng = np.random.default_rng(12)
     q = random_joints(arm, rng, 2000)
     psi, gc = arm_angles_from_joints(arm, q)
-    batch = feasible_batch(arm, arm.fk(q))
+    batch = feasible_batch(arm, armangle.fk(arm, q))
     k = np.array([GCS.index(tuple(g)) for g in gc])
     inside = batch.contains(psi[:, None], tol=1e-7)[np.arange(2000), k]
     assert inside.all(), np.flatnonzero(~inside)[:10]
 
 
 def test_batch_equals_single_calls():
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     rng = np.random.default_rng(13)
-    poses = arm.fk(random_joints(arm, rng, 30)).reshape(5, 6, 4, 4)
+    poses = armangle.fk(arm, random_joints(arm, rng, 30)).reshape(5, 6, 4, 4)
     batch = feasible_batch(arm, poses)
     assert batch.intervals.shape[:3] == (5, 6, 8)
     for i in range(5):
         for j in range(6):
-            single = feasible_arm_angles(arm, poses[i, j])
+            single = feasible_arm_angles_all(arm, poses[i, j])
             for gc in GCS:
                 assert batch.select((i, j), gc).isclose(single[gc], tol=0.0)
 
 
 def test_per_joint_sets_intersect_to_total(arm):
     rng = np.random.default_rng(14)
-    for pose in arm.fk(random_joints(arm, rng, 20)):
-        for fs in feasible_arm_angles(arm, pose).values():
+    for pose in armangle.fk(arm, random_joints(arm, rng, 20)):
+        for fs in feasible_arm_angles_all(arm, pose).values():
             inter = armangle.intervals.IntervalSet.full()
             for s in fs.per_joint:
                 inter = inter & s
@@ -109,8 +112,8 @@ def test_binding_joints_are_at_their_limits(arm):
     """At an endpoint, the joint named as binding sits at one of its limits."""
     rng = np.random.default_rng(15)
     checked = 0
-    for pose in arm.fk(random_joints(arm, rng, 40)):
-        for gc, fs in feasible_arm_angles(arm, pose).items():
+    for pose in armangle.fk(arm, random_joints(arm, rng, 40)):
+        for gc, fs in feasible_arm_angles_all(arm, pose).items():
             for (lo, hi), (jl, jh) in zip(fs, fs.binding):
                 for psi, j in ((lo, jl), (hi, jh)):
                     if j == 0:
@@ -118,16 +121,16 @@ def test_binding_joints_are_at_their_limits(arm):
                         continue
                     qj = ik(arm, pose, psi, gc).q[j - 1]
                     gap = min(abs(qj - arm.lower[j - 1]), abs(qj - arm.upper[j - 1]))
-                    assert gap < 1e-7, (gc, j, np.degrees(psi), qj)
+                    assert gap < 1e-10, (gc, j, np.degrees(psi), qj)  # measured <= 2e-13: ulps of atan2/acos
                     checked += 1
     assert checked > 50
 
 
 def test_algorithmic_singular_point_is_excluded():
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
     psi_s, _ = arm_angles_from_joints(arm, q)
-    fs = feasible_arm_angles(arm, arm.fk(q), (1, 1, 1))
+    fs = feasible_arm_angles(arm, armangle.fk(arm, q), (1, 1, 1))
     assert fs.excluded.size >= 1 and np.abs(fs.excluded - psi_s).min() < 1e-6
     assert psi_s not in fs
     assert (psi_s + 1e-4) in fs or (psi_s - 1e-4) in fs
@@ -135,20 +138,20 @@ def test_algorithmic_singular_point_is_excluded():
 
 
 def test_elbow_limits_empty_a_whole_family():
-    arm = models.zhou2015()  # theta_4 in [30, 150] deg: GC4 = -1 is never feasible
-    sets = feasible_arm_angles(arm, models.zhou2015_target())
+    arm = presets.zhou2015()  # theta_4 in [30, 150] deg: GC4 = -1 is never feasible
+    sets = feasible_arm_angles_all(arm, presets.zhou2015_target())
     for gc, fs in sets.items():
         if gc[1] < 0:
             assert fs.is_empty and fs.blocking_joints() == (4,)
             with pytest.raises(armangle.EmptyFeasibleSetError, match="joints 4"):
-                limit_avoiding_arm_angle(arm, models.zhou2015_target(), gc)
+                limit_avoiding_arm_angle(arm, presets.zhou2015_target(), gc)
 
 
 def test_empty_by_combination_names_the_joints():
     """Narrow limits on joints 1 and 7, each satisfiable, that no psi meets together."""
-    base = models.iiwa14()
+    base = presets.iiwa14()
     q = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
-    pose = base.fk(q)
+    pose = armangle.fk(base, q)
     psi = np.linspace(-np.pi, np.pi, 3601)
     sol = ik(base, pose, psi)
     a, b = np.searchsorted(psi, [0.0, 0.2])
@@ -170,60 +173,61 @@ def test_empty_by_combination_names_the_joints():
 
 
 def test_unreachable_and_batch_status():
-    arm = models.zhou2015()
+    arm = presets.zhou2015()
     far = np.eye(4)
     far[:3, 3] = (5.0, 0.0, 0.0)
     with pytest.raises(armangle.UnreachablePoseError):
         feasible_arm_angles(arm, far)
-    batch = feasible_batch(arm, np.stack([far, models.zhou2015_target()]))
+    batch = feasible_batch(arm, np.stack([far, presets.zhou2015_target()]))
     assert batch.status.tolist() == [1, 0]
     assert (batch.count[0] == 0).all() and batch.count[1, 0] > 0
 
 
-def _avoidance_objective(arm, pose, psi, gc):
-    """trace(R_s R_s^dT) + trace(R_w R_w^dT) from the IK joints themselves."""
-    q = ik(arm, pose, psi, gc).q
-    r = _dh_rotations(arm.dh_from_joints(q), DH_ALPHA)
-    rd = _dh_rotations(arm.dh_from_joints(arm.mid_range), DH_ALPHA)
-    rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
-    rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
-    rsd, rwd = rd[0] @ rd[1] @ rd[2], rd[4] @ rd[5] @ rd[6]
-    return (rs * rsd).sum(axis=(-1, -2)) + (rw * rwd).sum(axis=(-1, -2))
-
-
-def test_limit_avoiding_psi_maximizes_the_trace_objective(arm):
-    rng = np.random.default_rng(16)
-    psi = np.linspace(-np.pi, np.pi, 20_001)
-    for pose in arm.fk(random_joints(arm, rng, 10, 0.0)):
-        star, feas = limit_avoiding_arm_angles(arm, pose)
-        for k, gc in enumerate(GCS):
-            f = _avoidance_objective(arm, pose, psi, gc)
-            best = psi[np.argmax(f)]
-            assert abs(np.mod(best - star[k] + np.pi, 2 * np.pi) - np.pi) < 2 * (psi[1] - psi[0])
-            fs = feasible_arm_angles(arm, pose, gc)
-            if fs.is_empty:
-                assert np.isnan(feas[k])
-            else:
-                assert feas[k] in fs
-                if star[k] in fs:
-                    assert feas[k] == pytest.approx(star[k])
-
-
 def test_feasible_arm_angles_type_and_repr():
-    arm = models.zhou2015()
-    fs = feasible_arm_angles(arm, models.zhou2015_target(), (1, 1, 1))
+    arm = presets.zhou2015()
+    fs = feasible_arm_angles(arm, presets.zhou2015_target(), (1, 1, 1))
     assert isinstance(fs, FeasibleArmAngles) and fs.gc == (1, 1, 1)
     assert len(fs.per_joint) == 7 and fs.binding.shape == (len(fs), 2)
-    text = repr(fs)
-    assert "gc (+,+,+)" in text and "deg [" in text
     pairs = list(fs)
     assert all(lo <= hi for lo, hi in pairs) and pairs == sorted(pairs)
+    # The repr states the set's own numbers (3 decimals of a degree) and its GC.
+    text = repr(fs)
+    printed = [(float(a), float(b)) for a, b in re.findall(r"\[(-?[\d.]+), (-?[\d.]+)\]", text)]
+    np.testing.assert_allclose(printed, np.degrees(pairs), atol=5e-4)
+    assert float(re.search(r"measure ([\d.]+) deg", text).group(1)) == pytest.approx(np.degrees(fs.measure), abs=5e-4)
+    assert armangle.parse_gc(re.search(r"gc (\([+-,]+\))", text).group(1)) == fs.gc
+
+
+def test_other_limits_from_the_same_plane_equal_an_arm_with_those_limits(arm):
+    """feasible_from_plane with narrowed JointLimits is, interval for interval, the set of
+    an arm built with those limits, and is contained in the arm's own set."""
+    rng = np.random.default_rng(21)
+    poses = armangle.fk(arm, random_joints(arm, rng, 50))
+    plane = arm_plane(arm, poses)
+    narrow = arm.joint_limits.inward(0.15)
+    ours = feasible_from_plane(arm, plane, narrow)
+    theirs = feasible_batch(arm.replace(lower=narrow.lower, upper=narrow.upper), poses)
+    np.testing.assert_array_equal(ours.count, theirs.count)
+    np.testing.assert_array_equal(ours.intervals, theirs.intervals)
+    full = feasible_from_plane(arm, plane)
+    np.testing.assert_array_equal(full.intervals, feasible_batch(arm, poses).intervals)
+    assert (ours.measure <= full.measure + 1e-12).all()
+
+
+def test_one_pose_calls_name_their_shapes():
+    arm = presets.zhou2015()
+    with pytest.raises(armangle.ShapeError, match="feasible_batch"):
+        feasible_arm_angles(arm, np.tile(presets.zhou2015_target(), (2, 1, 1)))
+    sets = feasible_arm_angles_all(arm, presets.zhou2015_target())
+    assert list(sets) == list(GCS)
+    for gc, fs in sets.items():
+        assert fs.isclose(feasible_arm_angles(arm, presets.zhou2015_target(), gc), tol=0.0)
 
 
 def test_round_off_splits_at_a_singular_point_are_merged():
     """The mid-range pose of zhou2015 is singular in both shoulder and wrist at psi = 0:
     many boundaries coincide there, and the set is one interval less that point."""
-    arm = models.zhou2015()
-    fs = feasible_arm_angles(arm, arm.fk(arm.mid_range), (1, 1, 1))
+    arm = presets.zhou2015()
+    fs = feasible_arm_angles(arm, armangle.fk(arm, arm.mid_range), (1, 1, 1))
     assert len(fs) == 1 and fs.excluded.size >= 1 and np.abs(fs.excluded).max() < 1e-12
     assert 0.0 not in fs and 1e-3 in fs and -1e-3 in fs

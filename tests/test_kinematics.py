@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import GCS, models
-from armangle.kinematics import IKStatus, arm_angles_from_joints, ik, ik_all
+from armangle import GCS, presets
+from armangle import IKStatus
+from armangle.kinematics import arm_angles_from_joints, ik, ik_all
 
 from .helpers import POSE_TOL, assert_poses_close, random_joints
 
@@ -16,10 +17,10 @@ from .helpers import POSE_TOL, assert_poses_close, random_joints
 def test_fk_shapes_and_single_equals_batch(arm):
     rng = np.random.default_rng(0)
     q = rng.uniform(arm.lower, arm.upper, size=(3, 5, 7))
-    batch = arm.fk(q)
+    batch = armangle.fk(arm, q)
     assert batch.shape == (3, 5, 4, 4)
-    assert arm.fk(q[0, 0]).shape == (4, 4)
-    assert_poses_close(batch[1, 2], arm.fk(q[1, 2]), 1e-15)
+    assert armangle.fk(arm, q[0, 0]).shape == (4, 4)
+    assert_poses_close(batch[1, 2], armangle.fk(arm, q[1, 2]), 1e-15)
 
 
 def test_fk_matches_dh_product(arm):
@@ -27,22 +28,22 @@ def test_fk_matches_dh_product(arm):
     rng = np.random.default_rng(1)
     q = rng.uniform(-np.pi, np.pi, size=7)
     t = np.eye(4)
-    for theta, d, alpha in zip(q, arm.dh_d, armangle.robots.DH_ALPHA):
+    for theta, d, alpha in zip(q, arm.dh_d, armangle.dh.DH_ALPHA):
         c, s, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
         t = t @ np.array([[c, -s * ca, s * sa, 0], [s, c * ca, -c * sa, 0], [0, sa, ca, d], [0, 0, 0, 1]])
-    assert_poses_close(arm.fk(q), t, 1e-14)
+    assert_poses_close(armangle.fk(arm, q), t, 1e-14)
 
 
 def test_fk_of_ik_all_configurations(arm):
     """Thousands of random reachable poses, all 8 GCs, a random psi each."""
     rng = np.random.default_rng(2)
     q = random_joints(arm, rng, 3000)
-    pose = arm.fk(q)
+    pose = armangle.fk(arm, q)
     psi = rng.uniform(-np.pi, np.pi, size=3000)
     sol = ik_all(arm, pose, psi)
     assert sol.q.shape == (3000, 8, 7)
     assert sol.valid.all()
-    assert_poses_close(arm.fk(sol.q), pose[:, None], POSE_TOL)
+    assert_poses_close(armangle.fk(arm, sol.q), pose[:, None], POSE_TOL)
     # Each family really has the signs of its GC.
     theta = arm.dh_from_joints(sol.q)
     wrapped = np.mod(theta + np.pi, 2 * np.pi) - np.pi
@@ -52,7 +53,7 @@ def test_fk_of_ik_all_configurations(arm):
 
 def test_ik_broadcasts_poses_against_arm_angles(arm):
     rng = np.random.default_rng(3)
-    pose = arm.fk(rng.uniform(arm.lower, arm.upper, size=(4, 7)))
+    pose = armangle.fk(arm, rng.uniform(arm.lower, arm.upper, size=(4, 7)))
     psi = np.linspace(-3, 3, 6)
     sol = ik(arm, pose[:, None], psi, gc=(1, -1, 1))
     assert sol.q.shape == (4, 6, 7)
@@ -68,7 +69,7 @@ def test_ik_recovers_the_joints_it_came_from(arm):
     rng = np.random.default_rng(4)
     q = rng.uniform(arm.lower, arm.upper, size=(500, 7))
     psi, gc = arm_angles_from_joints(arm, q)
-    sol = ik_all(arm, arm.fk(q), psi)
+    sol = ik_all(arm, armangle.fk(arm, q), psi)
     k = np.array([GCS.index(tuple(g)) for g in gc])
     got = sol.q[np.arange(500), k]
     # Differences may be 2 pi multiples only where a limit spans more than 2 pi (never here).
@@ -77,7 +78,7 @@ def test_ik_recovers_the_joints_it_came_from(arm):
 
 def test_joint_sign_offset_base_and_tool():
     """A remapped arm reaches the same poses in its own coordinates."""
-    core = models.iiwa14()
+    core = presets.iiwa14()
     rng = np.random.default_rng(5)
     base = np.eye(4)
     base[:3, :3] = armangle.rotation_from_matrix(rng.normal(size=(3, 3)))
@@ -89,12 +90,12 @@ def test_joint_sign_offset_base_and_tool():
     arm = armangle.SRSArm("remapped", core.d_bs, core.d_se, core.d_ew, core.d_wt, core.lower, core.upper,
                           sign, offset, base, tool)
     q = rng.uniform(arm.lower, arm.upper, size=(200, 7))
-    pose = arm.fk(q)
+    pose = armangle.fk(arm, q)
     theta = sign * q + offset
-    expected = base @ core.replace(lower=np.full(7, -10.0), upper=np.full(7, 10.0)).fk(theta) @ tool
+    expected = base @ armangle.fk(core.replace(lower=np.full(7, -10.0), upper=np.full(7, 10.0)), theta) @ tool
     assert_poses_close(pose, expected, 1e-13)
     sol = ik_all(arm, pose, rng.uniform(-np.pi, np.pi, 200))
-    assert_poses_close(arm.fk(sol.q), pose[:, None], POSE_TOL)
+    assert_poses_close(armangle.fk(arm, sol.q), pose[:, None], POSE_TOL)
     psi, gc = arm_angles_from_joints(arm, q)
     back = np.array([ik(arm, pose[i], psi[i], tuple(gc[i])).q for i in range(200)])
     np.testing.assert_allclose(back, q, atol=1e-8)
@@ -105,7 +106,7 @@ def test_joint_sign_offset_base_and_tool():
 def test_shoulder_singularity_reference_theta1_zero():
     """Wrist on the joint-1 axis: the reference plane takes theta_1 = 0, and every
     arm angle still solves the pose."""
-    arm = models.zhou2015()
+    arm = presets.zhou2015()
     pose = np.eye(4)
     pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
     pose[:3, 3] = (0.0, 0.0, arm.d_bs + 2.2 - arm.d_wt)
@@ -116,33 +117,33 @@ def test_shoulder_singularity_reference_theta1_zero():
     assert ref[0] < 1e-12 and ref[1] < 1e-12
     psi = np.linspace(-np.pi, np.pi, 721)
     sol = ik_all(arm, pose, psi)
-    assert_poses_close(arm.fk(sol.q), pose, POSE_TOL)
+    assert_poses_close(armangle.fk(arm, sol.q), pose, POSE_TOL)
 
 
 def test_stretched_elbow_families_coincide():
     """theta_4 = 0: the arm plane is undefined; psi turns the whole arm about the
     shoulder-wrist line, and the GC4 = +1 and -1 families are the same."""
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     q = np.array([0.3, 0.7, -0.4, 0.0, 0.5, 0.9, 0.1])
-    pose = arm.fk(q)
+    pose = armangle.fk(arm, q)
     psi = np.linspace(-np.pi, np.pi, 361)
     up, down = ik(arm, pose, psi, (1, 1, 1)), ik(arm, pose, psi, (1, -1, 1))
     assert np.abs(up.q[:, 3]).max() < 1e-6
     np.testing.assert_allclose(up.q, down.q, atol=1e-6)
-    assert_poses_close(arm.fk(up.q), pose, 1e-9)
+    assert_poses_close(armangle.fk(arm, up.q), pose, 1e-9)
 
 
 def test_algorithmic_singularity_gives_valid_joints():
     """At the arm angle where theta_2 = 0, theta_1 and theta_3 are not separately
     defined: IK returns theta_1 = 0 and a theta_3 that reaches the pose, and theta_1
     flips by pi across that arm angle."""
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
-    pose = arm.fk(q)
+    pose = armangle.fk(arm, q)
     psi_s, gc = arm_angles_from_joints(arm, q)
     sol = ik(arm, pose, psi_s, (1, 1, 1))
     assert abs(sol.q[0]) < 1e-9 and abs(sol.q[1]) < 1e-6
-    assert_poses_close(arm.fk(sol.q), pose, 1e-9)
+    assert_poses_close(armangle.fk(arm, sol.q), pose, 1e-9)
     side = ik(arm, pose, psi_s + np.array([-1e-4, 1e-4]), (1, 1, 1)).q[:, 0]
     jump = abs(np.mod(side[1] - side[0] + np.pi, 2 * np.pi) - np.pi)
     assert abs(jump - np.pi) < 1e-2
@@ -151,7 +152,7 @@ def test_algorithmic_singularity_gives_valid_joints():
 # -- bad input ---------------------------------------------------------------------
 
 def test_unreachable_single_raises_with_distance():
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     pose = np.eye(4)
     pose[:3, 3] = (2.0, 0.0, 0.5)
     with pytest.raises(armangle.UnreachablePoseError, match=r"distance .* outside .*\[0\.02, 0\.82\]") as err:
@@ -160,7 +161,7 @@ def test_unreachable_single_raises_with_distance():
 
 
 def test_unreachable_too_close():
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     pose = np.eye(4)
     pose[:3, 3] = (0.005, 0.0, arm.d_bs - arm.d_wt)  # z points down: wrist at z = d_bs
     pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
@@ -169,9 +170,9 @@ def test_unreachable_too_close():
 
 
 def test_batch_reports_status_per_pose():
-    arm = models.iiwa14()
+    arm = presets.iiwa14()
     rng = np.random.default_rng(6)
-    pose = arm.fk(rng.uniform(arm.lower, arm.upper, size=(4, 7)))
+    pose = armangle.fk(arm, rng.uniform(arm.lower, arm.upper, size=(4, 7)))
     pose[1, :3, 3] = (3.0, 0.0, 0.0)
     pose[2, 0, 0] = np.nan
     pose[3, :3, :3] *= 1.01
@@ -191,28 +192,58 @@ def test_batch_reports_status_per_pose():
     ],
 )
 def test_bad_single_pose(mutate, error, match):
-    arm = models.zhou2015()
-    pose = arm.fk(arm.mid_range)
+    arm = presets.zhou2015()
+    pose = armangle.fk(arm, arm.mid_range)
     mutate(pose)
     with pytest.raises(error, match=match):
         ik(arm, pose, 0.0)
 
 
 def test_shape_errors():
-    arm = models.zhou2015()
+    arm = presets.zhou2015()
     with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 4, 4\)"):
         ik(arm, np.eye(3), 0.0)
     with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 7\)"):
-        arm.fk(np.zeros(6))
+        armangle.fk(arm, np.zeros(6))
     with pytest.raises(armangle.ShapeError, match="broadcastable"):
-        ik(arm, np.broadcast_to(arm.fk(arm.mid_range), (3, 4, 4)), np.zeros(4))
+        ik(arm, np.broadcast_to(armangle.fk(arm, arm.mid_range), (3, 4, 4)), np.zeros(4))
     with pytest.raises(ValueError, match="gc must be"):
-        ik(arm, arm.fk(arm.mid_range), 0.0, gc=(1, 0, 1))
+        ik(arm, armangle.fk(arm, arm.mid_range), 0.0, gc=(1, 0, 1))
     with pytest.raises(armangle.NonFiniteInputError, match="arm_angle"):
-        ik(arm, arm.fk(arm.mid_range), np.nan)
+        ik(arm, armangle.fk(arm, arm.mid_range), np.nan)
 
 
-def test_rotation_projection():
-    printed = models.zhou2015_target("satellite")
-    assert np.abs(printed[:3, :3].T @ printed[:3, :3] - np.eye(3)).max() < 1e-14
-    assert np.linalg.det(printed[:3, :3]) == pytest.approx(1.0)
+def test_dh_frames_end_in_fk_and_follow_the_dh_steps(arm):
+    """dh_frames' last frame is the FK of an arm with identity transforms, and each frame
+    is its predecessor times the textbook 4x4 DH step."""
+    q = np.random.default_rng(11).uniform(arm.lower, arm.upper, size=(5, 7))
+    frames = armangle.dh_frames(arm, q)
+    assert frames.shape == (5, 8, 4, 4)
+    assert_poses_close(frames[:, 7], armangle.fk(arm, q), 1e-15)
+    theta = arm.dh_from_joints(q)
+    for i in range(7):
+        c, s_, ca_, sa = np.cos(theta[:, i]), np.sin(theta[:, i]), np.cos(armangle.dh.DH_ALPHA[i]), np.sin(armangle.dh.DH_ALPHA[i])
+        step = np.zeros((5, 4, 4))
+        step[:, 0] = np.stack([c, -s_ * ca_, s_ * sa, 0 * c], -1)
+        step[:, 1] = np.stack([s_, c * ca_, -c * sa, 0 * c], -1)
+        step[:, 2, 1], step[:, 2, 2], step[:, 2, 3], step[:, 3, 3] = sa, ca_, arm.dh_d[i], 1.0
+        # cos(pi/2) is 6e-17 in float64 here and exactly 0 in the library: 1e-15.
+        assert_poses_close(frames[:, i + 1], frames[:, i] @ step, 1e-15)
+
+
+def test_limits_are_separate_from_the_arm(arm):
+    """ik with narrowed JointLimits flags exactly the joints outside them, and equals
+    ik on an arm built with those limits."""
+    rng = np.random.default_rng(12)
+    q = rng.uniform(arm.lower, arm.upper, size=(300, 7))
+    pose = armangle.fk(arm, q)
+    psi, gc = arm_angles_from_joints(arm, q)
+    narrow = arm.joint_limits.inward(0.2)
+    for k in range(8):
+        g = armangle.GCS[k]
+        sol = ik(arm, pose, psi, g, limits=narrow)
+        other = ik(arm.replace(lower=narrow.lower, upper=narrow.upper), pose, psi, g)
+        np.testing.assert_array_equal(sol.within_limits, other.within_limits)
+        np.testing.assert_array_equal(sol.q, other.q)
+        inside = ((sol.q >= narrow.lower - 1e-10) & (sol.q <= narrow.upper + 1e-10)).all(-1) & sol.valid
+        np.testing.assert_array_equal(sol.within_limits, inside)

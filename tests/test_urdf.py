@@ -9,7 +9,6 @@ single-precision quaternions), so it is checked at that level.
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import pytest
 import armangle
 from armangle import NotSRSError, SRSArm, URDFError, urdf
 from armangle.kinematics import arm_angles_from_joints
-from armangle.space_robot import _dh_frames
+
 
 from .helpers import assert_poses_close
 
@@ -38,7 +37,7 @@ INERTIAL_TOL = 1e-10
 
 @pytest.fixture(scope="module")
 def iiwa() -> SRSArm:
-    return SRSArm.from_urdf(IIWA_URDF, base_link="lbr_iiwa_link_0", tip_link=TIP)
+    return armangle.arm_from_urdf(IIWA_URDF, root_link="lbr_iiwa_link_0", tip_link=TIP)
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +83,7 @@ def test_fk_matches_pinocchio(iiwa: SRSArm, pin_iiwa: tuple[pin.Model, pin.Data,
     rng = np.random.default_rng(20)
     q = rng.uniform(iiwa.lower, iiwa.upper, size=(200, 7))
     q[:20] = rng.uniform(-2 * np.pi, 2 * np.pi, size=(20, 7))  # any q, not just within the limits
-    assert_poses_close(iiwa.fk(q), pin_fk(pin_iiwa, q), URDF_FK_TOL)
+    assert_poses_close(armangle.fk(iiwa, q), pin_fk(pin_iiwa, q), URDF_FK_TOL)
 
 
 def test_fk_matches_pybullet(iiwa: SRSArm) -> None:
@@ -101,7 +100,7 @@ def test_fk_matches_pybullet(iiwa: SRSArm) -> None:
             pose = np.eye(4)
             pose[:3, :3] = np.reshape(pybullet.getMatrixFromQuaternion(state[5]), (3, 3))
             pose[:3, 3] = state[4]
-            assert_poses_close(iiwa.fk(q), pose, PYBULLET_FK_TOL)
+            assert_poses_close(armangle.fk(iiwa, q), pose, PYBULLET_FK_TOL)
     finally:
         pybullet.disconnect(client)
 
@@ -117,7 +116,7 @@ def test_ik_reaches_pose_in_urdf_fk(iiwa: SRSArm, pin_iiwa: tuple[pin.Model, pin
     q = rng.uniform(iiwa.lower, iiwa.upper, size=(40, 7))
     poses = pin_fk(pin_iiwa, q)
     arm_angles = np.linspace(-np.pi, np.pi, 9)
-    sol = iiwa.ik_all(poses[:, None], arm_angles)  # batch (40, 9), then the 8 GCs
+    sol = armangle.ik_all(iiwa, poses[:, None], arm_angles)  # batch (40, 9), then the 8 GCs
     ok = sol.valid & sol.within_limits
     assert ok.any(axis=(1, 2)).all()
     assert_poses_close(
@@ -126,14 +125,14 @@ def test_ik_reaches_pose_in_urdf_fk(iiwa: SRSArm, pin_iiwa: tuple[pin.Model, pin
     # The sampled joints come back at their own arm angle and global configuration.
     psi, gc = arm_angles_from_joints(iiwa, q)
     for i in range(len(q)):
-        back = iiwa.ik(poses[i], psi[i], tuple(int(g) for g in gc[i]))
+        back = armangle.ik(iiwa, poses[i], psi[i], tuple(int(g) for g in gc[i]))
         np.testing.assert_allclose(back.q, q[i], atol=1e-9)
 
 
 def test_srs_check_accepts_iiwa() -> None:
     chain = urdf.chain_from_urdf(IIWA_URDF)
     geom = urdf.srs_geometry(chain)
-    assert chain.base_link == "lbr_iiwa_link_0" and chain.tip_link == TIP
+    assert chain.root_link == "lbr_iiwa_link_0" and chain.tip_link == TIP
     assert max(value for _, _, value, _ in geom.checks) < 1e-10
     np.testing.assert_allclose(geom.shoulder, [0, 0, 0.36], atol=1e-11)
     np.testing.assert_allclose(geom.elbow, [0, 0, 0.78], atol=1e-11)
@@ -188,7 +187,7 @@ def test_srs_check_accepts_iiwa() -> None:
 def test_srs_check_rejects_offset_copy(tmp_path, joint, attribute, old, new, axes, message) -> None:
     path = edited_urdf(tmp_path, joint, attribute, old, new)
     with pytest.raises(NotSRSError, match=message) as info:
-        SRSArm.from_urdf(path, tip_link=TIP)
+        armangle.arm_from_urdf(path, tip_link=TIP)
     assert axes in [a for _, a, _, _ in info.value.misses]
     assert isinstance(info.value, ValueError)
 
@@ -197,11 +196,11 @@ def test_srs_tolerance_is_relative(tmp_path) -> None:
     # A 1e-4 m shoulder offset on a ~1.1 m arm: rejected at the default, accepted at 1e-3.
     path = edited_urdf(tmp_path, "lbr_iiwa_joint_2", "xyz", "0 0 0.2025", "0.0001 0 0.2025")
     with pytest.raises(NotSRSError, match=r"axes 1 and 2 miss each other by 0\.0001 m"):
-        SRSArm.from_urdf(path)
-    arm = SRSArm.from_urdf(path, tol=1e-3)
+        armangle.arm_from_urdf(path)
+    arm = armangle.arm_from_urdf(path, tol=1e-3)
     chain = urdf.chain_from_urdf(path)
     q = np.random.default_rng(24).uniform(arm.lower, arm.upper, size=(20, 7))
-    assert np.abs(arm.fk(q) - urdf.chain_fk(chain, q)).max() < 1e-3
+    assert np.abs(armangle.fk(arm, q) - urdf.chain_fk(chain, q)).max() < 1e-3
 
 
 @pytest.mark.parametrize(
@@ -211,7 +210,7 @@ def test_srs_tolerance_is_relative(tmp_path) -> None:
             {"tip_link": "no_such_link"},
             r"tip_link 'no_such_link' is not a link of the URDF; its links are: lbr_iiwa_link_0",
         ),
-        ({"base_link": "lbr_iiwa_link_7", "tip_link": "lbr_iiwa_link_0"}, r"is not below base_link"),
+        ({"root_link": "lbr_iiwa_link_7", "tip_link": "lbr_iiwa_link_0"}, r"is not below root_link"),
         (
             {"tip_link": "lbr_iiwa_link_6"},
             r"exactly 7 revolute or continuous joints .* it has 6 moving joints",
@@ -220,38 +219,38 @@ def test_srs_tolerance_is_relative(tmp_path) -> None:
 )
 def test_chain_errors(kwargs, message) -> None:
     with pytest.raises(URDFError, match=message):
-        SRSArm.from_urdf(IIWA_URDF, **kwargs)
+        armangle.arm_from_urdf(IIWA_URDF, **kwargs)
 
 
 def test_prismatic_joint_rejected(tmp_path) -> None:
     path = edited_urdf(tmp_path, "lbr_iiwa_joint_3", "type", "revolute", "prismatic", tag="joint")
     with pytest.raises(URDFError, match=r"unsupported type \['lbr_iiwa_joint_3 \(prismatic\)'\]"):
-        SRSArm.from_urdf(path)
+        armangle.arm_from_urdf(path)
 
 
 def test_unreadable_urdf(tmp_path) -> None:
     bad = tmp_path / "bad.urdf"
     bad.write_text('<robot name="x"><link name="a"></robot>')
     with pytest.raises(URDFError, match="cannot read URDF"):
-        SRSArm.from_urdf(bad)
+        armangle.arm_from_urdf(bad)
     with pytest.raises(URDFError, match="cannot read URDF"):
-        SRSArm.from_urdf(tmp_path / "missing.urdf")
+        armangle.arm_from_urdf(tmp_path / "missing.urdf")
     shortened = tmp_path / "shortened.urdf"
     shortened.write_text(IIWA_URDF.read_text()[:3000])
     with pytest.raises(URDFError, match="cannot read URDF"):
-        SRSArm.from_urdf(shortened)
+        armangle.arm_from_urdf(shortened)
 
 
 def test_inertials_match_pinocchio(pin_iiwa: tuple[pin.Model, pin.Data, int]) -> None:
     model, data, _ = pin_iiwa
     robot = armangle.space_robot_from_urdf(
-        IIWA_URDF, base_mass=500.0, base_inertia=np.diag([50.0, 60.0, 70.0]), mount=np.eye(4), tip_link=TIP
+        IIWA_URDF, satellite_mass=500.0, satellite_inertia=np.diag([50.0, 60.0, 70.0]), mount=np.eye(4), tip_link=TIP
     )
     arm = robot.arm
     np.testing.assert_allclose(robot.link_mass, [4, 4, 3, 2.7, 1.7, 1.8, 0.3])
     for q in np.random.default_rng(25).uniform(arm.lower, arm.upper, size=(5, 7)):
         pin.forwardKinematics(model, data, q)
-        frames = arm.base_transform @ _dh_frames(arm, arm.dh_from_joints(q))
+        frames = arm.dh0_transform @ armangle.dh_frames(arm, q)
         for i in range(7):
             world = data.oMi[i + 1].act(model.inertias[i + 1])
             rot = frames[i + 1][:3, :3]
@@ -267,7 +266,7 @@ def test_massless_link_rejected(tmp_path) -> None:
     inertial_start = text.index("<inertial>", start)
     path = tmp_path / "massless.urdf"
     path.write_text(text[:inertial_start] + text[end:])
-    SRSArm.from_urdf(path)  # kinematics need no inertials
+    armangle.arm_from_urdf(path)  # kinematics need no inertials
     with pytest.raises(URDFError, match=r"links \['lbr_iiwa_link_3'\] .* have no mass"):
         urdf.link_inertials_from_urdf(path)
 
@@ -275,4 +274,4 @@ def test_massless_link_rejected(tmp_path) -> None:
 def test_public_names() -> None:
     for name in urdf.__all__:
         assert hasattr(urdf, name), name
-    assert os.fspath(IIWA_URDF).endswith("model.urdf")
+    assert IIWA_URDF.is_file()

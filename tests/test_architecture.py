@@ -1,0 +1,145 @@
+"""The package's structure: layers without import cycles, no private names across
+modules, module size, the numba/CasADi seam, and no Any in public signatures."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import inspect
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
+
+#: The modules bottom-up: each may import only modules before it in this list
+#: (README, Layout). Subpackage modules are named with dots.
+LAYERS = [
+    "configurations", "exceptions", "intervals", "dh", "motion",
+    "kernels.plane", "kernels.sweep", "kernels",
+    "validation",
+    "robots",
+    "arm_plane", "kinematics", "feasible", "limit_avoidance", "urdf_chain", "urdf", "presets",
+    "native", "dynamics", "disturbance",
+    "search", "baseline", "solver", "tracking",
+    "__init__",
+    "bench.common",
+    "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude", "plots.benchmark",
+    "plots.disturbance", "plots.feasible_sets", "plots.joint_curves", "plots.profile_types", "plots.regenerate",
+    "plots",
+    "bench.kinematics", "bench.dynamics", "bench.paper_disturbance", "bench.peers", "bench.run",
+    "bench",
+    "cli",
+]
+#: The arm side (numpy and numba) never imports CasADi; the space side starts at dynamics.
+ARM_SIDE = LAYERS[: LAYERS.index("presets") + 1]
+MAX_LINES = 450
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(SRC).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__" and len(parts) > 1:
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {_module_name(p): p for p in sorted(SRC.rglob("*.py"))}
+
+
+def _resolve(current: str, level: int, target: str | None, is_package: bool) -> str:
+    base = current.split(".")
+    if not is_package:
+        base = base[:-1]
+    if level > 1:
+        base = base[: len(base) - (level - 1)]
+    if base == ["__init__"]:
+        base = []
+    return ".".join([*base, *( [target] if target else [])])
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, list[str], int]]:
+    """(imported armangle module, names, line) of every import, function-level included."""
+    tree = ast.parse(path.read_text())
+    is_package = path.name == "__init__.py"
+    known = _modules()
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                mod = _resolve(name, node.level, node.module, is_package)
+            elif node.module and node.module.startswith("armangle"):
+                mod = node.module[len("armangle."):] if node.module != "armangle" else ""
+            else:
+                continue
+            names = [a.name for a in node.names]
+            # "from . import x" imports submodules.
+            subs = [f"{mod}.{n}".strip(".") for n in names if f"{mod}.{n}".strip(".") in known]
+            if subs:
+                out += [(s, [], node.lineno) for s in subs]
+            else:
+                out.append((mod or "__init__", names, node.lineno))
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("armangle"):
+                    out.append((a.name[len("armangle."):] or "__init__", [], node.lineno))
+    return out
+
+
+def test_every_module_is_in_a_layer():
+    assert sorted(_modules()) == sorted(LAYERS)
+
+
+@pytest.mark.parametrize("name", LAYERS)
+def test_imports_go_down_only(name):
+    """Every import (function-level ones too) names a module earlier in LAYERS: no cycle."""
+    path = _modules()[name]
+    rank = LAYERS.index(name)
+    for mod, _, line in _imports(name, path):
+        assert mod in LAYERS, f"{name}:{line} imports unknown module {mod}"
+        assert LAYERS.index(mod) < rank, f"{name}:{line} imports {mod}, which is not below it"
+
+
+@pytest.mark.parametrize("name", LAYERS)
+def test_no_private_names_across_modules(name):
+    for mod, names, line in _imports(name, _modules()[name]):
+        private = [n for n in names if n.startswith("_")]
+        assert not private, f"{name}:{line} imports private {private} from {mod}"
+        assert not any(part.startswith("_") and part != "__init__" for part in mod.split(".")), (
+            f"{name}:{line} imports a private module {mod}")
+
+
+@pytest.mark.parametrize("name", LAYERS)
+def test_module_size(name):
+    lines = len(_modules()[name].read_text().splitlines())
+    assert lines <= MAX_LINES, f"{name} has {lines} lines"
+
+
+@pytest.mark.parametrize("name", ARM_SIDE)
+def test_arm_side_does_not_import_casadi(name):
+    tree = ast.parse(_modules()[name].read_text())
+    for node in ast.walk(tree):
+        mods = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+            [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+        assert not any(m.split(".")[0] == "casadi" for m in mods), f"{name} imports casadi"
+
+
+@pytest.mark.parametrize("name", [n for n in LAYERS if not n.startswith(("plots", "bench")) and n != "__init__"])
+def test_no_any_in_public_signatures(name):
+    """Public functions and methods of every library module are typed without Any."""
+    module = importlib.import_module(f"armangle.{name}" if name else "armangle")
+    for public in getattr(module, "__all__", []):
+        obj = getattr(module, public)
+        if getattr(obj, "__module__", None) != module.__name__:
+            continue
+        targets = [obj]
+        if inspect.isclass(obj):
+            targets = [m for k, m in vars(obj).items() if callable(m) and not k.startswith("_")]
+        for fun in targets:
+            try:
+                sig = inspect.signature(fun)
+            except (TypeError, ValueError):
+                continue
+            texts = [str(p.annotation) for p in sig.parameters.values()] + [str(sig.return_annotation)]
+            assert not any("Any" in t.replace("AnyStr", "") for t in texts), f"{name}.{public}: {sig}"

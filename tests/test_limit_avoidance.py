@@ -1,0 +1,66 @@
+"""The closed-form joint-limit-avoiding arm angle (armangle.limit_avoidance), checked
+against the trace objective evaluated from the IK joints themselves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import GCS, presets
+from armangle.feasible import feasible_arm_angles
+from armangle.kinematics import dh_rotations, ik
+from armangle.limit_avoidance import limit_avoidance_coefficients, limit_avoiding_arm_angle, limit_avoiding_arm_angles
+
+from .helpers import random_joints
+
+
+def avoidance_objective(arm, pose, psi, gc):
+    """trace(R_s R_s^dT) + trace(R_w R_w^dT) from the IK joints themselves."""
+    q = ik(arm, pose, psi, gc).q
+    r = dh_rotations(arm.dh_from_joints(q), range(7))
+    rd = dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
+    rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
+    rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
+    rsd, rwd = rd[0] @ rd[1] @ rd[2], rd[4] @ rd[5] @ rd[6]
+    return (rs * rsd).sum(axis=(-1, -2)) + (rw * rwd).sum(axis=(-1, -2))
+
+
+def test_coefficients_are_the_objective(arm):
+    """a sin + b cos + c equals half the trace objective at every psi, to round-off."""
+    rng = np.random.default_rng(17)
+    psi = np.linspace(-np.pi, np.pi, 101)
+    for pose in armangle.fk(arm, random_joints(arm, rng, 5, 0.0)):
+        coef = limit_avoidance_coefficients(arm, pose)
+        for k, gc in enumerate(GCS):
+            a, b, c = coef[k]
+            np.testing.assert_allclose(a * np.sin(psi) + b * np.cos(psi) + c,
+                                       0.5 * avoidance_objective(arm, pose, psi, gc), atol=1e-12)
+
+
+def test_limit_avoiding_psi_maximizes_the_trace_objective(arm):
+    rng = np.random.default_rng(16)
+    psi = np.linspace(-np.pi, np.pi, 20_001)
+    for pose in armangle.fk(arm, random_joints(arm, rng, 10, 0.0)):
+        star, feas = limit_avoiding_arm_angles(arm, pose)
+        for k, gc in enumerate(GCS):
+            f = avoidance_objective(arm, pose, psi, gc)
+            best = psi[np.argmax(f)]
+            assert abs(np.mod(best - star[k] + np.pi, 2 * np.pi) - np.pi) < 2 * (psi[1] - psi[0])
+            fs = feasible_arm_angles(arm, pose, gc)
+            if fs.is_empty:
+                assert np.isnan(feas[k])
+            else:
+                assert feas[k] in fs
+                if star[k] in fs:
+                    assert feas[k] == pytest.approx(star[k], abs=1e-15)
+                    assert limit_avoiding_arm_angle(arm, pose, gc) == pytest.approx(star[k], abs=1e-15)
+
+
+def test_empty_family_raises_with_the_joints():
+    arm = presets.zhou2015()
+    pose = presets.zhou2015_target()
+    for gc in GCS:
+        if gc[1] < 0:  # theta_4 < 0 is outside [30, 150] deg: the whole GC4 = -1 family is empty
+            with pytest.raises(armangle.EmptyFeasibleSetError, match="joints 4"):
+                limit_avoiding_arm_angle(arm, pose, gc)
