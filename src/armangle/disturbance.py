@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, joint_angles, joint_coefficients
 from .configurations import COS_SIGN, GC4_INDEX, GC
-from .dynamics import N_PARAMETERS, make_satellite_rate_function, model_parameters, satellite_rate
+from .dynamics import N_PARAMETERS, bind, make_satellite_rate_function, model_parameters
 from .kinematics import ik
 from .motion import (
     GAUSS_NODES,
@@ -49,7 +49,8 @@ from .motion import (
     quaternion_product,
     time_grid,
 )
-from .native import compiled, compiling_enabled
+from . import arm_plane, dh, dynamics, motion
+from .native import compiled_by_key, compiling_enabled, source_digest
 from .robots import JointLimits, SpaceRobot
 from .validation import check_joints, check_pose
 
@@ -80,6 +81,10 @@ DEFAULT_HISTORY_STEPS = 200
 CASADI_OPS = ArrayOps(ca.dot, ca.cross, ca.sqrt, ca.sin, ca.cos, ca.if_else)
 
 _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
+#: Digest of the modules whose code builds the arm-angle objective's graph: the on-disk
+#: key of its compiled library, so that a process finding the library builds no graph.
+_GRAPH_SOURCES = source_digest(m.__file__ for m in (dh, motion, arm_plane, dynamics) if m.__file__) + \
+    source_digest([__file__])
 
 
 class AttitudeHistory(NamedTuple):
@@ -123,7 +128,7 @@ def _check_steps(n_steps: int) -> int:
     return n
 
 
-def make_disturbance_function(n_steps: int = DEFAULT_STEPS) -> ca.Function:
+def make_disturbance_function(robot: SpaceRobot | None = None, n_steps: int = DEFAULT_STEPS) -> ca.Function:
     r"""The disturbance objective as a differentiable function, "attitude_disturbance".
 
     Inputs: ``q_start`` (7), ``q_end`` (7) [rad], ``params`` (the robot,
@@ -132,10 +137,13 @@ def make_disturbance_function(n_steps: int = DEFAULT_STEPS) -> ca.Function:
     (start attitude identity, so it is the final attitude's vector part); ``quat`` (4),
     the final attitude (wxyz). One SX graph of ``n_steps`` Magnus steps in the path
     parameter (module docstring); smooth in its inputs except |delta_q| at delta_q = 0
-    (use ``delta_q`` squared there). Built once per ``n_steps`` for every robot.
+    (use ``delta_q`` squared there). Built once per ``n_steps`` for every robot; with
+    ``robot`` the ``params`` input is bound to it (:func:`armangle.dynamics.bind`).
     """
     n_steps = _check_steps(n_steps)
     key = ("disturbance", n_steps)
+    if robot is not None:
+        return bind(make_disturbance_function(None, n_steps), robot)
     if key not in _FUNCTIONS:
         q0, qf, p = ca.SX.sym("q_start", 7), ca.SX.sym("q_end", 7), ca.SX.sym("params", N_PARAMETERS)
         dq = qf - q0
@@ -155,13 +163,14 @@ def make_disturbance_function(n_steps: int = DEFAULT_STEPS) -> ca.Function:
     return _FUNCTIONS[key]
 
 
-def make_disturbance_map(n: int, n_steps: int = DEFAULT_STEPS) -> ca.Function:
+def make_disturbance_map(robot: SpaceRobot | None, n: int, n_steps: int = DEFAULT_STEPS) -> ca.Function:
     """:func:`make_disturbance_function` mapped over ``n`` columns of ``q_end`` (and
-    ``q_start``; a single column broadcasts, as does ``params``)."""
+    ``q_start``; a single column broadcasts, as does ``params``), bound to ``robot``
+    unless it is None."""
     key = ("disturbance_map", int(n), _check_steps(n_steps))
     if key not in _FUNCTIONS:
-        _FUNCTIONS[key] = make_disturbance_function(n_steps).map(int(n))
-    return _FUNCTIONS[key]
+        _FUNCTIONS[key] = make_disturbance_function(None, n_steps).map(int(n))
+    return _FUNCTIONS[key] if robot is None else bind(_FUNCTIONS[key], robot)
 
 
 def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, *,
@@ -185,8 +194,8 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
     params = model_parameters(robot)
     flat = qf.reshape(-1, 7)
     if flat.shape[0] == 1:
-        return np.asarray(float(make_disturbance_function(steps)(q0, flat[0], params)[0])).reshape(qf.shape[:-1])
-    out = make_disturbance_map(flat.shape[0], steps)(q0, flat.T, params)[0]
+        return np.asarray(float(make_disturbance_function(None, steps)(q0, flat[0], params)[0])).reshape(qf.shape[:-1])
+    out = make_disturbance_map(None, flat.shape[0], steps)(q0, flat.T, params)[0]
     return np.asarray(out).reshape(qf.shape[:-1])
 
 
@@ -279,7 +288,7 @@ def make_arm_angle_objective(n_steps: int = DEFAULT_STEPS, derivative: bool = Tr
     """
     key = ("arm_angle_objective", _check_steps(n_steps), bool(derivative))
     if key not in _FUNCTIONS:
-        dist = make_disturbance_function(n_steps)
+        dist = make_disturbance_function(None, n_steps)
         psi, coef, cs = ca.SX.sym("psi"), ca.SX.sym("coef", 36), ca.SX.sym("cos_sign", 2)
         th4, qoff, q0 = ca.SX.sym("theta4"), ca.SX.sym("q_offset", 7), ca.SX.sym("q_start", 7)
         p = ca.SX.sym("params", N_PARAMETERS)
@@ -294,9 +303,10 @@ def make_arm_angle_objective(n_steps: int = DEFAULT_STEPS, derivative: bool = Tr
         if derivative:
             outs.append(ca.jtimes(f, psi, ca.SX(1.0)))
             names.append("df")
+        # cse: common subexpressions shared once (about 12% fewer instructions here).
         _FUNCTIONS[key] = ca.Function("arm_angle_objective", [psi, coef, cs, th4, qoff, q0, p], outs,
                                       ["psi", "coef", "cos_sign", "theta4", "q_offset", "q_start", "params"],
-                                      names)
+                                      names, {"cse": True})
     return _FUNCTIONS[key]
 
 
@@ -308,8 +318,12 @@ def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
     if key not in _FUNCTIONS:
         ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
         if ckey not in _FUNCTIONS:
-            base = make_arm_angle_objective(n_steps, derivative)
-            _FUNCTIONS[ckey] = compiled(base) if on else base
+            if on:
+                key = f"{_GRAPH_SOURCES} n_steps={int(n_steps)} derivative={bool(derivative)}"
+                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", key,
+                                                   lambda: make_arm_angle_objective(n_steps, derivative))
+            else:
+                _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
         # Serial: on this 2-core machine CasADi's "thread" map of these small functions
         # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
         _FUNCTIONS[key] = _FUNCTIONS[ckey].map(size)

@@ -21,11 +21,12 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CFLAGS", "cache_dir", "compiled", "compiling_enabled", "find_compiler"]
+__all__ = ["CFLAGS", "cache_dir", "compiled", "compiled_by_key", "compiling_enabled", "find_compiler", "source_digest"]
 
 #: -O1 compiles the ~30k-instruction graphs in seconds; -O2/-O3 take minutes for a
 #: few percent more speed.
@@ -53,9 +54,58 @@ def find_compiler() -> str | None:
     return None
 
 
+def source_digest(files: Iterable[str | os.PathLike[str]]) -> str:
+    """A digest of source files' contents (the modules that build a graph), of CasADi's
+    version and of the compiler flags: a cache key that changes whenever the graph can."""
+    h = hashlib.sha1(f"{ca.__version__} {' '.join(CFLAGS)}".encode())
+    for f in files:
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _compile(fun: ca.Function, lib: Path, cc: str) -> bool:
+    """Generate ``fun``'s C code and compile it into ``lib``; False (with a warning) on failure."""
+    name = fun.name()
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp) / f"{name}.c"
+        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        cg.add(fun)
+        cg.generate(tmp + os.sep)
+        try:
+            lib.parent.mkdir(parents=True, exist_ok=True)
+            part = lib.parent / f".{lib.name}.{os.getpid()}.tmp"
+            subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
+                           capture_output=True, timeout=600)
+            part.replace(lib)  # atomic: concurrent processes never load a partial file
+        except (OSError, subprocess.SubprocessError) as err:
+            warnings.warn(f"compiling {name} failed ({err}); using the interpreted function", stacklevel=3)
+            return False
+    return True
+
+
+def compiled_by_key(name: str, key: str, build: Callable[[], ca.Function]) -> ca.Function:
+    """The function ``name`` compiled, cached on disk under ``key`` (e.g. a
+    :func:`source_digest` plus the build options): a process that finds the library loads
+    it without calling ``build`` (no graph construction, no code generation). Without a
+    compiler, or with compiling disabled, ``build()`` itself."""
+    if not compiling_enabled():
+        return build()
+    cc = find_compiler()
+    if cc is None:
+        warnings.warn("no C compiler found: armangle uses interpreted CasADi functions", stacklevel=2)
+        return build()
+    lib = cache_dir() / f"{name}_{hashlib.sha1(key.encode()).hexdigest()[:16]}.so"
+    if lib.exists():
+        return ca.external(name, str(lib))
+    fun = build()
+    if fun.name() != name:
+        raise ValueError(f"build() made {fun.name()!r}, expected {name!r}")
+    return ca.external(name, str(lib)) if _compile(fun, lib, cc) else fun
+
+
 def compiled(fun: ca.Function) -> ca.Function:
-    """``fun`` as a compiled external function, or ``fun`` itself when compiling is
-    disabled or fails (with a warning naming the reason)."""
+    """``fun`` as a compiled external function, cached on disk under the hash of its C
+    code, or ``fun`` itself when compiling is disabled or fails (with a warning)."""
     if not compiling_enabled():
         return fun
     cc = find_compiler()
@@ -64,22 +114,11 @@ def compiled(fun: ca.Function) -> ca.Function:
         return fun
     name = fun.name()
     with tempfile.TemporaryDirectory() as tmp:
-        src = Path(tmp) / f"{name}.c"
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         cg.add(fun)
         cg.generate(tmp + os.sep)
-        code = src.read_bytes()
-        digest = hashlib.sha1(code + " ".join(CFLAGS).encode()).hexdigest()[:16]
-        out_dir = cache_dir()
-        lib = out_dir / f"{name}_{digest}.so"
-        if not lib.exists():
-            try:
-                out_dir.mkdir(parents=True, exist_ok=True)
-                part = out_dir / f".{lib.name}.{os.getpid()}.tmp"
-                subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
-                               capture_output=True, timeout=600)
-                part.replace(lib)  # atomic: concurrent processes never load a partial file
-            except (OSError, subprocess.SubprocessError) as err:
-                warnings.warn(f"compiling {name} failed ({err}); using the interpreted function", stacklevel=2)
-                return fun
-    return ca.external(name, str(lib))
+        code = (Path(tmp) / f"{name}.c").read_bytes()
+    lib = cache_dir() / f"{name}_{hashlib.sha1(code + ' '.join(CFLAGS).encode()).hexdigest()[:16]}.so"
+    if lib.exists() or _compile(fun, lib, cc):
+        return ca.external(name, str(lib))
+    return fun
