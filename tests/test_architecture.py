@@ -27,7 +27,7 @@ LAYERS = [
     "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude", "plots.benchmark",
     "plots.disturbance", "plots.feasible_sets", "plots.joint_curves", "plots.profile_types", "plots.regenerate",
     "plots",
-    "bench.kinematics", "bench.dynamics", "bench.paper_disturbance", "bench.peers", "bench.run",
+    "bench.kinematics", "bench.dynamics", "bench.paper_disturbance", "bench.peers", "bench.solve_costs", "bench.run",
     "bench",
     "cli",
 ]
