@@ -369,14 +369,9 @@ def test_arm_angle_objective_matches_ik_and_disturbance(
     assert ev(psi[:0], gci[:0], dist.DEFAULT_STEPS, True)[0].shape == (0,)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ArmAngleObjective takes q_offset = 0 for a plain arm even when its limits reach beyond pi, "
-    "where joints_from_dh shifts joints by 2 pi (library bug, reported)",
-)
 def test_arm_angle_objective_uses_the_joints_of_wide_limits(monkeypatch: pytest.MonkeyPatch) -> None:
-    """With limits reaching beyond +-pi (here the plain zhou2015 arm's widened by 1 rad,
-    as solve(margin=-1) does), f is |delta_q|^2 at the joints that ev.joints and the IK
+    """With limits reaching beyond +-pi (here the plain zhou2015 arm's widened by 1 rad),
+    f is |delta_q|^2 at the joints that ev.joints and the IK
     return for those limits, 2 pi representatives included."""
     monkeypatch.setenv("ARMANGLE_COMPILE", "0")
     robot = presets.zhou2015_space()

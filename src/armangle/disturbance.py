@@ -193,6 +193,8 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
     steps = DEFAULT_STEPS if n_steps is None else int(n_steps)
     params = model_parameters(robot)
     flat = qf.reshape(-1, 7)
+    if flat.shape[0] == 0:
+        return np.empty(qf.shape[:-1])
     if flat.shape[0] == 1:
         return np.asarray(float(make_disturbance_function(None, steps)(q0, flat[0], params)[0])).reshape(qf.shape[:-1])
     out = make_disturbance_map(None, flat.shape[0], steps)(q0, flat.T, params)[0]
@@ -387,8 +389,9 @@ class ArmAngleObjective:
         psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
         gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
         arm = self.robot.arm
-        if arm.is_plain:
-            qoff = np.zeros((size, 7))
+        lim = arm.joint_limits if self.limits is None else self.limits
+        if arm.is_plain and (lim.lower >= -np.pi).all() and (lim.upper <= np.pi).all():
+            qoff = np.zeros((size, 7))  # joints_from_dh shifts nothing here
         else:
             th = self.theta(psi_p, gci_p)
             qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th

@@ -58,7 +58,6 @@ __all__ = [
     "make_satellite_rate_function",
     "make_satellite_twist_function",
     "model_parameters",
-    "satellite_rate",
     "symbolic_model",
 ]
 
@@ -89,7 +88,13 @@ def _sym6(m: NDArray[np.float64]) -> list[float]:
 
 def model_parameters(robot: SpaceRobot) -> NDArray[np.float64]:
     """The robot's numbers as the ``params`` input of every function here, shape
-    (:data:`N_PARAMETERS`,), in the order of :data:`PARAMETER_LAYOUT`."""
+    (:data:`N_PARAMETERS`,), in the order of :data:`PARAMETER_LAYOUT`.
+
+    Raises:
+        TypeError: ``robot`` is not a :class:`~armangle.robots.SpaceRobot`.
+    """
+    if not isinstance(robot, SpaceRobot):
+        raise TypeError(f"robot must be a SpaceRobot, got {type(robot).__name__}")
     arm = robot.arm
     dh0, tool = robot.dh0_in_satellite, arm.tool_transform
     parts = [
@@ -388,12 +393,6 @@ def make_satellite_rate_function(robot: SpaceRobot | None = None) -> ca.Function
     """Zero-momentum satellite angular velocity only, "space_satellite_rate": ``q``,
     ``dq``, ``params`` -> ``w_s`` (3); the part of the twist that the attitude needs."""
     return _factory("space_satellite_rate", robot)
-
-
-def satellite_rate(q: ca.SX, dq: ca.SX, params: ca.SX) -> ca.SX:
-    """The zero-momentum satellite rate as an expression of CasADi symbols (for building
-    larger graphs such as the disturbance objective)."""
-    return _shared("space_satellite_rate")(q, dq, params)
 
 
 class SpaceModel(NamedTuple):

@@ -50,8 +50,10 @@ class JointLimits(NamedTuple):
         """The limits moved inward by ``margin`` [rad] on both sides.
 
         Raises:
-            InvalidArmError: The margin leaves no range for some joint.
+            InvalidArmError: The margin is negative or leaves no range for some joint.
         """
+        if not margin >= 0.0:
+            raise InvalidArmError(f"a margin must be a non-negative number of radians, got {margin}")
         lower, upper = self.lower + margin, self.upper - margin
         if not (lower < upper).all():
             raise InvalidArmError(f"a margin of {margin} rad leaves no range for some joints")
