@@ -63,6 +63,9 @@ def test_joint_limits_inward_and_around():
     np.testing.assert_array_equal(m.lower, arm.lower + np.radians(5))
     with pytest.raises(InvalidArmError, match="margin"):
         arm.joint_limits.inward(3.0)
+    for bad in (-0.1, np.nan):
+        with pytest.raises(InvalidArmError, match="non-negative"):
+            arm.joint_limits.inward(bad)
     q = np.r_[arm.upper[0] - 0.05, np.zeros(6)]
     around = arm.joint_limits.around(q, 0.1)
     assert around is not None
