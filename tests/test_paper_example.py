@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armangle import models
+from armangle import presets
 from armangle.feasible import feasible_arm_angles
 from armangle.kinematics import ik
 
@@ -22,7 +22,7 @@ JOINT_TOL_DEG = 0.25
 
 
 def test_joints_match_the_paper():
-    arm, pose = models.zhou2015(), models.zhou2015_target()
+    arm, pose = presets.zhou2015(), presets.zhou2015_target()
     q0 = np.degrees(ik(arm, pose, 0.0).q)
     qopt = np.degrees(ik(arm, pose, np.radians(PAPER_PSI_OPT)).q)
     print("\npsi = 0      ours ", np.round(q0, 3), "\n             paper", PAPER_Q_PSI0)
@@ -34,7 +34,7 @@ def test_joints_match_the_paper():
 
 
 def test_feasible_set_beside_the_paper():
-    arm, pose = models.zhou2015(), models.zhou2015_target()
+    arm, pose = presets.zhou2015(), presets.zhou2015_target()
     fs = feasible_arm_angles(arm, pose, (1, 1, 1))
     print("\nours :", " U ".join(f"[{a:.3f}, {b:.3f}]" for a, b in fs.degrees()))
     print("paper:", " U ".join(f"[{a:.3f}, {b:.3f}]" for a, b in PAPER_SET))
@@ -42,3 +42,12 @@ def test_feasible_set_beside_the_paper():
     assert np.radians(PAPER_PSI_OPT) in fs
     for lo, hi in PAPER_SET:
         assert np.radians(0.5 * (lo + hi)) in fs
+
+
+def test_presets_print_the_same_numbers():
+    """presets.ZHOU2015_PRINTED (what the library keeps for comparison) holds the
+    values transcribed here from the paper."""
+    printed = presets.ZHOU2015_PRINTED
+    assert printed.psi_opt_deg == PAPER_PSI_OPT
+    assert list(printed.q_psi0_deg) == PAPER_Q_PSI0 and list(printed.q_opt_deg) == PAPER_Q_OPT
+    assert [tuple(iv) for iv in printed.feasible_deg] == PAPER_SET

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import models
+from armangle import presets
 from armangle.feasible import feasible_batch
 from armangle.kinematics import ik
 from armangle.tracking import interpolate_poses, track
@@ -16,14 +16,14 @@ from .helpers import POSE_TOL
 
 @pytest.fixture
 def iiwa():
-    return models.iiwa14()
+    return presets.iiwa14()
 
 
 Q_START = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
 
 
 def _line(arm, q, delta, n):
-    t0 = arm.fk(q)
+    t0 = armangle.fk(arm, q)
     t1 = t0.copy()
     t1[:3, 3] += delta
     return interpolate_poses(t0, t1, n)
@@ -36,7 +36,7 @@ def test_continuous_path_within_the_step_bound(iiwa, cost):
     assert res.complete and res.stop is None and res.q.shape == (60, 7)
     steps = np.abs(np.diff(np.vstack([Q_START, res.q]), axis=0))
     assert steps.max() <= 0.1 + 1e-9 and res.max_joint_step == pytest.approx(steps.max())
-    assert np.abs(iiwa.fk(res.q) - path).max() < POSE_TOL
+    assert np.abs(armangle.fk(iiwa, res.q) - path).max() < POSE_TOL
     assert iiwa.within_limits(res.q, tol=1e-9).all()
     signs = np.sign(iiwa.dh_from_joints(res.q)[:, [1, 3, 5]])
     assert (signs == np.array(res.gc)).all()  # one GC throughout
@@ -45,8 +45,9 @@ def test_continuous_path_within_the_step_bound(iiwa, cost):
 def test_nearest_cost_takes_small_steps(iiwa):
     path = _line(iiwa, Q_START, (0.05, -0.1, -0.05), 60)
     res = track(iiwa, path, Q_START, cost="nearest", max_step=0.1)
-    # A straight line of 0.12 m in 60 steps moves no joint by more than a few mrad.
-    assert res.max_joint_step < 0.02
+    # A straight line of 0.12 m in 60 steps moves no joint by more than a few mrad
+    # (measured 0.0045 rad).
+    assert res.max_joint_step < 0.01
 
 
 def test_break_at_joint_limits_names_the_joint(iiwa):
@@ -54,7 +55,7 @@ def test_break_at_joint_limits_names_the_joint(iiwa):
     limited to [-0.6, 0.6] rad the path must stop where no arm angle is left."""
     arm = iiwa.replace(lower=np.r_[-0.6, iiwa.lower[1:]], upper=np.r_[0.6, iiwa.upper[1:]])
     q = Q_START
-    t0 = arm.fk(q)
+    t0 = armangle.fk(arm, q)
     angles = np.linspace(0.0, 2.5, 80)
     c, s = np.cos(angles), np.sin(angles)
     rz = np.zeros((80, 4, 4))
@@ -82,7 +83,8 @@ def test_step_bound_break_and_the_step_that_admits_it(iiwa):
     assert stop.min_step > 0.1 and stop.joints
     assert any(g != res.gc for g in stop.other_gcs)
     # With the reported bound (plus round-off) the same pose is admitted.
-    again = track(iiwa, path[stop.index:stop.index + 1], res.q[-1], max_step=stop.min_step * (1 + 1e-6), gc=res.gc)
+    again = track(iiwa, path[stop.index:stop.index + 1], res.q[-1], max_step=stop.min_step * (1 + 1e-6),
+                  gc=res.gc)
     assert again.complete
 
 
@@ -94,7 +96,7 @@ def test_unreachable_pose_stops_the_path(iiwa):
 
 
 def test_disturbance_cost_on_a_space_robot():
-    robot = models.zhou2015_space()
+    robot = presets.zhou2015_space()
     q = np.radians([20.0, 40.0, -30.0, 100.0, 25.0, 50.0, 10.0])
     path = _line(robot.arm, q, (0.1, 0.05, -0.05), 5)
     res = track(robot, path, q, cost="disturbance", max_step=0.2)
@@ -106,8 +108,8 @@ def test_disturbance_cost_on_a_space_robot():
                                      upper=np.minimum(robot.arm.upper, prev + 0.2))
         fs = feasible_batch(narrowed, path[k]).select((), res.gc)
         grid = fs.grid(np.radians(0.5))
-        alt = robot.disturbance_curve(path[k], prev, grid, res.gc).delta_q_norm
-        chosen = float(robot.base_disturbance(prev, res.q[k]))
+        alt = armangle.disturbance_curve(robot, path[k], prev, grid, res.gc).delta_q_norm
+        chosen = float(armangle.attitude_disturbance(robot, prev, res.q[k]))
         assert chosen <= np.nanmin(alt) + 1e-12
         prev = res.q[k]
 
@@ -125,7 +127,8 @@ def test_interpolation_is_a_geodesic():
     rel = np.einsum("nji,njk->nik", path[:-1, :3, :3], path[1:, :3, :3])
     step = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1) / 2, -1, 1))
     np.testing.assert_allclose(step, step[0], atol=1e-9)  # constant angular speed
-    np.testing.assert_allclose(np.diff(path[:, :3, 3], axis=0), np.tile((b[:3, 3] - a[:3, 3]) / 10, (10, 1)), atol=1e-12)
+    np.testing.assert_allclose(np.diff(path[:, :3, 3], axis=0), np.tile((b[:3, 3] - a[:3, 3]) / 10, (10, 1)),
+                               atol=1e-12)
 
 
 def test_bad_arguments(iiwa):
