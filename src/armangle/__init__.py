@@ -16,7 +16,13 @@ from . import arm_plane, configurations, disturbance, dynamics, motion, presets,
 from .arm_plane import ArmPlane
 from .baseline import ipopt_full
 from .configurations import GCS, gc_index, gc_label, parse_gc
-from .disturbance import AttitudeHistory, DisturbanceCurve, attitude_disturbance, attitude_history, disturbance_curve
+from .disturbance import (
+    AttitudeHistory,
+    DisturbanceCurve,
+    attitude_disturbance,
+    attitude_history,
+    disturbance_curve,
+)
 from .exceptions import (
     ArmAngleError,
     AttitudeBoundError,
@@ -32,7 +38,13 @@ from .exceptions import (
     UnreachablePoseError,
     URDFError,
 )
-from .feasible import FeasibleArmAngles, FeasibleBatch, feasible_arm_angles, feasible_arm_angles_all, feasible_batch
+from .feasible import (
+    FeasibleArmAngles,
+    FeasibleBatch,
+    feasible_arm_angles,
+    feasible_arm_angles_all,
+    feasible_batch,
+)
 from .intervals import IntervalSet
 from .kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, ik_all
 from .limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles

@@ -52,7 +52,7 @@ __all__ = [
 
 #: Relative distance tolerance at the edge of the workspace: a wrist this close to
 #: full stretch (or full fold) is treated as on the edge, not beyond it. Float64
-#: round-off in |x_sw|^2 is ~1e-16 relative; 1e-12 leaves room for poses that were
+#: round-off in ``|x_sw|^2`` is ~1e-16 relative; 1e-12 leaves room for poses that were
 #: themselves produced by FK.
 REACH_TOL = 1e-12
 
@@ -65,7 +65,7 @@ class ArmPlane(NamedTuple):
 
     Attributes:
         x_sw: Shoulder-to-wrist vector [m], shape (..., 3).
-        distance: |x_sw| [m] of the pose (also when it is out of reach; NaN for a
+        distance: ``|x_sw|`` [m] of the pose (also when it is out of reach; NaN for a
             malformed pose), shape (...).
         theta4: Elbow angle for GC4 = +1 and -1 [rad], shape (..., 2).
         shoulder: (A_s, B_s, C_s) for GC4 = +1, -1, shape (..., 2, 3, 3, 3):
@@ -89,7 +89,7 @@ class ArmPlane(NamedTuple):
 
     def at(self, index: int | tuple[int, ...] | slice) -> ArmPlane:
         """The planes of some poses of the batch (numpy indexing of the batch axes)."""
-        return ArmPlane(*(np.asarray(f)[index] for f in self))
+        return ArmPlane._make(np.asarray(f)[index] for f in self)
 
 
 _PLANE_ARGS: weakref.WeakKeyDictionary[SRSArm, PlaneArgs] = weakref.WeakKeyDictionary()
@@ -101,8 +101,8 @@ def plane_args(arm: SRSArm) -> PlaneArgs:
     if args is None:
         use_dh0 = not bool((arm.dh0_transform == np.eye(4)).all())
         use_tool = not bool((arm.tool_transform == np.eye(4)).all())
-        dh0_inv = np.linalg.inv(arm.dh0_transform) if use_dh0 else np.eye(4)
-        tool_inv = np.linalg.inv(arm.tool_transform) if use_tool else np.eye(4)
+        dh0_inv = np.asarray(np.linalg.inv(arm.dh0_transform) if use_dh0 else np.eye(4), dtype=np.float64)
+        tool_inv = np.asarray(np.linalg.inv(arm.tool_transform) if use_tool else np.eye(4), dtype=np.float64)
         geom = np.array([arm.d_bs, arm.d_se, arm.d_ew, arm.d_wt, *arm.reach])
         args = PlaneArgs(dh0_inv, tool_inv, use_dh0, use_tool, geom, DH_COS_ALPHA, DH_SIN_ALPHA,
                          ORTHONORMAL_TOL, REACH_TOL)
@@ -166,10 +166,11 @@ def joint_angles(num: Any, den: Any, cos_sign2: Any, cos_sign6: Any, theta4: Any
     psi joints: the one formula of IK for every array library.
 
     Args:
-        num, den: Indexable by psi joint (0..5): ``a sin(psi) + b cos(psi) + c`` of
-            numerator and denominator (numpy arrays with the joint axis first, or a
-            CasADi row).
-        cos_sign2, cos_sign6: The signs GC2 and GC6 of theta_2 and theta_6.
+        num: Indexable by psi joint (0..5): ``a sin(psi) + b cos(psi) + c`` of the
+            numerator (numpy arrays with the joint axis first, or a CasADi row).
+        den: The same of the denominator.
+        cos_sign2: The sign GC2 of theta_2.
+        cos_sign6: The sign GC6 of theta_6.
         theta4: The elbow angle of the GC [rad].
         atan2: Two-argument arctangent of the array library.
         acos: Arc cosine with its argument clipped to [-1, 1].

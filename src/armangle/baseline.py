@@ -47,6 +47,7 @@ __all__ = [
     "solve_nlp",
 ]
 
+#: IPOPT's Hessian options: the exact Hessian of the Lagrangian, or L-BFGS.
 HESSIAN_MODES = ("exact", "limited-memory")
 #: IPOPT's tolerances: the pose constraints are met to 1e-10 (m, and sine of the
 #: angle error), the KKT conditions to 1e-10 of the objective's scale.
@@ -175,7 +176,8 @@ def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineN
     }
     if hessian == "limited-memory":
         opts["ipopt.hessian_approximation"] = "limited-memory"
-    solver = ca.nlpsol(f"armangle_baseline_{hessian.replace('-', '_')}", "ipopt", {"x": qf, "p": p, "f": f, "g": g}, opts)
+    solver = ca.nlpsol(f"armangle_baseline_{hessian.replace('-', '_')}", "ipopt",
+                       {"x": qf, "p": p, "f": f, "g": g}, opts)
     nlp = BaselineNLP(
         solver,
         np.r_[np.zeros(6), 1.0],
@@ -188,7 +190,8 @@ def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineN
     return nlp
 
 
-def _params(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64]) -> NDArray[np.float64]:
+def _params(robot: SpaceRobot, pose: NDArray[np.float64],
+            q_start: NDArray[np.float64]) -> NDArray[np.float64]:
     target = robot.mount @ pose  # the pose is given in the arm's world frame
     return np.r_[target.ravel(order="F"), q_start, model_parameters(robot)]
 
@@ -222,7 +225,8 @@ def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q_
     objective = float(np.sqrt(float(sol["f"])))
     status = str(stats.get("return_status", "unknown"))
     success = bool(stats.get("success", False)) and bool(viol <= 1e-8)
-    return StartResult(initial_guess.copy(), q, objective, float(viol), int(stats.get("iter_count", -1)), status, success, wall)
+    return StartResult(initial_guess.copy(), q, objective, float(viol), int(stats.get("iter_count", -1)),
+                       status, success, wall)
 
 
 def ipopt_full(
@@ -261,7 +265,8 @@ def ipopt_full(
         n = int(initial_guesses)
         if n > 0 and rng is None:
             raise ValueError("random initial guesses need rng=np.random.default_rng(seed)")
-        guesses = rng.uniform(arm.lower, arm.upper, size=(n, 7)) if n > 0 and rng is not None else np.empty((0, 7))
+        guesses = (rng.uniform(arm.lower, arm.upper, size=(n, 7)) if n > 0 and rng is not None
+                   else np.empty((0, 7)))
     else:
         guesses = check_joints(initial_guesses, "initial_guesses").reshape(-1, 7)
     nlp = build_nlp(hessian, n_steps)

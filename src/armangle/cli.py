@@ -108,7 +108,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             psi, source = fs.nearest(float(psi_avoid[GCS.index(gc)])), "limit_avoiding"
         else:
             psi, source = None, "none"
-        entry: dict[str, Any] = {"gc": list(gc), **_set_json(fs), "arm_angle": psi, "arm_angle_source": source}
+        entry: dict[str, Any] = {"gc": list(gc), **_set_json(fs), "arm_angle": psi,
+                                 "arm_angle_source": source}
         if psi is not None:
             sol = ik(arm, pose, psi, gc)
             entry["joints"] = sol.q.tolist()
@@ -119,12 +120,13 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             entry.update(joints=None, joints_deg=None, within_limits=None, arm_angle_feasible=None)
         rows.append(entry)
     if args.json:
-        out = {"armangle_version": __version__, "model": arm.name, "pose": pose.tolist(), "configurations": rows}
+        out = {"armangle_version": __version__, "model": arm.name, "pose": pose.tolist(),
+               "configurations": rows}
         print(json.dumps(out, indent=2))
         return 0
     np.set_printoptions(precision=4, suppress=True)
     print(f"model {arm.name}; pose (arm base frame):\n{pose}")
-    for entry, gc in zip(rows, gcs):
+    for entry, gc in zip(rows, gcs, strict=True):
         fs = sets[gc]
         text = " U ".join(f"[{lo:.3f}, {hi:.3f}]" for lo, hi in fs.degrees()) or "empty"
         print(f"\nGC {_gc_text(gc)}: feasible psi (deg) {text}")
@@ -249,7 +251,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     print("Ours is computed from the printed T_d projected onto SO(3); the paper's values are as printed.\n")
     print(f"{'':24}{'ours':{w}}paper")
     for j in range(7):
-        print(f"{'psi set, joint ' + str(j + 1):24}{_fmt_set(rep['per_joint_deg'][j]):{w}}{_fmt_set(pap['per_joint_deg'][j])}")
+        print(f"{'psi set, joint ' + str(j + 1):24}{_fmt_set(rep['per_joint_deg'][j]):{w}}"
+              f"{_fmt_set(pap['per_joint_deg'][j])}")
     print(f"{'feasible psi, GC +++':24}{_fmt_set(rep['feasible_deg']):{w}}{_fmt_set(pap['feasible_deg'])}")
     o, o3, p0, pp = rep["optimum"], rep["optimum_gc_ppp"], rep["psi0"], rep["at_paper_psi"]
     gc = _gc_text(o["gc"])
@@ -274,9 +277,10 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         print(f"{'IPOPT ' + mode:24}single start: {s['objective']:.4f} ({s['status']}) in {1e3 * s['time_s']:.0f} ms "
               f"({1e3 * s['time_s'] / (1e3 * t):.1f}x ours); {r['starts']} starts: best "
               f"{r['best_objective']:.4f}, {reach_txt}")
-    print("\nWhy ours differs: the paper's joint-5 set misses [131.075, 180] deg (dense sampling confirms joint 5 "
-          "is within its limits there), the rounded T_d shifts every endpoint by ~0.1-0.5 deg, and |delta_q| "
-          "depends on centres of mass, inertia axes and the start pose that the paper does not give (README).")
+    print("\nWhy ours differs: the paper's joint-5 set misses [131.075, 180] deg (dense sampling "
+          "confirms joint 5 is within its limits there), the rounded T_d shifts every endpoint by "
+          "~0.1-0.5 deg, and |delta_q| depends on centres of mass, inertia axes and the start pose "
+          "that the paper does not give (README).")
     return 0
 
 
@@ -306,11 +310,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pose", type=float, nargs=16, metavar="M", help="4x4 pose, 16 numbers row by row [m]")
     p.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="tool position [m]")
     rot = p.add_mutually_exclusive_group()
-    rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"), help="rotation quaternion, wxyz")
+    rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
+                     help="rotation quaternion, wxyz")
     rot.add_argument("--rpy-deg", type=float, nargs=3, metavar=("R", "P", "Y"),
                      help="rotation Rz(yaw) Ry(pitch) Rx(roll) [deg]")
     p.add_argument("--project", action="store_true", help="project a rounded rotation onto SO(3) first")
-    p.add_argument("--psi", type=float, metavar="DEG", help="arm angle [deg] (default: the limit-avoiding psi)")
+    p.add_argument("--psi", type=float, metavar="DEG",
+                   help="arm angle [deg] (default: the limit-avoiding psi)")
     p.add_argument("--gc", type=_parse_gc, help="one global configuration, e.g. +++ (default: all 8)")
     p.add_argument("--json", action="store_true", help="machine-readable output (see README)")
     p.set_defaults(func=_cmd_ik)

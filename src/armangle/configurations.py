@@ -61,7 +61,7 @@ def gc_index(gc: Sequence[int]) -> int:
     key = tuple(int(np.sign(v)) for v in gc)
     if len(key) != 3 or key not in GCS:
         raise ValueError(f"gc must be a triple of +1/-1 (GC2, GC4, GC6); got {gc!r}; choices: {GCS}")
-    return GCS.index(key)  # type: ignore[arg-type]
+    return GCS.index(key)
 
 
 def gc_label(gc: Sequence[int], compact: bool = False) -> str:

@@ -17,12 +17,13 @@ from numpy.typing import NDArray
 __all__ = ["DH_ALPHA", "DH_COS_ALPHA", "DH_SIN_ALPHA", "dh_rotation"]
 
 #: Standard-DH twist angles alpha_i of the SRS core [rad], shape (7,).
-DH_ALPHA: NDArray[np.float64] = np.array([-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0])
+DH_ALPHA: NDArray[np.float64] = np.array(
+    [-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0])
 #: cos(alpha_i), rounded to the exact 0 and +-1 they are (so that CasADi's graphs drop
 #: the terms they multiply and numpy's products carry no 6e-17 residue), shape (7,).
-DH_COS_ALPHA: NDArray[np.float64] = np.round(np.cos(DH_ALPHA))
+DH_COS_ALPHA: NDArray[np.float64] = np.cos(DH_ALPHA).round()
 #: sin(alpha_i), exactly +-1 or 0, shape (7,).
-DH_SIN_ALPHA: NDArray[np.float64] = np.round(np.sin(DH_ALPHA))
+DH_SIN_ALPHA: NDArray[np.float64] = np.sin(DH_ALPHA).round()
 
 
 def dh_rotation(c: Any, s: Any, cos_alpha: Any, sin_alpha: Any) -> tuple[tuple[Any, Any, Any], ...]:

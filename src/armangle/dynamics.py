@@ -126,7 +126,8 @@ class _Params(NamedTuple):
 
 
 def _symmetric(v: ca.SX) -> ca.SX:
-    return ca.vertcat(ca.horzcat(v[0], v[3], v[4]), ca.horzcat(v[3], v[1], v[5]), ca.horzcat(v[4], v[5], v[2]))
+    return ca.vertcat(ca.horzcat(v[0], v[3], v[4]), ca.horzcat(v[3], v[1], v[5]),
+                      ca.horzcat(v[4], v[5], v[2]))
 
 
 def _unpack(p: ca.SX) -> _Params:
@@ -285,7 +286,8 @@ _FUNCTIONS: dict[str, ca.Function] = {}
 
 
 def _symbols() -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    return ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("satellite_twist", 6), ca.SX.sym("params", N_PARAMETERS)
+    return (ca.SX.sym("q", 7), ca.SX.sym("dq", 7), ca.SX.sym("satellite_twist", 6),
+            ca.SX.sym("params", N_PARAMETERS))
 
 
 def _build(name: str) -> ca.Function:
@@ -293,7 +295,8 @@ def _build(name: str) -> ca.Function:
     par = _unpack(p)
     if name == "space_satellite_twist":
         v_s, w_s = _zero_momentum_twist(par, q, dq)
-        return ca.Function(name, [q, dq, p], [ca.vertcat(v_s, w_s)], ["q", "dq", "params"], ["satellite_twist"])
+        return ca.Function(name, [q, dq, p], [ca.vertcat(v_s, w_s)], ["q", "dq", "params"],
+                           ["satellite_twist"])
     if name == "space_satellite_rate":
         _, w_s = _zero_momentum_twist(par, q, dq)
         return ca.Function(name, [q, dq, p], [w_s], ["q", "dq", "params"], ["w_s"])
@@ -307,7 +310,8 @@ def _build(name: str) -> ca.Function:
                            ["frame_origins", "com", "omega", "com_velocity", "ee_pose", "ee_twist"])
     mom = _momentum(par, ch, vel, tw[:3], tw[3:])
     if name == "space_momentum":
-        return ca.Function(name, [q, dq, tw, p], [mom], ["q", "dq", "satellite_twist", "params"], ["momentum"])
+        return ca.Function(name, [q, dq, tw, p], [mom], ["q", "dq", "satellite_twist", "params"],
+                           ["momentum"])
     if name == "space_inertia":
         hs = ca.substitute(ca.jacobian(mom, tw), *zero)
         hsm = ca.substitute(ca.jacobian(mom, dq), *zero)

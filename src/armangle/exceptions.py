@@ -91,7 +91,7 @@ class InvalidRotationError(ArmAngleError, ValueError):
     """A rotation block is not a proper orthonormal matrix.
 
     Attributes:
-        deviation: max |R^T R - I| of the offending matrix.
+        deviation: max ``|R^T R - I|`` of the offending matrix.
         determinant: det(R).
         tolerance: The tolerance that was exceeded.
     """
@@ -144,7 +144,7 @@ class EmptyFeasibleSetError(ArmAngleError):
         self.blocking = [tuple(b) for b in blocking]
         parts = [
             f"GC {gc_label(g)}: joints {', '.join(map(str, b)) or '?'}"
-            for g, b in zip(self.gcs, self.blocking)
+            for g, b in zip(self.gcs, self.blocking, strict=False)
         ]
         msg = "no feasible arm angle; blocking " + "; ".join(parts)
         if detail:
@@ -198,7 +198,8 @@ class AttitudeBoundError(ArmAngleError):
     """
 
     def __init__(self, bound: float, smallest: float, arm_angle: float, gc: tuple[int, int, int]) -> None:
-        self.bound, self.smallest, self.arm_angle, self.gc = float(bound), float(smallest), float(arm_angle), gc
+        self.bound, self.smallest = float(bound), float(smallest)
+        self.arm_angle, self.gc = float(arm_angle), gc
         super().__init__(
             f"no feasible arm angle keeps |delta_q| <= {bound:.6g}; the smallest reachable is "
             f"{smallest:.6g} at psi = {np.degrees(arm_angle):.4f} deg, GC {gc}"

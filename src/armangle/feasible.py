@@ -26,6 +26,7 @@ that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane wo
 from __future__ import annotations
 
 import weakref
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
@@ -34,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
-from .configurations import GC4_INDEX, GCS, PSI_JOINTS, GC, gc_index, gc_label
+from .configurations import GC, GC4_INDEX, GCS, PSI_JOINTS, gc_index, gc_label
 from .exceptions import IKStatus, ShapeError, UnreachablePoseError
 from .intervals import IntervalSet, member
 from .kernels.sweep import (
@@ -83,7 +84,7 @@ class FeasibleBatch(NamedTuple):
     """
 
     intervals: NDArray[np.float64]
-    count: NDArray[np.int64]
+    count: NDArray[np.int64]  # type: ignore[assignment]  # the field shadows tuple.count by design
     binding: NDArray[np.int64]
     status: NDArray[np.int8]
     theta4_ok: NDArray[np.bool_]
@@ -262,17 +263,18 @@ PARALLEL_MIN_POSES = 500
 #: Threads for a large batch: numba's thread count (the NUMBA_NUM_THREADS environment
 #: variable, by default the number of CPUs). Plain threads rather than numba's
 #: parallel=True: its OpenMP layer here (GNU libgomp) is not fork-safe.
-_THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)
+# numba.config sets its attributes from the environment at run time; its stubs omit them
+_THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)  # type: ignore[attr-defined]
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 _LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDictionary()
 
 
-def _in_threads(n: int, run: object, out: FeasibleArrays) -> None:
+def _in_threads(n: int, run: Callable[[int, int], object], out: FeasibleArrays) -> None:
     """Run ``run(first, stop)`` over contiguous parts of n poses in threads."""
     workers = min(_THREADS, n // PARALLEL_MIN_POSES)
     cuts = [n * w // workers for w in range(workers + 1)]
     with ThreadPoolExecutor(workers) as pool:
-        done = [pool.submit(run, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]  # type: ignore[arg-type]
+        done = [pool.submit(run, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
     for d in done:
         d.result()  # re-raises a worker's exception
 
@@ -359,8 +361,9 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
 GAP_TOL = 1e-12
 
 
-def _merge_round_off_gaps(iv: NDArray[np.float64], count: NDArray[np.int64],
-                          binding: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+def _merge_round_off_gaps(
+    iv: NDArray[np.float64], count: NDArray[np.int64], binding: NDArray[np.int64],
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """Join consecutive intervals (N, 8, K, 2) separated by at most GAP_TOL; the rare
     rows that need it are merged one by one."""
     if iv.shape[2] < 2:

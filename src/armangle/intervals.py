@@ -9,12 +9,14 @@ pieces ``[lo, pi]`` and ``[-pi, hi]``, and :meth:`IntervalSet.arcs` joins them.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
+from typing import TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["MEMBER_TOL", "TWO_PI", "IntervalSet", "member", "wrap_angle"]
 
+#: A full turn [rad].
 TWO_PI = 2.0 * np.pi
 #: Default tolerance of membership tests [rad]: interval endpoints are roots of
 #: a sin + b cos = k computed to a few ulps; 1e-9 rad is far above that and far
@@ -29,7 +31,10 @@ def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
     return np.where(out == -np.pi, np.pi, out)
 
 
-def _circ_dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+_Set = TypeVar("_Set", bound="IntervalSet")
+
+
+def _circ_dist(a: NDArray[np.float64], b: NDArray[np.float64] | float) -> NDArray[np.float64]:
     return np.abs(wrap_angle(a - b))
 
 
@@ -46,8 +51,12 @@ class IntervalSet:
 
     __slots__ = ("_iv", "_ex")
 
-    def __init__(self, intervals: ArrayLike | Iterable[tuple[float, float]] = (), excluded: ArrayLike = ()) -> None:
-        iv = np.asarray(list(intervals) if not isinstance(intervals, np.ndarray) else intervals, dtype=float)
+    def __init__(self, intervals: ArrayLike | Iterable[tuple[float, float]] = (),
+                 excluded: ArrayLike = ()) -> None:
+        if not isinstance(intervals, np.ndarray):
+            # any other input is an iterable of pairs (a scalar fails here as before)
+            intervals = list(cast(Iterable[tuple[float, float]], intervals))
+        iv = np.asarray(intervals, dtype=float)
         iv = iv.reshape(-1, 2)
         if iv.size:
             if not np.isfinite(iv).all():
@@ -55,7 +64,8 @@ class IntervalSet:
             if (iv[:, 0] > iv[:, 1]).any():
                 raise ValueError(f"each interval needs lo <= hi; got {iv[iv[:, 0] > iv[:, 1]].tolist()}")
             if (iv < -np.pi - 1e-12).any() or (iv > np.pi + 1e-12).any():
-                raise ValueError("interval endpoints must lie in [-pi, pi]; use IntervalSet.from_arcs for wrapped arcs")
+                raise ValueError("interval endpoints must lie in [-pi, pi]; "
+                                 "use IntervalSet.from_arcs for wrapped arcs")
             iv = np.clip(iv, -np.pi, np.pi)
             iv = _merge(iv[np.argsort(iv[:, 0], kind="stable")])
         ex = np.unique(wrap_angle(np.asarray(excluded, dtype=float).ravel()))
@@ -66,7 +76,7 @@ class IntervalSet:
         self._ex.setflags(write=False)
 
     @classmethod
-    def from_sorted(cls, intervals: NDArray[np.float64], excluded: NDArray[np.float64]) -> IntervalSet:
+    def from_sorted(cls: type[_Set], intervals: NDArray[np.float64], excluded: NDArray[np.float64]) -> _Set:
         """Build from already sorted, merged, in-range arrays, taking them as they are
         (no checks, no copies: for the library's own exact results)."""
         obj = cls.__new__(cls)
@@ -135,7 +145,7 @@ class IntervalSet:
     def arcs(self) -> list[tuple[float, float]]:
         """The set as maximal arcs on the circle: like iteration, but an arc through
         pi is one pair (start, end) with start > end."""
-        pieces = [tuple(p) for p in self]
+        pieces = list(self)
         if len(pieces) >= 2 and pieces[0][0] == -np.pi and pieces[-1][1] == np.pi:
             return [(pieces[-1][0], pieces[0][1])] + pieces[1:-1]
         return pieces
@@ -263,4 +273,5 @@ def member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDA
     # The same point seen from the other end of (-pi, pi].
     alt = np.where(psi > 0, psi - TWO_PI, psi + TWO_PI)[..., None]
     inside |= ((alt >= iv[..., 0] - tol) & (alt <= iv[..., 1] + tol)).any(axis=-1)
-    return inside
+    # a 0-d result is a numpy bool, which acts as a 0-d array wherever this is used
+    return cast(NDArray[np.bool_], inside)

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane, joint_angles, joint_coefficients
-from .configurations import COS_SIGN, GC4_INDEX, GCS, gc_index
+from .configurations import COS_SIGN, GC4_INDEX, gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, NonFiniteInputError, ShapeError, UnreachablePoseError
 from .kernels.plane import dh_frames as _dh_frames_kernel
@@ -36,7 +36,7 @@ __all__ = [
     "ik_from_plane",
 ]
 
-#: Below this |(N, D)| a tan-type joint is taken as undefined (algorithmic singularity).
+#: Below this ``|(N, D)|`` a tan-type joint is taken as undefined (algorithmic singularity).
 SINGULAR_TOL = 1e-12
 #: Tolerance of the limit check on returned joints [rad]: a joint computed exactly at
 #: a limit (an interval endpoint) lands within a few ulps of it.
@@ -107,7 +107,8 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
     return out.reshape(batch + (4, 4))
 
 
-def _values(coef: NDArray[np.float64], psi: NDArray[np.float64], batch: tuple[int, ...]) -> NDArray[np.float64]:
+def _values(coef: NDArray[np.float64], psi: NDArray[np.float64],
+            batch: tuple[int, ...]) -> NDArray[np.float64]:
     """``a sin(psi) + b cos(psi) + c`` of coefficients (P..., G, 6, 2, 3) at psi (A...)
     as one (batched) matrix product [sin, cos, 1] @ coefficients: shape batch + (G, 6, 2)."""
     tail = coef.shape[-4:-1]
@@ -121,7 +122,7 @@ def _values(coef: NDArray[np.float64], psi: NDArray[np.float64], batch: tuple[in
     return np.broadcast_to(out.reshape(out.shape[:-2] + tail), batch + tail)
 
 
-def _acos(x: NDArray[np.float64]) -> NDArray[np.float64]:
+def _acos(x: ArrayLike) -> NDArray[np.float64]:
     return np.arccos(np.clip(x, -1.0, 1.0))
 
 
@@ -168,7 +169,8 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     try:
         batch = np.broadcast_shapes(plane.status.shape, psi.shape)
     except ValueError:
-        raise ShapeError("arm_angle", psi.shape, f"broadcastable against the pose batch {plane.status.shape}") from None
+        raise ShapeError("arm_angle", psi.shape,
+                         f"broadcastable against the pose batch {plane.status.shape}") from None
     gcs = list(gcs)
     coef = joint_coefficients(plane)[..., gcs, :, :, :]  # (P..., G, 6, 2, 3)
     val = _values(coef, psi, batch)  # (B..., G, 6, 2)
@@ -233,7 +235,8 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
     return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
 
 
-def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, limits: JointLimits | None = None) -> IKSolutions:
+def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
+           limits: JointLimits | None = None) -> IKSolutions:
     """Closed-form IK of all 8 global configurations (order of
     :data:`~armangle.configurations.GCS`).
 
@@ -269,7 +272,8 @@ def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float6
                              i4[..., None, None, None], axis=-3)[..., 0, :, :]
     m = rs @ np.swapaxes(rs0, -1, -2)
     u = plane.x_sw / plane.distance[..., None]
-    vee = np.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)
+    vee = np.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0],
+                    m[..., 1, 0] - m[..., 0, 1]], -1)
     sin_psi = 0.5 * (vee * u).sum(axis=-1)
     cos_psi = 0.5 * (np.trace(m, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(sin_psi, cos_psi), gc

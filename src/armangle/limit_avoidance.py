@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
-from .configurations import GC4_INDEX, GC, gc_index
+from .configurations import GC, GC4_INDEX, gc_index
 from .exceptions import EmptyFeasibleSetError
 from .feasible import FeasibleBatch, feasible_arm_angles, feasible_from_plane
 from .intervals import TWO_PI
@@ -64,8 +64,9 @@ def nearest_in(intervals: NDArray[np.float64], psi: NDArray[np.float64]) -> NDAr
     return np.where(inside, psi, best)
 
 
-def limit_avoiding_arm_angles(arm: SRSArm, pose: ArrayLike,
-                              feasible: FeasibleBatch | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def limit_avoiding_arm_angles(
+    arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     r"""Closed-form joint-limit-avoiding arm angle of every pose and GC:
     :math:`\psi^*` of :func:`limit_avoidance_coefficients`, and, when it is not feasible,
     the nearest feasible arm angle (along the circle).

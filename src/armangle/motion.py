@@ -232,7 +232,8 @@ class ArrayOps(NamedTuple):
 
 
 #: :class:`ArrayOps` of numpy, on vectors along the last axis.
-NUMPY_OPS = ArrayOps(lambda a, b: (a * b).sum(-1, keepdims=True), np.cross, np.sqrt, np.sin, np.cos, np.where)
+NUMPY_OPS = ArrayOps(lambda a, b: np.sum(a * b, axis=-1, keepdims=True), np.cross, np.sqrt, np.sin, np.cos,
+                     np.where)
 
 #: Below this squared rotation angle [rad^2] the quaternion exponential uses its Taylor
 #: series (relative truncation error < 1e-18), avoiding 0/0 and keeping derivatives finite.

@@ -109,7 +109,7 @@ def zhou2015() -> SRSArm:
 def zhou2015_target(frame: str = "arm") -> NDArray[np.float64]:
     """The paper's target pose T_d, with its rotation projected onto SO(3).
 
-    The printed matrix is rounded to 3 decimals (|R^T R - I| ~ 1e-3), so it is
+    The printed matrix is rounded to 3 decimals (``|R^T R - I|`` ~ 1e-3), so it is
     replaced by the nearest rotation (SVD).
 
     Args:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -187,7 +187,8 @@ class SRSArm:
     def within_limits(self, q: ArrayLike, tol: float = 1e-12) -> NDArray[np.bool_]:
         """Whether every joint of q [rad] lies in [lower - tol, upper + tol], shape (...)."""
         q = np.asarray(q, dtype=float)
-        return ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
+        inside = ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
+        return cast(NDArray[np.bool_], inside)  # a numpy bool for a single q: a 0-d array alike
 
     def replace(self, **changes: object) -> SRSArm:
         """A copy with some fields changed (a new identity)."""

@@ -22,7 +22,7 @@ psi (the tracker's joint-change costs).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -91,9 +91,9 @@ REFINE_STEPS = 6
 CANDIDATE_RTOL = 1e-4
 
 
-def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.float64], da: NDArray[np.float64],
-                  db: NDArray[np.float64], x: NDArray[np.float64], dx: NDArray[np.float64],
-                  xtol: float) -> tuple[NDArray[np.float64], int]:
+def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.float64],
+                 da: NDArray[np.float64], db: NDArray[np.float64], x: NDArray[np.float64],
+                 dx: NDArray[np.float64], xtol: float) -> tuple[NDArray[np.float64], int]:
     """Roots of a function with da < 0 < db on [a, b], all brackets at once.
 
     Brent-style: inverse quadratic interpolation through the last three iterates
@@ -168,7 +168,7 @@ class Grid(NamedTuple):
         return np.r_[self.ivi[:-1] != self.ivi[1:], True]
 
 
-def sample_sets(ev: ArmAngleObjective, sets: dict[GC, IntervalSet], grid_step: float) -> Grid:
+def sample_sets(ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet], grid_step: float) -> Grid:
     """Every interval sampled no coarser than ``grid_step``, endpoints included, in one
     batched call of the grid objective."""
     pts, gcs_col, iv_col = [], [], []
@@ -252,7 +252,8 @@ def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp
     for j, (gc, lo, hi) in enumerate(grid.intervals):
         sel = np.flatnonzero(cand_iv == j)
         w = sel[np.argmin(cand_f[sel])]
-        best.append(IntervalBest(gc, (lo, hi), float(cand_psi[w]), float(np.sqrt(cand_f[w])), bool(cand_end[w])))
+        best.append(IntervalBest(gc, (lo, hi), float(cand_psi[w]), float(np.sqrt(cand_f[w])),
+                                 bool(cand_end[w])))
     return best
 
 
@@ -266,7 +267,7 @@ def minimize_over_sets(ev: ArmAngleObjective, sets: dict[GC, IntervalSet], grid_
 
 
 class BracketFunction:
-    """One scalar function per bracket, for :func:`_refine_roots`: ``scale * (v - shift)``
+    """One scalar function per bracket, for :func:`refine_roots`: ``scale * (v - shift)``
     with v the objective (``derivative=False``) or its derivative in psi, evaluated
     at ``(points, which)``, ``which`` being the brackets the points belong to."""
 
@@ -277,12 +278,15 @@ class BracketFunction:
         self.shift = shift
 
     def __call__(self, points: NDArray[np.float64], which: NDArray[np.intp]) -> NDArray[np.float64]:
+        """The functions at ``points`` [rad], each that of the bracket ``which`` names."""
         out = self.ev(points, self.gci[which], self.n_steps, self.derivative)
         return self.scale[which] * (out[-1] - self.shift)
 
 
-def attitude_sets(ev: ArmAngleObjective, feasible: dict[GC, FeasibleArmAngles], bound: float,
-                  grid_step: float, xtol: float, n_steps: int) -> tuple[dict[GC, IntervalSet], list[IntervalBest]]:
+def attitude_sets(
+    ev: ArmAngleObjective, feasible: dict[GC, FeasibleArmAngles], bound: float,
+    grid_step: float, xtol: float, n_steps: int,
+) -> tuple[dict[GC, IntervalSet], list[IntervalBest]]:
     """The feasible arm angles whose |delta_q| stays within ``bound``, per GC, and the best
     point of every feasible interval.
 
@@ -322,9 +326,10 @@ def attitude_sets(ev: ArmAngleObjective, feasible: dict[GC, FeasibleArmAngles], 
     return out, best
 
 
-def value_roots(ev: ArmAngleObjective, k: int, a: NDArray[np.float64], b: NDArray[np.float64], ga: NDArray[np.float64],
-                 gb: NDArray[np.float64], b2: float, xtol: float, n_steps: int) -> NDArray[np.float64]:
-    """Roots of |delta_q|^2 - bound^2 on monotonic pieces [a, b] with a sign change."""
+def value_roots(ev: ArmAngleObjective, k: int, a: NDArray[np.float64], b: NDArray[np.float64],
+                ga: NDArray[np.float64], gb: NDArray[np.float64], b2: float, xtol: float,
+                n_steps: int) -> NDArray[np.float64]:
+    """Roots of ``|delta_q|^2 - bound^2`` on monotonic pieces [a, b] [rad] with a sign change."""
     if a.size == 0:
         return np.empty(0)
     flip = ga > 0  # orient every bracket so that the value rises from a to b

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
-from .configurations import GCS, GC, gc_index
+from .configurations import GC, GCS, gc_index
 from .disturbance import ArmAngleObjective
 from .exceptions import IKStatus, ShapeError
 from .feasible import FeasibleBatch, feasible_from_plane
@@ -43,6 +43,7 @@ from .validation import check_joints, check_pose, rotation_from_matrix
 
 __all__ = ["COSTS", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
 
+#: The costs :func:`track` can choose each pose's arm angle by (module docstring).
 COSTS = ("nearest", "limits", "disturbance")
 #: Default bound on any joint's change between consecutive poses [rad].
 MAX_STEP = 0.1
@@ -66,7 +67,7 @@ class TrackBreak(NamedTuple):
             the current GC (inf where the joint limits alone exclude it).
     """
 
-    index: int
+    index: int  # type: ignore[assignment]  # the field shadows tuple.index by design
     kind: str
     joints: tuple[int, ...]
     limits: tuple[str, ...]
@@ -101,7 +102,8 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
     line, rotations on the shortest great arc of SO(3)), endpoints included.
 
     Args:
-        start, end: Poses, shape (4, 4).
+        start: First pose, shape (4, 4) [m].
+        end: Last pose, shape (4, 4) [m].
         n: Number of poses (>= 2).
 
     Returns:
@@ -123,7 +125,8 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
         axis = m[:, np.argmax(np.linalg.norm(m, axis=0))]
         axis /= np.linalg.norm(axis)
     else:
-        axis = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]]) / (2 * np.sin(angle))
+        skew = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]])
+        axis = skew / (2 * np.sin(angle))
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     th = (angle * s)[:, None, None]
     rot = np.eye(3) + np.sin(th) * k + (1 - np.cos(th)) * (k @ k)  # Rodrigues
@@ -183,8 +186,8 @@ def _limit_sides(arm: SRSArm, plane: ArmPlane, gc: GC, joints: tuple[int, ...]) 
     return tuple(sides)
 
 
-def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC, q_prev: NDArray[np.float64],
-          max_step: float) -> TrackBreak:
+def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC,
+          q_prev: NDArray[np.float64], max_step: float) -> TrackBreak:
     """Why pose k admits no arm angle, and what would let the path go on."""
     fs = batch.select(k, gc)
     others = tuple(g for g in GCS if g != gc and batch.count[k, gc_index(g)] > 0)
@@ -193,7 +196,8 @@ def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC, q_
         sides = _limit_sides(arm, plane, gc, joints)
         desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides, strict=True))
         return TrackBreak(k, "joint_limits", joints, sides,
-                          f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others, float("inf"))
+                          f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others,
+                          float("inf"))
     need, blocking = _step_diagnosis(arm, plane, gc, fs, q_prev, max_step)
     return TrackBreak(k, "step_bound", blocking, (),
                       f"pose {k}: the joints cannot follow within {max_step:.4g} rad "

@@ -392,7 +392,7 @@ def space_robot_from_urdf(
         link_com=inertials.com,
         link_inertia=inertials.inertia,
         satellite_mass=satellite_mass,
-        satellite_inertia=satellite_inertia,
-        mount=mount,
+        satellite_inertia=np.asarray(satellite_inertia, dtype=float),
+        mount=np.asarray(mount, dtype=float),
         name=name or arm.name,
     )

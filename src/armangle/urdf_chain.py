@@ -110,8 +110,8 @@ def _lumped_inertial(
                 queue.append((joint.child, pose @ _transform(joint.origin)))
     if not parts:
         return 0.0, np.zeros(3), np.zeros((3, 3))
-    mass = sum(m for m, _, _ in parts)
-    com = sum(m * c for m, c, _ in parts) / mass
+    mass = sum((m for m, _, _ in parts), 0.0)
+    com = sum((m * c for m, c, _ in parts), np.zeros(3)) / mass
     inertia = np.zeros((3, 3))
     for m, c, i_c in parts:
         r = c - com

@@ -30,7 +30,7 @@ __all__ = [
     "rotation_from_matrix",
 ]
 
-#: Accepted max |R^T R - I| of a rotation block. Anything computed in float64 is
+#: Accepted max ``|R^T R - I|`` of a rotation block. Anything computed in float64 is
 #: orthonormal to ~1e-15; a matrix typed from a printout with 3-6 digits is not, and
 #: solving IK for it would answer a different pose: such input must be projected
 #: explicitly with :func:`rotation_from_matrix`.
@@ -59,7 +59,9 @@ def check_joints(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
     return arr
 
 
-def pose_defects(pose: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.float64]]:
+def pose_defects(
+    pose: NDArray[np.float64],
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.float64]]:
     """Per-pose content checks (a compiled loop, :func:`armangle.kernels.plane.pose_defects`,
     which :func:`armangle.arm_plane.arm_plane` runs as its first step).
 
@@ -68,9 +70,9 @@ def pose_defects(pose: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[
 
     Returns:
         ``(nonfinite, bad_rotation, deviation)``, each of shape (...): whether the pose
-        holds NaN/inf, whether its rotation is not proper orthonormal (max |R^T R - I|
+        holds NaN/inf, whether its rotation is not proper orthonormal (max ``|R^T R - I|``
         above ORTHONORMAL_TOL, or det <= 0) or its last row is not (0, 0, 0, 1) within
-        ORTHONORMAL_TOL, and max |R^T R - I| (0 for a non-finite pose). bad_rotation is
+        ORTHONORMAL_TOL, and max ``|R^T R - I|`` (0 for a non-finite pose). bad_rotation is
         False where nonfinite is True.
     """
     batch = np.shape(pose)[:-2]

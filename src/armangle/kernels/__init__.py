@@ -1,7 +1,8 @@
 r"""Compiled per-pose kernels of the arm-angle parameterization and the exact feasible sets.
 
-What they compute (the math is documented where it is used: :func:`armangle.arm_plane.arm_plane`, :func:`armangle.validation.pose_defects` and the module
-docstring of :mod:`armangle.feasible`):
+What they compute (the math is documented where it is used:
+:func:`armangle.arm_plane.arm_plane`, :func:`armangle.validation.pose_defects` and the
+module docstring of :mod:`armangle.feasible`):
 
 * :func:`pose_defects`: NaN/inf, orthonormality and bottom-row checks of each pose.
 * :func:`fk` and :func:`dh_frames`: the DH chain, each step the one formula

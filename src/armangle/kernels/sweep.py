@@ -31,7 +31,7 @@ __all__ = [
 MIDPOINT_TOL = 1e-10
 #: A tangent root (k = +-sqrt(a^2 + b^2)) perturbed by round-off is still a root.
 TANGENT_TOL = 1e-12
-#: |D| / (|a_d| + |b_d| + |c_d|) below this at a root of N marks a singular point.
+#: ``|D| / (|a_d| + |b_d| + |c_d|)`` below this at a root of N marks a singular point.
 SINGULAR_REL_TOL = 1e-9
 
 _OK = int(IKStatus.OK)
@@ -86,7 +86,7 @@ class FeasibleArrays(NamedTuple):
     order: NDArray[np.int8]
     starts: NDArray[np.int64]
     ends: NDArray[np.int64]
-    count: NDArray[np.int64]
+    count: NDArray[np.int64]  # type: ignore[assignment]  # the field shadows tuple.count by design
 @jit
 def _roots(a, b, k, tangent_tol):
     """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none."""
@@ -295,8 +295,9 @@ def sweep_range(coef, theta4, status, lim, out, first, stop):
 @jit
 def feasible_arrays(n):
     """Uninitialized :class:`FeasibleArrays` for n poses."""
-    return FeasibleArrays(np.empty(n, dtype=np.int8), np.empty((n, 2, 6, 4)), np.empty((n, 2, 2, 6), dtype=np.int64),
-                          np.empty((n, 2, 8)), np.empty((n, 8), dtype=np.bool_), np.empty((n, 2, 24), dtype=np.int8),
+    return FeasibleArrays(np.empty(n, dtype=np.int8), np.empty((n, 2, 6, 4)),
+                          np.empty((n, 2, 2, 6), dtype=np.int64), np.empty((n, 2, 8)),
+                          np.empty((n, 8), dtype=np.bool_), np.empty((n, 2, 24), dtype=np.int8),
                           np.empty((n, 8), dtype=np.int64), np.empty((n, 8), dtype=np.int64),
                           np.empty((n, 8), dtype=np.int64))
 
