@@ -91,9 +91,6 @@ def test_refine_roots_stops_at_an_exact_root_and_at_a_narrow_bracket():
     assert rounds == 0 and fun.calls == []
 
 
-@pytest.mark.xfail(strict=True, reason="library bug (see report): refine_roots' bisection "
-                   "safeguard halves the bracket only once per ~4 rounds, so at a multiple root "
-                   "it ends at _MAX_ITER = 80 rounds 2e-9 from the root with xtol = 1e-10")
 def test_refine_roots_meets_xtol_at_a_triple_root():
     """At a triple root the secant steps converge only linearly; the bisection that
     the docstring promises when the bracket fails to halve in two rounds would still
@@ -219,10 +216,15 @@ def test_local_extrema_are_stationary_points_in_their_brackets(robot, sign):
         if not i.size:
             continue
         k = grid.gci[i]
-        assert (roots > grid.psi[i - 1]).all() and (roots < grid.psi[i + 1]).all()
-        f, df = ev(roots, k, REFINE_STEPS, True)
-        # |d f/d psi| at the root vs its scale f / (1 rad): a root to XTOL leaves ~f'' XTOL.
-        assert (np.abs(df) <= 1e-6 * np.abs(f) + 1e-12).all()
+        # The bracket: the two cells around an interior sample, or an interval's end cell.
+        lo = grid.psi[np.where(grid.first[i], i, i - 1)]
+        hi = grid.psi[np.where(grid.last[i], i, np.minimum(i + 1, grid.psi.size - 1))]
+        assert (roots > lo).all() and (roots < hi).all()
+        # Within XTOL of a root of the derivative (REFINE_STEPS objective): the derivative
+        # changes sign (or vanishes) across [root - XTOL, root + XTOL].
+        _, d_lo = ev(roots - XTOL, k, REFINE_STEPS, True)
+        _, d_hi = ev(roots + XTOL, k, REFINE_STEPS, True)
+        assert (sign * d_lo <= 0).all() and (sign * d_hi >= 0).all()
         for r, g in zip(roots, k, strict=True):
             d = r + np.linspace(-1e-4, 1e-4, 201)
             (v,) = ev(d, np.full(d.size, g), DEFAULT_STEPS, False)

@@ -164,9 +164,6 @@ Q_MIN_NEAR_END = np.array([0.1339477135245768, -0.7169396171664317, 1.1135571597
                            2.0439155470737225, -1.896537828658541, 0.9387039125987737])
 
 
-@pytest.mark.xfail(strict=True, reason="library bug (see report): search.local_extrema refines only "
-                   "interior grid samples, so a minimum between an interval end and the next sample "
-                   "is missed and the end is returned although the objective falls into the interval")
 @pytest.mark.parametrize("case", ["random task", "paper case, margin 0.05"])
 def test_minimum_between_an_interval_end_and_the_next_sample(robot, case):
     """Random task: the result must not be worse than a 0.1 deg grid of its feasible

@@ -53,10 +53,10 @@ __all__ = [
     "value_roots",
 ]
 
-#: Magnus steps of the grid objective. Its |delta_q|^2 differs from the full one by
-#: < 1e-6 relative (sixth order: (12/2)^6 times the full integrator's ~1e-11), far
-#: below the ~1e-2 relative differences between grid neighbours 5 deg apart that it
-#: compares; every final value comes from the full integrator.
+#: Magnus steps of the grid objective. Its ``|delta_q|^2`` differs from the full one by up
+#: to ~2e-3 relative (measured on the paper's pose), less than the ~1e-2 relative
+#: differences between grid neighbours 5 deg apart that it compares: it only brackets,
+#: and every final value comes from the full integrator.
 GRID_STEPS = 2
 #: Default grid spacing [rad].
 GRID_STEP = np.radians(5.0)
@@ -87,8 +87,11 @@ class IntervalBest(NamedTuple):
 #: 6-step and the full objective differ by (change in f') / f'' ~ 1e-12 rad; every
 #: reported value comes from the full integrator.
 REFINE_STEPS = 6
-#: See the candidate selection in :func:`_minimize_disturbance`.
-CANDIDATE_RTOL = 1e-4
+#: An interval endpoint is evaluated with the full integrator when its grid estimate
+#: is within this of the interval's best estimate: five times the grid objective's
+#: largest measured relative error (:data:`GRID_STEPS`), so no endpoint that could win
+#: is dropped. Refined minima are always evaluated.
+CANDIDATE_RTOL = 1e-2
 
 
 def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.float64],
@@ -98,7 +101,9 @@ def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.flo
 
     Brent-style: inverse quadratic interpolation through the last three iterates
     (secant where two values coincide), replaced by bisection when the step leaves the
-    bracket or the bracket fails to halve in two rounds. ``x, dx`` is a first iterate
+    bracket or the bracket fails to halve in two rounds, and steps no shorter than
+    xtol / 2, so that every bracket closes to ``xtol`` (the returned point is within
+    ``xtol`` of a root) unless ``_MAX_ITER`` rounds run out. ``x, dx`` is a first iterate
     inside the bracket; the bracket ends are the two before it. ``fun(points, which)``
     is one batched call. Returns the roots and the number of rounds.
     """
@@ -107,18 +112,18 @@ def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.flo
     d_prev = np.where(dx < 0, db, da)
     x_prev2 = np.where(dx < 0, a, b)
     d_prev2 = np.where(dx < 0, da, db)
-    active = np.abs(b - a) > xtol
-    width_ref = b - a
+    active = np.ones(a.shape, dtype=bool)
+    width1 = width2 = b - a  # the bracket's width one and two rounds ago
     rounds = 0
-    for it in range(_MAX_ITER):
-        # Shrink the bracket with the current iterate.
+    for _ in range(_MAX_ITER):
+        # Shrink the bracket with the current iterate; the root stays in [a, b], and so
+        # does x, so |x - root| <= b - a once the bracket is within xtol.
         neg = dx < 0
         a = np.where(neg, x, a)
         da = np.where(neg, dx, da)
         b = np.where(neg, b, x)
         db = np.where(neg, db, dx)
-        done = (np.abs(b - a) <= xtol) | (dx == 0)
-        active &= ~done
+        active &= ~((b - a <= xtol) | (dx == 0))
         if not active.any():
             break
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -129,22 +134,21 @@ def refine_roots(fun: BracketFunction, a: NDArray[np.float64], b: NDArray[np.flo
         distinct = (dx != d_prev) & (dx != d_prev2) & (d_prev != d_prev2)
         sec = np.where(distinct & np.isfinite(iqi), iqi, sec)
         mid = 0.5 * (a + b)
-        slow = (it % 2 == 1) & (b - a > 0.5 * width_ref)
+        # Bisect where the step leaves the bracket or the bracket has not halved in two rounds.
+        slow = (b - a) > 0.5 * width2
         ok = np.isfinite(sec) & (sec > a) & (sec < b) & ~slow
         new = np.where(ok, sec, mid)
-        if it % 2 == 1:
-            width_ref = b - a
-        # A secant step below xtol has converged: take it and stop.
-        tiny = ok & (np.abs(new - x) < xtol)
+        # Steps below xtol / 2 are lengthened to it, towards the middle: at a multiple
+        # root interpolation creeps, and this closes the bracket on the far side.
+        short = np.abs(new - x) < 0.5 * xtol
+        new = np.where(short, np.clip(x + np.copysign(0.5 * xtol, mid - x), a, b), new)
+        width2, width1 = width1, b - a
         idx = np.flatnonzero(active)
         d_new = dx.copy()
         d_new[idx] = fun(new[idx], idx)
         rounds += 1
         x_prev2, d_prev2 = x_prev, d_prev
         x_prev, d_prev, x, dx = x, dx, np.where(active, new, x), np.where(active, d_new, dx)
-        active &= ~tiny
-        if not active.any():
-            break
     return x, rounds
 
 
@@ -191,61 +195,78 @@ def sample_sets(ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet], grid_step
 
 
 def local_extrema(ev: ArmAngleObjective, grid: Grid, xtol: float,
-                   sign: float = 1.0) -> tuple[NDArray[np.intp], NDArray[np.float64], int]:
-    """Interior local minima (``sign`` = 1) or maxima (-1) of the samples, refined as
-    roots of the derivative to ``xtol``.
+                  sign: float = 1.0) -> tuple[NDArray[np.intp], NDArray[np.float64], int]:
+    """Local minima (``sign`` = 1) or maxima (-1) of the objective bracketed by the
+    samples, refined as roots of the derivative to ``xtol``.
+
+    Brackets are the two cells around every interior sample below both neighbours, and
+    the first (last) cell of an interval whose end sample is below its neighbour: there
+    the objective may dip between the end and the next sample, which the samples cannot
+    show; the derivative's signs at the cell's ends decide.
 
     Returns:
-        The indices of the samples that bracket them, the refined arm angles, and the
-        rounds of the refinement.
+        The index of the sample that stands for each bracket (its middle sample, or the
+        interval's end for an end cell), the refined arm angles (for an interior bracket
+        whose derivative does not change sign, its middle sample; end cells without a
+        sign change are left out), and the rounds of the refinement.
     """
     f = sign * grid.f
-    inner = ~grid.first & ~grid.last
+    first, last = grid.first, grid.last
+    inner = ~first & ~last
     left = np.r_[np.inf, f[:-1]]
     right = np.r_[f[1:], np.inf]
     i = np.flatnonzero(inner & (f < left) & (f <= right))
-    if not i.size:
-        return i, np.empty(0), 0
+    head = np.flatnonzero(first & ~last & (f < right))  # f rises from the interval's start
+    tail = np.flatnonzero(last & ~first & (f < left))  # f rises into the interval's end
     psi = grid.psi
-    a, b, m = psi[i - 1], psi[i + 1], psi[i]
-    # Vertex of the parabola through the three samples: the first iterate.
+    a = np.concatenate([psi[i - 1], psi[head], psi[tail - 1]])
+    b = np.concatenate([psi[i + 1], psi[head + 1], psi[tail]])
+    m = np.concatenate([i, head, tail])
+    if not m.size:
+        return m, np.empty(0), 0
+    # First iterate: the vertex of the parabola through the three samples of an interior
+    # bracket, the cell's midpoint for an end cell.
     fa, fm, fb = f[i - 1], f[i], f[i + 1]
     den = fa - 2 * fm + fb
-    h = m - a
+    h = psi[i] - psi[i - 1]
     shift = np.where(den > 0, 0.5 * h * (fa - fb) / np.where(den > 0, den, 1.0), 0.0)
-    x0 = np.clip(m + shift, a + 0.25 * h, b - 0.25 * h)
-    k = grid.gci[i]
-    first = sign * ev(np.concatenate([a, b, x0]), np.concatenate([k, k, k]), REFINE_STEPS, True)[1]
-    da, db, dx = np.split(first, 3)
+    x0 = np.concatenate([np.clip(psi[i] + shift, psi[i - 1] + 0.25 * h, psi[i + 1] - 0.25 * h),
+                         0.5 * (a[i.size:] + b[i.size:])])
+    k = grid.gci[m]
+    deriv = sign * ev(np.concatenate([a, b, x0]), np.concatenate([k, k, k]), REFINE_STEPS, True)[1]
+    da, db, dx = np.split(deriv, 3)
     bracketed = (da < 0) & (db > 0)
-    # Without a sign change the extremum sits at a grid sample: keep the sample.
-    roots = np.where(bracketed, x0, m)
+    # Without a sign change an interior extremum sits at its grid sample (keep the
+    # sample), and an end cell holds none (its end is a candidate of its own).
+    roots = np.where(bracketed, x0, psi[m])
     rounds = 0
     if bracketed.any():
         sel = np.flatnonzero(bracketed)
         fun = BracketFunction(ev, k[sel], REFINE_STEPS, scale=sign)
         roots[sel], rounds = refine_roots(fun, a[sel], b[sel], da[sel], db[sel], x0[sel], dx[sel], xtol)
-    return i, roots, rounds
+    keep = bracketed | (np.arange(m.size) < i.size)
+    return m[keep], roots[keep], rounds
 
 
 def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp], NDArray[np.float64]],
                  n_steps: int) -> list[IntervalBest]:
     """Best point of every sampled interval (module docstring), from the refined
-    interior minima of :func:`_local_extrema`."""
+    minima of :func:`local_extrema`."""
     i, roots = minima
-    # Candidates: refined minima and every interval's endpoints. Each interval's
-    # candidates within CANDIDATE_RTOL of its best grid estimate (the estimates err by
-    # < 1e-6 relative) are evaluated with the full integrator.
+    # Candidates: every refined minimum, and the interval's endpoints whose grid
+    # estimate is within CANDIDATE_RTOL of the interval's best estimate (the estimates
+    # err by ~2e-3 relative at most); all are evaluated with the full integrator.
     first_i = np.flatnonzero(grid.first)
     last_i = np.flatnonzero(grid.last)
     cand_psi = np.concatenate([roots, grid.psi[first_i], grid.psi[last_i]])
     cand_k = np.concatenate([grid.gci[i], grid.gci[first_i], grid.gci[last_i]])
     cand_iv = np.concatenate([grid.ivi[i], grid.ivi[first_i], grid.ivi[last_i]])
     cand_est = np.concatenate([grid.f[i], grid.f[first_i], grid.f[last_i]])
+    # An end cell's refined minimum is interior; an unrefined interior one never is an end.
     cand_end = np.r_[np.zeros(roots.size, bool), np.ones(2 * first_i.size, bool)]
     iv_best = np.full(len(grid.intervals), np.inf)
     np.minimum.at(iv_best, cand_iv, cand_est)
-    keep = cand_est <= iv_best[cand_iv] * (1 + CANDIDATE_RTOL) + 1e-300
+    keep = (cand_est <= iv_best[cand_iv] * (1 + CANDIDATE_RTOL) + 1e-300) | ~cand_end
     cand_psi, cand_k, cand_iv, cand_end = cand_psi[keep], cand_k[keep], cand_iv[keep], cand_end[keep]
     (cand_f,) = ev(cand_psi, cand_k, n_steps, False)
     best: list[IntervalBest] = []
