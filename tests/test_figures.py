@@ -15,15 +15,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armangle import fk, ik, models
-from armangle.baseline import ipopt_full
+from armangle import (
+    GCS,
+    attitude_history,
+    disturbance_curve,
+    feasible_arm_angles,
+    fk,
+    ik,
+    ipopt_full,
+    presets,
+    solve,
+)
 from armangle.bench import common as bench_common
-from armangle.cli import PAPER
 from armangle.cli import main as cli_main
-from armangle.dynamics import attitude_history, disturbance_curve, make_kinematics_function
-from armangle.feasible import feasible_arm_angles
+from armangle.dynamics import make_kinematics_function
 from armangle.motion import rpy_from_quaternion
-from armangle.optimize import solve
 from armangle.plots import arm_3d as fig_arm_3d
 from armangle.plots import attitude as fig_attitude
 from armangle.plots import benchmark as fig_benchmark
@@ -43,6 +49,20 @@ PLOT_TOL = 1e-9
 #: The IPOPT solution against a rerun: deterministic, but its iterates pass through
 #: a sparse factorization; its objective is reproduced to far better than this.
 IPOPT_TOL = 1e-6
+#: What Zhou et al. 2015 print for their example (section 6), typed in from the paper.
+PAPER_PSI_OPT_DEG = -96.452
+PAPER_DELTA_Q = 0.1556
+PAPER_ATTITUDE_DEG = (17.029, 5.658, 1.632)
+PAPER_FEASIBLE_DEG = [(-159.454, -38.216), (32.143, 116.769)]
+PAPER_PER_JOINT_DEG = [
+    [(-180.0, 180.0)],
+    [(-180.0, 180.0)],
+    [(-159.454, 159.454)],
+    [(-180.0, 180.0)],
+    [(-180.0, 116.769)],
+    [(-180.0, 180.0)],
+    [(-180.0, -38.236), (32.140, 180.0)],
+]
 EVERY_FIGURE = (
     "fig5a_joint_curves",
     "fig5b_feasible_sets",
@@ -57,11 +77,11 @@ EVERY_FIGURE = (
 @lru_cache(maxsize=1)
 def fresh():
     """The paper's example on a robot instance of the tests' own, and its optima."""
-    robot, pose, q0 = models.zhou2015_space(), models.zhou2015_target(), models.zhou2015_q0()
-    best = solve(robot, pose, q0)
-    best3 = solve(robot, pose, q0, gcs=[(1, 1, 1)])
-    limits = solve(robot, pose, q0, "joint_limits")
-    return robot, pose, q0, best, best3, limits
+    robot, pose, q_start = presets.zhou2015_space(), presets.zhou2015_target(), presets.zhou2015_q_start()
+    best = solve(robot, pose, q_start)
+    best3 = solve(robot, pose, q_start, gcs=[(1, 1, 1)])
+    limits = solve(robot, pose, q_start, "joint_limits")
+    return robot, pose, q_start, best, best3, limits
 
 
 def artist(fig, gid):
@@ -153,6 +173,7 @@ def test_default_directories(tmp_path, monkeypatch):
     if bench_common.checkout_root() is not None:
         assert bench_common.checkout_root() == ROOT
         assert style.default_out() == ROOT / "figures" / "out"
+        assert bench_common.results_dir() == ROOT / "benchmarks" / "results"
         assert plot_data.benchmark_json() == ROOT / "benchmarks" / "results" / "benchmark.json"
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(bench_common, "checkout_root", lambda: None)
@@ -194,13 +215,18 @@ def test_joint_curves_are_ik(gc):
     fig = fig_joint_curves.make(gc)
     psi = grid_deg(0.1)
     q = np.degrees(ik(robot.arm, pose, np.radians(psi), gc).q)
+    outside = 0
     for j in range(7):
         x, y = finite(artist(fig, f"theta{j + 1}"))
         np.testing.assert_allclose(x, psi, atol=PLOT_TOL)
         np.testing.assert_allclose(y, q[:, j], atol=PLOT_TOL)
         _, out = finite(artist(fig, f"theta{j + 1}-outside"))
         lo, hi = np.degrees(robot.arm.lower[j]), np.degrees(robot.arm.upper[j])
-        assert ((out < lo) | (out > hi)).all()
+        beyond = q[:, j][(q[:, j] < lo) | (q[:, j] > hi)]
+        assert out.size == beyond.size
+        np.testing.assert_allclose(out, beyond, atol=PLOT_TOL)
+        outside += out.size
+    assert outside > 0  # some joint leaves its limits in both GCs
     fs = feasible_arm_angles(robot.arm, pose, gc)
     ax = fig.axes[0]
     spans = sorted(
@@ -214,39 +240,57 @@ def test_feasible_bars_are_the_exact_sets_and_the_papers():
     fig = fig_feasible_sets.make((1, 1, 1))
     fs = feasible_arm_angles(robot.arm, pose, (1, 1, 1))
     ours = [s.degrees() for s in fs.per_joint] + [fs.degrees()]
-    paper = PAPER["per_joint_deg"] + [PAPER["feasible_deg"]]
+    paper = PAPER_PER_JOINT_DEG + [PAPER_FEASIBLE_DEG]
     for k in range(8):
         for who, sets in (("ours", ours), ("paper", paper)):
             bars = [artist(fig, f"{who}-{k + 1}-{n}") for n in range(len(sets[k]))]
             got = [(b.get_x(), b.get_x() + b.get_width()) for b in bars]
             np.testing.assert_allclose(got, sets[k], atol=PLOT_TOL)
-    assert len(fs.degrees()) == 3  # joint 5 keeps [131, 180] deg: a third piece the paper lacks
+    # The number of pieces, independently of the feasible-set code: runs of in-limit IK
+    # on a dense grid (around the circle). Joint 5 keeps [131, 180] deg: a third piece
+    # that the paper lacks.
+    psi = np.linspace(-np.pi, np.pi, 100_000, endpoint=False)
+    inside = ik(robot.arm, pose, psi, (1, 1, 1)).within_limits
+    runs = int((inside & ~np.roll(inside, 1)).sum()) if not inside.all() else 1
+    wraps = len(fs) > 1 and fs.intervals[0, 0] == -np.pi and fs.intervals[-1, 1] == np.pi
+    assert runs == len(fs) - wraps == 3
 
 
 def test_disturbance_curve_and_markers_are_the_librarys():
-    robot, pose, q0, best, best3, _ = fresh()
+    robot, pose, q_start, best, best3, _ = fresh()
     fig = fig_disturbance.make()
     psi = np.radians(grid_deg(0.25))
     for gid, gc in (("curve-paper-gc", (1, 1, 1)), ("curve-best-gc", best.gc)):
         x, y = artist(fig, gid).get_data()
-        ref = disturbance_curve(robot, pose, q0, psi, gc).delta_q_norm
+        ref = disturbance_curve(robot, pose, q_start, psi, gc).delta_q_norm
         np.testing.assert_allclose(x, np.degrees(psi), atol=PLOT_TOL)
         np.testing.assert_allclose(y, ref, atol=PLOT_TOL, equal_nan=True)
     for gid, sol in (("opt-global", best), ("opt-paper-gc", best3)):
         x, y = artist(fig, gid).get_data()
         np.testing.assert_allclose([x[0], y[0]], [np.degrees(sol.arm_angle), sol.objective], atol=1e-9)
-    assert best.gc == (-1, 1, -1) and best.objective < best3.objective
-    paper_psi = np.radians(PAPER["psi_opt_deg"])
-    _, y = artist(fig, "ours-at-paper-psi").get_data()
-    ref = disturbance_curve(robot, pose, q0, [paper_psi], (1, 1, 1)).delta_q_norm[0]
-    np.testing.assert_allclose(y[0], ref, atol=PLOT_TOL)
-    assert artist(fig, "paper-value").get_data()[1][0] == PAPER["delta_q"]
+    # The global optimum's GC, independently of the search: the GC whose dense (0.1 deg)
+    # samples reach the lowest |delta_q|; no sample of any GC is below the optimum.
+    dense = np.radians(grid_deg(0.1))
+    lowest = {}
+    for gc in GCS:
+        values = disturbance_curve(robot, pose, q_start, dense, gc).delta_q_norm
+        if np.isfinite(values).any():
+            lowest[gc] = float(np.nanmin(values))
+    assert min(lowest, key=lowest.get) == best.gc
+    assert best.objective <= min(lowest.values()) + 1e-12
+    assert best3.objective <= lowest[(1, 1, 1)] + 1e-12 and best.objective < best3.objective
+    paper_psi = np.radians(PAPER_PSI_OPT_DEG)
+    x, y = artist(fig, "ours-at-paper-psi").get_data()
+    ref = disturbance_curve(robot, pose, q_start, [paper_psi], (1, 1, 1)).delta_q_norm[0]
+    np.testing.assert_allclose([x[0], y[0]], [PAPER_PSI_OPT_DEG, ref], atol=PLOT_TOL)
+    x, y = artist(fig, "paper-value").get_data()
+    np.testing.assert_allclose([x[0], y[0]], [PAPER_PSI_OPT_DEG, PAPER_DELTA_Q], atol=PLOT_TOL)
 
 
 def test_profile_panels_show_their_types():
     """Each panel's curve is ik of its pose, and the type it is named after shows in
     that curve (checked on the curve itself, not on the search's coefficients)."""
-    arm = models.zhou2015()
+    arm = presets.zhou2015()
     fig = fig_profile_types.make()
     psi = grid_deg(0.1)
     panels = profile_search.profile_panels()
@@ -276,12 +320,12 @@ def test_profile_panels_show_their_types():
 
 
 def test_attitude_histories_are_the_librarys():
-    robot, pose, q0, best, _, limits = fresh()
+    robot, pose, q_start, best, _, limits = fresh()
     fig = fig_attitude.make()
-    ipopt = ipopt_full(robot, pose, q0, 0, hessian="exact").runs[0]
+    ipopt = ipopt_full(robot, pose, q_start, 0, hessian="exact").runs[0]
     assert ipopt.success
-    for n, q_final in enumerate((best.q, limits.q, ipopt.q)):
-        hist = attitude_history(robot, q0, q_final)
+    for n, q_end in enumerate((best.q, limits.q, ipopt.q)):
+        hist = attitude_history(robot, q_start, q_end)
         rpy = np.degrees(rpy_from_quaternion(hist.quaternions))
         tol = IPOPT_TOL if n == 2 else PLOT_TOL
         for k, name in enumerate(("roll", "pitch", "yaw")):
@@ -289,7 +333,8 @@ def test_attitude_histories_are_the_librarys():
             np.testing.assert_allclose(t, hist.times, atol=PLOT_TOL)
             np.testing.assert_allclose(y, rpy[:, k], atol=tol)
     for k, name in enumerate(("roll", "pitch", "yaw")):
-        assert artist(fig, f"paper-{name}").get_data()[1][0] == PAPER["attitude_deg"][k]
+        t, y = artist(fig, f"paper-{name}").get_data()
+        np.testing.assert_allclose([t[0], y[0]], [20.0, PAPER_ATTITUDE_DEG[k]], atol=PLOT_TOL)
 
 
 def test_arm_drawing_is_the_kinematics():

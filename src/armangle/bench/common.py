@@ -89,7 +89,8 @@ def timeit(fn: Callable[[], Any], repeats: int, warmup: int = 2, inner: int = 1)
     return stats(samples)
 
 
-def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = None, header: bool = True) -> None:
+def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = None,
+          header: bool = True) -> None:
     """Save ``payload`` (with the machine) as <out>/<name>.json and the table as .md
     (``out`` defaults to :func:`results_dir`; ``header`` puts the machine line first)."""
     out = results_dir() if out is None else Path(out)
@@ -97,5 +98,6 @@ def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = 
     payload = {"machine": machine(), **payload}
     (out / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")
     m = payload["machine"]
-    head = f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, numpy {m['numpy']}, casadi {m['casadi']}.\n\n"
+    head = (f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, "
+            f"numpy {m['numpy']}, casadi {m['casadi']}.\n\n")
     (out / f"{name}.md").write_text((head if header else "") + markdown + "\n")

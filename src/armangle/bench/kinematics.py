@@ -16,8 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armangle import feasible_arm_angles, fk, ik_all, models
-from armangle.feasible import feasible_batch
+from armangle import SRSArm, feasible_arm_angles_all, feasible_batch, fk, ik_all, presets
 
 from .common import timeit, write
 
@@ -29,30 +28,33 @@ TARGETS = {
 }
 
 
-def run(quick: bool = False) -> dict:
-    out = {}
+def time_arm(arm: SRSArm, rng: np.random.Generator, reps: int) -> dict[str, float]:
+    """The timings of one arm (names as in :data:`TARGETS`)."""
+    q = rng.uniform(arm.lower, arm.upper, size=(100_000, 7))
+    poses = fk(arm, q)
+    one = poses[0]
+    r: dict[str, float] = {}
+    t = timeit(lambda: feasible_batch(arm, one), repeats=reps, inner=200)
+    r["feasible_one_pose_arrays_us"] = t["median"] * 1e6
+    t = timeit(lambda: feasible_arm_angles_all(arm, one), repeats=reps, inner=100)
+    r["feasible_one_pose_objects_us"] = t["median"] * 1e6
+    n_ik = 10_000
+    psi = rng.uniform(-np.pi, np.pi, size=(n_ik, 16))
+    t = timeit(lambda: ik_all(arm, poses[:n_ik, None], psi), repeats=reps)
+    r["ik_solutions_per_s"] = n_ik * 16 * 8 / t["median"]
+    t = timeit(lambda: fk(arm, q), repeats=reps)
+    r["fk_poses_per_s"] = len(q) / t["median"]
+    n_f = 10_000
+    t = timeit(lambda: feasible_batch(arm, poses[:n_f]), repeats=reps)
+    r["feasible_batch_poses_per_s"] = n_f / t["median"]
+    return r
+
+
+def run(quick: bool = False) -> dict[str, dict[str, float]]:
+    """The timings per arm, zhou2015 and iiwa14."""
     rng = np.random.default_rng(0)
     reps = 5 if quick else 15
-    for arm in (models.zhou2015(), models.iiwa14()):
-        q = rng.uniform(arm.lower, arm.upper, size=(100_000, 7))
-        poses = fk(arm, q)
-        one = poses[0]
-        r: dict = {}
-        t = timeit(lambda: feasible_batch(arm, one), repeats=reps, inner=200)
-        r["feasible_one_pose_arrays_us"] = t["median"] * 1e6
-        t = timeit(lambda: feasible_arm_angles(arm, one), repeats=reps, inner=100)
-        r["feasible_one_pose_objects_us"] = t["median"] * 1e6
-        n_ik = 10_000
-        psi = rng.uniform(-np.pi, np.pi, size=(n_ik, 16))
-        t = timeit(lambda: ik_all(arm, poses[:n_ik, None], psi), repeats=reps)
-        r["ik_solutions_per_s"] = n_ik * 16 * 8 / t["median"]
-        t = timeit(lambda: fk(arm, q), repeats=reps)
-        r["fk_poses_per_s"] = len(q) / t["median"]
-        n_f = 10_000
-        t = timeit(lambda: feasible_batch(arm, poses[:n_f]), repeats=reps)
-        r["feasible_batch_poses_per_s"] = n_f / t["median"]
-        out[arm.name] = r
-    return out
+    return {arm.name: time_arm(arm, rng, reps) for arm in (presets.zhou2015(), presets.iiwa14())}
 
 
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:

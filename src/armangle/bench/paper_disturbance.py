@@ -1,15 +1,17 @@
-"""The paper's example: base disturbance |delta_q| over the feasible arm angles of GC (+,+,+).
+"""The paper's example: the satellite's attitude disturbance |delta_q| over the feasible
+arm angles of GC (+,+,+).
 
 Zhou et al. 2015, Section 6, as fixed by DESIGN.md sections 4-5: the robot of
-:func:`armangle.space_robot.zhou2015_space`, start q0 = mid-range (0, 0, 0, 90, 0, 0, 0)
+:func:`armangle.presets.zhou2015_space`, start q_start = mid-range (0, 0, 0, 90, 0, 0, 0)
 deg, target T_d in the arm's frame, straight joint-space motion. The feasible set comes
-from :meth:`SRSArm.feasible_arm_angles` (exact). Each feasible interval is sampled densely (endpoints
-included, 1e-9 rad inside), the minimum is refined with a bounded scalar search when it
-is interior, and the result is printed beside the paper's (0.1556 at -96.452 deg) with
-the reasons they differ. A sensitivity run repeats the search under a second reading of
-Table 3's inertia axes. Writes <out>/paper_disturbance.{json,md} and the curve as
-paper_disturbance_curve.csv (default ``common.results_dir``). Run
-``python -m armangle.bench.paper_disturbance [--out DIR]`` or, in a checkout,
+from :func:`armangle.feasible_arm_angles` (exact). On each feasible interval |delta_q|
+(:func:`armangle.disturbance_curve`) is minimized by :func:`armangle.search.grid_minimize`
+(a grid of at most 1/600 rad, endpoints included, refined by a bounded scalar search),
+and the result is printed beside the paper's (:data:`armangle.presets.ZHOU2015_PRINTED`)
+with the reasons they differ. A sensitivity run repeats the search under a second
+reading of Table 3's inertia axes. Writes <out>/paper_disturbance.{json,md} and the
+curve on the same grid as paper_disturbance_curve.csv (default ``common.results_dir``).
+Run ``python -m armangle.bench.paper_disturbance [--out DIR]`` or, in a checkout,
 ``python benchmarks/paper_disturbance.py``.
 """
 
@@ -20,81 +22,86 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.optimize import minimize_scalar
+from numpy.typing import NDArray
 
-from armangle import DisturbanceCurve, SpaceRobot, base_disturbance, models
+from armangle import (
+    DisturbanceCurve,
+    IntervalSet,
+    SpaceRobot,
+    attitude_history,
+    disturbance_curve,
+    feasible_arm_angles,
+    ik,
+    presets,
+)
 from armangle.motion import rpy_from_quaternion
+from armangle.presets import ZHOU2015_PRINTED
+from armangle.search import grid_minimize
 
 from .common import results_dir
 
-PAPER = {
-    "arm_angle_deg": -96.452,
-    "delta_q_norm": 0.1556,
-    "joints_deg": [70.389, 92.328, -97.949, 121.281, 89.096, 38.009, 28.5831],
-    "attitude_deg": [17.029, 5.658, 1.632],
-    "feasible_deg": [[-159.454, -38.216], [32.143, 116.769]],
+#: The paper's printed example, as this benchmark reports it.
+PAPER: dict[str, Any] = {
+    "arm_angle_deg": ZHOU2015_PRINTED.psi_opt_deg,
+    "delta_q_norm": ZHOU2015_PRINTED.delta_q,
+    "joints_deg": list(ZHOU2015_PRINTED.q_opt_deg),
+    "attitude_deg": list(ZHOU2015_PRINTED.attitude_deg),
+    "feasible_deg": [list(p) for p in ZHOU2015_PRINTED.feasible_deg],
 }
-#: Keep samples this far inside each interval's ends [rad]: the ends are exact roots,
-#: and the IK's limit check must see the joints inside.
-INSET = 1e-9
-SAMPLES_PER_RAD = 600
+#: Grid spacing of the search and of the written curve [rad].
+STEP = 1.0 / 600.0
 GC = (1, 1, 1)
 
 
-def feasible_intervals(robot: SpaceRobot, pose: np.ndarray) -> tuple[list[tuple[float, float]], str]:
+def feasible_intervals(robot: SpaceRobot, pose: NDArray[np.float64]) -> tuple[list[tuple[float, float]], str]:
     """Sorted (lo, hi) feasible arm angles [rad] and how they were found."""
-    return [
-        (float(lo), float(hi)) for lo, hi in robot.arm.feasible_arm_angles(pose, GC)
-    ], "exact (armangle.feasible)"
+    intervals = [(float(lo), float(hi)) for lo, hi in feasible_arm_angles(robot.arm, pose, GC)]
+    return intervals, "exact (armangle.feasible)"
 
 
-def _value(robot: SpaceRobot, pose: np.ndarray, q0: np.ndarray, psi: float) -> float:
-    sol = robot.arm.ik(pose, psi, GC)
-    return float(base_disturbance(robot, q0, sol.q)) if bool(sol.within_limits) else np.inf
+class IntervalMinimum(NamedTuple):
+    """The minimum of |delta_q| over one feasible interval, and the curve on its grid."""
+
+    arm_angle: float
+    delta_q_norm: float
+    at_interval_end: bool
+    curve: DisturbanceCurve
 
 
-def minimize_over(
-    robot: SpaceRobot, pose: np.ndarray, q0: np.ndarray, intervals: list[tuple[float, float]]
-) -> dict:
-    """Global minimum of |delta_q| over the feasible set: dense samples, then refinement."""
-    best: dict = {"delta_q_norm": np.inf}
-    curves = []
+def minimize_over(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+                  intervals: list[tuple[float, float]]) -> list[IntervalMinimum]:
+    """The minimum of |delta_q| over each feasible interval (``grid_minimize``)."""
+
+    def cost(psi: NDArray[np.float64]) -> NDArray[np.float64]:
+        values = disturbance_curve(robot, pose, q_start, psi, GC).delta_q_norm
+        return np.where(np.isfinite(values), values, np.inf)  # NaN: outside the limits
+
+    out = []
     for lo, hi in intervals:
-        a, b = lo + INSET, hi - INSET
-        n = max(int(SAMPLES_PER_RAD * (b - a)), 3)
-        psi = np.linspace(a, b, n)
-        curve = robot.disturbance_curve(pose, q0, psi, GC)
-        curves.append(curve)
-        k = int(np.nanargmin(curve.delta_q_norm))
-        psi_k, val_k = psi[k], curve.delta_q_norm[k]
-        if 0 < k < n - 1:
-            res = minimize_scalar(
-                lambda x: _value(robot, pose, q0, x),
-                bounds=(psi[k - 1], psi[k + 1]),
-                method="bounded",
-                options={"xatol": 1e-10},
-            )
-            if res.fun < val_k:
-                psi_k, val_k = float(res.x), float(res.fun)
-        if val_k < best["delta_q_norm"]:
-            best = {
-                "arm_angle": float(psi_k),
-                "delta_q_norm": float(val_k),
-                "at_interval_end": k in (0, n - 1),
-            }
-    return best | {"curves": curves}
+        interval = IntervalSet([(lo, hi)])
+        psi, value = grid_minimize(cost, interval, STEP)
+        curve = disturbance_curve(robot, pose, q_start, interval.grid(STEP), GC)
+        out.append(IntervalMinimum(psi, value, psi in (lo, hi), curve))
+    return out
 
 
-def describe(robot: SpaceRobot, pose: np.ndarray, q0: np.ndarray, psi: float) -> dict:
-    """Joints, |delta_q| and final base attitude (roll, pitch, yaw) at one arm angle."""
-    qf = robot.arm.ik(pose, psi, GC).q
-    hist = base_disturbance(robot, q0, qf, history=True)
+def best_of(minima: list[IntervalMinimum]) -> IntervalMinimum:
+    """The lowest of the interval minima."""
+    return min(minima, key=lambda m: m.delta_q_norm)
+
+
+def describe(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+             psi: float) -> dict[str, Any]:
+    """Joints, |delta_q| and final satellite attitude (roll, pitch, yaw) at one arm angle."""
+    q_end = ik(robot.arm, pose, psi, GC).q
+    hist = attitude_history(robot, q_start, q_end)
     return {
         "arm_angle_deg": float(np.degrees(psi)),
-        "delta_q_norm": float(base_disturbance(robot, q0, qf)),
-        "joints_deg": np.degrees(qf).round(4).tolist(),
+        "delta_q_norm": float(disturbance_curve(robot, pose, q_start, [psi], GC).delta_q_norm[0]),
+        "joints_deg": np.degrees(q_end).round(4).tolist(),
         "attitude_rpy_deg": np.degrees(rpy_from_quaternion(hist.quaternions[-1])).round(4).tolist(),
         "rotation_angle_deg": float(np.degrees(2 * np.arcsin(min(1.0, hist.delta_q_norm)))),
     }
@@ -116,22 +123,21 @@ def transverse_reading(robot: SpaceRobot) -> SpaceRobot:
     return robot.replace(link_inertia=inertia, name="zhou2015, transverse inertia reading")
 
 
-def _interval_line(curve: DisturbanceCurve) -> str:
-    k = int(np.nanargmin(curve.delta_q_norm))
-    end = " (interval end)" if k in (0, curve.arm_angle.size - 1) else ""
-    lo, hi = np.degrees(curve.arm_angle[[0, -1]])
-    at = np.degrees(curve.arm_angle[k])
-    return f"- [{lo:.3f}, {hi:.3f}] deg: {curve.delta_q_norm[k]:.4f} at {at:.3f} deg{end}"
+def _interval_line(m: IntervalMinimum) -> str:
+    end = " (interval end)" if m.at_interval_end else ""
+    lo, hi = np.degrees(m.curve.arm_angle[[0, -1]])
+    return f"- [{lo:.3f}, {hi:.3f}] deg: {m.delta_q_norm:.4f} at {np.degrees(m.arm_angle):.3f} deg{end}"
 
 
 REASONS = [
     "The paper does not give the start configuration; we take mid-range (0, 0, 0, 90, 0, 0, 0) deg "
-    "(DESIGN.md section 4). |delta_q| depends on the whole joint path, so on q0.",
+    "(DESIGN.md section 4). |delta_q| depends on the whole joint path, so on q_start.",
     "Table 3 gives no centres of mass and no frame for its inertias; we read the l_i as consecutive "
     "pieces of the chain with each CoM at its piece's midpoint, the moments as principal moments in DH "
     "frame i, and drop the garbled products of inertia. The sensitivity row shows how much the inertia "
     "axes alone move the answer.",
-    "The base mass is derived (1146.347 - 109.635 kg) and I_0 is symmetrized (-4.100/-5.000 -> -4.55); "
+    "The satellite's mass is derived (1146.347 - 109.635 kg) and I_0 is symmetrized "
+    "(-4.100/-5.000 -> -4.55); "
     "the mount (0, 0.850, 0.476) m is taken as parallel axes.",
     "The paper's eq. 4.3 mixes the body and world forms of the quaternion rate; we integrate the body "
     "form exactly (converged to ~1e-11). Its integrator, step and attitude-angle convention are not stated.",
@@ -151,19 +157,21 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
     args = parser.parse_args(argv)
     results = args.out or results_dir()
-    robot = models.zhou2015_space()
-    pose, q0 = models.zhou2015_target(), models.zhou2015_q0()
+    robot = presets.zhou2015_space()
+    pose, q_start = presets.zhou2015_target(), presets.zhou2015_q_start()
     intervals, how = feasible_intervals(robot, pose)
-    best = minimize_over(robot, pose, q0, intervals)
-    ours = describe(robot, pose, q0, best["arm_angle"])
-    at_paper = describe(robot, pose, q0, np.radians(PAPER["arm_angle_deg"]))
+    minima = minimize_over(robot, pose, q_start, intervals)
+    best = best_of(minima)
+    paper_psi = float(np.radians(ZHOU2015_PRINTED.psi_opt_deg))
+    ours = describe(robot, pose, q_start, best.arm_angle)
+    at_paper = describe(robot, pose, q_start, paper_psi)
     alt = transverse_reading(robot)
-    alt_best = minimize_over(alt, pose, q0, intervals)
-    alt_at_paper = describe(alt, pose, q0, np.radians(PAPER["arm_angle_deg"]))
+    alt_best = best_of(minimize_over(alt, pose, q_start, intervals))
+    alt_at_paper = describe(alt, pose, q_start, paper_psi)
 
     results.mkdir(parents=True, exist_ok=True)
     rows = np.concatenate(
-        [np.column_stack([np.degrees(c.arm_angle), c.delta_q_norm]) for c in best["curves"]], axis=0
+        [np.column_stack([np.degrees(m.curve.arm_angle), m.curve.delta_q_norm]) for m in minima], axis=0
     )
     np.savetxt(
         results / "paper_disturbance_curve.csv",
@@ -176,11 +184,11 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     out = {
         "feasible_set_deg": np.degrees(intervals).round(4).tolist(),
         "feasible_set_method": how,
-        "ours_minimum": ours | {"at_interval_end": best["at_interval_end"]},
+        "ours_minimum": ours | {"at_interval_end": best.at_interval_end},
         "ours_at_paper_arm_angle": at_paper,
         "sensitivity_transverse_inertia": {
-            "minimum_arm_angle_deg": float(np.degrees(alt_best["arm_angle"])),
-            "minimum_delta_q_norm": alt_best["delta_q_norm"],
+            "minimum_arm_angle_deg": float(np.degrees(alt_best.arm_angle)),
+            "minimum_delta_q_norm": alt_best.delta_q_norm,
             "at_paper_arm_angle_delta_q_norm": alt_at_paper["delta_q_norm"],
         },
         "paper": PAPER,
@@ -190,13 +198,13 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
 
     fmt = ", ".join
     lines = [
-        "# Base disturbance over the feasible arm angles, GC (+,+,+)",
+        "# Satellite attitude disturbance over the feasible arm angles, GC (+,+,+)",
         "",
         f"Feasible set ({how}): "
         + " U ".join(f"[{np.degrees(lo):.3f}, {np.degrees(hi):.3f}]" for lo, hi in intervals)
-        + " deg; paper: [-159.454, -38.216] U [32.143, 116.769] deg.",
+        + " deg; paper: " + " U ".join(f"[{lo:.3f}, {hi:.3f}]" for lo, hi in PAPER["feasible_deg"]) + " deg.",
         "",
-        "| | psi_opt [deg] | \\|delta_q\\| | joints at psi_opt [deg] | base roll, pitch, yaw [deg] |",
+        "| | psi_opt [deg] | \\|delta_q\\| | joints at psi_opt [deg] | satellite roll, pitch, yaw [deg] |",
         "|---|---|---|---|---|",
         f"| paper | {PAPER['arm_angle_deg']:.3f} | {PAPER['delta_q_norm']:.4f} | "
         f"{fmt(map(str, PAPER['joints_deg']))} | "
@@ -207,16 +215,17 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
         f"| ours at the paper's psi | {at_paper['arm_angle_deg']:.3f} | {at_paper['delta_q_norm']:.4f} | "
         f"{fmt(f'{v:.3f}' for v in at_paper['joints_deg'])} | "
         f"{fmt(f'{v:.3f}' for v in at_paper['attitude_rpy_deg'])} |",
-        f"| sensitivity: transverse inertia axes, minimum | {np.degrees(alt_best['arm_angle']):.3f} | "
-        f"{alt_best['delta_q_norm']:.4f} | | |",
+        f"| sensitivity: transverse inertia axes, minimum | {np.degrees(alt_best.arm_angle):.3f} | "
+        f"{alt_best.delta_q_norm:.4f} | | |",
         "",
-        f"Our minimum {'lies at an end of a feasible interval' if best['at_interval_end'] else 'is interior'}"
-        f" (|delta_q| = sin(angle / 2): a {ours['rotation_angle_deg']:.3f} deg base rotation; "
-        f"the paper's 0.1556 is {np.degrees(2 * np.arcsin(0.1556)):.3f} deg).",
+        f"Our minimum {'lies at an end of a feasible interval' if best.at_interval_end else 'is interior'}"
+        f" (|delta_q| = sin(angle / 2): a {ours['rotation_angle_deg']:.3f} deg satellite rotation; "
+        f"the paper's {PAPER['delta_q_norm']} is "
+        f"{np.degrees(2 * np.arcsin(PAPER['delta_q_norm'])):.3f} deg).",
         "",
         "Minimum per feasible interval (ours):",
         "",
-        *[_interval_line(c) for c in best["curves"]],
+        *[_interval_line(m) for m in minima],
         "",
         "Why the numbers differ:",
         "",

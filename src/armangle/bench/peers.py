@@ -2,11 +2,11 @@
 
 Every solver gets the same 1,000 seeded random reachable poses of pybullet's
 ``kuka_iiwa/model.urdf`` (joints drawn uniformly within the limits, poses from that
-URDF's FK) and, for the iterative ones, the same seeded random start within the limits.
+URDF's FK) and, for the iterative ones, the same seeded random initial guess within the limits.
 Peers: roboticstoolbox-python's C++ ``ik_LM`` on a prebuilt ETS (its default restarts,
 ``slimit=100``, within limits), ikpy (scipy least squares), a CasADi/IPOPT IK
 (least-squares pose error, joints bounded, exact Hessian, adaptive barrier, SX graph;
-a constrained form, min |q - q0|^2 s.t. FK(q) = T, was tried and reported local
+a constrained form, min |q - q_guess|^2 s.t. FK(q) = T, was tried and reported local
 infeasibility more often) and pybullet's
 ``calculateInverseKinematics`` (with limits and 1,000 iterations). A solution counts
 only if its pose error in the URDF's own FK is below 1e-9 m and 1e-9 rad and its joints
@@ -39,8 +39,7 @@ from typing import Any
 import numpy as np
 
 import armangle
-from armangle import SRSArm, urdf
-from armangle.kinematics import arm_angles_from_joints
+from armangle import SRSArm, arm_angles_from_joints, feasible_batch, ik, ik_all, urdf
 
 from .common import timeit, write
 
@@ -81,15 +80,17 @@ def pose_errors(chain: urdf.URDFChain, q: np.ndarray, target: np.ndarray) -> tup
 
 
 def accepted(arm: SRSArm, chain: urdf.URDFChain, q: np.ndarray, target: np.ndarray, tol: float) -> np.ndarray:
+    """Whether each q is finite, within the limits, and reaches its target within ``tol``."""
     dp, dr = pose_errors(chain, q, target)
     finite = np.isfinite(q).all(axis=-1)
     return finite & (dp < tol) & (dr < tol) & arm.within_limits(np.where(np.isfinite(q), q, 0.0), tol=0.0)
 
 
-# -- peers: each returns a callable (target (4,4), q0 (7,)) -> q (7,) -----------------
+# -- peers: each returns a callable (target (4,4), initial guess (7,)) -> q (7,) ------
 
 
 def make_rtb(path: Path) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], str]:
+    """roboticstoolbox-python's ``ik_LM`` and its version."""
     import roboticstoolbox as rtb
 
     with warnings.catch_warnings():
@@ -97,15 +98,16 @@ def make_rtb(path: Path) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray]
         robot = rtb.Robot.URDF(str(path))
     ets = robot.ets(end=TIP)
 
-    def solve(target: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    def solve(target: np.ndarray, guess: np.ndarray) -> np.ndarray:
         # tol is on E = 1/2 e^T e; 1e-20 asks for |e| ~ 1e-10.
-        sol = ets.ik_LM(target, q0=q0, ilimit=100, slimit=100, tol=1e-20, joint_limits=True)
+        sol = ets.ik_LM(target, q0=guess, ilimit=100, slimit=100, tol=1e-20, joint_limits=True)
         return np.asarray(sol.q, dtype=float) if sol.success else np.full(7, np.nan)
 
     return solve, f"roboticstoolbox-python {rtb.__version__}"
 
 
 def make_ikpy(path: Path) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], str]:
+    """ikpy's ``inverse_kinematics`` and its version."""
     import ikpy
     import ikpy.chain
 
@@ -115,9 +117,10 @@ def make_ikpy(path: Path) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray
             str(path), base_elements=["lbr_iiwa_link_0"], active_links_mask=[False] + [True] * 7
         )
 
-    def solve(target: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    def solve(target: np.ndarray, guess: np.ndarray) -> np.ndarray:
         q = chain.inverse_kinematics(
-            target[:3, 3], target[:3, :3], orientation_mode="all", initial_position=np.r_[0.0, q0], tol=1e-15
+            target[:3, 3], target[:3, :3], orientation_mode="all", initial_position=np.r_[0.0, guess],
+            tol=1e-15,
         )
         return np.asarray(q[1:], dtype=float)
 
@@ -125,6 +128,7 @@ def make_ikpy(path: Path) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray
 
 
 def make_ipopt(chain: urdf.URDFChain) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], str]:
+    """A CasADi/IPOPT least-squares IK of the URDF chain and its description."""
     import casadi as ca
 
     q = ca.SX.sym("q", 7)
@@ -153,15 +157,16 @@ def make_ipopt(chain: urdf.URDFChain) -> tuple[Callable[[np.ndarray, np.ndarray]
     solver = ca.nlpsol("ipopt_ik", "ipopt", {"x": q, "p": target, "f": 0.5 * cost}, opts)
     lower, upper = chain.lower, chain.upper
 
-    def solve(target_pose: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    def solve(target_pose: np.ndarray, guess: np.ndarray) -> np.ndarray:
         par = np.r_[target_pose[:3, :3].reshape(-1), target_pose[:3, 3]]
-        res = solver(x0=q0, p=par, lbx=lower, ubx=upper)
+        res = solver(x0=guess, p=par, lbx=lower, ubx=upper)
         return np.asarray(res["x"].full(), dtype=float).reshape(-1)
 
     return solve, f"CasADi {ca.__version__} / IPOPT (exact Hessian, adaptive mu, SX)"
 
 
 def make_pybullet(path: Path, arm: SRSArm) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray], str]:
+    """pybullet's ``calculateInverseKinematics`` and its version."""
     import pybullet
 
     client = pybullet.connect(pybullet.DIRECT)
@@ -169,15 +174,15 @@ def make_pybullet(path: Path, arm: SRSArm) -> tuple[Callable[[np.ndarray, np.nda
     lower, upper = list(arm.lower), list(arm.upper)
     ranges = list(arm.upper - arm.lower)
 
-    def solve(target: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    def solve(target: np.ndarray, guess: np.ndarray) -> np.ndarray:
         from scipy.spatial.transform import Rotation
 
         for j in range(7):
-            pybullet.resetJointState(robot, j, q0[j], physicsClientId=client)
+            pybullet.resetJointState(robot, j, guess[j], physicsClientId=client)
         quat = Rotation.from_matrix(target[:3, :3]).as_quat()  # x, y, z, w
         q = pybullet.calculateInverseKinematics(
             robot, 6, list(target[:3, 3]), list(quat),
-            lowerLimits=lower, upperLimits=upper, jointRanges=ranges, restPoses=list(q0),
+            lowerLimits=lower, upperLimits=upper, jointRanges=ranges, restPoses=list(guess),
             maxNumIterations=1000, residualThreshold=1e-12, physicsClientId=client,
         )  # fmt: skip
         return np.asarray(q, dtype=float)
@@ -190,14 +195,15 @@ def run_peer(
     arm: SRSArm,
     chain: urdf.URDFChain,
     targets: np.ndarray,
-    starts: np.ndarray,
+    guesses: np.ndarray,
 ) -> dict[str, Any]:
+    """Time and check one iterative peer, one call per target from its initial guess."""
     for i in range(3):  # warm-up (JIT, first-call set-up)
-        solve(targets[i], starts[i])
+        solve(targets[i], guesses[i])
     times, sols = [], []
-    for target, q0 in zip(targets, starts, strict=True):
+    for target, guess in zip(targets, guesses, strict=True):
         t0 = time.perf_counter()
-        sols.append(solve(target, q0))
+        sols.append(solve(target, guess))
         times.append(time.perf_counter() - t0)
     q = np.array(sols)
     ok = accepted(arm, chain, q, targets, TOL)
@@ -224,33 +230,34 @@ def run_peer(
 
 
 def run_armangle(arm: SRSArm, chain: urdf.URDFChain, targets: np.ndarray, repeats: int) -> dict[str, Any]:
+    """Time and check armangle: batched ``ik_all``, one ``ik`` call, and exact feasible sets."""
     n = len(targets)
     arm_angles = np.linspace(-np.pi, np.pi, 8, endpoint=False)
     batch = targets[:, None]
-    t_batch = timeit(lambda: arm.ik_all(batch, arm_angles), repeats=repeats)
-    sol = arm.ik_all(batch, arm_angles)  # q (n, 8 psi, 8 GC, 7)
+    t_batch = timeit(lambda: ik_all(arm, batch, arm_angles), repeats=repeats)
+    sol = ik_all(arm, batch, arm_angles)  # q (n, 8 psi, 8 GC, 7)
     good = sol.valid & sol.within_limits
     q = sol.q
     hit = good & accepted(arm, chain, np.where(np.isfinite(q), q, 0.0), targets[:, None, None], TOL)
     miss = good & ~hit
 
-    t_single = timeit(lambda: arm.ik(targets[0], 0.3, (1, 1, 1)), repeats=repeats, inner=200)
+    t_single = timeit(lambda: ik(arm, targets[0], 0.3, (1, 1, 1)), repeats=repeats, inner=200)
 
     # Exact feasible sets of all 8 families, then one solution at the middle of each
     # non-empty family's widest interval.
     def exact() -> tuple[Any, list[Any]]:
-        feas = armangle.feasible_arm_angles(arm, targets)
+        feas = feasible_batch(arm, targets)
         width = feas.intervals[..., 1] - feas.intervals[..., 0]
         widest = np.nanargmax(np.where(np.isfinite(width), width, -1.0), axis=-1)
         mid = np.take_along_axis(feas.intervals.mean(axis=-1), widest[..., None], axis=-1)[..., 0]
         mid = np.where(feas.count > 0, mid, 0.0)
-        return feas, [arm.ik(targets, mid[:, k], gc) for k, gc in enumerate(armangle.GCS)]
+        return feas, [ik(arm, targets, mid[:, k], gc) for k, gc in enumerate(armangle.GCS)]
 
     t_exact = timeit(exact, repeats=repeats)
     feas, per_gc = exact()
     nonempty = feas.count > 0  # (n, 8)
-    qf = np.stack([s.q for s in per_gc], axis=1)  # (n, 8, 7)
-    okf = accepted(arm, chain, np.where(np.isfinite(qf), qf, 0.0), targets[:, None], TOL)
+    q_mid = np.stack([s.q for s in per_gc], axis=1)  # (n, 8, 7)
+    okf = accepted(arm, chain, np.where(np.isfinite(q_mid), q_mid, 0.0), targets[:, None], TOL)
     fam_ok = (okf | ~nonempty).all(axis=1) & nonempty.any(axis=1)
     families = nonempty.sum(axis=1)
     return {
@@ -278,6 +285,7 @@ def run_armangle(arm: SRSArm, chain: urdf.URDFChain, targets: np.ndarray, repeat
 
 
 def fmt_t(seconds: float) -> str:
+    """Seconds as us or ms."""
     return f"{seconds * 1e6:.3g} us" if seconds < 1e-3 else f"{seconds * 1e3:.3g} ms"
 
 
@@ -296,12 +304,12 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     except PeerMissingError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    arm = SRSArm.from_urdf(path, tip_link=TIP)
+    arm = armangle.arm_from_urdf(path, tip_link=TIP)
     chain = urdf.chain_from_urdf(path, tip_link=TIP)
     rng = np.random.default_rng(SEED)
     q_true = rng.uniform(arm.lower, arm.upper, size=(args.poses, 7))
     targets = urdf.chain_fk(chain, q_true)
-    starts = rng.uniform(arm.lower, arm.upper, size=(args.poses, 7))
+    guesses = rng.uniform(arm.lower, arm.upper, size=(args.poses, 7))
 
     results: dict[str, Any] = {"armangle": run_armangle(arm, chain, targets, args.repeats)}
     versions = {"armangle": f"armangle {armangle.__version__}"}
@@ -320,7 +328,7 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
             print(f"skipping {name}, not installed ({INSTALL_HINT}): {exc}")
             continue
         print(f"running {version} ...", flush=True)
-        results[name] = run_peer(solve, arm, chain, targets, starts)
+        results[name] = run_peer(solve, arm, chain, targets, guesses)
         versions[name] = version
 
     a = results["armangle"]
@@ -353,7 +361,7 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
         )
     note = (
         f"\n{args.poses} random reachable poses of pybullet's kuka_iiwa/model.urdf (seed {SEED}); "
-        "iterative solvers start from one seeded random configuration within the limits per pose. "
+        "iterative solvers start from one seeded random initial guess within the limits per pose. "
         "Success: pose error in the URDF's FK < 1e-9 m and < 1e-9 rad and joints within the limits; "
         "armangle's batch counts a pose as solved when one of its 64 answers is. "
         f"Of armangle's {a['ik_all_batch']['solutions_within_limits']} in-limit batch answers, "

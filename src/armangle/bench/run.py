@@ -3,13 +3,19 @@ IPOPT problem, on the paper's case and seeded random reachable tasks of the zhou
 space robot.
 
 Per task: the arm-angle method's time (median of repeated solves) and objective;
-single-start IPOPT from q0 in both Hessian modes; and multi-start IPOPT (q0, then
-seeded uniform random starts) run until it first reaches the arm-angle objective
-within 1e-6, capped at 50 starts, counted as a failure where it never does. All
-times are wall-clock medians or sums measured in this same run. Results go to
-<out>/benchmark.{json,md}, by default benchmarks/results/ in a source checkout and
-./armangle-bench/ otherwise (``common.results_dir``). Run ``armangle bench [--tasks N]
-[--starts N] [--quick] [--out DIR]`` or, in a checkout, ``python benchmarks/run.py``.
+IPOPT from q_start as its one initial guess, in both Hessian modes; and IPOPT from
+q_start and then seeded uniform random initial guesses, run until it first reaches the
+arm-angle objective within 1e-6, capped at 50 initial guesses (q_start included),
+counted as a failure where it never does. All times are wall-clock medians or sums
+measured in this same run. Results go to <out>/benchmark.{json,md}, by default
+benchmarks/results/ in a source checkout and ./armangle-bench/ otherwise
+(``common.results_dir``). Run ``armangle bench [--tasks N] [--guesses N] [--quick]
+[--out DIR]`` or, in a checkout, ``python benchmarks/run.py``.
+
+In the JSON, per task and Hessian mode, the ``single_*`` fields are the run from
+q_start, ``starts_used`` the number of runs and ``time_all_starts_s`` their total time;
+the summary's ``single_*`` and ``multistart_*`` fields are the same two views. (These
+names are kept so that results written before the initial-guess wording still read.)
 """
 
 from __future__ import annotations
@@ -19,13 +25,15 @@ import os
 import statistics
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from armangle import models, solve
-from armangle.baseline import HESSIAN_MODES, build_nlp, ipopt_full
+from armangle import SpaceRobot, fk, ipopt_full, presets, solve
+from armangle.baseline import HESSIAN_MODES, build_nlp
 
 from .common import results_dir, timeit, write
 
@@ -40,15 +48,16 @@ def _progress(i: int, n: int, t0: float, label: str) -> None:
     print(f"\r[{bar}] {i}/{n} {label:<14} eta {eta:5.0f} s", end="", file=sys.stderr, flush=True)
 
 
-def _task(robot, pose, q0, rng, max_starts, repeats):
-    t = timeit(lambda: solve(robot, pose, q0), repeats=repeats, warmup=1)
+def _task(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+          rng: np.random.Generator, max_guesses: int, repeats: int) -> dict[str, Any]:
+    t = timeit(lambda: solve(robot, pose, q_start), repeats=repeats, warmup=1)
     # The same search on CasADi's interpreter, the evaluation engine IPOPT uses here.
     os.environ["ARMANGLE_COMPILE"] = "0"
     try:
-        t_vm = timeit(lambda: solve(robot, pose, q0), repeats=repeats, warmup=1)
+        t_vm = timeit(lambda: solve(robot, pose, q_start), repeats=repeats, warmup=1)
     finally:
         del os.environ["ARMANGLE_COMPILE"]
-    sol = solve(robot, pose, q0)
+    sol = solve(robot, pose, q_start)
     row = {
         "arm_angle": {
             "time_s": t["median"],
@@ -58,12 +67,12 @@ def _task(robot, pose, q0, rng, max_starts, repeats):
             "gc": list(sol.gc),
             "grid_points": sol.stats.grid_points,
             "brackets": sol.stats.brackets,
-            "pose_error": float(np.abs(robot.arm.fk(sol.q) - pose).max()),
+            "pose_error": float(np.abs(fk(robot.arm, sol.q) - pose).max()),
         }
     }
-    starts = rng.uniform(robot.arm.lower, robot.arm.upper, size=(max_starts - 1, 7))
+    guesses = rng.uniform(robot.arm.lower, robot.arm.upper, size=(max_guesses - 1, 7))
     for mode in HESSIAN_MODES:
-        res = ipopt_full(robot, pose, q0, starts, hessian=mode, stop_at=sol.objective + TARGET_GAP)
+        res = ipopt_full(robot, pose, q_start, guesses, hessian=mode, stop_at=sol.objective + TARGET_GAP)
         single = res.runs[0]
         reach = res.time_to(sol.objective + TARGET_GAP)
         best = res.best_run
@@ -87,12 +96,13 @@ def _task(robot, pose, q0, rng, max_starts, repeats):
     return row
 
 
-def _median(values):
-    values = [v for v in values if v is not None]
-    return statistics.median(values) if values else None
+def _median(values: list[float | None]) -> float | None:
+    present = [v for v in values if v is not None]
+    return statistics.median(present) if present else None
 
 
-def summarize(rows):
+def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Medians, counts and speed-ups over the tasks."""
     arm_t = [r["arm_angle"]["time_s"] for r in rows]
     arm_vm = [r["arm_angle"]["time_interpreted_s"] for r in rows]
     summary = {
@@ -103,34 +113,28 @@ def summarize(rows):
     for mode in HESSIAN_MODES:
         s = [r[mode] for r in rows]
         reached = [x["time_to_target_s"] for x in s]
+        # A task IPOPT never solves to the target counts with the time of all its runs, as
+        # a lower bound of its time to target.
+        bound = [x["time_to_target_s"] if x["reached"] else x["time_all_starts_s"] for x in s]
         summary[mode] = {
             "single_median_time_s": _median([x["single_time_s"] for x in s]),
-            "single_speedup_median": _median([x["single_time_s"] / a for x, a in zip(s, arm_t)]),
+            "single_speedup_median": _median([x["single_time_s"] / a for x, a in zip(s, arm_t, strict=True)]),
             "single_success": sum(x["single_success"] for x in s),
             "single_worse_local_optimum": sum(
-                1 for x in s if x["single_success"] and x["single_gap"] is not None and x["single_gap"] > TARGET_GAP
+                1 for x in s
+                if x["single_success"] and x["single_gap"] is not None and x["single_gap"] > TARGET_GAP
             ),
             "single_infeasible_or_failed": sum(not x["single_success"] for x in s),
             "multistart_reached": sum(x["reached"] for x in s),
             "multistart_failed": sum(not x["reached"] for x in s),
             "multistart_median_time_to_target_s": _median(reached),
-            # A task IPOPT never solves to the target counts with the time of all its starts, as
-            # a lower bound of its time to target: the median over all tasks.
-            "multistart_median_time_lower_bound_s": _median(
-                [x["time_to_target_s"] if x["reached"] else x["time_all_starts_s"] for x in s]
+            "multistart_median_time_lower_bound_s": _median(bound),
+            "multistart_speedup_median": _median([b / a for b, a in zip(bound, arm_t, strict=True)]),
+            "single_speedup_interpreted_median": _median(
+                [x["single_time_s"] / a for x, a in zip(s, arm_vm, strict=True)]
             ),
-            "multistart_speedup_median": _median(
-                [
-                    (x["time_to_target_s"] if x["reached"] else x["time_all_starts_s"]) / a
-                    for x, a in zip(s, arm_t)
-                ]
-            ),
-            "single_speedup_interpreted_median": _median([x["single_time_s"] / a for x, a in zip(s, arm_vm)]),
             "multistart_speedup_interpreted_median": _median(
-                [
-                    (x["time_to_target_s"] if x["reached"] else x["time_all_starts_s"]) / a
-                    for x, a in zip(s, arm_vm)
-                ]
+                [b / a for b, a in zip(bound, arm_vm, strict=True)]
             ),
             "best_gap_median": _median([x["best_gap"] for x in s]),
             "best_gap_min": min((x["best_gap"] for x in s if x["best_gap"] is not None), default=None),
@@ -146,42 +150,65 @@ def summarize(rows):
     return summary
 
 
-def markdown(summary, rows, build):
-    e, lm = summary["exact"], summary["limited-memory"]
-    ms = lambda x: "n/a" if x is None else f"{1e3 * x:.1f}"  # noqa: E731
+def _ms(x: float | None) -> str:
+    return "n/a" if x is None else f"{1e3 * x:.1f}"
+
+
+def _num(x: float | None, fmt: str) -> str:
+    return "n/a" if x is None else format(x, fmt)
+
+
+def markdown(summary: dict[str, Any], rows: list[dict[str, Any]], build: dict[str, float]) -> str:
+    """The results table."""
+    modes = [summary[m] for m in HESSIAN_MODES]
+    n = summary["tasks"]
+
+    def row(label: str, ours: str, cell: Callable[[dict[str, Any]], str]) -> str:
+        return f"| {label} | {ours} | " + " | ".join(cell(m) for m in modes) + " |"
+
+    def speedup(key: str, fmt: str) -> Callable[[dict[str, Any]], str]:
+        return lambda m: f"{_num(m[key], fmt)}x"
+
+    def gap(m: dict[str, Any]) -> str:
+        return f"{_num(m['best_gap_median'], '.2e')} ({_num(m['best_gap_min'], '.1e')})"
+
+    ours, exact = rows[0]["arm_angle"], rows[0]["exact"]
     lines = [
-        f"Tasks: {summary['tasks']} (the paper's case + seeded random reachable targets), start q0 = mid-range.",
-        f"NLP build (not in the timings): exact {build['exact']:.2f} s, limited-memory {build['limited-memory']:.2f} s.",
+        f"Tasks: {n} (the paper's case + seeded random reachable targets), start q_start = mid-range.",
+        f"NLP build (not in the timings): exact {build['exact']:.2f} s, "
+        f"limited-memory {build['limited-memory']:.2f} s.",
         "",
-        "| quantity | arm angle | IPOPT exact | IPOPT limited-memory |",
-        "|---|---|---|---|",
-        f"| median time per task, single start [ms] | {ms(summary['arm_angle_median_time_s'])} | {ms(e['single_median_time_s'])} | {ms(lm['single_median_time_s'])} |",
-        f"| median time per task, arm angle on CasADi's interpreter (IPOPT's engine) [ms] | {ms(summary['arm_angle_interpreted_median_time_s'])} | | |",
-        f"| median speed-up over single start | - | {e['single_speedup_median']:.1f}x | {lm['single_speedup_median']:.1f}x |",
-        f"| same, arm angle interpreted | - | {e['single_speedup_interpreted_median']:.1f}x | {lm['single_speedup_interpreted_median']:.1f}x |",
-        f"| single start: succeeded / worse local optimum / failed | - | {e['single_success']} / {e['single_worse_local_optimum']} / {e['single_infeasible_or_failed']} | {lm['single_success']} / {lm['single_worse_local_optimum']} / {lm['single_infeasible_or_failed']} |",
-        f"| multi-start (<= 50) reached the arm-angle objective (1e-6) | - | {e['multistart_reached']} / {summary['tasks']} | {lm['multistart_reached']} / {summary['tasks']} |",
-        f"| median time to target where reached [ms] | - | {ms(e['multistart_median_time_to_target_s'])} | {ms(lm['multistart_median_time_to_target_s'])} |",
-        f"| median time to target, all tasks (failures: time of all starts, a lower bound) [ms] | - | {ms(e['multistart_median_time_lower_bound_s'])} | {ms(lm['multistart_median_time_lower_bound_s'])} |",
-        f"| median speed-up to the same objective | - | {e['multistart_speedup_median']:.0f}x | {lm['multistart_speedup_median']:.0f}x |",
-        f"| same, arm angle interpreted | - | {e['multistart_speedup_interpreted_median']:.0f}x | {lm['multistart_speedup_interpreted_median']:.0f}x |",
-        f"| median (min) gap of IPOPT's best over the arm angle's | - | {e['best_gap_median']:.2e} ({e['best_gap_min']:.1e}) | {lm['best_gap_median']:.2e} ({lm['best_gap_min']:.1e}) |",
+        "| quantity | arm angle | " + " | ".join(f"IPOPT {m}" for m in HESSIAN_MODES) + " |",
+        "|---|---|" + "---|" * len(HESSIAN_MODES),
+        row("median time per task (IPOPT: from q_start) [ms]", _ms(summary["arm_angle_median_time_s"]),
+            lambda m: _ms(m["single_median_time_s"])),
+        row("median time per task, arm angle on CasADi's interpreter (IPOPT's engine) [ms]",
+            _ms(summary["arm_angle_interpreted_median_time_s"]), lambda m: ""),
+        row("median speed-up over IPOPT from q_start", "-", speedup("single_speedup_median", ".1f")),
+        row("same, arm angle interpreted", "-", speedup("single_speedup_interpreted_median", ".1f")),
+        row("from q_start: succeeded / worse local optimum / failed", "-",
+            lambda m: f"{m['single_success']} / {m['single_worse_local_optimum']} / "
+                      f"{m['single_infeasible_or_failed']}"),
+        row(f"initial guesses (<= {summary['max_guesses']}) reached the arm-angle objective (1e-6)", "-",
+            lambda m: f"{m['multistart_reached']} / {n}"),
+        row("median time to target where reached [ms]", "-",
+            lambda m: _ms(m["multistart_median_time_to_target_s"])),
+        row("median time to target, all tasks (failures: time of all runs, a lower bound) [ms]", "-",
+            lambda m: _ms(m["multistart_median_time_lower_bound_s"])),
+        row("median speed-up to the same objective", "-", speedup("multistart_speedup_median", ".0f")),
+        row("same, arm angle interpreted", "-", speedup("multistart_speedup_interpreted_median", ".0f")),
+        row("median (min) gap of IPOPT's best over the arm angle's", "-", gap),
         "",
-        f"Headline (against the stronger mode, {summary['stronger_mode']}): the arm-angle method reaches the same "
-        f"objective {summary['headline_speedup_vs_multistart']:.0f}x faster on the median task; "
-        f"{summary['speedup_vs_faster_single_start']:.1f}x faster than the faster single IPOPT start. "
-        f"Arm-angle objective never worse than IPOPT's: {summary['arm_angle_never_worse']}.",
+        f"Headline (against the stronger mode, {summary['stronger_mode']}): the arm-angle method reaches "
+        f"the same objective {_num(summary['headline_speedup_vs_multistart'], '.0f')}x faster on the median "
+        "task; "
+        f"{_num(summary['speedup_vs_faster_single_start'], '.1f')}x faster than the faster IPOPT run from "
+        f"q_start. Arm-angle objective never worse than IPOPT's: {summary['arm_angle_never_worse']}.",
         "",
-        "Paper's case: arm angle {:.3f} deg, GC {}, |delta_q| = {:.6f} in {:.1f} ms; IPOPT exact single start "
-        "{:.6f} ({}) in {:.1f} ms.".format(
-            rows[0]["arm_angle"]["psi_deg"],
-            tuple(rows[0]["arm_angle"]["gc"]),
-            rows[0]["arm_angle"]["objective"],
-            1e3 * rows[0]["arm_angle"]["time_s"],
-            rows[0]["exact"]["single_objective"],
-            rows[0]["exact"]["single_status"],
-            1e3 * rows[0]["exact"]["single_time_s"],
-        ),
+        f"Paper's case: arm angle {ours['psi_deg']:.3f} deg, GC {tuple(ours['gc'])}, "
+        f"|delta_q| = {ours['objective']:.6f} in {1e3 * ours['time_s']:.1f} ms; "
+        f"IPOPT exact from q_start {exact['single_objective']:.6f} ({exact['single_status']}) "
+        f"in {1e3 * exact['single_time_s']:.1f} ms.",
     ]
     return "\n".join(lines)
 
@@ -191,39 +218,45 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     to ``--out`` (default ``default_out``, else :func:`common.results_dir`)."""
     parser = argparse.ArgumentParser(prog="armangle bench", description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", type=int, default=50, help="random tasks besides the paper's (default 50)")
-    parser.add_argument("--starts", type=int, default=50, help="cap of IPOPT starts (default 50)")
+    parser.add_argument("--guesses", type=int, default=50,
+                        help="cap of IPOPT initial guesses, q_start included (default 50)")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle solve")
     parser.add_argument("--seed", type=int, default=2015)
-    parser.add_argument("--quick", action="store_true", help="3 tasks, 5 starts: a smoke run (saved only with --out)")
+    parser.add_argument("--quick", action="store_true",
+                        help="3 tasks, 5 initial guesses: a smoke run (saved only with --out)")
     parser.add_argument(
         "--out",
         type=Path,
         help="directory for the results (default benchmarks/results/ in a checkout, else ./armangle-bench/)",
     )
     args = parser.parse_args(argv)
+    if args.guesses < 1:
+        parser.error("--guesses must be at least 1 (q_start)")
     if args.quick:
-        args.tasks, args.starts, args.repeats = 3, 5, 2
-    robot = models.zhou2015_space()
-    q0 = models.zhou2015_q0()
+        args.tasks, args.guesses, args.repeats = 3, 5, 2
+    robot = presets.zhou2015_space()
+    q_start = presets.zhou2015_q_start()
     rng = np.random.default_rng(args.seed)
-    poses = [models.zhou2015_target()] + list(
-        robot.arm.fk(rng.uniform(robot.arm.lower, robot.arm.upper, size=(args.tasks, 7)))
+    poses = [presets.zhou2015_target()] + list(
+        fk(robot.arm, rng.uniform(robot.arm.lower, robot.arm.upper, size=(args.tasks, 7)))
     )
-    build = {m: build_nlp(robot, m).build_time for m in HESSIAN_MODES}
-    solve(robot, poses[0], q0)  # build and cache the arm-angle objective before timing
+    build = {m: build_nlp(m).build_time for m in HESSIAN_MODES}
+    solve(robot, poses[0], q_start)  # build and cache the arm-angle objective before timing
     rows, t0 = [], time.perf_counter()
     for i, pose in enumerate(poses):
         _progress(i, len(poses), t0, "paper" if i == 0 else f"task {i}")
-        rows.append({"task": "paper" if i == 0 else f"random-{i}", **_task(robot, pose, q0, rng, args.starts, args.repeats)})
+        task = _task(robot, pose, q_start, rng, args.guesses, args.repeats)
+        rows.append({"task": "paper" if i == 0 else f"random-{i}", **task})
     _progress(len(poses), len(poses), t0, "done")
     print(file=sys.stderr)
-    summary = summarize(rows)
+    summary = summarize(rows) | {"max_guesses": args.guesses}
     md = markdown(summary, rows, build)
     print(md)
     if not args.quick or args.out:
         config = {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
         out = args.out or default_out or results_dir()
-        write("benchmark", {"config": config, "nlp_build_s": build, "summary": summary, "tasks": rows}, md, out)
+        payload = {"config": config, "nlp_build_s": build, "summary": summary, "tasks": rows}
+        write("benchmark", payload, md, out)
         print(f"results in {out}", file=sys.stderr)
     return 0
 

@@ -1,5 +1,5 @@
 """The figures of the README, installed with the package: the paper's Fig. 3 and
-Fig. 5a-c, the base attitude during the motion, the arm in 3-D, and the benchmark.
+Fig. 5a-c, the satellite's attitude during the motion, the arm in 3-D, and the benchmark.
 
 :func:`armangle.plots.regenerate.regenerate` (``armangle figures``) makes them all;
 each figure module (``joint_curves``, ``feasible_sets``, ``disturbance``,

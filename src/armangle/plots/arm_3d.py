@@ -2,12 +2,12 @@
 angle and at psi = 0 of the same global configuration, side by side, in the
 satellite's frame (origin at its centre of mass). The stick figure joins the arm's
 mount, shoulder, elbow, wrist and tip: the origins of DH frames 0-7 from
-``dynamics.make_kinematics_function`` at the joints ``armangle.ik`` returns. The
-circle is the elbow's path over the self-motion (psi over the full turn; solid where
-psi is feasible, dotted where a joint leaves its limits); the dashed line is the
+``armangle.dynamics.make_kinematics_function`` at the joints ``armangle.ik`` returns.
+The circle is the elbow's path over the self-motion (psi over the full turn; green
+where psi is feasible, red where a joint leaves its limits); the dashed line is the
 shoulder-wrist axis it turns about. The paper gives no satellite geometry: the box is
-the uniform box with the base's mass and inertia (edges 2.3 x 1.6 x 1.0 m, along the
-inertia's principal axes).
+the uniform box with the satellite's mass and inertia (edges 2.3 x 1.6 x 1.0 m, along
+the inertia's principal axes).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d import Axes3D
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from armangle import SRSArm
@@ -36,7 +37,7 @@ CHAIN_NAMES = ("mount", "shoulder", "elbow", "wrist", "tip")
 BOX_FACES = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
 
 
-def _box(ax, size: np.ndarray, axes: np.ndarray) -> None:
+def _box(ax: Axes3D, size: np.ndarray, axes: np.ndarray) -> None:
     corners = (np.array(list(product((-0.5, 0.5), repeat=3))) * size) @ axes.T
     quads = [corners[list(f)] for f in BOX_FACES]
     ax.add_collection3d(Poly3DCollection(quads, facecolor="0.7", edgecolor="0.3", alpha=0.22, lw=0.8))
@@ -50,7 +51,7 @@ def _limits_text(arm: SRSArm, q: np.ndarray) -> str:
 
 
 def make() -> Figure:
-    """Stick drawings at the optimum and at psi = 0, with the elbow circle and the base box."""
+    """Stick drawings at the optimum and at psi = 0, with the elbow circle and the satellite box."""
     d = data.arm_drawing()
     arm = data.example().robot.arm
     fig = plt.figure(figsize=(13, 6.4), layout="constrained")
@@ -122,8 +123,8 @@ def make() -> Figure:
             handles, labels = ax.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=3, frameon=False)
     fig.suptitle(
-        "The arm on its satellite (box: base with the same mass and inertia), reaching the paper's "
-        "target; satellite frame"
+        "The arm on its satellite (box: the satellite's mass and inertia as a uniform box), reaching "
+        "the paper's target; satellite frame"
     )
     return fig
 

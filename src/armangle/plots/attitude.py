@@ -1,12 +1,13 @@
 """The satellite's attitude during the 20 s trapezoidal joint motion (3 s accelerating,
-3 s decelerating) from the mid-range start q0 to the paper's target, for three final
-joint vectors: the minimal-disturbance arm angle (``optimize.solve`` over all 8 GCs),
-the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), and the full
-7-joint IPOPT solution from q0 alone (``baseline.ipopt_full(..., 0, hessian="exact")``).
-Roll, pitch and yaw (R = Rz(yaw) Ry(pitch) Rx(roll), ``motion.rpy_from_quaternion``) of
-``dynamics.attitude_history``, in degrees; the legend gives each final |delta_q|, and
-the x marks at t = 20 s are the paper's printed final attitude (17.029, 5.658, 1.632)
-deg, whose angle convention the paper does not state.
+3 s decelerating) from the mid-range start q_start to the paper's target, for three
+final joint vectors: the minimal-disturbance arm angle (``armangle.solve`` over all 8
+GCs), the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), and the full
+7-joint IPOPT solution from q_start as its one initial guess
+(``armangle.ipopt_full(..., 0, hessian="exact")``). Roll, pitch and yaw
+(R = Rz(yaw) Ry(pitch) Rx(roll), ``armangle.motion.rpy_from_quaternion``) of
+``armangle.attitude_history``, in degrees; the legend gives each final |delta_q|, and
+the x marks at t = 20 s are the paper's printed final attitude
+(``armangle.presets.ZHOU2015_PRINTED``), whose angle convention the paper does not state.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
-from armangle.cli import PAPER
+from armangle.presets import ZHOU2015_PRINTED
 
 from . import data
 from . import style as st
@@ -28,12 +29,12 @@ STYLES = ("-", "--", "-.")
 
 
 def make() -> Figure:
-    """Roll, pitch, yaw of the base over time for the three final joint vectors."""
+    """Roll, pitch, yaw of the satellite over time for the three final joint vectors."""
     d = data.attitude()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True, layout="constrained")
     names = ("roll", "pitch", "yaw")
     paper_label = (
-        f"paper's final attitude, at its own $\\psi_{{opt}}$ = {PAPER['psi_opt_deg']} deg "
+        f"paper's final attitude, at its own $\\psi_{{opt}}$ = {ZHOU2015_PRINTED.psi_opt_deg} deg "
         "(angle convention unstated)"
     )
     for k, ax in enumerate(axes):
@@ -53,7 +54,7 @@ def make() -> Figure:
             )
         ax.plot(
             d.profile.duration,
-            PAPER["attitude_deg"][k],
+            ZHOU2015_PRINTED.attitude_deg[k],
             "x",
             color=st.PAPER,
             ms=10,
@@ -66,11 +67,11 @@ def make() -> Figure:
         ax.axhline(0, color="0.3", lw=0.6)
         ax.set_xlim(0, d.profile.duration + 0.8)
         ax.set_xlabel("time [s]")
-        ax.set_ylabel(f"base {names[k]} [deg]")
+        ax.set_ylabel(f"satellite {names[k]} [deg]")
         ax.set_title(f"{names[k]}", loc="left")
     fig.legend(loc="outside lower center", ncol=2, frameon=False)
     fig.suptitle(
-        "Base attitude during the 20 s trapezoidal motion (dotted: end of acceleration, "
+        "Satellite attitude during the 20 s trapezoidal motion (dotted: end of acceleration, "
         "start of deceleration), paper's target"
     )
     return fig

@@ -1,19 +1,25 @@
-"""The benchmark, pictured from the benchmark.json that ``armangle bench`` writes
+"""The benchmark, pictured from the benchmark.json that ``armangle bench`` writes.
+
 (``data.benchmark_json``: benchmarks/results/ in a checkout, else ./armangle-bench/;
-this module never re-times anything). Left: wall-clock time per task (log scale) of
-the arm-angle method (``solve`` over all 8 GCs), of single-start IPOPT from q0 in
-both Hessian modes (x: IPOPT did not succeed), and of multi-start IPOPT until it first reaches the arm-angle
-objective (hollow markers: it never did; the time of all its starts is shown, a lower
-bound). Right: the objective gap |delta_q|_IPOPT - |delta_q|_arm-angle of IPOPT's
-single start and of its best start (log scale; failed runs are left out, and gaps
-below 1e-10 are drawn at 1e-10: IPOPT reached the same optimum). Task 0 is the
-paper's case. Without the JSON file the figure is skipped, with a message.
+this module never re-times anything.) Left: wall-clock time per task (log scale) of
+the arm-angle method (``armangle.solve`` over all 8 GCs), of IPOPT from q_start as its
+one initial guess in both Hessian modes (x: IPOPT did not succeed), and of IPOPT over
+q_start and further random initial guesses until it first reaches the arm-angle
+objective (hollow markers: it never did; the time of all its runs is shown, a lower
+bound). Right: the objective gap |delta_q|_IPOPT - |delta_q|_arm-angle of IPOPT's run
+from q_start and of its best run (log scale; failed runs are left out, and gaps below
+1e-10 are drawn at 1e-10: IPOPT reached the same optimum). Task 0 is the paper's case.
+Without the JSON file the figure is skipped, with a message. (The JSON keys
+``single_*``, ``starts_used`` and ``time_all_starts_s`` are the run from q_start, the
+number of runs and the time of all of them.)
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -29,12 +35,12 @@ MODE_COLORS = {"exact": st.IPOPT, "limited-memory": st.OTHER_GC}
 GAP_FLOOR = 1e-10
 
 
-def _series(tasks: list[dict], section: str, key: str) -> np.ndarray:
+def _series(tasks: list[dict[str, Any]], section: str, key: str) -> np.ndarray:
     """One field of every task as floats, NaN where it is null."""
     return np.array([np.nan if t[section][key] is None else float(t[section][key]) for t in tasks])
 
 
-def make(results: dict | None = None, path: Path | None = None) -> Figure | None:
+def make(results: dict[str, Any] | None = None, path: Path | None = None) -> Figure | None:
     """Times per task and objective gaps; None (with a printed reason) without results."""
     res = results if results is not None else data.benchmark(path)
     if res is None:
@@ -65,7 +71,7 @@ def make(results: dict | None = None, path: Path | None = None) -> Figure | None
             color=c,
             ms=6,
             alpha=0.8,
-            label=f"IPOPT {mode}, single start",
+            label=f"IPOPT {mode}, from q_start",
             gid=f"time-single-{mode}",
         )
         ax_t.plot(
@@ -75,30 +81,30 @@ def make(results: dict | None = None, path: Path | None = None) -> Figure | None
             color=c,
             ms=7,
             mew=1.5,
-            label=f"IPOPT {mode}, single start failed",
+            label=f"IPOPT {mode}, from q_start, failed",
             gid=f"time-single-failed-{mode}",
         )
         reached = np.array([bool(t[mode]["reached"]) for t in tasks])
         to_target = np.where(reached, _series(tasks, mode, "time_to_target_s"), np.nan)
-        all_starts = np.where(~reached, _series(tasks, mode, "time_all_starts_s"), np.nan)
+        all_runs = np.where(~reached, _series(tasks, mode, "time_all_starts_s"), np.nan)
         ax_t.plot(
             x + dx,
             to_target,
             "^",
             color=c,
             ms=8,
-            label=f"IPOPT {mode}, multi-start to our objective",
+            label=f"IPOPT {mode}, initial guesses until our objective",
             gid=f"time-target-{mode}",
         )
         ax_t.plot(
             x + dx,
-            all_starts,
+            all_runs,
             "^",
             color=c,
             mfc="none",
             mew=1.5,
             ms=8,
-            label=f"IPOPT {mode}, multi-start never reached it (all starts)",
+            label=f"IPOPT {mode}, initial guesses never reached it (all runs)",
             gid=f"time-all-{mode}",
         )
         gap_single = _series(tasks, mode, "single_gap")
@@ -110,7 +116,7 @@ def make(results: dict | None = None, path: Path | None = None) -> Figure | None
             color=c,
             ms=6,
             alpha=0.8,
-            label=f"IPOPT {mode}, single start",
+            label=f"IPOPT {mode}, from q_start",
             gid=f"gap-single-{mode}",
         )
         ax_g.plot(
@@ -121,7 +127,7 @@ def make(results: dict | None = None, path: Path | None = None) -> Figure | None
             mfc="none",
             mew=1.5,
             ms=7,
-            label=f"IPOPT {mode}, best of its starts",
+            label=f"IPOPT {mode}, best of its initial guesses",
             gid=f"gap-best-{mode}",
         )
     ax_t.set_yscale("log")
@@ -166,7 +172,7 @@ def main(
     style.default_out), from ``--results`` (default ``default_results``, else
     data.benchmark_json)."""
 
-    def extra(parser):
+    def extra(parser: argparse.ArgumentParser) -> None:
         parser.add_argument(
             "--results",
             type=Path,

@@ -20,21 +20,23 @@ from numpy.typing import NDArray
 
 from armangle import (
     ArmAngleSolution,
+    DisturbanceCurve,
     FeasibleArmAngles,
     SpaceRobot,
     TrapezoidalProfile,
+    arm_angles_from_joints,
+    attitude_history,
     disturbance_curve,
     feasible_arm_angles,
     gc_label,
     ik,
-    models,
+    ipopt_full,
+    presets,
     solve,
 )
-from armangle.baseline import ipopt_full
-from armangle.cli import PAPER
-from armangle.dynamics import attitude_history, make_kinematics_function
-from armangle.kinematics import arm_angles_from_joints
+from armangle.dynamics import make_kinematics_function
 from armangle.motion import rpy_from_quaternion
+from armangle.presets import ZHOU2015_PRINTED
 
 from ..bench.common import results_dir
 
@@ -66,13 +68,13 @@ class Example(NamedTuple):
 
     robot: SpaceRobot
     pose: NDArray[np.float64]
-    q0: NDArray[np.float64]
+    q_start: NDArray[np.float64]
 
 
 @lru_cache(maxsize=1)
 def example() -> Example:
-    """One robot instance for all figures, so its CasADi functions are built once."""
-    return Example(models.zhou2015_space(), models.zhou2015_target(), models.zhou2015_q0())
+    """The paper's example (:mod:`armangle.presets`), one instance for all figures."""
+    return Example(presets.zhou2015_space(), presets.zhou2015_target(), presets.zhou2015_q_start())
 
 
 @cache
@@ -100,11 +102,12 @@ class Solutions(NamedTuple):
 
 @lru_cache(maxsize=1)
 def solutions() -> Solutions:
+    """The optima of the paper's example (:class:`Solutions`)."""
     ex = example()
     return Solutions(
-        solve(ex.robot, ex.pose, ex.q0),
-        solve(ex.robot, ex.pose, ex.q0, gcs=[PAPER_GC]),
-        solve(ex.robot, ex.pose, ex.q0, "joint_limits"),
+        solve(ex.robot, ex.pose, ex.q_start),
+        solve(ex.robot, ex.pose, ex.q_start, gcs=[PAPER_GC]),
+        solve(ex.robot, ex.pose, ex.q_start, "joint_limits"),
     )
 
 
@@ -128,6 +131,7 @@ class JointCurves(NamedTuple):
 
 
 def joint_curves(gc: tuple[int, int, int] = PAPER_GC) -> JointCurves:
+    """theta_i(psi) of the paper's target in one GC, on a :data:`CURVE_STEP_DEG` grid."""
     ex = example()
     psi = psi_grid(CURVE_STEP_DEG)
     q = ik(ex.robot.arm, ex.pose, psi, gc).q
@@ -139,7 +143,7 @@ class FeasibleBars(NamedTuple):
 
     Attributes:
         ours: Eight lists of (lo, hi) [deg]: joints 1..7, then the intersection.
-        paper: The same as printed in the paper (cli.PAPER).
+        paper: The same as printed in the paper (``presets.ZHOU2015_PRINTED``).
         gc: The GC.
     """
 
@@ -149,9 +153,11 @@ class FeasibleBars(NamedTuple):
 
 
 def feasible_bars(gc: tuple[int, int, int] = PAPER_GC) -> FeasibleBars:
+    """Our per-joint feasible sets and their intersection beside the paper's [deg]."""
     fs = feasible(gc)
     ours = [s.degrees() for s in fs.per_joint] + [fs.degrees()]
-    paper = [list(map(tuple, s)) for s in PAPER["per_joint_deg"]] + [list(map(tuple, PAPER["feasible_deg"]))]
+    printed = ZHOU2015_PRINTED
+    paper = [list(s) for s in printed.per_joint_deg] + [list(printed.feasible_deg)]
     return FeasibleBars(ours, paper, gc)
 
 
@@ -166,9 +172,9 @@ class Disturbance(NamedTuple):
         paper_psi: The paper's psi_opt [rad]; paper_delta_q its printed |delta_q|.
     """
 
-    paper_gc: Any
-    best_gc: Any
-    at_paper_psi: Any
+    paper_gc: DisturbanceCurve
+    best_gc: DisturbanceCurve
+    at_paper_psi: DisturbanceCurve
     solutions: Solutions
     paper_psi: float
     paper_delta_q: float
@@ -176,36 +182,37 @@ class Disturbance(NamedTuple):
 
 @lru_cache(maxsize=1)
 def disturbance() -> Disturbance:
+    """|delta_q|(psi) on a :data:`DISTURBANCE_STEP_DEG` grid, the optima and the paper's point."""
     ex = example()
     sol = solutions()
     psi = psi_grid(DISTURBANCE_STEP_DEG)
-    paper_psi = float(np.radians(PAPER["psi_opt_deg"]))
+    paper_psi = float(np.radians(ZHOU2015_PRINTED.psi_opt_deg))
     return Disturbance(
-        disturbance_curve(ex.robot, ex.pose, ex.q0, psi, PAPER_GC),
-        disturbance_curve(ex.robot, ex.pose, ex.q0, psi, sol.best.gc),
-        disturbance_curve(ex.robot, ex.pose, ex.q0, [paper_psi], PAPER_GC),
+        disturbance_curve(ex.robot, ex.pose, ex.q_start, psi, PAPER_GC),
+        disturbance_curve(ex.robot, ex.pose, ex.q_start, psi, sol.best.gc),
+        disturbance_curve(ex.robot, ex.pose, ex.q_start, [paper_psi], PAPER_GC),
         sol,
         paper_psi,
-        float(PAPER["delta_q"]),
+        float(ZHOU2015_PRINTED.delta_q),
     )
 
 
-# -- base attitude along the motion ---------------------------------------------------
+# -- satellite attitude along the motion ----------------------------------------------
 
 
 class AttitudeRun(NamedTuple):
-    """One motion q0 -> q_f and its base attitude history.
+    """One motion q_start -> q_end and the satellite's attitude history.
 
     Attributes:
         label: Legend text.
-        q_final: Final joints [rad], shape (7,).
-        arm_angle: psi of q_final [rad] and gc its GC (``arm_angles_from_joints``).
-        times: [s], shape (n,); rpy: roll, pitch, yaw of the base [rad], shape (n, 3).
+        q_end: Final joints [rad], shape (7,).
+        arm_angle: psi of q_end [rad] and gc its GC (``arm_angles_from_joints``).
+        times: [s], shape (n,); rpy: roll, pitch, yaw of the satellite [rad], shape (n, 3).
         delta_q_norm: |delta_q| at the end of the motion.
     """
 
     label: str
-    q_final: NDArray[np.float64]
+    q_end: NDArray[np.float64]
     arm_angle: float
     gc: tuple[int, int, int]
     times: NDArray[np.float64]
@@ -214,21 +221,24 @@ class AttitudeRun(NamedTuple):
 
 
 class Attitude(NamedTuple):
+    """The three runs of the attitude figure, the motion's timing, and IPOPT's status and time [s]."""
+
     runs: tuple[AttitudeRun, ...]
     profile: TrapezoidalProfile
     ipopt_status: str
     ipopt_time: float
 
 
-def _attitude_run(label: str, q_final: NDArray[np.float64]) -> AttitudeRun:
+def attitude_run(label: str, q_end: NDArray[np.float64]) -> AttitudeRun:
+    """The attitude history of the paper's example's motion from q_start to ``q_end``."""
     ex = example()
-    hist = attitude_history(ex.robot, ex.q0, q_final)
-    psi, gc = arm_angles_from_joints(ex.robot.arm, q_final)
+    hist = attitude_history(ex.robot, ex.q_start, q_end)
+    psi, gc = arm_angles_from_joints(ex.robot.arm, q_end)
     return AttitudeRun(
         label,
-        q_final,
+        q_end,
         float(psi),
-        tuple(int(g) for g in gc),
+        (int(gc[0]), int(gc[1]), int(gc[2])),
         hist.times,
         rpy_from_quaternion(hist.quaternions),
         hist.delta_q_norm,
@@ -239,16 +249,17 @@ def _attitude_run(label: str, q_final: NDArray[np.float64]) -> AttitudeRun:
 def attitude() -> Attitude:
     """Attitude histories for the optimal, the limit-avoiding and the IPOPT final joints.
 
-    IPOPT is the full 7-joint problem from q0 alone (``ipopt_full(..., 0, hessian="exact")``).
+    IPOPT is the full 7-joint problem from q_start as its one initial guess
+    (``ipopt_full(..., 0, hessian="exact")``).
     """
     ex = example()
     sol = solutions()
-    res = ipopt_full(ex.robot, ex.pose, ex.q0, 0, hessian="exact")
+    res = ipopt_full(ex.robot, ex.pose, ex.q_start, 0, hessian="exact")
     run = res.runs[0]
     runs = (
-        _attitude_run("minimal disturbance (arm angle, all GCs)", sol.best.q),
-        _attitude_run("joint-limit avoiding (arm angle)", sol.limits.q),
-        _attitude_run(f"IPOPT, 7 joints, single start ({run.status})", run.q),
+        attitude_run("minimal disturbance (arm angle, all GCs)", sol.best.q),
+        attitude_run("joint-limit avoiding (arm angle)", sol.limits.q),
+        attitude_run(f"IPOPT, 7 joints, from q_start ({run.status})", run.q),
     )
     return Attitude(runs, TrapezoidalProfile(), run.status, run.wall_time)
 
@@ -257,7 +268,7 @@ def attitude() -> Attitude:
 
 
 class ArmDrawing(NamedTuple):
-    """Joint positions in the satellite (base) frame for two arm angles, and the elbow circle.
+    """Joint positions in the satellite frame for two arm angles, and the elbow circle.
 
     Attributes:
         arm_angles: The two psi [rad] (the optimum, 0); gc the GC of both.
@@ -268,9 +279,10 @@ class ArmDrawing(NamedTuple):
         circle_psi: psi around the self-motion [rad], shape (m,).
         circle: Elbow positions over circle_psi [m], shape (m, 3).
         circle_feasible: Whether circle_psi is in the GC's feasible set, shape (m,).
-        box_size: Edge lengths of the uniform box with the base's mass and inertia [m].
-        box_axes: Its axes (columns) in the base frame, the base inertia's principal axes.
-        target: Target pose in the base frame, shape (4, 4).
+        box_size: Edge lengths of the uniform box with the satellite's mass and inertia [m].
+        box_axes: Its axes (columns) in the satellite frame, the principal axes of the
+            satellite's inertia.
+        target: Target pose in the satellite frame, shape (4, 4).
     """
 
     arm_angles: NDArray[np.float64]
@@ -286,8 +298,9 @@ class ArmDrawing(NamedTuple):
     target: NDArray[np.float64]
 
 
-def _frame_origins(robot: SpaceRobot, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Origins of DH frames 0..7 in the base frame for joints (n, 7): shape (n, 8, 3)."""
+def frame_origins(robot: SpaceRobot, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Origins of DH frames 0..7 in the satellite frame for joints (n, 7): shape (n, 8, 3)
+    (``make_kinematics_function(robot)`` at zero rates, mapped over the joints)."""
     fun = make_kinematics_function(robot).map(q.shape[0])
     out = fun(q.T, np.zeros((7, q.shape[0])), np.zeros((6, q.shape[0])))[0]
     return np.asarray(out).reshape(3, q.shape[0], 8).transpose(1, 2, 0)
@@ -295,6 +308,7 @@ def _frame_origins(robot: SpaceRobot, q: NDArray[np.float64]) -> NDArray[np.floa
 
 @lru_cache(maxsize=1)
 def arm_drawing() -> ArmDrawing:
+    """The arm at the global optimum and at psi = 0 of its GC, the elbow circle and the satellite box."""
     ex = example()
     arm = ex.robot.arm
     best = solutions().best
@@ -303,16 +317,16 @@ def arm_drawing() -> ArmDrawing:
     circle_psi = psi_grid(0.5)
     circle_q = ik(arm, ex.pose, circle_psi, best.gc).q
     # A uniform box of edges a, b, c has I_x = m (b^2 + c^2) / 12 and so on.
-    moments, axes = np.linalg.eigh(ex.robot.base_inertia)
-    edges = np.sqrt(6.0 / ex.robot.base_mass * (moments.sum() - 2.0 * moments))
+    moments, axes = np.linalg.eigh(ex.robot.satellite_inertia)
+    edges = np.sqrt(6.0 / ex.robot.satellite_mass * (moments.sum() - 2.0 * moments))
     return ArmDrawing(
         psi,
         best.gc,
         np.asarray(sol.within_limits),
         sol.q,
-        _frame_origins(ex.robot, sol.q),
+        frame_origins(ex.robot, sol.q),
         circle_psi,
-        _frame_origins(ex.robot, circle_q)[:, 3],
+        frame_origins(ex.robot, circle_q)[:, 3],
         feasible(best.gc).contains(circle_psi),
         edges,
         axes,
@@ -324,9 +338,9 @@ def arm_drawing() -> ArmDrawing:
 
 
 def benchmark_json() -> Path:
-    """Where the benchmark figure reads the results by default: benchmark.json in
-    :func:`armangle.bench.common.results_dir` (benchmarks/results/ of a checkout, else
-    ./armangle-bench/), where ``armangle bench`` writes them."""
+    """Where the benchmark figure reads the results by default: benchmark.json where
+    ``armangle bench`` writes it (:func:`armangle.bench.common.results_dir`):
+    benchmarks/results/ of a checkout, else ./armangle-bench/."""
     return results_dir() / BENCHMARK_JSON
 
 
@@ -336,4 +350,5 @@ def benchmark(path: Path | None = None) -> dict[str, Any] | None:
     path = benchmark_json() if path is None else Path(path)
     if not path.exists():
         return None
-    return json.loads(path.read_text())  # type: ignore[no-any-return]
+    results: dict[str, Any] = json.loads(path.read_text())
+    return results

@@ -1,12 +1,12 @@
-"""Fig. 5c of Zhou et al. 2015: the base disturbance |delta_q| (eq. 4.4) after the
-20 s trapezoidal motion from the mid-range start q0 to the paper's target, as a
-function of the final arm angle psi, over the feasible set. The solid curve is the
-paper's GC (+,+,+), the dashed one the GC of our global optimum; both are
-``armangle.dynamics.disturbance_curve`` on a 0.25 deg grid (gaps: psi infeasible).
-Markers: the optimum of ``armangle.optimize.solve`` within GC (+,+,+) and over all 8
-GCs, and at the paper's psi_opt = -96.452 deg our |delta_q| and the paper's printed
-0.1556 (the paper omits the centres of mass and the start pose, so the values differ;
-see the README).
+"""Fig. 5c of Zhou et al. 2015: the satellite's attitude disturbance |delta_q| (eq. 4.4)
+after the 20 s trapezoidal motion from the mid-range start q_start to the paper's
+target, as a function of the final arm angle psi, over the feasible set. The solid
+curve is the paper's GC (+,+,+), the dashed one the GC of our global optimum; both are
+``armangle.disturbance_curve`` on a 0.25 deg grid (gaps: psi infeasible). Markers: the
+optimum of ``armangle.solve`` within GC (+,+,+) and over all 8 GCs, and at the paper's
+psi_opt our |delta_q| and the paper's printed one (``armangle.presets.ZHOU2015_PRINTED``;
+the paper omits the centres of mass and the start pose, so the values differ; see the
+README).
 """
 
 from __future__ import annotations
@@ -17,13 +17,15 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
+from armangle import FeasibleArmAngles
+
 from . import data
 from . import style as st
 
 NAME = "fig5c_disturbance"
 
 
-def _endpoint_text(fs, psi: float) -> str:
+def _endpoint_text(fs: FeasibleArmAngles, psi: float) -> str:
     """', at the joint-k limit' when psi is an endpoint of the feasible set (else '')."""
     for (lo, hi), (jlo, jhi) in zip(fs, fs.binding.tolist(), strict=True):
         for end, joint in ((lo, jlo), (hi, jhi)):
@@ -80,7 +82,7 @@ def make() -> Figure:
         label=f"global optimum, GC {data.gc_text(best.gc)}: $\\psi$ = {st.deg(best.arm_angle):.2f} deg, "
         f"|$\\delta q$| = {best.objective:.4f}",
     )
-    x_paper = st.deg(d.paper_psi)
+    x_paper = float(st.deg(d.paper_psi))
     ax.axvline(x_paper, color=st.PAPER, lw=1, ls=":")
     ax.plot(
         x_paper,
@@ -106,11 +108,11 @@ def make() -> Figure:
     )
     st.psi_axis(ax)
     ax.set_ylim(bottom=0)
-    ax.set_ylabel(r"base disturbance |$\delta q$| [-]")
+    ax.set_ylabel(r"satellite attitude disturbance |$\delta q$| [-]")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
     ax.set_title(
-        "Fig. 5c: base disturbance |$\\delta q$| (eq. 4.4) vs. final arm angle, paper's target, "
-        "start q0 = mid-range"
+        "Fig. 5c: satellite attitude disturbance |$\\delta q$| (eq. 4.4) vs. final arm angle, "
+        "paper's target, start q_start = mid-range"
     )
     return fig
 

@@ -2,7 +2,7 @@
 joint alone is within its limits, and their intersection (the feasible set), as bars
 over (-180, 180] deg, in one global configuration (default the paper's (+,+,+)). Ours
 (``feasible_arm_angles(...).per_joint`` and the set itself, exact) are the solid
-bars; the paper's printed intervals (``armangle.cli.PAPER``) are the hatched bars
+bars; the paper's printed intervals (``armangle.presets.ZHOU2015_PRINTED``) are the hatched bars
 under them. Endpoints that are not +-180 are written on the bars; where ours and the
 paper's differ, the difference is visible at a glance (joint 5 keeps
 [131.1, 180] deg, which the paper drops, so the feasible set has a third piece).
@@ -10,7 +10,9 @@ paper's differ, the difference is visible at a glance (joint 5 keeps
 
 from __future__ import annotations
 
+import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -24,7 +26,11 @@ NAME = "fig5b_feasible_sets"
 BAR = 0.34
 
 
-def _bars(ax, row: float, pairs, color, gid: str, hatch: str | None = None, alpha: float = 0.85) -> None:
+Pairs = Sequence[tuple[float, float]]
+
+
+def _bars(ax: plt.Axes, row: float, pairs: Pairs, color: str, gid: str, hatch: str | None = None,
+          alpha: float = 0.85) -> None:
     for n, (lo, hi) in enumerate(pairs):
         (rect,) = ax.barh(
             row,
@@ -40,7 +46,7 @@ def _bars(ax, row: float, pairs, color, gid: str, hatch: str | None = None, alph
         rect.set_gid(f"{gid}-{n}")
 
 
-def _endpoints(ax, row: float, pairs, color, solid: bool) -> None:
+def _endpoints(ax: plt.Axes, row: float, pairs: Pairs, color: str, solid: bool) -> None:
     """Write the endpoints that are not +-180 at the ends inside a wide bar; for a
     narrow bar, both as one label beside it, towards the other bar of the row
     (below ours, above the paper's), on a white ground."""
@@ -116,7 +122,7 @@ def make(gc: tuple[int, int, int] = data.PAPER_GC) -> Figure:
 def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
     """Make this figure alone and save it to ``--out`` (default ``default_out``, else
     style.default_out)."""
-    def extra(parser):
+    def extra(parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--gc", type=st.parse_gc, default=data.PAPER_GC, help="GC, e.g. +++ (default)")
 
     return st.cli(NAME, __doc__, lambda args: make(args.gc), argv, extra, default=default_out)

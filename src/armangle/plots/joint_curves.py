@@ -9,6 +9,7 @@ Wraps of a tan-type joint at +-180 deg are drawn as breaks, not vertical strokes
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -72,7 +73,7 @@ def make(gc: tuple[int, int, int] = data.PAPER_GC) -> Figure:
 def main(argv: list[str] | None = None, default_out: Path | None = None) -> int:
     """Make this figure alone and save it to ``--out`` (default ``default_out``, else
     style.default_out)."""
-    def extra(parser):
+    def extra(parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--gc", type=st.parse_gc, default=data.PAPER_GC, help="GC, e.g. +++ (default)")
 
     return st.cli(NAME, __doc__, lambda args: make(args.gc), argv, extra, default=default_out)

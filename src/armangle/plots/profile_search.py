@@ -2,8 +2,8 @@
 (monotonic, tan singular, cyclic, cos singular), a constructed pose of the zhou2015 arm
 that shows it, found by a seeded search over random joint vectors. The one piece of
 logic of its own is :func:`profile_type`, which names the shape of a joint's theta(psi)
-from the library's own coefficients (``kinematics.joint_coefficients``); the curves are
-``armangle.ik`` as it is.
+from the library's own coefficients (``armangle.arm_plane.joint_coefficients``); the
+curves are ``armangle.ik`` as it is.
 """
 
 from __future__ import annotations
@@ -14,8 +14,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import GCS, ik, models
-from armangle.kinematics import COS_TYPE, PSI_JOINTS, arm_angles_from_joints, arm_plane, joint_coefficients
+from armangle import arm_angles_from_joints, fk, gc_index, ik, presets
+from armangle.arm_plane import arm_plane, joint_coefficients
+from armangle.configurations import COS_TYPE, PSI_JOINTS
 
 from .data import CURVE_STEP_DEG, psi_grid
 
@@ -111,7 +112,7 @@ def profile_panels(seed: int = PROFILE_SEED, candidates: int = 200) -> tuple[Pro
     types the largest clearance of the joint away from its singular point: the curve
     stays readable) is kept.
     """
-    arm = models.zhou2015()
+    arm = presets.zhou2015()
     rng = np.random.default_rng(seed)
     qs = rng.uniform(arm.lower, arm.upper, size=(candidates, 7))
     psi = psi_grid(CURVE_STEP_DEG)
@@ -120,13 +121,13 @@ def profile_panels(seed: int = PROFILE_SEED, candidates: int = 200) -> tuple[Pro
         q = qs.copy()
         if zero is not None:
             q[:, zero] = 0.0
-        poses = arm.fk(q)
+        poses = fk(arm, q)
         psi0, gcs = arm_angles_from_joints(arm, q)
         coef = joint_coefficients(arm_plane(arm, poses))  # (n, 8, 6, 2, 3)
         best, best_score = None, -np.inf
         for i in range(candidates):
-            gc = tuple(int(g) for g in gcs[i])
-            k = GCS.index(gc)
+            gc = (int(gcs[i, 0]), int(gcs[i, 1]), int(gcs[i, 2]))
+            k = gc_index(gc)
             for j in joints:
                 col = PSI_JOINTS.index(j)
                 got, clear = profile_type(coef[i, k, col], bool(COS_TYPE[col]))

@@ -5,7 +5,7 @@ and denominator vanish together), cyclic (tan or cos type, oscillating), and cos
 singular (|theta| touching 0, a corner). Each panel is a pose of the zhou2015 arm
 found by a seeded search (``profile_search.profile_panels``): FK of random joint vectors, with
 theta_2 or theta_6 set to 0 for the singular types, classified from the library's own
-coefficients (``kinematics.joint_coefficients``); the curve is ``armangle.ik`` of that
+coefficients (``armangle.arm_plane.joint_coefficients``); the curve is ``armangle.ik`` of that
 pose in its own GC. The dotted line marks the arm angle of the joint vector the pose
 came from (the singular point in c, d, g, h). Joint limits are not drawn: the types
 are a property of the kinematics alone.
@@ -43,8 +43,8 @@ def make() -> Figure:
         singular = p.kind in (profile_search.TAN_SINGULAR, profile_search.COS_SINGULAR)
         # At the singular point itself ik returns theta_1 = 0 (theta_5 = 0) and gives
         # the rotation to theta_3 (theta_7): drawn as a lone dot, not joined to the curve.
-        alone = (
-            np.flatnonzero(np.abs(p.arm_angle - p.singular_psi) < 1e-12)
+        alone: list[int] = (
+            np.flatnonzero(np.abs(p.arm_angle - p.singular_psi) < 1e-12).tolist()
             if p.kind == profile_search.TAN_SINGULAR
             else []
         )

@@ -1,5 +1,5 @@
 """Regenerate every figure into one directory, headless: the paper's Fig. 3, Fig. 5a-c,
-the base attitude during the motion, the arm in 3-D, and the benchmark (when the
+the satellite's attitude during the motion, the arm in 3-D, and the benchmark (when the
 benchmark's results exist). Each figure is the ``make()`` of its own module of
 :mod:`armangle.plots` (which can also be made alone, ``python -m armangle.plots.<module>``);
 the data come from :mod:`armangle.plots.data`, which calls armangle's public functions

@@ -1,6 +1,7 @@
 """Shared look of the figures, the save helper (headless: the Agg backend), and where
 figures go by default: figures/out/ of the source checkout when armangle is imported
-from one (an editable install), else ./armangle-figures/ in the current directory."""
+from one (an editable install, :func:`armangle.bench.common.checkout_root`), else
+./armangle-figures/ in the current directory."""
 
 from __future__ import annotations
 
