@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
-from .configurations import GCS, GC, gc_index
+from .configurations import GC, GCS, gc_index
 from .disturbance import DEFAULT_STEPS, ArmAngleObjective
 from .exceptions import AttitudeBoundError, EmptyFeasibleSetError, IKStatus, UnreachablePoseError
 from .feasible import FeasibleArmAngles, feasible_from_plane
@@ -43,6 +43,7 @@ __all__ = [
     "solve",
 ]
 
+#: The objectives :func:`solve` can minimize (module docstring).
 OBJECTIVES = ("disturbance", "joint_limits")
 
 
@@ -139,7 +140,8 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
         robot: The robot.
         pose: Target tool pose in the arm's world frame, shape (4, 4).
         q_start: Start joints [rad], shape (7,).
-        bound: Largest admitted |delta_q|.
+        bound: Largest admitted |delta_q| (dimensionless: the sine of half the
+            satellite's rotation angle).
         gcs: The GCs (default all 8).
         margin: Joint-limit margin [rad].
         grid_step: Bracketing grid spacing [rad].
