@@ -15,17 +15,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import __version__, models
-from ._gc import gc_label, parse_gc
+from . import __version__, presets
+from .baseline import HESSIAN_MODES, build_nlp, ipopt_full
+from .configurations import GC, GCS, gc_label, parse_gc
+from .disturbance import attitude_history
 from .exceptions import ArmAngleError
-from .feasible import FeasibleArmAngles, feasible_arm_angles, limit_avoidance_coefficients
+from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_arm_angles_all
 from .kinematics import ik
-from .robots import GCS, SRSArm
+from .limit_avoidance import limit_avoidance_coefficients
+from .motion import matrix_from_quaternion, rpy_from_quaternion
+from .presets import ZHOU2015_PRINTED
+from .robots import SRSArm
+from .solver import solve
 from .validation import rotation_from_matrix
 
 __all__ = ["main"]
 
-MODELS = {"zhou2015": models.zhou2015, "iiwa14": models.iiwa14}
+MODELS = {"zhou2015": presets.zhou2015, "iiwa14": presets.iiwa14}
 
 
 def _gc_text(gc: Sequence[int]) -> str:
@@ -45,14 +51,7 @@ def _rotation_from_args(args: argparse.Namespace) -> NDArray[np.float64]:
         n = np.sqrt(w * w + x * x + y * y + z * z)
         if n == 0:
             raise SystemExit("error: --quat must not be zero")
-        w, x, y, z = w / n, x / n, y / n, z / n
-        return np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-            ]
-        )
+        return matrix_from_quaternion(np.array([w, x, y, z]) / n)
     if args.rpy_deg is not None:
         r, p, y = np.radians(args.rpy_deg)
         cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
@@ -71,7 +70,7 @@ def _pose_from_args(args: argparse.Namespace) -> NDArray[np.float64]:
         pose[:3, :3] = _rotation_from_args(args)
         pose[:3, 3] = args.xyz
     elif args.model == "zhou2015":
-        pose = models.zhou2015_target("arm")
+        pose = presets.zhou2015_target("arm")
     else:
         raise SystemExit(f"error: model {args.model} has no default pose; give --pose or --xyz")
     if args.project:
@@ -94,8 +93,7 @@ def _set_json(fs: FeasibleArmAngles) -> dict[str, Any]:
 def _cmd_ik(args: argparse.Namespace) -> int:
     arm: SRSArm = MODELS[args.model]()
     pose = _pose_from_args(args)
-    sets = feasible_arm_angles(arm, pose)
-    assert isinstance(sets, dict)
+    sets = feasible_arm_angles_all(arm, pose)
     coef = limit_avoidance_coefficients(arm, pose)
     psi_avoid = np.arctan2(coef[:, 0], coef[:, 1])
     gcs = [args.gc] if args.gc else list(GCS)
@@ -144,20 +142,6 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
-#: What Zhou et al. 2015 print for their example (section 6), for comparison only.
-PAPER = {
-    "per_joint_deg": [[(-180.0, 180.0)], [(-180.0, 180.0)], [(-159.454, 159.454)], [(-180.0, 180.0)],
-                      [(-180.0, 116.769)], [(-180.0, 180.0)], [(-180.0, -38.236), (32.140, 180.0)]],
-    "feasible_deg": [(-159.454, -38.216), (32.143, 116.769)],
-    "psi_opt_deg": -96.452,
-    "q_psi0_deg": [15.479, 29.437, 0.0, 121.282, -95.001, 52.2726, 175.764],
-    "q_opt_deg": [70.389, 92.328, -97.949, 121.281, 89.096, 38.009, 28.5831],
-    "delta_q": 0.1556,
-    "attitude_deg": [17.029, 5.658, 1.632],
-    "time": "a few seconds; 100 times or more faster than earlier planning methods",
-}
-
-
 def _json_scalar(value: Any) -> Any:
     """numpy scalars as Python numbers in JSON output."""
     if isinstance(value, np.generic):
@@ -169,19 +153,14 @@ def _fmt_set(pairs: Any) -> str:
     return " U ".join(f"[{lo:.3f}, {hi:.3f}]" for lo, hi in pairs) or "empty"
 
 
-def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
+def _paper_report(n_guesses: int, repeats: int) -> dict[str, Any]:
     """Everything ``armangle paper`` prints, as data."""
     import statistics
     import time
 
-    from .baseline import HESSIAN_MODES, build_nlp, ipopt_full
-    from .motion import rpy_from_quaternion
-    from .optimize import solve
-
-    robot = models.zhou2015_space()
-    arm, pose, q0 = robot.arm, models.zhou2015_target(), models.zhou2015_q0()
+    robot = presets.zhou2015_space()
+    arm, pose, q0 = robot.arm, presets.zhou2015_target(), presets.zhou2015_q_start()
     fs = feasible_arm_angles(arm, pose, (1, 1, 1))
-    assert isinstance(fs, FeasibleArmAngles)
     best = solve(robot, pose, q0)
     best_ppp = solve(robot, pose, q0, gcs=[(1, 1, 1)])
     times = []
@@ -189,11 +168,11 @@ def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
         t0 = time.perf_counter()
         solve(robot, pose, q0)
         times.append(time.perf_counter() - t0)
-    psi_paper = np.radians(PAPER["psi_opt_deg"])
+    psi_paper = np.radians(ZHOU2015_PRINTED.psi_opt_deg)
 
-    def at(psi: float, gc: tuple[int, int, int]) -> dict[str, Any]:
+    def at(psi: float, gc: GC) -> dict[str, Any]:
         q = ik(arm, pose, psi, gc).q
-        hist = robot.base_disturbance(q0, q, history=True)
+        hist = attitude_history(robot, q0, q)
         return {
             "arm_angle_deg": float(np.degrees(psi)),
             "gc": list(gc),
@@ -206,48 +185,48 @@ def _paper_report(starts: int, repeats: int) -> dict[str, Any]:
 
     ipopt: dict[str, Any] = {}
     rng = np.random.default_rng(2015)
-    guesses = rng.uniform(arm.lower, arm.upper, size=(starts, 7))
+    guesses = rng.uniform(arm.lower, arm.upper, size=(n_guesses, 7))
     for mode in HESSIAN_MODES:
-        build_nlp(robot, mode)
+        build_nlp(mode)
         res = ipopt_full(robot, pose, q0, guesses, hessian=mode)
         first = res.runs[0]
         reach = res.time_to(best.objective + 1e-6)
         b = res.best_run
         ipopt[mode] = {
-            "single_start": {"objective": first.objective, "status": first.status, "time_s": first.wall_time,
+            "from_q_start": {"objective": first.objective, "status": first.status, "time_s": first.wall_time,
                              "iterations": first.iterations, "violation": first.constraint_violation},
-            "starts": len(res.runs),
+            "initial_guesses": len(res.runs),
             "successes": sum(r.success for r in res.runs),
             "best_objective": b.objective if b else None,
             "time_to_arm_angle_objective_s": reach,
-            "time_all_starts_s": res.total_time,
+            "time_all_guesses_s": res.total_time,
         }
     return {
         "model": robot.name,
         "pose_arm_frame": pose.tolist(),
-        "q0_deg": np.degrees(q0).tolist(),
+        "q_start_deg": np.degrees(q0).tolist(),
         "per_joint_deg": [s.degrees() for s in fs.per_joint],
         "feasible_deg": fs.degrees(),
         "binding": fs.binding.tolist(),
         "psi0": at(0.0, (1, 1, 1)),
-        "optimum": at(best.arm_angle, best.gc),
-        "optimum_gc_ppp": at(best_ppp.arm_angle, (1, 1, 1)),
+        "optimum": at(best.arm_angle, best.gc) | {"objective": best.objective},
+        "optimum_gc_ppp": at(best_ppp.arm_angle, (1, 1, 1)) | {"objective": best_ppp.objective},
         "at_paper_psi": at(psi_paper, (1, 1, 1)),
         "arm_angle_time_s": statistics.median(times),
         "arm_angle_stats": best.stats._asdict(),
         "ipopt": ipopt,
-        "paper": PAPER,
+        "paper": ZHOU2015_PRINTED._asdict(),
     }
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    rep = _paper_report(args.starts, args.repeats)
+    rep = _paper_report(args.guesses, args.repeats)
     if args.json:
         print(json.dumps({"armangle_version": __version__, **rep}, indent=2, default=_json_scalar))
         return 0
     pap = rep["paper"]
     w = 64
-    print(f"The paper's example (Zhou et al. 2015, section 6): {rep['model']}, start q0 = mid-range.")
+    print(f"The paper's example (Zhou et al. 2015, section 6): {rep['model']}, start q_start = mid-range.")
     print("Ours is computed from the printed T_d projected onto SO(3); the paper's values are as printed.\n")
     print(f"{'':24}{'ours':{w}}paper")
     for j in range(7):
@@ -262,21 +241,26 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     fmt = lambda v: "(" + ", ".join(f"{x:.3f}" for x in v) + ")"  # noqa: E731
     print(f"{'joints, psi = 0 [deg]':24}{fmt(p0['joints_deg']):{w}}{fmt(pap['q_psi0_deg'])}")
     print(f"{'joints, psi_opt [deg]':24}{fmt(o['joints_deg']):{w}}{fmt(pap['q_opt_deg'])}")
-    print(f"{'joints, psi = -96.452':24}{fmt(pp['joints_deg']):{w}}{fmt(pap['q_opt_deg'])}")
+    print(f"{'joints, psi = ' + str(pap['psi_opt_deg']):24}{fmt(pp['joints_deg']):{w}}"
+          f"{fmt(pap['q_opt_deg'])}")
     print(f"{'|delta_q| at psi_opt':24}{o['delta_q']:<{w}.4f}{pap['delta_q']}")
     print(f"{'|delta_q|, GC +++ opt':24}{o3['delta_q']:<{w}.4f}{pap['delta_q']}")
-    print(f"{'|delta_q| at -96.452':24}{pp['delta_q']:<{w}.4f}{pap['delta_q']}")
-    print(f"{'base attitude [deg]':24}{fmt(o['attitude_rpy_deg']) + ' rpy':{w}}{fmt(pap['attitude_deg'])} (convention unstated)")
+    print(f"{'|delta_q| at ' + str(pap['psi_opt_deg']):24}{pp['delta_q']:<{w}.4f}{pap['delta_q']}")
+    print(f"{'satellite attitude [deg]':24}{fmt(o['attitude_rpy_deg']) + ' rpy':{w}}"
+          f"{fmt(pap['attitude_deg'])} (convention unstated)")
     t = rep["arm_angle_time_s"]
     t_txt = f"{1e3 * t:.1f} ms (median of {args.repeats})"
     print(f"{'time, arm-angle method':24}{t_txt:{w}}{pap['time']}")
     for mode, r in rep["ipopt"].items():
-        s = r["single_start"]
+        s = r["from_q_start"]
         reach = r["time_to_arm_angle_objective_s"]
-        reach_txt = f"reached ours after {reach:.2f} s" if reach is not None else f"never reached ours in {r['time_all_starts_s']:.2f} s"
-        print(f"{'IPOPT ' + mode:24}single start: {s['objective']:.4f} ({s['status']}) in {1e3 * s['time_s']:.0f} ms "
-              f"({1e3 * s['time_s'] / (1e3 * t):.1f}x ours); {r['starts']} starts: best "
-              f"{r['best_objective']:.4f}, {reach_txt}")
+        reach_txt = (f"reached ours after {reach:.2f} s" if reach is not None
+                     else f"never reached ours in {r['time_all_guesses_s']:.2f} s")
+        best_txt = "none succeeded" if r["best_objective"] is None else f"{r['best_objective']:.4f}"
+        print(f"{'IPOPT ' + mode:24}from q_start: {s['objective']:.4f} ({s['status']}) "
+              f"in {1e3 * s['time_s']:.0f} ms "
+              f"({1e3 * s['time_s'] / (1e3 * t):.1f}x ours); {r['initial_guesses']} initial guesses: best "
+              f"{best_txt}, {reach_txt}")
     print("\nWhy ours differs: the paper's joint-5 set misses [131.075, 180] deg (dense sampling "
           "confirms joint 5 is within its limits there), the rounded T_d shifts every endpoint by "
           "~0.1-0.5 deg, and |delta_q| depends on centres of mass, inertia axes and the start pose "
@@ -293,7 +277,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
-    # Imported here: the figure code loads matplotlib, and it reads PAPER from this module.
+    # Imported here: the figure code loads matplotlib, which the other commands do not need.
     from .plots.regenerate import regenerate
 
     regenerate(args.out, args.formats, args.gc, args.results)
@@ -321,7 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output (see README)")
     p.set_defaults(func=_cmd_ik)
     pp = sub.add_parser("paper", help="the paper's example end to end, beside the paper's numbers")
-    pp.add_argument("--starts", type=int, default=10, help="random IPOPT starts besides q0 (default 10)")
+    pp.add_argument("--guesses", type=int, default=10,
+                    help="random IPOPT initial guesses besides q_start (default 10)")
     pp.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle method")
     pp.add_argument("--json", action="store_true", help="machine-readable output")
     pp.set_defaults(func=_cmd_paper)
