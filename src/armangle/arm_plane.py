@@ -130,7 +130,7 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
 
     Args:
         arm: The arm.
-        pose: Tool poses in the arm's world frame, shape (..., 4, 4).
+        pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
     """
     pose = check_pose(pose)
     batch = pose.shape[:-2]

@@ -81,7 +81,7 @@ class StartResult(NamedTuple):
     Attributes:
         initial_guess: IPOPT's initial joints [rad], shape (7,).
         q: Final joints [rad], shape (7,).
-        objective: |delta_q| at ``q`` (full integrator).
+        objective: |delta_q| at ``q`` (full integrator), dimensionless.
         constraint_violation: Max violation of the pose constraints and the joint
             limits at ``q`` (see :func:`constraint_violation`).
         iterations: IPOPT iterations.
@@ -244,7 +244,7 @@ def ipopt_full(
 
     Args:
         robot: The space robot.
-        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Start joints of the motion [rad], shape (7,); also the first
             initial guess.
         initial_guesses: Number of further random initial guesses, uniform within the

@@ -31,8 +31,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import arm_plane, dh, dynamics, motion
 from .arm_plane import ArmPlane, joint_angles, joint_coefficients
-from .configurations import COS_SIGN, GC4_INDEX, GC
+from .configurations import COS_SIGN, GC, GC4_INDEX
 from .dynamics import N_PARAMETERS, bind, make_satellite_rate_function, model_parameters
 from .kinematics import ik
 from .motion import (
@@ -49,7 +50,6 @@ from .motion import (
     quaternion_product,
     time_grid,
 )
-from . import arm_plane, dh, dynamics, motion
 from .native import compiled_by_key, compiling_enabled, source_digest
 from .robots import JointLimits, SpaceRobot
 from .validation import check_joints, check_pose
@@ -91,7 +91,8 @@ class AttitudeHistory(NamedTuple):
     """Satellite attitude along a timed joint motion.
 
     Attributes:
-        delta_q_norm: |delta_q| between start and end attitude (eq. 4.4), float.
+        delta_q_norm: |delta_q| between start and end attitude (eq. 4.4), float
+            (dimensionless: the sine of half the rotation angle).
         delta_q: Vector part of the error quaternion, shape (3,).
         times: Step boundaries [s], shape (n + 1,).
         quaternions: Satellite attitude (wxyz, satellite to inertial) at ``times``, shape (n + 1, 4).
@@ -196,7 +197,8 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
     if flat.shape[0] == 0:
         return np.empty(qf.shape[:-1])
     if flat.shape[0] == 1:
-        return np.asarray(float(make_disturbance_function(None, steps)(q0, flat[0], params)[0])).reshape(qf.shape[:-1])
+        one = float(make_disturbance_function(None, steps)(q0, flat[0], params)[0])
+        return np.asarray(one).reshape(qf.shape[:-1])
     out = make_disturbance_map(None, flat.shape[0], steps)(q0, flat.T, params)[0]
     return np.asarray(out).reshape(qf.shape[:-1])
 
@@ -274,19 +276,19 @@ def _acos(x: ca.SX) -> ca.SX:
 
 
 def make_arm_angle_objective(n_steps: int = DEFAULT_STEPS, derivative: bool = True) -> ca.Function:
-    r"""|delta_q|^2 as a function of the arm angle, "arm_angle_objective".
+    r"""``|delta_q|^2`` as a function of the arm angle, "arm_angle_objective".
 
     The closed-form IK is written in CasADi from a pose's joint coefficients
     (:func:`armangle.arm_plane.joint_coefficients`) with the same formula as the numeric
-    IK (:func:`armangle.arm_plane.joint_angles`), so that psi -> q_end -> |delta_q|^2 is
+    IK (:func:`armangle.arm_plane.joint_angles`), so that psi -> q_end -> ``|delta_q|^2`` is
     one expression graph.
 
     Inputs: ``psi`` (1) [rad]; ``coef`` (36), one GC's coefficients flattened from
     shape (6, 2, 3) column-major; ``cos_sign`` (2), the signs of theta_2 and theta_6;
-    ``theta4`` (1) [rad]; ``q_offset`` (7), q = joint_sign * theta + q_offset (the joint
-    offset and the 2 pi shift of each joint's representative); ``q_start`` (7);
-    ``params`` (the robot). Outputs: ``f`` = |delta_q|^2 and, with ``derivative``,
-    ``df`` = d f / d psi (forward mode).
+    ``theta4`` (1) [rad]; ``q_offset`` (7) [rad], q = joint_sign * theta + q_offset (the
+    joint offset and the 2 pi shift of each joint's representative); ``q_start`` (7)
+    [rad]; ``params`` (the robot). Outputs: ``f`` = ``|delta_q|^2`` and, with
+    ``derivative``, ``df`` = d f / d psi [1/rad] (forward mode).
     """
     key = ("arm_angle_objective", _check_steps(n_steps), bool(derivative))
     if key not in _FUNCTIONS:
@@ -321,8 +323,8 @@ def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
         ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
         if ckey not in _FUNCTIONS:
             if on:
-                key = f"{_GRAPH_SOURCES} n_steps={int(n_steps)} derivative={bool(derivative)}"
-                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", key,
+                disk_key = f"{_GRAPH_SOURCES} n_steps={int(n_steps)} derivative={bool(derivative)}"
+                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", disk_key,
                                                    lambda: make_arm_angle_objective(n_steps, derivative))
             else:
                 _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
@@ -333,7 +335,7 @@ def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
 
 
 class ArmAngleObjective:
-    """Batched evaluation of |delta_q|^2 (and its derivative in psi) at columns
+    """Batched evaluation of ``|delta_q|^2`` (and its derivative in psi [1/rad]) at columns
     (psi, GC index) of one target pose, from the pose's :class:`~armangle.arm_plane.ArmPlane`.
 
     The per-column parameters are the pose's joint coefficients of that GC and the offset
@@ -396,8 +398,8 @@ class ArmAngleObjective:
             th = self.theta(psi_p, gci_p)
             qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th
         out = _mapped(n_steps, derivative, size)(
-            psi_p[None, :], self.coef_flat[gci_p].T, COS_SIGN[gci_p][:, [1, 4]].T, self.theta4[gci_p][None, :],
-            qoff.T, self.q_start, self.params)
+            psi_p[None, :], self.coef_flat[gci_p].T, COS_SIGN[gci_p][:, [1, 4]].T,
+            self.theta4[gci_p][None, :], qoff.T, self.q_start, self.params)
         if derivative:
             return np.asarray(out[0]).ravel()[:n], np.asarray(out[1]).ravel()[:n]
         return (np.asarray(out).ravel()[:n],)

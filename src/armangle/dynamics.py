@@ -353,12 +353,12 @@ def _factory(name: str, robot: SpaceRobot | None) -> ca.Function:
 def make_kinematics_function(robot: SpaceRobot | None = None) -> ca.Function:
     """Link kinematics in satellite coordinates, ``casadi.Function`` "space_kinematics".
 
-    Inputs: ``q`` (7), ``dq`` (7) [rad/s], ``satellite_twist`` (6) = [v_s; w_s],
-    ``params`` (:func:`model_parameters`; absent when ``robot`` is given).
+    Inputs: ``q`` (7) [rad], ``dq`` (7) [rad/s], ``satellite_twist`` (6) = [v_s; w_s]
+    [m/s; rad/s], ``params`` (:func:`model_parameters`; absent when ``robot`` is given).
     Outputs: ``frame_origins`` (3x8) origins of DH frames 0..7 [m]; ``com`` (3x7)
     link centres of mass [m]; ``omega`` (3x7) link angular velocities [rad/s];
-    ``com_velocity`` (3x7) [m/s]; ``ee_pose`` (4x4) tool pose in the satellite frame;
-    ``ee_twist`` (6) [v_e; w_e] of the tool point.
+    ``com_velocity`` (3x7) [m/s]; ``ee_pose`` (4x4) tool pose in the satellite frame
+    (translation [m]); ``ee_twist`` (6) [v_e; w_e] of the tool point [m/s; rad/s].
     """
     return _factory("space_kinematics", robot)
 
@@ -372,35 +372,45 @@ def make_momentum_function(robot: SpaceRobot | None = None) -> ca.Function:
 
 def make_inertia_function(robot: SpaceRobot | None = None) -> ca.Function:
     """The inertia matrices ``H_s`` (6x6) and ``H_sm`` (6x7), "space_inertia":
-    ``[P; L] = H_s [v_s; w_s] + H_sm dq``, the exact Jacobians of the (linear) momentum.
-    Inputs: ``q`` (7), ``params``."""
+    ``[P; L] = H_s [v_s; w_s] + H_sm dq``, the exact Jacobians of the (linear) momentum
+    (entries in [kg], [kg m] and [kg m^2], as the momentum [kg m/s; kg m^2/s] per twist
+    [m/s; rad/s] and joint rate [rad/s] needs). Inputs: ``q`` (7) [rad], ``params``."""
     return _factory("space_inertia", robot)
 
 
 def make_generalized_jacobian_function(robot: SpaceRobot | None = None) -> ca.Function:
     """Generalized Jacobian of the tool, "space_generalized_jacobian".
 
-    Inputs: ``q`` (7), ``params``. Outputs: ``J_star`` (6x7) = J_m - J_s H_s^{-1} H_sm;
-    ``J_m`` (6x7) and ``J_s`` (6x6), the tool twist's Jacobians with respect to the
-    joint rates and the satellite twist (satellite coordinates).
+    Inputs: ``q`` (7) [rad], ``params``. Outputs: ``J_star`` (6x7) = J_m - J_s H_s^{-1} H_sm;
+    ``J_m`` (6x7) and ``J_s`` (6x6), the tool twist's [m/s; rad/s] Jacobians with respect
+    to the joint rates [rad/s] and the satellite twist [m/s; rad/s] (satellite coordinates).
     """
     return _factory("space_generalized_jacobian", robot)
 
 
 def make_satellite_twist_function(robot: SpaceRobot | None = None) -> ca.Function:
-    """Zero-momentum satellite twist ``[v_s; w_s] = -H_s^{-1} H_sm dq``,
-    "space_satellite_twist". Inputs: ``q`` (7), ``dq`` (7), ``params``."""
+    """Zero-momentum satellite twist ``[v_s; w_s] = -H_s^{-1} H_sm dq`` [m/s; rad/s],
+    "space_satellite_twist". Inputs: ``q`` (7) [rad], ``dq`` (7) [rad/s], ``params``."""
     return _factory("space_satellite_twist", robot)
 
 
 def make_satellite_rate_function(robot: SpaceRobot | None = None) -> ca.Function:
     """Zero-momentum satellite angular velocity only, "space_satellite_rate": ``q``,
-    ``dq``, ``params`` -> ``w_s`` (3); the part of the twist that the attitude needs."""
+    ``dq``, ``params`` -> ``w_s`` (3) [rad/s]; the part of the twist that the attitude needs."""
     return _factory("space_satellite_rate", robot)
 
 
 class SpaceModel(NamedTuple):
-    """The model functions of :func:`symbolic_model`."""
+    """The model functions of :func:`symbolic_model`.
+
+    Attributes:
+        kinematics: :func:`make_kinematics_function`.
+        momentum: :func:`make_momentum_function`.
+        inertia: :func:`make_inertia_function`.
+        generalized_jacobian: :func:`make_generalized_jacobian_function`.
+        satellite_twist: :func:`make_satellite_twist_function`.
+        satellite_rate: :func:`make_satellite_rate_function`.
+    """
 
     kinematics: ca.Function
     momentum: ca.Function

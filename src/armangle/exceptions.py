@@ -191,7 +191,8 @@ class AttitudeBoundError(ArmAngleError):
     """No feasible arm angle keeps |delta_q| within the bound.
 
     Attributes:
-        bound: The bound that was asked for.
+        bound: The bound that was asked for (|delta_q| is dimensionless: the sine of
+            half the satellite's rotation angle).
         smallest: The smallest |delta_q| over the feasible arm angles.
         arm_angle: Where that smallest value is reached [rad].
         gc: In which GC.

@@ -312,7 +312,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
 
     Args:
         arm: The arm.
-        pose: Tool poses in the arm's world frame, shape (..., 4, 4).
+        pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
         limits: Joint limits (default the arm's).
 
     Returns:
@@ -411,7 +411,7 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC = (1, 1, 1),
 
     Args:
         arm: The arm.
-        pose: One tool pose in the arm's world frame, shape (4, 4).
+        pose: One tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         gc: The global configuration (GC2, GC4, GC6).
         limits: Joint limits (default the arm's).
 

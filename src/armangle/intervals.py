@@ -25,7 +25,7 @@ MEMBER_TOL = 1e-9
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
-    """Angles moved by multiples of 2 pi into (-pi, pi]."""
+    """Angles [rad] moved by multiples of 2 pi into (-pi, pi]."""
     a = np.asarray(angle, dtype=float)
     out = np.mod(a + np.pi, TWO_PI) - np.pi
     return np.where(out == -np.pi, np.pi, out)
@@ -151,12 +151,13 @@ class IntervalSet:
         return pieces
 
     def degrees(self) -> list[tuple[float, float]]:
-        """The intervals in degrees."""
+        """The intervals in degrees [deg]."""
         return [(float(np.degrees(lo)), float(np.degrees(hi))) for lo, hi in self]
 
     # -- membership --------------------------------------------------------
     def contains(self, arm_angle: ArrayLike, tol: float = MEMBER_TOL) -> NDArray[np.bool_]:
-        """Vectorized membership of angles (any real values; wrapped first)."""
+        """Vectorized membership of angles [rad] (any real values; wrapped first), within
+        ``tol`` [rad]."""
         psi = wrap_angle(arm_angle)
         inside = member(self._iv, psi, tol)
         if self._ex.size:
@@ -168,7 +169,7 @@ class IntervalSet:
         return bool(self.contains(float(arm_angle)))  # type: ignore[arg-type]
 
     def nearest(self, arm_angle: float) -> float:
-        """The member nearest to ``arm_angle`` along the circle.
+        """The member nearest to ``arm_angle`` [rad] along the circle.
 
         An excluded point is never returned: at one, the nearest member is taken
         1e-6 rad to its side (the infimum itself is not a member).
@@ -219,7 +220,7 @@ class IntervalSet:
     __and__ = intersection
 
     def isclose(self, other: IntervalSet, tol: float = MEMBER_TOL) -> bool:
-        """Same intervals (endpoints within ``tol``) and same excluded points."""
+        """Same intervals (endpoints within ``tol`` [rad]) and same excluded points."""
         return (
             self._iv.shape == other._iv.shape
             and bool(np.allclose(self._iv, other._iv, rtol=0.0, atol=tol))
@@ -228,7 +229,7 @@ class IntervalSet:
         )
 
     def grid(self, step: float) -> NDArray[np.float64]:
-        """Points in the set spaced at most ``step`` apart, endpoints included."""
+        """Points in the set [rad] spaced at most ``step`` [rad] apart, endpoints included."""
         pts = []
         for lo, hi in self._iv:
             n = max(int(np.ceil((hi - lo) / step)), 1)
@@ -260,7 +261,8 @@ def _merge(iv: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
-    """psi (in [-pi, pi]) in any interval of iv, with -pi and pi identified.
+    """psi (in [-pi, pi], [rad]) in any interval of iv [rad] within ``tol`` [rad], with -pi
+    and pi identified.
 
     ``iv`` has shape (..., K, 2), NaN-padded rows never match; its leading axes
     broadcast against psi's.

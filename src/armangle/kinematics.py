@@ -79,7 +79,8 @@ def _theta_stack(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float64], tuple[
 
 
 def dh_frames(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
-    """Poses of DH frames 0..7 in DH frame 0 (the arm's DH chain), shape (..., 8, 4, 4).
+    """Poses of DH frames 0..7 in DH frame 0 (the arm's DH chain), shape (..., 8, 4, 4)
+    (translations [m]).
 
     Args:
         arm: The arm.
@@ -97,7 +98,7 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
         q: Joint coordinates [rad], shape (..., 7).
 
     Returns:
-        Tool pose in the arm's world frame, shape (..., 4, 4).
+        Tool pose in the arm's world frame, shape (..., 4, 4) (translation [m]).
     """
     theta, batch = _theta_stack(arm, q)
     use_dh0 = not bool((arm.dh0_transform == np.eye(4)).all())
@@ -215,7 +216,7 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
 
     Args:
         arm: The arm.
-        pose: Tool pose(s) in the arm's world frame, shape (..., 4, 4).
+        pose: Tool pose(s) in the arm's world frame, shape (..., 4, 4) (translation [m]).
         arm_angle: psi [rad]; its shape broadcasts against the pose batch
             (numpy rules), e.g. pose (4, 4) with psi (1000,), or pose (N, 1, 4, 4)
             with psi (M,) for N x M solutions.

@@ -73,7 +73,7 @@ def limit_avoiding_arm_angles(
 
     Args:
         arm: The arm.
-        pose: Tool poses, shape (..., 4, 4).
+        pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
         feasible: The poses' feasible sets, if already computed.
 
     Returns:

@@ -111,7 +111,7 @@ class TrapezoidalProfile:
         return np.array([0.0, self.accel_time, self.duration - self.decel_time, self.duration])
 
     def scaling(self, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """(s, ds/dt, d2s/dt2) at times t; see :func:`trapezoid_scaling`."""
+        """(s, ds/dt, d2s/dt2) [1, 1/s, 1/s^2] at times t [s]; see :func:`trapezoid_scaling`."""
         return trapezoid_scaling(self, t)
 
 
@@ -133,7 +133,7 @@ def trapezoid_scaling(
         t: Times [s], any shape; clipped to [0, T] (the joints rest outside).
 
     Returns:
-        ``(s, ds/dt, d2s/dt2)``, each of t's shape. At the two switching times the
+        ``(s, ds/dt, d2s/dt2)`` [1, 1/s, 1/s^2], each of t's shape. At the two switching times the
         acceleration takes its value on the later phase. With a zero acceleration
         (deceleration) time the rate jumps at t = 0 (t = T); it is the cruise rate
         there, the rate of the motion on [0, T].
@@ -351,7 +351,8 @@ def magnus_step_vector(w: ArrayLike, h: ArrayLike) -> NDArray[np.float64]:
     Args:
         w: Body rates at the three nodes :data:`GAUSS_NODES` of the step,
             shape (..., 3 nodes, 3) [rad per unit of the step variable].
-        h: Step length, shape broadcasting against (...).
+        h: Step length in the step variable's unit (e.g. [s]), shape broadcasting
+            against (...).
     """
     w = np.asarray(w, dtype=float)
     h = np.asarray(h, dtype=float)[..., None]

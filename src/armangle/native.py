@@ -26,7 +26,15 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CFLAGS", "cache_dir", "compiled", "compiled_by_key", "compiling_enabled", "find_compiler", "source_digest"]
+__all__ = [
+    "CFLAGS",
+    "cache_dir",
+    "compiled",
+    "compiled_by_key",
+    "compiling_enabled",
+    "find_compiler",
+    "source_digest",
+]
 
 #: -O1 compiles the ~30k-instruction graphs in seconds; -O2/-O3 take minutes for a
 #: few percent more speed.

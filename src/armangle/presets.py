@@ -39,13 +39,14 @@ class PaperExample(NamedTuple):
 
     Attributes:
         target: T_d relative to the satellite's centre of mass, rounded to 3 decimals
-            (not orthonormal: :func:`zhou2015_target` projects it), shape (4, 4).
+            (not orthonormal: :func:`zhou2015_target` projects it), shape (4, 4)
+            (translation [m]).
         per_joint_deg: Each joint's feasible arm angles for GC (+,+,+) [deg].
         feasible_deg: Their intersection [deg].
         psi_opt_deg: The optimal arm angle [deg].
         q_psi0_deg: Joints at psi = 0 [deg].
         q_opt_deg: Joints at psi_opt [deg].
-        delta_q: |delta_q| at psi_opt.
+        delta_q: |delta_q| at psi_opt (dimensionless).
         attitude_deg: Final base attitude (roll, pitch, yaw) [deg].
         time: What the paper says of its run time.
     """

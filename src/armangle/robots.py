@@ -86,8 +86,9 @@ class SRSArm:
         upper: Upper joint limits [rad], shape (7,).
         joint_sign: +1 or -1 per joint, shape (7,).
         joint_offset: DH angle at q = 0 [rad], shape (7,).
-        dh0_transform: Pose of DH frame 0 in the arm's world frame, shape (4, 4).
-        tool_transform: Pose of the tool in DH frame 7, shape (4, 4).
+        dh0_transform: Pose of DH frame 0 in the arm's world frame, shape (4, 4)
+            (translation [m]).
+        tool_transform: Pose of the tool in DH frame 7, shape (4, 4) (translation [m]).
     """
 
     name: str
@@ -218,7 +219,8 @@ class SpaceRobot:
         satellite_mass: Mass of the satellite [kg].
         satellite_inertia: Inertia of the satellite about its centre of mass, in
             satellite axes [kg m^2], shape (3, 3).
-        mount: Pose of the arm's world frame in the satellite frame, shape (4, 4).
+        mount: Pose of the arm's world frame in the satellite frame, shape (4, 4)
+            (translation [m]).
         name: A label.
     """
 
@@ -259,7 +261,8 @@ class SpaceRobot:
 
     @property
     def dh0_in_satellite(self) -> NDArray[np.float64]:
-        """Pose of DH frame 0 in the satellite frame, ``mount @ arm.dh0_transform``, shape (4, 4)."""
+        """Pose of DH frame 0 in the satellite frame, ``mount @ arm.dh0_transform``, shape
+        (4, 4) (translation [m])."""
         return self.mount @ self.arm.dh0_transform
 
     def replace(self, **changes: object) -> SpaceRobot:

@@ -72,7 +72,7 @@ class IntervalBest(NamedTuple):
         gc: Global configuration.
         interval: (lo, hi) [rad].
         arm_angle: Best psi in the interval [rad].
-        objective: Objective value there.
+        objective: Objective value there (dimensionless; |delta_q| for the disturbance).
         at_endpoint: Whether the best point is an endpoint of the interval.
     """
 

@@ -55,9 +55,9 @@ class SolveStats(NamedTuple):
         brackets: Interior minima refined.
         refine_iterations: Rounds of the batched root refinement.
         evaluations: All objective (and derivative) evaluations.
-        time_feasible: Arm plane and exact feasible sets.
-        time_search: Grid, refinement and final evaluations.
-        time_total: The whole call.
+        time_feasible: Arm plane and exact feasible sets [s].
+        time_search: Grid, refinement and final evaluations [s].
+        time_total: The whole call [s].
     """
 
     grid_points: int
@@ -76,7 +76,8 @@ class ArmAngleSolution(NamedTuple):
         arm_angle: Best psi [rad].
         gc: Its global configuration.
         q: Joints at the optimum [rad], shape (7,).
-        objective: Objective value (|delta_q| for "disturbance").
+        objective: Objective value, dimensionless (|delta_q| for "disturbance", the
+            trace objective for "joint_limits").
         objective_name: Which objective.
         feasible: The exact feasible set of each GC searched (joint limits, with the
             margin applied).
@@ -138,7 +139,7 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
 
     Args:
         robot: The robot.
-        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Start joints [rad], shape (7,).
         bound: Largest admitted |delta_q| (dimensionless: the sine of half the
             satellite's rotation angle).
@@ -188,7 +189,7 @@ def solve(
     Args:
         robot: A :class:`~armangle.robots.SpaceRobot` (any objective) or an
             :class:`~armangle.robots.SRSArm` ("joint_limits" only).
-        pose: Target tool pose in the arm's world frame, shape (4, 4).
+        pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Joints at the start of the motion [rad], shape (7,); mid-range by default.
         objective: "disturbance" or "joint_limits" (module docstring).
         gcs: The GCs to search (default all 8).

@@ -102,12 +102,12 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
     line, rotations on the shortest great arc of SO(3)), endpoints included.
 
     Args:
-        start: First pose, shape (4, 4) [m].
-        end: Last pose, shape (4, 4) [m].
+        start: First pose, shape (4, 4) (translation [m]).
+        end: Last pose, shape (4, 4) (translation [m]).
         n: Number of poses (>= 2).
 
     Returns:
-        Shape (n, 4, 4).
+        Shape (n, 4, 4) (translations [m]).
     """
     a, b = check_pose(start, "start"), check_pose(end, "end")
     if a.shape != (4, 4) or b.shape != (4, 4):
@@ -218,7 +218,7 @@ def track(
 
     Args:
         robot: The arm, or a SpaceRobot (needed for ``cost="disturbance"``).
-        poses: Tool poses in the arm's world frame, shape (N, 4, 4).
+        poses: Tool poses in the arm's world frame, shape (N, 4, 4) (translations [m]).
         q_start: Current joints [rad], shape (7,); the first step goes from here to
             ``poses[0]``.
         cost: "nearest", "limits" or "disturbance" (module docstring).

@@ -375,7 +375,7 @@ def space_robot_from_urdf(
         satellite_inertia: Its inertia about its centre of mass, in satellite axes [kg m^2],
             shape (3, 3).
         mount: Pose of ``root_link`` in the satellite frame (origin at the satellite's centre of
-            mass), shape (4, 4).
+            mass), shape (4, 4) (translation [m]).
         root_link: First link of the chain; default the root.
         tip_link: Last link; default the only leaf below ``root_link``.
         tol: Tolerance of the SRS check, see :data:`SRS_TOL`.

@@ -37,9 +37,10 @@ class URDFChain(NamedTuple):
         joint_names: The 7 moving joints, base to tip.
         link_names: The child link of each moving joint.
         placements: ``P_i``: pose of joint i's frame in joint i-1's child frame
-            (``root_link`` for i = 1), shape (7, 4, 4).
+            (``root_link`` for i = 1), shape (7, 4, 4) (translations [m]).
         axes: Unit axis of each joint in its own frame, shape (7, 3).
-        tip_placement: Pose of ``tip_link`` in joint 7's child frame, shape (4, 4).
+        tip_placement: Pose of ``tip_link`` in joint 7's child frame, shape (4, 4)
+            (translation [m]).
         lower: Lower joint limits [rad], shape (7,) (-pi for a continuous joint).
         upper: Upper joint limits [rad], shape (7,) (pi for a continuous joint).
         link_mass: Mass of each moving body [kg], shape (7,): the child link of joint i
@@ -241,7 +242,7 @@ def chain_fk(chain: URDFChain, q: ArrayLike) -> NDArray[np.float64]:
         q: Joint values [rad], shape (..., 7).
 
     Returns:
-        Poses, shape (..., 4, 4).
+        Poses, shape (..., 4, 4) (translations [m]).
     """
     q = np.asarray(q, dtype=float)
     rot = _axis_rotations(chain.axes, q)

@@ -36,8 +36,9 @@ class PlaneArgs(NamedTuple):
     """An arm's constants for :func:`arm_plane` (see ``armangle.arm_plane.plane_args``).
 
     Attributes:
-        dh0_inv: Inverse of the pose of DH frame 0 in the arm's world frame, (4, 4).
-        tool_inv: Inverse of the tool transform, (4, 4).
+        dh0_inv: Inverse of the pose of DH frame 0 in the arm's world frame, (4, 4)
+            (translation [m]).
+        tool_inv: Inverse of the tool transform, (4, 4) (translation [m]).
         use_dh0, use_tool: Whether to apply them (False for identities).
         geom: (d_bs, d_se, d_ew, d_wt, min reach, max reach) [m], (6,).
         cos_alpha, sin_alpha: The DH twists' cosines and sines, (7,).
@@ -152,7 +153,8 @@ def _chain(theta, d, ca, sa, frames):
 
 @jit
 def dh_frames(theta, d, ca, sa):
-    """Poses of DH frames 0..7 in DH frame 0 for DH angles theta (n, 7): (n, 8, 4, 4)."""
+    """Poses of DH frames 0..7 in DH frame 0 for DH angles theta (n, 7) [rad] and DH
+    offsets d (7,) [m]: (n, 8, 4, 4) (translations [m])."""
     n = theta.shape[0]
     out = np.empty((n, 8, 4, 4))
     for i in range(n):
@@ -162,7 +164,8 @@ def dh_frames(theta, d, ca, sa):
 
 @jit
 def fk(theta, d, ca, sa, dh0, tool, use_dh0, use_tool):
-    """Tool poses ``dh0 @ T_07(theta) @ tool`` for DH angles theta (n, 7): (n, 4, 4)."""
+    """Tool poses ``dh0 @ T_07(theta) @ tool`` for DH angles theta (n, 7) [rad] and DH
+    offsets d (7,) [m]: (n, 4, 4) (translations [m])."""
     n = theta.shape[0]
     out = np.empty((n, 4, 4))
     frames = np.empty((8, 4, 4))
