@@ -15,7 +15,8 @@ POSE_TOL = 1e-10
 LIMIT_TOL = 1e-9
 
 
-def random_joints(arm: SRSArm, rng: np.random.Generator, n: int, near_limit_fraction: float = 0.3) -> NDArray[np.float64]:
+def random_joints(arm: SRSArm, rng: np.random.Generator, n: int,
+                  near_limit_fraction: float = 0.3) -> NDArray[np.float64]:
     """Uniform joints within the limits; a fraction has one to three joints put
     within 1e-3 rad of a limit (inside), so that the feasible sets have endpoints
     near the sampled psi."""

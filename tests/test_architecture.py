@@ -24,10 +24,12 @@ LAYERS = [
     "search", "baseline", "solver", "tracking",
     "__init__",
     "bench.common",
-    "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude", "plots.benchmark",
-    "plots.disturbance", "plots.feasible_sets", "plots.joint_curves", "plots.profile_types", "plots.regenerate",
+    "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",
+    "plots.benchmark", "plots.disturbance", "plots.feasible_sets", "plots.joint_curves",
+    "plots.profile_types", "plots.regenerate",
     "plots",
-    "bench.kinematics", "bench.dynamics", "bench.paper_disturbance", "bench.peers", "bench.solve_costs", "bench.run",
+    "bench.kinematics", "bench.dynamics", "bench.paper_disturbance", "bench.peers", "bench.solve_costs",
+    "bench.run",
     "bench",
     "cli",
 ]
@@ -125,7 +127,10 @@ def test_arm_side_does_not_import_casadi(name):
         assert not any(m.split(".")[0] == "casadi" for m in mods), f"{name} imports casadi"
 
 
-@pytest.mark.parametrize("name", [n for n in LAYERS if not n.startswith(("plots", "bench")) and n != "__init__"])
+LIBRARY = [n for n in LAYERS if not n.startswith(("plots", "bench")) and n != "__init__"]
+
+
+@pytest.mark.parametrize("name", LIBRARY)
 def test_no_any_in_public_signatures(name):
     """Public functions and methods of every library module are typed without Any."""
     module = importlib.import_module(f"armangle.{name}" if name else "armangle")

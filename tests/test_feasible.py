@@ -40,7 +40,8 @@ def _sample_check(arm, pose, gc, psi):
     if extra.any():
         ends = fs.intervals.ravel()
         dist = np.abs(np.mod(psi[extra][:, None] - ends + np.pi, 2 * np.pi) - np.pi).min(axis=1)
-        assert dist.max() <= STEP, f"GC {gc}: {fs} holds infeasible psi {np.degrees(psi[extra][dist > STEP][:5])}"
+        assert dist.max() <= STEP, (
+            f"GC {gc}: {fs} holds infeasible psi {np.degrees(psi[extra][dist > STEP][:5])}")
     # Every reported member, endpoints included, gives joints inside the limits.
     members = fs.grid(0.02)
     if members.size:
@@ -114,7 +115,7 @@ def test_binding_joints_are_at_their_limits(arm):
     checked = 0
     for pose in armangle.fk(arm, random_joints(arm, rng, 40)):
         for gc, fs in feasible_arm_angles_all(arm, pose).items():
-            for (lo, hi), (jl, jh) in zip(fs, fs.binding):
+            for (lo, hi), (jl, jh) in zip(fs, fs.binding, strict=True):
                 for psi, j in ((lo, jl), (hi, jh)):
                     if j == 0:
                         assert abs(abs(psi) - np.pi) < 1e-15
@@ -194,7 +195,8 @@ def test_feasible_arm_angles_type_and_repr():
     text = repr(fs)
     printed = [(float(a), float(b)) for a, b in re.findall(r"\[(-?[\d.]+), (-?[\d.]+)\]", text)]
     np.testing.assert_allclose(printed, np.degrees(pairs), atol=5e-4)
-    assert float(re.search(r"measure ([\d.]+) deg", text).group(1)) == pytest.approx(np.degrees(fs.measure), abs=5e-4)
+    measure = float(re.search(r"measure ([\d.]+) deg", text).group(1))
+    assert measure == pytest.approx(np.degrees(fs.measure), abs=5e-4)
     assert armangle.parse_gc(re.search(r"gc (\([+-,]+\))", text).group(1)) == fs.gc
 
 

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import GCS, presets
-from armangle import IKStatus
+from armangle import GCS, IKStatus, presets
 from armangle.kinematics import arm_angles_from_joints, ik, ik_all
 
 from .helpers import POSE_TOL, assert_poses_close, random_joints
@@ -28,7 +27,7 @@ def test_fk_matches_dh_product(arm):
     rng = np.random.default_rng(1)
     q = rng.uniform(-np.pi, np.pi, size=7)
     t = np.eye(4)
-    for theta, d, alpha in zip(q, arm.dh_d, armangle.dh.DH_ALPHA):
+    for theta, d, alpha in zip(q, arm.dh_d, armangle.dh.DH_ALPHA, strict=True):
         c, s, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
         t = t @ np.array([[c, -s * ca, s * sa, 0], [s, c * ca, -c * sa, 0], [0, sa, ca, d], [0, 0, 0, 1]])
     assert_poses_close(armangle.fk(arm, q), t, 1e-14)
@@ -177,7 +176,8 @@ def test_batch_reports_status_per_pose():
     pose[2, 0, 0] = np.nan
     pose[3, :3, :3] *= 1.01
     sol = ik_all(arm, pose, 0.3)
-    assert sol.status.tolist() == [IKStatus.OK, IKStatus.UNREACHABLE, IKStatus.NONFINITE, IKStatus.INVALID_ROTATION]
+    assert sol.status.tolist() == [IKStatus.OK, IKStatus.UNREACHABLE, IKStatus.NONFINITE,
+                                   IKStatus.INVALID_ROTATION]
     assert sol.valid[0].all() and not sol.valid[1:].any()
     assert np.isnan(sol.q[1:]).all() and np.isfinite(sol.q[0]).all()
     assert "reachable" in sol.reasons()[1] and "NaN" in sol.reasons()[2]
@@ -222,7 +222,8 @@ def test_dh_frames_end_in_fk_and_follow_the_dh_steps(arm):
     assert_poses_close(frames[:, 7], armangle.fk(arm, q), 1e-15)
     theta = arm.dh_from_joints(q)
     for i in range(7):
-        c, s_, ca_, sa = np.cos(theta[:, i]), np.sin(theta[:, i]), np.cos(armangle.dh.DH_ALPHA[i]), np.sin(armangle.dh.DH_ALPHA[i])
+        alpha = armangle.dh.DH_ALPHA[i]
+        c, s_, ca_, sa = np.cos(theta[:, i]), np.sin(theta[:, i]), np.cos(alpha), np.sin(alpha)
         step = np.zeros((5, 4, 4))
         step[:, 0] = np.stack([c, -s_ * ca_, s_ * sa, 0 * c], -1)
         step[:, 1] = np.stack([s_, c * ca_, -c * sa, 0 * c], -1)

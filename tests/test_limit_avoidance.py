@@ -10,7 +10,11 @@ import armangle
 from armangle import GCS, presets
 from armangle.feasible import feasible_arm_angles
 from armangle.kinematics import dh_rotations, ik
-from armangle.limit_avoidance import limit_avoidance_coefficients, limit_avoiding_arm_angle, limit_avoiding_arm_angles
+from armangle.limit_avoidance import (
+    limit_avoidance_coefficients,
+    limit_avoiding_arm_angle,
+    limit_avoiding_arm_angles,
+)
 
 from .helpers import random_joints
 

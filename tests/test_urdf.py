@@ -21,7 +21,6 @@ import armangle
 from armangle import NotSRSError, SRSArm, URDFError, urdf
 from armangle.kinematics import arm_angles_from_joints
 
-
 from .helpers import assert_poses_close
 
 IIWA_URDF = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
@@ -244,7 +243,8 @@ def test_unreadable_urdf(tmp_path) -> None:
 def test_inertials_match_pinocchio(pin_iiwa: tuple[pin.Model, pin.Data, int]) -> None:
     model, data, _ = pin_iiwa
     robot = armangle.space_robot_from_urdf(
-        IIWA_URDF, satellite_mass=500.0, satellite_inertia=np.diag([50.0, 60.0, 70.0]), mount=np.eye(4), tip_link=TIP
+        IIWA_URDF, satellite_mass=500.0, satellite_inertia=np.diag([50.0, 60.0, 70.0]), mount=np.eye(4),
+        tip_link=TIP,
     )
     arm = robot.arm
     np.testing.assert_allclose(robot.link_mass, [4, 4, 3, 2.7, 1.7, 1.8, 0.3])
