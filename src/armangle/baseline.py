@@ -61,7 +61,8 @@ class BaselineNLP(NamedTuple):
     Attributes:
         solver: ``casadi.nlpsol`` with IPOPT; parameters p = (vec(T_d) in the satellite
             frame [16], q_start [7], the robot's model parameters).
-        lbg, ubg: Constraint bounds (6 equalities, trace >= 1).
+        lbg: Lower constraint bounds (6 equalities, trace >= 1).
+        ubg: Upper constraint bounds.
         hessian: The Hessian mode.
         build_time: Seconds to build [s].
         constraints: casadi.Function q_f, p -> g, for checking a solution.

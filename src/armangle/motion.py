@@ -219,7 +219,9 @@ class ArrayOps(NamedTuple):
     Attributes:
         dot: Dot product of two vectors, keeping a trailing axis of length 1 for numpy.
         cross: Cross product.
-        sqrt, sin, cos: Elementwise functions.
+        sqrt: Elementwise square root.
+        sin: Elementwise sine.
+        cos: Elementwise cosine.
         where: ``where(condition, a, b)`` elementwise (``np.where``, ``casadi.if_else``).
     """
 

@@ -39,9 +39,11 @@ class PlaneArgs(NamedTuple):
         dh0_inv: Inverse of the pose of DH frame 0 in the arm's world frame, (4, 4)
             (translation [m]).
         tool_inv: Inverse of the tool transform, (4, 4) (translation [m]).
-        use_dh0, use_tool: Whether to apply them (False for identities).
+        use_dh0: Whether to apply ``dh0_inv`` (False for the identity).
+        use_tool: Whether to apply ``tool_inv`` (False for the identity).
         geom: (d_bs, d_se, d_ew, d_wt, min reach, max reach) [m], (6,).
-        cos_alpha, sin_alpha: The DH twists' cosines and sines, (7,).
+        cos_alpha: The DH twists' cosines, (7,).
+        sin_alpha: The DH twists' sines, (7,).
         orth_tol: Orthonormality tolerance of the pose check.
         reach_tol: Relative tolerance at the edge of the workspace.
     """

@@ -50,9 +50,11 @@ class LimitArgs(NamedTuple):
     Attributes:
         start: Start of each psi joint's arc [rad], (6,).
         width: Its width [rad], (6,).
-        cos_end, sin_end: Cosine and sine of both ends of each arc, (6, 2).
+        cos_end: Cosine of both ends of each arc, (6, 2).
+        sin_end: Sine of both ends of each arc, (6, 2).
         plain: Every arc lies within [-pi, pi] (a plain comparison is the arc test).
-        start4, width4: The elbow's arc [rad].
+        start4: Start of the elbow's arc [rad].
+        width4: Its width [rad].
     """
 
     start: NDArray[np.float64]
@@ -74,7 +76,8 @@ class FeasibleArrays(NamedTuple):
         singular: (n, 2, 8) algorithmic singular points per GC4 [rad], NaN-padded.
         theta4_ok: (n, 8) whether each GC's elbow angle is within its limits.
         order: (n, 2, 24) the boundaries of each GC4 in increasing order.
-        starts, ends: (n, 8) bit masks of the pieces that start and end an interval.
+        starts: (n, 8) bit masks of the pieces that start an interval.
+        ends: (n, 8) bit masks of the pieces that end an interval.
         count: (n, 8) number of intervals.
     """
 
