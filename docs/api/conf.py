@@ -44,6 +44,8 @@ extensions = [
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 napoleon_use_ivar = True
+# The field types are in the class signature; the fields' descriptions stay text.
+napoleon_attr_annotations = False
 
 # |delta_q| is the docstrings' name of the objective, the norm of the base attitude's
 # error quaternion's vector part (README); it renders as math, and reads as text in help().
