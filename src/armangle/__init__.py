@@ -8,7 +8,7 @@ The package is layered; each module imports only modules below it (README, Layou
 3. ``robots`` (the data: :class:`SRSArm`, :class:`SpaceRobot`, :class:`JointLimits`)
 4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``urdf_chain``, ``urdf``, ``presets``
 5. ``dynamics`` (the momentum model), ``disturbance`` (the objective in every form)
-6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solve``, ``tracking``
+6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solver``, ``tracking``
 7. ``cli``, ``plots``, ``bench``
 """
 
@@ -50,7 +50,7 @@ from .kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, 
 from .limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles
 from .motion import TrapezoidalProfile, error_quaternion
 from .robots import JointLimits, SpaceRobot, SRSArm
-from .solve import ArmAngleSolution, solve
+from .solver import ArmAngleSolution, solve
 from .tracking import TrackResult, interpolate_poses, track
 from .urdf import arm_from_urdf, space_robot_from_urdf
 from .validation import rotation_from_matrix

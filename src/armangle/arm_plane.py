@@ -27,14 +27,14 @@ are asked about.
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
-from typing import Any, NamedTuple
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .configurations import GC4_INDEX, TAN_FLIP
-from .dh import DH_COS_ALPHA, DH_SIN_ALPHA
+from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .kernels.plane import PlaneArgs
 from .kernels.plane import arm_plane as _arm_plane_kernel
 from .robots import SRSArm
@@ -160,8 +160,9 @@ def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
     return plane.coefficients[..., GC4_INDEX, :, :, :] * TAN_FLIP[:, :, None, None]
 
 
-def joint_angles(num: Any, den: Any, cos_sign2: Any, cos_sign6: Any, theta4: Any,
-                 atan2: Callable[[Any, Any], Any], acos: Callable[[Any], Any]) -> list[Any]:
+def joint_angles(num: Sequence[Expr] | NDArray[np.float64], den: Sequence[Expr] | NDArray[np.float64],
+                 cos_sign2: Expr, cos_sign6: Expr, theta4: Expr,
+                 atan2: Callable[[Expr, Expr], Expr], acos: Callable[[Expr], Expr]) -> list[Expr]:
     """DH angles theta_1..theta_7 from the evaluated numerators and denominators of the
     psi joints: the one formula of IK for every array library.
 

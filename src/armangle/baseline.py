@@ -163,7 +163,7 @@ def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineN
     qf = ca.SX.sym("q_end", 7)
     p = ca.SX.sym("p", 23 + N_PARAMETERS)
     target, q0, params = ca.reshape(p[:16], 4, 4), p[16:23], p[23:]
-    f = ca.sumsqr(make_disturbance_function(n_steps)(q0, qf, params)[1])
+    f = ca.sumsqr(make_disturbance_function(None, n_steps)(q0, qf, params)[1])
     eq, tr = _pose_residual(qf, target, params)
     g = ca.vertcat(eq, tr)
     opts = {

@@ -9,12 +9,16 @@ this one function, so the numeric and the symbolic chains cannot drift apart.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DH_ALPHA", "DH_COS_ALPHA", "DH_SIN_ALPHA", "dh_rotation"]
+__all__ = ["DH_ALPHA", "DH_COS_ALPHA", "DH_SIN_ALPHA", "Expr", "dh_rotation"]
+
+#: A value of the array-generic formulas: a float or a numpy array (at run time also a
+#: CasADi SX/MX expression, which the type check sees as untyped: pyproject.toml, mypy).
+Expr: TypeAlias = float | NDArray[np.float64]
 
 #: Standard-DH twist angles alpha_i of the SRS core [rad], shape (7,).
 DH_ALPHA: NDArray[np.float64] = np.array(
@@ -26,7 +30,7 @@ DH_COS_ALPHA: NDArray[np.float64] = np.cos(DH_ALPHA).round()
 DH_SIN_ALPHA: NDArray[np.float64] = np.sin(DH_ALPHA).round()
 
 
-def dh_rotation(c: Any, s: Any, cos_alpha: Any, sin_alpha: Any) -> tuple[tuple[Any, Any, Any], ...]:
+def dh_rotation(c: Expr, s: Expr, cos_alpha: Expr, sin_alpha: Expr) -> tuple[tuple[Expr, Expr, Expr], ...]:
     """Rows of ``Rz(theta) Rx(alpha)`` from ``c = cos(theta)``, ``s = sin(theta)`` and the
     twist's cosine and sine: a 3-tuple of 3-tuples of the argument's type (numpy arrays
     broadcast, CasADi expressions, or floats in compiled code)."""

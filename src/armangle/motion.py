@@ -36,10 +36,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from .dh import Expr
 
 __all__ = [
     "EXP_SERIES_BELOW",
@@ -225,12 +227,12 @@ class ArrayOps(NamedTuple):
         where: ``where(condition, a, b)`` elementwise (``np.where``, ``casadi.if_else``).
     """
 
-    dot: Callable[[Any, Any], Any]
-    cross: Callable[[Any, Any], Any]
-    sqrt: Callable[[Any], Any]
-    sin: Callable[[Any], Any]
-    cos: Callable[[Any], Any]
-    where: Callable[[Any, Any, Any], Any]
+    dot: Callable[[Expr, Expr], Expr]
+    cross: Callable[[Expr, Expr], Expr]
+    sqrt: Callable[[Expr], Expr]
+    sin: Callable[[Expr], Expr]
+    cos: Callable[[Expr], Expr]
+    where: Callable[[NDArray[np.bool_] | bool, Expr, Expr], Expr]
 
 
 #: :class:`ArrayOps` of numpy, on vectors along the last axis.
@@ -242,13 +244,13 @@ NUMPY_OPS = ArrayOps(lambda a, b: np.sum(a * b, axis=-1, keepdims=True), np.cros
 EXP_SERIES_BELOW = 1e-6
 
 
-def quaternion_product(wa: Any, va: Any, wb: Any, vb: Any, ops: ArrayOps) -> tuple[Any, Any]:
+def quaternion_product(wa: Expr, va: Expr, wb: Expr, vb: Expr, ops: ArrayOps) -> tuple[Expr, Expr]:
     """Hamilton product of quaternions given as (scalar, vector) parts, for any
     :class:`ArrayOps`: returns the parts ``(w, v)`` of ``(wa, va) (x) (wb, vb)``."""
     return wa * wb - ops.dot(va, vb), wa * vb + wb * va + ops.cross(va, vb)
 
 
-def quaternion_exp(phi: Any, ops: ArrayOps) -> tuple[Any, Any]:
+def quaternion_exp(phi: Expr, ops: ArrayOps) -> tuple[Expr, Expr]:
     """exp of a rotation vector phi [rad] as quaternion parts ``(w, v)``, for any
     :class:`ArrayOps`; the Taylor series of cos(x/2) and sin(x/2)/x below
     :data:`EXP_SERIES_BELOW` (in x^2) keeps it finite and smooth at phi = 0."""
@@ -329,7 +331,7 @@ def rpy_from_quaternion(q: ArrayLike) -> NDArray[np.float64]:
     return np.stack([roll, pitch, yaw], axis=-1)
 
 
-def _magnus_left(a1: Any, a2: Any, a3: Any, cross: Callable[[Any, Any], Any]) -> Any:
+def _magnus_left(a1: Expr, a2: Expr, a3: Expr, cross: Callable[[Expr, Expr], Expr]) -> Expr:
     """Omega of the left form from the scaled rates A_i = h w_i (module docstring)."""
     al1 = a2
     al2 = (np.sqrt(15.0) / 3.0) * (a3 - a1)
@@ -339,7 +341,7 @@ def _magnus_left(a1: Any, a2: Any, a3: Any, cross: Callable[[Any, Any], Any]) ->
     return al1 + al3 / 12.0 + (1.0 / 240.0) * cross(-20.0 * al1 - al3 + c1, al2 + c2)
 
 
-def magnus_generic(w1: Any, w2: Any, w3: Any, h: Any, ops: ArrayOps) -> Any:
+def magnus_generic(w1: Expr, w2: Expr, w3: Expr, h: Expr, ops: ArrayOps) -> Expr:
     """Rotation vector of one body-frame Magnus step for any :class:`ArrayOps` (numpy
     arrays of shape (..., 3), CasADi 3-vectors), from the body rates at the three nodes."""
     return -_magnus_left(-h * w1, -h * w2, -h * w3, ops.cross)
