@@ -23,6 +23,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -64,17 +65,18 @@ def _payload(base: armangle.SpaceRobot, k: int) -> armangle.SpaceRobot:
 
 def _urdf_robot() -> tuple[armangle.SpaceRobot, np.ndarray] | None:
     try:
-        import pybullet_data  # type: ignore[import-not-found]
+        import pybullet_data
     except ImportError:
         return None
     path = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
-    robot = armangle.space_robot_from_urdf(path, satellite_mass=400.0, satellite_inertia=np.diag([40.0, 50.0, 60.0]),
+    robot = armangle.space_robot_from_urdf(path, satellite_mass=400.0,
+                                           satellite_inertia=np.diag([40.0, 50.0, 60.0]),
                                            mount=np.eye(4), tip_link="lbr_iiwa_link_7")
     q = np.array([0.3, 0.6, -0.2, -1.1, 0.4, 0.7, 0.1])
     return robot, armangle.fk(robot.arm, q)
 
 
-def run(repeats: int = 30) -> dict[str, object]:
+def run(repeats: int = 30) -> dict[str, Any]:
     """The measurements of the module docstring."""
     robot = presets.zhou2015_space()
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
@@ -94,7 +96,7 @@ def run(repeats: int = 30) -> dict[str, object]:
         new = _payload(robot, k)
         objectives.append(armangle.solve(new, pose, q0).objective)
         firsts.append(time.perf_counter() - t)
-    out: dict[str, object] = {
+    out: dict[str, Any] = {
         "solve_s": stats(plain),
         "solve_margin_s": stats(margin),
         "margin_ratio": float(np.median(margin) / np.median(plain)),
@@ -105,7 +107,7 @@ def run(repeats: int = 30) -> dict[str, object]:
     urdf = _urdf_robot()
     if urdf is not None:
         t = time.perf_counter()
-        urdf_robot, urdf_pose = _urdf_robot()  # type: ignore[misc]
+        urdf_robot, urdf_pose = _urdf_robot() or urdf  # built again inside the timing
         armangle.solve(urdf_robot, urdf_pose, urdf_robot.arm.mid_range)
         out["urdf_first_solve_s"] = time.perf_counter() - t
     fresh = subprocess.run([sys.executable, "-c", _FRESH], capture_output=True, text=True, check=True)
@@ -122,16 +124,24 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
     args = parser.parse_args(argv)
     res = run(repeats=8 if args.quick else 30)
-    s, m, p = res["solve_s"], res["solve_margin_s"], res["new_payload_first_solve_s"]
-    md = "| quantity | median | target |\n|---|---|---|\n"
-    md += f"| solve, paper's example [ms] | {1e3 * s['median']:.2f} |  |\n"  # type: ignore[index]
-    md += f"| solve with margin={MARGIN} rad [ms] | {1e3 * m['median']:.2f} |  |\n"  # type: ignore[index]
-    md += f"| ratio margin / no margin | {res['margin_ratio']:.3f} | <= 1.2 |\n"
-    md += f"| new payload robot, first solve (structure compiled) [ms] | {1e3 * p['median']:.2f} | < 500 |\n"  # type: ignore[index]
+    s, m = res["solve_s"]["median"], res["solve_margin_s"]["median"]
+    p = res["new_payload_first_solve_s"]["median"]
+    rows = [
+        ("solve, paper's example [ms]", f"{1e3 * s:.2f}", ""),
+        (f"solve with margin={MARGIN} rad [ms]", f"{1e3 * m:.2f}", ""),
+        ("ratio margin / no margin", f"{res['margin_ratio']:.3f}", "<= 1.2"),
+        ("new payload robot, first solve (structure compiled) [ms]", f"{1e3 * p:.2f}", "< 500"),
+    ]
     if "urdf_first_solve_s" in res:
-        md += f"| URDF space robot (pybullet iiwa), first solve [ms] | {1e3 * res['urdf_first_solve_s']:.1f} | < 500 |\n"  # type: ignore[operator]
-    md += f"| fresh process: import armangle [s] | {res['fresh_process_import_s']:.2f} |  |\n"
-    md += f"| fresh process: first solve of a new robot (library from the disk cache) [s] | {res['fresh_process_first_solve_s']:.2f} |  |\n"
+        urdf_ms = f"{1e3 * res['urdf_first_solve_s']:.1f}"
+        rows.append(("URDF space robot (pybullet iiwa), first solve [ms]", urdf_ms, "< 500"))
+    rows += [
+        ("fresh process: import armangle [s]", f"{res['fresh_process_import_s']:.2f}", ""),
+        ("fresh process: first solve of a new robot (library from the disk cache) [s]",
+         f"{res['fresh_process_first_solve_s']:.2f}", ""),
+    ]
+    md = "| quantity | median | target |\n|---|---|---|\n"
+    md += "".join(f"| {a} | {b} | {c} |\n" for a, b, c in rows)
     write("solve_costs", res, md, args.out)
     print(md)
     return 0
