@@ -25,7 +25,8 @@ The forms:
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import threading
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -170,7 +171,9 @@ def make_disturbance_map(robot: SpaceRobot | None, n: int, n_steps: int = DEFAUL
     unless it is None."""
     key = ("disturbance_map", int(n), _check_steps(n_steps))
     if key not in _FUNCTIONS:
-        _FUNCTIONS[key] = make_disturbance_function(None, n_steps).map(int(n))
+        # params (input 2) is shared, not repeated: a repeated 119-vector costs ~2 us a column.
+        _FUNCTIONS[key] = make_disturbance_function(None, n_steps).map(f"attitude_disturbance_map_{int(n)}",
+                                                                       "serial", int(n), [2], [])
     return _FUNCTIONS[key] if robot is None else bind(_FUNCTIONS[key], robot)
 
 
@@ -230,7 +233,7 @@ def attitude_history(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, *,
     h = np.diff(grid)
     t_nodes = (grid[:-1, None] + h[:, None] * GAUSS_NODES[None, :]).ravel()
     traj = joint_trajectory(q0, qf, t_nodes, profile)
-    rate = make_satellite_rate_function().map(t_nodes.size)
+    rate = make_satellite_rate_function().map("rate_map", "serial", t_nodes.size, [2], [])  # params shared
     w = np.asarray(rate(traj.q.T, traj.dq.T, model_parameters(robot))).T.reshape(-1, GAUSS_NODES.size, 3)
     steps = quaternion_from_rotation_vector(magnus_step_vector(w, h))
     quats = np.empty((grid.size, 4))
@@ -330,8 +333,43 @@ def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
                 _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
         # Serial: on this 2-core machine CasADi's "thread" map of these small functions
         # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
-        _FUNCTIONS[key] = _FUNCTIONS[ckey].map(size)
+        # q_start and params (inputs 5, 6) are shared, not repeated per column: a repeated
+        # 119-vector costs ~2 us a column, as much as the 2-step objective itself.
+        _FUNCTIONS[key] = _FUNCTIONS[ckey].map(f"arm_angle_map_{size}", "serial", size, [5, 6], [])
     return _FUNCTIONS[key]
+
+
+class _Buffers(threading.local):
+    """Per thread: the zero-copy evaluation buffer of each mapped objective, with its
+    output arrays (``casadi.Function.buffer``: no numpy-to-DM conversion, which cost ~0.1 us
+    an entry, 0.8 ms for a grid's coefficient block)."""
+
+    def __init__(self) -> None:
+        # (the casadi.FunctionBuffer, its evaluation callable, the output arrays)
+        self.by_key: dict[tuple[object, ...], tuple[Any, Any, list[NDArray[np.float64]]]] = {}
+
+
+_BUFFERS = _Buffers()
+
+
+def _evaluate(n_steps: int, derivative: bool, size: int,
+              inputs: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """The mapped objective of ``size`` columns at ``inputs`` (contiguous float64 arrays in
+    the inputs' column-major layout), through a per-thread buffer; copies of the outputs."""
+    key = (int(n_steps), bool(derivative), int(size), compiling_enabled())
+    entry = _BUFFERS.by_key.get(key)
+    if entry is None:
+        fun = _mapped(n_steps, derivative, size)
+        buf, trigger = fun.buffer()
+        outs = [np.empty(size) for _ in range(fun.n_out())]
+        for i, o in enumerate(outs):
+            buf.set_res(i, o.data)
+        entry = _BUFFERS.by_key[key] = (buf, trigger, outs)
+    buf, trigger, outs = entry
+    for i, a in enumerate(inputs):
+        buf.set_arg(i, a.data)
+    trigger()
+    return [o.copy() for o in outs]
 
 
 class ArmAngleObjective:
@@ -357,6 +395,7 @@ class ArmAngleObjective:
                  limits: JointLimits | None = None) -> None:
         self.robot, self.q_start, self.limits = robot, q_start, limits
         self.params = model_parameters(robot)
+        self.q_start_flat = np.ascontiguousarray(q_start, dtype=float)
         self.coef = joint_coefficients(plane)  # (8, 6, 2, 3)
         # Column-major flattening of (6, 6): column j of reshape(coef, 6, 6) is joint j.
         self.coef_flat = self.coef.reshape(8, 6, 6).transpose(0, 2, 1).reshape(8, 36, order="F")
@@ -397,9 +436,10 @@ class ArmAngleObjective:
         else:
             th = self.theta(psi_p, gci_p)
             qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th
-        out = _mapped(n_steps, derivative, size)(
-            psi_p[None, :], self.coef_flat[gci_p].T, COS_SIGN[gci_p][:, [1, 4]].T,
-            self.theta4[gci_p][None, :], qoff.T, self.q_start, self.params)
-        if derivative:
-            return np.asarray(out[0]).ravel()[:n], np.asarray(out[1]).ravel()[:n]
-        return (np.asarray(out).ravel()[:n],)
+        # Every input as a contiguous float64 array whose memory is the input's column-major
+        # layout: (size, k) in C order is (k, size) column-major.
+        inputs = [psi_p, np.ascontiguousarray(self.coef_flat[gci_p]),
+                  np.ascontiguousarray(COS_SIGN[gci_p][:, [1, 4]]), np.ascontiguousarray(self.theta4[gci_p]),
+                  np.ascontiguousarray(qoff, dtype=float), self.q_start_flat, self.params]
+        out = _evaluate(n_steps, derivative, size, inputs)
+        return tuple(o[:n] for o in out)

@@ -219,22 +219,41 @@ def local_extrema(ev: ArmAngleObjective, grid: Grid, xtol: float,
     head = np.flatnonzero(first & ~last & (f < right))  # f rises from the interval's start
     tail = np.flatnonzero(last & ~first & (f < left))  # f rises into the interval's end
     psi = grid.psi
-    a = np.concatenate([psi[i - 1], psi[head], psi[tail - 1]])
-    b = np.concatenate([psi[i + 1], psi[head + 1], psi[tail]])
-    m = np.concatenate([i, head, tail])
-    if not m.size:
-        return m, np.empty(0), 0
-    # First iterate: the vertex of the parabola through the three samples of an interior
-    # bracket, the cell's midpoint for an end cell.
+    # Derivatives at the interior brackets' ends and first iterates (the vertex of the
+    # parabola through the three samples), and at the end of every end cell, in one call.
     fa, fm, fb = f[i - 1], f[i], f[i + 1]
     den = fa - 2 * fm + fb
     h = psi[i] - psi[i - 1]
     shift = np.where(den > 0, 0.5 * h * (fa - fb) / np.where(den > 0, den, 1.0), 0.0)
-    x0 = np.concatenate([np.clip(psi[i] + shift, psi[i - 1] + 0.25 * h, psi[i + 1] - 0.25 * h),
-                         0.5 * (a[i.size:] + b[i.size:])])
-    k = grid.gci[m]
-    deriv = sign * ev(np.concatenate([a, b, x0]), np.concatenate([k, k, k]), REFINE_STEPS, True)[1]
-    da, db, dx = np.split(deriv, 3)
+    x_in = np.clip(psi[i] + shift, psi[i - 1] + 0.25 * h, psi[i + 1] - 0.25 * h)
+    ends = np.concatenate([head, tail])
+    k_in, k_end = grid.gci[i], grid.gci[ends]
+    deriv = sign * ev(np.concatenate([psi[i - 1], psi[i + 1], x_in, psi[ends]]),
+                      np.concatenate([k_in, k_in, k_in, k_end]), REFINE_STEPS, True)[1]
+    da_in, db_in, dx_in, d_end = np.split(deriv, np.cumsum([i.size, i.size, i.size]))
+    # An end cell can hold an extremum only where the slope at the end points into the
+    # interval; only those cells get their other side and a first iterate evaluated.
+    inward = np.r_[d_end[:head.size] < 0, d_end[head.size:] > 0]
+    cells = ends[inward]
+    is_head = np.r_[np.ones(head.size, bool), np.zeros(tail.size, bool)][inward]
+    a_c = np.where(is_head, psi[cells], psi[cells - 1])
+    b_c = np.where(is_head, psi[np.minimum(cells + 1, psi.size - 1)], psi[cells])
+    x_c = 0.5 * (a_c + b_c)
+    other = np.where(is_head, b_c, a_c)
+    k_c = grid.gci[cells]
+    d2 = sign * ev(np.concatenate([other, x_c]), np.concatenate([k_c, k_c]), REFINE_STEPS, True)[1]
+    d_other, dx_c = np.split(d2, 2)
+    d_at_end = d_end[inward]
+    m = np.concatenate([i, cells])
+    k = np.concatenate([k_in, k_c])
+    a = np.concatenate([psi[i - 1], a_c])
+    b = np.concatenate([psi[i + 1], b_c])
+    x0 = np.concatenate([x_in, x_c])
+    da = np.concatenate([da_in, np.where(is_head, d_at_end, d_other)])
+    db = np.concatenate([db_in, np.where(is_head, d_other, d_at_end)])
+    dx = np.concatenate([dx_in, dx_c])
+    if not m.size:
+        return m, np.empty(0), 0
     bracketed = (da < 0) & (db > 0)
     # Without a sign change an interior extremum sits at its grid sample (keep the
     # sample), and an end cell holds none (its end is a candidate of its own).
