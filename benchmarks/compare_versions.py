@@ -4,7 +4,8 @@
 e.g. ``git worktree add /tmp/v01 <commit>``). Each round runs one fresh process per version,
 alternating, so that the machine's drift hits both alike; each process warms up (compiles
 or loads its native code), then times ``solve`` on the paper's example without and with
-``margin=0.01`` and the first solve of a new robot (a 25 kg payload on link 7). Medians over
+``margin=0.01`` and the first solve of a new robot (a payload of a random 25-26 kg on link 7, so that no on-disk
+cache of a version that compiles per robot can hold it). Medians over
 rounds and repeats are written to benchmarks/results/compare_versions.md (and .json).
 """
 
@@ -42,8 +43,10 @@ for _ in range({n}):
     armangle.solve(robot, pose, q_start, margin=0.01)
     margin.append(time.perf_counter() - t)
 com = robot.link_com.copy(); com[6] += (0.0, 0.05, 0.1)
+# A payload never seen before (its mass drawn at random), so no cache can know it.
+payload = 25.0 + np.random.default_rng().uniform(0.0, 1.0)
 t = time.perf_counter()
-new = robot.replace(link_mass=robot.link_mass + np.r_[np.zeros(6), 25.0], link_com=com)
+new = robot.replace(link_mass=robot.link_mass + np.r_[np.zeros(6), payload], link_com=com)
 objective = armangle.solve(new, pose, q_start).objective
 first = time.perf_counter() - t
 print(json.dumps({{"plain": plain, "margin": margin, "first_new_robot": first,
@@ -95,7 +98,8 @@ def main() -> int:
     ratio_o, ratio_t = o["solve_margin_ms"] / o["solve_ms"], t["solve_margin_ms"] / t["solve_ms"]
     md += f"| margin / no margin | {ratio_o:.3g} | {ratio_t:.3g} | |\n"
     md += f"| objective (paper's example) | {o['objective']:.12g} | {t['objective']:.12g} | |\n"
-    md += f"| objective (new robot) | {o['new_robot_objective']:.12g} | {t['new_robot_objective']:.12g} | |\n"
+    md += "| objective (new robot, different random payloads) | "
+    md += f"{o['new_robot_objective']:.6g} | {t['new_robot_objective']:.6g} | |\n"
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "compare_versions.json").write_text(json.dumps({"summary": summary, "runs": runs}, indent=1))
     (args.out / "compare_versions.md").write_text(md)
