@@ -4,9 +4,10 @@
 e.g. ``git worktree add /tmp/v01 <commit>``). Each round runs one fresh process per version,
 alternating, so that the machine's drift hits both alike; each process warms up (compiles
 or loads its native code), then times ``solve`` on the paper's example without and with
-``margin=0.01`` and the first solve of a new robot (a payload of a random 25-26 kg on link 7, so that no on-disk
-cache of a version that compiles per robot can hold it). Medians over
-rounds and repeats are written to benchmarks/results/compare_versions.md (and .json).
+``margin=0.01`` and the first solve of a new robot (a payload of a random 25-26 kg on
+link 7, so that no on-disk cache of a version that compiles per robot can hold it).
+Medians over rounds and repeats are written to benchmarks/results/compare_versions.md
+(and .json).
 """
 
 from __future__ import annotations
