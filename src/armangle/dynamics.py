@@ -37,6 +37,7 @@ solved by its adjugate).
 
 from __future__ import annotations
 
+import weakref
 from typing import NamedTuple
 
 import casadi as ca
@@ -80,6 +81,7 @@ PARAMETER_LAYOUT: tuple[tuple[str, int], ...] = (
 #: Length of the parameter vector.
 N_PARAMETERS = sum(n for _, n in PARAMETER_LAYOUT)
 _SYM = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+_PARAMETERS: weakref.WeakKeyDictionary[SpaceRobot, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 
 
 def _sym6(m: NDArray[np.float64]) -> list[float]:
@@ -88,13 +90,17 @@ def _sym6(m: NDArray[np.float64]) -> list[float]:
 
 def model_parameters(robot: SpaceRobot) -> NDArray[np.float64]:
     """The robot's numbers as the ``params`` input of every function here, shape
-    (:data:`N_PARAMETERS`,), in the order of :data:`PARAMETER_LAYOUT`.
+    (:data:`N_PARAMETERS`,), in the order of :data:`PARAMETER_LAYOUT` (read-only, cached
+    per robot).
 
     Raises:
         TypeError: ``robot`` is not a :class:`~armangle.robots.SpaceRobot`.
     """
     if not isinstance(robot, SpaceRobot):
         raise TypeError(f"robot must be a SpaceRobot, got {type(robot).__name__}")
+    cached = _PARAMETERS.get(robot)
+    if cached is not None:
+        return cached
     arm = robot.arm
     dh0, tool = robot.dh0_in_satellite, arm.tool_transform
     parts = [
@@ -105,7 +111,10 @@ def model_parameters(robot: SpaceRobot) -> NDArray[np.float64]:
         np.concatenate([_sym6(i) for i in robot.link_inertia]),
         [robot.satellite_mass], _sym6(robot.satellite_inertia),
     ]
-    return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
+    out = np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
+    out.setflags(write=False)
+    _PARAMETERS[robot] = out  # a SpaceRobot is frozen and hashes by identity
+    return out
 
 
 class _Params(NamedTuple):
