@@ -14,10 +14,12 @@ The pose constraint is 6 equalities and one inequality:
 * :math:`\mathrm{tr}(E) \ge 1` removes the 180-degree roots (the trace is 3 at zero
   error, -1 at 180 degrees, and 1 at 90 degrees).
 
-The problem is built once per Hessian mode and integrator steps for every robot, with
-the target pose, the start joints and the robot's numbers
-(:func:`armangle.dynamics.model_parameters`) as NLP parameters (:func:`build_nlp`), so
-that timing a solve (:func:`solve_nlp`) measures IPOPT, not graph construction. The CasADi
+The problem is built once per Hessian mode and integrator steps, with the target pose
+and the start joints as NLP parameters (:func:`build_nlp`), so that timing a solve
+(:func:`solve_nlp`) measures IPOPT, not graph construction. It is built either for every
+robot (the robot's numbers, :func:`armangle.dynamics.model_parameters`, are parameters too)
+or for one robot, whose numbers are then folded into the graph as constants: the faster
+problem, which :func:`ipopt_full` uses, so that the baseline is measured at its best. The CasADi
 graph is expanded to SX (``expand=True``). Two Hessian modes: ``"exact"`` (CasADi's
 exact Hessian of the Lagrangian) and ``"limited-memory"`` (IPOPT's L-BFGS).
 """
@@ -25,6 +27,7 @@ exact Hessian of the Lagrangian) and ``"limited-memory"`` (IPOPT's L-BFGS).
 from __future__ import annotations
 
 import time
+import weakref
 from typing import NamedTuple
 
 import casadi as ca
@@ -60,12 +63,16 @@ class BaselineNLP(NamedTuple):
 
     Attributes:
         solver: ``casadi.nlpsol`` with IPOPT; parameters p = (vec(T_d) in the satellite
-            frame [16], q_start [7], the robot's model parameters).
+            frame [16], q_start [7] [rad], and unless specialized the robot's model
+            parameters).
         lbg: Lower constraint bounds (6 equalities, trace >= 1).
         ubg: Upper constraint bounds.
         hessian: The Hessian mode.
         build_time: Seconds to build [s].
         constraints: casadi.Function q_f, p -> g, for checking a solution.
+        specialized: The robot's numbers are constants of the problem (built for one
+            robot), not parameters.
+        n_steps: Integrator steps of the objective.
     """
 
     solver: ca.Function
@@ -74,6 +81,8 @@ class BaselineNLP(NamedTuple):
     hessian: str
     build_time: float
     constraints: ca.Function
+    specialized: bool = False
+    n_steps: int = DEFAULT_STEPS
 
 
 class StartResult(NamedTuple):
@@ -145,24 +154,39 @@ def _pose_residual(q: ca.SX, target: ca.SX, params: ca.SX) -> tuple[ca.SX, ca.SX
 
 
 _NLPS: dict[tuple[str, int], BaselineNLP] = {}
+_ROBOT_NLPS: weakref.WeakKeyDictionary[SpaceRobot, dict[tuple[str, int], BaselineNLP]] = weakref.WeakKeyDictionary()
 
 
-def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineNLP:
-    """Build (once per Hessian mode and steps, for every robot; cached) the full-joint NLP.
+def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS, robot: SpaceRobot | None = None) -> BaselineNLP:
+    """Build (cached) the full-joint NLP.
+
+    Without ``robot`` the problem serves every robot: its numbers are NLP parameters. With
+    ``robot`` they are substituted as constants before IPOPT's functions are made, so
+    that CasADi folds them (zero centres-of-mass components, diagonal inertias, identity
+    mounts drop out of the graph): the fastest baseline for that robot, which is what
+    :func:`ipopt_full` and the benchmark run against.
 
     Args:
         hessian: "exact" or "limited-memory".
         n_steps: Integrator steps of the objective (same default as the arm-angle method).
+        robot: The robot to specialize for, or None.
     """
     if hessian not in HESSIAN_MODES:
         raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {hessian!r}")
     key = (hessian, int(n_steps))
-    if key in _NLPS:
-        return _NLPS[key]
+    cache = _NLPS if robot is None else _ROBOT_NLPS.setdefault(robot, {})
+    if key in cache:
+        return cache[key]
     t0 = time.perf_counter()
     qf = ca.SX.sym("q_end", 7)
-    p = ca.SX.sym("p", 23 + N_PARAMETERS)
-    target, q0, params = ca.reshape(p[:16], 4, 4), p[16:23], p[23:]
+    p = ca.SX.sym("p", 23)
+    target, q0 = ca.reshape(p[:16], 4, 4), p[16:23]
+    if robot is None:
+        params = ca.SX.sym("params", N_PARAMETERS)
+        p_all = ca.vertcat(p, params)
+    else:  # the numbers enter the calls as constants, and the expanded graph folds them
+        params = ca.DM(model_parameters(robot))
+        p_all = p
     f = ca.sumsqr(make_disturbance_function(None, n_steps)(q0, qf, params)[1])
     eq, tr = _pose_residual(qf, target, params)
     g = ca.vertcat(eq, tr)
@@ -178,22 +202,26 @@ def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS) -> BaselineN
     if hessian == "limited-memory":
         opts["ipopt.hessian_approximation"] = "limited-memory"
     solver = ca.nlpsol(f"armangle_baseline_{hessian.replace('-', '_')}", "ipopt",
-                       {"x": qf, "p": p, "f": f, "g": g}, opts)
+                       {"x": qf, "p": p_all, "f": f, "g": g}, opts)
     nlp = BaselineNLP(
         solver,
         np.r_[np.zeros(6), 1.0],
         np.r_[np.zeros(6), np.inf],
         hessian,
         time.perf_counter() - t0,
-        ca.Function("baseline_constraints", [qf, p], [g], ["q_end", "p"], ["g"]),
+        ca.Function("baseline_constraints", [qf, p_all], [g], ["q_end", "p"], ["g"]),
+        robot is not None,
+        int(n_steps),
     )
-    _NLPS[key] = nlp
+    cache[key] = nlp
     return nlp
 
 
-def _params(robot: SpaceRobot, pose: NDArray[np.float64],
-            q_start: NDArray[np.float64]) -> NDArray[np.float64]:
+def _params(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+            specialized: bool = False) -> NDArray[np.float64]:
     target = robot.mount @ pose  # the pose is given in the arm's world frame
+    if specialized:
+        return np.r_[target.ravel(order="F"), q_start]
     return np.r_[target.ravel(order="F"), q_start, model_parameters(robot)]
 
 
@@ -213,7 +241,9 @@ def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q_
               initial_guess: NDArray[np.float64], limits: JointLimits | None = None) -> StartResult:
     """One IPOPT solve from ``initial_guess`` within ``limits`` (default the arm's); the
     constraint violation is checked independently of IPOPT's report."""
-    p = _params(robot, pose, q_start)
+    if nlp.specialized and build_nlp(nlp.hessian, nlp.n_steps, robot) is not nlp:
+        raise ValueError("this NLP was specialized for another robot; build_nlp(..., robot=robot)")
+    p = _params(robot, pose, q_start, nlp.specialized)
     lim = robot.arm.joint_limits if limits is None else limits
     t0 = time.perf_counter()
     sol = nlp.solver(x0=initial_guess, p=p, lbx=lim.lower, ubx=lim.upper, lbg=nlp.lbg, ubg=nlp.ubg)
@@ -270,7 +300,7 @@ def ipopt_full(
                    else np.empty((0, 7)))
     else:
         guesses = check_joints(initial_guesses, "initial_guesses").reshape(-1, 7)
-    nlp = build_nlp(hessian, n_steps)
+    nlp = build_nlp(hessian, n_steps, robot)
     runs: list[StartResult] = []
     best, best_f = -1, np.inf
     for x0 in np.vstack([q0[None, :], guesses]):

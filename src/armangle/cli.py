@@ -187,7 +187,7 @@ def _paper_report(n_guesses: int, repeats: int) -> dict[str, Any]:
     rng = np.random.default_rng(2015)
     guesses = rng.uniform(arm.lower, arm.upper, size=(n_guesses, 7))
     for mode in HESSIAN_MODES:
-        build_nlp(mode)
+        build_nlp(mode, robot=robot)
         res = ipopt_full(robot, pose, q0, guesses, hessian=mode)
         first = res.runs[0]
         reach = res.time_to(best.objective + 1e-6)

@@ -240,7 +240,7 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     poses = [presets.zhou2015_target()] + list(
         fk(robot.arm, rng.uniform(robot.arm.lower, robot.arm.upper, size=(args.tasks, 7)))
     )
-    build = {m: build_nlp(m).build_time for m in HESSIAN_MODES}
+    build = {m: build_nlp(m, robot=robot).build_time for m in HESSIAN_MODES}
     solve(robot, poses[0], q_start)  # build and cache the arm-angle objective before timing
     rows, t0 = [], time.perf_counter()
     for i, pose in enumerate(poses):
