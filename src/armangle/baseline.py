@@ -154,10 +154,12 @@ def _pose_residual(q: ca.SX, target: ca.SX, params: ca.SX) -> tuple[ca.SX, ca.SX
 
 
 _NLPS: dict[tuple[str, int], BaselineNLP] = {}
-_ROBOT_NLPS: weakref.WeakKeyDictionary[SpaceRobot, dict[tuple[str, int], BaselineNLP]] = weakref.WeakKeyDictionary()
+_ROBOT_NLPS: weakref.WeakKeyDictionary[SpaceRobot, dict[tuple[str, int], BaselineNLP]] = (
+    weakref.WeakKeyDictionary())
 
 
-def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS, robot: SpaceRobot | None = None) -> BaselineNLP:
+def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS,
+              robot: SpaceRobot | None = None) -> BaselineNLP:
     """Build (cached) the full-joint NLP.
 
     Without ``robot`` the problem serves every robot: its numbers are NLP parameters. With
