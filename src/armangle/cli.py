@@ -246,7 +246,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     print(f"{'|delta_q| at psi_opt':24}{o['delta_q']:<{w}.4f}{pap['delta_q']}")
     print(f"{'|delta_q|, GC +++ opt':24}{o3['delta_q']:<{w}.4f}{pap['delta_q']}")
     print(f"{'|delta_q| at ' + str(pap['psi_opt_deg']):24}{pp['delta_q']:<{w}.4f}{pap['delta_q']}")
-    print(f"{'satellite attitude [deg]':24}{fmt(o['attitude_rpy_deg']) + ' rpy':{w}}"
+    print(f"{'satellite rpy [deg]':24}{fmt(o['attitude_rpy_deg']):{w}}"
           f"{fmt(pap['attitude_deg'])} (convention unstated)")
     t = rep["arm_angle_time_s"]
     t_txt = f"{1e3 * t:.1f} ms (median of {args.repeats})"
