@@ -15,11 +15,12 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: The modules bottom-up: each may import only modules before it in this list
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
-    "configurations", "exceptions", "intervals", "dh", "motion",
+    "exceptions", "configurations", "intervals", "dh", "motion",
     "kernels.plane", "kernels.sweep", "kernels",
     "validation",
     "robots",
-    "arm_plane", "kinematics", "feasible", "limit_avoidance", "urdf_chain", "urdf", "presets",
+    "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "urdf_chain", "urdf",
+    "presets",
     "native", "dynamics", "disturbance",
     "search", "baseline", "solver", "tracking",
     "__init__",

@@ -159,6 +159,23 @@ def test_bench_help_is_the_benchmarks(capsys):
     assert "--quick" in out and "--out" in out and "--tasks" in out and "--guesses" in out
 
 
+def test_bench_default_output_is_never_the_checkouts(tmp_path, monkeypatch):
+    """Without --out, armangle bench writes ./armangle-bench/ where it runs, never the
+    committed benchmarks/results/ of a checkout (only benchmarks/run.py writes there)."""
+    import armangle.bench.run as bench_run
+
+    seen = {}
+
+    def fake_main(argv, default_out=None):
+        seen.update(argv=argv, default_out=default_out)
+        return 0
+
+    monkeypatch.setattr(bench_run, "main", fake_main)
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "--tasks", "3"]) == 0
+    assert seen == {"argv": ["--tasks", "3"], "default_out": tmp_path / "armangle-bench"}
+
+
 @pytest.mark.slow
 def test_bench_quick_writes_results(tmp_path, capsys):
     """armangle bench passes its options through to armangle.bench.run (smoke mode)."""
@@ -186,3 +203,24 @@ def test_bench_quick_writes_results(tmp_path, capsys):
     sol = armangle.solve(robot, presets.zhou2015_target(), presets.zhou2015_q_start())
     np.testing.assert_allclose(paper["objective"], sol.objective, atol=1e-12)
     assert "| quantity |" in (tmp_path / "benchmark.md").read_text()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["paper", "--guesses", "-1"], "at least 0"),
+        (["paper", "--repeats", "0"], "at least 1"),
+        (["ik", "--xyz", "0.5", "0", "0.5", "--quat", "0", "0", "0", "0"], "non-zero quaternion"),
+        (["ik", "--model", "iiwa14"], "without a default pose"),
+        (["figures", "--out", "/proc/armangle-cannot-write-here"], "cannot write the figures"),
+    ],
+)
+def test_bad_arguments_exit_with_status_2(argv, message, capsys):
+    """Every bad argument is one line on stderr and exit status 2 (argparse's and ours)."""
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse exits itself
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1]

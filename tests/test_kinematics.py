@@ -154,9 +154,12 @@ def test_unreachable_single_raises_with_distance():
     arm = presets.iiwa14()
     pose = np.eye(4)
     pose[:3, 3] = (2.0, 0.0, 0.5)
-    with pytest.raises(armangle.UnreachablePoseError, match=r"distance .* outside .*\[0\.02, 0\.82\]") as err:
+    message = r"distance 2\.0000\d+ m is outside .* by 1\.18 m"
+    with pytest.raises(armangle.UnreachablePoseError, match=message) as err:
         ik(arm, pose, 0.0)
     assert err.value.distance > 1.5 and err.value.reach == pytest.approx((0.02, 0.82))
+    # The numbers are printed in full, so a miss of 1e-13 at the edge can be seen.
+    assert repr(err.value.reach[1]) in str(err.value)
 
 
 def test_unreachable_too_close():
@@ -205,9 +208,9 @@ def test_shape_errors():
         ik(arm, np.eye(3), 0.0)
     with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 7\)"):
         armangle.fk(arm, np.zeros(6))
-    with pytest.raises(armangle.ShapeError, match="broadcastable"):
+    with pytest.raises(armangle.ShapeError, match="broadcasting against the pose batch"):
         ik(arm, np.broadcast_to(armangle.fk(arm, arm.mid_range), (3, 4, 4)), np.zeros(4))
-    with pytest.raises(ValueError, match="gc must be"):
+    with pytest.raises(ValueError, match="each \\+1 or -1"):
         ik(arm, armangle.fk(arm, arm.mid_range), 0.0, gc=(1, 0, 1))
     with pytest.raises(armangle.NonFiniteInputError, match="arm_angle"):
         ik(arm, armangle.fk(arm, arm.mid_range), np.nan)

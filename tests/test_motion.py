@@ -93,7 +93,8 @@ def test_joint_trajectory_is_the_straight_line() -> None:
 
 @pytest.mark.parametrize(
     ("args", "match"),
-    [((20.0, 12.0, 9.0), "exceeds"), ((0.0, 0.0, 0.0), "positive"), ((20.0, -1.0, 3.0), "non-negative")],
+    [((20.0, 12.0, 9.0), "at most the duration"), ((0.0, 0.0, 0.0), "positive"),
+     ((20.0, -1.0, 3.0), "non-negative")],
 )
 def test_profile_rejects_impossible_timing(args: tuple, match: str) -> None:
     with pytest.raises(ValueError, match=match):

@@ -265,7 +265,7 @@ def test_attitude_sets_edge_bounds(robot):
     tight, _ = attitude_sets(ev, feasible, 0.0, GRID_STEP, XTOL, DEFAULT_STEPS)
     assert all(s.is_empty for s in tight.values())
     for bad in (-0.1, np.nan):
-        with pytest.raises(ValueError, match="attitude bound"):
+        with pytest.raises(ValueError, match="attitude_bound"):
             attitude_sets(ev, feasible, bad, GRID_STEP, XTOL, DEFAULT_STEPS)
 
 

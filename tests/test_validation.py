@@ -47,9 +47,10 @@ def test_pose_defects_per_pose():
     pose[3, :3, 0] *= -1  # a reflection: det = -1
     pose[4, 3, 0] = 1e-3  # not a rigid transform's bottom row
     pose[5, 0, 0] += 0.5 * ORTHONORMAL_TOL  # within the tolerance
-    nonfinite, bad, dev = pose_defects(pose)
-    assert nonfinite.tolist() == [False, True, False, False, False, False]
-    assert bad.tolist() == [False, False, True, True, True, False]
+    status, dev = pose_defects(pose)
+    S = armangle.IKStatus
+    assert status.tolist() == [S.OK, S.NONFINITE, S.INVALID_ROTATION, S.INVALID_ROTATION,
+                               S.INVALID_LAST_ROW, S.OK]
     assert dev[2] == pytest.approx(1.01**2 - 1, rel=1e-12)
     assert dev[1] == 0.0 and dev[0] < 1e-15
 

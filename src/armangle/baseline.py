@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .disturbance import DEFAULT_STEPS, make_disturbance_function
 from .dynamics import N_PARAMETERS, make_kinematics_function, model_parameters
+from .exceptions import InvalidArgumentError, ShapeError
 from .robots import JointLimits, SpaceRobot
 from .validation import check_joints, check_pose, raise_for_pose
 
@@ -174,7 +175,7 @@ def build_nlp(hessian: str = "exact", n_steps: int = DEFAULT_STEPS,
         robot: The robot to specialize for, or None.
     """
     if hessian not in HESSIAN_MODES:
-        raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {hessian!r}")
+        raise InvalidArgumentError("hessian", hessian, f"one of {HESSIAN_MODES}")
     key = (hessian, int(n_steps))
     cache = _NLPS if robot is None else _ROBOT_NLPS.setdefault(robot, {})
     if key in cache:
@@ -244,7 +245,7 @@ def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q_
     """One IPOPT solve from ``initial_guess`` within ``limits`` (default the arm's); the
     constraint violation is checked independently of IPOPT's report."""
     if nlp.specialized and build_nlp(nlp.hessian, nlp.n_steps, robot) is not nlp:
-        raise ValueError("this NLP was specialized for another robot; build_nlp(..., robot=robot)")
+        raise InvalidArgumentError("nlp", "specialized for another robot", "build_nlp(..., robot=robot)")
     p = _params(robot, pose, q_start, nlp.specialized)
     lim = robot.arm.joint_limits if limits is None else limits
     t0 = time.perf_counter()
@@ -290,14 +291,14 @@ def ipopt_full(
     """
     pose = check_pose(pose)
     if pose.shape != (4, 4):
-        raise ValueError(f"pose must have shape (4, 4), got {pose.shape}")
+        raise ShapeError("pose", pose.shape, "(4, 4)")
     raise_for_pose(pose)
     q0 = check_joints(q_start, "q_start")
     arm = robot.arm
     if isinstance(initial_guesses, (int, np.integer)):
         n = int(initial_guesses)
         if n > 0 and rng is None:
-            raise ValueError("random initial guesses need rng=np.random.default_rng(seed)")
+            raise InvalidArgumentError("rng", rng, "np.random.default_rng(seed) for random initial guesses")
         guesses = (rng.uniform(arm.lower, arm.upper, size=(n, 7)) if n > 0 and rng is not None
                    else np.empty((0, 7)))
     else:

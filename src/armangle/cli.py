@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from . import __version__, presets
 from .baseline import HESSIAN_MODES, build_nlp, ipopt_full
 from .configurations import GC, GCS, gc_label, parse_gc
 from .disturbance import attitude_history
-from .exceptions import ArmAngleError
+from .exceptions import ArmAngleError, InvalidArgumentError
 from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_arm_angles_all
 from .kinematics import ik
 from .limit_avoidance import limit_avoidance_coefficients
@@ -50,7 +51,7 @@ def _rotation_from_args(args: argparse.Namespace) -> NDArray[np.float64]:
         w, x, y, z = args.quat
         n = np.sqrt(w * w + x * x + y * y + z * z)
         if n == 0:
-            raise SystemExit("error: --quat must not be zero")
+            raise InvalidArgumentError("--quat", args.quat, "a non-zero quaternion (w, x, y, z)")
         return matrix_from_quaternion(np.array([w, x, y, z]) / n)
     if args.rpy_deg is not None:
         r, p, y = np.radians(args.rpy_deg)
@@ -72,7 +73,8 @@ def _pose_from_args(args: argparse.Namespace) -> NDArray[np.float64]:
     elif args.model == "zhou2015":
         pose = presets.zhou2015_target("arm")
     else:
-        raise SystemExit(f"error: model {args.model} has no default pose; give --pose or --xyz")
+        raise InvalidArgumentError("--model", args.model,
+                                   "a pose (--pose or --xyz) for a model without a default pose")
     if args.project:
         pose = rotation_from_matrix(pose)
     return pose
@@ -271,17 +273,38 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     # Imported here, not at the top: the benchmark loads IPOPT's baseline (and, with the
     # figures, matplotlib), which the other commands do not need.
+    from .bench.common import INSTALLED_RESULTS
     from .bench.run import main as bench_main
 
-    return int(bench_main(list(args.rest)))
+    # Never over the committed results of a checkout unless --out says so: the default is
+    # ./armangle-bench/ wherever the command runs (python benchmarks/run.py, the
+    # maintainers' script, writes benchmarks/results/).
+    return int(bench_main(list(args.rest), default_out=Path.cwd() / INSTALLED_RESULTS))
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
     # Imported here: the figure code loads matplotlib, which the other commands do not need.
     from .plots.regenerate import regenerate
 
-    regenerate(args.out, args.formats, args.gc, args.results)
+    try:
+        regenerate(args.out, args.formats, args.gc, args.results)
+    except OSError as err:  # e.g. an output directory that cannot be written
+        print(f"error: cannot write the figures: {err}", file=sys.stderr)
+        return 2
     return 0
+
+
+def _count(low: int) -> Callable[[str], int]:
+    """An argparse type: an integer of at least ``low`` (argparse exits with status 2 otherwise)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected an integer of at least {low}, got {value}")
+        return value
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -305,9 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output (see README)")
     p.set_defaults(func=_cmd_ik)
     pp = sub.add_parser("paper", help="the paper's example end to end, beside the paper's numbers")
-    pp.add_argument("--guesses", type=int, default=10,
+    pp.add_argument("--guesses", type=_count(0), default=10,
                     help="random IPOPT initial guesses besides q_start (default 10)")
-    pp.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle method")
+    pp.add_argument("--repeats", type=_count(1), default=5, help="timed repeats of the arm-angle method")
     pp.add_argument("--json", action="store_true", help="machine-readable output")
     pp.set_defaults(func=_cmd_paper)
     # add_help=False: --help, like every further argument, goes to armangle.bench.run.

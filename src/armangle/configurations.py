@@ -13,6 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from .exceptions import InvalidArgumentError
+
 __all__ = [
     "COS_SIGN",
     "COS_TYPE",
@@ -22,6 +24,9 @@ __all__ = [
     "PSI_JOINTS",
     "TAN_FLIP",
     "GC",
+    "GCChoice",
+    "as_gc",
+    "as_gc_list",
     "gc_index",
     "gc_label",
     "parse_gc",
@@ -29,6 +34,9 @@ __all__ = [
 
 #: A global configuration: the signs (+1 or -1) of theta_2, theta_4, theta_6.
 GC = tuple[int, int, int]
+#: What functions that search GCs accept: None (all 8), one GC (three signs, or their
+#: text such as "+-+"), or a sequence of them.
+GCChoice = Sequence[Sequence[int] | str] | Sequence[int] | str | None
 
 #: The 8 global configurations (GC2, GC4, GC6), in the order of every batched GC axis.
 GCS: tuple[GC, ...] = tuple((g2, g4, g6) for g2 in (1, -1) for g4 in (1, -1) for g6 in (1, -1))
@@ -49,19 +57,60 @@ COS_SIGN: NDArray[np.float64] = np.array([[1.0, g2, 1.0, 1.0, g6, 1.0] for g2, _
 TAN_FLIP: NDArray[np.float64] = np.array([[g2, 1.0, g2, g6, 1.0, g6] for g2, _, g6 in GCS])
 
 
-def gc_index(gc: Sequence[int]) -> int:
+def gc_index(gc: Sequence[int] | str) -> int:
     """Index of a global configuration in :data:`GCS`.
 
     Args:
-        gc: Three signs (GC2, GC4, GC6); any non-zero numbers, only their signs count.
+        gc: Three signs (GC2, GC4, GC6), each +1 or -1 (ints or floats equal to them), or
+            their text form ("+-+" or "(+,-,+)", as :func:`parse_gc` reads it).
 
     Raises:
-        ValueError: Not three non-zero numbers.
+        InvalidArgumentError: Not three entries, each +1 or -1 (a ValueError).
     """
-    key = tuple(int(np.sign(v)) for v in gc)
-    if len(key) != 3 or key not in GCS:
-        raise ValueError(f"gc must be a triple of +1/-1 (GC2, GC4, GC6); got {gc!r}; choices: {GCS}")
+    key = parse_gc(gc) if isinstance(gc, str) else _signs(gc)
     return GCS.index(key)
+
+
+def _signs(gc: Sequence[int]) -> GC:
+    expected = "three signs (GC2, GC4, GC6), each +1 or -1, or a text such as '+-+'"
+    try:
+        values = [float(v) for v in gc]
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("gc", gc, expected) from None
+    if len(values) != 3 or any(v not in (1.0, -1.0) for v in values):
+        raise InvalidArgumentError("gc", gc, expected)
+    return (int(values[0]), int(values[1]), int(values[2]))
+
+
+def as_gc(gc: Sequence[int] | str) -> GC:
+    """``gc`` (three signs or their text) as the canonical tuple of :data:`GCS`.
+
+    Raises:
+        InvalidArgumentError: See :func:`gc_index`.
+    """
+    return GCS[gc_index(gc)]
+
+
+def as_gc_list(gcs: GCChoice) -> list[GC]:
+    """A list of GCs from None (all 8, in the order of :data:`GCS`), one GC (three signs
+    or a text) or a sequence of them; duplicates are dropped.
+
+    Raises:
+        InvalidArgumentError: An entry is no GC, or the list is empty.
+    """
+    if gcs is None:
+        return list(GCS)
+    if isinstance(gcs, str) or (len(gcs) == 3 and all(isinstance(v, (int, float, np.integer, np.floating))
+                                                       for v in gcs)):
+        return [as_gc(gcs)]  # type: ignore[arg-type]
+    out: list[GC] = []
+    for g in gcs:
+        key = as_gc(g)  # type: ignore[arg-type]
+        if key not in out:
+            out.append(key)
+    if not out:
+        raise InvalidArgumentError("gcs", gcs, "at least one global configuration (None: all 8)")
+    return out
 
 
 def gc_label(gc: Sequence[int], compact: bool = False) -> str:
@@ -74,9 +123,9 @@ def parse_gc(text: str) -> GC:
     """Parse "+-+" (or "(+,-,+)") into (1, -1, 1).
 
     Raises:
-        ValueError: Not three signs.
+        InvalidArgumentError: Not three signs (a ValueError).
     """
-    signs = text.strip().strip("()").replace(",", "")
+    signs = text.strip().strip("()").replace(",", "") if isinstance(text, str) else ""
     if len(signs) != 3 or set(signs) - {"+", "-"}:
-        raise ValueError(f"GC must be three signs such as +++ or +-+, got {text!r}")
+        raise InvalidArgumentError("gc", text, "three signs such as +++ or +-+")
     return (1 if signs[0] == "+" else -1, 1 if signs[1] == "+" else -1, 1 if signs[2] == "+" else -1)

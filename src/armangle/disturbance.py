@@ -36,6 +36,7 @@ from . import arm_plane, dh, dynamics, motion
 from .arm_plane import ArmPlane, joint_angles, joint_coefficients
 from .configurations import COS_SIGN, GC, GC4_INDEX
 from .dynamics import N_PARAMETERS, bind, make_satellite_rate_function, model_parameters
+from .exceptions import ShapeError
 from .kinematics import ik
 from .motion import (
     GAUSS_NODES,
@@ -53,7 +54,7 @@ from .motion import (
 )
 from .native import compiled_by_key, compiling_enabled, source_digest
 from .robots import JointLimits, SpaceRobot
-from .validation import check_joints, check_pose
+from .validation import check_joints, check_pose, check_steps
 
 __all__ = [
     "CASADI_OPS",
@@ -123,13 +124,6 @@ class DisturbanceCurve(NamedTuple):
     within_limits: NDArray[np.bool_]
 
 
-def _check_steps(n_steps: int) -> int:
-    n = int(n_steps)
-    if n < 1:
-        raise ValueError(f"n_steps must be at least 1, got {n_steps}")
-    return n
-
-
 def make_disturbance_function(robot: SpaceRobot | None = None, n_steps: int = DEFAULT_STEPS) -> ca.Function:
     r"""The disturbance objective as a differentiable function, "attitude_disturbance".
 
@@ -142,7 +136,7 @@ def make_disturbance_function(robot: SpaceRobot | None = None, n_steps: int = DE
     (use ``delta_q`` squared there). Built once per ``n_steps`` for every robot; with
     ``robot`` the ``params`` input is bound to it (:func:`armangle.dynamics.bind`).
     """
-    n_steps = _check_steps(n_steps)
+    n_steps = check_steps(n_steps)
     key = ("disturbance", n_steps)
     if robot is not None:
         return bind(make_disturbance_function(None, n_steps), robot)
@@ -169,7 +163,7 @@ def make_disturbance_map(robot: SpaceRobot | None, n: int, n_steps: int = DEFAUL
     """:func:`make_disturbance_function` mapped over ``n`` columns of ``q_end`` (and
     ``q_start``; a single column broadcasts, as does ``params``), bound to ``robot``
     unless it is None."""
-    key = ("disturbance_map", int(n), _check_steps(n_steps))
+    key = ("disturbance_map", int(n), check_steps(n_steps))
     if key not in _FUNCTIONS:
         # params (input 2) is shared, not repeated: a repeated 119-vector costs ~2 us a column.
         _FUNCTIONS[key] = make_disturbance_function(None, n_steps).map(f"attitude_disturbance_map_{int(n)}",
@@ -193,8 +187,8 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
     q0 = check_joints(q_start, "q_start")
     qf = check_joints(q_end, "q_end")
     if q0.shape != (7,):
-        raise ValueError(f"q_start must have shape (7,), got {q0.shape}")
-    steps = DEFAULT_STEPS if n_steps is None else int(n_steps)
+        raise ShapeError("q_start", q0.shape, "(7,)")
+    steps = DEFAULT_STEPS if n_steps is None else check_steps(n_steps)
     params = model_parameters(robot)
     flat = qf.reshape(-1, 7)
     if flat.shape[0] == 0:
@@ -228,8 +222,8 @@ def attitude_history(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, *,
     q0 = check_joints(q_start, "q_start")
     qf = check_joints(q_end, "q_end")
     if q0.shape != (7,) or qf.shape != (7,):
-        raise ValueError(f"q_start and q_end must have shape (7,), got {q0.shape} and {qf.shape}")
-    grid = time_grid(profile, int(n_steps))
+        raise ShapeError("q_start/q_end", q0.shape if q0.shape != (7,) else qf.shape, "(7,)")
+    grid = time_grid(profile, check_steps(n_steps))
     h = np.diff(grid)
     t_nodes = (grid[:-1, None] + h[:, None] * GAUSS_NODES[None, :]).ravel()
     traj = joint_trajectory(q0, qf, t_nodes, profile)
@@ -263,7 +257,7 @@ def disturbance_curve(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, ar
     """
     pose = check_pose(pose)
     if pose.shape != (4, 4):
-        raise ValueError(f"pose must have shape (4, 4), got {pose.shape}")
+        raise ShapeError("pose", pose.shape, "(4, 4)")
     psi = np.atleast_1d(np.asarray(arm_angles, dtype=float)).reshape(-1)
     sol = ik(robot.arm, pose, psi, gc)
     ok = np.asarray(sol.within_limits, dtype=bool).reshape(-1)
@@ -293,7 +287,7 @@ def make_arm_angle_objective(n_steps: int = DEFAULT_STEPS, derivative: bool = Tr
     [rad]; ``params`` (the robot). Outputs: ``f`` = ``|delta_q|^2`` and, with
     ``derivative``, ``df`` = d f / d psi [1/rad] (forward mode).
     """
-    key = ("arm_angle_objective", _check_steps(n_steps), bool(derivative))
+    key = ("arm_angle_objective", check_steps(n_steps), bool(derivative))
     if key not in _FUNCTIONS:
         dist = make_disturbance_function(None, n_steps)
         psi, coef, cs = ca.SX.sym("psi"), ca.SX.sym("coef", 36), ca.SX.sym("cos_sign", 2)

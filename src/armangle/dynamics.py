@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
+from .exceptions import InvalidArgumentError
 from .robots import SpaceRobot
 
 __all__ = [
@@ -97,7 +98,7 @@ def model_parameters(robot: SpaceRobot) -> NDArray[np.float64]:
         TypeError: ``robot`` is not a :class:`~armangle.robots.SpaceRobot`.
     """
     if not isinstance(robot, SpaceRobot):
-        raise TypeError(f"robot must be a SpaceRobot, got {type(robot).__name__}")
+        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot")
     cached = _PARAMETERS.get(robot)
     if cached is not None:
         return cached
@@ -347,7 +348,7 @@ def bind(fun: ca.Function, robot: SpaceRobot) -> ca.Function:
     """``fun`` with its last input ``params`` fixed to the robot's: same name, the other
     inputs and all outputs unchanged (a wrapper that calls the shared function)."""
     if not isinstance(robot, SpaceRobot):
-        raise TypeError(f"robot must be a SpaceRobot, got {type(robot).__name__}")
+        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot")
     names = fun.name_in()[:-1]
     args = [ca.MX.sym(n, fun.sparsity_in(i)) for i, n in enumerate(names)]
     outs = fun.call([*args, ca.DM(model_parameters(robot))])

@@ -9,17 +9,17 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
-from .configurations import gc_label
-
 __all__ = [
     "IKStatus",
     "STATUS_REASONS",
     "ArmAngleError",
     "AttitudeBoundError",
     "EmptyFeasibleSetError",
+    "InvalidArgumentError",
     "InvalidArmError",
     "InvalidInertiaError",
     "InvalidMassError",
+    "InvalidPoseError",
     "InvalidRotationError",
     "NonFiniteInputError",
     "ShapeError",
@@ -37,6 +37,7 @@ class IKStatus(IntEnum):
     UNREACHABLE = 1
     NONFINITE = 2
     INVALID_ROTATION = 3
+    INVALID_LAST_ROW = 4
 
     @property
     def reason(self) -> str:
@@ -50,6 +51,7 @@ STATUS_REASONS: tuple[str, ...] = (
     "wrist centre outside the reachable shoulder-to-wrist range",
     "pose contains NaN or inf",
     "rotation block is not proper orthonormal",
+    "last row is not (0, 0, 0, 1)",
 )
 
 
@@ -119,9 +121,11 @@ class UnreachablePoseError(ArmAngleError):
     def __init__(self, distance: float, reach: tuple[float, float]) -> None:
         self.distance = float(distance)
         self.reach = (float(reach[0]), float(reach[1]))
+        lo, hi = self.reach
+        miss = lo - self.distance if self.distance < lo else self.distance - hi
         super().__init__(
-            f"pose is unreachable: shoulder-to-wrist distance {self.distance:.6g} m is outside "
-            f"the reachable range [{self.reach[0]:.6g}, {self.reach[1]:.6g}] m"
+            f"pose is unreachable: shoulder-to-wrist distance {self.distance!r} m is outside "
+            f"the reachable range [{lo!r}, {hi!r}] m by {miss:.3g} m"
         )
 
 
@@ -143,14 +147,49 @@ class EmptyFeasibleSetError(ArmAngleError):
         self.gcs = [tuple(g) for g in gcs]
         self.blocking = [tuple(b) for b in blocking]
         parts = [
-            f"GC {gc_label(g)}: joints {', '.join(map(str, b)) or '?'}"
+            f"GC ({','.join('+' if v > 0 else '-' for v in g)}): joints {', '.join(map(str, b)) or '?'}"
             for g, b in zip(self.gcs, self.blocking, strict=False)
         ]
-        msg = "no feasible arm angle; blocking " + "; ".join(parts)
+        msg = "no feasible arm angle; blocking " + ("; ".join(parts) if parts else "(no GC was searched)")
         if detail:
             msg += f" ({detail})"
         self.detail = detail
         super().__init__(msg)
+
+
+class InvalidArgumentError(ArmAngleError, ValueError, TypeError):
+    """An argument outside its domain or of the wrong kind: a global configuration that
+    is not three signs, an empty list of GCs, a non-positive step or tolerance, a
+    non-integer step count, arm angles that are not real numbers, an index out of range,
+    an SRSArm where a SpaceRobot is needed. It is both a ValueError and a TypeError, so
+    code that caught either before keeps working.
+
+    Attributes:
+        name: Name of the argument.
+        value: What was passed (its repr, shortened).
+        expected: What is accepted.
+    """
+
+    def __init__(self, name: str, value: object, expected: str) -> None:
+        self.name = name
+        text = repr(value)
+        self.value = text if len(text) <= 80 else text[:77] + "..."
+        self.expected = expected
+        super().__init__(f"{name} = {self.value}: expected {expected}")
+
+
+class InvalidPoseError(ArmAngleError, ValueError):
+    """A 4x4 pose whose last row is not (0, 0, 0, 1) (within the rotation tolerance).
+
+    Attributes:
+        name: Name of the argument.
+        last_row: The row that was passed.
+    """
+
+    def __init__(self, name: str, last_row: Sequence[float]) -> None:
+        self.name = name
+        self.last_row = tuple(float(v) for v in last_row)
+        super().__init__(f"{name}: the last row of a pose must be (0, 0, 0, 1), got {self.last_row}")
 
 
 class InvalidArmError(ArmAngleError, ValueError):

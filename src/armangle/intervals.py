@@ -14,6 +14,8 @@ from typing import TypeVar, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .exceptions import InvalidArgumentError
+
 __all__ = ["MEMBER_TOL", "TWO_PI", "IntervalSet", "member", "wrap_angle"]
 
 #: A full turn [rad].
@@ -60,12 +62,13 @@ class IntervalSet:
         iv = iv.reshape(-1, 2)
         if iv.size:
             if not np.isfinite(iv).all():
-                raise ValueError("interval endpoints must be finite")
+                raise InvalidArgumentError("intervals", iv.tolist(), "finite endpoints")
             if (iv[:, 0] > iv[:, 1]).any():
-                raise ValueError(f"each interval needs lo <= hi; got {iv[iv[:, 0] > iv[:, 1]].tolist()}")
+                raise InvalidArgumentError("intervals", iv[iv[:, 0] > iv[:, 1]].tolist(),
+                                           "lo <= hi in each interval")
             if (iv < -np.pi - 1e-12).any() or (iv > np.pi + 1e-12).any():
-                raise ValueError("interval endpoints must lie in [-pi, pi]; "
-                                 "use IntervalSet.from_arcs for wrapped arcs")
+                raise InvalidArgumentError("intervals", iv.tolist(),
+                                           "endpoints in [-pi, pi] (from_arcs takes wrapped arcs)")
             iv = np.clip(iv, -np.pi, np.pi)
             iv = _merge(iv[np.argsort(iv[:, 0], kind="stable")])
         ex = np.unique(wrap_angle(np.asarray(excluded, dtype=float).ravel()))
@@ -178,7 +181,7 @@ class IntervalSet:
             ValueError: The set is empty.
         """
         if self.is_empty:
-            raise ValueError("nearest() of an empty IntervalSet")
+            raise InvalidArgumentError("set", "empty", "a non-empty IntervalSet for nearest()")
         psi = float(wrap_angle(arm_angle))
         if member(self._iv, np.array(psi), 0.0):
             best = psi
@@ -229,7 +232,13 @@ class IntervalSet:
         )
 
     def grid(self, step: float) -> NDArray[np.float64]:
-        """Points in the set [rad] spaced at most ``step`` [rad] apart, endpoints included."""
+        """Points in the set [rad] spaced at most ``step`` [rad] apart, endpoints included.
+
+        Raises:
+            InvalidArgumentError: ``step`` is not a positive finite number.
+        """
+        if not (np.isfinite(step) and step > 0):
+            raise InvalidArgumentError("step", step, "a positive finite number of radians")
         pts = []
         for lo, hi in self._iv:
             n = max(int(np.ceil((hi - lo) / step)), 1)

@@ -17,16 +17,17 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane, joint_angles, joint_coefficients
 from .configurations import COS_SIGN, GC4_INDEX, gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
-from .exceptions import STATUS_REASONS, IKStatus, NonFiniteInputError, ShapeError, UnreachablePoseError
+from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
 from .kernels.plane import dh_frames as _dh_frames_kernel
 from .kernels.plane import fk as _fk_kernel
 from .robots import JointLimits, SRSArm
-from .validation import check_joints, check_pose, raise_for_pose
+from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
 __all__ = [
     "LIMIT_TOL",
     "SINGULAR_TOL",
     "IKSolutions",
+    "arm_angle_batch",
     "arm_angles_from_joints",
     "dh_frames",
     "dh_rotations",
@@ -154,6 +155,28 @@ def _rotations_at(plane: ArmPlane, psi: NDArray[np.float64], gcs: list[int],
     return np.broadcast_to(rs, shape), np.broadcast_to(rw, shape)
 
 
+def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> tuple[int, ...]:
+    """The batch shape of IK at arm angles of shape ``psi_shape`` for poses of batch shape
+    ``pose_batch``: numpy broadcasting, where the arm angles may not have more axes than
+    the pose batch (one pose excepted, which takes arm angles of any shape).
+
+    So N poses take () (one psi for all), (N,) (one psi per pose) or, as poses (N, 1),
+    (M,) for every pose at every arm angle; arm angles (N, 1) with N poses (N,) would
+    silently make N x N solutions and are refused.
+
+    Raises:
+        ShapeError: The shapes do not broadcast, or the arm angles add axes.
+    """
+    expected = (f"a shape broadcasting against the pose batch {pose_batch} with at most {len(pose_batch)} "
+                "axes (for every pose at every arm angle, give poses of shape (N, 1, 4, 4))")
+    if pose_batch and len(psi_shape) > len(pose_batch):
+        raise ShapeError("arm_angle", psi_shape, expected)
+    try:
+        return np.broadcast_shapes(pose_batch, psi_shape)
+    except ValueError:
+        raise ShapeError("arm_angle", psi_shape, expected) from None
+
+
 def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Sequence[int],
                   limits: JointLimits | None = None) -> IKSolutions:
     """Closed-form IK of the GCs with indices ``gcs`` at arm angles broadcasting
@@ -164,14 +187,8 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
         tests ``limits`` (default the arm's), which also pick each joint's 2 pi
         representative.
     """
-    psi = np.asarray(arm_angle, dtype=float)
-    if not np.isfinite(psi).all():
-        raise NonFiniteInputError("arm_angle", int((~np.isfinite(psi)).sum()))
-    try:
-        batch = np.broadcast_shapes(plane.status.shape, psi.shape)
-    except ValueError:
-        raise ShapeError("arm_angle", psi.shape,
-                         f"broadcastable against the pose batch {plane.status.shape}") from None
+    psi = check_arm_angle(arm_angle)
+    batch = arm_angle_batch(plane.status.shape, psi.shape)
     gcs = list(gcs)
     coef = joint_coefficients(plane)[..., gcs, :, :, :]  # (P..., G, 6, 2, 3)
     val = _values(coef, psi, batch)  # (B..., G, 6, 2)
@@ -217,9 +234,10 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
     Args:
         arm: The arm.
         pose: Tool pose(s) in the arm's world frame, shape (..., 4, 4) (translation [m]).
-        arm_angle: psi [rad]; its shape broadcasts against the pose batch
-            (numpy rules), e.g. pose (4, 4) with psi (1000,), or pose (N, 1, 4, 4)
-            with psi (M,) for N x M solutions.
+        arm_angle: psi [rad]; its shape broadcasts against the pose batch by numpy
+            rules without adding axes (:func:`arm_angle_batch`), e.g. pose (4, 4) with
+            psi (1000,), pose (N, 4, 4) with psi (N,), or pose (N, 1, 4, 4) with psi
+            (M,) for N x M solutions.
         gc: (GC2, GC4, GC6), the signs of theta_2, theta_4, theta_6.
         limits: Limits of the ``within_limits`` test (default the arm's).
 

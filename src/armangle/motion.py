@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .dh import Expr
+from .exceptions import InvalidArgumentError
 
 __all__ = [
     "EXP_SERIES_BELOW",
@@ -92,15 +93,13 @@ class TrapezoidalProfile:
         for name in ("duration", "accel_time", "decel_time"):
             value = float(getattr(self, name))
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be finite and non-negative, got {value}")
+                raise InvalidArgumentError(name, value, "a finite non-negative number of seconds")
             object.__setattr__(self, name, value)
         if self.duration <= 0:
-            raise ValueError(f"duration must be positive, got {self.duration}")
+            raise InvalidArgumentError("duration", self.duration, "a positive number of seconds")
         if self.accel_time + self.decel_time > self.duration:
-            raise ValueError(
-                f"accel_time + decel_time = {self.accel_time + self.decel_time} s exceeds "
-                f"duration {self.duration} s"
-            )
+            raise InvalidArgumentError("accel_time + decel_time", self.accel_time + self.decel_time,
+                                       f"at most the duration, {self.duration} s")
 
     @property
     def cruise_rate(self) -> float:
@@ -193,12 +192,12 @@ def time_grid(profile: TrapezoidalProfile, n_steps: int) -> NDArray[np.float64]:
     phase getting at least one.
     """
     if n_steps < 1:
-        raise ValueError(f"n_steps must be at least 1, got {n_steps}")
+        raise InvalidArgumentError("n_steps", n_steps, "an integer of at least 1")
     edges = profile.phase_times
     lengths = np.diff(edges)
     active = lengths > 0
     if n_steps < active.sum():
-        raise ValueError(f"n_steps must be at least {int(active.sum())} for this profile, got {n_steps}")
+        raise InvalidArgumentError("n_steps", n_steps, f"at least {int(active.sum())} for this profile")
     counts = np.where(active, np.maximum(1, np.floor(n_steps * lengths / profile.duration)), 0).astype(int)
     while counts.sum() < n_steps:
         share = np.where(active, lengths / np.maximum(counts, 1), -1.0)

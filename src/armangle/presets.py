@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidArmError
+from .exceptions import InvalidArgumentError, InvalidArmError
 from .kinematics import dh_frames
 from .robots import SpaceRobot, SRSArm
 from .validation import rotation_from_matrix
@@ -125,7 +125,7 @@ def zhou2015_target(frame: str = "arm") -> NDArray[np.float64]:
     if frame == "arm":
         pose[:3, 3] -= ZHOU2015_MOUNT
         return pose
-    raise ValueError(f"frame must be 'arm' or 'satellite', got {frame!r}")
+    raise InvalidArgumentError("frame", frame, "'arm' or 'satellite'")
 
 
 def zhou2015_q_start() -> NDArray[np.float64]:

@@ -59,9 +59,10 @@ class JointLimits(NamedTuple):
             raise InvalidArmError(f"a margin of {margin} rad leaves no range for some joints")
         return JointLimits(lower, upper)
 
-    def around(self, q: NDArray[np.float64], step: float) -> JointLimits | None:
+    def around(self, q: NDArray[np.float64], step: float | NDArray[np.float64]) -> JointLimits | None:
         """The limits intersected with ``[q - step, q + step]`` per joint, or None when
-        some joint's intersection is empty (``q`` [rad] shape (7,), ``step`` [rad])."""
+        some joint's intersection is empty (``q`` [rad] shape (7,), ``step`` [rad], one
+        or one per joint)."""
         lower, upper = np.maximum(self.lower, q - step), np.minimum(self.upper, q + step)
         return JointLimits(lower, upper) if (lower < upper).all() else None
 

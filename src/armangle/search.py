@@ -31,6 +31,7 @@ from scipy.optimize import minimize_scalar
 
 from .configurations import GC, gc_index
 from .disturbance import ArmAngleObjective
+from .exceptions import InvalidArgumentError
 from .feasible import FeasibleArmAngles
 from .intervals import IntervalSet
 
@@ -337,7 +338,7 @@ def attitude_sets(
     kept pieces and the interval ends give a union of closed intervals per GC.
     """
     if not np.isfinite(bound) or bound < 0:
-        raise ValueError(f"attitude bound must be a non-negative number, got {bound}")
+        raise InvalidArgumentError("attitude_bound", bound, "a non-negative number")
     sets = {g: s for g, s in feasible.items() if not s.is_empty}
     grid = sample_sets(ev, sets, grid_step)
     i_min, minima, _ = local_extrema(ev, grid, xtol)

@@ -17,23 +17,29 @@ only the joint limits or the searched sets, never the robot or its compiled func
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
-from .configurations import GC, GCS, gc_index
+from .configurations import GC, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS, ArmAngleObjective
-from .exceptions import AttitudeBoundError, EmptyFeasibleSetError, IKStatus, UnreachablePoseError
+from .exceptions import (
+    AttitudeBoundError,
+    EmptyFeasibleSetError,
+    IKStatus,
+    InvalidArgumentError,
+    ShapeError,
+    UnreachablePoseError,
+)
 from .feasible import FeasibleArmAngles, feasible_from_plane
 from .intervals import IntervalSet
 from .kinematics import ik_from_plane
 from .limit_avoidance import limit_avoidance_from_plane
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .search import GRID_STEP, XTOL, IntervalBest, attitude_sets, minimize_over_sets
-from .validation import check_joints, check_pose, raise_for_pose
+from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
 
 __all__ = [
     "OBJECTIVES",
@@ -102,24 +108,24 @@ class _Problem:
     """Validated inputs, the arm plane and the exact feasible sets of one solve."""
 
     def __init__(self, robot: SpaceRobot | SRSArm, pose: ArrayLike, q_start: ArrayLike | None,
-                 gcs: Sequence[GC] | None, margin: float) -> None:
+                 gcs: GCChoice, margin: float) -> None:
         self.t0 = time.perf_counter()
         arm = robot.arm if isinstance(robot, SpaceRobot) else robot
         if not isinstance(arm, SRSArm):
-            raise TypeError(f"robot must be a SpaceRobot or an SRSArm, got {type(robot).__name__}")
+            raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot or an SRSArm")
         self.robot, self.arm = robot, arm
         self.limits: JointLimits = arm.joint_limits.inward(margin) if margin else arm.joint_limits
         pose_arr = check_pose(pose)
         if pose_arr.shape != (4, 4):
-            raise ValueError(f"pose must be one (4, 4) pose, got {pose_arr.shape}")
+            raise ShapeError("pose", pose_arr.shape, "(4, 4): one pose")
         raise_for_pose(pose_arr)
         self.plane: ArmPlane = arm_plane(arm, pose_arr)
         if self.plane.status != IKStatus.OK:
             raise UnreachablePoseError(float(self.plane.distance), arm.reach)
         self.q_start = arm.mid_range.copy() if q_start is None else check_joints(q_start, "q_start")
         if self.q_start.shape != (7,):
-            raise ValueError(f"q_start must have shape (7,), got {self.q_start.shape}")
-        self.gcs = list(GCS) if gcs is None else [GCS[gc_index(g)] for g in gcs]
+            raise ShapeError("q_start", self.q_start.shape, "(7,)")
+        self.gcs = as_gc_list(gcs)
         sets = feasible_from_plane(arm, self.plane, self.limits)
         self.feasible = {g: sets.select((), g) for g in self.gcs}
         self.time_feasible = time.perf_counter() - self.t0
@@ -131,7 +137,7 @@ class _Problem:
 
 
 def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, bound: float, *,
-                                 gcs: Sequence[GC] | None = None, margin: float = 0.0,
+                                 gcs: GCChoice = None, margin: float = 0.0,
                                  grid_step: float = GRID_STEP, xtol: float = XTOL,
                                  n_steps: int = DEFAULT_STEPS) -> dict[GC, IntervalSet]:
     """The feasible arm angles whose |delta_q| stays within ``bound``, per GC
@@ -150,7 +156,7 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
         n_steps: Integrator steps of the objective.
     """
     if not isinstance(robot, SpaceRobot):
-        raise TypeError("an attitude bound needs a SpaceRobot")
+        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for an attitude bound")
     prob = _Problem(robot, pose, q_start, gcs, margin)
     assert prob.objective is not None
     return attitude_sets(prob.objective, prob.feasible, float(bound), grid_step, xtol, n_steps)[0]
@@ -177,7 +183,7 @@ def solve(
     q_start: ArrayLike | None = None,
     objective: str = "disturbance",
     *,
-    gcs: Sequence[GC] | None = None,
+    gcs: GCChoice = None,
     margin: float = 0.0,
     attitude_bound: float | None = None,
     grid_step: float = GRID_STEP,
@@ -192,12 +198,13 @@ def solve(
         pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Joints at the start of the motion [rad], shape (7,); mid-range by default.
         objective: "disturbance" or "joint_limits" (module docstring).
-        gcs: The GCs to search (default all 8).
+        gcs: The GCs to search: None (all 8), one GC (three signs or a text such as
+            "+-+"), or a sequence of them.
         margin: Move every joint limit inward by this much [rad] before computing
             the feasible sets (the optimum often sits exactly on a limit).
         attitude_bound: Only arm angles with |delta_q| <= this bound are admitted
-            (needs a SpaceRobot); with "joint_limits" the limit-avoiding psi is taken
-            among them.
+            (needs a SpaceRobot; inf or None: no bound); with "joint_limits" the
+            limit-avoiding psi is taken among them.
         grid_step: Bracketing grid spacing [rad].
         xtol: Tolerance of the refined arm angle [rad].
         n_steps: Integrator steps of the objective.
@@ -209,9 +216,18 @@ def solve(
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
     """
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        raise InvalidArgumentError("objective", objective, f"one of {OBJECTIVES}")
+    grid_step, xtol = check_positive(grid_step, "grid_step"), check_positive(xtol, "xtol")
+    n_steps = check_steps(n_steps)
+    if attitude_bound is not None:
+        bound = float(attitude_bound)
+        if not bound >= 0.0:
+            raise InvalidArgumentError("attitude_bound", attitude_bound,
+                                       "a non-negative number (inf: no bound)")
+        attitude_bound = None if np.isinf(bound) else bound
     if (objective == "disturbance" or attitude_bound is not None) and not isinstance(robot, SpaceRobot):
-        raise TypeError("objective 'disturbance' and an attitude bound need a SpaceRobot")
+        raise InvalidArgumentError("robot", type(robot).__name__,
+                                   "a SpaceRobot for the objective 'disturbance' or an attitude bound")
     prob = _Problem(robot, pose, q_start, gcs, margin)
     t1 = time.perf_counter()
     searched: dict[GC, IntervalSet] = dict(prob.feasible)

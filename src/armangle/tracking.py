@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane
 from .configurations import GC, GCS, gc_index
 from .disturbance import ArmAngleObjective
-from .exceptions import IKStatus, ShapeError
+from .exceptions import IKStatus, InvalidArgumentError, ShapeError
 from .feasible import FeasibleBatch, feasible_from_plane
 from .intervals import IntervalSet
 from .kinematics import arm_angles_from_joints, ik_from_plane
@@ -64,7 +64,9 @@ class TrackBreak(NamedTuple):
         other_gcs: GCs whose feasible set at this pose is not empty (switching GC
             means a jump in joint space).
         min_step: The smallest step bound [rad] with which this pose is admissible in
-            the current GC (inf where the joint limits alone exclude it).
+            the current GC (inf where the joint limits alone exclude it); for a per-joint
+            ``max_step``, the bounds scaled by the smallest common factor that admits
+            it, shape (7,).
     """
 
     index: int  # type: ignore[assignment]  # the field shadows tuple.index by design
@@ -73,7 +75,7 @@ class TrackBreak(NamedTuple):
     limits: tuple[str, ...]
     message: str
     other_gcs: tuple[GC, ...]
-    min_step: float
+    min_step: float | NDArray[np.float64]
 
 
 class TrackResult(NamedTuple):
@@ -113,7 +115,7 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
     if a.shape != (4, 4) or b.shape != (4, 4):
         raise ShapeError("start/end", a.shape if a.shape != (4, 4) else b.shape, "(4, 4)")
     if int(n) < 2:
-        raise ValueError(f"n must be at least 2, got {n}")
+        raise InvalidArgumentError("n", n, "an integer of at least 2")
     s = np.linspace(0.0, 1.0, int(n))
     rel = a[:3, :3].T @ b[:3, :3]
     angle = np.arccos(np.clip(0.5 * (np.trace(rel) - 1.0), -1.0, 1.0))
@@ -160,18 +162,35 @@ def _choose(arm: SRSArm, plane: ArmPlane, gc: GC, admissible: IntervalSet, q_pre
 
 
 def _step_diagnosis(arm: SRSArm, plane: ArmPlane, gc: GC, fs: IntervalSet, q_prev: NDArray[np.float64],
-                    max_step: float) -> tuple[float, tuple[int, ...]]:
-    """For a pose whose feasible set ``fs`` is not empty but not admissible within
-    ``max_step``: the smallest max-joint change from q_prev over fs (sampled at
-    0.05 deg and refined), i.e. the step bound that would admit the pose, and the
-    1-based joints that alone cannot stay within max_step anywhere in fs."""
+                    max_step: NDArray[np.float64]) -> tuple[float, tuple[int, ...]]:
+    """For a pose whose feasible set ``fs`` is not empty but not admissible within the
+    per-joint ``max_step`` (7,): the smallest factor f such that f * max_step admits it
+    (the largest joint change relative to its bound, minimized over fs: sampled at
+    0.05 deg and refined), and the 1-based joints that alone cannot stay within their
+    bound anywhere in fs."""
     def worst(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.abs(_joints(arm, plane, p, gc) - q_prev).max(axis=-1)
+        return (np.abs(_joints(arm, plane, p, gc) - q_prev) / max_step).max(axis=-1)
 
     change = np.abs(_joints(arm, plane, fs.grid(np.radians(0.05)), gc) - q_prev)
     blocking = tuple(int(j) + 1 for j in np.flatnonzero((change > max_step).all(axis=0)))
-    _, need = grid_minimize(worst, fs, np.radians(0.05))
-    return need, blocking
+    _, factor = grid_minimize(worst, fs, np.radians(0.05))
+    return factor, blocking
+
+
+def _steps_text(step: NDArray[np.float64]) -> str:
+    return f"{step[0]:.4g} rad" if (step == step[0]).all() else f"{np.round(step, 4).tolist()} rad"
+
+
+def _check_step(max_step: ArrayLike) -> NDArray[np.float64]:
+    """``max_step`` as a positive finite per-joint bound, shape (7,)."""
+    raw = np.asarray(max_step)
+    expected = "a positive number of radians, or 7 of them (one per joint)"
+    if raw.dtype.kind not in "biuf" or raw.shape not in ((), (7,)):
+        raise InvalidArgumentError("max_step", max_step, expected)
+    step = np.broadcast_to(raw.astype(float), (7,)).copy()
+    if not (np.isfinite(step) & (step > 0)).all():
+        raise InvalidArgumentError("max_step", max_step, expected)
+    return step
 
 
 def _limit_sides(arm: SRSArm, plane: ArmPlane, gc: GC, joints: tuple[int, ...]) -> tuple[str, ...]:
@@ -187,7 +206,7 @@ def _limit_sides(arm: SRSArm, plane: ArmPlane, gc: GC, joints: tuple[int, ...]) 
 
 
 def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC,
-          q_prev: NDArray[np.float64], max_step: float) -> TrackBreak:
+          q_prev: NDArray[np.float64], max_step: NDArray[np.float64], scalar: bool) -> TrackBreak:
     """Why pose k admits no arm angle, and what would let the path go on."""
     fs = batch.select(k, gc)
     others = tuple(g for g in GCS if g != gc and batch.count[k, gc_index(g)] > 0)
@@ -198,11 +217,13 @@ def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC,
         return TrackBreak(k, "joint_limits", joints, sides,
                           f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others,
                           float("inf"))
-    need, blocking = _step_diagnosis(arm, plane, gc, fs, q_prev, max_step)
+    factor, blocking = _step_diagnosis(arm, plane, gc, fs, q_prev, max_step)
+    need = factor * max_step
     return TrackBreak(k, "step_bound", blocking, (),
-                      f"pose {k}: the joints cannot follow within {max_step:.4g} rad "
+                      f"pose {k}: the joints cannot follow within {_steps_text(max_step)} "
                       f"(joints {', '.join(map(str, blocking)) or 'together'}); "
-                      f"a step bound of {need:.4g} rad would admit it", others, need)
+                      f"a step bound of {_steps_text(need)} would admit it", others,
+                      float(need[0]) if scalar else need)
 
 
 def track(
@@ -211,8 +232,8 @@ def track(
     q_start: ArrayLike,
     *,
     cost: str = "nearest",
-    max_step: float = MAX_STEP,
-    gc: Sequence[int] | None = None,
+    max_step: float | ArrayLike = MAX_STEP,
+    gc: Sequence[int] | str | None = None,
 ) -> TrackResult:
     """Follow ``poses`` from ``q_start`` in one GC with joint steps of at most ``max_step``.
 
@@ -222,7 +243,8 @@ def track(
         q_start: Current joints [rad], shape (7,); the first step goes from here to
             ``poses[0]``.
         cost: "nearest", "limits" or "disturbance" (module docstring).
-        max_step: Bound on every joint's change between consecutive poses [rad].
+        max_step: Bound on each joint's change between consecutive poses [rad]: one for
+            all joints, or 7 (one per joint).
         gc: The GC to keep; by default the GC of ``q_start``.
 
     Returns:
@@ -230,10 +252,10 @@ def track(
         why, and what would let it continue.
     """
     if cost not in COSTS:
-        raise ValueError(f"cost must be one of {COSTS}, got {cost!r}")
+        raise InvalidArgumentError("cost", cost, f"one of {COSTS}")
     space = robot if isinstance(robot, SpaceRobot) else None
     if cost == "disturbance" and space is None:
-        raise TypeError("cost 'disturbance' needs a SpaceRobot")
+        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for cost 'disturbance'")
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     p = check_pose(poses, "poses")
     if p.ndim != 3:
@@ -241,8 +263,8 @@ def track(
     q_prev = check_joints(q_start, "q_start")
     if q_prev.shape != (7,):
         raise ShapeError("q_start", q_prev.shape, "(7,)")
-    if not (max_step > 0):
-        raise ValueError(f"max_step must be positive, got {max_step}")
+    scalar = np.ndim(max_step) == 0
+    steps = _check_step(max_step)
     if gc is None:
         _, g = arm_angles_from_joints(arm, q_prev)
         gc = tuple(int(v) for v in g)
@@ -258,12 +280,12 @@ def track(
                               float("inf"))
             break
         plane = planes.at(k)
-        narrowed = limits.around(q_prev, max_step)
+        narrowed = limits.around(q_prev, steps)
         admissible: IntervalSet = IntervalSet()
         if narrowed is not None:
             admissible = feasible_from_plane(arm, plane, narrowed).select((), gc)
         if admissible.is_empty:
-            stop = _stop(k, arm, plane, batch, gc, q_prev, max_step)
+            stop = _stop(k, arm, plane, batch, gc, q_prev, steps, scalar)
             break
         psi = _choose(arm, plane, gc, admissible, q_prev, cost, space, limits)
         q = _joints(arm, plane, psi, gc)

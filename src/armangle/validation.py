@@ -7,9 +7,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import (
+    IKStatus,
+    InvalidArgumentError,
     InvalidArmError,
     InvalidInertiaError,
     InvalidMassError,
+    InvalidPoseError,
     InvalidRotationError,
     NonFiniteInputError,
     ShapeError,
@@ -19,11 +22,15 @@ from .kernels.plane import pose_defects as _pose_defects_kernel
 __all__ = [
     "INERTIA_TOL",
     "ORTHONORMAL_TOL",
+    "check_arm_angle",
     "check_inertia",
     "check_joints",
     "check_mass",
+    "check_positive",
     "check_pose",
     "check_rigid",
+    "check_steps",
+    "orthonormal_tol",
     "frozen_array",
     "pose_defects",
     "raise_for_pose",
@@ -37,14 +44,44 @@ __all__ = [
 ORTHONORMAL_TOL = 1e-9
 
 
-def check_pose(pose: ArrayLike, name: str = "pose") -> NDArray[np.float64]:
-    """Return ``pose`` as a float array of shape (..., 4, 4), or raise.
+def orthonormal_tol(dtype: np.dtype[np.floating] | type[np.floating]) -> float:
+    """The accepted max ``|R^T R - I|`` for poses given in ``dtype``: :data:`ORTHONORMAL_TOL`
+    for float64 (and integers), and 64 machine epsilons of a narrower float (7.6e-6 for
+    float32: a rotation rounded to float32 deviates by ~2 eps, and a product of a few
+    float32 rotations by a few eps more)."""
+    dt = np.dtype(dtype)
+    if dt.kind == "f" and dt.itemsize < 8:
+        return 64.0 * float(np.finfo(dt).eps)
+    return ORTHONORMAL_TOL
 
-    Only the shape is checked here; see :func:`pose_defects` for content.
+
+def check_pose(pose: ArrayLike, name: str = "pose") -> NDArray[np.float64]:
+    """Return ``pose`` as a float64 array of shape (..., 4, 4), or raise.
+
+    Only the shape is checked here (see :func:`pose_defects` for content), except for
+    poses given in a float type narrower than float64 (float32 from ROS messages,
+    pybullet or torch): those whose rotation is orthonormal to that type's precision
+    (:func:`orthonormal_tol`) are projected onto SO(3) in float64, so that they pass the
+    strict float64 check downstream; the others are left as they are and fail it.
+
+    Raises:
+        ShapeError: Not of shape (..., 4, 4).
+        InvalidArgumentError: Not real numbers.
     """
-    arr = np.asarray(pose, dtype=float)
+    raw = np.asarray(pose)
+    if raw.dtype.kind not in "biuf":
+        raise InvalidArgumentError(name, pose, "real numbers, shape (..., 4, 4)")
+    arr = raw.astype(float)
     if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
         raise ShapeError(name, arr.shape, "(..., 4, 4)")
+    if raw.dtype.kind == "f" and raw.dtype.itemsize < 8:
+        status, _ = pose_defects(arr, orthonormal_tol(raw.dtype))
+        ok = status == IKStatus.OK
+        if ok.ndim == 0:
+            if ok:
+                arr = rotation_from_matrix(arr)
+        elif ok.any():
+            arr[ok] = rotation_from_matrix(arr[ok])
     return arr
 
 
@@ -59,37 +96,47 @@ def check_joints(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
     return arr
 
 
-def pose_defects(
-    pose: NDArray[np.float64],
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.float64]]:
+def pose_defects(pose: NDArray[np.float64],
+                 tol: float = ORTHONORMAL_TOL) -> tuple[NDArray[np.int8], NDArray[np.float64]]:
     """Per-pose content checks (a compiled loop, :func:`armangle.kernels.plane.pose_defects`,
     which :func:`armangle.arm_plane.arm_plane` runs as its first step).
 
     Args:
         pose: Poses, shape (..., 4, 4).
+        tol: Tolerance of ``|R^T R - I|`` and of the last row.
 
     Returns:
-        ``(nonfinite, bad_rotation, deviation)``, each of shape (...): whether the pose
-        holds NaN/inf, whether its rotation is not proper orthonormal (max ``|R^T R - I|``
-        above ORTHONORMAL_TOL, or det <= 0) or its last row is not (0, 0, 0, 1) within
-        ORTHONORMAL_TOL, and max ``|R^T R - I|`` (0 for a non-finite pose). bad_rotation is
-        False where nonfinite is True.
+        ``(status, deviation)``, each of shape (...): the
+        :class:`~armangle.exceptions.IKStatus` code (OK, NONFINITE, INVALID_ROTATION: not
+        proper orthonormal to ``tol`` or det <= 0, INVALID_LAST_ROW: not (0, 0, 0, 1) to
+        ``tol``), and max ``|R^T R - I|`` (0 for a non-finite pose).
     """
     batch = np.shape(pose)[:-2]
     stack = np.ascontiguousarray(pose, dtype=float).reshape(-1, 4, 4)
-    nonfinite, bad, deviation = _pose_defects_kernel(stack, ORTHONORMAL_TOL)
-    return nonfinite.reshape(batch), bad.reshape(batch), deviation.reshape(batch)
+    status, deviation = _pose_defects_kernel(stack, float(tol))
+    return status.reshape(batch), deviation.reshape(batch)
 
 
-def raise_for_pose(pose: NDArray[np.float64], name: str = "pose") -> None:
-    """Raise the first content error found in a (batch of) pose(s)."""
-    nonfinite, bad, deviation = pose_defects(pose)
-    if nonfinite.any():
+def raise_for_pose(pose: NDArray[np.float64], name: str = "pose", tol: float = ORTHONORMAL_TOL) -> None:
+    """Raise the first content error found in a (batch of) pose(s).
+
+    Raises:
+        NonFiniteInputError: NaN or inf anywhere.
+        InvalidRotationError: A rotation block that is not proper orthonormal to ``tol``.
+        InvalidPoseError: A last row that is not (0, 0, 0, 1) to ``tol``.
+    """
+    status, deviation = pose_defects(pose, tol)
+    if (status == IKStatus.NONFINITE).any():
         raise NonFiniteInputError(name, int((~np.isfinite(pose)).sum()))
-    if bad.any():
-        idx = np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
-        rot = pose[idx][:3, :3]
-        raise InvalidRotationError(name, float(deviation[idx]), float(np.linalg.det(rot)), ORTHONORMAL_TOL)
+    for code in (IKStatus.INVALID_ROTATION, IKStatus.INVALID_LAST_ROW):
+        hit = status == code
+        if hit.any():
+            idx = np.unravel_index(int(np.argmax(hit)), hit.shape) if hit.ndim else ()
+            one = np.asarray(pose, dtype=float)[idx]
+            if code == IKStatus.INVALID_ROTATION:
+                det = float(np.linalg.det(one[:3, :3]))
+                raise InvalidRotationError(name, float(deviation[idx]), det, tol)
+            raise InvalidPoseError(name, one[3].tolist())
 
 
 def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
@@ -208,3 +255,45 @@ def check_inertia(inertia: ArrayLike, body: str = "body") -> NDArray[np.float64]
             f"I_max <= I_a + I_b by {excess:.3g}",
         )
     return arr
+
+
+def check_arm_angle(arm_angle: ArrayLike, name: str = "arm_angle") -> NDArray[np.float64]:
+    """Arm angles [rad] as a finite float array of any shape.
+
+    Raises:
+        InvalidArgumentError: Not real numbers (strings, complex values, objects).
+        NonFiniteInputError: NaN or infinite entries.
+    """
+    raw = np.asarray(arm_angle)
+    if raw.dtype.kind not in "biuf":
+        raise InvalidArgumentError(name, arm_angle, "real numbers [rad]")
+    arr = raw.astype(float)
+    if not np.isfinite(arr).all():
+        raise NonFiniteInputError(name, int((~np.isfinite(arr)).sum()))
+    return arr
+
+
+def check_positive(value: object, name: str, allow_inf: bool = False) -> float:
+    """``value`` as a positive float (finite unless ``allow_inf``).
+
+    Raises:
+        InvalidArgumentError: Not a real number, not positive, NaN, or infinite.
+    """
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(name, value, "a positive number") from None
+    if isinstance(value, (complex, np.complexfloating)) or not x > 0 or (np.isinf(x) and not allow_inf):
+        raise InvalidArgumentError(name, value, "a positive " + ("number" if allow_inf else "finite number"))
+    return x
+
+
+def check_steps(n_steps: object, name: str = "n_steps") -> int:
+    """``n_steps`` as an int of at least 1 (an int or numpy integer; no floats, no bools).
+
+    Raises:
+        InvalidArgumentError: Otherwise.
+    """
+    if isinstance(n_steps, (bool, np.bool_)) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+        raise InvalidArgumentError(name, n_steps, "an integer of at least 1")
+    return int(n_steps)

@@ -29,6 +29,7 @@ __all__ = [
 
 _OK, _UNREACHABLE = int(IKStatus.OK), int(IKStatus.UNREACHABLE)
 _NONFINITE, _INVALID_ROTATION = int(IKStatus.NONFINITE), int(IKStatus.INVALID_ROTATION)
+_INVALID_LAST_ROW = int(IKStatus.INVALID_LAST_ROW)
 _TWO_PI = 2.0 * math.pi
 
 
@@ -85,11 +86,13 @@ def wrap_mod(x, m):
 
 @jit
 def pose_check(p, tol):
-    """(nonfinite, bad, deviation) of one 4x4 pose; see validation.pose_defects."""
+    """(status, deviation) of one 4x4 pose: IKStatus OK, NONFINITE, INVALID_ROTATION (not
+    proper orthonormal to ``tol``) or INVALID_LAST_ROW (not (0, 0, 0, 1) to ``tol``), and
+    max |R^T R - I| (0 for a non-finite pose); see validation.pose_defects."""
     for i in range(4):
         for j in range(4):
             if not math.isfinite(p[i, j]):
-                return True, False, 0.0
+                return _NONFINITE, 0.0
     dev = 0.0
     for i in range(3):
         for j in range(3):
@@ -99,21 +102,23 @@ def pose_check(p, tol):
     det = (p[0, 0] * (p[1, 1] * p[2, 2] - p[1, 2] * p[2, 1])
            - p[0, 1] * (p[1, 0] * p[2, 2] - p[1, 2] * p[2, 0])
            + p[0, 2] * (p[1, 0] * p[2, 1] - p[1, 1] * p[2, 0]))
+    if dev > tol or det <= 0.0 or math.isnan(dev):
+        return _INVALID_ROTATION, dev
     bottom = max(abs(p[3, 0]), abs(p[3, 1]), abs(p[3, 2]), abs(p[3, 3] - 1.0))
-    bad = dev > tol or det <= 0.0 or bottom > tol or math.isnan(dev)
-    return False, bad, dev
+    if bottom > tol:
+        return _INVALID_LAST_ROW, dev
+    return _OK, dev
 
 
 @jit
 def pose_defects(pose, tol):
-    """Per-pose (nonfinite, bad_rotation, deviation) of poses (n, 4, 4)."""
+    """Per-pose (status, deviation) of poses (n, 4, 4), as :func:`pose_check`."""
     n = pose.shape[0]
-    nonfinite = np.zeros(n, dtype=np.bool_)
-    bad = np.zeros(n, dtype=np.bool_)
+    status = np.zeros(n, dtype=np.int8)
     dev = np.zeros(n)
     for i in range(n):
-        nonfinite[i], bad[i], dev[i] = pose_check(pose[i], tol)
-    return nonfinite, bad, dev
+        status[i], dev[i] = pose_check(pose[i], tol)
+    return status, dev
 
 
 @jit
@@ -229,8 +234,7 @@ def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
     t07, tmp, rs0, r1, r2, m, ux, uu, m2 = work
     geom, ca, sa = args.geom, args.cos_alpha, args.sin_alpha
     d_bs, d_se, d_ew, d_wt, lo_reach, hi_reach = geom[0], geom[1], geom[2], geom[3], geom[4], geom[5]
-    nonfinite, bad, _ = pose_check(p, args.orth_tol)
-    status = _NONFINITE if nonfinite else (_INVALID_ROTATION if bad else _OK)
+    status, _ = pose_check(p, args.orth_tol)
     if status == _OK:
         _dh_pose(p, args, t07, tmp)
     else:  # a finite placeholder: the identity pose

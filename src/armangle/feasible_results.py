@@ -1,0 +1,223 @@
+"""The results of the exact feasible-set computation (:mod:`armangle.feasible`):
+:class:`FeasibleBatch`, the arrays of a batch of poses and all 8 GCs, and
+:class:`FeasibleArmAngles`, the set of one pose and GC with its per-joint sets."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .configurations import GC, GC4_INDEX, GCS, gc_index, gc_label
+from .exceptions import InvalidArgumentError, ShapeError
+from .intervals import IntervalSet, member
+from .validation import check_arm_angle
+
+__all__ = ["FeasibleArmAngles", "FeasibleBatch"]
+
+
+class FeasibleBatch(NamedTuple):
+    """Feasible arm angles of a batch of poses, all 8 GCs (order of ``armangle.GCS``).
+
+    Interval arrays are NaN-padded along the interval axis. The per-joint sets are
+    kept in raw form (sorted boundary candidates and piece flags) and expanded by
+    :meth:`select`, which is what a caller inspecting one pose needs.
+
+    Attributes:
+        intervals: Total feasible set per GC [rad], shape (..., 8, K, 2).
+        count: Number of intervals, shape (..., 8).
+        binding: 1-based joint whose limit makes each endpoint, 0 where the endpoint
+            is +-pi (the set continues through the wrap), shape (..., 8, K, 2).
+        status: :class:`armangle.IKStatus` per pose, shape (...).
+        theta4_ok: Whether the elbow angle of each GC is within its limits, (..., 8).
+        joint_roots: Sorted boundary candidates per GC4 and psi-dependent joint
+            [rad], padded with pi, shape (..., 2, 6, 4).
+        joint_ok_bits: Bit p set when piece p (between consecutive candidates,
+            from -pi) is within the limits, for sign +1 / -1 of the joint's GC
+            entry, shape (..., 2, 2, 6).
+        singular: Algorithmic singular points per GC4 (N = D = 0 of a tan-type
+            joint) [rad], NaN-padded, shape (..., 2, 8).
+    """
+
+    intervals: NDArray[np.float64]
+    count: NDArray[np.int64]  # type: ignore[assignment]  # the field shadows tuple.count by design
+    binding: NDArray[np.int64]
+    status: NDArray[np.int8]
+    theta4_ok: NDArray[np.bool_]
+    joint_roots: NDArray[np.float64]
+    joint_ok_bits: NDArray[np.int64]
+    singular: NDArray[np.float64]
+
+    @property
+    def measure(self) -> NDArray[np.float64]:
+        """Total length of each feasible set [rad], shape (..., 8)."""
+        return np.nansum(self.intervals[..., 1] - self.intervals[..., 0], axis=-1)
+
+    @property
+    def excluded(self) -> NDArray[np.float64]:
+        """Singular points that lie inside each GC's set [rad], NaN-padded, (..., 8, 8)."""
+        pts = self.singular[..., GC4_INDEX, :]
+        p = pts[..., None]
+        iv = self.intervals[..., None, :, :]
+        inside = ((p >= iv[..., 0] - 1e-12) & (p <= iv[..., 1] + 1e-12)).any(axis=-1)
+        return np.where(inside, pts, np.nan)
+
+    def contains(self, arm_angle: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
+        """Membership of psi [rad] (shape broadcastable to (..., 8): the batch's shape
+        and its GC axis) in each GC's set.
+
+        Raises:
+            ShapeError: psi does not broadcast to (..., 8).
+            InvalidArgumentError, NonFiniteInputError: psi is not real finite numbers.
+        """
+        psi = check_arm_angle(arm_angle)
+        target = self.count.shape
+        try:
+            if np.broadcast_shapes(psi.shape, target) != target:
+                raise ValueError
+        except ValueError:
+            raise ShapeError("arm_angle", psi.shape,
+                             f"broadcastable to the batch's {target} (..., 8 GCs)") from None
+        inside = member(self.intervals, psi, tol)
+        near_ex = (np.abs(psi[..., None] - self.singular[..., GC4_INDEX, :]) <= tol).any(axis=-1)
+        return inside & ~near_ex
+
+    def joint_sets(self, index: tuple[int, ...] | int, gc: GC) -> tuple[IntervalSet, ...]:
+        """The seven per-joint feasible sets of one pose and GC."""
+        idx = self._pose_index(index)
+        k = gc_index(gc)
+        i4 = GC4_INDEX[k]
+        ok4 = bool(self.theta4_ok[idx][k])
+        return _joint_sets(self.joint_roots[idx][i4], self.joint_ok_bits[idx][i4], ok4, GCS[k])
+
+    def select(self, index: tuple[int, ...] | int = (),
+               gc: GC = (1, 1, 1)) -> FeasibleArmAngles:
+        """The :class:`FeasibleArmAngles` of one pose of the batch and one GC.
+
+        Raises:
+            InvalidArgumentError: ``index`` does not name one pose of the batch, or
+                ``gc`` is no GC.
+        """
+        idx = self._pose_index(index)
+        k = gc_index(gc)
+        return self._select(idx, k, self.excluded[idx + (k,)])
+
+    def _pose_index(self, index: tuple[int, ...] | int) -> tuple[int, ...]:
+        """``index`` as a tuple of ints that names one pose of the batch, or raise."""
+        idx = index if isinstance(index, tuple) else (index,)
+        batch = self.status.shape
+        ok = len(idx) == len(batch) and all(
+            isinstance(i, (int, np.integer)) and -n <= i < n for i, n in zip(idx, batch, strict=True))
+        if not ok:
+            raise InvalidArgumentError("index", index,
+                                       f"one pose of the batch of shape {batch} (a tuple of ints)")
+        return tuple(int(i) for i in idx)
+
+    def _select(self, idx: tuple[int, ...], k: int,
+                excluded: NDArray[np.float64] | None) -> FeasibleArmAngles:
+        """select() for GC index k, given the pose's ``excluded`` row of that GC (None:
+        the pose has no singular point)."""
+        at = idx + (k,)
+        n = int(self.count[at])
+        i4 = GC4_INDEX[k]
+        points = _NO_POINTS
+        if excluded is not None and np.isfinite(excluded).any():
+            points = _frozen(np.unique(excluded[np.isfinite(excluded)]))
+        source = (self.joint_roots[idx][i4].copy(), self.joint_ok_bits[idx][i4].copy(),
+                  bool(self.theta4_ok[at]))
+        return FeasibleArmAngles._build(
+            _frozen(self.intervals[at][:n]),
+            points,
+            GCS[k],
+            source,
+            self.binding[at][:n].copy(),
+        )
+
+
+def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+_NO_POINTS = _frozen(np.empty(0))
+_EMPTY_SET = IntervalSet.from_sorted(_frozen(np.empty((0, 2))), _NO_POINTS)
+_FULL_SET = IntervalSet.from_sorted(_frozen(np.array([[-np.pi, np.pi]])), _NO_POINTS)
+
+
+def _joint_sets(roots: NDArray[np.float64], bits: NDArray[np.int64], theta4_ok: bool,
+                gc: GC) -> tuple[IntervalSet, ...]:
+    """The seven per-joint sets of one GC from its GC4's boundaries (6, 4) and piece
+    bits (2, 6): the pieces whose bit is set, touching ones merged (as IntervalSet
+    would), built without IntervalSet's checks."""
+    g2, _, g6 = gc
+    out: list[IntervalSet] = []
+    for j in range(6):
+        sign = g2 if j < 3 else g6
+        mask = int(bits[0 if sign > 0 else 1, j])
+        edges = [-np.pi, *roots[j].tolist(), np.pi]
+        pieces: list[list[float]] = []
+        for p in range(5):
+            lo, hi = edges[p], edges[p + 1]
+            if mask >> p & 1 and hi > lo:
+                if pieces and lo <= pieces[-1][1]:
+                    pieces[-1][1] = max(pieces[-1][1], hi)
+                else:
+                    pieces.append([lo, hi])
+        out.append(IntervalSet.from_sorted(_frozen(np.array(pieces)), _NO_POINTS) if pieces else _EMPTY_SET)
+    elbow = _FULL_SET if theta4_ok else _EMPTY_SET
+    return tuple(out[:3]) + (elbow,) + tuple(out[3:])
+
+
+class FeasibleArmAngles(IntervalSet):
+    """The feasible arm angles of one pose and one GC: an :class:`IntervalSet` with
+    the per-joint sets and the joints that bind.
+
+    Attributes:
+        gc: The global configuration (GC2, GC4, GC6).
+        per_joint: Seven IntervalSets, the psi for which joint i alone is in limits
+            (theta_4 does not depend on psi: its set is full or empty).
+        binding: Shape (k, 2): the 1-based joint whose limit makes each endpoint
+            (0: the endpoint is +-pi and the set continues through the wrap).
+    """
+
+    __slots__ = ("gc", "binding", "_per_joint", "_joint_source")
+
+    gc: GC
+    binding: NDArray[np.int64]
+    _per_joint: tuple[IntervalSet, ...] | None
+    _joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool]
+
+    @classmethod
+    def _build(cls, iv: NDArray[np.float64], ex: NDArray[np.float64], gc: GC,
+               joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool],
+               binding: NDArray[np.int64]) -> FeasibleArmAngles:
+        """From trusted arrays; ``joint_source`` (boundaries (6, 4), piece bits (2, 6),
+        theta_4 within limits) builds :attr:`per_joint` when it is first read."""
+        obj = cls.from_sorted(iv, ex)
+        obj.gc = gc
+        obj.binding = binding
+        obj._per_joint = None
+        obj._joint_source = joint_source
+        return obj
+
+    @property
+    def per_joint(self) -> tuple[IntervalSet, ...]:
+        """Seven IntervalSets, the psi for which joint i alone is in limits."""
+        if self._per_joint is None:
+            self._per_joint = _joint_sets(*self._joint_source, self.gc)
+        return self._per_joint
+
+    def blocking_joints(self) -> tuple[int, ...]:
+        """1-based joints whose own set is empty, or, when each is non-empty but
+        their intersection is, every joint whose set is not the full circle."""
+        empty = tuple(j + 1 for j, s in enumerate(self.per_joint) if s.is_empty)
+        if empty or not self.is_empty:
+            return empty
+        return tuple(j + 1 for j, s in enumerate(self.per_joint) if not s.is_full)
+
+    def __repr__(self) -> str:
+        gc = gc_label(self.gc)
+        base = IntervalSet.__repr__(self)
+        return base.replace(type(self).__name__ + "(", f"{type(self).__name__}(gc {gc}, ", 1)
