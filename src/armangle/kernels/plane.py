@@ -88,7 +88,7 @@ def wrap_mod(x, m):
 def pose_check(p, tol):
     """(status, deviation) of one 4x4 pose: IKStatus OK, NONFINITE, INVALID_ROTATION (not
     proper orthonormal to ``tol``) or INVALID_LAST_ROW (not (0, 0, 0, 1) to ``tol``), and
-    max |R^T R - I| (0 for a non-finite pose); see validation.pose_defects."""
+    max ``|R^T R - I|`` (0 for a non-finite pose); see validation.pose_defects."""
     for i in range(4):
         for j in range(4):
             if not math.isfinite(p[i, j]):
