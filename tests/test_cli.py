@@ -224,3 +224,18 @@ def test_bad_arguments_exit_with_status_2(argv, message, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1]
+
+
+def test_ik_singularity_margin_matches_the_library():
+    """``ik --singularity-margin-deg`` prints the library's sets with that margin."""
+    import io
+    from contextlib import redirect_stdout
+
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        assert main(["ik", "--gc", "+++", "--singularity-margin-deg", "30", "--json"]) == 0
+    entry = json.loads(buf.getvalue())["configurations"][0]
+    arm, pose = presets.zhou2015(), presets.zhou2015_target()
+    fs = armangle.feasible_arm_angles(arm, pose, (1, 1, 1), singularity_margin=np.radians(30))
+    assert entry["feasible"] == [list(p) for p in fs]
+    assert fs.measure < armangle.feasible_arm_angles(arm, pose, (1, 1, 1)).measure

@@ -233,3 +233,48 @@ def test_round_off_splits_at_a_singular_point_are_merged():
     fs = feasible_arm_angles(arm, armangle.fk(arm, arm.mid_range), (1, 1, 1))
     assert len(fs) == 1 and fs.excluded.size >= 1 and np.abs(fs.excluded).max() < 1e-12
     assert 0.0 not in fs and 1e-3 in fs and -1e-3 in fs
+
+
+@pytest.mark.parametrize("margin_deg", [10.0, (0, 10, 0, 30, 0, 10, 0), (0, 25, 0, 5, 0, 0, 0)])
+def test_singularity_margin_against_dense_sampling(arm, margin_deg):
+    """With a singularity margin m (the paper's section 5: theta_4 30 deg from 0 and 180,
+    theta_2 and theta_6 10 deg from theirs), the set is exactly the sampled arm angles
+    whose IK joints are within the limits and have |theta_2|, |theta_6| in [m, pi - m]
+    and |theta_4| in [m_4, pi - m_4] (DH angles): disagreement only within a sampling
+    step of an endpoint; and no margin gives the set without one, bit for bit."""
+    m = np.radians(np.broadcast_to(np.asarray(margin_deg, dtype=float), (7,)))
+    rng = np.random.default_rng(31)
+    psi = np.linspace(-np.pi, np.pi, 20_001)
+    step = psi[1] - psi[0]
+    checked = 0
+    for pose in armangle.fk(arm, random_joints(arm, rng, 12)):
+        plain = feasible_arm_angles_all(arm, pose)
+        zero = feasible_arm_angles_all(arm, pose, singularity_margin=0.0)
+        sets = feasible_arm_angles_all(arm, pose, singularity_margin=m if np.ndim(margin_deg) else m[1])
+        for gc in GCS:
+            assert zero[gc].isclose(plain[gc], tol=0.0)
+            sol = ik(arm, pose, psi, gc)
+            th = np.abs(arm.dh_from_joints(sol.q))
+            keep = sol.within_limits.copy()
+            for j in (1, 3, 5):
+                keep &= (th[:, j] >= m[j]) & (th[:, j] <= np.pi - m[j])
+            got = sets[gc].contains(psi, tol=0.0)
+            ends = np.r_[sets[gc].intervals.ravel(), plain[gc].intervals.ravel(), -np.pi, np.pi]
+            for i in np.flatnonzero(keep != got):
+                assert np.min(np.abs(psi[i] - ends)) <= 2 * step, (gc, np.degrees(psi[i]))
+            # Every member within the margin: checked at the set's own endpoints too.
+            for lo, hi in sets[gc]:
+                for p in (lo, hi, 0.5 * (lo + hi)):
+                    t = np.abs(arm.dh_from_joints(ik(arm, pose, p, gc).q))
+                    assert all(m[j] - 1e-9 <= t[j] <= np.pi - m[j] + 1e-9 for j in (1, 3, 5)), (gc, p, t)
+            assert sets[gc].measure <= plain[gc].measure + 1e-12
+            checked += 1
+    assert checked == 12 * 8
+
+
+def test_singularity_margin_is_checked():
+    arm = presets.iiwa14()
+    pose = armangle.fk(arm, arm.mid_range + 0.2)
+    for bad in (-0.1, np.pi / 2, np.nan, np.ones(3), "x"):
+        with pytest.raises(armangle.InvalidArgumentError, match="singularity_margin"):
+            feasible_arm_angles(arm, pose, (1, 1, 1), singularity_margin=bad)

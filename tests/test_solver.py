@@ -336,3 +336,19 @@ def test_remapped_joint_coordinates_give_the_same_optimum(robot):
     assert b.gc == a.gc and b.arm_angle == pytest.approx(a.arm_angle, abs=1e-9)
     assert b.objective == pytest.approx(a.objective, abs=1e-12)
     np.testing.assert_allclose(sign * b.q + off, a.q, atol=1e-9)
+
+
+def test_singularity_margin_keeps_the_optimum_away_from_singular_joints():
+    """With the paper's section-5 margins (theta_4 30 deg from 0 and 180, theta_2 and
+    theta_6 10 deg from 0 and 180), the optimum's joints keep them, it is no better than
+    the unconstrained optimum, and every GC's searched set lies inside its plain set."""
+    robot, pose, q0 = presets.zhou2015_space(), presets.zhou2015_target(), presets.zhou2015_q_start()
+    margins = np.radians([0, 10, 0, 30, 0, 10, 0])
+    free = armangle.solve(robot, pose, q0)
+    kept = armangle.solve(robot, pose, q0, singularity_margin=margins)
+    theta = np.abs(robot.arm.dh_from_joints(kept.q))
+    for j in (1, 3, 5):
+        assert margins[j] - 1e-9 <= theta[j] <= np.pi - margins[j] + 1e-9
+    assert kept.objective >= free.objective - 1e-12
+    for gc, fs in kept.feasible.items():
+        assert (fs & free.feasible[gc]).isclose(fs, tol=1e-12)

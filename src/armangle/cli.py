@@ -95,7 +95,8 @@ def _set_json(fs: FeasibleArmAngles) -> dict[str, Any]:
 def _cmd_ik(args: argparse.Namespace) -> int:
     arm: SRSArm = MODELS[args.model]()
     pose = _pose_from_args(args)
-    sets = feasible_arm_angles_all(arm, pose)
+    margin = None if args.singularity_margin_deg is None else np.radians(args.singularity_margin_deg)
+    sets = feasible_arm_angles_all(arm, pose, singularity_margin=margin)
     coef = limit_avoidance_coefficients(arm, pose)
     psi_avoid = np.arctan2(coef[:, 0], coef[:, 1])
     gcs = [args.gc] if args.gc else list(GCS)
@@ -325,6 +326,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--psi", type=float, metavar="DEG",
                    help="arm angle [deg] (default: the limit-avoiding psi)")
     p.add_argument("--gc", type=_parse_gc, help="one global configuration, e.g. +++ (default: all 8)")
+    p.add_argument("--singularity-margin-deg", type=float, metavar="DEG",
+                   help="keep theta_2, theta_4, theta_6 this far from their singular values "
+                        "(the paper's section 5)")
     p.add_argument("--json", action="store_true", help="machine-readable output (see README)")
     p.set_defaults(func=_cmd_ik)
     pp = sub.add_parser("paper", help="the paper's example end to end, beside the paper's numbers")

@@ -34,8 +34,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
-from .configurations import GC, GCS, PSI_JOINTS
-from .exceptions import IKStatus, ShapeError, UnreachablePoseError
+from .configurations import COS_TYPE, GC, GCS, PSI_JOINTS
+from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from .feasible_results import FeasibleArmAngles, FeasibleBatch
 from .kernels.sweep import (
     FeasibleArrays,
@@ -59,24 +59,56 @@ __all__ = [
     "limit_args",
 ]
 
-def limit_args(arm: SRSArm, limits: JointLimits | None = None) -> LimitArgs:
+def limit_args(arm: SRSArm, limits: JointLimits | None = None,
+               singularity_margin: ArrayLike | None = None) -> LimitArgs:
     """Joint limits (default the arm's, cached per arm) as arcs of DH angle for the
     feasible-set kernels: each joint's arc starts at the smaller of ``joint_sign * lower
-    + joint_offset`` and ``joint_sign * upper + joint_offset`` and is ``upper - lower`` wide."""
-    if limits is None:
+    + joint_offset`` and ``joint_sign * upper + joint_offset`` and is ``upper - lower`` wide.
+
+    Args:
+        arm: The arm.
+        limits: Joint limits (default the arm's).
+        singularity_margin: How far [rad] theta_2 and theta_6 (DH angles) must keep from
+            their singular values 0 and +-pi, and theta_4 from 0 and pi (the paper's
+            section 5): one number for the three, or 7 (one per joint; entries of
+            joints 1, 3, 5, 7 are ignored: they have no singular value). None or 0: none.
+
+    Raises:
+        InvalidArgumentError: A margin that is negative, not finite, at least pi / 2, or
+            not one or 7 numbers.
+    """
+    margins = _margins(singularity_margin)
+    if limits is None and margins is None:
         args = _LIMIT_ARGS.get(arm)
         if args is None:
-            args = _LIMIT_ARGS[arm] = limit_args(arm, arm.joint_limits)
+            args = _LIMIT_ARGS[arm] = limit_args(arm, arm.joint_limits, 0.0)
         return args
-    a = arm.joint_sign * limits.lower + arm.joint_offset
-    b = arm.joint_sign * limits.upper + arm.joint_offset
-    start, width = np.minimum(a, b), np.asarray(limits.upper - limits.lower, dtype=float)
+    lim = arm.joint_limits if limits is None else limits
+    a = arm.joint_sign * lim.lower + arm.joint_offset
+    b = arm.joint_sign * lim.upper + arm.joint_offset
+    start, width = np.minimum(a, b), np.asarray(lim.upper - lim.lower, dtype=float)
     js, jw = start[_PSI_JOINTS], width[_PSI_JOINTS]
     # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
     plain = bool(((js >= -np.pi) & (js + jw <= np.pi)).all())
     ends = np.stack([js, js + jw], axis=-1)  # (6, 2)
+    m = np.zeros(7) if margins is None else margins
+    psi_margin = np.where(COS_TYPE, m[_PSI_JOINTS], 0.0)
     return LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
-                     float(start[3]), float(width[3]))
+                     float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]))
+
+
+def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None:
+    """The margins as 7 numbers (None where there are none), or raise."""
+    if singularity_margin is None:
+        return None
+    raw = np.asarray(singularity_margin)
+    expected = "one number of radians, or 7, each in [0, pi / 2)"
+    if raw.dtype.kind not in "biuf" or raw.shape not in ((), (7,)):
+        raise InvalidArgumentError("singularity_margin", singularity_margin, expected)
+    m = np.broadcast_to(raw.astype(float), (7,)).copy()
+    if not (np.isfinite(m) & (m >= 0) & (m < np.pi / 2)).all():
+        raise InvalidArgumentError("singularity_margin", singularity_margin, expected)
+    return None if not m.any() else m
 
 
 #: Poses per thread, at least, when a batch is split over threads (a thread costs
@@ -111,13 +143,14 @@ def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[n
         binding.reshape(batch + (8, k, 2)),
         out.status.reshape(batch),
         out.theta4_ok.reshape(batch + (8,)),
-        out.roots.reshape(batch + (2, 6, 4)),
+        out.roots.reshape(batch + (2, 6, 8)),
         out.bits.reshape(batch + (2, 2, 6)),
         out.singular.reshape(batch + (2, 8)),
     )
 
 
-def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None) -> FeasibleBatch:
+def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
+                   singularity_margin: ArrayLike | None = None) -> FeasibleBatch:
     """Exact feasible arm-angle sets of a batch of poses for all 8 GCs.
 
     The boundary equations of a tan-type joint do not change when GC2 (GC6) flips
@@ -136,6 +169,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
         arm: The arm.
         pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
         limits: Joint limits (default the arm's).
+        singularity_margin: See :func:`feasible_arm_angles`.
 
     Returns:
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
@@ -143,7 +177,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     pose = check_pose(pose)
     stack = pose_stack(pose)
     n = len(stack)
-    pargs, largs = plane_args(arm), limit_args(arm, limits)
+    pargs, largs = plane_args(arm), limit_args(arm, limits, singularity_margin)
     if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
         iv, binding, out = feasible_sets(stack, pargs, largs)
     else:
@@ -153,7 +187,8 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     return _batch_from(out, iv, binding, pose.shape[:-2])
 
 
-def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None = None) -> FeasibleBatch:
+def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None = None,
+                        singularity_margin: ArrayLike | None = None) -> FeasibleBatch:
     """:func:`feasible_batch` from already computed arm planes: only the sweep runs, so
     asking about other limits (a margin, a step bound) costs no arm-plane work.
 
@@ -161,13 +196,14 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
         arm: The arm the plane was computed for.
         plane: :func:`armangle.arm_plane.arm_plane` of the poses.
         limits: Joint limits (default the arm's).
+        singularity_margin: See :func:`feasible_arm_angles`.
     """
     batch = plane.status.shape
     coef = np.ascontiguousarray(plane.coefficients).reshape(-1, 2, 6, 2, 3)
     theta4 = np.ascontiguousarray(plane.theta4).reshape(-1, 2)
     status = np.ascontiguousarray(plane.status).reshape(-1)
     n = len(status)
-    largs = limit_args(arm, limits)
+    largs = limit_args(arm, limits, singularity_margin)
     out = feasible_arrays(n)
     if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
         sweep_range(coef, theta4, status, largs, out, 0, n)
@@ -216,40 +252,45 @@ def _merge_round_off_gaps(
     return iv[:, :, :k], count, binding[:, :, :k]
 
 
-def _one_pose(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None) -> FeasibleBatch:
+def _one_pose(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None,
+              singularity_margin: ArrayLike | None) -> FeasibleBatch:
     pose_arr = check_pose(pose)
     if pose_arr.shape != (4, 4):
         raise ShapeError("pose", pose_arr.shape, "(4, 4); use feasible_batch for a batch of poses")
-    res = feasible_batch(arm, pose_arr, limits)
+    res = feasible_batch(arm, pose_arr, limits, singularity_margin)
     if res.status != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
     return res
 
 
-def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC = (1, 1, 1),
-                        limits: JointLimits | None = None) -> FeasibleArmAngles:
+def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
+                        limits: JointLimits | None = None,
+                        singularity_margin: ArrayLike | None = None) -> FeasibleArmAngles:
     """Exact feasible arm angles of one pose and one GC.
 
     Args:
         arm: The arm.
         pose: One tool pose in the arm's world frame, shape (4, 4) (translation [m]).
-        gc: The global configuration (GC2, GC4, GC6).
+        gc: The global configuration (GC2, GC4, GC6), or its text such as "+-+".
         limits: Joint limits (default the arm's).
+        singularity_margin: Keep theta_2 and theta_6 this far from 0 and +-pi and theta_4
+            from 0 and pi [rad] (one number, or 7; see :func:`limit_args`). Each margin is
+            one more pair of boundary equations of the same closed form as a limit.
 
     Raises:
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError: A pose IK
             cannot take.
         ShapeError: Not one (4, 4) pose (use :func:`feasible_batch` for many).
     """
-    return _one_pose(arm, pose, limits).select((), gc)
+    return _one_pose(arm, pose, limits, singularity_margin).select((), gc)
 
 
-def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike,
-                            limits: JointLimits | None = None) -> dict[GC, FeasibleArmAngles]:
+def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
+                            singularity_margin: ArrayLike | None = None) -> dict[GC, FeasibleArmAngles]:
     """Exact feasible arm angles of one pose for all 8 GCs, keyed by GC (order of
     :data:`~armangle.configurations.GCS`); arguments and errors as :func:`feasible_arm_angles`."""
-    res = _one_pose(arm, pose, limits)
+    res = _one_pose(arm, pose, limits, singularity_margin)
     # Singular points are rare: without any, skip the per-GC membership tests.
     excluded: list[NDArray[np.float64] | None] = [None] * 8
     if np.isfinite(res.singular).any():

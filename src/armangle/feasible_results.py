@@ -32,7 +32,7 @@ class FeasibleBatch(NamedTuple):
         status: :class:`armangle.IKStatus` per pose, shape (...).
         theta4_ok: Whether the elbow angle of each GC is within its limits, (..., 8).
         joint_roots: Sorted boundary candidates per GC4 and psi-dependent joint
-            [rad], padded with pi, shape (..., 2, 6, 4).
+            [rad], padded with pi, shape (..., 2, 6, 8).
         joint_ok_bits: Bit p set when piece p (between consecutive candidates,
             from -pi) is within the limits, for sign +1 / -1 of the joint's GC
             entry, shape (..., 2, 2, 6).
@@ -83,7 +83,7 @@ class FeasibleBatch(NamedTuple):
         near_ex = (np.abs(psi[..., None] - self.singular[..., GC4_INDEX, :]) <= tol).any(axis=-1)
         return inside & ~near_ex
 
-    def joint_sets(self, index: tuple[int, ...] | int, gc: GC) -> tuple[IntervalSet, ...]:
+    def joint_sets(self, index: tuple[int, ...] | int, gc: GC | str) -> tuple[IntervalSet, ...]:
         """The seven per-joint feasible sets of one pose and GC."""
         idx = self._pose_index(index)
         k = gc_index(gc)
@@ -92,7 +92,7 @@ class FeasibleBatch(NamedTuple):
         return _joint_sets(self.joint_roots[idx][i4], self.joint_ok_bits[idx][i4], ok4, GCS[k])
 
     def select(self, index: tuple[int, ...] | int = (),
-               gc: GC = (1, 1, 1)) -> FeasibleArmAngles:
+               gc: GC | str = (1, 1, 1)) -> FeasibleArmAngles:
         """The :class:`FeasibleArmAngles` of one pose of the batch and one GC.
 
         Raises:
@@ -148,7 +148,7 @@ _FULL_SET = IntervalSet.from_sorted(_frozen(np.array([[-np.pi, np.pi]])), _NO_PO
 
 def _joint_sets(roots: NDArray[np.float64], bits: NDArray[np.int64], theta4_ok: bool,
                 gc: GC) -> tuple[IntervalSet, ...]:
-    """The seven per-joint sets of one GC from its GC4's boundaries (6, 4) and piece
+    """The seven per-joint sets of one GC from its GC4's boundaries (6, 8) and piece
     bits (2, 6): the pieces whose bit is set, touching ones merged (as IntervalSet
     would), built without IntervalSet's checks."""
     g2, _, g6 = gc
@@ -158,7 +158,7 @@ def _joint_sets(roots: NDArray[np.float64], bits: NDArray[np.int64], theta4_ok: 
         mask = int(bits[0 if sign > 0 else 1, j])
         edges = [-np.pi, *roots[j].tolist(), np.pi]
         pieces: list[list[float]] = []
-        for p in range(5):
+        for p in range(len(edges) - 1):
             lo, hi = edges[p], edges[p + 1]
             if mask >> p & 1 and hi > lo:
                 if pieces and lo <= pieces[-1][1]:
@@ -193,7 +193,7 @@ class FeasibleArmAngles(IntervalSet):
     def _build(cls, iv: NDArray[np.float64], ex: NDArray[np.float64], gc: GC,
                joint_source: tuple[NDArray[np.float64], NDArray[np.int64], bool],
                binding: NDArray[np.int64]) -> FeasibleArmAngles:
-        """From trusted arrays; ``joint_source`` (boundaries (6, 4), piece bits (2, 6),
+        """From trusted arrays; ``joint_source`` (boundaries (6, 8), piece bits (2, 6),
         theta_4 within limits) builds :attr:`per_joint` when it is first read."""
         obj = cls.from_sorted(iv, ex)
         obj.gc = gc

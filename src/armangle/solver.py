@@ -108,7 +108,7 @@ class _Problem:
     """Validated inputs, the arm plane and the exact feasible sets of one solve."""
 
     def __init__(self, robot: SpaceRobot | SRSArm, pose: ArrayLike, q_start: ArrayLike | None,
-                 gcs: GCChoice, margin: float) -> None:
+                 gcs: GCChoice, margin: float, singularity_margin: ArrayLike | None = None) -> None:
         self.t0 = time.perf_counter()
         arm = robot.arm if isinstance(robot, SpaceRobot) else robot
         if not isinstance(arm, SRSArm):
@@ -126,7 +126,7 @@ class _Problem:
         if self.q_start.shape != (7,):
             raise ShapeError("q_start", self.q_start.shape, "(7,)")
         self.gcs = as_gc_list(gcs)
-        sets = feasible_from_plane(arm, self.plane, self.limits)
+        sets = feasible_from_plane(arm, self.plane, self.limits, singularity_margin)
         self.feasible = {g: sets.select((), g) for g in self.gcs}
         self.time_feasible = time.perf_counter() - self.t0
         if all(s.is_empty for s in self.feasible.values()):
@@ -139,7 +139,8 @@ class _Problem:
 def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, bound: float, *,
                                  gcs: GCChoice = None, margin: float = 0.0,
                                  grid_step: float = GRID_STEP, xtol: float = XTOL,
-                                 n_steps: int = DEFAULT_STEPS) -> dict[GC, IntervalSet]:
+                                 n_steps: int = DEFAULT_STEPS,
+                                 singularity_margin: ArrayLike | None = None) -> dict[GC, IntervalSet]:
     """The feasible arm angles whose |delta_q| stays within ``bound``, per GC
     (see :func:`armangle.search.attitude_sets`).
 
@@ -154,10 +155,11 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
         grid_step: Bracketing grid spacing [rad].
         xtol: Tolerance of the refined boundaries [rad].
         n_steps: Integrator steps of the objective.
+        singularity_margin: As :func:`solve`.
     """
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for an attitude bound")
-    prob = _Problem(robot, pose, q_start, gcs, margin)
+    prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin)
     assert prob.objective is not None
     return attitude_sets(prob.objective, prob.feasible, float(bound), grid_step, xtol, n_steps)[0]
 
@@ -189,6 +191,7 @@ def solve(
     grid_step: float = GRID_STEP,
     xtol: float = XTOL,
     n_steps: int = DEFAULT_STEPS,
+    singularity_margin: ArrayLike | None = None,
 ) -> ArmAngleSolution:
     """The best arm angle over the exact feasible sets of the chosen GCs.
 
@@ -208,6 +211,10 @@ def solve(
         grid_step: Bracketing grid spacing [rad].
         xtol: Tolerance of the refined arm angle [rad].
         n_steps: Integrator steps of the objective.
+        singularity_margin: Keep theta_2 and theta_6 this far from 0 and +-pi and
+            theta_4 from 0 and pi [rad] (one number, or 7;
+            :func:`armangle.feasible.limit_args`): the paper's section 5 keeps the
+            arm away from its singular configurations this way.
 
     Raises:
         EmptyFeasibleSetError: No GC has a feasible arm angle (names the blocking joints).
@@ -228,7 +235,7 @@ def solve(
     if (objective == "disturbance" or attitude_bound is not None) and not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__,
                                    "a SpaceRobot for the objective 'disturbance' or an attitude bound")
-    prob = _Problem(robot, pose, q_start, gcs, margin)
+    prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin)
     t1 = time.perf_counter()
     searched: dict[GC, IntervalSet] = dict(prob.feasible)
     n_grid = n_br = n_it = 0

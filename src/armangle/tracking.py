@@ -234,6 +234,7 @@ def track(
     cost: str = "nearest",
     max_step: float | ArrayLike = MAX_STEP,
     gc: Sequence[int] | str | None = None,
+    singularity_margin: ArrayLike | None = None,
 ) -> TrackResult:
     """Follow ``poses`` from ``q_start`` in one GC with joint steps of at most ``max_step``.
 
@@ -245,6 +246,8 @@ def track(
         cost: "nearest", "limits" or "disturbance" (module docstring).
         max_step: Bound on each joint's change between consecutive poses [rad]: one for
             all joints, or 7 (one per joint).
+        singularity_margin: Keep theta_2, theta_4, theta_6 this far from their singular
+            values [rad] (see :func:`armangle.feasible.feasible_arm_angles`).
         gc: The GC to keep; by default the GC of ``q_start``.
 
     Returns:
@@ -270,7 +273,7 @@ def track(
         gc = tuple(int(v) for v in g)
     gc = GCS[gc_index(gc)]
     planes = arm_plane(arm, p)  # every pose's arm plane, once
-    batch = feasible_from_plane(arm, planes)  # and its feasible sets (all GCs)
+    batch = feasible_from_plane(arm, planes, None, singularity_margin)  # and its feasible sets (all GCs)
     limits = arm.joint_limits
     qs, psis = [], []
     stop: TrackBreak | None = None
@@ -283,7 +286,7 @@ def track(
         narrowed = limits.around(q_prev, steps)
         admissible: IntervalSet = IntervalSet()
         if narrowed is not None:
-            admissible = feasible_from_plane(arm, plane, narrowed).select((), gc)
+            admissible = feasible_from_plane(arm, plane, narrowed, singularity_margin).select((), gc)
         if admissible.is_empty:
             stop = _stop(k, arm, plane, batch, gc, q_prev, steps, scalar)
             break

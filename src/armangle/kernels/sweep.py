@@ -39,8 +39,9 @@ _TWO_PI = 2.0 * math.pi
 _COS_TYPE = COS_TYPE.copy()
 _GC_SIGNS = GC_SIGNS.copy()
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
-#: The 25 pieces between -pi, the 24 sorted boundaries of one GC4 and pi, as bits.
-_PIECES = (1 << 25) - 1
+#: The 49 pieces between -pi, the 48 sorted boundary candidates of one GC4 (8 per psi
+#: joint: the two roots of each of up to four equations) and pi, as bits.
+_PIECES = (1 << 49) - 1
 
 
 class LimitArgs(NamedTuple):
@@ -64,6 +65,9 @@ class LimitArgs(NamedTuple):
     plain: bool
     start4: float
     width4: float
+    margin: NDArray[np.float64]
+    cos_margin: NDArray[np.float64]
+    margin4: float
 
 
 class FeasibleArrays(NamedTuple):
@@ -71,11 +75,11 @@ class FeasibleArrays(NamedTuple):
 
     Attributes:
         status: (n,) int8 status codes.
-        roots: (n, 2, 6, 4) sorted boundary candidates per GC4 and psi joint [rad].
+        roots: (n, 2, 6, 8) sorted boundary candidates per GC4 and psi joint [rad].
         bits: (n, 2, 2, 6) piece bits per GC4, sign of the joint's GC entry and joint.
         singular: (n, 2, 8) algorithmic singular points per GC4 [rad], NaN-padded.
         theta4_ok: (n, 8) whether each GC's elbow angle is within its limits.
-        order: (n, 2, 24) the boundaries of each GC4 in increasing order.
+        order: (n, 2, 48) the boundaries of each GC4 in increasing order.
         starts: (n, 8) bit masks of the pieces that start an interval.
         ends: (n, 8) bit masks of the pieces that end an interval.
         count: (n, 8) number of intervals.
@@ -114,15 +118,24 @@ def _roots(a, b, k, tangent_tol):
 
 
 @jit
-def _sort4(r):
-    """Sort 4 values in place with a 5-comparator network."""
-    a, b, c, d = r[0], r[1], r[2], r[3]
-    a, b = min(a, b), max(a, b)
-    c, d = min(c, d), max(c, d)
-    a, c = min(a, c), max(a, c)
-    b, d = min(b, d), max(b, d)
-    b, c = min(b, c), max(b, c)
-    r[0], r[1], r[2], r[3] = a, b, c, d
+def _sort8(r):
+    """Sort the 8 values of r in place (insertion sort: most are pi padding, in order)."""
+    for k in range(1, 8):
+        v = r[k]
+        m = k - 1
+        while m >= 0 and r[m] > v:
+            r[m + 1] = r[m]
+            m -= 1
+        r[m + 1] = v
+
+
+@jit
+def _off_singular(t, margin, tol):
+    """|t| at least ``margin`` from 0 and from pi (no margin: always)."""
+    if margin <= 0.0:
+        return True
+    a = abs(t)
+    return a >= margin - tol and a <= math.pi - margin + tol
 
 
 @jit
@@ -139,11 +152,12 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
     """Feasible sets of pose i from its coefficients (2, 6, 2, 3); see feasible.feasible_batch.
 
     The limits of psi joint j are the arc [start[j], start[j] + width[j]] of ``lim``
-    (:class:`LimitArgs`). Writes, into row i of ``out`` (:class:`FeasibleArrays`), roots (2, 6, 4), bits
-    (2, 2, 6), singular (2, 8), theta4_ok (8), the order (2, 24) of the boundaries of
-    each GC4 (flat index j * 4 + k into roots), and per GC the pieces (bits of 25:
+    (:class:`LimitArgs`), less its singularity margin for a cos-type joint. Writes, into
+    row i of ``out`` (:class:`FeasibleArrays`), roots (2, 6, 8), bits (2, 2, 6), singular
+    (2, 8), theta4_ok (8), the order (2, 48) of the boundaries of
+    each GC4 (flat index j * 8 + k into roots), and per GC the pieces (bits of 49:
     piece p runs from boundary p - 1 to p, with -pi and pi at the ends) that start and
-    end an interval, and the number of intervals. ``ok`` (2, 2, 6, 5) is work space.
+    end an interval, and the number of intervals. ``ok`` (2, 2, 6, 9) is work space.
     """
     js, jw, cos_lim, sin_lim, plain = lim.start, lim.width, lim.cos_end, lim.sin_end, lim.plain
     cos_type, gc_signs = _COS_TYPE, _GC_SIGNS
@@ -162,21 +176,28 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
             a_n, b_n, c_n = coef[g, j, 0, 0], coef[g, j, 0, 1], coef[g, j, 0, 2]
             a_d, b_d, c_d = coef[g, j, 1, 0], coef[g, j, 1, 1], coef[g, j, 1, 2]
             rj = roots[g, j]
-            for e in range(2):
-                cl, sl = cos_lim[j, e], sin_lim[j, e]
-                if cos_type[j]:
-                    ea, eb, ec = a_n, b_n, c_n - cl
-                else:
-                    ea, eb, ec = a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl
-                r1, r2 = _roots(ea, eb, -ec, tangent_tol)
-                rj[2 * e] = math.pi if math.isnan(r1) or full else r1
-                rj[2 * e + 1] = math.pi if math.isnan(r2) or full else r2
-            _sort4(rj)
+            margin = lim.margin[j]
+            for e in range(4):
+                if e < 2:  # the limit equations
+                    cl, sl = cos_lim[j, e], sin_lim[j, e]
+                    if cos_type[j]:
+                        ea, eb, ec = a_n, b_n, c_n - cl
+                    else:
+                        ea, eb, ec = a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl
+                    r1, r2 = _roots(ea, eb, -ec, tangent_tol)
+                    skip = full
+                else:  # a cos-type joint's singularity margin: |theta| = margin or pi - margin
+                    cm = lim.cos_margin[j] if e == 2 else -lim.cos_margin[j]
+                    r1, r2 = _roots(a_n, b_n, -(c_n - cm), tangent_tol)
+                    skip = not (cos_type[j] and margin > 0.0)
+                rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
+                rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
+            _sort8(rj)
             # Each joint's own pieces: theta at the midpoints, for both signs of its GC entry.
             b_plus, b_minus = 0, 0
-            for p in range(5):
+            for p in range(9):
                 e0 = -math.pi if p == 0 else rj[p - 1]
-                e1 = math.pi if p == 4 else rj[p]
+                e1 = math.pi if p == 8 else rj[p]
                 mid = 0.5 * (e1 + e0)
                 sm, cm = math.sin(mid), math.cos(mid)
                 v_n = a_n * sm + b_n * cm + c_n
@@ -187,8 +208,10 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
                     v_d = a_d * sm + b_d * cm + c_d
                     t = math.atan2(v_n, v_d)
                     t_plus, t_minus = t, (t - math.pi if t > 0 else t + math.pi)
-                ok[g, 0, j, p] = _in_limits(t_plus, lo, width, plain, midpoint_tol)
-                ok[g, 1, j, p] = _in_limits(t_minus, lo, width, plain, midpoint_tol)
+                ok[g, 0, j, p] = (_in_limits(t_plus, lo, width, plain, midpoint_tol)
+                                  and _off_singular(t_plus, margin, midpoint_tol))
+                ok[g, 1, j, p] = (_in_limits(t_minus, lo, width, plain, midpoint_tol)
+                                  and _off_singular(t_minus, margin, midpoint_tol))
                 b_plus |= int(ok[g, 0, j, p]) << p
                 b_minus |= int(ok[g, 1, j, p]) << p
             bits[g, 0, j], bits[g, 1, j] = b_plus, b_minus
@@ -197,19 +220,19 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
         heads[:] = 0
         prev = -math.pi
         nz = 0
-        for m in range(24):
+        for m in range(48):
             best = -1
             for j in range(6):
-                if heads[j] < 4 and (best < 0 or roots[g, j, heads[j]] < roots[g, best, heads[best]]):
+                if heads[j] < 8 and (best < 0 or roots[g, j, heads[j]] < roots[g, best, heads[best]]):
                     best = j
             value = roots[g, best, heads[best]]
-            order[g, m] = best * 4 + heads[best]
+            order[g, m] = best * 8 + heads[best]
             heads[best] += 1
             if value > prev:
                 nz |= 1 << m
             prev = value
         if math.pi > prev:
-            nz |= 1 << 24
+            nz |= 1 << 48
         nz_mask[g] = nz
         # ... swept: the number of shoulder (wrist) joints within limits changes by
         # ok[k+1] - ok[k] at each joint's k-th boundary.
@@ -223,8 +246,8 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
                         cwr += 1
             msh = 1 if csh == 3 else 0
             mwr = 1 if cwr == 3 else 0
-            for m in range(24):
-                j, k = order[g, m] // 4, order[g, m] % 4
+            for m in range(48):
+                j, k = order[g, m] // 8, order[g, m] % 8
                 d = int(ok[g, s, j, k + 1]) - int(ok[g, s, j, k])
                 if j < 3:
                     csh += d
@@ -255,7 +278,8 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
         i2 = 0 if gc_signs[gc, 0] > 0 else 1
         i4 = 0 if gc_signs[gc, 1] > 0 else 1
         i6 = 0 if gc_signs[gc, 2] > 0 else 1
-        ok4 = status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, 0.0)
+        ok4 = (status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, 0.0)
+               and _off_singular(theta4[i4], lim.margin4, 0.0))
         theta4_ok[gc] = ok4
         # Piece p is bit p; a zero-width piece never stands alone but does not split a run either.
         nz = nz_mask[i4]
@@ -264,7 +288,7 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
         starts[gc] = tot & ~(tot << 1)
         ends[gc] = tot & ~(tot >> 1)
         n_iv = 0
-        for p in range(25):
+        for p in range(49):
             n_iv += starts[gc] >> p & 1
         count[gc] = n_iv
 
@@ -279,7 +303,7 @@ def feasible_range(pose, args, lim, out, first, stop):
     x_sw, theta4 = np.empty(3), np.empty(2)
     shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
     coef = np.empty((2, 6, 2, 3))
-    ok = np.empty((2, 2, 6, 5), dtype=np.bool_)
+    ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
     for i in range(first, stop):
         st, _ = plane_one(pose[i], args, x_sw, theta4, shoulder, wrist, work)
         coefficients_one(shoulder, wrist, coef)
@@ -290,7 +314,7 @@ def feasible_range(pose, args, lim, out, first, stop):
 def sweep_range(coef, theta4, status, lim, out, first, stop):
     """Feasible sets of poses first..stop-1 from their arm planes (coefficients
     (n, 2, 6, 2, 3), theta4 (n, 2), status (n,)) under the limits ``lim``, into ``out``."""
-    ok = np.empty((2, 2, 6, 5), dtype=np.bool_)
+    ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
     for i in range(first, stop):
         _sweep_one(coef[i], theta4[i], status[i], lim, out, i, ok)
 
@@ -298,9 +322,9 @@ def sweep_range(coef, theta4, status, lim, out, first, stop):
 @jit
 def feasible_arrays(n):
     """Uninitialized :class:`FeasibleArrays` for n poses."""
-    return FeasibleArrays(np.empty(n, dtype=np.int8), np.empty((n, 2, 6, 4)),
+    return FeasibleArrays(np.empty(n, dtype=np.int8), np.empty((n, 2, 6, 8)),
                           np.empty((n, 2, 2, 6), dtype=np.int64), np.empty((n, 2, 8)),
-                          np.empty((n, 8), dtype=np.bool_), np.empty((n, 2, 24), dtype=np.int8),
+                          np.empty((n, 8), dtype=np.bool_), np.empty((n, 2, 48), dtype=np.int8),
                           np.empty((n, 8), dtype=np.int64), np.empty((n, 8), dtype=np.int64),
                           np.empty((n, 8), dtype=np.int64))
 
@@ -323,21 +347,21 @@ def feasible_intervals(out):
         for gc in range(8):
             i4 = 0 if gc_signs[gc, 1] > 0 else 1
             k = 0
-            for p in range(25):
+            for p in range(49):
                 if starts[i, gc] >> p & 1:
                     if p > 0:
                         o = order[i, i4, p - 1]
-                        value = roots[i, i4, o // 4, o % 4]
+                        value = roots[i, i4, o // 8, o % 8]
                         intervals[i, gc, k, 0] = value
-                        binding[i, gc, k, 0] = 0 if value == -math.pi else psi_joints[o // 4] + 1
+                        binding[i, gc, k, 0] = 0 if value == -math.pi else psi_joints[o // 8] + 1
                     else:
                         intervals[i, gc, k, 0] = -math.pi
                 if ends[i, gc] >> p & 1:
-                    if p < 24:
+                    if p < 48:
                         o = order[i, i4, p]
-                        value = roots[i, i4, o // 4, o % 4]
+                        value = roots[i, i4, o // 8, o % 8]
                         intervals[i, gc, k, 1] = value
-                        binding[i, gc, k, 1] = 0 if value == math.pi else psi_joints[o // 4] + 1
+                        binding[i, gc, k, 1] = 0 if value == math.pi else psi_joints[o // 8] + 1
                     else:
                         intervals[i, gc, k, 1] = math.pi
                     k += 1
