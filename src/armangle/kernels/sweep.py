@@ -198,6 +198,12 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
             for p in range(9):
                 e0 = -math.pi if p == 0 else rj[p - 1]
                 e1 = math.pi if p == 8 else rj[p]
+                if p > 0 and e0 == math.pi:  # padding at pi: a zero-width piece like the one before
+                    ok[g, 0, j, p] = ok[g, 0, j, p - 1]
+                    ok[g, 1, j, p] = ok[g, 1, j, p - 1]
+                    b_plus |= int(ok[g, 0, j, p]) << p
+                    b_minus |= int(ok[g, 1, j, p]) << p
+                    continue
                 mid = 0.5 * (e1 + e0)
                 sm, cm = math.sin(mid), math.cos(mid)
                 v_n = a_n * sm + b_n * cm + c_n
@@ -220,17 +226,29 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
         heads[:] = 0
         prev = -math.pi
         nz = 0
-        for m in range(48):
+        m = 0
+        while m < 48:
             best = -1
             for j in range(6):
                 if heads[j] < 8 and (best < 0 or roots[g, j, heads[j]] < roots[g, best, heads[best]]):
                     best = j
             value = roots[g, best, heads[best]]
+            if value == math.pi:  # only the padding at pi is left: its order among itself is free
+                for j in range(6):
+                    while heads[j] < 8:
+                        order[g, m] = j * 8 + heads[j]
+                        heads[j] += 1
+                        if math.pi > prev:
+                            nz |= 1 << m
+                        prev = math.pi
+                        m += 1
+                break
             order[g, m] = best * 8 + heads[best]
             heads[best] += 1
             if value > prev:
                 nz |= 1 << m
             prev = value
+            m += 1
         if math.pi > prev:
             nz |= 1 << 48
         nz_mask[g] = nz
