@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, IKStatus, presets
@@ -251,3 +253,33 @@ def test_limits_are_separate_from_the_arm(arm):
         np.testing.assert_array_equal(sol.q, other.q)
         inside = ((sol.q >= narrow.lower - 1e-10) & (sol.q <= narrow.upper + 1e-10)).all(-1) & sol.valid
         np.testing.assert_array_equal(sol.within_limits, inside)
+
+
+_NEAR_SINGULAR = st.sampled_from([0.0, -0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-10, -1e-10, 1e-8, 1e-6])
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(
+    arm_name=st.sampled_from(["iiwa14", "zhou2015"]),
+    u=st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7),
+    joint=st.sampled_from([1, 5, -1]),
+    tiny=_NEAR_SINGULAR,
+    on_limit=st.sampled_from([None, 0, 2, 4, 6]),
+    offset=st.sampled_from([0.0, 1e-12, -1e-12, 1e-9, 1e-6, 0.3]),
+)
+def test_fk_of_ik_near_singular_arm_angles(arm_name, u, joint, tiny, on_limit, offset):
+    """FK(IK) reaches the pose to 1e-10 at a configuration's own arm angle and next to it,
+    with theta_2 and/or theta_6 exactly 0 or within 1e-15..1e-6 of it (where theta_1 and
+    theta_3 alone are atan2s of tiny terms), and joints on their limits. The sums
+    theta_1 + theta_3, theta_5 + theta_7 and atan2(|sin|, cos) for theta_2, theta_6 keep
+    full precision there (measured worst 1.6e-12 m; acos and the separate atan2s gave 3e-4)."""
+    arm = getattr(presets, arm_name)()
+    q = arm.lower + np.asarray(u) * (arm.upper - arm.lower)
+    for j in ((1, 5) if joint == -1 else (joint,)):
+        q[j] = tiny
+    if on_limit is not None:
+        q[on_limit] = arm.upper[on_limit]
+    pose = armangle.fk(arm, q)
+    psi, gc = arm_angles_from_joints(arm, q)
+    sol = ik(arm, pose, psi + offset, tuple(int(g) for g in gc))
+    assert np.abs(armangle.fk(arm, sol.q) - pose).max() < 1e-10

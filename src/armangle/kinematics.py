@@ -177,6 +177,32 @@ def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> 
         raise ShapeError("arm_angle", psi_shape, expected) from None
 
 
+def _sum_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
+    r"""Coefficients of the joint-angle sums theta_1 + theta_3 and theta_5 + theta_7 and of
+    sin(theta_2), sin(theta_6) up to sign, per GC4: shape (..., 2, 4, 2, 3) (GC4; shoulder
+    sum, wrist sum, shoulder sine, wrist sine; the two entries; a b c).
+
+    ``R_s Rx(alpha_3)^T = Rz(theta_1) Ry(theta_2) Rz(theta_3)`` and
+    ``R_w = Rz(theta_5) Ry(theta_6) Rz(theta_7)`` (the twists +-pi/2 make each a ZYZ
+    product), and for ``M = Rz(a) Ry(b) Rz(c)``:
+    :math:`M_{10} - M_{01} = (1 + \cos b) \sin(a + c)`,
+    :math:`M_{00} + M_{11} = (1 + \cos b) \cos(a + c)`, so the sum is an atan2 of
+    entries linear in (sin psi, cos psi, 1), well conditioned wherever cos b > -1; and
+    :math:`|\sin b| = \mathrm{hypot}(M_{02}, M_{12})`, so b = atan2(|sin b|, cos b) keeps its
+    full precision near 0 and pi, where acos(cos b) loses half the digits.
+    """
+    sh, wr = plane.shoulder, plane.wrist  # (..., 2, 3, 3, 3): GC4, (A, B, C), row, column
+    # M = R_s Rx(-pi/2)^T = R_s Rx(pi/2): columns (R_s[:, 0], R_s[:, 2], -R_s[:, 1]).
+    num_s = sh[..., 1, 0] - sh[..., 0, 2]
+    den_s = sh[..., 0, 0] + sh[..., 1, 2]
+    num_w = wr[..., 1, 0] - wr[..., 0, 1]
+    den_w = wr[..., 0, 0] + wr[..., 1, 1]
+    # M_02 and M_12 (= cos a sin b, sin a sin b): |sin b| is their hypot.
+    sin_s = np.stack([sh[..., 0, 1], sh[..., 1, 1]], -2)
+    sin_w = np.stack([wr[..., 0, 2], wr[..., 1, 2]], -2)
+    return np.stack([np.stack([num_s, den_s], -2), np.stack([num_w, den_w], -2), sin_s, sin_w], -3)
+
+
 def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Sequence[int],
                   limits: JointLimits | None = None) -> IKSolutions:
     """Closed-form IK of the GCs with indices ``gcs`` at arm angles broadcasting
@@ -190,12 +216,27 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     psi = check_arm_angle(arm_angle)
     batch = arm_angle_batch(plane.status.shape, psi.shape)
     gcs = list(gcs)
-    coef = joint_coefficients(plane)[..., gcs, :, :, :]  # (P..., G, 6, 2, 3)
-    val = _values(coef, psi, batch)  # (B..., G, 6, 2)
+    coef = np.concatenate([joint_coefficients(plane)[..., gcs, :, :, :],
+                           _sum_coefficients(plane)[..., GC4_INDEX[gcs], :, :, :]],
+                          axis=-3)  # (P..., G, 10, 2, 3)
+    val_all = _values(coef, psi, batch)  # (B..., G, 10, 2)
+    val = val_all[..., :6, :]
     sign = COS_SIGN[gcs]
     theta4 = np.broadcast_to(plane.theta4[..., GC4_INDEX[gcs]], batch + (len(gcs),))
     num, den = np.moveaxis(val[..., 0], -1, 0), np.moveaxis(val[..., 1], -1, 0)
     theta = np.stack(joint_angles(num, den, sign[:, 1], sign[:, 4], theta4, np.arctan2, _acos), axis=-1)
+    # theta_3 (theta_7) as the well-conditioned sum theta_1 + theta_3 (theta_5 + theta_7) less
+    # theta_1 (theta_5): near sin(theta_2) = 0 the atan2 of each joint alone divides tiny
+    # terms, while the pose fixes the sum to full precision; where cos(theta_2) > 0.
+    # theta_2 (theta_6) as atan2(|sin|, cos) with its GC sign, not acos(cos): full precision
+    # at 0 and pi.
+    for cos_j, sin_k, g in ((1, 8, sign[:, 1]), (5, 9, sign[:, 4])):
+        cosine = val[..., 1 if cos_j == 1 else 4, 0]
+        theta[..., cos_j] = g * np.arctan2(np.hypot(val_all[..., sin_k, 0], val_all[..., sin_k, 1]), cosine)
+    for first, sum_k in ((0, 6), (4, 7)):
+        total = np.arctan2(val_all[..., sum_k, 0], val_all[..., sum_k, 1])
+        third = np.mod(total - theta[..., first] + np.pi, 2 * np.pi) - np.pi
+        theta[..., first + 2] = np.where(np.cos(theta[..., first + 1]) > 0, third, theta[..., first + 2])
 
     # Algorithmic singularities: where both N and D of theta_1 (theta_5) vanish.
     mask_s = np.hypot(val[..., 0, 0], val[..., 0, 1]) < SINGULAR_TOL
