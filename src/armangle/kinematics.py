@@ -25,6 +25,7 @@ from .validation import check_arm_angle, check_joints, check_pose, raise_for_pos
 
 __all__ = [
     "LIMIT_TOL",
+    "NEAR_SINGULAR",
     "SINGULAR_TOL",
     "IKSolutions",
     "arm_angle_batch",
@@ -39,6 +40,11 @@ __all__ = [
 
 #: Below this ``|(N, D)|`` a tan-type joint is taken as undefined (algorithmic singularity).
 SINGULAR_TOL = 1e-12
+#: Within this of 0 or pi [rad], theta_2 and theta_6 (and the joints around them) are
+#: recomputed by the well-conditioned forms of :func:`ik_from_plane`: acos(cos b) errs by
+#: ~sqrt(eps) / abs(b) relative there, 1e-6 rad at b = 1e-2, and the separate atan2s of
+#: theta_1 and theta_3 by ~eps / abs(sin b).
+NEAR_SINGULAR = 1e-2
 #: Tolerance of the limit check on returned joints [rad]: a joint computed exactly at
 #: a limit (an interval endpoint) lands within a few ulps of it.
 LIMIT_TOL = 1e-10
@@ -228,15 +234,26 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     # theta_3 (theta_7) as the well-conditioned sum theta_1 + theta_3 (theta_5 + theta_7) less
     # theta_1 (theta_5): near sin(theta_2) = 0 the atan2 of each joint alone divides tiny
     # terms, while the pose fixes the sum to full precision; where cos(theta_2) > 0.
-    # theta_2 (theta_6) as atan2(|sin|, cos) with its GC sign, not acos(cos): full precision
-    # at 0 and pi.
-    for cos_j, sin_k, g in ((1, 8, sign[:, 1]), (5, 9, sign[:, 4])):
-        cosine = val[..., 1 if cos_j == 1 else 4, 0]
-        theta[..., cos_j] = g * np.arctan2(np.hypot(val_all[..., sin_k, 0], val_all[..., sin_k, 1]), cosine)
-    for first, sum_k in ((0, 6), (4, 7)):
-        total = np.arctan2(val_all[..., sum_k, 0], val_all[..., sum_k, 1])
-        third = np.mod(total - theta[..., first] + np.pi, 2 * np.pi) - np.pi
-        theta[..., first + 2] = np.where(np.cos(theta[..., first + 1]) > 0, third, theta[..., first + 2])
+    # Near sin(theta_2) = 0 (sin(theta_6) = 0): theta_2 as atan2(|sin|, cos) with its GC sign,
+    # not acos(cos), which loses half the digits there; and theta_3 (theta_7) as the
+    # well-conditioned sum theta_1 + theta_3 (theta_5 + theta_7) less theta_1 (theta_5), where
+    # the atan2 of each joint alone divides tiny terms. Elsewhere both forms are exact to
+    # round-off, and only the few entries near the singular set are recomputed.
+    for cos_j, psi_j, sin_k, sum_k, g in ((1, 1, 8, 6, sign[:, 1]), (5, 4, 9, 7, sign[:, 4])):
+        t = theta[..., cos_j]
+        near = (np.abs(t) < NEAR_SINGULAR) | (np.abs(t) > np.pi - NEAR_SINGULAR)
+        if not near.any():
+            continue
+        idx = np.nonzero(near)
+        v = val_all[idx]  # (k, 10, 2)
+        gk = np.broadcast_to(g, t.shape)[idx]
+        t_new = gk * np.arctan2(np.hypot(v[:, sin_k, 0], v[:, sin_k, 1]), v[:, psi_j, 0])
+        theta[(*idx, np.full(len(idx[0]), cos_j))] = t_new
+        total = np.arctan2(v[:, sum_k, 0], v[:, sum_k, 1])
+        first = theta[(*idx, np.full(len(idx[0]), cos_j - 1))]
+        third = np.mod(total - first + np.pi, 2 * np.pi) - np.pi
+        old = theta[(*idx, np.full(len(idx[0]), cos_j + 1))]
+        theta[(*idx, np.full(len(idx[0]), cos_j + 1))] = np.where(np.cos(t_new) > 0, third, old)
 
     # Algorithmic singularities: where both N and D of theta_1 (theta_5) vanish.
     mask_s = np.hypot(val[..., 0, 0], val[..., 0, 1]) < SINGULAR_TOL
