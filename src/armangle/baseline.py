@@ -244,7 +244,7 @@ def solve_nlp(nlp: BaselineNLP, robot: SpaceRobot, pose: NDArray[np.float64], q_
               initial_guess: NDArray[np.float64], limits: JointLimits | None = None) -> StartResult:
     """One IPOPT solve from ``initial_guess`` within ``limits`` (default the arm's); the
     constraint violation is checked independently of IPOPT's report."""
-    if nlp.specialized and build_nlp(nlp.hessian, nlp.n_steps, robot) is not nlp:
+    if nlp.specialized and _ROBOT_NLPS.get(robot, {}).get((nlp.hessian, nlp.n_steps)) is not nlp:
         raise InvalidArgumentError("nlp", "specialized for another robot", "build_nlp(..., robot=robot)")
     p = _params(robot, pose, q_start, nlp.specialized)
     lim = robot.arm.joint_limits if limits is None else limits

@@ -25,6 +25,8 @@ The forms:
 
 from __future__ import annotations
 
+import functools
+import sys
 import threading
 from typing import Any, NamedTuple
 
@@ -83,10 +85,15 @@ DEFAULT_HISTORY_STEPS = 200
 CASADI_OPS = ArrayOps(ca.dot, ca.cross, ca.sqrt, ca.sin, ca.cos, ca.if_else)
 
 _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
-#: Digest of the modules whose code builds the arm-angle objective's graph: the on-disk
-#: key of its compiled library, so that a process finding the library builds no graph.
-_GRAPH_SOURCES = source_digest(m.__file__ for m in (dh, motion, arm_plane, dynamics) if m.__file__) + \
-    source_digest([__file__])
+
+
+@functools.cache
+def _graph_sources() -> str:
+    """Digest of the modules whose code builds the arm-angle objective's graph: the on-disk
+    key of its compiled library, so that a process finding the library builds no graph
+    (read when first needed, not at import)."""
+    return source_digest(m.__file__ for m in (dh, motion, arm_plane, dynamics, sys.modules[__name__])
+                         if m.__file__)
 
 
 class AttitudeHistory(NamedTuple):
@@ -320,7 +327,7 @@ def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
         ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
         if ckey not in _FUNCTIONS:
             if on:
-                disk_key = f"{_GRAPH_SOURCES} n_steps={int(n_steps)} derivative={bool(derivative)}"
+                disk_key = f"{_graph_sources()} n_steps={int(n_steps)} derivative={bool(derivative)}"
                 _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", disk_key,
                                                    lambda: make_arm_angle_objective(n_steps, derivative))
             else:
@@ -424,8 +431,7 @@ class ArmAngleObjective:
         psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
         gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
         arm = self.robot.arm
-        lim = arm.joint_limits if self.limits is None else self.limits
-        if arm.is_plain and (lim.lower >= -np.pi).all() and (lim.upper <= np.pi).all():
+        if arm.joints_are_dh(self.limits):
             qoff = np.zeros((size, 7))  # joints_from_dh shifts nothing here
         else:
             th = self.theta(psi_p, gci_p)

@@ -123,7 +123,7 @@ _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 _LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDictionary()
 
 
-def _in_threads(n: int, run: Callable[[int, int], object], out: FeasibleArrays) -> None:
+def _in_threads(n: int, run: Callable[[int, int], object]) -> None:
     """Run ``run(first, stop)`` over contiguous parts of n poses in threads."""
     workers = min(_THREADS, n // PARALLEL_MIN_POSES)
     cuts = [n * w // workers for w in range(workers + 1)]
@@ -182,7 +182,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
         iv, binding, out = feasible_sets(stack, pargs, largs)
     else:
         out = feasible_arrays(n)
-        _in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b), out)
+        _in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b))
         iv, binding = feasible_intervals(out)
     return _batch_from(out, iv, binding, pose.shape[:-2])
 
@@ -208,7 +208,7 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
     if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
         sweep_range(coef, theta4, status, largs, out, 0, n)
     else:
-        _in_threads(n, lambda a, b: sweep_range(coef, theta4, status, largs, out, a, b), out)
+        _in_threads(n, lambda a, b: sweep_range(coef, theta4, status, largs, out, a, b))
     iv, binding = feasible_intervals(out)
     return _batch_from(out, iv, binding, batch)
 

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import ArmPlane, arm_plane, joint_angles, joint_coefficients
+from .arm_plane import ArmPlane, arm_plane, joint_angles, joint_coefficients, plane_args
 from .configurations import COS_SIGN, GC4_INDEX, gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
@@ -108,10 +108,9 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
         Tool pose in the arm's world frame, shape (..., 4, 4) (translation [m]).
     """
     theta, batch = _theta_stack(arm, q)
-    use_dh0 = not bool((arm.dh0_transform == np.eye(4)).all())
-    use_tool = not bool((arm.tool_transform == np.eye(4)).all())
+    args = plane_args(arm)  # which of the two transforms are identities, cached per arm
     out = _fk_kernel(theta, arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA, np.ascontiguousarray(arm.dh0_transform),
-                     np.ascontiguousarray(arm.tool_transform), use_dh0, use_tool)
+                     np.ascontiguousarray(arm.tool_transform), args.use_dh0, args.use_tool)
     return out.reshape(batch + (4, 4))
 
 

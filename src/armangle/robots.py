@@ -160,8 +160,15 @@ class SRSArm:
     def is_plain(self) -> bool:
         """Whether joint and DH coordinates agree (signs +1, offsets 0) and every limit
         lies within [-pi, pi], so that DH angles from atan2/acos need no 2 pi shift."""
+        return self.joints_are_dh()
+
+    def joints_are_dh(self, limits: JointLimits | None = None) -> bool:
+        """Whether :meth:`joints_from_dh` is the identity under ``limits`` (default the
+        arm's): signs +1, offsets 0, and limits within [-pi, pi], where the DH angles from
+        atan2/acos lie already."""
+        lim = self.joint_limits if limits is None else limits
         plain = (self.joint_sign == 1).all() and (self.joint_offset == 0).all()
-        return bool(plain and (self.lower >= -np.pi).all() and (self.upper <= np.pi).all())
+        return bool(plain and (lim.lower >= -np.pi).all() and (lim.upper <= np.pi).all())
 
     def dh_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
         """DH angles theta = joint_sign * q + joint_offset [rad], shape (..., 7)."""
@@ -178,8 +185,8 @@ class SRSArm:
         theta = np.asarray(theta, dtype=float)
         lim = self.joint_limits if limits is None else limits
         q = self.joint_sign * (theta - self.joint_offset)
-        if self.is_plain and (lim.lower >= -np.pi).all() and (lim.upper <= np.pi).all():
-            return q  # theta from atan2/acos lies in [-pi, pi], and so do the limits
+        if self.joints_are_dh(lim):
+            return q
         two_pi = 2.0 * np.pi
         shifted = lim.lower + np.mod(q - lim.lower, two_pi)
         below = shifted - two_pi

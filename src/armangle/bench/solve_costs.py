@@ -104,10 +104,10 @@ def run(repeats: int = 30) -> dict[str, Any]:
         "new_payload_objectives": objectives,
         "paper_objective": armangle.solve(robot, pose, q0).objective,
     }
-    urdf = _urdf_robot()
+    t = time.perf_counter()
+    urdf = _urdf_robot()  # loading and mapping the URDF is part of the first solve
     if urdf is not None:
-        t = time.perf_counter()
-        urdf_robot, urdf_pose = _urdf_robot() or urdf  # built again inside the timing
+        urdf_robot, urdf_pose = urdf
         armangle.solve(urdf_robot, urdf_pose, urdf_robot.arm.mid_range)
         out["urdf_first_solve_s"] = time.perf_counter() - t
     fresh = subprocess.run([sys.executable, "-c", _FRESH], capture_output=True, text=True, check=True)
