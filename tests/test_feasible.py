@@ -21,7 +21,7 @@ from armangle.feasible import (
 from armangle.kinematics import arm_angles_from_joints, ik
 from armangle.limit_avoidance import limit_avoiding_arm_angle
 
-from .helpers import LIMIT_TOL, random_joints
+from .helpers import LIMIT_TOL, assert_poses_close, random_joints
 
 N_SAMPLES = 100_000
 STEP = 2 * np.pi / N_SAMPLES
@@ -127,15 +127,27 @@ def test_binding_joints_are_at_their_limits(arm):
     assert checked > 50
 
 
-def test_algorithmic_singular_point_is_excluded():
+def test_algorithmic_singular_point_is_a_member_of_both_sign_twins():
+    """theta_2 = 0 at the configuration's own arm angle: only theta_1 + theta_3 is fixed
+    there, the split q itself uses lies within the limits, so the point is in the set of
+    its GC and of the GC2 twin, and ik there returns an in-limit split reaching the pose."""
     arm = presets.iiwa14()
     q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
     psi_s, _ = arm_angles_from_joints(arm, q)
-    fs = feasible_arm_angles(arm, armangle.fk(arm, q), (1, 1, 1))
-    assert fs.excluded.size >= 1 and np.abs(fs.excluded - psi_s).min() < 1e-6
-    assert psi_s not in fs
-    assert (psi_s + 1e-4) in fs or (psi_s - 1e-4) in fs
-    assert abs(fs.nearest(psi_s) - psi_s) == pytest.approx(1e-6, abs=1e-9)
+    pose = armangle.fk(arm, q)
+    batch = feasible_batch(arm, pose)
+    assert np.nanmin(np.abs(batch.singular[0, :2] - psi_s)) < 1e-12  # GC4 +, shoulder
+    for gc in ((1, 1, 1), (-1, 1, 1)):
+        fs = feasible_arm_angles(arm, pose, gc)
+        assert psi_s in fs and fs.excluded.size == 0
+        sol = ik(arm, pose, psi_s, gc)
+        assert sol.within_limits
+        assert_poses_close(armangle.fk(arm, sol.q), pose, 1e-12)
+        assert sol.q[0] + sol.q[2] == pytest.approx(q[0] + q[2], abs=1e-12)
+    # The twins meet there with continuous joints: (+) just below is (-) just above.
+    below = ik(arm, pose, psi_s - 1e-7, (1, 1, 1)).q
+    above = ik(arm, pose, psi_s + 1e-7, (-1, 1, 1)).q
+    assert np.abs(below - above).max() < 1e-5
 
 
 def test_elbow_limits_empty_a_whole_family():
@@ -226,13 +238,17 @@ def test_one_pose_calls_name_their_shapes():
         assert fs.isclose(feasible_arm_angles(arm, presets.zhou2015_target(), gc), tol=0.0)
 
 
-def test_round_off_splits_at_a_singular_point_are_merged():
+def test_shoulder_and_wrist_singular_at_one_point():
     """The mid-range pose of zhou2015 is singular in both shoulder and wrist at psi = 0:
-    many boundaries coincide there, and the set is one interval less that point."""
+    many boundaries coincide there, and the set is one interval through that point."""
     arm = presets.zhou2015()
-    fs = feasible_arm_angles(arm, armangle.fk(arm, arm.mid_range), (1, 1, 1))
-    assert len(fs) == 1 and fs.excluded.size >= 1 and np.abs(fs.excluded).max() < 1e-12
-    assert 0.0 not in fs and 1e-3 in fs and -1e-3 in fs
+    pose = armangle.fk(arm, arm.mid_range)
+    fs = feasible_arm_angles(arm, pose, (1, 1, 1))
+    sing = feasible_batch(arm, pose).singular[0]
+    assert np.abs(sing[0]) < 1e-12 and sing[2] == sing[0]  # one point for both sides
+    assert len(fs) == 1 and fs.excluded.size == 0
+    assert 0.0 in fs and 1e-3 in fs and -1e-3 in fs
+    assert ik(arm, pose, 0.0, (1, 1, 1)).within_limits
 
 
 @pytest.mark.parametrize("margin_deg", [10.0, (0, 10, 0, 30, 0, 10, 0), (0, 25, 0, 5, 0, 0, 0)])

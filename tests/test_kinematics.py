@@ -136,18 +136,22 @@ def test_stretched_elbow_families_coincide():
 
 def test_algorithmic_singularity_gives_valid_joints():
     """At the arm angle where theta_2 = 0, theta_1 and theta_3 are not separately
-    defined: IK returns theta_1 = 0 and a theta_3 that reaches the pose, and theta_1
-    flips by pi across that arm angle."""
+    defined: theta_1 flips by pi across that arm angle, and IK there returns the split
+    continuous with the arm angles below (when it is within limits), or the one nearest
+    a seed; each reaches the pose."""
     arm = presets.iiwa14()
     q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
     pose = armangle.fk(arm, q)
     psi_s, gc = arm_angles_from_joints(arm, q)
     sol = ik(arm, pose, psi_s, (1, 1, 1))
-    assert abs(sol.q[0]) < 1e-9 and abs(sol.q[1]) < 1e-6
-    assert_poses_close(armangle.fk(arm, sol.q), pose, 1e-9)
-    side = ik(arm, pose, psi_s + np.array([-1e-4, 1e-4]), (1, 1, 1)).q[:, 0]
-    jump = abs(np.mod(side[1] - side[0] + np.pi, 2 * np.pi) - np.pi)
-    assert abs(jump - np.pi) < 1e-2
+    side = ik(arm, pose, psi_s + np.array([-1e-9, 1e-9]), (1, 1, 1)).q
+    assert abs(sol.q[0] - side[0, 0]) < 1e-7 and abs(sol.q[1]) < 1e-12
+    assert_poses_close(armangle.fk(arm, sol.q), pose, 1e-12)
+    jump = abs(np.mod(side[1, 0] - side[0, 0] + np.pi, 2 * np.pi) - np.pi)
+    assert abs(jump - np.pi) < 1e-6
+    seeded = ik(arm, pose, psi_s, (1, 1, 1), seed=q)
+    assert np.abs(seeded.q - q).max() < 1e-12  # q's own split is within limits: it is the nearest
+    assert_poses_close(armangle.fk(arm, seeded.q), pose, 1e-12)
 
 
 # -- bad input ---------------------------------------------------------------------

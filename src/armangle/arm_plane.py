@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from .configurations import GC4_INDEX, TAN_FLIP
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .kernels.plane import PlaneArgs
-from .kernels.plane import arm_plane as _arm_plane_kernel
+from .kernels.singular import arm_plane as _arm_plane_kernel
 from .robots import SRSArm
 from .validation import ORTHONORMAL_TOL, check_pose
 
@@ -76,7 +76,19 @@ class ArmPlane(NamedTuple):
             numerator or denominator, and (a, b, c) of ``a sin(psi) + b cos(psi) + c``.
             For the cos-type joints the numerator holds the argument of acos and the
             denominator is zero.
+        split_coefficients: The same for the joint sums and differences and the tilt
+            (:mod:`armangle.kernels.singular`), shape (..., 2, 6, 2, 3): GC4, then
+            theta_1 + theta_3, theta_1 - theta_3, tilt (sin theta_2)(cos, sin)(theta_1),
+            and the same of theta_5, theta_6, theta_7; (num, den) or (x, y); (a, b, c).
+        singular: Algorithmic singular points [rad] per GC4: where theta_2 is 0, where
+            it is pi, where theta_6 is 0, where it is pi; NaN where none, shape (..., 2, 4).
+        degenerate: Per GC4 and side (shoulder, wrist): 1 (2) where theta_2 (theta_6)
+            is 0 (pi) at every arm angle, 0 otherwise, shape (..., 2, 2).
         status: :class:`~armangle.exceptions.IKStatus` code per pose, shape (...).
+
+    At the wrist on the shoulder (``distance`` 0, only when d_se = d_ew) u is taken as the
+    joint-1 axis: the limit of the wrist reaching the shoulder from above, where the
+    upper arm is square to u (theta_2 = +-pi/2 in the reference plane).
     """
 
     x_sw: NDArray[np.float64]
@@ -85,6 +97,9 @@ class ArmPlane(NamedTuple):
     shoulder: NDArray[np.float64]
     wrist: NDArray[np.float64]
     coefficients: NDArray[np.float64]
+    split_coefficients: NDArray[np.float64]
+    singular: NDArray[np.float64]
+    degenerate: NDArray[np.int8]
     status: NDArray[np.int8]
 
     def at(self, index: int | tuple[int, ...] | slice) -> ArmPlane:
@@ -134,7 +149,8 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     """
     pose = check_pose(pose)
     batch = pose.shape[:-2]
-    x_sw, dist, theta4, shoulder, wrist, coef, status = _arm_plane_kernel(pose_stack(pose), plane_args(arm))
+    x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg, status = _arm_plane_kernel(
+        pose_stack(pose), plane_args(arm))
     return ArmPlane(
         x_sw.reshape(batch + (3,)),
         dist.reshape(batch),
@@ -142,6 +158,9 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
         shoulder.reshape(batch + (2, 3, 3, 3)),
         wrist.reshape(batch + (2, 3, 3, 3)),
         coef.reshape(batch + (2, 6, 2, 3)),
+        split.reshape(batch + (2, 6, 2, 3)),
+        sing.reshape(batch + (2, 4)),
+        deg.reshape(batch + (2, 2)),
         status.reshape(batch),
     )
 

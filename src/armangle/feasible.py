@@ -93,8 +93,14 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     ends = np.stack([js, js + jw], axis=-1)  # (6, 2)
     m = np.zeros(7) if margins is None else margins
     psi_margin = np.where(COS_TYPE, m[_PSI_JOINTS], 0.0)
+    # theta_a + theta_b in [s_a + s_b, s_a + s_b + w_a + w_b], theta_a - theta_b in
+    # [s_a - s_b - w_b, s_a + w_a - s_b]: per side (joints 1, 3 and 5, 7).
+    split_start = np.array([[start[a] + start[b], start[a] - start[b] - width[b]]
+                            for a, b in ((0, 2), (4, 6))])
+    split_width = np.array([[width[a] + width[b]] * 2 for a, b in ((0, 2), (4, 6))])
     return LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
-                     float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]))
+                     float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]),
+                     split_start, split_width)
 
 
 def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -145,7 +151,8 @@ def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[n
         out.theta4_ok.reshape(batch + (8,)),
         out.roots.reshape(batch + (2, 6, 8)),
         out.bits.reshape(batch + (2, 2, 6)),
-        out.singular.reshape(batch + (2, 8)),
+        out.singular.reshape(batch + (2, 4)),
+        out.degenerate.reshape(batch + (2, 2)),
     )
 
 
@@ -200,23 +207,27 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
     """
     batch = plane.status.shape
     coef = np.ascontiguousarray(plane.coefficients).reshape(-1, 2, 6, 2, 3)
+    split = np.ascontiguousarray(plane.split_coefficients).reshape(-1, 2, 6, 2, 3)
+    sing = np.ascontiguousarray(plane.singular).reshape(-1, 2, 4)
+    deg = np.ascontiguousarray(plane.degenerate).reshape(-1, 2, 2)
     theta4 = np.ascontiguousarray(plane.theta4).reshape(-1, 2)
     status = np.ascontiguousarray(plane.status).reshape(-1)
     n = len(status)
     largs = limit_args(arm, limits, singularity_margin)
     out = feasible_arrays(n)
     if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
-        sweep_range(coef, theta4, status, largs, out, 0, n)
+        sweep_range(coef, split, sing, deg, theta4, status, largs, out, 0, n)
     else:
-        _in_threads(n, lambda a, b: sweep_range(coef, theta4, status, largs, out, a, b))
+        _in_threads(n, lambda a, b: sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b))
     iv, binding = feasible_intervals(out)
     return _batch_from(out, iv, binding, batch)
 
 
 #: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
-#: between boundaries that coincide exactly (e.g. the roots of several equations at
-#: an algorithmic singular point, which stays an excluded point).
-GAP_TOL = 1e-12
+#: where a joint touches its limit (a tangent root computed as two, ~1e-16 apart). Kept
+#: small: near a singular point the joints turn at up to 1/|sin theta_2| rad per rad, and
+#: a real gap there can be 1e-12 wide.
+GAP_TOL = 1e-14
 
 
 def _merge_round_off_gaps(
@@ -291,8 +302,4 @@ def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | 
     """Exact feasible arm angles of one pose for all 8 GCs, keyed by GC (order of
     :data:`~armangle.configurations.GCS`); arguments and errors as :func:`feasible_arm_angles`."""
     res = _one_pose(arm, pose, limits, singularity_margin)
-    # Singular points are rare: without any, skip the per-GC membership tests.
-    excluded: list[NDArray[np.float64] | None] = [None] * 8
-    if np.isfinite(res.singular).any():
-        excluded = list(res.excluded)
-    return {g: res._select((), k, excluded[k]) for k, g in enumerate(GCS)}
+    return {g: res._select((), k) for k, g in enumerate(GCS)}

@@ -36,8 +36,14 @@ class FeasibleBatch(NamedTuple):
         joint_ok_bits: Bit p set when piece p (between consecutive candidates,
             from -pi) is within the limits, for sign +1 / -1 of the joint's GC
             entry, shape (..., 2, 2, 6).
-        singular: Algorithmic singular points per GC4 (N = D = 0 of a tan-type
-            joint) [rad], NaN-padded, shape (..., 2, 8).
+        singular: Algorithmic singular points per GC4 [rad]: where theta_2 is 0, where
+            it is pi, where theta_6 is 0, where it is pi (NaN where none), shape
+            (..., 2, 4). There a GC and its sign twin (GC2 or GC6 flipped) meet with
+            continuous joints; each such point is a member of both when some split of
+            the joint sum (difference) lies within the limits.
+        degenerate: Per GC4 and side (shoulder, wrist): 1 (2) where theta_2 (theta_6) is 0
+            (pi) at every arm angle (the elbow stretched or folded on the joint-1 axis, or
+            the tool axis along a stretched forearm), else 0, shape (..., 2, 2).
     """
 
     intervals: NDArray[np.float64]
@@ -48,20 +54,12 @@ class FeasibleBatch(NamedTuple):
     joint_roots: NDArray[np.float64]
     joint_ok_bits: NDArray[np.int64]
     singular: NDArray[np.float64]
+    degenerate: NDArray[np.int8]
 
     @property
     def measure(self) -> NDArray[np.float64]:
         """Total length of each feasible set [rad], shape (..., 8)."""
         return np.nansum(self.intervals[..., 1] - self.intervals[..., 0], axis=-1)
-
-    @property
-    def excluded(self) -> NDArray[np.float64]:
-        """Singular points that lie inside each GC's set [rad], NaN-padded, (..., 8, 8)."""
-        pts = self.singular[..., GC4_INDEX, :]
-        p = pts[..., None]
-        iv = self.intervals[..., None, :, :]
-        inside = ((p >= iv[..., 0] - 1e-12) & (p <= iv[..., 1] + 1e-12)).any(axis=-1)
-        return np.where(inside, pts, np.nan)
 
     def contains(self, arm_angle: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Membership of psi [rad] (shape broadcastable to (..., 8): the batch's shape
@@ -79,9 +77,7 @@ class FeasibleBatch(NamedTuple):
         except ValueError:
             raise ShapeError("arm_angle", psi.shape,
                              f"broadcastable to the batch's {target} (..., 8 GCs)") from None
-        inside = member(self.intervals, psi, tol)
-        near_ex = (np.abs(psi[..., None] - self.singular[..., GC4_INDEX, :]) <= tol).any(axis=-1)
-        return inside & ~near_ex
+        return member(self.intervals, psi, tol)
 
     def joint_sets(self, index: tuple[int, ...] | int, gc: GC | str) -> tuple[IntervalSet, ...]:
         """The seven per-joint feasible sets of one pose and GC."""
@@ -101,7 +97,7 @@ class FeasibleBatch(NamedTuple):
         """
         idx = self._pose_index(index)
         k = gc_index(gc)
-        return self._select(idx, k, self.excluded[idx + (k,)])
+        return self._select(idx, k)
 
     def _pose_index(self, index: tuple[int, ...] | int) -> tuple[int, ...]:
         """``index`` as a tuple of ints that names one pose of the batch, or raise."""
@@ -114,16 +110,12 @@ class FeasibleBatch(NamedTuple):
                                        f"one pose of the batch of shape {batch} (a tuple of ints)")
         return tuple(int(i) for i in idx)
 
-    def _select(self, idx: tuple[int, ...], k: int,
-                excluded: NDArray[np.float64] | None) -> FeasibleArmAngles:
-        """select() for GC index k, given the pose's ``excluded`` row of that GC (None:
-        the pose has no singular point)."""
+    def _select(self, idx: tuple[int, ...], k: int) -> FeasibleArmAngles:
+        """select() for GC index k."""
         at = idx + (k,)
         n = int(self.count[at])
         i4 = GC4_INDEX[k]
         points = _NO_POINTS
-        if excluded is not None and np.isfinite(excluded).any():
-            points = _frozen(np.unique(excluded[np.isfinite(excluded)]))
         source = (self.joint_roots[idx][i4].copy(), self.joint_ok_bits[idx][i4].copy(),
                   bool(self.theta4_ok[at]))
         return FeasibleArmAngles._build(

@@ -20,13 +20,14 @@ from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
 from .kernels.plane import dh_frames as _dh_frames_kernel
 from .kernels.plane import fk as _fk_kernel
+from .kernels.singular import SINGULAR_TOL, SNAP_TOL
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
 __all__ = [
     "LIMIT_TOL",
     "NEAR_SINGULAR",
-    "SINGULAR_TOL",
+    "SPLIT_TOL",
     "IKSolutions",
     "arm_angle_batch",
     "arm_angles_from_joints",
@@ -38,8 +39,8 @@ __all__ = [
     "ik_from_plane",
 ]
 
-#: Below this ``|(N, D)|`` a tan-type joint is taken as undefined (algorithmic singularity).
-SINGULAR_TOL = 1e-12
+#: Slack [rad] of the arc tests that pick a split at a singular point.
+SPLIT_TOL = 1e-12
 #: Within this of 0 or pi [rad], theta_2 and theta_6 (and the joints around them) are
 #: recomputed by the well-conditioned forms of :func:`ik_from_plane`: acos(cos b) errs by
 #: ~sqrt(eps) / abs(b) relative there, 1e-6 rad at b = 1e-2, and the separate atan2s of
@@ -133,33 +134,6 @@ def _acos(x: ArrayLike) -> NDArray[np.float64]:
     return np.arccos(np.clip(x, -1.0, 1.0))
 
 
-def _fix_singular(theta: NDArray[np.float64], rs: NDArray[np.float64], rw: NDArray[np.float64],
-                  mask_s: NDArray[np.bool_], mask_w: NDArray[np.bool_]) -> None:
-    """At an algorithmic singularity (sin theta_2 = 0 or sin theta_6 = 0) theta_1 and
-    theta_3 (theta_5 and theta_7) are not separately defined: set theta_1 = 0
-    (theta_5 = 0) and give the whole rotation to theta_3 (theta_7). In place."""
-    for mask, rot, first in ((mask_s, rs, 0), (mask_w, rw, 4)):
-        if not mask.any():
-            continue
-        th = theta[mask]
-        pair = dh_rotations(np.stack([np.zeros(len(th)), th[:, first + 1]], -1), (first, first + 1))
-        rest = np.swapaxes(pair[:, 0] @ pair[:, 1], -1, -2) @ rot[mask]
-        th[:, first] = 0.0
-        th[:, first + 2] = np.arctan2(rest[:, 1, 0], rest[:, 0, 0])
-        theta[mask] = th
-
-
-def _rotations_at(plane: ArmPlane, psi: NDArray[np.float64], gcs: list[int],
-                  batch: tuple[int, ...]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """R_s(psi) and R_w(psi) per GC for psi of shape (A..., 1), each batch + (G, 3, 3)."""
-    i4 = GC4_INDEX[gcs]
-    sc = np.stack([np.sin(psi), np.cos(psi), np.ones_like(psi)], -1)[..., None, None]
-    rs = (plane.shoulder[..., i4, :, :, :] * sc).sum(axis=-3)
-    rw = (plane.wrist[..., i4, :, :, :] * sc).sum(axis=-3)
-    shape = batch + (len(gcs), 3, 3)
-    return np.broadcast_to(rs, shape), np.broadcast_to(rw, shape)
-
-
 def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> tuple[int, ...]:
     """The batch shape of IK at arm angles of shape ``psi_shape`` for poses of batch shape
     ``pose_batch``: numpy broadcasting, where the arm angles may not have more axes than
@@ -182,36 +156,27 @@ def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> 
         raise ShapeError("arm_angle", psi_shape, expected) from None
 
 
-def _sum_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
-    r"""Coefficients of the joint-angle sums theta_1 + theta_3 and theta_5 + theta_7 and of
-    sin(theta_2), sin(theta_6) up to sign, per GC4: shape (..., 2, 4, 2, 3) (GC4; shoulder
-    sum, wrist sum, shoulder sine, wrist sine; the two entries; a b c).
-
-    ``R_s Rx(alpha_3)^T = Rz(theta_1) Ry(theta_2) Rz(theta_3)`` and
-    ``R_w = Rz(theta_5) Ry(theta_6) Rz(theta_7)`` (the twists +-pi/2 make each a ZYZ
-    product), and for ``M = Rz(a) Ry(b) Rz(c)``:
-    :math:`M_{10} - M_{01} = (1 + \cos b) \sin(a + c)`,
-    :math:`M_{00} + M_{11} = (1 + \cos b) \cos(a + c)`, so the sum is an atan2 of
-    entries linear in (sin psi, cos psi, 1), well conditioned wherever cos b > -1; and
-    :math:`|\sin b| = \mathrm{hypot}(M_{02}, M_{12})`, so b = atan2(|sin b|, cos b) keeps its
-    full precision near 0 and pi, where acos(cos b) loses half the digits.
-    """
-    sh, wr = plane.shoulder, plane.wrist  # (..., 2, 3, 3, 3): GC4, (A, B, C), row, column
-    # M = R_s Rx(-pi/2)^T = R_s Rx(pi/2): columns (R_s[:, 0], R_s[:, 2], -R_s[:, 1]).
-    num_s = sh[..., 1, 0] - sh[..., 0, 2]
-    den_s = sh[..., 0, 0] + sh[..., 1, 2]
-    num_w = wr[..., 1, 0] - wr[..., 0, 1]
-    den_w = wr[..., 0, 0] + wr[..., 1, 1]
-    # M_02 and M_12 (= cos a sin b, sin a sin b): |sin b| is their hypot.
-    sin_s = np.stack([sh[..., 0, 1], sh[..., 1, 1]], -2)
-    sin_w = np.stack([wr[..., 0, 2], wr[..., 1, 2]], -2)
-    return np.stack([np.stack([num_s, den_s], -2), np.stack([num_w, den_w], -2), sin_s, sin_w], -3)
-
-
 def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Sequence[int],
-                  limits: JointLimits | None = None) -> IKSolutions:
+                  limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
     """Closed-form IK of the GCs with indices ``gcs`` at arm angles broadcasting
     against the plane's batch, from a computed :class:`~armangle.arm_plane.ArmPlane`.
+
+    Where theta_2 (theta_6) is 0 or pi (an algorithmic singular point, or a degenerate
+    side: :mod:`armangle.kernels.singular`) only theta_1 + theta_3 or theta_1 - theta_3
+    (theta_5 +- theta_7) is fixed, and the split is chosen within ``limits`` when one
+    exists: the one nearest ``seed`` if given; else the one continuous with the lower
+    arm angles (theta_1 there is the limit from below), else with the higher, else the
+    in-limit split nearest the one from below; on a degenerate side (no side to come
+    from) the one nearest theta_1 = 0 (theta_5 = 0), DH angles.
+
+    Args:
+        arm: The arm.
+        plane: :func:`armangle.arm_plane.arm_plane` of the poses.
+        arm_angle: psi [rad], broadcasting against the plane's batch (:func:`arm_angle_batch`).
+        gcs: Indices of the GCs into :data:`~armangle.configurations.GCS`.
+        limits: Joint limits of the test and of the split (default the arm's).
+        seed: Joint vectors [rad] broadcasting against the batch, shape (..., 7), that
+            pick the split at singular points (None: the rule above).
 
     Returns:
         :class:`IKSolutions` with ``q`` of shape (batch..., G, 7); ``within_limits``
@@ -221,47 +186,38 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     psi = check_arm_angle(arm_angle)
     batch = arm_angle_batch(plane.status.shape, psi.shape)
     gcs = list(gcs)
+    i4 = GC4_INDEX[gcs]
     coef = np.concatenate([joint_coefficients(plane)[..., gcs, :, :, :],
-                           _sum_coefficients(plane)[..., GC4_INDEX[gcs], :, :, :]],
-                          axis=-3)  # (P..., G, 10, 2, 3)
-    val_all = _values(coef, psi, batch)  # (B..., G, 10, 2)
+                           plane.split_coefficients[..., i4, :, :, :]], axis=-3)  # (P..., G, 12, 2, 3)
+    val_all = _values(coef, psi, batch)  # (B..., G, 12, 2)
     val = val_all[..., :6, :]
     sign = COS_SIGN[gcs]
-    theta4 = np.broadcast_to(plane.theta4[..., GC4_INDEX[gcs]], batch + (len(gcs),))
+    theta4 = np.broadcast_to(plane.theta4[..., i4], batch + (len(gcs),))
     num, den = np.moveaxis(val[..., 0], -1, 0), np.moveaxis(val[..., 1], -1, 0)
     theta = np.stack(joint_angles(num, den, sign[:, 1], sign[:, 4], theta4, np.arctan2, _acos), axis=-1)
-    # theta_3 (theta_7) as the well-conditioned sum theta_1 + theta_3 (theta_5 + theta_7) less
-    # theta_1 (theta_5): near sin(theta_2) = 0 the atan2 of each joint alone divides tiny
-    # terms, while the pose fixes the sum to full precision; where cos(theta_2) > 0.
     # Near sin(theta_2) = 0 (sin(theta_6) = 0): theta_2 as atan2(|sin|, cos) with its GC sign,
-    # not acos(cos), which loses half the digits there; and theta_3 (theta_7) as the
-    # well-conditioned sum theta_1 + theta_3 (theta_5 + theta_7) less theta_1 (theta_5), where
+    # not acos(cos), which loses half the digits there; and theta_3 (theta_7) from the
+    # well-conditioned sum (near 0) or difference (near pi) with theta_1 (theta_5), where
     # the atan2 of each joint alone divides tiny terms. Elsewhere both forms are exact to
     # round-off, and only the few entries near the singular set are recomputed.
-    for cos_j, psi_j, sin_k, sum_k, g in ((1, 1, 8, 6, sign[:, 1]), (5, 4, 9, 7, sign[:, 4])):
+    for side, (cos_j, g) in enumerate(((1, sign[:, 1]), (5, sign[:, 4]))):
         t = theta[..., cos_j]
         near = (np.abs(t) < NEAR_SINGULAR) | (np.abs(t) > np.pi - NEAR_SINGULAR)
         if not near.any():
             continue
         idx = np.nonzero(near)
-        v = val_all[idx]  # (k, 10, 2)
+        v = val_all[idx]  # (k, 12, 2)
         gk = np.broadcast_to(g, t.shape)[idx]
-        t_new = gk * np.arctan2(np.hypot(v[:, sin_k, 0], v[:, sin_k, 1]), v[:, psi_j, 0])
+        t_new = gk * np.arctan2(np.hypot(v[:, 8 + 3 * side, 0], v[:, 8 + 3 * side, 1]), v[:, 1 + 3 * side, 0])
         theta[(*idx, np.full(len(idx[0]), cos_j))] = t_new
-        total = np.arctan2(v[:, sum_k, 0], v[:, sum_k, 1])
+        total = np.arctan2(v[:, 6 + 3 * side, 0], v[:, 6 + 3 * side, 1])
+        diff = np.arctan2(v[:, 7 + 3 * side, 0], v[:, 7 + 3 * side, 1])
         first = theta[(*idx, np.full(len(idx[0]), cos_j - 1))]
-        third = np.mod(total - first + np.pi, 2 * np.pi) - np.pi
-        old = theta[(*idx, np.full(len(idx[0]), cos_j + 1))]
-        theta[(*idx, np.full(len(idx[0]), cos_j + 1))] = np.where(np.cos(t_new) > 0, third, old)
-
-    # Algorithmic singularities: where both N and D of theta_1 (theta_5) vanish.
-    mask_s = np.hypot(val[..., 0, 0], val[..., 0, 1]) < SINGULAR_TOL
-    mask_w = np.hypot(val[..., 3, 0], val[..., 3, 1]) < SINGULAR_TOL
-    if mask_s.any() or mask_w.any():
-        rs, rw = _rotations_at(plane, psi[..., None], gcs, batch)
-        _fix_singular(theta, rs, rw, mask_s, mask_w)
+        third = np.where(np.cos(t_new) > 0, total - first, first - diff)
+        theta[(*idx, np.full(len(idx[0]), cos_j + 1))] = np.mod(third + np.pi, 2 * np.pi) - np.pi
 
     lim = arm.joint_limits if limits is None else limits
+    _split_singular(arm, plane, lim, coef, val_all, psi, gcs, batch, theta, seed)
     status = np.broadcast_to(plane.status, batch)
     valid = np.broadcast_to((status == IKStatus.OK)[..., None], theta.shape[:-1])
     q = arm.joints_from_dh(theta, lim)
@@ -272,8 +228,93 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     return IKSolutions(q, valid, within, status.astype(np.int8))
 
 
+def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.mod(x + np.pi, 2 * np.pi) - np.pi
+
+
+def _in_arc(x: NDArray[np.float64], start: NDArray[np.float64],
+            width: NDArray[np.float64]) -> NDArray[np.bool_]:
+    d = np.mod(x - start, 2 * np.pi)
+    return (width >= 2 * np.pi) | (d <= width + SPLIT_TOL) | (d >= 2 * np.pi - SPLIT_TOL)
+
+
+def _nearest_split(target: NDArray[np.float64], a0: NDArray[np.float64], aw: NDArray[np.float64],
+                   c0: NDArray[np.float64],
+                   cw: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """The point of arc A = [a0, a0 + aw] within arc C = [c0, c0 + cw] nearest ``target``
+    on the circle (the target itself, or an end of one arc: the nearest point of a union
+    of arcs), and whether A and C meet at all."""
+    cand = np.stack([target, a0, a0 + aw, c0, c0 + cw], -1)
+    ok = _in_arc(cand, a0[..., None], aw[..., None]) & _in_arc(cand, c0[..., None], cw[..., None])
+    dist = np.where(ok, np.abs(_wrap(cand - target[..., None])), np.inf)
+    best = np.argmin(dist, axis=-1)
+    nearest: NDArray[np.float64] = np.take_along_axis(cand, best[..., None], -1)[..., 0]
+    return nearest, np.asarray(ok.any(axis=-1))
+
+
+def _split_singular(arm: SRSArm, plane: ArmPlane, lim: JointLimits, coef: NDArray[np.float64],
+                    val_all: NDArray[np.float64], psi: NDArray[np.float64], gcs: list[int],
+                    batch: tuple[int, ...], theta: NDArray[np.float64], seed: ArrayLike | None) -> None:
+    """The split of theta_1 + theta_3 (theta_1 - theta_3; likewise theta_5, theta_7) at
+    singular arm angles and on degenerate sides, in place (see :func:`ik_from_plane`)."""
+    i4 = GC4_INDEX[gcs]
+    shape = batch + (len(gcs),)
+    lo = arm.joint_sign * lim.lower + arm.joint_offset
+    hi = arm.joint_sign * lim.upper + arm.joint_offset
+    start, width = np.minimum(lo, hi), lim.upper - lim.lower
+    seed_dh = None
+    for side in range(2):
+        j0 = 4 * side
+        deg = np.broadcast_to(plane.degenerate[..., i4, side], shape)
+        tilt = np.hypot(val_all[..., 8 + 3 * side, 0], val_all[..., 8 + 3 * side, 1])
+        kind = np.where(deg > 0, deg, 0).astype(np.int8)
+        for t in range(2):
+            p = np.broadcast_to(plane.singular[..., i4, 2 * side + t], shape)
+            at = (kind == 0) & (np.abs(_wrap(psi[..., None] - p)) <= SNAP_TOL)
+            kind = np.where(at, t + 1, kind)
+        cos_t = np.cos(theta[..., j0 + 1])
+        kind = np.where((kind == 0) & (tilt < SINGULAR_TOL), np.where(cos_t > 0, 1, 2), kind)
+        if not kind.any():
+            continue
+        idx = np.nonzero(kind)
+        k = kind[idx]
+        v = val_all[idx]  # (m, 12, 2)
+        row = 6 + 3 * side + (k - 1)
+        total = np.arctan2(v[np.arange(len(k)), row, 0], v[np.arange(len(k)), row, 1])
+        a0, aw = start[j0], width[j0]
+        b0, bw = start[j0 + 2], width[j0 + 2]
+        # theta_b = total - theta_a (sum) or theta_a - total (difference): the arc of theta_a
+        # that keeps theta_b within its own arc.
+        c0 = np.where(k == 1, total - b0 - bw, total + b0)
+        a0v, awv = np.full(len(k), a0), np.full(len(k), aw)
+        cwv = np.full(len(k), bw)
+        if seed is not None:
+            if seed_dh is None:
+                seed_dh = np.broadcast_to(arm.dh_from_joints(check_joints(seed))[..., None, :], shape + (7,))
+            sa, sb = seed_dh[(*idx, np.full(len(k), j0))], seed_dh[(*idx, np.full(len(k), j0 + 2))]
+            other = np.where(k == 1, total - sb, total + sb)
+            target = sa + _wrap(other - sa) / 2
+            first, _ = _nearest_split(target, a0v, awv, c0, cwv)
+        else:
+            # theta_a just below psi: atan2 of minus the derivatives of its numerator and denominator.
+            d = coef[..., 3 * side, :, :]  # (P..., G, 2, 3): the side's first joint
+            dcoef = np.stack([-d[..., 1], d[..., 0], np.zeros_like(d[..., 0])], -1)[..., None, :, :]
+            dv = _values(dcoef, psi, batch)[..., 0, :][idx]  # (m, 2)
+            below = np.arctan2(-dv[:, 0], -dv[:, 1])
+            none = (np.hypot(dv[:, 0], dv[:, 1]) < SINGULAR_TOL) | (np.broadcast_to(deg, shape)[idx] > 0)
+            below = np.where(none, 0.0, below)
+            first, _ = _nearest_split(below, a0v, awv, c0, cwv)
+            above = below + np.pi
+            above_ok = (~none & (np.abs(_wrap(first - below)) > SPLIT_TOL)
+                        & _in_arc(above, a0v, awv) & _in_arc(above, c0, cwv))
+            first = np.where(above_ok, above, first)
+        second = np.where(k == 1, total - first, first - total)
+        theta[(*idx, np.full(len(k), j0))] = _wrap(first)
+        theta[(*idx, np.full(len(k), j0 + 2))] = _wrap(second)
+
+
 def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int],
-           limits: JointLimits | None) -> IKSolutions:
+           limits: JointLimits | None, seed: ArrayLike | None) -> IKSolutions:
     pose_arr = check_pose(pose)
     single = pose_arr.ndim == 2 and np.ndim(arm_angle) == 0
     if single:
@@ -281,11 +322,11 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int],
     plane = arm_plane(arm, pose_arr)
     if single and plane.status != IKStatus.OK:
         raise UnreachablePoseError(float(plane.distance), arm.reach)
-    return ik_from_plane(arm, plane, arm_angle, gcs, limits)
+    return ik_from_plane(arm, plane, arm_angle, gcs, limits, seed)
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (1, 1, 1),
-       limits: JointLimits | None = None) -> IKSolutions:
+       limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
     """Closed-form IK of one global configuration at given arm angle(s).
 
     Args:
@@ -296,7 +337,12 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             psi (1000,), pose (N, 4, 4) with psi (N,), or pose (N, 1, 4, 4) with psi
             (M,) for N x M solutions.
         gc: (GC2, GC4, GC6), the signs of theta_2, theta_4, theta_6.
-        limits: Limits of the ``within_limits`` test (default the arm's).
+        limits: Limits of the ``within_limits`` test (default the arm's), which also
+            bound the split at a singular arm angle.
+        seed: Joints [rad] (..., 7) broadcasting against the batch: at a singular arm
+            angle (theta_2 or theta_6 is 0 or pi, where only theta_1 +- theta_3 or
+            theta_5 +- theta_7 is fixed), the in-limit split nearest the seed is taken
+            (see :func:`ik_from_plane` for the rule without one). No effect elsewhere.
 
     Returns:
         :class:`IKSolutions` with ``q`` of shape (batch..., 7).
@@ -307,18 +353,18 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             single pose with a scalar arm angle; a batch reports these per pose in
             ``status``.
     """
-    res = _solve(arm, pose, arm_angle, [gc_index(gc)], limits)
+    res = _solve(arm, pose, arm_angle, [gc_index(gc)], limits, seed)
     return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
 
 
 def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
-           limits: JointLimits | None = None) -> IKSolutions:
+           limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
     """Closed-form IK of all 8 global configurations (order of
     :data:`~armangle.configurations.GCS`).
 
     Same arguments as :func:`ik`; ``q`` has shape (batch..., 8, 7).
     """
-    return _solve(arm, pose, arm_angle, list(range(8)), limits)
+    return _solve(arm, pose, arm_angle, list(range(8)), limits, seed)
 
 
 def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -347,7 +393,10 @@ def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float6
     rs0 = np.take_along_axis(plane.shoulder[..., 1, :, :] + plane.shoulder[..., 2, :, :],
                              i4[..., None, None, None], axis=-3)[..., 0, :, :]
     m = rs @ np.swapaxes(rs0, -1, -2)
-    u = plane.x_sw / plane.distance[..., None]
+    # The wrist on the shoulder (distance 0): u is the joint-1 axis, as in the plane.
+    on_shoulder = (plane.distance == 0)[..., None]
+    safe = np.where(on_shoulder, 1.0, plane.distance[..., None])
+    u = np.where(on_shoulder, np.array([0.0, 0.0, 1.0]), plane.x_sw / safe)
     vee = np.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0],
                     m[..., 1, 0] - m[..., 0, 1]], -1)
     sin_psi = 0.5 * (vee * u).sum(axis=-1)

@@ -14,8 +14,9 @@ from ..dh import dh_rotation
 from ..exceptions import IKStatus
 
 __all__ = [
+    "FOLD_TOL",
+    "STRETCH_TOL",
     "PlaneArgs",
-    "arm_plane",
     "coefficients_one",
     "dh_frames",
     "fk",
@@ -31,6 +32,10 @@ _OK, _UNREACHABLE = int(IKStatus.OK), int(IKStatus.UNREACHABLE)
 _NONFINITE, _INVALID_ROTATION = int(IKStatus.NONFINITE), int(IKStatus.INVALID_ROTATION)
 _INVALID_LAST_ROW = int(IKStatus.INVALID_LAST_ROW)
 _TWO_PI = 2.0 * math.pi
+#: Within this of 1 (of -1), cos(theta_4) is 1 (-1): the elbow is stretched (folded).
+STRETCH_TOL = 1e-12
+#: A shoulder-wrist distance at most this times d_se + d_ew is the wrist on the shoulder.
+FOLD_TOL = 1e-12
 
 
 class PlaneArgs(NamedTuple):
@@ -245,27 +250,43 @@ def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
     dist = _wrist(t07, d_bs, d_wt, x_sw)
     measured = dist if status == _OK else math.nan
     cos4 = (dist * dist - d_se * d_se - d_ew * d_ew) / (2.0 * d_se * d_ew)  # Eqn. 2.3 (acos of this).
-    if status == _OK and (dist > hi_reach * (1 + args.reach_tol) or dist < lo_reach * (1 - args.reach_tol)
-                          or dist < 1e-9):
+    # The wrist on the shoulder (only with d_se = d_ew, folded): u is taken as the
+    # joint-1 axis, the limit of the wrist approaching the shoulder from above.
+    on_shoulder = dist <= FOLD_TOL * (d_se + d_ew)
+    slack = FOLD_TOL * (d_se + d_ew)  # absolute round-off of |x_sw| near the fold
+    too_near = dist < lo_reach * (1 - args.reach_tol) - slack or (on_shoulder and lo_reach > slack)
+    if status == _OK and (dist > hi_reach * (1 + args.reach_tol) or too_near):
         status = _UNREACHABLE
     if status == _OK:
-        cos4 = min(max(cos4, -1.0), 1.0)
+        # Within STRETCH_TOL of full stretch (fold) the elbow is exactly stretched
+        # (folded): acos loses half the digits there, and |x_sw| moves by at most
+        # d_se d_ew / |x_sw| * STRETCH_TOL.
+        if cos4 >= 1.0 - STRETCH_TOL:
+            cos4 = 1.0
+        elif cos4 <= -1.0 + STRETCH_TOL or on_shoulder:
+            cos4 = -1.0
     else:
         cos4 = 0.0
         x_sw[0], x_sw[1], x_sw[2] = 0.0, 0.0, 1.0
         dist = 1.0
+        on_shoulder = False
     t4 = math.acos(cos4)
     theta4[0], theta4[1] = t4, -t4
 
-    rho = math.hypot(x_sw[0], x_sw[1])
-    theta1 = math.atan2(x_sw[1], x_sw[0])
-    elev = math.atan2(-x_sw[2], rho)
+    if on_shoulder:
+        u0, u1, u2 = 0.0, 0.0, 1.0
+        x_sw[0], x_sw[1], x_sw[2] = 0.0, 0.0, 0.0
+        measured = 0.0
+    else:
+        u0, u1, u2 = x_sw[0] / dist, x_sw[1] / dist, x_sw[2] / dist
+    rho = math.hypot(u0, u1)
+    theta1 = math.atan2(u1, u0)
+    elev = math.atan2(-u2, rho)
     ux[:, :] = 0.0
-    u0, u1, u2 = x_sw[0] / dist, x_sw[1] / dist, x_sw[2] / dist
     ux[0, 1], ux[0, 2], ux[1, 0], ux[1, 2], ux[2, 0], ux[2, 1] = -u2, u1, u2, -u0, -u1, u0
-    for i in range(3):
-        for j in range(3):
-            uu[i, j] = x_sw[i] / dist * (x_sw[j] / dist)
+    uu[0, 0], uu[0, 1], uu[0, 2] = u0 * u0, u0 * u1, u0 * u2
+    uu[1, 0], uu[1, 1], uu[1, 2] = u1 * u0, u1 * u1, u1 * u2
+    uu[2, 0], uu[2, 1], uu[2, 2] = u2 * u0, u2 * u1, u2 * u2
     _mm3(ux, ux, m2)
     for g in range(2):
         th4 = theta4[g]
@@ -273,7 +294,9 @@ def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
         # wrist is at (rho, -z, 0) and the elbow chain puts it at Rz(theta2) v.
         vx = d_ew * math.sin(th4)
         vy = -d_se - d_ew * math.cos(th4)
-        theta2 = wrap_mod(elev - math.atan2(vy, vx) + math.pi, _TWO_PI) - math.pi
+        # On the shoulder: the limit of the triangle, the upper arm square to u.
+        ang = (0.0 if g == 0 else math.pi) if on_shoulder else math.atan2(vy, vx)
+        theta2 = wrap_mod(elev - ang + math.pi, _TWO_PI) - math.pi
         _dh_rot(theta1, ca[0], sa[0], r1)
         _dh_rot(theta2, ca[1], sa[1], r2)
         _mm3(r1, r2, m)
@@ -295,25 +318,6 @@ def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
                 for j in range(3):
                     wrist[g, k, i, j] = m[i, 0] * t07[0, j] + m[i, 1] * t07[1, j] + m[i, 2] * t07[2, j]
     return status, measured
-
-
-@jit
-def arm_plane(pose, args):
-    """The arm plane of poses (n, 4, 4): (x_sw, distance, theta4, shoulder, wrist,
-    coefficients, status); see armangle.arm_plane.arm_plane."""
-    n = pose.shape[0]
-    x_sw = np.empty((n, 3))
-    dist = np.empty(n)
-    theta4 = np.empty((n, 2))
-    shoulder = np.empty((n, 2, 3, 3, 3))
-    wrist = np.empty((n, 2, 3, 3, 3))
-    coef = np.empty((n, 2, 6, 2, 3))
-    status = np.empty(n, dtype=np.int8)
-    work = plane_work()
-    for i in range(n):
-        status[i], dist[i] = plane_one(pose[i], args, x_sw[i], theta4[i], shoulder[i], wrist[i], work)
-        coefficients_one(shoulder[i], wrist[i], coef[i])
-    return x_sw, dist, theta4, shoulder, wrist, coef, status
 
 
 @jit

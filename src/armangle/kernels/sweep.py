@@ -11,11 +11,20 @@ from numpy.typing import NDArray
 
 from ..configurations import COS_TYPE, GC_SIGNS, PSI_JOINTS
 from ..exceptions import IKStatus
-from .plane import coefficients_one, jit, plane_one, plane_work, wrap_mod
+from .bounds import feasible_intervals
+from .plane import coefficients_one, jit, plane_one, plane_work
+from .singular import (
+    circle_distance,
+    in_arc,
+    in_window,
+    isolated_points,
+    off_singular,
+    singular_one,
+    split_coefficients_one,
+)
 
 __all__ = [
     "MIDPOINT_TOL",
-    "SINGULAR_REL_TOL",
     "TANGENT_TOL",
     "FeasibleArrays",
     "LimitArgs",
@@ -31,8 +40,6 @@ __all__ = [
 MIDPOINT_TOL = 1e-10
 #: A tangent root (k = +-sqrt(a^2 + b^2)) perturbed by round-off is still a root.
 TANGENT_TOL = 1e-12
-#: ``|D| / (|a_d| + |b_d| + |c_d|)`` below this at a root of N marks a singular point.
-SINGULAR_REL_TOL = 1e-9
 
 _OK = int(IKStatus.OK)
 _TWO_PI = 2.0 * math.pi
@@ -56,6 +63,13 @@ class LimitArgs(NamedTuple):
         plain: Every arc lies within [-pi, pi] (a plain comparison is the arc test).
         start4: Start of the elbow's arc [rad].
         width4: Its width [rad].
+        margin: Singularity margin of each psi joint [rad] (0 but for theta_2, theta_6), (6,).
+        cos_margin: Its cosine, (6,).
+        margin4: The elbow's singularity margin [rad].
+        split_start: Start [rad] of the arc of theta_1 + theta_3 and theta_1 - theta_3
+            (shoulder) and of theta_5 + theta_7 and theta_5 - theta_7 (wrist): the sum and
+            difference of the two joints' arcs, (2, 2).
+        split_width: Their widths [rad], (2, 2).
     """
 
     start: NDArray[np.float64]
@@ -68,6 +82,8 @@ class LimitArgs(NamedTuple):
     margin: NDArray[np.float64]
     cos_margin: NDArray[np.float64]
     margin4: float
+    split_start: NDArray[np.float64]
+    split_width: NDArray[np.float64]
 
 
 class FeasibleArrays(NamedTuple):
@@ -77,23 +93,33 @@ class FeasibleArrays(NamedTuple):
         status: (n,) int8 status codes.
         roots: (n, 2, 6, 8) sorted boundary candidates per GC4 and psi joint [rad].
         bits: (n, 2, 2, 6) piece bits per GC4, sign of the joint's GC entry and joint.
-        singular: (n, 2, 8) algorithmic singular points per GC4 [rad], NaN-padded.
+        singular: (n, 2, 4) algorithmic singular points per GC4 [rad] (shoulder at
+            theta_2 = 0, at pi, wrist at theta_6 = 0, at pi), NaN where none.
+        degenerate: (n, 2, 2) per GC4 and side: 1 (2) where theta_2 (theta_6) is 0 (pi)
+            at every arm angle, else 0.
         theta4_ok: (n, 8) whether each GC's elbow angle is within its limits.
         order: (n, 2, 48) the boundaries of each GC4 in increasing order.
         starts: (n, 8) bit masks of the pieces that start an interval.
         ends: (n, 8) bit masks of the pieces that end an interval.
-        count: (n, 8) number of intervals.
+        count: (n, 8) number of intervals, isolated points included.
+        points: (n, 8, 4) isolated members per GC [rad], NaN-padded.
+        point_joints: (n, 8, 4, 2) the 1-based joints whose boundaries meet at each.
     """
 
     status: NDArray[np.int8]
     roots: NDArray[np.float64]
     bits: NDArray[np.int64]
     singular: NDArray[np.float64]
+    degenerate: NDArray[np.int8]
     theta4_ok: NDArray[np.bool_]
     order: NDArray[np.int8]
     starts: NDArray[np.int64]
     ends: NDArray[np.int64]
     count: NDArray[np.int64]  # type: ignore[assignment]  # the field shadows tuple.count by design
+    points: NDArray[np.float64]
+    point_joints: NDArray[np.int64]
+
+
 @jit
 def _roots(a, b, k, tangent_tol):
     """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none."""
@@ -130,68 +156,105 @@ def _sort8(r):
 
 
 @jit
-def _off_singular(t, margin, tol):
-    """|t| at least ``margin`` from 0 and from pi (no margin: always)."""
-    if margin <= 0.0:
-        return True
-    a = abs(t)
-    return a >= margin - tol and a <= math.pi - margin + tol
-
-
-@jit
 def _in_limits(theta, start, width, plain, tol):
     """theta within the arc [start, start + width] (plain: the arc lies in [-pi, pi])."""
     if plain:
         return theta >= start - tol and theta <= start + width + tol
-    d = wrap_mod(theta - start, _TWO_PI)
-    return d <= width + tol or d >= _TWO_PI - tol or width >= _TWO_PI
+    return in_arc(theta, start, width, tol)
 
 
 @jit
-def _sweep_one(coef, theta4, status, lim, out, i, ok):
-    """Feasible sets of pose i from its coefficients (2, 6, 2, 3); see feasible.feasible_batch.
+def _lin3(c, psi):
+    return c[0] * math.sin(psi) + c[1] * math.cos(psi) + c[2]
+
+
+@jit
+def _joint_roots(ea, eb, ec, tangent_tol, skip, rj, e):
+    r1, r2 = _roots(ea, eb, -ec, tangent_tol)
+    rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
+    rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
+
+
+@jit
+def _sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
+    """Feasible sets of pose i from its coefficients (2, 6, 2, 3), split coefficients
+    (2, 6, 2, 3), singular points (2, 4) and degenerate sides (2, 2) (see
+    :mod:`armangle.kernels.singular`); see feasible.feasible_batch.
 
     The limits of psi joint j are the arc [start[j], start[j] + width[j]] of ``lim``
-    (:class:`LimitArgs`), less its singularity margin for a cos-type joint. Writes, into
-    row i of ``out`` (:class:`FeasibleArrays`), roots (2, 6, 8), bits (2, 2, 6), singular
-    (2, 8), theta4_ok (8), the order (2, 48) of the boundaries of
-    each GC4 (flat index j * 8 + k into roots), and per GC the pieces (bits of 49:
-    piece p runs from boundary p - 1 to p, with -pi and pi at the ends) that start and
-    end an interval, and the number of intervals. ``ok`` (2, 2, 6, 9) is work space.
+    (:class:`LimitArgs`), less its singularity margin for a cos-type joint. On a
+    degenerate side the first tan-type joint stands for the sum (difference) of the
+    two, with the arcs' sum as its limits, and the other two joints are constant. The
+    singular points are boundaries of both tan-type joints of their side, and their
+    limit roots within their singular window (singular.in_window) are moved onto them,
+    so that each singular point is a
+    run of equal boundaries with zero-width pieces between them; a singular point that
+    no interval reaches but some split makes feasible becomes the interval [p, p].
+
+    Writes, into row i of ``out`` (:class:`FeasibleArrays`), roots (2, 6, 8), bits
+    (2, 2, 6), singular (2, 4), degenerate (2, 2), theta4_ok (8), the order (2, 48) of
+    the boundaries of each GC4 (flat index j * 8 + k into roots), and per GC the pieces
+    (bits of 49: piece p runs from boundary p - 1 to p, with -pi and pi at the ends)
+    that start and end an interval, and the number of intervals. ``ok`` (2, 2, 6, 9) is
+    work space.
     """
     js, jw, cos_lim, sin_lim, plain = lim.start, lim.width, lim.cos_end, lim.sin_end, lim.plain
     cos_type, gc_signs = _COS_TYPE, _GC_SIGNS
-    midpoint_tol, tangent_tol, singular_rel_tol = MIDPOINT_TOL, TANGENT_TOL, SINGULAR_REL_TOL
-    roots, bits, singular, theta4_ok = out.roots[i], out.bits[i], out.singular[i], out.theta4_ok[i]
+    midpoint_tol, tangent_tol = MIDPOINT_TOL, TANGENT_TOL
+    roots, bits, theta4_ok = out.roots[i], out.bits[i], out.theta4_ok[i]
     order, starts, ends, count = out.order[i], out.starts[i], out.ends[i], out.count[i]
     out.status[i] = status
+    out.singular[i, :, :] = sing
+    out.degenerate[i, :, :] = deg
     heads = np.zeros(6, dtype=np.int64)
     sh_mask = np.empty((2, 2), dtype=np.int64)
     wr_mask = np.empty((2, 2), dtype=np.int64)
     nz_mask = np.empty(2, dtype=np.int64)
     for g in range(2):
         for j in range(6):
+            side = 0 if j < 3 else 1
+            kind = int(deg[g, side])
             lo, width = js[j], jw[j]
-            full = width >= _TWO_PI
             a_n, b_n, c_n = coef[g, j, 0, 0], coef[g, j, 0, 1], coef[g, j, 0, 2]
             a_d, b_d, c_d = coef[g, j, 1, 0], coef[g, j, 1, 1], coef[g, j, 1, 2]
+            jplain = plain
+            virtual = kind > 0 and j == 3 * side
+            constant = kind > 0 and j != 3 * side
+            if virtual:  # the sum (difference) of the side's tan-type joints
+                row = split[g, 3 * side + kind - 1]
+                a_n, b_n, c_n = row[0, 0], row[0, 1], row[0, 2]
+                a_d, b_d, c_d = row[1, 0], row[1, 1], row[1, 2]
+                lo, width = lim.split_start[side, kind - 1], lim.split_width[side, kind - 1]
+                jplain = False
+            full = width >= _TWO_PI or constant
             rj = roots[g, j]
             margin = lim.margin[j]
-            for e in range(4):
-                if e < 2:  # the limit equations
+            for e in range(2):  # the limit equations
+                if virtual:
+                    end = lo if e == 0 else lo + width
+                    cl, sl = math.cos(end), math.sin(end)
+                else:
                     cl, sl = cos_lim[j, e], sin_lim[j, e]
-                    if cos_type[j]:
-                        ea, eb, ec = a_n, b_n, c_n - cl
-                    else:
-                        ea, eb, ec = a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl
-                    r1, r2 = _roots(ea, eb, -ec, tangent_tol)
-                    skip = full
-                else:  # a cos-type joint's singularity margin: |theta| = margin or pi - margin
-                    cm = lim.cos_margin[j] if e == 2 else -lim.cos_margin[j]
-                    r1, r2 = _roots(a_n, b_n, -(c_n - cm), tangent_tol)
-                    skip = not (cos_type[j] and margin > 0.0)
-                rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
-                rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
+                if cos_type[j]:
+                    _joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e)
+                else:
+                    _joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
+                                 tangent_tol, full, rj, e)
+            if cos_type[j]:  # the singularity margin: |theta| = margin or pi - margin
+                skip = not (margin > 0.0) or constant
+                _joint_roots(a_n, b_n, c_n - lim.cos_margin[j], tangent_tol, skip, rj, 2)
+                _joint_roots(a_n, b_n, c_n + lim.cos_margin[j], tangent_tol, skip, rj, 3)
+            else:  # the side's singular points, and the roots that belong to them
+                for tp in range(2):
+                    p = sing[g, 2 * side + tp]
+                    rj[4 + tp] = math.pi if math.isnan(p) or kind > 0 else p
+                    rj[6 + tp] = math.pi
+                    if math.isnan(p) or kind > 0:
+                        continue
+                    for k in range(4):
+                        if (rj[k] != math.pi and circle_distance(rj[k], p) < 1e-6
+                                and in_window(split[g, 3 * side + 2], rj[k])):
+                            rj[k] = p
             _sort8(rj)
             # Each joint's own pieces: theta at the midpoints, for both signs of its GC entry.
             b_plus, b_minus = 0, 0
@@ -204,20 +267,41 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
                     b_plus |= int(ok[g, 0, j, p]) << p
                     b_minus |= int(ok[g, 1, j, p]) << p
                     continue
-                mid = 0.5 * (e1 + e0)
-                sm, cm = math.sin(mid), math.cos(mid)
-                v_n = a_n * sm + b_n * cm + c_n
-                if cos_type[j]:
-                    t = math.acos(min(max(v_n, -1.0), 1.0))
-                    t_plus, t_minus = t, -t
+                if constant:
+                    if cos_type[j]:
+                        value = 0.0 if kind == 1 else math.pi
+                        off = off_singular(value, margin, midpoint_tol)
+                        ok[g, 0, j, p] = _in_limits(value, lo, width, plain, midpoint_tol) and off
+                        ok[g, 1, j, p] = _in_limits(-value, lo, width, plain, midpoint_tol) and off
+                    else:
+                        ok[g, 0, j, p] = True
+                        ok[g, 1, j, p] = True
+                elif not cos_type[j] and not virtual and in_window(split[g, 3 * side + 2], 0.5 * (e1 + e0)):
+                    # In the side's singular window IK splits the sum (difference): the
+                    # pair is within limits where some split is.
+                    mid = 0.5 * (e1 + e0)
+                    w_kind = 1 if _lin3(coef[g, 3 * side + 1, 0], mid) > 0.0 else 2
+                    row = split[g, 3 * side + w_kind - 1]
+                    total = math.atan2(_lin3(row[0], mid), _lin3(row[1], mid))
+                    ok_w = in_arc(total, lim.split_start[side, w_kind - 1], lim.split_width[side, w_kind - 1],
+                                  midpoint_tol)
+                    ok[g, 0, j, p] = ok_w
+                    ok[g, 1, j, p] = ok_w
                 else:
-                    v_d = a_d * sm + b_d * cm + c_d
-                    t = math.atan2(v_n, v_d)
-                    t_plus, t_minus = t, (t - math.pi if t > 0 else t + math.pi)
-                ok[g, 0, j, p] = (_in_limits(t_plus, lo, width, plain, midpoint_tol)
-                                  and _off_singular(t_plus, margin, midpoint_tol))
-                ok[g, 1, j, p] = (_in_limits(t_minus, lo, width, plain, midpoint_tol)
-                                  and _off_singular(t_minus, margin, midpoint_tol))
+                    mid = 0.5 * (e1 + e0)
+                    sm, cm = math.sin(mid), math.cos(mid)
+                    v_n = a_n * sm + b_n * cm + c_n
+                    if cos_type[j]:
+                        t = math.acos(min(max(v_n, -1.0), 1.0))
+                        t_plus, t_minus = t, -t
+                    else:
+                        v_d = a_d * sm + b_d * cm + c_d
+                        t = math.atan2(v_n, v_d)
+                        t_plus, t_minus = t, (t if virtual else (t - math.pi if t > 0 else t + math.pi))
+                    ok[g, 0, j, p] = (_in_limits(t_plus, lo, width, jplain, midpoint_tol)
+                                      and off_singular(t_plus, margin, midpoint_tol))
+                    ok[g, 1, j, p] = (_in_limits(t_minus, lo, width, jplain, midpoint_tol)
+                                      and off_singular(t_minus, margin, midpoint_tol))
                 b_plus |= int(ok[g, 0, j, p]) << p
                 b_minus |= int(ok[g, 1, j, p]) << p
             bits[g, 0, j], bits[g, 1, j] = b_plus, b_minus
@@ -277,38 +361,29 @@ def _sweep_one(coef, theta4, status, lim, out, i, ok):
                     mwr |= 1 << (m + 1)
             sh_mask[g, s], wr_mask[g, s] = msh, mwr
 
-        # Algorithmic singular points: N = D = 0 of a tan-type joint.
-        t = 0
-        for j in range(6):
-            if cos_type[j]:
-                continue
-            a_n, b_n, c_n = coef[g, j, 0, 0], coef[g, j, 0, 1], coef[g, j, 0, 2]
-            a_d, b_d, c_d = coef[g, j, 1, 0], coef[g, j, 1, 1], coef[g, j, 1, 2]
-            scale = max(abs(a_d) + abs(b_d) + abs(c_d), 1e-300)
-            r1, r2 = _roots(a_n, b_n, -c_n, tangent_tol)
-            for e in range(2):
-                r = r1 if e == 0 else r2
-                d = a_d * math.sin(r) + b_d * math.cos(r) + c_d
-                singular[g, 2 * t + e] = r if abs(d) <= singular_rel_tol * scale else math.nan
-            t += 1
-
     for gc in range(8):
         i2 = 0 if gc_signs[gc, 0] > 0 else 1
         i4 = 0 if gc_signs[gc, 1] > 0 else 1
         i6 = 0 if gc_signs[gc, 2] > 0 else 1
-        ok4 = (status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, 0.0)
-               and _off_singular(theta4[i4], lim.margin4, 0.0))
+        ok4 = (status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, midpoint_tol)
+               and off_singular(theta4[i4], lim.margin4, 0.0))
         theta4_ok[gc] = ok4
         # Piece p is bit p; a zero-width piece never stands alone but does not split a run either.
         nz = nz_mask[i4]
         raw = sh_mask[i4, i2] & wr_mask[i4, i6] & nz if ok4 else 0
         tot = raw | (~nz & (raw << 1) & (raw >> 1) & _PIECES)
+        pts = out.points[i, gc]
+        pts[:] = math.nan
+        n_pts = 0
+        if ok4:
+            n_pts = isolated_points(coef[i4], split[i4], sing[i4], deg[i4], gc_signs[gc, 0], gc_signs[gc, 2],
+                                    roots[i4], order[i4], tot, lim, _PSI_JOINTS, pts, out.point_joints[i, gc])
         starts[gc] = tot & ~(tot << 1)
         ends[gc] = tot & ~(tot >> 1)
         n_iv = 0
         for p in range(49):
             n_iv += starts[gc] >> p & 1
-        count[gc] = n_iv
+        count[gc] = n_iv + n_pts
 
 
 @jit
@@ -320,70 +395,37 @@ def feasible_range(pose, args, lim, out, first, stop):
     work = plane_work()
     x_sw, theta4 = np.empty(3), np.empty(2)
     shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
-    coef = np.empty((2, 6, 2, 3))
+    coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
+    sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
     ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
     for i in range(first, stop):
         st, _ = plane_one(pose[i], args, x_sw, theta4, shoulder, wrist, work)
         coefficients_one(shoulder, wrist, coef)
-        _sweep_one(coef, theta4, st, lim, out, i, ok)
+        split_coefficients_one(shoulder, wrist, split)
+        singular_one(coef, split, sing, deg)
+        _sweep_one(coef, split, sing, deg, theta4, st, lim, out, i, ok)
 
 
 @jit
-def sweep_range(coef, theta4, status, lim, out, first, stop):
-    """Feasible sets of poses first..stop-1 from their arm planes (coefficients
-    (n, 2, 6, 2, 3), theta4 (n, 2), status (n,)) under the limits ``lim``, into ``out``."""
+def sweep_range(coef, split, sing, deg, theta4, status, lim, out, first, stop):
+    """Feasible sets of poses first..stop-1 from their arm planes (coefficients and split
+    coefficients (n, 2, 6, 2, 3), singular points (n, 2, 4), degenerate sides (n, 2, 2),
+    theta4 (n, 2), status (n,)) under the limits ``lim``, into ``out``."""
     ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
     for i in range(first, stop):
-        _sweep_one(coef[i], theta4[i], status[i], lim, out, i, ok)
+        _sweep_one(coef[i], split[i], sing[i], deg[i], theta4[i], status[i], lim, out, i, ok)
 
 
 @jit
 def feasible_arrays(n):
     """Uninitialized :class:`FeasibleArrays` for n poses."""
     return FeasibleArrays(np.empty(n, dtype=np.int8), np.empty((n, 2, 6, 8)),
-                          np.empty((n, 2, 2, 6), dtype=np.int64), np.empty((n, 2, 8)),
+                          np.empty((n, 2, 2, 6), dtype=np.int64), np.empty((n, 2, 4)),
+                          np.empty((n, 2, 2), dtype=np.int8),
                           np.empty((n, 8), dtype=np.bool_), np.empty((n, 2, 48), dtype=np.int8),
                           np.empty((n, 8), dtype=np.int64), np.empty((n, 8), dtype=np.int64),
-                          np.empty((n, 8), dtype=np.int64))
-
-
-@jit
-def feasible_intervals(out):
-    """Intervals (n, 8, K, 2) [rad], NaN-padded, and their binding joints (n, 8, K, 2),
-    0-padded, from :class:`FeasibleArrays`; K is the largest count (at least 1).
-    An endpoint at -pi or pi has joint 0, any other the 1-based joint of its boundary."""
-    roots, order, starts, ends, count = out.roots, out.order, out.starts, out.ends, out.count
-    gc_signs, psi_joints = _GC_SIGNS, _PSI_JOINTS
-    n = roots.shape[0]
-    kmax = 1
-    for i in range(n):
-        for gc in range(8):
-            kmax = max(kmax, count[i, gc])
-    intervals = np.full((n, 8, kmax, 2), np.nan)
-    binding = np.zeros((n, 8, kmax, 2), dtype=np.int64)
-    for i in range(n):
-        for gc in range(8):
-            i4 = 0 if gc_signs[gc, 1] > 0 else 1
-            k = 0
-            for p in range(49):
-                if starts[i, gc] >> p & 1:
-                    if p > 0:
-                        o = order[i, i4, p - 1]
-                        value = roots[i, i4, o // 8, o % 8]
-                        intervals[i, gc, k, 0] = value
-                        binding[i, gc, k, 0] = 0 if value == -math.pi else psi_joints[o // 8] + 1
-                    else:
-                        intervals[i, gc, k, 0] = -math.pi
-                if ends[i, gc] >> p & 1:
-                    if p < 48:
-                        o = order[i, i4, p]
-                        value = roots[i, i4, o // 8, o % 8]
-                        intervals[i, gc, k, 1] = value
-                        binding[i, gc, k, 1] = 0 if value == math.pi else psi_joints[o // 8] + 1
-                    else:
-                        intervals[i, gc, k, 1] = math.pi
-                    k += 1
-    return intervals, binding
+                          np.empty((n, 8), dtype=np.int64), np.empty((n, 8, 4)),
+                          np.zeros((n, 8, 4, 2), dtype=np.int64))
 
 
 @jit
