@@ -218,6 +218,8 @@ def _sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
             a_n, b_n, c_n = coef[g, j, 0, 0], coef[g, j, 0, 1], coef[g, j, 0, 2]
             a_d, b_d, c_d = coef[g, j, 1, 0], coef[g, j, 1, 1], coef[g, j, 1, 2]
             jplain = plain
+            # Only a side with a singular point has a singular window (its tilt is least there).
+            windowed = not (math.isnan(sing[g, 2 * side]) and math.isnan(sing[g, 2 * side + 1]))
             virtual = kind > 0 and j == 3 * side
             constant = kind > 0 and j != 3 * side
             if virtual:  # the sum (difference) of the side's tan-type joints
@@ -276,7 +278,7 @@ def _sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
                     else:
                         ok[g, 0, j, p] = True
                         ok[g, 1, j, p] = True
-                elif not cos_type[j] and not virtual and in_window(split[g, 3 * side + 2], 0.5 * (e1 + e0)):
+                elif windowed and not cos_type[j] and in_window(split[g, 3 * side + 2], 0.5 * (e1 + e0)):
                     # In the side's singular window IK splits the sum (difference): the
                     # pair is within limits where some split is.
                     mid = 0.5 * (e1 + e0)
