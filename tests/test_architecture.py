@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion",
-    "kernels.plane", "kernels.singular", "kernels.bounds", "kernels.sweep", "kernels",
+    "kernels.plane", "kernels.singular", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels",
     "validation",
     "robots",
     "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "urdf_chain", "urdf",

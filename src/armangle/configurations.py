@@ -67,8 +67,15 @@ def gc_index(gc: Sequence[int] | str) -> int:
     Raises:
         InvalidArgumentError: Not three entries, each +1 or -1 (a ValueError).
     """
+    if type(gc) is tuple:  # the common case, a tuple of ints: one dictionary look-up
+        k = _INDEX.get(gc)
+        if k is not None:
+            return k
     key = parse_gc(gc) if isinstance(gc, str) else _signs(gc)
     return GCS.index(key)
+
+
+_INDEX = {g: k for k, g in enumerate(GCS)}
 
 
 def _signs(gc: Sequence[int]) -> GC:

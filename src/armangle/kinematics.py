@@ -8,19 +8,31 @@ joints with :func:`armangle.arm_plane.joint_angles`; the exact feasible sets
 
 from __future__ import annotations
 
+import math
+import weakref
 from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import ArmPlane, arm_plane, joint_angles, joint_coefficients, plane_args
-from .configurations import COS_SIGN, GC4_INDEX, gc_index
+from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
+from .configurations import gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
+from .kernels.ik import (
+    LIMIT_TOL,
+    NEAR_SINGULAR,
+    SPLIT_TOL,
+    JointArgs,
+    fk_packed,
+    fk_single,
+    ik_from_planes,
+    ik_packed,
+    ik_single,
+    pack_args,
+)
 from .kernels.plane import dh_frames as _dh_frames_kernel
-from .kernels.plane import fk as _fk_kernel
-from .kernels.singular import SINGULAR_TOL, SNAP_TOL
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
@@ -33,23 +45,12 @@ __all__ = [
     "arm_angles_from_joints",
     "dh_frames",
     "dh_rotations",
+    "joint_args",
     "fk",
     "ik",
     "ik_all",
     "ik_from_plane",
 ]
-
-#: Slack [rad] of the arc tests that pick a split at a singular point.
-SPLIT_TOL = 1e-12
-#: Within this of 0 or pi [rad], theta_2 and theta_6 (and the joints around them) are
-#: recomputed by the well-conditioned forms of :func:`ik_from_plane`: acos(cos b) errs by
-#: ~sqrt(eps) / abs(b) relative there, 1e-6 rad at b = 1e-2, and the separate atan2s of
-#: theta_1 and theta_3 by ~eps / abs(sin b).
-NEAR_SINGULAR = 1e-2
-#: Tolerance of the limit check on returned joints [rad]: a joint computed exactly at
-#: a limit (an interval endpoint) lands within a few ulps of it.
-LIMIT_TOL = 1e-10
-
 
 class IKSolutions(NamedTuple):
     """Joint solutions with their validity.
@@ -108,30 +109,13 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
     Returns:
         Tool pose in the arm's world frame, shape (..., 4, 4) (translation [m]).
     """
-    theta, batch = _theta_stack(arm, q)
-    args = plane_args(arm)  # which of the two transforms are identities, cached per arm
-    out = _fk_kernel(theta, arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA, np.ascontiguousarray(arm.dh0_transform),
-                     np.ascontiguousarray(arm.tool_transform), args.use_dh0, args.use_tool)
-    return out.reshape(batch + (4, 4))
-
-
-def _values(coef: NDArray[np.float64], psi: NDArray[np.float64],
-            batch: tuple[int, ...]) -> NDArray[np.float64]:
-    """``a sin(psi) + b cos(psi) + c`` of coefficients (P..., G, 6, 2, 3) at psi (A...)
-    as one (batched) matrix product [sin, cos, 1] @ coefficients: shape batch + (G, 6, 2)."""
-    tail = coef.shape[-4:-1]
-    n = int(np.prod(tail))
-    sc1 = np.stack([np.sin(psi), np.cos(psi), np.ones_like(psi)], axis=-1)  # (A..., 3)
-    ct = np.swapaxes(coef.reshape(coef.shape[:-4] + (n, 3)), -1, -2)  # (P..., 3, n)
-    if ct.ndim == 2:
-        out = sc1.reshape(-1, 3) @ ct
-        return np.broadcast_to(out.reshape(psi.shape + tail), batch + tail)
-    out = sc1[..., None, :] @ ct
-    return np.broadcast_to(out.reshape(out.shape[:-2] + tail), batch + tail)
-
-
-def _acos(x: ArrayLike) -> NDArray[np.float64]:
-    return np.arccos(np.clip(x, -1.0, 1.0))
+    if type(q) is np.ndarray and q.shape == (7,) and q.dtype == np.float64:  # one call, no copies
+        pose, finite = fk_single(q, arm_pack(arm))
+        if finite:
+            return pose
+    q = check_joints(q)
+    stack = np.ascontiguousarray(q.reshape(-1, 7))
+    return fk_packed(stack, arm_pack(arm)).reshape(q.shape[:-1] + (4, 4))
 
 
 def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -156,18 +140,87 @@ def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> 
         raise ShapeError("arm_angle", psi_shape, expected) from None
 
 
+_JOINT_ARGS: weakref.WeakKeyDictionary[SRSArm, JointArgs] = weakref.WeakKeyDictionary()
+_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+
+
+def arm_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
+    """The arm's constants and limits (default the arm's, cached per arm) packed into one
+    float64 array for the one-call kernels (:func:`armangle.kernels.ik.pack_args`)."""
+    if limits is None:
+        pack = _PACKS.get(arm)
+        if pack is None:
+            pack = _PACKS[arm] = arm_pack(arm, arm.joint_limits)
+        return pack
+    return pack_args(plane_args(arm), joint_args(arm, limits), np.asarray(arm.dh_d, dtype=float),
+                     arm.dh0_transform, arm.tool_transform)
+_NO_SEED = np.zeros((1, 7))
+
+
+def joint_args(arm: SRSArm, limits: JointLimits | None = None) -> JointArgs:
+    """The arm's joint map and limits (default the arm's, cached per arm) for the IK kernels:
+    each joint's arc of DH angle starts at the smaller of ``joint_sign * lower + joint_offset``
+    and ``joint_sign * upper + joint_offset`` and is ``upper - lower`` wide."""
+    if limits is None:
+        cached = _JOINT_ARGS.get(arm)
+        if cached is None:
+            cached = _JOINT_ARGS[arm] = joint_args(arm, arm.joint_limits)
+        return cached
+    lo = arm.joint_sign * limits.lower + arm.joint_offset
+    hi = arm.joint_sign * limits.upper + arm.joint_offset
+    f = np.ascontiguousarray
+    return JointArgs(f(arm.joint_sign, dtype=float), f(arm.joint_offset, dtype=float),
+                     f(limits.lower, dtype=float), f(limits.upper, dtype=float), np.minimum(lo, hi),
+                     f(limits.upper - limits.lower, dtype=float), arm.joints_are_dh(limits))
+
+
+def _entries(pose_batch: tuple[int, ...], arm_angle: ArrayLike, seed: ArrayLike | None, arm: SRSArm
+             ) -> tuple[tuple[int, ...], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], bool]:
+    """The (pose, arm angle) entries of a call: batch shape, pose index and psi per entry,
+    and the seeds' DH angles per entry."""
+    psi = check_arm_angle(arm_angle)
+    batch = arm_angle_batch(pose_batch, psi.shape)
+    n = int(np.prod(pose_batch, dtype=np.int64))
+    idx = np.ascontiguousarray(np.broadcast_to(np.arange(n).reshape(pose_batch), batch).ravel())
+    psi_flat = np.ascontiguousarray(np.broadcast_to(psi, batch).ravel())
+    if seed is None:
+        return batch, idx, psi_flat, _NO_SEED, False
+    seed_dh = arm.dh_from_joints(check_joints(seed, "seed"))
+    try:
+        seeds = np.ascontiguousarray(np.broadcast_to(seed_dh, batch + (7,)).reshape(-1, 7))
+    except ValueError:
+        raise ShapeError("seed", seed_dh.shape, f"(..., 7) broadcasting against the batch {batch}") from None
+    return batch, idx, psi_flat, seeds, True
+
+
+def _solutions(q: NDArray[np.float64], status: NDArray[np.int8], within: NDArray[np.bool_],
+               batch: tuple[int, ...], ng: int) -> IKSolutions:
+    st = status.reshape(batch)
+    valid = np.broadcast_to((st == IKStatus.OK)[..., None], batch + (ng,))
+    return IKSolutions(q.reshape(batch + (ng, 7)), valid, within.reshape(batch + (ng,)), st)
+
+
 def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Sequence[int],
                   limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
     """Closed-form IK of the GCs with indices ``gcs`` at arm angles broadcasting
     against the plane's batch, from a computed :class:`~armangle.arm_plane.ArmPlane`.
 
-    Where theta_2 (theta_6) is 0 or pi (an algorithmic singular point, or a degenerate
-    side: :mod:`armangle.kernels.singular`) only theta_1 + theta_3 or theta_1 - theta_3
-    (theta_5 +- theta_7) is fixed, and the split is chosen within ``limits`` when one
-    exists: the one nearest ``seed`` if given; else the one continuous with the lower
-    arm angles (theta_1 there is the limit from below), else with the higher, else the
-    in-limit split nearest the one from below; on a degenerate side (no side to come
-    from) the one nearest theta_1 = 0 (theta_5 = 0), DH angles.
+    The joints are the psi joints' ``atan2``/``acos`` of their coefficients at psi
+    (:func:`armangle.arm_plane.joint_angles` states them), with two changes where those lose
+    precision. Near sin(theta_2) = 0 (within NEAR_SINGULAR): theta_2 is atan2(|sin|, cos)
+    with its GC sign, from the tilt (:mod:`armangle.kernels.singular`), not acos(cos), which
+    loses half the digits there; and theta_3 (theta_7) comes from the well-conditioned sum
+    (near 0) or difference (near pi) with theta_1 (theta_5), where the atan2 of each joint
+    alone divides tiny terms. Likewise for the wrist.
+
+    Where theta_2 (theta_6) is 0 or pi (an algorithmic singular point, its singular window,
+    or a degenerate side) only theta_1 + theta_3 or theta_1 - theta_3 (theta_5 +- theta_7)
+    is fixed, and the split is chosen within ``limits`` when one exists: the one nearest
+    ``seed`` if given; else the one continuous with the lower arm angles (theta_1 there is
+    the limit from below), else with the higher, else the in-limit split nearest the one
+    from below; on a degenerate side (no side to come from) the one nearest theta_1 = 0
+    (theta_5 = 0), DH angles. One compiled kernel (:mod:`armangle.kernels.ik`) does all of
+    this for every entry, so single and batched calls agree bit for bit.
 
     Args:
         arm: The arm.
@@ -183,146 +236,55 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
         tests ``limits`` (default the arm's), which also pick each joint's 2 pi
         representative.
     """
-    psi = check_arm_angle(arm_angle)
-    batch = arm_angle_batch(plane.status.shape, psi.shape)
-    gcs = list(gcs)
-    i4 = GC4_INDEX[gcs]
-    coef = np.concatenate([joint_coefficients(plane)[..., gcs, :, :, :],
-                           plane.split_coefficients[..., i4, :, :, :]], axis=-3)  # (P..., G, 12, 2, 3)
-    val_all = _values(coef, psi, batch)  # (B..., G, 12, 2)
-    val = val_all[..., :6, :]
-    sign = COS_SIGN[gcs]
-    theta4 = np.broadcast_to(plane.theta4[..., i4], batch + (len(gcs),))
-    num, den = np.moveaxis(val[..., 0], -1, 0), np.moveaxis(val[..., 1], -1, 0)
-    theta = np.stack(joint_angles(num, den, sign[:, 1], sign[:, 4], theta4, np.arctan2, _acos), axis=-1)
-    # Near sin(theta_2) = 0 (sin(theta_6) = 0): theta_2 as atan2(|sin|, cos) with its GC sign,
-    # not acos(cos), which loses half the digits there; and theta_3 (theta_7) from the
-    # well-conditioned sum (near 0) or difference (near pi) with theta_1 (theta_5), where
-    # the atan2 of each joint alone divides tiny terms. Elsewhere both forms are exact to
-    # round-off, and only the few entries near the singular set are recomputed.
-    for side, (cos_j, g) in enumerate(((1, sign[:, 1]), (5, sign[:, 4]))):
-        t = theta[..., cos_j]
-        near = (np.abs(t) < NEAR_SINGULAR) | (np.abs(t) > np.pi - NEAR_SINGULAR)
-        if not near.any():
-            continue
-        idx = np.nonzero(near)
-        v = val_all[idx]  # (k, 12, 2)
-        gk = np.broadcast_to(g, t.shape)[idx]
-        t_new = gk * np.arctan2(np.hypot(v[:, 8 + 3 * side, 0], v[:, 8 + 3 * side, 1]), v[:, 1 + 3 * side, 0])
-        theta[(*idx, np.full(len(idx[0]), cos_j))] = t_new
-        total = np.arctan2(v[:, 6 + 3 * side, 0], v[:, 6 + 3 * side, 1])
-        diff = np.arctan2(v[:, 7 + 3 * side, 0], v[:, 7 + 3 * side, 1])
-        first = theta[(*idx, np.full(len(idx[0]), cos_j - 1))]
-        third = np.where(np.cos(t_new) > 0, total - first, first - diff)
-        theta[(*idx, np.full(len(idx[0]), cos_j + 1))] = np.mod(third + np.pi, 2 * np.pi) - np.pi
-
-    lim = arm.joint_limits if limits is None else limits
-    _split_singular(arm, plane, lim, coef, val_all, psi, gcs, batch, theta, seed)
-    status = np.broadcast_to(plane.status, batch)
-    valid = np.broadcast_to((status == IKStatus.OK)[..., None], theta.shape[:-1])
-    q = arm.joints_from_dh(theta, lim)
-    if not valid.all():
-        q = np.where(valid[..., None], q, np.nan)
-    qv = q if valid.all() else np.where(valid[..., None], q, 0.0)
-    within = valid & ((qv >= lim.lower - LIMIT_TOL) & (qv <= lim.upper + LIMIT_TOL)).all(axis=-1)
-    return IKSolutions(q, valid, within, status.astype(np.int8))
+    batch, idx, psi, seeds, has_seed = _entries(plane.status.shape, arm_angle, seed, arm)
+    g = np.array(list(gcs), dtype=np.int64)
+    f = np.ascontiguousarray
+    q, status, within = ik_from_planes(
+        f(plane.coefficients).reshape(-1, 2, 6, 2, 3), f(plane.split_coefficients).reshape(-1, 2, 6, 2, 3),
+        f(plane.singular).reshape(-1, 2, 4), f(plane.degenerate).reshape(-1, 2, 2),
+        f(plane.theta4).reshape(-1, 2), f(plane.status).reshape(-1), idx, psi, g,
+        joint_args(arm, limits), seeds, has_seed)
+    return _solutions(q, status, within, batch, len(g))
 
 
-def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.mod(x + np.pi, 2 * np.pi) - np.pi
-
-
-def _in_arc(x: NDArray[np.float64], start: NDArray[np.float64],
-            width: NDArray[np.float64]) -> NDArray[np.bool_]:
-    d = np.mod(x - start, 2 * np.pi)
-    return (width >= 2 * np.pi) | (d <= width + SPLIT_TOL) | (d >= 2 * np.pi - SPLIT_TOL)
-
-
-def _nearest_split(target: NDArray[np.float64], a0: NDArray[np.float64], aw: NDArray[np.float64],
-                   c0: NDArray[np.float64],
-                   cw: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """The point of arc A = [a0, a0 + aw] within arc C = [c0, c0 + cw] nearest ``target``
-    on the circle (the target itself, or an end of one arc: the nearest point of a union
-    of arcs), and whether A and C meet at all."""
-    cand = np.stack([target, a0, a0 + aw, c0, c0 + cw], -1)
-    ok = _in_arc(cand, a0[..., None], aw[..., None]) & _in_arc(cand, c0[..., None], cw[..., None])
-    dist = np.where(ok, np.abs(_wrap(cand - target[..., None])), np.inf)
-    best = np.argmin(dist, axis=-1)
-    nearest: NDArray[np.float64] = np.take_along_axis(cand, best[..., None], -1)[..., 0]
-    return nearest, np.asarray(ok.any(axis=-1))
-
-
-def _split_singular(arm: SRSArm, plane: ArmPlane, lim: JointLimits, coef: NDArray[np.float64],
-                    val_all: NDArray[np.float64], psi: NDArray[np.float64], gcs: list[int],
-                    batch: tuple[int, ...], theta: NDArray[np.float64], seed: ArrayLike | None) -> None:
-    """The split of theta_1 + theta_3 (theta_1 - theta_3; likewise theta_5, theta_7) at
-    singular arm angles and on degenerate sides, in place (see :func:`ik_from_plane`)."""
-    i4 = GC4_INDEX[gcs]
-    shape = batch + (len(gcs),)
-    lo = arm.joint_sign * lim.lower + arm.joint_offset
-    hi = arm.joint_sign * lim.upper + arm.joint_offset
-    start, width = np.minimum(lo, hi), lim.upper - lim.lower
-    seed_dh = None
-    for side in range(2):
-        j0 = 4 * side
-        deg = np.broadcast_to(plane.degenerate[..., i4, side], shape)
-        tilt = np.hypot(val_all[..., 8 + 3 * side, 0], val_all[..., 8 + 3 * side, 1])
-        kind = np.where(deg > 0, deg, 0).astype(np.int8)
-        for t in range(2):
-            p = np.broadcast_to(plane.singular[..., i4, 2 * side + t], shape)
-            at = (kind == 0) & (np.abs(_wrap(psi[..., None] - p)) <= SNAP_TOL)
-            kind = np.where(at, t + 1, kind)
-        cos_t = np.cos(theta[..., j0 + 1])
-        kind = np.where((kind == 0) & (tilt < SINGULAR_TOL), np.where(cos_t > 0, 1, 2), kind)
-        if not kind.any():
-            continue
-        idx = np.nonzero(kind)
-        k = kind[idx]
-        v = val_all[idx]  # (m, 12, 2)
-        row = 6 + 3 * side + (k - 1)
-        total = np.arctan2(v[np.arange(len(k)), row, 0], v[np.arange(len(k)), row, 1])
-        a0, aw = start[j0], width[j0]
-        b0, bw = start[j0 + 2], width[j0 + 2]
-        # theta_b = total - theta_a (sum) or theta_a - total (difference): the arc of theta_a
-        # that keeps theta_b within its own arc.
-        c0 = np.where(k == 1, total - b0 - bw, total + b0)
-        a0v, awv = np.full(len(k), a0), np.full(len(k), aw)
-        cwv = np.full(len(k), bw)
-        if seed is not None:
-            if seed_dh is None:
-                seed_dh = np.broadcast_to(arm.dh_from_joints(check_joints(seed))[..., None, :], shape + (7,))
-            sa, sb = seed_dh[(*idx, np.full(len(k), j0))], seed_dh[(*idx, np.full(len(k), j0 + 2))]
-            other = np.where(k == 1, total - sb, total + sb)
-            target = sa + _wrap(other - sa) / 2
-            first, _ = _nearest_split(target, a0v, awv, c0, cwv)
-        else:
-            # theta_a just below psi: atan2 of minus the derivatives of its numerator and denominator.
-            d = coef[..., 3 * side, :, :]  # (P..., G, 2, 3): the side's first joint
-            dcoef = np.stack([-d[..., 1], d[..., 0], np.zeros_like(d[..., 0])], -1)[..., None, :, :]
-            dv = _values(dcoef, psi, batch)[..., 0, :][idx]  # (m, 2)
-            below = np.arctan2(-dv[:, 0], -dv[:, 1])
-            none = (np.hypot(dv[:, 0], dv[:, 1]) < SINGULAR_TOL) | (np.broadcast_to(deg, shape)[idx] > 0)
-            below = np.where(none, 0.0, below)
-            first, _ = _nearest_split(below, a0v, awv, c0, cwv)
-            above = below + np.pi
-            above_ok = (~none & (np.abs(_wrap(first - below)) > SPLIT_TOL)
-                        & _in_arc(above, a0v, awv) & _in_arc(above, c0, cwv))
-            first = np.where(above_ok, above, first)
-        second = np.where(k == 1, total - first, first - total)
-        theta[(*idx, np.full(len(k), j0))] = _wrap(first)
-        theta[(*idx, np.full(len(k), j0 + 2))] = _wrap(second)
-
-
-def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: list[int],
+def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.int64],
            limits: JointLimits | None, seed: ArrayLike | None) -> IKSolutions:
     pose_arr = check_pose(pose)
-    single = pose_arr.ndim == 2 and np.ndim(arm_angle) == 0
-    if single:
+    batch, idx, psi, seeds, has_seed = _entries(pose_arr.shape[:-2], arm_angle, seed, arm)
+    q, status, within = ik_packed(pose_stack(pose_arr), idx, psi, gcs, arm_pack(arm, limits), seeds, has_seed)
+    if pose_arr.ndim == 2 and np.ndim(arm_angle) == 0 and status[0] != IKStatus.OK:
         raise_for_pose(pose_arr)
-    plane = arm_plane(arm, pose_arr)
-    if single and plane.status != IKStatus.OK:
-        raise UnreachablePoseError(float(plane.distance), arm.reach)
-    return ik_from_plane(arm, plane, arm_angle, gcs, limits, seed)
+        raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
+    return _solutions(q, status, within, batch, len(gcs))
+
+
+_GC_ARRAYS = [np.array([k], dtype=np.int64) for k in range(8)]
+_ALL_GCS = np.arange(8, dtype=np.int64)
+
+
+_TRUE0: NDArray[np.bool_] = np.array(True)
+_TRUE0.setflags(write=False)
+_OK0: NDArray[np.int8] = np.array(0, dtype=np.int8)
+_OK0.setflags(write=False)
+
+
+def _single(arm: SRSArm, pose: object, arm_angle: object, gcs: NDArray[np.int64]) -> IKSolutions | None:
+    """The one-call path of one float64 pose (4, 4) at one finite arm angle with the arm's
+    own limits and no seed: the same kernel arithmetic as the batch path; None where the
+    call does not qualify or the pose is not solvable (the general path then reports it)."""
+    if not (type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64
+            and type(arm_angle) in _FLOAT_TYPES and math.isfinite(arm_angle)):  # type: ignore[arg-type]
+        return None
+    q, status, within = ik_single(pose if pose.flags.c_contiguous else np.ascontiguousarray(pose),
+                                  float(arm_angle), gcs, arm_pack(arm))  # type: ignore[arg-type]
+    if status != 0:
+        return None
+    if len(gcs) == 1:
+        return IKSolutions(q[0], _TRUE0, within.reshape(()), _OK0)
+    return IKSolutions(q, np.ones(len(gcs), dtype=bool), within, _OK0)
+
+
+_FLOAT_TYPES = (float, int, np.float64)
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (1, 1, 1),
@@ -353,7 +315,12 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             single pose with a scalar arm angle; a batch reports these per pose in
             ``status``.
     """
-    res = _solve(arm, pose, arm_angle, [gc_index(gc)], limits, seed)
+    gcs = _GC_ARRAYS[gc_index(gc)]
+    if limits is None and seed is None:
+        fast = _single(arm, pose, arm_angle, gcs)
+        if fast is not None:
+            return fast
+    res = _solve(arm, pose, arm_angle, gcs, limits, seed)
     return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
 
 
@@ -364,7 +331,11 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
 
     Same arguments as :func:`ik`; ``q`` has shape (batch..., 8, 7).
     """
-    return _solve(arm, pose, arm_angle, list(range(8)), limits, seed)
+    if limits is None and seed is None:
+        fast = _single(arm, pose, arm_angle, _ALL_GCS)
+        if fast is not None:
+            return fast
+    return _solve(arm, pose, arm_angle, _ALL_GCS, limits, seed)
 
 
 def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
