@@ -207,7 +207,7 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
 
     The joints are the psi joints' ``atan2``/``acos`` of their coefficients at psi
     (:func:`armangle.arm_plane.joint_angles` states them), with two changes where those lose
-    precision. Near sin(theta_2) = 0 (within NEAR_SINGULAR): theta_2 is atan2(|sin|, cos)
+    precision. Near sin(theta_2) = 0 (within NEAR_SINGULAR): theta_2 is ``atan2(|sin|, cos)``
     with its GC sign, from the tilt (:mod:`armangle.kernels.singular`), not acos(cos), which
     loses half the digits there; and theta_3 (theta_7) comes from the well-conditioned sum
     (near 0) or difference (near pi) with theta_1 (theta_5), where the atan2 of each joint
