@@ -26,10 +26,7 @@ that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane wo
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -46,6 +43,7 @@ from .kernels.sweep import (
     feasible_sets,
     sweep_range,
 )
+from .kinematics import THREADS, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
 
@@ -120,23 +118,8 @@ def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None
 #: Poses per thread, at least, when a batch is split over threads (a thread costs
 #: ~0.1 ms to start, 500 poses take ~5 ms).
 PARALLEL_MIN_POSES = 500
-#: Threads for a large batch: numba's thread count (the NUMBA_NUM_THREADS environment
-#: variable, by default the number of CPUs). Plain threads rather than numba's
-#: parallel=True: its OpenMP layer here (GNU libgomp) is not fork-safe.
-# numba.config sets its attributes from the environment at run time; its stubs omit them
-_THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)  # type: ignore[attr-defined]
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 _LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDictionary()
-
-
-def _in_threads(n: int, run: Callable[[int, int], object]) -> None:
-    """Run ``run(first, stop)`` over contiguous parts of n poses in threads."""
-    workers = min(_THREADS, n // PARALLEL_MIN_POSES)
-    cuts = [n * w // workers for w in range(workers + 1)]
-    with ThreadPoolExecutor(workers) as pool:
-        done = [pool.submit(run, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-    for d in done:
-        d.result()  # re-raises a worker's exception
 
 
 def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[np.int64],
@@ -185,11 +168,11 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     stack = pose_stack(pose)
     n = len(stack)
     pargs, largs = plane_args(arm), limit_args(arm, limits, singularity_margin)
-    if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
+    if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
         iv, binding, out = feasible_sets(stack, pargs, largs)
     else:
         out = feasible_arrays(n)
-        _in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b))
+        in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b), PARALLEL_MIN_POSES)
         iv, binding = feasible_intervals(out)
     return _batch_from(out, iv, binding, pose.shape[:-2])
 
@@ -215,10 +198,11 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
     n = len(status)
     largs = limit_args(arm, limits, singularity_margin)
     out = feasible_arrays(n)
-    if n < 2 * PARALLEL_MIN_POSES or _THREADS < 2:
+    if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
         sweep_range(coef, split, sing, deg, theta4, status, largs, out, 0, n)
     else:
-        _in_threads(n, lambda a, b: sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b))
+        in_threads(n, lambda a, b: sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b),
+                   PARALLEL_MIN_POSES)
     iv, binding = feasible_intervals(out)
     return _batch_from(out, iv, binding, batch)
 

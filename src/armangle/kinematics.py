@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -47,6 +49,7 @@ __all__ = [
     "dh_rotations",
     "joint_args",
     "fk",
+    "in_threads",
     "ik",
     "ik_all",
     "ik_from_plane",
@@ -251,11 +254,41 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.i
            limits: JointLimits | None, seed: ArrayLike | None) -> IKSolutions:
     pose_arr = check_pose(pose)
     batch, idx, psi, seeds, has_seed = _entries(pose_arr.shape[:-2], arm_angle, seed, arm)
-    q, status, within = ik_packed(pose_stack(pose_arr), idx, psi, gcs, arm_pack(arm, limits), seeds, has_seed)
+    m, ng = len(psi), len(gcs)
+    q, status, within = np.empty((m, ng, 7)), np.empty(m, dtype=np.int8), np.empty((m, ng), dtype=bool)
+    stack, pack = pose_stack(pose_arr), arm_pack(arm, limits)
+    in_threads(m, lambda a, b: ik_packed(stack, idx, psi, gcs, pack, seeds, has_seed, q, status, within,
+                                         a, b))
     if pose_arr.ndim == 2 and np.ndim(arm_angle) == 0 and status[0] != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
     return _solutions(q, status, within, batch, len(gcs))
+
+
+#: Entries per thread, at least, when a batch is split over threads (a thread costs ~0.1 ms
+#: to start; 500 poses take ~5 ms of feasible sets, 2,000 IK entries ~2 ms).
+PARALLEL_MIN_ENTRIES = 500
+#: Threads for a large batch: numba's thread count (the NUMBA_NUM_THREADS environment
+#: variable, by default the number of CPUs). Plain threads rather than numba's
+#: parallel=True: its OpenMP layer here (GNU libgomp) is not fork-safe.
+# numba.config sets its attributes from the environment at run time; its stubs omit them
+THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)  # type: ignore[attr-defined]
+
+
+def in_threads(n: int, run: Callable[[int, int], object], min_per_thread: int = PARALLEL_MIN_ENTRIES) -> None:
+    """Run ``run(first, stop)`` over contiguous parts of n entries: in one call below
+    ``2 * min_per_thread`` entries (or with one thread), else in up to THREADS threads
+    (the compiled kernels release the GIL; each entry is computed on its own, so the
+    result is the same, bit for bit, for any split)."""
+    workers = min(THREADS, n // min_per_thread)
+    if workers < 2:
+        run(0, n)
+        return
+    cuts = [n * w // workers for w in range(workers + 1)]
+    with ThreadPoolExecutor(workers) as pool:
+        done = [pool.submit(run, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    for d in done:
+        d.result()  # re-raises a worker's exception
 
 
 _GC_ARRAYS = [np.array([k], dtype=np.int64) for k in range(8)]

@@ -14,9 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..configurations import GC_SIGNS
-from .plane import PlaneArgs, coefficients_one, jit, plane_one, plane_work, wrap_mod
+from .plane import PlaneArgs, coefficients_range, jit, plane_range, plane_work, wrap_mod
 from .plane import fk as fk_kernel
-from .singular import SINGULAR_TOL, SNAP_TOL, in_window, singular_one, split_coefficients_one
+from .singular import SINGULAR_TOL, SNAP_TOL, singular_range, split_coefficients_range
 
 __all__ = [
     "LIMIT_TOL",
@@ -30,6 +30,7 @@ __all__ = [
     "ik_packed",
     "ik_single",
     "ik_poses",
+    "ik_range",
     "pack_args",
 ]
 
@@ -116,8 +117,10 @@ def _joints(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, the
         t = g * math.acos(min(max(f, -1.0), 1.0))
         third = math.atan2(n2, dd2)
         tilt_row = split[3 * side + 2]
+        windowed = False
         if abs(t) < NEAR_SINGULAR or abs(t) > math.pi - NEAR_SINGULAR:
             tilt = math.hypot(_lin(tilt_row[0], s, c), _lin(tilt_row[1], s, c))
+            windowed = tilt <= SINGULAR_TOL  # kernels.singular.in_window, sin and cos reused
             t = g * math.atan2(tilt, f)
             if math.cos(t) > 0:
                 total = math.atan2(_lin(split[3 * side, 0], s, c), _lin(split[3 * side, 1], s, c))
@@ -132,7 +135,7 @@ def _joints(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, the
                 p = sing[2 * side + u]
                 if not math.isnan(p) and abs(_wrap(psi - p)) <= SNAP_TOL:
                     kind = u + 1
-        if kind == 0 and in_window(tilt_row, psi):
+        if kind == 0 and windowed:
             kind = 1 if math.cos(t) > 0 else 2
         if kind > 0:
             row = split[3 * side + kind - 1]
@@ -192,14 +195,25 @@ def _solve_entry(coef, split, sing, deg, theta4, status, psi, gcs, ja, seed, has
 
 
 @jit
-def ik_poses(pose, pose_idx, psi, gcs, args, ja, seed, has_seed):
-    """IK of entries k = (pose pose_idx[k] of (n, 4, 4), arm angle psi[k]) for the GC
-    indices ``gcs`` (G,): q (m, G, 7) [rad], status (m,), within (m, G). ``seed`` is
-    (m, 7) DH angles when ``has_seed``. Consecutive entries of one pose share its plane."""
-    m, ng = psi.shape[0], gcs.shape[0]
-    q = np.empty((m, ng, 7))
-    status = np.empty(m, dtype=np.int8)
-    within = np.empty((m, ng), dtype=np.bool_)
+def _g4_range(gcs):
+    """The GC4 indices (lo, hi) that the GCs ``gcs`` need."""
+    need0, need1 = False, False
+    for k in range(gcs.shape[0]):
+        if _GC_SIGNS[gcs[k], 1] > 0:
+            need0 = True
+        else:
+            need1 = True
+    return (0 if need0 else 1), (2 if need1 else 1)
+
+
+@jit
+def ik_range(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, first, stop):
+    """IK of entries first..stop-1, k = (pose pose_idx[k] of (n, 4, 4), arm angle psi[k]),
+    for the GC indices ``gcs`` (G,), into q (m, G, 7) [rad], status (m,), within (m, G).
+    ``seed`` is (m, 7) DH angles when ``has_seed``. Consecutive entries of one pose share
+    its plane, which is computed for the GC4 the GCs need only. Disjoint ranges may run in
+    parallel threads (the GIL is released)."""
+    g_lo, g_hi = _g4_range(gcs)
     work = plane_work()
     x_sw, theta4 = np.empty(3), np.empty(2)
     shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
@@ -207,17 +221,27 @@ def ik_poses(pose, pose_idx, psi, gcs, args, ja, seed, has_seed):
     sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
     theta = np.empty(7)
     last, st = -1, 0
-    for k in range(m):
+    for k in range(first, stop):
         i = pose_idx[k]
         if i != last:
-            st, _ = plane_one(pose[i], args, x_sw, theta4, shoulder, wrist, work)
-            coefficients_one(shoulder, wrist, coef)
-            split_coefficients_one(shoulder, wrist, split)
-            singular_one(coef, split, sing, deg)
+            st, _ = plane_range(pose[i], args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
+            coefficients_range(shoulder, wrist, coef, g_lo, g_hi)
+            split_coefficients_range(shoulder, wrist, split, g_lo, g_hi)
+            singular_range(coef, split, sing, deg, g_lo, g_hi)
             last = i
         status[k] = st
         _solve_entry(coef, split, sing, deg, theta4, st, psi[k], gcs, ja, seed[k] if has_seed else seed[0],
                      has_seed, q[k], within[k], theta)
+
+
+@jit
+def ik_poses(pose, pose_idx, psi, gcs, args, ja, seed, has_seed):
+    """:func:`ik_range` over all entries into new arrays: (q, status, within)."""
+    m, ng = psi.shape[0], gcs.shape[0]
+    q = np.empty((m, ng, 7))
+    status = np.empty(m, dtype=np.int8)
+    within = np.empty((m, ng), dtype=np.bool_)
+    ik_range(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, 0, m)
     return q, status, within
 
 
@@ -269,10 +293,10 @@ def _unpack(pack):
 
 
 @jit
-def ik_packed(pose, pose_idx, psi, gcs, pack, seed, has_seed):
-    """:func:`ik_poses` with the arm's constants packed by :func:`pack_args`."""
+def ik_packed(pose, pose_idx, psi, gcs, pack, seed, has_seed, q, status, within, first, stop):
+    """:func:`ik_range` with the arm's constants packed by :func:`pack_args`."""
     args, ja = _unpack(pack)
-    return ik_poses(pose, pose_idx, psi, gcs, args, ja, seed, has_seed)
+    ik_range(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, first, stop)
 
 
 @jit
@@ -280,15 +304,16 @@ def ik_single(pose, psi, gcs, pack):
     """IK of one pose (4, 4) at one arm angle for the GC indices ``gcs``: q (G, 7) [rad],
     status, within (G,); the same arithmetic as :func:`ik_poses`."""
     args, ja = _unpack(pack)
+    g_lo, g_hi = _g4_range(gcs)
     work = plane_work()
     x_sw, theta4 = np.empty(3), np.empty(2)
     shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
     coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
     sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
-    st, _ = plane_one(pose, args, x_sw, theta4, shoulder, wrist, work)
-    coefficients_one(shoulder, wrist, coef)
-    split_coefficients_one(shoulder, wrist, split)
-    singular_one(coef, split, sing, deg)
+    st, _ = plane_range(pose, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
+    coefficients_range(shoulder, wrist, coef, g_lo, g_hi)
+    split_coefficients_range(shoulder, wrist, split, g_lo, g_hi)
+    singular_range(coef, split, sing, deg, g_lo, g_hi)
     q = np.empty((gcs.shape[0], 7))
     within = np.empty(gcs.shape[0], dtype=np.bool_)
     _solve_entry(coef, split, sing, deg, theta4, st, psi, gcs, ja, np.empty(7), False, q, within, np.empty(7))

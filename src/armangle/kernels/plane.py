@@ -21,7 +21,9 @@ __all__ = [
     "dh_frames",
     "fk",
     "jit",
+    "coefficients_range",
     "plane_one",
+    "plane_range",
     "plane_work",
     "pose_check",
     "pose_defects",
@@ -232,6 +234,12 @@ def plane_work():
 
 @jit
 def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
+    """:func:`plane_range` for both GC4."""
+    return plane_range(p, args, x_sw, theta4, shoulder, wrist, work, 0, 2)
+
+
+@jit
+def plane_range(p, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi):
     """The arm plane of one pose into x_sw (3), theta4 (2), shoulder and wrist
     (2, 3, 3, 3); returns the status and the pose's shoulder-to-wrist distance (NaN for
     a malformed pose; the plane itself is then a finite placeholder).
@@ -288,7 +296,7 @@ def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
     uu[1, 0], uu[1, 1], uu[1, 2] = u1 * u0, u1 * u1, u1 * u2
     uu[2, 0], uu[2, 1], uu[2, 2] = u2 * u0, u2 * u1, u2 * u2
     _mm3(ux, ux, m2)
-    for g in range(2):
+    for g in range(g_lo, g_hi):
         th4 = theta4[g]
         # Reference plane: theta_3 = 0, theta_1 = atan2(y_sw, x_sw); in frame 1 the
         # wrist is at (rho, -z, 0) and the elbow chain puts it at Rz(theta2) v.
@@ -323,7 +331,13 @@ def plane_one(p, args, x_sw, theta4, shoulder, wrist, work):
 @jit
 def coefficients_one(shoulder, wrist, out):
     """Joint coefficients of one pose: (2, 6, 2, 3) from shoulder/wrist (2, 3, 3, 3)."""
-    for g in range(2):
+    coefficients_range(shoulder, wrist, out, 0, 2)
+
+
+@jit
+def coefficients_range(shoulder, wrist, out, g_lo, g_hi):
+    """:func:`coefficients_one` for GC4 indices g_lo..g_hi-1."""
+    for g in range(g_lo, g_hi):
         for j in range(6):
             for e in range(2):
                 mat = shoulder[g] if _SRC[j, e] == 0 else wrist[g]

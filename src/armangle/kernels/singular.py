@@ -46,7 +46,9 @@ __all__ = [
     "off_singular",
     "point_ok",
     "singular_one",
+    "singular_range",
     "split_coefficients_one",
+    "split_coefficients_range",
 ]
 
 #: Tilt ``|sin theta_2|`` (``|sin theta_6|``) below which a point is singular: the tilt is
@@ -98,10 +100,16 @@ def off_singular(t, margin, tol):
 
 @jit
 def split_coefficients_one(shoulder, wrist, out):
+    """:func:`split_coefficients_range` for both GC4."""
+    split_coefficients_range(shoulder, wrist, out, 0, 2)
+
+
+@jit
+def split_coefficients_range(shoulder, wrist, out, g_lo, g_hi):
     """Coefficients (2, 6, 2, 3) of the sum, difference and tilt per GC4 from the shoulder
     and wrist matrices (2, 3, 3, 3): rows shoulder sum, difference, tilt, then the same of
     the wrist; (numerator, denominator) or (x, y); (a, b, c)."""
-    for g in range(2):
+    for g in range(g_lo, g_hi):
         for k in range(3):
             s, w = shoulder[g, k], wrist[g, k]
             # The shoulder's M = R_s Rx(pi/2) has columns (R_s[:, 0], R_s[:, 2], -R_s[:, 1]).
@@ -130,12 +138,18 @@ def in_window(tilt, psi):
 
 @jit
 def singular_one(coef, split, singular, degenerate):
+    """:func:`singular_range` for both GC4."""
+    singular_range(coef, split, singular, degenerate, 0, 2)
+
+
+@jit
+def singular_range(coef, split, singular, degenerate, g_lo, g_hi):
     """Classify both sides of both GC4 of one pose from its joint coefficients
     (2, 6, 2, 3) and split coefficients (2, 6, 2, 3): ``singular`` (2, 4) gets the
     singular points [rad] (shoulder at 0, shoulder at pi, wrist at 0, wrist at pi;
     NaN where none), ``degenerate`` (2, 2) 0 for a regular side, 1 where theta is 0 at
     every arm angle, 2 where it is pi."""
-    for g in range(2):
+    for g in range(g_lo, g_hi):
         for side in range(2):
             tilt = split[g, 3 * side + 2]
             bound = (math.hypot(tilt[0, 2], tilt[1, 2]) + math.hypot(tilt[0, 0], tilt[0, 1])
