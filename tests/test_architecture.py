@@ -16,10 +16,12 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion",
-    "kernels.plane", "kernels.singular", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels",
+    "kernels.plane", "kernels.singular", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest",
+    "kernels",
     "validation",
     "robots",
-    "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "urdf_chain", "urdf",
+    "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "nearest",
+    "urdf_chain", "urdf",
     "presets",
     "native", "dynamics", "disturbance",
     "search", "baseline", "solver", "tracking",

@@ -6,7 +6,8 @@ The package is layered; each module imports only modules below it (README, Layou
 1. ``configurations``, ``exceptions``, ``intervals``, ``dh``, ``motion``, ``kernels``, ``native``
 2. ``validation``
 3. ``robots`` (the data: :class:`SRSArm`, :class:`SpaceRobot`, :class:`JointLimits`)
-4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``urdf_chain``, ``urdf``, ``presets``
+4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``nearest``, ``urdf_chain``,
+   ``urdf``, ``presets``
 5. ``dynamics`` (the momentum model), ``disturbance`` (the objective in every form)
 6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solver``, ``tracking``
 7. ``cli``, ``plots``, ``bench``
@@ -51,6 +52,7 @@ from .intervals import IntervalSet
 from .kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, ik_all
 from .limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles
 from .motion import TrapezoidalProfile, error_quaternion
+from .nearest import NearestSolution, ik_nearest
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .solver import ArmAngleSolution, solve
 from .tracking import TrackResult, interpolate_poses, track
@@ -71,6 +73,7 @@ __all__ = [
     "FeasibleArmAngles",
     "FeasibleBatch",
     "IKSolutions",
+    "NearestSolution",
     "IKStatus",
     "IntervalSet",
     "InvalidArgumentError",
@@ -111,6 +114,7 @@ __all__ = [
     "ik_all",
     "interpolate_poses",
     "ipopt_full",
+    "ik_nearest",
     "limit_avoiding_arm_angle",
     "limit_avoiding_arm_angles",
     "motion",

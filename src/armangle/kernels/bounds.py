@@ -10,21 +10,59 @@ import numpy as np
 from ..configurations import GC_SIGNS, PSI_JOINTS
 from .plane import jit
 
-__all__ = ["feasible_intervals"]
+__all__ = ["feasible_intervals", "row_intervals"]
 
 _GC_SIGNS = GC_SIGNS.copy()
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 
 
 @jit
+def row_intervals(out, i, gc, intervals, binding):
+    """The intervals of pose i and GC index gc of :class:`FeasibleArrays` into
+    ``intervals`` (K, 2) [rad] and ``binding`` (K, 2), in order; returns how many (the
+    count, isolated members included). An endpoint at -pi or pi has joint 0, any other
+    the 1-based joint of its boundary; an isolated member p is the interval [p, p]."""
+    roots, order, starts, ends = out.roots, out.order, out.starts, out.ends
+    i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+    pts = out.points[i, gc]
+    k, q = 0, 0
+    for p in range(49):
+        if starts[i, gc] >> p & 1:
+            lo = -math.pi
+            if p > 0:
+                o = order[i, i4, p - 1]
+                lo = roots[i, i4, o // 8, o % 8]
+            while q < 4 and not math.isnan(pts[q]) and pts[q] < lo:  # isolated points before
+                intervals[k, 0] = intervals[k, 1] = pts[q]
+                binding[k, 0], binding[k, 1] = out.point_joints[i, gc, q, 0], out.point_joints[i, gc, q, 1]
+                k += 1
+                q += 1
+            intervals[k, 0] = lo
+            binding[k, 0] = 0 if lo == -math.pi else _PSI_JOINTS[order[i, i4, p - 1] // 8] + 1
+        if ends[i, gc] >> p & 1:
+            if p < 48:
+                o = order[i, i4, p]
+                value = roots[i, i4, o // 8, o % 8]
+                intervals[k, 1] = value
+                binding[k, 1] = 0 if value == math.pi else _PSI_JOINTS[o // 8] + 1
+            else:
+                intervals[k, 1] = math.pi
+            k += 1
+    while q < 4 and not math.isnan(pts[q]):
+        intervals[k, 0] = intervals[k, 1] = pts[q]
+        binding[k, 0], binding[k, 1] = out.point_joints[i, gc, q, 0], out.point_joints[i, gc, q, 1]
+        k += 1
+        q += 1
+    return k
+
+
+@jit
 def feasible_intervals(out):
     """Intervals (n, 8, K, 2) [rad], NaN-padded, and their binding joints (n, 8, K, 2),
-    0-padded, from :class:`FeasibleArrays`; K is the largest count (at least 1).
-    An endpoint at -pi or pi has joint 0, any other the 1-based joint of its boundary;
-    an isolated member p is the interval [p, p]."""
-    roots, order, starts, ends, count = out.roots, out.order, out.starts, out.ends, out.count
-    gc_signs, psi_joints = _GC_SIGNS, _PSI_JOINTS
-    n = roots.shape[0]
+    0-padded, from :class:`FeasibleArrays` (:func:`row_intervals` of every pose and GC);
+    K is the largest count (at least 1)."""
+    count = out.count
+    n = count.shape[0]
     kmax = 1
     for i in range(n):
         for gc in range(8):
@@ -33,36 +71,5 @@ def feasible_intervals(out):
     binding = np.zeros((n, 8, kmax, 2), dtype=np.int64)
     for i in range(n):
         for gc in range(8):
-            i4 = 0 if gc_signs[gc, 1] > 0 else 1
-            pts = out.points[i, gc]
-            k, q = 0, 0
-            for p in range(49):
-                if starts[i, gc] >> p & 1:
-                    lo = -math.pi
-                    if p > 0:
-                        o = order[i, i4, p - 1]
-                        lo = roots[i, i4, o // 8, o % 8]
-                    while q < 4 and not math.isnan(pts[q]) and pts[q] < lo:  # isolated points before
-                        intervals[i, gc, k, 0] = intervals[i, gc, k, 1] = pts[q]
-                        binding[i, gc, k, 0] = out.point_joints[i, gc, q, 0]
-                        binding[i, gc, k, 1] = out.point_joints[i, gc, q, 1]
-                        k += 1
-                        q += 1
-                    intervals[i, gc, k, 0] = lo
-                    binding[i, gc, k, 0] = 0 if lo == -math.pi else psi_joints[order[i, i4, p - 1] // 8] + 1
-                if ends[i, gc] >> p & 1:
-                    if p < 48:
-                        o = order[i, i4, p]
-                        value = roots[i, i4, o // 8, o % 8]
-                        intervals[i, gc, k, 1] = value
-                        binding[i, gc, k, 1] = 0 if value == math.pi else psi_joints[o // 8] + 1
-                    else:
-                        intervals[i, gc, k, 1] = math.pi
-                    k += 1
-            while q < 4 and not math.isnan(pts[q]):
-                intervals[i, gc, k, 0] = intervals[i, gc, k, 1] = pts[q]
-                binding[i, gc, k, 0] = out.point_joints[i, gc, q, 0]
-                binding[i, gc, k, 1] = out.point_joints[i, gc, q, 1]
-                k += 1
-                q += 1
+            row_intervals(out, i, gc, intervals[i, gc], binding[i, gc])
     return intervals, binding

@@ -29,6 +29,8 @@ __all__ = [
     "fk_single",
     "ik_packed",
     "ik_single",
+    "joints_at",
+    "to_joints",
     "ik_poses",
     "ik_range",
     "pack_args",
@@ -103,7 +105,7 @@ def _lin(c, s, co):
 
 
 @jit
-def _joints(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, theta):
+def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, theta):
     """DH angles (7,) of one GC (signs g2, g6; its GC4's coefficients (6, 2, 3), split
     coefficients (6, 2, 3), singular points (4,), degenerate sides (2,), theta4) at psi."""
     s, c = math.sin(psi), math.cos(psi)
@@ -165,7 +167,7 @@ def _joints(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, the
 
 
 @jit
-def _to_joints(theta, ja, q):
+def to_joints(theta, ja, q):
     """Joint coordinates of DH angles (7,) into q; returns whether all are within limits."""
     ok = True
     for j in range(7):
@@ -189,9 +191,9 @@ def _solve_entry(coef, split, sing, deg, theta4, status, psi, gcs, ja, seed, has
             q[k, :] = math.nan
             within[k] = False
             continue
-        _joints(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], _GC_SIGNS[gc, 0], _GC_SIGNS[gc, 2],
+        joints_at(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], _GC_SIGNS[gc, 0], _GC_SIGNS[gc, 2],
                 psi, ja, seed, has_seed, theta)
-        within[k] = _to_joints(theta, ja, q[k])
+        within[k] = to_joints(theta, ja, q[k])
 
 
 @jit

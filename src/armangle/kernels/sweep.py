@@ -32,7 +32,9 @@ __all__ = [
     "feasible_intervals",
     "feasible_range",
     "feasible_sets",
+    "sweep_one",
     "sweep_range",
+    "trig_roots",
 ]
 
 #: Slack of the midpoint membership test [rad]. Midpoints sit half a piece away from
@@ -121,7 +123,7 @@ class FeasibleArrays(NamedTuple):
 
 
 @jit
-def _roots(a, b, k, tangent_tol):
+def trig_roots(a, b, k, tangent_tol):
     """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none."""
     r = math.hypot(a, b)
     ratio = k / r if r > 0.0 else math.nan
@@ -170,13 +172,13 @@ def _lin3(c, psi):
 
 @jit
 def _joint_roots(ea, eb, ec, tangent_tol, skip, rj, e):
-    r1, r2 = _roots(ea, eb, -ec, tangent_tol)
+    r1, r2 = trig_roots(ea, eb, -ec, tangent_tol)
     rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
     rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
 
 
 @jit
-def _sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
+def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
     """Feasible sets of pose i from its coefficients (2, 6, 2, 3), split coefficients
     (2, 6, 2, 3), singular points (2, 4) and degenerate sides (2, 2) (see
     :mod:`armangle.kernels.singular`); see feasible.feasible_batch.
@@ -405,7 +407,7 @@ def feasible_range(pose, args, lim, out, first, stop):
         coefficients_one(shoulder, wrist, coef)
         split_coefficients_one(shoulder, wrist, split)
         singular_one(coef, split, sing, deg)
-        _sweep_one(coef, split, sing, deg, theta4, st, lim, out, i, ok)
+        sweep_one(coef, split, sing, deg, theta4, st, lim, out, i, ok)
 
 
 @jit
@@ -415,7 +417,7 @@ def sweep_range(coef, split, sing, deg, theta4, status, lim, out, first, stop):
     theta4 (n, 2), status (n,)) under the limits ``lim``, into ``out``."""
     ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
     for i in range(first, stop):
-        _sweep_one(coef[i], split[i], sing[i], deg[i], theta4[i], status[i], lim, out, i, ok)
+        sweep_one(coef[i], split[i], sing[i], deg[i], theta4[i], status[i], lim, out, i, ok)
 
 
 @jit

@@ -1,0 +1,209 @@
+"""Compiled nearest-solution IK (see ``armangle.kinematics.ik_nearest``): per pose, the
+exact feasible sets of all 8 GCs (:mod:`armangle.kernels.sweep`), then per GC the arm angle
+of its set whose joints are nearest a seed, by a grid over the set's measure, its interval
+ends, and golden-section refinement of the best two; GCs are visited in the order of a lower
+bound of their distance (theta_4 is fixed per GC4, and a theta_2 or theta_6 of the other
+sign is at least the seed's own value away) and skipped once the bound exceeds the best."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..configurations import GC_SIGNS
+from .bounds import row_intervals
+from .ik import joints_at, to_joints
+from .plane import coefficients_one, jit, plane_one, plane_work
+from .singular import singular_one, split_coefficients_one
+from .sweep import TANGENT_TOL, feasible_arrays, sweep_one, trig_roots
+
+__all__ = ["GRID", "GOLDEN_STEPS", "nearest_range"]
+
+#: Grid points per GC over the measure of its feasible set (besides every interval end and
+#: the arm angles where one joint equals the seed's).
+GRID = 12
+#: Golden-section steps of each refinement: the bracket, one grid step, shrinks by
+#: 0.618^20 ~ 7e-5 of itself; a parabola through the last three points ends it.
+GOLDEN_STEPS = 20
+
+_TWO_PI = 2.0 * math.pi
+_GC_SIGNS = GC_SIGNS.copy()
+_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+_PSI_DH = np.array([0, 1, 2, 4, 5, 6])
+
+
+@jit
+def _distance(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, sdh, wide, theta, q):
+    """Squared distance [rad^2] from the seed (joints ``seed``, DH angles ``sdh``) of the
+    joints at psi (into q; at a singular point the split nearest the seed), each joint of a
+    range wider than 2 pi taken as its representative nearest the seed; inf outside limits."""
+    joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, sdh, True, theta)
+    if not to_joints(theta, ja, q):
+        return math.inf
+    d2 = 0.0
+    for j in range(7):
+        if wide[j]:
+            best = q[j]
+            for shift in (-_TWO_PI, _TWO_PI):
+                alt = q[j] + shift
+                if ja.lower[j] <= alt <= ja.upper[j] and abs(alt - seed[j]) < abs(best - seed[j]):
+                    best = alt
+            q[j] = best
+        d = q[j] - seed[j]
+        d2 += d * d
+    return d2
+
+
+@jit
+def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi, theta, q):
+    """Golden-section minimum of the distance on [lo, hi]: (psi, squared distance)."""
+    a, b = lo, hi
+    c = b - _INV_PHI * (b - a)
+    d = a + _INV_PHI * (b - a)
+    fc = _distance(coef, split, sing, deg, theta4, g2, g6, c, ja, seed, sdh, wide, theta, q)
+    fd = _distance(coef, split, sing, deg, theta4, g2, g6, d, ja, seed, sdh, wide, theta, q)
+    for _ in range(GOLDEN_STEPS):
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = b - _INV_PHI * (b - a)
+            fc = _distance(coef, split, sing, deg, theta4, g2, g6, c, ja, seed, sdh, wide, theta, q)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _INV_PHI * (b - a)
+            fd = _distance(coef, split, sing, deg, theta4, g2, g6, d, ja, seed, sdh, wide, theta, q)
+    x, fx = (c, fc) if fc <= fd else (d, fd)
+    # One step of the parabola through (a, x, b) where the bracket is a smooth valley.
+    fa = _distance(coef, split, sing, deg, theta4, g2, g6, a, ja, seed, sdh, wide, theta, q)
+    fb = _distance(coef, split, sing, deg, theta4, g2, g6, b, ja, seed, sdh, wide, theta, q)
+    den = (x - a) * (fx - fb) - (x - b) * (fx - fa)
+    if den != 0.0 and math.isfinite(fa) and math.isfinite(fb):
+        p = x - 0.5 * ((x - a) ** 2 * (fx - fb) - (x - b) ** 2 * (fx - fa)) / den
+        if a < p < b:
+            fp = _distance(coef, split, sing, deg, theta4, g2, g6, p, ja, seed, sdh, wide, theta, q)
+            if fp < fx:
+                return p, fp
+    return x, fx
+
+
+@jit
+def _lower_bound(gc, theta4, seed_dh, ja, wide):
+    """A lower bound of the squared distance of any solution of GC index gc from the seed."""
+    lb = 0.0
+    i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+    if not wide[3]:
+        d = theta4[i4] - seed_dh[3]
+        lb += d * d
+    for j, g in ((1, _GC_SIGNS[gc, 0]), (5, _GC_SIGNS[gc, 2])):
+        t = seed_dh[j]
+        if not wide[j] and g * t < 0.0 and abs(t) <= math.pi:
+            lb += t * t
+    return lb
+
+
+@jit
+def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, psi_out, d2_out, first, stop):
+    """Nearest in-limit solutions of poses first..stop-1 (n, 4, 4) to the seeds
+    ``seed_q`` (n, 7) [rad] (``seed_dh``: their DH angles), under the limits ``lim``
+    (:class:`~armangle.kernels.sweep.LimitArgs`) and ``ja``
+    (:class:`~armangle.kernels.ik.JointArgs`): joints into q_out (n, 7), the GC index into
+    gc_out (-1: none within ``max_d2``, the squared distance bound), the arm angle [rad] into
+    psi_out and the squared distance into d2_out (inf when none). The GIL is released."""
+    out = feasible_arrays(1)
+    work = plane_work()
+    x_sw, theta4 = np.empty(3), np.empty(2)
+    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
+    coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
+    sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
+    ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
+    intervals = np.empty((60, 2))
+    binding = np.empty((60, 2), dtype=np.int64)
+    theta, q = np.empty(7), np.empty(7)
+    wide = np.empty(7, dtype=np.bool_)
+    lbs = np.empty(8)
+    for j in range(7):
+        wide[j] = ja.upper[j] - ja.lower[j] > _TWO_PI
+    for i in range(first, stop):
+        seed, sdh = seed_q[i], seed_dh[i]
+        gc_out[i], psi_out[i], d2_out[i] = -1, math.nan, math.inf
+        q_out[i, :] = math.nan
+        st, _ = plane_one(pose[i], args, x_sw, theta4, shoulder, wrist, work)
+        coefficients_one(shoulder, wrist, coef)
+        split_coefficients_one(shoulder, wrist, split)
+        singular_one(coef, split, sing, deg)
+        sweep_one(coef, split, sing, deg, theta4, st, lim, out, 0, ok)
+        if st != 0:
+            continue
+        for gc in range(8):
+            lbs[gc] = _lower_bound(gc, theta4, sdh, ja, wide)
+        best = max_d2
+        for _ in range(8):
+            gc = int(np.argmin(lbs))
+            lb = lbs[gc]
+            lbs[gc] = math.inf
+            if lb >= best or out.count[0, gc] == 0:
+                continue
+            i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+            g2, g6 = _GC_SIGNS[gc, 0], _GC_SIGNS[gc, 2]
+            k = row_intervals(out, 0, gc, intervals, binding)
+            measure = 0.0
+            for m in range(k):
+                measure += intervals[m, 1] - intervals[m, 0]
+            step = measure / GRID
+            # Candidates: where one joint equals the seed's (the same closed form as a limit's
+            # boundary), the grid over the measure and every interval end; the best two refined.
+            b1, f1, b2, f2 = 0.0, math.inf, 0.0, math.inf
+            i1, i2 = -1, -1
+            for j in range(6):
+                row = coef[i4, j]
+                dj = _PSI_DH[j]
+                sg = g2 if j < 3 else g6
+                if j == 1 or j == 4:
+                    r1, r2 = trig_roots(row[0, 0], row[0, 1], math.cos(sdh[dj]) - row[0, 2], TANGENT_TOL)
+                else:
+                    cs, ss = math.cos(sdh[dj]), math.sin(sdh[dj])
+                    r1, r2 = trig_roots(sg * (row[0, 0] * cs - row[1, 0] * ss),
+                                        sg * (row[0, 1] * cs - row[1, 1] * ss),
+                                        -sg * (row[0, 2] * cs - row[1, 2] * ss), TANGENT_TOL)
+                for psi in (r1, r2):
+                    if math.isnan(psi):
+                        continue
+                    for m in range(k):
+                        if intervals[m, 0] <= psi <= intervals[m, 1]:
+                            f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                                          seed, sdh, wide, theta, q)
+                            if f < f1:
+                                b2, f2, i2 = b1, f1, i1
+                                b1, f1, i1 = psi, f, m
+                            elif f < f2:
+                                b2, f2, i2 = psi, f, m
+                            break
+            for m in range(k):
+                lo, hi = intervals[m, 0], intervals[m, 1]
+                n_in = int((hi - lo) / step) if step > 0.0 else 0
+                for t in range(n_in + 2):
+                    psi = lo if t == 0 else (hi if t == n_in + 1 else lo + (hi - lo) * t / (n_in + 1))
+                    f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                                  seed, sdh, wide, theta, q)
+                    if f < f1:
+                        b2, f2, i2 = b1, f1, i1
+                        b1, f1, i1 = psi, f, m
+                    elif f < f2:
+                        b2, f2, i2 = psi, f, m
+            for r in range(2):
+                psi0, f0, m = (b1, f1, i1) if r == 0 else (b2, f2, i2)
+                if m < 0 or not f0 < math.inf or (r == 1 and abs(b2 - b1) < step):
+                    continue
+                lo = max(intervals[m, 0], psi0 - step)
+                hi = min(intervals[m, 1], psi0 + step)
+                if hi > lo:
+                    psi_r, f_r = _refine(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, ja, seed,
+                                         sdh, wide, lo, hi, theta, q)
+                    if f_r < f0:
+                        psi0, f0 = psi_r, f_r
+                if f0 <= max_d2 and f0 < d2_out[i]:
+                    _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi0, ja, seed, sdh,
+                              wide, theta, q)
+                    q_out[i, :] = q
+                    gc_out[i], psi_out[i], d2_out[i] = gc, psi0, f0
+                    best = min(best, f0)

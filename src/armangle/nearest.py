@@ -1,0 +1,148 @@
+"""The in-limit IK solution nearest a seed, over every GC and every feasible arm angle: the
+call a sampling-based planner makes most (:func:`ik_nearest`)."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm_plane import arm_plane, plane_args, pose_stack
+from .configurations import GC_SIGNS
+from .exceptions import (
+    EmptyFeasibleSetError,
+    IKStatus,
+    InvalidArgumentError,
+    ShapeError,
+    UnreachablePoseError,
+)
+from .feasible import feasible_arm_angles_all, limit_args
+from .kernels.nearest import nearest_range
+from .kinematics import in_threads, joint_args
+from .robots import JointLimits, SRSArm
+from .validation import check_joints, check_pose, raise_for_pose
+
+__all__ = ["NearestSolution", "ik_nearest"]
+
+
+class NearestSolution(NamedTuple):
+    """The nearest in-limit solutions of a batch of poses.
+
+    Attributes:
+        q: Joints [rad], shape (..., 7); NaN where none was found.
+        gc: Their GC as signs (GC2, GC4, GC6), shape (..., 3); 0 where none.
+        arm_angle: Their arm angle [rad], shape (...); NaN where none.
+        distance: Euclidean joint distance from the seed [rad], shape (...); inf where none.
+        found: Whether a solution within the limits (and ``max_distance``) exists, (...).
+        status: :class:`~armangle.exceptions.IKStatus` of each pose, shape (...).
+    """
+
+    q: NDArray[np.float64]
+    gc: NDArray[np.int64]
+    arm_angle: NDArray[np.float64]
+    distance: NDArray[np.float64]
+    found: NDArray[np.bool_]
+    status: NDArray[np.int8]
+
+
+def _max_distance(max_distance: ArrayLike | None) -> tuple[float, NDArray[np.float64] | None]:
+    """(bound of the squared Euclidean distance, per-joint bounds or None)."""
+    if max_distance is None:
+        return np.inf, None
+    raw = np.asarray(max_distance)
+    expected = "one positive number [rad] (Euclidean) or 7 (per joint)"
+    if raw.dtype.kind not in "biuf" or raw.shape not in ((), (7,)):
+        raise InvalidArgumentError("max_distance", max_distance, expected)
+    m = raw.astype(float)
+    if not (m > 0).all() or np.isnan(m).any():
+        raise InvalidArgumentError("max_distance", max_distance, expected)
+    if m.ndim == 0:
+        return float(m) ** 2, None
+    return float(np.sum(m ** 2)), m
+
+
+def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: ArrayLike | None = None,
+               limits: JointLimits | None = None) -> NearestSolution:
+    """The in-limit solution of each pose nearest its seed, over all 8 GCs and every arm
+    angle of their exact feasible sets.
+
+    Distance is the Euclidean norm of ``q - q_seed`` [rad]; a joint whose range exceeds 2 pi
+    counts its representative nearest the seed. Per GC the minimum over the exact feasible
+    set is found by a grid of :data:`~armangle.kernels.nearest.GRID` points over the set's
+    measure plus every interval end, and golden-section refinement of the best two to
+    1e-9 rad of arm angle; a GC is skipped when a lower bound of its distance (theta_4 is
+    fixed per elbow family; a theta_2 or theta_6 of the other sign is at least the seed's
+    own value away) exceeds the best found. At a singular arm angle the split of theta_1 +-
+    theta_3 nearest the seed is taken. One compiled call per batch (threads above 1,000).
+
+    Args:
+        arm: The arm.
+        pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
+        q_seed: Seeds [rad], shape (..., 7), broadcasting against the poses.
+        max_distance: Accept only solutions this close [rad]: one number (Euclidean) or 7
+            (per joint; the nearest solution must satisfy each). None: any.
+        limits: Joint limits (default the arm's).
+
+    Returns:
+        A :class:`NearestSolution`; for one pose (4, 4) its fields are 0-d or (7,).
+
+    Raises:
+        EmptyFeasibleSetError: One pose with no in-limit solution (names the blocking joints
+            per GC), or none within ``max_distance`` (says how far the nearest is).
+        UnreachablePoseError, InvalidRotationError, NonFiniteInputError: One pose IK cannot
+            take; a batch reports these in ``status``.
+        ShapeError, InvalidArgumentError: Shapes or ``max_distance``.
+    """
+    pose_arr = check_pose(pose)
+    seed = check_joints(q_seed, "q_seed")
+    try:
+        batch = np.broadcast_shapes(pose_arr.shape[:-2], seed.shape[:-1])
+    except ValueError:
+        raise ShapeError("q_seed", seed.shape,
+                         f"(..., 7) broadcasting against the poses {pose_arr.shape[:-2]}") from None
+    max_d2, per_joint = _max_distance(max_distance)
+    poses = pose_stack(np.broadcast_to(pose_arr, batch + (4, 4)))
+    seeds = np.ascontiguousarray(np.broadcast_to(seed, batch + (7,)).reshape(-1, 7))
+    seeds_dh = np.ascontiguousarray(arm.dh_from_joints(seeds))
+    n = len(poses)
+    q = np.empty((n, 7))
+    gc = np.empty(n, dtype=np.int64)
+    psi, d2 = np.empty(n), np.empty(n)
+    pargs, largs, jargs = plane_args(arm), limit_args(arm, limits), joint_args(arm, limits)
+    in_threads(n, lambda a, b: nearest_range(poses, seeds, seeds_dh, pargs, largs, jargs, max_d2,
+                                             q, gc, psi, d2, a, b), 500)
+    found = gc >= 0
+    if per_joint is not None:
+        found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
+    status = _status(arm, poses, found)
+    signs = np.where(found[:, None], GC_SIGNS[np.maximum(gc, 0)], 0)
+    out = NearestSolution(np.where(found[:, None], q, np.nan).reshape(batch + (7,)),
+                          signs.reshape(batch + (3,)), np.where(found, psi, np.nan).reshape(batch),
+                          np.where(found, np.sqrt(d2), np.inf).reshape(batch), found.reshape(batch),
+                          status.reshape(batch))
+    if pose_arr.ndim == 2 and seed.ndim == 1 and not found[0]:
+        _raise_none(arm, pose_arr, seed, limits, int(status[0]), max_distance)
+    return out
+
+
+def _status(arm: SRSArm, poses: NDArray[np.float64], found: NDArray[np.bool_]) -> NDArray[np.int8]:
+    """Each pose's IKStatus (found ones are OK; the rest from the pose checks and the plane)."""
+    status = np.zeros(len(poses), dtype=np.int8)
+    if not found.all():
+        status[~found] = arm_plane(arm, poses[~found]).status
+    return status
+
+
+def _raise_none(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64], limits: JointLimits | None,
+                status: int, max_distance: ArrayLike | None) -> None:
+    raise_for_pose(pose)
+    if status != IKStatus.OK:
+        raise UnreachablePoseError(float(arm_plane(arm, pose).distance), arm.reach)
+    sets = feasible_arm_angles_all(arm, pose, limits)
+    if any(not s.is_empty for s in sets.values()):
+        nearest = ik_nearest(arm, pose, seed, None, limits)
+        detail = (f"no in-limit solution within max_distance {np.asarray(max_distance).tolist()} rad; "
+                  f"the nearest, GC {tuple(nearest.gc.tolist())}, is {float(nearest.distance):.6g} rad away")
+        raise EmptyFeasibleSetError(list(sets), [()] * 8, detail)
+    raise EmptyFeasibleSetError(list(sets), [s.blocking_joints() for s in sets.values()])
