@@ -16,7 +16,8 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion",
-    "kernels.plane", "kernels.singular", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest",
+    "kernels.plane", "kernels.singular", "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep",
+    "kernels.nearest",
     "kernels",
     "validation",
     "robots",

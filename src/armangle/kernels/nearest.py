@@ -15,8 +15,9 @@ from ..configurations import GC_SIGNS
 from .bounds import row_intervals
 from .ik import joints_at, to_joints
 from .plane import coefficients_one, jit, plane_one, plane_work
+from .roots import trig_roots
 from .singular import singular_one, split_coefficients_one
-from .sweep import TANGENT_TOL, feasible_arrays, sweep_one, trig_roots
+from .sweep import TANGENT_TOL, feasible_arrays, sweep_one
 
 __all__ = ["GRID", "GOLDEN_STEPS", "nearest_range"]
 

@@ -225,9 +225,10 @@ def point_ok(coef, split, singular, degenerate, g2, g6, psi, lim, tol):
 def isolated_points(coef, split, sing, deg, g2, g6, roots, order, tot, lim, psi_joints, points, joints):
     """Isolated members of one GC of one GC4, into ``points`` (4,) [rad] and the 1-based
     joints of their boundaries ``joints`` (4, 2); returns how many. A candidate is a run
-    of boundaries at most RUN_TOL apart (a singular point, or the limits of two joints met
-    at one arm angle, where one joint leaves its range as another enters, their roots
-    apart by the round-off of a slow crossing) that no interval of ``tot`` reaches; it is
+    of boundaries at most RUN_TOL apart (a singular point; the limits of two joints met at
+    one arm angle, where one joint leaves its range as another enters, their roots apart by
+    the round-off of a slow crossing; a joint touching its limit) that no interval of
+    ``tot`` reaches (the sweep calls this only where such a run exists); it is
     a member where every joint is within the limits (:func:`point_ok`, tried at the run's
     middle, then at each of its boundaries; at a singular point, some split)."""
     found = 0

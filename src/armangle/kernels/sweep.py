@@ -13,7 +13,9 @@ from ..configurations import COS_TYPE, GC_SIGNS, PSI_JOINTS
 from ..exceptions import IKStatus
 from .bounds import feasible_intervals
 from .plane import coefficients_one, jit, plane_one, plane_work
+from .roots import joint_roots, sort8, touching
 from .singular import (
+    RUN_TOL,
     circle_distance,
     in_arc,
     in_window,
@@ -34,7 +36,6 @@ __all__ = [
     "feasible_sets",
     "sweep_one",
     "sweep_range",
-    "trig_roots",
 ]
 
 #: Slack of the midpoint membership test [rad]. Midpoints sit half a piece away from
@@ -123,41 +124,6 @@ class FeasibleArrays(NamedTuple):
 
 
 @jit
-def trig_roots(a, b, k, tangent_tol):
-    """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none."""
-    r = math.hypot(a, b)
-    ratio = k / r if r > 0.0 else math.nan
-    if not abs(ratio) <= 1.0 + tangent_tol:
-        return math.nan, math.nan
-    ratio = min(max(ratio, -1.0), 1.0)
-    phi = math.atan2(a, b)
-    delta = math.acos(ratio)
-    r1, r2 = phi + delta, phi - delta
-    # atan2 and acos put phi +- delta in [-2 pi, 2 pi]: one shift wraps it.
-    if r1 > math.pi:
-        r1 -= _TWO_PI
-    elif r1 < -math.pi:
-        r1 += _TWO_PI
-    if r2 > math.pi:
-        r2 -= _TWO_PI
-    elif r2 < -math.pi:
-        r2 += _TWO_PI
-    return r1, r2
-
-
-@jit
-def _sort8(r):
-    """Sort the 8 values of r in place (insertion sort: most are pi padding, in order)."""
-    for k in range(1, 8):
-        v = r[k]
-        m = k - 1
-        while m >= 0 and r[m] > v:
-            r[m + 1] = r[m]
-            m -= 1
-        r[m + 1] = v
-
-
-@jit
 def _in_limits(theta, start, width, plain, tol):
     """theta within the arc [start, start + width] (plain: the arc lies in [-pi, pi])."""
     if plain:
@@ -168,13 +134,6 @@ def _in_limits(theta, start, width, plain, tol):
 @jit
 def _lin3(c, psi):
     return c[0] * math.sin(psi) + c[1] * math.cos(psi) + c[2]
-
-
-@jit
-def _joint_roots(ea, eb, ec, tangent_tol, skip, rj, e):
-    r1, r2 = trig_roots(ea, eb, -ec, tangent_tol)
-    rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
-    rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
 
 
 @jit
@@ -212,6 +171,7 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
     sh_mask = np.empty((2, 2), dtype=np.int64)
     wr_mask = np.empty((2, 2), dtype=np.int64)
     nz_mask = np.empty(2, dtype=np.int64)
+    runs = np.empty(2, dtype=np.bool_)
     for g in range(2):
         for j in range(6):
             side = 0 if j < 3 else 1
@@ -240,14 +200,14 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
                 else:
                     cl, sl = cos_lim[j, e], sin_lim[j, e]
                 if cos_type[j]:
-                    _joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e)
+                    joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e)
                 else:
-                    _joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
+                    joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
                                  tangent_tol, full, rj, e)
             if cos_type[j]:  # the singularity margin: |theta| = margin or pi - margin
                 skip = not (margin > 0.0) or constant
-                _joint_roots(a_n, b_n, c_n - lim.cos_margin[j], tangent_tol, skip, rj, 2)
-                _joint_roots(a_n, b_n, c_n + lim.cos_margin[j], tangent_tol, skip, rj, 3)
+                joint_roots(a_n, b_n, c_n - lim.cos_margin[j], tangent_tol, skip, rj, 2)
+                joint_roots(a_n, b_n, c_n + lim.cos_margin[j], tangent_tol, skip, rj, 3)
             else:  # the side's singular points, and the roots that belong to them
                 for tp in range(2):
                     p = sing[g, 2 * side + tp]
@@ -259,7 +219,7 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
                         if (rj[k] != math.pi and circle_distance(rj[k], p) < 1e-6
                                 and in_window(split[g, 3 * side + 2], rj[k])):
                             rj[k] = p
-            _sort8(rj)
+            sort8(rj)
             # Each joint's own pieces: theta at the midpoints, for both signs of its GC entry.
             b_plus, b_minus = 0, 0
             for p in range(9):
@@ -340,6 +300,21 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
         if math.pi > prev:
             nz |= 1 << 48
         nz_mask[g] = nz
+        # Whether boundaries of two joints are within RUN_TOL, or two of one joint out of
+        # its limits on both sides (touching them): candidates of isolated members (not the
+        # equal roots of one joint's two equations where it crosses a limit, as of a cos-type
+        # joint with symmetric limits).
+        runs[g] = False
+        v_prev = roots[g, order[g, 0] // 8, order[g, 0] % 8]
+        for m in range(1, 48):
+            v = roots[g, order[g, m] // 8, order[g, m] % 8]
+            if v >= math.pi:
+                break
+            a, b = order[g, m], order[g, m - 1]
+            if v - v_prev <= RUN_TOL and (a // 8 != b // 8 or touching(ok[g], roots[g], a // 8, b % 8)):
+                runs[g] = True
+                break
+            v_prev = v
         # ... swept: the number of shoulder (wrist) joints within limits changes by
         # ok[k+1] - ok[k] at each joint's k-th boundary.
         for s in range(2):
@@ -379,7 +354,7 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
         pts = out.points[i, gc]
         pts[:] = math.nan
         n_pts = 0
-        if ok4:
+        if ok4 and runs[i4]:
             n_pts = isolated_points(coef[i4], split[i4], sing[i4], deg[i4], gc_signs[gc, 0], gc_signs[gc, 2],
                                     roots[i4], order[i4], tot, lim, _PSI_JOINTS, pts, out.point_joints[i, gc])
         starts[gc] = tot & ~(tot << 1)
