@@ -34,6 +34,8 @@ from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import COS_TYPE, GC, GCS, PSI_JOINTS
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from .feasible_results import FeasibleArmAngles, FeasibleBatch
+from .kernels.ik import PLANE_PACK_SIZE
+from .kernels.packed import feasible_packed, pack_limits
 from .kernels.sweep import (
     FeasibleArrays,
     LimitArgs,
@@ -43,7 +45,7 @@ from .kernels.sweep import (
     feasible_sets,
     sweep_range,
 )
-from .kinematics import THREADS, in_threads
+from .kinematics import THREADS, arm_pack, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
 
@@ -99,6 +101,19 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     return LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
                      float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]),
                      split_start, split_width)
+
+
+_FEASIBLE_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+
+
+def feasible_pack(arm: SRSArm) -> NDArray[np.float64]:
+    """The arm's plane constants and own limits packed for the one-call feasible-set kernel
+    (:mod:`armangle.kernels.packed`), cached per arm."""
+    pack = _FEASIBLE_PACKS.get(arm)
+    if pack is None:
+        pack = _FEASIBLE_PACKS[arm] = np.concatenate([arm_pack(arm)[:PLANE_PACK_SIZE],
+                                                      pack_limits(limit_args(arm))])
+    return pack
 
 
 def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -164,6 +179,10 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     Returns:
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
     """
+    if (limits is None and singularity_margin is None and type(pose) is np.ndarray and pose.shape == (4, 4)
+            and pose.dtype == np.float64):  # one pose: one compiled call with packed constants
+        iv, binding, out = feasible_packed(np.ascontiguousarray(pose).reshape(1, 4, 4), feasible_pack(arm))
+        return _batch_from(out, iv, binding, ())
     pose = check_pose(pose)
     stack = pose_stack(pose)
     n = len(stack)
@@ -286,4 +305,4 @@ def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | 
     """Exact feasible arm angles of one pose for all 8 GCs, keyed by GC (order of
     :data:`~armangle.configurations.GCS`); arguments and errors as :func:`feasible_arm_angles`."""
     res = _one_pose(arm, pose, limits, singularity_margin)
-    return {g: res._select((), k) for k, g in enumerate(GCS)}
+    return {g: res._select((), k, copy=False) for k, g in enumerate(GCS)}

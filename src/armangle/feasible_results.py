@@ -110,21 +110,19 @@ class FeasibleBatch(NamedTuple):
                                        f"one pose of the batch of shape {batch} (a tuple of ints)")
         return tuple(int(i) for i in idx)
 
-    def _select(self, idx: tuple[int, ...], k: int) -> FeasibleArmAngles:
-        """select() for GC index k."""
+    def _select(self, idx: tuple[int, ...], k: int, copy: bool = True) -> FeasibleArmAngles:
+        """select() for GC index k; ``copy=False`` takes read-only views of the batch's
+        arrays instead of copies (for a batch that no caller holds)."""
         at = idx + (k,)
         n = int(self.count[at])
         i4 = GC4_INDEX[k]
-        points = _NO_POINTS
-        source = (self.joint_roots[idx][i4].copy(), self.joint_ok_bits[idx][i4].copy(),
-                  bool(self.theta4_ok[at]))
-        return FeasibleArmAngles._build(
-            _frozen(self.intervals[at][:n]),
-            points,
-            GCS[k],
-            source,
-            self.binding[at][:n].copy(),
-        )
+        roots, bits = self.joint_roots[idx][i4], self.joint_ok_bits[idx][i4]
+        iv, binding = self.intervals[at][:n], self.binding[at][:n]
+        if copy:
+            roots, bits, iv, binding = roots.copy(), bits.copy(), iv.copy(), binding.copy()
+        iv.setflags(write=False)
+        source = (roots, bits, bool(self.theta4_ok[at]))
+        return FeasibleArmAngles._build(iv, _NO_POINTS, GCS[k], source, binding)
 
 
 def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:

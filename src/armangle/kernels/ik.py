@@ -21,6 +21,7 @@ from .singular import SINGULAR_TOL, SNAP_TOL, singular_range, split_coefficients
 __all__ = [
     "LIMIT_TOL",
     "NEAR_SINGULAR",
+    "PLANE_PACK_SIZE",
     "PACK_SIZE",
     "SPLIT_TOL",
     "JointArgs",
@@ -31,6 +32,7 @@ __all__ = [
     "ik_single",
     "joints_at",
     "to_joints",
+    "unpack_plane",
     "ik_poses",
     "ik_range",
     "pack_args",
@@ -280,6 +282,19 @@ def pack_args(args, ja, d, dh0, tool):
         ja.sign, ja.offset, ja.lower, ja.upper, ja.start, ja.width, [float(ja.identity)],
         d, np.ravel(dh0), np.ravel(tool),
     ]).astype(np.float64)
+
+
+#: Entries of the packed constants the plane reads (PlaneArgs), first in the pack.
+PLANE_PACK_SIZE = 56
+
+
+@jit
+def unpack_plane(pack):
+    """The PlaneArgs of a pack (:func:`pack_args`)."""
+    return PlaneArgs(pack[_DH0_INV:_DH0_INV + 16].reshape((4, 4)),
+                     pack[_TOOL_INV:_TOOL_INV + 16].reshape((4, 4)),
+                     pack[_FLAGS] != 0.0, pack[_FLAGS + 1] != 0.0, pack[_GEOM:_GEOM + 6], pack[_CA:_CA + 7],
+                     pack[_SA:_SA + 7], pack[_TOLS], pack[_TOLS + 1])
 
 
 @jit
