@@ -33,6 +33,7 @@ LAYERS = [
     "plots.profile_types", "plots.regenerate",
     "plots",
     "bench.kinematics", "bench.hot_path", "bench.dynamics", "bench.paper_disturbance", "bench.peers",
+    "bench.analytic_peers",
     "bench.solve_costs",
     "bench.run",
     "bench",

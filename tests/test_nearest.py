@@ -111,3 +111,19 @@ def test_no_in_limit_solution_names_the_blocking_joints():
     q = np.array([0.3, 0.5, -0.2, 1.1, 0.4, -0.6, 0.2])
     with pytest.raises(armangle.EmptyFeasibleSetError, match="blocking GC .*joints 4"):
         armangle.ik_nearest(arm, armangle.fk(arm, q), q, limits=armangle.JointLimits(lower, upper))
+
+
+@pytest.mark.parametrize("joint", [1, 5])
+def test_near_a_singular_point_it_is_never_farther_than_the_poses_own_joints(joint):
+    """theta_2 (theta_6) within 1e-6 of 0: theta_1 and theta_3 swing through pi within a
+    window of ~1e-6 rad of arm angle, too narrow for any grid; the pose's own joints are an
+    in-limit solution, so the nearest is at most their distance from the seed."""
+    arm = presets.iiwa14()
+    rng = np.random.default_rng(5 + joint)
+    q = random_joints(arm, rng, 60, near_limit_fraction=0.0)
+    q[:, joint] = rng.uniform(-1e-6, 1e-6, len(q))
+    seeds = np.clip(q + rng.normal(0.0, 0.1, q.shape), arm.lower, arm.upper)
+    res = armangle.ik_nearest(arm, armangle.fk(arm, q), seeds)
+    assert res.found.all()
+    own = np.linalg.norm(q - seeds, axis=-1)
+    assert (res.distance <= own + 1e-9).all(), np.max(res.distance - own)

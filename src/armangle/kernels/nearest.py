@@ -32,6 +32,9 @@ _TWO_PI = 2.0 * math.pi
 _GC_SIGNS = GC_SIGNS.copy()
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
 _PSI_DH = np.array([0, 1, 2, 4, 5, 6])
+#: A side whose least tilt (|sin theta_2|, |sin theta_6|) is below this gets the split
+#: candidates (:func:`_split_target`).
+NEAR_TILT = 1e-3
 
 
 @jit
@@ -85,6 +88,26 @@ def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi,
             if fp < fx:
                 return p, fp
     return x, fx
+
+
+@jit
+def _split_target(coef, split, side, sdh):
+    """Near a singular point of the side (the tilt below NEAR_TILT at the argmax of cos
+    theta_2, resp. theta_6), the theta_1 (theta_5) of the split of the joint sum there
+    nearest the seed; NaN elsewhere."""
+    f = coef[3 * side + 1, 0]
+    p = math.atan2(f[0], f[1])
+    s, c = math.sin(p), math.cos(p)
+    tilt = split[3 * side + 2]
+    tx = tilt[0, 0] * s + tilt[0, 1] * c + tilt[0, 2]
+    if math.hypot(tx, tilt[1, 0] * s + tilt[1, 1] * c + tilt[1, 2]) > NEAR_TILT:
+        return math.nan
+    row = split[3 * side]
+    total = math.atan2(row[0, 0] * s + row[0, 1] * c + row[0, 2], row[1, 0] * s + row[1, 1] * c + row[1, 2])
+    a, b = sdh[4 * side], sdh[4 * side + 2]
+    d = total - b - a
+    d = d - _TWO_PI * math.floor((d + math.pi) / _TWO_PI)
+    return a + 0.5 * d
 
 
 @jit
@@ -155,14 +178,21 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             # boundary), the grid over the measure and every interval end; the best two refined.
             b1, f1, b2, f2 = 0.0, math.inf, 0.0, math.inf
             i1, i2 = -1, -1
-            for j in range(6):
-                row = coef[i4, j]
-                dj = _PSI_DH[j]
-                sg = g2 if j < 3 else g6
+            for j in range(8):
+                # 6 and 7: near a singular point of the shoulder (wrist), where theta_1 and
+                # theta_3 swing through pi within a narrow window of arm angles at a nearly
+                # fixed sum, the arm angle where theta_1 (theta_5) takes the seed-optimal split
+                # of that sum.
+                row = coef[i4, j if j < 6 else 3 * (j - 6)]
+                dj = _PSI_DH[j] if j < 6 else 4 * (j - 6)
+                sg = g2 if (j < 3 or j == 6) else g6
+                target = sdh[dj] if j < 6 else _split_target(coef[i4], split[i4], j - 6, sdh)
+                if math.isnan(target):
+                    continue
                 if j == 1 or j == 4:
-                    r1, r2 = trig_roots(row[0, 0], row[0, 1], math.cos(sdh[dj]) - row[0, 2], TANGENT_TOL)
+                    r1, r2 = trig_roots(row[0, 0], row[0, 1], math.cos(target) - row[0, 2], TANGENT_TOL)
                 else:
-                    cs, ss = math.cos(sdh[dj]), math.sin(sdh[dj])
+                    cs, ss = math.cos(target), math.sin(target)
                     r1, r2 = trig_roots(sg * (row[0, 0] * cs - row[1, 0] * ss),
                                         sg * (row[0, 1] * cs - row[1, 1] * ss),
                                         -sg * (row[0, 2] * cs - row[1, 2] * ss), TANGENT_TOL)
