@@ -34,7 +34,8 @@ _OK, _UNREACHABLE = int(IKStatus.OK), int(IKStatus.UNREACHABLE)
 _NONFINITE, _INVALID_ROTATION = int(IKStatus.NONFINITE), int(IKStatus.INVALID_ROTATION)
 _INVALID_LAST_ROW = int(IKStatus.INVALID_LAST_ROW)
 _TWO_PI = 2.0 * math.pi
-#: Within this of 1 (of -1), cos(theta_4) is 1 (-1): the elbow is stretched (folded).
+#: Within this of 1 (of -1), cos(theta_4) is 1 (-1), the elbow stretched (folded), where
+#: that moves |x_sw| by at most FOLD_TOL (d_se + d_ew).
 STRETCH_TOL = 1e-12
 #: A shoulder-wrist distance at most this times d_se + d_ew is the wrist on the shoulder.
 FOLD_TOL = 1e-12
@@ -266,19 +267,27 @@ def plane_range(p, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi):
     if status == _OK and (dist > hi_reach * (1 + args.reach_tol) or too_near):
         status = _UNREACHABLE
     if status == _OK:
-        # Within STRETCH_TOL of full stretch (fold) the elbow is exactly stretched
-        # (folded): acos loses half the digits there, and |x_sw| moves by at most
-        # d_se d_ew / |x_sw| * STRETCH_TOL.
-        if cos4 >= 1.0 - STRETCH_TOL:
-            cos4 = 1.0
-        elif cos4 <= -1.0 + STRETCH_TOL or on_shoulder:
-            cos4 = -1.0
+        # Within STRETCH_TOL of full stretch (fold), where the distance moves by at most
+        # FOLD_TOL (d_se + d_ew) on the way, the elbow is exactly stretched (folded): the
+        # pose does not resolve theta_4 there (it comes from |x_sw| like a square root).
+        # Elsewhere theta_4 = pi - C with C the triangle's angle at the elbow by Kahan's
+        # formula from the three sides, full precision also where acos(cos) loses half.
+        a, b = max(d_se, d_ew), min(d_se, d_ew)
+        if cos4 >= 1.0 - STRETCH_TOL and abs(dist - (a + b)) <= slack:
+            t4 = 0.0
+        elif on_shoulder or (cos4 <= -1.0 + STRETCH_TOL and abs(dist - (a - b)) <= slack):
+            t4 = math.pi
+        else:
+            c = min(max(dist, a - b), a + b)
+            mu = c - (a - b) if b >= c else b - (a - c)
+            den = (a + (b + c)) * ((a - c) + b)
+            half = math.atan(math.sqrt(max(((a - b) + c) * mu, 0.0) / den)) if den > 0.0 else 0.5 * math.pi
+            t4 = math.pi - 2.0 * half
     else:
-        cos4 = 0.0
         x_sw[0], x_sw[1], x_sw[2] = 0.0, 0.0, 1.0
         dist = 1.0
         on_shoulder = False
-    t4 = math.acos(cos4)
+        t4 = 0.5 * math.pi
     theta4[0], theta4[1] = t4, -t4
 
     if on_shoulder:

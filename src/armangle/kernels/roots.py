@@ -26,11 +26,12 @@ def trig_roots(a, b, k, tangent_tol):
     delta = math.acos(ratio)
     r1, r2 = phi + delta, phi - delta
     # atan2 and acos put phi +- delta in [-2 pi, 2 pi]: one shift wraps it.
-    if r1 > math.pi:
+    # A root at pi itself is -pi: pi pads the sorted boundary lists (and is the same point).
+    if r1 >= math.pi:
         r1 -= _TWO_PI
     elif r1 < -math.pi:
         r1 += _TWO_PI
-    if r2 > math.pi:
+    if r2 >= math.pi:
         r2 -= _TWO_PI
     elif r2 < -math.pi:
         r2 += _TWO_PI
@@ -67,7 +68,9 @@ def touching(ok_g, roots_g, j, k):
         lo -= 1
     while hi < 7 and roots_g[j, hi + 1] <= roots_g[j, hi] + RUN_TOL and roots_g[j, hi + 1] < math.pi:
         hi += 1
+    # At -pi the piece before is the last one (through the wrap; padding pieces repeat it).
+    before = 8 if roots_g[j, lo] <= -math.pi + RUN_TOL else lo
     for s in range(2):
-        if not ok_g[s, j, lo] and not ok_g[s, j, hi + 1]:
+        if not ok_g[s, j, before] and not ok_g[s, j, hi + 1]:
             return True
     return False
