@@ -35,7 +35,7 @@ _NONFINITE, _INVALID_ROTATION = int(IKStatus.NONFINITE), int(IKStatus.INVALID_RO
 _INVALID_LAST_ROW = int(IKStatus.INVALID_LAST_ROW)
 _TWO_PI = 2.0 * math.pi
 #: Within this of 1 (of -1), cos(theta_4) is 1 (-1), the elbow stretched (folded), where
-#: that moves |x_sw| by at most FOLD_TOL (d_se + d_ew).
+#: that moves ``|x_sw|`` by at most FOLD_TOL (d_se + d_ew).
 STRETCH_TOL = 1e-12
 #: A shoulder-wrist distance at most this times d_se + d_ew is the wrist on the shoulder.
 FOLD_TOL = 1e-12
