@@ -168,13 +168,16 @@ def _family_stats(arm: armangle.SRSArm, qs: np.ndarray, poses: np.ndarray, answe
             "own_gc": float(np.mean(own)), "families_covered": float(np.mean(cover))}
 
 
-def _median_time(fn: Callable[[np.ndarray], Any], poses: np.ndarray) -> tuple[float, list[Any]]:
-    for p in poses[:3]:
-        fn(p)
+def _median_time(fn: Callable[..., Any], *columns: np.ndarray) -> tuple[float, list[Any]]:
+    """Median time [s] of ``fn(row of each column)`` over the rows, after three warm-up
+    calls, and the results."""
+    rows = list(zip(*columns, strict=True))
+    for r in rows[:3]:
+        fn(*r)
     out, times = [], []
-    for p in poses:
+    for r in rows:
         t0 = time.perf_counter()
-        out.append(fn(p))
+        out.append(fn(*r))
         times.append(time.perf_counter() - t0)
     return float(np.median(times)), out
 
@@ -211,8 +214,8 @@ def run_set(arm: armangle.SRSArm, qs: np.ndarray, ssik_arm: Any,
     # ik_nearest against ssik's seeded solve, the same seeds.
     rng = np.random.default_rng(SEED + 1)
     seeds = np.clip(qs + rng.normal(0.0, 0.1, qs.shape), arm.lower, arm.upper)
-    t_a, near = _median_time_pairs(lambda p, s: armangle.ik_nearest(arm, p[None], s[None]), poses, seeds)
-    t_s, seeded = _median_time_pairs(lambda p, s: _ssik_seeded(ssik_arm, p, s), poses, seeds)
+    t_a, near = _median_time(lambda p, s: armangle.ik_nearest(arm, p[None], s[None]), poses, seeds)
+    t_s, seeded = _median_time(lambda p, s: _ssik_seeded(ssik_arm, p, s), poses, seeds)
     a_ok = np.array([bool(n.found[0]) for n in near])
     a_d = np.array([float(n.distance[0]) for n in near])
     s_ok, s_d = [], []
@@ -229,18 +232,6 @@ def run_set(arm: armangle.SRSArm, qs: np.ndarray, ssik_arm: Any,
         "ssik_nearer": float(np.mean(s_d_a < a_d - 1e-9)),
     }
     return res
-
-
-def _median_time_pairs(fn: Callable[[np.ndarray, np.ndarray], Any], poses: np.ndarray,
-                       seeds: np.ndarray) -> tuple[float, list[Any]]:
-    for p, s in zip(poses[:3], seeds[:3], strict=True):
-        fn(p, s)
-    out, times = [], []
-    for p, s in zip(poses, seeds, strict=True):
-        t0 = time.perf_counter()
-        out.append(fn(p, s))
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
 
 
 def _ssik_solve(ssik_arm: Any, pose: np.ndarray) -> np.ndarray:

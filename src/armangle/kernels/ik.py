@@ -299,10 +299,7 @@ def unpack_plane(pack):
 
 @jit
 def _unpack(pack):
-    plane = PlaneArgs(pack[_DH0_INV:_DH0_INV + 16].reshape((4, 4)),
-                      pack[_TOOL_INV:_TOOL_INV + 16].reshape((4, 4)),
-                      pack[_FLAGS] != 0.0, pack[_FLAGS + 1] != 0.0, pack[_GEOM:_GEOM + 6], pack[_CA:_CA + 7],
-                      pack[_SA:_SA + 7], pack[_TOLS], pack[_TOLS + 1])
+    plane = unpack_plane(pack)
     joints = JointArgs(pack[_SIGN:_SIGN + 7], pack[_OFFSET:_OFFSET + 7], pack[_LOWER:_LOWER + 7],
                        pack[_UPPER:_UPPER + 7], pack[_START:_START + 7], pack[_WIDTH:_WIDTH + 7],
                        pack[_IDENTITY] != 0.0)

@@ -111,6 +111,16 @@ def _split_target(coef, split, side, sdh):
 
 
 @jit
+def _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2):
+    """The best two (arm angle, squared distance, interval) with the candidate (psi, f, m)."""
+    if f < f1:
+        return psi, f, m, b1, f1, i1
+    if f < f2:
+        return b1, f1, i1, psi, f, m
+    return b1, f1, i1, b2, f2, i2
+
+
+@jit
 def _lower_bound(gc, theta4, seed_dh, ja, wide):
     """A lower bound of the squared distance of any solution of GC index gc from the seed."""
     lb = 0.0
@@ -203,11 +213,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                         if intervals[m, 0] <= psi <= intervals[m, 1]:
                             f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
                                           seed, sdh, wide, theta, q)
-                            if f < f1:
-                                b2, f2, i2 = b1, f1, i1
-                                b1, f1, i1 = psi, f, m
-                            elif f < f2:
-                                b2, f2, i2 = psi, f, m
+                            b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
                             break
             for m in range(k):
                 lo, hi = intervals[m, 0], intervals[m, 1]
@@ -216,11 +222,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                     psi = lo if t == 0 else (hi if t == n_in + 1 else lo + (hi - lo) * t / (n_in + 1))
                     f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
                                   seed, sdh, wide, theta, q)
-                    if f < f1:
-                        b2, f2, i2 = b1, f1, i1
-                        b1, f1, i1 = psi, f, m
-                    elif f < f2:
-                        b2, f2, i2 = psi, f, m
+                    b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
             for r in range(2):
                 psi0, f0, m = (b1, f1, i1) if r == 0 else (b2, f2, i2)
                 if m < 0 or not f0 < math.inf or (r == 1 and abs(b2 - b1) < step):
