@@ -15,6 +15,7 @@ The package is layered; each module imports only modules below it (README, Layou
 
 from . import arm_plane, configurations, disturbance, dynamics, motion, presets, urdf
 from .arm_plane import ArmPlane
+from .band import FeasibleBand, feasible_band
 from .baseline import ipopt_full
 from .configurations import GCS, gc_index, gc_label, parse_gc
 from .disturbance import (
@@ -53,6 +54,8 @@ from .kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, 
 from .limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles
 from .motion import TrapezoidalProfile, error_quaternion
 from .nearest import NearestSolution, ik_nearest
+from .path_costs import PathCost
+from .paths import PathBreak, PathPlan, plan_path
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .solver import ArmAngleSolution, solve
 from .tracking import TrackResult, interpolate_poses, track
@@ -71,6 +74,7 @@ __all__ = [
     "DisturbanceCurve",
     "EmptyFeasibleSetError",
     "FeasibleArmAngles",
+    "FeasibleBand",
     "FeasibleBatch",
     "IKSolutions",
     "NearestSolution",
@@ -85,6 +89,9 @@ __all__ = [
     "JointLimits",
     "NonFiniteInputError",
     "NotSRSError",
+    "PathBreak",
+    "PathCost",
+    "PathPlan",
     "SRSArm",
     "ShapeError",
     "SpaceRobot",
@@ -106,6 +113,7 @@ __all__ = [
     "error_quaternion",
     "feasible_arm_angles",
     "feasible_arm_angles_all",
+    "feasible_band",
     "feasible_batch",
     "fk",
     "gc_index",
@@ -119,6 +127,7 @@ __all__ = [
     "limit_avoiding_arm_angles",
     "motion",
     "parse_gc",
+    "plan_path",
     "presets",
     "rotation_from_matrix",
     "solve",

@@ -1,102 +1,83 @@
-r"""Following a sequence of poses with one global configuration and a bounded joint step.
+r"""Following a sequence of poses one step at a time: the online form of
+:func:`armangle.paths.plan_path`.
 
-:func:`track` walks a path of tool poses. At pose k it admits only the arm angles whose
-joints lie within the limits **and** within ``max_step`` of the previous joints. Both
-are joint-interval constraints, so the admissible set is computed exactly by the same
-closed form as the feasible set (:mod:`armangle.feasible`), with each joint's limits
-narrowed to ``[q_prev - max_step, q_prev + max_step]``. Within it the arm angle is
-chosen by a cost:
+At pose k :func:`track` admits exactly the arm angles, over all 8 GCs, whose joints lie
+within the limits **and** within ``max_step`` of the previous joints: the feasible set with
+each joint's limits narrowed to ``q_prev +- max_step`` (:mod:`armangle.path_graph`). Within
+it the state is chosen by a cost (:mod:`armangle.path_costs`):
 
-* ``"nearest"``: the smallest joint change :math:`\|q(\psi) - q_{prev}\|^2`;
-* ``"limits"``: the closed-form limit-avoiding arm angle of DESIGN.md section 3,
-  moved to the nearest admissible psi;
-* ``"disturbance"``: the smallest base disturbance of the step q_prev -> q(psi)
-  (needs a :class:`~armangle.robots.SpaceRobot`).
+* ``"nearest"`` (or ``"length"``): the smallest joint change, found by
+  :func:`armangle.ik_nearest` on the narrowed limits (exact sets, compiled);
+* ``"limits"``, ``"disturbance"``, a :class:`~armangle.path_costs.PathCost` or a callable
+  ``(q_from, q_to) -> (M,)``: the least step cost over samples of the admissible set,
+  polished by a bounded scalar search.
 
-Where the admissible set is empty the walk stops and says why: which joints leave
-their limits (and which limit), or which joints cannot follow within the step bound,
-and what would let it go on: the other GCs that are feasible at that pose, and the
-smallest step bound that would admit the pose in the current GC.
+Because every GC is admitted, the walk continues through the singular joins, where theta_2
+or theta_6 passes 0 and the GC label changes with continuous joints. Every returned step is
+verified on its computed joints (limits, forward kinematics, each joint's change at most its
+bound, no tolerance) before it is taken. With ``lookahead=L`` each step is the first step of
+the best profile over the next L poses (:func:`~armangle.paths.plan_path` on that window), so
+the walk steers away from dead ends the band shows ahead.
+
+Where nothing is admissible the walk stops with a :class:`~armangle.paths.PathBreak`: which
+joints, which limits, and the smallest step bound that would admit the pose from the last
+joints (bisection on exact sets, verified).
 
 :func:`interpolate_poses` makes straight-line Cartesian paths for examples and tests.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import ArmPlane, arm_plane
-from .configurations import GC, GCS, gc_index
-from .disturbance import ArmAngleObjective
-from .exceptions import IKStatus, InvalidArgumentError, ShapeError
-from .feasible import FeasibleBatch, feasible_from_plane
-from .intervals import IntervalSet
-from .kinematics import arm_angles_from_joints, ik_from_plane
-from .limit_avoidance import limit_avoidance_from_plane
+from .band import feasible_band
+from .configurations import GC, GC_SIGNS, GCS, gc_index
+from .exceptions import InvalidArgumentError, ShapeError
+from .path_costs import PathCost, path_cost
+from .path_local import greedy_step
+from .paths import PathBreak, check_step, path_break, plan_path, verify_path
 from .robots import JointLimits, SpaceRobot, SRSArm
-from .search import grid_minimize, minimize_over_sets
 from .validation import check_joints, check_pose, rotation_from_matrix
 
-__all__ = ["COSTS", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
+__all__ = ["MAX_STEP", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
 
-#: The costs :func:`track` can choose each pose's arm angle by (module docstring).
-COSTS = ("nearest", "limits", "disturbance")
 #: Default bound on any joint's change between consecutive poses [rad].
 MAX_STEP = 0.1
-#: Grid spacing inside an admissible set before the bounded refinement [rad].
-_CHOICE_GRID = np.radians(0.5)
-
-
-class TrackBreak(NamedTuple):
-    """Why and where a tracked path stops.
-
-    Attributes:
-        index: The first pose that could not be reached.
-        kind: "unreachable", "joint_limits" or "step_bound".
-        joints: The 1-based joints that block.
-        limits: For "joint_limits", "lower"/"upper" per blocking joint (the limit its
-            values lie beyond); empty otherwise.
-        message: The reason as text.
-        other_gcs: GCs whose feasible set at this pose is not empty (switching GC
-            means a jump in joint space).
-        min_step: The smallest step bound [rad] with which this pose is admissible in
-            the current GC (inf where the joint limits alone exclude it); for a per-joint
-            ``max_step``, the bounds scaled by the smallest common factor that admits
-            it, shape (7,).
-    """
-
-    index: int  # type: ignore[assignment]  # the field shadows tuple.index by design
-    kind: str
-    joints: tuple[int, ...]
-    limits: tuple[str, ...]
-    message: str
-    other_gcs: tuple[GC, ...]
-    min_step: float | NDArray[np.float64]
+#: The stop of a track is a :class:`~armangle.paths.PathBreak`.
+TrackBreak = PathBreak
 
 
 class TrackResult(NamedTuple):
     """Result of :func:`track`.
 
     Attributes:
-        q: Joints for the poses reached [rad], shape (n_reached, 7).
-        arm_angle: psi per pose reached [rad], shape (n_reached,).
-        gc: The global configuration kept.
+        q: Joints for the poses reached [rad], shape (n, 7).
+        arm_angle: psi per pose reached [rad], shape (n,).
+        gc: GC signs per pose reached, shape (n, 3).
         complete: Whether every pose was reached.
-        stop: Where and why the path stopped (None when complete).
-        max_joint_step: Largest joint change between consecutive reached poses
-            (including from q_start) [rad].
+        stop: Where and why the walk stopped (None when complete).
+        steps: |q_k - q_{k-1}| per pose reached [rad], shape (n, 7), each within the bound.
+        switches: (pose index, GC before, GC after) wherever the GC label changes.
+        cost: The path's cost over the poses reached.
     """
 
     q: NDArray[np.float64]
     arm_angle: NDArray[np.float64]
-    gc: GC
+    gc: NDArray[np.int64]
     complete: bool
-    stop: TrackBreak | None
-    max_joint_step: float
+    stop: PathBreak | None
+    steps: NDArray[np.float64]
+    switches: tuple[tuple[int, GC, GC], ...]
+    cost: float
+
+    @property
+    def max_joint_step(self) -> float:
+        """Largest joint change of any step, from ``q_start`` on [rad]."""
+        return float(self.steps.max(initial=0.0))
 
 
 def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.float64]:
@@ -139,163 +120,73 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
     return out
 
 
-def _joints(arm: SRSArm, plane: ArmPlane, psi: ArrayLike, gc: GC,
-            limits: JointLimits | None = None) -> NDArray[np.float64]:
-    """IK joints of one pose's plane at psi (scalar or (n,)) in one GC, shape (..., 7)."""
-    return ik_from_plane(arm, plane, psi, [gc_index(gc)], limits).q[..., 0, :]
-
-
-def _choose(arm: SRSArm, plane: ArmPlane, gc: GC, admissible: IntervalSet, q_prev: NDArray[np.float64],
-            cost: str, robot: SpaceRobot | None, limits: JointLimits) -> float:
-    """The admissible arm angle that the cost prefers."""
-    if cost == "limits":
-        a, b, _ = limit_avoidance_from_plane(arm, plane)[gc_index(gc)]
-        return admissible.nearest(float(np.arctan2(a, b)))
-    if cost == "disturbance":
-        assert robot is not None
-        objective = ArmAngleObjective(robot, plane, q_prev, limits)
-        best, *_ = minimize_over_sets(objective, {gc: admissible}, np.radians(2.0), 1e-8, 12)
-        return min(best, key=lambda b: b.objective).arm_angle
-    psi, _ = grid_minimize(lambda p: ((_joints(arm, plane, p, gc, limits) - q_prev) ** 2).sum(axis=-1),
-                           admissible, _CHOICE_GRID)
-    return psi
-
-
-def _step_diagnosis(arm: SRSArm, plane: ArmPlane, gc: GC, fs: IntervalSet, q_prev: NDArray[np.float64],
-                    max_step: NDArray[np.float64]) -> tuple[float, tuple[int, ...]]:
-    """For a pose whose feasible set ``fs`` is not empty but not admissible within the
-    per-joint ``max_step`` (7,): the smallest factor f such that f * max_step admits it
-    (the largest joint change relative to its bound, minimized over fs: sampled at
-    0.05 deg and refined), and the 1-based joints that alone cannot stay within their
-    bound anywhere in fs."""
-    def worst(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return (np.abs(_joints(arm, plane, p, gc) - q_prev) / max_step).max(axis=-1)
-
-    change = np.abs(_joints(arm, plane, fs.grid(np.radians(0.05)), gc) - q_prev)
-    blocking = tuple(int(j) + 1 for j in np.flatnonzero((change > max_step).all(axis=0)))
-    _, factor = grid_minimize(worst, fs, np.radians(0.05))
-    return factor, blocking
-
-
-def _steps_text(step: NDArray[np.float64]) -> str:
-    return f"{step[0]:.4g} rad" if (step == step[0]).all() else f"{np.round(step, 4).tolist()} rad"
-
-
-def _check_step(max_step: ArrayLike) -> NDArray[np.float64]:
-    """``max_step`` as a positive finite per-joint bound, shape (7,)."""
-    raw = np.asarray(max_step)
-    expected = "a positive number of radians, or 7 of them (one per joint)"
-    if raw.dtype.kind not in "biuf" or raw.shape not in ((), (7,)):
-        raise InvalidArgumentError("max_step", max_step, expected)
-    step = np.broadcast_to(raw.astype(float), (7,)).copy()
-    if not (np.isfinite(step) & (step > 0)).all():
-        raise InvalidArgumentError("max_step", max_step, expected)
-    return step
-
-
-def _limit_sides(arm: SRSArm, plane: ArmPlane, gc: GC, joints: tuple[int, ...]) -> tuple[str, ...]:
-    """For each blocking joint, the limit its values lie beyond (sampled over psi)."""
-    q = _joints(arm, plane, np.linspace(-np.pi, np.pi, 721), gc)
-    sides = []
-    for j in joints:
-        v = q[:, j - 1]
-        above = np.mean(v > arm.upper[j - 1])
-        below = np.mean(v < arm.lower[j - 1])
-        sides.append("upper" if above >= below else "lower")
-    return tuple(sides)
-
-
-def _stop(k: int, arm: SRSArm, plane: ArmPlane, batch: FeasibleBatch, gc: GC,
-          q_prev: NDArray[np.float64], max_step: NDArray[np.float64], scalar: bool) -> TrackBreak:
-    """Why pose k admits no arm angle, and what would let the path go on."""
-    fs = batch.select(k, gc)
-    others = tuple(g for g in GCS if g != gc and batch.count[k, gc_index(g)] > 0)
-    if fs.is_empty:
-        joints = fs.blocking_joints()
-        sides = _limit_sides(arm, plane, gc, joints)
-        desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides, strict=True))
-        return TrackBreak(k, "joint_limits", joints, sides,
-                          f"pose {k}: no arm angle of GC {gc} within the limits ({desc})", others,
-                          float("inf"))
-    factor, blocking = _step_diagnosis(arm, plane, gc, fs, q_prev, max_step)
-    need = factor * max_step
-    return TrackBreak(k, "step_bound", blocking, (),
-                      f"pose {k}: the joints cannot follow within {_steps_text(max_step)} "
-                      f"(joints {', '.join(map(str, blocking)) or 'together'}); "
-                      f"a step bound of {_steps_text(need)} would admit it", others,
-                      float(need[0]) if scalar else need)
-
 
 def track(
     robot: SRSArm | SpaceRobot,
     poses: ArrayLike,
     q_start: ArrayLike,
     *,
-    cost: str = "nearest",
+    cost: str | PathCost | Callable[[NDArray[np.float64], NDArray[np.float64]], object] = "nearest",
     max_step: float | ArrayLike = MAX_STEP,
-    gc: Sequence[int] | str | None = None,
-    singularity_margin: ArrayLike | None = None,
+    lookahead: int = 0,
+    limits: JointLimits | None = None,
 ) -> TrackResult:
-    """Follow ``poses`` from ``q_start`` in one GC with joint steps of at most ``max_step``.
+    """Follow ``poses`` from ``q_start`` one step at a time, each joint's change at most
+    ``max_step``, through any GC the bound admits (module docstring).
 
     Args:
         robot: The arm, or a SpaceRobot (needed for ``cost="disturbance"``).
         poses: Tool poses in the arm's world frame, shape (N, 4, 4) (translations [m]).
-        q_start: Current joints [rad], shape (7,); the first step goes from here to
-            ``poses[0]``.
-        cost: "nearest", "limits" or "disturbance" (module docstring).
-        max_step: Bound on each joint's change between consecutive poses [rad]: one for
-            all joints, or 7 (one per joint).
-        singularity_margin: Keep theta_2, theta_4, theta_6 this far from their singular
-            values [rad] (see :func:`armangle.feasible.feasible_arm_angles`).
-        gc: The GC to keep; by default the GC of ``q_start``.
+        q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
+        cost: "nearest" (= "length"), "limits", "disturbance", a PathCost or a callable
+            (:mod:`armangle.path_costs`).
+        max_step: Bound on each joint's change between consecutive poses [rad]: one for all
+            joints, or 7. A joint whose range exceeds 2 pi takes the representative nearer.
+        lookahead: Plan each step over this many poses ahead (0: greedy).
+        limits: Joint limits (default the arm's).
 
     Returns:
-        A :class:`TrackResult`; where the path cannot continue, ``stop`` says where,
-        why, and what would let it continue.
+        A :class:`TrackResult`; where the walk cannot continue, ``stop`` says where, why,
+        and what bound would let it continue.
     """
-    if cost not in COSTS:
-        raise InvalidArgumentError("cost", cost, f"one of {COSTS}")
-    space = robot if isinstance(robot, SpaceRobot) else None
-    if cost == "disturbance" and space is None:
-        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for cost 'disturbance'")
-    arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     p = check_pose(poses, "poses")
-    if p.ndim != 3:
-        raise ShapeError("poses", p.shape, "(N, 4, 4)")
-    q_prev = check_joints(q_start, "q_start")
-    if q_prev.shape != (7,):
-        raise ShapeError("q_start", q_prev.shape, "(7,)")
-    scalar = np.ndim(max_step) == 0
-    steps = _check_step(max_step)
-    if gc is None:
-        _, g = arm_angles_from_joints(arm, q_prev)
-        gc = tuple(int(v) for v in g)
-    gc = GCS[gc_index(gc)]
-    planes = arm_plane(arm, p)  # every pose's arm plane, once
-    batch = feasible_from_plane(arm, planes, None, singularity_margin)  # and its feasible sets (all GCs)
-    limits = arm.joint_limits
-    qs, psis = [], []
-    stop: TrackBreak | None = None
-    for k in range(p.shape[0]):
-        if batch.status[k] != IKStatus.OK:
-            stop = TrackBreak(k, "unreachable", (), (), f"pose {k}: {IKStatus(batch.status[k]).reason}", (),
-                              float("inf"))
+    if p.ndim != 3 or p.shape[0] < 1:
+        raise ShapeError("poses", p.shape, "(N, 4, 4) with N >= 1")
+    q0 = check_joints(q_start, "q_start")
+    if q0.shape != (7,):
+        raise ShapeError("q_start", q0.shape, "(7,)")
+    step = check_step(max_step)
+    if int(lookahead) != lookahead or lookahead < 0:
+        raise InvalidArgumentError("lookahead", lookahead, "a non-negative integer number of poses")
+    arm = robot.arm if isinstance(robot, SpaceRobot) else robot
+    pc = path_cost("length" if cost == "nearest" else cost, robot)
+    lim = limits or arm.joint_limits
+    band = feasible_band(arm, p, lim)  # every pose's sets, once: the stops' diagnosis reads them
+    qs, psis, gcs = [], [], []
+    stop: PathBreak | None = None
+    q_prev = q0
+    for k in range(len(p)):
+        choice = None
+        if band.feasible[k]:
+            if lookahead:
+                window = plan_path(robot, p[k:k + int(lookahead) + 1], q_prev, max_step=step, cost=pc,
+                                   refine=0, limits=lim)
+                if len(window.q):
+                    choice = (window.q[0], float(window.arm_angle[0]), gc_index(tuple(window.gc[0].tolist())))
+            if choice is None:
+                choice = greedy_step(arm, band, k, q_prev, step, lim, pc)
+        if choice is None:
+            stop = path_break(arm, band, k, q_prev, step, lim, np.ndim(max_step) == 0)
             break
-        plane = planes.at(k)
-        narrowed = limits.around(q_prev, steps)
-        admissible: IntervalSet = IntervalSet()
-        if narrowed is not None:
-            admissible = feasible_from_plane(arm, plane, narrowed, singularity_margin).select((), gc)
-        if admissible.is_empty:
-            stop = _stop(k, arm, plane, batch, gc, q_prev, steps, scalar)
-            break
-        psi = _choose(arm, plane, gc, admissible, q_prev, cost, space, limits)
-        q = _joints(arm, plane, psi, gc)
-        qs.append(q)
-        psis.append(psi)
-        q_prev = q
-    q_arr = np.array(qs).reshape(-1, 7)
-    start = check_joints(q_start, "q_start")
-    steps = np.abs(np.diff(np.vstack([start[None], q_arr]), axis=0)) if len(qs) else np.zeros((0, 7))
-    return TrackResult(q_arr, np.array(psis), gc, stop is None, stop, float(steps.max(initial=0.0)))
+        q_prev = choice[0]
+        qs.append(q_prev)
+        psis.append(choice[1])
+        gcs.append(choice[2])
+    q = np.array(qs).reshape(-1, 7)
+    verify_path(arm, p, q0, q, step, lim)
+    g = np.array(gcs, dtype=np.int64)
+    steps = np.abs(np.diff(np.vstack([q0, q]), axis=0))
+    switches = tuple((k, GCS[g[k - 1]], GCS[g[k]]) for k in range(1, len(g)) if g[k] != g[k - 1])
+    total = float(pc.total(np.vstack([q0, q])[:-1], q).sum()) if len(q) else 0.0
+    return TrackResult(q, np.array(psis), GC_SIGNS[g] if len(g) else np.zeros((0, 3), np.int64), stop is None,
+                       stop, steps, switches, total)
