@@ -1,8 +1,8 @@
 """A planner's use of armangle: load the KUKA iiwa from an independently written URDF
-(pybullet's ``kuka_iiwa/model.urdf``), follow a straight-line Cartesian path in one
-global configuration with a bounded joint step, print where the path leaves the feasible
-set and why, and plot the arm angle and the joints along the path over the feasible
-arm-angle band of every pose.
+(pybullet's ``kuka_iiwa/model.urdf``), follow a straight-line Cartesian path with a bounded
+joint step, once online (``armangle.track``) and once planned over the whole path
+(``armangle.plan_path``), print where and why each stops, and plot both arm-angle profiles
+over the feasible band of every pose and GC, with the joints beneath.
 
 Run ``python examples/track_iiwa_urdf.py [--urdf PATH] [--out DIR]`` after
 ``pip install -e ".[urdf]" pybullet`` (pybullet only provides the URDF file).
@@ -29,8 +29,20 @@ def default_urdf() -> Path:
     return Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
 
 
+def report(name: str, res: armangle.TrackResult | armangle.PathPlan, n_poses: int) -> None:
+    """Print how far a walk or plan got and why it stopped."""
+    print(f"{name}: reached {len(res.q)} of {n_poses} poses, largest joint step "
+          f"{np.degrees(res.max_joint_step):.2f} deg, joint path length {res.cost:.4f} rad, "
+          f"GC switches {[(k, a, b) for k, a, b in res.switches]}")
+    if res.stop is not None:
+        s = res.stop
+        print(f"  stops at pose {s.index} ({s.kind}): {s.message}")
+        if np.all(np.isfinite(s.min_step)):
+            print(f"  a joint step of {np.degrees(np.max(s.min_step)):.3f} deg would admit it")
+
+
 def main() -> None:
-    """Track the path, print where and why it stops, and plot it."""
+    """Walk and plan the path, print where and why they stop, and plot them."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--urdf", type=Path, default=None,
                         help="URDF of a 7R SRS arm (default: pybullet's iiwa)")
@@ -47,47 +59,37 @@ def main() -> None:
     end = start.copy()
     end[:3, 3] += (-0.5, 0.0, -0.3)
     poses = armangle.interpolate_poses(start, end, 120)
-    res = armangle.track(arm, poses, q_start, cost="nearest", max_step=np.radians(3.0))
+    step = np.radians(3.0)
+    walk = armangle.track(arm, poses, q_start, cost="nearest", max_step=step)
+    plan = armangle.plan_path(arm, poses, q_start, cost="length", max_step=step)
+    report("track (online, nearest step)", walk, len(poses))
+    report("plan_path (whole path, least joint path length)", plan, len(poses))
 
-    n = len(res.q)
-    print(f"GC kept: {res.gc}; reached {n} of {len(poses)} poses; largest joint step "
-          f"{np.degrees(res.max_joint_step):.2f} deg")
-    if res.stop is not None:
-        s = res.stop
-        print(f"stops at pose {s.index} ({s.kind}): {s.message}")
-        if s.other_gcs:
-            print(f"  option: switch to GC {list(s.other_gcs)} (a jump in joint space)")
-        else:
-            print("  no GC has a feasible arm angle at this pose: the path itself must change")
-        if np.isfinite(s.min_step):
-            print(f"  option: accept a joint step of {np.degrees(s.min_step):.2f} deg")
-
-    # The feasible psi band of the kept GC at every pose, from one batched call.
-    band = armangle.feasible_batch(arm, poses)
-    k = armangle.gc_index(res.gc)
-    fig, (ax_psi, ax_q) = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True, constrained_layout=True)
-    shade = {"color": "tab:green", "alpha": 0.25, "lw": 0}
-    for i in range(len(poses)):
-        for lo, hi in band.intervals[i, k, : band.count[i, k]]:
-            ax_psi.fill_between([i - 0.5, i + 0.5], np.degrees(lo), np.degrees(hi), **shade)
-    ax_psi.fill_between([], [], [], **shade, label="feasible $\\psi$ of the GC (joint limits)")
-    psi_deg = np.degrees(res.arm_angle)
-    psi_deg[1:][np.abs(np.diff(psi_deg)) > 180.0] = np.nan  # do not draw the wrap at +-180 deg
-    ax_psi.plot(np.arange(n), psi_deg, "k.-", ms=3, label="tracked $\\psi$ (wraps at $\\pm$180 deg)")
-    if res.stop is not None:
-        for ax in (ax_psi, ax_q):
-            ax.axvline(res.stop.index, color="tab:red", ls="--", label=f"stop: {res.stop.kind}")
+    band = plan.band
+    fig, (ax_psi, ax_q) = plt.subplots(2, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
+    colours = plt.get_cmap("tab10")
+    for g, gc in enumerate(armangle.GCS):
+        iv, cnt = band.sets.intervals[:, g], band.sets.count[:, g]
+        for i in range(len(poses)):
+            for lo, hi in iv[i, : cnt[i]]:
+                ax_psi.fill_between([i - 0.5, i + 0.5], np.degrees(lo), np.degrees(hi), color=colours(g),
+                                    alpha=0.12, lw=0)
+        ax_psi.fill_between([], [], [], color=colours(g), alpha=0.3, lw=0,
+                            label=f"GC {armangle.gc_label(gc)}")
+    for res, style, label in ((walk, "k.", "track"), (plan, "r+", "plan_path")):
+        ax_psi.plot(np.arange(len(res.q)), np.degrees(res.arm_angle), style, ms=4, label=f"{label} $\\psi$")
+    for res in (walk, plan):
+        if res.stop is not None:
+            for ax in (ax_psi, ax_q):
+                ax.axvline(res.stop.index, color="tab:red", ls="--")
     ax_psi.set(ylabel="arm angle $\\psi$ [deg]", ylim=(-180, 180),
-               title=f"iiwa (URDF) along a straight 0.58 m line, GC {res.gc}, joint step <= 3 deg")
-    ax_psi.legend(loc="center left", fontsize=9, framealpha=0.95)
+               title="iiwa (URDF), straight 0.58 m line, joint step <= 3 deg: feasible band of each GC")
+    ax_psi.legend(loc="upper left", ncol=5, fontsize=8, framealpha=0.95)
     for j in range(7):
-        ax_q.plot(np.arange(n), np.degrees(res.q[:, j]), label=f"$q_{j + 1}$")
-    if res.stop is not None and res.stop.kind == "joint_limits":
-        for j, side in zip(res.stop.joints, res.stop.limits, strict=True):
-            limit = arm.upper[j - 1] if side == "upper" else arm.lower[j - 1]
-            ax_q.axhline(np.degrees(limit), color="0.3", ls=":", label=f"$q_{j}$ {side} limit")
-    ax_q.set(xlabel="pose index along the path", ylabel="joint [deg]")
-    ax_q.legend(ncol=4, fontsize=9, loc="center right", framealpha=0.95)
+        ax_q.plot(np.arange(len(plan.q)), np.degrees(plan.q[:, j]), color=colours(j), label=f"$q_{j + 1}$")
+        ax_q.plot(np.arange(len(walk.q)), np.degrees(walk.q[:, j]), color=colours(j), ls=":", lw=1)
+    ax_q.set(xlabel="pose index along the path", ylabel="joint [deg] (solid: plan_path, dotted: track)")
+    ax_q.legend(ncol=7, fontsize=8, loc="lower left", framealpha=0.95)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "track_iiwa_urdf.png"
     fig.savefig(path, dpi=100)

@@ -130,7 +130,7 @@ def test_tracking_step_bounds_per_joint(iiwa_pose):
     steps = np.array([0.05, 0.2, 0.2, 0.2, 0.2, 0.2, 0.05])
     res = armangle.track(arm, path, q0, max_step=steps)
     taken = np.abs(np.diff(np.vstack([q0[None], res.q]), axis=0))
-    assert (taken <= steps + 1e-9).all()
+    assert (taken <= steps).all()
     same = armangle.track(arm, path, q0, max_step=np.full(7, 0.1))
     scalar = armangle.track(arm, path, q0, max_step=0.1)
     np.testing.assert_array_equal(same.q, scalar.q)

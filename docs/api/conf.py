@@ -23,9 +23,9 @@ from sphinx.util.docutils import SphinxDirective  # noqa: E402
 MODULES = [f"armangle.{m}" for m in (
     "configurations", "exceptions", "intervals", "dh", "motion", "kernels.plane", "kernels.singular",
     "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest", "kernels.packed",
-    "validation", "robots", "arm_plane", "kinematics", "feasible", "limit_avoidance", "nearest", "urdf_chain",
-    "urdf", "presets", "native", "dynamics", "disturbance", "search", "baseline", "solver",
-    "tracking", "cli",
+    "kernels.relax", "kernels.track", "validation", "robots", "arm_plane", "kinematics", "feasible",
+    "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
+    "disturbance", "path_costs", "path_local", "search", "baseline", "solver", "paths", "tracking", "cli",
 )]
 
 project = "armangle"

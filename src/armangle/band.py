@@ -6,7 +6,7 @@ through 0: there theta_1 and theta_3 jump by pi within one GC as psi crosses the
 twin's joints continue them, so a joint path that moves theta_2 through 0 changes its GC2
 label with continuous joints. cos(theta_2) is a sinusoid of psi, ``a sin + b cos + c``, so
 the arm angle where theta_2 comes nearest 0 (pi) is ``atan2(a, b)`` (its antipode) and the
-least |theta_2| there is ``arccos(min(1, sqrt(a^2 + b^2) + c))`` in closed form; likewise
+least ``|theta_2|`` there is ``arccos(min(1, sqrt(a^2 + b^2) + c))`` in closed form; likewise
 for theta_6. Along a path of poses the family passes to its twin between two poses where
 that least angle shrinks to 0 and grows again; :meth:`FeasibleBand.joins` lists the poses and
 arm angles where it is small, with the twins they connect.

@@ -40,6 +40,9 @@ class PathCost:
     """A cost additive over the steps of a joint path; subclasses override what they use."""
 
     name = "custom"
+    #: The step part, when it is a multiple of the joint distance: that weight (0 for
+    #: none), so that the planner relaxes its steps in compiled code; None otherwise.
+    length_weight: float | None = None
 
     def prepare(self, q: NDArray[np.float64]) -> Aux:
         """Per-state data reused by every step from or to the states ``q`` (M, 7)."""
@@ -66,6 +69,7 @@ class LengthCost(PathCost):
     """Joint path length [rad]."""
 
     name = "length"
+    length_weight = 1.0
 
     def step(self, q_from: NDArray[np.float64], aux_from: Aux, q_to: NDArray[np.float64],
              aux_to: Aux) -> NDArray[np.float64]:
@@ -77,6 +81,7 @@ class LimitCost(PathCost):
     """Mean squared normalized distance from mid-range, summed over the path's states."""
 
     name = "limits"
+    length_weight = 0.0
 
     def __init__(self, arm: SRSArm) -> None:
         self.mid = 0.5 * (arm.lower + arm.upper)
@@ -113,7 +118,7 @@ class DisturbanceCost(PathCost):
 
     def step(self, q_from: NDArray[np.float64], aux_from: Aux, q_to: NDArray[np.float64],
              aux_to: Aux) -> NDArray[np.float64]:
-        """|W(mean) dq| with W averaged over the step's ends [rad]."""
+        """``|W dq|`` with W averaged over the step's ends [rad]."""
         assert aux_from is not None and aux_to is not None
         w = 0.5 * (aux_from + aux_to)
         return np.asarray(np.linalg.norm(np.einsum("pij,pj->pi", w, q_to - q_from), axis=-1))

@@ -8,6 +8,9 @@ admissible sets that refine it (used by :func:`armangle.paths.plan_path` and
   ``depth`` times, so that near a singular join, where the joints turn fast, the states are
   dense in joint space too. A joint whose range exceeds 2 pi contributes each of its in-limit
   representatives as its own state.
+* **Splits.** Where theta_2 (theta_6) is singular only the sum (difference) of theta_1 and
+  theta_3 (theta_5, theta_7) is fixed: a state there stands for a segment of joint vectors
+  at one arm angle, and up to :data:`SPLITS` of them become states.
 * **Edges.** Between consecutive poses, every pair of states whose joints differ by at most
   the step bound, joint by joint (tested exactly on the computed joints; no tolerance). A GC
   change within the bound is a continuous move of the joints, which happens only near the
@@ -30,7 +33,8 @@ from .arm_plane import ArmPlane
 from .band import FeasibleBand
 from .feasible import feasible_from_plane
 from .intervals import TWO_PI
-from .kernels.ik import ik_from_planes
+from .kernels.ik import LIMIT_TOL, ik_from_planes
+from .kernels.singular import SINGULAR_TOL
 from .kinematics import joint_args
 from .robots import JointLimits, SRSArm
 
@@ -38,6 +42,7 @@ __all__ = [
     "DEPTH",
     "JOINT_RESOLUTION",
     "RESOLUTION",
+    "SPLITS",
     "States",
     "admissible_states",
     "best_per_target",
@@ -53,6 +58,10 @@ RESOLUTION = np.radians(0.5)
 JOINT_RESOLUTION = 0.25
 #: Default number of midpoint rounds.
 DEPTH = 16
+#: Most splits of a singular state (:func:`_split_variants`).
+SPLITS = 64
+#: Most split states per pose and side (:func:`_split_variants`).
+SPLIT_BUDGET = 4096
 #: Pairs examined at once in :func:`step_pairs` (memory bound).
 _CHUNK = 4_000_000
 
@@ -121,6 +130,45 @@ def _representatives(arm: SRSArm, states: States, limits: JointLimits) -> States
     return states
 
 
+def _split_variants(arm: SRSArm, states: States, limits: JointLimits, spacing: float) -> States:
+    """The states plus, where theta_2 or theta_6 is singular (|sin| <= SINGULAR_TOL), the other
+    splits of the fixed sum theta_1 + theta_3 (difference at pi; likewise theta_5, theta_7)
+    within ``limits``: up to :data:`SPLITS` of them (fewer where a pose has many singular
+    states, :data:`SPLIT_BUDGET`), evenly over the admissible range and no farther apart than
+    ``spacing`` where that allows. The pose is unchanged by a split but for
+    the residual tilt (<= 1e-12 times the split's change)."""
+    theta = arm.dh_from_joints(states.q)
+    parts = [states]
+    for a, b, c in ((0, 1, 2), (4, 5, 6)):
+        idx = np.flatnonzero(np.abs(np.sin(theta[:, b])) <= SINGULAR_TOL)
+        if not idx.size:
+            continue
+        flip = np.where(np.cos(theta[idx, b]) > 0, -1.0, 1.0)  # theta_c moves by flip * t
+        # q_a moves by sign_a t, q_c by sign_c flip t; each within its limits.
+        rate = np.stack([np.full(idx.size, arm.joint_sign[a]), arm.joint_sign[c] * flip], axis=1)
+        room_lo = np.stack([limits.lower[a] - states.q[idx, a], limits.lower[c] - states.q[idx, c]], axis=1)
+        room_hi = np.stack([limits.upper[a] - states.q[idx, a], limits.upper[c] - states.q[idx, c]], axis=1)
+        t_lo = np.where(rate > 0, room_lo, -room_hi).max(axis=1)
+        t_hi = np.where(rate > 0, room_hi, -room_lo).min(axis=1)
+        keep = t_hi > t_lo
+        idx, rate, t_lo, t_hi = idx[keep], rate[keep], t_lo[keep], t_hi[keep]
+        if not idx.size:
+            continue
+        # At most SPLIT_BUDGET split states per pose and side: on a degenerate side (theta_2 = 0
+        # at every arm angle) every state is singular, and psi already spans the family.
+        _, inverse, counts = np.unique(states.pose[idx], return_inverse=True, return_counts=True)
+        cap = np.clip(SPLIT_BUDGET // counts[inverse], 2, SPLITS)
+        n = np.clip(np.ceil((t_hi - t_lo) / spacing).astype(np.int64) + 1, 2, cap)
+        rows = np.repeat(np.arange(idx.size), n)
+        pos = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        t = t_lo[rows] + (t_hi - t_lo)[rows] * pos / (n[rows] - 1)
+        alt = states.take(idx[rows])
+        alt.q[:, a] += rate[rows, 0] * t
+        alt.q[:, c] += rate[rows, 1] * t
+        parts.append(alt)
+    return States.concat(parts)
+
+
 def _jumps(q: NDArray[np.float64], wide: NDArray[np.bool_]) -> NDArray[np.float64]:
     """Largest joint change between consecutive rows, a wide joint's modulo 2 pi, (M - 1,)."""
     d = np.diff(q, axis=0)
@@ -129,8 +177,14 @@ def _jumps(q: NDArray[np.float64], wide: NDArray[np.bool_]) -> NDArray[np.float6
 
 
 def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolution: float,
-                depth: int = DEPTH, limits: JointLimits | None = None) -> States:
-    """The states of the band (module docstring), sorted by pose."""
+                depth: int = DEPTH, limits: JointLimits | None = None,
+                reach: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> States:
+    """The states of the band (module docstring), sorted by pose.
+
+    With ``reach = (q_start, step)`` only states that a path from ``q_start`` with steps of at
+    most ``step`` can reach are kept: at pose k every joint within ``(k + 1) step`` of its start
+    value (a necessary condition, so no reachable state is lost), and midpoints are inserted
+    only in cells with an end inside that box."""
     lim = limits or arm.joint_limits
     iv, count = band.sets.intervals, band.sets.count
     k_idx, g_idx, i_idx = np.nonzero(np.arange(iv.shape[-2]) < count[..., None])
@@ -141,9 +195,18 @@ def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolu
     psi = lo[seg] + (hi - lo)[seg] * pos / np.maximum(n[seg] - 1, 1)
     q, _ = joints_at(arm, band.plane, k_idx[seg], psi, g_idx[seg], lim)
     wide = lim.upper - lim.lower > TWO_PI
+
+    def inside(pose: NDArray[np.int64], q: NDArray[np.float64],
+               joints: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        if reach is None:
+            return np.ones(len(q), dtype=bool)
+        radius = (pose[:, None] + 1.0) * reach[1]
+        return np.asarray((~joints | (np.abs(q - reach[0]) <= radius)).all(axis=1))
+
     for _ in range(depth):
+        near = inside(k_idx[seg], q, ~wide)
         coarse = np.flatnonzero((seg[1:] == seg[:-1]) & (_jumps(q, wide) > joint_resolution)
-                                & (np.diff(psi) > 1e-13))
+                                & (np.diff(psi) > 1e-13) & (near[1:] | near[:-1]))
         if not coarse.size:
             break
         mid_seg, mid_psi = seg[coarse], 0.5 * (psi[coarse] + psi[coarse + 1])
@@ -151,7 +214,13 @@ def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolu
         seg, psi, q = np.r_[seg, mid_seg], np.r_[psi, mid_psi], np.vstack([q, mid_q])
         order = np.lexsort((psi, seg))
         seg, psi, q = seg[order], psi[order], q[order]
-    states = _representatives(arm, States(k_idx[seg], g_idx[seg], psi, q), lim)
+    states = _split_variants(arm, States(k_idx[seg], g_idx[seg], psi, q), lim, joint_resolution)
+    # At a singular point inside an interval the kernel's own split may leave the limits
+    # (its in-limit splits are among the variants): such states go.
+    within = (states.q >= lim.lower - LIMIT_TOL) & (states.q <= lim.upper + LIMIT_TOL)
+    states = states.take(within.all(axis=1))
+    states = _representatives(arm, states, lim)
+    states = states.take(inside(states.pose, states.q, np.ones(7, dtype=bool)))
     return states.take(np.argsort(states.pose, kind="stable"))
 
 
@@ -226,9 +295,10 @@ def admissible_states(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[n
     sets = feasible_from_plane(arm, one, narrowed)
     g, psi = _set_points(sets.intervals, sets.count, resolution)
     q, within = joints_at(arm, one, np.zeros(len(psi), np.int64), psi, g, narrowed, q_prev)
-    inside = ((q >= limits.lower) & (q <= limits.upper)).all(axis=1)
-    ok = within & (np.abs(q - q_prev) <= step).all(axis=1) & inside
-    return States(np.full(int(ok.sum()), pose, np.int64), g[ok], psi[ok], q[ok])
+    states = States(np.full(len(psi), pose, np.int64), g, psi, q).take(within)
+    states = _split_variants(arm, states, narrowed, resolution)
+    inside = ((states.q >= limits.lower) & (states.q <= limits.upper)).all(axis=1)
+    return states.take((np.abs(states.q - q_prev) <= step).all(axis=1) & inside)
 
 
 def min_step_factor(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.float64],

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from .band import FeasibleBand, feasible_band
 from .configurations import GC, GC_SIGNS, GCS
 from .exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
+from .kernels.relax import relax
 from .kinematics import fk
 from .path_costs import PathCost, path_cost
 from .path_graph import (
@@ -54,12 +55,14 @@ from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_joints, check_pose
 
 __all__ = [
-    "RESCUE_STATES", "PathBreak", "PathPlan", "band_at", "check_step", "path_break", "plan_path",
-    "verify_path",
+    "RESCUE_PER_STATE", "RESCUE_STATES", "PathBreak", "PathPlan", "band_at", "check_step", "path_break",
+    "plan_path", "verify_path",
 ]
 
 #: Reached states whose exact admissible sets are computed where the sampled graph breaks.
-RESCUE_STATES = 400
+RESCUE_STATES = 200
+#: Samples of each of those sets that join the graph.
+RESCUE_PER_STATE = 64
 #: Forward-kinematics tolerance of the verification [m, rad]: closed-form IK reaches its
 #: pose to ~1e-15 relative; 1e-9 leaves room for poses near singular points.
 POSE_TOL = 1e-9
@@ -107,7 +110,7 @@ class PathPlan(NamedTuple):
         complete: Whether every pose was reached.
         stop: Where and why the path stops (None when complete); the partial path ends at
             the reached state that ``stop.min_step`` starts from.
-        steps: |q_k - q_{k-1}| per pose reached [rad], shape (n, 7).
+        steps: ``|q_k - q_{k-1}|`` per pose reached [rad], shape (n, 7).
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         band: The feasible band of the poses.
         states: Number of states of the graph.
@@ -159,16 +162,25 @@ def _advance(cost: PathCost, prev: _Layer, nxt: States, step: NDArray[np.float64
     bound (or only from ``back_to[j]`` when given, for rescued states)."""
     aux = cost.prepare(nxt.q)
     node = cost.node(nxt.q, aux)
+    if back_to is None and cost.length_weight is not None:  # compiled, no pairs stored
+        keys_from = prev.states.q
+        key = int(np.argmax(np.ptp(keys_from, axis=0) / step))
+        order = np.argsort(keys_from[:, key], kind="stable")
+        best, back = np.empty(nxt.size), np.empty(nxt.size, np.int64)
+        relax(keys_from, prev.cost, order, np.ascontiguousarray(keys_from[order, key]), key,
+              np.ascontiguousarray(nxt.q), np.zeros(nxt.size) if node is None else np.ascontiguousarray(node),
+              step, float(cost.length_weight), best, back)
+        return _Layer(nxt, aux, best, back)
     if back_to is None:
         reached = np.flatnonzero(np.isfinite(prev.cost))
         ia, ib = step_pairs(prev.states.q[reached], nxt.q, step)
         ia = reached[ia]
     else:
-        ia, ib = back_to, np.arange(len(nxt.q))
+        ia, ib = back_to, np.arange(nxt.size)
     c = prev.cost[ia] + cost.step(prev.states.q[ia], _take(prev.aux, ia), nxt.q[ib], _take(aux, ib))
     if node is not None:
         c = c + node[ib]
-    best, back = best_per_target(ia, ib, c, len(nxt.q))
+    best, back = best_per_target(ia, ib, c, nxt.size)
     return _Layer(nxt, aux, best, back)
 
 
@@ -180,17 +192,21 @@ def _rescue(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray
     parts, backs = [], []
     for i in reached:
         s = admissible_states(arm, band.plane, k, prev.states.q[i], step, limits, resolution)
+        if s.size > RESCUE_PER_STATE:  # evenly along the set, its ends kept
+            s = s.take(np.unique(np.linspace(0, s.size - 1, RESCUE_PER_STATE).round().astype(np.int64)))
         if s.size:
             parts.append(s)
             backs.append(np.full(s.size, i, np.int64))
     return States.concat(parts), (np.concatenate(backs) if backs else np.zeros(0, np.int64)), len(reached)
 
 
-def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...]) -> tuple[str, ...]:
-    """For each blocking joint, the limit its values lie beyond (all GCs, psi sampled)."""
-    psi = np.tile(np.linspace(-np.pi, np.pi, 361), 8)
-    g = np.repeat(np.arange(8), 361)
-    q, _ = joints_at(arm, band.plane, np.full(psi.size, k, np.int64), psi, g)
+def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...],
+                 gcs: NDArray[np.int64]) -> tuple[str, ...]:
+    """For each blocking joint, the limit its values lie beyond (psi sampled) in the GCs
+    ``gcs`` (those of the reached states; all 8 when there are none)."""
+    g = np.unique(gcs[gcs >= 0]) if np.any(gcs >= 0) else np.arange(8)
+    psi = np.tile(np.linspace(-np.pi, np.pi, 361), len(g))
+    q, _ = joints_at(arm, band.plane, np.full(psi.size, k, np.int64), psi, np.repeat(g, 361))
     return tuple("upper" if np.mean(q[:, j - 1] > arm.upper[j - 1]) >= np.mean(q[:, j - 1] < arm.lower[j - 1])
                  else "lower" for j in joints)
 
@@ -204,8 +220,10 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
         return PathBreak(k, "unreachable", (), (), text, np.inf, checked), -1
     if not band.feasible[k]:
         joints = tuple(sorted(set().union(*(band.select(k, g).blocking_joints() for g in GCS))))
-        sides = _limit_sides(arm, band, k, joints)
+        reached_gc = prev.states.gc[np.isfinite(prev.cost)]
+        sides = _limit_sides(arm, band, k, joints, reached_gc)
         desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides, strict=True))
+        desc += " in the GCs of the joints before it" if (prev.states.gc >= 0).any() else ""
         return PathBreak(k, "joint_limits", joints, sides,
                          f"pose {k}: no in-limit solution in any GC ({desc})", np.inf, checked), -1
     reached = np.flatnonzero(np.isfinite(prev.cost))
@@ -234,11 +252,17 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
     return PathBreak(k, "step_bound", joints, (), message, float(need[0]) if scalar else need, checked), best
 
 
+def _gc_of(arm: SRSArm, q: NDArray[np.float64]) -> int:
+    """The GC index of joints q (the signs of theta_2, theta_4, theta_6), -1 where one is 0."""
+    signs = np.sign(arm.dh_from_joints(q)[[1, 3, 5]])
+    return GCS.index(tuple(int(v) for v in signs)) if (signs != 0).all() else -1
+
+
 def path_break(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.float64],
                step: NDArray[np.float64], limits: JointLimits, scalar: bool) -> PathBreak:
     """The certificate of pose k of ``band`` following the one joint vector ``q_prev``."""
-    one = _Layer(States(np.array([-1]), np.array([-1]), np.array([np.nan]), q_prev[None]), None, np.zeros(1),
-                 np.zeros(1, np.int64))
+    state = States(np.array([-1]), np.array([_gc_of(arm, q_prev)]), np.array([np.nan]), q_prev[None])
+    one = _Layer(state, None, np.zeros(1), np.zeros(1, np.int64))
     return _break(arm, band, k, one, step, limits, scalar, 1)[0]
 
 
@@ -283,7 +307,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         resolution: psi spacing of the graph's states [rad].
         joint_resolution: Largest joint change between neighbouring states [rad]; default a
             quarter of the smallest bound.
-        refine: Refinement sweeps (0: the graph's optimum as is).
+        refine: Refinement sweeps; with refine > 0 the online walk (:func:`armangle.track`
+            with the same cost) is a candidate too, so the plan is never worse than it. 0: the
+            graph's optimum as is.
         limits: Joint limits (default the arm's).
 
     Returns:
@@ -308,9 +334,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     pc = path_cost(cost, robot)
     lim = limits or arm.joint_limits
     band = feasible_band(arm, p, lim)
-    states = sample_band(arm, band, resolution, jres, DEPTH, lim)
+    states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step))
     bounds = np.searchsorted(states.pose, np.arange(len(p) + 1))
-    start = States(np.array([-1]), np.array([-1]), np.array([np.nan]), q0[None])
+    start = States(np.array([-1]), np.array([_gc_of(arm, q0)]), np.array([np.nan]), q0[None])
     layers = [_Layer(start, pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
     stop: PathBreak | None = None
     for k in range(len(p)):
@@ -337,7 +363,7 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     if refine and stop is None:  # a partial path ends at its certificate's state, unmoved
         path = refine_path(arm, band, path, q0, pc, step, lim, resolution / 4, int(refine))
     total = _total(pc, q0, path.q)
-    if stop is None:  # the online walk as a candidate too: the plan is never worse than it
+    if stop is None and refine:  # the online walk as a candidate too: the plan is never worse than it
         online = walk(arm, band, q0, step, lim, pc)
         if online is not None and _total(pc, q0, online.q) < total:
             path, total = online, _total(pc, q0, online.q)

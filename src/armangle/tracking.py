@@ -34,19 +34,24 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .arm_plane import plane_args, pose_stack
 from .band import feasible_band
 from .configurations import GC, GC_SIGNS, GCS, gc_index
 from .exceptions import InvalidArgumentError, ShapeError
-from .path_costs import PathCost, path_cost
+from .kernels.track import walk_nearest
+from .path_costs import LengthCost, PathCost, path_cost
 from .path_local import greedy_step
 from .paths import PathBreak, check_step, path_break, plan_path, verify_path
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_joints, check_pose, rotation_from_matrix
 
-__all__ = ["MAX_STEP", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
+__all__ = ["LOOKAHEAD_RESOLUTION", "MAX_STEP", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
 
 #: Default bound on any joint's change between consecutive poses [rad].
 MAX_STEP = 0.1
+#: psi spacing of the lookahead's plans [rad]: only their first step is taken, and the exact
+#: continuation (``armangle.paths``) fills in where the coarser states break.
+LOOKAHEAD_RESOLUTION = np.radians(2.0)
 #: The stop of a track is a :class:`~armangle.paths.PathBreak`.
 TrackBreak = PathBreak
 
@@ -60,7 +65,7 @@ class TrackResult(NamedTuple):
         gc: GC signs per pose reached, shape (n, 3).
         complete: Whether every pose was reached.
         stop: Where and why the walk stopped (None when complete).
-        steps: |q_k - q_{k-1}| per pose reached [rad], shape (n, 7), each within the bound.
+        steps: ``|q_k - q_{k-1}|`` per pose reached [rad], shape (n, 7), each within the bound.
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         cost: The path's cost over the poses reached.
     """
@@ -121,6 +126,10 @@ def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.fl
 
 
 
+def _f(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.ascontiguousarray(a, dtype=float)
+
+
 def track(
     robot: SRSArm | SpaceRobot,
     poses: ArrayLike,
@@ -161,16 +170,27 @@ def track(
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     pc = path_cost("length" if cost == "nearest" else cost, robot)
     lim = limits or arm.joint_limits
-    band = feasible_band(arm, p, lim)  # every pose's sets, once: the stops' diagnosis reads them
-    qs, psis, gcs = [], [], []
+    compiled = isinstance(pc, LengthCost) and not lookahead
+    band = None if compiled else feasible_band(arm, p, lim)  # the stops' diagnosis reads it
+    stack = pose_stack(p)
+    q_all, psi_all, g_all = np.empty((len(p), 7)), np.empty(len(p)), np.empty(len(p), dtype=np.int64)
     stop: PathBreak | None = None
-    q_prev = q0
-    for k in range(len(p)):
+    q_prev, k = q0, 0
+    while k < len(p):
+        if compiled:  # as many poses as the compiled walk takes, then one step here
+            k += walk_nearest(stack[k:], _f(q_prev), step, _f(arm.joint_sign), _f(arm.joint_offset),
+                              _f(lim.lower), _f(lim.upper), plane_args(arm), q_all[k:], psi_all[k:],
+                              g_all[k:])
+            q_prev = q_all[k - 1] if k else q0
+            if k == len(p):
+                break
+        if band is None:
+            band = feasible_band(arm, p, lim)
         choice = None
         if band.feasible[k]:
             if lookahead:
                 window = plan_path(robot, p[k:k + int(lookahead) + 1], q_prev, max_step=step, cost=pc,
-                                   refine=0, limits=lim)
+                                   resolution=LOOKAHEAD_RESOLUTION, refine=0, limits=lim)
                 if len(window.q):
                     choice = (window.q[0], float(window.arm_angle[0]), gc_index(tuple(window.gc[0].tolist())))
             if choice is None:
@@ -178,15 +198,14 @@ def track(
         if choice is None:
             stop = path_break(arm, band, k, q_prev, step, lim, np.ndim(max_step) == 0)
             break
-        q_prev = choice[0]
-        qs.append(q_prev)
-        psis.append(choice[1])
-        gcs.append(choice[2])
-    q = np.array(qs).reshape(-1, 7)
+        q_prev = q_all[k] = choice[0]
+        psi_all[k], g_all[k] = choice[1], choice[2]
+        k += 1
+    q, psis, gcs = q_all[:k], psi_all[:k], g_all[:k]
     verify_path(arm, p, q0, q, step, lim)
     g = np.array(gcs, dtype=np.int64)
     steps = np.abs(np.diff(np.vstack([q0, q]), axis=0))
     switches = tuple((k, GCS[g[k - 1]], GCS[g[k]]) for k in range(1, len(g)) if g[k] != g[k - 1])
     total = float(pc.total(np.vstack([q0, q])[:-1], q).sum()) if len(q) else 0.0
-    return TrackResult(q, np.array(psis), GC_SIGNS[g] if len(g) else np.zeros((0, 3), np.int64), stop is None,
+    return TrackResult(q, psis, GC_SIGNS[g] if len(g) else np.zeros((0, 3), np.int64), stop is None,
                        stop, steps, switches, total)
