@@ -66,30 +66,40 @@ def main() -> None:
     report("plan_path (whole path, least joint path length)", plan, len(poses))
 
     band = plan.band
-    fig, (ax_psi, ax_q) = plt.subplots(2, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
+    fig, (ax_psi, ax_n, ax_q) = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True,
+                                             gridspec_kw={"height_ratios": [3, 1, 3]})
     colours = plt.get_cmap("tab10")
-    for g, gc in enumerate(armangle.GCS):
+    used = sorted(set(int(armangle.gc_index(tuple(g))) for g in np.vstack([plan.gc, walk.gc])))
+    for g in used:
         iv, cnt = band.sets.intervals[:, g], band.sets.count[:, g]
         for i in range(len(poses)):
             for lo, hi in iv[i, : cnt[i]]:
                 ax_psi.fill_between([i - 0.5, i + 0.5], np.degrees(lo), np.degrees(hi), color=colours(g),
-                                    alpha=0.12, lw=0)
-        ax_psi.fill_between([], [], [], color=colours(g), alpha=0.3, lw=0,
-                            label=f"GC {armangle.gc_label(gc)}")
+                                    alpha=0.25, lw=0)
+        ax_psi.fill_between([], [], [], color=colours(g), alpha=0.4, lw=0,
+                            label=f"feasible $\\psi$ of GC {armangle.gc_label(armangle.GCS[g])}")
     for res, style, label in ((walk, "k.", "track"), (plan, "r+", "plan_path")):
-        ax_psi.plot(np.arange(len(res.q)), np.degrees(res.arm_angle), style, ms=4, label=f"{label} $\\psi$")
+        psi = np.degrees(res.arm_angle)
+        ax_psi.plot(np.arange(len(res.q)), psi, style, ms=4, label=f"{label} $\\psi$")
     for res in (walk, plan):
         if res.stop is not None:
-            for ax in (ax_psi, ax_q):
+            for ax in (ax_psi, ax_n, ax_q):
                 ax.axvline(res.stop.index, color="tab:red", ls="--")
     ax_psi.set(ylabel="arm angle $\\psi$ [deg]", ylim=(-180, 180),
-               title="iiwa (URDF), straight 0.58 m line, joint step <= 3 deg: feasible band of each GC")
-    ax_psi.legend(loc="upper left", ncol=5, fontsize=8, framealpha=0.95)
+               title="iiwa (URDF), straight 0.58 m line, joint step <= 3 deg")
+    ax_psi.legend(loc="lower left", fontsize=8, framealpha=0.95)
+    ax_n.bar(np.arange(len(poses)), (band.sets.count > 0).sum(axis=1), color="0.6", width=0.9)
+    ax_n.set(ylabel="GCs with\nin-limit $\\psi$", ylim=(0, 8.5), yticks=[0, 4, 8])
     for j in range(7):
         ax_q.plot(np.arange(len(plan.q)), np.degrees(plan.q[:, j]), color=colours(j), label=f"$q_{j + 1}$")
         ax_q.plot(np.arange(len(walk.q)), np.degrees(walk.q[:, j]), color=colours(j), ls=":", lw=1)
+    stop = plan.stop
+    if stop is not None and stop.kind == "joint_limits":
+        for j, side in zip(stop.joints, stop.limits, strict=True):
+            limit = arm.upper[j - 1] if side == "upper" else arm.lower[j - 1]
+            ax_q.axhline(np.degrees(limit), color="0.3", ls=":", label=f"$q_{j}$ {side} limit")
     ax_q.set(xlabel="pose index along the path", ylabel="joint [deg] (solid: plan_path, dotted: track)")
-    ax_q.legend(ncol=7, fontsize=8, loc="lower left", framealpha=0.95)
+    ax_q.legend(ncol=4, fontsize=8, loc="center left", framealpha=0.95)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "track_iiwa_urdf.png"
     fig.savefig(path, dpi=100)

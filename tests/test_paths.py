@@ -26,8 +26,8 @@ from armangle.path_graph import best_per_target, step_pairs
 from .helpers import POSE_TOL
 
 Q_START = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
-#: Examples of the witness property (each plans a 12-pose path, ~0.1 s).
-EXAMPLES = 10 if os.environ.get("ARMANGLE_QUICK") else 40
+#: Examples of the witness property (each plans a path of up to 11 poses, 0.01-1 s).
+EXAMPLES = 30 if os.environ.get("ARMANGLE_QUICK") else 150
 
 
 @pytest.fixture(scope="module")

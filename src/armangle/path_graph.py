@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from .arm_plane import ArmPlane
 from .band import FeasibleBand
+from .configurations import GC4_INDEX
 from .feasible import feasible_from_plane
 from .intervals import TWO_PI
 from .kernels.ik import LIMIT_TOL, ik_from_planes
@@ -60,6 +61,8 @@ JOINT_RESOLUTION = 0.25
 DEPTH = 16
 #: Most splits of a singular state (:func:`_split_variants`).
 SPLITS = 64
+#: The GC indices of each GC4 (elbow sign).
+_GCS_OF_GC4 = tuple(tuple(int(g) for g in np.flatnonzero(GC4_INDEX == e)) for e in (0, 1))
 #: Most split states per pose and side (:func:`_split_variants`).
 SPLIT_BUDGET = 4096
 #: Pairs examined at once in :func:`step_pairs` (memory bound).
@@ -193,6 +196,16 @@ def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolu
     seg = np.repeat(np.arange(len(lo)), n)
     pos = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
     psi = lo[seg] + (hi - lo)[seg] * pos / np.maximum(n[seg] - 1, 1)
+    # Every algorithmic singular point in a GC's set is a state (a segment of its own), whose
+    # splits become states below: the grid rarely lands on one.
+    pk, pe, ps = np.nonzero(np.isfinite(band.sets.singular))
+    sk, sp = np.repeat(pk, 4), np.repeat(band.sets.singular[pk, pe, ps], 4)
+    sg = np.array([g for e in pe for g in _GCS_OF_GC4[e]], dtype=np.int64)
+    member = band.contains(sk, sp, sg) if sk.size else np.zeros(0, dtype=bool)
+    k_idx = np.r_[k_idx, sk[member]]
+    g_idx = np.r_[g_idx, sg[member]]
+    seg = np.r_[seg, len(lo) + np.arange(int(member.sum()))]
+    psi = np.r_[psi, sp[member]]
     q, _ = joints_at(arm, band.plane, k_idx[seg], psi, g_idx[seg], lim)
     wide = lim.upper - lim.lower > TWO_PI
 
@@ -218,7 +231,7 @@ def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolu
     # At a singular point inside an interval the kernel's own split may leave the limits
     # (its in-limit splits are among the variants): such states go.
     within = (states.q >= lim.lower - LIMIT_TOL) & (states.q <= lim.upper + LIMIT_TOL)
-    states = states.take(within.all(axis=1))
+    states = states.take(np.asarray(within.all(axis=1)))
     states = _representatives(arm, states, lim)
     states = states.take(inside(states.pose, states.q, np.ones(7, dtype=bool)))
     return states.take(np.argsort(states.pose, kind="stable"))
@@ -298,7 +311,7 @@ def admissible_states(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[n
     states = States(np.full(len(psi), pose, np.int64), g, psi, q).take(within)
     states = _split_variants(arm, states, narrowed, resolution)
     inside = ((states.q >= limits.lower) & (states.q <= limits.upper)).all(axis=1)
-    return states.take((np.abs(states.q - q_prev) <= step).all(axis=1) & inside)
+    return states.take(np.asarray((np.abs(states.q - q_prev) <= step).all(axis=1) & inside))
 
 
 def min_step_factor(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.float64],
