@@ -26,7 +26,7 @@ LAYERS = [
     "urdf_chain", "urdf",
     "presets",
     "native", "dynamics", "disturbance",
-    "path_costs", "path_local", "search", "baseline", "solver", "paths", "tracking",
+    "path_costs", "path_local", "chebyshev", "search", "baseline", "solver", "paths", "tracking",
     "__init__",
     "bench.common",
     "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",

@@ -17,13 +17,15 @@ only the joint limits or the searched sets, never the robot or its compiled func
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
-from .configurations import GC, GCChoice, as_gc_list, gc_index
+from .chebyshev import RESOLUTION, chebyshev_minimize
+from .configurations import GC, GC4_INDEX, GCS, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS, ArmAngleObjective
 from .exceptions import (
     AttitudeBoundError,
@@ -37,20 +39,27 @@ from .feasible import FeasibleArmAngles, feasible_from_plane
 from .intervals import IntervalSet
 from .kinematics import ik_from_plane
 from .limit_avoidance import limit_avoidance_from_plane
+from .path_graph import joints_at
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .search import GRID_STEP, XTOL, IntervalBest, attitude_sets, minimize_over_sets
 from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
 
 __all__ = [
     "OBJECTIVES",
+    "SEARCHES",
     "ArmAngleSolution",
     "SolveStats",
     "attitude_feasible_arm_angles",
     "solve",
 ]
 
-#: The objectives :func:`solve` can minimize (module docstring).
+#: The objectives :func:`solve` can minimize by name (module docstring); a callable on joint
+#: batches is an objective too.
 OBJECTIVES = ("disturbance", "joint_limits")
+#: The 1-D searches: bracketing on a grid with root refinement (:mod:`armangle.search`), or
+#: adaptive Chebyshev interpolation with its error estimate (:mod:`armangle.chebyshev`).
+SEARCHES = ("grid", "chebyshev")
+JointObjective = Callable[[NDArray[np.float64]], object]
 
 
 class SolveStats(NamedTuple):
@@ -64,6 +73,10 @@ class SolveStats(NamedTuple):
         time_feasible: Arm plane and exact feasible sets [s].
         time_search: Grid, refinement and final evaluations [s].
         time_total: The whole call [s].
+        degree: ``search="chebyshev"``: the largest degree of the interpolants (0 otherwise).
+        interpolation_error: Its largest error estimate (the objective's units: ``|delta_q|^2``
+            for "disturbance"; 0 for the grid).
+        unresolved: Its pieces that did not meet the tolerance (:mod:`armangle.chebyshev`).
     """
 
     grid_points: int
@@ -73,6 +86,9 @@ class SolveStats(NamedTuple):
     time_feasible: float
     time_search: float
     time_total: float
+    degree: int = 0
+    interpolation_error: float = 0.0
+    unresolved: int = 0
 
 
 class ArmAngleSolution(NamedTuple):
@@ -179,12 +195,53 @@ def _joint_limit_candidates(prob: _Problem, live: dict[GC, IntervalSet]) -> list
     return cands
 
 
+def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: str | JointObjective,
+                      resolution: float, n_steps: int) -> tuple[list[IntervalBest], SolveStats]:
+    """The Chebyshev search over the live sets, split at each GC4's singular points."""
+    lo, hi, g, cuts = [], [], [], []
+    for gc, s in live.items():
+        k = gc_index(gc)
+        sing = np.asarray(prob.plane.singular)[GC4_INDEX[k]]
+        for a, b in s:
+            lo.append(a)
+            hi.append(b)
+            g.append(k)
+            cuts.append(sing[np.isfinite(sing)])
+    if callable(objective):
+        user = objective
+
+        def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+            q, _ = joints_at(prob.arm, prob.plane, np.zeros(psi.size, np.int64), psi, gci, prob.limits)
+            out = np.asarray(user(q), dtype=float)
+            if out.shape != (psi.size,):
+                raise InvalidArgumentError("objective", getattr(user, "__name__", "callable"),
+                                           f"a callable (N, 7) -> (N,); for N = {psi.size} it returned "
+                                           f"{out.shape}")
+            return out
+    else:
+        assert prob.objective is not None
+        ev = prob.objective
+
+        def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+            return np.asarray(ev(psi, gci, n_steps, False)[0])
+    res = chebyshev_minimize(fun, np.array(lo), np.array(hi), np.array(g, dtype=np.int64), cuts,
+                             resolution=resolution)
+    value = res.value if callable(objective) else float(np.sqrt(max(res.value, 0.0)))
+    end = res.arm_angle in res.piece
+    best = [IntervalBest(GCS[res.gc_index], res.piece, res.arm_angle, value, bool(end))]
+    stats = SolveStats(0, 0, 0, res.evaluations, prob.time_feasible, 0.0, 0.0, res.degree, res.error,
+                       res.unresolved)
+    return best, stats
+
+
 def solve(
     robot: SpaceRobot | SRSArm,
     pose: ArrayLike,
     q_start: ArrayLike | None = None,
-    objective: str = "disturbance",
+    objective: str | JointObjective = "disturbance",
     *,
+    search: str = "grid",
+    resolution: float = RESOLUTION,
     gcs: GCChoice = None,
     margin: float = 0.0,
     attitude_bound: float | None = None,
@@ -200,7 +257,14 @@ def solve(
             :class:`~armangle.robots.SRSArm` ("joint_limits" only).
         pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Joints at the start of the motion [rad], shape (7,); mid-range by default.
-        objective: "disturbance" or "joint_limits" (module docstring).
+        objective: "disturbance" or "joint_limits" (module docstring), or a callable on joint
+            batches (N, 7) [rad] -> (N,) to minimize over the exact feasible sets (searched
+            with ``search="chebyshev"``).
+        search: "grid" (bracketing at ``grid_step`` and root refinement) or "chebyshev"
+            (:mod:`armangle.chebyshev`: interpolants to a stated tolerance, every critical
+            point; ``stats.degree`` and ``stats.interpolation_error`` report them).
+        resolution: For "chebyshev": the largest spacing of the first samples [rad]; a
+            feature of the objective narrower than this can be missed.
         gcs: The GCs to search: None (all 8), one GC (three signs or a text such as
             "+-+"), or a sequence of them.
         margin: Move every joint limit inward by this much [rad] before computing
@@ -222,8 +286,12 @@ def solve(
             reachable |delta_q|).
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
     """
-    if objective not in OBJECTIVES:
-        raise InvalidArgumentError("objective", objective, f"one of {OBJECTIVES}")
+    if not callable(objective) and objective not in OBJECTIVES:
+        raise InvalidArgumentError("objective", objective,
+                                   f"one of {OBJECTIVES} or a callable (N, 7) -> (N,)")
+    if search not in SEARCHES:
+        raise InvalidArgumentError("search", search, f"one of {SEARCHES}")
+    search = "chebyshev" if callable(objective) else search
     grid_step, xtol = check_positive(grid_step, "grid_step"), check_positive(xtol, "xtol")
     n_steps = check_steps(n_steps)
     if attitude_bound is not None:
@@ -247,7 +315,11 @@ def solve(
             w = min(best_all, key=lambda b: b.objective)
             raise AttitudeBoundError(float(attitude_bound), w.objective, w.arm_angle, w.gc)
     live = {g: s for g, s in searched.items() if not s.is_empty}
-    if objective == "disturbance":
+    cheb: SolveStats | None = None
+    if search == "chebyshev" and objective != "joint_limits":
+        step = float(check_positive(resolution, "resolution"))
+        cands, cheb = _chebyshev_search(prob, live, objective, step, n_steps)
+    elif objective == "disturbance":
         assert prob.objective is not None
         cands, n_grid, n_br, n_it = minimize_over_sets(prob.objective, live, grid_step, xtol, n_steps)
     else:
@@ -257,5 +329,9 @@ def solve(
     t2 = time.perf_counter()
     evals = prob.objective.count if prob.objective is not None else 0
     stats = SolveStats(n_grid, n_br, n_it, evals, prob.time_feasible, t2 - t1, t2 - prob.t0)
-    return ArmAngleSolution(win.arm_angle, win.gc, q, win.objective, objective, prob.feasible, searched,
+    if cheb is not None:
+        stats = stats._replace(evaluations=cheb.evaluations, degree=cheb.degree,
+                               interpolation_error=cheb.interpolation_error, unresolved=cheb.unresolved)
+    name = objective if isinstance(objective, str) else getattr(objective, "__name__", "custom")
+    return ArmAngleSolution(win.arm_angle, win.gc, q, win.objective, name, prob.feasible, searched,
                             tuple(cands), stats)

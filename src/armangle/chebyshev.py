@@ -1,0 +1,294 @@
+r"""A 1-D global minimization over unions of intervals that carries its own evidence:
+adaptive Chebyshev interpolation of the objective on every piece, and every critical point
+of the interpolant from its derivative's colleague-matrix eigenvalues.
+
+On a feasible interval that contains no singular point the arm-angle objectives are analytic
+in psi, so their Chebyshev coefficients decay geometrically. :func:`chebyshev_minimize`
+
+1. splits every interval at the algorithmic singular points inside it (where theta_1 and
+   theta_3 jump by pi within one GC, so the objective is not smooth there), and into pieces
+   short enough that the first samples are no farther apart than ``resolution``: the one
+   a-priori assumption, that no feature of the objective is narrower than that;
+2. samples each piece at ``n + 1`` Chebyshev points of the second kind (``n`` = 16, 32, ...,
+   :data:`MAX_DEGREE`; the points nest, so doubling ``n`` evaluates only the new ones), all
+   pieces in one batched call per round, and takes the coefficients by a discrete cosine
+   transform;
+3. accepts a piece when its last three coefficients are all below ``tol`` times the largest
+   objective value met (the plateau test of adaptive Chebyshev methods); a piece that does not
+   decay by :data:`MAX_DEGREE` is halved, up to :data:`MAX_DEPTH` times (then it is kept with
+   its larger tail reported);
+4. takes every real root of the interpolant's derivative in the piece (the eigenvalues of the
+   derivative's colleague matrix, ``numpy.polynomial.chebyshev.chebroots``) and the piece's
+   ends as candidates, evaluates the objective itself at every candidate whose interpolated
+   value is within twice the error estimate of the best, and polishes the interior ones by a
+   batched golden-section search on the objective itself within one Chebyshev spacing.
+
+The error estimate of a piece is the sum of the magnitudes of its last three coefficients: for
+a geometric decay ``rho^-k`` the neglected tail is at most that sum times ``1 / (1 - 1/rho)``,
+and the accepted tails are at most ``tol`` relative. The result reports the largest estimate
+and the largest degree used. Any minimum of the objective, however narrow, is a root of the
+interpolant's derivative once the interpolant resolves it, which the coefficient test checks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.polynomial import chebyshev as cheb
+from numpy.typing import NDArray
+
+from .exceptions import InvalidArgumentError
+
+__all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
+           "chebyshev_minimize", "coefficients", "split_at"]
+
+Piece = tuple[float, float, int, NDArray[np.float64]]
+
+#: First degree per piece.
+START_DEGREE = 16
+#: Largest degree before a piece is halved.
+MAX_DEGREE = 256
+#: Most halvings of one interval.
+MAX_DEPTH = 14
+#: Default tolerance of the trailing coefficients, relative to the largest objective value.
+TOL = 1e-13
+#: Default largest spacing of the first samples [rad]: a feature of the objective narrower
+#: than this can fall between them and be missed (the evidence of the coefficients is about
+#: the samples taken); wider ones are resolved.
+RESOLUTION = np.radians(1.0)
+#: Golden-section steps of the polish: the bracket (one Chebyshev spacing) shrinks by
+#: 0.618^40 ~ 4e-9 of itself.
+POLISH_STEPS = 40
+_INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
+
+Objective = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
+
+
+class ChebyshevResult(NamedTuple):
+    """Result of :func:`chebyshev_minimize`.
+
+    Attributes:
+        arm_angle: The best psi [rad].
+        gc_index: Its GC (index into ``GCS``).
+        value: The objective there.
+        piece: The piece (lo, hi) [rad] it lies in.
+        degree: Largest degree used over the pieces.
+        error: Largest error estimate over the pieces (objective units).
+        pieces: Number of pieces after splitting and halving.
+        evaluations: Objective evaluations.
+        unresolved: Pieces kept at MAX_DEPTH without meeting the tolerance.
+        candidates: (psi, GC index, value) of every candidate evaluated on the objective itself.
+    """
+
+    arm_angle: float
+    gc_index: int
+    value: float
+    piece: tuple[float, float]
+    degree: int
+    error: float
+    pieces: int
+    evaluations: int
+    unresolved: int
+    candidates: tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]
+
+
+def coefficients(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Chebyshev coefficients (..., n + 1) of the interpolant through values (..., n + 1) at
+    the second-kind points ``cos(pi j / n)``, j = 0..n (a discrete cosine transform)."""
+    n = values.shape[-1] - 1
+    ext = np.concatenate([values, values[..., -2:0:-1]], axis=-1)
+    c = np.fft.rfft(ext, axis=-1).real / n
+    c[..., 0] /= 2
+    c[..., n] /= 2
+    return np.asarray(c)
+
+
+def split_at(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+             points: list[NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                         NDArray[np.int64]]:
+    """The pieces (lo, hi, GC) with every point of ``points[i]`` strictly inside piece i as a
+    boundary (psi [rad])."""
+    out_lo, out_hi, out_g = [], [], []
+    for a, b, g, cut in zip(lo, hi, gci, points, strict=True):
+        inner = np.sort(cut[(cut > a + 1e-12) & (cut < b - 1e-12)])
+        edges = np.r_[a, inner, b]
+        out_lo.append(edges[:-1])
+        out_hi.append(edges[1:])
+        out_g.append(np.full(edges.size - 1, g))
+    if not out_lo:
+        return np.zeros(0), np.zeros(0), np.zeros(0, np.int64)
+    return np.concatenate(out_lo), np.concatenate(out_hi), np.concatenate(out_g).astype(np.int64)
+
+
+class _Counted:
+    def __init__(self, fun: Objective) -> None:
+        self.fun, self.count = fun, 0
+
+    def __call__(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        self.count += psi.size
+        out = np.asarray(self.fun(psi.ravel(), gci.ravel()), dtype=float).reshape(psi.shape)
+        if not np.isfinite(out).all():
+            raise InvalidArgumentError("objective", "non-finite values",
+                                       "finite values at every arm angle of the feasible set")
+        return out
+
+
+def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+             tol: float, resolution: float) -> tuple[list[Piece], float, int]:
+    """Pieces and their coefficients, each meeting the tolerance (or at MAX_DEPTH)."""
+    done: list[Piece] = []
+    scale = 0.0
+    unresolved = 0
+    depth = 0
+    # Pieces no wider than START_DEGREE Chebyshev spacings of ``resolution`` (the largest
+    # spacing, at the middle, is half-width * pi / n).
+    width = 2.0 * START_DEGREE * resolution / np.pi
+    lo, hi, gci = _chop(lo, hi, gci, width)
+    while lo.size:
+        n = START_DEGREE
+        x = np.cos(np.pi * np.arange(n + 1) / n)
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        vals = fun(mid[:, None] + half[:, None] * x, np.repeat(gci[:, None], n + 1, axis=1))
+        pending = np.arange(lo.size)
+        halve: list[int] = []
+        while pending.size:
+            scale = max(scale, float(np.abs(vals).max(initial=0.0)))
+            c = coefficients(vals)
+            tail = np.abs(c[:, -3:]).max(axis=1)
+            ok = tail <= tol * max(scale, 1e-300)
+            for row in np.flatnonzero(ok):
+                i = int(pending[row])
+                done.append((float(lo[i]), float(hi[i]), int(gci[i]), c[row]))
+            if n >= MAX_DEGREE:
+                for row in np.flatnonzero(~ok):
+                    i = int(pending[row])
+                    if depth >= MAX_DEPTH or hi[i] - lo[i] < 1e-9:
+                        done.append((float(lo[i]), float(hi[i]), int(gci[i]), c[row]))
+                        unresolved += 1
+                    else:
+                        halve.append(i)
+                break
+            pending, vals = pending[~ok], vals[~ok]
+            if not pending.size:
+                break
+            n *= 2  # the new points are the odd ones of the finer grid
+            x_new = np.cos(np.pi * np.arange(1, n, 2) / n)
+            new = fun(mid[pending, None] + half[pending, None] * x_new,
+                      np.repeat(gci[pending, None], x_new.size, axis=1))
+            full = np.empty((pending.size, n + 1))
+            full[:, 0::2], full[:, 1::2] = vals, new
+            vals = full
+        h = np.array(halve, dtype=np.int64)
+        m = 0.5 * (lo[h] + hi[h])
+        lo, hi, gci = np.r_[lo[h], m], np.r_[m, hi[h]], np.r_[gci[h], gci[h]]
+        depth += 1
+    return done, scale, unresolved
+
+
+def _chop(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+          width: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """The pieces cut into equal parts no wider than ``width``."""
+    parts = np.maximum(np.ceil((hi - lo) / width).astype(np.int64), 1)
+    row = np.repeat(np.arange(lo.size), parts)
+    k = np.arange(int(parts.sum())) - np.repeat(np.cumsum(parts) - parts, parts)
+    step = (hi - lo)[row] / parts[row]
+    a = lo[row] + k * step
+    b = np.where(k == parts[row] - 1, hi[row], a + step)
+    return a, b, gci[row]
+
+
+def _polish(fun: _Counted, a: NDArray[np.float64], b: NDArray[np.float64],
+            gci: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Batched golden-section minima of the objective on [a, b] (every bracket at once)."""
+    c = b - _INV_PHI * (b - a)
+    d = a + _INV_PHI * (b - a)
+    fc, fd = fun(c, gci), fun(d, gci)
+    for _ in range(POLISH_STEPS):
+        left = fc <= fd
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        d_new = np.where(left, c, a + _INV_PHI * (b - a))
+        c_new = np.where(left, b - _INV_PHI * (b - a), d)
+        f_known = np.where(left, fc, fd)
+        probe = np.where(left, c_new, d_new)
+        fp = fun(probe, gci)
+        fc, fd = np.where(left, fp, f_known), np.where(left, f_known, fp)
+        c, d = c_new, d_new
+    return np.where(fc <= fd, c, d), np.minimum(fc, fd)
+
+
+def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
+                       gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
+                       tol: float = TOL, resolution: float = RESOLUTION) -> ChebyshevResult:
+    """The global minimum of ``fun(psi, gc_index) -> values`` (batched) over the intervals
+    [lo, hi] (each of GC ``gci``), split at ``cuts[i]`` (module docstring); no first sample
+    is farther than ``resolution`` [rad] from the next.
+
+    Raises:
+        InvalidArgumentError: No intervals, a tolerance that is not positive, or an objective
+            that returns non-finite values.
+    """
+    if not lo.size:
+        raise InvalidArgumentError("intervals", "none", "at least one feasible interval")
+    if not (np.isfinite(tol) and tol > 0):
+        raise InvalidArgumentError("tol", tol, "a positive number")
+    counted = _Counted(fun)
+    p_lo, p_hi, p_g = split_at(lo, hi, gci, cuts or [np.zeros(0)] * lo.size)
+    wide = p_hi - p_lo > 0
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
+    done, _, unresolved = _resolve(counted, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution)
+    # Candidates: the ends of every piece (zero-width ones included) and the derivative's roots.
+    cand_x, cand_g, cand_est, cand_cell = [], [], [], []
+    errors, degrees = [0.0], [0]
+    for a, g in zip(p_lo[~wide], p_g[~wide], strict=True):
+        cand_x.append(np.array([a]))
+        cand_g.append(np.array([g]))
+        cand_est.append(np.array([np.inf]))
+        cand_cell.append(np.array([0.0]))
+    for a, b, g, c in done:
+        n = c.size - 1
+        errors.append(float(np.abs(c[-3:]).sum()))
+        degrees.append(n)
+        roots = cheb.chebroots(cheb.chebder(c)) if n >= 2 else np.zeros(0)
+        real = roots[np.abs(roots.imag) <= 1e-8].real
+        real = np.clip(real[np.abs(real) <= 1 + 1e-9], -1.0, 1.0)
+        t = np.r_[-1.0, 1.0, real]
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        cand_x.append(mid + half * t)
+        cand_g.append(np.full(t.size, g))
+        cand_est.append(np.asarray(cheb.chebval(t, c)))
+        cand_cell.append(np.r_[0.0, 0.0, np.full(real.size, half * np.pi / n)])
+    x, g = np.concatenate(cand_x), np.concatenate(cand_g).astype(np.int64)
+    est, cell = np.concatenate(cand_est), np.concatenate(cand_cell)
+    err = max(errors)
+    finite = np.isfinite(est)
+    keep = ~finite | (est <= (est[finite].min(initial=np.inf) + 2 * err + 1e-300))
+    x, g, cell = x[keep], g[keep], cell[keep]
+    value = counted(x, g)
+    interior = cell > 0
+    if interior.any():
+        # The polish stays inside the candidate's piece: clip its bracket to the piece.
+        bounds = np.array([_piece_of(xi, gi, done) for xi, gi in zip(x[interior], g[interior], strict=True)])
+        piece_lo, piece_hi = bounds[:, 0], bounds[:, 1]
+        a = np.maximum(x[interior] - cell[interior], piece_lo)
+        b = np.minimum(x[interior] + cell[interior], piece_hi)
+        px, pf = _polish(counted, a, b, g[interior])
+        better = pf < value[interior]
+        xi, vi = x[interior], value[interior]
+        xi[better], vi[better] = px[better], pf[better]
+        x[interior], value[interior] = xi, vi
+    w = int(np.argmin(value))
+    piece = _piece_of(float(x[w]), int(g[w]), done) if done else (float(x[w]), float(x[w]))
+    return ChebyshevResult(float(x[w]), int(g[w]), float(value[w]), piece, max(degrees), err, len(done),
+                           counted.count, unresolved, (x, g, value))
+
+
+def _piece_of(x: float, g: int, done: list[Piece]) -> tuple[float, float]:
+    """The piece of GC g that contains x (x itself where none does: a zero-width piece)."""
+    for a, b, gg, _ in done:
+        if gg == g and a - 1e-15 <= x <= b + 1e-15:
+            return a, b
+    return x, x

@@ -1,0 +1,169 @@
+"""The Chebyshev 1-D global search (armangle.chebyshev), against dense evaluation.
+
+Tolerances: a dense grid at 1e-5 rad overestimates a smooth minimum by at most
+max|f''| h^2 / 8 (~1e-10 here), so the search, which polishes on the objective itself, must
+be at or below the dense minimum plus 1e-12.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.polynomial import chebyshev as cheb
+
+import armangle
+from armangle import presets
+from armangle.arm_plane import arm_plane
+from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients
+from armangle.disturbance import DEFAULT_STEPS, ArmAngleObjective
+
+
+def test_coefficients_are_the_interpolant():
+    rng = np.random.default_rng(0)
+    for n in (2, 8, 33, 128):
+        c = rng.normal(size=n + 1)
+        x = np.cos(np.pi * np.arange(n + 1) / n)
+        np.testing.assert_allclose(coefficients(cheb.chebval(x, c)), c, atol=1e-13)
+
+
+def _dense_min(f, lo, hi, g):
+    grids = [np.arange(a, b, 1e-5) for a, b in zip(lo, hi, strict=True)]
+    return min(f(p, np.full(p.size, k)).min() for p, k in zip(grids, g, strict=True))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(st.floats(-3.0, 3.0), st.floats(0.1, 0.5), st.floats(0.35, 0.8), st.integers(0, 7))
+def test_a_narrow_minimum_is_found_every_time(center, width_deg, depth, gc):
+    """A Gaussian dip of standard deviation 0.1-0.5 deg at a random arm angle on a smooth
+    background (deeper than the background's range 0.3, so the dip holds the minimum), with
+    the first samples at most 0.1 deg apart: found, to the dense minimum."""
+    w = np.radians(width_deg)
+
+    def f(psi, g):
+        return 1.0 + 0.3 * np.sin(psi + 0.2 * g) ** 2 - depth * np.exp(-(((psi - center) / w) ** 2))
+
+    lo, hi, g = np.array([-np.pi, center - 0.4]), np.array([center - 0.5, np.pi]), np.array([gc, gc])
+    res = chebyshev_minimize(f, lo, hi, g, resolution=np.radians(0.1))
+    assert res.value <= _dense_min(f, lo, hi, g) + 1e-12
+    assert abs(res.arm_angle - center) < 3 * w  # the dip, not the background
+    assert res.unresolved == 0 and res.degree >= START_DEGREE
+
+
+def test_error_estimate_and_degree_of_a_smooth_objective():
+    def f(psi, g):
+        return np.cos(3 * psi) + 0.1 * psi**2
+
+    res = chebyshev_minimize(f, np.array([-2.0]), np.array([2.5]), np.array([0]))
+    assert res.unresolved == 0 and res.error < 1e-12
+    assert res.value <= _dense_min(f, [-2.0], [2.5], [0]) + 1e-12
+
+
+def test_a_jump_is_reported_unresolved_and_still_minimized():
+    def f(psi, g):
+        return np.where(psi < 0.3, 1.0, 0.5) + 0.01 * psi**2
+
+    res = chebyshev_minimize(f, np.array([-1.0]), np.array([1.0]), np.array([0]))
+    assert res.unresolved >= 1
+    assert res.value <= _dense_min(f, [-1.0], [1.0], [0]) + 1e-12
+
+
+def test_cuts_split_the_pieces_at_a_kink():
+    """|psi - 0.4| has a kink that no polynomial resolves; cut there, both pieces are smooth."""
+    def f(psi, g):
+        return np.abs(psi - 0.4) + 0.2 * np.sin(psi)
+
+    res = chebyshev_minimize(f, np.array([-1.0]), np.array([1.5]), np.array([0]), cuts=[np.array([0.4])])
+    assert res.unresolved == 0 and res.pieces >= 2
+    assert res.value <= _dense_min(f, [-1.0], [1.5], [0]) + 1e-12
+
+
+def test_disturbance_objective_agrees_with_solve():
+    """The paper's example: the Chebyshev minimum of |delta_q|^2 over every feasible interval
+    equals solve()'s (bracketing grid and root refinement) to 1e-12 in |delta_q|^2, and is no
+    worse than 0.1 deg samples of the full objective."""
+    robot = presets.zhou2015_space()
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    sol = armangle.solve(robot, pose, q0)
+    ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q0)
+    lo, hi, g = [], [], []
+    for gc, s in sol.feasible.items():
+        for a, b in s:
+            lo.append(a)
+            hi.append(b)
+            g.append(armangle.gc_index(gc))
+    lo_a, hi_a, g_a = np.array(lo), np.array(hi), np.array(g)
+
+    def f(psi, gci):
+        return ev(psi, gci, DEFAULT_STEPS, False)[0]
+
+    res = chebyshev_minimize(f, lo_a, hi_a, g_a)
+    assert res.value <= sol.objective ** 2 + 1e-12
+    assert res.value >= sol.objective ** 2 - 1e-12
+    grid = [np.linspace(a, b, max(int((b - a) / np.radians(0.1)), 2)) for a, b in zip(lo, hi, strict=True)]
+    dense = min(f(p, np.full(p.size, k)).min() for p, k in zip(grid, g, strict=True))
+    assert res.value <= dense + 1e-15
+
+
+def test_bad_arguments():
+    def f(psi, g):
+        return psi**2
+
+    with pytest.raises(armangle.InvalidArgumentError, match="intervals"):
+        chebyshev_minimize(f, np.zeros(0), np.zeros(0), np.zeros(0, np.int64))
+    with pytest.raises(armangle.InvalidArgumentError, match="tol"):
+        chebyshev_minimize(f, np.array([0.0]), np.array([1.0]), np.array([0]), tol=0.0)
+    with pytest.raises(armangle.InvalidArgumentError, match="resolution"):
+        chebyshev_minimize(f, np.array([0.0]), np.array([1.0]), np.array([0]), resolution=-1.0)
+    with pytest.raises(armangle.InvalidArgumentError, match="finite"):
+        chebyshev_minimize(lambda p, g: np.full(p.shape, np.nan), np.array([0.0]), np.array([1.0]),
+                           np.array([0]))
+
+
+def test_solve_with_the_chebyshev_search_equals_the_grid_search():
+    robot = presets.zhou2015_space()
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    grid = armangle.solve(robot, pose, q0)
+    cheb_sol = armangle.solve(robot, pose, q0, search="chebyshev")
+    assert cheb_sol.objective <= grid.objective + 1e-12
+    assert cheb_sol.gc == grid.gc and abs(cheb_sol.arm_angle - grid.arm_angle) < 1e-6
+    assert cheb_sol.stats.degree >= START_DEGREE and cheb_sol.stats.unresolved == 0
+    assert cheb_sol.stats.interpolation_error < 1e-12
+    np.testing.assert_allclose(armangle.fk(robot.arm, cheb_sol.q), pose, atol=1e-10)
+
+
+@settings(max_examples=12, deadline=None, derandomize=True)
+@given(st.floats(0.0, 1.0), st.floats(0.1, 0.5))
+def test_a_custom_objective_with_a_narrow_minimum(share, width_deg):
+    """A joint-space objective with a dip of 0.1-0.5 deg (standard deviation, in joint 1) at a
+    joint-1 value some arm angle of the feasible set reaches: solve finds it, to the minimum of
+    a 1e-4 rad dense sampling of psi over all 8 GCs (which overestimates it by up to
+    f'' h^2 / 8 ~ 1e-4 here)."""
+    robot = presets.zhou2015_space()
+    arm, pose = robot.arm, presets.zhou2015_target()
+    psi = np.arange(-np.pi, np.pi, 1e-4)
+    sol = armangle.ik_all(arm, pose, psi)
+    q1 = sol.q[..., 0][sol.within_limits]
+    target = float(np.quantile(q1, share))
+    w = np.radians(width_deg)
+
+    def dip(q):
+        return 1.0 - 0.5 * np.exp(-(((q[:, 0] - target) / w) ** 2)) + 0.01 * (q**2).sum(axis=1)
+
+    res = armangle.solve(arm, pose, objective=dip, resolution=np.radians(0.1))
+    q_all = sol.q[sol.within_limits]
+    assert res.objective <= dip(q_all).min() + 1e-12
+    assert abs(res.q[0] - target) < 3 * w
+    assert res.objective_name == "dip"
+
+
+def test_solve_search_arguments():
+    robot = presets.zhou2015_space()
+    pose = presets.zhou2015_target()
+    with pytest.raises(armangle.InvalidArgumentError, match="search"):
+        armangle.solve(robot, pose, search="random")
+    with pytest.raises(armangle.InvalidArgumentError, match="returned"):
+        armangle.solve(robot.arm, pose, objective=lambda q: np.zeros(2))
+    with pytest.raises(armangle.InvalidArgumentError, match="resolution"):
+        armangle.solve(robot, pose, search="chebyshev", resolution=0.0)
