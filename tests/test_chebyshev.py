@@ -167,3 +167,26 @@ def test_solve_search_arguments():
         armangle.solve(robot.arm, pose, objective=lambda q: np.zeros(2))
     with pytest.raises(armangle.InvalidArgumentError, match="resolution"):
         armangle.solve(robot, pose, search="chebyshev", resolution=0.0)
+
+
+def test_a_casadi_objective_equals_the_same_python_one():
+    """Manipulability-free example: the squared joint change from q_start weighted per joint,
+    as a CasADi Function of (q_start, q), as one of q alone, and as a numpy callable: the same
+    optimum to 1e-12."""
+    import casadi as ca
+
+    robot = presets.zhou2015_space()
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    w = np.arange(1.0, 8.0)
+    qs, q = ca.SX.sym("q_start", 7), ca.SX.sym("q", 7)
+    two = ca.Function("weighted_change", [qs, q], [ca.sum1(w * (q - qs) ** 2)])
+    one = ca.Function("weighted_change_fixed", [q], [ca.sum1(w * (q - q0) ** 2)])
+    a = armangle.solve(robot, pose, q0, objective=two)
+    b = armangle.solve(robot, pose, q0, objective=one)
+    c = armangle.solve(robot, pose, q0, objective=lambda qq: ((qq - q0) ** 2 * w).sum(axis=1))
+    assert a.objective == pytest.approx(c.objective, abs=1e-12)
+    assert b.objective == pytest.approx(c.objective, abs=1e-12)
+    assert a.objective_name == "weighted_change"
+    bad = ca.Function("vector", [q], [q])
+    with pytest.raises(armangle.InvalidArgumentError, match="scalar output"):
+        armangle.solve(robot, pose, q0, objective=bad)

@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, TypeAlias
 
+import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -48,6 +49,7 @@ __all__ = [
     "OBJECTIVES",
     "SEARCHES",
     "ArmAngleSolution",
+    "joint_objective",
     "SolveStats",
     "attitude_feasible_arm_angles",
     "solve",
@@ -59,7 +61,37 @@ OBJECTIVES = ("disturbance", "joint_limits")
 #: The 1-D searches: bracketing on a grid with root refinement (:mod:`armangle.search`), or
 #: adaptive Chebyshev interpolation with its error estimate (:mod:`armangle.chebyshev`).
 SEARCHES = ("grid", "chebyshev")
-JointObjective = Callable[[NDArray[np.float64]], object]
+JointObjective: TypeAlias = "Callable[[NDArray[np.float64]], object] | ca.Function"
+
+
+def joint_objective(fun: JointObjective,
+                    q_start: NDArray[np.float64]) -> Callable[[NDArray[np.float64]], object]:
+    """A user's objective as a callable on joint batches (N, 7) -> (N,): a Python callable as
+    it is; a CasADi Function of q (7) or of (q_start, q) (7, 7) with one scalar output, mapped
+    over the batch (one call per batch; maps of each size are cached on the wrapper).
+
+    Raises:
+        InvalidArgumentError: A Function with other inputs or outputs.
+    """
+    if not isinstance(fun, ca.Function):
+        return fun
+    shapes = [fun.size_in(i) for i in range(fun.n_in())]
+    if fun.n_out() != 1 or fun.size_out(0) != (1, 1) or shapes not in ([(7, 1)], [(7, 1), (7, 1)]):
+        raise InvalidArgumentError("objective", fun.name(), "a CasADi Function of q (7) or of "
+                                   "(q_start, q) (7, 7) with one scalar output")
+    maps: dict[int, ca.Function] = {}
+    start = np.asarray(q_start, dtype=float).reshape(7, 1)
+
+    def call(q: NDArray[np.float64]) -> NDArray[np.float64]:
+        n = len(q)
+        mapped = maps.get(n)
+        if mapped is None:
+            mapped = maps[n] = fun.map(n)
+        args = [q.T] if len(shapes) == 1 else [np.repeat(start, n, axis=1), q.T]
+        return np.asarray(mapped(*args)).ravel()
+
+    call.__name__ = fun.name()
+    return call
 
 
 class SolveStats(NamedTuple):
@@ -207,8 +239,8 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
             hi.append(b)
             g.append(k)
             cuts.append(sing[np.isfinite(sing)])
-    if callable(objective):
-        user = objective
+    if callable(objective) or isinstance(objective, ca.Function):
+        user = joint_objective(objective, prob.q_start)
 
         def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
             q, _ = joints_at(prob.arm, prob.plane, np.zeros(psi.size, np.int64), psi, gci, prob.limits)
@@ -226,7 +258,7 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
             return np.asarray(ev(psi, gci, n_steps, False)[0])
     res = chebyshev_minimize(fun, np.array(lo), np.array(hi), np.array(g, dtype=np.int64), cuts,
                              resolution=resolution)
-    value = res.value if callable(objective) else float(np.sqrt(max(res.value, 0.0)))
+    value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))
     end = res.arm_angle in res.piece
     best = [IntervalBest(GCS[res.gc_index], res.piece, res.arm_angle, value, bool(end))]
     stats = SolveStats(0, 0, 0, res.evaluations, prob.time_feasible, 0.0, 0.0, res.degree, res.error,
@@ -257,9 +289,10 @@ def solve(
             :class:`~armangle.robots.SRSArm` ("joint_limits" only).
         pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Joints at the start of the motion [rad], shape (7,); mid-range by default.
-        objective: "disturbance" or "joint_limits" (module docstring), or a callable on joint
-            batches (N, 7) [rad] -> (N,) to minimize over the exact feasible sets (searched
-            with ``search="chebyshev"``).
+        objective: "disturbance" or "joint_limits" (module docstring), or a user's objective
+            to minimize over the exact feasible sets (searched with ``search="chebyshev"``): a
+            callable on joint batches (N, 7) [rad] -> (N,), or a CasADi Function of q or of
+            (q_start, q) with one scalar output (:func:`joint_objective`).
         search: "grid" (bracketing at ``grid_step`` and root refinement) or "chebyshev"
             (:mod:`armangle.chebyshev`: interpolants to a stated tolerance, every critical
             point; ``stats.degree`` and ``stats.interpolation_error`` report them).
@@ -286,12 +319,16 @@ def solve(
             reachable |delta_q|).
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
     """
-    if not callable(objective) and objective not in OBJECTIVES:
+    if isinstance(objective, str) and objective not in OBJECTIVES:
         raise InvalidArgumentError("objective", objective,
                                    f"one of {OBJECTIVES} or a callable (N, 7) -> (N,)")
     if search not in SEARCHES:
         raise InvalidArgumentError("search", search, f"one of {SEARCHES}")
-    search = "chebyshev" if callable(objective) else search
+    if not isinstance(objective, str):
+        if not (callable(objective) or isinstance(objective, ca.Function)):
+            raise InvalidArgumentError("objective", objective,
+                                       f"one of {OBJECTIVES}, a callable (N, 7) -> (N,) or a CasADi Function")
+        search = "chebyshev"
     grid_step, xtol = check_positive(grid_step, "grid_step"), check_positive(xtol, "xtol")
     n_steps = check_steps(n_steps)
     if attitude_bound is not None:
@@ -332,6 +369,7 @@ def solve(
     if cheb is not None:
         stats = stats._replace(evaluations=cheb.evaluations, degree=cheb.degree,
                                interpolation_error=cheb.interpolation_error, unresolved=cheb.unresolved)
-    name = objective if isinstance(objective, str) else getattr(objective, "__name__", "custom")
+    name = (objective if isinstance(objective, str) else objective.name()
+            if isinstance(objective, ca.Function) else getattr(objective, "__name__", "custom"))
     return ArmAngleSolution(win.arm_angle, win.gc, q, win.objective, name, prob.feasible, searched,
                             tuple(cands), stats)
