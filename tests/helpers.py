@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+import armangle
 from armangle import SRSArm
 
 #: FK(IK(T)) agreement on pose entries [m or 1]: closed-form IK is exact up to
@@ -34,3 +35,23 @@ def assert_poses_close(a: NDArray[np.float64], b: NDArray[np.float64], tol: floa
     """Max-norm agreement of (batches of) 4x4 poses."""
     err = np.abs(np.asarray(a) - np.asarray(b)).max()
     assert err <= tol, f"poses differ by {err:.3g} > {tol:.0e}"
+
+
+def line_path(arm, q, delta, n):
+    """n poses on the straight line from FK(q) moved by ``delta`` [m] (orientation kept)."""
+    t0 = armangle.fk(arm, q)
+    t1 = t0.copy()
+    t1[:3, 3] += delta
+    return armangle.interpolate_poses(t0, t1, n)
+
+
+def check_joint_path(arm, q0, q, poses, step, tol=POSE_TOL):
+    """A returned joint path: every step within the bound joint by joint with no tolerance
+    (the planners verify on the computed joints), FK reaching each pose, joints within the
+    limits (to the IK's limit tolerance, 1e-10)."""
+    n = q.shape[0]
+    steps = np.abs(np.diff(np.vstack([q0, q]), axis=0))
+    assert (steps <= step).all()
+    assert np.abs(armangle.fk(arm, q) - poses[:n]).max() < tol
+    assert arm.within_limits(q, tol=1e-10).all()
+    return steps

@@ -23,7 +23,7 @@ from armangle.kinematics import ik_all
 from armangle.path_costs import LimitCost
 from armangle.path_graph import best_per_target, step_pairs
 
-from .helpers import POSE_TOL
+from .helpers import check_joint_path, line_path
 
 Q_START = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
 #: Examples of the witness property (each plans a path of up to 11 poses, 0.01-1 s).
@@ -35,19 +35,12 @@ def iiwa():
     return presets.iiwa14()
 
 
-def _line(arm, q, delta, n):
-    t0 = armangle.fk(arm, q)
-    t1 = t0.copy()
-    t1[:3, 3] += delta
-    return armangle.interpolate_poses(t0, t1, n)
+_line = line_path
 
 
 def _check(arm, plan, q0, poses, step):
+    check_joint_path(arm, q0, plan.q, poses, step)
     n = plan.q.shape[0]
-    steps = np.abs(np.diff(np.vstack([q0, plan.q]), axis=0))
-    assert (steps <= step).all()  # exactly, on the returned joints
-    assert np.abs(armangle.fk(arm, plan.q) - poses[:n]).max() < POSE_TOL
-    assert arm.within_limits(plan.q, tol=1e-10).all()
     # The reported arm angles and GCs give the returned joints back (away from singular
     # points, where the split is the planner's choice).
     for k in range(n):

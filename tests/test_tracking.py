@@ -18,7 +18,7 @@ from armangle import presets
 from armangle.kinematics import ik_all
 from armangle.tracking import interpolate_poses, track
 
-from .helpers import POSE_TOL
+from .helpers import check_joint_path, line_path
 
 IIWA_URDF = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
 Q_START = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
@@ -29,21 +29,13 @@ def iiwa():
     return presets.iiwa14()
 
 
-def _line(arm, q, delta, n):
-    t0 = armangle.fk(arm, q)
-    t1 = t0.copy()
-    t1[:3, 3] += delta
-    return interpolate_poses(t0, t1, n)
+_line = line_path
 
 
 def _check(arm, res, q0, path, step):
     """The walk's joints reach their poses, within limits, and every step within the bound."""
-    n = res.q.shape[0]
-    steps = np.abs(np.diff(np.vstack([q0, res.q]), axis=0))
-    assert (steps <= step).all()  # exactly: the tracker verifies on the computed joints
+    steps = check_joint_path(arm, q0, res.q, path, step)
     np.testing.assert_array_equal(steps, res.steps)
-    assert np.abs(armangle.fk(arm, res.q) - path[:n]).max() < POSE_TOL
-    assert arm.within_limits(res.q, tol=1e-10).all()
     signs = np.sign(arm.dh_from_joints(res.q)[:, [1, 3, 5]])
     # Each reported GC is the sign pattern of its joints (where no joint is exactly 0).
     assert ((signs == res.gc) | (signs == 0)).all()

@@ -55,8 +55,8 @@ from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_joints, check_pose
 
 __all__ = [
-    "RESCUE_PER_STATE", "RESCUE_STATES", "PathBreak", "PathPlan", "band_at", "check_step", "path_break",
-    "plan_path", "verify_path",
+    "RESCUE_PER_STATE", "RESCUE_STATES", "PathBreak", "PathPlan", "band_at", "check_path", "check_step",
+    "path_break", "plan_path", "verify_path",
 ]
 
 #: Reached states whose exact admissible sets are computed where the sampled graph breaks.
@@ -143,6 +143,18 @@ def check_step(max_step: ArrayLike, name: str = "max_step") -> NDArray[np.float6
     if not (np.isfinite(step) & (step > 0)).all():
         raise InvalidArgumentError(name, max_step, expected)
     return step
+
+
+def check_path(poses: ArrayLike, q_start: ArrayLike, max_step: ArrayLike
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A path's poses (N, 4, 4), start joints (7,) and per-joint step bound (7,), checked."""
+    p = check_pose(poses, "poses")
+    if p.ndim != 3 or p.shape[0] < 1:
+        raise ShapeError("poses", p.shape, "(N, 4, 4) with N >= 1")
+    q0 = check_joints(q_start, "q_start")
+    if q0.shape != (7,):
+        raise ShapeError("q_start", q0.shape, "(7,)")
+    return p, q0, check_step(max_step)
 
 
 def _take(aux: NDArray[np.float64] | None, idx: NDArray[np.int64]) -> NDArray[np.float64] | None:
@@ -319,13 +331,7 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, bounds, costs, joints.
     """
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
-    p = check_pose(poses, "poses")
-    if p.ndim != 3 or p.shape[0] < 1:
-        raise ShapeError("poses", p.shape, "(N, 4, 4) with N >= 1")
-    q0 = check_joints(q_start, "q_start")
-    if q0.shape != (7,):
-        raise ShapeError("q_start", q0.shape, "(7,)")
-    step = check_step(max_step)
+    p, q0, step = check_path(poses, q_start, max_step)
     if not (np.isfinite(resolution) and 0 < resolution <= 0.5):
         raise InvalidArgumentError("resolution", resolution, "a psi spacing in (0, 0.5] rad")
     jres = 0.25 * float(step.min()) if joint_resolution is None else float(joint_resolution)

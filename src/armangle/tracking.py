@@ -41,9 +41,9 @@ from .exceptions import InvalidArgumentError, ShapeError
 from .kernels.track import walk_nearest
 from .path_costs import LengthCost, PathCost, path_cost
 from .path_local import greedy_step
-from .paths import PathBreak, check_step, path_break, plan_path, verify_path
+from .paths import PathBreak, check_path, path_break, plan_path, verify_path
 from .robots import JointLimits, SpaceRobot, SRSArm
-from .validation import check_joints, check_pose, rotation_from_matrix
+from .validation import check_pose, rotation_from_matrix
 
 __all__ = ["LOOKAHEAD_RESOLUTION", "MAX_STEP", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
 
@@ -158,13 +158,7 @@ def track(
         A :class:`TrackResult`; where the walk cannot continue, ``stop`` says where, why,
         and what bound would let it continue.
     """
-    p = check_pose(poses, "poses")
-    if p.ndim != 3 or p.shape[0] < 1:
-        raise ShapeError("poses", p.shape, "(N, 4, 4) with N >= 1")
-    q0 = check_joints(q_start, "q_start")
-    if q0.shape != (7,):
-        raise ShapeError("q_start", q0.shape, "(7,)")
-    step = check_step(max_step)
+    p, q0, step = check_path(poses, q_start, max_step)
     if int(lookahead) != lookahead or lookahead < 0:
         raise InvalidArgumentError("lookahead", lookahead, "a non-negative integer number of poses")
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
