@@ -308,6 +308,29 @@ def _count(low: int) -> Callable[[str], int]:
     return parse
 
 
+def _cmd_map(args: argparse.Namespace) -> int:
+    from . import maps
+
+    if args.map_command == "capability":
+        run = maps.capability_map(MODELS[args.model](), args.out, resolution=args.resolution,
+                                  n_orientations=args.orientations, scheduler=args.scheduler,
+                                  workers=args.workers, dashboard=args.dashboard, progress=not args.quiet)
+        print(f"{run.path}: {run.blocks} blocks, {len(run.computed)} computed now "
+              f"({run.evaluations} position-orientation pairs)")
+        return 0
+    from .plots.maps import plot_slice
+
+    axis, _, value = args.slice.partition("=")
+    try:
+        coordinate = float(value)
+    except ValueError:
+        raise InvalidArgumentError("--slice", args.slice, "AXIS=VALUE, e.g. z=0.4 [m]") from None
+    fig = plot_slice(args.store, axis, coordinate, args.field)
+    fig.savefig(args.out, dpi=100)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armangle`` command."""
     parser = argparse.ArgumentParser(prog="armangle", description=__doc__.splitlines()[0])
@@ -349,6 +372,25 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--results", help="benchmark JSON (default benchmark.json where armangle bench writes: "
                                       "benchmarks/results/ in a checkout, else ./armangle-bench/)")
     pf.set_defaults(func=_cmd_figures)
+    pm = sub.add_parser("map", help="workspace capability maps on dask (armangle.maps)")
+    msub = pm.add_subparsers(dest="map_command", required=True)
+    mc = msub.add_parser("capability", help="compute (or resume) a capability map into a zarr store")
+    mc.add_argument("--model", choices=sorted(MODELS), default="iiwa14")
+    mc.add_argument("--resolution", type=float, default=0.05, help="position grid spacing [m]")
+    mc.add_argument("--orientations", type=_count(1), default=64, help="orientations per position")
+    mc.add_argument("--out", required=True, help="zarr store (resumed when it holds this map)")
+    mc.add_argument("--scheduler", help="tcp://HOST:PORT of a dask scheduler, or serial (default: an "
+                                        "embedded LocalCluster on 127.0.0.1, one worker per core)")
+    mc.add_argument("--workers", type=_count(1), help="worker processes of the embedded cluster")
+    mc.add_argument("--dashboard", action="store_true", help="serve the dashboard (127.0.0.1)")
+    mc.add_argument("--quiet", action="store_true", help="no progress bar")
+    mp = msub.add_parser("plot", help="a slice of a map as a PNG")
+    mp.add_argument("store", help="zarr store of a map")
+    mp.add_argument("--slice", required=True, help="AXIS=VALUE, e.g. z=0.4 [m]")
+    mp.add_argument("--field", default="reachability",
+                    help="reachability, mean_measure, max_measure or families_mean")
+    mp.add_argument("--out", required=True, help="PNG path")
+    pm.set_defaults(func=_cmd_map)
     return parser
 
 

@@ -1,0 +1,173 @@
+"""Capability maps on dask.distributed (armangle.maps): values against per-pose feasible sets,
+the distributed map against the serial one, a killed run resumed, a killed worker survived,
+bad arguments. Every cluster here is a LocalCluster on 127.0.0.1 started by the test (or by
+``capability_map`` itself) and closed afterwards."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import GCS, maps, presets
+
+ARM = presets.iiwa14()
+SMALL = {"resolution": 0.3, "n_orientations": 8, "block": 16}
+
+
+def test_orientations_are_rotations_spread_over_so3():
+    r = maps.orientations(256)
+    np.testing.assert_allclose(r @ np.swapaxes(r, -1, -2), np.broadcast_to(np.eye(3), r.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(r), 1.0, atol=1e-12)
+    # Uniform on SO(3): E[R] = 0 (a set of 256 random rotations has |mean| ~ 1/sqrt(256 * 3) ~ 0.04).
+    assert np.abs(r.mean(axis=0)).max() < 0.03
+    # No two orientations coincide: the least angle between any pair is well above 0.
+    rel = np.einsum("aji,bjk->abik", r, r)
+    ang = np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1) / 2, -1, 1))
+    assert ang[~np.eye(256, dtype=bool)].min() > 0.05
+
+
+def test_block_values_match_the_per_pose_sets():
+    rng = np.random.default_rng(4)
+    positions = rng.uniform(-0.6, 0.6, (12, 3)) + np.array([0.0, 0.0, 0.36])
+    rot = maps.orientations(5)
+    v = maps.block_values(ARM, positions, rot)
+    for i in range(12):
+        for j in range(5):
+            pose = np.eye(4)
+            pose[:3, :3], pose[:3, 3] = rot[j], positions[i]
+            try:
+                sets = armangle.feasible_arm_angles_all(ARM, pose)
+            except armangle.UnreachablePoseError:
+                assert v["families"][i, j] == 0 and v["measure"][i, j] == 0
+                continue
+            bits = sum(1 << g for g, gc in enumerate(GCS) if not sets[gc].is_empty)
+            assert v["families"][i, j] == bits
+            assert v["measure"][i, j] == pytest.approx(sum(s.measure for s in sets.values()), abs=1e-6)
+            arcs = [b - a if b >= a else b - a + 2 * np.pi for s in sets.values() for a, b in s.arcs()]
+            assert v["largest"][i, j] == pytest.approx(max(arcs, default=0.0), abs=1e-6)
+        assert v["reachability"][i] == pytest.approx(np.mean(v["families"][i] > 0))
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    path = tmp_path_factory.mktemp("maps") / "serial.zarr"
+    run = maps.capability_map(ARM, path, scheduler="serial", **SMALL)
+    assert run.computed == tuple(range(run.blocks)) and run.blocks > 10
+    return maps.open_map(path)
+
+
+def _equal(a, b):
+    for name in ("families", "measure", "largest", "reachability", "mean_measure", "max_measure",
+                 "families_mean"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
+def test_distributed_map_equals_the_serial_one(serial, tmp_path):
+    run = maps.capability_map(ARM, tmp_path / "d.zarr", workers=2, **SMALL)
+    assert len(run.computed) == run.blocks
+    out = maps.open_map(tmp_path / "d.zarr")
+    assert out.attrs["complete"] and out["measure"].attrs["units"] == "rad" and out["x"].attrs["units"] == "m"
+    _equal(out, serial)
+    assert 0 < float(serial["reachability"].max()) <= 1.0
+
+
+def _done(path):
+    import zarr
+
+    return np.asarray(zarr.open_group(str(path), mode="r")["done"][:])
+
+
+def test_a_killed_run_resumes_without_recomputing(serial, tmp_path):
+    path = tmp_path / "k.zarr"
+    code = ("import armangle.maps as m, armangle.presets as p; "
+            f"m.capability_map(p.iiwa14(), {str(path)!r}, scheduler='serial', "
+            f"resolution={SMALL['resolution']}, n_orientations={SMALL['n_orientations']}, "
+            f"block={SMALL['block']})")
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            time.sleep(0.05)
+            if (path / "done").exists() and _done(path).sum() >= 3:
+                break
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    before = _done(path)
+    assert 3 <= before.sum() < before.size  # killed midway
+    run = maps.capability_map(ARM, path, scheduler="serial", **SMALL)
+    assert set(run.computed) == set(np.flatnonzero(~before).tolist())  # only the unfinished blocks
+    _equal(maps.open_map(path), serial)
+
+
+def test_a_killed_worker_does_not_change_the_map(tmp_path):
+    """One of two worker processes is killed (SIGKILL) while blocks are pending; its nanny
+    restarts it, dask retries its task, and the map equals the serial one."""
+    from distributed import Client, LocalCluster
+
+    params = {"resolution": 0.15, "n_orientations": 32, "block": 16}
+    maps.capability_map(ARM, tmp_path / "s.zarr", scheduler="serial", **params)
+    killed_at = []
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        path = tmp_path / "w.zarr"
+
+        def kill_one() -> None:
+            for _ in range(2000):
+                time.sleep(0.01)
+                try:
+                    done = int(_done(path).sum())
+                    if done >= 2:
+                        break
+                except Exception:  # the store is being created
+                    continue
+            killed_at.append(done)
+            os.kill(pids[0], signal.SIGKILL)
+
+        killer = threading.Thread(target=kill_one)
+        killer.start()
+        run = maps.capability_map(ARM, path, scheduler=cluster.scheduler_address, **params)
+        killer.join()
+        assert len(run.computed) == run.blocks
+        assert killed_at and killed_at[0] < run.blocks  # the worker died mid-run
+    _equal(maps.open_map(path), maps.open_map(tmp_path / "s.zarr"))
+
+
+def test_bad_arguments(tmp_path):
+    with pytest.raises(armangle.InvalidArgumentError, match="resolution"):
+        maps.capability_map(ARM, tmp_path / "a.zarr", resolution=0.0, scheduler="serial")
+    with pytest.raises(armangle.InvalidArgumentError, match="bounds"):
+        maps.capability_map(ARM, tmp_path / "a.zarr", bounds=[[0, 0], [0, 1], [0, 1]], scheduler="serial")
+    with pytest.raises(armangle.InvalidArgumentError, match="orientations"):
+        maps.capability_map(ARM, tmp_path / "a.zarr", n_orientations=0, scheduler="serial")
+    with pytest.raises(armangle.InvalidArgumentError, match="scheduler"):
+        maps.capability_map(ARM, tmp_path / "b.zarr", scheduler="tcp://127.0.0.1:9", **SMALL)
+    maps.capability_map(ARM, tmp_path / "c.zarr", scheduler="serial", resolution=0.5, n_orientations=2)
+    with pytest.raises(armangle.ArmAngleError, match="different map"):
+        maps.capability_map(ARM, tmp_path / "c.zarr", scheduler="serial", resolution=0.4, n_orientations=2)
+
+
+def test_command_line_map_and_plot(tmp_path):
+    from armangle import cli
+
+    store, png = tmp_path / "cli.zarr", tmp_path / "slice.png"
+    assert cli.main(["map", "capability", "--model", "iiwa14", "--resolution", "0.3", "--orientations", "4",
+                     "--out", str(store), "--scheduler", "serial", "--quiet"]) == 0
+    assert cli.main(["map", "plot", str(store), "--slice", "z=0.36", "--out", str(png)]) == 0
+    import matplotlib.image
+
+    img = matplotlib.image.imread(png)
+    assert img.shape[0] > 300 and np.unique(img.reshape(-1, img.shape[-1]), axis=0).shape[0] > 20
+    assert cli.main(["map", "plot", str(store), "--slice", "w=1", "--out", str(png)]) == 2  # a clear error
