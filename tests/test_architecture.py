@@ -34,7 +34,7 @@ LAYERS = [
     "plots.profile_types", "plots.maps", "plots.regenerate",
     "plots",
     "bench.kinematics", "bench.hot_path", "bench.dynamics", "bench.paper_disturbance", "bench.peers",
-    "bench.analytic_peers", "bench.paths",
+    "bench.analytic_peers", "bench.paths", "bench.maps",
     "bench.solve_costs",
     "bench.run",
     "bench",

@@ -171,3 +171,27 @@ def test_command_line_map_and_plot(tmp_path):
     img = matplotlib.image.imread(png)
     assert img.shape[0] > 300 and np.unique(img.reshape(-1, img.shape[-1]), axis=0).shape[0] > 20
     assert cli.main(["map", "plot", str(store), "--slice", "w=1", "--out", str(png)]) == 2  # a clear error
+
+
+def test_disturbance_map_serial_distributed_and_per_target(tmp_path):
+    """The base-disturbance map of the paper's space robot: distributed equals serial, and
+    each stored value is armangle.solve's for that target (NaN where no GC is feasible)."""
+    robot, q0 = presets.zhou2015_space(), presets.zhou2015_q_start()
+    params = {"resolution": 1.0, "n_orientations": 2, "block": 4, "bound": 0.05}
+    maps.disturbance_map(robot, tmp_path / "s.zarr", q0, scheduler="serial", **params)
+    maps.disturbance_map(robot, tmp_path / "d.zarr", q0, workers=2, **params)
+    s, d = maps.open_map(tmp_path / "s.zarr"), maps.open_map(tmp_path / "d.zarr")
+    for name in ("delta_q", "gc", "arm_angle", "attitude_measure", "min_delta_q", "solved_share"):
+        np.testing.assert_array_equal(s[name].values, d[name].values)
+    rot = maps.orientations(2)
+    solved = np.argwhere(np.isfinite(s["delta_q"].values))
+    assert len(solved) >= 3
+    for ix, iy, iz, io in solved[:3]:
+        pose = np.eye(4)
+        pose[:3, :3] = rot[io]
+        pose[:3, 3] = (s["x"].values[ix], s["y"].values[iy], s["z"].values[iz])
+        sol = armangle.solve(robot, pose, q0)
+        assert s["delta_q"].values[ix, iy, iz, io] == pytest.approx(sol.objective, rel=1e-6)  # float32
+        assert GCS[int(s["gc"].values[ix, iy, iz, io])] == sol.gc
+    with pytest.raises(armangle.InvalidArgumentError, match="SpaceRobot"):
+        maps.disturbance_map(ARM, tmp_path / "x.zarr", q0, scheduler="serial")

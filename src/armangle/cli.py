@@ -33,6 +33,8 @@ from .validation import rotation_from_matrix
 __all__ = ["main"]
 
 MODELS = {"zhou2015": presets.zhou2015, "iiwa14": presets.iiwa14}
+#: The space robots of ``armangle map disturbance`` (q_start: the paper's).
+SPACE_MODELS = {"zhou2015": presets.zhou2015_space}
 
 
 def _gc_text(gc: Sequence[int]) -> str:
@@ -311,10 +313,15 @@ def _count(low: int) -> Callable[[str], int]:
 def _cmd_map(args: argparse.Namespace) -> int:
     from . import maps
 
-    if args.map_command == "capability":
-        run = maps.capability_map(MODELS[args.model](), args.out, resolution=args.resolution,
-                                  n_orientations=args.orientations, scheduler=args.scheduler,
-                                  workers=args.workers, dashboard=args.dashboard, progress=not args.quiet)
+    if args.map_command in ("capability", "disturbance"):
+        common = {"resolution": args.resolution, "n_orientations": args.orientations,
+                  "scheduler": args.scheduler, "workers": args.workers, "dashboard": args.dashboard,
+                  "progress": not args.quiet}
+        if args.map_command == "capability":
+            run = maps.capability_map(MODELS[args.model](), args.out, **common)
+        else:
+            run = maps.disturbance_map(SPACE_MODELS[args.model](), args.out, presets.zhou2015_q_start(),
+                                       bound=args.bound, **common)
         print(f"{run.path}: {run.blocks} blocks, {len(run.computed)} computed now "
               f"({run.evaluations} position-orientation pairs)")
         return 0
@@ -384,6 +391,16 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--workers", type=_count(1), help="worker processes of the embedded cluster")
     mc.add_argument("--dashboard", action="store_true", help="serve the dashboard (127.0.0.1)")
     mc.add_argument("--quiet", action="store_true", help="no progress bar")
+    md = msub.add_parser("disturbance", help="least base disturbance per target of a space robot")
+    md.add_argument("--model", choices=sorted(SPACE_MODELS), default="zhou2015")
+    md.add_argument("--resolution", type=float, default=0.1, help="position grid spacing [m]")
+    md.add_argument("--orientations", type=_count(1), default=4, help="orientations per position")
+    md.add_argument("--bound", type=float, help="attitude bound whose feasible measure is stored")
+    md.add_argument("--out", required=True, help="zarr store (resumed when it holds this map)")
+    md.add_argument("--scheduler", help="tcp://HOST:PORT, or serial (default: embedded LocalCluster)")
+    md.add_argument("--workers", type=_count(1), help="worker processes of the embedded cluster")
+    md.add_argument("--dashboard", action="store_true", help="serve the dashboard (127.0.0.1)")
+    md.add_argument("--quiet", action="store_true", help="no progress bar")
     mp = msub.add_parser("plot", help="a slice of a map as a PNG")
     mp.add_argument("store", help="zarr store of a map")
     mp.add_argument("--slice", required=True, help="AXIS=VALUE, e.g. z=0.4 [m]")

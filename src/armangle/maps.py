@@ -1,5 +1,5 @@
-r"""Capability maps of an arm over its workspace, computed in chunks on dask.distributed and
-stored chunk by chunk in zarr (``armangle map``).
+r"""Capability maps of an arm, and base-disturbance maps of a space robot, over the workspace,
+computed in chunks on dask.distributed and stored chunk by chunk in zarr (``armangle map``).
 
 **What is computed.** A grid of tool positions (``resolution`` [m], ``bounds``; by default the
 cube around the reach ball: centre at the shoulder, radius ``d_se + d_ew + d_wt`` plus the tool
@@ -13,6 +13,8 @@ unit quaternions, a deterministic, nearly uniform set on SO(3) of any size). For
 
 and per position, over the orientations: ``reachability`` (share of orientations with some
 feasible GC), ``mean_measure``, ``max_measure`` [rad] and ``families_mean``.
+:func:`disturbance_map` stores, per target, the least base disturbance of the motion from a
+start (:func:`disturbance_values`).
 
 **How it runs.** Positions are flattened (C order over x, y, z) and cut into blocks of
 ``block`` positions; a block is one task, which computes its rows and writes them into its own
@@ -37,25 +39,36 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import ArmAngleError, InvalidArgumentError
+from .configurations import gc_index
+from .exceptions import ArmAngleError, EmptyFeasibleSetError, InvalidArgumentError, UnreachablePoseError
 from .feasible import feasible_batch
 from .intervals import TWO_PI
-from .robots import SRSArm
+from .robots import SpaceRobot, SRSArm
 
 if TYPE_CHECKING:
     from xarray import Dataset
 
-__all__ = ["BLOCK", "MapRun", "block_values", "capability_map", "map_bounds", "open_map", "orientations",
-           "position_axes", "run_block"]
+__all__ = ["BLOCK", "KINDS", "MapRun", "block_values", "capability_map", "disturbance_map",
+           "disturbance_values", "map_bounds", "open_map", "orientations", "position_axes", "run_block"]
 
 #: Positions per block (one task, one chunk of every array).
 BLOCK = 512
 _PHI = np.sqrt(2.0)
 _PSI = 1.533751168755204288118041  # the super-Fibonacci constant: psi^4 = psi + 4
-_FIELDS = ("families", "measure", "largest")
-_REDUCED = ("reachability", "mean_measure", "max_measure", "families_mean")
+#: Per kind of map: its (position, orientation) fields and its per-position fields.
+KINDS = {
+    "capability": (("families", "measure", "largest"),
+                   ("reachability", "mean_measure", "max_measure", "families_mean")),
+    "disturbance": (("delta_q", "gc", "arm_angle", "attitude_measure"),
+                    ("min_delta_q", "solved_share", "mean_attitude_measure")),
+}
 _UNITS = {"families": "bit mask of GCS", "measure": "rad", "largest": "rad", "reachability": "1",
-          "mean_measure": "rad", "max_measure": "rad", "families_mean": "1"}
+          "mean_measure": "rad", "max_measure": "rad", "families_mean": "1",
+          "delta_q": "1 (|delta_q|, the attitude error quaternion's vector part)",
+          "gc": "index into GCS (-1: none)",
+          "arm_angle": "rad", "attitude_measure": "rad", "min_delta_q": "1", "solved_share": "1",
+          "mean_attitude_measure": "rad"}
+_DTYPES = {"families": np.uint8, "gc": np.int8}
 
 
 class MapRun(NamedTuple):
@@ -163,7 +176,41 @@ def _positions(axes: Sequence[NDArray[np.float64]], lo: int, hi: int) -> NDArray
     return np.stack([axes[0][ix], axes[1][iy], axes[2][iz]], axis=1)
 
 
-def run_block(arm: SRSArm, path: str, b: int) -> int:
+def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotations: NDArray[np.float64],
+                       q_start: NDArray[np.float64], bound: float | None) -> dict[str, NDArray[np.float64]]:
+    """Per (position, orientation): the least |delta_q| from ``q_start`` over all GCs
+    (:func:`armangle.solve`), its GC and arm angle, and with a ``bound`` the measure of the arm
+    angles whose |delta_q| is within it; per position the least |delta_q|, the share of
+    orientations solved and the mean attitude-feasible measure. One solve per pair (a few
+    milliseconds each), so the loop over the block's pairs is not the cost."""
+    from .solver import attitude_feasible_arm_angles, solve
+
+    p, o = len(positions), len(rotations)
+    dq = np.full((p, o), np.nan)
+    gc = np.full((p, o), -1, dtype=np.int8)
+    psi = np.full((p, o), np.nan)
+    att = np.zeros((p, o))
+    for i in range(p):
+        for j in range(o):
+            pose = np.eye(4)
+            pose[:3, :3], pose[:3, 3] = rotations[j], positions[i]
+            try:
+                sol = solve(robot, pose, q_start)
+            except (EmptyFeasibleSetError, UnreachablePoseError):
+                continue
+            dq[i, j], gc[i, j], psi[i, j] = sol.objective, gc_index(sol.gc), sol.arm_angle
+            if bound is not None:
+                sets = attitude_feasible_arm_angles(robot, pose, q_start, bound)
+                att[i, j] = sum(s.measure for s in sets.values())
+    solved = np.isfinite(dq)
+    least = np.where(solved.any(axis=1), np.where(solved, dq, np.inf).min(axis=1), np.nan)
+    return {"delta_q": dq.astype(np.float32), "gc": gc, "arm_angle": psi.astype(np.float32),
+            "attitude_measure": att.astype(np.float32), "min_delta_q": least.astype(np.float32),
+            "solved_share": solved.mean(axis=1).astype(np.float32),
+            "mean_attitude_measure": att.mean(axis=1).astype(np.float32)}
+
+
+def run_block(robot: SRSArm | SpaceRobot, path: str, b: int) -> int:
     """Compute block b of the map at ``path`` and write it, then its done flag (a worker's task)."""
     import zarr
 
@@ -172,7 +219,12 @@ def run_block(arm: SRSArm, path: str, b: int) -> int:
     axes = tuple(np.asarray(g[name][:]) for name in ("x", "y", "z"))
     n_pos = int(np.prod([a.size for a in axes]))
     lo, hi = b * spec["block"], min((b + 1) * spec["block"], n_pos)
-    values = block_values(arm, _positions(axes, lo, hi), orientations(spec["orientations"]))
+    positions, rot = _positions(axes, lo, hi), orientations(spec["orientations"])
+    if spec["kind"] == "disturbance":
+        assert isinstance(robot, SpaceRobot)
+        values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"])
+    else:
+        values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot)
     for name, v in values.items():
         g[name][lo:hi] = v
     g["done"][b] = True
@@ -189,11 +241,11 @@ def _create(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float
     n_o, block = int(str(spec["orientations"])), int(str(spec["block"]))
     for name, a in zip(("x", "y", "z"), axes, strict=True):
         g.create_array(name, data=a, chunks=(a.size,)).attrs["units"] = "m"
-    for name in _FIELDS:
-        dtype = np.uint8 if name == "families" else np.float32
-        g.create_array(name, shape=(n_pos, n_o), chunks=(block, n_o), dtype=dtype,
+    fields, reduced = KINDS[str(spec["kind"])]
+    for name in fields:
+        g.create_array(name, shape=(n_pos, n_o), chunks=(block, n_o), dtype=_DTYPES.get(name, np.float32),
                        fill_value=0).attrs["units"] = _UNITS[name]
-    for name in _REDUCED:
+    for name in reduced:
         g.create_array(name, shape=(n_pos,), chunks=(block,), dtype=np.float32,
                        fill_value=0).attrs["units"] = _UNITS[name]
     g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False)
@@ -269,18 +321,57 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
         raise InvalidArgumentError("block", block, "a positive whole number of positions")
     b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
     axes = position_axes(resolution, b)
-    rot = orientations(n_orientations)
-    spec = _spec(arm, resolution, b, len(rot), int(block))
+    spec = _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
+    return _run(arm, Path(out), {**spec, "kind": "capability"}, axes, scheduler, workers, dashboard, retries,
+                progress)
+
+
+def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: ArrayLike, *,
+                    resolution: float = 0.1, n_orientations: int = 4, bound: float | None = None,
+                    bounds: ArrayLike | None = None, block: int = 16, scheduler: str | None = None,
+                    workers: int | None = None, dashboard: bool = False, retries: int = 3,
+                    progress: bool = False) -> MapRun:
+    """Compute (or finish) the base-disturbance map of a SpaceRobot into ``out``: per target
+    (position grid x ``n_orientations`` orientations) the least |delta_q| of the motion from
+    ``q_start`` (:func:`disturbance_values`); the other arguments as in :func:`capability_map`,
+    ``bound`` the attitude bound whose feasible measure is stored (None: not computed)."""
+    if not isinstance(robot, SpaceRobot):
+        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot")
+    if int(block) != block or block < 1:
+        raise InvalidArgumentError("block", block, "a positive whole number of positions")
+    q0 = np.asarray(q_start, dtype=float)
+    if q0.shape != (7,) or not np.isfinite(q0).all():
+        raise InvalidArgumentError("q_start", np.asarray(q_start).tolist(), "7 finite joint values [rad]")
+    if bound is not None and not (np.isfinite(bound) and bound >= 0):
+        raise InvalidArgumentError("bound", bound, "a non-negative attitude bound, or None")
+    b = map_bounds(robot.arm) if bounds is None else np.asarray(bounds, dtype=float)
+    axes = position_axes(resolution, b)
+    spec = _spec(robot.arm, resolution, b, len(orientations(n_orientations)), int(block))
+    spec = {**spec, "kind": "disturbance", "q_start": q0.tolist(),
+            "bound": None if bound is None else float(bound), "robot": _robot_numbers(robot)}
+    return _run(robot, Path(out), spec, axes, scheduler, workers, dashboard, retries, progress)
+
+
+def _robot_numbers(robot: SpaceRobot) -> str:
+    """A digest of everything that sets a SpaceRobot's dynamics (for the store's identity)."""
+    from .dynamics import model_parameters
+
+    return hashlib.sha256(np.ascontiguousarray(model_parameters(robot)).tobytes()).hexdigest()[:16]
+
+
+def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
+         scheduler: str | None, workers: int | None, dashboard: bool, retries: int, progress: bool) -> MapRun:
+    """Create or resume the store and compute its pending blocks."""
+    block = int(str(spec["block"]))
     n_pos = int(np.prod([a.size for a in axes]))
-    n_blocks = -(-n_pos // int(block))
-    path = Path(out)
+    n_blocks = -(-n_pos // block)
     todo = _pending(path, spec, axes, n_blocks)
     if scheduler == "serial":
-        done = [run_block(arm, str(path), i) for i in todo]
+        done = [run_block(robot, str(path), i) for i in todo]
     else:
         client, close = _client(scheduler, workers, dashboard)
         try:
-            futures = client.map(run_block, [arm] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
+            futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
                                  todo, retries=retries, pure=False)
             if progress:
                 from distributed import progress as show
@@ -289,7 +380,8 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
             done = client.gather(futures)  # type: ignore[attr-defined]
         finally:
             close()
-    evaluations = sum(min((i + 1) * int(block), n_pos) - i * int(block) for i in done) * len(rot)
+    n_orient = int(str(spec["orientations"]))
+    evaluations = sum(min((i + 1) * block, n_pos) - i * block for i in done) * n_orient
     return MapRun(path, n_blocks, tuple(sorted(done)), evaluations)
 
 
@@ -306,7 +398,7 @@ def open_map(path: str | os.PathLike[str]) -> Dataset:
     shape = tuple(a.size for a in axes.values())
     done = np.repeat(np.asarray(g["done"][:]), spec["block"])[: int(np.prod(shape))]
     data = {}
-    for name in (*_FIELDS, *_REDUCED):
+    for name in (*KINDS[spec["kind"]][0], *KINDS[spec["kind"]][1]):
         v = np.asarray(g[name][:]).astype(float)
         v[~done] = np.nan
         dims = ("x", "y", "z", "orientation") if v.ndim == 2 else ("x", "y", "z")

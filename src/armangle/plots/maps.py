@@ -18,7 +18,10 @@ __all__ = ["FIELDS", "plot_slice"]
 FIELDS = {"reachability": "reachability index (share of orientations with a feasible GC)",
           "mean_measure": "mean feasible arm-angle measure over orientations [rad]",
           "max_measure": "largest feasible arm-angle measure over orientations [rad]",
-          "families_mean": "mean number of feasible GCs"}
+          "families_mean": "mean number of feasible GCs",
+          "min_delta_q": "least base disturbance |delta_q| over orientations",
+          "solved_share": "share of orientations with a solution",
+          "mean_attitude_measure": "mean attitude-feasible measure [rad]"}
 
 
 def plot_slice(path: str | Path, axis: str, value: float, field: str = "reachability") -> Figure:

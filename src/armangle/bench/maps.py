@@ -1,0 +1,75 @@
+"""Capability-map throughput on this machine: (position, orientation) evaluations per second
+serial (in process), on an embedded LocalCluster of 1 and of 2 worker processes (scaling
+efficiency), and the 0.05 m iiwa14 map with 64 orientations end to end (cluster start, every
+block, zarr writes). Then an extrapolation, stated as one, to the reuleaux-sized job (0.025 m,
+64 orientations) on this machine and on 20 cores, assuming the per-core rate measured here and
+linear scaling. Writes <out>/maps.{json,md}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import armangle
+from armangle import maps, presets
+
+from .common import write
+
+
+def _timed(arm: armangle.SRSArm, resolution: float, n_orient: int, scheduler: str | None,
+           workers: int | None) -> dict[str, float]:
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run = maps.capability_map(arm, Path(d) / "m.zarr", resolution=resolution, n_orientations=n_orient,
+                                  scheduler=scheduler, workers=workers)
+        dt = time.perf_counter() - t0
+    return {"seconds": dt, "evaluations": run.evaluations, "rate": run.evaluations / dt}
+
+
+def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
+    """Run, print the table and write it to ``--out``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--resolution", type=float, default=0.05, help="grid of the timed maps [m]")
+    parser.add_argument("--orientations", type=int, default=64)
+    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    args = parser.parse_args(argv)
+    arm = presets.iiwa14()
+    maps.capability_map(arm, Path(tempfile.mkdtemp()) / "warm.zarr", resolution=0.4, n_orientations=4,
+                        scheduler="serial")  # compile the kernels once (cached on disk for the workers)
+    rows: dict[str, Any] = {
+        "serial": _timed(arm, args.resolution, args.orientations, "serial", None),
+        "1 worker": _timed(arm, args.resolution, args.orientations, None, 1),
+        "2 workers": _timed(arm, args.resolution, args.orientations, None, 2),
+    }
+    eff = rows["2 workers"]["rate"] / (2 * rows["1 worker"]["rate"])
+    axes = maps.position_axes(0.025, maps.map_bounds(arm))
+    big = int(np.prod([a.size for a in axes])) * 64
+    per_core = rows["2 workers"]["rate"] / 2
+    here = big / rows["2 workers"]["rate"]
+    on_20 = big / (20 * per_core)
+    md = (f"iiwa14 capability map, {args.resolution} m grid over the reach cube, {args.orientations} "
+          "orientations per position (super-Fibonacci), exact feasible sets of all 8 GCs per pair, "
+          "stored in zarr; end to end including cluster start and storage.\n\n"
+          "| run | pairs | time | pairs per second |\n|---|---|---|---|\n")
+    for name, r in rows.items():
+        md += f"| {name} | {r['evaluations']:,} | {r['seconds']:.1f} s | {r['rate']:,.0f} |\n"
+    md += (f"\nScaling 1 -> 2 workers: {eff:.0%} efficiency. Extrapolation (not measured): the "
+           f"reuleaux-sized job (0.025 m, 64 orientations: {big:,} pairs over the reach cube) would take "
+           f"{here / 60:.1f} min on this machine's 2 cores and {on_20 / 60:.1f} min on 20 such cores at "
+           f"the per-core rate measured here ({per_core:,.0f} pairs/s) with linear scaling.\n")
+    write("maps", {"rows": rows, "efficiency": eff, "reuleaux_pairs": big, "extrapolated_here_s": here,
+                   "extrapolated_20_cores_s": on_20}, md, args.out)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
