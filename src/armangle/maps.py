@@ -141,7 +141,23 @@ def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient:
 def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray[np.float64]
                  ) -> dict[str, NDArray[np.float64]]:
     """The per-(position, orientation) and per-position values of positions (P, 3) [m] and
-    rotations (O, 3, 3) (module docstring)."""
+    rotations (O, 3, 3) (module docstring). Positions farther from the shoulder than the reach
+    radius of :func:`map_bounds` (the triangle inequality along the chain: no orientation
+    reaches them) get zeros without a feasible-set call."""
+    bounds = map_bounds(arm)
+    centre, radius = bounds.mean(axis=1), 0.5 * (bounds[0, 1] - bounds[0, 0])
+    inside = np.linalg.norm(positions - centre, axis=1) <= radius * (1 + 1e-12)
+    if not inside.all():
+        part = block_values(arm, positions[inside], rotations) if inside.any() else None
+        out = {}
+        for name in (*KINDS["capability"][0], *KINDS["capability"][1]):
+            dtype = _DTYPES.get(name, np.float32)
+            shape = (len(positions), len(rotations)) if name in KINDS["capability"][0] else (len(positions),)
+            full = np.zeros(shape, dtype=dtype)
+            if part is not None:
+                full[inside] = part[name]
+            out[name] = full
+        return out
     p, o = len(positions), len(rotations)
     poses = np.zeros((p, o, 4, 4))
     poses[..., :3, :3] = rotations[None]
