@@ -145,6 +145,15 @@ def test_a_killed_worker_does_not_change_the_map(tmp_path):
     _equal(maps.open_map(path), maps.open_map(tmp_path / "s.zarr"))
 
 
+def test_a_margin_shrinks_the_map(serial, tmp_path):
+    """Limits moved inward by 0.2 rad: no pair gains a family, and the measure only shrinks."""
+    maps.capability_map(ARM, tmp_path / "m.zarr", scheduler="serial", margin=0.2, **SMALL)
+    m = maps.open_map(tmp_path / "m.zarr")
+    fam, fam0 = m["families"].values.astype(int), serial["families"].values.astype(int)
+    assert ((fam & ~fam0) == 0).all() and (fam != fam0).any()
+    assert (m["measure"].values <= serial["measure"].values + 1e-6).all()
+
+
 def test_bad_arguments(tmp_path):
     with pytest.raises(armangle.InvalidArgumentError, match="resolution"):
         maps.capability_map(ARM, tmp_path / "a.zarr", resolution=0.0, scheduler="serial")

@@ -318,7 +318,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
                   "scheduler": args.scheduler, "workers": args.workers, "dashboard": args.dashboard,
                   "progress": not args.quiet}
         if args.map_command == "capability":
-            run = maps.capability_map(MODELS[args.model](), args.out, **common)
+            run = maps.capability_map(MODELS[args.model](), args.out, margin=args.margin, **common)
         else:
             run = maps.disturbance_map(SPACE_MODELS[args.model](), args.out, presets.zhou2015_q_start(),
                                        bound=args.bound, **common)
@@ -391,6 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--workers", type=_count(1), help="worker processes of the embedded cluster")
     mc.add_argument("--dashboard", action="store_true", help="serve the dashboard (127.0.0.1)")
     mc.add_argument("--quiet", action="store_true", help="no progress bar")
+    mc.add_argument("--margin", type=float, default=0.0, help="move every joint limit inward by this [rad]")
     md = msub.add_parser("disturbance", help="least base disturbance per target of a space robot")
     md.add_argument("--model", choices=sorted(SPACE_MODELS), default="zhou2015")
     md.add_argument("--resolution", type=float, default=0.1, help="position grid spacing [m]")

@@ -138,17 +138,18 @@ def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient:
             "block": int(block)}
 
 
-def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray[np.float64]
-                 ) -> dict[str, NDArray[np.float64]]:
+def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray[np.float64],
+                 margin: float = 0.0) -> dict[str, NDArray[np.float64]]:
     """The per-(position, orientation) and per-position values of positions (P, 3) [m] and
     rotations (O, 3, 3) (module docstring). Positions farther from the shoulder than the reach
     radius of :func:`map_bounds` (the triangle inequality along the chain: no orientation
-    reaches them) get zeros without a feasible-set call."""
+    reaches them) get zeros without a feasible-set call. ``margin`` [rad] moves every joint
+    limit inward first."""
     bounds = map_bounds(arm)
     centre, radius = bounds.mean(axis=1), 0.5 * (bounds[0, 1] - bounds[0, 0])
     inside = np.linalg.norm(positions - centre, axis=1) <= radius * (1 + 1e-12)
     if not inside.all():
-        part = block_values(arm, positions[inside], rotations) if inside.any() else None
+        part = block_values(arm, positions[inside], rotations, margin) if inside.any() else None
         out = {}
         for name in (*KINDS["capability"][0], *KINDS["capability"][1]):
             dtype = _DTYPES.get(name, np.float32)
@@ -163,7 +164,7 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
     poses[..., :3, :3] = rotations[None]
     poses[..., :3, 3] = positions[:, None]
     poses[..., 3, 3] = 1.0
-    sets = feasible_batch(arm, poses)
+    sets = feasible_batch(arm, poses, arm.joint_limits.inward(margin) if margin else None)
     iv = sets.intervals  # (P, O, 8, K, 2)
     width = np.nan_to_num(iv[..., 1] - iv[..., 0])
     measure = width.sum(axis=(-1, -2))
@@ -240,7 +241,8 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int) -> int:
         assert isinstance(robot, SpaceRobot)
         values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"])
     else:
-        values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot)
+        values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
+                              float(spec.get("margin", 0.0)))
     for name, v in values.items():
         g[name][lo:hi] = v
     g["done"][b] = True
@@ -308,9 +310,9 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tupl
 def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: float = 0.05,
                    n_orientations: int = 64, bounds: ArrayLike | None = None, block: int = BLOCK,
                    scheduler: str | None = None, workers: int | None = None, dashboard: bool = False,
-                   retries: int = 3, progress: bool = False) -> MapRun:
+                   retries: int = 3, progress: bool = False, margin: float = 0.0) -> MapRun:
     """Compute (or finish) the capability map of ``arm`` into the zarr store ``out``
-    (module docstring).
+    (module docstring); ``margin`` [rad] moves every joint limit inward first.
 
     Args:
         arm: The arm.
@@ -325,6 +327,7 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
         dashboard: Serve the embedded cluster's dashboard (on 127.0.0.1).
         retries: Times a task is retried when its worker dies.
         progress: Show dask's progress bar.
+        margin: Move every joint limit inward by this much [rad] first.
 
     Returns:
         A :class:`MapRun`; read the map with :func:`open_map`.
@@ -338,8 +341,11 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
     b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
     axes = position_axes(resolution, b)
     spec = _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
-    return _run(arm, Path(out), {**spec, "kind": "capability"}, axes, scheduler, workers, dashboard, retries,
-                progress)
+    if not (np.isfinite(margin) and margin >= 0):
+        raise InvalidArgumentError("margin", margin, "a non-negative number of radians")
+    arm.joint_limits.inward(margin)  # raises where the margin leaves no range
+    return _run(arm, Path(out), {**spec, "kind": "capability", "margin": float(margin)}, axes, scheduler,
+                workers, dashboard, retries, progress)
 
 
 def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: ArrayLike, *,
