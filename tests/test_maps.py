@@ -204,3 +204,12 @@ def test_disturbance_map_serial_distributed_and_per_target(tmp_path):
         assert GCS[int(s["gc"].values[ix, iy, iz, io])] == sol.gc
     with pytest.raises(armangle.InvalidArgumentError, match="SpaceRobot"):
         maps.disturbance_map(ARM, tmp_path / "x.zarr", q0, scheduler="serial")
+
+
+def test_a_directory_that_is_not_a_map_is_refused_not_wiped(tmp_path):
+    target = tmp_path / "results"
+    target.mkdir()
+    (target / "important.txt").write_text("keep")
+    with pytest.raises(armangle.InvalidArgumentError, match="holds something else"):
+        maps.capability_map(ARM, target, scheduler="serial", **SMALL)
+    assert (target / "important.txt").read_text() == "keep"

@@ -274,3 +274,26 @@ def test_a_witness_path_within_the_bound_means_a_complete_plan(case):
     plan = armangle.plan_path(arm, poses[1:], qs[0], max_step=step)
     assert plan.complete, plan.stop
     _check(arm, plan, qs[0], poses[1:], step)
+
+
+def test_every_representative_of_a_wide_joint_is_a_state(iiwa):
+    """Joint 1 over [-3 pi, 3 pi]: each sampled joint-1 value appears at all three of its
+    representatives."""
+    from armangle.path_graph import sample_band
+
+    wide = iiwa.replace(lower=np.r_[-3 * np.pi, iiwa.lower[1:]], upper=np.r_[3 * np.pi, iiwa.upper[1:]])
+    band = armangle.feasible_band(wide, armangle.fk(wide, Q_START)[None])
+    states = sample_band(wide, band, np.radians(2.0), np.inf, 0)
+    q1 = states.q[:, 0]
+    assert q1.max() > 2 * np.pi and q1.min() < -2 * np.pi
+    base = np.round(np.mod(q1, 2 * np.pi), 9)
+    _, counts = np.unique(np.c_[base, states.gc, np.round(states.psi, 9)], axis=0, return_counts=True)
+    assert (counts == 3).all()
+
+
+def test_band_membership_at_pi_is_the_same_as_at_minus_pi(iiwa):
+    band = armangle.feasible_band(iiwa, armangle.fk(iiwa, Q_START)[None])
+    g = np.arange(8)
+    np.testing.assert_array_equal(band.contains(0, np.pi, g), band.contains(0, -np.pi, g))
+    with pytest.raises(armangle.InvalidArgumentError, match="integer"):
+        band.contains(0.5, 0.0, 0)

@@ -24,7 +24,7 @@ from .configurations import GC, GC4_INDEX, GCS, gc_index
 from .exceptions import InvalidArgumentError, ShapeError
 from .feasible import FeasibleBatch, feasible_from_plane
 from .feasible_results import FeasibleArmAngles
-from .intervals import wrap_angle
+from .intervals import member, wrap_angle
 from .robots import JointLimits, SRSArm
 from .validation import check_pose
 
@@ -103,14 +103,18 @@ class FeasibleBand(NamedTuple):
     def contains(self, index: ArrayLike, arm_angle: ArrayLike, gc: ArrayLike,
                  tol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether (pose index, psi [rad], GC index into ``GCS``) lies in the band, each
-        broadcasting, with membership tolerance ``tol`` [rad]."""
+        broadcasting, with membership tolerance ``tol`` [rad] (-pi and pi are one angle)."""
         k, psi, g = np.broadcast_arrays(np.asarray(index), np.asarray(arm_angle, dtype=float), np.asarray(gc))
-        if k.size and (k.min() < 0 or k.max() >= len(self)) or g.size and (g.min() < 0 or g.max() > 7):
+        if k.dtype.kind not in "iu" or g.dtype.kind not in "iu":
+            raise InvalidArgumentError("index/gc", (k.dtype.name, g.dtype.name),
+                                       "integer pose and GC indices")
+        n = len(self)
+        if k.size and (k.min() < -n or k.max() >= n) or g.size and (g.min() < 0 or g.max() > 7):
             raise InvalidArgumentError("index/gc", (k.tolist(), g.tolist()),
                                        f"pose indices below {len(self)} and GC indices below 8")
-        iv = self.sets.intervals[k, g]  # (..., K, 2)
-        w = wrap_angle(psi)[..., None]
-        return np.asarray(((iv[..., 0] - tol <= w) & (w <= iv[..., 1] + tol)).any(axis=-1))
+        if not np.isfinite(psi).all():
+            raise InvalidArgumentError("arm_angle", psi.tolist(), "finite arm angles [rad]")
+        return member(self.sets.intervals[k, g], wrap_angle(psi), tol)
 
     def joins(self, max_angle: float = np.radians(5.0)) -> list[Join]:
         """Every place, pose by pose, where a family comes within ``max_angle`` [rad] of
@@ -170,4 +174,5 @@ def feasible_band(arm: SRSArm, poses: ArrayLike, limits: JointLimits | None = No
     plane = arm_plane(arm, p)
     sets = feasible_from_plane(arm, plane, limits, singularity_margin)
     psi, angle = near_singular(plane)
-    return FeasibleBand(p, plane, sets, psi, angle)
+    bad = (np.asarray(plane.status) != 0)[..., None, None]  # placeholders of poses out of reach
+    return FeasibleBand(p, plane, sets, np.where(bad, np.nan, psi), np.where(bad, np.nan, angle))

@@ -235,7 +235,11 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     if not (np.isfinite(tol) and tol > 0):
         raise InvalidArgumentError("tol", tol, "a positive number")
     counted = _Counted(fun)
-    p_lo, p_hi, p_g = split_at(lo, hi, gci, cuts or [np.zeros(0)] * lo.size)
+    cut_list = [np.zeros(0)] * lo.size if cuts is None else [np.asarray(c, dtype=float).ravel() for c in cuts]
+    if not (lo.shape == hi.shape == gci.shape == (len(cut_list),)):
+        raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape, len(cut_list)),
+                                   "lo, hi, gci and cuts of one length")
+    p_lo, p_hi, p_g = split_at(lo, hi, gci, cut_list)
     wide = p_hi - p_lo > 0
     if not (np.isfinite(resolution) and resolution > 0):
         raise InvalidArgumentError("resolution", resolution, "a positive number of radians")

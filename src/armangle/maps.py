@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .configurations import gc_index
-from .exceptions import ArmAngleError, EmptyFeasibleSetError, InvalidArgumentError, UnreachablePoseError
+from .exceptions import ArmAngleError, InvalidArgumentError
 from .feasible import feasible_batch
 from .intervals import TWO_PI
 from .robots import SpaceRobot, SRSArm
@@ -213,7 +213,7 @@ def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotati
             pose[:3, :3], pose[:3, 3] = rotations[j], positions[i]
             try:
                 sol = solve(robot, pose, q_start)
-            except (EmptyFeasibleSetError, UnreachablePoseError):
+            except ArmAngleError:  # no feasible GC, out of reach, or an attitude bound unmet
                 continue
             dq[i, j], gc[i, j], psi[i, j] = sol.objective, gc_index(sol.gc), sol.arm_angle
             if bound is not None:
@@ -252,9 +252,8 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int) -> int:
 def _create(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]], n_blocks: int) -> None:
     import zarr
 
-    g = zarr.open_group(str(path), mode="w")
+    g = zarr.open_group(str(path), mode="w-")
     g.attrs["spec"] = json.dumps(spec, sort_keys=True)
-    g.attrs["digest"] = _spec_digest(spec)
     n_pos = int(np.prod([a.size for a in axes]))
     n_o, block = int(str(spec["orientations"])), int(str(spec["block"]))
     for name, a in zip(("x", "y", "z"), axes, strict=True):
@@ -267,6 +266,7 @@ def _create(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float
         g.create_array(name, shape=(n_pos,), chunks=(block,), dtype=np.float32,
                        fill_value=0).attrs["units"] = _UNITS[name]
     g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False)
+    g.attrs["digest"] = _spec_digest(spec)  # last: a store with a digest has every array
 
 
 def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
@@ -274,10 +274,18 @@ def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.floa
     """The blocks still to compute, creating the store when there is none."""
     import zarr
 
-    if not (path / "zarr.json").exists():
+    if path.exists() and not (path / "zarr.json").exists():
+        if path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        else:
+            raise InvalidArgumentError("out", str(path),
+                                       "a new path or a map store (it holds something else)")
+    if not path.exists():
         _create(path, spec, axes, n_blocks)
         return list(range(n_blocks))
     g = zarr.open_group(str(path), mode="r")
+    if "digest" not in g.attrs:
+        raise ArmAngleError(f"{path} is an unfinished store (its creation was interrupted); remove it")
     if g.attrs.get("digest") != _spec_digest(spec):
         raise ArmAngleError(f"{path} holds a different map (another arm, grid, orientation set or block "
                             "size); choose another --out or remove it")
@@ -344,8 +352,8 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
     if not (np.isfinite(margin) and margin >= 0):
         raise InvalidArgumentError("margin", margin, "a non-negative number of radians")
     arm.joint_limits.inward(margin)  # raises where the margin leaves no range
-    return _run(arm, Path(out), {**spec, "kind": "capability", "margin": float(margin)}, axes, scheduler,
-                workers, dashboard, retries, progress)
+    spec = {**spec, "kind": "capability", "margin": float(margin)}
+    return _run(arm, Path(out).resolve(), spec, axes, scheduler, workers, dashboard, retries, progress)
 
 
 def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: ArrayLike, *,
@@ -371,7 +379,7 @@ def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: Arr
     spec = _spec(robot.arm, resolution, b, len(orientations(n_orientations)), int(block))
     spec = {**spec, "kind": "disturbance", "q_start": q0.tolist(),
             "bound": None if bound is None else float(bound), "robot": _robot_numbers(robot)}
-    return _run(robot, Path(out), spec, axes, scheduler, workers, dashboard, retries, progress)
+    return _run(robot, Path(out).resolve(), spec, axes, scheduler, workers, dashboard, retries, progress)
 
 
 def _robot_numbers(robot: SpaceRobot) -> str:

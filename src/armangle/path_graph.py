@@ -122,7 +122,8 @@ def _representatives(arm: SRSArm, states: States, limits: JointLimits) -> States
     """Each state once per in-limit 2 pi representative of its wide joints."""
     for j in np.flatnonzero(limits.upper - limits.lower > TWO_PI):
         parts = [states]
-        for shift in (TWO_PI, -TWO_PI):
+        turns = int(np.ceil((limits.upper[j] - limits.lower[j]) / TWO_PI))
+        for shift in TWO_PI * np.array([k for k in range(-turns, turns + 1) if k]):
             v = states.q[:, j] + shift
             m = np.flatnonzero((v >= limits.lower[j]) & (v <= limits.upper[j]))
             if m.size:

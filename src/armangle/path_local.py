@@ -10,6 +10,7 @@ from scipy.optimize import minimize_scalar
 
 from .band import FeasibleBand
 from .configurations import gc_index
+from .intervals import wrap_angle
 from .nearest import ik_nearest
 from .path_costs import LengthCost, PathCost
 from .path_graph import RESOLUTION, States, admissible_states, joints_at
@@ -47,7 +48,7 @@ def _polish(arm: SRSArm, band: FeasibleBand, k: int, g: int, psi0: float, width:
     res = minimize_scalar(lambda p: min(at(p)[1], _PENALTY), bounds=(psi0 - width, psi0 + width),
                           method="bounded", options={"xatol": 1e-10})
     q, f = at(float(res.x))
-    return q, float(res.x), f
+    return q, float(wrap_angle(float(res.x))), f
 
 
 def refine_path(arm: SRSArm, band: FeasibleBand, path: States, q_start: NDArray[np.float64], cost: PathCost,

@@ -19,8 +19,9 @@ whole profile at once:
    a bounded scalar search; a move is kept only when it lowers the cost and its step is
    within the bound on its computed joints.
 
-Every returned step is verified: joints within the limits, the pose reached (forward
-kinematics), and each joint's change at most its bound, with no tolerance. Where no profile
+Every returned step is verified: joints within the limits (to the IK's limit tolerance,
+1e-10 rad), the pose reached (forward kinematics, 1e-9), and each joint's change at most its
+bound, with no tolerance. Where no profile
 exists, :class:`PathBreak` says at which pose, why, and the smallest bound that admits that
 pose from the best reached state (bisection on exact sets, verified on its joints).
 """
@@ -137,7 +138,7 @@ def check_step(max_step: ArrayLike, name: str = "max_step") -> NDArray[np.float6
     """``max_step`` as a positive finite per-joint bound, shape (7,)."""
     raw = np.asarray(max_step)
     expected = "a positive number of radians, or 7 of them (one per joint)"
-    if raw.dtype.kind not in "biuf" or raw.shape not in ((), (7,)):
+    if raw.dtype.kind not in "iuf" or raw.shape not in ((), (7,)):
         raise InvalidArgumentError(name, max_step, expected)
     step = np.broadcast_to(raw.astype(float), (7,)).copy()
     if not (np.isfinite(step) & (step > 0)).all():
@@ -213,14 +214,15 @@ def _rescue(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray
 
 
 def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...],
-                 gcs: NDArray[np.int64]) -> tuple[str, ...]:
+                 gcs: NDArray[np.int64], limits: JointLimits) -> tuple[str, ...]:
     """For each blocking joint, the limit its values lie beyond (psi sampled) in the GCs
     ``gcs`` (those of the reached states; all 8 when there are none)."""
     g = np.unique(gcs[gcs >= 0]) if np.any(gcs >= 0) else np.arange(8)
     psi = np.tile(np.linspace(-np.pi, np.pi, 361), len(g))
     q, _ = joints_at(arm, band.plane, np.full(psi.size, k, np.int64), psi, np.repeat(g, 361))
-    return tuple("upper" if np.mean(q[:, j - 1] > arm.upper[j - 1]) >= np.mean(q[:, j - 1] < arm.lower[j - 1])
-                 else "lower" for j in joints)
+    above = (q > limits.upper).mean(axis=0)
+    below = (q < limits.lower).mean(axis=0)
+    return tuple("upper" if above[j - 1] >= below[j - 1] else "lower" for j in joints)
 
 
 def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
@@ -233,7 +235,7 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
     if not band.feasible[k]:
         joints = tuple(sorted(set().union(*(band.select(k, g).blocking_joints() for g in GCS))))
         reached_gc = prev.states.gc[np.isfinite(prev.cost)]
-        sides = _limit_sides(arm, band, k, joints, reached_gc)
+        sides = _limit_sides(arm, band, k, joints, reached_gc, limits)
         desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides, strict=True))
         desc += " in the GCs of the joints before it" if (prev.states.gc >= 0).any() else ""
         return PathBreak(k, "joint_limits", joints, sides,
@@ -266,7 +268,7 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
 
 def _gc_of(arm: SRSArm, q: NDArray[np.float64]) -> int:
     """The GC index of joints q (the signs of theta_2, theta_4, theta_6), -1 where one is 0."""
-    signs = np.sign(arm.dh_from_joints(q)[[1, 3, 5]])
+    signs = np.sign(np.sin(arm.dh_from_joints(q)[[1, 3, 5]]))
     return GCS.index(tuple(int(v) for v in signs)) if (signs != 0).all() else -1
 
 

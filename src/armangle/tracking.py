@@ -13,9 +13,10 @@ it the state is chosen by a cost (:mod:`armangle.path_costs`):
   polished by a bounded scalar search.
 
 Because every GC is admitted, the walk continues through the singular joins, where theta_2
-or theta_6 passes 0 and the GC label changes with continuous joints. Every returned step is
-verified on its computed joints (limits, forward kinematics, each joint's change at most its
-bound, no tolerance) before it is taken. With ``lookahead=L`` each step is the first step of
+or theta_6 passes 0 and the GC label changes with continuous joints. A step is taken only when
+its computed joints are within the limits and within the bound of the previous ones (no
+tolerance on the bound); the whole walk is verified again (forward kinematics to 1e-9, limits
+to the IK's 1e-10) before it is returned. With ``lookahead=L`` each step is the first step of
 the best profile over the next L poses (:func:`~armangle.paths.plan_path` on that window), so
 the walk steers away from dead ends the band shows ahead.
 
@@ -159,7 +160,7 @@ def track(
         and what bound would let it continue.
     """
     p, q0, step = check_path(poses, q_start, max_step)
-    if int(lookahead) != lookahead or lookahead < 0:
+    if not isinstance(lookahead, (int, np.integer)) or isinstance(lookahead, bool) or lookahead < 0:
         raise InvalidArgumentError("lookahead", lookahead, "a non-negative integer number of poses")
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     pc = path_cost("length" if cost == "nearest" else cost, robot)

@@ -9,6 +9,7 @@ linear scaling. Writes <out>/maps.{json,md}.
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import tempfile
 import time
@@ -25,13 +26,17 @@ from .common import write
 
 
 def _timed(arm: armangle.SRSArm, resolution: float, n_orient: int, scheduler: str | None,
-           workers: int | None) -> dict[str, float]:
-    with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
-        run = maps.capability_map(arm, Path(d) / "m.zarr", resolution=resolution, n_orientations=n_orient,
-                                  scheduler=scheduler, workers=workers)
-        dt = time.perf_counter() - t0
-    return {"seconds": dt, "evaluations": run.evaluations, "rate": run.evaluations / dt}
+           workers: int | None, repeats: int) -> dict[str, Any]:
+    """Median over ``repeats`` fresh runs (a new store and, for a cluster, a new cluster each)."""
+    times = []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            run = maps.capability_map(arm, Path(d) / "m.zarr", resolution=resolution,
+                                      n_orientations=n_orient, scheduler=scheduler, workers=workers)
+            times.append(time.perf_counter() - t0)
+    dt = statistics.median(times)
+    return {"seconds": dt, "runs": times, "evaluations": run.evaluations, "rate": run.evaluations / dt}
 
 
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
@@ -39,15 +44,16 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolution", type=float, default=0.05, help="grid of the timed maps [m]")
     parser.add_argument("--orientations", type=int, default=64)
+    parser.add_argument("--repeats", type=int, default=3, help="runs per row (median)")
     parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
     args = parser.parse_args(argv)
     arm = presets.iiwa14()
     maps.capability_map(arm, Path(tempfile.mkdtemp()) / "warm.zarr", resolution=0.4, n_orientations=4,
                         scheduler="serial")  # compile the kernels once (cached on disk for the workers)
     rows: dict[str, Any] = {
-        "serial": _timed(arm, args.resolution, args.orientations, "serial", None),
-        "1 worker": _timed(arm, args.resolution, args.orientations, None, 1),
-        "2 workers": _timed(arm, args.resolution, args.orientations, None, 2),
+        "serial": _timed(arm, args.resolution, args.orientations, "serial", None, args.repeats),
+        "1 worker": _timed(arm, args.resolution, args.orientations, None, 1, args.repeats),
+        "2 workers": _timed(arm, args.resolution, args.orientations, None, 2, args.repeats),
     }
     eff = rows["2 workers"]["rate"] / (2 * rows["1 worker"]["rate"])
     axes = maps.position_axes(0.025, maps.map_bounds(arm))
@@ -57,8 +63,9 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     on_20 = big / (20 * per_core)
     md = (f"iiwa14 capability map, {args.resolution} m grid over the reach cube, {args.orientations} "
           "orientations per position (super-Fibonacci), exact feasible sets of all 8 GCs per pair, "
-          "stored in zarr; end to end including cluster start and storage.\n\n"
-          "| run | pairs | time | pairs per second |\n|---|---|---|---|\n")
+          "stored in zarr; end to end including cluster start and storage; median of "
+          f"{args.repeats} runs.\n\n"
+          "| run | pairs | time (median) | pairs per second |\n|---|---|---|---|\n")
     for name, r in rows.items():
         md += f"| {name} | {r['evaluations']:,} | {r['seconds']:.1f} s | {r['rate']:,.0f} |\n"
     md += (f"\nScaling 1 -> 2 workers: {eff:.0%} efficiency. Extrapolation (not measured): the "
