@@ -41,7 +41,7 @@ import numpy as np
 import armangle
 from armangle import presets
 
-from .common import write
+from .common import pose_errors, write
 
 SEED = 7
 N_POSES = 400
@@ -138,13 +138,7 @@ def _passing(arm: armangle.SRSArm, q: np.ndarray, pose: np.ndarray) -> np.ndarra
     if not len(q):
         return np.zeros(0, dtype=bool)
     q = _wrap(q)
-    f = armangle.fk(arm, q)
-    dp = np.linalg.norm(f[:, :3, 3] - pose[:3, 3], axis=-1)
-    rel = np.swapaxes(f[:, :3, :3], -1, -2) @ pose[:3, :3]
-    vee = np.stack([rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0],
-                    rel[:, 1, 0] - rel[:, 0, 1]], -1)
-    # atan2 of the axis part and the cosine part: acos of the trace alone loses half the digits.
-    ang = np.arctan2(0.5 * np.linalg.norm(vee, axis=-1), 0.5 * (np.trace(rel, axis1=-2, axis2=-1) - 1))
+    dp, ang = pose_errors(arm, q, pose)
     return (dp < TOL) & (ang < TOL) & arm.within_limits(q, 1e-12)
 
 

@@ -101,3 +101,19 @@ def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = 
     head = (f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, "
             f"numpy {m['numpy']}, casadi {m['casadi']}.\n\n")
     (out / f"{name}.md").write_text((head if header else "") + markdown + "\n")
+
+
+def pose_errors(arm: armangle.SRSArm, q: numpy.ndarray,
+                poses: numpy.ndarray) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """Position [m] and rotation [rad] error of armangle's FK of joints q (k, 7) against poses
+    (k, 4, 4) or one pose (4, 4); the angle by atan2 of the axis and cosine parts (acos of the
+    trace alone loses half the digits near 0)."""
+    f = armangle.fk(arm, q)
+    target = numpy.broadcast_to(poses, f.shape)
+    dp = numpy.linalg.norm(f[:, :3, 3] - target[:, :3, 3], axis=-1)
+    rel = numpy.swapaxes(f[:, :3, :3], -1, -2) @ target[:, :3, :3]
+    vee = numpy.stack([rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0],
+                       rel[:, 1, 0] - rel[:, 0, 1]], -1)
+    cos_part = 0.5 * (numpy.trace(rel, axis1=-2, axis2=-1) - 1)
+    ang = numpy.arctan2(0.5 * numpy.linalg.norm(vee, axis=-1), cos_part)
+    return dp, ang

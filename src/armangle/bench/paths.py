@@ -32,7 +32,7 @@ import numpy as np
 import armangle
 from armangle import presets
 
-from .common import write
+from .common import pose_errors, write
 
 SEED = 11
 N_PATHS = 20
@@ -60,13 +60,7 @@ def passing(arm: armangle.SRSArm, q0: np.ndarray, q: np.ndarray, poses: np.ndarr
     every step within the bound (the count up to the first failure)."""
     if not len(q):
         return 0
-    f = armangle.fk(arm, q)
-    target = poses[: len(q)]
-    dp = np.linalg.norm(f[:, :3, 3] - target[:, :3, 3], axis=-1)
-    rel = np.swapaxes(f[:, :3, :3], -1, -2) @ target[:, :3, :3]
-    vee = np.stack([rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0],
-                    rel[:, 1, 0] - rel[:, 0, 1]], -1)
-    ang = np.arctan2(0.5 * np.linalg.norm(vee, axis=-1), 0.5 * (np.trace(rel, axis1=-2, axis2=-1) - 1))
+    dp, ang = pose_errors(arm, q, poses[: len(q)])
     steps = np.abs(np.diff(np.vstack([q0, q]), axis=0)).max(axis=1)
     good = (dp < TOL) & (ang < TOL) & arm.within_limits(q, 1e-10) & (steps <= step)
     return int(len(good) if good.all() else np.argmin(good))
