@@ -56,8 +56,8 @@ from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_joints, check_pose
 
 __all__ = [
-    "RESCUE_PER_STATE", "RESCUE_STATES", "PathBreak", "PathPlan", "band_at", "check_path", "check_step",
-    "path_break", "plan_path", "verify_path",
+    "RESCUE_PER_STATE", "RESCUE_STATES", "Finished", "PathBreak", "PathPlan", "band_at", "check_path",
+    "check_step", "finish_path", "path_break", "plan_path", "start_state", "verify_path",
 ]
 
 #: Reached states whose exact admissible sets are computed where the sampled graph breaks.
@@ -275,8 +275,7 @@ def _gc_of(arm: SRSArm, q: NDArray[np.float64]) -> int:
 def path_break(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.float64],
                step: NDArray[np.float64], limits: JointLimits, scalar: bool) -> PathBreak:
     """The certificate of pose k of ``band`` following the one joint vector ``q_prev``."""
-    state = States(np.array([-1]), np.array([_gc_of(arm, q_prev)]), np.array([np.nan]), q_prev[None])
-    one = _Layer(state, None, np.zeros(1), np.zeros(1, np.int64))
+    one = _Layer(start_state(arm, q_prev), None, np.zeros(1), np.zeros(1, np.int64))
     return _break(arm, band, k, one, step, limits, scalar, 1)[0]
 
 
@@ -288,20 +287,47 @@ def band_at(band: FeasibleBand, k: int) -> FeasibleBand:
 
 
 def verify_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
-                step: NDArray[np.float64], limits: JointLimits) -> None:
-    """Raise when a joint path breaks its limits, its step bound or its poses (internal check)."""
+                step: NDArray[np.float64], limits: JointLimits) -> NDArray[np.float64]:
+    """Raise when a joint path breaks its limits, its step bound or its poses (internal check);
+    return its steps ``|q_k - q_{k-1}|`` (n, 7)."""
     if not len(q):
-        return
+        return np.zeros((0, 7))
     err = np.abs(fk(arm, q) - poses[: len(q)]).max()
     steps = np.abs(np.diff(np.vstack([q_start, q]), axis=0))
     inside = ((q >= limits.lower - 1e-10) & (q <= limits.upper + 1e-10)).all()
     if not (err <= POSE_TOL and inside and (steps <= step).all()):
         raise ArmAngleError(f"internal error: a planned path failed its verification (pose error {err:.3g}, "
                             f"within limits {inside}, largest step ratio {(steps / step).max():.6g})")
+    return steps
 
 
 def _total(cost: PathCost, q0: NDArray[np.float64], q: NDArray[np.float64]) -> float:
     return float(cost.total(np.vstack([q0, q])[:-1], q).sum()) if len(q) else 0.0
+
+
+class Finished(NamedTuple):
+    """A verified joint path's summary: GC signs (n, 3), steps (n, 7), GC switches, cost."""
+
+    gc: NDArray[np.int64]
+    steps: NDArray[np.float64]
+    switches: tuple[tuple[int, GC, GC], ...]
+    cost: float
+
+
+def finish_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
+                gci: NDArray[np.int64], step: NDArray[np.float64], limits: JointLimits,
+                cost: PathCost) -> Finished:
+    """:func:`verify_path`, then the path's GC signs, steps, switches and cost (``gci``: GC
+    index per pose), for :func:`plan_path` and :func:`armangle.track` alike."""
+    steps = verify_path(arm, poses, q_start, q, step, limits)
+    switches = tuple((k, GCS[gci[k - 1]], GCS[gci[k]]) for k in range(1, len(gci)) if gci[k] != gci[k - 1])
+    signs = GC_SIGNS[gci] if len(gci) else np.zeros((0, 3), np.int64)
+    return Finished(signs, steps, switches, _total(cost, q_start, q))
+
+
+def start_state(arm: SRSArm, q: NDArray[np.float64]) -> States:
+    """The one state of joints q before the first pose (pose and psi unset)."""
+    return States(np.array([-1]), np.array([_gc_of(arm, q)]), np.array([np.nan]), q[None])
 
 
 def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, *,
@@ -344,8 +370,7 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     band = feasible_band(arm, p, lim)
     states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step))
     bounds = np.searchsorted(states.pose, np.arange(len(p) + 1))
-    start = States(np.array([-1]), np.array([_gc_of(arm, q0)]), np.array([np.nan]), q0[None])
-    layers = [_Layer(start, pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
+    layers = [_Layer(start_state(arm, q0), pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
     stop: PathBreak | None = None
     for k in range(len(p)):
         layer = _advance(pc, layers[-1], states.take(np.arange(bounds[k], bounds[k + 1])), step)
@@ -358,9 +383,7 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
             stop, end = _break(arm, band, k, layers[-1], step, lim, np.ndim(max_step) == 0, checked)
             break
         layers.append(layer)
-    if stop is None:
-        end = int(np.argmin(layers[-1].cost))
-    elif end < 0:
+    if stop is None or end < 0:
         end = int(np.argmin(layers[-1].cost))
     chain = []
     for layer in reversed(layers[1:]):
@@ -370,14 +393,10 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     path = States.concat([layers[i + 1].states.take(np.array([j])) for i, j in enumerate(idx)])
     if refine and stop is None:  # a partial path ends at its certificate's state, unmoved
         path = refine_path(arm, band, path, q0, pc, step, lim, resolution / 4, int(refine))
-    total = _total(pc, q0, path.q)
     if stop is None and refine:  # the online walk as a candidate too: the plan is never worse than it
         online = walk(arm, band, q0, step, lim, pc)
-        if online is not None and _total(pc, q0, online.q) < total:
-            path, total = online, _total(pc, q0, online.q)
-    verify_path(arm, p, q0, path.q, step, lim)
-    signs = GC_SIGNS[path.gc] if len(path.q) else np.zeros((0, 3), np.int64)
-    switches = tuple((int(k), GCS[path.gc[k - 1]], GCS[path.gc[k]])
-                     for k in range(1, len(path.q)) if path.gc[k] != path.gc[k - 1])
-    steps = np.abs(np.diff(np.vstack([q0, path.q]), axis=0))
-    return PathPlan(path.q, path.psi, signs, total, stop is None, stop, steps, switches, band, len(states.q))
+        if online is not None and _total(pc, q0, online.q) < _total(pc, q0, path.q):
+            path = online
+    done = finish_path(arm, p, q0, path.q, path.gc, step, lim, pc)
+    return PathPlan(path.q, path.psi, done.gc, done.cost, stop is None, stop, done.steps, done.switches, band,
+                    len(states.q))

@@ -37,12 +37,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import plane_args, pose_stack
 from .band import feasible_band
-from .configurations import GC, GC_SIGNS, GCS, gc_index
+from .configurations import GC, gc_index
 from .exceptions import InvalidArgumentError, ShapeError
 from .kernels.track import walk_nearest
 from .path_costs import LengthCost, PathCost, path_cost
 from .path_local import greedy_step
-from .paths import PathBreak, check_path, path_break, plan_path, verify_path
+from .paths import PathBreak, check_path, finish_path, path_break, plan_path
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_pose, rotation_from_matrix
 
@@ -197,10 +197,5 @@ def track(
         psi_all[k], g_all[k] = choice[1], choice[2]
         k += 1
     q, psis, gcs = q_all[:k], psi_all[:k], g_all[:k]
-    verify_path(arm, p, q0, q, step, lim)
-    g = np.array(gcs, dtype=np.int64)
-    steps = np.abs(np.diff(np.vstack([q0, q]), axis=0))
-    switches = tuple((k, GCS[g[k - 1]], GCS[g[k]]) for k in range(1, len(g)) if g[k] != g[k - 1])
-    total = float(pc.total(np.vstack([q0, q])[:-1], q).sum()) if len(q) else 0.0
-    return TrackResult(q, psis, GC_SIGNS[g] if len(g) else np.zeros((0, 3), np.int64), stop is None,
-                       stop, steps, switches, total)
+    done = finish_path(arm, p, q0, q, gcs, step, lim, pc)
+    return TrackResult(q, psis, done.gc, stop is None, stop, done.steps, done.switches, done.cost)
