@@ -245,13 +245,15 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
         raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
     done, _, unresolved = _resolve(counted, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution)
     # Candidates: the ends of every piece (zero-width ones included) and the derivative's roots.
-    cand_x, cand_g, cand_est, cand_cell = [], [], [], []
+    cand_x, cand_g, cand_est, cand_cell, cand_lo, cand_hi = [], [], [], [], [], []
     errors, degrees = [0.0], [0]
     for a, g in zip(p_lo[~wide], p_g[~wide], strict=True):
         cand_x.append(np.array([a]))
         cand_g.append(np.array([g]))
         cand_est.append(np.array([np.inf]))
         cand_cell.append(np.array([0.0]))
+        cand_lo.append(np.array([a]))
+        cand_hi.append(np.array([a]))
     for a, b, g, c in done:
         n = c.size - 1
         errors.append(float(np.abs(c[-3:]).sum()))
@@ -265,20 +267,21 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
         cand_g.append(np.full(t.size, g))
         cand_est.append(np.asarray(cheb.chebval(t, c)))
         cand_cell.append(np.r_[0.0, 0.0, np.full(real.size, half * np.pi / n)])
+        cand_lo.append(np.full(t.size, a))
+        cand_hi.append(np.full(t.size, b))
     x, g = np.concatenate(cand_x), np.concatenate(cand_g).astype(np.int64)
     est, cell = np.concatenate(cand_est), np.concatenate(cand_cell)
+    own_lo, own_hi = np.concatenate(cand_lo), np.concatenate(cand_hi)  # each candidate's own piece
     err = max(errors)
     finite = np.isfinite(est)
     keep = ~finite | (est <= (est[finite].min(initial=np.inf) + 2 * err + 1e-300))
-    x, g, cell = x[keep], g[keep], cell[keep]
+    x, g, cell, own_lo, own_hi = x[keep], g[keep], cell[keep], own_lo[keep], own_hi[keep]
     value = counted(x, g)
     interior = cell > 0
     if interior.any():
-        # The polish stays inside the candidate's piece: clip its bracket to the piece.
-        bounds = np.array([_piece_of(xi, gi, done) for xi, gi in zip(x[interior], g[interior], strict=True)])
-        piece_lo, piece_hi = bounds[:, 0], bounds[:, 1]
-        a = np.maximum(x[interior] - cell[interior], piece_lo)
-        b = np.minimum(x[interior] + cell[interior], piece_hi)
+        # The polish stays inside the candidate's own piece: its bracket is clipped to it.
+        a = np.maximum(x[interior] - cell[interior], own_lo[interior])
+        b = np.minimum(x[interior] + cell[interior], own_hi[interior])
         px, pf = _polish(counted, a, b, g[interior])
         better = pf < value[interior]
         xi, vi = x[interior], value[interior]
