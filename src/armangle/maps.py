@@ -344,11 +344,7 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
         InvalidArgumentError: Bad resolution, bounds, sizes, or a scheduler that does not answer.
         ArmAngleError: The store holds a different map.
     """
-    if int(block) != block or block < 1:
-        raise InvalidArgumentError("block", block, "a positive whole number of positions")
-    b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
-    axes = position_axes(resolution, b)
-    spec = _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
+    axes, spec = _grid(arm, resolution, bounds, n_orientations, block)
     if not (np.isfinite(margin) and margin >= 0):
         raise InvalidArgumentError("margin", margin, "a non-negative number of radians")
     arm.joint_limits.inward(margin)  # raises where the margin leaves no range
@@ -367,19 +363,25 @@ def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: Arr
     ``bound`` the attitude bound whose feasible measure is stored (None: not computed)."""
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot")
-    if int(block) != block or block < 1:
-        raise InvalidArgumentError("block", block, "a positive whole number of positions")
+    axes, spec = _grid(robot.arm, resolution, bounds, n_orientations, block)
     q0 = np.asarray(q_start, dtype=float)
     if q0.shape != (7,) or not np.isfinite(q0).all():
         raise InvalidArgumentError("q_start", np.asarray(q_start).tolist(), "7 finite joint values [rad]")
     if bound is not None and not (np.isfinite(bound) and bound >= 0):
         raise InvalidArgumentError("bound", bound, "a non-negative attitude bound, or None")
-    b = map_bounds(robot.arm) if bounds is None else np.asarray(bounds, dtype=float)
-    axes = position_axes(resolution, b)
-    spec = _spec(robot.arm, resolution, b, len(orientations(n_orientations)), int(block))
     spec = {**spec, "kind": "disturbance", "q_start": q0.tolist(),
             "bound": None if bound is None else float(bound), "robot": _robot_numbers(robot)}
     return _run(robot, Path(out).resolve(), spec, axes, scheduler, workers, dashboard, retries, progress)
+
+
+def _grid(arm: SRSArm, resolution: float, bounds: ArrayLike | None, n_orientations: int,
+          block: int) -> tuple[tuple[NDArray[np.float64], ...], dict[str, object]]:
+    """The position axes and the store's identity of a map, every size checked."""
+    if int(block) != block or block < 1:
+        raise InvalidArgumentError("block", block, "a positive whole number of positions")
+    b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
+    axes = position_axes(resolution, b)
+    return axes, _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
 
 
 def _robot_numbers(robot: SpaceRobot) -> str:
