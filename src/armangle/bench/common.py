@@ -5,13 +5,14 @@ editable install), else ./armangle-bench/ in the current directory."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -101,6 +102,14 @@ def write(name: str, payload: dict[str, Any], markdown: str, out: Path | None = 
     head = (f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, "
             f"numpy {m['numpy']}, casadi {m['casadi']}.\n\n")
     (out / f"{name}.md").write_text((head if header else "") + markdown + "\n")
+
+
+def quick_args(doc: str, argv: Sequence[str] | None, default_out: Path | None) -> argparse.Namespace:
+    """The ``--quick`` / ``--out`` arguments of a benchmark whose docstring is ``doc``."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    return parser.parse_args(argv)
 
 
 def pose_errors(arm: armangle.SRSArm, q: numpy.ndarray,

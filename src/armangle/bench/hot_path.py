@@ -8,7 +8,6 @@ Results go to <out>/hot_path.{json,md} (default ``common.results_dir``). Run
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -19,7 +18,7 @@ import numpy as np
 import armangle
 from armangle import presets
 
-from .common import timeit, write
+from .common import quick_args, timeit, write
 
 #: The goals of issue 9 [us per call, or solutions per second].
 GOALS = {
@@ -71,10 +70,7 @@ def _fmt(value: float, unit: str) -> str:
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
     """Run, print the table and write it to ``--out`` (default ``default_out``, else
     ``common.results_dir``)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
-    args = parser.parse_args(argv)
+    args = quick_args(__doc__, argv, default_out)
     res = run(quick=args.quick)
     rows = [
         ("`fk(arm, q)`", "fk_us", "us"),

@@ -9,7 +9,6 @@ Each figure is the median of several timed runs after warm-up; results go to
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,7 +17,7 @@ import numpy as np
 
 from armangle import SRSArm, feasible_arm_angles_all, feasible_batch, fk, ik_all, presets
 
-from .common import timeit, write
+from .common import quick_args, timeit, write
 
 TARGETS = {
     "feasible_one_pose_us": 100.0,
@@ -60,10 +59,7 @@ def run(quick: bool = False) -> dict[str, dict[str, float]]:
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
     """Run, print the table and write it to ``--out`` (default ``default_out``, else
     ``common.results_dir``)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
-    args = parser.parse_args(argv)
+    args = quick_args(__doc__, argv, default_out)
     res = run(quick=args.quick)
     rows = [
         ("feasible set, one pose, 8 GCs (arrays) [us]", "feasible_one_pose_arrays_us", "< 100"),
