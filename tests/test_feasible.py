@@ -294,3 +294,65 @@ def test_singularity_margin_is_checked():
     for bad in (-0.1, np.pi / 2, np.nan, np.ones(3), "x"):
         with pytest.raises(armangle.InvalidArgumentError, match="singularity_margin"):
             feasible_arm_angles(arm, pose, (1, 1, 1), singularity_margin=bad)
+
+
+def _special_poses(arm):
+    """Random poses and singular ones: the home pose (all joints 0), joints 2 and 6 at
+    exactly 0 with a bent elbow, and joints on their limits."""
+    rng = np.random.default_rng(31)
+    q = random_joints(arm, rng, 12)
+    q[0] = 0.0
+    q[1, [1, 5]] = 0.0
+    q[2] = arm.joint_limits.upper
+    q[3] = arm.joint_limits.lower
+    q[3, 3] = 0.5 * (arm.joint_limits.lower[3] + arm.joint_limits.upper[3]) or 0.5
+    return armangle.fk(arm, q)
+
+
+@pytest.mark.parametrize("name", ["iiwa14", "zhou2015"])
+def test_one_pose_fast_paths_equal_the_batch_bit_for_bit(name):
+    """feasible_batch of one float64 pose (one compiled call), feasible_arm_angles (one
+    GC4 swept) and feasible_arm_angles_all give the batch path's arrays exactly: the same
+    arithmetic, so no tolerance."""
+    arm = getattr(presets, name)()
+    poses = _special_poses(arm)
+    batch = feasible_batch(arm, [p.tolist() for p in poses])  # a list: the general path
+    for i, pose in enumerate(poses):
+        one = feasible_batch(arm, pose)
+        for field in one._fields:
+            mine, ref = getattr(one, field), getattr(batch, field)[i]
+            if field in ("intervals", "binding"):
+                k = mine.shape[-2]
+                rest = ref[..., k:, :]
+                assert not (np.isfinite(rest).any() if field == "intervals" else rest.any())
+                ref = ref[..., :k, :]
+            np.testing.assert_array_equal(mine, ref, err_msg=field)
+            assert mine.dtype == ref.dtype, field
+        sets = feasible_arm_angles_all(arm, pose)
+        for k, gc in enumerate(GCS):
+            single, ref = feasible_arm_angles(arm, pose, gc), batch.select(i, gc)
+            for fs in (single, sets[gc]):
+                np.testing.assert_array_equal(fs.intervals, ref.intervals)
+                np.testing.assert_array_equal(fs.binding, ref.binding)
+                assert fs.gc == gc
+                for a, b in zip(fs.per_joint, ref.per_joint, strict=True):
+                    np.testing.assert_array_equal(a.intervals, b.intervals)
+            assert sets.count[k] == batch.count[i, k]
+
+
+def test_feasible_sets_mapping():
+    """feasible_arm_angles_all is a read-only mapping over the 8 GCs in GCS order."""
+    arm = presets.iiwa14()
+    pose = armangle.fk(arm, random_joints(arm, np.random.default_rng(32), 1))[0]
+    sets = feasible_arm_angles_all(arm, pose)
+    assert list(sets) == list(GCS) and len(sets) == 8
+    assert sets["+-+"] is sets[(1, -1, 1)]
+    assert (1, 1, 1) in sets and (1, 2, 1) not in sets and "bad" not in sets
+    with pytest.raises(KeyError):
+        sets[(1, 2, 1)]
+    np.testing.assert_allclose(sets.measure, [fs.measure for fs in sets.values()], rtol=0, atol=1e-15)
+    assert sets.feasible == tuple(gc for gc in GCS if not sets[gc].is_empty)
+    assert dict(sets) == {gc: sets[gc] for gc in GCS}
+    assert "FeasibleSets(" in repr(sets)
+    with pytest.raises(TypeError):
+        sets[(1, 1, 1)] = sets[(1, 1, 1)]  # type: ignore[index]

@@ -68,3 +68,49 @@ def test_empty_family_raises_with_the_joints():
         if gc[1] < 0:  # theta_4 < 0 is outside [30, 150] deg: the whole GC4 = -1 family is empty
             with pytest.raises(armangle.EmptyFeasibleSetError, match="joints 4"):
                 limit_avoiding_arm_angle(arm, pose, gc)
+
+
+@pytest.mark.parametrize("name", ["iiwa14", "zhou2015"])
+def test_one_pose_equals_the_batch_and_the_set_nearest(name):
+    """The one-pose call (one GC4 swept) gives the batch's psi bit for bit, and the
+    feasible choice is IntervalSet.nearest of the exact set (an independent, numpy
+    implementation) at psi*: inside the set psi* itself, else the nearest end (up to the
+    round-off of nearest()'s own wrap)."""
+    arm = getattr(presets, name)()
+    rng = np.random.default_rng(33)
+    q = random_joints(arm, rng, 40)
+    q[0] = 0.0  # the home pose: singular shoulder and wrist
+    poses = armangle.fk(arm, q)
+    star, feas = limit_avoiding_arm_angles(arm, poses.reshape(8, 5, 4, 4))
+    star, feas = star.reshape(40, 8), feas.reshape(40, 8)
+    checked = 0
+    for i, pose in enumerate(poses):
+        for k, gc in enumerate(GCS):
+            fs = feasible_arm_angles(arm, pose, gc)
+            if fs.is_empty:
+                assert np.isnan(feas[i, k])
+                with pytest.raises(armangle.EmptyFeasibleSetError):
+                    limit_avoiding_arm_angle(arm, pose, gc)
+                continue
+            one = limit_avoiding_arm_angle(arm, pose, gc)
+            assert one == feas[i, k]
+            # nearest() wraps psi by mod(psi + pi, 2 pi) - pi: round-off of 2 ulp(pi) ~ 9e-16
+            assert one == pytest.approx(fs.nearest(star[i, k]), abs=1e-15)
+            checked += 1
+    assert checked > 100
+
+
+def test_bad_poses_raise_or_are_nan():
+    arm = presets.iiwa14()
+    far = np.eye(4)
+    far[0, 3] = 5.0
+    with pytest.raises(armangle.UnreachablePoseError):
+        limit_avoiding_arm_angle(arm, far)
+    bad = np.eye(4)
+    bad[0, 0] = 2.0
+    with pytest.raises(armangle.InvalidRotationError):
+        limit_avoiding_arm_angle(arm, bad)
+    with pytest.raises(armangle.ShapeError):
+        limit_avoiding_arm_angle(arm, np.stack([np.eye(4)] * 2))
+    star, feas = limit_avoiding_arm_angles(arm, np.stack([far, armangle.fk(arm, np.zeros(7) + 0.3)]))
+    assert np.isnan(star[0]).all() and np.isnan(feas[0]).all() and np.isfinite(star[1]).all()

@@ -60,9 +60,14 @@ def test_batch_is_the_poses_one_by_one():
     seeds = q + rng.normal(0.0, 0.3, q.shape)
     whole = armangle.ik_nearest(arm, poses.reshape(2, 3, 4, 4), seeds.reshape(2, 3, 7))
     for i in range(6):
-        one = armangle.ik_nearest(arm, poses[i], seeds[i])
+        one = armangle.ik_nearest(arm, poses[i], seeds[i])  # the one-call fast path
+        general = armangle.ik_nearest(arm, poses[i].tolist(), seeds[i].tolist())  # lists: the batch path
         np.testing.assert_array_equal(whole.q.reshape(6, 7)[i], one.q)
         assert whole.distance.reshape(6)[i] == one.distance
+        for field in one._fields:
+            a, b = getattr(one, field), getattr(general, field)
+            np.testing.assert_array_equal(a, b, err_msg=field)
+            assert a.shape == b.shape and a.dtype == b.dtype, field
 
 
 def test_a_joint_wider_than_two_pi_takes_the_representative_nearest_the_seed():

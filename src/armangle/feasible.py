@@ -26,16 +26,18 @@ that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane wo
 from __future__ import annotations
 
 import weakref
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
-from .configurations import COS_TYPE, GC, GCS, PSI_JOINTS
+from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
-from .feasible_results import FeasibleArmAngles, FeasibleBatch
+from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets
+from .kernels.bounds import GAP_TOL
 from .kernels.ik import PLANE_PACK_SIZE
-from .kernels.packed import feasible_packed, pack_limits
+from .kernels.packed import feasible_one, pack_limits
 from .kernels.sweep import (
     FeasibleArrays,
     LimitArgs,
@@ -52,6 +54,8 @@ from .validation import check_pose, raise_for_pose
 __all__ = [
     "FeasibleArmAngles",
     "FeasibleBatch",
+    "FeasibleSets",
+    "GAP_TOL",
     "feasible_arm_angles",
     "feasible_arm_angles_all",
     "feasible_batch",
@@ -138,8 +142,7 @@ _LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDicti
 
 
 def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[np.int64],
-                batch: tuple[int, ...]) -> FeasibleBatch:
-    iv, count, binding = _merge_round_off_gaps(iv, out.count, binding)
+                count: NDArray[np.int64], batch: tuple[int, ...]) -> FeasibleBatch:
     k = iv.shape[2]
     return FeasibleBatch(
         iv.reshape(batch + (8, k, 2)),
@@ -179,21 +182,19 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     Returns:
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
     """
-    if (limits is None and singularity_margin is None and type(pose) is np.ndarray and pose.shape == (4, 4)
-            and pose.dtype == np.float64):  # one pose: one compiled call with packed constants
-        iv, binding, out = feasible_packed(np.ascontiguousarray(pose).reshape(1, 4, 4), feasible_pack(arm))
-        return _batch_from(out, iv, binding, ())
+    if limits is None and singularity_margin is None and _one_float_pose(pose):
+        return _flat_batch(arm, cast(NDArray[np.float64], pose), 0, 2)
     pose = check_pose(pose)
     stack = pose_stack(pose)
     n = len(stack)
     pargs, largs = plane_args(arm), limit_args(arm, limits, singularity_margin)
     if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
-        iv, binding, out = feasible_sets(stack, pargs, largs)
+        iv, binding, count, out = feasible_sets(stack, pargs, largs)
     else:
         out = feasible_arrays(n)
         in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b), PARALLEL_MIN_POSES)
-        iv, binding = feasible_intervals(out)
-    return _batch_from(out, iv, binding, pose.shape[:-2])
+        iv, binding, count = feasible_intervals(out)
+    return _batch_from(out, iv, binding, count, pose.shape[:-2])
 
 
 def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None = None,
@@ -222,57 +223,35 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
     else:
         in_threads(n, lambda a, b: sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b),
                    PARALLEL_MIN_POSES)
-    iv, binding = feasible_intervals(out)
-    return _batch_from(out, iv, binding, batch)
+    iv, binding, count = feasible_intervals(out)
+    return _batch_from(out, iv, binding, count, batch)
 
 
-#: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
-#: where a joint touches its limit (a tangent root computed as two, ~1e-16 apart). Kept
-#: small: near a singular point the joints turn at up to 1/|sin theta_2| rad per rad, and
-#: a real gap there can be 1e-12 wide.
-GAP_TOL = 1e-14
+def _one_float_pose(pose: object) -> bool:
+    """Whether ``pose`` is one float64 (4, 4) array: the case of the one-call fast path."""
+    return type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64
 
 
-def _merge_round_off_gaps(
-    iv: NDArray[np.float64], count: NDArray[np.int64], binding: NDArray[np.int64],
-) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
-    """Join consecutive intervals (N, 8, K, 2) separated by at most GAP_TOL; the rare
-    rows that need it are merged one by one."""
-    if iv.shape[2] < 2:
-        return iv, count, binding
-    gap = iv[:, :, 1:, 0] - iv[:, :, :-1, 1]
-    hit = (gap <= GAP_TOL) & (np.arange(1, iv.shape[2]) < count[:, :, None])
-    if not hit.any():
-        return iv, count, binding
-    iv, count, binding = iv.copy(), count.copy(), binding.copy()
-    for n, g in zip(*np.nonzero(hit.any(axis=-1)), strict=True):
-        c = int(count[n, g])
-        lo, hi, bl, bh = [iv[n, g, 0, 0]], [iv[n, g, 0, 1]], [binding[n, g, 0, 0]], [binding[n, g, 0, 1]]
-        for j in range(1, c):
-            if iv[n, g, j, 0] - hi[-1] <= GAP_TOL:
-                hi[-1], bh[-1] = max(hi[-1], iv[n, g, j, 1]), binding[n, g, j, 1]
-            else:
-                lo.append(iv[n, g, j, 0])
-                hi.append(iv[n, g, j, 1])
-                bl.append(binding[n, g, j, 0])
-                bh.append(binding[n, g, j, 1])
-        m = len(lo)
-        iv[n, g, :m, 0], iv[n, g, :m, 1] = lo, hi
-        iv[n, g, m:c] = np.nan
-        binding[n, g, :m, 0], binding[n, g, :m, 1] = bl, bh
-        binding[n, g, m:c] = 0
-        count[n, g] = m
-    k = max(int(count.max(initial=0)), 1)
-    return iv[:, :, :k], count, binding[:, :, :k]
+def _flat_batch(arm: SRSArm, pose: NDArray[np.float64], g_lo: int, g_hi: int) -> FeasibleBatch:
+    """The FeasibleBatch (batch shape ()) of one float64 pose from one compiled call
+    (:func:`armangle.kernels.packed.feasible_one`), the batch path's arithmetic."""
+    iv, count, binding, st, *rest = feasible_one(np.ascontiguousarray(pose), feasible_pack(arm), g_lo, g_hi)
+    return FeasibleBatch(iv, count, binding, np.array(st, dtype=np.int8), *rest)
 
 
 def _one_pose(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None,
-              singularity_margin: ArrayLike | None) -> FeasibleBatch:
-    pose_arr = check_pose(pose)
-    if pose_arr.shape != (4, 4):
-        raise ShapeError("pose", pose_arr.shape, "(4, 4); use feasible_batch for a batch of poses")
-    res = feasible_batch(arm, pose_arr, limits, singularity_margin)
+              singularity_margin: ArrayLike | None, g_lo: int = 0, g_hi: int = 2) -> FeasibleBatch:
+    """The FeasibleBatch of one pose (GC4 g_lo..g_hi-1 at least), or raise for a pose IK
+    cannot take."""
+    if limits is None and singularity_margin is None and _one_float_pose(pose):
+        res = _flat_batch(arm, cast(NDArray[np.float64], pose), g_lo, g_hi)
+    else:
+        pose_arr = check_pose(pose)
+        if pose_arr.shape != (4, 4):
+            raise ShapeError("pose", pose_arr.shape, "(4, 4); use feasible_batch for a batch of poses")
+        res = feasible_batch(arm, pose_arr, limits, singularity_margin)
     if res.status != IKStatus.OK:
+        pose_arr = check_pose(pose)
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
     return res
@@ -297,12 +276,15 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
             cannot take.
         ShapeError: Not one (4, 4) pose (use :func:`feasible_batch` for many).
     """
-    return _one_pose(arm, pose, limits, singularity_margin).select((), gc)
+    k = gc_index(gc)
+    g4 = GC4_INDEX[k]
+    return _one_pose(arm, pose, limits, singularity_margin, g4, g4 + 1)._select((), k, copy=False)
 
 
 def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
-                            singularity_margin: ArrayLike | None = None) -> dict[GC, FeasibleArmAngles]:
-    """Exact feasible arm angles of one pose for all 8 GCs, keyed by GC (order of
-    :data:`~armangle.configurations.GCS`); arguments and errors as :func:`feasible_arm_angles`."""
-    res = _one_pose(arm, pose, limits, singularity_margin)
-    return {g: res._select((), k, copy=False) for k, g in enumerate(GCS)}
+                            singularity_margin: ArrayLike | None = None) -> FeasibleSets:
+    """Exact feasible arm angles of one pose for all 8 GCs: a read-only mapping from GC
+    to :class:`FeasibleArmAngles` (order of :data:`~armangle.configurations.GCS`) that
+    builds each set when it is first looked up, with the arrays of all 8 at hand
+    (:class:`FeasibleSets`); arguments and errors as :func:`feasible_arm_angles`."""
+    return FeasibleSets(_one_pose(arm, pose, limits, singularity_margin))

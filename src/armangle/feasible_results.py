@@ -1,9 +1,11 @@
 """The results of the exact feasible-set computation (:mod:`armangle.feasible`):
-:class:`FeasibleBatch`, the arrays of a batch of poses and all 8 GCs, and
-:class:`FeasibleArmAngles`, the set of one pose and GC with its per-joint sets."""
+:class:`FeasibleBatch`, the arrays of a batch of poses and all 8 GCs,
+:class:`FeasibleArmAngles`, the set of one pose and GC with its per-joint sets, and
+:class:`FeasibleSets`, the eight sets of one pose as a lazy mapping."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -14,7 +16,7 @@ from .exceptions import InvalidArgumentError, ShapeError
 from .intervals import IntervalSet, member
 from .validation import check_arm_angle
 
-__all__ = ["FeasibleArmAngles", "FeasibleBatch"]
+__all__ = ["FeasibleArmAngles", "FeasibleBatch", "FeasibleSets"]
 
 
 class FeasibleBatch(NamedTuple):
@@ -211,3 +213,69 @@ class FeasibleArmAngles(IntervalSet):
         gc = gc_label(self.gc)
         base = IntervalSet.__repr__(self)
         return base.replace(type(self).__name__ + "(", f"{type(self).__name__}(gc {gc}, ", 1)
+
+
+class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
+    """The feasible arm angles of one pose for all 8 GCs: a read-only mapping from GC
+    (a tuple, or its text such as "+-+") to :class:`FeasibleArmAngles`, iterated in the
+    order of ``armangle.GCS``. Each set is built when it is first looked up; the arrays
+    of all eight are at hand without building any.
+
+    Attributes:
+        batch: The one-pose :class:`FeasibleBatch` (batch shape ()) the sets are read from.
+    """
+
+    __slots__ = ("batch", "_built")
+
+    def __init__(self, batch: FeasibleBatch) -> None:
+        if batch.status.shape != ():
+            raise ShapeError("batch", batch.status.shape, "() (one pose)")
+        self.batch = batch
+        self._built: dict[int, FeasibleArmAngles] = {}
+
+    def __getitem__(self, gc: GC | str) -> FeasibleArmAngles:
+        try:
+            k = gc_index(gc)
+        except InvalidArgumentError:
+            raise KeyError(gc) from None
+        fs = self._built.get(k)
+        if fs is None:
+            fs = self._built[k] = self.batch._select((), k, copy=False)
+        return fs
+
+    def __contains__(self, gc: object) -> bool:
+        try:
+            gc_index(gc)  # type: ignore[arg-type]  # anything else is simply not a key
+        except (InvalidArgumentError, TypeError, ValueError):
+            return False
+        return True
+
+    def __iter__(self) -> Iterator[GC]:
+        return iter(GCS)
+
+    def __len__(self) -> int:
+        return len(GCS)
+
+    @property
+    def intervals(self) -> NDArray[np.float64]:
+        """Each GC's intervals [rad], NaN-padded, shape (8, K, 2)."""
+        return self.batch.intervals
+
+    @property
+    def count(self) -> NDArray[np.int64]:
+        """Number of intervals per GC, isolated members included, shape (8,)."""
+        return self.batch.count
+
+    @property
+    def measure(self) -> NDArray[np.float64]:
+        """Total length of each GC's set [rad], shape (8,)."""
+        return self.batch.measure
+
+    @property
+    def feasible(self) -> tuple[GC, ...]:
+        """The GCs with a non-empty set, in the order of ``armangle.GCS``."""
+        return tuple(g for g, c in zip(GCS, self.batch.count.tolist(), strict=True) if c > 0)
+
+    def __repr__(self) -> str:
+        parts = ", ".join(f"{gc_label(g)}: {self[g]!r}" for g in GCS)
+        return f"FeasibleSets({{{parts}}})"

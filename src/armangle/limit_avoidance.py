@@ -11,16 +11,20 @@ half-angle form 3.6 has the same maximizer).
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import ArmPlane, arm_plane
+from .arm_plane import ArmPlane, arm_plane, pose_stack
 from .configurations import GC, GC4_INDEX, gc_index
-from .exceptions import EmptyFeasibleSetError
-from .feasible import FeasibleBatch, feasible_arm_angles, feasible_from_plane
+from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
+from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack
 from .intervals import TWO_PI
+from .kernels.packed import avoiding_range
 from .kinematics import dh_rotations
 from .robots import SRSArm
+from .validation import check_pose, raise_for_pose
 
 __all__ = [
     "limit_avoidance_coefficients",
@@ -30,12 +34,29 @@ __all__ = [
     "nearest_in",
 ]
 
+_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+_ALL = np.full(1, -1, dtype=np.int64)
+
+
+def _mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The shoulder's and wrist's rotations at mid-range joints, (3, 3) each."""
+    r = dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
+    return r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
+
+
+def _pack(arm: SRSArm) -> NDArray[np.float64]:
+    """The feasible pack followed by the mid-range rotations, cached per arm."""
+    pack = _PACKS.get(arm)
+    if pack is None:
+        rs_d, rw_d = _mid_rotations(arm)
+        pack = _PACKS[arm] = np.concatenate([feasible_pack(arm), rs_d.ravel(), rw_d.ravel()])
+    return pack
+
 
 def limit_avoidance_from_plane(arm: SRSArm, plane: ArmPlane) -> NDArray[np.float64]:
     """:func:`limit_avoidance_coefficients` from a computed arm plane: (a, b, c) per
     pose and GC, shape (..., 8, 3)."""
-    r = dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
-    rs_d, rw_d = r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
+    rs_d, rw_d = _mid_rotations(arm)
     # trace(X Y^T) = sum(X * Y); shoulder/wrist arrays (..., 2[GC4], 3[ABC], 3, 3).
     t = 0.5 * ((plane.shoulder * rs_d).sum(axis=(-1, -2)) + (plane.wrist * rw_d).sum(axis=(-1, -2)))
     return t[..., GC4_INDEX, :]
@@ -69,36 +90,63 @@ def limit_avoiding_arm_angles(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     r"""Closed-form joint-limit-avoiding arm angle of every pose and GC:
     :math:`\psi^*` of :func:`limit_avoidance_coefficients`, and, when it is not feasible,
-    the nearest feasible arm angle (along the circle).
+    the nearest feasible arm angle (along the circle, -pi and pi identified).
+
+    Without ``feasible`` the plane, the sets and the choice are one compiled loop over the
+    poses (:func:`armangle.kernels.packed.avoiding_range`), the arithmetic of
+    :func:`limit_avoiding_arm_angle`, so that a batch equals its poses one by one.
 
     Args:
         arm: The arm.
         pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
-        feasible: The poses' feasible sets, if already computed.
+        feasible: The poses' feasible sets, if already computed (under other limits, say).
 
     Returns:
         (psi_star, psi_feasible), each of shape (..., 8) [rad]; psi_feasible is NaN
-        where the GC has no feasible arm angle.
+        where the GC has no feasible arm angle, both are NaN for a pose IK cannot take.
     """
-    plane = arm_plane(arm, np.asarray(pose, dtype=float))
-    if feasible is None:
-        feasible = feasible_from_plane(arm, plane)
-    coef = limit_avoidance_from_plane(arm, plane)
-    psi_star = np.arctan2(coef[..., 0], coef[..., 1])
-    psi_feas = nearest_in(feasible.intervals, psi_star)
-    psi_feas = np.where(feasible.count > 0, psi_feas, np.nan)
-    return psi_star, psi_feas
+    if feasible is not None:
+        plane = arm_plane(arm, np.asarray(pose, dtype=float))
+        coef = limit_avoidance_from_plane(arm, plane)
+        psi_star = np.arctan2(coef[..., 0], coef[..., 1])
+        psi_feas = nearest_in(feasible.intervals, psi_star)
+        return psi_star, np.where(feasible.count > 0, psi_feas, np.nan)
+    poses = check_pose(pose)
+    stack = np.ascontiguousarray(pose_stack(poses))
+    n = len(stack)
+    psi_star, psi_feas = np.empty((n, 8)), np.empty((n, 8))
+    status = np.empty(n, dtype=np.int64)
+    avoiding_range(stack, _pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status)
+    bad = status != IKStatus.OK
+    psi_star[bad] = psi_feas[bad] = np.nan
+    shape = poses.shape[:-2] + (8,)
+    return psi_star.reshape(shape), psi_feas.reshape(shape)
 
 
-def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC = (1, 1, 1)) -> float:
+def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1)) -> float:
     """The limit-avoiding arm angle of one pose and GC [rad], moved to the nearest
-    feasible psi when needed (see :func:`limit_avoiding_arm_angles`).
+    feasible psi when needed (see :func:`limit_avoiding_arm_angles`): one compiled call
+    for a float64 (4, 4) pose.
 
     Raises:
         EmptyFeasibleSetError: The GC has no feasible arm angle (names the joints).
+        UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError: A
+            pose IK cannot take, or not one (4, 4) pose.
     """
-    fs = feasible_arm_angles(arm, pose, gc)
-    if fs.is_empty:
-        raise EmptyFeasibleSetError([gc], [fs.blocking_joints()])
-    a, b, _ = limit_avoidance_coefficients(arm, pose)[gc_index(gc)]
-    return fs.nearest(float(np.arctan2(a, b)))
+    k = gc_index(gc)
+    if not (type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64):
+        pose = check_pose(pose)
+        if pose.shape != (4, 4):
+            return float(feasible_arm_angles(arm, pose, gc).nearest(0.0))  # raises the ShapeError
+    psi_star, psi_feas = np.empty((1, 8)), np.empty((1, 8))
+    status = np.empty(1, dtype=np.int64)
+    avoiding_range(np.ascontiguousarray(pose).reshape(1, 4, 4), _pack(arm), np.full(1, k, dtype=np.int64),
+                   psi_star, psi_feas, status)
+    if status[0] != IKStatus.OK:
+        raise_for_pose(check_pose(pose))
+        raise UnreachablePoseError(float(arm_plane(arm, pose).distance), arm.reach)
+    psi = float(psi_feas[0, k])
+    if psi != psi:  # NaN: the GC's set is empty
+        fs = feasible_arm_angles(arm, pose, gc)
+        raise EmptyFeasibleSetError([fs.gc], [fs.blocking_joints()])
+    return psi

@@ -3,7 +3,9 @@ call a sampling-based planner makes most (:func:`ik_nearest`)."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
+import weakref
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,8 +20,9 @@ from .exceptions import (
     UnreachablePoseError,
 )
 from .feasible import feasible_arm_angles_all, limit_args
-from .kernels.nearest import nearest_range
-from .kinematics import in_threads, joint_args
+from .kernels.nearest import nearest_packed, nearest_range
+from .kernels.packed import pack_limits
+from .kinematics import arm_pack, in_threads, joint_args
 from .robots import JointLimits, SRSArm
 from .validation import check_joints, check_pose, raise_for_pose
 
@@ -94,6 +97,10 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
             take; a batch reports these in ``status``.
         ShapeError, InvalidArgumentError: Shapes or ``max_distance``.
     """
+    if limits is None and max_distance is None and _one_pose_and_seed(pose, q_seed):
+        fast = _one(arm, cast(NDArray[np.float64], pose), cast(NDArray[np.float64], q_seed))
+        if fast is not None:
+            return fast
     pose_arr = check_pose(pose)
     seed = check_joints(q_seed, "q_seed")
     try:
@@ -124,6 +131,32 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     if pose_arr.ndim == 2 and seed.ndim == 1 and not found[0]:
         _raise_none(arm, pose_arr, seed, limits, int(status[0]), max_distance)
     return out
+
+
+_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+_OK = np.array(IKStatus.OK, dtype=np.int8)
+
+
+def _one_pose_and_seed(pose: object, seed: object) -> bool:
+    """One float64 (4, 4) pose and one finite float64 (7,) seed: the one-call fast path."""
+    return (type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64
+            and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64
+            and bool(np.isfinite(seed).all()))
+
+
+def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64]) -> NearestSolution | None:
+    """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
+    batch path's arithmetic); None when nothing was found (the caller's general path then
+    raises the right error)."""
+    pack = _PACKS.get(arm)
+    if pack is None:
+        pack = _PACKS[arm] = np.concatenate([arm_pack(arm), pack_limits(limit_args(arm))])
+    seed = np.ascontiguousarray(seed)
+    q, gc, psi, d2 = nearest_packed(np.ascontiguousarray(pose), seed, arm.dh_from_joints(seed), pack, np.inf)
+    if gc < 0:
+        return None
+    return NearestSolution(q, GC_SIGNS[gc].copy(), np.array(psi), np.array(math.sqrt(d2)), np.array(True),
+                           _OK.copy())
 
 
 def _status(arm: SRSArm, poses: NDArray[np.float64], found: NDArray[np.bool_]) -> NDArray[np.int8]:

@@ -10,7 +10,13 @@ import numpy as np
 from ..configurations import GC_SIGNS, PSI_JOINTS
 from .plane import jit
 
-__all__ = ["feasible_intervals", "row_intervals"]
+__all__ = ["GAP_TOL", "feasible_intervals", "merge_gaps", "row_intervals"]
+
+#: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
+#: where a joint touches its limit (a tangent root computed as two, ~1e-16 apart). Kept
+#: small: near a singular point the joints turn at up to 1/|sin theta_2| rad per rad, and
+#: a real gap there can be 1e-12 wide.
+GAP_TOL = 1e-14
 
 _GC_SIGNS = GC_SIGNS.copy()
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
@@ -57,10 +63,33 @@ def row_intervals(out, i, gc, intervals, binding):
 
 
 @jit
+def merge_gaps(intervals, binding, k):
+    """Join, in place, consecutive intervals of one row (K, 2) whose gap is at most
+    GAP_TOL (the later one's upper end and binding are kept); returns the new count and
+    NaN-pads (0-pads the binding of) the rows freed."""
+    m = 0
+    for j in range(1, k):
+        if intervals[j, 0] - intervals[m, 1] <= GAP_TOL:
+            intervals[m, 1] = max(intervals[m, 1], intervals[j, 1])
+            binding[m, 1] = binding[j, 1]
+        else:
+            m += 1
+            if m != j:
+                intervals[m, 0], intervals[m, 1] = intervals[j, 0], intervals[j, 1]
+                binding[m, 0], binding[m, 1] = binding[j, 0], binding[j, 1]
+    m = m + 1 if k > 0 else 0
+    for j in range(m, k):
+        intervals[j, 0] = intervals[j, 1] = math.nan
+        binding[j, 0] = binding[j, 1] = 0
+    return m
+
+
+@jit
 def feasible_intervals(out):
-    """Intervals (n, 8, K, 2) [rad], NaN-padded, and their binding joints (n, 8, K, 2),
-    0-padded, from :class:`FeasibleArrays` (:func:`row_intervals` of every pose and GC);
-    K is the largest count (at least 1)."""
+    """Intervals (n, 8, K, 2) [rad], NaN-padded, their binding joints (n, 8, K, 2),
+    0-padded, and their count (n, 8), from :class:`FeasibleArrays`: :func:`row_intervals`
+    of every pose and GC with round-off gaps merged (:func:`merge_gaps`); K is the largest
+    count (at least 1)."""
     count = out.count
     n = count.shape[0]
     kmax = 1
@@ -69,7 +98,11 @@ def feasible_intervals(out):
             kmax = max(kmax, count[i, gc])
     intervals = np.full((n, 8, kmax, 2), np.nan)
     binding = np.zeros((n, 8, kmax, 2), dtype=np.int64)
+    merged = np.empty((n, 8), dtype=np.int64)
+    kept = 1
     for i in range(n):
         for gc in range(8):
-            row_intervals(out, i, gc, intervals[i, gc], binding[i, gc])
-    return intervals, binding
+            k = row_intervals(out, i, gc, intervals[i, gc], binding[i, gc])
+            merged[i, gc] = merge_gaps(intervals[i, gc], binding[i, gc], k)
+            kept = max(kept, merged[i, gc])
+    return intervals[:, :, :kept], binding[:, :, :kept], merged

@@ -32,6 +32,7 @@ __all__ = [
     "ik_single",
     "joints_at",
     "to_joints",
+    "unpack_args",
     "unpack_plane",
     "ik_poses",
     "ik_range",
@@ -298,7 +299,8 @@ def unpack_plane(pack):
 
 
 @jit
-def _unpack(pack):
+def unpack_args(pack):
+    """The PlaneArgs and JointArgs of a pack (:func:`pack_args`)."""
     plane = unpack_plane(pack)
     joints = JointArgs(pack[_SIGN:_SIGN + 7], pack[_OFFSET:_OFFSET + 7], pack[_LOWER:_LOWER + 7],
                        pack[_UPPER:_UPPER + 7], pack[_START:_START + 7], pack[_WIDTH:_WIDTH + 7],
@@ -309,7 +311,7 @@ def _unpack(pack):
 @jit
 def ik_packed(pose, pose_idx, psi, gcs, pack, seed, has_seed, q, status, within, first, stop):
     """:func:`ik_range` with the arm's constants packed by :func:`pack_args`."""
-    args, ja = _unpack(pack)
+    args, ja = unpack_args(pack)
     ik_range(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, first, stop)
 
 
@@ -317,7 +319,7 @@ def ik_packed(pose, pose_idx, psi, gcs, pack, seed, has_seed, q, status, within,
 def ik_single(pose, psi, gcs, pack):
     """IK of one pose (4, 4) at one arm angle for the GC indices ``gcs``: q (G, 7) [rad],
     status, within (G,); the same arithmetic as :func:`ik_poses`."""
-    args, ja = _unpack(pack)
+    args, ja = unpack_args(pack)
     g_lo, g_hi = _g4_range(gcs)
     work = plane_work()
     x_sw, theta4 = np.empty(3), np.empty(2)

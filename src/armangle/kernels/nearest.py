@@ -1,7 +1,7 @@
 """Compiled nearest-solution IK (see ``armangle.kinematics.ik_nearest``): per pose, the
 exact feasible sets of all 8 GCs (:mod:`armangle.kernels.sweep`), then per GC the arm angle
 of its set whose joints are nearest a seed, by a grid over the set's measure, its interval
-ends, and golden-section refinement of the best two; GCs are visited in the order of a lower
+ends, and Brent refinement of the best two; GCs are visited in the order of a lower
 bound of their distance (theta_4 is fixed per GC4, and a theta_2 or theta_6 of the other
 sign is at least the seed's own value away) and skipped once the bound exceeds the best."""
 
@@ -13,24 +13,30 @@ import numpy as np
 
 from ..configurations import GC_SIGNS
 from .bounds import row_intervals
-from .ik import joints_at, to_joints
+from .ik import PACK_SIZE, joints_at, to_joints, unpack_args
+from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
 from .singular import singular_one, split_coefficients_one
 from .sweep import TANGENT_TOL, feasible_arrays, sweep_one
 
-__all__ = ["GRID", "GOLDEN_STEPS", "nearest_range"]
+__all__ = ["GRID", "REFINE_RTOL", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed", "nearest_range"]
 
 #: Grid points per GC over the measure of its feasible set (besides every interval end and
 #: the arm angles where one joint equals the seed's).
 GRID = 12
-#: Golden-section steps of each refinement: the bracket, one grid step, shrinks by
-#: 0.618^20 ~ 7e-5 of itself; a parabola through the last three points ends it.
-GOLDEN_STEPS = 20
+#: Brent's method refines the best two candidates, each over one grid step around it, to
+#: REFINE_XTOL + REFINE_RTOL |psi| [rad] of arm angle (the distance is quadratic at its
+#: minimum, so its round-off, 1e-16 relative, leaves psi uncertain by ~1e-8 anyway), in at
+#: most REFINE_STEPS evaluations (golden-section steps alone would shrink the bracket by
+#: 0.618^40 ~ 4e-9 of itself).
+REFINE_XTOL = 1e-9
+REFINE_RTOL = 1.5e-8
+REFINE_STEPS = 40
 
 _TWO_PI = 2.0 * math.pi
 _GC_SIGNS = GC_SIGNS.copy()
-_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+_GOLD = (3.0 - math.sqrt(5.0)) / 2.0
 _PSI_DH = np.array([0, 1, 2, 4, 5, 6])
 #: A side whose least tilt (|sin theta_2|, |sin theta_6|) is below this gets the split
 #: candidates (:func:`_split_target`).
@@ -61,32 +67,54 @@ def _distance(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, sdh, wide, 
 
 @jit
 def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi, theta, q):
-    """Golden-section minimum of the distance on [lo, hi]: (psi, squared distance)."""
+    """Brent's minimization of the distance on [lo, hi] (parabolic steps through the best
+    three points, golden-section steps where a parabola would leave the bracket or shrink
+    it too slowly), to REFINE_XTOL + REFINE_RTOL ``|psi|``: (psi, squared distance)."""
     a, b = lo, hi
-    c = b - _INV_PHI * (b - a)
-    d = a + _INV_PHI * (b - a)
-    fc = _distance(coef, split, sing, deg, theta4, g2, g6, c, ja, seed, sdh, wide, theta, q)
-    fd = _distance(coef, split, sing, deg, theta4, g2, g6, d, ja, seed, sdh, wide, theta, q)
-    for _ in range(GOLDEN_STEPS):
-        if fc <= fd:
-            b, d, fd = d, c, fc
-            c = b - _INV_PHI * (b - a)
-            fc = _distance(coef, split, sing, deg, theta4, g2, g6, c, ja, seed, sdh, wide, theta, q)
+    x = w = v = a + _GOLD * (b - a)
+    fx = fw = fv = _distance(coef, split, sing, deg, theta4, g2, g6, x, ja, seed, sdh, wide, theta, q)
+    d = e = 0.0
+    for _ in range(REFINE_STEPS):
+        m = 0.5 * (a + b)
+        tol1 = REFINE_XTOL + REFINE_RTOL * abs(x)
+        tol2 = 2.0 * tol1
+        if abs(x - m) <= tol2 - 0.5 * (b - a):
+            break
+        parabolic = False
+        if abs(e) > tol1:
+            r = (x - w) * (fx - fv)
+            t = (x - v) * (fx - fw)
+            p = (x - v) * t - (x - w) * r
+            t = 2.0 * (t - r)
+            if t > 0.0:
+                p = -p
+            t = abs(t)
+            if abs(p) < abs(0.5 * t * e) and p > t * (a - x) and p < t * (b - x):  # NaN: False
+                e, d = d, p / t
+                parabolic = True
+                u = x + d
+                if u - a < tol2 or b - u < tol2:
+                    d = tol1 if x < m else -tol1
+        if not parabolic:
+            e = (b - x) if x < m else (a - x)
+            d = _GOLD * e
+        u = x + (d if abs(d) >= tol1 else (tol1 if d > 0.0 else -tol1))
+        fu = _distance(coef, split, sing, deg, theta4, g2, g6, u, ja, seed, sdh, wide, theta, q)
+        if fu <= fx:
+            if u < x:
+                b = x
+            else:
+                a = x
+            v, fv, w, fw, x, fx = w, fw, x, fx, u, fu
         else:
-            a, c, fc = c, d, fd
-            d = a + _INV_PHI * (b - a)
-            fd = _distance(coef, split, sing, deg, theta4, g2, g6, d, ja, seed, sdh, wide, theta, q)
-    x, fx = (c, fc) if fc <= fd else (d, fd)
-    # One step of the parabola through (a, x, b) where the bracket is a smooth valley.
-    fa = _distance(coef, split, sing, deg, theta4, g2, g6, a, ja, seed, sdh, wide, theta, q)
-    fb = _distance(coef, split, sing, deg, theta4, g2, g6, b, ja, seed, sdh, wide, theta, q)
-    den = (x - a) * (fx - fb) - (x - b) * (fx - fa)
-    if den != 0.0 and math.isfinite(fa) and math.isfinite(fb):
-        p = x - 0.5 * ((x - a) ** 2 * (fx - fb) - (x - b) ** 2 * (fx - fa)) / den
-        if a < p < b:
-            fp = _distance(coef, split, sing, deg, theta4, g2, g6, p, ja, seed, sdh, wide, theta, q)
-            if fp < fx:
-                return p, fp
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, fv, w, fw = w, fw, u, fu
+            elif fu <= fv or v == x or v == w:
+                v, fv = u, fu
     return x, fx
 
 
@@ -240,3 +268,17 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                     q_out[i, :] = q
                     gc_out[i], psi_out[i], d2_out[i] = gc, psi0, f0
                     best = min(best, f0)
+
+
+@jit
+def nearest_packed(pose, seed_q, seed_dh, pack, max_d2):
+    """:func:`nearest_range` of one pose (4, 4) and seed (7,) with the arm's constants
+    packed (``armangle.kernels.ik.pack_args`` followed by
+    ``armangle.kernels.packed.pack_limits``): (q (7,), GC index, psi, squared distance)."""
+    args, ja = unpack_args(pack)
+    lim = unpack_limits(pack[PACK_SIZE:PACK_SIZE + LIMIT_PACK_SIZE])
+    q, gc = np.empty((1, 7)), np.empty(1, dtype=np.int64)
+    psi, d2 = np.empty(1), np.empty(1)
+    nearest_range(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh.reshape((1, 7)), args, lim, ja,
+                  max_d2, q, gc, psi, d2, 0, 1)
+    return q[0], gc[0], psi[0], d2[0]

@@ -1,23 +1,42 @@
-"""The feasible-set kernel of one call with the arm's constants and limits packed in one
+"""Feasible-set kernels of one call with the arm's constants and limits packed in one
 float64 array (see :mod:`armangle.kernels`): one argument to unbox instead of two named
-tuples of 21 fields, for the one-pose hot path."""
+tuples of 21 fields, and one pose's results returned as the nine arrays it needs, for the
+one-pose hot path; and the closed-form limit-avoiding arm angle of the same sweep."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..configurations import GC_SIGNS
+from .bounds import feasible_intervals, merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
-from .plane import jit
-from .sweep import LimitArgs, feasible_sets
+from .plane import coefficients_range, jit, plane_range, plane_work
+from .singular import singular_range, split_coefficients_range
+from .sweep import LimitArgs, feasible_arrays, sweep_gc4
 
-__all__ = ["LIMIT_PACK_SIZE", "feasible_packed", "pack_limits"]
+__all__ = [
+    "LIMIT_PACK_SIZE",
+    "MID_PACK_SIZE",
+    "avoidance_coefficients",
+    "avoiding_range",
+    "feasible_one",
+    "nearest_member",
+    "pack_limits",
+    "unpack_limits",
+]
 
 #: Entries of the packed LimitArgs after the plane's.
 LIMIT_PACK_SIZE = 60
+#: Entries after those: the mid-range shoulder and wrist rotations (3, 3) each.
+MID_PACK_SIZE = 18
+_GC_SIGNS = GC_SIGNS.copy()
+_TWO_PI = 2.0 * math.pi
 
 
 def pack_limits(lim: LimitArgs) -> np.ndarray:
-    """LimitArgs as one float64 array (the layout :func:`_unpack_limits` reads)."""
+    """LimitArgs as one float64 array (the layout :func:`unpack_limits` reads)."""
     return np.concatenate([
         lim.start, lim.width, np.ravel(lim.cos_end), np.ravel(lim.sin_end),
         [float(lim.plain), lim.start4, lim.width4],
@@ -26,17 +45,115 @@ def pack_limits(lim: LimitArgs) -> np.ndarray:
 
 
 @jit
-def _unpack_limits(p):
+def unpack_limits(p):
+    """The LimitArgs of a :func:`pack_limits` array."""
     return LimitArgs(p[0:6], p[6:12], p[12:24].reshape((6, 2)), p[24:36].reshape((6, 2)), p[36] != 0.0,
                      p[37], p[38], p[39:45], p[45:51], p[51], p[52:56].reshape((2, 2)),
                      p[56:60].reshape((2, 2)))
 
 
 @jit
-def feasible_packed(pose, pack):
-    """:func:`armangle.kernels.sweep.feasible_sets` of poses (n, 4, 4), ``pack`` the plane's
-    packed constants (:func:`armangle.kernels.ik.pack_args`, first PLANE_PACK_SIZE entries)
-    followed by :func:`pack_limits`."""
+def _sweep_pose(pose, pack, g_lo, g_hi, out, shoulder, wrist):
+    """Arm plane and sweep of one pose (4, 4) into row 0 of ``out`` for GC4 g_lo..g_hi-1."""
     args = unpack_plane(pack)
-    lim = _unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE])
-    return feasible_sets(pose, args, lim)
+    lim = unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE])
+    work = plane_work()
+    x_sw, theta4 = np.empty(3), np.empty(2)
+    coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
+    sing, deg = np.full((2, 4), math.nan), np.zeros((2, 2), dtype=np.int8)
+    ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
+    st, _ = plane_range(pose, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
+    coefficients_range(shoulder, wrist, coef, g_lo, g_hi)
+    split_coefficients_range(shoulder, wrist, split, g_lo, g_hi)
+    singular_range(coef, split, sing, deg, g_lo, g_hi)
+    sweep_gc4(coef, split, sing, deg, theta4, st, lim, out, 0, ok, g_lo, g_hi)
+    return st
+
+
+@jit
+def feasible_one(pose, pack, g_lo, g_hi):
+    """The feasible sets of one pose (4, 4) for the GC4 indices g_lo..g_hi-1, the same
+    arithmetic as :func:`armangle.kernels.sweep.feasible_sets`: the fields of a one-pose
+    ``armangle.FeasibleBatch`` in its order (intervals (8, K, 2), merged count (8),
+    binding (8, K, 2), status, theta4_ok (8), roots (2, 6, 8), bits (2, 2, 6), singular
+    (2, 4), degenerate (2, 2)). The GCs of a GC4 outside the range have empty sets and
+    its roots and singular points are NaN."""
+    out = feasible_arrays(1)
+    out.roots[:] = math.nan
+    out.bits[:] = 0
+    st = _sweep_pose(pose, pack, g_lo, g_hi, out, np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)))
+    iv, binding, count = feasible_intervals(out)
+    return (iv[0], count[0], binding[0], st, out.theta4_ok[0], out.roots[0], out.bits[0], out.singular[0],
+            out.degenerate[0])
+
+
+@jit
+def avoidance_coefficients(shoulder, wrist, mid, g):
+    """(a, b, c) of the mean trace objective of GC4 index g (see
+    :mod:`armangle.limit_avoidance`) from the shoulder and wrist matrices (2, 3, 3, 3) and
+    the mid-range rotations ``mid`` (18,: shoulder then wrist, row-major), summed in one
+    fixed order."""
+    out = np.empty(3)
+    for k in range(3):
+        t = 0.0
+        for r in range(3):
+            for c in range(3):
+                t += shoulder[g, k, r, c] * mid[3 * r + c]
+        for r in range(3):
+            for c in range(3):
+                t += wrist[g, k, r, c] * mid[9 + 3 * r + c]
+        out[k] = 0.5 * t
+    return out
+
+
+@jit
+def nearest_member(iv, k, psi):
+    """The member of the first k sorted intervals (K, 2) [rad] nearest to psi in
+    (-pi, pi] along the circle (-pi and pi identified; the first of equally near ends),
+    or NaN when k is 0."""
+    if k == 0:
+        return math.nan
+    alt = psi - _TWO_PI if psi > 0 else psi + _TWO_PI
+    best, dist = math.nan, math.inf
+    for j in range(k):
+        lo, hi = iv[j, 0], iv[j, 1]
+        if (lo <= psi <= hi) or (lo <= alt <= hi):
+            return psi
+        for e in (lo, hi):
+            d = abs((e - psi + math.pi) % _TWO_PI - math.pi)
+            if d < dist:
+                best, dist = e, d
+    return best
+
+
+@jit
+def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
+    """The limit-avoiding arm angle of poses (n, 4, 4) for GC indices ``gcs`` (n,), -1
+    for all 8: psi* (n, 8) [rad] of the mean trace objective and the nearest feasible
+    member (NaN where the GC's set is empty), with each pose's status (n,). ``pack`` is
+    the feasible pack followed by the MID_PACK_SIZE mid-range rotations. GCs not asked
+    for are NaN."""
+    mid = pack[PLANE_PACK_SIZE + LIMIT_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE + MID_PACK_SIZE]
+    out = feasible_arrays(1)
+    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
+    iv = np.empty((29, 2))
+    binding = np.empty((29, 2), dtype=np.int64)
+    for i in range(pose.shape[0]):
+        gc = gcs[i]
+        g_lo, g_hi = 0, 2
+        if gc >= 0:
+            g_lo = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+            g_hi = g_lo + 1
+        status[i] = _sweep_pose(pose[i], pack, g_lo, g_hi, out, shoulder, wrist)
+        for g in range(8):
+            psi_star[i, g] = psi_feasible[i, g] = math.nan
+            g4 = 0 if _GC_SIGNS[g, 1] > 0 else 1
+            if (gc >= 0 and g != gc) or g4 < g_lo or g4 >= g_hi:
+                continue
+            abc = avoidance_coefficients(shoulder, wrist, mid, g4)
+            p = math.atan2(abc[0], abc[1])
+            if p == -math.pi:
+                p = math.pi
+            psi_star[i, g] = p
+            k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
+            psi_feasible[i, g] = nearest_member(iv, k, p)

@@ -34,6 +34,7 @@ __all__ = [
     "feasible_intervals",
     "feasible_range",
     "feasible_sets",
+    "sweep_gc4",
     "sweep_one",
     "sweep_range",
 ]
@@ -138,7 +139,14 @@ def _lin3(c, psi):
 
 @jit
 def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
-    """Feasible sets of pose i from its coefficients (2, 6, 2, 3), split coefficients
+    """:func:`sweep_gc4` of both GC4."""
+    sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, 0, 2)
+
+
+@jit
+def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_hi):
+    """Feasible sets of pose i, for the GC4 indices g_lo..g_hi-1 (the GCs of the other
+    GC4 get empty sets, their arrays are not written), from its coefficients (2, 6, 2, 3), split coefficients
     (2, 6, 2, 3), singular points (2, 4) and degenerate sides (2, 2) (see
     :mod:`armangle.kernels.singular`); see feasible.feasible_batch.
 
@@ -172,7 +180,7 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
     wr_mask = np.empty((2, 2), dtype=np.int64)
     nz_mask = np.empty(2, dtype=np.int64)
     runs = np.empty(2, dtype=np.bool_)
-    for g in range(2):
+    for g in range(g_lo, g_hi):
         for j in range(6):
             side = 0 if j < 3 else 1
             kind = int(deg[g, side])
@@ -344,6 +352,11 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
         i2 = 0 if gc_signs[gc, 0] > 0 else 1
         i4 = 0 if gc_signs[gc, 1] > 0 else 1
         i6 = 0 if gc_signs[gc, 2] > 0 else 1
+        if i4 < g_lo or i4 >= g_hi:
+            theta4_ok[gc] = False
+            out.points[i, gc, :] = math.nan
+            starts[gc] = ends[gc] = count[gc] = 0
+            continue
         ok4 = (status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, midpoint_tol)
                and off_singular(theta4[i4], lim.margin4, 0.0))
         theta4_ok[gc] = ok4
@@ -410,9 +423,9 @@ def feasible_arrays(n):
 @jit
 def feasible_sets(pose, args, lim):
     """:func:`feasible_arrays`, :func:`feasible_range` over all poses and
-    :func:`feasible_intervals` in one call: (intervals, binding, arrays)."""
+    :func:`feasible_intervals` in one call: (intervals, binding, merged count, arrays)."""
     n = pose.shape[0]
     out = feasible_arrays(n)
     feasible_range(pose, args, lim, out, 0, n)
-    intervals, binding = feasible_intervals(out)
-    return intervals, binding, out
+    intervals, binding, count = feasible_intervals(out)
+    return intervals, binding, count, out
