@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion",
     "kernels.plane", "kernels.singular", "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep",
-    "kernels.nearest", "kernels.packed", "kernels.relax", "kernels.track",
+    "kernels.packed", "kernels.nearest", "kernels.relax", "kernels.track",
     "kernels",
     "validation",
     "robots",
@@ -26,7 +26,8 @@ LAYERS = [
     "urdf_chain", "urdf",
     "presets",
     "native", "dynamics", "disturbance",
-    "path_costs", "path_local", "chebyshev", "search", "baseline", "solver", "paths", "tracking", "maps",
+    "path_costs", "path_local", "chebyshev", "search", "baseline", "solver", "paths", "tracking",
+    "map_values", "maps",
     "__init__",
     "bench.common",
     "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",

@@ -56,6 +56,48 @@ def test_block_values_match_the_per_pose_sets():
         assert v["reachability"][i] == pytest.approx(np.mean(v["families"][i] > 0))
 
 
+def _trace_objective(arm, pose, psi, gc):
+    """The mean of trace(R_s R_s^dT) and trace(R_w R_w^dT) from the IK joints themselves
+    (NaN where a joint leaves its limits)."""
+    sol = armangle.ik(arm, pose, psi, gc)
+    r = armangle.kinematics.dh_rotations(arm.dh_from_joints(sol.q), range(7))
+    rd = armangle.kinematics.dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
+    rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
+    rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
+    shoulder = (rs * (rd[0] @ rd[1] @ rd[2])).sum(axis=(-1, -2))
+    value = 0.5 * (shoulder + (rw * (rd[4] @ rd[5] @ rd[6])).sum(axis=(-1, -2)))
+    return np.where(sol.within_limits, value, np.nan)
+
+
+def test_avoidance_is_the_best_trace_objective_over_the_feasible_sets():
+    """The stored limit avoidance is the largest trace objective over every GC's in-limit
+    arm angles, found by dense sampling through IK: never below the sampled best (to float32
+    storage, 1e-6 relative), and above it by at most the objective's change over one step
+    (the sinusoid's amplitude is at most 2, its range being [-1, 3]: 2 * 2 pi / 20,000 ~
+    6.3e-4), where the best lies on an interval's end between two samples."""
+    rng = np.random.default_rng(5)
+    positions = rng.uniform(-0.5, 0.5, (8, 3)) + np.array([0.0, 0.0, 0.36])
+    rot = maps.orientations(4)
+    v = maps.block_values(ARM, positions, rot)
+    psi = np.linspace(-np.pi, np.pi, 20_001)
+    seen = 0
+    for i in range(8):
+        for j in range(4):
+            pose = np.eye(4)
+            pose[:3, :3], pose[:3, 3] = rot[j], positions[i]
+            if v["families"][i, j] == 0:
+                assert np.isnan(v["avoidance"][i, j])
+                continue
+            best = max(np.nanmax(_trace_objective(ARM, pose, psi, gc), initial=-np.inf) for gc in GCS)
+            assert best - 1e-6 <= v["avoidance"][i, j] <= 3.0 + 1e-6
+            assert v["avoidance"][i, j] <= best + 2 * (psi[1] - psi[0]) + 1e-6
+            seen += 1
+        row = v["avoidance"][i]
+        assert v["max_avoidance"][i] == pytest.approx(np.nanmax(row)) if np.isfinite(row).any() else np.isnan(
+            v["max_avoidance"][i])
+    assert seen > 5
+
+
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     path = tmp_path_factory.mktemp("maps") / "serial.zarr"
@@ -66,7 +108,7 @@ def serial(tmp_path_factory):
 
 def _equal(a, b):
     for name in ("families", "measure", "largest", "reachability", "mean_measure", "max_measure",
-                 "families_mean"):
+                 "families_mean", "avoidance", "max_avoidance"):
         np.testing.assert_array_equal(a[name].values, b[name].values)
 
 
