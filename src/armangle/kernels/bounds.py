@@ -14,7 +14,7 @@ __all__ = ["GAP_TOL", "feasible_intervals", "merge_gaps", "row_intervals"]
 
 #: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
 #: where a joint touches its limit (a tangent root computed as two, ~1e-16 apart). Kept
-#: small: near a singular point the joints turn at up to 1/|sin theta_2| rad per rad, and
+#: small: near a singular point the joints turn at up to ``1/|sin theta_2|`` rad per rad, and
 #: a real gap there can be 1e-12 wide.
 GAP_TOL = 1e-14
 

@@ -26,7 +26,7 @@ __all__ = ["GRID", "REFINE_RTOL", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed
 #: the arm angles where one joint equals the seed's).
 GRID = 12
 #: Brent's method refines the best two candidates, each over one grid step around it, to
-#: REFINE_XTOL + REFINE_RTOL |psi| [rad] of arm angle (the distance is quadratic at its
+#: ``REFINE_XTOL + REFINE_RTOL |psi|`` [rad] of arm angle (the distance is quadratic at its
 #: minimum, so its round-off, 1e-16 relative, leaves psi uncertain by ~1e-8 anyway), in at
 #: most REFINE_STEPS evaluations (golden-section steps alone would shrink the bracket by
 #: 0.618^40 ~ 4e-9 of itself).
