@@ -354,5 +354,14 @@ def test_feasible_sets_mapping():
     assert sets.feasible == tuple(gc for gc in GCS if not sets[gc].is_empty)
     assert dict(sets) == {gc: sets[gc] for gc in GCS}
     assert "FeasibleSets(" in repr(sets)
+    # The general path (limits given: a FeasibleBatch inside) reads the same as the flat one.
+    general = feasible_arm_angles_all(arm, pose, limits=arm.joint_limits)
+    for gc in GCS:
+        np.testing.assert_array_equal(general[gc].intervals, sets[gc].intervals)
+        np.testing.assert_array_equal(general[gc].binding, sets[gc].binding)
+    np.testing.assert_array_equal(general.count, sets.count)
+    np.testing.assert_array_equal(general.intervals, sets.intervals)
+    for field in sets.batch._fields:
+        np.testing.assert_array_equal(getattr(sets.batch, field), getattr(feasible_batch(arm, pose), field))
     with pytest.raises(TypeError):
         sets[(1, 1, 1)] = sets[(1, 1, 1)]  # type: ignore[index]

@@ -26,7 +26,6 @@ that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane wo
 from __future__ import annotations
 
 import weakref
-from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,10 +33,10 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
-from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets
+from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets, batch_from_flat, select_flat
 from .kernels.bounds import GAP_TOL
 from .kernels.ik import PLANE_PACK_SIZE
-from .kernels.packed import feasible_one, pack_limits
+from .kernels.packed import feasible_flat, pack_limits
 from .kernels.sweep import (
     FeasibleArrays,
     LimitArgs,
@@ -183,7 +182,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
     """
     if limits is None and singularity_margin is None and _one_float_pose(pose):
-        return _flat_batch(arm, cast(NDArray[np.float64], pose), 0, 2)
+        return batch_from_flat(*feasible_flat(np.ascontiguousarray(pose), feasible_pack(arm), 0, 2))
     pose = check_pose(pose)
     stack = pose_stack(pose)
     n = len(stack)
@@ -232,29 +231,27 @@ def _one_float_pose(pose: object) -> bool:
     return type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64
 
 
-def _flat_batch(arm: SRSArm, pose: NDArray[np.float64], g_lo: int, g_hi: int) -> FeasibleBatch:
-    """The FeasibleBatch (batch shape ()) of one float64 pose from one compiled call
-    (:func:`armangle.kernels.packed.feasible_one`), the batch path's arithmetic."""
-    iv, count, binding, st, *rest = feasible_one(np.ascontiguousarray(pose), feasible_pack(arm), g_lo, g_hi)
-    return FeasibleBatch(iv, count, binding, np.array(st, dtype=np.int8), *rest)
-
-
-def _one_pose(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None,
-              singularity_margin: ArrayLike | None, g_lo: int = 0, g_hi: int = 2) -> FeasibleBatch:
-    """The FeasibleBatch of one pose (GC4 g_lo..g_hi-1 at least), or raise for a pose IK
-    cannot take."""
+def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_margin: ArrayLike | None,
+          g_lo: int = 0, g_hi: int = 2) -> tuple[NDArray[np.float64], NDArray[np.int64]] | FeasibleBatch:
+    """The sets of one pose (GC4 g_lo..g_hi-1 at least): the two flat arrays of one compiled
+    call for one float64 pose under the arm's limits, else the batch path's FeasibleBatch;
+    raises for a pose IK cannot take."""
     if limits is None and singularity_margin is None and _one_float_pose(pose):
-        res = _flat_batch(arm, cast(NDArray[np.float64], pose), g_lo, g_hi)
+        f, n = feasible_flat(np.ascontiguousarray(pose), feasible_pack(arm), g_lo, g_hi)
+        if n[0] == 0:
+            return f, n
+        status = int(n[0])
     else:
         pose_arr = check_pose(pose)
         if pose_arr.shape != (4, 4):
             raise ShapeError("pose", pose_arr.shape, "(4, 4); use feasible_batch for a batch of poses")
         res = feasible_batch(arm, pose_arr, limits, singularity_margin)
-    if res.status != IKStatus.OK:
-        pose_arr = check_pose(pose)
-        raise_for_pose(pose_arr)
-        raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
-    return res
+        status = int(res.status)
+        if status == IKStatus.OK:
+            return res
+    pose_arr = check_pose(pose)
+    raise_for_pose(pose_arr)
+    raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
 
 
 def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
@@ -278,7 +275,8 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
     """
     k = gc_index(gc)
     g4 = GC4_INDEX[k]
-    return _one_pose(arm, pose, limits, singularity_margin, g4, g4 + 1)._select((), k, copy=False)
+    res = _flat(arm, pose, limits, singularity_margin, g4, g4 + 1)
+    return res._select((), k, copy=False) if isinstance(res, FeasibleBatch) else select_flat(*res, k)
 
 
 def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
@@ -287,4 +285,5 @@ def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | 
     to :class:`FeasibleArmAngles` (order of :data:`~armangle.configurations.GCS`) that
     builds each set when it is first looked up, with the arrays of all 8 at hand
     (:class:`FeasibleSets`); arguments and errors as :func:`feasible_arm_angles`."""
-    return FeasibleSets(_one_pose(arm, pose, limits, singularity_margin))
+    res = _flat(arm, pose, limits, singularity_margin)
+    return FeasibleSets(res) if isinstance(res, FeasibleBatch) else FeasibleSets(flat=res)

@@ -14,9 +14,10 @@ from numpy.typing import ArrayLike, NDArray
 from .configurations import GC, GC4_INDEX, GCS, gc_index, gc_label
 from .exceptions import InvalidArgumentError, ShapeError
 from .intervals import IntervalSet, member
+from .kernels.packed import FLAT_FIXED, INT_FIXED
 from .validation import check_arm_angle
 
-__all__ = ["FeasibleArmAngles", "FeasibleBatch", "FeasibleSets"]
+__all__ = ["FeasibleArmAngles", "FeasibleBatch", "FeasibleSets", "batch_from_flat", "select_flat"]
 
 
 class FeasibleBatch(NamedTuple):
@@ -215,23 +216,61 @@ class FeasibleArmAngles(IntervalSet):
         return base.replace(type(self).__name__ + "(", f"{type(self).__name__}(gc {gc}, ", 1)
 
 
+def batch_from_flat(f: NDArray[np.float64], n: NDArray[np.int64]) -> FeasibleBatch:
+    """The one-pose :class:`FeasibleBatch` (batch shape ()) of the two flat arrays of
+    :func:`armangle.kernels.packed.feasible_flat`, its arrays views of them (the status,
+    theta4_ok and degenerate arrays in their own dtypes)."""
+    k = int(n[1])
+    return FeasibleBatch(
+        f[FLAT_FIXED:].reshape(8, k, 2), n[2:10], n[INT_FIXED:].reshape(8, k, 2),
+        np.array(n[0], dtype=np.int8), n[10:18].astype(np.bool_), f[:96].reshape(2, 6, 8),
+        n[18:42].reshape(2, 2, 6), f[96:104].reshape(2, 4), n[42:46].astype(np.int8).reshape(2, 2))
+
+
+def select_flat(f: NDArray[np.float64], n: NDArray[np.int64], k: int) -> FeasibleArmAngles:
+    """The :class:`FeasibleArmAngles` of GC index k from the two flat arrays of
+    :func:`armangle.kernels.packed.feasible_flat` (read-only views of them): what
+    ``batch_from_flat(f, n).select((), GCS[k])`` gives, with no batch built."""
+    width = 2 * int(n[1])
+    c = int(n[2 + k])
+    i4 = GC4_INDEX[k]
+    iv = f[FLAT_FIXED + k * width:FLAT_FIXED + k * width + 2 * c].reshape(c, 2)
+    iv.setflags(write=False)
+    binding = n[INT_FIXED + k * width:INT_FIXED + k * width + 2 * c].reshape(c, 2)
+    roots, bits = f[48 * i4:48 * i4 + 48].reshape(6, 8), n[18 + 12 * i4:30 + 12 * i4].reshape(2, 6)
+    source = (roots, bits, bool(n[10 + k]))
+    return FeasibleArmAngles._build(iv, _NO_POINTS, GCS[k], source, binding)
+
+
 class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
     """The feasible arm angles of one pose for all 8 GCs: a read-only mapping from GC
     (a tuple, or its text such as "+-+") to :class:`FeasibleArmAngles`, iterated in the
     order of ``armangle.GCS``. Each set is built when it is first looked up; the arrays
     of all eight are at hand without building any.
 
-    Attributes:
-        batch: The one-pose :class:`FeasibleBatch` (batch shape ()) the sets are read from.
+    Args:
+        batch: A one-pose :class:`FeasibleBatch` (batch shape ()), or None with ``flat``.
+        flat: The two flat arrays of :func:`armangle.kernels.packed.feasible_flat` instead.
     """
 
-    __slots__ = ("batch", "_built")
+    __slots__ = ("_batch", "_flat", "_built")
 
-    def __init__(self, batch: FeasibleBatch) -> None:
-        if batch.status.shape != ():
+    def __init__(self, batch: FeasibleBatch | None = None,
+                 flat: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None) -> None:
+        if (batch is None) == (flat is None):
+            raise InvalidArgumentError("batch", batch, "one of a one-pose FeasibleBatch or flat arrays")
+        if batch is not None and batch.status.shape != ():
             raise ShapeError("batch", batch.status.shape, "() (one pose)")
-        self.batch = batch
+        self._batch, self._flat = batch, flat
         self._built: dict[int, FeasibleArmAngles] = {}
+
+    @property
+    def batch(self) -> FeasibleBatch:
+        """The sets as a one-pose :class:`FeasibleBatch` (batch shape ())."""
+        if self._batch is None:
+            assert self._flat is not None
+            self._batch = batch_from_flat(*self._flat)
+        return self._batch
 
     def __getitem__(self, gc: GC | str) -> FeasibleArmAngles:
         try:
@@ -240,7 +279,9 @@ class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
             raise KeyError(gc) from None
         fs = self._built.get(k)
         if fs is None:
-            fs = self._built[k] = self.batch._select((), k, copy=False)
+            flat = self._flat
+            fs = select_flat(*flat, k) if flat is not None else self.batch._select((), k, copy=False)
+            self._built[k] = fs
         return fs
 
     def __contains__(self, gc: object) -> bool:
@@ -264,7 +305,7 @@ class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
     @property
     def count(self) -> NDArray[np.int64]:
         """Number of intervals per GC, isolated members included, shape (8,)."""
-        return self.batch.count
+        return self._flat[1][2:10] if self._flat is not None else self.batch.count
 
     @property
     def measure(self) -> NDArray[np.float64]:
@@ -274,7 +315,7 @@ class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
     @property
     def feasible(self) -> tuple[GC, ...]:
         """The GCs with a non-empty set, in the order of ``armangle.GCS``."""
-        return tuple(g for g, c in zip(GCS, self.batch.count.tolist(), strict=True) if c > 0)
+        return tuple(g for g, c in zip(GCS, self.count.tolist(), strict=True) if c > 0)
 
     def __repr__(self) -> str:
         parts = ", ".join(f"{gc_label(g)}: {self[g]!r}" for g in GCS)

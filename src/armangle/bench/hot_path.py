@@ -49,6 +49,8 @@ def run(quick: bool = False) -> dict[str, Any]:
         "feasible_all_arrays_us": lambda: armangle.feasible_batch(arm, one),
         "feasible_one_gc_us": lambda: armangle.feasible_arm_angles(arm, one, (1, 1, 1)),
         "feasible_all_us": lambda: armangle.feasible_arm_angles_all(arm, one),
+        "feasible_all_read_us": lambda: [
+            s.intervals for s in armangle.feasible_arm_angles_all(arm, one).values()],
         "limit_avoiding_us": lambda: armangle.limit_avoiding_arm_angle(arm, one, (1, 1, -1)),
         "ik_nearest_us": lambda: armangle.ik_nearest(arm, one, seed0),
     }
@@ -60,6 +62,8 @@ def run(quick: bool = False) -> dict[str, Any]:
     res["ik_one_psi_per_pose_per_s"] = n / t["median"]
     t = timeit(lambda: armangle.ik_nearest(arm, poses[:2000], seeds[:2000]), repeats=max(reps // 3, 3))
     res["ik_nearest_batch_per_s"] = 2000 / t["median"]
+    t = timeit(lambda: armangle.limit_avoiding_arm_angles(arm, poses[:n]), repeats=reps)
+    res["limit_avoiding_batch_per_s"] = n / t["median"]
     return res
 
 
@@ -78,11 +82,14 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
         ("`ik_all(arm, T, psi)` (8 solutions)", "ik_all_us", "us"),
         ("`feasible_batch(arm, T)` (8 GCs, arrays)", "feasible_all_arrays_us", "us"),
         ("`feasible_arm_angles(arm, T, gc)` (one GC)", "feasible_one_gc_us", "us"),
-        ("`feasible_arm_angles_all(arm, T)` (8 GCs)", "feasible_all_us", "us"),
+        ("`feasible_arm_angles_all(arm, T)` (8 GCs, built when looked up)", "feasible_all_us", "us"),
+        ("the same, then every GC's set looked up", "feasible_all_read_us", "us"),
         ("`limit_avoiding_arm_angle(arm, T, gc)`", "limit_avoiding_us", "us"),
         ("`ik_nearest(arm, T, q_seed)`", "ik_nearest_us", "us"),
         ("batched `ik`, one arm angle per pose [solutions/s]", "ik_one_psi_per_pose_per_s", "/s"),
         ("batched `ik_nearest` (2,000 poses, 2 threads) [poses/s]", "ik_nearest_batch_per_s", "/s"),
+        ("batched `limit_avoiding_arm_angles` (8 GCs, one thread) [poses/s]", "limit_avoiding_batch_per_s",
+         "/s"),
     ]
     md = "| call (iiwa14, median) | at filing (0.1.0) | now | goal |\n|---|---|---|---|\n"
     for label, key, unit in rows:

@@ -1,6 +1,6 @@
 """Feasible-set kernels of one call with the arm's constants and limits packed in one
 float64 array (see :mod:`armangle.kernels`): one argument to unbox instead of two named
-tuples of 21 fields, and one pose's results returned as the nine arrays it needs, for the
+tuples of 21 fields, and one pose's results returned in two flat arrays, for the
 one-pose hot path; and the closed-form limit-avoiding arm angle of the same sweep."""
 
 from __future__ import annotations
@@ -21,7 +21,9 @@ __all__ = [
     "MID_PACK_SIZE",
     "avoidance_coefficients",
     "avoiding_range",
-    "feasible_one",
+    "FLAT_FIXED",
+    "INT_FIXED",
+    "feasible_flat",
     "nearest_member",
     "pack_limits",
     "unpack_limits",
@@ -29,6 +31,10 @@ __all__ = [
 
 #: Entries of the packed LimitArgs after the plane's.
 LIMIT_PACK_SIZE = 60
+#: Fixed leading entries of :func:`feasible_flat`'s float array (roots 96, singular 8)
+#: and of its integer array (status, K, count 8, theta4_ok 8, bits 24, degenerate 4).
+FLAT_FIXED = 104
+INT_FIXED = 46
 #: Entries after those: the mid-range shoulder and wrist rotations (3, 3) each.
 MID_PACK_SIZE = 18
 _GC_SIGNS = GC_SIGNS.copy()
@@ -71,20 +77,35 @@ def _sweep_pose(pose, pack, g_lo, g_hi, out, shoulder, wrist):
 
 
 @jit
-def feasible_one(pose, pack, g_lo, g_hi):
+def feasible_flat(pose, pack, g_lo, g_hi):
     """The feasible sets of one pose (4, 4) for the GC4 indices g_lo..g_hi-1, the same
-    arithmetic as :func:`armangle.kernels.sweep.feasible_sets`: the fields of a one-pose
-    ``armangle.FeasibleBatch`` in its order (intervals (8, K, 2), merged count (8),
-    binding (8, K, 2), status, theta4_ok (8), roots (2, 6, 8), bits (2, 2, 6), singular
-    (2, 4), degenerate (2, 2)). The GCs of a GC4 outside the range have empty sets and
-    its roots and singular points are NaN."""
+    arithmetic as :func:`armangle.kernels.sweep.feasible_sets`, as two flat arrays (two
+    arrays cost less to return than nine): float64 of roots (2, 6, 8), singular (2, 4),
+    then intervals (8, K, 2) from FLAT_FIXED; int64 of status, K, merged count (8),
+    theta4_ok (8), bits (2, 2, 6), degenerate (2, 2), then binding (8, K, 2) from
+    INT_FIXED. The GCs of a GC4 outside the range have empty sets, its roots and singular
+    points are NaN and its bits 0."""
     out = feasible_arrays(1)
     out.roots[:] = math.nan
     out.bits[:] = 0
     st = _sweep_pose(pose, pack, g_lo, g_hi, out, np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)))
     iv, binding, count = feasible_intervals(out)
-    return (iv[0], count[0], binding[0], st, out.theta4_ok[0], out.roots[0], out.bits[0], out.singular[0],
-            out.degenerate[0])
+    k = iv.shape[2]
+    f = np.empty(FLAT_FIXED + 16 * k)
+    n = np.empty(INT_FIXED + 16 * k, dtype=np.int64)
+    f[0:96] = out.roots.ravel()
+    f[96:104] = out.singular.ravel()
+    f[FLAT_FIXED:] = iv.ravel()
+    n[0], n[1] = st, k
+    n[2:10] = count[0]
+    for gc in range(8):
+        n[10 + gc] = 1 if out.theta4_ok[0, gc] else 0
+    n[18:42] = out.bits.ravel()
+    deg = out.degenerate.ravel()
+    for j in range(4):
+        n[42 + j] = deg[j]
+    n[INT_FIXED:] = binding.ravel()
+    return f, n
 
 
 @jit
