@@ -17,7 +17,8 @@ import armangle
 from armangle import presets
 from armangle.arm_plane import arm_plane
 from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients
-from armangle.disturbance import DEFAULT_STEPS, ArmAngleObjective
+from armangle.disturbance import DEFAULT_STEPS
+from armangle.objective import ArmAngleObjective
 
 
 def test_coefficients_are_the_interpolant():

@@ -16,6 +16,7 @@ from armangle import dynamics as dyn
 from armangle import presets
 from armangle.arm_plane import arm_plane
 from armangle.motion import TrapezoidalProfile, joint_trajectory, quaternion_multiply
+from armangle.objective import ArmAngleObjective
 from armangle.robots import JointLimits, SpaceRobot
 
 from .helpers_dynamics import (
@@ -131,7 +132,7 @@ def test_new_robot_reuses_the_shared_objective(robot: SpaceRobot, monkeypatch: p
     monkeypatch.setenv("ARMANGLE_COMPILE", "0")
     plane = arm_plane(robot.arm, armangle.fk(robot.arm, q_end))
     psi, gci = np.linspace(-3.0, 3.0, 8), np.arange(8)
-    dist.ArmAngleObjective(robot, plane, q_start)(psi, gci, dist.DEFAULT_STEPS, True)
+    ArmAngleObjective(robot, plane, q_start)(psi, gci, dist.DEFAULT_STEPS, True)
     before_dist, before_dyn = dict(dist._FUNCTIONS), dict(dyn._FUNCTIONS)
 
     def no_build(*args: object) -> None:
@@ -147,7 +148,7 @@ def test_new_robot_reuses_the_shared_objective(robot: SpaceRobot, monkeypatch: p
     mapped = np.array(dist.make_disturbance_map(heavier, 5)(q_start, batch.T)[0]).ravel()
     numeric = dist.attitude_disturbance(heavier, q_start, batch)
     one = dist.attitude_disturbance(heavier, q_start, q_end)
-    ev = dist.ArmAngleObjective(heavier, plane, q_start)
+    ev = ArmAngleObjective(heavier, plane, q_start)
     f, _ = ev(psi, gci, dist.DEFAULT_STEPS, True)
     assert same_entries(dist._FUNCTIONS, before_dist) and same_entries(dyn._FUNCTIONS, before_dyn)
     assert single == float(dist.make_disturbance_function()(q_start, q_end, params)[0]) == float(one)
@@ -342,7 +343,7 @@ def test_arm_angle_objective_matches_ik_and_disturbance(
     rng = np.random.default_rng(12)
     q_start = arm.mid_range
     pose = armangle.fk(arm, rng.uniform(arm.lower, arm.upper))
-    ev = dist.ArmAngleObjective(robot, arm_plane(arm, pose), q_start)
+    ev = ArmAngleObjective(robot, arm_plane(arm, pose), q_start)
     psi = np.linspace(-np.pi, np.pi, 40, endpoint=False) + 0.01
     gci = np.tile(np.arange(8), 5)
     cols = np.arange(psi.size)
@@ -379,7 +380,7 @@ def test_arm_angle_objective_uses_the_joints_of_wide_limits(monkeypatch: pytest.
     assert arm.is_plain
     wide = JointLimits(arm.lower - 1.0, arm.upper + 1.0)
     q_start = presets.zhou2015_q_start()
-    ev = dist.ArmAngleObjective(robot, arm_plane(arm, presets.zhou2015_target()), q_start, wide)
+    ev = ArmAngleObjective(robot, arm_plane(arm, presets.zhou2015_target()), q_start, wide)
     psi = np.linspace(-np.pi, np.pi, 16, endpoint=False)
     gci = np.tile(np.arange(8), 2)
     q = ev.joints(psi, gci)

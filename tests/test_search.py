@@ -10,8 +10,9 @@ import pytest
 import armangle
 from armangle import presets
 from armangle.arm_plane import arm_plane
-from armangle.disturbance import DEFAULT_STEPS, ArmAngleObjective
+from armangle.disturbance import DEFAULT_STEPS
 from armangle.intervals import IntervalSet
+from armangle.objective import ArmAngleObjective
 from armangle.search import (
     GRID_STEP,
     GRID_STEPS,

@@ -25,7 +25,8 @@ MODULES = [f"armangle.{m}" for m in (
     "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest", "kernels.packed",
     "kernels.relax", "kernels.track", "validation", "robots", "arm_plane", "kinematics", "feasible",
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
-    "disturbance", "path_costs", "path_local", "chebyshev", "search", "baseline", "solver", "paths", "tracking",
+    "disturbance", "objective", "path_costs", "path_local", "chebyshev", "search", "baseline", "solver",
+    "batch", "paths", "tracking",
     "map_values", "maps", "cli",
 )]
 

@@ -17,6 +17,7 @@ from . import arm_plane, configurations, disturbance, dynamics, motion, presets,
 from .arm_plane import ArmPlane
 from .band import FeasibleBand, feasible_band
 from .baseline import ipopt_full
+from .batch import BatchSolution, solve_batch
 from .configurations import GCS, gc_index, gc_label, parse_gc
 from .disturbance import (
     AttitudeHistory,
@@ -68,6 +69,7 @@ __all__ = [
     "GCS",
     "ArmAngleError",
     "ArmAngleSolution",
+    "BatchSolution",
     "ArmPlane",
     "AttitudeBoundError",
     "AttitudeHistory",
@@ -131,6 +133,7 @@ __all__ = [
     "presets",
     "rotation_from_matrix",
     "solve",
+    "solve_batch",
     "space_robot_from_urdf",
     "track",
     "urdf",

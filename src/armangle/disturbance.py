@@ -18,8 +18,8 @@ The forms:
 * :func:`attitude_disturbance`: numbers for one robot, batched over end joints;
 * :func:`make_arm_angle_objective`: ``|delta_q|^2`` as a function of the arm angle, the
   closed-form IK written in CasADi in front of the integrator;
-* :class:`ArmAngleObjective`: that function evaluated in batches at (psi, GC) columns of
-  one target pose, compiled to native code (:mod:`armangle.native`);
+* :class:`armangle.objective.ArmAngleObjective`: that function evaluated in batches at
+  (task, psi, GC) columns, compiled to native code (:mod:`armangle.native`);
 * :func:`disturbance_curve` and :func:`attitude_history` for figures and checks.
 """
 
@@ -27,16 +27,15 @@ from __future__ import annotations
 
 import functools
 import sys
-import threading
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import arm_plane, dh, dynamics, motion
-from .arm_plane import ArmPlane, joint_angles, joint_coefficients
-from .configurations import COS_SIGN, GC, GC4_INDEX
+from .arm_plane import joint_angles
+from .configurations import GC
 from .dynamics import N_PARAMETERS, bind, make_satellite_rate_function, model_parameters
 from .exceptions import ShapeError
 from .kinematics import ik
@@ -54,20 +53,20 @@ from .motion import (
     quaternion_product,
     time_grid,
 )
-from .native import compiled_by_key, compiling_enabled, source_digest
-from .robots import JointLimits, SpaceRobot
+from .native import source_digest
+from .robots import SpaceRobot
 from .validation import check_joints, check_pose, check_steps
 
 __all__ = [
     "CASADI_OPS",
     "DEFAULT_HISTORY_STEPS",
     "DEFAULT_STEPS",
-    "ArmAngleObjective",
     "AttitudeHistory",
     "DisturbanceCurve",
     "attitude_history",
     "attitude_disturbance",
     "disturbance_curve",
+    "graph_sources",
     "make_arm_angle_objective",
     "make_disturbance_function",
     "make_disturbance_map",
@@ -88,7 +87,7 @@ _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
 
 
 @functools.cache
-def _graph_sources() -> str:
+def graph_sources() -> str:
     """Digest of the modules whose code builds the arm-angle objective's graph: the on-disk
     key of its compiled library, so that a process finding the library builds no graph
     (read when first needed, not at import)."""
@@ -316,130 +315,3 @@ def make_arm_angle_objective(n_steps: int = DEFAULT_STEPS, derivative: bool = Tr
                                       ["psi", "coef", "cos_sign", "theta4", "q_offset", "q_start", "params"],
                                       names, {"cse": True})
     return _FUNCTIONS[key]
-
-
-def _mapped(n_steps: int, derivative: bool, size: int) -> ca.Function:
-    """The objective mapped over ``size`` columns, from the compiled function when
-    compiling is enabled (:mod:`armangle.native`; same results, 3-5x faster)."""
-    on = compiling_enabled()
-    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size), on)
-    if key not in _FUNCTIONS:
-        ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
-        if ckey not in _FUNCTIONS:
-            if on:
-                disk_key = f"{_graph_sources()} n_steps={int(n_steps)} derivative={bool(derivative)}"
-                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", disk_key,
-                                                   lambda: make_arm_angle_objective(n_steps, derivative))
-            else:
-                _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
-        # Serial: on this 2-core machine CasADi's "thread" map of these small functions
-        # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
-        # q_start and params (inputs 5, 6) are shared, not repeated per column: a repeated
-        # 119-vector costs ~2 us a column, as much as the 2-step objective itself.
-        _FUNCTIONS[key] = _FUNCTIONS[ckey].map(f"arm_angle_map_{size}", "serial", size, [5, 6], [])
-    return _FUNCTIONS[key]
-
-
-class _Buffers(threading.local):
-    """Per thread: the zero-copy evaluation buffer of each mapped objective, with its
-    output arrays (``casadi.Function.buffer``: no numpy-to-DM conversion, which cost ~0.1 us
-    an entry, 0.8 ms for a grid's coefficient block)."""
-
-    def __init__(self) -> None:
-        # (the casadi.FunctionBuffer, its evaluation callable, the output arrays)
-        self.by_key: dict[tuple[object, ...], tuple[Any, Any, list[NDArray[np.float64]]]] = {}
-
-
-_BUFFERS = _Buffers()
-
-
-def _evaluate(n_steps: int, derivative: bool, size: int,
-              inputs: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
-    """The mapped objective of ``size`` columns at ``inputs`` (contiguous float64 arrays in
-    the inputs' column-major layout), through a per-thread buffer; copies of the outputs."""
-    key = (int(n_steps), bool(derivative), int(size), compiling_enabled())
-    entry = _BUFFERS.by_key.get(key)
-    if entry is None:
-        fun = _mapped(n_steps, derivative, size)
-        buf, trigger = fun.buffer()
-        outs = [np.empty(size) for _ in range(fun.n_out())]
-        for i, o in enumerate(outs):
-            buf.set_res(i, o.data)
-        entry = _BUFFERS.by_key[key] = (buf, trigger, outs)
-    buf, trigger, outs = entry
-    for i, a in enumerate(inputs):
-        buf.set_arg(i, a.data)
-    trigger()
-    return [o.copy() for o in outs]
-
-
-class ArmAngleObjective:
-    """Batched evaluation of ``|delta_q|^2`` (and its derivative in psi [1/rad]) at columns
-    (psi, GC index) of one target pose, from the pose's :class:`~armangle.arm_plane.ArmPlane`.
-
-    The per-column parameters are the pose's joint coefficients of that GC and the offset
-    ``q_offset = q - joint_sign * theta``, where theta is the raw atan2/acos value that
-    the CasADi graph computes and q the in-limit representative that
-    :meth:`~armangle.robots.SRSArm.joints_from_dh` picks (zero for a plain arm).
-
-    Args:
-        robot: The robot.
-        plane: The arm plane of one pose (batch shape ()).
-        q_start: Start joints [rad], shape (7,).
-        limits: The limits whose 2 pi representatives are used (default the arm's).
-
-    Attributes:
-        count: Number of columns evaluated so far.
-    """
-
-    def __init__(self, robot: SpaceRobot, plane: ArmPlane, q_start: NDArray[np.float64],
-                 limits: JointLimits | None = None) -> None:
-        self.robot, self.q_start, self.limits = robot, q_start, limits
-        self.params = model_parameters(robot)
-        self.q_start_flat = np.ascontiguousarray(q_start, dtype=float)
-        self.coef = joint_coefficients(plane)  # (8, 6, 2, 3)
-        # Column-major flattening of (6, 6): column j of reshape(coef, 6, 6) is joint j.
-        self.coef_flat = self.coef.reshape(8, 6, 6).transpose(0, 2, 1).reshape(8, 36, order="F")
-        self.theta4 = plane.theta4[GC4_INDEX]
-        self.count = 0
-
-    def theta(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-        """Raw DH angles at (psi, GC) columns [rad], shape (n, 7)."""
-        c = self.coef[gci]  # (n, 6, 2, 3)
-        s, co = np.sin(psi)[:, None, None], np.cos(psi)[:, None, None]
-        val = c[..., 0] * s + c[..., 1] * co + c[..., 2]
-        sign = COS_SIGN[gci]
-        th = joint_angles(val[:, :, 0].T, val[:, :, 1].T, sign[:, 1], sign[:, 4], self.theta4[gci],
-                          np.arctan2, lambda x: np.arccos(np.clip(x, -1.0, 1.0)))
-        return np.stack(th, axis=-1)
-
-    def joints(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-        """Joint vectors at (psi, GC) columns [rad], shape (n, 7)."""
-        return self.robot.arm.joints_from_dh(self.theta(psi, gci), self.limits)
-
-    def __call__(self, psi: ArrayLike, gci: ArrayLike, n_steps: int,
-                 derivative: bool) -> tuple[NDArray[np.float64], ...]:
-        """(f,) or (f, df/dpsi) at the columns, each shape (n,)."""
-        psi = np.asarray(psi, dtype=float).ravel()
-        gci = np.asarray(gci, dtype=np.int64).ravel()
-        n = len(psi)
-        if n == 0:
-            return (np.empty(0), np.empty(0)) if derivative else (np.empty(0),)
-        self.count += n
-        # Map sizes: powers of two up to 32, then multiples of 32 (few distinct, each cached).
-        size = int(2 ** np.ceil(np.log2(n))) if n <= 32 else 32 * int(np.ceil(n / 32))
-        psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
-        gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
-        arm = self.robot.arm
-        if arm.joints_are_dh(self.limits):
-            qoff = np.zeros((size, 7))  # joints_from_dh shifts nothing here
-        else:
-            th = self.theta(psi_p, gci_p)
-            qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th
-        # Every input as a contiguous float64 array whose memory is the input's column-major
-        # layout: (size, k) in C order is (k, size) column-major.
-        inputs = [psi_p, np.ascontiguousarray(self.coef_flat[gci_p]),
-                  np.ascontiguousarray(COS_SIGN[gci_p][:, [1, 4]]), np.ascontiguousarray(self.theta4[gci_p]),
-                  np.ascontiguousarray(qoff, dtype=float), self.q_start_flat, self.params]
-        out = _evaluate(n_steps, derivative, size, inputs)
-        return tuple(o[:n] for o in out)

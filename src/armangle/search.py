@@ -22,7 +22,7 @@ psi (the tracker's joint-change costs).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -30,10 +30,10 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
 from .configurations import GC, gc_index
-from .disturbance import ArmAngleObjective
 from .exceptions import InvalidArgumentError
 from .feasible import FeasibleArmAngles
 from .intervals import IntervalSet
+from .objective import ArmAngleObjective
 
 __all__ = [
     "CANDIDATE_RTOL",
@@ -173,23 +173,28 @@ class Grid(NamedTuple):
         return np.r_[self.ivi[:-1] != self.ivi[1:], True]
 
 
-def sample_sets(ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet], grid_step: float) -> Grid:
+def sample_sets(ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet] | Sequence[Mapping[GC, IntervalSet]],
+                grid_step: float) -> Grid:
     """Every interval sampled no coarser than ``grid_step``, endpoints included, in one
-    batched call of the grid objective."""
+    batched call of the grid objective. ``sets`` is one task's sets per GC (column index =
+    GC index), or a sequence of tasks' (task t's columns 8 t + GC index; the task of each
+    interval is then ``grid.gci[grid.first] // 8``)."""
+    tasks = [sets] if isinstance(sets, Mapping) else list(sets)
     pts, gcs_col, iv_col = [], [], []
     intervals: list[tuple[GC, float, float]] = []
-    for gc, s in sets.items():
-        k = gc_index(gc)
-        for lo, hi in s:
-            n = max(int(np.ceil((hi - lo) / grid_step)), 2)
-            g = np.linspace(lo, hi, n + 1)
-            if s.excluded.size:  # step just off a singular point
-                near = np.abs(g[:, None] - s.excluded).min(axis=1) < 1e-9
-                g[near] += np.where(g[near] < hi, 1e-7, -1e-7)
-            pts.append(g)
-            gcs_col.append(np.full(g.size, k))
-            iv_col.append(np.full(g.size, len(intervals)))
-            intervals.append((gc, lo, hi))
+    for t, task in enumerate(tasks):
+        for gc, s in task.items():
+            k = 8 * t + gc_index(gc)
+            for lo, hi in s:
+                n = max(int(np.ceil((hi - lo) / grid_step)), 2)
+                g = np.linspace(lo, hi, n + 1)
+                if s.excluded.size:  # step just off a singular point
+                    near = np.abs(g[:, None] - s.excluded).min(axis=1) < 1e-9
+                    g[near] += np.where(g[near] < hi, 1e-7, -1e-7)
+                pts.append(g)
+                gcs_col.append(np.full(g.size, k))
+                iv_col.append(np.full(g.size, len(intervals)))
+                intervals.append((gc, lo, hi))
     psi, gci = np.concatenate(pts), np.concatenate(gcs_col)
     (f,) = ev(psi, gci, GRID_STEPS, False)
     return Grid(psi, gci, np.concatenate(iv_col), f, intervals)
@@ -298,10 +303,13 @@ def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp
     return best
 
 
-def minimize_over_sets(ev: ArmAngleObjective, sets: dict[GC, IntervalSet], grid_step: float,
-                          xtol: float, n_steps: int) -> tuple[list[IntervalBest], int, int, int]:
-    """Best point of every interval of every GC's set, with the grid size, the number
-    of refined brackets and the refinement rounds."""
+def minimize_over_sets(
+    ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet] | Sequence[Mapping[GC, IntervalSet]],
+    grid_step: float, xtol: float, n_steps: int,
+) -> tuple[list[IntervalBest], int, int, int]:
+    """Best point of every interval of every GC's set (of every task, in order: see
+    :func:`sample_sets`), with the grid size, the number of refined brackets and the
+    refinement rounds."""
     grid = sample_sets(ev, sets, grid_step)
     i, roots, rounds = local_extrema(ev, grid, xtol)
     return best_points(ev, grid, (i, roots), n_steps), grid.psi.size, int(i.size), rounds

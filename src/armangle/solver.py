@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane
 from .chebyshev import RESOLUTION, chebyshev_minimize
 from .configurations import GC, GC4_INDEX, GCS, GCChoice, as_gc_list, gc_index
-from .disturbance import DEFAULT_STEPS, ArmAngleObjective
+from .disturbance import DEFAULT_STEPS
 from .exceptions import (
     AttitudeBoundError,
     EmptyFeasibleSetError,
@@ -40,6 +40,7 @@ from .feasible import FeasibleArmAngles, feasible_from_plane
 from .intervals import IntervalSet
 from .kinematics import ik_from_plane
 from .limit_avoidance import limit_avoidance_from_plane
+from .objective import ArmAngleObjective
 from .path_graph import joints_at
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .search import GRID_STEP, XTOL, IntervalBest, attitude_sets, minimize_over_sets

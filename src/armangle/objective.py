@@ -1,0 +1,179 @@
+r"""The arm-angle objective ``|delta_q|^2`` evaluated in batches of columns, one column a
+(task, arm angle, GC): the CasADi function of :func:`armangle.disturbance.make_arm_angle_objective`
+mapped over the columns and compiled to native code (:mod:`armangle.native`).
+
+A task is one target pose with its start joints; :class:`ArmAngleObjective` holds one task
+(column index = GC index) or many (column index = 8 * task + GC index), so that a search over
+many tasks evaluates all of them in one call (:func:`armangle.solver.solve_batch`).
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm_plane import ArmPlane, joint_angles, joint_coefficients
+from .configurations import COS_SIGN, GC4_INDEX
+from .disturbance import graph_sources, make_arm_angle_objective
+from .dynamics import model_parameters
+from .exceptions import ShapeError
+from .native import compiled_by_key, compiling_enabled
+from .robots import JointLimits, SpaceRobot
+
+__all__ = ["ArmAngleObjective"]
+
+_FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
+
+
+def _mapped(n_steps: int, derivative: bool, size: int, shared_start: bool) -> ca.Function:
+    """The objective mapped over ``size`` columns, from the compiled function when
+    compiling is enabled (same results, 3-5x faster); q_start shared by the columns or one
+    per column."""
+    on = compiling_enabled()
+    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size), on, shared_start)
+    if key not in _FUNCTIONS:
+        ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
+        if ckey not in _FUNCTIONS:
+            if on:
+                disk_key = f"{graph_sources()} n_steps={int(n_steps)} derivative={bool(derivative)}"
+                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", disk_key,
+                                                   lambda: make_arm_angle_objective(n_steps, derivative))
+            else:
+                _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
+        # Serial: on this 2-core machine CasADi's "thread" map of these small functions
+        # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
+        # params (input 6), and q_start (5) for one task, are shared, not repeated per
+        # column: a repeated 119-vector costs ~2 us a column, as much as the 2-step
+        # objective itself.
+        shared = [5, 6] if shared_start else [6]
+        name = f"arm_angle_map_{size}" + ("" if shared_start else "_tasks")
+        _FUNCTIONS[key] = _FUNCTIONS[ckey].map(name, "serial", size, shared, [])
+    return _FUNCTIONS[key]
+
+
+class _Buffers(threading.local):
+    """Per thread: the zero-copy evaluation buffer of each mapped objective, with its
+    output arrays (``casadi.Function.buffer``: no numpy-to-DM conversion, which cost ~0.1 us
+    an entry, 0.8 ms for a grid's coefficient block)."""
+
+    def __init__(self) -> None:
+        # (the casadi.FunctionBuffer, its evaluation callable, the output arrays)
+        self.by_key: dict[tuple[object, ...], tuple[Any, Any, list[NDArray[np.float64]]]] = {}
+
+
+_BUFFERS = _Buffers()
+
+
+def _evaluate(n_steps: int, derivative: bool, size: int, shared_start: bool,
+              inputs: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """The mapped objective of ``size`` columns at ``inputs`` (contiguous float64 arrays in
+    the inputs' column-major layout), through a per-thread buffer; copies of the outputs."""
+    key = (int(n_steps), bool(derivative), int(size), compiling_enabled(), shared_start)
+    entry = _BUFFERS.by_key.get(key)
+    if entry is None:
+        fun = _mapped(n_steps, derivative, size, shared_start)
+        buf, trigger = fun.buffer()
+        outs = [np.empty(size) for _ in range(fun.n_out())]
+        for i, o in enumerate(outs):
+            buf.set_res(i, o.data)
+        entry = _BUFFERS.by_key[key] = (buf, trigger, outs)
+    buf, trigger, outs = entry
+    for i, a in enumerate(inputs):
+        buf.set_arg(i, a.data)
+    trigger()
+    return [o.copy() for o in outs]
+
+
+class ArmAngleObjective:
+    """Batched evaluation of ``|delta_q|^2`` (and its derivative in psi [1/rad]) at columns
+    (psi, column index) of one or many tasks, from their target poses'
+    :class:`~armangle.arm_plane.ArmPlane`.
+
+    The per-column parameters are the pose's joint coefficients of that GC and the offset
+    ``q_offset = q - joint_sign * theta``, where theta is the raw atan2/acos value that
+    the CasADi graph computes and q the in-limit representative that
+    :meth:`~armangle.robots.SRSArm.joints_from_dh` picks (zero for a plain arm).
+
+    Args:
+        robot: The robot.
+        plane: The arm plane of one pose (batch shape (): column index = GC index) or of T
+            poses (batch shape (T,): column index = 8 * task + GC index).
+        q_start: Start joints [rad], shape (7,) (shared by the tasks) or (T, 7).
+        limits: The limits whose 2 pi representatives are used (default the arm's).
+
+    Attributes:
+        count: Number of columns evaluated so far.
+        tasks: Number of tasks T (1 for a plane of batch shape ()).
+
+    Raises:
+        ShapeError: A plane of more than one batch axis, or q_start of another shape.
+    """
+
+    def __init__(self, robot: SpaceRobot, plane: ArmPlane, q_start: NDArray[np.float64],
+                 limits: JointLimits | None = None) -> None:
+        batch = plane.status.shape
+        if len(batch) > 1:
+            raise ShapeError("plane", batch, "() (one task) or (T,)")
+        self.tasks = batch[0] if batch else 1
+        start = np.asarray(q_start, dtype=float)
+        if start.shape not in ((7,), (self.tasks, 7)):
+            raise ShapeError("q_start", start.shape, f"(7,) or ({self.tasks}, 7)")
+        self.robot, self.q_start, self.limits = robot, q_start, limits
+        self.params = model_parameters(robot)
+        self.shared_start = start.ndim == 1
+        self.q_start_flat = np.ascontiguousarray(start)
+        coef = joint_coefficients(plane)  # (..., 8, 6, 2, 3)
+        self.coef = coef.reshape(self.tasks * 8, 6, 2, 3)
+        # Column-major flattening of (6, 6): column j of reshape(coef, 6, 6) is joint j.
+        self.coef_flat = self.coef.reshape(-1, 6, 6).transpose(0, 2, 1).reshape(-1, 36, order="F")
+        self.theta4 = np.asarray(plane.theta4)[..., GC4_INDEX].reshape(-1)
+        self.cos_sign = np.tile(COS_SIGN, (self.tasks, 1))
+        self.count = 0
+
+    def theta(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Raw DH angles at (psi, column index) columns [rad], shape (n, 7)."""
+        c = self.coef[gci]  # (n, 6, 2, 3)
+        s, co = np.sin(psi)[:, None, None], np.cos(psi)[:, None, None]
+        val = c[..., 0] * s + c[..., 1] * co + c[..., 2]
+        sign = self.cos_sign[gci]
+        th = joint_angles(val[:, :, 0].T, val[:, :, 1].T, sign[:, 1], sign[:, 4], self.theta4[gci],
+                          np.arctan2, lambda x: np.arccos(np.clip(x, -1.0, 1.0)))
+        return np.stack(th, axis=-1)
+
+    def joints(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Joint vectors at (psi, column index) columns [rad], shape (n, 7)."""
+        return self.robot.arm.joints_from_dh(self.theta(psi, gci), self.limits)
+
+    def __call__(self, psi: ArrayLike, gci: ArrayLike, n_steps: int,
+                 derivative: bool) -> tuple[NDArray[np.float64], ...]:
+        """(f,) or (f, df/dpsi) at the columns, each shape (n,)."""
+        psi = np.asarray(psi, dtype=float).ravel()
+        gci = np.asarray(gci, dtype=np.int64).ravel()
+        n = len(psi)
+        if n == 0:
+            return (np.empty(0), np.empty(0)) if derivative else (np.empty(0),)
+        self.count += n
+        # Map sizes: powers of two up to 32, then multiples of 32 (few distinct, each cached).
+        size = int(2 ** np.ceil(np.log2(n))) if n <= 32 else 32 * int(np.ceil(n / 32))
+        psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
+        gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
+        arm = self.robot.arm
+        if arm.joints_are_dh(self.limits):
+            qoff = np.zeros((size, 7))  # joints_from_dh shifts nothing here
+        else:
+            th = self.theta(psi_p, gci_p)
+            qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th
+        start = (self.q_start_flat if self.shared_start
+                 else np.ascontiguousarray(self.q_start_flat[gci_p // 8]))
+        # Every input as a contiguous float64 array whose memory is the input's column-major
+        # layout: (size, k) in C order is (k, size) column-major.
+        inputs = [psi_p, np.ascontiguousarray(self.coef_flat[gci_p]),
+                  np.ascontiguousarray(self.cos_sign[gci_p][:, [1, 4]]),
+                  np.ascontiguousarray(self.theta4[gci_p]),
+                  np.ascontiguousarray(qoff, dtype=float), start, self.params]
+        out = _evaluate(n_steps, derivative, size, self.shared_start, inputs)
+        return tuple(o[:n] for o in out)
