@@ -35,7 +35,7 @@ LAYERS = [
     "plots.profile_types", "plots.maps", "plots.regenerate",
     "plots",
     "bench.kinematics", "bench.hot_path", "bench.dynamics", "bench.paper_disturbance", "bench.peers",
-    "bench.analytic_peers", "bench.paths", "bench.maps",
+    "bench.analytic_peers", "bench.paths", "bench.maps", "bench.metaheuristics",
     "bench.solve_costs",
     "bench.run",
     "bench",

@@ -32,13 +32,37 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import SpaceRobot, fk, ipopt_full, presets, solve
+from armangle import SpaceRobot, fk, ipopt_full, presets, solve, solve_batch
+from armangle.arm_plane import arm_plane
 from armangle.baseline import HESSIAN_MODES, build_nlp
+from armangle.configurations import gc_index
+from armangle.disturbance import DEFAULT_STEPS
+from armangle.objective import ArmAngleObjective
 
+from . import metaheuristics
 from .common import results_dir, timeit, write
 
 #: Multi-start IPOPT counts as having reached the arm-angle objective within this.
 TARGET_GAP = 1e-6
+#: Spacing [rad] of the dense check of every feasible interval with the full objective.
+DENSE_STEP = 1e-4
+#: The metaheuristics benchmarked when pymoo imports (:mod:`armangle.bench.metaheuristics`).
+METAHEURISTICS = ("ga", "pso")
+
+
+def dense_minimum(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+                  sets: dict[Any, Any]) -> float:
+    """The least |delta_q| over every feasible interval sampled every DENSE_STEP (ends
+    included), with the full integrator: an independent check of the search's optimum."""
+    ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q_start, robot.arm.joint_limits)
+    best = np.inf
+    for gc, fs in sets.items():
+        for lo, hi in fs:
+            psi = np.linspace(lo, hi, max(int(np.ceil((hi - lo) / DENSE_STEP)), 1) + 1)
+            for chunk in np.array_split(psi, max(psi.size // 4096, 1)):
+                (f,) = ev(chunk, np.full(chunk.size, gc_index(gc)), DEFAULT_STEPS, False)
+                best = min(best, float(f.min()))
+    return float(np.sqrt(best))
 
 
 def _progress(i: int, n: int, t0: float, label: str) -> None:
@@ -49,7 +73,7 @@ def _progress(i: int, n: int, t0: float, label: str) -> None:
 
 
 def _task(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
-          rng: np.random.Generator, max_guesses: int, repeats: int) -> dict[str, Any]:
+          rng: np.random.Generator, max_guesses: int, repeats: int, meta: bool, seed: int) -> dict[str, Any]:
     t = timeit(lambda: solve(robot, pose, q_start), repeats=repeats, warmup=1)
     # The same search on CasADi's interpreter, the evaluation engine IPOPT uses here.
     os.environ["ARMANGLE_COMPILE"] = "0"
@@ -68,8 +92,11 @@ def _task(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.floa
             "grid_points": sol.stats.grid_points,
             "brackets": sol.stats.brackets,
             "pose_error": float(np.abs(fk(robot.arm, sol.q) - pose).max()),
+            "dense_objective": dense_minimum(robot, pose, q_start, sol.feasible),
         }
     }
+    for name in METAHEURISTICS if meta else ():
+        row[name] = metaheuristics.run(robot, pose, q_start, name, sol.objective, seed)
     guesses = rng.uniform(robot.arm.lower, robot.arm.upper, size=(max_guesses - 1, 7))
     for mode in HESSIAN_MODES:
         res = ipopt_full(robot, pose, q_start, guesses, hessian=mode, stop_at=sol.objective + TARGET_GAP)
@@ -147,6 +174,24 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
     summary["arm_angle_never_worse"] = all(
         r[m]["best_gap"] is None or r[m]["best_gap"] >= -1e-9 for r in rows for m in HESSIAN_MODES
     )
+    dense = [r["arm_angle"]["dense_objective"] - r["arm_angle"]["objective"] for r in rows]
+    summary["dense_gap_min"], summary["dense_gap_max"] = min(dense), max(dense)
+    summary["dense_equal_1e9"] = sum(abs(d) <= 1e-9 for d in dense)
+    summary["dense_not_better"] = sum(d >= -1e-12 for d in dense)
+    for name in (m for m in METAHEURISTICS if m in rows[0]):
+        s = [r[name] for r in rows]
+        out: dict[str, Any] = {}
+        for g in metaheuristics.GAPS:
+            t_g = [x["time_to_gap_s"][str(g)] for x in s]
+            bound = [t if t is not None else x["time_s"] for t, x in zip(t_g, s, strict=True)]
+            out[str(g)] = {"reached": sum(t is not None for t in t_g), "median_time_reached_s": _median(t_g),
+                           "median_time_lower_bound_s": _median(bound),
+                           "speedup_median": _median([b / a for b, a in zip(bound, arm_t, strict=True)])}
+        out["feasible_found"] = sum(x["best_gap"] is not None for x in s)
+        out["best_gap_median"] = _median([x["best_gap"] for x in s])
+        out["best_gap_min"] = min((x["best_gap"] for x in s if x["best_gap"] is not None), default=None)
+        out["pose_error_median"] = _median([x["pose_error"] for x in s if x["best_gap"] is not None])
+        summary[name] = out
     return summary
 
 
@@ -210,7 +255,50 @@ def markdown(summary: dict[str, Any], rows: list[dict[str, Any]], build: dict[st
         f"IPOPT exact from q_start {exact['single_objective']:.6f} ({exact['single_status']}) "
         f"in {1e3 * exact['single_time_s']:.1f} ms.",
     ]
-    return "\n".join(lines)
+    lines += [
+        "",
+        f"Independent check: every feasible interval evaluated every {DENSE_STEP:g} rad with the full "
+        f"objective; dense minus arm-angle objective in [{summary['dense_gap_min']:.2e}, "
+        f"{summary['dense_gap_max']:.2e}], equal to 1e-9 on {summary['dense_equal_1e9']} / {n} tasks, "
+        f"never below the arm angle's on {summary['dense_not_better']} / {n}.",
+    ]
+    if "batch" in summary:
+        b = summary["batch"]
+        lines += ["", f"Many tasks at once: `solve_batch` over the {n} tasks {b['tasks_per_s']:.0f} tasks/s "
+                      f"against {b['loop_tasks_per_s']:.0f} tasks/s for `solve` one by one (median of "
+                      f"{b['repeats']}, same run): {b['tasks_per_s'] / b['loop_tasks_per_s']:.2f}x."]
+    return "\n".join(lines + _meta_lines(summary, n))
+
+
+def _meta_lines(summary: dict[str, Any], n: int) -> list[str]:
+    """The table of the genetic algorithm and the particle swarm, when they ran."""
+    metas = [m for m in METAHEURISTICS if m in summary]
+    if not metas:
+        return []
+
+    def row(label: str, cell: Callable[[dict[str, Any]], str]) -> str:
+        return f"| {label} | " + " | ".join(cell(summary[m]) for m in metas) + " |"
+
+    lines = ["", f"The paper's comparators ({metaheuristics.__name__}, pymoo): feasibility-first constraint "
+                 f"handling, pose error <= {metaheuristics.POSE_TOL:g}, the compiled objective.", "",
+             "| quantity | " + " | ".join(m.upper() for m in metas) + " |", "|---|" + "---|" * len(metas)]
+    for g in metaheuristics.GAPS:
+        k = str(g)
+        lines += [
+            row(f"reached the arm-angle objective within {g:g}",
+                lambda x, k=k: f"{x[k]['reached']} / {n}"),  # type: ignore[misc]
+            row(f"median time to {g:g}, all tasks (never reached: the run's time, a lower bound) [ms]",
+                lambda x, k=k: _ms(x[k]["median_time_lower_bound_s"])),  # type: ignore[misc]
+            row(f"median speed-up of the arm angle to {g:g}",
+                lambda x, k=k: f"{_num(x[k]['speedup_median'], '.0f')}x"),  # type: ignore[misc]
+        ]
+    lines += [
+        row("tasks with a feasible point found", lambda x: f"{x['feasible_found']} / {n}"),
+        row("median (min) gap of the best feasible point over the arm angle's",
+            lambda x: f"{_num(x['best_gap_median'], '.2e')} ({_num(x['best_gap_min'], '.1e')})"),
+        row("median pose error at the end", lambda x: _num(x["pose_error_median"], ".1e")),
+    ]
+    return lines
 
 
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
@@ -222,6 +310,8 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
                         help="cap of IPOPT initial guesses, q_start included (default 50)")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle solve")
     parser.add_argument("--seed", type=int, default=2015)
+    parser.add_argument("--no-metaheuristics", action="store_true",
+                        help="leave out the genetic algorithm and the particle swarm (pymoo)")
     parser.add_argument("--quick", action="store_true",
                         help="3 tasks, 5 initial guesses: a smoke run (saved only with --out)")
     parser.add_argument(
@@ -242,14 +332,23 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     )
     build = {m: build_nlp(m, robot=robot).build_time for m in HESSIAN_MODES}
     solve(robot, poses[0], q_start)  # build and cache the arm-angle objective before timing
+    why = "left out (--no-metaheuristics)" if args.no_metaheuristics else metaheuristics.available()
+    if why:
+        print(f"genetic algorithm and particle swarm: {why}", file=sys.stderr)
     rows, t0 = [], time.perf_counter()
     for i, pose in enumerate(poses):
         _progress(i, len(poses), t0, "paper" if i == 0 else f"task {i}")
-        task = _task(robot, pose, q_start, rng, args.guesses, args.repeats)
+        task = _task(robot, pose, q_start, rng, args.guesses, args.repeats, why is None, args.seed + i)
         rows.append({"task": "paper" if i == 0 else f"random-{i}", **task})
     _progress(len(poses), len(poses), t0, "done")
     print(file=sys.stderr)
     summary = summarize(rows) | {"max_guesses": args.guesses}
+    stack = np.stack(poses)
+    t_batch = timeit(lambda: solve_batch(robot, stack, q_start), repeats=args.repeats, warmup=1)["median"]
+    t_loop = timeit(lambda: [solve(robot, p, q_start) for p in poses], repeats=args.repeats,
+                    warmup=1)["median"]
+    summary["batch"] = {"tasks_per_s": len(poses) / t_batch, "loop_tasks_per_s": len(poses) / t_loop,
+                        "repeats": args.repeats}
     md = markdown(summary, rows, build)
     print(md)
     if not args.quick or args.out:
