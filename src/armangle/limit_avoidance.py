@@ -19,14 +19,16 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane, pose_stack
 from .configurations import GC, GC4_INDEX, gc_index
 from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
-from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack
+from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args
 from .intervals import TWO_PI
-from .kernels.packed import avoiding_range
-from .kinematics import dh_rotations
-from .robots import SRSArm
+from .kernels.ik import PLANE_PACK_SIZE
+from .kernels.packed import avoiding_range, pack_limits
+from .kinematics import arm_pack, dh_rotations
+from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
 
 __all__ = [
+    "avoidance_pack",
     "limit_avoidance_coefficients",
     "limit_avoidance_from_plane",
     "limit_avoiding_arm_angle",
@@ -44,12 +46,17 @@ def _mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64
     return r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
 
 
-def _pack(arm: SRSArm) -> NDArray[np.float64]:
-    """The feasible pack followed by the mid-range rotations, cached per arm."""
-    pack = _PACKS.get(arm)
+def avoidance_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
+    """The arm's plane constants, the limits (default the arm's, then cached per arm) and the
+    mid-range rotations packed for :mod:`armangle.kernels.packed`'s avoidance kernels."""
+    pack = _PACKS.get(arm) if limits is None else None
     if pack is None:
         rs_d, rw_d = _mid_rotations(arm)
-        pack = _PACKS[arm] = np.concatenate([feasible_pack(arm), rs_d.ravel(), rw_d.ravel()])
+        base = feasible_pack(arm) if limits is None else np.concatenate(
+            [arm_pack(arm)[:PLANE_PACK_SIZE], pack_limits(limit_args(arm, limits))])
+        pack = np.concatenate([base, rs_d.ravel(), rw_d.ravel()])
+        if limits is None:
+            _PACKS[arm] = pack
     return pack
 
 
@@ -116,7 +123,7 @@ def limit_avoiding_arm_angles(
     n = len(stack)
     psi_star, psi_feas = np.empty((n, 8)), np.empty((n, 8))
     status = np.empty(n, dtype=np.int64)
-    avoiding_range(stack, _pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status)
+    avoiding_range(stack, avoidance_pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status)
     bad = status != IKStatus.OK
     psi_star[bad] = psi_feas[bad] = np.nan
     shape = poses.shape[:-2] + (8,)
@@ -140,8 +147,8 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1,
             return float(feasible_arm_angles(arm, pose, gc).nearest(0.0))  # raises the ShapeError
     psi_star, psi_feas = np.empty((1, 8)), np.empty((1, 8))
     status = np.empty(1, dtype=np.int64)
-    avoiding_range(np.ascontiguousarray(pose).reshape(1, 4, 4), _pack(arm), np.full(1, k, dtype=np.int64),
-                   psi_star, psi_feas, status)
+    avoiding_range(np.ascontiguousarray(pose).reshape(1, 4, 4), avoidance_pack(arm),
+                   np.full(1, k, dtype=np.int64), psi_star, psi_feas, status)
     if status[0] != IKStatus.OK:
         raise_for_pose(check_pose(pose))
         raise UnreachablePoseError(float(arm_plane(arm, pose).distance), arm.reach)

@@ -28,12 +28,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import arm_plane
 from .configurations import gc_index
 from .exceptions import ArmAngleError, InvalidArgumentError
-from .feasible import feasible_from_plane
 from .intervals import TWO_PI
-from .limit_avoidance import limit_avoidance_from_plane, nearest_in
+from .kernels.packed import capability_range
+from .limit_avoidance import avoidance_pack
 from .robots import SpaceRobot, SRSArm
 
 __all__ = ["DTYPES", "KINDS", "NAN_FILL", "UNITS", "block_values", "disturbance_values", "map_bounds",
@@ -128,27 +127,19 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
     poses[..., :3, :3] = rotations[None]
     poses[..., :3, 3] = positions[:, None]
     poses[..., 3, 3] = 1.0
-    plane = arm_plane(arm, poses)
-    sets = feasible_from_plane(arm, plane, arm.joint_limits.inward(margin) if margin else None)
-    iv = sets.intervals  # (P, O, 8, K, 2)
-    coef = limit_avoidance_from_plane(arm, plane)  # (P, O, 8, 3)
-    psi = nearest_in(iv, np.arctan2(coef[..., 0], coef[..., 1]))
-    value = np.where(sets.count > 0, coef[..., 0] * np.sin(psi) + coef[..., 1] * np.cos(psi) + coef[..., 2],
-                     -np.inf).max(axis=-1)
-    avoidance = np.where(np.isfinite(value), value, np.nan)
-    width = np.nan_to_num(iv[..., 1] - iv[..., 0])
-    measure = width.sum(axis=(-1, -2))
-    k = np.arange(iv.shape[-2])
-    first = width[..., 0]
-    last = np.take_along_axis(width, np.maximum(sets.count - 1, 0)[..., None], -1)[..., 0]
-    wraps = (sets.count >= 2) & (iv[..., 0, 0] <= -np.pi) & (
-        np.take_along_axis(iv[..., 1], np.maximum(sets.count - 1, 0)[..., None], -1)[..., 0] >= np.pi)
-    largest = np.maximum(np.where(k < sets.count[..., None], width, 0.0).max(axis=-1, initial=0.0),
-                         np.where(wraps, first + last, 0.0)).max(axis=-1)
-    feasible = sets.count > 0  # (P, O, 8)
+    n = p * o
+    count, measure8, largest8, value = (np.empty((n, 8), dtype=np.int64), np.empty((n, 8)), np.empty((n, 8)),
+                                        np.empty((n, 8)))
+    pack = avoidance_pack(arm, arm.joint_limits.inward(margin) if margin else None)
+    capability_range(np.ascontiguousarray(poses.reshape(n, 4, 4)), pack, count, measure8, largest8, value)
+    feasible = (count > 0).reshape(p, o, 8)
+    measure = measure8.sum(axis=1).reshape(p, o)
+    largest = largest8.max(axis=1).reshape(p, o)
+    best = np.where(feasible, value.reshape(p, o, 8), -np.inf).max(axis=-1)  # (P, O)
+    avoidance = np.where(np.isfinite(best), best, np.nan)
     families = (feasible * (1 << np.arange(8))).sum(axis=-1).astype(np.uint8)
     any_gc: NDArray[np.bool_] = np.asarray(feasible.any(axis=-1))
-    best = np.where(any_gc, value, -np.inf).max(axis=1)
+    best_pos = np.where(any_gc, best, -np.inf).max(axis=1)
     return {"families": families, "measure": measure.astype(np.float32),
             "largest": largest.astype(np.float32),
             "reachability": any_gc.mean(axis=1).astype(np.float32),
@@ -156,7 +147,7 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
             "max_measure": measure.max(axis=1).astype(np.float32),
             "families_mean": feasible.sum(axis=-1).mean(axis=1).astype(np.float32),
             "avoidance": avoidance.astype(np.float32),
-            "max_avoidance": np.where(np.isfinite(best), best, np.nan).astype(np.float32)}
+            "max_avoidance": np.where(np.isfinite(best_pos), best_pos, np.nan).astype(np.float32)}
 
 
 def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotations: NDArray[np.float64],

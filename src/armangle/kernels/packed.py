@@ -21,6 +21,7 @@ __all__ = [
     "MID_PACK_SIZE",
     "avoidance_coefficients",
     "avoiding_range",
+    "capability_range",
     "FLAT_FIXED",
     "INT_FIXED",
     "feasible_flat",
@@ -178,3 +179,39 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
             psi_star[i, g] = p
             k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
             psi_feasible[i, g] = nearest_member(iv, k, p)
+
+
+@jit
+def capability_range(pose, pack, count, measure, largest, value):
+    """Per pose of (n, 4, 4) and GC, what a capability map stores (``armangle.map_values``):
+    the number of intervals (n, 8), the feasible measure [rad] (n, 8), the longest arc
+    [rad] (n, 8; an arc through +-pi counted whole) and the mean trace objective at the
+    limit-avoiding feasible arm angle (n, 8; NaN where the set is empty), from one sweep per
+    pose under the pack's limits (the :func:`avoiding_range` pack). Poses IK cannot take
+    have empty sets."""
+    mid = pack[PLANE_PACK_SIZE + LIMIT_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE + MID_PACK_SIZE]
+    out = feasible_arrays(1)
+    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
+    iv = np.empty((29, 2))
+    binding = np.empty((29, 2), dtype=np.int64)
+    for i in range(pose.shape[0]):
+        _sweep_pose(pose[i], pack, 0, 2, out, shoulder, wrist)
+        for g in range(8):
+            k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
+            count[i, g] = k
+            total, longest = 0.0, 0.0
+            for j in range(k):
+                w = iv[j, 1] - iv[j, 0]
+                total += w
+                longest = max(longest, w)
+            if k >= 2 and iv[0, 0] <= -math.pi and iv[k - 1, 1] >= math.pi:
+                longest = max(longest, (iv[0, 1] - iv[0, 0]) + (iv[k - 1, 1] - iv[k - 1, 0]))
+            measure[i, g], largest[i, g] = total, longest
+            value[i, g] = math.nan
+            if k > 0:
+                abc = avoidance_coefficients(shoulder, wrist, mid, 0 if _GC_SIGNS[g, 1] > 0 else 1)
+                p = math.atan2(abc[0], abc[1])
+                if p == -math.pi:
+                    p = math.pi
+                p = nearest_member(iv, k, p)
+                value[i, g] = abc[0] * math.sin(p) + abc[1] * math.cos(p) + abc[2]
