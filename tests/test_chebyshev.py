@@ -191,3 +191,23 @@ def test_a_casadi_objective_equals_the_same_python_one():
     bad = ca.Function("vector", [q], [q])
     with pytest.raises(armangle.InvalidArgumentError, match="scalar output"):
         armangle.solve(robot, pose, q0, objective=bad)
+
+
+@pytest.mark.parametrize("name", ["disturbance", "joint_limits"])
+def test_the_built_in_objectives_are_instances_of_the_interface(name):
+    """solve with builtin_objective(robot, name) (a CasADi Function of (q_start, q), or a
+    callable on joint batches, searched as any user objective) finds the optimum of the name:
+    the same arm angle to 1e-6 rad and the same value to 1e-9."""
+    robot = presets.zhou2015_space()
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    by_name = armangle.solve(robot, pose, q0, objective=name)
+    fun = armangle.solver.builtin_objective(robot, name)
+    assert callable(fun) or fun.name() == name
+    as_user = armangle.solve(robot, pose, q0, objective=fun)
+    assert as_user.gc == by_name.gc
+    assert as_user.arm_angle == pytest.approx(by_name.arm_angle, abs=1e-6)
+    assert as_user.objective == pytest.approx(by_name.objective, abs=1e-9)
+    with pytest.raises(armangle.InvalidArgumentError):
+        armangle.solver.builtin_objective(robot, "nope")
+    with pytest.raises(armangle.InvalidArgumentError):
+        armangle.solver.builtin_objective(robot.arm, "disturbance")

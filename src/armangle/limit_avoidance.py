@@ -33,6 +33,7 @@ __all__ = [
     "limit_avoidance_from_plane",
     "limit_avoiding_arm_angle",
     "limit_avoiding_arm_angles",
+    "mid_rotations",
     "nearest_in",
 ]
 
@@ -40,8 +41,8 @@ _PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKey
 _ALL = np.full(1, -1, dtype=np.int64)
 
 
-def _mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The shoulder's and wrist's rotations at mid-range joints, (3, 3) each."""
+def mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The shoulder's and wrist's rotations at mid-range joints, R_s^d and R_w^d, (3, 3) each."""
     r = dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
     return r[0] @ r[1] @ r[2], r[4] @ r[5] @ r[6]
 
@@ -51,7 +52,7 @@ def avoidance_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np
     mid-range rotations packed for :mod:`armangle.kernels.packed`'s avoidance kernels."""
     pack = _PACKS.get(arm) if limits is None else None
     if pack is None:
-        rs_d, rw_d = _mid_rotations(arm)
+        rs_d, rw_d = mid_rotations(arm)
         base = feasible_pack(arm) if limits is None else np.concatenate(
             [arm_pack(arm)[:PLANE_PACK_SIZE], pack_limits(limit_args(arm, limits))])
         pack = np.concatenate([base, rs_d.ravel(), rw_d.ravel()])
@@ -63,7 +64,7 @@ def avoidance_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np
 def limit_avoidance_from_plane(arm: SRSArm, plane: ArmPlane) -> NDArray[np.float64]:
     """:func:`limit_avoidance_coefficients` from a computed arm plane: (a, b, c) per
     pose and GC, shape (..., 8, 3)."""
-    rs_d, rw_d = _mid_rotations(arm)
+    rs_d, rw_d = mid_rotations(arm)
     # trace(X Y^T) = sum(X * Y); shoulder/wrist arrays (..., 2[GC4], 3[ABC], 3, 3).
     t = 0.5 * ((plane.shoulder * rs_d).sum(axis=(-1, -2)) + (plane.wrist * rw_d).sum(axis=(-1, -2)))
     return t[..., GC4_INDEX, :]
