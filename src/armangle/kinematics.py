@@ -299,6 +299,8 @@ _TRUE0: NDArray[np.bool_] = np.array(True)
 _TRUE0.setflags(write=False)
 _OK0: NDArray[np.int8] = np.array(0, dtype=np.int8)
 _OK0.setflags(write=False)
+_VALID8: NDArray[np.bool_] = np.ones(8, dtype=bool)
+_VALID8.setflags(write=False)
 
 
 def _single(arm: SRSArm, pose: object, arm_angle: object, gcs: NDArray[np.int64]) -> IKSolutions | None:
@@ -314,7 +316,7 @@ def _single(arm: SRSArm, pose: object, arm_angle: object, gcs: NDArray[np.int64]
         return None
     if len(gcs) == 1:
         return IKSolutions(q[0], _TRUE0, within.reshape(()), _OK0)
-    return IKSolutions(q, np.ones(len(gcs), dtype=bool), within, _OK0)
+    return IKSolutions(q, _VALID8 if len(gcs) == 8 else np.ones(len(gcs), dtype=bool), within, _OK0)
 
 
 _FLOAT_TYPES = (float, int, np.float64)

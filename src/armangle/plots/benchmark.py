@@ -9,6 +9,9 @@ objective (hollow markers: it never did; the time of all its runs is shown, a lo
 bound). Right: the objective gap |delta_q|_IPOPT - |delta_q|_arm-angle of IPOPT's run
 from q_start and of its best run (log scale; failed runs are left out, and gaps below
 1e-10 are drawn at 1e-10: IPOPT reached the same optimum). Task 0 is the paper's case.
+Where the results hold the paper's comparators (the genetic algorithm and the particle swarm
+of ``armangle.bench.metaheuristics``), their time to the arm-angle objective within 1e-6
+(hollow: never, the whole run's time) and the gap of their best feasible point are drawn too.
 Without the JSON file the figure is skipped, with a message. (The JSON keys
 ``single_*``, ``starts_used`` and ``time_all_starts_s`` are the run from q_start, the
 number of runs and the time of all of them.)
@@ -31,6 +34,8 @@ from . import style as st
 NAME = "benchmark"
 MODES = ("exact", "limited-memory")
 MODE_COLORS = {"exact": st.IPOPT, "limited-memory": st.OTHER_GC}
+#: The paper's comparators (armangle.bench.metaheuristics), drawn when the results hold them.
+METAHEURISTICS = {"ga": ("genetic algorithm", st.LIMIT_AVOID), "pso": ("particle swarm", st.PAPER)}
 #: Gaps below this are drawn at it (IPOPT found the same optimum to its tolerance).
 GAP_FLOOR = 1e-10
 
@@ -130,13 +135,25 @@ def make(results: dict[str, Any] | None = None, path: Path | None = None) -> Fig
             label=f"IPOPT {mode}, best of its initial guesses",
             gid=f"gap-best-{mode}",
         )
+    for k, (name, (label, c)) in enumerate((m, v) for m, v in METAHEURISTICS.items() if m in tasks[0]):
+        dx = 0.27 + 0.09 * k
+        t_gap = np.array([np.nan if t[name]["time_to_gap_s"]["1e-06"] is None
+                          else float(t[name]["time_to_gap_s"]["1e-06"]) for t in tasks])
+        total = _series(tasks, name, "time_s")
+        ax_t.plot(x + dx, t_gap, "v", color=c, ms=7, label=f"{label}, until our objective (1e-6)",
+                  gid=f"time-target-{name}")
+        ax_t.plot(x + dx, np.where(np.isnan(t_gap), total, np.nan), "v", color=c, mfc="none", mew=1.5, ms=7,
+                  label=f"{label}, never reached it (whole run)", gid=f"time-all-{name}")
+        ax_g.plot(x + dx, np.maximum(_series(tasks, name, "best_gap"), GAP_FLOOR), "v", color=c, ms=7,
+                  mfc="none", mew=1.5, label=f"{label}, best feasible point", gid=f"gap-best-{name}")
     ax_t.set_yscale("log")
     ax_t.set_ylabel("wall-clock time per task [s]")
     ax_t.set_title("time per task (log scale)", loc="left")
     ax_g.set_yscale("log")
     ax_g.axhline(GAP_FLOOR, color="0.4", lw=0.8, ls=":")
-    ax_g.set_ylabel(r"objective gap |$\delta q$|$_{IPOPT}$ - |$\delta q$|$_{arm\ angle}$ [-]")
-    ax_g.set_title(f"objective gap of IPOPT to ours (log scale; {GAP_FLOOR:g}: the same optimum)", loc="left")
+    ax_g.set_ylabel(r"objective gap |$\delta q$|$_{other}$ - |$\delta q$|$_{arm\ angle}$ [-]")
+    ax_g.set_title(f"objective gap of the others to ours (log scale; {GAP_FLOOR:g}: the same optimum)",
+                   loc="left")
     step = max(1, len(tasks) // 12)
     for ax in (ax_t, ax_g):
         ax.set_xlabel("task (0 = the paper's case, then seeded random targets)")
@@ -154,7 +171,8 @@ def make(results: dict[str, Any] | None = None, path: Path | None = None) -> Fig
     )
     s = res.get("summary", {})
     fig.suptitle(
-        f"Benchmark: arm-angle method vs. full 7-joint IPOPT, {len(tasks)} tasks"
+        "Benchmark: arm-angle method vs. full 7-joint IPOPT"
+        + (", GA, PSO" if "ga" in tasks[0] else "") + f", {len(tasks)} tasks"
         + (
             f"; median speed-up to the same objective {s['headline_speedup_vs_multistart']:.0f}x "
             f"({s['stronger_mode']} Hessian)"
