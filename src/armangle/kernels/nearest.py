@@ -18,7 +18,7 @@ from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
 from .singular import singular_one, split_coefficients_one
-from .sweep import TANGENT_TOL, feasible_arrays, sweep_one
+from .sweep import TANGENT_TOL, feasible_arrays, sweep_gc4
 
 __all__ = ["GRID", "REFINE_RTOL", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed", "nearest_range"]
 
@@ -193,19 +193,29 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
         coefficients_one(shoulder, wrist, coef)
         split_coefficients_one(shoulder, wrist, split)
         singular_one(coef, split, sing, deg)
-        sweep_one(coef, split, sing, deg, theta4, st, lim, out, 0, ok)
         if st != 0:
             continue
         for gc in range(8):
             lbs[gc] = _lower_bound(gc, theta4, sdh, ja, wide)
         best = max_d2
+        swept0, swept1 = False, False
         for _ in range(8):
             gc = int(np.argmin(lbs))
             lb = lbs[gc]
             lbs[gc] = math.inf
-            if lb >= best or out.count[0, gc] == 0:
+            if lb >= best:
                 continue
             i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+            # Each GC4's sets are swept when its first GC is visited: a GC4 whose bound
+            # (theta_4 is fixed per GC4) exceeds the best found is never swept.
+            if not (swept0 if i4 == 0 else swept1):
+                sweep_gc4(coef, split, sing, deg, theta4, st, lim, out, 0, ok, i4, i4 + 1)
+                if i4 == 0:
+                    swept0 = True
+                else:
+                    swept1 = True
+            if out.count[0, gc] == 0:
+                continue
             g2, g6 = _GC_SIGNS[gc, 0], _GC_SIGNS[gc, 2]
             k = row_intervals(out, 0, gc, intervals, binding)
             measure = 0.0

@@ -14,7 +14,7 @@ from .bounds import feasible_intervals, merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
 from .plane import coefficients_range, jit, plane_range, plane_work
 from .singular import singular_range, split_coefficients_range
-from .sweep import LimitArgs, feasible_arrays, sweep_gc4
+from .sweep import LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
 
 __all__ = [
     "LIMIT_PACK_SIZE",
@@ -74,6 +74,7 @@ def _sweep_pose(pose, pack, g_lo, g_hi, out, shoulder, wrist):
     split_coefficients_range(shoulder, wrist, split, g_lo, g_hi)
     singular_range(coef, split, sing, deg, g_lo, g_hi)
     sweep_gc4(coef, split, sing, deg, theta4, st, lim, out, 0, ok, g_lo, g_hi)
+    clear_gcs(out, 0, g_lo, g_hi)
     return st
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "feasible_intervals",
     "feasible_range",
     "feasible_sets",
+    "clear_gcs",
     "sweep_gc4",
     "sweep_one",
     "sweep_range",
@@ -145,8 +146,8 @@ def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
 
 @jit
 def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_hi):
-    """Feasible sets of pose i, for the GC4 indices g_lo..g_hi-1 (the GCs of the other
-    GC4 get empty sets, their arrays are not written), from its coefficients (2, 6, 2, 3), split coefficients
+    """Feasible sets of pose i, for the GC4 indices g_lo..g_hi-1 (nothing of the other GC4
+    is written: :func:`clear_gcs` empties its sets), from its coefficients (2, 6, 2, 3), split coefficients
     (2, 6, 2, 3), singular points (2, 4) and degenerate sides (2, 2) (see
     :mod:`armangle.kernels.singular`); see feasible.feasible_batch.
 
@@ -352,10 +353,7 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
         i2 = 0 if gc_signs[gc, 0] > 0 else 1
         i4 = 0 if gc_signs[gc, 1] > 0 else 1
         i6 = 0 if gc_signs[gc, 2] > 0 else 1
-        if i4 < g_lo or i4 >= g_hi:
-            theta4_ok[gc] = False
-            out.points[i, gc, :] = math.nan
-            starts[gc] = ends[gc] = count[gc] = 0
+        if i4 < g_lo or i4 >= g_hi:  # left as they are (clear_gcs empties them)
             continue
         ok4 = (status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, midpoint_tol)
                and off_singular(theta4[i4], lim.margin4, 0.0))
@@ -376,6 +374,17 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
         for p in range(49):
             n_iv += starts[gc] >> p & 1
         count[gc] = n_iv + n_pts
+
+
+@jit
+def clear_gcs(out, i, g_lo, g_hi):
+    """Empty sets, in row i of ``out``, for the GCs whose GC4 index is outside g_lo..g_hi-1."""
+    for gc in range(8):
+        i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+        if i4 < g_lo or i4 >= g_hi:
+            out.theta4_ok[i, gc] = False
+            out.points[i, gc, :] = math.nan
+            out.starts[i, gc] = out.ends[i, gc] = out.count[i, gc] = 0
 
 
 @jit
