@@ -57,7 +57,7 @@ class IntervalSet:
                  excluded: ArrayLike = ()) -> None:
         if not isinstance(intervals, np.ndarray):
             # any other input is an iterable of pairs (a scalar fails here as before)
-            intervals = list(cast(Iterable[tuple[float, float]], intervals))
+            intervals = list(cast("Iterable[tuple[float, float]]", intervals))
         iv = np.asarray(intervals, dtype=float)
         iv = iv.reshape(-1, 2)
         if iv.size:
@@ -285,4 +285,4 @@ def member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDA
     alt = np.where(psi > 0, psi - TWO_PI, psi + TWO_PI)[..., None]
     inside |= ((alt >= iv[..., 0] - tol) & (alt <= iv[..., 1] + tol)).any(axis=-1)
     # a 0-d result is a numpy bool, which acts as a 0-d array wherever this is used
-    return cast(NDArray[np.bool_], inside)
+    return cast("NDArray[np.bool_]", inside)

@@ -98,7 +98,7 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         ShapeError, InvalidArgumentError: Shapes or ``max_distance``.
     """
     if limits is None and max_distance is None and _one_pose_and_seed(pose, q_seed):
-        fast = _one(arm, cast(NDArray[np.float64], pose), cast(NDArray[np.float64], q_seed))
+        fast = _one(arm, cast("NDArray[np.float64]", pose), cast("NDArray[np.float64]", q_seed))
         if fast is not None:
             return fast
     pose_arr = check_pose(pose)
@@ -135,28 +135,32 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
 
 _PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 _OK = np.array(IKStatus.OK, dtype=np.int8)
+_OK.setflags(write=False)
+_FOUND = np.array(True)
+_FOUND.setflags(write=False)
+#: Each GC's signs as a read-only array (the fast path's ``gc`` field).
+_SIGNS = [np.array(g) for g in GC_SIGNS]
+for _s in _SIGNS:
+    _s.setflags(write=False)
 
 
 def _one_pose_and_seed(pose: object, seed: object) -> bool:
-    """One float64 (4, 4) pose and one finite float64 (7,) seed: the one-call fast path."""
+    """One float64 (4, 4) pose and one float64 (7,) seed: the one-call fast path."""
     return (type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64
-            and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64
-            and bool(np.isfinite(seed).all()))
+            and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64)
 
 
 def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64]) -> NearestSolution | None:
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
-    batch path's arithmetic); None when nothing was found (the caller's general path then
-    raises the right error)."""
+    batch path's arithmetic); None when nothing was found or the seed is not finite (the
+    caller's general path then raises the right error)."""
     pack = _PACKS.get(arm)
     if pack is None:
         pack = _PACKS[arm] = np.concatenate([arm_pack(arm), pack_limits(limit_args(arm))])
-    seed = np.ascontiguousarray(seed)
-    q, gc, psi, d2 = nearest_packed(np.ascontiguousarray(pose), seed, arm.dh_from_joints(seed), pack, np.inf)
+    q, gc, psi, d2 = nearest_packed(np.ascontiguousarray(pose), np.ascontiguousarray(seed), pack, np.inf)
     if gc < 0:
         return None
-    return NearestSolution(q, GC_SIGNS[gc].copy(), np.array(psi), np.array(math.sqrt(d2)), np.array(True),
-                           _OK.copy())
+    return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK)
 
 
 def _status(arm: SRSArm, poses: NDArray[np.float64], found: NDArray[np.bool_]) -> NDArray[np.int8]:

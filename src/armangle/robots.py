@@ -197,7 +197,7 @@ class SRSArm:
         """Whether every joint of q [rad] lies in [lower - tol, upper + tol], shape (...)."""
         q = np.asarray(q, dtype=float)
         inside = ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
-        return cast(NDArray[np.bool_], inside)  # a numpy bool for a single q: a 0-d array alike
+        return cast("NDArray[np.bool_]", inside)  # a numpy bool for a single q: a 0-d array alike
 
     def replace(self, **changes: object) -> SRSArm:
         """A copy with some fields changed (a new identity)."""

@@ -22,6 +22,7 @@ __all__ = [
     "LIMIT_TOL",
     "NEAR_SINGULAR",
     "PLANE_PACK_SIZE",
+    "OFFSET_AT",
     "PACK_SIZE",
     "SPLIT_TOL",
     "JointArgs",
@@ -272,6 +273,8 @@ _DH0_INV, _TOOL_INV, _FLAGS, _GEOM, _CA, _SA, _TOLS = 0, 16, 32, 34, 40, 47, 54
 _SIGN, _OFFSET, _LOWER, _UPPER, _START, _WIDTH, _IDENTITY = 56, 63, 70, 77, 84, 91, 98
 _D, _DH0, _TOOL = 99, 106, 122
 PACK_SIZE = 138
+#: Where the joint offsets (7) start in the pack (JointArgs carries the sign, not the offset).
+OFFSET_AT = _OFFSET
 
 
 def pack_args(args, ja, d, dh0, tool):

@@ -2,8 +2,8 @@
 exact feasible sets of all 8 GCs (:mod:`armangle.kernels.sweep`), then per GC the arm angle
 of its set whose joints are nearest a seed, by a grid over the set's measure, its interval
 ends, and Brent refinement of the best two; GCs are visited in the order of a lower
-bound of their distance (theta_4 is fixed per GC4, and a theta_2 or theta_6 of the other
-sign is at least the seed's own value away) and skipped once the bound exceeds the best."""
+bound of their distance (theta_4 is fixed per GC4; theta_2 and theta_6 keep to an arc that the
+GC's sign and the pose fix in closed form) and skipped once the bound exceeds the best."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import numpy as np
 
 from ..configurations import GC_SIGNS
 from .bounds import row_intervals
-from .ik import PACK_SIZE, joints_at, to_joints, unpack_args
+from .ik import OFFSET_AT, PACK_SIZE, joints_at, to_joints, unpack_args
 from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
@@ -149,17 +149,33 @@ def _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2):
 
 
 @jit
-def _lower_bound(gc, theta4, seed_dh, ja, wide):
-    """A lower bound of the squared distance of any solution of GC index gc from the seed."""
-    lb = 0.0
+def _arc_distance(t, lo, hi):
+    """Distance along the circle [rad] from t to the arc [lo, hi] (hi - lo < 2 pi)."""
+    d = (t - lo) % _TWO_PI
+    if d <= hi - lo:
+        return 0.0
+    return min(d - (hi - lo), _TWO_PI - d)
+
+
+@jit
+def _lower_bound(gc, theta4, coef, seed_dh, wide):
+    """A lower bound of the squared distance of any solution of GC index gc from the seed:
+    theta_4 is fixed per GC4; theta_2 = g2 acos(f(psi)) (theta_6 likewise) with f a sinusoid
+    in psi, so it stays in g2 [acos(max f), acos(min f)] at every arm angle, and every 2 pi
+    representative of the joint is at least the circular distance from the seed to that arc."""
     i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
+    lb = 0.0
     if not wide[3]:
         d = theta4[i4] - seed_dh[3]
         lb += d * d
-    for j, g in ((1, _GC_SIGNS[gc, 0]), (5, _GC_SIGNS[gc, 2])):
-        t = seed_dh[j]
-        if not wide[j] and g * t < 0.0 and abs(t) <= math.pi:
-            lb += t * t
+    for j, row, g in ((1, 1, _GC_SIGNS[gc, 0]), (5, 4, _GC_SIGNS[gc, 2])):
+        f = coef[i4, row, 0]
+        amp = math.hypot(f[0], f[1])
+        a_lo = math.acos(min(max(f[2] + amp, -1.0), 1.0))
+        a_hi = math.acos(min(max(f[2] - amp, -1.0), 1.0))
+        lo, hi = (a_lo, a_hi) if g > 0 else (-a_hi, -a_lo)
+        d = _arc_distance(seed_dh[j], lo, hi)
+        lb += d * d
     return lb
 
 
@@ -196,7 +212,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
         if st != 0:
             continue
         for gc in range(8):
-            lbs[gc] = _lower_bound(gc, theta4, sdh, ja, wide)
+            lbs[gc] = _lower_bound(gc, theta4, coef, sdh, wide)
         best = max_d2
         swept0, swept1 = False, False
         for _ in range(8):
@@ -281,14 +297,20 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
 
 
 @jit
-def nearest_packed(pose, seed_q, seed_dh, pack, max_d2):
-    """:func:`nearest_range` of one pose (4, 4) and seed (7,) with the arm's constants
+def nearest_packed(pose, seed_q, pack, max_d2):
+    """:func:`nearest_range` of one pose (4, 4) and seed (7,) [rad] with the arm's constants
     packed (``armangle.kernels.ik.pack_args`` followed by
-    ``armangle.kernels.packed.pack_limits``): (q (7,), GC index, psi, squared distance)."""
+    ``armangle.kernels.packed.pack_limits``), the seed's DH angles computed here:
+    (q (7,), GC index, psi, squared distance); GC index -2 for a seed that is not finite."""
     args, ja = unpack_args(pack)
     lim = unpack_limits(pack[PACK_SIZE:PACK_SIZE + LIMIT_PACK_SIZE])
     q, gc = np.empty((1, 7)), np.empty(1, dtype=np.int64)
     psi, d2 = np.empty(1), np.empty(1)
-    nearest_range(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh.reshape((1, 7)), args, lim, ja,
+    seed_dh = np.empty((1, 7))
+    for j in range(7):
+        if not math.isfinite(seed_q[j]):
+            return np.full(7, math.nan), -2, math.nan, math.inf
+        seed_dh[0, j] = ja.sign[j] * seed_q[j] + pack[OFFSET_AT + j]
+    nearest_range(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, args, lim, ja,
                   max_d2, q, gc, psi, d2, 0, 1)
     return q[0], gc[0], psi[0], d2[0]
