@@ -22,7 +22,7 @@ from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
 from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args
 from .intervals import TWO_PI
 from .kernels.ik import PLANE_PACK_SIZE
-from .kernels.packed import avoiding_range, pack_limits
+from .kernels.packed import avoiding_one, avoiding_range, pack_limits
 from .kinematics import arm_pack, dh_rotations
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -146,14 +146,10 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1,
         pose = check_pose(pose)
         if pose.shape != (4, 4):
             return float(feasible_arm_angles(arm, pose, gc).nearest(0.0))  # raises the ShapeError
-    psi_star, psi_feas = np.empty((1, 8)), np.empty((1, 8))
-    status = np.empty(1, dtype=np.int64)
-    avoiding_range(np.ascontiguousarray(pose).reshape(1, 4, 4), avoidance_pack(arm),
-                   np.full(1, k, dtype=np.int64), psi_star, psi_feas, status)
-    if status[0] != IKStatus.OK:
+    status, psi = avoiding_one(np.ascontiguousarray(pose), avoidance_pack(arm), k)
+    if status != 0:
         raise_for_pose(check_pose(pose))
         raise UnreachablePoseError(float(arm_plane(arm, pose).distance), arm.reach)
-    psi = float(psi_feas[0, k])
     if psi != psi:  # NaN: the GC's set is empty
         fs = feasible_arm_angles(arm, pose, gc)
         raise EmptyFeasibleSetError([fs.gc], [fs.blocking_joints()])

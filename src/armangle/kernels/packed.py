@@ -20,6 +20,7 @@ __all__ = [
     "LIMIT_PACK_SIZE",
     "MID_PACK_SIZE",
     "avoidance_coefficients",
+    "avoiding_one",
     "avoiding_range",
     "capability_range",
     "FLAT_FIXED",
@@ -180,6 +181,17 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
             psi_star[i, g] = p
             k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
             psi_feasible[i, g] = nearest_member(iv, k, p)
+
+
+@jit
+def avoiding_one(pose, pack, gc):
+    """:func:`avoiding_range` of one pose (4, 4) and GC index gc: (status, the feasible
+    limit-avoiding arm angle [rad], NaN where the set is empty)."""
+    psi_star, psi_feasible = np.empty((1, 8)), np.empty((1, 8))
+    status = np.empty(1, dtype=np.int64)
+    avoiding_range(pose.reshape((1, 4, 4)), pack, np.full(1, gc, dtype=np.int64), psi_star, psi_feasible,
+                   status)
+    return status[0], psi_feasible[0, gc]
 
 
 @jit
