@@ -1,4 +1,5 @@
-"""Command-line interface: ``armangle ik``, ``armangle paper``, ``armangle bench``, ``armangle figures``.
+"""Command-line interface: ``armangle ik``, ``armangle paper``, ``armangle bench``, ``armangle figures``,
+``armangle map``, and ``armangle view`` and ``armangle animate`` (:mod:`armangle.cli_view`).
 
 Every subcommand parses its arguments, calls the public API and prints. Errors of
 the library's own hierarchy are printed as one line and give exit status 2.
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 
 from . import __version__, presets
 from .baseline import HESSIAN_MODES, build_nlp, ipopt_full
+from .cli_view import add_parsers as add_view_parsers
 from .configurations import GC, GCS, gc_label, parse_gc
 from .disturbance import attitude_history
 from .exceptions import ArmAngleError, InvalidArgumentError
@@ -409,6 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="reachability, mean_measure, max_measure or families_mean")
     mp.add_argument("--out", required=True, help="PNG path")
     pm.set_defaults(func=_cmd_map)
+    add_view_parsers(sub)  # armangle view, armangle animate
     return parser
 
 

@@ -21,11 +21,13 @@ __all__ = [
     "InvalidMassError",
     "InvalidPoseError",
     "InvalidRotationError",
+    "MissingDependencyError",
     "NonFiniteInputError",
     "ShapeError",
     "UnreachablePoseError",
     "URDFError",
     "NotSRSError",
+    "PortInUseError",
 ]
 
 
@@ -277,3 +279,31 @@ class NotSRSError(ArmAngleError, ValueError):
         )
 
 
+
+
+class PortInUseError(ArmAngleError, OSError):
+    """The viewer's server cannot listen on the port asked for (another process holds it).
+
+    Attributes:
+        host: The interface asked for.
+        port: The port asked for.
+    """
+
+    def __init__(self, host: str, port: int, reason: str = "already in use") -> None:
+        self.host, self.port = str(host), int(port)
+        super().__init__(f"cannot serve the viewer on {self.host}:{self.port}: port {self.port} is {reason}; "
+                         "choose another with --port (0 picks a free one)")
+
+
+class MissingDependencyError(ArmAngleError, ImportError):
+    """An optional dependency of the feature called is not installed.
+
+    Attributes:
+        package: The missing package.
+        extra: The armangle extra that installs it.
+    """
+
+    def __init__(self, package: str, extra: str) -> None:
+        self.package, self.extra = str(package), str(extra)
+        super().__init__(f"{self.package} is not installed; install it with: "
+                         f"pip install 'armangle[{self.extra}]'")
