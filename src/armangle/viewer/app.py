@@ -159,7 +159,7 @@ class ArmViewer:
         reach = max(self.size, self.satellite.reach * 2.5 if self.satellite is not None else 0.0)
         direction = np.array([1.0, -1.3, 0.7]) / np.linalg.norm([1.0, -1.3, 0.7])
         self.server.initial_camera.look_at = centre
-        self.server.initial_camera.position = centre + 1.9 * reach * direction
+        self.server.initial_camera.position = centre + 1.4 * reach * direction
 
     def _say(self, text: str) -> None:
         self.notice = text
@@ -319,6 +319,11 @@ class ArmViewer:
             self._player = threading.Thread(target=run, name="armangle-play", daemon=True)
             self._player.start()
             return self._player
+
+    @property
+    def player(self) -> threading.Thread | None:
+        """The thread of the last :meth:`play` (None before the first)."""
+        return self._player
 
     @property
     def url(self) -> str:
