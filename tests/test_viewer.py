@@ -83,8 +83,8 @@ def iiwa_viewer():
 @pytest.fixture(scope="module")
 def space_viewer():
     robot = presets.zhou2015_space()
-    viewer = launch(robot, presets.zhou2015_target(), arm_angle=0.0, gc=(1, 1, 1), q_start=presets.zhou2015_q_start(),
-                    comparisons=PAPER_COMPARISON, port=0)
+    viewer = launch(robot, presets.zhou2015_target(), arm_angle=0.0, gc=(1, 1, 1),
+                    q_start=presets.zhou2015_q_start(), comparisons=PAPER_COMPARISON, port=0)
     yield viewer
     viewer.stop()
 
@@ -300,7 +300,8 @@ def test_browser_shows_the_arm(tmp_path) -> None:
     try:
         hidden.show_arm.value = False
         with ThreadPoolExecutor(2) as pool:  # two browsers at once
-            shots = pool.map(screenshot, (shown.url, hidden.url), (tmp_path / "arm.png", tmp_path / "no_arm.png"))
+            shots = pool.map(screenshot, (shown.url, hidden.url),
+                             (tmp_path / "arm.png", tmp_path / "no_arm.png"))
             with_arm, without = list(shots)
     finally:
         shown.stop()
