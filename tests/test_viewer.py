@@ -12,6 +12,7 @@ import shutil
 import socket
 import subprocess
 import tempfile
+import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -215,6 +216,19 @@ def test_play_button_runs_the_manoeuvre(space_viewer) -> None:
     run = v.runs()[0]
     assert v.time.value == pytest.approx(run.times[-1])
     assert np.abs(scene_pose(v.satellite.root) - base_poses(run.quaternions[-1])).max() < POSE_TOL
+
+
+def test_moving_the_arm_angle_stops_playing(space_viewer) -> None:
+    v = space_viewer
+    v.run.value = OPTIMUM
+    thread = v.play(speed=0.5)  # 40 s to the end
+    while v.time.value == 0.0 and thread.is_alive():
+        time.sleep(0.01)
+    v.arm_angle.value = float(np.degrees(v.state.arm_angle) + 1.0)
+    thread.join(timeout=2.0)
+    assert not thread.is_alive()
+    assert v.time.value == 0.0  # the arm-angle change reset the time, and playing did not go on
+    assert_scene_is_ik(v, v.arm, v.pose, v.state.arm_angle, v.state.gc, base=v.robot.mount)
 
 
 def test_urdf_meshes_are_drawn_and_posed() -> None:

@@ -55,7 +55,7 @@ def _figure(robot: SpaceRobot, runs: Sequence[ManoeuvreRun],
     every = np.concatenate([run_frames(robot, r)[:, list(CHAIN), :3, 3].reshape(-1, 3) for r in runs])
     every = np.vstack([every, corners])
     centre, half = 0.5 * (every.max(0) + every.min(0)), 0.5 * (every.max(0) - every.min(0)).max()
-    art: dict = {"box": [], "arm": [], "tool": [], "axis": [], "cursor": [], "corners": corners}
+    art: dict = {"box": [], "arm": [], "tool": [], "axis": [], "needle": [], "cursor": [], "corners": corners}
     for n, run in enumerate(runs):
         ax = fig.add_subplot(grid[0, n], projection="3d")
         box = Poly3DCollection([corners[list(f)] for f in BOX_FACES], facecolor="0.7", edgecolor="0.3",
@@ -65,6 +65,7 @@ def _figure(robot: SpaceRobot, runs: Sequence[ManoeuvreRun],
         (arm,) = ax.plot([], [], [], color=color, lw=3, marker="o", ms=4, mfc="white")
         (tool,) = ax.plot([], [], [], color=color, lw=1, ls=":")
         (axis,) = ax.plot([], [], [], color="0.35", lw=1, ls=":")
+        (needle,) = ax.plot([], [], [], color="0.35", lw=1.5)
         ax.set_xlim(centre[0] - half, centre[0] + half)
         ax.set_ylim(centre[1] - half, centre[1] + half)
         ax.set_zlim(centre[2] - half, centre[2] + half)
@@ -78,15 +79,19 @@ def _figure(robot: SpaceRobot, runs: Sequence[ManoeuvreRun],
         art["arm"].append(arm)
         art["tool"].append(tool)
         art["axis"].append(axis)
+        art["needle"].append(needle)
     sub = grid[1, :].subgridspec(1, 3)
     for k, name in enumerate(("roll", "pitch", "yaw")):
         ax = fig.add_subplot(sub[0, k])
         for n, run in enumerate(runs):
-            ax.plot(run.times, st.deg(run.rpy[:, k]), color=COLORS[n % len(COLORS)], lw=1.5)
+            ax.plot(run.times, st.deg(run.rpy[:, k]), color=COLORS[n % len(COLORS)], lw=1.5,
+                    label=run.label if k == 0 else None)
         art["cursor"].append(ax.axvline(0.0, color="0.3", lw=0.8))
         ax.set_xlabel("time [s]", fontsize=8)
         ax.set_ylabel(f"satellite {name} [deg]", fontsize=8)
         ax.tick_params(labelsize=7)
+    fig.legend(loc="outside lower center", ncol=len(runs), frameon=False, fontsize=8)
+    art["title"] = fig.suptitle("", fontsize=10)
     return fig, art
 
 
@@ -116,12 +121,16 @@ def frames(robot: SpaceRobot, runs: Sequence[ManoeuvreRun], n_frames: int = 40,
                 chain = along[n][i][list(CHAIN), :3, 3]
                 art["arm"][n].set_data_3d(*chain.T)
                 art["tool"][n].set_data_3d(*tools[n][: i + 1].T)
-                tip = base[:, :3, 0] * (0.6 * np.abs(art["corners"]).max())
+                tip = base[:, :3, 0] * (1.2 * np.abs(art["corners"]).max())
                 art["axis"][n].set_data_3d(*tip.T)
+                art["needle"][n].set_data_3d(*np.stack([np.zeros(3), tip[-1]]).T)
                 corners = art["corners"] @ base[-1, :3, :3].T
                 art["box"][n].set_verts([corners[list(f)] for f in BOX_FACES])
             for cursor in art["cursor"]:
                 cursor.set_xdata([runs[0].times[i]] * 2)
+            art["title"].set_text(f"{robot.name}: trapezoidal motion from q_start, "
+                                  f"t = {runs[0].times[i]:5.1f} s "
+                                  "(dotted: the tool's path and the satellite's x axis)")
             fig.canvas.draw()
             image = np.asarray(fig.canvas.buffer_rgba())[..., :3]  # type: ignore[attr-defined]
             yield np.ascontiguousarray(image[: image.shape[0] // 2 * 2, : image.shape[1] // 2 * 2])

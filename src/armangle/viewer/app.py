@@ -87,6 +87,7 @@ class ArmViewer:
         self._runs: tuple[ManoeuvreRun, ...] | None = None
         self._run_frames: dict[int, NDArray[np.float64]] = {}
         self._stop = threading.Event()
+        self._halt = threading.Event()
         self._player: threading.Thread | None = None
         self._busy = False
         self.pose = np.asarray(pose, dtype=float)
@@ -98,9 +99,11 @@ class ArmViewer:
         server.scene.set_up_direction("+z")
         self.nodes = ArmNodes(server, arm, urdf, root_link, tip_link)
         self.satellite = SatelliteNodes(server, robot) if robot is not None else None
+        self.parent = "" if robot is None else "/satellite"
         target = self.base @ self.pose
         self.target = server.scene.add_transform_controls(
-            "/target", scale=0.25 * self.size, wxyz=wxyz_from_matrix(target[:3, :3]), position=target[:3, 3])
+            f"{self.parent}/target", scale=0.25 * self.size, wxyz=wxyz_from_matrix(target[:3, :3]),
+            position=target[:3, 3])
         self._build_gui(first)
         self.state = arm_pose_at(arm, self.pose, first[0], first[1], self.base)
         self._redraw(first[1], circles=True)
@@ -173,13 +176,15 @@ class ArmViewer:
         self.status.content = text + (f"\n\n**{self.notice}**" if self.notice else "")
 
     def _redraw(self, gc: GC, circles: bool) -> None:
-        """Show ``self.state``: arm, circles (when the target or the GC changed), controls."""
+        """Show ``self.state``: arm, circles (when the target or the GC changed), controls; a
+        manoeuvre being played stops."""
+        self._halt.set()
         self._busy = True
         try:
             self.nodes.update(self.state.frames, self.state.q)
             if circles:
                 draw_circles(self.server, elbow_circles(self.arm, self.pose, self.sets, self.base), gc,
-                             self.size)
+                             self.size, self.parent)
             self.gc.value = gc_label(gc)
             self.arm_angle.value = float(np.degrees(self.state.arm_angle))
             for handle, value in zip(self.joints, np.degrees(self.state.q), strict=True):
@@ -210,7 +215,8 @@ class ArmViewer:
             return self.state
 
     def move_target(self, pose: ArrayLike | None = None) -> bool:
-        """Solve a new target: ``pose`` (4, 4) in the scene's world frame, default the gizmo's pose.
+        """Solve a new target: ``pose`` (4, 4) in the scene's world frame (a space robot's: in its
+        satellite's frame, where the gizmo is), default the gizmo's pose.
 
         On success the arm moves to the feasible (arm angle, GC) nearest the one shown. When
         the target has no feasible arm angle in any GC (or is out of reach) the page says
@@ -285,6 +291,8 @@ class ArmViewer:
             i = int(np.argmin(np.abs(run.times - t)))
             bases = base_poses(run.quaternions[: i + 1])
             self.nodes.update(frames[i], run.joints[i])
+            for handle, value in zip(self.joints, np.degrees(run.joints[i]), strict=True):
+                handle.value = float(value)
             self.satellite.update(bases[-1])
             tool = (frames[: i + 1, 7] @ self.arm.tool_transform)[:, :3, 3]
             self.satellite.draw_trail(bases, tool)
@@ -292,7 +300,8 @@ class ArmViewer:
 
     def play(self, speed: float | None = None) -> threading.Thread:
         """Play the selected run from t = 0 to its end in a thread of its own, at ``speed``
-        times real time (default the page's speed slider), and return the thread."""
+        times real time (default the page's speed slider), and return the thread. Moving the
+        target, the arm angle or the GC stops it."""
         if self.robot is None:
             raise ArmAngleError("the manoeuvre needs a space robot (e.g. --model zhou2015)")
         rate = float(self.speed.value if speed is None else speed)
@@ -306,7 +315,10 @@ class ArmViewer:
             try:
                 while not self._stop.is_set():
                     t = min(end, (time.perf_counter() - start) * rate)
-                    self.time.value = t
+                    with self.lock:  # halted under the lock: no frame is shown after the control moved
+                        if self._halt.is_set():
+                            break
+                        self.time.value = t
                     if t >= end:
                         break
                     time.sleep(1.0 / PLAY_FPS)
@@ -316,6 +328,7 @@ class ArmViewer:
         with self.lock:
             if self._player is not None and self._player.is_alive():
                 return self._player
+            self._halt.clear()
             self._player = threading.Thread(target=run, name="armangle-play", daemon=True)
             self._player.start()
             return self._player

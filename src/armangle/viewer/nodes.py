@@ -1,8 +1,10 @@
 """The viewer's 3-D scene nodes: the arm, the elbow circles, the satellite and its trail.
 
-Every node lives in viser's scene tree (``/arm``, ``/circle``, ``/satellite``, ``/trail``,
-``/target``) and is placed in the world frame (the arm's world frame, or a space robot's
-satellite frame at the start of the motion). The arm is one frame node per DH frame,
+Every node lives in viser's scene tree (``/arm``, ``/circle``, ``/target``, ``/satellite``,
+``/trail``) and is placed in the world frame (the arm's world frame, or a space robot's
+satellite frame at the start of the motion); a space robot's target and elbow circles are
+children of its satellite (``/satellite/target``, ``/satellite/circle``): the target is a
+pose relative to the satellite and turns with it. The arm is one frame node per DH frame,
 ``/arm/frame_<i>`` for i = 0..7, posed at :func:`armangle.arm_scene.frames_in_world`; the
 simple link geometry hangs below them (the link from frame i-1's origin to frame i's is a
 cylinder along z_{i-1} of length d_i, the DH translation), so the drawn links are exactly
@@ -139,12 +141,13 @@ def _lines(server: viser.ViserServer, name: str, segments: NDArray[np.float64],
 
 
 def draw_circles(server: viser.ViserServer, circles: dict[GC, ElbowCircle], selected: GC,
-                 size: float) -> None:
+                 size: float, parent: str = "") -> None:
     """Draw the elbow circles: the selected GC's on the circle itself (feasible arcs green, the
     rest red), every other GC's feasible arcs on a ring of its own colour just outside it,
-    labelled with the GC (``size``: the arm's length [m], the drawing's scale)."""
+    labelled with the GC (``size``: the arm's length [m], the drawing's scale), as the node
+    ``<parent>/circle`` (a space robot's circles turn with its satellite)."""
     for k, gc in enumerate(GCS):
-        name = f"/circle/gc_{gc_label(gc, compact=True)}"
+        name = f"{parent}/circle/gc_{gc_label(gc, compact=True)}"
         circle = circles.get(gc)
         if circle is None or gc == selected:
             server.scene.remove_by_name(name)
@@ -157,8 +160,9 @@ def draw_circles(server: viser.ViserServer, circles: dict[GC, ElbowCircle], sele
         else:
             server.scene.remove_by_name(f"{name}/label")
     own = circles[selected]
-    _lines(server, "/circle/feasible", _segments(own.points, own.feasible), FEASIBLE_COLOR, 0.012 * size)
-    _lines(server, "/circle/infeasible", _segments(own.points, ~own.feasible), INFEASIBLE_COLOR, 0.005 * size)
+    root = f"{parent}/circle"
+    _lines(server, f"{root}/feasible", _segments(own.points, own.feasible), FEASIBLE_COLOR, 0.012 * size)
+    _lines(server, f"{root}/infeasible", _segments(own.points, ~own.feasible), INFEASIBLE_COLOR, 0.005 * size)
 
 
 class SatelliteNodes:
