@@ -8,6 +8,7 @@ Each viewer is served on 127.0.0.1 at a free port (port 0) and stopped afterward
 
 from __future__ import annotations
 
+import re
 import shutil
 import socket
 import subprocess
@@ -34,7 +35,9 @@ from armangle.viewer.nodes import ARM_COLOR
 IIWA_URDF = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
 #: Scene poses against FK of the IK joints. The scene holds float64 positions and unit
 #: quaternions (viser's ``SO3.from_matrix``); converting a rotation to a quaternion and back
-#: costs a few 1e-16, so 1e-9 leaves room for round-off and nothing else.
+#: costs a few 1e-16, so 1e-9 leaves room for round-off and nothing else. (viser skips a
+#: pose update np.allclose to the pose held, rtol 1e-5: the moves below shift every frame
+#: that moves at all by millimetres, far above that.)
 POSE_TOL = 1e-9
 #: Joint readouts [deg]: float64 degrees of the IK joints.
 READOUT_TOL = 1e-9
@@ -241,6 +244,20 @@ def test_urdf_meshes_are_drawn_and_posed() -> None:
         assert viewer.nodes.urdf is not None and not any(link.visible for link in viewer.nodes.links)
         assert_scene_is_ik(viewer, arm, viewer.pose, float(psi), tuple(int(g) for g in gc))
         assert np.abs(viewer.state.q - q).max() < 1e-9
+    finally:
+        viewer.stop()
+
+
+def test_urdf_without_meshes_gets_the_simple_links(tmp_path) -> None:
+    bare = tmp_path / "bare.urdf"
+    bare.write_text(re.sub(r"<visual>.*?</visual>", "", IIWA_URDF.read_text(), flags=re.S))
+    arm = armangle.arm_from_urdf(bare)
+    q = home_joints(arm)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    viewer = launch(arm, armangle.fk(arm, q), arm_angle=float(psi), gc=tuple(int(g) for g in gc), port=0,
+                    urdf=bare)
+    try:
+        assert viewer.nodes.urdf is None and all(link.visible for link in viewer.nodes.links)
     finally:
         viewer.stop()
 

@@ -23,10 +23,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arm_scene import ArmPose, arm_pose_at, arm_size, elbow_circles, snap
 from ..configurations import GC, GCS, gc_label, parse_gc
-from ..exceptions import ArmAngleError, MissingDependencyError, PortInUseError
+from ..exceptions import ArmAngleError, EmptyFeasibleSetError, MissingDependencyError, PortInUseError
 from ..feasible import FeasibleArmAngles, feasible_arm_angles_all
 from ..manoeuvre import IPOPT, OPTIMUM, ManoeuvreRun, base_poses, manoeuvre, run_frames
-from ..motion import matrix_from_quaternion
+from ..motion import TrapezoidalProfile, matrix_from_quaternion
 from ..robots import SpaceRobot, SRSArm
 from .nodes import ArmNodes, SatelliteNodes, draw_circles, wxyz_from_matrix
 
@@ -94,7 +94,8 @@ class ArmViewer:
         self.sets: dict[GC, FeasibleArmAngles] = feasible_arm_angles_all(arm, self.pose)
         first = snap(self.sets, arm_angle, gc)
         if first is None:
-            raise ArmAngleError("the viewer's start target has no feasible arm angle in any GC")
+            raise EmptyFeasibleSetError(list(self.sets), [fs.blocking_joints() for fs in self.sets.values()],
+                                        "the viewer's start target")
         self.size = arm_size(arm)
         server.scene.set_up_direction("+z")
         self.nodes = ArmNodes(server, arm, urdf, root_link, tip_link)
@@ -131,7 +132,7 @@ class ArmViewer:
         names = [OPTIMUM, *self.comparisons, *([IPOPT] if self.ipopt else [])]
         with gui.add_folder("manoeuvre from q_start"):
             self.run = gui.add_dropdown("final joints", names)
-            self.time = gui.add_slider("time [s]", 0.0, 20.0, 0.05, 0.0)
+            self.time = gui.add_slider("time [s]", 0.0, TrapezoidalProfile().duration, 0.05, 0.0)
             self.speed = gui.add_slider("speed [x]", 0.5, 10.0, 0.5, 2.0)
             self.play_button = gui.add_button("play")
             self.manoeuvre_text = gui.add_markdown("")
@@ -267,7 +268,7 @@ class ArmViewer:
                 self._runs = manoeuvre(self.robot, self.pose, self.q_start, comparisons=self.comparisons,
                                        ipopt=self.ipopt)
                 lines = [f"{r.label}: psi {np.degrees(r.arm_angle):.1f} deg, GC {gc_label(r.gc)}, "
-                         f"``|delta_q|`` = {r.delta_q_norm:.4f}" for r in self._runs]
+                         f"|delta_q| = {r.delta_q_norm:.4f}" for r in self._runs]
                 self.manoeuvre_text.content = "  \n".join(lines)
             return self._runs
 
