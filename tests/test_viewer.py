@@ -301,17 +301,25 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 #: The part of a 1024 x 768 page where the scene shows: right of viser's software-rendering
 #: notice (top left) and left of the control panel (right).
 SCENE = (slice(160, 768), slice(0, 680))
+#: The arm's orange covers 6,000-8,600 pixels of the 1024 x 768 page at the start view
+#: (measured; its shading varies from run to run); 2,000 is far above anything else orange in
+#: the scene (6 pixels with the arm hidden).
+ARM_PIXELS = 2000
+#: The circle's green arcs and the gizmo's green handles cover about 1,500 pixels (measured),
+#: none before the page has the scene.
+SCENE_PIXELS = 300
 
 
-def screenshot(url: str, out: Path) -> np.ndarray:
+def screenshot(url: str, out: Path, budget_ms: int = 8000) -> np.ndarray:
     from PIL import Image
 
     with tempfile.TemporaryDirectory() as profile:
         subprocess.run([CHROMIUM, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
                         "--enable-unsafe-swiftshader", "--disable-gpu-sandbox", "--no-first-run",
                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                        f"--user-data-dir={profile}", "--window-size=1024,768", "--virtual-time-budget=8000",
-                        f"--screenshot={out}", url], check=True, capture_output=True, timeout=60)
+                        f"--user-data-dir={profile}", "--window-size=1024,768",
+                        f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url],
+                       check=True, capture_output=True, timeout=120)
     return np.asarray(Image.open(out).convert("RGB")).astype(int)
 
 
@@ -320,6 +328,12 @@ def arm_pixels(image: np.ndarray) -> int:
     r, g, b = (image[SCENE][..., k] for k in range(3))
     red, green, blue = ARM_COLOR
     return int(((r - g > 0.5 * (red - green)) & (g - b > 0.4 * (green - blue)) & (r > 120)).sum())
+
+
+def green_pixels(image: np.ndarray) -> int:
+    """Pixels of the elbow circle's feasible arcs and the gizmo's green handles."""
+    r, g, b = (image[SCENE][..., k] for k in range(3))
+    return int(((g - r > 60) & (g - b > 40)).sum())
 
 
 def test_browser_shows_the_arm(tmp_path) -> None:
@@ -334,11 +348,14 @@ def test_browser_shows_the_arm(tmp_path) -> None:
             shots = pool.map(screenshot, (shown.url, hidden.url),
                              (tmp_path / "arm.png", tmp_path / "no_arm.png"))
             with_arm, without = list(shots)
+        if arm_pixels(with_arm) < ARM_PIXELS or green_pixels(without) < SCENE_PIXELS:
+            # a loaded machine: give the pages longer to receive the scene
+            with_arm = screenshot(shown.url, tmp_path / "arm.png", 30000)
+            without = screenshot(hidden.url, tmp_path / "no_arm.png", 30000)
     finally:
         shown.stop()
         hidden.stop()
     n_with, n_without = arm_pixels(with_arm), arm_pixels(without)
-    # The arm covers some thousands of pixels of the 1024 x 768 page; with it hidden, nothing
-    # else in the scene is orange.
-    assert n_with > 2000, n_with
+    assert green_pixels(without) > SCENE_PIXELS  # the page without the arm did get the scene
+    assert n_with > ARM_PIXELS, n_with
     assert n_without < 0.05 * n_with, (n_with, n_without)

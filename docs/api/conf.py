@@ -26,7 +26,8 @@ MODULES = [f"armangle.{m}" for m in (
     "kernels.relax", "kernels.track", "validation", "robots", "arm_plane", "kinematics", "feasible",
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
     "disturbance", "path_costs", "path_local", "chebyshev", "search", "baseline", "solver", "paths", "tracking",
-    "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app", "viewer", "plots.animation", "cli_view", "cli",
+    "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app", "viewer", "plots.animation", "cli_view",
+    "cli",
 )]
 
 project = "armangle"

@@ -9,8 +9,9 @@ The package is layered; each module imports only modules below it (README, Layou
 4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``nearest``, ``urdf_chain``,
    ``urdf``, ``presets``
 5. ``dynamics`` (the momentum model), ``disturbance`` (the objective in every form)
-6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solver``, ``tracking``
-7. ``cli``, ``plots``, ``bench``
+6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solver``, ``tracking``; ``arm_scene`` and
+   ``manoeuvre`` (what the viewer and the animation draw)
+7. ``cli``, ``cli_view``, ``plots``, ``bench``, ``viewer`` (the extra ``armangle[viewer]``)
 """
 
 from . import arm_plane, configurations, disturbance, dynamics, motion, presets, urdf
