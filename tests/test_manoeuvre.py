@@ -18,13 +18,14 @@ OBJECTIVE_TOL = 1e-8
 
 
 @pytest.fixture(scope="module")
-def example():
+def example():  # IPOPT's run included
     robot = presets.zhou2015_space()
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     comparison = {"psi 0": (0.0, (1, 1, 1))}
     return robot, pose, q0, manoeuvre(robot, pose, q0, comparisons=comparison)
 
 
+@pytest.mark.slow
 def test_runs_start_at_q_start_and_end_at_their_solutions(example) -> None:
     robot, pose, q0, runs = example
     assert [r.label for r in runs] == [OPTIMUM, "psi 0", IPOPT]
@@ -43,13 +44,14 @@ def test_runs_start_at_q_start_and_end_at_their_solutions(example) -> None:
     assert runs[0].delta_q_norm <= min(r.delta_q_norm for r in runs) + OBJECTIVE_TOL
 
 
-def test_base_poses_are_the_attitude(example) -> None:
-    run = example[3][0]
+def test_base_poses_are_the_attitude() -> None:
+    robot = presets.zhou2015_space()
+    run = manoeuvre(robot, presets.zhou2015_target(), presets.zhou2015_q_start(), ipopt=False)[0]
     poses = base_poses(run.quaternions)
     assert np.abs(poses[:, :3, :3] - matrix_from_quaternion(run.quaternions)).max() == 0.0
     assert np.all(poses[:, :3, 3] == 0.0) and np.all(poses[:, 3] == [0, 0, 0, 1])
 
 
-def test_ipopt_can_be_left_out(example) -> None:
-    robot, pose, q0, _ = example
+def test_ipopt_can_be_left_out() -> None:
+    robot, pose, q0 = presets.zhou2015_space(), presets.zhou2015_target(), presets.zhou2015_q_start()
     assert [r.label for r in manoeuvre(robot, pose, q0, ipopt=False)] == [OPTIMUM]

@@ -84,11 +84,15 @@ def iiwa_viewer():
     viewer.stop()
 
 
+def space_launch(ipopt: bool):
+    robot = presets.zhou2015_space()
+    return launch(robot, presets.zhou2015_target(), arm_angle=0.0, gc=(1, 1, 1),
+                  q_start=presets.zhou2015_q_start(), comparisons=PAPER_COMPARISON, ipopt=ipopt, port=0)
+
+
 @pytest.fixture(scope="module")
 def space_viewer():
-    robot = presets.zhou2015_space()
-    viewer = launch(robot, presets.zhou2015_target(), arm_angle=0.0, gc=(1, 1, 1),
-                    q_start=presets.zhou2015_q_start(), comparisons=PAPER_COMPARISON, port=0)
+    viewer = space_launch(ipopt=False)
     yield viewer
     viewer.stop()
 
@@ -185,8 +189,16 @@ def test_show_arm_checkbox_hides_the_arm(iiwa_viewer) -> None:
     assert v.nodes.root.visible
 
 
-def test_time_slider_turns_the_satellite_and_moves_the_arm(space_viewer) -> None:
-    v = space_viewer
+@pytest.fixture
+def space_viewer_ipopt():
+    viewer = space_launch(ipopt=True)
+    yield viewer
+    viewer.stop()
+
+
+@pytest.mark.slow
+def test_time_slider_turns_the_satellite_and_moves_the_arm(space_viewer_ipopt) -> None:
+    v = space_viewer_ipopt
     runs = v.runs()
     assert [r.label for r in runs] == [OPTIMUM, *PAPER_COMPARISON, IPOPT]
     best = armangle.solve(v.robot, v.pose, v.q_start)
