@@ -3,14 +3,16 @@ asked for, and they differ (the arm and the satellite move)."""
 
 from __future__ import annotations
 
+import sys
+
 import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from armangle import InvalidArgumentError, presets
+from armangle import InvalidArgumentError, MissingDependencyError, presets
 from armangle.cli import main
 from armangle.manoeuvre import manoeuvre
-from armangle.plots.animation import write_animation
+from armangle.plots.animation import check_writer, write_animation
 
 
 @pytest.fixture(scope="module")
@@ -46,3 +48,10 @@ def test_animate_command(tmp_path, capsys) -> None:
 def test_animation_needs_two_frames(tmp_path, runs) -> None:
     with pytest.raises(InvalidArgumentError):
         write_animation(tmp_path / "m.gif", runs[0], runs[1], n_frames=1)
+
+
+def test_missing_imageio_names_the_extra(tmp_path, monkeypatch) -> None:
+    monkeypatch.setitem(sys.modules, "imageio", None)
+    monkeypatch.setitem(sys.modules, "imageio.v2", None)
+    with pytest.raises(MissingDependencyError, match=r"pip install 'armangle\[viewer\]'"):
+        check_writer(tmp_path / "m.gif")

@@ -12,7 +12,6 @@ import argparse
 import time
 import webbrowser
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -125,12 +124,11 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def _cmd_animate(args: argparse.Namespace) -> int:
     from .manoeuvre import manoeuvre
-    from .plots.animation import FORMATS, write_animation
+    from .plots.animation import check_writer, write_animation
 
     if args.frames < 2:
         raise InvalidArgumentError("--frames", args.frames, "an integer of at least 2")
-    if Path(args.out).suffix.lower() not in FORMATS:  # checked before solving
-        raise InvalidArgumentError("--out", args.out, f"a file ending in {' or '.join(FORMATS)}")
+    check_writer(args.out)  # the suffix and its writer, before solving
     robot = ANIMATE_MODELS[args.model]()
     runs = manoeuvre(robot, presets.zhou2015_target(), presets.zhou2015_q_start(),
                      comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt)

@@ -32,7 +32,7 @@ from armangle.manoeuvre import ManoeuvreRun, base_poses, run_frames
 from . import style as st
 from .arm_3d import BOX_FACES
 
-__all__ = ["FORMATS", "frames", "write_animation"]
+__all__ = ["FORMATS", "check_writer", "frames", "write_animation"]
 
 #: The formats by suffix.
 FORMATS = (".gif", ".mp4")
@@ -138,6 +138,27 @@ def frames(robot: SpaceRobot, runs: Sequence[ManoeuvreRun], n_frames: int = 40,
         plt.close(fig)
 
 
+def check_writer(path: str | Path) -> Path:
+    """``path`` as a Path, once its suffix is one of :data:`FORMATS` and its writer is installed.
+
+    Raises:
+        InvalidArgumentError: Another suffix.
+        MissingDependencyError: imageio (or imageio-ffmpeg for an MP4) is not installed.
+    """
+    out = Path(path)
+    suffix = out.suffix.lower()
+    if suffix not in FORMATS:
+        raise InvalidArgumentError("path", str(out), f"a file ending in {' or '.join(FORMATS)}")
+    try:
+        import imageio.v2  # noqa: F401
+
+        if suffix == ".mp4":
+            import imageio_ffmpeg  # noqa: F401
+    except ImportError as err:
+        raise MissingDependencyError(err.name or "imageio", "viewer") from None
+    return out
+
+
 def write_animation(path: str | Path, robot: SpaceRobot, runs: Sequence[ManoeuvreRun], *, n_frames: int = 40,
                     fps: float = 8.0, size: tuple[float, float] = (10.0, 6.0), dpi: int = 64) -> Path:
     """Render :func:`frames` and write them to ``path``: a GIF (looping) or an MP4, by suffix.
@@ -155,17 +176,10 @@ def write_animation(path: str | Path, robot: SpaceRobot, runs: Sequence[Manoeuvr
         InvalidArgumentError: Another suffix.
         MissingDependencyError: imageio (or imageio-ffmpeg for an MP4) is not installed.
     """
-    out = Path(path)
-    suffix = out.suffix.lower()
-    if suffix not in FORMATS:
-        raise InvalidArgumentError("path", str(out), f"a file ending in {' or '.join(FORMATS)}")
-    try:
-        import imageio.v2 as imageio
+    out = check_writer(path)
+    import imageio.v2 as imageio
 
-        if suffix == ".mp4":
-            import imageio_ffmpeg  # noqa: F401
-    except ImportError as err:
-        raise MissingDependencyError(err.name or "imageio", "viewer") from None
+    suffix = out.suffix.lower()
     options: dict = ({"duration": 1000.0 / fps, "loop": 0} if suffix == ".gif"
                      else {"fps": fps, "codec": "libx264", "macro_block_size": 2})
     out.parent.mkdir(parents=True, exist_ok=True)

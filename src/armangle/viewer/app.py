@@ -245,8 +245,9 @@ class ArmViewer:
                 return False
             if all(fs.is_empty for fs in sets.values()):
                 blocking = sorted({j for fs in sets.values() for j in fs.blocking_joints()})
-                self._say("No feasible arm angle at this target in any GC (joint limits of joints "
-                          f"{', '.join(map(str, blocking))}); showing the last one")
+                joints = f"joint{'s' if len(blocking) > 1 else ''} {', '.join(map(str, blocking))}"
+                self._say(f"No feasible arm angle at this target in any GC (the limits of {joints}); "
+                          "showing the last one")
                 return False
             self.pose, self.sets, self._runs = target, sets, None
             self._run_frames.clear()
