@@ -9,6 +9,7 @@ the extra ``armangle[viewer]``.
 from __future__ import annotations
 
 import argparse
+import signal
 import time
 import webbrowser
 from collections.abc import Callable
@@ -107,11 +108,16 @@ def _launch_arm(arm: SRSArm, args: argparse.Namespace, urdf: str | None = None) 
                   tip_link=getattr(args, "tip_link", None), urdf=urdf)
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
     viewer = start_view(args)
     print(f"armangle viewer at {viewer.url} (Ctrl-C stops it)", flush=True)
     if not args.no_browser:
         webbrowser.open(viewer.url)
+    signal.signal(signal.SIGTERM, _interrupt)  # kill stops the server as Ctrl-C does
     try:
         while True:
             time.sleep(1.0)
