@@ -26,8 +26,8 @@ MODULES = [f"armangle.{m}" for m in (
     "kernels.relax", "kernels.track", "validation", "robots", "arm_plane", "kinematics", "feasible",
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
     "disturbance", "objective", "path_costs", "path_local", "chebyshev", "search", "baseline", "solver",
-    "batch", "paths", "tracking",
-    "map_values", "maps", "cli",
+    "batch", "paths", "tracking", "map_values", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app",
+    "viewer", "plots.animation", "cli_view", "cli",
 )]
 
 project = "armangle"
