@@ -238,17 +238,19 @@ _SPECIAL = st.sampled_from([0.0, 0.0, 1e-12, -1e-12, 1e-6])
 @st.composite
 def _joint_path(draw):
     """Two joint vectors of the iiwa (some joints exactly at singular values or limits) and
-    the straight joint path between them. The elbow keeps 0.05 rad from stretched: with theta_2
-    = theta_4 = theta_6 = 0 the self-motion is 3-D (psi and both splits), and the planner's
+    the straight joint path between them. The elbow keeps 0.05 rad from stretched along the
+    whole path (both ends' theta_4 of one sign, so the line never crosses 0): with theta_2 =
+    theta_4 = theta_6 = 0 the self-motion is 3-D (psi and both splits), and the planner's
     states cover psi with one split per side (README, paths), so a witness moving both
-    splits at once is not always matched there."""
+    splits at once is not always matched there (a line from theta_4 = 1.5 to -0.6 with
+    theta_2 = theta_6 = 0 is such a case: the planner stops at the stretched pose)."""
     arm = presets.iiwa14()
     ends = []
+    elbow_sign = 1.0 if draw(st.booleans()) else -1.0
     for _ in range(2):
         q = np.array([draw(st.floats(float(lo) + 0.05, float(hi) - 0.05))
                       for lo, hi in zip(arm.lower, arm.upper, strict=True)])
-        if abs(q[3]) < 0.05:
-            q[3] = 0.05 if q[3] >= 0 else -0.05
+        q[3] = elbow_sign * max(abs(q[3]), 0.05)
         for j in (1, 5):
             if draw(st.booleans()):
                 q[j] = draw(_SPECIAL)
