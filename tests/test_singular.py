@@ -191,6 +191,11 @@ FOUND = [
     # Joints 1 and 3 on their upper limits, one crossing slowly (root known to 1e-11).
     ("iiwa14", [2.9670597283903604, 0.09293005320242997, 2.9670597283903604, -0.0027786023089437784,
                 -1.7850666805828732, 0.386709734186403, -0.37953975070967294]),
+    # theta_2 one ulp inside its limit with the elbow 0.005 rad from stretched: cos(theta_2)
+    # swings by only 2e-3 over psi, so the tangent root's 2e-14 of round-off (in the constant
+    # term, of size 0.5) was 1e-11 of the amplitude, beyond the tangent test: no root, and the
+    # one piece's midpoint, psi = 0, was the tangent point itself (a set of 320 deg for a point).
+    ("iiwa14", [0.96582051, 2.094395102393195, 0.0, 0.005, 0.0, 0.0, 0.0]),
 ]
 
 

@@ -15,12 +15,14 @@ _TWO_PI = 2.0 * math.pi
 
 
 @jit
-def trig_roots(a, b, k, tangent_tol):
-    """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none."""
+def trig_roots(a, b, k, tangent_tol, scale=0.0):
+    """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none. Where ``|k|``
+    exceeds ``r = hypot(a, b)`` by at most ``tangent_tol (r + scale)`` (round-off: ``scale``
+    is the size of the terms whose difference k is) the root is the tangent one."""
     r = math.hypot(a, b)
-    ratio = k / r if r > 0.0 else math.nan
-    if not abs(ratio) <= 1.0 + tangent_tol:
+    if not (r > 0.0 and abs(k) <= r + tangent_tol * (r + scale)):
         return math.nan, math.nan
+    ratio = k / r
     ratio = min(max(ratio, -1.0), 1.0)
     phi = math.atan2(a, b)
     delta = math.acos(ratio)
@@ -51,9 +53,10 @@ def sort8(r):
 
 
 @jit
-def joint_roots(ea, eb, ec, tangent_tol, skip, rj, e):
-    """Both roots of ea sin + eb cos + ec = 0 into rj[2e], rj[2e + 1] (pi where none or ``skip``)."""
-    r1, r2 = trig_roots(ea, eb, -ec, tangent_tol)
+def joint_roots(ea, eb, ec, tangent_tol, skip, rj, e, scale):
+    """Both roots of ea sin + eb cos + ec = 0 into rj[2e], rj[2e + 1] (pi where none or ``skip``);
+    ``scale`` as in :func:`trig_roots`."""
+    r1, r2 = trig_roots(ea, eb, -ec, tangent_tol, scale)
     rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
     rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
 

@@ -208,15 +208,19 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     cl, sl = math.cos(end), math.sin(end)
                 else:
                     cl, sl = cos_lim[j, e], sin_lim[j, e]
+                # A cos-type joint's constant term is a difference of terms of this size: its
+                # round-off, not the amplitude's, decides whether a tangent root is still a
+                # root (the amplitude is small where the elbow is nearly stretched).
                 if cos_type[j]:
-                    joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e)
+                    joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e, abs(c_n) + abs(cl))
                 else:
                     joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
-                                 tangent_tol, full, rj, e)
+                                tangent_tol, full, rj, e, 0.0)
             if cos_type[j]:  # the singularity margin: |theta| = margin or pi - margin
                 skip = not (margin > 0.0) or constant
-                joint_roots(a_n, b_n, c_n - lim.cos_margin[j], tangent_tol, skip, rj, 2)
-                joint_roots(a_n, b_n, c_n + lim.cos_margin[j], tangent_tol, skip, rj, 3)
+                cm = lim.cos_margin[j]
+                joint_roots(a_n, b_n, c_n - cm, tangent_tol, skip, rj, 2, abs(c_n) + cm)
+                joint_roots(a_n, b_n, c_n + cm, tangent_tol, skip, rj, 3, abs(c_n) + cm)
             else:  # the side's singular points, and the roots that belong to them
                 for tp in range(2):
                     p = sing[g, 2 * side + tp]
