@@ -16,6 +16,7 @@ Nothing here computes kinematics of its own: IK is :func:`armangle.ik`, the fram
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -129,7 +130,7 @@ def arm_pose_at(arm: SRSArm, pose: ArrayLike, arm_angle: float, gc: GC,
                    lead @ fk(arm, sol.q), bool(sol.within_limits))
 
 
-def elbow_circles(arm: SRSArm, pose: ArrayLike, sets: dict[GC, FeasibleArmAngles],
+def elbow_circles(arm: SRSArm, pose: ArrayLike, sets: Mapping[GC, FeasibleArmAngles],
                   base: ArrayLike | None = None, samples: int = CIRCLE_SAMPLES) -> dict[GC, ElbowCircle]:
     """The elbow's circle of every GC in ``sets``, sampled over the full turn of psi.
 
@@ -153,7 +154,7 @@ def elbow_circles(arm: SRSArm, pose: ArrayLike, sets: dict[GC, FeasibleArmAngles
     return out
 
 
-def snap(sets: dict[GC, FeasibleArmAngles], arm_angle: float, gc: GC) -> tuple[float, GC] | None:
+def snap(sets: Mapping[GC, FeasibleArmAngles], arm_angle: float, gc: GC) -> tuple[float, GC] | None:
     """The feasible (arm angle, GC) nearest a requested one, or None when every set is empty.
 
     The GC is kept when its set is not empty; otherwise the GC (in the order of

@@ -91,7 +91,7 @@ class ArmViewer:
         self._player: threading.Thread | None = None
         self._busy = False
         self.pose = np.asarray(pose, dtype=float)
-        self.sets: dict[GC, FeasibleArmAngles] = feasible_arm_angles_all(arm, self.pose)
+        self.sets: Mapping[GC, FeasibleArmAngles] = feasible_arm_angles_all(arm, self.pose)
         first = snap(self.sets, arm_angle, gc)
         if first is None:
             raise EmptyFeasibleSetError(list(self.sets), [fs.blocking_joints() for fs in self.sets.values()],
