@@ -21,7 +21,7 @@ from armangle import GCS, presets
 from armangle.kernels.relax import relax
 from armangle.kinematics import ik_all
 from armangle.path_costs import LimitCost
-from armangle.path_graph import best_per_target, step_pairs
+from armangle.path_graph import SPLITS, best_per_target, step_pairs
 
 from .helpers import check_joint_path, line_path
 
@@ -272,7 +272,12 @@ def test_a_witness_path_within_the_bound_means_a_complete_plan(case):
     planner's states, one split per arm angle, do not parametrize.)"""
     arm, qs = case
     poses = armangle.fk(arm, qs)
-    step = np.abs(np.diff(qs, axis=0)).max(axis=0).max() * 1.5 + 1e-3
+    # The states lie within a quarter of the bound of each other along psi (so 1.5 times the
+    # witness's step leaves room for them to sit beside its joints), and at a singular point
+    # they carry SPLITS samples of the joint sum's range: one spacing of those more.
+    split_spacing = max(arm.upper[0] - arm.lower[0] + arm.upper[2] - arm.lower[2],
+                        arm.upper[4] - arm.lower[4] + arm.upper[6] - arm.lower[6]) / SPLITS
+    step = np.abs(np.diff(qs, axis=0)).max(axis=0).max() * 1.5 + split_spacing + 1e-3
     plan = armangle.plan_path(arm, poses[1:], qs[0], max_step=step)
     assert plan.complete, plan.stop
     _check(arm, plan, qs[0], poses[1:], step)
