@@ -246,15 +246,20 @@ def test_moving_the_arm_angle_stops_playing(space_viewer) -> None:
     assert_scene_is_ik(v, v.arm, v.pose, v.state.arm_angle, v.state.gc, base=v.robot.mount)
 
 
-def test_urdf_meshes_are_drawn_and_posed() -> None:
-    arm = armangle.arm_from_urdf(IIWA_URDF)
+def _urdf_viewer(path):
+    """The viewer of a URDF arm at its home joints, with those joints, their arm angle and GC."""
+    arm = armangle.arm_from_urdf(path)
     q = home_joints(arm)
     psi, gc = armangle.arm_angles_from_joints(arm, q)
-    viewer = launch(arm, armangle.fk(arm, q), arm_angle=float(psi), gc=tuple(int(g) for g in gc), port=0,
-                    urdf=IIWA_URDF)
+    psi, gc = float(psi), tuple(int(g) for g in gc)
+    return launch(arm, armangle.fk(arm, q), arm_angle=psi, gc=gc, port=0, urdf=path), arm, q, psi, gc
+
+
+def test_urdf_meshes_are_drawn_and_posed() -> None:
+    viewer, arm, q, psi, gc = _urdf_viewer(IIWA_URDF)
     try:
         assert viewer.nodes.urdf is not None and not any(link.visible for link in viewer.nodes.links)
-        assert_scene_is_ik(viewer, arm, viewer.pose, float(psi), tuple(int(g) for g in gc))
+        assert_scene_is_ik(viewer, arm, viewer.pose, psi, gc)
         assert np.abs(viewer.state.q - q).max() < 1e-9
     finally:
         viewer.stop()
@@ -263,11 +268,7 @@ def test_urdf_meshes_are_drawn_and_posed() -> None:
 def test_urdf_without_meshes_gets_the_simple_links(tmp_path) -> None:
     bare = tmp_path / "bare.urdf"
     bare.write_text(re.sub(r"<visual>.*?</visual>", "", IIWA_URDF.read_text(), flags=re.S))
-    arm = armangle.arm_from_urdf(bare)
-    q = home_joints(arm)
-    psi, gc = armangle.arm_angles_from_joints(arm, q)
-    viewer = launch(arm, armangle.fk(arm, q), arm_angle=float(psi), gc=tuple(int(g) for g in gc), port=0,
-                    urdf=bare)
+    viewer = _urdf_viewer(bare)[0]
     try:
         assert viewer.nodes.urdf is None and all(link.visible for link in viewer.nodes.links)
     finally:

@@ -18,6 +18,7 @@ from .sweep import LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
 
 __all__ = [
     "LIMIT_PACK_SIZE",
+    "MAX_INTERVALS",
     "MID_PACK_SIZE",
     "avoidance_coefficients",
     "avoiding_one",
@@ -150,6 +151,29 @@ def nearest_member(iv, k, psi):
     return best
 
 
+#: Most intervals of one GC's set: 25 from the 49 pieces between 48 boundaries, and 4 isolated
+#: members.
+MAX_INTERVALS = 29
+
+
+@jit
+def _avoid_work(pack):
+    """The mid-range rotations of an avoidance pack and the per-pose work arrays of
+    :func:`avoiding_range` and :func:`capability_range`: (mid, out, shoulder, wrist,
+    intervals, binding)."""
+    mid = pack[PLANE_PACK_SIZE + LIMIT_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE + MID_PACK_SIZE]
+    return (mid, feasible_arrays(1), np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)),
+            np.empty((MAX_INTERVALS, 2)), np.empty((MAX_INTERVALS, 2), dtype=np.int64))
+
+
+@jit
+def _psi_star(shoulder, wrist, mid, g4):
+    """(a, b, c) of GC4 index g4 and its maximizer psi* = atan2(a, b) in (-pi, pi] [rad]."""
+    abc = avoidance_coefficients(shoulder, wrist, mid, g4)
+    p = math.atan2(abc[0], abc[1])
+    return abc, (math.pi if p == -math.pi else p)
+
+
 @jit
 def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
     """The limit-avoiding arm angle of poses (n, 4, 4) for GC indices ``gcs`` (n,), -1
@@ -157,11 +181,7 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
     member (NaN where the GC's set is empty), with each pose's status (n,). ``pack`` is
     the feasible pack followed by the MID_PACK_SIZE mid-range rotations. GCs not asked
     for are NaN."""
-    mid = pack[PLANE_PACK_SIZE + LIMIT_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE + MID_PACK_SIZE]
-    out = feasible_arrays(1)
-    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
-    iv = np.empty((29, 2))
-    binding = np.empty((29, 2), dtype=np.int64)
+    mid, out, shoulder, wrist, iv, binding = _avoid_work(pack)
     for i in range(pose.shape[0]):
         gc = gcs[i]
         g_lo, g_hi = 0, 2
@@ -174,10 +194,7 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
             g4 = 0 if _GC_SIGNS[g, 1] > 0 else 1
             if (gc >= 0 and g != gc) or g4 < g_lo or g4 >= g_hi:
                 continue
-            abc = avoidance_coefficients(shoulder, wrist, mid, g4)
-            p = math.atan2(abc[0], abc[1])
-            if p == -math.pi:
-                p = math.pi
+            _, p = _psi_star(shoulder, wrist, mid, g4)
             psi_star[i, g] = p
             k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
             psi_feasible[i, g] = nearest_member(iv, k, p)
@@ -202,11 +219,7 @@ def capability_range(pose, pack, count, measure, largest, value):
     limit-avoiding feasible arm angle (n, 8; NaN where the set is empty), from one sweep per
     pose under the pack's limits (the :func:`avoiding_range` pack). Poses IK cannot take
     have empty sets."""
-    mid = pack[PLANE_PACK_SIZE + LIMIT_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE + MID_PACK_SIZE]
-    out = feasible_arrays(1)
-    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
-    iv = np.empty((29, 2))
-    binding = np.empty((29, 2), dtype=np.int64)
+    mid, out, shoulder, wrist, iv, binding = _avoid_work(pack)
     for i in range(pose.shape[0]):
         _sweep_pose(pose[i], pack, 0, 2, out, shoulder, wrist)
         for g in range(8):
@@ -222,9 +235,6 @@ def capability_range(pose, pack, count, measure, largest, value):
             measure[i, g], largest[i, g] = total, longest
             value[i, g] = math.nan
             if k > 0:
-                abc = avoidance_coefficients(shoulder, wrist, mid, 0 if _GC_SIGNS[g, 1] > 0 else 1)
-                p = math.atan2(abc[0], abc[1])
-                if p == -math.pi:
-                    p = math.pi
+                abc, p = _psi_star(shoulder, wrist, mid, 0 if _GC_SIGNS[g, 1] > 0 else 1)
                 p = nearest_member(iv, k, p)
                 value[i, g] = abc[0] * math.sin(p) + abc[1] * math.cos(p) + abc[2]

@@ -66,12 +66,7 @@ def _figure(robot: SpaceRobot, runs: Sequence[ManoeuvreRun],
         (tool,) = ax.plot([], [], [], color=color, lw=1, ls=":")
         (axis,) = ax.plot([], [], [], color="0.35", lw=1, ls=":")
         (needle,) = ax.plot([], [], [], color="0.35", lw=1.5)
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(centre[2] - half, centre[2] + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=20, azim=-35)
-        ax.set_proj_type("ortho")
+        st.cube_view(ax, centre, half, elev=20, azim=-35)
         ax.tick_params(labelsize=6, pad=0)
         ax.set_title(f"{run.label}\n$\\psi$ = {st.deg(run.arm_angle):.1f} deg, GC {gc_label(run.gc)}, "
                      f"$|\\delta q|$ = {run.delta_q_norm:.4f}", fontsize=8, color=color)

@@ -105,12 +105,7 @@ def make() -> Figure:
         )
         for name, p in zip(CHAIN_NAMES[1:4], chain[1:4], strict=True):
             ax.text(*(p + np.array([0.0, 0.0, 0.12])), name, fontsize=9)
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(centre[2] - half, centre[2] + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=18, azim=-28)
-        ax.set_proj_type("ortho")
+        st.cube_view(ax, centre, half, elev=18, azim=-28)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_zlabel("z [m]")

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -17,6 +18,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
+
+if TYPE_CHECKING:
+    from mpl_toolkits.mplot3d.axes3d import Axes3D
 
 import armangle  # noqa: E402
 
@@ -83,6 +87,17 @@ def psi_axis(ax: plt.Axes, label: str = r"arm angle $\psi$ [deg]") -> None:
     ax.set_xlim(-180, 180)
     ax.set_xticks(np.arange(-180, 181, 60))
     ax.set_xlabel(label)
+
+
+def cube_view(ax: Axes3D, centre: NDArray[np.float64], half: float, elev: float, azim: float) -> None:
+    """A 3-D axes as the cube of half-width ``half`` [m] around ``centre``, with equal scales,
+    seen orthographically from (elev, azim) [deg]."""
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_proj_type("ortho")
 
 
 def shade_intervals(
