@@ -10,7 +10,7 @@ import numpy as np
 from ..configurations import GC_SIGNS, PSI_JOINTS
 from .plane import jit
 
-__all__ = ["GAP_TOL", "feasible_intervals", "merge_gaps", "row_intervals"]
+__all__ = ["GAP_TOL", "feasible_intervals", "lowest_bit", "merge_gaps", "row_intervals"]
 
 #: Intervals whose gap is at most this [rad] are one interval: such a gap is round-off
 #: where a joint touches its limit (a tangent root computed as two, ~1e-16 apart). Kept
@@ -23,6 +23,12 @@ _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 
 
 @jit
+def lowest_bit(low):
+    """The index of the one set bit of ``low`` (a power of two below 2^53: log2 is exact)."""
+    return int(math.log2(float(low)))
+
+
+@jit
 def row_intervals(out, i, gc, intervals, binding):
     """The intervals of pose i and GC index gc of :class:`FeasibleArrays` into
     ``intervals`` (K, 2) [rad] and ``binding`` (K, 2), in order; returns how many (the
@@ -32,8 +38,13 @@ def row_intervals(out, i, gc, intervals, binding):
     i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
     pts = out.points[i, gc]
     k, q = 0, 0
-    for p in range(49):
-        if starts[i, gc] >> p & 1:
+    s_bits, e_bits = starts[i, gc], ends[i, gc]
+    rest = s_bits | e_bits
+    while rest:  # the set bits in increasing order (most of the 49 pieces are not ends)
+        low = rest & -rest
+        rest ^= low
+        p = lowest_bit(low)
+        if s_bits >> p & 1:
             lo = -math.pi
             if p > 0:
                 o = order[i, i4, p - 1]
@@ -45,7 +56,7 @@ def row_intervals(out, i, gc, intervals, binding):
                 q += 1
             intervals[k, 0] = lo
             binding[k, 0] = 0 if lo == -math.pi else _PSI_JOINTS[order[i, i4, p - 1] // 8] + 1
-        if ends[i, gc] >> p & 1:
+        if e_bits >> p & 1:
             if p < 48:
                 o = order[i, i4, p]
                 value = roots[i, i4, o // 8, o % 8]

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..configurations import GC_SIGNS
-from .bounds import feasible_intervals, merge_gaps, row_intervals
+from .bounds import merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
 from .plane import coefficients_range, jit, plane_range, plane_work
 from .singular import singular_range, split_coefficients_range
@@ -93,22 +93,37 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     out.roots[:] = math.nan
     out.bits[:] = 0
     st = _sweep_pose(pose, pack, g_lo, g_hi, out, np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)))
-    iv, binding, count = feasible_intervals(out)
-    k = iv.shape[2]
+    # The intervals straight into the flat arrays (feasible_intervals' arithmetic), K the
+    # count before merging; rows are compacted to the merged K where a gap was merged.
+    k = 1
+    for gc in range(8):
+        k = max(k, out.count[0, gc])
     f = np.empty(FLAT_FIXED + 16 * k)
     n = np.empty(INT_FIXED + 16 * k, dtype=np.int64)
+    f[FLAT_FIXED:] = math.nan
+    n[INT_FIXED:] = 0
+    iv = f[FLAT_FIXED:].reshape((8, k, 2))
+    binding = n[INT_FIXED:].reshape((8, k, 2))
+    kept = 1
+    for gc in range(8):
+        n[2 + gc] = merge_gaps(iv[gc], binding[gc], row_intervals(out, 0, gc, iv[gc], binding[gc]))
+        kept = max(kept, n[2 + gc])
+    if kept < k:
+        f2 = np.empty(FLAT_FIXED + 16 * kept)
+        n2 = np.empty(INT_FIXED + 16 * kept, dtype=np.int64)
+        f2[FLAT_FIXED:] = iv[:, :kept].copy().ravel()
+        n2[INT_FIXED:] = binding[:, :kept].copy().ravel()
+        n2[2:10] = n[2:10]
+        f, n, k = f2, n2, kept
     f[0:96] = out.roots.ravel()
     f[96:104] = out.singular.ravel()
-    f[FLAT_FIXED:] = iv.ravel()
     n[0], n[1] = st, k
-    n[2:10] = count[0]
     for gc in range(8):
         n[10 + gc] = 1 if out.theta4_ok[0, gc] else 0
     n[18:42] = out.bits.ravel()
     deg = out.degenerate.ravel()
     for j in range(4):
         n[42 + j] = deg[j]
-    n[INT_FIXED:] = binding.ravel()
     return f, n
 
 

@@ -9,7 +9,7 @@ import math
 from .plane import jit
 from .singular import RUN_TOL
 
-__all__ = ["joint_roots", "sort8", "touching", "trig_roots"]
+__all__ = ["joint_roots", "merge_order", "polar_roots", "sort8", "touching", "trig_roots"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -19,12 +19,17 @@ def trig_roots(a, b, k, tangent_tol, scale=0.0):
     """Both roots of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN where none. Where ``|k|``
     exceeds ``r = hypot(a, b)`` by at most ``tangent_tol (r + scale)`` (round-off: ``scale``
     is the size of the terms whose difference k is) the root is the tangent one."""
-    r = math.hypot(a, b)
+    return polar_roots(math.hypot(a, b), math.atan2(a, b), k, tangent_tol, scale)
+
+
+@jit
+def polar_roots(r, phi, k, tangent_tol, scale=0.0):
+    """:func:`trig_roots` with ``r = hypot(a, b)`` and ``phi = atan2(a, b)`` given: equations
+    that share (a, b) share them."""
     if not (r > 0.0 and abs(k) <= r + tangent_tol * (r + scale)):
         return math.nan, math.nan
     ratio = k / r
     ratio = min(max(ratio, -1.0), 1.0)
-    phi = math.atan2(a, b)
     delta = math.acos(ratio)
     r1, r2 = phi + delta, phi - delta
     # atan2 and acos put phi +- delta in [-2 pi, 2 pi]: one shift wraps it.
@@ -53,12 +58,18 @@ def sort8(r):
 
 
 @jit
-def joint_roots(ea, eb, ec, tangent_tol, skip, rj, e, scale):
-    """Both roots of ea sin + eb cos + ec = 0 into rj[2e], rj[2e + 1] (pi where none or ``skip``);
-    ``scale`` as in :func:`trig_roots`."""
-    r1, r2 = trig_roots(ea, eb, -ec, tangent_tol, scale)
-    rj[2 * e] = math.pi if math.isnan(r1) or skip else r1
-    rj[2 * e + 1] = math.pi if math.isnan(r2) or skip else r2
+def joint_roots(ea, eb, ec, tangent_tol, skip, rj, e, scale, r=-1.0, phi=0.0):
+    """Both roots of ea sin + eb cos + ec = 0 into rj[2e], rj[2e + 1] (pi where none or ``skip``,
+    which computes nothing); ``scale`` as in :func:`trig_roots`; ``r`` and ``phi``: hypot(ea, eb)
+    and atan2(ea, eb) where the caller has them (r negative: computed here)."""
+    if skip:
+        rj[2 * e] = rj[2 * e + 1] = math.pi
+        return
+    if r < 0.0:
+        r, phi = math.hypot(ea, eb), math.atan2(ea, eb)
+    r1, r2 = polar_roots(r, phi, -ec, tangent_tol, scale)
+    rj[2 * e] = math.pi if math.isnan(r1) else r1
+    rj[2 * e + 1] = math.pi if math.isnan(r2) else r2
 
 
 @jit
@@ -77,3 +88,43 @@ def touching(ok_g, roots_g, j, k):
         if not ok_g[s, j, before] and not ok_g[s, j, hi + 1]:
             return True
     return False
+
+
+@jit
+def merge_order(roots_g, heads, order_g):
+    """The 48 boundaries of one GC4 (6, 8), each joint's sorted, in increasing order: a
+    stable merge (ties in joint order) into ``order_g`` (48,) as flat indices j * 8 + k;
+    ``heads`` (6,) is work space. Returns the bits of the non-zero-width pieces (piece p
+    runs from boundary p - 1 to p, -pi and pi at the ends) and how many boundaries come
+    before the padding at pi."""
+    heads[:] = 0
+    prev = -math.pi
+    nz = 0
+    m = 0
+    n_real = 48
+    while m < 48:
+        best = -1
+        for j in range(6):
+            if heads[j] < 8 and (best < 0 or roots_g[j, heads[j]] < roots_g[best, heads[best]]):
+                best = j
+        value = roots_g[best, heads[best]]
+        if value == math.pi:  # only the padding at pi is left: its order among itself is free
+            n_real = m
+            for j in range(6):
+                while heads[j] < 8:
+                    order_g[m] = j * 8 + heads[j]
+                    heads[j] += 1
+                    if math.pi > prev:
+                        nz |= 1 << m
+                    prev = math.pi
+                    m += 1
+            break
+        order_g[m] = best * 8 + heads[best]
+        heads[best] += 1
+        if value > prev:
+            nz |= 1 << m
+        prev = value
+        m += 1
+    if math.pi > prev:
+        nz |= 1 << 48
+    return nz, n_real

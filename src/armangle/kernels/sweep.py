@@ -13,7 +13,7 @@ from ..configurations import COS_TYPE, GC_SIGNS, PSI_JOINTS
 from ..exceptions import IKStatus
 from .bounds import feasible_intervals
 from .plane import coefficients_one, jit, plane_one, plane_work
-from .roots import joint_roots, sort8, touching
+from .roots import joint_roots, merge_order, sort8, touching
 from .singular import (
     RUN_TOL,
     circle_distance,
@@ -169,18 +169,23 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
     work space.
     """
     js, jw, cos_lim, sin_lim, plain = lim.start, lim.width, lim.cos_end, lim.sin_end, lim.plain
+    # Every field read once here: a field read in a loop costs a reference count per pass.
+    margins, cos_margins = lim.margin, lim.cos_margin
+    split_start, split_width = lim.split_start, lim.split_width
+    start4, width4, margin4 = lim.start4, lim.width4, lim.margin4
     cos_type, gc_signs = _COS_TYPE, _GC_SIGNS
     midpoint_tol, tangent_tol = MIDPOINT_TOL, TANGENT_TOL
     roots, bits, theta4_ok = out.roots[i], out.bits[i], out.theta4_ok[i]
     order, starts, ends, count = out.order[i], out.starts[i], out.ends[i], out.count[i]
+    points, point_joints = out.points[i], out.point_joints[i]
     out.status[i] = status
     out.singular[i, :, :] = sing
     out.degenerate[i, :, :] = deg
-    heads = np.zeros(6, dtype=np.int64)
-    sh_mask = np.empty((2, 2), dtype=np.int64)
-    wr_mask = np.empty((2, 2), dtype=np.int64)
-    nz_mask = np.empty(2, dtype=np.int64)
-    runs = np.empty(2, dtype=np.bool_)
+    # One allocation: the merge's heads (6), then per GC4 and sign the shoulder's and the
+    # wrist's piece masks (2 x 2 each, from 6 and 10), the non-zero pieces (2, from 14) and
+    # whether runs of boundaries are candidates of isolated points (2, from 16).
+    w = np.zeros(18, dtype=np.int64)
+    heads = w[0:6]
     for g in range(g_lo, g_hi):
         for j in range(6):
             side = 0 if j < 3 else 1
@@ -197,11 +202,13 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                 row = split[g, 3 * side + kind - 1]
                 a_n, b_n, c_n = row[0, 0], row[0, 1], row[0, 2]
                 a_d, b_d, c_d = row[1, 0], row[1, 1], row[1, 2]
-                lo, width = lim.split_start[side, kind - 1], lim.split_width[side, kind - 1]
+                lo, width = split_start[side, kind - 1], split_width[side, kind - 1]
                 jplain = False
             full = width >= _TWO_PI or constant
             rj = roots[g, j]
-            margin = lim.margin[j]
+            margin = margins[j]
+            # A cos-type joint's four equations share (a_n, b_n), so their polar form.
+            r_n, phi_n = (math.hypot(a_n, b_n), math.atan2(a_n, b_n)) if cos_type[j] else (-1.0, 0.0)
             for e in range(2):  # the limit equations
                 if virtual:
                     end = lo if e == 0 else lo + width
@@ -212,15 +219,15 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                 # round-off, not the amplitude's, decides whether a tangent root is still a
                 # root (the amplitude is small where the elbow is nearly stretched).
                 if cos_type[j]:
-                    joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e, abs(c_n) + abs(cl))
+                    joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e, abs(c_n) + abs(cl), r_n, phi_n)
                 else:
                     joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
                                 tangent_tol, full, rj, e, 0.0)
             if cos_type[j]:  # the singularity margin: |theta| = margin or pi - margin
                 skip = not (margin > 0.0) or constant
-                cm = lim.cos_margin[j]
-                joint_roots(a_n, b_n, c_n - cm, tangent_tol, skip, rj, 2, abs(c_n) + cm)
-                joint_roots(a_n, b_n, c_n + cm, tangent_tol, skip, rj, 3, abs(c_n) + cm)
+                cm = cos_margins[j]
+                joint_roots(a_n, b_n, c_n - cm, tangent_tol, skip, rj, 2, abs(c_n) + cm, r_n, phi_n)
+                joint_roots(a_n, b_n, c_n + cm, tangent_tol, skip, rj, 3, abs(c_n) + cm, r_n, phi_n)
             else:  # the side's singular points, and the roots that belong to them
                 for tp in range(2):
                     p = sing[g, 2 * side + tp]
@@ -260,7 +267,7 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     w_kind = 1 if _lin3(coef[g, 3 * side + 1, 0], mid) > 0.0 else 2
                     row = split[g, 3 * side + w_kind - 1]
                     total = math.atan2(_lin3(row[0], mid), _lin3(row[1], mid))
-                    ok_w = in_arc(total, lim.split_start[side, w_kind - 1], lim.split_width[side, w_kind - 1],
+                    ok_w = in_arc(total, split_start[side, w_kind - 1], split_width[side, w_kind - 1],
                                   midpoint_tol)
                     ok[g, 0, j, p] = ok_w
                     ok[g, 1, j, p] = ok_w
@@ -284,40 +291,13 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
             bits[g, 0, j], bits[g, 1, j] = b_plus, b_minus
 
         # All boundaries of one GC4 in order (a stable merge of the six sorted runs)...
-        heads[:] = 0
-        prev = -math.pi
-        nz = 0
-        m = 0
-        while m < 48:
-            best = -1
-            for j in range(6):
-                if heads[j] < 8 and (best < 0 or roots[g, j, heads[j]] < roots[g, best, heads[best]]):
-                    best = j
-            value = roots[g, best, heads[best]]
-            if value == math.pi:  # only the padding at pi is left: its order among itself is free
-                for j in range(6):
-                    while heads[j] < 8:
-                        order[g, m] = j * 8 + heads[j]
-                        heads[j] += 1
-                        if math.pi > prev:
-                            nz |= 1 << m
-                        prev = math.pi
-                        m += 1
-                break
-            order[g, m] = best * 8 + heads[best]
-            heads[best] += 1
-            if value > prev:
-                nz |= 1 << m
-            prev = value
-            m += 1
-        if math.pi > prev:
-            nz |= 1 << 48
-        nz_mask[g] = nz
+        nz, n_real = merge_order(roots[g], heads, order[g])
+        w[14 + g] = nz
         # Whether boundaries of two joints are within RUN_TOL, or two of one joint out of
         # its limits on both sides (touching them): candidates of isolated members (not the
         # equal roots of one joint's two equations where it crosses a limit, as of a cos-type
         # joint with symmetric limits).
-        runs[g] = False
+        w[16 + g] = 0
         v_prev = roots[g, order[g, 0] // 8, order[g, 0] % 8]
         for m in range(1, 48):
             v = roots[g, order[g, m] // 8, order[g, m] % 8]
@@ -325,11 +305,13 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                 break
             a, b = order[g, m], order[g, m - 1]
             if v - v_prev <= RUN_TOL and (a // 8 != b // 8 or touching(ok[g], roots[g], a // 8, b % 8)):
-                runs[g] = True
+                w[16 + g] = 1
                 break
             v_prev = v
         # ... swept: the number of shoulder (wrist) joints within limits changes by
-        # ok[k+1] - ok[k] at each joint's k-th boundary.
+        # ok[k+1] - ok[k] at each joint's k-th boundary; by nothing at the padding (a
+        # padding piece repeats the one before), so the counts after n_real hold to pi.
+        tail = _PIECES & ~((1 << (n_real + 1)) - 1)
         for s in range(2):
             csh, cwr = 0, 0
             for j in range(6):
@@ -340,7 +322,7 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                         cwr += 1
             msh = 1 if csh == 3 else 0
             mwr = 1 if cwr == 3 else 0
-            for m in range(48):
+            for m in range(n_real):
                 j, k = order[g, m] // 8, order[g, m] % 8
                 d = int(ok[g, s, j, k + 1]) - int(ok[g, s, j, k])
                 if j < 3:
@@ -351,7 +333,11 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     msh |= 1 << (m + 1)
                 if cwr == 3:
                     mwr |= 1 << (m + 1)
-            sh_mask[g, s], wr_mask[g, s] = msh, mwr
+            if csh == 3:
+                msh |= tail
+            if cwr == 3:
+                mwr |= tail
+            w[6 + 2 * g + s], w[10 + 2 * g + s] = msh, mwr
 
     for gc in range(8):
         i2 = 0 if gc_signs[gc, 0] > 0 else 1
@@ -359,24 +345,25 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
         i6 = 0 if gc_signs[gc, 2] > 0 else 1
         if i4 < g_lo or i4 >= g_hi:  # left as they are (clear_gcs empties them)
             continue
-        ok4 = (status == _OK and _in_limits(theta4[i4], lim.start4, lim.width4, False, midpoint_tol)
-               and off_singular(theta4[i4], lim.margin4, 0.0))
+        ok4 = (status == _OK and _in_limits(theta4[i4], start4, width4, False, midpoint_tol)
+               and off_singular(theta4[i4], margin4, 0.0))
         theta4_ok[gc] = ok4
         # Piece p is bit p; a zero-width piece never stands alone but does not split a run either.
-        nz = nz_mask[i4]
-        raw = sh_mask[i4, i2] & wr_mask[i4, i6] & nz if ok4 else 0
+        nz = w[14 + i4]
+        raw = w[6 + 2 * i4 + i2] & w[10 + 2 * i4 + i6] & nz if ok4 else 0
         tot = raw | (~nz & (raw << 1) & (raw >> 1) & _PIECES)
-        pts = out.points[i, gc]
+        pts = points[gc]
         pts[:] = math.nan
         n_pts = 0
-        if ok4 and runs[i4]:
+        if ok4 and w[16 + i4]:
             n_pts = isolated_points(coef[i4], split[i4], sing[i4], deg[i4], gc_signs[gc, 0], gc_signs[gc, 2],
-                                    roots[i4], order[i4], tot, lim, _PSI_JOINTS, pts, out.point_joints[i, gc])
+                                    roots[i4], order[i4], tot, lim, _PSI_JOINTS, pts, point_joints[gc])
         starts[gc] = tot & ~(tot << 1)
         ends[gc] = tot & ~(tot >> 1)
-        n_iv = 0
-        for p in range(49):
-            n_iv += starts[gc] >> p & 1
+        n_iv, rest = 0, starts[gc]
+        while rest:  # its set bits
+            rest &= rest - 1
+            n_iv += 1
         count[gc] = n_iv + n_pts
 
 
