@@ -83,15 +83,27 @@ def make_ssik() -> tuple[Any, str]:
     return ssik.Manipulator.from_prebuilt("iiwa14"), f"ssik {version('ssik')}"
 
 
-def make_eaik(arm: armangle.SRSArm) -> tuple[Callable[[np.ndarray], np.ndarray], str]:
-    """EAIK's solver of the arm with joint 3 locked at LOCKS values (all answers of all
-    locks, least squares dropped) and its label."""
+def eaik_robots(arm: armangle.SRSArm) -> list[Any]:
+    """EAIK ``DhRobot`` models of the arm with joint 3 locked at each of LOCKS values
+    spanning its range."""
     from eaik.IK_DH import DhRobot
 
     alpha = np.array([-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.0])
     d = np.array([arm.d_bs, 0.0, arm.d_se, 0.0, arm.d_ew, 0.0, arm.d_wt])
-    bots = [DhRobot(alpha, np.zeros(7), d, fixed_axes=[(2, float(v))])
+    return [DhRobot(alpha, np.zeros(7), d, fixed_axes=[(2, float(v))])
             for v in np.linspace(arm.lower[2], arm.upper[2], LOCKS)]
+
+
+def eaik_batch(bots: list[Any], poses: np.ndarray) -> int:
+    """EAIK's batched solve (``IK_batched``, one worker thread) of every lock over the poses
+    (n, 4, 4); the number of exact (not least-squares) answers."""
+    return sum(int((~s.is_LS).sum()) for b in bots for s in b.IK_batched(poses, num_worker_threads=1))
+
+
+def make_eaik(arm: armangle.SRSArm) -> tuple[Callable[[np.ndarray], np.ndarray], str]:
+    """EAIK's solver of the arm with joint 3 locked at LOCKS values (all answers of all
+    locks, least squares dropped) and its label."""
+    bots = eaik_robots(arm)
 
     def solve(pose: np.ndarray) -> np.ndarray:
         rows = [s.Q[~s.is_LS] for s in (b.IK(pose) for b in bots) if s.num_solutions()]
@@ -129,7 +141,8 @@ def make_ikgeo(arm: armangle.SRSArm) -> tuple[Callable[[np.ndarray], np.ndarray]
     return solve, f"ik-geo {version('ik-geo')}"
 
 
-def _wrap(q: np.ndarray) -> np.ndarray:
+def wrap_joints(q: np.ndarray) -> np.ndarray:
+    """Joint angles wrapped into [-pi, pi)."""
     return np.mod(q + np.pi, 2 * np.pi) - np.pi
 
 
@@ -137,12 +150,13 @@ def _passing(arm: armangle.SRSArm, q: np.ndarray, pose: np.ndarray) -> np.ndarra
     """Which rows of q (k, 7) reach the pose to TOL in armangle's FK within the limits."""
     if not len(q):
         return np.zeros(0, dtype=bool)
-    q = _wrap(q)
+    q = wrap_joints(q)
     dp, ang = pose_errors(arm, q, pose)
     return (dp < TOL) & (ang < TOL) & arm.within_limits(q, 1e-12)
 
 
-def _gc(q: np.ndarray) -> np.ndarray:
+def gc_signs(q: np.ndarray) -> np.ndarray:
+    """The GC signs (theta_2, theta_4, theta_6) of joints q (..., 7), a zero counting as +."""
     return np.where(q[..., [1, 3, 5]] < 0, -1, 1)
 
 
@@ -152,9 +166,9 @@ def _family_stats(arm: armangle.SRSArm, qs: np.ndarray, poses: np.ndarray, answe
     n_ans = np.array([len(a) for a in answers])
     own, cover = [], []
     for q, a, ok, ne in zip(qs, answers, passing, nonempty, strict=True):
-        good = _gc(_wrap(a[ok])) if ok.any() else np.empty((0, 3), dtype=int)
+        good = gc_signs(wrap_joints(a[ok])) if ok.any() else np.empty((0, 3), dtype=int)
         gcs = {tuple(g) for g in good.tolist()}
-        own.append(tuple(_gc(q).tolist()) in gcs)
+        own.append(tuple(gc_signs(q).tolist()) in gcs)
         fams = {armangle.GCS[k] for k in np.nonzero(ne)[0]}
         cover.append(len(gcs & fams) / max(len(fams), 1))
     total = max(int(n_ans.sum()), 1)
@@ -162,7 +176,7 @@ def _family_stats(arm: armangle.SRSArm, qs: np.ndarray, poses: np.ndarray, answe
             "own_gc": float(np.mean(own)), "families_covered": float(np.mean(cover))}
 
 
-def _median_time(fn: Callable[..., Any], *columns: np.ndarray) -> tuple[float, list[Any]]:
+def median_time(fn: Callable[..., Any], *columns: np.ndarray | Sequence[Any]) -> tuple[float, list[Any]]:
     """Median time [s] of ``fn(row of each column)`` over the rows, after three warm-up
     calls, and the results."""
     rows = list(zip(*columns, strict=True))
@@ -192,24 +206,24 @@ def run_set(arm: armangle.SRSArm, qs: np.ndarray, ssik_arm: Any,
         psi = b.intervals[k, 0].mean(axis=-1)  # the middle of each family's first interval
         return armangle.ik_all(arm, pose, psi).q[np.arange(len(k)), k]
 
-    t, ans = _median_time(armangle_one_per_family, poses)
+    t, ans = median_time(armangle_one_per_family, poses)
     res["armangle exact sets + 1 solution per non-empty family"] = {
         "time_s": t, **_family_stats(arm, qs, poses, ans, nonempty)}
-    t, ans = _median_time(lambda p: _ssik_solve(ssik_arm, p), poses)
+    t, ans = median_time(lambda p: ssik_solve(ssik_arm, p), poses)
     res["ssik solve (16 swivel samples)"] = {"time_s": t, **_family_stats(arm, qs, poses, ans, nonempty)}
     for name, fn in peers.items():
-        t, ans = _median_time(fn, poses)
+        t, ans = median_time(fn, poses)
         res[f"{name}, joint 3 locked at {LOCKS} values"] = {
             "time_s": t, **_family_stats(arm, qs, poses, ans, nonempty)}
-    t, _ = _median_time(lambda p: armangle.feasible_arm_angles_all(arm, p), poses)
-    t_ss, _ = _median_time(lambda p: [c.in_limits() for c in ssik_arm.self_motion(p).charts],
-                           poses[: len(poses) // 4])
+    t, _ = median_time(lambda p: armangle.feasible_arm_angles_all(arm, p), poses)
+    t_ss, _ = median_time(lambda p: [c.in_limits() for c in ssik_arm.self_motion(p).charts],
+                          poses[: len(poses) // 4])
     res["intervals"] = {"armangle_s": t, "ssik_s": t_ss}
     # ik_nearest against ssik's seeded solve, the same seeds.
     rng = np.random.default_rng(SEED + 1)
     seeds = np.clip(qs + rng.normal(0.0, 0.1, qs.shape), arm.lower, arm.upper)
-    t_a, near = _median_time(lambda p, s: armangle.ik_nearest(arm, p[None], s[None]), poses, seeds)
-    t_s, seeded = _median_time(lambda p, s: _ssik_seeded(ssik_arm, p, s), poses, seeds)
+    t_a, near = median_time(lambda p, s: armangle.ik_nearest(arm, p[None], s[None]), poses, seeds)
+    t_s, seeded = median_time(lambda p, s: ssik_seeded(ssik_arm, p, s), poses, seeds)
     a_ok = np.array([bool(n.found[0]) for n in near])
     a_d = np.array([float(n.distance[0]) for n in near])
     s_ok, s_d = [], []
@@ -217,7 +231,7 @@ def run_set(arm: armangle.SRSArm, qs: np.ndarray, ssik_arm: Any,
         good = s is not None and bool(_passing(arm, s[None], pose)[0])
         s_ok.append(good)
         # The same metric as ik_nearest's: joint ranges within 2 pi, no wrap through the gap.
-        s_d.append(float(np.linalg.norm(_wrap(s) - seed)) if good else np.inf)
+        s_d.append(float(np.linalg.norm(wrap_joints(s) - seed)) if good else np.inf)
     s_ok_a, s_d_a = np.array(s_ok), np.array(s_d)
     res["nearest"] = {
         "armangle_s": t_a, "ssik_s": t_s,
@@ -228,13 +242,17 @@ def run_set(arm: armangle.SRSArm, qs: np.ndarray, ssik_arm: Any,
     return res
 
 
-def _ssik_solve(ssik_arm: Any, pose: np.ndarray) -> np.ndarray:
+def ssik_solve(ssik_arm: Any, pose: np.ndarray) -> np.ndarray:
+    """Every in-limit answer of ssik's ``solve`` (its default 16 swivel samples), (k, 7)."""
     sols = ssik_arm.solve(pose)
     return np.array([s.q for s in sols]).reshape(-1, 7) * SSIK_FLIP
 
 
-def _ssik_seeded(ssik_arm: Any, pose: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
-    sols = ssik_arm.solve(pose, q_seed=seed * SSIK_FLIP, max_solutions=1)
+def ssik_seeded(ssik_arm: Any, pose: np.ndarray, seed: np.ndarray,
+                metric: str = "wrap_linf") -> np.ndarray | None:
+    """ssik's seeded solve (``max_solutions=1``, ``seed_metric=metric``): its answer nearest
+    the seed, or None."""
+    sols = ssik_arm.solve(pose, q_seed=seed * SSIK_FLIP, max_solutions=1, seed_metric=metric)
     return None if not sols else np.asarray(sols[0].q) * SSIK_FLIP
 
 
