@@ -27,7 +27,8 @@ MODULES = [f"armangle.{m}" for m in (
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
     "disturbance", "objective", "path_costs", "path_local", "chebyshev", "search", "baseline", "solver",
     "batch", "paths", "tracking", "map_values", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app",
-    "viewer", "plots.animation", "bench.dh_urdf", "cli_view", "cli",
+    "viewer", "plots.animation", "bench.dh_urdf", "bench.numeric_peers", "bench.peer_rows", "cli_view",
+    "cli",
 )]
 
 project = "armangle"
