@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import armangle
-from armangle import SRSArm, presets
+from armangle import GCS, SRSArm, presets
+from armangle.arm_plane import arm_plane
 
 from .helpers import assert_poses_close, random_joints
 
@@ -143,3 +146,85 @@ def test_near_a_singular_point_it_is_never_farther_than_the_poses_own_joints(joi
     assert res.found.all()
     own = np.linalg.norm(q - seeds, axis=-1)
     assert (res.distance <= own + 1e-9).all(), np.max(res.distance - own)
+
+
+#: Poses (by their joints) and seeds on which ik_nearest once failed, all with theta_2 within
+#: 1e-6 of 0 (found by the peers benchmark's hard set): (1) a GC whose only near interval is
+#: 4.3e-9 rad wide was skipped, its ends out of limits by round-off and no sample inside;
+#: (2) joint 3 was returned 7.3e-12 rad past its limit; (3) the nearest point is an interval
+#: end where theta_1 turns at ~4e7 rad per rad of arm angle, and the end itself evaluates
+#: 1e-8 rad past the limit, so the search stopped 1.3e-9 rad of arm angle inside it.
+FAILED_ONCE = [
+    ([-2.962732458000561, 5.3490600971733975e-08, -2.928695250894892, 1.1664103186852346,
+      -0.8927198248222066, -0.6317906936500728, -0.05977957144831603],
+     [-2.8529287964832752, 0.12344900488737433, -2.904374169326723, 1.1396791372562998,
+      -1.0329744391432047, -0.7662045502803936, -0.2261223398905074]),
+    ([0.0020447313211309215, 6.422024465667349e-07, -2.886884902320561, 0.11266457930828633,
+      -1.8365830766025955, -1.6825081012814722, -1.5132100417222043],
+     [0.14078779790002088, 0.13554043534395477, -2.9409695434218945, 0.11079060442337517,
+      -1.6882690379861751, -1.7853021997762317, -1.3542775706789763]),
+    ([-2.93594096127428, 1.3884979579159438e-07, 2.870742392984268, 1.1469639768392028,
+      -2.6195576358524844, 1.5780052610816817, -0.20919643882350725],
+     [-2.9670597283903604, -0.16070242725272807, 2.9333304128357987, 1.1316014697334167,
+      -2.6030832454767285, 1.3210878807822009, -0.18184195850305523]),
+]
+#: Fine sampling where theta_2 and theta_6 come nearest 0 and pi (the extremes of their
+#: cosines, sinusoids in psi): +-1e-5 and +-1e-7 rad of arm angle in 10,000 steps each
+#: (spacing 2e-9 and 2e-11 rad, below the ~1e-8 rad over which the joints swing where
+#: ``|sin theta_2|`` is ~1e-8), beside a 40,000-step grid of the whole circle.
+FINE = (np.linspace(-1e-5, 1e-5, 10001), np.linspace(-1e-7, 1e-7, 10001))
+
+
+def _fine_nearest(arm: SRSArm, pose: np.ndarray, seed: np.ndarray) -> float:
+    coef = np.asarray(arm_plane(arm, pose).coefficients)  # (2, 6, 2, 3): GC4, psi joint, row
+    top = np.arctan2(coef[:, [1, 4], 0, 0], coef[:, [1, 4], 0, 1]).ravel()
+    centres = np.concatenate([top, top + np.pi])
+    psi = np.concatenate([np.linspace(-np.pi, np.pi, 40001)] + [c + w for c in centres for w in FINE])
+    psi = np.mod(psi + np.pi, 2 * np.pi) - np.pi
+    poses = np.broadcast_to(pose, psi.shape + (4, 4))
+    best = np.inf
+    for gc in GCS:
+        sol = armangle.ik(arm, poses, psi, gc)
+        d = np.where(sol.within_limits, np.linalg.norm(sol.q - seed, axis=-1), np.inf)
+        best = min(best, float(d.min()))
+    return best
+
+
+def _check_nearest(arm: SRSArm, q: np.ndarray, seed: np.ndarray) -> None:
+    pose = armangle.fk(arm, q)
+    res = armangle.ik_nearest(arm, pose, seed)
+    assert res.found
+    # Within the limits exactly (a joint within LIMIT_TOL past one is put on it).
+    assert arm.within_limits(res.q, 0.0)
+    assert_poses_close(armangle.fk(arm, res.q), pose, 1e-9)
+    # The fine sampling's minimum bounds the true one from above; the search's distance is
+    # its own point's, refined far below 1e-9 (flat at a minimum, exact at an interval end).
+    assert float(res.distance) <= _fine_nearest(arm, pose, seed) + 1e-9
+    assert float(res.distance) <= np.linalg.norm(q - seed) + 1e-9
+
+
+@pytest.mark.parametrize("case", range(len(FAILED_ONCE)))
+def test_nearest_cases_that_failed_once(case):
+    q, seed = (np.array(v) for v in FAILED_ONCE[case])
+    _check_nearest(presets.iiwa14(), q, seed)
+
+
+_TINY = st.sampled_from([0.0, 1e-12, -1e-12, 1e-9, -1e-8, 5e-8, -1.4e-7, 6.4e-7, -1e-6])
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(joint=st.sampled_from([1, 5]), tiny=_TINY, seed=st.integers(0, 2**32 - 1),
+       at_limit=st.lists(st.sampled_from([0, 2, 4, 6]), max_size=2))
+def test_nearest_near_singular_points_and_limits_is_as_near_as_fine_sampling(joint, tiny, seed, at_limit):
+    """theta_2 (theta_6) at or within 1e-6 of 0, other joints within 1e-3 rad of a limit:
+    the nearest in-limit solution to a seed 0.1 rad away is never farther than fine
+    sampling around the singular points finds."""
+    arm = presets.iiwa14()
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(arm.lower, arm.upper) * 0.98
+    q[joint] = tiny
+    for j in at_limit:
+        off = rng.uniform(0.0, 1e-3)
+        q[j] = arm.upper[j] - off if rng.random() < 0.5 else arm.lower[j] + off
+    s = np.clip(q + rng.normal(0.0, 0.1, 7), arm.lower, arm.upper)
+    _check_nearest(arm, q, s)

@@ -181,8 +181,11 @@ def to_joints(theta, ja, q):
             shifted = lo + wrap_mod(v - lo, _TWO_PI)
             below = shifted - _TWO_PI
             v = below if shifted > hi and (lo - below) < (shifted - hi) else shifted
-        q[j] = v
-        ok = ok and ja.lower[j] - LIMIT_TOL <= v <= ja.upper[j] + LIMIT_TOL
+        # Within LIMIT_TOL of a limit (round-off of a limit's root) is on the limit: the joints
+        # returned as within limits are, to the last bit; the pose moves by at most LIMIT_TOL rad.
+        inside = ja.lower[j] - LIMIT_TOL <= v <= ja.upper[j] + LIMIT_TOL
+        q[j] = min(max(v, ja.lower[j]), ja.upper[j]) if inside else v
+        ok = ok and inside
     return ok
 
 

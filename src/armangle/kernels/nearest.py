@@ -20,7 +20,8 @@ from .roots import trig_roots
 from .singular import singular_one, split_coefficients_one
 from .sweep import TANGENT_TOL, feasible_arrays, sweep_gc4
 
-__all__ = ["GRID", "REFINE_RTOL", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed", "nearest_range"]
+__all__ = ["GRID", "REFINE_RTOL", "REFINE_SHARE", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed",
+           "nearest_range"]
 
 #: Grid points per GC over the measure of its feasible set (besides every interval end and
 #: the arm angles where one joint equals the seed's).
@@ -33,8 +34,18 @@ GRID = 12
 REFINE_XTOL = 1e-9
 REFINE_RTOL = 1.5e-8
 REFINE_STEPS = 40
+#: ... and to at most this share of its bracket.
+REFINE_SHARE = 1e-6
 
 _TWO_PI = 2.0 * math.pi
+#: Candidates kept per GC for the brackets of the refinement (16 roots, the grid and the
+#: interval ends: at most 16 + GRID + 3 per interval, MAX_INTERVALS = 29 intervals).
+_MAX_CAND = 16 + GRID + 3 * 29
+#: Grid points of one interval at most (GRID + 1 inside and its ends).
+_MAX_GRID = GRID + 3
+#: Bisection steps of an interval end out of limits (from an interval's width to float
+#: spacing at most).
+_EDGE_STEPS = 64
 _GC_SIGNS = GC_SIGNS.copy()
 _GOLD = (3.0 - math.sqrt(5.0)) / 2.0
 _PSI_DH = np.array([0, 1, 2, 4, 5, 6])
@@ -66,17 +77,21 @@ def _distance(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, sdh, wide, 
 
 
 @jit
-def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi, theta, q):
-    """Brent's minimization of the distance on [lo, hi] (parabolic steps through the best
-    three points, golden-section steps where a parabola would leave the bracket or shrink
-    it too slowly), to REFINE_XTOL + REFINE_RTOL ``|psi|``: (psi, squared distance)."""
+def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi, x0, f0, theta, q):
+    """Brent's minimization of the distance on [lo, hi] from the candidate x0 (distance f0)
+    in it (parabolic steps through the best three points, golden-section steps where a
+    parabola would leave the bracket or shrink it too slowly), to REFINE_XTOL + REFINE_RTOL
+    ``|psi|``: (psi, squared distance), never worse than (x0, f0)."""
     a, b = lo, hi
-    x = w = v = a + _GOLD * (b - a)
-    fx = fw = fv = _distance(coef, split, sing, deg, theta4, g2, g6, x, ja, seed, sdh, wide, theta, q)
+    x = w = v = x0
+    fx = fw = fv = f0
+    # A bracket between two close candidates (near a singular point the joints swing
+    # within ~|sin theta_2| rad of arm angle) is resolved to a share of itself.
+    xtol = min(REFINE_XTOL, REFINE_SHARE * (hi - lo))
     d = e = 0.0
     for _ in range(REFINE_STEPS):
         m = 0.5 * (a + b)
-        tol1 = REFINE_XTOL + REFINE_RTOL * abs(x)
+        tol1 = xtol + REFINE_RTOL * abs(x)
         tol2 = 2.0 * tol1
         if abs(x - m) <= tol2 - 0.5 * (b - a):
             break
@@ -116,6 +131,22 @@ def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi,
             elif fu <= fv or v == x or v == w:
                 v, fv = u, fu
     return x, fx
+
+
+@jit
+def _edge(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, bad, good, f_good, theta, q):
+    """The feasible point nearest ``bad`` (out of limits) towards ``good`` (within, at
+    squared distance f_good), by bisection to adjacent floats: (psi, squared distance)."""
+    for _ in range(_EDGE_STEPS):
+        mid = 0.5 * (bad + good)
+        if mid == bad or mid == good:
+            break
+        f = _distance(coef, split, sing, deg, theta4, g2, g6, mid, ja, seed, sdh, wide, theta, q)
+        if f < math.inf:
+            good, f_good = mid, f
+        else:
+            bad = mid
+    return good, f_good
 
 
 @jit
@@ -199,6 +230,8 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
     theta, q = np.empty(7), np.empty(7)
     wide = np.empty(7, dtype=np.bool_)
     lbs = np.empty(8)
+    cand, cand_m = np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64)
+    grid_psi, grid_f = np.empty(_MAX_GRID), np.empty(_MAX_GRID)
     for j in range(7):
         wide[j] = ja.upper[j] - ja.lower[j] > _TWO_PI
     for i in range(first, stop):
@@ -242,6 +275,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             # boundary), the grid over the measure and every interval end; the best two refined.
             b1, f1, b2, f2 = 0.0, math.inf, 0.0, math.inf
             i1, i2 = -1, -1
+            nc = 0
             for j in range(8):
                 # 6 and 7: near a singular point of the shoulder (wrist), where theta_1 and
                 # theta_3 swing through pi within a narrow window of arm angles at a nearly
@@ -267,25 +301,51 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                         if intervals[m, 0] <= psi <= intervals[m, 1]:
                             f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
                                           seed, sdh, wide, theta, q)
+                            cand[nc], cand_m[nc] = psi, m
+                            nc += 1
                             b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
                             break
             for m in range(k):
                 lo, hi = intervals[m, 0], intervals[m, 1]
-                n_in = int((hi - lo) / step) if step > 0.0 else 0
-                for t in range(n_in + 2):
-                    psi = lo if t == 0 else (hi if t == n_in + 1 else lo + (hi - lo) * t / (n_in + 1))
-                    f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
-                                  seed, sdh, wide, theta, q)
-                    b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
+                # At least the midpoint: both ends of a narrow interval can be out of limits
+                # by round-off (an end is a limit's root, its joint there on the limit).
+                n_in = max(1, int((hi - lo) / step)) if step > 0.0 else 0
+                n_pts = min(n_in + 2, _MAX_GRID)
+                for t in range(n_pts):
+                    psi = lo if t == 0 else (hi if t == n_pts - 1 else lo + (hi - lo) * t / (n_pts - 1))
+                    grid_psi[t] = psi
+                    grid_f[t] = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                                          seed, sdh, wide, theta, q)
+                # An end out of limits (near a singular point a joint turns at ~1/|sin theta_2|
+                # rad per rad, so the root's round-off of ~1e-16 rad can put it 1e-8 rad past
+                # the limit) is replaced by the feasible edge next to it, found by bisection.
+                for t in (0, n_pts - 1):
+                    inner = 1 if t == 0 else n_pts - 2
+                    if n_pts > 1 and not grid_f[t] < math.inf and grid_f[inner] < math.inf:
+                        grid_psi[t], grid_f[t] = _edge(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4],
+                                                       g2, g6, ja, seed, sdh, wide, grid_psi[t],
+                                                       grid_psi[inner], grid_f[inner], theta, q)
+                for t in range(n_pts):
+                    if nc < _MAX_CAND:
+                        cand[nc], cand_m[nc] = grid_psi[t], m
+                        nc += 1
+                    b1, f1, i1, b2, f2, i2 = _keep_two(grid_psi[t], grid_f[t], m, b1, f1, i1, b2, f2, i2)
             for r in range(2):
                 psi0, f0, m = (b1, f1, i1) if r == 0 else (b2, f2, i2)
-                if m < 0 or not f0 < math.inf or (r == 1 and abs(b2 - b1) < step):
+                if m < 0 or not f0 < math.inf or (r == 1 and b2 == b1):
                     continue
-                lo = max(intervals[m, 0], psi0 - step)
-                hi = min(intervals[m, 1], psi0 + step)
+                # Brent between the candidates next to it (a narrow valley, as near a singular
+                # point, lies between two candidates where the joints cross the seed's).
+                lo, hi = intervals[m, 0], intervals[m, 1]
+                for c in range(nc):
+                    if cand_m[c] == m:
+                        if lo < cand[c] < psi0:
+                            lo = cand[c]
+                        elif psi0 < cand[c] < hi:
+                            hi = cand[c]
                 if hi > lo:
                     psi_r, f_r = _refine(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, ja, seed,
-                                         sdh, wide, lo, hi, theta, q)
+                                         sdh, wide, lo, hi, psi0, f0, theta, q)
                     if f_r < f0:
                         psi0, f0 = psi_r, f_r
                 if f0 <= max_d2 and f0 < d2_out[i]:
