@@ -104,6 +104,42 @@ def _nearest_split(target, a0, aw, c0, cw):
 
 
 @jit
+def _rep(x, start, width, near):
+    """The representative of angle x in the arc [start, start + width] (wider than 2 pi:
+    the one nearest ``near``)."""
+    if width >= _TWO_PI:
+        return near + _wrap(x - near)
+    d = wrap_mod(x - start, _TWO_PI)
+    return start + (d if d <= width + SPLIT_TOL else d - _TWO_PI)
+
+
+@jit
+def _seeded_split(total, kind, sa, sb, a0, aw, b0, bw, c0):
+    """The split (theta_a, with theta_b = total - theta_a for kind 1, theta_a - total for
+    kind 2) within both joints' arcs nearest the seed (sa, sb) in joint space: the joints
+    turn within their arcs, not through them, so a split whose theta_b is just past pi from
+    the seed's is the whole arc away. Candidates: the optimum of each 2 pi branch of the
+    sum (difference) and the arcs' ends."""
+    other = total - sb if kind == 1 else total + sb
+    base = sa + _wrap(other - sa) / 2.0
+    best, dist = math.nan, math.inf
+    for k in range(9):
+        if k < 5:
+            c = base + (k - 2) * math.pi
+        else:
+            c = a0 if k == 5 else (a0 + aw if k == 6 else (c0 if k == 7 else c0 + bw))
+        if not (_arc(c, a0, aw) and _arc(c, c0, bw)):
+            continue
+        b = total - c if kind == 1 else c - total
+        da = _rep(c, a0, aw, sa) - sa
+        db = _rep(b, b0, bw, sb) - sb
+        d = da * da + db * db
+        if d < dist:
+            best, dist = c, d
+    return base if math.isnan(best) else best
+
+
+@jit
 def _lin(c, s, co):
     return c[0] * s + c[1] * co + c[2]
 
@@ -150,9 +186,7 @@ def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, t
             b0, bw = ja.start[d0 + 2], ja.width[d0 + 2]
             c0 = total - b0 - bw if kind == 1 else total + b0
             if has_seed:
-                sa, sb = seed[d0], seed[d0 + 2]
-                other = total - sb if kind == 1 else total + sb
-                first = _nearest_split(sa + _wrap(other - sa) / 2, a0, aw, c0, bw)
+                first = _seeded_split(total, kind, seed[d0], seed[d0 + 2], a0, aw, b0, bw, c0)
             else:
                 # theta_a just below psi: atan2 of minus the derivatives of its N and D.
                 dn = g * (coef[j0, 0, 0] * c - coef[j0, 0, 1] * s)

@@ -38,9 +38,9 @@ REFINE_STEPS = 40
 REFINE_SHARE = 1e-6
 
 _TWO_PI = 2.0 * math.pi
-#: Candidates kept per GC for the brackets of the refinement (16 roots, the grid and the
+#: Candidates kept per GC for the brackets of the refinement (16 roots, 4 singular points, the grid and the
 #: interval ends: at most 16 + GRID + 3 per interval, MAX_INTERVALS = 29 intervals).
-_MAX_CAND = 16 + GRID + 3 * 29
+_MAX_CAND = 20 + GRID + 3 * 29
 #: Grid points of one interval at most (GRID + 1 inside and its ends).
 _MAX_GRID = GRID + 3
 #: Bisection steps of an interval end out of limits (from an interval's width to float
@@ -77,18 +77,29 @@ def _distance(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, sdh, wide, 
 
 
 @jit
-def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, hi, x0, f0, theta, q):
+def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, f_lo, hi, f_hi, x0, f0, theta,
+            q):
     """Brent's minimization of the distance on [lo, hi] from the candidate x0 (distance f0)
-    in it (parabolic steps through the best three points, golden-section steps where a
-    parabola would leave the bracket or shrink it too slowly), to REFINE_XTOL + REFINE_RTOL
-    ``|psi|``: (psi, squared distance), never worse than (x0, f0)."""
+    in it, the bracket's ends being candidates too (distances f_lo, f_hi): parabolic steps
+    through the best three points (from the first step: the ends are two of them),
+    golden-section steps where a parabola would leave the bracket or shrink it too slowly,
+    to REFINE_XTOL + REFINE_RTOL ``|psi|``: (psi, squared distance), never worse than
+    (x0, f0)."""
     a, b = lo, hi
-    x = w = v = x0
-    fx = fw = fv = f0
+    x, fx = x0, f0
+    # The second and third best points: the better end, then the other.
+    if f_lo <= f_hi:
+        w, fw, v, fv = lo, f_lo, hi, f_hi
+    else:
+        w, fw, v, fv = hi, f_hi, lo, f_lo
+    if not (fw < math.inf and fv < math.inf and w != x and v != x):
+        w = v = x
+        fw = fv = fx
     # A bracket between two close candidates (near a singular point the joints swing
     # within ~|sin theta_2| rad of arm angle) is resolved to a share of itself.
     xtol = min(REFINE_XTOL, REFINE_SHARE * (hi - lo))
-    d = e = 0.0
+    d = 0.0
+    e = b - a if w != x else 0.0  # a parabola may step at once
     for _ in range(REFINE_STEPS):
         m = 0.5 * (a + b)
         tol1 = xtol + REFINE_RTOL * abs(x)
@@ -230,7 +241,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
     theta, q = np.empty(7), np.empty(7)
     wide = np.empty(7, dtype=np.bool_)
     lbs = np.empty(8)
-    cand, cand_m = np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64)
+    cand, cand_m, cand_f = np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64), np.empty(_MAX_CAND)
     grid_psi, grid_f = np.empty(_MAX_GRID), np.empty(_MAX_GRID)
     for j in range(7):
         wide[j] = ja.upper[j] - ja.lower[j] > _TWO_PI
@@ -301,10 +312,25 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                         if intervals[m, 0] <= psi <= intervals[m, 1]:
                             f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
                                           seed, sdh, wide, theta, q)
-                            cand[nc], cand_m[nc] = psi, m
+                            cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
                             nc += 1
                             b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
                             break
+            # The algorithmic singular points: there IK splits the joint sum nearest the seed,
+            # a value that the arm angles around them (where the split swings by pi within
+            # ~|sin theta_2| rad) need not come near.
+            for tp in range(4):
+                psi = sing[i4, tp]
+                if math.isnan(psi):
+                    continue
+                for m in range(k):
+                    if intervals[m, 0] <= psi <= intervals[m, 1]:
+                        f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                                      seed, sdh, wide, theta, q)
+                        cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
+                        nc += 1
+                        b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
+                        break
             for m in range(k):
                 lo, hi = intervals[m, 0], intervals[m, 1]
                 # At least the midpoint: both ends of a narrow interval can be out of limits
@@ -327,25 +353,31 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                                                        grid_psi[inner], grid_f[inner], theta, q)
                 for t in range(n_pts):
                     if nc < _MAX_CAND:
-                        cand[nc], cand_m[nc] = grid_psi[t], m
+                        cand[nc], cand_m[nc], cand_f[nc] = grid_psi[t], m, grid_f[t]
                         nc += 1
                     b1, f1, i1, b2, f2, i2 = _keep_two(grid_psi[t], grid_f[t], m, b1, f1, i1, b2, f2, i2)
+            lo1, hi1 = 0.0, 0.0
             for r in range(2):
                 psi0, f0, m = (b1, f1, i1) if r == 0 else (b2, f2, i2)
-                if m < 0 or not f0 < math.inf or (r == 1 and b2 == b1):
+                # The second best is refined unless it bounds the best one's bracket (then
+                # both are in one valley, which the first refinement searched).
+                if m < 0 or not f0 < math.inf or (r == 1 and (i2 == i1 and lo1 <= b2 <= hi1)):
                     continue
                 # Brent between the candidates next to it (a narrow valley, as near a singular
                 # point, lies between two candidates where the joints cross the seed's).
                 lo, hi = intervals[m, 0], intervals[m, 1]
+                f_lo, f_hi = math.inf, math.inf
                 for c in range(nc):
                     if cand_m[c] == m:
-                        if lo < cand[c] < psi0:
-                            lo = cand[c]
-                        elif psi0 < cand[c] < hi:
-                            hi = cand[c]
+                        if lo < cand[c] < psi0 or (cand[c] == lo and cand_f[c] < f_lo):
+                            lo, f_lo = cand[c], cand_f[c]
+                        elif psi0 < cand[c] < hi or (cand[c] == hi and cand_f[c] < f_hi):
+                            hi, f_hi = cand[c], cand_f[c]
+                if r == 0:
+                    lo1, hi1 = lo, hi
                 if hi > lo:
                     psi_r, f_r = _refine(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, ja, seed,
-                                         sdh, wide, lo, hi, psi0, f0, theta, q)
+                                         sdh, wide, lo, f_lo, hi, f_hi, psi0, f0, theta, q)
                     if f_r < f0:
                         psi0, f0 = psi_r, f_r
                 if f0 <= max_d2 and f0 < d2_out[i]:
