@@ -128,7 +128,9 @@ def armangle_rows(arm: SRSArm, poses: np.ndarray, q_true: np.ndarray, guesses: n
         k = np.nonzero(b.count > 0)[0]
         if not len(k):
             return np.empty((0, 7))
-        return armangle.ik_all(arm, pose, _widest_middle(b.intervals[k])).q[np.arange(len(k)), k]
+        mid = _widest_middle(b.intervals[k])  # one one-pose ik call per family (the fast path)
+        return np.array([armangle.ik(arm, pose, float(m), armangle.GCS[g]).q
+                         for m, g in zip(mid, k, strict=True)])
 
     def exact_batch() -> int:
         b = armangle.feasible_batch(arm, poses)

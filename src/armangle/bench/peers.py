@@ -233,11 +233,14 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
                                    "labels": [p.label for p in peers.values()] + [ssik_label, eaik_label,
                                                                                   ikgeo_label]}
         body = ""
+        load_start = os.getloadavg()[0]
         for name in args.sets:
             print(f"{name} poses ...", flush=True)
             results[name] = run_set(arm, chain, sets[name], guesses, analytic, peers, args.slow_poses,
                                     args.repeats)
             body += markdown(name, results[name])
+    load = f"{load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end"
+    results["load_average"] = load
     gap_text = ", ".join(f"{k} {g:.1e}" for k, g in gaps.items())
     md = (f"iiwa14 preset, {args.poses} poses per set (seed {SEED}; ikpy and IPOPT: the first "
           f"{args.slow_poses}); armangle {armangle.__version__}, {', '.join(versions)}. "
@@ -248,7 +251,8 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
           "from one seeded random in-limit joint vector per pose. An answer passes when it reaches the pose "
           "to 1e-9 m and 1e-9 rad in the URDF's chain FK (joints wrapped into [-pi, pi)) within the limits "
           "(1e-12 rad); success: the pose has a passing answer. Same GC: the pose's own GC is among the "
-          "passing answers'. One thread; medians; the machine was shared (timings noisy).\n\n" + body)
+          f"passing answers'. One thread; medians; 1-minute load average {load} (the run itself is 1).\n\n"
+          + body)
     write("peers", results, md, args.out)
     print(md)
     return 0
