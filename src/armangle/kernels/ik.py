@@ -145,6 +145,12 @@ def _lin(c, s, co):
 
 
 @jit
+def _lin_at(a, j, r, s, co):
+    """_lin of the row a[j, r] without taking it as a view (a view costs a reference count)."""
+    return a[j, r, 0] * s + a[j, r, 1] * co + a[j, r, 2]
+
+
+@jit
 def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, theta):
     """DH angles (7,) of one GC (signs g2, g6; its GC4's coefficients (6, 2, 3), split
     coefficients (6, 2, 3), singular points (4,), degenerate sides (2,), theta4) at psi."""
@@ -152,23 +158,23 @@ def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, t
     for side in range(2):
         g = g2 if side == 0 else g6
         j0, d0 = 3 * side, 4 * side  # psi-joint and DH index of the side's first joint
-        n0, dd0 = g * _lin(coef[j0, 0], s, c), g * _lin(coef[j0, 1], s, c)
-        f = _lin(coef[j0 + 1, 0], s, c)
-        n2, dd2 = g * _lin(coef[j0 + 2, 0], s, c), g * _lin(coef[j0 + 2, 1], s, c)
+        n0, dd0 = g * _lin_at(coef, j0, 0, s, c), g * _lin_at(coef, j0, 1, s, c)
+        f = _lin_at(coef, j0 + 1, 0, s, c)
+        n2, dd2 = g * _lin_at(coef, j0 + 2, 0, s, c), g * _lin_at(coef, j0 + 2, 1, s, c)
         first = math.atan2(n0, dd0)
         t = g * math.acos(min(max(f, -1.0), 1.0))
         third = math.atan2(n2, dd2)
-        tilt_row = split[3 * side + 2]
         windowed = False
         if abs(t) < NEAR_SINGULAR or abs(t) > math.pi - NEAR_SINGULAR:
-            tilt = math.hypot(_lin(tilt_row[0], s, c), _lin(tilt_row[1], s, c))
+            tilt = math.hypot(_lin_at(split, 3 * side + 2, 0, s, c), _lin_at(split, 3 * side + 2, 1, s, c))
             windowed = tilt <= SINGULAR_TOL  # kernels.singular.in_window, sin and cos reused
             t = g * math.atan2(tilt, f)
             if math.cos(t) > 0:
-                total = math.atan2(_lin(split[3 * side, 0], s, c), _lin(split[3 * side, 1], s, c))
+                total = math.atan2(_lin_at(split, 3 * side, 0, s, c), _lin_at(split, 3 * side, 1, s, c))
                 third = _wrap(total - first)
             else:
-                diff = math.atan2(_lin(split[3 * side + 1, 0], s, c), _lin(split[3 * side + 1, 1], s, c))
+                row1 = 3 * side + 1
+                diff = math.atan2(_lin_at(split, row1, 0, s, c), _lin_at(split, row1, 1, s, c))
                 third = _wrap(first - diff)
         # The split at a singular arm angle or on a degenerate side.
         kind = int(deg[side])
@@ -208,17 +214,19 @@ def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, t
 def to_joints(theta, ja, q):
     """Joint coordinates of DH angles (7,) into q; returns whether all are within limits."""
     ok = True
+    # Each field read once (a field read in the loop costs a reference count per pass).
+    sign, offset, lower, upper, identity = ja.sign, ja.offset, ja.lower, ja.upper, ja.identity
     for j in range(7):
-        v = ja.sign[j] * (theta[j] - ja.offset[j])
-        if not ja.identity:
-            lo, hi = ja.lower[j], ja.upper[j]
+        v = sign[j] * (theta[j] - offset[j])
+        lo, hi = lower[j], upper[j]
+        if not identity:
             shifted = lo + wrap_mod(v - lo, _TWO_PI)
             below = shifted - _TWO_PI
             v = below if shifted > hi and (lo - below) < (shifted - hi) else shifted
         # Within LIMIT_TOL of a limit (round-off of a limit's root) is on the limit: the joints
         # returned as within limits are, to the last bit; the pose moves by at most LIMIT_TOL rad.
-        inside = ja.lower[j] - LIMIT_TOL <= v <= ja.upper[j] + LIMIT_TOL
-        q[j] = min(max(v, ja.lower[j]), ja.upper[j]) if inside else v
+        inside = lo - LIMIT_TOL <= v <= hi + LIMIT_TOL
+        q[j] = min(max(v, lo), hi) if inside else v
         ok = ok and inside
     return ok
 

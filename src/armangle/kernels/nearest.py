@@ -277,6 +277,8 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             if out.count[0, gc] == 0:
                 continue
             g2, g6 = _GC_SIGNS[gc, 0], _GC_SIGNS[gc, 2]
+            # The GC4's arrays as views once per GC (a view per call costs a reference count).
+            cf, sp, sn, dg, t4 = coef[i4], split[i4], sing[i4], deg[i4], theta4[i4]
             k = row_intervals(out, 0, gc, intervals, binding)
             measure = 0.0
             for m in range(k):
@@ -292,10 +294,10 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                 # theta_3 swing through pi within a narrow window of arm angles at a nearly
                 # fixed sum, the arm angle where theta_1 (theta_5) takes the seed-optimal split
                 # of that sum.
-                row = coef[i4, j if j < 6 else 3 * (j - 6)]
+                row = cf[j if j < 6 else 3 * (j - 6)]
                 dj = _PSI_DH[j] if j < 6 else 4 * (j - 6)
                 sg = g2 if (j < 3 or j == 6) else g6
-                target = sdh[dj] if j < 6 else _split_target(coef[i4], split[i4], j - 6, sdh)
+                target = sdh[dj] if j < 6 else _split_target(cf, sp, j - 6, sdh)
                 if math.isnan(target):
                     continue
                 if j == 1 or j == 4:
@@ -310,7 +312,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                         continue
                     for m in range(k):
                         if intervals[m, 0] <= psi <= intervals[m, 1]:
-                            f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                            f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
                                           seed, sdh, wide, theta, q)
                             cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
                             nc += 1
@@ -320,12 +322,12 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             # a value that the arm angles around them (where the split swings by pi within
             # ~|sin theta_2| rad) need not come near.
             for tp in range(4):
-                psi = sing[i4, tp]
+                psi = sn[tp]
                 if math.isnan(psi):
                     continue
                 for m in range(k):
                     if intervals[m, 0] <= psi <= intervals[m, 1]:
-                        f = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                        f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
                                       seed, sdh, wide, theta, q)
                         cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
                         nc += 1
@@ -340,7 +342,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                 for t in range(n_pts):
                     psi = lo if t == 0 else (hi if t == n_pts - 1 else lo + (hi - lo) * t / (n_pts - 1))
                     grid_psi[t] = psi
-                    grid_f[t] = _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi, ja,
+                    grid_f[t] = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
                                           seed, sdh, wide, theta, q)
                 # An end out of limits (near a singular point a joint turns at ~1/|sin theta_2|
                 # rad per rad, so the root's round-off of ~1e-16 rad can put it 1e-8 rad past
@@ -348,7 +350,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                 for t in (0, n_pts - 1):
                     inner = 1 if t == 0 else n_pts - 2
                     if n_pts > 1 and not grid_f[t] < math.inf and grid_f[inner] < math.inf:
-                        grid_psi[t], grid_f[t] = _edge(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4],
+                        grid_psi[t], grid_f[t] = _edge(cf, sp, sn, dg, t4,
                                                        g2, g6, ja, seed, sdh, wide, grid_psi[t],
                                                        grid_psi[inner], grid_f[inner], theta, q)
                 for t in range(n_pts):
@@ -376,12 +378,12 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                 if r == 0:
                     lo1, hi1 = lo, hi
                 if hi > lo:
-                    psi_r, f_r = _refine(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, ja, seed,
+                    psi_r, f_r = _refine(cf, sp, sn, dg, t4, g2, g6, ja, seed,
                                          sdh, wide, lo, f_lo, hi, f_hi, psi0, f0, theta, q)
                     if f_r < f0:
                         psi0, f0 = psi_r, f_r
                 if f0 <= max_d2 and f0 < d2_out[i]:
-                    _distance(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], g2, g6, psi0, ja, seed, sdh,
+                    _distance(cf, sp, sn, dg, t4, g2, g6, psi0, ja, seed, sdh,
                               wide, theta, q)
                     q_out[i, :] = q
                     gc_out[i], psi_out[i], d2_out[i] = gc, psi0, f0
