@@ -159,3 +159,26 @@ def test_no_any_in_public_signatures(name):
                 continue
             texts = [str(p.annotation) for p in sig.parameters.values()] + [str(sig.return_annotation)]
             assert not any("Any" in t.replace("AnyStr", "") for t in texts), f"{name}.{public}: {sig}"
+
+
+def test_kernel_caches_are_dropped_together_when_any_kernel_source_changes(tmp_path):
+    """numba keys a cache on its own file only; drop_stale_caches drops all of them after a
+    change to any source of the directory (a callee's code is inlined into its callers')."""
+    from armangle.kernels import drop_stale_caches
+
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "b.py").write_text("y = 2\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    old = cache / "b.f-1.py311.nbi"
+    old.write_text("stale")
+    assert drop_stale_caches(tmp_path)  # no stamp yet: the caches' sources are unknown
+    assert not old.exists()
+    fresh = [cache / "a.g-3.py311.nbi", cache / "b.f-1.py311.1.nbc"]
+    for f in fresh:
+        f.write_text("fresh")
+    assert not drop_stale_caches(tmp_path)  # unchanged sources keep their caches
+    assert all(f.exists() for f in fresh)
+    (tmp_path / "a.py").write_text("x = 3\n")  # one module changes: b's cache goes too
+    assert drop_stale_caches(tmp_path)
+    assert not any(f.exists() for f in fresh)

@@ -39,8 +39,48 @@ The first call in a fresh environment compiles the kernels it uses: about 15 s i
 (measured: 12 s for the first feasible set, 1 s more for the threaded batch path,
 1.3 s for IK's :func:`~armangle.kernels.plane.arm_plane`). ``cache=True`` stores
 the machine code in ``__pycache__`` next to this file; later processes load it in
-about 0.2 s. Editing this file invalidates the cache.
+about 0.2 s. A change to any kernel module drops every kernel's cache at the next import
+(:func:`drop_stale_caches`: numba itself would keep a caller's cache with an old callee inlined).
 
 Status codes are :class:`armangle.exceptions.IKStatus`; the GC and joint tables come
 from :mod:`armangle.configurations`; the tolerances of the sweep are defined here.
 """
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+__all__ = ["drop_stale_caches"]
+
+
+def drop_stale_caches(directory: Path) -> bool:
+    """Drop every numba cache file (``*.nbi``, ``*.nbc``) in ``directory / "__pycache__"``
+    when any ``*.py`` in ``directory`` changed since the last call; returns whether it did.
+
+    numba keys a function's cached machine code on its own file's timestamp only, not on
+    the modules it calls and inlines: after one kernel module changes (an edit, or a ``git
+    pull`` into an editable install), another module's cache would still carry the old
+    callee. Here all kernel caches go together, at the next import after any change (a
+    SHA-256 of the sources in ``__pycache__/kernels.sources``). Where the directory is not
+    writable nothing is done (numba then caches elsewhere, or not at all)."""
+    sources = sorted(directory.glob("*.py"))
+    digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources)).hexdigest()
+    cache = directory / "__pycache__"
+    stamp = cache / "kernels.sources"
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for f in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        return False
+    return True
+
+
+drop_stale_caches(Path(__file__).resolve().parent)
