@@ -184,8 +184,16 @@ def _entries(pose_batch: tuple[int, ...], arm_angle: ArrayLike, seed: ArrayLike 
     psi = check_arm_angle(arm_angle)
     batch = arm_angle_batch(pose_batch, psi.shape)
     n = int(np.prod(pose_batch, dtype=np.int64))
-    idx = np.ascontiguousarray(np.broadcast_to(np.arange(n).reshape(pose_batch), batch).ravel())
-    psi_flat = np.ascontiguousarray(np.broadcast_to(psi, batch).ravel())
+    m = int(np.prod(batch, dtype=np.int64))
+    # broadcast_to costs ~9 us a call: skipped where the shapes need none.
+    if pose_batch == batch:
+        idx = np.arange(n)
+    elif n == 1:
+        idx = np.zeros(m, dtype=np.int64)
+    else:
+        idx = np.ascontiguousarray(np.broadcast_to(np.arange(n).reshape(pose_batch), batch).ravel())
+    psi_flat = (np.ascontiguousarray(psi.ravel()) if psi.shape == batch
+                else np.ascontiguousarray(np.broadcast_to(psi, batch).ravel()))
     if seed is None:
         return batch, idx, psi_flat, _NO_SEED, False
     seed_dh = arm.dh_from_joints(check_joints(seed, "seed"))
@@ -199,7 +207,8 @@ def _entries(pose_batch: tuple[int, ...], arm_angle: ArrayLike, seed: ArrayLike 
 def _solutions(q: NDArray[np.float64], status: NDArray[np.int8], within: NDArray[np.bool_],
                batch: tuple[int, ...], ng: int) -> IKSolutions:
     st = status.reshape(batch)
-    valid = np.broadcast_to((st == IKStatus.OK)[..., None], batch + (ng,))
+    valid = np.empty(batch + (ng,), dtype=np.bool_)
+    valid[...] = (st == IKStatus.OK)[..., None]
     return IKSolutions(q.reshape(batch + (ng, 7)), valid, within.reshape(batch + (ng,)), st)
 
 
