@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 import armangle
 from armangle import GCS, SRSArm, presets
 from armangle.arm_plane import arm_plane
+from armangle.kinematics import LIMIT_TOL
 
 from .helpers import assert_poses_close, random_joints
 
@@ -151,7 +152,7 @@ def test_near_a_singular_point_it_is_never_farther_than_the_poses_own_joints(joi
 #: Poses (by their joints) and seeds on which ik_nearest once failed, all with theta_2 within
 #: 1e-6 of 0 (found by the peers benchmark's hard set): (1) a GC whose only near interval is
 #: 4.3e-9 rad wide was skipped, its ends out of limits by round-off and no sample inside;
-#: (2) joint 3 was returned 7.3e-12 rad past its limit; (3) the nearest point is an interval
+#: (2) joint 3 at 7.3e-12 rad past its limit (within LIMIT_TOL); (3) the nearest point is an interval
 #: end where theta_1 turns at ~4e7 rad per rad of arm angle, and the end itself evaluates
 #: 1e-8 rad past the limit, so the search stopped 1.3e-9 rad of arm angle inside it.
 FAILED_ONCE = [
@@ -176,15 +177,20 @@ FINE = (np.linspace(-1e-5, 1e-5, 10001), np.linspace(-1e-7, 1e-7, 10001))
 
 
 def _fine_nearest(arm: SRSArm, pose: np.ndarray, seed: np.ndarray) -> float:
+    """The fine sampling's nearest in-limit solution, under limits shrunk by 2 LIMIT_TOL: IK
+    counts joints up to LIMIT_TOL past a limit as within, which near theta_2 = 0 (joints
+    turning at ~1e8 rad per rad) reaches arm angles outside the exact sets that ik_nearest
+    searches, and a reference there could be nearer by ~1e-6."""
     coef = np.asarray(arm_plane(arm, pose).coefficients)  # (2, 6, 2, 3): GC4, psi joint, row
     top = np.arctan2(coef[:, [1, 4], 0, 0], coef[:, [1, 4], 0, 1]).ravel()
     centres = np.concatenate([top, top + np.pi])
     psi = np.concatenate([np.linspace(-np.pi, np.pi, 40001)] + [c + w for c in centres for w in FINE])
     psi = np.mod(psi + np.pi, 2 * np.pi) - np.pi
     poses = np.broadcast_to(pose, psi.shape + (4, 4))
+    strict = armangle.JointLimits(arm.lower + 2 * LIMIT_TOL, arm.upper - 2 * LIMIT_TOL)
     best = np.inf
     for gc in GCS:
-        sol = armangle.ik(arm, poses, psi, gc)
+        sol = armangle.ik(arm, poses, psi, gc, limits=strict)
         d = np.where(sol.within_limits, np.linalg.norm(sol.q - seed, axis=-1), np.inf)
         best = min(best, float(d.min()))
     return best
@@ -194,8 +200,7 @@ def _check_nearest(arm: SRSArm, q: np.ndarray, seed: np.ndarray) -> None:
     pose = armangle.fk(arm, q)
     res = armangle.ik_nearest(arm, pose, seed)
     assert res.found
-    # Within the limits exactly (a joint within LIMIT_TOL past one is put on it).
-    assert arm.within_limits(res.q, 0.0)
+    assert arm.within_limits(res.q, LIMIT_TOL)
     assert_poses_close(armangle.fk(arm, res.q), pose, 1e-9)
     # The fine sampling's minimum bounds the true one from above; the search's distance is
     # its own point's, refined far below 1e-9 (flat at a minimum, exact at an interval end).
@@ -228,3 +233,34 @@ def test_nearest_near_singular_points_and_limits_is_as_near_as_fine_sampling(joi
         q[j] = arm.upper[j] - off if rng.random() < 0.5 else arm.lower[j] + off
     s = np.clip(q + rng.normal(0.0, 0.1, 7), arm.lower, arm.upper)
     _check_nearest(arm, q, s)
+
+
+def test_nearest_split_of_a_joint_wider_than_two_pi_is_its_in_limit_representative():
+    """Joints 1 and 7 over [-4, 4.2] (with a sign and offsets): at the singular point the
+    split nearest the seed must be measured on the representative within the limits (it was
+    measured on one 2 pi away, and a solution 0.135 rad away returned for the seed's own
+    joints)."""
+    base = presets.iiwa14()
+    lo, hi = base.lower.copy(), base.upper.copy()
+    lo[[0, 6]], hi[[0, 6]] = -4.0, 4.2
+    arm = SRSArm("wide", base.d_bs, base.d_se, base.d_ew, base.d_wt, lo, hi,
+                 joint_sign=np.array([-1.0, 1, 1, 1, 1, 1, 1]),
+                 joint_offset=np.array([0.7, 0, 0, 0, 0, 0, -1.0]))
+    q = np.array([4.2, 1.000088900582341e-12, 0.05397249563782758, 0.597282939549999, 2.10018822089589, 0.0,
+                  -1.1210827766191955])
+    res = armangle.ik_nearest(arm, armangle.fk(arm, q), q)
+    assert float(res.distance) < 1e-9
+    assert_poses_close(armangle.fk(arm, res.q), armangle.fk(arm, q), 1e-9)
+
+
+def test_nearest_lower_bound_of_an_offset_elbow_is_on_the_circle():
+    """Joint 4's DH arc crosses pi (offset pi/2): the elbow term of a GC's lower bound is the
+    circular distance, else the right GC4 is pruned (3.9 rad returned instead of 0.129)."""
+    base = presets.iiwa14()
+    arm = SRSArm("offset elbow", base.d_bs, base.d_se, base.d_ew, base.d_wt, base.lower, base.upper,
+                 joint_sign=np.ones(7), joint_offset=np.array([0, 0, 0, np.pi / 2, 0, 0, 0]))
+    q = np.array([0.7314723122109833, -0.867883642557827, -2.4515261485089455, 1.675395873180798,
+                  1.6730847195018181, 1.5560518671646855, 0.5862607970800362])
+    seed = np.array([0.6962855504206337, -0.9311547161101297, -2.482689871635813, 1.6774621721481602,
+                     1.5568331807698765, 1.5451122839680582, 0.5239652497173829])
+    _check_nearest(arm, q, seed)

@@ -106,9 +106,15 @@ def _nearest_split(target, a0, aw, c0, cw):
 @jit
 def _rep(x, start, width, near):
     """The representative of angle x in the arc [start, start + width] (wider than 2 pi:
-    the one nearest ``near``)."""
+    of those in it, the one nearest ``near``)."""
     if width >= _TWO_PI:
-        return near + _wrap(x - near)
+        # Into the arc, then the in-arc one of r - 2 pi, r, r + 2 pi nearest ``near``.
+        r = start + wrap_mod(x - start, _TWO_PI)
+        best = r
+        for alt in (r + _TWO_PI, r - _TWO_PI):
+            if start <= alt <= start + width and abs(alt - near) < abs(best - near):
+                best = alt
+        return best
     d = wrap_mod(x - start, _TWO_PI)
     return start + (d if d <= width + SPLIT_TOL else d - _TWO_PI)
 
@@ -223,11 +229,8 @@ def to_joints(theta, ja, q):
             shifted = lo + wrap_mod(v - lo, _TWO_PI)
             below = shifted - _TWO_PI
             v = below if shifted > hi and (lo - below) < (shifted - hi) else shifted
-        # Within LIMIT_TOL of a limit (round-off of a limit's root) is on the limit: the joints
-        # returned as within limits are, to the last bit; the pose moves by at most LIMIT_TOL rad.
-        inside = lo - LIMIT_TOL <= v <= hi + LIMIT_TOL
-        q[j] = min(max(v, lo), hi) if inside else v
-        ok = ok and inside
+        q[j] = v
+        ok = ok and lo - LIMIT_TOL <= v <= hi + LIMIT_TOL
     return ok
 
 

@@ -38,6 +38,7 @@ REFINE_STEPS = 40
 REFINE_SHARE = 1e-6
 
 _TWO_PI = 2.0 * math.pi
+_ULP4 = 4.0 * 2.220446049250313e-16
 #: Candidates kept per GC for the brackets of the refinement (16 roots, 4 singular points, the grid and the
 #: interval ends: at most 16 + GRID + 3 per interval, MAX_INTERVALS = 29 intervals).
 _MAX_CAND = 20 + GRID + 3 * 29
@@ -97,12 +98,15 @@ def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, f_l
         fw = fv = fx
     # A bracket between two close candidates (near a singular point the joints swing
     # within ~|sin theta_2| rad of arm angle) is resolved to a share of itself.
-    xtol = min(REFINE_XTOL, REFINE_SHARE * (hi - lo))
+    share = REFINE_SHARE * (hi - lo)
+    xtol = min(REFINE_XTOL, share)
     d = 0.0
     e = b - a if w != x else 0.0  # a parabola may step at once
     for _ in range(REFINE_STEPS):
         m = 0.5 * (a + b)
-        tol1 = xtol + REFINE_RTOL * abs(x)
+        # The relative term (float resolution, 1.5e-8 |psi|) would stop a narrow bracket at
+        # once near |psi| = pi: it too is at most the bracket's share, above 4 ulp of x.
+        tol1 = max(min(xtol + REFINE_RTOL * abs(x), share), _ULP4 * abs(x))
         tol2 = 2.0 * tol1
         if abs(x - m) <= tol2 - 0.5 * (b - a):
             break
@@ -208,7 +212,8 @@ def _lower_bound(gc, theta4, coef, seed_dh, wide):
     i4 = 0 if _GC_SIGNS[gc, 1] > 0 else 1
     lb = 0.0
     if not wide[3]:
-        d = theta4[i4] - seed_dh[3]
+        # On the circle: joint 4's arc of DH angle may cross +-pi (a joint offset).
+        d = _arc_distance(theta4[i4], seed_dh[3], seed_dh[3])
         lb += d * d
     for j, row, g in ((1, 1, _GC_SIGNS[gc, 0]), (5, 4, _GC_SIGNS[gc, 2])):
         f = coef[i4, row, 0]
