@@ -17,7 +17,7 @@ from .ik import OFFSET_AT, PACK_SIZE, joints_at, to_joints, unpack_args
 from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
-from .singular import singular_one, split_coefficients_one
+from .singular import SNAP_TOL, singular_one, split_coefficients_one
 from .sweep import TANGENT_TOL, feasible_arrays, sweep_gc4
 
 __all__ = ["GRID", "REFINE_RTOL", "REFINE_SHARE", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed",
@@ -146,6 +146,16 @@ def _refine(coef, split, sing, deg, theta4, g2, g6, ja, seed, sdh, wide, lo, f_l
             elif fu <= fv or v == x or v == w:
                 v, fv = u, fu
     return x, fx
+
+
+@jit
+def _isolated(sn, psi):
+    """Whether IK at psi takes a singular point's split (within SNAP_TOL of one of ``sn``)."""
+    for tp in range(4):
+        d = abs(psi - sn[tp])  # NaN where none: no match
+        if min(d, _TWO_PI - d) <= SNAP_TOL:
+            return True
+    return False
 
 
 @jit
@@ -294,6 +304,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             b1, f1, b2, f2 = 0.0, math.inf, 0.0, math.inf
             i1, i2 = -1, -1
             nc = 0
+            bs, fs = 0.0, math.inf  # the best isolated value: at a singular point (below)
             for j in range(8):
                 # 6 and 7: near a singular point of the shoulder (wrist), where theta_1 and
                 # theta_3 swing through pi within a narrow window of arm angles at a nearly
@@ -319,13 +330,18 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                         if intervals[m, 0] <= psi <= intervals[m, 1]:
                             f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
                                           seed, sdh, wide, theta, q)
+                            if _isolated(sn, psi):  # the singular point's value (below)
+                                bs, fs = (psi, f) if f < fs else (bs, fs)
+                                f = math.inf
                             cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
                             nc += 1
                             b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
                             break
             # The algorithmic singular points: there IK splits the joint sum nearest the seed,
             # a value that the arm angles around them (where the split swings by pi within
-            # ~|sin theta_2| rad) need not come near.
+            # ~|sin theta_2| rad) need not come near. That value is isolated, not the limit of
+            # its neighbours', so it is kept apart (bs, fs): no refinement starts from it, and
+            # as a bracket end it carries no distance.
             for tp in range(4):
                 psi = sn[tp]
                 if math.isnan(psi):
@@ -334,9 +350,10 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                     if intervals[m, 0] <= psi <= intervals[m, 1]:
                         f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
                                       seed, sdh, wide, theta, q)
-                        cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
+                        cand[nc], cand_m[nc], cand_f[nc] = psi, m, math.inf
                         nc += 1
-                        b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
+                        if f < fs:
+                            bs, fs = psi, f
                         break
             for m in range(k):
                 lo, hi = intervals[m, 0], intervals[m, 1]
@@ -359,6 +376,10 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                                                        g2, g6, ja, seed, sdh, wide, grid_psi[t],
                                                        grid_psi[inner], grid_f[inner], theta, q)
                 for t in range(n_pts):
+                    if _isolated(sn, grid_psi[t]):
+                        if grid_f[t] < fs:
+                            bs, fs = grid_psi[t], grid_f[t]
+                        grid_f[t] = math.inf
                     if nc < _MAX_CAND:
                         cand[nc], cand_m[nc], cand_f[nc] = grid_psi[t], m, grid_f[t]
                         nc += 1
@@ -393,6 +414,11 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                     q_out[i, :] = q
                     gc_out[i], psi_out[i], d2_out[i] = gc, psi0, f0
                     best = min(best, f0)
+            if fs <= max_d2 and fs < d2_out[i]:
+                _distance(cf, sp, sn, dg, t4, g2, g6, bs, ja, seed, sdh, wide, theta, q)
+                q_out[i, :] = q
+                gc_out[i], psi_out[i], d2_out[i] = gc, bs, fs
+                best = min(best, fs)
 
 
 @jit
