@@ -129,7 +129,11 @@ def _done(path):
 
 def test_a_killed_run_resumes_without_recomputing(serial, tmp_path):
     path = tmp_path / "k.zarr"
-    code = ("import armangle.maps as m, armangle.presets as p; "
+    # Each block is followed by 0.2 s of sleep, so that the poll below (every 0.05 s) sees
+    # 3 finished blocks and kills the run well before its 14th: with cached kernels the
+    # whole small map otherwise takes less than a poll or two, and the kill came too late.
+    code = ("import time, armangle.maps as m, armangle.presets as p; run = m.run_block; "
+            "m.run_block = lambda *a: (run(*a), time.sleep(0.2))[0]; "
             f"m.capability_map(p.iiwa14(), {str(path)!r}, scheduler='serial', "
             f"resolution={SMALL['resolution']}, n_orientations={SMALL['n_orientations']}, "
             f"block={SMALL['block']})")
