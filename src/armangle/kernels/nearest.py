@@ -258,6 +258,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
     lbs = np.empty(8)
     cand, cand_m, cand_f = np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64), np.empty(_MAX_CAND)
     grid_psi, grid_f = np.empty(_MAX_GRID), np.empty(_MAX_GRID)
+    points = np.empty(20)  # a GC's closed-form candidates: 16 roots, 4 singular points
     for j in range(7):
         wide[j] = ja.upper[j] - ja.lower[j] > _TWO_PI
     for i in range(first, stop):
@@ -305,6 +306,7 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             i1, i2 = -1, -1
             nc = 0
             bs, fs = 0.0, math.inf  # the best isolated value: at a singular point (below)
+            n_pt = 0
             for j in range(8):
                 # 6 and 7: near a singular point of the shoulder (wrist), where theta_1 and
                 # theta_3 swing through pi within a narrow window of arm angles at a nearly
@@ -323,37 +325,29 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                     r1, r2 = trig_roots(sg * (row[0, 0] * cs - row[1, 0] * ss),
                                         sg * (row[0, 1] * cs - row[1, 1] * ss),
                                         -sg * (row[0, 2] * cs - row[1, 2] * ss), TANGENT_TOL)
-                for psi in (r1, r2):
-                    if math.isnan(psi):
-                        continue
-                    for m in range(k):
-                        if intervals[m, 0] <= psi <= intervals[m, 1]:
-                            f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
-                                          seed, sdh, wide, theta, q)
-                            if _isolated(sn, psi):  # the singular point's value (below)
-                                bs, fs = (psi, f) if f < fs else (bs, fs)
-                                f = math.inf
-                            cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
-                            nc += 1
-                            b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
-                            break
+                points[n_pt], points[n_pt + 1] = r1, r2
+                n_pt += 2
             # The algorithmic singular points: there IK splits the joint sum nearest the seed,
             # a value that the arm angles around them (where the split swings by pi within
             # ~|sin theta_2| rad) need not come near. That value is isolated, not the limit of
             # its neighbours', so it is kept apart (bs, fs): no refinement starts from it, and
             # as a bracket end it carries no distance.
             for tp in range(4):
-                psi = sn[tp]
+                points[n_pt] = sn[tp]
+                n_pt += 1
+            for c in range(n_pt):
+                psi = points[c]
                 if math.isnan(psi):
                     continue
                 for m in range(k):
                     if intervals[m, 0] <= psi <= intervals[m, 1]:
-                        f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja,
-                                      seed, sdh, wide, theta, q)
-                        cand[nc], cand_m[nc], cand_f[nc] = psi, m, math.inf
+                        f = _distance(cf, sp, sn, dg, t4, g2, g6, psi, ja, seed, sdh, wide, theta, q)
+                        if _isolated(sn, psi):
+                            bs, fs = (psi, f) if f < fs else (bs, fs)
+                            f = math.inf
+                        cand[nc], cand_m[nc], cand_f[nc] = psi, m, f
                         nc += 1
-                        if f < fs:
-                            bs, fs = psi, f
+                        b1, f1, i1, b2, f2, i2 = _keep_two(psi, f, m, b1, f1, i1, b2, f2, i2)
                         break
             for m in range(k):
                 lo, hi = intervals[m, 0], intervals[m, 1]
