@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from ..configurations import GC_SIGNS
+from ..exceptions import IKStatus
 from .bounds import merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
 from .plane import coefficients_range, jit, plane_range, plane_work
@@ -41,6 +42,7 @@ INT_FIXED = 46
 #: Entries after those: the mid-range shoulder and wrist rotations (3, 3) each.
 MID_PACK_SIZE = 18
 _GC_SIGNS = GC_SIGNS.copy()
+_OK = int(IKStatus.OK)
 _TWO_PI = 2.0 * math.pi
 
 
@@ -59,6 +61,37 @@ def unpack_limits(p):
     return LimitArgs(p[0:6], p[6:12], p[12:24].reshape((6, 2)), p[24:36].reshape((6, 2)), p[36] != 0.0,
                      p[37], p[38], p[39:45], p[45:51], p[51], p[52:56].reshape((2, 2)),
                      p[56:60].reshape((2, 2)))
+
+
+@jit
+def _pose_work(pack):
+    """What :func:`_plane_pose` and :func:`_sweep_plane` read and write besides the pose:
+    the plane and limit arguments unpacked from ``pack`` and the work arrays, built once
+    per call of a batch kernel (a view or an allocation per pose costs atomic reference
+    counts and a malloc): (args, lim, work, x_sw, theta4, coef, split, sing, deg, ok)."""
+    return (unpack_plane(pack), unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE]),
+            plane_work(), np.empty(3), np.empty(2), np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3)),
+            np.empty((2, 4)), np.empty((2, 2), dtype=np.int8), np.empty((2, 2, 6, 9), dtype=np.bool_))
+
+
+@jit
+def _plane_pose(pose, args, work, x_sw, theta4, shoulder, wrist, g_lo, g_hi):
+    """The arm plane of one pose (4, 4) for GC4 g_lo..g_hi-1; returns its status."""
+    st, _ = plane_range(pose, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
+    return st
+
+
+@jit
+def _sweep_plane(st, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, out, g_lo, g_hi):
+    """The sweep of the plane of a pose of status st (theta4, shoulder, wrist from
+    :func:`_plane_pose`) into row 0 of ``out`` for GC4 g_lo..g_hi-1."""
+    sing[:, :] = math.nan
+    deg[:, :] = 0
+    coefficients_range(shoulder, wrist, coef, g_lo, g_hi)
+    split_coefficients_range(shoulder, wrist, split, g_lo, g_hi)
+    singular_range(coef, split, sing, deg, g_lo, g_hi)
+    sweep_gc4(coef, split, sing, deg, theta4, st, lim, out, 0, ok, g_lo, g_hi)
+    clear_gcs(out, 0, g_lo, g_hi)
 
 
 @jit
@@ -197,13 +230,16 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
     the feasible pack followed by the MID_PACK_SIZE mid-range rotations. GCs not asked
     for are NaN."""
     mid, out, shoulder, wrist, iv, binding = _avoid_work(pack)
+    args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = _pose_work(pack)
     for i in range(pose.shape[0]):
         gc = gcs[i]
         g_lo, g_hi = 0, 2
         if gc >= 0:
             g_lo = 0 if _GC_SIGNS[gc, 1] > 0 else 1
             g_hi = g_lo + 1
-        status[i] = _sweep_pose(pose[i], pack, g_lo, g_hi, out, shoulder, wrist)
+        st = _plane_pose(pose[i], args, work, x_sw, theta4, shoulder, wrist, g_lo, g_hi)
+        _sweep_plane(st, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, out, g_lo, g_hi)
+        status[i] = st
         for g in range(8):
             psi_star[i, g] = psi_feasible[i, g] = math.nan
             g4 = 0 if _GC_SIGNS[g, 1] > 0 else 1
@@ -235,8 +271,15 @@ def capability_range(pose, pack, count, measure, largest, value):
     pose under the pack's limits (the :func:`avoiding_range` pack). Poses IK cannot take
     have empty sets."""
     mid, out, shoulder, wrist, iv, binding = _avoid_work(pack)
+    args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = _pose_work(pack)
     for i in range(pose.shape[0]):
-        _sweep_pose(pose[i], pack, 0, 2, out, shoulder, wrist)
+        # A pose IK cannot take has empty sets, what its sweep would find at 30-40% of the
+        # cost of a pose: its sweep is skipped (in a capability map a third of the poses).
+        if _plane_pose(pose[i], args, work, x_sw, theta4, shoulder, wrist, 0, 2) != _OK:
+            for g in range(8):
+                count[i, g], measure[i, g], largest[i, g], value[i, g] = 0, 0.0, 0.0, math.nan
+            continue
+        _sweep_plane(_OK, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, out, 0, 2)
         for g in range(8):
             k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
             count[i, g] = k

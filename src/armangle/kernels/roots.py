@@ -58,18 +58,18 @@ def sort8(r):
 
 
 @jit
-def joint_roots(ea, eb, ec, tangent_tol, skip, rj, e, scale, r=-1.0, phi=0.0):
-    """Both roots of ea sin + eb cos + ec = 0 into rj[2e], rj[2e + 1] (pi where none or ``skip``,
-    which computes nothing); ``scale`` as in :func:`trig_roots`; ``r`` and ``phi``: hypot(ea, eb)
-    and atan2(ea, eb) where the caller has them (r negative: computed here)."""
+def joint_roots(ea, eb, ec, tangent_tol, skip, scale, r=-1.0, phi=0.0):
+    """Both roots of ea sin + eb cos + ec = 0 (pi where none or ``skip``, which computes
+    nothing); ``scale`` as in :func:`trig_roots`; ``r`` and ``phi``: hypot(ea, eb) and
+    atan2(ea, eb) where the caller has them (r negative: computed here). Returned, not
+    written into the caller's array: an array argument costs the caller two atomic
+    reference counts per call."""
     if skip:
-        rj[2 * e] = rj[2 * e + 1] = math.pi
-        return
+        return math.pi, math.pi
     if r < 0.0:
         r, phi = math.hypot(ea, eb), math.atan2(ea, eb)
     r1, r2 = polar_roots(r, phi, -ec, tangent_tol, scale)
-    rj[2 * e] = math.pi if math.isnan(r1) else r1
-    rj[2 * e + 1] = math.pi if math.isnan(r2) else r2
+    return (math.pi if math.isnan(r1) else r1), (math.pi if math.isnan(r2) else r2)
 
 
 @jit

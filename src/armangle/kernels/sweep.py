@@ -219,15 +219,16 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                 # round-off, not the amplitude's, decides whether a tangent root is still a
                 # root (the amplitude is small where the elbow is nearly stretched).
                 if cos_type[j]:
-                    joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, rj, e, abs(c_n) + abs(cl), r_n, phi_n)
+                    r1, r2 = joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, abs(c_n) + abs(cl), r_n, phi_n)
                 else:
-                    joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
-                                tangent_tol, full, rj, e, 0.0)
+                    r1, r2 = joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
+                                         tangent_tol, full, 0.0)
+                rj[2 * e], rj[2 * e + 1] = r1, r2
             if cos_type[j]:  # the singularity margin: |theta| = margin or pi - margin
                 skip = not (margin > 0.0) or constant
                 cm = cos_margins[j]
-                joint_roots(a_n, b_n, c_n - cm, tangent_tol, skip, rj, 2, abs(c_n) + cm, r_n, phi_n)
-                joint_roots(a_n, b_n, c_n + cm, tangent_tol, skip, rj, 3, abs(c_n) + cm, r_n, phi_n)
+                rj[4], rj[5] = joint_roots(a_n, b_n, c_n - cm, tangent_tol, skip, abs(c_n) + cm, r_n, phi_n)
+                rj[6], rj[7] = joint_roots(a_n, b_n, c_n + cm, tangent_tol, skip, abs(c_n) + cm, r_n, phi_n)
             else:  # the side's singular points, and the roots that belong to them
                 for tp in range(2):
                     p = sing[g, 2 * side + tp]
