@@ -22,7 +22,7 @@ import json
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -84,16 +84,50 @@ def _positions(axes: Sequence[NDArray[np.float64]], lo: int, hi: int) -> NDArray
     return np.stack([axes[0][ix], axes[1][iy], axes[2][iz]], axis=1)
 
 
-def run_block(robot: SRSArm | SpaceRobot, path: str, b: int) -> int:
-    """Compute block b of the map at ``path`` and write it, then its done flag (a worker's task)."""
+class _Store(NamedTuple):
+    """A store opened by :func:`run_block`: its spec, axes, orientations and arrays."""
+
+    spec: dict[str, Any]
+    axes: tuple[NDArray[np.float64], ...]
+    rotations: NDArray[np.float64]
+    arrays: dict[str, Any]
+
+
+#: Stores opened in this process by (path, spec digest): opening a store and its ten arrays
+#: costs about 12 ms, a twentieth of a block. A store removed and created again with the
+#: same digest has the same arrays, so its handles stay valid.
+_OPENED: dict[tuple[str, str], _Store] = {}
+
+
+def _open_store(path: str, digest: str | None) -> _Store:
     import zarr
 
+    if digest is not None and (path, digest) in _OPENED:
+        return _OPENED[(path, digest)]
     g = zarr.open_group(path, mode="r+")
     spec = json.loads(g.attrs["spec"])
+    if digest is not None and g.attrs.get("digest") != digest:
+        raise ArmAngleError(f"{path} holds a different map than the one this task belongs to")
     axes = tuple(np.asarray(g[name][:]) for name in ("x", "y", "z"))
+    fields, reduced = KINDS[spec["kind"]]
+    store = _Store(spec, axes, orientations(spec["orientations"]),
+                   {name: g[name] for name in (*fields, *reduced, "done")})
+    if digest is not None:
+        if len(_OPENED) >= 8:
+            _OPENED.clear()
+        _OPENED[(path, digest)] = store
+    return store
+
+
+def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None = None) -> int:
+    """Compute block b of the map at ``path`` and write it, then its done flag (a worker's
+    task). With the store's spec ``digest``, the opened store is kept for the next block
+    of the same map in this process."""
+    store = _open_store(path, digest)
+    spec, axes, rot = store.spec, store.axes, store.rotations
     n_pos = int(np.prod([a.size for a in axes]))
     lo, hi = b * spec["block"], min((b + 1) * spec["block"], n_pos)
-    positions, rot = _positions(axes, lo, hi), orientations(spec["orientations"])
+    positions = _positions(axes, lo, hi)
     if spec["kind"] == "disturbance":
         assert isinstance(robot, SpaceRobot)
         values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"])
@@ -101,8 +135,8 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int) -> int:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
                               float(spec.get("margin", 0.0)))
     for name, v in values.items():
-        g[name][lo:hi] = v
-    g["done"][b] = True
+        store.arrays[name][lo:hi] = v
+    store.arrays["done"][b] = True
     return b
 
 
@@ -255,13 +289,14 @@ def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, object], axes: 
     n_pos = int(np.prod([a.size for a in axes]))
     n_blocks = -(-n_pos // block)
     todo = _pending(path, spec, axes, n_blocks)
+    digest = _spec_digest(spec)
     if scheduler == "serial":
-        done = [run_block(robot, str(path), i) for i in todo]
+        done = [run_block(robot, str(path), i, digest) for i in todo]
     else:
         client, close = _client(scheduler, workers, dashboard)
         try:
             futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
-                                 todo, retries=retries, pure=False)
+                                 todo, [digest] * len(todo), retries=retries, pure=False)
             if progress:
                 from distributed import progress as show
 

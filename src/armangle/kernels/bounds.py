@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..configurations import GC_SIGNS, PSI_JOINTS
-from .plane import jit
+from .plane import inline_jit, jit
 
 __all__ = ["GAP_TOL", "feasible_intervals", "lowest_bit", "merge_gaps", "row_intervals"]
 
@@ -28,7 +28,7 @@ def lowest_bit(low):
     return int(math.log2(float(low)))
 
 
-@jit
+@inline_jit
 def row_intervals(out, i, gc, intervals, binding):
     """The intervals of pose i and GC index gc of :class:`FeasibleArrays` into
     ``intervals`` (K, 2) [rad] and ``binding`` (K, 2), in order; returns how many (the
@@ -73,7 +73,7 @@ def row_intervals(out, i, gc, intervals, binding):
     return k
 
 
-@jit
+@inline_jit
 def merge_gaps(intervals, binding, k):
     """Join, in place, consecutive intervals of one row (K, 2) whose gap is at most
     GAP_TOL (the later one's upper end and binding are kept); returns the new count and

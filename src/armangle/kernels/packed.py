@@ -13,7 +13,7 @@ from ..configurations import GC_SIGNS
 from ..exceptions import IKStatus
 from .bounds import merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
-from .plane import coefficients_range, jit, plane_range, plane_work
+from .plane import coefficients_range, inline_jit, jit, plane_range, plane_work
 from .singular import singular_range, split_coefficients_range
 from .sweep import LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
 
@@ -74,7 +74,7 @@ def _pose_work(pack):
             np.empty((2, 4)), np.empty((2, 2), dtype=np.int8), np.empty((2, 2, 6, 9), dtype=np.bool_))
 
 
-@jit
+@inline_jit
 def _plane_pose(pose, args, work, x_sw, theta4, shoulder, wrist, g_lo, g_hi):
     """The arm plane of one pose (4, 4) for GC4 g_lo..g_hi-1; returns its status."""
     st, _ = plane_range(pose, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
@@ -160,7 +160,7 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     return f, n
 
 
-@jit
+@inline_jit
 def avoidance_coefficients(shoulder, wrist, mid, g):
     """(a, b, c) of the mean trace objective of GC4 index g (see
     :mod:`armangle.limit_avoidance`) from the shoulder and wrist matrices (2, 3, 3, 3) and
@@ -179,7 +179,7 @@ def avoidance_coefficients(shoulder, wrist, mid, g):
     return out
 
 
-@jit
+@inline_jit
 def nearest_member(iv, k, psi):
     """The member of the first k sorted intervals (K, 2) [rad] nearest to psi in
     (-pi, pi] along the circle (-pi and pi identified; the first of equally near ends),
@@ -214,7 +214,7 @@ def _avoid_work(pack):
             np.empty((MAX_INTERVALS, 2)), np.empty((MAX_INTERVALS, 2), dtype=np.int64))
 
 
-@jit
+@inline_jit
 def _psi_star(shoulder, wrist, mid, g4):
     """(a, b, c) of GC4 index g4 and its maximizer psi* = atan2(a, b) in (-pi, pi] [rad]."""
     abc = avoidance_coefficients(shoulder, wrist, mid, g4)

@@ -79,6 +79,10 @@ _SGN = np.array([[-1.0, -1.0], [-1.0, 0.0], [1.0, -1.0], [1.0, 1.0], [1.0, 0.0],
 #: error_model="numpy": a float division by zero gives inf/NaN instead of raising (none
 #: is expected; the kernels guard their divisions), and the zero checks are not compiled in.
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+#: For small kernels called per pose and GC with arrays (or named tuples of them): inlined
+#: into their callers at numba's level, where a call would take an atomic reference count
+#: (two) per array argument.
+inline_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
 @jit

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from .plane import jit
+from .plane import inline_jit, jit
 from .singular import RUN_TOL
 
 __all__ = ["joint_roots", "merge_order", "polar_roots", "sort8", "touching", "trig_roots"]
@@ -45,7 +45,7 @@ def polar_roots(r, phi, k, tangent_tol, scale=0.0):
     return r1, r2
 
 
-@jit
+@inline_jit
 def sort8(r):
     """Sort the 8 values of r in place (insertion sort: most are pi padding, in order)."""
     for k in range(1, 8):
@@ -57,7 +57,7 @@ def sort8(r):
         r[m + 1] = v
 
 
-@jit
+@inline_jit
 def joint_roots(ea, eb, ec, tangent_tol, skip, scale, r=-1.0, phi=0.0):
     """Both roots of ea sin + eb cos + ec = 0 (pi where none or ``skip``, which computes
     nothing); ``scale`` as in :func:`trig_roots`; ``r`` and ``phi``: hypot(ea, eb) and
@@ -72,7 +72,7 @@ def joint_roots(ea, eb, ec, tangent_tol, skip, scale, r=-1.0, phi=0.0):
     return (math.pi if math.isnan(r1) else r1), (math.pi if math.isnan(r2) else r2)
 
 
-@jit
+@inline_jit
 def touching(ok_g, roots_g, j, k):
     """Joint j is out of its limits on both sides of its run of boundaries (at most RUN_TOL
     apart) through k and k + 1, for one sign of its GC entry: it touches a limit there.
