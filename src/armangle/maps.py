@@ -183,14 +183,30 @@ def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.floa
     return [int(b) for b in np.flatnonzero(~np.asarray(g["done"][:]))]
 
 
+def _preload_forkserver() -> None:
+    """Make the forkserver of dask's worker processes import distributed and this module
+    (replacing dask's own list, which it sets on its first use; the server starts with
+    the first worker)."""
+    from distributed.utils import get_mp_context
+
+    ctx = get_mp_context()
+    if hasattr(ctx, "set_forkserver_preload"):
+        ctx.set_forkserver_preload(["distributed", __name__])
+
+
 def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tuple[object, Callable[[], None]]:
     """A dask client: an embedded LocalCluster on 127.0.0.1 (scheduler None) or an existing one."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, host="127.0.0.1",
-                               dashboard_address="127.0.0.1:0" if dashboard else None, silence_logs=40)
+        # Workers forked from a server that has imported this module start without the 0.4 s
+        # import and exit in 0.1 s instead of 0.9 s (measured with spawn, dask's default).
+        with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+            _preload_forkserver()
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, host="127.0.0.1",
+                                   dashboard_address="127.0.0.1:0" if dashboard else None, silence_logs=40)
         client = Client(cluster)
 
         def close() -> None:

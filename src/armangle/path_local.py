@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from .band import FeasibleBand
 from .configurations import gc_index
@@ -44,6 +43,8 @@ def _polish(arm: SRSArm, band: FeasibleBand, k: int, g: int, psi0: float, width:
                 and (q_next is None or bool((np.abs(q - q_next) <= step).all()))
                 and bool(((q >= limits.lower) & (q <= limits.upper)).all()))
         return q, float(local_cost(cost, q_prev, q[None], q_next)[0]) if good else np.inf
+
+    from scipy.optimize import minimize_scalar  # here: importing scipy.optimize costs 0.3 s
 
     res = minimize_scalar(lambda p: min(at(p)[1], _PENALTY), bounds=(psi0 - width, psi0 + width),
                           method="bounded", options={"xatol": 1e-10})

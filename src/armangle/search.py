@@ -27,7 +27,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from .configurations import GC, gc_index
 from .exceptions import InvalidArgumentError
@@ -419,6 +418,8 @@ def grid_minimize(cost: Callable[[NDArray[np.float64]], NDArray[np.float64]], ad
     best, best_f = float(grid[i]), float(values[i])
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     if hi > lo:
+        from scipy.optimize import minimize_scalar  # here: importing scipy.optimize costs 0.3 s
+
         res = minimize_scalar(lambda p: float(cost(np.array([p]))[0]), bounds=(lo, hi), method="bounded",
                               options={"xatol": xtol})
         if res.fun < best_f and admissible.contains(res.x, tol=0.0):
