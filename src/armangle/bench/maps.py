@@ -1,9 +1,9 @@
 """Capability-map throughput on this machine: (position, orientation) evaluations per second
 serial (in process), on an embedded LocalCluster of 1 and of 2 worker processes (scaling
 efficiency), and the 0.05 m iiwa14 map with 64 orientations end to end (cluster start, every
-block, zarr writes). Then an extrapolation, stated as one, to the reuleaux-sized job (0.025 m,
-64 orientations) on this machine and on 20 cores, assuming the per-core rate measured here and
-linear scaling. Writes <out>/maps.{json,md}.
+block, zarr writes). With ``--reuleaux`` the reuleaux-sized job (0.025 m, 64 orientations) runs
+once for real on 2 workers; its time on 20 cores stays an extrapolation, stated as one, from the
+per-core rate measured here and linear scaling. Writes <out>/maps.{json,md}.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     parser.add_argument("--orientations", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=3, help="runs per row (median)")
     parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    parser.add_argument("--reuleaux", action="store_true",
+                        help="also run the 0.025 m map once on 2 workers (about 1.5 min, 0.3 GB of store)")
     args = parser.parse_args(argv)
     arm = presets.iiwa14()
     maps.capability_map(arm, Path(tempfile.mkdtemp()) / "warm.zarr", resolution=0.4, n_orientations=4,
@@ -68,12 +70,19 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
           "| run | pairs | time (median) | pairs per second |\n|---|---|---|---|\n")
     for name, r in rows.items():
         md += f"| {name} | {r['evaluations']:,} | {r['seconds']:.1f} s | {r['rate']:,.0f} |\n"
-    md += (f"\nScaling 1 -> 2 workers: {eff:.0%} efficiency. Extrapolation (not measured): the "
-           f"reuleaux-sized job (0.025 m, 64 orientations: {big:,} pairs over the reach cube) would take "
-           f"{here / 60:.1f} min on this machine's 2 cores and {on_20 / 60:.1f} min on 20 such cores at "
-           f"the per-core rate measured here ({per_core:,.0f} pairs/s) with linear scaling.\n")
+    md += (f"\nScaling 1 -> 2 workers: {eff:.0%} efficiency.")
+    measured = _timed(arm, 0.025, 64, None, 2, 1) if args.reuleaux else None
+    if measured is not None:
+        md += (f" The reuleaux-sized job (0.025 m, 64 orientations: {measured['evaluations']:,} pairs "
+               f"over the reach cube), measured once on 2 workers: {measured['seconds'] / 60:.1f} min, "
+               f"{measured['rate']:,.0f} pairs/s end to end.")
+    else:
+        md += (f" Not measured in this run: the reuleaux-sized job (0.025 m, 64 orientations: {big:,} pairs) "
+               f"would take {here / 60:.1f} min on this machine's 2 cores at the 2-worker rate.")
+    md += (f" Extrapolation (not measured): {on_20 / 60:.1f} min on 20 such cores at the per-core rate "
+           f"measured here ({per_core:,.0f} pairs/s) with linear scaling.\n")
     write("maps", {"rows": rows, "efficiency": eff, "reuleaux_pairs": big, "extrapolated_here_s": here,
-                   "extrapolated_20_cores_s": on_20}, md, args.out)
+                   "reuleaux_measured": measured, "extrapolated_20_cores_s": on_20}, md, args.out)
     print(md)
     return 0
 
