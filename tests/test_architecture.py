@@ -182,3 +182,28 @@ def test_kernel_caches_are_dropped_together_when_any_kernel_source_changes(tmp_p
     (tmp_path / "a.py").write_text("x = 3\n")  # one module changes: b's cache goes too
     assert drop_stale_caches(tmp_path)
     assert not any(f.exists() for f in fresh)
+
+
+def test_a_borrowed_view_is_the_same_buffer_without_an_owner():
+    """kernels.plane.borrowed: a view of the same memory (writes go through, shape and
+    strides kept, also of a non-contiguous slice), whose use leaves the source's reference
+    count as it was; the nearest-IK kernel passes such views to its distance evaluations."""
+    import sys
+
+    import numba
+    import numpy as np
+
+    from armangle.kernels.plane import borrowed
+
+    @numba.njit
+    def write_through(a):
+        b = borrowed(a)
+        b[0, 1] = -7.0
+        return b.shape[0], b.shape[1], b.strides[0], b.strides[1], b[1, 0]
+
+    a = np.arange(12.0).reshape(3, 4)
+    view = a[::2, 1:]  # (2, 3), not contiguous
+    before = sys.getrefcount(a)
+    assert write_through(view) == (2, 3, 64, 8, view[1, 0])
+    assert a[0, 2] == -7.0
+    assert sys.getrefcount(a) == before

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..configurations import GC_SIGNS
-from .plane import PlaneArgs, coefficients_range, jit, plane_range, plane_work, wrap_mod
+from .plane import PlaneArgs, coefficients_range, inline_jit, jit, plane_range, plane_work, wrap_mod
 from .plane import fk as fk_kernel
 from .singular import SINGULAR_TOL, SNAP_TOL, singular_range, split_coefficients_range
 
@@ -119,7 +119,7 @@ def _rep(x, start, width, near):
     return start + (d if d <= width + SPLIT_TOL else d - _TWO_PI)
 
 
-@jit
+@inline_jit
 def _seeded_split(total, kind, sa, sb, a0, aw, b0, bw, c0):
     """The split (theta_a, with theta_b = total - theta_a for kind 1, theta_a - total for
     kind 2) within both joints' arcs nearest the seed (sa, sb) in joint space: the joints
@@ -156,7 +156,7 @@ def _lin_at(a, j, r, s, co):
     return a[j, r, 0] * s + a[j, r, 1] * co + a[j, r, 2]
 
 
-@jit
+@inline_jit
 def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, theta):
     """DH angles (7,) of one GC (signs g2, g6; its GC4's coefficients (6, 2, 3), split
     coefficients (6, 2, 3), singular points (4,), degenerate sides (2,), theta4) at psi."""
@@ -216,7 +216,7 @@ def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, t
     theta[3] = theta4
 
 
-@jit
+@inline_jit
 def to_joints(theta, ja, q):
     """Joint coordinates of DH angles (7,) into q; returns whether all are within limits."""
     ok = True

@@ -13,9 +13,9 @@ import numpy as np
 
 from ..configurations import GC_SIGNS
 from .bounds import row_intervals
-from .ik import OFFSET_AT, PACK_SIZE, joints_at, to_joints, unpack_args
+from .ik import OFFSET_AT, PACK_SIZE, JointArgs, joints_at, to_joints, unpack_args
 from .packed import LIMIT_PACK_SIZE, unpack_limits
-from .plane import coefficients_one, jit, plane_one, plane_work
+from .plane import borrowed, coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
 from .singular import SNAP_TOL, singular_one, split_coefficients_one
 from .sweep import TANGENT_TOL, feasible_arrays, sweep_gc4
@@ -61,19 +61,19 @@ def _distance(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, sdh, wide, 
     joints at psi (into q; at a singular point the split nearest the seed), each joint of a
     range wider than 2 pi taken as its representative nearest the seed; inf outside limits."""
     joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, sdh, True, theta)
-    if not to_joints(theta, ja, q):
-        return math.inf
-    d2 = 0.0
-    for j in range(7):
-        if wide[j]:
-            best = q[j]
-            for shift in (-_TWO_PI, _TWO_PI):
-                alt = q[j] + shift
-                if ja.lower[j] <= alt <= ja.upper[j] and abs(alt - seed[j]) < abs(best - seed[j]):
-                    best = alt
-            q[j] = best
-        d = q[j] - seed[j]
-        d2 += d * d
+    d2 = math.inf
+    if to_joints(theta, ja, q):  # one exit: LLVM then prunes the arguments' reference counts
+        d2 = 0.0
+        for j in range(7):
+            if wide[j]:
+                best = q[j]
+                for shift in (-_TWO_PI, _TWO_PI):
+                    alt = q[j] + shift
+                    if ja.lower[j] <= alt <= ja.upper[j] and abs(alt - seed[j]) < abs(best - seed[j]):
+                        best = alt
+                q[j] = best
+            d = q[j] - seed[j]
+            d2 += d * d
     return d2
 
 
@@ -251,18 +251,30 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
     coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
     sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
     ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
-    intervals = np.empty((60, 2))
-    binding = np.empty((60, 2), dtype=np.int64)
-    theta, q = np.empty(7), np.empty(7)
     wide = np.empty(7, dtype=np.bool_)
-    lbs = np.empty(8)
-    cand, cand_m, cand_f = np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64), np.empty(_MAX_CAND)
-    grid_psi, grid_f = np.empty(_MAX_GRID), np.empty(_MAX_GRID)
-    points = np.empty(20)  # a GC's closed-form candidates: 16 roots, 4 singular points
     for j in range(7):
         wide[j] = ja.upper[j] - ja.lower[j] > _TWO_PI
+    wk = (np.empty((60, 2)), np.empty((60, 2), dtype=np.int64), np.empty(7), np.empty(7), wide, np.empty(8),
+          np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64), np.empty(_MAX_CAND), np.empty(_MAX_GRID),
+          np.empty(_MAX_GRID), np.empty(20))
+    _nearest_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, psi_out, d2_out, first, stop,
+                  out, work, x_sw, theta4, shoulder, wrist, coef, split, sing, deg, ok, wk)
+
+
+@jit
+def _nearest_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, psi_out, d2_out, first, stop,
+                  out, work, x_sw, theta4, shoulder, wrist, coef, split, sing, deg, ok, wk):
+    """:func:`nearest_range` with its work arrays allocated (``wk``: intervals, binding, theta,
+    q, wide, lbs, cand, cand_m, cand_f, grid_psi, grid_f, points). Every array here is an
+    argument, alive in the caller for the call, so the ones passed to each distance
+    evaluation (dozens per pose) are :func:`~armangle.kernels.plane.borrowed`: no reference
+    counts (two atomic operations per array and call, 40% of the time before)."""
+    intervals, binding, theta, q, wide, lbs, cand, cand_m, cand_f, grid_psi, grid_f, points = wk
+    theta, q, wide = borrowed(theta), borrowed(q), borrowed(wide)
+    ja = JointArgs(borrowed(ja.sign), borrowed(ja.offset), borrowed(ja.lower), borrowed(ja.upper),
+                   borrowed(ja.start), borrowed(ja.width), ja.identity)
     for i in range(first, stop):
-        seed, sdh = seed_q[i], seed_dh[i]
+        seed, sdh = borrowed(seed_q[i]), borrowed(seed_dh[i])
         gc_out[i], psi_out[i], d2_out[i] = -1, math.nan, math.inf
         q_out[i, :] = math.nan
         st, _ = plane_one(pose[i], args, x_sw, theta4, shoulder, wrist, work)
@@ -293,8 +305,9 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
             if out.count[0, gc] == 0:
                 continue
             g2, g6 = _GC_SIGNS[gc, 0], _GC_SIGNS[gc, 2]
-            # The GC4's arrays as views once per GC (a view per call costs a reference count).
-            cf, sp, sn, dg, t4 = coef[i4], split[i4], sing[i4], deg[i4], theta4[i4]
+            # The GC4's arrays as borrowed views, once per GC.
+            cf, sp, sn, dg = borrowed(coef[i4]), borrowed(split[i4]), borrowed(sing[i4]), borrowed(deg[i4])
+            t4 = theta4[i4]
             k = row_intervals(out, 0, gc, intervals, binding)
             measure = 0.0
             for m in range(k):

@@ -4,10 +4,12 @@ arm-angle parameterization (see :mod:`armangle.kernels`)."""
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, TypeVar
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from ..dh import dh_rotation
@@ -27,6 +29,8 @@ __all__ = [
     "plane_work",
     "pose_check",
     "pose_defects",
+    "borrowed",
+    "inline_jit",
     "wrap_mod",
 ]
 
@@ -83,6 +87,32 @@ jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 #: into their callers at numba's level, where a call would take an atomic reference count
 #: (two) per array argument.
 inline_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
+
+_A = TypeVar("_A")
+
+if TYPE_CHECKING:
+    def borrowed(arr: _A) -> _A:
+        """Typing stub of the compiled intrinsic below: the type of ``arr`` in and out."""
+        return arr
+else:
+    @intrinsic
+    def borrowed(typingctx, arr):
+        """A view of ``arr``'s buffer that takes no reference count (no meminfo, like a
+        ``numba.carray``): passed through the hot inner calls of one kernel call, where every
+        array argument of a call otherwise costs two atomic operations. Valid only while
+        ``arr`` lives in the caller; never returned or stored."""
+        if not isinstance(arr, types.Array):
+            return None
+
+        def codegen(context, builder, sig, args):
+            src = context.make_array(sig.args[0])(context, builder, args[0])
+            view = context.make_array(sig.return_type)(context, builder)
+            context.populate_array(view, data=src.data, shape=src.shape, strides=src.strides,
+                                   itemsize=src.itemsize, meminfo=None)
+            return view._getvalue()
+
+        return arr(arr), codegen
 
 
 @jit

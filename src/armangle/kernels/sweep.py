@@ -219,7 +219,8 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                 # round-off, not the amplitude's, decides whether a tangent root is still a
                 # root (the amplitude is small where the elbow is nearly stretched).
                 if cos_type[j]:
-                    r1, r2 = joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, abs(c_n) + abs(cl), r_n, phi_n)
+                    r1, r2 = joint_roots(a_n, b_n, c_n - cl, tangent_tol, full, abs(c_n) + abs(cl),
+                                         r_n, phi_n)
                 else:
                     r1, r2 = joint_roots(a_n * cl - a_d * sl, b_n * cl - b_d * sl, c_n * cl - c_d * sl,
                                          tangent_tol, full, 0.0)
