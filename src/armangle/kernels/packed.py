@@ -13,9 +13,9 @@ from ..configurations import GC_SIGNS
 from ..exceptions import IKStatus
 from .bounds import merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
-from .plane import coefficients_range, inline_jit, jit, plane_range, plane_work
+from .plane import PlaneArgs, borrowed, coefficients_range, inline_jit, jit, plane_range, plane_work
 from .singular import singular_range, split_coefficients_range
-from .sweep import LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
+from .sweep import FeasibleArrays, LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
 
 __all__ = [
     "LIMIT_PACK_SIZE",
@@ -75,16 +75,45 @@ def _pose_work(pack):
 
 
 @inline_jit
-def _plane_pose(pose, args, work, x_sw, theta4, shoulder, wrist, g_lo, g_hi):
-    """The arm plane of one pose (4, 4) for GC4 g_lo..g_hi-1; returns its status."""
-    st, _ = plane_range(pose, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
+def _borrow_work(pw):
+    """:func:`_pose_work`'s arrays as :func:`~armangle.kernels.plane.borrowed` views (valid
+    while ``pw`` lives in a caller): the per-pose calls then take no reference counts."""
+    args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = pw
+    t07, tmp, rs0, r1, r2, m, ux, uu, m2 = work
+    return (PlaneArgs(borrowed(args.dh0_inv), borrowed(args.tool_inv), args.use_dh0, args.use_tool,
+                      borrowed(args.geom), borrowed(args.cos_alpha), borrowed(args.sin_alpha), args.orth_tol,
+                      args.reach_tol),
+            LimitArgs(borrowed(lim.start), borrowed(lim.width), borrowed(lim.cos_end), borrowed(lim.sin_end),
+                      lim.plain, lim.start4, lim.width4, borrowed(lim.margin), borrowed(lim.cos_margin),
+                      lim.margin4, borrowed(lim.split_start), borrowed(lim.split_width)),
+            (borrowed(t07), borrowed(tmp), borrowed(rs0), borrowed(r1), borrowed(r2), borrowed(m),
+             borrowed(ux), borrowed(uu), borrowed(m2)),
+            borrowed(x_sw), borrowed(theta4), borrowed(coef), borrowed(split), borrowed(sing), borrowed(deg),
+            borrowed(ok))
+
+
+@inline_jit
+def _borrow_out(o):
+    """A :class:`FeasibleArrays` of :func:`~armangle.kernels.plane.borrowed` views."""
+    return FeasibleArrays(borrowed(o.status), borrowed(o.roots), borrowed(o.bits), borrowed(o.singular),
+                          borrowed(o.degenerate), borrowed(o.theta4_ok), borrowed(o.order),
+                          borrowed(o.starts), borrowed(o.ends), borrowed(o.count), borrowed(o.points),
+                          borrowed(o.point_joints))
+
+
+@inline_jit
+def _plane_pose(pose, bw, shoulder, wrist, g_lo, g_hi):
+    """The arm plane of one pose (4, 4) for GC4 g_lo..g_hi-1 (``bw`` from
+    :func:`_borrow_work`); returns its status."""
+    st, _ = plane_range(pose, bw[0], bw[3], bw[4], shoulder, wrist, bw[2], g_lo, g_hi)
     return st
 
 
 @jit
-def _sweep_plane(st, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, out, g_lo, g_hi):
-    """The sweep of the plane of a pose of status st (theta4, shoulder, wrist from
+def _sweep_plane(st, bw, shoulder, wrist, out, g_lo, g_hi):
+    """The sweep of the plane of a pose of status st (``bw``, shoulder, wrist from
     :func:`_plane_pose`) into row 0 of ``out`` for GC4 g_lo..g_hi-1."""
+    _, lim, _, _, theta4, coef, split, sing, deg, ok = bw
     sing[:, :] = math.nan
     deg[:, :] = 0
     coefficients_range(shoulder, wrist, coef, g_lo, g_hi)
@@ -95,21 +124,14 @@ def _sweep_plane(st, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, o
 
 
 @jit
-def _sweep_pose(pose, pack, g_lo, g_hi, out, shoulder, wrist):
-    """Arm plane and sweep of one pose (4, 4) into row 0 of ``out`` for GC4 g_lo..g_hi-1."""
-    args = unpack_plane(pack)
-    lim = unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE])
-    work = plane_work()
-    x_sw, theta4 = np.empty(3), np.empty(2)
-    coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
-    sing, deg = np.full((2, 4), math.nan), np.zeros((2, 2), dtype=np.int8)
-    ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
-    st, _ = plane_range(pose, args, x_sw, theta4, shoulder, wrist, work, g_lo, g_hi)
-    coefficients_range(shoulder, wrist, coef, g_lo, g_hi)
-    split_coefficients_range(shoulder, wrist, split, g_lo, g_hi)
-    singular_range(coef, split, sing, deg, g_lo, g_hi)
-    sweep_gc4(coef, split, sing, deg, theta4, st, lim, out, 0, ok, g_lo, g_hi)
-    clear_gcs(out, 0, g_lo, g_hi)
+def _sweep_pose(pose, pw, g_lo, g_hi, out, shoulder, wrist):
+    """Arm plane and sweep of one pose (4, 4) into row 0 of ``out`` for GC4 g_lo..g_hi-1,
+    with the caller's :func:`_pose_work` ``pw`` (every array here is an argument, alive in
+    the caller for the call, so borrowed views of them are valid)."""
+    bw = _borrow_work(pw)
+    shoulder, wrist = borrowed(shoulder), borrowed(wrist)
+    st = _plane_pose(pose, bw, shoulder, wrist, g_lo, g_hi)
+    _sweep_plane(st, bw, shoulder, wrist, _borrow_out(out), g_lo, g_hi)
     return st
 
 
@@ -125,7 +147,7 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     out = feasible_arrays(1)
     out.roots[:] = math.nan
     out.bits[:] = 0
-    st = _sweep_pose(pose, pack, g_lo, g_hi, out, np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)))
+    st = _sweep_pose(pose, _pose_work(pack), g_lo, g_hi, out, np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)))
     # The intervals straight into the flat arrays (feasible_intervals' arithmetic), K the
     # count before merging; rows are compacted to the merged K where a gap was merged.
     k = 1
@@ -138,8 +160,10 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     iv = f[FLAT_FIXED:].reshape((8, k, 2))
     binding = n[INT_FIXED:].reshape((8, k, 2))
     kept = 1
+    # Borrowed views (out, f and n stay in use below, so their buffers outlive these).
+    ob, ivb, bb = _borrow_out(out), borrowed(iv), borrowed(binding)
     for gc in range(8):
-        n[2 + gc] = merge_gaps(iv[gc], binding[gc], row_intervals(out, 0, gc, iv[gc], binding[gc]))
+        n[2 + gc] = merge_gaps(ivb[gc], bb[gc], row_intervals(ob, 0, gc, ivb[gc], bb[gc]))
         kept = max(kept, n[2 + gc])
     if kept < k:
         f2 = np.empty(FLAT_FIXED + 16 * kept)
@@ -230,15 +254,24 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
     the feasible pack followed by the MID_PACK_SIZE mid-range rotations. GCs not asked
     for are NaN."""
     mid, out, shoulder, wrist, iv, binding = _avoid_work(pack)
-    args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = _pose_work(pack)
+    _avoiding_rows(pose, gcs, psi_star, psi_feasible, status, mid, _pose_work(pack), out, shoulder, wrist, iv,
+                   binding)
+
+
+@jit
+def _avoiding_rows(pose, gcs, psi_star, psi_feasible, status, mid, pw, out, shoulder, wrist, iv, binding):
+    """:func:`avoiding_range` with its work arrays, all arguments (alive in the caller for
+    the call) and so borrowed here."""
+    bw, out = _borrow_work(pw), _borrow_out(out)
+    shoulder, wrist, iv, binding = borrowed(shoulder), borrowed(wrist), borrowed(iv), borrowed(binding)
     for i in range(pose.shape[0]):
         gc = gcs[i]
         g_lo, g_hi = 0, 2
         if gc >= 0:
             g_lo = 0 if _GC_SIGNS[gc, 1] > 0 else 1
             g_hi = g_lo + 1
-        st = _plane_pose(pose[i], args, work, x_sw, theta4, shoulder, wrist, g_lo, g_hi)
-        _sweep_plane(st, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, out, g_lo, g_hi)
+        st = _plane_pose(pose[i], bw, shoulder, wrist, g_lo, g_hi)
+        _sweep_plane(st, bw, shoulder, wrist, out, g_lo, g_hi)
         status[i] = st
         for g in range(8):
             psi_star[i, g] = psi_feasible[i, g] = math.nan
@@ -271,15 +304,24 @@ def capability_range(pose, pack, count, measure, largest, value):
     pose under the pack's limits (the :func:`avoiding_range` pack). Poses IK cannot take
     have empty sets."""
     mid, out, shoulder, wrist, iv, binding = _avoid_work(pack)
-    args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = _pose_work(pack)
+    _capability_rows(pose, count, measure, largest, value, mid, _pose_work(pack), out, shoulder, wrist, iv,
+                     binding)
+
+
+@jit
+def _capability_rows(pose, count, measure, largest, value, mid, pw, out, shoulder, wrist, iv, binding):
+    """:func:`capability_range` with its work arrays, all arguments (alive in the caller for
+    the call) and so borrowed here."""
+    bw, out = _borrow_work(pw), _borrow_out(out)
+    shoulder, wrist, iv, binding = borrowed(shoulder), borrowed(wrist), borrowed(iv), borrowed(binding)
     for i in range(pose.shape[0]):
         # A pose IK cannot take has empty sets, what its sweep would find at 30-40% of the
         # cost of a pose: its sweep is skipped (in a capability map a third of the poses).
-        if _plane_pose(pose[i], args, work, x_sw, theta4, shoulder, wrist, 0, 2) != _OK:
+        if _plane_pose(pose[i], bw, shoulder, wrist, 0, 2) != _OK:
             for g in range(8):
                 count[i, g], measure[i, g], largest[i, g], value[i, g] = 0, 0.0, 0.0, math.nan
             continue
-        _sweep_plane(_OK, lim, theta4, coef, split, sing, deg, ok, shoulder, wrist, out, 0, 2)
+        _sweep_plane(_OK, bw, shoulder, wrist, out, 0, 2)
         for g in range(8):
             k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
             count[i, g] = k
