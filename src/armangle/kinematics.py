@@ -9,6 +9,7 @@ joints with :func:`armangle.arm_plane.joint_angles`; the exact feasible sets
 from __future__ import annotations
 
 import math
+import os
 import weakref
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -294,10 +295,28 @@ def in_threads(n: int, run: Callable[[int, int], object], min_per_thread: int = 
         run(0, n)
         return
     cuts = [n * w // workers for w in range(workers + 1)]
-    with ThreadPoolExecutor(workers) as pool:
-        done = [pool.submit(run, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-    for d in done:
-        d.result()  # re-raises a worker's exception
+    # The first part runs in this thread, the others in a pool kept between calls (starting
+    # threads per call cost ~0.2 ms, a tenth of a 2,000-pose IK batch).
+    done = [_pool().submit(run, a, b) for a, b in zip(cuts[1:-1], cuts[2:], strict=True)]
+    try:
+        run(cuts[0], cuts[1])
+    finally:
+        for d in done:
+            d.result()  # waits for every part; re-raises a worker's exception
+
+
+_POOL: list[ThreadPoolExecutor] = []
+
+
+def _pool() -> ThreadPoolExecutor:
+    """The process's worker threads for :func:`in_threads` (THREADS - 1 of them)."""
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max(THREADS - 1, 1), thread_name_prefix="armangle"))
+    return _POOL[0]
+
+
+# A forked child has none of its parent's threads: it starts a pool of its own.
+os.register_at_fork(after_in_child=_POOL.clear)
 
 
 _GC_ARRAYS = [np.array([k], dtype=np.int64) for k in range(8)]

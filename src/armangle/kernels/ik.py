@@ -14,12 +14,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..configurations import GC_SIGNS
-from .plane import PlaneArgs, coefficients_range, inline_jit, jit, plane_range, plane_work, wrap_mod
+from .plane import (
+    PlaneArgs,
+    borrow_plane_args,
+    borrow_plane_work,
+    borrowed,
+    coefficients_range,
+    inline_jit,
+    jit,
+    plane_range,
+    plane_work,
+    wrap_mod,
+)
 from .plane import fk as fk_kernel
 from .singular import SINGULAR_TOL, SNAP_TOL, singular_range, split_coefficients_range
 
 __all__ = [
     "LIMIT_TOL",
+    "borrow_joint_args",
     "NEAR_SINGULAR",
     "PLANE_PACK_SIZE",
     "OFFSET_AT",
@@ -260,6 +272,13 @@ def _g4_range(gcs):
     return (0 if need0 else 1), (2 if need1 else 1)
 
 
+@inline_jit
+def borrow_joint_args(ja):
+    """A :class:`JointArgs` of :func:`~armangle.kernels.plane.borrowed` views of ``ja``'s arrays."""
+    return JointArgs(borrowed(ja.sign), borrowed(ja.offset), borrowed(ja.lower), borrowed(ja.upper),
+                     borrowed(ja.start), borrowed(ja.width), ja.identity)
+
+
 @jit
 def ik_range(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, first, stop):
     """IK of entries first..stop-1, k = (pose pose_idx[k] of (n, 4, 4), arm angle psi[k]),
@@ -267,13 +286,24 @@ def ik_range(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, with
     ``seed`` is (m, 7) DH angles when ``has_seed``. Consecutive entries of one pose share
     its plane, which is computed for the GC4 the GCs need only. Disjoint ranges may run in
     parallel threads (the GIL is released)."""
+    wk = (plane_work(), np.empty(3), np.empty(2), np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)),
+          np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3)), np.empty((2, 4)), np.empty((2, 2), dtype=np.int8),
+          np.empty(7))
+    _ik_rows(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, first, stop, wk)
+
+
+@jit
+def _ik_rows(pose, pose_idx, psi, gcs, args, ja, seed, has_seed, q, status, within, first, stop, wk):
+    """:func:`ik_range` with its work arrays ``wk``: every array here is an argument, alive
+    in the caller for the call, so the per-entry calls get borrowed views (no reference
+    counts)."""
     g_lo, g_hi = _g4_range(gcs)
-    work = plane_work()
-    x_sw, theta4 = np.empty(3), np.empty(2)
-    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
-    coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
-    sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
-    theta = np.empty(7)
+    work, x_sw, theta4, shoulder, wrist, coef, split, sing, deg, theta = wk
+    work, args, ja = borrow_plane_work(work), borrow_plane_args(args), borrow_joint_args(ja)
+    x_sw, theta4, shoulder, wrist = borrowed(x_sw), borrowed(theta4), borrowed(shoulder), borrowed(wrist)
+    coef, split, sing, deg = borrowed(coef), borrowed(split), borrowed(sing), borrowed(deg)
+    theta = borrowed(theta)
+    pose, seed, q, within = borrowed(pose), borrowed(seed), borrowed(q), borrowed(within)
     last, st = -1, 0
     for k in range(first, stop):
         i = pose_idx[k]

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..configurations import GC_SIGNS
 from .bounds import row_intervals
-from .ik import OFFSET_AT, PACK_SIZE, JointArgs, joints_at, to_joints, unpack_args
+from .ik import OFFSET_AT, PACK_SIZE, borrow_joint_args, joints_at, to_joints, unpack_args
 from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import borrowed, coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
@@ -271,8 +271,7 @@ def _nearest_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
     counts (two atomic operations per array and call, 40% of the time before)."""
     intervals, binding, theta, q, wide, lbs, cand, cand_m, cand_f, grid_psi, grid_f, points = wk
     theta, q, wide = borrowed(theta), borrowed(q), borrowed(wide)
-    ja = JointArgs(borrowed(ja.sign), borrowed(ja.offset), borrowed(ja.lower), borrowed(ja.upper),
-                   borrowed(ja.start), borrowed(ja.width), ja.identity)
+    ja = borrow_joint_args(ja)
     for i in range(first, stop):
         seed, sdh = borrowed(seed_q[i]), borrowed(seed_dh[i])
         gc_out[i], psi_out[i], d2_out[i] = -1, math.nan, math.inf

@@ -13,7 +13,16 @@ from ..configurations import GC_SIGNS
 from ..exceptions import IKStatus
 from .bounds import merge_gaps, row_intervals
 from .ik import PLANE_PACK_SIZE, unpack_plane
-from .plane import PlaneArgs, borrowed, coefficients_range, inline_jit, jit, plane_range, plane_work
+from .plane import (
+    borrow_plane_args,
+    borrow_plane_work,
+    borrowed,
+    coefficients_range,
+    inline_jit,
+    jit,
+    plane_range,
+    plane_work,
+)
 from .singular import singular_range, split_coefficients_range
 from .sweep import FeasibleArrays, LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
 
@@ -79,17 +88,12 @@ def _borrow_work(pw):
     """:func:`_pose_work`'s arrays as :func:`~armangle.kernels.plane.borrowed` views (valid
     while ``pw`` lives in a caller): the per-pose calls then take no reference counts."""
     args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = pw
-    t07, tmp, rs0, r1, r2, m, ux, uu, m2 = work
-    return (PlaneArgs(borrowed(args.dh0_inv), borrowed(args.tool_inv), args.use_dh0, args.use_tool,
-                      borrowed(args.geom), borrowed(args.cos_alpha), borrowed(args.sin_alpha), args.orth_tol,
-                      args.reach_tol),
+    return (borrow_plane_args(args),
             LimitArgs(borrowed(lim.start), borrowed(lim.width), borrowed(lim.cos_end), borrowed(lim.sin_end),
                       lim.plain, lim.start4, lim.width4, borrowed(lim.margin), borrowed(lim.cos_margin),
                       lim.margin4, borrowed(lim.split_start), borrowed(lim.split_width)),
-            (borrowed(t07), borrowed(tmp), borrowed(rs0), borrowed(r1), borrowed(r2), borrowed(m),
-             borrowed(ux), borrowed(uu), borrowed(m2)),
-            borrowed(x_sw), borrowed(theta4), borrowed(coef), borrowed(split), borrowed(sing), borrowed(deg),
-            borrowed(ok))
+            borrow_plane_work(work), borrowed(x_sw), borrowed(theta4), borrowed(coef), borrowed(split),
+            borrowed(sing), borrowed(deg), borrowed(ok))
 
 
 @inline_jit

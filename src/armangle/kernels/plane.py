@@ -29,6 +29,8 @@ __all__ = [
     "plane_work",
     "pose_check",
     "pose_defects",
+    "borrow_plane_args",
+    "borrow_plane_work",
     "borrowed",
     "inline_jit",
     "wrap_mod",
@@ -113,6 +115,21 @@ else:
             return view._getvalue()
 
         return arr(arr), codegen
+
+
+@inline_jit
+def borrow_plane_args(a):
+    """A :class:`PlaneArgs` of :func:`borrowed` views of ``a``'s arrays."""
+    return PlaneArgs(borrowed(a.dh0_inv), borrowed(a.tool_inv), a.use_dh0, a.use_tool, borrowed(a.geom),
+                     borrowed(a.cos_alpha), borrowed(a.sin_alpha), a.orth_tol, a.reach_tol)
+
+
+@inline_jit
+def borrow_plane_work(w):
+    """:func:`plane_work`'s arrays as :func:`borrowed` views."""
+    t07, tmp, rs0, r1, r2, m, ux, uu, m2 = w
+    return (borrowed(t07), borrowed(tmp), borrowed(rs0), borrowed(r1), borrowed(r2), borrowed(m),
+            borrowed(ux), borrowed(uu), borrowed(m2))
 
 
 @jit
