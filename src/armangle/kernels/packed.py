@@ -250,6 +250,13 @@ def _psi_star(shoulder, wrist, mid, g4):
     return abc, (math.pi if p == -math.pi else p)
 
 
+@inline_jit
+def _borrow_avoid(pw, out, shoulder, wrist, iv, binding):
+    """The work arrays of :func:`_avoiding_rows` and :func:`_capability_rows` as borrowed views."""
+    return (_borrow_work(pw), _borrow_out(out), borrowed(shoulder), borrowed(wrist), borrowed(iv),
+            borrowed(binding))
+
+
 @jit
 def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
     """The limit-avoiding arm angle of poses (n, 4, 4) for GC indices ``gcs`` (n,), -1
@@ -266,8 +273,7 @@ def avoiding_range(pose, pack, gcs, psi_star, psi_feasible, status):
 def _avoiding_rows(pose, gcs, psi_star, psi_feasible, status, mid, pw, out, shoulder, wrist, iv, binding):
     """:func:`avoiding_range` with its work arrays, all arguments (alive in the caller for
     the call) and so borrowed here."""
-    bw, out = _borrow_work(pw), _borrow_out(out)
-    shoulder, wrist, iv, binding = borrowed(shoulder), borrowed(wrist), borrowed(iv), borrowed(binding)
+    bw, out, shoulder, wrist, iv, binding = _borrow_avoid(pw, out, shoulder, wrist, iv, binding)
     for i in range(pose.shape[0]):
         gc = gcs[i]
         g_lo, g_hi = 0, 2
@@ -316,8 +322,7 @@ def capability_range(pose, pack, count, measure, largest, value):
 def _capability_rows(pose, count, measure, largest, value, mid, pw, out, shoulder, wrist, iv, binding):
     """:func:`capability_range` with its work arrays, all arguments (alive in the caller for
     the call) and so borrowed here."""
-    bw, out = _borrow_work(pw), _borrow_out(out)
-    shoulder, wrist, iv, binding = borrowed(shoulder), borrowed(wrist), borrowed(iv), borrowed(binding)
+    bw, out, shoulder, wrist, iv, binding = _borrow_avoid(pw, out, shoulder, wrist, iv, binding)
     for i in range(pose.shape[0]):
         # A pose IK cannot take has empty sets, what its sweep would find at 30-40% of the
         # cost of a pose: its sweep is skipped (in a capability map a third of the poses).
