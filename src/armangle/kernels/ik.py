@@ -401,6 +401,7 @@ def ik_single(pose, psi, gcs, pack):
     """IK of one pose (4, 4) at one arm angle for the GC indices ``gcs``: q (G, 7) [rad],
     status, within (G,); the same arithmetic as :func:`ik_poses`."""
     args, ja = unpack_args(pack)
+    args, ja = borrow_plane_args(args), borrow_joint_args(ja)  # views of the argument pack
     g_lo, g_hi = _g4_range(gcs)
     work = plane_work()
     x_sw, theta4 = np.empty(3), np.empty(2)
