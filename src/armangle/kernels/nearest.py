@@ -61,19 +61,19 @@ def _distance(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, sdh, wide, 
     joints at psi (into q; at a singular point the split nearest the seed), each joint of a
     range wider than 2 pi taken as its representative nearest the seed; inf outside limits."""
     joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, sdh, True, theta)
-    d2 = math.inf
-    if to_joints(theta, ja, q):  # one exit: LLVM then prunes the arguments' reference counts
-        d2 = 0.0
-        for j in range(7):
-            if wide[j]:
-                best = q[j]
-                for shift in (-_TWO_PI, _TWO_PI):
-                    alt = q[j] + shift
-                    if ja.lower[j] <= alt <= ja.upper[j] and abs(alt - seed[j]) < abs(best - seed[j]):
-                        best = alt
-                q[j] = best
-            d = q[j] - seed[j]
-            d2 += d * d
+    if not to_joints(theta, ja, q):
+        return math.inf
+    d2 = 0.0
+    for j in range(7):
+        if wide[j]:
+            best = q[j]
+            for shift in (-_TWO_PI, _TWO_PI):
+                alt = q[j] + shift
+                if ja.lower[j] <= alt <= ja.upper[j] and abs(alt - seed[j]) < abs(best - seed[j]):
+                    best = alt
+            q[j] = best
+        d = q[j] - seed[j]
+        d2 += d * d
     return d2
 
 

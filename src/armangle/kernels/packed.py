@@ -24,7 +24,14 @@ from .plane import (
     plane_work,
 )
 from .singular import singular_range, split_coefficients_range
-from .sweep import FeasibleArrays, LimitArgs, clear_gcs, feasible_arrays, sweep_gc4
+from .sweep import (
+    LimitArgs,
+    borrow_feasible_arrays,
+    borrow_limit_args,
+    clear_gcs,
+    feasible_arrays,
+    sweep_gc4,
+)
 
 __all__ = [
     "LIMIT_PACK_SIZE",
@@ -89,20 +96,9 @@ def _borrow_work(pw):
     while ``pw`` lives in a caller): the per-pose calls then take no reference counts."""
     args, lim, work, x_sw, theta4, coef, split, sing, deg, ok = pw
     return (borrow_plane_args(args),
-            LimitArgs(borrowed(lim.start), borrowed(lim.width), borrowed(lim.cos_end), borrowed(lim.sin_end),
-                      lim.plain, lim.start4, lim.width4, borrowed(lim.margin), borrowed(lim.cos_margin),
-                      lim.margin4, borrowed(lim.split_start), borrowed(lim.split_width)),
+            borrow_limit_args(lim),
             borrow_plane_work(work), borrowed(x_sw), borrowed(theta4), borrowed(coef), borrowed(split),
             borrowed(sing), borrowed(deg), borrowed(ok))
-
-
-@inline_jit
-def _borrow_out(o):
-    """A :class:`FeasibleArrays` of :func:`~armangle.kernels.plane.borrowed` views."""
-    return FeasibleArrays(borrowed(o.status), borrowed(o.roots), borrowed(o.bits), borrowed(o.singular),
-                          borrowed(o.degenerate), borrowed(o.theta4_ok), borrowed(o.order),
-                          borrowed(o.starts), borrowed(o.ends), borrowed(o.count), borrowed(o.points),
-                          borrowed(o.point_joints))
 
 
 @inline_jit
@@ -135,7 +131,7 @@ def _sweep_pose(pose, pw, g_lo, g_hi, out, shoulder, wrist):
     bw = _borrow_work(pw)
     shoulder, wrist = borrowed(shoulder), borrowed(wrist)
     st = _plane_pose(pose, bw, shoulder, wrist, g_lo, g_hi)
-    _sweep_plane(st, bw, shoulder, wrist, _borrow_out(out), g_lo, g_hi)
+    _sweep_plane(st, bw, shoulder, wrist, borrow_feasible_arrays(out), g_lo, g_hi)
     return st
 
 
@@ -165,7 +161,7 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     binding = n[INT_FIXED:].reshape((8, k, 2))
     kept = 1
     # Borrowed views (out, f and n stay in use below, so their buffers outlive these).
-    ob, ivb, bb = _borrow_out(out), borrowed(iv), borrowed(binding)
+    ob, ivb, bb = borrow_feasible_arrays(out), borrowed(iv), borrowed(binding)
     for gc in range(8):
         n[2 + gc] = merge_gaps(ivb[gc], bb[gc], row_intervals(ob, 0, gc, ivb[gc], bb[gc]))
         kept = max(kept, n[2 + gc])
@@ -253,7 +249,7 @@ def _psi_star(shoulder, wrist, mid, g4):
 @inline_jit
 def _borrow_avoid(pw, out, shoulder, wrist, iv, binding):
     """The work arrays of :func:`_avoiding_rows` and :func:`_capability_rows` as borrowed views."""
-    return (_borrow_work(pw), _borrow_out(out), borrowed(shoulder), borrowed(wrist), borrowed(iv),
+    return (_borrow_work(pw), borrow_feasible_arrays(out), borrowed(shoulder), borrowed(wrist), borrowed(iv),
             borrowed(binding))
 
 
@@ -331,6 +327,9 @@ def _capability_rows(pose, count, measure, largest, value, mid, pw, out, shoulde
                 count[i, g], measure[i, g], largest[i, g], value[i, g] = 0, 0.0, 0.0, math.nan
             continue
         _sweep_plane(_OK, bw, shoulder, wrist, out, 0, 2)
+        # The objective and its maximizer depend on the GC4 only: once per GC4, not per GC.
+        abc0, p0 = _psi_star(shoulder, wrist, mid, 0)
+        abc1, p1 = _psi_star(shoulder, wrist, mid, 1)
         for g in range(8):
             k = merge_gaps(iv, binding, row_intervals(out, 0, g, iv, binding))
             count[i, g] = k
@@ -344,6 +343,6 @@ def _capability_rows(pose, count, measure, largest, value, mid, pw, out, shoulde
             measure[i, g], largest[i, g] = total, longest
             value[i, g] = math.nan
             if k > 0:
-                abc, p = _psi_star(shoulder, wrist, mid, 0 if _GC_SIGNS[g, 1] > 0 else 1)
+                abc, p = (abc0, p0) if _GC_SIGNS[g, 1] > 0 else (abc1, p1)
                 p = nearest_member(iv, k, p)
                 value[i, g] = abc[0] * math.sin(p) + abc[1] * math.cos(p) + abc[2]

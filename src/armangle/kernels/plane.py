@@ -86,8 +86,8 @@ _SGN = np.array([[-1.0, -1.0], [-1.0, 0.0], [1.0, -1.0], [1.0, 1.0], [1.0, 0.0],
 #: is expected; the kernels guard their divisions), and the zero checks are not compiled in.
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 #: For small kernels called per pose and GC with arrays (or named tuples of them): inlined
-#: into their callers at numba's level, where a call would take an atomic reference count
-#: (two) per array argument.
+#: into their callers at numba's level, so that a kernel calling them has fewer calls (a
+#: compiled function that calls others keeps two atomic reference counts per array argument).
 inline_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..configurations import COS_TYPE, GC_SIGNS, PSI_JOINTS
 from ..exceptions import IKStatus
 from .bounds import feasible_intervals
-from .plane import coefficients_one, jit, plane_one, plane_work
+from .plane import borrowed, coefficients_one, inline_jit, jit, plane_one, plane_work
 from .roots import joint_roots, merge_order, sort8, touching
 from .singular import (
     RUN_TOL,
@@ -30,6 +30,7 @@ __all__ = [
     "TANGENT_TOL",
     "FeasibleArrays",
     "LimitArgs",
+    "borrow_feasible_arrays", "borrow_limit_args",
     "feasible_arrays",
     "feasible_intervals",
     "feasible_range",
@@ -367,6 +368,22 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
             rest &= rest - 1
             n_iv += 1
         count[gc] = n_iv + n_pts
+
+
+@inline_jit
+def borrow_limit_args(lim):
+    """A :class:`LimitArgs` of :func:`~armangle.kernels.plane.borrowed` views of ``lim``'s arrays."""
+    return LimitArgs(borrowed(lim.start), borrowed(lim.width), borrowed(lim.cos_end), borrowed(lim.sin_end),
+                     lim.plain, lim.start4, lim.width4, borrowed(lim.margin), borrowed(lim.cos_margin),
+                     lim.margin4, borrowed(lim.split_start), borrowed(lim.split_width))
+
+
+@inline_jit
+def borrow_feasible_arrays(o):
+    """A :class:`FeasibleArrays` of :func:`~armangle.kernels.plane.borrowed` views of ``o``'s arrays."""
+    b = borrowed
+    return FeasibleArrays(b(o.status), b(o.roots), b(o.bits), b(o.singular), b(o.degenerate), b(o.theta4_ok),
+                          b(o.order), b(o.starts), b(o.ends), b(o.count), b(o.points), b(o.point_joints))
 
 
 @jit
