@@ -16,9 +16,10 @@ from numpy.polynomial import chebyshev as cheb
 import armangle
 from armangle import presets
 from armangle.arm_plane import arm_plane
-from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients
+from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients, piece_bounds
 from armangle.disturbance import DEFAULT_STEPS
 from armangle.objective import ArmAngleObjective
+from armangle.solver import MODEL_RTOL
 
 
 def test_coefficients_are_the_interpolant():
@@ -211,3 +212,73 @@ def test_the_built_in_objectives_are_instances_of_the_interface(name):
         armangle.solver.builtin_objective(robot, "nope")
     with pytest.raises(armangle.InvalidArgumentError):
         armangle.solver.builtin_objective(robot.arm, "disturbance")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 64), st.floats(0.0, 3.0), st.integers(0, 2**31 - 1))
+def test_piece_bounds_are_below_the_polynomial(n, decay, seed):
+    """The bound of piece_bounds is below the interpolant everywhere on [-1, 1] (checked at
+    20001 points; the sampled least value lies above the bound), for coefficients from
+    undecayed to fast-decaying."""
+    rng = np.random.default_rng(seed)
+    c = rng.normal(size=(3, n + 1)) * np.exp(-decay * np.arange(n + 1))
+    bound, least, where = piece_bounds(c)
+    t = np.linspace(-1.0, 1.0, 20001)
+    vals = cheb.chebval(t, c.T)  # (3, 20001)
+    assert (vals.min(axis=1) >= bound - 1e-12 * np.abs(c).sum(axis=1)).all()
+    assert (least >= bound).all()
+    np.testing.assert_allclose(cheb.chebval(where, c.T).diagonal(), least, rtol=0, atol=1e-12)
+
+
+def test_a_model_within_its_bound_and_one_that_breaks_it():
+    """Interpolating a model that is within 0.5% of the objective with a 1% bound: the
+    objective's own minimum (dense), and a measured deviation within the bound. A model off by
+    5% is reported above it."""
+    def f(psi, g):
+        return 1.0 + (psi - 0.7) ** 2 + 0.1 * np.sin(3 * psi)
+
+    lo, hi, g = np.array([-1.0, 1.2]), np.array([1.0, 2.5]), np.array([0, 1])
+    dense = _dense_min(f, lo, hi, g)
+    for wobble, within in ((0.005, True), (0.05, False)):
+        def model(psi, gg, w=wobble):
+            return f(psi, gg) * (1 + w * np.sin(7 * psi))
+
+        res = chebyshev_minimize(f, lo, hi, g, model=model, model_rtol=0.01)
+        assert (res.model_deviation <= 0.01) == within
+        if within:
+            assert res.value <= dense + 1e-12
+    with pytest.raises(armangle.InvalidArgumentError, match="model_rtol"):
+        chebyshev_minimize(f, lo, hi, g, model=f, model_rtol=1.0)
+
+
+def test_the_disturbance_search_on_random_tasks_equals_the_grid_search():
+    """Three random reachable targets: the Chebyshev search (model interpolants, bounds,
+    derivative refinement) reaches the grid search's |delta_q| to 1e-12 or below, drops
+    pieces by their bounds, and its model stays within MODEL_RTOL."""
+    robot = presets.zhou2015_space()
+    q0 = presets.zhou2015_q_start()
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(robot.arm.lower, robot.arm.upper, size=(3, 7)):
+        pose = armangle.fk(robot.arm, q)
+        grid = armangle.solve(robot, pose, q0)
+        res = armangle.solve(robot, pose, q0, search="chebyshev")
+        assert res.objective <= grid.objective + 1e-12
+        assert res.stats.excluded > 0 and res.stats.model_deviation <= MODEL_RTOL
+        np.testing.assert_allclose(armangle.fk(robot.arm, res.q), pose, atol=1e-10)
+
+
+def test_a_model_that_breaks_its_bound_is_replaced_by_the_objective(monkeypatch):
+    """With the bound tightened to 1e-5 (the 2-step model is ~1e-3 off near the paper's
+    optimum) the search measures a deviation above it and repeats on interpolants of the
+    objective itself: the grid search's optimum to 1e-12, with more evaluations."""
+    import armangle.solver as solver_module
+
+    robot = presets.zhou2015_space()
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    grid = armangle.solve(robot, pose, q0)
+    plain = armangle.solve(robot, pose, q0, search="chebyshev")
+    monkeypatch.setattr(solver_module, "MODEL_RTOL", 1e-5)
+    res = armangle.solve(robot, pose, q0, search="chebyshev")
+    assert res.stats.model_deviation > 1e-5
+    assert res.stats.evaluations > plain.stats.evaluations
+    assert abs(res.objective - grid.objective) <= 1e-12

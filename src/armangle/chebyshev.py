@@ -32,6 +32,7 @@ interpolant's derivative once the interpolant resolves it, which the coefficient
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -42,7 +43,7 @@ from numpy.typing import NDArray
 from .exceptions import InvalidArgumentError
 
 __all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
-           "chebyshev_minimize", "coefficients", "split_at"]
+           "chebyshev_minimize", "coefficients", "piece_bounds", "split_at"]
 
 Piece = tuple[float, float, int, NDArray[np.float64]]
 
@@ -80,6 +81,11 @@ class ChebyshevResult(NamedTuple):
         evaluations: Objective evaluations.
         unresolved: Pieces kept at MAX_DEPTH without meeting the tolerance.
         candidates: (psi, GC index, value) of every candidate evaluated on the objective itself.
+        excluded: Pieces dropped by their bounds (their least possible value is above a value
+            the samples guarantee).
+        model_deviation: With a model: the largest measured ``(|fun - p| - error) / |fun|``
+            at the candidates (p the model's interpolant; at most ``model_rtol`` when the
+            model keeps its bound), else 0.
     """
 
     arm_angle: float
@@ -92,6 +98,8 @@ class ChebyshevResult(NamedTuple):
     evaluations: int
     unresolved: int
     candidates: tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]
+    excluded: int = 0
+    model_deviation: float = 0.0
 
 
 def coefficients(values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -219,22 +227,85 @@ def _polish(fun: _Counted, a: NDArray[np.float64], b: NDArray[np.float64],
     return np.where(fc <= fd, c, d), np.minimum(fc, fd)
 
 
+Refine = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]],
+                  NDArray[np.float64]]
+
+
+def _lower(v: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+    """The least objective value a model value v admits under ``|f - m| <= rtol |f|``."""
+    return np.where(v >= 0, v / (1 + rtol), v / (1 - rtol))
+
+
+def _upper(v: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+    """The largest objective value a model value v admits under ``|f - m| <= rtol |f|``."""
+    return np.where(v >= 0, v / (1 - rtol), v / (1 + rtol))
+
+
+def piece_bounds(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                  NDArray[np.float64]]:
+    """Lower bounds of the interpolants with coefficients ``c`` (pieces, n + 1) on [-1, 1],
+    their least sampled values and where those lie (t in [-1, 1]).
+
+    The interpolant is sampled at the ``4 n + 1`` points ``cos(pi j / 4 n)``, at most
+    ``h = pi / 4 n`` apart; between two samples it lies above their chord minus
+    ``h^2 / 8 max|p''|``, and ``max|T_k''| = k^2 (k^2 - 1) / 3`` on [-1, 1] bounds
+    ``max|p''|`` by the coefficients. The bound is rigorous for the polynomial.
+    """
+    n = c.shape[1] - 1
+    t, vander, markov = _dense(n)
+    vals = c @ vander
+    j = np.argmin(vals, axis=1)
+    least = vals[np.arange(c.shape[0]), j]
+    return least - (np.pi / (4 * n)) ** 2 / 8 * (np.abs(c) @ markov), least, t[j]
+
+
+@functools.cache
+def _dense(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The 4 n + 1 points of :func:`piece_bounds`, the transposed Vandermonde matrix of
+    degree n there, and the bounds ``k^2 (k^2 - 1) / 3`` of ``|T_k''|``."""
+    t = np.cos(np.pi * np.arange(4 * n + 1) / (4 * n))
+    k = np.arange(n + 1, dtype=float)
+    return t, np.ascontiguousarray(cheb.chebvander(t, n).T), k**2 * (k**2 - 1) / 3
+
+
+def _critical(c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The real roots in [-1, 1] of the derivative of the interpolant with coefficients c."""
+    if c.size < 3:
+        return np.zeros(0)
+    roots = cheb.chebroots(cheb.chebder(c))
+    real = roots[np.abs(roots.imag) <= 1e-8].real
+    return np.clip(real[np.abs(real) <= 1 + 1e-9], -1.0, 1.0)
+
+
 def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
                        gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
-                       tol: float = TOL, resolution: float = RESOLUTION) -> ChebyshevResult:
+                       tol: float = TOL, resolution: float = RESOLUTION, *, model: Objective | None = None,
+                       model_rtol: float = 0.0, refine: Refine | None = None) -> ChebyshevResult:
     """The global minimum of ``fun(psi, gc_index) -> values`` (batched) over the intervals
     [lo, hi] (each of GC ``gci``), split at ``cuts[i]`` (module docstring); no first sample
     is farther than ``resolution`` [rad] from the next.
 
+    With ``model``, the interpolants are of the model, a cheaper function within
+    ``|fun - model| <= model_rtol |fun|`` at every point, and the bounds of the pieces are
+    widened by that much; ``fun`` is evaluated at the candidates only, and every candidate's
+    deviation from the model is measured (``model_deviation``: the largest
+    ``(|fun - p| - error) / |fun|``, with p the interpolant), so that a model that breaks its
+    bound is seen. ``refine(x, a, b, gci)`` moves interior candidates x inside [a, b] to a
+    minimum of ``fun`` (default: a golden-section search within one Chebyshev spacing).
+
     Raises:
-        InvalidArgumentError: No intervals, a tolerance that is not positive, or an objective
-            that returns non-finite values.
+        InvalidArgumentError: No intervals, a tolerance that is not positive, a model bound
+            outside [0, 1), or an objective that returns non-finite values.
     """
     if not lo.size:
         raise InvalidArgumentError("intervals", "none", "at least one feasible interval")
     if not (np.isfinite(tol) and tol > 0):
         raise InvalidArgumentError("tol", tol, "a positive number")
+    if not 0.0 <= model_rtol < 1.0:
+        raise InvalidArgumentError("model_rtol", model_rtol, "a relative bound in [0, 1)")
     counted = _Counted(fun)
+    sampled = counted if model is None else _Counted(model)
+    rho = model_rtol if model is not None else 0.0
     cut_list = [np.zeros(0)] * lo.size if cuts is None else [np.asarray(c, dtype=float).ravel() for c in cuts]
     if not (lo.shape == hi.shape == gci.shape == (len(cut_list),)):
         raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape, len(cut_list)),
@@ -243,54 +314,100 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     wide = p_hi - p_lo > 0
     if not (np.isfinite(resolution) and resolution > 0):
         raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
-    done, _, unresolved = _resolve(counted, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution)
-    # Candidates: the ends of every piece (zero-width ones included) and the derivative's roots.
-    cand_x, cand_g, cand_est, cand_cell, cand_lo, cand_hi = [], [], [], [], [], []
-    errors, degrees = [0.0], [0]
-    for a, g in zip(p_lo[~wide], p_g[~wide], strict=True):
-        cand_x.append(np.array([a]))
-        cand_g.append(np.array([g]))
-        cand_est.append(np.array([np.inf]))
-        cand_cell.append(np.array([0.0]))
-        cand_lo.append(np.array([a]))
-        cand_hi.append(np.array([a]))
-    for a, b, g, c in done:
-        n = c.size - 1
-        errors.append(float(np.abs(c[-3:]).sum()))
-        degrees.append(n)
-        roots = cheb.chebroots(cheb.chebder(c)) if n >= 2 else np.zeros(0)
-        real = roots[np.abs(roots.imag) <= 1e-8].real
-        real = np.clip(real[np.abs(real) <= 1 + 1e-9], -1.0, 1.0)
-        t = np.r_[-1.0, 1.0, real]
-        mid, half = 0.5 * (a + b), 0.5 * (b - a)
-        cand_x.append(mid + half * t)
-        cand_g.append(np.full(t.size, g))
-        cand_est.append(np.asarray(cheb.chebval(t, c)))
-        cand_cell.append(np.r_[0.0, 0.0, np.full(real.size, half * np.pi / n)])
-        cand_lo.append(np.full(t.size, a))
-        cand_hi.append(np.full(t.size, b))
-    x, g = np.concatenate(cand_x), np.concatenate(cand_g).astype(np.int64)
-    est, cell = np.concatenate(cand_est), np.concatenate(cand_cell)
-    own_lo, own_hi = np.concatenate(cand_lo), np.concatenate(cand_hi)  # each candidate's own piece
-    err = max(errors)
-    finite = np.isfinite(est)
-    keep = ~finite | (est <= (est[finite].min(initial=np.inf) + 2 * err + 1e-300))
-    x, g, cell, own_lo, own_hi = x[keep], g[keep], cell[keep], own_lo[keep], own_hi[keep]
-    value = counted(x, g)
-    interior = cell > 0
+    done, _, unresolved = _resolve(sampled, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution)
+    # Bounds of every piece, grouped by degree: a piece whose least possible objective value
+    # exceeds what some sample guarantees cannot hold the minimum and is dropped.
+    bound, least, where = np.empty(len(done)), np.empty(len(done)), np.empty(len(done))
+    err = np.array([float(np.abs(c[-3:]).sum()) for *_, c in done])
+    deg = np.array([c.size - 1 for *_, c in done], dtype=np.int64)
+    for n in np.unique(deg):
+        rows = np.flatnonzero(deg == n)
+        bound[rows], least[rows], where[rows] = piece_bounds(np.stack([done[i][3] for i in rows]))
+    point = np.asarray([float(sampled(np.array([a]), np.array([g]))[0]) for a, g in
+                        zip(p_lo[~wide], p_g[~wide], strict=True)])  # zero-width intervals
+    incumbent = min(float(_upper(least + err, rho).min(initial=np.inf)),
+                    float(_upper(point, rho).min(initial=np.inf)))
+    live = np.flatnonzero(_lower(bound - err, rho) <= incumbent)
+    # Excluded pieces that a model four times as far off would keep: the model is checked at
+    # their least samples with the candidates (a piece dropped by a wide margin is not).
+    rho4 = min(4 * rho, 0.99)
+    close = (_lower(bound - err, rho4) <= _upper(least + err, rho4).min(initial=np.inf)) if rho else \
+        np.zeros(len(done), bool)
+    close[live] = False
+    # Candidates of the live pieces: their ends and the derivative's real roots; each kept
+    # where the model admits a value at or below the incumbent.
+    cx, cg, cest, cell, clo, chi = [p_lo[~wide]], [p_g[~wide]], [point], [np.zeros(point.size)], \
+        [p_lo[~wide]], [p_lo[~wide]]
+    for i in live:
+        lo_i, hi_i, g_i, c_i = done[i]
+        # Ends and critical points in order; each interior one's basin runs to its neighbours.
+        t = np.unique(np.r_[-1.0, 1.0, _critical(c_i)])
+        left, right = np.r_[-1.0, t[:-1]], np.r_[t[1:], 1.0]
+        mid, half = 0.5 * (lo_i + hi_i), 0.5 * (hi_i - lo_i)
+        est = np.asarray(cheb.chebval(t, c_i))
+        keep = _lower(est - err[i], rho) <= incumbent
+        # Without a model the interpolant's critical point is the objective's to its error:
+        # polish within one Chebyshev spacing. With one, the whole basin.
+        reach = half * np.pi / deg[i] if model is None else np.inf
+        inner = np.abs(t) < 1.0
+        cx.append(mid + half * t[keep])
+        cg.append(np.full(int(keep.sum()), g_i))
+        cest.append(est[keep])
+        cell.append(inner[keep].astype(float))
+        clo.append(np.maximum(mid + half * left, mid + half * t - reach)[keep])
+        chi.append(np.minimum(mid + half * right, mid + half * t + reach)[keep])
+    for i in np.flatnonzero(close):
+        lo_i, hi_i, g_i, c_i = done[i]
+        t = np.array([where[i]])
+        cx.append(0.5 * (lo_i + hi_i) + 0.5 * (hi_i - lo_i) * t)
+        cg.append(np.array([g_i]))
+        cest.append(np.array([least[i]]))
+        cell.append(np.zeros(1))
+        clo.append(np.array([lo_i]))
+        chi.append(np.array([hi_i]))
+    x, g = np.concatenate(cx), np.concatenate(cg).astype(np.int64)
+    est, step = np.concatenate(cest), np.concatenate(cell)
+    own_lo, own_hi = np.concatenate(clo), np.concatenate(chi)  # each interior candidate's bracket
+    interior = step > 0
     if interior.any():
-        # The polish stays inside the candidate's own piece: its bracket is clipped to it.
-        a = np.maximum(x[interior] - cell[interior], own_lo[interior])
-        b = np.minimum(x[interior] + cell[interior], own_hi[interior])
-        px, pf = _polish(counted, a, b, g[interior])
-        better = pf < value[interior]
-        xi, vi = x[interior], value[interior]
-        xi[better], vi[better] = px[better], pf[better]
-        x[interior], value[interior] = xi, vi
+        a, b = own_lo[interior], own_hi[interior]
+        if refine is None:
+            x[interior] = _polish(counted, a, b, g[interior])[0]
+        else:
+            x[interior] = np.clip(refine(x[interior], a, b, g[interior]), a, b)
+    value = counted(x, g)
+    deviation = 0.0
+    if model is not None and len(done):
+        checked = np.r_[live, np.flatnonzero(close)]
+        at = np.array([_interpolant(xx, gg, done, checked) for xx, gg in zip(x, g, strict=True)])
+        e_at = np.array([err[_owner(xx, gg, done, checked)] for xx, gg in zip(x, g, strict=True)])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dev = (np.abs(value - at) - e_at) / np.abs(value)
+        deviation = float(np.nanmax(np.where(np.isfinite(at), dev, np.nan), initial=0.0))
     w = int(np.argmin(value))
     piece = _piece_of(float(x[w]), int(g[w]), done) if done else (float(x[w]), float(x[w]))
-    return ChebyshevResult(float(x[w]), int(g[w]), float(value[w]), piece, max(degrees), err, len(done),
-                           counted.count, unresolved, (x, g, value))
+    return ChebyshevResult(float(x[w]), int(g[w]), float(value[w]), piece, int(deg.max(initial=0)),
+                           float(err.max(initial=0.0)), len(done), counted.count + (
+                               sampled.count if sampled is not counted else 0), unresolved,
+                           (x, g, value), len(done) - live.size, deviation)
+
+
+def _owner(x: float, g: int, done: list[Piece], live: NDArray[np.intp]) -> int:
+    """Index of the live piece of GC g holding x (-1: none, a zero-width interval)."""
+    for i in live:
+        a, b, gg, _ = done[i]
+        if gg == g and a - 1e-15 <= x <= b + 1e-15:
+            return int(i)
+    return -1
+
+
+def _interpolant(x: float, g: int, done: list[Piece], live: NDArray[np.intp]) -> float:
+    """The interpolant of x's live piece at x (nan where x lies in none)."""
+    i = _owner(x, g, done, live)
+    if i < 0:
+        return float("nan")
+    a, b, _, c = done[i]
+    return float(cheb.chebval((2 * x - a - b) / (b - a), c))
 
 
 def _piece_of(x: float, g: int, done: list[Piece]) -> tuple[float, float]:

@@ -45,6 +45,7 @@ __all__ = [
     "IntervalBest",
     "attitude_sets",
     "best_points",
+    "derivative_roots",
     "grid_minimize",
     "local_extrema",
     "minimize_over_sets",
@@ -300,6 +301,23 @@ def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp
         best.append(IntervalBest(gc, (lo, hi), float(cand_psi[w]), float(np.sqrt(cand_f[w])),
                                  bool(cand_end[w])))
     return best
+
+
+def derivative_roots(ev: ArmAngleObjective, x: NDArray[np.float64], a: NDArray[np.float64],
+                     b: NDArray[np.float64], gci: NDArray[np.int64], xtol: float) -> NDArray[np.float64]:
+    """Minima of ``|delta_q|^2`` in the brackets [a, b] around first iterates x (columns
+    ``gci``): roots of the :data:`REFINE_STEPS` derivative to ``xtol`` where it rises
+    through zero from a to b (:func:`refine_roots`, all brackets at once); x itself
+    elsewhere (no minimum in the bracket, or one at its end)."""
+    n = x.size
+    d = ev(np.concatenate([a, b, x]), np.tile(gci, 3), REFINE_STEPS, True)[1]
+    da, db, dx = d[:n], d[n:2 * n], d[2 * n:]
+    out = x.copy()
+    sel = np.flatnonzero((da < 0) & (db > 0))
+    if sel.size:
+        fun = BracketFunction(ev, gci[sel], REFINE_STEPS)
+        out[sel], _ = refine_roots(fun, a[sel], b[sel], da[sel], db[sel], x[sel], dx[sel], xtol)
+    return out
 
 
 def minimize_over_sets(

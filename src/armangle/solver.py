@@ -43,7 +43,16 @@ from .limit_avoidance import limit_avoidance_from_plane, mid_rotations
 from .objective import ArmAngleObjective
 from .path_graph import joints_at
 from .robots import JointLimits, SpaceRobot, SRSArm
-from .search import GRID_STEP, XTOL, IntervalBest, attitude_sets, minimize_over_sets
+from .search import (
+    CANDIDATE_RTOL,
+    GRID_STEP,
+    GRID_STEPS,
+    XTOL,
+    IntervalBest,
+    attitude_sets,
+    derivative_roots,
+    minimize_over_sets,
+)
 from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
 
 __all__ = [
@@ -63,6 +72,13 @@ OBJECTIVES = ("disturbance", "joint_limits")
 #: The 1-D searches: bracketing on a grid with root refinement (:mod:`armangle.search`), or
 #: adaptive Chebyshev interpolation with its error estimate (:mod:`armangle.chebyshev`).
 SEARCHES = ("grid", "chebyshev")
+#: The Chebyshev search of "disturbance" interpolates the :data:`GRID_STEPS`-step objective
+#: (the model), bounded by ``|f - model| <= MODEL_RTOL f``: 4.1e-3 is the largest measured (51
+#: tasks, 200 points per interval); each solve measures it and repeats on f where it fails.
+MODEL_RTOL = CANDIDATE_RTOL
+#: Tolerance of the model's interpolants, relative to the largest model value: far below
+#: MODEL_RTOL, so that the bounds are the model's, not the interpolation's.
+MODEL_TOL = 1e-7
 JointObjective: TypeAlias = "Callable[[NDArray[np.float64]], object] | ca.Function"
 
 
@@ -145,6 +161,11 @@ class SolveStats(NamedTuple):
         interpolation_error: Its largest error estimate (the objective's units: ``|delta_q|^2``
             for "disturbance"; 0 for the grid).
         unresolved: Its pieces that did not meet the tolerance (:mod:`armangle.chebyshev`).
+        excluded: Its pieces dropped by their bounds without a candidate evaluated.
+        model_deviation: For "disturbance": the largest relative deviation of the objective
+            from the model's interpolant measured at the candidates (above
+            :data:`MODEL_RTOL`: the model broke its bound, and the search was repeated on
+            interpolants of the objective itself).
     """
 
     grid_points: int
@@ -157,6 +178,8 @@ class SolveStats(NamedTuple):
     degree: int = 0
     interpolation_error: float = 0.0
     unresolved: int = 0
+    excluded: int = 0
+    model_deviation: float = 0.0
 
 
 class ArmAngleSolution(NamedTuple):
@@ -264,7 +287,7 @@ def _joint_limit_candidates(prob: _Problem, live: dict[GC, IntervalSet]) -> list
 
 
 def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: str | JointObjective,
-                      resolution: float, n_steps: int) -> tuple[list[IntervalBest], SolveStats]:
+                      resolution: float, n_steps: int, xtol: float) -> tuple[list[IntervalBest], SolveStats]:
     """The Chebyshev search over the live sets, split at each GC4's singular points."""
     lo, hi, g, cuts = [], [], [], []
     for gc, s in live.items():
@@ -275,6 +298,7 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
             hi.append(b)
             g.append(k)
             cuts.append(sing[np.isfinite(sing)])
+    pieces = (np.array(lo), np.array(hi), np.array(g, dtype=np.int64), cuts)
     if callable(objective) or isinstance(objective, ca.Function):
         user = joint_objective(objective, prob.q_start)
 
@@ -286,19 +310,32 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
                                            f"a callable (N, 7) -> (N,); for N = {psi.size} it returned "
                                            f"{out.shape}")
             return out
+
+        res = chebyshev_minimize(fun, *pieces, resolution=resolution)
     else:
         assert prob.objective is not None
         ev = prob.objective
 
         def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
             return np.asarray(ev(psi, gci, n_steps, False)[0])
-    res = chebyshev_minimize(fun, np.array(lo), np.array(hi), np.array(g, dtype=np.int64), cuts,
-                             resolution=resolution)
+
+        def model(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+            return np.asarray(ev(psi, gci, GRID_STEPS, False)[0])
+
+        def refine(x: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64],
+                   gci: NDArray[np.int64]) -> NDArray[np.float64]:
+            return derivative_roots(ev, x, a, b, gci, xtol)
+
+        res = chebyshev_minimize(fun, *pieces, tol=MODEL_TOL, resolution=resolution, model=model,
+                                 model_rtol=MODEL_RTOL, refine=refine)
+        if res.model_deviation > MODEL_RTOL:  # the model broke its bound: interpolate the objective
+            res = chebyshev_minimize(fun, *pieces, resolution=resolution, refine=refine)._replace(
+                model_deviation=res.model_deviation)
     value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))
     end = res.arm_angle in res.piece
     best = [IntervalBest(GCS[res.gc_index], res.piece, res.arm_angle, value, bool(end))]
     stats = SolveStats(0, 0, 0, res.evaluations, prob.time_feasible, 0.0, 0.0, res.degree, res.error,
-                       res.unresolved)
+                       res.unresolved, res.excluded, res.model_deviation)
     return best, stats
 
 
@@ -391,7 +428,7 @@ def solve(
     cheb: SolveStats | None = None
     if search == "chebyshev" and objective != "joint_limits":
         step = float(check_positive(resolution, "resolution"))
-        cands, cheb = _chebyshev_search(prob, live, objective, step, n_steps)
+        cands, cheb = _chebyshev_search(prob, live, objective, step, n_steps, xtol)
     elif objective == "disturbance":
         assert prob.objective is not None
         cands, n_grid, n_br, n_it = minimize_over_sets(prob.objective, live, grid_step, xtol, n_steps)
@@ -404,7 +441,8 @@ def solve(
     stats = SolveStats(n_grid, n_br, n_it, evals, prob.time_feasible, t2 - t1, t2 - prob.t0)
     if cheb is not None:
         stats = stats._replace(evaluations=cheb.evaluations, degree=cheb.degree,
-                               interpolation_error=cheb.interpolation_error, unresolved=cheb.unresolved)
+                               interpolation_error=cheb.interpolation_error, unresolved=cheb.unresolved,
+                               excluded=cheb.excluded, model_deviation=cheb.model_deviation)
     name = (objective if isinstance(objective, str) else objective.name()
             if isinstance(objective, ca.Function) else getattr(objective, "__name__", "custom"))
     return ArmAngleSolution(win.arm_angle, win.gc, q, win.objective, name, prob.feasible, searched,
