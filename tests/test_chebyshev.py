@@ -19,7 +19,7 @@ from armangle.arm_plane import arm_plane
 from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients, piece_bounds
 from armangle.disturbance import DEFAULT_STEPS
 from armangle.objective import ArmAngleObjective
-from armangle.solver import MODEL_RTOL
+from armangle.solver import MODEL_RTOL, MODEL_TOL
 
 
 def test_coefficients_are_the_interpolant():
@@ -131,7 +131,8 @@ def test_solve_with_the_chebyshev_search_equals_the_grid_search():
     assert cheb_sol.objective <= grid.objective + 1e-12
     assert cheb_sol.gc == grid.gc and abs(cheb_sol.arm_angle - grid.arm_angle) < 1e-6
     assert cheb_sol.stats.degree >= START_DEGREE and cheb_sol.stats.unresolved == 0
-    assert cheb_sol.stats.interpolation_error < 1e-12
+    # the model's interpolants to MODEL_TOL relative to the largest |delta_q|^2 (at most 1)
+    assert cheb_sol.stats.interpolation_error < MODEL_TOL
     np.testing.assert_allclose(armangle.fk(robot.arm, cheb_sol.q), pose, atol=1e-10)
 
 

@@ -31,11 +31,12 @@ from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from .configurations import GC4_INDEX, TAN_FLIP
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .kernels.plane import PlaneArgs
+from .kernels.rates import joint_rates as _joint_rates
 from .kernels.singular import arm_plane as _arm_plane_kernel
 from .robots import SRSArm
 from .validation import ORTHONORMAL_TOL, check_pose
@@ -46,6 +47,7 @@ __all__ = [
     "arm_plane",
     "joint_angles",
     "joint_coefficients",
+    "joint_rates",
     "plane_args",
     "pose_stack",
 ]
@@ -177,6 +179,22 @@ def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
         then as :attr:`ArmPlane.coefficients`.
     """
     return plane.coefficients[..., GC4_INDEX, :, :, :] * TAN_FLIP[:, :, None, None]
+
+
+def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike) -> NDArray[np.float64]:
+    """The largest ``|d theta_i / d psi|`` over the joints (dimensionless), at arm angles psi
+    [rad] of a one-pose plane, for elbow indices gc4 (0 or 1) broadcast against psi.
+
+    Tan type: ``(u' v - u v') / (u^2 + v^2)``; cos type: ``|w'| / sqrt(1 - w^2)``
+    (:func:`armangle.kernels.rates.joint_rates`, compiled). The GC2 and GC6 signs change
+    neither magnitude. At an exact singular point (0 / 0) the result is nan.
+    """
+    p = np.asarray(psi, dtype=float)
+    g = np.ascontiguousarray(np.broadcast_to(np.asarray(gc4, dtype=np.int64), p.shape)).ravel()
+    out = np.empty(p.size)
+    coef = np.ascontiguousarray(plane.coefficients, dtype=float)
+    _joint_rates(coef, np.ascontiguousarray(p).ravel(), g, out)
+    return out.reshape(p.shape)
 
 
 def joint_angles(num: Sequence[Expr] | NDArray[np.float64], den: Sequence[Expr] | NDArray[np.float64],

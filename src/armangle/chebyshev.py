@@ -63,6 +63,7 @@ RESOLUTION = np.radians(1.0)
 #: 0.618^40 ~ 4e-9 of itself.
 POLISH_STEPS = 40
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
+_ENDS = np.array([-1.0, 1.0])
 
 Objective = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
 
@@ -121,7 +122,7 @@ def split_at(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.i
     out_lo, out_hi, out_g = [], [], []
     for a, b, g, cut in zip(lo, hi, gci, points, strict=True):
         inner = np.sort(cut[(cut > a + 1e-12) & (cut < b - 1e-12)])
-        edges = np.r_[a, inner, b]
+        edges = np.concatenate(([a], inner, [b]))
         out_lo.append(edges[:-1])
         out_hi.append(edges[1:])
         out_g.append(np.full(edges.size - 1, g))
@@ -144,8 +145,9 @@ class _Counted:
 
 
 def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-             tol: float, resolution: float) -> tuple[list[Piece], float, int]:
-    """Pieces and their coefficients, each meeting the tolerance (or at MAX_DEPTH)."""
+             tol: float, resolution: float, spacing: Spacing | None) -> tuple[list[Piece], float, int]:
+    """Pieces and their coefficients, each meeting the tolerance and its spacing (or at
+    MAX_DEPTH)."""
     done: list[Piece] = []
     scale = 0.0
     unresolved = 0
@@ -158,7 +160,8 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
         n = START_DEGREE
         x = np.cos(np.pi * np.arange(n + 1) / n)
         mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        vals = fun(mid[:, None] + half[:, None] * x, np.repeat(gci[:, None], n + 1, axis=1))
+        pts = mid[:, None] + half[:, None] * x
+        vals = fun(pts, np.repeat(gci[:, None], n + 1, axis=1))
         pending = np.arange(lo.size)
         halve: list[int] = []
         while pending.size:
@@ -166,6 +169,10 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
             c = coefficients(vals)
             tail = np.abs(c[:, -3:]).max(axis=1)
             ok = tail <= tol * max(scale, 1e-300)
+            if spacing is not None:  # neighbouring samples must be as close as both need
+                need = spacing(pts, gci[pending])
+                gaps = np.abs(np.diff(pts, axis=1))
+                ok &= (gaps <= np.minimum(need[:, 1:], need[:, :-1])).all(axis=1)
             for row in np.flatnonzero(ok):
                 i = int(pending[row])
                 done.append((float(lo[i]), float(hi[i]), int(gci[i]), c[row]))
@@ -178,19 +185,22 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
                     else:
                         halve.append(i)
                 break
-            pending, vals = pending[~ok], vals[~ok]
+            pending, vals, pts = pending[~ok], vals[~ok], pts[~ok]
             if not pending.size:
                 break
             n *= 2  # the new points are the odd ones of the finer grid
             x_new = np.cos(np.pi * np.arange(1, n, 2) / n)
-            new = fun(mid[pending, None] + half[pending, None] * x_new,
-                      np.repeat(gci[pending, None], x_new.size, axis=1))
+            p_new = mid[pending, None] + half[pending, None] * x_new
+            new = fun(p_new, np.repeat(gci[pending, None], x_new.size, axis=1))
             full = np.empty((pending.size, n + 1))
             full[:, 0::2], full[:, 1::2] = vals, new
             vals = full
+            full = np.empty((pending.size, n + 1))
+            full[:, 0::2], full[:, 1::2] = pts, p_new
+            pts = full
         h = np.array(halve, dtype=np.int64)
         m = 0.5 * (lo[h] + hi[h])
-        lo, hi, gci = np.r_[lo[h], m], np.r_[m, hi[h]], np.r_[gci[h], gci[h]]
+        lo, hi, gci = np.concatenate((lo[h], m)), np.concatenate((m, hi[h])), np.concatenate((gci[h], gci[h]))
         depth += 1
     return done, scale, unresolved
 
@@ -227,8 +237,13 @@ def _polish(fun: _Counted, a: NDArray[np.float64], b: NDArray[np.float64],
     return np.where(fc <= fd, c, d), np.minimum(fc, fd)
 
 
-Refine = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]],
-                  NDArray[np.float64]]
+#: ``spacing(points, gci)``: the largest spacing [rad] of samples next to each sample, at the
+#: sample points (pieces, m) [rad] of pieces of GC indices gci (pieces,); shape (pieces, m).
+Spacing = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
+#: ``refine(x, a, b, gci, curvature)``: minima of the objective from first iterates x in the
+#: brackets [a, b], with the interpolant's second derivative at x [1/rad^2].
+Refine = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64],
+                   NDArray[np.float64]], NDArray[np.float64]]
 
 
 def _lower(v: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
@@ -280,7 +295,8 @@ def _critical(c: NDArray[np.float64]) -> NDArray[np.float64]:
 def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
                        gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
                        tol: float = TOL, resolution: float = RESOLUTION, *, model: Objective | None = None,
-                       model_rtol: float = 0.0, refine: Refine | None = None) -> ChebyshevResult:
+                       model_rtol: float = 0.0, refine: Refine | None = None,
+                       spacing: Spacing | None = None) -> ChebyshevResult:
     """The global minimum of ``fun(psi, gc_index) -> values`` (batched) over the intervals
     [lo, hi] (each of GC ``gci``), split at ``cuts[i]`` (module docstring); no first sample
     is farther than ``resolution`` [rad] from the next.
@@ -290,8 +306,10 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     widened by that much; ``fun`` is evaluated at the candidates only, and every candidate's
     deviation from the model is measured (``model_deviation``: the largest
     ``(|fun - p| - error) / |fun|``, with p the interpolant), so that a model that breaks its
-    bound is seen. ``refine(x, a, b, gci)`` moves interior candidates x inside [a, b] to a
+    bound is seen. ``refine(x, a, b, gci, curvature)`` moves interior candidates x inside [a, b] to a
     minimum of ``fun`` (default: a golden-section search within one Chebyshev spacing).
+    ``spacing(points, gci)`` narrows ``resolution`` locally: a piece is accepted only once
+    every two neighbouring samples are within what ``spacing`` asks for at both.
 
     Raises:
         InvalidArgumentError: No intervals, a tolerance that is not positive, a model bound
@@ -314,7 +332,7 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     wide = p_hi - p_lo > 0
     if not (np.isfinite(resolution) and resolution > 0):
         raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
-    done, _, unresolved = _resolve(sampled, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution)
+    done, _, unresolved = _resolve(sampled, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution, spacing)
     # Bounds of every piece, grouped by degree: a piece whose least possible objective value
     # exceeds what some sample guarantees cannot hold the minimum and is dropped.
     bound, least, where = np.empty(len(done)), np.empty(len(done)), np.empty(len(done))
@@ -336,24 +354,29 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     close[live] = False
     # Candidates of the live pieces: their ends and the derivative's real roots; each kept
     # where the model admits a value at or below the incumbent.
-    cx, cg, cest, cell, clo, chi = [p_lo[~wide]], [p_g[~wide]], [point], [np.zeros(point.size)], \
-        [p_lo[~wide]], [p_lo[~wide]]
+    cx, cg, cest, cin, ccurv, clo, chi = [p_lo[~wide]], [p_g[~wide]], [point], [np.zeros(point.size, bool)], \
+        [np.zeros(point.size)], [p_lo[~wide]], [p_lo[~wide]]
     for i in live:
         lo_i, hi_i, g_i, c_i = done[i]
         # Ends and critical points in order; each interior one's basin runs to its neighbours.
-        t = np.unique(np.r_[-1.0, 1.0, _critical(c_i)])
-        left, right = np.r_[-1.0, t[:-1]], np.r_[t[1:], 1.0]
+        t = np.unique(np.concatenate((_ENDS, _critical(c_i))))
+        left, right = np.concatenate((_ENDS[:1], t[:-1])), np.concatenate((t[1:], _ENDS[1:]))
         mid, half = 0.5 * (lo_i + hi_i), 0.5 * (hi_i - lo_i)
         est = np.asarray(cheb.chebval(t, c_i))
-        keep = _lower(est - err[i], rho) <= incumbent
+        curv = (np.asarray(cheb.chebval(t, cheb.chebder(c_i, 2))) / half**2 if c_i.size > 2
+                else np.zeros(t.size))
+        inner = np.abs(t) < 1.0
+        # A minimum of the interpolant lies at an end or at a critical point where it curves
+        # upwards: the others are dropped.
+        keep = (_lower(est - err[i], rho) <= incumbent) & (~inner | (curv >= 0))
         # Without a model the interpolant's critical point is the objective's to its error:
         # polish within one Chebyshev spacing. With one, the whole basin.
         reach = half * np.pi / deg[i] if model is None else np.inf
-        inner = np.abs(t) < 1.0
         cx.append(mid + half * t[keep])
         cg.append(np.full(int(keep.sum()), g_i))
         cest.append(est[keep])
-        cell.append(inner[keep].astype(float))
+        cin.append(inner[keep])
+        ccurv.append(curv[keep])
         clo.append(np.maximum(mid + half * left, mid + half * t - reach)[keep])
         chi.append(np.minimum(mid + half * right, mid + half * t + reach)[keep])
     for i in np.flatnonzero(close):
@@ -362,23 +385,23 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
         cx.append(0.5 * (lo_i + hi_i) + 0.5 * (hi_i - lo_i) * t)
         cg.append(np.array([g_i]))
         cest.append(np.array([least[i]]))
-        cell.append(np.zeros(1))
+        cin.append(np.zeros(1, bool))
+        ccurv.append(np.zeros(1))
         clo.append(np.array([lo_i]))
         chi.append(np.array([hi_i]))
     x, g = np.concatenate(cx), np.concatenate(cg).astype(np.int64)
-    est, step = np.concatenate(cest), np.concatenate(cell)
+    est, interior, curvature = np.concatenate(cest), np.concatenate(cin), np.concatenate(ccurv)
     own_lo, own_hi = np.concatenate(clo), np.concatenate(chi)  # each interior candidate's bracket
-    interior = step > 0
     if interior.any():
         a, b = own_lo[interior], own_hi[interior]
         if refine is None:
             x[interior] = _polish(counted, a, b, g[interior])[0]
         else:
-            x[interior] = np.clip(refine(x[interior], a, b, g[interior]), a, b)
+            x[interior] = np.clip(refine(x[interior], a, b, g[interior], curvature[interior]), a, b)
     value = counted(x, g)
     deviation = 0.0
     if model is not None and len(done):
-        checked = np.r_[live, np.flatnonzero(close)]
+        checked = np.concatenate((live, np.flatnonzero(close)))
         at = np.array([_interpolant(xx, gg, done, checked) for xx, gg in zip(x, g, strict=True)])
         e_at = np.array([err[_owner(xx, gg, done, checked)] for xx, gg in zip(x, g, strict=True)])
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -8,7 +8,7 @@ pieces ``[lo, pi]`` and ``[-pi, hi]``, and :meth:`IntervalSet.arcs` joins them.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import TypeVar, cast
 
 import numpy as np
@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InvalidArgumentError
 
-__all__ = ["MEMBER_TOL", "TWO_PI", "IntervalSet", "member", "wrap_angle"]
+__all__ = ["MEMBER_TOL", "TWO_PI", "IntervalSet", "grid_minimize", "member", "wrap_angle"]
 
 #: A full turn [rad].
 TWO_PI = 2.0 * np.pi
@@ -286,3 +286,34 @@ def member(iv: NDArray[np.float64], psi: NDArray[np.float64], tol: float) -> NDA
     inside |= ((alt >= iv[..., 0] - tol) & (alt <= iv[..., 1] + tol)).any(axis=-1)
     # a 0-d result is a numpy bool, which acts as a 0-d array wherever this is used
     return cast("NDArray[np.bool_]", inside)
+
+
+def grid_minimize(cost: Callable[[NDArray[np.float64]], NDArray[np.float64]], admissible: IntervalSet,
+                  step: float, xtol: float = 1e-10) -> tuple[float, float]:
+    """The minimum over ``admissible`` of a vectorized cost of psi: the best point of a
+    grid no coarser than ``step`` (endpoints included), refined by a bounded scalar
+    search between its grid neighbours; a refined point is kept only when it is better
+    and a member of the set.
+
+    Args:
+        cost: psi (n,) [rad] -> cost (n,).
+        admissible: A non-empty set of arm angles.
+        step: Grid spacing [rad].
+        xtol: Tolerance of the refinement [rad].
+
+    Returns:
+        (psi, cost) of the best point found.
+    """
+    grid = admissible.grid(step)
+    values = cost(grid)
+    i = int(np.argmin(values))
+    best, best_f = float(grid[i]), float(values[i])
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    if hi > lo:
+        from scipy.optimize import minimize_scalar  # here: importing scipy.optimize costs 0.3 s
+
+        res = minimize_scalar(lambda p: float(cost(np.array([p]))[0]), bounds=(lo, hi), method="bounded",
+                              options={"xatol": xtol})
+        if res.fun < best_f and admissible.contains(res.x, tol=0.0):
+            best, best_f = float(res.x), float(res.fun)
+    return best, best_f

@@ -16,13 +16,13 @@ The disturbance search is global over a union of intervals (per GC):
 A minimum narrower than the grid step can be missed; the grid step is a parameter
 (default 5 deg, so at most 73 samples per GC).
 
-:func:`grid_minimize` is the same grid-argmin-refine for a plain numpy objective of
-psi (the tracker's joint-change costs).
+:func:`grid_minimize` (from :mod:`armangle.intervals`) is the same grid-argmin-refine for a
+plain numpy objective of psi (the tracker's joint-change costs).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from .configurations import GC, gc_index
 from .exceptions import InvalidArgumentError
 from .feasible import FeasibleArmAngles
-from .intervals import IntervalSet
+from .intervals import IntervalSet, grid_minimize
 from .objective import ArmAngleObjective
 
 __all__ = [
@@ -39,6 +39,7 @@ __all__ = [
     "GRID_STEP",
     "GRID_STEPS",
     "REFINE_STEPS",
+    "SECANT_STEPS",
     "XTOL",
     "BracketFunction",
     "Grid",
@@ -84,6 +85,8 @@ class IntervalBest(NamedTuple):
     at_endpoint: bool
 
 
+#: Newton and secant steps of :func:`derivative_roots` before it falls back to bracketing.
+SECANT_STEPS = 8
 #: Magnus steps of the derivative used in the refinement. The argmin of the
 #: 6-step and the full objective differ by (change in f') / f'' ~ 1e-12 rad; every
 #: reported value comes from the full integrator.
@@ -304,19 +307,40 @@ def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp
 
 
 def derivative_roots(ev: ArmAngleObjective, x: NDArray[np.float64], a: NDArray[np.float64],
-                     b: NDArray[np.float64], gci: NDArray[np.int64], xtol: float) -> NDArray[np.float64]:
-    """Minima of ``|delta_q|^2`` in the brackets [a, b] around first iterates x (columns
-    ``gci``): roots of the :data:`REFINE_STEPS` derivative to ``xtol`` where it rises
-    through zero from a to b (:func:`refine_roots`, all brackets at once); x itself
-    elsewhere (no minimum in the bracket, or one at its end)."""
-    n = x.size
-    d = ev(np.concatenate([a, b, x]), np.tile(gci, 3), REFINE_STEPS, True)[1]
-    da, db, dx = d[:n], d[n:2 * n], d[2 * n:]
-    out = x.copy()
-    sel = np.flatnonzero((da < 0) & (db > 0))
-    if sel.size:
-        fun = BracketFunction(ev, gci[sel], REFINE_STEPS)
-        out[sel], _ = refine_roots(fun, a[sel], b[sel], da[sel], db[sel], x[sel], dx[sel], xtol)
+                     b: NDArray[np.float64], gci: NDArray[np.int64], xtol: float,
+                     curvature: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Minima of ``|delta_q|^2`` near first iterates x in brackets [a, b] (columns ``gci``):
+    roots of the :data:`REFINE_STEPS` derivative, all at once. The first step is Newton's
+    with ``curvature``, an estimate of the second derivative [1/rad^2] (an interpolant's);
+    then secant steps, each clipped to its bracket, until a step is below ``xtol``. Where
+    that takes more than :data:`SECANT_STEPS` steps, :func:`refine_roots` finishes
+    (safeguarded, where the derivative changes sign over the bracket) or x stays."""
+    x, out = x.copy(), x.copy()
+    active = np.arange(x.size)
+    x_prev = d_prev = np.zeros(0)
+    for k in range(SECANT_STEPS):
+        d = ev(x[active], gci[active], REFINE_STEPS, True)[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = curvature[active] if k == 0 else (d - d_prev) / (x[active] - x_prev)
+        slope = np.where(np.isfinite(slope) & (slope > 0), slope, np.abs(curvature[active]) + 1e-300)
+        new = np.clip(x[active] - d / slope, a[active], b[active])
+        done = (np.abs(new - x[active]) <= xtol) | (d == 0)
+        out[active] = np.where(d == 0, x[active], new)
+        x_prev, d_prev = x[active][~done], d[~done]
+        x[active] = new
+        active = active[~done]
+        if not active.size:
+            return out
+    if active.size:  # slow: a safeguarded bracket search where there is a sign change
+        n = active.size
+        pts = np.concatenate([a[active], b[active], x[active]])
+        dd = ev(pts, np.tile(gci[active], 3), REFINE_STEPS, True)[1]
+        da, db, dx = dd[:n], dd[n:2 * n], dd[2 * n:]
+        sel = np.flatnonzero((da < 0) & (db > 0))
+        if sel.size:
+            idx = active[sel]
+            fun = BracketFunction(ev, gci[idx], REFINE_STEPS)
+            out[idx], _ = refine_roots(fun, a[idx], b[idx], da[sel], db[sel], x[idx], dx[sel], xtol)
     return out
 
 
@@ -412,34 +436,3 @@ def value_roots(ev: ArmAngleObjective, k: int, a: NDArray[np.float64], b: NDArra
     fun = BracketFunction(ev, np.full(a.size, k), n_steps, derivative=False, scale=sign, shift=b2)
     roots, _ = refine_roots(fun, left, right, sign * gl, sign * gr, x0, sign * g0, xtol)
     return roots
-
-
-def grid_minimize(cost: Callable[[NDArray[np.float64]], NDArray[np.float64]], admissible: IntervalSet,
-                  step: float, xtol: float = 1e-10) -> tuple[float, float]:
-    """The minimum over ``admissible`` of a vectorized cost of psi: the best point of a
-    grid no coarser than ``step`` (endpoints included), refined by a bounded scalar
-    search between its grid neighbours; a refined point is kept only when it is better
-    and a member of the set.
-
-    Args:
-        cost: psi (n,) [rad] -> cost (n,).
-        admissible: A non-empty set of arm angles.
-        step: Grid spacing [rad].
-        xtol: Tolerance of the refinement [rad].
-
-    Returns:
-        (psi, cost) of the best point found.
-    """
-    grid = admissible.grid(step)
-    values = cost(grid)
-    i = int(np.argmin(values))
-    best, best_f = float(grid[i]), float(values[i])
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    if hi > lo:
-        from scipy.optimize import minimize_scalar  # here: importing scipy.optimize costs 0.3 s
-
-        res = minimize_scalar(lambda p: float(cost(np.array([p]))[0]), bounds=(lo, hi), method="bounded",
-                              options={"xatol": xtol})
-        if res.fun < best_f and admissible.contains(res.x, tol=0.0):
-            best, best_f = float(res.x), float(res.fun)
-    return best, best_f

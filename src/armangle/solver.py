@@ -17,17 +17,17 @@ only the joint limits or the searched sets, never the robot or its compiled func
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from typing import NamedTuple, TypeAlias
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import ArmPlane, arm_plane
+from .arm_plane import ArmPlane, arm_plane, joint_rates
+from .band import near_singular
 from .chebyshev import RESOLUTION, chebyshev_minimize
 from .configurations import GC, GC4_INDEX, GCS, GCChoice, as_gc_list, gc_index
-from .disturbance import DEFAULT_STEPS, make_disturbance_function
+from .disturbance import DEFAULT_STEPS
 from .exceptions import (
     AttitudeBoundError,
     EmptyFeasibleSetError,
@@ -38,8 +38,9 @@ from .exceptions import (
 )
 from .feasible import FeasibleArmAngles, feasible_from_plane
 from .intervals import IntervalSet
-from .kinematics import dh_rotations, ik_from_plane
-from .limit_avoidance import limit_avoidance_from_plane, mid_rotations
+from .joint_objectives import OBJECTIVES, JointObjective, builtin_objective, joint_objective
+from .kinematics import ik_from_plane
+from .limit_avoidance import limit_avoidance_from_plane
 from .objective import ArmAngleObjective
 from .path_graph import joints_at
 from .robots import JointLimits, SpaceRobot, SRSArm
@@ -56,7 +57,10 @@ from .search import (
 from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
 
 __all__ = [
+    "MODEL_RTOL",
+    "MODEL_TOL",
     "OBJECTIVES",
+    "RESOLUTIONS",
     "SEARCHES",
     "ArmAngleSolution",
     "builtin_objective",
@@ -66,9 +70,6 @@ __all__ = [
     "solve",
 ]
 
-#: The objectives :func:`solve` can minimize by name (module docstring); a callable on joint
-#: batches is an objective too.
-OBJECTIVES = ("disturbance", "joint_limits")
 #: The 1-D searches: bracketing on a grid with root refinement (:mod:`armangle.search`), or
 #: adaptive Chebyshev interpolation with its error estimate (:mod:`armangle.chebyshev`).
 SEARCHES = ("grid", "chebyshev")
@@ -76,76 +77,17 @@ SEARCHES = ("grid", "chebyshev")
 #: (the model), bounded by ``|f - model| <= MODEL_RTOL f``: 4.1e-3 is the largest measured (51
 #: tasks, 200 points per interval); each solve measures it and repeats on f where it fails.
 MODEL_RTOL = CANDIDATE_RTOL
+#: Default (psi, joint) resolutions [rad] of the Chebyshev search: a sample spacing in psi
+#: of at most the first and, where the joints turn fast, at most the second divided by the
+#: largest ``|dq/dpsi|`` (:func:`armangle.arm_plane.joint_rates`). For "disturbance", 10 deg
+#: each: ``|delta_q|`` is a function of the joints built from trigonometric terms of degree
+#: one or two in each joint, integrated along the straight joint path, with no feature
+#: narrower than a fraction of a radian; its sharp features in psi come from fast joints near
+#: the singular set, which the joint resolution follows. For a user's objective, 1 deg each.
+RESOLUTIONS = {"disturbance": (np.radians(10.0), np.radians(10.0)), "custom": (RESOLUTION, RESOLUTION)}
 #: Tolerance of the model's interpolants, relative to the largest model value: far below
 #: MODEL_RTOL, so that the bounds are the model's, not the interpolation's.
 MODEL_TOL = 1e-7
-JointObjective: TypeAlias = "Callable[[NDArray[np.float64]], object] | ca.Function"
-
-
-def joint_objective(fun: JointObjective,
-                    q_start: NDArray[np.float64]) -> Callable[[NDArray[np.float64]], object]:
-    """A user's objective as a callable on joint batches (N, 7) -> (N,): a Python callable as
-    it is; a CasADi Function of q (7) or of (q_start, q) (7, 7) with one scalar output, mapped
-    over the batch (one call per batch; maps of each size are cached on the wrapper).
-
-    Raises:
-        InvalidArgumentError: A Function with other inputs or outputs.
-    """
-    if not isinstance(fun, ca.Function):
-        return fun
-    shapes = [fun.size_in(i) for i in range(fun.n_in())]
-    if fun.n_out() != 1 or fun.size_out(0) != (1, 1) or shapes not in ([(7, 1)], [(7, 1), (7, 1)]):
-        raise InvalidArgumentError("objective", fun.name(), "a CasADi Function of q (7) or of "
-                                   "(q_start, q) (7, 7) with one scalar output")
-    maps: dict[int, ca.Function] = {}
-    start = np.asarray(q_start, dtype=float).reshape(7, 1)
-
-    def call(q: NDArray[np.float64]) -> NDArray[np.float64]:
-        n = len(q)
-        mapped = maps.get(n)
-        if mapped is None:
-            mapped = maps[n] = fun.map(n)
-        args = [q.T] if len(shapes) == 1 else [np.repeat(start, n, axis=1), q.T]
-        return np.asarray(mapped(*args)).ravel()
-
-    call.__name__ = fun.name()
-    return call
-
-
-def builtin_objective(robot: SpaceRobot | SRSArm, name: str,
-                      n_steps: int = DEFAULT_STEPS) -> Callable[[NDArray[np.float64]], object] | ca.Function:
-    """A built-in objective (:data:`OBJECTIVES`) as an instance of the user-objective interface
-    of :func:`solve`: "disturbance" as a CasADi Function of (q_start, q) giving ``|delta_q|``
-    (:func:`armangle.disturbance.make_disturbance_function` bound to the robot), "joint_limits"
-    as a callable on joint batches (N, 7) -> (N,) giving ``3 - (f_s + f_w) / 2`` (module
-    docstring) from the joints' own rotations. ``solve(..., objective=builtin_objective(r,
-    name))`` searches them with the Chebyshev search and finds the optimum the name does
-    (tested); the names themselves take the faster specialized paths (the compiled arm-angle
-    objective, the closed form).
-
-    Raises:
-        InvalidArgumentError: Another name, or "disturbance" for an arm without a satellite.
-    """
-    if name == "disturbance":
-        if not isinstance(robot, SpaceRobot):
-            raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for 'disturbance'")
-        dist = make_disturbance_function(robot, check_steps(n_steps))
-        q0, q = ca.SX.sym("q_start", 7), ca.SX.sym("q", 7)
-        return ca.Function("disturbance", [q0, q], [dist(q0, q)[0]], ["q_start", "q"], ["delta_q_norm"])
-    if name == "joint_limits":
-        arm = robot.arm if isinstance(robot, SpaceRobot) else robot
-        rs_d, rw_d = mid_rotations(arm)
-
-        def joint_limits(q: NDArray[np.float64]) -> NDArray[np.float64]:
-            r = dh_rotations(arm.dh_from_joints(np.asarray(q, dtype=float)), range(7))
-            rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
-            rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
-            return 3.0 - 0.5 * ((rs * rs_d).sum(axis=(-1, -2)) + (rw * rw_d).sum(axis=(-1, -2)))
-
-        return joint_limits
-    raise InvalidArgumentError("name", name, f"one of {OBJECTIVES}")
-
-
 class SolveStats(NamedTuple):
     """Work and time of one :func:`solve` call (times in seconds).
 
@@ -287,9 +229,12 @@ def _joint_limit_candidates(prob: _Problem, live: dict[GC, IntervalSet]) -> list
 
 
 def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: str | JointObjective,
-                      resolution: float, n_steps: int, xtol: float) -> tuple[list[IntervalBest], SolveStats]:
-    """The Chebyshev search over the live sets, split at each GC4's singular points."""
+                      resolution: tuple[float, float], n_steps: int,
+                      xtol: float) -> tuple[list[IntervalBest], SolveStats]:
+    """The Chebyshev search over the live sets, split at each GC4's singular points and where
+    theta_2 and theta_6 come nearest 0 and pi; ``resolution`` is (psi, joint) [rad]."""
     lo, hi, g, cuts = [], [], [], []
+    near = near_singular(prob.plane)[0]  # (GC4, 4) [rad]
     for gc, s in live.items():
         k = gc_index(gc)
         sing = np.asarray(prob.plane.singular)[GC4_INDEX[k]]
@@ -297,8 +242,16 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
             lo.append(a)
             hi.append(b)
             g.append(k)
-            cuts.append(sing[np.isfinite(sing)])
+            cuts.append(np.concatenate((sing[np.isfinite(sing)], near[GC4_INDEX[k]].ravel())))
     pieces = (np.array(lo), np.array(hi), np.array(g, dtype=np.int64), cuts)
+    step, joint_step = resolution
+
+    def spacing(pts: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        rate = joint_rates(prob.plane, pts, GC4_INDEX[gci][:, None])
+        # nan at an exact singular point (a piece end): the rate of the sample next to it
+        rate = np.where(np.isnan(rate), np.nanmax(rate, axis=1, keepdims=True, initial=0.0), rate)
+        return np.minimum(step, joint_step / np.maximum(rate, 1e-9))
+
     if callable(objective) or isinstance(objective, ca.Function):
         user = joint_objective(objective, prob.q_start)
 
@@ -311,7 +264,7 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
                                            f"{out.shape}")
             return out
 
-        res = chebyshev_minimize(fun, *pieces, resolution=resolution)
+        res = chebyshev_minimize(fun, *pieces, resolution=step, spacing=spacing)
     else:
         assert prob.objective is not None
         ev = prob.objective
@@ -323,13 +276,13 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
             return np.asarray(ev(psi, gci, GRID_STEPS, False)[0])
 
         def refine(x: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64],
-                   gci: NDArray[np.int64]) -> NDArray[np.float64]:
-            return derivative_roots(ev, x, a, b, gci, xtol)
+                   gci: NDArray[np.int64], curvature: NDArray[np.float64]) -> NDArray[np.float64]:
+            return derivative_roots(ev, x, a, b, gci, xtol, curvature)
 
-        res = chebyshev_minimize(fun, *pieces, tol=MODEL_TOL, resolution=resolution, model=model,
-                                 model_rtol=MODEL_RTOL, refine=refine)
+        res = chebyshev_minimize(fun, *pieces, tol=MODEL_TOL, resolution=step, model=model,
+                                 model_rtol=MODEL_RTOL, refine=refine, spacing=spacing)
         if res.model_deviation > MODEL_RTOL:  # the model broke its bound: interpolate the objective
-            res = chebyshev_minimize(fun, *pieces, resolution=resolution, refine=refine)._replace(
+            res = chebyshev_minimize(fun, *pieces, resolution=step, refine=refine, spacing=spacing)._replace(
                 model_deviation=res.model_deviation)
     value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))
     end = res.arm_angle in res.piece
@@ -346,7 +299,8 @@ def solve(
     objective: str | JointObjective = "disturbance",
     *,
     search: str = "grid",
-    resolution: float = RESOLUTION,
+    resolution: float | None = None,
+    joint_resolution: float | None = None,
     gcs: GCChoice = None,
     margin: float = 0.0,
     attitude_bound: float | None = None,
@@ -369,8 +323,11 @@ def solve(
         search: "grid" (bracketing at ``grid_step`` and root refinement) or "chebyshev"
             (:mod:`armangle.chebyshev`: interpolants to a stated tolerance, every critical
             point; ``stats.degree`` and ``stats.interpolation_error`` report them).
-        resolution: For "chebyshev": the largest spacing of the first samples [rad]; a
-            feature of the objective narrower than this can be missed.
+        resolution: For "chebyshev": the largest spacing of the samples in psi [rad] (default
+            :data:`RESOLUTIONS`); a feature of the objective narrower than this can be missed.
+        joint_resolution: For "chebyshev": the largest joint change between neighbouring
+            samples [rad]: where the joints turn fast in psi the samples are closer (default
+            :data:`RESOLUTIONS`).
         gcs: The GCs to search: None (all 8), one GC (three signs or a text such as
             "+-+"), or a sequence of them.
         margin: Move every joint limit inward by this much [rad] before computing
@@ -427,8 +384,11 @@ def solve(
     live = {g: s for g, s in searched.items() if not s.is_empty}
     cheb: SolveStats | None = None
     if search == "chebyshev" and objective != "joint_limits":
-        step = float(check_positive(resolution, "resolution"))
-        cands, cheb = _chebyshev_search(prob, live, objective, step, n_steps, xtol)
+        d_step, d_joint = RESOLUTIONS["disturbance" if objective == "disturbance" else "custom"]
+        step = d_step if resolution is None else float(check_positive(resolution, "resolution"))
+        joint = d_joint if joint_resolution is None else float(check_positive(joint_resolution,
+                                                                              "joint_resolution"))
+        cands, cheb = _chebyshev_search(prob, live, objective, (step, joint), n_steps, xtol)
     elif objective == "disturbance":
         assert prob.objective is not None
         cands, n_grid, n_br, n_it = minimize_over_sets(prob.objective, live, grid_step, xtol, n_steps)
