@@ -18,8 +18,10 @@ def robot():
     return presets.zhou2015_space()
 
 
-def test_each_task_equals_its_own_solve(robot):
-    """The same columns in a bigger batch: the same psi, GC, joints and |delta_q|, exactly."""
+@pytest.mark.parametrize("search", ["chebyshev", "grid"])
+def test_each_task_equals_its_own_solve(robot, search):
+    """The same columns in a bigger batch: the same psi, GC, joints and |delta_q|, exactly,
+    for both searches (the Chebyshev search's bounds and candidates are per task)."""
     rng = np.random.default_rng(41)
     arm = robot.arm
     q_end = random_joints(arm, rng, 6, 0.1)
@@ -27,10 +29,10 @@ def test_each_task_equals_its_own_solve(robot):
     starts = random_joints(arm, rng, 6, 0.2)
     poses = np.concatenate([poses, presets.zhou2015_target()[None]])
     starts = np.concatenate([starts, presets.zhou2015_q_start()[None]])
-    res = solve_batch(robot, poses.reshape(7, 4, 4), starts)
+    res = solve_batch(robot, poses.reshape(7, 4, 4), starts, search=search)
     assert res.solved.all() and (res.reason == "").all()
     for t in range(7):
-        one = armangle.solve(robot, poses[t], starts[t])
+        one = armangle.solve(robot, poses[t], starts[t], search=search)
         assert res.arm_angle[t] == one.arm_angle
         assert res.objective[t] == one.objective
         assert tuple(res.gc[t]) == one.gc
@@ -77,3 +79,20 @@ def test_bad_batches_raise(robot):
         solve_batch(robot.arm, np.eye(4)[None], q0)  # type: ignore[arg-type]
     with pytest.raises(armangle.NonFiniteInputError):
         solve_batch(robot, np.eye(4)[None], np.full(7, np.nan))
+
+
+def test_a_broken_model_bound_is_repeated_per_task(robot, monkeypatch):
+    """With the model's bound tightened to 1e-6 the tasks whose model breaks it repeat on the
+    objective itself, in the batch as alone: each still equal to its own solve."""
+    import armangle.disturbance_search as search_module
+
+    monkeypatch.setattr(search_module, "MODEL_RTOL", 1e-6)
+    rng = np.random.default_rng(5)
+    poses = armangle.fk(robot.arm, random_joints(robot.arm, rng, 4, 0.1))
+    res = solve_batch(robot, poses, presets.zhou2015_q_start())
+    repeated = 0
+    for t in range(4):
+        one = armangle.solve(robot, poses[t], presets.zhou2015_q_start())
+        repeated += one.stats.model_deviation > 1e-6
+        assert res.arm_angle[t] == one.arm_angle and res.objective[t] == one.objective
+    assert repeated >= 1

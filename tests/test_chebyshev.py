@@ -18,8 +18,8 @@ from armangle import presets
 from armangle.arm_plane import arm_plane
 from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients, piece_bounds
 from armangle.disturbance import DEFAULT_STEPS
+from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL
 from armangle.objective import ArmAngleObjective
-from armangle.solver import MODEL_RTOL, MODEL_TOL
 
 
 def test_coefficients_are_the_interpolant():
@@ -272,13 +272,13 @@ def test_a_model_that_breaks_its_bound_is_replaced_by_the_objective(monkeypatch)
     """With the bound tightened to 1e-5 (the 2-step model is ~1e-3 off near the paper's
     optimum) the search measures a deviation above it and repeats on interpolants of the
     objective itself: the grid search's optimum to 1e-12, with more evaluations."""
-    import armangle.solver as solver_module
+    import armangle.disturbance_search as search_module
 
     robot = presets.zhou2015_space()
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     grid = armangle.solve(robot, pose, q0)
     plain = armangle.solve(robot, pose, q0, search="chebyshev")
-    monkeypatch.setattr(solver_module, "MODEL_RTOL", 1e-5)
+    monkeypatch.setattr(search_module, "MODEL_RTOL", 1e-5)
     res = armangle.solve(robot, pose, q0, search="chebyshev")
     assert res.stats.model_deviation > 1e-5
     assert res.stats.evaluations > plain.stats.evaluations

@@ -181,9 +181,10 @@ def joint_coefficients(plane: ArmPlane) -> NDArray[np.float64]:
     return plane.coefficients[..., GC4_INDEX, :, :, :] * TAN_FLIP[:, :, None, None]
 
 
-def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike) -> NDArray[np.float64]:
+def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike, pose: ArrayLike = 0) -> NDArray[np.float64]:
     """The largest ``|d theta_i / d psi|`` over the joints (dimensionless), at arm angles psi
-    [rad] of a one-pose plane, for elbow indices gc4 (0 or 1) broadcast against psi.
+    [rad], for elbow indices gc4 (0 or 1) and pose indices into the plane's flattened batch
+    (0 for a one-pose plane), both broadcast against psi.
 
     Tan type: ``(u' v - u v') / (u^2 + v^2)``; cos type: ``|w'| / sqrt(1 - w^2)``
     (:func:`armangle.kernels.rates.joint_rates`, compiled). The GC2 and GC6 signs change
@@ -191,9 +192,10 @@ def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike) -> NDArray[np.f
     """
     p = np.asarray(psi, dtype=float)
     g = np.ascontiguousarray(np.broadcast_to(np.asarray(gc4, dtype=np.int64), p.shape)).ravel()
+    k = np.ascontiguousarray(np.broadcast_to(np.asarray(pose, dtype=np.int64), p.shape)).ravel()
     out = np.empty(p.size)
-    coef = np.ascontiguousarray(plane.coefficients, dtype=float)
-    _joint_rates(coef, np.ascontiguousarray(p).ravel(), g, out)
+    coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3))
+    _joint_rates(coef, np.ascontiguousarray(p).ravel(), k, g, out)
     return out.reshape(p.shape)
 
 

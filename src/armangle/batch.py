@@ -1,5 +1,5 @@
 """Many arm-angle tasks at once: :func:`solve_batch` is :func:`armangle.solve` (the
-"disturbance" objective, grid search) over a batch of target poses and start joints, with
+"disturbance" objective, either search) over a batch of target poses and start joints, with
 every task's evaluations in the same batched calls of one compiled objective
 (:class:`~armangle.objective.ArmAngleObjective` with one column block per task).
 
@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import arm_plane, pose_stack
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index, gc_label
 from .disturbance import DEFAULT_STEPS
+from .disturbance_search import RESOLUTIONS, disturbance_search
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError
 from .feasible import feasible_from_plane
 from .intervals import IntervalSet
@@ -74,18 +75,23 @@ def _inputs(robot: SpaceRobot, pose: ArrayLike,
 
 
 def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = None, *,
+                search: str = "chebyshev", resolution: float | None = None,
+                joint_resolution: float | None = None,
                 gcs: GCChoice = None, margin: float = 0.0, grid_step: float = GRID_STEP,
                 xtol: float = XTOL, n_steps: int = DEFAULT_STEPS,
                 singularity_margin: ArrayLike | None = None) -> BatchSolution:
     """The arm angle of least base disturbance of every task: :func:`armangle.solve` with
-    the "disturbance" objective and the grid search, over target poses (..., 4, 4) and start
-    joints, all tasks' objective evaluations batched together.
+    the "disturbance" objective, over target poses (..., 4, 4) and start joints, all tasks'
+    objective evaluations batched together.
 
     Args:
         robot: The space robot.
         pose: Target tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
         q_start: Start joints [rad], (7,) for all tasks or broadcasting to (..., 7);
             mid-range by default.
+        search: "chebyshev" (default) or "grid", as :func:`armangle.solve`.
+        resolution: The Chebyshev search's psi resolution [rad], as :func:`armangle.solve`.
+        joint_resolution: Its joint resolution [rad], as :func:`armangle.solve`.
         gcs: The GCs to search (default all 8), as :func:`armangle.solve`.
         margin: Move every joint limit inward by this much [rad] first.
         grid_step: Bracketing grid spacing [rad].
@@ -122,7 +128,17 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
     arm_angle, objective = np.full(n, np.nan), np.full(n, np.nan)
     gci = np.full(n, -1, dtype=np.int64)
     ev = ArmAngleObjective(robot, plane, starts, limits)
-    if any(tasks):
+    if search not in ("grid", "chebyshev"):
+        raise InvalidArgumentError("search", search, "'chebyshev' or 'grid'")
+    if any(tasks) and search == "chebyshev":
+        d_step, d_joint = RESOLUTIONS["disturbance"]
+        step = d_step if resolution is None else check_positive(resolution, "resolution")
+        joint = d_joint if joint_resolution is None else check_positive(joint_resolution, "joint_resolution")
+        for t, found in enumerate(disturbance_search(ev, plane, tasks, (step, joint), n_steps, xtol)):
+            if found is not None:
+                objective[t], arm_angle[t] = np.sqrt(max(found.value, 0.0)), found.arm_angle
+                gci[t] = found.gc_index % 8
+    elif any(tasks):
         grid_cands, _, _, _ = minimize_over_sets(ev, tasks, grid_step, xtol, n_steps)
         # Intervals come in task order; the task of each is in its columns' index.
         order = [(t, g) for t, live in enumerate(tasks) for g, s in live.items() for _ in s]

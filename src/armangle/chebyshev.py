@@ -1,33 +1,31 @@
 r"""A 1-D global minimization over unions of intervals that carries its own evidence:
-adaptive Chebyshev interpolation of the objective on every piece, and every critical point
-of the interpolant from its derivative's colleague-matrix eigenvalues.
+adaptive Chebyshev interpolation on every piece, a rigorous lower bound of every interpolant,
+and every critical point of the interpolants that can hold the minimum.
 
-On a feasible interval that contains no singular point the arm-angle objectives are analytic
-in psi, so their Chebyshev coefficients decay geometrically. :func:`chebyshev_minimize`
+On a feasible interval without singular points the arm-angle objectives are analytic in psi,
+so their Chebyshev coefficients decay geometrically. :func:`chebyshev_minimize`
 
-1. splits every interval at the algorithmic singular points inside it (where theta_1 and
-   theta_3 jump by pi within one GC, so the objective is not smooth there), and into pieces
-   short enough that the first samples are no farther apart than ``resolution``: the one
-   a-priori assumption, that no feature of the objective is narrower than that;
+1. splits every interval at the given cut points (singular points, where the objective is
+   not smooth) and into pieces whose samples are no farther apart than ``resolution`` (and,
+   with ``spacing``, than it asks for locally): the one a-priori assumption, that no feature
+   of the objective is narrower than the samples' spacing;
 2. samples each piece at ``n + 1`` Chebyshev points of the second kind (``n`` = 16, 32, ...,
    :data:`MAX_DEGREE`; the points nest, so doubling ``n`` evaluates only the new ones), all
-   pieces in one batched call per round, and takes the coefficients by a discrete cosine
-   transform;
-3. accepts a piece when its last three coefficients are all below ``tol`` times the largest
-   objective value met (the plateau test of adaptive Chebyshev methods); a piece that does not
-   decay by :data:`MAX_DEGREE` is halved, up to :data:`MAX_DEPTH` times (then it is kept with
-   its larger tail reported);
-4. takes every real root of the interpolant's derivative in the piece (the eigenvalues of the
-   derivative's colleague matrix, ``numpy.polynomial.chebyshev.chebroots``) and the piece's
-   ends as candidates, evaluates the objective itself at every candidate whose interpolated
-   value is within twice the error estimate of the best, and polishes the interior ones by a
-   batched golden-section search on the objective itself within one Chebyshev spacing.
+   pieces in one batched call per round, coefficients by a discrete cosine transform;
+3. accepts a piece when its last three coefficients are below ``tol`` times the largest value
+   met (the plateau test) and its spacing is met; a piece that does not decay by
+   :data:`MAX_DEGREE` is halved, up to :data:`MAX_DEPTH` times (then kept and reported);
+4. bounds every interpolant from below (:func:`piece_bounds`, rigorous for the polynomial),
+   widened by its error estimate, and drops the pieces whose bound is above a value that a
+   sample guarantees;
+5. takes, on the other pieces, the ends and every real root of the derivative where the
+   interpolant curves upwards (colleague-matrix eigenvalues), keeps those whose value can be
+   the least, and refines and evaluates them on the objective itself.
 
 The error estimate of a piece is the sum of the magnitudes of its last three coefficients: for
-a geometric decay ``rho^-k`` the neglected tail is at most that sum times ``1 / (1 - 1/rho)``,
-and the accepted tails are at most ``tol`` relative. The result reports the largest estimate
-and the largest degree used. Any minimum of the objective, however narrow, is a root of the
-interpolant's derivative once the interpolant resolves it, which the coefficient test checks.
+a geometric decay ``rho^-k`` the neglected tail is at most that sum times ``1 / (1 - 1/rho)``.
+The result reports the largest estimate and degree, the pieces dropped and, with a cheaper
+model of the objective interpolated instead, the model's measured deviation.
 """
 
 from __future__ import annotations
@@ -43,7 +41,8 @@ from numpy.typing import NDArray
 from .exceptions import InvalidArgumentError
 
 __all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
-           "chebyshev_minimize", "coefficients", "piece_bounds", "split_at"]
+           "chebyshev_minimize", "chebyshev_minimize_tasks", "coefficients", "piece_bounds",
+           "split_at"]
 
 Piece = tuple[float, float, int, NDArray[np.float64]]
 
@@ -55,9 +54,8 @@ MAX_DEGREE = 256
 MAX_DEPTH = 14
 #: Default tolerance of the trailing coefficients, relative to the largest objective value.
 TOL = 1e-13
-#: Default largest spacing of the first samples [rad]: a feature of the objective narrower
-#: than this can fall between them and be missed (the evidence of the coefficients is about
-#: the samples taken); wider ones are resolved.
+#: Default largest spacing of the samples [rad]: a narrower feature of the objective can fall
+#: between them and be missed (the coefficients speak of the samples taken).
 RESOLUTION = np.radians(1.0)
 #: Golden-section steps of the polish: the bracket (one Chebyshev spacing) shrinks by
 #: 0.618^40 ~ 4e-9 of itself.
@@ -132,11 +130,13 @@ def split_at(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.i
 
 
 class _Counted:
-    def __init__(self, fun: Objective) -> None:
-        self.fun, self.count = fun, 0
+    """The objective, counting its evaluations per task (the task of a column ``gci // per``)."""
+
+    def __init__(self, fun: Objective, per: int, tasks: int) -> None:
+        self.fun, self.per, self.count = fun, per, np.zeros(tasks, np.int64)
 
     def __call__(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-        self.count += psi.size
+        self.count += np.bincount(gci.ravel() // self.per, minlength=self.count.size)
         out = np.asarray(self.fun(psi.ravel(), gci.ravel()), dtype=float).reshape(psi.shape)
         if not np.isfinite(out).all():
             raise InvalidArgumentError("objective", "non-finite values",
@@ -145,12 +145,12 @@ class _Counted:
 
 
 def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-             tol: float, resolution: float, spacing: Spacing | None) -> tuple[list[Piece], float, int]:
+             tol: float, resolution: float, spacing: Spacing | None) -> tuple[list[Piece], list[int]]:
     """Pieces and their coefficients, each meeting the tolerance and its spacing (or at
     MAX_DEPTH)."""
     done: list[Piece] = []
-    scale = 0.0
-    unresolved = 0
+    scale = np.zeros(fun.count.size)  # per task: the largest value met
+    unresolved: list[int] = []  # indices into done
     depth = 0
     # Pieces no wider than START_DEGREE Chebyshev spacings of ``resolution`` (the largest
     # spacing, at the middle, is half-width * pi / n).
@@ -165,10 +165,11 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
         pending = np.arange(lo.size)
         halve: list[int] = []
         while pending.size:
-            scale = max(scale, float(np.abs(vals).max(initial=0.0)))
+            task = gci[pending] // fun.per
+            np.maximum.at(scale, task, np.abs(vals).max(axis=1))
             c = coefficients(vals)
             tail = np.abs(c[:, -3:]).max(axis=1)
-            ok = tail <= tol * max(scale, 1e-300)
+            ok = tail <= tol * np.maximum(scale[task], 1e-300)
             if spacing is not None:  # neighbouring samples must be as close as both need
                 need = spacing(pts, gci[pending])
                 gaps = np.abs(np.diff(pts, axis=1))
@@ -180,8 +181,8 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
                 for row in np.flatnonzero(~ok):
                     i = int(pending[row])
                     if depth >= MAX_DEPTH or hi[i] - lo[i] < 1e-9:
+                        unresolved.append(len(done))
                         done.append((float(lo[i]), float(hi[i]), int(gci[i]), c[row]))
-                        unresolved += 1
                     else:
                         halve.append(i)
                 break
@@ -202,7 +203,7 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
         m = 0.5 * (lo[h] + hi[h])
         lo, hi, gci = np.concatenate((lo[h], m)), np.concatenate((m, hi[h])), np.concatenate((gci[h], gci[h]))
         depth += 1
-    return done, scale, unresolved
+    return done, unresolved
 
 
 def _chop(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
@@ -237,23 +238,17 @@ def _polish(fun: _Counted, a: NDArray[np.float64], b: NDArray[np.float64],
     return np.where(fc <= fd, c, d), np.minimum(fc, fd)
 
 
-#: ``spacing(points, gci)``: the largest spacing [rad] of samples next to each sample, at the
-#: sample points (pieces, m) [rad] of pieces of GC indices gci (pieces,); shape (pieces, m).
+#: ``spacing(points (pieces, m) [rad], gci (pieces,))``: the largest spacing next to each sample.
 Spacing = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
-#: ``refine(x, a, b, gci, curvature)``: minima of the objective from first iterates x in the
-#: brackets [a, b], with the interpolant's second derivative at x [1/rad^2].
+#: ``refine(x, a, b, gci, curvature [1/rad^2])``: minima from first iterates x in [a, b].
 Refine = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64],
                    NDArray[np.float64]], NDArray[np.float64]]
 
 
 def _lower(v: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
-    """The least objective value a model value v admits under ``|f - m| <= rtol |f|``."""
+    """The least objective value a model value v admits under ``|f - m| <= rtol |f|`` (with
+    ``-rtol``: the largest)."""
     return np.where(v >= 0, v / (1 + rtol), v / (1 - rtol))
-
-
-def _upper(v: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
-    """The largest objective value a model value v admits under ``|f - m| <= rtol |f|``."""
-    return np.where(v >= 0, v / (1 - rtol), v / (1 + rtol))
 
 
 def piece_bounds(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -299,17 +294,16 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
                        spacing: Spacing | None = None) -> ChebyshevResult:
     """The global minimum of ``fun(psi, gc_index) -> values`` (batched) over the intervals
     [lo, hi] (each of GC ``gci``), split at ``cuts[i]`` (module docstring); no first sample
-    is farther than ``resolution`` [rad] from the next.
+    is farther than ``resolution`` [rad] from the next, nor than ``spacing(points, gci)``
+    asks for at two neighbouring samples (points (pieces, m) [rad] -> (pieces, m)).
 
-    With ``model``, the interpolants are of the model, a cheaper function within
-    ``|fun - model| <= model_rtol |fun|`` at every point, and the bounds of the pieces are
-    widened by that much; ``fun`` is evaluated at the candidates only, and every candidate's
-    deviation from the model is measured (``model_deviation``: the largest
-    ``(|fun - p| - error) / |fun|``, with p the interpolant), so that a model that breaks its
-    bound is seen. ``refine(x, a, b, gci, curvature)`` moves interior candidates x inside [a, b] to a
+    With ``model`` the interpolants are of the model, a cheaper function with ``|fun -
+    model| <= model_rtol |fun|``, and the pieces' bounds are widened by that much; ``fun``
+    is evaluated at the candidates and at the least sample of every dropped piece that a
+    model four times as far off would keep, and ``model_deviation`` is the largest ``(|fun -
+    p| - error) / |fun|`` there (p the interpolant): a model that breaks its bound is seen.
+    ``refine(x, a, b, gci, curvature)`` moves interior candidates x inside [a, b] to a
     minimum of ``fun`` (default: a golden-section search within one Chebyshev spacing).
-    ``spacing(points, gci)`` narrows ``resolution`` locally: a piece is accepted only once
-    every two neighbouring samples are within what ``spacing`` asks for at both.
 
     Raises:
         InvalidArgumentError: No intervals, a tolerance that is not positive, a model bound
@@ -317,45 +311,71 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     """
     if not lo.size:
         raise InvalidArgumentError("intervals", "none", "at least one feasible interval")
+    res = chebyshev_minimize_tasks(fun, lo, hi, gci, cuts, tol, resolution, model=model,
+                                   model_rtol=model_rtol, refine=refine, spacing=spacing,
+                                   per_task=max(int(gci.max()) + 1, 1))
+    assert res[0] is not None
+    return res[0]
+
+
+def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
+                             gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
+                             tol: float = TOL, resolution: float = RESOLUTION, *,
+                             model: Objective | None = None, model_rtol: float = 0.0,
+                             refine: Refine | None = None, spacing: Spacing | None = None,
+                             per_task: int = 8) -> list[ChebyshevResult | None]:
+    """:func:`chebyshev_minimize` of many tasks at once: the task of column ``gci`` is
+    ``gci // per_task``, every task has its own bounds and minimum, and all tasks' samples
+    go into the same calls of ``fun`` (and ``model``). Each task's result is the one it
+    would get alone; None for a task without intervals."""
     if not (np.isfinite(tol) and tol > 0):
         raise InvalidArgumentError("tol", tol, "a positive number")
     if not 0.0 <= model_rtol < 1.0:
         raise InvalidArgumentError("model_rtol", model_rtol, "a relative bound in [0, 1)")
-    counted = _Counted(fun)
-    sampled = counted if model is None else _Counted(model)
-    rho = model_rtol if model is not None else 0.0
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
     cut_list = [np.zeros(0)] * lo.size if cuts is None else [np.asarray(c, dtype=float).ravel() for c in cuts]
     if not (lo.shape == hi.shape == gci.shape == (len(cut_list),)):
         raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape, len(cut_list)),
                                    "lo, hi, gci and cuts of one length")
+    n_tasks = int(gci.max(initial=-1)) // per_task + 1
+    counted = _Counted(fun, per_task, n_tasks)
+    sampled = counted if model is None else _Counted(model, per_task, n_tasks)
+    rho = model_rtol if model is not None else 0.0
     p_lo, p_hi, p_g = split_at(lo, hi, gci, cut_list)
     wide = p_hi - p_lo > 0
-    if not (np.isfinite(resolution) and resolution > 0):
-        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
-    done, _, unresolved = _resolve(sampled, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution, spacing)
+    done, unresolved = _resolve(sampled, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution, spacing)
     # Bounds of every piece, grouped by degree: a piece whose least possible objective value
-    # exceeds what some sample guarantees cannot hold the minimum and is dropped.
-    bound, least, where = np.empty(len(done)), np.empty(len(done)), np.empty(len(done))
+    # exceeds what some sample of its task guarantees cannot hold the minimum and is dropped.
+    nd = len(done)
+    bound, least, where = np.empty(nd), np.empty(nd), np.empty(nd)
     err = np.array([float(np.abs(c[-3:]).sum()) for *_, c in done])
     deg = np.array([c.size - 1 for *_, c in done], dtype=np.int64)
+    task = np.array([g // per_task for _, _, g, _ in done], dtype=np.int64)
     for n in np.unique(deg):
         rows = np.flatnonzero(deg == n)
         bound[rows], least[rows], where[rows] = piece_bounds(np.stack([done[i][3] for i in rows]))
-    point = np.asarray([float(sampled(np.array([a]), np.array([g]))[0]) for a, g in
-                        zip(p_lo[~wide], p_g[~wide], strict=True)])  # zero-width intervals
-    incumbent = min(float(_upper(least + err, rho).min(initial=np.inf)),
-                    float(_upper(point, rho).min(initial=np.inf)))
-    live = np.flatnonzero(_lower(bound - err, rho) <= incumbent)
-    # Excluded pieces that a model four times as far off would keep: the model is checked at
+    z_lo, z_g = p_lo[~wide], p_g[~wide]  # zero-width intervals: points
+    point = sampled(z_lo, z_g) if z_lo.size else np.zeros(0)
+
+    def incumbent(r: float) -> NDArray[np.float64]:
+        """Per task, the least value some sample guarantees under a model bound r."""
+        inc = np.full(n_tasks, np.inf)
+        np.minimum.at(inc, task, _lower(least + err, -r))
+        np.minimum.at(inc, z_g // per_task, _lower(point, -r))
+        return inc
+
+    inc = incumbent(rho)
+    live = np.flatnonzero(_lower(bound - err, rho) <= inc[task])
+    # Dropped pieces that a model four times as far off would keep: the model is checked at
     # their least samples with the candidates (a piece dropped by a wide margin is not).
     rho4 = min(4 * rho, 0.99)
-    close = (_lower(bound - err, rho4) <= _upper(least + err, rho4).min(initial=np.inf)) if rho else \
-        np.zeros(len(done), bool)
+    close = (_lower(bound - err, rho4) <= incumbent(rho4)[task]) if rho else np.zeros(nd, bool)
     close[live] = False
-    # Candidates of the live pieces: their ends and the derivative's real roots; each kept
-    # where the model admits a value at or below the incumbent.
-    cx, cg, cest, cin, ccurv, clo, chi = [p_lo[~wide]], [p_g[~wide]], [point], [np.zeros(point.size, bool)], \
-        [np.zeros(point.size)], [p_lo[~wide]], [p_lo[~wide]]
+    # Candidates of the live pieces: their ends and the minima of their interpolants, each
+    # kept where the model admits a value at or below its task's incumbent.
+    cx, cg, cin, ccurv, clo, chi, cp = [z_lo], [z_g], [np.zeros(z_lo.size, bool)], [np.zeros(z_lo.size)], \
+        [z_lo], [z_lo], [np.full(z_lo.size, -1)]
     for i in live:
         lo_i, hi_i, g_i, c_i = done[i]
         # Ends and critical points in order; each interior one's basin runs to its neighbours.
@@ -368,30 +388,31 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
         inner = np.abs(t) < 1.0
         # A minimum of the interpolant lies at an end or at a critical point where it curves
         # upwards: the others are dropped.
-        keep = (_lower(est - err[i], rho) <= incumbent) & (~inner | (curv >= 0))
+        keep = (_lower(est - err[i], rho) <= inc[task[i]]) & (~inner | (curv >= 0))
         # Without a model the interpolant's critical point is the objective's to its error:
         # polish within one Chebyshev spacing. With one, the whole basin.
         reach = half * np.pi / deg[i] if model is None else np.inf
+        k = int(keep.sum())
         cx.append(mid + half * t[keep])
-        cg.append(np.full(int(keep.sum()), g_i))
-        cest.append(est[keep])
+        cg.append(np.full(k, g_i))
         cin.append(inner[keep])
         ccurv.append(curv[keep])
         clo.append(np.maximum(mid + half * left, mid + half * t - reach)[keep])
         chi.append(np.minimum(mid + half * right, mid + half * t + reach)[keep])
+        cp.append(np.full(k, i))
     for i in np.flatnonzero(close):
-        lo_i, hi_i, g_i, c_i = done[i]
-        t = np.array([where[i]])
-        cx.append(0.5 * (lo_i + hi_i) + 0.5 * (hi_i - lo_i) * t)
+        lo_i, hi_i, g_i, _ = done[i]
+        cx.append(np.array([0.5 * (lo_i + hi_i) + 0.5 * (hi_i - lo_i) * where[i]]))
         cg.append(np.array([g_i]))
-        cest.append(np.array([least[i]]))
         cin.append(np.zeros(1, bool))
         ccurv.append(np.zeros(1))
         clo.append(np.array([lo_i]))
         chi.append(np.array([hi_i]))
+        cp.append(np.array([i]))
     x, g = np.concatenate(cx), np.concatenate(cg).astype(np.int64)
-    est, interior, curvature = np.concatenate(cest), np.concatenate(cin), np.concatenate(ccurv)
+    interior, curvature = np.concatenate(cin), np.concatenate(ccurv)
     own_lo, own_hi = np.concatenate(clo), np.concatenate(chi)  # each interior candidate's bracket
+    piece = np.concatenate(cp).astype(np.int64)  # each candidate's piece (-1: a point)
     if interior.any():
         a, b = own_lo[interior], own_hi[interior]
         if refine is None:
@@ -399,43 +420,28 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
         else:
             x[interior] = np.clip(refine(x[interior], a, b, g[interior], curvature[interior]), a, b)
     value = counted(x, g)
-    deviation = 0.0
-    if model is not None and len(done):
-        checked = np.concatenate((live, np.flatnonzero(close)))
-        at = np.array([_interpolant(xx, gg, done, checked) for xx, gg in zip(x, g, strict=True)])
-        e_at = np.array([err[_owner(xx, gg, done, checked)] for xx, gg in zip(x, g, strict=True)])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            dev = (np.abs(value - at) - e_at) / np.abs(value)
-        deviation = float(np.nanmax(np.where(np.isfinite(at), dev, np.nan), initial=0.0))
-    w = int(np.argmin(value))
-    piece = _piece_of(float(x[w]), int(g[w]), done) if done else (float(x[w]), float(x[w]))
-    return ChebyshevResult(float(x[w]), int(g[w]), float(value[w]), piece, int(deg.max(initial=0)),
-                           float(err.max(initial=0.0)), len(done), counted.count + (
-                               sampled.count if sampled is not counted else 0), unresolved,
-                           (x, g, value), len(done) - live.size, deviation)
-
-
-def _owner(x: float, g: int, done: list[Piece], live: NDArray[np.intp]) -> int:
-    """Index of the live piece of GC g holding x (-1: none, a zero-width interval)."""
-    for i in live:
-        a, b, gg, _ = done[i]
-        if gg == g and a - 1e-15 <= x <= b + 1e-15:
-            return int(i)
-    return -1
-
-
-def _interpolant(x: float, g: int, done: list[Piece], live: NDArray[np.intp]) -> float:
-    """The interpolant of x's live piece at x (nan where x lies in none)."""
-    i = _owner(x, g, done, live)
-    if i < 0:
-        return float("nan")
-    a, b, _, c = done[i]
-    return float(cheb.chebval((2 * x - a - b) / (b - a), c))
-
-
-def _piece_of(x: float, g: int, done: list[Piece]) -> tuple[float, float]:
-    """The piece of GC g that contains x (x itself where none does: a zero-width piece)."""
-    for a, b, gg, _ in done:
-        if gg == g and a - 1e-15 <= x <= b + 1e-15:
-            return a, b
-    return x, x
+    deviation = np.zeros(n_tasks)
+    if model is not None:
+        for j in np.flatnonzero(piece >= 0):
+            a, b, _, c = done[piece[j]]
+            at = float(cheb.chebval((2 * x[j] - a - b) / (b - a), c))
+            dev = (abs(value[j] - at) - err[piece[j]]) / abs(value[j]) if value[j] else 0.0
+            deviation[g[j] // per_task] = max(deviation[g[j] // per_task], dev)
+    out: list[ChebyshevResult | None] = []
+    own = g // per_task
+    for t_ in range(n_tasks):
+        sel = np.flatnonzero(own == t_)
+        if not sel.size:
+            out.append(None)
+            continue
+        w = sel[int(np.argmin(value[sel]))]
+        mine = task == t_
+        span = (done[piece[w]][0], done[piece[w]][1]) if piece[w] >= 0 else (float(x[w]), float(x[w]))
+        out.append(ChebyshevResult(
+            float(x[w]), int(g[w]), float(value[w]), span, int(deg[mine].max(initial=0)),
+            float(err[mine].max(initial=0.0)), int(mine.sum()),
+            int(counted.count[t_] + (sampled.count[t_] if sampled is not counted else 0)),
+            int(mine[unresolved].sum()), (x[sel], g[sel], value[sel]),
+            int(mine.sum()) - int(np.isin(live, np.flatnonzero(mine)).sum()),
+            float(deviation[t_])))
+    return out

@@ -5,7 +5,9 @@ intervals, :mod:`armangle.feasible`) for the arm angle that minimizes an objecti
 
 * ``"disturbance"``: :math:`|\delta q|` of the satellite after the straight joint
   motion from ``q_start`` to the IK joints at psi (:mod:`armangle.disturbance`), by the
-  global 1-D search of :mod:`armangle.search`;
+  Chebyshev search of :mod:`armangle.chebyshev` (interpolants of a cheap model with bounds
+  of every piece, the objective itself at the candidates) or the grid search of
+  :mod:`armangle.search`;
 * ``"joint_limits"``: the closed-form limit-avoiding arm angle of DESIGN.md section 3
   (its objective value is :math:`3 - (f_s + f_w)/2 \ge 0`, the mean of the shoulder's
   and wrist's :math:`3 - \mathrm{tr}(R R^{dT})`; 0 means both at mid-range).
@@ -23,11 +25,18 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import ArmPlane, arm_plane, joint_rates
-from .band import near_singular
-from .chebyshev import RESOLUTION, chebyshev_minimize
-from .configurations import GC, GC4_INDEX, GCS, GCChoice, as_gc_list, gc_index
+from .arm_plane import ArmPlane, arm_plane
+from .chebyshev import chebyshev_minimize
+from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS
+from .disturbance_search import (
+    MODEL_RTOL,
+    MODEL_TOL,
+    RESOLUTIONS,
+    disturbance_search,
+    joint_spacing,
+    search_intervals,
+)
 from .exceptions import (
     AttitudeBoundError,
     EmptyFeasibleSetError,
@@ -45,13 +54,10 @@ from .objective import ArmAngleObjective
 from .path_graph import joints_at
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .search import (
-    CANDIDATE_RTOL,
     GRID_STEP,
-    GRID_STEPS,
     XTOL,
     IntervalBest,
     attitude_sets,
-    derivative_roots,
     minimize_over_sets,
 )
 from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
@@ -73,21 +79,8 @@ __all__ = [
 #: The 1-D searches: bracketing on a grid with root refinement (:mod:`armangle.search`), or
 #: adaptive Chebyshev interpolation with its error estimate (:mod:`armangle.chebyshev`).
 SEARCHES = ("grid", "chebyshev")
-#: The Chebyshev search of "disturbance" interpolates the :data:`GRID_STEPS`-step objective
-#: (the model), bounded by ``|f - model| <= MODEL_RTOL f``: 4.1e-3 is the largest measured (51
-#: tasks, 200 points per interval); each solve measures it and repeats on f where it fails.
-MODEL_RTOL = CANDIDATE_RTOL
-#: Default (psi, joint) resolutions [rad] of the Chebyshev search: a sample spacing in psi
-#: of at most the first and, where the joints turn fast, at most the second divided by the
-#: largest ``|dq/dpsi|`` (:func:`armangle.arm_plane.joint_rates`). For "disturbance", 10 deg
-#: each: ``|delta_q|`` is a function of the joints built from trigonometric terms of degree
-#: one or two in each joint, integrated along the straight joint path, with no feature
-#: narrower than a fraction of a radian; its sharp features in psi come from fast joints near
-#: the singular set, which the joint resolution follows. For a user's objective, 1 deg each.
-RESOLUTIONS = {"disturbance": (np.radians(10.0), np.radians(10.0)), "custom": (RESOLUTION, RESOLUTION)}
-#: Tolerance of the model's interpolants, relative to the largest model value: far below
-#: MODEL_RTOL, so that the bounds are the model's, not the interpolation's.
-MODEL_TOL = 1e-7
+
+
 class SolveStats(NamedTuple):
     """Work and time of one :func:`solve` call (times in seconds).
 
@@ -233,24 +226,9 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
                       xtol: float) -> tuple[list[IntervalBest], SolveStats]:
     """The Chebyshev search over the live sets, split at each GC4's singular points and where
     theta_2 and theta_6 come nearest 0 and pi; ``resolution`` is (psi, joint) [rad]."""
-    lo, hi, g, cuts = [], [], [], []
-    near = near_singular(prob.plane)[0]  # (GC4, 4) [rad]
-    for gc, s in live.items():
-        k = gc_index(gc)
-        sing = np.asarray(prob.plane.singular)[GC4_INDEX[k]]
-        for a, b in s:
-            lo.append(a)
-            hi.append(b)
-            g.append(k)
-            cuts.append(np.concatenate((sing[np.isfinite(sing)], near[GC4_INDEX[k]].ravel())))
-    pieces = (np.array(lo), np.array(hi), np.array(g, dtype=np.int64), cuts)
+    pieces = search_intervals(prob.plane, [live])
     step, joint_step = resolution
-
-    def spacing(pts: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-        rate = joint_rates(prob.plane, pts, GC4_INDEX[gci][:, None])
-        # nan at an exact singular point (a piece end): the rate of the sample next to it
-        rate = np.where(np.isnan(rate), np.nanmax(rate, axis=1, keepdims=True, initial=0.0), rate)
-        return np.minimum(step, joint_step / np.maximum(rate, 1e-9))
+    spacing = joint_spacing(prob.plane, step, joint_step)
 
     if callable(objective) or isinstance(objective, ca.Function):
         user = joint_objective(objective, prob.q_start)
@@ -267,23 +245,9 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
         res = chebyshev_minimize(fun, *pieces, resolution=step, spacing=spacing)
     else:
         assert prob.objective is not None
-        ev = prob.objective
-
-        def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-            return np.asarray(ev(psi, gci, n_steps, False)[0])
-
-        def model(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-            return np.asarray(ev(psi, gci, GRID_STEPS, False)[0])
-
-        def refine(x: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64],
-                   gci: NDArray[np.int64], curvature: NDArray[np.float64]) -> NDArray[np.float64]:
-            return derivative_roots(ev, x, a, b, gci, xtol, curvature)
-
-        res = chebyshev_minimize(fun, *pieces, tol=MODEL_TOL, resolution=step, model=model,
-                                 model_rtol=MODEL_RTOL, refine=refine, spacing=spacing)
-        if res.model_deviation > MODEL_RTOL:  # the model broke its bound: interpolate the objective
-            res = chebyshev_minimize(fun, *pieces, resolution=step, refine=refine, spacing=spacing)._replace(
-                model_deviation=res.model_deviation)
+        found = disturbance_search(prob.objective, prob.plane, [live], resolution, n_steps, xtol)[0]
+        assert found is not None
+        res = found
     value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))
     end = res.arm_angle in res.piece
     best = [IntervalBest(GCS[res.gc_index], res.piece, res.arm_angle, value, bool(end))]
@@ -298,7 +262,7 @@ def solve(
     q_start: ArrayLike | None = None,
     objective: str | JointObjective = "disturbance",
     *,
-    search: str = "grid",
+    search: str = "chebyshev",
     resolution: float | None = None,
     joint_resolution: float | None = None,
     gcs: GCChoice = None,
@@ -320,9 +284,11 @@ def solve(
             to minimize over the exact feasible sets (searched with ``search="chebyshev"``): a
             callable on joint batches (N, 7) [rad] -> (N,), or a CasADi Function of q or of
             (q_start, q) with one scalar output (:func:`joint_objective`).
-        search: "grid" (bracketing at ``grid_step`` and root refinement) or "chebyshev"
-            (:mod:`armangle.chebyshev`: interpolants to a stated tolerance, every critical
-            point; ``stats.degree`` and ``stats.interpolation_error`` report them).
+        search: "chebyshev" (the default; :mod:`armangle.chebyshev`: interpolants to a stated
+            tolerance with bounds of every piece, every critical point; ``stats`` reports the
+            degree, the error estimate, the pieces dropped and the model's deviation) or
+            "grid" (bracketing at ``grid_step`` and root refinement: a minimum narrower than
+            the grid step can be missed).
         resolution: For "chebyshev": the largest spacing of the samples in psi [rad] (default
             :data:`RESOLUTIONS`); a feature of the objective narrower than this can be missed.
         joint_resolution: For "chebyshev": the largest joint change between neighbouring

@@ -1,7 +1,8 @@
 """The 1-D searches side by side: the grid search and the Chebyshev search (at its default
-1 deg resolution and at 5 deg, the grid's spacing) on the paper's task and seeded random
-reachable targets of the zhou2015 robot, every task's optimum checked against a 1e-4 rad
-dense evaluation of all its feasible intervals with the full objective.
+resolutions, 10 deg in psi and in the joints, and at 1 deg each) on the paper's task and
+seeded random reachable targets of the zhou2015 robot, every task's optimum checked against a
+1e-4 rad dense evaluation of all its feasible intervals with the full objective, and
+``solve_batch`` over all tasks against ``solve`` one by one, for both searches.
 
 Per task the searches run interleaved, ``repeats`` times each (median per task), so that
 the machine's drift hits them alike; the table gives the medians over the tasks, the
@@ -21,7 +22,8 @@ import numpy as np
 
 import armangle
 from armangle import presets
-from armangle.solver import MODEL_RTOL
+from armangle.batch import solve_batch
+from armangle.disturbance_search import MODEL_RTOL
 
 from .common import stats, write
 from .run import dense_minimum
@@ -31,8 +33,9 @@ __all__ = ["SEARCHES", "main", "run"]
 #: (label, solve keyword arguments) of the searches compared.
 SEARCHES: tuple[tuple[str, dict[str, Any]], ...] = (
     ("grid (5 deg)", {"search": "grid"}),
-    ("chebyshev (1 deg)", {"search": "chebyshev"}),
-    ("chebyshev (5 deg)", {"search": "chebyshev", "resolution": np.radians(5.0)}),
+    ("chebyshev (10 deg, default)", {"search": "chebyshev"}),
+    ("chebyshev (1 deg)", {"search": "chebyshev", "resolution": np.radians(1.0),
+                           "joint_resolution": np.radians(1.0)}),
 )
 
 
@@ -62,6 +65,19 @@ def run(tasks: int = 50, repeats: int = 5, seed: int = 0, dense: bool = True) ->
             row["dense"] = dense_minimum(robot, pose, q0, sol.feasible)
         rows.append(row)
     out: dict[str, Any] = {"tasks": len(poses), "repeats": repeats, "seed": seed, "rows": rows}
+    stack = np.stack(poses)
+    for search in ("chebyshev", "grid"):
+        batch, single = [], []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            solve_batch(robot, stack, q0, search=search)
+            batch.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            for pose in poses:
+                armangle.solve(robot, pose, q0, search=search)
+            single.append(time.perf_counter() - t)
+        out[f"batch_{search}"] = {"tasks_per_s": len(poses) / float(np.median(batch)),
+                                  "one_by_one_tasks_per_s": len(poses) / float(np.median(single))}
     grid = np.array([r[SEARCHES[0][0]]["objective"] for r in rows])
     for label, _ in SEARCHES:
         obj = np.array([r[label]["objective"] for r in rows])
@@ -104,6 +120,11 @@ def markdown(res: dict[str, Any]) -> str:
         md += row("dense (1e-4 rad) minus ours, largest", "{:.1e}", "dense_minus_max")
         md += row("tasks equal to dense to 1e-9", "{:d}", "equal_to_dense_1e-9")
         md += row("tasks never above dense (1e-12)", "{:d}", "never_above_dense")
+    for search in ("chebyshev", "grid"):
+        b = res[f"batch_{search}"]
+        md += (f"\n`solve_batch` ({search}) over the {res['tasks']} tasks: {b['tasks_per_s']:.0f} tasks/s "
+               f"against {b['one_by_one_tasks_per_s']:.0f} tasks/s for `solve` one by one "
+               f"({b['tasks_per_s'] / b['one_by_one_tasks_per_s']:.2f}x; medians of {res['repeats']}).\n")
     return md
 
 

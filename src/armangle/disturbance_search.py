@@ -1,0 +1,114 @@
+r"""The Chebyshev search of the "disturbance" objective over one task's or many tasks' exact
+feasible sets (:func:`armangle.solver.solve`, :func:`armangle.batch.solve_batch`).
+
+The compiled objective ``|delta_q|^2`` (:class:`~armangle.objective.ArmAngleObjective`) costs
+~11 us a column with the full integrator. :func:`disturbance_search` therefore interpolates
+a model, the same objective with :data:`~armangle.search.GRID_STEPS` Magnus steps (~2.3 us a
+column), within ``|f - model| <= MODEL_RTOL f``, and evaluates the full objective only at
+the candidates (:func:`armangle.chebyshev.chebyshev_minimize_tasks`); every solve measures
+the model's deviation there and, for a task where it exceeds the bound, searches again on
+interpolants of the objective itself. Interior candidates are refined by
+:func:`armangle.search.derivative_roots`.
+
+The pieces are cut at each GC4's algorithmic singular points and where theta_2 and theta_6
+come nearest 0 and pi (:func:`armangle.band.near_singular`), where the joints turn fastest;
+the samples are at most ``resolution`` apart in psi and at most ``joint_resolution /
+max|dq/dpsi|`` (:func:`armangle.arm_plane.joint_rates`) where the joints turn fast.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .arm_plane import ArmPlane, joint_rates
+from .band import near_singular
+from .chebyshev import RESOLUTION, ChebyshevResult, Spacing, chebyshev_minimize_tasks
+from .configurations import GC, GC4_INDEX, gc_index
+from .intervals import IntervalSet
+from .objective import ArmAngleObjective
+from .search import CANDIDATE_RTOL, GRID_STEPS, derivative_roots
+
+__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "disturbance_search", "joint_spacing",
+           "search_intervals"]
+
+#: The model's bound, ``|f - model| <= MODEL_RTOL f``: 4.1e-3 is the largest deviation measured
+#: (the paper's task and 50 random ones, 200 points per interval).
+MODEL_RTOL = CANDIDATE_RTOL
+#: Tolerance of the model's interpolants, relative to the largest model value: far below
+#: MODEL_RTOL, so that the bounds are the model's, not the interpolation's.
+MODEL_TOL = 1e-7
+#: Default (psi, joint) resolutions [rad]. For "disturbance", 10 deg each: ``|delta_q|`` is a
+#: function of the joints built from trigonometric terms of degree one or two in each joint,
+#: integrated along the straight joint path, with no feature narrower than a fraction of a
+#: radian; its sharp features in psi come from joints that turn fast near the singular set,
+#: which the joint resolution follows. For a user's objective, 1 deg each.
+RESOLUTIONS = {"disturbance": (np.radians(10.0), np.radians(10.0)), "custom": (RESOLUTION, RESOLUTION)}
+
+
+def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]]) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], list[NDArray[np.float64]]]:
+    """(lo, hi, column, cuts) of every interval of every task (column 8 t + GC index), with the
+    cut points of its GC4 (module docstring); ``plane`` of one pose or of one per task."""
+    sing = np.asarray(plane.singular).reshape(-1, 2, 4)
+    near = near_singular(plane)[0].reshape(-1, 2, 4)
+    lo, hi, col, cuts = [], [], [], []
+    for t, live in enumerate(tasks):
+        for gc, s in live.items():
+            k = gc_index(gc)
+            g4 = GC4_INDEX[k]
+            here = np.concatenate((sing[t, g4][np.isfinite(sing[t, g4])], near[t, g4]))
+            for a, b in s:
+                lo.append(a)
+                hi.append(b)
+                col.append(8 * t + k)
+                cuts.append(here)
+    return np.array(lo), np.array(hi), np.array(col, dtype=np.int64), cuts
+
+
+def joint_spacing(plane: ArmPlane, resolution: float, joint_resolution: float) -> Spacing:
+    """The ``spacing`` of :func:`~armangle.chebyshev.chebyshev_minimize` for columns 8 t + GC
+    index: at most ``resolution``, and ``joint_resolution`` over the largest joint rate."""
+
+    def spacing(pts: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        rate = joint_rates(plane, pts, GC4_INDEX[gci % 8][:, None], (gci // 8)[:, None])
+        # nan at an exact singular point (a piece end): the rate of the samples next to it
+        rate = np.where(np.isnan(rate), np.nanmax(rate, axis=1, keepdims=True, initial=0.0), rate)
+        return np.minimum(resolution, joint_resolution / np.maximum(rate, 1e-9))
+
+    return spacing
+
+
+def disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]],
+                       resolution: tuple[float, float], n_steps: int,
+                       xtol: float) -> list[ChebyshevResult | None]:
+    """The least ``|delta_q|^2`` of every task (module docstring); ``resolution`` is (psi,
+    joint) [rad]. Each task's result is the one it gets alone; None for a task without
+    intervals."""
+    lo, hi, col, cuts = search_intervals(plane, tasks)
+    spacing = joint_spacing(plane, *resolution)
+
+    def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        return np.asarray(ev(psi, gci, n_steps, False)[0])
+
+    def model(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        return np.asarray(ev(psi, gci, GRID_STEPS, False)[0])
+
+    def refine(x: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64],
+               gci: NDArray[np.int64], curvature: NDArray[np.float64]) -> NDArray[np.float64]:
+        return derivative_roots(ev, x, a, b, gci, xtol, curvature)
+
+    out = chebyshev_minimize_tasks(fun, lo, hi, col, cuts, MODEL_TOL, resolution[0], model=model,
+                                   model_rtol=MODEL_RTOL, refine=refine, spacing=spacing)
+    broke = [t for t, r in enumerate(out) if r is not None and r.model_deviation > MODEL_RTOL]
+    if broke:  # the model broke its bound there: interpolate the objective itself
+        sel = np.flatnonzero(np.isin(col // 8, broke))
+        again = chebyshev_minimize_tasks(fun, lo[sel], hi[sel], col[sel], [cuts[i] for i in sel],
+                                         resolution=resolution[0], refine=refine, spacing=spacing)
+        for t in broke:
+            first, redo = out[t], again[t]
+            assert first is not None and redo is not None
+            out[t] = redo._replace(model_deviation=first.model_deviation)
+    return out
