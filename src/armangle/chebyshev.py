@@ -278,13 +278,25 @@ def _dense(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np
     return t, np.ascontiguousarray(cheb.chebvander(t, n).T), k**2 * (k**2 - 1) / 3
 
 
-def _critical(c: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The real roots in [-1, 1] of the derivative of the interpolant with coefficients c."""
-    if c.size < 3:
-        return np.zeros(0)
-    roots = cheb.chebroots(cheb.chebder(c))
-    real = roots[np.abs(roots.imag) <= 1e-8].real
-    return np.clip(real[np.abs(real) <= 1 + 1e-9], -1.0, 1.0)
+def _minima(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """Where the interpolant with coefficients c can have its least value on [-1, 1]: the
+    ends and the local minima of its :func:`piece_bounds` samples (the polynomial's minimum
+    lies within one sample of one of them). Returns t (ascending), whether each is interior,
+    its value less the bound's slack, and its basin (the neighbouring local maxima)."""
+    n = c.size - 1
+    t, vander, markov = _dense(n)
+    v = (c @ vander)[::-1]
+    t = t[::-1]
+    inner = np.zeros(v.size, bool)
+    inner[1:-1] = (v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])
+    top = np.ones(v.size, bool)
+    top[1:-1] = (v[1:-1] >= v[:-2]) & (v[1:-1] > v[2:])
+    peak = np.flatnonzero(top)
+    idx = np.flatnonzero(inner | (np.arange(v.size) % (v.size - 1) == 0))
+    k = np.searchsorted(peak, idx)
+    left, right = t[peak[np.maximum(k - 1, 0)]], t[peak[np.minimum(k, peak.size - 1)]]
+    slack = (np.pi / (4 * n)) ** 2 / 8 * (np.abs(c) @ markov)
+    return t[idx], inner[idx], v[idx] - slack, np.minimum(left, t[idx]), np.maximum(right, t[idx])
 
 
 def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
@@ -378,19 +390,14 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
         [z_lo], [z_lo], [np.full(z_lo.size, -1)]
     for i in live:
         lo_i, hi_i, g_i, c_i = done[i]
-        # Ends and critical points in order; each interior one's basin runs to its neighbours.
-        t = np.unique(np.concatenate((_ENDS, _critical(c_i))))
-        left, right = np.concatenate((_ENDS[:1], t[:-1])), np.concatenate((t[1:], _ENDS[1:]))
+        # The ends and the samples' local minima, each with its basin between local maxima.
+        t, inner, est, left, right = _minima(c_i)
         mid, half = 0.5 * (lo_i + hi_i), 0.5 * (hi_i - lo_i)
-        est = np.asarray(cheb.chebval(t, c_i))
         curv = (np.asarray(cheb.chebval(t, cheb.chebder(c_i, 2))) / half**2 if c_i.size > 2
                 else np.zeros(t.size))
-        inner = np.abs(t) < 1.0
-        # A minimum of the interpolant lies at an end or at a critical point where it curves
-        # upwards: the others are dropped.
-        keep = (_lower(est - err[i], rho) <= inc[task[i]]) & (~inner | (curv >= 0))
-        # Without a model the interpolant's critical point is the objective's to its error:
-        # polish within one Chebyshev spacing. With one, the whole basin.
+        keep = _lower(est - err[i], rho) <= inc[task[i]]
+        # Without a model the interpolant's minimum is the objective's to its error: polish
+        # within one Chebyshev spacing. With one, the whole basin.
         reach = half * np.pi / deg[i] if model is None else np.inf
         k = int(keep.sum())
         cx.append(mid + half * t[keep])

@@ -226,11 +226,10 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
                       xtol: float) -> tuple[list[IntervalBest], SolveStats]:
     """The Chebyshev search over the live sets, split at each GC4's singular points and where
     theta_2 and theta_6 come nearest 0 and pi; ``resolution`` is (psi, joint) [rad]."""
-    pieces = search_intervals(prob.plane, [live])
-    step, joint_step = resolution
-    spacing = joint_spacing(prob.plane, step, joint_step)
-
     if callable(objective) or isinstance(objective, ca.Function):
+        pieces = search_intervals(prob.plane, [live])
+        step, joint_step = resolution
+        spacing = joint_spacing(prob.plane, step, joint_step)
         user = joint_objective(objective, prob.q_start)
 
         def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
