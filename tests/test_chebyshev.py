@@ -283,3 +283,28 @@ def test_a_model_that_breaks_its_bound_is_replaced_by_the_objective(monkeypatch)
     assert res.stats.model_deviation > 1e-5
     assert res.stats.evaluations > plain.stats.evaluations
     assert abs(res.objective - grid.objective) <= 1e-12
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.0, 1e-6, 1e-3, 0.3]))
+def test_joint_rates_are_the_joints_derivatives(seed, near):
+    """joint_rates equals the largest central difference of the IK joints in psi (step 1e-7,
+    error ~ h^2 |q'''| plus round-off 1e-16 / h), for every GC, at poses whose theta_2 comes
+    within ``near`` of 0 (the joints whirl there: rates up to ~1 / near)."""
+    from armangle.arm_plane import joint_rates
+    from armangle.configurations import GC4_INDEX, GCS
+
+    arm = presets.zhou2015()
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(arm.lower, arm.upper)
+    q[1] = near if near else q[1]
+    pose = armangle.fk(arm, q)
+    plane = arm_plane(arm, pose)
+    psi = rng.uniform(-np.pi, np.pi, 5)
+    h = 1e-7
+    for k, gc in enumerate(GCS):
+        rate = joint_rates(plane, psi, GC4_INDEX[k])
+        qa, qb = armangle.ik(arm, pose, psi + h, gc).q, armangle.ik(arm, pose, psi - h, gc).q
+        diff = np.abs(np.angle(np.exp(1j * (qa - qb)))).max(axis=1) / (2 * h)
+        ok = np.isfinite(rate) & (rate < 1e3)  # far enough from an exact singular point
+        np.testing.assert_allclose(diff[ok], rate[ok], rtol=1e-4, atol=1e-6)

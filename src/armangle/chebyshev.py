@@ -1,6 +1,6 @@
 r"""A 1-D global minimization over unions of intervals that carries its own evidence:
 adaptive Chebyshev interpolation on every piece, a rigorous lower bound of every interpolant,
-and every critical point of the interpolants that can hold the minimum.
+and every local minimum of the interpolants that can hold the least value.
 
 On a feasible interval without singular points the arm-angle objectives are analytic in psi,
 so their Chebyshev coefficients decay geometrically. :func:`chebyshev_minimize`
@@ -18,9 +18,9 @@ so their Chebyshev coefficients decay geometrically. :func:`chebyshev_minimize`
 4. bounds every interpolant from below (:func:`piece_bounds`, rigorous for the polynomial),
    widened by its error estimate, and drops the pieces whose bound is above a value that a
    sample guarantees;
-5. takes, on the other pieces, the ends and every real root of the derivative where the
-   interpolant curves upwards (colleague-matrix eigenvalues), keeps those whose value can be
-   the least, and refines and evaluates them on the objective itself.
+5. takes, on the other pieces, the ends and the local minima of the bound's samples (no
+   point of the polynomial is below the least of them by more than the bound's slack), keeps
+   those whose value can be the least, and refines and evaluates them on the objective itself.
 
 The error estimate of a piece is the sum of the magnitudes of its last three coefficients: for
 a geometric decay ``rho^-k`` the neglected tail is at most that sum times ``1 / (1 - 1/rho)``.
@@ -280,9 +280,9 @@ def _dense(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np
 
 def _minima(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     """Where the interpolant with coefficients c can have its least value on [-1, 1]: the
-    ends and the local minima of its :func:`piece_bounds` samples (the polynomial's minimum
-    lies within one sample of one of them). Returns t (ascending), whether each is interior,
-    its value less the bound's slack, and its basin (the neighbouring local maxima)."""
+    ends and the local minima of its :func:`piece_bounds` samples (no point of the polynomial
+    is below the least of them by more than the bound's slack). Returns t (ascending), whether
+    each is interior, its value less the slack, and its basin (the neighbouring local maxima)."""
     n = c.size - 1
     t, vander, markov = _dense(n)
     v = (c @ vander)[::-1]
