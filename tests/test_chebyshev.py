@@ -308,3 +308,38 @@ def test_joint_rates_are_the_joints_derivatives(seed, near):
         diff = np.abs(np.angle(np.exp(1j * (qa - qb)))).max(axis=1) / (2 * h)
         ok = np.isfinite(rate) & (rate < 1e3)  # far enough from an exact singular point
         np.testing.assert_allclose(diff[ok], rate[ok], rtol=1e-4, atol=1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 64), st.floats(0.0, 3.0), st.integers(0, 2**31 - 1))
+def test_the_candidates_hold_the_least_value_to_the_slack(n, decay, seed):
+    """candidate_minima's candidates (ends and the samples' local minima, each less the bound's slack)
+    are never above the polynomial's least value on [-1, 1] (checked at 20001 points), and
+    every basin holds its candidate."""
+    from armangle.chebyshev_poly import candidate_minima
+
+    rng = np.random.default_rng(seed)
+    c = rng.normal(size=n + 1) * np.exp(-decay * np.arange(n + 1))
+    t, inner, est, left, right = candidate_minima(c)
+    fine = cheb.chebval(np.linspace(-1.0, 1.0, 20001), c)
+    assert est.min() <= fine.min() + 1e-12 * np.abs(c).sum()
+    assert t[0] == -1.0 and t[-1] == 1.0 and not inner[0] and not inner[-1]
+    assert ((left <= t) & (t <= right)).all()
+
+
+def test_derivative_roots_reach_the_grid_search_optimum():
+    """From a first iterate 0.02 rad off the paper's optimum, with a curvature 30% off: the
+    Newton and secant steps reach the grid search's arm angle to 1e-7 rad."""
+    from armangle.search import derivative_roots
+
+    robot = presets.zhou2015_space()
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    sol = armangle.solve(robot, pose, q0, search="grid")
+    ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q0)
+    k = np.array([armangle.gc_index(sol.gc)])
+    x = np.array([sol.arm_angle])
+    h = 1e-4
+    f = ev(np.r_[x - h, x, x + h], np.repeat(k, 3), DEFAULT_STEPS, False)[0]
+    curv = (f[0] - 2 * f[1] + f[2]) / h**2
+    out = derivative_roots(ev, x + 0.02, x - 0.2, x + 0.2, k, 1e-10, np.array([1.3 * curv]))
+    assert abs(out[0] - sol.arm_angle) < 1e-7

@@ -133,6 +133,7 @@ class ArmAngleObjective:
         self.theta4 = np.asarray(plane.theta4)[..., GC4_INDEX].reshape(-1)
         self.cos_sign = np.tile(COS_SIGN, (self.tasks, 1))
         self.count = 0
+        self._plain = robot.arm.joints_are_dh(limits)  # the arm and limits are fixed
 
     def theta(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
         """Raw DH angles at (psi, column index) columns [rad], shape (n, 7)."""
@@ -162,7 +163,7 @@ class ArmAngleObjective:
         psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
         gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
         arm = self.robot.arm
-        if arm.joints_are_dh(self.limits):
+        if self._plain:
             qoff = np.zeros((size, 7))  # joints_from_dh shifts nothing here
         else:
             th = self.theta(psi_p, gci_p)
