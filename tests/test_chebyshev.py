@@ -343,3 +343,29 @@ def test_derivative_roots_reach_the_grid_search_optimum():
     curv = (f[0] - 2 * f[1] + f[2]) / h**2
     out = derivative_roots(ev, x + 0.02, x - 0.2, x + 0.2, k, 1e-10, np.array([1.3 * curv]))
     assert abs(out[0] - sol.arm_angle) < 1e-7
+
+
+@pytest.mark.parametrize("theta2", [0.0, 1e-12, 1e-9, 1e-6, 1e-3])
+def test_near_singular_targets_are_solved_at_least_as_well_as_by_the_grid(theta2):
+    """Targets whose theta_2 is 0 or comes within 1e-12 .. 1e-3 of it (theta_1 and theta_3
+    whirl there): both searches return finite joints that reach the pose (1e-10) and a
+    |delta_q| equal to the full objective recomputed at them (1e-12; at an exact singular
+    point the grid search had reported the objective of another split of theta_1 + theta_3
+    than its joints', 0.0076 against 0.0634), and the default's is never above the grid
+    search's by more than 1e-12 (near the whirl the grid misses minima narrower than its
+    step: ours was lower by up to 6e-3 on such targets)."""
+    robot = presets.zhou2015_space()
+    arm, q0 = robot.arm, presets.zhou2015_q_start()
+    rng = np.random.default_rng(11)
+    for _ in range(2):
+        q = rng.uniform(arm.lower, arm.upper)
+        q[1] = theta2
+        pose = armangle.fk(arm, q)
+        grid = armangle.solve(robot, pose, q0, search="grid")
+        res = armangle.solve(robot, pose, q0)
+        for sol in (grid, res):
+            assert np.isfinite(sol.q).all()
+            np.testing.assert_allclose(armangle.fk(arm, sol.q), pose, atol=1e-10)
+            again = float(armangle.attitude_disturbance(robot, q0, sol.q))
+            assert abs(again - sol.objective) <= 1e-12
+        assert res.objective <= grid.objective + 1e-12

@@ -49,7 +49,7 @@ Piece = tuple[float, float, int, NDArray[np.float64]]
 #: First degree per piece.
 START_DEGREE = 16
 #: Largest degree before a piece is halved.
-MAX_DEGREE = 256
+MAX_DEGREE = 64
 #: Most halvings of one interval.
 MAX_DEPTH = 14
 #: Default tolerance of the trailing coefficients, relative to the largest objective value.
@@ -82,9 +82,8 @@ class ChebyshevResult(NamedTuple):
         candidates: (psi, GC index, value) of every candidate evaluated on the objective itself.
         excluded: Pieces dropped by their bounds (their least possible value is above a value
             the samples guarantee).
-        model_deviation: With a model: the largest measured ``(|fun - p| - error) / |fun|``
-            at the candidates (p the model's interpolant; at most ``model_rtol`` when the
-            model keeps its bound), else 0.
+        model_deviation: With a model: the largest measured ``|fun - model| / |fun|`` at
+            the candidates (at most ``model_rtol`` when the model keeps its bound), else 0.
     """
 
     arm_angle: float
@@ -253,8 +252,8 @@ def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.f
     With ``model`` the interpolants are of the model, a cheaper function with ``|fun -
     model| <= model_rtol |fun|``, and the pieces' bounds are widened by that much; ``fun``
     is evaluated at the candidates and at the least sample of every dropped piece that a
-    model four times as far off would keep, and ``model_deviation`` is the largest ``(|fun -
-    p| - error) / |fun|`` there (p the interpolant): a model that breaks its bound is seen.
+    model four times as far off would keep, and ``model_deviation`` is the largest ``|fun -
+    model| / |fun|`` there: a model that breaks its bound is seen.
     ``refine(x, a, b, gci, curvature)`` moves interior candidates x inside [a, b] to a
     minimum of ``fun`` (default: a golden-section search within one Chebyshev spacing).
 
@@ -369,12 +368,11 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
             x[interior] = np.clip(refine(x[interior], a, b, g[interior], curvature[interior]), a, b)
     value = counted(x, g)
     deviation = np.zeros(n_tasks)
-    if model is not None:
-        for j in np.flatnonzero(piece >= 0):
-            a, b, _, c = done[piece[j]]
-            at = float(cheb.chebval((2 * x[j] - a - b) / (b - a), c))
-            dev = (abs(value[j] - at) - err[piece[j]]) / abs(value[j]) if value[j] else 0.0
-            deviation[g[j] // per_task] = max(deviation[g[j] // per_task], dev)
+    if model is not None:  # the model's own deviation at every candidate
+        m_val = sampled(x, g)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dev = np.where(value != 0, np.abs(value - m_val) / np.abs(value), 0.0)
+        np.maximum.at(deviation, g // per_task, dev)
     out: list[ChebyshevResult | None] = []
     own = g // per_task
     for t_ in range(n_tasks):

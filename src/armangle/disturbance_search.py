@@ -31,7 +31,7 @@ from .intervals import IntervalSet
 from .objective import ArmAngleObjective
 from .search import CANDIDATE_RTOL, GRID_STEPS, derivative_roots
 
-__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "disturbance_search", "joint_spacing",
+__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "SINGULAR_GAP", "disturbance_search", "joint_spacing",
            "search_intervals"]
 
 #: The model's bound, ``|f - model| <= MODEL_RTOL f``: 4.1e-3 is the largest deviation measured
@@ -48,10 +48,17 @@ MODEL_TOL = 1e-7
 RESOLUTIONS = {"disturbance": (np.radians(10.0), np.radians(10.0)), "custom": (RESOLUTION, RESOLUTION)}
 
 
+#: How far the samples keep off an exact singular point [rad], where theta_1 and theta_3 are
+#: undefined (the objective has one limit from each side): the grid search's step too.
+SINGULAR_GAP = 1e-7
+
+
 def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]]) -> tuple[
         NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], list[NDArray[np.float64]]]:
-    """(lo, hi, column, cuts) of every interval of every task (column 8 t + GC index), with the
-    cut points of its GC4 (module docstring); ``plane`` of one pose or of one per task."""
+    """(lo, hi, column, cuts) of every interval of every task (column 8 t + GC index): each
+    feasible interval split at its GC4's exact singular points, SINGULAR_GAP off them on both
+    sides (an interval shorter than that is kept as its middle point), with the points where
+    theta_2 and theta_6 come nearest 0 and pi as cuts; ``plane`` of one pose or one per task."""
     sing = np.asarray(plane.singular).reshape(-1, 2, 4)
     near = near_singular(plane)[0].reshape(-1, 2, 4)
     lo, hi, col, cuts = [], [], [], []
@@ -59,12 +66,22 @@ def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]])
         for gc, s in live.items():
             k = gc_index(gc)
             g4 = GC4_INDEX[k]
-            here = np.concatenate((sing[t, g4][np.isfinite(sing[t, g4])], near[t, g4]))
+            exact = np.concatenate((sing[t, g4][np.isfinite(sing[t, g4])], s.excluded))
+            here = near[t, g4]
             for a, b in s:
-                lo.append(a)
-                hi.append(b)
-                col.append(8 * t + k)
-                cuts.append(here)
+                inner = np.sort(exact[(exact >= a - SINGULAR_GAP) & (exact <= b + SINGULAR_GAP)])
+                edges = np.concatenate(([a], np.repeat(inner, 2) + np.tile([-1.0, 1.0], inner.size)
+                                        * SINGULAR_GAP, [b])).reshape(-1, 2)
+                for e_lo, e_hi in edges:
+                    e_lo, e_hi = max(e_lo, a), min(e_hi, b)
+                    if e_hi < e_lo:  # shorter than the gaps: its middle point
+                        if not (a <= 0.5 * (e_lo + e_hi) <= b):
+                            continue
+                        e_lo = e_hi = 0.5 * (e_lo + e_hi)
+                    lo.append(e_lo)
+                    hi.append(e_hi)
+                    col.append(8 * t + k)
+                    cuts.append(here)
     return np.array(lo), np.array(hi), np.array(col, dtype=np.int64), cuts
 
 

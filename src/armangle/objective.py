@@ -131,6 +131,8 @@ class ArmAngleObjective:
         # Column-major flattening of (6, 6): column j of reshape(coef, 6, 6) is joint j.
         self.coef_flat = self.coef.reshape(-1, 6, 6).transpose(0, 2, 1).reshape(-1, 36, order="F")
         self.theta4 = np.asarray(plane.theta4)[..., GC4_INDEX].reshape(-1)
+        #: Exact algorithmic singular points per task and GC4 [rad] (nan: none), (T, 2, 4).
+        self.singular = np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)
         self.cos_sign = np.tile(COS_SIGN, (self.tasks, 1))
         self.count = 0
         self._plain = robot.arm.joints_are_dh(limits)  # the arm and limits are fixed

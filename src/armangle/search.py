@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .configurations import GC, gc_index
+from .configurations import GC, GC4_INDEX, gc_index
 from .exceptions import InvalidArgumentError
 from .feasible import FeasibleArmAngles
 from .intervals import IntervalSet, grid_minimize
@@ -191,8 +191,12 @@ def sample_sets(ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet] | Sequence
             for lo, hi in s:
                 n = max(int(np.ceil((hi - lo) / grid_step)), 2)
                 g = np.linspace(lo, hi, n + 1)
-                if s.excluded.size:  # step just off a singular point
-                    near = np.abs(g[:, None] - s.excluded).min(axis=1) < 1e-9
+                # Step just off a singular point (excluded inside, or the GC4's at an end):
+                # there the objective's split of theta_1 + theta_3 is not ik's.
+                sing = np.concatenate((s.excluded, ev.singular[t, GC4_INDEX[k % 8]]))
+                sing = sing[np.isfinite(sing)]
+                if sing.size:
+                    near = np.abs(g[:, None] - sing).min(axis=1) < 1e-9
                     g[near] += np.where(g[near] < hi, 1e-7, -1e-7)
                 pts.append(g)
                 gcs_col.append(np.full(g.size, k))
@@ -324,8 +328,10 @@ def derivative_roots(ev: ArmAngleObjective, x: NDArray[np.float64], a: NDArray[n
             slope = curvature[active] if k == 0 else (d - d_prev) / (x[active] - x_prev)
         slope = np.where(np.isfinite(slope) & (slope > 0), slope, np.abs(curvature[active]) + 1e-300)
         new = np.clip(x[active] - d / slope, a[active], b[active])
-        done = (np.abs(new - x[active]) <= xtol) | (d == 0)
-        out[active] = np.where(d == 0, x[active], new)
+        # A derivative that is 0 or not finite (through acos at theta_2 ~ 0) ends the steps.
+        stop = (d == 0) | ~np.isfinite(new)
+        done = (np.abs(new - x[active]) <= xtol) | stop
+        out[active] = np.where(stop, x[active], new)
         x_prev, d_prev = x[active][~done], d[~done]
         x[active] = new
         active = active[~done]
@@ -336,7 +342,7 @@ def derivative_roots(ev: ArmAngleObjective, x: NDArray[np.float64], a: NDArray[n
         pts = np.concatenate([a[active], b[active], x[active]])
         dd = ev(pts, np.tile(gci[active], 3), REFINE_STEPS, True)[1]
         da, db, dx = dd[:n], dd[n:2 * n], dd[2 * n:]
-        sel = np.flatnonzero((da < 0) & (db > 0))
+        sel = np.flatnonzero((da < 0) & (db > 0) & np.isfinite(dx))
         if sel.size:
             idx = active[sel]
             fun = BracketFunction(ev, gci[idx], REFINE_STEPS)
