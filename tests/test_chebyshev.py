@@ -345,27 +345,50 @@ def test_derivative_roots_reach_the_grid_search_optimum():
     assert abs(out[0] - sol.arm_angle) < 1e-7
 
 
-@pytest.mark.parametrize("theta2", [0.0, 1e-12, 1e-9, 1e-6, 1e-3])
-def test_near_singular_targets_are_solved_at_least_as_well_as_by_the_grid(theta2):
-    """Targets whose theta_2 is 0 or comes within 1e-12 .. 1e-3 of it (theta_1 and theta_3
-    whirl there): both searches return finite joints that reach the pose (1e-10) and a
-    |delta_q| equal to the full objective recomputed at them (1e-12; at an exact singular
-    point the grid search had reported the objective of another split of theta_1 + theta_3
-    than its joints', 0.0076 against 0.0634), and the default's is never above the grid
-    search's by more than 1e-12 (near the whirl the grid misses minima narrower than its
-    step: ours was lower by up to 6e-3 on such targets)."""
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(st.sampled_from([0.0, 1e-12, 1e-9, 1e-6, 1e-3, -1e-6]), st.sampled_from([1, 5]),
+       st.integers(0, 2**31 - 1))
+def test_near_singular_targets_are_solved_at_least_as_well_as_by_the_grid(theta2, joint, seed):
+    """Targets whose theta_2 (or theta_6) is 0 or comes within 1e-12 .. 1e-3 of it (theta_1
+    and theta_3, or theta_5 and theta_7, whirl there): both searches return finite joints
+    that reach the pose (1e-10) and a |delta_q| equal to the full objective recomputed at
+    them (to its conditioning, below), and the default's is never above the grid search's by
+    more than 1e-12 (near the whirl the grid misses minima narrower than its step: ours was
+    lower by up to 6e-3 on such targets)."""
+    robot = presets.zhou2015_space()
+    arm, q0 = robot.arm, presets.zhou2015_q_start()
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(arm.lower, arm.upper)
+    q[joint] = theta2  # theta_2 or theta_6
+    pose = armangle.fk(arm, q)
+    grid = armangle.solve(robot, pose, q0, search="grid")
+    res = armangle.solve(robot, pose, q0)
+    for sol in (grid, res):
+        assert np.isfinite(sol.q).all()
+        np.testing.assert_allclose(armangle.fk(arm, sol.q), pose, atol=1e-10)
+        again = float(armangle.attitude_disturbance(robot, q0, sol.q))
+        # theta_1 and theta_3 (theta_5, theta_7) are conditioned as 1 / sin(theta_2)
+        # (theta_6): round-off of 1e-16 in the plane moves them by 1e-16 / sin, and
+        # |delta_q| by less (its slope in the joints is below 1).
+        s = np.abs(np.sin(sol.q[[1, 5]])).min()
+        assert abs(again - sol.objective) <= 1e-12 + 1e-16 / s
+    assert res.objective <= grid.objective + 1e-12
+
+
+def test_the_grid_search_at_an_exact_singular_point_reports_its_own_joints():
+    """theta_2 = 0 exactly with the optimum at the singular point, the interval's end: the grid
+    search had reported the objective of the CasADi graph's split of theta_1 + theta_3
+    (0.0076) but returned ik's joints (0.0634 there). Its samples now step 1e-7 off, and
+    the reported |delta_q| is that of the returned joints to 1e-9 (1e-16 / sin(theta_2) at
+    theta_2 ~ 1e-7)."""
     robot = presets.zhou2015_space()
     arm, q0 = robot.arm, presets.zhou2015_q_start()
     rng = np.random.default_rng(11)
     for _ in range(2):
         q = rng.uniform(arm.lower, arm.upper)
-        q[1] = theta2
-        pose = armangle.fk(arm, q)
-        grid = armangle.solve(robot, pose, q0, search="grid")
-        res = armangle.solve(robot, pose, q0)
-        for sol in (grid, res):
-            assert np.isfinite(sol.q).all()
-            np.testing.assert_allclose(armangle.fk(arm, sol.q), pose, atol=1e-10)
-            again = float(armangle.attitude_disturbance(robot, q0, sol.q))
-            assert abs(again - sol.objective) <= 1e-12
-        assert res.objective <= grid.objective + 1e-12
+    q[1] = 0.0
+    pose = armangle.fk(arm, q)
+    for search in ("grid", "chebyshev"):
+        sol = armangle.solve(robot, pose, q0, search=search)
+        again = float(armangle.attitude_disturbance(robot, q0, sol.q))
+        assert abs(again - sol.objective) <= 1e-9
