@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import arm_plane, pose_stack
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index, gc_label
 from .disturbance import DEFAULT_STEPS
-from .disturbance_search import RESOLUTIONS, disturbance_search
+from .disturbance_search import disturbance_search, resolutions
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError
 from .feasible import feasible_from_plane
 from .intervals import IntervalSet
@@ -29,6 +29,7 @@ from .kinematics import ik_from_plane
 from .objective import ArmAngleObjective
 from .robots import SpaceRobot
 from .search import GRID_STEP, XTOL, minimize_over_sets
+from .solver import SEARCHES
 from .validation import check_joints, check_pose, check_positive, check_steps
 
 __all__ = ["BatchSolution", "solve_batch"]
@@ -110,6 +111,8 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
     t0 = time.perf_counter()
     poses, starts, batch = _inputs(robot, pose, q_start)
     grid_step, xtol = check_positive(grid_step, "grid_step"), check_positive(xtol, "xtol")
+    if search not in SEARCHES:
+        raise InvalidArgumentError("search", search, f"one of {SEARCHES}")
     n_steps = check_steps(n_steps)
     arm, chosen = robot.arm, as_gc_list(gcs)
     limits = arm.joint_limits.inward(margin) if margin else arm.joint_limits
@@ -128,13 +131,9 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
     arm_angle, objective = np.full(n, np.nan), np.full(n, np.nan)
     gci = np.full(n, -1, dtype=np.int64)
     ev = ArmAngleObjective(robot, plane, starts, limits)
-    if search not in ("grid", "chebyshev"):
-        raise InvalidArgumentError("search", search, "'chebyshev' or 'grid'")
     if any(tasks) and search == "chebyshev":
-        d_step, d_joint = RESOLUTIONS["disturbance"]
-        step = d_step if resolution is None else check_positive(resolution, "resolution")
-        joint = d_joint if joint_resolution is None else check_positive(joint_resolution, "joint_resolution")
-        for t, found in enumerate(disturbance_search(ev, plane, tasks, (step, joint), n_steps, xtol)):
+        steps = resolutions("disturbance", resolution, joint_resolution)
+        for t, found in enumerate(disturbance_search(ev, plane, tasks, steps, n_steps, xtol)):
             if found is not None:
                 objective[t], arm_angle[t] = np.sqrt(max(found.value, 0.0)), found.arm_angle
                 gci[t] = found.gc_index % 8

@@ -61,7 +61,6 @@ RESOLUTION = np.radians(1.0)
 #: 0.618^40 ~ 4e-9 of itself.
 POLISH_STEPS = 40
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
-_ENDS = np.array([-1.0, 1.0])
 
 Objective = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
 
@@ -318,7 +317,8 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
         return inc
 
     inc = incumbent(rho)
-    live = np.flatnonzero(_lower(bound - err, rho) <= inc[task])
+    is_live = _lower(bound - err, rho) <= inc[task]
+    live = np.flatnonzero(is_live)
     # Dropped pieces that a model four times as far off would keep: the model is checked at
     # their least samples with the candidates (a piece dropped by a wide margin is not).
     rho4 = min(4 * rho, 0.99)
@@ -367,14 +367,14 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
         else:
             x[interior] = np.clip(refine(x[interior], a, b, g[interior], curvature[interior]), a, b)
     value = counted(x, g)
+    own = g // per_task  # each candidate's task
     deviation = np.zeros(n_tasks)
     if model is not None:  # the model's own deviation at every candidate
         m_val = sampled(x, g)
         with np.errstate(divide="ignore", invalid="ignore"):
             dev = np.where(value != 0, np.abs(value - m_val) / np.abs(value), 0.0)
-        np.maximum.at(deviation, g // per_task, dev)
+        np.maximum.at(deviation, own, dev)
     out: list[ChebyshevResult | None] = []
-    own = g // per_task
     for t_ in range(n_tasks):
         sel = np.flatnonzero(own == t_)
         if not sel.size:
@@ -388,6 +388,6 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
             float(err[mine].max(initial=0.0)), int(mine.sum()),
             int(counted.count[t_] + (sampled.count[t_] if sampled is not counted else 0)),
             int(mine[unresolved].sum()), (x[sel], g[sel], value[sel]),
-            int(mine.sum()) - int(np.isin(live, np.flatnonzero(mine)).sum()),
+            int((mine & ~is_live).sum()),
             float(deviation[t_])))
     return out

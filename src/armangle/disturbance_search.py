@@ -29,10 +29,11 @@ from .chebyshev import RESOLUTION, ChebyshevResult, Spacing, chebyshev_minimize_
 from .configurations import GC, GC4_INDEX, gc_index
 from .intervals import IntervalSet
 from .objective import ArmAngleObjective
-from .search import CANDIDATE_RTOL, GRID_STEPS, derivative_roots
+from .search import CANDIDATE_RTOL, GRID_STEPS, SINGULAR_GAP, derivative_roots
+from .validation import check_positive
 
-__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "SINGULAR_GAP", "disturbance_search", "joint_spacing",
-           "search_intervals"]
+__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "disturbance_search", "joint_spacing",
+           "resolutions", "search_intervals"]
 
 #: The model's bound, ``|f - model| <= MODEL_RTOL f``: 4.1e-3 is the largest deviation measured
 #: (the paper's task and 50 random ones, 200 points per interval).
@@ -48,9 +49,14 @@ MODEL_TOL = 1e-7
 RESOLUTIONS = {"disturbance": (np.radians(10.0), np.radians(10.0)), "custom": (RESOLUTION, RESOLUTION)}
 
 
-#: How far the samples keep off an exact singular point [rad], where theta_1 and theta_3 are
-#: undefined (the objective has one limit from each side): the grid search's step too.
-SINGULAR_GAP = 1e-7
+def resolutions(kind: str, resolution: float | None, joint_resolution: float | None) -> tuple[float, float]:
+    """(psi, joint) resolutions [rad] of the search: the given ones, checked positive, else
+    the defaults of :data:`RESOLUTIONS` for ``kind`` ("disturbance" or "custom")."""
+    d_step, d_joint = RESOLUTIONS[kind]
+    step = d_step if resolution is None else float(check_positive(resolution, "resolution"))
+    joint = (d_joint if joint_resolution is None
+             else float(check_positive(joint_resolution, "joint_resolution")))
+    return step, joint
 
 
 def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]]) -> tuple[

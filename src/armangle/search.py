@@ -40,6 +40,7 @@ __all__ = [
     "GRID_STEPS",
     "REFINE_STEPS",
     "SECANT_STEPS",
+    "SINGULAR_GAP",
     "XTOL",
     "BracketFunction",
     "Grid",
@@ -85,6 +86,10 @@ class IntervalBest(NamedTuple):
     at_endpoint: bool
 
 
+#: How far samples keep off an exact singular point [rad], where theta_1 and theta_3 are
+#: undefined (the objective has one limit from each side, and its split of theta_1 +
+#: theta_3 there is not ik's): both searches'.
+SINGULAR_GAP = 1e-7
 #: Newton and secant steps of :func:`derivative_roots` before it falls back to bracketing.
 SECANT_STEPS = 8
 #: Magnus steps of the derivative used in the refinement. The argmin of the
@@ -197,7 +202,7 @@ def sample_sets(ev: ArmAngleObjective, sets: Mapping[GC, IntervalSet] | Sequence
                 sing = sing[np.isfinite(sing)]
                 if sing.size:
                     near = np.abs(g[:, None] - sing).min(axis=1) < 1e-9
-                    g[near] += np.where(g[near] < hi, 1e-7, -1e-7)
+                    g[near] += np.where(g[near] < hi, SINGULAR_GAP, -SINGULAR_GAP)
                 pts.append(g)
                 gcs_col.append(np.full(g.size, k))
                 iv_col.append(np.full(g.size, len(intervals)))
@@ -337,16 +342,16 @@ def derivative_roots(ev: ArmAngleObjective, x: NDArray[np.float64], a: NDArray[n
         active = active[~done]
         if not active.size:
             return out
-    if active.size:  # slow: a safeguarded bracket search where there is a sign change
-        n = active.size
-        pts = np.concatenate([a[active], b[active], x[active]])
-        dd = ev(pts, np.tile(gci[active], 3), REFINE_STEPS, True)[1]
-        da, db, dx = dd[:n], dd[n:2 * n], dd[2 * n:]
-        sel = np.flatnonzero((da < 0) & (db > 0) & np.isfinite(dx))
-        if sel.size:
-            idx = active[sel]
-            fun = BracketFunction(ev, gci[idx], REFINE_STEPS)
-            out[idx], _ = refine_roots(fun, a[idx], b[idx], da[sel], db[sel], x[idx], dx[sel], xtol)
+    # Slow ones: a safeguarded bracket search where there is a sign change.
+    n = active.size
+    pts = np.concatenate([a[active], b[active], x[active]])
+    dd = ev(pts, np.tile(gci[active], 3), REFINE_STEPS, True)[1]
+    da, db, dx = dd[:n], dd[n:2 * n], dd[2 * n:]
+    sel = np.flatnonzero((da < 0) & (db > 0) & np.isfinite(dx))
+    if sel.size:
+        idx = active[sel]
+        fun = BracketFunction(ev, gci[idx], REFINE_STEPS)
+        out[idx], _ = refine_roots(fun, a[idx], b[idx], da[sel], db[sel], x[idx], dx[sel], xtol)
     return out
 
 

@@ -35,6 +35,7 @@ from .disturbance_search import (
     RESOLUTIONS,
     disturbance_search,
     joint_spacing,
+    resolutions,
     search_intervals,
 )
 from .exceptions import (
@@ -98,7 +99,7 @@ class SolveStats(NamedTuple):
         unresolved: Its pieces that did not meet the tolerance (:mod:`armangle.chebyshev`).
         excluded: Its pieces dropped by their bounds without a candidate evaluated.
         model_deviation: For "disturbance": the largest relative deviation of the objective
-            from the model's interpolant measured at the candidates (above
+            from its model measured at the candidates (above
             :data:`MODEL_RTOL`: the model broke its bound, and the search was repeated on
             interpolants of the objective itself).
     """
@@ -349,11 +350,9 @@ def solve(
     live = {g: s for g, s in searched.items() if not s.is_empty}
     cheb: SolveStats | None = None
     if search == "chebyshev" and objective != "joint_limits":
-        d_step, d_joint = RESOLUTIONS["disturbance" if objective == "disturbance" else "custom"]
-        step = d_step if resolution is None else float(check_positive(resolution, "resolution"))
-        joint = d_joint if joint_resolution is None else float(check_positive(joint_resolution,
-                                                                              "joint_resolution"))
-        cands, cheb = _chebyshev_search(prob, live, objective, (step, joint), n_steps, xtol)
+        steps = resolutions("disturbance" if objective == "disturbance" else "custom", resolution,
+                            joint_resolution)
+        cands, cheb = _chebyshev_search(prob, live, objective, steps, n_steps, xtol)
     elif objective == "disturbance":
         assert prob.objective is not None
         cands, n_grid, n_br, n_it = minimize_over_sets(prob.objective, live, grid_step, xtol, n_steps)

@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import math
 
+from ..configurations import COS_TYPE
 from .plane import jit
 
-__all__ = ["TAN_TYPE", "joint_rates"]
+__all__ = ["joint_rates"]
 
-#: Which psi joint (theta_1, 2, 3, 5, 6, 7) is of tan type (the others are of cos type).
-TAN_TYPE = (True, False, True, True, False, True)
+_COS_TYPE = COS_TYPE.copy()  # a global array: numba freezes it into the kernel
 
 
 @jit
@@ -27,7 +27,7 @@ def joint_rates(coef, psi, pose, gc4, out):
         for j in range(6):
             u = coef[p, g, j, 0, 0] * s + coef[p, g, j, 0, 1] * c + coef[p, g, j, 0, 2]
             du = coef[p, g, j, 0, 0] * c - coef[p, g, j, 0, 1] * s
-            if j == 1 or j == 4:
+            if _COS_TYPE[j]:
                 den = math.sqrt(max(1.0 - u * u, 0.0))
                 num = abs(du)
             else:
