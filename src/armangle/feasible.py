@@ -37,7 +37,9 @@ from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets, ba
 from .kernels.bounds import GAP_TOL
 from .kernels.ik import PLANE_PACK_SIZE
 from .kernels.packed import feasible_flat, pack_limits
+from .kernels.singular import midpoint_bounds
 from .kernels.sweep import (
+    MIDPOINT_TOL,
     FeasibleArrays,
     LimitArgs,
     feasible_arrays,
@@ -103,7 +105,9 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     split_width = np.array([[width[a] + width[b]] * 2 for a, b in ((0, 2), (4, 6))])
     return LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
                      float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]),
-                     split_start, split_width)
+                     split_start, split_width,
+                     midpoint_bounds(np.ascontiguousarray(js), np.ascontiguousarray(jw), psi_margin, plain,
+                                     MIDPOINT_TOL))
 
 
 _FEASIBLE_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()

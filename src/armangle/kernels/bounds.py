@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from ..configurations import GC_SIGNS, PSI_JOINTS
 from .plane import inline_jit, jit
@@ -24,8 +25,8 @@ _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 
 @jit
 def lowest_bit(low):
-    """The index of the one set bit of ``low`` (a power of two below 2^53: log2 is exact)."""
-    return int(math.log2(float(low)))
+    """The index of the one set bit of ``low`` (a power of two): its trailing zeros."""
+    return trailing_zeros(low)  # type: ignore[call-arg]  # a numba intrinsic, typed when compiled
 
 
 @inline_jit

@@ -17,6 +17,7 @@ from .plane import (
     borrow_plane_args,
     borrow_plane_work,
     borrowed,
+    carved,
     coefficients_range,
     inline_jit,
     jit,
@@ -25,6 +26,7 @@ from .plane import (
 )
 from .singular import singular_range, split_coefficients_range
 from .sweep import (
+    FeasibleArrays,
     LimitArgs,
     borrow_feasible_arrays,
     borrow_limit_args,
@@ -50,7 +52,7 @@ __all__ = [
 ]
 
 #: Entries of the packed LimitArgs after the plane's.
-LIMIT_PACK_SIZE = 60
+LIMIT_PACK_SIZE = 84
 #: Fixed leading entries of :func:`feasible_flat`'s float array (roots 96, singular 8)
 #: and of its integer array (status, K, count 8, theta4_ok 8, bits 24, degenerate 4).
 FLAT_FIXED = 104
@@ -68,6 +70,7 @@ def pack_limits(lim: LimitArgs) -> np.ndarray:
         lim.start, lim.width, np.ravel(lim.cos_end), np.ravel(lim.sin_end),
         [float(lim.plain), lim.start4, lim.width4],
         lim.margin, lim.cos_margin, [lim.margin4], np.ravel(lim.split_start), np.ravel(lim.split_width),
+        np.ravel(lim.mid_bounds),
     ]).astype(np.float64)
 
 
@@ -76,7 +79,7 @@ def unpack_limits(p):
     """The LimitArgs of a :func:`pack_limits` array."""
     return LimitArgs(p[0:6], p[6:12], p[12:24].reshape((6, 2)), p[24:36].reshape((6, 2)), p[36] != 0.0,
                      p[37], p[38], p[39:45], p[45:51], p[51], p[52:56].reshape((2, 2)),
-                     p[56:60].reshape((2, 2)))
+                     p[56:60].reshape((2, 2)), p[60:84].reshape((6, 4)))
 
 
 @jit
@@ -88,6 +91,32 @@ def _pose_work(pack):
     return (unpack_plane(pack), unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE]),
             plane_work(), np.empty(3), np.empty(2), np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3)),
             np.empty((2, 4)), np.empty((2, 2), dtype=np.int8), np.empty((2, 2, 6, 9), dtype=np.bool_))
+
+
+#: Sizes of the four buffers of :func:`_carve_one` (float64, int8, bool, int64).
+_ONE_SIZES = (496, 105, 224, 112)
+
+
+@inline_jit
+def _carve_one(pack, f, i8, bl, i64):
+    """:func:`_pose_work`'s tuple, a :func:`~armangle.kernels.sweep.feasible_arrays` of one
+    row and the shoulder and wrist matrices (2, 3, 3, 3), carved (no reference counts)
+    from four buffers of :data:`_ONE_SIZES`, one per dtype, that live in the caller: thirty-odd
+    arrays cost a malloc, a free and a meminfo each (~40 ns), ordinary views as much.
+    (pw, out, shoulder, wrist)."""
+    i64[48:112] = 0  # point_joints is zeros (feasible_arrays)
+    m4, m3, c = (4, 4), (3, 3), carved
+    work = (c(f, 0, m4), c(f, 16, m4), c(f, 32, m3), c(f, 41, m3), c(f, 50, m3), c(f, 59, m3), c(f, 68, m3),
+            c(f, 77, m3), c(f, 86, m3))
+    pw = (borrow_plane_args(unpack_plane(pack)),
+          borrow_limit_args(unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE])),
+          work, c(f, 95, (3,)), c(f, 98, (2,)), c(f, 100, (2, 6, 2, 3)), c(f, 172, (2, 6, 2, 3)),
+          c(f, 244, (2, 4)), c(i8, 0, (2, 2)), c(bl, 0, (2, 2, 6, 9)))
+    out = FeasibleArrays(c(i8, 4, (1,)), c(f, 360, (1, 2, 6, 8)), c(i64, 0, (1, 2, 2, 6)),
+                         c(f, 456, (1, 2, 4)), c(i8, 5, (1, 2, 2)), c(bl, 216, (1, 8)), c(i8, 9, (1, 2, 48)),
+                         c(i64, 24, (1, 8)), c(i64, 32, (1, 8)), c(i64, 40, (1, 8)), c(f, 464, (1, 8, 4)),
+                         c(i64, 48, (1, 8, 4, 2)))
+    return pw, out, c(f, 252, (2, 3, 3, 3)), c(f, 306, (2, 3, 3, 3))
 
 
 @inline_jit
@@ -144,10 +173,18 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     theta4_ok (8), bits (2, 2, 6), degenerate (2, 2), then binding (8, K, 2) from
     INT_FIXED. The GCs of a GC4 outside the range have empty sets, its roots and singular
     points are NaN and its bits 0."""
-    out = feasible_arrays(1)
+    f_w, i8_w = np.empty(_ONE_SIZES[0]), np.empty(_ONE_SIZES[1], dtype=np.int8)
+    bl_w, i64_w = np.empty(_ONE_SIZES[2], dtype=np.bool_), np.empty(_ONE_SIZES[3], dtype=np.int64)
+    return _feasible_flat(pose, pack, g_lo, g_hi, f_w, i8_w, bl_w, i64_w)
+
+
+@jit
+def _feasible_flat(pose, pack, g_lo, g_hi, f_w, i8_w, bl_w, i64_w):
+    """:func:`feasible_flat` with its work buffers (arguments: alive for the call)."""
+    pw, out, shoulder, wrist = _carve_one(pack, f_w, i8_w, bl_w, i64_w)
     out.roots[:] = math.nan
     out.bits[:] = 0
-    st = _sweep_pose(pose, _pose_work(pack), g_lo, g_hi, out, np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3)))
+    st = _sweep_pose(pose, pw, g_lo, g_hi, out, shoulder, wrist)
     # The intervals straight into the flat arrays (feasible_intervals' arithmetic), K the
     # count before merging; rows are compacted to the merged K where a gap was merged.
     k = 1

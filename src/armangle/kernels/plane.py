@@ -4,7 +4,7 @@ arm-angle parameterization (see :mod:`armangle.kernels`)."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple, TypeVar
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar
 
 import numba
 import numpy as np
@@ -32,6 +32,7 @@ __all__ = [
     "borrow_plane_args",
     "borrow_plane_work",
     "borrowed",
+    "carved",
     "inline_jit",
     "wrap_mod",
 ]
@@ -97,6 +98,10 @@ if TYPE_CHECKING:
     def borrowed(arr: _A) -> _A:
         """Typing stub of the compiled intrinsic below: the type of ``arr`` in and out."""
         return arr
+
+    def carved(buf: NDArray[Any], offset: int, shape: tuple[int, ...]) -> NDArray[Any]:
+        """Typing stub of the compiled intrinsic below."""
+        return buf[offset:].reshape(shape)
 else:
     @intrinsic
     def borrowed(typingctx, arr):
@@ -115,6 +120,35 @@ else:
             return view._getvalue()
 
         return arr(arr), codegen
+
+    @intrinsic
+    def carved(typingctx, buf, offset, shape):
+        """A C-contiguous view of ``shape`` (a tuple of ints) of the 1-D C-contiguous ``buf``
+        from entry ``offset``, without a reference count (like :func:`borrowed`: valid
+        only while ``buf`` lives in the caller). Many small work arrays carved from one
+        allocation cost neither a malloc each nor the atomic counts of ordinary views. No
+        bounds check: the caller sizes ``buf``."""
+        if not (isinstance(buf, types.Array) and buf.ndim == 1 and buf.layout == "C"
+                and isinstance(offset, types.Integer) and isinstance(shape, types.UniTuple)
+                and isinstance(shape.dtype, types.Integer)):
+            return None
+        nd = shape.count
+        ret = types.Array(buf.dtype, nd, "C")
+
+        def codegen(context, builder, sig, args):
+            src = context.make_array(sig.args[0])(context, builder, args[0])
+            off = context.cast(builder, args[1], sig.args[1], types.intp)
+            dims = [context.cast(builder, builder.extract_value(args[2], k), shape.dtype, types.intp)
+                    for k in range(nd)]
+            strides = [src.itemsize] * nd
+            for k in range(nd - 2, -1, -1):
+                strides[k] = builder.mul(strides[k + 1], dims[k + 1])
+            view = context.make_array(ret)(context, builder)
+            context.populate_array(view, data=builder.gep(src.data, [off]), shape=dims, strides=strides,
+                                   itemsize=src.itemsize, meminfo=None)
+            return view._getvalue()
+
+        return ret(buf, offset, shape), codegen
 
 
 @inline_jit
@@ -135,7 +169,7 @@ def borrow_plane_work(w):
 @jit
 def wrap_mod(x, m):
     """x mod m (m > 0) with numpy's sign convention, in [0, m]."""
-    r = np.fmod(x, m)
+    r = x if -m < x < m else np.fmod(x, m)  # fmod is x itself there (and a library call)
     if r < 0.0:
         r += m
     elif r == 0.0:

@@ -30,7 +30,8 @@ import math
 
 import numpy as np
 
-from .plane import coefficients_one, jit, plane_one, plane_work, wrap_mod
+from ..configurations import COS_TYPE
+from .plane import coefficients_one, inline_jit, jit, plane_one, plane_work, wrap_mod
 
 __all__ = [
     "DEGENERATE_TOL",
@@ -41,8 +42,12 @@ __all__ = [
     "arm_plane",
     "circle_distance",
     "in_arc",
+    "in_limits",
     "in_window",
+    "lin3",
     "isolated_points",
+    "midpoint_bounds",
+    "midpoint_flags",
     "off_singular",
     "point_ok",
     "singular_one",
@@ -72,6 +77,7 @@ LIMIT_TOL = 1e-10
 RUN_TOL = 1e-9
 
 _TWO_PI = 2.0 * math.pi
+_COS_TYPE = COS_TYPE.copy()
 
 
 @jit
@@ -90,12 +96,77 @@ def in_arc(theta, start, width, tol):
 
 
 @jit
+def in_limits(theta, start, width, plain, tol):
+    """theta within the arc [start, start + width] (plain: the arc lies in [-pi, pi])."""
+    if plain:
+        return theta >= start - tol and theta <= start + width + tol
+    return in_arc(theta, start, width, tol)
+
+
+@jit
+def lin3(c, psi):
+    """``c[0] sin(psi) + c[1] cos(psi) + c[2]``."""
+    return c[0] * math.sin(psi) + c[1] * math.cos(psi) + c[2]
+
+
+@jit
 def off_singular(t, margin, tol):
     """``|t|`` at least ``margin`` from 0 and from pi (no margin: always)."""
     if margin <= 0.0:
         return True
     a = abs(t)
     return a >= margin - tol and a <= math.pi - margin + tol
+
+
+@jit
+def midpoint_bounds(start, width, margin, plain, tol):
+    """What the sweep's midpoint test (:func:`midpoint_flags`) compares with, per psi joint
+    (6, 4), from the joints' arcs (start, width (6,)), margins (6,), whether the arcs are
+    plain and the test's slack ``tol`` [rad]. A tan-type joint (no margin): its arc widened
+    by ``tol`` at both ends, as (cos, sin) of its start and of its end. A cos-type joint,
+    theta = +-acos(v): the ranges of v in which +theta (first two) and -theta (last two)
+    pass the limit and margin tests, (2, -2) where none; NaN where the arcs are not plain
+    (the test takes the angle)."""
+    out = np.empty((6, 4))
+    for j in range(6):
+        if not _COS_TYPE[j]:
+            lo, hi = start[j] - tol, start[j] + width[j] + tol
+            out[j, 0], out[j, 1] = math.cos(lo), math.sin(lo)
+            out[j, 2], out[j, 3] = math.cos(hi), math.sin(hi)
+            continue
+        if not plain:
+            out[j, :] = math.nan
+            continue
+        for s in range(2):
+            sign = 1.0 if s == 0 else -1.0
+            # sign * t in [start - tol, start + width + tol] for t in [0, pi]
+            e0, e1 = sign * (start[j] - tol), sign * (start[j] + width[j] + tol)
+            a, b = max(0.0, min(e0, e1)), min(math.pi, max(e0, e1))
+            if margin[j] > 0.0:
+                a, b = max(a, margin[j] - tol), min(b, math.pi - margin[j] + tol)
+            out[j, 2 * s], out[j, 2 * s + 1] = (math.cos(b), math.cos(a)) if a <= b else (2.0, -2.0)
+    return out
+
+
+@inline_jit
+def midpoint_flags(bounds, cos_type, v_n, v_d, width, tol):
+    """Whether +theta and -theta of a psi joint (the raw angle's two branches: for a
+    tan-type joint theta = atan2(v_n, v_d) and theta -+ pi) pass its limit (and margin)
+    tests, from its :func:`midpoint_bounds` row, without the angle: a cos-type joint by
+    v_n against its ranges, a tan-type joint by the signs of the cross products of
+    (v_d, v_n) with its arc's ends (an arc of at most pi holds the directions on the inner
+    side of both ends, a wider arc those on the inner side of either)."""
+    if cos_type:
+        v = min(max(v_n, -1.0), 1.0)
+        return bounds[0] <= v <= bounds[1], bounds[2] <= v <= bounds[3]
+    w = width + 2.0 * tol
+    if w >= _TWO_PI:
+        return True, True
+    cs = bounds[0] * v_n - bounds[1] * v_d
+    ce = v_d * bounds[3] - v_n * bounds[2]
+    if w <= math.pi:
+        return cs >= 0.0 and ce >= 0.0, cs <= 0.0 and ce <= 0.0
+    return cs >= 0.0 or ce >= 0.0, cs <= 0.0 or ce <= 0.0
 
 
 @jit

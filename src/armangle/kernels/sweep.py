@@ -18,8 +18,11 @@ from .singular import (
     RUN_TOL,
     circle_distance,
     in_arc,
+    in_limits,
     in_window,
     isolated_points,
+    lin3,
+    midpoint_flags,
     off_singular,
     singular_one,
     split_coefficients_one,
@@ -76,6 +79,8 @@ class LimitArgs(NamedTuple):
             (shoulder) and of theta_5 + theta_7 and theta_5 - theta_7 (wrist): the sum and
             difference of the two joints' arcs, (2, 2).
         split_width: Their widths [rad], (2, 2).
+        mid_bounds: What the midpoint test compares with, (6, 4)
+            (:func:`~armangle.kernels.singular.midpoint_bounds` with :data:`MIDPOINT_TOL`).
     """
 
     start: NDArray[np.float64]
@@ -90,6 +95,7 @@ class LimitArgs(NamedTuple):
     margin4: float
     split_start: NDArray[np.float64]
     split_width: NDArray[np.float64]
+    mid_bounds: NDArray[np.float64]
 
 
 class FeasibleArrays(NamedTuple):
@@ -127,19 +133,6 @@ class FeasibleArrays(NamedTuple):
 
 
 @jit
-def _in_limits(theta, start, width, plain, tol):
-    """theta within the arc [start, start + width] (plain: the arc lies in [-pi, pi])."""
-    if plain:
-        return theta >= start - tol and theta <= start + width + tol
-    return in_arc(theta, start, width, tol)
-
-
-@jit
-def _lin3(c, psi):
-    return c[0] * math.sin(psi) + c[1] * math.cos(psi) + c[2]
-
-
-@jit
 def sweep_one(coef, split, sing, deg, theta4, status, lim, out, i, ok):
     """:func:`sweep_gc4` of both GC4."""
     sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, 0, 2)
@@ -172,7 +165,7 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
     js, jw, cos_lim, sin_lim, plain = lim.start, lim.width, lim.cos_end, lim.sin_end, lim.plain
     # Every field read once here: a field read in a loop costs a reference count per pass.
     margins, cos_margins = lim.margin, lim.cos_margin
-    split_start, split_width = lim.split_start, lim.split_width
+    split_start, split_width, mid_bounds = lim.split_start, lim.split_width, lim.mid_bounds
     start4, width4, margin4 = lim.start4, lim.width4, lim.margin4
     cos_type, gc_signs = _COS_TYPE, _GC_SIGNS
     midpoint_tol, tangent_tol = MIDPOINT_TOL, TANGENT_TOL
@@ -258,8 +251,8 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     if cos_type[j]:
                         value = 0.0 if kind == 1 else math.pi
                         off = off_singular(value, margin, midpoint_tol)
-                        ok[g, 0, j, p] = _in_limits(value, lo, width, plain, midpoint_tol) and off
-                        ok[g, 1, j, p] = _in_limits(-value, lo, width, plain, midpoint_tol) and off
+                        ok[g, 0, j, p] = in_limits(value, lo, width, plain, midpoint_tol) and off
+                        ok[g, 1, j, p] = in_limits(-value, lo, width, plain, midpoint_tol) and off
                     else:
                         ok[g, 0, j, p] = True
                         ok[g, 1, j, p] = True
@@ -267,9 +260,9 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     # In the side's singular window IK splits the sum (difference): the
                     # pair is within limits where some split is.
                     mid = 0.5 * (e1 + e0)
-                    w_kind = 1 if _lin3(coef[g, 3 * side + 1, 0], mid) > 0.0 else 2
+                    w_kind = 1 if lin3(coef[g, 3 * side + 1, 0], mid) > 0.0 else 2
                     row = split[g, 3 * side + w_kind - 1]
-                    total = math.atan2(_lin3(row[0], mid), _lin3(row[1], mid))
+                    total = math.atan2(lin3(row[0], mid), lin3(row[1], mid))
                     ok_w = in_arc(total, split_start[side, w_kind - 1], split_width[side, w_kind - 1],
                                   midpoint_tol)
                     ok[g, 0, j, p] = ok_w
@@ -278,17 +271,22 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     mid = 0.5 * (e1 + e0)
                     sm, cm = math.sin(mid), math.cos(mid)
                     v_n = a_n * sm + b_n * cm + c_n
-                    if cos_type[j]:
-                        t = math.acos(min(max(v_n, -1.0), 1.0))
-                        t_plus, t_minus = t, -t
+                    v_d = a_d * sm + b_d * cm + c_d
+                    if not (virtual or math.isnan(mid_bounds[j, 0]) or (v_n == 0.0 and v_d == 0.0)):
+                        # Without the angle (a third of the kernel's time went to atan2 and acos).
+                        ok[g, 0, j, p], ok[g, 1, j, p] = midpoint_flags(mid_bounds[j], cos_type[j], v_n, v_d,
+                                                                        width, midpoint_tol)
                     else:
-                        v_d = a_d * sm + b_d * cm + c_d
-                        t = math.atan2(v_n, v_d)
-                        t_plus, t_minus = t, (t if virtual else (t - math.pi if t > 0 else t + math.pi))
-                    ok[g, 0, j, p] = (_in_limits(t_plus, lo, width, jplain, midpoint_tol)
-                                      and off_singular(t_plus, margin, midpoint_tol))
-                    ok[g, 1, j, p] = (_in_limits(t_minus, lo, width, jplain, midpoint_tol)
-                                      and off_singular(t_minus, margin, midpoint_tol))
+                        if cos_type[j]:
+                            t = math.acos(min(max(v_n, -1.0), 1.0))
+                            t_plus, t_minus = t, -t
+                        else:
+                            t = math.atan2(v_n, v_d)
+                            t_plus, t_minus = t, (t if virtual else (t - math.pi if t > 0 else t + math.pi))
+                        ok[g, 0, j, p] = (in_limits(t_plus, lo, width, jplain, midpoint_tol)
+                                          and off_singular(t_plus, margin, midpoint_tol))
+                        ok[g, 1, j, p] = (in_limits(t_minus, lo, width, jplain, midpoint_tol)
+                                          and off_singular(t_minus, margin, midpoint_tol))
                 b_plus |= int(ok[g, 0, j, p]) << p
                 b_minus |= int(ok[g, 1, j, p]) << p
             bits[g, 0, j], bits[g, 1, j] = b_plus, b_minus
@@ -348,7 +346,7 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
         i6 = 0 if gc_signs[gc, 2] > 0 else 1
         if i4 < g_lo or i4 >= g_hi:  # left as they are (clear_gcs empties them)
             continue
-        ok4 = (status == _OK and _in_limits(theta4[i4], start4, width4, False, midpoint_tol)
+        ok4 = (status == _OK and in_limits(theta4[i4], start4, width4, False, midpoint_tol)
                and off_singular(theta4[i4], margin4, 0.0))
         theta4_ok[gc] = ok4
         # Piece p is bit p; a zero-width piece never stands alone but does not split a run either.
@@ -375,7 +373,8 @@ def borrow_limit_args(lim):
     """A :class:`LimitArgs` of :func:`~armangle.kernels.plane.borrowed` views of ``lim``'s arrays."""
     return LimitArgs(borrowed(lim.start), borrowed(lim.width), borrowed(lim.cos_end), borrowed(lim.sin_end),
                      lim.plain, lim.start4, lim.width4, borrowed(lim.margin), borrowed(lim.cos_margin),
-                     lim.margin4, borrowed(lim.split_start), borrowed(lim.split_width))
+                     lim.margin4, borrowed(lim.split_start), borrowed(lim.split_width),
+                     borrowed(lim.mid_bounds))
 
 
 @inline_jit

@@ -13,7 +13,8 @@ import numpy as np
 from .ik import JointArgs
 from .nearest import nearest_range
 from .plane import jit
-from .sweep import LimitArgs
+from .singular import midpoint_bounds
+from .sweep import MIDPOINT_TOL, LimitArgs
 
 __all__ = ["narrowed_args", "walk_nearest"]
 
@@ -46,7 +47,7 @@ def narrowed_args(sign, offset, lower, upper, q, step):
     split_width = np.array([[width[0] + width[2], width[0] + width[2]],
                             [width[4] + width[6], width[4] + width[6]]])
     lim = LimitArgs(js, jw, np.cos(ends), np.sin(ends), plain, start[3], width[3], np.zeros(6), np.ones(6),
-                    0.0, split_start, split_width)
+                    0.0, split_start, split_width, midpoint_bounds(js, jw, np.zeros(6), plain, MIDPOINT_TOL))
     identity = True
     for j in range(7):
         if sign[j] != 1.0 or offset[j] != 0.0 or lo[j] < -math.pi or hi[j] > math.pi:
