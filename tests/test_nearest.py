@@ -52,8 +52,52 @@ def test_seed_that_is_a_solution_is_returned():
     arm = presets.iiwa14()
     q = np.array([0.3, 0.5, -0.2, 1.1, 0.4, -0.6, 0.2])
     res = armangle.ik_nearest(arm, armangle.fk(arm, q), q)
-    assert res.distance < 1e-7 and np.abs(res.q - q).max() < 1e-7
+    assert res.distance == 0.0 and np.array_equal(res.q, q)  # returned itself (ik_nearest's docstring)
     assert tuple(res.gc.tolist()) == (1, 1, -1)
+
+
+def _own_seed(case: int) -> np.ndarray:
+    """Seeds that solve their poses with joints on limits next to theta_2 = 0 (iiwa14): the
+    search alone returned solutions 4.44 and 4.5e-4 rad away (joints 1, 3 turned by pi, or
+    by round-off), the seed sitting on an isolated member that round-off puts out of limits."""
+    up = presets.iiwa14().upper
+    return [np.array([up[0], -1e-10, 2.82596753, up[3], -1.90308176, -1.93945868, up[6]]),
+            np.array([-0.5749391122334679, -1e-12, -1.410461031101236, 1.0487250883373154,
+                      -1.3030806617736845, -0.06203190124319846, up[6]])][case]
+
+
+@pytest.mark.parametrize("case", [0, 1])
+def test_a_seed_that_solves_its_pose_within_limits_is_its_own_nearest(case):
+    arm = presets.iiwa14()
+    q = _own_seed(case)
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    one = armangle.ik_nearest(arm, pose, q)  # the one-call path
+    general = armangle.ik_nearest(arm, pose.tolist(), q.tolist())  # the batch path
+    batch = armangle.ik_nearest(arm, np.stack([pose, pose]), np.stack([q, q + 0.01]))
+    for res in (one, general):
+        np.testing.assert_array_equal(res.q, q)
+        assert res.distance == 0.0 and res.found
+        # The compiled formula of arm_angles_from_joints: equal to its round-off (entries of order 1).
+        assert abs(res.arm_angle - psi) < 1e-12 and tuple(res.gc.tolist()) == tuple(gc.tolist())
+        assert res.arm_angle == one.arm_angle  # one-pose and batch paths: bit for bit
+    np.testing.assert_array_equal(batch.q[0], q)
+    assert batch.distance[0] == 0.0 and batch.distance[1] > 0.0
+
+
+def test_a_seed_past_a_limit_or_off_its_pose_is_not_its_own_answer():
+    arm = presets.iiwa14()
+    q = _own_seed(0)
+    pose = armangle.fk(arm, q)
+    past = q.copy()
+    past[6] += 1e-9  # still reaches the pose to 1e-9, but out of limits
+    res = armangle.ik_nearest(arm, armangle.fk(arm, past), past)
+    assert res.distance > 0.0 and arm.within_limits(res.q, LIMIT_TOL)
+    off = q.copy()
+    off[4] += 1e-9  # within limits, 1e-9 m off the pose: searched, not returned as itself
+    res = armangle.ik_nearest(arm, pose, off)
+    assert res.distance > 0.0
+    assert_poses_close(armangle.fk(arm, res.q), pose, 1e-10)
 
 
 def test_batch_is_the_poses_one_by_one():

@@ -22,6 +22,7 @@ from .exceptions import (
 from .feasible import feasible_arm_angles_all, limit_args
 from .kernels.nearest import nearest_packed, nearest_range
 from .kernels.packed import pack_limits
+from .kernels.seeds import own_seeds
 from .kinematics import arm_pack, in_threads, joint_args
 from .robots import JointLimits, SRSArm
 from .validation import check_joints, check_pose, raise_for_pose
@@ -79,6 +80,14 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     own value away) exceeds the best found. At a singular arm angle the split of theta_1 +-
     theta_3 nearest the seed is taken. One compiled call per batch (threads above 1,000).
 
+    A seed within the limits that reaches its pose to :data:`~armangle.kernels.seeds.SEED_TOL`
+    is its own nearest solution, at distance 0, with its own arm angle
+    and GC. The search may not find it there: within ~1e-6 of theta_2 = 0 (theta_6 = 0) the
+    pose fixes theta_1 and theta_3 (theta_5, theta_7) only to ~1e-16 / |sin theta_2| rad,
+    and a seed with joints on their limits can sit on an isolated member that round-off
+    puts out of them (measured: joint 7 on a limit and |theta_2| in 1e-12 .. 1e-8 missed the
+    seed on 9-25% of random iiwa14 seeds, by up to 4.4 rad).
+
     Args:
         arm: The arm.
         pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
@@ -119,6 +128,7 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     pargs, largs, jargs = plane_args(arm), limit_args(arm, limits), joint_args(arm, limits)
     in_threads(n, lambda a, b: nearest_range(poses, seeds, seeds_dh, pargs, largs, jargs, max_d2,
                                              q, gc, psi, d2, a, b), 500)
+    own_seeds(poses, seeds, seeds_dh, arm_pack(arm, limits), q, gc, psi, d2)
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)

@@ -30,26 +30,10 @@ from .plane import fk as fk_kernel
 from .singular import SINGULAR_TOL, SNAP_TOL, singular_range, split_coefficients_range
 
 __all__ = [
-    "LIMIT_TOL",
-    "borrow_joint_args",
-    "NEAR_SINGULAR",
-    "PLANE_PACK_SIZE",
-    "OFFSET_AT",
-    "PACK_SIZE",
-    "SPLIT_TOL",
-    "JointArgs",
-    "ik_from_planes",
-    "fk_packed",
-    "fk_single",
-    "ik_packed",
-    "ik_single",
-    "joints_at",
-    "to_joints",
-    "unpack_args",
+    "D_AT", "LIMIT_TOL", "NEAR_SINGULAR", "OFFSET_AT", "PACK_SIZE", "PLANE_PACK_SIZE", "SPLIT_TOL",
+    "JointArgs", "borrow_joint_args", "fk_packed", "fk_single", "ik_from_planes", "ik_packed", "ik_poses",
+    "ik_range", "ik_single", "joints_at", "pack_args", "to_joints", "unpack_args",
     "unpack_plane",
-    "ik_poses",
-    "ik_range",
-    "pack_args",
 ]
 
 #: Within this of 0 or pi [rad], theta_2 and theta_6 (and the joints around them) come from
@@ -352,7 +336,7 @@ _SIGN, _OFFSET, _LOWER, _UPPER, _START, _WIDTH, _IDENTITY = 56, 63, 70, 77, 84, 
 _D, _DH0, _TOOL = 99, 106, 122
 PACK_SIZE = 138
 #: Where the joint offsets (7) start in the pack (JointArgs carries the sign, not the offset).
-OFFSET_AT = _OFFSET
+OFFSET_AT, D_AT = _OFFSET, _D
 
 
 def pack_args(args, ja, d, dh0, tool):

@@ -17,6 +17,7 @@ from .ik import OFFSET_AT, PACK_SIZE, borrow_joint_args, joints_at, to_joints, u
 from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import borrowed, coefficients_one, jit, plane_one, plane_work
 from .roots import trig_roots
+from .seeds import own_seeds
 from .singular import SNAP_TOL, singular_one, split_coefficients_one
 from .sweep import TANGENT_TOL, feasible_arrays, sweep_gc4
 
@@ -432,7 +433,8 @@ def nearest_packed(pose, seed_q, pack, max_d2):
     """:func:`nearest_range` of one pose (4, 4) and seed (7,) [rad] with the arm's constants
     packed (``armangle.kernels.ik.pack_args`` followed by
     ``armangle.kernels.packed.pack_limits``), the seed's DH angles computed here:
-    (q (7,), GC index, psi, squared distance); GC index -2 for a seed that is not finite."""
+    (q (7,), GC index, psi, squared distance); GC index -2 for a seed that is not finite. A
+    seed that solves the pose is its own answer (:func:`~armangle.kernels.seeds.own_seeds`)."""
     args, ja = unpack_args(pack)
     lim = unpack_limits(pack[PACK_SIZE:PACK_SIZE + LIMIT_PACK_SIZE])
     q, gc = np.empty((1, 7)), np.empty(1, dtype=np.int64)
@@ -444,4 +446,5 @@ def nearest_packed(pose, seed_q, pack, max_d2):
         seed_dh[0, j] = ja.sign[j] * seed_q[j] + pack[OFFSET_AT + j]
     nearest_range(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, args, lim, ja,
                   max_d2, q, gc, psi, d2, 0, 1)
+    own_seeds(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, pack, q, gc, psi, d2)
     return q[0], gc[0], psi[0], d2[0]

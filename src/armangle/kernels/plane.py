@@ -20,6 +20,7 @@ __all__ = [
     "STRETCH_TOL",
     "PlaneArgs",
     "coefficients_one",
+    "dh_chain",
     "dh_frames",
     "fk",
     "jit",
@@ -234,7 +235,7 @@ def _dh_rot(theta, ca, sa, out):
 
 
 @jit
-def _chain(theta, d, ca, sa, frames):
+def dh_chain(theta, d, ca, sa, frames):
     """Poses of DH frames 0..7 in frame 0 for one theta (7,) into frames (8, 4, 4)."""
     rot = np.empty((3, 3))
     frames[0, :, :] = 0.0
@@ -258,7 +259,7 @@ def dh_frames(theta, d, ca, sa):
     n = theta.shape[0]
     out = np.empty((n, 8, 4, 4))
     for i in range(n):
-        _chain(theta[i], d, ca, sa, out[i])
+        dh_chain(theta[i], d, ca, sa, out[i])
     return out
 
 
@@ -271,7 +272,7 @@ def fk(theta, d, ca, sa, dh0, tool, use_dh0, use_tool):
     frames = np.empty((8, 4, 4))
     tmp = np.empty((4, 4))
     for i in range(n):
-        _chain(theta[i], d, ca, sa, frames)
+        dh_chain(theta[i], d, ca, sa, frames)
         o = out[i]
         o[:, :] = frames[7]
         if use_tool:
