@@ -34,10 +34,9 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
-from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
-from .chebyshev_poly import candidate_minima, coefficients, piece_bounds
+from .chebyshev_poly import candidate_rows, coefficients, piece_bounds
 from .exceptions import InvalidArgumentError
 
 __all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
@@ -104,16 +103,22 @@ def split_at(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.i
                                                          NDArray[np.int64]]:
     """The pieces (lo, hi, GC) with every point of ``points[i]`` strictly inside piece i as a
     boundary (psi [rad])."""
-    out_lo, out_hi, out_g = [], [], []
-    for a, b, g, cut in zip(lo, hi, gci, points, strict=True):
-        inner = np.sort(cut[(cut > a + 1e-12) & (cut < b - 1e-12)])
-        edges = np.concatenate(([a], inner, [b]))
-        out_lo.append(edges[:-1])
-        out_hi.append(edges[1:])
-        out_g.append(np.full(edges.size - 1, g))
-    if not out_lo:
+    n = lo.size
+    if not n:
         return np.zeros(0), np.zeros(0), np.zeros(0, np.int64)
-    return np.concatenate(out_lo), np.concatenate(out_hi), np.concatenate(out_g).astype(np.int64)
+    if len(points) != n:
+        raise ValueError("one array of points per piece")
+    width = max((p.size for p in points), default=0)
+    pts = np.full((n, width), np.nan)
+    for i, p in enumerate(points):
+        pts[i, :p.size] = p
+    inside = (pts > lo[:, None] + 1e-12) & (pts < hi[:, None] - 1e-12)
+    inner = np.sort(np.where(inside, pts, np.nan), axis=1)  # NaN last
+    count = inside.sum(axis=1)
+    edges = np.concatenate([lo[:, None], inner, np.full((n, 1), np.nan)], axis=1)
+    edges[np.arange(n), count + 1] = hi
+    valid = np.arange(width + 1)[None, :] <= count[:, None]
+    return edges[:, :-1][valid], edges[:, 1:][valid], np.repeat(gci, count + 1).astype(np.int64)
 
 
 class _Counted:
@@ -328,25 +333,26 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
     # kept where the model admits a value at or below its task's incumbent.
     cx, cg, cin, ccurv, clo, chi, cp = [z_lo], [z_g], [np.zeros(z_lo.size, bool)], [np.zeros(z_lo.size)], \
         [z_lo], [z_lo], [np.full(z_lo.size, -1)]
-    for i in live:
-        lo_i, hi_i, g_i, c_i = done[i]
-        # The ends and the samples' local minima, each with its basin between local maxima.
-        t, inner, est, left, right = candidate_minima(c_i)
-        mid, half = 0.5 * (lo_i + hi_i), 0.5 * (hi_i - lo_i)
-        curv = (np.asarray(cheb.chebval(t, cheb.chebder(c_i, 2))) / half**2 if c_i.size > 2
-                else np.zeros(t.size))
-        keep = _lower(est - err[i], rho) <= inc[task[i]]
+    lo_d = np.array([d[0] for d in done])
+    hi_d = np.array([d[1] for d in done])
+    g_d = np.array([d[2] for d in done], dtype=np.int64)
+    for n in np.unique(deg[live]):  # every live piece of one degree at once
+        rows = live[deg[live] == n]
+        cr = candidate_rows(np.stack([done[i][3] for i in rows]))
+        mid, half = (0.5 * (lo_d[rows] + hi_d[rows]))[:, None], (0.5 * (hi_d[rows] - lo_d[rows]))[:, None]
+        keep = cr.mask & (_lower(cr.est - err[rows, None], rho) <= inc[task[rows]][:, None])
+        r, j = np.nonzero(keep)
+        x_t = (mid + half * cr.t)[r, j]
         # Without a model the interpolant's minimum is the objective's to its error: polish
         # within one Chebyshev spacing. With one, the whole basin.
-        reach = half * np.pi / deg[i] if model is None else np.inf
-        k = int(keep.sum())
-        cx.append(mid + half * t[keep])
-        cg.append(np.full(k, g_i))
-        cin.append(inner[keep])
-        ccurv.append(curv[keep])
-        clo.append(np.maximum(mid + half * left, mid + half * t - reach)[keep])
-        chi.append(np.minimum(mid + half * right, mid + half * t + reach)[keep])
-        cp.append(np.full(k, i))
+        reach = (half[:, 0] * np.pi / n)[r] if model is None else np.inf
+        cx.append(x_t)
+        cg.append(g_d[rows][r])
+        cin.append(cr.inner[r, j])
+        ccurv.append(cr.curvature[r, j] / half[r, 0] ** 2)
+        clo.append(np.maximum((mid + half * cr.left)[r, j], x_t - reach))
+        chi.append(np.minimum((mid + half * cr.right)[r, j], x_t + reach))
+        cp.append(rows[r])
     for i in np.flatnonzero(close):
         lo_i, hi_i, g_i, _ = done[i]
         cx.append(np.array([0.5 * (lo_i + hi_i) + 0.5 * (hi_i - lo_i) * where[i]]))
@@ -356,10 +362,14 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
         clo.append(np.array([lo_i]))
         chi.append(np.array([hi_i]))
         cp.append(np.array([i]))
-    x, g = np.concatenate(cx), np.concatenate(cg).astype(np.int64)
-    interior, curvature = np.concatenate(cin), np.concatenate(ccurv)
-    own_lo, own_hi = np.concatenate(clo), np.concatenate(chi)  # each interior candidate's bracket
     piece = np.concatenate(cp).astype(np.int64)  # each candidate's piece (-1: a point)
+    # Points, then the live pieces' in order of piece and psi, then the close pieces'.
+    order = np.argsort(np.where(piece < 0, -1, np.where(close[np.maximum(piece, 0)], nd + piece, piece)),
+                       kind="stable")
+    x, g = np.concatenate(cx)[order], np.concatenate(cg).astype(np.int64)[order]
+    interior, curvature = np.concatenate(cin)[order], np.concatenate(ccurv)[order]
+    own_lo, own_hi = np.concatenate(clo)[order], np.concatenate(chi)[order]  # each interior one's bracket
+    piece = piece[order]
     if interior.any():
         a, b = own_lo[interior], own_hi[interior]
         if refine is None:

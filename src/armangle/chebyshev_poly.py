@@ -5,12 +5,14 @@ have its least value."""
 from __future__ import annotations
 
 import functools
+from typing import NamedTuple
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
-__all__ = ["candidate_minima", "coefficients", "dense_points", "piece_bounds"]
+__all__ = ["CandidateRows", "candidate_minima", "candidate_rows", "coefficients", "dense_points",
+           "piece_bounds"]
 
 
 def coefficients(values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -51,22 +53,68 @@ def dense_points(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDAr
     return t, np.ascontiguousarray(cheb.chebvander(t, n).T), k**2 * (k**2 - 1) / 3
 
 
-def candidate_minima(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-    """Where the interpolant with coefficients c can have its least value on [-1, 1]: the
-    ends and the local minima of its :func:`piece_bounds` samples (no point of the polynomial
-    is below the least of them by more than the bound's slack). Returns t (ascending), whether
-    each is interior, its value less the slack, and its basin (the neighbouring local maxima)."""
-    n = c.size - 1
+@functools.cache
+def _curvature_matrix(n: int) -> NDArray[np.float64]:
+    """(n + 1, 4 n + 1): coefficients of degree n times it are the second derivative at the
+    points of :func:`dense_points`."""
+    d2 = cheb.chebder(np.eye(n + 1), 2)  # (n - 1, n + 1): column k is T_k''
+    return np.ascontiguousarray(d2.T @ cheb.chebvander(dense_points(n)[0], n - 2).T)
+
+
+class CandidateRows(NamedTuple):
+    """:func:`candidate_rows` of k interpolants of one degree n, each (k, 4 n + 1) over the
+    ascending points ``t``.
+
+    Attributes:
+        t: The points, ascending, (4 n + 1,).
+        mask: Where a candidate is: both ends and the samples' local minima.
+        inner: The local minima (a candidate that is not an end).
+        est: The sample less its row's bound slack.
+        left: The candidate's basin's left end (the nearest local maximum before it).
+        right: Its right end.
+        curvature: The second derivative there (zeros for n < 2).
+    """
+
+    t: NDArray[np.float64]
+    mask: NDArray[np.bool_]
+    inner: NDArray[np.bool_]
+    est: NDArray[np.float64]
+    left: NDArray[np.float64]
+    right: NDArray[np.float64]
+    curvature: NDArray[np.float64]
+
+
+def candidate_rows(c: NDArray[np.float64]) -> CandidateRows:
+    """Where the interpolants with coefficients c (k, n + 1) can have their least values on
+    [-1, 1]: the ends and the local minima of their :func:`piece_bounds` samples (no point of
+    a polynomial is below the least of them by more than the bound's slack), all rows at
+    once (:class:`CandidateRows`)."""
+    k, n = c.shape[0], c.shape[1] - 1
     t, vander, markov = dense_points(n)
-    v = (c @ vander)[::-1]
-    t = t[::-1]
-    inner = np.zeros(v.size, bool)
-    inner[1:-1] = (v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])
-    top = np.ones(v.size, bool)
-    top[1:-1] = (v[1:-1] >= v[:-2]) & (v[1:-1] > v[2:])
-    peak = np.flatnonzero(top)
-    idx = np.flatnonzero(inner | (np.arange(v.size) % (v.size - 1) == 0))
-    k = np.searchsorted(peak, idx)
-    left, right = t[peak[np.maximum(k - 1, 0)]], t[peak[np.minimum(k, peak.size - 1)]]
+    v = (c @ vander)[:, ::-1]
+    m = v.shape[1]
+    col = np.arange(m)
+    inner = np.zeros(v.shape, bool)
+    inner[:, 1:-1] = (v[:, 1:-1] < v[:, :-2]) & (v[:, 1:-1] <= v[:, 2:])
+    top = np.ones(v.shape, bool)
+    top[:, 1:-1] = (v[:, 1:-1] >= v[:, :-2]) & (v[:, 1:-1] > v[:, 2:])
+    # The nearest local maximum strictly before each column (the first column at column 0)
+    # and the first at or after it (the last column is one).
+    before = np.zeros(v.shape, np.int64)
+    before[:, 1:] = np.maximum.accumulate(np.where(top, col, 0), axis=1)[:, :-1]
+    after = np.minimum.accumulate(np.where(top, col, m - 1)[:, ::-1], axis=1)[:, ::-1]
+    mask = inner.copy()
+    mask[:, [0, -1]] = True
+    ts = t[::-1]
     slack = (np.pi / (4 * n)) ** 2 / 8 * (np.abs(c) @ markov)
-    return t[idx], inner[idx], v[idx] - slack, np.minimum(left, t[idx]), np.maximum(right, t[idx])
+    curv = (c @ _curvature_matrix(n))[:, ::-1] if n >= 2 else np.zeros((k, m))
+    return CandidateRows(ts, mask, inner, v - slack[:, None], np.minimum(ts[before], ts),
+                         np.maximum(ts[after], ts), curv)
+
+
+def candidate_minima(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """:func:`candidate_rows` of one interpolant c (n + 1,), its candidates only: t
+    (ascending), whether each is interior, its value less the slack, and its basin."""
+    r = candidate_rows(c[None, :])
+    j = np.flatnonzero(r.mask[0])
+    return r.t[j], r.inner[0, j], r.est[0, j], r.left[0, j], r.right[0, j]

@@ -74,6 +74,15 @@ def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]])
             g4 = GC4_INDEX[k]
             exact = np.concatenate((sing[t, g4][np.isfinite(sing[t, g4])], s.excluded))
             here = near[t, g4]
+            iv = s.intervals
+            if not ((exact[None, :] >= iv[:, :1] - SINGULAR_GAP)
+                    & (exact[None, :] <= iv[:, 1:] + SINGULAR_GAP)).any():
+                # No exact point in any interval (the common case): the intervals themselves.
+                lo.extend(iv[:, 0].tolist())
+                hi.extend(iv[:, 1].tolist())
+                col.extend([8 * t + k] * len(iv))
+                cuts.extend([here] * len(iv))
+                continue
             for a, b in s:
                 inner = np.sort(exact[(exact >= a - SINGULAR_GAP) & (exact <= b + SINGULAR_GAP)])
                 edges = np.concatenate(([a], np.repeat(inner, 2) + np.tile([-1.0, 1.0], inner.size)
