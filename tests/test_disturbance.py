@@ -370,6 +370,26 @@ def test_arm_angle_objective_matches_ik_and_disturbance(
     assert ev(psi[:0], gci[:0], dist.DEFAULT_STEPS, True)[0].shape == (0,)
 
 
+def test_the_compiled_objective_is_the_interpreted_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """armangle.native: the compiled graphs (CFLAGS, with this CPU's fused multiply-adds) give
+    the interpreted graph's values and derivatives to 1e-12 relative to the largest value. A
+    fused multiply-add rounds once where the interpreter rounds twice: at most half an ulp
+    per operation of the ~6,000 of the 2-step graph (~1e-12 in the worst case of every
+    rounding adding up; measured ~1e-15)."""
+    robot = presets.zhou2015_space()
+    arm = robot.arm
+    pose = armangle.fk(arm, np.random.default_rng(3).uniform(arm.lower, arm.upper))
+    psi = np.linspace(-np.pi, np.pi, 24, endpoint=False) + 0.01
+    gci = np.tile(np.arange(8), 3)
+    out = {}
+    for on in ("1", "0"):
+        monkeypatch.setenv("ARMANGLE_COMPILE", on)
+        ev = ArmAngleObjective(robot, arm_plane(arm, pose), arm.mid_range)
+        out[on] = [ev(psi, gci, 2, False)[0], *ev(psi, gci, 6, True), ev(psi, gci, dist.DEFAULT_STEPS, False)[0]]
+    for compiled, interpreted in zip(out["1"], out["0"], strict=True):
+        np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-12 * np.abs(interpreted).max())
+
+
 def test_arm_angle_objective_uses_the_joints_of_wide_limits(monkeypatch: pytest.MonkeyPatch) -> None:
     """With limits reaching beyond +-pi (here the plain zhou2015 arm's widened by 1 rad),
     f is |delta_q|^2 at the joints that ev.joints and the IK

@@ -7,7 +7,8 @@ the system C compiler into a shared library named by the hash of the code (so a
 changed graph never reuses a stale library; robots are inputs of the graphs, so every
 robot shares one library), caches it on disk, and loads it
 with ``casadi.external``. Where no compiler works, or ``ARMANGLE_COMPILE=0``, the
-interpreted function is returned unchanged: the results are the same either way.
+interpreted function is returned unchanged: the results are the same either way, to the
+rounding of the fused multiply-adds that the compiled code uses (tested to 1e-12).
 
 Cache directory: ``$ARMANGLE_CACHE``, else ``$XDG_CACHE_HOME/armangle``, else
 ``~/.cache/armangle``.
@@ -15,8 +16,10 @@ Cache directory: ``$ARMANGLE_CACHE``, else ``$XDG_CACHE_HOME/armangle``, else
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -28,17 +31,37 @@ import casadi as ca
 
 __all__ = [
     "CFLAGS",
+    "PORTABLE_CFLAGS",
     "cache_dir",
     "compiled",
     "compiled_by_key",
     "compiling_enabled",
+    "cpu_tag",
     "find_compiler",
     "source_digest",
 ]
 
-#: -O1 compiles the ~30k-instruction graphs in seconds; -O2/-O3 take minutes for a
-#: few percent more speed.
-CFLAGS = ("-O1", "-fPIC", "-shared")
+#: -O2 for this CPU's own instruction set: its fused multiply-adds make the graphs ~1.6x
+#: faster (measured: the 2-step objective 2.2 -> 1.4 us a column, its 6-step derivative 13 ->
+#: 8.6 us; -O2 or -O3 alone gain nothing), and the three objective graphs compile in ~18 s.
+#: A library is built for, and keyed by, the CPU it runs on (:func:`cpu_tag`).
+CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
+#: The flags where the compiler rejects CFLAGS (a compiler without -march=native).
+PORTABLE_CFLAGS = ("-O1", "-fPIC", "-shared")
+
+
+@functools.cache
+def cpu_tag() -> str:
+    """This CPU's identity in the cache keys (a library built with -march=native runs only on
+    CPUs with its instruction set): the machine type and the feature flags of /proc/cpuinfo
+    where there is one."""
+    tag = f"{platform.machine()} {platform.processor()}"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            tag += next((line for line in f if line.startswith(("flags", "Features"))), "")
+    except OSError:
+        pass
+    return hashlib.sha1(tag.encode()).hexdigest()[:12]
 
 
 def compiling_enabled() -> bool:
@@ -65,7 +88,7 @@ def find_compiler() -> str | None:
 def source_digest(files: Iterable[str | os.PathLike[str]]) -> str:
     """A digest of source files' contents (the modules that build a graph), of CasADi's
     version and of the compiler flags: a cache key that changes whenever the graph can."""
-    h = hashlib.sha1(f"{ca.__version__} {' '.join(CFLAGS)}".encode())
+    h = hashlib.sha1(f"{ca.__version__} {' '.join(CFLAGS)} {cpu_tag()}".encode())
     for f in files:
         h.update(Path(f).read_bytes())
     return h.hexdigest()[:16]
@@ -82,8 +105,12 @@ def _compile(fun: ca.Function, lib: Path, cc: str) -> bool:
         try:
             lib.parent.mkdir(parents=True, exist_ok=True)
             part = lib.parent / f".{lib.name}.{os.getpid()}.tmp"
-            subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
-                           capture_output=True, timeout=600)
+            try:
+                subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
+                               capture_output=True, timeout=600)
+            except subprocess.CalledProcessError:
+                subprocess.run([cc, *PORTABLE_CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
+                               capture_output=True, timeout=600)
             part.replace(lib)  # atomic: concurrent processes never load a partial file
         except (OSError, subprocess.SubprocessError) as err:
             warnings.warn(f"compiling {name} failed ({err}); using the interpreted function", stacklevel=3)
@@ -126,7 +153,8 @@ def compiled(fun: ca.Function) -> ca.Function:
         cg.add(fun)
         cg.generate(tmp + os.sep)
         code = (Path(tmp) / f"{name}.c").read_bytes()
-    lib = cache_dir() / f"{name}_{hashlib.sha1(code + ' '.join(CFLAGS).encode()).hexdigest()[:16]}.so"
+    key = code + f"{' '.join(CFLAGS)} {cpu_tag()}".encode()
+    lib = cache_dir() / f"{name}_{hashlib.sha1(key).hexdigest()[:16]}.so"
     if lib.exists() or _compile(fun, lib, cc):
         return ca.external(name, str(lib))
     return fun
