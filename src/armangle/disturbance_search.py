@@ -107,7 +107,8 @@ def joint_spacing(plane: ArmPlane, resolution: float, joint_resolution: float) -
     def spacing(pts: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
         rate = joint_rates(plane, pts, GC4_INDEX[gci % 8][:, None], (gci // 8)[:, None])
         # nan at an exact singular point (a piece end): the rate of the samples next to it
-        rate = np.where(np.isnan(rate), np.nanmax(rate, axis=1, keepdims=True, initial=0.0), rate)
+        if np.isnan(rate).any():
+            rate = np.where(np.isnan(rate), np.nanmax(rate, axis=1, keepdims=True, initial=0.0), rate)
         return np.minimum(resolution, joint_resolution / np.maximum(rate, 1e-9))
 
     return spacing

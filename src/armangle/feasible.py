@@ -83,11 +83,10 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
             not one or 7 numbers.
     """
     margins = _margins(singularity_margin)
-    if limits is None and margins is None:
-        args = _LIMIT_ARGS.get(arm)
-        if args is None:
-            args = _LIMIT_ARGS[arm] = limit_args(arm, arm.joint_limits, 0.0)
-        return args
+    # The arm's own limits (arm.joint_limits is a new tuple of the same arrays each time).
+    own = margins is None and (limits is None or (limits.lower is arm.lower and limits.upper is arm.upper))
+    if own and arm in _LIMIT_ARGS:
+        return _LIMIT_ARGS[arm]
     lim = arm.joint_limits if limits is None else limits
     a = arm.joint_sign * lim.lower + arm.joint_offset
     b = arm.joint_sign * lim.upper + arm.joint_offset
@@ -103,11 +102,14 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     split_start = np.array([[start[a] + start[b], start[a] - start[b] - width[b]]
                             for a, b in ((0, 2), (4, 6))])
     split_width = np.array([[width[a] + width[b]] * 2 for a, b in ((0, 2), (4, 6))])
-    return LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
+    args = LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
                      float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]),
                      split_start, split_width,
                      midpoint_bounds(np.ascontiguousarray(js), np.ascontiguousarray(jw), psi_margin, plain,
                                      MIDPOINT_TOL))
+    if own:
+        _LIMIT_ARGS[arm] = args
+    return args
 
 
 _FEASIBLE_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()

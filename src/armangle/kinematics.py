@@ -165,17 +165,20 @@ def joint_args(arm: SRSArm, limits: JointLimits | None = None) -> JointArgs:
     """The arm's joint map and limits (default the arm's, cached per arm) for the IK kernels:
     each joint's arc of DH angle starts at the smaller of ``joint_sign * lower + joint_offset``
     and ``joint_sign * upper + joint_offset`` and is ``upper - lower`` wide."""
+    own = limits is None or (limits.lower is arm.lower and limits.upper is arm.upper)  # the arm's own
+    if own and arm in _JOINT_ARGS:
+        return _JOINT_ARGS[arm]
     if limits is None:
-        cached = _JOINT_ARGS.get(arm)
-        if cached is None:
-            cached = _JOINT_ARGS[arm] = joint_args(arm, arm.joint_limits)
-        return cached
+        limits = arm.joint_limits
     lo = arm.joint_sign * limits.lower + arm.joint_offset
     hi = arm.joint_sign * limits.upper + arm.joint_offset
     f = np.ascontiguousarray
-    return JointArgs(f(arm.joint_sign, dtype=float), f(arm.joint_offset, dtype=float),
-                     f(limits.lower, dtype=float), f(limits.upper, dtype=float), np.minimum(lo, hi),
-                     f(limits.upper - limits.lower, dtype=float), arm.joints_are_dh(limits))
+    out = JointArgs(f(arm.joint_sign, dtype=float), f(arm.joint_offset, dtype=float),
+                    f(limits.lower, dtype=float), f(limits.upper, dtype=float), np.minimum(lo, hi),
+                    f(limits.upper - limits.lower, dtype=float), arm.joints_are_dh(limits))
+    if own:
+        _JOINT_ARGS[arm] = out
+    return out
 
 
 def _entries(pose_batch: tuple[int, ...], arm_angle: ArrayLike, seed: ArrayLike | None, arm: SRSArm

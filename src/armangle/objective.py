@@ -134,6 +134,8 @@ class ArmAngleObjective:
         #: Exact algorithmic singular points per task and GC4 [rad] (nan: none), (T, 2, 4).
         self.singular = np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)
         self.cos_sign = np.tile(COS_SIGN, (self.tasks, 1))
+        self._cos_sign_26 = np.ascontiguousarray(self.cos_sign[:, [1, 4]])  # GC2's and GC6's signs
+        self._zeros: dict[int, NDArray[np.float64]] = {}  # q_offset of a plain arm, per map size
         self.count = 0
         self._plain = robot.arm.joints_are_dh(limits)  # the arm and limits are fixed
 
@@ -160,13 +162,20 @@ class ArmAngleObjective:
         if n == 0:
             return (np.empty(0), np.empty(0)) if derivative else (np.empty(0),)
         self.count += n
-        # Map sizes: powers of two up to 32, then multiples of 32 (few distinct, each cached).
-        size = int(2 ** np.ceil(np.log2(n))) if n <= 32 else 32 * int(np.ceil(n / 32))
-        psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
-        gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
+        # Map sizes: exact up to 64 (the refinement's few columns cost 9-13 us each: no
+        # padding), then multiples of 32 (few distinct; each map and buffer is cached).
+        size = n if n <= 64 else 32 * -(-n // 32)
+        if size > n:
+            psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
+            gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
+        else:
+            psi_p, gci_p = np.ascontiguousarray(psi), gci
         arm = self.robot.arm
-        if self._plain:
-            qoff = np.zeros((size, 7))  # joints_from_dh shifts nothing here
+        if self._plain:  # joints_from_dh shifts nothing here
+            qoff = self._zeros.get(size)
+            if qoff is None:
+                qoff = self._zeros[size] = np.zeros((size, 7))
+                qoff.setflags(write=False)
         else:
             th = self.theta(psi_p, gci_p)
             qoff = arm.joints_from_dh(th, self.limits) - arm.joint_sign * th
@@ -174,9 +183,7 @@ class ArmAngleObjective:
                  else np.ascontiguousarray(self.q_start_flat[gci_p // 8]))
         # Every input as a contiguous float64 array whose memory is the input's column-major
         # layout: (size, k) in C order is (k, size) column-major.
-        inputs = [psi_p, np.ascontiguousarray(self.coef_flat[gci_p]),
-                  np.ascontiguousarray(self.cos_sign[gci_p][:, [1, 4]]),
-                  np.ascontiguousarray(self.theta4[gci_p]),
-                  np.ascontiguousarray(qoff, dtype=float), start, self.params]
+        inputs = [psi_p, self.coef_flat.take(gci_p, axis=0), self._cos_sign_26.take(gci_p, axis=0),
+                  self.theta4.take(gci_p), np.ascontiguousarray(qoff, dtype=float), start, self.params]
         out = _evaluate(n_steps, derivative, size, self.shared_start, inputs)
         return tuple(o[:n] for o in out)
