@@ -385,7 +385,8 @@ def test_the_compiled_objective_is_the_interpreted_one(monkeypatch: pytest.Monke
     for on in ("1", "0"):
         monkeypatch.setenv("ARMANGLE_COMPILE", on)
         ev = ArmAngleObjective(robot, arm_plane(arm, pose), arm.mid_range)
-        out[on] = [ev(psi, gci, 2, False)[0], *ev(psi, gci, 6, True), ev(psi, gci, dist.DEFAULT_STEPS, False)[0]]
+        out[on] = [ev(psi, gci, 2, False)[0], *ev(psi, gci, 6, True),
+                   ev(psi, gci, dist.DEFAULT_STEPS, False)[0]]
     for compiled, interpreted in zip(out["1"], out["0"], strict=True):
         np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-12 * np.abs(interpreted).max())
 

@@ -2,8 +2,8 @@ r"""The Chebyshev search of the "disturbance" objective over one task's or many 
 feasible sets (:func:`armangle.solver.solve`, :func:`armangle.batch.solve_batch`).
 
 The compiled objective ``|delta_q|^2`` (:class:`~armangle.objective.ArmAngleObjective`) costs
-~11 us a column with the full integrator. :func:`disturbance_search` therefore interpolates
-a model, the same objective with :data:`~armangle.search.GRID_STEPS` Magnus steps (~2.3 us a
+~8 us a column with the full integrator. :func:`disturbance_search` therefore interpolates
+a model, the same objective with :data:`~armangle.search.GRID_STEPS` Magnus steps (~1.4 us a
 column), within ``|f - model| <= MODEL_RTOL f``, and evaluates the full objective only at
 the candidates (:func:`armangle.chebyshev.chebyshev_minimize_tasks`); every solve measures
 the model's deviation there and, for a task where it exceeds the bound, searches again on

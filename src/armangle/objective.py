@@ -162,9 +162,10 @@ class ArmAngleObjective:
         if n == 0:
             return (np.empty(0), np.empty(0)) if derivative else (np.empty(0),)
         self.count += n
-        # Map sizes: exact up to 64 (the refinement's few columns cost 9-13 us each: no
-        # padding), then multiples of 32 (few distinct; each map and buffer is cached).
-        size = n if n <= 64 else 32 * -(-n // 32)
+        # Map sizes: exact up to 8 (the refinement's few columns cost 8-9 us each: no
+        # padding), multiples of 8 up to 64, then of 32: few distinct ones (a map and its
+        # buffer are built once per size, ~1 ms each, and cached).
+        size = n if n <= 8 else (8 * -(-n // 8) if n <= 64 else 32 * -(-n // 32))
         if size > n:
             psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
             gci_p = np.concatenate([gci, np.full(size - n, gci[0])])
