@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion",
     "kernels.plane", "kernels.singular", "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep",
-    "kernels.seeds", "kernels.packed", "kernels.nearest", "kernels.relax", "kernels.track", "kernels.rates",
+    "kernels.packed", "kernels.nearest", "kernels.seeds", "kernels.relax", "kernels.track", "kernels.rates",
     "kernels",
     "validation",
     "robots",

@@ -22,7 +22,7 @@ from sphinx.util.docutils import SphinxDirective  # noqa: E402
 #: The documented modules in the order of the package's layers (one page each).
 MODULES = [f"armangle.{m}" for m in (
     "configurations", "exceptions", "intervals", "dh", "motion", "kernels.plane", "kernels.singular",
-    "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.seeds", "kernels.nearest", "kernels.packed",
+    "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest", "kernels.seeds", "kernels.packed",
     "kernels.relax", "kernels.track", "kernels.rates", "validation", "robots", "arm_plane", "kinematics", "feasible",
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
     "disturbance", "objective", "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline", "disturbance_search", "joint_objectives", "solver",

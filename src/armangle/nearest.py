@@ -20,9 +20,9 @@ from .exceptions import (
     UnreachablePoseError,
 )
 from .feasible import feasible_arm_angles_all, limit_args
-from .kernels.nearest import nearest_packed, nearest_range
+from .kernels.nearest import nearest_range
 from .kernels.packed import pack_limits
-from .kernels.seeds import own_seeds
+from .kernels.seeds import nearest_packed, own_seeds
 from .kinematics import arm_pack, in_threads, joint_args
 from .robots import JointLimits, SRSArm
 from .validation import check_joints, check_pose, raise_for_pose

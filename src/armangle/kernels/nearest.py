@@ -13,16 +13,14 @@ import numpy as np
 
 from ..configurations import GC_SIGNS
 from .bounds import row_intervals
-from .ik import OFFSET_AT, PACK_SIZE, borrow_joint_args, joints_at, to_joints, unpack_args
-from .packed import LIMIT_PACK_SIZE, unpack_limits
-from .plane import borrowed, coefficients_one, jit, plane_one, plane_work
+from .ik import borrow_joint_args, joints_at, to_joints
+from .packed import ONE_SIZES, carve_sweep_work
+from .plane import borrowed, carved, coefficients_one, jit, plane_one
 from .roots import trig_roots
-from .seeds import own_seeds
 from .singular import SNAP_TOL, singular_one, split_coefficients_one
-from .sweep import TANGENT_TOL, feasible_arrays, sweep_gc4
+from .sweep import TANGENT_TOL, sweep_gc4
 
-__all__ = ["GRID", "REFINE_RTOL", "REFINE_SHARE", "REFINE_STEPS", "REFINE_XTOL", "nearest_packed",
-           "nearest_range"]
+__all__ = ["GRID", "REFINE_RTOL", "REFINE_SHARE", "REFINE_STEPS", "REFINE_XTOL", "nearest_range"]
 
 #: Grid points per GC over the measure of its feasible set (besides every interval end and
 #: the arm angles where one joint equals the seed's).
@@ -245,19 +243,32 @@ def nearest_range(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
     (:class:`~armangle.kernels.ik.JointArgs`): joints into q_out (n, 7), the GC index into
     gc_out (-1: none within ``max_d2``, the squared distance bound), the arm angle [rad] into
     psi_out and the squared distance into d2_out (inf when none). The GIL is released."""
-    out = feasible_arrays(1)
-    work = plane_work()
-    x_sw, theta4 = np.empty(3), np.empty(2)
-    shoulder, wrist = np.empty((2, 3, 3, 3)), np.empty((2, 3, 3, 3))
-    coef, split = np.empty((2, 6, 2, 3)), np.empty((2, 6, 2, 3))
-    sing, deg = np.empty((2, 4)), np.empty((2, 2), dtype=np.int8)
-    ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
-    wide = np.empty(7, dtype=np.bool_)
+    # Every work array carved from four buffers (carve_sweep_work's, then this kernel's own).
+    f, i8 = np.empty(ONE_SIZES[0] + _F_OWN), np.empty(ONE_SIZES[1], dtype=np.int8)
+    bl = np.empty(ONE_SIZES[2] + 7, dtype=np.bool_)
+    i64 = np.empty(ONE_SIZES[3] + 120 + _MAX_CAND, dtype=np.int64)
+    _carved_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, psi_out, d2_out, first, stop,
+                 f, i8, bl, i64)
+
+
+#: This kernel's own float64 work entries: intervals (60, 2), theta, q, lbs, cand, cand_f,
+#: grid_psi, grid_f, points.
+_F_OWN = 120 + 7 + 7 + 8 + 2 * _MAX_CAND + 2 * _MAX_GRID + 20
+
+
+@jit
+def _carved_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, psi_out, d2_out, first, stop,
+                 f, i8, bl, i64):
+    """:func:`nearest_range` with its buffers (arguments: alive for the call)."""
+    work, x_sw, theta4, coef, split, sing, deg, ok, out, shoulder, wrist = carve_sweep_work(f, i8, bl, i64)
+    o, b, n, c = ONE_SIZES[0], ONE_SIZES[2], ONE_SIZES[3], carved
+    wide = c(bl, b, (7,))
     for j in range(7):
         wide[j] = ja.upper[j] - ja.lower[j] > _TWO_PI
-    wk = (np.empty((60, 2)), np.empty((60, 2), dtype=np.int64), np.empty(7), np.empty(7), wide, np.empty(8),
-          np.empty(_MAX_CAND), np.empty(_MAX_CAND, dtype=np.int64), np.empty(_MAX_CAND), np.empty(_MAX_GRID),
-          np.empty(_MAX_GRID), np.empty(20))
+    m, g = _MAX_CAND, _MAX_GRID
+    wk = (c(f, o, (60, 2)), c(i64, n, (60, 2)), c(f, o + 120, (7,)), c(f, o + 127, (7,)), wide,
+          c(f, o + 134, (8,)), c(f, o + 142, (m,)), c(i64, n + 120, (m,)), c(f, o + 142 + m, (m,)),
+          c(f, o + 142 + 2 * m, (g,)), c(f, o + 142 + 2 * m + g, (g,)), c(f, o + 142 + 2 * m + 2 * g, (20,)))
     _nearest_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, psi_out, d2_out, first, stop,
                   out, work, x_sw, theta4, shoulder, wrist, coef, split, sing, deg, ok, wk)
 
@@ -426,25 +437,3 @@ def _nearest_rows(pose, seed_q, seed_dh, args, lim, ja, max_d2, q_out, gc_out, p
                 q_out[i, :] = q
                 gc_out[i], psi_out[i], d2_out[i] = gc, bs, fs
                 best = min(best, fs)
-
-
-@jit
-def nearest_packed(pose, seed_q, pack, max_d2):
-    """:func:`nearest_range` of one pose (4, 4) and seed (7,) [rad] with the arm's constants
-    packed (``armangle.kernels.ik.pack_args`` followed by
-    ``armangle.kernels.packed.pack_limits``), the seed's DH angles computed here:
-    (q (7,), GC index, psi, squared distance); GC index -2 for a seed that is not finite. A
-    seed that solves the pose is its own answer (:func:`~armangle.kernels.seeds.own_seeds`)."""
-    args, ja = unpack_args(pack)
-    lim = unpack_limits(pack[PACK_SIZE:PACK_SIZE + LIMIT_PACK_SIZE])
-    q, gc = np.empty((1, 7)), np.empty(1, dtype=np.int64)
-    psi, d2 = np.empty(1), np.empty(1)
-    seed_dh = np.empty((1, 7))
-    for j in range(7):
-        if not math.isfinite(seed_q[j]):
-            return np.full(7, math.nan), -2, math.nan, math.inf
-        seed_dh[0, j] = ja.sign[j] * seed_q[j] + pack[OFFSET_AT + j]
-    nearest_range(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, args, lim, ja,
-                  max_d2, q, gc, psi, d2, 0, 1)
-    own_seeds(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, pack, q, gc, psi, d2)
-    return q[0], gc[0], psi[0], d2[0]

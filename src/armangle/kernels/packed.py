@@ -39,10 +39,12 @@ __all__ = [
     "LIMIT_PACK_SIZE",
     "MAX_INTERVALS",
     "MID_PACK_SIZE",
+    "ONE_SIZES",
     "avoidance_coefficients",
     "avoiding_one",
     "avoiding_range",
     "capability_range",
+    "carve_sweep_work",
     "FLAT_FIXED",
     "INT_FIXED",
     "feasible_flat",
@@ -93,30 +95,39 @@ def _pose_work(pack):
             np.empty((2, 4)), np.empty((2, 2), dtype=np.int8), np.empty((2, 2, 6, 9), dtype=np.bool_))
 
 
-#: Sizes of the four buffers of :func:`_carve_one` (float64, int8, bool, int64).
-_ONE_SIZES = (496, 105, 224, 112)
+#: Sizes of the four buffers of :func:`carve_sweep_work` (float64, int8, bool, int64).
+ONE_SIZES = (496, 105, 224, 112)
 
 
 @inline_jit
-def _carve_one(pack, f, i8, bl, i64):
-    """:func:`_pose_work`'s tuple, a :func:`~armangle.kernels.sweep.feasible_arrays` of one
-    row and the shoulder and wrist matrices (2, 3, 3, 3), carved (no reference counts)
-    from four buffers of :data:`_ONE_SIZES`, one per dtype, that live in the caller: thirty-odd
+def carve_sweep_work(f, i8, bl, i64):
+    """The work arrays of one pose's plane and sweep, carved (no reference counts) from four
+    buffers of at least :data:`ONE_SIZES`, one per dtype, that live in the caller: thirty-odd
     arrays cost a malloc, a free and a meminfo each (~40 ns), ordinary views as much.
-    (pw, out, shoulder, wrist)."""
+    Returns (plane work, x_sw, theta4, coef, split, sing, deg, ok, a
+    :func:`~armangle.kernels.sweep.feasible_arrays` of one row, shoulder, wrist)."""
     i64[48:112] = 0  # point_joints is zeros (feasible_arrays)
     m4, m3, c = (4, 4), (3, 3), carved
     work = (c(f, 0, m4), c(f, 16, m4), c(f, 32, m3), c(f, 41, m3), c(f, 50, m3), c(f, 59, m3), c(f, 68, m3),
             c(f, 77, m3), c(f, 86, m3))
-    pw = (borrow_plane_args(unpack_plane(pack)),
-          borrow_limit_args(unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE])),
-          work, c(f, 95, (3,)), c(f, 98, (2,)), c(f, 100, (2, 6, 2, 3)), c(f, 172, (2, 6, 2, 3)),
-          c(f, 244, (2, 4)), c(i8, 0, (2, 2)), c(bl, 0, (2, 2, 6, 9)))
     out = FeasibleArrays(c(i8, 4, (1,)), c(f, 360, (1, 2, 6, 8)), c(i64, 0, (1, 2, 2, 6)),
                          c(f, 456, (1, 2, 4)), c(i8, 5, (1, 2, 2)), c(bl, 216, (1, 8)), c(i8, 9, (1, 2, 48)),
                          c(i64, 24, (1, 8)), c(i64, 32, (1, 8)), c(i64, 40, (1, 8)), c(f, 464, (1, 8, 4)),
                          c(i64, 48, (1, 8, 4, 2)))
-    return pw, out, c(f, 252, (2, 3, 3, 3)), c(f, 306, (2, 3, 3, 3))
+    return (work, c(f, 95, (3,)), c(f, 98, (2,)), c(f, 100, (2, 6, 2, 3)), c(f, 172, (2, 6, 2, 3)),
+            c(f, 244, (2, 4)), c(i8, 0, (2, 2)), c(bl, 0, (2, 2, 6, 9)), out, c(f, 252, (2, 3, 3, 3)),
+            c(f, 306, (2, 3, 3, 3)))
+
+
+@inline_jit
+def _carve_one(pack, f, i8, bl, i64):
+    """:func:`_pose_work`'s tuple, a one-row FeasibleArrays, shoulder and wrist, carved from
+    the buffers (:func:`carve_sweep_work`): (pw, out, shoulder, wrist)."""
+    work, x_sw, theta4, coef, split, sing, deg, ok, out, shoulder, wrist = carve_sweep_work(f, i8, bl, i64)
+    pw = (borrow_plane_args(unpack_plane(pack)),
+          borrow_limit_args(unpack_limits(pack[PLANE_PACK_SIZE:PLANE_PACK_SIZE + LIMIT_PACK_SIZE])),
+          work, x_sw, theta4, coef, split, sing, deg, ok)
+    return pw, out, shoulder, wrist
 
 
 @inline_jit
@@ -173,8 +184,8 @@ def feasible_flat(pose, pack, g_lo, g_hi):
     theta4_ok (8), bits (2, 2, 6), degenerate (2, 2), then binding (8, K, 2) from
     INT_FIXED. The GCs of a GC4 outside the range have empty sets, its roots and singular
     points are NaN and its bits 0."""
-    f_w, i8_w = np.empty(_ONE_SIZES[0]), np.empty(_ONE_SIZES[1], dtype=np.int8)
-    bl_w, i64_w = np.empty(_ONE_SIZES[2], dtype=np.bool_), np.empty(_ONE_SIZES[3], dtype=np.int64)
+    f_w, i8_w = np.empty(ONE_SIZES[0]), np.empty(ONE_SIZES[1], dtype=np.int8)
+    bl_w, i64_w = np.empty(ONE_SIZES[2], dtype=np.bool_), np.empty(ONE_SIZES[3], dtype=np.int64)
     return _feasible_flat(pose, pack, g_lo, g_hi, f_w, i8_w, bl_w, i64_w)
 
 

@@ -1,7 +1,8 @@
-"""Compiled tests of a seed that solves its own pose, for ``armangle.nearest.ik_nearest``
-(see :mod:`armangle.kernels`): whether the seed is within its limits and reaches the pose
-(:func:`seed_solves`), and its arm angle and GC (:func:`seed_arm_angle`, the arithmetic
-of ``armangle.kinematics.arm_angles_from_joints`` for one joint vector)."""
+"""Compiled seeds of ``armangle.nearest.ik_nearest`` (see :mod:`armangle.kernels`): whether
+a seed is within its limits and reaches its pose (:func:`seed_solves`), its arm angle and GC
+(:func:`seed_arm_angle`, the arithmetic of ``armangle.kinematics.arm_angles_from_joints``
+for one joint vector), such seeds as their own answers (:func:`own_seeds`), and the one-call
+nearest solution of one pose and seed (:func:`nearest_packed`)."""
 
 from __future__ import annotations
 
@@ -10,10 +11,12 @@ import math
 import numpy as np
 
 from ..configurations import GC_SIGNS
-from .ik import D_AT, fk_packed, unpack_args
+from .ik import D_AT, OFFSET_AT, PACK_SIZE, fk_packed, unpack_args
+from .nearest import nearest_range
+from .packed import LIMIT_PACK_SIZE, unpack_limits
 from .plane import dh_chain, jit, plane_one, plane_work, wrap_mod
 
-__all__ = ["SEED_TOL", "own_seeds", "seed_arm_angle", "seed_solves"]
+__all__ = ["SEED_TOL", "nearest_packed", "own_seeds", "seed_arm_angle", "seed_solves"]
 
 #: A seed solves its pose when its tool pose equals the pose to this: each rotation entry,
 #: and each translation entry relative to max(1 m, the pose's largest coordinate): far
@@ -84,3 +87,25 @@ def own_seeds(poses, seeds, thetas, pack, q, gc, psi, d2):
             psi[i], gc[i] = seed_arm_angle(poses[i], thetas[i], args, d)
             q[i, :] = seeds[i]
             d2[i] = 0.0
+
+
+@jit
+def nearest_packed(pose, seed_q, pack, max_d2):
+    """:func:`nearest_range` of one pose (4, 4) and seed (7,) [rad] with the arm's constants
+    packed (``armangle.kernels.ik.pack_args`` followed by
+    ``armangle.kernels.packed.pack_limits``), the seed's DH angles computed here:
+    (q (7,), GC index, psi, squared distance); GC index -2 for a seed that is not finite. A
+    seed that solves the pose is its own answer (:func:`own_seeds`)."""
+    args, ja = unpack_args(pack)
+    lim = unpack_limits(pack[PACK_SIZE:PACK_SIZE + LIMIT_PACK_SIZE])
+    q, gc = np.empty((1, 7)), np.empty(1, dtype=np.int64)
+    psi, d2 = np.empty(1), np.empty(1)
+    seed_dh = np.empty((1, 7))
+    for j in range(7):
+        if not math.isfinite(seed_q[j]):
+            return np.full(7, math.nan), -2, math.nan, math.inf
+        seed_dh[0, j] = ja.sign[j] * seed_q[j] + pack[OFFSET_AT + j]
+    nearest_range(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, args, lim, ja,
+                  max_d2, q, gc, psi, d2, 0, 1)
+    own_seeds(pose.reshape((1, 4, 4)), seed_q.reshape((1, 7)), seed_dh, pack, q, gc, psi, d2)
+    return q[0], gc[0], psi[0], d2[0]
