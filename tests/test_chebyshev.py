@@ -392,3 +392,12 @@ def test_the_grid_search_at_an_exact_singular_point_reports_its_own_joints():
         sol = armangle.solve(robot, pose, q0, search=search)
         again = float(armangle.attitude_disturbance(robot, q0, sol.q))
         assert abs(again - sol.objective) <= 1e-9
+
+
+def test_intervals_that_are_all_points_are_searched_as_points():
+    """Every interval of zero width (isolated members only): the least of their values, no
+    pieces (a regression: the candidates' reordering indexed an empty set of pieces)."""
+    res = chebyshev_minimize(lambda x, g: np.cos(x) + 0.1 * g, np.array([0.3, 1.0]), np.array([0.3, 1.0]),
+                             np.array([0, 1]))
+    assert (res.arm_angle, res.gc_index, res.pieces) == (1.0, 1, 0)
+    assert res.value == np.cos(1.0) + 0.1

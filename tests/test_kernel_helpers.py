@@ -19,6 +19,7 @@ import math
 
 import numba
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -93,6 +94,8 @@ def test_the_cos_type_midpoint_test_is_the_limit_and_margin_test_of_acos(case):
     lo, width, margin, v = case
     starts, widths, margins = np.full(6, lo), np.full(6, width), np.full(6, margin)
     bounds = midpoint_bounds(starts, widths, margins, True, TOL)[1]
+    if np.isnan(bounds[0]):  # a bound within 1e-7 of 0 or pi: the kernel takes the angle
+        return
     plus, minus = midpoint_flags(bounds, True, v, 0.0, width, TOL)
     t = math.acos(min(max(v, -1.0), 1.0))
     edges = [lo - TOL, lo + width + TOL, -(lo - TOL), -(lo + width + TOL)]
@@ -109,6 +112,15 @@ def test_the_cos_type_midpoint_test_is_the_limit_and_margin_test_of_acos(case):
 def test_a_cos_type_joint_of_an_arc_that_is_not_plain_takes_the_angle():
     bounds = midpoint_bounds(np.full(6, 2.0), np.full(6, 2.5), np.zeros(6), False, TOL)
     assert np.isnan(bounds[[1, 4]]).all() and np.isfinite(bounds[[0, 2, 3, 5]]).all()
+
+
+@pytest.mark.parametrize("margin, lo, width",
+                         [(1e-8, -2.0, 4.0), (0.0, 1e-9, 2.0), (0.0, -2.0, 2.0 + math.pi - 1e-9)])
+def test_a_cos_type_bound_next_to_0_or_pi_takes_the_angle(margin, lo, width):
+    """cos t = 1 - t^2 / 2 rounds to 1 below t ~ 1.5e-8: a margin or limit there cannot be a
+    range of cos theta (with margin 1e-8 the exact singular point theta_2 = 0 would pass)."""
+    bounds = midpoint_bounds(np.full(6, lo), np.full(6, width), np.full(6, margin), True, TOL)
+    assert np.isnan(bounds[[1, 4]]).all()
 
 
 @SETTINGS

@@ -364,8 +364,8 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
         cp.append(np.array([i]))
     piece = np.concatenate(cp).astype(np.int64)  # each candidate's piece (-1: a point)
     # Points, then the live pieces' in order of piece and psi, then the close pieces'.
-    order = np.argsort(np.where(piece < 0, -1, np.where(close[np.maximum(piece, 0)], nd + piece, piece)),
-                       kind="stable")
+    late = close[np.clip(piece, 0, None)] if nd else np.zeros(piece.size, bool)  # no pieces: points only
+    order = np.argsort(np.where(piece < 0, -1, np.where(late, nd + piece, piece)), kind="stable")
     x, g = np.concatenate(cx)[order], np.concatenate(cg).astype(np.int64)[order]
     interior, curvature = np.concatenate(cin)[order], np.concatenate(ccurv)[order]
     own_lo, own_hi = np.concatenate(clo)[order], np.concatenate(chi)[order]  # each interior one's bracket

@@ -35,6 +35,7 @@ __all__ = [
     "cache_dir",
     "compiled",
     "compiled_by_key",
+    "compile_flags",
     "compiling_enabled",
     "cpu_tag",
     "find_compiler",
@@ -46,21 +47,31 @@ __all__ = [
 #: 8.6 us; -O2 or -O3 alone gain nothing), and the three objective graphs compile in ~18 s.
 #: A library is built for, and keyed by, the CPU it runs on (:func:`cpu_tag`).
 CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
-#: The flags where the compiler rejects CFLAGS (a compiler without -march=native).
+#: The flags where the CPU's features are unknown (no /proc/cpuinfo: a cache shared by
+#: different CPUs could not tell their libraries apart) or the compiler rejects CFLAGS.
 PORTABLE_CFLAGS = ("-O1", "-fPIC", "-shared")
 
 
 @functools.cache
-def cpu_tag() -> str:
-    """This CPU's identity in the cache keys (a library built with -march=native runs only on
-    CPUs with its instruction set): the machine type and the feature flags of /proc/cpuinfo
-    where there is one."""
-    tag = f"{platform.machine()} {platform.processor()}"
+def _cpu_features() -> str:
+    """The feature flags line of /proc/cpuinfo ("" where there is none)."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
-            tag += next((line for line in f if line.startswith(("flags", "Features"))), "")
+            return next((line for line in f if line.startswith(("flags", "Features"))), "")
     except OSError:
-        pass
+        return ""
+
+
+def compile_flags() -> tuple[str, ...]:
+    """CFLAGS where the CPU's feature flags are known (they key the cache), else
+    PORTABLE_CFLAGS."""
+    return CFLAGS if _cpu_features() else PORTABLE_CFLAGS
+
+
+def cpu_tag() -> str:
+    """This CPU's identity in the cache keys (a library built with -march=native runs only on
+    CPUs with its instruction set): the machine type and the feature flags."""
+    tag = f"{platform.machine()} {platform.processor()} {_cpu_features()}"
     return hashlib.sha1(tag.encode()).hexdigest()[:12]
 
 
@@ -88,7 +99,7 @@ def find_compiler() -> str | None:
 def source_digest(files: Iterable[str | os.PathLike[str]]) -> str:
     """A digest of source files' contents (the modules that build a graph), of CasADi's
     version and of the compiler flags: a cache key that changes whenever the graph can."""
-    h = hashlib.sha1(f"{ca.__version__} {' '.join(CFLAGS)} {cpu_tag()}".encode())
+    h = hashlib.sha1(f"{ca.__version__} {' '.join(compile_flags())} {cpu_tag()}".encode())
     for f in files:
         h.update(Path(f).read_bytes())
     return h.hexdigest()[:16]
@@ -106,7 +117,7 @@ def _compile(fun: ca.Function, lib: Path, cc: str) -> bool:
             lib.parent.mkdir(parents=True, exist_ok=True)
             part = lib.parent / f".{lib.name}.{os.getpid()}.tmp"
             try:
-                subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
+                subprocess.run([cc, *compile_flags(), str(src), "-o", str(part), "-lm"], check=True,
                                capture_output=True, timeout=600)
             except subprocess.CalledProcessError:
                 subprocess.run([cc, *PORTABLE_CFLAGS, str(src), "-o", str(part), "-lm"], check=True,
@@ -153,7 +164,7 @@ def compiled(fun: ca.Function) -> ca.Function:
         cg.add(fun)
         cg.generate(tmp + os.sep)
         code = (Path(tmp) / f"{name}.c").read_bytes()
-    key = code + f"{' '.join(CFLAGS)} {cpu_tag()}".encode()
+    key = code + f"{' '.join(compile_flags())} {cpu_tag()}".encode()
     lib = cache_dir() / f"{name}_{hashlib.sha1(key).hexdigest()[:16]}.so"
     if lib.exists() or _compile(fun, lib, cc):
         return ca.external(name, str(lib))

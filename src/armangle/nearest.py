@@ -83,9 +83,9 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     A seed within the limits that reaches its pose to :data:`~armangle.kernels.seeds.SEED_TOL`
     is its own nearest solution, at distance 0, with its own arm angle
     and GC. The search may not find it there: within ~1e-6 of theta_2 = 0 (theta_6 = 0) the
-    pose fixes theta_1 and theta_3 (theta_5, theta_7) only to ~1e-16 / |sin theta_2| rad,
+    pose fixes theta_1 and theta_3 (theta_5, theta_7) only to ~1e-16 / ``|sin theta_2|`` rad,
     and a seed with joints on their limits can sit on an isolated member that round-off
-    puts out of them (measured: joint 7 on a limit and |theta_2| in 1e-12 .. 1e-8 missed the
+    puts out of them (measured: joint 7 on a limit and ``|theta_2|`` in 1e-12 .. 1e-8 missed the
     seed on 9-25% of random iiwa14 seeds, by up to 4.4 rad).
 
     Args:

@@ -78,6 +78,9 @@ RUN_TOL = 1e-9
 
 _TWO_PI = 2.0 * math.pi
 _COS_TYPE = COS_TYPE.copy()
+#: Within this [rad] of 0 or pi a cosine cannot resolve an angle to the midpoint test's slack
+#: (1 - cos t ~ t^2 / 2 is below an ulp of 1 for t < 1.5e-8): a bound there takes the angle.
+_FLAT = 1e-7
 
 
 @jit
@@ -125,8 +128,8 @@ def midpoint_bounds(start, width, margin, plain, tol):
     plain and the test's slack ``tol`` [rad]. A tan-type joint (no margin): its arc widened
     by ``tol`` at both ends, as (cos, sin) of its start and of its end. A cos-type joint,
     theta = +-acos(v): the ranges of v in which +theta (first two) and -theta (last two)
-    pass the limit and margin tests, (2, -2) where none; NaN where the arcs are not plain
-    (the test takes the angle)."""
+    pass the limit and margin tests, (2, -2) where none; NaN where the arcs are not plain or a
+    bound lies within 1e-7 of 0 or pi (the test takes the angle)."""
     out = np.empty((6, 4))
     for j in range(6):
         if not _COS_TYPE[j]:
@@ -144,6 +147,9 @@ def midpoint_bounds(start, width, margin, plain, tol):
             a, b = max(0.0, min(e0, e1)), min(math.pi, max(e0, e1))
             if margin[j] > 0.0:
                 a, b = max(a, margin[j] - tol), min(b, math.pi - margin[j] + tol)
+            if 0.0 < a < _FLAT or math.pi - _FLAT < b < math.pi:
+                out[j, :] = math.nan  # cos is too flat there to tell the angle: take it
+                break
             out[j, 2 * s], out[j, 2 * s + 1] = (math.cos(b), math.cos(a)) if a <= b else (2.0, -2.0)
     return out
 
