@@ -83,8 +83,7 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
             not one or 7 numbers.
     """
     margins = _margins(singularity_margin)
-    # The arm's own limits (arm.joint_limits is a new tuple of the same arrays each time).
-    own = margins is None and (limits is None or (limits.lower is arm.lower and limits.upper is arm.upper))
+    own = margins is None and arm.has_own_limits(limits)
     if own and arm in _LIMIT_ARGS:
         return _LIMIT_ARGS[arm]
     lim = arm.joint_limits if limits is None else limits

@@ -151,13 +151,14 @@ _PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKey
 def arm_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
     """The arm's constants and limits (default the arm's, cached per arm) packed into one
     float64 array for the one-call kernels (:func:`armangle.kernels.ik.pack_args`)."""
-    if limits is None:
-        pack = _PACKS.get(arm)
-        if pack is None:
-            pack = _PACKS[arm] = arm_pack(arm, arm.joint_limits)
-        return pack
-    return pack_args(plane_args(arm), joint_args(arm, limits), np.asarray(arm.dh_d, dtype=float),
+    own = arm.has_own_limits(limits)
+    if own and arm in _PACKS:
+        return _PACKS[arm]
+    pack = pack_args(plane_args(arm), joint_args(arm, limits), np.asarray(arm.dh_d, dtype=float),
                      arm.dh0_transform, arm.tool_transform)
+    if own:
+        _PACKS[arm] = pack
+    return pack
 _NO_SEED = np.zeros((1, 7))
 
 
@@ -165,7 +166,7 @@ def joint_args(arm: SRSArm, limits: JointLimits | None = None) -> JointArgs:
     """The arm's joint map and limits (default the arm's, cached per arm) for the IK kernels:
     each joint's arc of DH angle starts at the smaller of ``joint_sign * lower + joint_offset``
     and ``joint_sign * upper + joint_offset`` and is ``upper - lower`` wide."""
-    own = limits is None or (limits.lower is arm.lower and limits.upper is arm.upper)  # the arm's own
+    own = arm.has_own_limits(limits)
     if own and arm in _JOINT_ARGS:
         return _JOINT_ARGS[arm]
     if limits is None:

@@ -75,6 +75,11 @@ def cpu_tag() -> str:
     return hashlib.sha1(tag.encode()).hexdigest()[:12]
 
 
+def _build_key() -> str:
+    """What of the build enters every cache key: the compiler flags and the CPU."""
+    return f"{' '.join(compile_flags())} {cpu_tag()}"
+
+
 def compiling_enabled() -> bool:
     """Whether compiled functions are used (env ``ARMANGLE_COMPILE``, default on)."""
     return os.environ.get("ARMANGLE_COMPILE", "1").lower() not in ("0", "false", "no", "off")
@@ -99,7 +104,7 @@ def find_compiler() -> str | None:
 def source_digest(files: Iterable[str | os.PathLike[str]]) -> str:
     """A digest of source files' contents (the modules that build a graph), of CasADi's
     version and of the compiler flags: a cache key that changes whenever the graph can."""
-    h = hashlib.sha1(f"{ca.__version__} {' '.join(compile_flags())} {cpu_tag()}".encode())
+    h = hashlib.sha1(f"{ca.__version__} {_build_key()}".encode())
     for f in files:
         h.update(Path(f).read_bytes())
     return h.hexdigest()[:16]
@@ -164,7 +169,7 @@ def compiled(fun: ca.Function) -> ca.Function:
         cg.add(fun)
         cg.generate(tmp + os.sep)
         code = (Path(tmp) / f"{name}.c").read_bytes()
-    key = code + f"{' '.join(compile_flags())} {cpu_tag()}".encode()
+    key = code + _build_key().encode()
     lib = cache_dir() / f"{name}_{hashlib.sha1(key).hexdigest()[:16]}.so"
     if lib.exists() or _compile(fun, lib, cc):
         return ca.external(name, str(lib))

@@ -141,6 +141,12 @@ class SRSArm:
         """The arm's own limits as :class:`JointLimits`."""
         return JointLimits(self.lower, self.upper)
 
+    def has_own_limits(self, limits: JointLimits | None) -> bool:
+        """Whether ``limits`` are the arm's own: None, or its own (frozen) limit arrays
+        (:attr:`joint_limits` is a new tuple of them each time), as the per-arm caches of
+        the kernels' limit arguments take them."""
+        return limits is None or (limits.lower is self.lower and limits.upper is self.upper)
+
     @property
     def mid_range(self) -> NDArray[np.float64]:
         """Mid-range joint values (lower + upper) / 2 [rad], shape (7,)."""

@@ -27,7 +27,7 @@ from .plane import (
     wrap_mod,
 )
 from .plane import fk as fk_kernel
-from .singular import SINGULAR_TOL, SNAP_TOL, singular_range, split_coefficients_range
+from .singular import SINGULAR_TOL, SNAP_TOL, lin, singular_range, split_coefficients_range
 
 __all__ = [
     "D_AT", "LIMIT_TOL", "NEAR_SINGULAR", "OFFSET_AT", "PACK_SIZE", "PLANE_PACK_SIZE", "SPLIT_TOL",
@@ -142,13 +142,8 @@ def _seeded_split(total, kind, sa, sb, a0, aw, b0, bw, c0):
 
 
 @jit
-def _lin(c, s, co):
-    return c[0] * s + c[1] * co + c[2]
-
-
-@jit
 def _lin_at(a, j, r, s, co):
-    """_lin of the row a[j, r] without taking it as a view (a view costs a reference count)."""
+    """lin of the row a[j, r] without taking it as a view (a view costs a reference count)."""
     return a[j, r, 0] * s + a[j, r, 1] * co + a[j, r, 2]
 
 
@@ -189,7 +184,7 @@ def joints_at(coef, split, sing, deg, theta4, g2, g6, psi, ja, seed, has_seed, t
             kind = 1 if math.cos(t) > 0 else 2
         if kind > 0:
             row = split[3 * side + kind - 1]
-            total = math.atan2(_lin(row[0], s, c), _lin(row[1], s, c))
+            total = math.atan2(lin(row[0], s, c), lin(row[1], s, c))
             a0, aw = ja.start[d0], ja.width[d0]
             b0, bw = ja.start[d0 + 2], ja.width[d0 + 2]
             c0 = total - b0 - bw if kind == 1 else total + b0

@@ -44,7 +44,7 @@ __all__ = [
     "in_arc",
     "in_limits",
     "in_window",
-    "lin3",
+    "lin",
     "isolated_points",
     "midpoint_bounds",
     "midpoint_flags",
@@ -104,12 +104,6 @@ def in_limits(theta, start, width, plain, tol):
     if plain:
         return theta >= start - tol and theta <= start + width + tol
     return in_arc(theta, start, width, tol)
-
-
-@jit
-def lin3(c, psi):
-    """``c[0] sin(psi) + c[1] cos(psi) + c[2]``."""
-    return c[0] * math.sin(psi) + c[1] * math.cos(psi) + c[2]
 
 
 @jit
@@ -201,7 +195,8 @@ def split_coefficients_range(shoulder, wrist, out, g_lo, g_hi):
 
 
 @jit
-def _lin(c, s, co):
+def lin(c, s, co):
+    """``c[0] s + c[1] co + c[2]``: coefficients (3,) at s = sin(psi), co = cos(psi)."""
     return c[0] * s + c[1] * co + c[2]
 
 
@@ -210,7 +205,7 @@ def in_window(tilt, psi):
     """Whether psi lies in a singular window: the side's tilt (its coefficients (2, 3))
     is at most SINGULAR_TOL there."""
     s, c = math.sin(psi), math.cos(psi)
-    return math.hypot(_lin(tilt[0], s, c), _lin(tilt[1], s, c)) <= SINGULAR_TOL
+    return math.hypot(lin(tilt[0], s, c), lin(tilt[1], s, c)) <= SINGULAR_TOL
 
 
 @jit
@@ -244,8 +239,8 @@ def singular_range(coef, split, singular, degenerate, g_lo, g_hi):
                 if p > math.pi:
                     p -= _TWO_PI
                 s, c = math.sin(p), math.cos(p)
-                right_side = _lin(f, s, c) > 0.0 if t == 0 else _lin(f, s, c) < 0.0
-                if right_side and math.hypot(_lin(tilt[0], s, c), _lin(tilt[1], s, c)) <= SINGULAR_TOL:
+                right_side = lin(f, s, c) > 0.0 if t == 0 else lin(f, s, c) < 0.0
+                if right_side and math.hypot(lin(tilt[0], s, c), lin(tilt[1], s, c)) <= SINGULAR_TOL:
                     if math.pi - abs(p) <= 1e-9 and in_window(tilt, -math.pi):
                         p = -math.pi
                     singular[g, 2 * side + t] = p
@@ -273,25 +268,25 @@ def point_ok(coef, split, singular, degenerate, g2, g6, psi, lim, tol):
         kind = int(degenerate[side])
         j0 = 3 * side
         if kind == 0 and in_window(split[3 * side + 2], psi):
-            kind = 1 if _lin(coef[j0 + 1, 0], s, c) > 0.0 else 2
+            kind = 1 if lin(coef[j0 + 1, 0], s, c) > 0.0 else 2
         if kind > 0:
             value = 0.0 if kind == 1 else math.pi
             if not (in_arc(sign * value, lim.start[j0 + 1], lim.width[j0 + 1], tol)
                     and off_singular(value, lim.margin[j0 + 1], tol)):
                 return False
             row = split[3 * side + kind - 1]
-            total = math.atan2(_lin(row[0], s, c), _lin(row[1], s, c))
+            total = math.atan2(lin(row[0], s, c), lin(row[1], s, c))
             if not in_arc(total, lim.split_start[side, kind - 1], lim.split_width[side, kind - 1], tol):
                 return False
             continue
         for j in range(j0, j0 + 3):
-            v_n = _lin(coef[j, 0], s, c)
+            v_n = lin(coef[j, 0], s, c)
             if j == j0 + 1:
                 t_j = sign * math.acos(min(max(v_n, -1.0), 1.0))
                 if not off_singular(t_j, lim.margin[j], tol):
                     return False
             else:
-                v_d = _lin(coef[j, 1], s, c)
+                v_d = lin(coef[j, 1], s, c)
                 t_j = math.atan2(sign * v_n, sign * v_d)
             if not in_arc(t_j, lim.start[j], lim.width[j], tol):
                 return False

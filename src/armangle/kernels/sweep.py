@@ -21,7 +21,7 @@ from .singular import (
     in_limits,
     in_window,
     isolated_points,
-    lin3,
+    lin,
     midpoint_flags,
     off_singular,
     singular_one,
@@ -260,9 +260,10 @@ def sweep_gc4(coef, split, sing, deg, theta4, status, lim, out, i, ok, g_lo, g_h
                     # In the side's singular window IK splits the sum (difference): the
                     # pair is within limits where some split is.
                     mid = 0.5 * (e1 + e0)
-                    w_kind = 1 if lin3(coef[g, 3 * side + 1, 0], mid) > 0.0 else 2
+                    sm, cm = math.sin(mid), math.cos(mid)
+                    w_kind = 1 if lin(coef[g, 3 * side + 1, 0], sm, cm) > 0.0 else 2
                     row = split[g, 3 * side + w_kind - 1]
-                    total = math.atan2(lin3(row[0], mid), lin3(row[1], mid))
+                    total = math.atan2(lin(row[0], sm, cm), lin(row[1], sm, cm))
                     ok_w = in_arc(total, split_start[side, w_kind - 1], split_width[side, w_kind - 1],
                                   midpoint_tol)
                     ok[g, 0, j, p] = ok_w
