@@ -27,7 +27,7 @@ LAYERS = [
     "presets",
     "native", "dynamics", "disturbance", "objective",
     "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline",
-    "disturbance_search", "joint_objectives", "solver", "batch", "paths", "tracking",
+    "disturbance_search", "attitude_search", "joint_objectives", "solver", "batch", "paths", "tracking",
     "map_values", "maps", "arm_scene", "manoeuvre",
     "__init__",
     "bench.common",

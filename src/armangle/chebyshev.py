@@ -36,12 +36,12 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .chebyshev_poly import candidate_rows, coefficients, piece_bounds
+from .chebyshev_poly import candidate_rows, coefficients, piece_bounds, split_at
 from .exceptions import InvalidArgumentError
 
 __all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
-           "chebyshev_minimize", "chebyshev_minimize_tasks", "coefficients", "piece_bounds",
-           "split_at"]
+           "Interpolants", "chebyshev_interpolants", "chebyshev_minimize", "chebyshev_minimize_tasks",
+           "coefficients", "piece_bounds", "split_at"]
 
 Piece = tuple[float, float, int, NDArray[np.float64]]
 
@@ -96,29 +96,6 @@ class ChebyshevResult(NamedTuple):
     candidates: tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]
     excluded: int = 0
     model_deviation: float = 0.0
-
-
-def split_at(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-             points: list[NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                                         NDArray[np.int64]]:
-    """The pieces (lo, hi, GC) with every point of ``points[i]`` strictly inside piece i as a
-    boundary (psi [rad])."""
-    n = lo.size
-    if not n:
-        return np.zeros(0), np.zeros(0), np.zeros(0, np.int64)
-    if len(points) != n:
-        raise ValueError("one array of points per piece")
-    width = max((p.size for p in points), default=0)
-    pts = np.full((n, width), np.nan)
-    for i, p in enumerate(points):
-        pts[i, :p.size] = p
-    inside = (pts > lo[:, None] + 1e-12) & (pts < hi[:, None] - 1e-12)
-    inner = np.sort(np.where(inside, pts, np.nan), axis=1)  # NaN last
-    count = inside.sum(axis=1)
-    edges = np.concatenate([lo[:, None], inner, np.full((n, 1), np.nan)], axis=1)
-    edges[np.arange(n), count + 1] = hi
-    valid = np.arange(width + 1)[None, :] <= count[:, None]
-    return edges[:, :-1][valid], edges[:, 1:][valid], np.repeat(gci, count + 1).astype(np.int64)
 
 
 class _Counted:
@@ -196,6 +173,75 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
         lo, hi, gci = np.concatenate((lo[h], m)), np.concatenate((m, hi[h])), np.concatenate((gci[h], gci[h]))
         depth += 1
     return done, unresolved
+
+
+def _checked_cuts(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+                  cuts: list[NDArray[np.float64]] | None, tol: float,
+                  resolution: float) -> list[NDArray[np.float64]]:
+    """The cuts as flat arrays, one per interval, after checking the searches' arguments."""
+    if not (np.isfinite(tol) and tol > 0):
+        raise InvalidArgumentError("tol", tol, "a positive number")
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
+    cut_list = [np.zeros(0)] * lo.size if cuts is None else [np.asarray(c, dtype=float).ravel() for c in cuts]
+    if not (lo.shape == hi.shape == gci.shape == (len(cut_list),)):
+        raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape, len(cut_list)),
+                                   "lo, hi, gci and cuts of one length")
+    return cut_list
+
+
+class Interpolants(NamedTuple):
+    """Result of :func:`chebyshev_interpolants`: the pieces of one task and their interpolants.
+
+    Attributes:
+        lo: Each piece's left end [rad].
+        hi: Its right end [rad].
+        gci: Its column (GC index).
+        coefficients: Its Chebyshev coefficients on [-1, 1] (degree + 1 each).
+        error: Its error estimate (objective units): the sum of the last three magnitudes.
+        unresolved: Whether it was kept at MAX_DEPTH without meeting the tolerance.
+        points: Intervals of zero width: their psi [rad] (they have no interpolant).
+        point_gci: Their columns.
+        evaluations: Objective evaluations.
+    """
+
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    gci: NDArray[np.int64]
+    coefficients: list[NDArray[np.float64]]
+    error: NDArray[np.float64]
+    unresolved: NDArray[np.bool_]
+    points: NDArray[np.float64]
+    point_gci: NDArray[np.int64]
+    evaluations: int
+
+
+def chebyshev_interpolants(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
+                           gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
+                           tol: float = TOL, resolution: float = RESOLUTION, *,
+                           spacing: Spacing | None = None) -> Interpolants:
+    """Steps 1-3 of the module docstring for one task: every interval [lo, hi] of column
+    ``gci``, split at ``cuts[i]``, as pieces whose interpolants meet ``tol`` (relative to the
+    largest value met) at samples no farther apart than ``resolution`` [rad] and
+    ``spacing`` (:class:`Interpolants`). The objective is not evaluated at zero-width
+    intervals.
+
+    Raises:
+        InvalidArgumentError: A tolerance or resolution that is not positive, intervals
+            of different lengths, or an objective that returns non-finite values.
+    """
+    cut_list = _checked_cuts(lo, hi, gci, cuts, tol, resolution)
+    counted = _Counted(fun, max(int(gci.max(initial=0)) + 1, 1), 1)
+    p_lo, p_hi, p_g = split_at(lo, hi, gci, cut_list)
+    wide = p_hi - p_lo > 0
+    done, unresolved = _resolve(counted, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution, spacing)
+    flags = np.zeros(len(done), bool)
+    flags[unresolved] = True
+    coef = [d[3] for d in done]
+    return Interpolants(np.array([d[0] for d in done]), np.array([d[1] for d in done]),
+                        np.array([d[2] for d in done], dtype=np.int64), coef,
+                        np.array([float(np.abs(c[-3:]).sum()) for c in coef]), flags,
+                        p_lo[~wide], p_g[~wide], int(counted.count[0]))
 
 
 def _chop(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
@@ -284,16 +330,9 @@ def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArra
     ``gci // per_task``, every task has its own bounds and minimum, and all tasks' samples
     go into the same calls of ``fun`` (and ``model``). Each task's result is the one it
     would get alone; None for a task without intervals."""
-    if not (np.isfinite(tol) and tol > 0):
-        raise InvalidArgumentError("tol", tol, "a positive number")
     if not 0.0 <= model_rtol < 1.0:
         raise InvalidArgumentError("model_rtol", model_rtol, "a relative bound in [0, 1)")
-    if not (np.isfinite(resolution) and resolution > 0):
-        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
-    cut_list = [np.zeros(0)] * lo.size if cuts is None else [np.asarray(c, dtype=float).ravel() for c in cuts]
-    if not (lo.shape == hi.shape == gci.shape == (len(cut_list),)):
-        raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape, len(cut_list)),
-                                   "lo, hi, gci and cuts of one length")
+    cut_list = _checked_cuts(lo, hi, gci, cuts, tol, resolution)
     n_tasks = int(gci.max(initial=-1)) // per_task + 1
     counted = _Counted(fun, per_task, n_tasks)
     sampled = counted if model is None else _Counted(model, per_task, n_tasks)

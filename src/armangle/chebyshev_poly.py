@@ -1,6 +1,6 @@
 """Chebyshev polynomials on [-1, 1] for :mod:`armangle.chebyshev`: coefficients from values at
 the second-kind points, a rigorous lower bound of an interpolant, and the points where it can
-have its least value."""
+have its least value; and the split of intervals into pieces at given points."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
 __all__ = ["CandidateRows", "candidate_minima", "candidate_rows", "coefficients", "dense_points",
-           "piece_bounds"]
+           "piece_bounds", "split_at"]
 
 
 def coefficients(values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -118,3 +118,26 @@ def candidate_minima(c: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     r = candidate_rows(c[None, :])
     j = np.flatnonzero(r.mask[0])
     return r.t[j], r.inner[0, j], r.est[0, j], r.left[0, j], r.right[0, j]
+
+
+def split_at(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+             points: list[NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                         NDArray[np.int64]]:
+    """The pieces (lo, hi, GC) with every point of ``points[i]`` strictly inside piece i as a
+    boundary (psi [rad])."""
+    n = lo.size
+    if not n:
+        return np.zeros(0), np.zeros(0), np.zeros(0, np.int64)
+    if len(points) != n:
+        raise ValueError("one array of points per piece")
+    width = max((p.size for p in points), default=0)
+    pts = np.full((n, width), np.nan)
+    for i, p in enumerate(points):
+        pts[i, :p.size] = p
+    inside = (pts > lo[:, None] + 1e-12) & (pts < hi[:, None] - 1e-12)
+    inner = np.sort(np.where(inside, pts, np.nan), axis=1)  # NaN last
+    count = inside.sum(axis=1)
+    edges = np.concatenate([lo[:, None], inner, np.full((n, 1), np.nan)], axis=1)
+    edges[np.arange(n), count + 1] = hi
+    valid = np.arange(width + 1)[None, :] <= count[:, None]
+    return edges[:, :-1][valid], edges[:, 1:][valid], np.repeat(gci, count + 1).astype(np.int64)

@@ -427,23 +427,24 @@ def attitude_sets(
     return out, best
 
 
-def value_roots(ev: ArmAngleObjective, k: int, a: NDArray[np.float64], b: NDArray[np.float64],
-                ga: NDArray[np.float64], gb: NDArray[np.float64], b2: float, xtol: float,
-                n_steps: int) -> NDArray[np.float64]:
-    """Roots of ``|delta_q|^2 - bound^2`` on monotonic pieces [a, b] [rad] with a sign change."""
+def value_roots(ev: ArmAngleObjective, k: int | NDArray[np.int64], a: NDArray[np.float64],
+                b: NDArray[np.float64], ga: NDArray[np.float64], gb: NDArray[np.float64], b2: float,
+                xtol: float, n_steps: int) -> NDArray[np.float64]:
+    """Roots of ``|delta_q|^2 - bound^2`` on monotonic pieces [a, b] [rad] with a sign change (column k)."""
     if a.size == 0:
         return np.empty(0)
+    cols = np.array(np.broadcast_to(np.asarray(k, dtype=np.int64), a.shape))
     flip = ga > 0  # orient every bracket so that the value rises from a to b
     lo, hi = np.where(flip, b, a), np.where(flip, a, b)
     glo, ghi = np.where(flip, gb, ga), np.where(flip, ga, gb)
 
     x0 = lo - glo * (hi - lo) / (ghi - glo)
-    g0 = BracketFunction(ev, np.full(a.size, k), n_steps, derivative=False, shift=b2)(x0, np.arange(a.size))
+    g0 = BracketFunction(ev, cols, n_steps, derivative=False, shift=b2)(x0, np.arange(a.size))
     # _refine_roots expects a < b with g(a) < 0 < g(b): sort each bracket's ends and
     # flip the sign where the value falls from left to right.
     left, right = np.minimum(lo, hi), np.maximum(lo, hi)
     gl, gr = np.where(lo < hi, glo, ghi), np.where(lo < hi, ghi, glo)
     sign = np.where(gl < 0, 1.0, -1.0)
-    fun = BracketFunction(ev, np.full(a.size, k), n_steps, derivative=False, scale=sign, shift=b2)
+    fun = BracketFunction(ev, cols, n_steps, derivative=False, scale=sign, shift=b2)
     roots, _ = refine_roots(fun, left, right, sign * gl, sign * gr, x0, sign * g0, xtol)
     return roots

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
+from .attitude_search import chebyshev_attitude_sets
 from .chebyshev import chebyshev_minimize
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS
@@ -180,12 +181,14 @@ class _Problem:
 
 
 def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, bound: float, *,
-                                 gcs: GCChoice = None, margin: float = 0.0,
+                                 gcs: GCChoice = None, margin: float = 0.0, search: str = "chebyshev",
+                                 resolution: float | None = None, joint_resolution: float | None = None,
                                  grid_step: float = GRID_STEP, xtol: float = XTOL,
                                  n_steps: int = DEFAULT_STEPS,
                                  singularity_margin: ArrayLike | None = None) -> dict[GC, IntervalSet]:
-    """The feasible arm angles whose |delta_q| stays within ``bound``, per GC
-    (see :func:`armangle.search.attitude_sets`).
+    """The feasible arm angles whose |delta_q| stays within ``bound``, per GC: from
+    Chebyshev interpolants of the objective (:func:`armangle.attitude_search.chebyshev_attitude_sets`)
+    or, with ``search="grid"``, from a grid (:func:`armangle.search.attitude_sets`).
 
     Args:
         robot: The robot.
@@ -195,16 +198,33 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
             satellite's rotation angle).
         gcs: The GCs (default all 8).
         margin: Joint-limit margin [rad].
-        grid_step: Bracketing grid spacing [rad].
+        search: "chebyshev" or "grid".
+        resolution: For "chebyshev": the samples' largest spacing in psi [rad] (default
+            :data:`RESOLUTIONS`).
+        joint_resolution: For "chebyshev": the largest joint change between neighbouring
+            samples [rad].
+        grid_step: For "grid": the bracketing grid spacing [rad].
         xtol: Tolerance of the refined boundaries [rad].
         n_steps: Integrator steps of the objective.
         singularity_margin: As :func:`solve`.
     """
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for an attitude bound")
+    if search not in SEARCHES:
+        raise InvalidArgumentError("search", search, f"one of {SEARCHES}")
     prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin)
+    steps = resolutions("disturbance", resolution, joint_resolution)
+    return _attitude_sets(prob, float(bound), search, steps, grid_step, xtol, check_steps(n_steps))
+
+
+def _attitude_sets(prob: _Problem, bound: float, search: str, resolution: tuple[float, float],
+                   grid_step: float, xtol: float, n_steps: int) -> dict[GC, IntervalSet]:
+    """The attitude-feasible sets of the problem's feasible sets (by ``search``)."""
     assert prob.objective is not None
-    return attitude_sets(prob.objective, prob.feasible, float(bound), grid_step, xtol, n_steps)[0]
+    if search == "grid":
+        return attitude_sets(prob.objective, prob.feasible, bound, grid_step, xtol, n_steps)[0]
+    return chebyshev_attitude_sets(prob.objective, prob.plane, prob.feasible, bound, resolution, n_steps,
+                                   xtol)
 
 
 def _joint_limit_candidates(prob: _Problem, live: dict[GC, IntervalSet]) -> list[IntervalBest]:
@@ -342,11 +362,18 @@ def solve(
     n_grid = n_br = n_it = 0
     if attitude_bound is not None:
         assert prob.objective is not None
-        searched, best_all = attitude_sets(prob.objective, prob.feasible, float(attitude_bound), grid_step,
-                                           xtol, n_steps)
-        if all(s.is_empty for s in searched.values()):
-            w = min(best_all, key=lambda b: b.objective)
-            raise AttitudeBoundError(float(attitude_bound), w.objective, w.arm_angle, w.gc)
+        dist_res = resolutions("disturbance", resolution, joint_resolution)
+        searched = _attitude_sets(prob, float(attitude_bound), search, dist_res, grid_step, xtol, n_steps)
+        if all(s.is_empty for s in searched.values()):  # report the least |delta_q| there is
+            live_f = {g: s for g, s in prob.feasible.items() if not s.is_empty}
+            if search == "grid":
+                w = min(minimize_over_sets(prob.objective, live_f, grid_step, xtol, n_steps)[0],
+                        key=lambda b: b.objective)
+                raise AttitudeBoundError(float(attitude_bound), w.objective, w.arm_angle, w.gc)
+            least = disturbance_search(prob.objective, prob.plane, [live_f], dist_res, n_steps, xtol)[0]
+            assert least is not None
+            raise AttitudeBoundError(float(attitude_bound), float(np.sqrt(max(least.value, 0.0))),
+                                     least.arm_angle, GCS[least.gc_index])
     live = {g: s for g, s in searched.items() if not s.is_empty}
     cheb: SolveStats | None = None
     if search == "chebyshev" and objective != "joint_limits":

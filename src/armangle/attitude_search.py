@@ -1,0 +1,187 @@
+r"""The feasible arm angles whose attitude disturbance stays within a bound, from Chebyshev
+interpolants of the objective itself (:func:`chebyshev_attitude_sets`).
+
+The grid version (:func:`armangle.search.attitude_sets`) finds the pieces where
+``|delta_q|`` is monotonic from a 5 deg grid and its refined extrema, and can miss an
+excursion across the bound narrower than the grid step. Here every feasible interval is cut
+as in the Chebyshev search (:func:`armangle.disturbance_search.search_intervals`: at the
+exact singular points and where theta_2 and theta_6 come nearest 0 and pi, samples no farther
+apart than the (psi, joint) resolutions) and ``f = |delta_q|^2`` with the full integrator is
+interpolated on every piece to :data:`ATTITUDE_TOL` (relative to the largest value met). Then
+
+1. every root of ``p - bound^2`` in the piece, p the interpolant, is an eigenvalue of its
+   colleague matrix (``numpy.polynomial.chebyshev.chebroots``, on the coefficients trimmed to
+   the tolerance; eigenvalues within :data:`ROOT_IMAG` of the real axis count as real, a
+   spurious pair only adds an empty segment);
+2. the roots cut the piece into segments, and each segment is in the set when ``f`` itself,
+   evaluated at its middle, is within the bound (a minimum that only touches the bound is an
+   isolated point and is dropped, as in the grid version);
+3. every end of a segment that is a root is polished on ``f`` itself: bracketed within
+   :data:`POLISH_HALF` of the interpolant's root where ``f - bound^2`` changes sign there,
+   and refined to ``xtol`` (:func:`armangle.search.value_roots`); where it does not (a
+   crossing so flat that the interpolant's error moves it farther), the interpolant's root
+   is kept;
+4. the segments of one feasible interval that are SINGULAR_GAP off an exact singular point
+   on both sides are joined across it, and a segment that ends that near an end of its
+   feasible interval reaches the end.
+
+What the sets rest on: the resolutions (no feature of ``f`` narrower than the samples'
+spacing) and the interpolants' tolerance, whose error estimates are small against every
+crossing that is not a tangency.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from numpy.polynomial import chebyshev as cheb
+from numpy.typing import NDArray
+
+from .arm_plane import ArmPlane
+from .chebyshev import chebyshev_interpolants
+from .configurations import GC, gc_index
+from .disturbance_search import joint_spacing, search_intervals
+from .exceptions import InvalidArgumentError
+from .intervals import IntervalSet
+from .objective import ArmAngleObjective
+from .search import SINGULAR_GAP, value_roots
+
+__all__ = ["ATTITUDE_TOL", "POLISH_HALF", "ROOT_IMAG", "chebyshev_attitude_sets", "piece_roots"]
+
+#: Tolerance of the interpolants' trailing coefficients, relative to the largest value met:
+#: it places the roots before polishing (to about error / ``|f'|``) and trims the
+#: coefficients that the colleague matrix sees.
+ATTITUDE_TOL = 1e-10
+#: Eigenvalues of the colleague matrix within this of the real axis are roots.
+ROOT_IMAG = 1e-6
+#: Half-width of the bracket around an interpolant's root polished on the objective [rad].
+POLISH_HALF = 1e-6
+
+
+def piece_roots(c: NDArray[np.float64], level: float, trim: float) -> NDArray[np.float64]:
+    """The roots in (-1, 1) of the Chebyshev series ``c`` minus ``level``, ascending: the real
+    eigenvalues of its colleague matrix, after dropping trailing coefficients of magnitude at
+    most ``trim`` (noise below the tolerance would make the matrix ill-conditioned), each
+    polished by Newton steps on the series that lower its value (at a multiple root,
+    Newton's step amplifies rounding)."""
+    d = np.array(c, dtype=float)
+    d[0] -= level
+    keep = np.flatnonzero(np.abs(d) > trim)
+    if keep.size == 0 or keep[-1] == 0:  # a constant: no isolated roots
+        return np.zeros(0)
+    d = d[: keep[-1] + 1]
+    z = cheb.chebroots(d)
+    t = np.sort(np.real(z[(np.abs(np.imag(z)) <= ROOT_IMAG) & (np.abs(np.real(z)) < 1.0 + ROOT_IMAG)]))
+    if not t.size:
+        return t
+    dd = cheb.chebder(d)
+    val = cheb.chebval(t, d)
+    for _ in range(3):  # Newton on the series, each step kept only where it lowers |value|
+        slope = cheb.chebval(t, dd)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(slope != 0, val / slope, 0.0)
+        new = np.where(np.abs(step) < 1e-3, t - step, t)
+        v_new = cheb.chebval(new, d)
+        better = np.abs(v_new) < np.abs(val)
+        t, val = np.where(better, new, t), np.where(better, v_new, val)
+    return np.sort(t[np.abs(t) < 1.0 - 1e-12])
+
+
+def chebyshev_attitude_sets(ev: ArmAngleObjective, plane: ArmPlane, feasible: Mapping[GC, IntervalSet],
+                            bound: float, resolution: tuple[float, float], n_steps: int,
+                            xtol: float) -> dict[GC, IntervalSet]:
+    """The arm angles of ``feasible`` (one task's sets per GC) whose ``|delta_q|`` (with
+    ``n_steps`` integrator steps) is at most ``bound``, per GC (module docstring);
+    ``resolution`` is (psi, joint) [rad] as in the Chebyshev search.
+
+    Raises:
+        InvalidArgumentError: A bound that is negative or not a number.
+    """
+    if not (bound >= 0.0) or np.isnan(bound):
+        raise InvalidArgumentError("attitude_bound", bound, "a non-negative number")
+    out: dict[GC, IntervalSet] = {g: IntervalSet() for g in feasible}
+    live = {g: s for g, s in feasible.items() if not s.is_empty}
+    if not live:
+        return out
+    if np.isinf(bound):
+        out.update({g: IntervalSet(s.intervals, excluded=s.excluded) for g, s in live.items()})
+        return out
+    b2 = float(bound) ** 2
+    lo, hi, col, cuts = search_intervals(plane, [live])
+
+    def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
+        return np.asarray(ev(psi, gci, n_steps, False)[0])
+
+    ip = chebyshev_interpolants(fun, lo, hi, col, cuts, ATTITUDE_TOL, resolution[0],
+                                spacing=joint_spacing(plane, *resolution))
+    scale = max((float(np.abs(c).max()) for c in ip.coefficients), default=0.0)
+    # Segments of every piece between the interpolant's roots: (lo, hi, column, whether
+    # each end is a root).
+    s_lo, s_hi, s_g, r_lo, r_hi, own = [], [], [], [], [], []
+    for a, b, g, c in zip(ip.lo, ip.hi, ip.gci, ip.coefficients, strict=True):
+        t = piece_roots(c, b2, ATTITUDE_TOL * scale)
+        x = np.concatenate(([a], 0.5 * (a + b) + 0.5 * (b - a) * t, [b]))
+        s_lo.append(x[:-1])
+        s_hi.append(x[1:])
+        s_g.append(np.full(x.size - 1, g))
+        own.append(np.tile([a, b], (x.size - 1, 1)))
+        root = np.r_[False, np.ones(t.size, bool), False]
+        r_lo.append(root[:-1])
+        r_hi.append(root[1:])
+    seg_lo, seg_hi = np.concatenate(s_lo + [ip.points]), np.concatenate(s_hi + [ip.points])
+    seg_g = np.concatenate(s_g + [ip.point_gci]).astype(np.int64)
+    root_lo = np.concatenate(r_lo + [np.zeros(ip.points.size, bool)])
+    root_hi = np.concatenate(r_hi + [np.zeros(ip.points.size, bool)])
+    piece = np.concatenate(own + [np.stack((ip.points, ip.points), axis=1)])
+    inside = fun(0.5 * (seg_lo + seg_hi), seg_g) <= b2
+    seg_lo, seg_hi = _polished(ev, seg_lo, seg_hi, seg_g, piece, root_lo & inside, root_hi & inside, b2,
+                               xtol, n_steps)
+    for gc, s in live.items():
+        k = gc_index(gc)
+        mine = np.flatnonzero(inside & (seg_g == k))
+        out[gc] = _joined(seg_lo[mine], seg_hi[mine], s)
+    return out
+
+
+def _polished(ev: ArmAngleObjective, lo: NDArray[np.float64], hi: NDArray[np.float64], g: NDArray[np.int64],
+              piece: NDArray[np.float64], at_lo: NDArray[np.bool_], at_hi: NDArray[np.bool_], b2: float,
+              xtol: float, n_steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The segments with their root ends (``at_lo``, ``at_hi``) polished on the objective,
+    each bracket within its segment's piece (``piece``: (lo, hi) per segment)."""
+    which = np.concatenate((np.flatnonzero(at_lo), np.flatnonzero(at_hi)))
+    x = np.concatenate((lo[at_lo], hi[at_hi]))
+    if not x.size:
+        return lo, hi
+    cols = g[which]
+    a = np.maximum(x - POLISH_HALF, piece[which, 0])
+    b = np.minimum(x + POLISH_HALF, piece[which, 1])
+    (f,) = ev(np.concatenate((a, b)), np.tile(cols, 2), n_steps, False)
+    ga, gb = f[: x.size] - b2, f[x.size:] - b2
+    ok = np.sign(ga) * np.sign(gb) < 0
+    root = x.copy()
+    root[ok] = value_roots(ev, cols[ok], a[ok], b[ok], ga[ok], gb[ok], b2, xtol, n_steps)
+    lo, hi = lo.copy(), hi.copy()
+    n_lo = int(at_lo.sum())
+    lo[which[:n_lo]] = np.minimum(root[:n_lo], hi[which[:n_lo]])
+    hi[which[n_lo:]] = np.maximum(root[n_lo:], lo[which[n_lo:]])
+    return lo, hi
+
+
+def _joined(lo: NDArray[np.float64], hi: NDArray[np.float64], feasible: IntervalSet) -> IntervalSet:
+    """The segments as a set: joined across the gaps at singular points within one feasible
+    interval, and reaching the interval's ends from SINGULAR_GAP off them."""
+    if not lo.size:
+        return IntervalSet()
+    near = 2.0 * SINGULAR_GAP + 1e-12
+    iv = feasible.intervals
+    own = np.clip(np.searchsorted(iv[:, 0], 0.5 * (lo + hi), side="right") - 1, 0, len(iv) - 1)
+    lo = np.where(lo - iv[own, 0] <= near, iv[own, 0], lo)
+    hi = np.where(iv[own, 1] - hi <= near, iv[own, 1], hi)
+    order = np.argsort(lo, kind="stable")
+    lo, hi, own = lo[order], hi[order], own[order]
+    join = (lo[1:] - hi[:-1] <= near) & (own[1:] == own[:-1])
+    lo = np.concatenate((lo[:1], lo[1:][~join]))
+    hi = np.concatenate((hi[:-1][~join], hi[-1:]))
+    return IntervalSet(np.stack((lo, hi), axis=1), excluded=feasible.excluded)
+
