@@ -23,9 +23,10 @@ from sphinx.util.docutils import SphinxDirective  # noqa: E402
 MODULES = [f"armangle.{m}" for m in (
     "configurations", "exceptions", "intervals", "dh", "motion", "kernels.plane", "kernels.singular",
     "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest", "kernels.seeds", "kernels.packed",
-    "kernels.relax", "kernels.track", "kernels.rates", "validation", "robots", "arm_plane", "kinematics", "feasible",
+    "kernels.relax", "kernels.track", "kernels.rates", "kernels.ccall", "kernels.cheb_resolve",
+    "kernels.cheb_select", "validation", "robots", "arm_plane", "kinematics", "feasible",
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
-    "disturbance", "objective", "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline", "disturbance_search", "attitude_search", "joint_objectives", "solver",
+    "disturbance", "objective", "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline", "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver",
     "batch", "paths", "tracking", "map_values", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app",
     "viewer", "plots.animation", "bench.dh_urdf", "bench.numeric_peers", "bench.peer_rows", "cli_view",
     "cli",

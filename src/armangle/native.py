@@ -16,6 +16,7 @@ Cache directory: ``$ARMANGLE_CACHE``, else ``$XDG_CACHE_HOME/armangle``, else
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import hashlib
 import os
@@ -26,12 +27,14 @@ import tempfile
 import warnings
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import NamedTuple
 
 import casadi as ca
 
 __all__ = [
     "CFLAGS",
     "PORTABLE_CFLAGS",
+    "RawFunction",
     "cache_dir",
     "compiled",
     "compiled_by_key",
@@ -39,6 +42,8 @@ __all__ = [
     "compiling_enabled",
     "cpu_tag",
     "find_compiler",
+    "library_path",
+    "raw_function",
     "source_digest",
 ]
 
@@ -145,7 +150,7 @@ def compiled_by_key(name: str, key: str, build: Callable[[], ca.Function]) -> ca
     if cc is None:
         warnings.warn("no C compiler found: armangle uses interpreted CasADi functions", stacklevel=2)
         return build()
-    lib = cache_dir() / f"{name}_{hashlib.sha1(key.encode()).hexdigest()[:16]}.so"
+    lib = library_path(name, key)
     if lib.exists():
         return ca.external(name, str(lib))
     fun = build()
@@ -174,3 +179,44 @@ def compiled(fun: ca.Function) -> ca.Function:
     if lib.exists() or _compile(fun, lib, cc):
         return ca.external(name, str(lib))
     return fun
+
+
+def library_path(name: str, key: str) -> Path:
+    """Where :func:`compiled_by_key` keeps the library of ``name`` under ``key``."""
+    return cache_dir() / f"{name}_{hashlib.sha1(key.encode()).hexdigest()[:16]}.so"
+
+
+class RawFunction(NamedTuple):
+    """A generated C function loaded from its library, to be called from compiled code.
+
+    Attributes:
+        address: The address of ``int name(const double** arg, double** res, long long* iw,
+            double* w, int mem)``.
+        sizes: Its work sizes (arg, res, iw, w): the lengths of the pointer and work arrays.
+        handle: The loaded library (kept open while the function is in use).
+    """
+
+    address: int
+    sizes: tuple[int, int, int, int]
+    handle: ctypes.CDLL
+
+
+@functools.cache
+def raw_function(name: str, lib: Path) -> RawFunction | None:
+    """The function ``name`` of the library ``lib`` (None where the library is missing or
+    its integer or real types are not 8 bytes)."""
+    if not lib.exists():
+        return None
+    handle = ctypes.CDLL(str(lib))
+    sizes = (getattr(handle, f"{name}_casadi_int_size")(), getattr(handle, f"{name}_casadi_real_size")())
+    if sizes != (8, 8):
+        return None
+    work = getattr(handle, f"{name}_work")
+    sz = [ctypes.c_longlong(0) for _ in range(4)]
+    work.argtypes = [ctypes.POINTER(ctypes.c_longlong)] * 4
+    if work(*[ctypes.byref(v) for v in sz]) != 0:
+        return None
+    fn = ctypes.cast(getattr(handle, name), ctypes.c_void_p).value
+    if fn is None:
+        return None
+    return RawFunction(int(fn), (sz[0].value, sz[1].value, sz[2].value, sz[3].value), handle)

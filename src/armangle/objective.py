@@ -21,12 +21,31 @@ from .configurations import COS_SIGN, GC4_INDEX
 from .disturbance import graph_sources, make_arm_angle_objective
 from .dynamics import model_parameters
 from .exceptions import ShapeError
-from .native import compiled_by_key, compiling_enabled
+from .native import RawFunction, compiled_by_key, compiling_enabled, library_path, raw_function
 from .robots import JointLimits, SpaceRobot
 
-__all__ = ["ArmAngleObjective"]
+__all__ = ["ArmAngleObjective", "raw_objective"]
 
 _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
+_RAW: dict[tuple[object, ...], RawFunction | None] = {}
+
+
+def _disk_key(n_steps: int, derivative: bool) -> str:
+    """The cache key of the compiled objective with these options."""
+    return f"{graph_sources()} n_steps={int(n_steps)} derivative={bool(derivative)}"
+
+
+def raw_objective(n_steps: int, derivative: bool) -> RawFunction | None:
+    """The compiled objective of one column as a C function (:func:`armangle.native.raw_function`),
+    compiling it first where needed; None where compiling is off or failed."""
+    if not compiling_enabled():
+        return None
+    key = ("raw", int(n_steps), bool(derivative))
+    if key not in _RAW:
+        _mapped(n_steps, derivative, 1, True)  # builds (or loads) the compiled function
+        lib = library_path("arm_angle_objective", _disk_key(n_steps, derivative))
+        _RAW[key] = raw_function("arm_angle_objective", lib)
+    return _RAW[key]
 
 
 def _mapped(n_steps: int, derivative: bool, size: int, shared_start: bool) -> ca.Function:
@@ -39,8 +58,7 @@ def _mapped(n_steps: int, derivative: bool, size: int, shared_start: bool) -> ca
         ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
         if ckey not in _FUNCTIONS:
             if on:
-                disk_key = f"{graph_sources()} n_steps={int(n_steps)} derivative={bool(derivative)}"
-                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", disk_key,
+                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", _disk_key(n_steps, derivative),
                                                    lambda: make_arm_angle_objective(n_steps, derivative))
             else:
                 _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
@@ -108,6 +126,8 @@ class ArmAngleObjective:
     Attributes:
         count: Number of columns evaluated so far.
         tasks: Number of tasks T (1 for a plane of batch shape ()).
+        plain: Whether the joints are the DH angles under the limits (no offsets to pass).
+        cos_sign_26: The signs GC2 and GC6 per column, (8 T, 2).
 
     Raises:
         ShapeError: A plane of more than one batch axis, or q_start of another shape.
@@ -134,10 +154,10 @@ class ArmAngleObjective:
         #: Exact algorithmic singular points per task and GC4 [rad] (nan: none), (T, 2, 4).
         self.singular = np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)
         self.cos_sign = np.tile(COS_SIGN, (self.tasks, 1))
-        self._cos_sign_26 = np.ascontiguousarray(self.cos_sign[:, [1, 4]])  # GC2's and GC6's signs
+        self.cos_sign_26 = np.ascontiguousarray(self.cos_sign[:, [1, 4]])  # GC2's and GC6's signs
         self._zeros: dict[int, NDArray[np.float64]] = {}  # q_offset of a plain arm, per map size
         self.count = 0
-        self._plain = robot.arm.joints_are_dh(limits)  # the arm and limits are fixed
+        self.plain = robot.arm.joints_are_dh(limits)  # the arm and limits are fixed
 
     def theta(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
         """Raw DH angles at (psi, column index) columns [rad], shape (n, 7)."""
@@ -172,7 +192,7 @@ class ArmAngleObjective:
         else:
             psi_p, gci_p = np.ascontiguousarray(psi), gci
         arm = self.robot.arm
-        if self._plain:  # joints_from_dh shifts nothing here
+        if self.plain:  # joints_from_dh shifts nothing here
             qoff = self._zeros.get(size)
             if qoff is None:
                 qoff = self._zeros[size] = np.zeros((size, 7))
@@ -184,7 +204,7 @@ class ArmAngleObjective:
                  else np.ascontiguousarray(self.q_start_flat[gci_p // 8]))
         # Every input as a contiguous float64 array whose memory is the input's column-major
         # layout: (size, k) in C order is (k, size) column-major.
-        inputs = [psi_p, self.coef_flat.take(gci_p, axis=0), self._cos_sign_26.take(gci_p, axis=0),
+        inputs = [psi_p, self.coef_flat.take(gci_p, axis=0), self.cos_sign_26.take(gci_p, axis=0),
                   self.theta4.take(gci_p), np.ascontiguousarray(qoff, dtype=float), start, self.params]
         out = _evaluate(n_steps, derivative, size, self.shared_start, inputs)
         return tuple(o[:n] for o in out)

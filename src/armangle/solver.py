@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane
 from .attitude_search import chebyshev_attitude_sets
 from .chebyshev import chebyshev_minimize
+from .compiled_search import compiled_disturbance_search
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS
 from .disturbance_search import (
@@ -265,7 +266,9 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
         res = chebyshev_minimize(fun, *pieces, resolution=step, spacing=spacing)
     else:
         assert prob.objective is not None
-        found = disturbance_search(prob.objective, prob.plane, [live], resolution, n_steps, xtol)[0]
+        found = compiled_disturbance_search(prob.objective, prob.plane, live, resolution, n_steps, xtol)
+        if found is None:  # not compiled here: the numpy search
+            found = disturbance_search(prob.objective, prob.plane, [live], resolution, n_steps, xtol)[0]
         assert found is not None
         res = found
     value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))

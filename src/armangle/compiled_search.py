@@ -1,0 +1,122 @@
+"""The Chebyshev search of one task's ``|delta_q|^2`` compiled end to end: the numpy search
+(:func:`armangle.chebyshev.chebyshev_minimize_tasks` with the model, the joint-rate spacing
+and the derivative refinement of :mod:`armangle.disturbance_search`) followed step by step in
+numba kernels (:mod:`armangle.kernels.cheb_resolve`, :mod:`armangle.kernels.cheb_select`)
+that call the compiled objectives' C functions column by column
+(:func:`armangle.objective.raw_objective`).
+
+A solve spends most of the numpy search's time between its batched calls (about twenty per
+task); here there are none. The decisions are the numpy search's: the same points, the same
+tests in the same order, the same candidates and refinement steps. The one difference is in
+rounding: the coefficients and the dense samples are sums in another order than numpy's
+FFT and matrix products (differences of ~1e-16 of the values), which a test at its
+threshold could see; the results are checked equal to the numpy search's to 1e-12 (tested).
+
+:func:`compiled_disturbance_search` returns None where it does not apply (compiling off or
+failed, an arm whose joints are not its DH angles, a kernel's arrays too small, a non-finite
+value, a model that breaks its bound): the caller then runs the numpy search, which also
+raises the errors.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import disturbance_search as dsearch
+from .arm_plane import ArmPlane
+from .chebyshev import START_DEGREE, ChebyshevResult
+from .chebyshev_poly import coefficients, dense_points, split_at
+from .configurations import GC
+from .disturbance_search import search_intervals
+from .intervals import IntervalSet
+from .kernels.cheb_resolve import LEVELS, resolve_pieces
+from .kernels.cheb_select import select_candidates
+from .objective import ArmAngleObjective, raw_objective
+from .search import GRID_STEPS, REFINE_STEPS
+
+__all__ = ["MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "tables"]
+
+#: Capacity of the kernels' piece arrays (a task needs some tens).
+MAX_PIECES = 4096
+#: Capacity of their candidate arrays.
+MAX_CANDIDATES = 8192
+
+
+@functools.cache
+def tables() -> tuple[NDArray[np.float64], ...]:
+    """The kernels' tables from numpy, per level (degree 16, 32, 64): the sample points
+    (level 0's 17, then the new ones of levels 1 and 2), the map of values to
+    coefficients, the dense points' Vandermonde matrices, the bounds of ``|T_k''|``, the
+    second-derivative matrices and the dense points."""
+    degrees = [START_DEGREE * 2**k for k in range(LEVELS)]
+    nodes = np.concatenate([np.cos(np.pi * np.arange(degrees[0] + 1) / degrees[0])]
+                           + [np.cos(np.pi * np.arange(1, n, 2) / n) for n in degrees[1:]])
+    size, dense = degrees[-1] + 1, 4 * degrees[-1] + 1
+    cmap, vander = np.zeros((LEVELS, size, size)), np.zeros((LEVELS, size, dense))
+    markov, curvm = np.zeros((LEVELS, size)), np.zeros((LEVELS, size, dense))
+    dense_t = np.zeros((LEVELS, dense))
+    for lv, n in enumerate(degrees):
+        cmap[lv, : n + 1, : n + 1] = coefficients(np.eye(n + 1))  # row j: the coefficients of value j
+        t, v, mk = dense_points(n)
+        vander[lv, : n + 1, : 4 * n + 1], markov[lv, : n + 1], dense_t[lv, : 4 * n + 1] = v, mk, t
+        d2 = np.polynomial.chebyshev.chebder(np.eye(n + 1), 2)
+        curvm[lv, : n + 1, : 4 * n + 1] = d2.T @ np.polynomial.chebyshev.chebvander(t, n - 2).T
+    return nodes, cmap, vander, markov, curvm, dense_t
+
+
+def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
+                                resolution: tuple[float, float], n_steps: int,
+                                xtol: float) -> ChebyshevResult | None:
+    """The least ``|delta_q|^2`` over one task's sets ``live`` (module docstring), as
+    :func:`armangle.disturbance_search.disturbance_search` finds it, or None."""
+    if ev.tasks != 1 or not ev.plain:
+        return None
+    raw = [raw_objective(GRID_STEPS, False), raw_objective(REFINE_STEPS, True), raw_objective(n_steps, False)]
+    if any(r is None for r in raw):
+        return None
+    fns = np.array([r.address for r in raw if r is not None], dtype=np.int64)
+    sz = np.max([r.sizes for r in raw if r is not None], axis=0)
+    lo, hi, col, cuts = search_intervals(plane, [live])
+    p_lo, p_hi, p_g = split_at(lo, hi, col, cuts)
+    if not p_lo.size:
+        return None
+    wide = p_hi - p_lo > 0
+    scal = np.zeros(3)
+    argp, resp = np.zeros(max(int(sz[0]), 7), np.int64), np.zeros(max(int(sz[1]), 2), np.int64)
+    iw, w = np.zeros(max(int(sz[2]), 1), np.int64), np.zeros(max(int(sz[3]), 1))
+    qoff, start = np.zeros(7), np.ascontiguousarray(ev.q_start_flat, dtype=float)
+    params = np.ascontiguousarray(ev.params, dtype=float)
+    argp[4], argp[5], argp[6] = qoff.ctypes.data, start.ctypes.data, params.ctypes.data
+    resp[0], resp[1] = scal.ctypes.data + 8, scal.ctypes.data + 16
+    coef, cos26 = np.ascontiguousarray(ev.coef_flat), np.ascontiguousarray(ev.cos_sign_26, dtype=float)
+    theta4 = np.ascontiguousarray(ev.theta4, dtype=float)
+    rcoef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3))
+    nodes, cmap, vander, markov, curvm, dense_t = tables()
+    d_lo, d_hi = np.empty(MAX_PIECES), np.empty(MAX_PIECES)
+    d_g, d_deg = np.empty(MAX_PIECES, np.int64), np.empty(MAX_PIECES, np.int64)
+    d_c, d_unres = np.empty((MAX_PIECES, cmap.shape[1])), np.empty(MAX_PIECES, np.bool_)
+    counts = np.zeros(2, np.int64)
+    status = resolve_pieces(fns[0], argp, resp, iw, w, scal, coef, cos26, theta4, rcoef,
+                            p_lo[wide], p_hi[wide], p_g[wide], dsearch.MODEL_TOL, resolution[0], resolution[1],
+                            nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres, counts)
+    if status:
+        return None
+    cand_x, cand_v = np.empty(MAX_CANDIDATES), np.empty(MAX_CANDIDATES)
+    cand_g, info = np.empty(MAX_CANDIDATES, np.int64), np.zeros(11)
+    status = select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d_hi, d_g, d_deg, d_c,
+                               d_unres, int(counts[0]), np.ascontiguousarray(p_lo[~wide]),
+                               np.ascontiguousarray(p_g[~wide]), dsearch.MODEL_RTOL, xtol, vander, markov, curvm,
+                               dense_t, cand_x, cand_g, cand_v, info)
+    if status or info[8] > dsearch.MODEL_RTOL:  # (read here: the numpy search's constants)
+        return None
+    nc, best = int(info[0]), int(info[1])
+    ev.count += int(info[5] + counts[1])
+    return ChebyshevResult(float(cand_x[best]), int(cand_g[best]), float(cand_v[best]),
+                           (float(info[9]), float(info[10])), int(info[2]), float(info[3]), int(info[4]),
+                           int(info[5] + counts[1]), int(info[6]),
+                           (cand_x[:nc].copy(), cand_g[:nc].copy(), cand_v[:nc].copy()), int(info[7]),
+                           float(info[8]))

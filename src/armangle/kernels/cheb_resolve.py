@@ -1,0 +1,202 @@
+"""Compiled steps 1-4 of the Chebyshev search of one task (:mod:`armangle.chebyshev`, whose
+numpy code they follow decision for decision): pieces chopped to the start width, sampled
+at nested second-kind points through the compiled model, coefficients, the plateau and
+spacing tests, doubling and halving; then every piece's lower bound.
+
+The objective is a C function called column by column (:mod:`armangle.kernels.ccall`); the
+tables (points, the coefficient map, the dense Vandermonde matrices) come from numpy, so
+that the points and coefficients are those of the numpy search. Level L is degree
+``16 * 2**L``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .ccall import column_value
+from .plane import jit
+from .rates import joint_rates
+
+__all__ = ["LEVELS", "piece_bounds_one", "resolve_pieces"]
+
+#: Degrees 16, 32, 64.
+LEVELS = 3
+_START, _MAX_DEPTH = 16, 14
+_GC4 = np.array([0, 0, 1, 1, 0, 0, 1, 1], dtype=np.int64)
+
+
+@jit
+def _row_ok(vals: Any, pts: Any, n: int, level: int, g: int, scale: float, tol: float, resolution: float,
+            joint_res: float, cmap: Any, rcoef: Any, c_out: Any, rate: Any,
+            gc4: Any, pose: Any) -> Any:  # pragma: no cover
+    """The coefficients of one row into ``c_out`` and whether they pass the plateau test and
+    the samples the spacing test."""
+    for k in range(n + 1):
+        acc = 0.0
+        for j in range(n + 1):
+            acc += vals[j] * cmap[level, j, k]
+        c_out[k] = acc
+    tail = max(abs(c_out[n - 2]), abs(c_out[n - 1]), abs(c_out[n]))
+    ok = tail <= tol * max(scale, 1e-300)
+    gc4[: n + 1] = _GC4[g % 8]
+    pose[: n + 1] = 0
+    joint_rates(rcoef, pts[: n + 1], pose[: n + 1], gc4[: n + 1], rate[: n + 1])
+    top = 0.0
+    has_nan = False
+    for j in range(n + 1):
+        if math.isnan(rate[j]):
+            has_nan = True
+        elif rate[j] > top:
+            top = rate[j]
+    prev = 0.0
+    for j in range(n + 1):
+        r = top if (has_nan and math.isnan(rate[j])) else rate[j]
+        need = min(resolution, joint_res / max(r, 1e-9))
+        if j > 0 and not (abs(pts[j] - pts[j - 1]) <= min(need, prev)):
+            ok = False
+        prev = need
+    return ok
+
+
+@jit
+def resolve_pieces(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, coef: Any, cos26: Any,
+                   theta4: Any, rcoef: Any, lo0: Any, hi0: Any, g0: Any, tol: float, resolution: float,
+                   joint_res: float, nodes: Any, cmap: Any, d_lo: Any, d_hi: Any, d_g: Any, d_deg: Any,
+                   d_c: Any, d_unres: Any, counts: Any) -> int:  # pragma: no cover
+    """Step 1-3 of the search (module docstring) into the ``d_`` arrays (piece ends, column,
+    degree, coefficients, whether unresolved); ``counts`` = [pieces, model evaluations].
+    ``nodes[L, :]``: the points of level 0 (17), then the new points of levels 1 and 2 at
+    offsets 17 and 33. Returns 0, 1 where the pieces overflow the arrays, 2 where a value is
+    not finite."""
+    cap = d_lo.size
+    width = 2.0 * _START * resolution / math.pi
+    parts = np.maximum(np.ceil((hi0 - lo0) / width).astype(np.int64), 1)
+    m = int(parts.sum())
+    lo = np.empty(max(m, 1))
+    hi = np.empty(max(m, 1))
+    gg = np.empty(max(m, 1), np.int64)
+    q = 0
+    for i in range(lo0.size):
+        step = (hi0[i] - lo0[i]) / parts[i]
+        for k in range(parts[i]):
+            a = lo0[i] + k * step
+            lo[q] = a
+            hi[q] = hi0[i] if k == parts[i] - 1 else a + step
+            gg[q] = g0[i]
+            q += 1
+    nd = 0
+    scale = 0.0
+    depth = 0
+    c_row = np.empty(65)
+    rate = np.empty(65)
+    gc4 = np.empty(65, np.int64)
+    pose = np.empty(65, np.int64)
+    while m > 0:
+        vals = np.empty((m, 65))
+        pts = np.empty((m, 65))
+        for i in range(m):
+            mid, half = 0.5 * (lo[i] + hi[i]), 0.5 * (hi[i] - lo[i])
+            for j in range(_START + 1):
+                p = mid + half * nodes[j]
+                pts[i, j] = p
+                vals[i, j] = column_value(fn, argp, resp, iw, w, scal, p, gg[i], coef, cos26, theta4)
+                if not math.isfinite(vals[i, j]):
+                    return 2
+        counts[1] += m * (_START + 1)
+        pend = np.arange(m)
+        n_p = m
+        n, level = _START, 0
+        halve = np.empty(m, np.int64)
+        n_h = 0
+        while n_p > 0:
+            for r in range(n_p):
+                for j in range(n + 1):
+                    scale = max(scale, abs(vals[r, j]))
+            keep = np.zeros(n_p, np.bool_)
+            c_all = np.empty((n_p, n + 1))
+            for r in range(n_p):  # the pieces that pass, in order
+                i = pend[r]
+                if _row_ok(vals[r], pts[r], n, level, gg[i], scale, tol, resolution, joint_res, cmap, rcoef,
+                           c_row, rate, gc4, pose):
+                    if nd >= cap:
+                        return 1
+                    d_lo[nd], d_hi[nd], d_g[nd], d_deg[nd] = lo[i], hi[i], gg[i], n
+                    d_c[nd, : n + 1] = c_row[: n + 1]
+                    d_unres[nd] = False
+                    nd += 1
+                else:
+                    keep[r] = True
+                    c_all[r] = c_row[: n + 1]
+            if n >= 64:  # then those kept unresolved, or halved
+                for rk in np.flatnonzero(keep):
+                    i = pend[rk]
+                    if depth >= _MAX_DEPTH or hi[i] - lo[i] < 1e-9:
+                        if nd >= cap:
+                            return 1
+                        d_lo[nd], d_hi[nd], d_g[nd], d_deg[nd] = lo[i], hi[i], gg[i], n
+                        d_c[nd, : n + 1] = c_all[rk]
+                        d_unres[nd] = True
+                        nd += 1
+                    else:
+                        halve[n_h] = i
+                        n_h += 1
+                break
+            idx = np.flatnonzero(keep)
+            n_p = int(idx.size)
+            if n_p == 0:
+                break
+            off = 17 if n == 16 else 33
+            n2 = 2 * n
+            v2 = np.empty((n_p, 65))
+            p2 = np.empty((n_p, 65))
+            for r in range(n_p):
+                i = pend[idx[r]]
+                mid, half = 0.5 * (lo[i] + hi[i]), 0.5 * (hi[i] - lo[i])
+                for j in range(n + 1):
+                    v2[r, 2 * j] = vals[idx[r], j]
+                    p2[r, 2 * j] = pts[idx[r], j]
+                for j in range(n):
+                    p = mid + half * nodes[off + j]
+                    p2[r, 2 * j + 1] = p
+                    val = column_value(fn, argp, resp, iw, w, scal, p, gg[i], coef, cos26, theta4)
+                    if not math.isfinite(val):
+                        return 2
+                    v2[r, 2 * j + 1] = val
+            counts[1] += n_p * n
+            pend = pend[idx]
+            vals, pts = v2, p2
+            n, level = n2, level + 1
+        new_lo = np.empty(max(2 * n_h, 1))
+        new_hi = np.empty(max(2 * n_h, 1))
+        new_g = np.empty(max(2 * n_h, 1), np.int64)
+        for r in range(n_h):
+            i = halve[r]
+            mm = 0.5 * (lo[i] + hi[i])
+            new_lo[r], new_hi[r], new_g[r] = lo[i], mm, gg[i]
+            new_lo[n_h + r], new_hi[n_h + r], new_g[n_h + r] = mm, hi[i], gg[i]
+        lo, hi, gg, m = new_lo, new_hi, new_g, 2 * n_h
+        depth += 1
+    counts[0] = nd
+    return 0
+
+
+@jit
+def piece_bounds_one(c: Any, n: int, level: int, vander: Any, markov: Any,
+                     dense_t: Any) -> Any:  # pragma: no cover
+    """(bound, least sample, its t) of one interpolant of degree n, as
+    :func:`armangle.chebyshev_poly.piece_bounds`."""
+    m = 4 * n + 1
+    best, where = np.inf, 0.0
+    for j in range(m):
+        acc = 0.0
+        for k in range(n + 1):
+            acc += c[k] * vander[level, k, j]
+        if acc < best:
+            best, where = acc, dense_t[level, j]
+    acc = 0.0
+    for k in range(n + 1):
+        acc += abs(c[k]) * markov[level, k]
+    return best - (math.pi / (4 * n)) ** 2 / 8 * acc, best, where

@@ -1,0 +1,111 @@
+"""The compiled Chebyshev search (armangle.compiled_search) against the numpy search it
+follows: the same decisions (evaluations, pieces, pieces dropped, candidates, GC) and the same
+optimum, on random tasks and on tasks at and near the singular set; its C calls against the
+mapped objective; and the cases where it steps aside for the numpy search."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import compiled_search, presets, solver
+from armangle.compiled_search import compiled_disturbance_search
+from armangle.disturbance_search import RESOLUTIONS, disturbance_search
+from armangle.kernels.ccall import column_value
+from armangle.kernels.plane import jit
+from armangle.native import compiling_enabled
+from armangle.objective import raw_objective
+
+pytestmark = pytest.mark.skipif(not compiling_enabled(), reason="ARMANGLE_COMPILE is off: nothing compiled")
+
+RES = RESOLUTIONS["disturbance"]
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return presets.zhou2015_space()
+
+
+def _problem(robot, q):
+    pose = presets.zhou2015_target() if q is None else armangle.fk(robot.arm, q)
+    prob = solver._Problem(robot, pose, presets.zhou2015_q_start(), None, 0.0, None)
+    return prob, {g: s for g, s in prob.feasible.items() if not s.is_empty}
+
+
+def _tasks(robot, n, seed):
+    rng = np.random.default_rng(seed)
+    qs = [None, *rng.uniform(robot.arm.lower, robot.arm.upper, size=(n, 7))]
+    for theta in (0.0, 1e-9, 1e-6, 1e-3):  # theta_2 and theta_6 at and near 0
+        for joint in (1, 5):
+            q = rng.uniform(robot.arm.lower, robot.arm.upper)
+            q[joint] = theta
+            qs.append(q)
+    return qs
+
+
+def test_the_same_decisions_and_optimum_as_the_numpy_search(robot):
+    """The paper's task, 24 random ones and 8 at or near theta_2 = 0 or theta_6 = 0: equal
+    evaluations, pieces, dropped pieces, candidate counts and GC; the optimum to 1e-12
+    relative (the coefficients and dense samples differ by ~1e-16 in rounding, and every
+    final value comes from the same C function) and the arm angle to 1e-8 (xtol)."""
+    for q in _tasks(robot, 24, 3):
+        prob, live = _problem(robot, q)
+        ref = disturbance_search(prob.objective, prob.plane, [live], RES, 12, 1e-8)[0]
+        got = compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8)
+        assert got is not None
+        assert (got.evaluations, got.pieces, got.excluded, got.unresolved, got.gc_index, got.degree) == (
+            ref.evaluations, ref.pieces, ref.excluded, ref.unresolved, ref.gc_index, ref.degree)
+        assert got.candidates[0].size == ref.candidates[0].size
+        assert abs(got.value - ref.value) <= 1e-12 * ref.value
+        assert abs(got.arm_angle - ref.arm_angle) <= 1e-8
+        assert got.piece == pytest.approx(ref.piece, abs=1e-12)
+        assert got.model_deviation == pytest.approx(ref.model_deviation, rel=1e-9, abs=1e-15)
+
+
+def test_the_c_calls_are_the_mapped_objective(robot):
+    """The objective called column by column through its C function equals the mapped
+    CasADi call bit for bit (the same compiled code)."""
+    prob, _ = _problem(robot, None)
+    ev = prob.objective
+    raw = raw_objective(2, False)
+    assert raw is not None
+
+    @jit
+    def many(fn, argp, resp, iw, w, scal, psi, col, coef, cos26, theta4, out):
+        for i in range(psi.size):
+            out[i] = column_value(fn, argp, resp, iw, w, scal, psi[i], col[i], coef, cos26, theta4)
+
+    scal = np.zeros(3)
+    argp, resp = np.zeros(raw.sizes[0], np.int64), np.zeros(max(raw.sizes[1], 2), np.int64)
+    keep = [np.zeros(7), np.ascontiguousarray(ev.q_start_flat), np.ascontiguousarray(ev.params)]
+    argp[4:7] = [a.ctypes.data for a in keep]
+    resp[0] = scal.ctypes.data + 8
+    rng = np.random.default_rng(1)
+    psi, col = rng.uniform(-np.pi, np.pi, 300), rng.integers(0, 8, 300)
+    out = np.empty(300)
+    many(raw.address, argp, resp, np.zeros(1, np.int64), np.zeros(1), scal, psi, col,
+         np.ascontiguousarray(ev.coef_flat), np.ascontiguousarray(ev.cos_sign_26), np.ascontiguousarray(ev.theta4),
+         out)
+    np.testing.assert_array_equal(out, ev(psi, col, 2, False)[0])
+
+
+def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
+    """Arrays too small for the pieces or the candidates, a model that breaks its bound,
+    and an arm whose joints are not its DH angles: None, and solve's answer is the numpy
+    search's."""
+    prob, live = _problem(robot, None)
+    ref = disturbance_search(prob.objective, prob.plane, [live], RES, 12, 1e-8)[0]
+    pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
+    for name in ("MAX_PIECES", "MAX_CANDIDATES"):
+        with monkeypatch.context() as m:
+            m.setattr(compiled_search, name, 2)
+            assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+            assert armangle.solve(robot, pose, q0).objective ** 2 == pytest.approx(ref.value, rel=1e-12)
+    with monkeypatch.context() as m:
+        import armangle.disturbance_search as dsearch
+
+        m.setattr(dsearch, "MODEL_RTOL", 1e-5)
+        assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+    prob.objective.plain = False
+    assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
