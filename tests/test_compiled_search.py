@@ -84,9 +84,8 @@ def test_the_c_calls_are_the_mapped_objective(robot):
     rng = np.random.default_rng(1)
     psi, col = rng.uniform(-np.pi, np.pi, 300), rng.integers(0, 8, 300)
     out = np.empty(300)
-    many(raw.address, argp, resp, np.zeros(1, np.int64), np.zeros(1), scal, psi, col,
-         np.ascontiguousarray(ev.coef_flat), np.ascontiguousarray(ev.cos_sign_26), np.ascontiguousarray(ev.theta4),
-         out)
+    tables = [np.ascontiguousarray(a) for a in (ev.coef_flat, ev.cos_sign_26, ev.theta4)]
+    many(raw.address, argp, resp, np.zeros(1, np.int64), np.zeros(1), scal, psi, col, *tables, out)
     np.testing.assert_array_equal(out, ev(psi, col, 2, False)[0])
 
 

@@ -21,7 +21,9 @@ raises the errors.
 from __future__ import annotations
 
 import functools
+import threading
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,14 +31,13 @@ from numpy.typing import NDArray
 from . import disturbance_search as dsearch
 from .arm_plane import ArmPlane
 from .chebyshev import START_DEGREE, ChebyshevResult
-from .chebyshev_poly import coefficients, dense_points, split_at
-from .configurations import GC
-from .disturbance_search import search_intervals
+from .chebyshev_poly import coefficients, dense_points
+from .configurations import GC, gc_index
 from .intervals import IntervalSet
-from .kernels.cheb_resolve import LEVELS, resolve_pieces
+from .kernels.cheb_resolve import LEVELS, resolve_pieces, search_pieces
 from .kernels.cheb_select import select_candidates
 from .objective import ArmAngleObjective, raw_objective
-from .search import GRID_STEPS, REFINE_STEPS
+from .search import GRID_STEPS, REFINE_STEPS, SINGULAR_GAP
 
 __all__ = ["MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "tables"]
 
@@ -44,6 +45,49 @@ __all__ = ["MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "table
 MAX_PIECES = 4096
 #: Capacity of their candidate arrays.
 MAX_CANDIDATES = 8192
+
+
+class _Work(threading.local):
+    """Per thread: the kernels' pointer, work and output arrays, reused from call to call (a
+    solve's pieces and candidates fit in a small part of them; allocating them, 2 MB, each
+    call showed in the timings), and the C functions per integrator step count."""
+
+    def __init__(self) -> None:
+        self.size: tuple[int, int] = (0, 0)
+        self.arrays: tuple[NDArray[Any], ...] = ()
+        self.calls: dict[int, tuple[NDArray[Any], ...] | None] = {}
+
+    def get(self, pieces: int, candidates: int, width: int) -> tuple[NDArray[Any], ...]:
+        """(d_lo, d_hi, d_g, d_deg, d_c, d_unres, cand_x, cand_v, cand_g, info) of these sizes."""
+        if self.size != (pieces, candidates):
+            self.arrays = (np.empty(pieces), np.empty(pieces), np.empty(pieces, np.int64),
+                           np.empty(pieces, np.int64), np.empty((pieces, width)), np.empty(pieces, np.bool_),
+                           np.empty(candidates), np.empty(candidates), np.empty(candidates, np.int64),
+                           np.zeros(11))
+            self.size = (pieces, candidates)
+        return self.arrays
+
+    def functions(self, n_steps: int) -> tuple[NDArray[Any], ...] | None:
+        """(addresses of the model, derivative and full objective, argp, resp, iw, w, scal): the
+        C functions and the arrays of their calls (outputs into scal[1:]), None where one
+        is not compiled."""
+        if n_steps not in self.calls:
+            raw = [raw_objective(GRID_STEPS, False), raw_objective(REFINE_STEPS, True),
+                   raw_objective(n_steps, False)]
+            if any(r is None for r in raw):
+                self.calls[n_steps] = None
+            else:
+                fns = np.array([r.address for r in raw if r is not None], dtype=np.int64)
+                sz = np.max([r.sizes for r in raw if r is not None], axis=0)
+                scal = np.zeros(3)
+                argp, resp = np.zeros(max(int(sz[0]), 7), np.int64), np.zeros(max(int(sz[1]), 2), np.int64)
+                resp[0], resp[1] = scal.ctypes.data + 8, scal.ctypes.data + 16
+                self.calls[n_steps] = (fns, argp, resp, np.zeros(max(int(sz[2]), 1), np.int64),
+                                       np.zeros(max(int(sz[3]), 1)), scal, np.zeros(7))
+        return self.calls[n_steps]
+
+
+_WORK = _Work()
 
 
 @functools.cache
@@ -68,49 +112,63 @@ def tables() -> tuple[NDArray[np.float64], ...]:
     return nodes, cmap, vander, markov, curvm, dense_t
 
 
+def _pieces(plane: ArmPlane, live: Mapping[GC, IntervalSet], task: int) -> tuple[NDArray[np.float64], ...]:
+    """(lo, hi, column) of the pieces of one task: search_intervals then split_at, in one
+    compiled call."""
+    cols = [gc_index(g) for g in live]
+    iv = np.concatenate([live[g].intervals for g in live]) if live else np.zeros((0, 2))
+    col = np.repeat(np.array(cols, dtype=np.int64), [len(live[g].intervals) for g in live])
+    width = max((live[g].excluded.size for g in live), default=0)
+    excl = np.full((8, width), np.nan)
+    for g, k in zip(live, cols, strict=True):
+        excl[k, : live[g].excluded.size] = live[g].excluded
+    n = 4 * (iv.shape[0] * (5 + 2 * width) + 1)  # at most 5 + 2 E parts per interval, 4 ways each
+    out = np.empty(n), np.empty(n), np.empty(n, np.int64)
+    coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)[task])
+    sing = np.ascontiguousarray(np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)[task])
+    m = search_pieces(np.ascontiguousarray(iv, dtype=float), col, excl, sing, coef, SINGULAR_GAP, *out)
+    return out[0][:m], out[1][:m], out[2][:m]
+
+
 def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
-                                resolution: tuple[float, float], n_steps: int,
-                                xtol: float) -> ChebyshevResult | None:
-    """The least ``|delta_q|^2`` over one task's sets ``live`` (module docstring), as
-    :func:`armangle.disturbance_search.disturbance_search` finds it, or None."""
-    if ev.tasks != 1 or not ev.plain:
+                                resolution: tuple[float, float], n_steps: int, xtol: float,
+                                task: int = 0) -> ChebyshevResult | None:
+    """The least ``|delta_q|^2`` over the sets ``live`` of task ``task`` of ``ev`` and
+    ``plane`` (module docstring), as :func:`armangle.disturbance_search.disturbance_search`
+    finds it alone (its ``gc_index`` the GC index, not the column), or None."""
+    if not (ev.plain and 0 <= task < ev.tasks):
         return None
-    raw = [raw_objective(GRID_STEPS, False), raw_objective(REFINE_STEPS, True), raw_objective(n_steps, False)]
-    if any(r is None for r in raw):
+    calls = _WORK.functions(int(n_steps))
+    if calls is None:
         return None
-    fns = np.array([r.address for r in raw if r is not None], dtype=np.int64)
-    sz = np.max([r.sizes for r in raw if r is not None], axis=0)
-    lo, hi, col, cuts = search_intervals(plane, [live])
-    p_lo, p_hi, p_g = split_at(lo, hi, col, cuts)
+    fns, argp, resp, iw, w, scal, qoff = calls
+    p_lo, p_hi, p_g = _pieces(plane, live, task)
     if not p_lo.size:
         return None
     wide = p_hi - p_lo > 0
-    scal = np.zeros(3)
-    argp, resp = np.zeros(max(int(sz[0]), 7), np.int64), np.zeros(max(int(sz[1]), 2), np.int64)
-    iw, w = np.zeros(max(int(sz[2]), 1), np.int64), np.zeros(max(int(sz[3]), 1))
-    qoff, start = np.zeros(7), np.ascontiguousarray(ev.q_start_flat, dtype=float)
+    start = np.ascontiguousarray(ev.q_start_flat if ev.shared_start else ev.q_start_flat[task], dtype=float)
     params = np.ascontiguousarray(ev.params, dtype=float)
-    argp[4], argp[5], argp[6] = qoff.ctypes.data, start.ctypes.data, params.ctypes.data
-    resp[0], resp[1] = scal.ctypes.data + 8, scal.ctypes.data + 16
-    coef, cos26 = np.ascontiguousarray(ev.coef_flat), np.ascontiguousarray(ev.cos_sign_26, dtype=float)
-    theta4 = np.ascontiguousarray(ev.theta4, dtype=float)
-    rcoef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3))
+    argp[4], argp[5], argp[6] = qoff.ctypes.data, start.ctypes.data, params.ctypes.data  # alive to the end
+    cols = slice(8 * task, 8 * task + 8)
+    coef = np.ascontiguousarray(ev.coef_flat[cols])
+    cos26 = np.ascontiguousarray(ev.cos_sign_26[cols], dtype=float)
+    theta4 = np.ascontiguousarray(ev.theta4[cols], dtype=float)
+    plane_coef = np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)
+    rcoef = np.ascontiguousarray(plane_coef[task:task + 1])
     nodes, cmap, vander, markov, curvm, dense_t = tables()
-    d_lo, d_hi = np.empty(MAX_PIECES), np.empty(MAX_PIECES)
-    d_g, d_deg = np.empty(MAX_PIECES, np.int64), np.empty(MAX_PIECES, np.int64)
-    d_c, d_unres = np.empty((MAX_PIECES, cmap.shape[1])), np.empty(MAX_PIECES, np.bool_)
+    d_lo, d_hi, d_g, d_deg, d_c, d_unres, cand_x, cand_v, cand_g, info = _WORK.get(MAX_PIECES, MAX_CANDIDATES,
+                                                                                  cmap.shape[1])
     counts = np.zeros(2, np.int64)
-    status = resolve_pieces(fns[0], argp, resp, iw, w, scal, coef, cos26, theta4, rcoef,
-                            p_lo[wide], p_hi[wide], p_g[wide], dsearch.MODEL_TOL, resolution[0], resolution[1],
-                            nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres, counts)
+    evaluation = (argp, resp, iw, w, scal, coef, cos26, theta4)
+    status = resolve_pieces(fns[0], *evaluation, rcoef, p_lo[wide], p_hi[wide], p_g[wide], dsearch.MODEL_TOL,
+                            resolution[0], resolution[1], nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres,
+                            counts)
     if status:
         return None
-    cand_x, cand_v = np.empty(MAX_CANDIDATES), np.empty(MAX_CANDIDATES)
-    cand_g, info = np.empty(MAX_CANDIDATES, np.int64), np.zeros(11)
-    status = select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d_hi, d_g, d_deg, d_c,
-                               d_unres, int(counts[0]), np.ascontiguousarray(p_lo[~wide]),
-                               np.ascontiguousarray(p_g[~wide]), dsearch.MODEL_RTOL, xtol, vander, markov, curvm,
-                               dense_t, cand_x, cand_g, cand_v, info)
+    status = select_candidates(fns, *evaluation, d_lo, d_hi, d_g, d_deg, d_c, d_unres, int(counts[0]),
+                               np.ascontiguousarray(p_lo[~wide]), np.ascontiguousarray(p_g[~wide]),
+                               dsearch.MODEL_RTOL, xtol, vander, markov, curvm, dense_t, cand_x, cand_g,
+                               cand_v, info)
     if status or info[8] > dsearch.MODEL_RTOL:  # (read here: the numpy search's constants)
         return None
     nc, best = int(info[0]), int(info[1])

@@ -48,10 +48,10 @@ from .exceptions import (
     ShapeError,
     UnreachablePoseError,
 )
-from .feasible import FeasibleArmAngles, feasible_from_plane
+from .feasible import FeasibleArmAngles, feasible_arm_angles_all
 from .intervals import IntervalSet
 from .joint_objectives import OBJECTIVES, JointObjective, builtin_objective, joint_objective
-from .kinematics import ik_from_plane
+from .kinematics import ik, ik_from_plane
 from .limit_avoidance import limit_avoidance_from_plane
 from .objective import ArmAngleObjective
 from .path_graph import joints_at
@@ -63,7 +63,7 @@ from .search import (
     attitude_sets,
     minimize_over_sets,
 )
-from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
+from .validation import check_joints, check_pose, check_positive, check_steps
 
 __all__ = [
     "MODEL_RTOL",
@@ -163,7 +163,10 @@ class _Problem:
         pose_arr = check_pose(pose)
         if pose_arr.shape != (4, 4):
             raise ShapeError("pose", pose_arr.shape, "(4, 4): one pose")
-        raise_for_pose(pose_arr)
+        # The sets of all GCs in one compiled call (the hot path's, under the arm's own limits),
+        # which checks the pose and raises as raise_for_pose does.
+        sets = feasible_arm_angles_all(arm, pose_arr, self.limits if margin else None, singularity_margin)
+        self.pose = pose_arr
         self.plane: ArmPlane = arm_plane(arm, pose_arr)
         if self.plane.status != IKStatus.OK:
             raise UnreachablePoseError(float(self.plane.distance), arm.reach)
@@ -171,8 +174,7 @@ class _Problem:
         if self.q_start.shape != (7,):
             raise ShapeError("q_start", self.q_start.shape, "(7,)")
         self.gcs = as_gc_list(gcs)
-        sets = feasible_from_plane(arm, self.plane, self.limits, singularity_margin)
-        self.feasible = {g: sets.select((), g) for g in self.gcs}
+        self.feasible = {g: sets[g] for g in self.gcs}
         self.time_feasible = time.perf_counter() - self.t0
         if all(s.is_empty for s in self.feasible.values()):
             raise EmptyFeasibleSetError(self.gcs, [self.feasible[g].blocking_joints() for g in self.gcs],
@@ -389,7 +391,8 @@ def solve(
     else:
         cands = _joint_limit_candidates(prob, live)
     win = min(cands, key=lambda b: b.objective)
-    q = ik_from_plane(prob.arm, prob.plane, win.arm_angle, [gc_index(win.gc)], prob.limits).q[0]
+    q = (ik(prob.arm, prob.pose, win.arm_angle, win.gc).q if not margin  # the same kernel's one-pose path
+         else ik_from_plane(prob.arm, prob.plane, win.arm_angle, [gc_index(win.gc)], prob.limits).q[0])
     t2 = time.perf_counter()
     evals = prob.objective.count if prob.objective is not None else 0
     stats = SolveStats(n_grid, n_br, n_it, evals, prob.time_feasible, t2 - t1, t2 - prob.t0)

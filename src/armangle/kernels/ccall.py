@@ -10,7 +10,7 @@ argument, never a constant of the compiled code.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba.core import types
@@ -45,14 +45,13 @@ else:
 
 
 @inline_jit
-def address(arr: Any) -> Any:  # pragma: no cover
+def address(arr):  # pragma: no cover
     """The address of an array's first element."""
     return arr.ctypes.data
 
 
 @inline_jit
-def column_value(fn: Any, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, psi: float, col: int,
-                 coef: Any, cos26: Any, theta4: Any) -> Any:  # pragma: no cover
+def column_value(fn, argp, resp, iw, w, scal, psi, col, coef, cos26, theta4):  # pragma: no cover
     """The arm-angle objective of column ``col`` at ``psi`` through the C function ``fn``:
     the pointers of ``argp`` (inputs 4..6: offsets, start joints, parameters) and of
     ``resp`` (outputs into ``scal[1:]``) are set by the caller, inputs 0..3 here. Returns

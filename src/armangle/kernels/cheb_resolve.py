@@ -12,7 +12,6 @@ that the points and coefficients are those of the numpy search. Level L is degre
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -29,9 +28,8 @@ _GC4 = np.array([0, 0, 1, 1, 0, 0, 1, 1], dtype=np.int64)
 
 
 @jit
-def _row_ok(vals: Any, pts: Any, n: int, level: int, g: int, scale: float, tol: float, resolution: float,
-            joint_res: float, cmap: Any, rcoef: Any, c_out: Any, rate: Any,
-            gc4: Any, pose: Any) -> Any:  # pragma: no cover
+def _row_ok(vals, pts, n, level, g, scale, tol, resolution, joint_res, cmap, rcoef, c_out, rate, gc4,
+            pose):  # pragma: no cover
     """The coefficients of one row into ``c_out`` and whether they pass the plateau test and
     the samples the spacing test."""
     for k in range(n + 1):
@@ -62,10 +60,8 @@ def _row_ok(vals: Any, pts: Any, n: int, level: int, g: int, scale: float, tol: 
 
 
 @jit
-def resolve_pieces(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, coef: Any, cos26: Any,
-                   theta4: Any, rcoef: Any, lo0: Any, hi0: Any, g0: Any, tol: float, resolution: float,
-                   joint_res: float, nodes: Any, cmap: Any, d_lo: Any, d_hi: Any, d_g: Any, d_deg: Any,
-                   d_c: Any, d_unres: Any, counts: Any) -> int:  # pragma: no cover
+def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0, hi0, g0, tol, resolution,
+                   joint_res, nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres, counts):  # pragma: no cover
     """Step 1-3 of the search (module docstring) into the ``d_`` arrays (piece ends, column,
     degree, coefficients, whether unresolved); ``counts`` = [pieces, model evaluations].
     ``nodes[L, :]``: the points of level 0 (17), then the new points of levels 1 and 2 at
@@ -184,8 +180,7 @@ def resolve_pieces(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, co
 
 
 @jit
-def piece_bounds_one(c: Any, n: int, level: int, vander: Any, markov: Any,
-                     dense_t: Any) -> Any:  # pragma: no cover
+def piece_bounds_one(c, n, level, vander, markov, dense_t):  # pragma: no cover
     """(bound, least sample, its t) of one interpolant of degree n, as
     :func:`armangle.chebyshev_poly.piece_bounds`."""
     m = 4 * n + 1
@@ -200,3 +195,85 @@ def piece_bounds_one(c: Any, n: int, level: int, vander: Any, markov: Any,
     for k in range(n + 1):
         acc += abs(c[k]) * markov[level, k]
     return best - (math.pi / (4 * n)) ** 2 / 8 * acc, best, where
+
+
+@jit
+def _wrap(x):  # pragma: no cover
+    """:func:`armangle.intervals.wrap_angle` of one angle (numpy's mod, then -pi -> pi)."""
+    two_pi = 2.0 * math.pi
+    m = np.fmod(x + math.pi, two_pi)
+    if m < 0:
+        m += two_pi
+    elif m == 0:
+        m = 0.0
+    out = m - math.pi
+    return math.pi if out == -math.pi else out
+
+
+@jit
+def search_pieces(iv, col, excl, sing, coef, gap, out_lo, out_hi, out_g):  # pragma: no cover
+    """The pieces of :func:`armangle.disturbance_search.search_intervals` and then
+    :func:`armangle.chebyshev_poly.split_at` of one task, in their order: the intervals ``iv``
+    (K, 2) of columns ``col`` split at their GC4's exact singular points ``sing`` (2, 4,
+    nan: none) and their GC's excluded points ``excl`` (8, E, nan-padded), SINGULAR_GAP =
+    ``gap`` off them (a part shorter than the gaps is its middle point), then at the points
+    where theta_2 and theta_6 come nearest 0 and pi (from ``coef``, the plane's (2, 6, 2,
+    3) coefficients, as :func:`armangle.band.near_singular`). Returns the number of pieces,
+    or -1 where they overflow the arrays."""
+    cap = out_lo.size
+    near = np.empty((2, 4))
+    for g4 in range(2):
+        for j in range(4):
+            jt = 1 if j < 2 else 4
+            top = math.atan2(coef[g4, jt, 0, 0], coef[g4, jt, 0, 1])
+            psi = _wrap(top + math.pi) if j % 2 == 1 else top
+            near[g4, j] = sing[g4, j] if math.isfinite(sing[g4, j]) else psi
+    exact = np.empty(4 + excl.shape[1])
+    edges = np.empty(2 * exact.size + 2)
+    cuts = np.empty(4)
+    n_out = 0
+    for r in range(iv.shape[0]):
+        a, b, k = iv[r, 0], iv[r, 1], col[r]
+        g4 = _GC4[k]
+        ne = 0
+        for j in range(4):
+            if math.isfinite(sing[g4, j]):
+                exact[ne] = sing[g4, j]
+                ne += 1
+        for j in range(excl.shape[1]):
+            if math.isfinite(excl[k, j]):
+                exact[ne] = excl[k, j]
+                ne += 1
+        inner = np.sort(exact[:ne])
+        m = 0
+        edges[m] = a
+        m += 1
+        for p in inner:
+            if p >= a - gap and p <= b + gap:
+                edges[m], edges[m + 1] = p - gap, p + gap
+                m += 2
+        edges[m] = b
+        m += 1
+        for e in range(0, m, 2):
+            e_lo, e_hi = max(edges[e], a), min(edges[e + 1], b)
+            if e_hi < e_lo:  # shorter than the gaps: its middle point
+                mid = 0.5 * (e_lo + e_hi)
+                if not (a <= mid <= b):
+                    continue
+                e_lo = e_hi = mid
+            nc = 0  # the cuts strictly inside, ascending
+            for j in range(4):
+                if near[g4, j] > e_lo + 1e-12 and near[g4, j] < e_hi - 1e-12:
+                    cuts[nc] = near[g4, j]
+                    nc += 1
+            cs = np.sort(cuts[:nc])
+            start = e_lo
+            for j in range(nc + 1):
+                if n_out >= cap:
+                    return -1
+                out_lo[n_out] = start
+                out_hi[n_out] = cs[j] if j < nc else e_hi
+                out_g[n_out] = k
+                start = out_hi[n_out]
+                n_out += 1
+    return n_out

@@ -9,7 +9,6 @@ and the model at every candidate. The functions are C functions called column by
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -23,13 +22,13 @@ _SECANT_STEPS, _MAX_ITER = 8, 80
 
 
 @inline_jit
-def _lower(v: float, rtol: float) -> float:  # pragma: no cover
+def _lower(v, rtol):  # pragma: no cover
     """The least objective value a model value v admits under a relative bound rtol."""
     return v / (1 + rtol) if v >= 0 else v / (1 - rtol)
 
 
 @inline_jit
-def _clip(v: float, a: float, b: float) -> float:  # pragma: no cover
+def _clip(v, a, b):  # pragma: no cover
     """numpy's clip of one value (NaN stays NaN)."""
     if v < a:
         v = a
@@ -39,17 +38,15 @@ def _clip(v: float, a: float, b: float) -> float:  # pragma: no cover
 
 
 @jit
-def _deriv(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, x: float, g: int, coef: Any,
-           cos26: Any, theta4: Any) -> float:  # pragma: no cover
+def _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4):  # pragma: no cover
     """The derivative output of the refinement's function at one column."""
     column_value(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4)
     return scal[2]
 
 
 @jit
-def _bracketed(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, g: int, coef: Any, cos26: Any,
-               theta4: Any, a: float, b: float, da: float, db: float, x: float, dx: float,
-               xtol: float) -> float:  # pragma: no cover
+def _bracketed(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, a, b, da, db, x, dx,
+               xtol):  # pragma: no cover
     """:func:`armangle.search.refine_roots` of one bracket of the derivative."""
     neg0 = dx < 0
     x_prev, d_prev = (b, db) if neg0 else (a, da)
@@ -81,9 +78,8 @@ def _bracketed(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, g: int
 
 
 @jit
-def _refined(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, g: int, coef: Any, cos26: Any,
-             theta4: Any, x: float, a: float, b: float, curvature: float,
-             xtol: float) -> float:  # pragma: no cover
+def _refined(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, x, a, b, curvature,
+             xtol):  # pragma: no cover
     """:func:`armangle.search.derivative_roots` of one candidate."""
     out = x
     x_prev = d_prev = 0.0
@@ -108,11 +104,9 @@ def _refined(fn: int, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, g: int, 
 
 
 @jit
-def select_candidates(fns: Any, argp: Any, resp: Any, iw: Any, w: Any, scal: Any, coef: Any, cos26: Any,
-                      theta4: Any, d_lo: Any, d_hi: Any, d_g: Any, d_deg: Any, d_c: Any, d_unres: Any,
-                      nd: int, z_lo: Any, z_g: Any, rho: float, xtol: float, vander: Any, markov: Any,
-                      curvm: Any, dense_t: Any, cand_x: Any, cand_g: Any, cand_v: Any,
-                      info: Any) -> int:  # pragma: no cover
+def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d_hi, d_g, d_deg, d_c,
+                      d_unres, nd, z_lo, z_g, rho, xtol, vander, markov, curvm, dense_t, cand_x, cand_g,
+                      cand_v, info):  # pragma: no cover
     """Steps 4-5 (module docstring): the candidates (x, column, objective) in the numpy
     search's order into ``cand_*``; ``info`` = [candidates, best, degree, error, pieces,
     evaluations, unresolved, excluded, model deviation, piece lo, piece hi]. Returns 0,
