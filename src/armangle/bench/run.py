@@ -54,15 +54,48 @@ def dense_minimum(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray
                   sets: dict[Any, Any]) -> float:
     """The least |delta_q| over every feasible interval sampled every DENSE_STEP (ends
     included), with the full integrator: an independent check of the search's optimum."""
+    return dense_minima(robot, pose, q_start, sets)[0]
+
+
+def dense_minima(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float64],
+                 sets: dict[Any, Any]) -> tuple[float, float]:
+    """:func:`dense_minimum`, and the same polished: every sampled local minimum
+    within 1e-6 of the least sample (relative) by a golden-section search of the full
+    objective over its two neighbouring steps (60 steps: the bracket shrinks to 3e-17 of
+    itself), so that the sampling's own error (up to f'' DENSE_STEP^2 / 8 at a steep
+    minimum) leaves the comparison."""
     ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q_start, robot.arm.joint_limits)
     best = np.inf
+    near: list[tuple[float, float, float, int]] = []  # (value, lo, hi, column) of sampled minima
     for gc, fs in sets.items():
+        k = gc_index(gc)
         for lo, hi in fs:
             psi = np.linspace(lo, hi, max(int(np.ceil((hi - lo) / DENSE_STEP)), 1) + 1)
-            for chunk in np.array_split(psi, max(psi.size // 4096, 1)):
-                (f,) = ev(chunk, np.full(chunk.size, gc_index(gc)), DEFAULT_STEPS, False)
-                best = min(best, float(f.min()))
-    return float(np.sqrt(best))
+            f = np.concatenate([ev(c, np.full(c.size, k), DEFAULT_STEPS, False)[0]
+                                for c in np.array_split(psi, max(psi.size // 4096, 1))])
+            best = min(best, float(f.min()))
+            pad = np.r_[np.inf, f, np.inf]
+            for j in np.flatnonzero((f <= pad[:-2]) & (f <= pad[2:])).tolist():
+                near.append((float(f[j]), float(psi[max(j - 1, 0)]), float(psi[min(j + 1, psi.size - 1)]), k))
+    raw = best
+    if near:
+        keep = [m for m in near if m[0] <= best * (1 + 1e-6)]
+        a, b = np.array([m[1] for m in keep]), np.array([m[2] for m in keep])
+        col = np.array([m[3] for m in keep])
+        inv = (np.sqrt(5.0) - 1.0) / 2.0
+        c, d = b - inv * (b - a), a + inv * (b - a)
+        fc, fd = ev(c, col, DEFAULT_STEPS, False)[0], ev(d, col, DEFAULT_STEPS, False)[0]
+        for _ in range(60):
+            left = fc <= fd
+            a, b = np.where(left, a, c), np.where(left, d, b)
+            c_new = np.where(left, b - inv * (b - a), d)
+            d_new = np.where(left, c, a + inv * (b - a))
+            known = np.where(left, fc, fd)  # the kept probe's value
+            fp = ev(np.where(left, c_new, d_new), col, DEFAULT_STEPS, False)[0]
+            fc, fd = np.where(left, fp, known), np.where(left, known, fp)
+            c, d = c_new, d_new
+        best = min(best, float(np.minimum(fc, fd).min()))
+    return float(np.sqrt(raw)), float(np.sqrt(best))
 
 
 def _progress(i: int, n: int, t0: float, label: str) -> None:
@@ -82,6 +115,7 @@ def _task(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.floa
     finally:
         del os.environ["ARMANGLE_COMPILE"]
     sol = solve(robot, pose, q_start)
+    dense = dense_minima(robot, pose, q_start, sol.feasible)
     row = {
         "arm_angle": {
             "time_s": t["median"],
@@ -92,7 +126,8 @@ def _task(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.floa
             "grid_points": sol.stats.grid_points,
             "brackets": sol.stats.brackets,
             "pose_error": float(np.abs(fk(robot.arm, sol.q) - pose).max()),
-            "dense_objective": dense_minimum(robot, pose, q_start, sol.feasible),
+            "dense_objective": dense[0],
+            "dense_polished": dense[1],
         }
     }
     for name in METAHEURISTICS if meta else ():
@@ -178,6 +213,9 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
     summary["dense_gap_min"], summary["dense_gap_max"] = min(dense), max(dense)
     summary["dense_equal_1e9"] = sum(abs(d) <= 1e-9 for d in dense)
     summary["dense_not_better"] = sum(d >= -1e-12 for d in dense)
+    polished = [r["arm_angle"]["dense_polished"] - r["arm_angle"]["objective"] for r in rows]
+    summary["polished_gap_min"], summary["polished_gap_max"] = min(polished), max(polished)
+    summary["polished_equal_1e9"] = sum(abs(d) <= 1e-9 for d in polished)
     for name in (m for m in METAHEURISTICS if m in rows[0]):
         s = [r[name] for r in rows]
         out: dict[str, Any] = {}
@@ -260,7 +298,11 @@ def markdown(summary: dict[str, Any], rows: list[dict[str, Any]], build: dict[st
         f"Independent check: every feasible interval evaluated every {DENSE_STEP:g} rad with the full "
         f"objective; dense minus arm-angle objective in [{summary['dense_gap_min']:.2e}, "
         f"{summary['dense_gap_max']:.2e}], equal to 1e-9 on {summary['dense_equal_1e9']} / {n} tasks, "
-        f"never below the arm angle's on {summary['dense_not_better']} / {n}.",
+        f"never below the arm angle's on {summary['dense_not_better']} / {n}. With the dense minima "
+        f"polished (golden section of the full objective over their neighbouring steps): polished "
+        f"minus arm-angle objective in [{summary['polished_gap_min']:.2e}, "
+        f"{summary['polished_gap_max']:.2e}], "
+        f"equal to 1e-9 on {summary['polished_equal_1e9']} / {n} tasks.",
     ]
     if "batch" in summary:
         b = summary["batch"]
