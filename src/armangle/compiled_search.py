@@ -34,8 +34,10 @@ from .chebyshev import START_DEGREE, ChebyshevResult
 from .chebyshev_poly import coefficients, dense_points
 from .configurations import GC, gc_index
 from .intervals import IntervalSet
+from .kernels.ccall import set_inputs
 from .kernels.cheb_resolve import LEVELS, resolve_pieces, search_pieces
 from .kernels.cheb_select import select_candidates
+from .native import compiling_enabled
 from .objective import ArmAngleObjective, raw_objective
 from .search import GRID_STEPS, REFINE_STEPS, SINGULAR_GAP
 
@@ -115,13 +117,19 @@ def tables() -> tuple[NDArray[np.float64], ...]:
 def _pieces(plane: ArmPlane, live: Mapping[GC, IntervalSet], task: int) -> tuple[NDArray[np.float64], ...]:
     """(lo, hi, column) of the pieces of one task: search_intervals then split_at, in one
     compiled call."""
-    cols = [gc_index(g) for g in live]
-    iv = np.concatenate([live[g].intervals for g in live]) if live else np.zeros((0, 2))
-    col = np.repeat(np.array(cols, dtype=np.int64), [len(live[g].intervals) for g in live])
-    width = max((live[g].excluded.size for g in live), default=0)
-    excl = np.full((8, width), np.nan)
-    for g, k in zip(live, cols, strict=True):
-        excl[k, : live[g].excluded.size] = live[g].excluded
+    ivs, cols, lens, excluded = [], [], [], []
+    for g, s in live.items():
+        ivs.append(s.intervals)
+        cols.append(gc_index(g))
+        lens.append(len(ivs[-1]))
+        if s.excluded.size:
+            excluded.append((cols[-1], s.excluded))
+    iv = np.concatenate(ivs) if ivs else np.zeros((0, 2))
+    col = np.repeat(np.array(cols, dtype=np.int64), lens)
+    excl = np.full((8, max((e.size for _, e in excluded), default=0)), np.nan)
+    for k, e in excluded:
+        excl[k, : e.size] = e
+    width = excl.shape[1]
     n = 4 * (iv.shape[0] * (5 + 2 * width) + 1)  # at most 5 + 2 E parts per interval, 4 ways each
     out = np.empty(n), np.empty(n), np.empty(n, np.int64)
     coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)[task])
@@ -136,7 +144,7 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     """The least ``|delta_q|^2`` over the sets ``live`` of task ``task`` of ``ev`` and
     ``plane`` (module docstring), as :func:`armangle.disturbance_search.disturbance_search`
     finds it alone (its ``gc_index`` the GC index, not the column), or None."""
-    if not (ev.plain and 0 <= task < ev.tasks):
+    if not (ev.plain and 0 <= task < ev.tasks and compiling_enabled()):
         return None
     calls = _WORK.functions(int(n_steps))
     if calls is None:
@@ -148,7 +156,7 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     wide = p_hi - p_lo > 0
     start = np.ascontiguousarray(ev.q_start_flat if ev.shared_start else ev.q_start_flat[task], dtype=float)
     params = np.ascontiguousarray(ev.params, dtype=float)
-    argp[4], argp[5], argp[6] = qoff.ctypes.data, start.ctypes.data, params.ctypes.data  # alive to the end
+    set_inputs(argp, qoff, start, params)  # (the arrays stay alive to the end)
     cols = slice(8 * task, 8 * task + 8)
     coef = np.ascontiguousarray(ev.coef_flat[cols])
     cos26 = np.ascontiguousarray(ev.cos_sign_26[cols], dtype=float)

@@ -193,11 +193,15 @@ class RawFunction(NamedTuple):
         address: The address of ``int name(const double** arg, double** res, long long* iw,
             double* w, int mem)``.
         sizes: Its work sizes (arg, res, iw, w): the lengths of the pointer and work arrays.
+        n_in: Its number of inputs.
+        n_out: Its number of outputs.
         handle: The loaded library (kept open while the function is in use).
     """
 
     address: int
     sizes: tuple[int, int, int, int]
+    n_in: int
+    n_out: int
     handle: ctypes.CDLL
 
 
@@ -208,8 +212,8 @@ def raw_function(name: str, lib: Path) -> RawFunction | None:
     if not lib.exists():
         return None
     handle = ctypes.CDLL(str(lib))
-    sizes = (getattr(handle, f"{name}_casadi_int_size")(), getattr(handle, f"{name}_casadi_real_size")())
-    if sizes != (8, 8):
+    widths = (getattr(handle, f"{name}_casadi_int_size")(), getattr(handle, f"{name}_casadi_real_size")())
+    if widths != (8, 8):
         return None
     work = getattr(handle, f"{name}_work")
     sz = [ctypes.c_longlong(0) for _ in range(4)]
@@ -219,4 +223,10 @@ def raw_function(name: str, lib: Path) -> RawFunction | None:
     fn = ctypes.cast(getattr(handle, name), ctypes.c_void_p).value
     if fn is None:
         return None
-    return RawFunction(int(fn), (sz[0].value, sz[1].value, sz[2].value, sz[3].value), handle)
+    counts = []
+    for what in ("n_in", "n_out"):
+        count = getattr(handle, f"{name}_{what}")
+        count.restype = ctypes.c_longlong
+        counts.append(int(count()))
+    sizes = (sz[0].value, sz[1].value, sz[2].value, sz[3].value)
+    return RawFunction(int(fn), sizes, counts[0], counts[1], handle)

@@ -23,6 +23,7 @@ Frames of a space robot (DESIGN.md section 4):
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 from typing import NamedTuple, cast
 
@@ -172,9 +173,19 @@ class SRSArm:
         """Whether :meth:`joints_from_dh` is the identity under ``limits`` (default the
         arm's): signs +1, offsets 0, and limits within [-pi, pi], where the DH angles from
         atan2/acos lie already."""
-        lim = self.joint_limits if limits is None else limits
+        if self.has_own_limits(limits):
+            return self._own_plain
+        return self._plain_under(limits.lower, limits.upper)  # type: ignore[union-attr]
+
+    @functools.cached_property
+    def _own_plain(self) -> bool:
+        """joints_are_dh under the arm's own limits (its arrays are frozen: computed once)."""
+        return self._plain_under(self.lower, self.upper)
+
+    def _plain_under(self, lower: NDArray[np.float64], upper: NDArray[np.float64]) -> bool:
+        """Signs +1, offsets 0 and these limits within [-pi, pi]."""
         plain = (self.joint_sign == 1).all() and (self.joint_offset == 0).all()
-        return bool(plain and (lim.lower >= -np.pi).all() and (lim.upper <= np.pi).all())
+        return bool(plain and (lower >= -np.pi).all() and (upper <= np.pi).all())
 
     def dh_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
         """DH angles theta = joint_sign * q + joint_offset [rad], shape (..., 7)."""

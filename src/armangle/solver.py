@@ -168,7 +168,7 @@ class _Problem:
         sets = feasible_arm_angles_all(arm, pose_arr, self.limits if margin else None, singularity_margin)
         self.pose = pose_arr
         self.plane: ArmPlane = arm_plane(arm, pose_arr)
-        if self.plane.status != IKStatus.OK:
+        if int(self.plane.status) != IKStatus.OK:
             raise UnreachablePoseError(float(self.plane.distance), arm.reach)
         self.q_start = arm.mid_range.copy() if q_start is None else check_joints(q_start, "q_start")
         if self.q_start.shape != (7,):

@@ -16,9 +16,9 @@ import numpy as np
 from numba.core import types
 from numba.extending import intrinsic
 
-from .plane import inline_jit
+from .plane import inline_jit, jit
 
-__all__ = ["address", "call_function", "column_value"]
+__all__ = ["address", "call_function", "column_value", "set_inputs"]
 
 
 if TYPE_CHECKING:
@@ -65,3 +65,12 @@ def column_value(fn, argp, resp, iw, w, scal, psi, col, coef, cos26, theta4):  #
     if status != 0:
         return np.nan
     return scal[1]
+
+
+@jit
+def set_inputs(argp, offsets, start, params):  # pragma: no cover
+    """The addresses of the objective's inputs 4..6 (the joint offsets, the start joints and
+    the robot's parameters) into ``argp``."""
+    argp[4] = offsets.ctypes.data
+    argp[5] = start.ctypes.data
+    argp[6] = params.ctypes.data
