@@ -19,7 +19,7 @@ from .ccall import column_value
 from .plane import jit
 from .rates import joint_rates
 
-__all__ = ["LEVELS", "piece_bounds_one", "resolve_pieces"]
+__all__ = ["LEVELS", "piece_bounds_one", "resolve_pieces", "search_pieces"]
 
 #: Degrees 16, 32, 64.
 LEVELS = 3
@@ -180,15 +180,16 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
 
 
 @jit
-def piece_bounds_one(c, n, level, vander, markov, dense_t):  # pragma: no cover
+def piece_bounds_one(c, n, level, vander, markov, dense_t, values):  # pragma: no cover
     """(bound, least sample, its t) of one interpolant of degree n, as
-    :func:`armangle.chebyshev_poly.piece_bounds`."""
+    :func:`armangle.chebyshev_poly.piece_bounds`; its 4 n + 1 dense samples into ``values``."""
     m = 4 * n + 1
     best, where = np.inf, 0.0
     for j in range(m):
         acc = 0.0
         for k in range(n + 1):
             acc += c[k] * vander[level, k, j]
+        values[j] = acc
         if acc < best:
             best, where = acc, dense_t[level, j]
     acc = 0.0

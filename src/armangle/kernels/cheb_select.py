@@ -114,10 +114,11 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
     n_model = n_full = 0
     bound, least, where, err = np.empty(nd), np.empty(nd), np.empty(nd), np.empty(nd)
     lev = np.empty(nd, np.int64)
+    dense = np.empty((nd, vander.shape[2]))  # each piece's dense samples (descending t)
     for i in range(nd):
         n = d_deg[i]
         lev[i] = 0 if n == 16 else (1 if n == 32 else 2)
-        bound[i], least[i], where[i] = piece_bounds_one(d_c[i], n, lev[i], vander, markov, dense_t)
+        bound[i], least[i], where[i] = piece_bounds_one(d_c[i], n, lev[i], vander, markov, dense_t, dense[i])
         err[i] = abs(d_c[i, n - 2]) + abs(d_c[i, n - 1]) + abs(d_c[i, n])
     nz = z_lo.size
     point = np.empty(nz)
@@ -144,8 +145,7 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
         nc += 1
     live = np.zeros(nd, np.bool_)
     excluded = 0
-    v = np.empty(257)
-    cv = np.empty(257)
+    v = np.empty(vander.shape[2])
     for i in range(nd):
         live[i] = _lower(bound[i] - err[i], rho) <= inc
         if not live[i]:
@@ -159,11 +159,7 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
             slack += abs(d_c[i, k]) * markov[lv, k]
         slack *= (math.pi / (4 * n)) ** 2 / 8
         for j in range(m):  # ascending t
-            acc = acc2 = 0.0
-            for k in range(n + 1):
-                acc += d_c[i, k] * vander[lv, k, m - 1 - j]
-                acc2 += d_c[i, k] * curvm[lv, k, m - 1 - j]
-            v[j], cv[j] = acc, acc2
+            v[j] = dense[i, m - 1 - j]
         before = 0
         for j in range(m):
             top = j == 0 or j == m - 1 or (v[j] >= v[j - 1] and v[j] > v[j + 1])
@@ -177,7 +173,10 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
                 if nc >= cap:
                     return 1
                 cand_x[nc], cand_g[nc], c_in[nc], c_piece[nc] = mid + half * t, d_g[i], inner, i
-                c_curv[nc] = cv[j] / half**2
+                curv = 0.0
+                for k in range(n + 1):
+                    curv += d_c[i, k] * curvm[lv, k, m - 1 - j]
+                c_curv[nc] = curv / half**2
                 c_lo[nc] = mid + half * min(dense_t[lv, m - 1 - before], t)
                 c_hi[nc] = mid + half * max(dense_t[lv, m - 1 - after], t)
                 nc += 1
