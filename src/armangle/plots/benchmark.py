@@ -174,7 +174,7 @@ def make(results: dict[str, Any] | None = None, path: Path | None = None) -> Fig
         "Benchmark: arm-angle method vs. full 7-joint IPOPT"
         + (", GA, PSO" if "ga" in tasks[0] else "") + f", {len(tasks)} tasks"
         + (
-            f"; median speed-up to the same objective {s['headline_speedup_vs_multistart']:.0f}x "
+            f";\nmedian speed-up to the same objective {s['headline_speedup_vs_multistart']:.0f}x "
             f"({s['stronger_mode']} Hessian)"
             if "headline_speedup_vs_multistart" in s
             else ""
