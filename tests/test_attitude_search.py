@@ -142,3 +142,43 @@ def test_piece_roots_find_every_simple_root(roots, double):
     # A level above the series' largest value on [-1, 1] has no roots.
     top = np.abs(c).sum() + 1.0
     assert piece_roots(c, top, 0.0).size == 0
+
+
+def _whirl_task(robot):
+    """A target with theta_2 = 1e-8 (the joints whirl near psi = 0, where GC (+,+,+)'s
+    second feasible interval starts at 6.5e-9 rad)."""
+    rng = np.random.default_rng(5)
+    rng.uniform(robot.arm.lower, robot.arm.upper)
+    q = rng.uniform(robot.arm.lower, robot.arm.upper)
+    q[1] = 1e-8
+    return armangle.fk(robot.arm, q)
+
+
+@pytest.mark.parametrize("offset", [1.5e-7, 1e-6])
+def test_a_root_near_an_interval_end_stays_and_unresolved_pieces_are_sampled(robot, offset):
+    """Regressions (both found in review): a boundary 1.5e-7 rad inside a feasible interval's
+    end was moved to the end (where |delta_q| is 55% above the bound), and an unresolved piece's
+    wobbling interpolant cut a member stretch out of the set. Now the set starts within
+    1e-8 rad (XTOL) of the root at ``offset`` and holds the samples below the bound there."""
+    pose, q0, g = _whirl_task(robot), presets.zhou2015_q_start(), (1, 1, 1)
+    lo = armangle.feasible_arm_angles_all(robot.arm, pose)[g].intervals[1, 0]
+    x = lo + offset
+    bound = float(armangle.attitude_disturbance(robot, q0, armangle.ik(robot.arm, pose, x, g).q))
+    s = attitude_feasible_arm_angles(robot, pose, q0, bound, gcs=[g])[g]
+    start = s.intervals[np.searchsorted(s.intervals[:, 0], 0.0), 0]
+    assert abs(start - x) < 1e-8
+    psi = np.linspace(x + 1e-8, x + 2e-6, 50)
+    dq = armangle.attitude_disturbance(robot, q0, armangle.ik(robot.arm, pose, psi, g).q)
+    assert s.contains(psi[dq < bound - 1e-9], tol=0.0).all()
+
+
+def test_an_interval_within_the_gaps_of_an_excluded_point(robot):
+    """An interval 1.5e-7 rad wide around an excluded point lies all within the singular gaps:
+    it is kept as its end (a regression: the search had no piece and solve raised IndexError);
+    a loose bound admits the interval."""
+    ev, plane, feasible = _task(robot, -1)
+    g = next(gc for gc in armangle.GCS if not feasible[gc].is_empty)
+    a = feasible[g].intervals[0, 0]
+    tiny = {g: armangle.IntervalSet([(a, a + 1.5e-7)], excluded=[a + 0.75e-7])}
+    sets = chebyshev_attitude_sets(ev, plane, tiny, 10.0, RES, DEFAULT_STEPS, XTOL)
+    assert sets[g].isclose(tiny[g])

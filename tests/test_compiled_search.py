@@ -108,3 +108,49 @@ def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
         assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
     prob.objective.plain = False
     assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+
+
+def test_it_counts_the_columns_as_the_numpy_search_does(robot):
+    """The objective's column count (solve_batch reports it) grows by as much on either path,
+    derivative columns included."""
+    prob, live = _problem(robot, None)
+    ev = prob.objective
+    c0 = ev.count
+    disturbance_search(ev, prob.plane, [live], RES, 12, 1e-8)
+    c1 = ev.count
+    compiled_disturbance_search(ev, prob.plane, live, RES, 12, 1e-8)
+    assert ev.count - c1 == c1 - c0 > 0
+
+
+def test_the_kernels_constants_are_the_searches():
+    """The kernels repeat the numpy searches' constants (they cannot import them): equal."""
+    from armangle import chebyshev, search
+    from armangle.kernels import cheb_resolve, cheb_select
+
+    assert cheb_resolve.START_DEGREE == chebyshev.START_DEGREE
+    assert cheb_resolve.START_DEGREE * 2 ** (cheb_resolve.LEVELS - 1) == chebyshev.MAX_DEGREE
+    assert cheb_resolve.MAX_DEPTH == chebyshev.MAX_DEPTH
+    assert cheb_select.SECANT_STEPS == search.SECANT_STEPS
+    assert cheb_select.MAX_ITER == search._MAX_ITER  # (refine_roots' rounds)
+
+
+def test_an_interval_within_the_gaps_is_searched_as_a_point(robot):
+    """An interval all within the gaps around an excluded point: both searches keep its end as
+    a point and agree (before, neither had a piece and solve raised IndexError)."""
+    prob, live = _problem(robot, None)
+    g = next(iter(live))
+    a = live[g].intervals[0, 0]
+    tiny = {g: armangle.IntervalSet([(a, a + 1.5e-7)], excluded=[a + 0.75e-7])}
+    ref = disturbance_search(prob.objective, prob.plane, [tiny], RES, 12, 1e-8)[0]
+    got = compiled_disturbance_search(prob.objective, prob.plane, tiny, RES, 12, 1e-8)
+    assert got is not None and ref is not None
+    assert got.arm_angle == ref.arm_angle == a and got.value == ref.value
+
+
+def test_an_unreachable_pose_is_reported_before_other_arguments(robot):
+    """The error order of before the hot path's feasible sets: an unreachable pose is
+    UnreachablePoseError even with a singularity margin that the sets would refuse."""
+    far = np.eye(4)
+    far[:3, 3] = [10.0, 0.0, 0.0]
+    with pytest.raises(armangle.UnreachablePoseError):
+        armangle.solve(robot, far, presets.zhou2015_q_start(), singularity_margin=[1.0, 2.0])

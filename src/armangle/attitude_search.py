@@ -21,9 +21,15 @@ interpolated on every piece to :data:`ATTITUDE_TOL` (relative to the largest val
    and refined to ``xtol`` (:func:`armangle.search.value_roots`); where it does not (a
    crossing so flat that the interpolant's error moves it farther), the interpolant's root
    is kept;
-4. the segments of one feasible interval that are SINGULAR_GAP off an exact singular point
-   on both sides are joined across it, and a segment that ends that near an end of its
-   feasible interval reaches the end.
+4. two segments of one feasible interval whose ends are pieces' ends (not roots) within the
+   gaps at an exact singular point (2 SINGULAR_GAP) are joined across it, and a segment whose
+   end is a piece's end that near its feasible interval's end reaches the end; a root is
+   never moved.
+
+A piece left unresolved at MAX_DEPTH (its coefficients never reached the tolerance: near a
+whirl of the joints, at most ~1e-4 rad wide) has no trustworthy interpolant: its roots are
+the sign changes of ``f - bound^2`` between UNRESOLVED_SAMPLES + 1 equispaced samples of the
+objective itself, polished the same way.
 
 What the sets rest on: the resolutions (no feature of ``f`` narrower than the samples'
 spacing) and the interpolants' tolerance, whose error estimates are small against every
@@ -32,7 +38,7 @@ crossing that is not a tangency.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
@@ -47,7 +53,8 @@ from .intervals import IntervalSet
 from .objective import ArmAngleObjective
 from .search import SINGULAR_GAP, value_roots
 
-__all__ = ["ATTITUDE_TOL", "POLISH_HALF", "ROOT_IMAG", "chebyshev_attitude_sets", "piece_roots"]
+__all__ = ["ATTITUDE_TOL", "POLISH_HALF", "ROOT_IMAG", "UNRESOLVED_SAMPLES", "chebyshev_attitude_sets",
+           "piece_roots"]
 
 #: Tolerance of the interpolants' trailing coefficients, relative to the largest value met:
 #: it places the roots before polishing (to about error / ``|f'|``) and trims the
@@ -57,6 +64,9 @@ ATTITUDE_TOL = 1e-10
 ROOT_IMAG = 1e-6
 #: Half-width of the bracket around an interpolant's root polished on the objective [rad].
 POLISH_HALF = 1e-6
+#: Samples of the objective on a piece left unresolved at MAX_DEPTH (at most ~1e-4 rad wide:
+#: spaced under 1e-6 rad, within POLISH_HALF of every sign change they see).
+UNRESOLVED_SAMPLES = 128
 
 
 def piece_roots(c: NDArray[np.float64], level: float, trim: float) -> NDArray[np.float64]:
@@ -116,72 +126,84 @@ def chebyshev_attitude_sets(ev: ArmAngleObjective, plane: ArmPlane, feasible: Ma
     ip = chebyshev_interpolants(fun, lo, hi, col, cuts, ATTITUDE_TOL, resolution[0],
                                 spacing=joint_spacing(plane, *resolution))
     scale = max((float(np.abs(c).max()) for c in ip.coefficients), default=0.0)
-    # Segments of every piece between the interpolant's roots: (lo, hi, column, whether
-    # each end is a root).
-    s_lo, s_hi, s_g, r_lo, r_hi, own = [], [], [], [], [], []
-    for a, b, g, c in zip(ip.lo, ip.hi, ip.gci, ip.coefficients, strict=True):
-        t = piece_roots(c, b2, ATTITUDE_TOL * scale)
-        x = np.concatenate(([a], 0.5 * (a + b) + 0.5 * (b - a) * t, [b]))
-        s_lo.append(x[:-1])
-        s_hi.append(x[1:])
-        s_g.append(np.full(x.size - 1, g))
-        own.append(np.tile([a, b], (x.size - 1, 1)))
-        root = np.r_[False, np.ones(t.size, bool), False]
+    # Every piece's roots, in psi, polished on the objective itself before they cut the piece
+    # into segments: a segment is judged by the objective at its middle, which must lie on
+    # its side of the crossing.
+    roots, r_piece = [], []
+    pieces = zip(ip.lo, ip.hi, ip.gci, ip.coefficients, ip.unresolved, strict=True)
+    for i, (a, b, g, c, bad) in enumerate(pieces):
+        t = _sampled_roots(fun, a, b, g, b2) if bad else piece_roots(c, b2, ATTITUDE_TOL * scale)
+        roots.append(0.5 * (a + b) + 0.5 * (b - a) * t)
+        r_piece.append(np.full(t.size, i))
+    x = np.concatenate(roots) if roots else np.zeros(0)
+    which = np.concatenate(r_piece).astype(np.int64) if r_piece else np.zeros(0, np.int64)
+    x = _polished(ev, x, ip.gci[which], ip.lo[which], ip.hi[which], b2, xtol, n_steps)
+    s_lo, s_hi, s_g, r_lo, r_hi = [], [], [], [], []
+    for i, (a, b, g) in enumerate(zip(ip.lo, ip.hi, ip.gci, strict=True)):
+        cut = np.sort(x[which == i])
+        edges = np.concatenate(([a], cut, [b]))
+        s_lo.append(edges[:-1])
+        s_hi.append(edges[1:])
+        s_g.append(np.full(edges.size - 1, g))
+        root = np.r_[False, np.ones(cut.size, bool), False]
         r_lo.append(root[:-1])
         r_hi.append(root[1:])
     seg_lo, seg_hi = np.concatenate(s_lo + [ip.points]), np.concatenate(s_hi + [ip.points])
     seg_g = np.concatenate(s_g + [ip.point_gci]).astype(np.int64)
     root_lo = np.concatenate(r_lo + [np.zeros(ip.points.size, bool)])
     root_hi = np.concatenate(r_hi + [np.zeros(ip.points.size, bool)])
-    piece = np.concatenate(own + [np.stack((ip.points, ip.points), axis=1)])
-    inside = fun(0.5 * (seg_lo + seg_hi), seg_g) <= b2
-    seg_lo, seg_hi = _polished(ev, seg_lo, seg_hi, seg_g, piece, root_lo & inside, root_hi & inside, b2,
-                               xtol, n_steps)
+    inside = (fun(0.5 * (seg_lo + seg_hi), seg_g) <= b2) & (seg_hi >= seg_lo)
     for gc, s in live.items():
         k = gc_index(gc)
         mine = np.flatnonzero(inside & (seg_g == k))
-        out[gc] = _joined(seg_lo[mine], seg_hi[mine], s)
+        out[gc] = _joined(seg_lo[mine], seg_hi[mine], root_lo[mine], root_hi[mine], s)
     return out
 
 
-def _polished(ev: ArmAngleObjective, lo: NDArray[np.float64], hi: NDArray[np.float64], g: NDArray[np.int64],
-              piece: NDArray[np.float64], at_lo: NDArray[np.bool_], at_hi: NDArray[np.bool_], b2: float,
-              xtol: float, n_steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The segments with their root ends (``at_lo``, ``at_hi``) polished on the objective,
-    each bracket within its segment's piece (``piece``: (lo, hi) per segment)."""
-    which = np.concatenate((np.flatnonzero(at_lo), np.flatnonzero(at_hi)))
-    x = np.concatenate((lo[at_lo], hi[at_hi]))
+def _sampled_roots(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]],
+                   a: float, b: float, g: int, b2: float) -> NDArray[np.float64]:
+    """For a piece whose interpolant is unresolved (kept at MAX_DEPTH: no degree reached the
+    tolerance, near a whirl of the joints): where ``f - b2`` changes sign between
+    UNRESOLVED_SAMPLES + 1 equispaced samples of the objective itself, as t in (-1, 1) (the
+    middle of each pair, polished on the objective like every root). A double crossing
+    between two samples, under 1e-6 rad apart on such a piece, is not seen."""
+    x = np.linspace(a, b, UNRESOLVED_SAMPLES + 1)
+    f = fun(x, np.full(x.size, g)) - b2
+    j = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    return np.clip((x[j] + x[j + 1] - (a + b)) / (b - a), -1.0, 1.0)
+
+
+def _polished(ev: ArmAngleObjective, x: NDArray[np.float64], g: NDArray[np.int64], lo: NDArray[np.float64],
+              hi: NDArray[np.float64], b2: float, xtol: float, n_steps: int) -> NDArray[np.float64]:
+    """The roots x (columns g) polished on the objective, each within POLISH_HALF of itself
+    and inside its piece [lo, hi]; a root without a sign change of ``f - b2`` there stays."""
     if not x.size:
-        return lo, hi
-    cols = g[which]
-    a = np.maximum(x - POLISH_HALF, piece[which, 0])
-    b = np.minimum(x + POLISH_HALF, piece[which, 1])
-    (f,) = ev(np.concatenate((a, b)), np.tile(cols, 2), n_steps, False)
+        return x
+    a, b = np.maximum(x - POLISH_HALF, lo), np.minimum(x + POLISH_HALF, hi)
+    (f,) = ev(np.concatenate((a, b)), np.tile(g, 2), n_steps, False)
     ga, gb = f[: x.size] - b2, f[x.size:] - b2
     ok = np.sign(ga) * np.sign(gb) < 0
-    root = x.copy()
-    root[ok] = value_roots(ev, cols[ok], a[ok], b[ok], ga[ok], gb[ok], b2, xtol, n_steps)
-    lo, hi = lo.copy(), hi.copy()
-    n_lo = int(at_lo.sum())
-    lo[which[:n_lo]] = np.minimum(root[:n_lo], hi[which[:n_lo]])
-    hi[which[n_lo:]] = np.maximum(root[n_lo:], lo[which[n_lo:]])
-    return lo, hi
+    out = x.copy()
+    out[ok] = value_roots(ev, g[ok], a[ok], b[ok], ga[ok], gb[ok], b2, xtol, n_steps)
+    return out
 
 
-def _joined(lo: NDArray[np.float64], hi: NDArray[np.float64], feasible: IntervalSet) -> IntervalSet:
-    """The segments as a set: joined across the gaps at singular points within one feasible
-    interval, and reaching the interval's ends from SINGULAR_GAP off them."""
+def _joined(lo: NDArray[np.float64], hi: NDArray[np.float64], root_lo: NDArray[np.bool_],
+            root_hi: NDArray[np.bool_], feasible: IntervalSet) -> IntervalSet:
+    """The segments as a set. An end that is not a root is a piece's end: where two such ends
+    of one feasible interval are within the gaps at a singular point (2 SINGULAR_GAP) the
+    segments are joined across it, and where one is that near its feasible interval's end it
+    reaches the end. A root is never moved."""
     if not lo.size:
         return IntervalSet()
     near = 2.0 * SINGULAR_GAP + 1e-12
     iv = feasible.intervals
     own = np.clip(np.searchsorted(iv[:, 0], 0.5 * (lo + hi), side="right") - 1, 0, len(iv) - 1)
-    lo = np.where(lo - iv[own, 0] <= near, iv[own, 0], lo)
-    hi = np.where(iv[own, 1] - hi <= near, iv[own, 1], hi)
+    lo = np.where(~root_lo & (lo - iv[own, 0] <= near), iv[own, 0], lo)
+    hi = np.where(~root_hi & (iv[own, 1] - hi <= near), iv[own, 1], hi)
     order = np.argsort(lo, kind="stable")
-    lo, hi, own = lo[order], hi[order], own[order]
-    join = (lo[1:] - hi[:-1] <= near) & (own[1:] == own[:-1])
+    lo, hi, own, root_lo, root_hi = lo[order], hi[order], own[order], root_lo[order], root_hi[order]
+    join = (lo[1:] - hi[:-1] <= near) & (own[1:] == own[:-1]) & ~root_hi[:-1] & ~root_lo[1:]
     lo = np.concatenate((lo[:1], lo[1:][~join]))
     hi = np.concatenate((hi[:-1][~join], hi[-1:]))
     return IntervalSet(np.stack((lo, hi), axis=1), excluded=feasible.excluded)
-

@@ -135,6 +135,7 @@ def _pieces(plane: ArmPlane, live: Mapping[GC, IntervalSet], task: int) -> tuple
     coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)[task])
     sing = np.ascontiguousarray(np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)[task])
     m = search_pieces(np.ascontiguousarray(iv, dtype=float), col, excl, sing, coef, SINGULAR_GAP, *out)
+    m = max(m, 0)  # -1: more than the arrays hold
     return out[0][:m], out[1][:m], out[2][:m]
 
 
@@ -150,8 +151,10 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     if calls is None:
         return None
     fns, argp, resp, iw, w, scal, qoff = calls
+    if not all(np.isfinite(r) and r > 0 for r in resolution):
+        return None  # (the numpy search raises)
     p_lo, p_hi, p_g = _pieces(plane, live, task)
-    if not p_lo.size:
+    if not p_lo.size:  # (none, or more than the arrays hold)
         return None
     wide = p_hi - p_lo > 0
     start = np.ascontiguousarray(ev.q_start_flat if ev.shared_start else ev.q_start_flat[task], dtype=float)
@@ -172,15 +175,17 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
                             resolution[0], resolution[1], nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres,
                             counts)
     if status:
+        ev.count += int(counts[1])  # every column evaluated, as the numpy search counts them
         return None
+    tally = np.zeros(3, np.int64)
     status = select_candidates(fns, *evaluation, d_lo, d_hi, d_g, d_deg, d_c, d_unres, int(counts[0]),
                                np.ascontiguousarray(p_lo[~wide]), np.ascontiguousarray(p_g[~wide]),
                                dsearch.MODEL_RTOL, xtol, vander, markov, curvm, dense_t, cand_x, cand_g,
-                               cand_v, info)
+                               cand_v, info, tally)
+    ev.count += int(counts[1] + tally.sum())
     if status or info[8] > dsearch.MODEL_RTOL:  # (read here: the numpy search's constants)
         return None
     nc, best = int(info[0]), int(info[1])
-    ev.count += int(info[5] + counts[1])
     return ChebyshevResult(float(cand_x[best]), int(cand_g[best]), float(cand_v[best]),
                            (float(info[9]), float(info[10])), int(info[2]), float(info[3]), int(info[4]),
                            int(info[5] + counts[1]), int(info[6]),

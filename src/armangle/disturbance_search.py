@@ -64,7 +64,9 @@ def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]])
     """(lo, hi, column, cuts) of every interval of every task (column 8 t + GC index): each
     feasible interval split at its GC4's exact singular points, SINGULAR_GAP off them on both
     sides (an interval shorter than that is kept as its middle point), with the points where
-    theta_2 and theta_6 come nearest 0 and pi as cuts; ``plane`` of one pose or one per task."""
+    theta_2 and theta_6 come nearest 0 and pi as cuts; ``plane`` of one pose or one per task.
+    An interval all within the gaps (shorter than about two, around an excluded point) is kept
+    as its end farther from the exact points."""
     sing = np.asarray(plane.singular).reshape(-1, 2, 4)
     near = near_singular(plane)[0].reshape(-1, 2, 4)
     lo, hi, col, cuts = [], [], [], []
@@ -87,6 +89,7 @@ def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]])
                 inner = np.sort(exact[(exact >= a - SINGULAR_GAP) & (exact <= b + SINGULAR_GAP)])
                 edges = np.concatenate(([a], np.repeat(inner, 2) + np.tile([-1.0, 1.0], inner.size)
                                         * SINGULAR_GAP, [b])).reshape(-1, 2)
+                before = len(lo)
                 for e_lo, e_hi in edges:
                     e_lo, e_hi = max(e_lo, a), min(e_hi, b)
                     if e_hi < e_lo:  # shorter than the gaps: its middle point
@@ -95,6 +98,12 @@ def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]])
                         e_lo = e_hi = 0.5 * (e_lo + e_hi)
                     lo.append(e_lo)
                     hi.append(e_hi)
+                    col.append(8 * t + k)
+                    cuts.append(here)
+                if len(lo) == before:  # every part within the gaps: the end farther from the points
+                    end = a if np.abs(inner - a).min() >= np.abs(inner - b).min() else b
+                    lo.append(end)
+                    hi.append(end)
                     col.append(8 * t + k)
                     cuts.append(here)
     return np.array(lo), np.array(hi), np.array(col, dtype=np.int64), cuts

@@ -28,6 +28,8 @@ __all__ = ["ArmAngleObjective", "raw_objective"]
 
 _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
 _RAW: dict[tuple[object, ...], RawFunction | None] = {}
+_COS_SIGN = COS_SIGN.copy()
+_COS_SIGN.setflags(write=False)
 _COS_SIGN_26 = np.ascontiguousarray(COS_SIGN[:, [1, 4]])
 _COS_SIGN_26.setflags(write=False)
 
@@ -47,8 +49,11 @@ def raw_objective(n_steps: int, derivative: bool) -> RawFunction | None:
         _mapped(n_steps, derivative, 1, True)  # builds (or loads) the compiled function
         lib = library_path("arm_angle_objective", _disk_key(n_steps, derivative))
         raw = raw_function("arm_angle_objective", lib)
-        # The kernels pass 7 inputs and read 1 (2 with the derivative) outputs.
-        _RAW[key] = raw if raw is not None and (raw.n_in, raw.n_out) == (7, 1 + int(derivative)) else None
+        # The kernels pass 7 inputs and read 1 (2 with the derivative) outputs, and share one
+        # array of output pointers: no scratch entries beyond the outputs (sz_res = n_out).
+        n_out = 1 + int(derivative)
+        fits = raw is not None and (raw.n_in, raw.n_out, raw.sizes[1]) == (7, n_out, n_out)
+        _RAW[key] = raw if fits else None
     return _RAW[key]
 
 
@@ -157,7 +162,7 @@ class ArmAngleObjective:
         self.theta4 = np.asarray(plane.theta4)[..., GC4_INDEX].reshape(-1)
         #: Exact algorithmic singular points per task and GC4 [rad] (nan: none), (T, 2, 4).
         self.singular = np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)
-        self.cos_sign = COS_SIGN if self.tasks == 1 else np.tile(COS_SIGN, (self.tasks, 1))
+        self.cos_sign = _COS_SIGN if self.tasks == 1 else np.tile(COS_SIGN, (self.tasks, 1))
         # GC2's and GC6's signs
         self.cos_sign_26 = _COS_SIGN_26 if self.tasks == 1 else np.ascontiguousarray(self.cos_sign[:, [1, 4]])
         self._zeros: dict[int, NDArray[np.float64]] = {}  # q_offset of a plain arm, per map size

@@ -63,7 +63,7 @@ from .search import (
     attitude_sets,
     minimize_over_sets,
 )
-from .validation import check_joints, check_pose, check_positive, check_steps
+from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
 
 __all__ = [
     "MODEL_RTOL",
@@ -163,13 +163,13 @@ class _Problem:
         pose_arr = check_pose(pose)
         if pose_arr.shape != (4, 4):
             raise ShapeError("pose", pose_arr.shape, "(4, 4): one pose")
-        # The sets of all GCs in one compiled call (the hot path's, under the arm's own limits),
-        # which checks the pose and raises as raise_for_pose does.
+        self.plane: ArmPlane = arm_plane(arm, pose_arr)
+        if int(self.plane.status) != IKStatus.OK:  # a malformed pose first, as raise_for_pose
+            raise_for_pose(pose_arr)
+            raise UnreachablePoseError(float(self.plane.distance), arm.reach)
+        # The sets of all GCs in one compiled call (the hot path's, under the arm's own limits).
         sets = feasible_arm_angles_all(arm, pose_arr, self.limits if margin else None, singularity_margin)
         self.pose = pose_arr
-        self.plane: ArmPlane = arm_plane(arm, pose_arr)
-        if int(self.plane.status) != IKStatus.OK:
-            raise UnreachablePoseError(float(self.plane.distance), arm.reach)
         self.q_start = arm.mid_range.copy() if q_start is None else check_joints(q_start, "q_start")
         if self.q_start.shape != (7,):
             raise ShapeError("q_start", self.q_start.shape, "(7,)")

@@ -19,11 +19,13 @@ from .ccall import column_value
 from .plane import jit
 from .rates import joint_rates
 
-__all__ = ["LEVELS", "piece_bounds_one", "resolve_pieces", "search_pieces"]
+__all__ = ["LEVELS", "MAX_DEPTH", "START_DEGREE", "piece_bounds_one", "resolve_pieces", "search_pieces"]
 
 #: Degrees 16, 32, 64.
 LEVELS = 3
-_START, _MAX_DEPTH = 16, 14
+#: :data:`armangle.chebyshev.START_DEGREE` and :data:`~armangle.chebyshev.MAX_DEPTH` (kernels
+#: import no layer above them; a test checks they are equal).
+START_DEGREE, MAX_DEPTH = 16, 14
 _GC4 = np.array([0, 0, 1, 1, 0, 0, 1, 1], dtype=np.int64)
 
 
@@ -68,7 +70,7 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
     offsets 17 and 33. Returns 0, 1 where the pieces overflow the arrays, 2 where a value is
     not finite."""
     cap = d_lo.size
-    width = 2.0 * _START * resolution / math.pi
+    width = 2.0 * START_DEGREE * resolution / math.pi
     parts = np.maximum(np.ceil((hi0 - lo0) / width).astype(np.int64), 1)
     m = int(parts.sum())
     lo = np.empty(max(m, 1))
@@ -95,16 +97,16 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
         pts = np.empty((m, 65))
         for i in range(m):
             mid, half = 0.5 * (lo[i] + hi[i]), 0.5 * (hi[i] - lo[i])
-            for j in range(_START + 1):
+            for j in range(START_DEGREE + 1):
                 p = mid + half * nodes[j]
                 pts[i, j] = p
                 vals[i, j] = column_value(fn, argp, resp, iw, w, scal, p, gg[i], coef, cos26, theta4)
+                counts[1] += 1
                 if not math.isfinite(vals[i, j]):
                     return 2
-        counts[1] += m * (_START + 1)
         pend = np.arange(m)
         n_p = m
-        n, level = _START, 0
+        n, level = START_DEGREE, 0
         halve = np.empty(m, np.int64)
         n_h = 0
         while n_p > 0:
@@ -129,7 +131,7 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
             if n >= 64:  # then those kept unresolved, or halved
                 for rk in np.flatnonzero(keep):
                     i = pend[rk]
-                    if depth >= _MAX_DEPTH or hi[i] - lo[i] < 1e-9:
+                    if depth >= MAX_DEPTH or hi[i] - lo[i] < 1e-9:
                         if nd >= cap:
                             return 1
                         d_lo[nd], d_hi[nd], d_g[nd], d_deg[nd] = lo[i], hi[i], gg[i], n
@@ -158,10 +160,10 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
                     p = mid + half * nodes[off + j]
                     p2[r, 2 * j + 1] = p
                     val = column_value(fn, argp, resp, iw, w, scal, p, gg[i], coef, cos26, theta4)
+                    counts[1] += 1
                     if not math.isfinite(val):
                         return 2
                     v2[r, 2 * j + 1] = val
-            counts[1] += n_p * n
             pend = pend[idx]
             vals, pts = v2, p2
             n, level = n2, level + 1
@@ -255,6 +257,7 @@ def search_pieces(iv, col, excl, sing, coef, gap, out_lo, out_hi, out_g):  # pra
                 m += 2
         edges[m] = b
         m += 1
+        first = n_out
         for e in range(0, m, 2):
             e_lo, e_hi = max(edges[e], a), min(edges[e + 1], b)
             if e_hi < e_lo:  # shorter than the gaps: its middle point
@@ -277,4 +280,14 @@ def search_pieces(iv, col, excl, sing, coef, gap, out_lo, out_hi, out_g):  # pra
                 out_g[n_out] = k
                 start = out_hi[n_out]
                 n_out += 1
+        if n_out == first:  # every part within the gaps: the end farther from the exact points
+            if n_out >= cap:
+                return -1
+            da = db = np.inf
+            for p in inner:
+                if p >= a - gap and p <= b + gap:
+                    da, db = min(da, abs(p - a)), min(db, abs(p - b))
+            end = a if da >= db else b
+            out_lo[n_out], out_hi[n_out], out_g[n_out] = end, end, k
+            n_out += 1
     return n_out

@@ -16,9 +16,11 @@ from .ccall import column_value
 from .cheb_resolve import piece_bounds_one
 from .plane import inline_jit, jit
 
-__all__ = ["select_candidates"]
+__all__ = ["MAX_ITER", "SECANT_STEPS", "select_candidates"]
 
-_SECANT_STEPS, _MAX_ITER = 8, 80
+#: :data:`armangle.search.SECANT_STEPS` and the rounds of :func:`armangle.search.refine_roots`
+#: (a test checks they are equal).
+SECANT_STEPS, MAX_ITER = 8, 80
 
 
 @inline_jit
@@ -38,21 +40,22 @@ def _clip(v, a, b):  # pragma: no cover
 
 
 @jit
-def _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4):  # pragma: no cover
-    """The derivative output of the refinement's function at one column."""
+def _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4, tally):  # pragma: no cover
+    """The derivative output of the refinement's function at one column (counted in tally[2])."""
+    tally[2] += 1
     column_value(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4)
     return scal[2]
 
 
 @jit
 def _bracketed(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, a, b, da, db, x, dx,
-               xtol):  # pragma: no cover
+               xtol, tally):  # pragma: no cover
     """:func:`armangle.search.refine_roots` of one bracket of the derivative."""
     neg0 = dx < 0
     x_prev, d_prev = (b, db) if neg0 else (a, da)
     x_prev2, d_prev2 = (a, da) if neg0 else (b, db)
     width1 = width2 = b - a
-    for _ in range(_MAX_ITER):
+    for _ in range(MAX_ITER):
         if dx < 0:
             a, da = x, dx
         else:
@@ -71,7 +74,7 @@ def _bracketed(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, a, b, da, db
         if abs(new - x) < 0.5 * xtol:
             new = _clip(x + math.copysign(0.5 * xtol, mid - x), a, b)
         width2, width1 = width1, b - a
-        d_new = _deriv(fn, argp, resp, iw, w, scal, new, g, coef, cos26, theta4)
+        d_new = _deriv(fn, argp, resp, iw, w, scal, new, g, coef, cos26, theta4, tally)
         x_prev2, d_prev2 = x_prev, d_prev
         x_prev, d_prev, x, dx = x, dx, new, d_new
     return x
@@ -79,12 +82,12 @@ def _bracketed(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, a, b, da, db
 
 @jit
 def _refined(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, x, a, b, curvature,
-             xtol):  # pragma: no cover
+             xtol, tally):  # pragma: no cover
     """:func:`armangle.search.derivative_roots` of one candidate."""
     out = x
     x_prev = d_prev = 0.0
-    for k in range(_SECANT_STEPS):
-        d = _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4)
+    for k in range(SECANT_STEPS):
+        d = _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4, tally)
         slope = curvature if k == 0 else (d - d_prev) / (x - x_prev)
         if not (math.isfinite(slope) and slope > 0):
             slope = abs(curvature) + 1e-300
@@ -95,22 +98,25 @@ def _refined(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, x, a, b, curva
             return out
         x_prev, d_prev = x, d
         x = new
-    da = _deriv(fn, argp, resp, iw, w, scal, a, g, coef, cos26, theta4)
-    db = _deriv(fn, argp, resp, iw, w, scal, b, g, coef, cos26, theta4)
-    dx = _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4)
+    da = _deriv(fn, argp, resp, iw, w, scal, a, g, coef, cos26, theta4, tally)
+    db = _deriv(fn, argp, resp, iw, w, scal, b, g, coef, cos26, theta4, tally)
+    dx = _deriv(fn, argp, resp, iw, w, scal, x, g, coef, cos26, theta4, tally)
     if da < 0 and db > 0 and math.isfinite(dx):
-        out = _bracketed(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, a, b, da, db, x, dx, xtol)
+        out = _bracketed(fn, argp, resp, iw, w, scal, g, coef, cos26, theta4, a, b, da, db, x, dx, xtol,
+                         tally)
     return out
 
 
 @jit
 def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d_hi, d_g, d_deg, d_c,
                       d_unres, nd, z_lo, z_g, rho, xtol, vander, markov, curvm, dense_t, cand_x, cand_g,
-                      cand_v, info):  # pragma: no cover
+                      cand_v, info, tally):  # pragma: no cover
     """Steps 4-5 (module docstring): the candidates (x, column, objective) in the numpy
     search's order into ``cand_*``; ``info`` = [candidates, best, degree, error, pieces,
-    evaluations, unresolved, excluded, model deviation, piece lo, piece hi]. Returns 0,
-    1 where the candidates overflow the arrays, 2 where a value is not finite."""
+    evaluations (model and full, as the numpy search counts them), unresolved, excluded,
+    model deviation, piece lo, piece hi]; ``tally`` += the columns evaluated as they are
+    (model, full, derivative), also where it stops early. Returns 0, 1 where the candidates
+    overflow the arrays, 2 where a value is not finite."""
     n_model = n_full = 0
     bound, least, where, err = np.empty(nd), np.empty(nd), np.empty(nd), np.empty(nd)
     lev = np.empty(nd, np.int64)
@@ -125,6 +131,7 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
     for k in range(nz):
         point[k] = column_value(fns[0], argp, resp, iw, w, scal, z_lo[k], z_g[k], coef, cos26, theta4)
     n_model += nz
+    tally[0] += nz
     rho4 = min(4 * rho, 0.99)
     inc, inc4 = np.inf, np.inf
     for i in range(nd):
@@ -192,12 +199,14 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
     for k in range(nc):
         if c_in[k]:
             r = _refined(fns[1], argp, resp, iw, w, scal, cand_g[k], coef, cos26, theta4, cand_x[k],
-                         c_lo[k], c_hi[k], c_curv[k], xtol)
+                         c_lo[k], c_hi[k], c_curv[k], xtol, tally)
             cand_x[k] = _clip(r, c_lo[k], c_hi[k])
     best, dev = 0, 0.0
     for k in range(nc):
         f = column_value(fns[2], argp, resp, iw, w, scal, cand_x[k], cand_g[k], coef, cos26, theta4)
         mv = column_value(fns[0], argp, resp, iw, w, scal, cand_x[k], cand_g[k], coef, cos26, theta4)
+        tally[0] += 1
+        tally[1] += 1
         if not (math.isfinite(f) and math.isfinite(mv)):
             return 2
         cand_v[k] = f
