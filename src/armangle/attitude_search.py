@@ -152,7 +152,7 @@ def chebyshev_attitude_sets(ev: ArmAngleObjective, plane: ArmPlane, feasible: Ma
     seg_g = np.concatenate(s_g + [ip.point_gci]).astype(np.int64)
     root_lo = np.concatenate(r_lo + [np.zeros(ip.points.size, bool)])
     root_hi = np.concatenate(r_hi + [np.zeros(ip.points.size, bool)])
-    inside = (fun(0.5 * (seg_lo + seg_hi), seg_g) <= b2) & (seg_hi >= seg_lo)
+    inside = fun(0.5 * (seg_lo + seg_hi), seg_g) <= b2
     for gc, s in live.items():
         k = gc_index(gc)
         mine = np.flatnonzero(inside & (seg_g == k))

@@ -19,10 +19,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import arm_plane, pose_stack
-from .compiled_search import compiled_disturbance_search
+from .compiled_search import disturbance_minimum
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index, gc_label
 from .disturbance import DEFAULT_STEPS
-from .disturbance_search import disturbance_search, resolutions
+from .disturbance_search import resolutions
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError
 from .feasible import feasible_from_plane
 from .intervals import IntervalSet
@@ -134,18 +134,11 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
     ev = ArmAngleObjective(robot, plane, starts, limits)
     if any(tasks) and search == "chebyshev":
         steps = resolutions("disturbance", resolution, joint_resolution)
-        # Each task compiled end to end (the result solve() gets), the others by the numpy search.
-        found_all = [compiled_disturbance_search(ev, plane, live, steps, n_steps, xtol, t) if live else None
-                     for t, live in enumerate(tasks)]
-        rest = [live if found_all[t] is None else {} for t, live in enumerate(tasks)]
-        if any(rest):
-            again = disturbance_search(ev, plane, rest, steps, n_steps, xtol)  # (up to the last one searched)
-            found_all = [f if f is not None else (again[t] if t < len(again) else None)
-                         for t, f in enumerate(found_all)]
-        for t, found in enumerate(found_all):
+        for t, task in enumerate(tasks):  # each task as solve() searches it
+            found = disturbance_minimum(ev, plane, task, steps, n_steps, xtol, t) if task else None
             if found is not None:
                 objective[t], arm_angle[t] = np.sqrt(max(found.value, 0.0)), found.arm_angle
-                gci[t] = found.gc_index % 8
+                gci[t] = found.gc_index
     elif any(tasks):
         grid_cands, _, _, _ = minimize_over_sets(ev, tasks, grid_step, xtol, n_steps)
         # Intervals come in task order; the task of each is in its columns' index.

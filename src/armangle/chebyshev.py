@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .chebyshev_poly import candidate_rows, coefficients, piece_bounds, split_at
+from .chebyshev_poly import candidate_rows, coefficients, new_points, piece_bounds, sample_points, split_at
 from .exceptions import InvalidArgumentError
 
 __all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
@@ -127,7 +127,7 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
     lo, hi, gci = _chop(lo, hi, gci, width)
     while lo.size:
         n = START_DEGREE
-        x = np.cos(np.pi * np.arange(n + 1) / n)
+        x = sample_points(n)
         mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         pts = mid[:, None] + half[:, None] * x
         vals = fun(pts, np.repeat(gci[:, None], n + 1, axis=1))
@@ -159,7 +159,7 @@ def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gc
             if not pending.size:
                 break
             n *= 2  # the new points are the odd ones of the finer grid
-            x_new = np.cos(np.pi * np.arange(1, n, 2) / n)
+            x_new = new_points(n)
             p_new = mid[pending, None] + half[pending, None] * x_new
             new = fun(p_new, np.repeat(gci[pending, None], x_new.size, axis=1))
             full = np.empty((pending.size, n + 1))

@@ -11,8 +11,8 @@ import numpy as np
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
-__all__ = ["CandidateRows", "candidate_minima", "candidate_rows", "coefficients", "dense_points",
-           "piece_bounds", "split_at"]
+__all__ = ["CandidateRows", "candidate_minima", "candidate_rows", "coefficients", "curvature_matrix",
+           "dense_points", "new_points", "piece_bounds", "sample_points", "split_at"]
 
 
 def coefficients(values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -53,8 +53,18 @@ def dense_points(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDAr
     return t, np.ascontiguousarray(cheb.chebvander(t, n).T), k**2 * (k**2 - 1) / 3
 
 
+def sample_points(n: int) -> NDArray[np.float64]:
+    """The n + 1 second-kind points ``cos(pi j / n)`` of an interpolant of degree n."""
+    return np.cos(np.pi * np.arange(n + 1) / n)
+
+
+def new_points(n: int) -> NDArray[np.float64]:
+    """The points of degree n that degree n / 2 lacks: the odd ones, ``cos(pi j / n)``."""
+    return np.cos(np.pi * np.arange(1, n, 2) / n)
+
+
 @functools.cache
-def _curvature_matrix(n: int) -> NDArray[np.float64]:
+def curvature_matrix(n: int) -> NDArray[np.float64]:
     """(n + 1, 4 n + 1): coefficients of degree n times it are the second derivative at the
     points of :func:`dense_points`."""
     d2 = cheb.chebder(np.eye(n + 1), 2)  # (n - 1, n + 1): column k is T_k''
@@ -107,7 +117,7 @@ def candidate_rows(c: NDArray[np.float64]) -> CandidateRows:
     mask[:, [0, -1]] = True
     ts = t[::-1]
     slack = (np.pi / (4 * n)) ** 2 / 8 * (np.abs(c) @ markov)
-    curv = (c @ _curvature_matrix(n))[:, ::-1] if n >= 2 else np.zeros((k, m))
+    curv = (c @ curvature_matrix(n))[:, ::-1] if n >= 2 else np.zeros((k, m))
     return CandidateRows(ts, mask, inner, v - slack[:, None], np.minimum(ts[before], ts),
                          np.maximum(ts[after], ts), curv)
 

@@ -14,8 +14,8 @@ threshold could see; the results are checked equal to the numpy search's to 1e-1
 
 :func:`compiled_disturbance_search` returns None where it does not apply (compiling off or
 failed, an arm whose joints are not its DH angles, a kernel's arrays too small, a non-finite
-value, a model that breaks its bound): the caller then runs the numpy search, which also
-raises the errors.
+value, a model that breaks its bound); :func:`disturbance_minimum`, which ``solve`` and
+``solve_batch`` call, then runs the numpy search, which also raises the errors.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from . import disturbance_search as dsearch
 from .arm_plane import ArmPlane
 from .chebyshev import START_DEGREE, ChebyshevResult
-from .chebyshev_poly import coefficients, dense_points
+from .chebyshev_poly import coefficients, curvature_matrix, dense_points, new_points, sample_points
 from .configurations import GC, gc_index
 from .intervals import IntervalSet
 from .kernels.ccall import set_inputs
@@ -41,7 +41,7 @@ from .native import compiling_enabled
 from .objective import ArmAngleObjective, raw_objective
 from .search import GRID_STEPS, REFINE_STEPS, SINGULAR_GAP
 
-__all__ = ["MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "tables"]
+__all__ = ["MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "disturbance_minimum", "tables"]
 
 #: Capacity of the kernels' piece arrays (a task needs some tens).
 MAX_PIECES = 4096
@@ -55,18 +55,18 @@ class _Work(threading.local):
     call showed in the timings), and the C functions per integrator step count."""
 
     def __init__(self) -> None:
-        self.size: tuple[int, int] = (0, 0)
+        self.size: tuple[int, int, int] = (0, 0, 0)
         self.arrays: tuple[NDArray[Any], ...] = ()
         self.calls: dict[int, tuple[NDArray[Any], ...] | None] = {}
 
     def get(self, pieces: int, candidates: int, width: int) -> tuple[NDArray[Any], ...]:
         """(d_lo, d_hi, d_g, d_deg, d_c, d_unres, cand_x, cand_v, cand_g, info) of these sizes."""
-        if self.size != (pieces, candidates):
+        if self.size != (pieces, candidates, width):
             self.arrays = (np.empty(pieces), np.empty(pieces), np.empty(pieces, np.int64),
                            np.empty(pieces, np.int64), np.empty((pieces, width)), np.empty(pieces, np.bool_),
                            np.empty(candidates), np.empty(candidates), np.empty(candidates, np.int64),
-                           np.zeros(11))
-            self.size = (pieces, candidates)
+                           np.zeros(10))
+            self.size = (pieces, candidates, width)
         return self.arrays
 
     def functions(self, n_steps: int) -> tuple[NDArray[Any], ...] | None:
@@ -99,8 +99,7 @@ def tables() -> tuple[NDArray[np.float64], ...]:
     coefficients, the dense points' Vandermonde matrices, the bounds of ``|T_k''|``, the
     second-derivative matrices and the dense points."""
     degrees = [START_DEGREE * 2**k for k in range(LEVELS)]
-    nodes = np.concatenate([np.cos(np.pi * np.arange(degrees[0] + 1) / degrees[0])]
-                           + [np.cos(np.pi * np.arange(1, n, 2) / n) for n in degrees[1:]])
+    nodes = np.concatenate([sample_points(degrees[0])] + [new_points(n) for n in degrees[1:]])
     size, dense = degrees[-1] + 1, 4 * degrees[-1] + 1
     cmap, vander = np.zeros((LEVELS, size, size)), np.zeros((LEVELS, size, dense))
     markov, curvm = np.zeros((LEVELS, size)), np.zeros((LEVELS, size, dense))
@@ -109,14 +108,14 @@ def tables() -> tuple[NDArray[np.float64], ...]:
         cmap[lv, : n + 1, : n + 1] = coefficients(np.eye(n + 1))  # row j: the coefficients of value j
         t, v, mk = dense_points(n)
         vander[lv, : n + 1, : 4 * n + 1], markov[lv, : n + 1], dense_t[lv, : 4 * n + 1] = v, mk, t
-        d2 = np.polynomial.chebyshev.chebder(np.eye(n + 1), 2)
-        curvm[lv, : n + 1, : 4 * n + 1] = d2.T @ np.polynomial.chebyshev.chebvander(t, n - 2).T
+        curvm[lv, : n + 1, : 4 * n + 1] = curvature_matrix(n)
     return nodes, cmap, vander, markov, curvm, dense_t
 
 
-def _pieces(plane: ArmPlane, live: Mapping[GC, IntervalSet], task: int) -> tuple[NDArray[np.float64], ...]:
-    """(lo, hi, column) of the pieces of one task: search_intervals then split_at, in one
-    compiled call."""
+def _pieces(plane: ArmPlane, coef: NDArray[np.float64], live: Mapping[GC, IntervalSet],
+            task: int) -> tuple[NDArray[np.float64], ...]:
+    """(lo, hi, column) of the pieces of one task (``coef``: its plane's (2, 6, 2, 3)
+    coefficients): search_intervals then split_at, in one compiled call."""
     ivs, cols, lens, excluded = [], [], [], []
     for g, s in live.items():
         ivs.append(s.intervals)
@@ -132,7 +131,6 @@ def _pieces(plane: ArmPlane, live: Mapping[GC, IntervalSet], task: int) -> tuple
     width = excl.shape[1]
     n = 4 * (iv.shape[0] * (5 + 2 * width) + 1)  # at most 5 + 2 E parts per interval, 4 ways each
     out = np.empty(n), np.empty(n), np.empty(n, np.int64)
-    coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)[task])
     sing = np.ascontiguousarray(np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)[task])
     m = search_pieces(np.ascontiguousarray(iv, dtype=float), col, excl, sing, coef, SINGULAR_GAP, *out)
     m = max(m, 0)  # -1: more than the arrays hold
@@ -153,7 +151,9 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     fns, argp, resp, iw, w, scal, qoff = calls
     if not all(np.isfinite(r) and r > 0 for r in resolution):
         return None  # (the numpy search raises)
-    p_lo, p_hi, p_g = _pieces(plane, live, task)
+    coefficients = np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)
+    rcoef = np.ascontiguousarray(coefficients[task:task + 1])  # the task's plane, as joint_rates takes it
+    p_lo, p_hi, p_g = _pieces(plane, rcoef[0], live, task)
     if not p_lo.size:  # (none, or more than the arrays hold)
         return None
     wide = p_hi - p_lo > 0
@@ -164,8 +164,6 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     coef = np.ascontiguousarray(ev.coef_flat[cols])
     cos26 = np.ascontiguousarray(ev.cos_sign_26[cols], dtype=float)
     theta4 = np.ascontiguousarray(ev.theta4[cols], dtype=float)
-    plane_coef = np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)
-    rcoef = np.ascontiguousarray(plane_coef[task:task + 1])
     nodes, cmap, vander, markov, curvm, dense_t = tables()
     d_lo, d_hi, d_g, d_deg, d_c, d_unres, cand_x, cand_v, cand_g, info = _WORK.get(MAX_PIECES, MAX_CANDIDATES,
                                                                                   cmap.shape[1])
@@ -183,11 +181,28 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
                                dsearch.MODEL_RTOL, xtol, vander, markov, curvm, dense_t, cand_x, cand_g,
                                cand_v, info, tally)
     ev.count += int(counts[1] + tally.sum())
-    if status or info[8] > dsearch.MODEL_RTOL:  # (read here: the numpy search's constants)
+    if status or info[7] > dsearch.MODEL_RTOL:  # (read here: the numpy search's constants)
         return None
     nc, best = int(info[0]), int(info[1])
+    # The result's evaluations are the model's and the full objective's, as the numpy search
+    # counts them (its derivative columns are not).
     return ChebyshevResult(float(cand_x[best]), int(cand_g[best]), float(cand_v[best]),
-                           (float(info[9]), float(info[10])), int(info[2]), float(info[3]), int(info[4]),
-                           int(info[5] + counts[1]), int(info[6]),
-                           (cand_x[:nc].copy(), cand_g[:nc].copy(), cand_v[:nc].copy()), int(info[7]),
-                           float(info[8]))
+                           (float(info[8]), float(info[9])), int(info[2]), float(info[3]), int(info[4]),
+                           int(counts[1] + tally[0] + tally[1]), int(info[5]),
+                           (cand_x[:nc].copy(), cand_g[:nc].copy(), cand_v[:nc].copy()), int(info[6]),
+                           float(info[7]))
+
+
+def disturbance_minimum(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
+                        resolution: tuple[float, float], n_steps: int, xtol: float,
+                        task: int = 0) -> ChebyshevResult | None:
+    """The least ``|delta_q|^2`` of task ``task``: :func:`compiled_disturbance_search` where
+    it applies, else the numpy search of that task alone (which also raises the errors);
+    ``gc_index`` the GC index. None for a task without intervals."""
+    found = compiled_disturbance_search(ev, plane, live, resolution, n_steps, xtol, task)
+    if found is None:
+        alone = dsearch.disturbance_search(ev, plane, [{}] * task + [live], resolution, n_steps, xtol)
+        found = alone[task] if task < len(alone) else None
+        if found is not None:
+            found = found._replace(gc_index=found.gc_index % 8)
+    return found

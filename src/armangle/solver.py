@@ -28,14 +28,13 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import ArmPlane, arm_plane
 from .attitude_search import chebyshev_attitude_sets
 from .chebyshev import chebyshev_minimize
-from .compiled_search import compiled_disturbance_search
+from .compiled_search import disturbance_minimum
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS
 from .disturbance_search import (
     MODEL_RTOL,
     MODEL_TOL,
     RESOLUTIONS,
-    disturbance_search,
     joint_spacing,
     resolutions,
     search_intervals,
@@ -268,9 +267,7 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
         res = chebyshev_minimize(fun, *pieces, resolution=step, spacing=spacing)
     else:
         assert prob.objective is not None
-        found = compiled_disturbance_search(prob.objective, prob.plane, live, resolution, n_steps, xtol)
-        if found is None:  # not compiled here: the numpy search
-            found = disturbance_search(prob.objective, prob.plane, [live], resolution, n_steps, xtol)[0]
+        found = disturbance_minimum(prob.objective, prob.plane, live, resolution, n_steps, xtol)
         assert found is not None
         res = found
     value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))
@@ -375,7 +372,7 @@ def solve(
                 w = min(minimize_over_sets(prob.objective, live_f, grid_step, xtol, n_steps)[0],
                         key=lambda b: b.objective)
                 raise AttitudeBoundError(float(attitude_bound), w.objective, w.arm_angle, w.gc)
-            least = disturbance_search(prob.objective, prob.plane, [live_f], dist_res, n_steps, xtol)[0]
+            least = disturbance_minimum(prob.objective, prob.plane, live_f, dist_res, n_steps, xtol)
             assert least is not None
             raise AttitudeBoundError(float(attitude_bound), float(np.sqrt(max(least.value, 0.0))),
                                      least.arm_angle, GCS[least.gc_index])

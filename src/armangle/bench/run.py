@@ -63,7 +63,8 @@ def dense_minima(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[
     within 1e-6 of the least sample (relative) by a golden-section search of the full
     objective over its two neighbouring steps (60 steps: the bracket shrinks to 3e-17 of
     itself), so that the sampling's own error (up to f'' DENSE_STEP^2 / 8 at a steep
-    minimum) leaves the comparison."""
+    minimum) leaves the comparison. The golden section is written here, not the search's
+    (``armangle.chebyshev``), so that the check shares no code with what it checks."""
     ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q_start, robot.arm.joint_limits)
     best = np.inf
     near: list[tuple[float, float, float, int]] = []  # (value, lo, hi, column) of sampled minima

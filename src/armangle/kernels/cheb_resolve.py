@@ -15,18 +15,31 @@ import math
 
 import numpy as np
 
+from ..configurations import GC4_INDEX
 from .ccall import column_value
-from .plane import jit
+from .plane import inline_jit, jit, wrap_mod
 from .rates import joint_rates
 
-__all__ = ["LEVELS", "MAX_DEPTH", "START_DEGREE", "piece_bounds_one", "resolve_pieces", "search_pieces"]
+__all__ = ["LEVELS", "MAX_DEGREE", "MAX_DEPTH", "START_DEGREE", "level_of", "piece_bounds_one",
+           "resolve_pieces", "search_pieces"]
 
 #: Degrees 16, 32, 64.
 LEVELS = 3
 #: :data:`armangle.chebyshev.START_DEGREE` and :data:`~armangle.chebyshev.MAX_DEPTH` (kernels
 #: import no layer above them; a test checks they are equal).
 START_DEGREE, MAX_DEPTH = 16, 14
-_GC4 = np.array([0, 0, 1, 1, 0, 0, 1, 1], dtype=np.int64)
+#: :data:`armangle.chebyshev.MAX_DEGREE`: the last level's degree.
+MAX_DEGREE = START_DEGREE << (LEVELS - 1)
+_GC4 = GC4_INDEX.astype(np.int64)  # a global array: numba freezes it into the kernels
+
+
+@inline_jit
+def level_of(n):  # pragma: no cover
+    """The level of degree n (START_DEGREE * 2**level)."""
+    level = 0
+    while START_DEGREE << level < n:
+        level += 1
+    return level
 
 
 @jit
@@ -66,9 +79,9 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
                    joint_res, nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres, counts):  # pragma: no cover
     """Step 1-3 of the search (module docstring) into the ``d_`` arrays (piece ends, column,
     degree, coefficients, whether unresolved); ``counts`` = [pieces, model evaluations].
-    ``nodes[L, :]``: the points of level 0 (17), then the new points of levels 1 and 2 at
-    offsets 17 and 33. Returns 0, 1 where the pieces overflow the arrays, 2 where a value is
-    not finite."""
+    ``nodes``: the points of level 0 (START_DEGREE + 1), then the new points of each
+    level after it (those of degree 2 n at offset n + 1). Returns 0, 1 where the pieces
+    overflow the arrays, 2 where a value is not finite."""
     cap = d_lo.size
     width = 2.0 * START_DEGREE * resolution / math.pi
     parts = np.maximum(np.ceil((hi0 - lo0) / width).astype(np.int64), 1)
@@ -88,13 +101,13 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
     nd = 0
     scale = 0.0
     depth = 0
-    c_row = np.empty(65)
-    rate = np.empty(65)
-    gc4 = np.empty(65, np.int64)
-    pose = np.empty(65, np.int64)
+    c_row = np.empty(MAX_DEGREE + 1)
+    rate = np.empty(MAX_DEGREE + 1)
+    gc4 = np.empty(MAX_DEGREE + 1, np.int64)
+    pose = np.empty(MAX_DEGREE + 1, np.int64)
     while m > 0:
-        vals = np.empty((m, 65))
-        pts = np.empty((m, 65))
+        vals = np.empty((m, MAX_DEGREE + 1))
+        pts = np.empty((m, MAX_DEGREE + 1))
         for i in range(m):
             mid, half = 0.5 * (lo[i] + hi[i]), 0.5 * (hi[i] - lo[i])
             for j in range(START_DEGREE + 1):
@@ -128,7 +141,7 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
                 else:
                     keep[r] = True
                     c_all[r] = c_row[: n + 1]
-            if n >= 64:  # then those kept unresolved, or halved
+            if n >= MAX_DEGREE:  # then those kept unresolved, or halved
                 for rk in np.flatnonzero(keep):
                     i = pend[rk]
                     if depth >= MAX_DEPTH or hi[i] - lo[i] < 1e-9:
@@ -146,10 +159,10 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
             n_p = int(idx.size)
             if n_p == 0:
                 break
-            off = 17 if n == 16 else 33
+            off = n + 1  # the new points of degree 2 n follow the n + 1 before them in ``nodes``
             n2 = 2 * n
-            v2 = np.empty((n_p, 65))
-            p2 = np.empty((n_p, 65))
+            v2 = np.empty((n_p, MAX_DEGREE + 1))
+            p2 = np.empty((n_p, MAX_DEGREE + 1))
             for r in range(n_p):
                 i = pend[idx[r]]
                 mid, half = 0.5 * (lo[i] + hi[i]), 0.5 * (hi[i] - lo[i])
@@ -183,7 +196,7 @@ def resolve_pieces(fn, argp, resp, iw, w, scal, coef, cos26, theta4, rcoef, lo0,
 
 @jit
 def piece_bounds_one(c, n, level, vander, markov, dense_t, values):  # pragma: no cover
-    """(bound, least sample, its t) of one interpolant of degree n, as
+    """(bound, least sample, its t, the bound's slack) of one interpolant of degree n, as
     :func:`armangle.chebyshev_poly.piece_bounds`; its 4 n + 1 dense samples into ``values``."""
     m = 4 * n + 1
     best, where = np.inf, 0.0
@@ -197,19 +210,14 @@ def piece_bounds_one(c, n, level, vander, markov, dense_t, values):  # pragma: n
     acc = 0.0
     for k in range(n + 1):
         acc += abs(c[k]) * markov[level, k]
-    return best - (math.pi / (4 * n)) ** 2 / 8 * acc, best, where
+    slack = (math.pi / (4 * n)) ** 2 / 8 * acc
+    return best - slack, best, where, slack
 
 
 @jit
 def _wrap(x):  # pragma: no cover
     """:func:`armangle.intervals.wrap_angle` of one angle (numpy's mod, then -pi -> pi)."""
-    two_pi = 2.0 * math.pi
-    m = np.fmod(x + math.pi, two_pi)
-    if m < 0:
-        m += two_pi
-    elif m == 0:
-        m = 0.0
-    out = m - math.pi
+    out = wrap_mod(x + math.pi, 2.0 * math.pi) - math.pi
     return math.pi if out == -math.pi else out
 
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .ccall import column_value
-from .cheb_resolve import piece_bounds_one
+from .cheb_resolve import level_of, piece_bounds_one
 from .plane import inline_jit, jit
 
 __all__ = ["MAX_ITER", "SECANT_STEPS", "select_candidates"]
@@ -113,24 +113,23 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
                       cand_v, info, tally):  # pragma: no cover
     """Steps 4-5 (module docstring): the candidates (x, column, objective) in the numpy
     search's order into ``cand_*``; ``info`` = [candidates, best, degree, error, pieces,
-    evaluations (model and full, as the numpy search counts them), unresolved, excluded,
-    model deviation, piece lo, piece hi]; ``tally`` += the columns evaluated as they are
-    (model, full, derivative), also where it stops early. Returns 0, 1 where the candidates
-    overflow the arrays, 2 where a value is not finite."""
-    n_model = n_full = 0
+    unresolved, excluded, model deviation, piece lo, piece hi]; ``tally`` += the columns
+    evaluated as they are (model, full, derivative), also where it stops early. Returns 0,
+    1 where the candidates overflow the arrays, 2 where a value is not finite."""
     bound, least, where, err = np.empty(nd), np.empty(nd), np.empty(nd), np.empty(nd)
+    slack = np.empty(nd)
     lev = np.empty(nd, np.int64)
     dense = np.empty((nd, vander.shape[2]))  # each piece's dense samples (descending t)
     for i in range(nd):
         n = d_deg[i]
-        lev[i] = 0 if n == 16 else (1 if n == 32 else 2)
-        bound[i], least[i], where[i] = piece_bounds_one(d_c[i], n, lev[i], vander, markov, dense_t, dense[i])
+        lev[i] = level_of(n)
+        bound[i], least[i], where[i], slack[i] = piece_bounds_one(d_c[i], n, lev[i], vander, markov, dense_t,
+                                                                  dense[i])
         err[i] = abs(d_c[i, n - 2]) + abs(d_c[i, n - 1]) + abs(d_c[i, n])
     nz = z_lo.size
     point = np.empty(nz)
     for k in range(nz):
         point[k] = column_value(fns[0], argp, resp, iw, w, scal, z_lo[k], z_g[k], coef, cos26, theta4)
-    n_model += nz
     tally[0] += nz
     rho4 = min(4 * rho, 0.99)
     inc, inc4 = np.inf, np.inf
@@ -161,17 +160,13 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
         n, lv = d_deg[i], lev[i]
         m = 4 * n + 1
         mid, half = 0.5 * (d_lo[i] + d_hi[i]), 0.5 * (d_hi[i] - d_lo[i])
-        slack = 0.0
-        for k in range(n + 1):
-            slack += abs(d_c[i, k]) * markov[lv, k]
-        slack *= (math.pi / (4 * n)) ** 2 / 8
         for j in range(m):  # ascending t
             v[j] = dense[i, m - 1 - j]
         before = 0
         for j in range(m):
             top = j == 0 or j == m - 1 or (v[j] >= v[j - 1] and v[j] > v[j + 1])
             inner = 0 < j < m - 1 and v[j] < v[j - 1] and v[j] <= v[j + 1]
-            if (inner or j == 0 or j == m - 1) and _lower(v[j] - slack - err[i], rho) <= inc:
+            if (inner or j == 0 or j == m - 1) and _lower(v[j] - slack[i] - err[i], rho) <= inc:
                 after = j
                 while not (after == 0 or after == m - 1
                            or (v[after] >= v[after - 1] and v[after] > v[after + 1])):
@@ -214,14 +209,12 @@ def select_candidates(fns, argp, resp, iw, w, scal, coef, cos26, theta4, d_lo, d
             dev = max(dev, abs(f - mv) / abs(f))
         if f < cand_v[best]:
             best = k
-    n_full += nc
-    n_model += nc
     deg, e_max, unres = 0, 0.0, 0
     for i in range(nd):
         deg, e_max = max(deg, d_deg[i]), max(e_max, err[i])
         unres += d_unres[i]
     p = c_piece[best]
     info[0], info[1], info[2], info[3], info[4] = nc, best, deg, e_max, nd
-    info[5], info[6], info[7], info[8] = n_model + n_full, unres, excluded, dev
-    info[9], info[10] = (d_lo[p], d_hi[p]) if p >= 0 else (cand_x[best], cand_x[best])
+    info[5], info[6], info[7] = unres, excluded, dev
+    info[8], info[9] = (d_lo[p], d_hi[p]) if p >= 0 else (cand_x[best], cand_x[best])
     return 0
