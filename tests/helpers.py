@@ -2,11 +2,28 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from numpy.typing import NDArray
 
 import armangle
 from armangle import SRSArm
+
+#: The hypothesis profile of this run (tests/conftest.py): "ci" unless ARMANGLE_HYPOTHESIS
+#: names another.
+HYPOTHESIS_PROFILE = os.environ.get("ARMANGLE_HYPOTHESIS", "ci")
+if HYPOTHESIS_PROFILE not in ("ci", "explore"):
+    raise ValueError(f"ARMANGLE_HYPOTHESIS={HYPOTHESIS_PROFILE!r}: expected 'ci' or 'explore'")
+
+
+def examples(n: int) -> int:
+    """A property's number of examples: ``n`` under the deterministic "ci" profile, and
+    ``ARMANGLE_HYPOTHESIS_EXAMPLES`` (default 100,000) under "explore"."""
+    if HYPOTHESIS_PROFILE == "explore":
+        return int(os.environ.get("ARMANGLE_HYPOTHESIS_EXAMPLES", "100000"))
+    return n
+
 
 #: FK(IK(T)) agreement on pose entries [m or 1]: closed-form IK is exact up to
 #: round-off, which for lengths of a few metres is ~1e-15 per operation; 1e-10 leaves

@@ -19,6 +19,8 @@ from armangle.objective import ArmAngleObjective
 from armangle.search import XTOL
 from armangle.solver import attitude_feasible_arm_angles, solve
 
+from .helpers import examples
+
 RES = RESOLUTIONS["disturbance"]
 
 
@@ -121,7 +123,7 @@ _root = st.one_of(st.sampled_from([-1.0, -0.5, 0.0, 0.5, 1.0]),
                   st.floats(-1.0, 1.0, allow_nan=False))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200))
 @given(st.lists(_root, min_size=1, max_size=6), st.booleans())
 def test_piece_roots_find_every_simple_root(roots, double):
     """Series built from known roots (with exact 0, +-1/2, +-1, and a double root): every

@@ -21,6 +21,8 @@ from armangle.disturbance import DEFAULT_STEPS
 from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL
 from armangle.objective import ArmAngleObjective
 
+from .helpers import examples
+
 
 def test_coefficients_are_the_interpolant():
     rng = np.random.default_rng(0)
@@ -35,7 +37,7 @@ def _dense_min(f, lo, hi, g):
     return min(f(p, np.full(p.size, k)).min() for p, k in zip(grids, g, strict=True))
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+@settings(max_examples=examples(40))
 @given(st.floats(-3.0, 3.0), st.floats(0.1, 0.5), st.floats(0.35, 0.8), st.integers(0, 7))
 def test_a_narrow_minimum_is_found_every_time(center, width_deg, depth, gc):
     """A Gaussian dip of standard deviation 0.1-0.5 deg at a random arm angle on a smooth
@@ -136,7 +138,7 @@ def test_solve_with_the_chebyshev_search_equals_the_grid_search():
     np.testing.assert_allclose(armangle.fk(robot.arm, cheb_sol.q), pose, atol=1e-10)
 
 
-@settings(max_examples=12, deadline=None, derandomize=True)
+@settings(max_examples=examples(12))
 @given(st.floats(0.0, 1.0), st.floats(0.1, 0.5))
 def test_a_custom_objective_with_a_narrow_minimum(share, width_deg):
     """A joint-space objective with a dip of 0.1-0.5 deg (standard deviation, in joint 1) at a
@@ -215,7 +217,7 @@ def test_the_built_in_objectives_are_instances_of_the_interface(name):
         armangle.solver.builtin_objective(robot.arm, "disturbance")
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60))
 @given(st.integers(2, 64), st.floats(0.0, 3.0), st.integers(0, 2**31 - 1))
 def test_piece_bounds_are_below_the_polynomial(n, decay, seed):
     """The bound of piece_bounds is below the interpolant everywhere on [-1, 1] (checked at
@@ -285,7 +287,7 @@ def test_a_model_that_breaks_its_bound_is_replaced_by_the_objective(monkeypatch)
     assert abs(res.objective - grid.objective) <= 1e-12
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40))
 @given(st.integers(0, 2**31 - 1), st.sampled_from([0.0, 1e-6, 1e-3, 0.3]))
 def test_joint_rates_are_the_joints_derivatives(seed, near):
     """joint_rates equals the largest central difference of the IK joints in psi (step 1e-7,
@@ -310,7 +312,7 @@ def test_joint_rates_are_the_joints_derivatives(seed, near):
         np.testing.assert_allclose(diff[ok], rate[ok], rtol=1e-4, atol=1e-6)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60))
 @given(st.integers(2, 64), st.floats(0.0, 3.0), st.integers(0, 2**31 - 1))
 def test_the_candidates_hold_the_least_value_to_the_slack(n, decay, seed):
     """candidate_minima's candidates (ends and the samples' local minima, each less the bound's slack)
@@ -345,7 +347,7 @@ def test_derivative_roots_reach_the_grid_search_optimum():
     assert abs(out[0] - sol.arm_angle) < 1e-7
 
 
-@settings(max_examples=20, deadline=None, derandomize=True)
+@settings(max_examples=examples(20))
 @given(st.sampled_from([0.0, 1e-12, 1e-9, 1e-6, 1e-3, -1e-6]), st.sampled_from([1, 5]),
        st.integers(0, 2**31 - 1))
 def test_near_singular_targets_are_solved_at_least_as_well_as_by_the_grid(theta2, joint, seed):

@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 
 from armangle.intervals import IntervalSet, wrap_angle
 
+from .helpers import examples
+
 GRID = np.linspace(-np.pi, np.pi, 4001)
 angle = st.floats(-np.pi, np.pi, allow_nan=False)
 pairs = st.lists(st.tuples(angle, angle).map(sorted).map(tuple), max_size=5)
@@ -21,7 +23,7 @@ def _mask(pieces):
     return m
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200))
 @given(pairs, pairs)
 def test_union_intersection_match_pointwise(a, b):
     sa, sb = IntervalSet(a), IntervalSet(b)
@@ -45,7 +47,7 @@ def _closed(m):
     return m | _wrap_mask(m)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200))
 @given(pairs, angle)
 def test_nearest_is_a_member_and_nearest(a, psi):
     s = IntervalSet(a)

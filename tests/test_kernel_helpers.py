@@ -28,11 +28,13 @@ from armangle.kernels.plane import carved, wrap_mod
 from armangle.kernels.singular import in_limits, midpoint_bounds, midpoint_flags, off_singular
 from armangle.kernels.sweep import MIDPOINT_TOL
 
+from .helpers import examples
+
 TOL = MIDPOINT_TOL
 #: Where the two tests may round differently [rad] (module docstring).
 NEAR = 1e-12
 
-SETTINGS = settings(max_examples=300, deadline=None)
+SETTINGS = settings(max_examples=examples(300))
 
 
 def _near(t, edges):

@@ -12,7 +12,7 @@ import armangle
 from armangle import GCS, IKStatus, presets
 from armangle.kinematics import arm_angles_from_joints, ik, ik_all
 
-from .helpers import POSE_TOL, assert_poses_close, random_joints
+from .helpers import POSE_TOL, assert_poses_close, examples, random_joints
 
 
 def test_fk_shapes_and_single_equals_batch(arm):
@@ -262,7 +262,7 @@ def test_limits_are_separate_from_the_arm(arm):
 _NEAR_SINGULAR = st.sampled_from([0.0, -0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-10, -1e-10, 1e-8, 1e-6])
 
 
-@settings(max_examples=400, deadline=None, derandomize=True)
+@settings(max_examples=examples(400))
 @given(
     arm_name=st.sampled_from(["iiwa14", "zhou2015"]),
     u=st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7),

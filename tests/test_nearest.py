@@ -13,7 +13,7 @@ from armangle import GCS, SRSArm, presets
 from armangle.arm_plane import arm_plane
 from armangle.kinematics import LIMIT_TOL
 
-from .helpers import assert_poses_close, random_joints
+from .helpers import assert_poses_close, examples, random_joints
 
 #: Dense sampling: 0.05 deg steps of psi over all 8 GCs. Its minimum is an upper bound of
 #: the true one, which the search must reach: it refines to ~1e-5 rad of arm angle, where
@@ -267,7 +267,7 @@ def test_nearest_cases_that_failed_once(case):
 _TINY = st.sampled_from([0.0, 1e-12, -1e-12, 1e-9, -1e-8, 5e-8, -1.4e-7, 6.4e-7, -1e-6])
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(25), suppress_health_check=[HealthCheck.too_slow])
 @given(joint=st.sampled_from([1, 5]), tiny=_TINY, seed=st.integers(0, 2**32 - 1),
        at_limit=st.lists(st.sampled_from([0, 2, 4, 6]), max_size=2))
 def test_nearest_near_singular_points_and_limits_is_as_near_as_fine_sampling(joint, tiny, seed, at_limit):

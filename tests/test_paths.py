@@ -23,7 +23,7 @@ from armangle.kinematics import ik_all
 from armangle.path_costs import LimitCost
 from armangle.path_graph import SPLITS, best_per_target, step_pairs
 
-from .helpers import check_joint_path, line_path
+from .helpers import check_joint_path, examples, line_path
 
 Q_START = np.array([0.2, 0.6, -0.3, 1.1, 0.4, -0.7, 0.5])
 #: Examples of the witness property (each plans a path of up to 11 poses, 0.01-1 s).
@@ -262,7 +262,7 @@ def _joint_path(draw):
     return arm, np.linspace(ends[0], ends[1], n)
 
 
-@settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
+@settings(max_examples=examples(EXAMPLES),
           suppress_health_check=[HealthCheck.too_slow])
 @given(_joint_path())
 def test_a_witness_path_within_the_bound_means_a_complete_plan(case):

@@ -39,6 +39,8 @@ from armangle import GCS, SRSArm, presets
 from armangle.arm_plane import arm_plane
 from armangle.feasible import feasible_batch
 
+from .helpers import examples
+
 #: Examples per property: thousands in CI (about 20 s for all three), fewer with
 #: ARMANGLE_QUICK=1 for local iterations.
 EXAMPLES = 300 if os.environ.get("ARMANGLE_QUICK") else 2500
@@ -58,7 +60,7 @@ PRESETS = {
     "folded": SRSArm("folded", 0.5, 1.0, 1.0, 0.25, -np.full(7, np.radians(170)), np.full(7, np.radians(170)),
                      joint_offset=np.array([0.0, 0.0, 0.0, -np.pi, 0.0, 0.0, 0.0]), dh0_transform=_RZ_PI),
 }
-PROPERTY_SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
+PROPERTY_SETTINGS = settings(max_examples=examples(EXAMPLES),
                              suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 

@@ -27,6 +27,8 @@ from armangle.validation import (
 
 from .helpers_dynamics import random_inertia, random_rotation
 
+from .helpers import examples
+
 
 def test_shapes():
     with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 4, 4\)"):
@@ -95,7 +97,7 @@ def test_rotation_from_matrix_shapes_and_reflections():
         rotation_from_matrix(np.full((3, 3), np.nan))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60))
 @given(st.lists(st.floats(-1e3, 1e3), min_size=9, max_size=9))
 def test_rotation_from_matrix_property(entries):
     """Any finite 3x3 matrix projects to a proper rotation, including singular ones."""
