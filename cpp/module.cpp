@@ -1,0 +1,28 @@
+// armangle._core: the native core. Each bind_<topic>.cpp defines register_<topic>(m); this
+// file only calls them, so that adding a topic touches its own file and this list.
+#include <nanobind/nanobind.h>
+
+namespace nb = nanobind;
+
+namespace armangle {
+void register_objectives(nb::module_& m);
+void register_plane(nb::module_& m);
+void register_singular(nb::module_& m);
+void register_feasible(nb::module_& m);
+void register_ik(nb::module_& m);
+void register_packed(nb::module_& m);
+void register_nearest(nb::module_& m);
+void register_search(nb::module_& m);
+}  // namespace armangle
+
+NB_MODULE(_core, m) {
+    m.doc() = "armangle's native core: the compiled kernels and the generated objectives.";
+    armangle::register_objectives(m);
+    armangle::register_plane(m);
+    armangle::register_singular(m);
+    armangle::register_feasible(m);
+    armangle::register_ik(m);
+    armangle::register_packed(m);
+    armangle::register_nearest(m);
+    armangle::register_search(m);
+}
