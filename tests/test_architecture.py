@@ -26,7 +26,7 @@ LAYERS = [
     "band", "path_graph",
     "urdf_chain", "urdf",
     "presets",
-    "native", "dynamics", "disturbance", "objective",
+    "native", "dynamics", "disturbance", "_codegen", "objective",
     "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline",
     "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver", "batch",
     "paths", "tracking",
@@ -51,6 +51,8 @@ LAYERS = [
 #: The arm side (numpy and numba) never imports CasADi; the space side starts at dynamics.
 ARM_SIDE = LAYERS[: LAYERS.index("presets") + 1]
 MAX_LINES = 450
+#: The compiled extension module (cpp/): below every Python module, importable from any.
+NATIVE = "_core"
 
 
 def _module_name(path: Path) -> str:
@@ -114,6 +116,8 @@ def test_imports_go_down_only(name):
     path = _modules()[name]
     rank = LAYERS.index(name)
     for mod, _, line in _imports(name, path):
+        if mod == NATIVE:
+            continue
         assert mod in LAYERS, f"{name}:{line} imports unknown module {mod}"
         assert LAYERS.index(mod) < rank, f"{name}:{line} imports {mod}, which is not below it"
 
@@ -123,7 +127,7 @@ def test_no_private_names_across_modules(name):
     for mod, names, line in _imports(name, _modules()[name]):
         private = [n for n in names if n.startswith("_")]
         assert not private, f"{name}:{line} imports private {private} from {mod}"
-        assert not any(part.startswith("_") and part != "__init__" for part in mod.split(".")), (
+        assert mod == NATIVE or not any(part.startswith("_") and part != "__init__" for part in mod.split(".")), (
             f"{name}:{line} imports a private module {mod}")
 
 
