@@ -27,6 +27,7 @@ typedef long long (*casadi_count_fn)(void);
 ARMANGLE_DECLARE(arm_angle_objective_s2)
 ARMANGLE_DECLARE(arm_angle_objective_s6_d)
 ARMANGLE_DECLARE(arm_angle_objective_s12)
+ARMANGLE_DECLARE(attitude_disturbance_s12)
 }
 
 namespace armangle {
@@ -62,6 +63,47 @@ const Generated& find(int n_steps, bool derivative) {
 }  // namespace
 
 void register_objectives(nb::module_& m) {
+    m.def(
+        "evaluate_disturbance",
+        [](NpIn<double, 2> q_start, NpIn<double, 2> q_end, NpIn<double, 1> params, NpOut<double, 1> norm,
+           NpOut<double, 2> dq, NpOut<double, 2> quat) {
+            const idx n = static_cast<idx>(q_end.shape(0));
+            auto need = [&](bool ok, const char* what) {
+                if (!ok) throw std::invalid_argument(std::string("evaluate_disturbance: ") + what);
+            };
+            need(q_end.shape(1) == 7 && q_end.stride(1) == 1, "q_end must be (n, 7) with contiguous rows");
+            need((q_start.shape(0) == 1 || q_start.shape(0) == (size_t)n) && q_start.shape(1) == 7 &&
+                     q_start.stride(1) == 1,
+                 "q_start must be (1, 7) or (n, 7) with contiguous rows");
+            need(params.stride(0) == 1, "params must be contiguous");
+            need(norm.shape(0) == (size_t)n && dq.shape(0) == (size_t)n && dq.shape(1) == 3 &&
+                     quat.shape(0) == (size_t)n && quat.shape(1) == 4 && dq.stride(1) == 1 && quat.stride(1) == 1,
+                 "outputs must be (n,), (n, 3), (n, 4) with contiguous rows");
+            long long sz[4] = {0, 0, 0, 0};
+            attitude_disturbance_s12_work(&sz[0], &sz[1], &sz[2], &sz[3]);
+            std::vector<const double*> arg(static_cast<size_t>(sz[0] > 3 ? sz[0] : 3));
+            std::vector<double*> res(static_cast<size_t>(sz[1] > 3 ? sz[1] : 3));
+            std::vector<long long> iw(static_cast<size_t>(sz[2] > 0 ? sz[2] : 1));
+            std::vector<double> w(static_cast<size_t>(sz[3] > 0 ? sz[3] : 1));
+            int status = 0;
+            {
+                nb::gil_scoped_release release;
+                const bool shared = q_start.shape(0) == 1;
+                for (idx i = 0; i < n; ++i) {
+                    arg[0] = q_start.data() + (shared ? 0 : i * q_start.stride(0));
+                    arg[1] = q_end.data() + i * q_end.stride(0);
+                    arg[2] = params.data();
+                    res[0] = norm.data() + i * norm.stride(0);
+                    res[1] = dq.data() + i * dq.stride(0);
+                    res[2] = quat.data() + i * quat.stride(0);
+                    if (attitude_disturbance_s12(arg.data(), res.data(), iw.data(), w.data(), 0) != 0) status = 1;
+                }
+            }
+            if (status != 0) throw std::runtime_error("the generated disturbance reported a failure");
+        },
+        nb::arg("q_start"), nb::arg("q_end"), nb::arg("params"), nb::arg("delta_q_norm"), nb::arg("delta_q"),
+        nb::arg("quat"),
+        "The 12-step disturbance of the straight joint moves q_start -> q_end (n rows) into the outputs.");
     m.def(
         "objective_variants",
         []() {

@@ -332,9 +332,8 @@ def test_arm_angle_objective_matches_ik_and_disturbance(
     twisted robot has mixed joint signs and non-zero offsets (not a plain arm), so it
     exercises q_offset, the 2 pi representatives and the joint signs read from ``params``.
 
-    Interpreted (ARMANGLE_COMPILE=0), so that this test needs no C compiler and no
-    compile time: native.py promises the compiled function returns the same, and the
-    solver's tests run the compiled path."""
+    Interpreted (ARMANGLE_COMPILE=0): the twelve-step objective with its derivative is not
+    compiled in, and the compiled variants equal the interpreted ones (the test below)."""
     monkeypatch.setenv("ARMANGLE_COMPILE", "0")
     # make_arm_angle_objective slices the joint signs out of params as p[4:11].
     layout = [name for name, _ in dyn.PARAMETER_LAYOUT]
@@ -364,31 +363,35 @@ def test_arm_angle_objective_matches_ik_and_disturbance(
     (f_minus,) = ev(psi - eps, gci, dist.DEFAULT_STEPS, False)
     assert np.abs(df).max() > 1e-3
     np.testing.assert_allclose(df, (f_plus - f_minus) / (2 * eps), rtol=0, atol=GRADIENT_TOL)
-    # A batch that is not a power of two is padded and cut back to its own columns.
+    # A batch of another size (the interpreted map pads it) gives its own columns.
     (f_odd,) = ev(psi[:5], gci[:5], dist.DEFAULT_STEPS, False)
     np.testing.assert_array_equal(f_odd, f[:5])
     assert ev(psi[:0], gci[:0], dist.DEFAULT_STEPS, True)[0].shape == (0,)
 
 
 def test_the_compiled_objective_is_the_interpreted_one(monkeypatch: pytest.MonkeyPatch) -> None:
-    """armangle.native: the compiled graphs (CFLAGS, with this CPU's fused multiply-adds) give
-    the interpreted graph's values and derivatives to 1e-12 relative to the largest value. A
-    fused multiply-add rounds once where the interpreter rounds twice: at most half an ulp
-    per operation of the ~6,000 of the 2-step graph (~1e-12 in the worst case of every
-    rounding adding up; measured ~1e-15)."""
+    """armangle.native: the objectives compiled into the native core give the interpreted
+    graph's values and derivatives bit for bit: the generated C performs the graph's
+    operations in the graph's order, in IEEE double precision, and the core is compiled
+    without contraction into fused multiply-adds (CMakeLists.txt), so every rounding is the
+    virtual machine's. Columns at random arm angles of all 8 GCs of random poses, and the
+    start joints per column as a batch of tasks passes them."""
     robot = presets.zhou2015_space()
     arm = robot.arm
-    pose = armangle.fk(arm, np.random.default_rng(3).uniform(arm.lower, arm.upper))
-    psi = np.linspace(-np.pi, np.pi, 24, endpoint=False) + 0.01
-    gci = np.tile(np.arange(8), 3)
+    rng = np.random.default_rng(3)
+    poses = armangle.fk(arm, rng.uniform(arm.lower, arm.upper, (12, 7)))
+    starts = rng.uniform(arm.lower, arm.upper, (12, 7))
+    psi = rng.uniform(-np.pi, np.pi, 200)
+    gci = rng.integers(0, 8 * 12, 200)
     out = {}
     for on in ("1", "0"):
         monkeypatch.setenv("ARMANGLE_COMPILE", on)
-        ev = ArmAngleObjective(robot, arm_plane(arm, pose), arm.mid_range)
+        ev = ArmAngleObjective(robot, arm_plane(arm, poses), starts)
         out[on] = [ev(psi, gci, 2, False)[0], *ev(psi, gci, 6, True),
                    ev(psi, gci, dist.DEFAULT_STEPS, False)[0]]
+    assert all(np.isfinite(v).sum() > 100 for v in out["0"])
     for compiled, interpreted in zip(out["1"], out["0"], strict=True):
-        np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-12 * np.abs(interpreted).max())
+        np.testing.assert_array_equal(compiled, interpreted)
 
 
 def test_arm_angle_objective_uses_the_joints_of_wide_limits(monkeypatch: pytest.MonkeyPatch) -> None:

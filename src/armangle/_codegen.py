@@ -23,12 +23,15 @@ from pathlib import Path
 
 import casadi as ca
 
-from .disturbance import DEFAULT_STEPS, make_arm_angle_objective
+from .disturbance import DEFAULT_STEPS, make_arm_angle_objective, make_disturbance_function
 
-__all__ = ["GENERATED", "generate", "generated_name"]
+__all__ = ["DISTURBANCE_NAME", "GENERATED", "GENERATED_DIR", "generate", "generated_name"]
 
-#: (Magnus steps, derivative) of the variants compiled into the native core.
+#: (Magnus steps, derivative) of the objective variants compiled into the native core.
 GENERATED: tuple[tuple[int, bool], ...] = ((2, False), (6, True), (DEFAULT_STEPS, False))
+#: The disturbance of a straight joint move (q_start, q_end, params) -> (|delta_q|, delta_q,
+#: quaternion) at the default steps, compiled in too (the 7-joint comparators evaluate it).
+DISTURBANCE_NAME = f"attitude_disturbance_s{DEFAULT_STEPS}"
 
 #: Where the committed C files live, relative to the project's root.
 GENERATED_DIR = Path("cpp") / "generated"
@@ -45,9 +48,9 @@ def generate(directory: str | Path) -> list[Path]:
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for n_steps, derivative in GENERATED:
-        fun = make_arm_angle_objective(n_steps, derivative)
-        name = generated_name(n_steps, derivative)
+    funs = [(generated_name(n, d), make_arm_angle_objective(n, d)) for n, d in GENERATED]
+    funs.append((DISTURBANCE_NAME, make_disturbance_function(None, DEFAULT_STEPS)))
+    for name, fun in funs:
         args = fun.sx_in()
         renamed = ca.Function(name, args, fun.call(args), fun.name_in(), fun.name_out(), {"cse": True})
         with tempfile.TemporaryDirectory() as tmp:

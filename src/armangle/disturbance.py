@@ -25,8 +25,6 @@ The forms:
 
 from __future__ import annotations
 
-import functools
-import sys
 from typing import NamedTuple
 
 import casadi as ca
@@ -53,7 +51,6 @@ from .motion import (
     quaternion_product,
     time_grid,
 )
-from .native import source_digest
 from .robots import SpaceRobot
 from .validation import check_joints, check_pose, check_steps
 
@@ -66,7 +63,6 @@ __all__ = [
     "attitude_history",
     "attitude_disturbance",
     "disturbance_curve",
-    "graph_sources",
     "make_arm_angle_objective",
     "make_disturbance_function",
     "make_disturbance_map",
@@ -84,15 +80,6 @@ DEFAULT_HISTORY_STEPS = 200
 CASADI_OPS = ArrayOps(ca.dot, ca.cross, ca.sqrt, ca.sin, ca.cos, ca.if_else)
 
 _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
-
-
-@functools.cache
-def graph_sources() -> str:
-    """Digest of the modules whose code builds the arm-angle objective's graph: the on-disk
-    key of its compiled library, so that a process finding the library builds no graph
-    (read when first needed, not at import)."""
-    return source_digest(m.__file__ for m in (dh, motion, arm_plane, dynamics, sys.modules[__name__])
-                         if m.__file__)
 
 
 class AttitudeHistory(NamedTuple):

@@ -1,6 +1,7 @@
 r"""The arm-angle objective ``|delta_q|^2`` evaluated in batches of columns, one column a
 (task, arm angle, GC): the CasADi function of :func:`armangle.disturbance.make_arm_angle_objective`
-mapped over the columns and compiled to native code (:mod:`armangle.native`).
+evaluated column by column by its C code compiled into the native core (:mod:`armangle.native`),
+or mapped over the columns by CasADi's virtual machine for the variants not compiled in.
 
 A task is one target pose with its start joints; :class:`ArmAngleObjective` holds one task
 (column index = GC index) or many (column index = 8 * task + GC index), so that a search over
@@ -18,10 +19,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, joint_angles, joint_coefficients
 from .configurations import COS_SIGN, GC4_INDEX
-from .disturbance import graph_sources, make_arm_angle_objective
+from . import _core
+from .disturbance import make_arm_angle_objective
 from .dynamics import model_parameters
 from .exceptions import ShapeError
-from .native import RawFunction, compiled_by_key, compiling_enabled, library_path, raw_function
+from .native import RawFunction, compiled_variant, compiling_enabled, raw_function
 from .robots import JointLimits, SpaceRobot
 
 __all__ = ["ArmAngleObjective", "raw_objective"]
@@ -34,51 +36,30 @@ _COS_SIGN_26 = np.ascontiguousarray(COS_SIGN[:, [1, 4]])
 _COS_SIGN_26.setflags(write=False)
 
 
-def _disk_key(n_steps: int, derivative: bool) -> str:
-    """The cache key of the compiled objective with these options."""
-    return f"{graph_sources()} n_steps={int(n_steps)} derivative={bool(derivative)}"
-
-
 def raw_objective(n_steps: int, derivative: bool) -> RawFunction | None:
-    """The compiled objective of one column as a C function (:func:`armangle.native.raw_function`),
-    compiling it first where needed; None where compiling is off or failed."""
+    """The compiled objective of one column as a C function (:func:`armangle.native.raw_function`);
+    None where compiling is off or the variant is not compiled in."""
     if not compiling_enabled():
         return None
-    key = ("raw", int(n_steps), bool(derivative))
-    if key not in _RAW:
-        _mapped(n_steps, derivative, 1, True)  # builds (or loads) the compiled function
-        lib = library_path("arm_angle_objective", _disk_key(n_steps, derivative))
-        raw = raw_function("arm_angle_objective", lib)
-        # The kernels pass 7 inputs and read 1 (2 with the derivative) outputs, and share one
-        # array of output pointers: no scratch entries beyond the outputs (sz_res = n_out).
-        n_out = 1 + int(derivative)
-        fits = raw is not None and (raw.n_in, raw.n_out, raw.sizes[1]) == (7, n_out, n_out)
-        _RAW[key] = raw if fits else None
-    return _RAW[key]
+    raw = raw_function(n_steps, derivative)
+    # The kernels pass 7 inputs and read 1 (2 with the derivative) outputs, and share one
+    # array of output pointers: no scratch entries beyond the outputs (sz_res = n_out).
+    n_out = 1 + int(derivative)
+    fits = raw is not None and (raw.n_in, raw.n_out, raw.sizes[1]) == (7, n_out, n_out)
+    return raw if fits else None
 
 
 def _mapped(n_steps: int, derivative: bool, size: int, shared_start: bool) -> ca.Function:
-    """The objective mapped over ``size`` columns, from the compiled function when
-    compiling is enabled (same results, 3-5x faster); q_start shared by the columns or one
-    per column."""
-    on = compiling_enabled()
-    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size), on, shared_start)
+    """The interpreted objective mapped over ``size`` columns; q_start shared by the
+    columns or one per column."""
+    key = ("arm_angle_map", int(n_steps), bool(derivative), int(size), shared_start)
     if key not in _FUNCTIONS:
-        ckey = ("arm_angle_objective_native", int(n_steps), bool(derivative), on)
-        if ckey not in _FUNCTIONS:
-            if on:
-                _FUNCTIONS[ckey] = compiled_by_key("arm_angle_objective", _disk_key(n_steps, derivative),
-                                                   lambda: make_arm_angle_objective(n_steps, derivative))
-            else:
-                _FUNCTIONS[ckey] = make_arm_angle_objective(n_steps, derivative)
         # Serial: on this 2-core machine CasADi's "thread" map of these small functions
-        # measured slower than serial (1.6 vs 1.0 ms for 256 compiled columns).
-        # params (input 6), and q_start (5) for one task, are shared, not repeated per
-        # column: a repeated 119-vector costs ~2 us a column, as much as the 2-step
-        # objective itself.
+        # measured slower than serial. params (input 6), and q_start (5) for one task, are
+        # shared, not repeated per column.
         shared = [5, 6] if shared_start else [6]
         name = f"arm_angle_map_{size}" + ("" if shared_start else "_tasks")
-        _FUNCTIONS[key] = _FUNCTIONS[ckey].map(name, "serial", size, shared, [])
+        _FUNCTIONS[key] = make_arm_angle_objective(n_steps, derivative).map(name, "serial", size, shared, [])
     return _FUNCTIONS[key]
 
 
@@ -97,9 +78,17 @@ _BUFFERS = _Buffers()
 
 def _evaluate(n_steps: int, derivative: bool, size: int, shared_start: bool,
               inputs: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
-    """The mapped objective of ``size`` columns at ``inputs`` (contiguous float64 arrays in
-    the inputs' column-major layout), through a per-thread buffer; copies of the outputs."""
-    key = (int(n_steps), bool(derivative), int(size), compiling_enabled(), shared_start)
+    """The objective at ``size`` columns of ``inputs`` (contiguous float64 arrays in the
+    inputs' column-major layout): compiled column by column where the variant is compiled in,
+    else the interpreted map through a per-thread buffer; copies of the outputs."""
+    if compiled_variant(n_steps, derivative):
+        f = np.empty(size)
+        df = np.empty(size if derivative else 0)
+        psi, coef, cos26, theta4, qoff, start, params = inputs
+        _core.evaluate_objective(int(n_steps), bool(derivative), psi, coef, cos26, theta4, qoff,
+                                 start.reshape(-1, 7), params, f, df)
+        return [f, df] if derivative else [f]
+    key = (int(n_steps), bool(derivative), int(size), shared_start)
     entry = _BUFFERS.by_key.get(key)
     if entry is None:
         fun = _mapped(n_steps, derivative, size, shared_start)
@@ -192,10 +181,13 @@ class ArmAngleObjective:
         if n == 0:
             return (np.empty(0), np.empty(0)) if derivative else (np.empty(0),)
         self.count += n
-        # Map sizes: exact up to 8 (the refinement's few columns cost 8-9 us each: no
-        # padding), multiples of 8 up to 64, then of 32: few distinct ones (a map and its
+        # The compiled functions take any number of columns. The interpreted map's sizes:
+        # exact up to 8, multiples of 8 up to 64, then of 32: few distinct ones (a map and its
         # buffer are built once per size, ~1 ms each, and cached).
-        size = n if n <= 8 else (8 * -(-n // 8) if n <= 64 else 32 * -(-n // 32))
+        if compiled_variant(n_steps, derivative) or n <= 8:
+            size = n
+        else:
+            size = 8 * -(-n // 8) if n <= 64 else 32 * -(-n // 32)
         if size > n:
             psi_p = np.concatenate([psi, np.full(size - n, psi[0])])
             gci_p = np.concatenate([gci, np.full(size - n, gci[0])])

@@ -3,8 +3,8 @@
 
 **Problem.** Variables: the final joints within their limits (pymoo's box bounds). Objective:
 ``|delta_q|`` of the straight joint move from ``q_start`` (the same 12-step integrator as the
-arm-angle method and IPOPT, compiled to native code like the arm-angle method's, so that the
-evaluation engine is not what is compared). Constraint: the pose error at most
+arm-angle method and IPOPT, its C compiled into the native core like the arm-angle method's
+objectives, so that the evaluation engine is not what is compared). Constraint: the pose error at most
 :data:`POSE_TOL`, one inequality ``max(|p - p*| [m], max |R - R*|) - POSE_TOL <= 0``
 (an equality cannot be met by sampling). **Constraint handling:** pymoo's default for both,
 feasibility first: a feasible point beats an infeasible one, two infeasible ones compare by
@@ -25,10 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import SpaceRobot, fk
-from armangle.disturbance import DEFAULT_STEPS, make_disturbance_function
+from armangle import SpaceRobot, _core, fk
 from armangle.dynamics import model_parameters
-from armangle.native import compiled
 
 __all__ = ["GAPS", "POSE_TOL", "available", "run"]
 
@@ -36,7 +34,6 @@ __all__ = ["GAPS", "POSE_TOL", "available", "run"]
 POSE_TOL = 1e-4
 #: The objective gaps to the arm-angle method's optimum whose first reaching is timed.
 GAPS = (1e-3, 1e-6)
-_FUNS: dict[int, Any] = {}
 
 
 def available() -> str | None:
@@ -48,12 +45,15 @@ def available() -> str | None:
     return None
 
 
-def _objective(n: int) -> Any:
-    """The compiled ``|delta_q|`` mapped over n columns of q_end (q_start and params shared)."""
-    if n not in _FUNS:
-        one = compiled(make_disturbance_function(None, DEFAULT_STEPS))
-        _FUNS[n] = one.map(f"ga_disturbance_{n}", "serial", n, [0, 2], [])
-    return _FUNS[n]
+def _objective(q_start: NDArray[np.float64], q_end: NDArray[np.float64],
+               params: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The compiled 12-step ``|delta_q|`` of the moves from q_start (7,) to the rows of q_end (N, 7)."""
+    q_end = np.ascontiguousarray(q_end, dtype=float)
+    n = q_end.shape[0]
+    norm, dq, quat = np.empty(n), np.empty((n, 3)), np.empty((n, 4))
+    _core.evaluate_disturbance(np.ascontiguousarray(q_start, dtype=float).reshape(1, 7), q_end, params,
+                               norm, dq, quat)
+    return norm
 
 
 def pose_error(robot: SpaceRobot, q: NDArray[np.float64], pose: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -85,7 +85,7 @@ def run(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[np.float6
             super().__init__(n_var=7, n_obj=1, n_ieq_constr=1, xl=arm.lower, xu=arm.upper)
 
         def _evaluate(self, x: NDArray[np.float64], out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
-            f = np.asarray(_objective(len(x))(q_start, x.T, params)[0]).ravel()
+            f = _objective(q_start, x, params)
             err = pose_error(robot, x, pose)
             out["F"], out["G"] = f[:, None], (err - POSE_TOL)[:, None]
             best["evals"] += len(x)
