@@ -4,12 +4,20 @@ last rows, float32 poses."""
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
 import armangle
-from armangle import IKStatus, presets
-from armangle.exceptions import ArmAngleError, InvalidArgumentError, InvalidPoseError, ShapeError
+from armangle import IKStatus, JointLimits, presets, rotation_from_matrix
+from armangle.exceptions import (
+    ArmAngleError,
+    InvalidArgumentError,
+    InvalidPoseError,
+    InvalidRotationError,
+    ShapeError,
+)
 
 
 @pytest.fixture(scope="module")
@@ -148,3 +156,54 @@ def test_unreachable_message_has_the_numbers(iiwa_pose):
     text = str(err.value)
     assert repr(err.value.reach[1]) in text and repr(err.value.distance) in text
     assert f"by {err.value.distance - err.value.reach[1]:.3g} m" in text
+
+
+# --- Input checks of joint limits, rotations and start joints (issue: bad input) ---------
+
+
+def test_joint_limits_are_checked_when_built():
+    arm = presets.iiwa14()
+    lo, hi = arm.lower, arm.upper
+    with pytest.raises(InvalidArgumentError, match=r"joints \[1\]"):
+        JointLimits(np.r_[hi[0], lo[1:]], np.r_[lo[0], hi[1:]])  # joint 1 inverted
+    with pytest.raises(InvalidArgumentError, match=r"joints \[4\]"):
+        JointLimits(lo, np.r_[hi[:3], lo[3], hi[4:]])  # joint 4 of zero width
+    with pytest.raises(InvalidArgumentError, match=r"lower \(joints \[3\]\)"):
+        JointLimits(np.r_[lo[:2], np.nan, lo[3:]], hi)
+    with pytest.raises(InvalidArgumentError, match=r"upper \(joints \[7\]\)"):
+        JointLimits(lo, np.r_[hi[:6], np.inf])
+    with pytest.raises(InvalidArgumentError, match=r"shape \(7,\), got \(6,\)"):
+        JointLimits(lo[:6], hi[:6])
+    with pytest.raises(InvalidArgumentError, match="7 real numbers"):
+        JointLimits(["a"] * 7, hi)
+    lim = JointLimits(list(lo), tuple(hi))  # any sequence of numbers, stored as read-only arrays
+    assert isinstance(lim.lower, np.ndarray) and not lim.lower.flags.writeable
+    np.testing.assert_array_equal(lim.upper, hi)
+    own = arm.joint_limits
+    assert arm.has_own_limits(own) and own.lower is arm.lower  # the arm's own arrays, not copies
+    back = pickle.loads(pickle.dumps(lim))
+    np.testing.assert_array_equal(back.lower, lim.lower)
+
+
+def test_a_rank_deficient_matrix_has_no_nearest_rotation():
+    for m in (np.zeros((3, 3)), np.outer([1.0, 2.0, 3.0], [0.0, 1.0, 0.0]), np.eye(4) * [1, 0, 0, 1]):
+        with pytest.raises(InvalidRotationError, match="rank is below 2"):
+            rotation_from_matrix(m)
+    # rank 2 is enough: the third axis follows from the other two
+    r = rotation_from_matrix(np.diag([1.0, 1.0, 0.0]))
+    np.testing.assert_allclose(r, np.eye(3), atol=1e-15)
+
+
+def test_a_start_outside_the_limits_is_an_error_unless_clamped():
+    robot = presets.zhou2015_space()
+    arm = robot.arm
+    pose = presets.zhou2015_target()
+    q0 = presets.zhou2015_q_start() + np.r_[0.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0]
+    with pytest.raises(InvalidArgumentError, match=r"q_start \(joints \[3\]\)"):
+        armangle.solve(robot, pose, q0)
+    with pytest.raises(InvalidArgumentError, match=r"q_start\[1\] \(joints \[3\]\)"):
+        armangle.solve_batch(robot, np.stack([pose, pose]), np.stack([presets.zhou2015_q_start(), q0]))
+    clamped = np.clip(q0, arm.lower, arm.upper)
+    a = armangle.solve(robot, pose, q0, clamp_start=True)
+    b = armangle.solve(robot, pose, clamped)
+    assert a.arm_angle == b.arm_angle and a.gc == b.gc

@@ -31,7 +31,7 @@ from .objective import ArmAngleObjective
 from .robots import SpaceRobot
 from .search import GRID_STEP, XTOL, minimize_over_sets
 from .solver import SEARCHES
-from .validation import check_joints, check_pose, check_positive, check_steps
+from .validation import check_joints, check_pose, check_positive, check_start, check_steps
 
 __all__ = ["BatchSolution", "solve_batch"]
 
@@ -61,14 +61,15 @@ class BatchSolution(NamedTuple):
     time_total: float
 
 
-def _inputs(robot: SpaceRobot, pose: ArrayLike,
-            q_start: ArrayLike | None) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
+def _inputs(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None,
+            clamp_start: bool) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
     """(poses (T, 4, 4), starts (T, 7), batch shape), or raise for shapes and non-numbers."""
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot (objective 'disturbance')")
     poses = check_pose(pose)
     batch = poses.shape[:-2]
     start = robot.arm.mid_range if q_start is None else check_joints(q_start, "q_start")
+    start = check_start(start, robot.arm.lower, robot.arm.upper, clamp_start)
     try:
         starts = np.broadcast_to(start, batch + (7,))
     except ValueError:
@@ -81,7 +82,7 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
                 joint_resolution: float | None = None,
                 gcs: GCChoice = None, margin: float = 0.0, grid_step: float = GRID_STEP,
                 xtol: float = XTOL, n_steps: int = DEFAULT_STEPS,
-                singularity_margin: ArrayLike | None = None) -> BatchSolution:
+                singularity_margin: ArrayLike | None = None, clamp_start: bool = False) -> BatchSolution:
     """The arm angle of least base disturbance of every task: :func:`armangle.solve` with
     the "disturbance" objective, over target poses (..., 4, 4) and start joints, all tasks'
     objective evaluations batched together.
@@ -100,6 +101,8 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
         xtol: Tolerance of the refined arm angle [rad].
         n_steps: Integrator steps of the objective.
         singularity_margin: As :func:`armangle.solve`.
+        clamp_start: As :func:`armangle.solve`: clamp starts outside the arm's limits onto
+            them (else they are an error of the batch as a whole).
 
     Returns:
         A :class:`BatchSolution`; a task whose pose is malformed or out of reach, or has no
@@ -107,10 +110,10 @@ def solve_batch(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None = 
 
     Raises:
         ShapeError, InvalidArgumentError, NonFiniteInputError: The batch as a whole (shapes,
-            a start that is not finite, options).
+            a start that is not finite or outside the limits, options).
     """
     t0 = time.perf_counter()
-    poses, starts, batch = _inputs(robot, pose, q_start)
+    poses, starts, batch = _inputs(robot, pose, q_start, clamp_start)
     grid_step, xtol = check_positive(grid_step, "grid_step"), check_positive(xtol, "xtol")
     if search not in SEARCHES:
         raise InvalidArgumentError("search", search, f"one of {SEARCHES}")

@@ -100,15 +100,16 @@ class InvalidRotationError(ArmAngleError, ValueError):
         tolerance: The tolerance that was exceeded.
     """
 
-    def __init__(self, name: str, deviation: float, determinant: float, tolerance: float) -> None:
+    def __init__(self, name: str, deviation: float, determinant: float, tolerance: float,
+                 detail: str | None = None) -> None:
         self.name = name
         self.deviation = float(deviation)
         self.determinant = float(determinant)
         self.tolerance = float(tolerance)
+        hint = detail or "use armangle.rotation_from_matrix() to project it onto SO(3) if that is intended"
         super().__init__(
             f"{name}: rotation block is not orthonormal (max |R^T R - I| = {self.deviation:.3g}, "
-            f"det = {self.determinant:.6g}, tolerance {self.tolerance:.0e}); "
-            "use armangle.rotation_from_matrix() to project it onto SO(3) if that is intended"
+            f"det = {self.determinant:.6g}, tolerance {self.tolerance:.0e}); {hint}"
         )
 
 

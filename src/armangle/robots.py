@@ -30,22 +30,62 @@ from typing import NamedTuple, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidArmError
+from .exceptions import InvalidArgumentError, InvalidArmError
 from .validation import check_inertia, check_mass, check_rigid, frozen_array
 
 __all__ = ["JointLimits", "SRSArm", "SpaceRobot"]
 
 
-class JointLimits(NamedTuple):
-    """Lower and upper limits of the 7 joints [rad], each shape (7,).
+def _limit_array(value: object, name: str) -> NDArray[np.float64]:
+    """``value`` as a read-only float array (7,) for :class:`JointLimits`; the array itself
+    where it is one already (the arm's own limits keep their identity)."""
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == (7,) \
+            and not value.flags.writeable:
+        return value
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(name, value, "7 real numbers [rad]") from None
+    if arr.shape != (7,):
+        raise InvalidArgumentError(name, value, f"7 real numbers [rad] (shape (7,), got {arr.shape})")
+    arr.setflags(write=False)
+    return arr
+
+
+class _Limits(NamedTuple):
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+
+
+class JointLimits(_Limits):
+    """Lower and upper limits of the 7 joints [rad], each shape (7,), read-only.
 
     Feasible sets, IK limit checks and the search take limits separately from the arm
     (default: the arm's own), so that a margin or a tracker's step bound changes only
     these arrays and never the arm or its compiled models.
+
+    Checked when built: each side is 7 real numbers, finite, with ``lower < upper`` per
+    joint.
+
+    Raises:
+        InvalidArgumentError: A side that is not 7 numbers, a NaN or infinite limit, or
+            ``lower >= upper``; the message names the joints (1-based).
     """
 
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
+    __slots__ = ()
+
+    def __new__(cls, lower: ArrayLike, upper: ArrayLike) -> JointLimits:
+        lo, hi = _limit_array(lower, "lower"), _limit_array(upper, "upper")
+        for name, arr in (("lower", lo), ("upper", hi)):
+            bad = np.flatnonzero(~np.isfinite(arr))
+            if bad.size:
+                raise InvalidArgumentError(f"{name} (joints {[int(i) + 1 for i in bad]})",
+                                           arr[bad].tolist(), "finite limits [rad]")
+        bad = np.flatnonzero(~(lo < hi))
+        if bad.size:
+            raise InvalidArgumentError(f"limits of joints {[int(i) + 1 for i in bad]}",
+                                       [(float(lo[i]), float(hi[i])) for i in bad], "lower < upper")
+        return super().__new__(cls, lo, hi)
 
     def inward(self, margin: float) -> JointLimits:
         """The limits moved inward by ``margin`` [rad] on both sides.

@@ -62,7 +62,7 @@ from .search import (
     attitude_sets,
     minimize_over_sets,
 )
-from .validation import check_joints, check_pose, check_positive, check_steps, raise_for_pose
+from .validation import check_joints, check_pose, check_positive, check_start, check_steps, raise_for_pose
 
 __all__ = [
     "MODEL_RTOL",
@@ -152,7 +152,8 @@ class _Problem:
     """Validated inputs, the arm plane and the exact feasible sets of one solve."""
 
     def __init__(self, robot: SpaceRobot | SRSArm, pose: ArrayLike, q_start: ArrayLike | None,
-                 gcs: GCChoice, margin: float, singularity_margin: ArrayLike | None = None) -> None:
+                 gcs: GCChoice, margin: float, singularity_margin: ArrayLike | None = None,
+                 clamp_start: bool = False) -> None:
         self.t0 = time.perf_counter()
         arm = robot.arm if isinstance(robot, SpaceRobot) else robot
         if not isinstance(arm, SRSArm):
@@ -172,6 +173,7 @@ class _Problem:
         self.q_start = arm.mid_range.copy() if q_start is None else check_joints(q_start, "q_start")
         if self.q_start.shape != (7,):
             raise ShapeError("q_start", self.q_start.shape, "(7,)")
+        self.q_start = check_start(self.q_start, arm.lower, arm.upper, clamp_start)
         self.gcs = as_gc_list(gcs)
         self.feasible = {g: sets[g] for g in self.gcs}
         self.time_feasible = time.perf_counter() - self.t0
@@ -187,7 +189,8 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
                                  resolution: float | None = None, joint_resolution: float | None = None,
                                  grid_step: float = GRID_STEP, xtol: float = XTOL,
                                  n_steps: int = DEFAULT_STEPS,
-                                 singularity_margin: ArrayLike | None = None) -> dict[GC, IntervalSet]:
+                                 singularity_margin: ArrayLike | None = None,
+                                 clamp_start: bool = False) -> dict[GC, IntervalSet]:
     """The feasible arm angles whose |delta_q| stays within ``bound``, per GC: from
     Chebyshev interpolants of the objective (:func:`armangle.attitude_search.chebyshev_attitude_sets`)
     or, with ``search="grid"``, from a grid (:func:`armangle.search.attitude_sets`).
@@ -209,12 +212,13 @@ def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: Ar
         xtol: Tolerance of the refined boundaries [rad].
         n_steps: Integrator steps of the objective.
         singularity_margin: As :func:`solve`.
+        clamp_start: As :func:`solve`.
     """
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for an attitude bound")
     if search not in SEARCHES:
         raise InvalidArgumentError("search", search, f"one of {SEARCHES}")
-    prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin)
+    prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin, clamp_start)
     steps = resolutions("disturbance", resolution, joint_resolution)
     return _attitude_sets(prob, float(bound), search, steps, grid_step, xtol, check_steps(n_steps))
 
@@ -294,6 +298,7 @@ def solve(
     xtol: float = XTOL,
     n_steps: int = DEFAULT_STEPS,
     singularity_margin: ArrayLike | None = None,
+    clamp_start: bool = False,
 ) -> ArmAngleSolution:
     """The best arm angle over the exact feasible sets of the chosen GCs.
 
@@ -330,6 +335,8 @@ def solve(
             theta_4 from 0 and pi [rad] (one number, or 7;
             :func:`armangle.feasible.limit_args`): the paper's section 5 keeps the
             arm away from its singular configurations this way.
+        clamp_start: Clamp a ``q_start`` outside the arm's joint limits onto them; without
+            it such a start is an error.
 
     Raises:
         EmptyFeasibleSetError: No GC has a feasible arm angle (names the blocking joints).
@@ -358,7 +365,7 @@ def solve(
     if (objective == "disturbance" or attitude_bound is not None) and not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__,
                                    "a SpaceRobot for the objective 'disturbance' or an attitude bound")
-    prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin)
+    prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin, clamp_start)
     t1 = time.perf_counter()
     searched: dict[GC, IntervalSet] = dict(prob.feasible)
     n_grid = n_br = n_it = 0

@@ -22,9 +22,12 @@ from .kernels.plane import pose_defects as _pose_defects_kernel
 __all__ = [
     "INERTIA_TOL",
     "ORTHONORMAL_TOL",
+    "RANK_TOL",
+    "START_LIMIT_TOL",
     "check_arm_angle",
     "check_inertia",
     "check_joints",
+    "check_start",
     "check_mass",
     "check_positive",
     "check_pose",
@@ -96,6 +99,34 @@ def check_joints(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
     return arr
 
 
+#: How far past a limit [rad] a start joint may lie and still count as within it (a start
+#: read back from a solution lies within a few ulps of a limit it ended on).
+START_LIMIT_TOL = 1e-9
+
+
+def check_start(q: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64],
+                clamp: bool, name: str = "q_start") -> NDArray[np.float64]:
+    """Start joints (..., 7) within the arm's limits: clamped onto them with ``clamp``, else
+    returned unchanged when every joint is within :data:`START_LIMIT_TOL` of its range.
+
+    Raises:
+        InvalidArgumentError: Some joint outside its limits (and no ``clamp``); names the
+            first such row's joints (1-based) and values.
+    """
+    if clamp:
+        return np.clip(q, lower, upper)
+    outside = (q < lower - START_LIMIT_TOL) | (q > upper + START_LIMIT_TOL)
+    if outside.any():
+        rows = outside.reshape(-1, 7)
+        r = int(np.flatnonzero(rows.any(axis=1))[0])
+        joints = np.flatnonzero(rows[r])
+        where = f"{name}[{r}]" if q.ndim > 1 else name
+        raise InvalidArgumentError(f"{where} (joints {[int(j) + 1 for j in joints]})",
+                                   q.reshape(-1, 7)[r, joints].tolist(),
+                                   "joints within the arm's limits [rad] (pass clamp_start=True to clamp them)")
+    return q
+
+
 def pose_defects(pose: NDArray[np.float64],
                  tol: float = ORTHONORMAL_TOL) -> tuple[NDArray[np.int8], NDArray[np.float64]]:
     """Per-pose content checks (a compiled loop, :func:`armangle.kernels.plane.pose_defects`,
@@ -139,6 +170,11 @@ def raise_for_pose(pose: NDArray[np.float64], name: str = "pose", tol: float = O
             raise InvalidPoseError(name, one[3].tolist())
 
 
+#: Relative size of the second singular value below which :func:`rotation_from_matrix` calls
+#: a block rank-deficient (round-off of a rank-1 matrix's SVD is ~1e-16 of the largest).
+RANK_TOL = 1e-12
+
+
 def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
     """Nearest proper rotation (Frobenius norm) to a 3x3 matrix, or the same for the
     rotation block of a 4x4 pose (the translation is kept).
@@ -148,6 +184,11 @@ def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
 
     Returns:
         Array of the same shape with an exactly orthonormal rotation block.
+
+    Raises:
+        InvalidRotationError: A block of rank below 2 (a zero matrix, say), whose nearest
+            rotation is not unique: its two largest singular values are not both above
+            ``RANK_TOL`` times the largest (or the largest is 0).
     """
     arr = np.array(matrix, dtype=float)
     if arr.ndim < 2 or arr.shape[-2:] not in ((3, 3), (4, 4)):
@@ -155,7 +196,14 @@ def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
     if not np.isfinite(arr).all():
         raise NonFiniteInputError("matrix", int((~np.isfinite(arr)).sum()))
     rot = arr[..., :3, :3]
-    u, _, vt = np.linalg.svd(rot)
+    u, sv, vt = np.linalg.svd(rot)
+    degenerate = ~(sv[..., 1] > RANK_TOL * sv[..., 0])
+    if degenerate.any():
+        k = np.flatnonzero(degenerate.ravel())[0]
+        bad = rot.reshape(-1, 3, 3)[k]
+        raise InvalidRotationError("matrix", float(np.abs(bad.T @ bad - np.eye(3)).max()), float(np.linalg.det(bad)),
+                                   ORTHONORMAL_TOL, f"its rank is below 2 (singular values "
+                                   f"{np.round(sv.reshape(-1, 3)[k], 17).tolist()}): no unique nearest rotation")
     d = np.sign(np.linalg.det(u @ vt))
     u[..., :, 2] *= d[..., None]
     proj = u @ vt
