@@ -1,8 +1,183 @@
-// Bindings of the singular kernels (cpp/singular*.hpp) into armangle._core.
+// Bindings of the singular-set kernels (cpp/singular.hpp), the boundary roots
+// (cpp/roots.hpp) and the interval endpoints (cpp/bounds.hpp) into armangle._core: the arm
+// plane of a batch of poses, midpoint_bounds, the constants, and batch entries of the small
+// kernels for their parity tests.
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
 #include "bind.hpp"
+#include "bind_args.hpp"
+#include "plane.hpp"
+#include "singular.hpp"
 
 namespace armangle {
 
-void register_singular(nb::module_& m) { (void)m; }
+namespace {
+
+// The limit fields point_ok reads, as views (the sweep's LimitArgs has more).
+struct PointLimits {
+    View<const double, 1> start, width, margin;
+    View<const double, 2> split_start, split_width;
+};
+
+}  // namespace
+
+void register_singular(nb::module_& m) {
+    m.def(
+        "arm_plane",
+        [](NpIn<double, 3> pose, NpIn<double, 2> dh0_inv, NpIn<double, 2> tool_inv, bool use_dh0, bool use_tool,
+           NpIn<double, 1> geom, NpIn<double, 1> cos_alpha, NpIn<double, 1> sin_alpha, double orth_tol,
+           double reach_tol) {
+            need_shape(pose, std::array<idx, 3>{-1, 4, 4}, "arm_plane", "pose");
+            const plane::PlaneArgs args = plane_args_of(dh0_inv, tool_inv, use_dh0, use_tool, geom, cos_alpha,
+                                                        sin_alpha, orth_tol, reach_tol, "arm_plane");
+            const idx n = static_cast<idx>(pose.shape(0));
+            View<double, 2> x_sw, theta4;
+            View<double, 1> dist;
+            View<double, 5> shoulder, wrist, coef, split;
+            View<double, 3> sing;
+            View<std::int8_t, 3> deg;
+            View<std::int8_t, 1> status;
+            auto a_x = new_array<double, 2>({n, 3}, &x_sw);
+            auto a_d = new_array<double, 1>({n}, &dist);
+            auto a_t = new_array<double, 2>({n, 2}, &theta4);
+            auto a_sh = new_array<double, 5>({n, 2, 3, 3, 3}, &shoulder);
+            auto a_w = new_array<double, 5>({n, 2, 3, 3, 3}, &wrist);
+            auto a_c = new_array<double, 5>({n, 2, 6, 2, 3}, &coef);
+            auto a_sp = new_array<double, 5>({n, 2, 6, 2, 3}, &split);
+            auto a_si = new_array<double, 3>({n, 2, 4}, &sing);
+            auto a_de = new_array<std::int8_t, 3>({n, 2, 2}, &deg);
+            auto a_st = new_array<std::int8_t, 1>({n}, &status);
+            {
+                nb::gil_scoped_release release;
+                singular::arm_plane(view(pose), args, x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg,
+                                    status);
+            }
+            return nb::make_tuple(a_x, a_d, a_t, a_sh, a_w, a_c, a_sp, a_si, a_de, a_st);
+        },
+        nb::arg("pose"), nb::arg("dh0_inv"), nb::arg("tool_inv"), nb::arg("use_dh0"), nb::arg("use_tool"),
+        nb::arg("geom"), nb::arg("cos_alpha"), nb::arg("sin_alpha"), nb::arg("orth_tol"), nb::arg("reach_tol"),
+        "The arm plane of poses (n, 4, 4), the arm's constants given as the fields of PlaneArgs: "
+        "(x_sw, distance, theta4, shoulder, wrist, coefficients, split coefficients, singular points, "
+        "degenerate sides int8, status int8); see armangle.arm_plane.arm_plane.");
+    m.def(
+        "midpoint_bounds",
+        [](NpIn<double, 1> start, NpIn<double, 1> width, NpIn<double, 1> margin, bool plain, double tol) {
+            need_shape(start, std::array<idx, 1>{6}, "midpoint_bounds", "start");
+            need_shape(width, std::array<idx, 1>{6}, "midpoint_bounds", "width");
+            need_shape(margin, std::array<idx, 1>{6}, "midpoint_bounds", "margin");
+            View<double, 2> o;
+            auto out = new_array<double, 2>({6, 4}, &o);
+            singular::midpoint_bounds(view(start), view(width), view(margin), plain, tol, o);
+            return out;
+        },
+        nb::arg("start"), nb::arg("width"), nb::arg("margin"), nb::arg("plain"), nb::arg("tol"),
+        "What the sweep's midpoint test compares with, (6, 4), from the psi joints' arcs (start, "
+        "width (6,)), margins (6,), whether the arcs are plain and the test's slack tol [rad].");
+    m.def(
+        "midpoint_flags",
+        [](NpIn<double, 2> bounds, NpIn<bool, 1> cos_type, NpIn<double, 1> v_n, NpIn<double, 1> v_d,
+           NpIn<double, 1> width, double tol) {
+            const idx n = static_cast<idx>(v_n.shape(0));
+            need_shape(bounds, std::array<idx, 2>{n, 4}, "midpoint_flags", "bounds");
+            need_shape(cos_type, std::array<idx, 1>{n}, "midpoint_flags", "cos_type");
+            need_shape(v_d, std::array<idx, 1>{n}, "midpoint_flags", "v_d");
+            need_shape(width, std::array<idx, 1>{n}, "midpoint_flags", "width");
+            View<bool, 2> o;
+            auto out = new_array<bool, 2>({n, 2}, &o);
+            const auto b = view(bounds);
+            const auto ct = view(cos_type);
+            const auto vn = view(v_n), vd = view(v_d), w = view(width);
+            nb::gil_scoped_release release;
+            for (idx i = 0; i < n; ++i) {
+                const singular::Flags f = singular::midpoint_flags(b[i], ct(i), vn(i), vd(i), w(i), tol);
+                o(i, 0) = f.plus;
+                o(i, 1) = f.minus;
+            }
+            return out;
+        },
+        nb::arg("bounds"), nb::arg("cos_type"), nb::arg("v_n"), nb::arg("v_d"), nb::arg("width"), nb::arg("tol"),
+        "midpoint_flags row by row: (n, 2) bool (+theta, -theta pass) for bounds (n, 4), cos_type, "
+        "v_n, v_d, width (n,).");
+    m.def(
+        "arc_tests",
+        [](NpIn<double, 1> theta, NpIn<double, 1> start, NpIn<double, 1> width, NpIn<double, 1> margin, bool plain,
+           double tol) {
+            const idx n = static_cast<idx>(theta.shape(0));
+            need_shape(start, std::array<idx, 1>{n}, "arc_tests", "start");
+            need_shape(width, std::array<idx, 1>{n}, "arc_tests", "width");
+            need_shape(margin, std::array<idx, 1>{n}, "arc_tests", "margin");
+            View<double, 2> o;
+            auto out = new_array<double, 2>({n, 4}, &o);
+            const auto t = view(theta), s = view(start), w = view(width), mg = view(margin);
+            nb::gil_scoped_release release;
+            for (idx i = 0; i < n; ++i) {
+                o(i, 0) = singular::in_arc(t(i), s(i), w(i), tol);
+                o(i, 1) = singular::in_limits(t(i), s(i), w(i), plain, tol);
+                o(i, 2) = singular::off_singular(t(i), mg(i), tol);
+                o(i, 3) = singular::circle_distance(t(i), s(i));
+            }
+            return out;
+        },
+        nb::arg("theta"), nb::arg("start"), nb::arg("width"), nb::arg("margin"), nb::arg("plain"), nb::arg("tol"),
+        "Row by row (n, 4): in_arc(theta, start, width, tol), in_limits(..., plain, tol), "
+        "off_singular(theta, margin, tol) (as 0/1) and circle_distance(theta, start).");
+    m.def(
+        "point_ok",
+        [](NpIn<double, 4> coef, NpIn<double, 4> split, NpIn<double, 2> sing, NpIn<std::int8_t, 2> deg,
+           NpIn<std::int64_t, 1> g2, NpIn<std::int64_t, 1> g6, NpIn<double, 1> psi, NpIn<double, 1> start,
+           NpIn<double, 1> width, NpIn<double, 1> margin, NpIn<double, 2> split_start, NpIn<double, 2> split_width,
+           double tol) {
+            const idx n = static_cast<idx>(psi.shape(0));
+            need_shape(coef, std::array<idx, 4>{n, 6, 2, 3}, "point_ok", "coef");
+            need_shape(split, std::array<idx, 4>{n, 6, 2, 3}, "point_ok", "split");
+            need_shape(sing, std::array<idx, 2>{n, 4}, "point_ok", "singular");
+            need_shape(deg, std::array<idx, 2>{n, 2}, "point_ok", "degenerate");
+            need_shape(g2, std::array<idx, 1>{n}, "point_ok", "g2");
+            need_shape(g6, std::array<idx, 1>{n}, "point_ok", "g6");
+            need_shape(start, std::array<idx, 1>{6}, "point_ok", "start");
+            need_shape(width, std::array<idx, 1>{6}, "point_ok", "width");
+            need_shape(margin, std::array<idx, 1>{6}, "point_ok", "margin");
+            need_shape(split_start, std::array<idx, 2>{2, 2}, "point_ok", "split_start");
+            need_shape(split_width, std::array<idx, 2>{2, 2}, "point_ok", "split_width");
+            PointLimits lim{view(start), view(width), view(margin), view(split_start), view(split_width)};
+            View<bool, 1> o;
+            auto out = new_array<bool, 1>({n}, &o);
+            const auto c = view(coef), sp = view(split);
+            const auto si = view(sing);
+            const auto de = view(deg);
+            const auto a2 = view(g2), a6 = view(g6);
+            const auto ps = view(psi);
+            nb::gil_scoped_release release;
+            for (idx i = 0; i < n; ++i)
+                o(i) = singular::point_ok(c[i], sp[i], si[i], de[i], a2(i), a6(i), ps(i), lim, tol);
+            return out;
+        },
+        nb::arg("coef"), nb::arg("split"), nb::arg("singular"), nb::arg("degenerate"), nb::arg("g2"), nb::arg("g6"),
+        nb::arg("psi"), nb::arg("start"), nb::arg("width"), nb::arg("margin"), nb::arg("split_start"),
+        nb::arg("split_width"), nb::arg("tol"),
+        "point_ok row by row (n,) bool: one GC4's coef, split (n, 6, 2, 3), singular (n, 4), "
+        "degenerate (n, 2) int8, GC signs g2, g6 (n,), psi (n,), and the limits' arcs.");
+    m.def(
+        "singular_constants",
+        []() {
+            nb::dict d;
+            d["SINGULAR_TOL"] = singular::SINGULAR_TOL;
+            d["DEGENERATE_TOL"] = singular::DEGENERATE_TOL;
+            d["SNAP_TOL"] = singular::SNAP_TOL;
+            d["LIMIT_TOL"] = singular::LIMIT_TOL;
+            d["RUN_TOL"] = singular::RUN_TOL;
+            d["FLAT"] = singular::FLAT;
+            nb::list ct;
+            for (bool b : singular::COS_TYPE) ct.append(b);
+            d["COS_TYPE"] = ct;
+            return d;
+        },
+        "The singular-set kernels' constants by name (Python: armangle.kernels.singular).");
+}
 
 }  // namespace armangle

@@ -93,6 +93,11 @@ def _imports(name: str, path: Path) -> list[tuple[str, list[str], int]]:
             else:
                 continue
             names = [a.name for a in node.names]
+            if mod in ("", "__init__") and NATIVE in names:  # "from . import _core" (or from armangle)
+                out.append((NATIVE, [], node.lineno))
+                names = [n for n in names if n != NATIVE]
+                if not names:
+                    continue
             # "from . import x" imports submodules.
             subs = [f"{mod}.{n}".strip(".") for n in names if f"{mod}.{n}".strip(".") in known]
             if subs:

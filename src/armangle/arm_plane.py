@@ -33,11 +33,11 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .configurations import GC4_INDEX, TAN_FLIP
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .kernels.plane import PlaneArgs
 from .kernels.rates import joint_rates as _joint_rates
-from .kernels.singular import arm_plane as _arm_plane_kernel
 from .robots import SRSArm
 from .validation import ORTHONORMAL_TOL, check_pose
 
@@ -142,8 +142,8 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     theta_2 a planar two-link angle; ``R_s0 = R1 R2 R3``. With ``u = x_sw / |x_sw|``,
     ``A_s = [u]x R_s0``, ``B_s = -[u]x^2 R_s0``, ``C_s = u u^T R_s0`` and
     ``(A_w, B_w, C_w) = R34^T (A_s, B_s, C_s)^T R_tip`` (Eqns. 2.4, 2.5); each joint
-    coefficient is one entry of these matrices. One compiled per-pose loop
-    (:func:`armangle.kernels.plane.arm_plane`) does the pose checks and all of this.
+    coefficient is one entry of these matrices. One native per-pose loop
+    (``armangle._core.arm_plane``, cpp/singular.hpp) does the pose checks and all of this.
 
     Args:
         arm: The arm.
@@ -151,8 +151,8 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     """
     pose = check_pose(pose)
     batch = pose.shape[:-2]
-    x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg, status = _arm_plane_kernel(
-        pose_stack(pose), plane_args(arm))
+    x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg, status = _core.arm_plane(
+        pose_stack(pose), *plane_args(arm))
     return ArmPlane(
         x_sw.reshape(batch + (3,)),
         dist.reshape(batch),

@@ -19,6 +19,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
@@ -35,7 +36,6 @@ from .kernels.ik import (
     ik_single,
     pack_args,
 )
-from .kernels.plane import dh_frames as _dh_frames_kernel
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
@@ -100,7 +100,7 @@ def dh_frames(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
         q: Joint coordinates [rad], shape (..., 7).
     """
     theta, batch = _theta_stack(arm, q)
-    return _dh_frames_kernel(theta, arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA).reshape(batch + (8, 4, 4))
+    return _core.dh_frames(theta, arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA).reshape(batch + (8, 4, 4))
 
 
 def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:

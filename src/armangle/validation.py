@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .exceptions import (
     IKStatus,
     InvalidArgumentError,
@@ -17,7 +18,6 @@ from .exceptions import (
     NonFiniteInputError,
     ShapeError,
 )
-from .kernels.plane import pose_defects as _pose_defects_kernel
 
 __all__ = [
     "INERTIA_TOL",
@@ -98,7 +98,7 @@ def check_joints(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
 
 def pose_defects(pose: NDArray[np.float64],
                  tol: float = ORTHONORMAL_TOL) -> tuple[NDArray[np.int8], NDArray[np.float64]]:
-    """Per-pose content checks (a compiled loop, :func:`armangle.kernels.plane.pose_defects`,
+    """Per-pose content checks (a native loop, ``armangle._core.pose_defects``,
     which :func:`armangle.arm_plane.arm_plane` runs as its first step).
 
     Args:
@@ -113,7 +113,7 @@ def pose_defects(pose: NDArray[np.float64],
     """
     batch = np.shape(pose)[:-2]
     stack = np.ascontiguousarray(pose, dtype=float).reshape(-1, 4, 4)
-    status, deviation = _pose_defects_kernel(stack, float(tol))
+    status, deviation = _core.pose_defects(stack, float(tol))
     return status.reshape(batch), deviation.reshape(batch)
 
 

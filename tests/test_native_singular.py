@@ -1,0 +1,198 @@
+"""The native arm plane and singular-set kernels (cpp/plane.hpp, cpp/singular.hpp through
+armangle._core) against the numba kernels they replace, bit for bit, while those exist
+(:mod:`armangle.kernels.singular`), and always against SHA-256 digests of the native
+results recorded here.
+
+* The arm plane of 2,000 poses per arm (both presets and an equal-link arm with base and
+  tool transforms; a third near the singular set, a tenth malformed or unreachable): every
+  output (x_sw, distance, theta4, shoulder and wrist matrices, coefficients, split
+  coefficients, singular points, degenerate sides, status).
+* midpoint_bounds on 3,000 random and special arcs, margins and slacks; midpoint_flags
+  and the arc tests (in_arc, in_limits, off_singular, circle_distance) on 20,000 cases each;
+  point_ok at 4,000 arm angles (random, at the singular points, and at +-pi) under the arms'
+  limits with and without singularity margins.
+* The bindings' shape errors and strided inputs.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+
+import numpy as np
+import pytest
+
+from armangle import _core
+from armangle.arm_plane import plane_args
+
+from .native_cases import arms, check_digest, digest, pose_set
+
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
+    "armangle.kernels.singular") is not None
+
+N = 2000
+ARMS = arms()
+
+PLANE_DIGEST = {
+    "iiwa14": "d1ebc12384b4a9183b7c8ef6ef501c58b7c4f3371c60cde0e1c704ad2612bdb5",
+    "zhou2015": "551973f293ceff08847c391d8cb1811384be76c65da2f8b7bd6dafff3e2e690c",
+    "equal": "94f2bd10d4d68a211b8ea18f93d7ae4b51a31d9a4ac3cd041e627ac1c8caf86e",
+}
+POINT_DIGEST = {
+    "iiwa14": "ec85e8b26e01108cb52de081b5bd3666299b74509ba52a5f93404c3d0f7b99f7",
+    "zhou2015": "1233681b1b72ecabc9743fd79351508d1d73b8c98e8188f356f4e814356d121d",
+    "equal": "76fe851c2375e015e5c48c4e7fe8dd1786b57eded5bd52f8f69815250cb1b458",
+}
+HELPERS_DIGEST = {
+    "bounds": "2f1331a12ae3d8f0785e33de54f7c42c39d715a5089c73eb80f239025c07dc60",
+    "flags": "5590a51cce5a7bebd5853bb1850853aa59e149e6c42ac8d2ad036a81884936e7",
+    "arcs": "dbdde58e2d474895832c4795272aa9d2a6b55345a32cf07acd7eff73de8a2123",
+}
+
+
+def _plane(arm, poses):
+    return _core.arm_plane(poses, *plane_args(arm))
+
+
+@pytest.mark.parametrize("name", list(ARMS))
+def test_arm_plane(name):
+    arm = ARMS[name]
+    poses = pose_set(arm, 21, N)
+    got = _plane(arm, poses)
+    status = got[-1]
+    assert len(got) == 10 and status.shape == (N,) and status.dtype == np.int8 and got[-2].dtype == np.int8
+    assert set(np.unique(status)) >= {0, 1, 2, 3, 4}
+    assert (~np.isnan(got[7])).sum() > 100  # singular points found
+    if HAVE_NUMBA:
+        from armangle.kernels.singular import arm_plane
+        ref = arm_plane(poses, plane_args(arm))
+        for k, (a, b) in enumerate(zip(got, ref)):
+            assert a.dtype == b.dtype and a.shape == b.shape, k
+            assert np.array_equal(a, b, equal_nan=True), k
+    check_digest(digest(*got), PLANE_DIGEST, name, "PLANE")
+
+
+def _arcs(rng, m):
+    """Random and special arcs (start, width (m, 6)), margins (m, 6), plain flags and slacks."""
+    start = rng.uniform(-np.pi, np.pi, (m, 6))
+    width = rng.uniform(0.0, 2.0 * np.pi, (m, 6))
+    specials = np.array([0.0, np.pi, -np.pi, 1e-8, np.pi - 1e-8, 2.0 * np.pi, 1e-12, 0.5 * np.pi])
+    pick = rng.random((m, 6)) < 0.3
+    start[pick] = rng.choice(specials, pick.sum())
+    pick = rng.random((m, 6)) < 0.3
+    width[pick] = rng.choice(specials, pick.sum())
+    margin = np.where(rng.random((m, 6)) < 0.5, rng.uniform(0.0, 0.5, (m, 6)), 0.0)
+    margin[rng.random((m, 6)) < 0.1] = 1e-8
+    plain = rng.random(m) < 0.7
+    tol = rng.choice([0.0, 1e-12, 1e-9, 1e-6], m)
+    return start, width, margin, plain, tol
+
+
+def test_midpoint_helpers():
+    rng = np.random.default_rng(22)
+    start, width, margin, plain, tol = _arcs(rng, 3000)
+    bounds = np.array([_core.midpoint_bounds(start[i], width[i], margin[i], bool(plain[i]), float(tol[i]))
+                       for i in range(len(start))])
+    m = 20000
+    rows = bounds.reshape(-1, 4)[rng.integers(0, bounds.shape[0] * 6, m)]
+    rows[:, :][np.isnan(rows)] = 0.3
+    cos_type = rng.random(m) < 0.5
+    v_n = np.where(rng.random(m) < 0.2, rng.choice([-1.0, 1.0, 0.0, 1.0 + 1e-15], m), rng.uniform(-1.2, 1.2, m))
+    v_d = rng.uniform(-1.0, 1.0, m)
+    w = np.where(rng.random(m) < 0.3, rng.choice([np.pi, 2.0 * np.pi, np.pi - 2e-9], m),
+                 rng.uniform(0.0, 2.0 * np.pi, m))
+    flags = _core.midpoint_flags(rows, cos_type, v_n, v_d, w, 1e-9)
+    theta = np.where(rng.random(m) < 0.2, rng.choice([0.0, np.pi, -np.pi, 1e-13, 7.0, -10.0], m),
+                     rng.uniform(-4.0, 4.0, m))
+    s, wd, mg = (np.resize(a.ravel(), m) for a in (start, width, margin))
+    arcs_plain = _core.arc_tests(theta, s, wd, mg, True, 1e-9)
+    arcs = _core.arc_tests(theta, s, wd, mg, False, 1e-9)
+    if HAVE_NUMBA:
+        from armangle.kernels import singular as ks
+        for i in range(len(start)):
+            ref = ks.midpoint_bounds(start[i], width[i], margin[i], bool(plain[i]), float(tol[i]))
+            assert np.array_equal(bounds[i], ref, equal_nan=True), i
+        ref = np.array([ks.midpoint_flags(rows[i], bool(cos_type[i]), v_n[i], v_d[i], w[i], 1e-9)
+                        for i in range(m)])
+        assert np.array_equal(flags, ref)
+        for p, got in ((True, arcs_plain), (False, arcs)):
+            ref = np.array([(ks.in_arc(theta[i], s[i], wd[i], 1e-9), ks.in_limits(theta[i], s[i], wd[i], p, 1e-9),
+                             ks.off_singular(theta[i], mg[i], 1e-9), ks.circle_distance(theta[i], s[i]))
+                            for i in range(m)], dtype=float)
+            assert np.array_equal(got, ref, equal_nan=True)
+    check_digest(digest(bounds), HELPERS_DIGEST, "bounds", "HELPERS")
+    check_digest(digest(flags), HELPERS_DIGEST, "flags", "HELPERS")
+    check_digest(digest(arcs_plain, arcs), HELPERS_DIGEST, "arcs", "HELPERS")
+
+
+@pytest.mark.parametrize("name", list(ARMS))
+def test_point_ok(name):
+    from armangle.feasible import limit_args
+    arm = ARMS[name]
+    poses = pose_set(arm, 23, 1000)
+    _, _, _, _, _, coef, split, sing, deg, status = _plane(arm, poses)
+    rng = np.random.default_rng(24)
+    m = 4000
+    i = rng.integers(0, len(poses), m)
+    g4 = rng.integers(0, 2, m)
+    psi = rng.uniform(-np.pi, np.pi, m)
+    at_sing = sing[i, g4, rng.integers(0, 4, m)]
+    use = (rng.random(m) < 0.5) & ~np.isnan(at_sing)
+    psi[use] = at_sing[use]
+    psi[:20] = [-np.pi, np.pi] * 10
+    g2 = rng.choice([-1, 1], m).astype(np.int64)
+    g6 = rng.choice([-1, 1], m).astype(np.int64)
+    out = []
+    for margin in (None, 0.05):
+        lim = limit_args(arm, singularity_margin=margin)
+        args = (lim.start, lim.width, lim.margin, lim.split_start, lim.split_width)
+        c, sp, si, de = coef[i, g4], split[i, g4], sing[i, g4], deg[i, g4]
+        got = _core.point_ok(c, sp, si, de, g2, g6, psi, *args, 1e-10)
+        assert 0 < got.sum() < m
+        if HAVE_NUMBA:
+            from armangle.kernels.singular import point_ok
+            ref = np.array([point_ok(c[k], sp[k], si[k], de[k], g2[k], g6[k], psi[k], lim, 1e-10)
+                            for k in range(m)])
+            assert np.array_equal(got, ref)
+        out.append(got)
+    check_digest(digest(*out), POINT_DIGEST, name, "POINT")
+
+
+def test_constants():
+    c = _core.singular_constants()
+    expected = {"SINGULAR_TOL": 1e-12, "DEGENERATE_TOL": 2e-12, "SNAP_TOL": 1e-14, "LIMIT_TOL": 1e-10,
+                "RUN_TOL": 1e-9, "FLAT": 1e-7}
+    for k, v in expected.items():
+        assert c[k] == v, k
+    from armangle.configurations import COS_TYPE
+    assert c["COS_TYPE"] == list(COS_TYPE)
+    if HAVE_NUMBA:
+        from armangle.kernels import singular as ks
+        for k in expected:
+            assert c[k] == getattr(ks, "_FLAT" if k == "FLAT" else k), k
+
+
+def test_strided_and_errors():
+    arm = ARMS["equal"]
+    poses = pose_set(arm, 25, 200)
+    wide = np.zeros((400, 4, 8))
+    wide[::2, :, ::2] = poses
+    strided = wide[::2, :, ::2]
+    args = plane_args(arm)
+    ref = _core.arm_plane(poses, *args)
+    fields = [np.asfortranarray(a) if isinstance(a, np.ndarray) and a.ndim == 2 else a for a in args]
+    for a, b in zip(_core.arm_plane(strided, *fields), ref):
+        assert np.array_equal(a, b, equal_nan=True)
+    for a, b in zip(_core.arm_plane(np.asfortranarray(poses), *args), ref):
+        assert np.array_equal(a, b, equal_nan=True)
+    bad = list(args)
+    with pytest.raises(ValueError, match="pose"):
+        _core.arm_plane(np.zeros((2, 4, 3)), *args)
+    for k, name in ((0, "dh0_inv"), (1, "tool_inv"), (4, "geom"), (5, "cos_alpha"), (6, "sin_alpha")):
+        wrong = list(bad)
+        wrong[k] = np.zeros(5) if np.ndim(args[k]) == 1 else np.zeros((3, 4))
+        with pytest.raises(ValueError, match=name):
+            _core.arm_plane(poses, *wrong)
+    with pytest.raises(ValueError, match="start"):
+        _core.midpoint_bounds(np.zeros(5), np.zeros(6), np.zeros(6), True, 0.0)
+    assert math.isnan(_core.midpoint_bounds(np.zeros(6), np.ones(6), np.zeros(6), False, 0.0)[1, 0])
