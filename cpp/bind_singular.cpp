@@ -12,6 +12,7 @@
 #include "bind.hpp"
 #include "bind_args.hpp"
 #include "plane.hpp"
+#include "roots.hpp"
 #include "singular.hpp"
 
 namespace armangle {
@@ -26,7 +27,119 @@ struct PointLimits {
 
 }  // namespace
 
+void register_roots(nb::module_& m) {
+    m.def(
+        "trig_roots",
+        [](NpIn<double, 1> a, NpIn<double, 1> b, NpIn<double, 1> k, double tangent_tol, NpIn<double, 1> scale) {
+            const idx n = static_cast<idx>(a.shape(0));
+            need_shape(b, std::array<idx, 1>{n}, "trig_roots", "b");
+            need_shape(k, std::array<idx, 1>{n}, "trig_roots", "k");
+            need_shape(scale, std::array<idx, 1>{n}, "trig_roots", "scale");
+            View<double, 2> o;
+            auto out = new_array<double, 2>({n, 2}, &o);
+            const auto va = view(a), vb = view(b), vk = view(k), vs = view(scale);
+            nb::gil_scoped_release release;
+            for (idx i = 0; i < n; ++i) {
+                const auto r = roots::trig_roots(va(i), vb(i), vk(i), tangent_tol, vs(i));
+                o(i, 0) = r.first;
+                o(i, 1) = r.second;
+            }
+            return out;
+        },
+        nb::arg("a"), nb::arg("b"), nb::arg("k"), nb::arg("tangent_tol"), nb::arg("scale"),
+        "trig_roots row by row: both roots (n, 2) of a sin(psi) + b cos(psi) = k in [-pi, pi], NaN "
+        "where none (a tangent root within tangent_tol (r + scale)).");
+    m.def(
+        "joint_roots",
+        [](NpIn<double, 1> ea, NpIn<double, 1> eb, NpIn<double, 1> ec, double tangent_tol, NpIn<bool, 1> skip,
+           NpIn<double, 1> scale, NpIn<double, 1> r, NpIn<double, 1> phi) {
+            const idx n = static_cast<idx>(ea.shape(0));
+            need_shape(eb, std::array<idx, 1>{n}, "joint_roots", "eb");
+            need_shape(ec, std::array<idx, 1>{n}, "joint_roots", "ec");
+            need_shape(skip, std::array<idx, 1>{n}, "joint_roots", "skip");
+            need_shape(scale, std::array<idx, 1>{n}, "joint_roots", "scale");
+            need_shape(r, std::array<idx, 1>{n}, "joint_roots", "r");
+            need_shape(phi, std::array<idx, 1>{n}, "joint_roots", "phi");
+            View<double, 2> o;
+            auto out = new_array<double, 2>({n, 2}, &o);
+            const auto va = view(ea), vb = view(eb), vc = view(ec), vs = view(scale), vr = view(r), vp = view(phi);
+            const auto vk = view(skip);
+            nb::gil_scoped_release release;
+            for (idx i = 0; i < n; ++i) {
+                const auto x = roots::joint_roots(va(i), vb(i), vc(i), tangent_tol, vk(i), vs(i), vr(i), vp(i));
+                o(i, 0) = x.first;
+                o(i, 1) = x.second;
+            }
+            return out;
+        },
+        nb::arg("ea"), nb::arg("eb"), nb::arg("ec"), nb::arg("tangent_tol"), nb::arg("skip"), nb::arg("scale"),
+        nb::arg("r"), nb::arg("phi"),
+        "joint_roots row by row (n, 2): roots of ea sin + eb cos + ec = 0, pi where none or skip.");
+    m.def(
+        "sort8",
+        [](NpIn<double, 2> r) {
+            need_shape(r, std::array<idx, 2>{-1, 8}, "sort8", "r");
+            const idx n = static_cast<idx>(r.shape(0));
+            View<double, 2> o;
+            auto out = new_array<double, 2>({n, 8}, &o);
+            const auto v = view(r);
+            for (idx i = 0; i < n; ++i) {
+                for (int c = 0; c < 8; ++c) o(i, c) = v(i, c);  // (View::assign takes no const source)
+                roots::sort8(o[i]);
+            }
+            return out;
+        },
+        nb::arg("r"), "Each row of r (n, 8) sorted by sort8 (a new array).");
+    m.def(
+        "merge_order",
+        [](NpIn<double, 3> roots_g) {
+            need_shape(roots_g, std::array<idx, 3>{-1, 6, 8}, "merge_order", "roots_g");
+            const idx n = static_cast<idx>(roots_g.shape(0));
+            View<std::int8_t, 2> o;
+            View<std::int64_t, 1> nz, nr;
+            auto order = new_array<std::int8_t, 2>({n, 48}, &o);
+            auto a_nz = new_array<std::int64_t, 1>({n}, &nz);
+            auto a_nr = new_array<std::int64_t, 1>({n}, &nr);
+            const auto v = view(roots_g);
+            {
+                nb::gil_scoped_release release;
+                Small<std::int64_t, 6> heads;
+                for (idx i = 0; i < n; ++i) {
+                    const roots::MergeOrder mo = roots::merge_order(v[i], heads.view(), o[i]);
+                    nz(i) = mo.nz;
+                    nr(i) = mo.n_real;
+                }
+            }
+            return nb::make_tuple(order, a_nz, a_nr);
+        },
+        nb::arg("roots_g"),
+        "merge_order per row of roots_g (n, 6, 8): (order (n, 48) int8, non-zero-width piece bits "
+        "(n,) int64, count before the padding (n,) int64).");
+    m.def(
+        "touching",
+        [](NpIn<bool, 4> ok, NpIn<double, 3> roots_g, NpIn<std::int64_t, 1> j, NpIn<std::int64_t, 1> k) {
+            const idx n = static_cast<idx>(j.shape(0));
+            need_shape(ok, std::array<idx, 4>{n, 2, 6, 9}, "touching", "ok_g");
+            need_shape(roots_g, std::array<idx, 3>{n, 6, 8}, "touching", "roots_g");
+            need_shape(k, std::array<idx, 1>{n}, "touching", "k");
+            const auto vj = view(j), vk = view(k);
+            for (idx i = 0; i < n; ++i)
+                if (vj(i) < 0 || vj(i) > 5 || vk(i) < 0 || vk(i) > 6)
+                    throw std::invalid_argument("touching: j must lie in [0, 5] and k in [0, 6]");
+            View<bool, 1> o;
+            auto out = new_array<bool, 1>({n}, &o);
+            const auto vo = view(ok);
+            const auto vr = view(roots_g);
+            for (idx i = 0; i < n; ++i)
+                o(i) = roots::touching(vo[i], vr[i], static_cast<int>(vj(i)), static_cast<int>(vk(i)));
+            return out;
+        },
+        nb::arg("ok_g"), nb::arg("roots_g"), nb::arg("j"), nb::arg("k"),
+        "touching row by row (n,) bool: ok_g (n, 2, 6, 9), roots_g (n, 6, 8), j, k (n,).");
+}
+
 void register_singular(nb::module_& m) {
+    register_roots(m);
     m.def(
         "arm_plane",
         [](NpIn<double, 3> pose, NpIn<double, 2> dh0_inv, NpIn<double, 2> tool_inv, bool use_dh0, bool use_tool,

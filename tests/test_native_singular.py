@@ -196,3 +196,88 @@ def test_strided_and_errors():
     with pytest.raises(ValueError, match="start"):
         _core.midpoint_bounds(np.zeros(5), np.zeros(6), np.zeros(6), True, 0.0)
     assert math.isnan(_core.midpoint_bounds(np.zeros(6), np.ones(6), np.zeros(6), False, 0.0)[1, 0])
+
+
+ROOTS_DIGEST = {
+    "trig": "1fdf32f69dbd40c1e130dcb205fd7f31aab2c8d0b904100aac1d159765643502",
+    "joint": "f0066d496d14923574ecfb81d96e0858cc6e6409d44bccef60486ca9444cce26",
+    "sort8": "ff86e8858381012864dedd312d13cfdfdde4df9a1d22202adcf435f34405a7e1",
+    "merge": "e9a5d663f18490c96737a57d7ba50da3d03d25b8c9ae1cb82045985c89012bb6",
+    "touching": "aff65188a44c9b25949c10970550c0140a49532b907967970897b68a6868537c",
+}
+
+
+def _boundaries(rng, n):
+    """Sorted boundary rows (n, 6, 8) as the sweep makes them: a few roots per joint in
+    [-pi, pi), -pi among them, runs closer than RUN_TOL, ties across joints, pi padding."""
+    roots = np.full((n, 6, 8), np.pi)
+    shared = rng.uniform(-np.pi, np.pi, n)
+    for i in range(n):
+        for j in range(6):
+            c = int(rng.integers(0, 9))
+            v = rng.uniform(-np.pi, np.pi, c)
+            for q in range(c):
+                u = rng.random()
+                if u < 0.1:
+                    v[q] = -np.pi
+                elif u < 0.25:
+                    v[q] = shared[i]  # a tie with other joints
+                elif u < 0.4 and q > 0:
+                    v[q] = v[q - 1] + rng.choice([0.0, 1e-12, 5e-10, 2e-9])
+            roots[i, j, :c] = np.sort(np.minimum(v, np.nextafter(np.pi, 0.0)))
+    return roots
+
+
+def test_roots():
+    rng = np.random.default_rng(26)
+    m = 20000
+    scale_ab = rng.choice([1.0, 1e-8, 1e-300, 0.0], m, p=[0.7, 0.1, 0.1, 0.1])
+    a, b = rng.normal(size=m) * scale_ab, rng.normal(size=m) * scale_ab
+    r = np.hypot(a, b)
+    k = r * np.where(rng.random(m) < 0.3, rng.choice([1.0, -1.0, 1.0 + 1e-13, -1.0 - 1e-13, 1.0 + 1e-10], m),
+                     rng.uniform(-1.2, 1.2, m))
+    scale = rng.choice([0.0, 1.0, 10.0], m)
+    trig = _core.trig_roots(a, b, k, 1e-12, scale)
+    skip = rng.random(m) < 0.1
+    given = rng.random(m) < 0.5
+    rr = np.where(given, r, -1.0)
+    phi = np.where(given, np.arctan2(a, b), 0.0)
+    joint = _core.joint_roots(a, b, -k, 1e-12, skip, scale, rr, phi)
+    rows = np.where(rng.random((m, 8)) < 0.4, np.pi, rng.uniform(-np.pi, np.pi, (m, 8)))
+    rows[rng.random((m, 8)) < 0.05] = -np.pi
+    sorted8 = _core.sort8(rows)
+    assert np.array_equal(sorted8, np.sort(rows, axis=1))
+    bnd = _boundaries(rng, 3000)
+    order, nz, n_real = _core.merge_order(bnd)
+    ok = rng.random((3000, 2, 6, 9)) < 0.6
+    jj = rng.integers(0, 6, 3000)
+    kk = rng.integers(0, 7, 3000)
+    touch = _core.touching(ok, bnd, jj, kk)
+    assert 0 < touch.sum() < 3000
+    if HAVE_NUMBA:
+        from armangle.kernels import roots as kr
+        ref = np.array([kr.trig_roots(a[i], b[i], k[i], 1e-12, scale[i]) for i in range(m)])
+        assert np.array_equal(trig, ref, equal_nan=True)
+        ref = np.array([kr.joint_roots(a[i], b[i], -k[i], 1e-12, bool(skip[i]), scale[i], rr[i], phi[i])
+                        for i in range(m)])
+        assert np.array_equal(joint, ref, equal_nan=True)
+        ref = rows.copy()
+        for i in range(m):
+            kr.sort8(ref[i])
+        assert np.array_equal(sorted8, ref)
+        heads = np.zeros(6, dtype=np.int64)
+        for i in range(len(bnd)):
+            o = np.zeros(48, dtype=np.int8)
+            got = kr.merge_order(bnd[i], heads, o)
+            assert np.array_equal(order[i], o) and (nz[i], n_real[i]) == got, i
+        ref = np.array([kr.touching(ok[i], bnd[i], jj[i], kk[i]) for i in range(len(bnd))])
+        assert np.array_equal(touch, ref)
+    check_digest(digest(trig), ROOTS_DIGEST, "trig", "ROOTS")
+    check_digest(digest(joint), ROOTS_DIGEST, "joint", "ROOTS")
+    check_digest(digest(sorted8), ROOTS_DIGEST, "sort8", "ROOTS")
+    check_digest(digest(order, nz, n_real), ROOTS_DIGEST, "merge", "ROOTS")
+    check_digest(digest(touch), ROOTS_DIGEST, "touching", "ROOTS")
+    with pytest.raises(ValueError, match="roots_g"):
+        _core.merge_order(np.zeros((2, 6, 7)))
+    with pytest.raises(ValueError, match="k"):
+        _core.touching(ok[:2], bnd[:2], jj[:2], np.array([0, 7]))
