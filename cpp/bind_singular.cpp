@@ -11,6 +11,7 @@
 
 #include "bind.hpp"
 #include "bind_args.hpp"
+#include "bounds.hpp"
 #include "plane.hpp"
 #include "roots.hpp"
 #include "singular.hpp"
@@ -25,7 +26,93 @@ struct PointLimits {
     View<const double, 2> split_start, split_width;
 };
 
+// The FeasibleArrays fields feasible_intervals reads, as views.
+struct IntervalInputs {
+    View<const double, 4> roots;
+    View<const std::int8_t, 3> order;
+    View<const std::int64_t, 2> starts, ends, count;
+    View<const double, 3> points;
+    View<const std::int64_t, 4> point_joints;
+};
+
 }  // namespace
+
+void register_bounds(nb::module_& m) {
+    m.def(
+        "feasible_intervals",
+        [](NpIn<double, 4> roots, NpIn<std::int8_t, 3> order, NpIn<std::int64_t, 2> starts,
+           NpIn<std::int64_t, 2> ends, NpIn<std::int64_t, 2> count, NpIn<double, 3> points,
+           NpIn<std::int64_t, 4> point_joints) {
+            const idx n = static_cast<idx>(count.shape(0));
+            need_shape(roots, std::array<idx, 4>{n, 2, 6, 8}, "feasible_intervals", "roots");
+            need_shape(order, std::array<idx, 3>{n, 2, 48}, "feasible_intervals", "order");
+            need_shape(starts, std::array<idx, 2>{n, 8}, "feasible_intervals", "starts");
+            need_shape(ends, std::array<idx, 2>{n, 8}, "feasible_intervals", "ends");
+            need_shape(count, std::array<idx, 2>{n, 8}, "feasible_intervals", "count");
+            need_shape(points, std::array<idx, 3>{n, 8, 4}, "feasible_intervals", "points");
+            need_shape(point_joints, std::array<idx, 4>{n, 8, 4, 2}, "feasible_intervals", "point_joints");
+            IntervalInputs in{view(roots), view(order), view(starts), view(ends), view(count), view(points),
+                              view(point_joints)};
+            const auto o = in.order;
+            for (idx i = 0; i < n; ++i)
+                for (int g = 0; g < 2; ++g)
+                    for (int k = 0; k < 48; ++k)
+                        if (o(i, g, k) < 0 || o(i, g, k) >= 48)
+                            throw std::invalid_argument("feasible_intervals: order entries must lie in [0, 48)");
+            const std::int64_t kmax = bounds::intervals_width(in);
+            for (idx i = 0; i < n; ++i) {
+                for (int gc = 0; gc < 8; ++gc) {
+                    // row_intervals' writes, counted: each must land in one of the K rows.
+                    const std::int64_t sb = in.starts(i, gc), eb = in.ends(i, gc);
+                    std::int64_t k = 0, top = 0;
+                    int q = 0;
+                    while (q < 4 && !std::isnan(in.points(i, gc, q))) ++q;
+                    for (int p = 0; p < 64; ++p) {
+                        if ((sb >> p) & 1) top = std::max(top, k + q + 1);
+                        if ((eb >> p) & 1) top = std::max(top, ++k + q);
+                    }
+                    if (((sb | eb) >> 49) != 0 || sb < 0 || eb < 0 || std::max(top, k + q) > kmax)
+                        throw std::invalid_argument(
+                            "feasible_intervals: starts/ends must be masks of pieces 0..48 with at most "
+                            "count intervals");
+                }
+            }
+            View<double, 4> iv;
+            View<std::int64_t, 4> bd;
+            View<std::int64_t, 2> mg;
+            auto a_iv = new_array<double, 4>({n, 8, kmax, 2}, &iv);
+            auto a_bd = new_array<std::int64_t, 4>({n, 8, kmax, 2}, &bd);
+            auto a_mg = new_array<std::int64_t, 2>({n, 8}, &mg);
+            std::int64_t kept;
+            {
+                nb::gil_scoped_release release;
+                kept = bounds::feasible_intervals(in, iv, bd, mg);
+            }
+            nb::object sl = nb::steal(PySlice_New(nullptr, nb::int_(kept).ptr(), nullptr));
+            nb::object all = nb::steal(PySlice_New(nullptr, nullptr, nullptr));
+            nb::tuple key = nb::make_tuple(all, all, sl);
+            return nb::make_tuple(nb::cast(a_iv)[key], nb::cast(a_bd)[key], a_mg);
+        },
+        nb::arg("roots"), nb::arg("order"), nb::arg("starts"), nb::arg("ends"), nb::arg("count"), nb::arg("points"),
+        nb::arg("point_joints"),
+        "Intervals (n, 8, K, 2) [rad] (NaN-padded), their binding joints (n, 8, K, 2) int64 and "
+        "their merged count (n, 8) from the FeasibleArrays fields roots (n, 2, 6, 8), order (n, 2, "
+        "48) int8, starts, ends, count (n, 8) int64, points (n, 8, 4), point_joints (n, 8, 4, 2).");
+    m.def(
+        "bounds_constants",
+        []() {
+            nb::dict d;
+            d["GAP_TOL"] = bounds::GAP_TOL;
+            nb::list gs;
+            for (const auto& row : bounds::GC_SIGNS) gs.append(nb::make_tuple(row[0], row[1], row[2]));
+            d["GC_SIGNS"] = gs;
+            nb::list pj;
+            for (auto j : bounds::PSI_JOINTS) pj.append(j);
+            d["PSI_JOINTS"] = pj;
+            return d;
+        },
+        "The interval kernels' constants: GAP_TOL and the GC_SIGNS, PSI_JOINTS tables.");
+}
 
 void register_roots(nb::module_& m) {
     m.def(
@@ -140,6 +227,7 @@ void register_roots(nb::module_& m) {
 
 void register_singular(nb::module_& m) {
     register_roots(m);
+    register_bounds(m);
     m.def(
         "arm_plane",
         [](NpIn<double, 3> pose, NpIn<double, 2> dh0_inv, NpIn<double, 2> tool_inv, bool use_dh0, bool use_tool,

@@ -281,3 +281,75 @@ def test_roots():
         _core.merge_order(np.zeros((2, 6, 7)))
     with pytest.raises(ValueError, match="k"):
         _core.touching(ok[:2], bnd[:2], jj[:2], np.array([0, 7]))
+
+
+BOUNDS_DIGEST = {
+    "synthetic": "ab4098509606cc9a90f2b869beaad8221fdc715d153b941fa794d556cde1d05c",
+}
+
+
+def _feasible_fields(rng, n):
+    """FeasibleArrays fields (roots, order, starts, ends, count, points, point_joints) of n
+    poses made up as the sweep leaves them: sorted boundaries and their merged order, the
+    runs of a random 49-piece mask as starts and ends, sorted isolated points (NaN-padded),
+    gaps of 0 and within GAP_TOL between consecutive intervals."""
+    roots = _boundaries(rng, 2 * n).reshape(n, 2, 6, 8)
+    order = _core.merge_order(roots.reshape(-1, 6, 8))[0].reshape(n, 2, 48)
+    tot = np.zeros((n, 8), dtype=np.int64)
+    for i in range(n):
+        for g in range(8):
+            bits = rng.random(49) < rng.choice([0.0, 0.3, 0.7, 1.0])
+            tot[i, g] = sum(1 << p for p in np.flatnonzero(bits))
+    starts, ends = tot & ~(tot << 1), tot & ~(tot >> 1)
+    points = np.full((n, 8, 4), np.nan)
+    joints = np.zeros((n, 8, 4, 2), dtype=np.int64)
+    for i in range(n):
+        for g in range(8):
+            c = int(rng.integers(0, 5)) if rng.random() < 0.3 else 0
+            points[i, g, :c] = np.sort(rng.uniform(-np.pi, np.pi, c))
+            joints[i, g, :c] = rng.integers(1, 8, (c, 2))
+    runs = np.array([[bin(int(s)).count("1") for s in row] for row in starts])
+    count = runs + (~np.isnan(points)).sum(axis=2)
+    return roots, order, starts, ends, count, points, joints
+
+
+def test_feasible_intervals():
+    rng = np.random.default_rng(27)
+    fields = _feasible_fields(rng, 1500)
+    got = _core.feasible_intervals(*fields)
+    assert got[0].shape[:2] == (1500, 8) and got[1].dtype == np.int64
+    if HAVE_NUMBA:
+        from armangle.kernels.bounds import feasible_intervals
+        from armangle.kernels.sweep import FeasibleArrays
+        n = len(fields[4])
+        dummy = FeasibleArrays(np.zeros(n, np.int8), fields[0], np.zeros((n, 2, 2, 6), np.int64),
+                               np.zeros((n, 2, 4)), np.zeros((n, 2, 2), np.int8), np.zeros((n, 8), bool),
+                               *fields[1:])
+        ref = feasible_intervals(dummy)
+        for a, b in zip(got, ref):
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+        # and on the arrays of the real sweep
+        from armangle.feasible import limit_args
+        from armangle.kernels.sweep import feasible_sets
+        for name, arm in ARMS.items():
+            for margin in (None, 0.05):
+                poses = pose_set(arm, 28, 1000)
+                iv, bd, ct, out = feasible_sets(poses, plane_args(arm), limit_args(arm, singularity_margin=margin))
+                mine = _core.feasible_intervals(out.roots, out.order, out.starts, out.ends, out.count, out.points,
+                                                out.point_joints)
+                for a, b in zip(mine, (iv, bd, ct)):
+                    assert np.array_equal(a, b, equal_nan=True), name
+    check_digest(digest(*got), BOUNDS_DIGEST, "synthetic", "BOUNDS")
+    c = _core.bounds_constants()
+    from armangle.configurations import GC_SIGNS, PSI_JOINTS
+    assert c["GAP_TOL"] == 1e-14 and c["GC_SIGNS"] == [tuple(r) for r in GC_SIGNS.tolist()]
+    assert c["PSI_JOINTS"] == list(PSI_JOINTS)
+    if HAVE_NUMBA:
+        from armangle.kernels.bounds import GAP_TOL
+        assert c["GAP_TOL"] == GAP_TOL
+    bad = list(fields)
+    bad[4] = np.zeros_like(fields[4])
+    with pytest.raises(ValueError, match="count"):
+        _core.feasible_intervals(*bad)
+    with pytest.raises(ValueError, match="points"):
+        _core.feasible_intervals(*fields[:5], fields[5][:, :, :3], fields[6])
