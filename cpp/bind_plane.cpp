@@ -5,10 +5,13 @@
 #include <nanobind/stl/tuple.h>
 
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 #include "bind.hpp"
 #include "bind_args.hpp"
 #include "plane.hpp"
+#include "rates.hpp"
 
 namespace armangle {
 
@@ -74,6 +77,30 @@ void register_plane(nb::module_& m) {
         nb::arg("use_dh0"), nb::arg("use_tool"),
         "Tool poses dh0 @ T_07(theta) @ tool (n, 4, 4) for DH angles theta (n, 7) (either factor "
         "skipped where its flag is False).");
+    m.def(
+        "joint_rates",
+        [](NpIn<double, 5> coef, NpIn<double, 1> psi, NpIn<std::int64_t, 1> pose, NpIn<std::int64_t, 1> gc4,
+           NpOut<double, 1> out) {
+            need_shape(coef, std::array<idx, 5>{-1, 2, 6, 2, 3}, "joint_rates", "coef");
+            const idx n = static_cast<idx>(psi.shape(0));
+            need_shape(pose, std::array<idx, 1>{n}, "joint_rates", "pose");
+            need_shape(gc4, std::array<idx, 1>{n}, "joint_rates", "gc4");
+            need_shape(out, std::array<idx, 1>{n}, "joint_rates", "out");
+            const auto pv = view(pose), gv = view(gc4);
+            const idx np_ = static_cast<idx>(coef.shape(0));
+            for (idx k = 0; k < n; ++k) {
+                if (pv(k) < 0 || pv(k) >= np_)
+                    throw std::invalid_argument("joint_rates: pose indices must lie in [0, " +
+                                                std::to_string(np_) + ")");
+                if (gv(k) < 0 || gv(k) > 1) throw std::invalid_argument("joint_rates: gc4 must be 0 or 1");
+            }
+            nb::gil_scoped_release release;
+            rates::joint_rates(view(coef), view(psi), pv, gv, view(out));
+        },
+        nb::arg("coef"), nb::arg("psi"), nb::arg("pose"), nb::arg("gc4"), nb::arg("out").noconvert(),
+        "out[k] = the largest |d theta / d psi| over the psi joints at psi[k] (n,) for plane "
+        "coefficients coef (poses, 2, 6, 2, 3), pose index pose[k] and elbow index gc4[k] (int64); "
+        "nan at an exact singular point (0 / 0).");
     m.def(
         "plane_constants",
         []() {

@@ -17,6 +17,7 @@
 //   point_joints (n, 8, 4, 2) int64 (the sweep's FeasibleArrays).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 

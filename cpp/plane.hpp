@@ -25,6 +25,7 @@
 // wrap_mod is armangle::wrap_mod (common.hpp).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 

@@ -13,6 +13,7 @@
 //     struct MergeOrder { std::int64_t nz; std::int64_t n_real; }
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <utility>

@@ -32,6 +32,7 @@
 //                  singular (n, 2, 4), degenerate (n, 2, 2) int8, status (n,) int8)   all out
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <utility>

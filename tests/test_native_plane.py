@@ -38,9 +38,9 @@ CHAIN_DIGEST = {
     "equal": "b88e022983f6ebee3adf5c9b642597dacbece9eab95397ee13ceaca892cbd6c9",
 }
 RATES_DIGEST = {
-    "iiwa14": "",
-    "zhou2015": "",
-    "equal": "",
+    "iiwa14": "480194d33f90319a9b5c1dc6cfd796242d5c790a4b527d8bf75582780deb8df5",
+    "zhou2015": "e7fa80cf9baeddc079d9f76e2712ce2297d19c2638996e93d07e666e8a8b026a",
+    "equal": "a5f99d32ea4d909b439456b8c1f564076bcb1e42842738d0d8d7a9fa5d3f80d1",
 }
 
 ARMS = arms()
@@ -121,6 +121,33 @@ def test_dh_frames_and_fk(name):
     check_digest(digest(frames, tool, *flags), CHAIN_DIGEST, name, "CHAIN")
 
 
+@pytest.mark.parametrize("name", list(ARMS))
+def test_joint_rates(name):
+    arm = ARMS[name]
+    plane = arm_plane(arm, pose_set(arm, 13, 400))
+    coef = np.ascontiguousarray(plane.coefficients)
+    rng = np.random.default_rng(14)
+    m = 20000
+    psi = rng.uniform(-np.pi, np.pi, m)
+    psi[:400] = np.where(np.isnan(plane.singular[:, 0, 0]), 0.0, plane.singular[:, 0, 0])  # at singular points
+    psi[400:800] = np.nan_to_num(plane.singular[:, 1, 2])
+    psi[800:900] = [-np.pi, np.pi, 0.0, np.nan, np.inf] * 20
+    pose = rng.integers(0, 400, m)
+    pose[:400] = np.arange(400)
+    pose[400:800] = np.arange(400)
+    gc4 = rng.integers(0, 2, m)
+    gc4[:400] = 0
+    gc4[400:800] = 1
+    out = np.empty(m)
+    _core.joint_rates(coef, psi, pose, gc4, out)
+    if HAVE_NUMBA:
+        from armangle.kernels.rates import joint_rates
+        ref = np.empty(m)
+        joint_rates(coef, psi, pose, gc4, ref)
+        assert np.array_equal(out, ref, equal_nan=True)
+    check_digest(digest(out), RATES_DIGEST, name, "RATES")
+
+
 def test_constants():
     c = _core.plane_constants()
     from armangle.exceptions import IKStatus
@@ -155,6 +182,15 @@ def test_strided_inputs():
     got = _core.fk(spread[:, ::2], *args, np.asfortranarray(arm.dh0_transform), arm.tool_transform.T.copy().T,
                    True, True)
     assert np.array_equal(got, ref)
+    plane = arm_plane(arm, poses)
+    coef = np.ascontiguousarray(plane.coefficients)
+    psi = np.linspace(-3, 3, 600)
+    idx = np.arange(600) % 300
+    g = np.arange(600) % 2
+    out, out2 = np.empty(600), np.empty((600, 2))
+    _core.joint_rates(coef, psi, idx, g, out)
+    _core.joint_rates(np.asfortranarray(coef), np.repeat(psi, 2)[::2], np.repeat(idx, 2)[::2], g, out2[:, 1])
+    assert np.array_equal(out, out2[:, 1])
 
 
 def test_shape_errors():
@@ -171,5 +207,17 @@ def test_shape_errors():
         _core.fk(np.zeros((3, 7)), arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA, np.eye(3), np.eye(4), True, True)
     with pytest.raises(ValueError, match="tool"):
         _core.fk(np.zeros((3, 7)), arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA, np.eye(4), np.eye(5), True, True)
+    coef = np.zeros((2, 2, 6, 2, 3))
+    with pytest.raises(ValueError, match="coef"):
+        _core.joint_rates(np.zeros((2, 2, 6, 2, 2)), np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64),
+                          np.empty(3))
+    with pytest.raises(ValueError, match="out"):
+        _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64), np.empty(2))
+    with pytest.raises(ValueError, match="pose"):
+        _core.joint_rates(coef, np.zeros(3), np.full(3, 2, np.int64), np.zeros(3, np.int64), np.empty(3))
+    with pytest.raises(ValueError, match="gc4"):
+        _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.full(3, 2, np.int64), np.empty(3))
+    with pytest.raises(TypeError):  # an output that would be converted (a copy) is refused
+        _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64), np.empty(3, np.float32))
     # plane_args reach the kernels as their fields
     assert len(plane_args(arm)) == 9

@@ -37,7 +37,6 @@ from . import _core
 from .configurations import GC4_INDEX, TAN_FLIP
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .kernels.plane import PlaneArgs
-from .kernels.rates import joint_rates as _joint_rates
 from .robots import SRSArm
 from .validation import ORTHONORMAL_TOL, check_pose
 
@@ -187,7 +186,7 @@ def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike, pose: ArrayLike
     (0 for a one-pose plane), both broadcast against psi.
 
     Tan type: ``(u' v - u v') / (u^2 + v^2)``; cos type: ``|w'| / sqrt(1 - w^2)``
-    (:func:`armangle.kernels.rates.joint_rates`, compiled). The GC2 and GC6 signs change
+    (``armangle._core.joint_rates``, native). The GC2 and GC6 signs change
     neither magnitude. At an exact singular point (0 / 0) the result is nan.
     """
     p = np.asarray(psi, dtype=float)
@@ -195,7 +194,7 @@ def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike, pose: ArrayLike
     k = np.ascontiguousarray(np.broadcast_to(np.asarray(pose, dtype=np.int64), p.shape)).ravel()
     out = np.empty(p.size)
     coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3))
-    _joint_rates(coef, np.ascontiguousarray(p).ravel(), k, g, out)
+    _core.joint_rates(coef, np.ascontiguousarray(p).ravel(), k, g, out)
     return out.reshape(p.shape)
 
 
