@@ -364,6 +364,61 @@ void register_singular(nb::module_& m) {
         "point_ok row by row (n,) bool: one GC4's coef, split (n, 6, 2, 3), singular (n, 4), "
         "degenerate (n, 2) int8, GC signs g2, g6 (n,), psi (n,), and the limits' arcs.");
     m.def(
+        "isolated_points",
+        [](NpIn<double, 4> coef, NpIn<double, 4> split, NpIn<double, 2> sing, NpIn<std::int8_t, 2> deg,
+           NpIn<std::int64_t, 1> g2, NpIn<std::int64_t, 1> g6, NpIn<double, 3> roots_g, NpIn<std::int8_t, 2> order,
+           NpIn<std::int64_t, 1> tot, NpIn<double, 1> start, NpIn<double, 1> width, NpIn<double, 1> margin,
+           NpIn<double, 2> split_start, NpIn<double, 2> split_width) {
+            const idx n = static_cast<idx>(tot.shape(0));
+            need_shape(coef, std::array<idx, 4>{n, 6, 2, 3}, "isolated_points", "coef");
+            need_shape(split, std::array<idx, 4>{n, 6, 2, 3}, "isolated_points", "split");
+            need_shape(sing, std::array<idx, 2>{n, 4}, "isolated_points", "singular");
+            need_shape(deg, std::array<idx, 2>{n, 2}, "isolated_points", "degenerate");
+            need_shape(g2, std::array<idx, 1>{n}, "isolated_points", "g2");
+            need_shape(g6, std::array<idx, 1>{n}, "isolated_points", "g6");
+            need_shape(roots_g, std::array<idx, 3>{n, 6, 8}, "isolated_points", "roots_g");
+            need_shape(order, std::array<idx, 2>{n, 48}, "isolated_points", "order");
+            need_shape(start, std::array<idx, 1>{6}, "isolated_points", "start");
+            need_shape(width, std::array<idx, 1>{6}, "isolated_points", "width");
+            need_shape(margin, std::array<idx, 1>{6}, "isolated_points", "margin");
+            need_shape(split_start, std::array<idx, 2>{2, 2}, "isolated_points", "split_start");
+            need_shape(split_width, std::array<idx, 2>{2, 2}, "isolated_points", "split_width");
+            const auto vo = view(order);
+            for (idx i = 0; i < n; ++i)
+                for (int k = 0; k < 48; ++k)
+                    if (vo(i, k) < 0 || vo(i, k) >= 48)
+                        throw std::invalid_argument("isolated_points: order entries must lie in [0, 48)");
+            PointLimits lim{view(start), view(width), view(margin), view(split_start), view(split_width)};
+            static const std::int64_t psi_joints[6] = {0, 1, 2, 4, 5, 6};
+            const View<const std::int64_t, 1> pj(psi_joints, std::array<idx, 1>{6});
+            View<std::int64_t, 1> fo;
+            View<double, 2> po;
+            View<std::int64_t, 3> jo;
+            auto a_f = new_array<std::int64_t, 1>({n}, &fo);
+            auto a_p = new_array<double, 2>({n, 4}, &po);
+            auto a_j = new_array<std::int64_t, 3>({n, 4, 2}, &jo);
+            const auto c = view(coef), sp = view(split);
+            const auto si = view(sing);
+            const auto de = view(deg);
+            const auto a2 = view(g2), a6 = view(g6), tt = view(tot);
+            const auto rg = view(roots_g);
+            {
+                nb::gil_scoped_release release;
+                for (idx i = 0; i < n; ++i) {
+                    po[i].fill(NAN);
+                    fo(i) = singular::isolated_points(c[i], sp[i], si[i], de[i], a2(i), a6(i), rg[i], vo[i], tt(i),
+                                                      lim, pj, po[i], jo[i]);
+                }
+            }
+            return nb::make_tuple(a_f, a_p, a_j);
+        },
+        nb::arg("coef"), nb::arg("split"), nb::arg("singular"), nb::arg("degenerate"), nb::arg("g2"), nb::arg("g6"),
+        nb::arg("roots_g"), nb::arg("order"), nb::arg("tot"), nb::arg("start"), nb::arg("width"), nb::arg("margin"),
+        nb::arg("split_start"), nb::arg("split_width"),
+        "isolated_points row by row: (count (n,), points (n, 4) NaN-padded, joints (n, 4, 2)) for one "
+        "GC4's coef, split (n, 6, 2, 3), singular (n, 4), degenerate (n, 2), GC signs g2, g6 (n,), "
+        "boundaries roots_g (n, 6, 8), their order (n, 48) int8, piece mask tot (n,) and the limits' arcs.");
+    m.def(
         "singular_constants",
         []() {
             nb::dict d;

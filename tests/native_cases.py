@@ -52,7 +52,8 @@ def poses_from_joints(arm: SRSArm, q: NDArray[np.float64]) -> NDArray[np.float64
         step[:, 2, 1], step[:, 2, 2] = DH_SIN_ALPHA[k], DH_COS_ALPHA[k]
         step[:, 2, 3], step[:, 3, 3] = arm.dh_d[k], 1.0
         t = _mm(t, step)
-    return _mm(_mm(np.broadcast_to(arm.dh0_transform, t.shape), t), np.broadcast_to(arm.tool_transform, t.shape))
+    dh0, tool = np.broadcast_to(arm.dh0_transform, t.shape), np.broadcast_to(arm.tool_transform, t.shape)
+    return _mm(_mm(dh0, t), tool)
 
 
 def singular_joints(arm: SRSArm, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
@@ -123,7 +124,8 @@ def pose_set(arm: SRSArm, seed: int, n: int = 2000) -> NDArray[np.float64]:
     n_sing = n // 3
     n_bad = n // 10
     n_rand = n - n_sing - n_bad
-    q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(n_rand, 7)), singular_joints(arm, rng, n_sing)])
+    q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(n_rand, 7)),
+                        singular_joints(arm, rng, n_sing)])
     good = poses_from_joints(arm, q)
     bad = bad_poses(arm, rng, good[rng.integers(0, len(good), n_bad)])
     poses = np.concatenate([good, bad])

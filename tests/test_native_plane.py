@@ -116,7 +116,7 @@ def test_dh_frames_and_fk(name):
         from armangle.kernels.plane import dh_frames, fk
         assert np.array_equal(frames, dh_frames(theta, arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA), equal_nan=True)
         assert np.array_equal(tool, fk(theta, *args, True, True), equal_nan=True)
-        for (u0, u1), got in zip(((False, False), (True, False), (False, True)), flags):
+        for (u0, u1), got in zip(((False, False), (True, False), (False, True)), flags, strict=True):
             assert np.array_equal(got, fk(theta, *args, u0, u1), equal_nan=True)
     check_digest(digest(frames, tool, *flags), CHAIN_DIGEST, name, "CHAIN")
 
@@ -129,7 +129,7 @@ def test_joint_rates(name):
     rng = np.random.default_rng(14)
     m = 20000
     psi = rng.uniform(-np.pi, np.pi, m)
-    psi[:400] = np.where(np.isnan(plane.singular[:, 0, 0]), 0.0, plane.singular[:, 0, 0])  # at singular points
+    psi[:400] = np.nan_to_num(plane.singular[:, 0, 0])  # at singular points
     psi[400:800] = np.nan_to_num(plane.singular[:, 1, 2])
     psi[800:900] = [-np.pi, np.pi, 0.0, np.nan, np.inf] * 20
     pose = rng.integers(0, 400, m)
@@ -166,7 +166,7 @@ def test_strided_inputs():
     wide[:, ::2, ::2] = poses
     strided = wide[:, ::2, ::2]
     assert not strided.flags.c_contiguous
-    for a, b in zip(_core.pose_defects(strided, TOL), _core.pose_defects(poses, TOL)):
+    for a, b in zip(_core.pose_defects(strided, TOL), _core.pose_defects(poses, TOL), strict=True):
         assert np.array_equal(a, b)
     theta = _joints(arm, 16, 300)
     fortran = np.asfortranarray(theta)
@@ -209,8 +209,8 @@ def test_shape_errors():
         _core.fk(np.zeros((3, 7)), arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA, np.eye(4), np.eye(5), True, True)
     coef = np.zeros((2, 2, 6, 2, 3))
     with pytest.raises(ValueError, match="coef"):
-        _core.joint_rates(np.zeros((2, 2, 6, 2, 2)), np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64),
-                          np.empty(3))
+        _core.joint_rates(np.zeros((2, 2, 6, 2, 2)), np.zeros(3), np.zeros(3, np.int64),
+                          np.zeros(3, np.int64), np.empty(3))
     with pytest.raises(ValueError, match="out"):
         _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64), np.empty(2))
     with pytest.raises(ValueError, match="pose"):
@@ -218,6 +218,7 @@ def test_shape_errors():
     with pytest.raises(ValueError, match="gc4"):
         _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.full(3, 2, np.int64), np.empty(3))
     with pytest.raises(TypeError):  # an output that would be converted (a copy) is refused
-        _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64), np.empty(3, np.float32))
+        _core.joint_rates(coef, np.zeros(3), np.zeros(3, np.int64), np.zeros(3, np.int64),
+                          np.empty(3, np.float32))
     # plane_args reach the kernels as their fields
     assert len(plane_args(arm)) == 9

@@ -11,6 +11,12 @@ results recorded here.
   and the arc tests (in_arc, in_limits, off_singular, circle_distance) on 20,000 cases each;
   point_ok at 4,000 arm angles (random, at the singular points, and at +-pi) under the arms'
   limits with and without singularity margins.
+* isolated_points on 1,500 boundary sets per arm (runs at the singular points) under two
+  limit sets.
+* The boundary roots (cpp/roots.hpp): trig_roots and joint_roots on 20,000 equations,
+  sort8 on 20,000 rows, merge_order and touching on 3,000 boundary sets.
+* The interval endpoints (cpp/bounds.hpp): feasible_intervals on 1,500 synthetic poses and,
+  while numba exists, on the real sweep's arrays of 1,000 poses per arm.
 * The bindings' shape errors and strided inputs.
 """
 
@@ -66,7 +72,7 @@ def test_arm_plane(name):
     if HAVE_NUMBA:
         from armangle.kernels.singular import arm_plane
         ref = arm_plane(poses, plane_args(arm))
-        for k, (a, b) in enumerate(zip(got, ref)):
+        for k, (a, b) in enumerate(zip(got, ref, strict=True)):
             assert a.dtype == b.dtype and a.shape == b.shape, k
             assert np.array_equal(a, b, equal_nan=True), k
     check_digest(digest(*got), PLANE_DIGEST, name, "PLANE")
@@ -97,7 +103,8 @@ def test_midpoint_helpers():
     rows = bounds.reshape(-1, 4)[rng.integers(0, bounds.shape[0] * 6, m)]
     rows[:, :][np.isnan(rows)] = 0.3
     cos_type = rng.random(m) < 0.5
-    v_n = np.where(rng.random(m) < 0.2, rng.choice([-1.0, 1.0, 0.0, 1.0 + 1e-15], m), rng.uniform(-1.2, 1.2, m))
+    v_n = np.where(rng.random(m) < 0.2, rng.choice([-1.0, 1.0, 0.0, 1.0 + 1e-15], m),
+                   rng.uniform(-1.2, 1.2, m))
     v_d = rng.uniform(-1.0, 1.0, m)
     w = np.where(rng.random(m) < 0.3, rng.choice([np.pi, 2.0 * np.pi, np.pi - 2e-9], m),
                  rng.uniform(0.0, 2.0 * np.pi, m))
@@ -116,7 +123,8 @@ def test_midpoint_helpers():
                         for i in range(m)])
         assert np.array_equal(flags, ref)
         for p, got in ((True, arcs_plain), (False, arcs)):
-            ref = np.array([(ks.in_arc(theta[i], s[i], wd[i], 1e-9), ks.in_limits(theta[i], s[i], wd[i], p, 1e-9),
+            ref = np.array([(ks.in_arc(theta[i], s[i], wd[i], 1e-9),
+                             ks.in_limits(theta[i], s[i], wd[i], p, 1e-9),
                              ks.off_singular(theta[i], mg[i], 1e-9), ks.circle_distance(theta[i], s[i]))
                             for i in range(m)], dtype=float)
             assert np.array_equal(got, ref, equal_nan=True)
@@ -181,9 +189,9 @@ def test_strided_and_errors():
     args = plane_args(arm)
     ref = _core.arm_plane(poses, *args)
     fields = [np.asfortranarray(a) if isinstance(a, np.ndarray) and a.ndim == 2 else a for a in args]
-    for a, b in zip(_core.arm_plane(strided, *fields), ref):
+    for a, b in zip(_core.arm_plane(strided, *fields), ref, strict=True):
         assert np.array_equal(a, b, equal_nan=True)
-    for a, b in zip(_core.arm_plane(np.asfortranarray(poses), *args), ref):
+    for a, b in zip(_core.arm_plane(np.asfortranarray(poses), *args), ref, strict=True):
         assert np.array_equal(a, b, equal_nan=True)
     bad = list(args)
     with pytest.raises(ValueError, match="pose"):
@@ -326,7 +334,7 @@ def test_feasible_intervals():
                                np.zeros((n, 2, 4)), np.zeros((n, 2, 2), np.int8), np.zeros((n, 8), bool),
                                *fields[1:])
         ref = feasible_intervals(dummy)
-        for a, b in zip(got, ref):
+        for a, b in zip(got, ref, strict=True):
             assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
         # and on the arrays of the real sweep
         from armangle.feasible import limit_args
@@ -334,10 +342,11 @@ def test_feasible_intervals():
         for name, arm in ARMS.items():
             for margin in (None, 0.05):
                 poses = pose_set(arm, 28, 1000)
-                iv, bd, ct, out = feasible_sets(poses, plane_args(arm), limit_args(arm, singularity_margin=margin))
-                mine = _core.feasible_intervals(out.roots, out.order, out.starts, out.ends, out.count, out.points,
-                                                out.point_joints)
-                for a, b in zip(mine, (iv, bd, ct)):
+                lim = limit_args(arm, singularity_margin=margin)
+                iv, bd, ct, out = feasible_sets(poses, plane_args(arm), lim)
+                mine = _core.feasible_intervals(out.roots, out.order, out.starts, out.ends, out.count,
+                                                out.points, out.point_joints)
+                for a, b in zip(mine, (iv, bd, ct), strict=True):
                     assert np.array_equal(a, b, equal_nan=True), name
     check_digest(digest(*got), BOUNDS_DIGEST, "synthetic", "BOUNDS")
     c = _core.bounds_constants()
@@ -353,3 +362,55 @@ def test_feasible_intervals():
         _core.feasible_intervals(*bad)
     with pytest.raises(ValueError, match="points"):
         _core.feasible_intervals(*fields[:5], fields[5][:, :, :3], fields[6])
+
+
+ISOLATED_DIGEST = {
+    "iiwa14": "d8d6b3b38f43591608aea4cd0e7036a6577577099c49150d304911d0a1d932e8",
+    "zhou2015": "382a5465f8a594b8ba342c8b382a2d14606ac8a0d44c070ac99e30668bcc267e",
+    "equal": "3f56d41638acf12655aee43eb0dfe2ebfba7b36643c281f4d49733f93f96bf85",
+}
+
+
+@pytest.mark.parametrize("name", list(ARMS))
+def test_isolated_points(name):
+    from armangle.feasible import limit_args
+    arm = ARMS[name]
+    rng = np.random.default_rng(29)
+    m = 1500
+    poses = pose_set(arm, 30, m)
+    _, _, _, _, _, coef, split, sing, deg, _ = _plane(arm, poses)
+    g4 = rng.integers(0, 2, m)
+    c, sp, si, de = (np.ascontiguousarray(a[np.arange(m), g4]) for a in (coef, split, sing, deg))
+    roots = _boundaries(rng, m)
+    # runs of boundaries at the poses' singular points, where the members are
+    for i in range(m):
+        pts = si[i][~np.isnan(si[i])]
+        if len(pts) and rng.random() < 0.7:
+            j = rng.choice(6, 2, replace=False)
+            for jj in j:
+                row = np.concatenate([roots[i, jj][roots[i, jj] < np.pi][:6], [pts[0], pts[0] + 1e-12]])
+                roots[i, jj] = np.pi
+                roots[i, jj, :len(row)] = np.sort(np.minimum(row, np.nextafter(np.pi, 0.0)))
+    order = _core.merge_order(roots)[0]
+    tot = np.array([sum(1 << p for p in np.flatnonzero(rng.random(49) < rng.choice([0.0, 0.2, 0.5])))
+                    for _ in range(m)], dtype=np.int64)
+    g2 = rng.choice([-1, 1], m).astype(np.int64)
+    g6 = rng.choice([-1, 1], m).astype(np.int64)
+    outs = []
+    for margin in (None, 0.05):
+        lim = limit_args(arm, singularity_margin=margin)
+        larg = (lim.start, lim.width, lim.margin, lim.split_start, lim.split_width)
+        found, points, joints = _core.isolated_points(c, sp, si, de, g2, g6, roots, order, tot, *larg)
+        assert found.sum() > 10
+        if HAVE_NUMBA:
+            from armangle.kernels.singular import isolated_points
+            psi_joints = np.array([0, 1, 2, 4, 5, 6], dtype=np.int64)
+            for i in range(m):
+                p_ref = np.full(4, np.nan)
+                j_ref = np.zeros((4, 2), dtype=np.int64)
+                f_ref = isolated_points(c[i], sp[i], si[i], de[i], g2[i], g6[i], roots[i], order[i], tot[i],
+                                        lim, psi_joints, p_ref, j_ref)
+                assert f_ref == found[i] and np.array_equal(points[i], p_ref, equal_nan=True), i
+                assert np.array_equal(joints[i], j_ref), i
+        outs += [found, points, joints]
+    check_digest(digest(*outs), ISOLATED_DIGEST, name, "ISOLATED")
