@@ -33,11 +33,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .configurations import GC4_INDEX, TAN_FLIP
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .kernels.plane import PlaneArgs
-from .kernels.rates import joint_rates as _joint_rates
-from .kernels.singular import arm_plane as _arm_plane_kernel
 from .robots import SRSArm
 from .validation import ORTHONORMAL_TOL, check_pose
 
@@ -142,8 +141,8 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     theta_2 a planar two-link angle; ``R_s0 = R1 R2 R3``. With ``u = x_sw / |x_sw|``,
     ``A_s = [u]x R_s0``, ``B_s = -[u]x^2 R_s0``, ``C_s = u u^T R_s0`` and
     ``(A_w, B_w, C_w) = R34^T (A_s, B_s, C_s)^T R_tip`` (Eqns. 2.4, 2.5); each joint
-    coefficient is one entry of these matrices. One compiled per-pose loop
-    (:func:`armangle.kernels.plane.arm_plane`) does the pose checks and all of this.
+    coefficient is one entry of these matrices. One native per-pose loop
+    (``armangle._core.arm_plane``, cpp/singular.hpp) does the pose checks and all of this.
 
     Args:
         arm: The arm.
@@ -151,8 +150,8 @@ def arm_plane(arm: SRSArm, pose: NDArray[np.float64]) -> ArmPlane:
     """
     pose = check_pose(pose)
     batch = pose.shape[:-2]
-    x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg, status = _arm_plane_kernel(
-        pose_stack(pose), plane_args(arm))
+    x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg, status = _core.arm_plane(
+        pose_stack(pose), *plane_args(arm))
     return ArmPlane(
         x_sw.reshape(batch + (3,)),
         dist.reshape(batch),
@@ -187,7 +186,7 @@ def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike, pose: ArrayLike
     (0 for a one-pose plane), both broadcast against psi.
 
     Tan type: ``(u' v - u v') / (u^2 + v^2)``; cos type: ``|w'| / sqrt(1 - w^2)``
-    (:func:`armangle.kernels.rates.joint_rates`, compiled). The GC2 and GC6 signs change
+    (``armangle._core.joint_rates``, native). The GC2 and GC6 signs change
     neither magnitude. At an exact singular point (0 / 0) the result is nan.
     """
     p = np.asarray(psi, dtype=float)
@@ -195,7 +194,7 @@ def joint_rates(plane: ArmPlane, psi: ArrayLike, gc4: ArrayLike, pose: ArrayLike
     k = np.ascontiguousarray(np.broadcast_to(np.asarray(pose, dtype=np.int64), p.shape)).ravel()
     out = np.empty(p.size)
     coef = np.ascontiguousarray(np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3))
-    _joint_rates(coef, np.ascontiguousarray(p).ravel(), k, g, out)
+    _core.joint_rates(coef, np.ascontiguousarray(p).ravel(), k, g, out)
     return out.reshape(p.shape)
 
 
