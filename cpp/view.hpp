@@ -76,7 +76,7 @@ struct View {
     void fill(T v) const { fill_rec<0>(data, v); }
     // Every element copied from o (same shape).
     template <class U>
-    void assign(const View<U, N>& o) const { copy_rec<0>(data, o.data, o); }
+    void assign(const View<U, N>& o) const { copy_rec<0, U>(data, o.data, o); }
     operator View<const T, N>() const { return View<const T, N>(data, shape, stride); }
 
 private:
