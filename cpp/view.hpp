@@ -91,7 +91,7 @@ private:
     void copy_rec(T* p, const U* q, const View<U, N>& o) const {
         for (idx i = 0; i < shape[K]; ++i) {
             if constexpr (K == N - 1) p[i * stride[K]] = q[i * o.stride[K]];
-            else copy_rec<K + 1>(p + i * stride[K], q + i * o.stride[K], o);
+            else copy_rec<K + 1, U>(p + i * stride[K], q + i * o.stride[K], o);
         }
     }
 };
