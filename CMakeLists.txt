@@ -37,9 +37,10 @@ target_compile_options(armangle_objectives PRIVATE -O2 -ffp-contract=off)
 
 nanobind_add_module(_core NB_STATIC ${CORE_SOURCES} $<TARGET_OBJECTS:armangle_objectives>)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/cpp")
-# IEEE arithmetic exactly as written (no fused multiply-adds, no reassociation): the kernels
+# -O3 (measured ~15% faster than -O2 on the arm plane), with IEEE arithmetic exactly as
+# written (no fused multiply-adds, no reassociation): the kernels
 # are held bit for bit to the results of the code they replaced.
-target_compile_options(_core PRIVATE -O2 -ffp-contract=off -fno-fast-math -Wall)
+target_compile_options(_core PRIVATE -O3 -ffp-contract=off -fno-fast-math -Wall)
 find_package(Threads REQUIRED)
 target_link_libraries(_core PRIVATE Threads::Threads)
 
