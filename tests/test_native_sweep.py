@@ -7,8 +7,9 @@ joints within the limits, a third at or within 1e-12..1e-6 of the singular set (
 theta_6 at 0 or +-pi, theta_4 at 0, both sides together), with joints on their limits or at
 +-pi, a tenth malformed (NaN, inf, not orthonormal, a reflection, a bad last row, out of reach,
 overflowing), then 300 with joints within 1e-3 of a limit, 200 more singular ones (the home
-pose among them) and 8 malformed copies. Each set of poses is swept under three sets of limits: the arm's own, narrower ones
-with a singularity margin, and shifted ones whose arcs cross +-pi (not plain).
+pose among them) and 8 malformed copies. Each set of poses is swept under three sets of
+limits: the arm's own, narrower ones with a singularity margin, and shifted ones whose arcs
+cross +-pi (not plain).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 import pytest
 
 from armangle import _core, presets
-from armangle.arm_plane import arm_plane, plane_args, pose_stack
+from armangle.arm_plane import arm_plane, plane_args
 from armangle.feasible import feasible_arm_angles, feasible_batch, feasible_from_plane, limit_args
 from armangle.robots import JointLimits
 
@@ -224,8 +225,8 @@ def test_one_gc4_equals_the_compiled_kernels(cases, name):
                              plane.status[i], lim, ref, i, ok, g_lo, g_hi)
             nsweep.clear_gcs(ref, i, g_lo, g_hi)
         mine = _core.feasible_arrays(n)
-        _core.sweep_range(coef, split, plane.singular, plane.degenerate, plane.theta4, plane.status, lim, mine,
-                          0, n, g_lo, g_hi)
+        _core.sweep_range(coef, split, plane.singular, plane.degenerate, plane.theta4, plane.status, lim,
+                          mine, 0, n, g_lo, g_hi)
         # The other GC4's roots, bits and order are left unwritten by both: compare the sets.
         for field in ("status", "singular", "degenerate", "theta4_ok", "starts", "ends", "count", "points",
                       "point_joints"):

@@ -17,7 +17,7 @@ sign and offset) need no special case. A tan-type joint is undefined where N = D
 both limit equations, hence a piece boundary, and is reported as an excluded point.
 
 Everything is computed for a batch of poses and all 8 global configurations by a
-compiled loop over the poses (:mod:`armangle.kernels.sweep`), which also does the
+native loop over the poses (``armangle._core``, cpp/sweep.hpp), which also does the
 validation and arm-plane work of :func:`armangle.arm_plane.arm_plane` with the same
 code; :func:`feasible_from_plane` runs the sweep alone on planes already computed, so
 that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane work.
@@ -30,6 +30,7 @@ import weakref
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
@@ -38,16 +39,7 @@ from .kernels.bounds import GAP_TOL
 from .kernels.ik import PLANE_PACK_SIZE
 from .kernels.packed import feasible_flat, pack_limits
 from .kernels.singular import midpoint_bounds
-from .kernels.sweep import (
-    MIDPOINT_TOL,
-    FeasibleArrays,
-    LimitArgs,
-    feasible_arrays,
-    feasible_intervals,
-    feasible_range,
-    feasible_sets,
-    sweep_range,
-)
+from .kernels.sweep import MIDPOINT_TOL, FeasibleArrays, LimitArgs
 from .kinematics import THREADS, arm_pack, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -145,6 +137,17 @@ _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 _LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDictionary()
 
 
+def _feasible_arrays(n: int) -> FeasibleArrays:
+    """Zeroed :class:`FeasibleArrays` for n poses (the native sweep writes every row)."""
+    return FeasibleArrays(*_core.feasible_arrays(n))
+
+
+def _intervals(out: FeasibleArrays) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """(intervals, binding, merged count) of the sweep's arrays (the native feasible_intervals)."""
+    return _core.feasible_intervals(out.roots, out.order, out.starts, out.ends, out.count, out.points,
+                                    out.point_joints)
+
+
 def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[np.int64],
                 count: NDArray[np.int64], batch: tuple[int, ...]) -> FeasibleBatch:
     k = iv.shape[2]
@@ -173,7 +176,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     joints within limits; a piece is feasible for a GC when all three of each are.
 
     A batch of at least ``2 * PARALLEL_MIN_POSES`` poses is split into contiguous
-    parts computed in threads (up to NUMBA_NUM_THREADS, read at import; the compiled
+    parts computed in threads (up to NUMBA_NUM_THREADS, read at import; the native
     loop releases the GIL). Each pose is computed on its own, so the result is the
     same, bit for bit, for any split.
 
@@ -193,11 +196,12 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     n = len(stack)
     pargs, largs = plane_args(arm), limit_args(arm, limits, singularity_margin)
     if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
-        iv, binding, count, out = feasible_sets(stack, pargs, largs)
+        iv, binding, count, arrays = _core.feasible_sets(stack, pargs, largs)
+        out = FeasibleArrays(*arrays)
     else:
-        out = feasible_arrays(n)
-        in_threads(n, lambda a, b: feasible_range(stack, pargs, largs, out, a, b), PARALLEL_MIN_POSES)
-        iv, binding, count = feasible_intervals(out)
+        out = _feasible_arrays(n)
+        in_threads(n, lambda a, b: _core.feasible_range(stack, pargs, largs, out, a, b), PARALLEL_MIN_POSES)
+        iv, binding, count = _intervals(out)
     return _batch_from(out, iv, binding, count, pose.shape[:-2])
 
 
@@ -221,13 +225,14 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
     status = np.ascontiguousarray(plane.status).reshape(-1)
     n = len(status)
     largs = limit_args(arm, limits, singularity_margin)
-    out = feasible_arrays(n)
+    out = _feasible_arrays(n)
     if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
-        sweep_range(coef, split, sing, deg, theta4, status, largs, out, 0, n)
+        _core.sweep_range(coef, split, sing, deg, theta4, status, largs, out, 0, n)
     else:
-        in_threads(n, lambda a, b: sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b),
-                   PARALLEL_MIN_POSES)
-    iv, binding, count = feasible_intervals(out)
+        def run(a: int, b: int) -> None:
+            _core.sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b)
+        in_threads(n, run, PARALLEL_MIN_POSES)
+    iv, binding, count = _intervals(out)
     return _batch_from(out, iv, binding, count, batch)
 
 
