@@ -300,6 +300,15 @@ void register_feasible(nb::module_& m) {
         "(n, 2, 4), deg (n, 2, 2) int8, theta4 (n, 2), status (n,) int8) under the LimitArgs lim into out; "
         "for GC4 g_lo..g_hi-1 only (the other GC4's sets emptied) when those are not 0, 2.");
     m.def(
+        "sweep_intervals",
+        [](nb::handle out) {
+            const Outs o = outs_of(out, "sweep_intervals");
+            return intervals_of(o.arrays);
+        },
+        nb::arg("out"),
+        "feasible_intervals of a FeasibleArrays as the sweep wrote it (its masks not checked): "
+        "(intervals (n, 8, K, 2), binding (n, 8, K, 2), count (n, 8)).");
+    m.def(
         "feasible_sets",
         [](NpIn<double, 3> pose, nb::handle args, nb::handle lim) {
             const char* fn = "feasible_sets";

@@ -206,6 +206,8 @@ def test_sweep_from_plane_and_ranges_equal_the_compiled_kernels(cases, name, whi
     ref_iv = nsweep.feasible_intervals(ref)
     for x, y in zip((iv, binding, count), ref_iv, strict=True):
         _assert_same(x, y, "intervals")
+    for x, y in zip(_core.sweep_intervals(ranged), ref_iv, strict=True):
+        _assert_same(x, y, "sweep_intervals")
 
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="the compiled kernels are gone; the digest test holds")

@@ -143,9 +143,9 @@ def _feasible_arrays(n: int) -> FeasibleArrays:
 
 
 def _intervals(out: FeasibleArrays) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
-    """(intervals, binding, merged count) of the sweep's arrays (the native feasible_intervals)."""
-    return _core.feasible_intervals(out.roots, out.order, out.starts, out.ends, out.count, out.points,
-                                    out.point_joints)
+    """(intervals, binding, merged count) of arrays the native sweep wrote (feasible_intervals
+    without its check of the masks, which the sweep makes consistent)."""
+    return _core.sweep_intervals(out)
 
 
 def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[np.int64],
