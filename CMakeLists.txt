@@ -25,6 +25,14 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
+# numpy's C API headers: the one-pose IK/FK entries (cpp/bind_ik.cpp) read their array
+# arguments and make their outputs through it, a fraction of a generic array conversion.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE NUMPY_INCLUDE_DIR RESULT_VARIABLE numpy_found)
+if(NOT numpy_found EQUAL 0)
+  message(FATAL_ERROR "armangle: numpy is needed to build the native core (its C API headers).")
+endif()
 
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cpp/*.cpp")
 file(GLOB GENERATED_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated/*.c")
@@ -37,9 +45,14 @@ target_compile_options(armangle_objectives PRIVATE -O2 -ffp-contract=off)
 
 nanobind_add_module(_core NB_STATIC ${CORE_SOURCES} $<TARGET_OBJECTS:armangle_objectives>)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/cpp")
+target_include_directories(_core SYSTEM PRIVATE "${NUMPY_INCLUDE_DIR}")
 # IEEE arithmetic exactly as written (no fused multiply-adds, no reassociation): the kernels
 # are held bit for bit to the results of the code they replaced.
 target_compile_options(_core PRIVATE -O2 -ffp-contract=off -fno-fast-math -Wall)
+# The IK kernels run -O3 (more inlining of the strided views' index arithmetic: a quarter
+# fewer instructions per pose; the same IEEE results, as no contraction or reassociation is
+# allowed).
+set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/cpp/bind_ik.cpp" PROPERTIES COMPILE_OPTIONS "-O3")
 find_package(Threads REQUIRED)
 target_link_libraries(_core PRIVATE Threads::Threads)
 
