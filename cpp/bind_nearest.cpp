@@ -1,8 +1,136 @@
-// Bindings of the nearest kernels (cpp/nearest*.hpp) into armangle._core.
+// Bindings of the nearest-solution kernels (cpp/nearest.hpp, seeds.hpp, track.hpp) into
+// armangle._core: the batch search over a range of poses, seeds that are their own answers,
+// the one-call nearest solution of one pose, and the compiled nearest-step walk of a path.
+#include <nanobind/nanobind.h>
+
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
 #include "bind.hpp"
+#include "bind_pack.hpp"
+#include "nearest.hpp"
+#include "seeds.hpp"
+#include "track.hpp"
 
 namespace armangle {
 
-void register_nearest(nb::module_& m) { (void)m; }
+void register_nearest(nb::module_& m) {
+    m.attr("NEAREST_GRID") = nearest::GRID;
+    m.attr("REFINE_XTOL") = nearest::REFINE_XTOL;
+    m.attr("REFINE_RTOL") = nearest::REFINE_RTOL;
+    m.attr("REFINE_STEPS") = nearest::REFINE_STEPS;
+    m.attr("REFINE_SHARE") = nearest::REFINE_SHARE;
+    m.attr("NEAR_TILT") = nearest::NEAR_TILT;
+    m.attr("SEED_TOL") = seeds::SEED_TOL;
+
+    m.def(
+        "nearest_range",
+        [](NpIn<double, 3> pose, NpIn<double, 2> seed_q, NpIn<double, 2> seed_dh, NpIn<double, 1> pack,
+           double max_d2, NpOut<double, 2> q_out, NpOut<std::int64_t, 1> gc_out, NpOut<double, 1> psi_out,
+           NpOut<double, 1> d2_out, idx first, idx stop) {
+            const char* fn = "nearest_range";
+            check_shape(pose, {-1, 4, 4}, fn, "pose");
+            const idx n = static_cast<idx>(pose.shape(0));
+            check_shape(seed_q, {n, 7}, fn, "seed_q");
+            check_shape(seed_dh, {n, 7}, fn, "seed_dh");
+            check_shape(q_out, {n, 7}, fn, "q_out");
+            check_shape(gc_out, {n}, fn, "gc_out");
+            check_shape(psi_out, {n}, fn, "psi_out");
+            check_shape(d2_out, {n}, fn, "d2_out");
+            if (!(0 <= first && first <= stop && stop <= n))
+                throw std::invalid_argument("nearest_range: first, stop must satisfy 0 <= first <= stop <= n");
+            PackRef p(pack, ik::PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            nb::gil_scoped_release release;
+            const auto [args, ja] = ik::unpack_args(p.data);
+            const sweep::LimitArgs lim = packed::unpack_limits(p.data + ik::PACK_SIZE);
+            nearest::nearest_range(view(pose), view(seed_q), view(seed_dh), args, lim, ja, max_d2,
+                                   view(q_out), view(gc_out), view(psi_out), view(d2_out), first,
+                                   stop);
+        },
+        nb::arg("pose"), nb::arg("seed_q"), nb::arg("seed_dh"), nb::arg("pack"), nb::arg("max_d2"),
+        nb::arg("q_out"), nb::arg("gc_out"), nb::arg("psi_out"), nb::arg("d2_out"), nb::arg("first"),
+        nb::arg("stop"),
+        "Nearest in-limit solutions of poses first..stop-1 of (n, 4, 4) to seeds seed_q (n, 7) [rad] "
+        "(seed_dh their DH angles): joints into q_out (n, 7), GC index into gc_out (-1: none within "
+        "max_d2, a squared distance), arm angle into psi_out, squared distance into d2_out. pack: "
+        "the arm pack (ik.pack_args) then pack_limits.");
+
+    m.def(
+        "own_seeds",
+        [](NpIn<double, 3> poses, NpIn<double, 2> seeds_, NpIn<double, 2> thetas, NpIn<double, 1> pack,
+           NpOut<double, 2> q, NpOut<std::int64_t, 1> gc, NpOut<double, 1> psi, NpOut<double, 1> d2) {
+            const char* fn = "own_seeds";
+            check_shape(poses, {-1, 4, 4}, fn, "poses");
+            const idx n = static_cast<idx>(poses.shape(0));
+            check_shape(seeds_, {n, 7}, fn, "seeds");
+            check_shape(thetas, {n, 7}, fn, "thetas");
+            check_shape(q, {n, 7}, fn, "q");
+            check_shape(gc, {n}, fn, "gc");
+            check_shape(psi, {n}, fn, "psi");
+            check_shape(d2, {n}, fn, "d2");
+            PackRef p(pack, ik::PACK_SIZE, fn);
+            nb::gil_scoped_release release;
+            seeds::own_seeds(view(poses), view(seeds_), view(thetas), p.data, view(q), view(gc),
+                             view(psi), view(d2));
+        },
+        nb::arg("poses"), nb::arg("seeds"), nb::arg("thetas"), nb::arg("pack"), nb::arg("q"), nb::arg("gc"),
+        nb::arg("psi"), nb::arg("d2"),
+        "Where a seed (n, 7) [rad] is within the pack's limits and reaches its pose (n, 4, 4) to "
+        "SEED_TOL: the seed itself at distance 0, with its arm angle and GC, written over rows of "
+        "q, gc, psi, d2; thetas are the seeds' DH angles.");
+
+    m.def(
+        "nearest_packed",
+        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2) {
+            const char* fn = "nearest_packed";
+            check_shape(pose, {4, 4}, fn, "pose");
+            check_shape(seed_q, {7}, fn, "seed_q");
+            PackRef p(pack, ik::PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            seeds::NearestOne r;
+            {
+                nb::gil_scoped_release release;
+                r = seeds::nearest_packed(view(pose), view(seed_q), p.data, max_d2);
+            }
+            View<double, 1> qv;
+            auto q = new_array<double, 1>({7}, &qv);
+            std::memcpy(qv.data, r.q, sizeof r.q);
+            return nb::make_tuple(q, r.gc, r.psi, r.d2);
+        },
+        nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"),
+        "The nearest solution of one pose (4, 4) to one seed (7,) [rad]: (q (7,), GC index, psi, "
+        "squared distance); GC index -1 where none, -2 for a seed that is not finite. pack: the "
+        "arm pack then pack_limits.");
+
+    m.def(
+        "walk_nearest",
+        [](NpIn<double, 3> pose, NpIn<double, 1> q0, NpIn<double, 1> step, NpIn<double, 1> sign,
+           NpIn<double, 1> offset, NpIn<double, 1> lower, NpIn<double, 1> upper, NpIn<double, 1> plane_pack,
+           NpOut<double, 2> q_out, NpOut<double, 1> psi_out, NpOut<std::int64_t, 1> gc_out) {
+            const char* fn = "walk_nearest";
+            check_shape(pose, {-1, 4, 4}, fn, "pose");
+            const idx n = static_cast<idx>(pose.shape(0));
+            check_shape(q0, {7}, fn, "q0");
+            check_shape(step, {7}, fn, "step");
+            check_shape(sign, {7}, fn, "sign");
+            check_shape(offset, {7}, fn, "offset");
+            check_shape(lower, {7}, fn, "lower");
+            check_shape(upper, {7}, fn, "upper");
+            check_shape(q_out, {n, 7}, fn, "q_out");
+            check_shape(psi_out, {n}, fn, "psi_out");
+            check_shape(gc_out, {n}, fn, "gc_out");
+            PackRef p(plane_pack, ik::PLANE_PACK_SIZE, fn);
+            nb::gil_scoped_release release;
+            return track::walk_nearest(view(pose), view(q0), view(step), view(sign), view(offset),
+                                       view(lower), view(upper), ik::unpack_plane(p.data), view(q_out),
+                                       view(psi_out), view(gc_out));
+        },
+        nb::arg("pose"), nb::arg("q0"), nb::arg("step"), nb::arg("sign"), nb::arg("offset"), nb::arg("lower"),
+        nb::arg("upper"), nb::arg("plane_pack"), nb::arg("q_out"), nb::arg("psi_out"), nb::arg("gc_out"),
+        "Walk poses (n, 4, 4) from q0 (7,) [rad] with the nearest solution within step (7,) of the "
+        "previous joints each pose: joints, arm angles and GC indices into q_out (n, 7), psi_out, "
+        "gc_out; returns how many poses were reached. plane_pack: the plane's entries of the arm "
+        "pack (its first PLANE_PACK_SIZE).");
+}
 
 }  // namespace armangle

@@ -1,8 +1,119 @@
-// Bindings of the packed kernels (cpp/packed*.hpp) into armangle._core.
+// Bindings of the packed kernels (cpp/packed.hpp) into armangle._core: the one-pose feasible
+// sets as two flat arrays, the limit-avoiding arm angle and a capability map's values.
+#include <nanobind/nanobind.h>
+
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
 #include "bind.hpp"
+#include "bind_pack.hpp"
+#include "packed.hpp"
 
 namespace armangle {
 
-void register_packed(nb::module_& m) { (void)m; }
+void register_packed(nb::module_& m) {
+    m.attr("LIMIT_PACK_SIZE") = packed::LIMIT_PACK_SIZE;
+    m.attr("FLAT_FIXED") = packed::FLAT_FIXED;
+    m.attr("INT_FIXED") = packed::INT_FIXED;
+    m.attr("MID_PACK_SIZE") = packed::MID_PACK_SIZE;
+    m.attr("MAX_INTERVALS") = packed::MAX_INTERVALS;
+    m.attr("ONE_SIZES") = nb::make_tuple(packed::ONE_SIZES[0], packed::ONE_SIZES[1], packed::ONE_SIZES[2],
+                                         packed::ONE_SIZES[3]);
+
+    m.def(
+        "feasible_flat",
+        [](NpIn<double, 2> pose, NpIn<double, 1> pack, int g_lo, int g_hi) {
+            const char* fn = "feasible_flat";
+            check_shape(pose, {4, 4}, fn, "pose");
+            if (!(0 <= g_lo && g_lo <= g_hi && g_hi <= 2))
+                throw std::invalid_argument("feasible_flat: g_lo, g_hi must satisfy 0 <= g_lo <= g_hi <= 2");
+            PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            packed::Flat res;
+            {
+                nb::gil_scoped_release release;
+                packed::feasible_flat(view(pose), p.data, g_lo, g_hi, res);
+            }
+            View<double, 1> fv;
+            View<std::int64_t, 1> nv;
+            auto f = new_array<double, 1>({res.f_size()}, &fv);
+            auto n = new_array<std::int64_t, 1>({res.n_size()}, &nv);
+            std::memcpy(fv.data, res.f, sizeof(double) * res.f_size());
+            std::memcpy(nv.data, res.n, sizeof(std::int64_t) * res.n_size());
+            return nb::make_tuple(f, n);
+        },
+        nb::arg("pose"), nb::arg("pack"), nb::arg("g_lo"), nb::arg("g_hi"),
+        "The feasible sets of one pose (4, 4) for GC4 g_lo..g_hi-1 as two flat arrays (f, n): "
+        "float64 roots (2, 6, 8), singular (2, 4), then intervals (8, K, 2) from FLAT_FIXED; int64 "
+        "status, K, merged count (8), theta4_ok (8), bits (2, 2, 6), degenerate (2, 2), then "
+        "binding (8, K, 2) from INT_FIXED. pack: the plane's entries of the arm pack, then "
+        "pack_limits.");
+
+    m.def(
+        "avoiding_range",
+        [](NpIn<double, 3> pose, NpIn<double, 1> pack, NpIn<std::int64_t, 1> gcs, NpOut<double, 2> psi_star,
+           NpOut<double, 2> psi_feasible, NpOut<std::int64_t, 1> status) {
+            const char* fn = "avoiding_range";
+            check_shape(pose, {-1, 4, 4}, fn, "pose");
+            const idx n = static_cast<idx>(pose.shape(0));
+            check_shape(gcs, {n}, fn, "gcs");
+            check_shape(psi_star, {n, 8}, fn, "psi_star");
+            check_shape(psi_feasible, {n, 8}, fn, "psi_feasible");
+            check_shape(status, {n}, fn, "status");
+            const View<const std::int64_t, 1> g = view(gcs);
+            for (idx i = 0; i < n; ++i)
+                if (g(i) < -1 || g(i) > 7) throw std::invalid_argument("avoiding_range: gcs must be in -1..7");
+            PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE + packed::MID_PACK_SIZE, fn);
+            nb::gil_scoped_release release;
+            packed::avoiding_range(view(pose), p.data, g, view(psi_star), view(psi_feasible),
+                                   view(status));
+        },
+        nb::arg("pose"), nb::arg("pack"), nb::arg("gcs"), nb::arg("psi_star"), nb::arg("psi_feasible"),
+        nb::arg("status"),
+        "The limit-avoiding arm angle of poses (n, 4, 4) for GC indices gcs (n,), -1 for all 8: "
+        "psi* and the nearest feasible member into psi_star, psi_feasible (n, 8), statuses into "
+        "status (n,). pack: the feasible pack then the mid-range rotations (18).");
+
+    m.def(
+        "avoiding_one",
+        [](NpIn<double, 2> pose, NpIn<double, 1> pack, int gc) {
+            const char* fn = "avoiding_one";
+            check_shape(pose, {4, 4}, fn, "pose");
+            if (gc < 0 || gc > 7) throw std::invalid_argument("avoiding_one: gc must be in 0..7");
+            PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE + packed::MID_PACK_SIZE, fn);
+            packed::AvoidOne r;
+            {
+                nb::gil_scoped_release release;
+                r = packed::avoiding_one(view(pose), p.data, gc);
+            }
+            return nb::make_tuple(r.status, r.psi);
+        },
+        nb::arg("pose"), nb::arg("pack"), nb::arg("gc"),
+        "avoiding_range of one pose (4, 4) and GC index gc: (status, the feasible limit-avoiding "
+        "arm angle [rad], NaN where the set is empty).");
+
+    m.def(
+        "capability_range",
+        [](NpIn<double, 3> pose, NpIn<double, 1> pack, NpOut<std::int64_t, 2> count, NpOut<double, 2> measure,
+           NpOut<double, 2> largest, NpOut<double, 2> value) {
+            const char* fn = "capability_range";
+            check_shape(pose, {-1, 4, 4}, fn, "pose");
+            const idx n = static_cast<idx>(pose.shape(0));
+            check_shape(count, {n, 8}, fn, "count");
+            check_shape(measure, {n, 8}, fn, "measure");
+            check_shape(largest, {n, 8}, fn, "largest");
+            check_shape(value, {n, 8}, fn, "value");
+            PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE + packed::MID_PACK_SIZE, fn);
+            nb::gil_scoped_release release;
+            packed::capability_range(view(pose), p.data, view(count), view(measure), view(largest),
+                                     view(value));
+        },
+        nb::arg("pose"), nb::arg("pack"), nb::arg("count"), nb::arg("measure"), nb::arg("largest"),
+        nb::arg("value"),
+        "Per pose of (n, 4, 4) and GC what a capability map stores, into count, measure, largest, "
+        "value (n, 8): intervals, feasible measure [rad], longest arc [rad] and the mean trace "
+        "objective at the limit-avoiding feasible arm angle (NaN where empty). pack: as "
+        "avoiding_range's.");
+}
 
 }  // namespace armangle

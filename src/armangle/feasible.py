@@ -30,13 +30,13 @@ import weakref
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets, batch_from_flat, select_flat
 from .kernels.bounds import GAP_TOL
 from .kernels.ik import PLANE_PACK_SIZE
-from .kernels.packed import feasible_flat, pack_limits
 from .kernels.singular import midpoint_bounds
 from .kernels.sweep import (
     MIDPOINT_TOL,
@@ -111,12 +111,24 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     return args
 
 
+def pack_limits(lim: LimitArgs) -> NDArray[np.float64]:
+    """LimitArgs as one float64 array of LIMIT_PACK_SIZE (84) entries, the layout the native
+    kernels read after the plane's entries: start, width, cos_end, sin_end, plain, start4,
+    width4, margin, cos_margin, margin4, split_start, split_width, mid_bounds."""
+    return np.concatenate([
+        lim.start, lim.width, np.ravel(lim.cos_end), np.ravel(lim.sin_end),
+        [float(lim.plain), lim.start4, lim.width4],
+        lim.margin, lim.cos_margin, [lim.margin4], np.ravel(lim.split_start), np.ravel(lim.split_width),
+        np.ravel(lim.mid_bounds),
+    ]).astype(np.float64)
+
+
 _FEASIBLE_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 
 
 def feasible_pack(arm: SRSArm) -> NDArray[np.float64]:
     """The arm's plane constants and own limits packed for the one-call feasible-set kernel
-    (:mod:`armangle.kernels.packed`), cached per arm."""
+    (``armangle._core.feasible_flat``), cached per arm."""
     pack = _FEASIBLE_PACKS.get(arm)
     if pack is None:
         pack = _FEASIBLE_PACKS[arm] = np.concatenate([arm_pack(arm)[:PLANE_PACK_SIZE],
@@ -187,7 +199,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
     """
     if limits is None and singularity_margin is None and _one_float_pose(pose):
-        return batch_from_flat(*feasible_flat(np.ascontiguousarray(pose), feasible_pack(arm), 0, 2))
+        return batch_from_flat(*_core.feasible_flat(pose, feasible_pack(arm), 0, 2))
     pose = check_pose(pose)
     stack = pose_stack(pose)
     n = len(stack)
@@ -242,7 +254,7 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
     call for one float64 pose under the arm's limits, else the batch path's FeasibleBatch;
     raises for a pose IK cannot take."""
     if limits is None and singularity_margin is None and _one_float_pose(pose):
-        f, n = feasible_flat(np.ascontiguousarray(pose), feasible_pack(arm), g_lo, g_hi)
+        f, n = _core.feasible_flat(pose, feasible_pack(arm), g_lo, g_hi)
         if n[0] == 0:
             return f, n
         status = int(n[0])

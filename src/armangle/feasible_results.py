@@ -11,11 +11,14 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .configurations import GC, GC4_INDEX, GCS, gc_index, gc_label
 from .exceptions import InvalidArgumentError, ShapeError
 from .intervals import IntervalSet, member
-from .kernels.packed import FLAT_FIXED, INT_FIXED
 from .validation import check_arm_angle
+
+#: Fixed leading entries of the two flat arrays of ``armangle._core.feasible_flat``.
+FLAT_FIXED, INT_FIXED = int(_core.FLAT_FIXED), int(_core.INT_FIXED)
 
 __all__ = ["FeasibleArmAngles", "FeasibleBatch", "FeasibleSets", "batch_from_flat", "select_flat"]
 
@@ -218,7 +221,7 @@ class FeasibleArmAngles(IntervalSet):
 
 def batch_from_flat(f: NDArray[np.float64], n: NDArray[np.int64]) -> FeasibleBatch:
     """The one-pose :class:`FeasibleBatch` (batch shape ()) of the two flat arrays of
-    :func:`armangle.kernels.packed.feasible_flat`, its arrays views of them (the status,
+    ``armangle._core.feasible_flat``, its arrays views of them (the status,
     theta4_ok and degenerate arrays in their own dtypes)."""
     k = int(n[1])
     return FeasibleBatch(
@@ -229,7 +232,7 @@ def batch_from_flat(f: NDArray[np.float64], n: NDArray[np.int64]) -> FeasibleBat
 
 def select_flat(f: NDArray[np.float64], n: NDArray[np.int64], k: int) -> FeasibleArmAngles:
     """The :class:`FeasibleArmAngles` of GC index k from the two flat arrays of
-    :func:`armangle.kernels.packed.feasible_flat` (read-only views of them): what
+    ``armangle._core.feasible_flat`` (read-only views of them): what
     ``batch_from_flat(f, n).select((), GCS[k])`` gives, with no batch built."""
     width = 2 * int(n[1])
     c = int(n[2 + k])
@@ -250,7 +253,7 @@ class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
 
     Args:
         batch: A one-pose :class:`FeasibleBatch` (batch shape ()), or None with ``flat``.
-        flat: The two flat arrays of :func:`armangle.kernels.packed.feasible_flat` instead.
+        flat: The two flat arrays of ``armangle._core.feasible_flat`` instead.
     """
 
     __slots__ = ("_batch", "_flat", "_built")

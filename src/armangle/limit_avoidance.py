@@ -16,13 +16,13 @@ import weakref
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .arm_plane import ArmPlane, arm_plane, pose_stack
 from .configurations import GC, GC4_INDEX, gc_index
 from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
-from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args
+from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args, pack_limits
 from .intervals import TWO_PI
 from .kernels.ik import PLANE_PACK_SIZE
-from .kernels.packed import avoiding_one, avoiding_range, pack_limits
 from .kinematics import arm_pack, dh_rotations
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -49,7 +49,7 @@ def mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]
 
 def avoidance_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
     """The arm's plane constants, the limits (default the arm's, then cached per arm) and the
-    mid-range rotations packed for :mod:`armangle.kernels.packed`'s avoidance kernels."""
+    mid-range rotations packed for the native avoidance kernels (``armangle._core``)."""
     pack = _PACKS.get(arm) if limits is None else None
     if pack is None:
         rs_d, rw_d = mid_rotations(arm)
@@ -101,7 +101,7 @@ def limit_avoiding_arm_angles(
     the nearest feasible arm angle (along the circle, -pi and pi identified).
 
     Without ``feasible`` the plane, the sets and the choice are one compiled loop over the
-    poses (:func:`armangle.kernels.packed.avoiding_range`), the arithmetic of
+    poses (``armangle._core.avoiding_range``), the arithmetic of
     :func:`limit_avoiding_arm_angle`, so that a batch equals its poses one by one.
 
     Args:
@@ -124,7 +124,7 @@ def limit_avoiding_arm_angles(
     n = len(stack)
     psi_star, psi_feas = np.empty((n, 8)), np.empty((n, 8))
     status = np.empty(n, dtype=np.int64)
-    avoiding_range(stack, avoidance_pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status)
+    _core.avoiding_range(stack, avoidance_pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status)
     bad = status != IKStatus.OK
     psi_star[bad] = psi_feas[bad] = np.nan
     shape = poses.shape[:-2] + (8,)
@@ -146,7 +146,7 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1,
         pose = check_pose(pose)
         if pose.shape != (4, 4):
             return float(feasible_arm_angles(arm, pose, gc).nearest(0.0))  # raises the ShapeError
-    status, psi = avoiding_one(np.ascontiguousarray(pose), avoidance_pack(arm), k)
+    status, psi = _core.avoiding_one(pose, avoidance_pack(arm), k)
     if status != 0:
         raise_for_pose(check_pose(pose))
         raise UnreachablePoseError(float(arm_plane(arm, pose).distance), arm.reach)

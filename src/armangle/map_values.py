@@ -28,10 +28,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .configurations import gc_index
 from .exceptions import ArmAngleError, InvalidArgumentError
 from .intervals import TWO_PI
-from .kernels.packed import capability_range
 from .limit_avoidance import avoidance_pack
 from .robots import SpaceRobot, SRSArm
 
@@ -131,7 +131,7 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
     count, measure8, largest8, value = (np.empty((n, 8), dtype=np.int64), np.empty((n, 8)), np.empty((n, 8)),
                                         np.empty((n, 8)))
     pack = avoidance_pack(arm, arm.joint_limits.inward(margin) if margin else None)
-    capability_range(np.ascontiguousarray(poses.reshape(n, 4, 4)), pack, count, measure8, largest8, value)
+    _core.capability_range(np.ascontiguousarray(poses.reshape(n, 4, 4)), pack, count, measure8, largest8, value)
     feasible = (count > 0).reshape(p, o, 8)
     measure = measure8.sum(axis=1).reshape(p, o)
     largest = largest8.max(axis=1).reshape(p, o)

@@ -10,7 +10,8 @@ from typing import NamedTuple, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import arm_plane, plane_args, pose_stack
+from . import _core
+from .arm_plane import arm_plane, pose_stack
 from .configurations import GC_SIGNS
 from .exceptions import (
     EmptyFeasibleSetError,
@@ -19,11 +20,8 @@ from .exceptions import (
     ShapeError,
     UnreachablePoseError,
 )
-from .feasible import feasible_arm_angles_all, limit_args
-from .kernels.nearest import nearest_range
-from .kernels.packed import pack_limits
-from .kernels.seeds import nearest_packed, own_seeds
-from .kinematics import arm_pack, in_threads, joint_args
+from .feasible import feasible_arm_angles_all, limit_args, pack_limits
+from .kinematics import arm_pack, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_joints, check_pose, raise_for_pose
 
@@ -125,10 +123,10 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     q = np.empty((n, 7))
     gc = np.empty(n, dtype=np.int64)
     psi, d2 = np.empty(n), np.empty(n)
-    pargs, largs, jargs = plane_args(arm), limit_args(arm, limits), joint_args(arm, limits)
-    in_threads(n, lambda a, b: nearest_range(poses, seeds, seeds_dh, pargs, largs, jargs, max_d2,
-                                             q, gc, psi, d2, a, b), 500)
-    own_seeds(poses, seeds, seeds_dh, arm_pack(arm, limits), q, gc, psi, d2)
+    pack = _pack(arm, limits)
+    in_threads(n, lambda a, b: _core.nearest_range(poses, seeds, seeds_dh, pack, max_d2, q, gc, psi, d2, a, b),
+               500)
+    _core.own_seeds(poses, seeds, seeds_dh, pack, q, gc, psi, d2)
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
@@ -164,13 +162,22 @@ def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64]) -> N
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
     batch path's arithmetic); None when nothing was found or the seed is not finite (the
     caller's general path then raises the right error)."""
-    pack = _PACKS.get(arm)
-    if pack is None:
-        pack = _PACKS[arm] = np.concatenate([arm_pack(arm), pack_limits(limit_args(arm))])
-    q, gc, psi, d2 = nearest_packed(np.ascontiguousarray(pose), np.ascontiguousarray(seed), pack, np.inf)
+    q, gc, psi, d2 = _core.nearest_packed(pose, seed, _pack(arm), np.inf)
     if gc < 0:
         return None
     return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK)
+
+
+def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
+    """The arm's constants and limits (default the arm's, then cached per arm) packed for the
+    native nearest-solution kernels: the arm pack, then the limits' arcs (pack_limits)."""
+    own = arm.has_own_limits(limits)
+    pack = _PACKS.get(arm) if own else None
+    if pack is None:
+        pack = np.concatenate([arm_pack(arm, limits), pack_limits(limit_args(arm, limits))])
+        if own:
+            _PACKS[arm] = pack
+    return pack
 
 
 def _status(arm: SRSArm, poses: NDArray[np.float64], found: NDArray[np.bool_]) -> NDArray[np.int8]:

@@ -35,11 +35,12 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .arm_plane import plane_args, pose_stack
+from . import _core
+from .arm_plane import pose_stack
 from .band import feasible_band
 from .configurations import GC, gc_index
 from .exceptions import InvalidArgumentError, ShapeError
-from .kernels.track import walk_nearest
+from .kinematics import arm_pack
 from .path_costs import LengthCost, PathCost, path_cost
 from .path_local import greedy_step
 from .paths import PathBreak, check_path, finish_path, path_break, plan_path
@@ -173,9 +174,9 @@ def track(
     q_prev, k = q0, 0
     while k < len(p):
         if compiled:  # as many poses as the compiled walk takes, then one step here
-            k += walk_nearest(stack[k:], _f(q_prev), step, _f(arm.joint_sign), _f(arm.joint_offset),
-                              _f(lim.lower), _f(lim.upper), plane_args(arm), q_all[k:], psi_all[k:],
-                              g_all[k:])
+            k += _core.walk_nearest(stack[k:], _f(q_prev), step, _f(arm.joint_sign), _f(arm.joint_offset),
+                                    _f(lim.lower), _f(lim.upper), arm_pack(arm), q_all[k:], psi_all[k:],
+                                    g_all[k:])
             q_prev = q_all[k - 1] if k else q0
             if k == len(p):
                 break

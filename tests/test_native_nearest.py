@@ -1,0 +1,260 @@
+"""The native nearest-solution kernels (cpp/nearest.hpp, seeds.hpp, track.hpp through
+armangle._core) against the numba kernels they replace, bit for bit, while those exist
+(:mod:`armangle.kernels.nearest`, :mod:`~armangle.kernels.seeds`,
+:mod:`~armangle.kernels.track`), and always against SHA-256 digests of the native results
+recorded here: the batch search (nearest_range, then own_seeds) and the one-call search
+(nearest_packed) on 1,200 (pose, seed) pairs per arm, seeds 0.01 and 0.1 rad off the pose's
+joints and from another random pose (a third of the joints at or near theta_2 / theta_6 = 0 or
+pi, theta_4 = 0, a limit or +-pi), plus seeds that solve their pose, non-finite seeds and
+malformed poses; ik_nearest's answers on them; and the nearest-step walk (walk_nearest) on
+straight-line paths. Also the bindings' shape errors and strided inputs."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import _core
+from armangle.arm_plane import plane_args
+from armangle.feasible import limit_args
+from armangle.kinematics import arm_pack, joint_args
+from armangle.nearest import _pack
+
+from .helpers import line_path
+from .native_cases import arms, bad_poses, check_digest, digest, poses_from_joints, singular_joints
+
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
+    "armangle.kernels.nearest") is not None
+
+N = 1200
+ARMS = arms()
+NAMES = ["iiwa14", "zhou2015", "equal"]
+
+#: SHA-256 of the native results (native_cases.digest), per arm.
+RANGE_DIGEST = {
+    "iiwa14": "58939665f05b01e158a5ad0d1608d9c410ab9098d723a6332793ea548ceee85c",
+    "zhou2015": "ef5726f29055e86f49c6b177f624cbc4369c9169bd0fe03f14942f8e3617c6cf",
+    "equal": "d76104f32117a8ee9a599012200959b3e7f98703e34e28323ba6cffb9da9b344",
+}
+PACKED_DIGEST = {
+    "iiwa14": "e8ae7c4106e7170da5d162cc48399aa3d00e753ad545d67f11217da2e7f77979",
+    "zhou2015": "727612d0480d9c6c7f586d865f60027e712104370421b09ffb76e623cc9328c4",
+    "equal": "535586c6a5adebc61f62a62393f287c8b3ffad525d36ca2e2cd7322033d20291",
+}
+ANSWER_DIGEST = {
+    "iiwa14": "98609eb547bd258f7fe7f8efd624d6c71476a5d713fa7dfd32b8c202a8298a77",
+    "zhou2015": "f63ac240047ba3328c5cf6f61dc9f3c4bf520253f64fff71b46d106e0478ed8f",
+    "equal": "c5dc126b1a0f7bf6adb789d03003cb1df8064b98b4dfa81755c0f44783e4b50b",
+}
+WALK_DIGEST = {
+    "iiwa14": "3db7ee3e4f2946db01029934d0a961b1441ca595609ef5054254fd0a1c5d8b20",
+    "zhou2015": "775dc800e6b412a03c99bd431e021a0230b08455e44b1e72a37fdea76c9115bd",
+    "equal": "dc043d0a5005b319da70bbf08fb86ebf8080f2fac856827441973ab937c7a18e",
+}
+
+
+def _pairs(name):
+    """(poses (m, 4, 4), seeds (m, 7)): N pairs with seeds 0.01 rad, 0.1 rad off the pose's joints
+    and from another pose, then seeds equal to the joints, non-finite seeds and bad poses."""
+    arm = ARMS[name]
+    rng = np.random.default_rng(400 + NAMES.index(name))
+    q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(N - N // 3, 7)), singular_joints(arm, rng, N // 3)])
+    q = q[rng.permutation(N)]
+    poses = poses_from_joints(arm, q)
+    direction = rng.normal(size=(N, 7))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    kind = np.arange(N) % 3
+    seeds = np.where((kind == 0)[:, None], q + 0.01 * direction,
+                     np.where((kind == 1)[:, None], q + 0.1 * direction, q[rng.permutation(N)]))
+    own = q[:60]
+    nonfinite = q[60:70].copy()
+    nonfinite[np.arange(10), np.arange(10) % 7] = np.nan
+    nonfinite[5:, 2] = np.inf
+    bad = bad_poses(arm, rng, poses[100:136])
+    poses = np.concatenate([poses, poses[:60], poses[60:70], bad])
+    seeds = np.concatenate([seeds, own, nonfinite, seeds[100:136]])
+    return np.ascontiguousarray(poses), np.ascontiguousarray(seeds)
+
+
+def _range(name, poses, seeds, native):
+    """nearest_range then own_seeds over all pairs with finite seeds: (q, gc, psi, d2)."""
+    arm = ARMS[name]
+    ok = np.isfinite(seeds).all(axis=1)
+    poses, seeds = np.ascontiguousarray(poses[ok]), np.ascontiguousarray(seeds[ok])
+    dh = np.ascontiguousarray(arm.dh_from_joints(seeds))
+    n = len(poses)
+    q, gc, psi, d2 = np.empty((n, 7)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n)
+    if native:
+        pack = _pack(arm)
+        _core.nearest_range(poses, seeds, dh, pack, np.inf, q, gc, psi, d2, 0, n)
+        _core.own_seeds(poses, seeds, dh, pack, q, gc, psi, d2)
+    else:
+        from armangle.kernels.nearest import nearest_range
+        from armangle.kernels.seeds import own_seeds
+
+        nearest_range(poses, seeds, dh, plane_args(arm), limit_args(arm), joint_args(arm), np.inf, q, gc, psi, d2,
+                      0, n)
+        own_seeds(poses, seeds, dh, arm_pack(arm), q, gc, psi, d2)
+    return q, gc, psi, d2
+
+
+def _packed(fn, name, poses, seeds, max_d2=np.inf):
+    pack = _pack(ARMS[name])
+    rows = [fn(p, s, pack, max_d2) for p, s in zip(poses, seeds, strict=True)]
+    return (np.array([r[0] for r in rows]), np.array([r[1] for r in rows], dtype=np.int64),
+            np.array([r[2] for r in rows]), np.array([r[3] for r in rows]))
+
+
+def _same(a, b):
+    for x, y in zip(a, b, strict=True):
+        x, y = np.asarray(x), np.asarray(y)
+        assert x.shape == y.shape
+        assert np.array_equal(x, y, equal_nan=True)
+
+
+def test_constants():
+    assert _core.SEED_TOL == 1e-12
+    if HAVE_NUMBA:
+        from armangle.kernels import nearest, seeds
+
+        assert (nearest.GRID, nearest.REFINE_XTOL, nearest.REFINE_RTOL, nearest.REFINE_STEPS,
+                nearest.REFINE_SHARE, nearest.NEAR_TILT) == (
+            _core.NEAREST_GRID, _core.REFINE_XTOL, _core.REFINE_RTOL, _core.REFINE_STEPS, _core.REFINE_SHARE,
+            _core.NEAR_TILT)
+        assert seeds.SEED_TOL == _core.SEED_TOL
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_nearest_range(name):
+    poses, seeds = _pairs(name)
+    got = _range(name, poses, seeds, True)
+    assert (got[1] >= 0).mean() > 0.5
+    if HAVE_NUMBA:
+        _same(got, _range(name, poses, seeds, False))
+    check_digest(digest(*got), RANGE_DIGEST, name, "test_nearest_range")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_nearest_packed(name):
+    poses, seeds = _pairs(name)
+    got = _packed(_core.nearest_packed, name, poses, seeds)
+    assert (got[1][N + 60:N + 70] == -2).all()
+    # The one-call search is the batch's arithmetic.
+    ok = np.isfinite(seeds).all(axis=1)
+    _same([g[ok] for g in got], _range(name, poses, seeds, True))
+    if HAVE_NUMBA:
+        from armangle.kernels.seeds import nearest_packed
+
+        _same(got, _packed(nearest_packed, name, poses, seeds))
+        # A distance bound.
+        _same(_packed(_core.nearest_packed, name, poses[:200], seeds[:200], 0.02),
+              _packed(nearest_packed, name, poses[:200], seeds[:200], 0.02))
+    check_digest(digest(*got), PACKED_DIGEST, name, "test_nearest_packed")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_ik_nearest_answers(name):
+    arm = ARMS[name]
+    poses, seeds = _pairs(name)
+    ok = np.isfinite(seeds).all(axis=1)
+    res = armangle.ik_nearest(arm, poses[ok], seeds[ok])
+    q, gc, psi, d2 = _range(name, poses, seeds, HAVE_NUMBA is False)
+    found = gc >= 0
+    assert np.array_equal(res.found, found)
+    assert np.array_equal(res.q, np.where(found[:, None], q, np.nan), equal_nan=True)
+    assert np.array_equal(res.arm_angle, np.where(found, psi, np.nan), equal_nan=True)
+    assert np.array_equal(res.distance, np.where(found, np.sqrt(d2), np.inf))
+    # The one-pose fast path gives the batch's answers.
+    for i in range(0, N, 37):
+        if not res.found[i]:
+            continue
+        one = armangle.ik_nearest(arm, poses[i], seeds[i])
+        assert np.array_equal(one.q, res.q[i]) and one.arm_angle == res.arm_angle[i]
+        assert tuple(one.gc) == tuple(res.gc[i]) and one.distance == res.distance[i]
+    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status), ANSWER_DIGEST, name,
+                 "test_ik_nearest_answers")
+
+
+def _walks(name, native):
+    """walk_nearest on straight-line paths from four start joints: (q, psi, gc, reached) stacked."""
+    arm = ARMS[name]
+    rng = np.random.default_rng(90 + NAMES.index(name))
+    outs = []
+    for w in range(4):
+        q0 = rng.uniform(arm.lower, arm.upper) * 0.8
+        if w == 3:
+            q0[1] = arm.joint_sign[1] * (1e-9 - arm.joint_offset[1])  # theta_2 near 0
+        path = line_path(arm, q0, rng.normal(size=3) * 0.1, 40)
+        stack = np.ascontiguousarray(path.reshape(-1, 4, 4))
+        step = np.full(7, 0.05 if w < 2 else 0.2)
+        q, psi, gc = np.full((40, 7), np.nan), np.full(40, np.nan), np.full(40, -9, dtype=np.int64)
+        f = np.ascontiguousarray
+        lo, hi = f(arm.joint_limits.lower, dtype=float), f(arm.joint_limits.upper, dtype=float)
+        sign, off = f(arm.joint_sign, dtype=float), f(arm.joint_offset, dtype=float)
+        if native:
+            k = _core.walk_nearest(stack, f(q0), step, sign, off, lo, hi, arm_pack(arm), q, psi, gc)
+        else:
+            from armangle.kernels.track import walk_nearest
+
+            k = walk_nearest(stack, f(q0), step, sign, off, lo, hi, plane_args(arm), q, psi, gc)
+        outs.append((q, psi, gc, np.array([k])))
+    return [np.concatenate([o[i] for o in outs]) for i in range(4)]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_walk_nearest(name):
+    got = _walks(name, True)
+    assert got[3].max() > 0
+    if HAVE_NUMBA:
+        _same(got, _walks(name, False))
+    check_digest(digest(*got), WALK_DIGEST, name, "test_walk_nearest")
+
+
+def test_strided_inputs():
+    name = "iiwa14"
+    arm = ARMS[name]
+    poses, seeds = _pairs(name)
+    poses, seeds = poses[:30], seeds[:30]
+    dh = arm.dh_from_joints(seeds)
+    pack = _pack(arm)
+
+    def run(p, s, d):
+        q, gc, psi, d2 = np.empty((30, 7)), np.empty(30, dtype=np.int64), np.empty(30), np.empty(30)
+        _core.nearest_range(p, s, d, pack, np.inf, q, gc, psi, d2, 0, 30)
+        return q, gc, psi, d2
+
+    wide = np.zeros((30, 14))
+    wide[:, ::2] = seeds
+    wide_dh = np.zeros((30, 14))
+    wide_dh[:, ::2] = dh
+    _same(run(np.asfortranarray(poses), wide[:, ::2], wide_dh[:, ::2]), run(poses, seeds, np.ascontiguousarray(dh)))
+    for i in range(30):
+        _same(_core.nearest_packed(np.asfortranarray(poses[i]), wide[i, ::2], pack, np.inf),
+              _core.nearest_packed(poses[i], seeds[i], pack, np.inf))
+
+
+def test_shape_errors():
+    arm = ARMS["iiwa14"]
+    pack = _pack(arm)
+    pose = np.eye(4)
+    with pytest.raises(ValueError, match="seed_q"):
+        _core.nearest_packed(pose, np.zeros(6), pack, np.inf)
+    with pytest.raises(ValueError, match="pack"):
+        _core.nearest_packed(pose, np.zeros(7), arm_pack(arm), np.inf)
+    poses = np.broadcast_to(pose, (3, 4, 4))
+    z7 = np.zeros((3, 7))
+    with pytest.raises(ValueError, match="gc_out"):
+        _core.nearest_range(poses, z7, z7, pack, np.inf, np.empty((3, 7)), np.empty(2, dtype=np.int64),
+                            np.empty(3), np.empty(3), 0, 3)
+    with pytest.raises(ValueError, match="stop"):
+        _core.nearest_range(poses, z7, z7, pack, np.inf, np.empty((3, 7)), np.empty(3, dtype=np.int64),
+                            np.empty(3), np.empty(3), 0, 4)
+    with pytest.raises(ValueError, match="thetas"):
+        _core.own_seeds(poses, z7, np.zeros((3, 6)), pack, np.empty((3, 7)), np.empty(3, dtype=np.int64),
+                        np.empty(3), np.empty(3))
+    with pytest.raises(ValueError, match="step"):
+        _core.walk_nearest(poses, np.zeros(7), np.zeros(6), np.ones(7), np.zeros(7), -np.ones(7), np.ones(7),
+                           arm_pack(arm), np.empty((3, 7)), np.empty(3), np.empty(3, dtype=np.int64))
