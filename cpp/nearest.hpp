@@ -272,7 +272,8 @@ inline double lower_bound(int gc, V1 theta4, V4 coef, V1 seed_dh, B1 wide) {
         lb += d * d;
     }
     for (int s = 0; s < 2; ++s) {
-        const int j = s == 0 ? 1 : 5, row = s == 0 ? 1 : 4, g = s == 0 ? GC_SIGNS[gc][0] : GC_SIGNS[gc][2];
+        const int j = s == 0 ? 1 : 5, row = s == 0 ? 1 : 4;
+        const std::int64_t g = s == 0 ? GC_SIGNS[gc][0] : GC_SIGNS[gc][2];
         const double f0 = coef(i4, row, 0, 0), f1 = coef(i4, row, 0, 1), f2 = coef(i4, row, 0, 2);
         const double amp = std::hypot(f0, f1);
         const double a_lo = std::acos(std::min(std::max(f2 + amp, -1.0), 1.0));
@@ -347,7 +348,7 @@ inline void nearest_range(V3 pose, V2 seed_q, V2 seed_dh, const plane::PlaneArgs
                 swept[i4] = true;
             }
             if (out.count(0, gc) == 0) continue;
-            const int g2 = GC_SIGNS[gc][0], g6 = GC_SIGNS[gc][2];
+            const int g2 = static_cast<int>(GC_SIGNS[gc][0]), g6 = static_cast<int>(GC_SIGNS[gc][2]);
             const V3 cf = coef[i4], sp = split[i4];
             const V1 sn = sing[i4];
             const View<const std::int8_t, 1> dg = deg[i4];

@@ -61,8 +61,7 @@ constexpr idx MAX_INTERVALS = 29;
 constexpr idx ONE_SIZES[4] = {496, 105, 224, 112};
 
 // The GC table (armangle.configurations.GC_SIGNS): signs of (GC2, GC4, GC6) per GC index.
-constexpr int GC_SIGNS[8][3] = {{1, 1, 1},  {1, 1, -1},  {1, -1, 1},  {1, -1, -1},
-                                {-1, 1, 1}, {-1, 1, -1}, {-1, -1, 1}, {-1, -1, -1}};
+using bounds::GC_SIGNS;
 
 // The GC4 index (0: elbow +, 1: elbow -) of GC index gc.
 inline int gc4_of(int gc) { return GC_SIGNS[gc][1] > 0 ? 0 : 1; }
