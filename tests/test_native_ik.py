@@ -317,3 +317,37 @@ def test_not_taken_and_errors():
         _core.ik_from_planes(*bad, idx, psi, ALL, *ja, seed, False)
     with pytest.raises(ValueError, match="lower"):
         _core.ik_from_planes(*arrays, idx, psi, ALL, ja[0], ja[1], ja[2][:6], *ja[3:], seed, False)
+
+
+def test_public_entries_strided_and_single():
+    """armangle.fk / arm_angles_from_joints take joint vectors of any strides (a strided view,
+    a row of a Fortran-ordered array), and the one-pose IK path equals the batch path."""
+    import armangle
+    from armangle.kinematics import arm_angles_from_joints
+
+    arm = ARMS["iiwa14"]
+    q = np.full(14, 0.3)[::2]
+    assert not q.flags.c_contiguous
+    _same((armangle.fk(arm, q),), (armangle.fk(arm, q.copy()),))
+    _same(arm_angles_from_joints(arm, q), arm_angles_from_joints(arm, q.copy()))
+    rows = np.asfortranarray(np.random.default_rng(4).uniform(arm.lower, arm.upper, size=(6, 7)))
+    for row in rows:
+        assert not row.flags.c_contiguous
+        _same((armangle.fk(arm, row),), (armangle.fk(arm, row.copy()),))
+        _same(arm_angles_from_joints(arm, row), arm_angles_from_joints(arm, row.copy()))
+    _same((armangle.fk(arm, rows),), (armangle.fk(arm, np.ascontiguousarray(rows)),))
+    _same(arm_angles_from_joints(arm, rows), arm_angles_from_joints(arm, np.ascontiguousarray(rows)))
+    wide = np.full((3, 14), 0.3)[:, ::2]
+    _same((armangle.fk(arm, wide),), (armangle.fk(arm, np.ascontiguousarray(wide)),))
+    poses = armangle.fk(arm, rows)
+    for pose, psi in zip(poses, (0.3, -np.pi, np.pi, 0.0, 2, -1.2), strict=True):
+        for gc in ((1, 1, 1), (-1, 1, -1), (1, -1, 1)):
+            one = armangle.ik(arm, pose, psi, gc)
+            general = armangle.ik(arm, pose, psi, gc, limits=arm.joint_limits)  # the batch path
+            for a, b in zip(one, general, strict=True):
+                _same((a,), (b,))
+            _same(tuple(armangle.ik(arm, np.asfortranarray(pose), psi, gc)), tuple(one))
+        every = armangle.ik_all(arm, pose, psi)
+        general = armangle.ik_all(arm, pose, psi, limits=arm.joint_limits)
+        for a, b in zip(every, general, strict=True):
+            _same((a,), (b,))

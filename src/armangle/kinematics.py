@@ -8,7 +8,6 @@ joints with :func:`armangle.arm_plane.joint_angles`; the exact feasible sets
 
 from __future__ import annotations
 
-import math
 import os
 import weakref
 from collections.abc import Callable, Sequence
@@ -24,18 +23,7 @@ from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
-from .kernels.ik import (
-    LIMIT_TOL,
-    NEAR_SINGULAR,
-    SPLIT_TOL,
-    JointArgs,
-    fk_packed,
-    fk_single,
-    ik_from_planes,
-    ik_packed,
-    ik_single,
-    pack_args,
-)
+from .kernels.ik import LIMIT_TOL, NEAR_SINGULAR, SPLIT_TOL, JointArgs, pack_args
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
@@ -113,13 +101,15 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
     Returns:
         Tool pose in the arm's world frame, shape (..., 4, 4) (translation [m]).
     """
-    if type(q) is np.ndarray and q.shape == (7,) and q.dtype == np.float64:  # one call, no copies
-        pose, finite = fk_single(q, arm_pack(arm))
-        if finite:
-            return pose
+    pack = _OWN_PACKS.get(id(arm))
+    if pack is None:
+        pack = arm_pack(arm)
+    # One finite float64 vector (7,) of any strides: one native call; None for anything else.
+    pose = _core.fk_single(q, pack)
+    if pose is not None:
+        return pose
     q = check_joints(q)
-    stack = np.ascontiguousarray(q.reshape(-1, 7))
-    return fk_packed(stack, arm_pack(arm)).reshape(q.shape[:-1] + (4, 4))
+    return _core.fk_packed(q.reshape(-1, 7), pack).reshape(q.shape[:-1] + (4, 4))
 
 
 def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -145,19 +135,24 @@ def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> 
 
 
 _JOINT_ARGS: weakref.WeakKeyDictionary[SRSArm, JointArgs] = weakref.WeakKeyDictionary()
-_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+#: The packs of the arms' own limits by id(arm) (a plain dict is the cheapest look-up on the
+#: one-pose paths); each entry leaves with its arm (weakref.finalize).
+_OWN_PACKS: dict[int, NDArray[np.float64]] = {}
 
 
 def arm_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
     """The arm's constants and limits (default the arm's, cached per arm) packed into one
     float64 array for the one-call kernels (:func:`armangle.kernels.ik.pack_args`)."""
     own = arm.has_own_limits(limits)
-    if own and arm in _PACKS:
-        return _PACKS[arm]
+    if own:
+        cached = _OWN_PACKS.get(id(arm))
+        if cached is not None:
+            return cached
     pack = pack_args(plane_args(arm), joint_args(arm, limits), np.asarray(arm.dh_d, dtype=float),
                      arm.dh0_transform, arm.tool_transform)
     if own:
-        _PACKS[arm] = pack
+        _OWN_PACKS[id(arm)] = pack
+        weakref.finalize(arm, _OWN_PACKS.pop, id(arm), None)
     return pack
 _NO_SEED = np.zeros((1, 7))
 
@@ -256,11 +251,11 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     batch, idx, psi, seeds, has_seed = _entries(plane.status.shape, arm_angle, seed, arm)
     g = np.array(list(gcs), dtype=np.int64)
     f = np.ascontiguousarray
-    q, status, within = ik_from_planes(
+    q, status, within = _core.ik_from_planes(
         f(plane.coefficients).reshape(-1, 2, 6, 2, 3), f(plane.split_coefficients).reshape(-1, 2, 6, 2, 3),
         f(plane.singular).reshape(-1, 2, 4), f(plane.degenerate).reshape(-1, 2, 2),
         f(plane.theta4).reshape(-1, 2), f(plane.status).reshape(-1), idx, psi, g,
-        joint_args(arm, limits), seeds, has_seed)
+        *joint_args(arm, limits), seeds, has_seed)
     return _solutions(q, status, within, batch, len(g))
 
 
@@ -271,8 +266,8 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.i
     m, ng = len(psi), len(gcs)
     q, status, within = np.empty((m, ng, 7)), np.empty(m, dtype=np.int8), np.empty((m, ng), dtype=bool)
     stack, pack = pose_stack(pose_arr), arm_pack(arm, limits)
-    in_threads(m, lambda a, b: ik_packed(stack, idx, psi, gcs, pack, seeds, has_seed, q, status, within,
-                                         a, b))
+    in_threads(m, lambda a, b: _core.ik_packed(stack, idx, psi, gcs, pack, seeds, has_seed, q, status, within,
+                                               a, b))
     if pose_arr.ndim == 2 and np.ndim(arm_angle) == 0 and status[0] != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
@@ -335,23 +330,19 @@ _VALID8: NDArray[np.bool_] = np.ones(8, dtype=bool)
 _VALID8.setflags(write=False)
 
 
-def _single(arm: SRSArm, pose: object, arm_angle: object, gcs: NDArray[np.int64]) -> IKSolutions | None:
-    """The one-call path of one float64 pose (4, 4) at one finite arm angle with the arm's
-    own limits and no seed: the same kernel arithmetic as the batch path; None where the
-    call does not qualify or the pose is not solvable (the general path then reports it)."""
-    if not (type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64
-            and type(arm_angle) in _FLOAT_TYPES and math.isfinite(arm_angle)):  # type: ignore[arg-type]
+def _single(arm: SRSArm, pose: object, arm_angle: object, gcs: int | NDArray[np.int64]) -> IKSolutions | None:
+    """The one-call path of one float64 pose (4, 4) at one finite arm angle (a float or an
+    int) with the arm's own limits and no seed, for one GC index (q (7,)) or all 8 (q (8, 7)):
+    the same kernel arithmetic as the batch path; None where the call does not qualify (the
+    native entry says so) or the pose is not solvable (the general path then reports it)."""
+    pack = _OWN_PACKS.get(id(arm))
+    if pack is None:
+        pack = arm_pack(arm)
+    res = _core.ik_single(pose, arm_angle, gcs, pack)
+    if res is None or res[1] != 0:
         return None
-    q, status, within = ik_single(pose if pose.flags.c_contiguous else np.ascontiguousarray(pose),
-                                  float(arm_angle), gcs, arm_pack(arm))  # type: ignore[arg-type]
-    if status != 0:
-        return None
-    if len(gcs) == 1:
-        return IKSolutions(q[0], _TRUE0, within.reshape(()), _OK0)
-    return IKSolutions(q, _VALID8 if len(gcs) == 8 else np.ones(len(gcs), dtype=bool), within, _OK0)
-
-
-_FLOAT_TYPES = (float, int, np.float64)
+    # tuple.__new__ skips the NamedTuple's Python-level __new__ (same fields, same object).
+    return tuple.__new__(IKSolutions, (res[0], _VALID8 if gcs is _ALL_GCS else _TRUE0, res[2], _OK0))
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (1, 1, 1),
@@ -382,12 +373,12 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             single pose with a scalar arm angle; a batch reports these per pose in
             ``status``.
     """
-    gcs = _GC_ARRAYS[gc_index(gc)]
+    k = gc_index(gc)
     if limits is None and seed is None:
-        fast = _single(arm, pose, arm_angle, gcs)
+        fast = _single(arm, pose, arm_angle, k)
         if fast is not None:
             return fast
-    res = _solve(arm, pose, arm_angle, gcs, limits, seed)
+    res = _solve(arm, pose, arm_angle, _GC_ARRAYS[k], limits, seed)
     return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
 
 

@@ -29,12 +29,13 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _core
 from .arm_plane import ArmPlane
 from .band import FeasibleBand
 from .configurations import GC4_INDEX
 from .feasible import feasible_from_plane
 from .intervals import TWO_PI
-from .kernels.ik import LIMIT_TOL, ik_from_planes
+from .kernels.ik import LIMIT_TOL
 from .kernels.singular import SINGULAR_TOL
 from .kinematics import joint_args
 from .robots import JointLimits, SRSArm
@@ -111,9 +112,9 @@ def joints_at(arm: SRSArm, plane: ArmPlane, idx: NDArray[np.int64], psi: NDArray
     seeds = np.zeros((1, 7)) if seed is None else arm.dh_from_joints(seed)[None]
     for g in np.unique(gci):
         m = np.flatnonzero(gci == g)
-        qg, _, wg = ik_from_planes(*arrays, f(idx[m], dtype=np.int64), f(psi[m], dtype=float),
-                                   np.array([g], dtype=np.int64), ja, f(np.repeat(seeds, m.size, axis=0)),
-                                   seed is not None)
+        qg, _, wg = _core.ik_from_planes(*arrays, f(idx[m], dtype=np.int64), f(psi[m], dtype=float),
+                                         np.array([g], dtype=np.int64), *ja,
+                                         f(np.repeat(seeds, m.size, axis=0)), seed is not None)
         q[m], within[m] = qg[:, 0], wg[:, 0]
     return q, within
 
