@@ -127,14 +127,28 @@ inline double lin_at(const View<const double, 3>& a, idx j, idx r, double s, dou
     return a(j, r, 0) * s + a(j, r, 1) * co + a(j, r, 2);
 }
 
-// DH angles theta (7,) of one GC (signs g2, g6) at psi from its GC4's joint coefficients
-// coef (6, 2, 3), split coefficients split (6, 2, 3), singular points sing (4,), degenerate
-// sides deg (2,) and theta4. `seed` (7,) DH angles picks the split when has_seed.
-inline void joints_at(const View<const double, 3>& coef, const View<const double, 3>& split,
-                      const View<const double, 1>& sing, const View<const std::int8_t, 1>& deg, double theta4,
-                      double g2, double g6, double psi, const JointArgs& ja, const View<const double, 1>& seed,
-                      bool has_seed, const View<double, 1>& theta) {
-    const double s = std::sin(psi), c = std::cos(psi);
+// The split coefficients (6, 2, 3), singular points (4,) and degenerate sides (2,) of one GC4,
+// computed already (ensure() does nothing).
+struct SingularReady {
+    View<const double, 3> split;
+    View<const double, 1> sing;
+    View<const std::int8_t, 1> deg;
+    bool lazy = false;
+    void ensure() const {}
+};
+
+// joints_at with the singular data from `src` and sin/cos of psi given (s, c). A lazy source
+// (src.lazy) computes its data at the first ensure(), which is called only where a side
+// is within NEAR_SINGULAR of 0 or pi: elsewhere the data cannot change the result. (The
+// cos-type joint's argument f and the tilt are the last column of a rotation, f^2 + tilt^2
+// = 1 to the pose's orthonormality tolerance; |t| in [NEAR_SINGULAR, pi - NEAR_SINGULAR]
+// makes the tilt at least ~NEAR_SINGULAR there, so the side is neither degenerate (tilt
+// <= DEGENERATE_TOL at every psi) nor within SNAP_TOL of a singular point (tilt <=
+// SINGULAR_TOL, the tilt moving by at most ~3 SNAP_TOL over SNAP_TOL), and kind stays 0.)
+template <class Src>
+inline void joints_at_from(const View<const double, 3>& coef, Src& src, double theta4, double g2, double g6,
+                           double psi, double s, double c, const JointArgs& ja, const View<const double, 1>& seed,
+                           bool has_seed, const View<double, 1>& theta) {
     for (int side = 0; side < 2; ++side) {
         const double g = side == 0 ? g2 : g6;
         const idx j0 = 3 * side, d0 = 4 * side;  // psi joint and DH index of the side's first joint
@@ -145,7 +159,18 @@ inline void joints_at(const View<const double, 3>& coef, const View<const double
         double t = g * std::acos(std::min(std::max(f, -1.0), 1.0));
         double third = std::atan2(n2, dd2);
         bool windowed = false;
-        if (std::abs(t) < NEAR_SINGULAR || std::abs(t) > PI - NEAR_SINGULAR) {
+        const bool near = std::abs(t) < NEAR_SINGULAR || std::abs(t) > PI - NEAR_SINGULAR;
+        if (!near && src.lazy) {
+            theta(d0) = first;
+            theta(d0 + 1) = t;
+            theta(d0 + 2) = third;
+            continue;
+        }
+        src.ensure();
+        const View<const double, 3> split = src.split;
+        const View<const double, 1> sing = src.sing;
+        const View<const std::int8_t, 1> deg = src.deg;
+        if (near) {
             // theta_2 from the tilt |sin theta_2| and f = cos theta_2; theta_3 from the sum
             // (cos theta_2 > 0) or the difference with theta_1.
             const double tilt =
@@ -201,6 +226,17 @@ inline void joints_at(const View<const double, 3>& coef, const View<const double
     theta(3) = theta4;
 }
 
+// DH angles theta (7,) of one GC (signs g2, g6) at psi from its GC4's joint coefficients
+// coef (6, 2, 3), split coefficients split (6, 2, 3), singular points sing (4,), degenerate
+// sides deg (2,) and theta4. `seed` (7,) DH angles picks the split when has_seed.
+inline void joints_at(const View<const double, 3>& coef, const View<const double, 3>& split,
+                      const View<const double, 1>& sing, const View<const std::int8_t, 1>& deg, double theta4,
+                      double g2, double g6, double psi, const JointArgs& ja, const View<const double, 1>& seed,
+                      bool has_seed, const View<double, 1>& theta) {
+    SingularReady src{split, sing, deg};
+    joints_at_from(coef, src, theta4, g2, g6, psi, std::sin(psi), std::cos(psi), ja, seed, has_seed, theta);
+}
+
 // Joint coordinates of DH angles theta (7,) into q (7,); whether all are within the limits.
 inline bool to_joints(const View<const double, 1>& theta, const JointArgs& ja, const View<double, 1>& q) {
     bool ok = true;
@@ -220,12 +256,13 @@ inline bool to_joints(const View<const double, 1>& theta, const JointArgs& ja, c
 
 // The GCs `gcs` of one entry (plane arrays of one pose, status, psi) into q (G, 7) and
 // within (G,); theta (7,) is work.
-inline void solve_entry(const View<const double, 4>& coef, const View<const double, 4>& split,
-                        const View<const double, 2>& sing, const View<const std::int8_t, 2>& deg,
-                        const View<const double, 1>& theta4, int status, double psi,
-                        const View<const std::int64_t, 1>& gcs, const JointArgs& ja,
-                        const View<const double, 1>& seed, bool has_seed, const View<double, 2>& q,
-                        const View<bool, 1>& within, const View<double, 1>& theta) {
+// solve_entry with one pose's plane arrays from `planes` (coef(i4), theta4(i4), and
+// singular(i4), the source of joints_at_from); sin and cos of psi taken once per entry.
+template <class Planes>
+inline void solve_entry_from(Planes& planes, int status, double psi, const View<const std::int64_t, 1>& gcs,
+                             const JointArgs& ja, const View<const double, 1>& seed, bool has_seed,
+                             const View<double, 2>& q, const View<bool, 1>& within, const View<double, 1>& theta) {
+    const double s = std::sin(psi), c = std::cos(psi);
     for (idx k = 0; k < gcs.shape[0]; ++k) {
         const std::int64_t gc = gcs(k);
         const idx i4 = GC_SIGNS[gc][1] > 0 ? 0 : 1;
@@ -234,10 +271,33 @@ inline void solve_entry(const View<const double, 4>& coef, const View<const doub
             within(k) = false;
             continue;
         }
-        joints_at(coef[i4], split[i4], sing[i4], deg[i4], theta4(i4), static_cast<double>(GC_SIGNS[gc][0]),
-                  static_cast<double>(GC_SIGNS[gc][2]), psi, ja, seed, has_seed, theta);
+        auto src = planes.singular(i4);
+        joints_at_from(planes.coef(i4), src, planes.theta4(i4), static_cast<double>(GC_SIGNS[gc][0]),
+                       static_cast<double>(GC_SIGNS[gc][2]), psi, s, c, ja, seed, has_seed, theta);
         within(k) = to_joints(theta, ja, q[k]);
     }
+}
+
+// Plane arrays of one pose computed already: coef, split (2, 6, 2, 3), sing (2, 4), deg
+// (2, 2), theta4 (2,).
+struct PlanesReady {
+    View<const double, 4> co, sp;
+    View<const double, 2> sg;
+    View<const std::int8_t, 2> dg;
+    View<const double, 1> t4;
+    View<const double, 3> coef(idx i4) const { return co[i4]; }
+    double theta4(idx i4) const { return t4(i4); }
+    SingularReady singular(idx i4) const { return SingularReady{sp[i4], sg[i4], dg[i4], false}; }
+};
+
+inline void solve_entry(const View<const double, 4>& coef, const View<const double, 4>& split,
+                        const View<const double, 2>& sing, const View<const std::int8_t, 2>& deg,
+                        const View<const double, 1>& theta4, int status, double psi,
+                        const View<const std::int64_t, 1>& gcs, const JointArgs& ja,
+                        const View<const double, 1>& seed, bool has_seed, const View<double, 2>& q,
+                        const View<bool, 1>& within, const View<double, 1>& theta) {
+    PlanesReady planes{coef, split, sing, deg, theta4};
+    solve_entry_from(planes, status, psi, gcs, ja, seed, has_seed, q, within, theta);
 }
 
 // The GC4 indices [lo, hi) that the GCs `gcs` need.
@@ -253,24 +313,58 @@ inline G4Range g4_range(const View<const std::int64_t, 1>& gcs) {
     return {need0 ? 0 : 1, need1 ? 2 : 1};
 }
 
-// One pose's arm plane: the work of ik_range between poses.
+// Largest orthonormality tolerance of the pose check for which the singular data are
+// computed lazily (joints_at_from: the tilt at least ~NEAR_SINGULAR away from the near-singular
+// forms needs f^2 + tilt^2 = 1 to well within NEAR_SINGULAR^2 = 1e-4); above it, eagerly.
+constexpr double LAZY_ORTH_TOL = 1e-6;
+
+// One pose's arm plane: the work of ik_range between poses. compute() makes the plane and the
+// joint coefficients; the split coefficients, singular points and degenerate sides follow at
+// the first entry that needs them (joints_at_from), most entries of most poses needing none.
 struct PlaneState {
     plane::PlaneWork work;
     Small<double, 3> x_sw;
-    Small<double, 2> theta4;
+    Small<double, 2> theta4_s;
     Small<double, 2, 3, 3, 3> shoulder, wrist;
-    Small<double, 2, 6, 2, 3> coef, split;
-    Small<double, 2, 4> sing;
-    Small<std::int8_t, 2, 2> deg;
+    Small<double, 2, 6, 2, 3> coef_s, split_s;
+    Small<double, 2, 4> sing_s;
+    Small<std::int8_t, 2, 2> deg_s;
+    int g_lo = 0, g_hi = 0;
+    bool lazy = false, done = false;
 
     // The plane of pose p (4, 4) for GC4 g_lo..g_hi-1; its status.
-    int compute(const View<const double, 2>& p, const plane::PlaneArgs& args, int g_lo, int g_hi) {
-        auto sh = shoulder.view(), wr = wrist.view(), co = coef.view(), sp = split.view();
-        const int st = plane::plane_range(p, args, x_sw.view(), theta4.view(), sh, wr, work, g_lo, g_hi).status;
-        plane::coefficients_range(sh, wr, co, g_lo, g_hi);
-        singular::split_coefficients_range(sh, wr, sp, g_lo, g_hi);
-        singular::singular_range(co, sp, sing.view(), deg.view(), g_lo, g_hi);
+    int compute(const View<const double, 2>& p, const plane::PlaneArgs& args, int lo, int hi) {
+        auto sh = shoulder.view(), wr = wrist.view();
+        const int st = plane::plane_range(p, args, x_sw.view(), theta4_s.view(), sh, wr, work, lo, hi).status;
+        plane::coefficients_range(sh, wr, coef_s.view(), lo, hi);
+        g_lo = lo;
+        g_hi = hi;
+        done = false;
+        lazy = args.orth_tol <= LAZY_ORTH_TOL;
+        if (!lazy) ensure();
         return st;
+    }
+    void ensure() {
+        if (done) return;
+        singular::split_coefficients_range(shoulder.view(), wrist.view(), split_s.view(), g_lo, g_hi);
+        singular::singular_range(coef_s.view(), split_s.view(), sing_s.view(), deg_s.view(), g_lo, g_hi);
+        done = true;
+    }
+
+    // The source of joints_at_from for GC4 i4: views of this state's arrays, filled on ensure().
+    struct Lazy {
+        PlaneState* ps;
+        View<const double, 3> split;
+        View<const double, 1> sing;
+        View<const std::int8_t, 1> deg;
+        bool lazy;
+        void ensure() const { ps->ensure(); }
+    };
+    View<const double, 3> coef(idx i4) { return View<const double, 4>(coef_s.view())[i4]; }
+    double theta4(idx i4) { return theta4_s.mem[static_cast<std::size_t>(i4)]; }
+    Lazy singular(idx i4) {
+        return Lazy{this, View<const double, 4>(split_s.view())[i4], View<const double, 2>(sing_s.view())[i4],
+                    View<const std::int8_t, 2>(deg_s.view())[i4], lazy};
     }
 };
 
@@ -294,8 +388,8 @@ inline void ik_range(const View<const double, 3>& pose, const View<const std::in
             last = i;
         }
         status(k) = static_cast<std::int8_t>(st);
-        solve_entry(ps.coef.view(), ps.split.view(), ps.sing.view(), ps.deg.view(), ps.theta4.view(), st, psi(k),
-                    gcs, ja, has_seed ? seed[k] : seed[0], has_seed, q[k], within[k], theta.view());
+        solve_entry_from(ps, st, psi(k), gcs, ja, has_seed ? seed[k] : seed[0], has_seed, q[k], within[k],
+                         theta.view());
     }
 }
 
@@ -373,8 +467,7 @@ inline int ik_single(const View<const double, 2>& pose, double psi, const View<c
     PlaneState ps;
     const int st = ps.compute(pose, u.plane, g.lo, g.hi);
     Small<double, 7> theta, no_seed;
-    solve_entry(ps.coef.view(), ps.split.view(), ps.sing.view(), ps.deg.view(), ps.theta4.view(), st, psi, gcs,
-                u.joints, no_seed.view(), false, q, within, theta.view());
+    solve_entry_from(ps, st, psi, gcs, u.joints, no_seed.view(), false, q, within, theta.view());
     return st;
 }
 
