@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
-from .configurations import gc_index
+from .configurations import GCS, gc_index
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
 from .kernels.ik import LIMIT_TOL, NEAR_SINGULAR, SPLIT_TOL, JointArgs, pack_args
@@ -330,19 +330,14 @@ _VALID8: NDArray[np.bool_] = np.ones(8, dtype=bool)
 _VALID8.setflags(write=False)
 
 
-def _single(arm: SRSArm, pose: object, arm_angle: object, gcs: int | NDArray[np.int64]) -> IKSolutions | None:
-    """The one-call path of one float64 pose (4, 4) at one finite arm angle (a float or an
-    int) with the arm's own limits and no seed, for one GC index (q (7,)) or all 8 (q (8, 7)):
-    the same kernel arithmetic as the batch path; None where the call does not qualify (the
-    native entry says so) or the pose is not solvable (the general path then reports it)."""
-    pack = _OWN_PACKS.get(id(arm))
-    if pack is None:
-        pack = arm_pack(arm)
-    res = _core.ik_single(pose, arm_angle, gcs, pack)
-    if res is None or res[1] != 0:
-        return None
-    # tuple.__new__ skips the NamedTuple's Python-level __new__ (same fields, same object).
-    return tuple.__new__(IKSolutions, (res[0], _VALID8 if gcs is _ALL_GCS else _TRUE0, res[2], _OK0))
+_GC_INDEX = {g: k for k, g in enumerate(GCS)}
+
+# The one-call path of ik and ik_all (without limits or seed): one float64 pose (4, 4) at one
+# finite arm angle (a float or an int) with the arm's own limits, for one GC index (q (7,)) or
+# all 8 (q (8, 7)), in one native call, the same kernel arithmetic as the batch path.
+# _core.ik_single returns None where the call does not qualify, and a status other than OK
+# for a pose it cannot solve: the general path then takes it (and raises). The IKSolutions
+# are made by tuple.__new__, without the NamedTuple's Python-level __new__ (the same object).
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (1, 1, 1),
@@ -373,11 +368,16 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             single pose with a scalar arm angle; a batch reports these per pose in
             ``status``.
     """
-    k = gc_index(gc)
-    if limits is None and seed is None:
-        fast = _single(arm, pose, arm_angle, k)
-        if fast is not None:
-            return fast
+    k = _GC_INDEX.get(gc) if type(gc) is tuple else None
+    if k is None:
+        k = gc_index(gc)
+    if limits is None and seed is None:  # the one-call path (above)
+        pack = _OWN_PACKS.get(id(arm))
+        if pack is None:
+            pack = arm_pack(arm)
+        one = _core.ik_single(pose, arm_angle, k, pack)
+        if one is not None and one[1] == 0:
+            return tuple.__new__(IKSolutions, (one[0], _TRUE0, one[2], _OK0))
     res = _solve(arm, pose, arm_angle, _GC_ARRAYS[k], limits, seed)
     return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
 
@@ -389,10 +389,13 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
 
     Same arguments as :func:`ik`; ``q`` has shape (batch..., 8, 7).
     """
-    if limits is None and seed is None:
-        fast = _single(arm, pose, arm_angle, _ALL_GCS)
-        if fast is not None:
-            return fast
+    if limits is None and seed is None:  # the one-call path (above ik)
+        pack = _OWN_PACKS.get(id(arm))
+        if pack is None:
+            pack = arm_pack(arm)
+        every = _core.ik_single(pose, arm_angle, _ALL_GCS, pack)
+        if every is not None and every[1] == 0:
+            return tuple.__new__(IKSolutions, (every[0], _VALID8, every[2], _OK0))
     return _solve(arm, pose, arm_angle, _ALL_GCS, limits, seed)
 
 
