@@ -231,7 +231,7 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     ``seed`` if given; else the one continuous with the lower arm angles (theta_1 there is
     the limit from below), else with the higher, else the in-limit split nearest the one
     from below; on a degenerate side (no side to come from) the one nearest theta_1 = 0
-    (theta_5 = 0), DH angles. One compiled kernel (:mod:`armangle.kernels.ik`) does all of
+    (theta_5 = 0), DH angles. One native kernel (``armangle._core``, cpp/ik.hpp) does all of
     this for every entry, so single and batched calls agree bit for bit.
 
     Args:
