@@ -11,6 +11,7 @@
 
 #include "bind.hpp"
 #include "bind_args.hpp"
+#include "bounds.hpp"
 #include "plane.hpp"
 #include "roots.hpp"
 #include "singular.hpp"
@@ -25,7 +26,93 @@ struct PointLimits {
     View<const double, 2> split_start, split_width;
 };
 
+// The FeasibleArrays fields feasible_intervals reads, as views.
+struct IntervalInputs {
+    View<const double, 4> roots;
+    View<const std::int8_t, 3> order;
+    View<const std::int64_t, 2> starts, ends, count;
+    View<const double, 3> points;
+    View<const std::int64_t, 4> point_joints;
+};
+
 }  // namespace
+
+void register_bounds(nb::module_& m) {
+    m.def(
+        "feasible_intervals",
+        [](NpIn<double, 4> roots, NpIn<std::int8_t, 3> order, NpIn<std::int64_t, 2> starts,
+           NpIn<std::int64_t, 2> ends, NpIn<std::int64_t, 2> count, NpIn<double, 3> points,
+           NpIn<std::int64_t, 4> point_joints) {
+            const idx n = static_cast<idx>(count.shape(0));
+            need_shape(roots, std::array<idx, 4>{n, 2, 6, 8}, "feasible_intervals", "roots");
+            need_shape(order, std::array<idx, 3>{n, 2, 48}, "feasible_intervals", "order");
+            need_shape(starts, std::array<idx, 2>{n, 8}, "feasible_intervals", "starts");
+            need_shape(ends, std::array<idx, 2>{n, 8}, "feasible_intervals", "ends");
+            need_shape(count, std::array<idx, 2>{n, 8}, "feasible_intervals", "count");
+            need_shape(points, std::array<idx, 3>{n, 8, 4}, "feasible_intervals", "points");
+            need_shape(point_joints, std::array<idx, 4>{n, 8, 4, 2}, "feasible_intervals", "point_joints");
+            IntervalInputs in{view(roots), view(order), view(starts), view(ends), view(count), view(points),
+                              view(point_joints)};
+            const auto o = in.order;
+            for (idx i = 0; i < n; ++i)
+                for (int g = 0; g < 2; ++g)
+                    for (int k = 0; k < 48; ++k)
+                        if (o(i, g, k) < 0 || o(i, g, k) >= 48)
+                            throw std::invalid_argument("feasible_intervals: order entries must lie in [0, 48)");
+            const std::int64_t kmax = bounds::intervals_width(in);
+            for (idx i = 0; i < n; ++i) {
+                for (int gc = 0; gc < 8; ++gc) {
+                    // row_intervals' writes, counted: each must land in one of the K rows.
+                    const std::int64_t sb = in.starts(i, gc), eb = in.ends(i, gc);
+                    std::int64_t k = 0, top = 0;
+                    int q = 0;
+                    while (q < 4 && !std::isnan(in.points(i, gc, q))) ++q;
+                    for (int p = 0; p < 64; ++p) {
+                        if ((sb >> p) & 1) top = std::max(top, k + q + 1);
+                        if ((eb >> p) & 1) top = std::max(top, ++k + q);
+                    }
+                    if (((sb | eb) >> 49) != 0 || sb < 0 || eb < 0 || std::max(top, k + q) > kmax)
+                        throw std::invalid_argument(
+                            "feasible_intervals: starts/ends must be masks of pieces 0..48 with at most "
+                            "count intervals");
+                }
+            }
+            View<double, 4> iv;
+            View<std::int64_t, 4> bd;
+            View<std::int64_t, 2> mg;
+            auto a_iv = new_array<double, 4>({n, 8, kmax, 2}, &iv);
+            auto a_bd = new_array<std::int64_t, 4>({n, 8, kmax, 2}, &bd);
+            auto a_mg = new_array<std::int64_t, 2>({n, 8}, &mg);
+            std::int64_t kept;
+            {
+                nb::gil_scoped_release release;
+                kept = bounds::feasible_intervals(in, iv, bd, mg);
+            }
+            nb::object sl = nb::steal(PySlice_New(nullptr, nb::int_(kept).ptr(), nullptr));
+            nb::object all = nb::steal(PySlice_New(nullptr, nullptr, nullptr));
+            nb::tuple key = nb::make_tuple(all, all, sl);
+            return nb::make_tuple(nb::cast(a_iv)[key], nb::cast(a_bd)[key], a_mg);
+        },
+        nb::arg("roots"), nb::arg("order"), nb::arg("starts"), nb::arg("ends"), nb::arg("count"), nb::arg("points"),
+        nb::arg("point_joints"),
+        "Intervals (n, 8, K, 2) [rad] (NaN-padded), their binding joints (n, 8, K, 2) int64 and "
+        "their merged count (n, 8) from the FeasibleArrays fields roots (n, 2, 6, 8), order (n, 2, "
+        "48) int8, starts, ends, count (n, 8) int64, points (n, 8, 4), point_joints (n, 8, 4, 2).");
+    m.def(
+        "bounds_constants",
+        []() {
+            nb::dict d;
+            d["GAP_TOL"] = bounds::GAP_TOL;
+            nb::list gs;
+            for (const auto& row : bounds::GC_SIGNS) gs.append(nb::make_tuple(row[0], row[1], row[2]));
+            d["GC_SIGNS"] = gs;
+            nb::list pj;
+            for (auto j : bounds::PSI_JOINTS) pj.append(j);
+            d["PSI_JOINTS"] = pj;
+            return d;
+        },
+        "The interval kernels' constants: GAP_TOL and the GC_SIGNS, PSI_JOINTS tables.");
+}
 
 void register_roots(nb::module_& m) {
     m.def(
@@ -140,6 +227,7 @@ void register_roots(nb::module_& m) {
 
 void register_singular(nb::module_& m) {
     register_roots(m);
+    register_bounds(m);
     m.def(
         "arm_plane",
         [](NpIn<double, 3> pose, NpIn<double, 2> dh0_inv, NpIn<double, 2> tool_inv, bool use_dh0, bool use_tool,
@@ -275,6 +363,61 @@ void register_singular(nb::module_& m) {
         nb::arg("split_width"), nb::arg("tol"),
         "point_ok row by row (n,) bool: one GC4's coef, split (n, 6, 2, 3), singular (n, 4), "
         "degenerate (n, 2) int8, GC signs g2, g6 (n,), psi (n,), and the limits' arcs.");
+    m.def(
+        "isolated_points",
+        [](NpIn<double, 4> coef, NpIn<double, 4> split, NpIn<double, 2> sing, NpIn<std::int8_t, 2> deg,
+           NpIn<std::int64_t, 1> g2, NpIn<std::int64_t, 1> g6, NpIn<double, 3> roots_g, NpIn<std::int8_t, 2> order,
+           NpIn<std::int64_t, 1> tot, NpIn<double, 1> start, NpIn<double, 1> width, NpIn<double, 1> margin,
+           NpIn<double, 2> split_start, NpIn<double, 2> split_width) {
+            const idx n = static_cast<idx>(tot.shape(0));
+            need_shape(coef, std::array<idx, 4>{n, 6, 2, 3}, "isolated_points", "coef");
+            need_shape(split, std::array<idx, 4>{n, 6, 2, 3}, "isolated_points", "split");
+            need_shape(sing, std::array<idx, 2>{n, 4}, "isolated_points", "singular");
+            need_shape(deg, std::array<idx, 2>{n, 2}, "isolated_points", "degenerate");
+            need_shape(g2, std::array<idx, 1>{n}, "isolated_points", "g2");
+            need_shape(g6, std::array<idx, 1>{n}, "isolated_points", "g6");
+            need_shape(roots_g, std::array<idx, 3>{n, 6, 8}, "isolated_points", "roots_g");
+            need_shape(order, std::array<idx, 2>{n, 48}, "isolated_points", "order");
+            need_shape(start, std::array<idx, 1>{6}, "isolated_points", "start");
+            need_shape(width, std::array<idx, 1>{6}, "isolated_points", "width");
+            need_shape(margin, std::array<idx, 1>{6}, "isolated_points", "margin");
+            need_shape(split_start, std::array<idx, 2>{2, 2}, "isolated_points", "split_start");
+            need_shape(split_width, std::array<idx, 2>{2, 2}, "isolated_points", "split_width");
+            const auto vo = view(order);
+            for (idx i = 0; i < n; ++i)
+                for (int k = 0; k < 48; ++k)
+                    if (vo(i, k) < 0 || vo(i, k) >= 48)
+                        throw std::invalid_argument("isolated_points: order entries must lie in [0, 48)");
+            PointLimits lim{view(start), view(width), view(margin), view(split_start), view(split_width)};
+            static const std::int64_t psi_joints[6] = {0, 1, 2, 4, 5, 6};
+            const View<const std::int64_t, 1> pj(psi_joints, std::array<idx, 1>{6});
+            View<std::int64_t, 1> fo;
+            View<double, 2> po;
+            View<std::int64_t, 3> jo;
+            auto a_f = new_array<std::int64_t, 1>({n}, &fo);
+            auto a_p = new_array<double, 2>({n, 4}, &po);
+            auto a_j = new_array<std::int64_t, 3>({n, 4, 2}, &jo);
+            const auto c = view(coef), sp = view(split);
+            const auto si = view(sing);
+            const auto de = view(deg);
+            const auto a2 = view(g2), a6 = view(g6), tt = view(tot);
+            const auto rg = view(roots_g);
+            {
+                nb::gil_scoped_release release;
+                for (idx i = 0; i < n; ++i) {
+                    po[i].fill(NAN);
+                    fo(i) = singular::isolated_points(c[i], sp[i], si[i], de[i], a2(i), a6(i), rg[i], vo[i], tt(i),
+                                                      lim, pj, po[i], jo[i]);
+                }
+            }
+            return nb::make_tuple(a_f, a_p, a_j);
+        },
+        nb::arg("coef"), nb::arg("split"), nb::arg("singular"), nb::arg("degenerate"), nb::arg("g2"), nb::arg("g6"),
+        nb::arg("roots_g"), nb::arg("order"), nb::arg("tot"), nb::arg("start"), nb::arg("width"), nb::arg("margin"),
+        nb::arg("split_start"), nb::arg("split_width"),
+        "isolated_points row by row: (count (n,), points (n, 4) NaN-padded, joints (n, 4, 2)) for one "
+        "GC4's coef, split (n, 6, 2, 3), singular (n, 4), degenerate (n, 2), GC signs g2, g6 (n,), "
+        "boundaries roots_g (n, 6, 8), their order (n, 48) int8, piece mask tot (n,) and the limits' arcs.");
     m.def(
         "singular_constants",
         []() {
