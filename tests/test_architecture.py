@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: The modules bottom-up: each may import only modules before it in this list
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
-    "exceptions", "configurations", "intervals", "dh", "motion",
+    "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
     "kernels.plane", "kernels.singular", "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep",
     "kernels.packed", "kernels.nearest", "kernels.seeds", "kernels.relax", "kernels.track", "kernels.rates",
     "kernels.ccall", "kernels.cheb_resolve", "kernels.cheb_select",

@@ -33,12 +33,9 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
+from .core_args import FeasibleArrays, LimitArgs
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets, batch_from_flat, select_flat
-from .kernels.bounds import GAP_TOL
-from .kernels.ik import PLANE_PACK_SIZE
-from .kernels.singular import midpoint_bounds
-from .kernels.sweep import MIDPOINT_TOL, FeasibleArrays, LimitArgs
 from .kinematics import THREADS, arm_pack, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -95,7 +92,7 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     args = LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
                      float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]),
                      split_start, split_width,
-                     midpoint_bounds(np.ascontiguousarray(js), np.ascontiguousarray(jw), psi_margin, plain,
+                     _core.midpoint_bounds(np.ascontiguousarray(js), np.ascontiguousarray(jw), psi_margin, plain,
                                      MIDPOINT_TOL))
     if own:
         _LIMIT_ARGS[arm] = args
@@ -144,6 +141,11 @@ def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None
 #: Poses per thread, at least, when a batch is split over threads (a thread costs
 #: ~0.1 ms to start, 500 poses take ~5 ms).
 PARALLEL_MIN_POSES = 500
+#: The native sweep's tolerances (cpp/sweep.hpp, cpp/bounds.hpp) and the plane's share of the
+#: arm's pack (cpp/ik.hpp).
+MIDPOINT_TOL = float(_core.sweep_constants()["MIDPOINT_TOL"])
+GAP_TOL = float(_core.bounds_constants()["GAP_TOL"])
+PLANE_PACK_SIZE = int(_core.ik_constants()["PLANE_PACK_SIZE"])
 _PSI_JOINTS = np.array(PSI_JOINTS, dtype=np.int64)
 _LIMIT_ARGS: weakref.WeakKeyDictionary[SRSArm, LimitArgs] = weakref.WeakKeyDictionary()
 

@@ -14,16 +14,15 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import GCS, gc_index
+from .core_args import JointArgs, pack_args
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
-from .kernels.ik import LIMIT_TOL, NEAR_SINGULAR, SPLIT_TOL, JointArgs, pack_args
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
@@ -43,6 +42,13 @@ __all__ = [
     "ik_all",
     "ik_from_plane",
 ]
+
+_IK_CONSTANTS = _core.ik_constants()
+#: The native IK's tolerances (cpp/ik.hpp): near-singular window of theta_2 / theta_6 [rad],
+#: limit-check slack [rad] and split-selection slack [rad].
+NEAR_SINGULAR = float(_IK_CONSTANTS["NEAR_SINGULAR"])
+LIMIT_TOL = float(_IK_CONSTANTS["LIMIT_TOL"])
+SPLIT_TOL = float(_IK_CONSTANTS["SPLIT_TOL"])
 
 class IKSolutions(NamedTuple):
     """Joint solutions with their validity.
@@ -277,11 +283,10 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.i
 #: Entries per thread, at least, when a batch is split over threads (a thread costs ~0.1 ms
 #: to start; 500 poses take ~5 ms of feasible sets, 2,000 IK entries ~2 ms).
 PARALLEL_MIN_ENTRIES = 500
-#: Threads for a large batch: numba's thread count (the NUMBA_NUM_THREADS environment
-#: variable, by default the number of CPUs). Plain threads rather than numba's
-#: parallel=True: its OpenMP layer here (GNU libgomp) is not fork-safe.
-# numba.config sets its attributes from the environment at run time; its stubs omit them
-THREADS = max(int(numba.config.NUMBA_NUM_THREADS), 1)  # type: ignore[attr-defined]
+#: Threads for a large batch: ``ARMANGLE_THREADS`` if set, else the CPUs this process may
+#: run on. Plain Python threads, each running native code with the GIL released.
+THREADS = max(int(os.environ.get("ARMANGLE_THREADS", "0")) or len(os.sched_getaffinity(0))
+              if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1), 1)
 
 
 def in_threads(n: int, run: Callable[[int, int], object], min_per_thread: int = PARALLEL_MIN_ENTRIES) -> None:

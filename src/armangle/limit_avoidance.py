@@ -22,7 +22,6 @@ from .configurations import GC, GC4_INDEX, gc_index
 from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
 from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args, pack_limits
 from .intervals import TWO_PI
-from .kernels.ik import PLANE_PACK_SIZE
 from .kinematics import arm_pack, dh_rotations
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -39,6 +38,7 @@ __all__ = [
 
 _PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 _ALL = np.full(1, -1, dtype=np.int64)
+_PLANE_PACK_SIZE = int(_core.ik_constants()["PLANE_PACK_SIZE"])
 
 
 def mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -54,7 +54,7 @@ def avoidance_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np
     if pack is None:
         rs_d, rw_d = mid_rotations(arm)
         base = feasible_pack(arm) if limits is None else np.concatenate(
-            [arm_pack(arm)[:PLANE_PACK_SIZE], pack_limits(limit_args(arm, limits))])
+            [arm_pack(arm)[:_PLANE_PACK_SIZE], pack_limits(limit_args(arm, limits))])
         pack = np.concatenate([base, rs_d.ravel(), rw_d.ravel()])
         if limits is None:
             _PACKS[arm] = pack

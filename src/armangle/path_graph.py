@@ -35,8 +35,6 @@ from .band import FeasibleBand
 from .configurations import GC4_INDEX
 from .feasible import feasible_from_plane
 from .intervals import TWO_PI
-from .kernels.ik import LIMIT_TOL
-from .kernels.singular import SINGULAR_TOL
 from .kinematics import joint_args
 from .robots import JointLimits, SRSArm
 
@@ -55,6 +53,10 @@ __all__ = [
 ]
 
 #: Default psi spacing of the states [rad].
+#: The native IK's limit-check slack and the singular-point tolerance [rad] (cpp/ik.hpp,
+#: cpp/singular.hpp).
+LIMIT_TOL = float(_core.ik_constants()["LIMIT_TOL"])
+SINGULAR_TOL = float(_core.singular_constants()["SINGULAR_TOL"])
 RESOLUTION = np.radians(0.5)
 #: Default joint spacing of neighbouring states, as a share of the step bound.
 JOINT_RESOLUTION = 0.25
