@@ -1,101 +1,60 @@
-"""The Chebyshev search of one task's ``|delta_q|^2`` compiled end to end: the numpy search
+"""The Chebyshev search of one task's ``|delta_q|^2`` in the native core: the numpy search
 (:func:`armangle.chebyshev.chebyshev_minimize_tasks` with the model, the joint-rate spacing
 and the derivative refinement of :mod:`armangle.disturbance_search`) followed step by step in
-numba kernels (:mod:`armangle.kernels.cheb_resolve`, :mod:`armangle.kernels.cheb_select`)
-that call the compiled objectives' C functions column by column
-(:func:`armangle.objective.raw_objective`).
+C++ (``cpp/cheb_resolve.hpp``, ``cpp/cheb_select.hpp``: ``_core.chebyshev_search``), which
+calls the generated objectives' C functions column by column.
 
 A solve spends most of the numpy search's time between its batched calls (about twenty per
-task); here there are none. The decisions are the numpy search's: the same points, the same
-tests in the same order, the same candidates and refinement steps. The one difference is in
-rounding: the coefficients and the dense samples are sums in another order than numpy's
-FFT and matrix products (differences of ~1e-16 of the values), which a test at its
-threshold could see; the results are checked equal to the numpy search's to 1e-12 (tested).
+task); here there are none, and one call does it all: the pieces of the feasible intervals,
+their interpolants, bounds and candidates, the refinement and the final evaluations. The
+decisions are the numpy search's: the same points, the same tests in the same order, the same
+candidates and refinement steps. The one difference is in rounding: the coefficients and the
+dense samples are sums in another order than numpy's FFT and matrix products (differences of
+~1e-16 of the values), which a test at its threshold could see; the results are checked equal
+to the numpy search's to 1e-12 (tested).
 
-:func:`compiled_disturbance_search` returns None where it does not apply (compiling off or
-failed, an arm whose joints are not its DH angles, a kernel's arrays too small, a non-finite
-value, a model that breaks its bound); :func:`disturbance_minimum`, which ``solve`` and
-``solve_batch`` call, then runs the numpy search, which also raises the errors.
+:func:`compiled_disturbance_search` returns None where it does not apply (compiling off, an
+arm whose joints are not its DH angles, an objective variant not compiled in, the native
+arrays too small, a non-finite value, a model that breaks its bound); :func:`disturbance_minimum`,
+which ``solve`` and ``solve_batch`` call, then runs the numpy search, which also raises the
+errors.
 """
 
 from __future__ import annotations
 
 import functools
-import threading
 from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _core
 from . import disturbance_search as dsearch
 from .arm_plane import ArmPlane
 from .chebyshev import START_DEGREE, ChebyshevResult
 from .chebyshev_poly import coefficients, curvature_matrix, dense_points, new_points, sample_points
 from .configurations import GC, gc_index
 from .intervals import IntervalSet
-from .kernels.ccall import set_inputs
-from .kernels.cheb_resolve import LEVELS, resolve_pieces, search_pieces
-from .kernels.cheb_select import select_candidates
 from .native import compiling_enabled
-from .objective import ArmAngleObjective, raw_objective
-from .search import GRID_STEPS, REFINE_STEPS, SINGULAR_GAP
+from .objective import ArmAngleObjective
+from .search import SINGULAR_GAP
 
-__all__ = ["MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "disturbance_minimum", "tables"]
+__all__ = ["LEVELS", "MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "disturbance_minimum",
+           "tables"]
 
-#: Capacity of the kernels' piece arrays (a task needs some tens).
+#: Capacity of the native search's resolved pieces (a task needs some tens).
 MAX_PIECES = 4096
-#: Capacity of their candidate arrays.
+#: Capacity of its candidates.
 MAX_CANDIDATES = 8192
-
-
-class _Work(threading.local):
-    """Per thread: the kernels' pointer, work and output arrays, reused from call to call (a
-    solve's pieces and candidates fit in a small part of them; allocating them, 2 MB, each
-    call showed in the timings), and the C functions per integrator step count."""
-
-    def __init__(self) -> None:
-        self.size: tuple[int, int, int] = (0, 0, 0)
-        self.arrays: tuple[NDArray[Any], ...] = ()
-        self.calls: dict[int, tuple[NDArray[Any], ...] | None] = {}
-
-    def get(self, pieces: int, candidates: int, width: int) -> tuple[NDArray[Any], ...]:
-        """(d_lo, d_hi, d_g, d_deg, d_c, d_unres, cand_x, cand_v, cand_g, info) of these sizes."""
-        if self.size != (pieces, candidates, width):
-            self.arrays = (np.empty(pieces), np.empty(pieces), np.empty(pieces, np.int64),
-                           np.empty(pieces, np.int64), np.empty((pieces, width)), np.empty(pieces, np.bool_),
-                           np.empty(candidates), np.empty(candidates), np.empty(candidates, np.int64),
-                           np.zeros(10))
-            self.size = (pieces, candidates, width)
-        return self.arrays
-
-    def functions(self, n_steps: int) -> tuple[NDArray[Any], ...] | None:
-        """(addresses of the model, derivative and full objective, argp, resp, iw, w, scal): the
-        C functions and the arrays of their calls (outputs into scal[1:]), None where one
-        is not compiled."""
-        if n_steps not in self.calls:
-            raw = [raw_objective(GRID_STEPS, False), raw_objective(REFINE_STEPS, True),
-                   raw_objective(n_steps, False)]
-            if any(r is None for r in raw):
-                self.calls[n_steps] = None
-            else:
-                fns = np.array([r.address for r in raw if r is not None], dtype=np.int64)
-                sz = np.max([r.sizes for r in raw if r is not None], axis=0)
-                scal = np.zeros(3)
-                argp, resp = np.zeros(max(int(sz[0]), 7), np.int64), np.zeros(max(int(sz[1]), 2), np.int64)
-                resp[0], resp[1] = scal.ctypes.data + 8, scal.ctypes.data + 16
-                self.calls[n_steps] = (fns, argp, resp, np.zeros(max(int(sz[2]), 1), np.int64),
-                                       np.zeros(max(int(sz[3]), 1)), scal, np.zeros(7))
-        return self.calls[n_steps]
-
-
-_WORK = _Work()
+#: The native search's levels of degree (16, 32, 64: ``_core.search_constants()[0]``).
+LEVELS = 3
+_NO_EXCLUDED = np.full((8, 0), np.nan)
 
 
 @functools.cache
 def tables() -> tuple[NDArray[np.float64], ...]:
-    """The kernels' tables from numpy, per level (degree 16, 32, 64): the sample points
-    (level 0's 17, then the new ones of levels 1 and 2), the map of values to
+    """The native search's tables from numpy, per level (degree 16, 32, 64): the sample
+    points (level 0's 17, then the new ones of levels 1 and 2), the map of values to
     coefficients, the dense points' Vandermonde matrices, the bounds of ``|T_k''|``, the
     second-derivative matrices and the dense points."""
     degrees = [START_DEGREE * 2**k for k in range(LEVELS)]
@@ -109,32 +68,30 @@ def tables() -> tuple[NDArray[np.float64], ...]:
         t, v, mk = dense_points(n)
         vander[lv, : n + 1, : 4 * n + 1], markov[lv, : n + 1], dense_t[lv, : 4 * n + 1] = v, mk, t
         curvm[lv, : n + 1, : 4 * n + 1] = curvature_matrix(n)
+    for a in (nodes, cmap, vander, markov, curvm, dense_t):
+        a.setflags(write=False)
     return nodes, cmap, vander, markov, curvm, dense_t
 
 
-def _pieces(plane: ArmPlane, coef: NDArray[np.float64], live: Mapping[GC, IntervalSet],
-            task: int) -> tuple[NDArray[np.float64], ...]:
-    """(lo, hi, column) of the pieces of one task (``coef``: its plane's (2, 6, 2, 3)
-    coefficients): search_intervals then split_at, in one compiled call."""
-    ivs, cols, lens, excluded = [], [], [], []
+def _intervals(live: Mapping[GC, IntervalSet]) -> tuple[NDArray[np.float64], NDArray[np.int64],
+                                                         NDArray[np.float64]]:
+    """(intervals (K, 2), their GC indices (K,), the excluded points per GC (8, E), NaN-padded)
+    of one task's sets."""
+    ivs, cols, excluded = [], [], []
     for g, s in live.items():
-        ivs.append(s.intervals)
-        cols.append(gc_index(g))
-        lens.append(len(ivs[-1]))
+        k = gc_index(g)
+        iv = s.intervals
+        ivs.append(iv)
+        cols += [k] * iv.shape[0]
         if s.excluded.size:
-            excluded.append((cols[-1], s.excluded))
-    iv = np.concatenate(ivs) if ivs else np.zeros((0, 2))
-    col = np.repeat(np.array(cols, dtype=np.int64), lens)
-    excl = np.full((8, max((e.size for _, e in excluded), default=0)), np.nan)
-    for k, e in excluded:
-        excl[k, : e.size] = e
-    width = excl.shape[1]
-    n = 4 * (iv.shape[0] * (5 + 2 * width) + 1)  # at most 5 + 2 E parts per interval, 4 ways each
-    out = np.empty(n), np.empty(n), np.empty(n, np.int64)
-    sing = np.ascontiguousarray(np.asarray(plane.singular, dtype=float).reshape(-1, 2, 4)[task])
-    m = search_pieces(np.ascontiguousarray(iv, dtype=float), col, excl, sing, coef, SINGULAR_GAP, *out)
-    m = max(m, 0)  # -1: more than the arrays hold
-    return out[0][:m], out[1][:m], out[2][:m]
+            excluded.append((k, s.excluded))
+    iv = np.concatenate(ivs) if len(ivs) > 1 else ivs[0] if ivs else np.zeros((0, 2))
+    excl = _NO_EXCLUDED
+    if excluded:
+        excl = np.full((8, max(e.size for _, e in excluded)), np.nan)
+        for k, e in excluded:
+            excl[k, : e.size] = e
+    return iv, np.array(cols, dtype=np.int64), excl
 
 
 def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
@@ -145,52 +102,24 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     finds it alone (its ``gc_index`` the GC index, not the column), or None."""
     if not (ev.plain and 0 <= task < ev.tasks and compiling_enabled()):
         return None
-    calls = _WORK.functions(int(n_steps))
-    if calls is None:
-        return None
-    fns, argp, resp, iw, w, scal, qoff = calls
-    if not all(np.isfinite(r) and r > 0 for r in resolution):
-        return None  # (the numpy search raises)
-    coefficients = np.asarray(plane.coefficients, dtype=float).reshape(-1, 2, 6, 2, 3)
-    rcoef = np.ascontiguousarray(coefficients[task:task + 1])  # the task's plane, as joint_rates takes it
-    p_lo, p_hi, p_g = _pieces(plane, rcoef[0], live, task)
-    if not p_lo.size:  # (none, or more than the arrays hold)
-        return None
-    wide = p_hi - p_lo > 0
-    start = np.ascontiguousarray(ev.q_start_flat if ev.shared_start else ev.q_start_flat[task], dtype=float)
-    params = np.ascontiguousarray(ev.params, dtype=float)
-    set_inputs(argp, qoff, start, params)  # (the arrays stay alive to the end)
+    iv, col, excl = _intervals(live)
+    coef = plane.coefficients
+    sing = plane.singular
+    if coef.ndim != 4 or task:  # (planes of several poses)
+        coef, sing = coef.reshape(-1, 2, 6, 2, 3)[task], sing.reshape(-1, 2, 4)[task]
     cols = slice(8 * task, 8 * task + 8)
-    coef = np.ascontiguousarray(ev.coef_flat[cols])
-    cos26 = np.ascontiguousarray(ev.cos_sign_26[cols], dtype=float)
-    theta4 = np.ascontiguousarray(ev.theta4[cols], dtype=float)
-    nodes, cmap, vander, markov, curvm, dense_t = tables()
-    d_lo, d_hi, d_g, d_deg, d_c, d_unres, cand_x, cand_v, cand_g, info = _WORK.get(MAX_PIECES, MAX_CANDIDATES,
-                                                                                  cmap.shape[1])
-    counts = np.zeros(2, np.int64)
-    evaluation = (argp, resp, iw, w, scal, coef, cos26, theta4)
-    status = resolve_pieces(fns[0], *evaluation, rcoef, p_lo[wide], p_hi[wide], p_g[wide], dsearch.MODEL_TOL,
-                            resolution[0], resolution[1], nodes, cmap, d_lo, d_hi, d_g, d_deg, d_c, d_unres,
-                            counts)
-    if status:
-        ev.count += int(counts[1])  # every column evaluated, as the numpy search counts them
+    out = _core.chebyshev_search(iv, col, excl, sing, coef, ev.coef_flat[cols], ev.cos_sign_26[cols],
+                                 ev.theta4[cols], ev.q_start_flat if ev.shared_start else ev.q_start_flat[task],
+                                 ev.params, float(resolution[0]), float(resolution[1]), dsearch.MODEL_TOL,
+                                 dsearch.MODEL_RTOL, xtol, SINGULAR_GAP, int(n_steps), *tables(), MAX_PIECES,
+                                 MAX_CANDIDATES)
+    ev.count += out[1]  # every column evaluated, as the numpy search counts them
+    if out[0]:
         return None
-    tally = np.zeros(3, np.int64)
-    status = select_candidates(fns, *evaluation, d_lo, d_hi, d_g, d_deg, d_c, d_unres, int(counts[0]),
-                               np.ascontiguousarray(p_lo[~wide]), np.ascontiguousarray(p_g[~wide]),
-                               dsearch.MODEL_RTOL, xtol, vander, markov, curvm, dense_t, cand_x, cand_g,
-                               cand_v, info, tally)
-    ev.count += int(counts[1] + tally.sum())
-    if status or info[7] > dsearch.MODEL_RTOL:  # (read here: the numpy search's constants)
-        return None
-    nc, best = int(info[0]), int(info[1])
     # The result's evaluations are the model's and the full objective's, as the numpy search
     # counts them (its derivative columns are not).
-    return ChebyshevResult(float(cand_x[best]), int(cand_g[best]), float(cand_v[best]),
-                           (float(info[8]), float(info[9])), int(info[2]), float(info[3]), int(info[4]),
-                           int(counts[1] + tally[0] + tally[1]), int(info[5]),
-                           (cand_x[:nc].copy(), cand_g[:nc].copy(), cand_v[:nc].copy()), int(info[6]),
-                           float(info[7]))
+    return ChebyshevResult(out[2], out[3], out[4], (out[5], out[6]), *out[7:12], (out[12], out[13], out[14]),
+                           out[15], out[16])
 
 
 def disturbance_minimum(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],

@@ -34,10 +34,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .band import FeasibleBand, feasible_band
 from .configurations import GC, GC_SIGNS, GCS
 from .exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
-from .kernels.relax import relax
 from .kinematics import fk
 from .path_costs import PathCost, path_cost
 from .path_graph import (
@@ -179,10 +179,8 @@ def _advance(cost: PathCost, prev: _Layer, nxt: States, step: NDArray[np.float64
         keys_from = prev.states.q
         key = int(np.argmax(np.ptp(keys_from, axis=0) / step))
         order = np.argsort(keys_from[:, key], kind="stable")
-        best, back = np.empty(nxt.size), np.empty(nxt.size, np.int64)
-        relax(keys_from, prev.cost, order, np.ascontiguousarray(keys_from[order, key]), key,
-              np.ascontiguousarray(nxt.q), np.zeros(nxt.size) if node is None else np.ascontiguousarray(node),
-              step, float(cost.length_weight), best, back)
+        best, back = _core.relax(keys_from, prev.cost, order, keys_from[order, key], key, nxt.q,
+                                 np.zeros(nxt.size) if node is None else node, step, float(cost.length_weight))
         return _Layer(nxt, aux, best, back)
     if back_to is None:
         reached = np.flatnonzero(np.isfinite(prev.cost))

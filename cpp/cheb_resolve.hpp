@@ -1,0 +1,444 @@
+// Steps 1-4 of the Chebyshev search of one task (armangle.chebyshev, whose numpy code this
+// follows decision for decision): the pieces of the feasible intervals (search_pieces), each
+// chopped to the start width and sampled at nested second-kind Chebyshev points through the
+// 2-step model, its coefficients, the plateau test on the last three and the spacing test on
+// the joint rates, doubling the degree up to MAX_DEGREE and halving the piece beyond it
+// (resolve_pieces); then a piece's lower bound (piece_bounds_one).
+//
+// The tables (the points, the map of values to coefficients, the dense Vandermonde matrices)
+// come from numpy (armangle.compiled_search.tables), so that the points and coefficients are
+// those of the numpy search. Level L is degree START_DEGREE * 2**L.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "ccall.hpp"
+#include "common.hpp"
+#include "view.hpp"
+
+namespace armangle::cheb_resolve {
+
+// Degrees 16, 32, 64.
+constexpr int LEVELS = 3;
+// armangle.chebyshev.START_DEGREE and MAX_DEPTH (a test checks they are equal).
+constexpr int START_DEGREE = 16;
+constexpr int MAX_DEPTH = 14;
+// armangle.chebyshev.MAX_DEGREE: the last level's degree.
+constexpr int MAX_DEGREE = START_DEGREE << (LEVELS - 1);
+// armangle.configurations.GC4_INDEX: the elbow sign's index (0: +1, 1: -1) of each GC.
+constexpr std::int64_t GC4[8] = {0, 0, 1, 1, 0, 0, 1, 1};
+
+// ---------------------------------------------------------------------------------------
+// TODO(merge): belongs in cpp/rates.hpp (armangle::rates::joint_rates, ported on branch
+// port-core); a port of armangle.kernels.rates kept here until that branch is merged.
+namespace rates_port {
+
+// armangle.configurations.COS_TYPE: the psi joints given by an acos (theta_2, theta_6).
+constexpr bool COS_TYPE[6] = {false, true, false, false, true, false};
+
+// out[k] = the largest |d theta / d psi| over the psi joints at psi[k], for the pose pose[k]
+// and elbow gc4[k] of the plane coefficients coef (poses, 2, 6, 2, 3): |u' v - u v'| /
+// (u^2 + v^2) for a tan-type joint, |w'| / sqrt(1 - w^2) for a cos-type one; NaN where one
+// is 0 / 0 (an exact singular point), inf where only the denominator is 0.
+inline void joint_rates(const View<const double, 5>& coef, const View<const double, 1>& psi,
+                        const View<const std::int64_t, 1>& pose, const View<const std::int64_t, 1>& gc4,
+                        const View<double, 1>& out) {
+    for (idx k = 0; k < psi.shape[0]; ++k) {
+        const double s = std::sin(psi(k)), c = std::cos(psi(k));
+        const std::int64_t g = gc4(k), p = pose(k);
+        double best = 0.0;
+        for (int j = 0; j < 6; ++j) {
+            const double u = coef(p, g, j, 0, 0) * s + coef(p, g, j, 0, 1) * c + coef(p, g, j, 0, 2);
+            const double du = coef(p, g, j, 0, 0) * c - coef(p, g, j, 0, 1) * s;
+            double num, den;
+            if (COS_TYPE[j]) {
+                den = std::sqrt(std::max(1.0 - u * u, 0.0));
+                num = std::abs(du);
+            } else {
+                const double v = coef(p, g, j, 1, 0) * s + coef(p, g, j, 1, 1) * c + coef(p, g, j, 1, 2);
+                const double dv = coef(p, g, j, 1, 0) * c - coef(p, g, j, 1, 1) * s;
+                num = std::abs(du * v - u * dv);
+                den = u * u + v * v;
+            }
+            if (den == 0.0) {
+                if (num == 0.0) {
+                    best = NAN;
+                    break;
+                }
+                best = INFINITY;
+            } else if (num / den > best) {
+                best = num / den;
+            }
+        }
+        out(k) = best;
+    }
+}
+
+}  // namespace rates_port
+// ---------------------------------------------------------------------------------------
+
+// The level of degree n (START_DEGREE * 2**level).
+inline int level_of(std::int64_t n) {
+    int level = 0;
+    while ((static_cast<std::int64_t>(START_DEGREE) << level) < n) ++level;
+    return level;
+}
+
+// The work arrays of row_ok (MAX_DEGREE + 1 each).
+struct RowWork {
+    double rate[MAX_DEGREE + 1];
+    std::int64_t gc4[MAX_DEGREE + 1];
+    std::int64_t pose[MAX_DEGREE + 1];
+};
+
+// The coefficients of one row (values vals at points pts, degree n) into c_out, and whether
+// they pass the plateau test (the last three within tol of the largest value seen) and the
+// samples the spacing test (no two neighbours farther apart than the resolution, or than the
+// joint resolution over the largest joint rate at either of them).
+inline bool row_ok(const double* vals, const double* pts, int n, int level, std::int64_t g, double scale,
+                   double tol, double resolution, double joint_res, const View<const double, 3>& cmap,
+                   const View<const double, 5>& rcoef, double* c_out, RowWork& wk) {
+    for (int k = 0; k < n + 1; ++k) {
+        double acc = 0.0;
+        for (int j = 0; j < n + 1; ++j) acc += vals[j] * cmap(level, j, k);
+        c_out[k] = acc;
+    }
+    const double tail = std::max(std::max(std::abs(c_out[n - 2]), std::abs(c_out[n - 1])), std::abs(c_out[n]));
+    bool ok = tail <= tol * std::max(scale, 1e-300);
+    for (int j = 0; j < n + 1; ++j) {
+        wk.gc4[j] = GC4[g % 8];
+        wk.pose[j] = 0;
+    }
+    const idx np1[1] = {n + 1}, one[1] = {1};
+    rates_port::joint_rates(rcoef, View<const double, 1>(pts, np1, one),
+                            View<const std::int64_t, 1>(wk.pose, np1, one),
+                            View<const std::int64_t, 1>(wk.gc4, np1, one), View<double, 1>(wk.rate, np1, one));
+    double top = 0.0;
+    bool has_nan = false;
+    for (int j = 0; j < n + 1; ++j) {
+        if (std::isnan(wk.rate[j])) {
+            has_nan = true;
+        } else if (wk.rate[j] > top) {
+            top = wk.rate[j];
+        }
+    }
+    double prev = 0.0;
+    for (int j = 0; j < n + 1; ++j) {
+        const double r = (has_nan && std::isnan(wk.rate[j])) ? top : wk.rate[j];
+        const double need = std::min(resolution, joint_res / std::max(r, 1e-9));
+        if (j > 0 && !(std::abs(pts[j] - pts[j - 1]) <= std::min(need, prev))) ok = false;
+        prev = need;
+    }
+    return ok;
+}
+
+// The resolved pieces: ends, column, degree, coefficients (row i, the first deg + 1
+// entries), whether unresolved.
+struct Pieces {
+    std::vector<double> lo, hi;
+    std::vector<std::int64_t> g, deg;
+    std::vector<double> c;  // (n, MAX_DEGREE + 1)
+    std::vector<bool> unres;
+    idx size() const { return static_cast<idx>(lo.size()); }
+    const double* coef(idx i) const { return c.data() + i * (MAX_DEGREE + 1); }
+    void push(double a, double b, std::int64_t gg, std::int64_t n, const double* cc, bool u) {
+        lo.push_back(a);
+        hi.push_back(b);
+        g.push_back(gg);
+        deg.push_back(n);
+        c.insert(c.end(), cc, cc + n + 1);
+        c.insert(c.end(), static_cast<std::size_t>(MAX_DEGREE - n), 0.0);
+        unres.push_back(u);
+    }
+};
+
+// Steps 1-3 (top comment) of the pieces lo0, hi0 (columns g0) into d, at most cap pieces;
+// counts = [pieces, model evaluations] (the evaluations counted also where it stops early).
+// nodes: the points of level 0 (START_DEGREE + 1), then the new points of each level after
+// it (those of degree 2 n at offset n + 1). Returns 0, 1 where the pieces overflow cap, 2
+// where a value is not finite.
+inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<const double, 5>& rcoef,
+                          const double* lo0, const double* hi0, const std::int64_t* g0, idx n0, double tol,
+                          double resolution, double joint_res, const View<const double, 1>& nodes,
+                          const View<const double, 3>& cmap, idx cap, Pieces& d, std::int64_t counts[2]) {
+    constexpr int W = MAX_DEGREE + 1;
+    const double width = 2.0 * START_DEGREE * resolution / PI;
+    std::vector<std::int64_t> parts(static_cast<std::size_t>(n0));
+    idx m = 0;
+    for (idx i = 0; i < n0; ++i) {
+        const double p = std::ceil((hi0[i] - lo0[i]) / width);
+        parts[i] = std::max(static_cast<std::int64_t>(p), std::int64_t{1});
+        m += parts[i];
+    }
+    std::vector<double> lo(static_cast<std::size_t>(std::max<idx>(m, 1)));
+    std::vector<double> hi(lo.size());
+    std::vector<std::int64_t> gg(lo.size());
+    idx q = 0;
+    for (idx i = 0; i < n0; ++i) {
+        const double step = (hi0[i] - lo0[i]) / static_cast<double>(parts[i]);
+        for (std::int64_t k = 0; k < parts[i]; ++k) {
+            const double a = lo0[i] + static_cast<double>(k) * step;
+            lo[q] = a;
+            hi[q] = k == parts[i] - 1 ? hi0[i] : a + step;
+            gg[q] = g0[i];
+            ++q;
+        }
+    }
+    double scale = 0.0;
+    int depth = 0;
+    double c_row[W];
+    RowWork wk;
+    std::vector<double> vals, pts, v2, p2, c_all;
+    std::vector<idx> pend, idxs, halve;
+    std::vector<char> keep;
+    std::vector<double> new_lo, new_hi;
+    std::vector<std::int64_t> new_g;
+    while (m > 0) {
+        vals.assign(static_cast<std::size_t>(m * W), 0.0);
+        pts.assign(static_cast<std::size_t>(m * W), 0.0);
+        for (idx i = 0; i < m; ++i) {
+            const double mid = 0.5 * (lo[i] + hi[i]), half = 0.5 * (hi[i] - lo[i]);
+            for (int j = 0; j < START_DEGREE + 1; ++j) {
+                const double p = mid + half * nodes(j);
+                pts[i * W + j] = p;
+                vals[i * W + j] = ccall::column_value(fn, cl, p, gg[i]);
+                counts[1] += 1;
+                if (!std::isfinite(vals[i * W + j])) return 2;
+            }
+        }
+        pend.resize(static_cast<std::size_t>(m));
+        for (idx i = 0; i < m; ++i) pend[i] = i;
+        idx n_p = m;
+        int n = START_DEGREE, level = 0;
+        halve.assign(static_cast<std::size_t>(m), 0);
+        idx n_h = 0;
+        while (n_p > 0) {
+            for (idx r = 0; r < n_p; ++r)
+                for (int j = 0; j < n + 1; ++j) scale = std::max(scale, std::abs(vals[r * W + j]));
+            keep.assign(static_cast<std::size_t>(n_p), 0);
+            c_all.assign(static_cast<std::size_t>(n_p * (n + 1)), 0.0);
+            for (idx r = 0; r < n_p; ++r) {  // the pieces that pass, in order
+                const idx i = pend[r];
+                if (row_ok(&vals[r * W], &pts[r * W], n, level, gg[i], scale, tol, resolution, joint_res, cmap,
+                           rcoef, c_row, wk)) {
+                    if (d.size() >= cap) return 1;
+                    d.push(lo[i], hi[i], gg[i], n, c_row, false);
+                } else {
+                    keep[r] = 1;
+                    std::copy(c_row, c_row + n + 1, &c_all[r * (n + 1)]);
+                }
+            }
+            if (n >= MAX_DEGREE) {  // then those kept unresolved, or halved
+                for (idx rk = 0; rk < n_p; ++rk) {
+                    if (!keep[rk]) continue;
+                    const idx i = pend[rk];
+                    if (depth >= MAX_DEPTH || hi[i] - lo[i] < 1e-9) {
+                        if (d.size() >= cap) return 1;
+                        d.push(lo[i], hi[i], gg[i], n, &c_all[rk * (n + 1)], true);
+                    } else {
+                        halve[n_h] = i;
+                        ++n_h;
+                    }
+                }
+                break;
+            }
+            idxs.clear();
+            for (idx r = 0; r < n_p; ++r)
+                if (keep[r]) idxs.push_back(r);
+            n_p = static_cast<idx>(idxs.size());
+            if (n_p == 0) break;
+            const int off = n + 1;  // the new points of degree 2 n follow the n + 1 before them in nodes
+            const int n2 = 2 * n;
+            v2.assign(static_cast<std::size_t>(n_p * W), 0.0);
+            p2.assign(static_cast<std::size_t>(n_p * W), 0.0);
+            for (idx r = 0; r < n_p; ++r) {
+                const idx i = pend[idxs[r]];
+                const double mid = 0.5 * (lo[i] + hi[i]), half = 0.5 * (hi[i] - lo[i]);
+                for (int j = 0; j < n + 1; ++j) {
+                    v2[r * W + 2 * j] = vals[idxs[r] * W + j];
+                    p2[r * W + 2 * j] = pts[idxs[r] * W + j];
+                }
+                for (int j = 0; j < n; ++j) {
+                    const double p = mid + half * nodes(off + j);
+                    p2[r * W + 2 * j + 1] = p;
+                    const double val = ccall::column_value(fn, cl, p, gg[i]);
+                    counts[1] += 1;
+                    if (!std::isfinite(val)) return 2;
+                    v2[r * W + 2 * j + 1] = val;
+                }
+            }
+            for (idx r = 0; r < n_p; ++r) pend[r] = pend[idxs[r]];
+            pend.resize(static_cast<std::size_t>(n_p));
+            vals.swap(v2);
+            pts.swap(p2);
+            n = n2;
+            level += 1;
+        }
+        new_lo.assign(static_cast<std::size_t>(std::max<idx>(2 * n_h, 1)), 0.0);
+        new_hi.assign(new_lo.size(), 0.0);
+        new_g.assign(new_lo.size(), 0);
+        for (idx r = 0; r < n_h; ++r) {
+            const idx i = halve[r];
+            const double mm = 0.5 * (lo[i] + hi[i]);
+            new_lo[r] = lo[i];
+            new_hi[r] = mm;
+            new_g[r] = gg[i];
+            new_lo[n_h + r] = mm;
+            new_hi[n_h + r] = hi[i];
+            new_g[n_h + r] = gg[i];
+        }
+        lo.swap(new_lo);
+        hi.swap(new_hi);
+        gg.swap(new_g);
+        m = 2 * n_h;
+        depth += 1;
+    }
+    counts[0] = d.size();
+    return 0;
+}
+
+// (bound, least sample, its t, the bound's slack) of one interpolant of degree n, as
+// armangle.chebyshev_poly.piece_bounds: the least of its 4 n + 1 dense samples (into values,
+// in the order of the dense points) less a bound of the interpolant's dip between them, the
+// slack (pi / 4 n)^2 / 8 * sum |c_k| max |T_k''|.
+struct Bound {
+    double bound, least, where, slack;
+};
+
+inline Bound piece_bounds_one(const double* c, int n, int level, const View<const double, 3>& vander,
+                              const View<const double, 2>& markov, const View<const double, 2>& dense_t,
+                              double* values) {
+    const int m = 4 * n + 1;
+    double best = INFINITY, where = 0.0;
+    for (int j = 0; j < m; ++j) {
+        double acc = 0.0;
+        for (int k = 0; k < n + 1; ++k) acc += c[k] * vander(level, k, j);
+        values[j] = acc;
+        if (acc < best) {
+            best = acc;
+            where = dense_t(level, j);
+        }
+    }
+    double acc = 0.0;
+    for (int k = 0; k < n + 1; ++k) acc += std::abs(c[k]) * markov(level, k);
+    const double h = PI / static_cast<double>(4 * n);
+    const double slack = h * h / 8 * acc;
+    return Bound{best - slack, best, where, slack};
+}
+
+// armangle.intervals.wrap_angle of one angle (numpy's mod, then -pi -> pi).
+inline double wrap(double x) {
+    const double out = wrap_mod(x + PI, 2.0 * PI) - PI;
+    return out == -PI ? PI : out;
+}
+
+// np.sort of a few finite values (insertion sort: numpy's for so few, and stable).
+inline void sort_small(double* a, int n) {
+    for (int i = 1; i < n; ++i) {
+        const double v = a[i];
+        int j = i - 1;
+        while (j >= 0 && v < a[j]) {
+            a[j + 1] = a[j];
+            --j;
+        }
+        a[j + 1] = v;
+    }
+}
+
+// The pieces of armangle.disturbance_search.search_intervals and then
+// armangle.chebyshev_poly.split_at of one task, in their order: the intervals iv (K, 2) of
+// columns col split at their GC4's exact singular points sing (2, 4; NaN: none) and their
+// GC's excluded points excl (8, E, NaN-padded), gap off them (a part shorter than the gaps
+// is its middle point), then at the arm angles where theta_2 and theta_6 come nearest 0 and
+// pi (from coef, the plane's (2, 6, 2, 3) coefficients, as armangle.band.near_singular).
+// Returns the number of pieces written to out_*, or -1 where they overflow out_lo's size.
+inline idx search_pieces(const View<const double, 2>& iv, const View<const std::int64_t, 1>& col,
+                         const View<const double, 2>& excl, const View<const double, 2>& sing,
+                         const View<const double, 4>& coef, double gap, const View<double, 1>& out_lo,
+                         const View<double, 1>& out_hi, const View<std::int64_t, 1>& out_g) {
+    const idx cap = out_lo.shape[0];
+    double near[2][4];
+    for (int g4 = 0; g4 < 2; ++g4) {
+        for (int j = 0; j < 4; ++j) {
+            const int jt = j < 2 ? 1 : 4;
+            const double top = std::atan2(coef(g4, jt, 0, 0), coef(g4, jt, 0, 1));
+            const double psi = j % 2 == 1 ? wrap(top + PI) : top;
+            near[g4][j] = std::isfinite(sing(g4, j)) ? sing(g4, j) : psi;
+        }
+    }
+    const idx ew = excl.shape[1];
+    std::vector<double> exact(static_cast<std::size_t>(4 + ew));
+    std::vector<double> edges(2 * exact.size() + 2);
+    double cuts[4];
+    idx n_out = 0;
+    for (idx r = 0; r < iv.shape[0]; ++r) {
+        const double a = iv(r, 0), b = iv(r, 1);
+        const std::int64_t k = col(r);
+        const std::int64_t g4 = GC4[k];
+        int ne = 0;
+        for (int j = 0; j < 4; ++j) {
+            if (std::isfinite(sing(g4, j))) exact[ne++] = sing(g4, j);
+        }
+        for (idx j = 0; j < ew; ++j) {
+            if (std::isfinite(excl(k, j))) exact[ne++] = excl(k, j);
+        }
+        sort_small(exact.data(), ne);  // (inner: exact[:ne])
+        idx m = 0;
+        edges[m++] = a;
+        for (int t = 0; t < ne; ++t) {
+            const double p = exact[t];
+            if (p >= a - gap && p <= b + gap) {
+                edges[m] = p - gap;
+                edges[m + 1] = p + gap;
+                m += 2;
+            }
+        }
+        edges[m++] = b;
+        const idx first = n_out;
+        for (idx e = 0; e < m; e += 2) {
+            double e_lo = std::max(edges[e], a), e_hi = std::min(edges[e + 1], b);
+            if (e_hi < e_lo) {  // shorter than the gaps: its middle point
+                const double mid = 0.5 * (e_lo + e_hi);
+                if (!(a <= mid && mid <= b)) continue;
+                e_lo = e_hi = mid;
+            }
+            int nc = 0;  // the cuts strictly inside, ascending
+            for (int j = 0; j < 4; ++j) {
+                if (near[g4][j] > e_lo + 1e-12 && near[g4][j] < e_hi - 1e-12) cuts[nc++] = near[g4][j];
+            }
+            sort_small(cuts, nc);
+            double start = e_lo;
+            for (int j = 0; j < nc + 1; ++j) {
+                if (n_out >= cap) return -1;
+                out_lo(n_out) = start;
+                out_hi(n_out) = j < nc ? cuts[j] : e_hi;
+                out_g(n_out) = k;
+                start = out_hi(n_out);
+                ++n_out;
+            }
+        }
+        if (n_out == first) {  // every part within the gaps: the end farther from the exact points
+            if (n_out >= cap) return -1;
+            double da = INFINITY, db = INFINITY;
+            for (int t = 0; t < ne; ++t) {
+                const double p = exact[t];
+                if (p >= a - gap && p <= b + gap) {
+                    da = std::min(da, std::abs(p - a));
+                    db = std::min(db, std::abs(p - b));
+                }
+            }
+            const double end = da >= db ? a : b;
+            out_lo(n_out) = end;
+            out_hi(n_out) = end;
+            out_g(n_out) = k;
+            ++n_out;
+        }
+    }
+    return n_out;
+}
+
+}  // namespace armangle::cheb_resolve
