@@ -123,6 +123,9 @@ void register_search(nb::module_& m) {
                 const std::int64_t k = col.data()[i * col.stride(0)];
                 if (k < 0 || k >= 8) throw std::invalid_argument("chebyshev_search: columns must be in 0..7");
             }
+            // The tables' rows are read as contiguous runs (cheb_resolve::matvec).
+            for (const auto* t : {&cmap, &vander, &curvm})
+                if (t->stride(2) != 1) throw std::invalid_argument("chebyshev_search: the tables' rows must be contiguous");
             const idx nk = static_cast<idx>(iv.shape(0)), ew = static_cast<idx>(excl.shape(1));
             // The task's columns and shared inputs, copied contiguous (the C functions read rows).
             const std::vector<double> c_coef = contiguous(vw(coef)), c_cos = contiguous(vw(cos26));

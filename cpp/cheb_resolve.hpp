@@ -81,6 +81,34 @@ inline void joint_rates(const View<const double, 5>& coef, const View<const doub
 }  // namespace rates_port
 // ---------------------------------------------------------------------------------------
 
+// out[j] = sum over k = 0 .. nk - 1 (in that order, from 0.0) of x[k] a[k * lda + j], for j
+// < nj (a: rows of contiguous entries, lda apart): each sum as the plain double loop adds it,
+// four sums at a time so that they run as independent chains.
+inline void matvec(const double* x, const double* a, idx lda, int nk, int nj, double* out) {
+    int j = 0;
+    for (; j + 4 <= nj; j += 4) {
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+        const double* r = a + j;
+        for (int k = 0; k < nk; ++k, r += lda) {
+            const double xk = x[k];
+            s0 += xk * r[0];
+            s1 += xk * r[1];
+            s2 += xk * r[2];
+            s3 += xk * r[3];
+        }
+        out[j] = s0;
+        out[j + 1] = s1;
+        out[j + 2] = s2;
+        out[j + 3] = s3;
+    }
+    for (; j < nj; ++j) {
+        double s = 0.0;
+        const double* r = a + j;
+        for (int k = 0; k < nk; ++k, r += lda) s += x[k] * r[0];
+        out[j] = s;
+    }
+}
+
 // The level of degree n (START_DEGREE * 2**level).
 inline int level_of(std::int64_t n) {
     int level = 0;
@@ -102,11 +130,9 @@ struct RowWork {
 inline bool row_ok(const double* vals, const double* pts, int n, int level, std::int64_t g, double scale,
                    double tol, double resolution, double joint_res, const View<const double, 3>& cmap,
                    const View<const double, 5>& rcoef, double* c_out, RowWork& wk) {
-    for (int k = 0; k < n + 1; ++k) {
-        double acc = 0.0;
-        for (int j = 0; j < n + 1; ++j) acc += vals[j] * cmap(level, j, k);
-        c_out[k] = acc;
-    }
+    // c_out[k] = sum over j (ascending) of vals[j] cmap[level, j, k]: each sum in the kernel's
+    // order, four of them at a time (independent chains; the same roundings).
+    matvec(vals, &cmap(level, 0, 0), cmap.stride[1], n + 1, n + 1, c_out);
     const double tail = std::max(std::max(std::abs(c_out[n - 2]), std::abs(c_out[n - 1])), std::abs(c_out[n]));
     bool ok = tail <= tol * std::max(scale, 1e-300);
     for (int j = 0; j < n + 1; ++j) {
@@ -314,10 +340,9 @@ inline Bound piece_bounds_one(const double* c, int n, int level, const View<cons
                               double* values) {
     const int m = 4 * n + 1;
     double best = INFINITY, where = 0.0;
+    matvec(c, &vander(level, 0, 0), vander.stride[1], n + 1, m, values);  // values[j] = sum_k c[k] vander[level, k, j]
     for (int j = 0; j < m; ++j) {
-        double acc = 0.0;
-        for (int k = 0; k < n + 1; ++k) acc += c[k] * vander(level, k, j);
-        values[j] = acc;
+        const double acc = values[j];
         if (acc < best) {
             best = acc;
             where = dense_t(level, j);
