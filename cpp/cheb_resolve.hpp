@@ -18,6 +18,7 @@
 
 #include "ccall.hpp"
 #include "common.hpp"
+#include "rates.hpp"
 #include "view.hpp"
 
 namespace armangle::cheb_resolve {
@@ -31,55 +32,6 @@ constexpr int MAX_DEPTH = 14;
 constexpr int MAX_DEGREE = START_DEGREE << (LEVELS - 1);
 // armangle.configurations.GC4_INDEX: the elbow sign's index (0: +1, 1: -1) of each GC.
 constexpr std::int64_t GC4[8] = {0, 0, 1, 1, 0, 0, 1, 1};
-
-// ---------------------------------------------------------------------------------------
-// TODO(merge): belongs in cpp/rates.hpp (armangle::rates::joint_rates, ported on branch
-// port-core); a port of armangle.kernels.rates kept here until that branch is merged.
-namespace rates_port {
-
-// armangle.configurations.COS_TYPE: the psi joints given by an acos (theta_2, theta_6).
-constexpr bool COS_TYPE[6] = {false, true, false, false, true, false};
-
-// out[k] = the largest |d theta / d psi| over the psi joints at psi[k], for the pose pose[k]
-// and elbow gc4[k] of the plane coefficients coef (poses, 2, 6, 2, 3): |u' v - u v'| /
-// (u^2 + v^2) for a tan-type joint, |w'| / sqrt(1 - w^2) for a cos-type one; NaN where one
-// is 0 / 0 (an exact singular point), inf where only the denominator is 0.
-inline void joint_rates(const View<const double, 5>& coef, const View<const double, 1>& psi,
-                        const View<const std::int64_t, 1>& pose, const View<const std::int64_t, 1>& gc4,
-                        const View<double, 1>& out) {
-    for (idx k = 0; k < psi.shape[0]; ++k) {
-        const double s = std::sin(psi(k)), c = std::cos(psi(k));
-        const std::int64_t g = gc4(k), p = pose(k);
-        double best = 0.0;
-        for (int j = 0; j < 6; ++j) {
-            const double u = coef(p, g, j, 0, 0) * s + coef(p, g, j, 0, 1) * c + coef(p, g, j, 0, 2);
-            const double du = coef(p, g, j, 0, 0) * c - coef(p, g, j, 0, 1) * s;
-            double num, den;
-            if (COS_TYPE[j]) {
-                den = std::sqrt(std::max(1.0 - u * u, 0.0));
-                num = std::abs(du);
-            } else {
-                const double v = coef(p, g, j, 1, 0) * s + coef(p, g, j, 1, 1) * c + coef(p, g, j, 1, 2);
-                const double dv = coef(p, g, j, 1, 0) * c - coef(p, g, j, 1, 1) * s;
-                num = std::abs(du * v - u * dv);
-                den = u * u + v * v;
-            }
-            if (den == 0.0) {
-                if (num == 0.0) {
-                    best = NAN;
-                    break;
-                }
-                best = INFINITY;
-            } else if (num / den > best) {
-                best = num / den;
-            }
-        }
-        out(k) = best;
-    }
-}
-
-}  // namespace rates_port
-// ---------------------------------------------------------------------------------------
 
 // out[j] = sum over k = 0 .. nk - 1 (in that order, from 0.0) of x[k] a[k * lda + j], for j
 // < nj (a: rows of contiguous entries, lda apart): each sum as the plain double loop adds it,
@@ -140,7 +92,7 @@ inline bool row_ok(const double* vals, const double* pts, int n, int level, std:
         wk.pose[j] = 0;
     }
     const idx np1[1] = {n + 1}, one[1] = {1};
-    rates_port::joint_rates(rcoef, View<const double, 1>(pts, np1, one),
+    rates::joint_rates(rcoef, View<const double, 1>(pts, np1, one),
                             View<const std::int64_t, 1>(wk.pose, np1, one),
                             View<const std::int64_t, 1>(wk.gc4, np1, one), View<double, 1>(wk.rate, np1, one));
     double top = 0.0;
