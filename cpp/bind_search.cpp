@@ -101,7 +101,7 @@ void register_search(nb::module_& m) {
            NpIn<double, 1> start, NpIn<double, 1> params, double resolution, double joint_res, double tol,
            double rtol, double xtol, double gap, int n_steps, NpIn<double, 1> nodes, NpIn<double, 3> cmap,
            NpIn<double, 3> vander, NpIn<double, 2> markov, NpIn<double, 3> curvm, NpIn<double, 2> dense_t,
-           idx max_pieces, idx max_candidates) {
+           idx max_pieces, idx max_candidates, NpIn<double, 2> arm_offsets, NpIn<double, 4> joint_coef) {
             const char* fn = "chebyshev_search";
             need(iv, {-1, 2}, fn, "intervals");
             need(col, {static_cast<idx>(iv.shape(0))}, fn, "columns");
@@ -112,6 +112,11 @@ void register_search(nb::module_& m) {
             need(cos26, {8, 2}, fn, "cos26");
             need(theta4, {8}, fn, "theta4");
             need(start, {7}, fn, "q_start");
+            const bool plain = arm_offsets.shape(0) == 0;
+            if (!plain) {
+                need(arm_offsets, {4, 7}, fn, "arm_offsets");
+                need(joint_coef, {8, 6, 2, 3}, fn, "joint_coef");
+            }
             const idx deg_max = cheb_resolve::MAX_DEGREE, w = deg_max + 1;
             need(nodes, {w}, fn, "nodes");  // 17 points, then 16 and 32 new ones
             need(cmap, {cheb_resolve::LEVELS, w, w}, fn, "cmap");
@@ -177,6 +182,18 @@ void register_search(nb::module_& m) {
                         cl.coef = View<const double, 2>(c_coef.data(), e8, s8);
                         cl.cos26 = View<const double, 2>(c_cos.data(), e2, s2);
                         cl.theta4 = View<const double, 1>(c_th.data(), e1, s1);
+                        if (!plain) {
+                            const View<const double, 2> ao = vw(arm_offsets);
+                            ccall::Offsets& o = cl.offsets;
+                            o.plain = false;
+                            o.coef = vw(joint_coef);
+                            for (int i = 0; i < 7; ++i) {
+                                o.sign[i] = ao(0, i);
+                                o.offset[i] = ao(1, i);
+                                o.lower[i] = ao(2, i);
+                                o.upper[i] = ao(3, i);
+                            }
+                        }
                         status = cheb_resolve::resolve_pieces(fns[0], cl, rcoef, w_lo.data(), w_hi.data(),
                                                               w_g.data(), static_cast<idx>(w_lo.size()), tol,
                                                               resolution, joint_res, vw(nodes), vw(cmap),
@@ -217,11 +234,15 @@ void register_search(nb::module_& m) {
         nb::arg("params"), nb::arg("resolution"), nb::arg("joint_resolution"), nb::arg("tol"), nb::arg("rtol"),
         nb::arg("xtol"), nb::arg("gap"), nb::arg("n_steps"), nb::arg("nodes"), nb::arg("cmap"), nb::arg("vander"),
         nb::arg("markov"), nb::arg("curvm"), nb::arg("dense_t"), nb::arg("max_pieces"), nb::arg("max_candidates"),
+        nb::arg("arm_offsets"), nb::arg("joint_coef"),
         "The Chebyshev search of one task's |delta_q|^2 (armangle.compiled_search): (status, columns "
         "evaluated, arm angle, column, value, piece lo, piece hi, degree, error, pieces, evaluations, "
         "unresolved, candidates' x, column, value, excluded, model deviation); status 0: found, else "
         "the search does not apply (1 arrays too small, 2 a value not finite, 3 no piece, 4 the model "
-        "broke its bound, 5 a bad resolution, 6 an objective not compiled in).");
+        "broke its bound, 5 a bad resolution, 6 an objective not compiled in). arm_offsets: (0, 7) for "
+        "an arm whose joints are its DH angles, else (4, 7): joint signs, offsets, lower and upper "
+        "limits, and joint_coef the columns' (8, 6, 2, 3) joint coefficients (the joint offsets of "
+        "each column computed from them).");
     m.def(
         "relax",
         [](NpIn<double, 2> q_from, NpIn<double, 1> c_from, NpIn<std::int64_t, 1> order, NpIn<double, 1> keys,

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "common.hpp"
 #include "view.hpp"
 
 extern "C" {
@@ -50,6 +51,52 @@ inline casadi_fn objective_of(int n_steps, bool derivative, casadi_work_fn* work
     return f;
 }
 
+// The joint offsets of an arm whose joints are not its DH angles (ArmAngleObjective.plain
+// false): q_offset = q - joint_sign * theta per column, theta the raw DH angles at psi (the
+// atan2 / acos of the plane's joint coefficients, as ArmAngleObjective.theta) and q their
+// representatives in [lower, lower + 2 pi) of the limits, or the one below where that is
+// nearer the range (SRSArm.joints_from_dh).
+struct Offsets {
+    bool plain = true;
+    View<const double, 4> coef;  // (8, 6, 2, 3): the columns' joint coefficients
+    double sign[7] = {}, offset[7] = {}, lower[7] = {}, upper[7] = {};
+};
+
+// numpy's clip of one value to [-1, 1] (NaN stays NaN).
+inline double clip1(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
+
+// x mod 2 pi with numpy's convention (fmod, then + 2 pi for a negative remainder; +0.0 for 0).
+inline double np_mod_2pi(double x) {
+    double r = std::fmod(x, TWO_PI);
+    if (r != 0.0) {
+        if (r < 0.0) r += TWO_PI;
+    } else {
+        r = 0.0;
+    }
+    return r;
+}
+
+// q_offset (7) of column col at psi into qoff.
+inline void joint_offsets(const Offsets& o, double psi, std::int64_t col, double theta4, double cos2,
+                          double cos6, double* qoff) {
+    const double s = std::sin(psi), co = std::cos(psi);
+    double num[6], den[6];
+    for (int j = 0; j < 6; ++j) {
+        num[j] = o.coef(col, j, 0, 0) * s + o.coef(col, j, 0, 1) * co + o.coef(col, j, 0, 2);
+        den[j] = o.coef(col, j, 1, 0) * s + o.coef(col, j, 1, 1) * co + o.coef(col, j, 1, 2);
+    }
+    const double th[7] = {std::atan2(num[0], den[0]), cos2 * std::acos(clip1(num[1])), std::atan2(num[2], den[2]),
+                          theta4,                     std::atan2(num[3], den[3]),     cos6 * std::acos(clip1(num[4])),
+                          std::atan2(num[5], den[5])};
+    for (int i = 0; i < 7; ++i) {
+        const double q = o.sign[i] * (th[i] - o.offset[i]);
+        const double shifted = o.lower[i] + np_mod_2pi(q - o.lower[i]);
+        const double below = shifted - TWO_PI;
+        const bool use_below = (shifted > o.upper[i]) && ((o.lower[i] - below) < (shifted - o.upper[i]));
+        qoff[i] = (use_below ? below : shifted) - o.sign[i] * th[i];
+    }
+}
+
 // The pointer and work arrays of the calls of one search, and the inputs shared by its
 // columns. coef (8, 36), cos26 (8, 2) and theta4 (8,) are the task's eight columns
 // (C-contiguous rows); offsets (7,), start (7,) and params (P,) contiguous.
@@ -62,6 +109,8 @@ struct Caller {
     View<const double, 2> coef;
     View<const double, 2> cos26;
     View<const double, 1> theta4;
+    Offsets offsets;         // plain: q_offset stays the zeros given at construction
+    double qoff[7] = {};     // otherwise each column's, computed here
 
     // Work arrays large enough for every function in fns (the largest of their sizes).
     Caller(std::initializer_list<casadi_work_fn> works, const double* offsets, const double* start,
@@ -93,6 +142,10 @@ inline double column_value(casadi_fn fn, Caller& c, double psi, std::int64_t col
     c.arg[1] = &c.coef(col, 0);
     c.arg[2] = &c.cos26(col, 0);
     c.arg[3] = &c.theta4(col);
+    if (!c.offsets.plain) {
+        joint_offsets(c.offsets, psi, col, c.theta4(col), c.cos26(col, 0), c.cos26(col, 1), c.qoff);
+        c.arg[4] = c.qoff;
+    }
     const int status = fn(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);
     if (status != 0) return NAN;
     return c.scal[1];

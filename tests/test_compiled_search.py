@@ -90,9 +90,8 @@ def test_the_c_calls_are_the_mapped_objective(robot):
 
 
 def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
-    """Arrays too small for the pieces or the candidates, a model that breaks its bound,
-    and an arm whose joints are not its DH angles: None, and solve's answer is the numpy
-    search's."""
+    """Arrays too small for the pieces or the candidates and a model that breaks its bound:
+    None, and solve's answer is the numpy search's."""
     prob, live = _problem(robot, None)
     ref = disturbance_search(prob.objective, prob.plane, [live], RES, 12, 1e-8)[0]
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
@@ -106,8 +105,11 @@ def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
 
         m.setattr(dsearch, "MODEL_RTOL", 1e-5)
         assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+    # An arm whose joints are not its DH angles is searched too (its joint offsets per column,
+    # here the plain arm's zeros up to the rounding of the 2 pi representatives).
     prob.objective.plain = False
-    assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+    other = compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8)
+    assert other is not None and abs(other.value - ref.value) <= 1e-12 * ref.value
 
 
 def test_it_counts_the_columns_as_the_numpy_search_does(robot):

@@ -7,7 +7,9 @@ The search: 61 tasks of the benchmark robot (the paper's, the benchmark's 50 see
 ones and 10 with theta_2 or theta_6 at or within 1e-12..1e-3 of 0), and 6 tasks of one batch
 objective (a start per task); every output equal (arm angle, GC, value, piece, degree, error,
 pieces, evaluations, unresolved pieces, every candidate, excluded pieces, model deviation) and
-the objective's column count grown by as much. The relaxation: 200 random layers. SHA-256
+the objective's column count grown by as much. Arms whose joints are not their DH angles
+(offsets, signs), which the native search handles and the numba one did not: 24 tasks against
+the numpy search (its decisions, the optimum to 1e-12). The relaxation: 200 random layers. SHA-256
 digests of the native outputs are recorded, so that the tests still hold the results after
 numba is gone (they compare with numba while armangle.kernels imports)."""
 
@@ -28,12 +30,15 @@ from armangle.search import SINGULAR_GAP
 
 pytestmark = pytest.mark.skipif(not compiling_enabled(), reason="ARMANGLE_COMPILE is off: nothing compiled")
 
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec("armangle.kernels") is not None
+HAVE_NUMBA = (importlib.util.find_spec("numba") is not None
+              and importlib.util.find_spec("armangle.kernels") is not None)
 RES = RESOLUTIONS["disturbance"]
 
-# SHA-256 of the native outputs (see _digest) on the 61 tasks, the batch's 6 and the 200 layers.
+# SHA-256 of the native outputs (see _digest) on the 61 tasks, the batch's 6, the offset arms' 24
+# and the 200 layers.
 SEARCH_DIGEST = "49efffc611e75abd2e745fdadb755391bcde3b8cd23a89d1df8a07dfdca982fa"
 BATCH_DIGEST = "95e898b4eb9111d112b1454dcadee94a6a795be141f217d87ad1be5fee04ce33"
+OFFSET_DIGEST = "3535b609eeafe125cff3febc11f43d42e79572fb6074c78e9ea4aa664b0cb7e3"
 RELAX_DIGEST = "29cceef8e0fa217cf0b7c161591d051ff257cbdc331518109741cf4672253c53"
 
 
@@ -147,9 +152,10 @@ def _call_args(robot):
     live = {g: s for g, s in prob.feasible.items() if not s.is_empty}
     iv, col, excl = compiled_search._intervals(live)
     ev = prob.objective
-    args = [iv, col, excl, prob.plane.singular, prob.plane.coefficients, ev.coef_flat, ev.cos_sign_26, ev.theta4,
-            ev.q_start_flat, ev.params, RES[0], RES[1], MODEL_TOL, MODEL_RTOL, 1e-8, SINGULAR_GAP, 12, *tables(),
-            compiled_search.MAX_PIECES, compiled_search.MAX_CANDIDATES]
+    args = [iv, col, excl, prob.plane.singular, prob.plane.coefficients, ev.coef_flat, ev.cos_sign_26,
+            ev.theta4, ev.q_start_flat, ev.params, RES[0], RES[1], MODEL_TOL, MODEL_RTOL, 1e-8, SINGULAR_GAP,
+            12, *tables(), compiled_search.MAX_PIECES, compiled_search.MAX_CANDIDATES, np.zeros((0, 7)),
+            np.zeros((0, 6, 2, 3))]
     return args
 
 
@@ -209,8 +215,8 @@ def test_the_constants_are_the_searches():
     from armangle import chebyshev, search
 
     levels, start, depth, top, secant, rounds = _core.search_constants()
-    assert (levels, start, depth, top) == (compiled_search.LEVELS, chebyshev.START_DEGREE, chebyshev.MAX_DEPTH,
-                                           chebyshev.MAX_DEGREE)
+    assert (levels, start, depth, top) == (compiled_search.LEVELS, chebyshev.START_DEGREE,
+                                           chebyshev.MAX_DEPTH, chebyshev.MAX_DEGREE)
     assert (secant, rounds) == (search.SECANT_STEPS, search._MAX_ITER)
     if HAVE_NUMBA:
         from armangle.kernels import cheb_resolve, cheb_select
@@ -262,7 +268,8 @@ def test_relax_shapes_and_strides():
     odd = list(args)
     odd[0], odd[5] = np.asfortranarray(args[0]), np.asfortranarray(args[5])
     _same_out(_core.relax(*odd), (best, back))
-    for k, bad, name in [(0, np.zeros((3, 6)), "q_from"), (1, np.zeros(1), "c_from"), (7, np.zeros(6), "step")]:
+    for k, bad, name in [(0, np.zeros((3, 6)), "q_from"), (1, np.zeros(1), "c_from"),
+                         (7, np.zeros(6), "step")]:
         wrong = list(args)
         wrong[k] = bad
         with pytest.raises(ValueError, match=name):
@@ -271,3 +278,43 @@ def test_relax_shapes_and_strides():
     wrong[4] = 7
     with pytest.raises(ValueError, match="key"):
         _core.relax(*wrong)
+
+
+def _offset_robots():
+    """Arms whose joints are not their DH angles: the twisted robot of the dynamics tests (mixed
+    joint signs, offsets, base and tool transforms) and the benchmark robot with joint offsets."""
+    import dataclasses
+
+    from .helpers_dynamics import twisted_space_robot
+
+    z = presets.zhou2015_space()
+    shifted = z.arm.replace(joint_offset=np.array([0.3, -0.2, 0.1, 0.0, 0.25, -0.4, 0.5]))
+    return [twisted_space_robot(np.random.default_rng(11)), dataclasses.replace(z, arm=shifted)]
+
+
+def test_offset_arms_follow_the_numpy_search():
+    """12 random tasks of each offset arm: the native search (its joint offsets per column)
+    makes the numpy search's decisions (evaluations, pieces, dropped and unresolved pieces,
+    candidates, GC, degree), its optimum to 1e-12 relative and its arm angle to xtol (numpy's
+    own sin, cos and atan2 may round differently from the C library's by an ulp, so not bit
+    for bit; the native outputs' digest is recorded)."""
+    from armangle.disturbance_search import disturbance_search
+
+    rows = []
+    for seed, robot in enumerate(_offset_robots(), start=1):
+        rng = np.random.default_rng(seed)
+        for q in rng.uniform(robot.arm.lower, robot.arm.upper, size=(12, 7)):
+            prob = solver._Problem(robot, armangle.fk(robot.arm, q), robot.arm.mid_range, None, 0.0, None)
+            assert not prob.objective.plain
+            live = {g: s for g, s in prob.feasible.items() if not s.is_empty}
+            ref = disturbance_search(prob.objective, prob.plane, [live], RES, 12, 1e-8)[0]
+            got = compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8)
+            assert got is not None
+            assert (got.evaluations, got.pieces, got.excluded, got.unresolved, got.gc_index, got.degree,
+                    got.candidates[0].size) == (ref.evaluations, ref.pieces, ref.excluded, ref.unresolved,
+                                                ref.gc_index, ref.degree, ref.candidates[0].size)
+            assert abs(got.value - ref.value) <= 1e-12 * ref.value
+            assert abs(got.arm_angle - ref.arm_angle) <= 1e-8
+            rows.append(_fields(got, 0))
+    assert len(rows) == 24
+    assert _digest(rows) == OFFSET_DIGEST

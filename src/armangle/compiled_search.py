@@ -2,7 +2,10 @@
 (:func:`armangle.chebyshev.chebyshev_minimize_tasks` with the model, the joint-rate spacing
 and the derivative refinement of :mod:`armangle.disturbance_search`) followed step by step in
 C++ (``cpp/cheb_resolve.hpp``, ``cpp/cheb_select.hpp``: ``_core.chebyshev_search``), which
-calls the generated objectives' C functions column by column.
+calls the generated objectives' C functions column by column. For an arm whose joints are not
+its DH angles (``ArmAngleObjective.plain`` false: joint signs, offsets, limits beyond
+[-pi, pi]) it computes each column's joint offsets as :class:`~armangle.objective.ArmAngleObjective`
+does (from the raw DH angles at psi and their 2 pi representatives).
 
 A solve spends most of the numpy search's time between its batched calls (about twenty per
 task); here there are none, and one call does it all: the pieces of the feasible intervals,
@@ -14,10 +17,9 @@ dense samples are sums in another order than numpy's FFT and matrix products (di
 to the numpy search's to 1e-12 (tested).
 
 :func:`compiled_disturbance_search` returns None where it does not apply (compiling off, an
-arm whose joints are not its DH angles, an objective variant not compiled in, the native
-arrays too small, a non-finite value, a model that breaks its bound); :func:`disturbance_minimum`,
-which ``solve`` and ``solve_batch`` call, then runs the numpy search, which also raises the
-errors.
+objective variant not compiled in, the native arrays too small, a non-finite value, a model
+that breaks its bound); :func:`disturbance_minimum`, which ``solve`` and ``solve_batch`` call,
+then runs the numpy search, which also raises the errors.
 """
 
 from __future__ import annotations
@@ -49,6 +51,15 @@ MAX_CANDIDATES = 8192
 #: The native search's levels of degree (16, 32, 64: ``_core.search_constants()[0]``).
 LEVELS = 3
 _NO_EXCLUDED = np.full((8, 0), np.nan)
+_PLAIN, _NO_COEF = np.zeros((0, 7)), np.zeros((0, 6, 2, 3))
+
+
+def _arm_offsets(ev: ArmAngleObjective) -> NDArray[np.float64]:
+    """The (4, 7) joint signs, offsets, lower and upper limits from which the native search
+    computes each column's joint offsets (an arm whose joints are not its DH angles)."""
+    arm = ev.robot.arm
+    lim = arm.joint_limits if ev.limits is None else ev.limits
+    return np.array([arm.joint_sign, arm.joint_offset, lim.lower, lim.upper], dtype=float)
 
 
 @functools.cache
@@ -100,7 +111,7 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     """The least ``|delta_q|^2`` over the sets ``live`` of task ``task`` of ``ev`` and
     ``plane`` (module docstring), as :func:`armangle.disturbance_search.disturbance_search`
     finds it alone (its ``gc_index`` the GC index, not the column), or None."""
-    if not (ev.plain and 0 <= task < ev.tasks and compiling_enabled()):
+    if not (0 <= task < ev.tasks and compiling_enabled()):
         return None
     iv, col, excl = _intervals(live)
     coef = plane.coefficients
@@ -108,11 +119,12 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     if coef.ndim != 4 or task:  # (planes of several poses)
         coef, sing = coef.reshape(-1, 2, 6, 2, 3)[task], sing.reshape(-1, 2, 4)[task]
     cols = slice(8 * task, 8 * task + 8)
-    out = _core.chebyshev_search(iv, col, excl, sing, coef, ev.coef_flat[cols], ev.cos_sign_26[cols],
-                                 ev.theta4[cols], ev.q_start_flat if ev.shared_start else ev.q_start_flat[task],
-                                 ev.params, float(resolution[0]), float(resolution[1]), dsearch.MODEL_TOL,
-                                 dsearch.MODEL_RTOL, xtol, SINGULAR_GAP, int(n_steps), *tables(), MAX_PIECES,
-                                 MAX_CANDIDATES)
+    offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[cols])
+    start = ev.q_start_flat if ev.shared_start else ev.q_start_flat[task]
+    out = _core.chebyshev_search(
+        iv, col, excl, sing, coef, ev.coef_flat[cols], ev.cos_sign_26[cols], ev.theta4[cols], start, ev.params,
+        float(resolution[0]), float(resolution[1]), dsearch.MODEL_TOL, dsearch.MODEL_RTOL, xtol, SINGULAR_GAP,
+        int(n_steps), *tables(), MAX_PIECES, MAX_CANDIDATES, offsets, joint_coef)
     ev.count += out[1]  # every column evaluated, as the numpy search counts them
     if out[0]:
         return None

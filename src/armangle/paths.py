@@ -179,8 +179,9 @@ def _advance(cost: PathCost, prev: _Layer, nxt: States, step: NDArray[np.float64
         keys_from = prev.states.q
         key = int(np.argmax(np.ptp(keys_from, axis=0) / step))
         order = np.argsort(keys_from[:, key], kind="stable")
-        best, back = _core.relax(keys_from, prev.cost, order, keys_from[order, key], key, nxt.q,
-                                 np.zeros(nxt.size) if node is None else node, step, float(cost.length_weight))
+        node_to = np.zeros(nxt.size) if node is None else node
+        best, back = _core.relax(keys_from, prev.cost, order, keys_from[order, key], key, nxt.q, node_to,
+                                 step, float(cost.length_weight))
         return _Layer(nxt, aux, best, back)
     if back_to is None:
         reached = np.flatnonzero(np.isfinite(prev.cost))
