@@ -122,9 +122,9 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
     offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[cols])
     start = ev.q_start_flat if ev.shared_start else ev.q_start_flat[task]
     out = _core.chebyshev_search(
-        iv, col, excl, sing, coef, ev.coef_flat[cols], ev.cos_sign_26[cols], ev.theta4[cols], start, ev.params,
-        float(resolution[0]), float(resolution[1]), dsearch.MODEL_TOL, dsearch.MODEL_RTOL, xtol, SINGULAR_GAP,
-        int(n_steps), *tables(), MAX_PIECES, MAX_CANDIDATES, offsets, joint_coef)
+        iv, col, excl, sing, coef, ev.coef_flat[cols], ev.cos_sign_26[cols], ev.theta4[cols], start,
+        ev.params, float(resolution[0]), float(resolution[1]), dsearch.MODEL_TOL, dsearch.MODEL_RTOL, xtol,
+        SINGULAR_GAP, int(n_steps), *tables(), MAX_PIECES, MAX_CANDIDATES, offsets, joint_coef)
     ev.count += out[1]  # every column evaluated, as the numpy search counts them
     if out[0]:
         return None
