@@ -12,8 +12,6 @@ import armangle
 from armangle import compiled_search, presets, solver
 from armangle.compiled_search import compiled_disturbance_search
 from armangle.disturbance_search import RESOLUTIONS, disturbance_search
-from armangle.kernels.ccall import column_value
-from armangle.kernels.plane import jit
 from armangle.native import compiling_enabled
 from armangle.objective import raw_objective
 
@@ -65,7 +63,11 @@ def test_the_same_decisions_and_optimum_as_the_numpy_search(robot):
 
 def test_the_c_calls_are_the_mapped_objective(robot):
     """The objective called column by column through its C function equals the mapped
-    CasADi call bit for bit (the same compiled code)."""
+    CasADi call bit for bit (the same compiled code). (The numba caller; while it exists.)"""
+    pytest.importorskip("numba")
+    from armangle.kernels.ccall import column_value
+    from armangle.kernels.plane import jit
+
     prob, _ = _problem(robot, None)
     ev = prob.objective
     raw = raw_objective(2, False)
@@ -125,7 +127,9 @@ def test_it_counts_the_columns_as_the_numpy_search_does(robot):
 
 
 def test_the_kernels_constants_are_the_searches():
-    """The kernels repeat the numpy searches' constants (they cannot import them): equal."""
+    """The numba kernels repeat the numpy searches' constants (they cannot import them): equal
+    (the native ones: tests/test_native_search.py)."""
+    pytest.importorskip("numba")
     from armangle import chebyshev, search
     from armangle.kernels import cheb_resolve, cheb_select
 

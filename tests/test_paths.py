@@ -17,8 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import armangle
-from armangle import GCS, presets
-from armangle.kernels.relax import relax
+from armangle import GCS, _core, presets
 from armangle.kinematics import ik_all
 from armangle.path_costs import LimitCost
 from armangle.path_graph import SPLITS, best_per_target, step_pairs
@@ -159,7 +158,7 @@ def test_switch_through_theta_2_zero(iiwa):
 
 
 def test_compiled_relaxation_equals_the_pairs_it_skips():
-    """The compiled step of the dynamic programme (length and node-only costs) against the
+    """The native step of the dynamic programme (_core.relax) (length and node-only costs) against the
     explicit pairs within the bound and their per-target minimum, on random states with a
     third of the sources unreached."""
     rng = np.random.default_rng(3)
@@ -170,9 +169,7 @@ def test_compiled_relaxation_equals_the_pairs_it_skips():
     for weight in (0.0, 1.0):
         key = 2
         order = np.argsort(q_from[:, key], kind="stable")
-        best, back = np.empty(300), np.empty(300, np.int64)
-        relax(q_from, c_from, order, np.ascontiguousarray(q_from[order, key]), key, q_to, node, step, weight,
-              best, back)
+        best, back = _core.relax(q_from, c_from, order, q_from[order, key], key, q_to, node, step, weight)
         reached = np.flatnonzero(np.isfinite(c_from))
         ia, ib = step_pairs(q_from[reached], q_to, step)
         ia = reached[ia]
