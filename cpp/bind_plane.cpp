@@ -16,6 +16,8 @@
 namespace armangle {
 
 void register_plane(nb::module_& m) {
+    m.def("wrap_mod", &wrap_mod, nb::arg("x"), nb::arg("m"),
+          "x mod m (m > 0) with numpy's sign convention, in [0, m] (cpp/common.hpp).");
     m.def(
         "pose_defects",
         [](NpIn<double, 3> pose, double tol) {

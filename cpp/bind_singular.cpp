@@ -279,6 +279,7 @@ void register_singular(nb::module_& m) {
         nb::arg("start"), nb::arg("width"), nb::arg("margin"), nb::arg("plain"), nb::arg("tol"),
         "What the sweep's midpoint test compares with, (6, 4), from the psi joints' arcs (start, "
         "width (6,)), margins (6,), whether the arcs are plain and the test's slack tol [rad].");
+    m.def("lowest_bit", &bounds::lowest_bit, nb::arg("low"), "The index of the lowest set bit of low.");
     m.def(
         "midpoint_flags",
         [](NpIn<double, 2> bounds, NpIn<bool, 1> cos_type, NpIn<double, 1> v_n, NpIn<double, 1> v_d,

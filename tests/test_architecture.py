@@ -1,5 +1,5 @@
 """The package's structure: layers without import cycles, no private names across
-modules, module size, the numba/CasADi seam, and no Any in public signatures."""
+modules, module size, the arm/CasADi seam, no numba anywhere, and no Any in public signatures."""
 
 from __future__ import annotations
 
@@ -16,10 +16,6 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
-    "kernels.plane", "kernels.singular", "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep",
-    "kernels.packed", "kernels.nearest", "kernels.seeds", "kernels.relax", "kernels.track", "kernels.rates",
-    "kernels.ccall", "kernels.cheb_resolve", "kernels.cheb_select",
-    "kernels",
     "validation",
     "robots",
     "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "nearest",
@@ -48,7 +44,7 @@ LAYERS = [
     "cli_view",
     "cli",
 ]
-#: The arm side (numpy and numba) never imports CasADi; the space side starts at dynamics.
+#: The arm side (numpy and the native core) never imports CasADi; the space side starts at dynamics.
 ARM_SIDE = LAYERS[: LAYERS.index("presets") + 1]
 MAX_LINES = 450
 #: The compiled extension module (cpp/): below every Python module, importable from any.
@@ -174,49 +170,11 @@ def test_no_any_in_public_signatures(name):
             assert not any("Any" in t.replace("AnyStr", "") for t in texts), f"{name}.{public}: {sig}"
 
 
-def test_kernel_caches_are_dropped_together_when_any_kernel_source_changes(tmp_path):
-    """numba keys a cache on its own file only; drop_stale_caches drops all of them after a
-    change to any source of the directory (a callee's code is inlined into its callers')."""
-    from armangle.kernels import drop_stale_caches
-
-    (tmp_path / "a.py").write_text("x = 1\n")
-    (tmp_path / "b.py").write_text("y = 2\n")
-    cache = tmp_path / "__pycache__"
-    cache.mkdir()
-    old = cache / "b.f-1.py311.nbi"
-    old.write_text("stale")
-    assert drop_stale_caches(tmp_path)  # no stamp yet: the caches' sources are unknown
-    assert not old.exists()
-    fresh = [cache / "a.g-3.py311.nbi", cache / "b.f-1.py311.1.nbc"]
-    for f in fresh:
-        f.write_text("fresh")
-    assert not drop_stale_caches(tmp_path)  # unchanged sources keep their caches
-    assert all(f.exists() for f in fresh)
-    (tmp_path / "a.py").write_text("x = 3\n")  # one module changes: b's cache goes too
-    assert drop_stale_caches(tmp_path)
-    assert not any(f.exists() for f in fresh)
-
-
-def test_a_borrowed_view_is_the_same_buffer_without_an_owner():
-    """kernels.plane.borrowed: a view of the same memory (writes go through, shape and
-    strides kept, also of a non-contiguous slice), whose use leaves the source's reference
-    count as it was; the nearest-IK kernel passes such views to its distance evaluations."""
-    import sys
-
-    import numba
-    import numpy as np
-
-    from armangle.kernels.plane import borrowed
-
-    @numba.njit
-    def write_through(a):
-        b = borrowed(a)
-        b[0, 1] = -7.0
-        return b.shape[0], b.shape[1], b.strides[0], b.strides[1], b[1, 0]
-
-    a = np.arange(12.0).reshape(3, 4)
-    view = a[::2, 1:]  # (2, 3), not contiguous
-    before = sys.getrefcount(a)
-    assert write_through(view) == (2, 3, 64, 8, view[1, 0])
-    assert a[0, 2] == -7.0
-    assert sys.getrefcount(a) == before
+def test_nothing_imports_numba():
+    """The compiled code is the native core (cpp/); numba is no dependency of any module."""
+    for name, path in _modules().items():
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            mods = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(m.split(".")[0] in ("numba", "llvmlite") for m in mods), f"{name} imports numba"

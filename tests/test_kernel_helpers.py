@@ -1,8 +1,7 @@
-"""The small compiled helpers of the feasible-set kernel that replace library calls on the
+"""The small native helpers of the feasible-set kernel that replace library calls on the
 one-pose hot path, each against the call it replaces: the midpoint test without the angle
-(:func:`armangle.kernels.singular.midpoint_flags`) against atan2 / acos and the arc test,
-``wrap_mod``'s fast path against ``fmod``, ``lowest_bit`` against log2, and
-:func:`armangle.kernels.plane.carved` views.
+(``midpoint_flags`` of cpp/singular.hpp) against atan2 / acos and the arc test,
+``wrap_mod``'s fast path against ``fmod``, and ``lowest_bit`` against the powers of two.
 
 Tolerance: the angle-free test decides as the angle test does except where the angle is
 within 1e-12 rad of a boundary of the widened arc (the two round differently there: the
@@ -17,18 +16,39 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armangle.kernels.bounds import lowest_bit
-from armangle.kernels.plane import carved, wrap_mod
-from armangle.kernels.singular import in_limits, midpoint_bounds, midpoint_flags, off_singular
-from armangle.kernels.sweep import MIDPOINT_TOL
+from armangle import _core
+from armangle.feasible import MIDPOINT_TOL
 
 from .helpers import examples
+
+midpoint_bounds = _core.midpoint_bounds
+wrap_mod = _core.wrap_mod
+lowest_bit = _core.lowest_bit
+
+
+def midpoint_flags(bounds, cos_type, v_n, v_d, width, tol):
+    """The native midpoint test of one joint: (+theta passes, -theta passes)."""
+    out = _core.midpoint_flags(np.asarray(bounds, dtype=float)[None], np.array([bool(cos_type)]),
+                               np.array([float(v_n)]), np.array([float(v_d)]), np.array([float(width)]), tol)[0]
+    return bool(out[0]), bool(out[1])
+
+
+def _arc(theta, start, width, margin, plain, tol):
+    return _core.arc_tests(np.array([float(theta)]), np.array([float(start)]), np.array([float(width)]),
+                           np.array([float(margin)]), bool(plain), tol)[0]
+
+
+def in_limits(theta, start, width, plain, tol):
+    return bool(_arc(theta, start, width, 0.0, plain, tol)[1])
+
+
+def off_singular(theta, margin, tol):
+    return bool(_arc(theta, 0.0, 1.0, margin, True, tol)[2])
 
 TOL = MIDPOINT_TOL
 #: Where the two tests may round differently [rad] (module docstring).
@@ -138,22 +158,4 @@ def test_wrap_mod_is_fmod_with_numpy_signs(x):
 
 
 def test_lowest_bit_is_the_index_of_a_power_of_two():
-    assert [lowest_bit(np.int64(1) << k) for k in range(63)] == list(range(63))
-
-
-def test_carved_views_share_the_buffer_in_c_order_without_an_owner():
-    import sys
-
-    @numba.njit
-    def carve(buf):
-        a = carved(buf, 3, (2, 3))
-        b = carved(buf, 9, (4,))
-        a[1, 2] = -1.0
-        return a.shape, a.strides, a[0, 0], b[0], b.size
-
-    buf = np.arange(16.0)
-    before = sys.getrefcount(buf)
-    shape, strides, a00, b0, size = carve(buf)
-    assert shape == (2, 3) and strides == (24, 8) and (a00, b0, size) == (3.0, 9.0, 4)
-    assert buf[8] == -1.0  # entry (1, 2) of the view from 3
-    assert sys.getrefcount(buf) == before
+    assert [lowest_bit(int(np.int64(1) << k)) for k in range(63)] == list(range(63))

@@ -6,13 +6,9 @@ Build: ``sphinx-build -W --keep-going -b html docs/api docs/_build/html``.
 from __future__ import annotations
 
 import inspect
-import os
 import sys
 from pathlib import Path
 
-# Document the numba kernels as the plain Python functions they compile: autodoc sees
-# their signatures and docstrings, and building the docs compiles nothing.
-os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src"))
 
 import armangle  # noqa: E402
@@ -21,10 +17,7 @@ from sphinx.util.docutils import SphinxDirective  # noqa: E402
 
 #: The documented modules in the order of the package's layers (one page each).
 MODULES = [f"armangle.{m}" for m in (
-    "configurations", "exceptions", "intervals", "dh", "motion", "kernels.plane", "kernels.singular",
-    "kernels.roots", "kernels.bounds", "kernels.ik", "kernels.sweep", "kernels.nearest", "kernels.seeds", "kernels.packed",
-    "kernels.relax", "kernels.track", "kernels.rates", "kernels.ccall", "kernels.cheb_resolve",
-    "kernels.cheb_select", "validation", "robots", "arm_plane", "kinematics", "feasible",
+    "configurations", "exceptions", "intervals", "dh", "motion", "core_args", "validation", "robots", "arm_plane", "kinematics", "feasible",
     "limit_avoidance", "nearest", "band", "path_graph", "urdf_chain", "urdf", "presets", "native", "dynamics",
     "disturbance", "objective", "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline", "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver",
     "batch", "paths", "tracking", "map_values", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app",

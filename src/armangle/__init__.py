@@ -3,7 +3,8 @@ disturbs a free-floating satellite least.
 
 The package is layered; each module imports only modules below it (README, Layout):
 
-1. ``configurations``, ``exceptions``, ``intervals``, ``dh``, ``motion``, ``kernels``, ``native``
+1. ``configurations``, ``exceptions``, ``intervals``, ``dh``, ``motion``, ``core_args``, ``native``
+   (and ``_core``, the compiled native core)
 2. ``validation``
 3. ``robots`` (the data: :class:`SRSArm`, :class:`SpaceRobot`, :class:`JointLimits`)
 4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``nearest``, ``urdf_chain``,

@@ -78,7 +78,7 @@ class ArmPlane(NamedTuple):
             For the cos-type joints the numerator holds the argument of acos and the
             denominator is zero.
         split_coefficients: The same for the joint sums and differences and the tilt
-            (:mod:`armangle.kernels.singular`), shape (..., 2, 6, 2, 3): GC4, then
+            (cpp/singular.hpp), shape (..., 2, 6, 2, 3): GC4, then
             theta_1 + theta_3, theta_1 - theta_3, tilt (sin theta_2)(cos, sin)(theta_1),
             and the same of theta_5, theta_6, theta_7; (num, den) or (x, y); (a, b, c).
         singular: Algorithmic singular points [rad] per GC4: where theta_2 is 0, where

@@ -2,9 +2,10 @@
 
 ``T_i = Rz(theta_i) Tz(d_i) Rx(alpha_i)`` with ``d = (d_bs, 0, d_se, 0, d_ew, 0, d_wt)``
 and the twists :data:`DH_ALPHA`. :func:`dh_rotation` is the rotation part of one step
-written on scalars of any array library: numpy (elementwise over batches), CasADi
-(symbolic) and numba (compiled into the kernels of :mod:`armangle.kernels`) all evaluate
-this one function, so the numeric and the symbolic chains cannot drift apart.
+written on scalars of any array library: numpy (elementwise over batches) and CasADi
+(symbolic) evaluate this one function, so the numeric and the symbolic chains cannot drift
+apart; the native core's ``dh_rot`` (cpp/plane.hpp) writes the same products term for term
+(held equal bit for bit by tests/test_native_plane.py).
 """
 
 from __future__ import annotations

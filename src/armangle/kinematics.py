@@ -148,7 +148,7 @@ _OWN_PACKS: dict[int, NDArray[np.float64]] = {}
 
 def arm_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
     """The arm's constants and limits (default the arm's, cached per arm) packed into one
-    float64 array for the one-call kernels (:func:`armangle.kernels.ik.pack_args`)."""
+    float64 array for the one-call kernels (:func:`armangle.core_args.pack_args`)."""
     own = arm.has_own_limits(limits)
     if own:
         cached = _OWN_PACKS.get(id(arm))
@@ -226,7 +226,7 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
     The joints are the psi joints' ``atan2``/``acos`` of their coefficients at psi
     (:func:`armangle.arm_plane.joint_angles` states them), with two changes where those lose
     precision. Near sin(theta_2) = 0 (within NEAR_SINGULAR): theta_2 is ``atan2(|sin|, cos)``
-    with its GC sign, from the tilt (:mod:`armangle.kernels.singular`), not acos(cos), which
+    with its GC sign, from the tilt (cpp/singular.hpp), not acos(cos), which
     loses half the digits there; and theta_3 (theta_7) comes from the well-conditioned sum
     (near 0) or difference (near pi) with theta_1 (theta_5), where the atan2 of each joint
     alone divides tiny terms. Likewise for the wrist.
@@ -292,7 +292,7 @@ THREADS = max(int(os.environ.get("ARMANGLE_THREADS", "0")) or len(os.sched_getaf
 def in_threads(n: int, run: Callable[[int, int], object], min_per_thread: int = PARALLEL_MIN_ENTRIES) -> None:
     """Run ``run(first, stop)`` over contiguous parts of n entries: in one call below
     ``2 * min_per_thread`` entries (or with one thread), else in up to THREADS threads
-    (the compiled kernels release the GIL; each entry is computed on its own, so the
+    (the native kernels release the GIL; each entry is computed on its own, so the
     result is the same, bit for bit, for any split)."""
     workers = min(THREADS, n // min_per_thread)
     if workers < 2:
