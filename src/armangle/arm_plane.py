@@ -35,8 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .configurations import GC4_INDEX, TAN_FLIP
-from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .core_args import PlaneArgs
+from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, Expr
 from .robots import SRSArm
 from .validation import ORTHONORMAL_TOL, check_pose
 

@@ -130,8 +130,8 @@ def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Ma
         return None
     # The result's evaluations are the model's and the full objective's, as the numpy search
     # counts them (its derivative columns are not).
-    return ChebyshevResult(out[2], out[3], out[4], (out[5], out[6]), *out[7:12], (out[12], out[13], out[14]),
-                           out[15], out[16])
+    return ChebyshevResult(out[2], out[3], out[4], (out[5], out[6]), out[7], out[8], out[9], out[10], out[11],
+                           (out[12], out[13], out[14]), out[15], out[16])
 
 
 def disturbance_minimum(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],

@@ -31,7 +31,6 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import arm_plane, dh, dynamics, motion
 from .arm_plane import joint_angles
 from .configurations import GC
 from .dynamics import N_PARAMETERS, bind, make_satellite_rate_function, model_parameters

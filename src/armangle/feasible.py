@@ -89,11 +89,10 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     split_start = np.array([[start[a] + start[b], start[a] - start[b] - width[b]]
                             for a, b in ((0, 2), (4, 6))])
     split_width = np.array([[width[a] + width[b]] * 2 for a, b in ((0, 2), (4, 6))])
-    args = LimitArgs(np.ascontiguousarray(js), np.ascontiguousarray(jw), np.cos(ends), np.sin(ends), plain,
+    js, jw = np.ascontiguousarray(js), np.ascontiguousarray(jw)
+    args = LimitArgs(js, jw, np.cos(ends), np.sin(ends), plain,
                      float(start[3]), float(width[3]), psi_margin, np.cos(psi_margin), float(m[3]),
-                     split_start, split_width,
-                     _core.midpoint_bounds(np.ascontiguousarray(js), np.ascontiguousarray(jw), psi_margin, plain,
-                                     MIDPOINT_TOL))
+                     split_start, split_width, _core.midpoint_bounds(js, jw, psi_margin, plain, MIDPOINT_TOL))
     if own:
         _LIMIT_ARGS[arm] = args
     return args

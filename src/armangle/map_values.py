@@ -131,7 +131,8 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
     count, measure8, largest8, value = (np.empty((n, 8), dtype=np.int64), np.empty((n, 8)), np.empty((n, 8)),
                                         np.empty((n, 8)))
     pack = avoidance_pack(arm, arm.joint_limits.inward(margin) if margin else None)
-    _core.capability_range(np.ascontiguousarray(poses.reshape(n, 4, 4)), pack, count, measure8, largest8, value)
+    stack = np.ascontiguousarray(poses.reshape(n, 4, 4))
+    _core.capability_range(stack, pack, count, measure8, largest8, value)
     feasible = (count > 0).reshape(p, o, 8)
     measure = measure8.sum(axis=1).reshape(p, o)
     largest = largest8.max(axis=1).reshape(p, o)

@@ -17,9 +17,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from .arm_plane import ArmPlane, joint_angles, joint_coefficients
 from .configurations import COS_SIGN, GC4_INDEX
-from . import _core
 from .disturbance import make_arm_angle_objective
 from .dynamics import model_parameters
 from .exceptions import ShapeError

@@ -75,6 +75,7 @@ class JointLimits(_Limits):
     __slots__ = ()
 
     def __new__(cls, lower: ArrayLike, upper: ArrayLike) -> JointLimits:
+        """The checked limits (see the class docstring)."""
         lo, hi = _limit_array(lower, "lower"), _limit_array(upper, "upper")
         for name, arr in (("lower", lo), ("upper", hi)):
             bad = np.flatnonzero(~np.isfinite(arr))

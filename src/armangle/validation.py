@@ -123,7 +123,7 @@ def check_start(q: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArr
         where = f"{name}[{r}]" if q.ndim > 1 else name
         raise InvalidArgumentError(f"{where} (joints {[int(j) + 1 for j in joints]})",
                                    q.reshape(-1, 7)[r, joints].tolist(),
-                                   "joints within the arm's limits [rad] (pass clamp_start=True to clamp them)")
+                                   "joints within the arm's limits [rad] (or clamp_start=True)")
     return q
 
 
@@ -201,9 +201,11 @@ def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
     if degenerate.any():
         k = np.flatnonzero(degenerate.ravel())[0]
         bad = rot.reshape(-1, 3, 3)[k]
-        raise InvalidRotationError("matrix", float(np.abs(bad.T @ bad - np.eye(3)).max()), float(np.linalg.det(bad)),
-                                   ORTHONORMAL_TOL, f"its rank is below 2 (singular values "
-                                   f"{np.round(sv.reshape(-1, 3)[k], 17).tolist()}): no unique nearest rotation")
+        values = sv.reshape(-1, 3)[k].tolist()
+        raise InvalidRotationError("matrix", float(np.abs(bad.T @ bad - np.eye(3)).max()),
+                                   float(np.linalg.det(bad)), ORTHONORMAL_TOL,
+                                   f"its rank is below 2 (singular values {values}): "
+                                   "no unique nearest rotation")
     d = np.sign(np.linalg.det(u @ vt))
     u[..., :, 2] *= d[..., None]
     proj = u @ vt
