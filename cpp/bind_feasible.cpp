@@ -4,17 +4,21 @@
 // FeasibleArrays alone: feasible_intervals, bind_singular.cpp). The arm's PlaneArgs, a LimitArgs
 // and a FeasibleArrays arrive as the Python named tuples (read field by field; the arrays
 // through their strides, never copied); outputs are written in place or allocated here.
+// The batch entries split their poses over `threads` threads (cpp/parallel.hpp; 0: the
+// default), at least MIN_POSES_PER_THREAD each, with the GIL released.
 #include <nanobind/stl/string.h>
 
 #include <Python.h>
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 
 #include "bind.hpp"
 #include "bind_args.hpp"
+#include "parallel.hpp"
 #include "sweep.hpp"
 
 namespace armangle {
@@ -23,6 +27,9 @@ namespace {
 
 using I8 = std::int8_t;
 using I64 = std::int64_t;
+
+// Poses per thread, at least: a pose's sets cost ~5-10 us, a thread ~25 us to start and join.
+constexpr idx MIN_POSES_PER_THREAD = 100;
 
 [[noreturn]] void bad(const std::string& fn, const std::string& msg) { throw std::invalid_argument(fn + ": " + msg); }
 
@@ -195,7 +202,7 @@ void need_range(idx first, idx stop, idx n, const char* fn) {
 // The intervals of the arrays a: (intervals (n, 8, K, 2), binding (n, 8, K, 2), count (n, 8)),
 // K the largest merged count (at least 1): views of arrays as wide as the largest count
 // before merging, as the compiled kernel returned them.
-nb::tuple intervals_of(const sweep::FeasibleArrays& a) {
+nb::tuple intervals_of(const sweep::FeasibleArrays& a, int threads) {
     const idx n = a.count.shape[0];
     const idx kmax = bounds::intervals_width(a);
     View<double, 4> ivv;
@@ -204,14 +211,19 @@ nb::tuple intervals_of(const sweep::FeasibleArrays& a) {
     nb::object intervals = nb::cast(new_array<double, 4>({n, 8, kmax, 2}, &ivv));
     nb::object binding = nb::cast(new_array<I64, 4>({n, 8, kmax, 2}, &bv));
     nb::object merged = nb::cast(new_array<I64, 2>({n, 8}, &cv));
-    idx kept;
+    std::atomic<idx> kept{1};
     {
         nb::gil_scoped_release release;
-        kept = bounds::feasible_intervals(a, ivv, bv, cv);
+        parallel::parallel_for(n, threads, 4 * MIN_POSES_PER_THREAD, [&](idx lo, idx hi) {
+            const idx k = bounds::feasible_intervals_range(a, ivv, bv, cv, lo, hi);
+            idx seen = kept.load();
+            while (k > seen && !kept.compare_exchange_weak(seen, k)) {
+            }
+        });
     }
-    if (kept != kmax) {
+    if (kept.load() != kmax) {
         const nb::object all = nb::steal(PySlice_New(nullptr, nullptr, nullptr));
-        const nb::object head = nb::steal(PySlice_New(nullptr, nb::int_(kept).ptr(), nullptr));
+        const nb::object head = nb::steal(PySlice_New(nullptr, nb::int_(kept.load()).ptr(), nullptr));
         const nb::tuple cut = nb::make_tuple(all, all, head);
         intervals = intervals[cut];
         binding = binding[cut];
@@ -243,8 +255,10 @@ void register_feasible(nb::module_& m) {
         "theta4_ok, order, starts, ends, count, points, point_joints), zero-filled.");
     m.def(
         "feasible_range",
-        [](NpIn<double, 3> pose, nb::handle args, nb::handle lim, nb::handle out, idx first, idx stop) {
+        [](NpIn<double, 3> pose, nb::handle args, nb::handle lim, nb::handle out, idx first, idx stop,
+           long long threads) {
             const char* fn = "feasible_range";
+            const int nt = parallel::thread_count(threads, fn);
             need_shape(pose, std::array<idx, 3>{-1, 4, 4}, fn, "pose");
             const Plane p = plane_of(args, fn);
             const Limits l = limits_of(lim, fn);
@@ -252,18 +266,24 @@ void register_feasible(nb::module_& m) {
             const idx n = static_cast<idx>(pose.shape(0));
             if (o.arrays.status.shape[0] != n) bad(fn, "out must have as many rows as pose");
             need_range(first, stop, n, fn);
+            const auto pv = view(pose);
             nb::gil_scoped_release release;
-            sweep::feasible_range(view(pose), p.args, l.args, o.arrays, first, stop);
+            parallel::parallel_for(stop - first, nt, MIN_POSES_PER_THREAD, [&](idx a, idx b) {
+                sweep::feasible_range(pv, p.args, l.args, o.arrays, first + a, first + b);
+            });
         },
         nb::arg("pose"), nb::arg("args"), nb::arg("lim"), nb::arg("out"), nb::arg("first"), nb::arg("stop"),
+        nb::arg("threads") = 0,
         "Feasible sets of poses first..stop-1 of pose (n, 4, 4) (PlaneArgs args, LimitArgs lim) into "
-        "the rows of out (a FeasibleArrays of n rows); releases the GIL, so disjoint ranges may run in "
-        "threads.");
+        "the rows of out (a FeasibleArrays of n rows), split over threads threads (0: the default); "
+        "releases the GIL, so disjoint ranges may also run in Python threads.");
     m.def(
         "sweep_range",
         [](NpIn<double, 5> coef, NpIn<double, 5> split, NpIn<double, 3> sing, NpIn<I8, 3> deg, NpIn<double, 2> theta4,
-           NpIn<I8, 1> status, nb::handle lim, nb::handle out, idx first, idx stop, int g_lo, int g_hi) {
+           NpIn<I8, 1> status, nb::handle lim, nb::handle out, idx first, idx stop, int g_lo, int g_hi,
+           long long threads) {
             const char* fn = "sweep_range";
+            const int nt = parallel::thread_count(threads, fn);
             const idx n = static_cast<idx>(status.shape(0));
             need_shape(coef, std::array<idx, 5>{n, 2, 6, 2, 3}, fn, "coef");
             need_shape(split, std::array<idx, 5>{n, 2, 6, 2, 3}, fn, "split");
@@ -283,51 +303,61 @@ void register_feasible(nb::module_& m) {
             const View<const double, 2> t4 = view(theta4);
             const View<const I8, 3> d = view(deg);
             const View<const I8, 1> st = view(status);
-            if (g_lo == 0 && g_hi == 2) {
-                sweep::sweep_range(c, s, sg, d, t4, st, l.args, o.arrays, first, stop);
-                return;
-            }
-            Small<bool, 2, 2, 6, 9> ok;
-            for (idx i = first; i < stop; ++i) {
-                sweep::sweep_gc4(c[i], s[i], sg[i], d[i], t4[i], static_cast<int>(st(i)), l.args, o.arrays, i,
-                                 ok.view(), g_lo, g_hi);
-                sweep::clear_gcs(o.arrays, i, g_lo, g_hi);
-            }
+            parallel::parallel_for(stop - first, nt, MIN_POSES_PER_THREAD, [&](idx a, idx b) {
+                if (g_lo == 0 && g_hi == 2) {
+                    sweep::sweep_range(c, s, sg, d, t4, st, l.args, o.arrays, first + a, first + b);
+                    return;
+                }
+                Small<bool, 2, 2, 6, 9> ok;
+                for (idx i = first + a; i < first + b; ++i) {
+                    sweep::sweep_gc4(c[i], s[i], sg[i], d[i], t4[i], static_cast<int>(st(i)), l.args, o.arrays, i,
+                                     ok.view(), g_lo, g_hi);
+                    sweep::clear_gcs(o.arrays, i, g_lo, g_hi);
+                }
+            });
         },
         nb::arg("coef"), nb::arg("split"), nb::arg("sing"), nb::arg("deg"), nb::arg("theta4"), nb::arg("status"),
         nb::arg("lim"), nb::arg("out"), nb::arg("first"), nb::arg("stop"), nb::arg("g_lo") = 0, nb::arg("g_hi") = 2,
+        nb::arg("threads") = 0,
         "Feasible sets of poses first..stop-1 from their arm planes (coef, split (n, 2, 6, 2, 3), sing "
         "(n, 2, 4), deg (n, 2, 2) int8, theta4 (n, 2), status (n,) int8) under the LimitArgs lim into out; "
-        "for GC4 g_lo..g_hi-1 only (the other GC4's sets emptied) when those are not 0, 2.");
+        "for GC4 g_lo..g_hi-1 only (the other GC4's sets emptied) when those are not 0, 2; split over "
+        "threads threads (0: the default).");
     m.def(
         "sweep_intervals",
-        [](nb::handle out) {
+        [](nb::handle out, long long threads) {
+            const int nt = parallel::thread_count(threads, "sweep_intervals");
             const Outs o = outs_of(out, "sweep_intervals");
-            return intervals_of(o.arrays);
+            return intervals_of(o.arrays, nt);
         },
-        nb::arg("out"),
+        nb::arg("out"), nb::arg("threads") = 0,
         "feasible_intervals of a FeasibleArrays as the sweep wrote it (its masks not checked): "
-        "(intervals (n, 8, K, 2), binding (n, 8, K, 2), count (n, 8)).");
+        "(intervals (n, 8, K, 2), binding (n, 8, K, 2), count (n, 8)); split over threads threads.");
     m.def(
         "feasible_sets",
-        [](NpIn<double, 3> pose, nb::handle args, nb::handle lim) {
+        [](NpIn<double, 3> pose, nb::handle args, nb::handle lim, long long threads) {
             const char* fn = "feasible_sets";
+            const int nt = parallel::thread_count(threads, fn);
             need_shape(pose, std::array<idx, 3>{-1, 4, 4}, fn, "pose");
             const Plane p = plane_of(args, fn);
             const Limits l = limits_of(lim, fn);
             const idx n = static_cast<idx>(pose.shape(0));
             sweep::FeasibleArrays a;
             nb::tuple arrays = new_arrays(n, a);
+            const auto pv = view(pose);
             {
                 nb::gil_scoped_release release;
-                sweep::feasible_range(view(pose), p.args, l.args, a, 0, n);
+                parallel::parallel_for(n, nt, MIN_POSES_PER_THREAD, [&](idx lo, idx hi) {
+                    sweep::feasible_range(pv, p.args, l.args, a, lo, hi);
+                });
             }
-            nb::tuple iv = intervals_of(a);
+            nb::tuple iv = intervals_of(a, nt);
             return nb::make_tuple(iv[0], iv[1], iv[2], arrays);
         },
-        nb::arg("pose"), nb::arg("args"), nb::arg("lim"),
+        nb::arg("pose"), nb::arg("args"), nb::arg("lim"), nb::arg("threads") = 0,
         "feasible_arrays, feasible_range over all poses of pose (n, 4, 4) and feasible_intervals in one "
-        "call: (intervals, binding, count, the 12 arrays of a FeasibleArrays).");
+        "call, split over threads threads (0: the default): (intervals, binding, count, the 12 arrays "
+        "of a FeasibleArrays).");
 }
 
 }  // namespace armangle

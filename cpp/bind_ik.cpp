@@ -1,13 +1,16 @@
 // Bindings of the IK kernels (cpp/ik.hpp) into armangle._core.
 //
 // Batch entries (ik_packed, ik_poses, ik_from_planes, fk_packed) take numpy arrays of any
-// strides, check shapes and indices (ValueError naming the argument) and release the GIL.
+// strides, check shapes and indices (ValueError naming the argument) and release the GIL;
+// the IK ones split their entries over `threads` threads (cpp/parallel.hpp; 0: the default).
 // The one-pose entries (fk_single, ik_single) are the hot path of armangle.fk / ik / ik_all
 // for one pose, where a call's overhead is most of its time: they read their arguments
 // straight through numpy's C API (a float64 array's data pointer and strides, no buffer
 // request), allocate only their outputs, return None for an argument they do not take (the
-// caller then takes its general path), and keep the GIL (releasing it costs a sizeable
-// share of a sub-microsecond call).
+// caller then takes its general path), and deliberately KEEP the GIL: releasing and
+// re-acquiring it costs ~0.1-0.2 us, a visible share of a call of well under a microsecond
+// of work, and one pose has nothing to run in parallel. They are the only entries of the
+// module that keep it around real work (cpp/README.md).
 #include <nanobind/stl/string.h>
 
 #include <cstdint>
@@ -17,6 +20,7 @@
 #include "bind.hpp"
 #include "bind_args.hpp"
 #include "ik.hpp"
+#include "parallel.hpp"
 
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
@@ -26,6 +30,13 @@ namespace armangle {
 namespace {
 
 using ik::PACK_SIZE;
+
+// IK solutions (entries times GCs) per thread, at least, when a batch is split: one
+// solution costs ~0.2 us and a thread ~25 us to start and join (cpp/parallel.hpp), so a part
+// of 2,000 spends ~6% of its time on its thread.
+constexpr idx MIN_SOLUTIONS_PER_THREAD = 2000;
+
+idx ik_min_entries(idx g) { return std::max<idx>(1, MIN_SOLUTIONS_PER_THREAD / std::max<idx>(g, 1)); }
 
 [[noreturn]] void fail(const char* fn, const std::string& what) {
     throw std::invalid_argument(std::string(fn) + ": " + what);
@@ -227,8 +238,9 @@ void register_ik(nb::module_& m) {
         "ik_packed",
         [](NpIn<double, 3> pose, NpIn<std::int64_t, 1> pose_idx, NpIn<double, 1> psi, NpIn<std::int64_t, 1> gcs,
            NpIn<double, 1> pack, NpIn<double, 2> seed, bool has_seed, NpOut<double, 3> q, NpOut<std::int8_t, 1> status,
-           NpOut<bool, 2> within, idx first, idx stop) {
+           NpOut<bool, 2> within, idx first, idx stop, long long threads) {
             const char* fn = "ik_packed";
+            const int nt = parallel::thread_count(threads, fn);
             const idx mm = static_cast<idx>(psi.shape(0)), g = static_cast<idx>(gcs.shape(0));
             need_shape(pose, std::array<idx, 3>{-1, 4, 4}, fn, "pose");
             need_shape(pose_idx, std::array<idx, 1>{mm}, fn, "pose_idx");
@@ -243,24 +255,34 @@ void register_ik(nb::module_& m) {
             const auto iv = view(pose_idx);
             check_gcs(gv, fn);
             check_index(iv, static_cast<idx>(pose.shape(0)), fn, "pose_idx");
+            const auto pv = view(pose);
+            const auto sv = view(psi);
+            const auto dv = view(seed);
+            const auto qv = view(q);
+            const auto stv = view(status);
+            const auto wv = view(within);
             nb::gil_scoped_release release;
-            ik::ik_packed(view(pose), iv, view(psi), gv, p, view(seed), has_seed, view(q),
-                          view(status), view(within), first, stop);
+            parallel::parallel_for(stop - first, nt, ik_min_entries(g), [&](idx a, idx b) {
+                ik::ik_packed(pv, iv, sv, gv, p, dv, has_seed, qv, stv, wv, first + a, first + b);
+            });
         },
         nb::arg("pose"), nb::arg("pose_idx"), nb::arg("psi"), nb::arg("gcs"), nb::arg("pack"), nb::arg("seed"),
         nb::arg("has_seed"), nb::arg("q").noconvert(), nb::arg("status").noconvert(), nb::arg("within").noconvert(),
-        nb::arg("first"), nb::arg("stop"),
+        nb::arg("first"), nb::arg("stop"), nb::arg("threads") = 0,
         "IK of entries first..stop-1, entry k = (pose[pose_idx[k]] of poses (n, 4, 4), psi[k]), for "
         "the GC indices gcs (G,), into q (m, G, 7) [rad], status (m,) int8 and within (m, G) bool; "
         "seed (m, 7) DH angles when has_seed (else any (1, 7)); the arm's constants packed by "
-        "armangle.kernels.ik.pack_args. Consecutive entries of one pose share its plane. The GIL "
-        "is released: disjoint ranges may run in parallel threads.");
+        "armangle.core_args.pack_args. Consecutive entries of one pose share its plane. The range "
+        "is split over threads threads (0: the default, armangle._core.default_threads()), each "
+        "entry computed on its own (the same result for any count); the GIL is released, so "
+        "disjoint ranges may also run in parallel Python threads.");
 
     m.def(
         "ik_poses",
         [](NpIn<double, 3> pose, NpIn<std::int64_t, 1> pose_idx, NpIn<double, 1> psi, NpIn<std::int64_t, 1> gcs,
-           NpIn<double, 1> pack, NpIn<double, 2> seed, bool has_seed) {
+           NpIn<double, 1> pack, NpIn<double, 2> seed, bool has_seed, long long threads) {
             const char* fn = "ik_poses";
+            const int nt = parallel::thread_count(threads, fn);
             const idx mm = static_cast<idx>(psi.shape(0)), g = static_cast<idx>(gcs.shape(0));
             need_shape(pose, std::array<idx, 3>{-1, 4, 4}, fn, "pose");
             need_shape(pose_idx, std::array<idx, 1>{mm}, fn, "pose_idx");
@@ -272,15 +294,20 @@ void register_ik(nb::module_& m) {
             check_gcs(gv, fn);
             check_index(iv, static_cast<idx>(pose.shape(0)), fn, "pose_idx");
             Outputs out(mm, g);
+            const auto pv = view(pose);
+            const auto sv = view(psi);
+            const auto dv = view(seed);
             {
                 nb::gil_scoped_release release;
-                ik::ik_packed(view(pose), iv, view(psi), gv, p, view(seed), has_seed, out.qv, out.sv, out.wv,
-                              0, mm);
+                parallel::parallel_for(mm, nt, ik_min_entries(g), [&](idx a, idx b) {
+                    ik::ik_packed(pv, iv, sv, gv, p, dv, has_seed, out.qv, out.sv, out.wv, a, b);
+                });
             }
             return out.tuple();
         },
         nb::arg("pose"), nb::arg("pose_idx"), nb::arg("psi"), nb::arg("gcs"), nb::arg("pack"), nb::arg("seed"),
-        nb::arg("has_seed"), "ik_packed over all entries into new arrays: (q, status, within).");
+        nb::arg("has_seed"), nb::arg("threads") = 0,
+        "ik_packed over all entries into new arrays: (q, status, within).");
 
     m.def(
         "ik_from_planes",
@@ -288,8 +315,9 @@ void register_ik(nb::module_& m) {
            NpIn<double, 2> theta4, NpIn<std::int8_t, 1> status, NpIn<std::int64_t, 1> plane_idx, NpIn<double, 1> psi,
            NpIn<std::int64_t, 1> gcs, NpIn<double, 1> sign, NpIn<double, 1> offset, NpIn<double, 1> lower,
            NpIn<double, 1> upper, NpIn<double, 1> start, NpIn<double, 1> width, bool identity, NpIn<double, 2> seed,
-           bool has_seed) {
+           bool has_seed, long long threads) {
             const char* fn = "ik_from_planes";
+            const int nt = parallel::thread_count(threads, fn);
             const idx n = static_cast<idx>(coef.shape(0));
             const idx mm = static_cast<idx>(psi.shape(0)), g = static_cast<idx>(gcs.shape(0));
             need_shape(coef, std::array<idx, 5>{n, 2, 6, 2, 3}, fn, "coef");
@@ -310,22 +338,30 @@ void register_ik(nb::module_& m) {
             ik::JointArgs ja{view(sign), view(offset), view(lower), view(upper), view(start),
                              view(width), identity};
             Outputs out(mm, g);
+            const auto cv = view(coef), spv = view(split);
+            const auto sgv = view(sing);
+            const auto dgv = view(deg);
+            const auto t4v = view(theta4);
+            const auto stv = view(status);
+            const auto sv = view(psi);
+            const auto dv = view(seed);
             {
                 nb::gil_scoped_release release;
-                ik::ik_from_planes(view(coef), view(split), view(sing), view(deg), view(theta4),
-                                   view(status), iv, view(psi), gv, ja, view(seed), has_seed, out.qv, out.sv,
-                                   out.wv);
+                parallel::parallel_for(mm, nt, ik_min_entries(g), [&](idx a, idx b) {
+                    ik::ik_from_planes(cv, spv, sgv, dgv, t4v, stv, iv, sv, gv, ja, dv, has_seed, out.qv, out.sv,
+                                       out.wv, a, b);
+                });
             }
             return out.tuple();
         },
         nb::arg("coef"), nb::arg("split"), nb::arg("sing"), nb::arg("deg"), nb::arg("theta4"), nb::arg("status"),
         nb::arg("plane_idx"), nb::arg("psi"), nb::arg("gcs"), nb::arg("sign"), nb::arg("offset"), nb::arg("lower"),
         nb::arg("upper"), nb::arg("start"), nb::arg("width"), nb::arg("identity"), nb::arg("seed"),
-        nb::arg("has_seed"),
+        nb::arg("has_seed"), nb::arg("threads") = 0,
         "IK from arm planes already computed (coef, split (n, 2, 6, 2, 3), sing (n, 2, 4), deg (n, 2, 2) "
         "int8, theta4 (n, 2), status (n,) int8, as in armangle.arm_plane.ArmPlane), entries k = (plane "
         "plane_idx[k], psi[k]), with the JointArgs fields (sign .. identity): (q (m, G, 7), status (m,), "
-        "within (m, G)).");
+        "within (m, G)); the entries split over threads threads as ik_packed's.");
 
     m.def(
         "fk_packed",

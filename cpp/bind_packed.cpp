@@ -1,5 +1,7 @@
 // Bindings of the packed kernels (cpp/packed.hpp) into armangle._core: the one-pose feasible
-// sets as two flat arrays, the limit-avoiding arm angle and a capability map's values.
+// sets as two flat arrays, the limit-avoiding arm angle and a capability map's values. The
+// batch entries (avoiding_range, capability_range) split their poses over `threads` threads
+// (cpp/parallel.hpp; 0: the default), at least MIN_POSES_PER_THREAD each, GIL released.
 #include <nanobind/nanobind.h>
 
 #include <cstring>
@@ -9,8 +11,16 @@
 #include "bind.hpp"
 #include "bind_pack.hpp"
 #include "packed.hpp"
+#include "parallel.hpp"
 
 namespace armangle {
+
+namespace {
+
+// Poses per thread, at least: a pose costs ~5-10 us, a thread ~25 us to start and join.
+constexpr idx MIN_POSES_PER_THREAD = 100;
+
+}  // namespace
 
 void register_packed(nb::module_& m) {
     m.attr("LIMIT_PACK_SIZE") = packed::LIMIT_PACK_SIZE;
@@ -52,8 +62,9 @@ void register_packed(nb::module_& m) {
     m.def(
         "avoiding_range",
         [](NpIn<double, 3> pose, NpIn<double, 1> pack, NpIn<std::int64_t, 1> gcs, NpOut<double, 2> psi_star,
-           NpOut<double, 2> psi_feasible, NpOut<std::int64_t, 1> status) {
+           NpOut<double, 2> psi_feasible, NpOut<std::int64_t, 1> status, long long threads) {
             const char* fn = "avoiding_range";
+            const int nt = parallel::thread_count(threads, fn);
             check_shape(pose, {-1, 4, 4}, fn, "pose");
             const idx n = static_cast<idx>(pose.shape(0));
             check_shape(gcs, {n}, fn, "gcs");
@@ -64,15 +75,21 @@ void register_packed(nb::module_& m) {
             for (idx i = 0; i < n; ++i)
                 if (g(i) < -1 || g(i) > 7) throw std::invalid_argument("avoiding_range: gcs must be in -1..7");
             PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE + packed::MID_PACK_SIZE, fn);
+            const auto pv = view(pose);
+            const auto sv = view(psi_star), fv = view(psi_feasible);
+            const auto tv = view(status);
             nb::gil_scoped_release release;
-            packed::avoiding_range(view(pose), p.data, g, view(psi_star), view(psi_feasible),
-                                   view(status));
+            parallel::parallel_for(n, nt, MIN_POSES_PER_THREAD, [&](idx a, idx b) {
+                packed::avoiding_range(pv.rows(a, b), p.data, g.rows(a, b), sv.rows(a, b), fv.rows(a, b),
+                                       tv.rows(a, b));
+            });
         },
         nb::arg("pose"), nb::arg("pack"), nb::arg("gcs"), nb::arg("psi_star"), nb::arg("psi_feasible"),
-        nb::arg("status"),
+        nb::arg("status"), nb::arg("threads") = 0,
         "The limit-avoiding arm angle of poses (n, 4, 4) for GC indices gcs (n,), -1 for all 8: "
         "psi* and the nearest feasible member into psi_star, psi_feasible (n, 8), statuses into "
-        "status (n,). pack: the feasible pack then the mid-range rotations (18).");
+        "status (n,), split over threads threads (0: the default). pack: the feasible pack then the "
+        "mid-range rotations (18).");
 
     m.def(
         "avoiding_one",
@@ -95,8 +112,9 @@ void register_packed(nb::module_& m) {
     m.def(
         "capability_range",
         [](NpIn<double, 3> pose, NpIn<double, 1> pack, NpOut<std::int64_t, 2> count, NpOut<double, 2> measure,
-           NpOut<double, 2> largest, NpOut<double, 2> value) {
+           NpOut<double, 2> largest, NpOut<double, 2> value, long long threads) {
             const char* fn = "capability_range";
+            const int nt = parallel::thread_count(threads, fn);
             check_shape(pose, {-1, 4, 4}, fn, "pose");
             const idx n = static_cast<idx>(pose.shape(0));
             check_shape(count, {n, 8}, fn, "count");
@@ -104,16 +122,21 @@ void register_packed(nb::module_& m) {
             check_shape(largest, {n, 8}, fn, "largest");
             check_shape(value, {n, 8}, fn, "value");
             PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE + packed::MID_PACK_SIZE, fn);
+            const auto pv = view(pose);
+            const auto cv = view(count);
+            const auto mv = view(measure), lv = view(largest), vv = view(value);
             nb::gil_scoped_release release;
-            packed::capability_range(view(pose), p.data, view(count), view(measure), view(largest),
-                                     view(value));
+            parallel::parallel_for(n, nt, MIN_POSES_PER_THREAD, [&](idx a, idx b) {
+                packed::capability_range(pv.rows(a, b), p.data, cv.rows(a, b), mv.rows(a, b), lv.rows(a, b),
+                                         vv.rows(a, b));
+            });
         },
         nb::arg("pose"), nb::arg("pack"), nb::arg("count"), nb::arg("measure"), nb::arg("largest"),
-        nb::arg("value"),
+        nb::arg("value"), nb::arg("threads") = 0,
         "Per pose of (n, 4, 4) and GC what a capability map stores, into count, measure, largest, "
         "value (n, 8): intervals, feasible measure [rad], longest arc [rad] and the mean trace "
-        "objective at the limit-avoiding feasible arm angle (NaN where empty). pack: as "
-        "avoiding_range's.");
+        "objective at the limit-avoiding feasible arm angle (NaN where empty), split over threads "
+        "threads (0: the default). pack: as avoiding_range's.");
 }
 
 }  // namespace armangle

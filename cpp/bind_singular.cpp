@@ -170,9 +170,12 @@ void register_roots(nb::module_& m) {
             View<double, 2> o;
             auto out = new_array<double, 2>({n, 8}, &o);
             const auto v = view(r);
-            for (idx i = 0; i < n; ++i) {
-                for (int c = 0; c < 8; ++c) o(i, c) = v(i, c);  // (View::assign takes no const source)
-                roots::sort8(o[i]);
+            {
+                nb::gil_scoped_release release;
+                for (idx i = 0; i < n; ++i) {
+                    for (int c = 0; c < 8; ++c) o(i, c) = v(i, c);  // (View::assign takes no const source)
+                    roots::sort8(o[i]);
+                }
             }
             return out;
         },
@@ -217,8 +220,11 @@ void register_roots(nb::module_& m) {
             auto out = new_array<bool, 1>({n}, &o);
             const auto vo = view(ok);
             const auto vr = view(roots_g);
-            for (idx i = 0; i < n; ++i)
-                o(i) = roots::touching(vo[i], vr[i], static_cast<int>(vj(i)), static_cast<int>(vk(i)));
+            {
+                nb::gil_scoped_release release;
+                for (idx i = 0; i < n; ++i)
+                    o(i) = roots::touching(vo[i], vr[i], static_cast<int>(vj(i)), static_cast<int>(vk(i)));
+            }
             return out;
         },
         nb::arg("ok_g"), nb::arg("roots_g"), nb::arg("j"), nb::arg("k"),
@@ -273,7 +279,10 @@ void register_singular(nb::module_& m) {
             need_shape(margin, std::array<idx, 1>{6}, "midpoint_bounds", "margin");
             View<double, 2> o;
             auto out = new_array<double, 2>({6, 4}, &o);
-            singular::midpoint_bounds(view(start), view(width), view(margin), plain, tol, o);
+            {
+                nb::gil_scoped_release release;
+                singular::midpoint_bounds(view(start), view(width), view(margin), plain, tol, o);
+            }
             return out;
         },
         nb::arg("start"), nb::arg("width"), nb::arg("margin"), nb::arg("plain"), nb::arg("tol"),

@@ -133,17 +133,15 @@ std::int64_t intervals_width(const Out& out) {
     return kmax;
 }
 
-// Intervals (n, 8, K, 2) [rad], NaN-padded, their binding joints (n, 8, K, 2), 0-padded,
-// and their count merged (n, 8): row_intervals of every pose and GC with round-off gaps
-// merged; K = intervals_width(out). Returns how many of the K columns are used (at least 1).
+// feasible_intervals (below) of poses first..stop-1 only: their rows of the outputs; returns
+// how many of the K columns those rows use (at least 1).
 template <class Out>
-std::int64_t feasible_intervals(const Out& out, View<double, 4> intervals, View<std::int64_t, 4> binding,
-                                View<std::int64_t, 2> merged) {
-    intervals.fill(NAN);
-    binding.fill(0);
-    const idx n = out.count.shape[0];
+std::int64_t feasible_intervals_range(const Out& out, View<double, 4> intervals, View<std::int64_t, 4> binding,
+                                      View<std::int64_t, 2> merged, idx first, idx stop) {
     std::int64_t kept = 1;
-    for (idx i = 0; i < n; ++i) {
+    for (idx i = first; i < stop; ++i) {
+        intervals[i].fill(NAN);
+        binding[i].fill(0);
         for (int gc = 0; gc < 8; ++gc) {
             const std::int64_t k = row_intervals(out, i, gc, intervals[i][gc], binding[i][gc]);
             merged(i, gc) = merge_gaps(intervals[i][gc], binding[i][gc], k);
@@ -151,6 +149,15 @@ std::int64_t feasible_intervals(const Out& out, View<double, 4> intervals, View<
         }
     }
     return kept;
+}
+
+// Intervals (n, 8, K, 2) [rad], NaN-padded, their binding joints (n, 8, K, 2), 0-padded,
+// and their count merged (n, 8): row_intervals of every pose and GC with round-off gaps
+// merged; K = intervals_width(out). Returns how many of the K columns are used (at least 1).
+template <class Out>
+std::int64_t feasible_intervals(const Out& out, View<double, 4> intervals, View<std::int64_t, 4> binding,
+                                View<std::int64_t, 2> merged) {
+    return feasible_intervals_range(out, intervals, binding, merged, 0, out.count.shape[0]);
 }
 
 }  // namespace armangle::bounds

@@ -395,17 +395,18 @@ inline void ik_range(const View<const double, 3>& pose, const View<const std::in
 
 // ik_range from arm planes already computed (arrays (n, ...) as in armangle.arm_plane.ArmPlane),
 // entries k = (plane plane_idx[k], psi[k]), all m of them, into q (m, G, 7), out_status (m,)
-// and within (m, G).
+// and within (m, G); entries first..stop-1 only where given.
 inline void ik_from_planes(const View<const double, 5>& coef, const View<const double, 5>& split,
                            const View<const double, 3>& sing, const View<const std::int8_t, 3>& deg,
                            const View<const double, 2>& theta4, const View<const std::int8_t, 1>& status,
                            const View<const std::int64_t, 1>& plane_idx, const View<const double, 1>& psi,
                            const View<const std::int64_t, 1>& gcs, const JointArgs& ja,
                            const View<const double, 2>& seed, bool has_seed, const View<double, 3>& q,
-                           const View<std::int8_t, 1>& out_status, const View<bool, 2>& within) {
+                           const View<std::int8_t, 1>& out_status, const View<bool, 2>& within, idx first = 0,
+                           idx stop = -1) {
     Small<double, 7> theta;
-    const idx m = psi.shape[0];
-    for (idx k = 0; k < m; ++k) {
+    const idx m = stop < 0 ? psi.shape[0] : stop;
+    for (idx k = first; k < m; ++k) {
         const idx i = plane_idx(k);
         out_status(k) = status(i);
         solve_entry(coef[i], split[i], sing[i], deg[i], theta4[i], status(i), psi(k), gcs, ja,

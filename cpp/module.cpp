@@ -2,6 +2,8 @@
 // file only calls them, so that adding a topic touches its own file and this list.
 #include <nanobind/nanobind.h>
 
+#include "parallel.hpp"
+
 namespace nb = nanobind;
 
 namespace armangle {
@@ -25,4 +27,9 @@ NB_MODULE(_core, m) {
     armangle::register_packed(m);
     armangle::register_nearest(m);
     armangle::register_search(m);
+    // The batch entries' default thread count, read once, here at import (cpp/parallel.hpp).
+    m.def("default_threads", &armangle::parallel::default_threads,
+          "The batch entries' thread count for threads=0: ARMANGLE_THREADS if it is a positive "
+          "integer, else the CPUs this process may use (its affinity mask), read at import.");
+    m.attr("DEFAULT_THREADS") = armangle::parallel::default_threads();
 }

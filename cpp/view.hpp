@@ -57,6 +57,14 @@ struct View {
         return r;
     }
 
+    // Rows first..stop-1 (of axis 0) as a view of their own, as `a[first:stop]`.
+    View rows(idx first, idx stop) const {
+        View r = *this;
+        r.data = data + first * stride[0];
+        r.shape[0] = stop - first;
+        return r;
+    }
+
     idx size() const {
         idx n = 1;
         for (int k = 0; k < N; ++k) n *= shape[k];
