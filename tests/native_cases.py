@@ -1,8 +1,8 @@
 """Deterministic inputs of the native-core parity tests of the arm plane
 (tests/test_native_plane.py, tests/test_native_singular.py): poses from joints by a numpy
-DH chain written out here (no compiled kernel makes the inputs, so that they stay the same
-whichever implementation is under test), a third of them at or near the singular set,
-plus malformed and unreachable poses, and a SHA-256 of arrays for the recorded digests."""
+DH chain written out here (no compiled kernel makes the inputs, so that they stay the ones
+the digests were recorded on), a third of them at or near the singular set, plus malformed
+and unreachable poses, and a SHA-256 of arrays for the recorded digests."""
 
 from __future__ import annotations
 

@@ -128,8 +128,8 @@ def test_no_private_names_across_modules(name):
     for mod, names, line in _imports(name, _modules()[name]):
         private = [n for n in names if n.startswith("_")]
         assert not private, f"{name}:{line} imports private {private} from {mod}"
-        assert mod == NATIVE or not any(part.startswith("_") and part != "__init__" for part in mod.split(".")), (
-            f"{name}:{line} imports a private module {mod}")
+        private_module = any(part.startswith("_") and part != "__init__" for part in mod.split("."))
+        assert mod == NATIVE or not private_module, f"{name}:{line} imports a private module {mod}"
 
 
 @pytest.mark.parametrize("name", LAYERS)

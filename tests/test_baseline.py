@@ -27,7 +27,7 @@ def robot():
 
 
 def _check_solution(robot, pose, q_start, run, limits=None):
-    """A successful run checked without IPOPT's report: numba FK against the pose,
+    """A successful run checked without IPOPT's report: FK against the pose,
     the limits, the violation recomputed, and the objective evaluated directly."""
     lim = robot.arm.joint_limits if limits is None else limits
     assert np.abs(armangle.fk(robot.arm, run.q) - pose).max() < SOLUTION_TOL

@@ -1,7 +1,7 @@
 """The compiled Chebyshev search (armangle.compiled_search) against the numpy search it
 follows: the same decisions (evaluations, pieces, pieces dropped, candidates, GC) and the same
-optimum, on random tasks and on tasks at and near the singular set; its C calls against the
-mapped objective; and the cases where it steps aside for the numpy search."""
+optimum, on random tasks and on tasks at and near the singular set; and the cases where it
+steps aside for the numpy search."""
 
 from __future__ import annotations
 
@@ -13,7 +13,6 @@ from armangle import compiled_search, presets, solver
 from armangle.compiled_search import compiled_disturbance_search
 from armangle.disturbance_search import RESOLUTIONS, disturbance_search
 from armangle.native import compiling_enabled
-from armangle.objective import raw_objective
 
 pytestmark = pytest.mark.skipif(not compiling_enabled(), reason="ARMANGLE_COMPILE is off: nothing compiled")
 
@@ -61,36 +60,6 @@ def test_the_same_decisions_and_optimum_as_the_numpy_search(robot):
         assert got.model_deviation == pytest.approx(ref.model_deviation, rel=1e-9, abs=1e-15)
 
 
-def test_the_c_calls_are_the_mapped_objective(robot):
-    """The objective called column by column through its C function equals the mapped
-    CasADi call bit for bit (the same compiled code). (The numba caller; while it exists.)"""
-    pytest.importorskip("numba")
-    from armangle.kernels.ccall import column_value
-    from armangle.kernels.plane import jit
-
-    prob, _ = _problem(robot, None)
-    ev = prob.objective
-    raw = raw_objective(2, False)
-    assert raw is not None
-
-    @jit
-    def many(fn, argp, resp, iw, w, scal, psi, col, coef, cos26, theta4, out):
-        for i in range(psi.size):
-            out[i] = column_value(fn, argp, resp, iw, w, scal, psi[i], col[i], coef, cos26, theta4)
-
-    scal = np.zeros(3)
-    argp, resp = np.zeros(raw.sizes[0], np.int64), np.zeros(max(raw.sizes[1], 2), np.int64)
-    keep = [np.zeros(7), np.ascontiguousarray(ev.q_start_flat), np.ascontiguousarray(ev.params)]
-    argp[4:7] = [a.ctypes.data for a in keep]
-    resp[0] = scal.ctypes.data + 8
-    rng = np.random.default_rng(1)
-    psi, col = rng.uniform(-np.pi, np.pi, 300), rng.integers(0, 8, 300)
-    out = np.empty(300)
-    tables = [np.ascontiguousarray(a) for a in (ev.coef_flat, ev.cos_sign_26, ev.theta4)]
-    many(raw.address, argp, resp, np.zeros(1, np.int64), np.zeros(1), scal, psi, col, *tables, out)
-    np.testing.assert_array_equal(out, ev(psi, col, 2, False)[0])
-
-
 def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
     """Arrays too small for the pieces or the candidates and a model that breaks its bound:
     None, and solve's answer is the numpy search's."""
@@ -124,20 +93,6 @@ def test_it_counts_the_columns_as_the_numpy_search_does(robot):
     c1 = ev.count
     compiled_disturbance_search(ev, prob.plane, live, RES, 12, 1e-8)
     assert ev.count - c1 == c1 - c0 > 0
-
-
-def test_the_kernels_constants_are_the_searches():
-    """The numba kernels repeat the numpy searches' constants (they cannot import them): equal
-    (the native ones: tests/test_native_search.py)."""
-    pytest.importorskip("numba")
-    from armangle import chebyshev, search
-    from armangle.kernels import cheb_resolve, cheb_select
-
-    assert cheb_resolve.START_DEGREE == chebyshev.START_DEGREE
-    assert cheb_resolve.START_DEGREE * 2 ** (cheb_resolve.LEVELS - 1) == chebyshev.MAX_DEGREE
-    assert cheb_resolve.MAX_DEPTH == chebyshev.MAX_DEPTH
-    assert cheb_select.SECANT_STEPS == search.SECANT_STEPS
-    assert cheb_select.MAX_ITER == search._MAX_ITER  # (refine_roots' rounds)
 
 
 def test_an_interval_within_the_gaps_is_searched_as_a_point(robot):

@@ -34,7 +34,8 @@ lowest_bit = _core.lowest_bit
 def midpoint_flags(bounds, cos_type, v_n, v_d, width, tol):
     """The native midpoint test of one joint: (+theta passes, -theta passes)."""
     out = _core.midpoint_flags(np.asarray(bounds, dtype=float)[None], np.array([bool(cos_type)]),
-                               np.array([float(v_n)]), np.array([float(v_d)]), np.array([float(width)]), tol)[0]
+                               np.array([float(v_n)]), np.array([float(v_d)]), np.array([float(width)]),
+                               tol)[0]
     return bool(out[0]), bool(out[1])
 
 

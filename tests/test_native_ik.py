@@ -1,6 +1,5 @@
-"""The native IK kernels (cpp/ik.hpp through armangle._core) against the numba kernels they
-replace (:mod:`armangle.kernels.ik`), bit for bit, while those exist, and always against
-SHA-256 digests of the native results recorded here.
+"""The native IK kernels (cpp/ik.hpp through armangle._core) against SHA-256 digests recorded
+from the numba kernels they replaced, on which they were equal bit for bit.
 
 Inputs (tests/native_cases.py): 2,000 poses per arm (iiwa14, zhou2015, and iiwa14 with
 equal links and base and tool transforms), 55 % from random in-limit joints, a third with
@@ -9,12 +8,11 @@ at 0, joints on limits, at +-pi), the rest malformed or unreachable. Each pose i
 all 8 GCs at fixed arm angles (psi = +-pi among them) and at its own singular arm angles
 (exactly, and 5e-15 and 1e-13 off), without seeds and with seeds (random and near the
 solution), under the arm's limits and under limits wider than 2 pi (the representative
-choice); every output (q, status, within) is compared. Also the one-pose entries, IK from
-computed planes, FK of 10,000 joint vectors, strided inputs and the bindings' errors."""
+choice); every output (q, status, within) is digested, and FK of 10,000 joint vectors per
+arm. Also the one-pose entries and IK from computed planes against the batch entry, strided
+inputs and the bindings' errors."""
 
 from __future__ import annotations
-
-import importlib.util
 
 import numpy as np
 import pytest
@@ -25,11 +23,6 @@ from armangle.kinematics import arm_pack, joint_args
 from armangle.robots import JointLimits
 
 from .native_cases import arms, check_digest, digest, pose_set, singular_joints
-
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
-    "armangle.kernels.ik") is not None
-if HAVE_NUMBA:
-    from armangle.kernels import ik as nk
 
 N = 2000
 N_FK = 10_000
@@ -91,13 +84,6 @@ def _native_ik(poses, idx, psi, gcs, pack, seeds, has_seed):
     return q, st, w
 
 
-def _numba_ik(poses, idx, psi, gcs, pack, seeds, has_seed):
-    m = len(psi)
-    q, st, w = np.empty((m, len(gcs), 7)), np.empty(m, np.int8), np.empty((m, len(gcs)), bool)
-    nk.ik_packed(poses, idx, psi, gcs, pack, seeds, has_seed, q, st, w, 0, m)
-    return q, st, w
-
-
 def _same(a, b):
     for x, y in zip(a, b, strict=True):
         x, y = np.asarray(x), np.asarray(y)
@@ -110,10 +96,6 @@ def test_constants():
     c = _core.ik_constants()
     from armangle.configurations import GC_SIGNS
     assert c["GC_SIGNS"] == [tuple(int(v) for v in r) for r in GC_SIGNS]
-    if HAVE_NUMBA:
-        for name in ("NEAR_SINGULAR", "LIMIT_TOL", "SPLIT_TOL", "PACK_SIZE", "PLANE_PACK_SIZE", "D_AT",
-                     "OFFSET_AT"):
-            assert c[name] == getattr(nk, name), name
     from armangle import kinematics
     assert (c["NEAR_SINGULAR"], c["LIMIT_TOL"], c["SPLIT_TOL"]) == (
         kinematics.NEAR_SINGULAR, kinematics.LIMIT_TOL, kinematics.SPLIT_TOL)
@@ -138,9 +120,6 @@ def test_ik_packed(name, limits):
     runs = [(no_seed, False), (seeds, True), (near, True)]
     outs = [_native_ik(poses, idx, psi, ALL, pack, s, h) for s, h in runs]
     _same(outs[0], base)
-    if HAVE_NUMBA:
-        for (s, h), got in zip(runs, outs, strict=True):
-            _same(got, _numba_ik(poses, idx, psi, ALL, pack, s, h))
     # entries out of pose order (the plane recomputed at every change of pose)
     perm = np.random.default_rng(3).permutation(len(psi))
     shuffled = _native_ik(poses, idx[perm], psi[perm], ALL, pack, no_seed, False)
@@ -170,9 +149,6 @@ def test_ik_single_and_poses(name):
         pose = poses[idx[k]]
         q, st, w = _core.ik_single(pose, float(psi[k]), ALL, pack)
         _same((q, np.int8(st), w), (batch[0][k], batch[1][k], batch[2][k]))
-        if HAVE_NUMBA and k % 5 == 0:
-            nq, nst, nw = nk.ik_single(pose, float(psi[k]), ALL, pack)
-            _same((q, st, w), (nq, nst, nw))
         g = k % 8
         q1, st1, w1 = _core.ik_single(pose, float(psi[k]), g, pack)
         assert q1.shape == (7,) and w1.shape == () and st1 == st
@@ -193,8 +169,6 @@ def test_ik_from_planes(name):
         for s, h in ((np.zeros((1, 7)), False), (seeds, True)):
             got = _core.ik_from_planes(*arrays, idx, psi, ALL, *ja, s, h)
             _same(got, _native_ik(poses, idx, psi, ALL, arm_pack(arm, lim), s, h))
-            if HAVE_NUMBA:
-                _same(got, nk.ik_from_planes(*arrays, idx, psi, ALL, ja, s, h))
 
 
 @pytest.mark.parametrize("name", list(ARMS))
@@ -208,14 +182,8 @@ def test_fk(name):
     pack = arm_pack(arm)
     got = _core.fk_packed(q, pack)
     assert got.shape == (N_FK, 4, 4)
-    if HAVE_NUMBA:
-        _same((got,), (nk.fk_packed(q, pack),))
     for i in range(0, N_FK, 7):
         _same((_core.fk_single(q[i], pack),), (got[i],))
-        if HAVE_NUMBA and i % 70 == 0:
-            pose, finite = nk.fk_single(q[i], pack)
-            assert finite
-            _same((_core.fk_single(q[i], pack),), (pose,))
     bad = q[0].copy()
     bad[3] = np.nan
     assert _core.fk_single(bad, pack) is None

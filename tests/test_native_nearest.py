@@ -1,33 +1,24 @@
 """The native nearest-solution kernels (cpp/nearest.hpp, seeds.hpp, track.hpp through
-armangle._core) against the numba kernels they replace, bit for bit, while those exist
-(:mod:`armangle.kernels.nearest`, :mod:`~armangle.kernels.seeds`,
-:mod:`~armangle.kernels.track`), and always against SHA-256 digests of the native results
-recorded here: the batch search (nearest_range, then own_seeds) and the one-call search
-(nearest_packed) on 1,200 (pose, seed) pairs per arm, seeds 0.01 and 0.1 rad off the pose's
-joints and from another random pose (a third of the joints at or near theta_2 / theta_6 = 0 or
-pi, theta_4 = 0, a limit or +-pi), plus seeds that solve their pose, non-finite seeds and
-malformed poses; ik_nearest's answers on them; and the nearest-step walk (walk_nearest) on
-straight-line paths. Also the bindings' shape errors and strided inputs."""
+armangle._core) against SHA-256 digests recorded from the numba kernels they replaced, on
+which they were equal bit for bit: the batch search (nearest_range, then own_seeds) and the
+one-call search (nearest_packed) on 1,200 (pose, seed) pairs per arm, seeds 0.01 and 0.1 rad
+off the pose's joints and from another random pose (a third of the joints at or near
+theta_2 / theta_6 = 0 or pi, theta_4 = 0, a limit or +-pi), plus seeds that solve their pose,
+non-finite seeds and malformed poses; ik_nearest's answers on them; and the nearest-step walk
+(walk_nearest) on straight-line paths. Also the bindings' shape errors and strided inputs."""
 
 from __future__ import annotations
-
-import importlib.util
 
 import numpy as np
 import pytest
 
 import armangle
 from armangle import _core
-from armangle.arm_plane import plane_args
-from armangle.feasible import limit_args
-from armangle.kinematics import arm_pack, joint_args
+from armangle.kinematics import arm_pack
 from armangle.nearest import _pack
 
 from .helpers import line_path
 from .native_cases import arms, bad_poses, check_digest, digest, poses_from_joints, singular_joints
-
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
-    "armangle.kernels.nearest") is not None
 
 N = 1200
 ARMS = arms()
@@ -61,7 +52,8 @@ def _pairs(name):
     and from another pose, then seeds equal to the joints, non-finite seeds and bad poses."""
     arm = ARMS[name]
     rng = np.random.default_rng(400 + NAMES.index(name))
-    q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(N - N // 3, 7)), singular_joints(arm, rng, N // 3)])
+    q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(N - N // 3, 7)),
+                        singular_joints(arm, rng, N // 3)])
     q = q[rng.permutation(N)]
     poses = poses_from_joints(arm, q)
     direction = rng.normal(size=(N, 7))
@@ -79,7 +71,7 @@ def _pairs(name):
     return np.ascontiguousarray(poses), np.ascontiguousarray(seeds)
 
 
-def _range(name, poses, seeds, native):
+def _range(name, poses, seeds):
     """nearest_range then own_seeds over all pairs with finite seeds: (q, gc, psi, d2)."""
     arm = ARMS[name]
     ok = np.isfinite(seeds).all(axis=1)
@@ -87,17 +79,9 @@ def _range(name, poses, seeds, native):
     dh = np.ascontiguousarray(arm.dh_from_joints(seeds))
     n = len(poses)
     q, gc, psi, d2 = np.empty((n, 7)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n)
-    if native:
-        pack = _pack(arm)
-        _core.nearest_range(poses, seeds, dh, pack, np.inf, q, gc, psi, d2, 0, n)
-        _core.own_seeds(poses, seeds, dh, pack, q, gc, psi, d2)
-    else:
-        from armangle.kernels.nearest import nearest_range
-        from armangle.kernels.seeds import own_seeds
-
-        nearest_range(poses, seeds, dh, plane_args(arm), limit_args(arm), joint_args(arm), np.inf, q, gc, psi, d2,
-                      0, n)
-        own_seeds(poses, seeds, dh, arm_pack(arm), q, gc, psi, d2)
+    pack = _pack(arm)
+    _core.nearest_range(poses, seeds, dh, pack, np.inf, q, gc, psi, d2, 0, n)
+    _core.own_seeds(poses, seeds, dh, pack, q, gc, psi, d2)
     return q, gc, psi, d2
 
 
@@ -117,23 +101,13 @@ def _same(a, b):
 
 def test_constants():
     assert _core.SEED_TOL == 1e-12
-    if HAVE_NUMBA:
-        from armangle.kernels import nearest, seeds
-
-        assert (nearest.GRID, nearest.REFINE_XTOL, nearest.REFINE_RTOL, nearest.REFINE_STEPS,
-                nearest.REFINE_SHARE, nearest.NEAR_TILT) == (
-            _core.NEAREST_GRID, _core.REFINE_XTOL, _core.REFINE_RTOL, _core.REFINE_STEPS, _core.REFINE_SHARE,
-            _core.NEAR_TILT)
-        assert seeds.SEED_TOL == _core.SEED_TOL
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_nearest_range(name):
     poses, seeds = _pairs(name)
-    got = _range(name, poses, seeds, True)
+    got = _range(name, poses, seeds)
     assert (got[1] >= 0).mean() > 0.5
-    if HAVE_NUMBA:
-        _same(got, _range(name, poses, seeds, False))
     check_digest(digest(*got), RANGE_DIGEST, name, "test_nearest_range")
 
 
@@ -144,14 +118,7 @@ def test_nearest_packed(name):
     assert (got[1][N + 60:N + 70] == -2).all()
     # The one-call search is the batch's arithmetic.
     ok = np.isfinite(seeds).all(axis=1)
-    _same([g[ok] for g in got], _range(name, poses, seeds, True))
-    if HAVE_NUMBA:
-        from armangle.kernels.seeds import nearest_packed
-
-        _same(got, _packed(nearest_packed, name, poses, seeds))
-        # A distance bound.
-        _same(_packed(_core.nearest_packed, name, poses[:200], seeds[:200], 0.02),
-              _packed(nearest_packed, name, poses[:200], seeds[:200], 0.02))
+    _same([g[ok] for g in got], _range(name, poses, seeds))
     check_digest(digest(*got), PACKED_DIGEST, name, "test_nearest_packed")
 
 
@@ -161,7 +128,7 @@ def test_ik_nearest_answers(name):
     poses, seeds = _pairs(name)
     ok = np.isfinite(seeds).all(axis=1)
     res = armangle.ik_nearest(arm, poses[ok], seeds[ok])
-    q, gc, psi, d2 = _range(name, poses, seeds, HAVE_NUMBA is False)
+    q, gc, psi, d2 = _range(name, poses, seeds)
     found = gc >= 0
     assert np.array_equal(res.found, found)
     assert np.array_equal(res.q, np.where(found[:, None], q, np.nan), equal_nan=True)
@@ -174,11 +141,11 @@ def test_ik_nearest_answers(name):
         one = armangle.ik_nearest(arm, poses[i], seeds[i])
         assert np.array_equal(one.q, res.q[i]) and one.arm_angle == res.arm_angle[i]
         assert tuple(one.gc) == tuple(res.gc[i]) and one.distance == res.distance[i]
-    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status), ANSWER_DIGEST, name,
-                 "test_ik_nearest_answers")
+    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status), ANSWER_DIGEST,
+                 name, "test_ik_nearest_answers")
 
 
-def _walks(name, native):
+def _walks(name):
     """walk_nearest on straight-line paths from four start joints: (q, psi, gc, reached) stacked."""
     arm = ARMS[name]
     rng = np.random.default_rng(90 + NAMES.index(name))
@@ -194,22 +161,15 @@ def _walks(name, native):
         f = np.ascontiguousarray
         lo, hi = f(arm.joint_limits.lower, dtype=float), f(arm.joint_limits.upper, dtype=float)
         sign, off = f(arm.joint_sign, dtype=float), f(arm.joint_offset, dtype=float)
-        if native:
-            k = _core.walk_nearest(stack, f(q0), step, sign, off, lo, hi, arm_pack(arm), q, psi, gc)
-        else:
-            from armangle.kernels.track import walk_nearest
-
-            k = walk_nearest(stack, f(q0), step, sign, off, lo, hi, plane_args(arm), q, psi, gc)
+        k = _core.walk_nearest(stack, f(q0), step, sign, off, lo, hi, arm_pack(arm), q, psi, gc)
         outs.append((q, psi, gc, np.array([k])))
     return [np.concatenate([o[i] for o in outs]) for i in range(4)]
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_walk_nearest(name):
-    got = _walks(name, True)
+    got = _walks(name)
     assert got[3].max() > 0
-    if HAVE_NUMBA:
-        _same(got, _walks(name, False))
     check_digest(digest(*got), WALK_DIGEST, name, "test_walk_nearest")
 
 
@@ -230,7 +190,8 @@ def test_strided_inputs():
     wide[:, ::2] = seeds
     wide_dh = np.zeros((30, 14))
     wide_dh[:, ::2] = dh
-    _same(run(np.asfortranarray(poses), wide[:, ::2], wide_dh[:, ::2]), run(poses, seeds, np.ascontiguousarray(dh)))
+    _same(run(np.asfortranarray(poses), wide[:, ::2], wide_dh[:, ::2]),
+          run(poses, seeds, np.ascontiguousarray(dh)))
     for i in range(30):
         _same(_core.nearest_packed(np.asfortranarray(poses[i]), wide[i, ::2], pack, np.inf),
               _core.nearest_packed(poses[i], seeds[i], pack, np.inf))

@@ -1,16 +1,13 @@
-"""The native packed kernels (cpp/packed.hpp through armangle._core) against the numba kernels
-they replace, bit for bit, while those exist (:mod:`armangle.kernels.packed`), and always
-against SHA-256 digests of the native results recorded here: the one-pose feasible sets
-(feasible_flat, both GC4 and each alone), the limit-avoiding arm angle (avoiding_range for
-all GCs and one, avoiding_one) and a capability map's values (capability_range), on 2,000
-poses per arm (native_cases.pose_set: random in-limit joints, a third at or near the
-singular set and the limits, malformed and unreachable poses), under the arm's limits and
-under limits with singularity margins. Also the constants, the bindings' shape errors and
-strided inputs."""
+"""The native packed kernels (cpp/packed.hpp through armangle._core) against SHA-256 digests
+recorded from the numba kernels they replaced, on which they were equal bit for bit: the
+one-pose feasible sets (feasible_flat, both GC4 and each alone), the limit-avoiding arm angle
+(avoiding_range for all GCs and one, avoiding_one) and a capability map's values
+(capability_range), on 2,000 poses per arm (native_cases.pose_set: random in-limit joints, a
+third at or near the singular set and the limits, malformed and unreachable poses), under the
+arm's limits and under limits with singularity margins. Also the constants, the bindings'
+shape errors and strided inputs."""
 
 from __future__ import annotations
-
-import importlib.util
 
 import numpy as np
 import pytest
@@ -21,9 +18,6 @@ from armangle.kinematics import arm_pack
 from armangle.limit_avoidance import avoidance_pack, mid_rotations
 
 from .native_cases import arms, check_digest, digest, pose_set
-
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
-    "armangle.kernels.packed") is not None
 
 N = 2000
 ARMS = arms()
@@ -116,15 +110,6 @@ def test_constants():
     assert (_core.LIMIT_PACK_SIZE, _core.FLAT_FIXED, _core.INT_FIXED, _core.MID_PACK_SIZE,
             _core.MAX_INTERVALS) == (84, 104, 46, 18, 29)
     assert len(pack_limits(limit_args(ARMS["iiwa14"]))) == _core.LIMIT_PACK_SIZE
-    if HAVE_NUMBA:
-        from armangle.kernels import packed
-
-        assert (packed.LIMIT_PACK_SIZE, packed.FLAT_FIXED, packed.INT_FIXED, packed.MID_PACK_SIZE,
-                packed.MAX_INTERVALS) == (_core.LIMIT_PACK_SIZE, _core.FLAT_FIXED, _core.INT_FIXED,
-                                          _core.MID_PACK_SIZE, _core.MAX_INTERVALS)
-        assert tuple(packed.ONE_SIZES) == tuple(_core.ONE_SIZES)
-        assert np.array_equal(packed.pack_limits(limit_args(ARMS["zhou2015"])),
-                              pack_limits(limit_args(ARMS["zhou2015"])))
 
 
 @pytest.mark.parametrize(("name", "margin"), CASES)
@@ -133,10 +118,6 @@ def test_feasible_flat(name, margin):
     pack, _ = _packs(name, margin)
     got = _flat_all(_core.feasible_flat, poses, pack)
     assert got[1].dtype == np.int64
-    if HAVE_NUMBA:
-        from armangle.kernels import packed
-
-        _same(got, _flat_all(packed.feasible_flat, poses, pack))
     check_digest(digest(*got), FLAT_DIGEST, _key(name, margin), "test_feasible_flat")
 
 
@@ -147,20 +128,13 @@ def test_avoiding(name, margin):
     gcs = _gcs(len(poses))
     got = _avoid(_core.avoiding_range, poses, pack, gcs)
     got_all = _avoid(_core.avoiding_range, poses, pack, np.full(len(poses), -1, dtype=np.int64))
-    one = np.array([_core.avoiding_one(p, pack, int(g) % 8) for p, g in zip(poses[:300], gcs[:300], strict=True)])
+    one = np.array([_core.avoiding_one(p, pack, int(g) % 8)
+                    for p, g in zip(poses[:300], gcs[:300], strict=True)])
     # avoiding_one is avoiding_range of one pose and GC.
     g1 = (gcs[:300] % 8).astype(np.int64)
     ref1 = _avoid(_core.avoiding_range, poses[:300], pack, g1)
     assert np.array_equal(one[:, 0], ref1[2])
     assert np.array_equal(one[:, 1], ref1[1][np.arange(300), g1], equal_nan=True)
-    if HAVE_NUMBA:
-        from armangle.kernels import packed
-
-        _same(got, _avoid(packed.avoiding_range, poses, pack, gcs))
-        _same(got_all, _avoid(packed.avoiding_range, poses, pack, np.full(len(poses), -1, dtype=np.int64)))
-        ref = np.array([packed.avoiding_one(p, pack, int(g) % 8) for p, g in zip(poses[:300], gcs[:300],
-                                                                              strict=True)])
-        assert np.array_equal(one, ref, equal_nan=True)
     check_digest(digest(*got, *got_all, one), AVOID_DIGEST, _key(name, margin), "test_avoiding")
 
 
@@ -169,10 +143,6 @@ def test_capability(name, margin):
     poses = _poses(name, margin)
     _, pack = _packs(name, margin)
     got = _capability(_core.capability_range, poses, pack)
-    if HAVE_NUMBA:
-        from armangle.kernels import packed
-
-        _same(got, _capability(packed.capability_range, poses, pack))
     check_digest(digest(*got), CAPABILITY_DIGEST, _key(name, margin), "test_capability")
 
 
@@ -190,10 +160,11 @@ def test_strided_inputs():
         _same(a, b)
     _same(_avoid(_core.avoiding_range, strided, apack, _gcs(40)),
           _avoid(_core.avoiding_range, poses, apack, _gcs(40)))
-    _same(_capability(_core.capability_range, strided, apack), _capability(_core.capability_range, poses, apack))
+    _same(_capability(_core.capability_range, strided, apack),
+          _capability(_core.capability_range, poses, apack))
     for i in range(40):
-        assert np.array_equal(_core.avoiding_one(strided[i], apack, i % 8), _core.avoiding_one(poses[i], apack, i % 8),
-                              equal_nan=True)
+        assert np.array_equal(_core.avoiding_one(strided[i], apack, i % 8),
+                              _core.avoiding_one(poses[i], apack, i % 8), equal_nan=True)
 
 
 def test_shape_errors():

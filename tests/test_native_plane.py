@@ -1,15 +1,12 @@
 """The native plane kernels (cpp/plane.hpp, cpp/rates.hpp through armangle._core) against
-the numba kernels they replace, bit for bit, while those exist
-(:mod:`armangle.kernels.plane`, :mod:`armangle.kernels.rates`), and always against
-SHA-256 digests of the native results recorded here: pose_defects on well-formed and
-malformed poses (NaN, inf, a zero matrix, a scaled or reflected rotation, a bad last row,
-overflowing entries), the DH chain (dh_frames) and fk on in-limit and near-singular joints
-of both presets and of an arm with a base and a tool transform, and joint_rates on the
-arm planes of those poses. Also the bindings' shape errors and strided inputs."""
+SHA-256 digests recorded from the numba kernels they replaced, on which they were equal bit
+for bit, for both presets and an arm with a base and a tool transform: pose_defects on 2,300
+poses per arm (well-formed and malformed: NaN, inf, a zero matrix, a scaled or reflected
+rotation, a bad last row, overflowing entries), the DH chain (dh_frames) and fk on 2,000
+in-limit and near-singular joints per arm, and joint_rates at 20,000 angles on the arm
+planes of 400 poses per arm. Also the bindings' shape errors and strided inputs."""
 
 from __future__ import annotations
-
-import importlib.util
 
 import numpy as np
 import pytest
@@ -19,9 +16,6 @@ from armangle.arm_plane import arm_plane, plane_args
 from armangle.dh import DH_COS_ALPHA, DH_SIN_ALPHA
 
 from .native_cases import arms, check_digest, digest, pose_set, singular_joints
-
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
-    "armangle.kernels.plane") is not None
 
 N = 2000
 TOL = 1e-9
@@ -95,11 +89,6 @@ def test_pose_defects(name):
     status, dev = _core.pose_defects(poses, TOL)
     assert status.dtype == np.int8 and dev.dtype == np.float64
     assert set(np.unique(status)) >= {0, 2, 3, 4}
-    if HAVE_NUMBA:
-        from armangle.kernels.plane import pose_defects
-        s_ref, d_ref = pose_defects(poses, TOL)
-        assert np.array_equal(status, s_ref)
-        assert np.array_equal(dev, d_ref, equal_nan=True)
     check_digest(digest(status, dev), DEFECTS_DIGEST, name, "DEFECTS")
 
 
@@ -112,12 +101,6 @@ def test_dh_frames_and_fk(name):
     tool = _core.fk(theta, *args, True, True)
     flags = [_core.fk(theta, *args, u0, u1) for u0, u1 in ((False, False), (True, False), (False, True))]
     assert frames.shape == (N, 8, 4, 4) and tool.shape == (N, 4, 4)
-    if HAVE_NUMBA:
-        from armangle.kernels.plane import dh_frames, fk
-        assert np.array_equal(frames, dh_frames(theta, arm.dh_d, DH_COS_ALPHA, DH_SIN_ALPHA), equal_nan=True)
-        assert np.array_equal(tool, fk(theta, *args, True, True), equal_nan=True)
-        for (u0, u1), got in zip(((False, False), (True, False), (False, True)), flags, strict=True):
-            assert np.array_equal(got, fk(theta, *args, u0, u1), equal_nan=True)
     check_digest(digest(frames, tool, *flags), CHAIN_DIGEST, name, "CHAIN")
 
 
@@ -140,11 +123,6 @@ def test_joint_rates(name):
     gc4[400:800] = 1
     out = np.empty(m)
     _core.joint_rates(coef, psi, pose, gc4, out)
-    if HAVE_NUMBA:
-        from armangle.kernels.rates import joint_rates
-        ref = np.empty(m)
-        joint_rates(coef, psi, pose, gc4, ref)
-        assert np.array_equal(out, ref, equal_nan=True)
     check_digest(digest(out), RATES_DIGEST, name, "RATES")
 
 
@@ -153,9 +131,6 @@ def test_constants():
     from armangle.exceptions import IKStatus
     for code in IKStatus:
         assert c[code.name] == int(code)
-    if HAVE_NUMBA:
-        from armangle.kernels import plane
-        assert c["STRETCH_TOL"] == plane.STRETCH_TOL and c["FOLD_TOL"] == plane.FOLD_TOL
     assert c["STRETCH_TOL"] == 1e-12 and c["FOLD_TOL"] == 1e-12
 
 

@@ -1,22 +1,20 @@
 """The native Chebyshev disturbance search (``_core.chebyshev_search``, through
-armangle.compiled_search) and the path planner's relaxation (``_core.relax``) against the numba
-kernels they replaced, bit for bit: the same arithmetic in the same order (-ffp-contract=off),
-the same C objective functions.
+armangle.compiled_search) and the path planner's relaxation (``_core.relax``) against SHA-256
+digests recorded from the numba kernels they replaced, on which they were equal bit for bit
+(the same arithmetic in the same order, -ffp-contract=off, the same C objective functions).
 
 The search: 61 tasks of the benchmark robot (the paper's, the benchmark's 50 seeded random
 ones and 10 with theta_2 or theta_6 at or within 1e-12..1e-3 of 0), and 6 tasks of one batch
-objective (a start per task); every output equal (arm angle, GC, value, piece, degree, error,
-pieces, evaluations, unresolved pieces, every candidate, excluded pieces, model deviation) and
-the objective's column count grown by as much. Arms whose joints are not their DH angles
-(offsets, signs), which the native search handles and the numba one did not: 24 tasks against
-the numpy search (its decisions, the optimum to 1e-12). The relaxation: 200 random layers. SHA-256
-digests of the native outputs are recorded, so that the tests still hold the results after
-numba is gone (they compare with numba while armangle.kernels imports)."""
+objective (a start per task); every output digested (arm angle, GC, value, piece, degree,
+error, pieces, evaluations, unresolved pieces, every candidate, excluded pieces, model
+deviation) and the objective's column count grown by as much. The relaxation: 200 random
+layers. Arms whose joints are not their DH angles (offsets, signs), which the native search
+handles and the numba one did not: 24 tasks against the numpy search (its decisions, the
+optimum to 1e-12) and a digest of the native outputs."""
 
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 
 import numpy as np
 import pytest
@@ -30,8 +28,6 @@ from armangle.search import SINGULAR_GAP
 
 pytestmark = pytest.mark.skipif(not compiling_enabled(), reason="ARMANGLE_COMPILE is off: nothing compiled")
 
-HAVE_NUMBA = (importlib.util.find_spec("numba") is not None
-              and importlib.util.find_spec("armangle.kernels") is not None)
 RES = RESOLUTIONS["disturbance"]
 
 # SHA-256 of the native outputs (see _digest) on the 61 tasks, the batch's 6, the offset arms' 24
@@ -40,15 +36,6 @@ SEARCH_DIGEST = "49efffc611e75abd2e745fdadb755391bcde3b8cd23a89d1df8a07dfdca982f
 BATCH_DIGEST = "95e898b4eb9111d112b1454dcadee94a6a795be141f217d87ad1be5fee04ce33"
 OFFSET_DIGEST = "3535b609eeafe125cff3febc11f43d42e79572fb6074c78e9ea4aa664b0cb7e3"
 RELAX_DIGEST = "29cceef8e0fa217cf0b7c161591d051ff257cbdc331518109741cf4672253c53"
-
-
-def _reference():
-    """The numba search (tests/numba_search.py), None without numba."""
-    if not HAVE_NUMBA:
-        return None
-    from .numba_search import compiled_disturbance_search as ref
-
-    return ref
 
 
 @pytest.fixture(scope="module")
@@ -86,13 +73,6 @@ def _digest(rows) -> str:
     return h.hexdigest()
 
 
-def _assert_same(got, ref):
-    assert len(got) == len(ref)
-    for a, b in zip(got, ref, strict=True):
-        assert np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True), (got, ref)
-        assert np.asarray(a).dtype.kind == np.asarray(b).dtype.kind or np.ndim(a) == 0
-
-
 def _search(search, ev, plane, live, task=0):
     """One task's search: its fields and the objective's column count grown."""
     before = ev.count
@@ -101,17 +81,14 @@ def _search(search, ev, plane, live, task=0):
     return _fields(res, ev.count - before)
 
 
-def test_the_native_search_is_the_numba_search_bit_for_bit(robot):
-    """61 tasks: every output equal to the numba search's, and the recorded digest."""
-    ref = _reference()
+def test_the_native_search_gives_the_recorded_digest(robot):
+    """61 tasks: every output as recorded (the digest)."""
     q0 = presets.zhou2015_q_start()
     rows = []
     for pose in benchmark_tasks(robot):
         prob = solver._Problem(robot, pose, q0, None, 0.0, None)
         live = {g: s for g, s in prob.feasible.items() if not s.is_empty}
         got = _search(compiled_disturbance_search, prob.objective, prob.plane, live)
-        if ref is not None:
-            _assert_same(got, _search(ref, prob.objective, prob.plane, live))
         rows.append(got)
     assert len(rows) == 61
     assert _digest(rows) == SEARCH_DIGEST
@@ -131,8 +108,8 @@ class _Batch:
 
 
 def test_tasks_of_a_batch_objective(robot):
-    """Tasks 0..5 of one objective over 6 poses with a start each (solve_batch's search)."""
-    ref = _reference()
+    """Tasks 0..5 of one objective over 6 poses with a start each (solve_batch's search): the
+    recorded digest."""
     rng = np.random.default_rng(7)
     poses = armangle.fk(robot.arm, rng.uniform(robot.arm.lower, robot.arm.upper, size=(6, 7)))
     starts = rng.uniform(robot.arm.lower, robot.arm.upper, size=(6, 7))
@@ -141,8 +118,6 @@ def test_tasks_of_a_batch_objective(robot):
     for t in range(6):
         live = {g: s for g in armangle.GCS if not (s := batch.sets.select(t, g)).is_empty}
         got = _search(compiled_disturbance_search, batch.objective, batch.plane, live, t)
-        if ref is not None:
-            _assert_same(got, _search(ref, batch.objective, batch.plane, live, t))
         rows.append(got)
     assert _digest(rows) == BATCH_DIGEST
 
@@ -218,12 +193,6 @@ def test_the_constants_are_the_searches():
     assert (levels, start, depth, top) == (compiled_search.LEVELS, chebyshev.START_DEGREE,
                                            chebyshev.MAX_DEPTH, chebyshev.MAX_DEGREE)
     assert (secant, rounds) == (search.SECANT_STEPS, search._MAX_ITER)
-    if HAVE_NUMBA:
-        from armangle.kernels import cheb_resolve, cheb_select
-
-        assert (levels, start, depth, top) == (cheb_resolve.LEVELS, cheb_resolve.START_DEGREE,
-                                               cheb_resolve.MAX_DEPTH, cheb_resolve.MAX_DEGREE)
-        assert (secant, rounds) == (cheb_select.SECANT_STEPS, cheb_select.MAX_ITER)
 
 
 def _layers(n_layers=200):
@@ -246,17 +215,11 @@ def _layers(n_layers=200):
         yield q_from, cost, order, np.ascontiguousarray(q_from[order, key]), key, q_to, node, step, weight
 
 
-def test_relax_is_the_numba_relax():
+def test_relax_gives_the_recorded_digest():
+    """200 random layers: the best costs and back pointers as recorded (the digest)."""
     rows = []
     for args in _layers():
         best, back = _core.relax(*args)
-        if HAVE_NUMBA:
-            from armangle.kernels.relax import relax
-
-            n = args[5].shape[0]
-            rb, rk = np.empty(n), np.empty(n, np.int64)
-            relax(*args, rb, rk)
-            assert np.array_equal(best, rb) and np.array_equal(back, rk)
         rows.append((best, back))
     assert sum(int((r[1] >= 0).sum()) for r in rows) > 1000  # (most layers reach something)
     assert _digest(rows) == RELAX_DIGEST

@@ -1,7 +1,6 @@
 """The native arm plane and singular-set kernels (cpp/plane.hpp, cpp/singular.hpp through
-armangle._core) against the numba kernels they replace, bit for bit, while those exist
-(:mod:`armangle.kernels.singular`), and always against SHA-256 digests of the native
-results recorded here.
+armangle._core) against SHA-256 digests recorded from the numba kernels they replaced, on
+which they were equal bit for bit:
 
 * The arm plane of 2,000 poses per arm (both presets and an equal-link arm with base and
   tool transforms; a third near the singular set, a tenth malformed or unreachable): every
@@ -15,14 +14,14 @@ results recorded here.
   limit sets.
 * The boundary roots (cpp/roots.hpp): trig_roots and joint_roots on 20,000 equations,
   sort8 on 20,000 rows, merge_order and touching on 3,000 boundary sets.
-* The interval endpoints (cpp/bounds.hpp): feasible_intervals on 1,500 synthetic poses and,
-  while numba exists, on the real sweep's arrays of 1,000 poses per arm.
-* The bindings' shape errors and strided inputs.
+* The interval endpoints (cpp/bounds.hpp): feasible_intervals on 1,500 synthetic poses (on
+  the real sweep's arrays: tests/test_native_sweep.py).
+
+Also the bindings' shape errors and strided inputs.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import numpy as np
@@ -32,9 +31,6 @@ from armangle import _core
 from armangle.arm_plane import plane_args
 
 from .native_cases import arms, check_digest, digest, pose_set
-
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
-    "armangle.kernels.singular") is not None
 
 N = 2000
 ARMS = arms()
@@ -69,12 +65,6 @@ def test_arm_plane(name):
     assert len(got) == 10 and status.shape == (N,) and status.dtype == np.int8 and got[-2].dtype == np.int8
     assert set(np.unique(status)) >= {0, 1, 2, 3, 4}
     assert (~np.isnan(got[7])).sum() > 100  # singular points found
-    if HAVE_NUMBA:
-        from armangle.kernels.singular import arm_plane
-        ref = arm_plane(poses, plane_args(arm))
-        for k, (a, b) in enumerate(zip(got, ref, strict=True)):
-            assert a.dtype == b.dtype and a.shape == b.shape, k
-            assert np.array_equal(a, b, equal_nan=True), k
     check_digest(digest(*got), PLANE_DIGEST, name, "PLANE")
 
 
@@ -114,20 +104,6 @@ def test_midpoint_helpers():
     s, wd, mg = (np.resize(a.ravel(), m) for a in (start, width, margin))
     arcs_plain = _core.arc_tests(theta, s, wd, mg, True, 1e-9)
     arcs = _core.arc_tests(theta, s, wd, mg, False, 1e-9)
-    if HAVE_NUMBA:
-        from armangle.kernels import singular as ks
-        for i in range(len(start)):
-            ref = ks.midpoint_bounds(start[i], width[i], margin[i], bool(plain[i]), float(tol[i]))
-            assert np.array_equal(bounds[i], ref, equal_nan=True), i
-        ref = np.array([ks.midpoint_flags(rows[i], bool(cos_type[i]), v_n[i], v_d[i], w[i], 1e-9)
-                        for i in range(m)])
-        assert np.array_equal(flags, ref)
-        for p, got in ((True, arcs_plain), (False, arcs)):
-            ref = np.array([(ks.in_arc(theta[i], s[i], wd[i], 1e-9),
-                             ks.in_limits(theta[i], s[i], wd[i], p, 1e-9),
-                             ks.off_singular(theta[i], mg[i], 1e-9), ks.circle_distance(theta[i], s[i]))
-                            for i in range(m)], dtype=float)
-            assert np.array_equal(got, ref, equal_nan=True)
     check_digest(digest(bounds), HELPERS_DIGEST, "bounds", "HELPERS")
     check_digest(digest(flags), HELPERS_DIGEST, "flags", "HELPERS")
     check_digest(digest(arcs_plain, arcs), HELPERS_DIGEST, "arcs", "HELPERS")
@@ -157,11 +133,6 @@ def test_point_ok(name):
         c, sp, si, de = coef[i, g4], split[i, g4], sing[i, g4], deg[i, g4]
         got = _core.point_ok(c, sp, si, de, g2, g6, psi, *args, 1e-10)
         assert 0 < got.sum() < m
-        if HAVE_NUMBA:
-            from armangle.kernels.singular import point_ok
-            ref = np.array([point_ok(c[k], sp[k], si[k], de[k], g2[k], g6[k], psi[k], lim, 1e-10)
-                            for k in range(m)])
-            assert np.array_equal(got, ref)
         out.append(got)
     check_digest(digest(*out), POINT_DIGEST, name, "POINT")
 
@@ -174,10 +145,6 @@ def test_constants():
         assert c[k] == v, k
     from armangle.configurations import COS_TYPE
     assert c["COS_TYPE"] == list(COS_TYPE)
-    if HAVE_NUMBA:
-        from armangle.kernels import singular as ks
-        for k in expected:
-            assert c[k] == getattr(ks, "_FLAT" if k == "FLAT" else k), k
 
 
 def test_strided_and_errors():
@@ -262,24 +229,6 @@ def test_roots():
     kk = rng.integers(0, 7, 3000)
     touch = _core.touching(ok, bnd, jj, kk)
     assert 0 < touch.sum() < 3000
-    if HAVE_NUMBA:
-        from armangle.kernels import roots as kr
-        ref = np.array([kr.trig_roots(a[i], b[i], k[i], 1e-12, scale[i]) for i in range(m)])
-        assert np.array_equal(trig, ref, equal_nan=True)
-        ref = np.array([kr.joint_roots(a[i], b[i], -k[i], 1e-12, bool(skip[i]), scale[i], rr[i], phi[i])
-                        for i in range(m)])
-        assert np.array_equal(joint, ref, equal_nan=True)
-        ref = rows.copy()
-        for i in range(m):
-            kr.sort8(ref[i])
-        assert np.array_equal(sorted8, ref)
-        heads = np.zeros(6, dtype=np.int64)
-        for i in range(len(bnd)):
-            o = np.zeros(48, dtype=np.int8)
-            got = kr.merge_order(bnd[i], heads, o)
-            assert np.array_equal(order[i], o) and (nz[i], n_real[i]) == got, i
-        ref = np.array([kr.touching(ok[i], bnd[i], jj[i], kk[i]) for i in range(len(bnd))])
-        assert np.array_equal(touch, ref)
     check_digest(digest(trig), ROOTS_DIGEST, "trig", "ROOTS")
     check_digest(digest(joint), ROOTS_DIGEST, "joint", "ROOTS")
     check_digest(digest(sorted8), ROOTS_DIGEST, "sort8", "ROOTS")
@@ -326,36 +275,11 @@ def test_feasible_intervals():
     fields = _feasible_fields(rng, 1500)
     got = _core.feasible_intervals(*fields)
     assert got[0].shape[:2] == (1500, 8) and got[1].dtype == np.int64
-    if HAVE_NUMBA:
-        from armangle.kernels.bounds import feasible_intervals
-        from armangle.kernels.sweep import FeasibleArrays
-        n = len(fields[4])
-        dummy = FeasibleArrays(np.zeros(n, np.int8), fields[0], np.zeros((n, 2, 2, 6), np.int64),
-                               np.zeros((n, 2, 4)), np.zeros((n, 2, 2), np.int8), np.zeros((n, 8), bool),
-                               *fields[1:])
-        ref = feasible_intervals(dummy)
-        for a, b in zip(got, ref, strict=True):
-            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
-        # and on the arrays of the real sweep
-        from armangle.feasible import limit_args
-        from armangle.kernels.sweep import feasible_sets
-        for name, arm in ARMS.items():
-            for margin in (None, 0.05):
-                poses = pose_set(arm, 28, 1000)
-                lim = limit_args(arm, singularity_margin=margin)
-                iv, bd, ct, out = feasible_sets(poses, plane_args(arm), lim)
-                mine = _core.feasible_intervals(out.roots, out.order, out.starts, out.ends, out.count,
-                                                out.points, out.point_joints)
-                for a, b in zip(mine, (iv, bd, ct), strict=True):
-                    assert np.array_equal(a, b, equal_nan=True), name
     check_digest(digest(*got), BOUNDS_DIGEST, "synthetic", "BOUNDS")
     c = _core.bounds_constants()
     from armangle.configurations import GC_SIGNS, PSI_JOINTS
     assert c["GAP_TOL"] == 1e-14 and c["GC_SIGNS"] == [tuple(r) for r in GC_SIGNS.tolist()]
     assert c["PSI_JOINTS"] == list(PSI_JOINTS)
-    if HAVE_NUMBA:
-        from armangle.kernels.bounds import GAP_TOL
-        assert c["GAP_TOL"] == GAP_TOL
     bad = list(fields)
     bad[4] = np.zeros_like(fields[4])
     with pytest.raises(ValueError, match="count"):
@@ -402,15 +326,5 @@ def test_isolated_points(name):
         larg = (lim.start, lim.width, lim.margin, lim.split_start, lim.split_width)
         found, points, joints = _core.isolated_points(c, sp, si, de, g2, g6, roots, order, tot, *larg)
         assert found.sum() > 10
-        if HAVE_NUMBA:
-            from armangle.kernels.singular import isolated_points
-            psi_joints = np.array([0, 1, 2, 4, 5, 6], dtype=np.int64)
-            for i in range(m):
-                p_ref = np.full(4, np.nan)
-                j_ref = np.zeros((4, 2), dtype=np.int64)
-                f_ref = isolated_points(c[i], sp[i], si[i], de[i], g2[i], g6[i], roots[i], order[i], tot[i],
-                                        lim, psi_joints, p_ref, j_ref)
-                assert f_ref == found[i] and np.array_equal(points[i], p_ref, equal_nan=True), i
-                assert np.array_equal(joints[i], j_ref), i
         outs += [found, points, joints]
     check_digest(digest(*outs), ISOLATED_DIGEST, name, "ISOLATED")

@@ -1,6 +1,7 @@
-"""The native sweep (cpp/sweep.hpp, ``armangle._core``) against the compiled kernels it
-replaced (:mod:`armangle.kernels.sweep`), bit for bit, and against a recorded SHA-256 of its
-outputs (which still holds once those kernels are gone).
+"""The native sweep (cpp/sweep.hpp, ``armangle._core``) against a SHA-256 of its outputs
+recorded from the numba kernels it replaced, on which it was equal bit for bit: 2 presets x 3
+sets of limits x 2,508 poses. The sweep from stored planes, over pose ranges and of one GC4
+must give the same sets as the whole sweep.
 
 The poses (by a numpy DH chain, tests/native_cases.py): per preset 2,508, 55 % from uniform
 joints within the limits, a third at or within 1e-12..1e-6 of the singular set (theta_2 or
@@ -15,22 +16,18 @@ cross +-pi (not plain).
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 
 import numpy as np
 import pytest
 
 from armangle import _core, presets
 from armangle.arm_plane import arm_plane, plane_args
+from armangle.configurations import GC_SIGNS
 from armangle.feasible import feasible_arm_angles, feasible_batch, feasible_from_plane, limit_args
 from armangle.robots import JointLimits
 
 from .helpers import random_joints
 from .native_cases import pose_set, poses_from_joints
-
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None
-if HAVE_NUMBA:
-    from armangle.kernels import sweep as nsweep
 
 #: SHA-256 of the native feasible sets of every case below (see _digest).
 DIGEST = "0363f4ce223b3ba6662c0fe85350cea44f51c55027e477fd988213d144c94cd7"
@@ -114,10 +111,6 @@ def cases():
     return out
 
 
-def _wrap(raw):
-    return nsweep.FeasibleArrays(*raw) if HAVE_NUMBA else raw
-
-
 def _native_sets(arm, poses, lim):
     iv, binding, count, raw = _core.feasible_sets(poses, plane_args(arm), lim)
     return iv, binding, count, tuple(raw)
@@ -149,27 +142,17 @@ def _digest(cases):
 
 def test_constants_equal_the_python_ones():
     c = _core.sweep_constants()
-    if HAVE_NUMBA:
-        assert c["MIDPOINT_TOL"] == nsweep.MIDPOINT_TOL
-        assert c["TANGENT_TOL"] == nsweep.TANGENT_TOL
     from armangle.feasible import MIDPOINT_TOL
     assert c["MIDPOINT_TOL"] == MIDPOINT_TOL == 1e-10
     assert c["TANGENT_TOL"] == 1e-12
 
 
-@pytest.mark.skipif(not HAVE_NUMBA, reason="the compiled kernels are gone; the digest test holds")
 @pytest.mark.parametrize("name", PRESETS)
 @pytest.mark.parametrize("which", LIMITS)
-def test_feasible_sets_equal_the_compiled_kernels(cases, name, which):
+def test_the_cases_hold_every_kind(cases, name, which):
+    """Something of every kind is in the digested sets."""
     arm, poses, lim = cases[name, which]
-    pargs = plane_args(arm)
-    ref = nsweep.feasible_sets(poses, pargs, lim)
     mine = _native_sets(arm, poses, lim)
-    for k, what in enumerate(("intervals", "binding", "count")):
-        _assert_same(mine[k], ref[k], what)
-    for field, a, b in zip(OUT_FIELDS, mine[3], ref[3], strict=True):
-        _assert_same(a, b, field)
-    # Something of every kind was there to compare.
     status = mine[3][0]
     assert (status == 0).sum() > 2000 and set(np.unique(status)) >= {0, 1, 2, 3, 4}
     assert np.isfinite(mine[3][3]).any()  # singular points
@@ -177,66 +160,66 @@ def test_feasible_sets_equal_the_compiled_kernels(cases, name, which):
         assert np.isfinite(mine[3][10]).any()  # isolated points
 
 
-@pytest.mark.skipif(not HAVE_NUMBA, reason="the compiled kernels are gone; the digest test holds")
 @pytest.mark.parametrize("name", PRESETS)
 @pytest.mark.parametrize("which", ("own", "narrow"))
-def test_sweep_from_plane_and_ranges_equal_the_compiled_kernels(cases, name, which):
-    """sweep_range from stored planes and feasible_range over disjoint parts of one out."""
+def test_sweep_from_plane_and_ranges_equal_the_whole_sweep(cases, name, which):
+    """sweep_range from stored planes and feasible_range over disjoint parts of one out give
+    the whole sweep's arrays (the digested ones), and their intervals its intervals."""
     arm, poses, lim = cases[name, which]
     n = len(poses)
     plane = arm_plane(arm, poses)
     args = (np.ascontiguousarray(plane.coefficients), np.ascontiguousarray(plane.split_coefficients),
             np.ascontiguousarray(plane.singular), np.ascontiguousarray(plane.degenerate),
             np.ascontiguousarray(plane.theta4), np.ascontiguousarray(plane.status))
-    ref = nsweep.feasible_arrays(n)
-    nsweep.sweep_range(*args, lim, ref, 0, n)
+    *whole_iv, whole = _native_sets(arm, poses, lim)
     mine = _core.feasible_arrays(n)
     for a, b in ((0, 700), (700, 701), (701, n)):
         _core.sweep_range(*args, lim, mine, a, b)
-    for field, x, y in zip(OUT_FIELDS, mine, ref, strict=True):
+    for field, x, y in zip(OUT_FIELDS, mine, whole, strict=True):
         _assert_same(x, y, field)
     ranged = _core.feasible_arrays(n)
     for a, b in ((0, 1), (1, 999), (999, n)):
         _core.feasible_range(poses, plane_args(arm), lim, ranged, a, b)
-    whole = _native_sets(arm, poses, lim)[3]
     for field, x, y in zip(OUT_FIELDS, ranged, whole, strict=True):
         _assert_same(x, y, field)
     iv, binding, count = _core.feasible_intervals(ranged[1], ranged[6], ranged[7], ranged[8], ranged[9],
                                                   ranged[10], ranged[11])
-    ref_iv = nsweep.feasible_intervals(ref)
-    for x, y in zip((iv, binding, count), ref_iv, strict=True):
+    for x, y in zip((iv, binding, count), whole_iv, strict=True):
         _assert_same(x, y, "intervals")
-    for x, y in zip(_core.sweep_intervals(ranged), ref_iv, strict=True):
+    for x, y in zip(_core.sweep_intervals(ranged), whole_iv, strict=True):
         _assert_same(x, y, "sweep_intervals")
 
 
-@pytest.mark.skipif(not HAVE_NUMBA, reason="the compiled kernels are gone; the digest test holds")
 @pytest.mark.parametrize("name", PRESETS)
-def test_one_gc4_equals_the_compiled_kernels(cases, name):
-    """sweep_gc4 of one GC4 with clear_gcs of the other (the one-GC fast path's sweep)."""
+def test_one_gc4_equals_the_whole_sweep(cases, name):
+    """The sweep of one GC4 (the one-GC fast path's): that GC4's sets as in the whole sweep
+    (the digested one), the other GC4's GCs empty."""
     arm, poses, lim = cases[name, "narrow"]
     poses = poses[::10]
     n = len(poses)
     plane = arm_plane(arm, poses)
     coef, split = plane.coefficients, plane.split_coefficients
+    whole = _native_sets(arm, poses, lim)[3]
+    gc4 = np.where(GC_SIGNS[:, 1] > 0, 0, 1)
     for g_lo, g_hi in ((0, 1), (1, 2)):
-        ref = nsweep.feasible_arrays(n)
-        ok = np.empty((2, 2, 6, 9), dtype=np.bool_)
-        for i in range(n):
-            nsweep.sweep_gc4(coef[i], split[i], plane.singular[i], plane.degenerate[i], plane.theta4[i],
-                             plane.status[i], lim, ref, i, ok, g_lo, g_hi)
-            nsweep.clear_gcs(ref, i, g_lo, g_hi)
         mine = _core.feasible_arrays(n)
         _core.sweep_range(coef, split, plane.singular, plane.degenerate, plane.theta4, plane.status, lim,
                           mine, 0, n, g_lo, g_hi)
-        # The other GC4's roots, bits and order are left unwritten by both: compare the sets.
-        for field in ("status", "singular", "degenerate", "theta4_ok", "starts", "ends", "count", "points",
-                      "point_joints"):
+        for field in ("status", "singular", "degenerate"):
             k = OUT_FIELDS.index(field)
-            _assert_same(mine[k], ref[k], field)
+            _assert_same(mine[k], whole[k], field)
+        swept, other = gc4 == g_lo, gc4 != g_lo
+        for field in ("theta4_ok", "starts", "ends", "count", "points", "point_joints"):
+            k = OUT_FIELDS.index(field)
+            _assert_same(mine[k][:, swept], whole[k][:, swept], field)
+        # The other GC4's GCs are empty; its roots, bits and order are left unwritten.
+        assert not mine[OUT_FIELDS.index("theta4_ok")][:, other].any()
+        assert np.isnan(mine[OUT_FIELDS.index("points")][:, other]).all()
+        for field in ("starts", "ends", "count"):
+            assert not mine[OUT_FIELDS.index(field)][:, other].any(), field
         for field in ("roots", "bits", "order"):
             k = OUT_FIELDS.index(field)
-            _assert_same(mine[k][:, g_lo], ref[k][:, g_lo], field)
+            _assert_same(mine[k][:, g_lo], whole[k][:, g_lo], field)
 
 
 def test_digest_of_the_native_sets(cases):

@@ -25,9 +25,8 @@ from armangle.validation import (
     rotation_from_matrix,
 )
 
-from .helpers_dynamics import random_inertia, random_rotation
-
 from .helpers import examples
+from .helpers_dynamics import random_inertia, random_rotation
 
 
 def test_shapes():
