@@ -5,15 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import armangle
 from armangle import presets
-from armangle.exceptions import InvalidArmError, InvalidInertiaError, InvalidMassError
+from armangle.exceptions import InvalidArmError, InvalidInertiaError, InvalidMassError, InvalidRotationError
 from armangle.validation import (
     INERTIA_TOL,
     ORTHONORMAL_TOL,
+    RANK_TOL,
     check_inertia,
     check_joints,
     check_mass,
@@ -98,9 +99,19 @@ def test_rotation_from_matrix_shapes_and_reflections():
 
 @settings(max_examples=examples(60))
 @given(st.lists(st.floats(-1e3, 1e3), min_size=9, max_size=9))
+@example([0.0] * 9)
+@example([1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 0.0])  # rank 1
+@example([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])  # rank 2: still a unique rotation
 def test_rotation_from_matrix_property(entries):
-    """Any finite 3x3 matrix projects to a proper rotation, including singular ones."""
+    """Any finite 3x3 matrix of rank 2 or 3 projects to a proper rotation, singular ones
+    included; one of rank below 2 (its second singular value below RANK_TOL of the largest)
+    has no unique nearest rotation and raises InvalidRotationError."""
     m = np.array(entries).reshape(3, 3)
+    sv = np.linalg.svd(m, compute_uv=False)
+    if not sv[1] > RANK_TOL * sv[0]:
+        with pytest.raises(InvalidRotationError, match="rank is below 2"):
+            rotation_from_matrix(m)
+        return
     r = rotation_from_matrix(m)
     np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
     assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-12)
