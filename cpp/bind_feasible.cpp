@@ -5,7 +5,7 @@
 // and a FeasibleArrays arrive as the Python named tuples (read field by field; the arrays
 // through their strides, never copied); outputs are written in place or allocated here.
 // The batch entries split their poses over `threads` threads (cpp/parallel.hpp; 0: the
-// default), at least MIN_POSES_PER_THREAD each, with the GIL released.
+// default), at least parallel::MIN_POSES_PER_THREAD each, with the GIL released.
 #include <nanobind/stl/string.h>
 
 #include <Python.h>
@@ -27,9 +27,7 @@ namespace {
 
 using I8 = std::int8_t;
 using I64 = std::int64_t;
-
-// Poses per thread, at least: a pose's sets cost ~5-10 us, a thread ~25 us to start and join.
-constexpr idx MIN_POSES_PER_THREAD = 100;
+using parallel::MIN_POSES_PER_THREAD;
 
 [[noreturn]] void bad(const std::string& fn, const std::string& msg) { throw std::invalid_argument(fn + ": " + msg); }
 

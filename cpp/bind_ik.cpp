@@ -31,12 +31,10 @@ namespace {
 
 using ik::PACK_SIZE;
 
-// IK solutions (entries times GCs) per thread, at least, when a batch is split: one
-// solution costs ~0.2 us and a thread ~25 us to start and join (cpp/parallel.hpp), so a part
-// of 2,000 spends ~6% of its time on its thread.
-constexpr idx MIN_SOLUTIONS_PER_THREAD = 2000;
-
-idx ik_min_entries(idx g) { return std::max<idx>(1, MIN_SOLUTIONS_PER_THREAD / std::max<idx>(g, 1)); }
+// Entries (of g GCs each) per thread, at least: MIN_SOLUTIONS_PER_THREAD solutions.
+idx ik_min_entries(idx g) {
+    return std::max<idx>(1, parallel::MIN_SOLUTIONS_PER_THREAD / std::max<idx>(g, 1));
+}
 
 [[noreturn]] void fail(const char* fn, const std::string& what) {
     throw std::invalid_argument(std::string(fn) + ": " + what);

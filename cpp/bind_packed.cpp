@@ -1,7 +1,7 @@
 // Bindings of the packed kernels (cpp/packed.hpp) into armangle._core: the one-pose feasible
 // sets as two flat arrays, the limit-avoiding arm angle and a capability map's values. The
 // batch entries (avoiding_range, capability_range) split their poses over `threads` threads
-// (cpp/parallel.hpp; 0: the default), at least MIN_POSES_PER_THREAD each, GIL released.
+// (cpp/parallel.hpp; 0: the default), at least parallel::MIN_POSES_PER_THREAD each, GIL released.
 #include <nanobind/nanobind.h>
 
 #include <cstring>
@@ -14,13 +14,6 @@
 #include "parallel.hpp"
 
 namespace armangle {
-
-namespace {
-
-// Poses per thread, at least: a pose costs ~5-10 us, a thread ~25 us to start and join.
-constexpr idx MIN_POSES_PER_THREAD = 100;
-
-}  // namespace
 
 void register_packed(nb::module_& m) {
     m.attr("LIMIT_PACK_SIZE") = packed::LIMIT_PACK_SIZE;
@@ -79,7 +72,7 @@ void register_packed(nb::module_& m) {
             const auto sv = view(psi_star), fv = view(psi_feasible);
             const auto tv = view(status);
             nb::gil_scoped_release release;
-            parallel::parallel_for(n, nt, MIN_POSES_PER_THREAD, [&](idx a, idx b) {
+            parallel::parallel_for(n, nt, parallel::MIN_POSES_PER_THREAD, [&](idx a, idx b) {
                 packed::avoiding_range(pv.rows(a, b), p.data, g.rows(a, b), sv.rows(a, b), fv.rows(a, b),
                                        tv.rows(a, b));
             });
@@ -126,7 +119,7 @@ void register_packed(nb::module_& m) {
             const auto cv = view(count);
             const auto mv = view(measure), lv = view(largest), vv = view(value);
             nb::gil_scoped_release release;
-            parallel::parallel_for(n, nt, MIN_POSES_PER_THREAD, [&](idx a, idx b) {
+            parallel::parallel_for(n, nt, parallel::MIN_POSES_PER_THREAD, [&](idx a, idx b) {
                 packed::capability_range(pv.rows(a, b), p.data, cv.rows(a, b), mv.rows(a, b), lv.rows(a, b),
                                          vv.rows(a, b));
             });

@@ -1,5 +1,6 @@
 // A parallel for over the entries of a batch, shared by the batch entry points.
 //
+//   MIN_POSES_PER_THREAD, MIN_SOLUTIONS_PER_THREAD   the least part a thread takes
 //   int  default_threads()                  ARMANGLE_THREADS, else the CPUs this process may
 //                                           use (its affinity mask); read once
 //   int  thread_count(threads, "fn")        threads as given, 0 -> default_threads();
@@ -31,9 +32,13 @@
 
 namespace armangle::parallel {
 
-// Entries per thread, at least, unless a kernel gives its own: below twice this a batch
-// runs in the calling thread alone.
-constexpr idx MIN_PER_THREAD = 500;
+// The least work of one thread: a batch of fewer than twice this runs in the calling thread
+// alone. A thread costs ~25 us to start and join (measured on the development machine, 2
+// cores), so that a part of the least size spends a few per cent on its thread:
+// * feasible sets, limit avoidance, capability values: ~5-10 us a pose, 100 poses;
+// * IK: ~0.2 us a solution (an entry times its GCs), 2,000 solutions.
+constexpr idx MIN_POSES_PER_THREAD = 100;
+constexpr idx MIN_SOLUTIONS_PER_THREAD = 2000;
 
 namespace detail {
 

@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: (README, Layout). Subpackage modules are named with dots.
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
-    "validation",
+    "validation", "parallel",
     "robots",
     "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "nearest",
     "band", "path_graph",
@@ -33,7 +33,8 @@ LAYERS = [
     "plots.benchmark", "plots.disturbance", "plots.feasible_sets", "plots.joint_curves",
     "plots.profile_types", "plots.maps", "plots.regenerate", "plots.animation",
     "plots",
-    "bench.kinematics", "bench.hot_path", "bench.dynamics", "bench.paper_disturbance", "bench.dh_urdf",
+    "bench.kinematics", "bench.threads", "bench.hot_path", "bench.dynamics", "bench.paper_disturbance",
+    "bench.dh_urdf",
     "bench.numeric_peers", "bench.analytic_peers", "bench.peer_rows", "bench.peers", "bench.paths",
     "bench.maps", "bench.metaheuristics",
     "bench.solve_costs",

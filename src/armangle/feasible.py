@@ -36,7 +36,8 @@ from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
 from .core_args import FeasibleArrays, LimitArgs
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets, batch_from_flat, select_flat
-from .kinematics import THREADS, arm_pack, in_threads
+from .kinematics import arm_pack
+from .parallel import check_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
 
@@ -137,9 +138,6 @@ def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None
     return None if not m.any() else m
 
 
-#: Poses per thread, at least, when a batch is split over threads (a thread costs
-#: ~0.1 ms to start, 500 poses take ~5 ms).
-PARALLEL_MIN_POSES = 500
 #: The native sweep's tolerances (cpp/sweep.hpp, cpp/bounds.hpp) and the plane's share of the
 #: arm's pack (cpp/ik.hpp).
 MIDPOINT_TOL = float(_core.sweep_constants()["MIDPOINT_TOL"])
@@ -154,10 +152,11 @@ def _feasible_arrays(n: int) -> FeasibleArrays:
     return FeasibleArrays(*_core.feasible_arrays(n))
 
 
-def _intervals(out: FeasibleArrays) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+def _intervals(out: FeasibleArrays, threads: int = 0
+               ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """(intervals, binding, merged count) of arrays the native sweep wrote (feasible_intervals
     without its check of the masks, which the sweep makes consistent)."""
-    return _core.sweep_intervals(out)
+    return _core.sweep_intervals(out, threads)
 
 
 def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[np.int64],
@@ -177,7 +176,7 @@ def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[n
 
 
 def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
-                   singularity_margin: ArrayLike | None = None) -> FeasibleBatch:
+                   singularity_margin: ArrayLike | None = None, threads: int | None = None) -> FeasibleBatch:
     """Exact feasible arm-angle sets of a batch of poses for all 8 GCs.
 
     The boundary equations of a tan-type joint do not change when GC2 (GC6) flips
@@ -187,38 +186,38 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
     boundaries of one GC4 are then swept in order, counting the shoulder (wrist)
     joints within limits; a piece is feasible for a GC when all three of each are.
 
-    A batch of at least ``2 * PARALLEL_MIN_POSES`` poses is split into contiguous
-    parts computed in threads (up to NUMBA_NUM_THREADS, read at import; the native
-    loop releases the GIL). Each pose is computed on its own, so the result is the
-    same, bit for bit, for any split.
+    One native call (``armangle._core.feasible_sets``) does it all, the GIL released, with
+    the poses split into contiguous parts over ``threads`` threads (at least 100 poses each).
+    Each pose is computed on its own, so the result is the same, bit for bit, for any count.
 
     Args:
         arm: The arm.
         pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
         limits: Joint limits (default the arm's).
         singularity_margin: See :func:`feasible_arm_angles`.
+        threads: Threads of the native loop (None or 0: :data:`~armangle.parallel.THREADS`,
+            ``ARMANGLE_THREADS`` or the CPUs this process may use).
 
     Returns:
         A :class:`FeasibleBatch`; invalid poses have ``status`` != 0 and empty sets.
+
+    Raises:
+        InvalidArgumentError: ``threads`` not None or a whole number >= 0; a bad margin.
     """
+    nt = check_threads(threads)
     if limits is None and singularity_margin is None and _one_float_pose(pose):
         return batch_from_flat(*_core.feasible_flat(pose, feasible_pack(arm), 0, 2))
     pose = check_pose(pose)
     stack = pose_stack(pose)
-    n = len(stack)
     pargs, largs = plane_args(arm), limit_args(arm, limits, singularity_margin)
-    if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
-        iv, binding, count, arrays = _core.feasible_sets(stack, pargs, largs)
-        out = FeasibleArrays(*arrays)
-    else:
-        out = _feasible_arrays(n)
-        in_threads(n, lambda a, b: _core.feasible_range(stack, pargs, largs, out, a, b), PARALLEL_MIN_POSES)
-        iv, binding, count = _intervals(out)
+    iv, binding, count, arrays = _core.feasible_sets(stack, pargs, largs, nt)
+    out = FeasibleArrays(*arrays)
     return _batch_from(out, iv, binding, count, pose.shape[:-2])
 
 
 def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None = None,
-                        singularity_margin: ArrayLike | None = None) -> FeasibleBatch:
+                        singularity_margin: ArrayLike | None = None, threads: int | None = None
+                        ) -> FeasibleBatch:
     """:func:`feasible_batch` from already computed arm planes: only the sweep runs, so
     asking about other limits (a margin, a step bound) costs no arm-plane work.
 
@@ -227,7 +226,9 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
         plane: :func:`armangle.arm_plane.arm_plane` of the poses.
         limits: Joint limits (default the arm's).
         singularity_margin: See :func:`feasible_arm_angles`.
+        threads: Threads of the native sweep, as :func:`feasible_batch`'s.
     """
+    nt = check_threads(threads)
     batch = plane.status.shape
     coef = np.ascontiguousarray(plane.coefficients).reshape(-1, 2, 6, 2, 3)
     split = np.ascontiguousarray(plane.split_coefficients).reshape(-1, 2, 6, 2, 3)
@@ -238,13 +239,8 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
     n = len(status)
     largs = limit_args(arm, limits, singularity_margin)
     out = _feasible_arrays(n)
-    if n < 2 * PARALLEL_MIN_POSES or THREADS < 2:
-        _core.sweep_range(coef, split, sing, deg, theta4, status, largs, out, 0, n)
-    else:
-        def run(a: int, b: int) -> None:
-            _core.sweep_range(coef, split, sing, deg, theta4, status, largs, out, a, b)
-        in_threads(n, run, PARALLEL_MIN_POSES)
-    iv, binding, count = _intervals(out)
+    _core.sweep_range(coef, split, sing, deg, theta4, status, largs, out, 0, n, threads=nt)
+    iv, binding, count = _intervals(out, nt)
     return _batch_from(out, iv, binding, count, batch)
 
 

@@ -8,10 +8,8 @@ joints with :func:`armangle.arm_plane.joint_angles`; the exact feasible sets
 
 from __future__ import annotations
 
-import os
 import weakref
-from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -23,6 +21,7 @@ from .configurations import GCS, gc_index
 from .core_args import JointArgs, pack_args
 from .dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from .exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
+from .parallel import THREADS, check_threads, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
@@ -30,6 +29,7 @@ __all__ = [
     "LIMIT_TOL",
     "NEAR_SINGULAR",
     "SPLIT_TOL",
+    "THREADS",
     "IKSolutions",
     "arm_angle_batch",
     "arm_angles_from_joints",
@@ -219,7 +219,8 @@ def _solutions(q: NDArray[np.float64], status: NDArray[np.int8], within: NDArray
 
 
 def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Sequence[int],
-                  limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
+                  limits: JointLimits | None = None, seed: ArrayLike | None = None,
+                  threads: int | None = None) -> IKSolutions:
     """Closed-form IK of the GCs with indices ``gcs`` at arm angles broadcasting
     against the plane's batch, from a computed :class:`~armangle.arm_plane.ArmPlane`.
 
@@ -248,12 +249,15 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
         limits: Joint limits of the test and of the split (default the arm's).
         seed: Joint vectors [rad] broadcasting against the batch, shape (..., 7), that
             pick the split at singular points (None: the rule above).
+        threads: Threads of the native loop (None: :data:`~armangle.parallel.THREADS`), as
+            :func:`ik`'s.
 
     Returns:
         :class:`IKSolutions` with ``q`` of shape (batch..., G, 7); ``within_limits``
         tests ``limits`` (default the arm's), which also pick each joint's 2 pi
         representative.
     """
+    nt = check_threads(threads)
     batch, idx, psi, seeds, has_seed = _entries(plane.status.shape, arm_angle, seed, arm)
     g = np.array(list(gcs), dtype=np.int64)
     f = np.ascontiguousarray
@@ -261,66 +265,25 @@ def ik_from_plane(arm: SRSArm, plane: ArmPlane, arm_angle: ArrayLike, gcs: Seque
         f(plane.coefficients).reshape(-1, 2, 6, 2, 3), f(plane.split_coefficients).reshape(-1, 2, 6, 2, 3),
         f(plane.singular).reshape(-1, 2, 4), f(plane.degenerate).reshape(-1, 2, 2),
         f(plane.theta4).reshape(-1, 2), f(plane.status).reshape(-1), idx, psi, g,
-        *joint_args(arm, limits), seeds, has_seed)
+        *joint_args(arm, limits), seeds, has_seed, nt)
     return _solutions(q, status, within, batch, len(g))
 
 
 def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.int64],
-           limits: JointLimits | None, seed: ArrayLike | None) -> IKSolutions:
+           limits: JointLimits | None, seed: ArrayLike | None, threads: int | None) -> IKSolutions:
+    nt = check_threads(threads)
     pose_arr = check_pose(pose)
     batch, idx, psi, seeds, has_seed = _entries(pose_arr.shape[:-2], arm_angle, seed, arm)
     m, ng = len(psi), len(gcs)
     q, status, within = np.empty((m, ng, 7)), np.empty(m, dtype=np.int8), np.empty((m, ng), dtype=bool)
     stack, pack = pose_stack(pose_arr), arm_pack(arm, limits)
-    in_threads(m, lambda a, b: _core.ik_packed(stack, idx, psi, gcs, pack, seeds, has_seed, q, status, within,
-                                               a, b))
+    _core.ik_packed(stack, idx, psi, gcs, pack, seeds, has_seed, q, status, within, 0, m, nt)
     if pose_arr.ndim == 2 and np.ndim(arm_angle) == 0 and status[0] != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
     return _solutions(q, status, within, batch, len(gcs))
 
 
-#: Entries per thread, at least, when a batch is split over threads (a thread costs ~0.1 ms
-#: to start; 500 poses take ~5 ms of feasible sets, 2,000 IK entries ~2 ms).
-PARALLEL_MIN_ENTRIES = 500
-#: Threads for a large batch: ``ARMANGLE_THREADS`` if set, else the CPUs this process may
-#: run on. Plain Python threads, each running native code with the GIL released.
-THREADS = max(int(os.environ.get("ARMANGLE_THREADS", "0")) or len(os.sched_getaffinity(0))
-              if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1), 1)
-
-
-def in_threads(n: int, run: Callable[[int, int], object], min_per_thread: int = PARALLEL_MIN_ENTRIES) -> None:
-    """Run ``run(first, stop)`` over contiguous parts of n entries: in one call below
-    ``2 * min_per_thread`` entries (or with one thread), else in up to THREADS threads
-    (the native kernels release the GIL; each entry is computed on its own, so the
-    result is the same, bit for bit, for any split)."""
-    workers = min(THREADS, n // min_per_thread)
-    if workers < 2:
-        run(0, n)
-        return
-    cuts = [n * w // workers for w in range(workers + 1)]
-    # The first part runs in this thread, the others in a pool kept between calls (starting
-    # threads per call cost ~0.2 ms, a tenth of a 2,000-pose IK batch).
-    done = [_pool().submit(run, a, b) for a, b in zip(cuts[1:-1], cuts[2:], strict=True)]
-    try:
-        run(cuts[0], cuts[1])
-    finally:
-        for d in done:
-            d.result()  # waits for every part; re-raises a worker's exception
-
-
-_POOL: list[ThreadPoolExecutor] = []
-
-
-def _pool() -> ThreadPoolExecutor:
-    """The process's worker threads for :func:`in_threads` (THREADS - 1 of them)."""
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max(THREADS - 1, 1), thread_name_prefix="armangle"))
-    return _POOL[0]
-
-
-# A forked child has none of its parent's threads: it starts a pool of its own.
-os.register_at_fork(after_in_child=_POOL.clear)
 
 
 _GC_ARRAYS = [np.array([k], dtype=np.int64) for k in range(8)]
@@ -346,7 +309,8 @@ _GC_INDEX = {g: k for k, g in enumerate(GCS)}
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (1, 1, 1),
-       limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
+       limits: JointLimits | None = None, seed: ArrayLike | None = None, threads: int | None = None
+       ) -> IKSolutions:
     """Closed-form IK of one global configuration at given arm angle(s).
 
     Args:
@@ -363,6 +327,9 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             angle (theta_2 or theta_6 is 0 or pi, where only theta_1 +- theta_3 or
             theta_5 +- theta_7 is fixed), the in-limit split nearest the seed is taken
             (see :func:`ik_from_plane` for the rule without one). No effect elsewhere.
+        threads: Threads the batch is split over, in the native core (None or 0:
+            :data:`~armangle.parallel.THREADS`; at least ~2,000 solutions each, so small
+            batches run in one). The result is the same, bit for bit, for any count.
 
     Returns:
         :class:`IKSolutions` with ``q`` of shape (batch..., 7).
@@ -372,10 +339,13 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
         NonFiniteInputError, InvalidRotationError, UnreachablePoseError: Only for a
             single pose with a scalar arm angle; a batch reports these per pose in
             ``status``.
+        InvalidArgumentError: ``threads`` not None or a whole number >= 0.
     """
     k = _GC_INDEX.get(gc) if type(gc) is tuple else None
     if k is None:
         k = gc_index(gc)
+    if threads is not None:
+        check_threads(threads)  # raises for a bad count (one pose runs in one thread)
     if limits is None and seed is None:  # the one-call path (above)
         pack = _OWN_PACKS.get(id(arm))
         if pack is None:
@@ -383,17 +353,20 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
         one = _core.ik_single(pose, arm_angle, k, pack)
         if one is not None and one[1] == 0:
             return tuple.__new__(IKSolutions, (one[0], _TRUE0, one[2], _OK0))
-    res = _solve(arm, pose, arm_angle, _GC_ARRAYS[k], limits, seed)
+    res = _solve(arm, pose, arm_angle, _GC_ARRAYS[k], limits, seed, threads)
     return IKSolutions(res.q[..., 0, :], res.valid[..., 0], res.within_limits[..., 0], res.status)
 
 
 def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
-           limits: JointLimits | None = None, seed: ArrayLike | None = None) -> IKSolutions:
+           limits: JointLimits | None = None, seed: ArrayLike | None = None, threads: int | None = None
+           ) -> IKSolutions:
     """Closed-form IK of all 8 global configurations (order of
     :data:`~armangle.configurations.GCS`).
 
-    Same arguments as :func:`ik`; ``q`` has shape (batch..., 8, 7).
+    Same arguments as :func:`ik` (``threads`` included); ``q`` has shape (batch..., 8, 7).
     """
+    if threads is not None:
+        check_threads(threads)
     if limits is None and seed is None:  # the one-call path (above ik)
         pack = _OWN_PACKS.get(id(arm))
         if pack is None:
@@ -401,7 +374,7 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
         every = _core.ik_single(pose, arm_angle, _ALL_GCS, pack)
         if every is not None and every[1] == 0:
             return tuple.__new__(IKSolutions, (every[0], _VALID8, every[2], _OK0))
-    return _solve(arm, pose, arm_angle, _ALL_GCS, limits, seed)
+    return _solve(arm, pose, arm_angle, _ALL_GCS, limits, seed, threads)
 
 
 def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:

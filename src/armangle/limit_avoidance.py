@@ -23,6 +23,7 @@ from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
 from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args, pack_limits
 from .intervals import TWO_PI
 from .kinematics import arm_pack, dh_rotations
+from .parallel import check_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
 
@@ -94,7 +95,7 @@ def nearest_in(intervals: NDArray[np.float64], psi: NDArray[np.float64]) -> NDAr
 
 
 def limit_avoiding_arm_angles(
-    arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None,
+    arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None, threads: int | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     r"""Closed-form joint-limit-avoiding arm angle of every pose and GC:
     :math:`\psi^*` of :func:`limit_avoidance_coefficients`, and, when it is not feasible,
@@ -102,17 +103,24 @@ def limit_avoiding_arm_angles(
 
     Without ``feasible`` the plane, the sets and the choice are one compiled loop over the
     poses (``armangle._core.avoiding_range``), the arithmetic of
-    :func:`limit_avoiding_arm_angle`, so that a batch equals its poses one by one.
+    :func:`limit_avoiding_arm_angle`, so that a batch equals its poses one by one, split
+    over ``threads`` threads (the same result, bit for bit, for any count).
 
     Args:
         arm: The arm.
         pose: Tool poses in the arm's world frame, shape (..., 4, 4) (translation [m]).
         feasible: The poses' feasible sets, if already computed (under other limits, say).
+        threads: Threads of the native loop (None or 0: :data:`~armangle.parallel.THREADS`);
+            unused with ``feasible``, which leaves only numpy work.
 
     Returns:
         (psi_star, psi_feasible), each of shape (..., 8) [rad]; psi_feasible is NaN
         where the GC has no feasible arm angle, both are NaN for a pose IK cannot take.
+
+    Raises:
+        InvalidArgumentError: ``threads`` not None or a whole number >= 0.
     """
+    nt = check_threads(threads)
     if feasible is not None:
         plane = arm_plane(arm, np.asarray(pose, dtype=float))
         coef = limit_avoidance_from_plane(arm, plane)
@@ -124,7 +132,8 @@ def limit_avoiding_arm_angles(
     n = len(stack)
     psi_star, psi_feas = np.empty((n, 8)), np.empty((n, 8))
     status = np.empty(n, dtype=np.int64)
-    _core.avoiding_range(stack, avoidance_pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status)
+    _core.avoiding_range(stack, avoidance_pack(arm), np.broadcast_to(_ALL, (n,)), psi_star, psi_feas, status,
+                         nt)
     bad = status != IKStatus.OK
     psi_star[bad] = psi_feas[bad] = np.nan
     shape = poses.shape[:-2] + (8,)

@@ -33,6 +33,7 @@ from .configurations import gc_index
 from .exceptions import ArmAngleError, InvalidArgumentError
 from .intervals import TWO_PI
 from .limit_avoidance import avoidance_pack
+from .parallel import check_threads
 from .robots import SpaceRobot, SRSArm
 
 __all__ = ["DTYPES", "KINDS", "NAN_FILL", "UNITS", "block_values", "disturbance_values", "map_bounds",
@@ -102,17 +103,21 @@ def position_axes(resolution: float, bounds: ArrayLike) -> tuple[NDArray[np.floa
 
 
 def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray[np.float64],
-                 margin: float = 0.0) -> dict[str, NDArray[np.float64]]:
+                 margin: float = 0.0, threads: int | None = None) -> dict[str, NDArray[np.float64]]:
     """The per-(position, orientation) and per-position values of positions (P, 3) [m] and
     rotations (O, 3, 3) (module docstring). Positions farther from the shoulder than the reach
     radius of :func:`map_bounds` (the triangle inequality along the chain: no orientation
     reaches them) get zeros without a feasible-set call. ``margin`` [rad] moves every joint
-    limit inward first."""
+    limit inward first. The (position, orientation) pairs are one native loop
+    (``armangle._core.capability_range``) split over ``threads`` threads (None or 0:
+    :data:`~armangle.parallel.THREADS`; the same values, bit for bit, for any count);
+    InvalidArgumentError for a count not None or a whole number >= 0."""
+    nt = check_threads(threads)
     bounds = map_bounds(arm)
     centre, radius = bounds.mean(axis=1), 0.5 * (bounds[0, 1] - bounds[0, 0])
     inside = np.linalg.norm(positions - centre, axis=1) <= radius * (1 + 1e-12)
     if not inside.all():
-        part = block_values(arm, positions[inside], rotations, margin) if inside.any() else None
+        part = block_values(arm, positions[inside], rotations, margin, nt) if inside.any() else None
         out = {}
         for name in (*KINDS["capability"][0], *KINDS["capability"][1]):
             dtype = DTYPES.get(name, np.float32)
@@ -132,7 +137,7 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
                                         np.empty((n, 8)))
     pack = avoidance_pack(arm, arm.joint_limits.inward(margin) if margin else None)
     stack = np.ascontiguousarray(poses.reshape(n, 4, 4))
-    _core.capability_range(stack, pack, count, measure8, largest8, value)
+    _core.capability_range(stack, pack, count, measure8, largest8, value, nt)
     feasible = (count > 0).reshape(p, o, 8)
     measure = measure8.sum(axis=1).reshape(p, o)
     largest = largest8.max(axis=1).reshape(p, o)

@@ -119,10 +119,12 @@ def _open_store(path: str, digest: str | None) -> _Store:
     return store
 
 
-def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None = None) -> int:
+def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None = None,
+              threads: int | None = None) -> int:
     """Compute block b of the map at ``path`` and write it, then its done flag (a worker's
     task). With the store's spec ``digest``, the opened store is kept for the next block
-    of the same map in this process."""
+    of the same map in this process. ``threads``: of the capability values' native loop
+    (:func:`armangle.map_values.block_values`; dask's workers, one per core, take 1)."""
     store = _open_store(path, digest)
     spec, axes, rot = store.spec, store.axes, store.rotations
     n_pos = int(np.prod([a.size for a in axes]))
@@ -133,7 +135,7 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
         values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"])
     else:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
-                              float(spec.get("margin", 0.0)))
+                              float(spec.get("margin", 0.0)), threads)
     for name, v in values.items():
         store.arrays[name][lo:hi] = v
     store.arrays["done"][b] = True
@@ -312,7 +314,7 @@ def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, object], axes: 
         client, close = _client(scheduler, workers, dashboard)
         try:
             futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
-                                 todo, [digest] * len(todo), retries=retries, pure=False)
+                                 todo, [digest] * len(todo), [1] * len(todo), retries=retries, pure=False)
             if progress:
                 from distributed import progress as show
 
