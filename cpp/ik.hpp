@@ -218,6 +218,48 @@ inline bool to_joints(const View<const double, 1>& theta, const JointArgs& ja, c
     return ok;
 }
 
+// A joint computed at a limit may land past it: by a few ulps anywhere, and near a
+// singular side (theta_2 or theta_6 near 0 or pi) by up to ~eps / |sin theta_2| rad, since
+// theta_1 and theta_3 (theta_5, theta_7) turn at up to 1 / |sin theta_2| rad per rad of psi and
+// an arm angle at a limit (an endpoint, a root of coefficients of order 1) is known to
+// ~eps. Such a joint is put exactly onto its limit: alone where it is past by at most
+// ALONE_TOL (the tool moves by at most ALONE_TOL times the arm's reach), or, on a side
+// near singular, with its partner turned the other way by the same DH angle, so that the
+// sum theta_1 + theta_3 (difference, near pi) is kept and R_s moves by at most
+// 2 |sin theta_2| times the shift, allowed up to PAIR_TOL (the partner must stay within its
+// limits). Past those bounds the joints are left as computed (`within` then says false).
+constexpr double ALONE_TOL = 1e-12;
+constexpr double PAIR_TOL = 1e-13;
+
+// q (7,) of DH angles theta (7,) settled onto the limits (the rule above).
+inline void settle_onto_limits(const View<const double, 1>& theta, const JointArgs& ja, const View<double, 1>& q) {
+    for (int j = 0; j < 7; ++j) {
+        const double lo = ja.lower(j), hi = ja.upper(j);
+        const double v = q(j);
+        if (v >= lo && v <= hi) continue;
+        const double limit = v > hi ? hi : lo;
+        const double over = std::abs(v - limit);
+        if (over <= ALONE_TOL) {
+            q(j) = limit;
+            continue;
+        }
+        if (j == 1 || j == 3 || j == 5) continue;
+        const int side = j < 3 ? 0 : 1;
+        const double t = theta(4 * side + 1);
+        if (!(over * std::abs(std::sin(t)) <= PAIR_TOL)) continue;
+        const int k = j == 4 * side ? 4 * side + 2 : 4 * side;  // the partner
+        // q = sign (theta - offset): the DH shift of j, and the partner's opposite one
+        // (the same one for the difference, cos theta_2 < 0).
+        const double dth = (limit - v) * ja.sign(j);
+        const double dk = (std::cos(t) > 0.0 ? -dth : dth) * ja.sign(k);
+        const double qk = q(k) + dk;
+        if (qk >= ja.lower(k) && qk <= ja.upper(k)) {
+            q(j) = limit;
+            q(k) = qk;
+        }
+    }
+}
+
 // The GCs `gcs` of one entry (plane arrays of one pose, status, psi) into q (G, 7) and
 // within (G,); theta (7,) is work.
 inline void solve_entry(const View<const double, 4>& coef, const View<const double, 4>& split,
@@ -236,7 +278,11 @@ inline void solve_entry(const View<const double, 4>& coef, const View<const doub
         }
         joints_at(coef[i4], split[i4], sing[i4], deg[i4], theta4(i4), static_cast<double>(GC_SIGNS[gc][0]),
                   static_cast<double>(GC_SIGNS[gc][2]), psi, ja, seed, has_seed, theta);
-        within(k) = to_joints(theta, ja, q[k]);
+        to_joints(theta, ja, q[k]);
+        settle_onto_limits(theta, ja, q[k]);
+        bool ok = true;
+        for (int j = 0; j < 7; ++j) ok = ok && ja.lower(j) - LIMIT_TOL <= q(k, j) && q(k, j) <= ja.upper(j) + LIMIT_TOL;
+        within(k) = ok;
     }
 }
 
