@@ -12,8 +12,6 @@ import armangle
 from armangle import compiled_search, presets, solver
 from armangle.compiled_search import compiled_disturbance_search
 from armangle.disturbance_search import RESOLUTIONS, disturbance_search
-from armangle.kernels.ccall import column_value
-from armangle.kernels.plane import jit
 from armangle.native import compiling_enabled
 from armangle.objective import raw_objective
 
@@ -65,7 +63,11 @@ def test_the_same_decisions_and_optimum_as_the_numpy_search(robot):
 
 def test_the_c_calls_are_the_mapped_objective(robot):
     """The objective called column by column through its C function equals the mapped
-    CasADi call bit for bit (the same compiled code)."""
+    CasADi call bit for bit (the same compiled code). (The numba caller; while it exists.)"""
+    pytest.importorskip("numba")
+    from armangle.kernels.ccall import column_value
+    from armangle.kernels.plane import jit
+
     prob, _ = _problem(robot, None)
     ev = prob.objective
     raw = raw_objective(2, False)
@@ -90,9 +92,8 @@ def test_the_c_calls_are_the_mapped_objective(robot):
 
 
 def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
-    """Arrays too small for the pieces or the candidates, a model that breaks its bound,
-    and an arm whose joints are not its DH angles: None, and solve's answer is the numpy
-    search's."""
+    """Arrays too small for the pieces or the candidates and a model that breaks its bound:
+    None, and solve's answer is the numpy search's."""
     prob, live = _problem(robot, None)
     ref = disturbance_search(prob.objective, prob.plane, [live], RES, 12, 1e-8)[0]
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
@@ -106,8 +107,11 @@ def test_it_steps_aside_where_it_does_not_apply(robot, monkeypatch):
 
         m.setattr(dsearch, "MODEL_RTOL", 1e-5)
         assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+    # An arm whose joints are not its DH angles is searched too (its joint offsets per column,
+    # here the plain arm's zeros up to the rounding of the 2 pi representatives).
     prob.objective.plain = False
-    assert compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8) is None
+    other = compiled_disturbance_search(prob.objective, prob.plane, live, RES, 12, 1e-8)
+    assert other is not None and abs(other.value - ref.value) <= 1e-12 * ref.value
 
 
 def test_it_counts_the_columns_as_the_numpy_search_does(robot):
@@ -123,7 +127,9 @@ def test_it_counts_the_columns_as_the_numpy_search_does(robot):
 
 
 def test_the_kernels_constants_are_the_searches():
-    """The kernels repeat the numpy searches' constants (they cannot import them): equal."""
+    """The numba kernels repeat the numpy searches' constants (they cannot import them): equal
+    (the native ones: tests/test_native_search.py)."""
+    pytest.importorskip("numba")
     from armangle import chebyshev, search
     from armangle.kernels import cheb_resolve, cheb_select
 

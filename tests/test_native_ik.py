@@ -24,7 +24,7 @@ from armangle.arm_plane import arm_plane
 from armangle.kinematics import arm_pack, joint_args
 from armangle.robots import JointLimits
 
-from .native_cases import arms, check_digest, digest, pose_set, singular_joints
+from .native_cases import arms, check_digest, digest, pose_set, settled, singular_joints
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
     "armangle.kernels.ik") is not None
@@ -36,14 +36,18 @@ N_FK = 10_000
 ALL = np.arange(8, dtype=np.int64)
 FIXED_PSI = (-np.pi, np.pi, 0.0, 0.4, -1.9, 2.6)
 
-#: SHA-256 of the native results (native_cases.digest), per arm and limit set.
+#: SHA-256 of the native results (native_cases.digest), per arm and limit set. Changed on
+#: purpose by cpp/ik.hpp settle_onto_limits (the joints computed a little past a limit, by up to
+#: 1e-12 rad, or by up to 1e-13 / |sin theta_2| rad on a side near singular, now on the limit
+#: exactly): the entries of those joints and their within flags differ from the numba IK's;
+#: the others are unchanged, and the parity checks compare with numba's results settled so.
 IK_DIGEST = {
-    "iiwa14-own": "ee26880e81efa48825903c66c6708f1ef2fb004e73a76d86e5f4f4f061d732fa",
-    "iiwa14-wide": "1480f52870aef9367b6d8e6471228946d4e2c95fc495dfade484025ec8e0c327",
-    "zhou2015-own": "5d3d5b24a9aa89fe1cbbbe040d3c6c466b49522e0e8bc989d00308821c3eed02",
-    "zhou2015-wide": "b329f526e6450a05a8d3310ec5b6ed875b34cb85f56a7bd94f115bbfbcf10cd9",
-    "equal-own": "62d02b23b1f1c0a24daff0b7b906e44a7f5c4d1f6c12b6b56ff9fbcfca541f2d",
-    "equal-wide": "e6b31dd04ea6041e53b8d58d0ec4dcc462bd5071426c45a21978054366a3ef82",
+    "iiwa14-own": "9b2dff4c0bc737cd03bb98f13f499e68afd9fcf669fefc012c609ea11b6b94a1",
+    "iiwa14-wide": "2dd234e410193adc62d1bacb8d315dd5e31a92e71ec2462f9e59c8176ef6fdc7",
+    "zhou2015-own": "02d9ff06a2eabbe2b99ca66f3a2808250ad4e75e3566d33d578299359824e244",
+    "zhou2015-wide": "6f1ffe9082a6e5176a1ab8144d7f551f556dd6988f88e31118e6d398496deef0",
+    "equal-own": "642e996deb591f0c7f8e7a58b60cdc448559363917754d6ec7dc9c6e43f038de",
+    "equal-wide": "e1270550b0fd171266bc248aab3950a40ca581df201c46558cc9359845ff3dfb",
 }
 FK_DIGEST = {
     "iiwa14": "3c37cd2cbdd3844436efd4944690f289d8c50a178bda37c54a359cf5842408ee",
@@ -91,10 +95,17 @@ def _native_ik(poses, idx, psi, gcs, pack, seeds, has_seed):
     return q, st, w
 
 
-def _numba_ik(poses, idx, psi, gcs, pack, seeds, has_seed):
+def _numba_ik(poses, idx, psi, gcs, pack, seeds, has_seed, ja):
     m = len(psi)
     q, st, w = np.empty((m, len(gcs), 7)), np.empty(m, np.int8), np.empty((m, len(gcs)), bool)
     nk.ik_packed(poses, idx, psi, gcs, pack, seeds, has_seed, q, st, w, 0, m)
+    return _settled(q, st, w, ja)
+
+
+def _settled(q, st, w, ja):
+    """numba's results with the joints settled onto the limits (native_cases.settled): the
+    one deliberate change of the native IK since the port."""
+    q, w = settled(q, w, ja.sign, ja.offset, ja.lower, ja.upper)
     return q, st, w
 
 
@@ -140,7 +151,7 @@ def test_ik_packed(name, limits):
     _same(outs[0], base)
     if HAVE_NUMBA:
         for (s, h), got in zip(runs, outs, strict=True):
-            _same(got, _numba_ik(poses, idx, psi, ALL, pack, s, h))
+            _same(got, _numba_ik(poses, idx, psi, ALL, pack, s, h, joint_args(arm, lim)))
     # entries out of pose order (the plane recomputed at every change of pose)
     perm = np.random.default_rng(3).permutation(len(psi))
     shuffled = _native_ik(poses, idx[perm], psi[perm], ALL, pack, no_seed, False)
@@ -171,7 +182,7 @@ def test_ik_single_and_poses(name):
         q, st, w = _core.ik_single(pose, float(psi[k]), ALL, pack)
         _same((q, np.int8(st), w), (batch[0][k], batch[1][k], batch[2][k]))
         if HAVE_NUMBA and k % 5 == 0:
-            nq, nst, nw = nk.ik_single(pose, float(psi[k]), ALL, pack)
+            nq, nst, nw = _settled(*nk.ik_single(pose, float(psi[k]), ALL, pack), joint_args(arm))
             _same((q, st, w), (nq, nst, nw))
         g = k % 8
         q1, st1, w1 = _core.ik_single(pose, float(psi[k]), g, pack)
@@ -194,7 +205,8 @@ def test_ik_from_planes(name):
             got = _core.ik_from_planes(*arrays, idx, psi, ALL, *ja, s, h)
             _same(got, _native_ik(poses, idx, psi, ALL, arm_pack(arm, lim), s, h))
             if HAVE_NUMBA:
-                _same(got, nk.ik_from_planes(*arrays, idx, psi, ALL, ja, s, h))
+                nq, nst, nw = nk.ik_from_planes(*arrays, idx, psi, ALL, ja, s, h)
+                _same(got, _settled(nq, nst, nw, ja))
 
 
 @pytest.mark.parametrize("name", list(ARMS))
@@ -317,3 +329,37 @@ def test_not_taken_and_errors():
         _core.ik_from_planes(*bad, idx, psi, ALL, *ja, seed, False)
     with pytest.raises(ValueError, match="lower"):
         _core.ik_from_planes(*arrays, idx, psi, ALL, ja[0], ja[1], ja[2][:6], *ja[3:], seed, False)
+
+
+def test_public_entries_strided_and_single():
+    """armangle.fk / arm_angles_from_joints take joint vectors of any strides (a strided view,
+    a row of a Fortran-ordered array), and the one-pose IK path equals the batch path."""
+    import armangle
+    from armangle.kinematics import arm_angles_from_joints
+
+    arm = ARMS["iiwa14"]
+    q = np.full(14, 0.3)[::2]
+    assert not q.flags.c_contiguous
+    _same((armangle.fk(arm, q),), (armangle.fk(arm, q.copy()),))
+    _same(arm_angles_from_joints(arm, q), arm_angles_from_joints(arm, q.copy()))
+    rows = np.asfortranarray(np.random.default_rng(4).uniform(arm.lower, arm.upper, size=(6, 7)))
+    for row in rows:
+        assert not row.flags.c_contiguous
+        _same((armangle.fk(arm, row),), (armangle.fk(arm, row.copy()),))
+        _same(arm_angles_from_joints(arm, row), arm_angles_from_joints(arm, row.copy()))
+    _same((armangle.fk(arm, rows),), (armangle.fk(arm, np.ascontiguousarray(rows)),))
+    _same(arm_angles_from_joints(arm, rows), arm_angles_from_joints(arm, np.ascontiguousarray(rows)))
+    wide = np.full((3, 14), 0.3)[:, ::2]
+    _same((armangle.fk(arm, wide),), (armangle.fk(arm, np.ascontiguousarray(wide)),))
+    poses = armangle.fk(arm, rows)
+    for pose, psi in zip(poses, (0.3, -np.pi, np.pi, 0.0, 2, -1.2), strict=True):
+        for gc in ((1, 1, 1), (-1, 1, -1), (1, -1, 1)):
+            one = armangle.ik(arm, pose, psi, gc)
+            general = armangle.ik(arm, pose, psi, gc, limits=arm.joint_limits)  # the batch path
+            for a, b in zip(one, general, strict=True):
+                _same((a,), (b,))
+            _same(tuple(armangle.ik(arm, np.asfortranarray(pose), psi, gc)), tuple(one))
+        every = armangle.ik_all(arm, pose, psi)
+        general = armangle.ik_all(arm, pose, psi, limits=arm.joint_limits)
+        for a, b in zip(every, general, strict=True):
+            _same((a,), (b,))
