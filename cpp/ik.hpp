@@ -262,10 +262,12 @@ inline bool to_joints(const View<const double, 1>& theta, const JointArgs& ja, c
 // ALONE_TOL (the tool moves by at most ALONE_TOL times the arm's reach), or, on a side
 // near singular, with its partner turned the other way by the same DH angle, so that the
 // sum theta_1 + theta_3 (difference, near pi) is kept and R_s moves by at most
-// 2 |sin theta_2| times the shift, allowed up to PAIR_TOL (the partner must stay within its
-// limits). Past those bounds the joints are left as computed (`within` then says false).
+// 2 |sin theta_2| times the shift, allowed up to PAIR_TOL: the tool then moves by at most
+// 2 PAIR_TOL times the reach, what a split in the singular window (tilt <= SINGULAR_TOL)
+// moves it by already (the partner must stay within its limits, or land on one to
+// ALONE_TOL, both joints of the pair being on limits). Past those bounds the joints are left as computed (`within` then says false).
 constexpr double ALONE_TOL = 1e-12;
-constexpr double PAIR_TOL = 1e-13;
+constexpr double PAIR_TOL = 1e-12;
 
 // q (7,) of DH angles theta (7,) settled onto the limits (the rule above).
 inline void settle_onto_limits(const View<const double, 1>& theta, const JointArgs& ja, const View<double, 1>& q) {
@@ -288,7 +290,10 @@ inline void settle_onto_limits(const View<const double, 1>& theta, const JointAr
         // (the same one for the difference, cos theta_2 < 0).
         const double dth = (limit - v) * ja.sign(j);
         const double dk = (std::cos(t) > 0.0 ? -dth : dth) * ja.sign(k);
-        const double qk = q(k) + dk;
+        double qk = q(k) + dk;
+        // Both on limits (the pose fixing their sum): the partner lands on its own to round-off.
+        if (qk < ja.lower(k) && ja.lower(k) - qk <= ALONE_TOL) qk = ja.lower(k);
+        if (qk > ja.upper(k) && qk - ja.upper(k) <= ALONE_TOL) qk = ja.upper(k);
         if (qk >= ja.lower(k) && qk <= ja.upper(k)) {
             q(j) = limit;
             q(k) = qk;

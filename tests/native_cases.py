@@ -155,7 +155,7 @@ def check_digest(got: str, table: dict[str, str], key: str, test: str) -> None:
 
 
 #: cpp/ik.hpp settle_onto_limits' bounds (ALONE_TOL, PAIR_TOL), and the IK's LIMIT_TOL.
-SETTLE_ALONE, SETTLE_PAIR, IK_LIMIT_TOL = 1e-12, 1e-13, 1e-10
+SETTLE_ALONE, SETTLE_PAIR, IK_LIMIT_TOL = 1e-12, 1e-12, 1e-10
 
 
 def settled(q: np.ndarray, within: np.ndarray, sign, offset, lower, upper) -> tuple[np.ndarray, np.ndarray]:
@@ -185,6 +185,8 @@ def settled(q: np.ndarray, within: np.ndarray, sign, offset, lower, upper) -> tu
             dth = (limit - v) * sign[j]
             dk = np.where(np.cos(t) > 0.0, -dth, dth) * sign[k]
             qk = q[..., k] + dk
+            qk = np.where((qk < lower[k]) & (lower[k] - qk <= SETTLE_ALONE), lower[k], qk)
+            qk = np.where((qk > upper[k]) & (qk - upper[k] <= SETTLE_ALONE), upper[k], qk)
             pair &= (qk >= lower[k]) & (qk <= upper[k])
             q[..., j] = np.where(pair, limit, q[..., j])
             q[..., k] = np.where(pair, qk, q[..., k])

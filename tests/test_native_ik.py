@@ -38,15 +38,15 @@ FIXED_PSI = (-np.pi, np.pi, 0.0, 0.4, -1.9, 2.6)
 
 #: SHA-256 of the native results (native_cases.digest), per arm and limit set. Changed on
 #: purpose by cpp/ik.hpp settle_onto_limits (the joints computed a little past a limit, by up to
-#: 1e-12 rad, or by up to 1e-13 / |sin theta_2| rad on a side near singular, now on the limit
+#: 1e-12 rad, or by up to 1e-12 / |sin theta_2| rad on a side near singular, now on the limit
 #: exactly): the entries of those joints and their within flags differ from the numba IK's;
 #: the others are unchanged, and the parity checks compare with numba's results settled so.
 IK_DIGEST = {
-    "iiwa14-own": "9b2dff4c0bc737cd03bb98f13f499e68afd9fcf669fefc012c609ea11b6b94a1",
+    "iiwa14-own": "82e3c903fa2b53f6fcda7dd430bb33f08a4d0910c12efca6904657f549726267",
     "iiwa14-wide": "2dd234e410193adc62d1bacb8d315dd5e31a92e71ec2462f9e59c8176ef6fdc7",
-    "zhou2015-own": "02d9ff06a2eabbe2b99ca66f3a2808250ad4e75e3566d33d578299359824e244",
+    "zhou2015-own": "17505fb9b97159e02e8dc81533c2ee7a7238763c43bb6c32442d0434e843f9fc",
     "zhou2015-wide": "6f1ffe9082a6e5176a1ab8144d7f551f556dd6988f88e31118e6d398496deef0",
-    "equal-own": "642e996deb591f0c7f8e7a58b60cdc448559363917754d6ec7dc9c6e43f038de",
+    "equal-own": "825a7d9f4879c4c5c5dbb766c92d85ff374c8314ca64e9d6a6019dd9a733079c",
     "equal-wide": "e1270550b0fd171266bc248aab3950a40ca581df201c46558cc9359845ff3dfb",
 }
 FK_DIGEST = {

@@ -1,0 +1,110 @@
+"""IK at a configuration's own arm angle with a joint exactly on a limit, near the singular
+set: the returned joints are never past a limit (cpp/ik.hpp, settle_onto_limits).
+
+Why they landed past it: with theta_2 (theta_6) within ~1e-8 of 0 or pi, theta_1 and theta_3
+(theta_5, theta_7) turn at up to 1 / |sin theta_2| rad per rad of psi, and the own arm angle,
+like any endpoint of a set, is known to ~eps; the computed joint of q on its limit was up to
+eps / |sin theta_2| past it (measured before the rule: 121 of 400 and 567 of 2,000 of the cases
+below, by up to 1.7e-2 rad at |sin theta_2| = 1e-12). Turning theta_1 back onto the limit and
+theta_3 the other way keeps the sum that the pose fixes: the pose moves by at most
+2 |sin theta_2| times the turn (<= 2e-12 by the rule's bound, as a split in the singular window), well within POSE_TOL.
+
+Tolerances: POSE_TOL (1e-10, tests/helpers.py) on FK; none on the limits (strictly within
+[lower, upper]: a settled joint is the limit itself).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import armangle
+from armangle import GCS, presets
+
+from .helpers import POSE_TOL
+from .test_singular import PRESETS, PROPERTY_SETTINGS, arms, joints
+
+NEAR = [0.0, 1e-12, -1e-12, 1e-10, -1e-10, 1e-9, -1e-9, 1e-8, -1e-8]
+
+
+def _cases(arm, n, seed):
+    """n joint vectors within the limits: theta_2 or theta_6 (q of DH angle 0) within 1e-8 of
+    0, and one or two of the other joints (mostly of the near-singular side) exactly on a
+    limit."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(arm.lower, arm.upper, size=(n, 7))
+    for i in range(n):
+        s = rng.choice([1, 5])
+        q[i, s] = (rng.choice(NEAR) - arm.joint_offset[s]) * arm.joint_sign[s]
+        pair = [s - 1, s + 1]
+        for j in rng.choice(pair if rng.random() < 0.8 else [0, 2, 4, 6, 1 + 5 - s + 0 * s],
+                            size=rng.integers(1, 3), replace=False):
+            q[i, j] = arm.upper[j] if rng.random() < 0.5 else arm.lower[j]
+    return q
+
+
+def _check(arm, q):
+    """IK at each q's own arm angle and GC: FK to POSE_TOL, joints within the limits exactly.
+    Returns how many joints came back exactly on a limit."""
+    poses = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    on = 0
+    for g in GCS:
+        rows = (gc == np.array(g)).all(axis=1)
+        if not rows.any():
+            continue
+        sol = armangle.ik(arm, poses[rows], psi[rows], g)
+        err = np.abs(armangle.fk(arm, sol.q) - poses[rows]).max(axis=(-1, -2))
+        assert (err <= POSE_TOL).all(), (g, err.max())
+        low, high = sol.q < arm.lower, sol.q > arm.upper
+        assert not (low | high).any(), (g, q[rows][(low | high).any(-1)][:3].tolist(),
+                                        np.maximum(arm.lower - sol.q, sol.q - arm.upper).max())
+        assert sol.within_limits.all()
+        on += int(((sol.q == arm.lower) | (sol.q == arm.upper)).sum())
+    return on
+
+
+@pytest.mark.parametrize("name", ["iiwa14", "zhou2015", "flipped"])
+def test_own_arm_angle_on_a_limit_near_singular(name):
+    """3,000 configurations per arm (the module docstring)."""
+    arm = PRESETS[name]
+    assert _check(arm, _cases(arm, 3000, 7)) > 1000
+
+
+def test_reported_cases():
+    """A joint on a limit with theta_6 = 1e-12 and with theta_2 = 1e-10: before the rule IK
+    returned q7 6.8e-3 rad and q1 3.8e-6 rad past their limits."""
+    arm = presets.iiwa14()
+    rng = np.random.default_rng(1)
+    q = rng.uniform(arm.lower, arm.upper, size=(2, 7))
+    q[0, 5], q[0, 6] = 1e-12, arm.upper[6]
+    q[1, 1], q[1, 0] = -1e-10, arm.lower[0]
+    _check(arm, q)
+
+
+#: theta_4 within this of 0 or pi (|sin theta_4|) with theta_2 or theta_6 within
+#: SIDE_EXEMPT of 0 or pi: the pose fixes theta_4 only to ~1e-16 m / (d |sin theta_4|), which
+#: moves the tilt |sin theta_2| at the own arm angle by ~2.5e-16 / |sin theta_4|, beyond the
+#: singular window (1e-12) below |sin theta_4| ~ 2.5e-4; IK there takes theta_1 from that
+#: round-off and may leave the limits. The open stretched-elbow problem (README, special
+#: cases); exempt from the limit half of the property here.
+ELBOW_EXEMPT, SIDE_EXEMPT = 1e-3, 1e-9
+
+
+@PROPERTY_SETTINGS
+@given(arm=arms(), data=st.data())
+def test_ik_at_own_arm_angle_never_past_a_limit(arm, data):
+    """The strategies of test_singular (joints at 0, on limits, +-pi, within 1e-12 of them)."""
+    q = data.draw(joints(arm))
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    sol = armangle.ik(arm, pose, psi, tuple(gc))
+    assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL
+    th = arm.dh_from_joints(q)
+    if abs(np.sin(th[3])) < ELBOW_EXEMPT and min(abs(np.sin(th[1])), abs(np.sin(th[5]))) < SIDE_EXEMPT:
+        return
+    if armangle.arm_plane.arm_plane(arm, pose).distance == 0:
+        return  # the wrist on the shoulder: psi covers one family of a 3-D self-motion
+    assert (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all(), (q.tolist(), sol.q.tolist())
