@@ -24,7 +24,7 @@ import armangle
 from armangle import GCS, presets
 
 from .helpers import POSE_TOL
-from .test_singular import PRESETS, PROPERTY_SETTINGS, arms, joints
+from .test_singular import PRESETS, PROPERTY_SETTINGS, UNRESOLVED_ELBOW, arms, joints
 
 NEAR = [0.0, 1e-12, -1e-12, 1e-10, -1e-10, 1e-9, -1e-9, 1e-8, -1e-8]
 
@@ -103,8 +103,33 @@ def test_ik_at_own_arm_angle_never_past_a_limit(arm, data):
     sol = armangle.ik(arm, pose, psi, tuple(gc))
     assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL
     th = arm.dh_from_joints(q)
+    if 0.0 < abs(np.sin(th[3])) < UNRESOLVED_ELBOW:
+        return  # solved as exactly stretched (folded): the open window (test_stretched_window)
     if abs(np.sin(th[3])) < ELBOW_EXEMPT and min(abs(np.sin(th[1])), abs(np.sin(th[5]))) < SIDE_EXEMPT:
         return
     if armangle.arm_plane.arm_plane(arm, pose).distance == 0:
         return  # the wrist on the shoulder: psi covers one family of a 3-D self-motion
     assert (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all(), (q.tolist(), sol.q.tolist())
+
+
+#: The stretched-elbow window, open (README, special cases): the first three as reported, the
+#: last one hypothesis found (theta_4 = 1.2e-6, q2 and q6 on their limits; the snapped plane
+#: puts q2 5.8e-7 rad past its limit at the own arm angle).
+STRETCHED = [
+    (2.0, 0, 1.0, 1e-7, 0.2, 0.5, 0.1),
+    (1.0, 0, 1.0, -1e-7, 0.2, 0.5, 0.1),
+    (0.0, -2.0943951023931953, -2.9670597283903604, 1.209789175606073e-06, 0.0, -2.0943951023931953, 0.0),
+]
+
+
+@pytest.mark.xfail(strict=True, reason="stretched-elbow window open: theta_4 below 1.4e-6 rad is solved as 0")
+@pytest.mark.parametrize("q", STRETCHED, ids=["joint1-blocks", "own-pi-missing", "q2-past-limit"])
+def test_stretched_window(q):
+    """The own arm angle in its own GC's set (to 1e-9 rad) and IK there within the limits."""
+    arm = presets.iiwa14()
+    q = np.array(q)
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    assert armangle.feasible_arm_angles(arm, pose, tuple(gc)).contains(psi, tol=1e-9)
+    sol = armangle.ik(arm, pose, psi, tuple(gc))
+    assert (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all()
