@@ -1,8 +1,8 @@
 """Deterministic inputs of the native-core parity tests of the arm plane
 (tests/test_native_plane.py, tests/test_native_singular.py): poses from joints by a numpy
-DH chain written out here (no compiled kernel makes the inputs, so that they stay the same
-whichever implementation is under test), a third of them at or near the singular set,
-plus malformed and unreachable poses, and a SHA-256 of arrays for the recorded digests."""
+DH chain written out here (no compiled kernel makes the inputs, so that they stay the ones
+the digests were recorded on), a third of them at or near the singular set, plus malformed
+and unreachable poses, and a SHA-256 of arrays for the recorded digests."""
 
 from __future__ import annotations
 
@@ -153,42 +153,3 @@ def check_digest(got: str, table: dict[str, str], key: str, test: str) -> None:
         return
     assert got == table[key], f"{test}[{key}]: digest {got}"
 
-
-#: cpp/ik.hpp settle_onto_limits' bounds (ALONE_TOL, PAIR_TOL), and the IK's LIMIT_TOL.
-SETTLE_ALONE, SETTLE_PAIR, IK_LIMIT_TOL = 1e-12, 1e-12, 1e-10
-
-
-def settled(q: np.ndarray, within: np.ndarray, sign, offset, lower, upper) -> tuple[np.ndarray, np.ndarray]:
-    """The joints (..., 7) of the numba IK (which leaves a joint computed at a limit where
-    round-off puts it, possibly past the limit) settled onto the limits as the native IK
-    does (cpp/ik.hpp, settle_onto_limits), joint by joint in the same order and with the
-    same arithmetic, and the within flags recomputed from them: what the native IK returns
-    since that rule, bit for bit (theta_2 and theta_6 taken from q; they only enter a
-    comparison with the bound)."""
-    q = np.array(q, dtype=float, copy=True)
-    sign, offset = np.asarray(sign, float), np.asarray(offset, float)
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    with np.errstate(invalid="ignore"):
-        for j in range(7):
-            v = q[..., j]
-            past = (v < lower[j]) | (v > upper[j])
-            limit = np.where(v > upper[j], upper[j], lower[j])
-            over = np.abs(v - limit)
-            alone = past & (over <= SETTLE_ALONE)
-            q[..., j] = np.where(alone, limit, v)
-            if j in (1, 3, 5):
-                continue
-            side = 0 if j < 3 else 1
-            t = sign[4 * side + 1] * q[..., 4 * side + 1] + offset[4 * side + 1]
-            k = 4 * side + 2 if j == 4 * side else 4 * side
-            pair = past & ~alone & (over * np.abs(np.sin(t)) <= SETTLE_PAIR)
-            dth = (limit - v) * sign[j]
-            dk = np.where(np.cos(t) > 0.0, -dth, dth) * sign[k]
-            qk = q[..., k] + dk
-            qk = np.where((qk < lower[k]) & (lower[k] - qk <= SETTLE_ALONE), lower[k], qk)
-            qk = np.where((qk > upper[k]) & (qk - upper[k] <= SETTLE_ALONE), upper[k], qk)
-            pair &= (qk >= lower[k]) & (qk <= upper[k])
-            q[..., j] = np.where(pair, limit, q[..., j])
-            q[..., k] = np.where(pair, qk, q[..., k])
-        ok = ((q >= lower - IK_LIMIT_TOL) & (q <= upper + IK_LIMIT_TOL)).all(axis=-1)
-    return q, np.where(np.isnan(q).any(axis=-1), within, ok)
