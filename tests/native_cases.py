@@ -152,3 +152,4 @@ def check_digest(got: str, table: dict[str, str], key: str, test: str) -> None:
             f.write(f"{test} {key} {got}\n")
         return
     assert got == table[key], f"{test}[{key}]: digest {got}"
+

@@ -29,14 +29,19 @@ N_FK = 10_000
 ALL = np.arange(8, dtype=np.int64)
 FIXED_PSI = (-np.pi, np.pi, 0.0, 0.4, -1.9, 2.6)
 
-#: SHA-256 of the native results (native_cases.digest), per arm and limit set.
+#: SHA-256 of the native results (native_cases.digest), per arm and limit set. Changed on
+#: purpose by cpp/ik.hpp settle_onto_limits (the joints computed a little past a limit, by up to
+#: 1e-12 rad, or by up to 1e-12 / |sin theta_2| rad on a side near singular, now on the limit
+#: exactly): the entries of those joints and their within flags differ from the numba IK's;
+#: the others are unchanged (a first form of the rule was checked bit for bit against numba's
+#: results settled by a numpy copy of it, before numba went; the final bounds only recorded).
 IK_DIGEST = {
-    "iiwa14-own": "ee26880e81efa48825903c66c6708f1ef2fb004e73a76d86e5f4f4f061d732fa",
-    "iiwa14-wide": "1480f52870aef9367b6d8e6471228946d4e2c95fc495dfade484025ec8e0c327",
-    "zhou2015-own": "5d3d5b24a9aa89fe1cbbbe040d3c6c466b49522e0e8bc989d00308821c3eed02",
-    "zhou2015-wide": "b329f526e6450a05a8d3310ec5b6ed875b34cb85f56a7bd94f115bbfbcf10cd9",
-    "equal-own": "62d02b23b1f1c0a24daff0b7b906e44a7f5c4d1f6c12b6b56ff9fbcfca541f2d",
-    "equal-wide": "e6b31dd04ea6041e53b8d58d0ec4dcc462bd5071426c45a21978054366a3ef82",
+    "iiwa14-own": "82e3c903fa2b53f6fcda7dd430bb33f08a4d0910c12efca6904657f549726267",
+    "iiwa14-wide": "2dd234e410193adc62d1bacb8d315dd5e31a92e71ec2462f9e59c8176ef6fdc7",
+    "zhou2015-own": "17505fb9b97159e02e8dc81533c2ee7a7238763c43bb6c32442d0434e843f9fc",
+    "zhou2015-wide": "6f1ffe9082a6e5176a1ab8144d7f551f556dd6988f88e31118e6d398496deef0",
+    "equal-own": "825a7d9f4879c4c5c5dbb766c92d85ff374c8314ca64e9d6a6019dd9a733079c",
+    "equal-wide": "e1270550b0fd171266bc248aab3950a40ca581df201c46558cc9359845ff3dfb",
 }
 FK_DIGEST = {
     "iiwa14": "3c37cd2cbdd3844436efd4944690f289d8c50a178bda37c54a359cf5842408ee",
