@@ -69,11 +69,11 @@ def _inputs(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike | None,
     poses = check_pose(pose)
     batch = poses.shape[:-2]
     start = robot.arm.mid_range if q_start is None else check_joints(q_start, "q_start")
-    start = check_start(start, robot.arm.lower, robot.arm.upper, clamp_start)
     try:
         starts = np.broadcast_to(start, batch + (7,))
     except ValueError:
         raise ShapeError("q_start", np.shape(start), f"(7,) or broadcasting to {batch + (7,)}") from None
+    starts = check_start(starts, robot.arm.lower, robot.arm.upper, clamp_start)
     return pose_stack(poses), np.ascontiguousarray(starts.reshape(-1, 7)), batch
 
 
