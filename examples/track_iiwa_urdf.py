@@ -1,4 +1,7 @@
-"""A planner's use of armangle: load the KUKA iiwa from an independently written URDF
+"""Track and plan a straight line with the iiwa's URDF.
+======================================================
+
+A planner's use of armangle: load the KUKA iiwa from an independently written URDF
 (pybullet's ``kuka_iiwa/model.urdf``), follow a straight-line Cartesian path with a bounded
 joint step, once online (``armangle.track``) and once planned over the whole path
 (``armangle.plan_path``), print where and why each stops, and plot both arm-angle profiles
@@ -43,11 +46,11 @@ def report(name: str, res: armangle.TrackResult | armangle.PathPlan, n_poses: in
 
 def main() -> None:
     """Walk and plan the path, print where and why they stop, and plot them."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="Track and plan a straight line with the iiwa's URDF.")
     parser.add_argument("--urdf", type=Path, default=None,
                         help="URDF of a 7R SRS arm (default: pybullet's iiwa)")
     parser.add_argument("--tip", default="lbr_iiwa_link_7", help="tip link (default lbr_iiwa_link_7)")
-    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "out")
+    parser.add_argument("--out", type=Path, default=None, help="output directory (default: examples/out)")
     args = parser.parse_args()
     arm = armangle.arm_from_urdf(args.urdf or default_urdf(), tip_link=args.tip)
     print(arm)
@@ -100,8 +103,9 @@ def main() -> None:
             ax_q.axhline(np.degrees(limit), color="0.3", ls=":", label=f"$q_{j}$ {side} limit")
     ax_q.set(xlabel="pose index along the path", ylabel="joint [deg] (solid: plan_path, dotted: track)")
     ax_q.legend(ncol=4, fontsize=8, loc="center left", framealpha=0.95)
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "track_iiwa_urdf.png"
+    out = args.out or Path(__file__).resolve().parent / "out"
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "track_iiwa_urdf.png"
     fig.savefig(path, dpi=100)
     print(f"wrote {path}")
 
