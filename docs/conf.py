@@ -12,10 +12,14 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "src"))
 sys.path.insert(0, str(HERE / "_ext"))
-
-import armangle  # noqa: E402
+# The installed package (pip install -e ".[test]" builds its native core), else the checkout's
+# src/ where a development build has put armangle/_core*.so (cpp/README.md).
+try:
+    import armangle
+except ImportError:
+    sys.path.insert(0, str(HERE.parent / "src"))
+    import armangle
 
 project = "armangle"
 author = "armangle contributors"
