@@ -44,6 +44,7 @@ class ReexportsDirective(SphinxDirective):
     """``.. armangle-reexports::``: the top-level names by the module that documents them."""
 
     def run(self) -> list[nodes.Node]:
+        """One bullet per documenting module, and one for the submodules."""
         import armangle
 
         by_module: dict[str, list[str]] = {mod: [] for mod in MODULES}
@@ -91,6 +92,7 @@ class ResultsDirective(SphinxDirective):
                    "timing": directives.flag}
 
     def run(self) -> list[nodes.Node]:
+        """The file's Markdown, its headings moved down, under a note where it is needed."""
         path = RESULTS / self.arguments[0]
         rel = path.relative_to(ROOT).as_posix()
         if not path.exists():
@@ -120,6 +122,7 @@ class ExampleArgv:
         return "ExampleArgv"
 
     def __call__(self, gallery_conf: dict, script_vars: dict) -> list[str]:
+        """The arguments of every example (the same for all)."""
         return ["--out", str(ROOT / "docs" / "_build" / "examples-out")]
 
 
