@@ -13,7 +13,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 
 #: The modules bottom-up: each may import only modules before it in this list
-#: (README, Layout). Subpackage modules are named with dots.
+#: (docs/design.md). Subpackage modules are named with dots.
 LAYERS = [
     "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
     "validation",

@@ -1,7 +1,7 @@
 """armangle: exact arm-angle inverse kinematics of 7-DOF SRS arms, and the arm angle that
 disturbs a free-floating satellite least.
 
-The package is layered; each module imports only modules below it (README, Layout):
+The package is layered; each module imports only modules below it (docs/design.md):
 
 1. ``configurations``, ``exceptions``, ``intervals``, ``dh``, ``motion``, ``core_args``, ``native``
    (and ``_core``, the compiled native core)

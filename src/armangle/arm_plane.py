@@ -1,4 +1,4 @@
-r"""The arm-angle parameterization (DESIGN.md section 2): everything about a target pose
+r"""The arm-angle parameterization (docs/conventions.md): everything about a target pose
 that does not depend on the arm angle, computed once per pose.
 
 For a tool pose, the wrist centre, the shoulder-to-wrist vector ``x_sw`` and the elbow

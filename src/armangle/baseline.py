@@ -1,6 +1,6 @@
 r"""The full 7-joint nonlinear program that the arm-angle method is measured against.
 
-DESIGN.md section 6: variables :math:`q_f` within the joint limits, the end-effector
+docs/space-robot.md: variables :math:`q_f` within the joint limits, the end-effector
 pose constraint :math:`FK(q_f) = T_d`, and the same objective through the same
 integrator as :func:`armangle.solve` (:func:`armangle.disturbance.make_disturbance_function`),
 minimized as :math:`|\delta q|^2` (smooth) and reported as :math:`|\delta q|`.

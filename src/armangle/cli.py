@@ -271,7 +271,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     print("\nWhy ours differs: the paper's joint-5 set misses [131.075, 180] deg (dense sampling "
           "confirms joint 5 is within its limits there), the rounded T_d shifts every endpoint by "
           "~0.1-0.5 deg, and |delta_q| depends on centres of mass, inertia axes and the start pose "
-          "that the paper does not give (README).")
+          "that the paper does not give (docs/paper.md).")
     return 0
 
 
@@ -361,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--singularity-margin-deg", type=float, metavar="DEG",
                    help="keep theta_2, theta_4, theta_6 this far from their singular values "
                         "(the paper's section 5)")
-    p.add_argument("--json", action="store_true", help="machine-readable output (see README)")
+    p.add_argument("--json", action="store_true", help="machine-readable output (its fields: docs/cli.md)")
     p.set_defaults(func=_cmd_ik)
     pp = sub.add_parser("paper", help="the paper's example end to end, beside the paper's numbers")
     pp.add_argument("--guesses", type=_count(0), default=10,

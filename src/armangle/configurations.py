@@ -1,7 +1,7 @@
 """Global configurations (GC2, GC4, GC6) and the joint tables that depend on them.
 
 A global configuration is the triple of signs of theta_2, theta_4 and theta_6
-(DESIGN.md section 1). Every batched result has a GC axis of length 8 in the order of
+(docs/conventions.md). Every batched result has a GC axis of length 8 in the order of
 :data:`GCS`; this module is the one place that fixes that order and the tables derived
 from it.
 """

@@ -1,4 +1,4 @@
-"""The standard-DH chain of the SRS core (DESIGN.md section 1), as one formula.
+"""The standard-DH chain of the SRS core (docs/conventions.md), as one formula.
 
 ``T_i = Rz(theta_i) Tz(d_i) Rx(alpha_i)`` with ``d = (d_bs, 0, d_se, 0, d_ew, 0, d_wt)``
 and the twists :data:`DH_ALPHA`. :func:`dh_rotation` is the rotation part of one step

@@ -20,7 +20,7 @@ Conventions (frames in :mod:`armangle.robots`):
   ``[P; L] = H_s [v_s; w_s] + H_sm dq`` (Umetani & Yoshida 1989 write H_b, H_bm), H_s
   (6x6) the spatial inertia of the locked system about S's origin, H_sm (6x7) the
   coupling. The momentum about the inertial origin is zero exactly when ``[P; L]`` is,
-  so the zero-momentum satellite twist is ``-H_s^{-1} H_sm dq`` (DESIGN.md section 4).
+  so the zero-momentum satellite twist is ``-H_s^{-1} H_sm dq`` (docs/space-robot.md).
 * The generalized Jacobian J* (6x7) maps joint rates to the end-effector twist
   ``[v_e; w_e]`` under zero momentum, in satellite coordinates:
   ``J* = J_m - J_s H_s^{-1} H_sm``.

@@ -1,4 +1,4 @@
-r"""Exact feasible arm angles under joint limits (DESIGN.md section 2).
+r"""Exact feasible arm angles under joint limits (docs/conventions.md).
 
 For each psi-dependent joint and each of its two limits L, the boundary of the joint's
 feasible set is a root of one equation :math:`a \sin\psi + b \cos\psi = k`:

@@ -1,5 +1,5 @@
 r"""Forward kinematics and the closed-form inverse kinematics of the SRS arm at given
-arm angles, for any global configuration (DESIGN.md sections 1-2).
+arm angles, for any global configuration (docs/conventions.md).
 
 IK evaluates the coefficients of :mod:`armangle.arm_plane` at psi and turns them into
 joints with :func:`armangle.arm_plane.joint_angles`; the exact feasible sets

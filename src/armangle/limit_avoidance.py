@@ -1,4 +1,4 @@
-r"""The closed-form joint-limit-avoiding arm angle (DESIGN.md section 3, the paper's
+r"""The closed-form joint-limit-avoiding arm angle (docs/space-robot.md, the paper's
 eqs. 3.5-3.7).
 
 With the mid-range joints' shoulder and wrist rotations :math:`R_s^d, R_w^d`,

@@ -4,7 +4,7 @@ Quaternions are ``wxyz`` (scalar first), unit, and map base coordinates to inert
 coordinates: ``x_inertial = R(Q) x_base``. The base's angular velocity ``w_b`` is in
 base (body) coordinates, so the attitude obeys the body form of eq. 4.3,
 :math:`\dot Q = \tfrac12\, Q \otimes (0, \omega_b)` (the paper's eq. 4.3 prints the
-body form on its left and the world form on its right; DESIGN.md section 4).
+body form on its left and the world form on its right; docs/space-robot.md).
 
 The joints move on the straight line ``q(t) = q_start + s(t) (q_end - q_start)`` where ``s`` rises
 from 0 to 1 with a synchronized trapezoidal velocity profile: every joint accelerates,

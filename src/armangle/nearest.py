@@ -124,8 +124,10 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     gc = np.empty(n, dtype=np.int64)
     psi, d2 = np.empty(n), np.empty(n)
     pack = _pack(arm, limits)
-    in_threads(n, lambda a, b: _core.nearest_range(poses, seeds, seeds_dh, pack, max_d2, q, gc, psi, d2, a, b),
-               500)
+    def run(a: int, b: int) -> None:
+        _core.nearest_range(poses, seeds, seeds_dh, pack, max_d2, q, gc, psi, d2, a, b)
+
+    in_threads(n, run, 500)
     _core.own_seeds(poses, seeds, seeds_dh, pack, q, gc, psi, d2)
     found = gc >= 0
     if per_joint is not None:

@@ -1,6 +1,6 @@
 """Preset robots and the printed data of Zhou et al. 2015's example, in one place.
 
-* :func:`zhou2015` (Tables 1-2), :func:`zhou2015_space` (Table 3, as DESIGN.md section 4
+* :func:`zhou2015` (Tables 1-2), :func:`zhou2015_space` (Table 3, as docs/space-robot.md
   reads it), the example's target :func:`zhou2015_target` and start
   :func:`zhou2015_q_start`;
 * :func:`iiwa14`, the KUKA LBR iiwa 14 R820 on the DH core;
@@ -62,7 +62,7 @@ class PaperExample(NamedTuple):
     time: str
 
 
-#: The paper's printed values (DESIGN.md section 5 says which of them are in error).
+#: The paper's printed values (docs/paper.md says which of them are in error).
 ZHOU2015_PRINTED = PaperExample(
     target=((0.105, 0.824, 0.557, 1.500), (0.653, 0.365, -0.663, 1.200), (-0.750, 0.433, -0.500, 0.700),
             (0.0, 0.0, 0.0, 1.0)),
@@ -78,12 +78,12 @@ ZHOU2015_PRINTED = PaperExample(
 )
 
 #: Mount of the arm's frame 0 relative to the satellite's centre of mass [m]
-#: (paper section 6; DESIGN.md section 4).
+#: (paper section 6; docs/space-robot.md).
 ZHOU2015_MOUNT = np.array([0.0, 0.850, 0.476])
 #: How far the paper-style piece lengths may miss the DH distances they split [m].
 CHAIN_LENGTH_TOL = 1e-9
 
-#: Table 3 of Zhou et al. 2015 (DESIGN.md section 5).
+#: Table 3 of Zhou et al. 2015 (docs/paper.md).
 _ZHOU_MASS = (3.691, 60.416, 3.678, 35.653, 3.460, 2.624, 0.113)
 _ZHOU_LENGTH = (0.130, 1.500, 0.120, 1.240, 0.220, 0.070, 0.010)
 _ZHOU_IXX = (0.013, 13.556, 0.012, 1.235, 0.0619, 0.006, 2.55e-5)
@@ -117,7 +117,7 @@ def zhou2015_target(frame: str = "arm") -> NDArray[np.float64]:
         frame: "satellite" for the pose relative to the satellite's centre of mass,
             as printed; "arm" (default) for the same pose in the arm's frame 0,
             i.e. with the mount offset (0, 0.850, 0.476) m subtracted
-            (DESIGN.md section 4).
+            (docs/space-robot.md).
     """
     pose = rotation_from_matrix(np.array(ZHOU2015_PRINTED.target))
     if frame == "satellite":
@@ -145,7 +145,7 @@ def iiwa14() -> SRSArm:
 
 
 def coms_from_chain_lengths(arm: SRSArm, lengths: ArrayLike) -> NDArray[np.float64]:
-    r"""Link centres of mass for the paper's reading of Table 3 (DESIGN.md section 4).
+    r"""Link centres of mass for the paper's reading of Table 3 (docs/space-robot.md).
 
     The seven lengths are consecutive pieces of the chain: ``l1 = d_bs`` (frame 0 to
     the shoulder, along z_0), ``l2 + l3 = d_se`` (shoulder to elbow, along z_2),
@@ -189,7 +189,7 @@ def coms_from_chain_lengths(arm: SRSArm, lengths: ArrayLike) -> NDArray[np.float
 
 def zhou2015_space() -> SpaceRobot:
     r"""The free-floating space robot of Zhou et al. 2015 (Section 6, Table 3), as read
-    by DESIGN.md section 4.
+    by docs/space-robot.md.
 
     Assumptions, each one a reading of an ambiguous or garbled table:
 

@@ -6,7 +6,7 @@ compute nothing else: kinematics, feasible sets and dynamics are functions of th
 modules above (``armangle.fk(arm, q)``, ``armangle.feasible_arm_angles(arm, pose)``,
 ``armangle.dynamics``), which take the data as their first argument.
 
-Frames of a space robot (DESIGN.md section 4):
+Frames of a space robot (docs/space-robot.md):
 
 * The **satellite frame** S has its origin at the satellite's centre of mass and is
   fixed to the satellite. Every vector of the dynamic model is in S's axes.

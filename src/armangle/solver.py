@@ -8,7 +8,7 @@ intervals, :mod:`armangle.feasible`) for the arm angle that minimizes an objecti
   Chebyshev search of :mod:`armangle.chebyshev` (interpolants of a cheap model with bounds
   of every piece, the objective itself at the candidates) or the grid search of
   :mod:`armangle.search`;
-* ``"joint_limits"``: the closed-form limit-avoiding arm angle of DESIGN.md section 3
+* ``"joint_limits"``: the closed-form limit-avoiding arm angle of docs/space-robot.md
   (its objective value is :math:`3 - (f_s + f_w)/2 \ge 0`, the mean of the shoulder's
   and wrist's :math:`3 - \mathrm{tr}(R R^{dT})`; 0 means both at mid-range).
 

@@ -1,4 +1,4 @@
-r"""Import an SRS arm from a URDF and map it onto the DH core of DESIGN.md section 1.
+r"""Import an SRS arm from a URDF and map it onto the DH core of docs/conventions.md.
 
 The steps, each a function of its own:
 

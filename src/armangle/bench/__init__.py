@@ -1,4 +1,4 @@
-"""The benchmarks of the README's Speed section, installed with the package.
+"""The benchmarks of the documentation's benchmarks page, installed with the package.
 
 * :mod:`armangle.bench.run`: the paper's claim, the arm-angle method against the full
   7-joint IPOPT problem (``armangle bench``).

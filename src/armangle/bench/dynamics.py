@@ -1,6 +1,6 @@
 """Speed of the free-floating model and the satellite's attitude-disturbance objective.
 
-Measures, on the paper's robot and example (DESIGN.md sections 4-5): the time to build
+Measures, on the paper's robot and example (docs/space-robot.md and docs/paper.md): the time to build
 the symbolic CasADi model and the default objective (once per process: every
 :class:`~armangle.SpaceRobot` shares them, its numbers are an input) and to bind them to
 a fresh robot; one |delta_q| evaluation at the default (converged) step count, through

@@ -1,7 +1,7 @@
 """The paper's example: the satellite's attitude disturbance |delta_q| over the feasible
 arm angles of GC (+,+,+).
 
-Zhou et al. 2015, Section 6, as fixed by DESIGN.md sections 4-5: the robot of
+Zhou et al. 2015, Section 6, as docs/space-robot.md and docs/paper.md read it: the robot of
 :func:`armangle.presets.zhou2015_space`, start q_start = mid-range (0, 0, 0, 90, 0, 0, 0)
 deg, target T_d in the arm's frame, straight joint-space motion. The feasible set comes
 from :func:`armangle.feasible_arm_angles` (exact). On each feasible interval |delta_q|
@@ -131,7 +131,7 @@ def _interval_line(m: IntervalMinimum) -> str:
 
 REASONS = [
     "The paper does not give the start configuration; we take mid-range (0, 0, 0, 90, 0, 0, 0) deg "
-    "(DESIGN.md section 4). |delta_q| depends on the whole joint path, so on q_start.",
+    "(docs/space-robot.md). |delta_q| depends on the whole joint path, so on q_start.",
     "Table 3 gives no centres of mass and no frame for its inertias; we read the l_i as consecutive "
     "pieces of the chain with each CoM at its piece's midpoint, the moments as principal moments in DH "
     "frame i, and drop the garbled products of inertia. The sensitivity row shows how much the inertia "

@@ -1,4 +1,4 @@
-"""The figures of the README, installed with the package: the paper's Fig. 3 and
+"""The figures of the documentation, installed with the package: the paper's Fig. 3 and
 Fig. 5a-c, the satellite's attitude during the motion, the arm in 3-D, and the benchmark.
 
 :func:`armangle.plots.regenerate.regenerate` (``armangle figures``) makes them all;

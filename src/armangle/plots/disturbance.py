@@ -6,7 +6,7 @@ curve is the paper's GC (+,+,+), the dashed one the GC of our global optimum; bo
 optimum of ``armangle.solve`` within GC (+,+,+) and over all 8 GCs, and at the paper's
 psi_opt our |delta_q| and the paper's printed one (``armangle.presets.ZHOU2015_PRINTED``;
 the paper omits the centres of mass and the start pose, so the values differ; see the
-README).
+docs/paper.md).
 """
 
 from __future__ import annotations

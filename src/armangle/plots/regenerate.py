@@ -6,7 +6,7 @@ the data come from :mod:`armangle.plots.data`, which calls armangle's public fun
 only. Run ``armangle figures [--out DIR] [--formats png svg] [--gc +++] [--results JSON]``
 or, in a checkout, ``python figures/regenerate.py``. The default directory is
 figures/out/ (gitignored) in a source checkout and ./armangle-figures/ otherwise; the
-README's copies live in docs/figures/ (``--out docs/figures --formats png``).
+documentation's copies live in docs/figures/ (``--out docs/figures --formats png``).
 """
 
 from __future__ import annotations
