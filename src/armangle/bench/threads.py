@@ -86,6 +86,7 @@ def time_arm(arm: SRSArm, rng: np.random.Generator, reps: int) -> dict[str, floa
             r[f"{key}_per_s_{t}"] = n / best
             r[f"{key}_per_s_median_{t}"] = n / median
             r[f"{key}_cpu_ns_{t}"] = cpu * 1e9 / n
+            r[f"{key}_cores_{t}"] = cpu / median  # the cores the run had: 2 for 2 threads on an idle machine
     # One thread's cost per entry [ns]: the native IK alone, a new plane per entry or one
     # pose's plane for all; the native feasible sets alone, the arm plane alone (with its
     # split coefficients and singular points) and the sweep from stored planes.
@@ -149,6 +150,11 @@ def _table(res: dict[str, dict[str, float]]) -> str:
     md += "|---" * (len(cols) + 1) + "|\n"
     for label, key, _ in ROWS:
         md += f"| {label.split(',')[0]} | " + " | ".join(f"{res[a][f'{key}_cpu_ns_{t}']:.0f}"
+                                                         for a in arms for t in COUNTS) + " |\n"
+    md += "\n| cores used: CPU time / wall time (medians) | " + " | ".join(cols) + " |\n"
+    md += "|---" * (len(cols) + 1) + "|\n"
+    for label, key, _ in ROWS:
+        md += f"| {label.split(',')[0]} | " + " | ".join(f"{res[a][f'{key}_cores_{t}']:.2f}"
                                                          for a in arms for t in COUNTS) + " |\n"
     md += "\n| one thread's CPU time [ns] | " + " | ".join(arms) + " |\n" + "|---" * (1 + len(arms)) + "|\n"
     for label, key in COSTS:
