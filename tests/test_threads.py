@@ -267,7 +267,8 @@ def test_parallel_for_cuts_into_contiguous_balanced_parts(n, threads, least):
 
 @pytest.mark.parametrize("fail_at", [0, 499, 500, 2999])
 def test_an_exception_in_any_part_reaches_the_caller(fail_at):
-    """Every part runs; the failing part's exception is rethrown in the calling thread."""
+    """The failing part's exception is rethrown in the calling thread, whichever part fails:
+    the first (run by the caller), an inner one or the last (each run by its own thread)."""
     with pytest.raises(RuntimeError, match="failed"):
         _core.parallel_parts(3000, 6, 100, fail_at)
     assert _core.parallel_parts(3000, 6, 100) == [(k * 500, (k + 1) * 500) for k in range(6)]
