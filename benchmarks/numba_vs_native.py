@@ -97,8 +97,10 @@ out["ik_us"] = per_call(lambda T: armangle.ik(arm, T, 0.3, (1, 1, 1)), [(T,) for
 out["ik_all_us"] = per_call(lambda T: armangle.ik_all(arm, T, 0.3), [(T,) for T in Ts])
 out["feasible_arm_angles_all_us"] = per_call(lambda T: armangle.feasible_arm_angles_all(arm, T),
                                              [(T,) for T in Ts])
-out["limit_avoiding_arm_angle_us"] = per_call(lambda T: armangle.limit_avoiding_arm_angle(arm, T),
-                                              [(T,) for T in Ts])
+# each pose in its own GC (whose set holds the pose's own arm angle, so it is never empty)
+own_gc = [tuple(int(v) for v in armangle.arm_angles_from_joints(arm, x)[1]) for x in qs]
+out["limit_avoiding_arm_angle_us"] = per_call(lambda T, g: armangle.limit_avoiding_arm_angle(arm, T, g),
+                                              list(zip(Ts, own_gc)))
 out["ik_nearest_near_us"] = per_call(lambda T, s: armangle.ik_nearest(arm, T, s), list(zip(Ts, near)))
 out["ik_nearest_far_us"] = per_call(lambda T, s: armangle.ik_nearest(arm, T, s), list(zip(Ts, far)))
 big = np.concatenate([Ts] * (100_000 // N + 1))[:100_000]
