@@ -9,6 +9,7 @@
 //   std::pair<double, double> joint_roots(ea, eb, ec, tangent_tol, skip, scale, r = -1, phi = 0)
 //                                                                          pi where none
 //   bool touching(ok_g (2, 6, 9) bool, roots_g (6, 8), j, k)
+//   bool seam_touching(ok_g (2, 6, 9) bool, roots_g (6, 8), j)
 //   MergeOrder merge_order(roots_g (6, 8), heads (6,) int64 work, order_g (48,) int8 out)
 //     struct MergeOrder { std::int64_t nz; std::int64_t n_real; }
 #pragma once
@@ -94,6 +95,21 @@ inline bool touching(View<const bool, 3> ok_g, View<const double, 2> roots_g, in
     const int before = roots_g(j, lo) <= -PI + RUN_TOL ? 8 : lo;
     for (int s = 0; s < 2; ++s)
         if (!ok_g(s, j, before) && !ok_g(s, j, hi + 1)) return true;
+    return false;
+}
+
+// Joint j has boundaries on both sides of the seam (its last real one within RUN_TOL below
+// pi, its first at or just above -pi) and is out of its limits, for one sign of its GC entry,
+// on both sides of that run through pi: it touches a limit at the seam.
+inline bool seam_touching(View<const bool, 3> ok_g, View<const double, 2> roots_g, int j) {
+    int lo = 7;
+    while (lo > 0 && roots_g(j, lo) >= PI) lo -= 1;
+    int hi = 0;
+    while (hi < lo && roots_g(j, hi + 1) <= roots_g(j, hi) + RUN_TOL) hi += 1;
+    while (lo > hi + 1 && roots_g(j, lo - 1) >= roots_g(j, lo) - RUN_TOL) lo -= 1;
+    if (lo <= hi) return false;  // every boundary of j in the run
+    for (int s = 0; s < 2; ++s)
+        if (!ok_g(s, j, lo) && !ok_g(s, j, hi + 1)) return true;
     return false;
 }
 

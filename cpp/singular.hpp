@@ -22,6 +22,8 @@
 //   void singular_range(coef, split, singular, degenerate, g_lo, g_hi)
 //   template <class Lim> bool point_ok(coef, split (6, 2, 3), singular (4,), degenerate (2,) int8,
 //                                      g2, g6, psi, lim, tol)
+//   struct SeamRun { int first, last; }
+//   SeamRun seam_run(roots (6, 8), order (48,) int8, n_real)
 //   template <class Lim> int isolated_points(coef, split, sing, deg, g2, g6, roots (6, 8),
 //                                      order (48,) int8, tot, lim, psi_joints (6,) int64,
 //                                      points (4,) out, joints (4, 2) int64 out)
@@ -278,10 +280,38 @@ bool point_ok(V3 coef, V3 split, V1 singular, View<const std::int8_t, 1> degener
     return true;
 }
 
+// The run of boundaries through the seam of the arm angle, where -pi and pi are one angle:
+// of the merged order (48,) int8 of roots (6, 8), with n_real boundaries before the padding,
+// the start run 0..first and the end run last..n_real-1 when the gap from the last real
+// boundary up to pi plus that from -pi up to the first is at most RUN_TOL (then they are
+// one run on the circle); {-1, n_real} where they are not.
+struct SeamRun {
+    int first;  // last index of the run that starts at the first boundary (-1: no seam run)
+    int last;   // first index of the run that ends at the last real boundary
+};
+
+inline SeamRun seam_run(V2 roots, View<const std::int8_t, 1> order, int n_real) {
+    auto at = [&](int m) {
+        const int o = order(m);
+        return roots(o / 8, o % 8);
+    };
+    if (n_real < 2 || !((at(0) + PI) + (PI - at(n_real - 1)) <= RUN_TOL)) return {-1, n_real};
+    int first = 0;
+    while (first + 1 < n_real && at(first + 1) - at(first) <= RUN_TOL) first += 1;
+    int last = n_real - 1;
+    while (last - 1 > first && at(last) - at(last - 1) <= RUN_TOL) last -= 1;
+    if (last <= first + 1 && at(last) - at(first) <= RUN_TOL) return {-1, n_real};  // one run all round
+    return {first, last};
+}
+
 // Isolated members of one GC of one GC4 into points (4,) [rad] and the 1-based joints of
 // their boundaries joints (4, 2); returns how many. A candidate is a run of boundaries at
 // most RUN_TOL apart that no interval of tot reaches; it is a member where point_ok holds
-// (tried at the run's middle, then at each of its boundaries).
+// (tried at the run's middle, then at each of its boundaries). Then the run through the
+// seam (seam_run: boundaries just below pi and at or just above -pi, one run on the circle
+// whose halves the first pass saw as two), where neither half gave a member and no interval
+// reaches the whole: tried at its boundaries from -pi up, then from pi down, its member goes
+// first (a value below 0) or last among the points so that they stay in order.
 template <class Lim>
 int isolated_points(V3 coef, V3 split, V1 sing, View<const std::int8_t, 1> deg, std::int64_t g2, std::int64_t g6,
                     V2 roots, View<const std::int8_t, 1> order, std::int64_t tot, const Lim& lim,
@@ -321,7 +351,36 @@ int isolated_points(V3 coef, V3 split, V1 sing, View<const std::int8_t, 1> deg, 
         }
         m0 = m1 + 1;
     }
-    return found;
+    if (found >= 4) return found;
+    int n_real = 0;
+    while (n_real < 48 && at(n_real) < PI) n_real += 1;
+    const SeamRun seam = seam_run(roots, order, n_real);
+    if (seam.first < 0) return found;
+    const double lo = at(seam.first), hi = at(seam.last);
+    for (int q = 0; q < found; ++q)
+        if (points(q) <= lo || points(q) >= hi) return found;  // a half gave its member
+    // The pieces it spans: from boundary seam.last - 1 up to pi (the padding's included) and
+    // from -pi up to boundary seam.first + 1.
+    if ((tot >> seam.last) | (tot & ((std::int64_t(1) << (seam.first + 2)) - 1))) return found;
+    double psi = NAN;
+    for (int k = 0; k <= seam.first && std::isnan(psi); ++k)
+        if (point_ok(coef, split, sing, deg, g2, g6, at(k), lim, LIMIT_TOL)) psi = at(k);
+    for (int k = n_real - 1; k >= seam.last && std::isnan(psi); --k)
+        if (point_ok(coef, split, sing, deg, g2, g6, at(k), lim, LIMIT_TOL)) psi = at(k);
+    if (std::isnan(psi)) return found;
+    int slot = found;
+    if (psi < 0.0) {  // before every other point
+        for (int q = found; q > 0; --q) {
+            points(q) = points(q - 1);
+            joints(q, 0) = joints(q - 1, 0);
+            joints(q, 1) = joints(q - 1, 1);
+        }
+        slot = 0;
+    }
+    points(slot) = psi;
+    joints(slot, 0) = psi_joints(order(seam.last) / 8) + 1;
+    joints(slot, 1) = psi_joints(order(seam.first) / 8) + 1;
+    return found + 1;
 }
 
 // The arm plane of poses (n, 4, 4) with its coefficients, split coefficients and singular

@@ -287,6 +287,12 @@ inline void sweep_gc4(View<const double, 4> coef, View<const double, 4> split, V
             }
             v_prev = v;
         }
+        // The same across the seam of psi: the last real boundary just below pi and the
+        // first at or just above -pi (one angle) are neighbours too.
+        if (!w[16 + g] && singular::seam_run(roots_g, order_g, static_cast<int>(n_real)).first >= 0) {
+            const int a = order_g(0), b = order_g(n_real - 1);
+            if (a / 8 != b / 8 || roots::seam_touching(ok_g, roots_g, a / 8)) w[16 + g] = 1;
+        }
         // ... swept: the number of shoulder (wrist) joints within limits changes by
         // ok[k+1] - ok[k] at each joint's k-th boundary; by nothing at the padding (a padding
         // piece repeats the one before), so the counts after n_real hold to pi.

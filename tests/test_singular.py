@@ -198,6 +198,11 @@ FOUND = [
     # term, of size 0.5) was 1e-11 of the amplitude, beyond the tangent test: no root, and the
     # one piece's midpoint, psi = 0, was the tangent point itself (a set of 320 deg for a point).
     ("iiwa14", [0.96582051, 2.094395102393195, 0.0, 0.005, 0.0, 0.0, 0.0]),
+    # q1, q4, q6 on their lower limits at psi = pi: q1 leaves its range just above -pi (its
+    # root computed as -pi), q6 just below pi (its roots one ulp below pi), so the set's one
+    # member there is a run of boundaries through the seam; the sweep only looked for runs
+    # between -pi and pi and lost it (the set was [-22.8, 168.4] deg without pi).
+    ("iiwa14", [-2.9670597283903604, 0.5, 0.0, -2.0943951023931953, -0.5, -2.0943951023931953, 0.0]),
 ]
 
 
@@ -292,3 +297,68 @@ def test_a_batch_is_the_poses_one_by_one(arm, data, n):
         np.testing.assert_array_equal(whole.intervals[i, :, :k], one.intervals)
         assert np.isnan(whole.intervals[i, :, k:]).all()
         np.testing.assert_array_equal(armangle.ik_all(arm, poses[i], psi[i]).q, sols.q[i])
+
+
+#: The seam counterexample of FOUND (own arm angle pi) and its mirror (q1 on its upper
+#: limit, q5 negated: own arm angle -pi), both iiwa14: one isolated member at +-pi.
+SEAM = {
+    "pi": [-2.9670597283903604, 0.5, 0.0, -2.0943951023931953, -0.5, -2.0943951023931953, 0.0],
+    "minus_pi": [2.9670597283903604, 0.5, 0.0, -2.0943951023931953, 0.5, -2.0943951023931953, 0.0],
+}
+
+
+def _within(arm, q, tol):
+    return bool(((q >= arm.lower - tol) & (q <= arm.upper + tol)).all())
+
+
+@pytest.mark.parametrize("which", SEAM)
+def test_a_member_at_the_seam_is_in_the_set(which):
+    """Against IK and FK alone: at the own arm angle (+-pi) the joints are q, on their limits
+    (within LIMIT_TOL, IK's round-off), while 1e-6 rad to either side of the seam a joint is
+    beyond its limit by ~1e-6 rad (q1 and q6 turn at rates of order 1): so +-pi is an
+    isolated member, and the set must hold it (to 1e-9 rad, an endpoint's round-off) and not
+    the angles 1e-6 away."""
+    arm, q = presets.iiwa14(), np.array(SEAM[which])
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    assert abs(psi) == np.pi
+    for p in (np.pi, -np.pi):
+        sol = armangle.ik(arm, pose, p, tuple(gc))
+        assert _pose_error(arm, sol.q, pose) <= POSE_TOL and _within(arm, sol.q, LIMIT_TOL)
+    for p in (np.pi - 1e-6, -np.pi + 1e-6):
+        assert not _within(arm, armangle.ik(arm, pose, p, tuple(gc)).q, 1e-8)
+    fs = armangle.feasible_arm_angles(arm, pose, tuple(gc))
+    assert fs.contains(psi, tol=1e-9) and fs.contains(-psi, tol=1e-9)
+    assert not fs.contains(np.pi - 1e-6, tol=1e-9) and not fs.contains(-np.pi + 1e-6, tol=1e-9)
+    # The rest of the set is what dense IK samples say (away from its endpoints).
+    grid = np.linspace(-np.pi, np.pi, 721)[1:-1]
+    ends = fs.intervals.ravel()
+    grid = grid[np.min(np.abs(grid[:, None] - ends[None, :]), axis=1) > 1e-6]
+    sols = armangle.ik(arm, pose, grid, tuple(gc))
+    inside = ((sols.q >= arm.lower - LIMIT_TOL) & (sols.q <= arm.upper + LIMIT_TOL)).all(axis=-1)
+    np.testing.assert_array_equal(fs.contains(grid, tol=0.0), inside)
+
+
+@pytest.mark.parametrize("name", ["iiwa14", "zhou2015"])
+def test_own_arm_angle_at_the_seam_with_joints_on_limits(name):
+    """300 configurations per preset with the DH angle of joint 3 at 0 (then the own arm
+    angle is 0 or +-pi; about half are at +-pi) and two or three other joints exactly on a
+    limit, random elsewhere: at +-pi the own arm angle is a member (to 1e-9 rad, as in the
+    own-angle property), which the seam bug broke for 8 of them (both signs of psi)."""
+    arm = PRESETS[name]
+    rng = np.random.default_rng(14)
+    q = rng.uniform(arm.lower, arm.upper, size=(300, 7))
+    q[:, 2] = (0.0 - arm.joint_offset[2]) * arm.joint_sign[2]
+    for row in q:
+        js = rng.choice([0, 1, 3, 4, 5, 6], size=rng.integers(2, 4), replace=False)
+        row[js] = np.where(rng.random(len(js)) < 0.5, arm.lower[js], arm.upper[js])
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    at_seam = np.abs(np.abs(psi) - np.pi) <= 1e-12
+    assert at_seam.sum() > 100
+    poses = armangle.fk(arm, q)
+    missing = []
+    for k in np.nonzero(at_seam)[0]:
+        fs = armangle.feasible_arm_angles(arm, poses[k], tuple(gc[k]))
+        if not fs.contains(psi[k], tol=1e-9):
+            missing.append((q[k].tolist(), float(psi[k]), fs.intervals.tolist()))
+    assert not missing, missing
