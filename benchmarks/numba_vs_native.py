@@ -113,11 +113,12 @@ for _ in range(5):
     runs.append(time.perf_counter() - t)
 out["ik_batch_per_s"] = len(big) / statistics.median(runs)
 sets = big[:20_000]
-armangle.feasible_arm_angles_all(arm, sets[:100])
+from armangle.feasible import feasible_batch
+feasible_batch(arm, sets[:100])
 runs = []
 for _ in range(3):
     t = time.perf_counter()
-    armangle.feasible_arm_angles_all(arm, sets)
+    feasible_batch(arm, sets)
     runs.append(time.perf_counter() - t)
 out["feasible_batch_per_s"] = len(sets) / statistics.median(runs)
 robot = presets.zhou2015_space()
