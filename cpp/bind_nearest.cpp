@@ -3,12 +3,15 @@
 // the one-call nearest solution of one pose, and the compiled nearest-step walk of a path.
 #include <nanobind/nanobind.h>
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "bind.hpp"
 #include "bind_pack.hpp"
+#include "certified.hpp"
 #include "nearest.hpp"
 #include "seeds.hpp"
 #include "track.hpp"
@@ -101,6 +104,88 @@ void register_nearest(nb::module_& m) {
         "The nearest solution of one pose (4, 4) to one seed (7,) [rad]: (q (7,), GC index, psi, "
         "squared distance); GC index -1 where none, -2 for a seed that is not finite. pack: the "
         "arm pack then pack_limits.");
+
+    m.attr("CERTIFIED_GAP") = certified::DEFAULT_GAP;
+
+    m.def(
+        "nearest_certified",
+        [](NpIn<double, 3> pose, NpIn<double, 2> seed_q, NpIn<double, 2> seed_dh, NpIn<double, 1> pack,
+           double max_d2, double gap, NpOut<double, 2> q_out, NpOut<std::int64_t, 1> gc_out, NpOut<double, 1> psi_out,
+           NpOut<double, 1> d2_out, NpOut<double, 1> gap_out, NpOut<std::int8_t, 1> status, idx first, idx stop) {
+            const char* fn = "nearest_certified";
+            check_shape(pose, {-1, 4, 4}, fn, "pose");
+            const idx n = static_cast<idx>(pose.shape(0));
+            check_shape(seed_q, {n, 7}, fn, "seed_q");
+            check_shape(seed_dh, {n, 7}, fn, "seed_dh");
+            check_shape(q_out, {n, 7}, fn, "q_out");
+            check_shape(gc_out, {n}, fn, "gc_out");
+            check_shape(psi_out, {n}, fn, "psi_out");
+            check_shape(d2_out, {n}, fn, "d2_out");
+            check_shape(gap_out, {n}, fn, "gap_out");
+            check_shape(status, {n}, fn, "status");
+            if (!(0 <= first && first <= stop && stop <= n))
+                throw std::invalid_argument("nearest_certified: first, stop must satisfy 0 <= first <= stop <= n");
+            if (!(gap > 0.0))
+                throw std::invalid_argument("nearest_certified: gap must be positive");
+            PackRef p(pack, ik::PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            certified::Stats stats;
+            {
+                nb::gil_scoped_release release;
+                certified::certified_range(view(pose), view(seed_q), view(seed_dh), p.data, max_d2, gap, view(q_out),
+                                           view(gc_out), view(psi_out), view(d2_out), view(gap_out), view(status),
+                                           stats, first, stop);
+            }
+            return nb::make_tuple(stats.pieces, stats.evals);
+        },
+        nb::arg("pose"), nb::arg("seed_q"), nb::arg("seed_dh"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
+        nb::arg("q_out"), nb::arg("gc_out"), nb::arg("psi_out"), nb::arg("d2_out"), nb::arg("gap_out"),
+        nb::arg("status"), nb::arg("first"), nb::arg("stop"),
+        "Certified nearest in-limit solutions of poses first..stop-1 of (n, 4, 4) to seeds seed_q (n, 7) [rad] "
+        "(seed_dh their DH angles): joints into q_out (n, 7) (on the limits, never past them), GC index into "
+        "gc_out (-1: none within max_d2, a squared distance), arm angle, squared distance, the proven bound "
+        "gap_out of (distance - global minimum) [rad] (at most `gap` unless a work cap was hit) and the "
+        "plane's status; a seed within limits that reaches its pose is its own answer (gap 0). Returns "
+        "(pieces bisected, points evaluated). pack: the arm pack (ik.pack_args) then pack_limits.");
+
+    m.def(
+        "nearest_certified_one",
+        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap) {
+            const char* fn = "nearest_certified_one";
+            check_shape(pose, {4, 4}, fn, "pose");
+            check_shape(seed_q, {7}, fn, "seed_q");
+            PackRef p(pack, ik::PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            certified::Answer r;
+            certified::Stats stats;
+            {
+                nb::gil_scoped_release release;
+                double seed_m[7], seed_dh[7];
+                bool finite = true;
+                for (int j = 0; j < 7; ++j) {
+                    finite = finite && std::isfinite(seed_q(j));
+                    seed_m[j] = seed_q(j);
+                    seed_dh[j] = p.data[ik::SIGN + j] * seed_q(j) + p.data[ik::OFFSET_AT + j];
+                }
+                if (!finite || !(gap > 0.0)) {
+                    for (double& v : r.q) v = NAN;
+                    r.gc = -2;
+                    r.psi = NAN;
+                    r.d2 = r.gap = std::numeric_limits<double>::infinity();
+                    r.status = plane::NONFINITE;
+                } else {
+                    static thread_local certified::Search search;
+                    r = certified::certified_packed(view(pose), View<const double, 1>(seed_m, {7}),
+                                                    View<const double, 1>(seed_dh, {7}), p.data, max_d2, gap, search,
+                                                    stats);
+                }
+            }
+            View<double, 1> qv;
+            auto q = new_array<double, 1>({7}, &qv);
+            std::memcpy(qv.data, r.q, sizeof r.q);
+            return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, r.status, stats.pieces, stats.evals);
+        },
+        nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
+        "nearest_certified of one pose (4, 4) and seed (7,) [rad]: (q (7,), GC index, psi, squared distance, "
+        "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0.");
 
     m.def(
         "walk_nearest",

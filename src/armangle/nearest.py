@@ -38,6 +38,9 @@ class NearestSolution(NamedTuple):
         distance: Euclidean joint distance from the seed [rad], shape (...); inf where none.
         found: Whether a solution within the limits (and ``max_distance``) exists, (...).
         status: :class:`~armangle.exceptions.IKStatus` of each pose, shape (...).
+        gap: A proven bound [rad] of ``distance`` minus the least distance of any in-limit
+            solution, shape (...) (at most the ``gap`` asked; 0 for a seed that is its own
+            answer; inf where none was found).
     """
 
     q: NDArray[np.float64]
@@ -46,6 +49,21 @@ class NearestSolution(NamedTuple):
     distance: NDArray[np.float64]
     found: NDArray[np.bool_]
     status: NDArray[np.int8]
+    gap: NDArray[np.float64]
+
+
+#: The default ``gap`` of :func:`ik_nearest` [rad].
+DEFAULT_GAP = float(_core.CERTIFIED_GAP)
+
+
+def _gap(gap: float) -> float:
+    try:
+        g = float(gap)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("gap", gap, "a positive number [rad]") from None
+    if not g > 0.0 or math.isinf(g):
+        raise InvalidArgumentError("gap", gap, "a positive number [rad]")
+    return g
 
 
 def _max_distance(max_distance: ArrayLike | None) -> tuple[float, NDArray[np.float64] | None]:
@@ -65,26 +83,27 @@ def _max_distance(max_distance: ArrayLike | None) -> tuple[float, NDArray[np.flo
 
 
 def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: ArrayLike | None = None,
-               limits: JointLimits | None = None) -> NearestSolution:
+               limits: JointLimits | None = None, gap: float = DEFAULT_GAP) -> NearestSolution:
     """The in-limit solution of each pose nearest its seed, over all 8 GCs and every arm
-    angle of their exact feasible sets.
+    angle of their exact feasible sets, certified: its ``gap`` field bounds (returned
+    distance - global minimum), at most ``gap`` [rad].
 
     Distance is the Euclidean norm of ``q - q_seed`` [rad]; a joint whose range exceeds 2 pi
-    counts its representative nearest the seed. Per GC the minimum over the exact feasible
-    set is found by a grid of :data:`~armangle.kernels.nearest.GRID` points over the set's
-    measure plus every interval end, and golden-section refinement of the best two to
-    1e-9 rad of arm angle; a GC is skipped when a lower bound of its distance (theta_4 is
-    fixed per elbow family; a theta_2 or theta_6 of the other sign is at least the seed's
-    own value away) exceeds the best found. At a singular arm angle the split of theta_1 +-
-    theta_3 nearest the seed is taken. One compiled call per batch (threads above 1,000).
+    counts its representative nearest the seed. The minimum is found by branch and bound
+    over arcs of arm angle of every GC's exact set (cut at its singular points, which are
+    evaluated with the split of theta_1 +- theta_3 nearest the seed, as are isolated
+    members): an arc is dropped only by a proven lower bound of the squared distance over
+    it, from each joint's exact range over the arc (closed forms of the joints' stationary
+    points), the sum or difference of theta_1, theta_3 (theta_5, theta_7) near a singular
+    point, and a first-order (mean-value) bound of the distance's derivative; the bounds
+    are widened for round-off as cpp/certified.hpp states. Joints land on their limits,
+    never past them. One compiled call per batch (threads above 1,000).
 
     A seed within the limits that reaches its pose to :data:`~armangle.kernels.seeds.SEED_TOL`
-    is its own nearest solution, at distance 0, with its own arm angle
-    and GC. The search may not find it there: within ~1e-6 of theta_2 = 0 (theta_6 = 0) the
-    pose fixes theta_1 and theta_3 (theta_5, theta_7) only to ~1e-16 / ``|sin theta_2|`` rad,
-    and a seed with joints on their limits can sit on an isolated member that round-off
-    puts out of them (measured: joint 7 on a limit and ``|theta_2|`` in 1e-12 .. 1e-8 missed the
-    seed on 9-25% of random iiwa14 seeds, by up to 4.4 rad).
+    is its own nearest solution, at distance 0 (gap 0), with its own arm angle and GC (the
+    search would find a solution within the gap of it; near theta_2 = 0 the pose fixes
+    theta_1 and theta_3 only to ~1e-16 / ``|sin theta_2|`` rad, so the seed itself is the
+    better answer).
 
     Args:
         arm: The arm.
@@ -93,6 +112,7 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         max_distance: Accept only solutions this close [rad]: one number (Euclidean) or 7
             (per joint; the nearest solution must satisfy each). None: any.
         limits: Joint limits (default the arm's).
+        gap: The bound asked of (distance - global minimum) [rad]; larger is faster.
 
     Returns:
         A :class:`NearestSolution`; for one pose (4, 4) its fields are 0-d or (7,).
@@ -102,12 +122,14 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
             per GC), or none within ``max_distance`` (says how far the nearest is).
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError: One pose IK cannot
             take; a batch reports these in ``status``.
-        ShapeError, InvalidArgumentError: Shapes or ``max_distance``.
+        ShapeError, InvalidArgumentError: Shapes, ``max_distance`` or ``gap``.
     """
     if limits is None and max_distance is None and _one_pose_and_seed(pose, q_seed):
-        fast = _one(arm, cast("NDArray[np.float64]", pose), cast("NDArray[np.float64]", q_seed))
+        fast = _one(arm, cast("NDArray[np.float64]", pose), cast("NDArray[np.float64]", q_seed),
+                    gap if gap == DEFAULT_GAP else _gap(gap))
         if fast is not None:
             return fast
+    gap = _gap(gap)
     pose_arr = check_pose(pose)
     seed = check_joints(q_seed, "q_seed")
     try:
@@ -122,20 +144,19 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     n = len(poses)
     q = np.empty((n, 7))
     gc = np.empty(n, dtype=np.int64)
-    psi, d2 = np.empty(n), np.empty(n)
+    psi, d2, gaps = np.empty(n), np.empty(n), np.empty(n)
+    status = np.empty(n, dtype=np.int8)
     pack = _pack(arm, limits)
-    in_threads(n, lambda a, b: _core.nearest_range(poses, seeds, seeds_dh, pack, max_d2, q, gc, psi, d2, a, b),
-               500)
-    _core.own_seeds(poses, seeds, seeds_dh, pack, q, gc, psi, d2)
+    in_threads(n, lambda a, b: _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2,
+                                                       gaps, status, a, b), 500)
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
-    status = _status(arm, poses, found)
     signs = np.where(found[:, None], GC_SIGNS[np.maximum(gc, 0)], 0)
     out = NearestSolution(np.where(found[:, None], q, np.nan).reshape(batch + (7,)),
                           signs.reshape(batch + (3,)), np.where(found, psi, np.nan).reshape(batch),
                           np.where(found, np.sqrt(d2), np.inf).reshape(batch), found.reshape(batch),
-                          status.reshape(batch))
+                          status.reshape(batch), np.where(found, gaps, np.inf).reshape(batch))
     if pose_arr.ndim == 2 and seed.ndim == 1 and not found[0]:
         _raise_none(arm, pose_arr, seed, limits, int(status[0]), max_distance)
     return out
@@ -158,14 +179,14 @@ def _one_pose_and_seed(pose: object, seed: object) -> bool:
             and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64)
 
 
-def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64]) -> NearestSolution | None:
+def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64], gap: float) -> NearestSolution | None:
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
     batch path's arithmetic); None when nothing was found or the seed is not finite (the
     caller's general path then raises the right error)."""
-    q, gc, psi, d2 = _core.nearest_packed(pose, seed, _pack(arm), np.inf)
+    q, gc, psi, d2, g, _, _, _ = _core.nearest_certified_one(pose, seed, _pack(arm), np.inf, gap)
     if gc < 0:
         return None
-    return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK)
+    return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK, np.array(g))
 
 
 def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
@@ -178,14 +199,6 @@ def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]
         if own:
             _PACKS[arm] = pack
     return pack
-
-
-def _status(arm: SRSArm, poses: NDArray[np.float64], found: NDArray[np.bool_]) -> NDArray[np.int8]:
-    """Each pose's IKStatus (found ones are OK; the rest from the pose checks and the plane)."""
-    status = np.zeros(len(poses), dtype=np.int8)
-    if not found.all():
-        status[~found] = arm_plane(arm, poses[~found]).status
-    return status
 
 
 def _raise_none(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64], limits: JointLimits | None,

@@ -1,0 +1,1004 @@
+// Certified nearest-solution IK (armangle.nearest.ik_nearest): per pose the global minimum of
+// the squared joint distance D(psi) = |q(psi) - seed|^2 over all 8 GCs and their exact
+// feasible sets (cpp/sweep.hpp), by branch and bound over arcs of arm angle ("pieces"), with
+// a proven bound `gap` on (returned distance - minimum).
+//
+// What is minimized: the joints that IK returns at psi with the seed (ik::joints_at with the
+// seed's split at singular arm angles, ik::to_joints, a joint wider than 2 pi at its
+// representative nearest the seed), over the arm angles of the sweep's intervals and
+// isolated members. The proof is about the closed forms of the arm plane's computed
+// coefficients: theta_j = atan2(g N_j, g D_j) (tan type, N and D sinusoids plus constants in
+// psi), theta_2 = g atan2(tilt, f) = g acos(f) (cos type), theta_4 fixed, with the IK's own
+// exceptions (the seed's split in a singular window) treated as below.
+//
+// Pieces. Every GC's intervals are cut at the singular points inside them; the cut points,
+// the interval ends and the isolated members are evaluated (upper bounds). A piece [a, b]
+// carries its ends' evaluations; its lower bound is the larger of:
+//  (a) zeroth order: each joint's range over the piece in closed form. Tan type: theta' is
+//      (N'D - ND') / (N^2 + D^2) and N'D - ND' = A + B cos psi + C sin psi, whose <= 2 roots
+//      (the joint's stationary points, fixed per GC4, with theta there) are computed once per
+//      pose; between ends and stationary points theta is monotone, so its range is the hull
+//      of those values (unwrapped on the circle; where max|theta'| h >= pi the direction of
+//      each monotone run is taken from the sign of A + B cos + C sin inside it). Cos type:
+//      theta_2 is monotone between the extremes of f (its stationary points). The DH range
+//      maps into joint coordinates by sign, offset and every 2 pi representative within the
+//      limits (widened by ik::LIMIT_TOL, as IK accepts); the term is the squared distance
+//      from the seed's joint to that set. Shoulder and wrist pairs also get the distance from
+//      the seed to {(q_1, q_3) in their boxes : theta_1 +- theta_3 in the range of the
+//      sum (difference) rows}: the sum is well conditioned where the joints are not.
+//  (b) first order, where every theta_j' is finite on the piece (no singular window, no
+//      2 pi representative switching at a limit): D' = sum_j 2 (q_j - s_j) q_j' enclosed by
+//      interval arithmetic (the sinusoids' exact ranges over the arc), and the lower envelope
+//      max(D(a) + D'_lo (psi - a), D(b) + D'_hi (psi - b)), whose minimum is D(a) where
+//      D'_lo >= 0, D(b) where D'_hi <= 0 and the lines' crossing otherwise; it converges
+//      quadratically at a minimum (D'_lo, D'_hi = O(h)).
+// In a singular window (tilt <= SINGULAR_TOL: IK takes the split of the sum nearest the
+// seed) and on a degenerate side only the pair bound (b) holds, with the joints' limit boxes.
+//
+// Search: best first over one heap of GC nodes (bounded by theta_4 and the theta_2, theta_6
+// arcs of the whole circle; swept when popped) and pieces; a piece whose lower bound L has
+// sqrt(L) >= sqrt(best) - gap_tol is dropped, else bisected at its midpoint (evaluated). The
+// answer's gap is its distance minus the square root of the least bound of what was dropped.
+//
+// Round-off. Each sinusoid value a s + b c + c is within 8 ulp (|a| + |b| + |c|) of exact
+// (three products, two sums, sin and cos to 1 ulp each); an angle atan2(N, D) moves by at
+// most (dN + dD) / |(N, D)|, so each tan-type range is widened by 32 ulp (S_N + S_D) / m
+// (m a lower bound of |(N, D)| over the piece, S the sums of |coefficients|, 32 covering the
+// ~4e-16 by which the rows of a computed rotation disagree) plus 8 ulp pi; theta_2 by 1e-12
+// (its acos and atan2(tilt, f) forms agree to 1e-13 where IK uses acos, |theta_2| >= 0.01);
+// sums by the same plus 1e-12 (theta_1 + theta_3 from their own rows against the sum rows,
+// the same bound); the final squared bound by 16 ulp relative and every value used by
+// first order by its joints' widenings. The bounds are then proofs for these closed forms
+// up to these stated widenings.
+//
+// namespace armangle::certified
+//   constants   DEFAULT_GAP, MAX_PIECES, MAX_POINTS
+//   struct Stats { pieces, evals }
+//   void certified_range(pose (n, 4, 4), seed_q (n, 7), seed_dh (n, 7), pack, max_d2, gap_tol,
+//                        q_out (n, 7), gc_out (n,), psi_out, d2_out, gap_out (n,), status (n,),
+//                        stats, first, stop)
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "bounds.hpp"
+#include "common.hpp"
+#include "ik.hpp"
+#include "nearest.hpp"
+#include "packed.hpp"
+#include "plane.hpp"
+#include "seeds.hpp"
+#include "singular.hpp"
+#include "sweep.hpp"
+#include "view.hpp"
+
+namespace armangle::certified {
+
+using V1 = View<const double, 1>;
+using V2 = View<const double, 2>;
+using V3 = View<const double, 3>;
+using W1 = View<double, 1>;
+using W2 = View<double, 2>;
+using packed::GC_SIGNS;
+
+constexpr double INF = std::numeric_limits<double>::infinity();
+constexpr double ULP = 2.220446049250313e-16;
+// The default bound of (returned distance - global minimum) [rad].
+constexpr double DEFAULT_GAP = 1e-9;
+// Work caps per pose: pieces bisected and points evaluated. Past them the search stops and
+// the gap says how far from proven the answer is (never reached on the test sets).
+constexpr int MAX_PIECES = 2000;
+constexpr int MAX_POINTS = 4100;
+// cos(ik::NEAR_SINGULAR): where |f| exceeds it IK takes theta_2 = g atan2(tilt, f) and
+// theta_3 from the sum (difference) with theta_1; elsewhere acos(f) and theta_3's own rows.
+inline const double COS_NEAR = std::cos(ik::NEAR_SINGULAR);
+// Margin [1] of f about COS_NEAR within which a piece counts as both (its theta_3 unbounded).
+constexpr double REGION_TOL = 1e-12;
+// Pieces narrower than this [rad] are not cut: a smooth distance has long been resolved at
+// this width (first order needs ~1e-5), and where the joints turn at ~1e16 / |sin theta_2|
+// rad per rad (theta_2 below ~1e-7) their closed forms are known only to ~1e-16 /
+// |sin theta_2| rad, which no narrower piece resolves: the gap then says how near.
+constexpr double MIN_WIDTH = 1e-14;
+// theta_2 (theta_6) widening [rad]: acos(f) against atan2(tilt, f) (see the header).
+constexpr double COS_WIDEN = 1e-12;
+// The sum and difference rows against theta_1 +- theta_3 from their own rows [rad].
+constexpr double SUM_WIDEN = 1e-12;
+// Pairs whose joints' own widenings exceed this [rad] get the sum bound too.
+constexpr double PAIR_BELOW = 1e-7;
+// Distance widening of the pair polygon [rad] (its vertices' round-off).
+constexpr double POLY_WIDEN = 1e-13;
+
+// a sin(psi) + b cos(psi) + c, with its polar form (peak r + c at psi = phi).
+struct Sinus {
+    double a = 0.0, b = 0.0, c = 0.0, r = 0.0, phi = 0.0, err = 0.0;
+    void set(double a_, double b_, double c_) {
+        a = a_;
+        b = b_;
+        c = c_;
+        r = std::hypot(a, b);
+        phi = std::atan2(a, b);
+        err = 8.0 * ULP * (std::abs(a) + std::abs(b) + std::abs(c));
+    }
+    double at(double s, double co) const { return a * s + b * co + c; }
+};
+
+struct Rg {
+    double lo, hi;
+};
+
+// Whether some x + 2 pi k lies in [lo, hi].
+inline bool hits(double x, double lo, double hi) { return wrap_mod(x - lo, TWO_PI) <= hi - lo; }
+inline double wrap_pm(double x) { return x - TWO_PI * std::nearbyint(x / TWO_PI); }
+
+// The range of f over [lo, hi] (ends' sin and cos given), widened by its round-off.
+inline Rg range(const Sinus& f, double lo, double hi, double s0, double c0, double s1, double c1) {
+    const double v0 = f.at(s0, c0), v1 = f.at(s1, c1);
+    double a = std::min(v0, v1), b = std::max(v0, v1);
+    if (hits(f.phi, lo, hi)) b = f.c + f.r;
+    if (hits(f.phi + PI, lo, hi)) a = f.c - f.r;
+    return {a - f.err, b + f.err};
+}
+
+inline double dist0(Rg r) { return r.lo > 0.0 ? r.lo : (r.hi < 0.0 ? -r.hi : 0.0); }
+inline double maxabs(Rg r) { return std::max(std::abs(r.lo), std::abs(r.hi)); }
+inline Rg mul(Rg x, Rg y) {
+    const double p[4] = {x.lo * y.lo, x.lo * y.hi, x.hi * y.lo, x.hi * y.hi};
+    return {std::min(std::min(p[0], p[1]), std::min(p[2], p[3])), std::max(std::max(p[0], p[1]), std::max(p[2], p[3]))};
+}
+// x / y, y > 0.
+inline Rg divpos(Rg x, Rg y) {
+    if (x.lo >= 0.0) return {x.lo / y.hi, x.hi / y.lo};
+    if (x.hi <= 0.0) return {x.lo / y.lo, x.hi / y.hi};
+    return {x.lo / y.lo, x.hi / y.lo};
+}
+
+// A tan-type angle atan2(N, D) (g = +1) as closed forms: N, D, the numerator of its
+// derivative, its stationary points and its values there.
+struct TanForm {
+    Sinus n, d, num;
+    double crit[2] = {NAN, NAN}, tcrit[2] = {NAN, NAN};
+    double scale = 0.0;
+    void set(View<const double, 2> row) {
+        const double an = row(0, 0), bn = row(0, 1), cn = row(0, 2);
+        const double ad = row(1, 0), bd = row(1, 1), cd = row(1, 2);
+        n.set(an, bn, cn);
+        d.set(ad, bd, cd);
+        // N'D - ND' = (a_n b_d - b_n a_d) + (a_n c_d - c_n a_d) cos + (c_n b_d - b_n c_d) sin
+        num.set(cn * bd - bn * cd, an * cd - cn * ad, an * bd - bn * ad);
+        // its error: the products' round-off (the coefficients' own errors are in `scale`)
+        num.err = 16.0 * ULP * (std::abs(an) + std::abs(bn) + std::abs(cn)) * (std::abs(ad) + std::abs(bd) + std::abs(cd));
+        scale = std::abs(an) + std::abs(bn) + std::abs(cn) + std::abs(ad) + std::abs(bd) + std::abs(cd);
+        crit[0] = crit[1] = tcrit[0] = tcrit[1] = NAN;
+        if (num.r > 0.0 && std::abs(num.c) <= num.r) {
+            const double w = std::acos(std::max(-1.0, std::min(1.0, -num.c / num.r)));
+            for (int k = 0; k < 2; ++k) {
+                const double p = ik::wrap(num.phi + (k == 0 ? -w : w));
+                crit[k] = p;
+                const double s = std::sin(p), c = std::cos(p);
+                tcrit[k] = std::atan2(n.at(s, c), d.at(s, c));
+            }
+        }
+    }
+};
+
+// One side's cos-type joint: f = cos theta, its derivative, the tilt rows and theta at f's
+// extremes (by atan2(tilt, f), g = +1); the sum and difference rows as TanForms.
+struct CosForm {
+    Sinus f, fp, t0, t1;
+    double t_at_max = 0.0, t_at_min = PI, tscale = 0.0;
+    TanForm tot[2];
+    void set(View<const double, 2> frow, View<const double, 3> split, int side) {
+        f.set(frow(0, 0), frow(0, 1), frow(0, 2));
+        fp.set(-f.b, f.a, 0.0);  // f' = a cos - b sin
+        fp.err = f.err;
+        const View<const double, 2> tilt = split[3 * side + 2];
+        t0.set(tilt(0, 0), tilt(0, 1), tilt(0, 2));
+        t1.set(tilt(1, 0), tilt(1, 1), tilt(1, 2));
+        tscale = t0.err + t1.err;
+        for (int k = 0; k < 2; ++k) {
+            const double p = f.phi + (k == 0 ? 0.0 : PI);
+            const double s = std::sin(p), c = std::cos(p);
+            // The form IK uses there: atan2 within NEAR_SINGULAR of 0 or pi, else acos.
+            const double v = f.at(s, c);
+            const double t = std::abs(v) > COS_NEAR ? std::atan2(std::hypot(t0.at(s, c), t1.at(s, c)), v)
+                                                    : std::acos(std::max(-1.0, std::min(1.0, v)));
+            if (k == 0) t_at_max = t;
+            else t_at_min = t;
+        }
+        tot[0].set(split[3 * side]);
+        tot[1].set(split[3 * side + 1]);
+    }
+};
+
+struct Gc4Forms {
+    TanForm tan[6];  // psi joints 0, 2, 3, 5 (1, 4 unused)
+    CosForm cs[2];
+    void set(View<const double, 3> coef, View<const double, 3> split) {
+        for (int j : {0, 2, 3, 5}) tan[j].set(coef[j]);
+        cs[0].set(coef[1], split, 0);
+        cs[1].set(coef[4], split, 1);
+    }
+};
+
+// An evaluated arm angle: IK's DH angles, joints (a wide joint at its representative nearest
+// the seed; not clamped), squared distance and whether within the limits (to LIMIT_TOL);
+// the sum / difference angles per side when asked (tot_ok).
+struct Point {
+    double psi, s, c;
+    double theta[7], q[7];
+    double d2;
+    bool feasible;
+    bool tot_ok;
+    double tot[2][2];
+};
+
+struct Piece {
+    double lb;
+    int a, b;  // points; a < 0: the GC node of gc
+    int gc;
+    int depth;
+};
+inline bool heap_less(const Piece& x, const Piece& y) { return x.lb > y.lb; }  // min-heap by lb
+
+struct Stats {
+    std::int64_t pieces = 0, evals = 0;
+};
+
+// The psi joints' DH indices and the sides' first DH index.
+constexpr int DH_OF[6] = {0, 1, 2, 4, 5, 6};
+
+struct Search {
+    // per pose
+    const ik::JointArgs* ja = nullptr;
+    V1 seed, sdh;
+    bool wide[7];
+    std::vector<Point> pts;
+    std::vector<Piece> heap;
+    // per GC4
+    Gc4Forms forms[2];
+    bool formed[2] = {false, false};
+
+    // GC context
+    View<const double, 4> coef, split;
+    View<const double, 2> sing;
+    View<const std::int8_t, 2> deg;
+    const double* theta4 = nullptr;
+
+    int eval(int gc, double psi) {
+        const int i4 = packed::gc4_of(gc);
+        pts.emplace_back();
+        Point& p = pts.back();
+        p.psi = psi;
+        p.s = std::sin(psi);
+        p.c = std::cos(psi);
+        p.tot_ok = false;
+        const W1 theta(p.theta, {7}), q(p.q, {7});
+        ik::joints_at(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], static_cast<double>(GC_SIGNS[gc][0]),
+                      static_cast<double>(GC_SIGNS[gc][2]), psi, *ja, sdh, true, theta);
+        p.feasible = ik::to_joints(theta, *ja, q);
+        double d2 = 0.0;
+        for (int j = 0; j < 7; ++j) {
+            if (wide[j]) {
+                double best = p.q[j];
+                for (int s = 0; s < 2; ++s) {
+                    const double alt = p.q[j] + (s == 0 ? -TWO_PI : TWO_PI);
+                    if (ja->lower(j) <= alt && alt <= ja->upper(j) && std::abs(alt - seed(j)) < std::abs(best - seed(j)))
+                        best = alt;
+                }
+                p.q[j] = best;
+            }
+            const double d = p.q[j] - seed(j);
+            d2 += d * d;
+        }
+        p.d2 = d2;
+        return static_cast<int>(pts.size()) - 1;
+    }
+
+    void totals(int gc, Point& p) {
+        if (p.tot_ok) return;
+        const int i4 = packed::gc4_of(gc);
+        for (int side = 0; side < 2; ++side)
+            for (int k = 0; k < 2; ++k) {
+                const TanForm& t = forms[i4].cs[side].tot[k];
+                p.tot[side][k] = std::atan2(t.n.at(p.s, p.c), t.d.at(p.s, p.c));
+            }
+        p.tot_ok = true;
+    }
+};
+
+// An angle's range over a piece: unwrapped [lo, hi] (full: the whole circle), its widening e
+// (included) and its derivative's enclosure [dlo, dhi] (dok: finite).
+struct Enc {
+    double lo = 0.0, hi = 0.0, e = 0.0, dlo = 0.0, dhi = 0.0;
+    bool full = true, dok = false;
+};
+
+// atan2(g N, g D) over [a, b] (points A, B with the angle thA, thB there).
+inline Enc tan_enc(const TanForm& J, int g, const Point& A, const Point& B, double thA, double thB, double widen) {
+    Enc r;
+    const double a = A.psi, b = B.psi;
+    const Rg N = range(J.n, a, b, A.s, A.c, B.s, B.c), D = range(J.d, a, b, A.s, A.c, B.s, B.c);
+    const double dn = dist0(N), dd = dist0(D);
+    const double m2 = dn * dn + dd * dd;
+    if (!(m2 > 0.0) || !std::isfinite(thA) || !std::isfinite(thB)) return r;
+    const double m = std::sqrt(m2);
+    r.e = 4.0 * ULP * J.scale / m + 4.0 * ULP * PI + widen;
+    if (!(r.e < 1.0)) return r;
+    const double nmax = maxabs(N), dmax = maxabs(D);
+    Rg num = range(J.num, a, b, A.s, A.c, B.s, B.c);
+    num.lo -= J.num.err;
+    num.hi += J.num.err;
+    const Rg der = divpos(num, {m2 * (1.0 - 4.0 * ULP), (nmax * nmax + dmax * dmax) * (1.0 + 4.0 * ULP)});
+    r.dlo = der.lo;
+    r.dhi = der.hi;
+    r.dok = std::isfinite(der.lo) && std::isfinite(der.hi);
+    const double slope = std::max(std::abs(der.lo), std::abs(der.hi));
+    // The stationary points inside, in order.
+    double cp[2], ct[2];
+    int nc = 0;
+    for (int k = 0; k < 2; ++k) {
+        if (std::isnan(J.crit[k])) continue;
+        double p = J.crit[k];
+        p = a + wrap_mod(p - a, TWO_PI);
+        if (p > a && p < b) {
+            cp[nc] = p;
+            ct[nc] = g > 0 ? J.tcrit[k] : ik::wrap(J.tcrit[k] + PI);
+            ++nc;
+        }
+    }
+    if (nc == 2 && cp[1] < cp[0]) {
+        std::swap(cp[0], cp[1]);
+        std::swap(ct[0], ct[1]);
+    }
+    double prev_p = a, prev_t = thA, cur = thA, lo = thA, hi = thA;
+    for (int k = 0; k <= nc; ++k) {
+        const double np = k < nc ? cp[k] : b, nt = k < nc ? ct[k] : thB;
+        double d = wrap_pm(nt - prev_t);
+        if (!(r.dok && slope * (np - prev_p) < PI)) {
+            // The direction of this monotone run from the derivative's sign inside it.
+            const double mid = 0.5 * (prev_p + np);
+            const double sgn = J.num.at(std::sin(mid), std::cos(mid));
+            if (std::abs(sgn) <= J.num.err) return r;  // undecided: the whole circle
+            const double dir = sgn > 0.0 ? 1.0 : -1.0;
+            if (dir * d < 2.0 * r.e) {
+                // A run that turns backwards by round-off or a whole turn: not told apart.
+                if (dir * d > -2.0 * r.e) return r;
+                d += dir * TWO_PI;
+            }
+        }
+        cur += d;
+        lo = std::min(lo, cur);
+        hi = std::max(hi, cur);
+        prev_p = np;
+        prev_t = nt;
+    }
+    r.lo = lo - r.e;
+    r.hi = hi + r.e;
+    r.full = r.hi - r.lo >= TWO_PI;
+    return r;
+}
+
+// A joint's DH range mapped into joint coordinates: the squared distance from the seed's
+// joint to every representative within the limits (widened by LIMIT_TOL), the hull of the
+// unclipped representatives (for the derivative) and whether first order may use them.
+struct Reach {
+    double term = 0.0, hlo = 0.0, hhi = 0.0;
+    bool smooth = false;
+    bool empty = false;
+};
+
+inline Reach reach(int j, const Enc& e, double s, const ik::JointArgs& ja, bool wide) {
+    Reach r;
+    const double L = ja.lower(j) - ik::LIMIT_TOL, U = ja.upper(j) + ik::LIMIT_TOL;
+    if (e.full) {
+        r.term = (s < L ? L - s : (s > U ? s - U : 0.0));
+        r.term *= r.term;
+        r.hlo = L;
+        r.hhi = U;
+        return r;
+    }
+    const double sg = ja.sign(j), o = ja.offset(j);
+    double u = sg * (e.lo - o), v = sg * (e.hi - o);
+    if (u > v) std::swap(u, v);
+    const double w = 4.0 * ULP * (std::abs(e.lo) + std::abs(e.hi) + std::abs(o) + 1.0);
+    u -= w;
+    v += w;
+    const double k0 = std::ceil((L - v) / TWO_PI), k1 = std::floor((U - u) / TWO_PI);
+    double best = INF, hlo = INF, hhi = -INF;
+    int comps = 0;
+    bool clipped = false;
+    for (double k = k0; k <= k1; k += 1.0) {
+        const double cu = u + TWO_PI * k, cv = v + TWO_PI * k;
+        const double lo = std::max(cu, L), hi = std::min(cv, U);
+        if (lo > hi) continue;
+        ++comps;
+        clipped = clipped || cu < L || cv > U;
+        const double d = s < lo ? lo - s : (s > hi ? s - hi : 0.0);
+        best = std::min(best, d * d);
+        hlo = std::min(hlo, cu);
+        hhi = std::max(hhi, cv);
+    }
+    if (comps == 0) {
+        r.empty = true;
+        r.term = INF;
+        return r;
+    }
+    r.term = best;
+    r.hlo = hlo;
+    r.hhi = hhi;
+    if (wide && comps > 1) {
+        // IK takes the representative nearest the seed: within pi of it while two serve.
+        double nlo = INF, nhi = -INF;
+        for (double k = k0; k <= k1; k += 1.0) {
+            const double lo = std::max(u + TWO_PI * k, s - PI), hi = std::min(v + TWO_PI * k, s + PI);
+            if (lo <= hi) {
+                nlo = std::min(nlo, lo);
+                nhi = std::max(nhi, hi);
+            }
+        }
+        if (nlo <= nhi) {
+            r.hlo = nlo;
+            r.hhi = nhi;
+        }
+    }
+    // Raw IK joints are continuous where one representative serves (a narrow joint's
+    // representative is clamped continuously by its own limit test); a wide joint switches
+    // representative where one leaves the limits.
+    r.smooth = wide ? !clipped : comps == 1;
+    return r;
+}
+
+// Squared distance from (sx, sy) to the polygon box [x0, x1] x [y0, y1] cut to
+// c0 <= ax x + ay y <= c1; INF where empty.
+inline double poly_d2(double sx, double sy, double x0, double x1, double y0, double y1, double ax, double ay,
+                      double c0, double c1) {
+    double px[12], py[12], qx[12], qy[12];
+    int n = 4;
+    px[0] = x0; py[0] = y0;
+    px[1] = x1; py[1] = y0;
+    px[2] = x1; py[2] = y1;
+    px[3] = x0; py[3] = y1;
+    for (int h = 0; h < 2; ++h) {
+        // keep sg * (ax x + ay y - c) >= 0
+        const double sg = h == 0 ? 1.0 : -1.0, c = h == 0 ? c0 : c1;
+        int m = 0;
+        for (int i = 0; i < n; ++i) {
+            const int k = (i + 1) % n;
+            const double vi = sg * (ax * px[i] + ay * py[i] - c), vk = sg * (ax * px[k] + ay * py[k] - c);
+            if (vi >= 0.0) {
+                qx[m] = px[i];
+                qy[m] = py[i];
+                ++m;
+            }
+            if ((vi >= 0.0) != (vk >= 0.0)) {
+                const double t = vi / (vi - vk);
+                qx[m] = px[i] + t * (px[k] - px[i]);
+                qy[m] = py[i] + t * (py[k] - py[i]);
+                ++m;
+            }
+        }
+        n = m;
+        for (int i = 0; i < n; ++i) {
+            px[i] = qx[i];
+            py[i] = qy[i];
+        }
+        if (n == 0) return INF;
+    }
+    // Inside (counter-clockwise polygon: every edge's cross product >= 0)?
+    bool inside = true;
+    double best = INF;
+    for (int i = 0; i < n; ++i) {
+        const int k = (i + 1) % n;
+        const double ex = px[k] - px[i], ey = py[k] - py[i];
+        const double wx = sx - px[i], wy = sy - py[i];
+        if (ex * wy - ey * wx < 0.0) inside = false;
+        const double l2 = ex * ex + ey * ey;
+        double t = l2 > 0.0 ? (wx * ex + wy * ey) / l2 : 0.0;
+        t = std::min(1.0, std::max(0.0, t));
+        const double dx = wx - t * ex, dy = wy - t * ey;
+        best = std::min(best, dx * dx + dy * dy);
+    }
+    return inside ? 0.0 : best;
+}
+
+// The pair bound: squared distance from the seed's (q_a, q_b) to the points of the boxes
+// X x Y whose DH angles satisfy theta_a + kappa theta_b in tot (+ 2 pi k), kappa = +-1.
+inline double pair_d2(int ja_, int jb_, const Enc& tot, double kappa, double xa0, double xa1, double yb0, double yb1,
+                      const ik::JointArgs& ja, double sa, double sb) {
+    if (tot.full) return 0.0;
+    // theta = sign q + offset: sign_a q_a + kappa sign_b q_b = tot - o_a - kappa o_b
+    const double ax = ja.sign(ja_), ay = kappa * ja.sign(jb_);
+    const double shift = ja.offset(ja_) + kappa * ja.offset(jb_);
+    const double c0 = tot.lo - shift, c1 = tot.hi - shift;
+    const double umin = std::min(ax * xa0, ax * xa1) + std::min(ay * yb0, ay * yb1);
+    const double umax = std::max(ax * xa0, ax * xa1) + std::max(ay * yb0, ay * yb1);
+    const double k0 = std::ceil((umin - c1) / TWO_PI), k1 = std::floor((umax - c0) / TWO_PI);
+    double best = INF;
+    for (double k = k0; k <= k1; k += 1.0)
+        best = std::min(best, poly_d2(sa, sb, xa0, xa1, yb0, yb1, ax, ay, c0 + TWO_PI * k, c1 + TWO_PI * k));
+    if (best == INF) return INF;
+    const double d = std::max(0.0, std::sqrt(best) - POLY_WIDEN * (1.0 + std::abs(sa) + std::abs(sb)));
+    return d * d;
+}
+
+// The lower bound of D over the piece [A, B] of GC gc (DEFAULT: squared distance).
+inline double piece_bound(Search& S, int gc, int ia, int ib) {
+    const int i4 = packed::gc4_of(gc);
+    const Gc4Forms& F = S.forms[i4];
+    const ik::JointArgs& ja = *S.ja;
+    const Point A = S.pts[ia], B = S.pts[ib];
+    const double h = B.psi - A.psi;
+    const int gs[2] = {static_cast<int>(GC_SIGNS[gc][0]), static_cast<int>(GC_SIGNS[gc][2])};
+    Enc enc[7];
+    Reach rc[7];
+    struct VirtualPair {
+        bool windowed = false, ok = false;
+        double va = 0.0, vb = 0.0, ea = 0.0, eb = 0.0;
+        Rg dv{0.0, 0.0};
+    } vp[2];
+    double lb0 = 0.0;
+    bool first = std::isfinite(A.d2) && std::isfinite(B.d2);
+    // Joint 4: fixed.
+    {
+        Enc e4;
+        e4.full = false;
+        e4.lo = e4.hi = S.theta4[i4];
+        e4.e = 0.0;
+        e4.dok = true;
+        rc[3] = reach(3, e4, S.seed(3), ja, S.wide[3]);
+        enc[3] = e4;
+        lb0 += rc[3].term;
+    }
+    for (int side = 0; side < 2; ++side) {
+        const int g = gs[side];
+        const CosForm& C = F.cs[side];
+        const int d0 = 4 * side;  // DH index of the side's first joint
+        // theta_2 (theta_6): monotone between f's extremes.
+        const Rg fr = range(C.f, A.psi, B.psi, A.s, A.c, B.s, B.c);
+        const Rg T0 = range(C.t0, A.psi, B.psi, A.s, A.c, B.s, B.c), T1 = range(C.t1, A.psi, B.psi, A.s, A.c, B.s, B.c);
+        const double tilt_lo = std::hypot(dist0(T0), dist0(T1)), tilt_hi = std::hypot(maxabs(T0), maxabs(T1));
+        {
+            const double ta = g * A.theta[d0 + 1], tb = g * B.theta[d0 + 1];
+            double lo = std::min(ta, tb), hi = std::max(ta, tb);
+            if (hits(C.f.phi, A.psi, B.psi)) lo = std::min(lo, C.t_at_max);
+            if (hits(C.f.phi + PI, A.psi, B.psi)) hi = std::max(hi, C.t_at_min);
+            Enc e;
+            e.full = false;
+            e.e = COS_WIDEN + 8.0 * ULP * PI;
+            lo = std::max(0.0, lo - e.e);
+            hi = std::min(PI, hi + e.e);
+            e.lo = g > 0 ? lo : -hi;
+            e.hi = g > 0 ? hi : -lo;
+            if (tilt_lo > 0.0) {
+                Rg fp = range(C.fp, A.psi, B.psi, A.s, A.c, B.s, B.c);
+                // theta' = -g f' / sin(theta), sin(theta) = tilt
+                const Rg der = divpos({-fp.hi, -fp.lo}, {tilt_lo, tilt_hi * (1.0 + 4.0 * ULP) + 4.0 * ULP});
+                e.dlo = g > 0 ? der.lo : -der.hi;
+                e.dhi = g > 0 ? der.hi : -der.lo;
+                e.dok = std::isfinite(e.dlo) && std::isfinite(e.dhi);
+            } else if (dist0(fr) > 0.5) {
+                // Through a singular point: theta = atan2(tilt, f) with |tilt'| at most the
+                // tilt rows' amplitudes, so |theta'| <= (|tilt'| |f| + tilt |f'|) / f^2.
+                const Rg fp = range(C.fp, A.psi, B.psi, A.s, A.c, B.s, B.c);
+                const double lt = std::hypot(C.t0.r, C.t1.r) * (1.0 + 8.0 * ULP);
+                const double fm = dist0(fr);
+                const double m = (lt * maxabs(fr) + tilt_hi * maxabs(fp)) / (fm * fm) * (1.0 + 16.0 * ULP);
+                e.dlo = -m;
+                e.dhi = m;
+                e.dok = std::isfinite(m);
+            }
+            enc[d0 + 1] = e;
+            rc[d0 + 1] = reach(d0 + 1, e, S.seed(d0 + 1), ja, S.wide[d0 + 1]);
+            lb0 += rc[d0 + 1].term;
+        }
+        // Windowed: IK takes the seed's split somewhere on the piece.
+        bool windowed = S.deg(i4, side) > 0 || tilt_lo <= singular::SINGULAR_TOL + 2.0 * C.tscale;
+        for (int u = 0; u < 2 && !windowed; ++u) {
+            const double p = S.sing(i4, 2 * side + u);
+            if (!std::isnan(p) && p >= A.psi - 2.0 * singular::SNAP_TOL && p <= B.psi + 2.0 * singular::SNAP_TOL)
+                windowed = true;
+        }
+        const int kind = fr.lo > 0.0 ? 1 : (fr.hi < 0.0 ? 2 : 0);
+        double pair = 0.0, wid = 0.0;
+        double xa0 = ja.lower(d0) - ik::LIMIT_TOL, xa1 = ja.upper(d0) + ik::LIMIT_TOL;
+        double yb0 = ja.lower(d0 + 2) - ik::LIMIT_TOL, yb1 = ja.upper(d0 + 2) + ik::LIMIT_TOL;
+        vp[side].ok = false;
+        if (windowed) {
+            enc[d0] = Enc();
+            enc[d0 + 2] = Enc();
+            rc[d0] = reach(d0, enc[d0], S.seed(d0), ja, S.wide[d0]);
+            rc[d0 + 2] = reach(d0 + 2, enc[d0 + 2], S.seed(d0 + 2), ja, S.wide[d0 + 2]);
+            wid = INF;
+        } else {
+            // Where IK takes theta_3 (theta_7): from its own rows (region A), as the sum's or
+            // difference's remainder (B, kind 1 or 2), or either (a piece across: unbounded).
+            const bool region_a = fr.hi < COS_NEAR - REGION_TOL && fr.lo > -COS_NEAR + REGION_TOL;
+            const int region_b = fr.lo > COS_NEAR + REGION_TOL ? 1 : (fr.hi < -COS_NEAR - REGION_TOL ? 2 : 0);
+            for (int t = 0; t < 2; ++t) {
+                const int dj = d0 + 2 * t, pj = 3 * side + 2 * t;
+                if (t == 0 || region_a) {
+                    enc[dj] = tan_enc(F.tan[pj], g, A, B, A.theta[dj], B.theta[dj], 0.0);
+                } else if (region_b > 0 && !enc[d0].full) {
+                    S.totals(gc, S.pts[ia]);
+                    S.totals(gc, S.pts[ib]);
+                    const Enc te = tan_enc(F.cs[side].tot[region_b - 1], 1, S.pts[ia], S.pts[ib],
+                                           S.pts[ia].tot[side][region_b - 1], S.pts[ib].tot[side][region_b - 1], 0.0);
+                    Enc e3;
+                    if (!te.full) {
+                        // theta_3 = total - theta_1 (kind 1) or theta_1 - difference (kind 2)
+                        const Enc& e1 = enc[d0];
+                        e3.full = false;
+                        e3.lo = region_b == 1 ? te.lo - e1.hi : e1.lo - te.hi;
+                        e3.hi = region_b == 1 ? te.hi - e1.lo : e1.hi - te.lo;
+                        e3.e = te.e + e1.e + 4.0 * ULP * (std::abs(te.lo) + std::abs(te.hi) + std::abs(e1.lo) + std::abs(e1.hi));
+                        e3.lo -= 4.0 * ULP * (std::abs(te.lo) + std::abs(e1.hi));
+                        e3.hi += 4.0 * ULP * (std::abs(te.hi) + std::abs(e1.lo));
+                        e3.full = e3.hi - e3.lo >= TWO_PI;
+                        e3.dok = te.dok && e1.dok;
+                        e3.dlo = region_b == 1 ? te.dlo - e1.dhi : e1.dlo - te.dhi;
+                        e3.dhi = region_b == 1 ? te.dhi - e1.dlo : e1.dhi - te.dlo;
+                    }
+                    enc[dj] = e3;
+                } else {
+                    enc[dj] = Enc();
+                }
+                rc[dj] = reach(dj, enc[dj], S.seed(dj), ja, S.wide[dj]);
+                pair += rc[dj].term;
+                wid += enc[dj].full ? INF : enc[dj].e;
+                if (!rc[dj].empty && !enc[dj].full) {
+                    if (t == 0) {
+                        xa0 = std::max(xa0, rc[dj].hlo);
+                        xa1 = std::min(xa1, rc[dj].hhi);
+                    } else {
+                        yb0 = std::max(yb0, rc[dj].hlo);
+                        yb1 = std::min(yb1, rc[dj].hhi);
+                    }
+                }
+            }
+        }
+        if (kind > 0 && wid > PAIR_BELOW) {
+            S.totals(gc, S.pts[ia]);
+            S.totals(gc, S.pts[ib]);
+            const Point& A2 = S.pts[ia];
+            const Point& B2 = S.pts[ib];
+            const Enc te = tan_enc(F.cs[side].tot[kind - 1], 1, A2, B2, A2.tot[side][kind - 1],
+                                   B2.tot[side][kind - 1], SUM_WIDEN);
+            const double kappa = kind == 1 ? 1.0 : -1.0;
+            if (xa0 <= xa1 && yb0 <= yb1)
+                pair = std::max(pair, pair_d2(d0, d0 + 2, te, kappa, xa0, xa1, yb0, yb1, ja, S.seed(d0),
+                                              S.seed(d0 + 2)));
+            if (windowed && !te.full && te.dok) {
+                // First order of a lower function: the pair's squared distance to its line
+                // without the boxes, V = (c - u)^2 / 2, c = sign_a q_a + kappa sign_b q_b the
+                // line's constant (the sum or difference less the offsets), u the seed's.
+                const double shift = ja.offset(d0) + kappa * ja.offset(d0 + 2);
+                const double u = ja.sign(d0) * S.seed(d0) + kappa * ja.sign(d0 + 2) * S.seed(d0 + 2);
+                const double mid = 0.5 * (te.lo + te.hi) - shift - u;
+                const double k = TWO_PI * std::nearbyint(mid / TWO_PI);
+                const Rg w = {te.lo - shift - u - k, te.hi - shift - u - k};
+                if (w.lo > -PI && w.hi < PI) {
+                    const double wa = wrap_pm(A2.tot[side][kind - 1] - shift - u - k) ;
+                    const double wb = wrap_pm(B2.tot[side][kind - 1] - shift - u - k);
+                    vp[side].ok = true;
+                    vp[side].va = 0.5 * wa * wa;
+                    vp[side].vb = 0.5 * wb * wb;
+                    vp[side].ea = std::abs(wa) * te.e + te.e * te.e;
+                    vp[side].eb = std::abs(wb) * te.e + te.e * te.e;
+                    vp[side].dv = mul(w, {te.dlo, te.dhi});
+                }
+            }
+        }
+        vp[side].windowed = windowed;
+        lb0 += pair;
+    }
+    if (!(lb0 < INF)) return INF;
+    double lb = lb0;
+    // First order (of a lower function where a side is windowed: its pair by VirtualPair).
+    for (int j = 0; j < 7 && first; ++j) {
+        const int side = j < 3 ? 0 : 1;
+        if (j == 3) continue;
+        if (vp[side].windowed && j != 1 && j != 5) {
+            first = vp[side].ok;
+            continue;
+        }
+        first = enc[j].dok && !enc[j].full && rc[j].smooth;
+    }
+    if (first) {
+        Rg dd{0.0, 0.0};
+        double mag = 0.0, err_a = 0.0, err_b = 0.0;
+        double ga = 0.0, gb = 0.0;  // the lower function at the ends
+        for (int side = 0; side < 2; ++side) {
+            if (!vp[side].windowed) continue;
+            const Rg p = vp[side].dv;
+            dd.lo += p.lo;
+            dd.hi += p.hi;
+            mag += maxabs(p);
+            ga += vp[side].va;
+            gb += vp[side].vb;
+            err_a += vp[side].ea;
+            err_b += vp[side].eb;
+        }
+        for (int j = 0; j < 7; ++j) {
+            const int side = j < 3 ? 0 : 1;
+            {
+                const double da_j = A.q[j] - S.seed(j), db_j = B.q[j] - S.seed(j);
+                if (j == 3 || !vp[side].windowed || j == 1 || j == 5) {
+                    ga += da_j * da_j;
+                    gb += db_j * db_j;
+                }
+            }
+            if (j == 3 || (vp[side].windowed && j != 1 && j != 5)) continue;
+            const double sg = ja.sign(j);
+            const Rg qd = sg > 0 ? Rg{enc[j].dlo, enc[j].dhi} : Rg{-enc[j].dhi, -enc[j].dlo};
+            const Rg dq = {rc[j].hlo - S.seed(j), rc[j].hhi - S.seed(j)};
+            const Rg p = mul(dq, qd);
+            dd.lo += 2.0 * p.lo;
+            dd.hi += 2.0 * p.hi;
+            mag += 2.0 * maxabs(p);
+            const double e = enc[j].e;
+            err_a += 2.0 * std::abs(A.q[j] - S.seed(j)) * e + e * e;
+            err_b += 2.0 * std::abs(B.q[j] - S.seed(j)) * e + e * e;
+        }
+        dd.lo -= 16.0 * ULP * mag;
+        dd.hi += 16.0 * ULP * mag;
+        const double da = ga * (1.0 - 16.0 * ULP) - err_a, db = gb * (1.0 - 16.0 * ULP) - err_b;
+        double lb1;
+        if (dd.lo >= 0.0) {
+            lb1 = da;
+        } else if (dd.hi <= 0.0) {
+            lb1 = db;
+        } else {
+            // max(da + dd.lo x, db + dd.hi (x - h)), x in [0, h]
+            double x = (da - db + dd.hi * h) / (dd.hi - dd.lo);
+            x = std::min(h, std::max(0.0, x));
+            lb1 = std::max(da + dd.lo * x, db + dd.hi * (x - h));
+        }
+        lb = std::max(lb, lb1);
+    }
+    return std::max(0.0, lb * (1.0 - 16.0 * ULP));
+}
+
+// The GC node's bound: theta_4 and the theta_2, theta_6 arcs over the whole circle
+// (nearest::lower_bound with f widened by its round-off and the arcs by COS_WIDEN).
+inline double gc_bound(int gc, V1 theta4, View<const double, 4> coef, V1 seed_dh, const bool* wide) {
+    const int i4 = packed::gc4_of(gc);
+    double lb = 0.0;
+    {
+        // |q - s| of any representative is at least the circular distance of the DH angles.
+        const double d = std::max(0.0, nearest::arc_distance(theta4(i4), seed_dh(3), seed_dh(3)) - 8.0 * ULP * PI);
+        lb += d * d;
+    }
+    for (int s = 0; s < 2; ++s) {
+        const int j = s == 0 ? 1 : 5, row = s == 0 ? 1 : 4;
+        const std::int64_t g = s == 0 ? GC_SIGNS[gc][0] : GC_SIGNS[gc][2];
+        const double f0 = coef(i4, row, 0, 0), f1 = coef(i4, row, 0, 1), f2 = coef(i4, row, 0, 2);
+        const double amp = std::hypot(f0, f1), err = 8.0 * ULP * (std::abs(f0) + std::abs(f1) + std::abs(f2));
+        const double a_lo = std::max(0.0, std::acos(std::min(std::max(f2 + amp + err, -1.0), 1.0)) - COS_WIDEN);
+        const double a_hi = std::min(PI, std::acos(std::min(std::max(f2 - amp - err, -1.0), 1.0)) + COS_WIDEN);
+        const double lo = g > 0 ? a_lo : -a_hi, hi = g > 0 ? a_hi : -a_lo;
+        const double d = std::max(0.0, nearest::arc_distance(seed_dh(j), lo, hi) - 8.0 * ULP * PI);
+        lb += d * d;
+    }
+    return lb * (1.0 - 16.0 * ULP);
+}
+
+struct Answer {
+    double q[7];
+    std::int64_t gc;
+    double psi, d2, gap;
+    int status;
+};
+
+// The certified nearest solution of one pose (4, 4) to one seed (its DH angles sdh) under
+// the limits lim and ja (the plane's args), the search's work in S; gap_tol the bound asked
+// of (distance - minimum) [rad], max_d2 a bound of the squared distance.
+inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& args, const sweep::LimitArgs& lim,
+                            const ik::JointArgs& ja, double max_d2, double gap_tol, Search& S, Stats& stats) {
+    Answer ans;
+    for (double& v : ans.q) v = NAN;
+    ans.gc = -1;
+    ans.psi = NAN;
+    ans.d2 = INF;
+    ans.gap = INF;
+    packed::PoseWork w(args, lim);
+    packed::OneRow row;
+    const sweep::FeasibleArrays out = row.view();
+    const int st = plane::plane_one(pose, w.args, w.x_sw_v(), w.theta4_v(), w.shoulder_v(), w.wrist_v(), w.work).status;
+    ans.status = st;
+    if (st != plane::OK) return ans;
+    plane::coefficients_one(w.shoulder_v(), w.wrist_v(), w.coef_v());
+    singular::split_coefficients_one(w.shoulder_v(), w.wrist_v(), w.split_v());
+    singular::singular_one(w.coef_v(), w.split_v(), w.sing_v(), w.deg_v());
+    S.ja = &ja;
+    S.seed = seed;
+    S.sdh = sdh;
+    for (int j = 0; j < 7; ++j) S.wide[j] = ja.upper(j) - ja.lower(j) > TWO_PI;
+    S.coef = w.coef_v();
+    S.split = w.split_v();
+    S.sing = w.sing_v();
+    S.deg = w.deg_v();
+    S.theta4 = w.theta4;
+    S.formed[0] = S.formed[1] = false;
+    S.pts.clear();
+    S.heap.clear();
+    double intervals_m[packed::MAX_INTERVALS * 2];
+    std::int64_t binding_m[packed::MAX_INTERVALS * 2];
+    const W2 intervals(intervals_m, {packed::MAX_INTERVALS, 2});
+    const View<std::int64_t, 2> binding(binding_m, {packed::MAX_INTERVALS, 2});
+    // GCs that are the same functions of psi are searched once: a degenerate side at theta = 0
+    // (IK's joints do not depend on its GC sign there), and both GC4 where the elbow is
+    // stretched to the same arm plane.
+    const bool same4 = w.theta4[0] == w.theta4[1] && std::memcmp(w.coef, w.coef + 36, sizeof(double) * 36) == 0 &&
+                       std::memcmp(w.split, w.split + 36, sizeof(double) * 36) == 0 &&
+                       std::memcmp(w.deg, w.deg + 2, 2) == 0 &&
+                       std::memcmp(w.sing, w.sing + 4, sizeof(double) * 4) == 0;
+    for (int gc = 0; gc < 8; ++gc) {
+        const int i4 = packed::gc4_of(gc);
+        if ((w.deg[2 * i4] == 1 && GC_SIGNS[gc][0] < 0) || (w.deg[2 * i4 + 1] == 1 && GC_SIGNS[gc][2] < 0) ||
+            (same4 && i4 == 1))
+            continue;
+        S.heap.push_back({gc_bound(gc, w.theta4_v(), w.coef_v(), sdh, S.wide), -1, -1, gc, 0});
+    }
+    std::make_heap(S.heap.begin(), S.heap.end(), heap_less);
+    bool swept[2] = {false, false};
+    double best = INF;
+    int best_pt = -1, best_gc = -1;
+    double dropped = INF;  // the least bound of what was dropped
+    int pieces = 0;
+    auto threshold = [&]() {
+        const double r = std::sqrt(best) - gap_tol;
+        const double t = best < INF ? (r > 0.0 ? r * r : 0.0) : INF;
+        return std::min(t, max_d2);
+    };
+    auto offer = [&](int gc, int ip) {
+        const Point& p = S.pts[ip];
+        if (p.feasible && p.d2 < best) {
+            best = p.d2;
+            best_pt = ip;
+            best_gc = gc;
+        }
+    };
+    auto push = [&](int gc, int ia, int ib, int depth) {
+        const double lb = piece_bound(S, gc, ia, ib);
+        if (lb >= threshold()) {
+            dropped = std::min(dropped, lb);
+            return;
+        }
+        S.heap.push_back({lb, ia, ib, gc, depth});
+        std::push_heap(S.heap.begin(), S.heap.end(), heap_less);
+    };
+    while (!S.heap.empty()) {
+        std::pop_heap(S.heap.begin(), S.heap.end(), heap_less);
+        const Piece top = S.heap.back();
+        S.heap.pop_back();
+        if (top.lb >= threshold()) {
+            dropped = std::min(dropped, top.lb);
+            break;  // every other is at least as far
+        }
+        const int gc = top.gc, i4 = packed::gc4_of(gc);
+        if (top.a < 0) {  // a GC node: its set's pieces
+            if (!swept[i4]) {
+                sweep::sweep_gc4(w.coef_v(), w.split_v(), w.sing_v(), w.deg_v(), w.theta4_v(), st, lim, out, 0,
+                                 w.ok_v(), i4, i4 + 1);
+                swept[i4] = true;
+            }
+            if (out.count(0, gc) == 0) continue;
+            if (!S.formed[i4]) {
+                S.forms[i4].set(w.coef_v()[i4], w.split_v()[i4]);
+                S.formed[i4] = true;
+            }
+            const idx k = bounds::row_intervals(out, 0, gc, intervals, binding);
+            for (idx m = 0; m < k; ++m) {
+                const double lo = intervals(m, 0), hi = intervals(m, 1);
+                int prev = S.eval(gc, lo);
+                offer(gc, prev);
+                if (hi == lo) continue;
+                double cuts[4];
+                int nc = 0;
+                for (int tp = 0; tp < 4; ++tp) {
+                    const double p = S.sing(i4, tp);
+                    if (!std::isnan(p) && p > lo && p < hi) {
+                        bool dup = false;
+                        for (int c = 0; c < nc; ++c) dup = dup || cuts[c] == p;
+                        if (!dup) cuts[nc++] = p;
+                    }
+                }
+                for (int c = 1; c < nc; ++c)  // in order (at most 4)
+                    for (int e = c; e > 0 && cuts[e] < cuts[e - 1]; --e) std::swap(cuts[e], cuts[e - 1]);
+                for (int c = 0; c <= nc; ++c) {
+                    const int next = S.eval(gc, c < nc ? cuts[c] : hi);
+                    offer(gc, next);
+                    push(gc, prev, next, 0);
+                    prev = next;
+                }
+            }
+            continue;
+        }
+        const Point& A = S.pts[top.a];
+        const Point& B = S.pts[top.b];
+        const double mid = 0.5 * (A.psi + B.psi);
+        if (!(mid > A.psi && mid < B.psi) || B.psi - A.psi < MIN_WIDTH || pieces >= MAX_PIECES ||
+            static_cast<int>(S.pts.size()) >= MAX_POINTS) {
+            dropped = std::min(dropped, top.lb);  // cannot be cut further: counted as it is
+            continue;
+        }
+        ++pieces;
+        const int ia = top.a, ib = top.b;
+        const int im = S.eval(gc, mid);
+        offer(gc, im);
+        push(gc, ia, im, top.depth + 1);
+        push(gc, im, ib, top.depth + 1);
+    }
+    for (const Piece& p : S.heap) dropped = std::min(dropped, p.lb);
+    stats.pieces += pieces;
+    stats.evals += static_cast<std::int64_t>(S.pts.size());
+    if (best_pt < 0 || !(best <= max_d2)) {
+        ans.gap = INF;
+        return ans;
+    }
+    const Point& p = S.pts[best_pt];
+    double d2 = 0.0;
+    for (int j = 0; j < 7; ++j) {
+        // Onto the limits: a joint at a set's end that is a limit lands within LIMIT_TOL of it.
+        ans.q[j] = std::min(std::max(p.q[j], ja.lower(j)), ja.upper(j));
+        const double d = ans.q[j] - seed(j);
+        d2 += d * d;
+    }
+    ans.gc = best_gc;
+    ans.psi = p.psi;
+    ans.d2 = d2;
+    const double low = std::min(dropped, best);
+    const double dist = std::sqrt(d2);
+    ans.gap = std::max(0.0, dist - std::sqrt(std::max(0.0, low))) + 4.0 * ULP * dist;
+    return ans;
+}
+
+// One pose (4, 4) and seed (7,) [rad] (its DH angles sdh), the arm's constants packed (the
+// arm pack, then pack_limits): the seed itself (gap 0, its own arm angle and GC) when it is
+// within the limits and reaches a pose the plane checks accept (seeds::seed_solves), else
+// certified_one.
+inline Answer certified_packed(V2 pose, V1 seed, V1 sdh, const double* pack, double max_d2, double gap_tol, Search& S,
+                               Stats& stats) {
+    const auto [args, ja] = ik::unpack_args(pack);
+    if (plane::pose_check(pose, args.orth_tol).status == plane::OK &&
+        seeds::seed_solves(pose, seed, pack, ja.lower, ja.upper)) {
+        const seeds::SeedAngle s = seeds::seed_arm_angle(pose, sdh, args, V1(pack + ik::D_AT, {7}));
+        Answer a;
+        for (int j = 0; j < 7; ++j) a.q[j] = seed(j);
+        a.gc = s.gc;
+        a.psi = s.psi;
+        a.d2 = 0.0;
+        a.gap = 0.0;
+        a.status = plane::OK;
+        return a;
+    }
+    const sweep::LimitArgs lim = packed::unpack_limits(pack + ik::PACK_SIZE);
+    return certified_one(pose, seed, sdh, args, lim, ja, max_d2, gap_tol, S, stats);
+}
+
+// certified_packed over poses first..stop-1 of pose (n, 4, 4) and seeds (n, 7) (their DH
+// angles seed_dh): joints q_out (n, 7), GC index gc_out (-1: none within max_d2), arm angle,
+// squared distance, gap [rad] and the plane's status per pose.
+inline void certified_range(View<const double, 3> pose, V2 seed_q, V2 seed_dh, const double* pack, double max_d2,
+                            double gap_tol, W2 q_out, View<std::int64_t, 1> gc_out, W1 psi_out, W1 d2_out,
+                            W1 gap_out, View<std::int8_t, 1> status, Stats& stats, idx first, idx stop) {
+    Search S;
+    S.pts.reserve(1024);
+    S.heap.reserve(256);
+    for (idx i = first; i < stop; ++i) {
+        const Answer a = certified_packed(pose[i], seed_q[i], seed_dh[i], pack, max_d2, gap_tol, S, stats);
+        for (int j = 0; j < 7; ++j) q_out(i, j) = a.q[j];
+        gc_out(i) = a.gc;
+        psi_out(i) = a.psi;
+        d2_out(i) = a.d2;
+        gap_out(i) = a.gap;
+        status(i) = static_cast<std::int8_t>(a.status);
+    }
+}
+
+}  // namespace armangle::certified
