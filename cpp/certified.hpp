@@ -132,7 +132,14 @@ struct Rg {
 };
 
 // Whether some x + 2 pi k lies in [lo, hi].
-inline bool hits(double x, double lo, double hi) { return wrap_mod(x - lo, TWO_PI) <= hi - lo; }
+inline bool hits(double x, double lo, double hi) {
+    double d = x - lo;  // x and lo within a few pi of each other here: no fmod
+    while (d < 0.0) d += TWO_PI;
+    while (d >= TWO_PI) d -= TWO_PI;
+    return d <= hi - lo;
+}
+// sqrt(a^2 + b^2) for values of order 1 (no overflow to guard; hypot costs several times more).
+inline double norm2(double a, double b) { return std::sqrt(a * a + b * b); }
 inline double wrap_pm(double x) { return x - TWO_PI * std::nearbyint(x / TWO_PI); }
 
 // The range of f over [lo, hi] (ends' sin and cos given), widened by its round-off.
@@ -531,7 +538,8 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
     const int i4 = packed::gc4_of(gc);
     const Gc4Forms& F = S.forms[i4];
     const ik::JointArgs& ja = *S.ja;
-    const Point A = S.pts[ia], B = S.pts[ib];
+    const Point& A = S.pts[ia];  // S.pts does not grow in here (totals writes in place)
+    const Point& B = S.pts[ib];
     const double h = B.psi - A.psi;
     const int gs[2] = {static_cast<int>(GC_SIGNS[gc][0]), static_cast<int>(GC_SIGNS[gc][2])};
     Enc enc[7];
@@ -561,7 +569,9 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
         // theta_2 (theta_6): monotone between f's extremes.
         const Rg fr = range(C.f, A.psi, B.psi, A.s, A.c, B.s, B.c);
         const Rg T0 = range(C.t0, A.psi, B.psi, A.s, A.c, B.s, B.c), T1 = range(C.t1, A.psi, B.psi, A.s, A.c, B.s, B.c);
-        const double tilt_lo = std::hypot(dist0(T0), dist0(T1)), tilt_hi = std::hypot(maxabs(T0), maxabs(T1));
+        // (sqrt rounds to 1/2 ulp, the squares and sum to 3/2: widened by 4 ulp each way)
+        const double tilt_lo = norm2(dist0(T0), dist0(T1)) * (1.0 - 4.0 * ULP);
+        const double tilt_hi = norm2(maxabs(T0), maxabs(T1)) * (1.0 + 4.0 * ULP);
         {
             const double ta = g * A.theta[d0 + 1], tb = g * B.theta[d0 + 1];
             double lo = std::min(ta, tb), hi = std::max(ta, tb);

@@ -45,9 +45,9 @@ PACKED_DIGEST = {
     "equal": "535586c6a5adebc61f62a62393f287c8b3ffad525d36ca2e2cd7322033d20291",
 }
 ANSWER_DIGEST = {
-    "iiwa14": "98609eb547bd258f7fe7f8efd624d6c71476a5d713fa7dfd32b8c202a8298a77",
-    "zhou2015": "f63ac240047ba3328c5cf6f61dc9f3c4bf520253f64fff71b46d106e0478ed8f",
-    "equal": "c5dc126b1a0f7bf6adb789d03003cb1df8064b98b4dfa81755c0f44783e4b50b",
+    "iiwa14": "92ad19d1ed0ed4a1c9b83dc3d6c06887e74dacc50bcfe6fcfd20e18bceaae108",
+    "zhou2015": "9f379de24da224a07cc871c6808cab32e3befc00a644191b705ff66495660061",
+    "equal": "19035866469a740939a8d918444bbf9ddcedcb5573f5bf54534d8365a2dcb26c",
 }
 WALK_DIGEST = {
     "iiwa14": "3db7ee3e4f2946db01029934d0a961b1441ca595609ef5054254fd0a1c5d8b20",
@@ -161,21 +161,21 @@ def test_ik_nearest_answers(name):
     poses, seeds = _pairs(name)
     ok = np.isfinite(seeds).all(axis=1)
     res = armangle.ik_nearest(arm, poses[ok], seeds[ok])
+    # ik_nearest is the certified search (cpp/certified.hpp), no longer nearest_range: it
+    # finds what the grid search found, and is never farther than it by more than its gap.
     q, gc, psi, d2 = _range(name, poses, seeds, HAVE_NUMBA is False)
     found = gc >= 0
     assert np.array_equal(res.found, found)
-    assert np.array_equal(res.q, np.where(found[:, None], q, np.nan), equal_nan=True)
-    assert np.array_equal(res.arm_angle, np.where(found, psi, np.nan), equal_nan=True)
-    assert np.array_equal(res.distance, np.where(found, np.sqrt(d2), np.inf))
+    assert (res.distance[found] <= np.sqrt(d2[found]) + res.gap[found] + 1e-12).all()
     # The one-pose fast path gives the batch's answers.
     for i in range(0, N, 37):
         if not res.found[i]:
             continue
         one = armangle.ik_nearest(arm, poses[i], seeds[i])
         assert np.array_equal(one.q, res.q[i]) and one.arm_angle == res.arm_angle[i]
-        assert tuple(one.gc) == tuple(res.gc[i]) and one.distance == res.distance[i]
-    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status), ANSWER_DIGEST, name,
-                 "test_ik_nearest_answers")
+        assert tuple(one.gc) == tuple(res.gc[i]) and one.distance == res.distance[i] and one.gap == res.gap[i]
+    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status, res.gap), ANSWER_DIGEST,
+                 name, "test_ik_nearest_answers")
 
 
 def _walks(name, native):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import armangle
@@ -254,8 +254,10 @@ def _check_nearest(arm: SRSArm, q: np.ndarray, seed: np.ndarray) -> None:
     assert_poses_close(armangle.fk(arm, res.q), pose, 1e-9)
     # The fine sampling's minimum bounds the true one from above; the search's distance is
     # its own point's, refined far below 1e-9 (flat at a minimum, exact at an interval end).
-    assert float(res.distance) <= _fine_nearest(arm, pose, seed) + 1e-9
-    assert float(res.distance) <= np.linalg.norm(q - seed) + 1e-9
+    # The certificate: within its gap of any in-limit solution.
+    assert float(res.distance) <= _fine_nearest(arm, pose, seed) + max(1e-9, float(res.gap))
+    assert float(res.distance) <= np.linalg.norm(q - seed) + max(1e-9, float(res.gap))
+    assert (arm.lower <= res.q).all() and (res.q <= arm.upper).all()
 
 
 @pytest.mark.parametrize("case", range(len(FAILED_ONCE)))
@@ -270,10 +272,13 @@ _TINY = st.sampled_from([0.0, 1e-12, -1e-12, 1e-9, -1e-8, 5e-8, -1.4e-7, 6.4e-7,
 @settings(max_examples=examples(25), suppress_health_check=[HealthCheck.too_slow])
 @given(joint=st.sampled_from([1, 5]), tiny=_TINY, seed=st.integers(0, 2**32 - 1),
        at_limit=st.lists(st.sampled_from([0, 2, 4, 6]), max_size=2))
+# A CI failure of the grid search it replaced: 0.34038 rad returned, fine sampling 0.33748.
+@example(joint=5, tiny=0.0, seed=17, at_limit=[])
 def test_nearest_near_singular_points_and_limits_is_as_near_as_fine_sampling(joint, tiny, seed, at_limit):
     """theta_2 (theta_6) at or within 1e-6 of 0, other joints within 1e-3 rad of a limit:
     the nearest in-limit solution to a seed 0.1 rad away is never farther than fine
-    sampling around the singular points finds."""
+    sampling around the singular points finds (by more than its gap, which the sampling's
+    1e-9 covers where the pose is regular)."""
     arm = presets.iiwa14()
     rng = np.random.default_rng(seed)
     q = rng.uniform(arm.lower, arm.upper) * 0.98

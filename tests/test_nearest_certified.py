@@ -18,12 +18,15 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
 
 import armangle
 from armangle import presets
 
-from .helpers import assert_poses_close, random_joints
+from .helpers import assert_poses_close, examples, random_joints
 from .native_cases import singular_joints
+from .test_nearest import FAILED_ONCE
 
 QUICK = os.environ.get("ARMANGLE_QUICK") == "1"
 #: Samples of arm angle per GC (spacing 3.1e-4 rad).
@@ -211,3 +214,66 @@ def test_a_pose_with_a_bad_last_row_is_rejected_even_when_the_seed_reaches_it():
     assert batch.found.tolist() == [True, False]
     assert batch.status.tolist() == [armangle.IKStatus.OK, armangle.IKStatus.INVALID_LAST_ROW]
     assert np.isnan(batch.arm_angle[1]) and np.isnan(batch.q[1]).all() and batch.gap[1] == np.inf
+
+
+_OFFSET = st.sampled_from([0.0, 0.0, 1e-12, -1e-12, 1e-10, -1e-10, 1e-8, -1e-8, 1e-6, -1e-6])
+_ARMS = {"iiwa14": presets.iiwa14(), "zhou2015": presets.zhou2015()}
+
+
+@st.composite
+def singular_cases(draw):
+    """(arm name, joints, seed) with joints on the singular set: theta_2 and / or theta_6 at
+    0 or pi (DH) exactly or within 1e-12..1e-6, the elbow stretched, joints on a limit or at
+    +-pi; seeds 0.01 or 0.1 rad off, or from other random joints."""
+    name = draw(st.sampled_from(sorted(_ARMS)))
+    arm = _ARMS[name]
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    q = rng.uniform(arm.lower, arm.upper) * 0.98
+    for kind in draw(st.lists(st.sampled_from(["t2", "t6", "both", "elbow", "limit", "pi"]), min_size=1,
+                              max_size=3)):
+        off = draw(_OFFSET)
+        value = draw(st.sampled_from([0.0, 0.0, np.pi]))
+        if kind in ("t2", "t6", "both"):
+            for j in ([1] if kind == "t2" else [5] if kind == "t6" else [1, 5]):
+                q[j] = arm.joint_sign[j] * (value + off - arm.joint_offset[j])
+        elif kind == "elbow":
+            q[3] = arm.joint_sign[3] * (off - arm.joint_offset[3])
+        elif kind == "limit":
+            j = draw(st.integers(0, 6))
+            q[j] = (arm.lower[j] if draw(st.booleans()) else arm.upper[j]) - abs(off)
+        else:
+            j = draw(st.integers(0, 6))
+            q[j] = (np.pi if draw(st.booleans()) else -np.pi) + off
+    how = draw(st.sampled_from([0.01, 0.1, "other"]))
+    seed = random_joints(arm, rng, 1)[0] if how == "other" else q + how * rng.normal(size=7)
+    return name, q.tolist(), seed.tolist()
+
+
+def _ci_failure():
+    """The CI failure of the grid search (test_nearest's property with joint=5, tiny=0.0,
+    seed=17, at_limit=[]): 0.34038 rad returned, fine sampling 0.33748."""
+    arm = _ARMS["iiwa14"]
+    rng = np.random.default_rng(17)
+    q = rng.uniform(arm.lower, arm.upper) * 0.98
+    q[5] = 0.0
+    s = np.clip(q + rng.normal(0.0, 0.1, 7), arm.lower, arm.upper)
+    return "iiwa14", q.tolist(), s.tolist()
+
+
+def _with_examples(test):
+    for q, s in FAILED_ONCE:
+        test = example(case=("iiwa14", q, s))(test)
+    return example(case=_ci_failure())(test)
+
+
+@settings(max_examples=examples(30), suppress_health_check=[HealthCheck.too_slow])
+@given(case=singular_cases())
+@_with_examples
+def test_certificate_holds_on_the_singular_set(case):
+    """On the singular set, ik_nearest is never farther than the reference by more than its
+    gap (which may exceed the default there: the pose fixes theta_1 and theta_3 only to
+    ~1e-16 / |sin theta_2| rad), and its answer is strictly within the limits."""
+    name, q, s = case
+    arm = _ARMS[name]
+    q, s = np.array(q), np.array(s)
+    check_against_reference(arm, armangle.fk(arm, q), s, regular=False)
