@@ -1,6 +1,5 @@
-"""The native IK kernels (cpp/ik.hpp through armangle._core) against the numba kernels they
-replace (:mod:`armangle.kernels.ik`), bit for bit, while those exist, and always against
-SHA-256 digests of the native results recorded here.
+"""The native IK kernels (cpp/ik.hpp through armangle._core) against SHA-256 digests recorded
+from the numba kernels they replaced, on which they were equal bit for bit.
 
 Inputs (tests/native_cases.py): 2,000 poses per arm (iiwa14, zhou2015, and iiwa14 with
 equal links and base and tool transforms), 55 % from random in-limit joints, a third with
@@ -9,12 +8,11 @@ at 0, joints on limits, at +-pi), the rest malformed or unreachable. Each pose i
 all 8 GCs at fixed arm angles (psi = +-pi among them) and at its own singular arm angles
 (exactly, and 5e-15 and 1e-13 off), without seeds and with seeds (random and near the
 solution), under the arm's limits and under limits wider than 2 pi (the representative
-choice); every output (q, status, within) is compared. Also the one-pose entries, IK from
-computed planes, FK of 10,000 joint vectors, strided inputs and the bindings' errors."""
+choice); every output (q, status, within) is digested, and FK of 10,000 joint vectors per
+arm. Also the one-pose entries and IK from computed planes against the batch entry, strided
+inputs and the bindings' errors."""
 
 from __future__ import annotations
-
-import importlib.util
 
 import numpy as np
 import pytest
@@ -26,24 +24,24 @@ from armangle.robots import JointLimits
 
 from .native_cases import arms, check_digest, digest, pose_set, singular_joints
 
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None and importlib.util.find_spec(
-    "armangle.kernels.ik") is not None
-if HAVE_NUMBA:
-    from armangle.kernels import ik as nk
-
 N = 2000
 N_FK = 10_000
 ALL = np.arange(8, dtype=np.int64)
 FIXED_PSI = (-np.pi, np.pi, 0.0, 0.4, -1.9, 2.6)
 
-#: SHA-256 of the native results (native_cases.digest), per arm and limit set.
+#: SHA-256 of the native results (native_cases.digest), per arm and limit set. Changed on
+#: purpose by cpp/ik.hpp settle_onto_limits (the joints computed a little past a limit, by up to
+#: 1e-12 rad, or by up to 1e-12 / |sin theta_2| rad on a side near singular, now on the limit
+#: exactly): the entries of those joints and their within flags differ from the numba IK's;
+#: the others are unchanged (a first form of the rule was checked bit for bit against numba's
+#: results settled by a numpy copy of it, before numba went; the final bounds only recorded).
 IK_DIGEST = {
-    "iiwa14-own": "ee26880e81efa48825903c66c6708f1ef2fb004e73a76d86e5f4f4f061d732fa",
-    "iiwa14-wide": "1480f52870aef9367b6d8e6471228946d4e2c95fc495dfade484025ec8e0c327",
-    "zhou2015-own": "5d3d5b24a9aa89fe1cbbbe040d3c6c466b49522e0e8bc989d00308821c3eed02",
-    "zhou2015-wide": "b329f526e6450a05a8d3310ec5b6ed875b34cb85f56a7bd94f115bbfbcf10cd9",
-    "equal-own": "62d02b23b1f1c0a24daff0b7b906e44a7f5c4d1f6c12b6b56ff9fbcfca541f2d",
-    "equal-wide": "e6b31dd04ea6041e53b8d58d0ec4dcc462bd5071426c45a21978054366a3ef82",
+    "iiwa14-own": "82e3c903fa2b53f6fcda7dd430bb33f08a4d0910c12efca6904657f549726267",
+    "iiwa14-wide": "2dd234e410193adc62d1bacb8d315dd5e31a92e71ec2462f9e59c8176ef6fdc7",
+    "zhou2015-own": "17505fb9b97159e02e8dc81533c2ee7a7238763c43bb6c32442d0434e843f9fc",
+    "zhou2015-wide": "6f1ffe9082a6e5176a1ab8144d7f551f556dd6988f88e31118e6d398496deef0",
+    "equal-own": "825a7d9f4879c4c5c5dbb766c92d85ff374c8314ca64e9d6a6019dd9a733079c",
+    "equal-wide": "e1270550b0fd171266bc248aab3950a40ca581df201c46558cc9359845ff3dfb",
 }
 FK_DIGEST = {
     "iiwa14": "3c37cd2cbdd3844436efd4944690f289d8c50a178bda37c54a359cf5842408ee",
@@ -91,13 +89,6 @@ def _native_ik(poses, idx, psi, gcs, pack, seeds, has_seed):
     return q, st, w
 
 
-def _numba_ik(poses, idx, psi, gcs, pack, seeds, has_seed):
-    m = len(psi)
-    q, st, w = np.empty((m, len(gcs), 7)), np.empty(m, np.int8), np.empty((m, len(gcs)), bool)
-    nk.ik_packed(poses, idx, psi, gcs, pack, seeds, has_seed, q, st, w, 0, m)
-    return q, st, w
-
-
 def _same(a, b):
     for x, y in zip(a, b, strict=True):
         x, y = np.asarray(x), np.asarray(y)
@@ -110,10 +101,6 @@ def test_constants():
     c = _core.ik_constants()
     from armangle.configurations import GC_SIGNS
     assert c["GC_SIGNS"] == [tuple(int(v) for v in r) for r in GC_SIGNS]
-    if HAVE_NUMBA:
-        for name in ("NEAR_SINGULAR", "LIMIT_TOL", "SPLIT_TOL", "PACK_SIZE", "PLANE_PACK_SIZE", "D_AT",
-                     "OFFSET_AT"):
-            assert c[name] == getattr(nk, name), name
     from armangle import kinematics
     assert (c["NEAR_SINGULAR"], c["LIMIT_TOL"], c["SPLIT_TOL"]) == (
         kinematics.NEAR_SINGULAR, kinematics.LIMIT_TOL, kinematics.SPLIT_TOL)
@@ -138,9 +125,6 @@ def test_ik_packed(name, limits):
     runs = [(no_seed, False), (seeds, True), (near, True)]
     outs = [_native_ik(poses, idx, psi, ALL, pack, s, h) for s, h in runs]
     _same(outs[0], base)
-    if HAVE_NUMBA:
-        for (s, h), got in zip(runs, outs, strict=True):
-            _same(got, _numba_ik(poses, idx, psi, ALL, pack, s, h))
     # entries out of pose order (the plane recomputed at every change of pose)
     perm = np.random.default_rng(3).permutation(len(psi))
     shuffled = _native_ik(poses, idx[perm], psi[perm], ALL, pack, no_seed, False)
@@ -170,9 +154,6 @@ def test_ik_single_and_poses(name):
         pose = poses[idx[k]]
         q, st, w = _core.ik_single(pose, float(psi[k]), ALL, pack)
         _same((q, np.int8(st), w), (batch[0][k], batch[1][k], batch[2][k]))
-        if HAVE_NUMBA and k % 5 == 0:
-            nq, nst, nw = nk.ik_single(pose, float(psi[k]), ALL, pack)
-            _same((q, st, w), (nq, nst, nw))
         g = k % 8
         q1, st1, w1 = _core.ik_single(pose, float(psi[k]), g, pack)
         assert q1.shape == (7,) and w1.shape == () and st1 == st
@@ -193,8 +174,6 @@ def test_ik_from_planes(name):
         for s, h in ((np.zeros((1, 7)), False), (seeds, True)):
             got = _core.ik_from_planes(*arrays, idx, psi, ALL, *ja, s, h)
             _same(got, _native_ik(poses, idx, psi, ALL, arm_pack(arm, lim), s, h))
-            if HAVE_NUMBA:
-                _same(got, nk.ik_from_planes(*arrays, idx, psi, ALL, ja, s, h))
 
 
 @pytest.mark.parametrize("name", list(ARMS))
@@ -208,14 +187,8 @@ def test_fk(name):
     pack = arm_pack(arm)
     got = _core.fk_packed(q, pack)
     assert got.shape == (N_FK, 4, 4)
-    if HAVE_NUMBA:
-        _same((got,), (nk.fk_packed(q, pack),))
     for i in range(0, N_FK, 7):
         _same((_core.fk_single(q[i], pack),), (got[i],))
-        if HAVE_NUMBA and i % 70 == 0:
-            pose, finite = nk.fk_single(q[i], pack)
-            assert finite
-            _same((_core.fk_single(q[i], pack),), (pose,))
     bad = q[0].copy()
     bad[3] = np.nan
     assert _core.fk_single(bad, pack) is None
@@ -317,3 +290,37 @@ def test_not_taken_and_errors():
         _core.ik_from_planes(*bad, idx, psi, ALL, *ja, seed, False)
     with pytest.raises(ValueError, match="lower"):
         _core.ik_from_planes(*arrays, idx, psi, ALL, ja[0], ja[1], ja[2][:6], *ja[3:], seed, False)
+
+
+def test_public_entries_strided_and_single():
+    """armangle.fk / arm_angles_from_joints take joint vectors of any strides (a strided view,
+    a row of a Fortran-ordered array), and the one-pose IK path equals the batch path."""
+    import armangle
+    from armangle.kinematics import arm_angles_from_joints
+
+    arm = ARMS["iiwa14"]
+    q = np.full(14, 0.3)[::2]
+    assert not q.flags.c_contiguous
+    _same((armangle.fk(arm, q),), (armangle.fk(arm, q.copy()),))
+    _same(arm_angles_from_joints(arm, q), arm_angles_from_joints(arm, q.copy()))
+    rows = np.asfortranarray(np.random.default_rng(4).uniform(arm.lower, arm.upper, size=(6, 7)))
+    for row in rows:
+        assert not row.flags.c_contiguous
+        _same((armangle.fk(arm, row),), (armangle.fk(arm, row.copy()),))
+        _same(arm_angles_from_joints(arm, row), arm_angles_from_joints(arm, row.copy()))
+    _same((armangle.fk(arm, rows),), (armangle.fk(arm, np.ascontiguousarray(rows)),))
+    _same(arm_angles_from_joints(arm, rows), arm_angles_from_joints(arm, np.ascontiguousarray(rows)))
+    wide = np.full((3, 14), 0.3)[:, ::2]
+    _same((armangle.fk(arm, wide),), (armangle.fk(arm, np.ascontiguousarray(wide)),))
+    poses = armangle.fk(arm, rows)
+    for pose, psi in zip(poses, (0.3, -np.pi, np.pi, 0.0, 2, -1.2), strict=True):
+        for gc in ((1, 1, 1), (-1, 1, -1), (1, -1, 1)):
+            one = armangle.ik(arm, pose, psi, gc)
+            general = armangle.ik(arm, pose, psi, gc, limits=arm.joint_limits)  # the batch path
+            for a, b in zip(one, general, strict=True):
+                _same((a,), (b,))
+            _same(tuple(armangle.ik(arm, np.asfortranarray(pose), psi, gc)), tuple(one))
+        every = armangle.ik_all(arm, pose, psi)
+        general = armangle.ik_all(arm, pose, psi, limits=arm.joint_limits)
+        for a, b in zip(every, general, strict=True):
+            _same((a,), (b,))

@@ -2,8 +2,8 @@
 reference's by more than its own ``gap``.
 
 The reference samples each GC's arm angle densely (REF_SAMPLES over the circle), takes the
-joints armangle.ik_all returns there, keeps those within the limits exactly
-(``lower <= q <= upper``, no tolerance: every kept sample is an in-limit solution, so the
+joints armangle.ik_all returns there, keeps those strictly within the limits
+(``lower < q < upper``, no tolerance: every kept sample is an in-limit solution, so the
 reference is an upper bound of the true minimum), and polishes the best samples by
 golden-section search. Its own error is only ever in one direction (it can be farther than
 the minimum, never nearer), so the check is ``distance <= reference + gap + ROUND`` with
@@ -40,7 +40,10 @@ ROUND = 1e-12
 
 
 def _strict(arm, q):
-    return ((q >= arm.lower) & (q <= arm.upper)).all(axis=-1)
+    """Strictly inside the limits: IK settles a joint computed up to ALONE_TOL past a limit
+    onto it (ik.hpp settle_onto_limits), at an arm angle just outside the exact set; such a
+    sample is no exact solution and may be ~1e-12 nearer than the set's minimum."""
+    return ((q > arm.lower) & (q < arm.upper)).all(axis=-1)
 
 
 def reference(arm, pose, seed):
