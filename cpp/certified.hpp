@@ -131,6 +131,18 @@ struct Rg {
     double lo, hi;
 };
 
+// f' of f = a sin + b cos + c: a cos - b sin = r cos(psi - phi + pi / 2).
+inline Sinus deriv(const Sinus& f) {
+    Sinus d;
+    d.a = -f.b;
+    d.b = f.a;
+    d.c = 0.0;
+    d.r = f.r;
+    d.phi = f.phi - 0.5 * PI;
+    d.err = f.err;
+    return d;
+}
+
 // Whether some x + 2 pi k lies in [lo, hi].
 inline bool hits(double x, double lo, double hi) {
     double d = x - lo;  // x and lo within a few pi of each other here: no fmod
@@ -167,7 +179,7 @@ inline Rg divpos(Rg x, Rg y) {
 // A tan-type angle atan2(N, D) (g = +1) as closed forms: N, D, the numerator of its
 // derivative, its stationary points and its values there.
 struct TanForm {
-    Sinus n, d, num;
+    Sinus n, d, num, np, dp, nump;  // and their derivatives
     double crit[2] = {NAN, NAN}, tcrit[2] = {NAN, NAN};
     double scale = 0.0;
     void set(View<const double, 2> row) {
@@ -180,6 +192,9 @@ struct TanForm {
         // its error: the products' round-off (the coefficients' own errors are in `scale`)
         num.err = 16.0 * ULP * (std::abs(an) + std::abs(bn) + std::abs(cn)) * (std::abs(ad) + std::abs(bd) + std::abs(cd));
         scale = std::abs(an) + std::abs(bn) + std::abs(cn) + std::abs(ad) + std::abs(bd) + std::abs(cd);
+        np = deriv(n);
+        dp = deriv(d);
+        nump = deriv(num);
         crit[0] = crit[1] = tcrit[0] = tcrit[1] = NAN;
         if (num.r > 0.0 && std::abs(num.c) <= num.r) {
             const double w = std::acos(std::max(-1.0, std::min(1.0, -num.c / num.r)));
@@ -245,7 +260,7 @@ struct Point {
 };
 
 struct Piece {
-    double lb;
+    double lb, cut;
     int a, b;  // points; a < 0: the GC node of gc
     int gc;
     int depth;
@@ -325,6 +340,48 @@ struct Enc {
     bool full = true, dok = false;
 };
 
+// The value of f at point P, widened by its round-off.
+inline Rg at_pt(const Sinus& f, const Point& P) {
+    const double v = f.at(P.s, P.c);
+    return {v - f.err, v + f.err};
+}
+inline Rg sub(Rg x, Rg y) { return {x.lo - y.hi, x.hi - y.lo}; }
+inline Rg add(Rg x, Rg y) { return {x.lo + y.lo, x.hi + y.hi}; }
+inline Rg sq(Rg x) {
+    const double m = maxabs(x), d = dist0(x);
+    return {d * d, m * m};
+}
+inline Rg widen_rel(Rg x, double k) {
+    const double e = k * ULP * maxabs(x);
+    return {x.lo - e, x.hi + e};
+}
+
+// theta' = (N'D - ND') / (N^2 + D^2) of a tan form (g does not matter) at a point, and
+// theta'' = (num' den - num den') / den^2 (den = N^2 + D^2, den' = 2 (N N' + D D')) over a
+// piece: enclosures by interval arithmetic (empty flag: not finite).
+inline Rg tan_d1_at(const TanForm& J, const Point& P) {
+    const Rg N = at_pt(J.n, P), D = at_pt(J.d, P);
+    Rg num = at_pt(J.num, P);
+    num.lo -= J.num.err;
+    num.hi += J.num.err;
+    const double dlo = sq(N).lo + sq(D).lo, dhi = sq(N).hi + sq(D).hi;
+    return widen_rel(divpos(num, {dlo * (1.0 - 4.0 * ULP), dhi * (1.0 + 4.0 * ULP)}), 8.0);
+}
+inline Rg tan_d2(const TanForm& J, const Point& A, const Point& B) {
+    const double a = A.psi, b = B.psi;
+    const Rg N = range(J.n, a, b, A.s, A.c, B.s, B.c), D = range(J.d, a, b, A.s, A.c, B.s, B.c);
+    const Rg Np = range(J.np, a, b, A.s, A.c, B.s, B.c), Dp = range(J.dp, a, b, A.s, A.c, B.s, B.c);
+    Rg num = range(J.num, a, b, A.s, A.c, B.s, B.c), nump = range(J.nump, a, b, A.s, A.c, B.s, B.c);
+    num = {num.lo - J.num.err, num.hi + J.num.err};
+    nump = {nump.lo - J.num.err, nump.hi + J.num.err};
+    const Rg den = add(sq(N), sq(D));
+    if (!(den.lo > 0.0)) return {-INF, INF};
+    const Rg denp = add(mul(N, Np), mul(D, Dp));
+    const Rg top = widen_rel(sub(mul(nump, den), mul(num, {2.0 * denp.lo, 2.0 * denp.hi})), 16.0);
+    const Rg den2 = {den.lo * den.lo * (1.0 - 8.0 * ULP), den.hi * den.hi * (1.0 + 8.0 * ULP)};
+    return widen_rel(divpos(top, den2), 8.0);
+}
+
 // atan2(g N, g D) over [a, b] (points A, B with the angle thA, thB there).
 inline Enc tan_enc(const TanForm& J, int g, const Point& A, const Point& B, double thA, double thB, double widen) {
     Enc r;
@@ -397,6 +454,7 @@ struct Reach {
     double term = 0.0, hlo = 0.0, hhi = 0.0;
     bool smooth = false;
     bool empty = false;
+    int comps = 0;
 };
 
 inline Reach reach(int j, const Enc& e, double s, const ik::JointArgs& ja, bool wide) {
@@ -438,6 +496,7 @@ inline Reach reach(int j, const Enc& e, double s, const ik::JointArgs& ja, bool 
     r.term = best;
     r.hlo = hlo;
     r.hhi = hhi;
+    r.comps = comps;
     if (wide && comps > 1) {
         // IK takes the representative nearest the seed: within pi of it while two serve.
         double nlo = INF, nhi = -INF;
@@ -534,7 +593,8 @@ inline double pair_d2(int ja_, int jb_, const Enc& tot, double kappa, double xa0
 }
 
 // The lower bound of D over the piece [A, B] of GC gc (DEFAULT: squared distance).
-inline double piece_bound(Search& S, int gc, int ia, int ib) {
+inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullptr) {
+    if (cut) *cut = NAN;
     const int i4 = packed::gc4_of(gc);
     const Gc4Forms& F = S.forms[i4];
     const ik::JointArgs& ja = *S.ja;
@@ -546,11 +606,18 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
     Reach rc[7];
     struct VirtualPair {
         bool windowed = false, ok = false;
-        double va = 0.0, vb = 0.0, ea = 0.0, eb = 0.0;
-        Rg dv{0.0, 0.0};
+        double va = 0.0, vb = 0.0, ea = 0.0, eb = 0.0, wa = 0.0, wb = 0.0;
+        Rg dv{0.0, 0.0}, w{0.0, 0.0};
+        int kind = 0;
+        Enc te;
     } vp[2];
     double lb0 = 0.0;
     bool first = std::isfinite(A.d2) && std::isfinite(B.d2);
+    // What second order needs: each side's f and tilt ranges, the form of theta_3 (0: own
+    // rows, 1 / 2: the sum's / difference's remainder) and the sum (difference) enclosure.
+    Rg side_f[2], side_tilt[2];
+    int third_form[2] = {0, 0};
+    Enc side_tot[2];
     // Joint 4: fixed.
     {
         Enc e4;
@@ -572,6 +639,8 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
         // (sqrt rounds to 1/2 ulp, the squares and sum to 3/2: widened by 4 ulp each way)
         const double tilt_lo = norm2(dist0(T0), dist0(T1)) * (1.0 - 4.0 * ULP);
         const double tilt_hi = norm2(maxabs(T0), maxabs(T1)) * (1.0 + 4.0 * ULP);
+        side_f[side] = fr;
+        side_tilt[side] = {tilt_lo, tilt_hi};
         {
             const double ta = g * A.theta[d0 + 1], tb = g * B.theta[d0 + 1];
             double lo = std::min(ta, tb), hi = std::max(ta, tb);
@@ -654,6 +723,8 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
                         e3.dhi = region_b == 1 ? te.dhi - e1.dlo : e1.dhi - te.dlo;
                     }
                     enc[dj] = e3;
+                    third_form[side] = region_b;
+                    side_tot[side] = te;
                 } else {
                     enc[dj] = Enc();
                 }
@@ -700,6 +771,11 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
                     vp[side].ea = std::abs(wa) * te.e + te.e * te.e;
                     vp[side].eb = std::abs(wb) * te.e + te.e * te.e;
                     vp[side].dv = mul(w, {te.dlo, te.dhi});
+                    vp[side].kind = kind;
+                    vp[side].w = w;
+                    vp[side].wa = wa;
+                    vp[side].wb = wb;
+                    vp[side].te = te;
                 }
             }
         }
@@ -769,6 +845,106 @@ inline double piece_bound(Search& S, int gc, int ia, int ib) {
             lb1 = std::max(da + dd.lo * x, db + dd.hi * (x - h));
         }
         lb = std::max(lb, lb1);
+        // Second order: D(a + x) >= D(a) + D'(a) x + K x^2 / 2, K <= D'' on the piece (a
+        // wide joint switching representative has a kink: not there).
+        bool second = true;
+        for (int j = 0; j < 7; ++j) second = second && !(S.wide[j] && rc[j].comps > 1);
+        Rg k2{0.0, 0.0}, pa{0.0, 0.0}, pb{0.0, 0.0};
+        for (int side = 0; side < 2 && second; ++side) {
+            const int g = gs[side], d0 = 4 * side;
+            const CosForm& C = F.cs[side];
+            // theta_2 (theta_6) = g acos f: theta' = -g f' / t, theta'' = -g (f'' / t + f'^2 f / t^3)
+            {
+                const Rg tr = side_tilt[side];
+                auto d1 = [&](const Point& P) {
+                    const Rg T0p = at_pt(C.t0, P), T1p = at_pt(C.t1, P);
+                    const Rg tp = {norm2(dist0(T0p), dist0(T1p)) * (1.0 - 4.0 * ULP),
+                                   norm2(maxabs(T0p), maxabs(T1p)) * (1.0 + 4.0 * ULP)};
+                    const Rg fp = at_pt(C.fp, P);
+                    const Rg d = widen_rel(divpos({-fp.hi, -fp.lo}, tp), 8.0);
+                    return g > 0 ? d : Rg{-d.hi, -d.lo};
+                };
+                if (!(tr.lo > 0.0) || !(dist0(side_tilt[side]) > 0.0)) {
+                    second = false;
+                    break;
+                }
+                const Rg fr = side_f[side];
+                const Rg fp = range(C.fp, A.psi, B.psi, A.s, A.c, B.s, B.c);
+                const Rg fpp = {C.f.c - fr.hi - C.f.err, C.f.c - fr.lo + C.f.err};
+                const Rg t3 = {tr.lo * tr.lo * tr.lo, tr.hi * tr.hi * tr.hi};
+                const Rg x = widen_rel(add(divpos(fpp, tr), divpos(mul(sq(fp), fr), t3)), 16.0);
+                const Rg dd = g > 0 ? Rg{-x.hi, -x.lo} : x;
+                const int j = d0 + 1;
+                const double sg = ja.sign(j);
+                const Rg qd = sg > 0 ? Rg{enc[j].dlo, enc[j].dhi} : Rg{-enc[j].dhi, -enc[j].dlo};
+                const Rg qdd = sg > 0 ? dd : Rg{-dd.hi, -dd.lo};
+                const Rg dq = {rc[j].hlo - S.seed(j), rc[j].hhi - S.seed(j)};
+                k2 = add(k2, add(sq(qd), mul(dq, qdd)));
+                const Rg qa = d1(A), qb = d1(B);
+                const double e = enc[j].e;
+                pa = add(pa, mul({A.q[j] - S.seed(j) - e, A.q[j] - S.seed(j) + e}, sg > 0 ? qa : Rg{-qa.hi, -qa.lo}));
+                pb = add(pb, mul({B.q[j] - S.seed(j) - e, B.q[j] - S.seed(j) + e}, sg > 0 ? qb : Rg{-qb.hi, -qb.lo}));
+            }
+            if (vp[side].windowed) {
+                // V = w^2 / 2: V' = w T', V'' = T'^2 + w T''
+                const VirtualPair& v = vp[side];
+                const TanForm& T = C.tot[v.kind - 1];
+                const Rg t2 = tan_d2(T, A, B);
+                k2 = add(k2, add(sq({v.te.dlo, v.te.dhi}), mul(v.w, t2)));
+                const double e = v.te.e;
+                pa = add(pa, mul({v.wa - e, v.wa + e}, tan_d1_at(T, A)));
+                pb = add(pb, mul({v.wb - e, v.wb + e}, tan_d1_at(T, B)));
+                continue;
+            }
+            for (int t = 0; t < 2; ++t) {
+                const int j = d0 + 2 * t;
+                Rg da, db, dd;
+                if (t == 0 || third_form[side] == 0) {
+                    const TanForm& J = F.tan[3 * side + 2 * t];
+                    da = tan_d1_at(J, A);
+                    db = tan_d1_at(J, B);
+                    dd = tan_d2(J, A, B);
+                } else {
+                    // theta_3 = total - theta_1 (1) or theta_1 - difference (2)
+                    const TanForm& T = C.tot[third_form[side] - 1];
+                    const TanForm& J1 = F.tan[3 * side];
+                    const Rg ta = tan_d1_at(T, A), tb = tan_d1_at(T, B), tt = tan_d2(T, A, B);
+                    const Rg ua = tan_d1_at(J1, A), ub = tan_d1_at(J1, B), uu = tan_d2(J1, A, B);
+                    const bool sum = third_form[side] == 1;
+                    da = sum ? sub(ta, ua) : sub(ua, ta);
+                    db = sum ? sub(tb, ub) : sub(ub, tb);
+                    dd = sum ? sub(tt, uu) : sub(uu, tt);
+                }
+                const double sg = ja.sign(j);
+                auto flip = [&](Rg r) { return sg > 0 ? r : Rg{-r.hi, -r.lo}; };
+                const Rg qd = flip({enc[j].dlo, enc[j].dhi});
+                const Rg dq = {rc[j].hlo - S.seed(j), rc[j].hhi - S.seed(j)};
+                k2 = add(k2, add(sq(qd), mul(dq, flip(dd))));
+                const double e = enc[j].e;
+                pa = add(pa, mul({A.q[j] - S.seed(j) - e, A.q[j] - S.seed(j) + e}, flip(da)));
+                pb = add(pb, mul({B.q[j] - S.seed(j) - e, B.q[j] - S.seed(j) + e}, flip(db)));
+            }
+        }
+        if (second && std::isfinite(k2.lo) && std::isfinite(pa.lo) && std::isfinite(pb.hi)) {
+            // (the sums above are of 2 (q - s) q' and 2 (q'^2 + (q - s) q''); the factor 2 here)
+            const double K = 2.0 * k2.lo - 16.0 * ULP * (std::abs(k2.lo) + std::abs(k2.hi));
+            const double p_a = 2.0 * pa.lo - 16.0 * ULP * maxabs(pa), p_b = 2.0 * pb.hi + 16.0 * ULP * maxabs(pb);
+            auto qmin = [&](double d, double p) {  // min of d + p x + K x^2 / 2 over [0, h]
+                double m = std::min(d, d + p * h + 0.5 * K * h * h);
+                if (K > 0.0) {
+                    const double x = -p / K;
+                    if (x > 0.0 && x < h) m = std::min(m, d - 0.5 * p * p / K);
+                }
+                return m;
+            };
+            lb = std::max(lb, std::max(qmin(da, p_a), qmin(db, -p_b)));
+            // Where to cut the piece (any point would do; the model's minimum ends the search
+            // sooner): the vertex of the quadratic from the better end.
+            if (cut && K > 0.0) {
+                const double x = da <= db ? A.psi - (pa.lo + pa.hi) / K : B.psi - (pb.lo + pb.hi) / K;
+                if (x > A.psi + 1e-3 * h && x < B.psi - 1e-3 * h) *cut = x;
+            }
+        }
     }
     return std::max(0.0, lb * (1.0 - 16.0 * ULP));
 }
@@ -852,7 +1028,7 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
         if ((w.deg[2 * i4] == 1 && GC_SIGNS[gc][0] < 0) || (w.deg[2 * i4 + 1] == 1 && GC_SIGNS[gc][2] < 0) ||
             (same4 && i4 == 1))
             continue;
-        S.heap.push_back({gc_bound(gc, w.theta4_v(), w.coef_v(), sdh, S.wide), -1, -1, gc, 0});
+        S.heap.push_back({gc_bound(gc, w.theta4_v(), w.coef_v(), sdh, S.wide), NAN, -1, -1, gc, 0});
     }
     std::make_heap(S.heap.begin(), S.heap.end(), heap_less);
     bool swept[2] = {false, false};
@@ -874,12 +1050,13 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
         }
     };
     auto push = [&](int gc, int ia, int ib, int depth) {
-        const double lb = piece_bound(S, gc, ia, ib);
+        double cut;
+        const double lb = piece_bound(S, gc, ia, ib, &cut);
         if (lb >= threshold()) {
             dropped = std::min(dropped, lb);
             return;
         }
-        S.heap.push_back({lb, ia, ib, gc, depth});
+        S.heap.push_back({lb, cut, ia, ib, gc, depth});
         std::push_heap(S.heap.begin(), S.heap.end(), heap_less);
     };
     while (!S.heap.empty()) {
@@ -931,13 +1108,14 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
         }
         const Point& A = S.pts[top.a];
         const Point& B = S.pts[top.b];
-        const double mid = 0.5 * (A.psi + B.psi);
-        if (!(mid > A.psi && mid < B.psi) || B.psi - A.psi < MIN_WIDTH || pieces >= MAX_PIECES ||
+        const double half = 0.5 * (A.psi + B.psi);
+        if (!(half > A.psi && half < B.psi) || B.psi - A.psi < MIN_WIDTH || pieces >= MAX_PIECES ||
             static_cast<int>(S.pts.size()) >= MAX_POINTS) {
             dropped = std::min(dropped, top.lb);  // cannot be cut further: counted as it is
             continue;
         }
         ++pieces;
+        const double mid = std::isnan(top.cut) ? half : top.cut;
         const int ia = top.a, ib = top.b;
         const int im = S.eval(gc, mid);
         offer(gc, im);
