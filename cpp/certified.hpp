@@ -249,14 +249,13 @@ struct Gc4Forms {
 
 // An evaluated arm angle: IK's DH angles, joints (a wide joint at its representative nearest
 // the seed; not clamped), squared distance and whether within the limits (to LIMIT_TOL);
-// the sum / difference angles per side when asked (tot_ok).
+// the sum / difference angles per side when asked.
 struct Point {
     double psi, s, c;
     double theta[7], q[7];
     double d2;
     bool feasible;
-    bool tot_ok;
-    double tot[2][2];
+    double tot[2][2];  // NaN until asked (Search::total)
 };
 
 struct Piece {
@@ -298,7 +297,7 @@ struct Search {
         p.psi = psi;
         p.s = std::sin(psi);
         p.c = std::cos(psi);
-        p.tot_ok = false;
+        p.tot[0][0] = p.tot[0][1] = p.tot[1][0] = p.tot[1][1] = NAN;
         const W1 theta(p.theta, {7}), q(p.q, {7});
         ik::joints_at(coef[i4], split[i4], sing[i4], deg[i4], theta4[i4], static_cast<double>(GC_SIGNS[gc][0]),
                       static_cast<double>(GC_SIGNS[gc][2]), psi, *ja, sdh, true, theta);
@@ -321,15 +320,14 @@ struct Search {
         return static_cast<int>(pts.size()) - 1;
     }
 
-    void totals(int gc, Point& p) {
-        if (p.tot_ok) return;
-        const int i4 = packed::gc4_of(gc);
-        for (int side = 0; side < 2; ++side)
-            for (int k = 0; k < 2; ++k) {
-                const TanForm& t = forms[i4].cs[side].tot[k];
-                p.tot[side][k] = std::atan2(t.n.at(p.s, p.c), t.d.at(p.s, p.c));
-            }
-        p.tot_ok = true;
+    // The sum (k = 0) or difference (k = 1) angle of a side at p, computed once.
+    double total(int gc, Point& p, int side, int k) {
+        double& v = p.tot[side][k];
+        if (std::isnan(v)) {
+            const TanForm& t = forms[packed::gc4_of(gc)].cs[side].tot[k];
+            v = std::atan2(t.n.at(p.s, p.c), t.d.at(p.s, p.c));
+        }
+        return v;
     }
 };
 
@@ -593,7 +591,8 @@ inline double pair_d2(int ja_, int jb_, const Enc& tot, double kappa, double xa0
 }
 
 // The lower bound of D over the piece [A, B] of GC gc (DEFAULT: squared distance).
-inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullptr) {
+inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullptr, double enough = INF) {
+    // (enough: a bound at least this drops the piece; the finer orders are then skipped)
     if (cut) *cut = NAN;
     const int i4 = packed::gc4_of(gc);
     const Gc4Forms& F = S.forms[i4];
@@ -703,10 +702,9 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
                 if (t == 0 || region_a) {
                     enc[dj] = tan_enc(F.tan[pj], g, A, B, A.theta[dj], B.theta[dj], 0.0);
                 } else if (region_b > 0 && !enc[d0].full) {
-                    S.totals(gc, S.pts[ia]);
-                    S.totals(gc, S.pts[ib]);
-                    const Enc te = tan_enc(F.cs[side].tot[region_b - 1], 1, S.pts[ia], S.pts[ib],
-                                           S.pts[ia].tot[side][region_b - 1], S.pts[ib].tot[side][region_b - 1], 0.0);
+                    const double ta = S.total(gc, S.pts[ia], side, region_b - 1);
+                    const double tb = S.total(gc, S.pts[ib], side, region_b - 1);
+                    const Enc te = tan_enc(F.cs[side].tot[region_b - 1], 1, A, B, ta, tb, 0.0);
                     Enc e3;
                     if (!te.full) {
                         // theta_3 = total - theta_1 (kind 1) or theta_1 - difference (kind 2)
@@ -743,12 +741,8 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
             }
         }
         if (kind > 0 && wid > PAIR_BELOW) {
-            S.totals(gc, S.pts[ia]);
-            S.totals(gc, S.pts[ib]);
-            const Point& A2 = S.pts[ia];
-            const Point& B2 = S.pts[ib];
-            const Enc te = tan_enc(F.cs[side].tot[kind - 1], 1, A2, B2, A2.tot[side][kind - 1],
-                                   B2.tot[side][kind - 1], SUM_WIDEN);
+            const double ta = S.total(gc, S.pts[ia], side, kind - 1), tb = S.total(gc, S.pts[ib], side, kind - 1);
+            const Enc te = tan_enc(F.cs[side].tot[kind - 1], 1, A, B, ta, tb, SUM_WIDEN);
             const double kappa = kind == 1 ? 1.0 : -1.0;
             if (xa0 <= xa1 && yb0 <= yb1)
                 pair = std::max(pair, pair_d2(d0, d0 + 2, te, kappa, xa0, xa1, yb0, yb1, ja, S.seed(d0),
@@ -763,8 +757,8 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
                 const double k = TWO_PI * std::nearbyint(mid / TWO_PI);
                 const Rg w = {te.lo - shift - u - k, te.hi - shift - u - k};
                 if (w.lo > -PI && w.hi < PI) {
-                    const double wa = wrap_pm(A2.tot[side][kind - 1] - shift - u - k) ;
-                    const double wb = wrap_pm(B2.tot[side][kind - 1] - shift - u - k);
+                    const double wa = wrap_pm(ta - shift - u - k);
+                    const double wb = wrap_pm(tb - shift - u - k);
                     vp[side].ok = true;
                     vp[side].va = 0.5 * wa * wa;
                     vp[side].vb = 0.5 * wb * wb;
@@ -784,6 +778,7 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
     }
     if (!(lb0 < INF)) return INF;
     double lb = lb0;
+    if (lb >= enough) return std::max(0.0, lb * (1.0 - 16.0 * ULP));
     // First order (of a lower function where a side is windowed: its pair by VirtualPair).
     for (int j = 0; j < 7 && first; ++j) {
         const int side = j < 3 ? 0 : 1;
@@ -845,6 +840,7 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
             lb1 = std::max(da + dd.lo * x, db + dd.hi * (x - h));
         }
         lb = std::max(lb, lb1);
+        if (lb >= enough) return std::max(0.0, lb * (1.0 - 16.0 * ULP));
         // Second order: D(a + x) >= D(a) + D'(a) x + K x^2 / 2, K <= D'' on the piece (a
         // wide joint switching representative has a kink: not there).
         bool second = true;
@@ -886,14 +882,16 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
                 pb = add(pb, mul({B.q[j] - S.seed(j) - e, B.q[j] - S.seed(j) + e}, sg > 0 ? qb : Rg{-qb.hi, -qb.lo}));
             }
             if (vp[side].windowed) {
-                // V = w^2 / 2: V' = w T', V'' = T'^2 + w T''
+                // V = w^2 / 2: V' = w T', V'' = T'^2 + w T'' (halved here: the sums are doubled below)
                 const VirtualPair& v = vp[side];
                 const TanForm& T = C.tot[v.kind - 1];
                 const Rg t2 = tan_d2(T, A, B);
-                k2 = add(k2, add(sq({v.te.dlo, v.te.dhi}), mul(v.w, t2)));
+                const Rg kv = add(sq({v.te.dlo, v.te.dhi}), mul(v.w, t2));
+                k2 = add(k2, {0.5 * kv.lo, 0.5 * kv.hi});
                 const double e = v.te.e;
-                pa = add(pa, mul({v.wa - e, v.wa + e}, tan_d1_at(T, A)));
-                pb = add(pb, mul({v.wb - e, v.wb + e}, tan_d1_at(T, B)));
+                const Rg va = mul({v.wa - e, v.wa + e}, tan_d1_at(T, A)), vb = mul({v.wb - e, v.wb + e}, tan_d1_at(T, B));
+                pa = add(pa, {0.5 * va.lo, 0.5 * va.hi});
+                pb = add(pb, {0.5 * vb.lo, 0.5 * vb.hi});
                 continue;
             }
             for (int t = 0; t < 2; ++t) {
@@ -1051,8 +1049,10 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
     };
     auto push = [&](int gc, int ia, int ib, int depth) {
         double cut;
-        const double lb = piece_bound(S, gc, ia, ib, &cut);
-        if (lb >= threshold()) {
+        const double thr = threshold();
+        // (its bound widened back by the final 16 ulp: what passes `enough` drops below)
+        const double lb = piece_bound(S, gc, ia, ib, &cut, thr < INF ? thr * (1.0 + 64.0 * ULP) : INF);
+        if (lb >= thr) {
             dropped = std::min(dropped, lb);
             return;
         }

@@ -280,3 +280,22 @@ def test_certificate_holds_on_the_singular_set(case):
     arm = _ARMS[name]
     q, s = np.array(q), np.array(s)
     check_against_reference(arm, armangle.fk(arm, q), s, regular=False)
+
+
+def test_a_degenerate_wrist_beside_a_stretched_elbow_is_not_missed():
+    """theta_4 = 0 and theta_6 = 4.9e-13 (the wrist degenerate: IK splits theta_5 + theta_7
+    nearest the seed at every arm angle). The second-order bound once counted the window's
+    pair twice and dropped the piece holding this solution (returned 0.0025 rad farther with
+    a gap of 1e-12); the grid search it replaced found it (tests/test_native_nearest.py
+    compares the two on 1,200 pairs per arm)."""
+    arm = presets.iiwa14()
+    q = np.array([0.37053686892596105, 1.1683903864961802, -1.9705377138351128, 0.0, -0.33037118895547657,
+                  4.879365246399458e-13, 3.0543261909900767])
+    seed = np.array([2.9670597282903604, -1.6863865096034225, -2.5385517882910165, -1e-08, -0.8983853245268687,
+                     1.4226909054115602, 2.49150156668098])
+    pose = armangle.fk(arm, q)
+    res = armangle.ik_nearest(arm, pose, seed)
+    alt = armangle.ik(arm, pose, np.array([-1.9705377138351126]), (1, 1, 1), seed=seed)
+    assert alt.within_limits[0]  # an in-limit solution, with the seed's split
+    assert float(res.distance) <= np.linalg.norm(alt.q[0] - seed) + float(res.gap) + ROUND
+    check_against_reference(arm, pose, seed, regular=False)
