@@ -32,8 +32,23 @@
 //      max(D(a) + D'_lo (psi - a), D(b) + D'_hi (psi - b)), whose minimum is D(a) where
 //      D'_lo >= 0, D(b) where D'_hi <= 0 and the lines' crossing otherwise; it converges
 //      quadratically at a minimum (D'_lo, D'_hi = O(h)).
+//  (c) second order, where D is twice differentiable on the piece: from each end,
+//      D(a + x) >= D(a) + D'(a) x + K x^2 / 2 with K a lower bound of D'' = sum_j 2 (q_j'^2 +
+//      (q_j - s_j) q_j'') from closed forms of theta'' (tan type: (num' den - num den') /
+//      den^2; cos type: -g (f'' / t + f'^2 f / t^3), t = tilt); the piece is then cut at the
+//      vertex of that quadratic (the model's minimum) rather than at its middle.
 // In a singular window (tilt <= SINGULAR_TOL: IK takes the split of the sum nearest the
-// seed) and on a degenerate side only the pair bound (b) holds, with the joints' limit boxes.
+// seed) and on a degenerate side the pair's joints have no closed form: the pair bound (a)
+// with the joints' limit boxes holds, and (b), (c) apply to a lower function whose pair term
+// is the squared distance from the seed's (q_1, q_3) to the line theta_1 +- theta_3 = sum
+// (difference), V = w^2 / 2 with w the line's offset, V' = w T', V'' = T'^2 + w T''. Within
+// theta_2 = 0 (pi) of ~1e-6 the closed forms of theta_1, theta_3 themselves are known only to
+// ~1e-16 / |sin theta_2| rad (their rows are differences of that size): the widenings below
+// say so, and the answer's gap then exceeds the asked one by about that much.
+//
+// Interval products, quotients and sums are widened by 8-16 ulp of their magnitude (each is
+// a few roundings). GCs that are the same function of psi (a degenerate side at theta = 0,
+// both GC4 of a stretched elbow with identical planes) are searched once.
 //
 // Search: best first over one heap of GC nodes (bounded by theta_4 and the theta_2, theta_6
 // arcs of the whole circle; swept when popped) and pieces; a piece whose lower bound L has
@@ -41,10 +56,12 @@
 // answer's gap is its distance minus the square root of the least bound of what was dropped.
 //
 // Round-off. Each sinusoid value a s + b c + c is within 8 ulp (|a| + |b| + |c|) of exact
-// (three products, two sums, sin and cos to 1 ulp each); an angle atan2(N, D) moves by at
-// most (dN + dD) / |(N, D)|, so each tan-type range is widened by 32 ulp (S_N + S_D) / m
-// (m a lower bound of |(N, D)| over the piece, S the sums of |coefficients|, 32 covering the
-// ~4e-16 by which the rows of a computed rotation disagree) plus 8 ulp pi; theta_2 by 1e-12
+// (three products, two sums, sin and cos to 1 ulp each: ~3 ulp, doubled); an angle
+// atan2(N, D) moves by at most (dN + dD) / |(N, D)|, and N, D are evaluated to ~2 ulp S, so
+// each tan-type range is widened by 4 ulp (S_N + S_D) / m (m a lower bound of |(N, D)| over
+// the piece, S the sums of |coefficients|) plus 4 ulp pi; theta_3 where IK takes it from
+// the sum (|theta_2| < NEAR_SINGULAR) is bounded as that remainder, so it is the same formula
+// as IK's and needs no allowance for the rows' disagreement; theta_2 by 1e-12
 // (its acos and atan2(tilt, f) forms agree to 1e-13 where IK uses acos, |theta_2| >= 0.01);
 // sums by the same plus 1e-12 (theta_1 + theta_3 from their own rows against the sum rows,
 // the same bound); the final squared bound by 16 ulp relative and every value used by
