@@ -141,8 +141,8 @@ def test_ik_nearest_answers(name):
         one = armangle.ik_nearest(arm, poses[i], seeds[i])
         assert np.array_equal(one.q, res.q[i]) and one.arm_angle == res.arm_angle[i]
         assert tuple(one.gc) == tuple(res.gc[i]) and one.distance == res.distance[i] and one.gap == res.gap[i]
-    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status, res.gap), ANSWER_DIGEST,
-                 name, "test_ik_nearest_answers")
+    check_digest(digest(res.q, res.gc, res.arm_angle, res.distance, res.found, res.status, res.gap),
+                 ANSWER_DIGEST, name, "test_ik_nearest_answers")
 
 
 def _walks(name):

@@ -146,7 +146,8 @@ def test_answers_are_within_the_limits_strictly_on_thousands_of_poses():
         arm = getattr(presets, name)()
         rng = np.random.default_rng(7)
         n = 1000 if QUICK else 4000
-        q = np.concatenate([random_joints(arm, rng, n // 2, near_limit_fraction=1.0), singular_joints(arm, rng, n // 2)])
+        q = np.concatenate([random_joints(arm, rng, n // 2, near_limit_fraction=1.0),
+                            singular_joints(arm, rng, n // 2)])
         # Seeds beyond the limits pull answers onto them.
         seeds = q + rng.normal(0.0, 0.3, q.shape)
         res = armangle.ik_nearest(arm, armangle.fk(arm, q), seeds)
@@ -291,8 +292,8 @@ def test_a_degenerate_wrist_beside_a_stretched_elbow_is_not_missed():
     arm = presets.iiwa14()
     q = np.array([0.37053686892596105, 1.1683903864961802, -1.9705377138351128, 0.0, -0.33037118895547657,
                   4.879365246399458e-13, 3.0543261909900767])
-    seed = np.array([2.9670597282903604, -1.6863865096034225, -2.5385517882910165, -1e-08, -0.8983853245268687,
-                     1.4226909054115602, 2.49150156668098])
+    seed = np.array([2.9670597282903604, -1.6863865096034225, -2.5385517882910165, -1e-08,
+                     -0.8983853245268687, 1.4226909054115602, 2.49150156668098])
     pose = armangle.fk(arm, q)
     res = armangle.ik_nearest(arm, pose, seed)
     alt = armangle.ik(arm, pose, np.array([-1.9705377138351126]), (1, 1, 1), seed=seed)

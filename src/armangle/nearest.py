@@ -147,8 +147,8 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     psi, d2, gaps = np.empty(n), np.empty(n), np.empty(n)
     status = np.empty(n, dtype=np.int8)
     pack = _pack(arm, limits)
-    in_threads(n, lambda a, b: _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2,
-                                                       gaps, status, a, b), 500)
+    in_threads(n, lambda a, b: _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi,
+                                                       d2, gaps, status, a, b), 500)
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
@@ -179,7 +179,8 @@ def _one_pose_and_seed(pose: object, seed: object) -> bool:
             and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64)
 
 
-def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64], gap: float) -> NearestSolution | None:
+def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
+         gap: float) -> NearestSolution | None:
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
     batch path's arithmetic); None when nothing was found or the seed is not finite (the
     caller's general path then raises the right error)."""
