@@ -1097,10 +1097,15 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
                 S.formed[i4] = true;
             }
             const idx k = bounds::row_intervals(out, 0, gc, intervals, binding);
+            // Every end, cut and isolated member evaluated first (a better bound to drop by),
+            // then the pieces between them bounded.
+            const int first_pt = static_cast<int>(S.pts.size());
+            for (int pass = 0; pass < 2; ++pass) {
+            int at = first_pt;
             for (idx m = 0; m < k; ++m) {
                 const double lo = intervals(m, 0), hi = intervals(m, 1);
-                int prev = S.eval(gc, lo);
-                offer(gc, prev);
+                int prev = pass == 0 ? S.eval(gc, lo) : at++;
+                if (pass == 0) offer(gc, prev);
                 if (hi == lo) continue;
                 double cuts[4];
                 int nc = 0;
@@ -1115,11 +1120,17 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
                 for (int c = 1; c < nc; ++c)  // in order (at most 4)
                     for (int e = c; e > 0 && cuts[e] < cuts[e - 1]; --e) std::swap(cuts[e], cuts[e - 1]);
                 for (int c = 0; c <= nc; ++c) {
-                    const int next = S.eval(gc, c < nc ? cuts[c] : hi);
-                    offer(gc, next);
-                    push(gc, prev, next, 0);
+                    int next;
+                    if (pass == 0) {
+                        next = S.eval(gc, c < nc ? cuts[c] : hi);
+                        offer(gc, next);
+                    } else {
+                        next = at++;
+                        push(gc, prev, next, 0);
+                    }
                     prev = next;
                 }
+            }
             }
             continue;
         }
