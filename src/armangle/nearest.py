@@ -147,8 +147,10 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     psi, d2, gaps = np.empty(n), np.empty(n), np.empty(n)
     status = np.empty(n, dtype=np.int8)
     pack = _pack(arm, limits)
-    in_threads(n, lambda a, b: _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi,
-                                                       d2, gaps, status, a, b), 500)
+    def run(a: int, b: int) -> None:
+        _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
+
+    in_threads(n, run, 500)
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
