@@ -1169,8 +1169,37 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
     ans.psi = p.psi;
     ans.d2 = d2;
     const double low = std::min(dropped, best);
-    const double dist = std::sqrt(d2);
-    ans.gap = std::max(0.0, dist - std::sqrt(std::max(0.0, low))) + 4.0 * ULP * dist;
+    auto gap_of = [&](double dd2) {
+        const double dist = std::sqrt(dd2);
+        return std::max(0.0, dist - std::sqrt(std::max(0.0, low))) + 4.0 * ULP * dist;
+    };
+    ans.gap = gap_of(d2);
+    if (ans.gap > gap_tol) {
+        // Not proven to the gap asked (the singular set: the pose fixes the split joints worse
+        // than that, or the work caps): the grid search's answer too, where nearer (any
+        // in-limit solution is an upper bound; the bound `low` stays what was proven).
+        double gq[7], gpsi, gd2;
+        std::int64_t ggc;
+        const idx ext[3] = {1, 4, 4}, str[3] = {0, pose.stride[0], pose.stride[1]};
+        const double sq_m[7] = {seed(0), seed(1), seed(2), seed(3), seed(4), seed(5), seed(6)};
+        const double sd_m[7] = {sdh(0), sdh(1), sdh(2), sdh(3), sdh(4), sdh(5), sdh(6)};
+        nearest::nearest_range(V3(pose.data, ext, str), V2(sq_m, {1, 7}), V2(sd_m, {1, 7}), args, lim, ja, max_d2,
+                               W2(gq, {1, 7}), View<std::int64_t, 1>(&ggc, {1}), W1(&gpsi, {1}), W1(&gd2, {1}), 0, 1);
+        if (ggc >= 0) {
+            double c2 = 0.0, cq[7];
+            for (int j = 0; j < 7; ++j) {
+                cq[j] = std::min(std::max(gq[j], ja.lower(j)), ja.upper(j));
+                c2 += (cq[j] - seed(j)) * (cq[j] - seed(j));
+            }
+            if (c2 < ans.d2) {
+                for (int j = 0; j < 7; ++j) ans.q[j] = cq[j];
+                ans.gc = ggc;
+                ans.psi = gpsi;
+                ans.d2 = c2;
+                ans.gap = gap_of(c2);
+            }
+        }
+    }
     return ans;
 }
 
