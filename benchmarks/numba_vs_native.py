@@ -161,6 +161,8 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=300, help="poses of the one-pose timings")
     parser.add_argument("--rounds", type=int, default=3, help="alternating rounds of the steady timings")
     parser.add_argument("--out", type=Path, default=HERE / "results")
+    parser.add_argument("--steady-only", action="store_true",
+                        help="keep the first-call rows of the results file; re-measure the steady rows")
     args = parser.parse_args()
     numba_src = str((args.numba / "src").resolve())
     base_env = dict(os.environ, OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="2")
@@ -169,13 +171,18 @@ def main() -> None:
     envs = {"numba": dict(base_env, ARMANGLE_CACHE=str(cache)), "native": dict(base_env)}
     res: dict[str, dict[str, Any]] = {b: {} for b in builds}
     try:
-        _clear_numba_caches(Path(numba_src))
-        for b, src in builds.items():
-            print(f"{b}: cold first calls", flush=True)
-            res[b]["cold"] = _run(FIRST_CALLS.format(src=src), envs[b])
-        for b, src in builds.items():
-            print(f"{b}: warm first calls", flush=True)
-            res[b]["warm"] = _run(FIRST_CALLS.format(src=src), envs[b])
+        if args.steady_only:
+            old = json.loads((args.out / "numba_vs_native.json").read_text())
+            for b in builds:
+                res[b]["cold"], res[b]["warm"] = old[b]["cold"], old[b]["warm"]
+        else:
+            _clear_numba_caches(Path(numba_src))
+            for b, src in builds.items():
+                print(f"{b}: cold first calls", flush=True)
+                res[b]["cold"] = _run(FIRST_CALLS.format(src=src), envs[b])
+            for b, src in builds.items():
+                print(f"{b}: warm first calls", flush=True)
+                res[b]["warm"] = _run(FIRST_CALLS.format(src=src), envs[b])
         steady: dict[str, list[dict[str, Any]]] = {b: [] for b in builds}
         for r in range(args.rounds):
             for b, src in builds.items():
