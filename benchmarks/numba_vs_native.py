@@ -194,7 +194,15 @@ def main() -> None:
         shutil.rmtree(cache, ignore_errors=True)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "numba_vs_native.json").write_text(json.dumps(res, indent=2))
+    import datetime
+    import platform
+
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = ["# numba build (0.2) against the native core, one sitting", "",
+             f"Measured {now} UTC on {platform.machine()} ({os.cpu_count()} cores), Python "
+             f"{platform.python_version()}; 1-minute load average {load:.1f} at the end (other work "
+             "shared the machine: compare the two columns of one row, not rows across files).", "",
              f"numba build from {args.numba} ({res['numba']['cold']['file']}); native from "
              f"{res['native']['cold']['file']}. First calls in fresh processes [s]; steady: medians.", "",
              "| | numba cold | native cold | numba warm | native warm |", "|---|---|---|---|---|"]
