@@ -22,18 +22,11 @@ using NpIn = nb::ndarray<const T, nb::numpy, nb::ndim<N>, nb::device::cpu>;
 template <class T, int N>
 using NpOut = nb::ndarray<T, nb::numpy, nb::ndim<N>, nb::device::cpu>;
 
-template <class T, int N>
-View<const T, N> view_of(const NpIn<T, N>& a) {
-    idx ext[N], str[N];
-    for (int k = 0; k < N; ++k) {
-        ext[k] = static_cast<idx>(a.shape(k));
-        str[k] = static_cast<idx>(a.stride(k));
-    }
-    return View<const T, N>(a.data(), ext, str);
-}
-
-template <class T, int N>
-View<T, N> view_of(NpOut<T, N>& a) {
+// The View of a numpy input or output array (any strides), its scalar type and axis count
+// deduced from the array's type.
+template <class T, class Fw, class Dev, nb::ssize_t... S>
+View<T, static_cast<int>(sizeof...(S))> view(const nb::ndarray<T, Fw, nb::shape<S...>, Dev>& a) {
+    constexpr int N = static_cast<int>(sizeof...(S));
     idx ext[N], str[N];
     for (int k = 0; k < N; ++k) {
         ext[k] = static_cast<idx>(a.shape(k));

@@ -16,19 +16,6 @@
 
 namespace armangle {
 
-// The View of a numpy input or output array, its scalar type and axis count deduced (an
-// overload of bind.hpp's view_of, whose N cannot be deduced through nb::ndim<N>).
-template <class T, class Fw, class Dev, nb::ssize_t... S>
-View<T, static_cast<int>(sizeof...(S))> view(const nb::ndarray<T, Fw, nb::shape<S...>, Dev>& a) {
-    constexpr int N = static_cast<int>(sizeof...(S));
-    idx ext[N], str[N];
-    for (int k = 0; k < N; ++k) {
-        ext[k] = static_cast<idx>(a.shape(k));
-        str[k] = static_cast<idx>(a.stride(k));
-    }
-    return View<T, N>(a.data(), ext, str);
-}
-
 template <class A, std::size_t N>
 void need_shape(const A& a, const std::array<idx, N>& ext, const char* fn, const char* name) {
     bool ok = a.ndim() == N;

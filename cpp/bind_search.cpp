@@ -20,18 +20,6 @@ namespace armangle {
 
 namespace {
 
-// The View of a numpy array, its type and axis count deduced.
-template <class T, class Fw, class Dev, nb::ssize_t... S>
-View<T, static_cast<int>(sizeof...(S))> vw(const nb::ndarray<T, Fw, nb::shape<S...>, Dev>& a) {
-    constexpr int N = static_cast<int>(sizeof...(S));
-    idx ext[N], str[N];
-    for (int k = 0; k < N; ++k) {
-        ext[k] = static_cast<idx>(a.shape(k));
-        str[k] = static_cast<idx>(a.stride(k));
-    }
-    return View<T, N>(a.data(), ext, str);
-}
-
 template <class A>
 void need(const A& a, std::initializer_list<idx> ext, const char* fn, const char* name) {
     bool ok = a.ndim() == ext.size();
@@ -133,10 +121,10 @@ void register_search(nb::module_& m) {
                 if (t->stride(2) != 1) throw std::invalid_argument("chebyshev_search: the tables' rows must be contiguous");
             const idx nk = static_cast<idx>(iv.shape(0)), ew = static_cast<idx>(excl.shape(1));
             // The task's columns and shared inputs, copied contiguous (the C functions read rows).
-            const std::vector<double> c_coef = contiguous(vw(coef)), c_cos = contiguous(vw(cos26));
-            const std::vector<double> c_th = contiguous(vw(theta4)), c_start = contiguous(vw(start));
-            const std::vector<double> c_par = contiguous(vw(params)), offsets(7, 0.0);
-            const View<const double, 4> pc = vw(pcoef);
+            const std::vector<double> c_coef = contiguous(view(coef)), c_cos = contiguous(view(cos26));
+            const std::vector<double> c_th = contiguous(view(theta4)), c_start = contiguous(view(start));
+            const std::vector<double> c_par = contiguous(view(params)), offsets(7, 0.0);
+            const View<const double, 4> pc = view(pcoef);
             // The plane of one pose, as joint_rates takes it: (1, 2, 6, 2, 3).
             const idx rext[5] = {1, 2, 6, 2, 3};
             const idx rstr[5] = {0, pc.stride[0], pc.stride[1], pc.stride[2], pc.stride[3]};
@@ -159,8 +147,8 @@ void register_search(nb::module_& m) {
                     const idx cap = 4 * (nk * (5 + 2 * ew) + 1);  // at most 5 + 2 E parts per interval, 4 ways each
                     Buf<double, 1> p_lo({cap}), p_hi({cap});
                     Buf<std::int64_t, 1> p_g({cap});
-                    const idx np_ = cheb_resolve::search_pieces(vw(iv), vw(col), vw(excl),
-                                                                vw(sing), pc, gap, p_lo.v, p_hi.v, p_g.v);
+                    const idx np_ = cheb_resolve::search_pieces(view(iv), view(col), view(excl),
+                                                                view(sing), pc, gap, p_lo.v, p_hi.v, p_g.v);
                     std::vector<double> w_lo, w_hi, z_lo;
                     std::vector<std::int64_t> w_g, z_g;
                     for (idx i = 0; i < np_; ++i) {
@@ -183,10 +171,10 @@ void register_search(nb::module_& m) {
                         cl.cos26 = View<const double, 2>(c_cos.data(), e2, s2);
                         cl.theta4 = View<const double, 1>(c_th.data(), e1, s1);
                         if (!plain) {
-                            const View<const double, 2> ao = vw(arm_offsets);
+                            const View<const double, 2> ao = view(arm_offsets);
                             ccall::Offsets& o = cl.offsets;
                             o.plain = false;
-                            o.coef = vw(joint_coef);
+                            o.coef = view(joint_coef);
                             for (int i = 0; i < 7; ++i) {
                                 o.sign[i] = ao(0, i);
                                 o.offset[i] = ao(1, i);
@@ -196,12 +184,12 @@ void register_search(nb::module_& m) {
                         }
                         status = cheb_resolve::resolve_pieces(fns[0], cl, rcoef, w_lo.data(), w_hi.data(),
                                                               w_g.data(), static_cast<idx>(w_lo.size()), tol,
-                                                              resolution, joint_res, vw(nodes), vw(cmap),
+                                                              resolution, joint_res, view(nodes), view(cmap),
                                                               max_pieces, d, counts);
                         if (status == FOUND)
                             status = cheb_select::select_candidates(
                                 fns, cl, d, z_lo.data(), z_g.data(), static_cast<idx>(z_lo.size()), rtol, xtol,
-                                vw(vander), vw(markov), vw(curvm), vw(dense_t), max_candidates,
+                                view(vander), view(markov), view(curvm), view(dense_t), max_candidates,
                                 cand, info, tally);
                         if (status == FOUND && info.candidates == 0) status = NO_CANDIDATE;
                         if (status == FOUND && info.deviation > rtol) status = MODEL_BROKEN;
@@ -257,7 +245,7 @@ void register_search(nb::module_& m) {
             need(node_to, {nt}, fn, "node_to");
             need(step, {7}, fn, "step");
             if (key < 0 || key >= 7) throw std::invalid_argument("relax: key must be a joint index 0..6");
-            const View<const std::int64_t, 1> ov = vw(order);
+            const View<const std::int64_t, 1> ov = view(order);
             for (idx t = 0; t < n; ++t)
                 if (ov(t) < 0 || ov(t) >= n) throw std::invalid_argument("relax: order must index the sources");
             View<double, 1> best;
@@ -266,8 +254,8 @@ void register_search(nb::module_& m) {
             auto a_back = new_array<std::int64_t, 1>({nt}, &back);
             {
                 nb::gil_scoped_release release;
-                relax::relax(vw(q_from), vw(c_from), ov, vw(keys), key, vw(q_to),
-                             vw(node_to), vw(step), length_weight, best, back);
+                relax::relax(view(q_from), view(c_from), ov, view(keys), key, view(q_to),
+                             view(node_to), view(step), length_weight, best, back);
             }
             return nb::make_tuple(a_best, a_back);
         },
