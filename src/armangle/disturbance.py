@@ -8,8 +8,9 @@ satellite's attitude depends on the path only, not on the timing, and it obeys
 :func:`make_disturbance_function` integrates this from ``Q = 1`` with ``n_steps``
 sixth-order Magnus steps in s (:mod:`armangle.motion`), unrolled into one SX graph, and
 returns ``|delta_q|``, the vector part of the error quaternion of eq. 4.4 between the
-start and end attitudes. :func:`attitude_history` integrates in time instead, along the
-trapezoidal profile; the two agree to integrator tolerance (tested).
+start and end attitudes. :func:`attitude_history` gives the attitude along any sampled joint
+path (the joints linear between samples), or in time along the trapezoidal profile; each
+agrees with the objective to integrator tolerance (tested).
 
 The forms:
 
@@ -34,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arm_plane import joint_angles
 from .configurations import GC
 from .dynamics import N_PARAMETERS, bind, make_satellite_rate_function, model_parameters
-from .exceptions import ShapeError
+from .exceptions import InvalidArgumentError, ShapeError
 from .kinematics import ik
 from .motion import (
     GAUSS_NODES,
@@ -57,6 +58,7 @@ __all__ = [
     "CASADI_OPS",
     "DEFAULT_HISTORY_STEPS",
     "DEFAULT_STEPS",
+    "HISTORY_SUBSTEP",
     "AttitudeHistory",
     "DisturbanceCurve",
     "attitude_history",
@@ -65,6 +67,7 @@ __all__ = [
     "make_arm_angle_objective",
     "make_disturbance_function",
     "make_disturbance_map",
+    "segment_steps",
 ]
 
 #: Sixth-order Magnus steps in the path parameter of the objective (3 rate evaluations
@@ -73,8 +76,12 @@ __all__ = [
 #: (tests/test_disturbance.py::test_disturbance_converges). Moves from one joint limit to
 #: the other (up to 340 deg per joint) need about twice as many steps: pass ``n_steps``.
 DEFAULT_STEPS = 12
-#: Magnus steps in time of :func:`attitude_history` (over the whole profile).
+#: Magnus steps in time of :func:`attitude_history`'s trapezoidal move (over the whole profile).
 DEFAULT_HISTORY_STEPS = 200
+#: Largest joint change [rad] per Magnus step on a segment of a sampled path
+#: (:func:`attitude_history`): the objective's 12 steps over moves of 1-2 rad, 0.1-0.2 rad a
+#: step, are converged to ~1e-11 (:data:`DEFAULT_STEPS`).
+HISTORY_SUBSTEP = 0.1
 #: :class:`~armangle.motion.ArrayOps` of CasADi (column 3-vectors).
 CASADI_OPS = ArrayOps(ca.dot, ca.cross, ca.sqrt, ca.sin, ca.cos, ca.if_else)
 
@@ -82,15 +89,15 @@ _FUNCTIONS: dict[tuple[object, ...], ca.Function] = {}
 
 
 class AttitudeHistory(NamedTuple):
-    """Satellite attitude along a timed joint motion.
+    """Satellite attitude along a joint path (:func:`attitude_history`).
 
     Attributes:
         delta_q_norm: |delta_q| between start and end attitude (eq. 4.4), float
             (dimensionless: the sine of half the rotation angle).
         delta_q: Vector part of the error quaternion, shape (3,).
-        times: Step boundaries [s], shape (n + 1,).
-        quaternions: Satellite attitude (wxyz, satellite to inertial) at ``times``, shape (n + 1, 4).
-        joints: Joint positions at ``times`` [rad], shape (n + 1, 7).
+        times: The samples' times, or the trapezoidal move's step boundaries [s], shape (n,).
+        quaternions: Satellite attitude (wxyz, satellite to inertial) at ``times``, shape (n, 4).
+        joints: Joint positions at ``times`` [rad], shape (n, 7).
     """
 
     delta_q_norm: float
@@ -192,26 +199,97 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
     return np.asarray(out).reshape(qf.shape[:-1])
 
 
-def attitude_history(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, *,
+def attitude_history(robot: SpaceRobot, q_path: ArrayLike, t: ArrayLike | None = None, *,
                      profile: TrapezoidalProfile | None = None,
-                     n_steps: int = DEFAULT_HISTORY_STEPS) -> AttitudeHistory:
-    r"""Integrate the satellite's attitude in time along the trapezoidal joint motion.
+                     n_steps: int | None = None) -> AttitudeHistory:
+    r"""The satellite's attitude along a sampled joint path, from ``Q = 1`` at its first sample.
 
-    ``dQ/dt = 1/2 Q (x) (0, w_s(t))`` (eq. 4.3, body form) with ``w_s(t)`` the
-    zero-momentum rate at ``q(t), dq(t)`` of :func:`armangle.motion.joint_trajectory`,
-    from ``Q(0) = 1``, by ``n_steps`` sixth-order Magnus steps on
-    :func:`armangle.motion.time_grid` (equal within each profile phase). The rates at all
-    Gauss nodes come from one mapped CasADi call.
+    **A sampled path** (``q_path`` of shape (n, 7), times ``t`` of shape (n,), strictly
+    increasing [s]; None: the sample index): the joints move linearly in time between
+    consecutive samples, the motion every planned path (:func:`armangle.plan_path`,
+    :func:`armangle.track`) and the viewer's playback make between their poses. On each segment
+    the rate is ``dq = (q_{k+1} - q_k) / (t_{k+1} - t_k)``, the zero-momentum satellite rate
+    ``w_s`` is linear in it, and the attitude obeys the body form of eq. 4.3; the segment is
+    integrated in its path parameter by ``n_steps`` sixth-order Magnus steps
+    (:mod:`armangle.motion`; default :func:`segment_steps`: one per :data:`HISTORY_SUBSTEP`
+    of the largest joint change). Error order: sixth in the Magnus step for the
+    piecewise-linear joint path itself (so the result is exact for it to ~1e-12); when the
+    samples are taken from a smooth joint path, that path differs from the piecewise-linear
+    one by O(h^2) in the sample spacing h, and so does the attitude (second order in h;
+    measured in tests/test_attitude_path.py). The attitude depends on the path only, not on
+    its timing: ``t`` labels the samples.
+
+    **The straight trapezoidal move** ``attitude_history(robot, q_start, q_end, profile=...)``
+    (both of shape (7,)): the line ``q_start -> q_end`` under the synchronized trapezoidal
+    profile (:func:`armangle.motion.joint_trajectory`, the paper's 20/3/3 s by default),
+    integrated in time by ``n_steps`` (default :data:`DEFAULT_HISTORY_STEPS`) Magnus steps on
+    :func:`armangle.motion.time_grid`; the sampled-path form of its samples gives the same
+    attitudes (tested).
 
     Args:
         robot: The robot.
-        q_start: Start joints [rad], shape (7,).
-        q_end: End joints [rad], shape (7,).
-        profile: Timing; the paper's 20/3/3 s by default.
-        n_steps: Number of time steps.
+        q_path: Joints [rad] at the samples, shape (n, 7) with n >= 1; or q_start (7,).
+        t: Sample times [s], shape (n,); or q_end (7,) for the trapezoidal move.
+        profile: The trapezoidal move's timing (that form only).
+        n_steps: Magnus steps per segment (sampled path), or in all (trapezoidal move).
+
+    Returns:
+        :class:`AttitudeHistory` at the samples (sampled path) or on the time grid.
+
+    Raises:
+        ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, times, step counts.
     """
+    path = check_joints(q_path, "q_path")
+    if path.ndim == 1:
+        if t is None:
+            raise InvalidArgumentError("t", t, "q_end (7,) after q_start (7,), or q_path of shape (n, 7)")
+        steps = DEFAULT_HISTORY_STEPS if n_steps is None else n_steps
+        return _trapezoid_history(robot, path, t, profile, steps)
+    if profile is not None:
+        raise InvalidArgumentError("profile", profile, "None for a sampled path (its times are t)")
+    if path.ndim != 2 or path.shape[0] < 1:
+        raise ShapeError("q_path", path.shape, "(n, 7) with n >= 1")
+    times = np.arange(float(len(path))) if t is None else np.asarray(t, dtype=float)
+    if times.shape != (len(path),):
+        raise ShapeError("t", times.shape, f"({len(path)},)")
+    if not (np.isfinite(times).all() and (np.diff(times) > 0).all()):
+        raise InvalidArgumentError("t", "not strictly increasing", "strictly increasing finite times [s]")
+    delta = np.diff(path, axis=0)
+    m = segment_steps(delta) if n_steps is None else np.full(len(delta), check_steps(n_steps))
+    seg = np.repeat(np.arange(len(delta)), m)
+    h = 1.0 / m[seg]  # each segment's path parameter runs over [0, 1]
+    s0 = (np.arange(seg.size) - np.repeat(np.cumsum(m) - m, m)) * h
+    s_nodes = (s0[:, None] + h[:, None] * GAUSS_NODES[None, :]).ravel()
+    seg_nodes = np.repeat(seg, GAUSS_NODES.size)
+    quats = np.tile([1.0, 0.0, 0.0, 0.0], (len(path), 1))
+    if seg.size:
+        q_nodes = path[seg_nodes] + s_nodes[:, None] * delta[seg_nodes]
+        rate = make_satellite_rate_function().map("rate_map", "serial", s_nodes.size, [2], [])
+        w = np.asarray(rate(q_nodes.T, delta[seg_nodes].T, model_parameters(robot))).T
+        rot = quaternion_from_rotation_vector(magnus_step_vector(w.reshape(-1, GAUSS_NODES.size, 3), h))
+        q_now, ends = quats[0].copy(), np.cumsum(m)
+        k = 0
+        for i in range(seg.size):
+            q_now = quaternion_multiply(q_now, rot[i])
+            if i + 1 == ends[k]:
+                k += 1
+                quats[k] = q_now
+    err = error_quaternion(quats[0], quats[-1])  # Eqn. 4.4.
+    return AttitudeHistory(float(np.linalg.norm(err[1:])), err[1:], times, quats, path.copy())
+
+
+def segment_steps(delta: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Magnus steps of each segment of a sampled path (joint changes ``delta`` (n, 7) [rad]):
+    one per :data:`HISTORY_SUBSTEP` of its largest joint change, at least one."""
+    big = np.abs(delta).max(axis=1, initial=0.0)
+    return np.maximum(1, np.ceil(big / HISTORY_SUBSTEP)).astype(np.int64)
+
+
+def _trapezoid_history(robot: SpaceRobot, q_start: NDArray[np.float64], q_end: ArrayLike,
+                       profile: TrapezoidalProfile | None, n_steps: int) -> AttitudeHistory:
+    """The trapezoidal move's attitude in time (:func:`attitude_history`)."""
     profile = TrapezoidalProfile() if profile is None else profile
-    q0 = check_joints(q_start, "q_start")
+    q0 = q_start
     qf = check_joints(q_end, "q_end")
     if q0.shape != (7,) or qf.shape != (7,):
         raise ShapeError("q_start/q_end", q0.shape if q0.shape != (7,) else qf.shape, "(7,)")
