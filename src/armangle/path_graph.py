@@ -44,8 +44,10 @@ __all__ = [
     "RESOLUTION",
     "SPLITS",
     "States",
+    "MARGIN_TOL",
     "admissible_states",
     "best_per_target",
+    "clear_of_singular",
     "joints_at",
     "min_step_factor",
     "sample_band",
@@ -185,13 +187,15 @@ def _jumps(q: NDArray[np.float64], wide: NDArray[np.bool_]) -> NDArray[np.float6
 
 def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolution: float,
                 depth: int = DEPTH, limits: JointLimits | None = None,
-                reach: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> States:
+                reach: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                slack: NDArray[np.float64] | float = 0.0) -> States:
     """The states of the band (module docstring), sorted by pose.
 
     With ``reach = (q_start, step)`` only states that a path from ``q_start`` with steps of at
     most ``step`` can reach are kept: at pose k every joint within ``(k + 1) step`` of its start
     value (a necessary condition, so no reachable state is lost), and midpoints are inserted
-    only in cells with an end inside that box."""
+    only in cells with an end inside that box (widened by ``slack`` [rad], per joint or one,
+    when the path may start anywhere within it)."""
     lim = limits or arm.joint_limits
     iv, count = band.sets.intervals, band.sets.count
     k_idx, g_idx, i_idx = np.nonzero(np.arange(iv.shape[-2]) < count[..., None])
@@ -217,7 +221,7 @@ def sample_band(arm: SRSArm, band: FeasibleBand, resolution: float, joint_resolu
                joints: NDArray[np.bool_]) -> NDArray[np.bool_]:
         if reach is None:
             return np.ones(len(q), dtype=bool)
-        radius = (pose[:, None] + 1.0) * reach[1]
+        radius = (pose[:, None] + 1.0) * reach[1] + slack
         return np.asarray((~joints | (np.abs(q - reach[0]) <= radius)).all(axis=1))
 
     for _ in range(depth):
@@ -301,26 +305,46 @@ def _set_points(iv: NDArray[np.float64], count: NDArray[np.int64], resolution: f
 
 
 def admissible_states(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.float64],
-                      step: NDArray[np.float64], limits: JointLimits, resolution: float) -> States:
+                      step: NDArray[np.float64], limits: JointLimits, resolution: float,
+                      margin: NDArray[np.float64] | float | None = None) -> States:
     """States of pose ``pose`` of ``plane`` that follow ``q_prev`` within ``step``: samples of
-    the exact admissible sets of all 8 GCs (limits narrowed to ``q_prev +- step``), each
-    checked on its computed joints."""
+    the exact admissible sets of all 8 GCs (limits narrowed to ``q_prev +- step``, theta_2,
+    theta_4, theta_6 kept ``margin`` from their singular values), each checked on its
+    computed joints."""
     narrowed = limits.around(q_prev, step)
     if narrowed is None:
         return States.concat([])
     one = plane.at(pose)
-    sets = feasible_from_plane(arm, one, narrowed)
+    sets = feasible_from_plane(arm, one, narrowed, margin)
     g, psi = _set_points(sets.intervals, sets.count, resolution)
     q, within = joints_at(arm, one, np.zeros(len(psi), np.int64), psi, g, narrowed, q_prev)
     states = States(np.full(len(psi), pose, np.int64), g, psi, q).take(within)
     states = _split_variants(arm, states, narrowed, resolution)
     inside = ((states.q >= limits.lower) & (states.q <= limits.upper)).all(axis=1)
+    inside &= clear_of_singular(arm, states.q, margin)
     return states.take(np.asarray((np.abs(states.q - q_prev) <= step).all(axis=1) & inside))
+
+
+#: How far inside a singularity margin [rad] computed joints may lie: the margin's
+#: boundary is a root of the exact sets, whose joints are computed to ~1e-12.
+MARGIN_TOL = 1e-9
+
+
+def clear_of_singular(arm: SRSArm, q: NDArray[np.float64],
+                      margin: NDArray[np.float64] | float | None) -> NDArray[np.bool_]:
+    """Whether theta_2, theta_4 and theta_6 of joints q (M, 7) keep ``margin`` (one, or 7
+    per joint; None: none) from 0 and +-pi, to :data:`MARGIN_TOL`; shape (M,)."""
+    if margin is None:
+        return np.ones(len(q), dtype=bool)
+    m = np.broadcast_to(np.asarray(margin, dtype=float), (7,))[[1, 3, 5]]
+    a = np.abs(np.remainder(arm.dh_from_joints(q)[:, [1, 3, 5]] + np.pi, TWO_PI) - np.pi)
+    return np.asarray((np.minimum(a, np.pi - a) >= m - MARGIN_TOL).all(axis=1))
 
 
 def min_step_factor(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.float64],
                     step: NDArray[np.float64], limits: JointLimits, upper: float,
-                    rtol: float = 1e-9) -> tuple[float, States]:
+                    rtol: float = 1e-9,
+                    margin: NDArray[np.float64] | float | None = None) -> tuple[float, States]:
     """The smallest factor f with which pose ``pose`` follows ``q_prev`` within ``f * step``,
     by bisection on exact admissible sets (empty at the lower end, non-empty at the upper),
     to relative tolerance ``rtol``; and the admissible states at the upper end (verified on
@@ -330,14 +354,16 @@ def min_step_factor(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.
 
     def admits(f: float) -> bool:
         narrowed = limits.around(q_prev, f * step)
-        return narrowed is not None and bool((feasible_from_plane(arm, one, narrowed).count > 0).any())
+        if narrowed is None:
+            return False
+        return bool((feasible_from_plane(arm, one, narrowed, margin).count > 0).any())
 
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if admits(mid) else (mid, hi)
-    states = admissible_states(arm, plane, pose, q_prev, hi * step, limits, np.radians(0.01))
+    states = admissible_states(arm, plane, pose, q_prev, hi * step, limits, np.radians(0.01), margin)
     grow = 10 * rtol
     while not states.size and hi < upper:  # the set at hi may be a point the samples miss
         hi, grow = min(upper, hi * (1 + grow)), 2 * grow
-        states = admissible_states(arm, plane, pose, q_prev, hi * step, limits, np.radians(0.01))
+        states = admissible_states(arm, plane, pose, q_prev, hi * step, limits, np.radians(0.01), margin)
     return hi, states

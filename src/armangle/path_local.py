@@ -12,11 +12,13 @@ from .configurations import gc_index
 from .intervals import wrap_angle
 from .nearest import ik_nearest
 from .path_costs import LengthCost, PathCost
-from .path_graph import RESOLUTION, States, admissible_states, joints_at
+from .path_graph import RESOLUTION, States, admissible_states, clear_of_singular, joints_at
 from .robots import JointLimits, SRSArm
 
 __all__ = ["greedy_step", "local_cost", "refine_path", "walk"]
 
+#: A singularity margin (:func:`armangle.path_graph.clear_of_singular`).
+Margin = NDArray[np.float64] | float | None
 #: The value a bounded search sees outside the admissible set (finite, so that its
 #: parabolic steps stay defined).
 _PENALTY = 1e100
@@ -31,9 +33,11 @@ def local_cost(cost: PathCost, q_prev: NDArray[np.float64], q: NDArray[np.float6
 
 def _polish(arm: SRSArm, band: FeasibleBand, k: int, g: int, psi0: float, width: float, box: JointLimits,
             q_prev: NDArray[np.float64], q_next: NDArray[np.float64] | None, cost: PathCost,
-            step: NDArray[np.float64], limits: JointLimits) -> tuple[NDArray[np.float64], float, float]:
+            step: NDArray[np.float64], limits: JointLimits,
+            margin: Margin = None) -> tuple[NDArray[np.float64], float, float]:
     """A bounded scalar search of the local cost in GC g on [psi0 - width, psi0 + width]; a
-    point counts only where its computed joints are within the limits and both steps' bounds.
+    point counts only where its computed joints are within the limits, both steps' bounds and
+    the singularity margin.
     Returns (joints, psi, local cost) of the result (inf cost where it is not admissible)."""
 
     def at(p: float) -> tuple[NDArray[np.float64], float]:
@@ -41,7 +45,8 @@ def _polish(arm: SRSArm, band: FeasibleBand, k: int, g: int, psi0: float, width:
         q = qq[0]
         good = (bool(within[0]) and bool((np.abs(q - q_prev) <= step).all())
                 and (q_next is None or bool((np.abs(q - q_next) <= step).all()))
-                and bool(((q >= limits.lower) & (q <= limits.upper)).all()))
+                and bool(((q >= limits.lower) & (q <= limits.upper)).all())
+                and bool(clear_of_singular(arm, q[None], margin)[0]))
         return q, float(local_cost(cost, q_prev, q[None], q_next)[0]) if good else np.inf
 
     from scipy.optimize import minimize_scalar  # here: importing scipy.optimize costs 0.3 s
@@ -53,7 +58,8 @@ def _polish(arm: SRSArm, band: FeasibleBand, k: int, g: int, psi0: float, width:
 
 
 def refine_path(arm: SRSArm, band: FeasibleBand, path: States, q_start: NDArray[np.float64], cost: PathCost,
-                step: NDArray[np.float64], limits: JointLimits, resolution: float, sweeps: int) -> States:
+                step: NDArray[np.float64], limits: JointLimits, resolution: float, sweeps: int,
+                margin: Margin = None) -> States:
     """Coordinate sweeps over the poses: each state moves to the least local cost within its
     exact admissible set between its neighbours (samples at ``resolution``, then a bounded
     search), when that is lower than its own."""
@@ -68,7 +74,7 @@ def refine_path(arm: SRSArm, band: FeasibleBand, path: States, q_start: NDArray[
             box = box if box is None or q_next is None else box.around(q_next, step)
             if box is None:
                 continue
-            cand = admissible_states(arm, band.plane, k, q_prev, step, box, resolution)
+            cand = admissible_states(arm, band.plane, k, q_prev, step, box, resolution, margin)
             if q_next is not None:
                 cand = cand.take((np.abs(cand.q - q_next) <= step).all(axis=1))
             if not cand.size:
@@ -77,7 +83,7 @@ def refine_path(arm: SRSArm, band: FeasibleBand, path: States, q_start: NDArray[
             i = int(np.argmin(f))
             best_q, best_psi, best_f, g = cand.q[i], float(cand.psi[i]), float(f[i]), int(cand.gc[i])
             pq, pp, pf = _polish(arm, band, k, g, best_psi, resolution, box, q_prev, q_next, cost, step,
-                                 limits)
+                                 limits, margin)
             if pf < best_f:
                 best_q, best_psi, best_f = pq, pp, pf
             current = float(local_cost(cost, q_prev, q[k][None], q_next)[0])
@@ -90,7 +96,7 @@ def refine_path(arm: SRSArm, band: FeasibleBand, path: States, q_start: NDArray[
 
 def greedy_step(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.float64],
                 step: NDArray[np.float64], limits: JointLimits,
-                cost: PathCost) -> tuple[NDArray[np.float64], float, int] | None:
+                cost: PathCost, margin: Margin = None) -> tuple[NDArray[np.float64], float, int] | None:
     """The admissible state (joints, psi, GC index) of pose k that the cost prefers after
     q_prev, or None: for the length cost :func:`armangle.ik_nearest` on the narrowed limits,
     otherwise the best sample of the exact admissible sets, polished by a bounded search."""
@@ -101,25 +107,27 @@ def greedy_step(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.floa
         near = ik_nearest(arm, band.poses[k][None], q_prev[None], limits=narrowed)
         q = near.q[0]
         inside = bool(((q >= limits.lower) & (q <= limits.upper)).all())
-        if near.found[0] and (np.abs(q - q_prev) <= step).all() and inside:
+        clear = bool(clear_of_singular(arm, q[None], margin)[0])
+        if near.found[0] and (np.abs(q - q_prev) <= step).all() and inside and clear:
             return q, float(near.arm_angle[0]), gc_index(tuple(int(v) for v in near.gc[0]))
-    cand = admissible_states(arm, band.plane, k, q_prev, step, limits, RESOLUTION)
+    cand = admissible_states(arm, band.plane, k, q_prev, step, limits, RESOLUTION, margin)
     if not cand.size:
         return None
     f = cost.total(np.broadcast_to(q_prev, cand.q.shape), cand.q)
     i = int(np.argmin(f))
     g = int(cand.gc[i])
     pq, pp, pf = _polish(arm, band, k, g, float(cand.psi[i]), RESOLUTION, narrowed, q_prev, None, cost, step,
-                         limits)
+                         limits, margin)
     return (pq, pp, g) if pf < f[i] else (cand.q[i], float(cand.psi[i]), g)
 
 
 def walk(arm: SRSArm, band: FeasibleBand, q0: NDArray[np.float64], step: NDArray[np.float64],
-         limits: JointLimits, cost: PathCost) -> States | None:
-    """The online walk (:func:`greedy_step` pose by pose), or None where it stops."""
+         limits: JointLimits, cost: PathCost, margin: Margin = None, n: int | None = None) -> States | None:
+    """The online walk (:func:`greedy_step` pose by pose) over the first ``n`` poses (default
+    all), or None where it stops."""
     q_prev, parts = q0, []
-    for k in range(len(band)):
-        choice = greedy_step(arm, band, k, q_prev, step, limits, cost) if band.feasible[k] else None
+    for k in range(len(band) if n is None else n):
+        choice = greedy_step(arm, band, k, q_prev, step, limits, cost, margin) if band.feasible[k] else None
         if choice is None:
             return None
         q_prev = choice[0]

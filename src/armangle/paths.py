@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .band import FeasibleBand, feasible_band
 from .configurations import GC, GC_SIGNS, GCS
+from .disturbance import AttitudeHistory, attitude_history
 from .exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
 from .kinematics import fk
 from .path_costs import PathCost, path_cost
@@ -46,12 +47,14 @@ from .path_graph import (
     States,
     admissible_states,
     best_per_target,
+    clear_of_singular,
     joints_at,
     min_step_factor,
     sample_band,
     step_pairs,
 )
-from .path_local import refine_path, walk
+from .path_local import Margin, refine_path, walk
+from .path_start import start_motion
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_joints, check_pose
 
@@ -115,6 +118,10 @@ class PathPlan(NamedTuple):
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         band: The feasible band of the poses.
         states: Number of states of the graph.
+        start_motion: The joints [rad] from ``q_start`` (first row) to where the first step
+            leaves (last row), the tool at the start pose: ``q_start`` alone for a regular
+            start, the self-motion of :mod:`armangle.path_start` for a singular one; its cost
+            is part of ``cost``, shape (m, 7).
     """
 
     q: NDArray[np.float64]
@@ -127,11 +134,27 @@ class PathPlan(NamedTuple):
     switches: tuple[tuple[int, GC, GC], ...]
     band: FeasibleBand
     states: int
+    start_motion: NDArray[np.float64] | None = None
 
     @property
     def max_joint_step(self) -> float:
         """Largest joint change of any step [rad]."""
         return float(self.steps.max(initial=0.0))
+
+    @property
+    def joint_path(self) -> NDArray[np.float64]:
+        """The whole joint path [rad]: ``start_motion`` then ``q``, shape (m + n, 7)."""
+        return joint_path(self.start_motion, self.q)
+
+    def attitude(self, robot: SpaceRobot, times: ArrayLike | None = None) -> AttitudeHistory:
+        """The satellite's attitude along :attr:`joint_path` (the joints linear between its
+        rows, :func:`armangle.attitude_history`; ``times`` [s] per row, default the row index)."""
+        return attitude_history(robot, self.joint_path, times)
+
+
+def joint_path(start: NDArray[np.float64] | None, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A start motion (m, 7) (None: none) followed by the path's joints q (n, 7)."""
+    return q.copy() if start is None else np.vstack([start, q])
 
 
 def check_step(max_step: ArrayLike, name: str = "max_step") -> NDArray[np.float64]:
@@ -197,13 +220,13 @@ def _advance(cost: PathCost, prev: _Layer, nxt: States, step: NDArray[np.float64
 
 
 def _rescue(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
-            limits: JointLimits, resolution: float) -> tuple[States, NDArray[np.int64], int]:
+            limits: JointLimits, resolution: float, margin: Margin) -> tuple[States, NDArray[np.int64], int]:
     """Samples of the exact admissible sets of pose k from the cheapest reached states."""
     reached = np.flatnonzero(np.isfinite(prev.cost))
     reached = reached[np.argsort(prev.cost[reached], kind="stable")][:RESCUE_STATES]
     parts, backs = [], []
     for i in reached:
-        s = admissible_states(arm, band.plane, k, prev.states.q[i], step, limits, resolution)
+        s = admissible_states(arm, band.plane, k, prev.states.q[i], step, limits, resolution, margin)
         if s.size > RESCUE_PER_STATE:  # evenly along the set, its ends kept
             s = s.take(np.unique(np.linspace(0, s.size - 1, RESCUE_PER_STATE).round().astype(np.int64)))
         if s.size:
@@ -225,7 +248,7 @@ def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...
 
 
 def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
-           limits: JointLimits, scalar: bool, checked: int) -> tuple[PathBreak, int]:
+           limits: JointLimits, scalar: bool, checked: int, margin: Margin = None) -> tuple[PathBreak, int]:
     """The certificate at pose k, and the reached state of pose k - 1 it starts from."""
     status = int(band.sets.status[k])
     if status != IKStatus.OK:
@@ -251,7 +274,7 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
     factor, witness, best = np.inf, States.concat([]), -1
     for i in np.argsort(ratio, kind="stable")[:_CERTIFY]:  # exact for the best few by the samples
         f, w = min_step_factor(arm, band.plane, k, prev.states.q[reached[i]], step, limits,
-                               float(ratio[i]) * (1 + 1e-9))
+                               float(ratio[i]) * (1 + 1e-9), margin=margin)
         if f < factor:
             factor, witness, best = f, w, int(reached[i])
     need = factor * step
@@ -272,10 +295,11 @@ def _gc_of(arm: SRSArm, q: NDArray[np.float64]) -> int:
 
 
 def path_break(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.float64],
-               step: NDArray[np.float64], limits: JointLimits, scalar: bool) -> PathBreak:
+               step: NDArray[np.float64], limits: JointLimits, scalar: bool,
+               margin: Margin = None) -> PathBreak:
     """The certificate of pose k of ``band`` following the one joint vector ``q_prev``."""
     one = _Layer(start_state(arm, q_prev), None, np.zeros(1), np.zeros(1, np.int64))
-    return _break(arm, band, k, one, step, limits, scalar, 1)[0]
+    return _break(arm, band, k, one, step, limits, scalar, 1, margin)[0]
 
 
 def band_at(band: FeasibleBand, k: int) -> FeasibleBand:
@@ -286,14 +310,15 @@ def band_at(band: FeasibleBand, k: int) -> FeasibleBand:
 
 
 def verify_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
-                step: NDArray[np.float64], limits: JointLimits) -> NDArray[np.float64]:
-    """Raise when a joint path breaks its limits, its step bound or its poses (internal check);
-    return its steps ``|q_k - q_{k-1}|`` (n, 7)."""
+                step: NDArray[np.float64], limits: JointLimits, margin: Margin = None) -> NDArray[np.float64]:
+    """Raise when a joint path breaks its limits, its step bound, its singularity margin or its
+    poses (internal check); return its steps ``|q_k - q_{k-1}|`` (n, 7)."""
     if not len(q):
         return np.zeros((0, 7))
     err = np.abs(fk(arm, q) - poses[: len(q)]).max()
     steps = np.abs(np.diff(np.vstack([q_start, q]), axis=0))
-    inside = ((q >= limits.lower - 1e-10) & (q <= limits.upper + 1e-10)).all()
+    inside = bool(((q >= limits.lower - 1e-10) & (q <= limits.upper + 1e-10)).all())
+    inside = inside and bool(clear_of_singular(arm, q, margin).all())
     if not (err <= POSE_TOL and inside and (steps <= step).all()):
         raise ArmAngleError(f"internal error: a planned path failed its verification (pose error {err:.3g}, "
                             f"within limits {inside}, largest step ratio {(steps / step).max():.6g})")
@@ -315,10 +340,10 @@ class Finished(NamedTuple):
 
 def finish_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
                 gci: NDArray[np.int64], step: NDArray[np.float64], limits: JointLimits,
-                cost: PathCost) -> Finished:
+                cost: PathCost, margin: Margin = None) -> Finished:
     """:func:`verify_path`, then the path's GC signs, steps, switches and cost (``gci``: GC
     index per pose), for :func:`plan_path` and :func:`armangle.track` alike."""
-    steps = verify_path(arm, poses, q_start, q, step, limits)
+    steps = verify_path(arm, poses, q_start, q, step, limits, margin)
     switches = tuple((k, GCS[gci[k - 1]], GCS[gci[k]]) for k in range(1, len(gci)) if gci[k] != gci[k - 1])
     signs = GC_SIGNS[gci] if len(gci) else np.zeros((0, 3), np.int64)
     return Finished(signs, steps, switches, _total(cost, q_start, q))
@@ -332,13 +357,14 @@ def start_state(arm: SRSArm, q: NDArray[np.float64]) -> States:
 def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, *,
               max_step: float | ArrayLike = 0.1, cost: CostLike = "length", resolution: float = RESOLUTION,
               joint_resolution: float | None = None, refine: int = 2,
-              limits: JointLimits | None = None) -> PathPlan:
+              limits: JointLimits | None = None, singularity_margin: ArrayLike | None = None) -> PathPlan:
     """The globally best arm-angle profile along ``poses`` within the limits and the step bound.
 
     Args:
         robot: The arm, or a SpaceRobot (for ``cost="disturbance"``).
         poses: Tool poses in the arm's world frame, shape (N, 4, 4) (translation [m]).
-        q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
+        q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``
+            (from a singular start, after the self-motion of :mod:`armangle.path_start`).
         max_step: Bound on each joint's change between consecutive poses [rad]: one, or 7.
             A joint whose range exceeds 2 pi moves to whichever representative is nearer.
         cost: "length", "limits", "disturbance", a :class:`~armangle.path_costs.PathCost`, or
@@ -347,9 +373,13 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         joint_resolution: Largest joint change between neighbouring states [rad]; default a
             quarter of the smallest bound.
         refine: Refinement sweeps; with refine > 0 the online walk (:func:`armangle.track`
-            with the same cost) is a candidate too, so the plan is never worse than it. 0: the
-            graph's optimum as is.
+            with the same cost) is a candidate too, so the plan is never worse than it when it
+            is complete or stops where no joints reach the pose ("unreachable",
+            "joint_limits"); at a "step_bound" stop the partial path ends at the certificate's
+            state and is not refined. 0: the graph's optimum as is.
         limits: Joint limits (default the arm's).
+        singularity_margin: Keep theta_2, theta_4 and theta_6 this far [rad] from 0 and +-pi
+            at every pose (:func:`armangle.feasible_arm_angles`); None: no margin.
 
     Returns:
         A :class:`PathPlan`; where no profile exists, ``stop`` is the certificate.
@@ -366,20 +396,27 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         raise InvalidArgumentError("joint_resolution", joint_resolution, "a positive number of radians")
     pc = path_cost(cost, robot)
     lim = limits or arm.joint_limits
-    band = feasible_band(arm, p, lim)
-    states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step))
+    band = feasible_band(arm, p, lim, singularity_margin)
+    margin = None if singularity_margin is None else np.asarray(singularity_margin, dtype=float)
+    start = start_motion(arm, q0, step, lim, pc, resolution, jres)
+    if start is None:
+        states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step))
+        layers = [_Layer(start_state(arm, q0), pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
+    else:  # every start of the self-motion, at the cost of the motion to it
+        slack = np.ptp(start.states.q, axis=0)
+        states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step), slack)
+        layers = [_Layer(start.states, pc.prepare(start.states.q), start.cost, np.zeros(1, np.int64))]
     bounds = np.searchsorted(states.pose, np.arange(len(p) + 1))
-    layers = [_Layer(start_state(arm, q0), pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
     stop: PathBreak | None = None
     for k in range(len(p)):
         layer = _advance(pc, layers[-1], states.take(np.arange(bounds[k], bounds[k + 1])), step)
         checked = 0
         if not np.isfinite(layer.cost).any() and band.feasible[k]:
-            extra, back, checked = _rescue(arm, band, k, layers[-1], step, lim, resolution / 4)
+            extra, back, checked = _rescue(arm, band, k, layers[-1], step, lim, resolution / 4, margin)
             if extra.size:
                 layer = _advance(pc, layers[-1], extra, step, back)
         if not np.isfinite(layer.cost).any():
-            stop, end = _break(arm, band, k, layers[-1], step, lim, np.ndim(max_step) == 0, checked)
+            stop, end = _break(arm, band, k, layers[-1], step, lim, np.ndim(max_step) == 0, checked, margin)
             break
         layers.append(layer)
     if stop is None or end < 0:
@@ -388,14 +425,16 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     for layer in reversed(layers[1:]):
         chain.append(end)
         end = int(layer.back[end])
-    idx = chain[::-1]
+    motion = q0[None] if start is None else start.motion(end)
+    s0, idx = motion[-1], chain[::-1]
     path = States.concat([layers[i + 1].states.take(np.array([j])) for i, j in enumerate(idx)])
-    if refine and stop is None:  # a partial path ends at its certificate's state, unmoved
-        path = refine_path(arm, band, path, q0, pc, step, lim, resolution / 4, int(refine))
-    if stop is None and refine:  # the online walk as a candidate too: the plan is never worse than it
-        online = walk(arm, band, q0, step, lim, pc)
-        if online is not None and _total(pc, q0, online.q) < _total(pc, q0, path.q):
+    free = stop is None or stop.kind != "step_bound"  # a step_bound stop's end state stays
+    if refine and free and len(idx):
+        path = refine_path(arm, band, path, s0, pc, step, lim, resolution / 4, int(refine), margin)
+        online = walk(arm, band, s0, step, lim, pc, margin, len(idx))  # never worse than the walk
+        if online is not None and _total(pc, s0, online.q) < _total(pc, s0, path.q):
             path = online
-    done = finish_path(arm, p, q0, path.q, path.gc, step, lim, pc)
-    return PathPlan(path.q, path.psi, done.gc, done.cost, stop is None, stop, done.steps, done.switches, band,
-                    len(states.q))
+    done = finish_path(arm, p, s0, path.q, path.gc, step, lim, pc, margin)
+    lead = 0.0 if start is None else float(start.cost[end])
+    return PathPlan(path.q, path.psi, done.gc, done.cost + lead, stop is None, stop, done.steps,
+                    done.switches, band, len(states.q), motion)

@@ -20,6 +20,12 @@ to the IK's 1e-10) before it is returned. With ``lookahead=L`` each step is the 
 the best profile over the next L poses (:func:`~armangle.paths.plan_path` on that window), so
 the walk steers away from dead ends the band shows ahead.
 
+From a singular start (theta_2 or theta_6 at 0 or pi, the arm angle undefined) the walk
+tries its ordinary steps over the first :data:`START_WINDOW` poses; where they stall within
+them, it first moves along the start pose's self-motion (:mod:`armangle.path_start`): the
+motion and those poses are :func:`~armangle.paths.plan_path`'s over that window, and the walk
+continues from there. ``start_motion`` returns the motion (the start alone otherwise).
+
 Where nothing is admissible the walk stops with a :class:`~armangle.paths.PathBreak`: which
 joints, which limits, and the smallest step bound that would admit the pose from the last
 joints (bisection on exact sets, verified).
@@ -42,18 +48,25 @@ from .configurations import GC, gc_index
 from .exceptions import InvalidArgumentError, ShapeError
 from .kinematics import arm_pack
 from .path_costs import LengthCost, PathCost, path_cost
-from .path_local import greedy_step
-from .paths import PathBreak, check_path, finish_path, path_break, plan_path
+from .path_local import greedy_step, walk
+from .path_start import singular_sides
+from .paths import PathBreak, check_path, finish_path, joint_path, path_break, plan_path
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .validation import check_pose, rotation_from_matrix
 
-__all__ = ["LOOKAHEAD_RESOLUTION", "MAX_STEP", "TrackBreak", "TrackResult", "interpolate_poses", "track"]
+__all__ = [
+    "LOOKAHEAD_RESOLUTION", "MAX_STEP", "START_WINDOW", "TrackBreak", "TrackResult", "interpolate_poses",
+    "track",
+]
 
 #: Default bound on any joint's change between consecutive poses [rad].
 MAX_STEP = 0.1
 #: psi spacing of the lookahead's plans [rad]: only their first step is taken, and the exact
 #: continuation (``armangle.paths``) fills in where the coarser states break.
 LOOKAHEAD_RESOLUTION = np.radians(2.0)
+#: Poses planned together with a singular start's self-motion: enough to pass the
+#: near-singular poses that follow a singular start (the branch is chosen by them).
+START_WINDOW = 4
 #: The stop of a track is a :class:`~armangle.paths.PathBreak`.
 TrackBreak = PathBreak
 
@@ -69,7 +82,9 @@ class TrackResult(NamedTuple):
         stop: Where and why the walk stopped (None when complete).
         steps: ``|q_k - q_{k-1}|`` per pose reached [rad], shape (n, 7), each within the bound.
         switches: (pose index, GC before, GC after) wherever the GC label changes.
-        cost: The path's cost over the poses reached.
+        cost: The path's cost over the poses reached (the start motion's included).
+        start_motion: The joints [rad] from ``q_start`` to where the first step leaves, the
+            tool at the start pose (:attr:`armangle.PathPlan.start_motion`), shape (m, 7).
     """
 
     q: NDArray[np.float64]
@@ -80,11 +95,17 @@ class TrackResult(NamedTuple):
     steps: NDArray[np.float64]
     switches: tuple[tuple[int, GC, GC], ...]
     cost: float
+    start_motion: NDArray[np.float64] | None = None
 
     @property
     def max_joint_step(self) -> float:
         """Largest joint change of any step, from ``q_start`` on [rad]."""
         return float(self.steps.max(initial=0.0))
+
+    @property
+    def joint_path(self) -> NDArray[np.float64]:
+        """The whole joint path [rad]: ``start_motion`` then ``q``, shape (m + n, 7)."""
+        return joint_path(self.start_motion, self.q)
 
 
 def interpolate_poses(start: ArrayLike, end: ArrayLike, n: int) -> NDArray[np.float64]:
@@ -141,6 +162,7 @@ def track(
     max_step: float | ArrayLike = MAX_STEP,
     lookahead: int = 0,
     limits: JointLimits | None = None,
+    singularity_margin: ArrayLike | None = None,
 ) -> TrackResult:
     """Follow ``poses`` from ``q_start`` one step at a time, each joint's change at most
     ``max_step``, through any GC the bound admits (module docstring).
@@ -155,6 +177,8 @@ def track(
             joints, or 7. A joint whose range exceeds 2 pi takes the representative nearer.
         lookahead: Plan each step over this many poses ahead (0: greedy).
         limits: Joint limits (default the arm's).
+        singularity_margin: Keep theta_2, theta_4 and theta_6 this far [rad] from 0 and +-pi
+            at every pose (:func:`armangle.feasible_arm_angles`); None: no margin.
 
     Returns:
         A :class:`TrackResult`; where the walk cannot continue, ``stop`` says where, why,
@@ -166,37 +190,53 @@ def track(
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     pc = path_cost("length" if cost == "nearest" else cost, robot)
     lim = limits or arm.joint_limits
-    compiled = isinstance(pc, LengthCost) and not lookahead
-    band = None if compiled else feasible_band(arm, p, lim)  # the stops' diagnosis reads it
+    margin = None if singularity_margin is None else np.asarray(singularity_margin, dtype=float)
+    compiled = isinstance(pc, LengthCost) and not lookahead and margin is None
+    band = None if compiled else feasible_band(arm, p, lim, margin)  # the stops' diagnosis reads it
     stack = pose_stack(p)
     q_all, psi_all, g_all = np.empty((len(p), 7)), np.empty(len(p)), np.empty(len(p), dtype=np.int64)
     stop: PathBreak | None = None
-    q_prev, k = q0, 0
-    while k < len(p):
+    q_prev, k, motion, lead = q0, 0, q0[None], 0.0
+    stalls = False
+    if any(singular_sides(arm, q0)):  # do the ordinary steps stall on the first poses?
+        band = band if band is not None else feasible_band(arm, p, lim, margin)
+        stalls = walk(arm, band, q0, step, lim, pc, margin, min(len(p), START_WINDOW)) is None
+    if stalls:  # the self-motion and the first poses, planned together
+        window = plan_path(robot, p[:START_WINDOW], q0, max_step=step, cost=pc, refine=0, limits=lim,
+                           singularity_margin=margin)
+        motion, k = window.start_motion if window.start_motion is not None else q0[None], len(window.q)
+        lead = float(pc.total(motion[:-1], motion[1:]).sum())
+        q_all[:k], psi_all[:k] = window.q, window.arm_angle
+        g_all[:k] = [gc_index(tuple(int(v) for v in g)) for g in window.gc]
+        q_prev = q_all[k - 1] if k else motion[-1]
+        stop = window.stop if window.stop is not None and k < min(len(p), START_WINDOW) else None
+    while k < len(p) and stop is None:
         if compiled:  # as many poses as the compiled walk takes, then one step here
             k += _core.walk_nearest(stack[k:], _f(q_prev), step, _f(arm.joint_sign), _f(arm.joint_offset),
                                     _f(lim.lower), _f(lim.upper), arm_pack(arm), q_all[k:], psi_all[k:],
                                     g_all[k:])
-            q_prev = q_all[k - 1] if k else q0
+            q_prev = q_all[k - 1] if k else motion[-1]
             if k == len(p):
                 break
         if band is None:
-            band = feasible_band(arm, p, lim)
+            band = feasible_band(arm, p, lim, margin)
         choice = None
         if band.feasible[k]:
             if lookahead:
                 window = plan_path(robot, p[k:k + int(lookahead) + 1], q_prev, max_step=step, cost=pc,
-                                   resolution=LOOKAHEAD_RESOLUTION, refine=0, limits=lim)
+                                   resolution=LOOKAHEAD_RESOLUTION, refine=0, limits=lim,
+                                   singularity_margin=margin)
                 if len(window.q):
                     choice = (window.q[0], float(window.arm_angle[0]), gc_index(tuple(window.gc[0].tolist())))
             if choice is None:
-                choice = greedy_step(arm, band, k, q_prev, step, lim, pc)
+                choice = greedy_step(arm, band, k, q_prev, step, lim, pc, margin)
         if choice is None:
-            stop = path_break(arm, band, k, q_prev, step, lim, np.ndim(max_step) == 0)
+            stop = path_break(arm, band, k, q_prev, step, lim, np.ndim(max_step) == 0, margin)
             break
         q_prev = q_all[k] = choice[0]
         psi_all[k], g_all[k] = choice[1], choice[2]
         k += 1
     q, psis, gcs = q_all[:k], psi_all[:k], g_all[:k]
-    done = finish_path(arm, p, q0, q, gcs, step, lim, pc)
-    return TrackResult(q, psis, done.gc, stop is None, stop, done.steps, done.switches, done.cost)
+    done = finish_path(arm, p, motion[-1], q, gcs, step, lim, pc, margin)
+    return TrackResult(q, psis, done.gc, stop is None, stop, done.steps, done.switches, done.cost + lead,
+                       motion)
