@@ -41,7 +41,7 @@ LAYERS = [
     "bench.run",
     "bench.searches",
     "bench",
-    "viewer.nodes", "viewer.app", "viewer",
+    "viewer.nodes", "viewer.session", "viewer.app", "viewer",
     "cli_view",
     "cli",
 ]

@@ -31,6 +31,7 @@ from armangle.manoeuvre import IPOPT, OPTIMUM, base_poses
 from armangle.motion import matrix_from_quaternion
 from armangle.viewer import launch
 from armangle.viewer.nodes import ARM_COLOR
+from armangle.viewer.session import readout_table
 
 IIWA_URDF = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
 #: Scene poses against FK of the IK joints. The scene holds float64 positions and unit
@@ -65,8 +66,8 @@ def assert_scene_is_ik(viewer, arm, pose, arm_angle, gc, base=None) -> None:
         parent = int(link.name.split("/")[2].split("_")[1])
         end = scene_pose(viewer.nodes.frames[parent]) @ np.array([0.0, 0.0, 2 * link.position[2], 1.0])
         assert np.abs(end[:3] - expected[parent + 1, :3, 3]).max() < POSE_TOL
-    readouts = np.array([h.value for h in viewer.joints])
-    assert np.abs(readouts - np.degrees(q)).max() < READOUT_TOL
+    assert np.abs(np.degrees(viewer.q_shown) - np.degrees(q)).max() < READOUT_TOL
+    assert viewer.readouts.content == readout_table(arm, q)  # what the page shows: two decimals
 
 
 def iiwa_start():
@@ -79,15 +80,16 @@ def iiwa_start():
 @pytest.fixture(scope="module")
 def iiwa_viewer():
     arm, pose, psi, gc = iiwa_start()
-    viewer = launch(arm, pose, arm_angle=psi, gc=gc, port=0)
+    viewer = launch(arm, pose, arm_angle=psi, gc=gc, port=0, clients="shared")
     yield viewer
     viewer.stop()
 
 
-def space_launch(ipopt: bool):
+def space_launch(ipopt: bool, plans=None):
     robot = presets.zhou2015_space()
     return launch(robot, presets.zhou2015_target(), arm_angle=0.0, gc=(1, 1, 1),
-                  q_start=presets.zhou2015_q_start(), comparisons=PAPER_COMPARISON, ipopt=ipopt, port=0)
+                  q_start=presets.zhou2015_q_start(), comparisons=PAPER_COMPARISON, ipopt=ipopt, port=0,
+                  clients="shared", plans=plans)
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +112,8 @@ def test_arm_angle_slider_moves_the_arm_as_ik_says(iiwa_viewer) -> None:
     for psi in grid[:: max(1, grid.size // 6)]:
         v.arm_angle.value = float(np.degrees(psi))
         assert v.state.arm_angle == pytest.approx(psi, abs=1e-12)
-        assert_scene_is_ik(v, v.arm, v.pose, np.radians(v.arm_angle.value), gc)
+        assert_scene_is_ik(v, v.arm, v.pose, v.state.arm_angle, gc)
+        assert v.arm_angle.value == round(np.degrees(psi), 2) == v.arm_angle_field.value  # two decimals
 
 
 def test_arm_angle_slider_stays_in_the_feasible_set(iiwa_viewer) -> None:
@@ -121,7 +124,7 @@ def test_arm_angle_slider_stays_in_the_feasible_set(iiwa_viewer) -> None:
     v.arm_angle.value = float(np.degrees(gaps[gaps.size // 2]))
     assert v.state.arm_angle in fs
     assert v.state.arm_angle == pytest.approx(fs.nearest(gaps[gaps.size // 2]), abs=1e-12)
-    assert v.arm_angle.value == pytest.approx(np.degrees(v.state.arm_angle), abs=1e-9)
+    assert v.arm_angle.value == round(np.degrees(v.state.arm_angle), 2)
     assert_scene_is_ik(v, v.arm, v.pose, v.state.arm_angle, v.state.gc)
 
 
@@ -252,7 +255,8 @@ def _urdf_viewer(path):
     q = home_joints(arm)
     psi, gc = armangle.arm_angles_from_joints(arm, q)
     psi, gc = float(psi), tuple(int(g) for g in gc)
-    return launch(arm, armangle.fk(arm, q), arm_angle=psi, gc=gc, port=0, urdf=path), arm, q, psi, gc
+    viewer = launch(arm, armangle.fk(arm, q), arm_angle=psi, gc=gc, port=0, urdf=path, clients="shared")
+    return viewer, arm, q, psi, gc
 
 
 def test_urdf_meshes_are_drawn_and_posed() -> None:

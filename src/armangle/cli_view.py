@@ -22,9 +22,11 @@ from . import presets
 from .configurations import GC
 from .exceptions import InvalidArgumentError
 from .kinematics import arm_angles_from_joints, fk
+from .paths import PathPlan, plan_path
 from .presets import ZHOU2015_PRINTED
 from .robots import SpaceRobot, SRSArm
 from .solver import solve
+from .tracking import interpolate_poses
 
 if TYPE_CHECKING:
     from .viewer import ArmViewer
@@ -32,7 +34,10 @@ if TYPE_CHECKING:
 #: The subparsers of the ``armangle`` parser.
 Subparsers = argparse._SubParsersAction
 
-__all__ = ["HOME_FRACTION", "PAPER_COMPARISON", "Subparsers", "add_parsers", "home_joints", "start_view"]
+__all__ = [
+    "HOME_FRACTION", "PAPER_COMPARISON", "Subparsers", "add_parsers", "home_joints", "line_plans",
+    "start_view",
+]
 
 #: The models of ``view``; the space robots are the ones ``animate`` takes.
 VIEW_MODELS: dict[str, Callable[[], SRSArm | SpaceRobot]] = {
@@ -67,6 +72,11 @@ def add_parsers(sub: Subparsers) -> None:
     pv.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
     pv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
     pv.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out of the manoeuvre")
+    pv.add_argument("--plan", type=int, default=40, metavar="N",
+                    help="space robot: also play plan_path's least-disturbance path along the straight line "
+                         "from q_start's pose to the target, N poses (default 40; 0: none)")
+    pv.add_argument("--shared", action="store_true",
+                    help="one state for every browser tab (default: each tab its own)")
     pv.set_defaults(func=_cmd_view)
     pa = sub.add_parser("animate", help="the manoeuvre as a GIF or MP4 (armangle[viewer])")
     pa.add_argument("--out", required=True, help="output file, .gif or .mp4")
@@ -94,7 +104,9 @@ def start_view(args: argparse.Namespace) -> ArmViewer:
         pose, q_start = presets.zhou2015_target(), presets.zhou2015_q_start()
         best = solve(model, pose, q_start)
         return launch(model, pose, arm_angle=best.arm_angle, gc=best.gc, q_start=q_start,
-                      comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt, host=args.host, port=args.port)
+                      comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt,
+                      plans=line_plans(model, args.plan), host=args.host, port=args.port,
+                      clients=_clients(args))
     return _launch_arm(model, args)
 
 
@@ -105,7 +117,25 @@ def _launch_arm(arm: SRSArm, args: argparse.Namespace, urdf: str | None = None) 
     psi, gc = arm_angles_from_joints(arm, q)
     return launch(arm, fk(arm, q), arm_angle=float(psi), gc=(int(gc[0]), int(gc[1]), int(gc[2])),
                   host=args.host, port=args.port, root_link=getattr(args, "root_link", None),
-                  tip_link=getattr(args, "tip_link", None), urdf=urdf)
+                  tip_link=getattr(args, "tip_link", None), urdf=urdf, clients=_clients(args))
+
+
+def _clients(args: argparse.Namespace) -> str:
+    return "shared" if getattr(args, "shared", False) else "each"
+
+
+def line_plans(robot: SpaceRobot, n: int) -> dict[str, PathPlan]:
+    """``armangle view --plan N``: :func:`armangle.plan_path` with ``cost="disturbance"`` along
+    the straight line of ``n`` poses from the paper's q_start (a singular start: the plan
+    begins with its self-motion) to T_d, by name; none for ``n`` = 0."""
+    if n == 0:
+        return {}
+    if n < 2:
+        raise InvalidArgumentError("--plan", n, "0, or at least 2 poses")
+    q_start = presets.zhou2015_q_start()
+    poses = interpolate_poses(fk(robot.arm, q_start), presets.zhou2015_target(), n)
+    plan = plan_path(robot, poses, q_start, cost="disturbance")
+    return {f"planned line ({n} poses)": plan} if len(plan.q) else {}
 
 
 def _interrupt(signum: int, frame: object) -> None:

@@ -32,7 +32,10 @@ if TYPE_CHECKING:
     import viser
     import viser.extras
 
-__all__ = ["ARM_COLOR", "GC_COLORS", "ArmNodes", "SatelliteNodes", "draw_circles", "wxyz_from_matrix"]
+__all__ = [
+    "ARM_COLOR", "GC_COLORS", "ArmNodes", "SatelliteNodes", "draw_circles", "label_points",
+    "wxyz_from_matrix",
+]
 
 #: The arm's colour (RGB): an orange nothing else in the scene has, which the browser
 #: test finds in the rendered page.
@@ -62,14 +65,15 @@ class ArmNodes:
     """The arm in the scene: DH frames, simple links and joints, or a URDF's meshes.
 
     Args:
-        server: The viser server.
+        server: The viser server, or one client (its own scene).
         arm: The arm.
         urdf: A URDF whose visual meshes are drawn instead of the simple geometry, when it
             has any (``arm`` must be its :func:`armangle.arm_from_urdf`).
         root_link, tip_link: The URDF chain's ends, as given to :func:`armangle.arm_from_urdf`.
     """
 
-    def __init__(self, server: viser.ViserServer, arm: SRSArm, urdf: str | os.PathLike[str] | None = None,
+    def __init__(self, server: viser.ViserServer | viser.ClientHandle, arm: SRSArm,
+                 urdf: str | os.PathLike[str] | None = None,
                  root_link: str | None = None, tip_link: str | None = None) -> None:
         size = arm_size(arm)
         scene = server.scene
@@ -92,7 +96,8 @@ class ArmNodes:
         for link in self.links:
             link.visible = self.urdf is None
 
-    def _load_urdf(self, server: viser.ViserServer, path: str | os.PathLike[str], root_link: str | None,
+    def _load_urdf(self, server: viser.ViserServer | viser.ClientHandle, path: str | os.PathLike[str],
+                   root_link: str | None,
                    tip_link: str | None) -> viser.extras.ViserUrdf | None:
         from pathlib import Path
 
@@ -132,7 +137,7 @@ def _segments(points: NDArray[np.float64], keep: NDArray[np.bool_]) -> NDArray[n
     return np.stack([points[:-1][both], points[1:][both]], axis=1)
 
 
-def _lines(server: viser.ViserServer, name: str, segments: NDArray[np.float64],
+def _lines(server: viser.ViserServer | viser.ClientHandle, name: str, segments: NDArray[np.float64],
            color: tuple[int, int, int], thickness: float) -> None:
     if segments.shape[0] == 0:
         server.scene.remove_by_name(name)
@@ -140,12 +145,45 @@ def _lines(server: viser.ViserServer, name: str, segments: NDArray[np.float64],
     server.scene.add_line_segments(name, segments, color, thickness=thickness)
 
 
-def draw_circles(server: viser.ViserServer, circles: dict[GC, ElbowCircle], selected: GC,
-                 size: float, parent: str = "") -> None:
+def label_points(circles: dict[GC, ElbowCircle], selected: GC) -> dict[GC, int]:
+    """Where each other GC's ring gets its label: the index of a sample on its feasible arcs.
+
+    The labels are placed one ring after another (the rings with the least feasible arc
+    first, as they have the fewest places), each at the feasible sample farthest in arm angle
+    from the labels placed before it (ties: the middle of its feasible run), so that labels
+    whose rings lie side by side do not fall on one spot (they all sat at the first feasible
+    sample, which many GCs share)."""
+    rings = [(gc, c) for gc, c in circles.items() if gc != selected and c.feasible.any()]
+    rings.sort(key=lambda item: (int(item[1].feasible.sum()), GCS.index(item[0])))
+    placed: list[float] = []
+    out: dict[GC, int] = {}
+    for gc, c in rings:
+        idx = np.flatnonzero(c.feasible)
+        psi = c.arm_angles[idx]
+        if placed:
+            gap = np.abs(np.remainder(psi[:, None] - np.array(placed)[None, :] + np.pi, 2 * np.pi) - np.pi)
+            score = gap.min(axis=1)
+        else:
+            score = np.zeros(idx.size)
+        # the depth inside the feasible run (samples to its nearer end), to break ties
+        run_edge = np.flatnonzero(~c.feasible)
+        depth = (np.abs(idx[:, None] - run_edge[None, :]).min(axis=1) if run_edge.size
+                 else np.full(idx.size, c.feasible.size))
+        best = int(np.lexsort((-depth, -np.round(score, 6)))[0])
+        out[gc] = int(idx[best])
+        placed.append(float(psi[best]))
+    return out
+
+
+def draw_circles(server: viser.ViserServer | viser.ClientHandle, circles: dict[GC, ElbowCircle], selected: GC,
+                 size: float, parent: str = "") -> dict[GC, NDArray[np.float64]]:
     """Draw the elbow circles: the selected GC's on the circle itself (feasible arcs green, the
     rest red), every other GC's feasible arcs on a ring of its own colour just outside it,
-    labelled with the GC (``size``: the arm's length [m], the drawing's scale), as the node
-    ``<parent>/circle`` (a space robot's circles turn with its satellite)."""
+    labelled with the GC at :func:`label_points`, a little outside its ring (``size``: the
+    arm's length [m], the drawing's scale), as the node ``<parent>/circle`` (a space robot's
+    circles turn with its satellite). Returns the labels' positions (in the circle's frame)."""
+    at = label_points(circles, selected)
+    labels = {}
     for k, gc in enumerate(GCS):
         name = f"{parent}/circle/gc_{gc_label(gc, compact=True)}"
         circle = circles.get(gc)
@@ -154,15 +192,17 @@ def draw_circles(server: viser.ViserServer, circles: dict[GC, ElbowCircle], sele
             continue
         ring = circle.centre + (1.0 + RING_STEP * (k + 1)) * (circle.points - circle.centre)
         _lines(server, f"{name}/arcs", _segments(ring, circle.feasible), GC_COLORS[k], 0.004 * size)
-        if circle.feasible.any():
-            at = ring[int(np.argmax(circle.feasible))]
-            server.scene.add_label(f"{name}/label", gc_label(gc), position=at)
+        if gc in at:
+            out = circle.centre + (1.0 + RING_STEP * (len(GCS) + 2)) * (circle.points[at[gc]] - circle.centre)
+            labels[gc] = out
+            server.scene.add_label(f"{name}/label", gc_label(gc), position=out)
         else:
             server.scene.remove_by_name(f"{name}/label")
     own = circles[selected]
     root = f"{parent}/circle"
     _lines(server, f"{root}/feasible", _segments(own.points, own.feasible), FEASIBLE_COLOR, 0.012 * size)
     _lines(server, f"{root}/infeasible", _segments(own.points, ~own.feasible), INFEASIBLE_COLOR, 0.005 * size)
+    return labels
 
 
 class SatelliteNodes:
@@ -174,13 +214,18 @@ class SatelliteNodes:
         robot: The space robot.
     """
 
-    def __init__(self, server: viser.ViserServer, robot: SpaceRobot) -> None:
+    def __init__(self, server: viser.ViserServer | viser.ClientHandle, robot: SpaceRobot) -> None:
         edges, axes = satellite_box(robot)
         self.server = server
-        self.reach = 0.75 * float(edges.max())
+        self.reach = self.reach_of(robot)
         self.root = server.scene.add_frame("/satellite", axes_length=self.reach, axes_radius=0.01)
         server.scene.add_box("/satellite/body", dimensions=tuple(edges), color=(170, 175, 185),
                              opacity=0.5, wxyz=wxyz_from_matrix(axes))
+
+    @staticmethod
+    def reach_of(robot: SpaceRobot) -> float:
+        """The length of the satellite's drawn axes [m]: 0.75 of its box's longest edge."""
+        return 0.75 * float(satellite_box(robot)[0].max())
 
     def update(self, base: NDArray[np.float64]) -> None:
         """Turn the satellite to its pose ``base`` (4, 4) in the scene."""

@@ -1,0 +1,243 @@
+"""The viewer's page (armangle.viewer.session): GC labels apart, the header following playback,
+read-only readouts with fixed decimals, the fine arm-angle control, a planned path played with
+its attitude, one state per browser tab; the last three checked in headless Chromium too
+(screenshots and the rendered DOM), for the iiwa and for the space robot.
+
+Every viewer is served on 127.0.0.1 at a free port (port 0) and stopped afterwards."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import presets
+from armangle.arm_scene import elbow_circles, frames_in_world
+from armangle.cli_view import PAPER_COMPARISON
+from armangle.configurations import gc_label
+from armangle.manoeuvre import OPTIMUM, base_poses
+from armangle.viewer import launch
+from armangle.viewer.nodes import label_points
+
+from .test_viewer import (
+    ARM_PIXELS,
+    CHROMIUM,
+    POSE_TOL,
+    arm_pixels,
+    iiwa_start,
+    scene_frames,
+    scene_pose,
+    screenshot,
+)
+
+#: Least arm-angle gap between two GC labels [deg]: 45 (iiwa) and 90 (zhou2015) measured;
+#: the labels all sat at the first feasible sample before, a gap of 0 for most pairs.
+LABEL_GAP = 30.0
+PLAN_LABEL = "planned line (disturbance)"
+
+
+def _gaps(labels):
+    ang = list(labels)
+    return [abs((a - b + np.pi) % (2 * np.pi) - np.pi) for i, a in enumerate(ang) for b in ang[i + 1:]]
+
+
+@pytest.fixture(scope="module")
+def iiwa():
+    arm, pose, psi, gc = iiwa_start()
+    viewer = launch(arm, pose, arm_angle=psi, gc=gc, port=0, clients="shared")
+    yield viewer
+    viewer.stop()
+
+
+@pytest.fixture(scope="module")
+def paper_plan():
+    robot, q0 = presets.zhou2015_space(), presets.zhou2015_q_start()
+    poses = armangle.interpolate_poses(armangle.fk(robot.arm, q0), presets.zhou2015_target(), 12)
+    plan = armangle.plan_path(robot, poses, q0, max_step=0.2, cost="disturbance", refine=0)
+    assert plan.complete, plan.stop
+    return plan
+
+
+@pytest.fixture(scope="module")
+def space(paper_plan):
+    robot = presets.zhou2015_space()
+    viewer = launch(robot, presets.zhou2015_target(), arm_angle=0.0, gc=(1, 1, 1),
+                    q_start=presets.zhou2015_q_start(), comparisons=PAPER_COMPARISON, ipopt=False,
+                    plans={PLAN_LABEL: paper_plan}, port=0, clients="shared")
+    yield viewer
+    viewer.stop()
+
+
+@pytest.mark.parametrize("case", ["iiwa", "zhou2015", "urdf"])
+def test_gc_labels_are_apart(case, iiwa, space):
+    if case == "urdf":
+        from .test_viewer import IIWA_URDF, _urdf_viewer
+
+        viewer = _urdf_viewer(IIWA_URDF)[0]
+    else:
+        viewer = iiwa if case == "iiwa" else space
+    try:
+        circles = elbow_circles(viewer.arm, viewer.pose, viewer.sets, viewer.base)
+        at = label_points(circles, viewer.state.gc)
+        assert len(at) >= 3
+        assert np.degrees(min(_gaps(circles[g].arm_angles[i] for g, i in at.items()))) >= LABEL_GAP
+        for gc in at:  # the drawn labels are there, each on its own ring's feasible arc
+            assert circles[gc].feasible[at[gc]]
+            name = f"{viewer.parent}/circle/gc_{gc_label(gc, compact=True)}/label"
+            node = viewer.server.scene.get_handle_by_name(name)
+            np.testing.assert_allclose(node.position, viewer.labels[gc], atol=1e-12)
+    finally:
+        if case == "urdf":
+            viewer.stop()
+
+
+def test_header_and_plot_follow_playback(space):
+    v = space
+    v.run.value = OPTIMUM
+    v.speed.value = 10.0
+    v.play().join(timeout=20.0)
+    run = v.runs()[0]
+    assert v.time.value == pytest.approx(run.times[-1])
+    # The header: the run's end (psi 20.61 deg, GC (-,+,-)), not the target's state (0 deg, +++).
+    assert f"psi = {np.degrees(run.arm_angle):.2f} deg, GC {gc_label(run.gc)}" in v.status.content
+    assert "at the end of" in v.status.content and gc_label(run.gc) != gc_label(v.state.gc)
+    data = [np.asarray(d) for d in v.rpy_plot.data]
+    np.testing.assert_array_equal(data[0], run.times)
+    np.testing.assert_allclose(np.stack(data[1:], axis=1), np.degrees(run.rpy), atol=1e-12)
+    v.time.value = float(run.times[run.times.size // 2])
+    assert f"t = {run.times[run.times.size // 2]:.2f} s" in v.status.content
+    assert len(v.rpy_plot.data[0]) == run.times.size // 2 + 1
+
+
+def test_readouts_are_text_with_two_decimals(iiwa):
+    rows = re.findall(r"\| q(\d) \|\s+(-?\d+\.\d+) \|", iiwa.readouts.content)
+    assert [int(j) for j, _ in rows] == list(range(1, 8))
+    assert all(len(value.split(".")[1]) == 2 for _, value in rows)
+    np.testing.assert_allclose([float(v) for _, v in rows], np.degrees(iiwa.state.q), atol=0.005)
+    assert not hasattr(iiwa, "joints")  # no joint sliders (their number boxes took typing)
+
+
+def test_fine_arm_angle_control(iiwa):
+    v = iiwa
+    fs = v.sets[v.state.gc]
+    lo, hi = max(fs.intervals, key=lambda iv: iv[1] - iv[0])
+    middle = 0.5 * (lo + hi)
+    v.arm_angle_field.value = round(float(np.degrees(middle)), 2)  # typed
+    assert v.state.arm_angle == pytest.approx(np.radians(round(float(np.degrees(middle)), 2)), abs=1e-12)
+    for label, step in (("+0.1", 0.1), ("-1", -1.0), ("+1", 1.0), ("-0.1", -0.1)):
+        before = v.state.arm_angle
+        v.arm_angle_steps.value = label  # a click
+        assert v.state.arm_angle - before == pytest.approx(np.radians(step), abs=1e-12)
+        assert v.arm_angle_field.value == round(float(np.degrees(v.state.arm_angle)), 2)
+
+
+def test_planned_path_plays_with_its_attitude(space, paper_plan):
+    v = space
+    v.run.value = PLAN_LABEL
+    run = v.show_time(1e9)  # its end
+    path = paper_plan.joint_path
+    times = np.linspace(0.0, 20.0, len(path))
+    hist = armangle.attitude_history(v.robot, path, times)
+    np.testing.assert_array_equal(run.joints, path)
+    np.testing.assert_array_equal(run.quaternions, hist.quaternions)
+    base = base_poses(hist.quaternions[-1])
+    assert np.abs(scene_pose(v.satellite.root) - base).max() < POSE_TOL
+    assert np.abs(scene_frames(v) - frames_in_world(v.arm, path[-1], base @ v.robot.mount)).max() < POSE_TOL
+    # The plan ends on T_d, which turns with the satellite.
+    end = frames_in_world(v.arm, path[-1], base @ v.robot.mount)[7] @ v.arm.tool_transform
+    assert np.abs(end - base @ v.robot.mount @ presets.zhou2015_target()).max() < 1e-9
+    assert PLAN_LABEL in v.status.content and f"{hist.delta_q_norm:.4f}" in v.manoeuvre_text.content
+
+
+# -- in a real browser ----------------------------------------------------------------------
+
+needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (apt-get install "
+                                    "chromium); .ci/run installs it")
+
+
+def dump_dom(url: str, budget_ms: int = 10000) -> str:
+    with tempfile.TemporaryDirectory() as profile:
+        flags = ["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                 "--disable-gpu-sandbox", "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
+                 "--window-size=1280,900", f"--virtual-time-budget={budget_ms}", "--dump-dom", url]
+        done = subprocess.run([CHROMIUM, *flags], check=True, capture_output=True, text=True, timeout=300)
+    return done.stdout
+
+
+def number_inputs(dom: str) -> list[str]:
+    """The values of the page's number boxes (viser's NumberInput)."""
+    return re.findall(r'<input[^>]*mantine-NumberInput-input[^>]*value="([^"]*)"', dom)
+
+
+def page_text(dom: str) -> str:
+    return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", dom))
+
+
+@needs_chromium
+def test_pages_in_a_browser(iiwa, space):
+    """The rendered pages: readouts as text with two decimals and no joint number boxes; every
+    number box with at most two decimals (20.6079 and 121.295 before); the space robot after
+    playing: the run's end in the header and the attitude plot."""
+    space.run.value = OPTIMUM
+    run = space.show_time(1e9)
+    with ThreadPoolExecutor(2) as pool:
+        dom_iiwa, dom_space = pool.map(dump_dom, (iiwa.url, space.url))
+    for dom, viewer, boxes in ((dom_iiwa, iiwa, 2), (dom_space, space, 4)):
+        text = page_text(dom)
+        values = number_inputs(dom)
+        assert len(values) == boxes, values  # arm angle (slider, typed), and time and speed; no joints
+        assert all(re.fullmatch(r"-?\d+(\.\d{1,2})?", v) for v in values), values
+        for q in np.degrees(viewer.q_shown):
+            assert f"{q:.2f}" in text
+        for label in ("+0.1", "-0.1", "+1", "-1"):
+            assert f">{label}<" in dom.replace(" ", "")
+    text = page_text(dom_space)
+    assert "at the end of" in text and f"psi = {np.degrees(run.arm_angle):.2f} deg" in text
+    assert "satellite attitude while playing" in text
+
+
+@needs_chromium
+def test_each_tab_has_its_own_state(tmp_path):
+    """Two tabs at once: hiding the arm in the second one's session leaves the first one's arm
+    shown (with one state for every tab, both lost it)."""
+    arm, pose, psi, gc = iiwa_start()
+    viewer = launch(arm, pose, arm_angle=psi, gc=gc, port=0)  # clients="each", as armangle view
+    seen = []
+
+    def second_hides(session):
+        seen.append(session)
+        if len(seen) == 2:
+            session.show_arm.value = False
+
+    viewer.on_session = second_hides
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            files = (tmp_path / "a.png", tmp_path / "b.png")
+            shots = list(pool.map(screenshot, (viewer.url, viewer.url), files, (20000, 20000)))
+        deadline = time.monotonic() + 10.0
+        while viewer.sessions and time.monotonic() < deadline:  # closed when the tabs went
+            time.sleep(0.1)
+        assert not viewer.sessions
+    finally:
+        viewer.stop()
+    assert len(seen) == 2 and seen[0] is not seen[1]
+    assert seen[0].show_arm.value and not seen[1].show_arm.value
+    counts = sorted(arm_pixels(s) for s in shots)
+    assert counts[1] > ARM_PIXELS and counts[0] < 0.05 * counts[1], counts
+
+
+@needs_chromium
+def test_space_robot_in_a_browser(space, tmp_path):
+    """The space robot's scene renders: the arm's orange and the satellite's grey box."""
+    space.run.value = OPTIMUM
+    space.show_time(0.0)
+    shot = screenshot(space.url, tmp_path / "space.png", 20000)
+    grey = ((np.abs(shot[..., 0] - shot[..., 2]) < 12) & (shot[..., 0] > 150) & (shot[..., 0] < 215)).sum()
+    assert arm_pixels(shot) > ARM_PIXELS and grey > 5000, (arm_pixels(shot), grey)
