@@ -1,8 +1,9 @@
 """The README's pictures of the viewer and the animation: ``python figures/fig_viewer.py
 [--out DIR]`` (default docs/figures/). The screenshot is the paper's space robot in
-``armangle view`` (armangle.viewer.launch, served on 127.0.0.1 at a free port), after the
-minimal-disturbance manoeuvre was played to its end (the satellite turned, its trail
-drawn), as headless Chromium renders it in software; the GIF is ``armangle animate``'s
+``armangle view`` (armangle.viewer.launch, served on 127.0.0.1 at a free port, one shared
+state that the script sets), after plan_path's least-disturbance path from the paper's
+q_start along the straight line to T_d was played to its end (the satellite turned, its trail
+drawn, its roll, pitch and yaw plotted), as headless Chromium renders it in software; the GIF is ``armangle animate``'s
 (armangle.plots.animation) at 30 frames. Needs the extra armangle[viewer] and Debian's
 chromium. Chromium's notice about software WebGL (top left) is cropped off.
 """
@@ -15,16 +16,17 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from PIL import Image
 
 from armangle import presets, solve
-from armangle.cli_view import PAPER_COMPARISON
-from armangle.manoeuvre import OPTIMUM, manoeuvre
+from armangle.cli_view import PAPER_COMPARISON, line_plans
+from armangle.manoeuvre import manoeuvre
 from armangle.plots.animation import write_animation
 from armangle.viewer import launch
 
 #: Page size [px] and the left strip cropped off (viser's notice of software rendering).
-WINDOW = (1280, 800)
+WINDOW = (1400, 1150)
 CROP_LEFT = 330
 
 
@@ -43,21 +45,31 @@ def main(argv: list[str] | None = None) -> int:
     """Write viewer.png and manoeuvre.gif."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "figures")
+    parser.add_argument("--viewer-only", action="store_true", help="write viewer.png only")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     robot, pose, q_start = presets.zhou2015_space(), presets.zhou2015_target(), presets.zhou2015_q_start()
     best = solve(robot, pose, q_start)
+    plans = line_plans(robot, 40)
     viewer = launch(robot, pose, arm_angle=best.arm_angle, gc=best.gc, q_start=q_start,
-                    comparisons=PAPER_COMPARISON, port=0)
+                    comparisons=PAPER_COMPARISON, plans=plans, port=0, clients="shared")
+    camera = viewer.server.initial_camera  # the arm right of the cropped notice, left of the panel
+    ahead = np.asarray(camera.look_at) - np.asarray(camera.position)
+    right = np.cross(ahead, (0.0, 0.0, 1.0))
+    shift = -0.22 * np.linalg.norm(ahead) * right / np.linalg.norm(right)
+    camera.look_at, camera.position = np.asarray(camera.look_at) + shift, np.asarray(camera.position) + shift
     try:
-        viewer.run.value = OPTIMUM
-        viewer.time.value = float(viewer.runs()[0].times[-1])
+        viewer.run.value = next(iter(plans))
+        viewer.time.value = float(viewer.runs()[-1].times[-1])
         png = args.out / "viewer.png"
         screenshot(viewer.url, png)
     finally:
         viewer.stop()
     with Image.open(png) as image:
         image.crop((CROP_LEFT, 0, image.width, image.height)).save(png, optimize=True)
+    if args.viewer_only:
+        print(f"wrote {png}")
+        return 0
     runs = manoeuvre(robot, pose, q_start, comparisons=PAPER_COMPARISON)
     gif = write_animation(args.out / "manoeuvre.gif", robot, runs, n_frames=30, fps=6.0)
     print(f"wrote {png} and {gif} ({gif.stat().st_size / 1e6:.2f} MB)")

@@ -200,7 +200,7 @@ def test_pages_in_a_browser(iiwa, space):
             assert f">{label}<" in dom.replace(" ", "")
     text = page_text(dom_space)
     assert "at the end of" in text and f"psi = {np.degrees(run.arm_angle):.2f} deg" in text
-    assert "satellite attitude while playing" in text
+    assert "satellite attitude while playing" in text and "<canvas" in dom
 
 
 @needs_chromium

@@ -193,7 +193,7 @@ def draw_circles(server: viser.ViserServer | viser.ClientHandle, circles: dict[G
         ring = circle.centre + (1.0 + RING_STEP * (k + 1)) * (circle.points - circle.centre)
         _lines(server, f"{name}/arcs", _segments(ring, circle.feasible), GC_COLORS[k], 0.004 * size)
         if gc in at:
-            out = circle.centre + (1.0 + RING_STEP * (len(GCS) + 2)) * (circle.points[at[gc]] - circle.centre)
+            out = circle.centre + (1.0 + RING_STEP * (k + 2.5)) * (circle.points[at[gc]] - circle.centre)
             labels[gc] = out
             server.scene.add_label(f"{name}/label", gc_label(gc), position=out)
         else:

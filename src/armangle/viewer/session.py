@@ -169,7 +169,7 @@ class ArmSession:
                       for n, c in zip(("roll", "pitch", "yaw"), colours, strict=True)]
             self.rpy_plot = gui.add_uplot(
                 (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1)), (uplot.Series(label="t [s]"), *series),
-                title="satellite attitude while playing", aspect=1.5)
+                title="satellite attitude while playing [deg]", aspect=1.5)  # (options break viser's plot)
             self.manoeuvre_text = gui.add_markdown("")
         self.time.on_update(lambda _: self.show_time(self.time.value))
         self.run.on_update(lambda _: self.show_time(self.time.value))
