@@ -33,7 +33,7 @@ using casadi_fn = int (*)(const double**, double**, long long*, double*, int);
 using casadi_work_fn = int (*)(long long*, long long*, long long*, long long*);
 
 // The generated objective of this many Magnus steps with or without the derivative output,
-// nullptr where it is not compiled in (the Python side then takes the numpy search).
+// nullptr where it is not compiled in (the Python side then serves that kind through CasADi).
 inline casadi_fn objective_of(int n_steps, bool derivative, casadi_work_fn* work = nullptr) {
     casadi_fn f = nullptr;
     casadi_work_fn w = nullptr;
@@ -113,7 +113,7 @@ struct Caller {
     double qoff[7] = {};     // otherwise each column's, computed here
 
     // Work arrays large enough for every function in fns (the largest of their sizes).
-    Caller(std::initializer_list<casadi_work_fn> works, const double* offsets, const double* start,
+    Caller(const std::vector<casadi_work_fn>& works, const double* offsets, const double* start,
            const double* params) {
         long long big[4] = {7, 2, 1, 1};
         for (casadi_work_fn wf : works) {

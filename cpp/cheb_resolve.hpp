@@ -1,12 +1,13 @@
-// Steps 1-4 of the Chebyshev search of one task (armangle.chebyshev, whose numpy code this
-// follows decision for decision): the pieces of the feasible intervals (search_pieces), each
-// chopped to the start width and sampled at nested second-kind Chebyshev points through the
-// 2-step model, its coefficients, the plateau test on the last three and the spacing test on
+// Steps 1-4 of the Chebyshev search of one task (the numpy search of tests/oracles, which this
+// follows decision for decision): the pieces of the feasible intervals (search_pieces, or
+// split_pieces at given cuts), each chopped to the start width and sampled at nested
+// second-kind Chebyshev points through the Evaluator (search_eval.hpp) in one batch per round
+// and degree, as the numpy search calls its objective, its coefficients, the plateau test on the last three and the spacing test on
 // the joint rates, doubling the degree up to MAX_DEGREE and halving the piece beyond it
 // (resolve_pieces); then a piece's lower bound (piece_bounds_one).
 //
 // The tables (the points, the map of values to coefficients, the dense Vandermonde matrices)
-// come from numpy (armangle.compiled_search.tables), so that the points and coefficients are
+// come from numpy (armangle.chebyshev.tables), so that the points and coefficients are
 // those of the numpy search. Level L is degree START_DEGREE * 2**L.
 #pragma once
 
@@ -16,19 +17,20 @@
 #include <limits>
 #include <vector>
 
-#include "ccall.hpp"
 #include "common.hpp"
 #include "rates.hpp"
+#include "search_eval.hpp"
 #include "view.hpp"
 
 namespace armangle::cheb_resolve {
 
 // Degrees 16, 32, 64.
 constexpr int LEVELS = 3;
-// armangle.chebyshev.START_DEGREE and MAX_DEPTH (a test checks they are equal).
+// The first degree and the most halvings of one interval (armangle.chebyshev reads them from
+// _core.search_constants).
 constexpr int START_DEGREE = 16;
 constexpr int MAX_DEPTH = 14;
-// armangle.chebyshev.MAX_DEGREE: the last level's degree.
+// The last level's degree.
 constexpr int MAX_DEGREE = START_DEGREE << (LEVELS - 1);
 // armangle.configurations.GC4_INDEX: the elbow sign's index (0: +1, 1: -1) of each GC.
 constexpr std::int64_t GC4[8] = {0, 0, 1, 1, 0, 0, 1, 1};
@@ -78,21 +80,23 @@ struct RowWork {
 // The coefficients of one row (values vals at points pts, degree n) into c_out, and whether
 // they pass the plateau test (the last three within tol of the largest value seen) and the
 // samples the spacing test (no two neighbours farther apart than the resolution, or than the
-// joint resolution over the largest joint rate at either of them).
+// joint resolution over the largest joint rate at either of them); without a plane (rcoef
+// null) the plateau test alone, as the numpy search without a spacing.
 inline bool row_ok(const double* vals, const double* pts, int n, int level, std::int64_t g, double scale,
                    double tol, double resolution, double joint_res, const View<const double, 3>& cmap,
-                   const View<const double, 5>& rcoef, double* c_out, RowWork& wk) {
+                   const View<const double, 5>* rcoef, double* c_out, RowWork& wk) {
     // c_out[k] = sum over j (ascending) of vals[j] cmap[level, j, k]: each sum in the kernel's
     // order, four of them at a time (independent chains; the same roundings).
     matvec(vals, &cmap(level, 0, 0), cmap.stride[1], n + 1, n + 1, c_out);
     const double tail = std::max(std::max(std::abs(c_out[n - 2]), std::abs(c_out[n - 1])), std::abs(c_out[n]));
     bool ok = tail <= tol * std::max(scale, 1e-300);
+    if (!rcoef) return ok;
     for (int j = 0; j < n + 1; ++j) {
         wk.gc4[j] = GC4[g % 8];
         wk.pose[j] = 0;
     }
     const idx np1[1] = {n + 1}, one[1] = {1};
-    rates::joint_rates(rcoef, View<const double, 1>(pts, np1, one),
+    rates::joint_rates(*rcoef, View<const double, 1>(pts, np1, one),
                             View<const std::int64_t, 1>(wk.pose, np1, one),
                             View<const std::int64_t, 1>(wk.gc4, np1, one), View<double, 1>(wk.rate, np1, one));
     double top = 0.0;
@@ -134,15 +138,16 @@ struct Pieces {
     }
 };
 
-// Steps 1-3 (top comment) of the pieces lo0, hi0 (columns g0) into d, at most cap pieces;
-// counts = [pieces, model evaluations] (the evaluations counted also where it stops early).
-// nodes: the points of level 0 (START_DEGREE + 1), then the new points of each level after
-// it (those of degree 2 n at offset n + 1). Returns 0, 1 where the pieces overflow cap, 2
-// where a value is not finite.
-inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<const double, 5>& rcoef,
+// Steps 1-3 (top comment) of the pieces lo0, hi0 (columns g0) into d, their values of kind
+// `kind` from ev: all pieces' first points in one batch, then per degree the new points of the
+// pieces still pending, as the numpy search asks for them. rcoef: the plane for the spacing
+// test (null: none). nodes: the points of level 0 (START_DEGREE + 1), then the new points of
+// each level after it (those of degree 2 n at offset n + 1). Returns 0, or ev's status (a
+// value not finite, a callable that raised).
+inline int resolve_pieces(search_eval::Evaluator& ev, int kind, const View<const double, 5>* rcoef,
                           const double* lo0, const double* hi0, const std::int64_t* g0, idx n0, double tol,
                           double resolution, double joint_res, const View<const double, 1>& nodes,
-                          const View<const double, 3>& cmap, idx cap, Pieces& d, std::int64_t counts[2]) {
+                          const View<const double, 3>& cmap, Pieces& d) {
     constexpr int W = MAX_DEGREE + 1;
     const double width = 2.0 * START_DEGREE * resolution / PI;
     std::vector<std::int64_t> parts(static_cast<std::size_t>(n0));
@@ -175,19 +180,27 @@ inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<con
     std::vector<char> keep;
     std::vector<double> new_lo, new_hi;
     std::vector<std::int64_t> new_g;
+    std::vector<double> bx, bv;  // one batch: its points and values
+    std::vector<std::int64_t> bg;
     while (m > 0) {
         vals.assign(static_cast<std::size_t>(m * W), 0.0);
         pts.assign(static_cast<std::size_t>(m * W), 0.0);
+        constexpr int N0 = START_DEGREE + 1;
+        bx.resize(static_cast<std::size_t>(m * N0));
+        bg.resize(bx.size());
+        bv.resize(bx.size());
         for (idx i = 0; i < m; ++i) {
             const double mid = 0.5 * (lo[i] + hi[i]), half = 0.5 * (hi[i] - lo[i]);
-            for (int j = 0; j < START_DEGREE + 1; ++j) {
+            for (int j = 0; j < N0; ++j) {
                 const double p = mid + half * nodes(j);
                 pts[i * W + j] = p;
-                vals[i * W + j] = ccall::column_value(fn, cl, p, gg[i]);
-                counts[1] += 1;
-                if (!std::isfinite(vals[i * W + j])) return 2;
+                bx[i * N0 + j] = p;
+                bg[i * N0 + j] = gg[i];
             }
         }
+        if (const int s = ev.eval(kind, bx.data(), bg.data(), m * N0, bv.data())) return s;
+        for (idx i = 0; i < m; ++i)
+            for (int j = 0; j < N0; ++j) vals[i * W + j] = bv[i * N0 + j];
         pend.resize(static_cast<std::size_t>(m));
         for (idx i = 0; i < m; ++i) pend[i] = i;
         idx n_p = m;
@@ -203,7 +216,6 @@ inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<con
                 const idx i = pend[r];
                 if (row_ok(&vals[r * W], &pts[r * W], n, level, gg[i], scale, tol, resolution, joint_res, cmap,
                            rcoef, c_row, wk)) {
-                    if (d.size() >= cap) return 1;
                     d.push(lo[i], hi[i], gg[i], n, c_row, false);
                 } else {
                     keep[r] = 1;
@@ -215,7 +227,6 @@ inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<con
                     if (!keep[rk]) continue;
                     const idx i = pend[rk];
                     if (depth >= MAX_DEPTH || hi[i] - lo[i] < 1e-9) {
-                        if (d.size() >= cap) return 1;
                         d.push(lo[i], hi[i], gg[i], n, &c_all[rk * (n + 1)], true);
                     } else {
                         halve[n_h] = i;
@@ -233,6 +244,9 @@ inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<con
             const int n2 = 2 * n;
             v2.assign(static_cast<std::size_t>(n_p * W), 0.0);
             p2.assign(static_cast<std::size_t>(n_p * W), 0.0);
+            bx.resize(static_cast<std::size_t>(n_p * n));
+            bg.resize(bx.size());
+            bv.resize(bx.size());
             for (idx r = 0; r < n_p; ++r) {
                 const idx i = pend[idxs[r]];
                 const double mid = 0.5 * (lo[i] + hi[i]), half = 0.5 * (hi[i] - lo[i]);
@@ -243,12 +257,13 @@ inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<con
                 for (int j = 0; j < n; ++j) {
                     const double p = mid + half * nodes(off + j);
                     p2[r * W + 2 * j + 1] = p;
-                    const double val = ccall::column_value(fn, cl, p, gg[i]);
-                    counts[1] += 1;
-                    if (!std::isfinite(val)) return 2;
-                    v2[r * W + 2 * j + 1] = val;
+                    bx[r * n + j] = p;
+                    bg[r * n + j] = gg[i];
                 }
             }
+            if (const int s = ev.eval(kind, bx.data(), bg.data(), n_p * n, bv.data())) return s;
+            for (idx r = 0; r < n_p; ++r)
+                for (int j = 0; j < n; ++j) v2[r * W + 2 * j + 1] = bv[r * n + j];
             for (idx r = 0; r < n_p; ++r) pend[r] = pend[idxs[r]];
             pend.resize(static_cast<std::size_t>(n_p));
             vals.swap(v2);
@@ -275,7 +290,6 @@ inline int resolve_pieces(ccall::casadi_fn fn, ccall::Caller& cl, const View<con
         m = 2 * n_h;
         depth += 1;
     }
-    counts[0] = d.size();
     return 0;
 }
 
@@ -416,6 +430,30 @@ inline idx search_pieces(const View<const double, 2>& iv, const View<const std::
         }
     }
     return n_out;
+}
+
+// The pieces of the intervals [lo[i], hi[i]] (columns g[i]) with every cut of row i of cuts
+// (NaN-padded) more than 1e-12 inside as a boundary, in order (the oracle's split_at).
+inline void split_pieces(const View<const double, 1>& lo, const View<const double, 1>& hi,
+                         const View<const std::int64_t, 1>& g, const View<const double, 2>& cuts,
+                         std::vector<double>& out_lo, std::vector<double>& out_hi,
+                         std::vector<std::int64_t>& out_g) {
+    std::vector<double> inner(static_cast<std::size_t>(cuts.shape[1]) + 1);
+    for (idx i = 0; i < lo.shape[0]; ++i) {
+        int nc = 0;
+        for (idx j = 0; j < cuts.shape[1]; ++j) {
+            const double p = cuts(i, j);
+            if (p > lo(i) + 1e-12 && p < hi(i) - 1e-12) inner[nc++] = p;
+        }
+        sort_small(inner.data(), nc);
+        double start = lo(i);
+        for (int j = 0; j < nc + 1; ++j) {
+            out_lo.push_back(start);
+            out_hi.push_back(j < nc ? inner[j] : hi(i));
+            out_g.push_back(g(i));
+            start = out_hi.back();
+        }
+    }
 }
 
 }  // namespace armangle::cheb_resolve

@@ -21,7 +21,8 @@ import pytest
 
 import armangle
 from armangle import _core, compiled_search, presets, solver
-from armangle.compiled_search import compiled_disturbance_search, tables
+from armangle.chebyshev import tables
+from armangle.compiled_search import disturbance_minimum as compiled_disturbance_search
 from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL, RESOLUTIONS
 from armangle.native import compiling_enabled
 from armangle.search import SINGULAR_GAP

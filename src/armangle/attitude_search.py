@@ -4,10 +4,11 @@ interpolants of the objective itself (:func:`chebyshev_attitude_sets`).
 The grid version (:func:`armangle.search.attitude_sets`) finds the pieces where
 ``|delta_q|`` is monotonic from a 5 deg grid and its refined extrema, and can miss an
 excursion across the bound narrower than the grid step. Here every feasible interval is cut
-as in the Chebyshev search (:func:`armangle.disturbance_search.search_intervals`: at the
-exact singular points and where theta_2 and theta_6 come nearest 0 and pi, samples no farther
-apart than the (psi, joint) resolutions) and ``f = |delta_q|^2`` with the full integrator is
-interpolated on every piece to :data:`ATTITUDE_TOL` (relative to the largest value met). Then
+as in the Chebyshev search and ``f = |delta_q|^2`` with the full integrator is interpolated on
+every piece to :data:`ATTITUDE_TOL` (relative to the largest value met) by the native loop
+(:func:`armangle.compiled_search.sets_interpolants`: at the exact singular points and where
+theta_2 and theta_6 come nearest 0 and pi, samples no farther apart than the (psi, joint)
+resolutions). Then
 
 1. every root of ``p - bound^2`` in the piece, p the interpolant, is an eigenvalue of its
    colleague matrix (``numpy.polynomial.chebyshev.chebroots``, on the coefficients trimmed to
@@ -45,9 +46,8 @@ from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
 from .arm_plane import ArmPlane
-from .chebyshev import chebyshev_interpolants
+from .compiled_search import sets_interpolants
 from .configurations import GC, gc_index
-from .disturbance_search import joint_spacing, search_intervals
 from .exceptions import InvalidArgumentError
 from .intervals import IntervalSet
 from .objective import ArmAngleObjective
@@ -118,13 +118,11 @@ def chebyshev_attitude_sets(ev: ArmAngleObjective, plane: ArmPlane, feasible: Ma
         out.update({g: IntervalSet(s.intervals, excluded=s.excluded) for g, s in live.items()})
         return out
     b2 = float(bound) ** 2
-    lo, hi, col, cuts = search_intervals(plane, [live])
 
     def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
         return np.asarray(ev(psi, gci, n_steps, False)[0])
 
-    ip = chebyshev_interpolants(fun, lo, hi, col, cuts, ATTITUDE_TOL, resolution[0],
-                                spacing=joint_spacing(plane, *resolution))
+    ip = sets_interpolants(None, plane, live, resolution, ATTITUDE_TOL, ev, n_steps)
     scale = max((float(np.abs(c).max()) for c in ip.coefficients), default=0.0)
     # Every piece's roots, in psi, polished on the objective itself before they cut the piece
     # into segments: a segment is judged by the objective at its middle, which must lie on

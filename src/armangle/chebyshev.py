@@ -1,87 +1,85 @@
-r"""A 1-D global minimization over unions of intervals that carries its own evidence:
+r"""A 1-D global minimization over unions of intervals that carries its own evidence, run by the
+native core (``cpp/cheb_resolve.hpp``, ``cpp/cheb_select.hpp``: ``_core.chebyshev_search``):
 adaptive Chebyshev interpolation on every piece, a rigorous lower bound of every interpolant,
 and every local minimum of the interpolants that can hold the least value.
 
 On a feasible interval without singular points the arm-angle objectives are analytic in psi,
-so their Chebyshev coefficients decay geometrically. :func:`chebyshev_minimize`
+so their Chebyshev coefficients decay geometrically. The search
 
 1. splits every interval at the given cut points (singular points, where the objective is
    not smooth) and into pieces whose samples are no farther apart than ``resolution`` (and,
-   with ``spacing``, than it asks for locally): the one a-priori assumption, that no feature
-   of the objective is narrower than the samples' spacing;
-2. samples each piece at ``n + 1`` Chebyshev points of the second kind (``n`` = 16, 32, ...,
-   :data:`MAX_DEGREE`; the points nest, so doubling ``n`` evaluates only the new ones), all
-   pieces in one batched call per round, coefficients by a discrete cosine transform;
+   with an arm plane, than the joint resolution over the joints' largest rate): the one
+   a-priori assumption, that no feature of the objective is narrower than the samples' spacing;
+2. samples each piece at ``n + 1`` Chebyshev points of the second kind (``n`` = 16, 32,
+   :data:`MAX_DEGREE`; the points nest, so doubling ``n`` evaluates only the new ones);
 3. accepts a piece when its last three coefficients are below ``tol`` times the largest value
    met (the plateau test) and its spacing is met; a piece that does not decay by
    :data:`MAX_DEGREE` is halved, up to :data:`MAX_DEPTH` times (then kept and reported);
-4. bounds every interpolant from below (:func:`piece_bounds`, rigorous for the polynomial),
-   widened by its error estimate, and drops the pieces whose bound is above a value that a
-   sample guarantees;
-5. takes, on the other pieces, the ends and the local minima of the bound's samples (no
-   point of the polynomial is below the least of them by more than the bound's slack), keeps
-   those whose value can be the least, and refines and evaluates them on the objective itself.
+4. bounds every interpolant from below (its least dense sample less a bound of its dip between
+   samples from ``max|T_k''|``), widened by its error estimate (the sum of its last three
+   coefficients' magnitudes), and drops the pieces whose bound is above a value that a sample
+   guarantees;
+5. takes, on the other pieces, the ends and the local minima of the dense samples, keeps those
+   whose value can be the least, refines them (on the derivative, or by a golden-section
+   search within one Chebyshev spacing) and evaluates them on the objective itself.
 
-The error estimate of a piece is the sum of the magnitudes of its last three coefficients: for
-a geometric decay ``rho^-k`` the neglected tail is at most that sum times ``1 / (1 - 1/rho)``.
-The result reports the largest estimate and degree, the pieces dropped and, with a cheaper
-model of the objective interpolated instead, the model's measured deviation.
+The loop is native for every objective; it asks for its values in batches of columns (arm
+angle, column index) of one kind (the model, its derivative, the objective), each answered by
+the generated C of the built-in objective or by a Python callable (the GIL is taken only
+around the call). Its decisions are those of the numpy search kept as the tests' oracle
+(``tests/oracles``), with the same batches; the constants of the loop come from
+``_core.search_constants()``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import functools
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
+from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
-from .chebyshev_poly import candidate_rows, coefficients, new_points, piece_bounds, sample_points, split_at
+from . import _core
 from .exceptions import InvalidArgumentError
 
-__all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
-           "Interpolants", "chebyshev_interpolants", "chebyshev_minimize", "chebyshev_minimize_tasks",
-           "coefficients", "piece_bounds", "split_at"]
+__all__ = ["LEVELS", "MAX_DEGREE", "MAX_DEPTH", "POLISH_STEPS", "RESOLUTION", "SECANT_STEPS", "START_DEGREE",
+           "TOL", "ChebyshevResult", "Interpolants", "MAX_ITER", "chebyshev_interpolants", "chebyshev_minimize",
+           "native_search", "tables"]
 
-Piece = tuple[float, float, int, NDArray[np.float64]]
-
-#: First degree per piece.
-START_DEGREE = 16
-#: Largest degree before a piece is halved.
-MAX_DEGREE = 64
-#: Most halvings of one interval.
-MAX_DEPTH = 14
+#: Levels of degree, first degree, most halvings, largest degree, secant steps, bracketed
+#: rounds and golden-section steps of the native loop (one source: the core).
+LEVELS, START_DEGREE, MAX_DEPTH, MAX_DEGREE, SECANT_STEPS, MAX_ITER, POLISH_STEPS = _core.search_constants()
 #: Default tolerance of the trailing coefficients, relative to the largest objective value.
 TOL = 1e-13
 #: Default largest spacing of the samples [rad]: a narrower feature of the objective can fall
-#: between them and be missed (the coefficients speak of the samples taken).
+#: between them and be missed.
 RESOLUTION = np.radians(1.0)
-#: Golden-section steps of the polish: the bracket (one Chebyshev spacing) shrinks by
-#: 0.618^40 ~ 4e-9 of itself.
-POLISH_STEPS = 40
-_INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
+#: Statuses of ``_core.chebyshev_search``.
+_NOT_FINITE, _NO_PIECES, MODEL_BROKEN, _BAD_RESOLUTION = 2, 3, 4, 5
 
-Objective = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
+#: ``values(psi (n,), column (n,)) -> (n,)``: one kind of value at a batch of columns.
+Values = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
 
 
 class ChebyshevResult(NamedTuple):
-    """Result of :func:`chebyshev_minimize`.
+    """Result of the search of one task.
 
     Attributes:
         arm_angle: The best psi [rad].
-        gc_index: Its GC (index into ``GCS``).
+        gc_index: Its column (GC index).
         value: The objective there.
         piece: The piece (lo, hi) [rad] it lies in.
         degree: Largest degree used over the pieces.
         error: Largest error estimate over the pieces (objective units).
         pieces: Number of pieces after splitting and halving.
-        evaluations: Objective evaluations.
+        evaluations: Objective (and model) evaluations.
         unresolved: Pieces kept at MAX_DEPTH without meeting the tolerance.
-        candidates: (psi, GC index, value) of every candidate evaluated on the objective itself.
-        excluded: Pieces dropped by their bounds (their least possible value is above a value
-            the samples guarantee).
-        model_deviation: With a model: the largest measured ``|fun - model| / |fun|`` at
-            the candidates (at most ``model_rtol`` when the model keeps its bound), else 0.
+        candidates: (psi, column, value) of every candidate evaluated on the objective itself.
+        excluded: Pieces dropped by their bounds.
+        model_deviation: With a model: the largest measured ``|fun - model| / |fun|`` at the
+            candidates, else 0.
     """
 
     arm_angle: float
@@ -98,105 +96,13 @@ class ChebyshevResult(NamedTuple):
     model_deviation: float = 0.0
 
 
-class _Counted:
-    """The objective, counting its evaluations per task (the task of a column ``gci // per``)."""
-
-    def __init__(self, fun: Objective, per: int, tasks: int) -> None:
-        self.fun, self.per, self.count = fun, per, np.zeros(tasks, np.int64)
-
-    def __call__(self, psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
-        self.count += np.bincount(gci.ravel() // self.per, minlength=self.count.size)
-        out = np.asarray(self.fun(psi.ravel(), gci.ravel()), dtype=float).reshape(psi.shape)
-        if not np.isfinite(out).all():
-            raise InvalidArgumentError("objective", "non-finite values",
-                                       "finite values at every arm angle of the feasible set")
-        return out
-
-
-def _resolve(fun: _Counted, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-             tol: float, resolution: float, spacing: Spacing | None) -> tuple[list[Piece], list[int]]:
-    """Pieces and their coefficients, each meeting the tolerance and its spacing (or at
-    MAX_DEPTH)."""
-    done: list[Piece] = []
-    scale = np.zeros(fun.count.size)  # per task: the largest value met
-    unresolved: list[int] = []  # indices into done
-    depth = 0
-    # Pieces no wider than START_DEGREE Chebyshev spacings of ``resolution`` (the largest
-    # spacing, at the middle, is half-width * pi / n).
-    width = 2.0 * START_DEGREE * resolution / np.pi
-    lo, hi, gci = _chop(lo, hi, gci, width)
-    while lo.size:
-        n = START_DEGREE
-        x = sample_points(n)
-        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        pts = mid[:, None] + half[:, None] * x
-        vals = fun(pts, np.repeat(gci[:, None], n + 1, axis=1))
-        pending = np.arange(lo.size)
-        halve: list[int] = []
-        while pending.size:
-            task = gci[pending] // fun.per
-            np.maximum.at(scale, task, np.abs(vals).max(axis=1))
-            c = coefficients(vals)
-            tail = np.abs(c[:, -3:]).max(axis=1)
-            ok = tail <= tol * np.maximum(scale[task], 1e-300)
-            if spacing is not None:  # neighbouring samples must be as close as both need
-                need = spacing(pts, gci[pending])
-                gaps = np.abs(np.diff(pts, axis=1))
-                ok &= (gaps <= np.minimum(need[:, 1:], need[:, :-1])).all(axis=1)
-            for row in np.flatnonzero(ok):
-                i = int(pending[row])
-                done.append((float(lo[i]), float(hi[i]), int(gci[i]), c[row]))
-            if n >= MAX_DEGREE:
-                for row in np.flatnonzero(~ok):
-                    i = int(pending[row])
-                    if depth >= MAX_DEPTH or hi[i] - lo[i] < 1e-9:
-                        unresolved.append(len(done))
-                        done.append((float(lo[i]), float(hi[i]), int(gci[i]), c[row]))
-                    else:
-                        halve.append(i)
-                break
-            pending, vals, pts = pending[~ok], vals[~ok], pts[~ok]
-            if not pending.size:
-                break
-            n *= 2  # the new points are the odd ones of the finer grid
-            x_new = new_points(n)
-            p_new = mid[pending, None] + half[pending, None] * x_new
-            new = fun(p_new, np.repeat(gci[pending, None], x_new.size, axis=1))
-            full = np.empty((pending.size, n + 1))
-            full[:, 0::2], full[:, 1::2] = vals, new
-            vals = full
-            full = np.empty((pending.size, n + 1))
-            full[:, 0::2], full[:, 1::2] = pts, p_new
-            pts = full
-        h = np.array(halve, dtype=np.int64)
-        m = 0.5 * (lo[h] + hi[h])
-        lo, hi, gci = np.concatenate((lo[h], m)), np.concatenate((m, hi[h])), np.concatenate((gci[h], gci[h]))
-        depth += 1
-    return done, unresolved
-
-
-def _checked_cuts(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-                  cuts: list[NDArray[np.float64]] | None, tol: float,
-                  resolution: float) -> list[NDArray[np.float64]]:
-    """The cuts as flat arrays, one per interval, after checking the searches' arguments."""
-    if not (np.isfinite(tol) and tol > 0):
-        raise InvalidArgumentError("tol", tol, "a positive number")
-    if not (np.isfinite(resolution) and resolution > 0):
-        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
-    cut_list = [np.zeros(0)] * lo.size if cuts is None else [np.asarray(c, dtype=float).ravel() for c in cuts]
-    if not (lo.shape == hi.shape == gci.shape == (len(cut_list),)):
-        raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape, len(cut_list)),
-                                   "lo, hi, gci and cuts of one length")
-    return cut_list
-
-
 class Interpolants(NamedTuple):
-    """Result of :func:`chebyshev_interpolants`: the pieces of one task and their interpolants.
+    """The pieces of one task and their interpolants (steps 1-3 of the module docstring).
 
     Attributes:
         lo: Each piece's left end [rad].
         hi: Its right end [rad].
-        gci: Its column (GC index).
+        gci: Its column.
         coefficients: Its Chebyshev coefficients on [-1, 1] (degree + 1 each).
         error: Its error estimate (objective units): the sum of the last three magnitudes.
         unresolved: Whether it was kept at MAX_DEPTH without meeting the tolerance.
@@ -216,227 +122,167 @@ class Interpolants(NamedTuple):
     evaluations: int
 
 
-def chebyshev_interpolants(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
-                           gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
-                           tol: float = TOL, resolution: float = RESOLUTION, *,
-                           spacing: Spacing | None = None) -> Interpolants:
-    """Steps 1-3 of the module docstring for one task: every interval [lo, hi] of column
-    ``gci``, split at ``cuts[i]``, as pieces whose interpolants meet ``tol`` (relative to the
-    largest value met) at samples no farther apart than ``resolution`` [rad] and
-    ``spacing`` (:class:`Interpolants`). The objective is not evaluated at zero-width
-    intervals.
-
-    Raises:
-        InvalidArgumentError: A tolerance or resolution that is not positive, intervals
-            of different lengths, or an objective that returns non-finite values.
-    """
-    cut_list = _checked_cuts(lo, hi, gci, cuts, tol, resolution)
-    counted = _Counted(fun, max(int(gci.max(initial=0)) + 1, 1), 1)
-    p_lo, p_hi, p_g = split_at(lo, hi, gci, cut_list)
-    wide = p_hi - p_lo > 0
-    done, unresolved = _resolve(counted, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution, spacing)
-    flags = np.zeros(len(done), bool)
-    flags[unresolved] = True
-    coef = [d[3] for d in done]
-    return Interpolants(np.array([d[0] for d in done]), np.array([d[1] for d in done]),
-                        np.array([d[2] for d in done], dtype=np.int64), coef,
-                        np.array([float(np.abs(c[-3:]).sum()) for c in coef]), flags,
-                        p_lo[~wide], p_g[~wide], int(counted.count[0]))
+def _coefficients(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Chebyshev coefficients of the interpolants through values (..., n + 1) at the
+    second-kind points (a discrete cosine transform)."""
+    n = values.shape[-1] - 1
+    ext = np.concatenate([values, values[..., -2:0:-1]], axis=-1)
+    c = np.fft.rfft(ext, axis=-1).real / n
+    c[..., 0] /= 2
+    c[..., n] /= 2
+    return np.asarray(c)
 
 
-def _chop(lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-          width: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
-    """The pieces cut into equal parts no wider than ``width``."""
-    parts = np.maximum(np.ceil((hi - lo) / width).astype(np.int64), 1)
-    row = np.repeat(np.arange(lo.size), parts)
-    k = np.arange(int(parts.sum())) - np.repeat(np.cumsum(parts) - parts, parts)
-    step = (hi - lo)[row] / parts[row]
-    a = lo[row] + k * step
-    b = np.where(k == parts[row] - 1, hi[row], a + step)
-    return a, b, gci[row]
+@functools.cache
+def tables() -> tuple[NDArray[np.float64], ...]:
+    """The native search's tables, per level (degree 16, 32, 64), from numpy's Chebyshev
+    routines: the sample points (level 0's 17, then the new ones of levels 1 and 2), the map of
+    values to coefficients, the dense points' Vandermonde matrices, the bounds
+    ``k^2 (k^2 - 1) / 3`` of ``|T_k''|``, the second-derivative matrices and the dense points
+    ``cos(pi j / 4 n)``."""
+    degrees = [START_DEGREE * 2**k for k in range(LEVELS)]
+    first = np.cos(np.pi * np.arange(degrees[0] + 1) / degrees[0])
+    nodes = np.concatenate([first] + [np.cos(np.pi * np.arange(1, n, 2) / n) for n in degrees[1:]])
+    size, dense = degrees[-1] + 1, 4 * degrees[-1] + 1
+    cmap, vander = np.zeros((LEVELS, size, size)), np.zeros((LEVELS, size, dense))
+    markov, curvm = np.zeros((LEVELS, size)), np.zeros((LEVELS, size, dense))
+    dense_t = np.zeros((LEVELS, dense))
+    for lv, n in enumerate(degrees):
+        cmap[lv, : n + 1, : n + 1] = _coefficients(np.eye(n + 1))  # row j: the coefficients of value j
+        t = np.cos(np.pi * np.arange(4 * n + 1) / (4 * n))
+        k = np.arange(n + 1, dtype=float)
+        vander[lv, : n + 1, : 4 * n + 1] = cheb.chebvander(t, n).T
+        markov[lv, : n + 1], dense_t[lv, : 4 * n + 1] = k**2 * (k**2 - 1) / 3, t
+        d2 = cheb.chebder(np.eye(n + 1), 2)  # (n - 1, n + 1): column k is T_k''
+        curvm[lv, : n + 1, : 4 * n + 1] = d2.T @ cheb.chebvander(t, n - 2).T
+    for a in (nodes, cmap, vander, markov, curvm, dense_t):
+        a.setflags(write=False)
+    return nodes, cmap, vander, markov, curvm, dense_t
 
 
-def _polish(fun: _Counted, a: NDArray[np.float64], b: NDArray[np.float64],
-            gci: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Batched golden-section minima of the objective on [a, b] (every bracket at once)."""
-    c = b - _INV_PHI * (b - a)
-    d = a + _INV_PHI * (b - a)
-    fc, fd = fun(c, gci), fun(d, gci)
-    for _ in range(POLISH_STEPS):
-        left = fc <= fd
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        d_new = np.where(left, c, a + _INV_PHI * (b - a))
-        c_new = np.where(left, b - _INV_PHI * (b - a), d)
-        f_known = np.where(left, fc, fd)
-        probe = np.where(left, c_new, d_new)
-        fp = fun(probe, gci)
-        fc, fd = np.where(left, fp, f_known), np.where(left, f_known, fp)
-        c, d = c_new, d_new
-    return np.where(fc <= fd, c, d), np.minimum(fc, fd)
+def checked_values(fun: Values) -> Values:
+    """``fun`` answering the native loop: float64 values of the batch's shape (a wrong size
+    raises numpy's ValueError, as the oracle's reshape does)."""
+
+    def call(psi: NDArray[np.float64], col: NDArray[np.int64]) -> NDArray[np.float64]:
+        return np.ascontiguousarray(np.asarray(fun(psi, col), dtype=float).reshape(psi.shape))
+
+    return call
 
 
-#: ``spacing(points (pieces, m) [rad], gci (pieces,))``: the largest spacing next to each sample.
-Spacing = Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]]
-#: ``refine(x, a, b, gci, curvature [1/rad^2])``: minima from first iterates x in [a, b].
-Refine = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64],
-                   NDArray[np.float64]], NDArray[np.float64]]
+_NO_PLANE = (np.zeros((0, 4)), np.zeros((0, 6, 2, 3)))
+_NO_EXCLUDED = np.full((8, 0), np.nan)
 
 
-def _lower(v: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
-    """The least objective value a model value v admits under ``|f - m| <= rtol |f|`` (with
-    ``-rtol``: the largest)."""
-    return np.where(v >= 0, v / (1 + rtol), v / (1 - rtol))
+def native_search(evaluators: Sequence[Values | None], intervals: NDArray[np.float64], columns: NDArray[np.int64],
+                  *, cuts: NDArray[np.float64] | None = None, excluded: NDArray[np.float64] = _NO_EXCLUDED,
+                  plane: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None, sets: bool = False,
+                  generated: tuple[object, ...] | None = None, resolution: float = RESOLUTION,
+                  joint_resolution: float = np.inf, tol: float = TOL, rtol: float = 0.0, xtol: float = 1e-8,
+                  gap: float = 0.0, model: bool = False, refine: bool = False,
+                  interpolate: bool = False) -> tuple[object, ...]:
+    """One call of ``_core.chebyshev_search`` (its docstring): ``evaluators`` the (model,
+    derivative, objective) callables, None where the generated C (``generated``) answers;
+    ``plane`` the (singular (2, 4), coefficients (2, 6, 2, 3)) of one pose for the sets' pieces
+    (``sets``) and the joint-rate spacing (a finite ``joint_resolution``). Raises the library's
+    errors for a tolerance or resolution that is not positive and for non-finite values;
+    returns the core's tuple otherwise."""
+    if not (np.isfinite(tol) and tol > 0):
+        raise InvalidArgumentError("tol", tol, "a positive number")
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise InvalidArgumentError("resolution", resolution, "a positive number of radians")
+    spacing = plane is not None and bool(np.isfinite(joint_resolution))
+    if spacing and not joint_resolution > 0:
+        raise InvalidArgumentError("joint_resolution", joint_resolution, "a positive number of radians")
+    sing, pcoef = _NO_PLANE if plane is None else plane
+    cut = np.zeros((len(columns), 0)) if cuts is None else cuts
+    wrapped = tuple(None if f is None else checked_values(f) for f in evaluators)
+    out = _core.chebyshev_search(intervals, columns, cut, excluded, sing, pcoef, sets, spacing, wrapped, generated,
+                                 float(resolution), float(joint_resolution), float(tol), float(rtol), float(xtol),
+                                 float(gap), model, int(refine), interpolate, *tables())
+    if out[0] == _NOT_FINITE:
+        raise InvalidArgumentError("objective", "non-finite values",
+                                   "finite values at every arm angle of the feasible set")
+    if out[0] == _BAD_RESOLUTION:
+        raise InvalidArgumentError("resolution", (resolution, joint_resolution), "positive numbers of radians")
+    return tuple(out)
 
 
-def chebyshev_minimize(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
-                       gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
-                       tol: float = TOL, resolution: float = RESOLUTION, *, model: Objective | None = None,
-                       model_rtol: float = 0.0, refine: Refine | None = None,
-                       spacing: Spacing | None = None) -> ChebyshevResult:
-    """The global minimum of ``fun(psi, gc_index) -> values`` (batched) over the intervals
-    [lo, hi] (each of GC ``gci``), split at ``cuts[i]`` (module docstring); no first sample
-    is farther than ``resolution`` [rad] from the next, nor than ``spacing(points, gci)``
-    asks for at two neighbouring samples (points (pieces, m) [rad] -> (pieces, m)).
-
-    With ``model`` the interpolants are of the model, a cheaper function with ``|fun -
-    model| <= model_rtol |fun|``, and the pieces' bounds are widened by that much; ``fun``
-    is evaluated at the candidates and at the least sample of every dropped piece that a
-    model four times as far off would keep, and ``model_deviation`` is the largest ``|fun -
-    model| / |fun|`` there: a model that breaks its bound is seen.
-    ``refine(x, a, b, gci, curvature)`` moves interior candidates x inside [a, b] to a
-    minimum of ``fun`` (default: a golden-section search within one Chebyshev spacing).
-
-    Raises:
-        InvalidArgumentError: No intervals, a tolerance that is not positive, a model bound
-            outside [0, 1), or an objective that returns non-finite values.
-    """
-    if not lo.size:
-        raise InvalidArgumentError("intervals", "none", "at least one feasible interval")
-    res = chebyshev_minimize_tasks(fun, lo, hi, gci, cuts, tol, resolution, model=model,
-                                   model_rtol=model_rtol, refine=refine, spacing=spacing,
-                                   per_task=max(int(gci.max()) + 1, 1))
-    assert res[0] is not None
-    return res[0]
+def result_of(out: tuple[object, ...]) -> ChebyshevResult | None:
+    """The :class:`ChebyshevResult` of a search's tuple (None: no piece)."""
+    if out[0] == _NO_PIECES:
+        return None
+    counts = out[1]
+    assert isinstance(counts, tuple)
+    return ChebyshevResult(out[2], out[3], out[4], (out[5], out[6]), out[7], out[8], out[9],  # type: ignore[arg-type]
+                           int(counts[0] + counts[2]), out[10], (out[11], out[12], out[13]), out[14],  # type: ignore[arg-type]
+                           out[15])  # type: ignore[arg-type]
 
 
-def chebyshev_minimize_tasks(fun: Objective, lo: NDArray[np.float64], hi: NDArray[np.float64],
-                             gci: NDArray[np.int64], cuts: list[NDArray[np.float64]] | None = None,
-                             tol: float = TOL, resolution: float = RESOLUTION, *,
-                             model: Objective | None = None, model_rtol: float = 0.0,
-                             refine: Refine | None = None, spacing: Spacing | None = None,
-                             per_task: int = 8) -> list[ChebyshevResult | None]:
-    """:func:`chebyshev_minimize` of many tasks at once: the task of column ``gci`` is
-    ``gci // per_task``, every task has its own bounds and minimum, and all tasks' samples
-    go into the same calls of ``fun`` (and ``model``). Each task's result is the one it
-    would get alone; None for a task without intervals."""
-    if not 0.0 <= model_rtol < 1.0:
-        raise InvalidArgumentError("model_rtol", model_rtol, "a relative bound in [0, 1)")
-    cut_list = _checked_cuts(lo, hi, gci, cuts, tol, resolution)
-    n_tasks = int(gci.max(initial=-1)) // per_task + 1
-    counted = _Counted(fun, per_task, n_tasks)
-    sampled = counted if model is None else _Counted(model, per_task, n_tasks)
-    rho = model_rtol if model is not None else 0.0
-    p_lo, p_hi, p_g = split_at(lo, hi, gci, cut_list)
-    wide = p_hi - p_lo > 0
-    done, unresolved = _resolve(sampled, p_lo[wide], p_hi[wide], p_g[wide], tol, resolution, spacing)
-    # Bounds of every piece, grouped by degree: a piece whose least possible objective value
-    # exceeds what some sample of its task guarantees cannot hold the minimum and is dropped.
-    nd = len(done)
-    bound, least, where = np.empty(nd), np.empty(nd), np.empty(nd)
-    err = np.array([float(np.abs(c[-3:]).sum()) for *_, c in done])
-    deg = np.array([c.size - 1 for *_, c in done], dtype=np.int64)
-    task = np.array([g // per_task for _, _, g, _ in done], dtype=np.int64)
-    for n in np.unique(deg):
-        rows = np.flatnonzero(deg == n)
-        bound[rows], least[rows], where[rows] = piece_bounds(np.stack([done[i][3] for i in rows]))
-    z_lo, z_g = p_lo[~wide], p_g[~wide]  # zero-width intervals: points
-    point = sampled(z_lo, z_g) if z_lo.size else np.zeros(0)
+def interpolants_of(out: tuple[object, ...]) -> Interpolants:
+    """The :class:`Interpolants` of an interpolating search's tuple."""
+    _, counts, lo, hi, g, deg, coef, unres, z, zg = out
+    assert isinstance(counts, tuple) and isinstance(deg, np.ndarray) and isinstance(coef, np.ndarray)
+    rows = [coef[i, : int(n) + 1].copy() for i, n in enumerate(deg)]
+    err = np.array([float(np.abs(c[-3:]).sum()) for c in rows])
+    return Interpolants(lo, hi, g, rows, err, unres, z, zg, int(counts[2]))  # type: ignore[arg-type]
 
-    def incumbent(r: float) -> NDArray[np.float64]:
-        """Per task, the least value some sample guarantees under a model bound r."""
-        inc = np.full(n_tasks, np.inf)
-        np.minimum.at(inc, task, _lower(least + err, -r))
-        np.minimum.at(inc, z_g // per_task, _lower(point, -r))
-        return inc
 
-    inc = incumbent(rho)
-    is_live = _lower(bound - err, rho) <= inc[task]
-    live = np.flatnonzero(is_live)
-    # Dropped pieces that a model four times as far off would keep: the model is checked at
-    # their least samples with the candidates (a piece dropped by a wide margin is not).
-    rho4 = min(4 * rho, 0.99)
-    close = (_lower(bound - err, rho4) <= incumbent(rho4)[task]) if rho else np.zeros(nd, bool)
-    close[live] = False
-    # Candidates of the live pieces: their ends and the minima of their interpolants, each
-    # kept where the model admits a value at or below its task's incumbent.
-    cx, cg, cin, ccurv, clo, chi, cp = [z_lo], [z_g], [np.zeros(z_lo.size, bool)], [np.zeros(z_lo.size)], \
-        [z_lo], [z_lo], [np.full(z_lo.size, -1)]
-    lo_d = np.array([d[0] for d in done])
-    hi_d = np.array([d[1] for d in done])
-    g_d = np.array([d[2] for d in done], dtype=np.int64)
-    for n in np.unique(deg[live]):  # every live piece of one degree at once
-        rows = live[deg[live] == n]
-        cr = candidate_rows(np.stack([done[i][3] for i in rows]))
-        mid, half = (0.5 * (lo_d[rows] + hi_d[rows]))[:, None], (0.5 * (hi_d[rows] - lo_d[rows]))[:, None]
-        keep = cr.mask & (_lower(cr.est - err[rows, None], rho) <= inc[task[rows]][:, None])
-        r, j = np.nonzero(keep)
-        x_t = (mid + half * cr.t)[r, j]
-        # Without a model the interpolant's minimum is the objective's to its error: polish
-        # within one Chebyshev spacing. With one, the whole basin.
-        reach = (half[:, 0] * np.pi / n)[r] if model is None else np.inf
-        cx.append(x_t)
-        cg.append(g_d[rows][r])
-        cin.append(cr.inner[r, j])
-        ccurv.append(cr.curvature[r, j] / half[r, 0] ** 2)
-        clo.append(np.maximum((mid + half * cr.left)[r, j], x_t - reach))
-        chi.append(np.minimum((mid + half * cr.right)[r, j], x_t + reach))
-        cp.append(rows[r])
-    for i in np.flatnonzero(close):
-        lo_i, hi_i, g_i, _ = done[i]
-        cx.append(np.array([0.5 * (lo_i + hi_i) + 0.5 * (hi_i - lo_i) * where[i]]))
-        cg.append(np.array([g_i]))
-        cin.append(np.zeros(1, bool))
-        ccurv.append(np.zeros(1))
-        clo.append(np.array([lo_i]))
-        chi.append(np.array([hi_i]))
-        cp.append(np.array([i]))
-    piece = np.concatenate(cp).astype(np.int64)  # each candidate's piece (-1: a point)
-    # Points, then the live pieces' in order of piece and psi, then the close pieces'.
-    late = close[np.clip(piece, 0, None)] if nd else np.zeros(piece.size, bool)  # no pieces: points only
-    order = np.argsort(np.where(piece < 0, -1, np.where(late, nd + piece, piece)), kind="stable")
-    x, g = np.concatenate(cx)[order], np.concatenate(cg).astype(np.int64)[order]
-    interior, curvature = np.concatenate(cin)[order], np.concatenate(ccurv)[order]
-    own_lo, own_hi = np.concatenate(clo)[order], np.concatenate(chi)[order]  # each interior one's bracket
-    piece = piece[order]
-    if interior.any():
-        a, b = own_lo[interior], own_hi[interior]
-        if refine is None:
-            x[interior] = _polish(counted, a, b, g[interior])[0]
-        else:
-            x[interior] = np.clip(refine(x[interior], a, b, g[interior], curvature[interior]), a, b)
-    value = counted(x, g)
-    own = g // per_task  # each candidate's task
-    deviation = np.zeros(n_tasks)
-    if model is not None:  # the model's own deviation at every candidate
-        m_val = sampled(x, g)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            dev = np.where(value != 0, np.abs(value - m_val) / np.abs(value), 0.0)
-        np.maximum.at(deviation, own, dev)
-    out: list[ChebyshevResult | None] = []
-    for t_ in range(n_tasks):
-        sel = np.flatnonzero(own == t_)
-        if not sel.size:
-            out.append(None)
-            continue
-        w = sel[int(np.argmin(value[sel]))]
-        mine = task == t_
-        span = (done[piece[w]][0], done[piece[w]][1]) if piece[w] >= 0 else (float(x[w]), float(x[w]))
-        out.append(ChebyshevResult(
-            float(x[w]), int(g[w]), float(value[w]), span, int(deg[mine].max(initial=0)),
-            float(err[mine].max(initial=0.0)), int(mine.sum()),
-            int(counted.count[t_] + (sampled.count[t_] if sampled is not counted else 0)),
-            int(mine[unresolved].sum()), (x[sel], g[sel], value[sel]),
-            int((mine & ~is_live).sum()),
-            float(deviation[t_])))
+def _cut_array(n: int, cuts: list[NDArray[np.float64]] | None) -> NDArray[np.float64]:
+    if cuts is None:
+        return np.zeros((n, 0))
+    if len(cuts) != n:
+        raise InvalidArgumentError("intervals", (n, len(cuts)), "lo, hi, gci and cuts of one length")
+    flat = [np.asarray(c, dtype=float).ravel() for c in cuts]
+    out = np.full((n, max((c.size for c in flat), default=0)), np.nan)
+    for i, c in enumerate(flat):
+        out[i, : c.size] = c
     return out
+
+
+def _intervals(lo: NDArray[np.float64], hi: NDArray[np.float64],
+               gci: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    lo, hi, gci = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), np.asarray(gci, dtype=np.int64)
+    if not (lo.shape == hi.shape == gci.shape and lo.ndim == 1):
+        raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape), "lo, hi, gci and cuts of one length")
+    return np.stack((lo, hi), axis=1), gci
+
+
+def chebyshev_minimize(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+                       cuts: list[NDArray[np.float64]] | None = None, tol: float = TOL,
+                       resolution: float = RESOLUTION) -> ChebyshevResult:
+    """The global minimum of ``fun(psi, column) -> values`` (batched) over the intervals
+    [lo, hi] (each of column ``gci``), split at ``cuts[i]`` (module docstring), interior
+    candidates polished by a golden-section search within one Chebyshev spacing.
+
+    Raises:
+        InvalidArgumentError: No intervals, a tolerance or resolution that is not positive,
+            intervals of different lengths, or an objective that returns non-finite values.
+    """
+    iv, g = _intervals(lo, hi, gci)
+    if not iv.shape[0]:
+        raise InvalidArgumentError("intervals", "none", "at least one feasible interval")
+    out = native_search((None, None, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol)
+    res = result_of(out)
+    assert res is not None
+    return res
+
+
+def chebyshev_interpolants(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
+                           cuts: list[NDArray[np.float64]] | None = None, tol: float = TOL,
+                           resolution: float = RESOLUTION) -> Interpolants:
+    """Steps 1-3 of the module docstring: every interval [lo, hi] of column ``gci``, split at
+    ``cuts[i]``, as pieces whose interpolants meet ``tol`` (relative to the largest value met)
+    at samples no farther apart than ``resolution`` [rad]. Zero-width intervals are points
+    (not evaluated).
+
+    Raises:
+        InvalidArgumentError: As :func:`chebyshev_minimize` (no intervals is allowed here).
+    """
+    iv, g = _intervals(lo, hi, gci)
+    if not iv.shape[0]:
+        e = np.zeros(0)
+        return Interpolants(e, e, np.zeros(0, np.int64), [], e, np.zeros(0, bool), e, np.zeros(0, np.int64), 0)
+    out = native_search((None, None, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol,
+                        interpolate=True)
+    return interpolants_of(out)

@@ -1,55 +1,42 @@
-"""The Chebyshev search of one task's ``|delta_q|^2`` in the native core: the numpy search
-(:func:`armangle.chebyshev.chebyshev_minimize_tasks` with the model, the joint-rate spacing
-and the derivative refinement of :mod:`armangle.disturbance_search`) followed step by step in
-C++ (``cpp/cheb_resolve.hpp``, ``cpp/cheb_select.hpp``: ``_core.chebyshev_search``), which
-calls the generated objectives' C functions column by column. For an arm whose joints are not
-its DH angles (``ArmAngleObjective.plain`` false: joint signs, offsets, limits beyond
-[-pi, pi]) it computes each column's joint offsets as :class:`~armangle.objective.ArmAngleObjective`
-does (from the raw DH angles at psi and their 2 pi representatives).
+"""The Chebyshev search over one task's exact feasible sets, run by the native loop
+(:mod:`armangle.chebyshev`): the least ``|delta_q|^2`` (:func:`disturbance_minimum`, which
+``solve`` and ``solve_batch`` call), the least value of a user's objective
+(:func:`sets_minimum`) and the interpolants of the attitude-bound sets
+(:func:`sets_interpolants`).
 
-A solve spends most of the numpy search's time between its batched calls (about twenty per
-task); here there are none, and one call does it all: the pieces of the feasible intervals,
-their interpolants, bounds and candidates, the refinement and the final evaluations. The
-decisions are the numpy search's: the same points, the same tests in the same order, the same
-candidates and refinement steps. The one difference is in rounding: the coefficients and the
-dense samples are sums in another order than numpy's FFT and matrix products (differences of
-~1e-16 of the values), which a test at its threshold could see; the results are checked equal
-to the numpy search's to 1e-12 (tested).
-
-:func:`compiled_disturbance_search` returns None where it does not apply (compiling off, an
-objective variant not compiled in, the native arrays too small, a non-finite value, a model
-that breaks its bound); :func:`disturbance_minimum`, which ``solve`` and ``solve_batch`` call,
-then runs the numpy search, which also raises the errors.
+The pieces are the sets' intervals split at each GC4's exact singular points and excluded
+points (``SINGULAR_GAP`` off them) and where theta_2 and theta_6 come nearest 0 and pi; the
+samples are at most the psi resolution apart, and the joint resolution over the joints'
+largest rate. For ``|delta_q|^2`` the model (:data:`~armangle.search.GRID_STEPS` Magnus steps)
+is interpolated, the derivative (:data:`~armangle.search.REFINE_STEPS`) refines the interior
+candidates and the objective (``n_steps``) is evaluated at the candidates; each kind is the
+generated C compiled into the core where that variant is compiled in (and ``ARMANGLE_COMPILE``
+is on), else :class:`~armangle.objective.ArmAngleObjective` through CasADi, called by the
+native loop on its batches. For an arm whose joints are not its DH angles
+(``ArmAngleObjective.plain`` false: joint signs, offsets, limits beyond [-pi, pi]) the C path
+computes each column's joint offsets as :class:`~armangle.objective.ArmAngleObjective` does.
+A model that breaks its bound at the candidates is replaced by the objective itself (the
+search repeated on its interpolants, the deviation reported).
 """
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _core
 from . import disturbance_search as dsearch
 from .arm_plane import ArmPlane
-from .chebyshev import START_DEGREE, ChebyshevResult
-from .chebyshev_poly import coefficients, curvature_matrix, dense_points, new_points, sample_points
+from .chebyshev import MODEL_BROKEN, TOL, ChebyshevResult, Interpolants, interpolants_of, native_search, result_of
 from .configurations import GC, gc_index
 from .intervals import IntervalSet
-from .native import compiling_enabled
+from .native import compiled_variant
 from .objective import ArmAngleObjective
-from .search import SINGULAR_GAP
+from .search import GRID_STEPS, REFINE_STEPS, SINGULAR_GAP
 
-__all__ = ["LEVELS", "MAX_CANDIDATES", "MAX_PIECES", "compiled_disturbance_search", "disturbance_minimum",
-           "tables"]
+__all__ = ["disturbance_minimum", "sets_interpolants", "sets_minimum"]
 
-#: Capacity of the native search's resolved pieces (a task needs some tens).
-MAX_PIECES = 4096
-#: Capacity of its candidates.
-MAX_CANDIDATES = 8192
-#: The native search's levels of degree (16, 32, 64: ``_core.search_constants()[0]``).
-LEVELS = 3
 _NO_EXCLUDED = np.full((8, 0), np.nan)
 _PLAIN, _NO_COEF = np.zeros((0, 7)), np.zeros((0, 6, 2, 3))
 
@@ -60,28 +47,6 @@ def _arm_offsets(ev: ArmAngleObjective) -> NDArray[np.float64]:
     arm = ev.robot.arm
     lim = arm.joint_limits if ev.limits is None else ev.limits
     return np.array([arm.joint_sign, arm.joint_offset, lim.lower, lim.upper], dtype=float)
-
-
-@functools.cache
-def tables() -> tuple[NDArray[np.float64], ...]:
-    """The native search's tables from numpy, per level (degree 16, 32, 64): the sample
-    points (level 0's 17, then the new ones of levels 1 and 2), the map of values to
-    coefficients, the dense points' Vandermonde matrices, the bounds of ``|T_k''|``, the
-    second-derivative matrices and the dense points."""
-    degrees = [START_DEGREE * 2**k for k in range(LEVELS)]
-    nodes = np.concatenate([sample_points(degrees[0])] + [new_points(n) for n in degrees[1:]])
-    size, dense = degrees[-1] + 1, 4 * degrees[-1] + 1
-    cmap, vander = np.zeros((LEVELS, size, size)), np.zeros((LEVELS, size, dense))
-    markov, curvm = np.zeros((LEVELS, size)), np.zeros((LEVELS, size, dense))
-    dense_t = np.zeros((LEVELS, dense))
-    for lv, n in enumerate(degrees):
-        cmap[lv, : n + 1, : n + 1] = coefficients(np.eye(n + 1))  # row j: the coefficients of value j
-        t, v, mk = dense_points(n)
-        vander[lv, : n + 1, : 4 * n + 1], markov[lv, : n + 1], dense_t[lv, : 4 * n + 1] = v, mk, t
-        curvm[lv, : n + 1, : 4 * n + 1] = curvature_matrix(n)
-    for a in (nodes, cmap, vander, markov, curvm, dense_t):
-        a.setflags(write=False)
-    return nodes, cmap, vander, markov, curvm, dense_t
 
 
 def _intervals(live: Mapping[GC, IntervalSet]) -> tuple[NDArray[np.float64], NDArray[np.int64],
@@ -105,45 +70,110 @@ def _intervals(live: Mapping[GC, IntervalSet]) -> tuple[NDArray[np.float64], NDA
     return iv, np.array(cols, dtype=np.int64), excl
 
 
-def compiled_disturbance_search(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
-                                resolution: tuple[float, float], n_steps: int, xtol: float,
-                                task: int = 0) -> ChebyshevResult | None:
-    """The least ``|delta_q|^2`` over the sets ``live`` of task ``task`` of ``ev`` and
-    ``plane`` (module docstring), as :func:`armangle.disturbance_search.disturbance_search`
-    finds it alone (its ``gc_index`` the GC index, not the column), or None."""
-    if not (0 <= task < ev.tasks and compiling_enabled()):
-        return None
-    iv, col, excl = _intervals(live)
-    coef = plane.coefficients
-    sing = plane.singular
+def _plane(plane: ArmPlane, task: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(singular (2, 4), coefficients (2, 6, 2, 3)) of task ``task``'s pose."""
+    coef, sing = plane.coefficients, plane.singular
     if coef.ndim != 4 or task:  # (planes of several poses)
         coef, sing = coef.reshape(-1, 2, 6, 2, 3)[task], sing.reshape(-1, 2, 4)[task]
-    cols = slice(8 * task, 8 * task + 8)
-    offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[cols])
-    start = ev.q_start_flat if ev.shared_start else ev.q_start_flat[task]
-    out = _core.chebyshev_search(
-        iv, col, excl, sing, coef, ev.coef_flat[cols], ev.cos_sign_26[cols], ev.theta4[cols], start,
-        ev.params, float(resolution[0]), float(resolution[1]), dsearch.MODEL_TOL, dsearch.MODEL_RTOL, xtol,
-        SINGULAR_GAP, int(n_steps), *tables(), MAX_PIECES, MAX_CANDIDATES, offsets, joint_coef)
-    ev.count += out[1]  # every column evaluated, as the numpy search counts them
-    if out[0]:
+    return np.asarray(sing, dtype=float), np.asarray(coef, dtype=float)
+
+
+def _kind(ev: ArmAngleObjective, task: int, n_steps: int,
+          derivative: bool) -> Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]] | None:
+    """None where the generated C answers this kind, else ``ev`` on the task's columns."""
+    if compiled_variant(n_steps, derivative):
         return None
-    # The result's evaluations are the model's and the full objective's, as the numpy search
-    # counts them (its derivative columns are not).
-    return ChebyshevResult(out[2], out[3], out[4], (out[5], out[6]), out[7], out[8], out[9], out[10], out[11],
-                           (out[12], out[13], out[14]), out[15], out[16])
+    shift = 8 * task
+
+    def values(psi: NDArray[np.float64], col: NDArray[np.int64]) -> NDArray[np.float64]:
+        return ev(psi, col + shift, n_steps, derivative)[-1]
+
+    return values
 
 
 def disturbance_minimum(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
                         resolution: tuple[float, float], n_steps: int, xtol: float,
                         task: int = 0) -> ChebyshevResult | None:
-    """The least ``|delta_q|^2`` of task ``task``: :func:`compiled_disturbance_search` where
-    it applies, else the numpy search of that task alone (which also raises the errors);
-    ``gc_index`` the GC index. None for a task without intervals."""
-    found = compiled_disturbance_search(ev, plane, live, resolution, n_steps, xtol, task)
-    if found is None:
-        alone = dsearch.disturbance_search(ev, plane, [{}] * task + [live], resolution, n_steps, xtol)
-        found = alone[task] if task < len(alone) else None
-        if found is not None:
-            found = found._replace(gc_index=found.gc_index % 8)
-    return found
+    """The least ``|delta_q|^2`` (``n_steps`` Magnus steps) over the sets ``live`` of task
+    ``task`` of ``ev`` and ``plane`` (module docstring); ``gc_index`` the GC index, None for
+    a task without intervals.
+
+    Raises:
+        InvalidArgumentError: A non-finite value of the model or the objective.
+    """
+    if not 0 <= task < ev.tasks:
+        raise IndexError(f"task {task} of {ev.tasks}")
+    iv, col, excl = _intervals(live)
+    if not iv.shape[0]:
+        return None
+    kinds = (_kind(ev, task, GRID_STEPS, False), _kind(ev, task, REFINE_STEPS, True), _kind(ev, task, n_steps, False))
+    cols = slice(8 * task, 8 * task + 8)
+    offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[cols])
+    start = ev.q_start_flat if ev.shared_start else ev.q_start_flat[task]
+    generated = (np.ascontiguousarray(ev.coef_flat[cols]), np.ascontiguousarray(ev.cos_sign_26[cols]),
+                 np.ascontiguousarray(ev.theta4[cols]), start, ev.params, offsets, joint_coef,
+                 (GRID_STEPS, REFINE_STEPS, int(n_steps)))
+    common = dict(excluded=excl, plane=_plane(plane, task), sets=True, generated=generated,
+                  resolution=resolution[0], joint_resolution=resolution[1], xtol=xtol, gap=SINGULAR_GAP,
+                  refine=True)
+    out = native_search(kinds, iv, col, tol=dsearch.MODEL_TOL, rtol=dsearch.MODEL_RTOL, model=True,
+                        **common)  # type: ignore[arg-type]
+    _count(ev, kinds, out)
+    first = result_of(out)
+    if first is None or out[0] != MODEL_BROKEN:
+        return first
+    # The model broke its bound at the candidates: interpolants of the objective itself.
+    again = native_search(kinds, iv, col, tol=TOL, **common)  # type: ignore[arg-type]
+    _count(ev, kinds, again)
+    redo = result_of(again)
+    assert redo is not None
+    return redo._replace(model_deviation=first.model_deviation)
+
+
+def _count(ev: ArmAngleObjective, kinds: tuple[object, ...], out: tuple[object, ...]) -> None:
+    """The columns the generated C answered added to ``ev.count`` (``ev`` counts its own)."""
+    counts = out[1]
+    assert isinstance(counts, tuple)
+    ev.count += sum(int(c) for c, k in zip(counts, kinds, strict=True) if k is None)
+
+
+def sets_minimum(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]], plane: ArmPlane,
+                 live: Mapping[GC, IntervalSet], resolution: tuple[float, float],
+                 tol: float = TOL) -> ChebyshevResult:
+    """The least value of ``fun(psi, GC index) -> values`` over the sets ``live`` of one pose's
+    ``plane`` (module docstring; interior candidates polished by a golden-section search within
+    one Chebyshev spacing).
+
+    Raises:
+        InvalidArgumentError: A non-finite value, or a resolution that is not positive.
+    """
+    iv, col, excl = _intervals(live)
+    out = native_search((None, None, fun), iv, col, excluded=excl, plane=_plane(plane, 0), sets=True,
+                        resolution=resolution[0], joint_resolution=resolution[1], tol=tol, gap=SINGULAR_GAP)
+    res = result_of(out)
+    assert res is not None
+    return res
+
+
+def sets_interpolants(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]] | None,
+                      plane: ArmPlane, live: Mapping[GC, IntervalSet], resolution: tuple[float, float], tol: float,
+                      ev: ArmAngleObjective | None = None, n_steps: int = 0) -> Interpolants:
+    """The pieces of the sets ``live`` of one pose's ``plane`` and the interpolants of
+    ``fun`` on them (steps 1-3 of :mod:`armangle.chebyshev`); with ``fun`` None, ``|delta_q|^2``
+    of ``ev`` with ``n_steps`` steps (its generated C where compiled in)."""
+    iv, col, excl = _intervals(live)
+    generated = None
+    if fun is None:
+        assert ev is not None and ev.tasks == 1
+        fun = _kind(ev, 0, n_steps, False)
+        offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[:8])
+        generated = (np.ascontiguousarray(ev.coef_flat[:8]), np.ascontiguousarray(ev.cos_sign_26[:8]),
+                     np.ascontiguousarray(ev.theta4[:8]), ev.q_start_flat, ev.params, offsets, joint_coef,
+                     (GRID_STEPS, REFINE_STEPS, int(n_steps)))
+    out = native_search((fun, fun, fun), iv, col, excluded=excl, plane=_plane(plane, 0), sets=True,
+                        generated=generated, resolution=resolution[0], joint_resolution=resolution[1], tol=tol,
+                        gap=SINGULAR_GAP, interpolate=True)
+    if generated is not None and fun is None:  # the generated C answered: ev counts the columns
+        assert ev is not None
+        _count(ev, (fun, fun, fun), out)
+    return interpolants_of(out)

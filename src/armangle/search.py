@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _core
 from .configurations import GC, GC4_INDEX, gc_index
 from .exceptions import InvalidArgumentError
 from .feasible import FeasibleArmAngles
@@ -47,7 +48,6 @@ __all__ = [
     "IntervalBest",
     "attitude_sets",
     "best_points",
-    "derivative_roots",
     "grid_minimize",
     "local_extrema",
     "minimize_over_sets",
@@ -65,7 +65,7 @@ GRID_STEPS = 2
 GRID_STEP = np.radians(5.0)
 #: Default tolerance on the refined arm angle [rad].
 XTOL = 1e-8
-_MAX_ITER = 80
+_MAX_ITER = int(_core.search_constants()[5])  # (the native loop's)
 
 
 class IntervalBest(NamedTuple):
@@ -90,8 +90,9 @@ class IntervalBest(NamedTuple):
 #: undefined (the objective has one limit from each side, and its split of theta_1 +
 #: theta_3 there is not ik's): both searches'.
 SINGULAR_GAP = 1e-7
-#: Newton and secant steps of :func:`derivative_roots` before it falls back to bracketing.
-SECANT_STEPS = 8
+#: Newton and secant steps of the Chebyshev search's refinement before it falls back to
+#: bracketing (the native loop's: one source).
+SECANT_STEPS = int(_core.search_constants()[4])
 #: Magnus steps of the derivative used in the refinement. The argmin of the
 #: 6-step and the full objective differ by (change in f') / f'' ~ 1e-12 rad; every
 #: reported value comes from the full integrator.
@@ -313,46 +314,6 @@ def best_points(ev: ArmAngleObjective, grid: Grid, minima: tuple[NDArray[np.intp
         best.append(IntervalBest(gc, (lo, hi), float(cand_psi[w]), float(np.sqrt(cand_f[w])),
                                  bool(cand_end[w])))
     return best
-
-
-def derivative_roots(ev: ArmAngleObjective, x: NDArray[np.float64], a: NDArray[np.float64],
-                     b: NDArray[np.float64], gci: NDArray[np.int64], xtol: float,
-                     curvature: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Minima of ``|delta_q|^2`` near first iterates x in brackets [a, b] (columns ``gci``):
-    roots of the :data:`REFINE_STEPS` derivative, all at once. The first step is Newton's
-    with ``curvature``, an estimate of the second derivative [1/rad^2] (an interpolant's);
-    then secant steps, each clipped to its bracket, until a step is below ``xtol``. Where
-    that takes more than :data:`SECANT_STEPS` steps, :func:`refine_roots` finishes
-    (safeguarded, where the derivative changes sign over the bracket) or x stays."""
-    x, out = x.copy(), x.copy()
-    active = np.arange(x.size)
-    x_prev = d_prev = np.zeros(0)
-    for k in range(SECANT_STEPS):
-        d = ev(x[active], gci[active], REFINE_STEPS, True)[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slope = curvature[active] if k == 0 else (d - d_prev) / (x[active] - x_prev)
-        slope = np.where(np.isfinite(slope) & (slope > 0), slope, np.abs(curvature[active]) + 1e-300)
-        new = np.clip(x[active] - d / slope, a[active], b[active])
-        # A derivative that is 0 or not finite (through acos at theta_2 ~ 0) ends the steps.
-        stop = (d == 0) | ~np.isfinite(new)
-        done = (np.abs(new - x[active]) <= xtol) | stop
-        out[active] = np.where(stop, x[active], new)
-        x_prev, d_prev = x[active][~done], d[~done]
-        x[active] = new
-        active = active[~done]
-        if not active.size:
-            return out
-    # Slow ones: a safeguarded bracket search where there is a sign change.
-    n = active.size
-    pts = np.concatenate([a[active], b[active], x[active]])
-    dd = ev(pts, np.tile(gci[active], 3), REFINE_STEPS, True)[1]
-    da, db, dx = dd[:n], dd[n:2 * n], dd[2 * n:]
-    sel = np.flatnonzero((da < 0) & (db > 0) & np.isfinite(dx))
-    if sel.size:
-        idx = active[sel]
-        fun = BracketFunction(ev, gci[idx], REFINE_STEPS)
-        out[idx], _ = refine_roots(fun, a[idx], b[idx], da[sel], db[sel], x[idx], dx[sel], xtol)
-    return out
 
 
 def minimize_over_sets(

@@ -27,18 +27,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arm_plane import ArmPlane, arm_plane
 from .attitude_search import chebyshev_attitude_sets
-from .chebyshev import chebyshev_minimize
-from .compiled_search import disturbance_minimum
+from .compiled_search import disturbance_minimum, sets_minimum
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index
 from .disturbance import DEFAULT_STEPS
-from .disturbance_search import (
-    MODEL_RTOL,
-    MODEL_TOL,
-    RESOLUTIONS,
-    joint_spacing,
-    resolutions,
-    search_intervals,
-)
+from .disturbance_search import MODEL_RTOL, MODEL_TOL, RESOLUTIONS, resolutions
 from .exceptions import (
     AttitudeBoundError,
     EmptyFeasibleSetError,
@@ -254,9 +246,6 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
     """The Chebyshev search over the live sets, split at each GC4's singular points and where
     theta_2 and theta_6 come nearest 0 and pi; ``resolution`` is (psi, joint) [rad]."""
     if callable(objective) or isinstance(objective, ca.Function):
-        pieces = search_intervals(prob.plane, [live])
-        step, joint_step = resolution
-        spacing = joint_spacing(prob.plane, step, joint_step)
         user = joint_objective(objective, prob.q_start)
 
         def fun(psi: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -268,7 +257,7 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
                                            f"{out.shape}")
             return out
 
-        res = chebyshev_minimize(fun, *pieces, resolution=step, spacing=spacing)
+        res = sets_minimum(fun, prob.plane, live, resolution)
     else:
         assert prob.objective is not None
         found = disturbance_minimum(prob.objective, prob.plane, live, resolution, n_steps, xtol)
