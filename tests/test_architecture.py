@@ -23,7 +23,7 @@ LAYERS = [
     "urdf_chain", "urdf",
     "presets",
     "native", "dynamics", "disturbance", "_codegen", "objective",
-    "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline",
+    "path_costs", "path_local", "chebyshev", "search", "baseline",
     "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver", "batch",
     "paths", "tracking",
     "map_values", "maps", "arm_scene", "manoeuvre",

@@ -16,7 +16,10 @@ from numpy.polynomial import chebyshev as cheb
 import armangle
 from armangle import presets
 from armangle.arm_plane import arm_plane
-from armangle.chebyshev import START_DEGREE, chebyshev_minimize, coefficients, piece_bounds
+from armangle.chebyshev import START_DEGREE, chebyshev_minimize
+
+from .oracles import chebyshev as oracle
+from .oracles.chebyshev import coefficients, piece_bounds
 from armangle.disturbance import DEFAULT_STEPS
 from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL
 from armangle.objective import ArmAngleObjective
@@ -246,12 +249,12 @@ def test_a_model_within_its_bound_and_one_that_breaks_it():
         def model(psi, gg, w=wobble):
             return f(psi, gg) * (1 + w * np.sin(7 * psi))
 
-        res = chebyshev_minimize(f, lo, hi, g, model=model, model_rtol=0.01)
+        res = oracle.chebyshev_minimize(f, lo, hi, g, model=model, model_rtol=0.01)
         assert (res.model_deviation <= 0.01) == within
         if within:
             assert res.value <= dense + 1e-12
     with pytest.raises(armangle.InvalidArgumentError, match="model_rtol"):
-        chebyshev_minimize(f, lo, hi, g, model=f, model_rtol=1.0)
+        oracle.chebyshev_minimize(f, lo, hi, g, model=f, model_rtol=1.0)
 
 
 def test_the_disturbance_search_on_random_tasks_equals_the_grid_search():
@@ -318,7 +321,7 @@ def test_the_candidates_hold_the_least_value_to_the_slack(n, decay, seed):
     """candidate_minima's candidates (ends and the samples' local minima, each less the bound's slack)
     are never above the polynomial's least value on [-1, 1] (checked at 20001 points), and
     every basin holds its candidate."""
-    from armangle.chebyshev_poly import candidate_minima
+    from .oracles.chebyshev_poly import candidate_minima
 
     rng = np.random.default_rng(seed)
     c = rng.normal(size=n + 1) * np.exp(-decay * np.arange(n + 1))
@@ -332,7 +335,7 @@ def test_the_candidates_hold_the_least_value_to_the_slack(n, decay, seed):
 def test_derivative_roots_reach_the_grid_search_optimum():
     """From a first iterate 0.02 rad off the paper's optimum, with a curvature 30% off: the
     Newton and secant steps reach the grid search's arm angle to 1e-7 rad."""
-    from armangle.search import derivative_roots
+    from .oracles.disturbance_search import derivative_roots
 
     robot = presets.zhou2015_space()
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()

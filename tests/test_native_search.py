@@ -1,7 +1,9 @@
 """The native Chebyshev disturbance search (``_core.chebyshev_search``, through
 armangle.compiled_search) and the path planner's relaxation (``_core.relax``) against SHA-256
 digests recorded from the numba kernels they replaced, on which they were equal bit for bit
-(the same arithmetic in the same order, -ffp-contract=off, the same C objective functions).
+(the same arithmetic in the same order, -ffp-contract=off, the same C objective functions),
+and which the native loop that serves every objective (its batched evaluations, refinement and
+polish) still gives bit for bit.
 
 The search: 61 tasks of the benchmark robot (the paper's, the benchmark's 50 seeded random
 ones and 10 with theta_2 or theta_6 at or within 1e-12..1e-3 of 0), and 6 tasks of one batch
@@ -128,11 +130,11 @@ def _call_args(robot):
     live = {g: s for g, s in prob.feasible.items() if not s.is_empty}
     iv, col, excl = compiled_search._intervals(live)
     ev = prob.objective
-    args = [iv, col, excl, prob.plane.singular, prob.plane.coefficients, ev.coef_flat, ev.cos_sign_26,
-            ev.theta4, ev.q_start_flat, ev.params, RES[0], RES[1], MODEL_TOL, MODEL_RTOL, 1e-8, SINGULAR_GAP,
-            12, *tables(), compiled_search.MAX_PIECES, compiled_search.MAX_CANDIDATES, np.zeros((0, 7)),
-            np.zeros((0, 6, 2, 3))]
-    return args
+    generated = (ev.coef_flat, ev.cos_sign_26, ev.theta4, ev.q_start_flat, ev.params, np.zeros((0, 7)),
+                 np.zeros((0, 6, 2, 3)), (2, 6, 12))
+    return [iv, col, np.zeros((len(col), 0)), excl, prob.plane.singular, prob.plane.coefficients, True, True,
+            (None, None, None), generated, RES[0], RES[1], MODEL_TOL, MODEL_RTOL, 1e-8, SINGULAR_GAP, True, 1,
+            False, *tables()]
 
 
 def _same_out(a, b):
@@ -147,12 +149,14 @@ def test_any_strides_give_the_same_result(robot):
     ref = _core.chebyshev_search(*args)
     assert ref[0] == 0
     odd = list(args)
-    for k in (0, 5, 6):  # intervals, coef, cos26 Fortran-ordered
-        odd[k] = np.asfortranarray(args[k])
-    for k in (7, 8, 9):  # theta4, q_start, params strided
-        wide = np.zeros(2 * args[k].size)
-        wide[::2] = args[k]
-        odd[k] = wide[::2]
+    odd[0] = np.asfortranarray(args[0])
+    gen = list(args[9])
+    gen[0], gen[1] = np.asfortranarray(gen[0]), np.asfortranarray(gen[1])
+    for k in (2, 3, 4):  # theta4, q_start, params strided
+        wide = np.zeros(2 * gen[k].size)
+        wide[::2] = gen[k]
+        gen[k] = wide[::2]
+    odd[9] = tuple(gen)
     col = np.zeros(2 * args[1].size, np.int64)
     col[::2] = args[1]
     odd[1] = col[::2]
@@ -162,10 +166,16 @@ def test_any_strides_give_the_same_result(robot):
 def test_wrong_shapes_raise_value_error(robot):
     args = _call_args(robot)
     for k, bad, name in [(0, np.zeros((3, 3)), "intervals"), (1, np.zeros(1, np.int64), "columns"),
-                         (3, np.zeros((2, 3)), "singular"), (5, np.zeros((8, 35)), "coef"),
-                         (8, np.zeros(6), "q_start"), (18, np.zeros((3, 64, 64)), "cmap")]:
+                         (4, np.zeros((2, 3)), "singular"), (20, np.zeros((3, 64, 64)), "cmap")]:
         wrong = list(args)
         wrong[k] = bad
+        with pytest.raises(ValueError, match=name):
+            _core.chebyshev_search(*wrong)
+    for k, bad, name in [(0, np.zeros((8, 35)), "coef"), (3, np.zeros(6), "q_start")]:
+        wrong = list(args)
+        gen = list(args[9])
+        gen[k] = bad
+        wrong[9] = tuple(gen)
         with pytest.raises(ValueError, match=name):
             _core.chebyshev_search(*wrong)
     wrong = list(args)
@@ -175,24 +185,32 @@ def test_wrong_shapes_raise_value_error(robot):
 
 
 def test_statuses_where_the_search_does_not_apply(robot):
-    """A bad resolution, an objective not compiled in, arrays too small, no interval."""
+    """A bad resolution, an objective not compiled in, no interval."""
     args = _call_args(robot)
-    for k, v, status in [(10, 0.0, 5), (11, np.nan, 5), (16, 7, 6), (23, 1, 1), (24, 1, 1)]:
+    for k, v, status in [(10, 0.0, 5), (11, np.nan, 5)]:
         a = list(args)
         a[k] = v
         out = _core.chebyshev_search(*a)
-        assert out[0] == status and out[12].size == 0
+        assert out[0] == status and out[11].size == 0
     a = list(args)
-    a[0], a[1] = np.zeros((0, 2)), np.zeros(0, np.int64)
-    assert _core.chebyshev_search(*a)[:2] == (3, 0)
+    a[9] = (*args[9][:7], (2, 6, 7))
+    assert _core.chebyshev_search(*a)[0] == 6
+    a = list(args)
+    a[0], a[1], a[2] = np.zeros((0, 2)), np.zeros(0, np.int64), np.zeros((0, 0))
+    assert _core.chebyshev_search(*a)[:2] == (3, (0, 0, 0))
 
 
 def test_the_constants_are_the_searches():
+    """The Python side reads the loop's constants from the core (one source)."""
     from armangle import chebyshev, search
 
-    levels, start, depth, top, secant, rounds = _core.search_constants()
-    assert (levels, start, depth, top) == (compiled_search.LEVELS, chebyshev.START_DEGREE,
-                                           chebyshev.MAX_DEPTH, chebyshev.MAX_DEGREE)
+    from .oracles import chebyshev as oracle
+
+    levels, start, depth, top, secant, rounds, polish = _core.search_constants()
+    assert (levels, start, depth, top, polish) == (chebyshev.LEVELS, chebyshev.START_DEGREE, chebyshev.MAX_DEPTH,
+                                                   chebyshev.MAX_DEGREE, chebyshev.POLISH_STEPS)
+    assert (start, depth, top, polish) == (oracle.START_DEGREE, oracle.MAX_DEPTH, oracle.MAX_DEGREE,
+                                           oracle.POLISH_STEPS)
     assert (secant, rounds) == (search.SECANT_STEPS, search._MAX_ITER)
 
 
@@ -262,7 +280,7 @@ def test_offset_arms_follow_the_numpy_search():
     candidates, GC, degree), its optimum to 1e-12 relative and its arm angle to xtol (numpy's
     own sin, cos and atan2 may round differently from the C library's by an ulp, so not bit
     for bit; the native outputs' digest is recorded)."""
-    from armangle.disturbance_search import disturbance_search
+    from .oracles.disturbance_search import disturbance_search
 
     rows = []
     for seed, robot in enumerate(_offset_robots(), start=1):

@@ -262,7 +262,7 @@ def chebyshev_minimize(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.floa
     iv, g = _intervals(lo, hi, gci)
     if not iv.shape[0]:
         raise InvalidArgumentError("intervals", "none", "at least one feasible interval")
-    out = native_search((None, None, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol)
+    out = native_search((fun, fun, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol)
     res = result_of(out)
     assert res is not None
     return res
@@ -283,6 +283,6 @@ def chebyshev_interpolants(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.
     if not iv.shape[0]:
         e = np.zeros(0)
         return Interpolants(e, e, np.zeros(0, np.int64), [], e, np.zeros(0, bool), e, np.zeros(0, np.int64), 0)
-    out = native_search((None, None, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol,
+    out = native_search((fun, fun, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol,
                         interpolate=True)
     return interpolants_of(out)

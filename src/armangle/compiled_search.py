@@ -148,7 +148,7 @@ def sets_minimum(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray
         InvalidArgumentError: A non-finite value, or a resolution that is not positive.
     """
     iv, col, excl = _intervals(live)
-    out = native_search((None, None, fun), iv, col, excluded=excl, plane=_plane(plane, 0), sets=True,
+    out = native_search((fun, fun, fun), iv, col, excluded=excl, plane=_plane(plane, 0), sets=True,
                         resolution=resolution[0], joint_resolution=resolution[1], tol=tol, gap=SINGULAR_GAP)
     res = result_of(out)
     assert res is not None
