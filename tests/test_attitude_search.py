@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from numpy.polynomial import chebyshev as cheb
 
 import armangle
-from armangle import presets
+from armangle import presets, solver
 from armangle.arm_plane import arm_plane
 from armangle.attitude_search import chebyshev_attitude_sets, piece_roots
 from armangle.disturbance import DEFAULT_STEPS
@@ -184,3 +184,29 @@ def test_an_interval_within_the_gaps_of_an_excluded_point(robot):
     tiny = {g: armangle.IntervalSet([(a, a + 1.5e-7)], excluded=[a + 0.75e-7])}
     sets = chebyshev_attitude_sets(ev, plane, tiny, 10.0, RES, DEFAULT_STEPS, XTOL)
     assert sets[g].isclose(tiny[g])
+
+
+def test_the_native_interpolants_give_the_oracles_sets(robot):
+    """8 random tasks, bounds 1.02, 1.5 and 3 times each task's least |delta_q|: the sets from the native loop's interpolants
+    are the numpy oracle's, every interval count equal. The coefficients are sums in another
+    order than numpy's FFT (~1e-16 of the values), so the interpolants' roots differ by ~1e-16;
+    an end that is a root is then refined to xtol on the objective from brackets that differ,
+    and the two refined roots lie within xtol of the root each, so within 2 xtol of each other
+    (5e-9 rad measured); every other end (a feasible interval's) is the same to 1e-12 rad, and
+    most ends are."""
+    from .oracles.attitude_search import chebyshev_attitude_sets as oracle
+
+    rng = np.random.default_rng(5)
+    seen = close = 0
+    for q in rng.uniform(robot.arm.lower, robot.arm.upper, size=(8, 7)):
+        prob = solver._Problem(robot, armangle.fk(robot.arm, q), presets.zhou2015_q_start(), None, 0.0, None)
+        least = solve(robot, prob.pose, presets.zhou2015_q_start()).objective
+        for bound in (1.02 * least, 1.5 * least, 3 * least):
+            got = chebyshev_attitude_sets(prob.objective, prob.plane, prob.feasible, bound, RES, 12, XTOL)
+            ref = oracle(prob.objective, prob.plane, prob.feasible, bound, RES, 12, XTOL)
+            for g in ref:
+                assert got[g].intervals.shape == ref[g].intervals.shape
+                np.testing.assert_allclose(got[g].intervals, ref[g].intervals, rtol=0, atol=2 * XTOL)
+                seen += ref[g].intervals.size
+                close += int((np.abs(got[g].intervals - ref[g].intervals) <= 1e-12).sum())
+    assert seen > 20 and close >= 0.8 * seen
