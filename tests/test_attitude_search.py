@@ -187,7 +187,8 @@ def test_an_interval_within_the_gaps_of_an_excluded_point(robot):
 
 
 def test_the_native_interpolants_give_the_oracles_sets(robot):
-    """8 random tasks, bounds 1.02, 1.5 and 3 times each task's least |delta_q|: the sets from the native loop's interpolants
+    """8 random tasks, bounds 1.02, 1.5 and 3 times each task's least |delta_q|: the sets from
+    the native loop's interpolants
     are the numpy oracle's, every interval count equal. The coefficients are sums in another
     order than numpy's FFT (~1e-16 of the values), so the interpolants' roots differ by ~1e-16;
     an end that is a root is then refined to xtol on the objective from brackets that differ,

@@ -17,14 +17,13 @@ import armangle
 from armangle import presets
 from armangle.arm_plane import arm_plane
 from armangle.chebyshev import START_DEGREE, chebyshev_minimize
-
-from .oracles import chebyshev as oracle
-from .oracles.chebyshev import coefficients, piece_bounds
 from armangle.disturbance import DEFAULT_STEPS
 from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL
 from armangle.objective import ArmAngleObjective
 
 from .helpers import examples
+from .oracles import chebyshev as oracle
+from .oracles.chebyshev import coefficients, piece_bounds
 
 
 def test_coefficients_are_the_interpolant():

@@ -172,7 +172,8 @@ def test_users_objectives_follow_the_oracle(robot, which):
                                   spacing=joint_spacing(prob.plane, *step))
             got = sets_minimum(fun, prob.plane, live, step)
             _same(got, ref)
-            sol = armangle.solve(r, prob.pose, presets.zhou2015_q_start(), objective=_user_objectives(r)[which])
+            sol = armangle.solve(r, prob.pose, presets.zhou2015_q_start(),
+                                 objective=_user_objectives(r)[which])
             assert sol.objective == got.value and sol.arm_angle == got.arm_angle
 
 

@@ -207,8 +207,9 @@ def test_the_constants_are_the_searches():
     from .oracles import chebyshev as oracle
 
     levels, start, depth, top, secant, rounds, polish = _core.search_constants()
-    assert (levels, start, depth, top, polish) == (chebyshev.LEVELS, chebyshev.START_DEGREE, chebyshev.MAX_DEPTH,
-                                                   chebyshev.MAX_DEGREE, chebyshev.POLISH_STEPS)
+    assert (levels, start, depth, top, polish) == (chebyshev.LEVELS, chebyshev.START_DEGREE,
+                                                   chebyshev.MAX_DEPTH, chebyshev.MAX_DEGREE,
+                                                   chebyshev.POLISH_STEPS)
     assert (start, depth, top, polish) == (oracle.START_DEGREE, oracle.MAX_DEPTH, oracle.MAX_DEGREE,
                                            oracle.POLISH_STEPS)
     assert (secant, rounds) == (search.SECANT_STEPS, search._MAX_ITER)

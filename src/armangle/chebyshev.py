@@ -44,9 +44,23 @@ from numpy.typing import NDArray
 from . import _core
 from .exceptions import InvalidArgumentError
 
-__all__ = ["LEVELS", "MAX_DEGREE", "MAX_DEPTH", "POLISH_STEPS", "RESOLUTION", "SECANT_STEPS", "START_DEGREE",
-           "TOL", "ChebyshevResult", "Interpolants", "MAX_ITER", "chebyshev_interpolants", "chebyshev_minimize",
-           "native_search", "tables"]
+__all__ = [
+    "LEVELS",
+    "MAX_DEGREE",
+    "MAX_DEPTH",
+    "POLISH_STEPS",
+    "RESOLUTION",
+    "SECANT_STEPS",
+    "START_DEGREE",
+    "TOL",
+    "ChebyshevResult",
+    "Interpolants",
+    "MAX_ITER",
+    "chebyshev_interpolants",
+    "chebyshev_minimize",
+    "native_search",
+    "tables",
+]
 
 #: Levels of degree, first degree, most halvings, largest degree, secant steps, bracketed
 #: rounds and golden-section steps of the native loop (one source: the core).
@@ -174,13 +188,26 @@ _NO_PLANE = (np.zeros((0, 4)), np.zeros((0, 6, 2, 3)))
 _NO_EXCLUDED = np.full((8, 0), np.nan)
 
 
-def native_search(evaluators: Sequence[Values | None], intervals: NDArray[np.float64], columns: NDArray[np.int64],
-                  *, cuts: NDArray[np.float64] | None = None, excluded: NDArray[np.float64] = _NO_EXCLUDED,
-                  plane: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None, sets: bool = False,
-                  generated: tuple[object, ...] | None = None, resolution: float = RESOLUTION,
-                  joint_resolution: float = np.inf, tol: float = TOL, rtol: float = 0.0, xtol: float = 1e-8,
-                  gap: float = 0.0, model: bool = False, refine: bool = False,
-                  interpolate: bool = False) -> tuple[object, ...]:
+def native_search(
+    evaluators: Sequence[Values | None],
+    intervals: NDArray[np.float64],
+    columns: NDArray[np.int64],
+    *,
+    cuts: NDArray[np.float64] | None = None,
+    excluded: NDArray[np.float64] = _NO_EXCLUDED,
+    plane: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    sets: bool = False,
+    generated: tuple[object, ...] | None = None,
+    resolution: float = RESOLUTION,
+    joint_resolution: float = np.inf,
+    tol: float = TOL,
+    rtol: float = 0.0,
+    xtol: float = 1e-8,
+    gap: float = 0.0,
+    model: bool = False,
+    refine: bool = False,
+    interpolate: bool = False,
+) -> tuple[object, ...]:
     """One call of ``_core.chebyshev_search`` (its docstring): ``evaluators`` the (model,
     derivative, objective) callables, None where the generated C (``generated``) answers;
     ``plane`` the (singular (2, 4), coefficients (2, 6, 2, 3)) of one pose for the sets' pieces
@@ -197,14 +224,36 @@ def native_search(evaluators: Sequence[Values | None], intervals: NDArray[np.flo
     sing, pcoef = _NO_PLANE if plane is None else plane
     cut = np.zeros((len(columns), 0)) if cuts is None else cuts
     wrapped = tuple(None if f is None else checked_values(f) for f in evaluators)
-    out = _core.chebyshev_search(intervals, columns, cut, excluded, sing, pcoef, sets, spacing, wrapped, generated,
-                                 float(resolution), float(joint_resolution), float(tol), float(rtol), float(xtol),
-                                 float(gap), model, int(refine), interpolate, *tables())
+    out = _core.chebyshev_search(
+        intervals,
+        columns,
+        cut,
+        excluded,
+        sing,
+        pcoef,
+        sets,
+        spacing,
+        wrapped,
+        generated,
+        float(resolution),
+        float(joint_resolution),
+        float(tol),
+        float(rtol),
+        float(xtol),
+        float(gap),
+        model,
+        int(refine),
+        interpolate,
+        *tables(),
+    )
     if out[0] == _NOT_FINITE:
-        raise InvalidArgumentError("objective", "non-finite values",
-                                   "finite values at every arm angle of the feasible set")
+        raise InvalidArgumentError(
+            "objective", "non-finite values", "finite values at every arm angle of the feasible set"
+        )
     if out[0] == _BAD_RESOLUTION:
-        raise InvalidArgumentError("resolution", (resolution, joint_resolution), "positive numbers of radians")
+        raise InvalidArgumentError(
+            "resolution", (resolution, joint_resolution), "positive numbers of radians"
+        )
     return tuple(out)
 
 
@@ -214,9 +263,20 @@ def result_of(out: tuple[object, ...]) -> ChebyshevResult | None:
         return None
     counts = out[1]
     assert isinstance(counts, tuple)
-    return ChebyshevResult(out[2], out[3], out[4], (out[5], out[6]), out[7], out[8], out[9],  # type: ignore[arg-type]
-                           int(counts[0] + counts[2]), out[10], (out[11], out[12], out[13]), out[14],  # type: ignore[arg-type]
-                           out[15])  # type: ignore[arg-type]
+    return ChebyshevResult(
+        out[2],
+        out[3],
+        out[4],
+        (out[5], out[6]),
+        out[7],
+        out[8],
+        out[9],  # type: ignore[arg-type]
+        int(counts[0] + counts[2]),
+        out[10],
+        (out[11], out[12], out[13]),
+        out[14],  # type: ignore[arg-type]
+        out[15],
+    )  # type: ignore[arg-type]
 
 
 def interpolants_of(out: tuple[object, ...]) -> Interpolants:
@@ -240,17 +300,26 @@ def _cut_array(n: int, cuts: list[NDArray[np.float64]] | None) -> NDArray[np.flo
     return out
 
 
-def _intervals(lo: NDArray[np.float64], hi: NDArray[np.float64],
-               gci: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+def _intervals(
+    lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     lo, hi, gci = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), np.asarray(gci, dtype=np.int64)
     if not (lo.shape == hi.shape == gci.shape and lo.ndim == 1):
-        raise InvalidArgumentError("intervals", (lo.shape, hi.shape, gci.shape), "lo, hi, gci and cuts of one length")
+        raise InvalidArgumentError(
+            "intervals", (lo.shape, hi.shape, gci.shape), "lo, hi, gci and cuts of one length"
+        )
     return np.stack((lo, hi), axis=1), gci
 
 
-def chebyshev_minimize(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-                       cuts: list[NDArray[np.float64]] | None = None, tol: float = TOL,
-                       resolution: float = RESOLUTION) -> ChebyshevResult:
+def chebyshev_minimize(
+    fun: Values,
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    gci: NDArray[np.int64],
+    cuts: list[NDArray[np.float64]] | None = None,
+    tol: float = TOL,
+    resolution: float = RESOLUTION,
+) -> ChebyshevResult:
     """The global minimum of ``fun(psi, column) -> values`` (batched) over the intervals
     [lo, hi] (each of column ``gci``), split at ``cuts[i]`` (module docstring), interior
     candidates polished by a golden-section search within one Chebyshev spacing.
@@ -268,9 +337,15 @@ def chebyshev_minimize(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.floa
     return res
 
 
-def chebyshev_interpolants(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.float64], gci: NDArray[np.int64],
-                           cuts: list[NDArray[np.float64]] | None = None, tol: float = TOL,
-                           resolution: float = RESOLUTION) -> Interpolants:
+def chebyshev_interpolants(
+    fun: Values,
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    gci: NDArray[np.int64],
+    cuts: list[NDArray[np.float64]] | None = None,
+    tol: float = TOL,
+    resolution: float = RESOLUTION,
+) -> Interpolants:
     """Steps 1-3 of the module docstring: every interval [lo, hi] of column ``gci``, split at
     ``cuts[i]``, as pieces whose interpolants meet ``tol`` (relative to the largest value met)
     at samples no farther apart than ``resolution`` [rad]. Zero-width intervals are points
@@ -282,7 +357,16 @@ def chebyshev_interpolants(fun: Values, lo: NDArray[np.float64], hi: NDArray[np.
     iv, g = _intervals(lo, hi, gci)
     if not iv.shape[0]:
         e = np.zeros(0)
-        return Interpolants(e, e, np.zeros(0, np.int64), [], e, np.zeros(0, bool), e, np.zeros(0, np.int64), 0)
-    out = native_search((fun, fun, fun), iv, g, cuts=_cut_array(len(g), cuts), resolution=resolution, tol=tol,
-                        interpolate=True)
+        return Interpolants(
+            e, e, np.zeros(0, np.int64), [], e, np.zeros(0, bool), e, np.zeros(0, np.int64), 0
+        )
+    out = native_search(
+        (fun, fun, fun),
+        iv,
+        g,
+        cuts=_cut_array(len(g), cuts),
+        resolution=resolution,
+        tol=tol,
+        interpolate=True,
+    )
     return interpolants_of(out)

@@ -28,7 +28,15 @@ from numpy.typing import NDArray
 
 from . import disturbance_search as dsearch
 from .arm_plane import ArmPlane
-from .chebyshev import MODEL_BROKEN, TOL, ChebyshevResult, Interpolants, interpolants_of, native_search, result_of
+from .chebyshev import (
+    MODEL_BROKEN,
+    TOL,
+    ChebyshevResult,
+    Interpolants,
+    interpolants_of,
+    native_search,
+    result_of,
+)
 from .configurations import GC, gc_index
 from .intervals import IntervalSet
 from .native import compiled_variant
@@ -49,8 +57,9 @@ def _arm_offsets(ev: ArmAngleObjective) -> NDArray[np.float64]:
     return np.array([arm.joint_sign, arm.joint_offset, lim.lower, lim.upper], dtype=float)
 
 
-def _intervals(live: Mapping[GC, IntervalSet]) -> tuple[NDArray[np.float64], NDArray[np.int64],
-                                                         NDArray[np.float64]]:
+def _intervals(
+    live: Mapping[GC, IntervalSet],
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
     """(intervals (K, 2), their GC indices (K,), the excluded points per GC (8, E), NaN-padded)
     of one task's sets."""
     ivs, cols, excluded = [], [], []
@@ -78,8 +87,9 @@ def _plane(plane: ArmPlane, task: int) -> tuple[NDArray[np.float64], NDArray[np.
     return np.asarray(sing, dtype=float), np.asarray(coef, dtype=float)
 
 
-def _kind(ev: ArmAngleObjective, task: int, n_steps: int,
-          derivative: bool) -> Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]] | None:
+def _kind(
+    ev: ArmAngleObjective, task: int, n_steps: int, derivative: bool
+) -> Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]] | None:
     """None where the generated C answers this kind, else ``ev`` on the task's columns."""
     if compiled_variant(n_steps, derivative):
         return None
@@ -91,9 +101,15 @@ def _kind(ev: ArmAngleObjective, task: int, n_steps: int,
     return values
 
 
-def disturbance_minimum(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC, IntervalSet],
-                        resolution: tuple[float, float], n_steps: int, xtol: float,
-                        task: int = 0) -> ChebyshevResult | None:
+def disturbance_minimum(
+    ev: ArmAngleObjective,
+    plane: ArmPlane,
+    live: Mapping[GC, IntervalSet],
+    resolution: tuple[float, float],
+    n_steps: int,
+    xtol: float,
+    task: int = 0,
+) -> ChebyshevResult | None:
     """The least ``|delta_q|^2`` (``n_steps`` Magnus steps) over the sets ``live`` of task
     ``task`` of ``ev`` and ``plane`` (module docstring); ``gc_index`` the GC index, None for
     a task without intervals.
@@ -106,18 +122,36 @@ def disturbance_minimum(ev: ArmAngleObjective, plane: ArmPlane, live: Mapping[GC
     iv, col, excl = _intervals(live)
     if not iv.shape[0]:
         return None
-    kinds = (_kind(ev, task, GRID_STEPS, False), _kind(ev, task, REFINE_STEPS, True), _kind(ev, task, n_steps, False))
+    kinds = (
+        _kind(ev, task, GRID_STEPS, False),
+        _kind(ev, task, REFINE_STEPS, True),
+        _kind(ev, task, n_steps, False),
+    )
     cols = slice(8 * task, 8 * task + 8)
     offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[cols])
     start = ev.q_start_flat if ev.shared_start else ev.q_start_flat[task]
-    generated = (np.ascontiguousarray(ev.coef_flat[cols]), np.ascontiguousarray(ev.cos_sign_26[cols]),
-                 np.ascontiguousarray(ev.theta4[cols]), start, ev.params, offsets, joint_coef,
-                 (GRID_STEPS, REFINE_STEPS, int(n_steps)))
-    common = dict(excluded=excl, plane=_plane(plane, task), sets=True, generated=generated,
-                  resolution=resolution[0], joint_resolution=resolution[1], xtol=xtol, gap=SINGULAR_GAP,
-                  refine=True)
-    out = native_search(kinds, iv, col, tol=dsearch.MODEL_TOL, rtol=dsearch.MODEL_RTOL, model=True,
-                        **common)  # type: ignore[arg-type]
+    generated = (
+        np.ascontiguousarray(ev.coef_flat[cols]),
+        np.ascontiguousarray(ev.cos_sign_26[cols]),
+        np.ascontiguousarray(ev.theta4[cols]),
+        start,
+        ev.params,
+        offsets,
+        joint_coef,
+        (GRID_STEPS, REFINE_STEPS, int(n_steps)),
+    )
+    common = dict(
+        excluded=excl,
+        plane=_plane(plane, task),
+        sets=True,
+        generated=generated,
+        resolution=resolution[0],
+        joint_resolution=resolution[1],
+        xtol=xtol,
+        gap=SINGULAR_GAP,
+        refine=True,
+    )
+    out = native_search(kinds, iv, col, tol=dsearch.MODEL_TOL, rtol=dsearch.MODEL_RTOL, model=True, **common)  # type: ignore[arg-type]
     _count(ev, kinds, out)
     first = result_of(out)
     if first is None or out[0] != MODEL_BROKEN:
@@ -137,9 +171,13 @@ def _count(ev: ArmAngleObjective, kinds: tuple[object, ...], out: tuple[object, 
     ev.count += sum(int(c) for c, k in zip(counts, kinds, strict=True) if k is None)
 
 
-def sets_minimum(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]], plane: ArmPlane,
-                 live: Mapping[GC, IntervalSet], resolution: tuple[float, float],
-                 tol: float = TOL) -> ChebyshevResult:
+def sets_minimum(
+    fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]],
+    plane: ArmPlane,
+    live: Mapping[GC, IntervalSet],
+    resolution: tuple[float, float],
+    tol: float = TOL,
+) -> ChebyshevResult:
     """The least value of ``fun(psi, GC index) -> values`` over the sets ``live`` of one pose's
     ``plane`` (module docstring; interior candidates polished by a golden-section search within
     one Chebyshev spacing).
@@ -148,16 +186,32 @@ def sets_minimum(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray
         InvalidArgumentError: A non-finite value, or a resolution that is not positive.
     """
     iv, col, excl = _intervals(live)
-    out = native_search((fun, fun, fun), iv, col, excluded=excl, plane=_plane(plane, 0), sets=True,
-                        resolution=resolution[0], joint_resolution=resolution[1], tol=tol, gap=SINGULAR_GAP)
+    out = native_search(
+        (fun, fun, fun),
+        iv,
+        col,
+        excluded=excl,
+        plane=_plane(plane, 0),
+        sets=True,
+        resolution=resolution[0],
+        joint_resolution=resolution[1],
+        tol=tol,
+        gap=SINGULAR_GAP,
+    )
     res = result_of(out)
     assert res is not None
     return res
 
 
-def sets_interpolants(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]] | None,
-                      plane: ArmPlane, live: Mapping[GC, IntervalSet], resolution: tuple[float, float], tol: float,
-                      ev: ArmAngleObjective | None = None, n_steps: int = 0) -> Interpolants:
+def sets_interpolants(
+    fun: Callable[[NDArray[np.float64], NDArray[np.int64]], NDArray[np.float64]] | None,
+    plane: ArmPlane,
+    live: Mapping[GC, IntervalSet],
+    resolution: tuple[float, float],
+    tol: float,
+    ev: ArmAngleObjective | None = None,
+    n_steps: int = 0,
+) -> Interpolants:
     """The pieces of the sets ``live`` of one pose's ``plane`` and the interpolants of
     ``fun`` on them (steps 1-3 of :mod:`armangle.chebyshev`); with ``fun`` None, ``|delta_q|^2``
     of ``ev`` with ``n_steps`` steps (its generated C where compiled in)."""
@@ -167,12 +221,30 @@ def sets_interpolants(fun: Callable[[NDArray[np.float64], NDArray[np.int64]], ND
         assert ev is not None and ev.tasks == 1
         fun = _kind(ev, 0, n_steps, False)
         offsets, joint_coef = (_PLAIN, _NO_COEF) if ev.plain else (_arm_offsets(ev), ev.coef[:8])
-        generated = (np.ascontiguousarray(ev.coef_flat[:8]), np.ascontiguousarray(ev.cos_sign_26[:8]),
-                     np.ascontiguousarray(ev.theta4[:8]), ev.q_start_flat, ev.params, offsets, joint_coef,
-                     (GRID_STEPS, REFINE_STEPS, int(n_steps)))
-    out = native_search((fun, fun, fun), iv, col, excluded=excl, plane=_plane(plane, 0), sets=True,
-                        generated=generated, resolution=resolution[0], joint_resolution=resolution[1], tol=tol,
-                        gap=SINGULAR_GAP, interpolate=True)
+        generated = (
+            np.ascontiguousarray(ev.coef_flat[:8]),
+            np.ascontiguousarray(ev.cos_sign_26[:8]),
+            np.ascontiguousarray(ev.theta4[:8]),
+            ev.q_start_flat,
+            ev.params,
+            offsets,
+            joint_coef,
+            (GRID_STEPS, REFINE_STEPS, int(n_steps)),
+        )
+    out = native_search(
+        (fun, fun, fun),
+        iv,
+        col,
+        excluded=excl,
+        plane=_plane(plane, 0),
+        sets=True,
+        generated=generated,
+        resolution=resolution[0],
+        joint_resolution=resolution[1],
+        tol=tol,
+        gap=SINGULAR_GAP,
+        interpolate=True,
+    )
     if generated is not None and fun is None:  # the generated C answered: ev counts the columns
         assert ev is not None
         _count(ev, (fun, fun, fun), out)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from numpy.typing import NDArray
 
 from armangle.arm_plane import ArmPlane
 from armangle.attitude_search import ATTITUDE_TOL, _joined, _polished, _sampled_roots, piece_roots

@@ -37,9 +37,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .chebyshev_poly import candidate_rows, coefficients, new_points, piece_bounds, sample_points, split_at
 from armangle import _core
 from armangle.exceptions import InvalidArgumentError
+
+from .chebyshev_poly import candidate_rows, coefficients, new_points, piece_bounds, sample_points, split_at
 
 __all__ = ["MAX_DEGREE", "MAX_DEPTH", "RESOLUTION", "START_DEGREE", "TOL", "ChebyshevResult",
            "Interpolants", "chebyshev_interpolants", "chebyshev_minimize", "chebyshev_minimize_tasks",

@@ -30,11 +30,19 @@ from armangle.configurations import GC, GC4_INDEX, gc_index
 from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL, RESOLUTIONS, resolutions
 from armangle.intervals import IntervalSet
 from armangle.objective import ArmAngleObjective
-from armangle.search import REFINE_STEPS, SECANT_STEPS, SINGULAR_GAP, BracketFunction, GRID_STEPS, refine_roots
+from armangle.search import (
+    GRID_STEPS,
+    REFINE_STEPS,
+    SECANT_STEPS,
+    SINGULAR_GAP,
+    BracketFunction,
+    refine_roots,
+)
 
 from .chebyshev import ChebyshevResult, Spacing, chebyshev_minimize_tasks
 
-__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "derivative_roots", "disturbance_search", "joint_spacing",
+__all__ = ["MODEL_RTOL", "MODEL_TOL", "RESOLUTIONS", "derivative_roots", "disturbance_search",
+           "joint_spacing",
            "resolutions", "search_intervals"]
 
 def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]]) -> tuple[
