@@ -4,7 +4,9 @@
 same measurements in a fresh process per code version (PYTHONPATH set to each ``src``),
 alternating the versions for ``--rounds`` rounds so that the machine's drift hits them alike,
 and writes the medians to benchmarks/results/one_search.{json,md}. Rows (medians over the
-tasks of each task's median over ``--repeats`` calls, in ms):
+tasks of each task's median over ``--repeats`` calls, in ms of the process's CPU time: on a
+machine shared with other jobs the wall time of a millisecond call varies several-fold from
+run to run, its CPU time much less):
 
 * solve, default (the generated C): the paper's task and 50 seeded random ones (the
   benchmark's tasks);
@@ -52,9 +54,9 @@ def med(f, tasks):
     for t in tasks:
         ts = []
         for _ in range(repeats):
-            s = time.perf_counter()
+            s = time.process_time()
             f(t)
-            ts.append(time.perf_counter() - s)
+            ts.append(time.process_time() - s)
         out.append(np.median(ts))
     return 1e3 * float(np.median(out))
 
@@ -115,7 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     md += [f"| {r['row']} | {r['before_ms']:.3f} | {r['after_ms']:.3f} | {r['speedup']:.2f} |" for r in rows]
     md.append("")
     md.append(
-        f"Medians of {a.rounds} alternating rounds (each a fresh process; per task the median of "
+        f"CPU time of the process [ms]: medians of {a.rounds} alternating rounds (each a fresh process; "
+        f"per task the median of "
         f"{a.repeats} calls, then the median over the tasks); load average {load[0]:.2f}, "
         f"{os.cpu_count()} CPUs."
     )

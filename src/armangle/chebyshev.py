@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
@@ -261,31 +261,19 @@ def result_of(out: tuple[object, ...]) -> ChebyshevResult | None:
     """The :class:`ChebyshevResult` of a search's tuple (None: no piece)."""
     if out[0] == _NO_PIECES:
         return None
-    counts = out[1]
-    assert isinstance(counts, tuple)
-    return ChebyshevResult(
-        out[2],
-        out[3],
-        out[4],
-        (out[5], out[6]),
-        out[7],
-        out[8],
-        out[9],  # type: ignore[arg-type]
-        int(counts[0] + counts[2]),
-        out[10],
-        (out[11], out[12], out[13]),
-        out[14],  # type: ignore[arg-type]
-        out[15],
-    )  # type: ignore[arg-type]
+    o = cast("tuple[Any, ...]", out)
+    counts = o[1]
+    return ChebyshevResult(float(o[2]), int(o[3]), float(o[4]), (float(o[5]), float(o[6])), int(o[7]),
+                           float(o[8]), int(o[9]), int(counts[0] + counts[2]), int(o[10]),
+                           (o[11], o[12], o[13]), int(o[14]), float(o[15]))
 
 
 def interpolants_of(out: tuple[object, ...]) -> Interpolants:
     """The :class:`Interpolants` of an interpolating search's tuple."""
-    _, counts, lo, hi, g, deg, coef, unres, z, zg = out
-    assert isinstance(counts, tuple) and isinstance(deg, np.ndarray) and isinstance(coef, np.ndarray)
+    _, counts, lo, hi, g, deg, coef, unres, z, zg = cast("tuple[Any, ...]", out)
     rows = [coef[i, : int(n) + 1].copy() for i, n in enumerate(deg)]
     err = np.array([float(np.abs(c[-3:]).sum()) for c in rows])
-    return Interpolants(lo, hi, g, rows, err, unres, z, zg, int(counts[2]))  # type: ignore[arg-type]
+    return Interpolants(lo, hi, g, rows, err, unres, z, zg, int(counts[2]))
 
 
 def _cut_array(n: int, cuts: list[NDArray[np.float64]] | None) -> NDArray[np.float64]:
