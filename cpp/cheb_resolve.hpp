@@ -341,7 +341,7 @@ inline void sort_small(double* a, int n) {
 }
 
 // The pieces of the oracle's disturbance_search.search_intervals and then
-// armangle.chebyshev_poly.split_at of one task, in their order: the intervals iv (K, 2) of
+// chebyshev_poly.split_at of one task, in their order: the intervals iv (K, 2) of
 // columns col split at their GC4's exact singular points sing (2, 4; NaN: none) and their
 // GC's excluded points excl (8, E, NaN-padded), gap off them (a part shorter than the gaps
 // is its middle point), then at the arm angles where theta_2 and theta_6 come nearest 0 and

@@ -204,3 +204,25 @@ def test_an_unreachable_pose_is_reported_before_other_arguments(robot):
     far[:3, 3] = [10.0, 0.0, 0.0]
     with pytest.raises(armangle.UnreachablePoseError):
         armangle.solve(robot, far, presets.zhou2015_q_start(), singularity_margin=[1.0, 2.0])
+
+
+def test_concurrent_solves_with_callbacks_and_c(robot):
+    """Python threads solving at once, some with a Python callable (the loop takes the GIL
+    around each call) and some through the generated C (the GIL released): every answer is the
+    one solved alone, bit for bit."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    motion, _ = _user_objectives(robot)
+    q0 = presets.zhou2015_q_start()
+    rng = np.random.default_rng(4)
+    poses = list(armangle.fk(robot.arm, rng.uniform(robot.arm.lower, robot.arm.upper, size=(6, 7))))
+    jobs = [(p, obj) for p in poses for obj in ("disturbance", motion)]
+
+    def run(job):
+        sol = armangle.solve(robot, job[0], q0, objective=job[1])
+        return sol.arm_angle, sol.objective, sol.gc
+
+    alone = [run(j) for j in jobs]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(run, jobs * 2))
+    assert together == alone * 2
