@@ -1,6 +1,6 @@
 # armangle's native core: one extension module, armangle._core (C++17, nanobind), holding the
 # compiled kernels (cpp/*.cpp) and the CasADi objectives generated as C (cpp/generated/*.c,
-# written by `python -m armangle._codegen`). Built by scikit-build-core when the package is
+# written by `python -m armangle.space._codegen`). Built by scikit-build-core when the package is
 # installed; nothing is compiled at run time.
 cmake_minimum_required(VERSION 3.18...3.31)
 project(armangle_core LANGUAGES NONE)

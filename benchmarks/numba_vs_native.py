@@ -113,7 +113,7 @@ for _ in range(5):
     runs.append(time.perf_counter() - t)
 out["ik_batch_per_s"] = len(big) / statistics.median(runs)
 sets = big[:20_000]
-from armangle.feasible import feasible_batch
+from armangle.arm.feasible import feasible_batch
 feasible_batch(arm, sets[:100])
 runs = []
 for _ in range(3):

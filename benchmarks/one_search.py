@@ -32,7 +32,7 @@ import numpy as np
 import casadi as ca
 import armangle
 from armangle import presets
-from armangle.solver import attitude_feasible_arm_angles
+from armangle.search.solver import attitude_feasible_arm_angles
 
 repeats = int(sys.argv[1])
 robot = presets.zhou2015_space()

@@ -1,12 +1,12 @@
 """One figure alone: ``python figures/fig_benchmark.py [--out DIR] [--formats png svg]
-[--results JSON]``. The code is armangle.plots.benchmark (installed with the package);
+[--results JSON]``. The code is armangle.viz.plots.benchmark (installed with the package);
 the default directory is the checkout's figures/out/ (gitignored), the results
 benchmarks/results/benchmark.json."""
 
 import sys
 from pathlib import Path
 
-from armangle.plots.benchmark import main
+from armangle.viz.plots.benchmark import main
 
 HERE = Path(__file__).resolve().parent
 

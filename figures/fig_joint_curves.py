@@ -1,11 +1,11 @@
 """One figure alone: ``python figures/fig_joint_curves.py [--out DIR] [--formats png svg]``. The
-code is armangle.plots.joint_curves (installed with the package); the default directory is
+code is armangle.viz.plots.joint_curves (installed with the package); the default directory is
 the checkout's figures/out/ (gitignored)."""
 
 import sys
 from pathlib import Path
 
-from armangle.plots.joint_curves import main
+from armangle.viz.plots.joint_curves import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:], default_out=Path(__file__).resolve().parent / "out"))

@@ -1,9 +1,9 @@
 """The README's pictures of the viewer and the animation: ``python figures/fig_viewer.py
 [--out DIR]`` (default docs/figures/). The screenshot is the paper's space robot in
-``armangle view`` (armangle.viewer.launch, served on 127.0.0.1 at a free port), after the
+``armangle view`` (armangle.viz.viewer.launch, served on 127.0.0.1 at a free port), after the
 minimal-disturbance manoeuvre was played to its end (the satellite turned, its trail
 drawn), as headless Chromium renders it in software; the GIF is ``armangle animate``'s
-(armangle.plots.animation) at 30 frames. Needs the extra armangle[viewer] and Debian's
+(armangle.viz.plots.animation) at 30 frames. Needs the extra armangle[viewer] and Debian's
 chromium. Chromium's notice about software WebGL (top left) is cropped off.
 """
 
@@ -18,10 +18,10 @@ from pathlib import Path
 from PIL import Image
 
 from armangle import presets, solve
-from armangle.cli_view import PAPER_COMPARISON
-from armangle.manoeuvre import OPTIMUM, manoeuvre
-from armangle.plots.animation import write_animation
-from armangle.viewer import launch
+from armangle.cli.view import PAPER_COMPARISON
+from armangle.space.manoeuvre import OPTIMUM, manoeuvre
+from armangle.viz.plots.animation import write_animation
+from armangle.viz.viewer import launch
 
 #: Page size [px] and the left strip cropped off (viser's notice of software rendering).
 WINDOW = (1280, 800)

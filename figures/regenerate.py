@@ -1,6 +1,6 @@
 """Regenerate every figure: ``python figures/regenerate.py [--out DIR] [--formats png svg]
 [--gc +++] [--results JSON]``, the same as ``armangle figures``. The code is
-armangle.plots (installed with the package); this script only keeps the checkout's
+armangle.viz.plots (installed with the package); this script only keeps the checkout's
 paths: figures/out/ by default (gitignored), the benchmark from
 benchmarks/results/benchmark.json. The README's copies: ``--out docs/figures --formats png``.
 """
@@ -8,7 +8,7 @@ benchmarks/results/benchmark.json. The README's copies: ``--out docs/figures --f
 import sys
 from pathlib import Path
 
-from armangle.plots.regenerate import main
+from armangle.viz.plots.regenerate import main
 
 HERE = Path(__file__).resolve().parent
 

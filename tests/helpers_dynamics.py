@@ -21,7 +21,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from armangle import presets
-from armangle.dh import DH_ALPHA
+from armangle.arm.dh import DH_ALPHA
 from armangle.robots import SpaceRobot
 
 #: The robots the model tests run on: the paper's, and one that exercises every frame

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 import armangle
 from armangle import SRSArm
-from armangle.dh import DH_COS_ALPHA, DH_SIN_ALPHA
+from armangle.arm.dh import DH_COS_ALPHA, DH_SIN_ALPHA
 
 #: Offsets [rad] put on a joint at a special value: exact, then 1e-12 .. 1e-6 either side.
 OFFSETS = np.array([0.0, 1e-12, -1e-12, 1e-10, -1e-10, 1e-8, -1e-8, 1e-6, -1e-6])

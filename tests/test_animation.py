@@ -1,4 +1,4 @@
-"""armangle.plots.animation and ``armangle animate``: the file read back has the frames
+"""armangle.viz.plots.animation and ``armangle animate``: the file read back has the frames
 asked for, and they differ (the arm and the satellite move)."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from armangle import InvalidArgumentError, MissingDependencyError, presets
-from armangle.cli import main
-from armangle.manoeuvre import manoeuvre
-from armangle.plots.animation import check_writer, write_animation
+from armangle.cli.commands import main
+from armangle.space.manoeuvre import manoeuvre
+from armangle.viz.plots.animation import check_writer, write_animation
 
 
 @pytest.fixture(scope="module")

@@ -15,35 +15,23 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: The modules bottom-up: each may import only modules before it in this list
 #: (docs/design.md). Subpackage modules are named with dots.
 LAYERS = [
-    "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
-    "validation", "parallel",
-    "robots",
-    "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "nearest",
-    "band", "path_graph",
-    "urdf_chain", "urdf",
-    "presets",
-    "native", "dynamics", "disturbance", "_codegen", "objective",
-    "path_costs", "path_local", "chebyshev", "search", "baseline",
-    "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver", "batch",
-    "paths", "tracking",
-    "map_values", "maps", "arm_scene", "manoeuvre",
-    "__init__",
-    "bench.common",
-    "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",
-    "plots.benchmark", "plots.disturbance", "plots.feasible_sets", "plots.joint_curves",
-    "plots.profile_types", "plots.maps", "plots.regenerate", "plots.animation",
-    "plots",
-    "bench.kinematics", "bench.threads", "bench.hot_path", "bench.dynamics", "bench.paper_disturbance",
-    "bench.dh_urdf",
+    "arm", "space", "paths", "search", "maps", "viz", "exceptions", "arm.configurations",
+    "arm.intervals", "arm.dh", "space.motion", "arm._core_args", "_validation", "_parallel", "robots",
+    "arm.plane", "arm.kinematics", "arm.feasible_results", "arm.feasible", "arm.limit_avoidance",
+    "arm.nearest", "paths.band", "paths.graph", "arm._urdf_chain", "arm.urdf", "presets", "_native",
+    "space.dynamics", "space.disturbance", "space._codegen", "space.objective", "paths.costs",
+    "paths.local", "search.chebyshev", "search.grid", "space.baseline", "search.disturbance",
+    "search.native", "search.attitude", "search.objectives", "search.solver", "search.batch",
+    "paths.plan", "paths.tracking", "maps.values", "maps.store", "viz.scene", "space.manoeuvre",
+    "__init__", "bench.common", "viz.plots.style", "viz.plots.data", "viz.plots.profile_search",
+    "viz.plots.arm_3d", "viz.plots.attitude", "viz.plots.benchmark", "viz.plots.disturbance",
+    "viz.plots.feasible_sets", "viz.plots.joint_curves", "viz.plots.profile_types", "viz.plots.maps",
+    "viz.plots.regenerate", "viz.plots.animation", "viz.plots", "bench.kinematics", "bench.threads",
+    "bench.hot_path", "bench.dynamics", "bench.paper_disturbance", "bench.dh_urdf",
     "bench.numeric_peers", "bench.analytic_peers", "bench.peer_rows", "bench.peers", "bench.paths",
-    "bench.maps", "bench.metaheuristics",
-    "bench.solve_costs",
-    "bench.run",
-    "bench.searches",
-    "bench",
-    "viewer.nodes", "viewer.app", "viewer",
-    "cli_view",
-    "cli",
+    "bench.maps", "bench.metaheuristics", "bench.solve_costs", "bench.run", "bench.searches", "bench",
+    "viz.viewer.nodes", "viz.viewer.app", "viz.viewer", "cli.view", "cli.commands", "cli",
+    "cli.__main__",
 ]
 #: The arm side (numpy and the native core) never imports CasADi; the space side starts at dynamics.
 ARM_SIDE = LAYERS[: LAYERS.index("presets") + 1]
@@ -129,8 +117,14 @@ def test_no_private_names_across_modules(name):
     for mod, names, line in _imports(name, _modules()[name]):
         private = [n for n in names if n.startswith("_")]
         assert not private, f"{name}:{line} imports private {private} from {mod}"
-        private_module = any(part.startswith("_") and part != "__init__" for part in mod.split("."))
-        assert mod == NATIVE or not private_module, f"{name}:{line} imports a private module {mod}"
+        # a private module (a part named _x) is its package's own: only modules inside that
+        # package import it (a top-level one, such as _validation, is the whole library's)
+        parts = mod.split(".")
+        for k, part in enumerate(parts):
+            if part.startswith("_") and part != "__init__":
+                owner = ".".join(parts[:k])
+                inside = not owner or name == owner or name.startswith(owner + ".")
+                assert inside, f"{name}:{line} imports {mod}, private to {owner}"
 
 
 @pytest.mark.parametrize("name", LAYERS)
@@ -148,7 +142,7 @@ def test_arm_side_does_not_import_casadi(name):
         assert not any(m.split(".")[0] == "casadi" for m in mods), f"{name} imports casadi"
 
 
-LIBRARY = [n for n in LAYERS if not n.startswith(("plots", "bench")) and n != "__init__"]
+LIBRARY = [n for n in LAYERS if not n.startswith(("viz.plots", "bench")) and n != "__init__"]
 
 
 @pytest.mark.parametrize("name", LIBRARY)

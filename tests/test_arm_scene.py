@@ -1,4 +1,4 @@
-"""armangle.arm_scene: the frames, elbow circles and snapping rule the viewer and the
+"""armangle.viz.scene: the frames, elbow circles and snapping rule the viewer and the
 animation draw by, checked against FK, the arm's geometry and the exact feasible sets."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.arm_scene import arm_pose_at, elbow_circles, frames_in_world, satellite_box, snap
-from armangle.configurations import GCS
+from armangle.arm.configurations import GCS
+from armangle.viz.scene import arm_pose_at, elbow_circles, frames_in_world, satellite_box, snap
 
 TOL = 1e-9  # poses and lengths [m]: products of a few 4x4 matrices
 

@@ -1,4 +1,4 @@
-"""The attitude-feasible sets from Chebyshev interpolants (armangle.attitude_search), checked
+"""The attitude-feasible sets from Chebyshev interpolants (armangle.search.attitude), checked
 against a dense evaluation of the full objective, and the colleague-matrix roots they rest on."""
 
 from __future__ import annotations
@@ -10,14 +10,15 @@ from hypothesis import strategies as st
 from numpy.polynomial import chebyshev as cheb
 
 import armangle
-from armangle import presets, solver
-from armangle.arm_plane import arm_plane
-from armangle.attitude_search import chebyshev_attitude_sets, piece_roots
-from armangle.disturbance import DEFAULT_STEPS
-from armangle.disturbance_search import RESOLUTIONS
-from armangle.objective import ArmAngleObjective
-from armangle.search import XTOL
-from armangle.solver import attitude_feasible_arm_angles, solve
+from armangle import presets
+from armangle.arm.plane import arm_plane
+from armangle.search import solver
+from armangle.search.attitude import chebyshev_attitude_sets, piece_roots
+from armangle.search.disturbance import RESOLUTIONS
+from armangle.search.grid import XTOL
+from armangle.search.solver import attitude_feasible_arm_angles, solve
+from armangle.space.disturbance import DEFAULT_STEPS
+from armangle.space.objective import ArmAngleObjective
 
 from .helpers import examples
 

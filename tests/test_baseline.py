@@ -7,7 +7,7 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.baseline import (
+from armangle.space.baseline import (
     BaselineResult,
     StartResult,
     build_nlp,

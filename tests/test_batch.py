@@ -8,7 +8,7 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.batch import solve_batch
+from armangle.search.batch import solve_batch
 
 from .helpers import random_joints
 
@@ -84,7 +84,7 @@ def test_bad_batches_raise(robot):
 def test_a_broken_model_bound_is_repeated_per_task(robot, monkeypatch):
     """With the model's bound tightened to 1e-6 the tasks whose model breaks it repeat on the
     objective itself, in the batch as alone: each still equal to its own solve."""
-    import armangle.disturbance_search as search_module
+    import armangle.search.disturbance as search_module
 
     monkeypatch.setattr(search_module, "MODEL_RTOL", 1e-6)
     rng = np.random.default_rng(5)

@@ -1,4 +1,4 @@
-"""The Chebyshev 1-D global search (armangle.chebyshev), against dense evaluation.
+"""The Chebyshev 1-D global search (armangle.search.chebyshev), against dense evaluation.
 
 Tolerances: a dense grid at 1e-5 rad overestimates a smooth minimum by at most
 max|f''| h^2 / 8 (~1e-10 here), so the search, which polishes on the objective itself, must
@@ -15,11 +15,11 @@ from numpy.polynomial import chebyshev as cheb
 
 import armangle
 from armangle import presets
-from armangle.arm_plane import arm_plane
-from armangle.chebyshev import START_DEGREE, chebyshev_minimize
-from armangle.disturbance import DEFAULT_STEPS
-from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL
-from armangle.objective import ArmAngleObjective
+from armangle.arm.plane import arm_plane
+from armangle.search.chebyshev import START_DEGREE, chebyshev_minimize
+from armangle.search.disturbance import MODEL_RTOL, MODEL_TOL
+from armangle.space.disturbance import DEFAULT_STEPS
+from armangle.space.objective import ArmAngleObjective
 
 from .helpers import examples
 from .oracles import chebyshev as oracle
@@ -207,16 +207,16 @@ def test_the_built_in_objectives_are_instances_of_the_interface(name):
     robot = presets.zhou2015_space()
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     by_name = armangle.solve(robot, pose, q0, objective=name)
-    fun = armangle.solver.builtin_objective(robot, name)
+    fun = armangle.search.solver.builtin_objective(robot, name)
     assert callable(fun) or fun.name() == name
     as_user = armangle.solve(robot, pose, q0, objective=fun)
     assert as_user.gc == by_name.gc
     assert as_user.arm_angle == pytest.approx(by_name.arm_angle, abs=1e-6)
     assert as_user.objective == pytest.approx(by_name.objective, abs=1e-9)
     with pytest.raises(armangle.InvalidArgumentError):
-        armangle.solver.builtin_objective(robot, "nope")
+        armangle.search.solver.builtin_objective(robot, "nope")
     with pytest.raises(armangle.InvalidArgumentError):
-        armangle.solver.builtin_objective(robot.arm, "disturbance")
+        armangle.search.solver.builtin_objective(robot.arm, "disturbance")
 
 
 @settings(max_examples=examples(60))
@@ -276,7 +276,7 @@ def test_a_model_that_breaks_its_bound_is_replaced_by_the_objective(monkeypatch)
     """With the bound tightened to 1e-5 (the 2-step model is ~1e-3 off near the paper's
     optimum) the search measures a deviation above it and repeats on interpolants of the
     objective itself: the grid search's optimum to 1e-12, with more evaluations."""
-    import armangle.disturbance_search as search_module
+    import armangle.search.disturbance as search_module
 
     robot = presets.zhou2015_space()
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
@@ -295,8 +295,8 @@ def test_joint_rates_are_the_joints_derivatives(seed, near):
     """joint_rates equals the largest central difference of the IK joints in psi (step 1e-7,
     error ~ h^2 |q'''| plus round-off 1e-16 / h), for every GC, at poses whose theta_2 comes
     within ``near`` of 0 (the joints whirl there: rates up to ~1 / near)."""
-    from armangle.arm_plane import joint_rates
-    from armangle.configurations import GC4_INDEX, GCS
+    from armangle.arm.configurations import GC4_INDEX, GCS
+    from armangle.arm.plane import joint_rates
 
     arm = presets.zhou2015()
     rng = np.random.default_rng(seed)

@@ -12,7 +12,7 @@ import scipy.linalg
 
 import armangle
 from armangle import presets
-from armangle.cli import main
+from armangle.cli.commands import main
 
 #: Printed numbers against the library's: a number printed with d decimals is within
 #: half a unit of its last place.

@@ -1,4 +1,4 @@
-"""The generated C of the objectives (cpp/generated/) is what armangle._codegen writes
+"""The generated C of the objectives (cpp/generated/) is what armangle.space._codegen writes
 from today's graphs: a change of the model that is not regenerated fails here."""
 
 from __future__ import annotations
@@ -10,10 +10,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from armangle import _codegen, _core, presets
-from armangle.disturbance import DEFAULT_STEPS, attitude_disturbance
-from armangle.dynamics import model_parameters
-from armangle.native import raw_function
+from armangle import _core, presets
+from armangle._native import raw_function
+from armangle.space import _codegen
+from armangle.space.disturbance import DEFAULT_STEPS, attitude_disturbance
+from armangle.space.dynamics import model_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / _codegen.GENERATED_DIR
@@ -27,7 +28,7 @@ def test_the_committed_c_is_regenerated_unchanged(tmp_path: Path) -> None:
     if version.group(1) != ca.__version__:
         pytest.fail(f"cpp/generated was written by CasADi {version.group(1)}, this is {ca.__version__}: "
                     "the test extra pins the version that wrote it; regenerate with "
-                    "`python -m armangle._codegen` when changing the pin")
+                    "`python -m armangle.space._codegen` when changing the pin")
     written = _codegen.generate(tmp_path)
     assert sorted(p.name for p in written) == committed
     for path in written:

@@ -1,4 +1,4 @@
-"""The native search loop (armangle.compiled_search, armangle.chebyshev) against the numpy
+"""The native search loop (armangle.search.native, armangle.search.chebyshev) against the numpy
 search kept as its oracle (tests/oracles): the same decisions (evaluations, pieces, pieces
 dropped, candidates, GC) and the same optimum, for every kind of objective it serves: the
 built-in one through the generated C, the built-in one through CasADi callbacks (other step
@@ -19,11 +19,12 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import presets, solver
-from armangle.compiled_search import disturbance_minimum, sets_minimum
-from armangle.disturbance_search import RESOLUTIONS
-from armangle.joint_objectives import joint_objective
-from armangle.path_graph import joints_at
+from armangle import presets
+from armangle.paths.graph import joints_at
+from armangle.search import solver
+from armangle.search.disturbance import RESOLUTIONS
+from armangle.search.native import disturbance_minimum, sets_minimum
+from armangle.search.objectives import joint_objective
 
 from .oracles.chebyshev import chebyshev_minimize as oracle_minimize
 from .oracles.disturbance_search import disturbance_search, joint_spacing, search_intervals
@@ -98,7 +99,7 @@ def test_casadi_callbacks_serve_the_same_loop(robot, n_steps, monkeypatch):
 def test_a_model_that_breaks_its_bound_is_replaced_as_the_oracle_does(robot, monkeypatch):
     """A model bound of 1e-5 (broken on the paper's task): the search repeated on the
     objective's own interpolants, with the first deviation reported, as the oracle does."""
-    import armangle.disturbance_search as dsearch
+    import armangle.search.disturbance as dsearch
 
     prob, live = _problem(robot, None)
     monkeypatch.setattr(dsearch, "MODEL_RTOL", 1e-5)

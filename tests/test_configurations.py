@@ -1,4 +1,4 @@
-"""Global configurations and their tables (armangle.configurations)."""
+"""Global configurations and their tables (armangle.arm.configurations)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import configurations as cfg
+from armangle.arm import configurations as cfg
 
 
 def test_gc_order_and_tables_agree():

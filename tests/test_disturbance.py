@@ -1,4 +1,4 @@
-"""The attitude-disturbance objective (armangle.disturbance): the CasADi objective and
+"""The attitude-disturbance objective (armangle.space.disturbance): the CasADi objective and
 its mapped and numeric forms, shared by every robot; Magnus convergence; agreement with
 an independent RK4 on Pinocchio's rates and with the time integration; zero momentum
 along the integrated motion; the objective as a function of the arm angle."""
@@ -11,13 +11,13 @@ import pinocchio as pin
 import pytest
 
 import armangle
-from armangle import disturbance as dist
-from armangle import dynamics as dyn
 from armangle import presets
-from armangle.arm_plane import arm_plane
-from armangle.motion import TrapezoidalProfile, joint_trajectory, quaternion_multiply
-from armangle.objective import ArmAngleObjective
+from armangle.arm.plane import arm_plane
 from armangle.robots import JointLimits, SpaceRobot
+from armangle.space import disturbance as dist
+from armangle.space import dynamics as dyn
+from armangle.space.motion import TrapezoidalProfile, joint_trajectory, quaternion_multiply
+from armangle.space.objective import ArmAngleObjective
 
 from .helpers_dynamics import (
     ROBOT_NAMES,
@@ -370,7 +370,7 @@ def test_arm_angle_objective_matches_ik_and_disturbance(
 
 
 def test_the_compiled_objective_is_the_interpreted_one(monkeypatch: pytest.MonkeyPatch) -> None:
-    """armangle.native: the objectives compiled into the native core give the interpreted
+    """armangle._native: the objectives compiled into the native core give the interpreted
     graph's values and derivatives bit for bit: the generated C performs the graph's
     operations in the graph's order, in IEEE double precision, and the core is compiled
     without contraction into fused multiply-adds (CMakeLists.txt), so every rounding is the

@@ -1,4 +1,4 @@
-"""The CasADi momentum model (armangle.dynamics), checked against an independent
+"""The CasADi momentum model (armangle.space.dynamics), checked against an independent
 Pinocchio model: kinematics, momentum, H_s and H_sm, the generalized Jacobian and the
 zero-momentum satellite twist; and the sharing of one compiled function by every robot
 through the ``params`` input. The attitude-disturbance objective built on this model is
@@ -12,8 +12,8 @@ import pinocchio as pin
 import pytest
 
 import armangle
-from armangle import dynamics as dyn
 from armangle.robots import SpaceRobot
+from armangle.space import dynamics as dyn
 
 from .helpers_dynamics import (
     ROBOT_NAMES,

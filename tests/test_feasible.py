@@ -10,16 +10,16 @@ import pytest
 
 import armangle
 from armangle import GCS, presets
-from armangle.arm_plane import arm_plane
-from armangle.feasible import (
+from armangle.arm.feasible import (
     FeasibleArmAngles,
     feasible_arm_angles,
     feasible_arm_angles_all,
     feasible_batch,
     feasible_from_plane,
 )
-from armangle.kinematics import arm_angles_from_joints, ik
-from armangle.limit_avoidance import limit_avoiding_arm_angle
+from armangle.arm.kinematics import arm_angles_from_joints, ik
+from armangle.arm.limit_avoidance import limit_avoiding_arm_angle
+from armangle.arm.plane import arm_plane
 
 from .helpers import LIMIT_TOL, assert_poses_close, random_joints
 
@@ -103,10 +103,10 @@ def test_per_joint_sets_intersect_to_total(arm):
     rng = np.random.default_rng(14)
     for pose in armangle.fk(arm, random_joints(arm, rng, 20)):
         for fs in feasible_arm_angles_all(arm, pose).values():
-            inter = armangle.intervals.IntervalSet.full()
+            inter = armangle.arm.intervals.IntervalSet.full()
             for s in fs.per_joint:
                 inter = inter & s
-            assert inter.isclose(armangle.intervals.IntervalSet(fs.intervals), tol=1e-12)
+            assert inter.isclose(armangle.arm.intervals.IntervalSet(fs.intervals), tol=1e-12)
 
 
 def test_binding_joints_are_at_their_limits(arm):

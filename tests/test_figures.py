@@ -1,4 +1,4 @@
-"""armangle.plots (``armangle figures``, the scripts in figures/): every file is written,
+"""armangle.viz.plots (``armangle figures``, the scripts in figures/): every file is written,
 headless, and what each figure plots is the library's output. The plotted arrays are
 read back from the matplotlib artists (tagged with a gid) of each module's ``make()``
 and compared with fresh library calls made here, on a robot instance of the test's own."""
@@ -27,18 +27,18 @@ from armangle import (
     solve,
 )
 from armangle.bench import common as bench_common
-from armangle.cli import main as cli_main
-from armangle.dynamics import make_kinematics_function
-from armangle.motion import rpy_from_quaternion
-from armangle.plots import arm_3d as fig_arm_3d
-from armangle.plots import attitude as fig_attitude
-from armangle.plots import benchmark as fig_benchmark
-from armangle.plots import data as plot_data
-from armangle.plots import disturbance as fig_disturbance
-from armangle.plots import feasible_sets as fig_feasible_sets
-from armangle.plots import joint_curves as fig_joint_curves
-from armangle.plots import profile_search, regenerate, style
-from armangle.plots import profile_types as fig_profile_types
+from armangle.cli.commands import main as cli_main
+from armangle.space.dynamics import make_kinematics_function
+from armangle.space.motion import rpy_from_quaternion
+from armangle.viz.plots import arm_3d as fig_arm_3d
+from armangle.viz.plots import attitude as fig_attitude
+from armangle.viz.plots import benchmark as fig_benchmark
+from armangle.viz.plots import data as plot_data
+from armangle.viz.plots import disturbance as fig_disturbance
+from armangle.viz.plots import feasible_sets as fig_feasible_sets
+from armangle.viz.plots import joint_curves as fig_joint_curves
+from armangle.viz.plots import profile_search, regenerate, style
+from armangle.viz.plots import profile_types as fig_profile_types
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "figures"
@@ -158,7 +158,7 @@ def test_regenerate_lists_every_figure():
 
 
 def test_script_runs_headless(tmp_path):
-    """The checkout's figures/fig_*.py calls its module of armangle.plots, with no display
+    """The checkout's figures/fig_*.py calls its module of armangle.viz.plots, with no display
     (and a GUI backend asked for: the figures select Agg themselves)."""
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"MPLBACKEND": "TkAgg"}
     cmd = [sys.executable, str(FIGURES / "fig_feasible_sets.py"), "--out", str(tmp_path), "--formats", "png"]

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armangle.intervals import IntervalSet, wrap_angle
+from armangle.arm.intervals import IntervalSet, wrap_angle
 
 from .helpers import examples
 

@@ -22,7 +22,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armangle import _core
-from armangle.feasible import MIDPOINT_TOL
+from armangle.arm.feasible import MIDPOINT_TOL
 
 from .helpers import examples
 

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, IKStatus, presets
-from armangle.kinematics import arm_angles_from_joints, ik, ik_all
+from armangle.arm.kinematics import arm_angles_from_joints, ik, ik_all
 
 from .helpers import POSE_TOL, assert_poses_close, examples, random_joints
 
@@ -29,7 +29,7 @@ def test_fk_matches_dh_product(arm):
     rng = np.random.default_rng(1)
     q = rng.uniform(-np.pi, np.pi, size=7)
     t = np.eye(4)
-    for theta, d, alpha in zip(q, arm.dh_d, armangle.dh.DH_ALPHA, strict=True):
+    for theta, d, alpha in zip(q, arm.dh_d, armangle.arm.dh.DH_ALPHA, strict=True):
         c, s, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
         t = t @ np.array([[c, -s * ca, s * sa, 0], [s, c * ca, -c * sa, 0], [0, sa, ca, d], [0, 0, 0, 1]])
     assert_poses_close(armangle.fk(arm, q), t, 1e-14)
@@ -231,7 +231,7 @@ def test_dh_frames_end_in_fk_and_follow_the_dh_steps(arm):
     assert_poses_close(frames[:, 7], armangle.fk(arm, q), 1e-15)
     theta = arm.dh_from_joints(q)
     for i in range(7):
-        alpha = armangle.dh.DH_ALPHA[i]
+        alpha = armangle.arm.dh.DH_ALPHA[i]
         c, s_, ca_, sa = np.cos(theta[:, i]), np.sin(theta[:, i]), np.cos(alpha), np.sin(alpha)
         step = np.zeros((5, 4, 4))
         step[:, 0] = np.stack([c, -s_ * ca_, s_ * sa, 0 * c], -1)

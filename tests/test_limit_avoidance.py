@@ -1,4 +1,4 @@
-"""The closed-form joint-limit-avoiding arm angle (armangle.limit_avoidance), checked
+"""The closed-form joint-limit-avoiding arm angle (armangle.arm.limit_avoidance), checked
 against the trace objective evaluated from the IK joints themselves."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import pytest
 
 import armangle
 from armangle import GCS, presets
-from armangle.feasible import feasible_arm_angles
-from armangle.kinematics import dh_rotations, ik
-from armangle.limit_avoidance import (
+from armangle.arm.feasible import feasible_arm_angles
+from armangle.arm.kinematics import dh_rotations, ik
+from armangle.arm.limit_avoidance import (
     limit_avoidance_coefficients,
     limit_avoiding_arm_angle,
     limit_avoiding_arm_angles,

@@ -122,7 +122,7 @@ def test_ik_at_own_arm_angle_never_past_a_limit(arm, data):
         return  # solved as exactly stretched (folded): the open window (test_stretched_window)
     if abs(np.sin(th[3])) < ELBOW_EXEMPT and min(abs(np.sin(th[1])), abs(np.sin(th[5]))) < SIDE_EXEMPT:
         return
-    if armangle.arm_plane.arm_plane(arm, pose).distance == 0:
+    if armangle.arm.plane.arm_plane(arm, pose).distance == 0:
         return  # the wrist on the shoulder: psi covers one family of a 3-D self-motion
     # Near stretched (folded) the pose fixes theta_4 only to ~5e-16 / |sin theta_4| rad, and
     # the joints at the own arm angle move with it by up to about as much (ELBOW_SLACK times

@@ -1,4 +1,4 @@
-"""armangle.manoeuvre: the runs of the viewer and the animation are the library's motions:
+"""armangle.space.manoeuvre: the runs of the viewer and the animation are the library's motions:
 they start at q_start, end at the solver's, the comparison's and IPOPT's joints, and their
 |delta_q| is the solver's objective."""
 
@@ -9,8 +9,8 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.manoeuvre import IPOPT, OPTIMUM, base_poses, manoeuvre, run_frames
-from armangle.motion import matrix_from_quaternion
+from armangle.space.manoeuvre import IPOPT, OPTIMUM, base_poses, manoeuvre, run_frames
+from armangle.space.motion import matrix_from_quaternion
 
 #: |delta_q| of the run against solve's objective: the same sixth-order integrator at the
 #: history's 200 steps and the objective's default steps agree to ~1e-10 on this motion.

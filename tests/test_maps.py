@@ -1,4 +1,4 @@
-"""Capability maps on dask.distributed (armangle.maps): values against per-pose feasible sets,
+"""Capability maps on dask.distributed (armangle.maps.store): values against per-pose feasible sets,
 the distributed map against the serial one, a killed run resumed, a killed worker survived,
 bad arguments. Every cluster here is a LocalCluster on 127.0.0.1 started by the test (or by
 ``capability_map`` itself) and closed afterwards."""
@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import GCS, maps, presets
+from armangle import GCS, presets
+from armangle.maps import store as maps
 
 ARM = presets.iiwa14()
 SMALL = {"resolution": 0.3, "n_orientations": 8, "block": 16}
@@ -60,8 +61,8 @@ def _trace_objective(arm, pose, psi, gc):
     """The mean of trace(R_s R_s^dT) and trace(R_w R_w^dT) from the IK joints themselves
     (NaN where a joint leaves its limits)."""
     sol = armangle.ik(arm, pose, psi, gc)
-    r = armangle.kinematics.dh_rotations(arm.dh_from_joints(sol.q), range(7))
-    rd = armangle.kinematics.dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
+    r = armangle.arm.kinematics.dh_rotations(arm.dh_from_joints(sol.q), range(7))
+    rd = armangle.arm.kinematics.dh_rotations(arm.dh_from_joints(arm.mid_range), range(7))
     rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
     rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
     shoulder = (rs * (rd[0] @ rd[1] @ rd[2])).sum(axis=(-1, -2))
@@ -132,7 +133,7 @@ def test_a_killed_run_resumes_without_recomputing(serial, tmp_path):
     # Each block is followed by 0.2 s of sleep, so that the poll below (every 0.05 s) sees
     # 3 finished blocks and kills the run well before its 14th: with cached kernels the
     # whole small map otherwise takes less than a poll or two, and the kill came too late.
-    code = ("import time, armangle.maps as m, armangle.presets as p; run = m.run_block; "
+    code = ("import time, armangle.maps.store as m, armangle.presets as p; run = m.run_block; "
             "m.run_block = lambda *a: (run(*a), time.sleep(0.2))[0]; "
             f"m.capability_map(p.iiwa14(), {str(path)!r}, scheduler='serial', "
             f"resolution={SMALL['resolution']}, n_orientations={SMALL['n_orientations']}, "
@@ -215,7 +216,7 @@ def test_bad_arguments(tmp_path):
 
 
 def test_command_line_map_and_plot(tmp_path):
-    from armangle import cli
+    from armangle.cli import commands as cli
 
     store, png = tmp_path / "cli.zarr", tmp_path / "slice.png"
     assert cli.main(["map", "capability", "--model", "iiwa14", "--resolution", "0.3", "--orientations", "4",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armangle.motion import (
+from armangle.space.motion import (
     GAUSS_NODES,
     TrapezoidalProfile,
     error_quaternion,

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from armangle import _core
-from armangle.arm_plane import arm_plane
-from armangle.kinematics import arm_pack, joint_args
+from armangle.arm.kinematics import arm_pack, joint_args
+from armangle.arm.plane import arm_plane
 from armangle.robots import JointLimits
 
 from .native_cases import arms, check_digest, digest, pose_set, singular_joints
@@ -99,9 +99,9 @@ def _same(a, b):
 
 def test_constants():
     c = _core.ik_constants()
-    from armangle.configurations import GC_SIGNS
+    from armangle.arm.configurations import GC_SIGNS
     assert c["GC_SIGNS"] == [tuple(int(v) for v in r) for r in GC_SIGNS]
-    from armangle import kinematics
+    from armangle.arm import kinematics
     assert (c["NEAR_SINGULAR"], c["LIMIT_TOL"], c["SPLIT_TOL"]) == (
         kinematics.NEAR_SINGULAR, kinematics.LIMIT_TOL, kinematics.SPLIT_TOL)
     assert len(arm_pack(ARMS["iiwa14"])) == c["PACK_SIZE"]
@@ -296,7 +296,7 @@ def test_public_entries_strided_and_single():
     """armangle.fk / arm_angles_from_joints take joint vectors of any strides (a strided view,
     a row of a Fortran-ordered array), and the one-pose IK path equals the batch path."""
     import armangle
-    from armangle.kinematics import arm_angles_from_joints
+    from armangle.arm.kinematics import arm_angles_from_joints
 
     arm = ARMS["iiwa14"]
     q = np.full(14, 0.3)[::2]

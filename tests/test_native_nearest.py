@@ -14,8 +14,8 @@ import pytest
 
 import armangle
 from armangle import _core
-from armangle.kinematics import arm_pack
-from armangle.nearest import _pack
+from armangle.arm.kinematics import arm_pack
+from armangle.arm.nearest import _pack
 
 from .helpers import line_path
 from .native_cases import arms, bad_poses, check_digest, digest, poses_from_joints, singular_joints

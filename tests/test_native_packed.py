@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from armangle import _core
-from armangle.feasible import feasible_pack, limit_args, pack_limits
-from armangle.kinematics import arm_pack
-from armangle.limit_avoidance import avoidance_pack, mid_rotations
+from armangle.arm.feasible import feasible_pack, limit_args, pack_limits
+from armangle.arm.kinematics import arm_pack
+from armangle.arm.limit_avoidance import avoidance_pack, mid_rotations
 
 from .native_cases import arms, check_digest, digest, pose_set
 

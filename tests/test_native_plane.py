@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from armangle import _core
-from armangle.arm_plane import arm_plane, plane_args
-from armangle.dh import DH_COS_ALPHA, DH_SIN_ALPHA
+from armangle.arm.dh import DH_COS_ALPHA, DH_SIN_ALPHA
+from armangle.arm.plane import arm_plane, plane_args
 
 from .native_cases import arms, check_digest, digest, pose_set, singular_joints
 

@@ -1,5 +1,5 @@
 """The native Chebyshev disturbance search (``_core.chebyshev_search``, through
-armangle.compiled_search) and the path planner's relaxation (``_core.relax``) against SHA-256
+armangle.search.native) and the path planner's relaxation (``_core.relax``) against SHA-256
 digests recorded from the numba kernels they replaced, on which they were equal bit for bit
 (the same arithmetic in the same order, -ffp-contract=off, the same C objective functions),
 and which the native loop that serves every objective (its batched evaluations, refinement and
@@ -22,12 +22,14 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import _core, compiled_search, presets, solver
-from armangle.chebyshev import tables
-from armangle.compiled_search import disturbance_minimum as compiled_disturbance_search
-from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL, RESOLUTIONS
-from armangle.native import compiling_enabled
-from armangle.search import SINGULAR_GAP
+from armangle import _core, presets
+from armangle._native import compiling_enabled
+from armangle.search import native as compiled_search
+from armangle.search import solver
+from armangle.search.chebyshev import tables
+from armangle.search.disturbance import MODEL_RTOL, MODEL_TOL, RESOLUTIONS
+from armangle.search.grid import SINGULAR_GAP
+from armangle.search.native import disturbance_minimum as compiled_disturbance_search
 
 pytestmark = pytest.mark.skipif(not compiling_enabled(), reason="ARMANGLE_COMPILE is off: nothing compiled")
 
@@ -101,9 +103,9 @@ class _Batch:
     """A batch objective, plane and feasible sets (solve_batch's)."""
 
     def __init__(self, robot, poses, starts):
-        from armangle.arm_plane import arm_plane
-        from armangle.feasible import feasible_from_plane
-        from armangle.objective import ArmAngleObjective
+        from armangle.arm.feasible import feasible_from_plane
+        from armangle.arm.plane import arm_plane
+        from armangle.space.objective import ArmAngleObjective
 
         self.plane = arm_plane(robot.arm, poses)
         self.sets = feasible_from_plane(robot.arm, self.plane, robot.arm.joint_limits, None)
@@ -202,7 +204,8 @@ def test_statuses_where_the_search_does_not_apply(robot):
 
 def test_the_constants_are_the_searches():
     """The Python side reads the loop's constants from the core (one source)."""
-    from armangle import chebyshev, search
+    from armangle.search import chebyshev
+    from armangle.search import grid as search
 
     from .oracles import chebyshev as oracle
 
@@ -217,7 +220,7 @@ def test_the_constants_are_the_searches():
 
 def _layers(n_layers=200):
     """Random layers of the planner's programme: sources (some unreached), targets, bounds;
-    the key the joint of the widest spread per bound, as armangle.paths picks it."""
+    the key the joint of the widest spread per bound, as armangle.paths.plan picks it."""
     rng = np.random.default_rng(11)
     for i in range(n_layers):
         n_from, n_to = int(rng.integers(0, 60)), int(rng.integers(0, 60))

@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from armangle import _core
-from armangle.arm_plane import plane_args
+from armangle.arm.plane import plane_args
 
 from .native_cases import arms, check_digest, digest, pose_set
 
@@ -111,7 +111,7 @@ def test_midpoint_helpers():
 
 @pytest.mark.parametrize("name", list(ARMS))
 def test_point_ok(name):
-    from armangle.feasible import limit_args
+    from armangle.arm.feasible import limit_args
     arm = ARMS[name]
     poses = pose_set(arm, 23, 1000)
     _, _, _, _, _, coef, split, sing, deg, status = _plane(arm, poses)
@@ -143,7 +143,7 @@ def test_constants():
                 "RUN_TOL": 1e-9, "FLAT": 1e-7}
     for k, v in expected.items():
         assert c[k] == v, k
-    from armangle.configurations import COS_TYPE
+    from armangle.arm.configurations import COS_TYPE
     assert c["COS_TYPE"] == list(COS_TYPE)
 
 
@@ -277,7 +277,7 @@ def test_feasible_intervals():
     assert got[0].shape[:2] == (1500, 8) and got[1].dtype == np.int64
     check_digest(digest(*got), BOUNDS_DIGEST, "synthetic", "BOUNDS")
     c = _core.bounds_constants()
-    from armangle.configurations import GC_SIGNS, PSI_JOINTS
+    from armangle.arm.configurations import GC_SIGNS, PSI_JOINTS
     assert c["GAP_TOL"] == 1e-14 and c["GC_SIGNS"] == [tuple(r) for r in GC_SIGNS.tolist()]
     assert c["PSI_JOINTS"] == list(PSI_JOINTS)
     bad = list(fields)
@@ -297,7 +297,7 @@ ISOLATED_DIGEST = {
 
 @pytest.mark.parametrize("name", list(ARMS))
 def test_isolated_points(name):
-    from armangle.feasible import limit_args
+    from armangle.arm.feasible import limit_args
     arm = ARMS[name]
     rng = np.random.default_rng(29)
     m = 1500

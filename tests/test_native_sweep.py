@@ -21,9 +21,9 @@ import numpy as np
 import pytest
 
 from armangle import _core, presets
-from armangle.arm_plane import arm_plane, plane_args
-from armangle.configurations import GC_SIGNS
-from armangle.feasible import feasible_arm_angles, feasible_batch, feasible_from_plane, limit_args
+from armangle.arm.configurations import GC_SIGNS
+from armangle.arm.feasible import feasible_arm_angles, feasible_batch, feasible_from_plane, limit_args
+from armangle.arm.plane import arm_plane, plane_args
 from armangle.robots import JointLimits
 
 from .helpers import random_joints
@@ -142,7 +142,7 @@ def _digest(cases):
 
 def test_constants_equal_the_python_ones():
     c = _core.sweep_constants()
-    from armangle.feasible import MIDPOINT_TOL
+    from armangle.arm.feasible import MIDPOINT_TOL
     assert c["MIDPOINT_TOL"] == MIDPOINT_TOL == 1e-10
     assert c["TANGENT_TOL"] == 1e-12
 

@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, SRSArm, presets
-from armangle.arm_plane import arm_plane
-from armangle.kinematics import LIMIT_TOL
+from armangle.arm.kinematics import LIMIT_TOL
+from armangle.arm.plane import arm_plane
 
 from .helpers import assert_poses_close, examples, random_joints
 

@@ -117,7 +117,7 @@ def check_against_reference(arm, pose, seed, res=None, regular=True):
     assert abs(dist - np.linalg.norm(q - seed)) <= 1e-15 * (1 + dist) * 8
     assert gap >= 0.0
     if regular:
-        assert gap <= armangle.nearest.DEFAULT_GAP
+        assert gap <= armangle.arm.nearest.DEFAULT_GAP
     assert dist <= ref + gap + ROUND, (dist, ref, gap, dist - ref)
     return gap
 
@@ -135,7 +135,7 @@ def test_certified_distance_is_within_its_gap_of_dense_sampling(name):
         one = armangle.NearestSolution(*(np.asarray(f)[i:i + 1] for f in res))
         gaps.append(check_against_reference(arm, poses[i], seeds[i], one, regular=i < n - n // 2))
     # On the singular set most gaps still meet the default.
-    assert np.mean(np.array(gaps) <= armangle.nearest.DEFAULT_GAP) > 0.8
+    assert np.mean(np.array(gaps) <= armangle.arm.nearest.DEFAULT_GAP) > 0.8
 
 
 def test_answers_are_within_the_limits_strictly_on_thousands_of_poses():
@@ -155,7 +155,7 @@ def test_answers_are_within_the_limits_strictly_on_thousands_of_poses():
         assert ok.mean() > 0.5
         assert ((arm.lower <= res.q[ok]) & (res.q[ok] <= arm.upper)).all()
         regular = ok & (np.arange(n) < n // 2)  # away from the singular set: the default gap
-        assert (res.gap[regular] <= armangle.nearest.DEFAULT_GAP).all()
+        assert (res.gap[regular] <= armangle.arm.nearest.DEFAULT_GAP).all()
         assert_poses_close(armangle.fk(arm, res.q[ok]), armangle.fk(arm, q)[ok], 1e-9)
         on_limit = (res.q[ok] == arm.lower) | (res.q[ok] == arm.upper)
         assert on_limit.any()  # the clamp is exercised

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from armangle import presets
-from armangle.feasible import feasible_arm_angles
-from armangle.kinematics import ik
+from armangle.arm.feasible import feasible_arm_angles
+from armangle.arm.kinematics import ik
 
 PAPER_Q_PSI0 = [15.479, 29.437, 0.0, 121.282, -95.001, 52.2726, 175.764]
 PAPER_PSI_OPT = -96.452

@@ -18,9 +18,9 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, _core, presets
-from armangle.kinematics import ik_all
-from armangle.path_costs import LimitCost
-from armangle.path_graph import SPLITS, best_per_target, step_pairs
+from armangle.arm.kinematics import ik_all
+from armangle.paths.costs import LimitCost
+from armangle.paths.graph import SPLITS, best_per_target, step_pairs
 
 from .helpers import check_joint_path, examples, line_path
 
@@ -68,7 +68,7 @@ def test_band_joins_are_where_theta_2_comes_nearest_zero(iiwa):
         # Sampling at 3e-5 rad: theta_2 is ~linear near its minimum, so the sampled minimum is
         # above the true one by at most its slope (< 1) times the half spacing.
         assert band.near_angle[k, 0, 0] == pytest.approx(theta2[i], abs=2e-5)
-        assert abs(armangle.intervals.wrap_angle(band.near_arm_angle[k, 0, 0] - psi[i])) < 1e-3
+        assert abs(armangle.arm.intervals.wrap_angle(band.near_arm_angle[k, 0, 0] - psi[i])) < 1e-3
     joins = band.joins(np.radians(2.0))
     assert joins and all(j.twin == (-j.gc[0], j.gc[1], j.gc[2]) and j.side == "shoulder 0" for j in joins)
     assert {j.index for j in joins} <= {3, 4, 5}  # theta_2 of the joint path is within 0.11 rad of 0 there
@@ -283,7 +283,7 @@ def test_a_witness_path_within_the_bound_means_a_complete_plan(case):
 def test_every_representative_of_a_wide_joint_is_a_state(iiwa):
     """Joint 1 over [-3 pi, 3 pi]: each sampled joint-1 value appears at all three of its
     representatives."""
-    from armangle.path_graph import sample_band
+    from armangle.paths.graph import sample_band
 
     wide = iiwa.replace(lower=np.r_[-3 * np.pi, iiwa.lower[1:]], upper=np.r_[3 * np.pi, iiwa.upper[1:]])
     band = armangle.feasible_band(wide, armangle.fk(wide, Q_START)[None])

@@ -1,4 +1,4 @@
-"""The 1-D search internals (armangle.search): the batched root refinement and the
+"""The 1-D search internals (armangle.search.grid): the batched root refinement and the
 grid minimizer against known roots and minima, and the grid, extrema and attitude sets
 of the disturbance objective against direct evaluation."""
 
@@ -9,11 +9,9 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.arm_plane import arm_plane
-from armangle.disturbance import DEFAULT_STEPS
-from armangle.intervals import IntervalSet
-from armangle.objective import ArmAngleObjective
-from armangle.search import (
+from armangle.arm.intervals import IntervalSet
+from armangle.arm.plane import arm_plane
+from armangle.search.grid import (
     GRID_STEP,
     GRID_STEPS,
     REFINE_STEPS,
@@ -25,6 +23,8 @@ from armangle.search import (
     refine_roots,
     sample_sets,
 )
+from armangle.space.disturbance import DEFAULT_STEPS
+from armangle.space.objective import ArmAngleObjective
 
 # -- refine_roots ------------------------------------------------------------------
 

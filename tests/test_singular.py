@@ -36,8 +36,8 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, SRSArm, presets
-from armangle.arm_plane import arm_plane
-from armangle.feasible import feasible_batch
+from armangle.arm.feasible import feasible_batch
+from armangle.arm.plane import arm_plane
 
 from .helpers import examples
 

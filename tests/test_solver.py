@@ -9,9 +9,9 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.baseline import ipopt_full
-from armangle.intervals import IntervalSet
-from armangle.solver import attitude_feasible_arm_angles, solve
+from armangle.arm.intervals import IntervalSet
+from armangle.search.solver import attitude_feasible_arm_angles, solve
+from armangle.space.baseline import ipopt_full
 
 from .helpers import POSE_TOL, random_joints
 

@@ -19,13 +19,13 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import _core, presets
-from armangle.arm_plane import arm_plane, plane_args
+from armangle._parallel import THREADS, check_threads
+from armangle.arm.feasible import feasible_from_plane, limit_args
+from armangle.arm.kinematics import ik_from_plane
+from armangle.arm.limit_avoidance import limit_avoiding_arm_angles
+from armangle.arm.plane import arm_plane, plane_args
 from armangle.exceptions import InvalidArgumentError
-from armangle.feasible import feasible_from_plane, limit_args
-from armangle.kinematics import ik_from_plane
-from armangle.limit_avoidance import limit_avoiding_arm_angles
-from armangle.map_values import block_values, map_bounds, orientations
-from armangle.parallel import THREADS, check_threads
+from armangle.maps.values import block_values, map_bounds, orientations
 
 from .helpers import examples, random_joints
 

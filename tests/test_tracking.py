@@ -15,8 +15,8 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.kinematics import ik_all
-from armangle.tracking import interpolate_poses, track
+from armangle.arm.kinematics import ik_all
+from armangle.paths.tracking import interpolate_poses, track
 
 from .helpers import check_joint_path, line_path
 
@@ -162,8 +162,8 @@ def test_disturbance_cost_on_a_space_robot():
     res = track(robot, path, q, cost="disturbance", max_step=0.2)
     assert res.complete
     _check(robot.arm, res, q, path, 0.2)
-    from armangle.path_costs import DisturbanceCost
-    from armangle.path_graph import admissible_states
+    from armangle.paths.costs import DisturbanceCost
+    from armangle.paths.graph import admissible_states
     cost = DisturbanceCost(robot)
     band = armangle.feasible_band(robot.arm, path)
     prev = q

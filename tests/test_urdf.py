@@ -18,8 +18,9 @@ import pybullet_data
 import pytest
 
 import armangle
-from armangle import NotSRSError, SRSArm, URDFError, urdf
-from armangle.kinematics import arm_angles_from_joints
+from armangle import NotSRSError, SRSArm, URDFError
+from armangle.arm import urdf
+from armangle.arm.kinematics import arm_angles_from_joints
 
 from .helpers import assert_poses_close
 

@@ -1,4 +1,4 @@
-"""Input checks at the library's edge (armangle.validation)."""
+"""Input checks at the library's edge (armangle._validation)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,7 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import presets
-from armangle.exceptions import InvalidArmError, InvalidInertiaError, InvalidMassError, InvalidRotationError
-from armangle.validation import (
+from armangle._validation import (
     INERTIA_TOL,
     ORTHONORMAL_TOL,
     RANK_TOL,
@@ -25,6 +24,7 @@ from armangle.validation import (
     raise_for_pose,
     rotation_from_matrix,
 )
+from armangle.exceptions import InvalidArmError, InvalidInertiaError, InvalidMassError, InvalidRotationError
 
 from .helpers import examples
 from .helpers_dynamics import random_inertia, random_rotation

@@ -1,4 +1,4 @@
-"""The viewer (armangle.viewer): the page's controls, driven through viser's own server-side
+"""The viewer (armangle.viz.viewer): the page's controls, driven through viser's own server-side
 API (slider, GC dropdown, target gizmo, time slider, play button), move the scene's DH
 frames exactly as armangle.ik says; a real browser (headless Chromium) renders the arm;
 a taken port, a non-SRS URDF and a target without feasible arm angles are handled.
@@ -23,14 +23,14 @@ import pytest
 
 import armangle
 from armangle import MissingDependencyError, PortInUseError, presets
-from armangle.arm_scene import frames_in_world
-from armangle.cli import main
-from armangle.cli_view import PAPER_COMPARISON, home_joints
-from armangle.configurations import GCS, gc_label
-from armangle.manoeuvre import IPOPT, OPTIMUM, base_poses
-from armangle.motion import matrix_from_quaternion
-from armangle.viewer import launch
-from armangle.viewer.nodes import ARM_COLOR
+from armangle.arm.configurations import GCS, gc_label
+from armangle.cli.commands import main
+from armangle.cli.view import PAPER_COMPARISON, home_joints
+from armangle.space.manoeuvre import IPOPT, OPTIMUM, base_poses
+from armangle.space.motion import matrix_from_quaternion
+from armangle.viz.scene import frames_in_world
+from armangle.viz.viewer import launch
+from armangle.viz.viewer.nodes import ARM_COLOR
 
 IIWA_URDF = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
 #: Scene poses against FK of the IK joints. The scene holds float64 positions and unit
@@ -150,7 +150,7 @@ def test_dragged_target_is_solved(iiwa_viewer) -> None:
         pose = armangle.fk(v.arm, q)
         # What a drag does: the client sets the gizmo's pose, the viewer solves it.
         v.target.position = pose[:3, 3]
-        v.target.wxyz = armangle.viewer.nodes.wxyz_from_matrix(pose[:3, :3])
+        v.target.wxyz = armangle.viz.viewer.nodes.wxyz_from_matrix(pose[:3, :3])
         if v.move_target():
             moved += 1
             assert np.abs(v.pose - pose).max() < 1e-12

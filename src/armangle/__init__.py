@@ -1,34 +1,33 @@
 """armangle: exact arm-angle inverse kinematics of 7-DOF SRS arms, and the arm angle that
 disturbs a free-floating satellite least.
 
-The package is layered; each module imports only modules below it (docs/design.md):
-
-1. ``configurations``, ``exceptions``, ``intervals``, ``dh``, ``motion``, ``core_args``, ``native``
-   (and ``_core``, the compiled native core)
-2. ``validation``
-3. ``robots`` (the data: :class:`SRSArm`, :class:`SpaceRobot`, :class:`JointLimits`)
-4. ``arm_plane``; ``kinematics``, ``feasible``, ``limit_avoidance``, ``nearest``, ``urdf_chain``,
-   ``urdf``, ``presets``
-5. ``dynamics`` (the momentum model), ``disturbance`` (the objective in every form)
-6. ``search`` (the 1-D search), ``baseline`` (IPOPT), ``solver``, ``tracking``; ``arm_scene`` and
-   ``manoeuvre`` (what the viewer and the animation draw)
-7. ``cli``, ``cli_view``, ``plots``, ``bench``, ``viewer`` (the extra ``armangle[viewer]``)
+Users import from here. The code lives in packages by domain (docs/design.md):
+``armangle.arm`` (kinematics, feasible sets, nearest IK, URDF), ``armangle.space`` (the
+free-floating model, disturbance, IPOPT baseline), ``armangle.search`` (``solve`` and its
+searches), ``armangle.paths`` (planning and tracking), ``armangle.maps``, ``armangle.viz``
+(figures, animation, viewer), ``armangle.cli`` and ``armangle.bench``; ``armangle._core`` is the
+compiled native core.
 """
 
-from . import arm_plane, configurations, disturbance, dynamics, motion, presets, urdf
-from .arm_plane import ArmPlane
-from .band import FeasibleBand, feasible_band
-from .baseline import ipopt_full
-from .batch import BatchSolution, solve_batch
-from .configurations import GCS, gc_index, gc_label, parse_gc
-from .disturbance import (
-    AttitudeHistory,
-    DisturbanceCurve,
-    attitude_disturbance,
-    attitude_history,
-    disturbance_curve,
+from armangle import presets
+from armangle._validation import rotation_from_matrix
+from armangle.arm import configurations, urdf
+from armangle.arm import plane as arm_plane
+from armangle.arm.configurations import GCS, gc_index, gc_label, parse_gc
+from armangle.arm.feasible import (
+    FeasibleArmAngles,
+    FeasibleBatch,
+    feasible_arm_angles,
+    feasible_arm_angles_all,
+    feasible_batch,
 )
-from .exceptions import (
+from armangle.arm.intervals import IntervalSet
+from armangle.arm.kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, ik_all
+from armangle.arm.limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles
+from armangle.arm.nearest import NearestSolution, ik_nearest
+from armangle.arm.plane import ArmPlane
+from armangle.arm.urdf import arm_from_urdf, space_robot_from_urdf
+from armangle.exceptions import (
     ArmAngleError,
     AttitudeBoundError,
     EmptyFeasibleSetError,
@@ -47,25 +46,23 @@ from .exceptions import (
     UnreachablePoseError,
     URDFError,
 )
-from .feasible import (
-    FeasibleArmAngles,
-    FeasibleBatch,
-    feasible_arm_angles,
-    feasible_arm_angles_all,
-    feasible_batch,
+from armangle.paths.band import FeasibleBand, feasible_band
+from armangle.paths.costs import PathCost
+from armangle.paths.plan import PathBreak, PathPlan, plan_path
+from armangle.paths.tracking import TrackResult, interpolate_poses, track
+from armangle.robots import JointLimits, SpaceRobot, SRSArm
+from armangle.search.batch import BatchSolution, solve_batch
+from armangle.search.solver import ArmAngleSolution, solve
+from armangle.space import disturbance, dynamics, motion
+from armangle.space.baseline import ipopt_full
+from armangle.space.disturbance import (
+    AttitudeHistory,
+    DisturbanceCurve,
+    attitude_disturbance,
+    attitude_history,
+    disturbance_curve,
 )
-from .intervals import IntervalSet
-from .kinematics import IKSolutions, arm_angles_from_joints, dh_frames, fk, ik, ik_all
-from .limit_avoidance import limit_avoiding_arm_angle, limit_avoiding_arm_angles
-from .motion import TrapezoidalProfile, error_quaternion
-from .nearest import NearestSolution, ik_nearest
-from .path_costs import PathCost
-from .paths import PathBreak, PathPlan, plan_path
-from .robots import JointLimits, SpaceRobot, SRSArm
-from .solver import ArmAngleSolution, solve
-from .tracking import TrackResult, interpolate_poses, track
-from .urdf import arm_from_urdf, space_robot_from_urdf
-from .validation import rotation_from_matrix
+from armangle.space.motion import TrapezoidalProfile, error_quaternion
 
 __version__ = "0.2.0"
 

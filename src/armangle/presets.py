@@ -15,10 +15,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidArgumentError, InvalidArmError
-from .kinematics import dh_frames
-from .robots import SpaceRobot, SRSArm
-from .validation import rotation_from_matrix
+from armangle._validation import rotation_from_matrix
+from armangle.arm.kinematics import dh_frames
+from armangle.exceptions import InvalidArgumentError, InvalidArmError
+from armangle.robots import SpaceRobot, SRSArm
 
 __all__ = [
     "CHAIN_LENGTH_TOL",
@@ -138,7 +138,7 @@ def iiwa14() -> SRSArm:
 
     d_bs 0.360, d_se 0.420, d_ew 0.400, d_wt 0.126 m; limits +-170, +-120, +-170,
     +-120, +-170, +-120, +-175 deg. Joint signs and zeros are those of the DH core
-    (the real controller's frames map on through its URDF: :func:`armangle.urdf.arm_from_urdf`).
+    (the real controller's frames map on through its URDF: :func:`armangle.arm.urdf.arm_from_urdf`).
     """
     lim = np.radians([170, 120, 170, 120, 170, 120, 175])
     return SRSArm("iiwa14", 0.360, 0.420, 0.400, 0.126, -lim, lim)

@@ -4,7 +4,7 @@
 These classes hold geometry, limits and masses, check them once at construction, and
 compute nothing else: kinematics, feasible sets and dynamics are functions of the
 modules above (``armangle.fk(arm, q)``, ``armangle.feasible_arm_angles(arm, pose)``,
-``armangle.dynamics``), which take the data as their first argument.
+``armangle.space.dynamics``), which take the data as their first argument.
 
 Frames of a space robot (docs/space-robot.md):
 
@@ -30,8 +30,8 @@ from typing import NamedTuple, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidArgumentError, InvalidArmError
-from .validation import check_inertia, check_mass, check_rigid, frozen_array
+from armangle._validation import check_inertia, check_mass, check_rigid, frozen_array
+from armangle.exceptions import InvalidArgumentError, InvalidArmError
 
 __all__ = ["JointLimits", "SRSArm", "SpaceRobot"]
 
@@ -113,7 +113,7 @@ class JointLimits(_Limits):
 class SRSArm:
     """A 7-DOF spherical-revolute-spherical arm.
 
-    The kinematic core is the standard-DH chain of :mod:`armangle.dh`. A real arm's joint
+    The kinematic core is the standard-DH chain of :mod:`armangle.arm.dh`. A real arm's joint
     coordinates ``q`` map onto the DH angles by ``theta = joint_sign * q + joint_offset``,
     and its tool pose in its world frame is ``dh0_transform @ T_dh(theta) @ tool_transform``.
     Joint limits, feasible arm-angle sets and every returned joint vector are in the
@@ -274,7 +274,7 @@ class SpaceRobot:
 
     See the module docstring for frames. Every :class:`SpaceRobot` of any geometry and
     masses shares the same compiled CasADi functions: its numbers are inputs of those
-    functions (:func:`armangle.dynamics.model_parameters`), not constants of them.
+    functions (:func:`armangle.space.dynamics.model_parameters`), not constants of them.
 
     Attributes:
         arm: Kinematics and joint limits.

@@ -1,4 +1,4 @@
-"""The numpy oracle of the attitude-bound sets (:func:`armangle.attitude_search.chebyshev_attitude_sets`):
+"""The numpy oracle of the attitude-bound sets (:func:`armangle.search.attitude.chebyshev_attitude_sets`):
 the same sets from the numpy search's interpolants (the roots, polish and joins are the
 package's own)."""
 
@@ -9,12 +9,12 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle.arm_plane import ArmPlane
-from armangle.attitude_search import ATTITUDE_TOL, _joined, _polished, _sampled_roots, piece_roots
-from armangle.configurations import GC, gc_index
+from armangle.arm.configurations import GC, gc_index
+from armangle.arm.intervals import IntervalSet
+from armangle.arm.plane import ArmPlane
 from armangle.exceptions import InvalidArgumentError
-from armangle.intervals import IntervalSet
-from armangle.objective import ArmAngleObjective
+from armangle.search.attitude import ATTITUDE_TOL, _joined, _polished, _sampled_roots, piece_roots
+from armangle.space.objective import ArmAngleObjective
 
 from .chebyshev import chebyshev_interpolants
 from .disturbance_search import joint_spacing, search_intervals

@@ -1,4 +1,4 @@
-r"""The numpy oracle of the native search (:mod:`armangle.chebyshev`), kept for the tests' parity
+r"""The numpy oracle of the native search (:mod:`armangle.search.chebyshev`), kept for the tests' parity
 checks: a 1-D global minimization over unions of intervals that carries its own evidence:
 adaptive Chebyshev interpolation on every piece, a rigorous lower bound of every interpolant,
 and every local minimum of the interpolants that can hold the least value.

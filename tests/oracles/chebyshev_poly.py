@@ -1,4 +1,4 @@
-"""Chebyshev polynomials on [-1, 1] for :mod:`armangle.chebyshev`: coefficients from values at
+"""Chebyshev polynomials on [-1, 1] for :mod:`armangle.search.chebyshev`: coefficients from values at
 the second-kind points, a rigorous lower bound of an interpolant, and the points where it can
 have its least value; and the split of intervals into pieces at given points."""
 

@@ -1,20 +1,20 @@
-r"""The numpy oracle of the native disturbance search (:mod:`armangle.compiled_search`), kept for the
+r"""The numpy oracle of the native disturbance search (:mod:`armangle.search.native`), kept for the
 tests' parity checks: the Chebyshev search of the "disturbance" objective over one task's or many tasks' exact
-feasible sets (:func:`armangle.solver.solve`, :func:`armangle.batch.solve_batch`).
+feasible sets (:func:`armangle.search.solver.solve`, :func:`armangle.search.batch.solve_batch`).
 
-The compiled objective ``|delta_q|^2`` (:class:`~armangle.objective.ArmAngleObjective`) costs
+The compiled objective ``|delta_q|^2`` (:class:`~armangle.space.objective.ArmAngleObjective`) costs
 ~8 us a column with the full integrator. :func:`disturbance_search` therefore interpolates
-a model, the same objective with :data:`~armangle.search.GRID_STEPS` Magnus steps (~1.4 us a
+a model, the same objective with :data:`~armangle.search.grid.GRID_STEPS` Magnus steps (~1.4 us a
 column), within ``|f - model| <= MODEL_RTOL f``, and evaluates the full objective only at
-the candidates (:func:`armangle.chebyshev.chebyshev_minimize_tasks`); every solve measures
+the candidates (:func:`armangle.search.chebyshev.chebyshev_minimize_tasks`); every solve measures
 the model's deviation there and, for a task where it exceeds the bound, searches again on
 interpolants of the objective itself. Interior candidates are refined by
-:func:`armangle.search.derivative_roots`.
+:func:`armangle.search.grid.derivative_roots`.
 
 The pieces are cut at each GC4's algorithmic singular points and where theta_2 and theta_6
-come nearest 0 and pi (:func:`armangle.band.near_singular`), where the joints turn fastest;
+come nearest 0 and pi (:func:`armangle.paths.band.near_singular`), where the joints turn fastest;
 the samples are at most ``resolution`` apart in psi and at most ``joint_resolution /
-max|dq/dpsi|`` (:func:`armangle.arm_plane.joint_rates`) where the joints turn fast.
+max|dq/dpsi|`` (:func:`armangle.arm.plane.joint_rates`) where the joints turn fast.
 """
 
 from __future__ import annotations
@@ -24,13 +24,12 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle.arm_plane import ArmPlane, joint_rates
-from armangle.band import near_singular
-from armangle.configurations import GC, GC4_INDEX, gc_index
-from armangle.disturbance_search import MODEL_RTOL, MODEL_TOL, RESOLUTIONS, resolutions
-from armangle.intervals import IntervalSet
-from armangle.objective import ArmAngleObjective
-from armangle.search import (
+from armangle.arm.configurations import GC, GC4_INDEX, gc_index
+from armangle.arm.intervals import IntervalSet
+from armangle.arm.plane import ArmPlane, joint_rates
+from armangle.paths.band import near_singular
+from armangle.search.disturbance import MODEL_RTOL, MODEL_TOL, RESOLUTIONS, resolutions
+from armangle.search.grid import (
     GRID_STEPS,
     REFINE_STEPS,
     SECANT_STEPS,
@@ -38,6 +37,7 @@ from armangle.search import (
     BracketFunction,
     refine_roots,
 )
+from armangle.space.objective import ArmAngleObjective
 
 from .chebyshev import ChebyshevResult, Spacing, chebyshev_minimize_tasks
 
@@ -96,7 +96,7 @@ def search_intervals(plane: ArmPlane, tasks: Sequence[Mapping[GC, IntervalSet]])
 
 
 def joint_spacing(plane: ArmPlane, resolution: float, joint_resolution: float) -> Spacing:
-    """The ``spacing`` of :func:`~armangle.chebyshev.chebyshev_minimize` for columns 8 t + GC
+    """The ``spacing`` of :func:`~armangle.search.chebyshev.chebyshev_minimize` for columns 8 t + GC
     index: at most ``resolution``, and ``joint_resolution`` over the largest joint rate."""
 
     def spacing(pts: NDArray[np.float64], gci: NDArray[np.int64]) -> NDArray[np.float64]:

@@ -40,8 +40,7 @@ import numpy as np
 
 import armangle
 from armangle import presets
-
-from .common import pose_errors, write
+from armangle.bench.common import pose_errors, write
 
 SEED = 7
 N_POSES = 400

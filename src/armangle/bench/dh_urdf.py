@@ -1,5 +1,5 @@
 """A URDF of an SRS arm's own kinematics, so that URDF-reading IK solvers (pybullet, ikpy,
-roboticstoolbox, an IPOPT model of :func:`armangle.urdf.chain_fk`) solve the same arm as
+roboticstoolbox, an IPOPT model of :func:`armangle.arm.urdf.chain_fk`) solve the same arm as
 armangle and the analytic peers (the peers benchmark, :mod:`armangle.bench.peers`).
 
 Each standard-DH step ``Rz(theta_i) Tz(d_i) Rx(alpha_i)`` becomes a revolute joint about its
@@ -20,8 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 import armangle
-from armangle import SRSArm, urdf
-from armangle.dh import DH_ALPHA
+from armangle import SRSArm
+from armangle.arm import urdf
+from armangle.arm.dh import DH_ALPHA
 
 __all__ = ["BASE", "FK_TOL", "LINKS", "TIP", "check_urdf", "urdf_from_arm", "write_urdf"]
 
@@ -102,7 +103,7 @@ def write_urdf(arm: SRSArm, path: Path) -> Path:
 
 
 def check_urdf(arm: SRSArm, path: Path, samples: int = 200, seed: int = 0) -> float:
-    """The largest gap between the URDF's chain FK (:func:`armangle.urdf.chain_fk`) and
+    """The largest gap between the URDF's chain FK (:func:`armangle.arm.urdf.chain_fk`) and
     ``armangle.fk`` over ``samples`` random joint vectors within the limits.
 
     Raises:

@@ -27,11 +27,10 @@ import casadi as ca
 import numpy as np
 
 from armangle import attitude_disturbance, disturbance_curve, ik, presets
-from armangle import disturbance as dist
-from armangle import dynamics as dyn
+from armangle.bench.common import machine, stats, timeit, write
 from armangle.presets import ZHOU2015_PRINTED
-
-from .common import machine, stats, timeit, write
+from armangle.space import disturbance as dist
+from armangle.space import dynamics as dyn
 
 
 def _time(fn: Callable[[], object], repeat: int, inner: int) -> dict[str, float]:

@@ -17,8 +17,7 @@ import numpy as np
 
 import armangle
 from armangle import presets
-
-from .common import quick_args, timeit, write
+from armangle.bench.common import quick_args, timeit, write
 
 #: The goals of issue 9 [us per call, or solutions per second].
 GOALS = {

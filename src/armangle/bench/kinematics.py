@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from armangle import SRSArm, feasible_arm_angles_all, feasible_batch, fk, ik_all, presets
-
-from .common import quick_args, timeit, write
+from armangle.bench.common import quick_args, timeit, write
 
 TARGETS = {
     "feasible_one_pose_us": 100.0,

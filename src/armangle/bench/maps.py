@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 
 import armangle
-from armangle import maps, presets
-
-from .common import write
+from armangle import presets
+from armangle.bench.common import write
+from armangle.maps import store as maps
 
 
 def _timed(arm: armangle.SRSArm, resolution: float, n_orient: int, scheduler: str | None,

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armangle import SpaceRobot, _core, fk
-from armangle.dynamics import model_parameters
+from armangle.space.dynamics import model_parameters
 
 __all__ = ["GAPS", "POSE_TOL", "available", "run"]
 

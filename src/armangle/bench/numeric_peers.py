@@ -5,7 +5,7 @@ at a time from an initial guess.
 * roboticstoolbox-python's C++ ``ik_LM`` on the ETS of ``rtb.Robot.URDF`` (its default
   restarts, ``slimit=100``, within limits, ``tol=1e-20`` on half the squared error);
 * ikpy's ``inverse_kinematics`` (scipy least squares, full orientation, ``tol=1e-15``);
-* a CasADi/IPOPT least-squares IK of :func:`armangle.urdf.chain_fk`'s chain (pose error
+* a CasADi/IPOPT least-squares IK of :func:`armangle.arm.urdf.chain_fk`'s chain (pose error
   ``|p - p_d|^2 + |R - R_d|_F^2``, joints bounded, exact Hessian, adaptive barrier, SX graph);
 * pybullet's ``calculateInverseKinematics`` (1,000 iterations, threshold 1e-12), with the
   limits (its null-space form: limits, ranges, the guess as rest pose) and without them (plain
@@ -28,9 +28,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import SRSArm, urdf
-
-from .dh_urdf import BASE, FK_TOL, TIP
+from armangle import SRSArm
+from armangle.arm import urdf
+from armangle.bench.dh_urdf import BASE, FK_TOL, TIP
 
 __all__ = ["FLOAT32_FK_TOL", "Peer", "make_ikpy", "make_ipopt", "make_pybullet", "make_rtb"]
 

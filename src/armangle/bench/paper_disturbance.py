@@ -5,7 +5,7 @@ Zhou et al. 2015, Section 6, as docs/space-robot.md and docs/paper.md read it: t
 :func:`armangle.presets.zhou2015_space`, start q_start = mid-range (0, 0, 0, 90, 0, 0, 0)
 deg, target T_d in the arm's frame, straight joint-space motion. The feasible set comes
 from :func:`armangle.feasible_arm_angles` (exact). On each feasible interval |delta_q|
-(:func:`armangle.disturbance_curve`) is minimized by :func:`armangle.search.grid_minimize`
+(:func:`armangle.disturbance_curve`) is minimized by :func:`armangle.search.grid.grid_minimize`
 (a grid of at most 1/600 rad, endpoints included, refined by a bounded scalar search),
 and the result is printed beside the paper's (:data:`armangle.presets.ZHOU2015_PRINTED`)
 with the reasons they differ. A sensitivity run repeats the search under a second
@@ -37,11 +37,10 @@ from armangle import (
     ik,
     presets,
 )
-from armangle.motion import rpy_from_quaternion
+from armangle.bench.common import results_dir
 from armangle.presets import ZHOU2015_PRINTED
-from armangle.search import grid_minimize
-
-from .common import results_dir
+from armangle.search.grid import grid_minimize
+from armangle.space.motion import rpy_from_quaternion
 
 #: The paper's printed example, as this benchmark reports it.
 PAPER: dict[str, Any] = {
@@ -59,7 +58,7 @@ GC = (1, 1, 1)
 def feasible_intervals(robot: SpaceRobot, pose: NDArray[np.float64]) -> tuple[list[tuple[float, float]], str]:
     """Sorted (lo, hi) feasible arm angles [rad] and how they were found."""
     intervals = [(float(lo), float(hi)) for lo, hi in feasible_arm_angles(robot.arm, pose, GC)]
-    return intervals, "exact (armangle.feasible)"
+    return intervals, "exact (armangle.arm.feasible)"
 
 
 class IntervalMinimum(NamedTuple):

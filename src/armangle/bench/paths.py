@@ -31,8 +31,7 @@ import numpy as np
 
 import armangle
 from armangle import presets
-
-from .common import pose_errors, write
+from armangle.bench.common import pose_errors, write
 
 SEED = 11
 N_PATHS = 20

@@ -3,7 +3,7 @@ of every returned answer in the URDF's chain FK, and the per-row statistics.
 
 A row is the median one-pose time, the batched throughput where there is a batch call, and
 the answers of every pose. An answer passes when, with its joints wrapped into [-pi, pi), it
-reaches the pose to :data:`TOL` m and :data:`TOL` rad in :func:`armangle.urdf.chain_fk` of the
+reaches the pose to :data:`TOL` m and :data:`TOL` rad in :func:`armangle.arm.urdf.chain_fk` of the
 generated URDF (a product of axis rotations, not armangle's DH code) and lies within the
 limits to 1e-12 rad.
 """
@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 
 import armangle
-from armangle import SRSArm, urdf
-
-from .analytic_peers import gc_signs, median_time, wrap_joints
-from .common import timeit
+from armangle import SRSArm
+from armangle.arm import urdf
+from armangle.bench.analytic_peers import gc_signs, median_time, wrap_joints
+from armangle.bench.common import timeit
 
 __all__ = ["LOOSE", "TOL", "armangle_rows", "passing", "pose_gaps", "row_stats", "timed_row"]
 

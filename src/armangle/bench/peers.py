@@ -34,13 +34,13 @@ from typing import Any
 import numpy as np
 
 import armangle
-from armangle import presets, urdf
-
-from . import analytic_peers as ap
-from . import numeric_peers as num
-from .common import write
-from .dh_urdf import BASE, TIP, check_urdf, write_urdf
-from .peer_rows import armangle_rows, passing, row_stats, timed_row
+from armangle import presets
+from armangle.arm import urdf
+from armangle.bench import analytic_peers as ap
+from armangle.bench import numeric_peers as num
+from armangle.bench.common import write
+from armangle.bench.dh_urdf import BASE, TIP, check_urdf, write_urdf
+from armangle.bench.peer_rows import armangle_rows, passing, row_stats, timed_row
 
 SEED = 7
 N_POSES = 1000

@@ -33,14 +33,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armangle import SpaceRobot, fk, ipopt_full, presets, solve, solve_batch
-from armangle.arm_plane import arm_plane
-from armangle.baseline import HESSIAN_MODES, build_nlp
-from armangle.configurations import gc_index
-from armangle.disturbance import DEFAULT_STEPS
-from armangle.objective import ArmAngleObjective
-
-from . import metaheuristics
-from .common import results_dir, timeit, write
+from armangle.arm.configurations import gc_index
+from armangle.arm.plane import arm_plane
+from armangle.bench import metaheuristics
+from armangle.bench.common import results_dir, timeit, write
+from armangle.space.baseline import HESSIAN_MODES, build_nlp
+from armangle.space.disturbance import DEFAULT_STEPS
+from armangle.space.objective import ArmAngleObjective
 
 #: Multi-start IPOPT counts as having reached the arm-angle objective within this.
 TARGET_GAP = 1e-6
@@ -64,7 +63,7 @@ def dense_minima(robot: SpaceRobot, pose: NDArray[np.float64], q_start: NDArray[
     objective over its two neighbouring steps (60 steps: the bracket shrinks to 3e-17 of
     itself), so that the sampling's own error (up to f'' DENSE_STEP^2 / 8 at a steep
     minimum) leaves the comparison. The golden section is written here, not the search's
-    (``armangle.chebyshev``), so that the check shares no code with what it checks."""
+    (``armangle.search.chebyshev``), so that the check shares no code with what it checks."""
     ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q_start, robot.arm.joint_limits)
     best = np.inf
     near: list[tuple[float, float, float, int]] = []  # (value, lo, hi, column) of sampled minima

@@ -22,11 +22,10 @@ import numpy as np
 
 import armangle
 from armangle import presets
-from armangle.batch import solve_batch
-from armangle.disturbance_search import MODEL_RTOL
-
-from .common import stats, write
-from .run import dense_minimum
+from armangle.bench.common import stats, write
+from armangle.bench.run import dense_minimum
+from armangle.search.batch import solve_batch
+from armangle.search.disturbance import MODEL_RTOL
 
 __all__ = ["SEARCHES", "main", "run"]
 

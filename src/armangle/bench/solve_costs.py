@@ -30,8 +30,7 @@ import numpy as np
 
 import armangle
 from armangle import presets
-
-from .common import stats, write
+from armangle.bench.common import stats, write
 
 __all__ = ["main", "run"]
 

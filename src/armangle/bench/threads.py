@@ -21,13 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from armangle import SRSArm, _core, feasible_batch, fk, ik, ik_all, presets
-from armangle.arm_plane import arm_plane, plane_args, pose_stack
-from armangle.feasible import feasible_from_plane, limit_args
-from armangle.kinematics import arm_pack
-from armangle.limit_avoidance import limit_avoiding_arm_angles
-from armangle.map_values import block_values, orientations
-
-from .common import quick_args, write
+from armangle.arm.feasible import feasible_from_plane, limit_args
+from armangle.arm.kinematics import arm_pack
+from armangle.arm.limit_avoidance import limit_avoiding_arm_angles
+from armangle.arm.plane import arm_plane, plane_args, pose_stack
+from armangle.bench.common import quick_args, write
+from armangle.maps.values import block_values, orientations
 
 #: The project's goals on 2 threads.
 TARGETS = {"ik_solutions_per_s_2": 5e6, "feasible_poses_per_s_2": 1e6}

@@ -1,0 +1,143 @@
+"""The ``armangle view`` and ``armangle animate`` subcommands (added to the parser of
+:mod:`armangle.cli.commands` by :func:`add_parsers`).
+
+``view`` serves the interactive page (:mod:`armangle.viz.viewer`) until interrupted;
+``animate`` writes the manoeuvre's animation (:mod:`armangle.viz.plots.animation`). Both need
+the extra ``armangle[viewer]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import time
+import webbrowser
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armangle import presets
+from armangle.arm.configurations import GC
+from armangle.arm.kinematics import arm_angles_from_joints, fk
+from armangle.exceptions import InvalidArgumentError
+from armangle.presets import ZHOU2015_PRINTED
+from armangle.robots import SpaceRobot, SRSArm
+from armangle.search.solver import solve
+
+if TYPE_CHECKING:
+    from armangle.viz.viewer import ArmViewer
+
+#: The subparsers of the ``armangle`` parser.
+Subparsers = argparse._SubParsersAction
+
+__all__ = ["HOME_FRACTION", "PAPER_COMPARISON", "Subparsers", "add_parsers", "home_joints", "start_view"]
+
+#: The models of ``view``; the space robots are the ones ``animate`` takes.
+VIEW_MODELS: dict[str, Callable[[], SRSArm | SpaceRobot]] = {
+    "zhou2015": presets.zhou2015_space, "iiwa14": presets.iiwa14}
+ANIMATE_MODELS = {"zhou2015": presets.zhou2015_space}
+#: The paper's psi_opt in its GC (+,+,+), the manoeuvre's comparison run for zhou2015.
+PAPER_COMPARISON: dict[str, tuple[float, GC]] = {
+    "paper's psi_opt": (float(np.radians(ZHOU2015_PRINTED.psi_opt_deg)), (1, 1, 1))}
+#: The start target of an arm without one is the tool pose at these joints: each joint
+#: this fraction of its half range away from mid-range, with alternating signs, so that
+#: no DH angle sits at a singular value (a bent elbow, a wrist off the joint-1 axis).
+HOME_FRACTION = 0.3
+
+
+def home_joints(arm: SRSArm) -> NDArray[np.float64]:
+    """The joints of an arm's default start target [rad], shape (7,) (:data:`HOME_FRACTION`)."""
+    signs = np.array([1.0, 1.0, 1.0, -1.0, 1.0, 1.0, 1.0])
+    return arm.mid_range + HOME_FRACTION * signs * 0.5 * (arm.upper - arm.lower)
+
+
+def add_parsers(sub: Subparsers) -> None:
+    """Add ``view`` and ``animate`` to the subparsers ``sub`` of the ``armangle`` parser."""
+    pv = sub.add_parser("view", help="interactive 3-D viewer in the browser (armangle[viewer])")
+    source = pv.add_mutually_exclusive_group()
+    source.add_argument("--model", choices=sorted(VIEW_MODELS), default="zhou2015",
+                        help="a preset arm; zhou2015 is the space robot (default)")
+    source.add_argument("--urdf", metavar="PATH", help="an SRS arm's URDF (its meshes are drawn)")
+    pv.add_argument("--root-link", help="the URDF chain's first link (default the root)")
+    pv.add_argument("--tip-link", help="the URDF chain's last link (default the only leaf)")
+    pv.add_argument("--host", default="127.0.0.1",
+                    help="interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface)")
+    pv.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
+    pv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
+    pv.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out of the manoeuvre")
+    pv.set_defaults(func=_cmd_view)
+    pa = sub.add_parser("animate", help="the manoeuvre as a GIF or MP4 (armangle[viewer])")
+    pa.add_argument("--out", required=True, help="output file, .gif or .mp4")
+    pa.add_argument("--model", choices=sorted(ANIMATE_MODELS), default="zhou2015")
+    pa.add_argument("--frames", type=int, default=40, help="frames (default 40)")
+    pa.add_argument("--fps", type=float, default=8.0, help="frames per second (default 8)")
+    pa.add_argument("--dpi", type=int, default=64,
+                    help="pixels per inch of the 10 x 6 in figure (default 64)")
+    pa.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out")
+    pa.set_defaults(func=_cmd_animate)
+
+
+def start_view(args: argparse.Namespace) -> ArmViewer:
+    """Launch the viewer that ``args`` (of ``armangle view``) ask for and return it
+    (:class:`armangle.viz.viewer.ArmViewer`)."""
+    from armangle.viz.viewer import launch
+
+    if args.urdf is not None:
+        from armangle.arm.urdf import arm_from_urdf
+
+        arm = arm_from_urdf(args.urdf, args.root_link, args.tip_link)
+        return _launch_arm(arm, args, urdf=args.urdf)
+    model = VIEW_MODELS[args.model]()
+    if isinstance(model, SpaceRobot):
+        pose, q_start = presets.zhou2015_target(), presets.zhou2015_q_start()
+        best = solve(model, pose, q_start)
+        return launch(model, pose, arm_angle=best.arm_angle, gc=best.gc, q_start=q_start,
+                      comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt, host=args.host, port=args.port)
+    return _launch_arm(model, args)
+
+
+def _launch_arm(arm: SRSArm, args: argparse.Namespace, urdf: str | None = None) -> ArmViewer:
+    from armangle.viz.viewer import launch
+
+    q = home_joints(arm)
+    psi, gc = arm_angles_from_joints(arm, q)
+    return launch(arm, fk(arm, q), arm_angle=float(psi), gc=(int(gc[0]), int(gc[1]), int(gc[2])),
+                  host=args.host, port=args.port, root_link=getattr(args, "root_link", None),
+                  tip_link=getattr(args, "tip_link", None), urdf=urdf)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    viewer = start_view(args)
+    print(f"armangle viewer at {viewer.url} (Ctrl-C stops it)", flush=True)
+    if not args.no_browser:
+        webbrowser.open(viewer.url)
+    signal.signal(signal.SIGTERM, _interrupt)  # kill stops the server as Ctrl-C does
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.stop()
+    return 0
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from armangle.space.manoeuvre import manoeuvre
+    from armangle.viz.plots.animation import check_writer, write_animation
+
+    if args.frames < 2:
+        raise InvalidArgumentError("--frames", args.frames, "an integer of at least 2")
+    check_writer(args.out)  # the suffix and its writer, before solving
+    robot = ANIMATE_MODELS[args.model]()
+    runs = manoeuvre(robot, presets.zhou2015_target(), presets.zhou2015_q_start(),
+                     comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt)
+    out = write_animation(args.out, robot, runs, n_frames=args.frames, fps=args.fps, dpi=args.dpi)
+    print(f"wrote {out} ({args.frames} frames, {out.stat().st_size / 1e6:.2f} MB)")
+    return 0

@@ -1,0 +1,401 @@
+r"""Globally planned arm-angle profiles along a path of poses (:func:`plan_path`).
+
+The joints must stay within their limits and change by at most ``max_step`` per joint
+between consecutive poses (the first step from ``q_start``). :func:`plan_path` chooses the
+whole profile at once:
+
+1. **Band.** The exact feasible sets of every pose and GC, one batched call
+   (:func:`armangle.paths.band.feasible_band`).
+2. **Dynamic programming** over the band's states (:mod:`armangle.paths.graph`): the least
+   cost of reaching each state of pose k within the bound, over all states of pose k - 1,
+   for an additive :class:`~armangle.paths.costs.PathCost`. GCs change only by steps within
+   the bound, i.e. through the singular joins where the joints stay continuous.
+3. **Exact continuation.** Where no sampled state of pose k follows a reached state of pose
+   k - 1, every reached state (up to :data:`RESCUE_STATES`, cheapest first) gets its exact
+   admissible set at pose k (limits narrowed to ``q +- max_step``), whose samples join the
+   graph; the path stops only when all of those are empty.
+4. **Refinement.** Sweeps over the poses move each psi within its exact admissible set
+   between its neighbours (narrowed to both) to the least local cost, on a 4x finer grid and
+   a bounded scalar search; a move is kept only when it lowers the cost and its step is
+   within the bound on its computed joints.
+
+Every returned step is verified: joints within the limits (to the IK's limit tolerance,
+1e-10 rad), the pose reached (forward kinematics, 1e-9), and each joint's change at most its
+bound, with no tolerance. Where no profile
+exists, :class:`PathBreak` says at which pose, why, and the smallest bound that admits that
+pose from the best reached state (bisection on exact sets, verified on its joints).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armangle import _core
+from armangle._validation import check_joints, check_pose
+from armangle.arm.configurations import GC, GC_SIGNS, GCS
+from armangle.arm.kinematics import fk
+from armangle.exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
+from armangle.paths.band import FeasibleBand, feasible_band
+from armangle.paths.costs import PathCost, path_cost
+from armangle.paths.graph import (
+    DEPTH,
+    RESOLUTION,
+    States,
+    admissible_states,
+    best_per_target,
+    joints_at,
+    min_step_factor,
+    sample_band,
+    step_pairs,
+)
+from armangle.paths.local import refine_path, walk
+from armangle.robots import JointLimits, SpaceRobot, SRSArm
+
+__all__ = [
+    "RESCUE_PER_STATE", "RESCUE_STATES", "Finished", "PathBreak", "PathPlan", "band_at", "check_path",
+    "check_step", "finish_path", "path_break", "plan_path", "start_state", "verify_path",
+]
+
+#: Reached states whose exact admissible sets are computed where the sampled graph breaks.
+RESCUE_STATES = 200
+#: Samples of each of those sets that join the graph.
+RESCUE_PER_STATE = 64
+#: Forward-kinematics tolerance of the verification [m, rad]: closed-form IK reaches its
+#: pose to ~1e-15 relative; 1e-9 leaves room for poses near singular points.
+POSE_TOL = 1e-9
+#: Reached states whose smallest admitting bound is bisected exactly in a certificate (the
+#: best by the sampled estimate).
+_CERTIFY = 8
+CostLike = str | PathCost | Callable[[NDArray[np.float64], NDArray[np.float64]], object]
+
+
+class PathBreak(NamedTuple):
+    """Where and why no profile continues.
+
+    Attributes:
+        index: The first pose that no reached state can follow.
+        kind: "unreachable" (outside the workspace or malformed), "joint_limits" (no in-limit
+            solution in any GC) or "step_bound".
+        joints: 1-based joints that block: beyond a limit in every GC ("joint_limits"), or
+            unable to stay within their bound from any reached state ("step_bound").
+        limits: For "joint_limits", "lower"/"upper" per blocking joint; empty otherwise.
+        message: The reason as text.
+        min_step: The smallest step bound [rad] that admits pose ``index`` from the best
+            reached state of pose ``index - 1`` (``q_start`` for pose 0): exact to 1e-9
+            relative and verified; per joint (7,) for a per-joint ``max_step`` (the bounds
+            scaled by one common factor); inf for the other kinds.
+        states: How many reached states of pose ``index - 1`` were checked exactly.
+    """
+
+    index: int  # type: ignore[assignment]  # the field shadows tuple.index by design
+    kind: str
+    joints: tuple[int, ...]
+    limits: tuple[str, ...]
+    message: str
+    min_step: float | NDArray[np.float64]
+    states: int
+
+
+class PathPlan(NamedTuple):
+    """Result of :func:`plan_path`.
+
+    Attributes:
+        q: Joints per pose reached [rad], shape (n, 7); all N poses when ``complete``.
+        arm_angle: psi per pose reached [rad], shape (n,).
+        gc: GC signs per pose reached, shape (n, 3).
+        cost: The path's cost (:mod:`armangle.paths.costs`) over the poses reached.
+        complete: Whether every pose was reached.
+        stop: Where and why the path stops (None when complete); the partial path ends at
+            the reached state that ``stop.min_step`` starts from.
+        steps: ``|q_k - q_{k-1}|`` per pose reached [rad], shape (n, 7).
+        switches: (pose index, GC before, GC after) wherever the GC label changes.
+        band: The feasible band of the poses.
+        states: Number of states of the graph.
+    """
+
+    q: NDArray[np.float64]
+    arm_angle: NDArray[np.float64]
+    gc: NDArray[np.int64]
+    cost: float
+    complete: bool
+    stop: PathBreak | None
+    steps: NDArray[np.float64]
+    switches: tuple[tuple[int, GC, GC], ...]
+    band: FeasibleBand
+    states: int
+
+    @property
+    def max_joint_step(self) -> float:
+        """Largest joint change of any step [rad]."""
+        return float(self.steps.max(initial=0.0))
+
+
+def check_step(max_step: ArrayLike, name: str = "max_step") -> NDArray[np.float64]:
+    """``max_step`` as a positive finite per-joint bound, shape (7,)."""
+    raw = np.asarray(max_step)
+    expected = "a positive number of radians, or 7 of them (one per joint)"
+    if raw.dtype.kind not in "iuf" or raw.shape not in ((), (7,)):
+        raise InvalidArgumentError(name, max_step, expected)
+    step = np.broadcast_to(raw.astype(float), (7,)).copy()
+    if not (np.isfinite(step) & (step > 0)).all():
+        raise InvalidArgumentError(name, max_step, expected)
+    return step
+
+
+def check_path(poses: ArrayLike, q_start: ArrayLike, max_step: ArrayLike
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A path's poses (N, 4, 4), start joints (7,) and per-joint step bound (7,), checked."""
+    p = check_pose(poses, "poses")
+    if p.ndim != 3 or p.shape[0] < 1:
+        raise ShapeError("poses", p.shape, "(N, 4, 4) with N >= 1")
+    q0 = check_joints(q_start, "q_start")
+    if q0.shape != (7,):
+        raise ShapeError("q_start", q0.shape, "(7,)")
+    return p, q0, check_step(max_step)
+
+
+def _take(aux: NDArray[np.float64] | None, idx: NDArray[np.int64]) -> NDArray[np.float64] | None:
+    return None if aux is None else aux[idx]
+
+
+class _Layer(NamedTuple):
+    states: States
+    aux: NDArray[np.float64] | None
+    cost: NDArray[np.float64]
+    back: NDArray[np.int64]
+
+
+def _advance(cost: PathCost, prev: _Layer, nxt: States, step: NDArray[np.float64],
+             back_to: NDArray[np.int64] | None = None) -> _Layer:
+    """The least cost of each state of ``nxt`` over the reached states of ``prev`` within the
+    bound (or only from ``back_to[j]`` when given, for rescued states)."""
+    aux = cost.prepare(nxt.q)
+    node = cost.node(nxt.q, aux)
+    if back_to is None and cost.length_weight is not None:  # compiled, no pairs stored
+        keys_from = prev.states.q
+        key = int(np.argmax(np.ptp(keys_from, axis=0) / step))
+        order = np.argsort(keys_from[:, key], kind="stable")
+        node_to = np.zeros(nxt.size) if node is None else node
+        best, back = _core.relax(keys_from, prev.cost, order, keys_from[order, key], key, nxt.q, node_to,
+                                 step, float(cost.length_weight))
+        return _Layer(nxt, aux, best, back)
+    if back_to is None:
+        reached = np.flatnonzero(np.isfinite(prev.cost))
+        ia, ib = step_pairs(prev.states.q[reached], nxt.q, step)
+        ia = reached[ia]
+    else:
+        ia, ib = back_to, np.arange(nxt.size)
+    c = prev.cost[ia] + cost.step(prev.states.q[ia], _take(prev.aux, ia), nxt.q[ib], _take(aux, ib))
+    if node is not None:
+        c = c + node[ib]
+    best, back = best_per_target(ia, ib, c, nxt.size)
+    return _Layer(nxt, aux, best, back)
+
+
+def _rescue(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
+            limits: JointLimits, resolution: float) -> tuple[States, NDArray[np.int64], int]:
+    """Samples of the exact admissible sets of pose k from the cheapest reached states."""
+    reached = np.flatnonzero(np.isfinite(prev.cost))
+    reached = reached[np.argsort(prev.cost[reached], kind="stable")][:RESCUE_STATES]
+    parts, backs = [], []
+    for i in reached:
+        s = admissible_states(arm, band.plane, k, prev.states.q[i], step, limits, resolution)
+        if s.size > RESCUE_PER_STATE:  # evenly along the set, its ends kept
+            s = s.take(np.unique(np.linspace(0, s.size - 1, RESCUE_PER_STATE).round().astype(np.int64)))
+        if s.size:
+            parts.append(s)
+            backs.append(np.full(s.size, i, np.int64))
+    return States.concat(parts), (np.concatenate(backs) if backs else np.zeros(0, np.int64)), len(reached)
+
+
+def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...],
+                 gcs: NDArray[np.int64], limits: JointLimits) -> tuple[str, ...]:
+    """For each blocking joint, the limit its values lie beyond (psi sampled) in the GCs
+    ``gcs`` (those of the reached states; all 8 when there are none)."""
+    g = np.unique(gcs[gcs >= 0]) if np.any(gcs >= 0) else np.arange(8)
+    psi = np.tile(np.linspace(-np.pi, np.pi, 361), len(g))
+    q, _ = joints_at(arm, band.plane, np.full(psi.size, k, np.int64), psi, np.repeat(g, 361))
+    above = (q > limits.upper).mean(axis=0)
+    below = (q < limits.lower).mean(axis=0)
+    return tuple("upper" if above[j - 1] >= below[j - 1] else "lower" for j in joints)
+
+
+def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
+           limits: JointLimits, scalar: bool, checked: int) -> tuple[PathBreak, int]:
+    """The certificate at pose k, and the reached state of pose k - 1 it starts from."""
+    status = int(band.sets.status[k])
+    if status != IKStatus.OK:
+        text = f"pose {k}: {IKStatus(status).reason}"
+        return PathBreak(k, "unreachable", (), (), text, np.inf, checked), -1
+    if not band.feasible[k]:
+        joints = tuple(sorted(set().union(*(band.select(k, g).blocking_joints() for g in GCS))))
+        reached_gc = prev.states.gc[np.isfinite(prev.cost)]
+        sides = _limit_sides(arm, band, k, joints, reached_gc, limits)
+        desc = ", ".join(f"joint {j} beyond its {s} limit" for j, s in zip(joints, sides, strict=True))
+        desc += " in the GCs of the joints before it" if (prev.states.gc >= 0).any() else ""
+        return PathBreak(k, "joint_limits", joints, sides,
+                         f"pose {k}: no in-limit solution in any GC ({desc})", np.inf, checked), -1
+    reached = np.flatnonzero(np.isfinite(prev.cost))
+    every = sample_band(arm, band_at(band, k), RESOLUTION, np.inf, 0, limits)
+    q_from = prev.states.q[reached]
+    ratio = np.full(len(reached), np.inf)
+    blocked = np.ones(7, dtype=bool)
+    for lo in range(0, len(reached), 256):  # the largest relative change, least over pose k's samples
+        d = np.abs(every.q[None, :, :] - q_from[lo:lo + 256, None, :]) / step
+        ratio[lo:lo + 256] = d.max(axis=2).min(axis=1)
+        blocked &= (d > 1).all(axis=(0, 1))
+    factor, witness, best = np.inf, States.concat([]), -1
+    for i in np.argsort(ratio, kind="stable")[:_CERTIFY]:  # exact for the best few by the samples
+        f, w = min_step_factor(arm, band.plane, k, prev.states.q[reached[i]], step, limits,
+                               float(ratio[i]) * (1 + 1e-9))
+        if f < factor:
+            factor, witness, best = f, w, int(reached[i])
+    need = factor * step
+    joints = tuple(int(j) + 1 for j in np.flatnonzero(blocked))
+    text = f"{need[0]:.6g} rad" if scalar else f"{np.round(need, 6).tolist()} rad"
+    bound = f"{step[0]:.6g} rad" if scalar else f"{np.round(step, 6).tolist()} rad"
+    message = (f"pose {k}: no continuation within {bound} from any of the {checked} reached states "
+               f"(joints {', '.join(map(str, joints)) or 'together'}); {text} would admit it from the best "
+               "one"
+               f"{'' if witness.size else ' (not verified)'}")
+    return PathBreak(k, "step_bound", joints, (), message, float(need[0]) if scalar else need, checked), best
+
+
+def _gc_of(arm: SRSArm, q: NDArray[np.float64]) -> int:
+    """The GC index of joints q (the signs of theta_2, theta_4, theta_6), -1 where one is 0."""
+    signs = np.sign(np.sin(arm.dh_from_joints(q)[[1, 3, 5]]))
+    return GCS.index(tuple(int(v) for v in signs)) if (signs != 0).all() else -1
+
+
+def path_break(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.float64],
+               step: NDArray[np.float64], limits: JointLimits, scalar: bool) -> PathBreak:
+    """The certificate of pose k of ``band`` following the one joint vector ``q_prev``."""
+    one = _Layer(start_state(arm, q_prev), None, np.zeros(1), np.zeros(1, np.int64))
+    return _break(arm, band, k, one, step, limits, scalar, 1)[0]
+
+
+def band_at(band: FeasibleBand, k: int) -> FeasibleBand:
+    """The band of pose k alone (its pose index 0 refers to pose k)."""
+    sl = slice(k, k + 1)
+    return FeasibleBand(band.poses[sl], band.plane.at(sl), type(band.sets)._make(f[sl] for f in band.sets),
+                        band.near_arm_angle[sl], band.near_angle[sl])
+
+
+def verify_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
+                step: NDArray[np.float64], limits: JointLimits) -> NDArray[np.float64]:
+    """Raise when a joint path breaks its limits, its step bound or its poses (internal check);
+    return its steps ``|q_k - q_{k-1}|`` (n, 7)."""
+    if not len(q):
+        return np.zeros((0, 7))
+    err = np.abs(fk(arm, q) - poses[: len(q)]).max()
+    steps = np.abs(np.diff(np.vstack([q_start, q]), axis=0))
+    inside = ((q >= limits.lower - 1e-10) & (q <= limits.upper + 1e-10)).all()
+    if not (err <= POSE_TOL and inside and (steps <= step).all()):
+        raise ArmAngleError(f"internal error: a planned path failed its verification (pose error {err:.3g}, "
+                            f"within limits {inside}, largest step ratio {(steps / step).max():.6g})")
+    return steps
+
+
+def _total(cost: PathCost, q0: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+    return float(cost.total(np.vstack([q0, q])[:-1], q).sum()) if len(q) else 0.0
+
+
+class Finished(NamedTuple):
+    """A verified joint path's summary: GC signs (n, 3), steps (n, 7), GC switches, cost."""
+
+    gc: NDArray[np.int64]
+    steps: NDArray[np.float64]
+    switches: tuple[tuple[int, GC, GC], ...]
+    cost: float
+
+
+def finish_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
+                gci: NDArray[np.int64], step: NDArray[np.float64], limits: JointLimits,
+                cost: PathCost) -> Finished:
+    """:func:`verify_path`, then the path's GC signs, steps, switches and cost (``gci``: GC
+    index per pose), for :func:`plan_path` and :func:`armangle.track` alike."""
+    steps = verify_path(arm, poses, q_start, q, step, limits)
+    switches = tuple((k, GCS[gci[k - 1]], GCS[gci[k]]) for k in range(1, len(gci)) if gci[k] != gci[k - 1])
+    signs = GC_SIGNS[gci] if len(gci) else np.zeros((0, 3), np.int64)
+    return Finished(signs, steps, switches, _total(cost, q_start, q))
+
+
+def start_state(arm: SRSArm, q: NDArray[np.float64]) -> States:
+    """The one state of joints q before the first pose (pose and psi unset)."""
+    return States(np.array([-1]), np.array([_gc_of(arm, q)]), np.array([np.nan]), q[None])
+
+
+def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, *,
+              max_step: float | ArrayLike = 0.1, cost: CostLike = "length", resolution: float = RESOLUTION,
+              joint_resolution: float | None = None, refine: int = 2,
+              limits: JointLimits | None = None) -> PathPlan:
+    """The globally best arm-angle profile along ``poses`` within the limits and the step bound.
+
+    Args:
+        robot: The arm, or a SpaceRobot (for ``cost="disturbance"``).
+        poses: Tool poses in the arm's world frame, shape (N, 4, 4) (translation [m]).
+        q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
+        max_step: Bound on each joint's change between consecutive poses [rad]: one, or 7.
+            A joint whose range exceeds 2 pi moves to whichever representative is nearer.
+        cost: "length", "limits", "disturbance", a :class:`~armangle.paths.costs.PathCost`, or
+            a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.paths.costs`).
+        resolution: psi spacing of the graph's states [rad].
+        joint_resolution: Largest joint change between neighbouring states [rad]; default a
+            quarter of the smallest bound.
+        refine: Refinement sweeps; with refine > 0 the online walk (:func:`armangle.track`
+            with the same cost) is a candidate too, so the plan is never worse than it. 0: the
+            graph's optimum as is.
+        limits: Joint limits (default the arm's).
+
+    Returns:
+        A :class:`PathPlan`; where no profile exists, ``stop`` is the certificate.
+
+    Raises:
+        ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, bounds, costs, joints.
+    """
+    arm = robot.arm if isinstance(robot, SpaceRobot) else robot
+    p, q0, step = check_path(poses, q_start, max_step)
+    if not (np.isfinite(resolution) and 0 < resolution <= 0.5):
+        raise InvalidArgumentError("resolution", resolution, "a psi spacing in (0, 0.5] rad")
+    jres = 0.25 * float(step.min()) if joint_resolution is None else float(joint_resolution)
+    if not (np.isfinite(jres) and jres > 0):
+        raise InvalidArgumentError("joint_resolution", joint_resolution, "a positive number of radians")
+    pc = path_cost(cost, robot)
+    lim = limits or arm.joint_limits
+    band = feasible_band(arm, p, lim)
+    states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step))
+    bounds = np.searchsorted(states.pose, np.arange(len(p) + 1))
+    layers = [_Layer(start_state(arm, q0), pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
+    stop: PathBreak | None = None
+    for k in range(len(p)):
+        layer = _advance(pc, layers[-1], states.take(np.arange(bounds[k], bounds[k + 1])), step)
+        checked = 0
+        if not np.isfinite(layer.cost).any() and band.feasible[k]:
+            extra, back, checked = _rescue(arm, band, k, layers[-1], step, lim, resolution / 4)
+            if extra.size:
+                layer = _advance(pc, layers[-1], extra, step, back)
+        if not np.isfinite(layer.cost).any():
+            stop, end = _break(arm, band, k, layers[-1], step, lim, np.ndim(max_step) == 0, checked)
+            break
+        layers.append(layer)
+    if stop is None or end < 0:
+        end = int(np.argmin(layers[-1].cost))
+    chain = []
+    for layer in reversed(layers[1:]):
+        chain.append(end)
+        end = int(layer.back[end])
+    idx = chain[::-1]
+    path = States.concat([layers[i + 1].states.take(np.array([j])) for i, j in enumerate(idx)])
+    if refine and stop is None:  # a partial path ends at its certificate's state, unmoved
+        path = refine_path(arm, band, path, q0, pc, step, lim, resolution / 4, int(refine))
+    if stop is None and refine:  # the online walk as a candidate too: the plan is never worse than it
+        online = walk(arm, band, q0, step, lim, pc)
+        if online is not None and _total(pc, q0, online.q) < _total(pc, q0, path.q):
+            path = online
+    done = finish_path(arm, p, q0, path.q, path.gc, step, lim, pc)
+    return PathPlan(path.q, path.psi, done.gc, done.cost, stop is None, stop, done.steps, done.switches, band,
+                    len(states.q))

@@ -1,0 +1,1 @@
+"""armangle.search."""
