@@ -1,11 +1,11 @@
 """The README's pictures of the viewer and the animation: ``python figures/fig_viewer.py
 [--out DIR]`` (default docs/figures/). The screenshot is the paper's space robot in
-``armangle view`` (armangle.viewer.launch, served on 127.0.0.1 at a free port, one shared
+``armangle view`` (armangle.viz.viewer.launch, served on 127.0.0.1 at a free port, one shared
 state that the script sets), after plan_path's least-disturbance path from the paper's
 q_start along the straight line to T_d was played to its end (the satellite turned, its trail
-drawn, its roll, pitch and yaw plotted), as headless Chromium renders it in software; the GIF is ``armangle animate``'s
-(armangle.plots.animation) at 30 frames. Needs the extra armangle[viewer] and Debian's
-chromium. Chromium's notice about software WebGL (top left) is cropped off.
+drawn, its roll, pitch and yaw plotted), as headless Chromium renders it in software; the GIF
+is ``armangle animate``'s (armangle.viz.plots.animation) at 30 frames. Needs the extra
+armangle[viewer] and Debian's chromium. Chromium's notice about software WebGL (top left) is cropped off.
 """
 
 from __future__ import annotations
@@ -20,10 +20,10 @@ import numpy as np
 from PIL import Image
 
 from armangle import presets, solve
-from armangle.cli_view import PAPER_COMPARISON, line_plans
-from armangle.manoeuvre import manoeuvre
-from armangle.plots.animation import write_animation
-from armangle.viewer import launch
+from armangle.cli.view import PAPER_COMPARISON, line_plans
+from armangle.space.manoeuvre import manoeuvre
+from armangle.viz.plots.animation import write_animation
+from armangle.viz.viewer import launch
 
 #: Page size [px] and the left strip cropped off (viser's notice of software rendering).
 WINDOW = (1400, 1150)

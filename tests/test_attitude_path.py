@@ -11,18 +11,18 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import armangle
-from armangle import disturbance as dist
-from armangle import dynamics as dyn
 from armangle import presets
 from armangle.exceptions import InvalidArgumentError, ShapeError
-from armangle.motion import quaternion_multiply
+from armangle.space import disturbance as dist
+from armangle.space import dynamics as dyn
+from armangle.space.motion import quaternion_multiply
 
 #: The sampled-path form on the trapezoid's own samples against the trapezoid's time
 #: integration: both integrate the same straight line (the attitude depends on the path
 #: only), each converged to round-off (measured 5e-16); 1e-12 leaves room for round-off.
 TRAPEZOID_TOL = 1e-12
 #: Against DOP853 at rtol 1e-13 on the same piecewise-linear path: the Magnus steps'
-#: truncation (~1e-11 at 0.1 rad a step, armangle.disturbance.DEFAULT_STEPS) plus the
+#: truncation (~1e-11 at 0.1 rad a step, armangle.space.disturbance.DEFAULT_STEPS) plus the
 #: adaptive integrator's own error (measured 5e-13 over the short segments, 1.6e-11 after
 #: the 1.2 rad one).
 INDEPENDENT_TOL = 1e-10

@@ -1,4 +1,4 @@
-"""Paths from a singular start (armangle.path_start): the paper's q_start (theta_2 = theta_6
+"""Paths from a singular start (armangle.paths.start): the paper's q_start (theta_2 = theta_6
 = 0) planned and tracked to T_d along a straight line, the start's self-motion checked by
 forward kinematics, the plan never longer than the walk on the same poses, the singularity
 margin kept by both, and the attitude along a planned path."""
@@ -12,11 +12,11 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.path_graph import MARGIN_TOL
-from armangle.path_start import singular_sides
+from armangle.paths.graph import MARGIN_TOL
+from armangle.paths.start import singular_sides
 
 #: Forward kinematics of a returned joint vector against its pose: the verification's own
-#: tolerance (armangle.paths.POSE_TOL).
+#: tolerance (armangle.paths.plan.POSE_TOL).
 POSE_TOL = 1e-9
 #: A plan against the walk on the same poses: the plan may equal the walk (it is one of its
 #: candidates), so only round-off of the two sums separates them.

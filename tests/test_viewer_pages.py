@@ -1,4 +1,4 @@
-"""The viewer's page (armangle.viewer.session): GC labels apart, the header following playback,
+"""The viewer's page (armangle.viz.viewer.session): GC labels apart, the header following playback,
 read-only readouts with fixed decimals, the fine arm-angle control, a planned path played with
 its attitude, one state per browser tab; the last three checked in headless Chromium too
 (screenshots and the rendered DOM), for the iiwa and for the space robot.
@@ -18,18 +18,20 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.arm_scene import elbow_circles, frames_in_world
-from armangle.cli_view import PAPER_COMPARISON
-from armangle.configurations import gc_label
-from armangle.manoeuvre import OPTIMUM, base_poses
-from armangle.viewer import launch
-from armangle.viewer.nodes import label_points
+from armangle.arm.configurations import gc_label
+from armangle.cli.view import PAPER_COMPARISON
+from armangle.space.manoeuvre import OPTIMUM, base_poses
+from armangle.viz.scene import elbow_circles, frames_in_world
+from armangle.viz.viewer import launch
+from armangle.viz.viewer.nodes import label_points
 
 from .test_viewer import (
     ARM_PIXELS,
     CHROMIUM,
     POSE_TOL,
+    SCENE_PIXELS,
     arm_pixels,
+    green_pixels,
     iiwa_start,
     scene_frames,
     scene_pose,
@@ -218,9 +220,15 @@ def test_each_tab_has_its_own_state(tmp_path):
 
     viewer.on_session = second_hides
     try:
-        with ThreadPoolExecutor(2) as pool:
-            files = (tmp_path / "a.png", tmp_path / "b.png")
-            shots = list(pool.map(screenshot, (viewer.url, viewer.url), files, (20000, 20000)))
+        for budget in (20000, 40000, 60000):
+            seen.clear()
+            with ThreadPoolExecutor(2) as pool:
+                files = (tmp_path / "a.png", tmp_path / "b.png")
+                shots = list(pool.map(screenshot, (viewer.url, viewer.url), files, (budget, budget)))
+            # A tab's session is built when it connects; on a loaded machine the screenshot can come
+            # before its scene (no green of the circle or gizmo in it, hidden arm or not): again.
+            if min(green_pixels(s) for s in shots) > SCENE_PIXELS:
+                break
         deadline = time.monotonic() + 10.0
         while viewer.sessions and time.monotonic() < deadline:  # closed when the tabs went
             time.sleep(0.1)
