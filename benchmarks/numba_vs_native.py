@@ -113,12 +113,12 @@ for _ in range(5):
     runs.append(time.perf_counter() - t)
 out["ik_batch_per_s"] = len(big) / statistics.median(runs)
 sets = big[:20_000]
-from armangle.feasible import feasible_batch
-feasible_batch(arm, sets[:100])
+from armangle.feasible import feasible_arm_angles_batch
+feasible_arm_angles_batch(arm, sets[:100])
 runs = []
 for _ in range(3):
     t = time.perf_counter()
-    feasible_batch(arm, sets)
+    feasible_arm_angles_batch(arm, sets)
     runs.append(time.perf_counter() - t)
 out["feasible_batch_per_s"] = len(sets) / statistics.median(runs)
 robot = presets.zhou2015_space()

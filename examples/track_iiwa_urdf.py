@@ -61,7 +61,7 @@ def main() -> None:
     start = armangle.fk(arm, q_start)
     end = start.copy()
     end[:3, 3] += (-0.5, 0.0, -0.3)
-    poses = armangle.interpolate_poses(start, end, 120)
+    poses = armangle.tracking.interpolate_poses(start, end, 120)
     step = np.radians(3.0)
     walk = armangle.track(arm, poses, q_start, cost="nearest", max_step=step)
     plan = armangle.plan_path(arm, poses, q_start, cost="length", max_step=step)
@@ -72,7 +72,7 @@ def main() -> None:
     fig, (ax_psi, ax_n, ax_q) = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True,
                                              gridspec_kw={"height_ratios": [3, 1, 3]})
     colours = plt.get_cmap("tab10")
-    used = sorted(set(int(armangle.gc_index(tuple(g))) for g in np.vstack([plan.gc, walk.gc])))
+    used = sorted(set(int(armangle.configurations.gc_index(tuple(g))) for g in np.vstack([plan.gc, walk.gc])))
     for g in used:
         iv, cnt = band.sets.intervals[:, g], band.sets.count[:, g]
         for i in range(len(poses)):

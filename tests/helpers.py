@@ -59,7 +59,7 @@ def line_path(arm, q, delta, n):
     t0 = armangle.fk(arm, q)
     t1 = t0.copy()
     t1[:3, 3] += delta
-    return armangle.interpolate_poses(t0, t1, n)
+    return armangle.tracking.interpolate_poses(t0, t1, n)
 
 
 def check_joint_path(arm, q0, q, poses, step, tol=POSE_TOL):

@@ -9,8 +9,9 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from armangle import InvalidArgumentError, MissingDependencyError, presets
+from armangle import InvalidArgumentError, presets
 from armangle.cli import main
+from armangle.exceptions import MissingDependencyError
 from armangle.manoeuvre import manoeuvre
 from armangle.plots.animation import check_writer, write_animation
 

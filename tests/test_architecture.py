@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: The modules bottom-up: each may import only modules before it in this list
 #: (docs/design.md). Subpackage modules are named with dots.
 LAYERS = [
-    "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
+    "deprecation", "exceptions", "configurations", "intervals", "dh", "motion", "core_args",
     "validation", "parallel",
     "robots",
     "arm_plane", "kinematics", "feasible_results", "feasible", "limit_avoidance", "nearest",
@@ -24,9 +24,11 @@ LAYERS = [
     "presets",
     "native", "dynamics", "disturbance", "_codegen", "objective",
     "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline",
-    "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver", "batch",
+    "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "objectives", "solver",
+    "batch",
     "paths", "tracking",
     "map_values", "maps", "arm_scene", "manoeuvre",
+    "internals",
     "__init__",
     "bench.common",
     "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",

@@ -17,7 +17,7 @@ from armangle.disturbance import DEFAULT_STEPS
 from armangle.disturbance_search import RESOLUTIONS
 from armangle.objective import ArmAngleObjective
 from armangle.search import XTOL
-from armangle.solver import attitude_feasible_arm_angles, solve
+from armangle.solver import attitude_feasible_arm_angles_all, solve
 
 from .helpers import examples
 
@@ -98,12 +98,12 @@ def test_edge_bounds_and_agreement_with_the_grid(robot):
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     best = solve(robot, pose, q0).objective
     for bound in (1.05 * best, 1.5 * best, 3 * best):
-        a = attitude_feasible_arm_angles(robot, pose, q0, bound)
-        b = attitude_feasible_arm_angles(robot, pose, q0, bound, search="grid")
+        a = attitude_feasible_arm_angles_all(robot, pose, q0, bound)
+        b = attitude_feasible_arm_angles_all(robot, pose, q0, bound, search="grid")
         for gc in a:
             assert a[gc].isclose(b[gc], tol=1e-7), gc
     with pytest.raises(ValueError, match="search"):
-        attitude_feasible_arm_angles(robot, pose, q0, 0.1, search="dense")
+        attitude_feasible_arm_angles_all(robot, pose, q0, 0.1, search="dense")
 
 
 def test_solve_with_a_bound_by_either_search(robot):
@@ -166,7 +166,7 @@ def test_a_root_near_an_interval_end_stays_and_unresolved_pieces_are_sampled(rob
     lo = armangle.feasible_arm_angles_all(robot.arm, pose)[g].intervals[1, 0]
     x = lo + offset
     bound = float(armangle.attitude_disturbance(robot, q0, armangle.ik(robot.arm, pose, x, g).q))
-    s = attitude_feasible_arm_angles(robot, pose, q0, bound, gcs=[g])[g]
+    s = attitude_feasible_arm_angles_all(robot, pose, q0, bound, gcs=[g])[g]
     start = s.intervals[np.searchsorted(s.intervals[:, 0], 0.0), 0]
     assert abs(start - x) < 1e-8
     psi = np.linspace(x + 1e-8, x + 2e-6, 50)

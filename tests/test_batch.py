@@ -71,13 +71,13 @@ def test_unsolvable_tasks_have_a_reason_and_the_rest_are_solved(robot):
 
 def test_bad_batches_raise(robot):
     q0 = presets.zhou2015_q_start()
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         solve_batch(robot, np.eye(3), q0)
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         solve_batch(robot, np.stack([np.eye(4)] * 3), np.zeros((2, 7)))
     with pytest.raises(armangle.InvalidArgumentError):
         solve_batch(robot.arm, np.eye(4)[None], q0)  # type: ignore[arg-type]
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         solve_batch(robot, np.eye(4)[None], np.full(7, np.nan))
 
 

@@ -96,7 +96,7 @@ def test_disturbance_objective_agrees_with_solve():
         for a, b in s:
             lo.append(a)
             hi.append(b)
-            g.append(armangle.gc_index(gc))
+            g.append(armangle.configurations.gc_index(gc))
     lo_a, hi_a, g_a = np.array(lo), np.array(hi), np.array(g)
 
     def f(psi, gci):
@@ -338,7 +338,7 @@ def test_derivative_roots_reach_the_grid_search_optimum():
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     sol = armangle.solve(robot, pose, q0, search="grid")
     ev = ArmAngleObjective(robot, arm_plane(robot.arm, pose), q0)
-    k = np.array([armangle.gc_index(sol.gc)])
+    k = np.array([armangle.configurations.gc_index(sol.gc)])
     x = np.array([sol.arm_angle])
     h = 1e-4
     f = ev(np.r_[x - h, x, x + h], np.repeat(k, 3), DEFAULT_STEPS, False)[0]

@@ -39,7 +39,7 @@ def test_ik_text(capsys):
     np.testing.assert_allclose(printed, expected, atol=HALF_3)
     psi = re.search(r"^  psi = (-?\d+\.\d+) deg \(limit_avoiding\)", out, re.M)
     assert psi is not None, out
-    _, psi_feasible = armangle.limit_avoiding_arm_angles(arm, pose)
+    _, psi_feasible = armangle.limit_avoiding_arm_angle_batch(arm, pose)
     np.testing.assert_allclose(float(psi.group(1)), np.degrees(psi_feasible[0]), atol=HALF_4)
 
 
@@ -143,7 +143,7 @@ def test_paper_text(capsys, paper_optima):
                     r"\s+-96\.452 \(GC \+\+\+\)$", out, re.M)
     assert row is not None, out
     np.testing.assert_allclose(float(row.group(1)), np.degrees(best.arm_angle), atol=HALF_3)
-    assert armangle.parse_gc(row.group(2)) == best.gc
+    assert armangle.configurations.parse_gc(row.group(2)) == best.gc
     row3 = re.search(r"^psi_opt, GC \+\+\+ \[deg\]\s+(-?\d+\.\d+)\s+-96\.452$", out, re.M)
     assert row3 is not None, out
     np.testing.assert_allclose(float(row3.group(1)), np.degrees(best_ppp.arm_angle), atol=HALF_3)

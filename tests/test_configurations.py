@@ -28,10 +28,10 @@ def test_gc_order_and_tables_agree():
 
 def test_gc_labels_round_trip():
     for gc in armangle.GCS:
-        assert armangle.parse_gc(armangle.gc_label(gc)) == gc
-        assert armangle.parse_gc(armangle.gc_label(gc, compact=True)) == gc
+        assert armangle.configurations.parse_gc(armangle.gc_label(gc)) == gc
+        assert armangle.configurations.parse_gc(armangle.gc_label(gc, compact=True)) == gc
     assert armangle.gc_label((1, -1, 1)) == "(+,-,+)"
     with pytest.raises(ValueError, match="three signs"):
-        armangle.parse_gc("++")
+        armangle.configurations.parse_gc("++")
     with pytest.raises(ValueError, match="three signs"):
-        armangle.parse_gc("+x+")
+        armangle.configurations.parse_gc("+x+")

@@ -67,7 +67,7 @@ def test_arm_angle_values_and_shapes(iiwa_pose):
     for bad in ("a", 1j, np.array([1 + 2j]), [None]):
         with pytest.raises(InvalidArgumentError, match="arm_angle"):
             armangle.ik(arm, pose, bad)
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         armangle.ik(arm, poses, np.array([0.0, np.nan, 0.0]))
     # One psi per pose, one for all, every pose at every psi (poses (N, 1)), one pose at
     # any shape of psi: fine. psi with more axes than the pose batch: refused.
@@ -82,7 +82,7 @@ def test_arm_angle_values_and_shapes(iiwa_pose):
 
 def test_feasible_batch_queries(iiwa_pose):
     arm, pose = iiwa_pose
-    batch = armangle.feasible_batch(arm, np.stack([pose, pose]))
+    batch = armangle.feasible_arm_angles_batch(arm, np.stack([pose, pose]))
     assert batch.contains(0.1).shape == (2, 8) and batch.contains(np.zeros(8)).shape == (2, 8)
     with pytest.raises(ShapeError):
         batch.contains(np.zeros(3))
@@ -106,7 +106,7 @@ def test_last_row_is_its_own_error(iiwa_pose):
     assert "last row" in batch.reasons()[1]
     rot = pose.copy()
     rot[0, 0] += 1e-3
-    with pytest.raises(armangle.InvalidRotationError):
+    with pytest.raises(armangle.exceptions.InvalidRotationError):
         armangle.ik(arm, rot, 0.1)
 
 
@@ -122,11 +122,11 @@ def test_float32_poses_are_projected(iiwa_pose):
     np.testing.assert_allclose(armangle.fk(arm, sol.q), p32.astype(float), atol=1e-6)
     off = p32.copy()
     off[0, 0] += np.float32(1e-4)
-    with pytest.raises(armangle.InvalidRotationError):
+    with pytest.raises(armangle.exceptions.InvalidRotationError):
         armangle.ik(arm, off, 0.3)
-    with pytest.raises(armangle.InvalidRotationError):
+    with pytest.raises(armangle.exceptions.InvalidRotationError):
         armangle.ik(arm, p32.astype(float), 0.3)
-    batch = armangle.feasible_batch(arm, np.stack([p32, off]))
+    batch = armangle.feasible_arm_angles_batch(arm, np.stack([p32, off]))
     assert batch.status.tolist() == [IKStatus.OK, IKStatus.INVALID_ROTATION]
 
 
@@ -134,7 +134,7 @@ def test_tracking_step_bounds_per_joint(iiwa_pose):
     arm, pose = iiwa_pose
     q0 = arm.mid_range + 0.1
     target = armangle.fk(arm, q0 + np.r_[0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2])
-    path = armangle.interpolate_poses(pose, target, 20)
+    path = armangle.tracking.interpolate_poses(pose, target, 20)
     steps = np.array([0.05, 0.2, 0.2, 0.2, 0.2, 0.2, 0.05])
     res = armangle.track(arm, path, q0, max_step=steps)
     taken = np.abs(np.diff(np.vstack([q0[None], res.q]), axis=0))

@@ -15,7 +15,7 @@ from armangle.feasible import (
     FeasibleArmAngles,
     feasible_arm_angles,
     feasible_arm_angles_all,
-    feasible_batch,
+    feasible_arm_angles_batch,
     feasible_from_plane,
 )
 from armangle.kinematics import arm_angles_from_joints, ik
@@ -80,7 +80,7 @@ def test_generating_configuration_is_feasible(arm):
     rng = np.random.default_rng(12)
     q = random_joints(arm, rng, 2000)
     psi, gc = arm_angles_from_joints(arm, q)
-    batch = feasible_batch(arm, armangle.fk(arm, q))
+    batch = feasible_arm_angles_batch(arm, armangle.fk(arm, q))
     k = np.array([GCS.index(tuple(g)) for g in gc])
     inside = batch.contains(psi[:, None], tol=1e-7)[np.arange(2000), k]
     assert inside.all(), np.flatnonzero(~inside)[:10]
@@ -90,7 +90,7 @@ def test_batch_equals_single_calls():
     arm = presets.iiwa14()
     rng = np.random.default_rng(13)
     poses = armangle.fk(arm, random_joints(arm, rng, 30)).reshape(5, 6, 4, 4)
-    batch = feasible_batch(arm, poses)
+    batch = feasible_arm_angles_batch(arm, poses)
     assert batch.intervals.shape[:3] == (5, 6, 8)
     for i in range(5):
         for j in range(6):
@@ -135,7 +135,7 @@ def test_algorithmic_singular_point_is_a_member_of_both_sign_twins():
     q = np.array([0.4, 0.0, 0.3, 1.2, -0.5, 0.8, 0.2])
     psi_s, _ = arm_angles_from_joints(arm, q)
     pose = armangle.fk(arm, q)
-    batch = feasible_batch(arm, pose)
+    batch = feasible_arm_angles_batch(arm, pose)
     assert np.nanmin(np.abs(batch.singular[0, :2] - psi_s)) < 1e-12  # GC4 +, shoulder
     for gc in ((1, 1, 1), (-1, 1, 1)):
         fs = feasible_arm_angles(arm, pose, gc)
@@ -191,7 +191,7 @@ def test_unreachable_and_batch_status():
     far[:3, 3] = (5.0, 0.0, 0.0)
     with pytest.raises(armangle.UnreachablePoseError):
         feasible_arm_angles(arm, far)
-    batch = feasible_batch(arm, np.stack([far, presets.zhou2015_target()]))
+    batch = feasible_arm_angles_batch(arm, np.stack([far, presets.zhou2015_target()]))
     assert batch.status.tolist() == [1, 0]
     assert (batch.count[0] == 0).all() and batch.count[1, 0] > 0
 
@@ -209,7 +209,7 @@ def test_feasible_arm_angles_type_and_repr():
     np.testing.assert_allclose(printed, np.degrees(pairs), atol=5e-4)
     measure = float(re.search(r"measure ([\d.]+) deg", text).group(1))
     assert measure == pytest.approx(np.degrees(fs.measure), abs=5e-4)
-    assert armangle.parse_gc(re.search(r"gc (\([+-,]+\))", text).group(1)) == fs.gc
+    assert armangle.configurations.parse_gc(re.search(r"gc (\([+-,]+\))", text).group(1)) == fs.gc
 
 
 def test_other_limits_from_the_same_plane_equal_an_arm_with_those_limits(arm):
@@ -220,17 +220,17 @@ def test_other_limits_from_the_same_plane_equal_an_arm_with_those_limits(arm):
     plane = arm_plane(arm, poses)
     narrow = arm.joint_limits.inward(0.15)
     ours = feasible_from_plane(arm, plane, narrow)
-    theirs = feasible_batch(arm.replace(lower=narrow.lower, upper=narrow.upper), poses)
+    theirs = feasible_arm_angles_batch(arm.replace(lower=narrow.lower, upper=narrow.upper), poses)
     np.testing.assert_array_equal(ours.count, theirs.count)
     np.testing.assert_array_equal(ours.intervals, theirs.intervals)
     full = feasible_from_plane(arm, plane)
-    np.testing.assert_array_equal(full.intervals, feasible_batch(arm, poses).intervals)
+    np.testing.assert_array_equal(full.intervals, feasible_arm_angles_batch(arm, poses).intervals)
     assert (ours.measure <= full.measure + 1e-12).all()
 
 
 def test_one_pose_calls_name_their_shapes():
     arm = presets.zhou2015()
-    with pytest.raises(armangle.ShapeError, match="feasible_batch"):
+    with pytest.raises(armangle.exceptions.ShapeError, match="feasible_batch"):
         feasible_arm_angles(arm, np.tile(presets.zhou2015_target(), (2, 1, 1)))
     sets = feasible_arm_angles_all(arm, presets.zhou2015_target())
     assert list(sets) == list(GCS)
@@ -244,7 +244,7 @@ def test_shoulder_and_wrist_singular_at_one_point():
     arm = presets.zhou2015()
     pose = armangle.fk(arm, arm.mid_range)
     fs = feasible_arm_angles(arm, pose, (1, 1, 1))
-    sing = feasible_batch(arm, pose).singular[0]
+    sing = feasible_arm_angles_batch(arm, pose).singular[0]
     assert np.abs(sing[0]) < 1e-12 and sing[2] == sing[0]  # one point for both sides
     assert len(fs) == 1 and fs.excluded.size == 0
     assert 0.0 in fs and 1e-3 in fs and -1e-3 in fs
@@ -311,14 +311,14 @@ def _special_poses(arm):
 
 @pytest.mark.parametrize("name", ["iiwa14", "zhou2015"])
 def test_one_pose_fast_paths_equal_the_batch_bit_for_bit(name):
-    """feasible_batch of one float64 pose (one compiled call), feasible_arm_angles (one
+    """feasible_arm_angles_batch of one float64 pose (one compiled call), feasible_arm_angles (one
     GC4 swept) and feasible_arm_angles_all give the batch path's arrays exactly: the same
     arithmetic, so no tolerance."""
     arm = getattr(presets, name)()
     poses = _special_poses(arm)
-    batch = feasible_batch(arm, [p.tolist() for p in poses])  # a list: the general path
+    batch = feasible_arm_angles_batch(arm, [p.tolist() for p in poses])  # a list: the general path
     for i, pose in enumerate(poses):
-        one = feasible_batch(arm, pose)
+        one = feasible_arm_angles_batch(arm, pose)
         for field in one._fields:
             mine, ref = getattr(one, field), getattr(batch, field)[i]
             if field in ("intervals", "binding"):
@@ -362,6 +362,7 @@ def test_feasible_sets_mapping():
     np.testing.assert_array_equal(general.count, sets.count)
     np.testing.assert_array_equal(general.intervals, sets.intervals)
     for field in sets.batch._fields:
-        np.testing.assert_array_equal(getattr(sets.batch, field), getattr(feasible_batch(arm, pose), field))
+        np.testing.assert_array_equal(getattr(sets.batch, field),
+                                      getattr(feasible_arm_angles_batch(arm, pose), field))
     with pytest.raises(TypeError):
         sets[(1, 1, 1)] = sets[(1, 1, 1)]  # type: ignore[index]

@@ -15,19 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armangle import (
-    GCS,
-    attitude_history,
-    disturbance_curve,
-    feasible_arm_angles,
-    fk,
-    ik,
-    ipopt_full,
-    presets,
-    solve,
-)
+from armangle import GCS, disturbance_curve, feasible_arm_angles, fk, ik, presets, solve
+from armangle.baseline import ipopt_full
 from armangle.bench import common as bench_common
 from armangle.cli import main as cli_main
+from armangle.disturbance import attitude_history
 from armangle.dynamics import make_kinematics_function
 from armangle.motion import rpy_from_quaternion
 from armangle.plots import arm_3d as fig_arm_3d

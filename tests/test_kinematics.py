@@ -195,9 +195,11 @@ def test_batch_reports_status_per_pose():
 @pytest.mark.parametrize(
     ("mutate", "error", "match"),
     [
-        (lambda p: p.__setitem__((0, 3), np.nan), armangle.NonFiniteInputError, "NaN"),
-        (lambda p: p.__setitem__((0, 0), 1.2), armangle.InvalidRotationError, "not orthonormal"),
-        (lambda p: p.__setitem__((slice(None), 0), -p[:, 0]), armangle.InvalidRotationError, "det"),
+        (lambda p: p.__setitem__((0, 3), np.nan), armangle.exceptions.NonFiniteInputError, "NaN"),
+        (lambda p: p.__setitem__((0, 0), 1.2), armangle.exceptions.InvalidRotationError,
+         "not orthonormal"),
+        (lambda p: p.__setitem__((slice(None), 0), -p[:, 0]), armangle.exceptions.InvalidRotationError,
+         "det"),
     ],
 )
 def test_bad_single_pose(mutate, error, match):
@@ -210,15 +212,15 @@ def test_bad_single_pose(mutate, error, match):
 
 def test_shape_errors():
     arm = presets.zhou2015()
-    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 4, 4\)"):
+    with pytest.raises(armangle.exceptions.ShapeError, match=r"\(\.\.\., 4, 4\)"):
         ik(arm, np.eye(3), 0.0)
-    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 7\)"):
+    with pytest.raises(armangle.exceptions.ShapeError, match=r"\(\.\.\., 7\)"):
         armangle.fk(arm, np.zeros(6))
-    with pytest.raises(armangle.ShapeError, match="broadcasting against the pose batch"):
+    with pytest.raises(armangle.exceptions.ShapeError, match="broadcasting against the pose batch"):
         ik(arm, np.broadcast_to(armangle.fk(arm, arm.mid_range), (3, 4, 4)), np.zeros(4))
     with pytest.raises(ValueError, match="each \\+1 or -1"):
         ik(arm, armangle.fk(arm, arm.mid_range), 0.0, gc=(1, 0, 1))
-    with pytest.raises(armangle.NonFiniteInputError, match="arm_angle"):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError, match="arm_angle"):
         ik(arm, armangle.fk(arm, arm.mid_range), np.nan)
 
 
@@ -226,7 +228,7 @@ def test_dh_frames_end_in_fk_and_follow_the_dh_steps(arm):
     """dh_frames' last frame is the FK of an arm with identity transforms, and each frame
     is its predecessor times the textbook 4x4 DH step."""
     q = np.random.default_rng(11).uniform(arm.lower, arm.upper, size=(5, 7))
-    frames = armangle.dh_frames(arm, q)
+    frames = armangle.kinematics.dh_frames(arm, q)
     assert frames.shape == (5, 8, 4, 4)
     assert_poses_close(frames[:, 7], armangle.fk(arm, q), 1e-15)
     theta = arm.dh_from_joints(q)

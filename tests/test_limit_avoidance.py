@@ -13,7 +13,7 @@ from armangle.kinematics import dh_rotations, ik
 from armangle.limit_avoidance import (
     limit_avoidance_coefficients,
     limit_avoiding_arm_angle,
-    limit_avoiding_arm_angles,
+    limit_avoiding_arm_angle_batch,
 )
 
 from .helpers import random_joints
@@ -46,7 +46,7 @@ def test_limit_avoiding_psi_maximizes_the_trace_objective(arm):
     rng = np.random.default_rng(16)
     psi = np.linspace(-np.pi, np.pi, 20_001)
     for pose in armangle.fk(arm, random_joints(arm, rng, 10, 0.0)):
-        star, feas = limit_avoiding_arm_angles(arm, pose)
+        star, feas = limit_avoiding_arm_angle_batch(arm, pose)
         for k, gc in enumerate(GCS):
             f = avoidance_objective(arm, pose, psi, gc)
             best = psi[np.argmax(f)]
@@ -81,7 +81,7 @@ def test_one_pose_equals_the_batch_and_the_set_nearest(name):
     q = random_joints(arm, rng, 40)
     q[0] = 0.0  # the home pose: singular shoulder and wrist
     poses = armangle.fk(arm, q)
-    star, feas = limit_avoiding_arm_angles(arm, poses.reshape(8, 5, 4, 4))
+    star, feas = limit_avoiding_arm_angle_batch(arm, poses.reshape(8, 5, 4, 4))
     star, feas = star.reshape(40, 8), feas.reshape(40, 8)
     checked = 0
     for i, pose in enumerate(poses):
@@ -108,9 +108,9 @@ def test_bad_poses_raise_or_are_nan():
         limit_avoiding_arm_angle(arm, far)
     bad = np.eye(4)
     bad[0, 0] = 2.0
-    with pytest.raises(armangle.InvalidRotationError):
+    with pytest.raises(armangle.exceptions.InvalidRotationError):
         limit_avoiding_arm_angle(arm, bad)
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         limit_avoiding_arm_angle(arm, np.stack([np.eye(4)] * 2))
-    star, feas = limit_avoiding_arm_angles(arm, np.stack([far, armangle.fk(arm, np.zeros(7) + 0.3)]))
+    star, feas = limit_avoiding_arm_angle_batch(arm, np.stack([far, armangle.fk(arm, np.zeros(7) + 0.3)]))
     assert np.isnan(star[0]).all() and np.isnan(feas[0]).all() and np.isfinite(star[1]).all()

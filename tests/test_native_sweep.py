@@ -23,7 +23,7 @@ import pytest
 from armangle import _core, presets
 from armangle.arm_plane import arm_plane, plane_args
 from armangle.configurations import GC_SIGNS
-from armangle.feasible import feasible_arm_angles, feasible_batch, feasible_from_plane, limit_args
+from armangle.feasible import feasible_arm_angles, feasible_arm_angles_batch, feasible_from_plane, limit_args
 from armangle.robots import JointLimits
 
 from .helpers import random_joints
@@ -227,11 +227,11 @@ def test_digest_of_the_native_sets(cases):
 
 
 def test_feasible_module_uses_the_native_sweep(cases):
-    """feasible_batch and feasible_from_plane (the switched call sites) give the native sets."""
+    """feasible_arm_angles_batch and feasible_from_plane (the switched call sites) give the native sets."""
     arm, poses, lim = cases["iiwa14", "narrow"]
     limits = arm.joint_limits.inward(0.05)
     iv, binding, count, raw = _native_sets(arm, poses, lim)
-    for res in (feasible_batch(arm, poses, limits, 0.05),
+    for res in (feasible_arm_angles_batch(arm, poses, limits, 0.05),
                 feasible_from_plane(arm, arm_plane(arm, poses), limits, 0.05)):
         k = iv.shape[2]
         _assert_same(res.intervals, iv[:, :, :k], "intervals")

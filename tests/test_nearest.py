@@ -147,17 +147,17 @@ def test_max_distance_and_errors():
     with pytest.raises(armangle.InvalidArgumentError, match="max_distance"):
         armangle.ik_nearest(arm, pose, far, max_distance=-1.0)
     # The one-call path hands what it cannot solve to the general one, which names it.
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         armangle.ik_nearest(arm, pose, np.full(7, np.nan))
     bad = pose.copy()
     bad[0, 3] = np.inf
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         armangle.ik_nearest(arm, bad, far)
     out_of_reach = pose.copy()
     out_of_reach[:3, 3] *= 10.0
     with pytest.raises(armangle.UnreachablePoseError):
         armangle.ik_nearest(arm, out_of_reach, far)
-    with pytest.raises(armangle.ShapeError, match="q_seed"):
+    with pytest.raises(armangle.exceptions.ShapeError, match="q_seed"):
         armangle.ik_nearest(arm, np.stack([pose] * 3), np.zeros((2, 7)))
     unreachable = np.eye(4)
     unreachable[:3, 3] = (2.0, 0.0, 0.5)

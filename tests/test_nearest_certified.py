@@ -212,7 +212,7 @@ def test_a_pose_with_a_bad_last_row_is_rejected_even_when_the_seed_reaches_it():
     q = np.array([0.3, 0.5, -0.2, 1.1, 0.4, -0.6, 0.2])
     bad = armangle.fk(arm, q)
     bad[3, 3] = 2.0
-    with pytest.raises(armangle.InvalidPoseError):
+    with pytest.raises(armangle.exceptions.InvalidPoseError):
         armangle.ik_nearest(arm, bad, q)
     batch = armangle.ik_nearest(arm, np.stack([armangle.fk(arm, q), bad]), q)
     assert batch.found.tolist() == [True, False]

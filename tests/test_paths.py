@@ -214,11 +214,11 @@ def test_bad_arguments(iiwa):
         armangle.plan_path(iiwa, poses, Q_START, cost="disturbance")
     with pytest.raises(armangle.InvalidArgumentError, match="cost"):
         armangle.plan_path(iiwa, poses, Q_START, cost="fastest")
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         armangle.plan_path(iiwa, poses[0], Q_START)
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         armangle.plan_path(iiwa, poses, Q_START[:6])
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         armangle.plan_path(iiwa, poses, np.r_[Q_START[:6], np.nan])
     with pytest.raises(armangle.InvalidArgumentError, match="index"):
         armangle.feasible_band(iiwa, poses).select(3, (1, 1, 1))

@@ -71,7 +71,7 @@ def test_centres_of_mass_lie_at_piece_midpoints() -> None:
     seg_of_link = [0, 1, 1, 2, 2, 3, 3]
     start_of_link = [0.0, 0.0, PAPER_LENGTHS[1], 0.0, PAPER_LENGTHS[3], 0.0, PAPER_LENGTHS[5]]
     for q in rng.uniform(robot.arm.lower, robot.arm.upper, (5, 7)):
-        frames = armangle.dh_frames(robot.arm, q)
+        frames = armangle.kinematics.dh_frames(robot.arm, q)
         org = frames[:, :3, 3]
         com = np.array([frames[i + 1, :3, :3] @ robot.link_com[i] + org[i + 1] for i in range(7)])
         for i in range(7):

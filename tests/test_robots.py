@@ -38,7 +38,7 @@ def _kwargs(robot: SpaceRobot) -> dict:
     ],
 )
 def test_invalid_arms_are_rejected(kw, match):
-    with pytest.raises(armangle.InvalidArmError, match=match):
+    with pytest.raises(armangle.exceptions.InvalidArmError, match=match):
         SRSArm(**_args(**kw))
 
 

@@ -193,7 +193,7 @@ def test_sample_sets_cover_every_interval_and_bracket_like_the_full_objective(ro
             pts = grid.psi[grid.ivi == j]
             assert pts[0] == lo and pts[-1] == hi and (np.diff(pts) > 0).all()
             assert np.diff(pts).max() <= GRID_STEP + 1e-15 and pts.size >= 3
-            assert (grid.gci[grid.ivi == j] == armangle.gc_index(gc)).all()
+            assert (grid.gci[grid.ivi == j] == armangle.configurations.gc_index(gc)).all()
         full = armangle.attitude_disturbance(robot, q0, ev.joints(grid.psi, grid.gci)) ** 2
         (ref,) = ev(grid.psi, grid.gci, DEFAULT_STEPS, False)
         np.testing.assert_allclose(ref, full, rtol=1e-12, atol=0)

@@ -37,7 +37,7 @@ from hypothesis import strategies as st
 import armangle
 from armangle import GCS, SRSArm, presets
 from armangle.arm_plane import arm_plane
-from armangle.feasible import feasible_batch
+from armangle.feasible import feasible_arm_angles_batch
 
 from .helpers import examples
 
@@ -239,7 +239,7 @@ def _check_own(arm: SRSArm, q: np.ndarray) -> None:
 
 def _check_members(arm: SRSArm, q: np.ndarray) -> None:
     pose = armangle.fk(arm, q)
-    batch = feasible_batch(arm, pose)
+    batch = feasible_arm_angles_batch(arm, pose)
     for k, gc in enumerate(GCS):
         iv = batch.intervals[k, : batch.count[k]]
         if not len(iv):
@@ -287,11 +287,11 @@ def test_every_member_is_within_limits_and_reaches_the_pose(arm, data):
 def test_a_batch_is_the_poses_one_by_one(arm, data, n):
     q = np.stack([data.draw(joints(arm)) for _ in range(n)])
     poses = armangle.fk(arm, q)
-    whole = feasible_batch(arm, poses)
+    whole = feasible_arm_angles_batch(arm, poses)
     psi, gc = armangle.arm_angles_from_joints(arm, q)
     sols = armangle.ik_all(arm, poses, psi)
     for i in range(n):
-        one = feasible_batch(arm, poses[i])
+        one = feasible_arm_angles_batch(arm, poses[i])
         k = int(one.intervals.shape[-2])
         np.testing.assert_array_equal(whole.count[i], one.count)
         np.testing.assert_array_equal(whole.intervals[i, :, :k], one.intervals)

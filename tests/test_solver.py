@@ -11,7 +11,7 @@ import armangle
 from armangle import presets
 from armangle.baseline import ipopt_full
 from armangle.intervals import IntervalSet
-from armangle.solver import attitude_feasible_arm_angles, solve
+from armangle.solver import attitude_feasible_arm_angles_all, solve
 
 from .helpers import POSE_TOL, random_joints
 
@@ -281,7 +281,7 @@ def test_joint_limit_objective(robot, preset):
 def test_attitude_feasible_sets_against_sampling(robot):
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     bound = 0.09
-    sets = attitude_feasible_arm_angles(robot, pose, q0, bound)
+    sets = attitude_feasible_arm_angles_all(robot, pose, q0, bound)
     fsets = armangle.feasible_arm_angles_all(robot.arm, pose)
     assert set(sets) == set(armangle.GCS)
     for gc, att in sets.items():

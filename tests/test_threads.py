@@ -23,7 +23,7 @@ from armangle.arm_plane import arm_plane, plane_args
 from armangle.exceptions import InvalidArgumentError
 from armangle.feasible import feasible_from_plane, limit_args
 from armangle.kinematics import ik_from_plane
-from armangle.limit_avoidance import limit_avoiding_arm_angles
+from armangle.limit_avoidance import limit_avoiding_arm_angle_batch
 from armangle.map_values import block_values, map_bounds, orientations
 from armangle.parallel import THREADS, check_threads
 
@@ -93,12 +93,15 @@ def _calls(arm, q, poses, psi, psi_each):
                            N_POSES, sol_min // 8),
         "ik_from_plane": (lambda t: ik_from_plane(arm, plane, psi_each, range(8), threads=t), N_POSES,
                           sol_min // 8),
-        "feasible_batch": (lambda t: armangle.feasible_batch(arm, poses, threads=t), N_POSES, pose_min),
-        "feasible_margin": (lambda t: armangle.feasible_batch(arm, poses, narrow, 0.05, threads=t), N_POSES,
+        "feasible_batch": (lambda t: armangle.feasible_arm_angles_batch(arm, poses, threads=t), N_POSES,
+                           pose_min),
+        "feasible_margin": (lambda t: armangle.feasible_arm_angles_batch(arm, poses, narrow, 0.05, threads=t),
+                            N_POSES,
                             pose_min),
         "feasible_from_plane": (lambda t: feasible_from_plane(arm, plane, narrow, threads=t), N_POSES,
                                 pose_min),
-        "limit_avoiding": (lambda t: limit_avoiding_arm_angles(arm, poses, threads=t), N_POSES, pose_min),
+        "limit_avoiding": (lambda t: limit_avoiding_arm_angle_batch(arm, poses, threads=t), N_POSES,
+                           pose_min),
         "block_values": (lambda t: block_values(arm, positions, rotations, threads=t),
                          len(positions) * len(rotations), pose_min),
     }
@@ -141,7 +144,7 @@ def test_the_batches_hold_bad_poses_and_empty_sets(case):
     empty and non-empty sets."""
     _, arm, _, poses, _, psi_each = case
     sol = armangle.ik_all(arm, poses, psi_each)
-    sets = armangle.feasible_batch(arm, poses)
+    sets = armangle.feasible_arm_angles_batch(arm, poses)
     assert set(np.unique(sol.status)) >= {0, 1, 2, 3, 4}
     assert sol.within_limits.any() and not sol.within_limits[sol.valid].all()
     assert (sets.count == 0).any() and (sets.count > 0).any()
@@ -152,8 +155,8 @@ def test_default_and_zero_threads_equal_one_thread(case):
     one = armangle.ik_all(arm, poses, psi_each, threads=1)
     for t in (None, 0, np.int64(2), THREADS):
         _assert_same(one, armangle.ik_all(arm, poses, psi_each, threads=t), f"threads={t!r}")
-    sets = armangle.feasible_batch(arm, poses[:300], threads=1)
-    _assert_same(sets, armangle.feasible_batch(arm, poses[:300]), "feasible default")
+    sets = armangle.feasible_arm_angles_batch(arm, poses[:300], threads=1)
+    _assert_same(sets, armangle.feasible_arm_angles_batch(arm, poses[:300]), "feasible default")
     # One pose: the one-call path whatever the count.
     _assert_same(armangle.ik(arm, poses[0], 0.3), armangle.ik(arm, poses[0], 0.3, threads=3), "one pose")
 
@@ -216,10 +219,10 @@ def test_bad_thread_counts_raise(bad):
         lambda: armangle.ik_all(arm, pose, 0.1, threads=bad),
         lambda: armangle.ik_all(arm, poses, 0.1, threads=bad),
         lambda: ik_from_plane(arm, plane, 0.1, range(8), threads=bad),
-        lambda: armangle.feasible_batch(arm, pose, threads=bad),
-        lambda: armangle.feasible_batch(arm, poses, threads=bad),
+        lambda: armangle.feasible_arm_angles_batch(arm, pose, threads=bad),
+        lambda: armangle.feasible_arm_angles_batch(arm, poses, threads=bad),
         lambda: feasible_from_plane(arm, plane, threads=bad),
-        lambda: limit_avoiding_arm_angles(arm, poses, threads=bad),
+        lambda: limit_avoiding_arm_angle_batch(arm, poses, threads=bad),
         lambda: block_values(arm, positions, rotations, threads=bad),
     ):
         with pytest.raises(InvalidArgumentError, match="threads"):

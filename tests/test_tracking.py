@@ -208,7 +208,7 @@ def test_bad_arguments(iiwa):
         track(iiwa, path, Q_START, cost="fast")
     with pytest.raises(TypeError, match="SpaceRobot"):
         track(iiwa, path, Q_START, cost="disturbance")
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         track(iiwa, path[0], Q_START)
     with pytest.raises(armangle.InvalidArgumentError, match="lookahead"):
         track(iiwa, path, Q_START, lookahead=-1)

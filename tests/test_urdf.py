@@ -18,7 +18,8 @@ import pybullet_data
 import pytest
 
 import armangle
-from armangle import NotSRSError, SRSArm, URDFError, urdf
+from armangle import SRSArm, urdf
+from armangle.exceptions import NotSRSError, URDFError
 from armangle.kinematics import arm_angles_from_joints
 
 from .helpers import assert_poses_close
@@ -250,7 +251,7 @@ def test_inertials_match_pinocchio(pin_iiwa: tuple[pin.Model, pin.Data, int]) ->
     np.testing.assert_allclose(robot.link_mass, [4, 4, 3, 2.7, 1.7, 1.8, 0.3])
     for q in np.random.default_rng(25).uniform(arm.lower, arm.upper, size=(5, 7)):
         pin.forwardKinematics(model, data, q)
-        frames = arm.dh0_transform @ armangle.dh_frames(arm, q)
+        frames = arm.dh0_transform @ armangle.kinematics.dh_frames(arm, q)
         for i in range(7):
             world = data.oMi[i + 1].act(model.inertias[i + 1])
             rot = frames[i + 1][:3, :3]

@@ -31,12 +31,12 @@ from .helpers_dynamics import random_inertia, random_rotation
 
 
 def test_shapes():
-    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 4, 4\)"):
+    with pytest.raises(armangle.exceptions.ShapeError, match=r"\(\.\.\., 4, 4\)"):
         check_pose(np.eye(3))
     assert check_pose(np.zeros((2, 5, 4, 4))).shape == (2, 5, 4, 4)
-    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 7\)"):
+    with pytest.raises(armangle.exceptions.ShapeError, match=r"\(\.\.\., 7\)"):
         check_joints(np.zeros(6))
-    with pytest.raises(armangle.NonFiniteInputError, match="2 NaN"):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError, match="2 NaN"):
         check_joints([0, 0, np.nan, 0, 0, np.inf, 0])
 
 
@@ -62,11 +62,11 @@ def test_orthonormal_tolerance_boundary():
     pose[0, 0] = 1.0 + 0.4 * ORTHONORMAL_TOL  # |R^T R - I| = 0.8 tol
     raise_for_pose(pose)
     pose[0, 0] = 1.0 + 0.6 * ORTHONORMAL_TOL  # 1.2 tol
-    with pytest.raises(armangle.InvalidRotationError, match="not orthonormal"):
+    with pytest.raises(armangle.exceptions.InvalidRotationError, match="not orthonormal"):
         raise_for_pose(pose)
     pose = np.eye(4)
     pose[0, 3] = np.nan
-    with pytest.raises(armangle.NonFiniteInputError, match="pose contains 1 NaN"):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError, match="pose contains 1 NaN"):
         raise_for_pose(pose)
 
 
@@ -91,9 +91,9 @@ def test_rotation_from_matrix_shapes_and_reflections():
     np.testing.assert_allclose(np.linalg.det(out), 1.0, atol=1e-14)
     reflection = np.diag([1.0, 1.0, -1.0])
     assert np.linalg.det(rotation_from_matrix(reflection)) == pytest.approx(1.0, abs=1e-15)
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         rotation_from_matrix(np.eye(2))
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         rotation_from_matrix(np.full((3, 3), np.nan))
 
 

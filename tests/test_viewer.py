@@ -22,11 +22,12 @@ import pybullet_data
 import pytest
 
 import armangle
-from armangle import MissingDependencyError, PortInUseError, presets
+from armangle import presets
 from armangle.arm_scene import frames_in_world
 from armangle.cli import main
 from armangle.cli_view import PAPER_COMPARISON, home_joints
 from armangle.configurations import GCS, gc_label
+from armangle.exceptions import MissingDependencyError, PortInUseError
 from armangle.manoeuvre import IPOPT, OPTIMUM, base_poses
 from armangle.motion import matrix_from_quaternion
 from armangle.viewer import launch

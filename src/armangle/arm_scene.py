@@ -11,7 +11,7 @@
 * :func:`satellite_box`: the uniform box with a satellite's mass and inertia.
 
 Nothing here computes kinematics of its own: IK is :func:`armangle.ik`, the frames are
-:func:`armangle.dh_frames`, the sets :func:`armangle.feasible_arm_angles_all`.
+:func:`armangle.kinematics.dh_frames`, the sets :func:`armangle.feasible_arm_angles_all`.
 """
 
 from __future__ import annotations

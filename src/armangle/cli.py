@@ -34,9 +34,6 @@ from .validation import rotation_from_matrix
 
 __all__ = ["main"]
 
-MODELS = {"zhou2015": presets.zhou2015, "iiwa14": presets.iiwa14}
-#: The space robots of ``armangle map disturbance`` (q_start: the paper's).
-SPACE_MODELS = {"zhou2015": presets.zhou2015_space}
 
 
 def _gc_text(gc: Sequence[int]) -> str:
@@ -97,7 +94,7 @@ def _set_json(fs: FeasibleArmAngles) -> dict[str, Any]:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
-    arm: SRSArm = MODELS[args.model]()
+    arm: SRSArm = presets.get(args.model).arm()
     pose = _pose_from_args(args)
     margin = None if args.singularity_margin_deg is None else np.radians(args.singularity_margin_deg)
     sets = feasible_arm_angles_all(arm, pose, singularity_margin=margin)
@@ -320,10 +317,12 @@ def _cmd_map(args: argparse.Namespace) -> int:
                   "scheduler": args.scheduler, "workers": args.workers, "dashboard": args.dashboard,
                   "progress": not args.quiet}
         if args.map_command == "capability":
-            run = maps.capability_map(MODELS[args.model](), args.out, margin=args.margin, **common)
+            run = maps.capability_map(presets.get(args.model).arm(), args.out, margin=args.margin, **common)
         else:
-            run = maps.disturbance_map(SPACE_MODELS[args.model](), args.out, presets.zhou2015_q_start(),
-                                       bound=args.bound, **common)
+            model = presets.get(args.model)
+            assert model.space_robot is not None and model.q_start is not None
+            run = maps.disturbance_map(model.space_robot(), args.out, model.q_start(), bound=args.bound,
+                                       **common)
         print(f"{run.path}: {run.blocks} blocks, {len(run.computed)} computed now "
               f"({run.evaluations} position-orientation pairs)")
         return 0
@@ -346,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"armangle {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("ik", help="feasible arm angles and joints of one pose")
-    p.add_argument("--model", choices=sorted(MODELS), default="zhou2015")
+    p.add_argument("--model", choices=presets.names(), default="zhou2015")
     p.add_argument("--pose", type=float, nargs=16, metavar="M", help="4x4 pose, 16 numbers row by row [m]")
     p.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="tool position [m]")
     rot = p.add_mutually_exclusive_group()
@@ -384,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
     pm = sub.add_parser("map", help="workspace capability maps on dask (armangle.maps)")
     msub = pm.add_subparsers(dest="map_command", required=True)
     mc = msub.add_parser("capability", help="compute (or resume) a capability map into a zarr store")
-    mc.add_argument("--model", choices=sorted(MODELS), default="iiwa14")
+    mc.add_argument("--model", choices=presets.names(), default="iiwa14")
     mc.add_argument("--resolution", type=float, default=0.05, help="position grid spacing [m]")
     mc.add_argument("--orientations", type=_count(1), default=64, help="orientations per position")
     mc.add_argument("--out", required=True, help="zarr store (resumed when it holds this map)")
@@ -395,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--quiet", action="store_true", help="no progress bar")
     mc.add_argument("--margin", type=float, default=0.0, help="move every joint limit inward by this [rad]")
     md = msub.add_parser("disturbance", help="least base disturbance per target of a space robot")
-    md.add_argument("--model", choices=sorted(SPACE_MODELS), default="zhou2015")
+    md.add_argument("--model", choices=presets.names(space_robot=True), default="zhou2015")
     md.add_argument("--resolution", type=float, default=0.1, help="position grid spacing [m]")
     md.add_argument("--orientations", type=_count(1), default=4, help="orientations per position")
     md.add_argument("--bound", type=float, help="attitude bound whose feasible measure is stored")

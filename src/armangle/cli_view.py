@@ -12,7 +12,6 @@ import argparse
 import signal
 import time
 import webbrowser
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,10 +33,6 @@ Subparsers = argparse._SubParsersAction
 
 __all__ = ["HOME_FRACTION", "PAPER_COMPARISON", "Subparsers", "add_parsers", "home_joints", "start_view"]
 
-#: The models of ``view``; the space robots are the ones ``animate`` takes.
-VIEW_MODELS: dict[str, Callable[[], SRSArm | SpaceRobot]] = {
-    "zhou2015": presets.zhou2015_space, "iiwa14": presets.iiwa14}
-ANIMATE_MODELS = {"zhou2015": presets.zhou2015_space}
 #: The paper's psi_opt in its GC (+,+,+), the manoeuvre's comparison run for zhou2015.
 PAPER_COMPARISON: dict[str, tuple[float, GC]] = {
     "paper's psi_opt": (float(np.radians(ZHOU2015_PRINTED.psi_opt_deg)), (1, 1, 1))}
@@ -57,7 +52,7 @@ def add_parsers(sub: Subparsers) -> None:
     """Add ``view`` and ``animate`` to the subparsers ``sub`` of the ``armangle`` parser."""
     pv = sub.add_parser("view", help="interactive 3-D viewer in the browser (armangle[viewer])")
     source = pv.add_mutually_exclusive_group()
-    source.add_argument("--model", choices=sorted(VIEW_MODELS), default="zhou2015",
+    source.add_argument("--model", choices=presets.names(), default="zhou2015",
                         help="a preset arm; zhou2015 is the space robot (default)")
     source.add_argument("--urdf", metavar="PATH", help="an SRS arm's URDF (its meshes are drawn)")
     pv.add_argument("--root-link", help="the URDF chain's first link (default the root)")
@@ -70,7 +65,7 @@ def add_parsers(sub: Subparsers) -> None:
     pv.set_defaults(func=_cmd_view)
     pa = sub.add_parser("animate", help="the manoeuvre as a GIF or MP4 (armangle[viewer])")
     pa.add_argument("--out", required=True, help="output file, .gif or .mp4")
-    pa.add_argument("--model", choices=sorted(ANIMATE_MODELS), default="zhou2015")
+    pa.add_argument("--model", choices=presets.names(space_robot=True), default="zhou2015")
     pa.add_argument("--frames", type=int, default=40, help="frames (default 40)")
     pa.add_argument("--fps", type=float, default=8.0, help="frames per second (default 8)")
     pa.add_argument("--dpi", type=int, default=64,
@@ -89,9 +84,11 @@ def start_view(args: argparse.Namespace) -> ArmViewer:
 
         arm = arm_from_urdf(args.urdf, args.root_link, args.tip_link)
         return _launch_arm(arm, args, urdf=args.urdf)
-    model = VIEW_MODELS[args.model]()
+    row = presets.get(args.model)
+    model = row.robot()
     if isinstance(model, SpaceRobot):
-        pose, q_start = presets.zhou2015_target(), presets.zhou2015_q_start()
+        assert row.target is not None and row.q_start is not None
+        pose, q_start = row.target(), row.q_start()
         best = solve(model, pose, q_start)
         return launch(model, pose, arm_angle=best.arm_angle, gc=best.gc, q_start=q_start,
                       comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt, host=args.host, port=args.port)
@@ -135,8 +132,10 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     if args.frames < 2:
         raise InvalidArgumentError("--frames", args.frames, "an integer of at least 2")
     check_writer(args.out)  # the suffix and its writer, before solving
-    robot = ANIMATE_MODELS[args.model]()
-    runs = manoeuvre(robot, presets.zhou2015_target(), presets.zhou2015_q_start(),
+    row = presets.get(args.model)
+    assert row.space_robot is not None and row.target is not None and row.q_start is not None
+    robot = row.space_robot()
+    runs = manoeuvre(robot, row.target(), row.q_start(),
                      comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt)
     out = write_animation(args.out, robot, runs, n_frames=args.frames, fps=args.fps, dpi=args.dpi)
     print(f"wrote {out} ({args.frames} frames, {out.stat().st_size / 1e6:.2f} MB)")

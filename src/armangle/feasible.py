@@ -34,9 +34,10 @@ from . import _core
 from .arm_plane import ArmPlane, arm_plane, plane_args, pose_stack
 from .configurations import COS_TYPE, GC, GC4_INDEX, PSI_JOINTS, gc_index
 from .core_args import FeasibleArrays, LimitArgs
+from .deprecation import deprecated_alias
 from .exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from .feasible_results import FeasibleArmAngles, FeasibleBatch, FeasibleSets, batch_from_flat, select_flat
-from .kinematics import arm_pack
+from .kinematics import arm_pack, joint_args
 from .parallel import check_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -48,9 +49,11 @@ __all__ = [
     "GAP_TOL",
     "feasible_arm_angles",
     "feasible_arm_angles_all",
+    "feasible_arm_angles_batch",
     "feasible_batch",
     "feasible_from_plane",
     "limit_args",
+    "limits_pack",
 ]
 
 def limit_args(arm: SRSArm, limits: JointLimits | None = None,
@@ -75,10 +78,8 @@ def limit_args(arm: SRSArm, limits: JointLimits | None = None,
     own = margins is None and arm.has_own_limits(limits)
     if own and arm in _LIMIT_ARGS:
         return _LIMIT_ARGS[arm]
-    lim = arm.joint_limits if limits is None else limits
-    a = arm.joint_sign * lim.lower + arm.joint_offset
-    b = arm.joint_sign * lim.upper + arm.joint_offset
-    start, width = np.minimum(a, b), np.asarray(lim.upper - lim.lower, dtype=float)
+    arcs = joint_args(arm, limits)  # the one place the limits become arcs of DH angle
+    start, width = arcs.start, arcs.width
     js, jw = start[_PSI_JOINTS], width[_PSI_JOINTS]
     # Limits inside [-pi, pi] and theta in [-pi, pi]: a plain comparison is the arc test.
     plain = bool(((js >= -np.pi) & (js + jw <= np.pi)).all())
@@ -111,17 +112,28 @@ def pack_limits(lim: LimitArgs) -> NDArray[np.float64]:
     ]).astype(np.float64)
 
 
-_FEASIBLE_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+_LIMIT_PACKS: weakref.WeakKeyDictionary[SRSArm, dict[bool, NDArray[np.float64]]] = weakref.WeakKeyDictionary()
+
+
+def limits_pack(arm: SRSArm, limits: JointLimits | None = None, *, full: bool = False) -> NDArray[np.float64]:
+    """The arm's constants and the limits (default the arm's, then cached per arm) packed for
+    the native one-call kernels: the plane's constants (``full``: the whole arm pack of
+    :func:`~armangle.kinematics.arm_pack`, as the nearest-solution kernels read it), then the
+    limits' arcs (:func:`pack_limits` of :func:`limit_args`). Every pack of limits the native
+    kernels take is made here."""
+    own = arm.has_own_limits(limits)
+    cached = _LIMIT_PACKS.setdefault(arm, {}) if own else {}
+    pack = cached.get(full)
+    if pack is None:
+        head = arm_pack(arm, limits) if full else arm_pack(arm)[:PLANE_PACK_SIZE]
+        pack = cached[full] = np.concatenate([head, pack_limits(limit_args(arm, limits))])
+    return pack
 
 
 def feasible_pack(arm: SRSArm) -> NDArray[np.float64]:
     """The arm's plane constants and own limits packed for the one-call feasible-set kernel
     (``armangle._core.feasible_flat``), cached per arm."""
-    pack = _FEASIBLE_PACKS.get(arm)
-    if pack is None:
-        pack = _FEASIBLE_PACKS[arm] = np.concatenate([arm_pack(arm)[:PLANE_PACK_SIZE],
-                                                      pack_limits(limit_args(arm))])
-    return pack
+    return limits_pack(arm)
 
 
 def _margins(singularity_margin: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -175,8 +187,9 @@ def _batch_from(out: FeasibleArrays, iv: NDArray[np.float64], binding: NDArray[n
     )
 
 
-def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
-                   singularity_margin: ArrayLike | None = None, threads: int | None = None) -> FeasibleBatch:
+def feasible_arm_angles_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = None,
+                              singularity_margin: ArrayLike | None = None,
+                              threads: int | None = None) -> FeasibleBatch:
     """Exact feasible arm-angle sets of a batch of poses for all 8 GCs.
 
     The boundary equations of a tan-type joint do not change when GC2 (GC6) flips
@@ -218,7 +231,7 @@ def feasible_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None = No
 def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None = None,
                         singularity_margin: ArrayLike | None = None, threads: int | None = None
                         ) -> FeasibleBatch:
-    """:func:`feasible_batch` from already computed arm planes: only the sweep runs, so
+    """:func:`feasible_arm_angles_batch` from already computed arm planes: only the sweep runs, so
     asking about other limits (a margin, a step bound) costs no arm-plane work.
 
     Args:
@@ -226,7 +239,7 @@ def feasible_from_plane(arm: SRSArm, plane: ArmPlane, limits: JointLimits | None
         plane: :func:`armangle.arm_plane.arm_plane` of the poses.
         limits: Joint limits (default the arm's).
         singularity_margin: See :func:`feasible_arm_angles`.
-        threads: Threads of the native sweep, as :func:`feasible_batch`'s.
+        threads: Threads of the native sweep, as :func:`feasible_arm_angles_batch`'s.
     """
     nt = check_threads(threads)
     batch = plane.status.shape
@@ -262,8 +275,9 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
     else:
         pose_arr = check_pose(pose)
         if pose_arr.shape != (4, 4):
-            raise ShapeError("pose", pose_arr.shape, "(4, 4); use feasible_batch for a batch of poses")
-        res = feasible_batch(arm, pose_arr, limits, singularity_margin)
+            raise ShapeError("pose", pose_arr.shape,
+                             "(4, 4); use feasible_arm_angles_batch for a batch of poses")
+        res = feasible_arm_angles_batch(arm, pose_arr, limits, singularity_margin)
         status = int(res.status)
         if status == IKStatus.OK:
             return res
@@ -289,7 +303,7 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
     Raises:
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError: A pose IK
             cannot take.
-        ShapeError: Not one (4, 4) pose (use :func:`feasible_batch` for many).
+        ShapeError: Not one (4, 4) pose (use :func:`feasible_arm_angles_batch` for many).
     """
     k = gc_index(gc)
     g4 = GC4_INDEX[k]
@@ -305,3 +319,7 @@ def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | 
     (:class:`FeasibleSets`); arguments and errors as :func:`feasible_arm_angles`."""
     res = _flat(arm, pose, limits, singularity_margin)
     return FeasibleSets(res) if isinstance(res, FeasibleBatch) else FeasibleSets(flat=res)
+
+
+#: The 0.2 name of :func:`feasible_arm_angles_batch`.
+feasible_batch = deprecated_alias(feasible_arm_angles_batch, "feasible_batch", "feasible_arm_angles_batch")

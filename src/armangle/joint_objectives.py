@@ -1,6 +1,6 @@
 """The user-objective interface of :func:`armangle.solver.solve`: a callable on joint batches
-(N, 7) -> (N,) or a CasADi Function of q or of (q_start, q), and the built-in objectives as
-instances of it.
+(N, 7) -> (N,) or a CasADi Function of q or of (q_start, q). The named objectives are the
+rows of :mod:`armangle.objectives`.
 """
 
 from __future__ import annotations
@@ -12,18 +12,10 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from .disturbance import DEFAULT_STEPS, make_disturbance_function
 from .exceptions import InvalidArgumentError
-from .kinematics import dh_rotations
-from .limit_avoidance import mid_rotations
-from .robots import SpaceRobot, SRSArm
-from .validation import check_steps
 
-__all__ = ["OBJECTIVES", "JointObjective", "builtin_objective", "joint_objective"]
+__all__ = ["JointObjective", "joint_objective"]
 
-#: The objectives :func:`solve` can minimize by name (module docstring); a callable on joint
-#: batches is an objective too.
-OBJECTIVES = ("disturbance", "joint_limits")
 JointObjective: TypeAlias = "Callable[[NDArray[np.float64]], object] | ca.Function"
 
 
@@ -55,39 +47,3 @@ def joint_objective(fun: JointObjective,
 
     call.__name__ = fun.name()
     return call
-
-
-def builtin_objective(robot: SpaceRobot | SRSArm, name: str,
-                      n_steps: int = DEFAULT_STEPS) -> Callable[[NDArray[np.float64]], object] | ca.Function:
-    """A built-in objective (:data:`OBJECTIVES`) as an instance of the user-objective interface
-    of :func:`solve`: "disturbance" as a CasADi Function of (q_start, q) giving ``|delta_q|``
-    (:func:`armangle.disturbance.make_disturbance_function` bound to the robot), "joint_limits"
-    as a callable on joint batches (N, 7) -> (N,) giving ``3 - (f_s + f_w) / 2`` (module
-    docstring) from the joints' own rotations. ``solve(..., objective=builtin_objective(r,
-    name))`` searches them with the Chebyshev search and finds the optimum the name does
-    (tested); the names themselves take the faster specialized paths (the compiled arm-angle
-    objective, the closed form).
-
-    Raises:
-        InvalidArgumentError: Another name, or "disturbance" for an arm without a satellite.
-    """
-    if name == "disturbance":
-        if not isinstance(robot, SpaceRobot):
-            raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for 'disturbance'")
-        dist = make_disturbance_function(robot, check_steps(n_steps))
-        q0, q = ca.SX.sym("q_start", 7), ca.SX.sym("q", 7)
-        return ca.Function("disturbance", [q0, q], [dist(q0, q)[0]], ["q_start", "q"], ["delta_q_norm"])
-    if name == "joint_limits":
-        arm = robot.arm if isinstance(robot, SpaceRobot) else robot
-        rs_d, rw_d = mid_rotations(arm)
-
-        def joint_limits(q: NDArray[np.float64]) -> NDArray[np.float64]:
-            r = dh_rotations(arm.dh_from_joints(np.asarray(q, dtype=float)), range(7))
-            rs = r[..., 0, :, :] @ r[..., 1, :, :] @ r[..., 2, :, :]
-            rw = r[..., 4, :, :] @ r[..., 5, :, :] @ r[..., 6, :, :]
-            return 3.0 - 0.5 * ((rs * rs_d).sum(axis=(-1, -2)) + (rw * rw_d).sum(axis=(-1, -2)))
-
-        return joint_limits
-    raise InvalidArgumentError("name", name, f"one of {OBJECTIVES}")
-
-

@@ -19,10 +19,11 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .arm_plane import ArmPlane, arm_plane, pose_stack
 from .configurations import GC, GC4_INDEX, gc_index
+from .deprecation import deprecated_alias
 from .exceptions import EmptyFeasibleSetError, IKStatus, UnreachablePoseError
-from .feasible import FeasibleBatch, feasible_arm_angles, feasible_pack, limit_args, pack_limits
+from .feasible import FeasibleBatch, feasible_arm_angles, limits_pack
 from .intervals import TWO_PI
-from .kinematics import arm_pack, dh_rotations
+from .kinematics import dh_rotations
 from .parallel import check_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_pose, raise_for_pose
@@ -32,6 +33,7 @@ __all__ = [
     "limit_avoidance_coefficients",
     "limit_avoidance_from_plane",
     "limit_avoiding_arm_angle",
+    "limit_avoiding_arm_angle_batch",
     "limit_avoiding_arm_angles",
     "mid_rotations",
     "nearest_in",
@@ -39,7 +41,6 @@ __all__ = [
 
 _PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 _ALL = np.full(1, -1, dtype=np.int64)
-_PLANE_PACK_SIZE = int(_core.ik_constants()["PLANE_PACK_SIZE"])
 
 
 def mid_rotations(arm: SRSArm) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -54,8 +55,7 @@ def avoidance_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np
     pack = _PACKS.get(arm) if limits is None else None
     if pack is None:
         rs_d, rw_d = mid_rotations(arm)
-        base = feasible_pack(arm) if limits is None else np.concatenate(
-            [arm_pack(arm)[:_PLANE_PACK_SIZE], pack_limits(limit_args(arm, limits))])
+        base = limits_pack(arm, limits)
         pack = np.concatenate([base, rs_d.ravel(), rw_d.ravel()])
         if limits is None:
             _PACKS[arm] = pack
@@ -94,7 +94,7 @@ def nearest_in(intervals: NDArray[np.float64], psi: NDArray[np.float64]) -> NDAr
     return np.where(inside, psi, best)
 
 
-def limit_avoiding_arm_angles(
+def limit_avoiding_arm_angle_batch(
     arm: SRSArm, pose: ArrayLike, feasible: FeasibleBatch | None = None, threads: int | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     r"""Closed-form joint-limit-avoiding arm angle of every pose and GC:
@@ -142,7 +142,7 @@ def limit_avoiding_arm_angles(
 
 def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1)) -> float:
     """The limit-avoiding arm angle of one pose and GC [rad], moved to the nearest
-    feasible psi when needed (see :func:`limit_avoiding_arm_angles`): one compiled call
+    feasible psi when needed (see :func:`limit_avoiding_arm_angle_batch`): one compiled call
     for a float64 (4, 4) pose.
 
     Raises:
@@ -163,3 +163,8 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1,
         fs = feasible_arm_angles(arm, pose, gc)
         raise EmptyFeasibleSetError([fs.gc], [fs.blocking_joints()])
     return psi
+
+
+#: The 0.2 name of :func:`limit_avoiding_arm_angle_batch`.
+limit_avoiding_arm_angles = deprecated_alias(limit_avoiding_arm_angle_batch, "limit_avoiding_arm_angles",
+                                             "limit_avoiding_arm_angle_batch")

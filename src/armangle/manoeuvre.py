@@ -3,11 +3,11 @@ the final joints of a target, with the satellite's attitude along it.
 
 The viewer (:mod:`armangle.viewer`) plays these runs and the animation
 (:mod:`armangle.plots.animation`) renders them. Each run is
-:func:`armangle.attitude_history` of one final joint vector; :func:`manoeuvre` makes the
+:func:`armangle.disturbance.attitude_history` of one final joint vector; :func:`manoeuvre` makes the
 usual set of them for one target: the minimal-disturbance arm angle
 (:func:`armangle.solve` over all 8 GCs), any arm angles given for comparison (the
 paper's psi_opt, say), and the full 7-joint IPOPT solution from ``q_start``
-(:func:`armangle.ipopt_full`).
+(:func:`armangle.baseline.ipopt_full`).
 
 The satellite's pose in the scene is its attitude alone: ``R(Q(t))`` about its centre of
 mass at the origin. Its centre of mass also drifts (the system's, not the satellite's,
@@ -69,7 +69,8 @@ class ManoeuvreRun(NamedTuple):
 def manoeuvre_run(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike, label: str, *,
                   profile: TrapezoidalProfile | None = None,
                   n_steps: int = DEFAULT_HISTORY_STEPS) -> ManoeuvreRun:
-    """The motion ``q_start -> q_end`` (:func:`armangle.attitude_history`) as a :class:`ManoeuvreRun`.
+    """The motion ``q_start -> q_end`` (:func:`armangle.disturbance.attitude_history`) as a
+    :class:`ManoeuvreRun`.
 
     Args:
         robot: The space robot.

@@ -157,13 +157,15 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
 
 
 def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotations: NDArray[np.float64],
-                       q_start: NDArray[np.float64], bound: float | None) -> dict[str, NDArray[np.float64]]:
+                       q_start: NDArray[np.float64], bound: float | None,
+                       objective: str = "disturbance") -> dict[str, NDArray[np.float64]]:
     """Per (position, orientation): the least |delta_q| from ``q_start`` over all GCs
-    (:func:`armangle.solve`), its GC and arm angle, and with a ``bound`` the measure of the arm
+    (:func:`armangle.solve`; with another registered ``objective``, the least value of that),
+    its GC and arm angle, and with a ``bound`` the measure of the arm
     angles whose |delta_q| is within it; per position the least |delta_q|, the share of
     orientations solved and the mean attitude-feasible measure. One solve per pair (a few
     milliseconds each), so the loop over the block's pairs is not the cost."""
-    from .solver import attitude_feasible_arm_angles, solve
+    from .solver import attitude_feasible_arm_angles_all, solve
 
     p, o = len(positions), len(rotations)
     dq = np.full((p, o), np.nan)
@@ -175,12 +177,12 @@ def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotati
             pose = np.eye(4)
             pose[:3, :3], pose[:3, 3] = rotations[j], positions[i]
             try:
-                sol = solve(robot, pose, q_start)
+                sol = solve(robot, pose, q_start, objective)
             except ArmAngleError:  # no feasible GC, out of reach, or an attitude bound unmet
                 continue
             dq[i, j], gc[i, j], psi[i, j] = sol.objective, gc_index(sol.gc), sol.arm_angle
             if bound is not None:
-                sets = attitude_feasible_arm_angles(robot, pose, q_start, bound)
+                sets = attitude_feasible_arm_angles_all(robot, pose, q_start, bound)
                 att[i, j] = sum(s.measure for s in sets.values())
     solved = np.isfinite(dq)
     least = np.where(solved.any(axis=1), np.where(solved, dq, np.inf).min(axis=1), np.nan)

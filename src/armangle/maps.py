@@ -38,6 +38,7 @@ from .map_values import (
     orientations,
     position_axes,
 )
+from .objectives import get_objective
 from .robots import SpaceRobot, SRSArm
 
 if TYPE_CHECKING:
@@ -132,7 +133,8 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
     positions = _positions(axes, lo, hi)
     if spec["kind"] == "disturbance":
         assert isinstance(robot, SpaceRobot)
-        values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"])
+        values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"],
+                                    spec.get("objective", "disturbance"))
     else:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
                               float(spec.get("margin", 0.0)), threads)
@@ -265,13 +267,16 @@ def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: Arr
                     resolution: float = 0.1, n_orientations: int = 4, bound: float | None = None,
                     bounds: ArrayLike | None = None, block: int = 16, scheduler: str | None = None,
                     workers: int | None = None, dashboard: bool = False, retries: int = 3,
-                    progress: bool = False) -> MapRun:
+                    progress: bool = False, objective: str = "disturbance") -> MapRun:
     """Compute (or finish) the base-disturbance map of a SpaceRobot into ``out``: per target
     (position grid x ``n_orientations`` orientations) the least |delta_q| of the motion from
     ``q_start`` (:func:`disturbance_values`); the other arguments as in :func:`capability_map`,
-    ``bound`` the attitude bound whose feasible measure is stored (None: not computed)."""
+    ``bound`` the attitude bound whose feasible measure is stored (None: not computed).
+    ``objective``: another registered objective (:mod:`armangle.objectives`) whose least value
+    the ``delta_q`` fields then hold."""
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot")
+    get_objective(objective).check_robot(robot)
     axes, spec = _grid(robot.arm, resolution, bounds, n_orientations, block)
     q0 = np.asarray(q_start, dtype=float)
     if q0.shape != (7,) or not np.isfinite(q0).all():
@@ -279,7 +284,8 @@ def disturbance_map(robot: SpaceRobot, out: str | os.PathLike[str], q_start: Arr
     if bound is not None and not (np.isfinite(bound) and bound >= 0):
         raise InvalidArgumentError("bound", bound, "a non-negative attitude bound, or None")
     spec = {**spec, "kind": "disturbance", "q_start": q0.tolist(),
-            "bound": None if bound is None else float(bound), "robot": _robot_numbers(robot)}
+            "bound": None if bound is None else float(bound), "robot": _robot_numbers(robot),
+            **({} if objective == "disturbance" else {"objective": objective})}
     return _run(robot, Path(out).resolve(), spec, axes, scheduler, workers, dashboard, retries, progress)
 
 

@@ -4,7 +4,6 @@ call a sampling-based planner makes most (:func:`ik_nearest`)."""
 from __future__ import annotations
 
 import math
-import weakref
 from typing import NamedTuple, cast
 
 import numpy as np
@@ -20,8 +19,8 @@ from .exceptions import (
     ShapeError,
     UnreachablePoseError,
 )
-from .feasible import feasible_arm_angles_all, limit_args, pack_limits
-from .kinematics import arm_pack, in_threads
+from .feasible import feasible_arm_angles_all, limits_pack
+from .kinematics import in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_joints, check_pose, raise_for_pose
 
@@ -164,7 +163,6 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     return out
 
 
-_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 _OK = np.array(IKStatus.OK, dtype=np.int8)
 _OK.setflags(write=False)
 _FOUND = np.array(True)
@@ -193,15 +191,8 @@ def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
 
 
 def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
-    """The arm's constants and limits (default the arm's, then cached per arm) packed for the
-    native nearest-solution kernels: the arm pack, then the limits' arcs (pack_limits)."""
-    own = arm.has_own_limits(limits)
-    pack = _PACKS.get(arm) if own else None
-    if pack is None:
-        pack = np.concatenate([arm_pack(arm, limits), pack_limits(limit_args(arm, limits))])
-        if own:
-            _PACKS[arm] = pack
-    return pack
+    """The arm's constants and limits packed for the native nearest-solution kernels."""
+    return limits_pack(arm, limits, full=True)
 
 
 def _raise_none(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64], limits: JointLimits | None,

@@ -2,12 +2,14 @@ r"""Costs of a joint path, for :func:`armangle.paths.plan_path` and :func:`arman
 
 A path cost is additive over the steps ``q_{k-1} -> q_k`` (the first from the start joints),
 each step's term the sum of a *step* part and a *node* part at ``q_k``. Every cost is an
-instance of :class:`PathCost`, which evaluates whole batches of steps at once:
+instance of :class:`PathCost`, which evaluates whole batches of steps at once; the names are
+those of the registry of objectives (:mod:`armangle.objectives`, which maps each name to its cost):
 
 * ``"length"`` (:class:`LengthCost`): the joint path length, :math:`\sum_k \|q_k - q_{k-1}\|`
   [rad];
-* ``"limits"`` (:class:`LimitCost`): the distance from the limits, :math:`\sum_k \frac17
-  \sum_j ((2 q_{kj} - l_j - u_j) / (u_j - l_j))^2` (0 at mid-range, 1 per joint on a limit);
+* ``"joint_limits"`` (:class:`LimitCost`; 0.2 called it ``"limits"``): the distance from the
+  limits, :math:`\sum_k \frac17 \sum_j ((2 q_{kj} - l_j - u_j) / (u_j - l_j))^2`
+  (0 at mid-range, 1 per joint on a limit);
 * ``"disturbance"`` (:class:`DisturbanceCost`, a SpaceRobot): the base rotation accumulated
   step by step, :math:`\sum_k |W(\bar q_k) (q_k - q_{k-1})|` [rad], with :math:`W(q)` the
   zero-momentum satellite angular velocity per joint rate (3 x 7, linear in the rates,
@@ -28,10 +30,7 @@ from .dynamics import make_satellite_rate_function
 from .exceptions import InvalidArgumentError
 from .robots import SpaceRobot, SRSArm
 
-__all__ = ["COSTS", "CallableCost", "DisturbanceCost", "LengthCost", "LimitCost", "PathCost", "path_cost"]
-
-#: The built-in costs by name.
-COSTS = ("length", "limits", "disturbance")
+__all__ = ["CallableCost", "DisturbanceCost", "LengthCost", "LimitCost", "PathCost"]
 
 Aux = NDArray[np.float64] | None
 
@@ -80,7 +79,7 @@ class LengthCost(PathCost):
 class LimitCost(PathCost):
     """Mean squared normalized distance from mid-range, summed over the path's states."""
 
-    name = "limits"
+    name = "joint_limits"
     length_weight = 0.0
 
     def __init__(self, arm: SRSArm) -> None:
@@ -141,23 +140,3 @@ class CallableCost(PathCost):
                                        f"{len(q_to)} it returned shape {out.shape}"
                                        f"{'' if np.isfinite(out).all() else ' with non-finite values'}")
         return out
-
-
-def path_cost(cost: str | PathCost | Callable[[NDArray[np.float64], NDArray[np.float64]], object],
-              robot: SRSArm | SpaceRobot) -> PathCost:
-    """The :class:`PathCost` named or given by ``cost`` for ``robot``."""
-    if isinstance(cost, PathCost):
-        return cost
-    if callable(cost):
-        return CallableCost(cost)
-    arm = robot.arm if isinstance(robot, SpaceRobot) else robot
-    if cost == "length":
-        return LengthCost()
-    if cost == "limits":
-        return LimitCost(arm)
-    if cost == "disturbance":
-        if not isinstance(robot, SpaceRobot):
-            raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for cost 'disturbance'")
-        return DisturbanceCost(robot)
-    raise InvalidArgumentError("cost", cost,
-                               f"one of {COSTS}, a PathCost or a callable (q_from, q_to) -> (M,)")

@@ -39,7 +39,8 @@ from .band import FeasibleBand, feasible_band
 from .configurations import GC, GC_SIGNS, GCS
 from .exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
 from .kinematics import fk
-from .path_costs import PathCost, path_cost
+from .objectives import path_cost
+from .path_costs import PathCost
 from .path_graph import (
     DEPTH,
     RESOLUTION,
@@ -341,8 +342,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
         max_step: Bound on each joint's change between consecutive poses [rad]: one, or 7.
             A joint whose range exceeds 2 pi moves to whichever representative is nearer.
-        cost: "length", "limits", "disturbance", a :class:`~armangle.path_costs.PathCost`, or
-            a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.path_costs`).
+        cost: A registered objective's name ("length", "joint_limits", "disturbance" or
+            one added; :mod:`armangle.objectives`), a :class:`~armangle.path_costs.PathCost`,
+            or a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.path_costs`).
         resolution: psi spacing of the graph's states [rad].
         joint_resolution: Largest joint change between neighbouring states [rad]; default a
             quarter of the smallest bound.

@@ -5,11 +5,14 @@
   :func:`zhou2015_q_start`;
 * :func:`iiwa14`, the KUKA LBR iiwa 14 R820 on the DH core;
 * :data:`ZHOU2015_PRINTED`, what the paper prints for its example (section 6), kept for
-  comparison only: nothing is computed from it but the target pose.
+  comparison only: nothing is computed from it but the target pose;
+* :data:`PRESETS`, the registry of them by name (:class:`Preset`), which the command line
+  (``--model``), the viewer, the animation and the tests read: adding a robot is one row.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -24,9 +27,13 @@ __all__ = [
     "CHAIN_LENGTH_TOL",
     "ZHOU2015_MOUNT",
     "ZHOU2015_PRINTED",
+    "PRESETS",
     "PaperExample",
+    "Preset",
     "coms_from_chain_lengths",
+    "get",
     "iiwa14",
+    "names",
     "zhou2015",
     "zhou2015_q_start",
     "zhou2015_space",
@@ -228,3 +235,70 @@ def zhou2015_space() -> SpaceRobot:
         mount=mount,
         name="zhou2015 space robot",
     )
+
+
+class Preset(NamedTuple):
+    """One row of the registry of preset robots (:data:`PRESETS`).
+
+    Attributes:
+        name: What ``--model`` and :func:`get` take.
+        arm: Builds the arm.
+        space_robot: Builds the arm on its satellite (None: an arm alone).
+        target: The target pose of its example, in the arm's world frame (None: none).
+        q_start: The start joints of its example [rad] (None: none).
+        summary: One line on what it is.
+
+    Examples:
+        >>> from armangle import presets
+        >>> row = presets.get("zhou2015")
+        >>> print(row.arm().name, type(row.robot()).__name__, row.q_start().round(4))
+        zhou2015 SpaceRobot [0.     0.     0.     1.5708 0.     0.     0.    ]
+    """
+
+    name: str
+    arm: Callable[[], SRSArm]
+    space_robot: Callable[[], SpaceRobot] | None = None
+    target: Callable[[], NDArray[np.float64]] | None = None
+    q_start: Callable[[], NDArray[np.float64]] | None = None
+    summary: str = ""
+
+    def robot(self) -> SRSArm | SpaceRobot:
+        """The space robot where there is one, else the arm."""
+        return self.space_robot() if self.space_robot is not None else self.arm()
+
+
+#: The preset robots by name: the one list the command line, the viewer, the animation and
+#: the tests read.
+PRESETS: dict[str, Preset] = {
+    "zhou2015": Preset("zhou2015", zhou2015, zhou2015_space, zhou2015_target, zhou2015_q_start,
+                       "the space arm of Zhou et al. 2015 on its free-floating satellite"),
+    "iiwa14": Preset("iiwa14", iiwa14, summary="KUKA LBR iiwa 14 R820"),
+}
+
+
+def get(name: str) -> Preset:
+    """The preset named ``name``.
+
+    Raises:
+        InvalidArgumentError: No such preset (names the presets there are).
+
+    Examples:
+        >>> from armangle import presets
+        >>> print(presets.get("iiwa14").arm().d_se)
+        0.42
+    """
+    row = PRESETS.get(name)
+    if row is None:
+        raise InvalidArgumentError("model", name, f"one of {names()}")
+    return row
+
+
+def names(space_robot: bool = False) -> tuple[str, ...]:
+    """The presets' names, sorted (``space_robot``: those with a satellite).
+
+    Examples:
+        >>> from armangle import presets
+        >>> print(presets.names(), presets.names(space_robot=True))
+        ('iiwa14', 'zhou2015') ('zhou2015',)
+    """
+    return tuple(sorted(n for n, r in PRESETS.items() if r.space_robot is not None or not space_robot))

@@ -10,7 +10,9 @@ intervals, :mod:`armangle.feasible`) for the arm angle that minimizes an objecti
   :mod:`armangle.search`;
 * ``"joint_limits"``: the closed-form limit-avoiding arm angle of docs/space-robot.md
   (its objective value is :math:`3 - (f_s + f_w)/2 \ge 0`, the mean of the shoulder's
-  and wrist's :math:`3 - \mathrm{tr}(R R^{dT})`; 0 means both at mid-range).
+  and wrist's :math:`3 - \mathrm{tr}(R R^{dT})`; 0 means both at mid-range);
+* any other row of the registry of objectives (:mod:`armangle.objectives`), by the Chebyshev
+  search of its model.
 
 The pose's arm plane is computed once; a ``margin`` or an ``attitude_bound`` changes
 only the joint limits or the searched sets, never the robot or its compiled functions.
@@ -30,6 +32,7 @@ from .attitude_search import chebyshev_attitude_sets
 from .chebyshev import chebyshev_minimize
 from .compiled_search import disturbance_minimum
 from .configurations import GC, GCS, GCChoice, as_gc_list, gc_index
+from .deprecation import deprecated_alias
 from .disturbance import DEFAULT_STEPS
 from .disturbance_search import (
     MODEL_RTOL,
@@ -49,10 +52,10 @@ from .exceptions import (
 )
 from .feasible import FeasibleArmAngles, feasible_arm_angles_all
 from .intervals import IntervalSet
-from .joint_objectives import OBJECTIVES, JointObjective, builtin_objective, joint_objective
+from .joint_objectives import JointObjective, joint_objective
 from .kinematics import ik, ik_from_plane
-from .limit_avoidance import limit_avoidance_from_plane
 from .objective import ArmAngleObjective
+from .objectives import OBJECTIVES, Objective, builtin_objective, get_objective, objective_names
 from .path_graph import joints_at
 from .robots import JointLimits, SpaceRobot, SRSArm
 from .search import (
@@ -75,6 +78,7 @@ __all__ = [
     "joint_objective",
     "SolveStats",
     "attitude_feasible_arm_angles",
+    "attitude_feasible_arm_angles_all",
     "solve",
 ]
 
@@ -184,8 +188,8 @@ class _Problem:
                           if isinstance(robot, SpaceRobot) else None)
 
 
-def attitude_feasible_arm_angles(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, bound: float, *,
-                                 gcs: GCChoice = None, margin: float = 0.0, search: str = "chebyshev",
+def attitude_feasible_arm_angles_all(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, bound: float, *,
+                                     gcs: GCChoice = None, margin: float = 0.0, search: str = "chebyshev",
                                  resolution: float | None = None, joint_resolution: float | None = None,
                                  grid_step: float = GRID_STEP, xtol: float = XTOL,
                                  n_steps: int = DEFAULT_STEPS,
@@ -233,27 +237,13 @@ def _attitude_sets(prob: _Problem, bound: float, search: str, resolution: tuple[
                                    xtol)
 
 
-def _joint_limit_candidates(prob: _Problem, live: dict[GC, IntervalSet]) -> list[IntervalBest]:
-    """The limit-avoiding arm angle of every interval (the nearest member to psi*)."""
-    coef = limit_avoidance_from_plane(prob.arm, prob.plane)
-    star = np.arctan2(coef[:, 0], coef[:, 1])
-    cands = []
-    for gc, s in live.items():
-        k = gc_index(gc)
-        a, b, c = coef[k]
-        for lo, hi in s:
-            psi = IntervalSet([(lo, hi)], excluded=s.excluded).nearest(float(star[k]))
-            value = 3.0 - (a * np.sin(psi) + b * np.cos(psi) + c)
-            cands.append(IntervalBest(gc, (lo, hi), psi, float(value), psi in (lo, hi)))
-    return cands
-
-
-def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: str | JointObjective,
+def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: JointObjective | None,
                       resolution: tuple[float, float], n_steps: int,
                       xtol: float) -> tuple[list[IntervalBest], SolveStats]:
     """The Chebyshev search over the live sets, split at each GC4's singular points and where
-    theta_2 and theta_6 come nearest 0 and pi; ``resolution`` is (psi, joint) [rad]."""
-    if callable(objective) or isinstance(objective, ca.Function):
+    theta_2 and theta_6 come nearest 0 and pi; ``resolution`` is (psi, joint) [rad]. Of the
+    objective's model, or (None) of the compiled arm-angle objective, ``|delta_q|^2``."""
+    if objective is not None:
         pieces = search_intervals(prob.plane, [live])
         step, joint_step = resolution
         spacing = joint_spacing(prob.plane, step, joint_step)
@@ -274,7 +264,7 @@ def _chebyshev_search(prob: _Problem, live: dict[GC, IntervalSet], objective: st
         found = disturbance_minimum(prob.objective, prob.plane, live, resolution, n_steps, xtol)
         assert found is not None
         res = found
-    value = res.value if not isinstance(objective, str) else float(np.sqrt(max(res.value, 0.0)))
+    value = res.value if objective is not None else float(np.sqrt(max(res.value, 0.0)))
     end = res.arm_angle in res.piece
     best = [IntervalBest(GCS[res.gc_index], res.piece, res.arm_angle, value, bool(end))]
     stats = SolveStats(0, 0, 0, res.evaluations, prob.time_feasible, 0.0, 0.0, res.degree, res.error,
@@ -307,7 +297,8 @@ def solve(
             :class:`~armangle.robots.SRSArm` ("joint_limits" only).
         pose: Target tool pose in the arm's world frame, shape (4, 4) (translation [m]).
         q_start: Joints at the start of the motion [rad], shape (7,); mid-range by default.
-        objective: "disturbance" or "joint_limits" (module docstring), or a user's objective
+        objective: The name of a registered objective (:mod:`armangle.objectives`:
+            "disturbance", "joint_limits", "length" and any added), or a user's objective
             to minimize over the exact feasible sets (searched with ``search="chebyshev"``): a
             callable on joint batches (N, 7) [rad] -> (N,), or a CasADi Function of q or of
             (q_start, q) with one scalar output (:func:`joint_objective`).
@@ -344,16 +335,20 @@ def solve(
             reachable |delta_q|).
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
     """
-    if isinstance(objective, str) and objective not in OBJECTIVES:
-        raise InvalidArgumentError("objective", objective,
-                                   f"one of {OBJECTIVES} or a callable (N, 7) -> (N,)")
+    row: Objective | None = None
+    if isinstance(objective, str):
+        try:
+            row = get_objective(objective)
+        except InvalidArgumentError:
+            raise InvalidArgumentError("objective", objective,
+                                       f"one of {objective_names()} or a callable (N, 7) -> (N,)") from None
+    elif not (callable(objective) or isinstance(objective, ca.Function)):
+        raise InvalidArgumentError("objective", objective, f"one of {objective_names()}, a callable "
+                                   "(N, 7) -> (N,) or a CasADi Function")
     if search not in SEARCHES:
         raise InvalidArgumentError("search", search, f"one of {SEARCHES}")
-    if not isinstance(objective, str):
-        if not (callable(objective) or isinstance(objective, ca.Function)):
-            raise InvalidArgumentError("objective", objective,
-                                       f"one of {OBJECTIVES}, a callable (N, 7) -> (N,) or a CasADi Function")
-        search = "chebyshev"
+    if row is None or not (row.compiled or row.closed_form):
+        search = "chebyshev"  # the grid search evaluates the compiled objective only
     grid_step, xtol = check_positive(grid_step, "grid_step"), check_positive(xtol, "xtol")
     n_steps = check_steps(n_steps)
     if attitude_bound is not None:
@@ -362,9 +357,10 @@ def solve(
             raise InvalidArgumentError("attitude_bound", attitude_bound,
                                        "a non-negative number (inf: no bound)")
         attitude_bound = None if np.isinf(bound) else bound
-    if (objective == "disturbance" or attitude_bound is not None) and not isinstance(robot, SpaceRobot):
-        raise InvalidArgumentError("robot", type(robot).__name__,
-                                   "a SpaceRobot for the objective 'disturbance' or an attitude bound")
+    if row is not None:
+        row.check_robot(robot)
+    if attitude_bound is not None and not isinstance(robot, SpaceRobot):
+        raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for an attitude bound")
     prob = _Problem(robot, pose, q_start, gcs, margin, singularity_margin, clamp_start)
     t1 = time.perf_counter()
     searched: dict[GC, IntervalSet] = dict(prob.feasible)
@@ -385,15 +381,17 @@ def solve(
                                      least.arm_angle, GCS[least.gc_index])
     live = {g: s for g, s in searched.items() if not s.is_empty}
     cheb: SolveStats | None = None
-    if search == "chebyshev" and objective != "joint_limits":
-        steps = resolutions("disturbance" if objective == "disturbance" else "custom", resolution,
-                            joint_resolution)
-        cands, cheb = _chebyshev_search(prob, live, objective, steps, n_steps, xtol)
-    elif objective == "disturbance":
+    if row is not None and row.closed_form is not None:
+        cands = row.closed_form(prob.arm, prob.plane, live)
+    elif search == "chebyshev":
+        steps = (row.resolutions(resolution, joint_resolution) if row is not None
+                 else resolutions("custom", resolution, joint_resolution))
+        model = None if row is not None and row.compiled else (
+            objective if row is None else row.model(robot, n_steps))
+        cands, cheb = _chebyshev_search(prob, live, model, steps, n_steps, xtol)
+    else:  # the grid search of the compiled objective
         assert prob.objective is not None
         cands, n_grid, n_br, n_it = minimize_over_sets(prob.objective, live, grid_step, xtol, n_steps)
-    else:
-        cands = _joint_limit_candidates(prob, live)
     win = min(cands, key=lambda b: b.objective)
     q = (ik(prob.arm, prob.pose, win.arm_angle, win.gc).q if not margin  # the same kernel's one-pose path
          else ik_from_plane(prob.arm, prob.plane, win.arm_angle, [gc_index(win.gc)], prob.limits).q[0])
@@ -408,3 +406,8 @@ def solve(
             if isinstance(objective, ca.Function) else getattr(objective, "__name__", "custom"))
     return ArmAngleSolution(win.arm_angle, win.gc, q, win.objective, name, prob.feasible, searched,
                             tuple(cands), stats)
+
+
+#: The 0.2 name of :func:`attitude_feasible_arm_angles_all`.
+attitude_feasible_arm_angles = deprecated_alias(
+    attitude_feasible_arm_angles_all, "attitude_feasible_arm_angles", "attitude_feasible_arm_angles_all")

@@ -8,7 +8,8 @@ it the state is chosen by a cost (:mod:`armangle.path_costs`):
 
 * ``"nearest"`` (or ``"length"``): the smallest joint change, found by
   :func:`armangle.ik_nearest` on the narrowed limits (exact sets, compiled);
-* ``"limits"``, ``"disturbance"``, a :class:`~armangle.path_costs.PathCost` or a callable
+* ``"joint_limits"``, ``"disturbance"`` (any registered objective's path cost,
+  :mod:`armangle.objectives`), a :class:`~armangle.path_costs.PathCost` or a callable
   ``(q_from, q_to) -> (M,)``: the least step cost over samples of the admissible set,
   polished by a bounded scalar search.
 
@@ -41,7 +42,8 @@ from .band import feasible_band
 from .configurations import GC, gc_index
 from .exceptions import InvalidArgumentError, ShapeError
 from .kinematics import arm_pack
-from .path_costs import LengthCost, PathCost, path_cost
+from .objectives import path_cost
+from .path_costs import LengthCost, PathCost
 from .path_local import greedy_step
 from .paths import PathBreak, check_path, finish_path, path_break, plan_path
 from .robots import JointLimits, SpaceRobot, SRSArm
@@ -149,7 +151,8 @@ def track(
         robot: The arm, or a SpaceRobot (needed for ``cost="disturbance"``).
         poses: Tool poses in the arm's world frame, shape (N, 4, 4) (translations [m]).
         q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
-        cost: "nearest" (= "length"), "limits", "disturbance", a PathCost or a callable
+        cost: "nearest" (= "length"), "joint_limits", "disturbance" (a registered objective's
+            name), a PathCost or a callable
             (:mod:`armangle.path_costs`).
         max_step: Bound on each joint's change between consecutive poses [rad]: one for all
             joints, or 7. A joint whose range exceeds 2 pi takes the representative nearer.

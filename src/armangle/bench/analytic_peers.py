@@ -195,11 +195,11 @@ def run_set(arm: armangle.SRSArm, qs: np.ndarray, ssik_arm: Any,
     """Every row of one pose set (module docstring)."""
     poses = armangle.fk(arm, qs)
     res: dict[str, Any] = {}
-    sets = armangle.feasible_batch(arm, poses)
+    sets = armangle.feasible_arm_angles_batch(arm, poses)
     nonempty = sets.count > 0
 
     def armangle_one_per_family(pose: np.ndarray) -> np.ndarray:
-        b = armangle.feasible_batch(arm, pose)
+        b = armangle.feasible_arm_angles_batch(arm, pose)
         k = np.nonzero(b.count > 0)[0]
         if not len(k):
             return np.empty((0, 7))

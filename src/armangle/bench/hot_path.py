@@ -46,7 +46,7 @@ def run(quick: bool = False) -> dict[str, Any]:
         "fk_us": lambda: armangle.fk(arm, q0),
         "ik_us": lambda: armangle.ik(arm, one, 0.4, (1, 1, 1)),
         "ik_all_us": lambda: armangle.ik_all(arm, one, 0.4),
-        "feasible_all_arrays_us": lambda: armangle.feasible_batch(arm, one),
+        "feasible_all_arrays_us": lambda: armangle.feasible_arm_angles_batch(arm, one),
         "feasible_one_gc_us": lambda: armangle.feasible_arm_angles(arm, one, (1, 1, 1)),
         "feasible_all_us": lambda: armangle.feasible_arm_angles_all(arm, one),
         "feasible_all_read_us": lambda: [
@@ -62,7 +62,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     res["ik_one_psi_per_pose_per_s"] = n / t["median"]
     t = timeit(lambda: armangle.ik_nearest(arm, poses[:2000], seeds[:2000]), repeats=max(reps // 3, 3))
     res["ik_nearest_batch_per_s"] = 2000 / t["median"]
-    t = timeit(lambda: armangle.limit_avoiding_arm_angles(arm, poses[:n]), repeats=reps)
+    t = timeit(lambda: armangle.limit_avoiding_arm_angle_batch(arm, poses[:n]), repeats=reps)
     res["limit_avoiding_batch_per_s"] = n / t["median"]
     return res
 
@@ -80,7 +80,7 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
         ("`fk(arm, q)`", "fk_us", "us"),
         ("`ik(arm, T, psi, gc)`", "ik_us", "us"),
         ("`ik_all(arm, T, psi)` (8 solutions)", "ik_all_us", "us"),
-        ("`feasible_batch(arm, T)` (8 GCs, arrays)", "feasible_all_arrays_us", "us"),
+        ("`feasible_arm_angles_batch(arm, T)` (8 GCs, arrays)", "feasible_all_arrays_us", "us"),
         ("`feasible_arm_angles(arm, T, gc)` (one GC)", "feasible_one_gc_us", "us"),
         ("`feasible_arm_angles_all(arm, T)` (8 GCs, built when looked up)", "feasible_all_us", "us"),
         ("the same, then every GC's set looked up", "feasible_all_read_us", "us"),
@@ -88,8 +88,8 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
         ("`ik_nearest(arm, T, q_seed)`", "ik_nearest_us", "us"),
         ("batched `ik`, one arm angle per pose [solutions/s]", "ik_one_psi_per_pose_per_s", "/s"),
         ("batched `ik_nearest` (2,000 poses, 2 threads) [poses/s]", "ik_nearest_batch_per_s", "/s"),
-        ("batched `limit_avoiding_arm_angles` (8 GCs, one thread) [poses/s]", "limit_avoiding_batch_per_s",
-         "/s"),
+        ("batched `limit_avoiding_arm_angle_batch` (8 GCs, one thread) [poses/s]",
+         "limit_avoiding_batch_per_s", "/s"),
     ]
     md = "| call (iiwa14, median) | at filing (0.1.0) | now | goal |\n|---|---|---|---|\n"
     for label, key, unit in rows:

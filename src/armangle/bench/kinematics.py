@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armangle import SRSArm, feasible_arm_angles_all, feasible_batch, fk, ik_all, presets
+from armangle import SRSArm, feasible_arm_angles_all, feasible_arm_angles_batch, fk, ik_all, presets
 
 from .common import quick_args, timeit, write
 
@@ -33,7 +33,7 @@ def time_arm(arm: SRSArm, rng: np.random.Generator, reps: int) -> dict[str, floa
     poses = fk(arm, q)
     one = poses[0]
     r: dict[str, float] = {}
-    t = timeit(lambda: feasible_batch(arm, one), repeats=reps, inner=200)
+    t = timeit(lambda: feasible_arm_angles_batch(arm, one), repeats=reps, inner=200)
     r["feasible_one_pose_arrays_us"] = t["median"] * 1e6
     t = timeit(lambda: feasible_arm_angles_all(arm, one), repeats=reps, inner=100)
     r["feasible_one_pose_objects_us"] = t["median"] * 1e6
@@ -44,7 +44,7 @@ def time_arm(arm: SRSArm, rng: np.random.Generator, reps: int) -> dict[str, floa
     t = timeit(lambda: fk(arm, q), repeats=reps)
     r["fk_poses_per_s"] = len(q) / t["median"]
     n_f = 10_000
-    t = timeit(lambda: feasible_batch(arm, poses[:n_f]), repeats=reps)
+    t = timeit(lambda: feasible_arm_angles_batch(arm, poses[:n_f]), repeats=reps)
     r["feasible_batch_poses_per_s"] = n_f / t["median"]
     return r
 

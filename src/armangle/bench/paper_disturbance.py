@@ -31,12 +31,12 @@ from armangle import (
     DisturbanceCurve,
     IntervalSet,
     SpaceRobot,
-    attitude_history,
     disturbance_curve,
     feasible_arm_angles,
     ik,
     presets,
 )
+from armangle.disturbance import attitude_history
 from armangle.motion import rpy_from_quaternion
 from armangle.presets import ZHOU2015_PRINTED
 from armangle.search import grid_minimize

@@ -31,6 +31,7 @@ import numpy as np
 
 import armangle
 from armangle import presets
+from armangle.tracking import interpolate_poses
 
 from .common import pose_errors, write
 
@@ -51,7 +52,7 @@ def make_paths(arm: armangle.SRSArm, rng: np.random.Generator, n_paths: int,
     for _ in range(n_paths):
         qa = rng.uniform(lo, hi)
         qb = np.clip(qa + rng.normal(0.0, 0.6, 7), lo, hi)
-        out.append((qa, armangle.interpolate_poses(armangle.fk(arm, qa), armangle.fk(arm, qb), n_poses)))
+        out.append((qa, interpolate_poses(armangle.fk(arm, qa), armangle.fk(arm, qb), n_poses)))
     return out
 
 

@@ -124,7 +124,7 @@ def armangle_rows(arm: SRSArm, poses: np.ndarray, q_true: np.ndarray, guesses: n
         batch=_throughput(lambda: armangle.ik_all(arm, poses[:, None], ARM_ANGLES), 64 * n, repeats))
 
     def exact_one(pose: np.ndarray) -> np.ndarray:
-        b = armangle.feasible_batch(arm, pose)
+        b = armangle.feasible_arm_angles_batch(arm, pose)
         k = np.nonzero(b.count > 0)[0]
         if not len(k):
             return np.empty((0, 7))
@@ -133,7 +133,7 @@ def armangle_rows(arm: SRSArm, poses: np.ndarray, q_true: np.ndarray, guesses: n
                          for m, g in zip(mid, k, strict=True)])
 
     def exact_batch() -> int:
-        b = armangle.feasible_batch(arm, poses)
+        b = armangle.feasible_arm_angles_batch(arm, poses)
         mid = np.where(b.count > 0, _widest_middle(b.intervals), 0.0)
         for k, g in enumerate(armangle.GCS):
             armangle.ik(arm, poses, mid[:, k], g)

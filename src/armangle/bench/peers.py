@@ -71,7 +71,7 @@ def run_set(arm: armangle.SRSArm, chain: urdf.URDFChain, q_true: np.ndarray, gue
             repeats: int) -> dict[str, Any]:
     """Every row of one pose set, the interval routines and the nearest-solution comparison."""
     poses = armangle.fk(arm, q_true)
-    nonempty = armangle.feasible_batch(arm, poses).count > 0
+    nonempty = armangle.feasible_arm_angles_batch(arm, poses).count > 0
     ssik_arm = analytic["ssik"]
     raw = armangle_rows(arm, poses, q_true, guesses, repeats)
     print("  armangle done", flush=True)

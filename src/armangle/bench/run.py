@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import SpaceRobot, fk, ipopt_full, presets, solve, solve_batch
+from armangle import SpaceRobot, fk, presets, solve, solve_batch
 from armangle.arm_plane import arm_plane
-from armangle.baseline import HESSIAN_MODES, build_nlp
+from armangle.baseline import HESSIAN_MODES, build_nlp, ipopt_full
 from armangle.configurations import gc_index
 from armangle.disturbance import DEFAULT_STEPS
 from armangle.objective import ArmAngleObjective

@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from armangle import SRSArm, _core, feasible_batch, fk, ik, ik_all, presets
+from armangle import SRSArm, _core, feasible_arm_angles_batch, fk, ik, ik_all, presets
 from armangle.arm_plane import arm_plane, plane_args, pose_stack
 from armangle.feasible import feasible_from_plane, limit_args
 from armangle.kinematics import arm_pack
-from armangle.limit_avoidance import limit_avoiding_arm_angles
+from armangle.limit_avoidance import limit_avoiding_arm_angle_batch
 from armangle.map_values import block_values, orientations
 
 from .common import quick_args, write
@@ -77,8 +77,8 @@ def time_arm(arm: SRSArm, rng: np.random.Generator, reps: int) -> dict[str, floa
         calls = {
             "ik_solutions": (lambda t=t: ik(arm, poses, psi, threads=t), N_IK),
             "ik_all_solutions": (lambda t=t: ik_all(arm, poses, psi, threads=t), 8 * N_IK),
-            "feasible_poses": (lambda t=t: feasible_batch(arm, sets, threads=t), N_FEASIBLE),
-            "avoiding_poses": (lambda t=t: limit_avoiding_arm_angles(arm, sets, threads=t), N_FEASIBLE),
+            "feasible_poses": (lambda t=t: feasible_arm_angles_batch(arm, sets, threads=t), N_FEASIBLE),
+            "avoiding_poses": (lambda t=t: limit_avoiding_arm_angle_batch(arm, sets, threads=t), N_FEASIBLE),
             "capability_pairs": (lambda t=t: block_values(arm, positions, rotations, threads=t), pairs),
         }
         for key, (fn, n) in calls.items():
@@ -104,7 +104,8 @@ def time_arm(arm: SRSArm, rng: np.random.Generator, reps: int) -> dict[str, floa
     pargs, largs = plane_args(arm), limit_args(arm)
     stack_f = pose_stack(sets)
     plane = arm_plane(arm, sets)
-    r["feasible_call_ns"] = _thread_ns(lambda: feasible_batch(arm, sets, threads=1), N_FEASIBLE, reps)
+    r["feasible_call_ns"] = _thread_ns(lambda: feasible_arm_angles_batch(arm, sets, threads=1), N_FEASIBLE,
+                                      reps)
     r["feasible_native_ns"] = _thread_ns(lambda: _core.feasible_sets(stack_f, pargs, largs, 1), N_FEASIBLE,
                                          reps)
     r["plane_ns"] = _thread_ns(lambda: arm_plane(arm, sets), N_FEASIBLE, reps)
@@ -122,15 +123,15 @@ def run(quick: bool = False) -> dict[str, dict[str, float]]:
 ROWS = [
     ("batched `ik`, one GC, one psi per pose, 1e5 poses [solutions/s]", "ik_solutions", ">= 5e6 (2 thr.)"),
     ("batched `ik_all`, one psi per pose, 1e5 poses [solutions/s]", "ik_all_solutions", ""),
-    ("`feasible_batch`, 2e4 poses x 8 GCs [poses/s]", "feasible_poses", ">= 1e6 (2 thr.)"),
-    ("`limit_avoiding_arm_angles`, 2e4 poses [poses/s]", "avoiding_poses", ""),
+    ("`feasible_arm_angles_batch`, 2e4 poses x 8 GCs [poses/s]", "feasible_poses", ">= 1e6 (2 thr.)"),
+    ("`limit_avoiding_arm_angle_batch`, 2e4 poses [poses/s]", "avoiding_poses", ""),
     ("capability `block_values`, 50 x 100 pairs [pairs/s]", "capability_pairs", ""),
 ]
 COSTS = [
     ("`ik` call, per pose", "ik_call_ns"),
     ("native `ik_packed` alone, per entry (a plane each)", "ik_native_ns"),
     ("native `ik_packed`, one pose's plane for all entries, per entry", "ik_native_one_plane_ns"),
-    ("`feasible_batch` call, per pose", "feasible_call_ns"),
+    ("`feasible_arm_angles_batch` call, per pose", "feasible_call_ns"),
     ("native `feasible_sets` alone, per pose", "feasible_native_ns"),
     ("`arm_plane` alone (with split coefficients, singular points), per pose", "plane_ns"),
     ("`feasible_from_plane` (the sweep and intervals alone), per pose", "sweep_ns"),

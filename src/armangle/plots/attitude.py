@@ -3,9 +3,9 @@
 final joint vectors: the minimal-disturbance arm angle (``armangle.solve`` over all 8
 GCs), the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), and the full
 7-joint IPOPT solution from q_start as its one initial guess
-(``armangle.ipopt_full(..., 0, hessian="exact")``). Roll, pitch and yaw
+(``armangle.baseline.ipopt_full(..., 0, hessian="exact")``). Roll, pitch and yaw
 (R = Rz(yaw) Ry(pitch) Rx(roll), ``armangle.motion.rpy_from_quaternion``) of
-``armangle.attitude_history``, in degrees; the legend gives each final |delta_q|, and
+``armangle.disturbance.attitude_history``, in degrees; the legend gives each final |delta_q|, and
 the x marks at t = 20 s are the paper's printed final attitude
 (``armangle.presets.ZHOU2015_PRINTED``), whose angle convention the paper does not state.
 """

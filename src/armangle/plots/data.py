@@ -23,19 +23,18 @@ from armangle import (
     DisturbanceCurve,
     FeasibleArmAngles,
     SpaceRobot,
-    TrapezoidalProfile,
     arm_angles_from_joints,
-    attitude_history,
     disturbance_curve,
     feasible_arm_angles,
     gc_label,
     ik,
-    ipopt_full,
     presets,
     solve,
 )
+from armangle.baseline import ipopt_full
+from armangle.disturbance import attitude_history
 from armangle.dynamics import make_kinematics_function
-from armangle.motion import rpy_from_quaternion
+from armangle.motion import TrapezoidalProfile, rpy_from_quaternion
 from armangle.presets import ZHOU2015_PRINTED
 
 from ..bench.common import results_dir

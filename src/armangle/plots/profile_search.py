@@ -14,9 +14,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import arm_angles_from_joints, fk, gc_index, ik, presets
+from armangle import arm_angles_from_joints, fk, ik, presets
 from armangle.arm_plane import arm_plane, joint_coefficients
-from armangle.configurations import COS_TYPE, PSI_JOINTS
+from armangle.configurations import COS_TYPE, PSI_JOINTS, gc_index
 
 from .data import CURVE_STEP_DEG, psi_grid
 

@@ -129,7 +129,7 @@ def save(fig: Figure, out: Path, name: str, formats: Sequence[str] = FORMATS) ->
 def parse_gc(text: str) -> tuple[int, int, int]:
     """'+-+' -> (1, -1, 1), for ``--gc``."""
     try:
-        return armangle.parse_gc(text)
+        return armangle.configurations.parse_gc(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
 
