@@ -91,7 +91,7 @@ def test_feasible_batch_queries(iiwa_pose):
     with pytest.raises(InvalidArgumentError, match="index"):
         batch.select((0, 0))
     assert batch.select(-1, "+++").isclose(batch.select(1, (1, 1, 1)), tol=0.0)
-    with pytest.raises(ShapeError, match="feasible_batch"):
+    with pytest.raises(ShapeError, match="feasible_arm_angles_batch"):
         armangle.limit_avoiding_arm_angle(arm, np.stack([pose, pose]))
 
 

@@ -230,7 +230,7 @@ def test_other_limits_from_the_same_plane_equal_an_arm_with_those_limits(arm):
 
 def test_one_pose_calls_name_their_shapes():
     arm = presets.zhou2015()
-    with pytest.raises(armangle.exceptions.ShapeError, match="feasible_batch"):
+    with pytest.raises(armangle.exceptions.ShapeError, match="feasible_arm_angles_batch"):
         feasible_arm_angles(arm, np.tile(presets.zhou2015_target(), (2, 1, 1)))
     sets = feasible_arm_angles_all(arm, presets.zhou2015_target())
     assert list(sets) == list(GCS)

@@ -90,7 +90,7 @@ def test_limits_cost_is_globally_optimal_with_a_loose_bound(iiwa):
     pose's own best state: the per-pose minimum of the node cost over its 8 feasible sets,
     sampled at 1e-4 rad (the sampled minimum is above the true one by O(h^2))."""
     poses = _line(iiwa, Q_START, (0.1, 0.05, -0.05), 5)
-    plan = armangle.plan_path(iiwa, poses, Q_START, max_step=iiwa.upper - iiwa.lower, cost="limits")
+    plan = armangle.plan_path(iiwa, poses, Q_START, max_step=iiwa.upper - iiwa.lower, cost="joint_limits")
     cost = LimitCost(iiwa)
     psi = np.arange(-np.pi, np.pi, 1e-4)
     best = 0.0

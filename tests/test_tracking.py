@@ -49,7 +49,7 @@ def _rz(angles):
     return rz
 
 
-@pytest.mark.parametrize("cost", ["nearest", "limits"])
+@pytest.mark.parametrize("cost", ["nearest", "joint_limits"])
 def test_continuous_path_within_the_step_bound(iiwa, cost):
     path = _line(iiwa, Q_START, (0.05, -0.1, -0.05), 60)
     res = track(iiwa, path, Q_START, cost=cost, max_step=0.1)
