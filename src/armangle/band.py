@@ -70,6 +70,18 @@ class FeasibleBand(NamedTuple):
             GC4, shape (N, 2, 4) (order of :data:`SIDES`).
         near_angle: The least distance of theta_2 (theta_6) from 0 and pi there [rad],
             shape (N, 2, 4).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.2, 5)[:, None])
+        >>> band = armangle.feasible_band(arm, poses)
+        >>> print(type(band).__name__, band.sets.count.shape)
+        FeasibleBand (5, 8)
     """
 
     poses: NDArray[np.float64]
@@ -167,6 +179,18 @@ def feasible_band(arm: SRSArm, poses: ArrayLike, limits: JointLimits | None = No
     Returns:
         A :class:`FeasibleBand`; poses out of reach or malformed have a non-zero
         ``sets.status`` and empty sets.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.2, 5)[:, None])
+        >>> band = armangle.feasible_band(arm, poses)
+        >>> print(type(band).__name__, band.sets.count.shape)
+        FeasibleBand (5, 8)
     """
     p = check_pose(poses, "poses")
     if p.ndim != 3 or p.shape[0] < 1:

@@ -51,6 +51,17 @@ class BatchSolution(NamedTuple):
             joints), shape (...).
         evaluations: Objective columns evaluated for the whole batch.
         time_total: Wall time of the call [s].
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> far = target.copy(); far[:3, 3] = 10.0
+        >>> res = armangle.solve_batch(robot, np.stack([target, far]), q0)
+        >>> print(type(res).__name__, res.solved, res.reason[1])
+        BatchSolution [ True False] wrist centre outside the reachable shoulder-to-wrist range
     """
 
     arm_angle: NDArray[np.float64]
@@ -113,6 +124,16 @@ def solve_batch(robot: SpaceRobot | SRSArm, pose: ArrayLike, q_start: ArrayLike 
     Raises:
         ShapeError, InvalidArgumentError, NonFiniteInputError: The batch as a whole (shapes,
             a start that is not finite or outside the limits, options).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> res = armangle.solve_batch(robot, np.stack([target, target]), q0)
+        >>> print(res.solved, res.objective.round(4))
+        [ True  True] [0.0733 0.0733]
     """
     t0 = time.perf_counter()
     row = get_objective(objective)

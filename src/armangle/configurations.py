@@ -121,7 +121,13 @@ def as_gc_list(gcs: GCChoice) -> list[GC]:
 
 
 def gc_label(gc: Sequence[int], compact: bool = False) -> str:
-    """Text form of a GC: (1, -1, 1) -> "(+,-,+)", or "+-+" with ``compact``."""
+    """Text form of a GC: (1, -1, 1) -> "(+,-,+)", or "+-+" with ``compact``.
+
+    Examples:
+        >>> from armangle import GCS, gc_label
+        >>> print(gc_label((1, -1, 1)), gc_label(GCS[7], compact=True))
+        (+,-,+) ---
+    """
     signs = ["+" if g > 0 else "-" for g in gc]
     return "".join(signs) if compact else "(" + ",".join(signs) + ")"
 

@@ -108,6 +108,16 @@ class DisturbanceCurve(NamedTuple):
         delta_q_norm: |delta_q|, NaN where the IK has no solution within the limits, shape (n,).
         q: IK joints [rad] (NaN where invalid), shape (n, 7).
         within_limits: IK valid and within the joint limits, shape (n,).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> curve = armangle.disturbance_curve(robot, target, q0, np.radians([-120, -96.45, 60]))
+        >>> print(type(curve).__name__, curve.delta_q_norm.round(4), curve.within_limits)
+        DisturbanceCurve [0.2297 0.2057 0.1019] [ True  True  True]
     """
 
     arm_angle: NDArray[np.float64]
@@ -175,6 +185,16 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
 
     Returns:
         |delta_q| of shape q_end.shape[:-1] (a float array; 0-d for one q_end).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> sol = armangle.ik(robot.arm, target, np.radians(-96.45), (1, 1, 1))
+        >>> print(f'{float(armangle.attitude_disturbance(robot, q0, sol.q)):.4f}')
+        0.2057
     """
     q0 = check_joints(q_start, "q_start")
     qf = check_joints(q_end, "q_end")
@@ -246,6 +266,16 @@ def disturbance_curve(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, ar
         arm_angles: psi [rad], shape (n,).
         gc: Global configuration (GC2, GC4, GC6).
         n_steps: Magnus steps of the objective (default :data:`DEFAULT_STEPS`).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> curve = armangle.disturbance_curve(robot, target, q0, np.radians([-120, -96.45, 60]))
+        >>> print(type(curve).__name__, curve.delta_q_norm.round(4), curve.within_limits)
+        DisturbanceCurve [0.2297 0.2057 0.1019] [ True  True  True]
     """
     pose = check_pose(pose)
     if pose.shape != (4, 4):

@@ -33,7 +33,13 @@ __all__ = [
 
 class IKStatus(IntEnum):
     """Per-pose outcome codes of the batched IK and feasible-set calls (the compiled
-    kernels write these values)."""
+    kernels write these values).
+
+    Examples:
+        >>> from armangle import IKStatus
+        >>> print(IKStatus.OK.value, IKStatus(1).name)
+        0 UNREACHABLE
+    """
 
     OK = 0
     UNREACHABLE = 1
@@ -58,7 +64,22 @@ STATUS_REASONS: tuple[str, ...] = (
 
 
 class ArmAngleError(Exception):
-    """Root of armangle's exception hierarchy."""
+    """Root of armangle's exception hierarchy.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> far = pose.copy(); far[:3, 3] = 5.0
+        >>> try:
+        ...     armangle.feasible_arm_angles(arm, far)
+        ... except armangle.ArmAngleError as exc:
+        ...     print(type(exc).__name__)
+        UnreachablePoseError
+    """
 
 
 class ShapeError(ArmAngleError, ValueError):
@@ -119,6 +140,20 @@ class UnreachablePoseError(ArmAngleError):
     Attributes:
         distance: Shoulder-to-wrist distance demanded by the pose [m].
         reach: (min, max) reachable shoulder-to-wrist distance [m].
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> far = pose.copy(); far[:3, 3] = 5.0
+        >>> try:
+        ...     armangle.ik(arm, far, 0.0, (1, 1, 1)).q
+        ... except armangle.UnreachablePoseError as exc:
+        ...     print(str(exc)[:19])
+        pose is unreachable
     """
 
     def __init__(self, distance: float, reach: tuple[float, float]) -> None:
@@ -139,6 +174,20 @@ class EmptyFeasibleSetError(ArmAngleError):
         gcs: The global configurations that were searched.
         blocking: For each GC, the 1-based joints whose limits block it.
         detail: Free-text explanation.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> narrow = arm.joint_limits.inward(1.0)
+        >>> try:
+        ...     armangle.solve(arm, pose, objective='joint_limits', margin=1.0)
+        ... except armangle.EmptyFeasibleSetError as exc:
+        ...     print(type(exc).__name__)
+        EmptyFeasibleSetError
     """
 
     def __init__(
@@ -171,6 +220,15 @@ class InvalidArgumentError(ArmAngleError, ValueError, TypeError):
         name: Name of the argument.
         value: What was passed (its repr, shortened).
         expected: What is accepted.
+
+    Examples:
+        >>> import armangle
+        >>> from armangle import presets
+        >>> try:
+        ...     armangle.solve(presets.iiwa14(), presets.zhou2015_target(), objective="nope")
+        ... except armangle.InvalidArgumentError as exc:
+        ...     print(str(exc).split(":")[0])
+        objective = 'nope'
     """
 
     def __init__(self, name: str, value: object, expected: str) -> None:
@@ -238,6 +296,18 @@ class AttitudeBoundError(ArmAngleError):
         smallest: The smallest |delta_q| over the feasible arm angles.
         arm_angle: Where that smallest value is reached [rad].
         gc: In which GC.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> try:
+        ...     armangle.solve(robot, target, q0, attitude_bound=0.01)
+        ... except armangle.AttitudeBoundError as exc:
+        ...     print(f'{exc.smallest:.4f}', armangle.gc_label(exc.gc))
+        0.0733 (-,+,-)
     """
 
     def __init__(self, bound: float, smallest: float, arm_angle: float, gc: tuple[int, int, int]) -> None:

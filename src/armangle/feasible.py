@@ -216,6 +216,20 @@ def feasible_arm_angles_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits 
 
     Raises:
         InvalidArgumentError: ``threads`` not None or a whole number >= 0; a bad margin.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> batch = armangle.feasible_arm_angles_batch(arm, np.stack([pose, pose]))
+        >>> print(batch.count.shape, (batch.status == 0).all())
+        (2, 8) True
+        >>> print(batch.select(1, (1, 1, 1)).intervals.round(4))
+        [[-2.2569 -0.3381]
+         [ 1.1486  2.9771]]
     """
     nt = check_threads(threads)
     if limits is None and singularity_margin is None and _one_float_pose(pose):
@@ -304,6 +318,20 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError: A pose IK
             cannot take.
         ShapeError: Not one (4, 4) pose (use :func:`feasible_arm_angles_batch` for many).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
+        >>> fs = armangle.feasible_arm_angles(arm, pose, gc)
+        >>> print(fs)
+        FeasibleArmAngles(gc (+,+,-), deg [-170.574, -164.782] U [-157.208, 170.574]; measure 333.574 deg)
+        >>> print(psi in fs)
+        True
     """
     k = gc_index(gc)
     g4 = GC4_INDEX[k]
@@ -316,7 +344,21 @@ def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | 
     """Exact feasible arm angles of one pose for all 8 GCs: a read-only mapping from GC
     to :class:`FeasibleArmAngles` (order of :data:`~armangle.configurations.GCS`) that
     builds each set when it is first looked up, with the arrays of all 8 at hand
-    (:class:`FeasibleSets`); arguments and errors as :func:`feasible_arm_angles`."""
+    (:class:`FeasibleSets`); arguments and errors as :func:`feasible_arm_angles`.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> sets = armangle.feasible_arm_angles_all(arm, pose)
+        >>> print(len(sets), sum(not s.is_empty for s in sets.values()))
+        8 8
+        >>> print(f'{sets[(1, 1, 1)].measure:.4f}')
+        3.7472
+    """
     res = _flat(arm, pose, limits, singularity_margin)
     return FeasibleSets(res) if isinstance(res, FeasibleBatch) else FeasibleSets(flat=res)
 

@@ -50,6 +50,17 @@ class FeasibleBatch(NamedTuple):
         degenerate: Per GC4 and side (shoulder, wrist): 1 (2) where theta_2 (theta_6) is 0
             (pi) at every arm angle (the elbow stretched or folded on the joint-1 axis, or
             the tool axis along a stretched forearm), else 0, shape (..., 2, 2).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> batch = armangle.feasible_arm_angles_batch(arm, pose[None])
+        >>> print(type(batch).__name__, batch.intervals.shape[:2])
+        FeasibleBatch (1, 8)
     """
 
     intervals: NDArray[np.float64]
@@ -176,6 +187,17 @@ class FeasibleArmAngles(IntervalSet):
             (theta_4 does not depend on psi: its set is full or empty).
         binding: Shape (k, 2): the 1-based joint whose limit makes each endpoint
             (0: the endpoint is +-pi and the set continues through the wrap).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> fs = armangle.feasible_arm_angles(arm, pose, (1, 1, 1))
+        >>> print(type(fs).__name__, fs.gc, f'{fs.measure:.4f}', fs.blocking_joints())
+        FeasibleArmAngles (1, 1, 1) 3.7472 ()
     """
 
     __slots__ = ("gc", "binding", "_per_joint", "_joint_source")
@@ -254,6 +276,17 @@ class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
     Args:
         batch: A one-pose :class:`FeasibleBatch` (batch shape ()), or None with ``flat``.
         flat: The two flat arrays of ``armangle._core.feasible_flat`` instead.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> sets = armangle.feasible_arm_angles_all(arm, pose)
+        >>> print(type(sets).__name__, list(sets)[:2])
+        FeasibleSets [(1, 1, 1), (1, 1, -1)]
     """
 
     __slots__ = ("_batch", "_flat", "_built")

@@ -49,6 +49,15 @@ class IntervalSet:
         intervals: Pairs (lo, hi) with -pi <= lo <= hi <= pi, in any order; they are
             sorted and overlapping or touching ones are merged.
         excluded: Isolated points removed from the set [rad].
+
+    Examples:
+        >>> import numpy as np
+        >>> from armangle import IntervalSet
+        >>> s = IntervalSet([(-1.0, -0.5), (0.25, 1.0)])
+        >>> print(s, f'{s.measure:.2f}')
+        IntervalSet(deg [-57.296, -28.648] U [14.324, 57.296]; measure 71.620 deg) 1.25
+        >>> print(0.5 in s, 0.0 in s, s.nearest(0.0))
+        True False 0.25
     """
 
     __slots__ = ("_iv", "_ex")

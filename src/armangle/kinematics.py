@@ -60,6 +60,17 @@ class IKSolutions(NamedTuple):
         within_limits: Valid and every joint inside its limits.
         status: :class:`~armangle.exceptions.IKStatus` code per pose, shape (...)
             (broadcast over GCs).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> sol = armangle.ik(arm, pose, 0.0, (1, 1, 1))
+        >>> print(type(sol).__name__, sol.q.shape, int(sol.status), sol.within_limits)
+        IKSolutions (7,) 0 False
     """
 
     q: NDArray[np.float64]
@@ -106,6 +117,18 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
 
     Returns:
         Tool pose in the arm's world frame, shape (..., 4, 4) (translation [m]).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> print(pose.shape, pose[:3, 3].round(4))
+        (4, 4) [0.7228 0.0044 0.5683]
+        >>> print(armangle.fk(arm, np.stack([q, q])).shape)
+        (2, 4, 4)
     """
     pack = _OWN_PACKS.get(id(arm))
     if pack is None:
@@ -340,6 +363,20 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
             single pose with a scalar arm angle; a batch reports these per pose in
             ``status``.
         InvalidArgumentError: ``threads`` not None or a whole number >= 0.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
+        >>> sol = armangle.ik(arm, pose, psi, gc)
+        >>> print(np.degrees(sol.q).round(3), sol.within_limits)
+        [ 20.  40. -30.  80.  10. -50.  30.] True
+        >>> print(armangle.ik(arm, pose, np.radians([0, 90]), gc).q.shape)
+        (2, 7)
     """
     k = _GC_INDEX.get(gc) if type(gc) is tuple else None
     if k is None:
@@ -364,6 +401,17 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
     :data:`~armangle.configurations.GCS`).
 
     Same arguments as :func:`ik` (``threads`` included); ``q`` has shape (batch..., 8, 7).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> sols = armangle.ik_all(arm, pose, 0.0)
+        >>> print(sols.q.shape, sols.within_limits.sum())
+        (8, 7) 2
     """
     if threads is not None:
         check_threads(threads)
@@ -391,6 +439,16 @@ def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float6
     Returns:
         (arm_angle, gc): psi [rad] of shape (...), and the GC as signs of
         (theta_2, theta_4, theta_6), shape (..., 3) (a zero angle counts as +).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
+        >>> print(f'{np.degrees(psi):.4f}', armangle.gc_label(gc))
+        -19.3742 (+,+,-)
     """
     q = check_joints(q)
     theta = arm.dh_from_joints(q)

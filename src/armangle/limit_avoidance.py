@@ -119,6 +119,17 @@ def limit_avoiding_arm_angle_batch(
 
     Raises:
         InvalidArgumentError: ``threads`` not None or a whole number >= 0.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> star, feasible = armangle.limit_avoiding_arm_angle_batch(arm, np.stack([pose, pose]))
+        >>> print(star.shape, f'{np.degrees(feasible[0, 0]):.4f}')
+        (2, 8) -19.3742
     """
     nt = check_threads(threads)
     if feasible is not None:
@@ -149,6 +160,19 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1,
         EmptyFeasibleSetError: The GC has no feasible arm angle (names the joints).
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError: A
             pose IK cannot take, or not one (4, 4) pose.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> psi = armangle.limit_avoiding_arm_angle(arm, pose, (1, 1, 1))
+        >>> print(f'{np.degrees(psi):.4f}')
+        -19.3742
+        >>> print(psi in armangle.feasible_arm_angles(arm, pose, (1, 1, 1)))
+        True
     """
     k = gc_index(gc)
     if not (type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64):

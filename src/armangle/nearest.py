@@ -40,6 +40,17 @@ class NearestSolution(NamedTuple):
         gap: A proven bound [rad] of ``distance`` minus the least distance of any in-limit
             solution, shape (...) (at most the ``gap`` asked; 0 for a seed that is its own
             answer; inf where none was found).
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> near = armangle.ik_nearest(arm, pose, q)
+        >>> print(np.abs(near.q - q).max() < 1e-9, float(near.gap) <= 1e-9)
+        True True
     """
 
     q: NDArray[np.float64]
@@ -122,6 +133,17 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError: One pose IK cannot
             take; a batch reports these in ``status``.
         ShapeError, InvalidArgumentError: Shapes, ``max_distance`` or ``gap``.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> near = armangle.ik_nearest(arm, pose, q + 0.05)
+        >>> print(armangle.gc_label(near.gc), f'{float(near.distance):.6f}', bool(near.found))
+        (+,+,-) 0.130110 True
     """
     if limits is None and max_distance is None and _one_pose_and_seed(pose, q_seed):
         fast = _one(arm, cast("NDArray[np.float64]", pose), cast("NDArray[np.float64]", q_seed),

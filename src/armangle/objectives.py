@@ -85,14 +85,14 @@ class Objective:
         >>> import armangle
         >>> from armangle import objectives, presets
         >>> row = objectives.Objective(
-        ...     "elbow", lambda robot, n_steps: (lambda q: np.abs(q[:, 3])), summary="|q_4| [rad]")
+        ...     "base_yaw", lambda robot, n_steps: (lambda q: np.abs(q[:, 0])), summary="|q_1| [rad]")
         >>> objectives.register_objective(row)
         >>> arm = presets.iiwa14()
         >>> pose = armangle.fk(arm, np.radians([20, 40, -30, 80, 10, -50, 30]))
-        >>> sol = armangle.solve(arm, pose, objective="elbow")
-        >>> print(sol.objective_name, f"{sol.objective:.4f}")
-        elbow 1.1071
-        >>> objectives.unregister_objective("elbow")
+        >>> sol = armangle.solve(arm, pose, objective="base_yaw")
+        >>> print(sol.objective_name, f"{sol.objective:.6f}", f"{abs(sol.q[0]):.6f}")
+        base_yaw 0.000000 0.000000
+        >>> objectives.unregister_objective("base_yaw")
     """
 
     name: str

@@ -116,6 +116,18 @@ class PathPlan(NamedTuple):
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         band: The feasible band of the poses.
         states: Number of states of the graph.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2, cost='joint_limits')
+        >>> print(type(plan).__name__, plan.complete, plan.stop, np.abs(plan.steps).max() <= 0.2)
+        PathPlan True None True
     """
 
     q: NDArray[np.float64]
@@ -358,6 +370,18 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
 
     Raises:
         ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, bounds, costs, joints.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2)
+        >>> print(plan.complete, plan.q.shape, f'{plan.cost:.4f}')
+        True (7, 7) 0.7785
     """
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     p, q0, step = check_path(poses, q_start, max_step)

@@ -70,6 +70,14 @@ class JointLimits(_Limits):
     Raises:
         InvalidArgumentError: A side that is not 7 numbers, a NaN or infinite limit, or
             ``lower >= upper``; the message names the joints (1-based).
+
+    Examples:
+        >>> import numpy as np
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> narrow = arm.joint_limits.inward(0.1)
+        >>> print(type(narrow).__name__, np.round(narrow.upper - arm.upper, 6))
+        JointLimits [-0.1 -0.1 -0.1 -0.1 -0.1 -0.1 -0.1]
     """
 
     __slots__ = ()
@@ -132,6 +140,14 @@ class SRSArm:
         dh0_transform: Pose of DH frame 0 in the arm's world frame, shape (4, 4)
             (translation [m]).
         tool_transform: Pose of the tool in DH frame 7, shape (4, 4) (translation [m]).
+
+    Examples:
+        >>> import numpy as np
+        >>> from armangle import SRSArm
+        >>> upper = np.radians([170, 120, 170, 120, 170, 120, 175])
+        >>> arm = SRSArm("demo", 0.36, 0.42, 0.4, 0.126, -upper, upper)
+        >>> print(arm.name, np.round(arm.reach, 3), np.degrees(arm.mid_range).round(1))
+        demo [0.02 0.82] [0. 0. 0. 0. 0. 0. 0.]
     """
 
     name: str
@@ -288,6 +304,15 @@ class SpaceRobot:
         mount: Pose of the arm's world frame in the satellite frame, shape (4, 4)
             (translation [m]).
         name: A label.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> print(robot.arm.name, f'{robot.satellite_mass:.3f}', robot.link_mass.shape)
+        zhou2015 1036.712 (7,)
     """
 
     arm: SRSArm

@@ -139,6 +139,16 @@ class ArmAngleSolution(NamedTuple):
             bound was given).
         candidates: The best point of every searched interval.
         stats: Work and timings.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> best = armangle.solve(robot, target, q0)
+        >>> print(type(best).__name__, best.objective_name, best.q.shape, len(best.feasible))
+        ArmAngleSolution disturbance (7,) 8
     """
 
     arm_angle: float
@@ -217,6 +227,16 @@ def attitude_feasible_arm_angles_all(robot: SpaceRobot, pose: ArrayLike, q_start
         n_steps: Integrator steps of the objective.
         singularity_margin: As :func:`solve`.
         clamp_start: As :func:`solve`.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> sets = armangle.attitude_feasible_arm_angles_all(robot, target, q0, 0.2, gcs='+++')
+        >>> print(list(sets), f'{sets[(1, 1, 1)].measure:.3f}')
+        [(1, 1, 1)] 2.605
     """
     if not isinstance(robot, SpaceRobot):
         raise InvalidArgumentError("robot", type(robot).__name__, "a SpaceRobot for an attitude bound")
@@ -334,6 +354,19 @@ def solve(
         AttitudeBoundError: No feasible arm angle meets the bound (reports the smallest
             reachable |delta_q|).
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> best = armangle.solve(robot, target, q0)
+        >>> print(f'{np.degrees(best.arm_angle):.3f}', armangle.gc_label(best.gc), f'{best.objective:.4f}')
+        20.608 (-,+,-) 0.0733
+        >>> limits = armangle.solve(robot.arm, target, objective='joint_limits')
+        >>> print(limits.objective_name, f'{limits.objective:.4f}')
+        joint_limits 1.2219
     """
     row: Objective | None = None
     if isinstance(objective, str):

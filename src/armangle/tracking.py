@@ -72,6 +72,18 @@ class TrackResult(NamedTuple):
         steps: ``|q_k - q_{k-1}|`` per pose reached [rad], shape (n, 7), each within the bound.
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         cost: The path's cost over the poses reached.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> res = armangle.track(arm, poses, q, max_step=0.2)
+        >>> print(type(res).__name__, res.stop, np.abs(armangle.fk(arm, res.q) - poses).max() < 1e-9)
+        TrackResult None True
     """
 
     q: NDArray[np.float64]
@@ -162,6 +174,18 @@ def track(
     Returns:
         A :class:`TrackResult`; where the walk cannot continue, ``stop`` says where, why,
         and what bound would let it continue.
+
+    Examples:
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> res = armangle.track(arm, poses, q, max_step=0.2)
+        >>> print(res.complete, res.q.shape)
+        True (7, 7)
     """
     p, q0, step = check_path(poses, q_start, max_step)
     if not isinstance(lookahead, (int, np.integer)) or isinstance(lookahead, bool) or lookahead < 0:

@@ -286,6 +286,18 @@ def arm_from_urdf(
         URDFError: See :func:`chain_from_urdf`.
         NotSRSError: The axes miss the SRS structure by more than ``tol``
             (see :func:`srs_geometry`).
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> from armangle.bench.dh_urdf import write_urdf
+        >>> path = write_urdf(presets.iiwa14(), pathlib.Path(tempfile.mkdtemp()) / 'iiwa.urdf')
+        >>> arm = armangle.arm_from_urdf(path)
+        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> print(np.abs(armangle.fk(arm, q) - armangle.fk(presets.iiwa14(), q)).max() < 1e-9)
+        True
     """
     chain = chain_from_urdf(path, root_link, tip_link)
     return _arm_from_chain(chain, tol, name)[0]
@@ -384,6 +396,18 @@ def space_robot_from_urdf(
     Raises:
         URDFError, NotSRSError: See :func:`link_inertials_from_urdf`.
         InvalidInertiaError, InvalidMassError: A body no rigid body can be.
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> import numpy as np
+        >>> import armangle
+        >>> from armangle import presets
+        >>> from armangle.bench.dh_urdf import write_urdf
+        >>> path = write_urdf(presets.iiwa14(), pathlib.Path(tempfile.mkdtemp()) / 'iiwa.urdf')
+        >>> robot = armangle.space_robot_from_urdf(
+        ...     path, satellite_mass=500.0, satellite_inertia=np.diag([50.0, 60.0, 70.0]), mount=np.eye(4))
+        >>> print(type(robot).__name__, robot.link_mass)
+        SpaceRobot [1. 1. 1. 1. 1. 1. 2.]
     """
     arm, inertials = link_inertials_from_urdf(path, root_link, tip_link, tol)
     return SpaceRobot(

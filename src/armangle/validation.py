@@ -189,6 +189,13 @@ def rotation_from_matrix(matrix: ArrayLike) -> NDArray[np.float64]:
         InvalidRotationError: A block of rank below 2 (a zero matrix, say), whose nearest
             rotation is not unique: its two largest singular values are not both above
             ``RANK_TOL`` times the largest (or the largest is 0).
+
+    Examples:
+        >>> import numpy as np
+        >>> from armangle import rotation_from_matrix
+        >>> r = rotation_from_matrix(np.array([[1.0, 1e-4, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
+        >>> print(np.abs(r @ r.T - np.eye(3)).max() < 1e-15, f'{np.linalg.det(r):.12f}')
+        True 1.000000000000
     """
     arr = np.array(matrix, dtype=float)
     if arr.ndim < 2 or arr.shape[-2:] not in ((3, 3), (4, 4)):
