@@ -72,11 +72,9 @@ class FeasibleBand(NamedTuple):
             shape (N, 2, 4).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> poses = armangle.fk(arm, q + np.linspace(0, 0.2, 5)[:, None])
         >>> band = armangle.feasible_band(arm, poses)
@@ -181,11 +179,9 @@ def feasible_band(arm: SRSArm, poses: ArrayLike, limits: JointLimits | None = No
         ``sets.status`` and empty sets.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> poses = armangle.fk(arm, q + np.linspace(0, 0.2, 5)[:, None])
         >>> band = armangle.feasible_band(arm, poses)

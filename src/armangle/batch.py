@@ -53,8 +53,7 @@ class BatchSolution(NamedTuple):
         time_total: Wall time of the call [s].
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()
@@ -126,8 +125,7 @@ def solve_batch(robot: SpaceRobot | SRSArm, pose: ArrayLike, q_start: ArrayLike 
             a start that is not finite or outside the limits, options).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()

@@ -110,8 +110,7 @@ class DisturbanceCurve(NamedTuple):
         within_limits: IK valid and within the joint limits, shape (n,).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()
@@ -187,8 +186,7 @@ def attitude_disturbance(robot: SpaceRobot, q_start: ArrayLike, q_end: ArrayLike
         |delta_q| of shape q_end.shape[:-1] (a float array; 0-d for one q_end).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()
@@ -268,8 +266,7 @@ def disturbance_curve(robot: SpaceRobot, pose: ArrayLike, q_start: ArrayLike, ar
         n_steps: Magnus steps of the objective (default :data:`DEFAULT_STEPS`).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()

@@ -67,11 +67,9 @@ class ArmAngleError(Exception):
     """Root of armangle's exception hierarchy.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> far = pose.copy(); far[:3, 3] = 5.0
         >>> try:
@@ -142,11 +140,9 @@ class UnreachablePoseError(ArmAngleError):
         reach: (min, max) reachable shoulder-to-wrist distance [m].
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> far = pose.copy(); far[:3, 3] = 5.0
         >>> try:
@@ -176,11 +172,9 @@ class EmptyFeasibleSetError(ArmAngleError):
         detail: Free-text explanation.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> narrow = arm.joint_limits.inward(1.0)
         >>> try:
@@ -298,8 +292,7 @@ class AttitudeBoundError(ArmAngleError):
         gc: In which GC.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()

@@ -218,11 +218,9 @@ def feasible_arm_angles_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits 
         InvalidArgumentError: ``threads`` not None or a whole number >= 0; a bad margin.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> batch = armangle.feasible_arm_angles_batch(arm, np.stack([pose, pose]))
         >>> print(batch.count.shape, (batch.status == 0).all())
@@ -320,11 +318,9 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1, 1),
         ShapeError: Not one (4, 4) pose (use :func:`feasible_arm_angles_batch` for many).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
         >>> fs = armangle.feasible_arm_angles(arm, pose, gc)
@@ -347,11 +343,9 @@ def feasible_arm_angles_all(arm: SRSArm, pose: ArrayLike, limits: JointLimits | 
     (:class:`FeasibleSets`); arguments and errors as :func:`feasible_arm_angles`.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> sets = armangle.feasible_arm_angles_all(arm, pose)
         >>> print(len(sets), sum(not s.is_empty for s in sets.values()))

@@ -52,11 +52,9 @@ class FeasibleBatch(NamedTuple):
             the tool axis along a stretched forearm), else 0, shape (..., 2, 2).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> batch = armangle.feasible_arm_angles_batch(arm, pose[None])
         >>> print(type(batch).__name__, batch.intervals.shape[:2])
@@ -189,11 +187,9 @@ class FeasibleArmAngles(IntervalSet):
             (0: the endpoint is +-pi and the set continues through the wrap).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> fs = armangle.feasible_arm_angles(arm, pose, (1, 1, 1))
         >>> print(type(fs).__name__, fs.gc, f'{fs.measure:.4f}', fs.blocking_joints())
@@ -278,11 +274,9 @@ class FeasibleSets(Mapping[GC, FeasibleArmAngles]):
         flat: The two flat arrays of ``armangle._core.feasible_flat`` instead.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> sets = armangle.feasible_arm_angles_all(arm, pose)
         >>> print(type(sets).__name__, list(sets)[:2])

@@ -25,23 +25,9 @@ from .parallel import THREADS, check_threads, in_threads
 from .robots import JointLimits, SRSArm
 from .validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 
-__all__ = [
-    "LIMIT_TOL",
-    "NEAR_SINGULAR",
-    "SPLIT_TOL",
-    "THREADS",
-    "IKSolutions",
-    "arm_angle_batch",
-    "arm_angles_from_joints",
-    "dh_frames",
-    "dh_rotations",
-    "joint_args",
-    "fk",
-    "in_threads",
-    "ik",
-    "ik_all",
-    "ik_from_plane",
-]
+__all__ = ["LIMIT_TOL", "NEAR_SINGULAR", "SPLIT_TOL", "THREADS", "IKSolutions", "arm_angle_batch",
+           "arm_angles_from_joints", "dh_frames", "dh_rotations", "fk", "ik", "ik_all", "ik_from_plane",
+           "in_threads", "joint_args"]
 
 _IK_CONSTANTS = _core.ik_constants()
 #: The native IK's tolerances (cpp/ik.hpp): near-singular window of theta_2 / theta_6 [rad],
@@ -62,13 +48,10 @@ class IKSolutions(NamedTuple):
             (broadcast over GCs).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
-        >>> pose = armangle.fk(arm, q)
-        >>> sol = armangle.ik(arm, pose, 0.0, (1, 1, 1))
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> sol = armangle.ik(arm, armangle.fk(arm, q), 0.0, (1, 1, 1))
         >>> print(type(sol).__name__, sol.q.shape, int(sol.status), sol.within_limits)
         IKSolutions (7,) 0 False
     """
@@ -119,11 +102,9 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
         Tool pose in the arm's world frame, shape (..., 4, 4) (translation [m]).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> print(pose.shape, pose[:3, 3].round(4))
         (4, 4) [0.7228 0.0044 0.5683]
@@ -365,11 +346,9 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
         InvalidArgumentError: ``threads`` not None or a whole number >= 0.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
         >>> sol = armangle.ik(arm, pose, psi, gc)
@@ -403,11 +382,9 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
     Same arguments as :func:`ik` (``threads`` included); ``q`` has shape (batch..., 8, 7).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> sols = armangle.ik_all(arm, pose, 0.0)
         >>> print(sols.q.shape, sols.within_limits.sum())
@@ -441,11 +418,9 @@ def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float6
         (theta_2, theta_4, theta_6), shape (..., 3) (a zero angle counts as +).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
         >>> print(f'{np.degrees(psi):.4f}', armangle.gc_label(gc))
         -19.3742 (+,+,-)

@@ -121,11 +121,9 @@ def limit_avoiding_arm_angle_batch(
         InvalidArgumentError: ``threads`` not None or a whole number >= 0.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> star, feasible = armangle.limit_avoiding_arm_angle_batch(arm, np.stack([pose, pose]))
         >>> print(star.shape, f'{np.degrees(feasible[0, 0]):.4f}')
@@ -162,11 +160,9 @@ def limit_avoiding_arm_angle(arm: SRSArm, pose: ArrayLike, gc: GC | str = (1, 1,
             pose IK cannot take, or not one (4, 4) pose.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> psi = armangle.limit_avoiding_arm_angle(arm, pose, (1, 1, 1))
         >>> print(f'{np.degrees(psi):.4f}')

@@ -42,11 +42,9 @@ class NearestSolution(NamedTuple):
             answer; inf where none was found).
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> near = armangle.ik_nearest(arm, pose, q)
         >>> print(np.abs(near.q - q).max() < 1e-9, float(near.gap) <= 1e-9)
@@ -135,11 +133,9 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         ShapeError, InvalidArgumentError: Shapes, ``max_distance`` or ``gap``.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> near = armangle.ik_nearest(arm, pose, q + 0.05)
         >>> print(armangle.gc_label(near.gc), f'{float(near.distance):.6f}', bool(near.found))

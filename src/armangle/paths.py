@@ -118,11 +118,9 @@ class PathPlan(NamedTuple):
         states: Number of states of the graph.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
         >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2, cost='joint_limits')
@@ -372,11 +370,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, bounds, costs, joints.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
         >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2)

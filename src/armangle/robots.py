@@ -306,8 +306,7 @@ class SpaceRobot:
         name: A label.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()

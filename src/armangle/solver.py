@@ -141,8 +141,7 @@ class ArmAngleSolution(NamedTuple):
         stats: Work and timings.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()
@@ -229,8 +228,7 @@ def attitude_feasible_arm_angles_all(robot: SpaceRobot, pose: ArrayLike, q_start
         clamp_start: As :func:`solve`.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()
@@ -356,8 +354,7 @@ def solve(
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError, ShapeError.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
         >>> q0 = presets.zhou2015_q_start()

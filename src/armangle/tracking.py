@@ -74,11 +74,9 @@ class TrackResult(NamedTuple):
         cost: The path's cost over the poses reached.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
         >>> res = armangle.track(arm, poses, q, max_step=0.2)
@@ -176,11 +174,9 @@ def track(
         and what bound would let it continue.
 
     Examples:
-        >>> import numpy as np
-        >>> import armangle
+        >>> import numpy as np, armangle
         >>> from armangle import presets
-        >>> arm = presets.iiwa14()
-        >>> q = np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
         >>> pose = armangle.fk(arm, q)
         >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
         >>> res = armangle.track(arm, poses, q, max_step=0.2)
