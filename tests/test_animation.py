@@ -9,8 +9,9 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from armangle import InvalidArgumentError, MissingDependencyError, presets
+from armangle import InvalidArgumentError, presets
 from armangle.cli.commands import main
+from armangle.exceptions import MissingDependencyError
 from armangle.space.manoeuvre import manoeuvre
 from armangle.viz.plots.animation import check_writer, write_animation
 

@@ -4,7 +4,6 @@ call a sampling-based planner makes most (:func:`ik_nearest`)."""
 from __future__ import annotations
 
 import math
-import weakref
 from typing import NamedTuple, cast
 
 import numpy as np
@@ -13,8 +12,8 @@ from numpy.typing import ArrayLike, NDArray
 from armangle import _core
 from armangle._validation import check_joints, check_pose, raise_for_pose
 from armangle.arm.configurations import GC_SIGNS
-from armangle.arm.feasible import feasible_arm_angles_all, limit_args, pack_limits
-from armangle.arm.kinematics import arm_pack, in_threads
+from armangle.arm.feasible import feasible_arm_angles_all, limits_pack
+from armangle.arm.kinematics import in_threads
 from armangle.arm.plane import arm_plane, pose_stack
 from armangle.exceptions import (
     EmptyFeasibleSetError,
@@ -41,6 +40,15 @@ class NearestSolution(NamedTuple):
         gap: A proven bound [rad] of ``distance`` minus the least distance of any in-limit
             solution, shape (...) (at most the ``gap`` asked; 0 for a seed that is its own
             answer; inf where none was found).
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> near = armangle.ik_nearest(arm, pose, q)
+        >>> print(np.abs(near.q - q).max() < 1e-9, float(near.gap) <= 1e-9)
+        True True
     """
 
     q: NDArray[np.float64]
@@ -123,6 +131,15 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         UnreachablePoseError, InvalidRotationError, NonFiniteInputError: One pose IK cannot
             take; a batch reports these in ``status``.
         ShapeError, InvalidArgumentError: Shapes, ``max_distance`` or ``gap``.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> near = armangle.ik_nearest(arm, pose, q + 0.05)
+        >>> print(armangle.gc_label(near.gc), f'{float(near.distance):.6f}', bool(near.found))
+        (+,+,-) 0.130110 True
     """
     if limits is None and max_distance is None and _one_pose_and_seed(pose, q_seed):
         fast = _one(arm, cast("NDArray[np.float64]", pose), cast("NDArray[np.float64]", q_seed),
@@ -164,7 +181,6 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     return out
 
 
-_PACKS: weakref.WeakKeyDictionary[SRSArm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 _OK = np.array(IKStatus.OK, dtype=np.int8)
 _OK.setflags(write=False)
 _FOUND = np.array(True)
@@ -193,15 +209,8 @@ def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
 
 
 def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
-    """The arm's constants and limits (default the arm's, then cached per arm) packed for the
-    native nearest-solution kernels: the arm pack, then the limits' arcs (pack_limits)."""
-    own = arm.has_own_limits(limits)
-    pack = _PACKS.get(arm) if own else None
-    if pack is None:
-        pack = np.concatenate([arm_pack(arm, limits), pack_limits(limit_args(arm, limits))])
-        if own:
-            _PACKS[arm] = pack
-    return pack
+    """The arm's constants and limits packed for the native nearest-solution kernels."""
+    return limits_pack(arm, limits, full=True)
 
 
 def _raise_none(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64], limits: JointLimits | None,
