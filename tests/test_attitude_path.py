@@ -15,7 +15,8 @@ from armangle import presets
 from armangle.exceptions import InvalidArgumentError, ShapeError
 from armangle.space import disturbance as dist
 from armangle.space import dynamics as dyn
-from armangle.space.motion import quaternion_multiply
+from armangle.space.disturbance import attitude_history
+from armangle.space.motion import TrapezoidalProfile, quaternion_multiply
 
 #: The sampled-path form on the trapezoid's own samples against the trapezoid's time
 #: integration: both integrate the same straight line (the attitude depends on the path
@@ -56,7 +57,7 @@ def test_trapezoidal_move_is_a_sampled_path():
     """Its samples, given as a path, give its attitudes at every sample."""
     robot, q0, qf = _paper()
     trap = dist.attitude_history(robot, q0, qf)
-    path = armangle.attitude_history(robot, trap.joints, trap.times)
+    path = attitude_history(robot, trap.joints, trap.times)
     np.testing.assert_array_equal(path.times, trap.times)
     np.testing.assert_array_equal(path.joints, trap.joints)
     assert np.abs(path.quaternions - trap.quaternions).max() < TRAPEZOID_TOL
@@ -72,7 +73,7 @@ def test_piecewise_linear_path_matches_independent_integration():
     q = robot.arm.mid_range + np.cumsum(rng.uniform(-0.4, 0.4, (7, 7)), axis=0)
     q[3] = q[2]
     q[5] = q[4] + 1.2
-    hist = armangle.attitude_history(robot, q, np.cumsum(rng.uniform(0.5, 2.0, 7)))
+    hist = attitude_history(robot, q, np.cumsum(rng.uniform(0.5, 2.0, 7)))
     seg = lambda s: min(int(s), len(q) - 2)  # noqa: E731
     q_of_s = lambda s: q[seg(s)] + (s - seg(s)) * (q[seg(s) + 1] - q[seg(s)])  # noqa: E731
     dq_of_s = lambda s: q[seg(s) + 1] - q[seg(s)]  # noqa: E731
@@ -104,7 +105,7 @@ def test_smooth_path_converges_at_second_order():
     errors = []
     for n in (21, 41, 81):
         s = np.linspace(0.0, 1.0, n)
-        errors.append(np.abs(armangle.attitude_history(robot, q_of(s), 20.0 * s).quaternions[-1] - ref).max())
+        errors.append(np.abs(attitude_history(robot, q_of(s), 20.0 * s).quaternions[-1] - ref).max())
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     # Measured 4.00 and 4.00: second order; a first-order scheme gives 2, a fourth 16.
     assert ((ratios > 3.6) & (ratios < 4.4)).all(), (errors, ratios)
@@ -115,17 +116,17 @@ def test_timing_does_not_change_the_attitude_at_the_samples():
     robot, q0, qf = _paper()
     rng = np.random.default_rng(5)
     q = q0 + np.cumsum(rng.uniform(-0.2, 0.2, (12, 7)), axis=0)
-    a = armangle.attitude_history(robot, q)
-    b = armangle.attitude_history(robot, q, np.cumsum(rng.uniform(0.01, 5.0, 12)))
+    a = attitude_history(robot, q)
+    b = attitude_history(robot, q, np.cumsum(rng.uniform(0.01, 5.0, 12)))
     np.testing.assert_array_equal(a.times, np.arange(12.0))
     np.testing.assert_allclose(a.quaternions, b.quaternions, atol=1e-15)
-    fine = armangle.attitude_history(robot, q, n_steps=8)  # finer Magnus steps: converged already
+    fine = attitude_history(robot, q, n_steps=8)  # finer Magnus steps: converged already
     assert np.abs(fine.quaternions - a.quaternions).max() < INDEPENDENT_TOL
 
 
 def test_one_sample_is_the_identity():
     robot, q0, _ = _paper()
-    hist = armangle.attitude_history(robot, q0[None], [3.0])
+    hist = attitude_history(robot, q0[None], [3.0])
     np.testing.assert_array_equal(hist.quaternions, [[1.0, 0.0, 0.0, 0.0]])
     assert hist.delta_q_norm == 0.0
 
@@ -138,12 +139,12 @@ def test_one_sample_is_the_identity():
 def test_bad_times_are_named(times, error):
     robot, q0, _ = _paper()
     with pytest.raises(error, match="t"):
-        armangle.attitude_history(robot, np.tile(q0, (3, 1)), times)
+        attitude_history(robot, np.tile(q0, (3, 1)), times)
 
 
 def test_profile_belongs_to_the_trapezoid_only():
     robot, q0, _ = _paper()
     with pytest.raises(InvalidArgumentError, match="profile"):
-        armangle.attitude_history(robot, np.tile(q0, (3, 1)), profile=armangle.TrapezoidalProfile())
+        attitude_history(robot, np.tile(q0, (3, 1)), profile=TrapezoidalProfile())
     with pytest.raises(InvalidArgumentError, match="q_end"):
-        armangle.attitude_history(robot, q0)
+        attitude_history(robot, q0)

@@ -14,6 +14,8 @@ import armangle
 from armangle import presets
 from armangle.paths.graph import MARGIN_TOL
 from armangle.paths.start import singular_sides
+from armangle.paths.tracking import interpolate_poses
+from armangle.space.disturbance import attitude_history
 
 #: Forward kinematics of a returned joint vector against its pose: the verification's own
 #: tolerance (armangle.paths.plan.POSE_TOL).
@@ -27,7 +29,7 @@ POSES = (40,) if os.environ.get("ARMANGLE_QUICK") else (40, 200)
 
 def _paper_line(n):
     arm, q0 = presets.zhou2015(), presets.zhou2015_q_start()
-    return arm, q0, armangle.interpolate_poses(armangle.fk(arm, q0), presets.zhou2015_target(), n)
+    return arm, q0, interpolate_poses(armangle.fk(arm, q0), presets.zhou2015_target(), n)
 
 
 def _check_start_motion(arm, q0, motion, step):
@@ -78,7 +80,7 @@ def test_track_reaches_the_target_from_the_paper_start(n):
 def test_a_regular_start_has_no_self_motion():
     arm, q0, poses = _paper_line(40)
     q1 = q0 + np.radians([5, 10, 5, 0, 5, 10, 5])
-    poses = armangle.interpolate_poses(armangle.fk(arm, q1), presets.zhou2015_target(), 20)
+    poses = interpolate_poses(armangle.fk(arm, q1), presets.zhou2015_target(), 20)
     for res in (armangle.plan_path(arm, poses, q1), armangle.track(arm, poses, q1)):
         np.testing.assert_array_equal(res.start_motion, q1[None])
         np.testing.assert_array_equal(res.joint_path, np.vstack([q1, res.q]))
@@ -94,7 +96,7 @@ def _iiwa_line():
     start = armangle.fk(arm, q_start)
     end = start.copy()
     end[:3, 3] += (-0.5, 0.0, -0.3)
-    return arm, q_start, armangle.interpolate_poses(start, end, 120)
+    return arm, q_start, interpolate_poses(start, end, 120)
 
 
 @pytest.mark.parametrize("n", (59, 120))
@@ -133,14 +135,14 @@ def test_singularity_margin_is_kept_by_plan_and_track():
     arm = presets.zhou2015()
     q1 = np.radians([23.5, 25.9, -39.9, 98.9, -16.1, 26.3, 0.0])
     q2 = q1 * [1, -1, 1, 1, 1, 1, 1] + [0.3, 0, 0, 0, 0, 0, 0]
-    poses = armangle.interpolate_poses(armangle.fk(arm, q1), armangle.fk(arm, q2), 30)[1:]
+    poses = interpolate_poses(armangle.fk(arm, q1), armangle.fk(arm, q2), 30)[1:]
     free = armangle.track(arm, poses, q1)
     assert free.complete and _clearance(arm, free.q).min() < 0.01  # the margin has work to do
     margin = 0.15
     plan = armangle.plan_path(arm, poses, q1, singularity_margin=margin)
     assert plan.complete, plan.stop
     for res in (plan, armangle.track(arm, poses, q1, singularity_margin=margin),
-                armangle.track(arm, poses, q1, singularity_margin=margin, cost="limits")):
+                armangle.track(arm, poses, q1, singularity_margin=margin, cost="joint_limits")):
         assert len(res.q) >= 5, res.stop
         assert _clearance(arm, res.q).min() >= margin - MARGIN_TOL
         assert np.abs(armangle.fk(arm, res.q) - poses[: len(res.q)]).max() <= POSE_TOL
@@ -156,7 +158,7 @@ def test_attitude_of_a_disturbance_plan():
     assert plan.complete, plan.stop
     times = np.linspace(0.0, 20.0, len(plan.joint_path))
     hist = plan.attitude(robot, times)
-    ref = armangle.attitude_history(robot, plan.joint_path, times)
+    ref = attitude_history(robot, plan.joint_path, times)
     np.testing.assert_array_equal(hist.quaternions, ref.quaternions)
     assert hist.quaternions.shape == (len(plan.start_motion) + len(plan.q), 4)
     assert 0.0 < hist.delta_q_norm < 0.5

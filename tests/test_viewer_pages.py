@@ -20,6 +20,8 @@ import armangle
 from armangle import presets
 from armangle.arm.configurations import gc_label
 from armangle.cli.view import PAPER_COMPARISON
+from armangle.paths.tracking import interpolate_poses
+from armangle.space.disturbance import attitude_history
 from armangle.space.manoeuvre import OPTIMUM, base_poses
 from armangle.viz.scene import elbow_circles, frames_in_world
 from armangle.viz.viewer import launch
@@ -60,7 +62,7 @@ def iiwa():
 @pytest.fixture(scope="module")
 def paper_plan():
     robot, q0 = presets.zhou2015_space(), presets.zhou2015_q_start()
-    poses = armangle.interpolate_poses(armangle.fk(robot.arm, q0), presets.zhou2015_target(), 12)
+    poses = interpolate_poses(armangle.fk(robot.arm, q0), presets.zhou2015_target(), 12)
     plan = armangle.plan_path(robot, poses, q0, max_step=0.2, cost="disturbance", refine=0)
     assert plan.complete, plan.stop
     return plan
@@ -145,7 +147,7 @@ def test_planned_path_plays_with_its_attitude(space, paper_plan):
     run = v.show_time(1e9)  # its end
     path = paper_plan.joint_path
     times = np.linspace(0.0, 20.0, len(path))
-    hist = armangle.attitude_history(v.robot, path, times)
+    hist = attitude_history(v.robot, path, times)
     np.testing.assert_array_equal(run.joints, path)
     np.testing.assert_array_equal(run.quaternions, hist.quaternions)
     base = base_poses(hist.quaternions[-1])

@@ -32,12 +32,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import SpaceRobot, fk, ipopt_full, presets, solve, solve_batch
+from armangle import SpaceRobot, fk, presets, solve, solve_batch
 from armangle.arm.configurations import gc_index
 from armangle.arm.plane import arm_plane
 from armangle.bench import metaheuristics
 from armangle.bench.common import results_dir, timeit, write
-from armangle.space.baseline import HESSIAN_MODES, build_nlp
+from armangle.space.baseline import HESSIAN_MODES, build_nlp, ipopt_full
 from armangle.space.disturbance import DEFAULT_STEPS
 from armangle.space.objective import ArmAngleObjective
 

@@ -35,12 +35,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armangle import _core
-from armangle._validation import check_joints, check_pose
 from armangle.arm.configurations import GC, GC_SIGNS, GCS
 from armangle.arm.kinematics import fk
-from armangle.exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
+from armangle.exceptions import ArmAngleError, IKStatus, InvalidArgumentError
+from armangle.objectives import path_cost
 from armangle.paths.band import FeasibleBand, feasible_band
-from armangle.paths.costs import PathCost, path_cost
+from armangle.paths.checks import check_path, check_step, joint_path
+from armangle.paths.costs import PathCost
 from armangle.paths.graph import (
     DEPTH,
     RESOLUTION,
@@ -122,6 +123,16 @@ class PathPlan(NamedTuple):
             leaves (last row), the tool at the start pose: ``q_start`` alone for a regular
             start, the self-motion of :mod:`armangle.paths.start` for a singular one; its cost
             is part of ``cost``, shape (m, 7).
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2, cost='joint_limits')
+        >>> print(type(plan).__name__, plan.complete, plan.stop, np.abs(plan.steps).max() <= 0.2)
+        PathPlan True None True
     """
 
     q: NDArray[np.float64]
@@ -147,38 +158,10 @@ class PathPlan(NamedTuple):
         return joint_path(self.start_motion, self.q)
 
     def attitude(self, robot: SpaceRobot, times: ArrayLike | None = None) -> AttitudeHistory:
-        """The satellite's attitude along :attr:`joint_path` (the joints linear between its
-        rows, :func:`armangle.attitude_history`; ``times`` [s] per row, default the row index)."""
+        """The satellite's attitude along :attr:`joint_path` (the joints linear between its rows,
+        :func:`armangle.space.disturbance.attitude_history`; ``times`` [s] per row, default the
+        row index)."""
         return attitude_history(robot, self.joint_path, times)
-
-
-def joint_path(start: NDArray[np.float64] | None, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A start motion (m, 7) (None: none) followed by the path's joints q (n, 7)."""
-    return q.copy() if start is None else np.vstack([start, q])
-
-
-def check_step(max_step: ArrayLike, name: str = "max_step") -> NDArray[np.float64]:
-    """``max_step`` as a positive finite per-joint bound, shape (7,)."""
-    raw = np.asarray(max_step)
-    expected = "a positive number of radians, or 7 of them (one per joint)"
-    if raw.dtype.kind not in "iuf" or raw.shape not in ((), (7,)):
-        raise InvalidArgumentError(name, max_step, expected)
-    step = np.broadcast_to(raw.astype(float), (7,)).copy()
-    if not (np.isfinite(step) & (step > 0)).all():
-        raise InvalidArgumentError(name, max_step, expected)
-    return step
-
-
-def check_path(poses: ArrayLike, q_start: ArrayLike, max_step: ArrayLike
-               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """A path's poses (N, 4, 4), start joints (7,) and per-joint step bound (7,), checked."""
-    p = check_pose(poses, "poses")
-    if p.ndim != 3 or p.shape[0] < 1:
-        raise ShapeError("poses", p.shape, "(N, 4, 4) with N >= 1")
-    q0 = check_joints(q_start, "q_start")
-    if q0.shape != (7,):
-        raise ShapeError("q_start", q0.shape, "(7,)")
-    return p, q0, check_step(max_step)
 
 
 def _take(aux: NDArray[np.float64] | None, idx: NDArray[np.int64]) -> NDArray[np.float64] | None:
@@ -367,8 +350,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
             (from a singular start, after the self-motion of :mod:`armangle.paths.start`).
         max_step: Bound on each joint's change between consecutive poses [rad]: one, or 7.
             A joint whose range exceeds 2 pi moves to whichever representative is nearer.
-        cost: "length", "limits", "disturbance", a :class:`~armangle.paths.costs.PathCost`, or
-            a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.paths.costs`).
+        cost: A registered objective's name ("length", "joint_limits", "disturbance" or
+            one added; :mod:`armangle.objectives`), a :class:`~armangle.paths.costs.PathCost`,
+            or a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.paths.costs`).
         resolution: psi spacing of the graph's states [rad].
         joint_resolution: Largest joint change between neighbouring states [rad]; default a
             quarter of the smallest bound.
@@ -386,6 +370,16 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
 
     Raises:
         ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, bounds, costs, joints.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2)
+        >>> print(plan.complete, plan.q.shape, f'{plan.cost:.4f}')
+        True (7, 7) 0.7785
     """
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     p, q0, step = check_path(poses, q_start, max_step)
