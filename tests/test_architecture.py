@@ -28,7 +28,7 @@ LAYERS = [
     "paths", "tracking",
     "map_values", "maps", "arm_scene", "manoeuvre",
     "__init__",
-    "bench.common",
+    "cli_support", "bench.common",
     "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",
     "plots.benchmark", "plots.disturbance", "plots.feasible_sets", "plots.joint_curves",
     "plots.profile_types", "plots.maps", "plots.regenerate", "plots.animation",

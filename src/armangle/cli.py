@@ -1,8 +1,8 @@
 """Command-line interface: ``armangle ik``, ``armangle paper``, ``armangle bench``, ``armangle figures``,
 ``armangle map``, and ``armangle view`` and ``armangle animate`` (:mod:`armangle.cli_view`).
 
-Every subcommand parses its arguments, calls the public API and prints. Errors of
-the library's own hierarchy are printed as one line and give exit status 2.
+Every subcommand parses its arguments, calls the public API and prints. An error is one
+line on stderr with exit status 2, Ctrl-C one line with status 130 (:func:`armangle.cli_support.run`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,10 +19,11 @@ from numpy.typing import NDArray
 
 from . import __version__, presets
 from .baseline import HESSIAN_MODES, build_nlp, ipopt_full
+from .cli_support import HelpFormatter, count, example, positive, require, run
 from .cli_view import add_parsers as add_view_parsers
 from .configurations import GC, GCS, gc_label, parse_gc
 from .disturbance import attitude_history
-from .exceptions import ArmAngleError, InvalidArgumentError
+from .exceptions import InvalidArgumentError
 from .feasible import FeasibleArmAngles, feasible_arm_angles, feasible_arm_angles_all
 from .kinematics import ik
 from .limit_avoidance import limit_avoidance_coefficients
@@ -33,6 +34,10 @@ from .solver import solve
 from .validation import rotation_from_matrix
 
 __all__ = ["main"]
+
+#: The description of ``armangle --help``.
+DESCRIPTION = """Exact arm-angle inverse kinematics of 7-DOF SRS arms, and the arm angle that disturbs a
+free-floating satellite least. Each command below has its own help, for example armangle ik --help."""
 
 MODELS = {"zhou2015": presets.zhou2015, "iiwa14": presets.iiwa14}
 #: The space robots of ``armangle map disturbance`` (q_start: the paper's).
@@ -299,24 +304,13 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     return 0
 
 
-def _count(low: int) -> Callable[[str], int]:
-    """An argparse type: an integer of at least ``low`` (argparse exits with status 2 otherwise)."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer of at least {low}, got {value}")
-        return value
-    return parse
-
-
 def _cmd_map(args: argparse.Namespace) -> int:
+    require("maps", "zarr", "xarray", *(() if args.map_command == "plot" or args.scheduler == "serial"
+                                       else ("dask", "distributed")))
     from . import maps
 
     if args.map_command in ("capability", "disturbance"):
-        common = {"resolution": args.resolution, "n_orientations": args.orientations,
+        common = {"resolution": args.resolution, "n_orientations": args.orientations, "block": args.block,
                   "scheduler": args.scheduler, "workers": args.workers, "dashboard": args.dashboard,
                   "progress": not args.quiet}
         if args.map_command == "capability":
@@ -333,101 +327,116 @@ def _cmd_map(args: argparse.Namespace) -> int:
     try:
         coordinate = float(value)
     except ValueError:
-        raise InvalidArgumentError("--slice", args.slice, "AXIS=VALUE, e.g. z=0.4 [m]") from None
+        raise InvalidArgumentError("--slice", args.slice, "AXIS=VALUE, for example z=0.4 [m]") from None
     fig = plot_slice(args.store, axis, coordinate, args.field)
     fig.savefig(args.out, dpi=100)
     print(f"wrote {args.out}")
     return 0
 
 
+def _add(sub: Any, name: str, text: str, description: str | None = None, **kw: Any) -> argparse.ArgumentParser:
+    """A subcommand with its one-line help, its description (default the help) and its example."""
+    return sub.add_parser(name.split()[-1], help=text, description=description or text, epilog=example(name),
+                          formatter_class=HelpFormatter, **kw)
+
+
+def _map_parser(sub: Any, name: str, text: str, models: list[str], default: str, resolution: float,
+                orientations: int, block: int) -> argparse.ArgumentParser:
+    """``map capability`` or ``map disturbance``: the options they share."""
+    m = _add(sub, name, text, text + " A run that stops (Ctrl-C, a crash) resumes when run again.")
+    m.add_argument("--model", choices=models, default=default, help=f"The preset (default {default}).")
+    m.add_argument("--resolution", type=positive, default=resolution,
+                   help=f"The position grid spacing in metres (default {resolution}).")
+    m.add_argument("--orientations", type=count(1), default=orientations,
+                   help=f"The number of tool orientations per position (default {orientations}).")
+    m.add_argument("--out", required=True, help="The zarr store; a store holding this map is resumed.")
+    m.add_argument("--block", type=count(1), default=block,
+                   help=f"About this many positions per task and chunk (default {block}).")
+    m.add_argument("--scheduler", help="The address tcp://HOST:PORT of a running dask scheduler, or serial to "
+                                       "run in this process (default: a dask cluster on 127.0.0.1, one worker "
+                                       "per core).")
+    m.add_argument("--workers", type=count(1), help="The number of worker processes of that cluster.")
+    m.add_argument("--dashboard", action="store_true", help="Serve the cluster's dashboard on 127.0.0.1.")
+    m.add_argument("--quiet", action="store_true", help="Print no progress.")
+    return m
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armangle`` command."""
-    parser = argparse.ArgumentParser(prog="armangle", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="armangle", description=DESCRIPTION, epilog=example("armangle"),
+                                     formatter_class=HelpFormatter)
     parser.add_argument("--version", action="version", version=f"armangle {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("ik", help="feasible arm angles and joints of one pose")
-    p.add_argument("--model", choices=sorted(MODELS), default="zhou2015")
-    p.add_argument("--pose", type=float, nargs=16, metavar="M", help="4x4 pose, 16 numbers row by row [m]")
-    p.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="tool position [m]")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = _add(sub, "ik", "Print the feasible arm angles and the joints of one tool pose.")
+    p.add_argument("--model", choices=sorted(MODELS), default="zhou2015", help="The arm (default zhou2015).")
+    p.add_argument("--pose", type=float, nargs=16, metavar="M",
+                   help="The 4x4 tool pose as 16 numbers, row by row, in metres.")
+    p.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="The tool position in metres.")
     rot = p.add_mutually_exclusive_group()
     rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
-                     help="rotation quaternion, wxyz")
+                     help="The tool rotation as a quaternion (w, x, y, z).")
     rot.add_argument("--rpy-deg", type=float, nargs=3, metavar=("R", "P", "Y"),
-                     help="rotation Rz(yaw) Ry(pitch) Rx(roll) [deg]")
-    p.add_argument("--project", action="store_true", help="project a rounded rotation onto SO(3) first")
+                     help="The tool rotation Rz(yaw) Ry(pitch) Rx(roll) in degrees.")
+    p.add_argument("--project", action="store_true", help="Project a rounded rotation onto SO(3) first.")
     p.add_argument("--psi", type=float, metavar="DEG",
-                   help="arm angle [deg] (default: the limit-avoiding psi)")
-    p.add_argument("--gc", type=_parse_gc, help="one global configuration, e.g. +++ (default: all 8)")
+                   help="The arm angle in degrees (default: the limit-avoiding arm angle).")
+    p.add_argument("--gc", type=_parse_gc, help="One global configuration, such as +++ (default: all 8).")
     p.add_argument("--singularity-margin-deg", type=float, metavar="DEG",
-                   help="keep theta_2, theta_4, theta_6 this far from their singular values "
-                        "(the paper's section 5)")
-    p.add_argument("--json", action="store_true", help="machine-readable output (its fields: docs/cli.md)")
+                   help="Keep theta_2, theta_4 and theta_6 this far from their singular values.")
+    p.add_argument("--json", action="store_true", help="Print JSON (its fields are listed in docs/cli.md).")
     p.set_defaults(func=_cmd_ik)
-    pp = sub.add_parser("paper", help="the paper's example end to end, beside the paper's numbers")
-    pp.add_argument("--guesses", type=_count(0), default=10,
-                    help="random IPOPT initial guesses besides q_start (default 10)")
-    pp.add_argument("--repeats", type=_count(1), default=5, help="timed repeats of the arm-angle method")
-    pp.add_argument("--json", action="store_true", help="machine-readable output")
+    pp = _add(sub, "paper", "Run the paper's example end to end and print it beside the paper's numbers.")
+    pp.add_argument("--guesses", type=count(0), default=10,
+                    help="The number of random IPOPT initial guesses besides q_start (default 10).")
+    pp.add_argument("--repeats", type=count(1), default=5,
+                    help="The number of timed repeats of the arm-angle method (default 5).")
+    pp.add_argument("--json", action="store_true", help="Print JSON.")
     pp.set_defaults(func=_cmd_paper)
     # add_help=False: --help, like every further argument, goes to armangle.bench.run.
-    pb = sub.add_parser("bench", add_help=False,
-                        help="arm-angle method against IPOPT (armangle.bench.run; --help for its options)")
+    pb = sub.add_parser("bench", add_help=False, help="Measure the arm-angle method against IPOPT; "
+                        "armangle bench --help lists its options.")
     pb.set_defaults(func=_cmd_bench, rest=[])
-    pf = sub.add_parser("figures", help="the paper's figures and ours, PNG and SVG (armangle.plots)")
-    pf.add_argument("--out", help="output directory (default figures/out/ in a source checkout, "
-                                  "else ./armangle-figures/)")
-    pf.add_argument("--formats", nargs="+", choices=("png", "svg"), help="png and/or svg (default both)")
-    pf.add_argument("--gc", type=_parse_gc, help="GC of Fig. 5a/5b, e.g. +++ (default)")
-    pf.add_argument("--results", help="benchmark JSON (default benchmark.json where armangle bench writes: "
-                                      "benchmarks/results/ in a checkout, else ./armangle-bench/)")
+    pf = _add(sub, "figures", "Draw the paper's figures and ours as PNG and SVG files.")
+    pf.add_argument("--out", help="The output directory (default figures/out/ in a source checkout, "
+                                  "else ./armangle-figures/).")
+    pf.add_argument("--formats", nargs="+", choices=("png", "svg"), help="The formats (default both).")
+    pf.add_argument("--gc", type=_parse_gc, help="The GC of Fig. 5a and 5b, such as +++ (the default).")
+    pf.add_argument("--results", help="The benchmark JSON (default the benchmark.json that armangle bench "
+                                      "writes: benchmarks/results/ in a checkout, else ./armangle-bench/).")
     pf.set_defaults(func=_cmd_figures)
-    pm = sub.add_parser("map", help="workspace capability maps on dask (armangle.maps)")
-    msub = pm.add_subparsers(dest="map_command", required=True)
-    mc = msub.add_parser("capability", help="compute (or resume) a capability map into a zarr store")
-    mc.add_argument("--model", choices=sorted(MODELS), default="iiwa14")
-    mc.add_argument("--resolution", type=float, default=0.05, help="position grid spacing [m]")
-    mc.add_argument("--orientations", type=_count(1), default=64, help="orientations per position")
-    mc.add_argument("--out", required=True, help="zarr store (resumed when it holds this map)")
-    mc.add_argument("--scheduler", help="tcp://HOST:PORT of a dask scheduler, or serial (default: an "
-                                        "embedded LocalCluster on 127.0.0.1, one worker per core)")
-    mc.add_argument("--workers", type=_count(1), help="worker processes of the embedded cluster")
-    mc.add_argument("--dashboard", action="store_true", help="serve the dashboard (127.0.0.1)")
-    mc.add_argument("--quiet", action="store_true", help="no progress bar")
-    mc.add_argument("--margin", type=float, default=0.0, help="move every joint limit inward by this [rad]")
-    md = msub.add_parser("disturbance", help="least base disturbance per target of a space robot")
-    md.add_argument("--model", choices=sorted(SPACE_MODELS), default="zhou2015")
-    md.add_argument("--resolution", type=float, default=0.1, help="position grid spacing [m]")
-    md.add_argument("--orientations", type=_count(1), default=4, help="orientations per position")
-    md.add_argument("--bound", type=float, help="attitude bound whose feasible measure is stored")
-    md.add_argument("--out", required=True, help="zarr store (resumed when it holds this map)")
-    md.add_argument("--scheduler", help="tcp://HOST:PORT, or serial (default: embedded LocalCluster)")
-    md.add_argument("--workers", type=_count(1), help="worker processes of the embedded cluster")
-    md.add_argument("--dashboard", action="store_true", help="serve the dashboard (127.0.0.1)")
-    md.add_argument("--quiet", action="store_true", help="no progress bar")
-    mp = msub.add_parser("plot", help="a slice of a map as a PNG")
-    mp.add_argument("store", help="zarr store of a map")
-    mp.add_argument("--slice", required=True, help="AXIS=VALUE, e.g. z=0.4 [m]")
-    mp.add_argument("--field", default="reachability",
-                    help="reachability, mean_measure, max_measure or families_mean")
-    mp.add_argument("--out", required=True, help="PNG path")
+    pm = _add(sub, "map", "Compute workspace maps on dask into zarr stores, and plot them.",
+              "Compute workspace maps on dask into zarr stores, and plot them. They need the maps "
+              "extra: pip install 'armangle[maps]'.")
+    msub = pm.add_subparsers(dest="map_command", required=True, metavar="MAP_COMMAND")
+    mc = _map_parser(msub, "map capability", "Compute (or resume) an arm's capability map.",
+                     sorted(MODELS), "iiwa14", 0.05, 64, 512)
+    mc.add_argument("--margin", type=float, default=0.0,
+                    help="Move every joint limit inward by this many radians first (default 0).")
+    md = _map_parser(msub, "map disturbance", "Compute (or resume) a space robot's least base disturbance "
+                     "per target.", sorted(SPACE_MODELS), "zhou2015", 0.1, 4, 16)
+    md.add_argument("--bound", type=float, help="An attitude bound; the measure of the arm angles within it "
+                                                "is stored (default: not computed).")
+    mp = _add(msub, "map plot", "Plot one per-position field of a map on a plane as a PNG.")
+    mp.add_argument("store", help="The zarr store of a map.")
+    mp.add_argument("--slice", required=True, help="The plane as AXIS=VALUE in metres, such as z=0.4.")
+    mp.add_argument("--field", help="The field: reachability, mean_measure, max_measure or families_mean of a "
+                                    "capability map, min_delta_q or solved_share of a disturbance map "
+                                    "(default the first).")
+    mp.add_argument("--out", required=True, help="The PNG file to write.")
     pm.set_defaults(func=_cmd_map)
     add_view_parsers(sub)  # armangle view, armangle animate
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``armangle`` console script."""
+    """Entry point of the ``armangle`` console script (errors: :func:`armangle.cli_support.run`)."""
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:
         if args.command != "bench":
             parser.error(f"unrecognized arguments: {' '.join(extra)}")
         args.rest = extra
-    try:
-        return int(args.func(args))
-    except ArmAngleError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    return run(args.func, args)
 
 
 if __name__ == "__main__":

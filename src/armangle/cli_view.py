@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import presets
+from .cli_support import HelpFormatter, count, example, positive
 from .configurations import GC
 from .exceptions import InvalidArgumentError
 from .kinematics import arm_angles_from_joints, fk
@@ -55,27 +56,34 @@ def home_joints(arm: SRSArm) -> NDArray[np.float64]:
 
 def add_parsers(sub: Subparsers) -> None:
     """Add ``view`` and ``animate`` to the subparsers ``sub`` of the ``armangle`` parser."""
-    pv = sub.add_parser("view", help="interactive 3-D viewer in the browser (armangle[viewer])")
+    pv = sub.add_parser("view", help="Serve the interactive 3-D viewer to the browser (the viewer extra).",
+                        description="Serve the interactive 3-D viewer to the browser until Ctrl-C. It needs the "
+                                    "viewer extra: pip install 'armangle[viewer]'.",
+                        epilog=example("view"), formatter_class=HelpFormatter)
     source = pv.add_mutually_exclusive_group()
     source.add_argument("--model", choices=sorted(VIEW_MODELS), default="zhou2015",
-                        help="a preset arm; zhou2015 is the space robot (default)")
-    source.add_argument("--urdf", metavar="PATH", help="an SRS arm's URDF (its meshes are drawn)")
-    pv.add_argument("--root-link", help="the URDF chain's first link (default the root)")
-    pv.add_argument("--tip-link", help="the URDF chain's last link (default the only leaf)")
+                        help="A preset; zhou2015, the default, is the space robot.")
+    source.add_argument("--urdf", metavar="PATH", help="The URDF of an SRS arm (its meshes are drawn).")
+    pv.add_argument("--root-link", help="The first link of the URDF's chain (default the root).")
+    pv.add_argument("--tip-link", help="The last link of the URDF's chain (default the only leaf).")
     pv.add_argument("--host", default="127.0.0.1",
-                    help="interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface)")
-    pv.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
-    pv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
-    pv.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out of the manoeuvre")
+                    help="The interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface).")
+    pv.add_argument("--port", type=int, default=8080, help="The port (default 8080; 0 picks a free one).")
+    pv.add_argument("--no-browser", action="store_true", help="Do not open the page in a browser.")
+    pv.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out of the manoeuvre.")
     pv.set_defaults(func=_cmd_view)
-    pa = sub.add_parser("animate", help="the manoeuvre as a GIF or MP4 (armangle[viewer])")
-    pa.add_argument("--out", required=True, help="output file, .gif or .mp4")
-    pa.add_argument("--model", choices=sorted(ANIMATE_MODELS), default="zhou2015")
-    pa.add_argument("--frames", type=int, default=40, help="frames (default 40)")
-    pa.add_argument("--fps", type=float, default=8.0, help="frames per second (default 8)")
-    pa.add_argument("--dpi", type=int, default=64,
-                    help="pixels per inch of the 10 x 6 in figure (default 64)")
-    pa.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out")
+    pa = sub.add_parser("animate", help="Write the manoeuvre as a GIF or MP4 (the viewer extra).",
+                        description="Write the paper's manoeuvre as a GIF or MP4 animation. It needs the viewer "
+                                    "extra: pip install 'armangle[viewer]'.",
+                        epilog=example("animate"), formatter_class=HelpFormatter)
+    pa.add_argument("--out", required=True, help="The output file, ending in .gif or .mp4.")
+    pa.add_argument("--model", choices=sorted(ANIMATE_MODELS), default="zhou2015",
+                    help="The space robot (default zhou2015).")
+    pa.add_argument("--frames", type=count(2), default=40, help="The number of frames (default 40).")
+    pa.add_argument("--fps", type=positive, default=8.0, help="Frames per second (default 8).")
+    pa.add_argument("--dpi", type=count(1), default=64,
+                    help="Pixels per inch of the 10 x 6 inch figure (default 64).")
+    pa.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out.")
     pa.set_defaults(func=_cmd_animate)
 
 

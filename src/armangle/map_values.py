@@ -29,14 +29,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .configurations import gc_index
+from .configurations import GCS, gc_index
 from .exceptions import ArmAngleError, InvalidArgumentError
 from .intervals import TWO_PI
 from .limit_avoidance import avoidance_pack
 from .parallel import check_threads
 from .robots import SpaceRobot, SRSArm
 
-__all__ = ["DTYPES", "KINDS", "NAN_FILL", "UNITS", "block_values", "disturbance_values", "map_bounds",
+__all__ = ["BOUND_FIELDS", "DTYPES", "FLAGS", "KINDS", "LONG_NAMES", "NAN_FILL", "NOT_COMPUTED", "UNITS",
+           "block_values", "disturbance_values", "field_attrs", "map_bounds", "orientation_quaternions",
            "orientations", "position_axes"]
 
 _PHI = np.sqrt(2.0)
@@ -50,30 +51,67 @@ KINDS = {
     "disturbance": (("delta_q", "gc", "arm_angle", "attitude_measure"),
                     ("min_delta_q", "solved_share", "mean_attitude_measure")),
 }
-#: Units of every field (a zarr attribute of its array).
-UNITS = {"families": "bit mask of GCS", "measure": "rad", "largest": "rad", "reachability": "1",
-          "mean_measure": "rad", "max_measure": "rad", "families_mean": "1",
-          "avoidance": "1 (mean trace objective, -1 to 3)",
-          "max_avoidance": "1 (mean trace objective, -1 to 3)",
-          "delta_q": "1 (|delta_q|, the attitude error quaternion's vector part)",
-          "gc": "index into GCS (-1: none)",
-          "arm_angle": "rad", "attitude_measure": "rad", "min_delta_q": "1", "solved_share": "1",
-          "mean_attitude_measure": "rad"}
+#: The disturbance fields that exist only in a map computed with an attitude bound.
+BOUND_FIELDS = ("attitude_measure", "mean_attitude_measure")
+#: Units of every field, as CF-style ``units`` ("1": dimensionless).
+UNITS = {"families": "1", "measure": "rad", "largest": "rad", "reachability": "1",
+         "mean_measure": "rad", "max_measure": "rad", "families_mean": "1", "avoidance": "1",
+         "max_avoidance": "1", "delta_q": "1", "gc": "1", "arm_angle": "rad", "attitude_measure": "rad",
+         "min_delta_q": "1", "solved_share": "1", "mean_attitude_measure": "rad"}
+#: A CF-style ``long_name`` of every field.
+LONG_NAMES = {
+    "families": "bit mask of the feasible GCs (bit g for GCS[g])",
+    "measure": "total feasible arm-angle measure over the GCs",
+    "largest": "longest feasible arm-angle arc of any GC",
+    "avoidance": "best joint-limit avoidance of any GC (mean trace objective, -1 to 3)",
+    "reachability": "share of orientations with a feasible GC",
+    "mean_measure": "mean feasible arm-angle measure over the orientations",
+    "max_measure": "largest feasible arm-angle measure over the orientations",
+    "families_mean": "mean number of feasible GCs over the orientations",
+    "max_avoidance": "best joint-limit avoidance over the orientations (-1 to 3)",
+    "delta_q": "least base disturbance |delta_q| over the GCs (vector part of the attitude error)",
+    "gc": "index into GCS of the least-disturbance solution",
+    "arm_angle": "arm angle of the least-disturbance solution",
+    "attitude_measure": "measure of the arm angles whose |delta_q| is within the bound",
+    "min_delta_q": "least base disturbance |delta_q| over the orientations",
+    "solved_share": "share of orientations with a solution",
+    "mean_attitude_measure": "mean attitude-feasible arm-angle measure over the orientations",
+}
 #: Fields not stored as float32.
-DTYPES = {"families": np.uint8, "gc": np.int8}
+DTYPES: dict[str, type[np.generic]] = {"families": np.int16, "gc": np.int8}
+#: What a field reads where its block is not computed yet (a zarr fill value): NaN for the
+#: float fields, an integer no computed entry takes for the others.
+NOT_COMPUTED = {"families": -1, "gc": -2}
+#: CF flag attributes of the integer fields (the not-computed value included).
+FLAGS: dict[str, dict[str, object]] = {
+    "families": {"valid_range": [0, 255], "comment": "-1: not computed yet; 0: no GC feasible"},
+    "gc": {"flag_values": list(range(-2, 8)),
+           "flag_meanings": "not_computed none " + " ".join(
+               "gc_" + "".join("p" if s > 0 else "m" for s in g) for g in GCS)},
+}
 
 
+def field_attrs(name: str) -> dict[str, object]:
+    """The CF-style attributes of field ``name`` (units, long_name, flags)."""
+    return {"units": UNITS[name], "long_name": LONG_NAMES[name], **FLAGS.get(name, {})}
 
-def orientations(n: int) -> NDArray[np.float64]:
-    """``n`` rotation matrices (n, 3, 3) nearly uniform on SO(3): the super-Fibonacci spiral
-    of unit quaternions (point i at s = i + 1/2: radius sqrt(s / n) in the first plane and
-    sqrt(1 - s / n) in the second, angles 2 pi s / sqrt(2) and 2 pi s / psi)."""
+
+def orientation_quaternions(n: int) -> NDArray[np.float64]:
+    """The unit quaternions (n, 4), (w, x, y, z), of :func:`orientations`: the super-Fibonacci
+    spiral (point i at s = i + 1/2: radius sqrt(s / n) in the first plane and sqrt(1 - s / n)
+    in the second, angles 2 pi s / sqrt(2) and 2 pi s / psi)."""
     if int(n) != n or n < 1:
         raise InvalidArgumentError("orientations", n, "a positive whole number")
     s = np.arange(int(n)) + 0.5
     r, big_r = np.sqrt(s / n), np.sqrt(1.0 - s / n)
     a, b = TWO_PI * s / _PHI, TWO_PI * s / _PSI
-    w, x, y, z = r * np.sin(a), r * np.cos(a), big_r * np.sin(b), big_r * np.cos(b)
+    return np.stack([r * np.sin(a), r * np.cos(a), big_r * np.sin(b), big_r * np.cos(b)], axis=-1)
+
+
+def orientations(n: int) -> NDArray[np.float64]:
+    """``n`` rotation matrices (n, 3, 3) nearly uniform on SO(3): those of the quaternions of
+    :func:`orientation_quaternions`."""
+    w, x, y, z = orientation_quaternions(n).T
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
@@ -143,7 +181,7 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
     largest = largest8.max(axis=1).reshape(p, o)
     best = np.where(feasible, value.reshape(p, o, 8), -np.inf).max(axis=-1)  # (P, O)
     avoidance = np.where(np.isfinite(best), best, np.nan)
-    families = (feasible * (1 << np.arange(8))).sum(axis=-1).astype(np.uint8)
+    families = (feasible * (1 << np.arange(8))).sum(axis=-1).astype(DTYPES["families"])
     any_gc: NDArray[np.bool_] = np.asarray(feasible.any(axis=-1))
     best_pos = np.where(any_gc, best, -np.inf).max(axis=1)
     return {"families": families, "measure": measure.astype(np.float32),
@@ -160,7 +198,8 @@ def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotati
                        q_start: NDArray[np.float64], bound: float | None) -> dict[str, NDArray[np.float64]]:
     """Per (position, orientation): the least |delta_q| from ``q_start`` over all GCs
     (:func:`armangle.solve`), its GC and arm angle, and with a ``bound`` the measure of the arm
-    angles whose |delta_q| is within it; per position the least |delta_q|, the share of
+    angles whose |delta_q| is within it (without one NaN, and the map stores neither attitude
+    field); per position the least |delta_q|, the share of
     orientations solved and the mean attitude-feasible measure. One solve per pair (a few
     milliseconds each), so the loop over the block's pairs is not the cost."""
     from .solver import attitude_feasible_arm_angles, solve
@@ -169,7 +208,7 @@ def disturbance_values(robot: SpaceRobot, positions: NDArray[np.float64], rotati
     dq = np.full((p, o), np.nan)
     gc = np.full((p, o), -1, dtype=np.int8)
     psi = np.full((p, o), np.nan)
-    att = np.zeros((p, o))
+    att = np.zeros((p, o)) if bound is not None else np.full((p, o), np.nan)  # NaN: not computed
     for i in range(p):
         for j in range(o):
             pose = np.eye(4)

@@ -4,15 +4,26 @@ computed in chunks on dask.distributed and stored chunk by chunk in zarr (``arma
 The values per (position, orientation) and per position are those of
 :mod:`armangle.map_values`.
 
-**How it runs.** Positions are flattened (C order over x, y, z) and cut into blocks of
-``block`` positions; a block is one task, which computes its rows and writes them into its own
-zarr chunks, then sets its ``done`` flag (one chunk per block). Blocks that are done are never
-computed again: a run that was interrupted, crashed or lost a worker resumes where it stopped,
-and no chunk is written twice with different values (a block's writes are idempotent). By
-default an embedded ``distributed.LocalCluster`` runs one single-threaded worker process per
-core, with scheduler, workers and dashboard on 127.0.0.1 only; ``scheduler="tcp://HOST:PORT"``
-uses an existing cluster (its workers must see the store's path), ``scheduler="serial"`` runs in
-this process without dask. Tasks are retried ``retries`` times when a worker dies.
+**The store** is a plain Zarr (format 3) group that ``xarray.open_zarr`` opens lazily: every
+array names its dimensions, (x, y, z, orientation) for the per-pair fields and (x, y, z) for
+the per-position ones; x, y, z are coordinates in metres, ``orientation`` an index with the
+orientations' unit quaternions as the coordinates ``qw``, ``qx``, ``qy``, ``qz``; every field
+has CF-style ``units`` and ``long_name`` attributes and its own dtype (the GC bit mask
+``families`` is int16, ``gc`` int8). Entries not computed yet read as NaN (the float fields)
+or as the integer fields' fill value (:data:`~armangle.map_values.NOT_COMPUTED`, never a value
+a computed entry takes); a disturbance map computed without an attitude bound has no
+attitude fields. :func:`open_map` is ``xarray.open_zarr`` with the ``complete`` attribute.
+
+**How it runs.** The (x, y, z) grid is cut into blocks of about ``block`` positions (one chunk
+of every array each); a block is one task, which computes its positions and writes its chunks,
+then sets its ``done`` flag. Blocks that are done are never computed again: a run that was
+interrupted, crashed or lost a worker resumes where it stopped, and no chunk is written twice
+with different values (a block's writes are idempotent). By default an embedded
+``distributed.LocalCluster`` runs one single-threaded worker process per core, with
+scheduler, workers and dashboard on 127.0.0.1 only; ``scheduler="tcp://HOST:PORT"`` uses an
+existing cluster (its workers must see the store's path), ``scheduler="serial"`` runs in this
+process without dask. Tasks are retried ``retries`` times when a worker dies. Ctrl-C raises
+:class:`MapInterrupted`, which says how many blocks are done.
 """
 
 from __future__ import annotations
@@ -20,6 +31,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -29,12 +42,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import ArmAngleError, InvalidArgumentError
 from .map_values import (
+    BOUND_FIELDS,
     DTYPES,
     KINDS,
-    UNITS,
+    NOT_COMPUTED,
     block_values,
     disturbance_values,
+    field_attrs,
     map_bounds,
+    orientation_quaternions,
     orientations,
     position_axes,
 )
@@ -43,11 +59,16 @@ from .robots import SpaceRobot, SRSArm
 if TYPE_CHECKING:
     from xarray import Dataset
 
-__all__ = ["BLOCK", "KINDS", "MapRun", "block_values", "capability_map", "disturbance_map",
-           "disturbance_values", "map_bounds", "open_map", "orientations", "position_axes", "run_block"]
+__all__ = ["BLOCK", "KINDS", "MapInterrupted", "MapRun", "block_values", "capability_map", "disturbance_map",
+           "disturbance_values", "map_bounds", "map_fields", "open_map", "orientations", "position_axes",
+           "run_block"]
 
-#: Positions per block (one task, one chunk of every array).
+#: Positions per block (one task, one chunk of every array), about.
 BLOCK = 512
+#: The store layout (part of a store's identity: a store of another layout is another map).
+LAYOUT = 2
+
+
 class MapRun(NamedTuple):
     """What one :func:`capability_map` call did.
 
@@ -64,6 +85,22 @@ class MapRun(NamedTuple):
     evaluations: int
 
 
+class MapInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a map run: the message says how many blocks are done and that the same
+    call resumes. Attributes ``done`` and ``blocks``."""
+
+    def __init__(self, path: Path, done: int, blocks: int) -> None:
+        super().__init__(f"interrupted with {done} of {blocks} blocks of {path} done; "
+                         "rerun the same command to resume")
+        self.done, self.blocks = done, blocks
+
+
+def map_fields(kind: str, bound: float | None = None) -> tuple[str, ...]:
+    """The fields a map of ``kind`` stores (a disturbance map's attitude fields need a bound)."""
+    fields, reduced = KINDS[kind]
+    return tuple(n for n in (*fields, *reduced) if bound is not None or n not in BOUND_FIELDS)
+
+
 def _spec_digest(spec: dict[str, object]) -> str:
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -74,14 +111,25 @@ def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient:
                    *arm.joint_offset, *arm.dh0_transform.ravel(), *arm.tool_transform.ravel()]
     return {"arm": arm.name, "arm_numbers": [float(v) for v in arm_numbers],
             "resolution": float(resolution), "bounds": bounds.tolist(), "orientations": int(n_orient),
-            "block": int(block)}
+            "block": int(block), "layout": LAYOUT}
 
 
-def _positions(axes: Sequence[NDArray[np.float64]], lo: int, hi: int) -> NDArray[np.float64]:
-    """Flat positions lo..hi-1 (C order over x, y, z) [m]."""
-    shape = tuple(a.size for a in axes)
-    ix, iy, iz = np.unravel_index(np.arange(lo, hi), shape)
-    return np.stack([axes[0][ix], axes[1][iy], axes[2][iz]], axis=1)
+def _chunk_shape(shape: Sequence[int], block: int) -> tuple[int, int, int]:
+    """The (x, y, z) chunk of a block of about ``block`` positions: whole z columns first."""
+    cz = min(shape[2], block)
+    cy = min(shape[1], max(1, block // cz))
+    cx = min(shape[0], max(1, block // (cz * cy)))
+    return cx, cy, cz
+
+
+def _grid_of_blocks(shape: Sequence[int], chunks: Sequence[int]) -> tuple[int, ...]:
+    return tuple(-(-n // c) for n, c in zip(shape, chunks, strict=True))
+
+
+def _block_slices(shape: Sequence[int], chunks: Sequence[int], b: int) -> tuple[slice, ...]:
+    """The (x, y, z) index ranges of block b (C order over the grid of chunks)."""
+    index = np.unravel_index(b, _grid_of_blocks(shape, chunks))
+    return tuple(slice(int(i) * c, min((int(i) + 1) * c, n)) for i, c, n in zip(index, chunks, shape, strict=True))
 
 
 class _Store(NamedTuple):
@@ -93,7 +141,7 @@ class _Store(NamedTuple):
     arrays: dict[str, Any]
 
 
-#: Stores opened in this process by (path, spec digest): opening a store and its ten arrays
+#: Stores opened in this process by (path, spec digest): opening a store and its arrays
 #: costs about 12 ms, a twentieth of a block. A store removed and created again with the
 #: same digest has the same arrays, so its handles stay valid.
 _OPENED: dict[tuple[str, str], _Store] = {}
@@ -104,14 +152,13 @@ def _open_store(path: str, digest: str | None) -> _Store:
 
     if digest is not None and (path, digest) in _OPENED:
         return _OPENED[(path, digest)]
-    g = zarr.open_group(path, mode="r+")
-    spec = json.loads(g.attrs["spec"])
+    g = zarr.open_group(path, mode="r+", use_consolidated=False)
+    spec = json.loads(str(g.attrs["spec"]))
     if digest is not None and g.attrs.get("digest") != digest:
         raise ArmAngleError(f"{path} holds a different map than the one this task belongs to")
     axes = tuple(np.asarray(g[name][:]) for name in ("x", "y", "z"))
-    fields, reduced = KINDS[spec["kind"]]
-    store = _Store(spec, axes, orientations(spec["orientations"]),
-                   {name: g[name] for name in (*fields, *reduced, "done")})
+    names = map_fields(spec["kind"], spec.get("bound"))
+    store = _Store(spec, axes, orientations(spec["orientations"]), {name: g[name] for name in (*names, "done")})
     if digest is not None:
         if len(_OPENED) >= 8:
             _OPENED.clear()
@@ -127,39 +174,57 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
     (:func:`armangle.map_values.block_values`; dask's workers, one per core, take 1)."""
     store = _open_store(path, digest)
     spec, axes, rot = store.spec, store.axes, store.rotations
-    n_pos = int(np.prod([a.size for a in axes]))
-    lo, hi = b * spec["block"], min((b + 1) * spec["block"], n_pos)
-    positions = _positions(axes, lo, hi)
+    shape = tuple(a.size for a in axes)
+    where = _block_slices(shape, spec["chunks"], b)
+    sub = [a[s] for a, s in zip(axes, where, strict=True)]
+    grid = np.meshgrid(*sub, indexing="ij")
+    positions = np.stack([g.ravel() for g in grid], axis=1)  # C order over x, y, z
     if spec["kind"] == "disturbance":
         assert isinstance(robot, SpaceRobot)
         values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"])
     else:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
                               float(spec.get("margin", 0.0)), threads)
-    for name, v in values.items():
-        store.arrays[name][lo:hi] = v
+    block_shape = tuple(a.size for a in sub)
+    for name, array in store.arrays.items():
+        if name != "done":
+            v = values[name]
+            array[where] = v.reshape(block_shape + v.shape[1:])
     store.arrays["done"][b] = True
     return b
 
 
-def _create(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]], n_blocks: int) -> None:
+def _create(path: Path, spec: dict[str, Any], axes: Sequence[NDArray[np.float64]], n_blocks: int) -> None:
     import zarr
 
     g = zarr.open_group(str(path), mode="w-")
-    g.attrs["spec"] = json.dumps(spec, sort_keys=True)
-    n_pos = int(np.prod([a.size for a in axes]))
-    n_o, block = int(str(spec["orientations"])), int(str(spec["block"]))
+    g.attrs.update({"spec": json.dumps(spec, sort_keys=True), "Conventions": "CF-1.10",
+                    "title": f"armangle {spec['kind']} map of {spec['arm']}"})
+    chunks, n_o = tuple(spec["chunks"]), int(spec["orientations"])
     for name, a in zip(("x", "y", "z"), axes, strict=True):
-        g.create_array(name, data=a, chunks=(a.size,)).attrs["units"] = "m"
-    fields, reduced = KINDS[str(spec["kind"])]
-    for name in fields:
-        g.create_array(name, shape=(n_pos, n_o), chunks=(block, n_o), dtype=DTYPES.get(name, np.float32),
-                       fill_value=0).attrs["units"] = UNITS[name]
-    for name in reduced:
-        g.create_array(name, shape=(n_pos,), chunks=(block,), dtype=np.float32,
-                       fill_value=0).attrs["units"] = UNITS[name]
-    g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False)
-    g.attrs["digest"] = _spec_digest(spec)  # last: a store with a digest has every array
+        g.create_array(name, data=a, chunks=(a.size,), dimension_names=[name]).attrs.update(
+            {"units": "m", "long_name": f"tool position {name} in the arm's base frame", "axis": name.upper()})
+    g.create_array("orientation", data=np.arange(n_o, dtype=np.int32), dimension_names=["orientation"]
+                   ).attrs.update({"units": "1", "long_name": "index of the tool orientation"})
+    quats = orientation_quaternions(n_o)
+    for k, name in enumerate(("qw", "qx", "qy", "qz")):
+        g.create_array(name, data=quats[:, k], dimension_names=["orientation"]).attrs.update(
+            {"units": "1", "long_name": f"tool orientation, unit quaternion component {name[1]}"})
+    fields = KINDS[str(spec["kind"])][0]
+    for name in map_fields(str(spec["kind"]), spec.get("bound")):
+        dtype = DTYPES.get(name, np.float32)
+        fill = NOT_COMPUTED.get(name, np.nan)
+        per_pair = name in fields
+        arr = g.create_array(name, shape=tuple(a.size for a in axes) + ((n_o,) if per_pair else ()),
+                             chunks=chunks + ((n_o,) if per_pair else ()), dtype=dtype, fill_value=fill,
+                             dimension_names=["x", "y", "z", "orientation"] if per_pair else ["x", "y", "z"])
+        arr.attrs.update(field_attrs(name) | ({"coordinates": "qw qx qy qz"} if per_pair else {}))
+    g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False,
+                   dimension_names=["block"]).attrs["long_name"] = "the block is computed"
+    g.attrs["digest"] = _spec_digest(spec)  # after every array: a store with a digest has them all
+    with warnings.catch_warnings():  # zarr's note that format 3 has no consolidated metadata yet
+        warnings.simplefilter("ignore")
+        zarr.consolidate_metadata(str(path))  # what xarray.open_zarr reads first
 
 
 def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
@@ -176,12 +241,12 @@ def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.floa
     if not path.exists():
         _create(path, spec, axes, n_blocks)
         return list(range(n_blocks))
-    g = zarr.open_group(str(path), mode="r")
+    g = zarr.open_group(str(path), mode="r", use_consolidated=False)
     if "digest" not in g.attrs:
         raise ArmAngleError(f"{path} is an unfinished store (its creation was interrupted); remove it")
     if g.attrs.get("digest") != _spec_digest(spec):
-        raise ArmAngleError(f"{path} holds a different map (another arm, grid, orientation set or block "
-                            "size); choose another --out or remove it")
+        raise ArmAngleError(f"{path} holds a different map (another arm, grid, orientation set, block "
+                            "size or store layout); choose another --out or remove it")
     return [int(b) for b in np.flatnonzero(~np.asarray(g["done"][:]))]
 
 
@@ -194,6 +259,26 @@ def _preload_forkserver() -> None:
     ctx = get_mp_context()
     if hasattr(ctx, "set_forkserver_preload"):
         ctx.set_forkserver_preload(["distributed", __name__])
+
+
+def _ctrl_c_stays_here() -> Any:
+    """A worker plugin that makes the embedded cluster's workers ignore SIGINT: Ctrl-C in a
+    terminal reaches the whole process group, and this process alone stops the run (its
+    workers would each print a traceback). Pickled by value (cloudpickle), so a worker
+    needs nothing but distributed to run it."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreCtrlC(WorkerPlugin):
+        name = "armangle-ignore-ctrl-c"
+
+        def setup(self, worker: object) -> None:
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreCtrlC()
 
 
 def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tuple[object, Callable[[], None]]:
@@ -210,6 +295,7 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tupl
                                    processes=True, host="127.0.0.1",
                                    dashboard_address="127.0.0.1:0" if dashboard else None, silence_logs=40)
         client = Client(cluster)
+        client.register_plugin(_ctrl_c_stays_here())
 
         def close() -> None:
             client.close()
@@ -290,7 +376,8 @@ def _grid(arm: SRSArm, resolution: float, bounds: ArrayLike | None, n_orientatio
         raise InvalidArgumentError("block", block, "a positive whole number of positions")
     b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
     axes = position_axes(resolution, b)
-    return axes, _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
+    spec = _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
+    return axes, {**spec, "chunks": list(_chunk_shape([a.size for a in axes], int(block)))}
 
 
 def _robot_numbers(robot: SpaceRobot) -> str:
@@ -300,50 +387,77 @@ def _robot_numbers(robot: SpaceRobot) -> str:
     return hashlib.sha256(np.ascontiguousarray(model_parameters(robot)).tobytes()).hexdigest()[:16]
 
 
-def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
-         scheduler: str | None, workers: int | None, dashboard: bool, retries: int, progress: bool) -> MapRun:
-    """Create or resume the store and compute its pending blocks."""
-    block = int(str(spec["block"]))
-    n_pos = int(np.prod([a.size for a in axes]))
-    n_blocks = -(-n_pos // block)
-    todo = _pending(path, spec, axes, n_blocks)
-    digest = _spec_digest(spec)
-    if scheduler == "serial":
-        done = [run_block(robot, str(path), i, digest) for i in todo]
-    else:
-        client, close = _client(scheduler, workers, dashboard)
-        try:
-            futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
-                                 todo, [digest] * len(todo), [1] * len(todo), retries=retries, pure=False)
-            if progress:
-                from distributed import progress as show
+def _say(progress: bool, text: str) -> None:
+    if progress:
+        print(text, file=sys.stderr, flush=True)
 
-                show(futures)
-            done = client.gather(futures)  # type: ignore[attr-defined]
-        finally:
-            close()
-    n_orient = int(str(spec["orientations"]))
-    evaluations = sum(min((i + 1) * block, n_pos) - i * block for i in done) * n_orient
-    return MapRun(path, n_blocks, tuple(sorted(done)), evaluations)
+
+def _blocks_done(path: Path) -> int:
+    import zarr
+
+    try:
+        return int(np.asarray(zarr.open_group(str(path), mode="r", use_consolidated=False)["done"][:]).sum())
+    except Exception:  # noqa: BLE001 - the store is being created: nothing is done
+        return 0
+
+
+def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, Any], axes: Sequence[NDArray[np.float64]],
+         scheduler: str | None, workers: int | None, dashboard: bool, retries: int, progress: bool) -> MapRun:
+    """Create or resume the store and compute its pending blocks; Ctrl-C raises
+    :class:`MapInterrupted`."""
+    shape = tuple(a.size for a in axes)
+    n_blocks = int(np.prod(_grid_of_blocks(shape, spec["chunks"])))
+    try:
+        todo = _pending(path, spec, axes, n_blocks)
+        digest = _spec_digest(spec)
+        _say(progress, f"{path}: {n_blocks} blocks, {n_blocks - len(todo)} done before, {len(todo)} to compute")
+        if scheduler == "serial" or not todo:
+            done = []
+            for k, i in enumerate(todo):
+                done.append(run_block(robot, str(path), i, digest))
+                _say(progress and (k + 1) % max(1, len(todo) // 20) == 0, f"  {k + 1} of {len(todo)} blocks")
+        else:
+            _say(progress, "starting the dask workers (a few seconds)" if scheduler is None
+                 else f"connecting to the dask scheduler at {scheduler}")
+            client, close = _client(scheduler, workers, dashboard)
+            try:
+                futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
+                                     todo, [digest] * len(todo), [1] * len(todo), retries=retries, pure=False)
+                if progress:
+                    from distributed import progress as show
+
+                    _say(progress, f"computing on {len(client.nthreads())} workers")  # type: ignore[attr-defined]
+                    show(futures)
+                    print(file=sys.stderr)
+                done = client.gather(futures)  # type: ignore[attr-defined]
+            finally:
+                close()
+    except KeyboardInterrupt:
+        raise MapInterrupted(path, _blocks_done(path), n_blocks) from None
+    n_orient, per_block = int(spec["orientations"]), [
+        int(np.prod([s.stop - s.start for s in _block_slices(shape, spec["chunks"], i)])) for i in done]
+    return MapRun(path, n_blocks, tuple(sorted(done)), sum(per_block) * n_orient)
 
 
 def open_map(path: str | os.PathLike[str]) -> Dataset:
-    """The map at ``path`` as an xarray Dataset with dims (x, y, z[, orientation]), coordinates
-    in metres and each variable's units in its attributes; positions of unfinished blocks are
-    NaN (``done`` says which blocks are finished)."""
-    import xarray as xr
-    import zarr
+    """The map at ``path``: ``xarray.open_zarr`` (lazy, on dask) with the attribute ``complete``
+    (every block done). Dims (x, y, z[, orientation]), coordinates in metres and the
+    orientations' quaternions ``qw``, ``qx``, ``qy``, ``qz``; entries not computed yet are NaN
+    (or the integer fields' fill value, module docstring).
 
-    g = zarr.open_group(str(path), mode="r")
-    spec = json.loads(g.attrs["spec"])
-    axes = {name: np.asarray(g[name][:]) for name in ("x", "y", "z")}
-    shape = tuple(a.size for a in axes.values())
-    done = np.repeat(np.asarray(g["done"][:]), spec["block"])[: int(np.prod(shape))]
-    data = {}
-    for name in (*KINDS[spec["kind"]][0], *KINDS[spec["kind"]][1]):
-        v = np.asarray(g[name][:]).astype(float)
-        v[~done] = np.nan
-        dims = ("x", "y", "z", "orientation") if v.ndim == 2 else ("x", "y", "z")
-        data[name] = (dims, v.reshape(shape + v.shape[1:]), {"units": UNITS[name]})
-    coords = {k: (k, v, {"units": "m"}) for k, v in axes.items()}
-    return xr.Dataset(data, coords=coords, attrs={"spec": g.attrs["spec"], "complete": bool(done.all())})
+    Raises:
+        InvalidArgumentError: No map store at ``path``.
+    """
+    import xarray as xr
+
+    p = Path(path)
+    if not (p / "zarr.json").is_file():
+        raise InvalidArgumentError("store", str(path), "the path of a map store (written by armangle map)")
+    attrs = json.loads((p / "zarr.json").read_text()).get("attributes", {})
+    if "spec" not in attrs:
+        raise InvalidArgumentError("store", str(path), "a map store (it is another zarr store)")
+    if json.loads(attrs["spec"]).get("layout") != LAYOUT:
+        raise ArmAngleError(f"{path} was written by an older armangle (another store layout); compute it again")
+    ds = xr.open_zarr(p)
+    ds.attrs["complete"] = bool(ds["done"].values.all())
+    return ds

@@ -40,6 +40,7 @@ from armangle.disturbance import DEFAULT_STEPS
 from armangle.objective import ArmAngleObjective
 
 from . import metaheuristics
+from ..cli_support import HelpFormatter, example
 from .common import results_dir, timeit, write
 
 #: Multi-start IPOPT counts as having reached the arm-angle objective within this.
@@ -347,21 +348,25 @@ def _meta_lines(summary: dict[str, Any], n: int) -> list[str]:
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
     """``armangle bench``: parse ``argv``, run, print the table and write the results
     to ``--out`` (default ``default_out``, else :func:`common.results_dir`)."""
-    parser = argparse.ArgumentParser(prog="armangle bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--tasks", type=int, default=50, help="random tasks besides the paper's (default 50)")
+    out = default_out or results_dir()
+    where = str(out.relative_to(Path.cwd())) if out.is_relative_to(Path.cwd()) else str(out)
+    parser = argparse.ArgumentParser(
+        prog="armangle bench", formatter_class=HelpFormatter, epilog=example("bench"),
+        description="Measure the paper's claim: the exact arm-angle search against the full 7-joint IPOPT "
+                    "problem, on the paper's case and on seeded random reachable tasks of the zhou2015 space "
+                    "robot. The results go to benchmark.json and benchmark.md in the output directory.")
+    parser.add_argument("--tasks", type=int, default=50,
+                        help="The number of random tasks besides the paper's (default 50).")
     parser.add_argument("--guesses", type=int, default=50,
-                        help="cap of IPOPT initial guesses, q_start included (default 50)")
-    parser.add_argument("--repeats", type=int, default=5, help="timed repeats of the arm-angle solve")
-    parser.add_argument("--seed", type=int, default=2015)
+                        help="The most IPOPT initial guesses per task, q_start included (default 50).")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="The number of timed repeats of the arm-angle solve (default 5).")
+    parser.add_argument("--seed", type=int, default=2015, help="The seed of the random tasks (default 2015).")
     parser.add_argument("--no-metaheuristics", action="store_true",
-                        help="leave out the genetic algorithm and the particle swarm (pymoo)")
+                        help="Leave out the genetic algorithm and the particle swarm (they need pymoo).")
     parser.add_argument("--quick", action="store_true",
-                        help="3 tasks, 5 initial guesses: a smoke run (saved only with --out)")
-    parser.add_argument(
-        "--out",
-        type=Path,
-        help="directory for the results (default benchmarks/results/ in a checkout, else ./armangle-bench/)",
-    )
+                        help="Run 3 tasks with 5 initial guesses, a smoke run that is saved only with --out.")
+    parser.add_argument("--out", type=Path, help=f"The directory for the results (default {where}/).")
     args = parser.parse_args(argv)
     if args.guesses < 1:
         parser.error("--guesses must be at least 1 (q_start)")
@@ -396,7 +401,7 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     print(md)
     if not args.quick or args.out:
         config = {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
-        out = args.out or default_out or results_dir()
+        out = args.out or out
         payload = {"config": config, "nlp_build_s": build, "summary": summary, "tasks": rows}
         write("benchmark", payload, md, out)
         print(f"results in {out}", file=sys.stderr)
