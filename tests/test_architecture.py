@@ -26,7 +26,7 @@ LAYERS = [
     "path_costs", "path_local", "chebyshev_poly", "chebyshev", "search", "baseline",
     "disturbance_search", "compiled_search", "attitude_search", "joint_objectives", "solver", "batch",
     "paths", "tracking",
-    "map_values", "maps", "arm_scene", "manoeuvre",
+    "map_values", "map_store", "maps", "arm_scene", "manoeuvre",
     "__init__",
     "cli_support", "bench.common",
     "plots.style", "plots.data", "plots.profile_search", "plots.arm_3d", "plots.attitude",

@@ -63,9 +63,10 @@ def test_bench_help_names_the_real_default_directory(tmp_path, monkeypatch, caps
 @pytest.fixture(scope="module")
 def stores(tmp_path_factory):
     d = tmp_path_factory.mktemp("cli-stores")
-    maps.capability_map(presets.iiwa14(), d / "cap.zarr", resolution=0.5, n_orientations=2, scheduler="serial")
-    maps.disturbance_map(presets.zhou2015_space(), d / "dist.zarr", presets.zhou2015_q_start(), resolution=1.5,
-                         n_orientations=1, block=8, scheduler="serial")
+    maps.capability_map(presets.iiwa14(), d / "cap.zarr", resolution=0.5, n_orientations=2,
+                        scheduler="serial")
+    maps.disturbance_map(presets.zhou2015_space(), d / "dist.zarr", presets.zhou2015_q_start(),
+                         resolution=1.5, n_orientations=1, block=8, scheduler="serial")
     return d
 
 
@@ -124,7 +125,8 @@ def test_a_missing_extra_names_the_pip_command(tmp_path, monkeypatch, capsys):
         monkeypatch.setitem(sys.modules, name, None)
     for argv in (["map", "capability", "--out", str(tmp_path / "a.zarr")],
                  ["map", "disturbance", "--out", str(tmp_path / "b.zarr"), "--scheduler", "serial"],
-                 ["map", "plot", str(tmp_path / "a.zarr"), "--slice", "z=0", "--out", str(tmp_path / "a.png")]):
+                 ["map", "plot", str(tmp_path / "a.zarr"), "--slice", "z=0", "--out",
+                  str(tmp_path / "a.png")]):
         code, err = _run(argv, capsys)
         assert code == 2
         assert err.strip().splitlines() == [f"error: {err.split(': ', 1)[1].strip()}"]

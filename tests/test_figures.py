@@ -300,8 +300,10 @@ def test_profile_panels_show_their_types():
         np.testing.assert_allclose(pose, p.pose, atol=1e-12)
         theta = ik(arm, pose, np.radians(psi), p.gc).q[:, p.joint]
         x, y = finite(artist(fig, f"profile-{p.letter}"))
-        np.testing.assert_allclose(x, psi, atol=PLOT_TOL)
-        np.testing.assert_allclose(y, np.degrees(theta), atol=PLOT_TOL)
+        # A tan-singular panel's curve leaves out the singular point itself (drawn alone).
+        keep = ~((p.kind == "tan singular") & (np.abs(psi - np.degrees(p.singular_psi)) < 1e-9))
+        np.testing.assert_allclose(x, psi[keep], atol=PLOT_TOL)
+        np.testing.assert_allclose(y, np.degrees(theta[keep]), atol=PLOT_TOL)
         turn = np.unwrap(theta)
         eps = 1e-7
         near = ik(arm, pose, p.singular_psi + np.array([-eps, eps]), p.gc).q[:, p.joint]

@@ -117,9 +117,18 @@ def test_a_disturbance_map_without_a_bound_has_no_attitude_fields(tmp_path):
     assert "attitude_measure" in xr.open_zarr(tmp_path / "b.zarr")
 
 
-def _cli(args: list[str], **kw) -> subprocess.Popen:
+def _cli(args: list[str], slow: bool = False, **kw) -> subprocess.Popen:
+    """``armangle ARGS`` in a subprocess; ``slow``: each serial block followed by 0.1 s of sleep,
+    so that an interrupt after 3 blocks surely comes before the last (a serial block takes
+    about 30 ms otherwise)."""
     env = {**os.environ, "PYTHONPATH": SRC}
-    return subprocess.Popen([sys.executable, "-m", "armangle.cli", *args], stdout=subprocess.PIPE,
+    # SIGINT back to Python's handler: a test run started in the background of a
+    # non-interactive shell inherits it ignored, and so would the command.
+    code = ("import signal, sys, time, armangle.maps as m, armangle.cli as c; run = m.run_block; "
+            "signal.signal(signal.SIGINT, signal.default_int_handler); "
+            + ("m.run_block = lambda *a: (run(*a), time.sleep(0.1))[0]; " if slow else "")
+            + "sys.exit(c.main(sys.argv[1:]))")
+    return subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env, **kw)
 
 
@@ -147,13 +156,14 @@ def _interrupt_when(proc: subprocess.Popen, path: Path, blocks: int, group: bool
 
 @pytest.mark.parametrize("scheduler", ["serial", "cluster"])
 def test_ctrl_c_is_one_line_and_exit_130_and_the_same_command_resumes(tmp_path, scheduler):
-    """Before: a 30-line KeyboardInterrupt traceback. The map has enough blocks (0.1 m, 8
-    orientations: 6,859 positions in 133 blocks) that an interrupt after 3 lands midway."""
+    """Before: a 30-line KeyboardInterrupt traceback. On the cluster, the map is big enough
+    (0.1 m, 32 orientations: 6,859 positions in 133 blocks, some 5 s on 2 workers) that an
+    interrupt after 3 blocks lands midway; in serial, each block is slowed down."""
     path = tmp_path / "c.zarr"
-    args = ["map", "capability", "--model", "iiwa14", "--resolution", "0.1", "--orientations", "8",
+    args = ["map", "capability", "--model", "iiwa14", "--resolution", "0.1", "--orientations", "32",
             "--out", str(path), "--block", "64"]
     args += ["--scheduler", "serial"] if scheduler == "serial" else ["--workers", "2"]
-    proc = _cli(args, start_new_session=True)
+    proc = _cli(args, slow=scheduler == "serial", start_new_session=True)
     try:
         code, err = _interrupt_when(proc, path, 3, group=scheduler == "cluster")
     finally:
@@ -171,7 +181,7 @@ def test_ctrl_c_is_one_line_and_exit_130_and_the_same_command_resumes(tmp_path, 
     out, err = rerun.communicate(timeout=600)
     assert rerun.returncode == 0, err
     assert f"{total - done} computed now" in out
-    maps.capability_map(ARM, tmp_path / "s.zarr", scheduler="serial", resolution=0.1, n_orientations=8,
+    maps.capability_map(ARM, tmp_path / "s.zarr", scheduler="serial", resolution=0.1, n_orientations=32,
                         block=64)
     a, b = maps.open_map(path), maps.open_map(tmp_path / "s.zarr")
     for name in ("families", "measure", "largest", "avoidance", "reachability", "mean_measure"):

@@ -30,7 +30,7 @@ MODULES = [f"armangle.{m}" for m in (
     "urdf_chain", "urdf", "presets", "native", "dynamics", "disturbance", "objective", "path_costs",
     "path_local", "chebyshev_poly", "chebyshev", "search", "baseline", "disturbance_search",
     "compiled_search", "attitude_search", "joint_objectives", "solver", "batch", "paths", "tracking",
-    "map_values", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app", "viewer",
+    "map_values", "map_store", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app", "viewer",
     "plots.animation", "bench.dh_urdf", "bench.numeric_peers", "bench.peer_rows", "cli_view", "cli",
 )]
 

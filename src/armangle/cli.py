@@ -334,7 +334,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add(sub: Any, name: str, text: str, description: str | None = None, **kw: Any) -> argparse.ArgumentParser:
+def _add(sub: Any, name: str, text: str, description: str | None = None,
+         **kw: Any) -> argparse.ArgumentParser:
     """A subcommand with its one-line help, its description (default the help) and its example."""
     return sub.add_parser(name.split()[-1], help=text, description=description or text, epilog=example(name),
                           formatter_class=HelpFormatter, **kw)
@@ -352,9 +353,9 @@ def _map_parser(sub: Any, name: str, text: str, models: list[str], default: str,
     m.add_argument("--out", required=True, help="The zarr store; a store holding this map is resumed.")
     m.add_argument("--block", type=count(1), default=block,
                    help=f"About this many positions per task and chunk (default {block}).")
-    m.add_argument("--scheduler", help="The address tcp://HOST:PORT of a running dask scheduler, or serial to "
-                                       "run in this process (default: a dask cluster on 127.0.0.1, one worker "
-                                       "per core).")
+    m.add_argument("--scheduler", help="The address tcp://HOST:PORT of a running dask scheduler, or serial "
+                                       "to run in this process (default: a dask cluster on 127.0.0.1, one "
+                                       "worker per core).")
     m.add_argument("--workers", type=count(1), help="The number of worker processes of that cluster.")
     m.add_argument("--dashboard", action="store_true", help="Serve the cluster's dashboard on 127.0.0.1.")
     m.add_argument("--quiet", action="store_true", help="Print no progress.")
@@ -419,8 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
     mp = _add(msub, "map plot", "Plot one per-position field of a map on a plane as a PNG.")
     mp.add_argument("store", help="The zarr store of a map.")
     mp.add_argument("--slice", required=True, help="The plane as AXIS=VALUE in metres, such as z=0.4.")
-    mp.add_argument("--field", help="The field: reachability, mean_measure, max_measure or families_mean of a "
-                                    "capability map, min_delta_q or solved_share of a disturbance map "
+    mp.add_argument("--field", help="The field: reachability, mean_measure, max_measure or families_mean of "
+                                    "a capability map, min_delta_q or solved_share of a disturbance map "
                                     "(default the first).")
     mp.add_argument("--out", required=True, help="The PNG file to write.")
     pm.set_defaults(func=_cmd_map)

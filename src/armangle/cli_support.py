@@ -33,8 +33,10 @@ EXAMPLES = {
     "bench": "armangle bench --quick --out bench-results",
     "figures": "armangle figures --out figures-out --formats png",
     "map": "armangle map capability --model iiwa14 --resolution 0.1 --out iiwa.zarr",
-    "map capability": "armangle map capability --model iiwa14 --resolution 0.05 --orientations 64 --out iiwa.zarr",
-    "map disturbance": "armangle map disturbance --model zhou2015 --resolution 0.2 --bound 0.1 --out zhou.zarr",
+    "map capability": "armangle map capability --model iiwa14 --resolution 0.05 --orientations 64 "
+                      "--out iiwa.zarr",
+    "map disturbance": "armangle map disturbance --model zhou2015 --resolution 0.2 --bound 0.1 "
+                       "--out zhou.zarr",
     "map plot": "armangle map plot iiwa.zarr --slice z=0.4 --field reachability --out reach.png",
     "view": "armangle view --model iiwa14 --port 8080",
     "animate": "armangle animate --out manoeuvre.gif --frames 40",

@@ -57,8 +57,8 @@ def home_joints(arm: SRSArm) -> NDArray[np.float64]:
 def add_parsers(sub: Subparsers) -> None:
     """Add ``view`` and ``animate`` to the subparsers ``sub`` of the ``armangle`` parser."""
     pv = sub.add_parser("view", help="Serve the interactive 3-D viewer to the browser (the viewer extra).",
-                        description="Serve the interactive 3-D viewer to the browser until Ctrl-C. It needs the "
-                                    "viewer extra: pip install 'armangle[viewer]'.",
+                        description="Serve the interactive 3-D viewer to the browser until Ctrl-C. It needs "
+                                    "the viewer extra: pip install 'armangle[viewer]'.",
                         epilog=example("view"), formatter_class=HelpFormatter)
     source = pv.add_mutually_exclusive_group()
     source.add_argument("--model", choices=sorted(VIEW_MODELS), default="zhou2015",
@@ -73,16 +73,17 @@ def add_parsers(sub: Subparsers) -> None:
     pv.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out of the manoeuvre.")
     pv.set_defaults(func=_cmd_view)
     pa = sub.add_parser("animate", help="Write the manoeuvre as a GIF or MP4 (the viewer extra).",
-                        description="Write the paper's manoeuvre as a GIF or MP4 animation. It needs the viewer "
-                                    "extra: pip install 'armangle[viewer]'.",
+                        description="Write the paper's manoeuvre as a GIF or MP4 animation. It needs the "
+                                    "viewer extra: pip install 'armangle[viewer]'.",
                         epilog=example("animate"), formatter_class=HelpFormatter)
     pa.add_argument("--out", required=True, help="The output file, ending in .gif or .mp4.")
     pa.add_argument("--model", choices=sorted(ANIMATE_MODELS), default="zhou2015",
                     help="The space robot (default zhou2015).")
     pa.add_argument("--frames", type=count(2), default=40, help="The number of frames (default 40).")
     pa.add_argument("--fps", type=positive, default=8.0, help="Frames per second (default 8).")
-    pa.add_argument("--dpi", type=count(1), default=64,
-                    help="Pixels per inch of the 10 x 6 inch figure (default 64).")
+    pa.add_argument("--dpi", type=count(1), default=80,
+                    help="Pixels per inch of the 10 x 6 inch figure (default 80, where the smallest "
+                         "text is 8 pixels high).")
     pa.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out.")
     pa.set_defaults(func=_cmd_animate)
 

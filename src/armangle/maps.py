@@ -4,15 +4,9 @@ computed in chunks on dask.distributed and stored chunk by chunk in zarr (``arma
 The values per (position, orientation) and per position are those of
 :mod:`armangle.map_values`.
 
-**The store** is a plain Zarr (format 3) group that ``xarray.open_zarr`` opens lazily: every
-array names its dimensions, (x, y, z, orientation) for the per-pair fields and (x, y, z) for
-the per-position ones; x, y, z are coordinates in metres, ``orientation`` an index with the
-orientations' unit quaternions as the coordinates ``qw``, ``qx``, ``qy``, ``qz``; every field
-has CF-style ``units`` and ``long_name`` attributes and its own dtype (the GC bit mask
-``families`` is int16, ``gc`` int8). Entries not computed yet read as NaN (the float fields)
-or as the integer fields' fill value (:data:`~armangle.map_values.NOT_COMPUTED`, never a value
-a computed entry takes); a disturbance map computed without an attitude bound has no
-attitude fields. :func:`open_map` is ``xarray.open_zarr`` with the ``complete`` attribute.
+**The store** is a standard Zarr dataset that ``xarray.open_zarr`` opens lazily, with dims
+(x, y, z, orientation), coordinates, CF-style units and native dtypes; entries not computed yet
+are NaN or a fill value no computed entry takes (:mod:`armangle.map_store`; :func:`open_map`).
 
 **How it runs.** The (x, y, z) grid is cut into blocks of about ``block`` positions (one chunk
 of every array each); a block is one task, which computes its positions and writes its chunks,
@@ -32,32 +26,27 @@ import hashlib
 import json
 import os
 import sys
-import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import ArmAngleError, InvalidArgumentError
-from .map_values import (
-    BOUND_FIELDS,
-    DTYPES,
-    KINDS,
-    NOT_COMPUTED,
-    block_values,
-    disturbance_values,
-    field_attrs,
-    map_bounds,
-    orientation_quaternions,
-    orientations,
-    position_axes,
+from .map_store import (
+    LAYOUT,
+    block_grid,
+    block_slices,
+    blocks_done,
+    chunk_shape,
+    map_fields,
+    open_map,
+    pending_blocks,
+    spec_digest,
 )
+from .map_values import KINDS, block_values, disturbance_values, map_bounds, orientations, position_axes
 from .robots import SpaceRobot, SRSArm
-
-if TYPE_CHECKING:
-    from xarray import Dataset
 
 __all__ = ["BLOCK", "KINDS", "MapInterrupted", "MapRun", "block_values", "capability_map", "disturbance_map",
            "disturbance_values", "map_bounds", "map_fields", "open_map", "orientations", "position_axes",
@@ -65,8 +54,6 @@ __all__ = ["BLOCK", "KINDS", "MapInterrupted", "MapRun", "block_values", "capabi
 
 #: Positions per block (one task, one chunk of every array), about.
 BLOCK = 512
-#: The store layout (part of a store's identity: a store of another layout is another map).
-LAYOUT = 2
 
 
 class MapRun(NamedTuple):
@@ -95,16 +82,6 @@ class MapInterrupted(KeyboardInterrupt):
         self.done, self.blocks = done, blocks
 
 
-def map_fields(kind: str, bound: float | None = None) -> tuple[str, ...]:
-    """The fields a map of ``kind`` stores (a disturbance map's attitude fields need a bound)."""
-    fields, reduced = KINDS[kind]
-    return tuple(n for n in (*fields, *reduced) if bound is not None or n not in BOUND_FIELDS)
-
-
-def _spec_digest(spec: dict[str, object]) -> str:
-    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
-
-
 def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient: int,
           block: int) -> dict[str, object]:
     arm_numbers = [arm.d_bs, arm.d_se, arm.d_ew, arm.d_wt, *arm.lower, *arm.upper, *arm.joint_sign,
@@ -112,24 +89,6 @@ def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient:
     return {"arm": arm.name, "arm_numbers": [float(v) for v in arm_numbers],
             "resolution": float(resolution), "bounds": bounds.tolist(), "orientations": int(n_orient),
             "block": int(block), "layout": LAYOUT}
-
-
-def _chunk_shape(shape: Sequence[int], block: int) -> tuple[int, int, int]:
-    """The (x, y, z) chunk of a block of about ``block`` positions: whole z columns first."""
-    cz = min(shape[2], block)
-    cy = min(shape[1], max(1, block // cz))
-    cx = min(shape[0], max(1, block // (cz * cy)))
-    return cx, cy, cz
-
-
-def _grid_of_blocks(shape: Sequence[int], chunks: Sequence[int]) -> tuple[int, ...]:
-    return tuple(-(-n // c) for n, c in zip(shape, chunks, strict=True))
-
-
-def _block_slices(shape: Sequence[int], chunks: Sequence[int], b: int) -> tuple[slice, ...]:
-    """The (x, y, z) index ranges of block b (C order over the grid of chunks)."""
-    index = np.unravel_index(b, _grid_of_blocks(shape, chunks))
-    return tuple(slice(int(i) * c, min((int(i) + 1) * c, n)) for i, c, n in zip(index, chunks, shape, strict=True))
 
 
 class _Store(NamedTuple):
@@ -158,7 +117,8 @@ def _open_store(path: str, digest: str | None) -> _Store:
         raise ArmAngleError(f"{path} holds a different map than the one this task belongs to")
     axes = tuple(np.asarray(g[name][:]) for name in ("x", "y", "z"))
     names = map_fields(spec["kind"], spec.get("bound"))
-    store = _Store(spec, axes, orientations(spec["orientations"]), {name: g[name] for name in (*names, "done")})
+    arrays = {name: g[name] for name in (*names, "done")}
+    store = _Store(spec, axes, orientations(spec["orientations"]), arrays)
     if digest is not None:
         if len(_OPENED) >= 8:
             _OPENED.clear()
@@ -175,7 +135,7 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
     store = _open_store(path, digest)
     spec, axes, rot = store.spec, store.axes, store.rotations
     shape = tuple(a.size for a in axes)
-    where = _block_slices(shape, spec["chunks"], b)
+    where = block_slices(shape, spec["chunks"], b)
     sub = [a[s] for a, s in zip(axes, where, strict=True)]
     grid = np.meshgrid(*sub, indexing="ij")
     positions = np.stack([g.ravel() for g in grid], axis=1)  # C order over x, y, z
@@ -192,62 +152,6 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
             array[where] = v.reshape(block_shape + v.shape[1:])
     store.arrays["done"][b] = True
     return b
-
-
-def _create(path: Path, spec: dict[str, Any], axes: Sequence[NDArray[np.float64]], n_blocks: int) -> None:
-    import zarr
-
-    g = zarr.open_group(str(path), mode="w-")
-    g.attrs.update({"spec": json.dumps(spec, sort_keys=True), "Conventions": "CF-1.10",
-                    "title": f"armangle {spec['kind']} map of {spec['arm']}"})
-    chunks, n_o = tuple(spec["chunks"]), int(spec["orientations"])
-    for name, a in zip(("x", "y", "z"), axes, strict=True):
-        g.create_array(name, data=a, chunks=(a.size,), dimension_names=[name]).attrs.update(
-            {"units": "m", "long_name": f"tool position {name} in the arm's base frame", "axis": name.upper()})
-    g.create_array("orientation", data=np.arange(n_o, dtype=np.int32), dimension_names=["orientation"]
-                   ).attrs.update({"units": "1", "long_name": "index of the tool orientation"})
-    quats = orientation_quaternions(n_o)
-    for k, name in enumerate(("qw", "qx", "qy", "qz")):
-        g.create_array(name, data=quats[:, k], dimension_names=["orientation"]).attrs.update(
-            {"units": "1", "long_name": f"tool orientation, unit quaternion component {name[1]}"})
-    fields = KINDS[str(spec["kind"])][0]
-    for name in map_fields(str(spec["kind"]), spec.get("bound")):
-        dtype = DTYPES.get(name, np.float32)
-        fill = NOT_COMPUTED.get(name, np.nan)
-        per_pair = name in fields
-        arr = g.create_array(name, shape=tuple(a.size for a in axes) + ((n_o,) if per_pair else ()),
-                             chunks=chunks + ((n_o,) if per_pair else ()), dtype=dtype, fill_value=fill,
-                             dimension_names=["x", "y", "z", "orientation"] if per_pair else ["x", "y", "z"])
-        arr.attrs.update(field_attrs(name) | ({"coordinates": "qw qx qy qz"} if per_pair else {}))
-    g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False,
-                   dimension_names=["block"]).attrs["long_name"] = "the block is computed"
-    g.attrs["digest"] = _spec_digest(spec)  # after every array: a store with a digest has them all
-    with warnings.catch_warnings():  # zarr's note that format 3 has no consolidated metadata yet
-        warnings.simplefilter("ignore")
-        zarr.consolidate_metadata(str(path))  # what xarray.open_zarr reads first
-
-
-def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
-             n_blocks: int) -> list[int]:
-    """The blocks still to compute, creating the store when there is none."""
-    import zarr
-
-    if path.exists() and not (path / "zarr.json").exists():
-        if path.is_dir() and not any(path.iterdir()):
-            path.rmdir()
-        else:
-            raise InvalidArgumentError("out", str(path),
-                                       "a new path or a map store (it holds something else)")
-    if not path.exists():
-        _create(path, spec, axes, n_blocks)
-        return list(range(n_blocks))
-    g = zarr.open_group(str(path), mode="r", use_consolidated=False)
-    if "digest" not in g.attrs:
-        raise ArmAngleError(f"{path} is an unfinished store (its creation was interrupted); remove it")
-    if g.attrs.get("digest") != _spec_digest(spec):
-        raise ArmAngleError(f"{path} holds a different map (another arm, grid, orientation set, block "
-                            "size or store layout); choose another --out or remove it")
-    return [int(b) for b in np.flatnonzero(~np.asarray(g["done"][:]))]
 
 
 def _preload_forkserver() -> None:
@@ -377,7 +281,7 @@ def _grid(arm: SRSArm, resolution: float, bounds: ArrayLike | None, n_orientatio
     b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
     axes = position_axes(resolution, b)
     spec = _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
-    return axes, {**spec, "chunks": list(_chunk_shape([a.size for a in axes], int(block)))}
+    return axes, {**spec, "chunks": list(chunk_shape([a.size for a in axes], int(block)))}
 
 
 def _robot_numbers(robot: SpaceRobot) -> str:
@@ -392,25 +296,17 @@ def _say(progress: bool, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
-def _blocks_done(path: Path) -> int:
-    import zarr
-
-    try:
-        return int(np.asarray(zarr.open_group(str(path), mode="r", use_consolidated=False)["done"][:]).sum())
-    except Exception:  # noqa: BLE001 - the store is being created: nothing is done
-        return 0
-
-
 def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, Any], axes: Sequence[NDArray[np.float64]],
          scheduler: str | None, workers: int | None, dashboard: bool, retries: int, progress: bool) -> MapRun:
     """Create or resume the store and compute its pending blocks; Ctrl-C raises
     :class:`MapInterrupted`."""
     shape = tuple(a.size for a in axes)
-    n_blocks = int(np.prod(_grid_of_blocks(shape, spec["chunks"])))
+    n_blocks = int(np.prod(block_grid(shape, spec["chunks"])))
     try:
-        todo = _pending(path, spec, axes, n_blocks)
-        digest = _spec_digest(spec)
-        _say(progress, f"{path}: {n_blocks} blocks, {n_blocks - len(todo)} done before, {len(todo)} to compute")
+        todo = pending_blocks(path, spec, axes, n_blocks)
+        digest = spec_digest(spec)
+        _say(progress, f"{path}: {n_blocks} blocks, {n_blocks - len(todo)} done before, "
+                       f"{len(todo)} to compute")
         if scheduler == "serial" or not todo:
             done = []
             for k, i in enumerate(todo):
@@ -433,31 +329,7 @@ def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, Any], axes: Seq
             finally:
                 close()
     except KeyboardInterrupt:
-        raise MapInterrupted(path, _blocks_done(path), n_blocks) from None
+        raise MapInterrupted(path, blocks_done(path), n_blocks) from None
     n_orient, per_block = int(spec["orientations"]), [
-        int(np.prod([s.stop - s.start for s in _block_slices(shape, spec["chunks"], i)])) for i in done]
+        int(np.prod([s.stop - s.start for s in block_slices(shape, spec["chunks"], i)])) for i in done]
     return MapRun(path, n_blocks, tuple(sorted(done)), sum(per_block) * n_orient)
-
-
-def open_map(path: str | os.PathLike[str]) -> Dataset:
-    """The map at ``path``: ``xarray.open_zarr`` (lazy, on dask) with the attribute ``complete``
-    (every block done). Dims (x, y, z[, orientation]), coordinates in metres and the
-    orientations' quaternions ``qw``, ``qx``, ``qy``, ``qz``; entries not computed yet are NaN
-    (or the integer fields' fill value, module docstring).
-
-    Raises:
-        InvalidArgumentError: No map store at ``path``.
-    """
-    import xarray as xr
-
-    p = Path(path)
-    if not (p / "zarr.json").is_file():
-        raise InvalidArgumentError("store", str(path), "the path of a map store (written by armangle map)")
-    attrs = json.loads((p / "zarr.json").read_text()).get("attributes", {})
-    if "spec" not in attrs:
-        raise InvalidArgumentError("store", str(path), "a map store (it is another zarr store)")
-    if json.loads(attrs["spec"]).get("layout") != LAYOUT:
-        raise ArmAngleError(f"{path} was written by an older armangle (another store layout); compute it again")
-    ds = xr.open_zarr(p)
-    ds.attrs["complete"] = bool(ds["done"].values.all())
-    return ds

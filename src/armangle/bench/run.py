@@ -39,8 +39,8 @@ from armangle.configurations import gc_index
 from armangle.disturbance import DEFAULT_STEPS
 from armangle.objective import ArmAngleObjective
 
-from . import metaheuristics
 from ..cli_support import HelpFormatter, example
+from . import metaheuristics
 from .common import results_dir, timeit, write
 
 #: Multi-start IPOPT counts as having reached the arm-angle objective within this.

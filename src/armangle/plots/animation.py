@@ -36,6 +36,10 @@ __all__ = ["FORMATS", "check_writer", "frames", "write_animation"]
 
 #: The formats by suffix.
 FORMATS = (".gif", ".mp4")
+#: The default pixels per inch, and the font sizes [pt] of the tick labels (3-D panels and
+#: time plots), axis labels and titles: at DPI, 7.5 pt is 8.3 px, the least legible size.
+DPI = 80
+FONT = {"ticks": 7.5, "labels": 8.0, "titles": 8.5}
 COLORS = (st.OURS, st.PAPER, st.IPOPT, st.LIMIT_AVOID, st.OTHER_GC)
 
 
@@ -67,9 +71,13 @@ def _figure(robot: SpaceRobot, runs: Sequence[ManoeuvreRun],
         (axis,) = ax.plot([], [], [], color="0.35", lw=1, ls=":")
         (needle,) = ax.plot([], [], [], color="0.35", lw=1.5)
         st.cube_view(ax, centre, half, elev=20, azim=-35)
-        ax.tick_params(labelsize=6, pad=0)
-        ax.set_title(f"{run.label}\n$\\psi$ = {st.deg(run.arm_angle):.1f} deg, GC {gc_label(run.gc)}, "
-                     f"$|\\delta q|$ = {run.delta_q_norm:.4f}", fontsize=8, color=color)
+        ax.set_box_aspect((1, 1, 1), zoom=0.88)  # room for the z label beside the next panel
+        ax.tick_params(labelsize=FONT["ticks"], pad=-2)
+        ax.locator_params(nbins=4)
+        for name in "xyz":
+            getattr(ax, f"set_{name}label")(f"{name} [m]", fontsize=FONT["labels"], labelpad=-6)
+        ax.set_title(f"{run.label}\n$\\psi$ = {st.seam_deg(run.arm_angle, 1)} deg, GC {gc_label(run.gc)}, "
+                     f"$|\\delta q|$ = {run.delta_q_norm:.4f}", fontsize=FONT["titles"], color=color)
         art["box"].append(box)
         art["arm"].append(arm)
         art["tool"].append(tool)
@@ -81,17 +89,21 @@ def _figure(robot: SpaceRobot, runs: Sequence[ManoeuvreRun],
         for n, run in enumerate(runs):
             ax.plot(run.times, st.deg(run.rpy[:, k]), color=COLORS[n % len(COLORS)], lw=1.5,
                     label=run.label if k == 0 else None)
-        art["cursor"].append(ax.axvline(0.0, color="0.3", lw=0.8))
-        ax.set_xlabel("time [s]", fontsize=8)
-        ax.set_ylabel(f"satellite {name} [deg]", fontsize=8)
-        ax.tick_params(labelsize=7)
-    fig.legend(loc="outside lower center", ncol=len(runs), frameon=False, fontsize=8)
-    art["title"] = fig.suptitle("", fontsize=10)
+        # The cursor, drawn over the curves, with the time axis padded so that it stands
+        # clear of the frame at t = 0 and at the end.
+        art["cursor"].append(ax.axvline(0.0, color="black", lw=1.4, zorder=5))
+        span = runs[0].times[-1] - runs[0].times[0]
+        ax.set_xlim(runs[0].times[0] - 0.04 * span, runs[0].times[-1] + 0.04 * span)
+        ax.set_xlabel("time [s]", fontsize=FONT["labels"])
+        ax.set_ylabel(f"{name} [deg]", fontsize=FONT["labels"])
+        ax.tick_params(labelsize=FONT["ticks"])
+    fig.legend(loc="outside lower center", ncol=len(runs), frameon=False, fontsize=FONT["labels"])
+    art["title"] = fig.suptitle("", fontsize=FONT["titles"] + 1)
     return fig, art
 
 
 def frames(robot: SpaceRobot, runs: Sequence[ManoeuvreRun], n_frames: int = 40,
-           size: tuple[float, float] = (10.0, 6.0), dpi: int = 64) -> Iterator[NDArray[np.uint8]]:
+           size: tuple[float, float] = (10.0, 6.0), dpi: int = DPI) -> Iterator[NDArray[np.uint8]]:
     """The animation's frames as RGB images, shape (height, width, 3), each at an even size.
 
     Args:
@@ -155,7 +167,7 @@ def check_writer(path: str | Path) -> Path:
 
 
 def write_animation(path: str | Path, robot: SpaceRobot, runs: Sequence[ManoeuvreRun], *, n_frames: int = 40,
-                    fps: float = 8.0, size: tuple[float, float] = (10.0, 6.0), dpi: int = 64) -> Path:
+                    fps: float = 8.0, size: tuple[float, float] = (10.0, 6.0), dpi: int = DPI) -> Path:
     """Render :func:`frames` and write them to ``path``: a GIF (looping) or an MP4, by suffix.
 
     Args:

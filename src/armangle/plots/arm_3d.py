@@ -47,7 +47,8 @@ def _limits_text(arm: SRSArm, q: np.ndarray) -> str:
     bad = [j + 1 for j in range(7) if not (arm.lower[j] - 1e-9 <= q[j] <= arm.upper[j] + 1e-9)]
     if not bad:
         return "within the joint limits"
-    return "outside the limits: " + ", ".join(f"joint {j} at {np.degrees(q[j - 1]):.0f} deg" for j in bad)
+    # st.seam_deg: a joint at +-180 deg prints as 180 whichever side round-off puts it on.
+    return "outside the limits: " + ", ".join(f"joint {j} at {st.seam_deg(q[j - 1])} deg" for j in bad)
 
 
 def make() -> Figure:
@@ -111,7 +112,7 @@ def make() -> Figure:
         ax.set_zlabel("z [m]")
         which = "optimal arm angle" if n == 0 else "arm angle 0"
         ax.set_title(
-            f"{which}: $\\psi$ = {st.deg(d.arm_angles[n]):.2f} deg, GC {data.gc_text(d.gc)}\n"
+            f"{which}: $\\psi$ = {st.seam_deg(d.arm_angles[n], 2)} deg, GC {data.gc_text(d.gc)}\n"
             f"{_limits_text(arm, d.q[n])}"
         )
         if n == 0:

@@ -1,9 +1,10 @@
 """The satellite's attitude during the 20 s trapezoidal joint motion (3 s accelerating,
-3 s decelerating) from the mid-range start q_start to the paper's target, for three
+3 s decelerating) from the mid-range start q_start to the paper's target, for four
 final joint vectors: the minimal-disturbance arm angle (``armangle.solve`` over all 8
-GCs), the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), and the full
+GCs), the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), the full
 7-joint IPOPT solution from q_start as its one initial guess
-(``armangle.ipopt_full(..., 0, hessian="exact")``). Roll, pitch and yaw
+(``armangle.ipopt_full(..., 0, hessian="exact")``), and ours at the paper's psi_opt in
+GC (+,+,+) (``armangle.ik``), the run the paper's printed final attitude belongs to. Roll, pitch and yaw
 (R = Rz(yaw) Ry(pitch) Rx(roll), ``armangle.motion.rpy_from_quaternion``) of
 ``armangle.attitude_history``, in degrees; the legend gives each final |delta_q|, and
 the x marks at t = 20 s are the paper's printed final attitude
@@ -24,12 +25,12 @@ from . import data
 from . import style as st
 
 NAME = "base_attitude"
-COLORS = (st.OTHER_GC, st.LIMIT_AVOID, st.IPOPT)
-STYLES = ("-", "--", "-.")
+COLORS = (st.OTHER_GC, st.LIMIT_AVOID, st.IPOPT, st.PAPER)
+STYLES = ("-", "--", "-.", ":")
 
 
 def make() -> Figure:
-    """Roll, pitch, yaw of the satellite over time for the three final joint vectors."""
+    """Roll, pitch, yaw of the satellite over time for the four final joint vectors."""
     d = data.attitude()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True, layout="constrained")
     names = ("roll", "pitch", "yaw")

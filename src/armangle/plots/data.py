@@ -247,7 +247,8 @@ def attitude_run(label: str, q_end: NDArray[np.float64]) -> AttitudeRun:
 
 @lru_cache(maxsize=1)
 def attitude() -> Attitude:
-    """Attitude histories for the optimal, the limit-avoiding and the IPOPT final joints.
+    """Attitude histories for the optimal, the limit-avoiding and the IPOPT final joints, and
+    for ours at the paper's psi_opt in its GC (+,+,+), whose end the paper's printed attitude is.
 
     IPOPT is the full 7-joint problem from q_start as its one initial guess
     (``ipopt_full(..., 0, hessian="exact")``).
@@ -260,6 +261,8 @@ def attitude() -> Attitude:
         attitude_run("minimal disturbance (arm angle, all GCs)", sol.best.q),
         attitude_run("joint-limit avoiding (arm angle)", sol.limits.q),
         attitude_run(f"IPOPT, 7 joints, from q_start ({run.status})", run.q),
+        attitude_run("ours at the paper's $\\psi_{opt}$",
+                     ik(ex.robot.arm, ex.pose, float(np.radians(ZHOU2015_PRINTED.psi_opt_deg)), PAPER_GC).q),
     )
     return Attitude(runs, TrapezoidalProfile(), run.status, run.wall_time)
 

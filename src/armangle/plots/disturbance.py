@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.figure import Figure
 
 from armangle import FeasibleArmAngles
@@ -34,6 +35,19 @@ def _endpoint_text(fs: FeasibleArmAngles, psi: float) -> str:
     return ""
 
 
+def _seam_note(ax: plt.Axes, psi: np.ndarray, value: np.ndarray) -> None:
+    """Where a curve runs through psi = +-180 deg (the same arm angle), say so at its piece on
+    the right edge, which would otherwise read as a stray stub."""
+    if not (np.isfinite(value[0]) and np.isfinite(value[-1])):
+        return
+    start = int(np.flatnonzero(~np.isfinite(value))[-1]) + 1 if (~np.isfinite(value)).any() else 0
+    x0 = float(st.deg(psi[start]))
+    ax.annotate(f"continues at $-$180 deg\n(feasible from {x0:.1f} deg through $\\pm$180)",
+                xy=(0.5 * (x0 + 180.0), float(value[-1])), xytext=(-14, -34), textcoords="offset points",
+                ha="right", fontsize=8, arrowprops={"arrowstyle": "->", "color": "0.3", "lw": 0.8},
+                gid="seam-note")
+
+
 def make() -> Figure:
     """|delta_q| over the feasible psi, with the optima and the paper's psi marked."""
     d = data.disturbance()
@@ -43,6 +57,11 @@ def make() -> Figure:
     st.shade_intervals(
         ax, data.feasible(data.PAPER_GC).degrees(), "feasible $\\psi$, GC (+,+,+)", alpha=0.12
     )
+    best_set = data.feasible(best.gc)
+    for n, (lo, hi) in enumerate(best_set.degrees()):
+        ax.axvspan(lo, hi, facecolor="none", edgecolor=st.OTHER_GC, hatch="//", alpha=0.35, lw=0,
+                   label=f"feasible $\\psi$, GC {data.gc_text(best.gc)}" if n == 0 else None,
+                   gid=f"feasible-best-{n}")
     ax.plot(
         st.deg(d.paper_gc.arm_angle),
         d.paper_gc.delta_q_norm,
@@ -106,6 +125,8 @@ def make() -> Figure:
         gid="paper-value",
         label=f"paper's printed |$\\delta q$| there: {d.paper_delta_q}",
     )
+    _seam_note(ax, d.best_gc.arm_angle, d.best_gc.delta_q_norm)
+    _seam_note(ax, d.paper_gc.arm_angle, d.paper_gc.delta_q_norm)
     st.psi_axis(ax)
     ax.set_ylim(bottom=0)
     ax.set_ylabel(r"satellite attitude disturbance |$\delta q$| [-]")

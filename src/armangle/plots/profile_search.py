@@ -145,6 +145,15 @@ def profile_panels(seed: int = PROFILE_SEED, candidates: int = 200) -> tuple[Pro
     return tuple(panels)
 
 
+def singular_value(panel: ProfilePanel) -> float:
+    """ik's value of the panel's joint at its singular arm angle [rad]: there only theta_1 +
+    theta_3 (theta_5 + theta_7) is fixed, and ik takes the split continuous with the lower
+    arm angles (:func:`armangle.ik`), so the value is the curve's limit from below, the same
+    on every run and build (not the atan2 of round-off)."""
+    arm = presets.zhou2015()
+    return float(ik(arm, panel.pose, panel.singular_psi, panel.gc).q[panel.joint])
+
+
 def _spread(coef: NDArray[np.float64]) -> float:
     """How much a joint varies with psi (sqrt(a^2 + b^2) of its first row, normalized)."""
     a, b, c = coef[0]

@@ -41,16 +41,18 @@ def make() -> Figure:
     for p, ax in zip(panels, axes.flat, strict=True):
         x, y = st.deg(p.arm_angle), st.deg(p.theta)
         singular = p.kind in (profile_search.TAN_SINGULAR, profile_search.COS_SINGULAR)
-        # At the singular point itself ik returns theta_1 = 0 (theta_5 = 0) and gives
-        # the rotation to theta_3 (theta_7): drawn as a lone dot, not joined to the curve.
-        alone: list[int] = (
-            np.flatnonzero(np.abs(p.arm_angle - p.singular_psi) < 1e-12).tolist()
-            if p.kind == profile_search.TAN_SINGULAR
-            else []
-        )
-        xs, ys = st.break_jumps(x, y, 90.0, alone=alone)
+        # The curve is broken at a tan-singular point (theta flips by 180 deg across it), and
+        # ik's value at the point itself is drawn alone: profile_search.singular_value, ik at
+        # exactly that arm angle, where only theta_1 + theta_3 (theta_5 + theta_7) is fixed and
+        # ik takes the split continuous with the lower arm angles (its documented rule).
+        if p.kind == profile_search.TAN_SINGULAR:
+            y = np.where(np.abs(x - st.deg(p.singular_psi)) < 1e-9, np.nan, y)
+        xs, ys = st.break_jumps(x, y, 90.0)
         (line,) = ax.plot(xs, ys, color=st.OURS, lw=2, marker="o", ms=4, markevery=_lone(ys))
         line.set_gid(f"profile-{p.letter}")
+        if p.kind == profile_search.TAN_SINGULAR:
+            ax.plot(st.deg(p.singular_psi), st.deg(profile_search.singular_value(p)), "o", ms=6,
+                    color="white", mec=st.OURS, mew=2, zorder=5, gid=f"singular-{p.letter}")
         ax.axvline(st.deg(p.singular_psi), color=st.PAPER if singular else st.LIMIT, lw=1.2, ls=":")
         ax.set_ylim(-190, 190)
         ax.set_yticks(np.arange(-180, 181, 90))
@@ -77,7 +79,8 @@ def make() -> Figure:
             [], [], color=st.LIMIT, lw=1.2, ls=":", label=r"$\psi$ of the joint vector the pose came from"
         ),
         plt.Line2D(
-            [], [], color=st.OURS, ls="", marker="o", ms=4, label="ik's value at the singular point itself"
+            [], [], color="white", mec=st.OURS, mew=2, ls="", marker="o", ms=6,
+            label="ik's value at the singular point itself (the split continuous from below)",
         ),
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=2, frameon=False)

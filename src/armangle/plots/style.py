@@ -68,6 +68,17 @@ def deg(x: NDArray[np.float64] | float) -> NDArray[np.float64]:
     return np.degrees(x)
 
 
+def seam_deg(angle: float, decimals: int = 0) -> str:
+    """An angle [rad] as degrees with ``decimals`` decimals, printed the same way on both sides
+    of the +-180 deg seam: the value as printed is taken in (-180, 180], so -pi and pi, and
+    anything that rounds to either, both print as 180 (and -0 as 0)."""
+    value = round(float(np.degrees(angle)), decimals)
+    value = (value + 180.0) % 360.0 - 180.0  # [-180, 180)
+    if value <= -180.0 + 0.5 * 10.0 ** -decimals:
+        value = 180.0
+    return f"{value + 0.0:.{decimals}f}"  # + 0.0: no "-0"
+
+
 def break_jumps(
     x: NDArray[np.float64], y: NDArray[np.float64], jump: float, alone: Sequence[int] = ()
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
