@@ -73,9 +73,11 @@ def block_slices(shape: Sequence[int], chunks: Sequence[int], b: int) -> tuple[s
                  for i, c, n in zip(index, chunks, shape, strict=True))
 
 
-def create_store(path: Path, spec: dict[str, Any], axes: Sequence[NDArray[np.float64]],
+def create_store(path: Path, identity: dict[str, object], axes: Sequence[NDArray[np.float64]],
                  n_blocks: int) -> None:
-    """Create the store of a map: every array, then its digest (module docstring)."""
+    """Create the store of a map of spec ``identity``: every array, then its digest (module
+    docstring)."""
+    spec: dict[str, Any] = dict(identity)
     import zarr
 
     g = zarr.open_group(str(path), mode="w-")
