@@ -9,8 +9,10 @@ import sys
 
 import pytest
 
-from armangle import cli, maps, presets
+from armangle import presets
+from armangle.cli import commands as cli
 from armangle.cli import main
+from armangle.maps import store as maps
 
 
 def _subcommands(parser: argparse.ArgumentParser, name: str = "armangle"):
@@ -134,7 +136,7 @@ def test_a_missing_extra_names_the_pip_command(tmp_path, monkeypatch, capsys):
 
 
 def test_any_other_missing_module_and_ctrl_c_and_a_bug_are_one_line(monkeypatch, capsys):
-    from armangle import cli_support
+    from armangle.cli import support as cli_support
 
     def needs(_):
         import yourdfpy_not_a_module  # noqa: F401

@@ -1,4 +1,4 @@
-"""The figures' edge cases (armangle.plots): a value on the +-180 deg seam printed one way,
+"""The figures' edge cases (armangle.viz.plots): a value on the +-180 deg seam printed one way,
 the singular-point value of Fig. 3 from a stated rule, Fig. 5c across the seam with both GCs'
 feasible bands, our run at the paper's psi_opt beside its printed attitude, a benchmark
 figure in panels with a short legend, and an animation legible at its default dpi."""
@@ -13,12 +13,12 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st_
 
 from armangle import attitude_history, feasible_arm_angles, ik, presets
-from armangle.motion import rpy_from_quaternion
-from armangle.plots import arm_3d, profile_search, style
-from armangle.plots import attitude as fig_attitude
-from armangle.plots import benchmark as fig_benchmark
-from armangle.plots import disturbance as fig_disturbance
-from armangle.plots import profile_types as fig_profile_types
+from armangle.space.motion import rpy_from_quaternion
+from armangle.viz.plots import arm_3d, profile_search, style
+from armangle.viz.plots import attitude as fig_attitude
+from armangle.viz.plots import benchmark as fig_benchmark
+from armangle.viz.plots import disturbance as fig_disturbance
+from armangle.viz.plots import profile_types as fig_profile_types
 
 from .helpers import examples
 from .test_figures import PLOT_TOL, artist, fresh, synthetic_benchmark
@@ -155,8 +155,8 @@ def test_the_benchmark_figure_is_panels_with_at_most_8_legend_entries(tmp_path):
 
 @pytest.fixture(scope="module")
 def animation_figure():
-    from armangle.manoeuvre import manoeuvre
-    from armangle.plots import animation
+    from armangle.space.manoeuvre import manoeuvre
+    from armangle.viz.plots import animation
 
     robot = presets.zhou2015_space()
     runs = manoeuvre(robot, presets.zhou2015_target(), presets.zhou2015_q_start(), ipopt=False,
@@ -174,7 +174,7 @@ def test_the_animation_is_legible_at_its_default_dpi(animation_figure):
     """Before: tick labels 6 pt at 64 dpi (about 5 px), no axis labels on the 3-D panels.
     Every text drawn (ticks, labels, titles, legend) is at least 8 px high at the default
     dpi: its font size [pt] times dpi / 72."""
-    from armangle.plots import animation
+    from armangle.viz.plots import animation
 
     fig, _, _ = animation_figure
     texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_fontsize") and hasattr(a, "get_text"))

@@ -1,4 +1,4 @@
-"""A map store as a standard Zarr dataset (armangle.maps): xarray.open_zarr opens it lazily with
+"""A map store as a standard Zarr dataset (armangle.maps.store): xarray.open_zarr opens it lazily with
 named dims, coordinates (the orientations as quaternions), CF-style attributes and native dtypes;
 entries not computed read as NaN or as a fill value no computed entry takes; Ctrl-C stops a run
 with one line and exit status 130, and the same command resumes it to the serial map bit for
@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 import armangle
-from armangle import maps, presets
-from armangle.map_values import NOT_COMPUTED
-from armangle.motion import matrix_from_quaternion
+from armangle import presets
+from armangle.maps import store as maps
+from armangle.maps.values import NOT_COMPUTED
+from armangle.space.motion import matrix_from_quaternion
 
 xr = pytest.importorskip("xarray", reason="the maps extra (xarray) is not installed")
 ARM = presets.iiwa14()
@@ -124,7 +125,7 @@ def _cli(args: list[str], slow: bool = False, **kw) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": SRC}
     # SIGINT back to Python's handler: a test run started in the background of a
     # non-interactive shell inherits it ignored, and so would the command.
-    code = ("import signal, sys, time, armangle.maps as m, armangle.cli as c; run = m.run_block; "
+    code = ("import signal, sys, time, armangle.maps.store as m, armangle.cli as c; run = m.run_block; "
             "signal.signal(signal.SIGINT, signal.default_int_handler); "
             + ("m.run_block = lambda *a: (run(*a), time.sleep(0.1))[0]; " if slow else "")
             + "sys.exit(c.main(sys.argv[1:]))")
