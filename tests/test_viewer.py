@@ -22,10 +22,11 @@ import pybullet_data
 import pytest
 
 import armangle
-from armangle import MissingDependencyError, PortInUseError, presets
+from armangle import presets
 from armangle.arm.configurations import GCS, gc_label
 from armangle.cli.commands import main
 from armangle.cli.view import PAPER_COMPARISON, home_joints
+from armangle.exceptions import MissingDependencyError, PortInUseError
 from armangle.space.manoeuvre import IPOPT, OPTIMUM, base_poses
 from armangle.space.motion import matrix_from_quaternion
 from armangle.viz.scene import frames_in_world

@@ -31,7 +31,6 @@ from armangle import (
     DisturbanceCurve,
     IntervalSet,
     SpaceRobot,
-    attitude_history,
     disturbance_curve,
     feasible_arm_angles,
     ik,
@@ -40,6 +39,7 @@ from armangle import (
 from armangle.bench.common import results_dir
 from armangle.presets import ZHOU2015_PRINTED
 from armangle.search.grid import grid_minimize
+from armangle.space.disturbance import attitude_history
 from armangle.space.motion import rpy_from_quaternion
 
 #: The paper's printed example, as this benchmark reports it.

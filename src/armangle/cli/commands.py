@@ -39,10 +39,6 @@ __all__ = ["main"]
 DESCRIPTION = """Exact arm-angle inverse kinematics of 7-DOF SRS arms, and the arm angle that disturbs a
 free-floating satellite least. Each command below has its own help, for example armangle ik --help."""
 
-MODELS = {"zhou2015": presets.zhou2015, "iiwa14": presets.iiwa14}
-#: The space robots of ``armangle map disturbance`` (q_start: the paper's).
-SPACE_MODELS = {"zhou2015": presets.zhou2015_space}
-
 
 def _gc_text(gc: Sequence[int]) -> str:
     return gc_label(gc, compact=True)
@@ -102,7 +98,7 @@ def _set_json(fs: FeasibleArmAngles) -> dict[str, Any]:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
-    arm: SRSArm = MODELS[args.model]()
+    arm: SRSArm = presets.get(args.model).arm()
     pose = _pose_from_args(args)
     margin = None if args.singularity_margin_deg is None else np.radians(args.singularity_margin_deg)
     sets = feasible_arm_angles_all(arm, pose, singularity_margin=margin)
@@ -314,10 +310,12 @@ def _cmd_map(args: argparse.Namespace) -> int:
                   "scheduler": args.scheduler, "workers": args.workers, "dashboard": args.dashboard,
                   "progress": not args.quiet}
         if args.map_command == "capability":
-            run = maps.capability_map(MODELS[args.model](), args.out, margin=args.margin, **common)
+            run = maps.capability_map(presets.get(args.model).arm(), args.out, margin=args.margin, **common)
         else:
-            run = maps.disturbance_map(SPACE_MODELS[args.model](), args.out, presets.zhou2015_q_start(),
-                                       bound=args.bound, **common)
+            model = presets.get(args.model)
+            assert model.space_robot is not None and model.q_start is not None
+            run = maps.disturbance_map(model.space_robot(), args.out, model.q_start(), bound=args.bound,
+                                       **common)
         print(f"{run.path}: {run.blocks} blocks, {len(run.computed)} computed now "
               f"({run.evaluations} position-orientation pairs)")
         return 0
@@ -369,7 +367,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"armangle {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = _add(sub, "ik", "Print the feasible arm angles and the joints of one tool pose.")
-    p.add_argument("--model", choices=sorted(MODELS), default="zhou2015", help="The arm (default zhou2015).")
+    p.add_argument("--model", choices=presets.names(), default="zhou2015", help="The arm (default zhou2015).")
     p.add_argument("--pose", type=float, nargs=16, metavar="M",
                    help="The 4x4 tool pose as 16 numbers, row by row, in metres.")
     p.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="The tool position in metres.")
@@ -410,11 +408,11 @@ def build_parser() -> argparse.ArgumentParser:
               "extra: pip install 'armangle[maps]'.")
     msub = pm.add_subparsers(dest="map_command", required=True, metavar="MAP_COMMAND")
     mc = _map_parser(msub, "map capability", "Compute (or resume) an arm's capability map.",
-                     sorted(MODELS), "iiwa14", 0.05, 64, 512)
+                     presets.names(), "iiwa14", 0.05, 64, 512)
     mc.add_argument("--margin", type=float, default=0.0,
                     help="Move every joint limit inward by this many radians first (default 0).")
     md = _map_parser(msub, "map disturbance", "Compute (or resume) a space robot's least base disturbance "
-                     "per target.", sorted(SPACE_MODELS), "zhou2015", 0.1, 4, 16)
+                     "per target.", presets.names(space_robot=True), "zhou2015", 0.1, 4, 16)
     md.add_argument("--bound", type=float, help="An attitude bound; the measure of the arm angles within it "
                                                 "is stored (default: not computed).")
     mp = _add(msub, "map plot", "Plot one per-position field of a map on a plane as a PNG.")

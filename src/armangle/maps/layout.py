@@ -109,7 +109,11 @@ def create_store(path: Path, identity: dict[str, object], axes: Sequence[NDArray
         arr = g.create_array(name, shape=tuple(a.size for a in axes) + ((n_o,) if per_pair else ()),
                              chunks=chunks + ((n_o,) if per_pair else ()), dtype=dtype, fill_value=fill,
                              dimension_names=["x", "y", "z", "orientation"] if per_pair else ["x", "y", "z"])
-        arr.attrs.update(field_attrs(name) | ({"coordinates": "qw qx qy qz"} if per_pair else {}))
+        attrs = field_attrs(name) | ({"coordinates": "qw qx qy qz"} if per_pair else {})
+        if name in ("delta_q", "min_delta_q") and "objective" in spec:  # another registered objective
+            attrs["long_name"] = f"least value of the objective {spec['objective']} over the GCs" + (
+                " and orientations" if name == "min_delta_q" else "")
+        arr.attrs.update(attrs)
     g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False,
                    dimension_names=["block"]).attrs["long_name"] = "the block is computed"
     g.attrs["digest"] = spec_digest(spec)  # after every array: a store with a digest has them all

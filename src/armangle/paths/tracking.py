@@ -8,7 +8,8 @@ it the state is chosen by a cost (:mod:`armangle.paths.costs`):
 
 * ``"nearest"`` (or ``"length"``): the smallest joint change, found by
   :func:`armangle.ik_nearest` on the narrowed limits (exact sets, compiled);
-* ``"limits"``, ``"disturbance"``, a :class:`~armangle.paths.costs.PathCost` or a callable
+* ``"joint_limits"``, ``"disturbance"`` (any registered objective's path cost,
+  :mod:`armangle.objectives`), a :class:`~armangle.paths.costs.PathCost` or a callable
   ``(q_from, q_to) -> (M,)``: the least step cost over samples of the admissible set,
   polished by a bounded scalar search.
 
@@ -41,8 +42,9 @@ from armangle.arm.configurations import GC, gc_index
 from armangle.arm.kinematics import arm_pack
 from armangle.arm.plane import pose_stack
 from armangle.exceptions import InvalidArgumentError, ShapeError
+from armangle.objectives import path_cost
 from armangle.paths.band import feasible_band
-from armangle.paths.costs import LengthCost, PathCost, path_cost
+from armangle.paths.costs import LengthCost, PathCost
 from armangle.paths.local import greedy_step
 from armangle.paths.plan import PathBreak, check_path, finish_path, path_break, plan_path
 from armangle.robots import JointLimits, SpaceRobot, SRSArm
@@ -70,6 +72,16 @@ class TrackResult(NamedTuple):
         steps: ``|q_k - q_{k-1}|`` per pose reached [rad], shape (n, 7), each within the bound.
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         cost: The path's cost over the poses reached.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> res = armangle.track(arm, poses, q, max_step=0.2)
+        >>> print(type(res).__name__, res.stop, np.abs(armangle.fk(arm, res.q) - poses).max() < 1e-9)
+        TrackResult None True
     """
 
     q: NDArray[np.float64]
@@ -149,7 +161,8 @@ def track(
         robot: The arm, or a SpaceRobot (needed for ``cost="disturbance"``).
         poses: Tool poses in the arm's world frame, shape (N, 4, 4) (translations [m]).
         q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
-        cost: "nearest" (= "length"), "limits", "disturbance", a PathCost or a callable
+        cost: "nearest" (= "length"), "joint_limits", "disturbance" (a registered objective's
+            name), a PathCost or a callable
             (:mod:`armangle.paths.costs`).
         max_step: Bound on each joint's change between consecutive poses [rad]: one for all
             joints, or 7. A joint whose range exceeds 2 pi takes the representative nearer.
@@ -159,6 +172,16 @@ def track(
     Returns:
         A :class:`TrackResult`; where the walk cannot continue, ``stop`` says where, why,
         and what bound would let it continue.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> res = armangle.track(arm, poses, q, max_step=0.2)
+        >>> print(res.complete, res.q.shape)
+        True (7, 7)
     """
     p, q0, step = check_path(poses, q_start, max_step)
     if not isinstance(lookahead, (int, np.integer)) or isinstance(lookahead, bool) or lookahead < 0:

@@ -3,11 +3,11 @@
 final joint vectors: the minimal-disturbance arm angle (``armangle.solve`` over all 8
 GCs), the joint-limit-avoiding arm angle (``solve(..., "joint_limits")``), the full
 7-joint IPOPT solution from q_start as its one initial guess
-(``armangle.ipopt_full(..., 0, hessian="exact")``), and ours at the paper's psi_opt in
-GC (+,+,+) (``armangle.ik``), the run the paper's printed final attitude belongs to. Roll,
-pitch and yaw (R = Rz(yaw) Ry(pitch) Rx(roll), ``armangle.space.motion.rpy_from_quaternion``) of
-``armangle.attitude_history``, in degrees; the legend gives each final |delta_q|, and
-the x marks at t = 20 s are the paper's printed final attitude
+(``armangle.space.baseline.ipopt_full(..., 0, hessian="exact")``), and ours at the paper's
+psi_opt in GC (+,+,+) (``armangle.ik``), the run the paper's printed final attitude belongs to.
+Roll, pitch and yaw (R = Rz(yaw) Ry(pitch) Rx(roll), ``armangle.space.motion.rpy_from_quaternion``)
+of ``armangle.space.disturbance.attitude_history``, in degrees; the legend gives each final
+|delta_q|, and the x marks at t = 20 s are the paper's printed final attitude
 (``armangle.presets.ZHOU2015_PRINTED``), whose angle convention the paper does not state.
 """
 

@@ -23,21 +23,20 @@ from armangle import (
     DisturbanceCurve,
     FeasibleArmAngles,
     SpaceRobot,
-    TrapezoidalProfile,
     arm_angles_from_joints,
-    attitude_history,
     disturbance_curve,
     feasible_arm_angles,
     gc_label,
     ik,
-    ipopt_full,
     presets,
     solve,
 )
 from armangle.bench.common import results_dir
 from armangle.presets import ZHOU2015_PRINTED
+from armangle.space.baseline import ipopt_full
+from armangle.space.disturbance import attitude_history
 from armangle.space.dynamics import make_kinematics_function
-from armangle.space.motion import rpy_from_quaternion
+from armangle.space.motion import TrapezoidalProfile, rpy_from_quaternion
 
 #: The paper's global configuration (Zhou et al. 2015 use GC = (+,+,+) only).
 PAPER_GC = (1, 1, 1)
