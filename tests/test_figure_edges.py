@@ -12,7 +12,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st_
 
-from armangle import attitude_history, feasible_arm_angles, ik, presets
+from armangle import feasible_arm_angles, ik, presets
+from armangle.space.disturbance import attitude_history
 from armangle.space.motion import rpy_from_quaternion
 from armangle.viz.plots import arm_3d, profile_search, style
 from armangle.viz.plots import attitude as fig_attitude

@@ -339,7 +339,7 @@ def _add(sub: Any, name: str, text: str, description: str | None = None,
                           formatter_class=HelpFormatter, **kw)
 
 
-def _map_parser(sub: Any, name: str, text: str, models: list[str], default: str, resolution: float,
+def _map_parser(sub: Any, name: str, text: str, models: Sequence[str], default: str, resolution: float,
                 orientations: int, block: int) -> argparse.ArgumentParser:
     """``map capability`` or ``map disturbance``: the options they share."""
     m = _add(sub, name, text, text + " A run that stops (Ctrl-C, a crash) resumes when run again.")

@@ -22,7 +22,7 @@ from numpy.typing import NDArray  # noqa: E402
 if TYPE_CHECKING:
     from mpl_toolkits.mplot3d.axes3d import Axes3D
 
-import armangle  # noqa: E402
+from armangle.arm import configurations  # noqa: E402
 from armangle.bench import common as bench_common  # noqa: E402
 
 #: Default output directory outside a source checkout (relative to the current directory).
@@ -139,7 +139,7 @@ def save(fig: Figure, out: Path, name: str, formats: Sequence[str] = FORMATS) ->
 def parse_gc(text: str) -> tuple[int, int, int]:
     """'+-+' -> (1, -1, 1), for ``--gc``."""
     try:
-        return armangle.arm.configurations.parse_gc(text)
+        return configurations.parse_gc(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
 
