@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from armangle import presets
 from armangle.arm.configurations import GC
 from armangle.arm.kinematics import arm_angles_from_joints, fk
+from armangle.cli.support import HelpFormatter, count, example, positive
 from armangle.exceptions import InvalidArgumentError
 from armangle.paths.plan import PathPlan, plan_path
 from armangle.paths.tracking import interpolate_poses
@@ -55,32 +56,40 @@ def home_joints(arm: SRSArm) -> NDArray[np.float64]:
 
 def add_parsers(sub: Subparsers) -> None:
     """Add ``view`` and ``animate`` to the subparsers ``sub`` of the ``armangle`` parser."""
-    pv = sub.add_parser("view", help="interactive 3-D viewer in the browser (armangle[viewer])")
+    pv = sub.add_parser("view", help="Serve the interactive 3-D viewer to the browser (the viewer extra).",
+                        description="Serve the interactive 3-D viewer to the browser until Ctrl-C. It needs "
+                                    "the viewer extra: pip install 'armangle[viewer]'.",
+                        epilog=example("view"), formatter_class=HelpFormatter)
     source = pv.add_mutually_exclusive_group()
     source.add_argument("--model", choices=presets.names(), default="zhou2015",
-                        help="a preset arm; zhou2015 is the space robot (default)")
-    source.add_argument("--urdf", metavar="PATH", help="an SRS arm's URDF (its meshes are drawn)")
-    pv.add_argument("--root-link", help="the URDF chain's first link (default the root)")
-    pv.add_argument("--tip-link", help="the URDF chain's last link (default the only leaf)")
+                        help="A preset; zhou2015, the default, is the space robot.")
+    source.add_argument("--urdf", metavar="PATH", help="The URDF of an SRS arm (its meshes are drawn).")
+    pv.add_argument("--root-link", help="The first link of the URDF's chain (default the root).")
+    pv.add_argument("--tip-link", help="The last link of the URDF's chain (default the only leaf).")
     pv.add_argument("--host", default="127.0.0.1",
-                    help="interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface)")
-    pv.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
-    pv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
-    pv.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out of the manoeuvre")
+                    help="The interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface).")
+    pv.add_argument("--port", type=int, default=8080, help="The port (default 8080; 0 picks a free one).")
+    pv.add_argument("--no-browser", action="store_true", help="Do not open the page in a browser.")
+    pv.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out of the manoeuvre.")
     pv.add_argument("--plan", type=int, default=40, metavar="N",
-                    help="space robot: also play plan_path's least-disturbance path along the straight line "
-                         "from q_start's pose to the target, N poses (default 40; 0: none)")
+                    help="Space robot: also play plan_path's least-disturbance path along the straight "
+                         "line from q_start's pose to the target, N poses (default 40; 0: none).")
     pv.add_argument("--shared", action="store_true",
-                    help="one state for every browser tab (default: each tab its own)")
+                    help="One state for every browser tab (default: each tab its own).")
     pv.set_defaults(func=_cmd_view)
-    pa = sub.add_parser("animate", help="the manoeuvre as a GIF or MP4 (armangle[viewer])")
-    pa.add_argument("--out", required=True, help="output file, .gif or .mp4")
-    pa.add_argument("--model", choices=presets.names(space_robot=True), default="zhou2015")
-    pa.add_argument("--frames", type=int, default=40, help="frames (default 40)")
-    pa.add_argument("--fps", type=float, default=8.0, help="frames per second (default 8)")
-    pa.add_argument("--dpi", type=int, default=64,
-                    help="pixels per inch of the 10 x 6 in figure (default 64)")
-    pa.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out")
+    pa = sub.add_parser("animate", help="Write the manoeuvre as a GIF or MP4 (the viewer extra).",
+                        description="Write the paper's manoeuvre as a GIF or MP4 animation. It needs the "
+                                    "viewer extra: pip install 'armangle[viewer]'.",
+                        epilog=example("animate"), formatter_class=HelpFormatter)
+    pa.add_argument("--out", required=True, help="The output file, ending in .gif or .mp4.")
+    pa.add_argument("--model", choices=presets.names(space_robot=True), default="zhou2015",
+                    help="The space robot (default zhou2015).")
+    pa.add_argument("--frames", type=count(2), default=40, help="The number of frames (default 40).")
+    pa.add_argument("--fps", type=positive, default=8.0, help="Frames per second (default 8).")
+    pa.add_argument("--dpi", type=count(1), default=80,
+                    help="Pixels per inch of the 10 x 6 inch figure (default 80, where the smallest "
+                         "text is 8 pixels high).")
+    pa.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out.")
     pa.set_defaults(func=_cmd_animate)
 
 

@@ -22,7 +22,7 @@ from numpy.typing import NDArray  # noqa: E402
 if TYPE_CHECKING:
     from mpl_toolkits.mplot3d.axes3d import Axes3D
 
-import armangle  # noqa: E402
+from armangle.arm import configurations  # noqa: E402
 from armangle.bench import common as bench_common  # noqa: E402
 
 #: Default output directory outside a source checkout (relative to the current directory).
@@ -65,6 +65,17 @@ def default_out() -> Path:
 def deg(x: NDArray[np.float64] | float) -> NDArray[np.float64]:
     """Radians to degrees."""
     return np.degrees(x)
+
+
+def seam_deg(angle: float, decimals: int = 0) -> str:
+    """An angle [rad] as degrees with ``decimals`` decimals, printed the same way on both sides
+    of the +-180 deg seam: the value as printed is taken in (-180, 180], so -pi and pi, and
+    anything that rounds to either, both print as 180 (and -0 as 0)."""
+    value = round(float(np.degrees(angle)), decimals)
+    value = (value + 180.0) % 360.0 - 180.0  # [-180, 180)
+    if value <= -180.0 + 0.5 * 10.0 ** -decimals:
+        value = 180.0
+    return f"{value + 0.0:.{decimals}f}"  # + 0.0: no "-0"
 
 
 def break_jumps(
@@ -128,7 +139,7 @@ def save(fig: Figure, out: Path, name: str, formats: Sequence[str] = FORMATS) ->
 def parse_gc(text: str) -> tuple[int, int, int]:
     """'+-+' -> (1, -1, 1), for ``--gc``."""
     try:
-        return armangle.arm.configurations.parse_gc(text)
+        return configurations.parse_gc(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
 
