@@ -7,11 +7,15 @@ Every viewer is served on 127.0.0.1 at a free port (port 0) and stopped afterwar
 
 from __future__ import annotations
 
+import base64
+import json
 import re
 import subprocess
 import tempfile
 import time
+import urllib.request
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,13 +41,14 @@ from .test_viewer import (
     iiwa_start,
     scene_frames,
     scene_pose,
-    screenshot,
 )
 
 #: Least arm-angle gap between two GC labels [deg]: 45 (iiwa) and 90 (zhou2015) measured;
 #: the labels all sat at the first feasible sample before, a gap of 0 for most pairs.
 LABEL_GAP = 30.0
 PLAN_LABEL = "planned line (disturbance)"
+#: The space robot's arm in its tab (see test_space_robot_in_a_browser).
+SPACE_ARM_PIXELS = 800
 
 
 def _gaps(labels):
@@ -175,6 +180,68 @@ def dump_dom(url: str, budget_ms: int = 10000) -> str:
     return done.stdout
 
 
+class LivePage:
+    """A page open in headless Chromium (its own profile) that takes screenshots through the
+    DevTools protocol whenever asked; stopped on exit."""
+
+    def __init__(self, url: str, out: Path) -> None:
+        self.url, self.out = url, out
+
+    def __enter__(self) -> LivePage:
+        from websockets.sync.client import connect
+
+        self._profile = tempfile.TemporaryDirectory()
+        flags = ["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                 "--disable-gpu-sandbox", "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", f"--user-data-dir={self._profile.name}",
+                 "--window-size=1024,768", "--remote-debugging-port=0", self.url]
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+        self._proc = subprocess.Popen([CHROMIUM, *flags], **quiet)
+        port_file = Path(self._profile.name) / "DevToolsActivePort"
+        start = time.monotonic()
+        while not (port_file.exists() and port_file.read_text().strip()):
+            assert time.monotonic() - start < 60.0, "chromium did not start within 60 s"
+            time.sleep(0.1)
+        port = int(port_file.read_text().split()[0])
+        address = None
+        while address is None:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/json") as answer:
+                pages = [p for p in json.loads(answer.read()) if p.get("type") == "page"]
+            address = pages[0]["webSocketDebuggerUrl"] if pages else None
+            time.sleep(0.1)
+        self._sock = connect(address, max_size=None)
+        self._id = 0
+        return self
+
+    def shot(self) -> np.ndarray:
+        from PIL import Image
+
+        self._id += 1
+        self._sock.send(json.dumps({"id": self._id, "method": "Page.captureScreenshot",
+                                    "params": {"format": "png"}}))
+        reply = json.loads(self._sock.recv(timeout=60))
+        while reply.get("id") != self._id:
+            reply = json.loads(self._sock.recv(timeout=60))
+        self.out.write_bytes(base64.b64decode(reply["result"]["data"]))
+        return np.asarray(Image.open(self.out).convert("RGB")).astype(int)
+
+    def ready(self, give_up_s: float = 90.0) -> np.ndarray:
+        """A screenshot once the scene has arrived (the green of the elbow circle and the
+        gizmo, there whether the arm is shown or not), polled every 2 s, or after ``give_up_s``."""
+        start = time.monotonic()
+        image = self.shot()
+        while green_pixels(image) <= SCENE_PIXELS and time.monotonic() - start < give_up_s:
+            time.sleep(2.0)
+            image = self.shot()
+        return image
+
+    def __exit__(self, *exc: object) -> None:
+        self._sock.close()
+        self._proc.terminate()
+        self._proc.wait(timeout=30)
+        self._profile.cleanup()
+
+
 def number_inputs(dom: str) -> list[str]:
     """The values of the page's number boxes (viser's NumberInput)."""
     return re.findall(r'<input[^>]*mantine-NumberInput-input[^>]*value="([^"]*)"', dom)
@@ -215,22 +282,17 @@ def test_each_tab_has_its_own_state(tmp_path):
     viewer = launch(arm, pose, arm_angle=psi, gc=gc, port=0)  # clients="each", as armangle view
     seen = []
 
-    def second_hides(session):
-        seen.append(session)
+    def second_hides(session):  # a tab's session is built when it connects, after the page loaded,
+        seen.append(session)     # which a screenshot on the page's virtual clock does not wait for
         if len(seen) == 2:
             session.show_arm.value = False
 
     viewer.on_session = second_hides
-    try:
-        for budget in (20000, 40000, 60000):
-            seen.clear()
-            with ThreadPoolExecutor(2) as pool:
-                files = (tmp_path / "a.png", tmp_path / "b.png")
-                shots = list(pool.map(screenshot, (viewer.url, viewer.url), files, (budget, budget)))
-            # A tab's session is built when it connects; on a loaded machine the screenshot can come
-            # before its scene (no green of the circle or gizmo in it, hidden arm or not): again.
-            if min(green_pixels(s) for s in shots) > SCENE_PIXELS:
-                break
+    try:  # the second tab opens once the first one shows its scene, and both stay open
+        with LivePage(viewer.url, tmp_path / "a.png") as first:
+            first.ready()
+            with LivePage(viewer.url, tmp_path / "b.png") as second:
+                shots = [second.ready(), first.shot()]
         deadline = time.monotonic() + 10.0
         while viewer.sessions and time.monotonic() < deadline:  # closed when the tabs went
             time.sleep(0.1)
@@ -239,15 +301,29 @@ def test_each_tab_has_its_own_state(tmp_path):
         viewer.stop()
     assert len(seen) == 2 and seen[0] is not seen[1]
     assert seen[0].show_arm.value and not seen[1].show_arm.value
-    counts = sorted(arm_pixels(s) for s in shots)
-    assert counts[1] > ARM_PIXELS and counts[0] < 0.05 * counts[1], counts
+    hidden, shown = (arm_pixels(s) for s in shots)
+    assert shown > ARM_PIXELS and hidden < 0.05 * shown, (shown, hidden)
 
 
 @needs_chromium
-def test_space_robot_in_a_browser(space, tmp_path):
-    """The space robot's scene renders: the arm's orange and the satellite's grey box."""
-    space.run.value = OPTIMUM
-    space.show_time(0.0)
-    shot = screenshot(space.url, tmp_path / "space.png", 20000)
+def test_space_robot_in_a_browser(tmp_path):
+    """The space robot's scene renders in a tab of its own: the arm's orange (against the same
+    tab with the arm hidden) and the satellite's grey box, at the optimum's arm angle."""
+    robot = presets.zhou2015_space()
+    best = armangle.solve(robot, presets.zhou2015_target(), presets.zhou2015_q_start())
+    viewer = launch(robot, presets.zhou2015_target(), arm_angle=best.arm_angle, gc=best.gc,
+                    q_start=presets.zhou2015_q_start(), ipopt=False, port=0)
+    try:
+        with LivePage(viewer.url, tmp_path / "space.png") as page:
+            shot = page.ready()
+            (session,) = viewer.sessions.values()
+            session.show_arm.value = False
+            time.sleep(3.0)
+            without = page.shot()
+    finally:
+        viewer.stop()
     grey = ((np.abs(shot[..., 0] - shot[..., 2]) < 12) & (shot[..., 0] > 150) & (shot[..., 0] < 215)).sum()
-    assert arm_pixels(shot) > ARM_PIXELS and grey > 5000, (arm_pixels(shot), grey)
+    # Measured: the arm 1,546 pixels of the 1024 x 625 viewport (it is drawn smaller than the
+    # iiwa's, the satellite in view), 6 with it hidden; the box 12,000.
+    assert arm_pixels(shot) > SPACE_ARM_PIXELS and arm_pixels(without) < 0.05 * arm_pixels(shot)
+    assert grey > 5000, grey
