@@ -23,16 +23,9 @@ from sphinx.util.docutils import SphinxDirective
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "benchmarks" / "results"
 
-#: The documented modules in the order of the package's layers (one API page each).
-MODULES = [f"armangle.{m}" for m in (
-    "configurations", "exceptions", "intervals", "dh", "motion", "core_args", "validation", "robots",
-    "arm_plane", "kinematics", "feasible", "limit_avoidance", "nearest", "band", "path_graph",
-    "urdf_chain", "urdf", "presets", "native", "dynamics", "disturbance", "objective", "path_costs",
-    "path_local", "chebyshev", "search", "baseline", "disturbance_search",
-    "compiled_search", "attitude_search", "joint_objectives", "solver", "batch", "paths", "tracking",
-    "map_values", "maps", "arm_scene", "manoeuvre", "viewer.nodes", "viewer.app", "viewer",
-    "plots.animation", "bench.dh_urdf", "bench.numeric_peers", "bench.peer_rows", "cli_view", "cli",
-)]
+#: The documented modules (one API page each), in the order of the API index's toctrees.
+MODULES = ["armangle." + m for m in re.findall(r"^   (\w[\w.]*)$", (ROOT / "docs" / "api" / "index.rst").read_text(),
+                                                re.M)]
 
 #: When the kernels became the native core (``armangle._core``); results measured before ran
 #: on the numba build.
