@@ -12,6 +12,7 @@ import coal
 import numpy as np
 
 import armangle
+from armangle.arm.intervals import wrap_angle
 from armangle.collision.shapes import WORLD, Box, Capsule
 
 #: Dense step of the arm angle: 0.01 deg (36,000 samples over a full turn).
@@ -79,10 +80,11 @@ def check_against_dense(scene, pose, gc, result, clearance=0.0, step=DENSE_STEP)
     assert not len(wrong), f"reported free but in collision by coal at psi (deg) {np.degrees(wrong[:5])}"
     # events: dense transitions (midway between samples), the feasible boundaries and excluded points
     change = np.flatnonzero(truth[1:] != truth[:-1])
-    events = np.concatenate([0.5 * (psi[change] + psi[change + 1]), feasible.intervals.ravel(), feasible.excluded])
+    events = np.concatenate([0.5 * (psi[change] + psi[change + 1]), feasible.intervals.ravel(),
+                             feasible.excluded])
     missed = psi[truth & ~reported]
     if len(missed):
-        gap = np.abs(armangle.wrap_angle(missed[:, None] - events[None, :])).min(axis=1)
+        gap = np.abs(wrap_angle(missed[:, None] - events[None, :])).min(axis=1)
         worst = gap.max()
         assert worst <= result.tol + step + 1e-9, (
             f"free by coal at psi {np.degrees(missed[gap.argmax()]):.4f} deg, {np.degrees(worst):.4f} deg "

@@ -44,7 +44,8 @@ def segment_distance(p1: _F, q1: _F, p2: _F, q2: _F) -> _F:
     c, b = _dot(d1, r), _dot(d1, d2)
     denom = a * e - b * b
     # the line parameters of the closest points, then clamped to the segments
-    s = np.where(denom > 1e-14 * np.maximum(a * e, 1e-300), np.clip(_div(b * f - c * e, denom), 0.0, 1.0), 0.0)
+    skew = denom > 1e-14 * np.maximum(a * e, 1e-300)
+    s = np.where(skew, np.clip(_div(b * f - c * e, denom), 0.0, 1.0), 0.0)
     s = np.where(e > 0.0, s, np.clip(_div(-c, a), 0.0, 1.0))  # a point: the closest point of segment 1
     t = _div(b * s + f, e)
     low, high = t < 0.0, t > 1.0
@@ -97,7 +98,8 @@ def segment_box_distance(p: _F, q: _F, box_inverse: _F, half: _F) -> _F:
     """Distance between segments p -> q (..., 3) and boxes (world coordinates) [m].
 
     Args:
-        p, q: Segment ends, shape (..., 3).
+        p: Segment starts, shape (..., 3).
+        q: Segment ends, shape (..., 3).
         box_inverse: The inverse of each box's pose (world to box frame), shape (..., 4, 4).
         half: The boxes' half extents, shape (..., 3).
     """
@@ -106,6 +108,7 @@ def segment_box_distance(p: _F, q: _F, box_inverse: _F, half: _F) -> _F:
     qb = np.einsum("...ij,...j->...i", rot, q) + off
     ends = np.minimum(point_box_distance(pb, half), point_box_distance(qb, half))
     edges = _UNIT_EDGES * half[..., None, None, :]  # (..., 12, 2, 3)
-    along = segment_distance(pb[..., None, :], qb[..., None, :], edges[..., 0, :], edges[..., 1, :]).min(axis=-1)
+    along = segment_distance(pb[..., None, :], qb[..., None, :], edges[..., 0, :], edges[..., 1, :])
+    along = along.min(axis=-1)
     out = np.minimum(ends, along)
     return np.where(_meets(pb, qb - pb, half), 0.0, out)

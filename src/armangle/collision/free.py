@@ -56,7 +56,7 @@ _F = NDArray[np.float64]
 
 
 class CollisionFreeArmAngles(IntervalSet):
-    """The collision-free, in-limit arm angles of one pose and GC: an IntervalSet, with
+    """The collision-free, in-limit arm angles of one pose and GC: an IntervalSet.
 
     Attributes:
         gc: The global configuration.
@@ -138,8 +138,8 @@ def _cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[FeasibleArmA
     plane = arm_plane(arm, pose)
     arrays = scene_arrays(scene)
     pair_bodies = np.concatenate([arrays.cc, arrays.cb, arrays.cx])
-    k, lo, hi, left, right = _initial_gaps(sets, ks)
-    k = k.astype(np.int64)
+    k_float, lo, hi, left, right = _initial_gaps(sets, ks)
+    k = k_float.astype(np.int64)
     free: dict[int, list[tuple[float, float]]] = {kk: [] for kk in ks}
     evals = np.zeros(8)
     if not len(pair_bodies):  # nothing to check: the feasible sets are free
@@ -163,7 +163,8 @@ def _cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[FeasibleArmA
         is_free = (g > DISTANCE_SLACK).all(axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
             r_free = np.where(v > 0, (g - DISTANCE_SLACK) / v, np.inf).min(axis=1)
-            r_hit = np.where(g < -DISTANCE_SLACK, np.where(v > 0, (-g - DISTANCE_SLACK) / v, np.inf), 0.0).max(axis=1)
+            hit = np.where(v > 0, (-g - DISTANCE_SLACK) / v, np.inf)
+            r_hit = np.where(g < -DISTANCE_SLACK, hit, 0.0).max(axis=1)
         radius = np.where(is_free, r_free, r_hit)
         radius = np.where(np.isnan(radius), 0.0, radius)
         a, b = np.maximum(lo, mid - radius), np.minimum(hi, mid + radius)
@@ -180,7 +181,8 @@ def _cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[FeasibleArmA
     return free, evals
 
 
-def _check(robot: SRSArm | SpaceRobot, scene: CollisionScene, clearance: object, tol: object) -> tuple[SRSArm, float, float]:
+def _check(robot: SRSArm | SpaceRobot, scene: CollisionScene, clearance: object,
+           tol: object) -> tuple[SRSArm, float, float]:
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     if not isinstance(scene, CollisionScene):
         raise InvalidArgumentError("scene", scene, "a CollisionScene (armangle.collision.scene_for)")

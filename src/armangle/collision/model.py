@@ -116,9 +116,10 @@ def scene_arrays(scene: CollisionScene) -> SceneArrays:
             cc.append((i, j))
         else:
             cb.append((i, j) if ki is Capsule else (j, i))
-    arrays = SceneArrays(frame, ends, radius, rho, np.array(cc, dtype=np.int64).reshape(-1, 2),
-                         np.array(cb, dtype=np.int64).reshape(-1, 2), np.array(cx, dtype=np.int64).reshape(-1, 2),
-                         box_inverse, half)
+    def idx(pairs: list[tuple[int, int]]) -> _I:
+        return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+    arrays = SceneArrays(frame, ends, radius, rho, idx(cc), idx(cb), idx(cx), box_inverse, half)
     _CACHE[scene] = arrays
     return arrays
 
@@ -164,7 +165,7 @@ def pair_distances(scene: CollisionScene, frames: _F) -> tuple[_F, _F]:
 
 def _coal_geometry(body_shape: Capsule | Box | Convex) -> tuple[object, _F]:
     """A coal geometry of a shape and its pose in the body's frame."""
-    import coal
+    import coal  # type: ignore[import-untyped]
 
     if isinstance(body_shape, Convex):
         return body_shape.geometry, body_shape.pose

@@ -60,7 +60,8 @@ def joint_rate_bounds(plane: ArmPlane, gc4: NDArray[np.int64], lo: _F, hi: _F) -
     Args:
         plane: The arm plane of one pose.
         gc4: Elbow index (0: GC4 = +1, 1: -1) per arc, shape (n,).
-        lo, hi: The arcs [rad], shape (n,).
+        lo: The arcs' starts [rad], shape (n,).
+        hi: Their ends [rad], shape (n,).
 
     Returns:
         Shape (n, 6): joints 1, 2, 3, 5, 6, 7 (inf where no finite bound holds).

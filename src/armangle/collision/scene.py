@@ -100,10 +100,11 @@ class CollisionScene:
         if dup:
             raise InvalidArgumentError("body names", dup, "unique names")
         self._exclude = tuple((str(a), str(b)) for a, b in exclude)
-        for a, b in self._exclude:
-            for n in (a, b):
+        for first, second in self._exclude:
+            for n in (first, second):
                 if n not in names:
-                    raise InvalidArgumentError("exclude", (a, b), f"names of bodies in the scene ({names})")
+                    raise InvalidArgumentError("exclude", (first, second),
+                                               f"names of bodies in the scene ({names})")
         self.pairs, self.excluded = self._filter()
 
     def _filter(self) -> tuple[tuple[tuple[int, int], ...], tuple[ExcludedPair, ...]]:
@@ -222,4 +223,5 @@ def scene_for(robot: SRSArm | SpaceRobot, bodies: Sequence[Body] | None = None,
 
 def obstacle_box(name: str, half: ArrayLike, pose: ArrayLike | None = None) -> Body:
     """A box obstacle in the arm's world frame (half extents [m], pose 4 x 4)."""
-    return Body(name, WORLD, Box(np.asarray(half, dtype=float), np.eye(4) if pose is None else np.asarray(pose)))
+    box_pose = np.eye(4) if pose is None else np.asarray(pose, dtype=float)
+    return Body(name, WORLD, Box(np.asarray(half, dtype=float), box_pose))

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armangle._validation import check_rigid
-from armangle.exceptions import InvalidArgumentError
+from armangle.exceptions import InvalidArgumentError, InvalidArmError
 
 __all__ = ["WORLD", "Body", "Box", "Capsule", "Convex", "Shape", "Sphere", "check_clearance"]
 
@@ -49,7 +49,8 @@ def _length(value: object, name: str, allow_zero: bool = False) -> float:
         raise InvalidArgumentError(name, value, "a real number [m]") from None
     ok = np.isfinite(v) and (v >= 0.0 if allow_zero else v > 0.0)
     if not ok:
-        raise InvalidArgumentError(name, value, "a finite number " + (">= 0" if allow_zero else "> 0") + " [m]")
+        bound = ">= 0" if allow_zero else "> 0"
+        raise InvalidArgumentError(name, value, f"a finite number {bound} [m]")
     return v
 
 
@@ -62,7 +63,10 @@ def _pose(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
         raise InvalidArgumentError(name, value, "a rigid 4 x 4 pose") from None
     if p.shape != (4, 4) or not np.isfinite(p).all():
         raise InvalidArgumentError(name, value, "a finite rigid 4 x 4 pose")
-    check_rigid(p, name)
+    try:
+        check_rigid(p, name)
+    except InvalidArmError as err:
+        raise InvalidArgumentError(name, value, f"a rigid 4 x 4 pose ({err})") from None
     p.setflags(write=False)
     return p
 
@@ -147,10 +151,12 @@ class Body:
                                        "a DH frame 0..7 or WORLD (-1)")
         object.__setattr__(self, "frame", int(self.frame))
         if not isinstance(self.shape, Capsule | Box | Convex):
-            raise InvalidArgumentError(f"shape of body {self.name!r}", self.shape, "a Capsule, Sphere, Box or Convex")
+            raise InvalidArgumentError(f"shape of body {self.name!r}", self.shape,
+                                       "a Capsule, Sphere, Box or Convex")
         if isinstance(self.shape, Box) and self.frame not in (WORLD, 0):
             raise InvalidArgumentError(f"frame of box {self.name!r}", self.frame,
-                                       "WORLD or 0: boxes are fixed to the base (links carry capsules or convex shapes)")
+                                       "WORLD or 0: boxes are fixed to the base "
+                                       "(links carry capsules or convex shapes)")
 
     @property
     def fixed(self) -> bool:
