@@ -32,7 +32,7 @@ import numpy as np
 import casadi as ca
 import armangle
 from armangle import presets
-from armangle.search.solver import attitude_feasible_arm_angles
+from armangle.search.solver import attitude_feasible_arm_angles_all
 
 repeats = int(sys.argv[1])
 robot = presets.zhou2015_space()
@@ -69,7 +69,7 @@ res["solve, a Python callable (11 tasks)"] = med(
 res["solve, a CasADi Function (11 tasks)"] = med(lambda p: armangle.solve(robot, p, q0, objective=fn), few)
 least = {id(p): armangle.solve(robot, p, q0).objective for p in few}
 res["attitude_feasible_arm_angles (11 tasks)"] = med(
-    lambda p: attitude_feasible_arm_angles(robot, p, q0, 1.5 * least[id(p)]), few)
+    lambda p: attitude_feasible_arm_angles_all(robot, p, q0, 1.5 * least[id(p)]), few)
 try:
     from armangle.bench.solve_costs import _urdf_robot
     got = _urdf_robot()

@@ -23,8 +23,8 @@ from armangle import presets
 from armangle.paths.graph import joints_at
 from armangle.search import solver
 from armangle.search.disturbance import RESOLUTIONS
+from armangle.search.joint_objectives import joint_objective
 from armangle.search.native import disturbance_minimum, sets_minimum
-from armangle.search.objectives import joint_objective
 
 from .oracles.chebyshev import chebyshev_minimize as oracle_minimize
 from .oracles.disturbance_search import disturbance_search, joint_spacing, search_intervals

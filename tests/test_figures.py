@@ -15,19 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armangle import (
-    GCS,
-    attitude_history,
-    disturbance_curve,
-    feasible_arm_angles,
-    fk,
-    ik,
-    ipopt_full,
-    presets,
-    solve,
-)
+from armangle import GCS, disturbance_curve, feasible_arm_angles, fk, ik, presets, solve
 from armangle.bench import common as bench_common
 from armangle.cli.commands import main as cli_main
+from armangle.space.baseline import ipopt_full
+from armangle.space.disturbance import attitude_history
 from armangle.space.dynamics import make_kinematics_function
 from armangle.space.motion import rpy_from_quaternion
 from armangle.viz.plots import arm_3d as fig_arm_3d
@@ -300,8 +292,10 @@ def test_profile_panels_show_their_types():
         np.testing.assert_allclose(pose, p.pose, atol=1e-12)
         theta = ik(arm, pose, np.radians(psi), p.gc).q[:, p.joint]
         x, y = finite(artist(fig, f"profile-{p.letter}"))
-        np.testing.assert_allclose(x, psi, atol=PLOT_TOL)
-        np.testing.assert_allclose(y, np.degrees(theta), atol=PLOT_TOL)
+        # A tan-singular panel's curve leaves out the singular point itself (drawn alone).
+        keep = ~((p.kind == "tan singular") & (np.abs(psi - np.degrees(p.singular_psi)) < 1e-9))
+        np.testing.assert_allclose(x, psi[keep], atol=PLOT_TOL)
+        np.testing.assert_allclose(y, np.degrees(theta[keep]), atol=PLOT_TOL)
         turn = np.unwrap(theta)
         eps = 1e-7
         near = ik(arm, pose, p.singular_psi + np.array([-eps, eps]), p.gc).q[:, p.joint]

@@ -49,7 +49,7 @@ def _rz(angles):
     return rz
 
 
-@pytest.mark.parametrize("cost", ["nearest", "limits"])
+@pytest.mark.parametrize("cost", ["nearest", "joint_limits"])
 def test_continuous_path_within_the_step_bound(iiwa, cost):
     path = _line(iiwa, Q_START, (0.05, -0.1, -0.05), 60)
     res = track(iiwa, path, Q_START, cost=cost, max_step=0.1)
@@ -208,7 +208,7 @@ def test_bad_arguments(iiwa):
         track(iiwa, path, Q_START, cost="fast")
     with pytest.raises(TypeError, match="SpaceRobot"):
         track(iiwa, path, Q_START, cost="disturbance")
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         track(iiwa, path[0], Q_START)
     with pytest.raises(armangle.InvalidArgumentError, match="lookahead"):
         track(iiwa, path, Q_START, lookahead=-1)

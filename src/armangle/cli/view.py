@@ -12,7 +12,6 @@ import argparse
 import signal
 import time
 import webbrowser
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,6 +20,7 @@ from numpy.typing import NDArray
 from armangle import presets
 from armangle.arm.configurations import GC
 from armangle.arm.kinematics import arm_angles_from_joints, fk
+from armangle.cli.support import HelpFormatter, count, example, positive
 from armangle.exceptions import InvalidArgumentError
 from armangle.presets import ZHOU2015_PRINTED
 from armangle.robots import SpaceRobot, SRSArm
@@ -34,10 +34,6 @@ Subparsers = argparse._SubParsersAction
 
 __all__ = ["HOME_FRACTION", "PAPER_COMPARISON", "Subparsers", "add_parsers", "home_joints", "start_view"]
 
-#: The models of ``view``; the space robots are the ones ``animate`` takes.
-VIEW_MODELS: dict[str, Callable[[], SRSArm | SpaceRobot]] = {
-    "zhou2015": presets.zhou2015_space, "iiwa14": presets.iiwa14}
-ANIMATE_MODELS = {"zhou2015": presets.zhou2015_space}
 #: The paper's psi_opt in its GC (+,+,+), the manoeuvre's comparison run for zhou2015.
 PAPER_COMPARISON: dict[str, tuple[float, GC]] = {
     "paper's psi_opt": (float(np.radians(ZHOU2015_PRINTED.psi_opt_deg)), (1, 1, 1))}
@@ -55,27 +51,35 @@ def home_joints(arm: SRSArm) -> NDArray[np.float64]:
 
 def add_parsers(sub: Subparsers) -> None:
     """Add ``view`` and ``animate`` to the subparsers ``sub`` of the ``armangle`` parser."""
-    pv = sub.add_parser("view", help="interactive 3-D viewer in the browser (armangle[viewer])")
+    pv = sub.add_parser("view", help="Serve the interactive 3-D viewer to the browser (the viewer extra).",
+                        description="Serve the interactive 3-D viewer to the browser until Ctrl-C. It needs "
+                                    "the viewer extra: pip install 'armangle[viewer]'.",
+                        epilog=example("view"), formatter_class=HelpFormatter)
     source = pv.add_mutually_exclusive_group()
-    source.add_argument("--model", choices=sorted(VIEW_MODELS), default="zhou2015",
-                        help="a preset arm; zhou2015 is the space robot (default)")
-    source.add_argument("--urdf", metavar="PATH", help="an SRS arm's URDF (its meshes are drawn)")
-    pv.add_argument("--root-link", help="the URDF chain's first link (default the root)")
-    pv.add_argument("--tip-link", help="the URDF chain's last link (default the only leaf)")
+    source.add_argument("--model", choices=presets.names(), default="zhou2015",
+                        help="A preset; zhou2015, the default, is the space robot.")
+    source.add_argument("--urdf", metavar="PATH", help="The URDF of an SRS arm (its meshes are drawn).")
+    pv.add_argument("--root-link", help="The first link of the URDF's chain (default the root).")
+    pv.add_argument("--tip-link", help="The last link of the URDF's chain (default the only leaf).")
     pv.add_argument("--host", default="127.0.0.1",
-                    help="interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface)")
-    pv.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
-    pv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
-    pv.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out of the manoeuvre")
+                    help="The interface to listen on (default 127.0.0.1; 0.0.0.0 serves every interface).")
+    pv.add_argument("--port", type=int, default=8080, help="The port (default 8080; 0 picks a free one).")
+    pv.add_argument("--no-browser", action="store_true", help="Do not open the page in a browser.")
+    pv.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out of the manoeuvre.")
     pv.set_defaults(func=_cmd_view)
-    pa = sub.add_parser("animate", help="the manoeuvre as a GIF or MP4 (armangle[viewer])")
-    pa.add_argument("--out", required=True, help="output file, .gif or .mp4")
-    pa.add_argument("--model", choices=sorted(ANIMATE_MODELS), default="zhou2015")
-    pa.add_argument("--frames", type=int, default=40, help="frames (default 40)")
-    pa.add_argument("--fps", type=float, default=8.0, help="frames per second (default 8)")
-    pa.add_argument("--dpi", type=int, default=64,
-                    help="pixels per inch of the 10 x 6 in figure (default 64)")
-    pa.add_argument("--no-ipopt", action="store_true", help="leave IPOPT's solution out")
+    pa = sub.add_parser("animate", help="Write the manoeuvre as a GIF or MP4 (the viewer extra).",
+                        description="Write the paper's manoeuvre as a GIF or MP4 animation. It needs the "
+                                    "viewer extra: pip install 'armangle[viewer]'.",
+                        epilog=example("animate"), formatter_class=HelpFormatter)
+    pa.add_argument("--out", required=True, help="The output file, ending in .gif or .mp4.")
+    pa.add_argument("--model", choices=presets.names(space_robot=True), default="zhou2015",
+                    help="The space robot (default zhou2015).")
+    pa.add_argument("--frames", type=count(2), default=40, help="The number of frames (default 40).")
+    pa.add_argument("--fps", type=positive, default=8.0, help="Frames per second (default 8).")
+    pa.add_argument("--dpi", type=count(1), default=80,
+                    help="Pixels per inch of the 10 x 6 inch figure (default 80, where the smallest "
+                         "text is 8 pixels high).")
+    pa.add_argument("--no-ipopt", action="store_true", help="Leave IPOPT's solution out.")
     pa.set_defaults(func=_cmd_animate)
 
 
@@ -89,9 +93,11 @@ def start_view(args: argparse.Namespace) -> ArmViewer:
 
         arm = arm_from_urdf(args.urdf, args.root_link, args.tip_link)
         return _launch_arm(arm, args, urdf=args.urdf)
-    model = VIEW_MODELS[args.model]()
+    row = presets.get(args.model)
+    model = row.robot()
     if isinstance(model, SpaceRobot):
-        pose, q_start = presets.zhou2015_target(), presets.zhou2015_q_start()
+        assert row.target is not None and row.q_start is not None
+        pose, q_start = row.target(), row.q_start()
         best = solve(model, pose, q_start)
         return launch(model, pose, arm_angle=best.arm_angle, gc=best.gc, q_start=q_start,
                       comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt, host=args.host, port=args.port)
@@ -135,8 +141,10 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     if args.frames < 2:
         raise InvalidArgumentError("--frames", args.frames, "an integer of at least 2")
     check_writer(args.out)  # the suffix and its writer, before solving
-    robot = ANIMATE_MODELS[args.model]()
-    runs = manoeuvre(robot, presets.zhou2015_target(), presets.zhou2015_q_start(),
+    row = presets.get(args.model)
+    assert row.space_robot is not None and row.target is not None and row.q_start is not None
+    robot = row.space_robot()
+    runs = manoeuvre(robot, row.target(), row.q_start(),
                      comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt)
     out = write_animation(args.out, robot, runs, n_frames=args.frames, fps=args.fps, dpi=args.dpi)
     print(f"wrote {out} ({args.frames} frames, {out.stat().st_size / 1e6:.2f} MB)")

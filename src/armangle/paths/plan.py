@@ -39,8 +39,9 @@ from armangle._validation import check_joints, check_pose
 from armangle.arm.configurations import GC, GC_SIGNS, GCS
 from armangle.arm.kinematics import fk
 from armangle.exceptions import ArmAngleError, IKStatus, InvalidArgumentError, ShapeError
+from armangle.objectives import path_cost
 from armangle.paths.band import FeasibleBand, feasible_band
-from armangle.paths.costs import PathCost, path_cost
+from armangle.paths.costs import PathCost
 from armangle.paths.graph import (
     DEPTH,
     RESOLUTION,
@@ -115,6 +116,16 @@ class PathPlan(NamedTuple):
         switches: (pose index, GC before, GC after) wherever the GC label changes.
         band: The feasible band of the poses.
         states: Number of states of the graph.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2, cost='joint_limits')
+        >>> print(type(plan).__name__, plan.complete, plan.stop, np.abs(plan.steps).max() <= 0.2)
+        PathPlan True None True
     """
 
     q: NDArray[np.float64]
@@ -341,8 +352,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         q_start: Current joints [rad], shape (7,); the first step goes from here to ``poses[0]``.
         max_step: Bound on each joint's change between consecutive poses [rad]: one, or 7.
             A joint whose range exceeds 2 pi moves to whichever representative is nearer.
-        cost: "length", "limits", "disturbance", a :class:`~armangle.paths.costs.PathCost`, or
-            a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.paths.costs`).
+        cost: A registered objective's name ("length", "joint_limits", "disturbance" or
+            one added; :mod:`armangle.objectives`), a :class:`~armangle.paths.costs.PathCost`,
+            or a callable ``(q_from (M, 7), q_to (M, 7)) -> (M,)`` (:mod:`armangle.paths.costs`).
         resolution: psi spacing of the graph's states [rad].
         joint_resolution: Largest joint change between neighbouring states [rad]; default a
             quarter of the smallest bound.
@@ -356,6 +368,16 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
 
     Raises:
         ShapeError, InvalidArgumentError, NonFiniteInputError: Shapes, bounds, costs, joints.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
+        >>> pose = armangle.fk(arm, q)
+        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.3, 7)[:, None])
+        >>> plan = armangle.plan_path(arm, poses, q, max_step=0.2)
+        >>> print(plan.complete, plan.q.shape, f'{plan.cost:.4f}')
+        True (7, 7) 0.7785
     """
     arm = robot.arm if isinstance(robot, SpaceRobot) else robot
     p, q0, step = check_path(poses, q_start, max_step)

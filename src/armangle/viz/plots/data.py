@@ -23,21 +23,20 @@ from armangle import (
     DisturbanceCurve,
     FeasibleArmAngles,
     SpaceRobot,
-    TrapezoidalProfile,
     arm_angles_from_joints,
-    attitude_history,
     disturbance_curve,
     feasible_arm_angles,
     gc_label,
     ik,
-    ipopt_full,
     presets,
     solve,
 )
 from armangle.bench.common import results_dir
 from armangle.presets import ZHOU2015_PRINTED
+from armangle.space.baseline import ipopt_full
+from armangle.space.disturbance import attitude_history
 from armangle.space.dynamics import make_kinematics_function
-from armangle.space.motion import rpy_from_quaternion
+from armangle.space.motion import TrapezoidalProfile, rpy_from_quaternion
 
 #: The paper's global configuration (Zhou et al. 2015 use GC = (+,+,+) only).
 PAPER_GC = (1, 1, 1)
@@ -246,7 +245,8 @@ def attitude_run(label: str, q_end: NDArray[np.float64]) -> AttitudeRun:
 
 @lru_cache(maxsize=1)
 def attitude() -> Attitude:
-    """Attitude histories for the optimal, the limit-avoiding and the IPOPT final joints.
+    """Attitude histories for the optimal, the limit-avoiding and the IPOPT final joints, and
+    for ours at the paper's psi_opt in its GC (+,+,+), whose end the paper's printed attitude is.
 
     IPOPT is the full 7-joint problem from q_start as its one initial guess
     (``ipopt_full(..., 0, hessian="exact")``).
@@ -259,6 +259,8 @@ def attitude() -> Attitude:
         attitude_run("minimal disturbance (arm angle, all GCs)", sol.best.q),
         attitude_run("joint-limit avoiding (arm angle)", sol.limits.q),
         attitude_run(f"IPOPT, 7 joints, from q_start ({run.status})", run.q),
+        attitude_run("ours at the paper's $\\psi_{opt}$",
+                     ik(ex.robot.arm, ex.pose, float(np.radians(ZHOU2015_PRINTED.psi_opt_deg)), PAPER_GC).q),
     )
     return Attitude(runs, TrapezoidalProfile(), run.status, run.wall_time)
 

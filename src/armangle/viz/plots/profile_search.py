@@ -14,8 +14,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from armangle import arm_angles_from_joints, fk, gc_index, ik, presets
-from armangle.arm.configurations import COS_TYPE, PSI_JOINTS
+from armangle import arm_angles_from_joints, fk, ik, presets
+from armangle.arm.configurations import COS_TYPE, PSI_JOINTS, gc_index
 from armangle.arm.plane import arm_plane, joint_coefficients
 from armangle.viz.plots.data import CURVE_STEP_DEG, psi_grid
 
@@ -142,6 +142,15 @@ def profile_panels(seed: int = PROFILE_SEED, candidates: int = 200) -> tuple[Pro
         theta = ik(arm, poses[i], psi, gc).q[:, j]
         panels.append(ProfilePanel(letter, name, kind, j, q[i], poses[i], gc, float(psi0[i]), psi, theta))
     return tuple(panels)
+
+
+def singular_value(panel: ProfilePanel) -> float:
+    """ik's value of the panel's joint at its singular arm angle [rad]: there only theta_1 +
+    theta_3 (theta_5 + theta_7) is fixed, and ik takes the split continuous with the lower
+    arm angles (:func:`armangle.ik`), so the value is the curve's limit from below, the same
+    on every run and build (not the atan2 of round-off)."""
+    arm = presets.zhou2015()
+    return float(ik(arm, panel.pose, panel.singular_psi, panel.gc).q[panel.joint])
 
 
 def _spread(coef: NDArray[np.float64]) -> float:
