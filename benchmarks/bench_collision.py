@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 import armangle  # noqa: E402
 from armangle import presets  # noqa: E402
 from armangle.arm.configurations import GCS  # noqa: E402
+from armangle.arm.kinematics import dh_frames  # noqa: E402
 from armangle.collision.free import collision_free_arm_angles_all  # noqa: E402
 from armangle.collision.scene import obstacle_box, scene_for  # noqa: E402
 
@@ -34,7 +35,7 @@ def _case():
     arm = presets.iiwa14()
     q = np.radians([10, 50, 0, -80, 0, 40, 0])
     pose = armangle.fk(arm, q)
-    elbow = armangle.dh_frames(arm, q)[3][:3, 3]
+    elbow = dh_frames(arm, q)[3][:3, 3]
     wall = np.eye(4)
     wall[:3, 3] = elbow + np.array([0.0, 0.25, 0.0])
     plain = scene_for(arm)

@@ -13,6 +13,7 @@ import numpy as np
 
 import armangle
 from armangle.arm.intervals import wrap_angle
+from armangle.arm.kinematics import dh_frames
 from armangle.collision.shapes import WORLD, Box, Capsule
 
 #: Dense step of the arm angle: 0.01 deg (36,000 samples over a full turn).
@@ -43,7 +44,7 @@ def dense_free(scene, pose, gc, psi, clearance=0.0):
     ``clearance`` apart; touching counts as a collision at clearance 0), shape psi.shape."""
     arm = scene.arm
     q = armangle.ik(arm, pose, psi, gc).q
-    frames = arm.dh0_transform @ armangle.dh_frames(arm, q)
+    frames = arm.dh0_transform @ dh_frames(arm, q)
     geoms = [coal_shape(b.shape) for b in scene.bodies]
     free = np.ones(len(psi), dtype=bool)
     req = coal.CollisionRequest()

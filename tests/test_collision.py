@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import presets
+from armangle.arm.kinematics import dh_frames
 from armangle.arm.plane import arm_plane
 from armangle.collision.distance import segment_box_distance, segment_distance
 from armangle.collision.free import collision_free_arm_angles, collision_free_arm_angles_all
@@ -130,7 +131,7 @@ def arm_poses(draw, arm):
 
 def _obstacle_near_elbow(arm, q, offset, radius):
     """A sphere near the elbow (scaled by the arm's size) so that some arc collides."""
-    elbow = (arm.dh0_transform @ armangle.dh_frames(arm, q)[3])[:3, 3]
+    elbow = (arm.dh0_transform @ dh_frames(arm, q)[3])[:3, 3]
     scale = arm.d_se
     return Body("ball", WORLD, Sphere(elbow + 0.4 * scale * offset, radius * 0.4 * scale))
 
@@ -168,7 +169,7 @@ def test_space_robot_with_its_body_against_dense_coal(case):
 def _wall_case():
     q = np.radians([10, 50, 0, -80, 0, 40, 0])
     pose = armangle.fk(IIWA, q)
-    elbow = armangle.dh_frames(IIWA, q)[3][:3, 3]
+    elbow = dh_frames(IIWA, q)[3][:3, 3]
     wall = np.eye(4)
     wall[:3, 3] = elbow + np.array([0.0, 0.25, 0.0])
     scene = scene_for(IIWA).add(obstacle_box("wall", [0.6, 0.02, 0.6], wall))
