@@ -15,12 +15,12 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: The modules bottom-up: each may import only modules before it in this list
 #: (docs/design.md). Subpackage modules are named with dots.
 LAYERS = [
-    "arm", "space", "paths", "search", "maps", "viz", "collision", "_deprecation", "exceptions",
+    "arm", "space", "paths", "search", "maps", "viz", "_deprecation", "exceptions",
     "arm.configurations", "arm.intervals", "arm.dh", "space.motion", "arm._core_args", "_validation",
     "_parallel", "robots", "arm.plane", "arm.kinematics", "arm.feasible_results", "arm.feasible",
     "arm.limit_avoidance", "arm.nearest", "paths.band", "paths.graph", "arm._urdf_chain", "arm.urdf",
     "presets", "collision.shapes", "collision.distance", "collision.scene", "collision.rates",
-    "collision.model", "collision.free", "_native", "space.dynamics", "space.disturbance",
+    "collision.model", "collision.free", "collision", "_native", "space.dynamics", "space.disturbance",
     "space._codegen", "space.objective",
     "paths.costs", "paths.local", "search.chebyshev", "search.grid", "space.baseline",
     "search.disturbance", "search.native", "search.attitude", "search.joint_objectives", "objectives",
