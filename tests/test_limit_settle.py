@@ -18,14 +18,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import example, given
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, presets
 
-from .helpers import POSE_TOL
-from .test_singular import PRESETS, PROPERTY_SETTINGS, UNRESOLVED_ELBOW, arms, joints
+from .helpers import POSE_TOL, examples
+from .test_singular import PRESETS, PROPERTY_SETTINGS, PSI_ROUND_OFF, UNRESOLVED_ELBOW, arms, joints
 
 
 class _Fixed:
@@ -135,24 +135,114 @@ def test_ik_at_own_arm_angle_never_past_a_limit(arm, data):
     assert within, (q.tolist(), sol.q.tolist())
 
 
-#: The stretched-elbow window, open (README, special cases): the first three as reported, the
-#: last one hypothesis found (theta_4 = 1.2e-6, q2 and q6 on their limits; the snapped plane
-#: puts q2 5.8e-7 rad past its limit at the own arm angle).
+#: The stretched-elbow window (docs/singular.md, open problems): the issue's three
+#: reproducers and one case hypothesis found (theta_4 = 1.2e-6, q2, q3 and q6 on their
+#: limits; the plane's family puts q2 5.8e-7 rad past its limit at the own arm angle).
 STRETCHED = [
+    (0.5, 0, 0.5, 1e-7, 0, 0.5, 0),
     (2.0, 0, 1.0, 1e-7, 0.2, 0.5, 0.1),
     (1.0, 0, 1.0, -1e-7, 0.2, 0.5, 0.1),
     (0.0, -2.0943951023931953, -2.9670597283903604, 1.209789175606073e-06, 0.0, -2.0943951023931953, 0.0),
 ]
+WINDOW_OPEN = "stretched-elbow window open: its sets are one bend's, the pose's solutions a union over bends"
 
 
-@pytest.mark.xfail(strict=True, reason="stretched-elbow window open: theta_4 below 1.4e-6 rad is solved as 0")
-@pytest.mark.parametrize("q", STRETCHED, ids=["joint1-blocks", "own-pi-missing", "q2-past-limit"])
+@pytest.mark.xfail(strict=True, reason=WINDOW_OPEN)
+@pytest.mark.parametrize("q", STRETCHED,
+                         ids=["nearest-farther", "joint1-blocks", "own-pi-missing", "q2-past-limit"])
 def test_stretched_window(q):
-    """The own arm angle in its own GC's set (to 1e-9 rad) and IK there within the limits."""
+    """The own arm angle in its own GC's set (to 1e-9 rad), IK there within the limits and
+    reaching the pose (POSE_TOL), and ik_nearest from q + 0.01 no farther than q itself
+    (0.0265 rad; to its gap)."""
     arm = presets.iiwa14()
     q = np.array(q)
     pose = armangle.fk(arm, q)
     psi, gc = armangle.arm_angles_from_joints(arm, q)
     assert armangle.feasible_arm_angles(arm, pose, tuple(gc)).contains(psi, tol=1e-9)
     sol = armangle.ik(arm, pose, psi, tuple(gc))
+    assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL
     assert (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all()
+    seed = q + 0.01
+    near = armangle.ik_nearest(arm, pose, seed)
+    assert near.distance <= np.linalg.norm(seed - q) + near.gap
+
+
+#: How far a configuration of the window may put the wrist from where its pose has it [m]:
+#: the window's premise, STRETCH_TOL d_se d_ew / (d_se + d_ew) (2.05e-13 m on the iiwa14),
+#: plus FK round-off (~1e-15 m).
+WINDOW_REACH = 2.1e-13
+
+
+def test_a_single_bend_cannot_hold_the_window():
+    """Why no single theta_4 serves the window (docs/singular.md): q (theta_2 = 0, theta_4 =
+    1e-7) and the plane's own solution at q's arm angle and GC (theta_4 = 0) both reach
+    q's pose, both within the limits, and differ by more than 0.1 rad in theta_1 and in
+    theta_2 (0 against ~5e-8): two configurations at one arm angle and GC, which one family
+    of one bend never has (it has one there, or, at a singular point, splits of one
+    theta_1 + theta_3 at one theta_2). Checked by FK alone, independently of the plane."""
+    arm = presets.iiwa14()
+    q = np.array(STRETCHED[0])
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    other = armangle.ik(arm, pose, psi, tuple(gc))
+    assert other.within_limits and other.q[3] == 0.0
+    assert abs(armangle.arm_angles_from_joints(arm, other.q)[0] - psi) <= 1e-9
+    for r in (q, other.q):
+        assert np.abs(armangle.fk(arm, r) - pose).max() <= WINDOW_REACH
+    assert abs(other.q[0] - q[0]) > 0.1 and abs(other.q[1] - q[1]) > 1e-8
+
+
+def _undetermined(arm, q):
+    """Whether a tan-type joint of q (theta_1, theta_3; theta_5, theta_7) lies on a limit to
+    within its own uncertainty PSI_ROUND_OFF / |sin theta_2| (|sin theta_6|), that side tiny
+    but not exactly 0 (test_singular's conditioning). With the elbow stretched the tilt is
+    the same at every arm angle, so such a joint is on or past its limit at every psi as
+    round-off has it (found: theta_2 = 1e-8, q1 on its upper limit, own arm angle 70 deg
+    from the set): whether the set holds q is not decided by the pose."""
+    th = arm.dh_from_joints(q)
+    for side, pair in ((1, (0, 2)), (5, (4, 6))):
+        s = abs(np.sin(th[side]))
+        if s > 0.0:
+            slack = PSI_ROUND_OFF / s
+            if any(min(abs(q[j] - arm.lower[j]), abs(q[j] - arm.upper[j])) <= slack for j in pair):
+                return True
+    return False
+
+
+#: theta_4 (DH) in the window: exactly 0 a third of the time (the part that is asserted).
+_WINDOW_T4 = st.one_of(st.just(0.0),
+                       st.sampled_from([-0.0, 1e-7, -1e-7, 1.4e-6, -1.4e-6, 1.5e-6, 3e-8, -1e-9]),
+                       st.floats(-1.5e-6, 1.5e-6))
+_WINDOW_Q2 = st.one_of(st.sampled_from([0.0, -0.0, 1e-12, -1e-12, 1e-10, -1e-8, 1e-6]), st.floats(-2.0, 2.0))
+
+
+@settings(max_examples=examples(300), suppress_health_check=[HealthCheck.too_slow])
+@given(t4=_WINDOW_T4, q2=_WINDOW_Q2, u=st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7),
+       on_limit=st.lists(st.tuples(st.sampled_from([0, 2, 4, 5, 6]), st.booleans()), max_size=2))
+# Found: theta_2 = 1e-8 with q1 on its upper limit, stretched: q1 undetermined (_undetermined).
+@example(t4=0.0, q2=1e-8, u=[0.3] * 7, on_limit=[(0, True)])
+def test_the_stretched_window(t4, q2, u, on_limit):
+    """iiwa14 (DH angles are its joints), theta_4 in [-1.5e-6, 1.5e-6], theta_2 exactly 0,
+    tiny or anywhere, other joints random and on limits. Everywhere: IK at the own arm angle
+    reaches the pose (POSE_TOL: the plane's bend is one the pose allows, WINDOW_REACH).
+    At theta_4 = 0 exactly (the plane's own bend, so q lies on the plane's family): the own
+    arm angle is in its own set (1e-9 rad), IK there is within the limits exactly, and
+    ik_nearest from a seed 0.01 rad off is no farther than q by more than its gap, unless
+    a joint is on a limit to within its own conditioning (_undetermined). Inside the window
+    (0 < |theta_4|) the last three are the open problem (test_stretched_window)."""
+    arm = presets.iiwa14()
+    q = arm.lower + np.array(u) * (arm.upper - arm.lower)
+    q[1], q[3] = q2, t4
+    for j, up in on_limit:
+        q[j] = arm.upper[j] if up else arm.lower[j]
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    sol = armangle.ik(arm, pose, psi, tuple(gc))
+    assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL
+    if t4 != 0.0 or _undetermined(arm, q):
+        return
+    assert armangle.feasible_arm_angles(arm, pose, tuple(gc)).contains(psi, tol=1e-9), q.tolist()
+    assert sol.within_limits and (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all(), q.tolist()
+    seed = np.clip(q + 0.01 * np.where(np.arange(7) % 2 == 0, 1.0, -1.0), arm.lower, arm.upper)
+    near = armangle.ik_nearest(arm, pose, seed)
+    assert near.distance <= np.linalg.norm(seed - q) + near.gap + 1e-12, (q.tolist(), near.distance)
