@@ -256,15 +256,17 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
     if (status == OK) {
         // Exactly stretched (folded) within STRETCH_TOL; elsewhere theta_4 = pi - C, C the
         // elbow's angle of the triangle by Kahan's formula from the three sides.
-        // The window is kept as it is, knowingly incomplete (README, special cases): the pose
-        // fixes theta_4 only to ~|delta x_sw| (d_se + d_ew) / (d_se d_ew |sin theta_4|), ~5 % at
-        // 1e-7 rad and ~3e-8 rad at 0, so no theta_4 "from the pose exactly" exists there, and
-        // near a side singularity the joints at a psi depend on which theta_4 by up to pi
-        // (theta_1 is the azimuth of a tilt of the size of theta_4's error). Kahan's value,
-        // used above the window, fails the same way where theta_2 = 0 (measured: iiwa14,
-        // q2 = 0, theta_4 = -1e-4: IK at the own arm angle past a limit in 60 of 60). A
-        // complete window needs the union over the admissible theta_4 (tests/test_limit_settle.py,
-        // test_stretched_window, the cases it misses).
+        // The window keeps bend 0, knowingly incomplete (docs/singular.md, "inside the
+        // window"): every bend t up to sqrt(2 STRETCH_TOL) reaches the pose as well as the
+        // pose can say (|x_sw| separates bends only to ~1e-15 / t rad), so the pose stands for
+        // the family q(psi, t) and its sets are the union over t. No single bend is right:
+        // near a side singularity theta_1 is the azimuth of a tilt of the size of the bend,
+        // and configurations of different bends at one psi and GC differ by up to pi
+        // (tests/test_limit_settle.py, test_a_single_bend_cannot_hold_the_window). The bend
+        // through the side singularity (t_s = a_s + asin(d_se sin a_s / d_ew)) was tried: it
+        // holds the issue's reproducers and loses the bend-0 configurations instead. Kahan's
+        // value, used above the window, fails the same way where theta_2 = 0 (iiwa14, q2 = 0,
+        // theta_4 = -1e-4: IK at the own arm angle past a limit in 60 of 60).
         const double a = std::max(d_se, d_ew), b = std::min(d_se, d_ew);
         if (cos4 >= 1.0 - STRETCH_TOL && std::abs(dist - (a + b)) <= slack) {
             t4 = 0.0;

@@ -209,6 +209,27 @@ def _undetermined(arm, q):
     return False
 
 
+#: [rad times |sin theta_2|]: the azimuth of a side's tilt, theta_1 (theta_5), is fixed by
+#: pose entries carrying ~1e-16 m of round-off per metre only to ~1e-16 / |sin theta_2|; ten
+#: times that. At theta_4 = 0 the tilt is the same at every arm angle, so q's own theta_1
+#: and theta_3 may differ from the plane's by that much (measured: 6.4e-8 rad beyond the
+#: gap at theta_2 = -1e-10).
+TILT_ROUND_OFF = 1e-15
+
+
+def _conditioning(arm, q):
+    """How much farther than q ik_nearest may be [rad]: theta_1 and theta_3 (theta_5 and
+    theta_7) each off by TILT_ROUND_OFF / |sin| of their side, a side exactly 0 adding
+    nothing (any split is exact there)."""
+    th = arm.dh_from_joints(q)
+    total = 0.0
+    for side in (1, 5):
+        s = abs(np.sin(th[side]))
+        if s > 0.0:
+            total += np.sqrt(2.0) * TILT_ROUND_OFF / s
+    return total
+
+
 #: theta_4 (DH) in the window: exactly 0 a third of the time (the part that is asserted).
 _WINDOW_T4 = st.one_of(st.just(0.0),
                        st.sampled_from([-0.0, 1e-7, -1e-7, 1.4e-6, -1.4e-6, 1.5e-6, 3e-8, -1e-9]),
@@ -227,7 +248,8 @@ def test_the_stretched_window(t4, q2, u, on_limit):
     reaches the pose (POSE_TOL: the plane's bend is one the pose allows, WINDOW_REACH).
     At theta_4 = 0 exactly (the plane's own bend, so q lies on the plane's family): the own
     arm angle is in its own set (1e-9 rad), IK there is within the limits exactly, and
-    ik_nearest from a seed 0.01 rad off is no farther than q by more than its gap, unless
+    ik_nearest from a seed 0.01 rad off is no farther than q by more than its gap and the
+    pose's conditioning (_conditioning; 1e-12 for the distance's round-off), unless
     a joint is on a limit to within its own conditioning (_undetermined). Inside the window
     (0 < |theta_4|) the last three are the open problem (test_stretched_window)."""
     arm = presets.iiwa14()
@@ -245,4 +267,5 @@ def test_the_stretched_window(t4, q2, u, on_limit):
     assert sol.within_limits and (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all(), q.tolist()
     seed = np.clip(q + 0.01 * np.where(np.arange(7) % 2 == 0, 1.0, -1.0), arm.lower, arm.upper)
     near = armangle.ik_nearest(arm, pose, seed)
-    assert near.distance <= np.linalg.norm(seed - q) + near.gap + 1e-12, (q.tolist(), near.distance)
+    bound = np.linalg.norm(seed - q) + near.gap + _conditioning(arm, q) + 1e-12
+    assert near.distance <= bound, (q.tolist(), near.distance, bound)
