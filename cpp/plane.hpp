@@ -263,7 +263,7 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
         // near a side singularity theta_1 is the azimuth of a tilt of the size of the bend,
         // and configurations of different bends at one psi and GC differ by up to pi
         // (tests/test_limit_settle.py, test_a_single_bend_cannot_hold_the_window). The bend
-        // through the side singularity (t_s = a_s + asin(d_se sin a_s / d_ew)) was tried: it
+        // through the side singularity (t_2 = a_2 + asin(d_se sin a_2 / d_ew)) was tried: it
         // holds the reproducers and loses the bend-0 configurations instead. Kahan's
         // value, used above the window, fails the same way where theta_2 = 0 (iiwa14, q2 = 0,
         // theta_4 = -1e-4: IK at the own arm angle past a limit in 60 of 60).
