@@ -9,7 +9,12 @@ cross products and cosines are exact to ~1e-16 relative, acos and atan2 to an ul
 near |v| = 1 acos turns a 1e-16 change of v into ~1e-8 of angle, so the cos-type
 comparison is made in v: within 1e-15 of a bound's cosine), or, for a plain arc, within
 1e-12 of +-pi (the plain comparison does not wrap there; the arc test, which the
-angle-free one is, does).
+angle-free one is, does), and so also where an end of a plain arc, widened by the tolerance,
+passes +-pi: the part of the slack beyond the seam, which the arc test takes from the other
+side of it (found: the arc [-pi, -pi + 1e-12] and the direction at pi - 9.9e-11, within the
+slack below -pi). The sweep decides a tan-type joint by the plain comparison only where its
+direction is (0, 0) and has no angle (else by the angle-free test, or by the wrapping one for
+the sum rows), so that difference decides nothing there.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from armangle import _core
@@ -62,6 +67,13 @@ def _near(t, edges):
     return any(abs(math.remainder(t - e, 2.0 * math.pi)) < NEAR for e in edges)
 
 
+def _past_the_seam(t, start, width):
+    """Whether t lies in the part of a plain arc's widened slack beyond +-pi (module docstring)."""
+    lo, hi = start - TOL, start + width + TOL
+    return ((lo < -math.pi and t >= lo + 2.0 * math.pi - NEAR)
+            or (hi > math.pi and t <= hi - 2.0 * math.pi + NEAR))
+
+
 # Angles aimed at the special set: exact 0 and +-pi, the limits, the limits widened by the
 # tolerance, and a hair either side of those.
 def _angles(lo, hi):
@@ -84,6 +96,8 @@ def tan_cases(draw):
 
 @SETTINGS
 @given(tan_cases())
+# Found by the exploring profile: the direction within the slack below -pi, seen from +pi.
+@example(case=(-3.141592653589793, 1e-12, -3.141592653688793, 1.0))
 def test_the_tan_type_midpoint_test_is_the_arc_test_of_atan2(case):
     start, width, phi, radius = case
     v_d, v_n = radius * math.cos(phi), radius * math.sin(phi)
@@ -97,7 +111,7 @@ def test_the_tan_type_midpoint_test_is_the_arc_test_of_atan2(case):
     t_minus = t - math.pi if t > 0 else t + math.pi
     edges = [start - TOL, start + width + TOL] + ([math.pi] if plain else [])
     for got, angle in ((plus, t), (minus, t_minus)):
-        if not _near(angle, edges):
+        if not _near(angle, edges) and not (plain and _past_the_seam(angle, start, width)):
             assert got == in_limits(angle, start, width, plain, TOL), (angle, got)
 
 
