@@ -251,7 +251,9 @@ def test_the_stretched_window(t4, q2, u, on_limit):
     ik_nearest from a seed 0.01 rad off is no farther than q by more than its gap and the
     pose's conditioning (_conditioning; 1e-12 for the distance's round-off), unless
     a joint is on a limit to within its own conditioning (_undetermined). Inside the window
-    (0 < |theta_4|) the last three are the open problem (test_stretched_window)."""
+    (0 < |theta_4|) the last three are the open problem (test_stretched_window); there, away
+    from the side singularities, IK at the own arm angle is past a limit by at most the
+    bend's first-order move (below)."""
     arm = presets.iiwa14()
     q = arm.lower + np.array(u) * (arm.upper - arm.lower)
     q[1], q[3] = q2, t4
@@ -261,6 +263,17 @@ def test_the_stretched_window(t4, q2, u, on_limit):
     psi, gc = armangle.arm_angles_from_joints(arm, q)
     sol = armangle.ik(arm, pose, psi, tuple(gc))
     assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL
+    th = arm.dh_from_joints(q)
+    s2, s6 = abs(np.sin(th[1])), abs(np.sin(th[5]))
+    if t4 != 0.0 and min(s2, s6) >= 100.0 * abs(t4):
+        # Inside the window, away from the side singularities: the plane's bend (0) differs
+        # from q's by |theta_4|, which at the own arm angle tilts the upper arm and the
+        # forearm by at most that, so moves theta_2, theta_4, theta_6 by at most |theta_4|
+        # and theta_1, theta_3 (theta_5, theta_7), azimuths of tilts of size |sin theta_2|
+        # (|sin theta_6|), by at most |theta_4| / |sin| (to first order: |theta_4| / |sin|
+        # <= 1e-2 here); twice that.
+        slack = 2.0 * abs(t4) * (1.0 + 1.0 / s2 + 1.0 / s6)
+        assert (sol.q >= arm.lower - slack).all() and (sol.q <= arm.upper + slack).all(), q.tolist()
     if t4 != 0.0 or _undetermined(arm, q):
         return
     assert armangle.feasible_arm_angles(arm, pose, tuple(gc)).contains(psi, tol=1e-9), q.tolist()
