@@ -203,7 +203,7 @@ def _undetermined(arm, q):
     for side, pair in ((1, (0, 2)), (5, (4, 6))):
         s = abs(np.sin(th[side]))
         if s > 0.0:
-            slack = PSI_ROUND_OFF / s
+            slack = PSI_ROUND_OFF / max(s, 1e-300)  # (a subnormal tilt: no overflow)
             if any(min(abs(q[j] - arm.lower[j]), abs(q[j] - arm.upper[j])) <= slack for j in pair):
                 return True
     return False
@@ -272,7 +272,7 @@ def test_the_stretched_window(t4, q2, u, on_limit):
         # and theta_1, theta_3 (theta_5, theta_7), azimuths of tilts of size |sin theta_2|
         # (|sin theta_6|), by at most |theta_4| / |sin| (to first order: |theta_4| / |sin|
         # <= 1e-2 here); twice that.
-        slack = 2.0 * abs(t4) * (1.0 + 1.0 / s2 + 1.0 / s6)
+        slack = 2.0 * abs(t4) * (1.0 + 1.0 / max(s2, 1e-300) + 1.0 / max(s6, 1e-300))
         assert (sol.q >= arm.lower - slack).all() and (sol.q <= arm.upper + slack).all(), q.tolist()
     if t4 != 0.0 or _undetermined(arm, q):
         return
