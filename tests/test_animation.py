@@ -1,4 +1,4 @@
-"""armangle.plots.animation and ``armangle animate``: the file read back has the frames
+"""armangle.viz.plots.animation and ``armangle animate``: the file read back has the frames
 asked for, and they differ (the arm and the satellite move)."""
 
 from __future__ import annotations
@@ -9,10 +9,11 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from armangle import InvalidArgumentError, MissingDependencyError, presets
-from armangle.cli import main
-from armangle.manoeuvre import manoeuvre
-from armangle.plots.animation import check_writer, write_animation
+from armangle import InvalidArgumentError, presets
+from armangle.cli.commands import main
+from armangle.exceptions import MissingDependencyError
+from armangle.space.manoeuvre import manoeuvre
+from armangle.viz.plots.animation import check_writer, write_animation
 
 
 @pytest.fixture(scope="module")

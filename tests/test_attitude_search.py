@@ -1,4 +1,4 @@
-"""The attitude-feasible sets from Chebyshev interpolants (armangle.attitude_search), checked
+"""The attitude-feasible sets from Chebyshev interpolants (armangle.search.attitude), checked
 against a dense evaluation of the full objective, and the colleague-matrix roots they rest on."""
 
 from __future__ import annotations
@@ -11,13 +11,14 @@ from numpy.polynomial import chebyshev as cheb
 
 import armangle
 from armangle import presets
-from armangle.arm_plane import arm_plane
-from armangle.attitude_search import chebyshev_attitude_sets, piece_roots
-from armangle.disturbance import DEFAULT_STEPS
-from armangle.disturbance_search import RESOLUTIONS
-from armangle.objective import ArmAngleObjective
-from armangle.search import XTOL
-from armangle.solver import attitude_feasible_arm_angles, solve
+from armangle.arm.plane import arm_plane
+from armangle.search import solver
+from armangle.search.attitude import chebyshev_attitude_sets, piece_roots
+from armangle.search.disturbance import RESOLUTIONS
+from armangle.search.grid import XTOL
+from armangle.search.solver import attitude_feasible_arm_angles_all, solve
+from armangle.space.disturbance import DEFAULT_STEPS
+from armangle.space.objective import ArmAngleObjective
 
 from .helpers import examples
 
@@ -98,12 +99,12 @@ def test_edge_bounds_and_agreement_with_the_grid(robot):
     pose, q0 = presets.zhou2015_target(), presets.zhou2015_q_start()
     best = solve(robot, pose, q0).objective
     for bound in (1.05 * best, 1.5 * best, 3 * best):
-        a = attitude_feasible_arm_angles(robot, pose, q0, bound)
-        b = attitude_feasible_arm_angles(robot, pose, q0, bound, search="grid")
+        a = attitude_feasible_arm_angles_all(robot, pose, q0, bound)
+        b = attitude_feasible_arm_angles_all(robot, pose, q0, bound, search="grid")
         for gc in a:
             assert a[gc].isclose(b[gc], tol=1e-7), gc
     with pytest.raises(ValueError, match="search"):
-        attitude_feasible_arm_angles(robot, pose, q0, 0.1, search="dense")
+        attitude_feasible_arm_angles_all(robot, pose, q0, 0.1, search="dense")
 
 
 def test_solve_with_a_bound_by_either_search(robot):
@@ -166,7 +167,7 @@ def test_a_root_near_an_interval_end_stays_and_unresolved_pieces_are_sampled(rob
     lo = armangle.feasible_arm_angles_all(robot.arm, pose)[g].intervals[1, 0]
     x = lo + offset
     bound = float(armangle.attitude_disturbance(robot, q0, armangle.ik(robot.arm, pose, x, g).q))
-    s = attitude_feasible_arm_angles(robot, pose, q0, bound, gcs=[g])[g]
+    s = attitude_feasible_arm_angles_all(robot, pose, q0, bound, gcs=[g])[g]
     start = s.intervals[np.searchsorted(s.intervals[:, 0], 0.0), 0]
     assert abs(start - x) < 1e-8
     psi = np.linspace(x + 1e-8, x + 2e-6, 50)
@@ -184,3 +185,30 @@ def test_an_interval_within_the_gaps_of_an_excluded_point(robot):
     tiny = {g: armangle.IntervalSet([(a, a + 1.5e-7)], excluded=[a + 0.75e-7])}
     sets = chebyshev_attitude_sets(ev, plane, tiny, 10.0, RES, DEFAULT_STEPS, XTOL)
     assert sets[g].isclose(tiny[g])
+
+
+def test_the_native_interpolants_give_the_oracles_sets(robot):
+    """8 random tasks, bounds 1.02, 1.5 and 3 times each task's least |delta_q|: the sets from
+    the native loop's interpolants
+    are the numpy oracle's, every interval count equal. The coefficients are sums in another
+    order than numpy's FFT (~1e-16 of the values), so the interpolants' roots differ by ~1e-16;
+    an end that is a root is then refined to xtol on the objective from brackets that differ,
+    and the two refined roots lie within xtol of the root each, so within 2 xtol of each other
+    (5e-9 rad measured); every other end (a feasible interval's) is the same to 1e-12 rad, and
+    most ends are."""
+    from .oracles.attitude_search import chebyshev_attitude_sets as oracle
+
+    rng = np.random.default_rng(5)
+    seen = close = 0
+    for q in rng.uniform(robot.arm.lower, robot.arm.upper, size=(8, 7)):
+        prob = solver._Problem(robot, armangle.fk(robot.arm, q), presets.zhou2015_q_start(), None, 0.0, None)
+        least = solve(robot, prob.pose, presets.zhou2015_q_start()).objective
+        for bound in (1.02 * least, 1.5 * least, 3 * least):
+            got = chebyshev_attitude_sets(prob.objective, prob.plane, prob.feasible, bound, RES, 12, XTOL)
+            ref = oracle(prob.objective, prob.plane, prob.feasible, bound, RES, 12, XTOL)
+            for g in ref:
+                assert got[g].intervals.shape == ref[g].intervals.shape
+                np.testing.assert_allclose(got[g].intervals, ref[g].intervals, rtol=0, atol=2 * XTOL)
+                seen += ref[g].intervals.size
+                close += int((np.abs(got[g].intervals - ref[g].intervals) <= 1e-12).sum())
+    assert seen > 20 and close >= 0.8 * seen

@@ -8,7 +8,7 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.batch import solve_batch
+from armangle.search.batch import solve_batch
 
 from .helpers import random_joints
 
@@ -71,20 +71,20 @@ def test_unsolvable_tasks_have_a_reason_and_the_rest_are_solved(robot):
 
 def test_bad_batches_raise(robot):
     q0 = presets.zhou2015_q_start()
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         solve_batch(robot, np.eye(3), q0)
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         solve_batch(robot, np.stack([np.eye(4)] * 3), np.zeros((2, 7)))
     with pytest.raises(armangle.InvalidArgumentError):
         solve_batch(robot.arm, np.eye(4)[None], q0)  # type: ignore[arg-type]
-    with pytest.raises(armangle.NonFiniteInputError):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError):
         solve_batch(robot, np.eye(4)[None], np.full(7, np.nan))
 
 
 def test_a_broken_model_bound_is_repeated_per_task(robot, monkeypatch):
     """With the model's bound tightened to 1e-6 the tasks whose model breaks it repeat on the
     objective itself, in the batch as alone: each still equal to its own solve."""
-    import armangle.disturbance_search as search_module
+    import armangle.search.disturbance as search_module
 
     monkeypatch.setattr(search_module, "MODEL_RTOL", 1e-6)
     rng = np.random.default_rng(5)

@@ -27,7 +27,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from armangle import _core
-from armangle.feasible import MIDPOINT_TOL
+from armangle.arm.feasible import MIDPOINT_TOL
 
 from .helpers import examples
 

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import armangle
 from armangle import GCS, IKStatus, presets
-from armangle.kinematics import arm_angles_from_joints, ik, ik_all
+from armangle.arm.kinematics import arm_angles_from_joints, ik, ik_all
 
 from .helpers import POSE_TOL, assert_poses_close, examples, random_joints
 
@@ -29,7 +29,7 @@ def test_fk_matches_dh_product(arm):
     rng = np.random.default_rng(1)
     q = rng.uniform(-np.pi, np.pi, size=7)
     t = np.eye(4)
-    for theta, d, alpha in zip(q, arm.dh_d, armangle.dh.DH_ALPHA, strict=True):
+    for theta, d, alpha in zip(q, arm.dh_d, armangle.arm.dh.DH_ALPHA, strict=True):
         c, s, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
         t = t @ np.array([[c, -s * ca, s * sa, 0], [s, c * ca, -c * sa, 0], [0, sa, ca, d], [0, 0, 0, 1]])
     assert_poses_close(armangle.fk(arm, q), t, 1e-14)
@@ -195,9 +195,11 @@ def test_batch_reports_status_per_pose():
 @pytest.mark.parametrize(
     ("mutate", "error", "match"),
     [
-        (lambda p: p.__setitem__((0, 3), np.nan), armangle.NonFiniteInputError, "NaN"),
-        (lambda p: p.__setitem__((0, 0), 1.2), armangle.InvalidRotationError, "not orthonormal"),
-        (lambda p: p.__setitem__((slice(None), 0), -p[:, 0]), armangle.InvalidRotationError, "det"),
+        (lambda p: p.__setitem__((0, 3), np.nan), armangle.exceptions.NonFiniteInputError, "NaN"),
+        (lambda p: p.__setitem__((0, 0), 1.2), armangle.exceptions.InvalidRotationError,
+         "not orthonormal"),
+        (lambda p: p.__setitem__((slice(None), 0), -p[:, 0]), armangle.exceptions.InvalidRotationError,
+         "det"),
     ],
 )
 def test_bad_single_pose(mutate, error, match):
@@ -210,15 +212,15 @@ def test_bad_single_pose(mutate, error, match):
 
 def test_shape_errors():
     arm = presets.zhou2015()
-    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 4, 4\)"):
+    with pytest.raises(armangle.exceptions.ShapeError, match=r"\(\.\.\., 4, 4\)"):
         ik(arm, np.eye(3), 0.0)
-    with pytest.raises(armangle.ShapeError, match=r"\(\.\.\., 7\)"):
+    with pytest.raises(armangle.exceptions.ShapeError, match=r"\(\.\.\., 7\)"):
         armangle.fk(arm, np.zeros(6))
-    with pytest.raises(armangle.ShapeError, match="broadcasting against the pose batch"):
+    with pytest.raises(armangle.exceptions.ShapeError, match="broadcasting against the pose batch"):
         ik(arm, np.broadcast_to(armangle.fk(arm, arm.mid_range), (3, 4, 4)), np.zeros(4))
     with pytest.raises(ValueError, match="each \\+1 or -1"):
         ik(arm, armangle.fk(arm, arm.mid_range), 0.0, gc=(1, 0, 1))
-    with pytest.raises(armangle.NonFiniteInputError, match="arm_angle"):
+    with pytest.raises(armangle.exceptions.NonFiniteInputError, match="arm_angle"):
         ik(arm, armangle.fk(arm, arm.mid_range), np.nan)
 
 
@@ -226,12 +228,12 @@ def test_dh_frames_end_in_fk_and_follow_the_dh_steps(arm):
     """dh_frames' last frame is the FK of an arm with identity transforms, and each frame
     is its predecessor times the textbook 4x4 DH step."""
     q = np.random.default_rng(11).uniform(arm.lower, arm.upper, size=(5, 7))
-    frames = armangle.dh_frames(arm, q)
+    frames = armangle.arm.kinematics.dh_frames(arm, q)
     assert frames.shape == (5, 8, 4, 4)
     assert_poses_close(frames[:, 7], armangle.fk(arm, q), 1e-15)
     theta = arm.dh_from_joints(q)
     for i in range(7):
-        alpha = armangle.dh.DH_ALPHA[i]
+        alpha = armangle.arm.dh.DH_ALPHA[i]
         c, s_, ca_, sa = np.cos(theta[:, i]), np.sin(theta[:, i]), np.cos(alpha), np.sin(alpha)
         step = np.zeros((5, 4, 4))
         step[:, 0] = np.stack([c, -s_ * ca_, s_ * sa, 0 * c], -1)

@@ -15,8 +15,8 @@ import pytest
 
 import armangle
 from armangle import presets
-from armangle.kinematics import ik_all
-from armangle.tracking import interpolate_poses, track
+from armangle.arm.kinematics import ik_all
+from armangle.paths.tracking import interpolate_poses, track
 
 from .helpers import check_joint_path, line_path
 
@@ -49,7 +49,7 @@ def _rz(angles):
     return rz
 
 
-@pytest.mark.parametrize("cost", ["nearest", "limits"])
+@pytest.mark.parametrize("cost", ["nearest", "joint_limits"])
 def test_continuous_path_within_the_step_bound(iiwa, cost):
     path = _line(iiwa, Q_START, (0.05, -0.1, -0.05), 60)
     res = track(iiwa, path, Q_START, cost=cost, max_step=0.1)
@@ -162,8 +162,8 @@ def test_disturbance_cost_on_a_space_robot():
     res = track(robot, path, q, cost="disturbance", max_step=0.2)
     assert res.complete
     _check(robot.arm, res, q, path, 0.2)
-    from armangle.path_costs import DisturbanceCost
-    from armangle.path_graph import admissible_states
+    from armangle.paths.costs import DisturbanceCost
+    from armangle.paths.graph import admissible_states
     cost = DisturbanceCost(robot)
     band = armangle.feasible_band(robot.arm, path)
     prev = q
@@ -208,7 +208,7 @@ def test_bad_arguments(iiwa):
         track(iiwa, path, Q_START, cost="fast")
     with pytest.raises(TypeError, match="SpaceRobot"):
         track(iiwa, path, Q_START, cost="disturbance")
-    with pytest.raises(armangle.ShapeError):
+    with pytest.raises(armangle.exceptions.ShapeError):
         track(iiwa, path[0], Q_START)
     with pytest.raises(armangle.InvalidArgumentError, match="lookahead"):
         track(iiwa, path, Q_START, lookahead=-1)

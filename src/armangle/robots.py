@@ -4,7 +4,7 @@
 These classes hold geometry, limits and masses, check them once at construction, and
 compute nothing else: kinematics, feasible sets and dynamics are functions of the
 modules above (``armangle.fk(arm, q)``, ``armangle.feasible_arm_angles(arm, pose)``,
-``armangle.dynamics``), which take the data as their first argument.
+``armangle.space.dynamics``), which take the data as their first argument.
 
 Frames of a space robot (docs/space-robot.md):
 
@@ -30,8 +30,8 @@ from typing import NamedTuple, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidArgumentError, InvalidArmError
-from .validation import check_inertia, check_mass, check_rigid, frozen_array
+from armangle._validation import check_inertia, check_mass, check_rigid, frozen_array
+from armangle.exceptions import InvalidArgumentError, InvalidArmError
 
 __all__ = ["JointLimits", "SRSArm", "SpaceRobot"]
 
@@ -70,6 +70,14 @@ class JointLimits(_Limits):
     Raises:
         InvalidArgumentError: A side that is not 7 numbers, a NaN or infinite limit, or
             ``lower >= upper``; the message names the joints (1-based).
+
+    Examples:
+        >>> import numpy as np
+        >>> from armangle import presets
+        >>> arm = presets.iiwa14()
+        >>> narrow = arm.joint_limits.inward(0.1)
+        >>> print(type(narrow).__name__, np.round(narrow.upper - arm.upper, 6))
+        JointLimits [-0.1 -0.1 -0.1 -0.1 -0.1 -0.1 -0.1]
     """
 
     __slots__ = ()
@@ -113,7 +121,7 @@ class JointLimits(_Limits):
 class SRSArm:
     """A 7-DOF spherical-revolute-spherical arm.
 
-    The kinematic core is the standard-DH chain of :mod:`armangle.dh`. A real arm's joint
+    The kinematic core is the standard-DH chain of :mod:`armangle.arm.dh`. A real arm's joint
     coordinates ``q`` map onto the DH angles by ``theta = joint_sign * q + joint_offset``,
     and its tool pose in its world frame is ``dh0_transform @ T_dh(theta) @ tool_transform``.
     Joint limits, feasible arm-angle sets and every returned joint vector are in the
@@ -132,6 +140,14 @@ class SRSArm:
         dh0_transform: Pose of DH frame 0 in the arm's world frame, shape (4, 4)
             (translation [m]).
         tool_transform: Pose of the tool in DH frame 7, shape (4, 4) (translation [m]).
+
+    Examples:
+        >>> import numpy as np
+        >>> from armangle import SRSArm
+        >>> upper = np.radians([170, 120, 170, 120, 170, 120, 175])
+        >>> arm = SRSArm("demo", 0.36, 0.42, 0.4, 0.126, -upper, upper)
+        >>> print(arm.name, np.round(arm.reach, 3), np.degrees(arm.mid_range).round(1))
+        demo [0.02 0.82] [0. 0. 0. 0. 0. 0. 0.]
     """
 
     name: str
@@ -274,7 +290,7 @@ class SpaceRobot:
 
     See the module docstring for frames. Every :class:`SpaceRobot` of any geometry and
     masses shares the same compiled CasADi functions: its numbers are inputs of those
-    functions (:func:`armangle.dynamics.model_parameters`), not constants of them.
+    functions (:func:`armangle.space.dynamics.model_parameters`), not constants of them.
 
     Attributes:
         arm: Kinematics and joint limits.
@@ -288,6 +304,14 @@ class SpaceRobot:
         mount: Pose of the arm's world frame in the satellite frame, shape (4, 4)
             (translation [m]).
         name: A label.
+
+    Examples:
+        >>> import numpy as np, armangle
+        >>> from armangle import presets
+        >>> robot, target = presets.zhou2015_space(), presets.zhou2015_target()
+        >>> q0 = presets.zhou2015_q_start()
+        >>> print(robot.arm.name, f'{robot.satellite_mass:.3f}', robot.link_mass.shape)
+        zhou2015 1036.712 (7,)
     """
 
     arm: SRSArm

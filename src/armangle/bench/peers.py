@@ -34,13 +34,13 @@ from typing import Any
 import numpy as np
 
 import armangle
-from armangle import presets, urdf
-
-from . import analytic_peers as ap
-from . import numeric_peers as num
-from .common import write
-from .dh_urdf import BASE, TIP, check_urdf, write_urdf
-from .peer_rows import armangle_rows, passing, row_stats, timed_row
+from armangle import presets
+from armangle.arm import urdf
+from armangle.bench import analytic_peers as ap
+from armangle.bench import numeric_peers as num
+from armangle.bench.common import write
+from armangle.bench.dh_urdf import BASE, TIP, check_urdf, write_urdf
+from armangle.bench.peer_rows import armangle_rows, passing, row_stats, timed_row
 
 SEED = 7
 N_POSES = 1000
@@ -71,7 +71,7 @@ def run_set(arm: armangle.SRSArm, chain: urdf.URDFChain, q_true: np.ndarray, gue
             repeats: int) -> dict[str, Any]:
     """Every row of one pose set, the interval routines and the nearest-solution comparison."""
     poses = armangle.fk(arm, q_true)
-    nonempty = armangle.feasible_batch(arm, poses).count > 0
+    nonempty = armangle.feasible_arm_angles_batch(arm, poses).count > 0
     ssik_arm = analytic["ssik"]
     raw = armangle_rows(arm, poses, q_true, guesses, repeats)
     print("  armangle done", flush=True)
