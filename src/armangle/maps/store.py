@@ -4,15 +4,20 @@ computed in chunks on dask.distributed and stored chunk by chunk in zarr (``arma
 The values per (position, orientation) and per position are those of
 :mod:`armangle.maps.values`.
 
-**How it runs.** Positions are flattened (C order over x, y, z) and cut into blocks of
-``block`` positions; a block is one task, which computes its rows and writes them into its own
-zarr chunks, then sets its ``done`` flag (one chunk per block). Blocks that are done are never
-computed again: a run that was interrupted, crashed or lost a worker resumes where it stopped,
-and no chunk is written twice with different values (a block's writes are idempotent). By
-default an embedded ``distributed.LocalCluster`` runs one single-threaded worker process per
-core, with scheduler, workers and dashboard on 127.0.0.1 only; ``scheduler="tcp://HOST:PORT"``
-uses an existing cluster (its workers must see the store's path), ``scheduler="serial"`` runs in
-this process without dask. Tasks are retried ``retries`` times when a worker dies.
+**The store** is a standard Zarr dataset that ``xarray.open_zarr`` opens lazily, with dims
+(x, y, z, orientation), coordinates, CF-style units and native dtypes; entries not computed yet
+are NaN or a fill value no computed entry takes (:mod:`armangle.maps.layout`; :func:`open_map`).
+
+**How it runs.** The (x, y, z) grid is cut into blocks of about ``block`` positions (one chunk
+of every array each); a block is one task, which computes its positions and writes its chunks,
+then sets its ``done`` flag. Blocks that are done are never computed again: a run that was
+interrupted, crashed or lost a worker resumes where it stopped, and no chunk is written twice
+with different values (a block's writes are idempotent). By default an embedded
+``distributed.LocalCluster`` runs one single-threaded worker process per core, with
+scheduler, workers and dashboard on 127.0.0.1 only; ``scheduler="tcp://HOST:PORT"`` uses an
+existing cluster (its workers must see the store's path), ``scheduler="serial"`` runs in this
+process without dask. Tasks are retried ``retries`` times when a worker dies. Ctrl-C raises
+:class:`MapInterrupted`, which says how many blocks are done.
 """
 
 from __future__ import annotations
@@ -20,18 +25,28 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armangle.exceptions import ArmAngleError, InvalidArgumentError
+from armangle.maps.layout import (
+    LAYOUT,
+    block_grid,
+    block_slices,
+    blocks_done,
+    chunk_shape,
+    map_fields,
+    open_map,
+    pending_blocks,
+    spec_digest,
+)
 from armangle.maps.values import (
-    DTYPES,
     KINDS,
-    UNITS,
     block_values,
     disturbance_values,
     map_bounds,
@@ -41,14 +56,14 @@ from armangle.maps.values import (
 from armangle.objectives import get_objective
 from armangle.robots import SpaceRobot, SRSArm
 
-if TYPE_CHECKING:
-    from xarray import Dataset
+__all__ = ["BLOCK", "KINDS", "MapInterrupted", "MapRun", "block_values", "capability_map", "disturbance_map",
+           "disturbance_values", "map_bounds", "map_fields", "open_map", "orientations", "position_axes",
+           "run_block"]
 
-__all__ = ["BLOCK", "KINDS", "MapRun", "block_values", "capability_map", "disturbance_map",
-           "disturbance_values", "map_bounds", "open_map", "orientations", "position_axes", "run_block"]
-
-#: Positions per block (one task, one chunk of every array).
+#: Positions per block (one task, one chunk of every array), about.
 BLOCK = 512
+
+
 class MapRun(NamedTuple):
     """What one :func:`capability_map` call did.
 
@@ -65,8 +80,14 @@ class MapRun(NamedTuple):
     evaluations: int
 
 
-def _spec_digest(spec: dict[str, object]) -> str:
-    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+class MapInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a map run: the message says how many blocks are done and that the same
+    call resumes. Attributes ``done`` and ``blocks``."""
+
+    def __init__(self, path: Path, done: int, blocks: int) -> None:
+        super().__init__(f"interrupted with {done} of {blocks} blocks of {path} done; "
+                         "rerun the same command to resume")
+        self.done, self.blocks = done, blocks
 
 
 def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient: int,
@@ -75,14 +96,7 @@ def _spec(arm: SRSArm, resolution: float, bounds: NDArray[np.float64], n_orient:
                    *arm.joint_offset, *arm.dh0_transform.ravel(), *arm.tool_transform.ravel()]
     return {"arm": arm.name, "arm_numbers": [float(v) for v in arm_numbers],
             "resolution": float(resolution), "bounds": bounds.tolist(), "orientations": int(n_orient),
-            "block": int(block)}
-
-
-def _positions(axes: Sequence[NDArray[np.float64]], lo: int, hi: int) -> NDArray[np.float64]:
-    """Flat positions lo..hi-1 (C order over x, y, z) [m]."""
-    shape = tuple(a.size for a in axes)
-    ix, iy, iz = np.unravel_index(np.arange(lo, hi), shape)
-    return np.stack([axes[0][ix], axes[1][iy], axes[2][iz]], axis=1)
+            "block": int(block), "layout": LAYOUT}
 
 
 class _Store(NamedTuple):
@@ -94,7 +108,7 @@ class _Store(NamedTuple):
     arrays: dict[str, Any]
 
 
-#: Stores opened in this process by (path, spec digest): opening a store and its ten arrays
+#: Stores opened in this process by (path, spec digest): opening a store and its arrays
 #: costs about 12 ms, a twentieth of a block. A store removed and created again with the
 #: same digest has the same arrays, so its handles stay valid.
 _OPENED: dict[tuple[str, str], _Store] = {}
@@ -105,14 +119,14 @@ def _open_store(path: str, digest: str | None) -> _Store:
 
     if digest is not None and (path, digest) in _OPENED:
         return _OPENED[(path, digest)]
-    g = zarr.open_group(path, mode="r+")
-    spec = json.loads(g.attrs["spec"])
+    g = zarr.open_group(path, mode="r+", use_consolidated=False)
+    spec = json.loads(str(g.attrs["spec"]))
     if digest is not None and g.attrs.get("digest") != digest:
         raise ArmAngleError(f"{path} holds a different map than the one this task belongs to")
     axes = tuple(np.asarray(g[name][:]) for name in ("x", "y", "z"))
-    fields, reduced = KINDS[spec["kind"]]
-    store = _Store(spec, axes, orientations(spec["orientations"]),
-                   {name: g[name] for name in (*fields, *reduced, "done")})
+    names = map_fields(spec["kind"], spec.get("bound"))
+    arrays = {name: g[name] for name in (*names, "done")}
+    store = _Store(spec, axes, orientations(spec["orientations"]), arrays)
     if digest is not None:
         if len(_OPENED) >= 8:
             _OPENED.clear()
@@ -128,9 +142,11 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
     (:func:`armangle.maps.values.block_values`; dask's workers, one per core, take 1)."""
     store = _open_store(path, digest)
     spec, axes, rot = store.spec, store.axes, store.rotations
-    n_pos = int(np.prod([a.size for a in axes]))
-    lo, hi = b * spec["block"], min((b + 1) * spec["block"], n_pos)
-    positions = _positions(axes, lo, hi)
+    shape = tuple(a.size for a in axes)
+    where = block_slices(shape, spec["chunks"], b)
+    sub = [a[s] for a, s in zip(axes, where, strict=True)]
+    grid = np.meshgrid(*sub, indexing="ij")
+    positions = np.stack([g.ravel() for g in grid], axis=1)  # C order over x, y, z
     if spec["kind"] == "disturbance":
         assert isinstance(robot, SpaceRobot)
         values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"],
@@ -138,53 +154,13 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
     else:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
                               float(spec.get("margin", 0.0)), threads)
-    for name, v in values.items():
-        store.arrays[name][lo:hi] = v
+    block_shape = tuple(a.size for a in sub)
+    for name, array in store.arrays.items():
+        if name != "done":
+            v = values[name]
+            array[where] = v.reshape(block_shape + v.shape[1:])
     store.arrays["done"][b] = True
     return b
-
-
-def _create(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]], n_blocks: int) -> None:
-    import zarr
-
-    g = zarr.open_group(str(path), mode="w-")
-    g.attrs["spec"] = json.dumps(spec, sort_keys=True)
-    n_pos = int(np.prod([a.size for a in axes]))
-    n_o, block = int(str(spec["orientations"])), int(str(spec["block"]))
-    for name, a in zip(("x", "y", "z"), axes, strict=True):
-        g.create_array(name, data=a, chunks=(a.size,)).attrs["units"] = "m"
-    fields, reduced = KINDS[str(spec["kind"])]
-    for name in fields:
-        g.create_array(name, shape=(n_pos, n_o), chunks=(block, n_o), dtype=DTYPES.get(name, np.float32),
-                       fill_value=0).attrs["units"] = UNITS[name]
-    for name in reduced:
-        g.create_array(name, shape=(n_pos,), chunks=(block,), dtype=np.float32,
-                       fill_value=0).attrs["units"] = UNITS[name]
-    g.create_array("done", shape=(n_blocks,), chunks=(1,), dtype=bool, fill_value=False)
-    g.attrs["digest"] = _spec_digest(spec)  # last: a store with a digest has every array
-
-
-def _pending(path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
-             n_blocks: int) -> list[int]:
-    """The blocks still to compute, creating the store when there is none."""
-    import zarr
-
-    if path.exists() and not (path / "zarr.json").exists():
-        if path.is_dir() and not any(path.iterdir()):
-            path.rmdir()
-        else:
-            raise InvalidArgumentError("out", str(path),
-                                       "a new path or a map store (it holds something else)")
-    if not path.exists():
-        _create(path, spec, axes, n_blocks)
-        return list(range(n_blocks))
-    g = zarr.open_group(str(path), mode="r")
-    if "digest" not in g.attrs:
-        raise ArmAngleError(f"{path} is an unfinished store (its creation was interrupted); remove it")
-    if g.attrs.get("digest") != _spec_digest(spec):
-        raise ArmAngleError(f"{path} holds a different map (another arm, grid, orientation set or block "
-                            "size); choose another --out or remove it")
-    return [int(b) for b in np.flatnonzero(~np.asarray(g["done"][:]))]
 
 
 def _preload_forkserver() -> None:
@@ -196,6 +172,26 @@ def _preload_forkserver() -> None:
     ctx = get_mp_context()
     if hasattr(ctx, "set_forkserver_preload"):
         ctx.set_forkserver_preload(["distributed", __name__])
+
+
+def _ctrl_c_stays_here() -> Any:
+    """A worker plugin that makes the embedded cluster's workers ignore SIGINT: Ctrl-C in a
+    terminal reaches the whole process group, and this process alone stops the run (its
+    workers would each print a traceback). Pickled by value (cloudpickle), so a worker
+    needs nothing but distributed to run it."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreCtrlC(WorkerPlugin):
+        name = "armangle-ignore-ctrl-c"
+
+        def setup(self, worker: object) -> None:
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreCtrlC()
 
 
 def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tuple[object, Callable[[], None]]:
@@ -212,6 +208,7 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tupl
                                    processes=True, host="127.0.0.1",
                                    dashboard_address="127.0.0.1:0" if dashboard else None, silence_logs=40)
         client = Client(cluster)
+        client.register_plugin(_ctrl_c_stays_here())
 
         def close() -> None:
             client.close()
@@ -296,7 +293,8 @@ def _grid(arm: SRSArm, resolution: float, bounds: ArrayLike | None, n_orientatio
         raise InvalidArgumentError("block", block, "a positive whole number of positions")
     b = map_bounds(arm) if bounds is None else np.asarray(bounds, dtype=float)
     axes = position_axes(resolution, b)
-    return axes, _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
+    spec = _spec(arm, resolution, b, len(orientations(n_orientations)), int(block))
+    return axes, {**spec, "chunks": list(chunk_shape([a.size for a in axes], int(block)))}
 
 
 def _robot_numbers(robot: SpaceRobot) -> str:
@@ -306,50 +304,45 @@ def _robot_numbers(robot: SpaceRobot) -> str:
     return hashlib.sha256(np.ascontiguousarray(model_parameters(robot)).tobytes()).hexdigest()[:16]
 
 
-def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, object], axes: Sequence[NDArray[np.float64]],
+def _say(progress: bool, text: str) -> None:
+    if progress:
+        print(text, file=sys.stderr, flush=True)
+
+
+def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, Any], axes: Sequence[NDArray[np.float64]],
          scheduler: str | None, workers: int | None, dashboard: bool, retries: int, progress: bool) -> MapRun:
-    """Create or resume the store and compute its pending blocks."""
-    block = int(str(spec["block"]))
-    n_pos = int(np.prod([a.size for a in axes]))
-    n_blocks = -(-n_pos // block)
-    todo = _pending(path, spec, axes, n_blocks)
-    digest = _spec_digest(spec)
-    if scheduler == "serial":
-        done = [run_block(robot, str(path), i, digest) for i in todo]
-    else:
-        client, close = _client(scheduler, workers, dashboard)
-        try:
-            futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
-                                 todo, [digest] * len(todo), [1] * len(todo), retries=retries, pure=False)
-            if progress:
-                from distributed import progress as show
+    """Create or resume the store and compute its pending blocks; Ctrl-C raises
+    :class:`MapInterrupted`."""
+    shape = tuple(a.size for a in axes)
+    n_blocks = int(np.prod(block_grid(shape, spec["chunks"])))
+    try:
+        todo = pending_blocks(path, spec, axes, n_blocks)
+        digest = spec_digest(spec)
+        _say(progress, f"{path}: {n_blocks} blocks, {n_blocks - len(todo)} done before, "
+                       f"{len(todo)} to compute")
+        if scheduler == "serial" or not todo:
+            done = []
+            for k, i in enumerate(todo):
+                done.append(run_block(robot, str(path), i, digest))
+                _say(progress and (k + 1) % max(1, len(todo) // 20) == 0, f"  {k + 1} of {len(todo)} blocks")
+        else:
+            _say(progress, "starting the dask workers (a few seconds)" if scheduler is None
+                 else f"connecting to the dask scheduler at {scheduler}")
+            client, close = _client(scheduler, workers, dashboard)
+            try:
+                futures = client.map(run_block, [robot] * len(todo), [str(path)] * len(todo),  # type: ignore[attr-defined]
+                                     todo, [digest] * len(todo), [1] * len(todo), retries=retries, pure=False)
+                if progress:
+                    from distributed import progress as show
 
-                show(futures)
-            done = client.gather(futures)  # type: ignore[attr-defined]
-        finally:
-            close()
-    n_orient = int(str(spec["orientations"]))
-    evaluations = sum(min((i + 1) * block, n_pos) - i * block for i in done) * n_orient
-    return MapRun(path, n_blocks, tuple(sorted(done)), evaluations)
-
-
-def open_map(path: str | os.PathLike[str]) -> Dataset:
-    """The map at ``path`` as an xarray Dataset with dims (x, y, z[, orientation]), coordinates
-    in metres and each variable's units in its attributes; positions of unfinished blocks are
-    NaN (``done`` says which blocks are finished)."""
-    import xarray as xr
-    import zarr
-
-    g = zarr.open_group(str(path), mode="r")
-    spec = json.loads(g.attrs["spec"])
-    axes = {name: np.asarray(g[name][:]) for name in ("x", "y", "z")}
-    shape = tuple(a.size for a in axes.values())
-    done = np.repeat(np.asarray(g["done"][:]), spec["block"])[: int(np.prod(shape))]
-    data = {}
-    for name in (*KINDS[spec["kind"]][0], *KINDS[spec["kind"]][1]):
-        v = np.asarray(g[name][:]).astype(float)
-        v[~done] = np.nan
-        dims = ("x", "y", "z", "orientation") if v.ndim == 2 else ("x", "y", "z")
-        data[name] = (dims, v.reshape(shape + v.shape[1:]), {"units": UNITS[name]})
-    coords = {k: (k, v, {"units": "m"}) for k, v in axes.items()}
-    return xr.Dataset(data, coords=coords, attrs={"spec": g.attrs["spec"], "complete": bool(done.all())})
+                    _say(progress, f"computing on {len(client.nthreads())} workers")  # type: ignore[attr-defined]
+                    show(futures)
+                    print(file=sys.stderr)
+                done = client.gather(futures)  # type: ignore[attr-defined]
+            finally:
+                close()
+    except KeyboardInterrupt:
+        raise MapInterrupted(path, blocks_done(path), n_blocks) from None
+    n_orient, per_block = int(spec["orientations"]), [
+        int(np.prod([s.stop - s.start for s in block_slices(shape, spec["chunks"], i)])) for i in done]
+    return MapRun(path, n_blocks, tuple(sorted(done)), sum(per_block) * n_orient)
