@@ -18,6 +18,9 @@ from pathlib import Path
 
 import matplotlib
 
+import armangle.arm.configurations
+import armangle.paths.tracking
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import armangle
+import armangle.paths.tracking
 from armangle import SRSArm
 
 #: The hypothesis profile of this run (tests/conftest.py): "ci" unless ARMANGLE_HYPOTHESIS

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from numpy.polynomial import chebyshev as cheb
 
 import armangle
+import armangle.search.solver
 from armangle import presets
 from armangle.arm.plane import arm_plane
 from armangle.search.chebyshev import START_DEGREE, chebyshev_minimize

@@ -11,6 +11,7 @@ import pytest
 import scipy.linalg
 
 import armangle
+import armangle.arm.configurations
 from armangle import presets
 from armangle.cli.commands import main
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import armangle
+import armangle.arm.configurations
 from armangle.arm import configurations as cfg
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import armangle
+import armangle.paths.tracking
 from armangle import IKStatus, JointLimits, presets, rotation_from_matrix
 from armangle.exceptions import (
     ArmAngleError,

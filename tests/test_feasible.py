@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 import armangle
+import armangle.arm.configurations
+import armangle.arm.intervals
 from armangle import GCS, presets
 from armangle.arm.feasible import (
     FeasibleArmAngles,

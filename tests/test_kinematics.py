@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import armangle
+import armangle.arm.dh
 from armangle import GCS, IKStatus, presets
 from armangle.arm.kinematics import arm_angles_from_joints, ik, ik_all
 

@@ -22,6 +22,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import armangle
+import armangle.arm.plane
 from armangle import GCS, presets
 
 from .helpers import POSE_TOL, examples

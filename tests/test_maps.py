@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import armangle
+import armangle.arm.kinematics
 from armangle import GCS, presets
 from armangle.maps import store as maps
 

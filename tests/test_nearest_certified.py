@@ -22,6 +22,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import armangle
+import armangle.arm.nearest
 from armangle import presets
 
 from .helpers import assert_poses_close, examples, random_joints

@@ -17,6 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import armangle
+import armangle.arm.intervals
 from armangle import GCS, _core, presets
 from armangle.arm.kinematics import ik_all
 from armangle.paths.costs import LimitCost

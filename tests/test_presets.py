@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import armangle
+import armangle.arm.kinematics
 from armangle import presets
 from armangle.exceptions import InvalidArmError
 

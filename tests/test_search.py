@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import armangle
+import armangle.arm.configurations
 from armangle import presets
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.plane import arm_plane
