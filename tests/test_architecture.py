@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 #: The modules bottom-up: each may import only modules before it in this list
 #: (docs/design.md). Subpackage modules are named with dots.
 LAYERS = [
-    "arm", "space", "paths", "search", "maps", "viz", "_deprecation", "exceptions",
+    "arm", "space", "paths", "search", "viz", "_deprecation", "exceptions",
     "arm.configurations", "arm.intervals", "arm.dh", "space.motion", "arm._core_args", "_validation",
     "_parallel", "robots", "arm.plane", "arm.kinematics", "arm.feasible_results", "arm.feasible",
     "arm.limit_avoidance", "arm.nearest", "paths.band", "paths.graph", "arm._urdf_chain", "arm.urdf",
@@ -25,7 +25,7 @@ LAYERS = [
     "paths.costs", "paths.local", "search.chebyshev", "search.grid", "space.baseline",
     "search.disturbance", "search.native", "search.attitude", "search.joint_objectives", "objectives",
     "search.solver", "search.batch", "paths.plan", "paths.tracking", "maps.values", "maps.layout",
-    "maps.store",
+    "maps.store", "maps",
     "viz.scene", "space.manoeuvre", "internals", "__init__", "cli.support", "bench.common", "viz.plots.style",
     "viz.plots.data", "viz.plots.profile_search", "viz.plots.arm_3d", "viz.plots.attitude",
     "viz.plots.benchmark", "viz.plots.disturbance", "viz.plots.feasible_sets", "viz.plots.joint_curves",
