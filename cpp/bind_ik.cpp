@@ -20,10 +20,8 @@
 #include "bind.hpp"
 #include "bind_args.hpp"
 #include "ik.hpp"
+#include "bind_numpy.hpp"
 #include "parallel.hpp"
-
-#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
-#include <numpy/arrayobject.h>
 
 namespace armangle {
 
@@ -38,24 +36,6 @@ idx ik_min_entries(idx g) {
 
 [[noreturn]] void fail(const char* fn, const std::string& what) {
     throw std::invalid_argument(std::string(fn) + ": " + what);
-}
-
-// The data and element strides of a float64 numpy array of N axes with the given extents
-// (-1: any), native byte order and aligned; false for anything else.
-template <int N>
-bool f64_view(PyObject* o, const idx (&ext)[N], View<const double, N>* out) {
-    if (!PyArray_Check(o)) return false;
-    PyArrayObject* a = reinterpret_cast<PyArrayObject*>(o);
-    if (PyArray_NDIM(a) != N || PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(a) || !PyArray_ISALIGNED(a))
-        return false;
-    idx shape[N], str[N];
-    for (int k = 0; k < N; ++k) {
-        shape[k] = static_cast<idx>(PyArray_DIM(a, k));
-        if (ext[k] >= 0 && shape[k] != ext[k]) return false;
-        str[k] = static_cast<idx>(PyArray_STRIDE(a, k)) / static_cast<idx>(sizeof(double));
-    }
-    *out = View<const double, N>(static_cast<const double*>(PyArray_DATA(a)), shape, str);
-    return true;
 }
 
 // The flat pack (PACK_SIZE,) of the one-pose entries: its data when contiguous, else a copy

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "bind.hpp"
+#include "bind_numpy.hpp"
 #include "bind_pack.hpp"
 #include "packed.hpp"
 #include "parallel.hpp"
@@ -16,6 +17,7 @@
 namespace armangle {
 
 void register_packed(nb::module_& m) {
+    if (_import_array() < 0) throw nb::python_error();
     m.attr("LIMIT_PACK_SIZE") = packed::LIMIT_PACK_SIZE;
     m.attr("FLAT_FIXED") = packed::FLAT_FIXED;
     m.attr("INT_FIXED") = packed::INT_FIXED;
@@ -26,23 +28,48 @@ void register_packed(nb::module_& m) {
 
     m.def(
         "feasible_flat",
-        [](NpIn<double, 2> pose, NpIn<double, 1> pack, int g_lo, int g_hi) {
+        [](nb::handle pose_h, nb::handle pack_h, int g_lo, int g_hi) {
             const char* fn = "feasible_flat";
-            check_shape(pose, {4, 4}, fn, "pose");
+            // A float64 array is read through numpy's C API (most calls); anything else is
+            // converted as the batch entries convert it.
+            NpIn<double, 2> pose_c;
+            NpIn<double, 1> pack_c;
+            View<const double, 2> pv;
+            View<const double, 1> kv;
+            if (!f64_view<2>(pose_h.ptr(), {-1, -1}, &pv)) {
+                if (!nb::try_cast(pose_h, pose_c)) throw nb::type_error("feasible_flat: pose must be a float64 array (4, 4)");
+                pv = view(pose_c);
+            }
+            if (!f64_view<1>(pack_h.ptr(), {-1}, &kv)) {
+                if (!nb::try_cast(pack_h, pack_c)) throw nb::type_error("feasible_flat: pack must be a float64 vector");
+                kv = view(pack_c);
+            }
+            if (pv.shape[0] != 4 || pv.shape[1] != 4)
+                throw std::invalid_argument("feasible_flat: pose must have shape (4, 4), got (" +
+                                            std::to_string(pv.shape[0]) + ", " + std::to_string(pv.shape[1]) + ")");
             if (!(0 <= g_lo && g_lo <= g_hi && g_hi <= 2))
                 throw std::invalid_argument("feasible_flat: g_lo, g_hi must satisfy 0 <= g_lo <= g_hi <= 2");
-            PackRef p(pack, ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            constexpr idx need = ik::PLANE_PACK_SIZE + packed::LIMIT_PACK_SIZE;
+            if (kv.shape[0] < need)
+                throw std::invalid_argument(std::string(fn) + ": pack must have at least " + std::to_string(need) +
+                                            " entries, got " + std::to_string(kv.shape[0]));
+            double local[need];
+            const double* p = kv.data;
+            if (kv.stride[0] != 1) {
+                for (idx i = 0; i < need; ++i) local[i] = kv(i);
+                p = local;
+            }
             packed::Flat res;
             {
                 nb::gil_scoped_release release;
-                packed::feasible_flat(view(pose), p.data, g_lo, g_hi, res);
+                packed::feasible_flat(pv, p, g_lo, g_hi, res);
             }
-            View<double, 1> fv;
-            View<std::int64_t, 1> nv;
-            auto f = new_array<double, 1>({res.f_size()}, &fv);
-            auto n = new_array<std::int64_t, 1>({res.n_size()}, &nv);
-            std::memcpy(fv.data, res.f, sizeof(double) * res.f_size());
-            std::memcpy(nv.data, res.n, sizeof(std::int64_t) * res.n_size());
+            const npy_intp df[1] = {static_cast<npy_intp>(res.f_size())};
+            const npy_intp dn[1] = {static_cast<npy_intp>(res.n_size())};
+            nb::object f = new_np<1>(df, NPY_DOUBLE);
+            nb::object n = new_np<1>(dn, NPY_INT64);
+            std::memcpy(np_data<double>(f), res.f, sizeof(double) * res.f_size());
+            std::memcpy(np_data<std::int64_t>(n), res.n, sizeof(std::int64_t) * res.n_size());
             return nb::make_tuple(f, n);
         },
         nb::arg("pose"), nb::arg("pack"), nb::arg("g_lo"), nb::arg("g_hi"),
