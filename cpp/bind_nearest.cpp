@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "bind.hpp"
 #include "bind_pack.hpp"
@@ -186,6 +187,73 @@ void register_nearest(nb::module_& m) {
         nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
         "nearest_certified of one pose (4, 4) and seed (7,) [rad]: (q (7,), GC index, psi, squared distance, "
         "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0.");
+
+    m.def(
+        "nearest_certified_given",
+        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap,
+           NpIn<double, 2> iv, NpIn<std::int64_t, 1> start) {
+            const char* fn = "nearest_certified_given";
+            check_shape(pose, {4, 4}, fn, "pose");
+            check_shape(seed_q, {7}, fn, "seed_q");
+            check_shape(iv, {-1, 2}, fn, "iv");
+            check_shape(start, {9}, fn, "start");
+            PackRef p(pack, ik::PACK_SIZE + packed::LIMIT_PACK_SIZE, fn);
+            const View<const double, 2> ivv = view(iv);
+            const View<const std::int64_t, 1> sv = view(start);
+            const idx k = static_cast<idx>(iv.shape(0));
+            std::vector<double> flat(static_cast<std::size_t>(2 * k));
+            std::int64_t st[9];
+            for (idx r = 0; r < k; ++r) {
+                flat[2 * r] = ivv(r, 0);
+                flat[2 * r + 1] = ivv(r, 1);
+                if (!(std::isfinite(ivv(r, 0)) && std::isfinite(ivv(r, 1)) && ivv(r, 0) <= ivv(r, 1)))
+                    throw std::invalid_argument("nearest_certified_given: iv rows must be finite lo <= hi");
+            }
+            for (int g = 0; g < 9; ++g) st[g] = sv(g);
+            if (st[0] != 0 || st[8] != k)
+                throw std::invalid_argument("nearest_certified_given: start must run from 0 to len(iv)");
+            for (int g = 0; g < 8; ++g)
+                if (st[g + 1] < st[g])
+                    throw std::invalid_argument("nearest_certified_given: start must be non-decreasing");
+            if (!(gap > 0.0)) throw std::invalid_argument("nearest_certified_given: gap must be positive");
+            certified::Answer r;
+            certified::Stats stats;
+            {
+                nb::gil_scoped_release release;
+                double seed_m[7], seed_dh[7];
+                bool finite = true;
+                for (int j = 0; j < 7; ++j) {
+                    finite = finite && std::isfinite(seed_q(j));
+                    seed_m[j] = seed_q(j);
+                    seed_dh[j] = p.data[ik::SIGN + j] * seed_q(j) + p.data[ik::OFFSET_AT + j];
+                }
+                if (!finite) {
+                    for (double& v : r.q) v = NAN;
+                    r.gc = -2;
+                    r.psi = NAN;
+                    r.d2 = r.gap = std::numeric_limits<double>::infinity();
+                    r.status = plane::NONFINITE;
+                } else {
+                    static thread_local certified::Search search;
+                    const auto [args, ja] = ik::unpack_args(p.data);
+                    const sweep::LimitArgs lim = packed::unpack_limits(p.data + ik::PACK_SIZE);
+                    const certified::Given given{flat.data(), st};
+                    r = certified::certified_one(view(pose), View<const double, 1>(seed_m, {7}),
+                                                 View<const double, 1>(seed_dh, {7}), args, lim, ja, max_d2, gap,
+                                                 search, stats, &given);
+                }
+            }
+            View<double, 1> qv;
+            auto q = new_array<double, 1>({7}, &qv);
+            std::memcpy(qv.data, r.q, sizeof r.q);
+            return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, r.status, stats.pieces, stats.evals);
+        },
+        nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"), nb::arg("iv"),
+        nb::arg("start"),
+        "The certified nearest solution of one pose (4, 4) to one seed (7,) [rad] over given arm-angle sets: GC "
+        "g's intervals are rows start[g]..start[g+1]-1 of iv (K, 2) (sorted, disjoint, inside its joint-limit "
+        "set, e.g. its collision-free part). Returns as nearest_certified_one (no seed shortcut, no grid "
+        "fallback).");
 
     m.def(
         "walk_nearest",

@@ -998,8 +998,58 @@ struct Answer {
 // The certified nearest solution of one pose (4, 4) to one seed (its DH angles sdh) under
 // the limits lim and ja (the plane's args), the search's work in S; gap_tol the bound asked
 // of (distance - minimum) [rad], max_d2 a bound of the squared distance.
+// The pieces of intervals iv (k, 2) of GC gc: every end, singular cut and isolated member
+// evaluated and offered first, then the pieces between them pushed (as a swept GC's are).
+template <class Offer, class Push>
+inline void given_pieces(Search& S, int gc, int i4, View<const double, 2> iv, Offer& offer, Push& push) {
+    std::vector<int> pts;
+    std::vector<bool> cut_after;  // whether a piece follows each point
+    for (idx m = 0; m < iv.shape[0]; ++m) {
+        const double lo = iv(m, 0), hi = iv(m, 1);
+        pts.push_back(S.eval(gc, lo));
+        offer(gc, pts.back());
+        if (!(hi > lo)) {
+            cut_after.push_back(false);
+            continue;
+        }
+        double cuts[4];
+        int nc = 0;
+        for (int tp = 0; tp < 4; ++tp) {
+            const double p = S.sing(i4, tp);
+            if (!std::isnan(p) && p > lo && p < hi) {
+                bool dup = false;
+                for (int c = 0; c < nc; ++c) dup = dup || cuts[c] == p;
+                if (!dup) cuts[nc++] = p;
+            }
+        }
+        for (int c = 1; c < nc; ++c)
+            for (int e = c; e > 0 && cuts[e] < cuts[e - 1]; --e) std::swap(cuts[e], cuts[e - 1]);
+        for (int c = 0; c <= nc; ++c) {
+            cut_after.push_back(true);
+            pts.push_back(S.eval(gc, c < nc ? cuts[c] : hi));
+            offer(gc, pts.back());
+        }
+        cut_after.push_back(false);
+    }
+    for (std::size_t k = 0; k + 1 < pts.size(); ++k)
+        if (cut_after[k]) push(gc, pts[k], pts[k + 1], 0);
+}
+
+//
+// Given sets: where `given` is not null, the search runs over the given arm-angle sets in
+// place of the sweep's: GC g's intervals are rows given->start[g] .. given->start[g + 1] - 1
+// of given->iv ((K, 2) flat, sorted, disjoint, each inside the GC's joint-limit set, e.g. its
+// collision-free part). The bounds hold over any subset of the circle, so the certificate is
+// unchanged; GCs are not merged as identical, and no grid fallback (which knows only the
+// limits) is taken.
+struct Given {
+    const double* iv;
+    const std::int64_t* start;  // (9,)
+};
+
 inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& args, const sweep::LimitArgs& lim,
-                            const ik::JointArgs& ja, double max_d2, double gap_tol, Search& S, Stats& stats) {
+                            const ik::JointArgs& ja, double max_d2, double gap_tol, Search& S, Stats& stats,
+                            const Given* given = nullptr) {
     Answer ans;
     for (double& v : ans.q) v = NAN;
     ans.gc = -1;
@@ -1037,7 +1087,7 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
     const bool same4 = w.theta4[0] == w.theta4[1] && std::memcmp(w.coef, w.coef + 36, sizeof(double) * 36) == 0 &&
                        std::memcmp(w.split, w.split + 36, sizeof(double) * 36) == 0 &&
                        std::memcmp(w.deg, w.deg + 2, 2) == 0 &&
-                       std::memcmp(w.sing, w.sing + 4, sizeof(double) * 4) == 0;
+                       std::memcmp(w.sing, w.sing + 4, sizeof(double) * 4) == 0 && given == nullptr;
     for (int gc = 0; gc < 8; ++gc) {
         const int i4 = packed::gc4_of(gc);
         if ((w.deg[2 * i4] == 1 && GC_SIGNS[gc][0] < 0) || (w.deg[2 * i4 + 1] == 1 && GC_SIGNS[gc][2] < 0) ||
@@ -1085,6 +1135,17 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
             break;  // every other is at least as far
         }
         const int gc = top.gc, i4 = packed::gc4_of(gc);
+        if (top.a < 0 && given != nullptr) {  // a GC node over a given set
+            const idx g0 = static_cast<idx>(given->start[gc]), g1 = static_cast<idx>(given->start[gc + 1]);
+            if (g1 <= g0) continue;
+            if (!S.formed[i4]) {
+                S.forms[i4].set(w.coef_v()[i4], w.split_v()[i4]);
+                S.formed[i4] = true;
+            }
+            const View<const double, 2> giv(given->iv + 2 * g0, {g1 - g0, 2});
+            given_pieces(S, gc, i4, giv, offer, push);
+            continue;
+        }
         if (top.a < 0) {  // a GC node: its set's pieces
             if (!swept[i4]) {
                 sweep::sweep_gc4(w.coef_v(), w.split_v(), w.sing_v(), w.deg_v(), w.theta4_v(), st, lim, out, 0,
@@ -1174,7 +1235,7 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
         return std::max(0.0, dist - std::sqrt(std::max(0.0, low))) + 4.0 * ULP * dist;
     };
     ans.gap = gap_of(d2);
-    if (ans.gap > gap_tol) {
+    if (ans.gap > gap_tol && given == nullptr) {
         // Not proven to the gap asked (the singular set: the pose fixes the split joints worse
         // than that, or the work caps): the grid search's answer too, where nearer (any
         // in-limit solution is an upper bound; the bound `low` stays what was proven).

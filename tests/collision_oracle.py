@@ -42,15 +42,19 @@ def coal_shape(shape):
 def dense_free(scene, pose, gc, psi, clearance=0.0):
     """Whether each arm angle of ``psi`` is collision-free by coal (every checked pair at least
     ``clearance`` apart; touching counts as a collision at clearance 0), shape psi.shape."""
+    return coal_free_q(scene, armangle.ik(scene.arm, pose, psi, gc).q, clearance)
+
+
+def coal_free_q(scene, q, clearance=0.0):
+    """Whether each joint vector of ``q`` (n, 7) is collision-free by coal, shape (n,)."""
     arm = scene.arm
-    q = armangle.ik(arm, pose, psi, gc).q
     frames = arm.dh0_transform @ dh_frames(arm, q)
     geoms = [coal_shape(b.shape) for b in scene.bodies]
-    free = np.ones(len(psi), dtype=bool)
+    free = np.ones(len(q), dtype=bool)
     req = coal.CollisionRequest()
     req.security_margin = clearance
     used = sorted({k for pair in scene.pairs for k in pair})
-    for n in range(len(psi)):
+    for n in range(len(q)):
         tf = {}
         for k in used:
             b = scene.bodies[k]
