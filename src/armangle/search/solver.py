@@ -41,6 +41,8 @@ from armangle.arm.feasible import FeasibleArmAngles, feasible_arm_angles_all
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.kinematics import ik, ik_from_plane
 from armangle.arm.plane import ArmPlane, arm_plane
+from armangle.collision.nearest import collision_free_searched
+from armangle.collision.scene import CollisionScene
 from armangle.exceptions import (
     AttitudeBoundError,
     EmptyFeasibleSetError,
@@ -303,6 +305,8 @@ def solve(
     n_steps: int = DEFAULT_STEPS,
     singularity_margin: ArrayLike | None = None,
     clamp_start: bool = False,
+    collision: CollisionScene | None = None,
+    clearance: float = 0.0,
 ) -> ArmAngleSolution:
     """The best arm angle over the exact feasible sets of the chosen GCs.
 
@@ -342,6 +346,9 @@ def solve(
             arm away from its singular configurations this way.
         clamp_start: Clamp a ``q_start`` outside the arm's joint limits onto them; without
             it such a start is an error.
+        collision: A collision scene (:mod:`armangle.collision`): only certified collision-free
+            arm angles are searched (docs/collision.md; boundaries within 1e-4 rad).
+        clearance: The least distance of every checked pair with ``collision`` [m].
 
     Raises:
         EmptyFeasibleSetError: No GC has a feasible arm angle (names the blocking joints).
@@ -405,6 +412,9 @@ def solve(
             assert least is not None
             raise AttitudeBoundError(float(attitude_bound), float(np.sqrt(max(least.value, 0.0))),
                                      least.arm_angle, GCS[least.gc_index])
+    if collision is not None:
+        searched = collision_free_searched(robot, prob.pose, searched, collision, clearance,
+                                           limits=prob.limits if margin else None)
     live = {g: s for g, s in searched.items() if not s.is_empty}
     cheb: SolveStats | None = None
     if row is not None and row.closed_form is not None:
