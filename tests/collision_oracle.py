@@ -14,14 +14,17 @@ import numpy as np
 import armangle
 from armangle.arm.intervals import wrap_angle
 from armangle.arm.kinematics import dh_frames
-from armangle.collision.shapes import WORLD, Box, Capsule
+from armangle.collision.shapes import WORLD, Box, Capsule, Convex
 
 #: Dense step of the arm angle: 0.01 deg (36,000 samples over a full turn).
 DENSE_STEP = np.radians(0.01)
 
 
 def coal_shape(shape):
-    """(coal geometry, its pose in the body's frame) of one of our shapes."""
+    """(coal geometry, its pose in the body's frame) of one of our shapes (a Convex: its own
+    coal geometry, e.g. a mesh's convex hull)."""
+    if isinstance(shape, Convex):
+        return shape.geometry, np.array(shape.pose)
     if isinstance(shape, Box):
         return coal.Box(*(2.0 * shape.half)), np.array(shape.pose)
     assert isinstance(shape, Capsule)

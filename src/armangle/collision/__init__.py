@@ -14,7 +14,8 @@ from armangle.collision.free import (
 from armangle.collision.nearest import ik_nearest_collision_free
 from armangle.collision.scene import CollisionScene, arm_capsules, obstacle_box, satellite_body, scene_for
 from armangle.collision.shapes import WORLD, Body, Box, Capsule, Convex, Sphere
+from armangle.collision.urdf import urdf_scene
 
 __all__ = ["WORLD", "Body", "Box", "Capsule", "CollisionFreeArmAngles", "CollisionScene", "Convex", "Sphere",
            "arm_capsules", "collision_free_arm_angles", "collision_free_arm_angles_all",
-           "ik_nearest_collision_free", "obstacle_box", "satellite_body", "scene_for"]
+           "ik_nearest_collision_free", "obstacle_box", "satellite_body", "scene_for", "urdf_scene"]

@@ -10,9 +10,9 @@ Pairs are filtered once, when the scene is made, and both lists can be read
 
 * both bodies are fixed to the base (frame 0 or the world frame): their distance never changes;
 * the bodies are on neighbouring links (DH frames i and i + 1), which meet at their joint;
-* both arm bodies enclose the same joint centre (shoulder, elbow or wrist) that is fixed in
-  both their frames: they overlap at every arm angle (e.g. the base column and the upper
-  arm at the shoulder);
+* both arm bodies (capsules or convex shapes) enclose the same joint centre (shoulder, elbow
+  or wrist) that is fixed in both their frames: they overlap at every arm angle (e.g. the
+  base column and the upper arm at the shoulder);
 * the pair is named in ``exclude``.
 """
 
@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from armangle.arm.kinematics import dh_frames
 from armangle.collision.distance import segment_distance
-from armangle.collision.shapes import WORLD, Body, Box, Capsule
+from armangle.collision.shapes import WORLD, Body, Box, Capsule, Convex
 from armangle.exceptions import InvalidArgumentError
 from armangle.robots import SpaceRobot, SRSArm
 
@@ -42,9 +42,10 @@ __all__ = [
 ]
 
 #: The DH frames in which each joint centre is fixed: the shoulder (origin of frame 1) in
-#: frames 0-3, the elbow (origin of frame 3) in 3-4, the wrist (origin of frame 5) in 4-7.
+#: frames 0-3, the elbow (origin of frame 3) in 2-5 (it lies on axes 3, 4 and 5), the wrist
+#: (origin of frame 5) in 4-7.
 JOINT_CENTRES: dict[str, tuple[int, tuple[int, ...]]] = {
-    "shoulder": (1, (0, 1, 2, 3)), "elbow": (3, (3, 4)), "wrist": (5, (4, 5, 6, 7)),
+    "shoulder": (1, (0, 1, 2, 3)), "elbow": (3, (2, 3, 4, 5)), "wrist": (5, (4, 5, 6, 7)),
 }
 
 #: Capsule radii [m] of the presets' models (a modelling choice: round links of about the
@@ -62,8 +63,15 @@ class ExcludedPair(NamedTuple):
 
 
 def _encloses(body: Body, point: NDArray[np.float64]) -> bool:
-    """Whether a capsule body contains ``point`` (its frame's coordinates)."""
+    """Whether a capsule or convex body contains ``point`` (its frame's coordinates)."""
     s = body.shape
+    if isinstance(s, Convex):
+        import coal  # type: ignore[import-untyped]
+
+        tf = coal.Transform3s(s.pose[:3, :3], s.pose[:3, 3])
+        at = coal.Transform3s(np.eye(3), np.asarray(point, dtype=float))
+        result = coal.CollisionResult()
+        return bool(coal.collide(s.geometry, tf, coal.Sphere(1e-9), at, coal.CollisionRequest(), result))
     if not isinstance(s, Capsule):
         return False
     return float(segment_distance(s.a, s.b, point, point)) <= s.radius
