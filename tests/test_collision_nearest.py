@@ -134,3 +134,41 @@ def test_nearest_collision_free_errors():
     with pytest.raises(EmptyFeasibleSetError):
         ik_nearest_collision_free(IIWA, pose, q0, everything)
     assert all(collision_free_arm_angles_all(IIWA, pose, everything)[g].is_empty for g in GCS)
+
+
+SINGULAR = [[10, 0, 0, -80, 0, 40, 0], [10, 0, 0, -80, 0, 0, 0], [10, 50, 0, -80, 0, 0, 0]]
+
+
+@pytest.mark.parametrize("deg", SINGULAR)
+def test_nearest_collision_free_at_singular_poses(deg):
+    """Poses at theta_2 = 0 and/or theta_6 = 0 (the wall of POSES[0]): the collision-free sets
+    leave out up to tol beside each singular arm angle, where theta_1, theta_3 (theta_5,
+    theta_7) turn by ~pi, but the seed's own nearest solution is free by coal and is the
+    answer, at the plain ik_nearest's distance."""
+    scene = _scene(np.radians(POSES[0]))
+    q1 = np.radians(deg)
+    pose = armangle.fk(IIWA, q1)
+    seed = q1 + 0.01
+    plain = armangle.ik_nearest(IIWA, pose, seed)
+    assert coal_free_q(scene, plain.q[None])[0]
+    ans = ik_nearest_collision_free(IIWA, pose, seed, scene)
+    assert coal_free_q(scene, ans.q[None])[0]
+    assert float(ans.distance) <= float(plain.distance) + float(plain.gap)
+    assert np.abs(armangle.fk(IIWA, ans.q) - pose).max() < 1e-9
+
+
+def test_the_covering_configuration_replaces_an_unfree_split():
+    """If the search's configuration is not free (forced here by a clearance of 10 m), the
+    covering's own configuration at the same arm angle is returned, the gap grown by the
+    distance it adds."""
+    from armangle.collision.nearest import _certified_split
+
+    q0 = np.radians(POSES[0])
+    pose = armangle.fk(IIWA, q0)
+    near = armangle.ik_nearest(IIWA, pose, q0 + 0.1)
+    out = _certified_split(scene_for(IIWA), pose, q0 + 0.1, near, 10.0)
+    q = armangle.ik(IIWA, pose, float(near.arm_angle), tuple(int(s) for s in near.gc)).q
+    assert np.abs(out.q - q).max() < 1e-12
+    d = float(np.linalg.norm(q - (q0 + 0.1)))
+    assert abs(float(out.distance) - d) < 1e-15
+    assert abs(float(out.gap) - (float(near.gap) + d - float(near.distance))) < 1e-15

@@ -23,9 +23,13 @@ from armangle._validation import check_joints, check_pose
 from armangle.arm.configurations import GC, GC_SIGNS, GCS
 from armangle.arm.feasible import limits_pack
 from armangle.arm.intervals import IntervalSet
-from armangle.arm.nearest import DEFAULT_GAP, NearestSolution
-from armangle.collision.free import CollisionFreeSets, collision_free_arm_angles_all
+from armangle.arm.kinematics import ik_from_plane
+from armangle.arm.nearest import DEFAULT_GAP, NearestSolution, ik_nearest
+from armangle.arm.plane import arm_plane
+from armangle.collision.free import DISTANCE_SLACK, CollisionFreeSets, collision_free_arm_angles_all
+from armangle.collision.model import pair_distances, world_frames
 from armangle.collision.scene import CollisionScene
+from armangle.collision.shapes import check_clearance
 from armangle.exceptions import EmptyFeasibleSetError, InvalidArgumentError, ShapeError
 from armangle.robots import JointLimits, SpaceRobot, SRSArm
 
@@ -67,7 +71,8 @@ def ik_nearest_collision_free(robot: SRSArm | SpaceRobot, pose: ArrayLike, q_see
 
     Distance is the Euclidean norm of ``q - q_seed`` [rad]. The minimum is taken over the
     certified collision-free sets of all 8 GCs (every arm angle in them is free; each
-    boundary lies within ``tol`` inside a true one), so:
+    boundary lies within ``tol`` inside a true one), unless the in-limit nearest solution
+    (:func:`~armangle.arm.nearest.ik_nearest`) is itself free: it is then the answer. So:
 
     * the answer is collision-free (at least ``clearance`` apart on every checked pair),
       within the limits, and reaches the pose;
@@ -108,12 +113,38 @@ def ik_nearest_collision_free(robot: SRSArm | SpaceRobot, pose: ArrayLike, q_see
         raise InvalidArgumentError("gap", gap, "a positive number [rad]") from None
     if not (g > 0.0 and math.isfinite(g)):
         raise InvalidArgumentError("gap", gap, "a positive number [rad]")
-    sets = collision_free_arm_angles_all(arm, pose_arr, scene, clearance, tol, limits)
+    if not isinstance(scene, CollisionScene) or scene.arm is not arm:
+        raise InvalidArgumentError("scene", scene, f"a CollisionScene built for this arm ({arm.name!r})")
+    c = check_clearance(clearance)
+    # The in-limit nearest solution, if it is free, is the answer (its gap bounds it against
+    # every in-limit solution, free ones included); this also keeps a seed's own solution at
+    # a singular arm angle, which the collision-free sets leave out by up to tol.
+    plain = ik_nearest(arm, pose_arr, seed, None, limits, g)
+    dist, _ = pair_distances(scene, world_frames(scene, plain.q[None]))
+    if bool(((dist - c) > DISTANCE_SLACK).all()):
+        return plain
+    sets = collision_free_arm_angles_all(arm, pose_arr, scene, c, tol, limits)
     out = nearest_over_sets(arm, pose_arr, seed, sets, limits, g)
     if not bool(out.found):
         raise EmptyFeasibleSetError(list(sets), [()] * 8,
                                     "no in-limit arm angle is collision-free in any GC")
-    return out
+    return _certified_split(scene, pose_arr, seed, out, c)
+
+
+def _certified_split(scene: CollisionScene, pose: NDArray[np.float64], seed: NDArray[np.float64],
+                     out: NearestSolution, clearance: float) -> NearestSolution:
+    """The answer as the covering evaluated it. Within 1e-12 of theta_2 (theta_6) = 0 the
+    search takes the split of theta_1 +- theta_3 nearest the seed, the covering IK's own; if
+    that configuration is not free, the covering's configuration at the same arm angle is
+    returned, its gap grown by the distance it adds (the proven lower bound stays)."""
+    dist, _ = pair_distances(scene, world_frames(scene, out.q[None]))
+    if bool(((dist - clearance) > DISTANCE_SLACK).all()):
+        return out
+    gc = tuple(int(s) for s in out.gc)
+    q = ik_from_plane(scene.arm, arm_plane(scene.arm, pose), np.array([float(out.arm_angle)]),
+                      [GCS.index(gc)]).q[0, 0]
+    d = float(np.linalg.norm(q - seed))
+    return out._replace(q=q, distance=np.array(d), gap=np.array(float(out.gap) + d - float(out.distance)))
 
 
 def collision_free_searched(robot: SRSArm | SpaceRobot, pose: NDArray[np.float64],
