@@ -1,4 +1,5 @@
-"""solve(..., collision=scene) against dense sampling of the objective with coal.
+"""solve(..., collision=scene) against dense sampling of the objective with coal (the iiwa14
+cases below; the space robot's disturbance case is described at its test).
 
 iiwa14 poses with a wall beside the elbow (the poses of tests/test_collision_nearest.py);
 objectives whose unconstrained best arm angle the wall removes: "joint_limits" (closed form)
@@ -17,7 +18,9 @@ import numpy as np
 import pytest
 
 import armangle
+from armangle import presets
 from armangle.arm.configurations import GCS
+from armangle.arm.kinematics import dh_frames
 from armangle.collision.free import collision_free_arm_angles
 from armangle.collision.scene import obstacle_box
 from armangle.exceptions import EmptyFeasibleSetError
@@ -98,3 +101,49 @@ def test_solve_collision_nothing_free():
     room = _scene(q0).add(obstacle_box("room", [2.0, 2.0, 2.0], np.eye(4)))
     with pytest.raises(EmptyFeasibleSetError, match="collision"):
         armangle.solve(IIWA, pose, objective="joint_limits", collision=room)
+
+
+def test_solve_disturbance_with_the_satellite_and_a_ball():
+    """The zhou2015 space robot (its satellite box in the scene) and the paper's target, with
+    a ball of 0.05 m at the elbow of the plain optimum: the answer is free by coal, and no
+    in-limit sample of every GC every 0.1 deg that coal finds free has a disturbance below
+    the answer's by more than tol * L + 1e-6 (L its slope in psi over the samples; 1e-6 for
+    the search's value tolerance; the objective is CasADi's own Function of the joints, 0.1
+    deg keeps it to ~30,000 evaluations)."""
+    from armangle.collision.scene import scene_for
+    from armangle.collision.shapes import WORLD, Body, Sphere
+
+    robot, target, q0 = presets.zhou2015_space(), presets.zhou2015_target(), presets.zhou2015_q_start()
+    arm = robot.arm
+    plain = armangle.solve(robot, target, q0)
+    elbow = (arm.dh0_transform @ dh_frames(arm, plain.q)[3])[:3, 3]
+    scene = scene_for(robot).add(Body("ball", WORLD, Sphere(elbow, 0.05)))
+    assert not coal_free_q(scene, plain.q[None])[0]
+    sol = armangle.solve(robot, target, q0, collision=scene)
+    assert coal_free_q(scene, sol.q[None])[0]
+    assert sol.objective > plain.objective
+    assert np.abs(armangle.fk(arm, sol.q) - target).max() < 1e-9
+    lim = arm.joint_limits
+    fun = builtin_objective(robot, "disturbance")
+    grid = np.arange(-np.pi, np.pi, np.radians(0.1))
+    slope, rows = 0.0, []
+    for g in GCS:
+        q = armangle.ik(arm, target, grid, g).q
+        ok = ((q >= lim.lower) & (q <= lim.upper)).all(axis=-1) & np.isfinite(q).all(axis=-1)
+        if not ok.any():
+            continue
+        f = np.full(len(grid), np.nan)
+        f[ok] = np.array(fun.map(int(ok.sum()))(np.tile(q0, (int(ok.sum()), 1)).T, q[ok].T)).ravel()
+        both = ok[1:] & ok[:-1]
+        if both.any():
+            slope = max(slope, float(np.abs(np.diff(f)[both]).max()) / np.radians(0.1))
+        rows.append((q[ok], f[ok]))
+    assert abs(float(fun(q0, sol.q)) - sol.objective) < 1e-9
+    bound = TOL * 1.5 * slope + 1e-6
+    below = 0
+    for q, f in rows:
+        better = f < sol.objective - bound
+        below += int(better.sum())
+        if better.any():
+            assert not coal_free_q(scene, q[better]).any()
+    assert below > 0
