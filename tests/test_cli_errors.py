@@ -5,6 +5,7 @@ with one example."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 import pytest
@@ -164,3 +165,22 @@ def test_any_other_missing_module_and_ctrl_c_and_a_bug_are_one_line(monkeypatch,
     monkeypatch.setenv("ARMANGLE_TRACEBACK", "1")
     with pytest.raises(ZeroDivisionError):
         cli_support.run(bug, argparse.Namespace())
+
+
+def test_a_read_only_config_dir_gives_matplotlib_a_temporary_one(monkeypatch, tmp_path):
+    """With HOME's config directory not writable, the CLI points MPLCONFIGDIR at a new
+    temporary directory (matplotlib would otherwise warn on every run); a writable one or a
+    MPLCONFIGDIR set by the user is left alone."""
+    from armangle.cli import support
+
+    monkeypatch.delenv("MPLCONFIGDIR", raising=False)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path))
+    support._matplotlib_config()
+    assert "MPLCONFIGDIR" not in os.environ  # tmp_path is writable
+    monkeypatch.setattr(support.os, "access", lambda path, mode: False)
+    support._matplotlib_config()
+    made = os.environ["MPLCONFIGDIR"]
+    assert os.path.isdir(made) and not made.startswith(str(tmp_path))
+    monkeypatch.setenv("MPLCONFIGDIR", "/somewhere/else")
+    support._matplotlib_config()
+    assert os.environ["MPLCONFIGDIR"] == "/somewhere/else"

@@ -101,10 +101,31 @@ def _missing_module(err: ModuleNotFoundError) -> str:
     return f"{name or err} is not installed"
 
 
+def _matplotlib_config() -> None:
+    """Point matplotlib at a fresh temporary config directory when its own is not writable
+    (a read-only HOME), before anything imports it: matplotlib would do the same but print a
+    warning on every run."""
+    if "MPLCONFIGDIR" in os.environ:
+        return
+    base = os.environ.get("XDG_CONFIG_HOME") or os.path.join(os.path.expanduser("~"), ".config")
+    probe = os.path.join(base, "matplotlib")
+    while probe and not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if probe and os.access(probe, os.W_OK):
+        return
+    import tempfile
+
+    os.environ["MPLCONFIGDIR"] = tempfile.mkdtemp(prefix="armangle-matplotlib-")
+
+
 def run(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
     """Run one subcommand; every error it raises becomes one line on stderr (module docstring)."""
+    _matplotlib_config()
     try:
         return int(func(args))
+    except BrokenPipeError:  # the reader went away (`armangle ik --json | head`): stop quietly
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (stdout's flush at exit must not fail again)
+        return 141
     except KeyboardInterrupt as err:  # Ctrl-C
         print(f"armangle: {err}" if str(err) else "armangle: interrupted", file=sys.stderr)
         return 130
