@@ -3,8 +3,8 @@
 // Batch entries (ik_packed, ik_poses, ik_from_planes, fk_packed) take numpy arrays of any
 // strides, check shapes and indices (ValueError naming the argument) and release the GIL;
 // the IK ones split their entries over `threads` threads (cpp/parallel.hpp; 0: the default).
-// The one-pose entries (fk_single, ik_single) are the hot path of armangle.fk / ik / ik_all
-// for one pose, where a call's overhead is most of its time: they read their arguments
+// The one-pose entries (fk_one, ik_one, fk_single, ik_single) are the hot path of armangle.fk
+// / ik / ik_all for one pose, where a call's overhead is most of its time: they read their arguments
 // straight through numpy's C API (a float64 array's data pointer and strides, no buffer
 // request), allocate only their outputs, return None for an argument they do not take (the
 // caller then takes its general path), and deliberately KEEP the GIL: releasing and
@@ -113,6 +113,176 @@ struct Outputs {
     nb::tuple tuple() const { return nb::make_tuple(q, status, within); }
 };
 
+// The one-call entries of armangle.ik / ik_all / fk (ik_one, fk_one): plain CPython
+// METH_FASTCALL functions (no nanobind dispatch) that take the arm itself and read its packed
+// constants from the arm's instance dict (kinematics.py caches them there under the name given
+// to set_one_call, arms being immutable), and build the IKSolutions result themselves. They
+// return None for any call they do not take (no cached pack, an argument not of the one-pose
+// kind, a status other than OK): the Python wrapper then takes its general path, which
+// validates and raises as before. The registered result type and constants, kept for good.
+struct OneCall {
+    PyTypeObject* solutions = nullptr;  // IKSolutions (a tuple subclass)
+    PyObject* true0 = nullptr;          // read-only bool arrays (): valid, within of one GC
+    PyObject* false0 = nullptr;
+    PyObject* ok0 = nullptr;     // read-only int8 array () 0: status
+    PyObject* valid8 = nullptr;  // read-only bool array (8,) of True
+    PyObject* pack_name = nullptr;  // interned str: the arm attribute holding its pack
+};
+OneCall one_call;
+
+// The arm's cached pack (PACK_SIZE,) float64 C-contiguous, or nullptr (no error set).
+const double* cached_pack(PyObject* arm) {
+    if (!one_call.pack_name) return nullptr;
+    PyObject* dict = PyObject_GenericGetDict(arm, nullptr);
+    if (!dict) {
+        PyErr_Clear();
+        return nullptr;
+    }
+    PyObject* pack = PyDict_GetItemWithError(dict, one_call.pack_name);  // borrowed
+    Py_DECREF(dict);  // the arm keeps it (and the pack) alive
+    if (!pack) {
+        PyErr_Clear();
+        return nullptr;
+    }
+    if (!PyArray_CheckExact(pack)) return nullptr;
+    PyArrayObject* a = reinterpret_cast<PyArrayObject*>(pack);
+    if (PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != PACK_SIZE || PyArray_TYPE(a) != NPY_DOUBLE ||
+        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISNOTSWAPPED(a) || !PyArray_ISALIGNED(a))
+        return nullptr;
+    return static_cast<const double*>(PyArray_DATA(a));
+}
+
+// psi from a float (or float subclass) or an exact int, finite; false for anything else.
+bool one_psi(PyObject* o, double* a) {
+    if (PyFloat_Check(o)) {
+        *a = PyFloat_AS_DOUBLE(o);
+    } else if (PyLong_CheckExact(o)) {
+        *a = PyLong_AsDouble(o);
+        if (*a == -1.0 && PyErr_Occurred()) {
+            PyErr_Clear();
+            return false;
+        }
+    } else {
+        return false;
+    }
+    return std::isfinite(*a);
+}
+
+// The GC index of an exact tuple of three exact ints +-1 (the order of ik::GC_SIGNS); -1 else.
+int one_gc(PyObject* o) {
+    if (!PyTuple_CheckExact(o) || PyTuple_GET_SIZE(o) != 3) return -1;
+    int k = 0;
+    for (int j = 0; j < 3; ++j) {
+        PyObject* s = PyTuple_GET_ITEM(o, j);
+        if (!PyLong_CheckExact(s)) return -1;
+        int overflow = 0;
+        const long v = PyLong_AsLongAndOverflow(s, &overflow);
+        if (overflow || (v != 1 && v != -1)) return -1;
+        k = 2 * k + (v < 0 ? 1 : 0);
+    }
+    return k;
+}
+
+PyObject* none() { Py_RETURN_NONE; }
+
+// ik_one(arm, pose, psi, gc): IKSolutions of GC gc (q (7,)); ik_one(arm, pose, psi): of all 8
+// (q (8, 7)).
+PyObject* ik_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+    if (nargs != 3 && nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "ik_one(arm, pose, psi[, gc]) takes 3 or 4 arguments");
+        return nullptr;
+    }
+    if (!one_call.solutions) return none();
+    const double* p = cached_pack(args[0]);
+    if (!p) return none();
+    View<const double, 2> pv;
+    if (!f64_view<2>(args[1], {4, 4}, &pv)) return none();
+    double a;
+    if (!one_psi(args[2], &a)) return none();
+    const bool all = nargs == 3;
+    std::int64_t one = 0;
+    if (!all) {
+        one = one_gc(args[3]);
+        if (one < 0) return none();
+    }
+    static const std::int64_t every[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+    const idx g = all ? 8 : 1;
+    const View<const std::int64_t, 1> gv(all ? every : &one, {g});
+    npy_intp dq[2] = {static_cast<npy_intp>(g), 7};
+    PyObject* q = all ? PyArray_SimpleNew(2, dq, NPY_DOUBLE) : PyArray_SimpleNew(1, dq + 1, NPY_DOUBLE);
+    if (!q) return nullptr;
+    PyObject* within = nullptr;
+    bool w1 = false;
+    bool* wdata = &w1;
+    if (all) {
+        npy_intp dw[1] = {8};
+        within = PyArray_SimpleNew(1, dw, NPY_BOOL);
+        if (!within) {
+            Py_DECREF(q);
+            return nullptr;
+        }
+        wdata = static_cast<bool*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(within)));
+    }
+    const View<double, 2> qv(static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(q))), {g, 7});
+    const View<bool, 1> wv(wdata, {g});
+    const int st = ik::ik_single(pv, a, gv, p, qv, wv);
+    if (st != 0) {
+        Py_DECREF(q);
+        Py_XDECREF(within);
+        return none();
+    }
+    if (!all) {
+        within = w1 ? one_call.true0 : one_call.false0;
+        Py_INCREF(within);
+    }
+    PyObject* out = one_call.solutions->tp_alloc(one_call.solutions, 4);
+    if (!out) {
+        Py_DECREF(q);
+        Py_DECREF(within);
+        return nullptr;
+    }
+    PyObject* valid = all ? one_call.valid8 : one_call.true0;
+    Py_INCREF(valid);
+    Py_INCREF(one_call.ok0);
+    PyTuple_SET_ITEM(out, 0, q);
+    PyTuple_SET_ITEM(out, 1, valid);
+    PyTuple_SET_ITEM(out, 2, within);
+    PyTuple_SET_ITEM(out, 3, one_call.ok0);
+    return out;
+}
+
+// fk_one(arm, q): the tool pose (4, 4) of one finite float64 joint vector (7,), or None.
+PyObject* fk_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "fk_one(arm, q) takes 2 arguments");
+        return nullptr;
+    }
+    const double* p = cached_pack(args[0]);
+    if (!p) return none();
+    View<const double, 1> qv;
+    if (!f64_view<1>(args[1], {7}, &qv)) return none();
+    npy_intp dims[2] = {4, 4};
+    PyObject* out = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+    if (!out) return nullptr;
+    const View<double, 2> ov(static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(out))), {4, 4});
+    if (!ik::fk_single(qv, p, ov)) {
+        Py_DECREF(out);
+        return none();
+    }
+    return out;
+}
+
+PyMethodDef one_call_methods[] = {
+    {"ik_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&ik_one)), METH_FASTCALL,
+     "ik_one(arm, pose, psi[, gc]): the IKSolutions of one float64 pose (4, 4) of any strides at "
+     "one finite arm angle (float or int) [rad], for the GC gc (a tuple of three ints +-1; q (7,)) "
+     "or, without gc, all 8 (q (8, 7)), with the pack cached on the arm (set_one_call); None where the "
+     "call is not of that kind or the status is not OK."},
+    {"fk_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&fk_one)), METH_FASTCALL,
+     "fk_one(arm, q): the tool pose (4, 4) of one finite float64 joint vector q (7,) of any strides "
+     "[rad], with the pack cached on the arm (set_one_call); None for anything else."},
+    {nullptr, nullptr, 0, nullptr}};
+
 }  // namespace
 
 void register_ik(nb::module_& m) {
@@ -154,6 +324,43 @@ void register_ik(nb::module_& m) {
         "The tool pose (4, 4) of one joint vector q, a float64 (7,) array of any strides [rad], "
         "with the arm's constants packed by armangle.kernels.ik.pack_args; None where q is not "
         "such an array or not finite.");
+
+    m.def(
+        "set_one_call",
+        [](nb::handle solutions, nb::handle true0, nb::handle false0, nb::handle ok0, nb::handle valid8,
+           nb::str pack_name) {
+            if (!PyType_Check(solutions.ptr()) || !PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(solutions.ptr()),
+                                                                     &PyTuple_Type))
+                fail("set_one_call", "solutions must be a tuple subclass");
+            const auto is = [](nb::handle o, int type, int nd, npy_intp n) {
+                if (!PyArray_CheckExact(o.ptr())) return false;
+                PyArrayObject* a = reinterpret_cast<PyArrayObject*>(o.ptr());
+                return PyArray_TYPE(a) == type && PyArray_NDIM(a) == nd && (nd == 0 || PyArray_DIM(a, 0) == n) &&
+                       !PyArray_ISWRITEABLE(a);
+            };
+            if (!is(true0, NPY_BOOL, 0, 0) || !is(false0, NPY_BOOL, 0, 0) || !is(ok0, NPY_INT8, 0, 0) ||
+                !is(valid8, NPY_BOOL, 1, 8))
+                fail("set_one_call", "true0, false0 (bool ()), ok0 (int8 ()) and valid8 (bool (8,)) must be "
+                                     "read-only numpy arrays");
+            PyObject* name = pack_name.ptr();
+            Py_INCREF(name);
+            PyUnicode_InternInPlace(&name);
+            PyObject* olds[6] = {reinterpret_cast<PyObject*>(one_call.solutions), one_call.true0, one_call.false0,
+                                 one_call.ok0, one_call.valid8, one_call.pack_name};
+            one_call.solutions = reinterpret_cast<PyTypeObject*>(solutions.inc_ref().ptr());
+            one_call.true0 = true0.inc_ref().ptr();
+            one_call.false0 = false0.inc_ref().ptr();
+            one_call.ok0 = ok0.inc_ref().ptr();
+            one_call.valid8 = valid8.inc_ref().ptr();
+            one_call.pack_name = name;
+            for (PyObject* o : olds) Py_XDECREF(o);
+        },
+        nb::arg("solutions"), nb::arg("true0"), nb::arg("false0"), nb::arg("ok0"), nb::arg("valid8"),
+        nb::arg("pack_name"),
+        "Register what ik_one and fk_one build their results from: the IKSolutions type, the read-only "
+        "constants they share between results, and the name of the arm attribute (in its instance dict) "
+        "holding its own pack.");
+    if (PyModule_AddFunctions(m.ptr(), one_call_methods) < 0) throw nb::python_error();
 
     m.def(
         "ik_single",

@@ -161,6 +161,55 @@ def test_ik_single_and_poses(name):
 
 
 @pytest.mark.parametrize("name", list(ARMS))
+def test_one_call_entries(name):
+    """ik_one / fk_one (the one-call path of armangle.ik, ik_all, fk) equal the batch entry bit
+    for bit at every solvable entry, build IKSolutions sharing read-only constants, and return
+    None for every call they leave to the general path."""
+    from armangle.arm.configurations import GCS
+    from armangle.arm.kinematics import IKSolutions
+    arm = ARMS[name]
+    fresh = arms()[name]  # no pack cached on it yet
+    assert _core.ik_one(fresh, np.eye(4), 0.0) is None and _core.fk_one(fresh, np.zeros(7)) is None
+    pack = arm_pack(arm)
+    poses, idx, psi = _entries(arm, 23)
+    keep = np.random.default_rng(2).choice(len(psi), 1200, replace=False)
+    idx, psi = idx[keep], psi[keep]
+    q, st, w = _native_ik(poses, idx, psi, ALL, pack, np.zeros((1, 7)), False)
+    ok = 0
+    for k in range(len(psi)):
+        pose, a, g = poses[idx[k]], float(psi[k]), k % 8
+        every, one = _core.ik_one(arm, pose, a), _core.ik_one(arm, pose, a, GCS[g])
+        if st[k] != 0:
+            assert every is None and one is None
+            continue
+        ok += 1
+        assert type(every) is IKSolutions and type(one) is IKSolutions
+        _same((every.q, every.within_limits), (q[k], w[k]))
+        _same((one.q, one.within_limits), (q[k, g], w[k, g]))
+        assert every.valid.all() and every.valid.shape == (8,) and one.valid.shape == () and one.valid
+        assert every.status == 0 and one.status == 0 and every.status.dtype == np.int8
+        for shared in (one.valid, one.within_limits, one.status, every.valid):
+            assert not shared.flags.writeable
+    assert ok > 500
+    pose, a = poses[idx[np.flatnonzero(st == 0)[0]]], 0.3
+    assert _core.ik_one(arm, pose, a) is not None
+    for bad_pose, bad_psi, bad_gc in ((pose.tolist(), a, (1, 1, 1)), (pose.astype(np.float32), a, (1, 1, 1)),
+                                      (pose[:3], a, (1, 1, 1)), (pose, np.nan, (1, 1, 1)), (pose, "0", (1, 1, 1)),
+                                      (pose, np.float32(a), (1, 1, 1)), (pose, a, (1.0, 1, 1)), (pose, a, [1, 1, 1]),
+                                      (pose, a, (1, 0, 1)), (pose, a, (1, 1)), (pose, a, None),
+                                      (pose, a, (np.int64(1), 1, 1)), (pose, a, (2**70, 1, 1))):
+        assert _core.ik_one(arm, bad_pose, bad_psi, bad_gc) is None
+    qs = np.random.default_rng(4).uniform(arm.lower, arm.upper, size=(50, 7))
+    fk = _core.fk_packed(qs, pack)
+    for i in range(len(qs)):
+        _same((_core.fk_one(arm, qs[i]),), (fk[i],))
+    for bad in (qs[0].tolist(), qs[0, :6], qs[0].astype(np.float32), np.where(np.arange(7) == 2, np.inf, qs[0])):
+        assert _core.fk_one(arm, bad) is None
+    with pytest.raises(TypeError):
+        _core.ik_one(arm, pose)
+
+
+@pytest.mark.parametrize("name", list(ARMS))
 def test_ik_from_planes(name):
     arm = ARMS[name]
     poses, idx, psi = _entries(arm, 31)

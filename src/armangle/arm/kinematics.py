@@ -19,7 +19,7 @@ from armangle import _core
 from armangle._parallel import THREADS, check_threads, in_threads
 from armangle._validation import check_arm_angle, check_joints, check_pose, raise_for_pose
 from armangle.arm._core_args import JointArgs, pack_args
-from armangle.arm.configurations import GCS, gc_index
+from armangle.arm.configurations import gc_index
 from armangle.arm.dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from armangle.arm.plane import ArmPlane, arm_plane, plane_args, pose_stack
 from armangle.exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
@@ -111,10 +111,11 @@ def fk(arm: SRSArm, q: ArrayLike) -> NDArray[np.float64]:
         >>> print(armangle.fk(arm, np.stack([q, q])).shape)
         (2, 4, 4)
     """
-    pack = _OWN_PACKS.get(id(arm))
-    if pack is None:
-        pack = arm_pack(arm)
     # One finite float64 vector (7,) of any strides: one native call; None for anything else.
+    pose = _fk_one(arm, q)
+    if pose is not None:
+        return pose
+    pack = arm_pack(arm)
     pose = _core.fk_single(q, pack)
     if pose is not None:
         return pose
@@ -145,9 +146,10 @@ def arm_angle_batch(pose_batch: tuple[int, ...], psi_shape: tuple[int, ...]) -> 
 
 
 _JOINT_ARGS: weakref.WeakKeyDictionary[SRSArm, JointArgs] = weakref.WeakKeyDictionary()
-#: The packs of the arms' own limits by id(arm) (a plain dict is the cheapest look-up on the
-#: one-pose paths); each entry leaves with its arm (weakref.finalize).
-_OWN_PACKS: dict[int, NDArray[np.float64]] = {}
+#: The instance-dict entry of an arm holding the pack of its own limits (arms are immutable,
+#: so it is made once, as functools.cached_property would), where the one-call native entries
+#: read it (_core.ik_one, _core.fk_one); it leaves with its arm.
+_PACK_ATTR = "_armangle_own_pack"
 
 
 def arm_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
@@ -155,14 +157,14 @@ def arm_pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float
     float64 array for the one-call kernels (:func:`armangle.arm._core_args.pack_args`)."""
     own = arm.has_own_limits(limits)
     if own:
-        cached = _OWN_PACKS.get(id(arm))
+        cached = arm.__dict__.get(_PACK_ATTR)
         if cached is not None:
             return cached
     pack = pack_args(plane_args(arm), joint_args(arm, limits), np.asarray(arm.dh_d, dtype=float),
                      arm.dh0_transform, arm.tool_transform)
     if own:
-        _OWN_PACKS[id(arm)] = pack
-        weakref.finalize(arm, _OWN_PACKS.pop, id(arm), None)
+        pack.setflags(write=False)
+        arm.__dict__[_PACK_ATTR] = pack
     return pack
 _NO_SEED = np.zeros((1, 7))
 
@@ -288,28 +290,28 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.i
     return _solutions(q, status, within, batch, len(gcs))
 
 
-
-
 _GC_ARRAYS = [np.array([k], dtype=np.int64) for k in range(8)]
 _ALL_GCS = np.arange(8, dtype=np.int64)
 
 
 _TRUE0: NDArray[np.bool_] = np.array(True)
 _TRUE0.setflags(write=False)
+_FALSE0: NDArray[np.bool_] = np.array(False)
+_FALSE0.setflags(write=False)
 _OK0: NDArray[np.int8] = np.array(0, dtype=np.int8)
 _OK0.setflags(write=False)
 _VALID8: NDArray[np.bool_] = np.ones(8, dtype=bool)
 _VALID8.setflags(write=False)
 
-
-_GC_INDEX = {g: k for k, g in enumerate(GCS)}
-
 # The one-call path of ik and ik_all (without limits or seed): one float64 pose (4, 4) at one
-# finite arm angle (a float or an int) with the arm's own limits, for one GC index (q (7,)) or
-# all 8 (q (8, 7)), in one native call, the same kernel arithmetic as the batch path.
-# _core.ik_single returns None where the call does not qualify, and a status other than OK
-# for a pose it cannot solve: the general path then takes it (and raises). The IKSolutions
-# are made by tuple.__new__, without the NamedTuple's Python-level __new__ (the same object).
+# finite arm angle (a float or an int), the arm's own limits, one GC (q (7,)) or, with no gc
+# argument, all 8 (q (8, 7)): one native call, the batch path's kernel arithmetic. _core.ik_one
+# (gc a tuple of ints +-1) builds the IKSolutions, sharing the read-only arrays registered here
+# (valid, status, within of one GC); None where the call does not qualify (no pack cached on
+# the arm yet, other argument forms, a status other than OK): the general path then takes it
+# (and raises). _core.ik_single (an int GC index) serves the other forms of gc.
+_core.set_one_call(IKSolutions, _TRUE0, _FALSE0, _OK0, _VALID8, _PACK_ATTR)
+_ik_one, _fk_one = _core.ik_one, _core.fk_one
 
 
 def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (1, 1, 1),
@@ -357,16 +359,15 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gc: Sequence[int] = (
         >>> print(armangle.ik(arm, pose, np.radians([0, 90]), gc).q.shape)
         (2, 7)
     """
-    k = _GC_INDEX.get(gc) if type(gc) is tuple else None
-    if k is None:
-        k = gc_index(gc)
     if threads is not None:
         check_threads(threads)  # raises for a bad count (one pose runs in one thread)
     if limits is None and seed is None:  # the one-call path (above)
-        pack = _OWN_PACKS.get(id(arm))
-        if pack is None:
-            pack = arm_pack(arm)
-        one = _core.ik_single(pose, arm_angle, k, pack)
+        sol = _ik_one(arm, pose, arm_angle, gc)
+        if sol is not None:
+            return sol
+    k = gc_index(gc)
+    if limits is None and seed is None:
+        one = _core.ik_single(pose, arm_angle, k, arm_pack(arm))
         if one is not None and one[1] == 0:
             return tuple.__new__(IKSolutions, (one[0], _TRUE0, one[2], _OK0))
     res = _solve(arm, pose, arm_angle, _GC_ARRAYS[k], limits, seed, threads)
@@ -393,12 +394,14 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike,
     if threads is not None:
         check_threads(threads)
     if limits is None and seed is None:  # the one-call path (above ik)
-        pack = _OWN_PACKS.get(id(arm))
-        if pack is None:
-            pack = arm_pack(arm)
-        every = _core.ik_single(pose, arm_angle, _ALL_GCS, pack)
-        if every is not None and every[1] == 0:
-            return tuple.__new__(IKSolutions, (every[0], _VALID8, every[2], _OK0))
+        every = _ik_one(arm, pose, arm_angle)
+        if every is not None:
+            return every
+        if _PACK_ATTR not in arm.__dict__:  # the first call with this arm: pack and retry
+            arm_pack(arm)
+            every = _ik_one(arm, pose, arm_angle)
+            if every is not None:
+                return every
     return _solve(arm, pose, arm_angle, _ALL_GCS, limits, seed, threads)
 
 
