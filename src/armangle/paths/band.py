@@ -70,6 +70,9 @@ class FeasibleBand(NamedTuple):
             GC4, shape (N, 2, 4) (order of :data:`SIDES`).
         near_angle: The least distance of theta_2 (theta_6) from 0 and pi there [rad],
             shape (N, 2, 4).
+        restricted: The sets are a certified part of the feasible sets (e.g. the
+            collision-free ones, :mod:`armangle.collision.band`): states found from the
+            arm planes alone must also lie in them (:meth:`keep`).
 
     Examples:
         >>> import numpy as np, armangle
@@ -87,6 +90,7 @@ class FeasibleBand(NamedTuple):
     sets: FeasibleBatch
     near_arm_angle: NDArray[np.float64]
     near_angle: NDArray[np.float64]
+    restricted: bool = False
 
     def __len__(self) -> int:
         return int(self.poses.shape[0])
@@ -125,6 +129,19 @@ class FeasibleBand(NamedTuple):
         if not np.isfinite(psi).all():
             raise InvalidArgumentError("arm_angle", psi.tolist(), "finite arm angles [rad]")
         return member(self.sets.intervals[k, g], wrap_angle(psi), tol)
+
+    def keep(self, index: NDArray[np.int64], arm_angle: NDArray[np.float64],
+             gc: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Which states (pose index, psi, GC index) a restricted band admits (all for a
+        band of feasible sets): membership with no tolerance."""
+        if not self.restricted:
+            return np.ones(np.broadcast(np.asarray(index), np.asarray(arm_angle)).shape, dtype=bool)
+        k, psi, g = np.broadcast_arrays(np.asarray(index, np.int64), np.asarray(arm_angle, dtype=float),
+                                        np.asarray(gc, np.int64))
+        ok = np.isfinite(psi) & (g >= 0)
+        out = np.zeros(psi.shape, dtype=bool)
+        out[ok] = self.contains(k[ok], psi[ok], g[ok], tol=0.0)
+        return out
 
     def joins(self, max_angle: float = np.radians(5.0)) -> list[Join]:
         """Every place, pose by pose, where a family comes within ``max_angle`` [rad] of

@@ -46,7 +46,8 @@ def _polish(arm: SRSArm, band: FeasibleBand, k: int, g: int, psi0: float, width:
         good = (bool(within[0]) and bool((np.abs(q - q_prev) <= step).all())
                 and (q_next is None or bool((np.abs(q - q_next) <= step).all()))
                 and bool(((q >= limits.lower) & (q <= limits.upper)).all())
-                and bool(clear_of_singular(arm, q[None], margin)[0]))
+                and bool(clear_of_singular(arm, q[None], margin)[0])
+                and bool(band.keep(np.array([k]), np.array([wrap_angle(p)]), np.array([g]))[0]))
         return q, float(local_cost(cost, q_prev, q[None], q_next)[0]) if good else np.inf
 
     from scipy.optimize import minimize_scalar  # here: importing scipy.optimize costs 0.3 s
@@ -75,6 +76,7 @@ def refine_path(arm: SRSArm, band: FeasibleBand, path: States, q_start: NDArray[
             if box is None:
                 continue
             cand = admissible_states(arm, band.plane, k, q_prev, step, box, resolution, margin)
+            cand = cand.take(band.keep(cand.pose, cand.psi, cand.gc))
             if q_next is not None:
                 cand = cand.take((np.abs(cand.q - q_next) <= step).all(axis=1))
             if not cand.size:
@@ -108,9 +110,12 @@ def greedy_step(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.floa
         q = near.q[0]
         inside = bool(((q >= limits.lower) & (q <= limits.upper)).all())
         clear = bool(clear_of_singular(arm, q[None], margin)[0])
+        clear = clear and bool(near.found[0]) and bool(band.keep(np.array([k]), near.arm_angle[:1], np.array(
+            [gc_index(tuple(int(v) for v in near.gc[0]))]))[0])
         if near.found[0] and (np.abs(q - q_prev) <= step).all() and inside and clear:
             return q, float(near.arm_angle[0]), gc_index(tuple(int(v) for v in near.gc[0]))
     cand = admissible_states(arm, band.plane, k, q_prev, step, limits, RESOLUTION, margin)
+    cand = cand.take(band.keep(cand.pose, cand.psi, cand.gc))
     if not cand.size:
         return None
     f = cost.total(np.broadcast_to(q_prev, cand.q.shape), cand.q)

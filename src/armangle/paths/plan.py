@@ -37,6 +37,8 @@ from numpy.typing import ArrayLike, NDArray
 from armangle import _core
 from armangle.arm.configurations import GC, GC_SIGNS, GCS
 from armangle.arm.kinematics import fk
+from armangle.collision.band import collision_free_band, first_colliding_step
+from armangle.collision.scene import CollisionScene
 from armangle.exceptions import ArmAngleError, IKStatus, InvalidArgumentError
 from armangle.objectives import path_cost
 from armangle.paths.band import FeasibleBand, feasible_band
@@ -83,7 +85,8 @@ class PathBreak(NamedTuple):
     Attributes:
         index: The first pose that no reached state can follow.
         kind: "unreachable" (outside the workspace or malformed), "joint_limits" (no in-limit
-            solution in any GC) or "step_bound".
+            solution in any GC), "step_bound" or "collision" (no certified collision-free
+            state, or the step's joint segment not certified free).
         joints: 1-based joints that block: beyond a limit in every GC ("joint_limits"), or
             unable to stay within their bound from any reached state ("step_bound").
         limits: For "joint_limits", "lower"/"upper" per blocking joint; empty otherwise.
@@ -210,6 +213,7 @@ def _rescue(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray
     parts, backs = [], []
     for i in reached:
         s = admissible_states(arm, band.plane, k, prev.states.q[i], step, limits, resolution, margin)
+        s = s.take(band.keep(s.pose, s.psi, s.gc))
         if s.size > RESCUE_PER_STATE:  # evenly along the set, its ends kept
             s = s.take(np.unique(np.linspace(0, s.size - 1, RESCUE_PER_STATE).round().astype(np.int64)))
         if s.size:
@@ -237,6 +241,9 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
     if status != IKStatus.OK:
         text = f"pose {k}: {IKStatus(status).reason}"
         return PathBreak(k, "unreachable", (), (), text, np.inf, checked), -1
+    if band.restricted and not band.feasible[k]:
+        return PathBreak(k, "collision", (), (), f"pose {k}: no collision-free in-limit solution in any GC",
+                         np.inf, checked), -1
     if not band.feasible[k]:
         joints = tuple(sorted(set().union(*(band.select(k, g).blocking_joints() for g in GCS))))
         reached_gc = prev.states.gc[np.isfinite(prev.cost)]
@@ -289,7 +296,7 @@ def band_at(band: FeasibleBand, k: int) -> FeasibleBand:
     """The band of pose k alone (its pose index 0 refers to pose k)."""
     sl = slice(k, k + 1)
     return FeasibleBand(band.poses[sl], band.plane.at(sl), type(band.sets)._make(f[sl] for f in band.sets),
-                        band.near_arm_angle[sl], band.near_angle[sl])
+                        band.near_arm_angle[sl], band.near_angle[sl], band.restricted)
 
 
 def verify_path(arm: SRSArm, poses: NDArray[np.float64], q_start: NDArray[np.float64], q: NDArray[np.float64],
@@ -340,7 +347,8 @@ def start_state(arm: SRSArm, q: NDArray[np.float64]) -> States:
 def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, *,
               max_step: float | ArrayLike = 0.1, cost: CostLike = "length", resolution: float = RESOLUTION,
               joint_resolution: float | None = None, refine: int = 2,
-              limits: JointLimits | None = None, singularity_margin: ArrayLike | None = None) -> PathPlan:
+              limits: JointLimits | None = None, singularity_margin: ArrayLike | None = None,
+              collision: CollisionScene | None = None, clearance: float = 0.0) -> PathPlan:
     """The globally best arm-angle profile along ``poses`` within the limits and the step bound.
 
     Args:
@@ -364,6 +372,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         limits: Joint limits (default the arm's).
         singularity_margin: Keep theta_2, theta_4 and theta_6 this far [rad] from 0 and +-pi
             at every pose (:func:`armangle.feasible_arm_angles`); None: no margin.
+        collision: A scene: states only in the certified collision-free sets, each step's joint
+            segment certified free (:mod:`armangle.collision.band`); else a "collision" stop.
+        clearance: The least distance every checked pair keeps [m].
 
     Returns:
         A :class:`PathPlan`; where no profile exists, ``stop`` is the certificate.
@@ -391,6 +402,8 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     pc = path_cost(cost, robot)
     lim = limits or arm.joint_limits
     band = feasible_band(arm, p, lim, singularity_margin)
+    if collision is not None:
+        band = collision_free_band(arm, band, collision, clearance, limits=lim)
     margin = None if singularity_margin is None else np.asarray(singularity_margin, dtype=float)
     start = start_motion(arm, q0, step, lim, pc, resolution, jres)
     if start is None:
@@ -428,6 +441,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         online = walk(arm, band, s0, step, lim, pc, margin, len(idx))  # never worse than the walk
         if online is not None and _total(pc, s0, online.q) < _total(pc, s0, path.q):
             path = online
+    hit = None if collision is None else first_colliding_step(arm, s0, path.q, collision, clearance)
+    if hit is not None:
+        path, stop = path.take(np.arange(hit[0])), PathBreak(hit[0], "collision", (), (), hit[1], np.inf, 0)
     done = finish_path(arm, p, s0, path.q, path.gc, step, lim, pc, margin)
     lead = 0.0 if start is None else float(start.cost[end])
     return PathPlan(path.q, path.psi, done.gc, done.cost + lead, stop is None, stop, done.steps,

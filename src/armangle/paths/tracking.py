@@ -47,6 +47,8 @@ from armangle._validation import check_pose, rotation_from_matrix
 from armangle.arm.configurations import GC, gc_index
 from armangle.arm.kinematics import arm_pack
 from armangle.arm.plane import pose_stack
+from armangle.collision.band import collision_free_band, first_colliding_step
+from armangle.collision.scene import CollisionScene
 from armangle.exceptions import InvalidArgumentError, ShapeError
 from armangle.objectives import path_cost
 from armangle.paths.band import feasible_band
@@ -176,6 +178,8 @@ def track(
     lookahead: int = 0,
     limits: JointLimits | None = None,
     singularity_margin: ArrayLike | None = None,
+    collision: CollisionScene | None = None,
+    clearance: float = 0.0,
 ) -> TrackResult:
     """Follow ``poses`` from ``q_start`` one step at a time, each joint's change at most
     ``max_step``, through any GC the bound admits (module docstring).
@@ -193,6 +197,11 @@ def track(
         limits: Joint limits (default the arm's).
         singularity_margin: Keep theta_2, theta_4 and theta_6 this far [rad] from 0 and +-pi
             at every pose (:func:`armangle.feasible_arm_angles`); None: no margin.
+        collision: A collision scene: every state is in the certified collision-free sets
+            (every checked pair farther apart than ``clearance`` [m]) and each step's straight
+            joint segment is certified free; the first that is not stops the walk
+            ("collision"), as :func:`~armangle.paths.plan.plan_path`.
+        clearance: The least distance of every checked pair [m].
 
     Returns:
         A :class:`TrackResult`; where the walk cannot continue, ``stop`` says where, why,
@@ -215,8 +224,10 @@ def track(
     pc = path_cost("length" if cost == "nearest" else cost, robot)
     lim = limits or arm.joint_limits
     margin = None if singularity_margin is None else np.asarray(singularity_margin, dtype=float)
-    compiled = isinstance(pc, LengthCost) and not lookahead and margin is None
+    compiled = isinstance(pc, LengthCost) and not lookahead and margin is None and collision is None
     band = None if compiled else feasible_band(arm, p, lim, margin)  # the stops' diagnosis reads it
+    if band is not None and collision is not None:
+        band = collision_free_band(arm, band, collision, clearance, limits=lim)
     stack = pose_stack(p)
     q_all, psi_all, g_all = np.empty((len(p), 7)), np.empty(len(p)), np.empty(len(p), dtype=np.int64)
     stop: PathBreak | None = None
@@ -227,7 +238,7 @@ def track(
         stalls = walk(arm, band, q0, step, lim, pc, margin, min(len(p), START_WINDOW)) is None
     if stalls:  # the self-motion and the first poses, planned together
         window = plan_path(robot, p[:START_WINDOW], q0, max_step=step, cost=pc, refine=0, limits=lim,
-                           singularity_margin=margin)
+                           singularity_margin=margin, collision=collision, clearance=clearance)
         motion, k = window.start_motion if window.start_motion is not None else q0[None], len(window.q)
         lead = float(pc.total(motion[:-1], motion[1:]).sum())
         q_all[:k], psi_all[:k] = window.q, window.arm_angle
@@ -249,7 +260,7 @@ def track(
             if lookahead:
                 window = plan_path(robot, p[k:k + int(lookahead) + 1], q_prev, max_step=step, cost=pc,
                                    resolution=LOOKAHEAD_RESOLUTION, refine=0, limits=lim,
-                                   singularity_margin=margin)
+                                   singularity_margin=margin, collision=collision, clearance=clearance)
                 if len(window.q):
                     choice = (window.q[0], float(window.arm_angle[0]), gc_index(tuple(window.gc[0].tolist())))
             if choice is None:
@@ -260,6 +271,10 @@ def track(
         q_prev = q_all[k] = choice[0]
         psi_all[k], g_all[k] = choice[1], choice[2]
         k += 1
+    hit = None if collision is None else first_colliding_step(arm, motion[-1], q_all[:k], collision,
+                                                               clearance)
+    if hit is not None:
+        k, stop = hit[0], PathBreak(hit[0], "collision", (), (), hit[1], np.inf, 0)
     q, psis, gcs = q_all[:k], psi_all[:k], g_all[:k]
     done = finish_path(arm, p, motion[-1], q, gcs, step, lim, pc, margin)
     return TrackResult(q, psis, done.gc, stop is None, stop, done.steps, done.switches, done.cost + lead,
