@@ -310,7 +310,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
                   "scheduler": args.scheduler, "workers": args.workers, "dashboard": args.dashboard,
                   "progress": not args.quiet}
         if args.map_command == "capability":
-            run = maps.capability_map(presets.get(args.model).arm(), args.out, margin=args.margin, **common)
+            run = maps.capability_map(presets.get(args.model).arm(), args.out, margin=args.margin,
+                                      collision=args.collision, clearance=args.clearance, **common)
         else:
             model = presets.get(args.model)
             assert model.space_robot is not None and model.q_start is not None
@@ -411,6 +412,9 @@ def build_parser() -> argparse.ArgumentParser:
                      presets.names(), "iiwa14", 0.05, 64, 512)
     mc.add_argument("--margin", type=float, default=0.0,
                     help="Move every joint limit inward by this many radians first (default 0).")
+    mc.add_argument("--collision", action="store_true", help="Count only collision-free solutions (the "
+                    "preset's capsule scene; certified sets, far slower than the plain map).")
+    mc.add_argument("--clearance", type=float, default=0.0, help="With --collision: the least distance [m].")
     md = _map_parser(msub, "map disturbance", "Compute (or resume) a space robot's least base disturbance "
                      "per target.", presets.names(space_robot=True), "zhou2015", 0.1, 4, 16)
     md.add_argument("--bound", type=float, help="An attitude bound; the measure of the arm angles within it "

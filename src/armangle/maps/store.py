@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armangle.collision.shapes import check_clearance
 from armangle.exceptions import ArmAngleError, InvalidArgumentError
 from armangle.maps.layout import (
     LAYOUT,
@@ -48,6 +49,7 @@ from armangle.maps.layout import (
 from armangle.maps.values import (
     KINDS,
     block_values,
+    collision_block_values,
     disturbance_values,
     map_bounds,
     orientations,
@@ -151,6 +153,9 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
         assert isinstance(robot, SpaceRobot)
         values = disturbance_values(robot, positions, rot, np.asarray(spec["q_start"]), spec["bound"],
                                     spec.get("objective", "disturbance"))
+    elif spec.get("collision"):
+        values = collision_block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
+                                        float(spec.get("margin", 0.0)), float(spec.get("clearance", 0.0)))
     else:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
                               float(spec.get("margin", 0.0)), threads)
@@ -226,7 +231,8 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool) -> tupl
 def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: float = 0.05,
                    n_orientations: int = 64, bounds: ArrayLike | None = None, block: int = BLOCK,
                    scheduler: str | None = None, workers: int | None = None, dashboard: bool = False,
-                   retries: int = 3, progress: bool = False, margin: float = 0.0) -> MapRun:
+                   retries: int = 3, progress: bool = False, margin: float = 0.0, collision: bool = False,
+                   clearance: float = 0.0) -> MapRun:
     """Compute (or finish) the capability map of ``arm`` into the zarr store ``out``
     (module docstring); ``margin`` [rad] moves every joint limit inward first.
 
@@ -244,6 +250,9 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
         retries: Times a task is retried when its worker dies.
         progress: Show dask's progress bar.
         margin: Move every joint limit inward by this much [rad] first.
+        collision: Count only collision-free solutions of the arm's capsule scene
+            (:func:`armangle.maps.values.collision_block_values`; Python per pose, far slower).
+        clearance: The least distance of every checked pair with ``collision`` [m].
 
     Returns:
         A :class:`MapRun`; read the map with :func:`open_map`.
@@ -257,6 +266,8 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
         raise InvalidArgumentError("margin", margin, "a non-negative number of radians")
     arm.joint_limits.inward(margin)  # raises where the margin leaves no range
     spec = {**spec, "kind": "capability", "margin": float(margin)}
+    if collision:
+        spec = {**spec, "collision": True, "clearance": check_clearance(clearance)}
     return _run(arm, Path(out).resolve(), spec, axes, scheduler, workers, dashboard, retries, progress)
 
 

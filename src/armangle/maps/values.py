@@ -32,13 +32,15 @@ from armangle import _core
 from armangle._parallel import check_threads
 from armangle.arm.configurations import GCS, gc_index
 from armangle.arm.intervals import TWO_PI
-from armangle.arm.limit_avoidance import avoidance_pack
+from armangle.arm.limit_avoidance import avoidance_pack, limit_avoidance_coefficients, nearest_in
+from armangle.collision.free import collision_free_arm_angles_all
+from armangle.collision.scene import CollisionScene, scene_for
 from armangle.exceptions import ArmAngleError, InvalidArgumentError
 from armangle.robots import SpaceRobot, SRSArm
 
 __all__ = ["BOUND_FIELDS", "DTYPES", "FLAGS", "KINDS", "LONG_NAMES", "NAN_FILL", "NOT_COMPUTED", "UNITS",
-           "block_values", "disturbance_values", "field_attrs", "map_bounds", "orientation_quaternions",
-           "orientations", "position_axes"]
+           "block_values", "collision_block_values", "disturbance_values", "field_attrs", "map_bounds",
+           "orientation_quaternions", "orientations", "position_axes"]
 
 _PHI = np.sqrt(2.0)
 _PSI = 1.533751168755204288118041  # the super-Fibonacci constant: psi^4 = psi + 4
@@ -191,6 +193,61 @@ def block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray
             "max_measure": measure.max(axis=1).astype(np.float32),
             "families_mean": feasible.sum(axis=-1).mean(axis=1).astype(np.float32),
             "avoidance": avoidance.astype(np.float32),
+            "max_avoidance": np.where(np.isfinite(best_pos), best_pos, np.nan).astype(np.float32)}
+
+
+def _free_scene(arm: SRSArm) -> CollisionScene:
+    scene = _SCENES.get(arm)
+    if scene is None:
+        scene = _SCENES[arm] = scene_for(arm)
+    return scene
+
+
+#: The presets' capsule scene per arm (built once per process).
+_SCENES: dict[SRSArm, CollisionScene] = {}
+
+
+def collision_block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray[np.float64],
+                           margin: float = 0.0, clearance: float = 0.0, scene: CollisionScene | None = None,
+                           tol: float = 1e-4) -> dict[str, NDArray[np.float64]]:
+    """:func:`block_values` counting only collision-free solutions: every value is taken over
+    the certified collision-free sets (:func:`armangle.collision.free.collision_free_arm_angles_all`
+    with ``clearance`` [m] and ``tol`` [rad]) of ``scene`` (default the arm's capsules,
+    :func:`armangle.collision.scene.scene_for`) in place of the feasible sets; the avoidance
+    at the free arm angle nearest the sinusoid's maximizer, as there. Poses with no feasible
+    GC are not asked (their values stay those of :func:`block_values`)."""
+    plain = block_values(arm, positions, rotations, margin, 1)
+    sc = _free_scene(arm) if scene is None else scene
+    limits = arm.joint_limits.inward(margin) if margin else None
+    p, o = len(positions), len(rotations)
+    feasible, measure = np.zeros((p, o, 8), dtype=bool), np.zeros((p, o))
+    largest, best = np.zeros((p, o)), np.full((p, o), -np.inf)
+    for i, j in zip(*np.nonzero(plain["families"] != 0), strict=True):
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = rotations[j], positions[i]
+        free = collision_free_arm_angles_all(arm, pose, sc, clearance, tol, limits)
+        coef = limit_avoidance_coefficients(arm, pose)
+        for g, gc in enumerate(GCS):
+            s = free[gc]
+            if s.is_empty:
+                continue
+            feasible[i, j, g] = True
+            measure[i, j] += s.measure
+            arcs = np.array(s.arcs())
+            length = arcs[:, 1] - arcs[:, 0] + np.where(arcs[:, 1] >= arcs[:, 0], 0.0, TWO_PI)  # through pi
+            largest[i, j] = max(largest[i, j], float(length.max()))
+            a, b, c = coef[g]
+            psi = float(nearest_in(s.intervals, np.array(np.arctan2(a, b))))
+            best[i, j] = max(best[i, j], a * np.sin(psi) + b * np.cos(psi) + c)
+    any_gc: NDArray[np.bool_] = np.asarray(feasible.any(axis=-1))
+    best_pos = best.max(axis=1)
+    return {"families": (feasible * (1 << np.arange(8))).sum(axis=-1).astype(DTYPES["families"]),
+            "measure": measure.astype(np.float32), "largest": largest.astype(np.float32),
+            "reachability": any_gc.mean(axis=1).astype(np.float32),
+            "mean_measure": measure.mean(axis=1).astype(np.float32),
+            "max_measure": measure.max(axis=1).astype(np.float32),
+            "families_mean": feasible.sum(axis=-1).mean(axis=1).astype(np.float32),
+            "avoidance": np.where(np.isfinite(best), best, np.nan).astype(np.float32),
             "max_avoidance": np.where(np.isfinite(best_pos), best_pos, np.nan).astype(np.float32)}
 
 
