@@ -31,7 +31,7 @@ LAYERS = [
     "viz.scene", "space.manoeuvre", "internals", "__init__", "cli.support", "bench.common", "viz.plots.style",
     "viz.plots.data", "viz.plots.profile_search", "viz.plots.arm_3d", "viz.plots.attitude",
     "viz.plots.benchmark", "viz.plots.disturbance", "viz.plots.feasible_sets", "viz.plots.joint_curves",
-    "viz.plots.profile_types", "viz.plots.maps", "viz.plots.regenerate", "viz.plots.animation",
+    "viz.plots.profile_types", "viz.plots.maps", "viz.plots.regenerate", "viz.plots.animation", "viz.plots.plan_attitude",
     "viz.plots", "bench.kinematics", "bench.threads", "bench.hot_path", "bench.dynamics",
     "bench.paper_disturbance", "bench.dh_urdf", "bench.numeric_peers", "bench.analytic_peers",
     "bench.peer_rows", "bench.peers", "bench.paths", "bench.maps", "bench.metaheuristics",
