@@ -191,19 +191,27 @@ def test_one_call_entries(name):
         for shared in (one.valid, one.within_limits, one.status, every.valid):
             assert not shared.flags.writeable
     assert ok > 500
+    # the public calls on the one-call path equal their general path (limits given) bit for bit
+    import armangle
+    for k in np.flatnonzero(st == 0)[:40]:
+        pose, a, g = poses[idx[k]], float(psi[k]), GCS[k % 8]
+        _same(armangle.ik(arm, pose, a, g), armangle.ik(arm, pose, a, g, limits=arm.joint_limits))
+        _same(armangle.ik_all(arm, pose, a), armangle.ik_all(arm, pose, a, limits=arm.joint_limits))
     pose, a = poses[idx[np.flatnonzero(st == 0)[0]]], 0.3
     assert _core.ik_one(arm, pose, a) is not None
-    for bad_pose, bad_psi, bad_gc in ((pose.tolist(), a, (1, 1, 1)), (pose.astype(np.float32), a, (1, 1, 1)),
-                                      (pose[:3], a, (1, 1, 1)), (pose, np.nan, (1, 1, 1)), (pose, "0", (1, 1, 1)),
-                                      (pose, np.float32(a), (1, 1, 1)), (pose, a, (1.0, 1, 1)), (pose, a, [1, 1, 1]),
-                                      (pose, a, (1, 0, 1)), (pose, a, (1, 1)), (pose, a, None),
-                                      (pose, a, (np.int64(1), 1, 1)), (pose, a, (2**70, 1, 1))):
+    plus = (1, 1, 1)
+    bad_calls = [(p, a, plus) for p in (pose.tolist(), pose.astype(np.float32), pose[:3])]
+    bad_calls += [(pose, x, plus) for x in (np.nan, np.inf, "0", np.float32(a))]
+    bad_calls += [(pose, a, g) for g in ((1.0, 1, 1), [1, 1, 1], (1, 0, 1), (1, 1), None,
+                                         (np.int64(1), 1, 1), (2**70, 1, 1))]
+    for bad_pose, bad_psi, bad_gc in bad_calls:
         assert _core.ik_one(arm, bad_pose, bad_psi, bad_gc) is None
     qs = np.random.default_rng(4).uniform(arm.lower, arm.upper, size=(50, 7))
     fk = _core.fk_packed(qs, pack)
     for i in range(len(qs)):
         _same((_core.fk_one(arm, qs[i]),), (fk[i],))
-    for bad in (qs[0].tolist(), qs[0, :6], qs[0].astype(np.float32), np.where(np.arange(7) == 2, np.inf, qs[0])):
+    inf = np.where(np.arange(7) == 2, np.inf, qs[0])
+    for bad in (qs[0].tolist(), qs[0, :6], qs[0].astype(np.float32), inf):
         assert _core.fk_one(arm, bad) is None
     with pytest.raises(TypeError):
         _core.ik_one(arm, pose)
