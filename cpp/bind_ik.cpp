@@ -130,6 +130,27 @@ struct OneCall {
 };
 OneCall one_call;
 
+// The read-only within arrays (8,) of ik_one for all GCs, one per pattern of flags (bit k:
+// GC k within), made at their first use and kept.
+PyObject* within8[256] = {};
+
+PyObject* within_pattern(const bool* w) {
+    int bits = 0;
+    for (int k = 0; k < 8; ++k) bits |= (w[k] ? 1 : 0) << k;
+    PyObject*& o = within8[bits];
+    if (!o) {
+        npy_intp dw[1] = {8};
+        PyObject* a = PyArray_SimpleNew(1, dw, NPY_BOOL);
+        if (!a) return nullptr;
+        bool* d = static_cast<bool*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(a)));
+        for (int k = 0; k < 8; ++k) d[k] = w[k];
+        PyArray_CLEARFLAGS(reinterpret_cast<PyArrayObject*>(a), NPY_ARRAY_WRITEABLE);
+        o = a;
+    }
+    Py_INCREF(o);
+    return o;
+}
+
 // The arm's cached pack (PACK_SIZE,) float64 C-contiguous, or nullptr (no error set).
 const double* cached_pack(PyObject* arm) {
     if (!one_call.pack_name) return nullptr;
@@ -211,28 +232,23 @@ PyObject* ik_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     npy_intp dq[2] = {static_cast<npy_intp>(g), 7};
     PyObject* q = all ? PyArray_SimpleNew(2, dq, NPY_DOUBLE) : PyArray_SimpleNew(1, dq + 1, NPY_DOUBLE);
     if (!q) return nullptr;
+    bool w[8] = {};
+    const View<double, 2> qv(static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(q))), {g, 7});
+    const View<bool, 1> wv(w, {g});
+    const int st = ik::ik_single(pv, a, gv, p, qv, wv);
+    if (st != 0) {
+        Py_DECREF(q);
+        return none();
+    }
     PyObject* within = nullptr;
-    bool w1 = false;
-    bool* wdata = &w1;
     if (all) {
-        npy_intp dw[1] = {8};
-        within = PyArray_SimpleNew(1, dw, NPY_BOOL);
+        within = within_pattern(w);
         if (!within) {
             Py_DECREF(q);
             return nullptr;
         }
-        wdata = static_cast<bool*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(within)));
-    }
-    const View<double, 2> qv(static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(q))), {g, 7});
-    const View<bool, 1> wv(wdata, {g});
-    const int st = ik::ik_single(pv, a, gv, p, qv, wv);
-    if (st != 0) {
-        Py_DECREF(q);
-        Py_XDECREF(within);
-        return none();
-    }
-    if (!all) {
-        within = w1 ? one_call.true0 : one_call.false0;
+    } else {
+        within = w[0] ? one_call.true0 : one_call.false0;
         Py_INCREF(within);
     }
     PyObject* out = one_call.solutions->tp_alloc(one_call.solutions, 4);

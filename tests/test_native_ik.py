@@ -188,7 +188,7 @@ def test_one_call_entries(name):
         _same((one.q, one.within_limits), (q[k, g], w[k, g]))
         assert every.valid.all() and every.valid.shape == (8,) and one.valid.shape == () and one.valid
         assert every.status == 0 and one.status == 0 and every.status.dtype == np.int8
-        for shared in (one.valid, one.within_limits, one.status, every.valid):
+        for shared in (one.valid, one.within_limits, one.status, every.valid, every.within_limits):
             assert not shared.flags.writeable
     assert ok > 500
     # the public calls on the one-call path equal their general path (limits given) bit for bit

@@ -306,10 +306,10 @@ _VALID8.setflags(write=False)
 # The one-call path of ik and ik_all (without limits or seed): one float64 pose (4, 4) at one
 # finite arm angle (a float or an int), the arm's own limits, one GC (q (7,)) or, with no gc
 # argument, all 8 (q (8, 7)): one native call, the batch path's kernel arithmetic. _core.ik_one
-# (gc a tuple of ints +-1) builds the IKSolutions, sharing the read-only arrays registered here
-# (valid, status, within of one GC); None where the call does not qualify (no pack cached on
-# the arm yet, other argument forms, a status other than OK): the general path then takes it
-# (and raises). _core.ik_single (an int GC index) serves the other forms of gc.
+# (gc a tuple of ints +-1) builds the IKSolutions, sharing read-only arrays between results
+# (valid, status, within: those registered here, one per within pattern of 8 GCs); None where
+# the call does not qualify (no pack cached on the arm, other argument forms, a status other
+# than OK): the general path then takes it (and raises). _core.ik_single serves other gc forms.
 _core.set_one_call(IKSolutions, _TRUE0, _FALSE0, _OK0, _VALID8, _PACK_ATTR)
 _ik_one, _fk_one = _core.ik_one, _core.fk_one
 
