@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from collision_oracle import coal_free_q
 
 import armangle
 from armangle import presets
@@ -15,6 +14,8 @@ from armangle.collision.scene import obstacle_box, scene_for
 from armangle.collision.segment import segment_collision_free
 from armangle.exceptions import InvalidArgumentError
 from armangle.paths.tracking import interpolate_poses
+
+from .collision_oracle import coal_free_q
 
 #: Samples per segment of the dense check (t step 0.01; joint steps here are <= 0.2 rad, so
 #: about 0.002 rad of joint motion, a few mm of link motion, between samples).
