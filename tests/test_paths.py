@@ -13,7 +13,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import armangle
@@ -39,7 +39,14 @@ _line = line_path
 
 
 def _check(arm, plan, q0, poses, step):
-    check_joint_path(arm, q0, plan.q, poses, step)
+    # From a singular start the plan may first move along the start pose's self-motion (the
+    # tool held still, armangle.paths.start): each of its steps within the bound as well, and
+    # the path's first step leaves from its last row.
+    motion = plan.start_motion if plan.start_motion is not None else np.asarray(q0)[None]
+    np.testing.assert_array_equal(motion[0], q0)
+    assert (np.abs(np.diff(motion, axis=0)) <= step).all()
+    assert np.abs(armangle.fk(arm, motion) - armangle.fk(arm, q0)).max() < 1e-9
+    check_joint_path(arm, motion[-1], plan.q, poses, step)
     n = plan.q.shape[0]
     # The reported arm angles and GCs give the returned joints back (away from singular
     # points, where the split is the planner's choice).
@@ -263,6 +270,10 @@ def _joint_path(draw):
 @settings(max_examples=examples(EXAMPLES),
           suppress_health_check=[HealthCheck.too_slow])
 @given(_joint_path())
+# CI's case: a start with theta_2 = theta_6 = 0 and joint 3 on its limit, whose plan begins
+# with the start pose's self-motion (the check once took the path's first step from q_start)
+@example((presets.iiwa14(), np.c_[np.zeros((6, 2)), np.linspace(-np.radians(170.0), 0.0, 6),
+                                  np.full((6, 1), -0.05), np.zeros((6, 3))]))
 def test_a_witness_path_within_the_bound_means_a_complete_plan(case):
     """When the joint path itself keeps within the bound, a profile exists, and the planner
     must find one. (Its cost is not compared with the witness's: where theta_2 or theta_6
