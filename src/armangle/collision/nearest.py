@@ -78,7 +78,7 @@ def ik_nearest_collision_free(robot: SRSArm | SpaceRobot, pose: ArrayLike, q_see
       within the limits, and reaches the pose;
     * its ``gap`` bounds its distance minus the least distance over those sets; against the
       true collision-free set the bound is ``gap + tol * R``, R the largest joint rate
-      |d q_j / d psi| of the arcs given up at the boundaries (the joints move at most
+      ``|d q_j / d psi|`` of the arcs given up at the boundaries (the joints move at most
       ``tol * R`` across a lost strip of width ``tol``, and the distance is 1-Lipschitz in q
       up to the joints' combination: the bound used in the tests is ``gap + tol * sqrt(7) * R``).
 

@@ -7,11 +7,11 @@ moves at most at the rate
 .. math:: |dp/dt| \le \sum_{j \le i} |\Delta q_j| \, r_{ij}, \qquad
           r_{ij} = R_i + \sum_{m=j}^{i} |o_m - o_{m-1}|,
 
-where R_i bounds |p - o_i| over the body (its hull points' farthest plus its radius) and the
+where R_i bounds ``|p - o_i|`` over the body (its hull points' farthest plus its radius) and the
 sum is the chain of frame origins from o_i back to o_{j-1}, each a fixed length (o_{m-1} lies
-on joint m's axis, about which frame m turns). r_ij bounds |p - o_{j-1}|, which is at least
+on joint m's axis, about which frame m turns). r_ij bounds ``|p - o_{j-1}|``, which is at least
 the distance of p from joint j's axis. A pair at distance d at t_0 with g = d - clearance > 0
-stays farther than the clearance for |t - t_0| < g / (v_a + v_b). The segment is split by
+stays farther than the clearance for ``|t - t_0| < g / (v_a + v_b)``. The segment is split by
 bisection until the certified balls of the ends of every piece cover it; a piece whose end
 is not farther than the clearance, or more than ``max_evaluations`` configurations in all,
 make the answer "not certified".
