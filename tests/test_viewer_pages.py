@@ -315,11 +315,22 @@ def test_space_robot_in_a_browser(tmp_path):
                     q_start=presets.zhou2015_q_start(), ipopt=False, port=0)
     try:
         with LivePage(viewer.url, tmp_path / "space.png") as page:
+            # ready() waits for the scene's grid; the arm's meshes may follow a little later on a
+            # loaded machine, so the shot is retaken until they show (or 60 s pass: then the
+            # assertion below fails), and the hidden arm's shot until it is gone (or 30 s)
             shot = page.ready()
+            deadline = time.monotonic() + 60.0
+            while arm_pixels(shot) <= SPACE_ARM_PIXELS and time.monotonic() < deadline:
+                time.sleep(1.0)
+                shot = page.shot()
             (session,) = viewer.sessions.values()
             session.show_arm.value = False
             time.sleep(3.0)
             without = page.shot()
+            deadline = time.monotonic() + 30.0
+            while arm_pixels(without) >= 0.05 * arm_pixels(shot) and time.monotonic() < deadline:
+                time.sleep(1.0)
+                without = page.shot()
     finally:
         viewer.stop()
     grey = ((np.abs(shot[..., 0] - shot[..., 2]) < 12) & (shot[..., 0] > 150) & (shot[..., 0] < 215)).sum()
