@@ -258,8 +258,17 @@ def test_pages_in_a_browser(iiwa, space):
     playing: the run's end in the header and the attitude plot."""
     space.run.value = OPTIMUM
     run = space.show_time(1e9)
+    def settled(url: str) -> str:
+        # the GUI arrives over the page's websocket after load; on a loaded machine it may miss
+        # the virtual-time budget, so the page is dumped again with a longer one (3 tries)
+        for budget in (10000, 30000, 60000):
+            dom = dump_dom(url, budget)
+            if number_inputs(dom):
+                break
+        return dom
+
     with ThreadPoolExecutor(2) as pool:
-        dom_iiwa, dom_space = pool.map(dump_dom, (iiwa.url, space.url))
+        dom_iiwa, dom_space = pool.map(settled, (iiwa.url, space.url))
     for dom, viewer, boxes in ((dom_iiwa, iiwa, 2), (dom_space, space, 4)):
         text = page_text(dom)
         values = number_inputs(dom)
