@@ -331,7 +331,7 @@ SCENE_PIXELS = 300
 def screenshot(url: str, out: Path, budget_ms: int = 8000) -> np.ndarray:
     from PIL import Image
 
-    with tempfile.TemporaryDirectory() as profile:
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
         subprocess.run([CHROMIUM, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
                         "--enable-unsafe-swiftshader", "--disable-gpu-sandbox", "--no-first-run",
                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
