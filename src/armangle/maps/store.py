@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -350,6 +351,11 @@ def _run(robot: SRSArm | SpaceRobot, path: Path, spec: dict[str, Any], axes: Seq
                     show(futures)
                     print(file=sys.stderr)
                 done = client.gather(futures)  # type: ignore[attr-defined]
+            except KeyboardInterrupt:
+                # the embedded scheduler's coroutines are cancelled mid-sleep as it closes and it
+                # logs each CancelledError with a traceback; the interruption is reported in one line
+                logging.getLogger("distributed").setLevel(logging.CRITICAL)
+                raise
             finally:
                 close()
     except KeyboardInterrupt:
