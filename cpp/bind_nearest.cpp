@@ -19,6 +19,49 @@
 
 namespace armangle {
 
+namespace {
+
+// A seed (7,) [rad] copied, with its DH angles (the pack's signs and offsets) and whether
+// every entry is finite: what the three certified entries check and convert alike.
+struct SeedDH {
+    double q_m[7], dh_m[7];
+    bool finite = true;
+    SeedDH(View<const double, 1> seed, const double* pack) {
+        for (int j = 0; j < 7; ++j) {
+            finite = finite && std::isfinite(seed(j));
+            q_m[j] = seed(j);
+            dh_m[j] = pack[ik::SIGN + j] * seed(j) + pack[ik::OFFSET_AT + j];
+        }
+    }
+    View<const double, 1> q() const { return View<const double, 1>(q_m, {7}); }
+    View<const double, 1> dh() const { return View<const double, 1>(dh_m, {7}); }
+};
+
+// run(SeedDH) for a finite seed and a positive gap; else the answer of none (GC index -2,
+// status NONFINITE).
+template <class Run>
+inline certified::Answer with_seed(View<const double, 1> seed, const double* pack, double gap, Run&& run) {
+    const SeedDH s(seed, pack);
+    if (s.finite && gap > 0.0) return run(s);
+    certified::Answer r;
+    for (double& v : r.q) v = NAN;
+    r.gc = -2;
+    r.psi = NAN;
+    r.d2 = r.gap = std::numeric_limits<double>::infinity();
+    r.status = plane::NONFINITE;
+    return r;
+}
+
+// A one-pose entry's result: (q (7,), GC index, psi, d2, gap, status, pieces, evals).
+inline nb::tuple one_answer(const certified::Answer& r, const certified::Stats& stats) {
+    View<double, 1> qv;
+    auto q = new_array<double, 1>({7}, &qv);
+    std::memcpy(qv.data, r.q, sizeof r.q);
+    return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, r.status, stats.pieces, stats.evals);
+}
+
+}  // namespace
+
 void register_nearest(nb::module_& m) {
     m.attr("NEAREST_GRID") = nearest::GRID;
     m.attr("REFINE_XTOL") = nearest::REFINE_XTOL;
@@ -110,14 +153,13 @@ void register_nearest(nb::module_& m) {
 
     m.def(
         "nearest_certified",
-        [](NpIn<double, 3> pose, NpIn<double, 2> seed_q, NpIn<double, 2> seed_dh, NpIn<double, 1> pack,
-           double max_d2, double gap, NpOut<double, 2> q_out, NpOut<std::int64_t, 1> gc_out, NpOut<double, 1> psi_out,
-           NpOut<double, 1> d2_out, NpOut<double, 1> gap_out, NpOut<std::int8_t, 1> status, idx first, idx stop) {
+        [](NpIn<double, 3> pose, NpIn<double, 2> seed_q, NpIn<double, 1> pack, double max_d2, double gap,
+           NpOut<double, 2> q_out, NpOut<std::int64_t, 1> gc_out, NpOut<double, 1> psi_out, NpOut<double, 1> d2_out,
+           NpOut<double, 1> gap_out, NpOut<std::int8_t, 1> status, idx first, idx stop, bool lazy) {
             const char* fn = "nearest_certified";
             check_shape(pose, {-1, 4, 4}, fn, "pose");
             const idx n = static_cast<idx>(pose.shape(0));
             check_shape(seed_q, {n, 7}, fn, "seed_q");
-            check_shape(seed_dh, {n, 7}, fn, "seed_dh");
             check_shape(q_out, {n, 7}, fn, "q_out");
             check_shape(gc_out, {n}, fn, "gc_out");
             check_shape(psi_out, {n}, fn, "psi_out");
@@ -132,25 +174,45 @@ void register_nearest(nb::module_& m) {
             certified::Stats stats;
             {
                 nb::gil_scoped_release release;
-                certified::certified_range(view(pose), view(seed_q), view(seed_dh), p.data, max_d2, gap, view(q_out),
-                                           view(gc_out), view(psi_out), view(d2_out), view(gap_out), view(status),
-                                           stats, first, stop);
+                const View<const double, 3> poses = view(pose);
+                const View<const double, 2> seeds_ = view(seed_q);
+                const View<double, 2> qv = view(q_out);
+                const auto gcv = view(gc_out);
+                const auto psiv = view(psi_out), d2v = view(d2_out), gapv = view(gap_out);
+                const auto stv = view(status);
+                certified::Search search;
+                search.pts.reserve(1024);
+                search.heap.reserve(256);
+                for (idx i = first; i < stop; ++i) {
+                    const certified::Answer a = with_seed(seeds_[i], p.data, gap, [&](const SeedDH& s) {
+                        return certified::certified_packed(poses[i], s.q(), s.dh(), p.data, max_d2, gap, search,
+                                                           stats, lazy);
+                    });
+                    for (int j = 0; j < 7; ++j) qv(i, j) = a.q[j];
+                    gcv(i) = a.gc;
+                    psiv(i) = a.psi;
+                    d2v(i) = a.d2;
+                    gapv(i) = a.gap;
+                    stv(i) = static_cast<std::int8_t>(a.status);
+                }
             }
             return nb::make_tuple(stats.pieces, stats.evals);
         },
-        nb::arg("pose"), nb::arg("seed_q"), nb::arg("seed_dh"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
-        nb::arg("q_out"), nb::arg("gc_out"), nb::arg("psi_out"), nb::arg("d2_out"), nb::arg("gap_out"),
-        nb::arg("status"), nb::arg("first"), nb::arg("stop"),
-        "Certified nearest in-limit solutions of poses first..stop-1 of (n, 4, 4) to seeds seed_q (n, 7) [rad] "
-        "(seed_dh their DH angles): joints into q_out (n, 7) (on the limits, never past them), GC index into "
-        "gc_out (-1: none within max_d2, a squared distance), arm angle, squared distance, the proven bound "
-        "gap_out of (distance - global minimum) [rad] (at most `gap` unless a work cap was hit) and the "
-        "plane's status; a seed within limits that reaches its pose is its own answer (gap 0). Returns "
+        nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"), nb::arg("q_out"),
+        nb::arg("gc_out"), nb::arg("psi_out"), nb::arg("d2_out"), nb::arg("gap_out"), nb::arg("status"),
+        nb::arg("first"), nb::arg("stop"), nb::arg("lazy") = true,
+        "Certified nearest in-limit solutions of poses first..stop-1 of (n, 4, 4) to seeds seed_q (n, 7) [rad]: "
+        "joints into q_out (n, 7) (on the limits, never past them), GC index into gc_out (-1: none within "
+        "max_d2, a squared distance; -2: a seed that is not finite), arm angle, squared distance, the proven "
+        "bound gap_out of (distance - global minimum) [rad] (at most `gap` unless a work cap was hit) and the "
+        "plane's status; a seed within limits that reaches its pose is its own answer (gap 0). lazy=False: the "
+        "search that sweeps every GC's set it reaches (the reference the lazy search is tested against). Returns "
         "(pieces bisected, points evaluated). pack: the arm pack (ik.pack_args) then pack_limits.");
 
     m.def(
         "nearest_certified_one",
-        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap) {
+        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap,
+           bool lazy) {
             const char* fn = "nearest_certified_one";
             check_shape(pose, {4, 4}, fn, "pose");
             check_shape(seed_q, {7}, fn, "seed_q");
@@ -159,32 +221,16 @@ void register_nearest(nb::module_& m) {
             certified::Stats stats;
             {
                 nb::gil_scoped_release release;
-                double seed_m[7], seed_dh[7];
-                bool finite = true;
-                for (int j = 0; j < 7; ++j) {
-                    finite = finite && std::isfinite(seed_q(j));
-                    seed_m[j] = seed_q(j);
-                    seed_dh[j] = p.data[ik::SIGN + j] * seed_q(j) + p.data[ik::OFFSET_AT + j];
-                }
-                if (!finite || !(gap > 0.0)) {
-                    for (double& v : r.q) v = NAN;
-                    r.gc = -2;
-                    r.psi = NAN;
-                    r.d2 = r.gap = std::numeric_limits<double>::infinity();
-                    r.status = plane::NONFINITE;
-                } else {
+                r = with_seed(view(seed_q), p.data, gap, [&](const SeedDH& s) {
                     static thread_local certified::Search search;
-                    r = certified::certified_packed(view(pose), View<const double, 1>(seed_m, {7}),
-                                                    View<const double, 1>(seed_dh, {7}), p.data, max_d2, gap, search,
-                                                    stats);
-                }
+                    return certified::certified_packed(view(pose), s.q(), s.dh(), p.data, max_d2, gap, search, stats,
+                                                       lazy);
+                });
             }
-            View<double, 1> qv;
-            auto q = new_array<double, 1>({7}, &qv);
-            std::memcpy(qv.data, r.q, sizeof r.q);
-            return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, r.status, stats.pieces, stats.evals);
+            return one_answer(r, stats);
         },
         nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
+        nb::arg("lazy") = true,
         "nearest_certified of one pose (4, 4) and seed (7,) [rad]: (q (7,), GC index, psi, squared distance, "
         "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0.");
 
@@ -220,33 +266,16 @@ void register_nearest(nb::module_& m) {
             certified::Stats stats;
             {
                 nb::gil_scoped_release release;
-                double seed_m[7], seed_dh[7];
-                bool finite = true;
-                for (int j = 0; j < 7; ++j) {
-                    finite = finite && std::isfinite(seed_q(j));
-                    seed_m[j] = seed_q(j);
-                    seed_dh[j] = p.data[ik::SIGN + j] * seed_q(j) + p.data[ik::OFFSET_AT + j];
-                }
-                if (!finite) {
-                    for (double& v : r.q) v = NAN;
-                    r.gc = -2;
-                    r.psi = NAN;
-                    r.d2 = r.gap = std::numeric_limits<double>::infinity();
-                    r.status = plane::NONFINITE;
-                } else {
+                r = with_seed(view(seed_q), p.data, gap, [&](const SeedDH& s) {
                     static thread_local certified::Search search;
                     const auto [args, ja] = ik::unpack_args(p.data);
                     const sweep::LimitArgs lim = packed::unpack_limits(p.data + ik::PACK_SIZE);
                     const certified::Given given{flat.data(), st};
-                    r = certified::certified_one(view(pose), View<const double, 1>(seed_m, {7}),
-                                                 View<const double, 1>(seed_dh, {7}), args, lim, ja, max_d2, gap,
-                                                 search, stats, &given);
-                }
+                    return certified::certified_one(view(pose), s.q(), s.dh(), args, lim, ja, max_d2, gap, search,
+                                                    stats, &given);
+                });
             }
-            View<double, 1> qv;
-            auto q = new_array<double, 1>({7}, &qv);
-            std::memcpy(qv.data, r.q, sizeof r.q);
-            return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, r.status, stats.pieces, stats.evals);
+            return one_answer(r, stats);
         },
         nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"), nb::arg("iv"),
         nb::arg("start"),

@@ -51,9 +51,26 @@
 // both GC4 of a stretched elbow with identical planes) are searched once.
 //
 // Search: best first over one heap of GC nodes (bounded by theta_4 and the theta_2, theta_6
-// arcs of the whole circle; swept when popped) and pieces; a piece whose lower bound L has
-// sqrt(L) >= sqrt(best) - gap_tol is dropped, else bisected at its midpoint (evaluated). The
-// answer's gap is its distance minus the square root of the least bound of what was dropped.
+// arcs of the whole circle) and pieces; a piece whose lower bound L has sqrt(L) >= sqrt(best)
+// - gap_tol is dropped, else bisected at its midpoint (evaluated). The answer's gap is its
+// distance minus the square root of the least bound of what was dropped.
+//
+// Lazy (certified_packed's default; `lazy=False` keeps the search that sweeps every GC it
+// reaches, the reference tests/test_nearest_lazy.py compares with): before any set is
+// computed, the seed's own arm angle (seeds::seed_arm_angle_from) is evaluated in every GC
+// whose node bound is below the incumbent, in order of bound, so that the nodes that cannot
+// hold anything nearer are dropped unswept. A node popped while the incumbent is within
+// CIRCLE_NEAR of the seed runs a local search (secant steps on D' = 0 from the seed's arm
+// angle, d_deriv) and, where it converges inside the limits, becomes arcs of the whole circle
+// cut at that local minimum, CIRCLE_STEPS either side and the singular points: the bounds
+// above hold over any arc (a term of a joint whose range misses its limits is infinite), and
+// every point within the limits is a solution, so the GC's set is not needed while its arcs
+// drop. On a circle's arc whose ends are not both within the limits only the zeroth order
+// serves (IK's joints may sit at another 2 pi representative there). An arc that is not
+// dropped at a width of SWEEP_WIDTH with an end outside the limits, or any arc of a GC whose
+// GC4 is already swept, hands its GC over to its set's pieces (its circle's arcs are then
+// skipped, their bounds no longer counted). A zeroth-order sum that reaches the drop
+// threshold returns before the costlier terms.
 //
 // Round-off. Each sinusoid value a s + b c + c is within 8 ulp (|a| + |b| + |c|) of exact
 // (three products, two sums, sin and cos to 1 ulp each: ~3 ulp, doubled); an angle
@@ -69,11 +86,11 @@
 // up to these stated widenings.
 //
 // namespace armangle::certified
-//   constants   DEFAULT_GAP, MAX_PIECES, MAX_POINTS
+//   constants   DEFAULT_GAP, MAX_PIECES, MAX_POINTS, CIRCLE_STEPS, CIRCLE_NEAR, SWEEP_WIDTH, LOCAL_*
 //   struct Stats { pieces, evals }
-//   void certified_range(pose (n, 4, 4), seed_q (n, 7), seed_dh (n, 7), pack, max_d2, gap_tol,
-//                        q_out (n, 7), gc_out (n,), psi_out, d2_out, gap_out (n,), status (n,),
-//                        stats, first, stop)
+//   Answer certified_one(pose (4, 4), seed (7,), seed_dh (7,), args, lim, ja, max_d2, gap_tol, search,
+//                        stats, given (or null), dh_d (the DH offsets (7,): lazy; null: the reference))
+//   Answer certified_packed(pose, seed, seed_dh, pack, max_d2, gap_tol, search, stats, lazy)
 #pragma once
 
 #include <algorithm>
@@ -129,6 +146,24 @@ constexpr double SUM_WIDEN = 1e-12;
 constexpr double PAIR_BELOW = 1e-7;
 // Distance widening of the pair polygon [rad] (its vertices' round-off).
 constexpr double POLY_WIDEN = 1e-13;
+// The lazy search's circle (certified_one with dh_d): a GC is searched over arcs of its whole
+// circle only while the incumbent is within CIRCLE_NEAR [rad] of the seed (farther seeds'
+// minima lie mostly on limits, where the set's pieces, ending at them, bound better). Besides
+// its singular points, the circle is cut at the local minimum found from the seed's arm angle
+// and these distances either side of it [rad]; an arc at most SWEEP_WIDTH wide that is not
+// dropped and has an end outside the limits makes the GC searched over its set instead.
+// (Measured on 200 iiwa14 poses, callgrind, seeds 0.1 rad off / from another pose: one
+// step of 0.2 took 138k / 587k instructions per pose, none 188k / 537k, three (0.2, 0.6,
+// 1.5) 153k / 600k; CIRCLE_NEAR 1 against none 421k / 478k far.)
+constexpr int CIRCLE_STEPS_N = 1;
+constexpr double CIRCLE_STEPS[CIRCLE_STEPS_N] = {0.2};
+constexpr double CIRCLE_NEAR = 1.0;
+constexpr double SWEEP_WIDTH = 0.05;
+// The local search's first step, largest step, step at which it stops [rad] and most steps.
+constexpr double LOCAL_STEP = 1e-3;
+constexpr double LOCAL_MAX_STEP = 0.3;
+constexpr double LOCAL_XTOL = 1e-11;
+constexpr int LOCAL_ITERS = 12;
 
 // a sin(psi) + b cos(psi) + c, with its polar form (peak r + c at psi = phi).
 struct Sinus {
@@ -280,6 +315,7 @@ struct Piece {
     int a, b;  // points; a < 0: the GC node of gc
     int gc;
     int depth;
+    bool circle = false;  // an arc of the whole circle (the GC's set not computed)
 };
 inline bool heap_less(const Piece& x, const Piece& y) { return x.lb > y.lb; }  // min-heap by lb
 
@@ -608,8 +644,12 @@ inline double pair_d2(int ja_, int jb_, const Enc& tot, double kappa, double xa0
 }
 
 // The lower bound of D over the piece [A, B] of GC gc (DEFAULT: squared distance).
-inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullptr, double enough = INF) {
-    // (enough: a bound at least this drops the piece; the finer orders are then skipped)
+inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullptr, double enough = INF,
+                          bool circle = false) {
+    // (enough: a bound at least this drops the piece; the finer orders are then skipped.
+    // circle: an arc of the whole circle, whose ends may be outside the limits, where IK's
+    // joints may sit at another 2 pi representative than the arc's continuous ones: the
+    // finer orders, which start from the ends' distances, only where both are within them.)
     if (cut) *cut = NAN;
     const int i4 = packed::gc4_of(gc);
     const Gc4Forms& F = S.forms[i4];
@@ -628,7 +668,7 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
         Enc te;
     } vp[2];
     double lb0 = 0.0;
-    bool first = std::isfinite(A.d2) && std::isfinite(B.d2);
+    bool first = std::isfinite(A.d2) && std::isfinite(B.d2) && (!circle || (A.feasible && B.feasible));
     // What second order needs: each side's f and tilt ranges, the form of theta_3 (0: own
     // rows, 1 / 2: the sum's / difference's remainder) and the sum (difference) enclosure.
     Rg side_f[2], side_tilt[2];
@@ -691,6 +731,16 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
             rc[d0 + 1] = reach(d0 + 1, e, S.seed(d0 + 1), ja, S.wide[d0 + 1]);
             lb0 += rc[d0 + 1].term;
         }
+    }
+    // (A partial sum of the terms that reaches `enough` drops the piece: the costlier tan-type
+    // joints and pair bounds are then not computed.)
+    if (lb0 >= enough) return std::max(0.0, lb0 * (1.0 - 16.0 * ULP));
+    for (int side = 0; side < 2; ++side) {
+        const int g = gs[side];
+        const CosForm& C = F.cs[side];
+        const int d0 = 4 * side;
+        const Rg fr = side_f[side];
+        const double tilt_lo = side_tilt[side].lo;
         // Windowed: IK takes the seed's split somewhere on the piece.
         bool windowed = S.deg(i4, side) > 0 || tilt_lo <= singular::SINGULAR_TOL + 2.0 * C.tscale;
         for (int u = 0; u < 2 && !windowed; ++u) {
@@ -792,6 +842,7 @@ inline double piece_bound(Search& S, int gc, int ia, int ib, double* cut = nullp
         }
         vp[side].windowed = windowed;
         lb0 += pair;
+        if (side == 0 && lb0 >= enough) return std::max(0.0, lb0 * (1.0 - 16.0 * ULP));
     }
     if (!(lb0 < INF)) return INF;
     double lb = lb0;
@@ -988,6 +1039,35 @@ inline double gc_bound(int gc, V1 theta4, View<const double, 4> coef, V1 seed_dh
     return lb * (1.0 - 16.0 * ULP);
 }
 
+// D'(psi) at an evaluated point P of GC gc, from the closed forms (S.forms of its GC4 set):
+// sum_j 2 (q_j - s_j) q_j'; NaN where they do not give IK's joints' derivative (a side within
+// NEAR_SINGULAR of its singularity, where IK takes theta_3 from the sum, or degenerate).
+// Only steers the local search; nothing is proven with it.
+inline double d_deriv(const Search& S, int gc, const Point& P) {
+    const int i4 = packed::gc4_of(gc);
+    const Gc4Forms& F = S.forms[i4];
+    const ik::JointArgs& ja = *S.ja;
+    double d = 0.0;
+    for (int side = 0; side < 2; ++side) {
+        if (S.deg(i4, side) > 0) return NAN;
+        const double g = side == 0 ? GC_SIGNS[gc][0] : GC_SIGNS[gc][2];
+        const CosForm& C = F.cs[side];
+        const double f = C.f.at(P.s, P.c);
+        if (!(std::abs(f) < COS_NEAR)) return NAN;
+        const double tilt = norm2(C.t0.at(P.s, P.c), C.t1.at(P.s, P.c));
+        const int d0 = 4 * side;
+        double rate[3];
+        rate[1] = -g * C.fp.at(P.s, P.c) / tilt;
+        for (int t = 0; t < 2; ++t) {
+            const TanForm& J = F.tan[3 * side + 2 * t];
+            const double n = J.n.at(P.s, P.c), dd = J.d.at(P.s, P.c);
+            rate[2 * t] = J.num.at(P.s, P.c) / (n * n + dd * dd);
+        }
+        for (int k = 0; k < 3; ++k) d += 2.0 * (P.q[d0 + k] - S.seed(d0 + k)) * ja.sign(d0 + k) * rate[k];
+    }
+    return d;
+}
+
 struct Answer {
     double q[7];
     std::int64_t gc;
@@ -1047,9 +1127,17 @@ struct Given {
     const std::int64_t* start;  // (9,)
 };
 
+// Whether the limits carry no singularity margin (the sets are then the arm angles where IK's
+// joints are within the limits, which the circle's arcs test point by point).
+inline bool no_margins(const sweep::LimitArgs& lim) {
+    bool none = lim.margin4 == 0.0;
+    for (int j = 0; j < 6; ++j) none = none && lim.margin(j) == 0.0;
+    return none;
+}
+
 inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& args, const sweep::LimitArgs& lim,
                             const ik::JointArgs& ja, double max_d2, double gap_tol, Search& S, Stats& stats,
-                            const Given* given = nullptr) {
+                            const Given* given = nullptr, const double* dh_d = nullptr) {
     Answer ans;
     for (double& v : ans.q) v = NAN;
     ans.gc = -1;
@@ -1059,7 +1147,9 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
     packed::PoseWork w(args, lim);
     packed::OneRow row;
     const sweep::FeasibleArrays out = row.view();
-    const int st = plane::plane_one(pose, w.args, w.x_sw_v(), w.theta4_v(), w.shoulder_v(), w.wrist_v(), w.work).status;
+    const plane::PlaneResult pr =
+        plane::plane_one(pose, w.args, w.x_sw_v(), w.theta4_v(), w.shoulder_v(), w.wrist_v(), w.work);
+    const int st = pr.status;
     ans.status = st;
     if (st != plane::OK) return ans;
     plane::coefficients_one(w.shoulder_v(), w.wrist_v(), w.coef_v());
@@ -1114,54 +1204,38 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
             best_gc = gc;
         }
     };
-    auto push = [&](int gc, int ia, int ib, int depth) {
+    auto push = [&](int gc, int ia, int ib, int depth, bool circle = false) {
         double cut;
         const double thr = threshold();
         // (its bound widened back by the final 16 ulp: what passes `enough` drops below)
-        const double lb = piece_bound(S, gc, ia, ib, &cut, thr < INF ? thr * (1.0 + 64.0 * ULP) : INF);
+        const double lb = piece_bound(S, gc, ia, ib, &cut, thr < INF ? thr * (1.0 + 64.0 * ULP) : INF, circle);
         if (lb >= thr) {
             dropped = std::min(dropped, lb);
             return;
         }
-        S.heap.push_back({lb, cut, ia, ib, gc, depth});
+        S.heap.push_back({lb, cut, ia, ib, gc, depth, circle});
         std::push_heap(S.heap.begin(), S.heap.end(), heap_less);
     };
-    while (!S.heap.empty()) {
-        std::pop_heap(S.heap.begin(), S.heap.end(), heap_less);
-        const Piece top = S.heap.back();
-        S.heap.pop_back();
-        if (top.lb >= threshold()) {
-            dropped = std::min(dropped, top.lb);
-            break;  // every other is at least as far
+    auto form = [&](int i4) {
+        if (!S.formed[i4]) {
+            S.forms[i4].set(w.coef_v()[i4], w.split_v()[i4]);
+            S.formed[i4] = true;
         }
-        const int gc = top.gc, i4 = packed::gc4_of(gc);
-        if (top.a < 0 && given != nullptr) {  // a GC node over a given set
-            const idx g0 = static_cast<idx>(given->start[gc]), g1 = static_cast<idx>(given->start[gc + 1]);
-            if (g1 <= g0) continue;
-            if (!S.formed[i4]) {
-                S.forms[i4].set(w.coef_v()[i4], w.split_v()[i4]);
-                S.formed[i4] = true;
-            }
-            const View<const double, 2> giv(given->iv + 2 * g0, {g1 - g0, 2});
-            given_pieces(S, gc, i4, giv, offer, push);
-            continue;
+    };
+    // The pieces of GC gc's set (its GC4 swept first): every end, singular cut and isolated
+    // member evaluated first (a better bound to drop by), then the pieces between them bounded.
+    auto expand_set = [&](int gc) {
+        const int i4 = packed::gc4_of(gc);
+        if (!swept[i4]) {
+            sweep::sweep_gc4(w.coef_v(), w.split_v(), w.sing_v(), w.deg_v(), w.theta4_v(), st, lim, out, 0, w.ok_v(),
+                             i4, i4 + 1);
+            swept[i4] = true;
         }
-        if (top.a < 0) {  // a GC node: its set's pieces
-            if (!swept[i4]) {
-                sweep::sweep_gc4(w.coef_v(), w.split_v(), w.sing_v(), w.deg_v(), w.theta4_v(), st, lim, out, 0,
-                                 w.ok_v(), i4, i4 + 1);
-                swept[i4] = true;
-            }
-            if (out.count(0, gc) == 0) continue;
-            if (!S.formed[i4]) {
-                S.forms[i4].set(w.coef_v()[i4], w.split_v()[i4]);
-                S.formed[i4] = true;
-            }
-            const idx k = bounds::row_intervals(out, 0, gc, intervals, binding);
-            // Every end, cut and isolated member evaluated first (a better bound to drop by),
-            // then the pieces between them bounded.
-            const int first_pt = static_cast<int>(S.pts.size());
-            for (int pass = 0; pass < 2; ++pass) {
+        if (out.count(0, gc) == 0) return;
+        form(i4);
+        const idx k = bounds::row_intervals(out, 0, gc, intervals, binding);
+        const int first_pt = static_cast<int>(S.pts.size());
+        for (int pass = 0; pass < 2; ++pass) {
             int at = first_pt;
             for (idx m = 0; m < k; ++m) {
                 const double lo = intervals(m, 0), hi = intervals(m, 1);
@@ -1192,11 +1266,135 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
                     prev = next;
                 }
             }
+        }
+    };
+    // The lazy search (dh_d given, the sweep's sets; no margins): before any set is computed,
+    // every GC whose node bound is below the incumbent evaluated at the seed's own arm angle,
+    // in order of bound (upper bounds), and a GC's node expanded into arcs of the whole
+    // circle, cut at its singular points and around that arm angle. The bounds hold over any
+    // arc, and a point within the limits is a solution, so no set is needed while the arcs
+    // drop; an arc that still cannot be dropped at a width of SWEEP_WIDTH with an end outside
+    // the limits (the minimum may be on the set's boundary) makes its GC4 swept and the GC
+    // searched over its set's pieces instead (the circle's arcs of that GC are then skipped).
+    const bool lazy = dh_d != nullptr && given == nullptr && no_margins(lim);
+    int mode[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // 1: searched over the circle, 2: over its set
+    double psi_s = 0.0;
+    if (lazy) {
+        psi_s = seeds::seed_arm_angle_from(w.x_sw_v(), pr.distance, w.shoulder_v(), sdh, args, V1(dh_d, {7})).psi;
+        if (!std::isfinite(psi_s)) psi_s = 0.0;
+        Piece order[8];
+        const int n = static_cast<int>(S.heap.size());
+        for (int k = 0; k < n; ++k) order[k] = S.heap[k];
+        for (int k = 1; k < n; ++k)  // in order of bound (at most 8)
+            for (int e = k; e > 0 && order[e].lb < order[e - 1].lb; --e) std::swap(order[e], order[e - 1]);
+        for (int k = 0; k < n && order[k].lb < threshold(); ++k) offer(order[k].gc, S.eval(order[k].gc, psi_s));
+    }
+    // Whether the GC was expanded into arcs of its circle (else its set is to be searched).
+    auto expand_circle = [&](int gc) -> bool {
+        const int i4 = packed::gc4_of(gc);
+        form(i4);
+        // The cuts: arm angle and its point (-1: to evaluate).
+        double cuts[6 + 2 * CIRCLE_STEPS_N];
+        int cut_pt[6 + 2 * CIRCLE_STEPS_N];
+        int nc = 0;
+        auto add_cut = [&](double p, int ip) {
+            if (!(p > -PI && p < PI)) return;
+            for (int c = 0; c < nc; ++c)
+                if (cuts[c] == p) return;
+            cut_pt[nc] = ip;
+            cuts[nc++] = p;
+        };
+        for (int tp = 0; tp < 4; ++tp) add_cut(S.sing(i4, tp), -1);
+        // A local minimum of D near the seed's arm angle (secant steps on D' = 0), cut at:
+        // the arcs either side of it then start from an end where D' ~ 0, whose second-order
+        // bound drops an arc as wide as D'' stays provably positive over.
+        int best_local = -1;
+        bool converged = false;
+        {
+            const int p0 = S.eval(gc, psi_s);
+            offer(gc, p0);
+            double x0 = psi_s, g0 = d_deriv(S, gc, S.pts[p0]);
+            double x1 = psi_s + LOCAL_STEP;
+            int p1 = S.eval(gc, x1);
+            double g1 = d_deriv(S, gc, S.pts[p1]);
+            if (S.pts[p0].feasible) best_local = p0;
+            for (int it = 0; it < LOCAL_ITERS && std::isfinite(g0) && std::isfinite(g1) && S.pts[p1].feasible; ++it) {
+                if (best_local < 0 || S.pts[p1].d2 < S.pts[best_local].d2) best_local = p1;
+                offer(gc, p1);
+                if (g1 == g0) break;
+                double step = -g1 * (x1 - x0) / (g1 - g0);
+                step = std::max(-LOCAL_MAX_STEP, std::min(LOCAL_MAX_STEP, step));
+                if (!(std::abs(step) > LOCAL_XTOL)) {
+                    converged = true;
+                    break;
+                }
+                x0 = x1;
+                g0 = g1;
+                x1 = ik::wrap(x1 + step);
+                p1 = S.eval(gc, x1);
+                g1 = d_deriv(S, gc, S.pts[p1]);
+            }
+        }
+        // A seed whose nearest arm angles are not an interior minimum within the limits (a far
+        // seed, the minimum on a limit): the set's pieces, whose ends are the limits, serve better.
+        if (!converged) return false;
+        const double centre = best_local >= 0 ? S.pts[best_local].psi : psi_s;
+        if (best_local >= 0) add_cut(centre, best_local);
+        for (double h : CIRCLE_STEPS) {
+            add_cut(ik::wrap(centre - h), -1);
+            add_cut(ik::wrap(centre + h), -1);
+        }
+        for (int c = 1; c < nc; ++c)
+            for (int e = c; e > 0 && cuts[e] < cuts[e - 1]; --e) {
+                std::swap(cuts[e], cuts[e - 1]);
+                std::swap(cut_pt[e], cut_pt[e - 1]);
+            }
+        int ends[8 + 2 * CIRCLE_STEPS_N];
+        ends[0] = S.eval(gc, -PI);
+        offer(gc, ends[0]);
+        for (int c = 0; c < nc; ++c) {
+            ends[c + 1] = cut_pt[c] >= 0 ? cut_pt[c] : S.eval(gc, cuts[c]);
+            offer(gc, ends[c + 1]);
+        }
+        ends[nc + 1] = S.eval(gc, PI);
+        offer(gc, ends[nc + 1]);
+        for (int c = 0; c <= nc; ++c) push(gc, ends[c], ends[c + 1], 0, true);
+        return true;
+    };
+    while (!S.heap.empty()) {
+        std::pop_heap(S.heap.begin(), S.heap.end(), heap_less);
+        const Piece top = S.heap.back();
+        S.heap.pop_back();
+        if (top.circle && mode[top.gc] == 2) continue;  // its set's pieces stand for it
+        if (top.lb >= threshold()) {
+            dropped = std::min(dropped, top.lb);
+            break;  // every other is at least as far
+        }
+        const int gc = top.gc, i4 = packed::gc4_of(gc);
+        if (top.a < 0 && given != nullptr) {  // a GC node over a given set
+            const idx g0 = static_cast<idx>(given->start[gc]), g1 = static_cast<idx>(given->start[gc + 1]);
+            if (g1 <= g0) continue;
+            form(i4);
+            const View<const double, 2> giv(given->iv + 2 * g0, {g1 - g0, 2});
+            given_pieces(S, gc, i4, giv, offer, push);
+            continue;
+        }
+        if (top.a < 0) {  // a GC node: arcs of its circle, or its set's pieces
+            if (lazy && !swept[i4] && best <= CIRCLE_NEAR * CIRCLE_NEAR && expand_circle(gc)) {
+                mode[gc] = 1;
+            } else {
+                mode[gc] = 2;
+                expand_set(gc);
             }
             continue;
         }
         const Point& A = S.pts[top.a];
         const Point& B = S.pts[top.b];
+        if (top.circle && (swept[i4] || ((!A.feasible || !B.feasible) && B.psi - A.psi <= SWEEP_WIDTH))) {
+            mode[gc] = 2;
+            expand_set(gc);
+            continue;
+        }
         const double half = 0.5 * (A.psi + B.psi);
         if (!(half > A.psi && half < B.psi) || B.psi - A.psi < MIN_WIDTH || pieces >= MAX_PIECES ||
             static_cast<int>(S.pts.size()) >= MAX_POINTS) {
@@ -1208,10 +1406,11 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
         const int ia = top.a, ib = top.b;
         const int im = S.eval(gc, mid);
         offer(gc, im);
-        push(gc, ia, im, top.depth + 1);
-        push(gc, im, ib, top.depth + 1);
+        push(gc, ia, im, top.depth + 1, top.circle);
+        push(gc, im, ib, top.depth + 1, top.circle);
     }
-    for (const Piece& p : S.heap) dropped = std::min(dropped, p.lb);
+    for (const Piece& p : S.heap)
+        if (!(p.circle && mode[p.gc] == 2)) dropped = std::min(dropped, p.lb);
     stats.pieces += pieces;
     stats.evals += static_cast<std::int64_t>(S.pts.size());
     if (best_pt < 0 || !(best <= max_d2)) {
@@ -1269,7 +1468,7 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
 // within the limits and reaches a pose the plane checks accept (seeds::seed_solves), else
 // certified_one.
 inline Answer certified_packed(V2 pose, V1 seed, V1 sdh, const double* pack, double max_d2, double gap_tol, Search& S,
-                               Stats& stats) {
+                               Stats& stats, bool lazy = true) {
     const auto [args, ja] = ik::unpack_args(pack);
     if (plane::pose_check(pose, args.orth_tol).status == plane::OK &&
         seeds::seed_solves(pose, seed, pack, ja.lower, ja.upper)) {
@@ -1284,27 +1483,8 @@ inline Answer certified_packed(V2 pose, V1 seed, V1 sdh, const double* pack, dou
         return a;
     }
     const sweep::LimitArgs lim = packed::unpack_limits(pack + ik::PACK_SIZE);
-    return certified_one(pose, seed, sdh, args, lim, ja, max_d2, gap_tol, S, stats);
-}
-
-// certified_packed over poses first..stop-1 of pose (n, 4, 4) and seeds (n, 7) (their DH
-// angles seed_dh): joints q_out (n, 7), GC index gc_out (-1: none within max_d2), arm angle,
-// squared distance, gap [rad] and the plane's status per pose.
-inline void certified_range(View<const double, 3> pose, V2 seed_q, V2 seed_dh, const double* pack, double max_d2,
-                            double gap_tol, W2 q_out, View<std::int64_t, 1> gc_out, W1 psi_out, W1 d2_out,
-                            W1 gap_out, View<std::int8_t, 1> status, Stats& stats, idx first, idx stop) {
-    Search S;
-    S.pts.reserve(1024);
-    S.heap.reserve(256);
-    for (idx i = first; i < stop; ++i) {
-        const Answer a = certified_packed(pose[i], seed_q[i], seed_dh[i], pack, max_d2, gap_tol, S, stats);
-        for (int j = 0; j < 7; ++j) q_out(i, j) = a.q[j];
-        gc_out(i) = a.gc;
-        psi_out(i) = a.psi;
-        d2_out(i) = a.d2;
-        gap_out(i) = a.gap;
-        status(i) = static_cast<std::int8_t>(a.status);
-    }
+    return certified_one(pose, seed, sdh, args, lim, ja, max_d2, gap_tol, S, stats, nullptr,
+                         lazy ? pack + ik::D_AT : nullptr);
 }
 
 }  // namespace armangle::certified

@@ -8,6 +8,7 @@
 //   SEED_TOL
 //   bool seed_solves(pose (4, 4), q (7,), pack, lower (7,), upper (7,))
 //   SeedAngle seed_arm_angle(pose (4, 4), theta (7,), args, d (7,))      {psi, gc}
+//   SeedAngle seed_arm_angle_from(x_sw (3,), dist, shoulder, theta (7,), args, d (7,))
 //   void own_seeds(poses (n, 4, 4), seeds (n, 7), thetas (n, 7), pack, q (n, 7), gc, psi, d2 (n,))
 //   NearestOne nearest_packed(pose (4, 4), seed_q (7,), pack, max_d2)    {q, gc, psi, d2}
 #pragma once
@@ -63,15 +64,11 @@ struct SeedAngle {
 // (psi [rad], GC index) of DH angles theta (7,) that reach pose (4, 4): the rotation about the
 // shoulder-wrist axis u that takes the pose's reference shoulder rotation R_s0 to the joints'
 // own R_s = R1 R2 R3, R(u, psi) = R_s R_s0^T (a zero angle counts as +); args the arm's
-// PlaneArgs, d its DH offsets (7,) [m].
-inline SeedAngle seed_arm_angle(V2 pose, V1 theta, const plane::PlaneArgs& args, V1 d) {
-    double x_sw[3], theta4[2], shoulder_m[54], wrist_m[54], frames_m[128];
-    plane::PlaneWork work;
-    const View<double, 4> shoulder(shoulder_m, {2, 3, 3, 3});
-    const double dist =
-        plane::plane_one(pose, args, W1(x_sw, {3}), W1(theta4, {2}), shoulder, View<double, 4>(wrist_m, {2, 3, 3, 3}),
-                         work)
-            .distance;
+// PlaneArgs, d its DH offsets (7,) [m]. seed_arm_angle_from: the same from the pose's plane
+// (x_sw (3,), its length dist and the shoulder rotations (2, 3, 3, 3) of plane::plane_one).
+inline SeedAngle seed_arm_angle_from(V1 x_sw, double dist, View<const double, 4> shoulder, V1 theta,
+                                     const plane::PlaneArgs& args, V1 d) {
+    double frames_m[128];
     const W3 frames(frames_m, {8, 4, 4});
     plane::dh_chain(theta, d, args.cos_alpha, args.sin_alpha, frames);
     int signs[3];
@@ -93,12 +90,23 @@ inline SeedAngle seed_arm_angle(V2 pose, V1 theta, const plane::PlaneArgs& args,
         u[1] = 0.0;
         u[2] = 1.0;
     } else {
-        for (int k = 0; k < 3; ++k) u[k] = x_sw[k] / dist;
+        for (int k = 0; k < 3; ++k) u[k] = x_sw(k) / dist;
     }
     const double s =
         0.5 * ((m[2][1] - m[1][2]) * u[0] + (m[0][2] - m[2][0]) * u[1] + (m[1][0] - m[0][1]) * u[2]);
     const double c = 0.5 * (m[0][0] + m[1][1] + m[2][2] - 1.0);
     return {std::atan2(s, c), gc};
+}
+
+inline SeedAngle seed_arm_angle(V2 pose, V1 theta, const plane::PlaneArgs& args, V1 d) {
+    double x_sw[3], theta4[2], shoulder_m[54], wrist_m[54];
+    plane::PlaneWork work;
+    const View<double, 4> shoulder(shoulder_m, {2, 3, 3, 3});
+    const double dist =
+        plane::plane_one(pose, args, W1(x_sw, {3}), W1(theta4, {2}), shoulder, View<double, 4>(wrist_m, {2, 3, 3, 3}),
+                         work)
+            .distance;
+    return seed_arm_angle_from(V1(x_sw, {3}), dist, shoulder, theta, args, d);
 }
 
 // Where a seed of (n, 7) [rad] solves its pose of (n, 4, 4) (seed_solves, the limits of pack):

@@ -35,10 +35,17 @@ PACKED_DIGEST = {
     "zhou2015": "727612d0480d9c6c7f586d865f60027e712104370421b09ffb76e623cc9328c4",
     "equal": "535586c6a5adebc61f62a62393f287c8b3ffad525d36ca2e2cd7322033d20291",
 }
+#: ik_nearest's answers. Recorded again for the lazy certified search (cpp/certified.hpp): against
+#: the search before it, the same pairs found and the same GCs; 577, 528 and 539 of the 1,296
+#: answers per arm moved (by at most 7.6e-4 rad in a joint), never farther by more than 1.5e-15
+#: rad, nearer by at most 9.8e-10 (within the gaps), except two: iiwa14 pair 1221 (theta_2 =
+#: 1e-10) 1.08e-3 -> 9.3e-6 rad, a solution at an arm angle 9e-13 past its set's end (in the
+#: limits, FK to 1e-12) that the old search had bounded out, and zhou2015 pair 1003 1.7e-11
+#: nearer (joint 4 on its limit: LIMIT_TOL settling).
 ANSWER_DIGEST = {
-    "iiwa14": "1d2237f6718d47b67958bae2b02e1f1784a5beb17d2740c043ee1e2748d847ec",
-    "zhou2015": "1d762e7e4292b3aed3d33b197e77b404b7309b041f4afa9c77ef274874d1f636",
-    "equal": "22103fe92159f9b5255da2e5abaac37ec0dca9c62385ff745e0edb67261dc80f",
+    "iiwa14": "c86cfcb95780ce2288b85ac09c402d90d5d96ce75dc5b122985606682fff486c",
+    "zhou2015": "5ddbd6d67e69e5831ca6f79122b5f0c7696d4eab5a368b9e2d2951ae3a54f4e7",
+    "equal": "9e47e7d36733806fd7dad866693021d17cbd9f8977fb62204762e913b29e6a3f",
 }
 WALK_DIGEST = {
     "iiwa14": "3db7ee3e4f2946db01029934d0a961b1441ca595609ef5054254fd0a1c5d8b20",

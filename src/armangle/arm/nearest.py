@@ -157,7 +157,6 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     max_d2, per_joint = _max_distance(max_distance)
     poses = pose_stack(np.broadcast_to(pose_arr, batch + (4, 4)))
     seeds = np.ascontiguousarray(np.broadcast_to(seed, batch + (7,)).reshape(-1, 7))
-    seeds_dh = np.ascontiguousarray(arm.dh_from_joints(seeds))
     n = len(poses)
     q = np.empty((n, 7))
     gc = np.empty(n, dtype=np.int64)
@@ -165,7 +164,7 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     status = np.empty(n, dtype=np.int8)
     pack = _pack(arm, limits)
     def run(a: int, b: int) -> None:
-        _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
+        _core.nearest_certified(poses, seeds, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
 
     in_threads(n, run, 500)
     found = gc >= 0
