@@ -116,10 +116,12 @@ def _per_s(fn: Callable[[], int], repeats: int) -> float:
 
 
 def _nearest(arm: armangle.SRSArm, chain: urdf.URDFChain, poses: np.ndarray, q_true: np.ndarray,
-             ssik_arm: Any) -> dict[str, Any]:
-    """``ik_nearest`` against ssik's seeded solve from seeds near each pose's own joints."""
-    rng = np.random.default_rng(SEED + 1)
-    seeds = np.clip(q_true + rng.normal(0.0, NEAR_SIGMA, q_true.shape), arm.lower, arm.upper)
+             ssik_arm: Any, seeds: np.ndarray | None = None) -> dict[str, Any]:
+    """``ik_nearest`` against ssik's seeded solve from seeds near each pose's own joints (or
+    ``seeds``)."""
+    if seeds is None:
+        rng = np.random.default_rng(SEED + 1)
+        seeds = np.clip(q_true + rng.normal(0.0, NEAR_SIGMA, q_true.shape), arm.lower, arm.upper)
 
     def ours(p: np.ndarray, s: np.ndarray) -> np.ndarray | None:
         try:
@@ -185,6 +187,45 @@ def markdown(name: str, res: dict[str, Any]) -> str:
     return md
 
 
+def _nearest_only(args: argparse.Namespace) -> int:
+    """The nearest-solution comparison alone, on each set of ``args.sets``."""
+    arm = presets.iiwa14()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_urdf(arm, Path(tmp) / "iiwa14_dh.urdf")
+        try:
+            check_urdf(arm, path)
+            chain = urdf.chain_from_urdf(path, root_link=BASE, tip_link=TIP)
+            ssik_arm, _ = ap.make_ssik()
+        except ImportError as exc:
+            print(f"error: a peer is missing ({exc}); install them with {INSTALL_HINT}", file=sys.stderr)
+            return 2
+        sets = ap.pose_sets(arm, np.random.default_rng(SEED), args.poses)
+        load_start = os.getloadavg()[0]
+        results: dict[str, Any] = {"poses": args.poses, "seed": SEED, "versions": [f"ssik {version('ssik')}"]}
+        md = ""
+        far = np.random.default_rng(SEED + 3).permutation(args.poses)
+        for name in args.sets:
+            for kind in ("near", "far"):
+                q = sets[name]
+                nr = results[f"{name}_{kind}"] = _nearest(arm, chain, armangle.fk(arm, q), q, ssik_arm,
+                                                          None if kind == "near" else q[far])
+                md += (f"| {name} | {kind} | {_fmt_t(nr['armangle_s'])} | {_fmt_t(nr['ssik_s'])} | "
+                       f"{nr['armangle_median_distance']:.4f} / {nr['ssik_median_distance']:.4f} | "
+                       f"{nr['armangle_nearer_or_equal']:.2%} | {nr['ssik_nearer']:.2%} |\n")
+    load = f"{load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end"
+    results["load_average"] = load
+    md = (f"iiwa14 preset, {args.poses} poses per set (seed {SEED}); armangle {armangle.__version__}, "
+          f"ssik {version('ssik')}. Seeds near: {NEAR_SIGMA} rad (normal, per joint) off each pose's own "
+          "joints, clipped to the limits; far: another pose's joints. One thread; per-pose medians of one "
+          f"call each; 1-minute load average {load}.\n\n"
+          "| poses | seeds | armangle `ik_nearest` | ssik seeded solve (`max_solutions=1`, `wrap_l2`) | "
+          "median distance (armangle / ssik) [rad] | armangle nearer or equal (1e-9) | ssik nearer |\n"
+          "|---|---|---:|---:|---:|---:|---:|\n" + md)
+    write("peers_nearest", results, md, args.out)
+    print(md)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> int:
     """Run, print the tables and write them to ``--out`` (default ``default_out``, else
     ``common.results_dir``); exit status 2 with a message when a peer is missing or an FK
@@ -195,7 +236,11 @@ def main(argv: Sequence[str] | None = None, default_out: Path | None = None) -> 
     parser.add_argument("--repeats", type=int, default=7, help="repeats of each batched call")
     parser.add_argument("--sets", nargs="*", default=["random", "hard"], choices=["random", "hard"])
     parser.add_argument("--out", type=Path, default=default_out, help="directory for the results")
+    parser.add_argument("--nearest-only", action="store_true",
+                        help="only ik_nearest against ssik's seeded solve (writes peers_nearest.{json,md})")
     args = parser.parse_args(argv)
+    if args.nearest_only:
+        return _nearest_only(args)
     if os.environ.get("NUMBA_NUM_THREADS") != "1" or os.environ.get("OMP_NUM_THREADS") != "1":
         print("note: set NUMBA_NUM_THREADS=1 and OMP_NUM_THREADS=1 before Python starts (one thread)")
     arm = presets.iiwa14()
