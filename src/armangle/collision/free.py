@@ -13,6 +13,13 @@ up as not free once it is at most ``tol`` wide: the boundary there is located wi
 ``tol``. A gap between free arcs is queried on down to :data:`FLOOR` x ``tol`` (it closes
 unless a pair grazes the clearance there). Nothing is ever sampled: every arm angle
 reported free lies in a certified ball.
+
+The covering runs natively (``armangle._core.collision_free_one`` and
+``collision_free_batch``, cpp/collision.hpp) with the same certificate, rules and
+arithmetic, each gap queried on its own (depth first) instead of a round at a time: the
+same queries and the same free pieces. Scenes with convex pairs take the numpy loop here
+(:func:`_cover`) while the native core has no convex distance (``HAVE_GJK`` of
+``armangle._core.collision_constants()``).
 """
 
 from __future__ import annotations
@@ -22,12 +29,14 @@ from collections.abc import Iterator, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armangle import _core
+from armangle._parallel import check_threads
 from armangle.arm.configurations import GC, GC4_INDEX, GCS, gc_index
-from armangle.arm.feasible import FeasibleArmAngles, feasible_arm_angles_all
+from armangle.arm.feasible import FeasibleArmAngles, feasible_arm_angles_all, feasible_arm_angles_batch
 from armangle.arm.intervals import IntervalSet
-from armangle.arm.kinematics import ik_from_plane
+from armangle.arm.kinematics import arm_pack, ik_from_plane
 from armangle.arm.plane import arm_plane
-from armangle.collision.model import body_speeds, pair_distances, scene_arrays, world_frames
+from armangle.collision.model import body_speeds, native_scene, pair_distances, scene_arrays, world_frames
 from armangle.collision.rates import joint_rate_bounds
 from armangle.collision.scene import CollisionScene
 from armangle.collision.shapes import check_clearance
@@ -42,6 +51,8 @@ __all__ = [
     "CollisionFreeSets",
     "collision_free_arm_angles",
     "collision_free_arm_angles_all",
+    "collision_free_batch_arrays",
+    "native_covering",
 ]
 
 #: Taken off every distance before it certifies anything [m]: the closed-form distances
@@ -53,6 +64,16 @@ FLOOR = 1e-3
 MAX_ROUNDS = 200
 
 _F = NDArray[np.float64]
+_I = NDArray[np.int64]
+
+#: Whether the native core computes convex pairs' distances (cpp/gjk.hpp built in).
+_NATIVE_CONVEX = bool(_core.collision_constants()["HAVE_GJK"])
+
+
+def native_covering(scene: CollisionScene) -> bool:
+    """Whether the native covering takes ``scene`` (every scene without convex pairs, and
+    all scenes once the core has its convex distance)."""
+    return _NATIVE_CONVEX or not len(scene_arrays(scene).cx)
 
 
 class CollisionFreeArmAngles(IntervalSet):
@@ -78,9 +99,14 @@ class CollisionFreeArmAngles(IntervalSet):
 
     @classmethod
     def _make(cls, pieces: _F, gc: GC, feasible: FeasibleArmAngles, clearance: float, tol: float,
-              evaluations: int, queries: int) -> CollisionFreeArmAngles:
-        base = IntervalSet(pieces)
-        obj = cls.from_sorted(base.intervals, base.excluded)
+              evaluations: int, queries: int, merged: bool = False) -> CollisionFreeArmAngles:
+        if merged:  # sorted, merged and within [-pi, pi] already (the native covering's)
+            iv = np.array(pieces, dtype=float).reshape(-1, 2)
+            iv.setflags(write=False)
+            obj = cls.from_sorted(iv, _NO_POINTS)
+        else:
+            base = IntervalSet(pieces)
+            obj = cls.from_sorted(base.intervals, base.excluded)
         obj.gc, obj.feasible, obj.clearance, obj.tol = gc, feasible, clearance, tol
         obj.evaluations, obj.queries = evaluations, queries
         return obj
@@ -111,6 +137,36 @@ class CollisionFreeSets(Mapping[GC, CollisionFreeArmAngles]):
     def queries(self) -> int:
         """Pair distance queries over all GCs."""
         return sum(s.queries for s in self._sets.values())
+
+
+_NO_POINTS = np.empty(0)
+_NO_POINTS.setflags(write=False)
+
+
+def _cut(s: IntervalSet) -> _F:
+    """The intervals of a set cut at its excluded points (the native covering's gaps: an
+    end at a cut is not free, as :func:`_initial_gaps` makes it)."""
+    iv = s.intervals
+    if not s.excluded.size:
+        return iv
+    rows = []
+    for lo, hi in iv:
+        ends = [float(lo), *(float(e) for e in s.excluded if lo < e < hi), float(hi)]
+        rows.extend(zip(ends[:-1], ends[1:], strict=True))
+    return np.array(rows, dtype=float).reshape(-1, 2)
+
+
+def _native_cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[FeasibleArmAngles], ks: list[int],
+                  clearance: float, tol: float) -> tuple[dict[int, _F], _I]:
+    """:func:`_cover` natively: the merged free pieces per GC index and the evaluations (8,)."""
+    cut = [_cut(s) for s in sets]
+    iv = np.zeros((8, max([1] + [len(c) for c in cut]), 2))
+    count = np.zeros(8, dtype=np.int64)
+    for kk, c in zip(ks, cut, strict=True):
+        iv[kk, :len(c)] = c
+        count[kk] = len(c)
+    free, n, evals = _core.collision_free_one(pose, iv, count, arm_pack(arm), native_scene(scene), clearance, tol)
+    return {kk: free[kk, :n[kk]] for kk in ks}, evals
 
 
 def _initial_gaps(sets: list[FeasibleArmAngles], ks: list[int]) -> tuple[_F, ...]:
@@ -228,12 +284,52 @@ def collision_free_arm_angles_all(robot: SRSArm | SpaceRobot, pose: ArrayLike, s
     feasible = feasible_arm_angles_all(arm, pose_arr, limits)
     ks = list(range(8)) if gcs is None else sorted({gc_index(g) for g in gcs})
     sets = [feasible[GCS[kk]] for kk in ks]
-    free, evals = _cover(arm, scene, pose_arr, sets, ks, c, t)
+    native = native_covering(scene)
+    if native:
+        free, evals = _native_cover(arm, scene, pose_arr, sets, ks, c, t)
+    else:
+        free_lists, evals_f = _cover(arm, scene, pose_arr, sets, ks, c, t)
+        free, evals = {kk: np.array(v).reshape(-1, 2) for kk, v in free_lists.items()}, evals_f.astype(np.int64)
     n_pairs = len(scene.pairs)
-    out = {GCS[kk]: CollisionFreeArmAngles._make(np.array(free[kk]).reshape(-1, 2), GCS[kk], s, c, t,
-                                                 int(evals[kk]), int(evals[kk]) * n_pairs)
+    out = {GCS[kk]: CollisionFreeArmAngles._make(free[kk], GCS[kk], s, c, t, int(evals[kk]),
+                                                 int(evals[kk]) * n_pairs, native)
            for kk, s in zip(ks, sets, strict=True)}
     return CollisionFreeSets(out)
+
+
+def collision_free_batch_arrays(robot: SRSArm | SpaceRobot, poses: ArrayLike, scene: CollisionScene,
+                                clearance: float = 0.0, tol: float = 1e-4, limits: JointLimits | None = None,
+                                threads: int | None = None) -> tuple[_F, _I, _I]:
+    """The collision-free sets of a batch of poses for all 8 GCs as arrays, in one native call
+    split over ``threads`` threads (the same sets as :func:`collision_free_arm_angles_all`
+    pose by pose; poses no GC reaches get empty sets).
+
+    Args:
+        robot, scene, clearance, tol, limits: As :func:`collision_free_arm_angles_all`.
+        poses: Tool poses, shape (n, 4, 4).
+        threads: Threads of the native loop (None or 0: the default).
+
+    Returns:
+        (free, count, evaluations): NaN-padded intervals (n, 8, W, 2) [rad], their counts
+        (n, 8) and the arm angles evaluated (n, 8).
+
+    Raises:
+        InvalidArgumentError: As :func:`collision_free_arm_angles_all`; a scene with convex
+            pairs while the core has no convex distance (:func:`native_covering`).
+    """
+    arm, c, t = _check(robot, scene, clearance, tol)
+    nt = check_threads(threads)
+    if not native_covering(scene):
+        raise InvalidArgumentError("scene", scene, "a scene without convex pairs (the native core has no convex "
+                                   "distance yet; use collision_free_arm_angles_all)")
+    stack = np.ascontiguousarray(poses, dtype=float).reshape(-1, 4, 4)
+    if not len(stack):
+        return np.zeros((0, 8, 1, 2)), np.zeros((0, 8), dtype=np.int64), np.zeros((0, 8), dtype=np.int64)
+    feasible = feasible_arm_angles_batch(arm, stack, limits, threads=nt)
+    iv = np.where(np.isnan(feasible.intervals), 0.0, feasible.intervals)
+    count = np.where(feasible.status[:, None] == 0, feasible.count, 0).astype(np.int64)
+    free, n, evals = _core.collision_free_batch(stack, iv, count, arm_pack(arm), native_scene(scene), c, t, nt)
+    return free, n, evals
 
 
 def collision_free_arm_angles(robot: SRSArm | SpaceRobot, pose: ArrayLike, scene: CollisionScene,

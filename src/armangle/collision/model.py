@@ -31,7 +31,7 @@ from armangle.collision.distance import segment_box_distance, segment_distance
 from armangle.collision.scene import CollisionScene
 from armangle.collision.shapes import WORLD, Box, Capsule, Convex
 
-__all__ = ["SceneArrays", "body_speeds", "pair_distances", "scene_arrays", "world_frames"]
+__all__ = ["GJK_EPS", "SceneArrays", "body_speeds", "native_scene", "pair_distances", "scene_arrays", "world_frames"]
 
 _F = NDArray[np.float64]
 _I = NDArray[np.int64]
@@ -66,6 +66,10 @@ class SceneArrays(NamedTuple):
 
 
 _CACHE: weakref.WeakKeyDictionary[CollisionScene, SceneArrays] = weakref.WeakKeyDictionary()
+_NATIVE: weakref.WeakKeyDictionary[CollisionScene, tuple[object, ...]] = weakref.WeakKeyDictionary()
+
+#: The gap a convex pair's distance bounds may leave (upper - lower) in the native covering [m].
+GJK_EPS = 1e-9
 
 
 def _line_distance(p: _F, origin: _F, direction: _F) -> _F:
@@ -122,6 +126,29 @@ def scene_arrays(scene: CollisionScene) -> SceneArrays:
     arrays = SceneArrays(frame, ends, radius, rho, idx(cc), idx(cb), idx(cx), box_inverse, half)
     _CACHE[scene] = arrays
     return arrays
+
+
+def native_scene(scene: CollisionScene) -> tuple[object, ...]:
+    """The scene as the native covering reads it (``armangle._core.collision_free_one``; cached
+    per scene): each body's frame (0..8), its count of distinct hull points, the hull points
+    (n_bodies, 8, 3), radius and speed factor of :class:`SceneArrays`, the checked pairs in the
+    order of :func:`pair_distances` with their kind (0 capsules, 1 capsule-box, 2 convex), the
+    boxes' inverse poses and half extents, the convex bodies' vertices in their frames with
+    each body's first row (n_bodies + 1,), and :data:`GJK_EPS`."""
+    cached = _NATIVE.get(scene)
+    if cached is not None:
+        return cached
+    arr = scene_arrays(scene)
+    n = len(scene.bodies)
+    npts = np.array([min(len(b.hull()[0]), 8) for b in scene.bodies], dtype=np.int64)
+    pairs = np.ascontiguousarray(np.concatenate([arr.cc, arr.cb, arr.cx]), dtype=np.int64).reshape(-1, 2)
+    kind = np.repeat(np.arange(3, dtype=np.int8), [len(arr.cc), len(arr.cb), len(arr.cx)])
+    f = np.ascontiguousarray
+    out: tuple[object, ...] = (f(arr.frame, dtype=np.int64), npts, f(arr.ends), f(arr.radius), f(arr.rho), pairs,
+                               kind, f(arr.box_inverse), f(arr.half), np.zeros((0, 3)), np.zeros(n + 1, dtype=np.int64),
+                               GJK_EPS)
+    _NATIVE[scene] = out
+    return out
 
 
 def world_frames(scene: CollisionScene, q: _F) -> _F:
