@@ -1,0 +1,133 @@
+"""The native covering (cpp/collision.hpp) against the frozen numpy covering (tests/oracles/
+collision_cover.py): the same certified free pieces and the same evaluations.
+
+Both loops make the same queries (the native one gap by gap, depth first, the numpy one
+round by round) with the same formulas in the same order, so every decision (free ball,
+colliding ball, given-up gap) is the same unless a distance or a rate bound falls on the other
+side of a threshold by round-off: numpy's matmul and einsum may round the frames and hull
+points differently from the native loops, by ~1e-16 m. Such a flip moves one ball's edge by
+at most the ball itself and is then bounded by tol (the boundary rule), so a differing set
+must still agree with the oracle's to within tol at each boundary and in measure; the test
+counts such cases and prints them (none were seen in the cases drawn here).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import armangle
+from armangle import _core, presets
+from armangle.arm.configurations import GCS
+from armangle.arm.feasible import feasible_arm_angles_all
+from armangle.arm.intervals import IntervalSet
+from armangle.collision.free import collision_free_arm_angles_all, collision_free_batch_arrays
+from armangle.collision.scene import obstacle_box, scene_for
+
+from .helpers import random_joints
+from .oracles.collision_cover import cover
+
+IIWA = presets.iiwa14()
+ZHOU = presets.zhou2015_space()
+TOL = 1e-4
+#: Agreement of the free pieces' ends [rad]: both are the same arithmetic; 1e-9 leaves
+#: room only for round-off of the ~1e-16 m kind in the distances (divided by speeds ~0.1-1 m/rad).
+PIECE_TOL = 1e-9
+POSES = 80  # per case; 5 cases: 400 poses
+
+
+def _wall(x: float, z: float) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, 3] = (x, 0.0, z)
+    return pose
+
+
+CASES = {
+    "iiwa14": (IIWA, scene_for(IIWA), 0.0),
+    "iiwa14 wall clearance": (IIWA, scene_for(IIWA).add(obstacle_box("wall", [0.02, 0.8, 0.8], _wall(0.45, 0.5))),
+                              0.02),
+    "iiwa14 clearance": (IIWA, scene_for(IIWA), 0.05),
+    "zhou2015 satellite": (ZHOU, scene_for(ZHOU), 0.0),
+    "zhou2015 satellite wall clearance": (ZHOU, scene_for(ZHOU).add(
+        obstacle_box("wall", [0.03, 1.5, 1.5], _wall(1.2, 0.0))), 0.03),
+}
+
+
+def _compare(free, ref, tol):
+    """'same' (every end within PIECE_TOL), 'near' (the same count of pieces, ends within tol,
+    measures within 2 tol per piece) or 'different'."""
+    if free.shape == ref.shape and (free.size == 0 or np.abs(free - ref).max() <= PIECE_TOL):
+        return "same"
+    if free.shape == ref.shape and np.abs(free - ref).max() <= tol:
+        m1, m2 = np.sum(free[:, 1] - free[:, 0]), np.sum(ref[:, 1] - ref[:, 0])
+        if abs(m1 - m2) <= 2 * tol * len(free):
+            return "near"
+    return "different"
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_native_covering_matches_the_numpy_oracle(name):
+    robot, scene, clearance = CASES[name]
+    arm = robot.arm if isinstance(robot, armangle.SpaceRobot) else robot
+    rng = np.random.default_rng(20261221 + len(name))
+    q = random_joints(arm, rng, POSES)
+    tally = {"same": 0, "near": 0, "different": 0}
+    evaluations = 0
+    for qi in q:
+        pose = armangle.fk(arm, qi)
+        feasible = feasible_arm_angles_all(arm, pose)
+        sets = [feasible[g] for g in GCS]
+        ref, ref_evals = cover(arm, scene, pose, sets, list(range(8)), clearance, TOL)
+        mine = collision_free_arm_angles_all(robot, pose, scene, clearance, TOL)
+        for k, gc in enumerate(GCS):
+            r = IntervalSet(np.array(ref[k]).reshape(-1, 2)).intervals
+            verdict = _compare(mine[gc].intervals, r, TOL)
+            tally[verdict] += 1
+            if verdict != "same":
+                print(f"{name}: q = {qi.tolist()}, GC {gc}: {verdict}\n  native {mine[gc].intervals.tolist()}"
+                      f"\n  numpy  {r.tolist()}")
+            else:
+                assert mine[gc].evaluations == int(ref_evals[k]), (qi.tolist(), gc)
+            assert mine[gc].queries == mine[gc].evaluations * len(scene.pairs)
+            evaluations += mine[gc].evaluations
+    print(f"{name}: {POSES} poses x 8 GCs: {tally}, {evaluations} evaluations")
+    assert tally["different"] == 0
+    assert evaluations > 0  # the scenes are checked, not skipped
+    assert tally["same"] >= 0.99 * 8 * POSES  # a round-off flip is rare
+
+
+@pytest.mark.parametrize("name", ["iiwa14 wall clearance", "zhou2015 satellite"])
+def test_batch_equals_one_pose_calls(name):
+    """collision_free_batch_arrays over 24 poses (two threads) gives each pose's sets and
+    evaluations of collision_free_arm_angles_all, bit for bit."""
+    robot, scene, clearance = CASES[name]
+    arm = robot.arm if isinstance(robot, armangle.SpaceRobot) else robot
+    q = random_joints(arm, np.random.default_rng(5), 24)
+    poses = np.stack([armangle.fk(arm, qi) for qi in q])
+    free, count, evals = collision_free_batch_arrays(robot, poses, scene, clearance, TOL, threads=2)
+    for i, pose in enumerate(poses):
+        one = collision_free_arm_angles_all(robot, pose, scene, clearance, TOL)
+        for k, gc in enumerate(GCS):
+            assert count[i, k] == len(one[gc].intervals)
+            assert np.array_equal(free[i, k, :count[i, k]], one[gc].intervals)
+            assert evals[i, k] == one[gc].evaluations
+
+
+def test_native_entries_refuse_bad_input():
+    scene = scene_for(IIWA)
+    from armangle.arm.kinematics import arm_pack
+    from armangle.collision.model import native_scene
+
+    pose = armangle.fk(IIWA, np.zeros(7))
+    iv, count = np.zeros((8, 1, 2)), np.zeros(8, dtype=np.int64)
+    with pytest.raises(ValueError, match="scene must be the tuple"):
+        _core.collision_free_one(pose, iv, count, arm_pack(IIWA), (1, 2), 0.0, TOL)
+    with pytest.raises(ValueError, match="tol must be > 0"):
+        _core.collision_free_one(pose, iv, count, arm_pack(IIWA), native_scene(scene), 0.0, 0.0)
+    with pytest.raises(ValueError, match="count must be"):
+        _core.collision_free_one(pose, iv, count + 2, arm_pack(IIWA), native_scene(scene), 0.0, TOL)
+    bad = list(native_scene(scene))
+    bad[5] = np.array([[0, 99]], dtype=np.int64)
+    bad[6] = np.zeros(1, dtype=np.int8)
+    with pytest.raises(ValueError, match="pairs must index"):
+        _core.collision_free_one(pose, iv, count, arm_pack(IIWA), tuple(bad), 0.0, TOL)
