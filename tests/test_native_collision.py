@@ -44,8 +44,8 @@ def _wall(x: float, z: float) -> np.ndarray:
 
 CASES = {
     "iiwa14": (IIWA, scene_for(IIWA), 0.0),
-    "iiwa14 wall clearance": (IIWA, scene_for(IIWA).add(obstacle_box("wall", [0.02, 0.8, 0.8], _wall(0.45, 0.5))),
-                              0.02),
+    "iiwa14 wall clearance": (IIWA, scene_for(IIWA).add(
+        obstacle_box("wall", [0.02, 0.8, 0.8], _wall(0.45, 0.5))), 0.02),
     "iiwa14 clearance": (IIWA, scene_for(IIWA), 0.05),
     "zhou2015 satellite": (ZHOU, scene_for(ZHOU), 0.0),
     "zhou2015 satellite wall clearance": (ZHOU, scene_for(ZHOU).add(

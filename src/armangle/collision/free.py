@@ -149,11 +149,11 @@ def _cut(s: IntervalSet) -> _F:
     iv = s.intervals
     if not s.excluded.size:
         return iv
-    rows = []
+    rows: list[tuple[float, float]] = []
     for lo, hi in iv:
         ends = [float(lo), *(float(e) for e in s.excluded if lo < e < hi), float(hi)]
         rows.extend(zip(ends[:-1], ends[1:], strict=True))
-    return np.array(rows, dtype=float).reshape(-1, 2)
+    return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
 
 
 def _native_cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[FeasibleArmAngles], ks: list[int],
@@ -165,7 +165,8 @@ def _native_cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[Feasi
     for kk, c in zip(ks, cut, strict=True):
         iv[kk, :len(c)] = c
         count[kk] = len(c)
-    free, n, evals = _core.collision_free_one(pose, iv, count, arm_pack(arm), native_scene(scene), clearance, tol)
+    free, n, evals = _core.collision_free_one(pose, iv, count, arm_pack(arm), native_scene(scene), clearance,
+                                              tol)
     return {kk: free[kk, :n[kk]] for kk in ks}, evals
 
 
@@ -289,7 +290,8 @@ def collision_free_arm_angles_all(robot: SRSArm | SpaceRobot, pose: ArrayLike, s
         free, evals = _native_cover(arm, scene, pose_arr, sets, ks, c, t)
     else:
         free_lists, evals_f = _cover(arm, scene, pose_arr, sets, ks, c, t)
-        free, evals = {kk: np.array(v).reshape(-1, 2) for kk, v in free_lists.items()}, evals_f.astype(np.int64)
+        free = {kk: np.array(v).reshape(-1, 2) for kk, v in free_lists.items()}
+        evals = evals_f.astype(np.int64)
     n_pairs = len(scene.pairs)
     out = {GCS[kk]: CollisionFreeArmAngles._make(free[kk], GCS[kk], s, c, t, int(evals[kk]),
                                                  int(evals[kk]) * n_pairs, native)
@@ -305,8 +307,12 @@ def collision_free_batch_arrays(robot: SRSArm | SpaceRobot, poses: ArrayLike, sc
     pose by pose; poses no GC reaches get empty sets).
 
     Args:
-        robot, scene, clearance, tol, limits: As :func:`collision_free_arm_angles_all`.
-        poses: Tool poses, shape (n, 4, 4).
+        robot: The arm, or a space robot (its arm).
+        poses: Tool poses in the arm's world frame, shape (n, 4, 4).
+        scene: The scene, built for this arm.
+        clearance: The least distance every checked pair must keep [m] (>= 0).
+        tol: How far a reported boundary may lie inside the true one [rad].
+        limits: Joint limits (default the arm's).
         threads: Threads of the native loop (None or 0: the default).
 
     Returns:
@@ -320,15 +326,16 @@ def collision_free_batch_arrays(robot: SRSArm | SpaceRobot, poses: ArrayLike, sc
     arm, c, t = _check(robot, scene, clearance, tol)
     nt = check_threads(threads)
     if not native_covering(scene):
-        raise InvalidArgumentError("scene", scene, "a scene without convex pairs (the native core has no convex "
-                                   "distance yet; use collision_free_arm_angles_all)")
+        raise InvalidArgumentError("scene", scene, "a scene without convex pairs (the native core has no "
+                                   "convex distance yet; use collision_free_arm_angles_all)")
     stack = np.ascontiguousarray(poses, dtype=float).reshape(-1, 4, 4)
     if not len(stack):
         return np.zeros((0, 8, 1, 2)), np.zeros((0, 8), dtype=np.int64), np.zeros((0, 8), dtype=np.int64)
     feasible = feasible_arm_angles_batch(arm, stack, limits, threads=nt)
     iv = np.where(np.isnan(feasible.intervals), 0.0, feasible.intervals)
     count = np.where(feasible.status[:, None] == 0, feasible.count, 0).astype(np.int64)
-    free, n, evals = _core.collision_free_batch(stack, iv, count, arm_pack(arm), native_scene(scene), c, t, nt)
+    free, n, evals = _core.collision_free_batch(stack, iv, count, arm_pack(arm), native_scene(scene), c, t,
+                                                nt)
     return free, n, evals
 
 

@@ -31,7 +31,8 @@ from armangle.collision.distance import segment_box_distance, segment_distance
 from armangle.collision.scene import CollisionScene
 from armangle.collision.shapes import WORLD, Box, Capsule, Convex
 
-__all__ = ["GJK_EPS", "SceneArrays", "body_speeds", "native_scene", "pair_distances", "scene_arrays", "world_frames"]
+__all__ = ["GJK_EPS", "SceneArrays", "body_speeds", "native_scene", "pair_distances", "scene_arrays",
+           "world_frames"]
 
 _F = NDArray[np.float64]
 _I = NDArray[np.int64]
@@ -144,9 +145,9 @@ def native_scene(scene: CollisionScene) -> tuple[object, ...]:
     pairs = np.ascontiguousarray(np.concatenate([arr.cc, arr.cb, arr.cx]), dtype=np.int64).reshape(-1, 2)
     kind = np.repeat(np.arange(3, dtype=np.int8), [len(arr.cc), len(arr.cb), len(arr.cx)])
     f = np.ascontiguousarray
-    out: tuple[object, ...] = (f(arr.frame, dtype=np.int64), npts, f(arr.ends), f(arr.radius), f(arr.rho), pairs,
-                               kind, f(arr.box_inverse), f(arr.half), np.zeros((0, 3)), np.zeros(n + 1, dtype=np.int64),
-                               GJK_EPS)
+    out: tuple[object, ...] = (f(arr.frame, dtype=np.int64), npts, f(arr.ends), f(arr.radius), f(arr.rho),
+                               pairs, kind, f(arr.box_inverse), f(arr.half), np.zeros((0, 3)),
+                               np.zeros(n + 1, dtype=np.int64), GJK_EPS)
     _NATIVE[scene] = out
     return out
 

@@ -156,7 +156,8 @@ def run_block(robot: SRSArm | SpaceRobot, path: str, b: int, digest: str | None 
                                     spec.get("objective", "disturbance"))
     elif spec.get("collision"):
         values = collision_block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
-                                        float(spec.get("margin", 0.0)), float(spec.get("clearance", 0.0)))
+                                        float(spec.get("margin", 0.0)), float(spec.get("clearance", 0.0)),
+                                        threads=threads)
     else:
         values = block_values(robot.arm if isinstance(robot, SpaceRobot) else robot, positions, rot,
                               float(spec.get("margin", 0.0)), threads)
@@ -252,7 +253,7 @@ def capability_map(arm: SRSArm, out: str | os.PathLike[str], *, resolution: floa
         progress: Show dask's progress bar.
         margin: Move every joint limit inward by this much [rad] first.
         collision: Count only collision-free solutions of the arm's capsule scene
-            (:func:`armangle.maps.values.collision_block_values`; Python per pose, far slower).
+            (:func:`armangle.maps.values.collision_block_values`, the native covering; slower).
         clearance: The least distance of every checked pair with ``collision`` [m].
 
     Returns:

@@ -33,7 +33,11 @@ from armangle._parallel import check_threads
 from armangle.arm.configurations import GCS, gc_index
 from armangle.arm.intervals import TWO_PI
 from armangle.arm.limit_avoidance import avoidance_pack, limit_avoidance_coefficients, nearest_in
-from armangle.collision.free import collision_free_arm_angles_all
+from armangle.collision.free import (
+    collision_free_arm_angles_all,
+    collision_free_batch_arrays,
+    native_covering,
+)
 from armangle.collision.scene import CollisionScene, scene_for
 from armangle.exceptions import ArmAngleError, InvalidArgumentError
 from armangle.robots import SpaceRobot, SRSArm
@@ -209,36 +213,57 @@ _SCENES: dict[SRSArm, CollisionScene] = {}
 
 def collision_block_values(arm: SRSArm, positions: NDArray[np.float64], rotations: NDArray[np.float64],
                            margin: float = 0.0, clearance: float = 0.0, scene: CollisionScene | None = None,
-                           tol: float = 1e-4) -> dict[str, NDArray[np.float64]]:
+                           tol: float = 1e-4, threads: int | None = None) -> dict[str, NDArray[np.float64]]:
     """:func:`block_values` counting only collision-free solutions: every value is taken over
     the certified collision-free sets (:func:`armangle.collision.free.collision_free_arm_angles_all`
     with ``clearance`` [m] and ``tol`` [rad]) of ``scene`` (default the arm's capsules,
     :func:`armangle.collision.scene.scene_for`) in place of the feasible sets; the avoidance
     at the free arm angle nearest the sinusoid's maximizer, as there. Poses with no feasible
-    GC are not asked (their values stay those of :func:`block_values`)."""
+    GC are not asked (their values stay those of :func:`block_values`). The sets of all the
+    block's poses are one native call (:func:`armangle.collision.free.collision_free_batch_arrays`,
+    split over ``threads`` threads) unless the scene has convex pairs the core cannot take."""
     plain = block_values(arm, positions, rotations, margin, 1)
     sc = _free_scene(arm) if scene is None else scene
     limits = arm.joint_limits.inward(margin) if margin else None
     p, o = len(positions), len(rotations)
-    feasible, measure = np.zeros((p, o, 8), dtype=bool), np.zeros((p, o))
-    largest, best = np.zeros((p, o)), np.full((p, o), -np.inf)
-    for i, j in zip(*np.nonzero(plain["families"] != 0), strict=True):
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = rotations[j], positions[i]
-        free = collision_free_arm_angles_all(arm, pose, sc, clearance, tol, limits)
-        coef = limit_avoidance_coefficients(arm, pose)
-        for g, gc in enumerate(GCS):
-            s = free[gc]
-            if s.is_empty:
-                continue
-            feasible[i, j, g] = True
-            measure[i, j] += s.measure
-            arcs = np.array(s.arcs())
-            length = arcs[:, 1] - arcs[:, 0] + np.where(arcs[:, 1] >= arcs[:, 0], 0.0, TWO_PI)  # through pi
-            largest[i, j] = max(largest[i, j], float(length.max()))
-            a, b, c = coef[g]
-            psi = float(nearest_in(s.intervals, np.array(np.arctan2(a, b))))
-            best[i, j] = max(best[i, j], a * np.sin(psi) + b * np.cos(psi) + c)
+    ii, jj = np.nonzero(plain["families"] != 0)
+    poses = np.zeros((len(ii), 4, 4))
+    poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = rotations[jj], positions[ii], 1.0
+    if native_covering(sc):
+        free, count, _ = collision_free_batch_arrays(arm, poses, sc, clearance, tol, limits, threads)
+    else:
+        rows = [collision_free_arm_angles_all(arm, pose, sc, clearance, tol, limits) for pose in poses]
+        width = max([1] + [len(s.intervals) for r in rows for s in r.values()])
+        free, count = np.full((len(poses), 8, width, 2), np.nan), np.zeros((len(poses), 8), dtype=np.int64)
+        for n, r in enumerate(rows):
+            for g, gc in enumerate(GCS):
+                count[n, g] = len(r[gc].intervals)
+                free[n, g, :count[n, g]] = r[gc].intervals
+    length = free[..., 1] - free[..., 0]  # (n, 8, W), NaN past the count
+    measure8 = np.where(np.isnan(length), 0.0, length).sum(axis=-1)
+    # an arc through pi (first piece from -pi, last to pi) is one arc
+    last = np.take_along_axis(free, np.maximum(count - 1, 0)[..., None, None], axis=2)[:, :, 0]
+    wraps = (count >= 2) & (free[:, :, 0, 0] == -np.pi) & (last[..., 1] == np.pi)
+    through = free[:, :, 0, 1] - last[..., 0] + TWO_PI
+    arcs = np.where(np.isnan(length), -np.inf, length)
+    width = free.shape[2]
+    first_last = (np.arange(width) == 0) | (np.arange(width)[None, None] == (count - 1)[..., None])
+    arcs = np.where(wraps[..., None] & first_last, -np.inf, arcs)
+    largest8 = np.maximum(arcs.max(axis=-1), np.where(wraps, through, -np.inf))
+    coef = limit_avoidance_coefficients(arm, poses) if len(poses) else np.zeros((0, 8, 3))
+    a, b, c = coef[..., 0], coef[..., 1], coef[..., 2]
+    psi = nearest_in(free, np.arctan2(a, b))
+    value = a * np.sin(psi) + b * np.cos(psi) + c
+    ok = count > 0
+    feasible = np.zeros((p, o, 8), dtype=bool)
+    measure, largest, best = np.zeros((p, o)), np.zeros((p, o)), np.full((p, o), -np.inf)
+    feasible[ii, jj] = ok
+    total = np.zeros(len(poses))
+    for g in range(8):  # GC by GC, as the sets' measures add up
+        total = total + np.where(ok[:, g], measure8[:, g], 0.0)
+    measure[ii, jj] = total
+    largest[ii, jj] = np.where(ok, largest8, 0.0).max(axis=-1, initial=0.0)
+    best[ii, jj] = np.where(ok, value, -np.inf).max(axis=-1, initial=-np.inf)
     any_gc: NDArray[np.bool_] = np.asarray(feasible.any(axis=-1))
     best_pos = best.max(axis=1)
     return {"families": (feasible * (1 << np.arange(8))).sum(axis=-1).astype(DTYPES["families"]),
