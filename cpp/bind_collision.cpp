@@ -238,6 +238,62 @@ void register_collision(nb::module_& m) {
         "collision_free_one over poses (n, 4, 4), intervals (n, 8, K, 2), counts (n, 8), the poses "
         "split over threads threads: (free (n, 8, W, 2), count (n, 8), evaluations (n, 8)).");
 
+    m.def(
+        "segment_distances",
+        [](NpIn<double, 2> p1, NpIn<double, 2> q1, NpIn<double, 2> p2, NpIn<double, 2> q2) {
+            const char* fn = "segment_distances";
+            const idx n = static_cast<idx>(p1.shape(0));
+            const NpIn<double, 2>* args[4] = {&p1, &q1, &p2, &q2};
+            const char* names[4] = {"p1", "q1", "p2", "q2"};
+            for (int k = 0; k < 4; ++k) need_shape(*args[k], std::array<idx, 2>{n, 3}, fn, names[k]);
+            View<double, 1> ov;
+            auto out = new_array<double, 1>({n}, &ov);
+            const auto a = view(p1), b = view(q1), c = view(p2), d = view(q2);
+            for (idx i = 0; i < n; ++i) {
+                double x[4][3];
+                for (int j = 0; j < 3; ++j) {
+                    x[0][j] = a(i, j);
+                    x[1][j] = b(i, j);
+                    x[2][j] = c(i, j);
+                    x[3][j] = d(i, j);
+                }
+                ov(i) = collision::segment_distance(x[0], x[1], x[2], x[3]);
+            }
+            return out;
+        },
+        nb::arg("p1"), nb::arg("q1"), nb::arg("p2"), nb::arg("q2"),
+        "The covering's segment-segment distances (cpp/collision.hpp) of segments p1 -> q1 and p2 -> q2 "
+        "(n, 3) each, for the tests.");
+
+    m.def(
+        "segment_box_distances",
+        [](NpIn<double, 2> p, NpIn<double, 2> q, NpIn<double, 3> inv, NpIn<double, 2> half) {
+            const char* fn = "segment_box_distances";
+            const idx n = static_cast<idx>(p.shape(0));
+            need_shape(p, std::array<idx, 2>{n, 3}, fn, "p");
+            need_shape(q, std::array<idx, 2>{n, 3}, fn, "q");
+            need_shape(inv, std::array<idx, 3>{n, 4, 4}, fn, "box_inverse");
+            need_shape(half, std::array<idx, 2>{n, 3}, fn, "half");
+            View<double, 1> ov;
+            auto out = new_array<double, 1>({n}, &ov);
+            const auto a = view(p), b = view(q), h = view(half);
+            const auto m4 = view(inv);
+            for (idx i = 0; i < n; ++i) {
+                double x[3], y[3], hh[3], t[16];
+                for (int j = 0; j < 3; ++j) {
+                    x[j] = a(i, j);
+                    y[j] = b(i, j);
+                    hh[j] = h(i, j);
+                }
+                for (int r = 0; r < 16; ++r) t[r] = m4(i, r / 4, r % 4);
+                ov(i) = collision::segment_box_distance(x, y, t, hh);
+            }
+            return out;
+        },
+        nb::arg("p"), nb::arg("q"), nb::arg("box_inverse"), nb::arg("half"),
+        "The covering's segment-box distances (cpp/collision.hpp) of segments p -> q (n, 3) and boxes "
+        "(world-to-box transforms (n, 4, 4), half extents (n, 3)), for the tests.");
+
     m.def("collision_constants", []() {
         nb::dict d;
         d["DISTANCE_SLACK"] = collision::DISTANCE_SLACK;

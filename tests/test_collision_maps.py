@@ -85,3 +85,17 @@ def test_cli_collision_map(tmp_path, capsys):
     assert (np.asarray(m["families"].values) >= 0).all() and bool(m["done"].values.all())
     assert main([*args[:3], str(tmp_path / "bad.zarr"), *args[4:], "--collision", "--clearance", "-1"]) == 2
     assert "clearance" in capsys.readouterr().err
+
+
+def test_a_block_out_of_reach_has_the_plain_values():
+    """A block whose targets no GC reaches (all outside the reach ball): no covering runs and
+    every value is the plain map's (zeros, NaN avoidance)."""
+    from armangle.maps.values import block_values, collision_block_values
+
+    pos = np.array([[2.0, 2.0, 2.0], [1.9, -1.9, 1.9], [0.0, 0.0, 1.7]])
+    rot = orientations(4)
+    free, plain = collision_block_values(ARM, pos, rot), block_values(ARM, pos, rot)
+    assert set(free) == set(plain)
+    for name in plain:
+        assert np.array_equal(free[name], plain[name], equal_nan=True), name
+    assert (free["families"] == 0).all()

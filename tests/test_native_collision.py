@@ -15,16 +15,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 import armangle
 from armangle import _core, presets
 from armangle.arm.configurations import GCS
 from armangle.arm.feasible import feasible_arm_angles_all
 from armangle.arm.intervals import IntervalSet
+from armangle.collision.distance import segment_box_distance, segment_distance
 from armangle.collision.free import collision_free_arm_angles_all, collision_free_batch_arrays
 from armangle.collision.scene import obstacle_box, scene_for
 
-from .helpers import random_joints
+from .helpers import examples, random_joints
 from .oracles.collision_cover import cover
 
 IIWA = presets.iiwa14()
@@ -131,3 +134,88 @@ def test_native_entries_refuse_bad_input():
     bad[6] = np.zeros(1, dtype=np.int8)
     with pytest.raises(ValueError, match="pairs must index"):
         _core.collision_free_one(pose, iv, count, arm_pack(IIWA), tuple(bad), 0.0, TOL)
+
+
+# -- the native distances against distance.py, aimed at their singular sets ----------------
+
+#: Agreement of the native and numpy distances [m]: the same formulas in the same order;
+#: numpy's einsum may sum a dot product in another order, a few ulps of lengths ~1 m.
+DIST_TOL = 1e-12
+
+_coord = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
+_point = st.tuples(_coord, _coord, _coord).map(np.array)
+_scale = st.one_of(st.just(0.0), st.just(1.0), st.just(-1.0), st.floats(-3.0, 3.0))
+
+
+@st.composite
+def _segment_pairs(draw):
+    """Two segments: general, parallel (the second a multiple of the first), collinear,
+    zero-length, or sharing an end."""
+    p1, q1, p2 = draw(_point), draw(_point), draw(_point)
+    kind = draw(st.sampled_from(["any", "parallel", "collinear", "point1", "point2", "shared"]))
+    if kind == "parallel":
+        q2 = p2 + draw(_scale) * (q1 - p1)
+    elif kind == "collinear":
+        p2 = p1 + draw(_scale) * (q1 - p1)
+        q2 = p1 + draw(_scale) * (q1 - p1)
+    elif kind == "point1":
+        q1, q2 = p1.copy(), draw(_point)
+    elif kind == "point2":
+        q2 = p2.copy()
+    elif kind == "shared":
+        p2, q2 = q1.copy(), draw(_point)
+    else:
+        q2 = draw(_point)
+    return p1, q1, p2, q2
+
+
+@settings(max_examples=examples(400))
+@given(_segment_pairs())
+@example((np.zeros(3), np.array([1.0, 0, 0]), np.array([0.5, 1.0, 0]), np.array([1.5, 1.0, 0])))  # parallel
+@example((np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)))  # two points, the same
+def test_native_segment_distance_equals_numpy(segs):
+    p1, q1, p2, q2 = (np.asarray(x, dtype=float)[None] for x in segs)
+    mine = _core.segment_distances(p1, q1, p2, q2)[0]
+    ref = float(segment_distance(p1[0], q1[0], p2[0], q2[0]))
+    assert abs(mine - ref) <= DIST_TOL, (segs, mine, ref)
+
+
+@st.composite
+def _segment_boxes(draw):
+    """A box (rotated or not) and a segment: general, with an end on a face or corner, along
+    an edge, parallel to a face (a zero direction component in the box's frame), or inside."""
+    half = np.array([draw(st.floats(0.05, 1.0)) for _ in range(3)])
+    pose = np.eye(4)
+    if draw(st.booleans()):
+        a = draw(st.floats(-np.pi, np.pi))
+        pose[:3, :3] = [[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]]
+    pose[:3, 3] = draw(_point) * 0.5
+    kind = draw(st.sampled_from(["any", "face", "corner", "edge", "flat", "inside"]))
+    p, q = draw(_point), draw(_point)
+    if kind == "face":
+        p = np.array([half[0], draw(st.floats(-1, 1)) * half[1], draw(st.floats(-1, 1)) * half[2]])
+    elif kind == "corner":
+        p = half * np.array(draw(st.tuples(*[st.sampled_from([-1.0, 1.0])] * 3)))
+    elif kind == "edge":
+        p, q = np.array([-half[0], half[1], half[2]]), np.array([half[0], half[1], half[2]]) * draw(_scale)
+    elif kind == "flat":
+        q = p.copy()
+        q[draw(st.integers(0, 2))] = p[draw(st.integers(0, 2))] + draw(_coord)
+        p[1] = q[1] = draw(st.sampled_from([half[1], -half[1], 1.5 * half[1]]))
+    elif kind == "inside":
+        p, q = 0.5 * half * np.sign(p + 1e-3), -0.3 * half
+    if kind != "any":  # given in the box's frame: into the world
+        p, q = pose[:3, :3] @ p + pose[:3, 3], pose[:3, :3] @ q + pose[:3, 3]
+    return p, q, pose, half
+
+
+@settings(max_examples=examples(400))
+@given(_segment_boxes())
+# a segment lying in a face of the box
+@example((np.array([1.0, 0, 0]), np.array([1.0, 2.0, 0]), np.eye(4), np.array([1.0, 1.0, 1.0])))
+def test_native_segment_box_distance_equals_numpy(case):
+    p, q, pose, half = case
+    inv = np.linalg.inv(pose)
+    mine = _core.segment_box_distances(p[None], q[None], inv[None], half[None])[0]
+    ref = float(segment_box_distance(p, q, inv, half))
+    assert abs(mine - ref) <= DIST_TOL, (case, mine, ref)

@@ -33,6 +33,7 @@ from armangle import _core
 from armangle._parallel import check_threads
 from armangle.arm.configurations import GC, GC4_INDEX, GCS, gc_index
 from armangle.arm.feasible import FeasibleArmAngles, feasible_arm_angles_all, feasible_arm_angles_batch
+from armangle.arm.feasible_results import FeasibleSets
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.kinematics import arm_pack, ik_from_plane
 from armangle.arm.plane import arm_plane
@@ -88,18 +89,27 @@ class CollisionFreeArmAngles(IntervalSet):
         queries: Pair distance queries (evaluations x checked pairs).
     """
 
-    __slots__ = ("gc", "feasible", "clearance", "tol", "evaluations", "queries")
+    __slots__ = ("gc", "_feasible", "clearance", "tol", "evaluations", "queries")
 
     gc: GC
-    feasible: FeasibleArmAngles
     clearance: float
     tol: float
     evaluations: int
     queries: int
 
+    @property
+    def feasible(self) -> FeasibleArmAngles:
+        """The joint-limit feasible set it was cut from (built when first read)."""
+        source = self._feasible
+        return source if isinstance(source, FeasibleArmAngles) else source[self.gc]
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_rebuild, (self.intervals.copy(), self.gc, self.feasible, self.clearance, self.tol,
+                           self.evaluations, self.queries))
+
     @classmethod
-    def _make(cls, pieces: _F, gc: GC, feasible: FeasibleArmAngles, clearance: float, tol: float,
-              evaluations: int, queries: int, merged: bool = False) -> CollisionFreeArmAngles:
+    def _make(cls, pieces: _F, gc: GC, feasible: FeasibleArmAngles | FeasibleSets, clearance: float,
+              tol: float, evaluations: int, queries: int, merged: bool = False) -> CollisionFreeArmAngles:
         if merged:  # sorted, merged and within [-pi, pi] already (the native covering's)
             iv = np.array(pieces, dtype=float).reshape(-1, 2)
             iv.setflags(write=False)
@@ -107,9 +117,15 @@ class CollisionFreeArmAngles(IntervalSet):
         else:
             base = IntervalSet(pieces)
             obj = cls.from_sorted(base.intervals, base.excluded)
-        obj.gc, obj.feasible, obj.clearance, obj.tol = gc, feasible, clearance, tol
+        obj.gc, obj._feasible, obj.clearance, obj.tol = gc, feasible, clearance, tol
         obj.evaluations, obj.queries = evaluations, queries
         return obj
+
+
+def _rebuild(iv: _F, gc: GC, feasible: FeasibleArmAngles, clearance: float, tol: float, evaluations: int,
+             queries: int) -> CollisionFreeArmAngles:
+    """A pickled CollisionFreeArmAngles (its feasible set built)."""
+    return CollisionFreeArmAngles._make(iv, gc, feasible, clearance, tol, evaluations, queries, True)
 
 
 class CollisionFreeSets(Mapping[GC, CollisionFreeArmAngles]):
@@ -141,33 +157,6 @@ class CollisionFreeSets(Mapping[GC, CollisionFreeArmAngles]):
 
 _NO_POINTS = np.empty(0)
 _NO_POINTS.setflags(write=False)
-
-
-def _cut(s: IntervalSet) -> _F:
-    """The intervals of a set cut at its excluded points (the native covering's gaps: an
-    end at a cut is not free, as :func:`_initial_gaps` makes it)."""
-    iv = s.intervals
-    if not s.excluded.size:
-        return iv
-    rows: list[tuple[float, float]] = []
-    for lo, hi in iv:
-        ends = [float(lo), *(float(e) for e in s.excluded if lo < e < hi), float(hi)]
-        rows.extend(zip(ends[:-1], ends[1:], strict=True))
-    return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
-
-
-def _native_cover(arm: SRSArm, scene: CollisionScene, pose: _F, sets: list[FeasibleArmAngles], ks: list[int],
-                  clearance: float, tol: float) -> tuple[dict[int, _F], _I]:
-    """:func:`_cover` natively: the merged free pieces per GC index and the evaluations (8,)."""
-    cut = [_cut(s) for s in sets]
-    iv = np.zeros((8, max([1] + [len(c) for c in cut]), 2))
-    count = np.zeros(8, dtype=np.int64)
-    for kk, c in zip(ks, cut, strict=True):
-        iv[kk, :len(c)] = c
-        count[kk] = len(c)
-    free, n, evals = _core.collision_free_one(pose, iv, count, arm_pack(arm), native_scene(scene), clearance,
-                                              tol)
-    return {kk: free[kk, :n[kk]] for kk in ks}, evals
 
 
 def _initial_gaps(sets: list[FeasibleArmAngles], ks: list[int]) -> tuple[_F, ...]:
@@ -284,18 +273,22 @@ def collision_free_arm_angles_all(robot: SRSArm | SpaceRobot, pose: ArrayLike, s
     pose_arr = np.asarray(pose, dtype=float)
     feasible = feasible_arm_angles_all(arm, pose_arr, limits)
     ks = list(range(8)) if gcs is None else sorted({gc_index(g) for g in gcs})
-    sets = [feasible[GCS[kk]] for kk in ks]
     native = native_covering(scene)
-    if native:
-        free, evals = _native_cover(arm, scene, pose_arr, sets, ks, c, t)
+    if native:  # the feasible sets' arrays as they are (a FeasibleArmAngles is built when read)
+        batch = feasible.batch
+        count = np.zeros(8, dtype=np.int64)
+        count[ks] = batch.count[ks]
+        out_iv, n, evals = _core.collision_free_one(pose_arr, batch.intervals, count, arm_pack(arm),
+                                                    native_scene(scene), c, t)
+        free = {kk: out_iv[kk, :n[kk]] for kk in ks}
     else:
-        free_lists, evals_f = _cover(arm, scene, pose_arr, sets, ks, c, t)
+        free_lists, evals_f = _cover(arm, scene, pose_arr, [feasible[GCS[kk]] for kk in ks], ks, c, t)
         free = {kk: np.array(v).reshape(-1, 2) for kk, v in free_lists.items()}
         evals = evals_f.astype(np.int64)
     n_pairs = len(scene.pairs)
-    out = {GCS[kk]: CollisionFreeArmAngles._make(free[kk], GCS[kk], s, c, t, int(evals[kk]),
+    out = {GCS[kk]: CollisionFreeArmAngles._make(free[kk], GCS[kk], feasible, c, t, int(evals[kk]),
                                                  int(evals[kk]) * n_pairs, native)
-           for kk, s in zip(ks, sets, strict=True)}
+           for kk in ks}
     return CollisionFreeSets(out)
 
 

@@ -250,10 +250,13 @@ def collision_block_values(arm: SRSArm, positions: NDArray[np.float64], rotation
     first_last = (np.arange(width) == 0) | (np.arange(width)[None, None] == (count - 1)[..., None])
     arcs = np.where(wraps[..., None] & first_last, -np.inf, arcs)
     largest8 = np.maximum(arcs.max(axis=-1), np.where(wraps, through, -np.inf))
-    coef = limit_avoidance_coefficients(arm, poses) if len(poses) else np.zeros((0, 8, 3))
-    a, b, c = coef[..., 0], coef[..., 1], coef[..., 2]
-    psi = nearest_in(free, np.arctan2(a, b))
-    value = a * np.sin(psi) + b * np.cos(psi) + c
+    if len(poses):
+        coef = limit_avoidance_coefficients(arm, poses)
+        a, b, c = coef[..., 0], coef[..., 1], coef[..., 2]
+        psi = nearest_in(free, np.arctan2(a, b))
+        value = a * np.sin(psi) + b * np.cos(psi) + c
+    else:  # no pose of the block reaches a feasible GC
+        value = np.zeros((0, 8))
     ok = count > 0
     feasible = np.zeros((p, o, 8), dtype=bool)
     measure, largest, best = np.zeros((p, o)), np.zeros((p, o)), np.full((p, o), -np.inf)
