@@ -4,8 +4,9 @@ covering (tests/oracles/collision_cover.py) in the same run, a batch of random p
 dense sampling of the feasible sets at the same tolerance (1e-4 rad) with coal's collision
 queries. Writes benchmarks/results/collision.md and a figure of the pose's elbow circle
 (benchmarks/results/collision_circle.png). With --map, also times the collision-aware
-capability map at 0.05 m and 64 orientations on the embedded 2-worker cluster over a slab of
-z layers (--map-layers, default 4) and extrapolates to the whole map.
+capability map at 0.05 m and 64 orientations on the embedded 2-worker cluster, and the plain
+map beside it (with --map-layers N: over a slab of N z layers through the shoulder,
+extrapolated to the whole map by layers).
 
 Run: PYTHONPATH=src python benchmarks/bench_collision.py [--runs N] [--skip-dense] [--map]
 Times are CPU times of this process (the machine is shared), medians of --runs runs; the
@@ -77,8 +78,8 @@ def _batch(arm, scene, runs, n=200):
 
 
 def _map_slab(layers):
-    """Wall time of the collision-aware capability map over `layers` z layers of the full grid
-    (0.05 m, 64 orientations) on the embedded 2-worker cluster, and the whole grid's size."""
+    """Wall time of the collision-aware and the plain capability map over `layers` z layers of
+    the full grid (0.05 m, 64 orientations; 0: all of them) on the embedded 2-worker cluster."""
     import tempfile
 
     from armangle.maps import store as maps
@@ -89,9 +90,11 @@ def _map_slab(layers):
     axes = position_axes(0.05, bounds)
     z = axes[2]
     mid = len(z) // 2
-    lo, hi = z[mid - layers // 2] - 0.025, z[mid - layers // 2 + layers - 1] + 0.025
     slab = bounds.copy()
-    slab[2] = (lo, hi)
+    if layers:
+        slab[2] = (z[mid - layers // 2] - 0.025, z[mid - layers // 2 + layers - 1] + 0.025)
+    else:
+        layers = len(z)
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         run = maps.capability_map(arm, Path(tmp) / "slab.zarr", resolution=0.05, n_orientations=64,
@@ -147,7 +150,7 @@ def _figure(arm, pose, scene, sets, path):
 def main(argv):
     """Time both coverings, the batch and the dense check; write the table and the figure."""
     runs = int(argv[argv.index("--runs") + 1]) if "--runs" in argv else 30
-    layers = int(argv[argv.index("--map-layers") + 1]) if "--map-layers" in argv else 4
+    layers = int(argv[argv.index("--map-layers") + 1]) if "--map-layers" in argv else 0
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"] * 3
     arm, pose, plain, walled = _case()
     rows = []
@@ -198,13 +201,18 @@ def main(argv):
         wall, plain_wall, n_layers, nz, cells = _map_slab(layers)
         whole = wall * nz / n_layers
         lines += ["", "## Collision-aware capability map", "",
-                  "`capability_map(iiwa14, resolution=0.05, n_orientations=64, collision=True)` on the",
-                  f"embedded 2-worker cluster, timed over a slab of {n_layers} of the grid's {nz} z layers",
-                  f"through the shoulder ({cells} positions x 64 orientations): {wall:.0f} s wall (the",
-                  f"plain map of the same slab: {plain_wall:.0f} s). Extrapolated by layers to the whole",
-                  f"map: ~{whole / 60:.1f} min",
-                  "(the middle layers hold the most reachable targets, so this is an upper estimate);",
-                  f"goal <= 10 min: {'met' if whole <= 600 else 'not met'}. Load averages after the map: "
+                  "`capability_map(iiwa14, resolution=0.05, n_orientations=64, collision=True)` (what",
+                  "`armangle map capability --collision` runs) on the embedded 2-worker cluster, wall time"]
+        if n_layers == nz:
+            lines += [f"of the whole map ({cells} positions x 64 orientations): {wall:.0f} s = "
+                      f"{wall / 60:.1f} min (the plain map: {plain_wall:.0f} s)."]
+        else:
+            lines += [f"over a slab of {n_layers} of the grid's {nz} z layers through the shoulder ({cells}",
+                      f"positions x 64 orientations): {wall:.0f} s (the plain map of the slab: "
+                      f"{plain_wall:.0f} s);",
+                      f"extrapolated by layers to the whole map: ~{whole / 60:.1f} min (an upper estimate:",
+                      "the middle layers hold the most reachable targets)."]
+        lines += [f"Goal <= 10 min: {'met' if whole <= 600 else 'not met'}. Load averages after the maps: "
                   f"{' '.join(Path('/proc/loadavg').read_text().split()[:3])}."]
     lines += ["", "The figure of these sets is `benchmarks/results/collision_circle.png` (also in the "
               "documentation's collision page).", ""]

@@ -268,13 +268,15 @@ class PoseCover {
     PoseCover(const Arm& arm, const Scene& scene, double clearance, double tol)
         : arm_(arm), sc_(scene), clearance_(clearance), tol_(tol) {
         const idx nb = scene.frame.shape[0], np_ = scene.pairs.shape[0];
-        need_frame_.assign(10, false);
+        use_dh0_ = arm.plane.use_dh0;
         for (idx b = 0; b < nb; ++b) {
             const idx f = scene.frame(b);
-            need_frame_[static_cast<std::size_t>(f)] = true;
+            need_frame_[f] = true;
             if (f == 3 || f == 4) turning_ = true;
         }
         if (turning_) need_frame_[1] = need_frame_[5] = true;
+        double* w8 = world_ + 16 * WORLD_FRAME;
+        for (int i = 0; i < 16; ++i) w8[i] = (i % 5 == 0) ? 1.0 : 0.0;
         hull_.assign(static_cast<std::size_t>(nb * 8 * 3), 0.0);
         speed_.assign(static_cast<std::size_t>(nb), 0.0);
         g_free_.assign(static_cast<std::size_t>(np_), 0.0);
@@ -458,17 +460,18 @@ class PoseCover {
         plane::dh_chain(View<const double, 1>(dh), View<const double, 1>(arm_.pack + ik::D, {7}),
                         View<const double, 1>(arm_.pack + ik::CA, {7}), View<const double, 1>(arm_.pack + ik::SA, {7}),
                         frames);
+        // dh0 @ frame (rows 0..2; row 3 stays 0 0 0 1); without a dh0 (the identity) the frame itself,
+        // which is what the product with the identity gives.
         const double* dh0 = arm_.pack + ik::DH0;
         for (idx f = 0; f < 8; ++f) {
-            if (!need_frame_[static_cast<std::size_t>(f)]) continue;
+            if (!need_frame_[f]) continue;
             double* w = world_ + 16 * f;
-            for (int i = 0; i < 4; ++i)
+            for (int i = 0; i < 3; ++i)
                 for (int j = 0; j < 4; ++j)
-                    w[4 * i + j] = dh0[4 * i] * frames(f, 0, j) + dh0[4 * i + 1] * frames(f, 1, j) +
-                                   dh0[4 * i + 2] * frames(f, 2, j) + dh0[4 * i + 3] * frames(f, 3, j);
+                    w[4 * i + j] = use_dh0_ ? dh0[4 * i] * frames(f, 0, j) + dh0[4 * i + 1] * frames(f, 1, j) +
+                                                  dh0[4 * i + 2] * frames(f, 2, j) + dh0[4 * i + 3] * frames(f, 3, j)
+                                            : frames(f, i, j);
         }
-        double* w8 = world_ + 16 * WORLD_FRAME;
-        for (int i = 0; i < 16; ++i) w8[i] = (i % 5 == 0) ? 1.0 : 0.0;
         const idx nb = sc_.frame.shape[0];
         for (idx b = 0; b < nb; ++b) {
             const double* w = world(sc_.frame(b));
@@ -513,8 +516,8 @@ class PoseCover {
     int status_ = -1;
     JointSinusoids sinusoids_[2];
     int gc_ = 0, g4_ = 0;
-    bool turning_ = false;
-    std::vector<bool> need_frame_;
+    bool turning_ = false, use_dh0_ = true;
+    bool need_frame_[10] = {};
     double world_[16 * 9] = {};
     std::vector<double> hull_, speed_, g_free_, g_hit_;
     std::vector<std::pair<double, double>> pieces_;

@@ -37,7 +37,14 @@ from armangle.arm.feasible_results import FeasibleSets
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.kinematics import arm_pack, ik_from_plane
 from armangle.arm.plane import arm_plane
-from armangle.collision.model import body_speeds, native_scene, pair_distances, scene_arrays, world_frames
+from armangle.collision.model import (
+    body_speeds,
+    convex_vertices_known,
+    native_scene,
+    pair_distances,
+    scene_arrays,
+    world_frames,
+)
 from armangle.collision.rates import joint_rate_bounds
 from armangle.collision.scene import CollisionScene
 from armangle.collision.shapes import check_clearance
@@ -72,9 +79,11 @@ _NATIVE_CONVEX = bool(_core.collision_constants()["HAVE_GJK"])
 
 
 def native_covering(scene: CollisionScene) -> bool:
-    """Whether the native covering takes ``scene`` (every scene without convex pairs, and
-    all scenes once the core has its convex distance)."""
-    return _NATIVE_CONVEX or not len(scene_arrays(scene).cx)
+    """Whether the native covering takes ``scene``: every scene without convex pairs, and,
+    once the core has its convex distance, those whose convex bodies are meshes or boxes."""
+    if not len(scene_arrays(scene).cx):
+        return True
+    return _NATIVE_CONVEX and convex_vertices_known(scene)
 
 
 class CollisionFreeArmAngles(IntervalSet):

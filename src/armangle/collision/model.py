@@ -29,10 +29,10 @@ from numpy.typing import NDArray
 from armangle.arm.kinematics import dh_frames
 from armangle.collision.distance import segment_box_distance, segment_distance
 from armangle.collision.scene import CollisionScene
-from armangle.collision.shapes import WORLD, Box, Capsule, Convex
+from armangle.collision.shapes import WORLD, Body, Box, Capsule, Convex
 
-__all__ = ["GJK_EPS", "SceneArrays", "body_speeds", "native_scene", "pair_distances", "scene_arrays",
-           "world_frames"]
+__all__ = ["GJK_EPS", "SceneArrays", "body_speeds", "convex_vertices_known", "native_scene", "pair_distances",
+           "scene_arrays", "world_frames"]
 
 _F = NDArray[np.float64]
 _I = NDArray[np.int64]
@@ -140,16 +140,40 @@ def native_scene(scene: CollisionScene) -> tuple[object, ...]:
     if cached is not None:
         return cached
     arr = scene_arrays(scene)
-    n = len(scene.bodies)
     npts = np.array([min(len(b.hull()[0]), 8) for b in scene.bodies], dtype=np.int64)
+    in_convex = {int(k) for k in arr.cx.ravel()}
+    verts = [_vertices(b) if i in in_convex else np.zeros((0, 3)) for i, b in enumerate(scene.bodies)]
+    vstart = np.concatenate([[0], np.cumsum([len(v) for v in verts])]).astype(np.int64)
     pairs = np.ascontiguousarray(np.concatenate([arr.cc, arr.cb, arr.cx]), dtype=np.int64).reshape(-1, 2)
     kind = np.repeat(np.arange(3, dtype=np.int8), [len(arr.cc), len(arr.cb), len(arr.cx)])
     f = np.ascontiguousarray
     out: tuple[object, ...] = (f(arr.frame, dtype=np.int64), npts, f(arr.ends), f(arr.radius), f(arr.rho),
-                               pairs, kind, f(arr.box_inverse), f(arr.half), np.zeros((0, 3)),
-                               np.zeros(n + 1, dtype=np.int64), GJK_EPS)
+                               pairs, kind, f(arr.box_inverse), f(arr.half),
+                               f(np.concatenate([np.zeros((0, 3)), *verts]).reshape(-1, 3)), vstart, GJK_EPS)
     _NATIVE[scene] = out
     return out
+
+
+def _vertices(body: Body) -> _F:
+    """The points of a body's frame whose convex hull, grown by the body's radius, is the body
+    (a capsule's ends, a box's corners, a convex mesh's vertices); none (0, 3) for a shape
+    that is no grown polytope (a cylinder, a cone: such a pair stays off the native path)."""
+    s = body.shape
+    if isinstance(s, Convex):
+        pts = getattr(s.geometry, "points", None)
+        if pts is None:
+            return np.zeros((0, 3))
+        local = np.asarray(pts() if callable(pts) else pts, dtype=float).reshape(-1, 3)
+        return local @ s.pose[:3, :3].T + s.pose[:3, 3]
+    return np.asarray(body.hull()[0], dtype=float)
+
+
+def convex_vertices_known(scene: CollisionScene) -> bool:
+    """Whether every body of the scene's convex pairs has vertices (:func:`native_scene`)."""
+    t = native_scene(scene)
+    arr = scene_arrays(scene)
+    vstart = np.asarray(t[10])
+    return all(vstart[int(k) + 1] > vstart[int(k)] for k in arr.cx.ravel())
 
 
 def world_frames(scene: CollisionScene, q: _F) -> _F:
