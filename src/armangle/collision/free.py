@@ -101,6 +101,7 @@ class CollisionFreeArmAngles(IntervalSet):
     __slots__ = ("gc", "_feasible", "clearance", "tol", "evaluations", "queries")
 
     gc: GC
+    _feasible: FeasibleArmAngles | FeasibleSets
     clearance: float
     tol: float
     evaluations: int
