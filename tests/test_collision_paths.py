@@ -100,3 +100,88 @@ def test_track_answers_are_collision_free():
     assert res.complete or res.stop.kind == "collision", res.stop
     assert len(res.q) >= 1
     assert _dense(scene, Q0, res.q) == (True, True)
+
+
+#: A start whose own arm angle collides with a box by its forearm (found by a random search of
+#: plates near the arm: the first step from it must move the arm out of the box).
+Q_IN_BOX = np.array([0.4017, 0.9374, -0.0951, -1.3083, -0.073, 0.9433, -0.2383])
+
+
+def _box_scene():
+    pose = np.eye(4)
+    pose[:3, 3] = [0.3825, 0.2248, 0.5845]
+    return scene_for(ARM).add(obstacle_box("box", [0.0412, 0.0956, 0.1406], pose))
+
+
+def test_a_refused_step_certifies_its_neighbours_collide():
+    """Every step `refused` names collides at the refusal's `at` (coal, with no tolerance:
+    the margin is the colliding pair's depth less a Lipschitz bound), and both answers occur."""
+    from armangle.collision.band import refusal, refused
+
+    scene = _box_scene()
+    assert not coal_free_q(scene, Q_IN_BOX[None])[0]  # the case's premise
+    q_to = Q_IN_BOX + 0.3
+    r = refusal(ARM, scene, Q_IN_BOX, q_to, 0.0)
+    assert len(r.gap) >= 1 and (r.gap < 0).all()
+    rng = np.random.default_rng(11)
+    qa = Q_IN_BOX + rng.normal(0.0, 0.02, (400, 7))
+    qb = q_to + rng.normal(0.0, 0.02, (400, 7))
+    out = refused(r, qa, qb)
+    assert 20 <= out.sum() < len(out), out.sum()
+    at = qa + r.at * (qb - qa)
+    assert not coal_free_q(scene, at[out]).any()
+    assert refused(r, Q_IN_BOX[None], q_to[None])[0]  # the step itself
+
+
+def test_forbid_equals_the_layer_without_the_refused_steps():
+    """paths.layers.forbid against brute force: each state's least cost over the predecessors
+    within the bound whose steps are not refused (random states, a random refusal)."""
+    from armangle.paths.costs import LengthCost
+    from armangle.paths.graph import States
+    from armangle.paths.layers import Layer, advance, forbid
+
+    rng = np.random.default_rng(5)
+    cost, step = LengthCost(), np.full(7, 0.3)
+    qa, qb = rng.normal(0, 0.2, (60, 7)), rng.normal(0, 0.2, (50, 7))
+    prev = Layer(States(np.zeros(60, np.int64), np.zeros(60, np.int64), np.zeros(60), qa), None,
+                  rng.uniform(0, 1, 60), np.zeros(60, np.int64))
+    nxt = States(np.ones(50, np.int64), np.zeros(50, np.int64), np.zeros(50), qb)
+    layer = advance(cost, prev, nxt, step)
+    bad = rng.uniform(0, 1, (60, 50)) < 0.6
+    lookup = {(qa[i].tobytes(), qb[j].tobytes()): bad[i, j] for i in range(60) for j in range(50)}
+
+    def refuse(x, y):
+        return np.array([lookup[(a.tobytes(), b.tobytes())] for a, b in zip(x, y, strict=True)], dtype=bool)
+
+    new, taken = forbid(cost, prev, layer, refuse, step)
+    within = (np.abs(qb[None] - qa[:, None]) <= step).all(axis=2)
+    total = prev.cost[:, None] + np.linalg.norm(qb[None] - qa[:, None], axis=2)
+    expect = np.where(within & ~bad, total, np.inf).min(axis=0)
+    assert taken == int((within & bad).sum()) > 0
+    finite = np.isfinite(expect)
+    assert np.array_equal(np.isfinite(new.cost), finite)
+    assert np.allclose(new.cost[finite], expect[finite], rtol=1e-12)
+    back = new.back[finite]
+    assert not bad[back, np.flatnonzero(finite)].any()
+
+
+def test_a_stop_from_a_colliding_start_is_collision_free_and_names_it():
+    """From a start inside the box: with a small bound the certificate's min_step is taken over
+    the collision-free sets (no longer ~1e-16, the start's own arm angle), and a plan with a
+    bound above it leaves the box; with a large bound, the graph's colliding steps are taken
+    out (repairs) and whatever is returned is free by coal's dense check."""
+    scene = _box_scene()
+    start = armangle.fk(ARM, Q_IN_BOX)
+    end = start.copy()
+    end[:3, 3] += 0.3 * np.array([0.2353, -0.1942, 0.9523])
+    poses = interpolate_poses(start, end, 6)
+    small = armangle.plan_path(ARM, poses, Q_IN_BOX, max_step=0.1, collision=scene)
+    assert small.stop is not None and small.stop.index == 0 and small.stop.kind == "step_bound"
+    assert small.stop.min_step > 0.1
+    psi, gc = armangle.arm_angles_from_joints(ARM, Q_IN_BOX)
+    assert not armangle.collision.collision_free_arm_angles(ARM, poses[0], scene, tuple(gc)).contains(psi)
+    big = armangle.plan_path(ARM, poses, Q_IN_BOX, max_step=0.5, collision=scene)
+    assert big.repairs >= 1, big.stop
+    assert big.stop is not None and big.stop.kind == "collision"
+    if len(big.q):
+        assert coal_free_q(scene, big.q).all()

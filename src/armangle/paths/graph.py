@@ -24,6 +24,7 @@ admissible sets that refine it (used by :func:`armangle.paths.plan.plan_path` an
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -32,7 +33,7 @@ from numpy.typing import NDArray
 from armangle import _core
 from armangle.arm.configurations import GC4_INDEX
 from armangle.arm.feasible import feasible_from_plane
-from armangle.arm.intervals import TWO_PI
+from armangle.arm.intervals import TWO_PI, IntervalSet
 from armangle.arm.kinematics import joint_args
 from armangle.arm.plane import ArmPlane
 from armangle.paths.band import FeasibleBand
@@ -344,11 +345,13 @@ def clear_of_singular(arm: SRSArm, q: NDArray[np.float64],
 def min_step_factor(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.float64],
                     step: NDArray[np.float64], limits: JointLimits, upper: float,
                     rtol: float = 1e-9,
-                    margin: NDArray[np.float64] | float | None = None) -> tuple[float, States]:
+                    margin: NDArray[np.float64] | float | None = None,
+                    within: Sequence[IntervalSet] | None = None) -> tuple[float, States]:
     """The smallest factor f with which pose ``pose`` follows ``q_prev`` within ``f * step``,
     by bisection on exact admissible sets (empty at the lower end, non-empty at the upper),
     to relative tolerance ``rtol``; and the admissible states at the upper end (verified on
-    their joints). ``upper`` must admit the pose."""
+    their joints). ``upper`` must admit the pose. ``within``: per GC (the order of ``GCS``)
+    the only arm angles allowed (a restricted band's sets, e.g. the collision-free ones)."""
     one = plane.at(pose)
     lo, hi = 0.0, float(upper)
 
@@ -356,14 +359,25 @@ def min_step_factor(arm: SRSArm, plane: ArmPlane, pose: int, q_prev: NDArray[np.
         narrowed = limits.around(q_prev, f * step)
         if narrowed is None:
             return False
-        return bool((feasible_from_plane(arm, one, narrowed, margin).count > 0).any())
+        sets = feasible_from_plane(arm, one, narrowed, margin)
+        if within is None:
+            return bool((sets.count > 0).any())
+        return any(not (IntervalSet(sets.intervals[g, : int(sets.count[g])]) & within[g]).is_empty
+                   for g in range(8))
 
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if admits(mid) else (mid, hi)
-    states = admissible_states(arm, plane, pose, q_prev, hi * step, limits, np.radians(0.01), margin)
+    def witness(f: float) -> States:
+        s = admissible_states(arm, plane, pose, q_prev, f * step, limits, np.radians(0.01), margin)
+        if within is None:
+            return s
+        return s.take(np.array([within[g].contains(p, tol=0.0) for g, p in zip(s.gc, s.psi, strict=True)],
+                               dtype=bool))
+
+    states = witness(hi)
     grow = 10 * rtol
     while not states.size and hi < upper:  # the set at hi may be a point the samples miss
         hi, grow = min(upper, hi * (1 + grow)), 2 * grow
-        states = admissible_states(arm, plane, pose, q_prev, hi * step, limits, np.radians(0.01), margin)
+        states = witness(hi)
     return hi, states

@@ -34,10 +34,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armangle import _core
 from armangle.arm.configurations import GC, GC_SIGNS, GCS
 from armangle.arm.kinematics import fk
-from armangle.collision.band import collision_free_band, first_colliding_step
+from armangle.collision.band import Refusal, collision_free_band, first_colliding_step, refusal
 from armangle.collision.scene import CollisionScene
 from armangle.exceptions import ArmAngleError, IKStatus, InvalidArgumentError
 from armangle.objectives import path_cost
@@ -48,13 +47,20 @@ from armangle.paths.graph import (
     DEPTH,
     RESOLUTION,
     States,
-    admissible_states,
-    best_per_target,
     clear_of_singular,
     joints_at,
     min_step_factor,
     sample_band,
-    step_pairs,
+)
+from armangle.paths.layers import (
+    RESCUE_PER_STATE,
+    RESCUE_STATES,
+    Layer,
+    advance,
+    chain,
+    forbid,
+    refuse_steps,
+    rescue,
 )
 from armangle.paths.local import Margin, refine_path, walk
 from armangle.paths.start import start_motion
@@ -62,14 +68,13 @@ from armangle.robots import JointLimits, SpaceRobot, SRSArm
 from armangle.space.disturbance import AttitudeHistory, attitude_history
 
 __all__ = [
-    "RESCUE_PER_STATE", "RESCUE_STATES", "Finished", "PathBreak", "PathPlan", "band_at", "check_path",
-    "check_step", "finish_path", "path_break", "plan_path", "start_state", "verify_path",
+    "MAX_REPAIRS", "RESCUE_PER_STATE", "RESCUE_STATES", "Finished", "PathBreak", "PathPlan", "band_at",
+    "check_path", "check_step", "finish_path", "path_break", "plan_path", "start_state", "verify_path",
 ]
 
-#: Reached states whose exact admissible sets are computed where the sampled graph breaks.
-RESCUE_STATES = 200
-#: Samples of each of those sets that join the graph.
-RESCUE_PER_STATE = 64
+#: Steps whose joint segment collides taken out of the graph, and the graph searched again,
+#: before ``plan_path(collision=)`` stops at a colliding step.
+MAX_REPAIRS = 32
 #: Forward-kinematics tolerance of the verification [m, rad]: closed-form IK reaches its
 #: pose to ~1e-15 relative; 1e-9 leaves room for poses near singular points.
 POSE_TOL = 1e-9
@@ -93,8 +98,9 @@ class PathBreak(NamedTuple):
         message: The reason as text.
         min_step: The smallest step bound [rad] that admits pose ``index`` from the best
             reached state of pose ``index - 1`` (``q_start`` for pose 0): exact to 1e-9
-            relative and verified; per joint (7,) for a per-joint ``max_step`` (the bounds
-            scaled by one common factor); inf for the other kinds.
+            relative and verified, over the band's sets (the collision-free ones with
+            ``collision=``); per joint (7,) for a per-joint ``max_step`` (the bounds scaled by
+            one common factor); inf for the other kinds.
         states: How many reached states of pose ``index - 1`` were checked exactly.
     """
 
@@ -126,6 +132,8 @@ class PathPlan(NamedTuple):
             leaves (last row), the tool at the start pose: ``q_start`` alone for a regular
             start, the self-motion of :mod:`armangle.paths.start` for a singular one; its cost
             is part of ``cost``, shape (m, 7).
+        repairs: With ``collision=``: graph steps whose joint segment collided, taken out of
+            the graph before it was searched again (:data:`MAX_REPAIRS` at most).
 
     Examples:
         >>> import numpy as np, armangle
@@ -149,6 +157,7 @@ class PathPlan(NamedTuple):
     band: FeasibleBand
     states: int
     start_motion: NDArray[np.float64] | None = None
+    repairs: int = 0
 
     @property
     def max_joint_step(self) -> float:
@@ -167,61 +176,6 @@ class PathPlan(NamedTuple):
         return attitude_history(robot, self.joint_path, times)
 
 
-def _take(aux: NDArray[np.float64] | None, idx: NDArray[np.int64]) -> NDArray[np.float64] | None:
-    return None if aux is None else aux[idx]
-
-
-class _Layer(NamedTuple):
-    states: States
-    aux: NDArray[np.float64] | None
-    cost: NDArray[np.float64]
-    back: NDArray[np.int64]
-
-
-def _advance(cost: PathCost, prev: _Layer, nxt: States, step: NDArray[np.float64],
-             back_to: NDArray[np.int64] | None = None) -> _Layer:
-    """The least cost of each state of ``nxt`` over the reached states of ``prev`` within the
-    bound (or only from ``back_to[j]`` when given, for rescued states)."""
-    aux = cost.prepare(nxt.q)
-    node = cost.node(nxt.q, aux)
-    if back_to is None and cost.length_weight is not None:  # compiled, no pairs stored
-        keys_from = prev.states.q
-        key = int(np.argmax(np.ptp(keys_from, axis=0) / step))
-        order = np.argsort(keys_from[:, key], kind="stable")
-        node_to = np.zeros(nxt.size) if node is None else node
-        best, back = _core.relax(keys_from, prev.cost, order, keys_from[order, key], key, nxt.q, node_to,
-                                 step, float(cost.length_weight))
-        return _Layer(nxt, aux, best, back)
-    if back_to is None:
-        reached = np.flatnonzero(np.isfinite(prev.cost))
-        ia, ib = step_pairs(prev.states.q[reached], nxt.q, step)
-        ia = reached[ia]
-    else:
-        ia, ib = back_to, np.arange(nxt.size)
-    c = prev.cost[ia] + cost.step(prev.states.q[ia], _take(prev.aux, ia), nxt.q[ib], _take(aux, ib))
-    if node is not None:
-        c = c + node[ib]
-    best, back = best_per_target(ia, ib, c, nxt.size)
-    return _Layer(nxt, aux, best, back)
-
-
-def _rescue(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
-            limits: JointLimits, resolution: float, margin: Margin) -> tuple[States, NDArray[np.int64], int]:
-    """Samples of the exact admissible sets of pose k from the cheapest reached states."""
-    reached = np.flatnonzero(np.isfinite(prev.cost))
-    reached = reached[np.argsort(prev.cost[reached], kind="stable")][:RESCUE_STATES]
-    parts, backs = [], []
-    for i in reached:
-        s = admissible_states(arm, band.plane, k, prev.states.q[i], step, limits, resolution, margin)
-        s = s.take(band.keep(s.pose, s.psi, s.gc))
-        if s.size > RESCUE_PER_STATE:  # evenly along the set, its ends kept
-            s = s.take(np.unique(np.linspace(0, s.size - 1, RESCUE_PER_STATE).round().astype(np.int64)))
-        if s.size:
-            parts.append(s)
-            backs.append(np.full(s.size, i, np.int64))
-    return States.concat(parts), (np.concatenate(backs) if backs else np.zeros(0, np.int64)), len(reached)
-
-
 def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...],
                  gcs: NDArray[np.int64], limits: JointLimits) -> tuple[str, ...]:
     """For each blocking joint, the limit its values lie beyond (psi sampled) in the GCs
@@ -234,7 +188,7 @@ def _limit_sides(arm: SRSArm, band: FeasibleBand, k: int, joints: tuple[int, ...
     return tuple("upper" if above[j - 1] >= below[j - 1] else "lower" for j in joints)
 
 
-def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[np.float64],
+def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: Layer, step: NDArray[np.float64],
            limits: JointLimits, scalar: bool, checked: int, margin: Margin = None) -> tuple[PathBreak, int]:
     """The certificate at pose k, and the reached state of pose k - 1 it starts from."""
     status = int(band.sets.status[k])
@@ -262,9 +216,10 @@ def _break(arm: SRSArm, band: FeasibleBand, k: int, prev: _Layer, step: NDArray[
         ratio[lo:lo + 256] = d.max(axis=2).min(axis=1)
         blocked &= (d > 1).all(axis=(0, 1))
     factor, witness, best = np.inf, States.concat([]), -1
+    within = [band.select(k, g) for g in GCS] if band.restricted else None  # e.g. collision-free
     for i in np.argsort(ratio, kind="stable")[:_CERTIFY]:  # exact for the best few by the samples
         f, w = min_step_factor(arm, band.plane, k, prev.states.q[reached[i]], step, limits,
-                               float(ratio[i]) * (1 + 1e-9), margin=margin)
+                               float(ratio[i]) * (1 + 1e-9), margin=margin, within=within)
         if f < factor:
             factor, witness, best = f, w, int(reached[i])
     need = factor * step
@@ -288,7 +243,7 @@ def path_break(arm: SRSArm, band: FeasibleBand, k: int, q_prev: NDArray[np.float
                step: NDArray[np.float64], limits: JointLimits, scalar: bool,
                margin: Margin = None) -> PathBreak:
     """The certificate of pose k of ``band`` following the one joint vector ``q_prev``."""
-    one = _Layer(start_state(arm, q_prev), None, np.zeros(1), np.zeros(1, np.int64))
+    one = Layer(start_state(arm, q_prev), None, np.zeros(1), np.zeros(1, np.int64))
     return _break(arm, band, k, one, step, limits, scalar, 1, margin)[0]
 
 
@@ -344,6 +299,37 @@ def start_state(arm: SRSArm, q: NDArray[np.float64]) -> States:
     return States(np.array([-1]), np.array([_gc_of(arm, q)]), np.array([np.nan]), q[None])
 
 
+def _forward(arm: SRSArm, band: FeasibleBand, pc: PathCost, states: States, bounds: NDArray[np.int64],
+             layers: list[Layer], k0: int, step: NDArray[np.float64], lim: JointLimits, scalar: bool,
+             margin: Margin, resolution: float, refusals: dict[int, list[Refusal]]
+             ) -> tuple[list[Layer], PathBreak | None, int]:
+    """The layers of poses k0 on (``layers`` holds the start's and poses < k0's), the stop if
+    one is met, and the state the path ends in (-1: the cheapest of the last layer)."""
+    layers = list(layers)
+    for k in range(k0, len(bounds) - 1):
+        layer = advance(pc, layers[-1], states.take(np.arange(bounds[k], bounds[k + 1])), step)
+        checked, taken = 0, 0
+        refuse = refuse_steps(refusals.get(k, []))
+        if refuse is not None:
+            layer, taken = forbid(pc, layers[-1], layer, refuse, step)
+        if not np.isfinite(layer.cost).any() and band.feasible[k]:
+            extra, back, checked = rescue(arm, band, k, layers[-1], step, lim, resolution / 4, margin)
+            if extra.size:
+                layer = advance(pc, layers[-1], extra, step, back)
+                if refuse is not None:
+                    layer, more = forbid(pc, layers[-1], layer, refuse, step)
+                    taken += more
+        if not np.isfinite(layer.cost).any():
+            if taken:  # every step of the graph into pose k collides
+                text = (f"pose {k}: every step into it from the graph's reached states is certified to "
+                        f"collide ({taken} steps taken out)")
+                return layers, PathBreak(k, "collision", (), (), text, np.inf, checked), -1
+            stop, end = _break(arm, band, k, layers[-1], step, lim, scalar, checked, margin)
+            return layers, stop, end
+        layers.append(layer)
+    return layers, None, -1
+
+
 def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, *,
               max_step: float | ArrayLike = 0.1, cost: CostLike = "length", resolution: float = RESOLUTION,
               joint_resolution: float | None = None, refine: int = 2,
@@ -373,7 +359,9 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         singularity_margin: Keep theta_2, theta_4 and theta_6 this far [rad] from 0 and +-pi
             at every pose (:func:`armangle.feasible_arm_angles`); None: no margin.
         collision: A scene: states only in the certified collision-free sets, each step's joint
-            segment certified free (:mod:`armangle.collision.band`); else a "collision" stop.
+            segment certified free (:mod:`armangle.collision.band`); a colliding step and those
+            certified to collide with it are taken out of the graph and the graph searched
+            again (:data:`MAX_REPAIRS` times at most), else a "collision" stop.
         clearance: The least distance every checked pair keeps [m].
 
     Returns:
@@ -408,43 +396,41 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
     start = start_motion(arm, q0, step, lim, pc, resolution, jres)
     if start is None:
         states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step))
-        layers = [_Layer(start_state(arm, q0), pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
+        layers = [Layer(start_state(arm, q0), pc.prepare(q0[None]), np.zeros(1), np.zeros(1, np.int64))]
     else:  # every start of the self-motion, at the cost of the motion to it
         slack = np.ptp(start.states.q, axis=0)
         states = sample_band(arm, band, resolution, jres, DEPTH, lim, (q0, step), slack)
-        layers = [_Layer(start.states, pc.prepare(start.states.q), start.cost, np.zeros(1, np.int64))]
+        layers = [Layer(start.states, pc.prepare(start.states.q), start.cost, np.zeros(1, np.int64))]
     bounds = np.searchsorted(states.pose, np.arange(len(p) + 1))
-    stop: PathBreak | None = None
-    for k in range(len(p)):
-        layer = _advance(pc, layers[-1], states.take(np.arange(bounds[k], bounds[k + 1])), step)
-        checked = 0
-        if not np.isfinite(layer.cost).any() and band.feasible[k]:
-            extra, back, checked = _rescue(arm, band, k, layers[-1], step, lim, resolution / 4, margin)
-            if extra.size:
-                layer = _advance(pc, layers[-1], extra, step, back)
-        if not np.isfinite(layer.cost).any():
-            stop, end = _break(arm, band, k, layers[-1], step, lim, np.ndim(max_step) == 0, checked, margin)
+    scalar = np.ndim(max_step) == 0
+    refusals: dict[int, list[Refusal]] = {}
+    k0, repairs, hit = 0, 0, None
+    while True:
+        layers, stop, end = _forward(arm, band, pc, states, bounds, layers[: k0 + 1], k0, step, lim, scalar,
+                                     margin, resolution, refusals)
+        graph, s0, motion, first = chain(layers, end, q0, start)
+        path = graph
+        free = stop is None or stop.kind != "step_bound"  # a step_bound stop's end state stays
+        if refine and free and len(graph.q):
+            path = refine_path(arm, band, graph, s0, pc, step, lim, resolution / 4, int(refine), margin)
+            online = walk(arm, band, s0, step, lim, pc, margin, len(graph.q))  # never worse than the walk
+            if online is not None and _total(pc, s0, online.q) < _total(pc, s0, path.q):
+                path = online
+        if collision is None:
             break
-        layers.append(layer)
-    if stop is None or end < 0:
-        end = int(np.argmin(layers[-1].cost))
-    chain = []
-    for layer in reversed(layers[1:]):
-        chain.append(end)
-        end = int(layer.back[end])
-    motion = q0[None] if start is None else start.motion(end)
-    s0, idx = motion[-1], chain[::-1]
-    path = States.concat([layers[i + 1].states.take(np.array([j])) for i, j in enumerate(idx)])
-    free = stop is None or stop.kind != "step_bound"  # a step_bound stop's end state stays
-    if refine and free and len(idx):
-        path = refine_path(arm, band, path, s0, pc, step, lim, resolution / 4, int(refine), margin)
-        online = walk(arm, band, s0, step, lim, pc, margin, len(idx))  # never worse than the walk
-        if online is not None and _total(pc, s0, online.q) < _total(pc, s0, path.q):
-            path = online
-    hit = None if collision is None else first_colliding_step(arm, s0, path.q, collision, clearance)
+        hit = first_colliding_step(arm, s0, path.q, collision, clearance)
+        if hit is not None and path is not graph:  # refined into a collision: the graph's own path
+            path, hit = graph, first_colliding_step(arm, s0, graph.q, collision, clearance)
+        if hit is None or repairs >= MAX_REPAIRS:
+            break
+        k0 = hit[0]  # take the graph's step into pose k0, and those near it, out; search again
+        qa = s0 if k0 == 0 else graph.q[k0 - 1]
+        refusals.setdefault(k0, []).append(refusal(arm, collision, qa, graph.q[k0], hit[2], clearance))
+        repairs += 1
     if hit is not None:
-        path, stop = path.take(np.arange(hit[0])), PathBreak(hit[0], "collision", (), (), hit[1], np.inf, 0)
+        text = hit[1] + (f"; {repairs} colliding steps were taken out of the graph first" if repairs else "")
+        path, stop = path.take(np.arange(hit[0])), PathBreak(hit[0], "collision", (), (), text, np.inf, 0)
     done = finish_path(arm, p, s0, path.q, path.gc, step, lim, pc, margin)
-    lead = 0.0 if start is None else float(start.cost[end])
+    lead = 0.0 if start is None else float(start.cost[first])
     return PathPlan(path.q, path.psi, done.gc, done.cost + lead, stop is None, stop, done.steps,
-                    done.switches, band, len(states.q), motion)
+                    done.switches, band, len(states.q), motion, repairs)
