@@ -135,6 +135,7 @@ def test_primitives_and_a_mesh(tmp_path):
     ('<box size="0.1 -0.2 0.1"/>', "box size"),
     ('<cylinder radius="nan" length="0.2"/>', "cylinder radius"),
     ('<sphere radius="0"/>', "sphere radius"),
+    ('<capsule radius="0.05" length="0.3"/>', "<capsule> is not a URDF geometry"),
     ('<cylinder radius="0.1" length="inf"/>', "cylinder length"),
 ])
 def test_bad_collision_input_names_the_link(tmp_path, geometry, message):

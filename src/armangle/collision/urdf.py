@@ -9,7 +9,7 @@ its DH frame is taken at the zero configuration, where both the URDF's placement
 DH frames are known (:func:`armangle.arm.urdf.arm_from_urdf` maps the chain); it is the same
 at every configuration because both move rigidly with joint i.
 
-Shapes: a sphere or a capsule becomes our :class:`~armangle.collision.shapes.Capsule`
+Shapes: a sphere becomes our :class:`~armangle.collision.shapes.Capsule`
 (closed-form distances); a box on the root link our ``Box``; a box on a moving link, a
 cylinder and every mesh a :class:`~armangle.collision.shapes.Convex` (coal's distances): a
 mesh by its convex hull (coal's), which contains it, so a pair reported free is free for the
@@ -44,8 +44,7 @@ __all__ = ["check_collision_elements", "urdf_bodies", "urdf_scene"]
 
 _F = NDArray[np.float64]
 #: The attributes of each primitive that must be positive finite numbers.
-_SIZES = {"box": ("size",), "cylinder": ("radius", "length"), "sphere": ("radius",),
-          "capsule": ("radius", "length")}
+_SIZES = {"box": ("size",), "cylinder": ("radius", "length"), "sphere": ("radius",)}
 
 
 def _numbers(text: str | None, link: str, what: str) -> list[float]:
@@ -102,6 +101,10 @@ def check_collision_elements(path: str | os.PathLike[str], package_dirs: Iterabl
                     raise URDFError(f"link {name!r}: mesh file {filename!r} not found")
                 if shape.get("scale") is not None:
                     _numbers(shape.get("scale"), name, "mesh scale")
+            elif kind == "capsule":  # some tools write it; URDF has none, and its parsers refuse it
+                raise URDFError(f"link {name!r}: <capsule> is not a URDF geometry (URDF has box, cylinder, "
+                                "sphere and mesh); add the capsule to the scene instead "
+                                "(CollisionScene.add with a Body of a Capsule)")
             else:
                 raise URDFError(f"link {name!r}: unknown collision geometry <{kind}>")
             found.append((name, kind))
@@ -118,9 +121,6 @@ def _shape(geometry: object, pose: _F, frame: int, link: str) -> Capsule | Box |
 
     if isinstance(geometry, coal.Sphere):
         return Capsule(pose[:3, 3], pose[:3, 3], float(geometry.radius))
-    if isinstance(geometry, coal.Capsule):
-        h = float(geometry.halfLength) * pose[:3, 2]
-        return Capsule(pose[:3, 3] - h, pose[:3, 3] + h, float(geometry.radius))
     if isinstance(geometry, coal.Box) and frame in (WORLD, 0):
         return Box(np.array(geometry.halfSide, dtype=float), pose)
     if isinstance(geometry, coal.BVHModelBase):
@@ -199,5 +199,6 @@ def urdf_scene(path: str | os.PathLike[str], arm: SRSArm | None = None, root_lin
     Returns:
         A :class:`~armangle.collision.scene.CollisionScene` built for ``arm`` (``scene.arm``).
     """
+    check_collision_elements(path, [Path(d) for d in package_dirs])  # before any parser reads it
     own = arm if arm is not None else arm_from_urdf(path, root_link, tip_link)
     return CollisionScene(own, urdf_bodies(own, path, root_link, tip_link, package_dirs), exclude)
