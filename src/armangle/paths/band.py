@@ -78,11 +78,10 @@ class FeasibleBand(NamedTuple):
         >>> import numpy as np, armangle
         >>> from armangle import presets
         >>> arm, q = presets.iiwa14(), np.radians([20, 40, -30, 80, 10, -50, 30])
-        >>> pose = armangle.fk(arm, q)
-        >>> poses = armangle.fk(arm, q + np.linspace(0, 0.2, 5)[:, None])
-        >>> band = armangle.feasible_band(arm, poses)
-        >>> print(type(band).__name__, band.sets.count.shape)
-        FeasibleBand (5, 8)
+        >>> band = armangle.feasible_band(arm, armangle.fk(arm, q + np.linspace(0, 0.2, 5)[:, None]))
+        >>> psi, gc = armangle.arm_angles_from_joints(arm, q)
+        >>> print(len(band), band.feasible.all(), bool(band.contains(0, psi, armangle.GCS.index(tuple(gc)))))
+        5 True True
     """
 
     poses: NDArray[np.float64]
