@@ -219,3 +219,42 @@ def test_native_segment_box_distance_equals_numpy(case):
     mine = _core.segment_box_distances(p[None], q[None], inv[None], half[None])[0]
     ref = float(segment_box_distance(p, q, inv, half))
     assert abs(mine - ref) <= DIST_TOL, (case, mine, ref)
+
+
+# -- convex pairs (cpp/gjk.hpp) --------------------------------------------------------------
+
+HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
+
+
+@pytest.mark.skipif(not HAVE_GJK, reason="this build of the core has no convex distance (cpp/gjk.hpp is not "
+                    "on main yet): scenes with convex pairs take the numpy covering, tested against coal "
+                    "in tests/test_collision_urdf.py")
+def test_native_convex_pairs_match_the_coal_covering():
+    """The kuka URDF's convex meshes: the native covering (gjk's lower bound certifying free
+    balls, its upper bound colliding ones) against the numpy covering with coal's distances
+    on 12 random poses. Both are certified, but coal's distance and gjk's bounds differ by up
+    to ~1e-9 m, so a ball may end elsewhere by ~1e-9 m / v: every boundary must agree within
+    tol (each is within tol of the true one), and the measures within 2 tol per piece."""
+    import os
+
+    pybullet_data = pytest.importorskip("pybullet_data", reason="pybullet provides kuka_iiwa/model.urdf")
+    from armangle.collision.urdf import urdf_scene
+
+    scene = urdf_scene(os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf"))
+    arm = scene.arm
+    q = random_joints(arm, np.random.default_rng(11), 12)
+    tally = {"same": 0, "near": 0, "different": 0}
+    for qi in q:
+        pose = armangle.fk(arm, qi)
+        feasible = feasible_arm_angles_all(arm, pose)
+        ref, _ = cover(arm, scene, pose, [feasible[g] for g in GCS], list(range(8)), 0.0, TOL)
+        mine = collision_free_arm_angles_all(arm, pose, scene, 0.0, TOL)
+        for k, gc in enumerate(GCS):
+            r = IntervalSet(np.array(ref[k]).reshape(-1, 2)).intervals
+            verdict = _compare(mine[gc].intervals, r, TOL)
+            tally[verdict] += 1
+            if verdict == "different":
+                print(f"q = {qi.tolist()}, GC {gc}:\n  native {mine[gc].intervals.tolist()}"
+                      f"\n  coal   {r.tolist()}")
+    print(f"kuka meshes: 12 poses x 8 GCs: {tally}")
+    assert tally["different"] == 0
