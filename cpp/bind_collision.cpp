@@ -239,6 +239,38 @@ void register_collision(nb::module_& m) {
         "split over threads threads: (free (n, 8, W, 2), count (n, 8), evaluations (n, 8)).");
 
     m.def(
+        "collision_distances_at",
+        [](NpIn<double, 2> pose, NpIn<double, 1> psi, int gc, NpIn<double, 1> pack, nb::handle scene) {
+            const char* fn = "collision_distances_at";
+            need_shape(pose, std::array<idx, 2>{4, 4}, fn, "pose");
+            if (gc < 0 || gc > 7) bad(fn, "gc must be a GC index 0..7, got " + std::to_string(gc));
+            const PackRef pk(pack, ik::PACK_SIZE, fn);
+            SceneIn sc;
+            scene_of(scene, fn, sc);
+            const idx m = static_cast<idx>(psi.shape(0)), np_ = sc.s.pairs.shape[0];
+            View<double, 2> lo, hi;
+            auto lo_a = new_array<double, 2>({m, np_}, &lo);
+            auto hi_a = new_array<double, 2>({m, np_}, &hi);
+            const auto pv = view(pose);
+            const auto sv = view(psi);
+            const collision::Arm arm(pk.data);
+            collision::PoseCover pc(arm, sc.s, 0.0, 1.0);
+            if (pc.set_pose(pv) != ik::OK) bad(fn, "the pose has no arm plane");
+            std::vector<double> l(static_cast<std::size_t>(np_)), u(static_cast<std::size_t>(np_));
+            for (idx k = 0; k < m; ++k) {
+                pc.distances_at(gc, sv(k), l.data(), u.data());
+                for (idx p = 0; p < np_; ++p) {
+                    lo(k, p) = l[static_cast<std::size_t>(p)];
+                    hi(k, p) = u[static_cast<std::size_t>(p)];
+                }
+            }
+            return nb::make_tuple(lo_a, hi_a);
+        },
+        nb::arg("pose"), nb::arg("psi"), nb::arg("gc"), nb::arg("pack"), nb::arg("scene"),
+        "The covering's bounds (lower, upper) (m, n_pairs) [m] of every checked pair's distance at the "
+        "arm angles psi (m,) of GC index gc of one pose (4, 4), for the tests.");
+
+    m.def(
         "segment_distances",
         [](NpIn<double, 2> p1, NpIn<double, 2> q1, NpIn<double, 2> p2, NpIn<double, 2> q2) {
             const char* fn = "segment_distances";

@@ -347,7 +347,33 @@ class PoseCover {
         return evaluations;
     }
 
+    // The bounds (lower, upper) of every pair's distance [m] at psi for GC k into lower and
+    // upper (n_pairs,) (equal but for convex pairs), after set_pose: the covering's own values.
+    void distances_at(int k, double psi, double* lower, double* upper) {
+        gc_ = k;
+        g4_ = ik::GC_SIGNS[k][1] > 0 ? 0 : 1;
+        place(psi);
+        for (idx p = 0; p < sc_.pairs.shape[0]; ++p) pair_distance(p, lower[p], upper[p]);
+    }
+
   private:
+    void pair_distance(idx p, double& lower, double& upper) const {
+        const idx i = sc_.pairs(p, 0), j = sc_.pairs(p, 1);
+        const double* hi_ = &hull_[static_cast<std::size_t>(i * 24)];
+        if (sc_.kind(p) == PAIR_CAPSULES) {
+            const double* hj = &hull_[static_cast<std::size_t>(j * 24)];
+            lower = upper = segment_distance(hi_, hi_ + 3, hj, hj + 3) - sc_.radius(i) - sc_.radius(j);
+        } else if (sc_.kind(p) == PAIR_BOX) {
+            double inv[16];
+            for (int r = 0; r < 4; ++r)
+                for (int c = 0; c < 4; ++c) inv[4 * r + c] = sc_.box_inverse(j, r, c);
+            const double h[3] = {sc_.half(j, 0), sc_.half(j, 1), sc_.half(j, 2)};
+            lower = upper = segment_box_distance(hi_, hi_ + 3, inv, h) - sc_.radius(i);
+        } else {
+            convex_distance(i, j, lower, upper);
+        }
+    }
+
     struct Gap {
         double lo, hi;
         bool left, right;  // whether the arm angles beyond each end are free
@@ -403,21 +429,8 @@ class PoseCover {
         // distances
         bool all_free = true;
         for (idx p = 0; p < np_; ++p) {
-            const idx i = sc_.pairs(p, 0), j = sc_.pairs(p, 1);
-            const double* hi_ = &hull_[static_cast<std::size_t>(i * 24)];
             double lower, upper;
-            if (sc_.kind(p) == PAIR_CAPSULES) {
-                const double* hj = &hull_[static_cast<std::size_t>(j * 24)];
-                lower = upper = segment_distance(hi_, hi_ + 3, hj, hj + 3) - sc_.radius(i) - sc_.radius(j);
-            } else if (sc_.kind(p) == PAIR_BOX) {
-                double inv[16];
-                for (int r = 0; r < 4; ++r)
-                    for (int c = 0; c < 4; ++c) inv[4 * r + c] = sc_.box_inverse(j, r, c);
-                const double h[3] = {sc_.half(j, 0), sc_.half(j, 1), sc_.half(j, 2)};
-                lower = upper = segment_box_distance(hi_, hi_ + 3, inv, h) - sc_.radius(i);
-            } else {
-                convex_distance(i, j, lower, upper);
-            }
+            pair_distance(p, lower, upper);
             const double gf = lower - clearance_, gh = upper - clearance_;
             g_free_[static_cast<std::size_t>(p)] = gf;
             g_hit_[static_cast<std::size_t>(p)] = gh;

@@ -229,32 +229,53 @@ HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
 @pytest.mark.skipif(not HAVE_GJK, reason="this build of the core has no convex distance (cpp/gjk.hpp is not "
                     "on main yet): scenes with convex pairs take the numpy covering, tested against coal "
                     "in tests/test_collision_urdf.py")
-def test_native_convex_pairs_match_the_coal_covering():
-    """The kuka URDF's convex meshes: the native covering (gjk's lower bound certifying free
-    balls, its upper bound colliding ones) against the numpy covering with coal's distances
-    on 12 random poses. Both are certified, but coal's distance and gjk's bounds differ by up
-    to ~1e-9 m, so a ball may end elsewhere by ~1e-9 m / v: every boundary must agree within
-    tol (each is within tol of the true one), and the measures within 2 tol per piece."""
+def test_native_convex_pairs_against_dense_coal():
+    """The kuka URDF's convex meshes on the native path (gjk's lower bound certifying free
+    balls, its upper bound colliding ones), 2 random poses x 8 GCs: against dense sampling
+    (every 2e-3 rad) of coal's collide on the same hulls (tests/collision_oracle.py): no
+    sample reported free collides, and every free sample left out lies within tol + step of
+    a transition. (Not against the numpy covering with coal's distances to 1e-9: coal's
+    distance is 0 within ~1e-6 m of contact, where gjk's is not, so the two sets differ by up
+    to tol at boundaries and by the native set's gaps narrower than FLOOR x tol there.)"""
     import os
 
+    from .collision_oracle import check_against_dense
+
     pybullet_data = pytest.importorskip("pybullet_data", reason="pybullet provides kuka_iiwa/model.urdf")
+    from armangle.collision.free import native_covering
     from armangle.collision.urdf import urdf_scene
 
     scene = urdf_scene(os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf"))
+    assert native_covering(scene)
     arm = scene.arm
-    q = random_joints(arm, np.random.default_rng(11), 12)
-    tally = {"same": 0, "near": 0, "different": 0}
-    for qi in q:
+    samples = 0
+    for qi in random_joints(arm, np.random.default_rng(11), 2):
         pose = armangle.fk(arm, qi)
-        feasible = feasible_arm_angles_all(arm, pose)
-        ref, _ = cover(arm, scene, pose, [feasible[g] for g in GCS], list(range(8)), 0.0, TOL)
         mine = collision_free_arm_angles_all(arm, pose, scene, 0.0, TOL)
-        for k, gc in enumerate(GCS):
-            r = IntervalSet(np.array(ref[k]).reshape(-1, 2)).intervals
-            verdict = _compare(mine[gc].intervals, r, TOL)
-            tally[verdict] += 1
-            if verdict == "different":
-                print(f"q = {qi.tolist()}, GC {gc}:\n  native {mine[gc].intervals.tolist()}"
-                      f"\n  coal   {r.tolist()}")
-    print(f"kuka meshes: 12 poses x 8 GCs: {tally}")
-    assert tally["different"] == 0
+        for gc in GCS:
+            n, _ = check_against_dense(scene, pose, gc, mine[gc], step=2e-3)
+            samples += n
+    assert samples > 0
+
+
+@pytest.mark.parametrize("name", ["iiwa14 wall clearance", "zhou2015 satellite wall clearance"])
+def test_native_pair_distances_equal_the_numpy_placement(name):
+    """The bodies placed natively (IK at psi, DH frames, hull points) and their pair distances
+    at 40 arm angles of 10 poses: those of model.pair_distances at the joints of ik_from_plane,
+    to DIST_TOL (the same formulas; numpy's matmul may round the frames differently)."""
+    from armangle.arm.kinematics import arm_pack, ik_from_plane
+    from armangle.arm.plane import arm_plane
+    from armangle.collision.model import native_scene, pair_distances, world_frames
+
+    robot, scene, _ = CASES[name]
+    arm = robot.arm if isinstance(robot, armangle.SpaceRobot) else robot
+    rng = np.random.default_rng(8)
+    for qi in random_joints(arm, rng, 10):
+        pose = armangle.fk(arm, qi)
+        psi = rng.uniform(-np.pi, np.pi, 40)
+        for k in (0, 3, 6):
+            lower, upper = _core.collision_distances_at(pose, psi, k, arm_pack(arm), native_scene(scene))
+            q = ik_from_plane(arm, arm_plane(arm, pose), psi, [k]).q[:, 0]
+            ref, _ = pair_distances(scene, world_frames(scene, q))
+            assert np.array_equal(lower, upper)
+            assert np.abs(lower - ref).max() <= DIST_TOL, (name, qi.tolist(), k)
