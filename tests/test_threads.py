@@ -24,6 +24,8 @@ from armangle.arm.feasible import feasible_from_plane, limit_args
 from armangle.arm.kinematics import ik_from_plane
 from armangle.arm.limit_avoidance import limit_avoiding_arm_angle_batch
 from armangle.arm.plane import arm_plane, plane_args
+from armangle.collision.free import collision_free_batch_arrays
+from armangle.collision.scene import scene_for
 from armangle.exceptions import InvalidArgumentError
 from armangle.maps.values import block_values, map_bounds, orientations
 
@@ -84,6 +86,7 @@ def _calls(arm, q, poses, psi, psi_each):
     narrow = arm.joint_limits.inward(0.05)
     plane = arm_plane(arm, poses)
     positions, rotations = _block_inputs(arm)
+    scene = scene_for(arm)
     return {
         # one GC, every pose at 5 arm angles: consecutive entries share a pose, cut anywhere
         "ik": (lambda t: armangle.ik(arm, poses[:, None], psi, (1, -1, 1), threads=t),
@@ -104,6 +107,10 @@ def _calls(arm, q, poses, psi, psi_each):
                            pose_min),
         "block_values": (lambda t: block_values(arm, positions, rotations, threads=t),
                          len(positions) * len(rotations), pose_min),
+        # the covering's batch (~0.1 ms a pose): the first 280 poses (the singular and bad ones are spread
+        # over the batch)
+        "collision_batch": (lambda t: collision_free_batch_arrays(arm, poses[:280], scene, threads=t), 280,
+                            int(_core.collision_constants()["MIN_COLLISION_POSES_PER_THREAD"])),
     }
 
 
@@ -125,7 +132,7 @@ def _assert_same(a, b, what):
 
 
 NAMES = ["ik", "ik_all", "ik_seed_limits", "ik_from_plane", "feasible_batch", "feasible_margin",
-         "feasible_from_plane", "limit_avoiding", "block_values"]
+         "feasible_from_plane", "limit_avoiding", "block_values", "collision_batch"]
 
 
 @pytest.mark.parametrize("name", NAMES)
