@@ -22,6 +22,7 @@ void register_ik(nb::module_& m);
 void register_packed(nb::module_& m);
 void register_nearest(nb::module_& m);
 void register_search(nb::module_& m);
+void register_gjk(nb::module_& m);
 }  // namespace armangle
 
 NB_MODULE(_core, m) {
@@ -34,6 +35,7 @@ NB_MODULE(_core, m) {
     armangle::register_packed(m);
     armangle::register_nearest(m);
     armangle::register_search(m);
+    armangle::register_gjk(m);
     // The batch entries' default thread count, read once, here at import (cpp/parallel.hpp).
     m.def("default_threads", &armangle::parallel::default_threads,
           "The batch entries' thread count for threads=0: ARMANGLE_THREADS if it is a positive "

@@ -9,7 +9,9 @@ Shapes are given in their frame's coordinates [m]:
 * :class:`Sphere`: a capsule of zero length (``centre``, ``radius``);
 * :class:`Box`: half extents along the axes of ``pose`` (a rigid 4 x 4 pose in the frame);
 * :class:`Convex`: a coal geometry (a URDF's convex mesh or primitive) at ``pose``, with
-  its corner points, which bound how far it reaches from an axis.
+  its corner points, which bound how far it reaches from an axis, and (for a convex mesh or a
+  box) its hull's vertices and their adjacency, the input of the native distance
+  (``armangle._core.hull_distance``).
 
 Every size is checked when the shape is made (finite, radius and extents positive) and
 bad values raise :class:`~armangle.exceptions.InvalidArgumentError`.
@@ -18,6 +20,8 @@ bad values raise :class:`~armangle.exceptions.InvalidArgumentError`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -119,7 +123,11 @@ class Box:
 class Convex:
     """A coal collision geometry (``coal.CollisionGeometry``) at ``pose`` in its frame, with
     ``corners``, points of the frame whose convex hull contains it (the corners of its
-    local bounding box), shape (k, 3) [m]."""
+    local bounding box), shape (k, 3) [m].
+
+    :attr:`vertices` and :attr:`adjacency` describe the geometry as a polytope in its own
+    frame (before ``pose``), read from coal once and kept: a convex mesh's hull vertices and
+    edges, or a box's 8 corners; None for a geometry that is no polytope (a cylinder)."""
 
     geometry: object
     pose: NDArray[np.float64]
@@ -132,6 +140,39 @@ class Convex:
             raise InvalidArgumentError("geometry corners", c.tolist(), "finite points [m]")
         c.setflags(write=False)
         object.__setattr__(self, "corners", c)
+
+    @cached_property
+    def vertices(self) -> NDArray[np.float64] | None:
+        """The geometry's hull vertices in its own frame, float64 (n, 3) [m] (read-only), or
+        None where it is not a polytope: a coal convex mesh's points, a coal box's corners."""
+        g: Any = self.geometry
+        if hasattr(g, "points") and hasattr(g, "num_points"):
+            v = np.array(g.points(), dtype=np.float64).reshape(-1, 3)
+        elif hasattr(g, "halfSide"):
+            h = np.array(g.halfSide, dtype=np.float64)
+            v = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=np.float64) * h
+        else:
+            return None
+        if not len(v) or not np.isfinite(v).all():
+            return None
+        v.setflags(write=False)
+        return v
+
+    @cached_property
+    def adjacency(self) -> tuple[NDArray[np.int32], NDArray[np.int32]] | None:
+        """The hull's edges as (offsets (n + 1,), neighbours) int32 arrays: vertex i's
+        neighbours are ``neighbours[offsets[i]:offsets[i + 1]]`` (the input of the
+        hill-climbing support); None where coal gives no adjacency (a box: 8 corners are
+        scanned)."""
+        g: Any = self.geometry
+        if self.vertices is None or not hasattr(g, "neighbors"):
+            return None
+        lists = [[int(k) for k in g.neighbors(i)] for i in range(len(self.vertices))]
+        offsets = np.cumsum([0] + [len(a) for a in lists]).astype(np.int32)
+        neighbours = np.array([k for a in lists for k in a], dtype=np.int32)
+        offsets.setflags(write=False)
+        neighbours.setflags(write=False)
+        return offsets, neighbours
 
 
 Shape = Capsule | Box | Convex
