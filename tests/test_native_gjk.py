@@ -171,7 +171,8 @@ def _primitive(kind, rng):
     return coal.Sphere(r), np.zeros((1, 3)), r, TOL_ROUND
 
 
-@pytest.mark.parametrize("kinds", [("box", "box"), ("box", "capsule"), ("box", "sphere"), ("capsule", "capsule"),
+@pytest.mark.parametrize("kinds", [("box", "box"), ("box", "capsule"), ("box", "sphere"),
+                                   ("capsule", "capsule"),
                                    ("capsule", "sphere"), ("sphere", "sphere")])
 def test_primitives_against_coal(kinds):
     """400 random poses per pair of kinds (2,400 in all), radii included."""
@@ -217,10 +218,12 @@ def _world_interval(lo, hi, P, t):
 
 
 def _corners(lo, hi):
-    return np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    ends = (lo, hi)
+    return np.array([[ends[i][0], ends[j][1], ends[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
-_palette = st.lists(st.sampled_from([0.0, 0.25, 0.5, 1.0, 1.5, 2.0, -0.5, -1.0, 1e-9, 1e-12, 0.3, 0.7, 1 / 3]),
+_VALUES = [0.0, 0.25, 0.5, 1.0, 1.5, 2.0, -0.5, -1.0, 1e-9, 1e-12, 0.3, 0.7, 1 / 3]
+_palette = st.lists(st.sampled_from(_VALUES),
                     min_size=2, max_size=5)
 _perm = st.tuples(st.permutations([0, 1, 2]), st.tuples(*[st.sampled_from([-1.0, 1.0])] * 3))
 
@@ -266,7 +269,8 @@ def _pose(P, t):
            np.array([0.5, 1.0, 1.0])], ((0, 1, 2), (1.0, 1.0, 1.0)), ((0, 1, 2), (1.0, 1.0, 1.0)), 0.0, 1.0),
          0.0)  # a point on an edge (repeated 8 times)
 @example(([np.array([0.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 4e-09, 0.0]),
-           np.array([0.0, 4e-09, 0.0])], ((0, 1, 2), (-1.0, -1.0, -1.0)), ((0, 1, 2), (-1.0, -1.0, -1.0)), 3.0, 4.0),
+           np.array([0.0, 4e-09, 0.0])], ((0, 1, 2), (-1.0, -1.0, -1.0)), ((0, 1, 2), (-1.0, -1.0, -1.0)),
+          3.0, 4.0),
          0.0)  # a point 3 m from a segment whose end is 4e-9 m past the foot: |v|^2 stalls in rounding
 def test_boxes_exact(case, radius):
     """Bounds against the exact distance of axis-aligned boxes, their flat and point limits."""
@@ -325,7 +329,8 @@ def test_duplicated_and_interior_points(mesh, seed, copies):
     a, b = shapes[mesh], shapes[(mesh + 3) % 8]
     Ta, Tb = _random_pose(rng, 0.3), _random_pose(rng, 0.3)
     base = _core.hull_distance(a.vertices, Ta, 0.0, b.vertices, Tb, 0.0, EPS)
-    inner = a.vertices.mean(axis=0) + 0.5 * (a.vertices[rng.integers(0, len(a.vertices), 20)] - a.vertices.mean(axis=0))
+    centre = a.vertices.mean(axis=0)
+    inner = centre + 0.5 * (a.vertices[rng.integers(0, len(a.vertices), 20)] - centre)
     padded = np.concatenate([inner] + [a.vertices] * copies)[rng.permutation(20 + copies * len(a.vertices))]
     ours = _core.hull_distance(padded, Ta, 0.0, b.vertices, Tb, 0.0, EPS)
     assert ours[0] <= base[1] + 1e-14 and ours[1] >= base[0] - 1e-14
@@ -387,8 +392,9 @@ def test_batch_matches_single(meshes):
     Ta = np.stack([_random_pose(rng, 0.3) for _ in range(1200)])
     Tb = np.stack([_random_pose(rng, 0.3) for _ in range(1200)])
     Ta[5, 0, 3] = np.nan
-    one = _core.hull_distance_batch(a.vertices, Ta, 0.01, b.vertices, Tb, 0.0, EPS, 1, *a.adjacency, *b.adjacency)
-    two = _core.hull_distance_batch(a.vertices, Ta, 0.01, b.vertices, Tb, 0.0, EPS, 2, *a.adjacency, *b.adjacency)
+    adj = (*a.adjacency, *b.adjacency)
+    one = _core.hull_distance_batch(a.vertices, Ta, 0.01, b.vertices, Tb, 0.0, EPS, 1, *adj)
+    two = _core.hull_distance_batch(a.vertices, Ta, 0.01, b.vertices, Tb, 0.0, EPS, 2, *adj)
     np.testing.assert_array_equal(one, two)
     assert np.isnan(one[5]).all()
     for k in (0, 1, 2, 600, 1199):
