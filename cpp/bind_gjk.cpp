@@ -98,11 +98,15 @@ bool read_pose(const View<const double, 2>& T, double R[9], double t[3]) {
 
 void register_gjk(nb::module_& m) {
     m.attr("GJK_MAX_ITERATIONS") = gjk::MAX_ITERATIONS;
+    m.attr("GJK_CONVERGED") = static_cast<int>(gjk::CONVERGED);
+    m.attr("GJK_OVERLAP") = static_cast<int>(gjk::OVERLAP);
+    m.attr("GJK_STALLED") = static_cast<int>(gjk::STALLED);
+    m.attr("GJK_CAPPED") = static_cast<int>(gjk::CAPPED);
     m.def(
         "hull_distance",
         [](Points va, NpIn<double, 2> Ta, double ra, Points vb, NpIn<double, 2> Tb, double rb, double eps,
            std::optional<Ints> adj_start_a, std::optional<Ints> adj_a, std::optional<Ints> adj_start_b,
-           std::optional<Ints> adj_b) {
+           std::optional<Ints> adj_b, bool report) -> nb::object {
             const char* fn = "hull_distance";
             check_points(va, fn, "va");
             check_points(vb, fn, "vb");
@@ -117,19 +121,22 @@ void register_gjk(nb::module_& m) {
             if (!read_pose(view(Ta), Ra, ta)) throw std::invalid_argument("hull_distance: Ta must be finite");
             if (!read_pose(view(Tb), Rb, tb)) throw std::invalid_argument("hull_distance: Tb must be finite");
             gjk::HullDistance d;
+            gjk::Report r{};
             {
                 nb::gil_scoped_release release;
-                d = gjk::hull_distance(a, Ra, ta, ra, b, Rb, tb, rb, eps);
+                d = gjk::hull_distance(a, Ra, ta, ra, b, Rb, tb, rb, eps, &r);
             }
+            if (report) return nb::make_tuple(d.lower, d.upper, r.status, r.iterations);
             return nb::make_tuple(d.lower, d.upper);
         },
         nb::arg("va"), nb::arg("Ta"), nb::arg("ra"), nb::arg("vb"), nb::arg("Tb"), nb::arg("rb"),
         nb::arg("eps") = 1e-9, nb::arg("adj_start_a") = nb::none(), nb::arg("adj_a") = nb::none(),
-        nb::arg("adj_start_b") = nb::none(), nb::arg("adj_b") = nb::none(),
+        nb::arg("adj_start_b") = nb::none(), nb::arg("adj_b") = nb::none(), nb::arg("report") = false,
         "(lower, upper) bounds on dist(hull A, hull B) - ra - rb [m] (cpp/gjk.hpp): va, vb the points "
         "(n, 3) in each body's frame, Ta, Tb their 4 x 4 poses in the world, eps the target width "
         "upper - lower [m]. With adjacency (offsets (n + 1,) and neighbours, int32) the supports climb "
-        "the hull's edges instead of scanning every point.");
+        "the hull's edges instead of scanning every point. report=True adds how the iteration ended "
+        "(GJK_CONVERGED, GJK_OVERLAP, GJK_STALLED or GJK_CAPPED) and its iteration count.");
     m.def(
         "hull_distance_batch",
         [](Points va, NpIn<double, 3> Ta, double ra, Points vb, NpIn<double, 3> Tb, double rb, double eps,

@@ -67,7 +67,7 @@ struct Hull {
     int n;
     const int* adj_start;   // n + 1 offsets into adj (nullptr: scan every vertex)
     const int* adj;
-    double reach;           // >= the largest 1-norm |x| + |y| + |z| of the points (< 0: computed)
+    double reach;           // >= the largest 1-norm |x| + |y| + |z| of the points (< 0: found by the first scan)
 };
 
 // The iteration cap (a polytope pair converges in a few tens of iterations; the cap only
@@ -75,6 +75,16 @@ struct Hull {
 constexpr int MAX_ITERATIONS = 128;
 // Hulls with at most this many vertices are scanned even when adjacency is given.
 constexpr int SCAN_BELOW = 24;
+
+// How an iteration ended (for tests and diagnostics; the bounds are valid in every case):
+// upper - lower <= eps; the hulls overlap; stalled at the limit of the arithmetic (a support
+// point repeats or no face comes nearer, with upper - lower still > eps: near a feature
+// thinner than about sqrt(u) times the scale, e.g. a 0.25 x 1e-9 m rectangle); the cap.
+enum Status { CONVERGED = 0, OVERLAP = 1, STALLED = 2, CAPPED = 3 };
+struct Report {
+    int status;
+    int iterations;
+};
 
 namespace detail {
 
@@ -142,18 +152,33 @@ struct Body {
                 R[6] * p[0] + R[7] * p[1] + R[8] * p[2] + t[2]};
     }
 
-    // The largest 1-norm of the points plus that of the translation.
-    double extent() const {
-        double top = reach;
-        if (top < 0.0) top = 0.0;
-        else return top + std::fabs(t[0]) + std::fabs(t[1]) + std::fabs(t[2]);
-        for (int i = 0; i < n; ++i) {
+    // The first support, which also finds the largest 1-norm of the points where it is not
+    // known (one pass over them for both).
+    int first_support(V3 d) {
+        if (reach >= 0.0) return support(d);
+        const double lx = R[0] * d.x + R[3] * d.y + R[6] * d.z;
+        const double ly = R[1] * d.x + R[4] * d.y + R[7] * d.z;
+        const double lz = R[2] * d.x + R[5] * d.y + R[8] * d.z;
+        int best = 0;
+        double top = lx * v[0] + ly * v[1] + lz * v[2];
+        double norm = std::fabs(v[0]) + std::fabs(v[1]) + std::fabs(v[2]);
+        for (int i = 1; i < n; ++i) {
             const double* p = v + 3 * i;
-            const double s = std::fabs(p[0]) + std::fabs(p[1]) + std::fabs(p[2]);
-            if (s > top) top = s;
+            const double s = lx * p[0] + ly * p[1] + lz * p[2];
+            const double a = std::fabs(p[0]) + std::fabs(p[1]) + std::fabs(p[2]);
+            if (a > norm) norm = a;
+            if (s > top) {
+                top = s;
+                best = i;
+            }
         }
-        return top + std::fabs(t[0]) + std::fabs(t[1]) + std::fabs(t[2]);
+        reach = norm;
+        if (adj_start != nullptr && n > SCAN_BELOW) last = best;
+        return best;
     }
+
+    // The largest 1-norm of the points plus that of the translation (after first_support).
+    double extent() const { return reach + std::fabs(t[0]) + std::fabs(t[1]) + std::fabs(t[2]); }
 };
 
 struct Point {
@@ -295,25 +320,33 @@ inline double probe(Body& A, Body& B, const Point* y, int k, const Point* w, dou
     return lower;
 }
 
-inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps) {
+inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps, Report* report) {
+    Report local;
+    Report& rep = report ? *report : local;
+    rep = Report{CONVERGED, 0};
     const double grow = ra + rb;
-    const double margin = 32.0 * 0x1p-53 * (A.extent() + B.extent() + grow);
     const HullDistance overlap{-grow, -grow};
     // Start from the support in the direction from B's origin to A's, reversed.
     V3 d0{B.t[0] - A.t[0], B.t[1] - A.t[1], B.t[2] - A.t[2]};
     if (!(dot(d0, d0) > 0.0)) d0 = V3{1.0, 0.0, 0.0};
     Point y[4];
     double lam[4] = {1.0, 0.0, 0.0, 0.0};
-    y[0].ia = A.support(d0);
-    y[0].ib = B.support(-1.0 * d0);
+    y[0].ia = A.first_support(d0);
+    y[0].ib = B.first_support(-1.0 * d0);
     y[0].w = A.world(y[0].ia) - B.world(y[0].ib);
+    const double margin = 32.0 * 0x1p-53 * (A.extent() + B.extent() + grow);
     int k = 1;
     V3 v = y[0].w;
     double lower = 0.0;  // the hull distance's bounds before the rounding allowance
     double upper = INFINITY;
+    rep.status = CAPPED;
     for (int it = 0; it < MAX_ITERATIONS; ++it) {
+        rep.iterations = it + 1;
         const double vv = dot(v, v);
-        if (!(vv > 0.0)) return overlap;
+        if (!(vv > 0.0)) {
+            rep.status = OVERLAP;
+            return overlap;
+        }
         const double len = std::sqrt(vv);
         if (len < upper) upper = len;
         Point w;
@@ -322,20 +355,28 @@ inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps) {
         w.w = A.world(w.ia) - B.world(w.ib);
         const double gap = dot(v, w.w) / len;
         if (gap > lower) lower = gap;
-        if (upper - lower + 2.0 * margin <= eps) break;
+        if (upper - lower + 2.0 * margin <= eps) {
+            rep.status = CONVERGED;
+            break;
+        }
         bool seen = false;
         for (int i = 0; i < k; ++i) seen = seen || (y[i].ia == w.ia && y[i].ib == w.ib);
         if (seen) {
             lower = probe(A, B, y, k, nullptr, lower);
+            rep.status = upper - lower + 2.0 * margin <= eps ? CONVERGED : STALLED;
             break;
         }
         y[k] = w;
         V3 next;
         bool inside = false;
         const int m = nearest(y, k, vv, lam, next, inside);
-        if (inside) return overlap;
+        if (inside) {
+            rep.status = OVERLAP;
+            return overlap;
+        }
         if (m == 0) {  // no nearer point: the limit of the arithmetic
             lower = probe(A, B, y, k, &w, lower);
+            rep.status = upper - lower + 2.0 * margin <= eps ? CONVERGED : STALLED;
             break;
         }
         k = m;
@@ -357,15 +398,16 @@ inline HullDistance hull_distance(const double* va, int na, const double Ra[9], 
                                   double eps) {
     detail::Body A{va, na, nullptr, nullptr, Ra, ta, -1.0, 0};
     detail::Body B{vb, nb, nullptr, nullptr, Rb, tb, -1.0, 0};
-    return detail::run(A, B, ra, rb, eps);
+    return detail::run(A, B, ra, rb, eps, nullptr);
 }
 
 // The same with hill-climbing supports over each hull's vertex adjacency (Hull).
 inline HullDistance hull_distance(const Hull& a, const double Ra[9], const double ta[3], double ra, const Hull& b,
-                                  const double Rb[9], const double tb[3], double rb, double eps) {
+                                  const double Rb[9], const double tb[3], double rb, double eps,
+                                  Report* report = nullptr) {
     detail::Body A{a.v, a.n, a.adj_start, a.adj, Ra, ta, a.reach, 0};
     detail::Body B{b.v, b.n, b.adj_start, b.adj, Rb, tb, b.reach, 0};
-    return detail::run(A, B, ra, rb, eps);
+    return detail::run(A, B, ra, rb, eps, report);
 }
 
 }  // namespace armangle::gjk
