@@ -94,6 +94,15 @@ bool read_pose(const View<const double, 2>& T, double R[9], double t[3]) {
     return ok;
 }
 
+// Both hulls without adjacency: the plain entry (the one the covering calls), which finds the
+// hulls' extents itself; else the Hull entry (report requested: the Hull entry either way).
+gjk::HullDistance distance(const gjk::Hull& a, const double Ra[9], const double ta[3], double ra, const gjk::Hull& b,
+                           const double Rb[9], const double tb[3], double rb, double eps, gjk::Report* report) {
+    if (a.adj_start == nullptr && b.adj_start == nullptr && report == nullptr)
+        return gjk::hull_distance(a.v, a.n, Ra, ta, ra, b.v, b.n, Rb, tb, rb, eps);
+    return gjk::hull_distance(a, Ra, ta, ra, b, Rb, tb, rb, eps, report);
+}
+
 }  // namespace
 
 void register_gjk(nb::module_& m) {
@@ -124,7 +133,7 @@ void register_gjk(nb::module_& m) {
             gjk::Report r{};
             {
                 nb::gil_scoped_release release;
-                d = gjk::hull_distance(a, Ra, ta, ra, b, Rb, tb, rb, eps, &r);
+                d = distance(a, Ra, ta, ra, b, Rb, tb, rb, eps, &r);
             }
             if (report) return nb::make_tuple(d.lower, d.upper, r.status, r.iterations);
             return nb::make_tuple(d.lower, d.upper);
@@ -167,7 +176,7 @@ void register_gjk(nb::module_& m) {
                             o(i, 0) = o(i, 1) = NAN;
                             continue;
                         }
-                        const gjk::HullDistance d = gjk::hull_distance(a, Ra, ta, ra, b, Rb, tb, rb, eps);
+                        const gjk::HullDistance d = distance(a, Ra, ta, ra, b, Rb, tb, rb, eps, nullptr);
                         o(i, 0) = d.lower;
                         o(i, 1) = d.upper;
                     }

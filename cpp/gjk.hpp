@@ -31,7 +31,20 @@
 // or coplanar points) are skipped: their hull is covered by their smaller faces. No Voronoi
 // sign test decides anything, so rounding can only make a candidate a little worse, never
 // take a point that is not in the simplex's hull. A tetrahedron with all four coordinates
-// > 0 holds the origin: the hulls overlap.
+// > 0 holds the origin: the hulls overlap. Near a contact v is tiny beside the points it is
+// made of, and its direction is what the lower bound needs: a triangle's v is taken along
+// its normal (a cross product of its edges, exact to rounding whatever |v|), an edge's is
+// refined once to be orthogonal to the edge. A face exactly as near as the previous v is
+// taken too (the squared distance stops changing in floating point before the direction
+// stops improving).
+//
+// Stalling. Where the support point repeats or no face comes as near, with upper - lower
+// still > eps, the normals of the simplex's triangles (and of those it makes with the last
+// support point) are tried as separating directions, one support query each: near a face
+// contact of D they are the face's normal, where v's own direction is only as good as the
+// coordinates' rounding over |v|. What remains is the limit of the arithmetic, reached next
+// to features thinner than about sqrt(u) of the scale (a 0.25 x 1e-9 m rectangle) or at
+// scales where 2 m > eps; the Report says so.
 //
 // Rounding. Both bounds are widened by m = 32 u S (u = 2^-53, S the 1-norms of the
 // translations plus the largest 1-norm of each body's points plus ra + rb: a bound on every
