@@ -115,51 +115,60 @@ def _coal_internal(cases, tfs):
     return float(np.median(times)) * 1e-6, float(np.mean(times)) * 1e-6
 
 
+def _agreement(scan, climb, tight):
+    """Our bounds around coal's tight distances on the separated queries, and the widths."""
+    lo, up = np.concatenate([s[:, 0] for s in scan]), np.concatenate([s[:, 1] for s in scan])
+    lo_c, up_c = np.concatenate([s[:, 0] for s in climb]), np.concatenate([s[:, 1] for s in climb])
+    d = np.concatenate(tight)
+    sep = d > 1e-6
+    return {
+        "near": int((~sep).sum()),
+        "lower_over": float(max((lo - d)[sep].max(), (lo_c - d)[sep].max())),
+        "upper_under": float(max((d - up)[sep].max(), (d - up_c)[sep].max())),
+        "width": float(max((up - lo).max(), (up_c - lo_c).max())),
+        "scan_vs_climb": float(max(np.abs(lo - lo_c).max(), np.abs(up - up_c).max())),
+    }
+
+
 def main(argv):
+    """Time each method, check the agreement, write the table."""
     runs = int(argv[argv.index("--runs") + 1]) if "--runs" in argv else 5
     n_configs = int(argv[argv.index("--configs") + 1]) if "--configs" in argv else 200
     cases = _cases(n_configs)
     n = sum(len(c[2]) for c in cases)
     tfs = _coal_transforms(cases)
-    scan = _ours_batch(cases, climb=False)
-    climb = _ours_batch(cases, climb=True)
-    tight = _coal_python(cases, tfs, 1e-12)
-    lo, up = np.concatenate([s[:, 0] for s in scan]), np.concatenate([s[:, 1] for s in scan])
-    lo_c, up_c = np.concatenate([s[:, 0] for s in climb]), np.concatenate([s[:, 1] for s in climb])
-    d = np.concatenate(tight)
-    sep = d > 1e-6
+    agree = _agreement(_ours_batch(cases, climb=False), _ours_batch(cases, climb=True),
+                       _coal_python(cases, tfs, 1e-12))
     rows = [
-        ("ours, batch, scan (C++ loop, 1 thread)", _median(lambda: _ours_batch(cases, False), runs) / n),
-        ("ours, batch, hill climbing (C++ loop, 1 thread)", _median(lambda: _ours_batch(cases, True), runs) / n),
-        ("ours, one `hull_distance` call per query from Python (scan)", _median(lambda: _ours_single(cases), runs) / n),
-        ("coal.distance from Python, default request (GJK tol 1e-6)",
-         _median(lambda: _coal_python(cases, tfs, 1e-6), runs) / n),
-        ("coal.distance from Python, GJK tol 1e-12",
-         _median(lambda: _coal_python(cases, tfs, 1e-12), runs) / n),
+        ("ours, batch, scan (C++ loop, 1 thread)", lambda: _ours_batch(cases, False)),
+        ("ours, batch, hill climbing (C++ loop, 1 thread)", lambda: _ours_batch(cases, True)),
+        ("ours, one `hull_distance` call per query from Python (scan)", lambda: _ours_single(cases)),
+        ("coal.distance from Python, default request (GJK tol 1e-6)", lambda: _coal_python(cases, tfs, 1e-6)),
+        ("coal.distance from Python, GJK tol 1e-12", lambda: _coal_python(cases, tfs, 1e-12)),
     ]
+    timed = [(label, _median(fun, runs) / n) for label, fun in rows]
     internal_median, internal_mean = _coal_internal(cases, tfs)
     lines = [
         "# Native convex-hull distance (GJK) vs coal",
         "",
-        f"The iiwa URDF's 21 checked mesh pairs (pybullet_data kuka_iiwa, hulls of 189..576 vertices) at",
-        f"{n_configs} random joint configurations: {n} queries, {int((~sep).sum())} in contact or within 1e-6 m.",
-        f"Time per query, median of {runs} runs of all queries (CPU time of one process on a shared",
-        "2-core machine); ours with eps = 1e-9 m (upper - lower), coal's distance is a single value.",
+        "The iiwa URDF's 21 checked mesh pairs (pybullet_data kuka_iiwa, hulls of 189..576 vertices)",
+        f"at {n_configs} random joint configurations: {n} queries, {agree['near']} of them in contact",
+        f"or within 1e-6 m. Time per query, median of {runs} runs of all queries (CPU time of one",
+        "process on a shared 2-core machine); ours with eps = 1e-9 m (upper - lower), coal's",
+        "distance is a single value.",
         "",
         "| method | per query |",
         "|---|---|",
     ]
-    lines += [f"| {label} | {t * 1e6:.2f} us |" for label, t in rows]
+    lines += [f"| {label} | {t * 1e6:.2f} us |" for label, t in timed]
     lines += [f"| coal's own timing inside `ComputeDistance` (enable_timings; coarse CPU clock) | "
               f"median {internal_median * 1e6:.2f} us, mean {internal_mean * 1e6:.2f} us |"]
-    width = np.maximum(up - lo, up_c - lo_c)
     lines += [
         "",
-        "Agreement on the separated queries (coal's distance > 1e-6 m, tight request): "
-        f"max(lower - coal) = {np.max(np.r_[lo, lo_c][np.r_[sep, sep]] - np.r_[d, d][np.r_[sep, sep]]):.2e} m, "
-        f"max(coal - upper) = {np.max(np.r_[d, d][np.r_[sep, sep]] - np.r_[up, up_c][np.r_[sep, sep]]):.2e} m; "
-        f"max(upper - lower) = {width.max():.2e} m; scan and hill climbing differ by at most "
-        f"{max(np.abs(lo - lo_c).max(), np.abs(up - up_c).max()):.1e} m.",
+        "Agreement on the separated queries (coal's distance > 1e-6 m, GJK tolerance 1e-12): "
+        f"max(lower - coal) = {agree['lower_over']:.2e} m, max(coal - upper) = {agree['upper_under']:.2e} m; "
+        f"max(upper - lower) = {agree['width']:.2e} m over all queries; scan and hill climbing "
+        f"differ by at most {agree['scan_vs_climb']:.1e} m.",
         "",
         "Reproduce: `PYTHONPATH=src python benchmarks/bench_gjk.py --runs 5 --configs 200`.",
         "",
