@@ -37,7 +37,8 @@ LAYERS = [
     "viz.plots", "bench.kinematics", "bench.threads", "bench.hot_path", "bench.dynamics",
     "bench.paper_disturbance", "bench.dh_urdf", "bench.numeric_peers", "bench.analytic_peers",
     "bench.peer_rows", "bench.peers", "bench.paths", "bench.maps", "bench.metaheuristics",
-    "bench.solve_costs", "bench.run", "bench.searches", "bench", "viz.viewer.nodes", "viz.viewer.session",
+    "bench.solve_costs", "bench.run", "bench.searches", "bench", "viz.viewer.nodes", "viz.viewer.collision",
+    "viz.viewer.session",
     "viz.viewer.app", "viz.viewer", "cli.view", "cli.commands", "cli", "cli.__main__",
 ]
 #: The arm side (numpy and the native core) never imports CasADi; the space side starts at dynamics.

@@ -12,7 +12,7 @@ import argparse
 import signal
 import time
 import webbrowser
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -76,6 +76,12 @@ def add_parsers(sub: Subparsers) -> None:
                          "line from q_start's pose to the target, N poses (default 40; 0: none).")
     pv.add_argument("--shared", action="store_true",
                     help="One state for every browser tab (default: each tab its own).")
+    pv.add_argument("--collision", action="store_true",
+                    help="Colour the elbow circle's arcs in collision red and draw the collision geometry: "
+                         "the preset's capsules (and a space robot's satellite body) or the URDF's "
+                         "<collision> elements.")
+    pv.add_argument("--clearance", type=float, default=None, metavar="M",
+                    help="With --collision: the least distance every checked pair keeps [m] (default 0).")
     pv.set_defaults(func=_cmd_view)
     pa = sub.add_parser("animate", help="Write the manoeuvre as a GIF or MP4 (the viewer extra).",
                         description="Write the paper's manoeuvre as a GIF or MP4 animation. It needs the "
@@ -98,6 +104,8 @@ def start_view(args: argparse.Namespace) -> ArmViewer:
     (:class:`armangle.viz.viewer.ArmViewer`)."""
     from armangle.viz.viewer import launch
 
+    if getattr(args, "clearance", None) is not None and not getattr(args, "collision", False):
+        raise InvalidArgumentError("--clearance", args.clearance, "given with --collision only")
     if args.urdf is not None:
         from armangle.arm.urdf import arm_from_urdf
 
@@ -112,7 +120,7 @@ def start_view(args: argparse.Namespace) -> ArmViewer:
         return launch(model, pose, arm_angle=best.arm_angle, gc=best.gc, q_start=q_start,
                       comparisons=PAPER_COMPARISON, ipopt=not args.no_ipopt,
                       plans=line_plans(model, args.plan), host=args.host, port=args.port,
-                      clients=_clients(args))
+                      clients=_clients(args), **_collision(args))
     return _launch_arm(model, args)
 
 
@@ -123,7 +131,16 @@ def _launch_arm(arm: SRSArm, args: argparse.Namespace, urdf: str | None = None) 
     psi, gc = arm_angles_from_joints(arm, q)
     return launch(arm, fk(arm, q), arm_angle=float(psi), gc=(int(gc[0]), int(gc[1]), int(gc[2])),
                   host=args.host, port=args.port, root_link=getattr(args, "root_link", None),
-                  tip_link=getattr(args, "tip_link", None), urdf=urdf, clients=_clients(args))
+                  tip_link=getattr(args, "tip_link", None), urdf=urdf, clients=_clients(args),
+                  **_collision(args))
+
+
+def _collision(args: argparse.Namespace) -> dict[str, Any]:
+    """``launch``'s ``collision=`` and ``clearance=`` of ``--collision [--clearance M]``."""
+    if not getattr(args, "collision", False):
+        return {}
+    clearance = getattr(args, "clearance", None)
+    return {"collision": True, "clearance": 0.0 if clearance is None else clearance}
 
 
 def _clients(args: argparse.Namespace) -> str:

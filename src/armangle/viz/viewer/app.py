@@ -20,9 +20,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from armangle.arm.configurations import GC
+from armangle.collision.scene import CollisionScene
+from armangle.collision.shapes import check_clearance
 from armangle.exceptions import InvalidArgumentError, MissingDependencyError, PortInUseError
 from armangle.paths.plan import PathPlan
 from armangle.robots import SpaceRobot, SRSArm
+from armangle.viz.viewer.collision import resolve_scene
 from armangle.viz.viewer.session import ArmSession, Setup
 
 if TYPE_CHECKING:
@@ -119,7 +122,8 @@ def launch(model: SRSArm | SpaceRobot, pose: ArrayLike, *, arm_angle: float = 0.
            ipopt: bool = True, plans: Mapping[str, PathPlan] | None = None,
            urdf: str | os.PathLike[str] | None = None, root_link: str | None = None,
            tip_link: str | None = None, host: str = "127.0.0.1", port: int = 8080,
-           clients: str = "each") -> ArmViewer:
+           clients: str = "each", collision: CollisionScene | bool | None = None,
+           clearance: float = 0.0) -> ArmViewer:
     """Start the viewer's server and build its page.
 
     Args:
@@ -139,14 +143,25 @@ def launch(model: SRSArm | SpaceRobot, pose: ArrayLike, *, arm_angle: float = 0.
         port: Port to listen on (0: any free port).
         clients: "each" (every browser tab its own state) or "shared" (one state, on the
             server, that scripts drive and every tab shows).
+        collision: A collision scene built for the model's arm, or True: the URDF's collision
+            geometry (with ``urdf``), else the preset's capsules and a space robot's satellite
+            body (:func:`armangle.collision.scene_for`). The elbow circle then shows the arcs
+            in collision in red and the page draws the scene's geometry
+            (:mod:`armangle.viz.viewer.collision`). None or False: no collisions.
+        clearance: The least distance every checked pair keeps [m] (>= 0; with ``collision``).
 
     Raises:
         PortInUseError: ``port`` is taken.
         MissingDependencyError: viser (the extra ``armangle[viewer]``) is not installed.
-        InvalidArgumentError: ``clients`` is neither.
+        InvalidArgumentError: ``clients`` is neither, ``collision`` is not a scene of this
+            arm, or ``clearance`` is negative, not finite or given without ``collision``.
     """
     if clients not in CLIENTS:
         raise InvalidArgumentError("clients", clients, "'each' or 'shared'")
+    scene = resolve_scene(model, collision, urdf, root_link, tip_link)
+    gap = check_clearance(clearance)
+    if scene is None and gap != 0.0:
+        raise InvalidArgumentError("clearance", clearance, "0 without a collision scene (collision=...)")
     _import_viser()
     import viser
 
@@ -161,7 +176,8 @@ def launch(model: SRSArm | SpaceRobot, pose: ArrayLike, *, arm_angle: float = 0.
         raise PortInUseError(host, port)
     setup = Setup(arm, robot, np.asarray(pose, dtype=float), float(arm_angle), gc,
                   arm.mid_range if q_start is None else np.asarray(q_start, dtype=float),
-                  dict(comparisons or {}), bool(ipopt), dict(plans or {}), urdf, root_link, tip_link)
+                  dict(comparisons or {}), bool(ipopt), dict(plans or {}), urdf, root_link, tip_link,
+                  scene, gap)
     try:
         return ArmViewer(server, setup, clients)  # a bad target fails here, not in a client's callback
     except BaseException:

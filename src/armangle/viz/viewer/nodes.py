@@ -17,6 +17,7 @@ viser is imported inside the functions that need it (``armangle[viewer]``).
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from functools import partial
 from typing import TYPE_CHECKING
 
@@ -33,8 +34,8 @@ if TYPE_CHECKING:
     import viser.extras
 
 __all__ = [
-    "ARM_COLOR", "GC_COLORS", "ArmNodes", "SatelliteNodes", "draw_circles", "label_points",
-    "wxyz_from_matrix",
+    "ARM_COLOR", "COLLIDING_COLOR", "GC_COLORS", "LIMIT_COLOR", "ArmNodes", "SatelliteNodes", "draw_circles",
+    "label_points", "wxyz_from_matrix",
 ]
 
 #: The arm's colour (RGB): an orange nothing else in the scene has, which the browser
@@ -42,6 +43,9 @@ __all__ = [
 ARM_COLOR = (235, 110, 20)
 #: Feasible and infeasible arcs of the selected GC's elbow circle.
 FEASIBLE_COLOR, INFEASIBLE_COLOR = (40, 170, 70), (210, 40, 40)
+#: With a collision scene: the arcs within the limits but in collision (red, as the
+#: infeasible arcs without one), and the arcs outside the joint limits (grey).
+COLLIDING_COLOR, LIMIT_COLOR = INFEASIBLE_COLOR, (120, 120, 120)
 #: The other GCs' feasible arcs, one colour per GC in the order of GCS.
 GC_COLORS = ((31, 119, 180), (148, 103, 189), (23, 190, 207), (188, 189, 34),
              (127, 127, 127), (140, 86, 75), (227, 119, 194), (44, 160, 44))
@@ -176,12 +180,21 @@ def label_points(circles: dict[GC, ElbowCircle], selected: GC) -> dict[GC, int]:
 
 
 def draw_circles(server: viser.ViserServer | viser.ClientHandle, circles: dict[GC, ElbowCircle], selected: GC,
-                 size: float, parent: str = "") -> dict[GC, NDArray[np.float64]]:
+                 size: float, parent: str = "",
+                 free: Mapping[GC, NDArray[np.bool_]] | None = None) -> dict[GC, NDArray[np.float64]]:
     """Draw the elbow circles: the selected GC's on the circle itself (feasible arcs green, the
     rest red), every other GC's feasible arcs on a ring of its own colour just outside it,
     labelled with the GC at :func:`label_points`, a little outside its ring (``size``: the
     arm's length [m], the drawing's scale), as the node ``<parent>/circle`` (a space robot's
-    circles turn with its satellite). Returns the labels' positions (in the circle's frame)."""
+    circles turn with its satellite). Returns the labels' positions (in the circle's frame).
+
+    With ``free`` (per GC, whether each sample of its circle is collision-free, see
+    :mod:`armangle.viz.viewer.collision`) the selected circle has three kinds of arc: free
+    (green), in the limits but in collision (``<parent>/circle/colliding``, red) and outside
+    the limits (grey); the other rings show their free arcs only."""
+    own = circles[selected]
+    if free is not None:
+        circles = {gc: c._replace(feasible=c.feasible & free[gc]) for gc, c in circles.items()}
     at = label_points(circles, selected)
     labels = {}
     for k, gc in enumerate(GCS):
@@ -198,10 +211,13 @@ def draw_circles(server: viser.ViserServer | viser.ClientHandle, circles: dict[G
             server.scene.add_label(f"{name}/label", gc_label(gc), position=out)
         else:
             server.scene.remove_by_name(f"{name}/label")
-    own = circles[selected]
     root = f"{parent}/circle"
-    _lines(server, f"{root}/feasible", _segments(own.points, own.feasible), FEASIBLE_COLOR, 0.012 * size)
-    _lines(server, f"{root}/infeasible", _segments(own.points, ~own.feasible), INFEASIBLE_COLOR, 0.005 * size)
+    ok = own.feasible if free is None else own.feasible & free[selected]
+    _lines(server, f"{root}/feasible", _segments(own.points, ok), FEASIBLE_COLOR, 0.012 * size)
+    _lines(server, f"{root}/infeasible", _segments(own.points, ~own.feasible),
+           INFEASIBLE_COLOR if free is None else LIMIT_COLOR, 0.005 * size)
+    colliding = own.feasible & ~ok
+    _lines(server, f"{root}/colliding", _segments(own.points, colliding), COLLIDING_COLOR, 0.012 * size)
     return labels
 
 

@@ -1,7 +1,8 @@
 """One viewer page's state and controls: the arm, a draggable target solved live, the elbow
 circles, the arm angle (a slider, a number field and fine steps) within the feasible set, a GC
 selector, read-only joint readouts and, for a space robot, the manoeuvres and planned paths
-played with the satellite turning and its roll, pitch and yaw plotted as it plays.
+played with the satellite turning and its roll, pitch and yaw plotted as it plays; with a
+collision scene, the arcs in collision and the scene's geometry (:mod:`armangle.viz.viewer.collision`).
 
 An :class:`ArmSession` lives on a *host*: a viser client (each browser tab its own state,
 what ``armangle view`` serves) or the server itself (one state every tab shows, for scripts).
@@ -29,12 +30,15 @@ from armangle.robots import SpaceRobot, SRSArm
 from armangle.space.manoeuvre import ManoeuvreRun, base_poses, manoeuvre, run_frames
 from armangle.space.motion import TrapezoidalProfile, matrix_from_quaternion, rpy_from_quaternion
 from armangle.viz.scene import ArmPose, arm_pose_at, arm_size, elbow_circles, snap
+from armangle.viz.viewer.collision import CollisionLayer
 from armangle.viz.viewer.nodes import ArmNodes, SatelliteNodes, draw_circles, wxyz_from_matrix
 
 if TYPE_CHECKING:
     import os
 
     import viser
+
+    from armangle.collision.scene import CollisionScene
 
 __all__ = ["ARM_ANGLE_STEPS", "PLAY_FPS", "ArmSession", "Setup", "plan_run", "readout_table"]
 
@@ -60,6 +64,8 @@ class Setup(NamedTuple):
     urdf: str | os.PathLike[str] | None
     root_link: str | None
     tip_link: str | None
+    collision: CollisionScene | None = None
+    clearance: float = 0.0
 
 
 def plan_run(robot: SpaceRobot, plan: PathPlan, label: str, duration: float) -> ManoeuvreRun:
@@ -91,7 +97,9 @@ class ArmSession:
     ``arm_angle_steps`` (buttons), ``gc`` (dropdown), ``readouts`` (markdown), ``status``
     (markdown), ``show_arm`` (checkbox), ``nodes``, ``labels`` (the GC labels' positions); for
     a space robot also ``run``, ``time``, ``speed``, ``play_button``, ``rpy_plot`` and
-    ``satellite``."""
+    ``satellite``; with a collision scene ``collision`` (the
+    :class:`~armangle.viz.viewer.collision.CollisionLayer`, else None) and ``show_geometry``
+    (checkbox)."""
 
     def __init__(self, host: viser.ViserServer | viser.ClientHandle, setup: Setup) -> None:
         self.host, self.setup, self.arm, self.robot = host, setup, setup.arm, setup.robot
@@ -112,6 +120,10 @@ class ArmSession:
         self.nodes = ArmNodes(host, self.arm, setup.urdf, setup.root_link, setup.tip_link)
         self.satellite = SatelliteNodes(host, self.robot) if self.robot is not None else None
         self.parent = "" if self.robot is None else "/satellite"
+        self.collision = (None if setup.collision is None else
+                          CollisionLayer(host, setup.collision, setup.clearance, self.parent, self.base))
+        if self.collision is not None:
+            self.collision.solve(self.pose)
         target = self.base @ self.pose
         self.target = host.scene.add_transform_controls(
             f"{self.parent}/target", scale=0.25 * self.size, wxyz=wxyz_from_matrix(target[:3, :3]),
@@ -147,6 +159,10 @@ class ArmSession:
         self.arm_angle_field = gui.add_number("arm angle, typed [deg]", psi, min=-180.0, max=180.0, step=0.01)
         self.arm_angle_steps = gui.add_button_group("step [deg]", [f"{s:+g}" for s in ARM_ANGLE_STEPS])
         self.show_arm = gui.add_checkbox("show arm", True)
+        if self.collision is not None:
+            self.show_geometry = gui.add_checkbox("show collision geometry", True)
+            self.show_geometry.on_update(lambda _: setattr(self.collision, "visible",
+                                                           self.show_geometry.value))
         with gui.add_folder("joints [deg] within their limits"):
             self.readouts = gui.add_markdown("")
         self.gc.on_update(self._on_choice)
@@ -217,11 +233,15 @@ class ArmSession:
         sets = " U ".join(f"[{lo:.1f}, {hi:.1f}]" for lo, hi in self.sets[s.gc].degrees()) or "empty"
         text = playing or (f"psi = {np.degrees(s.arm_angle):.2f} deg, GC {gc_label(s.gc)}  \n"
                            f"feasible psi of this GC [deg]: {sets}")
+        if self.collision is not None and not playing:
+            text += "  \n" + self.collision.status(s.gc)
         self.status.content = text + (f"\n\n**{self.notice}**" if self.notice else "")
 
     def _show_joints(self, q: NDArray[np.float64]) -> None:
         self.q_shown = np.asarray(q, dtype=float).copy()
         self.readouts.content = readout_table(self.arm, self.q_shown)
+        if self.collision is not None:
+            self.collision.update(self.q_shown)
 
     def _redraw(self, gc: GC, circles: bool) -> None:
         """Show ``self.state``: arm, circles (when the target or the GC changed), controls; a
@@ -232,7 +252,8 @@ class ArmSession:
             self.nodes.update(self.state.frames, self.state.q)
             if circles:
                 rings = elbow_circles(self.arm, self.pose, self.sets, self.base)
-                self.labels = draw_circles(self.host, rings, gc, self.size, self.parent)
+                free = None if self.collision is None else self.collision.masks(rings)
+                self.labels = draw_circles(self.host, rings, gc, self.size, self.parent, free)
             self.gc.value = gc_label(gc)
             psi = round(float(np.degrees(self.state.arm_angle)), 2)  # shown with two decimals
             self.arm_angle.value = psi
@@ -303,6 +324,8 @@ class ArmSession:
                 self._say(f"No feasible arm angle at this target in any GC (the limits of {joints}); "
                           "showing the last one")
                 return False
+            if self.collision is not None:
+                self.collision.solve(target)
             self.pose, self.sets, self._runs = target, sets, None
             self._run_frames.clear()
             choice = snap(sets, self.state.arm_angle, self.state.gc)
