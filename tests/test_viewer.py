@@ -377,3 +377,317 @@ def test_browser_shows_the_arm(tmp_path) -> None:
     assert green_pixels(without) > SCENE_PIXELS  # the page without the arm did get the scene
     assert n_with > ARM_PIXELS, n_with
     assert n_without < 0.05 * n_with, (n_with, n_without)
+
+
+# -- collisions (armangle view --collision) --------------------------------------------------
+
+#: The collision page's pose: the iiwa14 at these joints [deg] with a wall 0.25 m beside
+#: its elbow (the collision docs' example); in GC (+,-,+) its arm angles 24-136 deg are in
+#: the limits but put the upper arm, elbow and forearm through the wall (measured).
+WALL_Q_DEG = (10, 50, 0, -80, 0, 40, 0)
+WALL_GC = (1, -1, 1)
+COLLIDING_DEG, FREE_DEG = 80.0, -60.0
+#: Drawn line points and mesh vertices are float32: 1e-6 m is a few float32 steps of a metre.
+F32_TOL = 1e-6
+
+
+def wall_scene(arm=None):
+    """An iiwa14, the wall pose and the scene of its capsules and the wall."""
+    from armangle.arm.kinematics import dh_frames
+    from armangle.collision import obstacle_box, scene_for
+
+    arm = presets.iiwa14() if arm is None else arm
+    q = np.radians(WALL_Q_DEG)
+    wall = np.eye(4)
+    wall[:3, 3] = dh_frames(arm, q)[3][:3, 3] + [0.0, 0.25, 0.0]
+    return arm, armangle.fk(arm, q), scene_for(arm).add(obstacle_box("wall", [0.6, 0.02, 0.6], wall))
+
+
+#: The browser's and the figure's scene: a post (a box 0.1 x 0.1 x 0.5 m) where the elbow of
+#: the wall pose's GC (+,-,+) is at POST_DEG, its point nearest the start camera: the arm
+#: angles -110 to -21 deg put the elbow (and the arm) through it (measured).
+POST_DEG, POST_COLLIDING_DEG, POST_FREE_DEG = -67.0, -32.0, 60.0
+
+
+def post_scene():
+    """An iiwa14, the wall pose and the scene of its capsules and the post."""
+    from armangle.collision import obstacle_box, scene_for
+    from armangle.viz.scene import arm_pose_at
+
+    arm = presets.iiwa14()
+    pose = armangle.fk(arm, np.radians(WALL_Q_DEG))
+    at = np.eye(4)
+    at[:3, 3] = arm_pose_at(arm, pose, np.radians(POST_DEG), WALL_GC, np.eye(4)).frames[3, :3, 3]
+    return arm, pose, scene_for(arm).add(obstacle_box("post", [0.05, 0.05, 0.25], at))
+
+
+@pytest.fixture(scope="module")
+def wall_viewer():
+    arm, pose, scene = wall_scene()
+    viewer = launch(arm, pose, arm_angle=np.radians(COLLIDING_DEG), gc=WALL_GC, port=0, clients="shared",
+                    collision=scene)
+    yield viewer
+    viewer.stop()
+
+
+def _coal_shape(shape):
+    """coal's geometry of a Capsule, Sphere or Box and its pose in the body's frame (made here,
+    apart from armangle.collision's own distances)."""
+    import coal
+
+    from armangle.collision import Box
+
+    pose = np.eye(4)
+    if isinstance(shape, Box):
+        return coal.Box(*(2.0 * shape.half)), shape.pose
+    axis = shape.b - shape.a
+    length = float(np.linalg.norm(axis))
+    pose[:3, 3] = 0.5 * (shape.a + shape.b)
+    if length == 0.0:
+        return coal.Sphere(shape.radius), pose
+    z = axis / length
+    x = np.cross(z, [0.0, 0.0, 1.0] if abs(z[2]) < 0.9 else [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    pose[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+    return coal.Capsule(shape.radius, length), pose
+
+
+def coal_hits(scene, q, clearance=0.0) -> set:
+    """The scene's checked pairs (by name) that coal finds at most ``clearance`` apart at q."""
+    import coal
+
+    from armangle.arm.kinematics import dh_frames
+
+    frames = scene.arm.dh0_transform @ dh_frames(scene.arm, q)
+    hits = set()
+    for i, j in scene.pairs:
+        placed = []
+        for body in (scene.bodies[i], scene.bodies[j]):
+            geometry, pose = _coal_shape(body.shape)
+            m = (np.eye(4) if body.frame == -1 else frames[body.frame]) @ pose
+            placed += [geometry, coal.Transform3s(m[:3, :3], m[:3, 3])]
+        d = coal.distance(*placed, coal.DistanceRequest(), coal.DistanceResult())
+        if d <= clearance:
+            hits.add((scene.bodies[i].name, scene.bodies[j].name))
+    return hits
+
+
+def drawn(viewer, name):
+    """The line segments (k, 2, 3) and colour of a circle node, or none when it is not drawn."""
+    try:
+        node = viewer.server.scene.get_handle_by_name(f"{viewer.parent}/circle/{name}")
+    except (KeyError, AttributeError):
+        node = None
+    if node is None:
+        return np.zeros((0, 2, 3)), None
+    colour = np.asarray(node.colors).reshape(-1, 3)[0]
+    return np.asarray(node.points, dtype=float), tuple(int(c) for c in colour)
+
+
+def test_colliding_arcs_are_the_feasible_sets_less_the_free_sets(wall_viewer) -> None:
+    """For every GC with arm angles: the red arcs drawn are the samples of the feasible set
+    outside collision_free_arm_angles_all's set (computed here again), the green ones those in
+    it, the grey ones those outside the limits; coal finds a collision at every red sample
+    farther than the tolerance and the sample step from a free one, and none at a green one."""
+    from armangle.collision import collision_free_arm_angles_all
+    from armangle.viz.scene import elbow_circles
+    from armangle.viz.viewer.collision import arc_sets
+    from armangle.viz.viewer.nodes import COLLIDING_COLOR, FEASIBLE_COLOR, LIMIT_COLOR, _segments
+
+    v = wall_viewer
+    free = collision_free_arm_angles_all(v.arm, v.pose, v.collision.scene)
+    red_samples = 0
+    for gc in GCS:
+        if v.sets[gc].is_empty:
+            continue
+        v.select(free[gc].feasible.nearest(0.0), gc)
+        circle = elbow_circles(v.arm, v.pose, v.sets)[gc]
+        psi = circle.arm_angles
+        in_free = free[gc].contains(psi)
+        ok_set, red_set = arc_sets(v.sets[gc], free[gc])
+        colliding = circle.feasible & ~in_free
+        np.testing.assert_array_equal(red_set.contains(psi) & circle.feasible, colliding)
+        np.testing.assert_array_equal(ok_set.contains(psi), in_free)
+        for name, mask, colour in (("colliding", colliding, COLLIDING_COLOR),
+                                   ("feasible", circle.feasible & in_free, FEASIBLE_COLOR),
+                                   ("infeasible", ~circle.feasible, LIMIT_COLOR)):
+            segments, seen = drawn(v, name)
+            expected = _segments(circle.points, mask)
+            assert segments.shape == expected.shape, (gc, name)
+            assert np.abs(segments - expected).max(initial=0.0) < F32_TOL
+            assert seen in (None, colour) and (seen is None) == (len(expected) == 0)
+        step = psi[1] - psi[0]
+        edges = np.concatenate([free[gc].intervals.ravel(), v.sets[gc].intervals.ravel()])
+        far = np.abs(psi[:, None] - edges[None, :]).min(axis=1) > step + free[gc].tol
+        q = armangle.ik(v.arm, v.pose, psi, gc).q
+        for k in np.flatnonzero(far & (colliding | in_free)):
+            assert bool(coal_hits(v.collision.scene, q[k])) == bool(colliding[k]), (gc, np.degrees(psi[k]))
+        red_samples += int((far & colliding).sum())
+    assert red_samples > 50  # the wall puts 112 deg of GC (+,-,+) alone in collision
+
+
+def _world_vertices(viewer, node):
+    """A body's mesh vertices in the scene's world frame (its parent frame's pose, or the world)."""
+    parent = node.name.rsplit("/collision/", 1)[0]
+    frame = scene_pose(viewer.server.scene.get_handle_by_name(parent)) if parent else np.eye(4)
+    v = np.asarray(node.vertices, dtype=float)
+    return v @ frame[:3, :3].T + frame[:3, 3]
+
+
+def test_collision_geometry_moves_with_the_arm(wall_viewer) -> None:
+    """Each body is drawn on its frame's node; at two arm angles every capsule's vertices lie on
+    its surface (radius from its segment, the segment placed by forward kinematics here) and
+    the wall's on its box."""
+    from armangle.arm.kinematics import dh_frames
+    from armangle.collision import Box
+    from armangle.collision.distance import segment_distance
+
+    v = wall_viewer
+    for deg in (COLLIDING_DEG, FREE_DEG):
+        v.select(np.radians(deg), WALL_GC)
+        frames = v.arm.dh0_transform @ dh_frames(v.arm, v.q_shown)
+        for body, node in zip(v.collision.scene.bodies, v.collision.nodes, strict=True):
+            parent = "/collision" if body.frame == -1 else f"/arm/frame_{body.frame}/collision"
+            assert node.name == f"{parent}/{body.name}"
+            world = _world_vertices(v, node)
+            if isinstance(body.shape, Box):
+                local = (world - body.shape.pose[:3, 3]) @ body.shape.pose[:3, :3]
+                np.testing.assert_allclose(np.abs(local).max(axis=0), body.shape.half, atol=F32_TOL)
+                continue
+            f = frames[body.frame]
+            a, b = f[:3, :3] @ body.shape.a + f[:3, 3], f[:3, :3] @ body.shape.b + f[:3, 3]
+            ends = np.broadcast_to(a, world.shape), np.broadcast_to(b, world.shape)
+            d = segment_distance(*ends, world, world)
+            assert np.abs(d - body.shape.radius).max() < F32_TOL, body.name
+
+
+def test_bodies_in_collision_are_tinted(wall_viewer) -> None:
+    """At an arm angle in the red arc the bodies of the pairs coal finds touching are red and the
+    status names them; at a free one none is; the checkbox hides and shows the geometry."""
+    from armangle.viz.viewer.collision import GEOMETRY_COLOR, HIT_COLOR
+
+    v = wall_viewer
+    for deg in (COLLIDING_DEG, FREE_DEG):
+        v.select(np.radians(deg), WALL_GC)
+        hits = coal_hits(v.collision.scene, v.q_shown)
+        assert bool(hits) == (deg == COLLIDING_DEG)
+        assert set(v.collision.hits) == hits
+        names = {n for pair in hits for n in pair}
+        for body, node in zip(v.collision.scene.bodies, v.collision.nodes, strict=True):
+            assert tuple(node.color) == (HIT_COLOR if body.name in names else GEOMETRY_COLOR), body.name
+        assert ("in collision here: none" in v.status.content) == (not hits)
+        assert all(f"{a} - {b}" in v.status.content for a, b in hits)
+    assert "wall" in {n for pair in coal_hits(v.collision.scene, armangle.ik(
+        v.arm, v.pose, np.radians(COLLIDING_DEG), WALL_GC).q) for n in pair}
+    v.show_geometry.value = False
+    assert not any(node.visible for node in v.collision.nodes)
+    v.show_geometry.value = True
+    assert all(node.visible for node in v.collision.nodes)
+
+
+def test_colliding_arcs_follow_the_target(wall_viewer) -> None:
+    """Moving the target recomputes the free sets and redraws the red arcs for the new pose."""
+    from armangle.collision import collision_free_arm_angles_all
+    from armangle.viz.scene import elbow_circles
+    from armangle.viz.viewer.nodes import _segments
+
+    v = wall_viewer
+    v.select(np.radians(COLLIDING_DEG), WALL_GC)
+    before, _ = drawn(v, "colliding")
+    start = v.pose.copy()
+    moved = start.copy()
+    moved[:3, 3] += [0.0, -0.06, 0.0]  # 6 cm away from the wall
+    try:
+        assert v.move_target(moved)
+        free = collision_free_arm_angles_all(v.arm, moved, v.collision.scene)[v.state.gc]
+        circle = elbow_circles(v.arm, moved, v.sets)[v.state.gc]
+        expected = _segments(circle.points, circle.feasible & ~free.contains(circle.arm_angles))
+        after, _ = drawn(v, "colliding")
+        assert after.shape == expected.shape and np.abs(after - expected).max(initial=0.0) < F32_TOL
+        assert after.shape != before.shape  # the red arc changed with the pose
+    finally:
+        v.move_target(start)
+
+
+def test_clearance_shrinks_the_free_sets() -> None:
+    from armangle.collision import collision_free_arm_angles_all
+
+    arm, pose, scene = wall_scene()
+    viewer = launch(arm, pose, arm_angle=np.radians(FREE_DEG), gc=WALL_GC, port=0, clients="shared",
+                    collision=scene, clearance=0.05)
+    try:
+        free = viewer.collision.free
+        at_zero = collision_free_arm_angles_all(arm, pose, scene)
+        for gc in GCS:
+            assert free[gc].isclose(collision_free_arm_angles_all(arm, pose, scene, clearance=0.05)[gc])
+            assert free[gc].intersection(at_zero[gc].complement()).measure == pytest.approx(0.0, abs=1e-9)
+        assert free[WALL_GC].measure < at_zero[WALL_GC].measure - np.radians(5.0)
+    finally:
+        viewer.stop()
+
+
+def test_space_robot_collision_geometry_turns_with_the_satellite() -> None:
+    """zhou2015 with collision=True: its arm's capsules and the satellite's body (under the
+    satellite's node, placed by the mount); the paper's target has arcs through the body;
+    playing the manoeuvre tints the bodies that coal finds touching at each shown sample."""
+    from armangle.collision import satellite_body
+
+    robot = presets.zhou2015_space()
+    viewer = launch(robot, presets.zhou2015_target(), arm_angle=np.radians(140.0), gc=(1, 1, 1),
+                    q_start=presets.zhou2015_q_start(), ipopt=False, port=0, clients="shared", collision=True)
+    try:
+        names = [b.name for b in viewer.collision.scene.bodies]
+        assert names[-1] == "satellite" and len(names) == 8
+        node = viewer.collision.nodes[-1]
+        assert node.name == "/satellite/collision/satellite"
+        box = satellite_body(robot).shape
+        mount = robot.mount
+        in_arm = (np.asarray(node.vertices, dtype=float) - mount[:3, 3]) @ mount[:3, :3]
+        local = (in_arm - box.pose[:3, 3]) @ box.pose[:3, :3]
+        np.testing.assert_allclose(np.abs(local).max(axis=0), box.half, atol=F32_TOL)
+        assert len(drawn(viewer, "colliding")[0]) > 10
+        assert ("upper_arm", "satellite") in viewer.collision.hits
+        run = viewer.runs()[0]
+        for t in (0.0, 10.0, 1e9):
+            viewer.show_time(t)
+            assert set(viewer.collision.hits) == coal_hits(viewer.collision.scene, viewer.q_shown)
+    finally:
+        viewer.stop()
+    assert run.joints.shape[1] == 7
+
+
+def test_urdf_collision_meshes_are_drawn() -> None:
+    """--urdf with --collision: the URDF's convex meshes, each drawn by its hull's points."""
+    from armangle.cli.commands import build_parser
+    from armangle.cli.view import start_view
+
+    args = build_parser().parse_args(["view", "--urdf", str(IIWA_URDF), "--collision", "--port", "0",
+                                      "--shared"])
+    viewer = start_view(args)
+    try:
+        scene = viewer.collision.scene
+        assert len(viewer.collision.nodes) == len(scene.bodies) == 8
+        for body, node in zip(scene.bodies, viewer.collision.nodes, strict=True):
+            points = np.asarray(body.shape.geometry.points(), dtype=float)
+            expected = points @ body.shape.pose[:3, :3].T + body.shape.pose[:3, 3]
+            vertices = np.asarray(node.vertices, dtype=float)
+            assert vertices.shape == expected.shape and np.abs(vertices - expected).max() < F32_TOL
+    finally:
+        viewer.stop()
+
+
+def test_bad_collision_input_is_a_clear_error(capsys) -> None:
+    from armangle.exceptions import InvalidArgumentError
+
+    arm, pose, psi, gc = iiwa_start()
+    _, _, other = wall_scene(presets.iiwa14())  # a scene of another iiwa14 instance
+    for kwargs, match in (({"collision": other}, "a scene built for this arm"),
+                          ({"collision": "yes"}, "True, False, None or a CollisionScene"),
+                          ({"collision": True, "clearance": -0.1}, "clearance"),
+                          ({"clearance": 0.1}, "without a collision scene")):
+        with pytest.raises(InvalidArgumentError, match=match):
+            launch(arm, pose, arm_angle=psi, gc=gc, port=0, **kwargs)
+    assert main(["view", "--model", "iiwa14", "--clearance", "0.1", "--port", "0", "--no-browser"]) == 2
+    assert "given with --collision only" in capsys.readouterr().err
+    assert main(["view", "--collision", "--clearance", "-1", "--port", "0", "--no-browser"]) == 2
+    assert "clearance" in capsys.readouterr().err

@@ -35,6 +35,7 @@ from .test_viewer import (
     ARM_PIXELS,
     CHROMIUM,
     POSE_TOL,
+    SCENE,
     SCENE_PIXELS,
     arm_pixels,
     green_pixels,
@@ -347,3 +348,91 @@ def test_space_robot_in_a_browser(tmp_path):
     # iiwa's, the satellite in view), 6 with it hidden; the box 12,000.
     assert arm_pixels(shot) > SPACE_ARM_PIXELS and arm_pixels(without) < 0.05 * arm_pixels(shot)
     assert grey > 5000, grey
+
+
+def _view(image: np.ndarray) -> np.ndarray:
+    """The scene's part of a page without viser's axes widget (bottom left, its x axis red)."""
+    view = image[SCENE].copy()
+    view[-90:, :90] = 255
+    return view
+
+
+def _arc_red(image: np.ndarray) -> int:
+    """Pixels of the colliding arcs' flat red (lines are drawn unlit), within 30 per channel:
+    the gizmo's red (255, 32, 96) and the DH frames' x axes (255, 0, 0) are farther."""
+    from armangle.viz.viewer.nodes import COLLIDING_COLOR
+
+    return int((np.abs(_view(image) - np.array(COLLIDING_COLOR)).max(axis=-1) <= 30).sum())
+
+
+def _tinted(image: np.ndarray) -> int:
+    """Pixels of a body tinted red (translucent, lit): red well above green and blue, which are
+    close to each other (the arm, whose orange seen through the blue bodies would count, is
+    hidden in these views)."""
+    r, g, b = (_view(image)[..., k] for k in range(3))
+    return int(((r > 170) & (r - g > 50) & (np.abs(g - b) < 30) & (g > 60)).sum())
+
+
+def _geometry_blue(image: np.ndarray) -> int:
+    """Pixels of the untinted collision geometry's translucent blue."""
+    r, g, b = (_view(image)[..., k] for k in range(3))
+    return int(((b - r > 40) & (b - g > 20)).sum())
+
+
+@needs_chromium
+def test_collision_arcs_and_geometry_in_a_browser(tmp_path):
+    """The iiwa14 with a post in its elbow's way (armangle view --collision's drawing): the
+    red arc shows on the circle (none in the same view without the post), the bodies in
+    collision are tinted red at an arm angle in the red arc and not at a free one, and the
+    checkbox hides the geometry. The arm's own links are hidden (their orange through the
+    translucent bodies would look tinted); its collision bodies show where it is."""
+    from armangle.collision import scene_for
+
+    from .test_viewer import POST_COLLIDING_DEG, POST_FREE_DEG, WALL_GC, post_scene
+
+    arm, pose, scene = post_scene()
+    viewer = launch(arm, pose, arm_angle=np.radians(POST_COLLIDING_DEG), gc=WALL_GC, port=0,
+                    clients="shared", collision=scene)
+    control = launch(arm, pose, arm_angle=np.radians(POST_COLLIDING_DEG), gc=WALL_GC, port=0,
+                     clients="shared", collision=scene_for(arm))
+    assert viewer.collision.hits and not control.collision.hits
+    for link in (*viewer.nodes.links, *control.nodes.links):
+        link.visible = False
+
+    def retake(page, image, wanted, give_up_s=60.0):
+        # the scene's updates may arrive late on a loaded machine: retaken until they show
+        deadline = time.monotonic() + give_up_s
+        while not wanted(image) and time.monotonic() < deadline:
+            time.sleep(1.0)
+            image = page.shot()
+        return image
+
+    try:
+        with LivePage(viewer.url, tmp_path / "collision.png") as page:
+            hit = retake(page, page.ready(), lambda im: _tinted(im) > 2 * TINTED_PIXELS)
+            viewer.select(np.radians(POST_FREE_DEG), WALL_GC)
+            free = retake(page, page.shot(), lambda im: _tinted(im) < _tinted(hit) - TINTED_PIXELS)
+            viewer.show_geometry.value = False
+            hidden = retake(page, page.shot(),
+                            lambda im: _geometry_blue(im) < _geometry_blue(free) - GEOMETRY_PIXELS)
+        with LivePage(control.url, tmp_path / "control.png") as page:
+            plain = retake(page, page.ready(), lambda im: _geometry_blue(im) > GEOMETRY_PIXELS)
+    finally:
+        viewer.stop()
+        control.stop()
+    measured = {name: (_arc_red(im), _tinted(im), _geometry_blue(im))
+                for name, im in (("hit", hit), ("free", free), ("hidden", hidden), ("plain", plain))}
+    # (the red arc's antialiased edges count as tinted, the gizmo's blue handles as blue: the
+    # tint and the geometry are measured as differences between the views)
+    assert _arc_red(hidden) > ARC_PIXELS and _arc_red(plain) < 0.1 * _arc_red(hidden), measured
+    assert _tinted(hit) - _tinted(free) > TINTED_PIXELS, measured
+    assert _tinted(hit) - _tinted(plain) > TINTED_PIXELS, measured
+    assert _geometry_blue(free) - _geometry_blue(hidden) > GEOMETRY_PIXELS, measured
+    assert _geometry_blue(plain) - _geometry_blue(hidden) > GEOMETRY_PIXELS, measured
+
+
+#: The views of test_collision_arcs_and_geometry_in_a_browser (1024 x 625 page, measured):
+#: the red arc 390-410 pixels with the post, 0-8 without it; the tinted post and bodies
+#: 4,000-4,400 more at an arm angle in the red arc than at a free one; the blue bodies
+#: 8,500-9,900 more than with the geometry hidden. The bounds are about a third of those.
+ARC_PIXELS, TINTED_PIXELS, GEOMETRY_PIXELS = 120, 1300, 3000

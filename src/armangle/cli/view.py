@@ -21,6 +21,7 @@ from armangle import presets
 from armangle.arm.configurations import GC
 from armangle.arm.kinematics import arm_angles_from_joints, fk
 from armangle.cli.support import HelpFormatter, count, example, positive
+from armangle.collision.shapes import check_clearance
 from armangle.exceptions import InvalidArgumentError
 from armangle.paths.plan import PathPlan, plan_path
 from armangle.paths.tracking import interpolate_poses
@@ -104,8 +105,10 @@ def start_view(args: argparse.Namespace) -> ArmViewer:
     (:class:`armangle.viz.viewer.ArmViewer`)."""
     from armangle.viz.viewer import launch
 
-    if getattr(args, "clearance", None) is not None and not getattr(args, "collision", False):
-        raise InvalidArgumentError("--clearance", args.clearance, "given with --collision only")
+    if getattr(args, "clearance", None) is not None:  # before the planning of a space robot's start
+        if not getattr(args, "collision", False):
+            raise InvalidArgumentError("--clearance", args.clearance, "given with --collision only")
+        check_clearance(args.clearance)
     if args.urdf is not None:
         from armangle.arm.urdf import arm_from_urdf
 
