@@ -226,10 +226,10 @@ def test_native_segment_box_distance_equals_numpy(case):
 HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
 
 
-@pytest.mark.skipif(not HAVE_GJK, reason="this build of the core has no convex distance (cpp/gjk.hpp is not "
-                    "on main yet): scenes with convex pairs take the numpy covering, tested against coal "
-                    "in tests/test_collision_urdf.py")
-def test_native_convex_pairs_against_dense_coal():
+@pytest.mark.skipif(not HAVE_GJK, reason="this build of the core has no convex distance (cpp/gjk.hpp): "
+                    "scenes with convex pairs take the numpy covering, tested against coal in "
+                    "tests/test_collision_urdf.py")
+def test_native_convex_pairs_against_dense_coal(monkeypatch):
     """The kuka URDF's convex meshes on the native path (gjk's lower bound certifying free
     balls, its upper bound colliding ones), 2 random poses x 8 GCs: against dense sampling
     (every 2e-3 rad) of coal's collide on the same hulls (tests/collision_oracle.py): no
@@ -242,11 +242,13 @@ def test_native_convex_pairs_against_dense_coal():
     from .collision_oracle import check_against_dense
 
     pybullet_data = pytest.importorskip("pybullet_data", reason="pybullet provides kuka_iiwa/model.urdf")
-    from armangle.collision.free import native_covering
+    from armangle.collision import free
     from armangle.collision.urdf import urdf_scene
 
     scene = urdf_scene(os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf"))
-    assert native_covering(scene)
+    assert not free.native_covering(scene)  # off by default (free.NATIVE_CONVEX)
+    monkeypatch.setattr(free, "NATIVE_CONVEX", True)
+    assert free.native_covering(scene)
     arm = scene.arm
     samples = 0
     for qi in random_joints(arm, np.random.default_rng(11), 2):

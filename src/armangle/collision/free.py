@@ -18,8 +18,7 @@ The covering runs natively (``armangle._core.collision_free_one`` and
 ``collision_free_batch``, cpp/collision.hpp) with the same certificate, rules and
 arithmetic, each gap queried on its own (depth first) instead of a round at a time: the
 same queries and the same free pieces. Scenes with convex pairs take the numpy loop here
-(:func:`_cover`) while the native core has no convex distance (``HAVE_GJK`` of
-``armangle._core.collision_constants()``).
+(:func:`_cover`, coal's signed distances) unless :data:`NATIVE_CONVEX` is set.
 """
 
 from __future__ import annotations
@@ -55,6 +54,7 @@ __all__ = [
     "DISTANCE_SLACK",
     "FLOOR",
     "MAX_ROUNDS",
+    "NATIVE_CONVEX",
     "CollisionFreeArmAngles",
     "CollisionFreeSets",
     "collision_free_arm_angles",
@@ -75,15 +75,24 @@ _F = NDArray[np.float64]
 _I = NDArray[np.int64]
 
 #: Whether the native core computes convex pairs' distances (cpp/gjk.hpp built in).
-_NATIVE_CONVEX = bool(_core.collision_constants()["HAVE_GJK"])
+_HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
+#: Whether scenes with convex pairs take the native covering (gjk's bounds: the lower one
+#: certifies free balls, the upper one colliding balls). Off by default: gjk measures no
+#: penetration depth (its distance is at best 0 where hulls overlap), so a colliding convex
+#: pair certifies no colliding ball and the covering bisects every colliding arc down to
+#: ``tol``; on the kuka URDF's meshes that took 20-40 x the evaluations and ~10 x the time of
+#: the numpy covering with coal's signed distances on poses with collisions (3 x faster on
+#: poses without). Set it to True to take the native path for such scenes.
+NATIVE_CONVEX = False
 
 
 def native_covering(scene: CollisionScene) -> bool:
     """Whether the native covering takes ``scene``: every scene without convex pairs, and,
-    once the core has its convex distance, those whose convex bodies are meshes or boxes."""
+    with :data:`NATIVE_CONVEX` and the core's convex distance, those whose convex bodies are
+    meshes or boxes."""
     if not len(scene_arrays(scene).cx):
         return True
-    return _NATIVE_CONVEX and convex_vertices_known(scene)
+    return NATIVE_CONVEX and _HAVE_GJK and convex_vertices_known(scene)
 
 
 class CollisionFreeArmAngles(IntervalSet):
