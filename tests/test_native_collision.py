@@ -281,3 +281,19 @@ def test_native_pair_distances_equal_the_numpy_placement(name):
             ref, _ = pair_distances(scene, world_frames(scene, q))
             assert np.array_equal(lower, upper)
             assert np.abs(lower - ref).max() <= DIST_TOL, (name, qi.tolist(), k)
+
+
+def test_results_pickle_with_their_feasible_sets():
+    """A result's feasible set is built when first read; a pickled result keeps its sets,
+    counts and feasible set."""
+    import pickle
+
+    pose = armangle.fk(IIWA, np.radians([10, 50, 0, -80, 0, 40, 0]))
+    sets = collision_free_arm_angles_all(IIWA, pose, scene_for(IIWA))
+    for gc, s in sets.items():
+        back = pickle.loads(pickle.dumps(s))
+        assert type(back) is type(s) and back.gc == gc
+        assert np.array_equal(back.intervals, s.intervals) and not back.intervals.flags.writeable
+        assert (back.evaluations, back.queries, back.clearance, back.tol) == (s.evaluations, s.queries,
+                                                                              s.clearance, s.tol)
+        assert np.array_equal(back.feasible.intervals, feasible_arm_angles_all(IIWA, pose)[gc].intervals)
