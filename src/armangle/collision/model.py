@@ -160,11 +160,10 @@ def _vertices(body: Body) -> _F:
     that is no grown polytope (a cylinder, a cone: such a pair stays off the native path)."""
     s = body.shape
     if isinstance(s, Convex):
-        pts = getattr(s.geometry, "points", None)
-        if pts is None:
+        local = s.vertices  # a mesh's hull points or a coal box's corners, in the geometry's frame
+        if local is None:
             return np.zeros((0, 3))
-        local = np.asarray(pts() if callable(pts) else pts, dtype=float).reshape(-1, 3)
-        return local @ s.pose[:3, :3].T + s.pose[:3, 3]
+        return np.asarray(local @ s.pose[:3, :3].T + s.pose[:3, 3])
     return np.asarray(body.hull()[0], dtype=float)
 
 
