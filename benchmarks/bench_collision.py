@@ -147,8 +147,66 @@ def _figure(arm, pose, scene, sets, path):
     plt.close(fig)
 
 
+def _urdf(runs: int) -> list[str]:
+    """The kuka URDF's meshes: native (GJK) against the numpy covering (coal from Python) on
+    random in-limit poses, 4 without collisions and 4 with them; per pose the medians."""
+    import os
+
+    import pybullet_data
+
+    from armangle.collision import free
+    from armangle.collision.urdf import urdf_scene
+
+    scene = urdf_scene(os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf"))
+    arm = scene.arm
+    rng = np.random.default_rng(2)
+    kinds = {False: [], True: []}
+    while min(len(v) for v in kinds.values()) < 4:
+        pose = armangle.fk(arm, rng.uniform(arm.lower, arm.upper))
+        try:
+            sets = collision_free_arm_angles_all(arm, pose, scene)
+        except armangle.ArmAngleError:
+            continue
+        hit = sum(float(s.feasible.measure) - float(s.measure) for s in sets.values()) > 1e-3
+        if len(kinds[hit]) < 4:
+            kinds[hit].append(pose)
+    rows = ["", "## The kuka URDF's convex meshes", "",
+            "pybullet's kuka_iiwa/model.urdf (8 STL meshes as coal convex hulls, 21 pairs), all 8 GCs",
+            f"of random in-limit poses; CPU medians of {runs} runs (native) and 3 runs (numpy covering with",
+            "coal called per pair from Python, `NATIVE_CONVEX = False`). Load averages at the start: "
+            f"{' '.join(Path('/proc/loadavg').read_text().split()[:3])}.", "",
+            "| pose | collisions | evaluations native / numpy | native | numpy | speed-up |",
+            "|---|---|---|---|---|---|"]
+    natives = []
+    for hit in (False, True):
+        for k, pose in enumerate(kinds[hit]):
+            med, _ = _median_cpu(lambda p=pose: collision_free_arm_angles_all(arm, p, scene), runs)
+            ev = collision_free_arm_angles_all(arm, pose, scene).evaluations
+            free.NATIVE_CONVEX = False
+            try:
+                nmed, _ = _median_cpu(lambda p=pose: collision_free_arm_angles_all(arm, p, scene), 3)
+                nev = collision_free_arm_angles_all(arm, pose, scene).evaluations
+            finally:
+                free.NATIVE_CONVEX = True
+            natives.append((hit, med))
+            rows.append(f"| {k + 1} | {'yes' if hit else 'no'} | {ev} / {nev} | {med * 1e3:.2f} ms | "
+                        f"{nmed * 1e3:.1f} ms | {nmed / med:.0f} x |")
+    apart = float(np.median([m for h, m in natives if not h]))
+    rows += ["", f"Median native time over the poses without collisions: {apart * 1e3:.2f} ms (goal <= 2 ms: "
+             f"{'met' if apart <= 2e-3 else 'not met'}); with collisions: "
+             f"{float(np.median([m for h, m in natives if h])) * 1e3:.2f} ms."]
+    return rows
+
+
 def main(argv):
     """Time both coverings, the batch and the dense check; write the table and the figure."""
+    if "--urdf-only" in argv:
+        runs = int(argv[argv.index("--runs") + 1]) if "--runs" in argv else 10
+        text = "# Collision-free arm angles with URDF meshes\n" + "\n".join(_urdf(runs)) + "\n"
+        OUT.mkdir(exist_ok=True)
+        (OUT / "collision_urdf.md").write_text(text)
+        print(text)
+        return 0
     runs = int(argv[argv.index("--runs") + 1]) if "--runs" in argv else 30
     layers = int(argv[argv.index("--map-layers") + 1]) if "--map-layers" in argv else 0
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"] * 3

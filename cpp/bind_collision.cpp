@@ -30,7 +30,7 @@ using I64 = std::int64_t;
 
 // Poses per thread, at least: a pose's covering takes ~20-500 us, a thread ~25 us to start.
 constexpr idx MIN_COLLISION_POSES_PER_THREAD = 4;
-constexpr std::size_t SCENE_FIELDS = 12;
+constexpr std::size_t SCENE_FIELDS = 14;
 
 [[noreturn]] void bad(const std::string& fn, const std::string& msg) { throw std::invalid_argument(fn + ": " + msg); }
 
@@ -51,6 +51,7 @@ struct SceneIn {
     NpIn<I64, 2> pairs;
     NpIn<I8, 1> kind;
     NpIn<double, 2> half, verts;
+    NpIn<std::int32_t, 1> adj_start, adj;
     collision::Scene s;
 };
 
@@ -77,6 +78,9 @@ void scene_of(nb::handle h, const char* fn, SceneIn& in) {
         PyErr_Clear();
         bad(fn, "scene.gjk_eps must be a number");
     }
+    const idx nv0 = static_cast<idx>(in.verts.shape(0));
+    in.adj_start = field<std::int32_t, 1>(t[12], {nv0 + 1}, fn, "scene.adj_start", "int32");
+    in.adj = field<std::int32_t, 1>(t[13], {-1}, fn, "scene.adj", "int32");
     collision::Scene& s = in.s;
     s.frame = view(in.frame);
     s.npts = view(in.npts);
@@ -90,6 +94,8 @@ void scene_of(nb::handle h, const char* fn, SceneIn& in) {
     s.verts = view(in.verts);
     s.vstart = view(in.vstart);
     s.gjk_eps = eps;
+    s.adj_start = view(in.adj_start);
+    s.adj = view(in.adj);
     const idx nv = static_cast<idx>(in.verts.shape(0));
     for (idx b = 0; b < nb_; ++b) {
         if (s.frame(b) < 0 || s.frame(b) > collision::WORLD_FRAME)
@@ -99,6 +105,18 @@ void scene_of(nb::handle h, const char* fn, SceneIn& in) {
             bad(fn, "scene.vstart must rise within 0.." + std::to_string(nv));
     }
     if (in.verts.shape(0) > 0 && in.verts.stride(0) != 3) bad(fn, "scene.verts must be C-contiguous");
+    // the adjacency: contiguous, rising offsets within the list, neighbours within their body
+    const idx na = static_cast<idx>(in.adj.shape(0));
+    if ((na > 0 && in.adj.stride(0) != 1) || in.adj_start.stride(0) != 1)
+        bad(fn, "scene.adj_start and scene.adj must be contiguous");
+    if (s.adj_start(0) < 0 || s.adj_start(nv) != na) bad(fn, "scene.adj_start must run from 0.. to len(scene.adj)");
+    for (idx b = 0; b < nb_; ++b)
+        for (idx r = s.vstart(b); r < s.vstart(b + 1); ++r) {
+            if (s.adj_start(r) > s.adj_start(r + 1)) bad(fn, "scene.adj_start must not fall");
+            for (idx e = s.adj_start(r); e < s.adj_start(r + 1); ++e)
+                if (s.adj(e) < 0 || s.adj(e) >= s.vstart(b + 1) - s.vstart(b))
+                    bad(fn, "scene.adj must index vertices of the same body");
+        }
     for (idx p = 0; p < np_; ++p) {
         const I64 i = s.pairs(p, 0), j = s.pairs(p, 1);
         if (i < 0 || i >= nb_ || j < 0 || j >= nb_) bad(fn, "scene.pairs must index the bodies");

@@ -248,6 +248,9 @@ struct Scene {
     View<const double, 2> verts;
     View<const std::int64_t, 1> vstart;
     double gjk_eps = 1e-9;
+    // per vertex row its first neighbour in adj (n_vertices + 1 entries), and the neighbours
+    // (indices within the body); an empty range: that body's supports scan every vertex
+    View<const std::int32_t, 1> adj_start, adj;
 };
 
 // The arm's constants of a flat pack (cpp/ik.hpp's layout).
@@ -284,6 +287,30 @@ class PoseCover {
         for (idx p = 0; p < np_; ++p) {
             if (scene.kind(p) == PAIR_CONVEX && !HAVE_GJK)
                 throw std::invalid_argument("collision: convex pairs need cpp/gjk.hpp, which this build lacks");
+        }
+        // Each convex body's bounding sphere in its frame (centre of its vertices' box, radius
+        // the farthest vertex plus the body's radius, widened for rounding): the distance of
+        // two spheres is a lower bound of the pair's, which spares GJK where it cannot matter.
+        sphere_.assign(static_cast<std::size_t>(nb * 4), 0.0);
+        for (idx b = 0; b < nb; ++b) {
+            const idx v0 = scene.vstart(b), v1 = scene.vstart(b + 1);
+            if (v1 == v0) continue;
+            double lo[3], hi[3];
+            for (int c = 0; c < 3; ++c) lo[c] = hi[c] = scene.verts(v0, c);
+            for (idx r = v0; r < v1; ++r)
+                for (int c = 0; c < 3; ++c) {
+                    lo[c] = std::min(lo[c], scene.verts(r, c));
+                    hi[c] = std::max(hi[c], scene.verts(r, c));
+                }
+            double* sp = &sphere_[static_cast<std::size_t>(4 * b)];
+            for (int c = 0; c < 3; ++c) sp[c] = 0.5 * (lo[c] + hi[c]);
+            double far = 0.0;
+            for (idx r = v0; r < v1; ++r) {
+                double d2 = 0.0;
+                for (int c = 0; c < 3; ++c) d2 += (scene.verts(r, c) - sp[c]) * (scene.verts(r, c) - sp[c]);
+                far = std::max(far, std::sqrt(d2));
+            }
+            sp[3] = (far + scene.radius(b)) * (1.0 + 1e-12) + 1e-12;
         }
     }
 
@@ -426,15 +453,44 @@ class PoseCover {
                 speed_[static_cast<std::size_t>(b)] = rho > 0.0 ? factor[f] * rho : 0.0;
             }
         }
-        // distances
+        // distances: a convex pair whose bounding spheres are farther apart than the clearance
+        // is free; its sphere distance stands for its distance until the ball needs better
         bool all_free = true;
+        deferred_.clear();
         for (idx p = 0; p < np_; ++p) {
             double lower, upper;
+            if (sc_.kind(p) == PAIR_CONVEX) {
+                const double cheap = sphere_distance(sc_.pairs(p, 0), sc_.pairs(p, 1));
+                if (cheap - clearance_ > DISTANCE_SLACK) {
+                    g_free_[static_cast<std::size_t>(p)] = g_hit_[static_cast<std::size_t>(p)] = cheap - clearance_;
+                    deferred_.push_back(p);
+                    continue;
+                }
+            }
             pair_distance(p, lower, upper);
             const double gf = lower - clearance_, gh = upper - clearance_;
             g_free_[static_cast<std::size_t>(p)] = gf;
             g_hit_[static_cast<std::size_t>(p)] = gh;
             all_free = all_free && gf > DISTANCE_SLACK;
+        }
+        if (all_free && !deferred_.empty()) {
+            // The ball is the least (g - slack) / v over the pairs. A deferred pair's true radius
+            // is at least its spheres' one, so only those below the least radius so far need
+            // their exact distance (most first): the ball comes out as with every pair exact.
+            double r = INF;
+            for (idx p = 0; p < np_; ++p) {
+                if (std::find(deferred_.begin(), deferred_.end(), p) != deferred_.end()) continue;
+                r = np_min(r, ball(p));
+            }
+            std::sort(deferred_.begin(), deferred_.end(), [this](idx a, idx b) { return ball(a) < ball(b); });
+            for (const idx p : deferred_) {
+                if (!(ball(p) < r)) break;
+                double lower, upper;
+                pair_distance(p, lower, upper);
+                g_free_[static_cast<std::size_t>(p)] = lower - clearance_;
+                g_hit_[static_cast<std::size_t>(p)] = upper - clearance_;
+                r = np_min(r, ball(p));
+            }
         }
         // the certified ball
         double r = all_free ? INF : 0.0;
@@ -497,6 +553,29 @@ class PoseCover {
         }
     }
 
+    // The free ball radius of pair p from its stored g_free (as the certified ball's loop).
+    double ball(idx p) const {
+        const double v = speed_[static_cast<std::size_t>(sc_.pairs(p, 0))] +
+                         speed_[static_cast<std::size_t>(sc_.pairs(p, 1))];
+        return v > 0.0 ? (g_free_[static_cast<std::size_t>(p)] - DISTANCE_SLACK) / v : INF;
+    }
+
+    // The distance of bodies i and j's bounding spheres at this evaluation: a lower bound of
+    // the distance of the bodies (each inside its sphere).
+    double sphere_distance(idx i, idx j) const {
+        double c[2][3];
+        const idx body[2] = {i, j};
+        for (int s = 0; s < 2; ++s) {
+            const double* w = world(sc_.frame(body[s]));
+            const double* sp = &sphere_[static_cast<std::size_t>(4 * body[s])];
+            for (int r = 0; r < 3; ++r) c[s][r] = w[4 * r] * sp[0] + w[4 * r + 1] * sp[1] + w[4 * r + 2] * sp[2] + w[4 * r + 3];
+        }
+        double d2 = 0.0;
+        for (int r = 0; r < 3; ++r) d2 += (c[0][r] - c[1][r]) * (c[0][r] - c[1][r]);
+        const double ri = sphere_[static_cast<std::size_t>(4 * i + 3)], rj = sphere_[static_cast<std::size_t>(4 * j + 3)];
+        return (std::sqrt(d2) - ri - rj) - 1e-12 * (1.0 + std::sqrt(d2));  // less the rounding
+    }
+
     // Lower and upper bounds of a convex pair's distance (its hulls grown by their radii).
     void convex_distance(idx i, idx j, double& lower, double& upper) const {
 #if ARMANGLE_HAVE_GJK
@@ -510,9 +589,9 @@ class PoseCover {
             }
         }
         const idx a0 = sc_.vstart(i), a1 = sc_.vstart(i + 1), b0 = sc_.vstart(j), b1 = sc_.vstart(j + 1);
-        const gjk::HullDistance d = gjk::hull_distance(
-            sc_.verts.data + a0 * 3, static_cast<int>(a1 - a0), rot[0], tr[0], sc_.radius(i),
-            sc_.verts.data + b0 * 3, static_cast<int>(b1 - b0), rot[1], tr[1], sc_.radius(j), sc_.gjk_eps);
+        const gjk::Hull ha = hull_of(a0, a1), hb = hull_of(b0, b1);
+        const gjk::HullDistance d =
+            gjk::hull_distance(ha, rot[0], tr[0], sc_.radius(i), hb, rot[1], tr[1], sc_.radius(j), sc_.gjk_eps);
         lower = d.lower;
         upper = d.upper;
 #else
@@ -521,6 +600,15 @@ class PoseCover {
         lower = upper = std::numeric_limits<double>::quiet_NaN();
 #endif
     }
+
+#if ARMANGLE_HAVE_GJK
+    // Vertex rows v0..v1 as a hull, with their adjacency when the scene has it.
+    gjk::Hull hull_of(idx v0, idx v1) const {
+        const bool adj = sc_.adj_start(v1) > sc_.adj_start(v0);
+        return gjk::Hull{sc_.verts.data + v0 * 3, static_cast<int>(v1 - v0), adj ? sc_.adj_start.data + v0 : nullptr,
+                         adj ? sc_.adj.data : nullptr, -1.0};
+    }
+#endif
 
     const Arm& arm_;
     const Scene& sc_;
@@ -532,7 +620,8 @@ class PoseCover {
     bool turning_ = false, use_dh0_ = true;
     bool need_frame_[10] = {};
     double world_[16 * 9] = {};
-    std::vector<double> hull_, speed_, g_free_, g_hit_;
+    std::vector<double> hull_, speed_, g_free_, g_hit_, sphere_;
+    std::vector<idx> deferred_;
     std::vector<std::pair<double, double>> pieces_;
     std::vector<Gap> stack_;
 };

@@ -6,10 +6,11 @@
 //   HullDistance hull_distance(va, na, Ra, ta, ra, vb, nb, Rb, tb, rb, eps)
 //   HullDistance hull_distance(const Hull& a, ..., const Hull& b, ..., eps)   (hill climbing)
 //
-// The quantity bounded is d = dist(A, B) - ra - rb, with A = Ra conv(va) + ta and
-// B = Rb conv(vb) + tb the hulls in the world and dist(A, B) >= 0 their Euclidean distance
-// (0 where they touch or overlap: penetration depth is not measured). So d <= 0 exactly where
-// the grown bodies touch or overlap, and where the hulls themselves overlap d = -(ra + rb).
+// The quantity bounded is d = sd(A, B) - ra - rb, with A = Ra conv(va) + ta and
+// B = Rb conv(vb) + tb the hulls in the world and sd(A, B) their signed distance: the
+// Euclidean distance where they are apart, minus the penetration depth (the origin's distance
+// to the boundary of A - B) where they overlap. So d <= 0 exactly where the grown bodies touch
+// or overlap, and d is 1-Lipschitz in the bodies' motion (what the covering's balls need).
 //
 // The iteration. D = A - B is convex, dist(A, B) = min |x| over x in D. The simplex holds up to
 // 4 points w = a - b of D (a a vertex of A, b one of B); v is the point of the simplex's hull
@@ -54,7 +55,10 @@
 // describe. upper - lower is at least 2 m (7e-15 S), so eps below that is met only at the
 // limit of the arithmetic (the iteration then stops for want of progress and returns its
 // bounds). Where the hulls are found to overlap (an enclosing tetrahedron, or v exactly 0),
-// lower = upper = -(ra + rb) (as rounded).
+// upper = -(ra + rb) - p with p a lower bound of the penetration (the origin's least distance
+// to the tetrahedron's face planes, less their rounding; 0 for v = 0), and lower =
+// -(ra + rb) - 2 (extents), a bound no penetration exceeds. Where no gap is proven (the lower
+// bound of the hull distance does not clear the rounding), lower is that same deep bound.
 //
 // Support mappings: the direction is turned into the body's frame (R^T d) and the vertex of
 // largest dot product taken, by a scan of all points, or, for a Hull with vertex adjacency,
@@ -333,12 +337,39 @@ inline double probe(Body& A, Body& B, const Point* y, int k, const Point* w, dou
     return lower;
 }
 
+// A lower bound of the penetration depth of A into B where the simplex y[0..3] (points of
+// D = A - B) holds the origin: the tetrahedron lies in D, so the origin's distance to D's
+// boundary is at least its distance to the tetrahedron's boundary, the least over its four
+// faces of the distance to the face's plane; each less twice the rounding allowance scaled by
+// the face normal's conditioning (0 where that leaves nothing).
+inline double tetra_depth(const Point* y, double margin) {
+    double depth = INFINITY;
+    for (int skip = 0; skip < 4; ++skip) {
+        V3 p[3];
+        int n = 0;
+        for (int i = 0; i < 4; ++i)
+            if (i != skip) p[n++] = y[i].w;
+        const V3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+        const V3 nrm = cross(e1, e2);
+        const double nn = dot(nrm, nrm);
+        if (!(nn > 0.0)) return 0.0;  // a flat tetrahedron: no interior to measure
+        const double len = std::sqrt(nn);
+        // the normal's rounding is relative to |e1| |e2|, amplified by 1 / sin of their angle
+        const double cond = std::fmax(1.0, std::sqrt(dot(e1, e1) * dot(e2, e2)) / len);
+        depth = std::fmin(depth, std::fabs(dot(nrm, p[0])) / len - 2.0 * margin * cond);
+    }
+    return std::fmax(0.0, depth);
+}
+
 inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps, Report* report) {
     Report local;
     Report& rep = report ? *report : local;
     rep = Report{CONVERGED, 0};
     const double grow = ra + rb;
-    const HullDistance overlap{-grow, -grow};
+    // Where the hulls overlap: d <= -(ra + rb) - depth, with depth a lower bound of the
+    // penetration (the signed distance of the hulls is minus the penetration depth); and
+    // d >= -(ra + rb) - 2 (extents), as no penetration exceeds the difference set's diameter.
+    const double deepest = 2.0 * (A.extent() + B.extent());
     // Start from the support in the direction from B's origin to A's, reversed.
     V3 d0{B.t[0] - A.t[0], B.t[1] - A.t[1], B.t[2] - A.t[2]};
     if (!(dot(d0, d0) > 0.0)) d0 = V3{1.0, 0.0, 0.0};
@@ -358,7 +389,7 @@ inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps, Repo
         const double vv = dot(v, v);
         if (!(vv > 0.0)) {
             rep.status = OVERLAP;
-            return overlap;
+            return HullDistance{-grow - deepest, -grow};
         }
         const double len = std::sqrt(vv);
         if (len < upper) upper = len;
@@ -385,7 +416,8 @@ inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps, Repo
         const int m = nearest(y, k, vv, lam, next, inside);
         if (inside) {
             rep.status = OVERLAP;
-            return overlap;
+            // the points of D carry no radius: their rounding is 32 u of the extents alone
+            return HullDistance{-grow - deepest, -grow - tetra_depth(y, 32.0 * 0x1p-53 * (A.extent() + B.extent()))};
         }
         if (m == 0) {  // no nearer point: the limit of the arithmetic
             lower = probe(A, B, y, k, &w, lower);
@@ -395,7 +427,10 @@ inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps, Repo
         k = m;
         v = next;
     }
-    return HullDistance{(lower - grow) - margin, (upper - grow) + margin};
+    // A lower bound of the hull distance that does not clear the rounding proves no gap, so the
+    // hulls may overlap: d's lower bound is then the deepest penetration's.
+    const double low = lower - margin > 0.0 ? (lower - grow) - margin : -grow - deepest;
+    return HullDistance{low, (upper - grow) + margin};
 }
 
 }  // namespace detail
@@ -405,7 +440,8 @@ inline HullDistance run(Body& A, Body& B, double ra, double rb, double eps, Repo
 // and the same for b: bounds on d = dist(hull A, hull B) - ra - rb (file comment).
 // lower <= d <= upper and upper - lower <= eps (absolute, m) unless the iteration stopped at
 // the limit of the arithmetic or the cap (the bounds are valid still). A value <= 0 means
-// touching or overlapping; where the hulls overlap, lower = upper = -(ra + rb) exactly.
+// touching or overlapping; where the hulls overlap, upper is -(ra + rb) less a bound of the
+// penetration and lower a bound below any penetration (file comment).
 inline HullDistance hull_distance(const double* va, int na, const double Ra[9], const double ta[3], double ra,
                                   const double* vb, int nb, const double Rb[9], const double tb[3], double rb,
                                   double eps) {

@@ -230,13 +230,14 @@ HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
                     "scenes with convex pairs take the numpy covering, tested against coal in "
                     "tests/test_collision_urdf.py")
 def test_native_convex_pairs_against_dense_coal(monkeypatch):
-    """The kuka URDF's convex meshes on the native path (gjk's lower bound certifying free
-    balls, its upper bound colliding ones), 2 random poses x 8 GCs: against dense sampling
-    (every 2e-3 rad) of coal's collide on the same hulls (tests/collision_oracle.py): no
-    sample reported free collides, and every free sample left out lies within tol + step of
-    a transition. (Not against the numpy covering with coal's distances to 1e-9: coal's
-    distance is 0 within ~1e-6 m of contact, where gjk's is not, so the two sets differ by up
-    to tol at boundaries and by the native set's gaps narrower than FLOOR x tol there.)"""
+    """The kuka URDF's convex meshes on the native path (gjk's lower bound certifying free balls,
+    its upper bound colliding ones) and on the numpy one, 2 random poses x 8 GCs each: against
+    dense sampling (every 2e-3 rad) of coal's collide on the same hulls
+    (tests/collision_oracle.py): no sample reported free collides, and every free sample left
+    out lies within tol + step of a transition. (Not against the numpy covering with coal's
+    distances to 1e-9: coal's distance is 0 within ~1e-6 m of contact, where gjk's is not, so
+    the two sets differ by up to tol at boundaries and by the native set's gaps narrower than
+    FLOOR x tol there.)"""
     import os
 
     from .collision_oracle import check_against_dense
@@ -246,17 +247,18 @@ def test_native_convex_pairs_against_dense_coal(monkeypatch):
     from armangle.collision.urdf import urdf_scene
 
     scene = urdf_scene(os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf"))
-    assert not free.native_covering(scene)  # off by default (free.NATIVE_CONVEX)
-    monkeypatch.setattr(free, "NATIVE_CONVEX", True)
-    assert free.native_covering(scene)
+    assert free.native_covering(scene)  # the default (free.NATIVE_CONVEX)
     arm = scene.arm
     samples = 0
-    for qi in random_joints(arm, np.random.default_rng(11), 2):
-        pose = armangle.fk(arm, qi)
-        mine = collision_free_arm_angles_all(arm, pose, scene, 0.0, TOL)
-        for gc in GCS:
-            n, _ = check_against_dense(scene, pose, gc, mine[gc], step=2e-3)
-            samples += n
+    for native in (True, False):  # and the numpy covering with coal's distances, switched to
+        monkeypatch.setattr(free, "NATIVE_CONVEX", native)
+        assert free.native_covering(scene) == native
+        for qi in random_joints(arm, np.random.default_rng(11), 2):
+            pose = armangle.fk(arm, qi)
+            mine = collision_free_arm_angles_all(arm, pose, scene, 0.0, TOL)
+            for gc in GCS:
+                n, _ = check_against_dense(scene, pose, gc, mine[gc], step=2e-3)
+                samples += n
     assert samples > 0
 
 

@@ -137,7 +137,10 @@ def test_urdf_meshes_against_coal(meshes):
         scan = _core.hull_distance(a.vertices, Ta, 0.0, b.vertices, Tb, 0.0, EPS)
         climb = _core.hull_distance(a.vertices, Ta, 0.0, b.vertices, Tb, 0.0, EPS, *a.adjacency, *b.adjacency)
         for lower, upper in (scan, climb):
-            assert 0.0 <= upper - lower <= EPS, (lower, upper)
+            # a proven gap: bounds eps wide; else (touching or overlapping, or apart by less than
+            # the rounding) lower is the deepest penetration's bound and upper <= eps
+            proven = upper - lower <= EPS
+            assert 0.0 <= upper - lower and (proven or (lower < 0.0 and upper <= EPS)), (lower, upper)
             if target is not None:
                 counts["slid"] += 1
                 assert lower <= max(target, 0.0) + tol and upper >= target - tol, (lower, upper, target)
@@ -146,6 +149,9 @@ def test_urdf_meshes_against_coal(meshes):
                 assert lower <= BAND_COAL, (lower, d)
                 if d < -BAND_COAL:
                     assert lower <= 0.0 and upper <= EPS, (lower, upper, d)
+                    # coal's depth (EPA) against our penetration bound: upper >= -depth
+                    assert upper >= d - TOL_MESH_REL * abs(d) - TOL_MESH_ABS - 1e-9, (upper, d)
+                    counts["depth"] = counts.get("depth", 0) + (upper < -1e-6)
             else:
                 _check_against_coal((lower, upper), d, TOL_MESH_REL * d + TOL_MESH_ABS)
                 if d > BAND_COAL:
@@ -295,10 +301,18 @@ def test_boxes_exact(case, radius):
     # d = dist - 2 radius exactly; lower <= d <= upper, compared squared in rationals.
     x = Fraction(lower) + 2 * Fraction(radius)
     y = Fraction(upper) + 2 * Fraction(radius)
+    if exact_sq == 0:  # touching or overlapping: the signed distance is minus the penetration,
+        # for axis-aligned boxes the least overlap along an axis (exact, in rationals)
+        depth = min(min(wa[1][k] - wb[0][k], wb[1][k] - wa[0][k]) for k in range(3))
+        assert x <= -depth <= y, (lower, upper, float(depth))
+        return
     assert x <= 0 or x * x <= exact_sq, (lower, float(exact_sq) ** 0.5)
     assert y >= 0 and y * y >= exact_sq, (upper, float(exact_sq) ** 0.5)
     extent = float(np.abs(local_a).sum(axis=1).max() + np.abs(local_b).sum(axis=1).max() + abs(shift))
     width = max(EPS, 1e-13 * extent)  # eps, or the rounding allowance at huge scales
+    if x <= 0:  # no gap proven (apart by less than the rounding): upper only, as for a touch
+        assert y * y <= Fraction(width) ** 2 + exact_sq, (lower, upper)
+        return
     if upper - lower > width:
         # Only where the iteration stalled at the limit of the arithmetic, next to a feature
         # thinner than sqrt(u) ~ 1e-8 of the scale, and no wider than a few times it.
@@ -307,8 +321,6 @@ def test_boxes_exact(case, radius):
         assert status == _core.GJK_STALLED and len(thin), (lower, upper, sizes, status)
         width = max(width, 4.0 * thin.max())
     assert upper - lower <= width, (lower, upper, extent, status)
-    if exact_sq == 0:
-        assert lower <= -2 * radius and upper <= width - 2 * radius
 
 
 @settings(max_examples=examples(300))
@@ -328,7 +340,9 @@ def test_parallel_faces_rotated(slide, gap, log_scale, seed):
     lower, upper = _core.hull_distance(va, Ta, 0.0, vb, Tb, 0.0, EPS)
     tol = 1e-13 * scale
     assert lower <= gap * scale + tol and upper >= gap * scale - tol, (lower, upper, gap * scale)
-    assert upper - lower <= max(EPS, tol)
+    # A gap within 100 x the rotated inputs' rounding may go unproven (the support plane's
+    # bound does not clear the rounding allowance): lower is then the deepest penetration's.
+    assert upper - lower <= max(EPS, tol) or (lower <= 0.0 and gap * scale <= 100 * tol)
 
 
 @settings(max_examples=examples(200))
@@ -362,7 +376,8 @@ def test_single_points_and_segments():
     """Coincident points, a point on a segment, collinear points, a point inside a box."""
     o = np.eye(4)
     p = np.zeros((1, 3))
-    assert _core.hull_distance(p, o, 0.1, p, o, 0.2, EPS) == (-0.30000000000000004, -0.30000000000000004)
+    lower, upper = _core.hull_distance(p, o, 0.1, p, o, 0.2, EPS)  # coincident: no depth
+    assert upper == -0.30000000000000004 and lower <= upper
     seg = np.array([[0.0, 0.0, 0.0], [0.25, 0.0, 0.0], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.0, 0.0]])
     T = np.eye(4)
     T[:3, 3] = [0.5, 0.0, 0.0]
@@ -374,7 +389,9 @@ def test_single_points_and_segments():
     box = SIGNS * 0.5
     small = SIGNS * 0.1
     T[:3, 3] = [0.2, -0.1, 0.3]
-    assert _core.hull_distance(box, o, 0.01, small, T, 0.02, EPS) == (-0.03, -0.03)
+    lower, upper = _core.hull_distance(box, o, 0.01, small, T, 0.02, EPS)
+    # the small box inside: its least way out is 0.3 (along +z), so d = -0.3 - 0.03
+    assert lower <= -0.33 - 1e-15 and -0.33 + 1e-15 <= upper <= -0.03
 
 
 def test_bad_input():

@@ -77,13 +77,13 @@ _I = NDArray[np.int64]
 #: Whether the native core computes convex pairs' distances (cpp/gjk.hpp built in).
 _HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
 #: Whether scenes with convex pairs take the native covering (gjk's bounds: the lower one
-#: certifies free balls, the upper one colliding balls). Off by default: gjk measures no
-#: penetration depth (its distance is at best 0 where hulls overlap), so a colliding convex
-#: pair certifies no colliding ball and the covering bisects every colliding arc down to
-#: ``tol``; on the kuka URDF's meshes that took 20-40 x the evaluations and ~10 x the time of
-#: the numpy covering with coal's signed distances on poses with collisions (3 x faster on
-#: poses without). Set it to True to take the native path for such scenes.
-NATIVE_CONVEX = False
+#: certifies free balls, the upper one colliding balls, with a penetration bound from GJK's
+#: enclosing tetrahedron where hulls overlap; a convex pair whose bounding spheres are apart
+#: is not given to GJK unless the ball needs it). On by default: on the kuka URDF's meshes it
+#: is ~20 x the numpy covering with coal's distances on poses without collisions and 8-15 x
+#: on poses with them (where it makes 2.5-4 x the evaluations, its penetration bound being
+#: weaker than coal's depth). False: such scenes take the numpy covering.
+NATIVE_CONVEX = True
 
 
 def native_covering(scene: CollisionScene) -> bool:

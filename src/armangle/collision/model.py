@@ -135,7 +135,10 @@ def native_scene(scene: CollisionScene) -> tuple[object, ...]:
     (n_bodies, 8, 3), radius and speed factor of :class:`SceneArrays`, the checked pairs in the
     order of :func:`pair_distances` with their kind (0 capsules, 1 capsule-box, 2 convex), the
     boxes' inverse poses and half extents, the convex bodies' vertices in their frames with
-    each body's first row (n_bodies + 1,), and :data:`GJK_EPS`."""
+    each body's first row (n_bodies + 1,), :data:`GJK_EPS`, and the convex meshes' vertex
+    adjacency for hill-climbing supports: per vertex row its first entry in the neighbour list
+    (n_vertices + 1,) and the neighbours (indices within the body), both int32 (a body without
+    adjacency has empty ranges and is scanned)."""
     cached = _NATIVE.get(scene)
     if cached is not None:
         return cached
@@ -146,10 +149,21 @@ def native_scene(scene: CollisionScene) -> tuple[object, ...]:
     vstart = np.concatenate([[0], np.cumsum([len(v) for v in verts])]).astype(np.int64)
     pairs = np.ascontiguousarray(np.concatenate([arr.cc, arr.cb, arr.cx]), dtype=np.int64).reshape(-1, 2)
     kind = np.repeat(np.arange(3, dtype=np.int8), [len(arr.cc), len(arr.cb), len(arr.cx)])
+    starts, neighbours, at = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)], 0
+    for i, (b, v) in enumerate(zip(scene.bodies, verts, strict=True)):
+        adj = b.shape.adjacency if (i in in_convex and isinstance(b.shape, Convex)) else None
+        if adj is None or len(adj[0]) != len(v) + 1:
+            starts.append(np.full(len(v), at, np.int32))
+        else:
+            starts.append((adj[0][:-1] + at).astype(np.int32))
+            neighbours.append(np.asarray(adj[1], dtype=np.int32))
+            at += len(adj[1])
+    adj_start = np.concatenate([*starts, np.array([at], np.int32)])
     f = np.ascontiguousarray
     out: tuple[object, ...] = (f(arr.frame, dtype=np.int64), npts, f(arr.ends), f(arr.radius), f(arr.rho),
                                pairs, kind, f(arr.box_inverse), f(arr.half),
-                               f(np.concatenate([np.zeros((0, 3)), *verts]).reshape(-1, 3)), vstart, GJK_EPS)
+                               f(np.concatenate([np.zeros((0, 3)), *verts]).reshape(-1, 3)), vstart, GJK_EPS,
+                               f(adj_start), f(np.concatenate(neighbours)))
     _NATIVE[scene] = out
     return out
 
