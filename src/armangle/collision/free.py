@@ -328,8 +328,8 @@ def collision_free_batch_arrays(robot: SRSArm | SpaceRobot, poses: ArrayLike, sc
         threads: Threads of the native loop (None or 0: the default).
 
     Returns:
-        (free, count, evaluations): NaN-padded intervals (n, 8, W, 2) [rad], their counts
-        (n, 8) and the arm angles evaluated (n, 8).
+        A tuple of the NaN-padded free intervals (n, 8, W, 2) [rad], their counts (n, 8)
+        and the arm angles evaluated (n, 8).
 
     Raises:
         InvalidArgumentError: As :func:`collision_free_arm_angles_all`; a scene with convex
