@@ -25,7 +25,8 @@ LAYERS = [
     "collision.nearest", "collision.urdf", "collision", "_native",
     "space.dynamics", "space.disturbance",
     "space._codegen", "space.objective",
-    "paths.costs", "paths.local", "paths.start", "search.chebyshev", "search.grid", "space.baseline",
+    "paths.costs", "paths.local", "paths.start", "paths.layers", "search.chebyshev", "search.grid",
+    "space.baseline",
     "search.disturbance", "search.native", "search.attitude", "search.joint_objectives", "objectives",
     "search.solver", "search.batch", "paths.plan", "paths.tracking", "maps.values", "maps.layout",
     "maps.store", "maps",
@@ -37,7 +38,8 @@ LAYERS = [
     "viz.plots", "bench.kinematics", "bench.threads", "bench.hot_path", "bench.dynamics",
     "bench.paper_disturbance", "bench.dh_urdf", "bench.numeric_peers", "bench.analytic_peers",
     "bench.peer_rows", "bench.peers", "bench.paths", "bench.maps", "bench.metaheuristics",
-    "bench.solve_costs", "bench.run", "bench.searches", "bench", "viz.viewer.nodes", "viz.viewer.session",
+    "bench.solve_costs", "bench.run", "bench.searches", "bench", "viz.viewer.nodes", "viz.viewer.collision",
+    "viz.viewer.session",
     "viz.viewer.app", "viz.viewer", "cli.view", "cli.commands", "cli", "cli.__main__",
 ]
 #: The arm side (numpy and the native core) never imports CasADi; the space side starts at dynamics.

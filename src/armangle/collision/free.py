@@ -13,6 +13,12 @@ up as not free once it is at most ``tol`` wide: the boundary there is located wi
 ``tol``. A gap between free arcs is queried on down to :data:`FLOOR` x ``tol`` (it closes
 unless a pair grazes the clearance there). Nothing is ever sampled: every arm angle
 reported free lies in a certified ball.
+
+The covering runs natively (``armangle._core.collision_free_one`` and
+``collision_free_batch``, cpp/collision.hpp) with the same certificate, rules and
+arithmetic, each gap queried on its own (depth first) instead of a round at a time: the
+same queries and the same free pieces. Scenes with convex pairs take the numpy loop here
+(:func:`_cover`, coal's signed distances) unless :data:`NATIVE_CONVEX` is set.
 """
 
 from __future__ import annotations
@@ -22,12 +28,22 @@ from collections.abc import Iterator, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armangle import _core
+from armangle._parallel import check_threads
 from armangle.arm.configurations import GC, GC4_INDEX, GCS, gc_index
-from armangle.arm.feasible import FeasibleArmAngles, feasible_arm_angles_all
+from armangle.arm.feasible import FeasibleArmAngles, feasible_arm_angles_all, feasible_arm_angles_batch
+from armangle.arm.feasible_results import FeasibleSets
 from armangle.arm.intervals import IntervalSet
-from armangle.arm.kinematics import ik_from_plane
+from armangle.arm.kinematics import arm_pack, ik_from_plane
 from armangle.arm.plane import arm_plane
-from armangle.collision.model import body_speeds, pair_distances, scene_arrays, world_frames
+from armangle.collision.model import (
+    body_speeds,
+    convex_vertices_known,
+    native_scene,
+    pair_distances,
+    scene_arrays,
+    world_frames,
+)
 from armangle.collision.rates import joint_rate_bounds
 from armangle.collision.scene import CollisionScene
 from armangle.collision.shapes import check_clearance
@@ -38,10 +54,13 @@ __all__ = [
     "DISTANCE_SLACK",
     "FLOOR",
     "MAX_ROUNDS",
+    "NATIVE_CONVEX",
     "CollisionFreeArmAngles",
     "CollisionFreeSets",
     "collision_free_arm_angles",
     "collision_free_arm_angles_all",
+    "collision_free_batch_arrays",
+    "native_covering",
 ]
 
 #: Taken off every distance before it certifies anything [m]: the closed-form distances
@@ -53,6 +72,27 @@ FLOOR = 1e-3
 MAX_ROUNDS = 200
 
 _F = NDArray[np.float64]
+_I = NDArray[np.int64]
+
+#: Whether the native core computes convex pairs' distances (cpp/gjk.hpp built in).
+_HAVE_GJK = bool(_core.collision_constants()["HAVE_GJK"])
+#: Whether scenes with convex pairs take the native covering (gjk's bounds: the lower one
+#: certifies free balls, the upper one colliding balls, with a penetration bound from GJK's
+#: enclosing tetrahedron where hulls overlap; a convex pair whose bounding spheres are apart
+#: is not given to GJK unless the ball needs it). On by default: on the kuka URDF's meshes it
+#: is ~20 x the numpy covering with coal's distances on poses without collisions and 8-15 x
+#: on poses with them (where it makes 2.5-4 x the evaluations, its penetration bound being
+#: weaker than coal's depth). False: such scenes take the numpy covering.
+NATIVE_CONVEX = True
+
+
+def native_covering(scene: CollisionScene) -> bool:
+    """Whether the native covering takes ``scene``: every scene without convex pairs, and,
+    with :data:`NATIVE_CONVEX` and the core's convex distance, those whose convex bodies are
+    meshes or boxes."""
+    if not len(scene_arrays(scene).cx):
+        return True
+    return NATIVE_CONVEX and _HAVE_GJK and convex_vertices_known(scene)
 
 
 class CollisionFreeArmAngles(IntervalSet):
@@ -67,23 +107,44 @@ class CollisionFreeArmAngles(IntervalSet):
         queries: Pair distance queries (evaluations x checked pairs).
     """
 
-    __slots__ = ("gc", "feasible", "clearance", "tol", "evaluations", "queries")
+    __slots__ = ("gc", "_feasible", "clearance", "tol", "evaluations", "queries")
 
     gc: GC
-    feasible: FeasibleArmAngles
+    _feasible: FeasibleArmAngles | FeasibleSets
     clearance: float
     tol: float
     evaluations: int
     queries: int
 
+    @property
+    def feasible(self) -> FeasibleArmAngles:
+        """The joint-limit feasible set it was cut from (built when first read)."""
+        source = self._feasible
+        return source if isinstance(source, FeasibleArmAngles) else source[self.gc]
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_rebuild, (self.intervals.copy(), self.gc, self.feasible, self.clearance, self.tol,
+                           self.evaluations, self.queries))
+
     @classmethod
-    def _make(cls, pieces: _F, gc: GC, feasible: FeasibleArmAngles, clearance: float, tol: float,
-              evaluations: int, queries: int) -> CollisionFreeArmAngles:
-        base = IntervalSet(pieces)
-        obj = cls.from_sorted(base.intervals, base.excluded)
-        obj.gc, obj.feasible, obj.clearance, obj.tol = gc, feasible, clearance, tol
+    def _make(cls, pieces: _F, gc: GC, feasible: FeasibleArmAngles | FeasibleSets, clearance: float,
+              tol: float, evaluations: int, queries: int, merged: bool = False) -> CollisionFreeArmAngles:
+        if merged:  # sorted, merged and within [-pi, pi] already (the native covering's)
+            iv = np.array(pieces, dtype=float).reshape(-1, 2)
+            iv.setflags(write=False)
+            obj = cls.from_sorted(iv, _NO_POINTS)
+        else:
+            base = IntervalSet(pieces)
+            obj = cls.from_sorted(base.intervals, base.excluded)
+        obj.gc, obj._feasible, obj.clearance, obj.tol = gc, feasible, clearance, tol
         obj.evaluations, obj.queries = evaluations, queries
         return obj
+
+
+def _rebuild(iv: _F, gc: GC, feasible: FeasibleArmAngles, clearance: float, tol: float, evaluations: int,
+             queries: int) -> CollisionFreeArmAngles:
+    """A pickled CollisionFreeArmAngles (its feasible set built)."""
+    return CollisionFreeArmAngles._make(iv, gc, feasible, clearance, tol, evaluations, queries, True)
 
 
 class CollisionFreeSets(Mapping[GC, CollisionFreeArmAngles]):
@@ -111,6 +172,10 @@ class CollisionFreeSets(Mapping[GC, CollisionFreeArmAngles]):
     def queries(self) -> int:
         """Pair distance queries over all GCs."""
         return sum(s.queries for s in self._sets.values())
+
+
+_NO_POINTS = np.empty(0)
+_NO_POINTS.setflags(write=False)
 
 
 def _initial_gaps(sets: list[FeasibleArmAngles], ks: list[int]) -> tuple[_F, ...]:
@@ -227,13 +292,63 @@ def collision_free_arm_angles_all(robot: SRSArm | SpaceRobot, pose: ArrayLike, s
     pose_arr = np.asarray(pose, dtype=float)
     feasible = feasible_arm_angles_all(arm, pose_arr, limits)
     ks = list(range(8)) if gcs is None else sorted({gc_index(g) for g in gcs})
-    sets = [feasible[GCS[kk]] for kk in ks]
-    free, evals = _cover(arm, scene, pose_arr, sets, ks, c, t)
+    native = native_covering(scene)
+    if native:  # the feasible sets' arrays as they are (a FeasibleArmAngles is built when read)
+        batch = feasible.batch
+        count = np.zeros(8, dtype=np.int64)
+        count[ks] = batch.count[ks]
+        out_iv, n, evals = _core.collision_free_one(pose_arr, batch.intervals, count, arm_pack(arm),
+                                                    native_scene(scene), c, t)
+        free = {kk: out_iv[kk, :n[kk]] for kk in ks}
+    else:
+        free_lists, evals_f = _cover(arm, scene, pose_arr, [feasible[GCS[kk]] for kk in ks], ks, c, t)
+        free = {kk: np.array(v).reshape(-1, 2) for kk, v in free_lists.items()}
+        evals = evals_f.astype(np.int64)
     n_pairs = len(scene.pairs)
-    out = {GCS[kk]: CollisionFreeArmAngles._make(np.array(free[kk]).reshape(-1, 2), GCS[kk], s, c, t,
-                                                 int(evals[kk]), int(evals[kk]) * n_pairs)
-           for kk, s in zip(ks, sets, strict=True)}
+    out = {GCS[kk]: CollisionFreeArmAngles._make(free[kk], GCS[kk], feasible, c, t, int(evals[kk]),
+                                                 int(evals[kk]) * n_pairs, native)
+           for kk in ks}
     return CollisionFreeSets(out)
+
+
+def collision_free_batch_arrays(robot: SRSArm | SpaceRobot, poses: ArrayLike, scene: CollisionScene,
+                                clearance: float = 0.0, tol: float = 1e-4, limits: JointLimits | None = None,
+                                threads: int | None = None) -> tuple[_F, _I, _I]:
+    """The collision-free sets of a batch of poses for all 8 GCs as arrays, in one native call
+    split over ``threads`` threads (the same sets as :func:`collision_free_arm_angles_all`
+    pose by pose; poses no GC reaches get empty sets).
+
+    Args:
+        robot: The arm, or a space robot (its arm).
+        poses: Tool poses in the arm's world frame, shape (n, 4, 4).
+        scene: The scene, built for this arm.
+        clearance: The least distance every checked pair must keep [m] (>= 0).
+        tol: How far a reported boundary may lie inside the true one [rad].
+        limits: Joint limits (default the arm's).
+        threads: Threads of the native loop (None or 0: the default).
+
+    Returns:
+        A tuple of the NaN-padded free intervals (n, 8, W, 2) [rad], their counts (n, 8)
+        and the arm angles evaluated (n, 8).
+
+    Raises:
+        InvalidArgumentError: As :func:`collision_free_arm_angles_all`; a scene with convex
+            pairs while the core has no convex distance (:func:`native_covering`).
+    """
+    arm, c, t = _check(robot, scene, clearance, tol)
+    nt = check_threads(threads)
+    if not native_covering(scene):
+        raise InvalidArgumentError("scene", scene, "a scene without convex pairs (the native core has no "
+                                   "convex distance yet; use collision_free_arm_angles_all)")
+    stack = np.ascontiguousarray(poses, dtype=float).reshape(-1, 4, 4)
+    if not len(stack):
+        return np.zeros((0, 8, 1, 2)), np.zeros((0, 8), dtype=np.int64), np.zeros((0, 8), dtype=np.int64)
+    feasible = feasible_arm_angles_batch(arm, stack, limits, threads=nt)
+    iv = np.where(np.isnan(feasible.intervals), 0.0, feasible.intervals)
+    count = np.where(feasible.status[:, None] == 0, feasible.count, 0).astype(np.int64)
+    free, n, evals = _core.collision_free_batch(stack, iv, count, arm_pack(arm), native_scene(scene), c, t,
+                                                nt)
+    return free, n, evals
 
 
 def collision_free_arm_angles(robot: SRSArm | SpaceRobot, pose: ArrayLike, scene: CollisionScene,

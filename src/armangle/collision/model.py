@@ -29,9 +29,10 @@ from numpy.typing import NDArray
 from armangle.arm.kinematics import dh_frames
 from armangle.collision.distance import segment_box_distance, segment_distance
 from armangle.collision.scene import CollisionScene
-from armangle.collision.shapes import WORLD, Box, Capsule, Convex
+from armangle.collision.shapes import WORLD, Body, Box, Capsule, Convex
 
-__all__ = ["SceneArrays", "body_speeds", "pair_distances", "scene_arrays", "world_frames"]
+__all__ = ["GJK_EPS", "SceneArrays", "body_speeds", "convex_vertices_known", "native_scene", "pair_distances",
+           "scene_arrays", "world_frames"]
 
 _F = NDArray[np.float64]
 _I = NDArray[np.int64]
@@ -66,6 +67,10 @@ class SceneArrays(NamedTuple):
 
 
 _CACHE: weakref.WeakKeyDictionary[CollisionScene, SceneArrays] = weakref.WeakKeyDictionary()
+_NATIVE: weakref.WeakKeyDictionary[CollisionScene, tuple[object, ...]] = weakref.WeakKeyDictionary()
+
+#: The gap a convex pair's distance bounds may leave (upper - lower) in the native covering [m].
+GJK_EPS = 1e-9
 
 
 def _line_distance(p: _F, origin: _F, direction: _F) -> _F:
@@ -122,6 +127,66 @@ def scene_arrays(scene: CollisionScene) -> SceneArrays:
     arrays = SceneArrays(frame, ends, radius, rho, idx(cc), idx(cb), idx(cx), box_inverse, half)
     _CACHE[scene] = arrays
     return arrays
+
+
+def native_scene(scene: CollisionScene) -> tuple[object, ...]:
+    """The scene as the native covering reads it (``armangle._core.collision_free_one``; cached
+    per scene): each body's frame (0..8), its count of distinct hull points, the hull points
+    (n_bodies, 8, 3), radius and speed factor of :class:`SceneArrays`, the checked pairs in the
+    order of :func:`pair_distances` with their kind (0 capsules, 1 capsule-box, 2 convex), the
+    boxes' inverse poses and half extents, the convex bodies' vertices in their frames with
+    each body's first row (n_bodies + 1,), :data:`GJK_EPS`, and the convex meshes' vertex
+    adjacency for hill-climbing supports: per vertex row its first entry in the neighbour list
+    (n_vertices + 1,) and the neighbours (indices within the body), both int32 (a body without
+    adjacency has empty ranges and is scanned)."""
+    cached = _NATIVE.get(scene)
+    if cached is not None:
+        return cached
+    arr = scene_arrays(scene)
+    npts = np.array([min(len(b.hull()[0]), 8) for b in scene.bodies], dtype=np.int64)
+    in_convex = {int(k) for k in arr.cx.ravel()}
+    verts = [_vertices(b) if i in in_convex else np.zeros((0, 3)) for i, b in enumerate(scene.bodies)]
+    vstart = np.concatenate([[0], np.cumsum([len(v) for v in verts])]).astype(np.int64)
+    pairs = np.ascontiguousarray(np.concatenate([arr.cc, arr.cb, arr.cx]), dtype=np.int64).reshape(-1, 2)
+    kind = np.repeat(np.arange(3, dtype=np.int8), [len(arr.cc), len(arr.cb), len(arr.cx)])
+    starts, neighbours, at = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)], 0
+    for i, (b, v) in enumerate(zip(scene.bodies, verts, strict=True)):
+        adj = b.shape.adjacency if (i in in_convex and isinstance(b.shape, Convex)) else None
+        if adj is None or len(adj[0]) != len(v) + 1:
+            starts.append(np.full(len(v), at, np.int32))
+        else:
+            starts.append((adj[0][:-1] + at).astype(np.int32))
+            neighbours.append(np.asarray(adj[1], dtype=np.int32))
+            at += len(adj[1])
+    adj_start = np.concatenate([*starts, np.array([at], np.int32)])
+    f = np.ascontiguousarray
+    out: tuple[object, ...] = (f(arr.frame, dtype=np.int64), npts, f(arr.ends), f(arr.radius), f(arr.rho),
+                               pairs, kind, f(arr.box_inverse), f(arr.half),
+                               f(np.concatenate([np.zeros((0, 3)), *verts]).reshape(-1, 3)), vstart, GJK_EPS,
+                               f(adj_start), f(np.concatenate(neighbours)))
+    _NATIVE[scene] = out
+    return out
+
+
+def _vertices(body: Body) -> _F:
+    """The points of a body's frame whose convex hull, grown by the body's radius, is the body
+    (a capsule's ends, a box's corners, a convex mesh's vertices); none (0, 3) for a shape
+    that is no grown polytope (a cylinder, a cone: such a pair stays off the native path)."""
+    s = body.shape
+    if isinstance(s, Convex):
+        local = s.vertices  # a mesh's hull points or a coal box's corners, in the geometry's frame
+        if local is None:
+            return np.zeros((0, 3))
+        return np.asarray(local @ s.pose[:3, :3].T + s.pose[:3, 3])
+    return np.asarray(body.hull()[0], dtype=float)
+
+
+def convex_vertices_known(scene: CollisionScene) -> bool:
+    """Whether every body of the scene's convex pairs has vertices (:func:`native_scene`)."""
+    t = native_scene(scene)
+    arr = scene_arrays(scene)
+    vstart = np.asarray(t[10])
+    return all(vstart[int(k) + 1] > vstart[int(k)] for k in arr.cx.ravel())
 
 
 def world_frames(scene: CollisionScene, q: _F) -> _F:
