@@ -196,15 +196,26 @@ def _one_pose_and_seed(pose: object, seed: object) -> bool:
             and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64)
 
 
+#: The arm's instance-dict entry holding its nearest-solution pack (its own limits; arms are
+#: immutable), as armangle.arm.kinematics caches the IK pack.
+_NEAREST_PACK = "_armangle_nearest_pack"
+_new_solution = tuple.__new__
+_certified_one = _core.nearest_certified_one
+
+
 def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
          gap: float) -> NearestSolution | None:
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
     batch path's arithmetic); None when nothing was found or the seed is not finite (the
     caller's general path then raises the right error)."""
-    q, gc, psi, d2, g, _, _, _ = _core.nearest_certified_one(pose, seed, _pack(arm), np.inf, gap)
+    pack = arm.__dict__.get(_NEAREST_PACK)
+    if pack is None:
+        pack = arm.__dict__[_NEAREST_PACK] = _pack(arm)
+    q, gc, psi, d2, g, _, _, _ = _certified_one(pose, seed, pack, math.inf, gap)
     if gc < 0:
         return None
-    return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK, np.array(g))
+    return _new_solution(NearestSolution, (q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK,
+                                           np.array(g)))
 
 
 def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:
