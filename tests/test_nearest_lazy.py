@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 
 import armangle
 from armangle import _core, presets
@@ -37,19 +37,23 @@ LIMIT_TOL = 1e-10
 WINDOW = 1.5e-6
 
 
-def _slack(arm, q):
+def _slack(arm, q, on_limit):
     """How far the two searches' answers may differ beyond their gaps [rad] for joints q: ROUND;
-    inside the stretched window (0 < |theta_4| <= WINDOW), where the sets are known to miss
-    configurations (issue 26 item 2; the strict xfails of tests/test_limit_settle.py) and IK
-    is past a limit by up to 2 |theta_4| (1 + 1 / |sin theta_2| + 1 / |sin theta_6|) per
-    joint (test_the_stretched_window), each search may settle a different such solution onto
-    the limits: sqrt(7) times that and LIMIT_TOL more."""
+    where either answer has a joint on a limit (``on_limit``), sqrt(7) LIMIT_TOL more: the
+    bounds count the limits widened by LIMIT_TOL, as IK does, and an answer found within it is
+    put onto the limit, nearer the seed by up to that (an exploring run found 4.8e-11 at
+    theta_4 = 0 with q_1 on its limit); inside the stretched window (0 < |theta_4| <= WINDOW),
+    where the sets are known to miss configurations (issue 26 item 2; the strict xfails of
+    tests/test_limit_settle.py) and IK is past a limit by up to 2 |theta_4| (1 + 1 / |sin
+    theta_2| + 1 / |sin theta_6|) per joint (test_the_stretched_window), each search may
+    settle a different such solution onto the limits: sqrt(7) times that and LIMIT_TOL more."""
     th = arm.dh_from_joints(q)
     t4 = np.abs(th[..., 3])
     s2, s6 = np.abs(np.sin(th[..., 1])), np.abs(np.sin(th[..., 5]))
     with np.errstate(divide="ignore", invalid="ignore"):
         window = 2.0 * t4 * (1.0 + 1.0 / s2 + 1.0 / s6) + LIMIT_TOL
-    return ROUND + np.where((t4 > 0.0) & (t4 <= WINDOW), np.sqrt(7.0) * window, 0.0)
+    return (ROUND + np.where((t4 > 0.0) & (t4 <= WINDOW), np.sqrt(7.0) * window, 0.0)
+            + np.where(on_limit, np.sqrt(7.0) * LIMIT_TOL, 0.0))
 
 
 def _urdf_arm():
@@ -103,7 +107,10 @@ def _check(arm, q, seeds):
     found = old["gc"] >= 0
     assert np.array_equal(new["gc"] >= 0, found)
     assert np.array_equal(new["status"], old["status"])
-    tol = (np.maximum(new["gap"], old["gap"]) + _slack(arm, q))[found]
+    on_limit = np.zeros(len(q), dtype=bool)
+    for r in (new, old):
+        on_limit |= ((r["q"] == arm.lower) | (r["q"] == arm.upper)).any(axis=-1)
+    tol = (np.maximum(new["gap"], old["gap"]) + _slack(arm, q, on_limit))[found]
     dn, do = new["d"][found], old["d"][found]
     assert (dn <= do + tol).all(), np.max(dn - do - tol)
     # The other way, a lazy answer may be nearer: the circle's arcs offer every arm angle where
@@ -138,6 +145,13 @@ def test_lazy_search_is_the_reference_within_their_gaps(name):
 
 @settings(max_examples=examples(200), suppress_health_check=[HealthCheck.too_slow])
 @given(case=singular_cases())
+# Found by an exploring run (20,000 examples): theta_4 = 0, q_1 1e-10 below its lower limit;
+# the reference answered 2.8e-10 farther with a gap of 2.3e-10, both answers on the limit.
+@example(case=("iiwa14",
+               [-2.9670597284903604, 1.84915996040631, -2.069367378355432, 0.0, -1.0942823489431799,
+                -0.31474603111966737, 1.96178480571587],
+               [-2.908947918070725, 1.8856172000249176, -2.0399541286898795, 0.002842224131579679,
+                -1.0396110502819351, -0.38839143981983404, 1.9454938109165647]))
 def test_lazy_search_on_the_singular_set(case):
     """The singular set as tests/test_nearest_certified.py draws it, one pair per example."""
     name, q, s = case
