@@ -185,3 +185,22 @@ def test_a_stop_from_a_colliding_start_is_collision_free_and_names_it():
     assert big.stop is not None and big.stop.kind == "collision"
     if len(big.q):
         assert coal_free_q(scene, big.q).all()
+
+
+def test_the_band_in_one_batch_equals_pose_by_pose(monkeypatch):
+    """collision_free_band's one native batch call gives the sets of the per-pose calls."""
+    from armangle.collision import band as cband
+    from armangle.paths.band import feasible_band
+
+    scene, poses = _scene(), _poses()
+    plain = feasible_band(ARM, poses)
+    batch = cband.collision_free_band(ARM, plain, scene)
+    monkeypatch.setattr(cband, "native_covering", lambda s: False)
+    each = cband.collision_free_band(ARM, plain, scene)
+    assert np.array_equal(batch.sets.count, each.sets.count)
+    assert np.array_equal(batch.sets.intervals, each.sets.intervals, equal_nan=True)
+
+    def measure(b):
+        return float(np.nansum(b.sets.intervals[..., 1] - b.sets.intervals[..., 0]))
+
+    assert measure(batch) < measure(plain) - 0.1  # the plate cuts the sets

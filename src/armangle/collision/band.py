@@ -15,7 +15,12 @@ from numpy.typing import NDArray
 
 from armangle.arm.configurations import GCS
 from armangle.arm.intervals import IntervalSet
-from armangle.collision.free import DISTANCE_SLACK, collision_free_arm_angles_all
+from armangle.collision.free import (
+    DISTANCE_SLACK,
+    collision_free_arm_angles_all,
+    collision_free_batch_arrays,
+    native_covering,
+)
 from armangle.collision.model import pair_distances, scene_arrays, world_frames
 from armangle.collision.scene import CollisionScene
 from armangle.collision.segment import segment_collision_free, segment_speed_factors
@@ -32,14 +37,22 @@ def collision_free_band(arm: SRSArm, band: FeasibleBand, scene: CollisionScene, 
     band's own sets, which may keep a singularity margin); the result is ``restricted``."""
     sets = band.sets
     n = len(band)
+    todo = [k for k in range(n) if band.reachable[k] and (sets.count[k] > 0).any()]
+    cut: dict[int, list[NDArray[np.float64]]] = {}
+    if todo and native_covering(scene):  # one native call for the whole band
+        iv, cnt, _ = collision_free_batch_arrays(arm, band.poses[todo], scene, clearance, tol, limits)
+        for i, k in enumerate(todo):
+            cut[k] = [iv[i, g, : int(cnt[i, g])] for g in range(8)]
+    else:
+        for k in todo:
+            free = collision_free_arm_angles_all(arm, band.poses[k], scene, clearance, tol, limits)
+            cut[k] = [free[gc].intervals for gc in GCS]
     free_sets: list[list[NDArray[np.float64]]] = []
     for k in range(n):
         row = [np.zeros((0, 2)) for _ in range(8)]
-        if band.reachable[k] and (sets.count[k] > 0).any():
-            free = collision_free_arm_angles_all(arm, band.poses[k], scene, clearance, tol, limits)
-            for g, gc in enumerate(GCS):
-                own = IntervalSet(sets.intervals[k, g, : int(sets.count[k, g])])
-                row[g] = (IntervalSet(free[gc].intervals) & own).intervals
+        for g in range(8) if k in cut else ():
+            own = IntervalSet(sets.intervals[k, g, : int(sets.count[k, g])])
+            row[g] = (IntervalSet(cut[k][g]) & own).intervals
         free_sets.append(row)
     width = max([1] + [len(iv) for row in free_sets for iv in row])
     intervals = np.full((n, 8, width, 2), np.nan)
