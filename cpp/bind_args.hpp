@@ -3,6 +3,9 @@
 //
 //   View<T, N> view(a)                               any NpIn / NpOut array
 //   void need_shape(a, {e0, e1, ...}, "fn", "name")   -1 leaves an extent free
+//   void bad_arg("fn", "message")                     throws ValueError "fn: message"
+//   NpIn<T, N> array_arg<T, N>(h, {e0, ...}, "fn", "name", "dtype", convert)
+//                                                    an input array of one dtype and shape
 //   plane::PlaneArgs plane_args_of(dh0_inv, tool_inv, use_dh0, use_tool, geom, cos_alpha,
 //                                  sin_alpha, orth_tol, reach_tol, "fn")
 #pragma once
@@ -32,6 +35,22 @@ void need_shape(const A& a, const std::array<idx, N>& ext, const char* fn, const
     if (a.ndim() == 1) got += ",";
     throw std::invalid_argument(std::string(fn) + ": " + name + " must have shape " + want + "), got " + got +
                                 ")");
+}
+
+[[noreturn]] inline void bad_arg(const std::string& fn, const std::string& msg) {
+    throw std::invalid_argument(fn + ": " + msg);
+}
+
+// An input array (a field of a tuple argument): T with N axes and the given extents (-1: any);
+// converted from another dtype or layout only with `convert`.
+template <class T, std::size_t N>
+NpIn<T, N> array_arg(nb::handle h, const std::array<idx, N>& ext, const char* fn, const char* name,
+                     const char* dtype, bool convert) {
+    NpIn<T, N> a;
+    if (!nb::try_cast(h, a, convert))
+        bad_arg(fn, std::string(name) + " must be a " + dtype + " array of " + std::to_string(N) + " axes");
+    need_shape(a, ext, fn, name);
+    return a;
 }
 
 inline plane::PlaneArgs plane_args_of(const NpIn<double, 2>& dh0_inv, const NpIn<double, 2>& tool_inv,

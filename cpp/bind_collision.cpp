@@ -32,15 +32,11 @@ using I64 = std::int64_t;
 constexpr idx MIN_COLLISION_POSES_PER_THREAD = 4;
 constexpr std::size_t SCENE_FIELDS = 14;
 
-[[noreturn]] void bad(const std::string& fn, const std::string& msg) { throw std::invalid_argument(fn + ": " + msg); }
+[[noreturn]] void bad(const std::string& fn, const std::string& msg) { bad_arg(fn, msg); }
 
-template <class T, int N>
+template <class T, std::size_t N>
 NpIn<T, N> field(nb::handle h, const std::array<idx, N>& ext, const char* fn, const char* name, const char* dtype) {
-    NpIn<T, N> a;
-    if (!nb::try_cast(h, a, false))
-        bad(fn, std::string(name) + " must be a " + dtype + " array of " + std::to_string(N) + " axes");
-    need_shape(a, ext, fn, name);
-    return a;
+    return array_arg<T, N>(h, ext, fn, name, dtype, false);  // the scene's arrays are made exact
 }
 
 // The scene tuple and the arrays its views read (kept alive while they are used).

@@ -29,7 +29,7 @@ using I8 = std::int8_t;
 using I64 = std::int64_t;
 using parallel::MIN_POSES_PER_THREAD;
 
-[[noreturn]] void bad(const std::string& fn, const std::string& msg) { throw std::invalid_argument(fn + ": " + msg); }
+[[noreturn]] void bad(const std::string& fn, const std::string& msg) { bad_arg(fn, msg); }
 
 // A tuple argument (a named tuple) with exactly `size` fields.
 nb::tuple fields_of(nb::handle h, std::size_t size, const char* fn, const char* name, const char* type) {
@@ -57,12 +57,9 @@ bool bool_of(nb::handle h, const char* fn, const char* name) {
 }
 
 // A float64 input field of N axes with the given extents (-1: any).
-template <int N>
+template <std::size_t N>
 NpIn<double, N> in_field(nb::handle h, const std::array<idx, N>& ext, const char* fn, const char* name) {
-    NpIn<double, N> a;
-    if (!nb::try_cast(h, a)) bad(fn, std::string(name) + " must be a float64 array of " + std::to_string(N) + " axes");
-    need_shape(a, ext, fn, name);
-    return a;
+    return array_arg<double, N>(h, ext, fn, name, "float64", true);
 }
 
 // An output field: a writable array of T with N axes, the given extents (-1: any), not converted.
