@@ -142,6 +142,10 @@ def _tan_tolerance(arm: SRSArm, q: np.ndarray) -> np.ndarray:
 #: to 1 below ~1e-8 rad; the plane takes cos theta_4 within 1e-12 of +-1 as exactly +-1
 #: (theta_4 below 1.4e-6 rad). Such elbows are exempt from the own-angle property.
 UNRESOLVED_ELBOW = 1.5e-6
+#: How far a side's tilt (|sin theta_2|, |sin theta_6|) is fixed by the pose next to a nearly
+#: stretched (folded) elbow, times |sin theta_4| (docs/singular.md): the round-off of the
+#: elbow's offset from the shoulder-wrist line, ~2.5e-16 m over the lengths.
+TILT_ROUND_OFF = 2.5e-16
 #: Slowest limit crossing the own-arm-angle property allows for [rad of joint per rad].
 MIN_RATE = 1e-3
 
@@ -203,6 +207,10 @@ FOUND = [
     # member there is a run of boundaries through the seam; the sweep only looked for runs
     # between -pi and pi and lost it (the set was [-22.8, 168.4] deg without pi).
     ("iiwa14", [-2.9670597283903604, 0.5, 0.0, -2.0943951023931953, -0.5, -2.0943951023931953, 0.0]),
+    # An exploring run: theta_2 = -1e-12 beside an elbow 1e-5 rad from stretched; the pose
+    # fixes the tilt only to ~2.5e-11, so the GC (-,+,+) family at the own arm angle has
+    # theta_1 = pi, past its limit: the own arm angle is in the (+,+,+) set (TILT_ROUND_OFF).
+    ("iiwa14", [0.0, -1e-12, 0.0, 1e-05, 0.0, 1.0, 0.0]),
 ]
 
 
@@ -224,6 +232,22 @@ def _check_own(arm: SRSArm, q: np.ndarray) -> None:
         return
     fs = armangle.feasible_arm_angles(arm, pose, tuple(gc))
     tol = _psi_tolerance(arm, q)
+    th = arm.dh_from_joints(q)
+    s4 = abs(np.sin(th[3]))
+    for k, j in ((0, 1), (2, 5)):
+        if 0.0 < abs(np.sin(th[j])) < 10.0 * TILT_ROUND_OFF / max(s4, 1e-300):
+            # The side's tilt below what a nearly stretched elbow lets the pose resolve
+            # (docs/singular.md, near stretched with a side singular): the sign of that side,
+            # and theta_1 (theta_5) with it, is round-off. The own arm angle is then in the set
+            # of one of the two signs, and IK there reaches the pose.
+            other = list(gc)
+            other[k] = -other[k]
+            sets = [fs, armangle.feasible_arm_angles(arm, pose, tuple(other))]
+            signs = (tuple(gc), tuple(other))
+            held = [g for g, f in zip(signs, sets, strict=True) if f.contains(psi, tol=tol)]
+            assert held, str((q.tolist(), np.degrees(psi), [f.intervals.tolist() for f in sets]))
+            assert _pose_error(arm, armangle.ik(arm, pose, psi, held[0]).q, pose) <= POSE_TOL
+            return
     if fs.is_empty and tol > 1e-6:
         # A joint of q on its limit and undetermined there by more than the slack (a joint
         # of a side within 1e-12 of singular turns at 1e12 rad per rad): whether the set
