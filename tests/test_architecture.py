@@ -22,7 +22,7 @@ LAYERS = [
     "arm.urdf",
     "presets", "collision.shapes", "collision.distance", "collision.scene", "collision.rates",
     "collision.model", "collision.segment", "collision.free", "collision.band",
-    "collision.nearest", "collision.urdf", "collision", "_native",
+    "collision.nearest", "collision.nearest_api", "collision.urdf", "collision", "_native",
     "space.dynamics", "space.disturbance",
     "space._codegen", "space.objective",
     "paths.costs", "paths.local", "paths.start", "paths.layers", "search.chebyshev", "search.grid",

@@ -172,3 +172,29 @@ def test_the_covering_configuration_replaces_an_unfree_split():
     d = float(np.linalg.norm(q - (q0 + 0.1)))
     assert abs(float(out.distance) - d) < 1e-15
     assert abs(float(out.gap) - (float(near.gap) + d - float(near.distance))) < 1e-15
+
+
+def test_armangle_ik_nearest_takes_collision():
+    """armangle.ik_nearest: without a scene the arm layer's search (the same answer); with
+    one, ik_nearest_collision_free's, and a batch pose by pose with a status per pose (an
+    unreachable pose reported, not raised); max_distance applies to the free answer."""
+    from armangle.arm import nearest as plain
+
+    q = np.radians(POSES[0])
+    scene, pose = _scene(q), armangle.fk(IIWA, q)
+    psi, gc = armangle.arm_angles_from_joints(IIWA, q)
+    seed = _seed_in_the_wall(pose, scene, tuple(gc))
+    a, b = armangle.ik_nearest(IIWA, pose, seed), plain.ik_nearest(IIWA, pose, seed)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    one = armangle.ik_nearest(IIWA, pose, seed, collision=scene)
+    ref = ik_nearest_collision_free(IIWA, pose, seed, scene)
+    assert np.array_equal(one.q, ref.q) and float(one.distance) == float(ref.distance)
+    assert float(one.distance) > float(b.distance) + 1e-3  # the wall moves the answer
+    far = pose.copy()
+    far[:3, 3] = [5.0, 0.0, 0.0]
+    batch = armangle.ik_nearest(IIWA, np.stack([pose, far, pose]), seed, collision=scene)
+    assert batch.found.tolist() == [True, False, True]
+    assert batch.status.tolist() == [0, int(armangle.IKStatus.UNREACHABLE), 0]
+    assert np.array_equal(batch.q[0], ref.q) and np.isnan(batch.q[1]).all()
+    with pytest.raises(EmptyFeasibleSetError, match="max_distance"):
+        armangle.ik_nearest(IIWA, pose, seed, max_distance=0.5 * float(one.distance), collision=scene)

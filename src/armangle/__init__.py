@@ -37,9 +37,9 @@ if TYPE_CHECKING:
     from armangle.arm.limit_avoidance import limit_avoiding_arm_angle as limit_avoiding_arm_angle
     from armangle.arm.limit_avoidance import limit_avoiding_arm_angle_batch as limit_avoiding_arm_angle_batch
     from armangle.arm.nearest import NearestSolution as NearestSolution
-    from armangle.arm.nearest import ik_nearest as ik_nearest
     from armangle.arm.urdf import arm_from_urdf as arm_from_urdf
     from armangle.arm.urdf import space_robot_from_urdf as space_robot_from_urdf
+    from armangle.collision.nearest_api import ik_nearest as ik_nearest
     from armangle.exceptions import ArmAngleError as ArmAngleError
     from armangle.exceptions import AttitudeBoundError as AttitudeBoundError
     from armangle.exceptions import EmptyFeasibleSetError as EmptyFeasibleSetError
@@ -70,7 +70,7 @@ __version__ = "0.2.0"
 _EXPORTS = {
     "fk": "arm.kinematics", "ik": "arm.kinematics", "ik_all": "arm.kinematics",
     "arm_angles_from_joints": "arm.kinematics", "IKSolutions": "arm.kinematics",
-    "ik_nearest": "arm.nearest", "NearestSolution": "arm.nearest",
+    "ik_nearest": "collision.nearest_api", "NearestSolution": "arm.nearest",
     "feasible_arm_angles": "arm.feasible", "feasible_arm_angles_all": "arm.feasible",
     "feasible_arm_angles_batch": "arm.feasible", "FeasibleArmAngles": "arm.feasible_results",
     "FeasibleSets": "arm.feasible_results", "FeasibleBatch": "arm.feasible_results",
