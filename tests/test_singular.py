@@ -164,6 +164,24 @@ def _psi_tolerance(arm: SRSArm, q: np.ndarray) -> float:
     return 1e-9 + float(np.max(np.where(on_limit, uncertain, 0.0))) / MIN_RATE
 
 
+def _tangent_tolerance(arm: SRSArm, pose: np.ndarray, psi: float, gc: tuple[int, int, int],
+                       q: np.ndarray) -> float:
+    """Where a joint of q on its limit crosses it slowly (``|dq/dpsi| < MIN_RATE``, next to a
+    tangency of the joint's curve with its limit), the crossing is a near-double root of the
+    boundary equation, placed only to ``sqrt(2 e / |q''|)`` for a joint uncertainty e (the
+    limit tolerance and the round-off of :func:`_psi_tolerance`): that, else 0. The rate and
+    the curvature are central differences of IK over 1e-4 rad."""
+    h = 1e-4
+    qs = armangle.ik(arm, pose, psi + np.array([-h, 0.0, h]), gc).q
+    rate, curv = (qs[2] - qs[0]) / (2 * h), (qs[2] - 2 * qs[1] + qs[0]) / h ** 2
+    e = LIMIT_TOL + PSI_ROUND_OFF / max(abs(np.sin(arm.dh_from_joints(q)[3])), 1e-300)
+    on_limit = (np.abs(q - arm.lower) <= e) | (np.abs(q - arm.upper) <= e)
+    slow = on_limit & (np.abs(rate) < MIN_RATE)
+    if not slow.any():
+        return 0.0
+    return float(np.sqrt(2.0 * e / np.maximum(np.abs(curv[slow]), 1e-6)).max())
+
+
 def _pose_error(arm: SRSArm, q: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.abs(armangle.fk(arm, q) - pose).max(axis=(-1, -2))
 
@@ -254,6 +272,7 @@ def _check_own(arm: SRSArm, q: np.ndarray) -> None:
         # reaches it is the problem's conditioning. The pose is still solved.
         assert _pose_error(arm, armangle.ik(arm, pose, psi, tuple(gc)).q, pose) <= POSE_TOL
         return
+    tol = max(tol, _tangent_tolerance(arm, pose, psi, tuple(gc), q))
     assert fs.contains(psi, tol=tol), str((q.tolist(), np.degrees(psi), fs.intervals.tolist()))
     sol = armangle.ik(arm, pose, psi, tuple(gc))
     assert _pose_error(arm, sol.q, pose) <= POSE_TOL
@@ -386,3 +405,19 @@ def test_own_arm_angle_at_the_seam_with_joints_on_limits(name):
         if not fs.contains(psi[k], tol=1e-9):
             missing.append((q[k].tolist(), float(psi[k]), fs.intervals.tolist()))
     assert not missing, missing
+
+
+def test_a_slow_crossing_of_a_limit_at_the_own_arm_angle():
+    """An exploring run's counterexample (a random arm hypothesis drew): q6 on its lower limit
+    where theta_6's curve nearly touches it, so the set is a sliver [7.0e-9, 3.9e-7] rad and
+    the own arm angle 0 lies 7e-9 outside it, beyond the rate-based tolerance (2.2e-9); the
+    crossing's place is fixed only to sqrt(2 e / |q6''|) (:func:`_tangent_tolerance`)."""
+    arm = SRSArm(name="random", d_bs=0.5, d_se=1.0, d_ew=1.0, d_wt=0.25,
+                 lower=np.array([-2.96705973, -2.96705973, -2.96705973, -2.96705973, -2.96705973,
+                                 -2.0943951023931953, -2.96705973]),
+                 upper=np.array([2.96705973, 2.96705973, 2.96705973, 2.96705973, 2.96705973,
+                                 2.0943951023931953, 2.96705973]),
+                 joint_sign=np.ones(7), joint_offset=np.array([0.0, np.pi / 2, 0.0, 0.0, -np.pi, 0.0, 0.0]),
+                 dh0_transform=np.eye(4), tool_transform=np.diag([-1.0, -1.0, 1.0, 1.0]))
+    q = np.array([0.0, 0.0, 0.0, 1.0, 1.192092896e-07, -2.0943951023931953, 0.0])
+    _check_own(arm, q)
