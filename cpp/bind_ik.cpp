@@ -14,6 +14,7 @@
 #include <nanobind/stl/string.h>
 
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -380,7 +381,7 @@ void register_ik(nb::module_& m) {
 
     m.def(
         "ik_single",
-        [](nb::handle pose, nb::handle psi, nb::handle gcs, nb::handle pack) -> nb::object {
+        [](nb::handle pose, nb::handle psi, nb::handle gcs, nb::handle pack, double bend) -> nb::object {
             View<const double, 2> pv;
             if (!f64_view<2>(pose.ptr(), {4, 4}, &pv)) return nb::none();
             double a;
@@ -426,14 +427,17 @@ void register_ik(nb::module_& m) {
                                {g, 7});
             View<bool, 1> wv(static_cast<bool*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(within.ptr()))),
                              {g});
-            const int st = ik::ik_single(pv, a, gv, p, qv, wv);
+            const int st = ik::ik_single(pv, a, gv, p, qv, wv, bend);
             return nb::make_tuple(q, st, within);
         },
         nb::arg("pose"), nb::arg("psi"), nb::arg("gcs"), nb::arg("pack"),
+        nb::arg("bend") = std::numeric_limits<double>::quiet_NaN(),
         "IK of one pose, a float64 (4, 4) array of any strides, at one finite arm angle psi "
         "(float or int) [rad]: (q, status, within) for the GC indices gcs, an int64 array (G,) "
         "(q (G, 7) [rad], within (G,)) or one int (q (7,), within ()); the arm's constants "
-        "packed by armangle.kernels.ik.pack_args. None where pose or psi is not of that kind.");
+        "packed by armangle.kernels.ik.pack_args. None where pose or psi is not of that kind. "
+        "The status has WINDOW_BIT or-ed in for a pose in a window with no bend given; bend: the "
+        "window's bend [rad].");
 
     m.def(
         "ik_packed",

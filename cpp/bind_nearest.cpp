@@ -150,7 +150,8 @@ void register_nearest(nb::module_& m) {
 
     m.def(
         "nearest_certified_one",
-        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap) {
+        [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap,
+           double bend) {
             const char* fn = "nearest_certified_one";
             check_shape(pose, {4, 4}, fn, "pose");
             check_shape(seed_q, {7}, fn, "seed_q");
@@ -176,17 +177,21 @@ void register_nearest(nb::module_& m) {
                     static thread_local certified::Search search;
                     r = certified::certified_packed(view(pose), View<const double, 1>(seed_m, {7}),
                                                     View<const double, 1>(seed_dh, {7}), p.data, max_d2, gap, search,
-                                                    stats);
+                                                    stats, bend);
                 }
             }
             View<double, 1> qv;
             auto q = new_array<double, 1>({7}, &qv);
             std::memcpy(qv.data, r.q, sizeof r.q);
-            return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, r.status, stats.pieces, stats.evals);
+            const int st = r.status | (r.window != 0 && r.status == plane::OK && std::isnan(bend) ? plane::WINDOW_BIT : 0);
+            return nb::make_tuple(q, r.gc, r.psi, r.d2, r.gap, st, stats.pieces, stats.evals);
         },
         nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
+        nb::arg("bend") = std::numeric_limits<double>::quiet_NaN(),
         "nearest_certified of one pose (4, 4) and seed (7,) [rad]: (q (7,), GC index, psi, squared distance, "
-        "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0.");
+        "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0. "
+        "bend: for a pose in a stretched (folded) window, the plane's bend there [rad] (NaN: 0, and "
+        "the status has WINDOW_BIT or-ed in).");
 
     m.def(
         "nearest_certified_given",

@@ -5,6 +5,7 @@
 #include <nanobind/nanobind.h>
 
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -28,7 +29,7 @@ void register_packed(nb::module_& m) {
 
     m.def(
         "feasible_flat",
-        [](nb::handle pose_h, nb::handle pack_h, int g_lo, int g_hi) {
+        [](nb::handle pose_h, nb::handle pack_h, int g_lo, int g_hi, double bend) {
             const char* fn = "feasible_flat";
             // A float64 array is read through numpy's C API (most calls); anything else is
             // converted as the batch entries convert it.
@@ -62,7 +63,7 @@ void register_packed(nb::module_& m) {
             packed::Flat res;
             {
                 nb::gil_scoped_release release;
-                packed::feasible_flat(pv, p, g_lo, g_hi, res);
+                packed::feasible_flat(pv, p, g_lo, g_hi, res, bend);
             }
             const npy_intp df[1] = {static_cast<npy_intp>(res.f_size())};
             const npy_intp dn[1] = {static_cast<npy_intp>(res.n_size())};
@@ -73,9 +74,11 @@ void register_packed(nb::module_& m) {
             return nb::make_tuple(f, n);
         },
         nb::arg("pose"), nb::arg("pack"), nb::arg("g_lo"), nb::arg("g_hi"),
+        nb::arg("bend") = std::numeric_limits<double>::quiet_NaN(),
         "The feasible sets of one pose (4, 4) for GC4 g_lo..g_hi-1 as two flat arrays (f, n): "
         "float64 roots (2, 6, 8), singular (2, 4), then intervals (8, K, 2) from FLAT_FIXED; int64 "
-        "status, K, merged count (8), theta4_ok (8), bits (2, 2, 6), degenerate (2, 2), then "
+        "status (WINDOW_BIT or-ed in for a pose in a window with no bend given; bend: the "
+        "window's bend [rad]), K, merged count (8), theta4_ok (8), bits (2, 2, 6), degenerate (2, 2), then "
         "binding (8, K, 2) from INT_FIXED. pack: the plane's entries of the arm pack, then "
         "pack_limits.");
 

@@ -109,6 +109,7 @@ void register_plane(nb::module_& m) {
             nb::dict d;
             d["STRETCH_TOL"] = plane::STRETCH_TOL;
             d["FOLD_TOL"] = plane::FOLD_TOL;
+            d["WINDOW_BIT"] = plane::WINDOW_BIT;
             d["OK"] = plane::OK;
             d["UNREACHABLE"] = plane::UNREACHABLE;
             d["NONFINITE"] = plane::NONFINITE;

@@ -272,6 +272,45 @@ void register_singular(nb::module_& m) {
         "(x_sw, distance, theta4, shoulder, wrist, coefficients, split coefficients, singular points, "
         "degenerate sides int8, status int8); see armangle.arm_plane.arm_plane.");
     m.def(
+        "arm_plane_bent",
+        [](NpIn<double, 3> pose, NpIn<double, 1> bend, NpIn<double, 2> dh0_inv, NpIn<double, 2> tool_inv,
+           bool use_dh0, bool use_tool, NpIn<double, 1> geom, NpIn<double, 1> cos_alpha, NpIn<double, 1> sin_alpha,
+           double orth_tol, double reach_tol) {
+            need_shape(pose, std::array<idx, 3>{-1, 4, 4}, "arm_plane_bent", "pose");
+            const idx n = static_cast<idx>(pose.shape(0));
+            need_shape(bend, std::array<idx, 1>{n}, "arm_plane_bent", "bend");
+            const plane::PlaneArgs args = plane_args_of(dh0_inv, tool_inv, use_dh0, use_tool, geom, cos_alpha,
+                                                        sin_alpha, orth_tol, reach_tol, "arm_plane_bent");
+            View<double, 2> x_sw, theta4;
+            View<double, 1> dist;
+            View<double, 5> shoulder, wrist, coef, split;
+            View<double, 3> sing;
+            View<std::int8_t, 3> deg;
+            View<std::int8_t, 1> status, window;
+            auto a_x = new_array<double, 2>({n, 3}, &x_sw);
+            auto a_d = new_array<double, 1>({n}, &dist);
+            auto a_t = new_array<double, 2>({n, 2}, &theta4);
+            auto a_sh = new_array<double, 5>({n, 2, 3, 3, 3}, &shoulder);
+            auto a_w = new_array<double, 5>({n, 2, 3, 3, 3}, &wrist);
+            auto a_c = new_array<double, 5>({n, 2, 6, 2, 3}, &coef);
+            auto a_sp = new_array<double, 5>({n, 2, 6, 2, 3}, &split);
+            auto a_si = new_array<double, 3>({n, 2, 4}, &sing);
+            auto a_de = new_array<std::int8_t, 3>({n, 2, 2}, &deg);
+            auto a_st = new_array<std::int8_t, 1>({n}, &status);
+            auto a_wi = new_array<std::int8_t, 1>({n}, &window);
+            {
+                nb::gil_scoped_release release;
+                singular::arm_plane(view(pose), args, x_sw, dist, theta4, shoulder, wrist, coef, split, sing, deg,
+                                    status, view(bend), window);
+            }
+            return nb::make_tuple(a_x, a_d, a_t, a_sh, a_w, a_c, a_sp, a_si, a_de, a_st, a_wi);
+        },
+        nb::arg("pose"), nb::arg("bend"), nb::arg("dh0_inv"), nb::arg("tool_inv"), nb::arg("use_dh0"),
+        nb::arg("use_tool"), nb::arg("geom"), nb::arg("cos_alpha"), nb::arg("sin_alpha"), nb::arg("orth_tol"),
+        nb::arg("reach_tol"),
+        "arm_plane with a bend (n,) [rad] for the poses in a window (cpp/plane.hpp; NaN: bend 0), "
+        "and an eleventh output: the window flag (n,) int8 (0 none, 1 stretched, 2 folded).");
+    m.def(
         "midpoint_bounds",
         [](NpIn<double, 1> start, NpIn<double, 1> width, NpIn<double, 1> margin, bool plain, double tol) {
             need_shape(start, std::array<idx, 1>{6}, "midpoint_bounds", "start");

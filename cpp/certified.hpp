@@ -993,6 +993,7 @@ struct Answer {
     std::int64_t gc;
     double psi, d2, gap;
     int status;
+    int window = 0;  // the plane's window flag (plane::PlaneResult; 0 on the seed's own path)
 };
 
 // The certified nearest solution of one pose (4, 4) to one seed (its DH angles sdh) under
@@ -1049,7 +1050,7 @@ struct Given {
 
 inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& args, const sweep::LimitArgs& lim,
                             const ik::JointArgs& ja, double max_d2, double gap_tol, Search& S, Stats& stats,
-                            const Given* given = nullptr) {
+                            const Given* given = nullptr, double bend = NAN) {
     Answer ans;
     for (double& v : ans.q) v = NAN;
     ans.gc = -1;
@@ -1059,8 +1060,11 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
     packed::PoseWork w(args, lim);
     packed::OneRow row;
     const sweep::FeasibleArrays out = row.view();
-    const int st = plane::plane_one(pose, w.args, w.x_sw_v(), w.theta4_v(), w.shoulder_v(), w.wrist_v(), w.work).status;
+    const plane::PlaneResult pr =
+        plane::plane_one(pose, w.args, w.x_sw_v(), w.theta4_v(), w.shoulder_v(), w.wrist_v(), w.work, bend);
+    const int st = pr.status;
     ans.status = st;
+    ans.window = pr.window;
     if (st != plane::OK) return ans;
     plane::coefficients_one(w.shoulder_v(), w.wrist_v(), w.coef_v());
     singular::split_coefficients_one(w.shoulder_v(), w.wrist_v(), w.split_v());
@@ -1269,7 +1273,7 @@ inline Answer certified_one(V2 pose, V1 seed, V1 sdh, const plane::PlaneArgs& ar
 // within the limits and reaches a pose the plane checks accept (seeds::seed_solves), else
 // certified_one.
 inline Answer certified_packed(V2 pose, V1 seed, V1 sdh, const double* pack, double max_d2, double gap_tol, Search& S,
-                               Stats& stats) {
+                               Stats& stats, double bend = NAN) {
     const auto [args, ja] = ik::unpack_args(pack);
     if (plane::pose_check(pose, args.orth_tol).status == plane::OK &&
         seeds::seed_solves(pose, seed, pack, ja.lower, ja.upper)) {
@@ -1284,7 +1288,7 @@ inline Answer certified_packed(V2 pose, V1 seed, V1 sdh, const double* pack, dou
         return a;
     }
     const sweep::LimitArgs lim = packed::unpack_limits(pack + ik::PACK_SIZE);
-    return certified_one(pose, seed, sdh, args, lim, ja, max_d2, gap_tol, S, stats);
+    return certified_one(pose, seed, sdh, args, lim, ja, max_d2, gap_tol, S, stats, nullptr, bend);
 }
 
 // certified_packed over poses first..stop-1 of pose (n, 4, 4) and seeds (n, 7) (their DH

@@ -382,11 +382,14 @@ struct PlaneState {
     Small<std::int8_t, 2, 2> deg_s;
     int g_lo = 0, g_hi = 0;
     bool lazy = false, done = false;
+    int window = 0;  // the plane's window flag (plane::PlaneResult)
 
-    // The plane of pose p (4, 4) for GC4 g_lo..g_hi-1; its status.
-    int compute(const View<const double, 2>& p, const plane::PlaneArgs& args, int lo, int hi) {
+    // The plane of pose p (4, 4) for GC4 g_lo..g_hi-1 (at a bend in a window, NaN: bend 0); its status.
+    int compute(const View<const double, 2>& p, const plane::PlaneArgs& args, int lo, int hi, double bend = NAN) {
         auto sh = shoulder.view(), wr = wrist.view();
-        const int st = plane::plane_range(p, args, x_sw.view(), theta4_s.view(), sh, wr, work, lo, hi).status;
+        const plane::PlaneResult pr = plane::plane_range(p, args, x_sw.view(), theta4_s.view(), sh, wr, work, lo, hi, bend);
+        const int st = pr.status;
+        window = pr.window;
         plane::coefficients_range(sh, wr, coef_s.view(), lo, hi);
         g_lo = lo;
         g_hi = hi;
@@ -512,15 +515,16 @@ inline void ik_packed(const View<const double, 3>& pose, const View<const std::i
 
 // IK of one pose (4, 4) at one arm angle for the GC indices gcs (G,) into q (G, 7) and
 // within (G,); returns the status. The same arithmetic as ik_range.
+// In a window with no bend given, the status has plane::WINDOW_BIT or-ed in (q is bend 0's).
 inline int ik_single(const View<const double, 2>& pose, double psi, const View<const std::int64_t, 1>& gcs,
-                     const double* pack, const View<double, 2>& q, const View<bool, 1>& within) {
+                     const double* pack, const View<double, 2>& q, const View<bool, 1>& within, double bend = NAN) {
     const Unpacked u = unpack_args(pack);
     const G4Range g = g4_range(gcs);
     PlaneState ps;
-    const int st = ps.compute(pose, u.plane, g.lo, g.hi);
+    const int st = ps.compute(pose, u.plane, g.lo, g.hi, bend);
     Small<double, 7> theta, no_seed;
     solve_entry_from(ps, st, psi, gcs, u.joints, no_seed.view(), false, q, within, theta.view());
-    return st;
+    return st | (ps.window != 0 && st == plane::OK && std::isnan(bend) ? plane::WINDOW_BIT : 0);
 }
 
 // Tool poses out (n, 4, 4) of joint vectors q (n, 7) [rad]: the map q -> DH angle, then

@@ -187,13 +187,15 @@ struct Flat {
 // merged count, at least 1. The GCs of a GC4 outside the range have empty sets, its roots
 // and singular points are NaN and its bits 0. ``pack``: the plane's PLANE_PACK_SIZE entries,
 // then pack_limits (contiguous).
-inline void feasible_flat(V2 pose, const double* pack, int g_lo, int g_hi, Flat& res) {
+inline void feasible_flat(V2 pose, const double* pack, int g_lo, int g_hi, Flat& res, double bend = NAN) {
     PoseWork w(pack);
     OneRow row;
     const sweep::FeasibleArrays out = row.view();
     for (double& r : row.roots) r = NAN;
     for (std::int64_t& b : row.bits) b = 0;
-    const int st = plane_pose(pose, w, g_lo, g_hi);
+    const plane::PlaneResult pr =
+        plane::plane_range(pose, w.args, w.x_sw_v(), w.theta4_v(), w.shoulder_v(), w.wrist_v(), w.work, g_lo, g_hi, bend);
+    const int st = pr.status;
     sweep_plane(st, w, out, g_lo, g_hi);
     // Each GC's intervals into its row of (8, MAX_INTERVALS, 2), merged; then the rows
     // compacted to the largest merged count (what is beyond a row's count is NaN / 0).
@@ -216,7 +218,7 @@ inline void feasible_flat(V2 pose, const double* pack, int g_lo, int g_hi, Flat&
     }
     std::memcpy(res.f, row.roots, sizeof(double) * 96);
     std::memcpy(res.f + 96, row.singular, sizeof(double) * 8);
-    res.n[0] = st;
+    res.n[0] = st | (pr.window != 0 && st == plane::OK && std::isnan(bend) ? plane::WINDOW_BIT : 0);
     res.n[1] = kept;
     for (int gc = 0; gc < 8; ++gc) res.n[10 + gc] = row.theta4_ok[gc] ? 1 : 0;
     for (int j = 0; j < 24; ++j) res.n[18 + j] = row.bits[j];

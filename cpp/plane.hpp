@@ -82,7 +82,12 @@ struct PoseCheck {
 struct PlaneResult {
     int status;
     double distance;
+    int window = 0;  // 0; 1: in the stretched window, 2: in the folded one (t4 from the window)
 };
+
+// Or-ed into the status a one-pose entry reports for a pose in a window, taken at bend 0
+// (no bend given): the Python wrapper then takes the window's path (armangle.arm.window).
+constexpr int WINDOW_BIT = 16;
 
 // Work arrays of plane_range: two 4x4 and seven 3x3.
 struct PlaneWork {
@@ -230,7 +235,7 @@ inline double wrist_vector(V2 t07, double d_bs, double d_wt, W1 x_sw) {
 // GC4 indices g_lo..g_hi-1; returns the status and the shoulder-to-wrist distance (NaN for a
 // malformed pose, whose plane is a finite placeholder: that of the identity pose).
 inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, W4 shoulder, W4 wrist,
-                               PlaneWork& work, int g_lo, int g_hi) {
+                               PlaneWork& work, int g_lo, int g_hi, double bend = NAN) {
     W2 t07 = work.t07.view(), tmp = work.tmp.view(), rs0 = work.rs0.view(), r1 = work.r1.view(),
        r2 = work.r2.view(), m = work.m.view(), ux = work.ux.view(), uu = work.uu.view(), m2 = work.m2.view();
     const V1 geom = args.geom, ca = args.cos_alpha, sa = args.sin_alpha;
@@ -253,6 +258,7 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
     const bool too_near = dist < lo_reach * (1.0 - args.reach_tol) - slack || (on_shoulder && lo_reach > slack);
     if (status == OK && (dist > hi_reach * (1.0 + args.reach_tol) || too_near)) status = UNREACHABLE;
     double t4;
+    int window = 0;
     if (status == OK) {
         // Exactly stretched (folded) within STRETCH_TOL; elsewhere theta_4 = pi - C, C the
         // elbow's angle of the triangle by Kahan's formula from the three sides.
@@ -269,9 +275,11 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
         // theta_4 = -1e-4: IK at the own arm angle past a limit in 60 of 60).
         const double a = std::max(d_se, d_ew), b = std::min(d_se, d_ew);
         if (cos4 >= 1.0 - STRETCH_TOL && std::abs(dist - (a + b)) <= slack) {
-            t4 = 0.0;
+            window = 1;
+            t4 = std::isnan(bend) ? 0.0 : bend;
         } else if (on_shoulder || (cos4 <= -1.0 + STRETCH_TOL && std::abs(dist - (a - b)) <= slack)) {
-            t4 = PI;
+            window = on_shoulder ? 0 : 2;
+            t4 = std::isnan(bend) || on_shoulder ? PI : PI - bend;
         } else {
             const double c = std::min(std::max(dist, a - b), a + b);
             const double mu = b >= c ? c - (a - b) : b - (a - c);
@@ -355,13 +363,13 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
                     wrist(g, k, i, j) = m(i, 0) * t07(0, j) + m(i, 1) * t07(1, j) + m(i, 2) * t07(2, j);
         }
     }
-    return {status, measured};
+    return {status, measured, window};
 }
 
 // plane_range for both GC4.
 inline PlaneResult plane_one(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, W4 shoulder, W4 wrist,
-                             PlaneWork& work) {
-    return plane_range(p, args, x_sw, theta4, shoulder, wrist, work, 0, 2);
+                             PlaneWork& work, double bend = NAN) {
+    return plane_range(p, args, x_sw, theta4, shoulder, wrist, work, 0, 2, bend);
 }
 
 // The psi joints' coefficients (2, 6, 2, 3) for GC4 indices g_lo..g_hi-1, each one entry

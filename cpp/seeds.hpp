@@ -68,9 +68,11 @@ inline SeedAngle seed_arm_angle(V2 pose, V1 theta, const plane::PlaneArgs& args,
     double x_sw[3], theta4[2], shoulder_m[54], wrist_m[54], frames_m[128];
     plane::PlaneWork work;
     const View<double, 4> shoulder(shoulder_m, {2, 3, 3, 3});
+    // In a window the plane of the joints' own bend (armangle.arm.window.own_bend).
+    const double w4 = std::abs(wrap_mod(theta(3) + PI, TWO_PI) - PI);
     const double dist =
         plane::plane_one(pose, args, W1(x_sw, {3}), W1(theta4, {2}), shoulder, View<double, 4>(wrist_m, {2, 3, 3, 3}),
-                         work)
+                         work, std::min(w4, PI - w4))
             .distance;
     const W3 frames(frames_m, {8, 4, 4});
     plane::dh_chain(theta, d, args.cos_alpha, args.sin_alpha, frames);

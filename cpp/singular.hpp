@@ -55,6 +55,12 @@ using W4 = View<double, 4>;
 
 // Tilt |sin theta_2| (|sin theta_6|) below which a point is singular.
 constexpr double SINGULAR_TOL = 1e-12;
+// Below this amplitude of cos theta's first harmonic (|(f0, f1)| = sin a sin phi, a the angle
+// of u from the side's axis and phi the upper arm's (forearm's) angle from u) the singular
+// points' phase is taken from the tilt, (f0, f1) being round-off there. A singular point needs
+// a = phi, so h = phi^2 <= t^2 <= 2 STRETCH_TOL in the stretched-elbow window (docs/singular.md);
+// 3e-12 is that with room, and leaves the poses above the window as they were.
+constexpr double PHASE_TOL = 3e-12;
 // A side whose tilt is below this at every arm angle is degenerate.
 constexpr double DEGENERATE_TOL = 2e-12;
 // Arm angles within this [rad] of a singular point are that point in IK.
@@ -214,7 +220,16 @@ inline void singular_range(V4 coef, V4 split, W2 singular, View<std::int8_t, 2> 
                 continue;
             }
             degenerate(g, side) = 0;
-            const double phi = std::atan2(f(0), f(1));
+            double phi = std::atan2(f(0), f(1));
+            if (std::hypot(f(0), f(1)) <= PHASE_TOL) {
+                // cos theta's first harmonic is below the round-off of its terms (~1e-16): its
+                // phase from the tilt T = A s + B c + C instead, whose |T|^2 = 1 - cos^2 has the
+                // first harmonic 2 (A.C s + B.C c) = -2 f2 (f0 s + f1 c).
+                const double ac = tilt(0, 0) * tilt(0, 2) + tilt(1, 0) * tilt(1, 2);
+                const double bc = tilt(0, 1) * tilt(0, 2) + tilt(1, 1) * tilt(1, 2);
+                const double sg = f(2) >= 0.0 ? -1.0 : 1.0;
+                if (ac != 0.0 || bc != 0.0) phi = std::atan2(sg * ac, sg * bc);
+            }
             for (int t = 0; t < 2; ++t) {
                 double p = t == 0 ? phi : phi + PI;
                 if (p > PI) p -= TWO_PI;
@@ -385,14 +400,20 @@ int isolated_points(V3 coef, V3 split, V1 sing, View<const std::int8_t, 1> deg, 
 
 // The arm plane of poses (n, 4, 4) with its coefficients, split coefficients and singular
 // set, into the outputs (armangle.arm_plane.arm_plane).
+// With bend (n,) (bend.data not null), a pose in a window takes bend(i) there (NaN: 0) and
+// window (n,) gets the plane's window flag.
 inline void arm_plane(V3 pose, const plane::PlaneArgs& args, W2 x_sw, W1 dist, W2 theta4, View<double, 5> shoulder,
                       View<double, 5> wrist, View<double, 5> coef, View<double, 5> split, View<double, 3> singular,
-                      View<std::int8_t, 3> degenerate, View<std::int8_t, 1> status) {
+                      View<std::int8_t, 3> degenerate, View<std::int8_t, 1> status, V1 bend = V1(),
+                      View<std::int8_t, 1> window = View<std::int8_t, 1>()) {
     const idx n = pose.shape[0];
     plane::PlaneWork work;
     for (idx i = 0; i < n; ++i) {
-        const plane::PlaneResult r = plane::plane_one(pose[i], args, x_sw[i], theta4[i], shoulder[i], wrist[i], work);
+        const double b = bend.data ? bend(i) : NAN;
+        const plane::PlaneResult r =
+            plane::plane_one(pose[i], args, x_sw[i], theta4[i], shoulder[i], wrist[i], work, b);
         status(i) = static_cast<std::int8_t>(r.status);
+        if (window.data) window(i) = static_cast<std::int8_t>(r.window);
         dist(i) = r.distance;
         plane::coefficients_one(shoulder[i], wrist[i], coef[i]);
         split_coefficients_one(shoulder[i], wrist[i], split[i]);

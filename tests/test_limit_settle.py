@@ -145,10 +145,8 @@ STRETCHED = [
     (1.0, 0, 1.0, -1e-7, 0.2, 0.5, 0.1),
     (0.0, -2.0943951023931953, -2.9670597283903604, 1.209789175606073e-06, 0.0, -2.0943951023931953, 0.0),
 ]
-WINDOW_OPEN = "stretched-elbow window open: its sets are one bend's, the pose's solutions a union over bends"
 
 
-@pytest.mark.xfail(strict=True, reason=WINDOW_OPEN)
 @pytest.mark.parametrize("q", STRETCHED,
                          ids=["nearest-farther", "joint1-blocks", "own-pi-missing", "q2-past-limit"])
 def test_stretched_window(q):

@@ -45,6 +45,7 @@ from armangle.arm.feasible_results import (
 )
 from armangle.arm.kinematics import arm_pack, joint_args
 from armangle.arm.plane import ArmPlane, arm_plane, plane_args, pose_stack
+from armangle.arm.window import WINDOW_BIT, Window, window_of
 from armangle.exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from armangle.robots import JointLimits, SRSArm
 
@@ -289,6 +290,8 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
         f, n = _core.feasible_flat(pose, feasible_pack(arm), g_lo, g_hi)
         if n[0] == 0:
             return f, n
+        if n[0] == WINDOW_BIT:  # the elbow window: the union over bends (armangle.arm.window)
+            return Window(arm, pose, feasible_pack(arm), tuple(joint_args(arm))).batch()
         status = int(n[0])
     else:
         pose_arr = check_pose(pose)
@@ -298,6 +301,8 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
         res = feasible_arm_angles_batch(arm, pose_arr, limits, singularity_margin)
         status = int(res.status)
         if status == IKStatus.OK:
+            if singularity_margin is None and window_of(arm, pose_arr):
+                return Window(arm, pose_arr, limits_pack(arm, limits), tuple(joint_args(arm, limits))).batch()
             return res
     pose_arr = check_pose(pose)
     raise_for_pose(pose_arr)

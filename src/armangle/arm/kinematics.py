@@ -22,6 +22,7 @@ from armangle.arm._core_args import JointArgs, pack_args
 from armangle.arm.configurations import gc_index
 from armangle.arm.dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from armangle.arm.plane import ArmPlane, arm_plane, plane_args, pose_stack
+from armangle.arm.window import own_planes, window_of, window_solutions
 from armangle.exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
 from armangle.robots import JointLimits, SRSArm
 
@@ -287,21 +288,19 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.i
     if pose_arr.ndim == 2 and np.ndim(arm_angle) == 0 and status[0] != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
+    if pose_arr.ndim == 2 and status[0] == IKStatus.OK and window_of(arm, pose_arr):  # armangle.arm.window
+        q, within = window_solutions(arm, pose_arr, psi, gcs, tuple(joint_args(arm, limits)))
     return _solutions(q, status, within, batch, len(gcs))
 
 
 _GC_ARRAYS = [np.array([k], dtype=np.int64) for k in range(8)]
 _ALL_GCS = np.arange(8, dtype=np.int64)
-
-
 _TRUE0: NDArray[np.bool_] = np.array(True)
-_TRUE0.setflags(write=False)
 _FALSE0: NDArray[np.bool_] = np.array(False)
-_FALSE0.setflags(write=False)
 _OK0: NDArray[np.int8] = np.array(0, dtype=np.int8)
-_OK0.setflags(write=False)
 _VALID8: NDArray[np.bool_] = np.ones(8, dtype=bool)
-_VALID8.setflags(write=False)
+for _shared in (_TRUE0, _FALSE0, _OK0, _VALID8):
+    _shared.setflags(write=False)
 
 # The one-call path of ik and ik_all (without limits or seed): one float64 pose (4, 4) at one
 # finite arm angle (a float or an int), the arm's own limits, one GC (q (7,)) or, with no gc
@@ -309,7 +308,8 @@ _VALID8.setflags(write=False)
 # (gc a tuple of ints +-1) builds the IKSolutions, sharing read-only arrays between results
 # (valid, status, within: those registered here, one per within pattern of 8 GCs); None where
 # the call does not qualify (no pack cached on the arm, other argument forms, a status other
-# than OK): the general path then takes it (and raises). _core.ik_single serves other gc forms.
+# than OK, a pose in the elbow window): the general path then takes it (it raises, or _solve
+# solves the window). _core.ik_single serves other gc forms.
 _core.set_one_call(IKSolutions, _TRUE0, _FALSE0, _OK0, _VALID8, _PACK_ATTR)
 _ik_one, _fk_one = _core.ik_one, _core.fk_one
 
@@ -409,8 +409,8 @@ def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float6
     """The arm angle and global configuration of joint vectors (inverse of :func:`ik`).
 
     psi is the rotation about the shoulder-wrist axis u that takes the reference
-    shoulder rotation R_s0 of the pose to the joints' own R_s = R1 R2 R3:
-    ``R(u, psi) = R_s R_s0^T``.
+    shoulder rotation R_s0 of the pose (in the elbow window, of the joints' own bend:
+    :mod:`armangle.arm.window`) to the joints' own R_s = R1 R2 R3: ``R(u, psi) = R_s R_s0^T``.
 
     Args:
         arm: The arm.
@@ -430,7 +430,7 @@ def arm_angles_from_joints(arm: SRSArm, q: ArrayLike) -> tuple[NDArray[np.float6
     """
     q = check_joints(q)
     theta = arm.dh_from_joints(q)
-    plane = arm_plane(arm, fk(arm, q))
+    plane = own_planes(arm, fk(arm, q), theta[..., 3])  # in a window: at the joints' own bend
     wrapped = np.mod(theta + np.pi, 2 * np.pi) - np.pi
     gc = np.where(wrapped[..., [1, 3, 5]] < 0, -1, 1)
     r = dh_rotations(theta[..., :3], (0, 1, 2))

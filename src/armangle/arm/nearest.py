@@ -13,8 +13,9 @@ from armangle import _core
 from armangle._validation import check_joints, check_pose, raise_for_pose
 from armangle.arm.configurations import GC_SIGNS
 from armangle.arm.feasible import feasible_arm_angles_all, limits_pack
-from armangle.arm.kinematics import in_threads
+from armangle.arm.kinematics import in_threads, joint_args
 from armangle.arm.plane import arm_plane, pose_stack
+from armangle.arm.window import WINDOW_BIT, window_nearest, window_of
 from armangle.exceptions import (
     EmptyFeasibleSetError,
     IKStatus,
@@ -168,6 +169,10 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
 
     in_threads(n, run, 500)
+    if n == 1 and status[0] == IKStatus.OK and window_of(arm, poses[0]):  # armangle.arm.window
+        q[0], gc[0], psi[0], d2[0], gaps[0] = window_nearest(arm, poses[0], seeds[0], pack, max_d2, gap,
+                                                             limits_pack(arm, limits),
+                                                             tuple(joint_args(arm, limits)))[:5]
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
@@ -202,7 +207,10 @@ def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
     batch path's arithmetic); None when nothing was found or the seed is not finite (the
     caller's general path then raises the right error)."""
-    q, gc, psi, d2, g, _, _, _ = _core.nearest_certified_one(pose, seed, _pack(arm), np.inf, gap)
+    q, gc, psi, d2, g, st, _, _ = _core.nearest_certified_one(pose, seed, _pack(arm), np.inf, gap)
+    if st == WINDOW_BIT:  # the elbow window: the nearest over its bends (armangle.arm.window)
+        q, gc, psi, d2, g, st, _, _ = window_nearest(arm, pose, seed, _pack(arm), np.inf, gap,
+                                                     limits_pack(arm), tuple(joint_args(arm)))
     if gc < 0:
         return None
     return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK, np.array(g))
