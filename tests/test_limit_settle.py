@@ -281,3 +281,72 @@ def test_the_stretched_window(t4, q2, u, on_limit):
     near = armangle.ik_nearest(arm, pose, seed)
     bound = np.linalg.norm(seed - q) + near.gap + _conditioning(arm, q) + 1e-12
     assert near.distance <= bound, (q.tolist(), near.distance, bound)
+
+
+#: The window property's elbows (DH theta_4: inside the window, both GC4) and sides (theta_2 or
+#: theta_6: exactly 0, -0, or within 1e-9 of 0).
+_IN_WINDOW_T4 = st.sampled_from([1e-7, -1e-7, 1e-6, -1e-6, 1.2e-6, -1.2e-6, 1e-12, -1e-12, 3e-9])
+_SIDE_ZERO = st.sampled_from([0.0, -0.0, 1e-9, -1e-9, 1e-10, -1e-12])
+
+
+@settings(max_examples=examples(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(t4=_IN_WINDOW_T4, sides=st.sampled_from([(1,), (5,), (1, 5)]), s2=_SIDE_ZERO, s6=_SIDE_ZERO,
+       u=st.lists(st.floats(0.001, 0.999), min_size=7, max_size=7),
+       on_limit=st.lists(st.tuples(st.sampled_from([0, 1, 2, 4, 5, 6]), st.booleans()), max_size=2))
+# Found: theta_2 = -1e-9, q6 on its upper limit, theta_4 = 1.2e-6: the nearest sits on a cliff in
+# the bend (past the limit one ulp of bend later), 1.9e-10 rad from the side-singular bend t_2.
+@example(t4=1.2e-6, sides=(1,), s2=-1e-9, s6=0.0,
+         u=[0.129, 0.5, 0.3, 0.5, 0.91, 0.5, 0.0026], on_limit=[(5, True)])
+def test_window_configurations_are_in_their_sets(t4, sides, s2, s6, u, on_limit):
+    """iiwa14 (DH angles are its joints), theta_4 inside the window, theta_2 and/or theta_6
+    exactly 0 or within 1e-9 of it, up to two other joints exactly on limits (the rest at
+    least 0.1 % of their range inside: WINDOW_MANY_LIMITS has the cases of five): the
+    configuration's own arm angle lies in its own GC's set (1e-9 rad), IK there reaches the
+    pose (POSE_TOL) strictly within the limits, and ik_nearest from q + 0.01 is no farther
+    than q by more than its gap and the pose's conditioning (_conditioning: theta_1, theta_3 of
+    a side at 1e-10 are fixed by the pose only to 1e-5 rad; nothing at exactly 0)."""
+    arm = presets.iiwa14()
+    q = arm.lower + np.array(u) * (arm.upper - arm.lower)
+    q[3] = t4
+    for side, value in ((1, s2), (5, s6)):
+        if side in sides:
+            q[side] = value
+    for j, up in on_limit:
+        if j not in sides:
+            q[j] = arm.upper[j] if up else arm.lower[j]
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    assert armangle.feasible_arm_angles(arm, pose, tuple(gc)).contains(psi, tol=1e-9), q.tolist()
+    sol = armangle.ik(arm, pose, psi, tuple(gc))
+    assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL, q.tolist()
+    assert (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all(), q.tolist()
+    seed = q + 0.01
+    near = armangle.ik_nearest(arm, pose, seed)
+    bound = np.linalg.norm(seed - q) + near.gap + _conditioning(arm, q) + 1e-12
+    assert near.distance <= bound, (q.tolist(), float(near.distance), bound)
+
+
+@pytest.mark.parametrize("q", STRETCHED)
+def test_window_sets_hold_every_bend(q):
+    """The dense check of the window's sets against the sets of single bends: at 1,000 bends
+    evenly over [0, BEND_MAX] (the window's table has 65 and the side-singular ones), every
+    arm angle of the exact set of that bend (its ends and 64 points between, per interval) is
+    in the window's set of the same GC (1e-9 rad), for all 8 GCs. Each bend's set is the
+    sweep's of that bend's plane, independent of the window's computation."""
+    from armangle import _core
+    from armangle.arm.feasible import feasible_pack
+    from armangle.arm.feasible_results import select_flat
+    from armangle.arm.window import BEND_MAX
+    arm = presets.iiwa14()
+    pose = armangle.fk(arm, np.array(q))
+    sets = armangle.feasible_arm_angles_all(arm, pose)
+    checked = 0
+    for t in np.linspace(0.0, BEND_MAX, 1000):
+        f, n = _core.feasible_flat(pose, feasible_pack(arm), 0, 2, float(t))
+        for k, g in enumerate(GCS):
+            one = select_flat(f, n, k)
+            for lo, hi in one.intervals:
+                psi = np.linspace(lo, hi, 66)
+                assert sets[g].contains(psi, tol=1e-9).all(), (t, g, lo, hi)
+                checked += len(psi)
+    assert checked > 0

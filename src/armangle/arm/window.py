@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armangle import _core
+from armangle.arm.configurations import GC_SIGNS
 from armangle.arm.feasible_results import FeasibleBatch, batch_from_flat, select_flat
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.plane import ArmPlane, plane_args, pose_stack
@@ -109,7 +110,12 @@ def special_bends(arm: object, plane0: ArmPlane, pose_dh: NDArray[np.float64]) -
 
 #: Illinois steps of a crossing bend between two table bends (superlinear; the bracket's ends
 #: are both tried), and bisection steps of a boundary of the set in psi between samples.
-CROSS_STEPS, EDGE_STEPS = 24, 40
+CROSS_STEPS, EDGE_STEPS = 30, 60
+#: A boundary's bracket in psi this narrow [rad] ends its steps (sets are asked to 1e-9).
+EDGE_RESOLUTION = 1e-12
+#: A crossing bend's bracket this narrow [rad] ends its steps: 1e-22, where a joint moving at
+#: up to 1e6 rad per rad of bend (a tilt of 1e-6) is fixed to 1e-16.
+BEND_RESOLUTION = 1e-22
 #: Samples of each piece of O \ U (psi), besides every joint's roots at the table bends there.
 PIECE_SAMPLES = 9
 _NO_SEED = np.zeros((1, 7))
@@ -133,8 +139,8 @@ class Window:
         if args.use_tool:
             pdh = pdh @ args.tool_inv
         grid = np.linspace(0.0, BEND_MAX, GRID + 1)
-        extra = special_bends(arm, plane0.at(0), pdh) if self.kind == 1 else []
-        self.bends = np.unique(np.concatenate([grid, extra]))
+        self.special = special_bends(arm, plane0.at(0), pdh) if self.kind == 1 else []
+        self.bends = np.unique(np.concatenate([grid, self.special]))
         self.planes, _ = bent_planes(arm, self.pose, self.bends)
         #: per GC index, the intervals of P that :meth:`sets` found in O minus U (the oracle's)
         self.found: dict[int, NDArray[np.float64]] = {}
@@ -146,16 +152,18 @@ class Window:
             self._flats = [_core.feasible_flat(self.pose, self.fpack, 0, 2, float(b)) for b in self.bends]
         return self._flats
 
-    def ik(self, planes: ArmPlane, idx: NDArray[np.int64], psi: NDArray[np.float64], k: int
-           ) -> NDArray[np.float64]:
-        """Joints (E, 7) of GC index k at entries (plane idx, psi) of a batch of planes."""
+    def ik(self, planes: ArmPlane, idx: NDArray[np.int64], psi: NDArray[np.float64], k: int,
+           seed_dh: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Joints (E, 7) of GC index k at entries (plane idx, psi) of a batch of planes (at a
+        singular point the split nearest ``seed_dh``, DH angles (1, 7), if given)."""
         f = np.ascontiguousarray
+        seeds = _NO_SEED if seed_dh is None else f(np.broadcast_to(seed_dh, (len(psi), 7)), dtype=float)
         q, _, _ = _core.ik_from_planes(
             f(planes.coefficients).reshape(-1, 2, 6, 2, 3),
             f(planes.split_coefficients).reshape(-1, 2, 6, 2, 3),
             f(planes.singular).reshape(-1, 2, 4), f(planes.degenerate).reshape(-1, 2, 2),
             f(planes.theta4).reshape(-1, 2), f(planes.status).reshape(-1), f(idx, dtype=np.int64),
-            f(psi, dtype=float), np.array([k], dtype=np.int64), *self.ja, _NO_SEED, False, 1)
+            f(psi, dtype=float), np.array([k], dtype=np.int64), *self.ja, seeds, seed_dh is not None, 1)
         return q[:, 0, :]
 
     def margin(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -169,7 +177,15 @@ class Window:
 
     def oracle(self, psi: NDArray[np.float64], k: int) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
         """Whether some bend in [0, BEND_MAX] puts GC index k within the limits at each psi
-        (N,), and the least such bend (NaN where none) [rad].
+        (N,), and the least such bend (NaN where none) [rad] (:meth:`scored`)."""
+        ok, bend, _ = self.scored(psi, k)
+        return ok, bend
+
+    def scored(self, psi: NDArray[np.float64], k: int
+               ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`oracle`'s verdicts and bends, and a score: the largest least margin
+        (min over the joints of :meth:`margin`) over the bends tried [rad], at least 0 where
+        the verdict is yes (the boundary's steps in psi interpolate it).
 
         At a table bend, the IK there. Between two (a strip), each joint is monotone in t,
         so it crosses each limit at most once: the crossings, found by Illinois steps on
@@ -182,22 +198,29 @@ class Window:
         mg = self.margin(q)
         inside = (mg >= 0.0).all(-1)
         ok = inside.any(0)
+        score = mg.min(-1).max(0)
         bend = np.where(ok, self.bends[np.argmax(inside, 0)], np.nan)
         change = ((mg[1:] >= 0.0) != (mg[:-1] >= 0.0)) & ~ok[None, :, None]
         sm, si, sj = np.nonzero(change)
         if not len(sm):
-            return ok, bend
+            return ok, bend, score
         a, b = self.bends[sm].copy(), self.bends[sm + 1].copy()
         fa, fb = mg[sm, si, sj].copy(), mg[sm + 1, si, sj].copy()
+        live = np.ones(len(a), dtype=bool)
         for _ in range(CROSS_STEPS):
-            c = np.clip(np.where(fb != fa, (a * fb - b * fa) / (fb - fa), 0.5 * (a + b)),
-                        np.minimum(a, b), np.maximum(a, b))
-            fc = self.margin(self.at_bends(c, psi[si], k))[np.arange(len(c)), sj]
-            flip = (fc >= 0.0) != (fb >= 0.0)
+            r = np.nonzero(live)[0]
+            if not len(r):
+                break
+            ar, br, far, fbr = a[r], b[r], fa[r], fb[r]
+            c = np.clip(np.where(fbr != far, (ar * fbr - br * far) / (fbr - far), 0.5 * (ar + br)),
+                        np.minimum(ar, br), np.maximum(ar, br))
+            fc = self.margin(self.at_bends(c, psi[si[r]], k))[np.arange(len(c)), sj[r]]
+            flip = (fc >= 0.0) != (fbr >= 0.0)
             # Illinois: the end kept twice has its value halved
-            fa = np.where(flip, fb, 0.5 * fa)
-            a = np.where(flip, b, a)
-            b, fb = c, fc
+            fa[r] = np.where(flip, fbr, 0.5 * far)
+            a[r] = np.where(flip, br, ar)
+            b[r], fb[r] = c, fc
+            live[r] = (np.abs(b[r] - a[r]) > BEND_RESOLUTION) & (fc != 0.0)
         # candidate bends per strip of each psi: the cuts' bracket ends and the midpoints
         cand_t, cand_i = [], []
         for key in set(zip(si.tolist(), sm.tolist(), strict=True)):
@@ -209,11 +232,13 @@ class Window:
             cand_t.append(ts)
             cand_i.append(np.full(len(ts), i))
         ct, ci = np.concatenate(cand_t), np.concatenate(cand_i)
-        good = (self.margin(self.at_bends(ct, psi[ci], k)) >= 0.0).all(-1)
+        least = self.margin(self.at_bends(ct, psi[ci], k)).min(-1)
+        np.maximum.at(score, ci, least)
+        good = least >= 0.0
         for i in np.unique(ci[good]):
             ok[i] = True
             bend[i] = ct[good & (ci == i)].min()
-        return ok, bend
+        return ok, bend, score
 
     def sets(self) -> list[NDArray[np.float64]]:
         """The window's set of each GC (order of GCS) as sorted, merged intervals (k, 2)."""
@@ -268,13 +293,22 @@ class Window:
         return np.array(found, dtype=float).reshape(-1, 2)
 
     def _edges(self, inn: NDArray[np.float64], out: NDArray[np.float64], k: int) -> NDArray[np.float64]:
-        """Bisection between arm angles in P (inn) and not (out): the last in P."""
+        """The boundary between arm angles in P (inn) and not (out), kept on P's side:
+        steps interpolating the oracle's score (regula falsi), every third one a bisection,
+        until the bracket is EDGE_RESOLUTION wide (or EDGE_STEPS)."""
         inn, out = inn.copy(), out.copy()
-        for _ in range(EDGE_STEPS):
-            if not len(inn):
+        if not len(inn):
+            return inn
+        _, _, fi = self.scored(inn, k)
+        _, _, fo = self.scored(out, k)
+        for step in range(EDGE_STEPS):
+            live = np.abs(out - inn) > EDGE_RESOLUTION
+            if not live.any():
                 break
-            mid = 0.5 * (inn + out)
-            ok, _ = self.oracle(mid, k)
+            w = np.clip(np.where(fi > fo, fi / np.maximum(fi - fo, 1e-300), 0.5), 0.02, 0.98)
+            mid = np.where(live, inn + (w if step % 3 != 2 else 0.5) * (out - inn), inn)
+            ok, _, fm = self.scored(mid, k)
+            fi, fo = np.where(ok, fm, fi), np.where(ok, fo, fm)
             inn, out = np.where(ok, mid, inn), np.where(ok, out, mid)
         return inn
 
@@ -340,8 +374,10 @@ def _merge(iv: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 #: Golden-section steps of the bend of the nearest solution about the best table bend
-#: (a bracket of two strips, 4.4e-8 rad, shrinks to ~1e-16 rad in 40).
-NEAREST_STEPS = 40
+#: (a bracket of two strips, 4.4e-8 rad, shrinks to ~1e-16 rad in 40; 1e-8 to 4e-17).
+NEAREST_STEPS = 60
+#: Offsets [rad] of the bends tried about a side-singular bend, 1e-16 .. 1e-8.
+NEAR_SPECIAL = 10.0 ** np.arange(-16.0, -7.5, 0.5)
 
 
 def _found_candidates(win: Window, seed: NDArray[np.float64], max_d2: float, gap: float) -> list[tuple]:
@@ -350,6 +386,18 @@ def _found_candidates(win: Window, seed: NDArray[np.float64], max_d2: float, gap
     members, which no table bend has), each at the oracle's bend."""
     win.sets()
     out: list[tuple] = []
+    # the side-singular points of the special bends, at the split nearest the seed
+    seed_dh = win.arm.dh_from_joints(seed)[None]  # type: ignore[attr-defined]
+    for m in np.nonzero(np.isin(win.bends, win.special))[0]:
+        for k in range(8):
+            psi = win.planes.singular[m, 0 if GC_SIGNS[k][1] > 0 else 1]
+            psi = psi[np.isfinite(psi)]
+            if not len(psi):
+                continue
+            q = win.ik(win.planes, np.full(len(psi), m, dtype=np.int64), psi, k, seed_dh)
+            d2 = ((q - seed) ** 2).sum(-1)
+            for i in np.nonzero((win.margin(q) >= 0.0).all(-1) & (d2 <= max_d2))[0]:
+                out.append((q[i], k, float(psi[i]), float(d2[i]), gap, 0, 0, 0))
     for k, iv in win.found.items():
         if not len(iv):
             continue
@@ -382,25 +430,42 @@ def window_nearest(arm: object, pose: NDArray[np.float64], seed: NDArray[np.floa
     d2 = np.array([r[3] for r in runs])
     best = runs[int(np.argmin(d2))]
     m = int(np.argmin(d2[:len(table)]))
-    if not np.isfinite(d2[m]) or best[3] == 0.0:
+    if best[3] == 0.0:
         return best
-    a, b = float(table[max(m - 1, 0)]), float(table[min(m + 1, len(table) - 1)])
+    brackets = [(float(table[max(m - 1, 0)]), float(table[min(m + 1, len(table) - 1)]))] if np.isfinite(d2[m]) else []
+    # near a side singular point theta_1 (theta_5) sweeps up to pi within ~1e-9 of its bend:
+    # bends log-spaced about it, and the golden section between the best one's neighbours
+    for t0 in win.special:
+        offsets = np.concatenate([-NEAR_SPECIAL[::-1], [0.0], NEAR_SPECIAL])
+        ts = np.clip(t0 + offsets, 0.0, BEND_MAX)
+        near = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, float(t)) for t in ts]
+        i = int(np.argmin([r[3] for r in near]))
+        if near[i][3] < best[3]:
+            best = near[i]
+        brackets.append((float(ts[max(i - 1, 0)]), float(ts[min(i + 1, len(ts) - 1)])))
+    for a, b in brackets:
+        r = _golden(lambda t: _core.nearest_certified_one(pose, seed, pack, max_d2, gap, t), a, b)
+        if r[3] < best[3]:
+            best = r
+    return best
+
+
+def _golden(run: object, a: float, b: float) -> tuple:
+    """The least (by squared distance) of the kernel's answers met by a golden-section
+    search of ``run(t)`` (NEAREST_STEPS steps) on [a, b]."""
     ratio = 0.5 * (math.sqrt(5.0) - 1.0)
-
-    def at(t: float) -> tuple:
-        return _core.nearest_certified_one(pose, seed, pack, max_d2, gap, t)
-
     c, d = b - ratio * (b - a), a + ratio * (b - a)
-    rc, rd = at(c), at(d)
+    rc, rd = run(c), run(d)  # type: ignore[operator]
+    best = rc if rc[3] <= rd[3] else rd
     for _ in range(NEAREST_STEPS):
         if rc[3] < rd[3]:
             b, d, rd = d, c, rc
             c = b - ratio * (b - a)
-            rc = at(c)
+            rc = run(c)  # type: ignore[operator]
         else:
             a, c, rc = c, d, rd
             d = a + ratio * (b - a)
-            rd = at(d)
+            rd = run(d)  # type: ignore[operator]
         for r in (rc, rd):
             if r[3] < best[3]:
                 best = r
