@@ -17,7 +17,8 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "armangle"
 LAYERS = [
     "arm", "space", "paths", "search", "viz", "_deprecation", "exceptions",
     "arm.configurations", "arm.intervals", "arm.dh", "space.motion", "arm._core_args", "_validation",
-    "_parallel", "robots", "arm.plane", "arm.feasible_results", "arm.window", "arm.kinematics",
+    "_parallel", "robots", "arm.plane", "arm.feasible_results", "arm.window", "arm.window_nearest",
+    "arm.kinematics",
     "arm.feasible", "arm.limit_avoidance", "arm.nearest", "paths.band", "paths.checks", "paths.graph",
     "arm._urdf_chain", "arm.urdf",
     "presets", "collision.shapes", "collision.distance", "collision.scene", "collision.rates",

@@ -20,6 +20,7 @@ import pytest
 from armangle import _core
 from armangle.arm.kinematics import arm_pack, joint_args
 from armangle.arm.plane import arm_plane
+from armangle.arm.window import WINDOW_BIT, window_poses
 from armangle.robots import JointLimits
 
 from .native_cases import arms, check_digest, digest, pose_set, singular_joints
@@ -38,10 +39,10 @@ FIXED_PSI = (-np.pi, np.pi, 0.0, 0.4, -1.9, 2.6)
 IK_DIGEST = {
     "iiwa14-own": "82e3c903fa2b53f6fcda7dd430bb33f08a4d0910c12efca6904657f549726267",
     "iiwa14-wide": "2dd234e410193adc62d1bacb8d315dd5e31a92e71ec2462f9e59c8176ef6fdc7",
-    "zhou2015-own": "17505fb9b97159e02e8dc81533c2ee7a7238763c43bb6c32442d0434e843f9fc",
-    "zhou2015-wide": "6f1ffe9082a6e5176a1ab8144d7f551f556dd6988f88e31118e6d398496deef0",
-    "equal-own": "825a7d9f4879c4c5c5dbb766c92d85ff374c8314ca64e9d6a6019dd9a733079c",
-    "equal-wide": "e1270550b0fd171266bc248aab3950a40ca581df201c46558cc9359845ff3dfb",
+    "zhou2015-own": "b91b2d5745d046ed01e5d5f20639be56b37434a197658e51cf4f385293fc7415",
+    "zhou2015-wide": "3f81ac6c0a2a1f2c620bf3201fbdf534a6b78519acfd318cf1ed1066a4f6eb07",
+    "equal-own": "a5ce5fa7967b06127a61a7bb6fdfb2818b7063877206ab3f5dd247169c22e466",
+    "equal-wide": "9d4fc1f8ba375874d4606ea8a6c83ea711994f7c2b8415a12783eac31ec176c6",
 }
 FK_DIGEST = {
     "iiwa14": "3c37cd2cbdd3844436efd4944690f289d8c50a178bda37c54a359cf5842408ee",
@@ -150,13 +151,20 @@ def test_ik_single_and_poses(name):
     idx, psi = idx[keep], psi[keep]
     batch = _native_ik(poses, idx, psi, ALL, pack, np.zeros((1, 7)), False)
     _same(_core.ik_poses(poses, idx, psi, ALL, pack, np.zeros((1, 7)), False), batch)
+    window = np.zeros(len(poses), dtype=bool)
+    window[window_poses(arm, poses)] = True
+    assert window.any()
     for k in range(len(psi)):
         pose = poses[idx[k]]
         q, st, w = _core.ik_single(pose, float(psi[k]), ALL, pack)
+        # a pose in the elbow window has WINDOW_BIT in its status (the wrapper's cue), and
+        # bend 0's joints, the batch kernel's
+        assert bool(st & WINDOW_BIT) == window[idx[k]]
+        st &= ~WINDOW_BIT
         _same((q, np.int8(st), w), (batch[0][k], batch[1][k], batch[2][k]))
         g = k % 8
         q1, st1, w1 = _core.ik_single(pose, float(psi[k]), g, pack)
-        assert q1.shape == (7,) and w1.shape == () and st1 == st
+        assert q1.shape == (7,) and w1.shape == () and st1 & ~WINDOW_BIT == st
         _same((q1, w1), (batch[0][k, g], batch[2][k, g]))
 
 
@@ -176,10 +184,12 @@ def test_one_call_entries(name):
     idx, psi = idx[keep], psi[keep]
     q, st, w = _native_ik(poses, idx, psi, ALL, pack, np.zeros((1, 7)), False)
     ok = 0
+    window = np.zeros(len(poses), dtype=bool)
+    window[window_poses(arm, poses)] = True
     for k in range(len(psi)):
         pose, a, g = poses[idx[k]], float(psi[k]), k % 8
         every, one = _core.ik_one(arm, pose, a), _core.ik_one(arm, pose, a, GCS[g])
-        if st[k] != 0:
+        if st[k] != 0 or window[idx[k]]:  # the elbow window goes to the general path too
             assert every is None and one is None
             continue
         ok += 1

@@ -16,6 +16,7 @@ import armangle
 from armangle import _core
 from armangle.arm.kinematics import arm_pack
 from armangle.arm.nearest import _pack
+from armangle.arm.window import window_poses
 
 from .helpers import line_path
 from .native_cases import arms, bad_poses, check_digest, digest, poses_from_joints, singular_joints
@@ -26,19 +27,19 @@ NAMES = ["iiwa14", "zhou2015", "equal"]
 
 #: SHA-256 of the native results (native_cases.digest), per arm.
 RANGE_DIGEST = {
-    "iiwa14": "58939665f05b01e158a5ad0d1608d9c410ab9098d723a6332793ea548ceee85c",
+    "iiwa14": "99d2f52b1794931121b779659ffc4d4ce5f1767d9972b16490fbb3b37840887f",
     "zhou2015": "ef5726f29055e86f49c6b177f624cbc4369c9169bd0fe03f14942f8e3617c6cf",
-    "equal": "d76104f32117a8ee9a599012200959b3e7f98703e34e28323ba6cffb9da9b344",
+    "equal": "be124a8cdf54895ffefc202cd5b5e3a4cf2747e3b9de70e197cf5d78860981b2",
 }
 PACKED_DIGEST = {
-    "iiwa14": "e8ae7c4106e7170da5d162cc48399aa3d00e753ad545d67f11217da2e7f77979",
+    "iiwa14": "a0cfbfcca24325114614f9be81d65cdc4dc0eafd0351e7f36ddd56678be3364b",
     "zhou2015": "727612d0480d9c6c7f586d865f60027e712104370421b09ffb76e623cc9328c4",
-    "equal": "535586c6a5adebc61f62a62393f287c8b3ffad525d36ca2e2cd7322033d20291",
+    "equal": "08c37a85840385008fe90fc3f7c96c92d61c462f0220bd3631e7564cfbd6b5b1",
 }
 ANSWER_DIGEST = {
-    "iiwa14": "1d2237f6718d47b67958bae2b02e1f1784a5beb17d2740c043ee1e2748d847ec",
+    "iiwa14": "d61c7f7322a24bd6ffa8b10ca5528eb1ecededb203a74bc7e45cc9797b181eed",
     "zhou2015": "1d762e7e4292b3aed3d33b197e77b404b7309b041f4afa9c77ef274874d1f636",
-    "equal": "22103fe92159f9b5255da2e5abaac37ec0dca9c62385ff745e0edb67261dc80f",
+    "equal": "50e901552b3e5deb618b1149264713116d0ca5d22db565da34023188adf0b984",
 }
 WALK_DIGEST = {
     "iiwa14": "3db7ee3e4f2946db01029934d0a961b1441ca595609ef5054254fd0a1c5d8b20",
@@ -132,7 +133,12 @@ def test_ik_nearest_answers(name):
     # finds what the grid search found, and is never farther than it by more than its gap.
     q, gc, psi, d2 = _range(name, poses, seeds)
     found = gc >= 0
-    assert np.array_equal(res.found, found)
+    # in the elbow window the sets are the union over bends (armangle.arm.window), which holds
+    # bend 0's, the grid search's: there it may find more, never less
+    window = np.zeros(len(found), dtype=bool)
+    window[window_poses(arm, poses[ok])] = True
+    assert window.any()
+    assert np.array_equal(res.found[~window], found[~window]) and (res.found | ~found).all()
     assert (res.distance[found] <= np.sqrt(d2[found]) + res.gap[found] + 1e-12).all()
     # The one-pose fast path gives the batch's answers.
     for i in range(0, N, 37):

@@ -25,12 +25,12 @@ PLANE_PACK_SIZE = 56
 
 #: SHA-256 of the native results (native_cases.digest), per arm and limits.
 FLAT_DIGEST = {
-    "iiwa14": "479727998059b506896928d217f4d80cdc681b05d1fea09d9f526fe5f91db4ed",
-    "zhou2015": "416abd65564efe95fadc253de8557a620f296d0130ae4e22962bc81c0e95af42",
-    "equal": "f0147c27258ab2ee33a560482f4c653b22cfc25028a270d737aebb5734f1a74d",
-    "iiwa14-margin": "484cc3d8507f1dbe76559ab794c952c56dcd3c859270ce2079dcb6db05ce686a",
-    "zhou2015-margin": "e9fd7a1bdd73d94a2de078327a1fabbff7b75d6d165bcf16dcc9b9c802ea6162",
-    "equal-margin": "adcbc95a1d9613f743eaefc6a7660bb7de1cc4d094f49b4d04024b37c9074f89",
+    "iiwa14": "6b3d522762f4e549142396330133cd5243c763e19f678ea3e65eaa7ba1ac53e0",
+    "zhou2015": "e9a0c29f74cd89b7e6dad9d4882c83661d0d4e48f41ab96f5e60967d733ae876",
+    "equal": "7e61cafa871afcadab1a07411fe4f7eea9abab08dff1a3bae016562559dcb4ae",
+    "iiwa14-margin": "cc312a2d65b6bcffdb3f776e3f738cc0dad95c09e11bbddd7cba17e4da54afa3",
+    "zhou2015-margin": "bcf4dec28a7d9caa3bd38cc2d00d9d4c3350e60080ea39bad7b180e19330356d",
+    "equal-margin": "1187440e0a005ee39419a18063ac99bd7d05785f0a8d3613a5958691352ec1d3",
 }
 AVOID_DIGEST = {
     "iiwa14": "3acee61e1a3a03ad71d67c80060aa046467e4a86b6827d88149675ec04f873a0",

@@ -36,8 +36,8 @@ N = 2000
 ARMS = arms()
 
 PLANE_DIGEST = {
-    "iiwa14": "d1ebc12384b4a9183b7c8ef6ef501c58b7c4f3371c60cde0e1c704ad2612bdb5",
-    "zhou2015": "551973f293ceff08847c391d8cb1811384be76c65da2f8b7bd6dafff3e2e690c",
+    "iiwa14": "14c6a3f0ef17448e1bed96e669822923b361425d02ef3c32374720e4af89dfda",
+    "zhou2015": "03b6b26568952b1f7b878c7cc471f6826afafee56bda002994856ddd1bb21195",
     "equal": "94f2bd10d4d68a211b8ea18f93d7ae4b51a31d9a4ac3cd041e627ac1c8caf86e",
 }
 POINT_DIGEST = {

@@ -35,7 +35,7 @@ from .helpers import random_joints
 from .native_cases import pose_set, poses_from_joints
 
 #: SHA-256 of the native feasible sets of every case below (see _digest).
-DIGEST = "0363f4ce223b3ba6662c0fe85350cea44f51c55027e477fd988213d144c94cd7"
+DIGEST = "660af36e4ee071addead4e615aff1a5a93e3382dd93f41e4e498785ffd3a2a04"
 
 N_POSES = 2000
 PRESETS = ("iiwa14", "zhou2015")

@@ -22,7 +22,7 @@ from armangle.arm._core_args import JointArgs, pack_args
 from armangle.arm.configurations import gc_index
 from armangle.arm.dh import DH_COS_ALPHA, DH_SIN_ALPHA, dh_rotation
 from armangle.arm.plane import ArmPlane, arm_plane, plane_args, pose_stack
-from armangle.arm.window import own_planes, window_of, window_solutions
+from armangle.arm.window import own_planes, window_solutions
 from armangle.exceptions import STATUS_REASONS, IKStatus, ShapeError, UnreachablePoseError
 from armangle.robots import JointLimits, SRSArm
 
@@ -288,8 +288,7 @@ def _solve(arm: SRSArm, pose: ArrayLike, arm_angle: ArrayLike, gcs: NDArray[np.i
     if pose_arr.ndim == 2 and np.ndim(arm_angle) == 0 and status[0] != IKStatus.OK:
         raise_for_pose(pose_arr)
         raise UnreachablePoseError(float(arm_plane(arm, pose_arr).distance), arm.reach)
-    if pose_arr.ndim == 2 and status[0] == IKStatus.OK and window_of(arm, pose_arr):  # armangle.arm.window
-        q, within = window_solutions(arm, pose_arr, psi, gcs, tuple(joint_args(arm, limits)))
+    window_solutions(arm, stack, idx, psi, gcs, joint_args(arm, limits), q, within)  # the elbow window
     return _solutions(q, status, within, batch, len(gcs))
 
 

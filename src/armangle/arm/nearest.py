@@ -15,7 +15,8 @@ from armangle.arm.configurations import GC_SIGNS
 from armangle.arm.feasible import feasible_arm_angles_all, limits_pack
 from armangle.arm.kinematics import in_threads, joint_args
 from armangle.arm.plane import arm_plane, pose_stack
-from armangle.arm.window import WINDOW_BIT, window_nearest, window_of
+from armangle.arm.window import WINDOW_BIT, window_poses
+from armangle.arm.window_nearest import window_nearest
 from armangle.exceptions import (
     EmptyFeasibleSetError,
     IKStatus,
@@ -169,8 +170,8 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
 
     in_threads(n, run, 500)
-    if n == 1 and status[0] == IKStatus.OK and window_of(arm, poses[0]):  # armangle.arm.window
-        q[0], gc[0], psi[0], d2[0], gaps[0] = window_nearest(arm, poses[0], seeds[0], pack, max_d2, gap,
+    for i in window_poses(arm, poses):  # the elbow window's poses: armangle.arm.window
+        q[i], gc[i], psi[i], d2[i], gaps[i] = window_nearest(arm, poses[i], seeds[i], pack, max_d2, gap,
                                                              limits_pack(arm, limits),
                                                              tuple(joint_args(arm, limits)))[:5]
     found = gc >= 0

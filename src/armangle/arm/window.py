@@ -29,7 +29,7 @@ are exact (the sweep). So:
   when a piece or a cut is in limits. The boundary of P in O \ U is found by bisection in
   psi between samples (every joint's roots at the table bends among them).
 
-IK at psi (:func:`window_ik`) takes bend 0 when its joints are within the limits, else the
+IK at psi (:meth:`Window.solve`) takes bend 0 when its joints are within the limits, else the
 least bend :func:`oracle` finds. :func:`window_arm_angle` is a configuration's own arm angle,
 taken at its own bend.
 """
@@ -42,12 +42,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armangle import _core
-from armangle.arm.configurations import GC_SIGNS
 from armangle.arm.feasible_results import FeasibleBatch, batch_from_flat, select_flat
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.plane import ArmPlane, plane_args, pose_stack
 
-__all__ = ["BEND_MAX", "GRID", "WINDOW_BIT", "bent_planes", "own_bend", "special_bends", "window_of"]
+__all__ = ["BEND_MAX", "GRID", "WINDOW_BIT", "Window", "bent_planes", "own_bend", "own_planes",
+           "special_bends", "window_of", "window_poses", "window_solutions"]
 
 _CONST = _core.plane_constants()
 #: Or-ed into the status of the one-pose kernels for a pose in a window (cpp/plane.hpp).
@@ -69,6 +69,24 @@ def bent_planes(arm: object, pose: NDArray[np.float64], bends: NDArray[np.float6
     stack = np.ascontiguousarray(np.broadcast_to(pose_stack(pose)[0], (len(b), 4, 4)))
     out = _core.arm_plane_bent(stack, b, *plane_args(arm))  # type: ignore[arg-type]
     return ArmPlane(*out[:10]), out[10]
+
+
+def window_poses(arm: object, poses: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Indices of the poses (n, 4, 4) in a window: those whose cos theta_4 (from |x_sw|,
+    numpy) is within twice STRETCH_TOL of +-1, confirmed by the plane kernel's own test."""
+    args = plane_args(arm)
+    t = poses
+    if args.use_dh0:
+        t = args.dh0_inv @ t
+    if args.use_tool:
+        t = t @ args.tool_inv
+    d_bs, d_se, d_ew, d_wt = (float(v) for v in args.geom[:4])
+    x = t[:, :3, 3] - d_wt * t[:, :3, 2]
+    x[:, 2] -= d_bs
+    dist2 = (x * x).sum(-1)
+    cos4 = (dist2 - d_se * d_se - d_ew * d_ew) / (2.0 * d_se * d_ew)
+    near = np.nonzero(np.abs(cos4) >= 1.0 - 2.0 * float(_CONST["STRETCH_TOL"]))[0]
+    return near[[window_of(arm, poses[i]) != 0 for i in near]] if len(near) else near
 
 
 def window_of(arm: object, pose: NDArray[np.float64]) -> int:
@@ -339,14 +357,18 @@ class Window:
         return q
 
 
-def window_solutions(arm: object, pose: NDArray[np.float64], psi: NDArray[np.float64],
-                     gcs: NDArray[np.int64], ja: tuple) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """IK of a window pose (4, 4) at arm angles psi (m,) for GC indices gcs (G,)
-    (:meth:`Window.solve`): joints (m, G, 7) and whether each is within the limits to the
-    IK's LIMIT_TOL (1e-10)."""
-    w = Window(arm, pose, None, ja)
-    q = np.stack([w.solve(psi, int(k)) for k in gcs], axis=1)
-    return q, ((q >= w.lo - 1e-10) & (q <= w.hi + 1e-10)).all(-1)
+def window_solutions(arm: object, stack: NDArray[np.float64], idx: NDArray[np.int64],
+                     psi: NDArray[np.float64], gcs: NDArray[np.int64], ja: tuple, q: NDArray[np.float64],
+                     within: NDArray[np.bool_]) -> None:
+    """IK of the entries (pose idx, psi) (m,) of poses (n, 4, 4) in a window, GC indices gcs
+    (G,) (:meth:`Window.solve`), written into q (m, G, 7) and within (m, G) (within the limits
+    to the IK's LIMIT_TOL, 1e-10); the other entries are left as they are."""
+    for i in window_poses(arm, stack):
+        rows = idx == i
+        w = Window(arm, stack[i], None, tuple(ja))
+        got = np.stack([w.solve(psi[rows], int(k)) for k in gcs], axis=1)
+        q[rows] = got
+        within[rows] = ((got >= w.lo - 1e-10) & (got <= w.hi + 1e-10)).all(-1)
 
 
 def own_planes(arm: object, poses: NDArray[np.float64], theta4: NDArray[np.float64]) -> ArmPlane:
@@ -371,102 +393,3 @@ def _merge(iv: NDArray[np.float64]) -> NDArray[np.float64]:
         else:
             out.append([lo, hi])
     return np.array(out, dtype=float)
-
-
-#: Golden-section steps of the bend of the nearest solution about the best table bend
-#: (a bracket of two strips, 4.4e-8 rad, shrinks to ~1e-16 rad in 40; 1e-8 to 4e-17).
-NEAREST_STEPS = 60
-#: Offsets [rad] of the bends tried about a side-singular bend, 1e-16 .. 1e-8.
-NEAR_SPECIAL = 10.0 ** np.arange(-16.0, -7.5, 0.5)
-
-
-def _found_candidates(win: Window, seed: NDArray[np.float64], max_d2: float, gap: float) -> list[tuple]:
-    """Kernel-like tuples of the solutions at the ends and midpoints of the pieces of each
-    GC's set found between the table bends (:meth:`Window.sets`: corners and isolated
-    members, which no table bend has), each at the oracle's bend."""
-    win.sets()
-    out: list[tuple] = []
-    # the side-singular points of the special bends, at the split nearest the seed
-    seed_dh = win.arm.dh_from_joints(seed)[None]  # type: ignore[attr-defined]
-    for m in np.nonzero(np.isin(win.bends, win.special))[0]:
-        for k in range(8):
-            psi = win.planes.singular[m, 0 if GC_SIGNS[k][1] > 0 else 1]
-            psi = psi[np.isfinite(psi)]
-            if not len(psi):
-                continue
-            q = win.ik(win.planes, np.full(len(psi), m, dtype=np.int64), psi, k, seed_dh)
-            d2 = ((q - seed) ** 2).sum(-1)
-            for i in np.nonzero((win.margin(q) >= 0.0).all(-1) & (d2 <= max_d2))[0]:
-                out.append((q[i], k, float(psi[i]), float(d2[i]), gap, 0, 0, 0))
-    for k, iv in win.found.items():
-        if not len(iv):
-            continue
-        psi = np.concatenate([iv[:, 0], iv[:, 1], iv.mean(axis=1)])
-        ok, bend = win.oracle(psi, k)
-        if not ok.any():
-            continue
-        q = win.at_bends(bend[ok], psi[ok], k)
-        d2 = ((q - seed) ** 2).sum(-1)
-        for i in np.nonzero(d2 <= max_d2)[0]:
-            out.append((q[i], k, float(psi[ok][i]), float(d2[i]), gap, 0, 0, 0))
-    return out
-
-
-def window_nearest(arm: object, pose: NDArray[np.float64], seed: NDArray[np.float64],
-                   pack: NDArray[np.float64], max_d2: float, gap: float, fpack: NDArray[np.float64],
-                   ja: tuple) -> tuple:
-    """The nearest solution of a window pose (4, 4) to a seed (7,) over the bends: the
-    certified search over psi (``_core.nearest_certified_one``) at every table bend, the
-    solutions of the pieces of the sets found between table bends (``fpack`` and ``ja``:
-    the limits as :class:`Window` takes them), then a golden-section search of the bend
-    between the best table bend's neighbours. Returns the
-    kernel's tuple (q, GC index, psi, squared distance, gap, status, ...) of the best bend:
-    the gap is that search's over psi at its bend; over the bend it is a search, not a
-    certificate (docs/singular.md)."""
-    win = Window(arm, pose, fpack, ja)
-    table = win.bends
-    runs = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, float(b)) for b in table]
-    runs += _found_candidates(win, seed, max_d2, gap)
-    d2 = np.array([r[3] for r in runs])
-    best = runs[int(np.argmin(d2))]
-    m = int(np.argmin(d2[:len(table)]))
-    if best[3] == 0.0:
-        return best
-    brackets = [(float(table[max(m - 1, 0)]), float(table[min(m + 1, len(table) - 1)]))] if np.isfinite(d2[m]) else []
-    # near a side singular point theta_1 (theta_5) sweeps up to pi within ~1e-9 of its bend:
-    # bends log-spaced about it, and the golden section between the best one's neighbours
-    for t0 in win.special:
-        offsets = np.concatenate([-NEAR_SPECIAL[::-1], [0.0], NEAR_SPECIAL])
-        ts = np.clip(t0 + offsets, 0.0, BEND_MAX)
-        near = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, float(t)) for t in ts]
-        i = int(np.argmin([r[3] for r in near]))
-        if near[i][3] < best[3]:
-            best = near[i]
-        brackets.append((float(ts[max(i - 1, 0)]), float(ts[min(i + 1, len(ts) - 1)])))
-    for a, b in brackets:
-        r = _golden(lambda t: _core.nearest_certified_one(pose, seed, pack, max_d2, gap, t), a, b)
-        if r[3] < best[3]:
-            best = r
-    return best
-
-
-def _golden(run: object, a: float, b: float) -> tuple:
-    """The least (by squared distance) of the kernel's answers met by a golden-section
-    search of ``run(t)`` (NEAREST_STEPS steps) on [a, b]."""
-    ratio = 0.5 * (math.sqrt(5.0) - 1.0)
-    c, d = b - ratio * (b - a), a + ratio * (b - a)
-    rc, rd = run(c), run(d)  # type: ignore[operator]
-    best = rc if rc[3] <= rd[3] else rd
-    for _ in range(NEAREST_STEPS):
-        if rc[3] < rd[3]:
-            b, d, rd = d, c, rc
-            c = b - ratio * (b - a)
-            rc = run(c)  # type: ignore[operator]
-        else:
-            a, c, rc = c, d, rd
-            d = a + ratio * (b - a)
-            rd = run(d)  # type: ignore[operator]
-        for r in (rc, rd):
-            if r[3] < best[3]:
-                best = r
-    return best
