@@ -7,7 +7,7 @@
 //   struct PlaneArgs { dh0_inv, tool_inv (4, 4); use_dh0, use_tool; geom (6,);
 //                      cos_alpha, sin_alpha (7,); orth_tol, reach_tol }
 //   struct PoseCheck { int status; double deviation; }
-//   struct PlaneResult { int status; double distance; }
+//   struct PlaneResult { int status; double distance; int window; }   WINDOW_BIT
 //   struct PlaneWork (the work arrays of plane_range); PlaneWork plane_work()
 //   PoseCheck pose_check(p (4, 4), tol)
 //   void pose_defects(pose (n, 4, 4), tol, status (n,) int8 out, dev (n,) out)
@@ -18,8 +18,8 @@
 //   void fk(theta (n, 7), d, ca, sa, dh0, tool, use_dh0, use_tool, out (n, 4, 4))
 //   void dh_pose(p, args, out, tmp)                   dh0^-1 @ p @ tool^-1
 //   double wrist_vector(t07, d_bs, d_wt, x_sw (3,))   (Python: _wrist)
-//   PlaneResult plane_one(p, args, x_sw (3,), theta4 (2,), shoulder, wrist (2, 3, 3, 3), work)
-//   PlaneResult plane_range(..., work, g_lo, g_hi)
+//   PlaneResult plane_one(p, args, x_sw (3,), theta4 (2,), shoulder, wrist (2, 3, 3, 3), work, bend = NaN)
+//   PlaneResult plane_range(..., work, g_lo, g_hi, bend = NaN)   (bend: the window's, below)
 //   void coefficients_one(shoulder, wrist, out (2, 6, 2, 3))
 //   void coefficients_range(shoulder, wrist, out, g_lo, g_hi)
 // wrap_mod is armangle::wrap_mod (common.hpp).
@@ -262,15 +262,15 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
     if (status == OK) {
         // Exactly stretched (folded) within STRETCH_TOL; elsewhere theta_4 = pi - C, C the
         // elbow's angle of the triangle by Kahan's formula from the three sides.
-        // The window keeps bend 0, knowingly incomplete (docs/singular.md, "inside the
-        // window"): every bend t up to sqrt(2 STRETCH_TOL) reaches the pose as well as the
+        // In the window every bend t up to sqrt(2 STRETCH_TOL) reaches the pose as well as the
         // pose can say (|x_sw| separates bends only to ~1e-15 / t rad), so the pose stands for
-        // the family q(psi, t) and its sets are the union over t. No single bend is right:
-        // near a side singularity theta_1 is the azimuth of a tilt of the size of the bend,
-        // and configurations of different bends at one psi and GC differ by up to pi
-        // (tests/test_limit_settle.py, test_a_single_bend_cannot_hold_the_window). The bend
-        // through the side singularity (t_2 = a_2 + asin(d_se sin a_2 / d_ew)) was tried: it
-        // holds the issue's reproducers and loses the bend-0 configurations instead. Kahan's
+        // the family q(psi, t) and its sets are the union over t (docs/singular.md, "inside the
+        // window"; armangle.arm.window computes it). The plane is that of `bend` there (NaN:
+        // bend 0, the stretched arm) and says so in `window`; the one-pose entries or
+        // WINDOW_BIT into their status for the Python wrapper. No single bend would do: near
+        // a side singularity theta_1 is the azimuth of a tilt of the size of the bend, and
+        // configurations of different bends at one psi and GC differ by up to pi
+        // (tests/test_limit_settle.py, test_a_single_bend_cannot_hold_the_window). Kahan's
         // value, used above the window, fails the same way where theta_2 = 0 (iiwa14, q2 = 0,
         // theta_4 = -1e-4: IK at the own arm angle past a limit in 60 of 60).
         const double a = std::max(d_se, d_ew), b = std::min(d_se, d_ew);

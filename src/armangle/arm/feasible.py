@@ -26,6 +26,7 @@ that other joint limits (:class:`~armangle.robots.JointLimits`) cost no plane wo
 from __future__ import annotations
 
 import weakref
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -291,7 +292,8 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
         if n[0] == 0:
             return f, n
         if n[0] == WINDOW_BIT:  # the elbow window: the union over bends (armangle.arm.window)
-            return Window(arm, pose, feasible_pack(arm), tuple(joint_args(arm))).batch()
+            one = cast("NDArray[np.float64]", pose)
+            return Window(arm, one, feasible_pack(arm), tuple(joint_args(arm))).batch()
         status = int(n[0])
     else:
         pose_arr = check_pose(pose)

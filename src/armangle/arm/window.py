@@ -45,6 +45,7 @@ from armangle import _core
 from armangle.arm.feasible_results import FeasibleBatch, batch_from_flat, select_flat
 from armangle.arm.intervals import IntervalSet
 from armangle.arm.plane import ArmPlane, plane_args, pose_stack
+from armangle.robots import SRSArm
 
 __all__ = ["BEND_MAX", "GRID", "WINDOW_BIT", "Window", "bent_planes", "own_bend", "own_planes",
            "special_bends", "window_of", "window_poses", "window_solutions"]
@@ -60,36 +61,33 @@ BEND_MAX = 1.01 * math.sqrt(2.0 * float(_CONST["STRETCH_TOL"]))
 GRID = 64
 
 
-def bent_planes(arm: object, pose: NDArray[np.float64], bends: NDArray[np.float64]
+def bent_planes(arm: SRSArm, pose: NDArray[np.float64], bends: NDArray[np.float64]
                 ) -> tuple[ArmPlane, NDArray[np.int8]]:
     """The planes of one pose (4, 4) at bends (m,) [rad] (the window's bend where the pose is
     in a window, else ignored), as a batch (m,), and the window flags (m,): 0 none, 1
     stretched, 2 folded."""
     b = np.ascontiguousarray(bends, dtype=float).ravel()
     stack = np.ascontiguousarray(np.broadcast_to(pose_stack(pose)[0], (len(b), 4, 4)))
-    out = _core.arm_plane_bent(stack, b, *plane_args(arm))  # type: ignore[arg-type]
+    out = _core.arm_plane_bent(stack, b, *plane_args(arm))
     return ArmPlane(*out[:10]), out[10]
 
 
-def window_poses(arm: object, poses: NDArray[np.float64]) -> NDArray[np.int64]:
+def window_poses(arm: SRSArm, poses: NDArray[np.float64]) -> NDArray[np.int64]:
     """Indices of the poses (n, 4, 4) in a window: those whose cos theta_4 (from |x_sw|,
     numpy) is within twice STRETCH_TOL of +-1, confirmed by the plane kernel's own test."""
     args = plane_args(arm)
-    t = poses
-    if args.use_dh0:
-        t = args.dh0_inv @ t
-    if args.use_tool:
-        t = t @ args.tool_inv
     d_bs, d_se, d_ew, d_wt = (float(v) for v in args.geom[:4])
-    x = t[:, :3, 3] - d_wt * t[:, :3, 2]
-    x[:, 2] -= d_bs
-    dist2 = (x * x).sum(-1)
-    cos4 = (dist2 - d_se * d_se - d_ew * d_ew) / (2.0 * d_se * d_ew)
-    near = np.nonzero(np.abs(cos4) >= 1.0 - 2.0 * float(_CONST["STRETCH_TOL"]))[0]
+    with np.errstate(all="ignore"):  # malformed poses (NaN, huge) are never near
+        t = args.dh0_inv @ poses if args.use_dh0 else poses
+        t = t @ args.tool_inv if args.use_tool else t
+        x = t[:, :3, 3] - d_wt * t[:, :3, 2]
+        x[:, 2] -= d_bs
+        cos4 = ((x * x).sum(-1) - d_se * d_se - d_ew * d_ew) / (2.0 * d_se * d_ew)
+        near = np.nonzero(np.abs(cos4) >= 1.0 - 2.0 * float(_CONST["STRETCH_TOL"]))[0]
     return near[[window_of(arm, poses[i]) != 0 for i in near]] if len(near) else near
 
 
-def window_of(arm: object, pose: NDArray[np.float64]) -> int:
+def window_of(arm: SRSArm, pose: NDArray[np.float64]) -> int:
     """0, or 1 (2) for a pose (4, 4) in the stretched (folded) window."""
     return int(bent_planes(arm, pose, np.array([np.nan]))[1][0])
 
@@ -100,7 +98,7 @@ def own_bend(theta4: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.minimum(w, np.pi - w)
 
 
-def special_bends(arm: object, plane0: ArmPlane, pose_dh: NDArray[np.float64]) -> list[float]:
+def special_bends(arm: SRSArm, plane0: ArmPlane, pose_dh: NDArray[np.float64]) -> list[float]:
     """The bends in (0, BEND_MAX) of a stretched pose where the family passes a side singular
     point: theta_2 = 0 or pi (the upper arm along the joint-1 axis) and theta_6 = 0 or pi
     (the forearm along the joint-7 axis).
@@ -110,7 +108,7 @@ def special_bends(arm: object, plane0: ArmPlane, pose_dh: NDArray[np.float64]) -
     sin(t - a) = d_se sin(a) / d_ew (d_ew sin(a) / d_se): t_2 = a + asin(d_se sin a / d_ew)
     and t_6 = a + asin(d_ew sin a / d_se). ``pose_dh``: DH frame 7 in DH frame 0 (4, 4).
     """
-    d_se, d_ew = float(arm.d_se), float(arm.d_ew)  # type: ignore[attr-defined]
+    d_se, d_ew = float(arm.d_se), float(arm.d_ew)
     u = np.asarray(plane0.x_sw, dtype=float).reshape(3)
     u = u / np.linalg.norm(u)
     out = []
@@ -144,7 +142,7 @@ class Window:
     and the feasible arrays of each (``feasible_flat``), and the joint map ``ja``
     (:class:`~armangle.arm._core_args.JointArgs`) of the limits."""
 
-    def __init__(self, arm: object, pose: NDArray[np.float64], fpack: NDArray[np.float64] | None, ja: tuple
+    def __init__(self, arm: SRSArm, pose: NDArray[np.float64], fpack: NDArray[np.float64] | None, ja: tuple
                  ) -> None:
         self.arm, self.pose, self.ja, self.fpack = arm, np.ascontiguousarray(pose, dtype=float), ja, fpack
         self.lo, self.hi = np.asarray(ja[2], dtype=float), np.asarray(ja[3], dtype=float)
@@ -215,7 +213,7 @@ class Window:
         q = self.ik(self.planes, np.repeat(np.arange(m1), n), np.tile(psi, m1), k).reshape(m1, n, 7)
         mg = self.margin(q)
         inside = (mg >= 0.0).all(-1)
-        ok = inside.any(0)
+        ok: NDArray[np.bool_] = np.asarray(inside.any(0))
         score = mg.min(-1).max(0)
         bend = np.where(ok, self.bends[np.argmax(inside, 0)], np.nan)
         change = ((mg[1:] >= 0.0) != (mg[:-1] >= 0.0)) & ~ok[None, :, None]
@@ -301,13 +299,13 @@ class Window:
             out = np.where(f[j], p[j + 1], p[j])
             edge = self._edges(inn, out, k)
             ends = dict(zip(j.tolist(), edge.tolist(), strict=True))
-            lo = None
+            lo = math.nan
             for i in range(len(p)):
-                if f[i] and lo is None:
-                    lo = ends.get(i - 1, p[i])
+                if f[i] and math.isnan(lo):
+                    lo = float(ends.get(i - 1, p[i]))
                 if f[i] and (i == len(p) - 1 or not f[i + 1]):
-                    found.append((float(lo), float(ends.get(i, p[i]))))
-                    lo = None
+                    found.append((lo, float(ends.get(i, p[i]))))
+                    lo = math.nan
         return np.array(found, dtype=float).reshape(-1, 2)
 
     def _edges(self, inn: NDArray[np.float64], out: NDArray[np.float64], k: int) -> NDArray[np.float64]:
@@ -357,7 +355,7 @@ class Window:
         return q
 
 
-def window_solutions(arm: object, stack: NDArray[np.float64], idx: NDArray[np.int64],
+def window_solutions(arm: SRSArm, stack: NDArray[np.float64], idx: NDArray[np.int64],
                      psi: NDArray[np.float64], gcs: NDArray[np.int64], ja: tuple, q: NDArray[np.float64],
                      within: NDArray[np.bool_]) -> None:
     """IK of the entries (pose idx, psi) (m,) of poses (n, 4, 4) in a window, GC indices gcs
@@ -371,12 +369,12 @@ def window_solutions(arm: object, stack: NDArray[np.float64], idx: NDArray[np.in
         within[rows] = ((got >= w.lo - 1e-10) & (got <= w.hi + 1e-10)).all(-1)
 
 
-def own_planes(arm: object, poses: NDArray[np.float64], theta4: NDArray[np.float64]) -> ArmPlane:
+def own_planes(arm: SRSArm, poses: NDArray[np.float64], theta4: NDArray[np.float64]) -> ArmPlane:
     """The planes of poses (..., 4, 4), each in a window at the bend of its elbow angle
     theta4 (...) [rad] (:func:`own_bend`; elsewhere the plane itself), batch shape (...)."""
     batch = poses.shape[:-2]
     bend = np.ascontiguousarray(np.broadcast_to(own_bend(theta4), batch), dtype=float).ravel()
-    out = _core.arm_plane_bent(pose_stack(poses), bend, *plane_args(arm))  # type: ignore[arg-type]
+    out = _core.arm_plane_bent(pose_stack(poses), bend, *plane_args(arm))
     shapes = [(3,), (), (2,), (2, 3, 3, 3), (2, 3, 3, 3), (2, 6, 2, 3), (2, 6, 2, 3), (2, 4), (2, 2), ()]
     return ArmPlane(*(a.reshape(batch + s) for a, s in zip(out[:10], shapes, strict=True)))
 

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from armangle import _core
 from armangle.arm.configurations import GC_SIGNS
 from armangle.arm.window import BEND_MAX, Window
+from armangle.robots import SRSArm
 
 __all__ = ["NEAREST_STEPS", "NEAR_SPECIAL", "window_nearest"]
 
@@ -29,7 +30,7 @@ def _found_candidates(win: Window, seed: NDArray[np.float64], max_d2: float, gap
     win.sets()
     out: list[tuple] = []
     # the side-singular points of the special bends, at the split nearest the seed
-    seed_dh = win.arm.dh_from_joints(seed)[None]  # type: ignore[attr-defined]
+    seed_dh = win.arm.dh_from_joints(seed)[None]
     for m in np.nonzero(np.isin(win.bends, win.special))[0]:
         for k in range(8):
             psi = win.planes.singular[m, 0 if GC_SIGNS[k][1] > 0 else 1]
@@ -54,7 +55,7 @@ def _found_candidates(win: Window, seed: NDArray[np.float64], max_d2: float, gap
     return out
 
 
-def window_nearest(arm: object, pose: NDArray[np.float64], seed: NDArray[np.float64],
+def window_nearest(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
                    pack: NDArray[np.float64], max_d2: float, gap: float, fpack: NDArray[np.float64],
                    ja: tuple) -> tuple:
     """The nearest solution of a window pose (4, 4) to a seed (7,) over the bends: the
