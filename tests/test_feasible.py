@@ -22,6 +22,7 @@ from armangle.arm.feasible import (
 from armangle.arm.kinematics import arm_angles_from_joints, ik
 from armangle.arm.limit_avoidance import limit_avoiding_arm_angle
 from armangle.arm.plane import arm_plane
+from armangle.arm.window import window_of
 
 from .helpers import LIMIT_TOL, assert_poses_close, random_joints
 
@@ -331,6 +332,14 @@ def test_one_pose_fast_paths_equal_the_batch_bit_for_bit(name):
             np.testing.assert_array_equal(mine, ref, err_msg=field)
             assert mine.dtype == ref.dtype, field
         sets = feasible_arm_angles_all(arm, pose)
+        if window_of(arm, pose):
+            # the elbow window: the one-pose sets are the union over its bends
+            # (armangle.arm.window), which holds bend 0's, the batch's
+            for gc in GCS:
+                ref = batch.select(i, gc).intervals
+                for fs in (feasible_arm_angles(arm, pose, gc), sets[gc]):
+                    assert fs.contains(ref.ravel(), tol=0.0).all()
+            continue
         for k, gc in enumerate(GCS):
             single, ref = feasible_arm_angles(arm, pose, gc), batch.select(i, gc)
             for fs in (single, sets[gc]):

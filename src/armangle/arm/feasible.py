@@ -46,7 +46,7 @@ from armangle.arm.feasible_results import (
 )
 from armangle.arm.kinematics import arm_pack, joint_args
 from armangle.arm.plane import ArmPlane, arm_plane, plane_args, pose_stack
-from armangle.arm.window import WINDOW_BIT, Window, window_of
+from armangle.arm.window import WINDOW_BIT, cached_window, window_of
 from armangle.exceptions import IKStatus, InvalidArgumentError, ShapeError, UnreachablePoseError
 from armangle.robots import JointLimits, SRSArm
 
@@ -239,7 +239,9 @@ def feasible_arm_angles_batch(arm: SRSArm, pose: ArrayLike, limits: JointLimits 
     """
     nt = check_threads(threads)
     if limits is None and singularity_margin is None and _one_float_pose(pose):
-        return batch_from_flat(*_core.feasible_flat(pose, feasible_pack(arm), 0, 2))
+        f, n = _core.feasible_flat(pose, feasible_pack(arm), 0, 2)
+        n[0] &= ~WINDOW_BIT  # a batch keeps bend 0 in the elbow window (armangle.arm.window)
+        return batch_from_flat(f, n)
     pose = check_pose(pose)
     stack = pose_stack(pose)
     pargs, largs = plane_args(arm), limit_args(arm, limits, singularity_margin)
@@ -293,7 +295,7 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
             return f, n
         if n[0] == WINDOW_BIT:  # the elbow window: the union over bends (armangle.arm.window)
             one = cast("NDArray[np.float64]", pose)
-            return Window(arm, one, feasible_pack(arm), tuple(joint_args(arm))).batch()
+            return cached_window(arm, one, feasible_pack(arm), tuple(joint_args(arm))).batch()
         status = int(n[0])
     else:
         pose_arr = check_pose(pose)
@@ -304,7 +306,8 @@ def _flat(arm: SRSArm, pose: ArrayLike, limits: JointLimits | None, singularity_
         status = int(res.status)
         if status == IKStatus.OK:
             if singularity_margin is None and window_of(arm, pose_arr):
-                return Window(arm, pose_arr, limits_pack(arm, limits), tuple(joint_args(arm, limits))).batch()
+                lim = limits_pack(arm, limits)
+                return cached_window(arm, pose_arr, lim, tuple(joint_args(arm, limits))).batch()
             return res
     pose_arr = check_pose(pose)
     raise_for_pose(pose_arr)

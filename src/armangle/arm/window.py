@@ -216,7 +216,9 @@ class Window:
         ok: NDArray[np.bool_] = np.asarray(inside.any(0))
         score = mg.min(-1).max(0)
         bend = np.where(ok, self.bends[np.argmax(inside, 0)], np.nan)
-        change = ((mg[1:] >= 0.0) != (mg[:-1] >= 0.0)) & ~ok[None, :, None]
+        # by the monotony a psi where some joint is out at every table bend is out (P lies in O)
+        inner = ~ok & (mg >= 0.0).any(0).all(-1)
+        change = ((mg[1:] >= 0.0) != (mg[:-1] >= 0.0)) & inner[None, :, None]
         sm, si, sj = np.nonzero(change)
         if not len(sm):
             return ok, bend, score
@@ -258,6 +260,11 @@ class Window:
 
     def sets(self) -> list[NDArray[np.float64]]:
         """The window's set of each GC (order of GCS) as sorted, merged intervals (k, 2)."""
+        if not hasattr(self, "_sets"):
+            self._sets = self._compute_sets()
+        return self._sets
+
+    def _compute_sets(self) -> list[NDArray[np.float64]]:
         out = []
         for k in range(8):
             sl = [select_flat(f, n, k) for f, n in self.flats]
@@ -355,6 +362,25 @@ class Window:
         return q
 
 
+_WINDOWS: dict[tuple, Window] = {}
+#: Windows kept for repeated calls on one pose (a search calling ik at one arm angle at a time).
+WINDOW_CACHE = 8
+
+
+def cached_window(arm: SRSArm, pose: NDArray[np.float64], fpack: NDArray[np.float64] | None, ja: tuple
+                  ) -> Window:
+    """A :class:`Window` of the pose, arm, limits and ``fpack``, kept for the next calls (the
+    last WINDOW_CACHE; an arm is immutable, its limits are in ``ja``)."""
+    key = (id(arm), np.asarray(pose, dtype=float).tobytes(), np.asarray(ja[2]).tobytes(),
+           np.asarray(ja[3]).tobytes(), None if fpack is None else np.asarray(fpack).tobytes())
+    w = _WINDOWS.get(key)
+    if w is None or w.arm is not arm:
+        if len(_WINDOWS) >= WINDOW_CACHE:
+            _WINDOWS.pop(next(iter(_WINDOWS)))
+        w = _WINDOWS[key] = Window(arm, pose, fpack, ja)
+    return w
+
+
 def window_solutions(arm: SRSArm, stack: NDArray[np.float64], idx: NDArray[np.int64],
                      psi: NDArray[np.float64], gcs: NDArray[np.int64], ja: tuple, q: NDArray[np.float64],
                      within: NDArray[np.bool_]) -> None:
@@ -363,7 +389,7 @@ def window_solutions(arm: SRSArm, stack: NDArray[np.float64], idx: NDArray[np.in
     to the IK's LIMIT_TOL, 1e-10); the other entries are left as they are."""
     for i in window_poses(arm, stack):
         rows = idx == i
-        w = Window(arm, stack[i], None, tuple(ja))
+        w = cached_window(arm, stack[i], None, tuple(ja))
         got = np.stack([w.solve(psi[rows], int(k)) for k in gcs], axis=1)
         q[rows] = got
         within[rows] = ((got >= w.lo - 1e-10) & (got <= w.hi + 1e-10)).all(-1)

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from armangle import _core
 from armangle.arm.configurations import GC_SIGNS
-from armangle.arm.window import BEND_MAX, Window
+from armangle.arm.window import BEND_MAX, Window, cached_window
 from armangle.robots import SRSArm
 
 __all__ = ["NEAREST_STEPS", "NEAR_SPECIAL", "window_nearest"]
@@ -66,7 +66,7 @@ def window_nearest(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.floa
     kernel's tuple (q, GC index, psi, squared distance, gap, status, ...) of the best bend:
     the gap is that search's over psi at its bend; over the bend it is a search, not a
     certificate (docs/singular.md)."""
-    win = Window(arm, pose, fpack, ja)
+    win = cached_window(arm, pose, fpack, ja)
     table = win.bends
     runs = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, float(b)) for b in table]
     runs += _found_candidates(win, seed, max_d2, gap)
