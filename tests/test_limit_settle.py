@@ -350,3 +350,36 @@ def test_window_sets_hold_every_bend(q):
                 assert sets[g].contains(psi, tol=1e-9).all(), (t, g, lo, hi)
                 checked += len(psi)
     assert checked > 0
+
+
+#: Found by test_window_configurations_are_in_their_sets before its other joints were kept off
+#: the limits: every joint but theta_2 (1e-9; 0) and theta_4 (1e-7) on its lower limit.
+WINDOW_MANY_LIMITS = {
+    # The own arm angle (-0.0036 rad) is an isolated member of P at a corner of five limits
+    # whose root curves move with the bend: the oracle says yes there (ik at it is within the
+    # limits), but no sample of O minus U lands on it, so the set misses it.
+    "five-limits-corner": (1e-9, "contains"),
+    # At the side-singular point every split theta_1 + theta_3 = -340 deg is allowed, and the
+    # nearest is q's own (-170, -170); the kernels' split nearest the seed takes the sum's
+    # representative in (-pi, pi] (20 deg), 3.6 rad away. The same at theta_4 = 1e-3, outside
+    # the window: a limit of the seeded split, not of the window.
+    "wrapped-sum-split": (0.0, "nearest"),
+}
+
+
+@pytest.mark.xfail(strict=True, reason="open: see WINDOW_MANY_LIMITS")
+@pytest.mark.parametrize("case", list(WINDOW_MANY_LIMITS))
+def test_window_many_limits(case):
+    q2, what = WINDOW_MANY_LIMITS[case]
+    arm = presets.iiwa14()
+    q = arm.lower.copy()
+    q[1], q[3] = q2, 1e-7
+    pose = armangle.fk(arm, q)
+    psi, gc = armangle.arm_angles_from_joints(arm, q)
+    sol = armangle.ik(arm, pose, psi, tuple(gc))
+    assert (sol.q >= arm.lower).all() and (sol.q <= arm.upper).all()  # holds in both cases
+    if what == "contains":
+        assert armangle.feasible_arm_angles(arm, pose, tuple(gc)).contains(psi, tol=1e-9)
+    else:
+        near = armangle.ik_nearest(arm, pose, q + 0.01)
+        assert near.distance <= np.linalg.norm(0.01 * np.ones(7)) + near.gap
