@@ -120,7 +120,7 @@ def test_ik_at_own_arm_angle_never_past_a_limit(arm, data):
     assert np.abs(armangle.fk(arm, sol.q) - pose).max() <= POSE_TOL
     th = arm.dh_from_joints(q)
     if 0.0 < abs(np.sin(th[3])) < UNRESOLVED_ELBOW:
-        return  # solved as exactly stretched (folded): the open window (test_stretched_window)
+        return  # in the window: its own tests (test_window_configurations_are_in_their_sets)
     if abs(np.sin(th[3])) < ELBOW_EXEMPT and min(abs(np.sin(th[1])), abs(np.sin(th[5]))) < SIDE_EXEMPT:
         return
     if armangle.arm.plane.arm_plane(arm, pose).distance == 0:
@@ -136,9 +136,10 @@ def test_ik_at_own_arm_angle_never_past_a_limit(arm, data):
     assert within, (q.tolist(), sol.q.tolist())
 
 
-#: The stretched-elbow window (docs/singular.md, open problems): the issue's three
+#: The stretched-elbow window (docs/singular.md, "Inside the window"): the issue's three
 #: reproducers and one case hypothesis found (theta_4 = 1.2e-6, q2, q3 and q6 on their
-#: limits; the plane's family puts q2 5.8e-7 rad past its limit at the own arm angle).
+#: limits; bend 0 puts q2 5.8e-7 rad past its limit at the own arm angle, and the own arm
+#: angle, 10 deg, is an isolated member of the union over bends, at its own bend only).
 STRETCHED = [
     (0.5, 0, 0.5, 1e-7, 0, 0.5, 0),
     (2.0, 0, 1.0, 1e-7, 0.2, 0.5, 0.1),
@@ -250,7 +251,7 @@ def test_the_stretched_window(t4, q2, u, on_limit):
     ik_nearest from a seed 0.01 rad off is no farther than q by more than its gap and the
     pose's conditioning (_conditioning; 1e-12 for the distance's round-off), unless
     a joint is on a limit to within its own conditioning (_undetermined). Inside the window
-    (0 < |theta_4|) the last three are the open problem (test_stretched_window); there, away
+    (0 < |theta_4|) the last three are test_window_configurations_are_in_their_sets'; there, away
     from the side singularities, IK at the own arm angle is past a limit by at most the
     bend's first-order move (below)."""
     arm = presets.iiwa14()
