@@ -36,10 +36,17 @@ PACKED_DIGEST = {
     "zhou2015": "727612d0480d9c6c7f586d865f60027e712104370421b09ffb76e623cc9328c4",
     "equal": "08c37a85840385008fe90fc3f7c96c92d61c462f0220bd3631e7564cfbd6b5b1",
 }
+#: ik_nearest's answers. Recorded again for the lazy certified search (cpp/certified.hpp): against
+#: the search before it, the same pairs found and the same GCs; 577, 528 and 539 of the 1,296
+#: answers per arm moved (by at most 7.6e-4 rad in a joint), never farther by more than 1.5e-15
+#: rad, nearer by at most 9.8e-10 (within the gaps), except two: iiwa14 pair 1221 (theta_2 =
+#: 1e-10) 1.08e-3 -> 9.3e-6 rad, a solution at an arm angle 9e-13 past its set's end (in the
+#: limits, FK to 1e-12) that the old search had bounded out, and zhou2015 pair 1003 1.7e-11
+#: nearer (joint 4 on its limit: LIMIT_TOL settling).
 ANSWER_DIGEST = {
-    "iiwa14": "d61c7f7322a24bd6ffa8b10ca5528eb1ecededb203a74bc7e45cc9797b181eed",
-    "zhou2015": "1d762e7e4292b3aed3d33b197e77b404b7309b041f4afa9c77ef274874d1f636",
-    "equal": "50e901552b3e5deb618b1149264713116d0ca5d22db565da34023188adf0b984",
+    "iiwa14": "b476ec87d8462f490b7d7ad68156f8305d8463c7a55c86adc8d508d39f4be876",
+    "zhou2015": "5ddbd6d67e69e5831ca6f79122b5f0c7696d4eab5a368b9e2d2951ae3a54f4e7",
+    "equal": "bd1b8ea06bcd3c8f450f1b9f1c4989e32a0f0aca0e960fa059a1ceccc5e466bd",
 }
 WALK_DIGEST = {
     "iiwa14": "3db7ee3e4f2946db01029934d0a961b1441ca595609ef5054254fd0a1c5d8b20",

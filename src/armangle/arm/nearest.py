@@ -159,7 +159,6 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     max_d2, per_joint = _max_distance(max_distance)
     poses = pose_stack(np.broadcast_to(pose_arr, batch + (4, 4)))
     seeds = np.ascontiguousarray(np.broadcast_to(seed, batch + (7,)).reshape(-1, 7))
-    seeds_dh = np.ascontiguousarray(arm.dh_from_joints(seeds))
     n = len(poses)
     q = np.empty((n, 7))
     gc = np.empty(n, dtype=np.int64)
@@ -167,7 +166,7 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
     status = np.empty(n, dtype=np.int8)
     pack = _pack(arm, limits)
     def run(a: int, b: int) -> None:
-        _core.nearest_certified(poses, seeds, seeds_dh, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
+        _core.nearest_certified(poses, seeds, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
 
     in_threads(n, run, 500)
     for i in window_poses(arm, poses):  # the elbow window's poses: armangle.arm.window
@@ -203,18 +202,29 @@ def _one_pose_and_seed(pose: object, seed: object) -> bool:
             and type(seed) is np.ndarray and seed.shape == (7,) and seed.dtype == np.float64)
 
 
+#: The arm's instance-dict entry holding its nearest-solution pack (its own limits; arms are
+#: immutable), as armangle.arm.kinematics caches the IK pack.
+_NEAREST_PACK = "_armangle_nearest_pack"
+_new_solution = tuple.__new__
+_certified_one = _core.nearest_certified_one
+
+
 def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
          gap: float) -> NearestSolution | None:
     """ik_nearest of one pose and seed under the arm's limits in one compiled call (the
     batch path's arithmetic); None when nothing was found or the seed is not finite (the
     caller's general path then raises the right error)."""
-    q, gc, psi, d2, g, st, _, _ = _core.nearest_certified_one(pose, seed, _pack(arm), np.inf, gap)
+    pack = arm.__dict__.get(_NEAREST_PACK)
+    if pack is None:
+        pack = arm.__dict__[_NEAREST_PACK] = _pack(arm)
+    q, gc, psi, d2, g, st, _, _ = _certified_one(pose, seed, pack, math.inf, gap)
     if st == WINDOW_BIT:  # the elbow window: the nearest over its bends (armangle.arm.window)
-        q, gc, psi, d2, g, st, _, _ = window_nearest(arm, pose, seed, _pack(arm), np.inf, gap,
+        q, gc, psi, d2, g, st, _, _ = window_nearest(arm, pose, seed, pack, math.inf, gap,
                                                      limits_pack(arm), tuple(joint_args(arm)))
     if gc < 0:
         return None
-    return NearestSolution(q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK, np.array(g))
+    return _new_solution(NearestSolution, (q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK,
+                                           np.array(g)))
 
 
 def _pack(arm: SRSArm, limits: JointLimits | None = None) -> NDArray[np.float64]:

@@ -68,7 +68,7 @@ def window_nearest(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.floa
     certificate (docs/singular.md)."""
     win = cached_window(arm, pose, fpack, ja)
     table = win.bends
-    runs = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, float(b)) for b in table]
+    runs = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, bend=float(b)) for b in table]
     runs += _found_candidates(win, seed, max_d2, gap)
     d2 = np.array([r[3] for r in runs])
     best = runs[int(np.argmin(d2))]
@@ -83,13 +83,13 @@ def window_nearest(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.floa
     for t0 in win.special:
         offsets = np.concatenate([-NEAR_SPECIAL[::-1], [0.0], NEAR_SPECIAL])
         ts = np.clip(t0 + offsets, 0.0, BEND_MAX)
-        near = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, float(t)) for t in ts]
+        near = [_core.nearest_certified_one(pose, seed, pack, max_d2, gap, bend=float(t)) for t in ts]
         i = int(np.argmin([r[3] for r in near]))
         if near[i][3] < best[3]:
             best = near[i]
         brackets.append((float(ts[max(i - 1, 0)]), float(ts[min(i + 1, len(ts) - 1)])))
     for a, b in brackets:
-        r = _golden(lambda t: _core.nearest_certified_one(pose, seed, pack, max_d2, gap, t), a, b)
+        r = _golden(lambda t: _core.nearest_certified_one(pose, seed, pack, max_d2, gap, bend=t), a, b)
         if r[3] < best[3]:
             best = r
     return best
