@@ -212,7 +212,7 @@ void register_nearest(nb::module_& m) {
     m.def(
         "nearest_certified_one",
         [](NpIn<double, 2> pose, NpIn<double, 1> seed_q, NpIn<double, 1> pack, double max_d2, double gap,
-           bool lazy) {
+           bool lazy, double bend) {
             const char* fn = "nearest_certified_one";
             check_shape(pose, {4, 4}, fn, "pose");
             check_shape(seed_q, {7}, fn, "seed_q");
@@ -224,15 +224,18 @@ void register_nearest(nb::module_& m) {
                 r = with_seed(view(seed_q), p.data, gap, [&](const SeedDH& s) {
                     static thread_local certified::Search search;
                     return certified::certified_packed(view(pose), s.q(), s.dh(), p.data, max_d2, gap, search, stats,
-                                                       lazy);
+                                                       lazy, bend);
                 });
             }
+            if (r.window != 0 && r.status == plane::OK && std::isnan(bend)) r.status |= plane::WINDOW_BIT;
             return one_answer(r, stats);
         },
         nb::arg("pose"), nb::arg("seed_q"), nb::arg("pack"), nb::arg("max_d2"), nb::arg("gap"),
-        nb::arg("lazy") = true,
+        nb::arg("lazy") = true, nb::arg("bend") = std::numeric_limits<double>::quiet_NaN(),
         "nearest_certified of one pose (4, 4) and seed (7,) [rad]: (q (7,), GC index, psi, squared distance, "
-        "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0.");
+        "gap, status, pieces, evals); GC index -1 where none, -2 for a seed that is not finite or a gap <= 0. "
+        "bend: for a pose in a stretched (folded) window, the plane's bend there [rad] (NaN: 0, and "
+        "the status has WINDOW_BIT or-ed in).");
 
     m.def(
         "nearest_certified_given",

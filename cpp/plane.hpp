@@ -7,7 +7,7 @@
 //   struct PlaneArgs { dh0_inv, tool_inv (4, 4); use_dh0, use_tool; geom (6,);
 //                      cos_alpha, sin_alpha (7,); orth_tol, reach_tol }
 //   struct PoseCheck { int status; double deviation; }
-//   struct PlaneResult { int status; double distance; }
+//   struct PlaneResult { int status; double distance; int window; }   WINDOW_BIT
 //   struct PlaneWork (the work arrays of plane_range); PlaneWork plane_work()
 //   PoseCheck pose_check(p (4, 4), tol)
 //   void pose_defects(pose (n, 4, 4), tol, status (n,) int8 out, dev (n,) out)
@@ -18,8 +18,8 @@
 //   void fk(theta (n, 7), d, ca, sa, dh0, tool, use_dh0, use_tool, out (n, 4, 4))
 //   void dh_pose(p, args, out, tmp)                   dh0^-1 @ p @ tool^-1
 //   double wrist_vector(t07, d_bs, d_wt, x_sw (3,))   (Python: _wrist)
-//   PlaneResult plane_one(p, args, x_sw (3,), theta4 (2,), shoulder, wrist (2, 3, 3, 3), work)
-//   PlaneResult plane_range(..., work, g_lo, g_hi)
+//   PlaneResult plane_one(p, args, x_sw (3,), theta4 (2,), shoulder, wrist (2, 3, 3, 3), work, bend = NaN)
+//   PlaneResult plane_range(..., work, g_lo, g_hi, bend = NaN)   (bend: the window's, below)
 //   void coefficients_one(shoulder, wrist, out (2, 6, 2, 3))
 //   void coefficients_range(shoulder, wrist, out, g_lo, g_hi)
 // wrap_mod is armangle::wrap_mod (common.hpp).
@@ -82,7 +82,12 @@ struct PoseCheck {
 struct PlaneResult {
     int status;
     double distance;
+    int window = 0;  // 0; 1: in the stretched window, 2: in the folded one (t4 from the window)
 };
+
+// Or-ed into the status a one-pose entry reports for a pose in a window, taken at bend 0
+// (no bend given): the Python wrapper then takes the window's path (armangle.arm.window).
+constexpr int WINDOW_BIT = 16;
 
 // Work arrays of plane_range: two 4x4 and seven 3x3.
 struct PlaneWork {
@@ -230,7 +235,7 @@ inline double wrist_vector(V2 t07, double d_bs, double d_wt, W1 x_sw) {
 // GC4 indices g_lo..g_hi-1; returns the status and the shoulder-to-wrist distance (NaN for a
 // malformed pose, whose plane is a finite placeholder: that of the identity pose).
 inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, W4 shoulder, W4 wrist,
-                               PlaneWork& work, int g_lo, int g_hi) {
+                               PlaneWork& work, int g_lo, int g_hi, double bend = NAN) {
     W2 t07 = work.t07.view(), tmp = work.tmp.view(), rs0 = work.rs0.view(), r1 = work.r1.view(),
        r2 = work.r2.view(), m = work.m.view(), ux = work.ux.view(), uu = work.uu.view(), m2 = work.m2.view();
     const V1 geom = args.geom, ca = args.cos_alpha, sa = args.sin_alpha;
@@ -253,25 +258,28 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
     const bool too_near = dist < lo_reach * (1.0 - args.reach_tol) - slack || (on_shoulder && lo_reach > slack);
     if (status == OK && (dist > hi_reach * (1.0 + args.reach_tol) || too_near)) status = UNREACHABLE;
     double t4;
+    int window = 0;
     if (status == OK) {
         // Exactly stretched (folded) within STRETCH_TOL; elsewhere theta_4 = pi - C, C the
         // elbow's angle of the triangle by Kahan's formula from the three sides.
-        // The window keeps bend 0, knowingly incomplete (docs/singular.md, "inside the
-        // window"): every bend t up to sqrt(2 STRETCH_TOL) reaches the pose as well as the
+        // In the window every bend t up to sqrt(2 STRETCH_TOL) reaches the pose as well as the
         // pose can say (|x_sw| separates bends only to ~1e-15 / t rad), so the pose stands for
-        // the family q(psi, t) and its sets are the union over t. No single bend is right:
-        // near a side singularity theta_1 is the azimuth of a tilt of the size of the bend,
-        // and configurations of different bends at one psi and GC differ by up to pi
-        // (tests/test_limit_settle.py, test_a_single_bend_cannot_hold_the_window). The bend
-        // through the side singularity (t_2 = a_2 + asin(d_se sin a_2 / d_ew)) was tried: it
-        // holds the issue's reproducers and loses the bend-0 configurations instead. Kahan's
+        // the family q(psi, t) and its sets are the union over t (docs/singular.md, "inside the
+        // window"; armangle.arm.window computes it). The plane is that of `bend` there (NaN:
+        // bend 0, the stretched arm) and says so in `window`; the one-pose entries or
+        // WINDOW_BIT into their status for the Python wrapper. No single bend would do: near
+        // a side singularity theta_1 is the azimuth of a tilt of the size of the bend, and
+        // configurations of different bends at one psi and GC differ by up to pi
+        // (tests/test_limit_settle.py, test_a_single_bend_cannot_hold_the_window). Kahan's
         // value, used above the window, fails the same way where theta_2 = 0 (iiwa14, q2 = 0,
         // theta_4 = -1e-4: IK at the own arm angle past a limit in 60 of 60).
         const double a = std::max(d_se, d_ew), b = std::min(d_se, d_ew);
         if (cos4 >= 1.0 - STRETCH_TOL && std::abs(dist - (a + b)) <= slack) {
-            t4 = 0.0;
+            window = 1;
+            t4 = std::isnan(bend) ? 0.0 : bend;
         } else if (on_shoulder || (cos4 <= -1.0 + STRETCH_TOL && std::abs(dist - (a - b)) <= slack)) {
-            t4 = PI;
+            window = on_shoulder ? 0 : 2;
+            t4 = std::isnan(bend) || on_shoulder ? PI : PI - bend;
         } else {
             const double c = std::min(std::max(dist, a - b), a + b);
             const double mu = b >= c ? c - (a - b) : b - (a - c);
@@ -355,13 +363,13 @@ inline PlaneResult plane_range(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, 
                     wrist(g, k, i, j) = m(i, 0) * t07(0, j) + m(i, 1) * t07(1, j) + m(i, 2) * t07(2, j);
         }
     }
-    return {status, measured};
+    return {status, measured, window};
 }
 
 // plane_range for both GC4.
 inline PlaneResult plane_one(V2 p, const PlaneArgs& args, W1 x_sw, W1 theta4, W4 shoulder, W4 wrist,
-                             PlaneWork& work) {
-    return plane_range(p, args, x_sw, theta4, shoulder, wrist, work, 0, 2);
+                             PlaneWork& work, double bend = NAN) {
+    return plane_range(p, args, x_sw, theta4, shoulder, wrist, work, 0, 2, bend);
 }
 
 // The psi joints' coefficients (2, 6, 2, 3) for GC4 indices g_lo..g_hi-1, each one entry

@@ -13,8 +13,10 @@ from armangle import _core
 from armangle._validation import check_joints, check_pose, raise_for_pose
 from armangle.arm.configurations import GC_SIGNS
 from armangle.arm.feasible import feasible_arm_angles_all, limits_pack
-from armangle.arm.kinematics import in_threads
+from armangle.arm.kinematics import in_threads, joint_args
 from armangle.arm.plane import arm_plane, pose_stack
+from armangle.arm.window import WINDOW_BIT, window_poses
+from armangle.arm.window_nearest import window_nearest
 from armangle.exceptions import (
     EmptyFeasibleSetError,
     IKStatus,
@@ -167,6 +169,10 @@ def ik_nearest(arm: SRSArm, pose: ArrayLike, q_seed: ArrayLike, max_distance: Ar
         _core.nearest_certified(poses, seeds, pack, max_d2, gap, q, gc, psi, d2, gaps, status, a, b)
 
     in_threads(n, run, 500)
+    for i in window_poses(arm, poses):  # the elbow window's poses: armangle.arm.window
+        q[i], gc[i], psi[i], d2[i], gaps[i] = window_nearest(arm, poses[i], seeds[i], pack, max_d2, gap,
+                                                             limits_pack(arm, limits),
+                                                             tuple(joint_args(arm, limits)))[:5]
     found = gc >= 0
     if per_joint is not None:
         found &= (np.abs(q - seeds) <= per_joint).all(axis=-1)
@@ -211,7 +217,10 @@ def _one(arm: SRSArm, pose: NDArray[np.float64], seed: NDArray[np.float64],
     pack = arm.__dict__.get(_NEAREST_PACK)
     if pack is None:
         pack = arm.__dict__[_NEAREST_PACK] = _pack(arm)
-    q, gc, psi, d2, g, _, _, _ = _certified_one(pose, seed, pack, math.inf, gap)
+    q, gc, psi, d2, g, st, _, _ = _certified_one(pose, seed, pack, math.inf, gap)
+    if st == WINDOW_BIT:  # the elbow window: the nearest over its bends (armangle.arm.window)
+        q, gc, psi, d2, g, st, _, _ = window_nearest(arm, pose, seed, pack, math.inf, gap,
+                                                     limits_pack(arm), tuple(joint_args(arm)))
     if gc < 0:
         return None
     return _new_solution(NearestSolution, (q, _SIGNS[gc], np.array(psi), np.array(math.sqrt(d2)), _FOUND, _OK,
