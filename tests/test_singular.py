@@ -421,3 +421,27 @@ def test_a_slow_crossing_of_a_limit_at_the_own_arm_angle():
                  dh0_transform=np.eye(4), tool_transform=np.diag([-1.0, -1.0, 1.0, 1.0]))
     q = np.array([0.0, 0.0, 0.0, 1.0, 1.192092896e-07, -2.0943951023931953, 0.0])
     _check_own(arm, q)
+
+
+#: Counterexamples of the last exploring run, both with the elbow 1e-5 rad from stretched,
+#: above the window (docs/singular.md, near stretched with a side singular): open.
+_L170 = np.radians(170)
+NEAR_STRETCHED_OPEN = {
+    # theta_2 = 0 exactly, q6 on its upper limit: IK at members of (+,+,+) near +-160 and
+    # +-128 deg puts q6 4.9e-5 rad past its limit (the tilt, and theta_1, from round-off)
+    "members": (presets.iiwa14(), [0.0, 0.0, 0.0, 4.92e-05, 0.0, 2.0943951023931953, 0.0], _check_members),
+    # a random arm (q7 negated, the base turned by pi) with q5, q6, q7 on limits: the own arm
+    # angle 0 is not in the set, which is one point at 20.0 deg
+    "own": (SRSArm(name="random", d_bs=0.5, d_se=1.0, d_ew=1.0, d_wt=0.25, lower=np.full(7, -_L170),
+                   upper=np.full(7, _L170), joint_sign=np.array([1.0] * 6 + [-1.0]), joint_offset=np.zeros(7),
+                   dh0_transform=np.diag([-1.0, -1.0, 1.0, 1.0]), tool_transform=np.eye(4)),
+            [0.0, 1.0, 0.0, 1e-05, -_L170, -_L170, _L170], _check_own),
+}
+
+
+@pytest.mark.xfail(strict=True, reason="near-stretched elbow above the window with limits or a singular "
+                                       "side: open (docs/singular.md)")
+@pytest.mark.parametrize("which", NEAR_STRETCHED_OPEN)
+def test_near_stretched_counterexamples(which):
+    arm, q, check = NEAR_STRETCHED_OPEN[which]
+    check(arm, np.array(q))
