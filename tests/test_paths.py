@@ -88,7 +88,10 @@ def test_smooth_line_plan_is_verified_and_no_worse_than_the_walk(iiwa):
     walk = armangle.track(iiwa, poses, Q_START, max_step=0.1)
     assert plan.complete and plan.stop is None and plan.q.shape == (30, 7)
     _check(iiwa, plan, Q_START, poses, 0.1)
-    assert plan.cost <= walk.cost + 1e-12
+    # The plan's online candidate steps by the certified ik_nearest (each step within its gap,
+    # 1e-9 rad, of the nearest); track by the compiled nearest walk: the two may differ by up to
+    # a gap per step (found: 1.6e-11 over 30 steps after the lazy search).
+    assert plan.cost <= walk.cost + len(poses) * 1e-9
     length = np.linalg.norm(np.diff(np.vstack([Q_START, plan.q]), axis=0), axis=1).sum()
     assert plan.cost == pytest.approx(length, rel=1e-12)
 

@@ -351,10 +351,11 @@ def plan_path(robot: SRSArm | SpaceRobot, poses: ArrayLike, q_start: ArrayLike, 
         joint_resolution: Largest joint change between neighbouring states [rad]; default a
             quarter of the smallest bound.
         refine: Refinement sweeps; with refine > 0 the online walk (:func:`armangle.track`
-            with the same cost) is a candidate too, so the plan is never worse than it when it
-            is complete or stops where no joints reach the pose ("unreachable",
-            "joint_limits"); at a "step_bound" stop the partial path ends at the certificate's
-            state and is not refined. 0: the graph's optimum as is.
+            with the same cost) is a candidate too, so the plan is never worse than it (for the
+            length cost, to the certified nearest's gap per step) when it is complete or stops
+            where no joints reach the pose ("unreachable", "joint_limits"); at a "step_bound"
+            stop the partial path ends at the certificate's state and is not refined. 0: the
+            graph's optimum as is.
         limits: Joint limits (default the arm's).
         singularity_margin: Keep theta_2, theta_4 and theta_6 this far [rad] from 0 and +-pi
             at every pose (:func:`armangle.feasible_arm_angles`); None: no margin.
