@@ -328,16 +328,28 @@ ARM_PIXELS = 2000
 SCENE_PIXELS = 300
 
 
+#: Attempts of one screenshot: a headless Chromium started while the machine is saturated (a CI
+#: run installing another venv beside it) once hung past its 120 s; a fresh browser is started.
+SCREENSHOT_ATTEMPTS = 3
+
+
 def screenshot(url: str, out: Path, budget_ms: int = 8000) -> np.ndarray:
     from PIL import Image
 
-    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
-        subprocess.run([CHROMIUM, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
-                        "--enable-unsafe-swiftshader", "--disable-gpu-sandbox", "--no-first-run",
-                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                        f"--user-data-dir={profile}", "--window-size=1024,768",
-                        f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url],
-                       check=True, capture_output=True, timeout=120)
+    for attempt in range(SCREENSHOT_ATTEMPTS):
+        with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
+            try:
+                subprocess.run([CHROMIUM, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
+                                "--enable-unsafe-swiftshader", "--disable-gpu-sandbox", "--no-first-run",
+                                "--disable-background-networking", "--disable-component-update",
+                                "--disable-sync", f"--user-data-dir={profile}", "--window-size=1024,768",
+                                f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", url],
+                               check=True, capture_output=True, timeout=120)
+                break
+            except subprocess.TimeoutExpired:
+                if attempt == SCREENSHOT_ATTEMPTS - 1:
+                    raise
+                print(f"chromium timed out on {url} (attempt {attempt + 1}); starting a fresh one")
     return np.asarray(Image.open(out).convert("RGB")).astype(int)
 
 
